@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.25)
+project(libcpc VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# ABI number of libcpc.so; bump when a released signature or struct layout changes.
+set(CPC_SOVERSION 0)
+
+option(CPC_BUILD_TESTS "Build the test suite" ON)
+
+find_package(OpenMesh REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(OpenCL REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+
+# The library's code, compiled once: linked into libcpc.so and, for white-box
+# tests of the internals, straight into the test program.
+add_library(cpc_core OBJECT
+  src/api/context.cpp
+  src/api/mesh.cpp
+  src/api/field.cpp
+  src/mesh/mesh_data.cpp
+  src/mesh/generators.cpp
+  src/mesh/loader.cpp
+  src/process/law.cpp
+  src/process/poisson.cpp
+  src/process/cascade.cpp
+  src/engine/reference_engine.cpp
+  src/io/atomic_file.cpp
+  src/io/colormap.cpp
+  src/io/ply_writer.cpp
+)
+target_include_directories(cpc_core
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
+target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
+target_link_libraries(cpc_core PUBLIC OpenMeshCore Threads::Threads)
+set_target_properties(cpc_core PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+
+add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
+target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(cpc PRIVATE OpenMeshCore Threads::Threads)
+set_target_properties(cpc PROPERTIES
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${CPC_SOVERSION}
+  LINKER_LANGUAGE CXX
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/api/export.map)
+target_link_options(cpc PRIVATE
+  "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/src/api/export.map"
+  "LINKER:--no-undefined")
+
+add_executable(cpc-bake tools/cpc-bake.cpp)
+target_link_libraries(cpc-bake PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(cpc-bake PRIVATE -Wall -Wextra)
+
+if(CPC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(GNUInstallDirs)
+install(TARGETS cpc cpc-bake
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,363 @@
+/*
+ * cpc.h - the public C API of libcpc.
+ *
+ * libcpc paints compound Poisson cascade (CPC) multifractal textures directly on
+ * triangle meshes: multipliers W (E[W] = 1) are scattered over the surface at
+ * scales r with density 1/r^3 between l and L, each one multiplying the texture
+ * on the geodesic ball of radius r around its centre, weighted by a pattern
+ * f(d/r).  The texture is Q = exp(ln Q) per vertex; no UV mapping is needed.
+ *
+ * Conventions
+ *  - Every function returns a cpc_result; CPC_SUCCESS (0) is success.  Output
+ *    arguments are written only on success.
+ *  - Handles are opaque.  Every *_create has a *_destroy taking a pointer to
+ *    the handle; it releases the object and sets the handle to NULL.
+ *    Destroying a NULL handle is a no-op returning CPC_SUCCESS.
+ *  - Structs that may grow open with `size_t size`.  Fill them with their
+ *    *_init function (which sets size = sizeof the struct you compiled with);
+ *    the library reads only the fields your size covers and uses defaults for
+ *    the rest.
+ *  - Pointers passed in are borrowed for the duration of the call unless a
+ *    function says otherwise; arrays are copied.
+ *  - The library never prints.  The message of the last failure is kept per
+ *    context and per thread (cpc_context_last_error) and can also be delivered
+ *    to an error callback.
+ *  - Thread safety: distinct handles may be used from distinct threads freely.
+ *    A cpc_mesh and a cpc_field are immutable after creation and may be read
+ *    from many threads at once.  A cpc_context may be shared by threads; calls
+ *    that synthesise on the same context are serialised internally.
+ */
+#ifndef CPC_H
+#define CPC_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#if defined(_WIN32)
+#  if defined(CPC_BUILDING_LIBRARY)
+#    define CPC_API __declspec(dllexport)
+#  else
+#    define CPC_API __declspec(dllimport)
+#  endif
+#elif defined(__GNUC__)
+#  define CPC_API __attribute__((visibility("default")))
+#else
+#  define CPC_API
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---------------------------------------------------------------- versions */
+
+#define CPC_VERSION_MAJOR 0
+#define CPC_VERSION_MINOR 1
+#define CPC_VERSION_PATCH 0
+/* major * 10000 + minor * 100 + patch */
+#define CPC_VERSION_NUMBER \
+    (CPC_VERSION_MAJOR * 10000 + CPC_VERSION_MINOR * 100 + CPC_VERSION_PATCH)
+
+/* The version of the library actually linked; compare with CPC_VERSION_NUMBER
+ * to detect a header/library mismatch.  Thread safe. */
+CPC_API unsigned cpc_version_number(void);
+
+/* "major.minor.patch"; a static string, never free it.  Thread safe. */
+CPC_API const char* cpc_version_string(void);
+
+/* ----------------------------------------------------------------- results */
+
+/* Fixed-size so the ABI does not depend on the compiler's enum size. */
+typedef int32_t cpc_result;
+
+/* Codes are explicit and append-only: a released value never changes. */
+#define CPC_SUCCESS                 0
+#define CPC_ERROR_NULL_ARGUMENT     1  /* a required pointer or handle is NULL */
+#define CPC_ERROR_STRUCT_SIZE       2  /* a struct's size field is too small or absurd */
+#define CPC_ERROR_INVALID_PARAMETER 3  /* a parameter is out of range (message names it) */
+#define CPC_ERROR_EMPTY_MESH        4  /* no vertices or no triangles */
+#define CPC_ERROR_NONFINITE_VALUE   5  /* NaN or infinity in positions or UVs */
+#define CPC_ERROR_INDEX_OUT_OF_RANGE 6 /* a triangle names a vertex that does not exist */
+#define CPC_ERROR_FILE_NOT_FOUND    7
+#define CPC_ERROR_FILE_READ         8  /* the file exists but cannot be read */
+#define CPC_ERROR_FILE_FORMAT       9  /* unknown extension or malformed content */
+#define CPC_ERROR_FILE_WRITE        10 /* output could not be written (nothing is left behind) */
+#define CPC_ERROR_OUT_OF_MEMORY     11
+#define CPC_ERROR_CANCELLED         12 /* the progress callback asked to stop */
+#define CPC_ERROR_UNSUPPORTED       13 /* a valid request this build or device cannot serve */
+#define CPC_ERROR_BUFFER_TOO_SMALL  14 /* a caller buffer holds fewer elements than needed */
+#define CPC_ERROR_TOO_MUCH_WORK     15 /* the expected multiplier count exceeds the limit */
+#define CPC_ERROR_NO_DEVICE         16 /* no OpenCL platform or device matches the request */
+#define CPC_ERROR_DEVICE            17 /* an OpenCL call or program build failed */
+#define CPC_ERROR_INTERNAL          18 /* a bug: please report it */
+
+/* The code's name ("CPC_ERROR_EMPTY_MESH") and a one-line description.  Static
+ * strings, never NULL: an unknown code gives "CPC_ERROR_UNKNOWN" and
+ * "unknown result code".  Thread safe. */
+CPC_API const char* cpc_result_name(cpc_result result);
+CPC_API const char* cpc_result_message(cpc_result result);
+
+/* ---------------------------------------------------------------- handles */
+
+typedef struct cpc_context_s* cpc_context; /* engine choice, threads, errors */
+typedef struct cpc_mesh_s*    cpc_mesh;    /* a validated, flattened mesh */
+typedef struct cpc_field_s*   cpc_field;   /* a synthesised texture on a mesh */
+
+/* ---------------------------------------------------------------- context */
+
+typedef enum cpc_engine_kind {
+    CPC_ENGINE_AUTO = 0,     /* the fastest engine available in this build */
+    CPC_ENGINE_REFERENCE = 1 /* the threaded CPU reference engine */
+} cpc_engine_kind;
+
+/* Receives each failure's code and message (the message is valid during the
+ * call only).  Called on the thread that made the failing call. */
+typedef void (*cpc_error_callback)(void* user, cpc_result result, const char* message);
+
+typedef struct cpc_context_options {
+    size_t size;                       /* sizeof(cpc_context_options) */
+    int32_t engine;                    /* cpc_engine_kind; default CPC_ENGINE_AUTO */
+    int32_t threads;                   /* worker threads; 0 = all hardware threads */
+    cpc_error_callback error_callback; /* optional; default NULL */
+    void* error_user;                  /* passed to error_callback; borrowed */
+} cpc_context_options;
+
+/* Fills *options with defaults and sets options->size. */
+CPC_API cpc_result cpc_context_options_init(cpc_context_options* options);
+
+/* Creates a context.  options may be NULL (defaults).  On failure *context is
+ * set to NULL and the message is readable with cpc_context_last_error(NULL).
+ * The caller owns the context and releases it with cpc_context_destroy. */
+CPC_API cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* context);
+
+/* Releases the context and sets *context to NULL.  Meshes and fields created
+ * with it stay valid (they hold what they need). */
+CPC_API cpc_result cpc_context_destroy(cpc_context* context);
+
+/* The message of the last failed call on this context from the calling thread
+ * ("" if none).  With context == NULL: the last failure of a call given no
+ * usable context on this thread (e.g. a failed cpc_context_create).  The string
+ * is owned by the library and valid until the next call on this thread. */
+CPC_API const char* cpc_context_last_error(cpc_context context);
+
+/* The name of the engine the context runs ("reference"); static string. */
+CPC_API cpc_result cpc_context_engine_name(cpc_context context, const char** name);
+
+/* ------------------------------------------------------------------ meshes */
+
+typedef enum cpc_scalar_type {
+    CPC_SCALAR_FLOAT32 = 0,
+    CPC_SCALAR_FLOAT64 = 1
+} cpc_scalar_type;
+
+typedef struct cpc_mesh_desc {
+    size_t size;               /* sizeof(cpc_mesh_desc) */
+    const void* positions;     /* vertex_count xyz triples; borrowed, copied */
+    int32_t position_type;     /* cpc_scalar_type of the coordinates */
+    size_t position_stride;    /* bytes between vertices; 0 = tightly packed */
+    size_t vertex_count;
+    const uint32_t* triangles; /* triangle_count index triples; borrowed, copied */
+    size_t triangle_count;
+    const void* uvs;           /* optional per-vertex uv pairs (NULL = none) */
+    int32_t uv_type;           /* cpc_scalar_type of the uvs */
+    size_t uv_stride;          /* bytes between uv pairs; 0 = tightly packed */
+} cpc_mesh_desc;
+
+/* Fills *desc with an empty description and sets desc->size. */
+CPC_API cpc_result cpc_mesh_desc_init(cpc_mesh_desc* desc);
+
+/* Builds a mesh from caller arrays (copied; the caller keeps ownership).
+ * Errors: NULL_ARGUMENT, STRUCT_SIZE, EMPTY_MESH, NONFINITE_VALUE,
+ * INDEX_OUT_OF_RANGE, INVALID_PARAMETER (bad stride or type), OUT_OF_MEMORY.
+ * Degenerate triangles (repeated index, zero area), boundaries, isolated
+ * vertices, several components and non-manifold edges are accepted and
+ * counted in cpc_mesh_info.  The caller owns *mesh (cpc_mesh_destroy). */
+CPC_API cpc_result cpc_mesh_create(cpc_context context, const cpc_mesh_desc* desc, cpc_mesh* mesh);
+
+/* Loads OBJ, PLY (ascii or binary), OFF or STL through OpenMesh; polygons are
+ * fan-triangulated, vertex order is kept, per-vertex UVs are read where the
+ * file has them.  Errors: FILE_NOT_FOUND, FILE_READ, FILE_FORMAT and those of
+ * cpc_mesh_create.  The caller owns *mesh. */
+CPC_API cpc_result cpc_mesh_load(cpc_context context, const char* path, cpc_mesh* mesh);
+
+/* Built-in meshes for demos and tests.  Icosphere of radius `radius` with
+ * `subdivisions` loop subdivisions (0..9; 10 * 4^s + 2 vertices). */
+CPC_API cpc_result cpc_mesh_create_icosphere(cpc_context context, double radius,
+                                             uint32_t subdivisions, cpc_mesh* mesh);
+/* Torus around the z axis with major radius R, minor radius r (0 < r < R),
+ * segments_u x segments_v quads split into triangles (each >= 3). */
+CPC_API cpc_result cpc_mesh_create_torus(cpc_context context, double major_radius,
+                                         double minor_radius, uint32_t segments_u,
+                                         uint32_t segments_v, cpc_mesh* mesh);
+/* A flat width x height rectangle in the z = 0 plane, nx x ny cells (each >= 1).
+ * jitter in [0, 0.45] moves interior vertices by up to that fraction of a cell;
+ * random_diagonals != 0 picks each cell's diagonal at random.  Both use seed. */
+CPC_API cpc_result cpc_mesh_create_grid(cpc_context context, double width, double height,
+                                        uint32_t nx, uint32_t ny, double jitter,
+                                        int32_t random_diagonals, uint64_t seed,
+                                        cpc_mesh* mesh);
+
+/* Releases the mesh and sets *mesh to NULL.  Fields made from it stay valid. */
+CPC_API cpc_result cpc_mesh_destroy(cpc_mesh* mesh);
+
+typedef struct cpc_mesh_info {
+    size_t size;                   /* sizeof(cpc_mesh_info), set by the caller */
+    size_t vertex_count;           /* as given, unused vertices included */
+    size_t triangle_count;         /* after triangulation */
+    size_t edge_count;             /* distinct undirected edges */
+    size_t boundary_edge_count;    /* edges with one triangle */
+    size_t nonmanifold_edge_count; /* edges with three or more triangles */
+    size_t isolated_vertex_count;  /* vertices in no triangle */
+    size_t component_count;        /* connected components of used vertices */
+    size_t degenerate_triangle_count; /* repeated index or zero area */
+    double area;                   /* total surface area */
+    double mean_edge_length;
+    double bbox_min[3];
+    double bbox_max[3];
+    double bbox_diagonal;
+    int32_t has_uvs;
+} cpc_mesh_info;
+
+/* Sets info->size and fills the info.  Thread safe. */
+CPC_API cpc_result cpc_mesh_info_init(cpc_mesh_info* info);
+CPC_API cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info);
+
+/* ------------------------------------------------------------- parameters */
+
+typedef enum cpc_law {
+    CPC_LAW_LOGNORMAL = 0,  /* ln W ~ N(-sigma^2/2, sigma^2) */
+    CPC_LAW_LOGPOISSON = 1, /* ln W = lp_lambda (1 - beta) + X ln beta, X ~ Poisson(lp_lambda) */
+    CPC_LAW_GAMMA = 2,      /* W ~ Gamma(shape k, scale 1/k) */
+    CPC_LAW_UNIFORM = 3,    /* W ~ U(1 - a, 1 + a) */
+    CPC_LAW_TWOPOINT = 4    /* W = w1 w.p. p, w2 otherwise; p = (w2 - 1)/(w2 - w1) */
+} cpc_law;
+
+typedef enum cpc_pattern {
+    CPC_PATTERN_DISK = 0,    /* f = 1 */
+    CPC_PATTERN_CONE = 1,    /* f = 1 - rho */
+    CPC_PATTERN_SMOOTH = 2,  /* f = (1 - rho^2)^2 */
+    CPC_PATTERN_GAUSSIAN = 3 /* f = exp(-4.5 rho^2), truncated at rho = 1 */
+} cpc_pattern;
+
+typedef enum cpc_metric {
+    CPC_METRIC_GRAPH = 0 /* Dijkstra along edges (the seed's) */
+} cpc_metric;
+
+typedef enum cpc_scale_unit {
+    CPC_UNIT_ABSOLUTE = 0,      /* the value is a length in mesh units */
+    CPC_UNIT_MEAN_EDGE = 1,     /* the value times the mesh's mean edge length */
+    CPC_UNIT_BBOX_DIAGONAL = 2  /* the value times the bounding-box diagonal */
+} cpc_scale_unit;
+
+/* Return non-zero to cancel; `fraction` runs from 0 to 1.  Called from the
+ * thread that called cpc_synthesize, at most a few hundred times. */
+typedef int (*cpc_progress_callback)(void* user, double fraction);
+
+typedef struct cpc_params {
+    size_t size;          /* sizeof(cpc_params) */
+    double l;             /* smallest scale; default 2 mean edge lengths */
+    int32_t l_unit;       /* cpc_scale_unit; default CPC_UNIT_MEAN_EDGE */
+    double L;             /* largest scale; default 0.25 bounding-box diagonals */
+    int32_t L_unit;       /* cpc_scale_unit; default CPC_UNIT_BBOX_DIAGONAL */
+    double c;             /* intensity (> 0); default 1 */
+    int32_t law;          /* cpc_law; default CPC_LAW_LOGNORMAL */
+    double sigma;         /* log-normal; > 0, default 0.4 */
+    double lp_lambda;     /* log-Poisson; > 0, default 1 */
+    double lp_beta;       /* log-Poisson; in (0,1), default 0.7 */
+    double gamma_k;       /* gamma shape; > 0, default 4 */
+    double uniform_a;     /* uniform half-width; in (0,1), default 0.5 */
+    double tp_w1;         /* two-point low value; in (0,1), default 0.5 */
+    double tp_w2;         /* two-point high value; > 1, default 1.5 */
+    int32_t pattern;      /* cpc_pattern; default CPC_PATTERN_DISK */
+    int32_t metric;       /* cpc_metric; default CPC_METRIC_GRAPH */
+    uint64_t seed;        /* default 1 */
+    uint64_t max_multipliers; /* refuse (TOO_MUCH_WORK) above this expected count;
+                                 default 2^31 */
+    cpc_progress_callback progress; /* optional */
+    void* progress_user;  /* passed to progress; borrowed */
+} cpc_params;
+
+/* Fills *params with the defaults above and sets params->size. */
+CPC_API cpc_result cpc_params_init(cpc_params* params);
+
+/* ----------------------------------------------------------------- fields */
+
+/* Synthesises a texture on the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
+ * INVALID_PARAMETER (l <= 0, l >= L, c <= 0, NaN, a law parameter out of range;
+ * the message names it), TOO_MUCH_WORK, CANCELLED (nothing is leaked and
+ * *field is untouched), OUT_OF_MEMORY.  The result is a pure function of the
+ * mesh, the parameters and the seed: the same for any thread count.  The
+ * caller owns *field (cpc_field_destroy); it keeps what it needs of the mesh. */
+CPC_API cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                  cpc_field* field);
+
+CPC_API cpc_result cpc_field_destroy(cpc_field* field);
+
+typedef enum cpc_quantity {
+    CPC_QUANTITY_LNQ = 0, /* ln Q per vertex */
+    CPC_QUANTITY_Q = 1    /* Q = exp(ln Q) per vertex */
+} cpc_quantity;
+
+/* Number of values in the field (the mesh's vertex count). */
+CPC_API cpc_result cpc_field_vertex_count(cpc_field field, size_t* count);
+
+/* Copies one value per vertex, in the mesh's vertex order, into dst (caller
+ * owned, `capacity` elements of `type`).  Errors: BUFFER_TOO_SMALL if capacity
+ * is below the vertex count.  Isolated vertices get ln Q = -K (no multiplier). */
+CPC_API cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* dst,
+                                 size_t capacity);
+
+typedef struct cpc_field_stats {
+    size_t size;  /* sizeof(cpc_field_stats) */
+    double min, max, mean, stddev; /* over vertices used by triangles */
+} cpc_field_stats;
+
+CPC_API cpc_result cpc_field_stats_init(cpc_field_stats* stats);
+/* Statistics of ln Q or Q over the used vertices. */
+CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stats* stats);
+/* The p-th percentile (p in [0, 100]) of ln Q or Q over the used vertices, with
+ * linear interpolation between order statistics. */
+CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
+
+typedef struct cpc_field_report {
+    size_t size;               /* sizeof(cpc_field_report) */
+    double l, L;               /* the scales actually used, in mesh units */
+    double c;
+    double K;                  /* the normalisation subtracted from ln Q */
+    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2 */
+    uint64_t multipliers;      /* multipliers drawn */
+    uint64_t vertex_updates;   /* (multiplier, vertex) contributions accumulated */
+    double seconds_setup;      /* parameter resolution and sampling set-up */
+    double seconds_synthesis;  /* the fronts and the accumulation */
+    double seconds_total;
+    const char* engine;        /* static string: "reference" */
+    int32_t threads;           /* threads the engine used */
+} cpc_field_report;
+
+CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
+CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
+
+/* ------------------------------------------------------------------ output */
+
+typedef struct cpc_ply_options {
+    size_t size;       /* sizeof(cpc_ply_options) */
+    int32_t ascii;     /* 0 = binary little endian (default), 1 = ascii */
+    int32_t colors;    /* 1 = uchar red green blue from ln Q (default) */
+    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
+    double high_percentile; /* default 99 */
+} cpc_ply_options;
+
+CPC_API cpc_result cpc_ply_options_init(cpc_ply_options* options);
+
+/* Writes the field's mesh with per-vertex float q, float lnq and colours to
+ * `path`.  The file is written beside the target under a temporary name and
+ * renamed over it only when complete: on failure (FILE_WRITE) no partial file
+ * is left and an existing file is untouched.  options may be NULL. */
+CPC_API cpc_result cpc_field_write_ply(cpc_field field, const char* path,
+                                       const cpc_ply_options* options);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* CPC_H */

@@ -1,0 +1,66 @@
+// The C boundary: every exported function body sits between CPC_BEGIN and
+// CPC_END, which turn cpc::Error, std::bad_alloc and anything else into a
+// result code and a recorded message.  Nothing thrown crosses into C.
+#pragma once
+
+#include <cstring>
+#include <new>
+#include <string>
+
+#include "api/handles.hpp"
+#include "util/error.hpp"
+
+namespace cpc::api {
+
+// Records the failure for cpc_context_last_error and the callback; returns code.
+cpc_result record_failure(cpc_context context, cpc_result code, const char* message);
+
+// A caller struct of size `size` copied over defaults, reading no further
+// than the caller's size; rejects sizes that cannot be a version of T.
+template <class T>
+T read_struct(const T* in, const T& defaults, const char* what) {
+    if (!in) fail(CPC_ERROR_NULL_ARGUMENT, std::string(what) + " is NULL");
+    if (in->size < sizeof(size_t) || in->size > 65536)
+        fail(CPC_ERROR_STRUCT_SIZE, std::string(what) + "->size is " + std::to_string(in->size) +
+                                        "; set it with the matching _init function");
+    T out = defaults;
+    std::memcpy(static_cast<void*>(&out), in, in->size < sizeof(T) ? in->size : sizeof(T));
+    out.size = sizeof(T);
+    return out;
+}
+
+// Writes `value` into the caller's struct as far as its size reaches.
+template <class T>
+void write_struct(T* out, const T& value, const char* what) {
+    if (!out) fail(CPC_ERROR_NULL_ARGUMENT, std::string(what) + " is NULL");
+    const size_t size = out->size;
+    if (size < sizeof(size_t) || size > 65536)
+        fail(CPC_ERROR_STRUCT_SIZE, std::string(what) + "->size is " + std::to_string(size) +
+                                        "; set it with the matching _init function");
+    std::memcpy(static_cast<void*>(out), &value, size < sizeof(T) ? size : sizeof(T));
+    out->size = size;
+}
+
+template <class T>
+void require_handle(const T* handle, const char* what) {
+    if (!handle) fail(CPC_ERROR_NULL_ARGUMENT, std::string(what) + " is NULL");
+}
+
+}  // namespace cpc::api
+
+#define CPC_BEGIN try {
+#define CPC_END(context)                                                                 \
+    }                                                                                    \
+    catch (const cpc::Error& e) {                                                        \
+        return cpc::api::record_failure(context, e.code(), e.what());                    \
+    }                                                                                    \
+    catch (const std::bad_alloc&) {                                                      \
+        return cpc::api::record_failure(context, CPC_ERROR_OUT_OF_MEMORY, "out of memory"); \
+    }                                                                                    \
+    catch (const std::exception& e) {                                                    \
+        return cpc::api::record_failure(context, CPC_ERROR_INTERNAL, e.what());          \
+    }                                                                                    \
+    catch (...) {                                                                        \
+        return cpc::api::record_failure(context, CPC_ERROR_INTERNAL, "unknown internal error"); \
+    }                                                                                    \
+    return CPC_SUCCESS;

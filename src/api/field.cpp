@@ -1,0 +1,277 @@
+// cpc_params, cpc_synthesize and cpc_field_*: from parameters to a texture.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "api/boundary.hpp"
+#include "io/colormap.hpp"
+#include "io/ply_writer.hpp"
+
+namespace {
+
+cpc_params default_params() {
+    cpc_params p{};
+    p.size = sizeof(p);
+    p.l = 2.0;
+    p.l_unit = CPC_UNIT_MEAN_EDGE;
+    p.L = 0.25;
+    p.L_unit = CPC_UNIT_BBOX_DIAGONAL;
+    p.c = 1.0;
+    p.law = CPC_LAW_LOGNORMAL;
+    p.sigma = 0.4;
+    p.lp_lambda = 1.0;
+    p.lp_beta = 0.7;
+    p.gamma_k = 4.0;
+    p.uniform_a = 0.5;
+    p.tp_w1 = 0.5;
+    p.tp_w2 = 1.5;
+    p.pattern = CPC_PATTERN_DISK;
+    p.metric = CPC_METRIC_GRAPH;
+    p.seed = 1;
+    p.max_multipliers = uint64_t(1) << 31;
+    return p;
+}
+
+double resolve_scale(double value, int32_t unit, const cpc::MeshReport& mesh, const char* what) {
+    switch (unit) {
+        case CPC_UNIT_ABSOLUTE: return value;
+        case CPC_UNIT_MEAN_EDGE: return value * mesh.mean_edge_length;
+        case CPC_UNIT_BBOX_DIAGONAL: return value * mesh.bbox_diagonal;
+    }
+    cpc::fail(CPC_ERROR_INVALID_PARAMETER, std::string(what) + " unit " + std::to_string(unit) + " is unknown");
+}
+
+cpc::Cascade resolve_cascade(const cpc_params& p, const cpc::MeshReport& mesh) {
+    cpc::Cascade c;
+    if (!std::isfinite(p.l) || p.l <= 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "l must be finite and > 0");
+    if (!std::isfinite(p.L) || p.L <= 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "L must be finite and > 0");
+    c.l = resolve_scale(p.l, p.l_unit, mesh, "l");
+    c.L = resolve_scale(p.L, p.L_unit, mesh, "L");
+    c.c = p.c;
+    if (p.law < CPC_LAW_LOGNORMAL || p.law > CPC_LAW_TWOPOINT)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "law " + std::to_string(p.law) + " is unknown");
+    c.law.kind = cpc::LawKind(p.law);
+    c.law.sigma = p.sigma;
+    c.law.lp_lambda = p.lp_lambda;
+    c.law.lp_beta = p.lp_beta;
+    c.law.gamma_k = p.gamma_k;
+    c.law.uniform_a = p.uniform_a;
+    c.law.tp_w1 = p.tp_w1;
+    c.law.tp_w2 = p.tp_w2;
+    if (p.pattern < CPC_PATTERN_DISK || p.pattern > CPC_PATTERN_GAUSSIAN)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "pattern " + std::to_string(p.pattern) + " is unknown");
+    c.pattern = cpc::PatternKind(p.pattern);
+    if (p.metric != CPC_METRIC_GRAPH)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "metric " + std::to_string(p.metric) + " is unknown");
+    c.seed = p.seed;
+    c.validate();
+    return c;
+}
+
+const cpc_field_stats kEmptyStats = {sizeof(cpc_field_stats), 0, 0, 0, 0};
+
+void require_quantity(int32_t quantity) {
+    if (quantity != CPC_QUANTITY_LNQ && quantity != CPC_QUANTITY_Q)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "quantity must be CPC_QUANTITY_LNQ or CPC_QUANTITY_Q");
+}
+
+double percentile_of(const std::vector<double>& sorted, double p) {
+    if (sorted.empty()) return 0.0;
+    const double pos = p / 100.0 * double(sorted.size() - 1);
+    const size_t i = size_t(std::floor(pos));
+    if (i + 1 >= sorted.size()) return sorted.back();
+    const double w = pos - double(i);
+    return sorted[i] + w * (sorted[i + 1] - sorted[i]);
+}
+
+}  // namespace
+
+extern "C" {
+
+cpc_result cpc_params_init(cpc_params* params) {
+    CPC_BEGIN
+    cpc::api::require_handle(params, "params");
+    *params = default_params();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
+    CPC_BEGIN
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(field, "field");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    const cpc::MeshData& data = *mesh->data;
+    const cpc::Cascade cascade = resolve_cascade(p, data.report);
+    const double expected = cascade.density() * data.report.area;
+    if (!(expected <= double(p.max_multipliers)))
+        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(expected) + " multipliers, above the limit of " +
+                                               std::to_string(p.max_multipliers) +
+                                               " (raise l or params.max_multipliers)");
+    const cpc::ProgressFn progress =
+        p.progress ? cpc::ProgressFn([&](double f) { return p.progress(p.progress_user, f) != 0; }) : nullptr;
+
+    cpc::FieldData result;
+    {
+        std::lock_guard<std::mutex> lock(context->synthesis_mutex);
+        result = context->engine->synthesise(data, cascade, progress);
+    }
+    auto f = std::make_unique<cpc_field_s>();
+    f->mesh = mesh->data;
+    f->log_q = std::move(result.log_q);
+    for (size_t v = 0; v < f->log_q.size(); ++v)
+        if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
+    std::sort(f->sorted_log_q.begin(), f->sorted_log_q.end());
+    cpc_field_report& r = f->report;
+    r.size = sizeof(r);
+    r.l = cascade.l;
+    r.L = cascade.L;
+    r.c = cascade.c;
+    r.K = cascade.normalisation();
+    r.expected_multipliers = expected;
+    r.multipliers = result.multipliers;
+    r.vertex_updates = result.vertex_updates;
+    r.seconds_setup = result.seconds_setup;
+    r.seconds_synthesis = result.seconds_synthesis;
+    r.engine = context->engine->name();
+    r.threads = result.threads;
+    r.seconds_total = std::chrono::duration<double>(Clock::now() - t0).count();
+    *field = f.release();
+    CPC_END(context)
+}
+
+cpc_result cpc_field_destroy(cpc_field* field) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    delete *field;
+    *field = nullptr;
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_vertex_count(cpc_field field, size_t* count) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(count, "count");
+    *count = field->log_q.size();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(dst, "dst");
+    require_quantity(quantity);
+    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
+    const size_t n = field->log_q.size();
+    if (capacity < n)
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the field has " +
+                                                  std::to_string(n));
+    for (size_t v = 0; v < n; ++v) {
+        const double x = quantity == CPC_QUANTITY_Q ? std::exp(field->log_q[v]) : field->log_q[v];
+        if (type == CPC_SCALAR_FLOAT32)
+            static_cast<float*>(dst)[v] = float(x);
+        else
+            static_cast<double*>(dst)[v] = x;
+    }
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_stats_init(cpc_field_stats* stats) {
+    CPC_BEGIN
+    cpc::api::require_handle(stats, "stats");
+    *stats = kEmptyStats;
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stats* stats) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    require_quantity(quantity);
+    const std::vector<double>& s = field->sorted_log_q;
+    cpc_field_stats out = kEmptyStats;
+    if (!s.empty()) {
+        auto value = [&](double x) { return quantity == CPC_QUANTITY_Q ? std::exp(x) : x; };
+        out.min = value(s.front());
+        out.max = value(s.back());
+        double sum = 0.0;
+        for (double x : s) sum += value(x);
+        out.mean = sum / double(s.size());
+        double ss = 0.0;
+        for (double x : s) ss += (value(x) - out.mean) * (value(x) - out.mean);
+        out.stddev = s.size() > 1 ? std::sqrt(ss / double(s.size() - 1)) : 0.0;
+    }
+    cpc::api::write_struct(stats, out, "stats");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(value, "value");
+    require_quantity(quantity);
+    if (!(p >= 0.0 && p <= 100.0)) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "percentile must be in [0, 100]");
+    const double x = percentile_of(field->sorted_log_q, p);
+    *value = quantity == CPC_QUANTITY_Q ? std::exp(x) : x;
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_report_init(cpc_field_report* report) {
+    CPC_BEGIN
+    cpc::api::require_handle(report, "report");
+    *report = cpc_field_report{};
+    report->size = sizeof(*report);
+    report->engine = "";
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::write_struct(report, field->report, "report");
+    CPC_END(nullptr)
+}
+
+static cpc_ply_options default_ply_options() {
+    cpc_ply_options o{};
+    o.size = sizeof(o);
+    o.ascii = 0;
+    o.colors = 1;
+    o.low_percentile = 1.0;
+    o.high_percentile = 99.0;
+    return o;
+}
+
+cpc_result cpc_ply_options_init(cpc_ply_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(options, "options");
+    *options = default_ply_options();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_write_ply(cpc_field field, const char* path, const cpc_ply_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(path, "path");
+    const cpc_ply_options o =
+        options ? cpc::api::read_struct(options, default_ply_options(), "options") : default_ply_options();
+    if (!(o.low_percentile >= 0 && o.low_percentile < o.high_percentile && o.high_percentile <= 100))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "colour percentiles must satisfy 0 <= low < high <= 100");
+    std::vector<std::array<uint8_t, 3>> colors;
+    if (o.colors) {
+        const double lo = percentile_of(field->sorted_log_q, o.low_percentile);
+        const double hi = percentile_of(field->sorted_log_q, o.high_percentile);
+        const double span = hi > lo ? hi - lo : 1.0;
+        colors.resize(field->log_q.size());
+        for (size_t v = 0; v < colors.size(); ++v) colors[v] = cpc::colormap((field->log_q[v] - lo) / span);
+    }
+    cpc::PlyVertexData data;
+    data.log_q = &field->log_q;
+    data.colors = o.colors ? &colors : nullptr;
+    cpc::write_ply(path, *field->mesh, data, o.ascii != 0);
+    CPC_END(nullptr)
+}
+
+}  // extern "C"

@@ -1,0 +1,32 @@
+// What the opaque handles of cpc.h hold.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cpc.h"
+#include "engine/engine.hpp"
+#include "mesh/mesh_data.hpp"
+
+struct cpc_context_s {
+    std::unique_ptr<cpc::Engine> engine;
+    cpc_context_options options{};
+    std::mutex synthesis_mutex;  // one synthesis at a time per context
+    std::mutex error_mutex;
+    std::map<std::thread::id, std::string> last_error;  // per calling thread
+};
+
+struct cpc_mesh_s {
+    std::shared_ptr<const cpc::MeshData> data;
+};
+
+struct cpc_field_s {
+    std::shared_ptr<const cpc::MeshData> mesh;  // kept alive with the field
+    std::vector<double> log_q;
+    std::vector<double> sorted_log_q;  // used vertices only, for percentiles
+    cpc_field_report report{};
+};

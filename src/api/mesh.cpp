@@ -1,0 +1,159 @@
+// cpc_mesh_*: meshes from caller arrays, files and generators.
+#include <cmath>
+
+#include "api/boundary.hpp"
+#include "mesh/generators.hpp"
+#include "mesh/loader.hpp"
+
+namespace {
+
+cpc_mesh_desc default_desc() {
+    cpc_mesh_desc d{};
+    d.size = sizeof(d);
+    d.position_type = CPC_SCALAR_FLOAT32;
+    d.uv_type = CPC_SCALAR_FLOAT32;
+    return d;
+}
+
+// Copies `count` tuples of `width` scalars of `type` read with `stride` bytes apart.
+std::vector<double> copy_tuples(const void* base, int32_t type, size_t stride, size_t count, size_t width,
+                                const char* what) {
+    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, std::string(what) + " type must be CPC_SCALAR_FLOAT32 or _FLOAT64");
+    const size_t scalar = type == CPC_SCALAR_FLOAT32 ? sizeof(float) : sizeof(double);
+    const size_t packed = scalar * width;
+    if (stride == 0) stride = packed;
+    if (stride < packed)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, std::string(what) + " stride " + std::to_string(stride) +
+                                                   " is smaller than one element (" + std::to_string(packed) +
+                                                   " bytes)");
+    if (count > SIZE_MAX / stride) cpc::fail(CPC_ERROR_INVALID_PARAMETER, std::string(what) + " count is absurd");
+    std::vector<double> out(count * width);
+    const unsigned char* p = static_cast<const unsigned char*>(base);
+    for (size_t i = 0; i < count; ++i, p += stride)
+        for (size_t k = 0; k < width; ++k) {
+            if (type == CPC_SCALAR_FLOAT32) {
+                float v;
+                std::memcpy(&v, p + k * scalar, sizeof v);
+                out[i * width + k] = v;
+            } else {
+                double v;
+                std::memcpy(&v, p + k * scalar, sizeof v);
+                out[i * width + k] = v;
+            }
+        }
+    return out;
+}
+
+cpc_result wrap(cpc::MeshData&& data, cpc_mesh* mesh) {
+    auto m = std::make_unique<cpc_mesh_s>();
+    m->data = std::make_shared<const cpc::MeshData>(std::move(data));
+    *mesh = m.release();
+    return CPC_SUCCESS;
+}
+
+}  // namespace
+
+extern "C" {
+
+cpc_result cpc_mesh_desc_init(cpc_mesh_desc* desc) {
+    CPC_BEGIN
+    cpc::api::require_handle(desc, "desc");
+    *desc = default_desc();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_create(cpc_context context, const cpc_mesh_desc* desc, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    const cpc_mesh_desc d = cpc::api::read_struct(desc, default_desc(), "desc");
+    if (d.vertex_count == 0) cpc::fail(CPC_ERROR_EMPTY_MESH, "desc->vertex_count is 0");
+    if (d.triangle_count == 0) cpc::fail(CPC_ERROR_EMPTY_MESH, "desc->triangle_count is 0");
+    if (!d.positions) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->positions is NULL");
+    if (!d.triangles) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->triangles is NULL");
+    if (d.triangle_count > SIZE_MAX / 12) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->triangle_count is absurd");
+    std::vector<double> positions =
+        copy_tuples(d.positions, d.position_type, d.position_stride, d.vertex_count, 3, "position");
+    std::vector<double> uvs;
+    if (d.uvs) uvs = copy_tuples(d.uvs, d.uv_type, d.uv_stride, d.vertex_count, 2, "uv");
+    std::vector<uint32_t> triangles(d.triangles, d.triangles + 3 * d.triangle_count);
+    return wrap(cpc::build_mesh_data(std::move(positions), std::move(triangles), std::move(uvs)), mesh);
+    CPC_END(context)
+}
+
+cpc_result cpc_mesh_load(cpc_context context, const char* path, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(path, "path");
+    cpc::api::require_handle(mesh, "mesh");
+    return wrap(cpc::load_mesh_file(path), mesh);
+    CPC_END(context)
+}
+
+cpc_result cpc_mesh_create_icosphere(cpc_context context, double radius, uint32_t subdivisions, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    return wrap(cpc::make_icosphere(radius, subdivisions), mesh);
+    CPC_END(context)
+}
+
+cpc_result cpc_mesh_create_torus(cpc_context context, double major_radius, double minor_radius,
+                                 uint32_t segments_u, uint32_t segments_v, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    return wrap(cpc::make_torus(major_radius, minor_radius, segments_u, segments_v), mesh);
+    CPC_END(context)
+}
+
+cpc_result cpc_mesh_create_grid(cpc_context context, double width, double height, uint32_t nx, uint32_t ny,
+                                double jitter, int32_t random_diagonals, uint64_t seed, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    return wrap(cpc::make_grid(width, height, nx, ny, jitter, random_diagonals != 0, seed), mesh);
+    CPC_END(context)
+}
+
+cpc_result cpc_mesh_destroy(cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    delete *mesh;
+    *mesh = nullptr;
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_info_init(cpc_mesh_info* info) {
+    CPC_BEGIN
+    cpc::api::require_handle(info, "info");
+    *info = cpc_mesh_info{};
+    info->size = sizeof(*info);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    const cpc::MeshReport& r = mesh->data->report;
+    cpc_mesh_info out{};
+    out.size = sizeof(out);
+    out.vertex_count = r.vertices;
+    out.triangle_count = r.triangles;
+    out.edge_count = r.edges;
+    out.boundary_edge_count = r.boundary_edges;
+    out.nonmanifold_edge_count = r.nonmanifold_edges;
+    out.isolated_vertex_count = r.isolated_vertices;
+    out.component_count = r.components;
+    out.degenerate_triangle_count = r.degenerate_triangles;
+    out.area = r.area;
+    out.mean_edge_length = r.mean_edge_length;
+    for (int k = 0; k < 3; ++k) out.bbox_min[k] = r.bbox_min[k], out.bbox_max[k] = r.bbox_max[k];
+    out.bbox_diagonal = r.bbox_diagonal;
+    out.has_uvs = mesh->data->uvs.empty() ? 0 : 1;
+    cpc::api::write_struct(info, out, "info");
+    CPC_END(nullptr)
+}
+
+}  // extern "C"

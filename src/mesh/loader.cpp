@@ -1,0 +1,189 @@
+// OpenMesh's readers feed a minimal importer that collects the raw polygon
+// soup.  A half-edge mesh would refuse non-manifold faces ("complex edge")
+// and change what the user gave us; the soup keeps every face and vertex.
+#include "mesh/loader.hpp"
+
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/System/omstream.hh>
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+
+#include "util/error.hpp"
+
+namespace cpc {
+namespace {
+
+namespace OMIO = OpenMesh::IO;
+using OpenMesh::EdgeHandle;
+using OpenMesh::FaceHandle;
+using OpenMesh::HalfedgeHandle;
+using OpenMesh::VertexHandle;
+using OpenMesh::Vec2f;
+using OpenMesh::Vec3d;
+using OpenMesh::Vec3f;
+using OpenMesh::Vec3uc;
+using OpenMesh::Vec4f;
+using OpenMesh::Vec4uc;
+using Status = OpenMesh::Attributes::StatusInfo;
+
+class SoupImporter : public OMIO::BaseImporter {
+public:
+    std::vector<double> positions;
+    std::vector<uint32_t> triangles;
+    std::vector<double> uvs;    // per vertex, as given or from face corners
+    std::vector<uint8_t> has_uv;
+    std::size_t faces = 0;
+    std::size_t bad_faces = 0;  // fewer than three corners
+
+    VertexHandle add_vertex(const Vec3f& p) override { return push(p[0], p[1], p[2]); }
+    VertexHandle add_vertex(const Vec3d& p) override { return push(p[0], p[1], p[2]); }
+    VertexHandle add_vertex() override { return push(0, 0, 0); }
+    void set_point(VertexHandle v, const Vec3f& p) override {
+        if (!valid(v)) return;
+        for (int k = 0; k < 3; ++k) positions[3 * v.idx() + k] = p[k];
+    }
+    FaceHandle add_face(const VHandles& corners) override {
+        if (corners.size() < 3) {
+            ++bad_faces;
+            return FaceHandle();
+        }
+        for (const VertexHandle& v : corners)
+            if (!valid(v)) {
+                ++bad_faces;
+                return FaceHandle();
+            }
+        for (std::size_t i = 1; i + 1 < corners.size(); ++i)
+            triangles.insert(triangles.end(), {uint32_t(corners[0].idx()), uint32_t(corners[i].idx()),
+                                               uint32_t(corners[i + 1].idx())});
+        return FaceHandle(int(faces++));
+    }
+    void set_texcoord(VertexHandle v, const Vec2f& t) override { set_uv(v, t[0], t[1], true); }
+    void set_texcoord(VertexHandle v, const Vec3f& t) override { set_uv(v, t[0], t[1], true); }
+    void add_face_texcoords(FaceHandle, VertexHandle first, const std::vector<Vec2f>& t) override {
+        corner_uvs(first, t);
+    }
+    void add_face_texcoords(FaceHandle, VertexHandle first, const std::vector<Vec3f>& t) override {
+        corner_uvs(first, t);
+    }
+
+    // Everything below carries data libcpc does not use.
+    HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
+    FaceHandle add_face(HalfedgeHandle) override { return FaceHandle(); }
+    void set_face_texindex(FaceHandle, int) override {}
+    void set_halfedge(VertexHandle, HalfedgeHandle) override {}
+    void set_normal(VertexHandle, const Vec3f&) override {}
+    void set_normal(VertexHandle, const Vec3d&) override {}
+    void set_color(VertexHandle, const Vec3uc&) override {}
+    void set_color(VertexHandle, const Vec4uc&) override {}
+    void set_color(VertexHandle, const Vec3f&) override {}
+    void set_color(VertexHandle, const Vec4f&) override {}
+    void set_status(VertexHandle, const Status&) override {}
+    void set_next(HalfedgeHandle, HalfedgeHandle) override {}
+    void set_face(HalfedgeHandle, FaceHandle) override {}
+    void request_face_texcoords2D() override {}
+    void set_texcoord(HalfedgeHandle, const Vec2f&) override {}
+    void set_texcoord(HalfedgeHandle, const Vec3f&) override {}
+    void set_status(HalfedgeHandle, const Status&) override {}
+    void set_color(EdgeHandle, const Vec3uc&) override {}
+    void set_color(EdgeHandle, const Vec4uc&) override {}
+    void set_color(EdgeHandle, const Vec3f&) override {}
+    void set_color(EdgeHandle, const Vec4f&) override {}
+    void set_status(EdgeHandle, const Status&) override {}
+    void set_normal(FaceHandle, const Vec3f&) override {}
+    void set_normal(FaceHandle, const Vec3d&) override {}
+    void set_color(FaceHandle, const Vec3uc&) override {}
+    void set_color(FaceHandle, const Vec4uc&) override {}
+    void set_color(FaceHandle, const Vec3f&) override {}
+    void set_color(FaceHandle, const Vec4f&) override {}
+    void set_status(FaceHandle, const Status&) override {}
+    void add_texture_information(int, std::string) override {}
+    bool is_triangle_mesh() const override { return false; }
+    size_t n_vertices() const override { return positions.size() / 3; }
+    size_t n_faces() const override { return faces; }
+    size_t n_edges() const override { return 0; }
+
+private:
+    bool valid(VertexHandle v) const { return v.is_valid() && std::size_t(v.idx()) < n_vertices(); }
+    VertexHandle push(double x, double y, double z) {
+        positions.insert(positions.end(), {x, y, z});
+        uvs.insert(uvs.end(), {0.0, 0.0});
+        has_uv.push_back(0);
+        return VertexHandle(int(n_vertices() - 1));
+    }
+    void set_uv(VertexHandle v, double u, double w, bool overwrite) {
+        if (!valid(v) || (!overwrite && has_uv[v.idx()])) return;
+        uvs[2 * v.idx()] = u;
+        uvs[2 * v.idx() + 1] = w;
+        has_uv[v.idx()] = 1;
+    }
+    // OpenMesh passes a face's corner uvs starting at its first vertex; the
+    // face's corners are the last triangles pushed.  A vertex on a seam keeps
+    // the first uv it was given.
+    template <class V>
+    void corner_uvs(VertexHandle first, const std::vector<V>& t) {
+        if (t.empty() || triangles.size() < 3) return;
+        const std::size_t corners = t.size();
+        const std::size_t tris = corners >= 3 ? corners - 2 : 0;
+        if (tris == 0 || triangles.size() < 3 * tris) return;
+        const std::size_t base = triangles.size() - 3 * tris;
+        if (first.is_valid() && triangles[base] != uint32_t(first.idx())) return;
+        std::vector<uint32_t> ring = {triangles[base]};
+        for (std::size_t i = 0; i < tris; ++i) ring.push_back(triangles[base + 3 * i + 1]);
+        ring.push_back(triangles[base + 3 * (tris - 1) + 2]);
+        for (std::size_t i = 0; i < corners && i < ring.size(); ++i)
+            set_uv(VertexHandle(int(ring[i])), t[i][0], t[i][1], false);
+    }
+};
+
+std::string lower_extension(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return ext;
+}
+
+std::mutex& openmesh_mutex() {
+    static std::mutex m;  // OpenMesh's IOManager is a process-wide singleton
+    return m;
+}
+
+}  // namespace
+
+MeshData load_mesh_file(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (path.empty()) fail(CPC_ERROR_FILE_NOT_FOUND, "empty mesh path");
+    if (!fs::exists(path, ec)) fail(CPC_ERROR_FILE_NOT_FOUND, "mesh file not found: " + path);
+    if (fs::is_directory(path, ec)) fail(CPC_ERROR_FILE_READ, "mesh path is a directory: " + path);
+    {
+        std::ifstream probe(path, std::ios::binary);
+        if (!probe) fail(CPC_ERROR_FILE_READ, "cannot open mesh file for reading: " + path);
+    }
+    const std::string ext = lower_extension(path);
+    static const char* known[] = {".obj", ".ply", ".off", ".stl", ".stla", ".stlb", ".om"};
+    if (std::find(std::begin(known), std::end(known), ext) == std::end(known))
+        fail(CPC_ERROR_FILE_FORMAT, "unsupported mesh format '" + ext + "' (use OBJ, PLY, OFF or STL): " + path);
+
+    SoupImporter soup;
+    {
+        std::lock_guard<std::mutex> lock(openmesh_mutex());
+        // The library never prints: silence OpenMesh's own streams.
+        omerr().disable();
+        omout().disable();
+        omlog().disable();
+        OMIO::Options options = OMIO::Options::VertexTexCoord | OMIO::Options::FaceTexCoord;
+        if (!OMIO::IOManager().read(path, soup, options))
+            fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
+    }
+    if (soup.n_vertices() == 0) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no vertices: " + path);
+    if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
+    const bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
+    return build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
+                           any_uv ? std::move(soup.uvs) : std::vector<double>());
+}
+
+}  // namespace cpc

@@ -1,0 +1,15 @@
+// Mesh files in: OBJ, PLY, OFF, STL (and OM) through OpenMesh's readers.
+#pragma once
+
+#include <string>
+
+#include "mesh/mesh_data.hpp"
+
+namespace cpc {
+
+// Reads the file, fan-triangulates polygons and keeps the file's vertex order
+// (unreferenced vertices included).  Throws cpc::Error: FILE_NOT_FOUND,
+// FILE_READ, FILE_FORMAT, or those of build_mesh_data.
+MeshData load_mesh_file(const std::string& path);
+
+}  // namespace cpc

@@ -1,0 +1,183 @@
+// Validation and flattening of a triangle soup into MeshData.
+#include "mesh/mesh_data.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "util/error.hpp"
+
+namespace cpc {
+namespace {
+
+struct UndirectedEdge {
+    uint32_t a, b;        // a < b
+    uint32_t triangles;   // incident triangles
+};
+
+void validate(const std::vector<double>& positions, const std::vector<uint32_t>& triangles,
+              const std::vector<double>& uvs) {
+    const std::size_t n = positions.size() / 3;
+    if (n == 0) fail(CPC_ERROR_EMPTY_MESH, "mesh has no vertices");
+    if (triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh has no triangles");
+    if (n > UINT32_MAX - 1)
+        fail(CPC_ERROR_INVALID_PARAMETER, "mesh has more than 2^32 - 2 vertices");
+    for (std::size_t i = 0; i < positions.size(); ++i)
+        if (!std::isfinite(positions[i]))
+            fail(CPC_ERROR_NONFINITE_VALUE, "vertex " + std::to_string(i / 3) +
+                                                " has a non-finite coordinate");
+    for (std::size_t i = 0; i < triangles.size(); ++i)
+        if (triangles[i] >= n)
+            fail(CPC_ERROR_INDEX_OUT_OF_RANGE,
+                 "triangle " + std::to_string(i / 3) + " names vertex " +
+                     std::to_string(triangles[i]) + " but the mesh has " + std::to_string(n) +
+                     " vertices");
+    if (!uvs.empty()) {
+        if (uvs.size() != 2 * n) fail(CPC_ERROR_INTERNAL, "uv array size does not match vertices");
+        for (std::size_t i = 0; i < uvs.size(); ++i)
+            if (!std::isfinite(uvs[i]))
+                fail(CPC_ERROR_NONFINITE_VALUE,
+                     "vertex " + std::to_string(i / 2) + " has a non-finite uv");
+    }
+}
+
+double distance(const std::vector<double>& p, uint32_t a, uint32_t b) {
+    const double dx = p[3 * a] - p[3 * b], dy = p[3 * a + 1] - p[3 * b + 1],
+                 dz = p[3 * a + 2] - p[3 * b + 2];
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+double triangle_area(const std::vector<double>& p, uint32_t a, uint32_t b, uint32_t c) {
+    const double u[3] = {p[3 * b] - p[3 * a], p[3 * b + 1] - p[3 * a + 1], p[3 * b + 2] - p[3 * a + 2]};
+    const double v[3] = {p[3 * c] - p[3 * a], p[3 * c + 1] - p[3 * a + 1], p[3 * c + 2] - p[3 * a + 2]};
+    const double x = u[1] * v[2] - u[2] * v[1], y = u[2] * v[0] - u[0] * v[2],
+                 z = u[0] * v[1] - u[1] * v[0];
+    return 0.5 * std::sqrt(x * x + y * y + z * z);
+}
+
+struct UnionFind {
+    std::vector<uint32_t> parent;
+    explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+    uint32_t find(uint32_t x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    }
+    void unite(uint32_t a, uint32_t b) { parent[find(a)] = find(b); }
+};
+
+}  // namespace
+
+MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
+                         std::vector<double> uvs) {
+    validate(positions, triangles, uvs);
+    MeshData m;
+    m.positions = std::move(positions);
+    m.triangles = std::move(triangles);
+    m.uvs = std::move(uvs);
+    const std::size_t n = m.vertex_count();
+    const std::size_t t = m.triangles.size() / 3;
+    MeshReport& rep = m.report;
+    rep.vertices = n;
+    rep.triangles = t;
+
+    m.vertex_areas.assign(n, 0.0);
+    m.used.assign(n, 0);
+    std::vector<uint64_t> keys;  // undirected edges as (a << 32 | b), one per triangle side
+    keys.reserve(3 * t);
+    for (std::size_t i = 0; i < t; ++i) {
+        const uint32_t v[3] = {m.triangles[3 * i], m.triangles[3 * i + 1], m.triangles[3 * i + 2]};
+        for (uint32_t x : v) m.used[x] = 1;
+        const bool repeated = v[0] == v[1] || v[1] == v[2] || v[0] == v[2];
+        const double area = repeated ? 0.0 : triangle_area(m.positions, v[0], v[1], v[2]);
+        double longest = 0.0;
+        for (int s = 0; s < 3; ++s) longest = std::max(longest, distance(m.positions, v[s], v[(s + 1) % 3]));
+        // Relative threshold: an area below rounding noise of the edge lengths is zero.
+        if (repeated || area <= 1e-14 * longest * longest) ++rep.degenerate_triangles;
+        rep.area += area;
+        if (!repeated)
+            for (uint32_t x : v) m.vertex_areas[x] += area / 3.0;
+        uint64_t sides[3];
+        int count = 0;
+        for (int s = 0; s < 3; ++s) {
+            uint32_t a = v[s], b = v[(s + 1) % 3];
+            if (a == b) continue;
+            if (a > b) std::swap(a, b);
+            const uint64_t key = (uint64_t(a) << 32) | b;
+            if (std::find(sides, sides + count, key) == sides + count) sides[count++] = key;
+        }
+        keys.insert(keys.end(), sides, sides + count);
+    }
+    std::sort(keys.begin(), keys.end());
+
+    std::vector<UndirectedEdge> edges;
+    for (std::size_t i = 0; i < keys.size();) {
+        std::size_t j = i;
+        while (j < keys.size() && keys[j] == keys[i]) ++j;
+        edges.push_back({uint32_t(keys[i] >> 32), uint32_t(keys[i] & 0xffffffffu), uint32_t(j - i)});
+        i = j;
+    }
+    rep.edges = edges.size();
+
+    std::vector<uint32_t> degree(n, 0);
+    double length_sum = 0.0;
+    UnionFind uf(n);
+    for (const UndirectedEdge& e : edges) {
+        if (e.triangles == 1) ++rep.boundary_edges;
+        if (e.triangles >= 3) ++rep.nonmanifold_edges;
+        ++degree[e.a];
+        ++degree[e.b];
+        length_sum += distance(m.positions, e.a, e.b);
+        uf.unite(e.a, e.b);
+    }
+    rep.mean_edge_length = edges.empty() ? 0.0 : length_sum / double(edges.size());
+
+    m.row_offsets.assign(n + 1, 0);
+    for (std::size_t v = 0; v < n; ++v) m.row_offsets[v + 1] = m.row_offsets[v] + degree[v];
+    m.neighbours.resize(m.row_offsets[n]);
+    m.edge_lengths.resize(m.row_offsets[n]);
+    std::vector<uint32_t> fill(m.row_offsets.begin(), m.row_offsets.end() - 1);
+    // Edges are sorted by (a, b), so each row receives its neighbours in ascending order
+    // for the a side; the b side is sorted afterwards.
+    for (const UndirectedEdge& e : edges) {
+        const float len = float(distance(m.positions, e.a, e.b));
+        m.neighbours[fill[e.a]] = e.b;
+        m.edge_lengths[fill[e.a]++] = len;
+        m.neighbours[fill[e.b]] = e.a;
+        m.edge_lengths[fill[e.b]++] = len;
+    }
+    for (std::size_t v = 0; v < n; ++v) {
+        const uint32_t begin = m.row_offsets[v], end = m.row_offsets[v + 1];
+        std::vector<std::pair<uint32_t, float>> row;
+        bool sorted = true;
+        for (uint32_t e = begin + 1; e < end; ++e) sorted &= m.neighbours[e - 1] < m.neighbours[e];
+        if (sorted) continue;
+        for (uint32_t e = begin; e < end; ++e) row.emplace_back(m.neighbours[e], m.edge_lengths[e]);
+        std::sort(row.begin(), row.end());
+        for (uint32_t e = begin; e < end; ++e) {
+            m.neighbours[e] = row[e - begin].first;
+            m.edge_lengths[e] = row[e - begin].second;
+        }
+    }
+
+    bool first = true;
+    for (std::size_t v = 0; v < n; ++v) {
+        if (!m.used[v]) {
+            ++rep.isolated_vertices;
+            continue;
+        }
+        if (uf.find(uint32_t(v)) == v) ++rep.components;
+        for (int k = 0; k < 3; ++k) {
+            const double x = m.positions[3 * v + k];
+            rep.bbox_min[k] = first ? x : std::min(rep.bbox_min[k], x);
+            rep.bbox_max[k] = first ? x : std::max(rep.bbox_max[k], x);
+        }
+        first = false;
+    }
+    double d2 = 0.0;
+    for (int k = 0; k < 3; ++k) d2 += (rep.bbox_max[k] - rep.bbox_min[k]) * (rep.bbox_max[k] - rep.bbox_min[k]);
+    rep.bbox_diagonal = std::sqrt(d2);
+    return m;
+}
+
+}  // namespace cpc

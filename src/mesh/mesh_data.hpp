@@ -1,0 +1,49 @@
+// MeshData: a triangle mesh flattened for the fronts.  Positions and triangles
+// as given, the CSR vertex adjacency with edge lengths, the per-vertex
+// effective areas (one third of the incident triangle areas, MODEL.md §2), and
+// a report of the mesh's defects.  Built once, immutable afterwards.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace cpc {
+
+struct MeshReport {
+    std::size_t vertices = 0;
+    std::size_t triangles = 0;
+    std::size_t edges = 0;
+    std::size_t boundary_edges = 0;
+    std::size_t nonmanifold_edges = 0;
+    std::size_t isolated_vertices = 0;
+    std::size_t components = 0;
+    std::size_t degenerate_triangles = 0;
+    double area = 0.0;
+    double mean_edge_length = 0.0;
+    double bbox_min[3] = {0, 0, 0};
+    double bbox_max[3] = {0, 0, 0};
+    double bbox_diagonal = 0.0;
+};
+
+struct MeshData {
+    std::vector<double> positions;      // xyz of vertex v at [3v, 3v+3)
+    std::vector<uint32_t> triangles;    // vertex indices of triangle t at [3t, 3t+3)
+    std::vector<double> uvs;            // uv of vertex v at [2v, 2v+2), or empty
+    std::vector<uint32_t> row_offsets;  // neighbours of v at [row_offsets[v], row_offsets[v+1])
+    std::vector<uint32_t> neighbours;   // adjacent vertex across each directed edge, sorted per row
+    std::vector<float> edge_lengths;    // length of the edge to neighbours[e]
+    std::vector<double> vertex_areas;   // effective area of each vertex
+    std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
+    MeshReport report;
+
+    std::size_t vertex_count() const { return positions.size() / 3; }
+};
+
+// Validates and flattens.  Throws cpc::Error on empty input, non-finite
+// values or out-of-range indices.  Degenerate triangles are kept in
+// `triangles` and counted, but contribute no edges between a vertex and itself.
+MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
+                         std::vector<double> uvs);
+
+}  // namespace cpc

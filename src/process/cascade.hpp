@@ -1,0 +1,47 @@
+// The compound Poisson cascade as a random object (MODEL.md §1-2, §4): the
+// resolved parameters, the normalisation K, and the multipliers themselves.
+// Multiplier j at vertex k is a pure function of (seed, k, j), and the count
+// at vertex k of (seed, k): the process is the same on any thread count,
+// device or chunking.  Knows areas and scales, no mesh type.
+#pragma once
+
+#include <cstdint>
+
+#include "process/law.hpp"
+#include "process/pattern.hpp"
+
+namespace cpc {
+
+struct Multiplier {
+    float radius;  // r in [l, L)
+    float log_w;   // ln W
+};
+
+struct Cascade {
+    double l = 0, L = 0, c = 1;
+    Law law;
+    PatternKind pattern = PatternKind::Disk;
+    uint64_t seed = 1;
+
+    // Throws INVALID_PARAMETER naming the offending value.
+    void validate() const;
+    // Expected multipliers per unit area: c (l^-2 - L^-2) / 2.
+    double density() const;
+    // K = 2 pi c ln(L/l) int_0^1 (M(f(rho)) - 1) rho drho.
+    double normalisation() const;
+    // Predicted plane moments (MODEL.md §5): E[ln Q] and Var[ln Q].
+    double plane_mean_log() const;
+    double plane_var_log() const;
+
+    // N_k ~ Poisson(density * area_k) for vertex k.
+    uint32_t count_at(uint32_t vertex, double area) const;
+    // The j-th multiplier of vertex k.
+    Multiplier multiplier(uint32_t vertex, uint32_t index) const;
+    // r from a uniform by the inverse CDF of the 1/r^3 law on [l, L].
+    double radius_from_uniform(double u) const;
+};
+
+// Counter words naming each use of the generator.
+enum StreamPurpose : uint32_t { kStreamCount = 0x636f756eu, kStreamMultiplier = 0x6d756c74u };
+
+}  // namespace cpc
