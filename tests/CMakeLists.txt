@@ -1,2 +1,36 @@
 find_package(Catch2 REQUIRED)
 include(Catch)
+
+# Real scans live beside the repository; tests that need them skip when absent.
+get_filename_component(CPC_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" ABSOLUTE)
+
+# White-box tests of the internals, linked with the library's objects.
+add_executable(cpc_unit_tests
+  main.cpp
+  support.cpp
+  test_mesh.cpp
+  test_process.cpp
+  test_geodesic.cpp
+  test_engine.cpp
+  test_statistics.cpp
+)
+target_link_libraries(cpc_unit_tests PRIVATE cpc_core Catch2::Catch2)
+target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARED_MESHES}")
+catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
+
+# Black-box tests through the shared library and the CLI, as users see them.
+add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_cli.cpp)
+target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2)
+target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(cpc_api_tests PRIVATE
+  CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
+  CPC_BAKE="$<TARGET_FILE:cpc-bake>")
+add_dependencies(cpc_api_tests cpc-bake)
+catch_discover_tests(cpc_api_tests TEST_PREFIX "api:")
+
+# The public header must be plain C99.
+add_executable(cpc_c99 c99_header.c)
+target_link_libraries(cpc_c99 PRIVATE cpc)
+set_target_properties(cpc_c99 PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+target_compile_options(cpc_c99 PRIVATE -Wall -Wextra -pedantic -Werror)
+add_test(NAME c99:header_compiles_and_runs COMMAND cpc_c99)

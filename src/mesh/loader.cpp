@@ -179,6 +179,10 @@ MeshData load_mesh_file(const std::string& path) {
         if (!OMIO::IOManager().read(path, soup, options))
             fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
     }
+    if (soup.bad_faces > 0)
+        fail(CPC_ERROR_FILE_FORMAT, std::to_string(soup.bad_faces) +
+                                        " faces have fewer than three corners or name vertices the file does not "
+                                        "define (a malformed vertex line?): " + path);
     if (soup.n_vertices() == 0) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no vertices: " + path);
     if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
     const bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();

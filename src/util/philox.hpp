@@ -27,8 +27,9 @@ inline PhiloxCounter philox4x32_10(PhiloxCounter ctr, PhiloxKey key) {
 
 // A uniform double in the open interval (0, 1) from two 32-bit words.
 inline double uniform_open(uint32_t hi, uint32_t lo) {
-    const uint64_t bits = ((uint64_t(hi) << 32) | lo) >> 11;  // 53 bits
-    return (double(bits) + 0.5) * (1.0 / 9007199254740992.0);
+    // 52 bits so that bits + 0.5 is exact: the result is never 0 or 1.
+    const uint64_t bits = ((uint64_t(hi) << 32) | lo) >> 12;
+    return (double(bits) + 0.5) * (1.0 / 4503599627370496.0);
 }
 
 // A stream of uniforms for one purpose: the counter's first three words name

@@ -1,0 +1,31 @@
+// Shared helpers of the tests: where the real scans are, a suite of meshes
+// with known defects, and a small PLY reader to check what we write.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cpc_test {
+
+// ../shared/meshes/<name>, or "" when the folder is absent (the test then skips).
+std::string shared_mesh(const std::string& name);
+
+// A fresh empty folder under the system temp directory.
+std::string temp_dir(const std::string& tag);
+
+void write_text(const std::string& path, const std::string& text);
+
+struct Ply {
+    bool binary = false;
+    std::vector<std::string> vertex_properties;  // in order
+    std::size_t vertices = 0, faces = 0;
+    std::vector<std::vector<double>> vertex_values;  // per vertex, per property
+    std::vector<std::vector<int64_t>> face_indices;
+};
+
+// Reads the PLY subset libcpc writes (vertex scalars, one face list).
+// Throws std::runtime_error on anything malformed.
+Ply read_ply(const std::string& path);
+
+}  // namespace cpc_test

@@ -1,0 +1,267 @@
+// Mesh flattening: CSR adjacency, edge lengths, effective areas and the
+// defect report, on hand-computed meshes, a suite of generated meshes and the
+// real scans; and the file loader.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <set>
+
+#include "io/ply_writer.hpp"
+#include "mesh/generators.hpp"
+#include "mesh/loader.hpp"
+#include "mesh/mesh_data.hpp"
+#include "support.hpp"
+#include "util/error.hpp"
+
+using cpc::MeshData;
+
+namespace {
+
+MeshData soup(std::vector<double> p, std::vector<uint32_t> t) { return cpc::build_mesh_data(std::move(p), std::move(t), {}); }
+
+std::vector<uint32_t> row(const MeshData& m, uint32_t v) {
+    return {m.neighbours.begin() + m.row_offsets[v], m.neighbours.begin() + m.row_offsets[v + 1]};
+}
+
+cpc_result code_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const cpc::Error& e) {
+        return e.code();
+    }
+    return CPC_SUCCESS;
+}
+
+// Invariants every flattened mesh must satisfy.
+void check_invariants(const MeshData& m) {
+    const std::size_t n = m.vertex_count();
+    REQUIRE(m.row_offsets.size() == n + 1);
+    REQUIRE(m.neighbours.size() == 2 * m.report.edges);
+    REQUIRE(m.edge_lengths.size() == m.neighbours.size());
+    double area = 0;
+    for (std::size_t v = 0; v < n; ++v) {
+        REQUIRE(std::isfinite(m.vertex_areas[v]));
+        REQUIRE(m.vertex_areas[v] >= 0);
+        area += m.vertex_areas[v];
+        for (uint32_t e = m.row_offsets[v]; e < m.row_offsets[v + 1]; ++e) {
+            const uint32_t w = m.neighbours[e];
+            REQUIRE(w != v);
+            if (e > m.row_offsets[v]) REQUIRE(m.neighbours[e - 1] < w);
+            const auto back = row(m, w);
+            REQUIRE(std::binary_search(back.begin(), back.end(), uint32_t(v)));
+            double d2 = 0;
+            for (int k = 0; k < 3; ++k) d2 += std::pow(m.positions[3 * v + k] - m.positions[3 * w + k], 2);
+            REQUIRE(m.edge_lengths[e] == float(std::sqrt(d2)));
+        }
+        if (!m.used[v]) REQUIRE(m.row_offsets[v] == m.row_offsets[v + 1]);
+    }
+    REQUIRE(area == Approx(m.report.area).epsilon(1e-12));
+}
+
+}  // namespace
+
+TEST_CASE("a single triangle flattens to three edges and thirds of its area", "[mesh]") {
+    const MeshData m = soup({0, 0, 0, 3, 0, 0, 0, 4, 0}, {0, 1, 2});
+    check_invariants(m);
+    CHECK(m.report.edges == 3);
+    CHECK(m.report.boundary_edges == 3);
+    CHECK(m.report.components == 1);
+    CHECK(m.report.area == Approx(6.0));
+    for (double a : m.vertex_areas) CHECK(a == Approx(2.0));
+    CHECK(row(m, 0) == std::vector<uint32_t>{1, 2});
+    CHECK(m.edge_lengths[m.row_offsets[1] + 1] == 5.0f);  // 1 -> 2 is the hypotenuse
+    CHECK(m.report.mean_edge_length == Approx(4.0));
+    CHECK(m.report.bbox_diagonal == Approx(5.0));
+}
+
+TEST_CASE("a unit square of two triangles shares its diagonal", "[mesh]") {
+    const MeshData m = soup({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {0, 1, 2, 0, 2, 3});
+    check_invariants(m);
+    CHECK(m.report.edges == 5);
+    CHECK(m.report.boundary_edges == 4);
+    CHECK(m.vertex_areas[0] == Approx(1.0 / 3));
+    CHECK(m.vertex_areas[1] == Approx(1.0 / 6));
+    CHECK(m.vertex_areas[2] == Approx(1.0 / 3));
+    CHECK(m.vertex_areas[3] == Approx(1.0 / 6));
+    CHECK(row(m, 0) == std::vector<uint32_t>{1, 2, 3});
+    CHECK(row(m, 1) == std::vector<uint32_t>{0, 2});
+}
+
+TEST_CASE("a tetrahedron is closed", "[mesh]") {
+    const MeshData m = soup({0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3});
+    check_invariants(m);
+    CHECK(m.report.edges == 6);
+    CHECK(m.report.boundary_edges == 0);
+    CHECK(m.report.nonmanifold_edges == 0);
+    const double big = std::sqrt(3.0) / 2.0;  // the slanted face
+    CHECK(m.report.area == Approx(1.5 + big));
+    CHECK(m.vertex_areas[0] == Approx(1.5 / 3));
+    CHECK(m.vertex_areas[1] == Approx((1.0 + big) / 3));
+}
+
+TEST_CASE("defects are counted, never turned into NaN", "[mesh]") {
+    SECTION("three triangles on one edge make it non-manifold") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 0.5, 1, 0, 0.5, -1, 0, 0.5, 0, 1}, {0, 1, 2, 1, 0, 3, 0, 1, 4});
+        check_invariants(m);
+        CHECK(m.report.nonmanifold_edges == 1);
+        CHECK(m.report.boundary_edges == 6);
+        CHECK(m.report.edges == 7);
+    }
+    SECTION("an isolated vertex has no area and no neighbours") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 5, 5}, {0, 1, 2});
+        check_invariants(m);
+        CHECK(m.report.isolated_vertices == 1);
+        CHECK(m.vertex_areas[3] == 0.0);
+        CHECK(m.report.bbox_diagonal == Approx(std::sqrt(2.0)));  // unused vertices do not stretch the box
+    }
+    SECTION("collinear and repeated-index triangles are degenerate") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 2, 0, 0, 0, 1, 0}, {0, 1, 2, 0, 0, 3, 0, 1, 3});
+        check_invariants(m);
+        CHECK(m.report.degenerate_triangles == 2);
+        CHECK(m.report.area == Approx(0.5));
+    }
+    SECTION("two separate triangles are two components") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 0, 0, 6, 0, 0, 5, 1, 0}, {0, 1, 2, 3, 4, 5});
+        check_invariants(m);
+        CHECK(m.report.components == 2);
+    }
+    SECTION("coincident vertices give a zero-length edge, not a NaN") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0}, {0, 1, 2, 3, 1, 2});
+        check_invariants(m);
+        CHECK(m.report.components == 1);
+    }
+}
+
+TEST_CASE("invalid input is refused with the code naming the problem", "[mesh]") {
+    CHECK(code_of([] { soup({}, {}); }) == CPC_ERROR_EMPTY_MESH);
+    CHECK(code_of([] { soup({0, 0, 0, 1, 0, 0, 0, 1, 0}, {}); }) == CPC_ERROR_EMPTY_MESH);
+    CHECK(code_of([] { soup({0, 0, NAN, 1, 0, 0, 0, 1, 0}, {0, 1, 2}); }) == CPC_ERROR_NONFINITE_VALUE);
+    CHECK(code_of([] { soup({0, 0, 0, 1, 0, 0, 0, 1, INFINITY}, {0, 1, 2}); }) == CPC_ERROR_NONFINITE_VALUE);
+    CHECK(code_of([] { soup({0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 3}); }) == CPC_ERROR_INDEX_OUT_OF_RANGE);
+}
+
+TEST_CASE("generated meshes have the topology they promise", "[mesh]") {
+    SECTION("icosphere: closed, Euler characteristic 2, area near 4 pi r^2") {
+        for (uint32_t s : {0u, 1u, 3u}) {
+            const MeshData m = cpc::make_icosphere(2.0, s);
+            check_invariants(m);
+            CHECK(m.report.vertices == 10 * (std::size_t(1) << (2 * s)) + 2);
+            CHECK(m.report.boundary_edges == 0);
+            CHECK(long(m.report.vertices) - long(m.report.edges) + long(m.report.triangles) == 2);
+            for (std::size_t v = 0; v < m.vertex_count(); ++v)
+                CHECK(std::hypot(m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]) ==
+                      Approx(2.0));
+        }
+        CHECK(cpc::make_icosphere(1.0, 5).report.area == Approx(4 * M_PI).epsilon(0.01));
+    }
+    SECTION("torus: closed, Euler characteristic 0") {
+        const MeshData m = cpc::make_torus(1.0, 0.3, 40, 17);
+        check_invariants(m);
+        CHECK(m.report.boundary_edges == 0);
+        CHECK(long(m.report.vertices) - long(m.report.edges) + long(m.report.triangles) == 0);
+        CHECK(m.report.area == Approx(4 * M_PI * M_PI * 0.3).epsilon(0.02));
+    }
+    SECTION("grid: exact area, one boundary loop, uvs in the unit square") {
+        const MeshData m = cpc::make_grid(2.0, 1.0, 30, 20, 0.3, true, 5);
+        check_invariants(m);
+        CHECK(m.report.area == Approx(2.0));
+        CHECK(m.report.boundary_edges == 2 * (30 + 20));
+        CHECK(m.uvs.size() == 2 * m.vertex_count());
+        CHECK(m.report.degenerate_triangles == 0);
+    }
+    SECTION("generators refuse absurd parameters") {
+        CHECK(code_of([] { cpc::make_icosphere(-1, 2); }) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK(code_of([] { cpc::make_icosphere(1, 12); }) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK(code_of([] { cpc::make_torus(0.2, 0.3, 10, 10); }) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK(code_of([] { cpc::make_grid(1, NAN, 4, 4, 0, false, 1); }) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK(code_of([] { cpc::make_grid(1, 1, 4, 4, 0.9, false, 1); }) == CPC_ERROR_INVALID_PARAMETER);
+    }
+}
+
+TEST_CASE("the real scans load with the counts their sources give", "[mesh][shared]") {
+    struct Expect {
+        const char* name;
+        std::size_t vertices, triangles, boundary_edges, isolated;
+        bool uvs;
+    };
+    for (const Expect& e : {Expect{"bunny.obj", 35947, 69451, 223, 1113, false},
+                            Expect{"camelhead.obj", 11381, 22704, 56, 0, false},
+                            Expect{"spot.obj", 2930, 5856, 0, 0, true}}) {
+        const std::string path = cpc_test::shared_mesh(e.name);
+        if (path.empty()) {
+            WARN("skipped: shared mesh " << e.name << " not found");
+            continue;
+        }
+        INFO(e.name);
+        const MeshData m = cpc::load_mesh_file(path);
+        check_invariants(m);
+        CHECK(m.report.vertices == e.vertices);
+        CHECK(m.report.triangles == e.triangles);
+        CHECK(m.report.boundary_edges == e.boundary_edges);
+        CHECK(m.report.isolated_vertices == e.isolated);
+        CHECK(m.report.components == 1);
+        CHECK(!m.uvs.empty() == e.uvs);
+    }
+}
+
+TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]") {
+    const std::string dir = cpc_test::temp_dir("loader");
+    SECTION("OBJ with a quad and a pentagon, vertex order kept") {
+        const std::string p = dir + "/poly.obj";
+        cpc_test::write_text(p, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nv 9 9 9\n"
+                                "f 1 2 3 4\nf 2 5 6 3\n");
+        const MeshData m = cpc::load_mesh_file(p);
+        CHECK(m.report.vertices == 7);
+        CHECK(m.report.triangles == 4);
+        CHECK(m.report.isolated_vertices == 1);
+        CHECK(m.positions[3 * 4] == 2.0);
+        CHECK(m.report.area == Approx(2.0));
+    }
+    SECTION("OFF") {
+        const std::string p = dir + "/tet.off";
+        cpc_test::write_text(p, "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+        const MeshData m = cpc::load_mesh_file(p);
+        CHECK(m.report.triangles == 4);
+        CHECK(m.report.boundary_edges == 0);
+    }
+    SECTION("ascii STL merges repeated corners") {
+        const std::string p = dir + "/two.stl";
+        cpc_test::write_text(p,
+                             "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\n"
+                             "endloop\nendfacet\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 1 0\n"
+                             "vertex 0 1 0\nendloop\nendfacet\nendsolid s\n");
+        const MeshData m = cpc::load_mesh_file(p);
+        CHECK(m.report.triangles == 2);
+        CHECK(m.report.vertices == 4);
+        CHECK(m.report.edges == 5);
+    }
+    SECTION("binary and ascii PLY written by libcpc read back") {
+        const MeshData g = cpc::make_grid(1.0, 1.0, 7, 5, 0.2, true, 3);
+        std::vector<double> lnq(g.vertex_count(), 0.25);
+        for (bool ascii : {false, true}) {
+            const std::string p = dir + (ascii ? "/a.ply" : "/b.ply");
+            cpc::write_ply(p, g, {&lnq, nullptr}, ascii);
+            const MeshData m = cpc::load_mesh_file(p);
+            CHECK(m.report.vertices == g.report.vertices);
+            CHECK(m.report.triangles == g.report.triangles);
+            CHECK(m.triangles == g.triangles);
+            CHECK(m.report.area == Approx(1.0).epsilon(1e-6));
+        }
+    }
+    SECTION("missing, unknown and malformed files") {
+        CHECK(code_of([&] { cpc::load_mesh_file(dir + "/nope.obj"); }) == CPC_ERROR_FILE_NOT_FOUND);
+        cpc_test::write_text(dir + "/mesh.xyz", "1 2 3\n");
+        CHECK(code_of([&] { cpc::load_mesh_file(dir + "/mesh.xyz"); }) == CPC_ERROR_FILE_FORMAT);
+        CHECK(code_of([&] { cpc::load_mesh_file(dir); }) == CPC_ERROR_FILE_READ);
+        cpc_test::write_text(dir + "/bad.off", "this is not an OFF file\n");
+        CHECK(code_of([&] { cpc::load_mesh_file(dir + "/bad.off"); }) == CPC_ERROR_FILE_FORMAT);
+        cpc_test::write_text(dir + "/points.obj", "v 0 0 0\nv 1 0 0\n");
+        CHECK(code_of([&] { cpc::load_mesh_file(dir + "/points.obj"); }) == CPC_ERROR_EMPTY_MESH);
+        cpc_test::write_text(dir + "/nan.obj", "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        const cpc_result r = code_of([&] { cpc::load_mesh_file(dir + "/nan.obj"); });
+        CHECK((r == CPC_ERROR_NONFINITE_VALUE || r == CPC_ERROR_FILE_FORMAT));
+    }
+    std::filesystem::remove_all(dir);
+}
