@@ -135,10 +135,15 @@ CPC_API cpc_result cpc_context_create(const cpc_context_options* options, cpc_co
 CPC_API cpc_result cpc_context_destroy(cpc_context* context);
 
 /* The message of the last failed call on this context from the calling thread
- * ("" if none).  With context == NULL: the last failure of a call given no
- * usable context on this thread (e.g. a failed cpc_context_create).  The string
- * is owned by the library and valid until the next call on this thread. */
+ * ("" if none).  With context == NULL: the same as cpc_last_error().  The
+ * string is owned by the library and valid until the next call on this thread. */
 CPC_API const char* cpc_context_last_error(cpc_context context);
+
+/* The message of the last failed call of any kind on the calling thread ("" if
+ * none): also covers calls that take no context (cpc_field_*, cpc_mesh_get_info)
+ * and a failed cpc_context_create.  Owned by the library; valid until the next
+ * call on this thread.  Messages start with the code's name. */
+CPC_API const char* cpc_last_error(void);
 
 /* The name of the engine the context runs ("reference"); static string. */
 CPC_API cpc_result cpc_context_engine_name(cpc_context context, const char** name);

@@ -1,1 +1,461 @@
-placeholder
+// The public C API as a user sees it, through libcpc.so: handles, ownership,
+// size-first structs, result codes and messages, and every misuse.
+#include <catch2/catch.hpp>
+
+#include <cpc.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "support.hpp"
+
+namespace {
+
+struct Context {
+    cpc_context ctx = nullptr;
+    Context() { REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS); }
+    ~Context() { cpc_context_destroy(&ctx); }
+};
+
+const float kSquare[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+const uint32_t kSquareTris[] = {0, 1, 2, 0, 2, 3};
+
+cpc_mesh_desc square_desc() {
+    cpc_mesh_desc d;
+    cpc_mesh_desc_init(&d);
+    d.positions = kSquare;
+    d.vertex_count = 4;
+    d.triangles = kSquareTris;
+    d.triangle_count = 2;
+    return d;
+}
+
+std::string last(cpc_context ctx) { return cpc_context_last_error(ctx); }
+
+}  // namespace
+
+TEST_CASE("versions of header and library agree", "[api]") {
+    CHECK(cpc_version_number() == CPC_VERSION_NUMBER);
+    const std::string v = cpc_version_string();
+    CHECK(v == std::to_string(CPC_VERSION_MAJOR) + "." + std::to_string(CPC_VERSION_MINOR) + "." +
+                   std::to_string(CPC_VERSION_PATCH));
+}
+
+TEST_CASE("result codes have names and messages, with a fallback for unknown codes", "[api]") {
+    CHECK(std::string(cpc_result_name(CPC_SUCCESS)) == "CPC_SUCCESS");
+    CHECK(std::string(cpc_result_name(CPC_ERROR_EMPTY_MESH)) == "CPC_ERROR_EMPTY_MESH");
+    CHECK(std::string(cpc_result_name(CPC_ERROR_INTERNAL)) == "CPC_ERROR_INTERNAL");
+    for (cpc_result r = CPC_SUCCESS; r <= CPC_ERROR_INTERNAL; ++r) {
+        CHECK(std::string(cpc_result_name(r)).rfind("CPC_", 0) == 0);
+        CHECK(std::strlen(cpc_result_message(r)) > 4);
+    }
+    for (cpc_result r : {-1, CPC_ERROR_INTERNAL + 1, 1 << 30}) {
+        CHECK(std::string(cpc_result_name(r)) == "CPC_ERROR_UNKNOWN");
+        CHECK(std::string(cpc_result_message(r)) == "unknown result code");
+    }
+}
+
+TEST_CASE("codes are pinned: released values never change", "[api]") {
+    CHECK(CPC_ERROR_NULL_ARGUMENT == 1);
+    CHECK(CPC_ERROR_INVALID_PARAMETER == 3);
+    CHECK(CPC_ERROR_FILE_WRITE == 10);
+    CHECK(CPC_ERROR_CANCELLED == 12);
+    CHECK(CPC_ERROR_INTERNAL == 18);
+    CHECK(sizeof(cpc_result) == 4);
+}
+
+TEST_CASE("NULL handles and outputs are refused with NULL_ARGUMENT", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    cpc_field field = nullptr;
+    cpc_params params;
+    cpc_params_init(&params);
+    CHECK(cpc_context_create(nullptr, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_mesh_create_icosphere(nullptr, 1, 1, &mesh) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_mesh_create_icosphere(c.ctx, 1, 1, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_mesh_load(c.ctx, nullptr, &mesh) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK_THAT(last(c.ctx), Catch::Contains("path"));
+    CHECK(cpc_synthesize(c.ctx, nullptr, &params, &field) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK_THAT(last(c.ctx), Catch::Contains("mesh"));
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
+    CHECK(cpc_synthesize(c.ctx, mesh, nullptr, &field) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK_THAT(last(c.ctx), Catch::Contains("params"));
+    CHECK(cpc_synthesize(c.ctx, mesh, &params, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_field_get(nullptr, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, &params, 1) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK_THAT(last(nullptr), Catch::Contains("field"));
+    CHECK(cpc_mesh_get_info(mesh, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_context_destroy(nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    // Destroying a NULL handle is a no-op.
+    cpc_field none = nullptr;
+    CHECK(cpc_field_destroy(&none) == CPC_SUCCESS);
+    cpc_mesh_destroy(&mesh);
+    CHECK(mesh == nullptr);
+}
+
+TEST_CASE("a struct whose size was not set is refused with STRUCT_SIZE", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
+    cpc_params params;
+    cpc_params_init(&params);
+    params.size = 0;
+    cpc_field field = nullptr;
+    CHECK(cpc_synthesize(c.ctx, mesh, &params, &field) == CPC_ERROR_STRUCT_SIZE);
+    CHECK_THAT(last(c.ctx), Catch::Contains("params->size"));
+    params.size = size_t(1) << 40;
+    CHECK(cpc_synthesize(c.ctx, mesh, &params, &field) == CPC_ERROR_STRUCT_SIZE);
+    cpc_mesh_info info;
+    std::memset(&info, 0, sizeof info);
+    CHECK(cpc_mesh_get_info(mesh, &info) == CPC_ERROR_STRUCT_SIZE);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("structs are read only as far as the caller's size reaches", "[api]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 3, &mesh) == CPC_SUCCESS);
+    // An older caller whose params end before `c`: everything after gets defaults.
+    cpc_params params;
+    cpc_params_init(&params);
+    params.c = 50.0;  // beyond the caller's size: must be ignored
+    params.seed = 99;  // likewise
+    params.size = offsetof(cpc_params, c);
+    cpc_field short_field = nullptr, default_field = nullptr;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &params, &short_field) == CPC_SUCCESS);
+    cpc_params defaults;
+    cpc_params_init(&defaults);
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &defaults, &default_field) == CPC_SUCCESS);
+    cpc_field_report a, b;
+    cpc_field_report_init(&a);
+    cpc_field_report_init(&b);
+    cpc_field_get_report(short_field, &a);
+    cpc_field_get_report(default_field, &b);
+    CHECK(a.c == 1.0);
+    CHECK(a.multipliers == b.multipliers);
+    // An output struct with a smaller size is filled only that far.
+    cpc_mesh_info info;
+    std::memset(&info, 0xab, sizeof info);
+    info.size = offsetof(cpc_mesh_info, triangle_count);
+    REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
+    CHECK(info.vertex_count == 642);
+    unsigned char tail;
+    std::memcpy(&tail, reinterpret_cast<unsigned char*>(&info) + offsetof(cpc_mesh_info, triangle_count), 1);
+    CHECK(tail == 0xab);
+    cpc_field_destroy(&short_field);
+    cpc_field_destroy(&default_field);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("caller arrays: float and double, strides, copies", "[api][mesh]") {
+    Context c;
+    SECTION("packed floats") {
+        cpc_mesh_desc d = square_desc();
+        cpc_mesh mesh = nullptr;
+        REQUIRE(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_SUCCESS);
+        cpc_mesh_info info;
+        cpc_mesh_info_init(&info);
+        REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
+        CHECK(info.vertex_count == 4);
+        CHECK(info.triangle_count == 2);
+        CHECK(info.edge_count == 5);
+        CHECK(info.boundary_edge_count == 4);
+        CHECK(info.area == Approx(1.0));
+        CHECK(info.has_uvs == 0);
+        cpc_mesh_destroy(&mesh);
+    }
+    SECTION("interleaved doubles with a stride, and uvs") {
+        struct Vertex {
+            double p[3];
+            double n[3];
+            float uv[2];
+        };
+        std::vector<Vertex> v(4);
+        for (int i = 0; i < 4; ++i) {
+            for (int k = 0; k < 3; ++k) v[i].p[k] = 2.0 * kSquare[3 * i + k], v[i].n[k] = NAN;
+            v[i].uv[0] = kSquare[3 * i], v[i].uv[1] = kSquare[3 * i + 1];
+        }
+        cpc_mesh_desc d = square_desc();
+        d.positions = v.data();
+        d.position_type = CPC_SCALAR_FLOAT64;
+        d.position_stride = sizeof(Vertex);
+        d.uvs = &v[0].uv;
+        d.uv_stride = sizeof(Vertex);
+        cpc_mesh mesh = nullptr;
+        REQUIRE(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_SUCCESS);
+        v.clear();  // the mesh holds a copy
+        cpc_mesh_info info;
+        cpc_mesh_info_init(&info);
+        REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
+        CHECK(info.area == Approx(4.0));
+        CHECK(info.has_uvs == 1);
+        CHECK(info.bbox_diagonal == Approx(std::sqrt(8.0)));
+        cpc_mesh_destroy(&mesh);
+    }
+    SECTION("a stride smaller than one vertex is refused") {
+        cpc_mesh_desc d = square_desc();
+        d.position_stride = 8;
+        cpc_mesh mesh = nullptr;
+        CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK_THAT(last(c.ctx), Catch::Contains("stride"));
+        CHECK(mesh == nullptr);
+        d = square_desc();
+        d.position_type = 7;
+        CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_INVALID_PARAMETER);
+    }
+}
+
+TEST_CASE("bad meshes get their own codes and messages naming the problem", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    cpc_mesh_desc d = square_desc();
+    d.vertex_count = 0;
+    CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_EMPTY_MESH);
+    CHECK_THAT(last(c.ctx), Catch::Contains("vertex_count"));
+    d = square_desc();
+    d.triangle_count = 0;
+    CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_EMPTY_MESH);
+    float nan_square[12];
+    std::memcpy(nan_square, kSquare, sizeof nan_square);
+    nan_square[7] = NAN;
+    d = square_desc();
+    d.positions = nan_square;
+    CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_NONFINITE_VALUE);
+    CHECK_THAT(last(c.ctx), Catch::Contains("vertex 2"));
+    const uint32_t bad[] = {0, 1, 2, 0, 2, 4};
+    d = square_desc();
+    d.triangles = bad;
+    CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_INDEX_OUT_OF_RANGE);
+    CHECK_THAT(last(c.ctx), Catch::Contains("triangle 1") && Catch::Contains("vertex 4"));
+    CHECK(mesh == nullptr);
+    CHECK(cpc_mesh_load(c.ctx, "no/such/mesh.obj", &mesh) == CPC_ERROR_FILE_NOT_FOUND);
+    CHECK_THAT(last(c.ctx), Catch::Contains("no/such/mesh.obj"));
+}
+
+TEST_CASE("bad parameters are refused by name", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 3, &mesh) == CPC_SUCCESS);
+    cpc_field field = nullptr;
+    auto attempt = [&](void (*tweak)(cpc_params&)) {
+        cpc_params p;
+        cpc_params_init(&p);
+        tweak(p);
+        return cpc_synthesize(c.ctx, mesh, &p, &field);
+    };
+    CHECK(attempt([](cpc_params& p) { p.l = 1, p.l_unit = CPC_UNIT_ABSOLUTE, p.L = 0.5, p.L_unit = CPC_UNIT_ABSOLUTE; }) ==
+          CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("l must be smaller than L"));
+    CHECK(attempt([](cpc_params& p) { p.c = 0; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("c (intensity)"));
+    CHECK(attempt([](cpc_params& p) { p.c = -2; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(attempt([](cpc_params& p) { p.l = NAN; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("l must be finite"));
+    CHECK(attempt([](cpc_params& p) { p.sigma = 0; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("sigma"));
+    CHECK(attempt([](cpc_params& p) { p.law = 42; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("law"));
+    CHECK(attempt([](cpc_params& p) { p.pattern = -1; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(attempt([](cpc_params& p) { p.L_unit = 9; }) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(attempt([](cpc_params& p) { p.l = 1e-6, p.l_unit = CPC_UNIT_ABSOLUTE; }) == CPC_ERROR_TOO_MUCH_WORK);
+    CHECK_THAT(last(c.ctx), Catch::Contains("multipliers"));
+    CHECK(field == nullptr);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("the last error is kept per context and per thread, and reaches the callback", "[api]") {
+    struct Log {
+        int calls = 0;
+        cpc_result code = 0;
+        std::string text;
+    } log;
+    cpc_context_options o;
+    cpc_context_options_init(&o);
+    o.error_callback = [](void* user, cpc_result r, const char* m) {
+        auto* l = static_cast<Log*>(user);
+        ++l->calls, l->code = r, l->text = m;
+    };
+    o.error_user = &log;
+    cpc_context a = nullptr, b = nullptr;
+    REQUIRE(cpc_context_create(&o, &a) == CPC_SUCCESS);
+    REQUIRE(cpc_context_create(nullptr, &b) == CPC_SUCCESS);
+    cpc_mesh mesh = nullptr;
+    CHECK(cpc_mesh_create_icosphere(a, -1, 1, &mesh) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(log.calls == 1);
+    CHECK(log.code == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(log.text, Catch::Contains("radius"));
+    CHECK_THAT(last(a), Catch::Contains("radius"));
+    CHECK(last(b).empty());
+    std::string other_thread;
+    std::thread([&] { other_thread = last(a); }).join();
+    CHECK(other_thread.empty());
+    cpc_context_options bad;
+    cpc_context_options_init(&bad);
+    bad.threads = -3;
+    cpc_context none = nullptr;
+    CHECK(cpc_context_create(&bad, &none) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(none == nullptr);
+    CHECK_THAT(last(nullptr), Catch::Contains("threads"));
+    const char* engine = nullptr;
+    CHECK(cpc_context_engine_name(a, &engine) == CPC_SUCCESS);
+    CHECK(std::string(engine) == "reference");
+    cpc_context_destroy(&a);
+    cpc_context_destroy(&b);
+}
+
+TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives its mesh", "[api][field]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_grid(c.ctx, 1, 1, 60, 60, 0.2, 1, 3, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.law = CPC_LAW_TWOPOINT;
+    p.pattern = CPC_PATTERN_CONE;
+    cpc_field field = nullptr;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_mesh_info info;
+    cpc_mesh_info_init(&info);
+    REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
+    cpc_mesh_destroy(&mesh);  // the field keeps what it needs
+    size_t n = 0;
+    REQUIRE(cpc_field_vertex_count(field, &n) == CPC_SUCCESS);
+    REQUIRE(n == 61 * 61);
+    std::vector<double> lnq(n), q(n);
+    std::vector<float> qf(n);
+    REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, lnq.data(), n) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT64, q.data(), n) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, qf.data(), n) == CPC_SUCCESS);
+    double lo = 1e300, hi = -1e300, sum = 0;
+    for (size_t i = 0; i < n; ++i) {
+        REQUIRE(std::isfinite(lnq[i]));
+        CHECK(q[i] == Approx(std::exp(lnq[i])));
+        CHECK(qf[i] == float(q[i]));
+        lo = std::min(lo, lnq[i]), hi = std::max(hi, lnq[i]), sum += lnq[i];
+    }
+    CHECK(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, lnq.data(), n - 1) == CPC_ERROR_BUFFER_TOO_SMALL);
+    CHECK_THAT(last(nullptr), Catch::Contains(std::to_string(n)));
+    CHECK(cpc_field_get(field, 5, CPC_SCALAR_FLOAT64, lnq.data(), n) == CPC_ERROR_INVALID_PARAMETER);
+    cpc_field_stats st;
+    cpc_field_stats_init(&st);
+    REQUIRE(cpc_field_get_stats(field, CPC_QUANTITY_LNQ, &st) == CPC_SUCCESS);
+    CHECK(st.min == lo);
+    CHECK(st.max == hi);
+    CHECK(st.mean == Approx(sum / n));
+    CHECK(st.stddev > 0);
+    double p0, p50, p100;
+    REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 0, &p0) == CPC_SUCCESS);
+    REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 50, &p50) == CPC_SUCCESS);
+    REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 100, &p100) == CPC_SUCCESS);
+    CHECK(p0 == lo);
+    CHECK(p100 == hi);
+    CHECK((p50 > lo && p50 < hi));
+    CHECK(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 101, &p0) == CPC_ERROR_INVALID_PARAMETER);
+    cpc_field_report r;
+    cpc_field_report_init(&r);
+    REQUIRE(cpc_field_get_report(field, &r) == CPC_SUCCESS);
+    CHECK(r.K < 0);  // cone pattern: M(f) < 1 for f in (0, 1)
+    CHECK(r.multipliers > 0);
+    CHECK(r.vertex_updates >= r.multipliers);
+    CHECK(r.l == Approx(2.0 * info.mean_edge_length));
+    CHECK(r.L == Approx(0.25 * info.bbox_diagonal));
+    CHECK(r.seconds_total >= r.seconds_synthesis);
+    CHECK(std::string(r.engine) == "reference");
+    cpc_field_destroy(&field);
+}
+
+TEST_CASE("the synthesis is cancellable from the progress callback", "[api]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 5, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    int calls = 0;
+    p.progress = [](void* user, double) { return ++*static_cast<int*>(user) >= 3 ? 1 : 0; };
+    p.progress_user = &calls;
+    cpc_field field = nullptr;
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_CANCELLED);
+    CHECK(field == nullptr);
+    CHECK(calls == 3);
+    p.progress = [](void*, double) { return 0; };
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("PLY output is complete or absent, never partial", "[api][io]") {
+    Context c;
+    const std::string dir = cpc_test::temp_dir("ply");
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_torus(c.ctx, 1, 0.3, 40, 20, &mesh) == CPC_SUCCESS);
+    cpc_field field = nullptr;
+    cpc_params p;
+    cpc_params_init(&p);
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    std::vector<double> lnq(800);
+    REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, lnq.data(), lnq.size()) == CPC_SUCCESS);
+
+    for (int ascii : {0, 1}) {
+        const std::string path = dir + (ascii ? "/a.ply" : "/b.ply");
+        cpc_ply_options o;
+        cpc_ply_options_init(&o);
+        o.ascii = ascii;
+        REQUIRE(cpc_field_write_ply(field, path.c_str(), &o) == CPC_SUCCESS);
+        const cpc_test::Ply ply = cpc_test::read_ply(path);
+        CHECK(ply.binary == !ascii);
+        CHECK(ply.vertex_properties ==
+              std::vector<std::string>{"x", "y", "z", "q", "lnq", "red", "green", "blue"});
+        REQUIRE(ply.vertices == 800);
+        CHECK(ply.faces == 1600);
+        for (size_t v = 0; v < 800; ++v) {
+            CHECK(ply.vertex_values[v][4] == Approx(lnq[v]).epsilon(1e-6).margin(1e-6));
+            CHECK(ply.vertex_values[v][3] == Approx(std::exp(lnq[v])).epsilon(1e-6));
+        }
+        for (const auto& f : ply.face_indices) REQUIRE(f.size() == 3);
+    }
+    // Colours span the map: a robust range from the 1st to the 99th percentile.
+    const cpc_test::Ply ply = cpc_test::read_ply(dir + "/b.ply");
+    double dark = 1e9, bright = -1e9;
+    for (const auto& row : ply.vertex_values) {
+        const double lum = row[5] + row[6] + row[7];
+        dark = std::min(dark, lum), bright = std::max(bright, lum);
+    }
+    CHECK(dark < 150);
+    CHECK(bright > 550);
+
+    // Failures leave nothing behind and never touch a good file.
+    const std::string good = dir + "/b.ply";
+    const auto before = std::filesystem::file_size(good);
+    CHECK(cpc_field_write_ply(field, (dir + "/missing/x.ply").c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("missing"));
+    CHECK(cpc_field_write_ply(field, dir.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+    cpc_ply_options o;
+    cpc_ply_options_init(&o);
+    o.low_percentile = 60, o.high_percentile = 40;
+    CHECK(cpc_field_write_ply(field, good.c_str(), &o) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(std::filesystem::file_size(good) == before);
+    size_t entries = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        CHECK(e.path().filename().string()[0] != '.');  // no temporary files left
+        ++entries;
+    }
+    CHECK(entries == 2);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("only cpc_ symbols are exported", "[api]") {
+    // Internal C++ symbols are hidden: looking one up in the process fails.
+    CHECK(cpc_version_number() > 0);
+    const std::string cmd = std::string("nm -D --defined-only $(ldd ") + CPC_BAKE +
+                            " | awk '/libcpc/ {print $3}') | awk '$2 ~ /[TDBR]/ && $3 !~ /^cpc_/' | wc -l";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    REQUIRE(pipe);
+    int leaked = -1;
+    REQUIRE(std::fscanf(pipe, "%d", &leaked) == 1);
+    pclose(pipe);
+    CHECK(leaked == 0);
+}

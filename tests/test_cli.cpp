@@ -1,1 +1,158 @@
+// cpc-bake end to end: the PLY it writes, its JSON summary, its exit codes
+// and messages for bad flags and bad meshes.
+#include <catch2/catch.hpp>
 
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <sys/wait.h>
+
+#include "support.hpp"
+
+namespace {
+
+struct Run {
+    int code = -1;
+    std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+    std::ifstream f(path);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+}
+
+Run bake(const std::string& args, const std::string& dir) {
+    const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
+    const std::string cmd = "cd '" + dir + "' && '" + CPC_BAKE + "' " + args + " >'" + out + "' 2>'" + err + "'";
+    const int status = std::system(cmd.c_str());
+    Run r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(out);
+    r.err = slurp(err);
+    std::filesystem::remove(out);
+    std::filesystem::remove(err);
+    return r;
+}
+
+std::size_t index_of(const cpc_test::Ply& ply, const std::string& name) {
+    for (std::size_t i = 0; i < ply.vertex_properties.size(); ++i)
+        if (ply.vertex_properties[i] == name) return i;
+    FAIL("no property " << name);
+    return 0;
+}
+
+}  // namespace
+
+TEST_CASE("cpc-bake with no mesh writes the built-in torus into the current folder", "[cli]") {
+    const std::string dir = cpc_test::temp_dir("cli");
+    const Run r = bake("--seed 3", dir);
+    REQUIRE(r.code == 0);
+    CHECK(r.err.empty());
+    CHECK_THAT(r.out, Catch::Contains("wrote") && Catch::Contains("builtin-torus.cpc.ply"));
+    CHECK_THAT(r.out, Catch::Contains("multipliers") && Catch::Contains("vertex updates"));
+    const cpc_test::Ply ply = cpc_test::read_ply(dir + "/builtin-torus.cpc.ply");
+    CHECK(ply.binary);
+    CHECK(ply.vertices == 320 * 128);
+    const std::size_t q = index_of(ply, "q"), lnq = index_of(ply, "lnq");
+    index_of(ply, "red");
+    for (const auto& v : ply.vertex_values) {
+        REQUIRE(v[q] > 0);
+        REQUIRE(std::isfinite(v[lnq]));
+    }
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
+    const std::string dir = cpc_test::temp_dir("cli");
+    const Run r = bake("--builtin icosphere --l 0.05 --L-frac 0.1 --law gamma --gamma-k 3 --pattern smooth "
+                       "--seed 9 --threads 2 --ascii --json -o ico.ply",
+                       dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("\"synthesis\""));
+    CHECK_THAT(r.out, Catch::Contains("\"l\": 0.05"));
+    CHECK_THAT(r.out, Catch::Contains("\"name\": \"gamma\""));
+    CHECK_THAT(r.out, Catch::Contains("\"k\": 3.0"));
+    CHECK_THAT(r.out, Catch::Contains("\"pattern\": \"smooth\""));
+    CHECK_THAT(r.out, Catch::Contains("\"metric\": \"graph\""));
+    CHECK_THAT(r.out, Catch::Contains("\"seed\": 9"));
+    CHECK_THAT(r.out, Catch::Contains("\"engine\": \"reference\""));
+    CHECK_THAT(r.out, Catch::Contains("\"vertex_updates\""));
+    CHECK_THAT(r.out, Catch::Contains("ico.ply"));
+    const cpc_test::Ply ply = cpc_test::read_ply(dir + "/ico.ply");
+    CHECK(!ply.binary);
+    CHECK(ply.vertices == 40962);
+    // The same seed gives the same texture; a run on one thread agrees.
+    const Run again = bake("--builtin icosphere --l 0.05 --L-frac 0.1 --law gamma --gamma-k 3 --pattern smooth "
+                           "--seed 9 --threads 1 --ascii -q -o ico1.ply",
+                           dir);
+    REQUIRE(again.code == 0);
+    CHECK(again.out.empty());
+    CHECK(slurp(dir + "/ico.ply") == slurp(dir + "/ico1.ply"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake bakes a real scan", "[cli][shared]") {
+    const std::string bunny = cpc_test::shared_mesh("bunny.obj");
+    if (bunny.empty()) {
+        WARN("skipped: shared mesh bunny.obj not found");
+        return;
+    }
+    const std::string dir = cpc_test::temp_dir("cli");
+    const Run r = bake("'" + bunny + "' -o bunny.ply --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("\"vertices\": 35947"));
+    const cpc_test::Ply ply = cpc_test::read_ply(dir + "/bunny.ply");
+    CHECK(ply.vertices == 35947);
+    CHECK(ply.faces == 69451);
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit code", "[cli]") {
+    const std::string dir = cpc_test::temp_dir("cli");
+    Run r = bake("--help", dir);
+    CHECK(r.code == 0);
+    for (const char* flag : {"--l ", "--L ", "--l-edges", "--L-frac", "--c ", "--law", "--sigma", "--pattern", "--seed",
+                             "--threads", "--json", "--metric", "-o,--output"})
+        CHECK_THAT(r.out, Catch::Contains(flag));
+
+    r = bake("--frobnicate", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("frobnicate"));
+    r = bake("--law cauchy", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("cauchy"));
+    r = bake("--c -1", dir);
+    CHECK(r.code == 2);
+    r = bake("--l 0.5 --L 0.1", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("l must be smaller than L"));
+    r = bake("--l 0.1 --l-edges 3", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("excludes"));
+    r = bake("--sigma 0", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("sigma"));
+
+    r = bake("missing.obj", dir);
+    CHECK(r.code == 2);  // refused by the flag parser: the file does not exist
+    CHECK_THAT(r.err, Catch::Contains("missing.obj"));
+    cpc_test::write_text(dir + "/broken.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
+    r = bake("broken.off -o out.ply", dir);
+    CHECK(r.code == 3);
+    CHECK_THAT(r.err, Catch::Contains("broken.off"));
+    cpc_test::write_text(dir + "/notes.txt", "hello\n");
+    r = bake("notes.txt -o out.ply", dir);
+    CHECK(r.code == 3);
+    CHECK_THAT(r.err, Catch::Contains("unsupported mesh format"));
+    CHECK(!std::filesystem::exists(dir + "/out.ply"));
+
+    r = bake("-o no/such/folder/out.ply", dir);
+    CHECK(r.code == 4);
+    CHECK_THAT(r.err, Catch::Contains("no/such/folder"));
+    std::filesystem::remove_all(dir);
+}

@@ -73,9 +73,11 @@ TEST_CASE("progress runs from 0 to 1 and a cancel stops the synthesis", "[engine
         seen.push_back(f);
         return false;
     });
-    REQUIRE(seen.size() >= 2);
+    REQUIRE(!seen.empty());
     CHECK(std::is_sorted(seen.begin(), seen.end()));
+    CHECK(seen.front() >= 0.0);
     CHECK(seen.back() == 1.0);
+    CHECK(std::count(seen.begin(), seen.end(), 1.0) == 1);
     int calls = 0;
     try {
         cpc::make_reference_engine(2)->synthesise(m, c, [&](double) { return ++calls >= 2; });

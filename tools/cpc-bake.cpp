@@ -41,8 +41,8 @@ struct Failure {
     std::string message;
 };
 
-void check(cpc_result r, cpc_context ctx) {
-    if (r != CPC_SUCCESS) throw Failure{r, cpc_context_last_error(ctx)};
+void check(cpc_result r) {
+    if (r != CPC_SUCCESS) throw Failure{r, cpc_last_error()};
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
@@ -163,26 +163,26 @@ int main(int argc, char** argv) {
         cpc_context_options copt;
         cpc_context_options_init(&copt);
         copt.threads = threads;
-        check(cpc_context_create(&copt, &ctx), nullptr);
+        check(cpc_context_create(&copt, &ctx));
 
         const auto t_load = std::chrono::steady_clock::now();
         std::string mesh_name;
         if (mesh_path.empty()) {
             mesh_name = "builtin-" + builtin;
             if (builtin == "torus")
-                check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, &mesh), ctx);
+                check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, &mesh));
             else
-                check(cpc_mesh_create_icosphere(ctx, 1.0, 6, &mesh), ctx);
+                check(cpc_mesh_create_icosphere(ctx, 1.0, 6, &mesh));
         } else {
             mesh_name = std::filesystem::path(mesh_path).stem().string();
-            check(cpc_mesh_load(ctx, mesh_path.c_str(), &mesh), ctx);
+            check(cpc_mesh_load(ctx, mesh_path.c_str(), &mesh));
         }
         const double seconds_load = seconds_since(t_load);
         if (output.empty()) output = mesh_name + ".cpc.ply";
 
         cpc_mesh_info info;
         cpc_mesh_info_init(&info);
-        check(cpc_mesh_get_info(mesh, &info), ctx);
+        check(cpc_mesh_get_info(mesh, &info));
 
         if (opt_l->count()) {
             params.l = l;
@@ -209,24 +209,24 @@ int main(int argc, char** argv) {
         }
         const cpc_result sr = cpc_synthesize(ctx, mesh, &params, &field);
         if (bar) std::fprintf(stderr, "\n");
-        check(sr, ctx);
+        check(sr);
 
         const auto t_write = std::chrono::steady_clock::now();
         cpc_ply_options popt;
         cpc_ply_options_init(&popt);
         popt.ascii = ascii ? 1 : 0;
-        check(cpc_field_write_ply(field, output.c_str(), &popt), ctx);
+        check(cpc_field_write_ply(field, output.c_str(), &popt));
         const double seconds_write = seconds_since(t_write);
 
         cpc_field_report rep;
         cpc_field_report_init(&rep);
-        check(cpc_field_get_report(field, &rep), ctx);
+        check(cpc_field_get_report(field, &rep));
         cpc_field_stats st;
         cpc_field_stats_init(&st);
-        check(cpc_field_get_stats(field, CPC_QUANTITY_LNQ, &st), ctx);
+        check(cpc_field_get_stats(field, CPC_QUANTITY_LNQ, &st));
         double p1 = 0, p99 = 0;
-        check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1), ctx);
-        check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99), ctx);
+        check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1));
+        check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
         const double seconds_total = seconds_since(t_start);
         const std::string out_abs = std::filesystem::absolute(output).lexically_normal().string();
 

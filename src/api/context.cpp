@@ -139,6 +139,8 @@ const char* cpc_context_last_error(cpc_context context) {
     }
 }
 
+const char* cpc_last_error(void) { return cpc_context_last_error(nullptr); }
+
 cpc_result cpc_context_engine_name(cpc_context context, const char** name) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");

@@ -45,11 +45,19 @@ public:
         out.seconds_setup = seconds_since(t0);
         const auto t1 = Clock::now();
 
+        std::atomic<int> finished{0};
+        double reported = -1.0;
+        auto report = [&]() {
+            const double fraction = double(done.load()) / double(chunks);
+            if (progress && !stop && fraction - reported >= 0.005 && fraction < 1.0) {
+                reported = fraction;
+                if (progress(fraction)) stop = true;
+            }
+        };
         auto work = [&](bool reports) {
             try {
                 BoundedDijkstra dijkstra(graph);
                 uint64_t my_multipliers = 0, my_updates = 0;
-                double reported = -1.0;
                 for (;;) {
                     if (stop.load(std::memory_order_relaxed)) break;
                     const std::size_t c = next.fetch_add(1);
@@ -68,11 +76,8 @@ public:
                         }
                         my_multipliers += count;
                     }
-                    const double fraction = double(done.fetch_add(1) + 1) / double(chunks);
-                    if (reports && progress && fraction - reported >= 0.005) {
-                        reported = fraction;
-                        if (progress(fraction)) stop = true;
-                    }
+                    done.fetch_add(1);
+                    if (reports) report();
                 }
                 multipliers += my_multipliers;
                 updates += my_updates;
@@ -81,11 +86,16 @@ public:
                 if (!failure) failure = std::current_exception();
                 stop = true;
             }
+            ++finished;
         };
 
         std::vector<std::thread> pool;
         for (int t = 1; t < threads; ++t) pool.emplace_back(work, false);
         work(true);  // the calling thread is worker 0 and owns the progress callback
+        while (finished.load() < threads) {  // keep reporting while the others finish
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            report();
+        }
         for (std::thread& t : pool) t.join();
         if (failure) std::rethrow_exception(failure);
         if (stop) fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
