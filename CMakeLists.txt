@@ -32,7 +32,6 @@ add_library(cpc_core OBJECT
   src/mesh/generators.cpp
   src/mesh/loader.cpp
   src/process/law.cpp
-  src/process/poisson.cpp
   src/process/cascade.cpp
   src/engine/reference_engine.cpp
   src/io/atomic_file.cpp
@@ -40,9 +39,11 @@ add_library(cpc_core OBJECT
   src/io/ply_writer.cpp
 )
 target_include_directories(cpc_core
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
-target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
+# The shared process code must round exactly as OpenCL does with FP_CONTRACT OFF.
+target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
 target_link_libraries(cpc_core PUBLIC OpenMeshCore Threads::Threads)
 set_target_properties(cpc_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON

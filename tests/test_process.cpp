@@ -48,9 +48,42 @@ TEST_CASE("Philox4x32-10 matches the Random123 known-answer vectors", "[process]
           cpc::PhiloxCounter{0xd16cfe09, 0x94fdcceb, 0x5001e420, 0x24126ea1});
 }
 
-TEST_CASE("uniforms lie in the open unit interval", "[process][rng]") {
-    CHECK(cpc::uniform_open(0, 0) > 0.0);
-    CHECK(cpc::uniform_open(0xffffffff, 0xffffffff) < 1.0);
+TEST_CASE("uniforms lie in the open unit interval with mean 1/2", "[process][rng]") {
+    cpc::PhiloxStream rng(3, 1, 2, 3);
+    const int N = 1000000;
+    double sum = 0, lo = 1, hi = 0;
+    for (int i = 0; i < N; ++i) {
+        const double u = rng.uniform();
+        sum += u, lo = std::min(lo, u), hi = std::max(hi, u);
+    }
+    CHECK(lo > 0.0);
+    CHECK(hi < 1.0);
+    CHECK(std::fabs(sum / N - 0.5) < 4 * std::sqrt(1.0 / 12 / N));
+}
+
+TEST_CASE("the portable log and exp are accurate to a few ulp", "[process][math]") {
+    double worst_log = 0, worst_exp = 0;
+    for (double x = 1e-300; x < 1e300; x *= 1.0137) {
+        const double ref = std::log(x);
+        worst_log = std::max(worst_log, std::fabs(cpc::kc::cpc_log(x) - ref) / std::max(std::fabs(ref), 1e-300));
+    }
+    for (double x = 0.5; x < 2.0; x += 1e-4) {  // near 1, where ln x is small
+        const double ref = std::log(x);
+        if (ref != 0) worst_log = std::max(worst_log, std::fabs(cpc::kc::cpc_log(x) - ref) / std::fabs(ref));
+    }
+    for (double x = -700; x < 700; x += 0.0123) {
+        const double ref = std::exp(x);
+        worst_exp = std::max(worst_exp, std::fabs(cpc::kc::cpc_exp(x) - ref) / ref);
+    }
+    CHECK(worst_log < 1e-15);
+    CHECK(worst_exp < 1e-15);
+    CHECK(cpc::kc::cpc_exp(0.0) == 1.0);
+    CHECK(cpc::kc::cpc_log(1.0) == 0.0);
+    CHECK(cpc::kc::cpc_exp(-800.0) == 0.0);
+    CHECK(std::isinf(cpc::kc::cpc_exp(800.0)));
+    CHECK(cpc::kc::cpc_log(4.9e-324) == Approx(std::log(4.9e-324)));  // subnormal input
+    for (double k : {0.0, 1.0, 5.0, 15.0, 16.0, 40.0, 1000.0})
+        CHECK(cpc::kc::cpc_log_factorial(k) == Approx(std::lgamma(k + 1.0)).epsilon(1e-13).margin(1e-13));
 }
 
 TEST_CASE("Poisson counts have the mean and variance of the law for any mean", "[process][poisson]") {

@@ -9,6 +9,7 @@
 
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
+#include "util/kernel_code.hpp"
 
 namespace cpc {
 
@@ -35,11 +36,9 @@ public:
 // The threaded CPU reference engine; threads = 0 means all hardware threads.
 std::unique_ptr<Engine> make_reference_engine(int threads);
 
-// ln W f(d/r) is summed as 64-bit integers in units of 2^-32, so the sum is
-// exact and independent of order, thread count and chunking.
+// ln W f(d/r) is summed as 64-bit integers in units of 2^-32 (see
+// kernels/cascade.cl), so the sum is exact and independent of order.
 constexpr double kFixedPointScale = 4294967296.0;
-inline int64_t to_fixed_point(float contribution) {
-    return int64_t(std::llrint(double(contribution) * kFixedPointScale));
-}
+inline int64_t to_fixed_point(float contribution) { return kc::cpc_fixed_point(contribution); }
 
 }  // namespace cpc

@@ -68,9 +68,8 @@ public:
                         const uint32_t count = cascade.count_at(k, mesh.vertex_areas[k]);
                         for (uint32_t j = 0; j < count; ++j) {
                             const Multiplier m = cascade.multiplier(k, j);
-                            const float inv_r = 1.0f / m.radius;
                             my_updates += dijkstra.run(k, m.radius, [&](uint32_t v, float d) {
-                                const float f = pattern_value(cascade.pattern, d * inv_r);
+                                const float f = pattern_value(cascade.pattern, d * m.inv_radius);
                                 sums[v].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
                             });
                         }

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <limits>
 
-#include "process/poisson.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -62,21 +61,19 @@ double Cascade::plane_var_log() const {
 }
 
 uint32_t Cascade::count_at(uint32_t vertex, double area) const {
-    PhiloxStream rng(seed, vertex, 0, kStreamCount);
-    const uint64_t n = sample_poisson(density() * area, rng);
-    return n > UINT32_MAX ? UINT32_MAX : uint32_t(n);
+    return kc::cpc_count_at(seed, vertex, density() * area);
 }
 
 double Cascade::radius_from_uniform(double u) const {
-    const double a = 1.0 / (l * l), b = 1.0 / (L * L);
-    return 1.0 / std::sqrt(a - u * (a - b));
+    return 1.0 / std::sqrt(1.0 / (l * l) - u * (1.0 / (l * l) - 1.0 / (L * L)));
 }
 
 Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
-    PhiloxStream rng(seed, vertex, index, kStreamMultiplier);
-    const double r = radius_from_uniform(rng.uniform());
-    const double log_w = law.sample_log(rng);
-    return {float(r), float(log_w)};
+    const kc::cpc_law_desc law_desc = law.descriptor();
+    Multiplier m;
+    kc::cpc_multiplier_at(seed, vertex, index, 1.0 / (l * l), 1.0 / (l * l) - 1.0 / (L * L), law_desc.kind,
+                          law_desc.p, &m.radius, &m.inv_radius, &m.log_w);
+    return m;
 }
 
 }  // namespace cpc

@@ -13,8 +13,9 @@
 namespace cpc {
 
 struct Multiplier {
-    float radius;  // r in [l, L)
-    float log_w;   // ln W
+    float radius;      // r in [l, L]
+    float inv_radius;  // 1 / r, rounded once
+    float log_w;       // ln W
 };
 
 struct Cascade {
@@ -41,7 +42,5 @@ struct Cascade {
     double radius_from_uniform(double u) const;
 };
 
-// Counter words naming each use of the generator.
-enum StreamPurpose : uint32_t { kStreamCount = 0x636f756eu, kStreamMultiplier = 0x6d756c74u };
 
 }  // namespace cpc

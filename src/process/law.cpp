@@ -3,7 +3,6 @@
 #include <cmath>
 #include <string>
 
-#include "process/poisson.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -11,31 +10,6 @@ namespace {
 
 void require(bool ok, const char* message) {
     if (!ok) fail(CPC_ERROR_INVALID_PARAMETER, message);
-}
-
-double standard_normal(PhiloxStream& rng) {
-    const double u1 = rng.uniform(), u2 = rng.uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
-}
-
-// Marsaglia and Tsang (2000), with the shape < 1 boost by U^(1/k).
-double log_gamma_variate(double k, PhiloxStream& rng) {
-    double boost = 0.0;
-    if (k < 1.0) {
-        boost = std::log(rng.uniform()) / k;
-        k += 1.0;
-    }
-    const double d = k - 1.0 / 3.0, c = 1.0 / std::sqrt(9.0 * d);
-    for (;;) {
-        double x, v;
-        do {
-            x = standard_normal(rng);
-            v = 1.0 + c * x;
-        } while (v <= 0.0);
-        v = v * v * v;
-        const double u = rng.uniform();
-        if (std::log(u) < 0.5 * x * x + d - d * v + d * std::log(v)) return std::log(d * v) + boost;
-    }
 }
 
 // psi(x) and psi'(x) for x > 0: recurrence up to x >= 8, then the asymptotic series.
@@ -164,16 +138,24 @@ double Law::mean_log_squared() const {
     return NAN;
 }
 
-double Law::sample_log(PhiloxStream& rng) const {
+kc::cpc_law_desc Law::descriptor() const {
+    kc::cpc_law_desc d{};
+    d.kind = int(kind);
     switch (kind) {
-        case LawKind::LogNormal: return -0.5 * sigma * sigma + sigma * standard_normal(rng);
+        case LawKind::LogNormal: d.p[0] = sigma, d.p[1] = -0.5 * sigma * sigma; break;
         case LawKind::LogPoisson:
-            return lp_lambda * (1.0 - lp_beta) + double(sample_poisson(lp_lambda, rng)) * std::log(lp_beta);
-        case LawKind::Gamma: return log_gamma_variate(gamma_k, rng) - std::log(gamma_k);
-        case LawKind::Uniform: return std::log(1.0 - uniform_a + 2.0 * uniform_a * rng.uniform());
-        case LawKind::TwoPoint: return rng.uniform() < two_point_p() ? std::log(tp_w1) : std::log(tp_w2);
+            d.p[0] = lp_lambda, d.p[1] = lp_lambda * (1.0 - lp_beta), d.p[2] = std::log(lp_beta);
+            break;
+        case LawKind::Gamma: d.p[0] = gamma_k, d.p[1] = std::log(gamma_k); break;
+        case LawKind::Uniform: d.p[0] = 1.0 - uniform_a, d.p[1] = 2.0 * uniform_a; break;
+        case LawKind::TwoPoint: d.p[0] = two_point_p(), d.p[1] = std::log(tp_w1), d.p[2] = std::log(tp_w2); break;
     }
-    return NAN;
+    return d;
+}
+
+double Law::sample_log(PhiloxStream& rng) const {
+    const kc::cpc_law_desc d = descriptor();
+    return kc::cpc_sample_log_w(d.kind, d.p, rng.raw());
 }
 
 bool parse_law(const std::string& name, LawKind& kind) {

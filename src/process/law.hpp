@@ -26,6 +26,7 @@ struct Law {
     double mean_log() const;              // E[ln W]
     double mean_log_squared() const;      // E[(ln W)^2]
     double sample_log(PhiloxStream& rng) const;  // one draw of ln W
+    kc::cpc_law_desc descriptor() const;          // the constants the samplers use
 };
 
 // Parses "lognormal", "logpoisson", "gamma", "uniform", "twopoint".

@@ -1,26 +1,17 @@
-// The patterns f(rho) of MODEL.md §4, supported on rho in [0, 1).  Evaluated
-// in single precision with plain IEEE operations so every engine agrees.
+// The patterns f(rho) of MODEL.md §4, supported on rho in [0, 1).
 #pragma once
 
 #include <cmath>
 #include <string>
 
+#include "util/kernel_code.hpp"
+
 namespace cpc {
 
 enum class PatternKind { Disk = 0, Cone = 1, Smooth = 2, Gaussian = 3 };
 
-inline float pattern_value(PatternKind kind, float rho) {
-    switch (kind) {
-        case PatternKind::Disk: return 1.0f;
-        case PatternKind::Cone: return 1.0f - rho;
-        case PatternKind::Smooth: {
-            const float s = 1.0f - rho * rho;
-            return s * s;
-        }
-        case PatternKind::Gaussian: return std::exp(-4.5f * (rho * rho));
-    }
-    return 0.0f;
-}
+// The engines' single-precision value (kernels/cascade.cl).
+inline float pattern_value(PatternKind kind, float rho) { return kc::cpc_pattern(int(kind), rho); }
 
 const char* pattern_name(PatternKind kind);
 bool parse_pattern(const std::string& name, PatternKind& kind);

@@ -1,5 +1,5 @@
-// Exact Poisson variates for any mean: inversion for small means, Hormann's
-// PTRS transformed rejection (1993) for large ones.  No rounding of the mean.
+// Exact Poisson variates for any mean (kernels/cascade.cl: inversion below a
+// mean of 10, Hormann's PTRS transformed rejection above).  No rounding of the mean.
 #pragma once
 
 #include <cstdint>
@@ -8,6 +8,6 @@
 
 namespace cpc {
 
-uint64_t sample_poisson(double mean, PhiloxStream& rng);
+inline uint64_t sample_poisson(double mean, PhiloxStream& rng) { return kc::cpc_poisson(mean, rng.raw()); }
 
 }  // namespace cpc
