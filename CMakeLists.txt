@@ -22,6 +22,18 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 
+# OpenCL C sources, embedded as string constants (cascade.cl first: fronts.cl uses it).
+set(CPC_KERNELS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/cascade.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/fronts.cl)
+set(CPC_KERNELS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
+string(REPLACE ";" "|" CPC_KERNELS_ARG "${CPC_KERNELS}")
+add_custom_command(
+  OUTPUT ${CPC_KERNELS_CPP}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CPC_KERNELS_CPP} -DINPUTS=${CPC_KERNELS_ARG}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/kernels/embed.cmake
+  VERBATIM
+  DEPENDS ${CPC_KERNELS} ${CMAKE_CURRENT_SOURCE_DIR}/kernels/embed.cmake
+  COMMENT "Embedding OpenCL kernels")
+
 # The library's code, compiled once: linked into libcpc.so and, for white-box
 # tests of the internals, straight into the test program.
 add_library(cpc_core OBJECT
@@ -34,6 +46,10 @@ add_library(cpc_core OBJECT
   src/process/law.cpp
   src/process/cascade.cpp
   src/engine/reference_engine.cpp
+  src/opencl/runtime.cpp
+  src/opencl/program.cpp
+  src/opencl/opencl_engine.cpp
+  ${CPC_KERNELS_CPP}
   src/io/atomic_file.cpp
   src/io/colormap.cpp
   src/io/ply_writer.cpp
@@ -44,7 +60,8 @@ target_include_directories(cpc_core
 target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
 # The shared process code must round exactly as OpenCL does with FP_CONTRACT OFF.
 target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
-target_link_libraries(cpc_core PUBLIC OpenMeshCore Threads::Threads)
+target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads)
 set_target_properties(cpc_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden
@@ -52,7 +69,7 @@ set_target_properties(cpc_core PROPERTIES
 
 add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(cpc PRIVATE OpenMeshCore Threads::Threads)
+target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${CPC_SOVERSION}

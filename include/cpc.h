@@ -106,8 +106,11 @@ typedef struct cpc_field_s*   cpc_field;   /* a synthesised texture on a mesh */
 /* ---------------------------------------------------------------- context */
 
 typedef enum cpc_engine_kind {
-    CPC_ENGINE_AUTO = 0,     /* the fastest engine available in this build */
-    CPC_ENGINE_REFERENCE = 1 /* the threaded CPU reference engine */
+    CPC_ENGINE_AUTO = 0,      /* OpenCL on a GPU if any, else on the CPU device, else the
+                                 reference engine (cpc_context_describe says which, and why) */
+    CPC_ENGINE_REFERENCE = 1, /* the threaded CPU reference engine */
+    CPC_ENGINE_OPENCL = 2     /* OpenCL on device_index (or the automatic choice); fails with
+                                 CPC_ERROR_NO_DEVICE rather than falling back */
 } cpc_engine_kind;
 
 /* Receives each failure's code and message (the message is valid during the
@@ -120,6 +123,7 @@ typedef struct cpc_context_options {
     int32_t threads;                   /* worker threads; 0 = all hardware threads */
     cpc_error_callback error_callback; /* optional; default NULL */
     void* error_user;                  /* passed to error_callback; borrowed */
+    int32_t device_index;              /* OpenCL device (cpc_device_get_info order); -1 = automatic */
 } cpc_context_options;
 
 /* Fills *options with defaults and sets options->size. */
@@ -145,8 +149,30 @@ CPC_API const char* cpc_context_last_error(cpc_context context);
  * call on this thread.  Messages start with the code's name. */
 CPC_API const char* cpc_last_error(void);
 
-/* The name of the engine the context runs ("reference"); static string. */
+/* The name of the engine the context runs: "reference" or "opencl"; a static string. */
 CPC_API cpc_result cpc_context_engine_name(cpc_context context, const char** name);
+
+/* A sentence on what runs the work, e.g. "OpenCL: <device> (<platform>)" or
+ * "reference CPU engine, 2 threads (no OpenCL platform or device found)".
+ * Owned by the context; valid until it is destroyed. */
+CPC_API cpc_result cpc_context_describe(cpc_context context, const char** text);
+
+/* ----------------------------------------------------------------- devices */
+
+typedef struct cpc_device_info {
+    size_t size;           /* sizeof(cpc_device_info), set by cpc_device_info_init */
+    char name[256];        /* device name */
+    char platform[256];    /* platform name */
+    char driver[128];      /* driver version */
+    int32_t is_gpu;
+    int32_t supported;     /* 1 if it has what the kernels need (fp64, 64-bit atomics) */
+} cpc_device_info;
+
+/* Number of OpenCL devices over all platforms (0 when there is no platform). */
+CPC_API cpc_result cpc_device_count(size_t* count);
+CPC_API cpc_result cpc_device_info_init(cpc_device_info* info);
+/* Describes device `index` (0 <= index < count).  Errors: INVALID_PARAMETER. */
+CPC_API cpc_result cpc_device_get_info(size_t index, cpc_device_info* info);
 
 /* ------------------------------------------------------------------ meshes */
 
@@ -335,8 +361,12 @@ typedef struct cpc_field_report {
     double seconds_setup;      /* parameter resolution and sampling set-up */
     double seconds_synthesis;  /* the fronts and the accumulation */
     double seconds_total;
-    const char* engine;        /* static string: "reference" */
-    int32_t threads;           /* threads the engine used */
+    const char* engine;        /* static string: "reference" or "opencl" */
+    int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
+    double seconds_upload;     /* mesh to the device (0 when already resident) */
+    double seconds_sampling;   /* multiplier counts and draws */
+    double seconds_fronts;     /* geodesic fronts and the ln Q reduction */
+    double seconds_readback;   /* ln Q back to the host */
 } cpc_field_report;
 
 CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);

@@ -8,6 +8,9 @@
  * Identical source and FP_CONTRACT OFF give bit-identical multipliers on every
  * device.
  */
+#ifndef CPC_CASCADE_CL
+#define CPC_CASCADE_CL
+
 #ifdef __OPENCL_VERSION__
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 #pragma OPENCL FP_CONTRACT OFF
@@ -299,3 +302,5 @@ CPC_FN float cpc_pattern(int kind, float rho) {
 CPC_FN long cpc_fixed_point(float contribution) {
     return cpc_round_to_long(contribution * 4294967296.0f);
 }
+
+#endif /* CPC_CASCADE_CL */

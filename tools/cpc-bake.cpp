@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -133,6 +134,13 @@ int main(int argc, char** argv) {
     app.add_option("--threads", threads, "Worker threads (0 = all hardware threads)")
         ->check(CLI::Range(0, 4096))
         ->capture_default_str();
+    std::string device = "auto";
+    bool list_devices = false;
+    app.add_option("--device", device,
+                   "Engine: auto (OpenCL GPU, else OpenCL CPU, else reference), reference, or an OpenCL "
+                   "device number from --list-devices")
+        ->capture_default_str();
+    app.add_flag("--list-devices", list_devices, "List the OpenCL devices and exit");
     app.add_flag("--json", json, "Print a machine-readable summary on stdout");
     app.add_flag("--ascii", ascii, "Write ascii PLY instead of binary little endian");
     app.add_flag("-q,--quiet", quiet, "No progress bar and no human-readable summary");
@@ -154,6 +162,33 @@ int main(int argc, char** argv) {
         return kFailure;
     }
 
+    if (list_devices) {
+        size_t count = 0;
+        cpc_device_count(&count);
+        if (count == 0) std::printf("no OpenCL devices (the reference CPU engine will be used)\n");
+        for (size_t i = 0; i < count; ++i) {
+            cpc_device_info info;
+            cpc_device_info_init(&info);
+            cpc_device_get_info(i, &info);
+            std::printf("%zu  %s  [%s, %s, driver %s]%s\n", i, info.name, info.platform, info.is_gpu ? "GPU" : "CPU",
+                        info.driver, info.supported ? "" : "  (unsupported: lacks fp64 or 64-bit atomics)");
+        }
+        return kOk;
+    }
+    int32_t engine_kind = CPC_ENGINE_AUTO, device_index = -1;
+    if (device == "reference") {
+        engine_kind = CPC_ENGINE_REFERENCE;
+    } else if (device != "auto") {
+        char* end = nullptr;
+        const long index = std::strtol(device.c_str(), &end, 10);
+        if (device.empty() || *end != '\0' || index < 0 || index > 1 << 20) {
+            std::fprintf(stderr, "--device: expected auto, reference or a device number, got '%s'\n", device.c_str());
+            return kUsage;
+        }
+        engine_kind = CPC_ENGINE_OPENCL;
+        device_index = int32_t(index);
+    }
+
     cpc_context ctx = nullptr;
     cpc_mesh mesh = nullptr;
     cpc_field field = nullptr;
@@ -163,7 +198,12 @@ int main(int argc, char** argv) {
         cpc_context_options copt;
         cpc_context_options_init(&copt);
         copt.threads = threads;
+        copt.engine = engine_kind;
+        copt.device_index = device_index;
         check(cpc_context_create(&copt, &ctx));
+        const char* engine_text = "";
+        check(cpc_context_describe(ctx, &engine_text));
+        const double seconds_context = seconds_since(t_start);
 
         const auto t_load = std::chrono::steady_clock::now();
         std::string mesh_name;
@@ -261,6 +301,7 @@ int main(int argc, char** argv) {
                   {"metric", metric_name},
                   {"seed", params.seed},
                   {"engine", rep.engine},
+                  {"engine_description", engine_text},
                   {"threads", rep.threads},
                   {"K", rep.K}}},
                 {"counts",
@@ -270,9 +311,14 @@ int main(int argc, char** argv) {
                 {"lnq", {{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"stddev", st.stddev},
                          {"p1", p1}, {"p99", p99}}},
                 {"seconds",
-                 {{"load", seconds_load},
+                 {{"context", seconds_context},
+                  {"load", seconds_load},
                   {"setup", rep.seconds_setup},
                   {"synthesis", rep.seconds_synthesis},
+                  {"upload", rep.seconds_upload},
+                  {"sampling", rep.seconds_sampling},
+                  {"fronts", rep.seconds_fronts},
+                  {"readback", rep.seconds_readback},
                   {"write", seconds_write},
                   {"total", seconds_total}}},
                 {"outputs", {{"ply", out_abs}}}};
@@ -284,12 +330,13 @@ int main(int argc, char** argv) {
             std::printf("cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
                         rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
                         (unsigned long long)params.seed);
-            std::printf("work        %llu multipliers (expected %.1f), %llu vertex updates, %s engine, %d threads\n",
+            std::printf("work        %llu multipliers (expected %.1f), %llu vertex updates\n",
                         (unsigned long long)rep.multipliers, rep.expected_multipliers,
-                        (unsigned long long)rep.vertex_updates, rep.engine, rep.threads);
+                        (unsigned long long)rep.vertex_updates);
+            std::printf("engine      %s\n", engine_text);
             std::printf("ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
-            std::printf("seconds     load %.3f, synthesis %.3f, write %.3f, total %.3f\n", seconds_load,
-                        rep.seconds_synthesis, seconds_write, seconds_total);
+            std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
+                        seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
             std::printf("wrote       %s\n", out_abs.c_str());
         }
     } catch (const Failure& f) {

@@ -1,7 +1,9 @@
 // Versions, result names, contexts and error reporting.
+#include <cstdio>
 #include <thread>
 
 #include "api/boundary.hpp"
+#include "opencl/runtime.hpp"
 
 namespace cpc::api {
 namespace {
@@ -96,6 +98,7 @@ static cpc_context_options default_context_options() {
     o.size = sizeof(o);
     o.engine = CPC_ENGINE_AUTO;
     o.threads = 0;
+    o.device_index = -1;
     return o;
 }
 
@@ -112,13 +115,26 @@ cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* c
     *context = nullptr;
     const cpc_context_options o =
         options ? cpc::api::read_struct(options, default_context_options(), "options") : default_context_options();
-    if (o.engine != CPC_ENGINE_AUTO && o.engine != CPC_ENGINE_REFERENCE)
+    if (o.engine != CPC_ENGINE_AUTO && o.engine != CPC_ENGINE_REFERENCE && o.engine != CPC_ENGINE_OPENCL)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "unknown engine kind " + std::to_string(o.engine));
     if (o.threads < 0 || o.threads > 4096)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "threads must be in [0, 4096] (0 = all hardware threads)");
+    if (o.device_index < -1) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "device_index must be -1 (automatic) or >= 0");
     auto ctx = std::make_unique<cpc_context_s>();
     ctx->options = o;
-    ctx->engine = cpc::make_reference_engine(o.threads);
+    std::string fallback;
+    if (o.engine == CPC_ENGINE_OPENCL) {
+        ctx->engine = cpc::make_opencl_engine(o.device_index);
+    } else if (o.engine == CPC_ENGINE_AUTO) {
+        try {
+            ctx->engine = cpc::make_opencl_engine(o.device_index);
+        } catch (const cpc::Error& e) {
+            if (e.code() == CPC_ERROR_OUT_OF_MEMORY) throw;
+            fallback = e.what();  // no usable OpenCL: the reference engine serves
+        }
+    }
+    if (!ctx->engine) ctx->engine = cpc::make_reference_engine(o.threads);
+    ctx->description = ctx->engine->description() + (fallback.empty() ? "" : " (" + fallback + ")");
     *context = ctx.release();
     CPC_END(nullptr)
 }
@@ -137,6 +153,47 @@ const char* cpc_context_last_error(cpc_context context) {
     } catch (...) {
         return "";
     }
+}
+
+cpc_result cpc_context_describe(cpc_context context, const char** text) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(text, "text");
+    *text = context->description.c_str();
+    CPC_END(context)
+}
+
+cpc_result cpc_device_count(size_t* count) {
+    CPC_BEGIN
+    cpc::api::require_handle(count, "count");
+    *count = cpc::ocl::list_devices().size();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_device_info_init(cpc_device_info* info) {
+    CPC_BEGIN
+    cpc::api::require_handle(info, "info");
+    *info = cpc_device_info{};
+    info->size = sizeof(*info);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
+    CPC_BEGIN
+    const auto devices = cpc::ocl::list_devices();
+    if (index >= devices.size())
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "device " + std::to_string(index) + " does not exist (" +
+                                                   std::to_string(devices.size()) + " found)");
+    const auto& d = devices[index];
+    cpc_device_info out{};
+    out.size = sizeof(out);
+    std::snprintf(out.name, sizeof out.name, "%s", d.name.c_str());
+    std::snprintf(out.platform, sizeof out.platform, "%s", d.platform_name.c_str());
+    std::snprintf(out.driver, sizeof out.driver, "%s", d.driver_version.c_str());
+    out.is_gpu = d.gpu ? 1 : 0;
+    out.supported = d.supported ? 1 : 0;
+    cpc::api::write_struct(info, out, "info");
+    CPC_END(nullptr)
 }
 
 const char* cpc_last_error(void) { return cpc_context_last_error(nullptr); }

@@ -136,6 +136,10 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     r.seconds_setup = result.seconds_setup;
     r.seconds_synthesis = result.seconds_synthesis;
     r.engine = context->engine->name();
+    r.seconds_upload = result.seconds_upload;
+    r.seconds_sampling = result.seconds_sampling;
+    r.seconds_fronts = result.seconds_fronts;
+    r.seconds_readback = result.seconds_readback;
     r.threads = result.threads;
     r.seconds_total = std::chrono::duration<double>(Clock::now() - t0).count();
     *field = f.release();

@@ -15,6 +15,7 @@
 struct cpc_context_s {
     std::unique_ptr<cpc::Engine> engine;
     cpc_context_options options{};
+    std::string description;  // what runs the work, and why when it fell back
     std::mutex synthesis_mutex;  // one synthesis at a time per context
     std::mutex error_mutex;
     std::map<std::thread::id, std::string> last_error;  // per calling thread

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "mesh/mesh_data.hpp"
@@ -21,7 +22,11 @@ struct FieldData {
     uint64_t multipliers = 0;
     uint64_t vertex_updates = 0;
     double seconds_setup = 0;
-    double seconds_synthesis = 0;
+    double seconds_synthesis = 0;  // everything below together, for either engine
+    double seconds_upload = 0;     // mesh to the device (0 when already there)
+    double seconds_sampling = 0;   // counts and multiplier draws
+    double seconds_fronts = 0;     // geodesic fronts and the reduction
+    double seconds_readback = 0;   // ln Q back to the host
     int threads = 1;
 };
 
@@ -29,12 +34,18 @@ class Engine {
 public:
     virtual ~Engine() = default;
     virtual const char* name() const = 0;
+    // What runs the work, for people: "reference CPU engine, 2 threads", "OpenCL: <device>".
+    virtual std::string description() const = 0;
     // Throws cpc::Error (CANCELLED when progress asks to stop).
     virtual FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) = 0;
 };
 
 // The threaded CPU reference engine; threads = 0 means all hardware threads.
 std::unique_ptr<Engine> make_reference_engine(int threads);
+
+// The OpenCL engine on device `device_index` (< 0: a GPU if any, else the
+// first supported device).  Throws NO_DEVICE, UNSUPPORTED or DEVICE.
+std::unique_ptr<Engine> make_opencl_engine(int device_index);
 
 // ln W f(d/r) is summed as 64-bit integers in units of 2^-32 (see
 // kernels/cascade.cl), so the sum is exact and independent of order.

@@ -24,6 +24,10 @@ class ReferenceEngine final : public Engine {
 public:
     explicit ReferenceEngine(int threads) : threads_(threads) {}
     const char* name() const override { return "reference"; }
+    std::string description() const override {
+        const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+        return "reference CPU engine, " + std::to_string(threads_ > 0 ? threads_ : hw) + " threads";
+    }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
         const auto t0 = Clock::now();
@@ -106,6 +110,7 @@ public:
         out.multipliers = multipliers;
         out.vertex_updates = updates;
         out.seconds_synthesis = seconds_since(t1);
+        out.seconds_fronts = out.seconds_synthesis;
         return out;
     }
 

@@ -2,6 +2,7 @@
 #include "mesh/mesh_data.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numeric>
 #include <string>
@@ -71,7 +72,9 @@ struct UnionFind {
 MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
                          std::vector<double> uvs) {
     validate(positions, triangles, uvs);
+    static std::atomic<uint64_t> next_id{1};
     MeshData m;
+    m.id = next_id++;
     m.positions = std::move(positions);
     m.triangles = std::move(triangles);
     m.uvs = std::move(uvs);

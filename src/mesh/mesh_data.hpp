@@ -36,6 +36,7 @@ struct MeshData {
     std::vector<double> vertex_areas;   // effective area of each vertex
     std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
     MeshReport report;
+    uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
 
     std::size_t vertex_count() const { return positions.size() / 3; }
 };

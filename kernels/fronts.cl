@@ -1,0 +1,165 @@
+/*
+ * fronts.cl - the device engine's kernels: multiplier counts and draws per
+ * vertex, bounded delta-stepping fronts per multiplier, and the fixed-point
+ * reduction of ln W f(d/r) into ln Q.  OpenCL C 1.2 with cl_khr_fp64 and
+ * cl_khr_int64_base_atomics; compiled after cascade.cl (included here when
+ * this file is built on its own with -I kernels).
+ *
+ * Tuned parameters arrive as #defines from the host:
+ *   CPC_WORK_GROUP  work-items per work-group of the per-multiplier kernels
+ */
+#ifndef CPC_CASCADE_CL
+#include "cascade.cl"
+#endif
+#pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
+#pragma OPENCL FP_CONTRACT OFF
+
+#ifndef CPC_WORK_GROUP
+#define CPC_WORK_GROUP 64
+#endif
+
+#define CPC_EMPTY 0xffffffffu
+
+/* Multipliers per vertex: counts[v] for internal vertex v, drawn by the
+ * vertex's input index so the texture does not depend on the internal order. */
+__kernel void count_multipliers(const uint n, const ulong seed, const double density,
+                                __global const double* areas, __global const uint* input_index,
+                                __global uint* counts) {
+    const uint v = get_global_id(0);
+    if (v >= n) return;
+    const double area = areas[v];
+    counts[v] = area > 0.0 ? cpc_count_at(seed, input_index[v], density * area) : 0u;
+}
+
+/* The multipliers of each vertex, written at its offset of the prefix sum. */
+__kernel void draw_multipliers(const uint n, const ulong seed, const double inv_l2, const double span,
+                               const int law, __constant const double* law_p,
+                               __global const uint* input_index, __global const uint* counts,
+                               __global const uint* offsets, __global uint* centre, __global float* radius,
+                               __global float* inv_radius, __global float* log_w) {
+    const uint v = get_global_id(0);
+    if (v >= n) return;
+    const uint count = counts[v], first = offsets[v];
+    for (uint j = 0; j < count; ++j) {
+        float r, ir, lw;
+        cpc_multiplier_at(seed, input_index[v], j, inv_l2, span, law, law_p, &r, &ir, &lw);
+        centre[first + j] = v;
+        radius[first + j] = r;
+        inv_radius[first + j] = ir;
+        log_w[first + j] = lw;
+    }
+}
+
+/* Slot of vertex v in an open-addressing table of 2^log_capacity entries. */
+inline uint cpc_slot(__global uint* keys, const uint v, const uint log_capacity, const uint mask) {
+    uint h = (v * 2654435761u) >> (32u - log_capacity);
+    while (keys[h] != v && keys[h] != CPC_EMPTY) h = (h + 1u) & mask;
+    return h;
+}
+
+/*
+ * One bounded front per work-item (Meyer and Sanders' delta-stepping with
+ * delta >= the longest edge, so every edge is light and only the current
+ * bucket and the next one are ever live): vertices in bucket i are relaxed
+ * until the bucket is empty (label-correcting), then bucket i + 1 becomes
+ * current.  A popped vertex whose distance has not changed since it was last
+ * relaxed is stale and skipped.  Only vertices with d < r enter the table, so
+ * the table ends as the ball.  The distances are the least fixpoint of the
+ * single-precision relaxations d(v) = min(d(u) + w(u,v)), the same as the
+ * reference engine's Dijkstra.  A front that outgrows its table sets its
+ * overflow flag and contributes nothing; the host reruns it in a larger class.
+ *
+ * Scratch per work-item, 2^log_capacity entries each: keys (uint), dist
+ * (float), relaxed_at (float), queued (uint: bit b set while in queue b),
+ * queue0 and queue1 (uint, circular).
+ */
+__kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
+void fronts(const uint count, __global const uint* work, const uint log_capacity,
+            __global const uint* row_offsets, __global const uint* neighbours,
+            __global const float* edge_lengths, const float inv_delta, const int pattern,
+            __global const uint* centre, __global const float* radius, __global const float* inv_radius,
+            __global const float* log_w, __global uint* scratch, __global uint* overflow,
+            __global long* sums, __global ulong* updates) {
+    const uint item = get_global_id(0);
+    if (item >= count) return;
+    const uint m = work[item];
+    const uint capacity = 1u << log_capacity, mask = capacity - 1u;
+    const uint limit = capacity - (capacity >> 2); /* load factor 3/4 */
+    __global uint* keys = scratch + (ulong)item * 6u * capacity;
+    __global float* dist = (__global float*)(keys + capacity);
+    __global float* relaxed_at = (__global float*)(keys + 2u * capacity);
+    __global uint* queued = keys + 3u * capacity;
+    __global uint* queue0 = keys + 4u * capacity;
+    __global uint* queue1 = keys + 5u * capacity;
+    for (uint i = 0; i < capacity; ++i) keys[i] = CPC_EMPTY;
+
+    const float r = radius[m];
+    const uint source = centre[m];
+    uint size = 1;
+    uint s = cpc_slot(keys, source, log_capacity, mask);
+    keys[s] = source;
+    dist[s] = 0.0f;
+    relaxed_at[s] = -1.0f;
+    queued[s] = 1u;
+    queue0[0] = s;
+    uint head0 = 0, tail0 = 1, head1 = 0, tail1 = 0; /* queue b holds buckets of parity b */
+    int bucket = 0;
+    int failed = 0;
+    while (!failed && (head0 != tail0 || head1 != tail1)) {
+        const int parity = bucket & 1;
+        if ((parity == 0 ? head0 == tail0 : head1 == tail1)) { /* current bucket done */
+            bucket += 1;
+            continue;
+        }
+        uint u;
+        if (parity == 0) u = queue0[head0++ & mask];
+        else u = queue1[head1++ & mask];
+        queued[u] &= ~(1u << parity);
+        const float du = dist[u];
+        if (du == relaxed_at[u]) continue; /* stale */
+        relaxed_at[u] = du;
+        const uint vu = keys[u];
+        const uint end = row_offsets[vu + 1];
+        for (uint e = row_offsets[vu]; e < end; ++e) {
+            const float nd = du + edge_lengths[e];
+            if (!(nd < r)) continue;
+            const uint v = neighbours[e];
+            uint t = cpc_slot(keys, v, log_capacity, mask);
+            if (keys[t] == CPC_EMPTY) {
+                if (size >= limit) {
+                    failed = 1;
+                    break;
+                }
+                ++size;
+                keys[t] = v;
+                dist[t] = nd;
+                relaxed_at[t] = -1.0f;
+                queued[t] = 0u;
+            } else if (nd < dist[t]) {
+                dist[t] = nd;
+            } else {
+                continue;
+            }
+            int b = (int)(nd * inv_delta);
+            b = b < bucket ? bucket : (b > bucket + 1 ? bucket + 1 : b);
+            const uint bit = 1u << (b & 1);
+            if (!(queued[t] & bit)) {
+                queued[t] |= bit;
+                if ((b & 1) == 0) queue0[tail0++ & mask] = t;
+                else queue1[tail1++ & mask] = t;
+            }
+        }
+    }
+    if (failed) {
+        overflow[item] = 1u;
+        return;
+    }
+    overflow[item] = 0u;
+    const float lw = log_w[m], ir = inv_radius[m];
+    for (uint i = 0; i < capacity; ++i) {
+        const uint v = keys[i];
+        if (v == CPC_EMPTY) continue;
+        atom_add(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[i] * ir)));
+    }
+    atom_add(updates, (ulong)size);
+}

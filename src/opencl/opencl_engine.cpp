@@ -1,0 +1,340 @@
+// The OpenCL engine: the mesh's CSR adjacency and areas live on the device
+// (uploaded once per mesh, in a locality-friendly vertex order); multipliers
+// are counted and drawn on the device with the reference's own process code
+// (kernels/cascade.cl); fronts run in classes of table capacity sized from
+// each multiplier's expected ball, many multipliers per launch; the fixed
+// point sums come back and are put in the input's vertex order.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <list>
+#include <numeric>
+
+#include "engine/engine.hpp"
+#include "opencl/kernel_sources.hpp"
+#include "opencl/program.hpp"
+#include "util/error.hpp"
+
+namespace cpc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+using ocl::check;
+
+template <class T, cl_int (*Release)(T)>
+class Handle {
+public:
+    Handle() = default;
+    explicit Handle(T h) : h_(h) {}
+    Handle(const Handle&) = delete;
+    Handle& operator=(const Handle&) = delete;
+    Handle(Handle&& o) noexcept : h_(o.h_) { o.h_ = nullptr; }
+    Handle& operator=(Handle&& o) noexcept {
+        std::swap(h_, o.h_);
+        return *this;
+    }
+    ~Handle() {
+        if (h_) Release(h_);
+    }
+    T get() const { return h_; }
+
+private:
+    T h_ = nullptr;
+};
+using Context = Handle<cl_context, clReleaseContext>;
+using Queue = Handle<cl_command_queue, clReleaseCommandQueue>;
+using Program = Handle<cl_program, clReleaseProgram>;
+using Kernel = Handle<cl_kernel, clReleaseKernel>;
+using Buffer = Handle<cl_mem, clReleaseMemObject>;
+
+constexpr unsigned kWorkGroup = 64;
+
+// 3 x 21-bit Morton code of a point in the unit cube.
+uint64_t morton(double x, double y, double z) {
+    auto spread = [](uint64_t v) {
+        v &= 0x1fffff;
+        v = (v | v << 32) & 0x1f00000000ffffull;
+        v = (v | v << 16) & 0x1f0000ff0000ffull;
+        v = (v | v << 8) & 0x100f00f00f00f00full;
+        v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+        v = (v | v << 2) & 0x1249249249249249ull;
+        return v;
+    };
+    auto q = [](double t) { return uint64_t(std::clamp(t, 0.0, 1.0) * 2097151.0); };
+    return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
+}
+
+// A mesh as it lives on the device.
+struct DeviceMesh {
+    uint64_t mesh_id = 0;
+    uint32_t n = 0;
+    std::vector<uint32_t> input_index;  // internal vertex -> input vertex
+    Buffer row_offsets, neighbours, edge_lengths, areas, input_index_buffer;
+    float inv_delta = 0;          // 1 / bucket width
+    double area_per_vertex = 0;   // mean effective area of a used vertex
+};
+
+class OpenCLEngine final : public Engine {
+public:
+    explicit OpenCLEngine(int device_index) : device_(ocl::choose_device(device_index)) {
+        cl_int status = CL_SUCCESS;
+        context_ = Context(clCreateContext(nullptr, 1, &device_.device, nullptr, nullptr, &status));
+        check(status, "clCreateContext");
+        queue_ = Queue(clCreateCommandQueue(context_.get(), device_.device, 0, &status));
+        check(status, "clCreateCommandQueue");
+        std::string source;
+        for (const KernelSource& k : kernel_sources()) source += std::string("#line 1 \"") + k.name + "\"\n" + k.text;
+        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(kWorkGroup) + "\n";
+        const ocl::BuildResult built = ocl::build_program(context_.get(), device_, source, defines, "-cl-std=CL1.2");
+        program_ = Program(built.program);
+        program_from_cache_ = built.from_cache;
+        count_ = make_kernel("count_multipliers");
+        draw_ = make_kernel("draw_multipliers");
+        fronts_ = make_kernel("fronts");
+        cl_ulong max_alloc = 0;
+        clGetDeviceInfo(device_.device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
+        scratch_budget_ = std::min<cl_ulong>(max_alloc / 2, cl_ulong(256) << 20);
+    }
+
+    const char* name() const override { return "opencl"; }
+    std::string description() const override {
+        return "OpenCL: " + device_.name + " (" + device_.platform_name + ")" +
+               (program_from_cache_ ? ", program from cache" : "");
+    }
+
+    FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
+        const auto t0 = Clock::now();
+        FieldData out;
+        out.threads = 0;
+        const DeviceMesh& dm = upload(mesh);
+        out.seconds_upload = seconds_since(t0);
+        const uint32_t n = dm.n;
+
+        // Counts and draws.
+        const auto t1 = Clock::now();
+        Buffer counts = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * n, nullptr);
+        const cl_ulong seed = cascade.seed;
+        const double density = cascade.density();
+        set_args(count_, n, seed, density, dm.areas.get(), dm.input_index_buffer.get(), counts.get());
+        launch(count_, n);
+        std::vector<uint32_t> count_host(n);
+        read(counts, count_host.data(), sizeof(uint32_t) * n);
+        std::vector<uint32_t> offsets(n);
+        uint64_t total = 0;
+        for (uint32_t v = 0; v < n; ++v) {
+            offsets[v] = uint32_t(total);
+            total += count_host[v];
+        }
+        if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
+        const uint32_t M = uint32_t(total);
+        out.multipliers = M;
+        Buffer sums = buffer(CL_MEM_READ_WRITE, sizeof(cl_long) * n, nullptr);
+        const cl_long zero = 0;
+        check(clEnqueueFillBuffer(queue_.get(), sums.get(), &zero, sizeof zero, 0, sizeof(cl_long) * n, 0, nullptr,
+                                  nullptr),
+              "clEnqueueFillBuffer");
+        Buffer updates = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_ulong), (void*)&zero);
+        std::vector<float> radius_host(M);
+        Buffer centre, radius, inv_radius, log_w;
+        if (M > 0) {
+            Buffer offsets_buffer = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, offsets.data());
+            centre = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * M, nullptr);
+            radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+            inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+            log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+            const kc::cpc_law_desc law = cascade.law.descriptor();
+            Buffer law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
+            const double inv_l2 = 1.0 / (cascade.l * cascade.l);
+            const double span = inv_l2 - 1.0 / (cascade.L * cascade.L);
+            const cl_int law_kind = law.kind;
+            set_args(draw_, n, seed, inv_l2, span, law_kind, law_p.get(), dm.input_index_buffer.get(), counts.get(),
+                     offsets_buffer.get(), centre.get(), radius.get(), inv_radius.get(), log_w.get());
+            launch(draw_, n);
+            read(radius, radius_host.data(), sizeof(float) * M);
+        }
+
+        // Classes by table capacity: about twice the expected ball, a power of two.
+        const uint32_t max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(double(n) / 0.75 + 1))) + 1);
+        std::vector<std::vector<uint32_t>> classes(max_log + 1);
+        std::vector<double> class_work(max_log + 1, 0.0);
+        double total_work = 0;
+        for (uint32_t i = 0; i < M; ++i) {
+            const double ball = 3.14159265358979 * double(radius_host[i]) * radius_host[i] / dm.area_per_vertex;
+            uint32_t lg = 6;
+            while (lg < max_log && double(1u << lg) < 2.0 * ball + 16.0) ++lg;
+            classes[lg].push_back(i);
+            total_work += ball + 1;
+        }
+        out.seconds_sampling = seconds_since(t1);
+
+        // Fronts, class by class, in launches bounded by the scratch budget.
+        const auto t2 = Clock::now();
+        double done_work = 0;
+        const cl_int pattern = cl_int(cascade.pattern);
+        for (uint32_t lg = 6; lg <= max_log; ++lg) {
+            std::vector<uint32_t>& work = classes[lg];
+            const uint64_t per_item = uint64_t(24) << lg;
+            const uint64_t chunk = std::max<uint64_t>(kWorkGroup, (scratch_budget_ / per_item) / kWorkGroup * kWorkGroup);
+            for (size_t begin = 0; begin < work.size(); begin += chunk) {
+                const uint32_t count = uint32_t(std::min<uint64_t>(chunk, work.size() - begin));
+                Buffer work_buffer =
+                    buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * count, work.data() + begin);
+                Buffer scratch = buffer(CL_MEM_READ_WRITE, per_item * count, nullptr);
+                Buffer overflow = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * count, nullptr);
+                const cl_uint log_capacity = lg;
+                set_args(fronts_, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.neighbours.get(),
+                         dm.edge_lengths.get(), dm.inv_delta, pattern, centre.get(), radius.get(), inv_radius.get(),
+                         log_w.get(), scratch.get(), overflow.get(), sums.get(), updates.get());
+                launch(fronts_, count);
+                std::vector<uint32_t> flags(count);
+                read(overflow, flags.data(), sizeof(uint32_t) * count);
+                for (uint32_t i = 0; i < count; ++i) {
+                    const uint32_t m = work[begin + i];
+                    const double ball = 3.14159265358979 * double(radius_host[m]) * radius_host[m] / dm.area_per_vertex;
+                    if (!flags[i]) {
+                        done_work += ball + 1;
+                    } else if (lg < max_log) {
+                        classes[lg + 1].push_back(m);  // rerun with a table twice as large
+                    } else {
+                        fail(CPC_ERROR_INTERNAL, "a front outgrew a table larger than the mesh");
+                    }
+                }
+                if (progress && progress(std::min(0.999, done_work / std::max(1.0, total_work))))
+                    fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
+            }
+            std::vector<uint32_t>().swap(work);
+        }
+        out.seconds_fronts = seconds_since(t2);
+
+        const auto t3 = Clock::now();
+        std::vector<cl_long> sums_host(n);
+        read(sums, sums_host.data(), sizeof(cl_long) * n);
+        cl_ulong updates_host = 0;
+        read(updates, &updates_host, sizeof updates_host);
+        out.vertex_updates = updates_host;
+        const double K = cascade.normalisation();
+        out.log_q.resize(n);
+        for (uint32_t v = 0; v < n; ++v) out.log_q[dm.input_index[v]] = double(sums_host[v]) / kFixedPointScale - K;
+        out.seconds_readback = seconds_since(t3);
+        out.seconds_synthesis = seconds_since(t0);
+        if (progress && progress(1.0)) fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
+        return out;
+    }
+
+private:
+    Kernel make_kernel(const char* name) {
+        cl_int status = CL_SUCCESS;
+        Kernel k(clCreateKernel(program_.get(), name, &status));
+        check(status, "clCreateKernel");
+        return k;
+    }
+
+    Buffer buffer(cl_mem_flags flags, size_t size, void* host) {
+        cl_int status = CL_SUCCESS;
+        Buffer b(clCreateBuffer(context_.get(), flags, std::max<size_t>(size, 4), size ? host : nullptr, &status));
+        if (status == CL_MEM_OBJECT_ALLOCATION_FAILURE || status == CL_OUT_OF_HOST_MEMORY ||
+            status == CL_INVALID_BUFFER_SIZE)
+            fail(CPC_ERROR_OUT_OF_MEMORY, "OpenCL buffer of " + std::to_string(size) + " bytes: " + ocl::status_name(status));
+        check(status, "clCreateBuffer");
+        return b;
+    }
+
+    void read(const Buffer& b, void* dst, size_t size) {
+        if (size == 0) return;
+        check(clEnqueueReadBuffer(queue_.get(), b.get(), CL_TRUE, 0, size, dst, 0, nullptr, nullptr),
+              "clEnqueueReadBuffer");
+    }
+
+    template <class T>
+    static void set_arg(cl_kernel k, cl_uint i, const T& value) {
+        check(clSetKernelArg(k, i, sizeof(T), &value), "clSetKernelArg");
+    }
+    template <class... Args>
+    static void set_args(const Kernel& k, const Args&... args) {
+        cl_uint i = 0;
+        (set_arg(k.get(), i++, args), ...);
+    }
+
+    void launch(const Kernel& k, size_t items) {
+        if (items == 0) return;
+        const size_t local = kWorkGroup;
+        const size_t global = (items + local - 1) / local * local;
+        check(clEnqueueNDRangeKernel(queue_.get(), k.get(), 1, nullptr, &global, &local, 0, nullptr, nullptr),
+              "clEnqueueNDRangeKernel");
+        check(clFinish(queue_.get()), "clFinish");
+    }
+
+    const DeviceMesh& upload(const MeshData& mesh) {
+        for (auto it = uploads_.begin(); it != uploads_.end(); ++it)
+            if (it->mesh_id == mesh.id) {
+                uploads_.splice(uploads_.begin(), uploads_, it);  // most recently used first
+                return uploads_.front();
+            }
+        DeviceMesh dm;
+        dm.mesh_id = mesh.id;
+        const uint32_t n = uint32_t(mesh.vertex_count());
+        dm.n = n;
+        // Vertices along a Morton curve: a front then walks contiguous memory.
+        const MeshReport& rep = mesh.report;
+        const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
+                                        rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
+        std::vector<uint64_t> code(n);
+        for (uint32_t v = 0; v < n; ++v)
+            code[v] = morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
+                             (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
+                             (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent);
+        dm.input_index.resize(n);
+        std::iota(dm.input_index.begin(), dm.input_index.end(), 0u);
+        std::stable_sort(dm.input_index.begin(), dm.input_index.end(),
+                         [&](uint32_t a, uint32_t b) { return code[a] < code[b]; });
+        std::vector<uint32_t> internal(n);
+        for (uint32_t v = 0; v < n; ++v) internal[dm.input_index[v]] = v;
+        std::vector<uint32_t> offsets(n + 1, 0), nbrs(mesh.neighbours.size());
+        std::vector<float> lengths(mesh.neighbours.size());
+        std::vector<double> areas(n);
+        float longest = 0;
+        uint32_t used = 0;
+        for (uint32_t v = 0; v < n; ++v) {
+            const uint32_t u = dm.input_index[v];
+            areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
+            used += mesh.used[u];
+            uint32_t o = offsets[v];
+            for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
+                nbrs[o] = internal[mesh.neighbours[e]];
+                lengths[o] = mesh.edge_lengths[e];
+                longest = std::max(longest, lengths[o]);
+            }
+            offsets[v + 1] = o;
+        }
+        // Bucket width: the longest edge, so every edge is light (two live buckets).
+        dm.inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
+        dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
+        dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
+        dm.neighbours = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * nbrs.size(), nbrs.data());
+        dm.edge_lengths = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(float) * lengths.size(), lengths.data());
+        dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
+        dm.input_index_buffer =
+            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
+        uploads_.push_front(std::move(dm));
+        while (uploads_.size() > 2) uploads_.pop_back();  // a sweep over one or two meshes stays resident
+        return uploads_.front();
+    }
+
+    ocl::DeviceEntry device_;
+    Context context_;
+    Queue queue_;
+    Program program_;
+    bool program_from_cache_ = false;
+    Kernel count_, draw_, fronts_;
+    cl_ulong scratch_budget_ = 0;
+    std::list<DeviceMesh> uploads_;
+};
+
+}  // namespace
+
+std::unique_ptr<Engine> make_opencl_engine(int device_index) { return std::make_unique<OpenCLEngine>(device_index); }
+
+}  // namespace cpc
