@@ -93,3 +93,7 @@ install(TARGETS cpc cpc-bake
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+add_executable(cpc-bench tools/cpc-bench.cpp)
+target_link_libraries(cpc-bench PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(cpc-bench PRIVATE -Wall -Wextra)

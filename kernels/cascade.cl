@@ -168,6 +168,8 @@ CPC_FN ulong cpc_poisson(double mean, CPC_PRIVATE cpc_stream* s) {
     if (!(mean > 0.0)) return 0;
     if (mean < 10.0) {
         const double u = cpc_uniform(s);
+        /* e^-mean >= 1 - mean: most draws at the tiny per-vertex means end here, without exp */
+        if (u <= 1.0 - mean) return 0;
         double p = cpc_exp(-mean), cdf = p;
         ulong k = 0;
         while (u > cdf) {

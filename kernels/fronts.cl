@@ -163,3 +163,125 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
     }
     atom_add(updates, (ulong)size);
 }
+
+/*
+ * The same fronts for devices with few, large cores (CPUs): each work-item
+ * owns dense per-vertex state, so a lookup is an index, not a hash probe, and
+ * a stamp (the multiplier's number) marks which entries belong to the current
+ * front, so nothing is cleared between fronts.  Work-items take multipliers
+ * from a shared counter; the sums do not depend on who takes which.
+ *
+ * Per work-item scratch (cpc_dense_words(n) uints): its own fixed-point sums
+ * (n longs, so the adds need no atomics; merge_sums folds them), state for n
+ * vertices (stamp, dist, relaxed_at, queued: four uints), queue0 and queue1
+ * (n + 1 uints each, circular) and the ball (n uints).
+ */
+inline ulong cpc_dense_words(const uint n) { return (9ul * n + 3ul) & ~1ul; }
+
+typedef struct cpc_vertex_state {
+    uint stamp;
+    float dist;
+    float relaxed_at;
+    uint queued;
+} cpc_vertex_state;
+
+__kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_base,
+                           const uint n, __global const uint* row_offsets, __global const uint* neighbours,
+                           __global const float* edge_lengths, const float inv_delta, const int pattern,
+                           __global const uint* work, __global const uint* centre, __global const float* radius,
+                           __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
+                           __global ulong* updates) {
+    const uint cap = n + 1u; /* a queue holds each vertex at most once */
+    __global uint* mine = scratch + get_global_id(0) * cpc_dense_words(n);
+    __global long* sums = (__global long*)mine;
+    __global cpc_vertex_state* state = (__global cpc_vertex_state*)(mine + 2ul * n);
+    __global uint* queue0 = mine + 6ul * n;
+    __global uint* queue1 = queue0 + cap;
+    __global uint* ball = queue1 + cap;
+    ulong my_updates = 0;
+    for (;;) {
+        const uint index = first + atomic_inc(next);
+        if (index >= last) break;
+        const uint m = work[index];
+        const uint stamp = stamp_base + index;
+        const float r = radius[m];
+        const uint source = centre[m];
+        state[source].stamp = stamp;
+        state[source].dist = 0.0f;
+        state[source].relaxed_at = -1.0f;
+        state[source].queued = 1u;
+        queue0[0] = source;
+        ball[0] = source;
+        uint size = 1, head0 = 0, tail0 = 1, head1 = 0, tail1 = 0;
+        int bucket = 0;
+        while (head0 != tail0 || head1 != tail1) {
+            const int parity = bucket & 1;
+            if ((parity == 0 ? head0 == tail0 : head1 == tail1)) {
+                bucket += 1;
+                continue;
+            }
+            uint u;
+            if (parity == 0) {
+                u = queue0[head0];
+                head0 = head0 + 1 == cap ? 0 : head0 + 1;
+            } else {
+                u = queue1[head1];
+                head1 = head1 + 1 == cap ? 0 : head1 + 1;
+            }
+            state[u].queued &= ~(1u << parity);
+            const float du = state[u].dist;
+            if (du == state[u].relaxed_at) continue; /* stale */
+            state[u].relaxed_at = du;
+            const uint end = row_offsets[u + 1];
+            for (uint e = row_offsets[u]; e < end; ++e) {
+                const float nd = du + edge_lengths[e];
+                if (!(nd < r)) continue;
+                const uint v = neighbours[e];
+                if (state[v].stamp != stamp) {
+                    state[v].stamp = stamp;
+                    state[v].dist = nd;
+                    state[v].relaxed_at = -1.0f;
+                    state[v].queued = 0u;
+                    ball[size++] = v;
+                } else if (nd < state[v].dist) {
+                    state[v].dist = nd;
+                } else {
+                    continue;
+                }
+                int b = (int)(nd * inv_delta);
+                b = b < bucket ? bucket : (b > bucket + 1 ? bucket + 1 : b);
+                const uint bit = 1u << (b & 1);
+                if (!(state[v].queued & bit)) {
+                    state[v].queued |= bit;
+                    if ((b & 1) == 0) {
+                        queue0[tail0] = v;
+                        tail0 = tail0 + 1 == cap ? 0 : tail0 + 1;
+                    } else {
+                        queue1[tail1] = v;
+                        tail1 = tail1 + 1 == cap ? 0 : tail1 + 1;
+                    }
+                }
+            }
+        }
+        const float lw = log_w[m], ir = inv_radius[m];
+        for (uint i = 0; i < size; ++i) {
+            const uint v = ball[i];
+            sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
+        }
+        my_updates += size;
+    }
+    atom_add(updates, my_updates);
+}
+
+/* sums[v] = the workers' sums of vertex v, which are reset for the next synthesis. */
+__kernel void merge_sums(const uint n, const uint workers, __global uint* scratch, __global long* sums) {
+    const uint v = get_global_id(0);
+    if (v >= n) return;
+    long total = 0;
+    for (uint w = 0; w < workers; ++w) {
+        __global long* theirs = (__global long*)(scratch + w * cpc_dense_words(n));
+        total += theirs[v];
+        theirs[v] = 0;
+    }
+    sums[v] = total;
+}

@@ -43,9 +43,19 @@ public:
 // The threaded CPU reference engine; threads = 0 means all hardware threads.
 std::unique_ptr<Engine> make_reference_engine(int threads);
 
+// Knobs of the OpenCL engine; 0 means the engine's own choice.  The texture
+// does not depend on any of them.
+struct OpenCLTuning {
+    unsigned work_group = 0;       // work-items per group of the table kernel (64)
+    unsigned launches = 0;         // launches the dense kernel's work is split into
+    unsigned dense_workers = 0;    // work-items of the dense kernel (compute units)
+    uint64_t scratch_budget = 0;   // bytes of table scratch per launch (256 MiB)
+    bool force_tables = false;     // use the per-front table kernel even on a CPU
+};
+
 // The OpenCL engine on device `device_index` (< 0: a GPU if any, else the
 // first supported device).  Throws NO_DEVICE, UNSUPPORTED or DEVICE.
-std::unique_ptr<Engine> make_opencl_engine(int device_index);
+std::unique_ptr<Engine> make_opencl_engine(int device_index, const OpenCLTuning& tuning = {});
 
 // ln W f(d/r) is summed as 64-bit integers in units of 2^-32 (see
 // kernels/cascade.cl), so the sum is exact and independent of order.

@@ -50,7 +50,6 @@ using Program = Handle<cl_program, clReleaseProgram>;
 using Kernel = Handle<cl_kernel, clReleaseKernel>;
 using Buffer = Handle<cl_mem, clReleaseMemObject>;
 
-constexpr unsigned kWorkGroup = 64;
 
 // 3 x 21-bit Morton code of a point in the unit cube.
 uint64_t morton(double x, double y, double z) {
@@ -79,7 +78,9 @@ struct DeviceMesh {
 
 class OpenCLEngine final : public Engine {
 public:
-    explicit OpenCLEngine(int device_index) : device_(ocl::choose_device(device_index)) {
+    OpenCLEngine(int device_index, const OpenCLTuning& tuning)
+        : device_(ocl::choose_device(device_index)), tuning_(tuning) {
+        if (tuning_.work_group == 0) tuning_.work_group = 64;
         cl_int status = CL_SUCCESS;
         context_ = Context(clCreateContext(nullptr, 1, &device_.device, nullptr, nullptr, &status));
         check(status, "clCreateContext");
@@ -87,13 +88,22 @@ public:
         check(status, "clCreateCommandQueue");
         std::string source;
         for (const KernelSource& k : kernel_sources()) source += std::string("#line 1 \"") + k.name + "\"\n" + k.text;
-        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(kWorkGroup) + "\n";
+        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(tuning_.work_group) + "\n";
         const ocl::BuildResult built = ocl::build_program(context_.get(), device_, source, defines, "-cl-std=CL1.2");
         program_ = Program(built.program);
         program_from_cache_ = built.from_cache;
         count_ = make_kernel("count_multipliers");
         draw_ = make_kernel("draw_multipliers");
         fronts_ = make_kernel("fronts");
+        fronts_dense_ = make_kernel("fronts_dense");
+        merge_sums_ = make_kernel("merge_sums");
+        cl_device_type type = 0;
+        clGetDeviceInfo(device_.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
+        cl_uint units = 1;
+        clGetDeviceInfo(device_.device, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof units, &units, nullptr);
+        // Few large cores: dense per-worker state beats hashing; many small ones: tables per front.
+        dense_workers_ = ((type & CL_DEVICE_TYPE_GPU) || tuning_.force_tables) ? 0 : std::max<cl_uint>(1, units);
+        if (tuning_.dense_workers && dense_workers_) dense_workers_ = tuning_.dense_workers;
         cl_ulong max_alloc = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
         scratch_budget_ = std::min<cl_ulong>(max_alloc / 2, cl_ulong(256) << 20);
@@ -156,6 +166,14 @@ public:
             read(radius, radius_host.data(), sizeof(float) * M);
         }
 
+        if (dense_workers_ > 0) {
+            out.seconds_sampling = seconds_since(t1);
+            const auto t2 = Clock::now();
+            run_dense(dm, cascade, M, radius_host, centre, radius, inv_radius, log_w, sums, updates, progress);
+            out.seconds_fronts = seconds_since(t2);
+            return finish(out, dm, cascade, sums, updates, t0, progress);
+        }
+
         // Classes by table capacity: about twice the expected ball, a power of two.
         const uint32_t max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(double(n) / 0.75 + 1))) + 1);
         std::vector<std::vector<uint32_t>> classes(max_log + 1);
@@ -177,7 +195,9 @@ public:
         for (uint32_t lg = 6; lg <= max_log; ++lg) {
             std::vector<uint32_t>& work = classes[lg];
             const uint64_t per_item = uint64_t(24) << lg;
-            const uint64_t chunk = std::max<uint64_t>(kWorkGroup, (scratch_budget_ / per_item) / kWorkGroup * kWorkGroup);
+            const uint64_t wg = tuning_.work_group;
+            const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : scratch_budget_;
+            const uint64_t chunk = std::max<uint64_t>(wg, (budget / per_item) / wg * wg);
             for (size_t begin = 0; begin < work.size(); begin += chunk) {
                 const uint32_t count = uint32_t(std::min<uint64_t>(chunk, work.size() - begin));
                 Buffer work_buffer =
@@ -208,7 +228,13 @@ public:
             std::vector<uint32_t>().swap(work);
         }
         out.seconds_fronts = seconds_since(t2);
+        return finish(out, dm, cascade, sums, updates, t0, progress);
+    }
 
+private:
+    FieldData& finish(FieldData& out, const DeviceMesh& dm, const Cascade& cascade, const Buffer& sums,
+                      const Buffer& updates, Clock::time_point t0, const ProgressFn& progress) {
+        const uint32_t n = dm.n;
         const auto t3 = Clock::now();
         std::vector<cl_long> sums_host(n);
         read(sums, sums_host.data(), sizeof(cl_long) * n);
@@ -224,7 +250,66 @@ public:
         return out;
     }
 
-private:
+    void run_dense(const DeviceMesh& dm, const Cascade& cascade, uint32_t M, const std::vector<float>& radius_host,
+                   const Buffer& centre, const Buffer& radius, const Buffer& inv_radius, const Buffer& log_w,
+                   const Buffer& sums, const Buffer& updates, const ProgressFn& progress) {
+        if (M == 0) return;
+        const uint32_t n = dm.n;
+        const size_t words = (9 * size_t(n) + 3) & ~size_t(1);  // cpc_dense_words in fronts.cl
+        const size_t bytes = size_t(dense_workers_) * words * sizeof(uint32_t);
+        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || next_stamp_ + M >= 0xffffffffull) {
+            dense_scratch_ = Buffer();
+            dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
+            const cl_uint zero = 0;
+            check(clEnqueueFillBuffer(queue_.get(), dense_scratch_.get(), &zero, sizeof zero, 0, bytes, 0, nullptr,
+                                      nullptr),
+                  "clEnqueueFillBuffer");
+            dense_scratch_bytes_ = bytes;
+            next_stamp_ = 1;
+        }
+        // Multipliers are laid out by centre, and centres follow the Morton curve:
+        // consecutive fronts overlap in memory, so most of what one front reads is
+        // still in cache for the next.
+        Buffer work = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * M, identity(M).data());
+        const cl_uint zero = 0;
+        Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
+        const cl_uint stamp_base = cl_uint(next_stamp_);
+        next_stamp_ += M;
+        const cl_int pattern = cl_int(cascade.pattern);
+        // A few launches, so progress is reported and a cancel is heard.
+        const uint32_t launches =
+            tuning_.launches ? std::min(tuning_.launches, M) : std::clamp<uint32_t>(M / 16384, 1, 64);
+        for (uint32_t k = 0; k < launches; ++k) {
+            const cl_uint first = cl_uint(uint64_t(M) * k / launches), last = cl_uint(uint64_t(M) * (k + 1) / launches);
+            check(clEnqueueFillBuffer(queue_.get(), next.get(), &zero, sizeof zero, 0, sizeof zero, 0, nullptr, nullptr),
+                  "clEnqueueFillBuffer");
+            set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(), dm.neighbours.get(),
+                     dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(), centre.get(), radius.get(),
+                     inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
+            const size_t global = dense_workers_, local = 1;
+            check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
+                                         nullptr),
+                  "clEnqueueNDRangeKernel");
+            check(clFinish(queue_.get()), "clFinish");
+            if (progress && progress(std::min(0.999, double(k + 1) / launches))) {
+                merge(n, sums);  // leaves the workers' sums zeroed for the next synthesis
+                fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
+            }
+        }
+        merge(n, sums);
+    }
+
+    static std::vector<uint32_t> identity(uint32_t M) {
+        std::vector<uint32_t> order(M);
+        std::iota(order.begin(), order.end(), 0u);
+        return order;
+    }
+
+    void merge(uint32_t n, const Buffer& sums) {
+        set_args(merge_sums_, cl_uint(n), dense_workers_, dense_scratch_.get(), sums.get());
+        launch(merge_sums_, n);
+    }
+
     Kernel make_kernel(const char* name) {
         cl_int status = CL_SUCCESS;
         Kernel k(clCreateKernel(program_.get(), name, &status));
@@ -260,7 +345,7 @@ private:
 
     void launch(const Kernel& k, size_t items) {
         if (items == 0) return;
-        const size_t local = kWorkGroup;
+        const size_t local = tuning_.work_group;
         const size_t global = (items + local - 1) / local * local;
         check(clEnqueueNDRangeKernel(queue_.get(), k.get(), 1, nullptr, &global, &local, 0, nullptr, nullptr),
               "clEnqueueNDRangeKernel");
@@ -324,17 +409,24 @@ private:
     }
 
     ocl::DeviceEntry device_;
+    OpenCLTuning tuning_;
     Context context_;
     Queue queue_;
     Program program_;
     bool program_from_cache_ = false;
-    Kernel count_, draw_, fronts_;
+    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_;
+    cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
+    Buffer dense_scratch_;
+    size_t dense_scratch_bytes_ = 0;
+    uint64_t next_stamp_ = 1;        // stamps of fronts_dense, unique since the scratch was zeroed
     cl_ulong scratch_budget_ = 0;
     std::list<DeviceMesh> uploads_;
 };
 
 }  // namespace
 
-std::unique_ptr<Engine> make_opencl_engine(int device_index) { return std::make_unique<OpenCLEngine>(device_index); }
+std::unique_ptr<Engine> make_opencl_engine(int device_index, const OpenCLTuning& tuning) {
+    return std::make_unique<OpenCLEngine>(device_index, tuning);
+}
 
 }  // namespace cpc

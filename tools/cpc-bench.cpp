@@ -1,0 +1,168 @@
+// cpc-bench: the standard workloads on each engine, in one process, so the
+// ratios compare like with like.  Icospheres of 164k, 655k and 2.6M vertices
+// (unit radius; l = 2 mean edges, L = 0.3, c = 1, log-normal sigma 0.4, disk,
+// graph metric, seed 1) and any mesh files given.  A user of cpc.h only.
+#include <cpc.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+struct Fail {
+    std::string what;
+};
+void check(cpc_result r) {
+    if (r != CPC_SUCCESS) throw Fail{cpc_last_error()};
+}
+
+// Peak resident memory since the last reset, from /proc (Linux).
+void reset_peak_memory() {
+    std::ofstream f("/proc/self/clear_refs");
+    f << "5";
+}
+double peak_memory_mib() {
+    std::ifstream f("/proc/self/status");
+    std::string key;
+    double kib = 0;
+    while (f >> key) {
+        if (key == "VmHWM:") {
+            f >> kib;
+            break;
+        }
+        std::getline(f, key);
+    }
+    return kib / 1024.0;
+}
+
+struct EngineSpec {
+    std::string label;
+    int32_t engine;
+    int32_t threads;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"cpc-bench: synthesis time of each engine on the standard workloads"};
+    std::vector<unsigned> subdivisions = {7, 8, 9};
+    std::vector<std::string> meshes;
+    int repeat = 3;
+    bool json = false, skip_single = false;
+    app.add_option("--icospheres", subdivisions, "Icosphere subdivisions (7: 164k, 8: 655k, 9: 2.6M vertices)")
+        ->capture_default_str();
+    app.add_option("meshes", meshes, "Extra mesh files (e.g. the bunny), run with l = 2 edges, L = 0.25 diagonal");
+    app.add_option("--repeat", repeat, "Runs per engine and workload; the fastest is kept")->check(CLI::Range(1, 100));
+    app.add_flag("--skip-single-thread", skip_single, "Leave out the one-thread reference run");
+    app.add_flag("--json", json, "Machine-readable results on stdout");
+    CLI11_PARSE(app, argc, argv);
+
+    const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<EngineSpec> engines;
+    if (!skip_single) engines.push_back({"reference-1", CPC_ENGINE_REFERENCE, 1});
+    engines.push_back({"reference-" + std::to_string(hw), CPC_ENGINE_REFERENCE, hw});
+    engines.push_back({"opencl", CPC_ENGINE_OPENCL, 0});
+
+    nlohmann::json results = nlohmann::json::array();
+    try {
+        std::vector<cpc_context> contexts;
+        std::string opencl_device;
+        for (const EngineSpec& e : engines) {
+            cpc_context_options o;
+            cpc_context_options_init(&o);
+            o.engine = e.engine;
+            o.threads = e.threads;
+            cpc_context ctx = nullptr;
+            check(cpc_context_create(&o, &ctx));
+            contexts.push_back(ctx);
+            if (e.engine == CPC_ENGINE_OPENCL) {
+                const char* text = "";
+                cpc_context_describe(ctx, &text);
+                opencl_device = text;
+            }
+        }
+        struct Workload {
+            std::string name;
+            cpc_mesh mesh;
+            bool sphere;
+        };
+        std::vector<Workload> workloads;
+        for (unsigned s : subdivisions) {
+            cpc_mesh m = nullptr;
+            check(cpc_mesh_create_icosphere(contexts[0], 1.0, s, &m));
+            workloads.push_back({"icosphere-" + std::to_string(s), m, true});
+        }
+        for (const std::string& path : meshes) {
+            cpc_mesh m = nullptr;
+            check(cpc_mesh_load(contexts[0], path.c_str(), &m));
+            workloads.push_back({path, m, false});
+        }
+        if (!json) std::printf("OpenCL engine: %s\n", opencl_device.c_str());
+        for (const Workload& w : workloads) {
+            cpc_mesh_info info;
+            cpc_mesh_info_init(&info);
+            check(cpc_mesh_get_info(w.mesh, &info));
+            cpc_params p;
+            cpc_params_init(&p);
+            if (w.sphere) p.L = 0.3, p.L_unit = CPC_UNIT_ABSOLUTE;
+            nlohmann::json row = {{"workload", w.name}, {"vertices", info.vertex_count}};
+            std::vector<double> best(engines.size(), 1e300);
+            if (!json)
+                std::printf("\n%s: %zu vertices\n  %-14s %10s %10s %10s %10s %10s %12s %9s\n", w.name.c_str(),
+                            info.vertex_count, "engine", "synthesis", "upload", "sampling", "fronts", "readback",
+                            "updates/s", "peak MiB");
+            for (size_t e = 0; e < engines.size(); ++e) {
+                cpc_field_report best_report;
+                cpc_field_report_init(&best_report);
+                double peak = 0;
+                for (int r = 0; r < repeat; ++r) {
+                    reset_peak_memory();
+                    cpc_field field = nullptr;
+                    check(cpc_synthesize(contexts[e], w.mesh, &p, &field));
+                    peak = std::max(peak, peak_memory_mib());
+                    cpc_field_report rep;
+                    cpc_field_report_init(&rep);
+                    check(cpc_field_get_report(field, &rep));
+                    cpc_field_destroy(&field);
+                    if (rep.seconds_synthesis < best[e]) best[e] = rep.seconds_synthesis, best_report = rep;
+                }
+                const cpc_field_report& rep = best_report;
+                const double rate = double(rep.vertex_updates) / rep.seconds_synthesis;
+                row["engines"][engines[e].label] = {{"seconds",
+                                                     {{"synthesis", rep.seconds_synthesis},
+                                                      {"upload", rep.seconds_upload},
+                                                      {"sampling", rep.seconds_sampling},
+                                                      {"fronts", rep.seconds_fronts},
+                                                      {"readback", rep.seconds_readback}}},
+                                                    {"multipliers", rep.multipliers},
+                                                    {"vertex_updates", rep.vertex_updates},
+                                                    {"updates_per_second", rate},
+                                                    {"peak_memory_mib", peak}};
+                if (!json)
+                    std::printf("  %-14s %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f\n", engines[e].label.c_str(),
+                                rep.seconds_synthesis, rep.seconds_upload, rep.seconds_sampling, rep.seconds_fronts,
+                                rep.seconds_readback, rate, peak);
+            }
+            const double ocl = best.back();
+            for (size_t e = 0; e + 1 < engines.size(); ++e) {
+                row["ratios"]["opencl_vs_" + engines[e].label] = best[e] / ocl;
+                if (!json) std::printf("  opencl is %.2fx faster than %s\n", best[e] / ocl, engines[e].label.c_str());
+            }
+            results.push_back(row);
+        }
+        for (Workload& w : workloads) cpc_mesh_destroy(&w.mesh);
+        for (cpc_context& c : contexts) cpc_context_destroy(&c);
+        if (json) std::cout << nlohmann::json{{"opencl_device", opencl_device}, {"workloads", results}}.dump(2) << "\n";
+    } catch (const Fail& f) {
+        std::fprintf(stderr, "cpc-bench: %s\n", f.what.c_str());
+        return 1;
+    }
+    return 0;
+}
