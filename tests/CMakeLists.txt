@@ -13,6 +13,7 @@ add_executable(cpc_unit_tests
   test_geodesic.cpp
   test_engine.cpp
   test_statistics.cpp
+  test_opencl.cpp
 )
 target_link_libraries(cpc_unit_tests PRIVATE cpc_core Catch2::Catch2)
 target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARED_MESHES}")

@@ -26,9 +26,11 @@ std::string slurp(const std::string& path) {
     return s.str();
 }
 
-Run bake(const std::string& args, const std::string& dir) {
+// Runs cpc-bake in `dir` with `args`; `env` is prepended (e.g. "VAR=value ").
+Run bake(const std::string& args, const std::string& dir, const std::string& env = "") {
     const std::string out = dir + "/stdout.txt", err = dir + "/stderr.txt";
-    const std::string cmd = "cd '" + dir + "' && '" + CPC_BAKE + "' " + args + " >'" + out + "' 2>'" + err + "'";
+    const std::string cmd =
+        "cd '" + dir + "' && " + env + "'" + CPC_BAKE + "' " + args + " >'" + out + "' 2>'" + err + "'";
     const int status = std::system(cmd.c_str());
     Run r;
     r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -154,5 +156,44 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     r = bake("-o no/such/folder/out.ply", dir);
     CHECK(r.code == 4);
     CHECK_THAT(r.err, Catch::Contains("no/such/folder"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake --device picks the engine; without OpenCL, auto falls back and says so", "[cli][opencl]") {
+    const std::string dir = cpc_test::temp_dir("cli");
+    Run r = bake("--list-devices", dir);
+    CHECK(r.code == 0);
+    CHECK(!r.out.empty());
+    r = bake("--device reference --json -o ref.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("\"engine\": \"reference\""));
+    r = bake("--device banana", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("banana"));
+    r = bake("--device 999", dir);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Catch::Contains("CPC_ERROR_NO_DEVICE"));
+    // An ICD loader that finds no vendor: no platform at all.
+    const std::string no_icd = "OCL_ICD_VENDORS='" + dir + "/none' ";
+    r = bake("--json -o fallback.ply", dir, no_icd);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("\"engine\": \"reference\""));
+    CHECK_THAT(r.out, Catch::Contains("no OpenCL platform"));
+    r = bake("--list-devices", dir, no_icd);
+    CHECK(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("no OpenCL devices"));
+    r = bake("--device 0", dir, no_icd);
+    CHECK(r.code == 1);
+    CHECK_THAT(r.err, Catch::Contains("no OpenCL platform"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake gives the same texture on OpenCL and on the reference engine", "[cli][opencl]") {
+    const std::string dir = cpc_test::temp_dir("cli");
+    Run a = bake("--device reference -q -o ref.ply --law logpoisson --pattern cone --seed 12", dir);
+    Run b = bake("-q -o auto.ply --law logpoisson --pattern cone --seed 12", dir);
+    REQUIRE(a.code == 0);
+    REQUIRE(b.code == 0);
+    CHECK(slurp(dir + "/ref.ply") == slurp(dir + "/auto.ply"));
     std::filesystem::remove_all(dir);
 }

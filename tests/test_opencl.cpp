@@ -1,0 +1,185 @@
+// The OpenCL engine against the reference: the same texture bit for bit (both
+// sum the same fixed point of the same multipliers), whatever the kernel,
+// work-group size, launch split or run; and its failures reported clearly.
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "engine/engine.hpp"
+#include "mesh/generators.hpp"
+#include "mesh/loader.hpp"
+#include "opencl/program.hpp"
+#include "opencl/runtime.hpp"
+#include "support.hpp"
+#include "util/error.hpp"
+
+namespace {
+
+bool have_device() {
+    for (const auto& d : cpc::ocl::list_devices())
+        if (d.supported) return true;
+    return false;
+}
+
+#define REQUIRE_DEVICE()                                              \
+    if (!have_device()) {                                             \
+        WARN("skipped: no OpenCL device with fp64 and int64 atomics"); \
+        return;                                                       \
+    }
+
+cpc::Cascade cascade_for(const cpc::MeshData& m, cpc::LawKind law, cpc::PatternKind pattern, uint64_t seed) {
+    cpc::Cascade c;
+    c.l = 2 * m.report.mean_edge_length;
+    c.L = 0.25 * m.report.bbox_diagonal;
+    c.law.kind = law;
+    c.pattern = pattern;
+    c.seed = seed;
+    return c;
+}
+
+std::vector<cpc::MeshData> suite() {
+    std::vector<cpc::MeshData> s;
+    s.push_back(cpc::make_icosphere(1.0, 4));
+    s.push_back(cpc::make_torus(1.0, 0.3, 97, 41));
+    s.push_back(cpc::make_grid(2.0, 1.0, 73, 37, 0.3, true, 9));
+    // Non-manifold fin, an isolated vertex and a second component.
+    s.push_back(cpc::build_mesh_data({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0.5, 0.5, 1, 5, 5, 0, 6, 5, 0, 5, 6, 0, 9, 9, 9},
+                                     {0, 1, 2, 0, 2, 3, 0, 2, 4, 5, 6, 7}, {}));
+    const std::string camel = cpc_test::shared_mesh("camelhead.obj");
+    if (!camel.empty()) s.push_back(cpc::load_mesh_file(camel));
+    return s;
+}
+
+}  // namespace
+
+TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and patterns", "[opencl]") {
+    REQUIRE_DEVICE();
+    const auto reference = cpc::make_reference_engine(2);
+    const auto dense = cpc::make_opencl_engine(-1);
+    cpc::OpenCLTuning tables;
+    tables.force_tables = true;
+    const auto table = cpc::make_opencl_engine(-1, tables);
+    const cpc::LawKind laws[] = {cpc::LawKind::LogNormal, cpc::LawKind::LogPoisson, cpc::LawKind::Gamma,
+                                 cpc::LawKind::Uniform, cpc::LawKind::TwoPoint};
+    const cpc::PatternKind patterns[] = {cpc::PatternKind::Disk, cpc::PatternKind::Cone, cpc::PatternKind::Smooth,
+                                         cpc::PatternKind::Gaussian};
+    int run = 0;
+    for (const cpc::MeshData& m : suite()) {
+        for (int i = 0; i < 5; ++i, ++run) {
+            const cpc::Cascade c = cascade_for(m, laws[run % 5], patterns[run % 4], 100 + run);
+            INFO("mesh of " << m.vertex_count() << " vertices, law " << c.law.name() << ", pattern "
+                            << cpc::pattern_name(c.pattern));
+            const cpc::FieldData want = reference->synthesise(m, c, nullptr);
+            const cpc::FieldData got = dense->synthesise(m, c, nullptr);
+            const cpc::FieldData got_tables = table->synthesise(m, c, nullptr);
+            CHECK(got.multipliers == want.multipliers);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            CHECK(got.log_q == want.log_q);
+            CHECK(got_tables.vertex_updates == want.vertex_updates);
+            CHECK(got_tables.log_q == want.log_q);
+        }
+    }
+}
+
+TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits and table overflows", "[opencl]") {
+    REQUIRE_DEVICE();
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 5);
+    const cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Smooth, 5);
+    const cpc::FieldData want = cpc::make_reference_engine(1)->synthesise(m, c, nullptr);
+    const auto engine = cpc::make_opencl_engine(-1);
+    CHECK(engine->synthesise(m, c, nullptr).log_q == want.log_q);
+    CHECK(engine->synthesise(m, c, nullptr).log_q == want.log_q);  // mesh already resident
+    for (unsigned launches : {1u, 7u, 50u}) {
+        cpc::OpenCLTuning t;
+        t.launches = launches;
+        t.dense_workers = launches % 3 + 1;
+        INFO(launches << " launches, " << t.dense_workers << " workers");
+        CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, c, nullptr).log_q == want.log_q);
+    }
+    for (unsigned wg : {1u, 16u, 128u}) {
+        cpc::OpenCLTuning t;
+        t.force_tables = true;
+        t.work_group = wg;
+        t.scratch_budget = uint64_t(1) << 20;  // many launches per class
+        INFO("table kernel, work-group " << wg);
+        CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, c, nullptr).log_q == want.log_q);
+    }
+    // A mesh much denser in one region than on average overflows the first tables; reruns fix it.
+    const cpc::MeshData lopsided = [] {
+        cpc::MeshData g = cpc::make_grid(1.0, 1.0, 120, 120, 0.0, false, 1);
+        std::vector<double> p = g.positions;
+        for (size_t v = 0; v < p.size() / 3; ++v) p[3 * v] = p[3 * v] * p[3 * v] * p[3 * v];  // crowd x near 0
+        return cpc::build_mesh_data(p, g.triangles, {});
+    }();
+    cpc::OpenCLTuning t;
+    t.force_tables = true;
+    const cpc::Cascade lc = cascade_for(lopsided, cpc::LawKind::Gamma, cpc::PatternKind::Disk, 8);
+    CHECK(cpc::make_opencl_engine(-1, t)->synthesise(lopsided, lc, nullptr).log_q ==
+          cpc::make_reference_engine(2)->synthesise(lopsided, lc, nullptr).log_q);
+}
+
+TEST_CASE("OpenCL synthesis can be cancelled and then run again", "[opencl]") {
+    REQUIRE_DEVICE();
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 5);
+    cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 2);
+    cpc::OpenCLTuning t;
+    t.launches = 8;
+    const auto engine = cpc::make_opencl_engine(-1, t);
+    int calls = 0;
+    try {
+        engine->synthesise(m, c, [&](double) { return ++calls >= 2; });
+        FAIL("not cancelled");
+    } catch (const cpc::Error& e) {
+        CHECK(e.code() == CPC_ERROR_CANCELLED);
+    }
+    CHECK(calls == 2);
+    // The cancelled run leaves no partial sums behind.
+    CHECK(engine->synthesise(m, c, nullptr).log_q == cpc::make_reference_engine(2)->synthesise(m, c, nullptr).log_q);
+}
+
+TEST_CASE("a kernel that does not compile is reported with its build log", "[opencl]") {
+    REQUIRE_DEVICE();
+    const cpc::ocl::DeviceEntry d = cpc::ocl::choose_device(-1);
+    cl_int status = CL_SUCCESS;
+    cl_context ctx = clCreateContext(nullptr, 1, &d.device, nullptr, nullptr, &status);
+    REQUIRE(status == CL_SUCCESS);
+    setenv("CPC_CACHE_DIR", "off", 1);
+    try {
+        cpc::ocl::build_program(ctx, d, "__kernel void broken(__global int* x) { x[0] = undeclared_name; }\n", "", "");
+        FAIL("the build succeeded");
+    } catch (const cpc::Error& e) {
+        CHECK(e.code() == CPC_ERROR_DEVICE);
+        CHECK_THAT(std::string(e.what()), Catch::Contains("build failed") && Catch::Contains("undeclared_name"));
+    }
+    unsetenv("CPC_CACHE_DIR");
+    clReleaseContext(ctx);
+}
+
+TEST_CASE("built programs are cached on disk and reused", "[opencl]") {
+    REQUIRE_DEVICE();
+    const std::string dir = cpc_test::temp_dir("clcache");
+    setenv("CPC_CACHE_DIR", dir.c_str(), 1);
+    const auto first = cpc::make_opencl_engine(-1);
+    CHECK_THAT(first->description(), !Catch::Contains("from cache"));
+    size_t files = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.path().extension() == ".bin";
+    CHECK(files == 1);
+    const auto second = cpc::make_opencl_engine(-1);
+    CHECK_THAT(second->description(), Catch::Contains("from cache"));
+    const cpc::MeshData m = cpc::make_torus(1.0, 0.4, 60, 30);
+    const cpc::Cascade c = cascade_for(m, cpc::LawKind::TwoPoint, cpc::PatternKind::Cone, 4);
+    CHECK(second->synthesise(m, c, nullptr).log_q == first->synthesise(m, c, nullptr).log_q);
+    unsetenv("CPC_CACHE_DIR");
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("device choice: a missing index is NO_DEVICE", "[opencl]") {
+    try {
+        cpc::make_opencl_engine(1000);
+        FAIL("device 1000 exists");
+    } catch (const cpc::Error& e) {
+        CHECK(e.code() == CPC_ERROR_NO_DEVICE);
+        CHECK_THAT(std::string(e.what()), Catch::Contains("1000"));
+    }
+}
