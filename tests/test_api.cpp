@@ -301,7 +301,10 @@ TEST_CASE("the last error is kept per context and per thread, and reaches the ca
     CHECK_THAT(last(nullptr), Catch::Contains("threads"));
     const char* engine = nullptr;
     CHECK(cpc_context_engine_name(a, &engine) == CPC_SUCCESS);
-    CHECK(std::string(engine) == "reference");
+    CHECK((std::string(engine) == "reference" || std::string(engine) == "opencl"));
+    const char* text = nullptr;
+    CHECK(cpc_context_describe(a, &text) == CPC_SUCCESS);
+    CHECK_THAT(std::string(text), Catch::Contains(std::string(engine) == "opencl" ? "OpenCL" : "reference"));
     cpc_context_destroy(&a);
     cpc_context_destroy(&b);
 }
@@ -362,7 +365,9 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
     CHECK(r.l == Approx(2.0 * info.mean_edge_length));
     CHECK(r.L == Approx(0.25 * info.bbox_diagonal));
     CHECK(r.seconds_total >= r.seconds_synthesis);
-    CHECK(std::string(r.engine) == "reference");
+    const char* engine = nullptr;
+    cpc_context_engine_name(c.ctx, &engine);
+    CHECK(std::string(r.engine) == engine);
     cpc_field_destroy(&field);
 }
 
@@ -373,12 +378,12 @@ TEST_CASE("the synthesis is cancellable from the progress callback", "[api]") {
     cpc_params p;
     cpc_params_init(&p);
     int calls = 0;
-    p.progress = [](void* user, double) { return ++*static_cast<int*>(user) >= 3 ? 1 : 0; };
+    p.progress = [](void* user, double) { return ++*static_cast<int*>(user) >= 1 ? 1 : 0; };
     p.progress_user = &calls;
     cpc_field field = nullptr;
     CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_CANCELLED);
     CHECK(field == nullptr);
-    CHECK(calls == 3);
+    CHECK(calls == 1);  // the first answer is heard
     p.progress = [](void*, double) { return 0; };
     CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_field_destroy(&field);
@@ -445,6 +450,44 @@ TEST_CASE("PLY output is complete or absent, never partial", "[api][io]") {
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
     std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("engines are chosen by the context options", "[api][opencl]") {
+    cpc_context_options o;
+    cpc_context_options_init(&o);
+    CHECK(o.device_index == -1);
+    o.engine = CPC_ENGINE_REFERENCE;
+    o.threads = 3;
+    cpc_context ref = nullptr;
+    REQUIRE(cpc_context_create(&o, &ref) == CPC_SUCCESS);
+    const char* text = nullptr;
+    REQUIRE(cpc_context_describe(ref, &text) == CPC_SUCCESS);
+    CHECK(std::string(text) == "reference CPU engine, 3 threads");
+    cpc_context_destroy(&ref);
+
+    size_t devices = 0;
+    REQUIRE(cpc_device_count(&devices) == CPC_SUCCESS);
+    cpc_device_info info;
+    cpc_device_info_init(&info);
+    CHECK(cpc_device_get_info(devices, &info) == CPC_ERROR_INVALID_PARAMETER);
+    o.engine = CPC_ENGINE_OPENCL;
+    o.device_index = int32_t(devices);  // one past the last
+    cpc_context none = nullptr;
+    CHECK(cpc_context_create(&o, &none) == CPC_ERROR_NO_DEVICE);
+    CHECK(none == nullptr);
+    o.device_index = -7;
+    CHECK(cpc_context_create(&o, &none) == CPC_ERROR_INVALID_PARAMETER);
+    for (size_t i = 0; i < devices; ++i) {
+        REQUIRE(cpc_device_get_info(i, &info) == CPC_SUCCESS);
+        CHECK(std::strlen(info.name) > 0);
+        if (!info.supported) continue;
+        o.device_index = int32_t(i);
+        cpc_context dev = nullptr;
+        REQUIRE(cpc_context_create(&o, &dev) == CPC_SUCCESS);
+        REQUIRE(cpc_context_describe(dev, &text) == CPC_SUCCESS);
+        CHECK_THAT(std::string(text), Catch::Contains(info.name));
+        cpc_context_destroy(&dev);
+    }
 }
 
 TEST_CASE("only cpc_ symbols are exported", "[api]") {

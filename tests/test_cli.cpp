@@ -82,7 +82,8 @@ TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
     CHECK_THAT(r.out, Catch::Contains("\"pattern\": \"smooth\""));
     CHECK_THAT(r.out, Catch::Contains("\"metric\": \"graph\""));
     CHECK_THAT(r.out, Catch::Contains("\"seed\": 9"));
-    CHECK_THAT(r.out, Catch::Contains("\"engine\": \"reference\""));
+    CHECK_THAT(r.out, Catch::Contains("\"engine\": \""));
+    CHECK_THAT(r.out, Catch::Contains("\"engine_description\": \""));
     CHECK_THAT(r.out, Catch::Contains("\"vertex_updates\""));
     CHECK_THAT(r.out, Catch::Contains("ico.ply"));
     const cpc_test::Ply ply = cpc_test::read_ply(dir + "/ico.ply");

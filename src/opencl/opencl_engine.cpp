@@ -256,7 +256,10 @@ private:
         if (M == 0) return;
         const uint32_t n = dm.n;
         const size_t words = (9 * size_t(n) + 3) & ~size_t(1);  // cpc_dense_words in fronts.cl
-        const size_t bytes = size_t(dense_workers_) * words * sizeof(uint32_t);
+        // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
+        const size_t per_worker = words * sizeof(uint32_t);
+        const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
+        const size_t bytes = size_t(workers) * per_worker;
         if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || next_stamp_ + M >= 0xffffffffull) {
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
@@ -286,17 +289,17 @@ private:
             set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(), dm.neighbours.get(),
                      dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(), centre.get(), radius.get(),
                      inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
-            const size_t global = dense_workers_, local = 1;
+            const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
                   "clEnqueueNDRangeKernel");
             check(clFinish(queue_.get()), "clFinish");
             if (progress && progress(std::min(0.999, double(k + 1) / launches))) {
-                merge(n, sums);  // leaves the workers' sums zeroed for the next synthesis
+                merge(n, workers, sums);  // leaves the workers' sums zeroed for the next synthesis
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
             }
         }
-        merge(n, sums);
+        merge(n, workers, sums);
     }
 
     static std::vector<uint32_t> identity(uint32_t M) {
@@ -305,8 +308,8 @@ private:
         return order;
     }
 
-    void merge(uint32_t n, const Buffer& sums) {
-        set_args(merge_sums_, cl_uint(n), dense_workers_, dense_scratch_.get(), sums.get());
+    void merge(uint32_t n, cl_uint workers, const Buffer& sums) {
+        set_args(merge_sums_, cl_uint(n), workers, dense_scratch_.get(), sums.get());
         launch(merge_sums_, n);
     }
 
