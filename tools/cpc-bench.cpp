@@ -88,27 +88,27 @@ int main(int argc, char** argv) {
                 opencl_device = text;
             }
         }
+        // Each workload's mesh exists only while it runs, so peak memory is its own.
         struct Workload {
             std::string name;
-            cpc_mesh mesh;
+            unsigned subdivisions;  // icosphere, or a file when name is a path
             bool sphere;
         };
         std::vector<Workload> workloads;
-        for (unsigned s : subdivisions) {
-            cpc_mesh m = nullptr;
-            check(cpc_mesh_create_icosphere(contexts[0], 1.0, s, &m));
-            workloads.push_back({"icosphere-" + std::to_string(s), m, true});
-        }
-        for (const std::string& path : meshes) {
-            cpc_mesh m = nullptr;
-            check(cpc_mesh_load(contexts[0], path.c_str(), &m));
-            workloads.push_back({path, m, false});
-        }
+        for (unsigned s : subdivisions) workloads.push_back({"icosphere-" + std::to_string(s), s, true});
+        for (const std::string& path : meshes) workloads.push_back({path, 0, false});
         if (!json) std::printf("OpenCL engine: %s\n", opencl_device.c_str());
         for (const Workload& w : workloads) {
+            reset_peak_memory();
+            const double base_memory = peak_memory_mib();
+            cpc_mesh mesh = nullptr;
+            if (w.sphere)
+                check(cpc_mesh_create_icosphere(contexts[0], 1.0, w.subdivisions, &mesh));
+            else
+                check(cpc_mesh_load(contexts[0], w.name.c_str(), &mesh));
             cpc_mesh_info info;
             cpc_mesh_info_init(&info);
-            check(cpc_mesh_get_info(w.mesh, &info));
+            check(cpc_mesh_get_info(mesh, &info));
             cpc_params p;
             cpc_params_init(&p);
             if (w.sphere) p.L = 0.3, p.L_unit = CPC_UNIT_ABSOLUTE;
@@ -116,21 +116,22 @@ int main(int argc, char** argv) {
             std::vector<double> best(engines.size(), 1e300);
             if (!json)
                 std::printf("\n%s: %zu vertices\n  %-14s %10s %10s %10s %10s %10s %12s %9s\n", w.name.c_str(),
-                            info.vertex_count, "engine", "synthesis", "upload", "sampling", "fronts", "readback",
+                            info.vertex_count, "engine", "synthesis", "upload 1st", "sampling", "fronts", "readback",
                             "updates/s", "peak MiB");
             for (size_t e = 0; e < engines.size(); ++e) {
                 cpc_field_report best_report;
                 cpc_field_report_init(&best_report);
-                double peak = 0;
+                double peak = 0, first_upload = 0;
                 for (int r = 0; r < repeat; ++r) {
                     reset_peak_memory();
                     cpc_field field = nullptr;
-                    check(cpc_synthesize(contexts[e], w.mesh, &p, &field));
+                    check(cpc_synthesize(contexts[e], mesh, &p, &field));
                     peak = std::max(peak, peak_memory_mib());
                     cpc_field_report rep;
                     cpc_field_report_init(&rep);
                     check(cpc_field_get_report(field, &rep));
                     cpc_field_destroy(&field);
+                    if (r == 0) first_upload = rep.seconds_upload;
                     if (rep.seconds_synthesis < best[e]) best[e] = rep.seconds_synthesis, best_report = rep;
                 }
                 const cpc_field_report& rep = best_report;
@@ -138,16 +139,18 @@ int main(int argc, char** argv) {
                 row["engines"][engines[e].label] = {{"seconds",
                                                      {{"synthesis", rep.seconds_synthesis},
                                                       {"upload", rep.seconds_upload},
+                                                      {"first_upload", first_upload},
                                                       {"sampling", rep.seconds_sampling},
                                                       {"fronts", rep.seconds_fronts},
                                                       {"readback", rep.seconds_readback}}},
                                                     {"multipliers", rep.multipliers},
                                                     {"vertex_updates", rep.vertex_updates},
                                                     {"updates_per_second", rate},
-                                                    {"peak_memory_mib", peak}};
+                                                    {"peak_memory_mib", peak},
+                                                    {"peak_memory_above_start_mib", peak - base_memory}};
                 if (!json)
                     std::printf("  %-14s %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f\n", engines[e].label.c_str(),
-                                rep.seconds_synthesis, rep.seconds_upload, rep.seconds_sampling, rep.seconds_fronts,
+                                rep.seconds_synthesis, first_upload, rep.seconds_sampling, rep.seconds_fronts,
                                 rep.seconds_readback, rate, peak);
             }
             const double ocl = best.back();
@@ -156,8 +159,8 @@ int main(int argc, char** argv) {
                 if (!json) std::printf("  opencl is %.2fx faster than %s\n", best[e] / ocl, engines[e].label.c_str());
             }
             results.push_back(row);
+            cpc_mesh_destroy(&mesh);
         }
-        for (Workload& w : workloads) cpc_mesh_destroy(&w.mesh);
         for (cpc_context& c : contexts) cpc_context_destroy(&c);
         if (json) std::cout << nlohmann::json{{"opencl_device", opencl_device}, {"workloads", results}}.dump(2) << "\n";
     } catch (const Fail& f) {
