@@ -172,18 +172,20 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
  * from a shared counter; the sums do not depend on who takes which.
  *
  * Per work-item scratch (cpc_dense_words(n) uints): its own fixed-point sums
- * (n longs, so the adds need no atomics; merge_sums folds them), state for n
- * vertices (stamp, dist, relaxed_at, queued: four uints), queue0 and queue1
- * (n + 1 uints each, circular) and the ball (n uints).
+ * (n longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
+ * state per vertex (tag = stamp << 3 | relaxed << 2 | queued bits, and dist),
+ * queue0 and queue1 (n + 1 uints each, circular) and the ball (n uints).
+ * "relaxed" is set when the vertex's edges were relaxed at its current
+ * distance; a popped vertex with it set is stale.
  */
-inline ulong cpc_dense_words(const uint n) { return (9ul * n + 3ul) & ~1ul; }
+inline ulong cpc_dense_words(const uint n) { return (7ul * n + 3ul) & ~1ul; }
 
 typedef struct cpc_vertex_state {
-    uint stamp;
+    uint tag;
     float dist;
-    float relaxed_at;
-    uint queued;
 } cpc_vertex_state;
+
+#define CPC_RELAXED 4u
 
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_base,
                            const uint n, __global const uint* row_offsets, __global const uint* neighbours,
@@ -195,7 +197,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     __global uint* mine = scratch + get_global_id(0) * cpc_dense_words(n);
     __global long* sums = (__global long*)mine;
     __global cpc_vertex_state* state = (__global cpc_vertex_state*)(mine + 2ul * n);
-    __global uint* queue0 = mine + 6ul * n;
+    __global uint* queue0 = mine + 4ul * n;
     __global uint* queue1 = queue0 + cap;
     __global uint* ball = queue1 + cap;
     ulong my_updates = 0;
@@ -203,13 +205,11 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
         const uint index = first + atomic_inc(next);
         if (index >= last) break;
         const uint m = work[index];
-        const uint stamp = stamp_base + index;
+        const uint stamp = (stamp_base + index) << 3;
         const float r = radius[m];
         const uint source = centre[m];
-        state[source].stamp = stamp;
+        state[source].tag = stamp | 1u;
         state[source].dist = 0.0f;
-        state[source].relaxed_at = -1.0f;
-        state[source].queued = 1u;
         queue0[0] = source;
         ball[0] = source;
         uint size = 1, head0 = 0, tail0 = 1, head1 = 0, tail1 = 0;
@@ -228,31 +228,33 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                 u = queue1[head1];
                 head1 = head1 + 1 == cap ? 0 : head1 + 1;
             }
-            state[u].queued &= ~(1u << parity);
+            const uint tag = state[u].tag & ~(1u << parity);
+            if (tag & CPC_RELAXED) { /* stale: relaxed already at this distance */
+                state[u].tag = tag;
+                continue;
+            }
+            state[u].tag = tag | CPC_RELAXED;
             const float du = state[u].dist;
-            if (du == state[u].relaxed_at) continue; /* stale */
-            state[u].relaxed_at = du;
             const uint end = row_offsets[u + 1];
             for (uint e = row_offsets[u]; e < end; ++e) {
                 const float nd = du + edge_lengths[e];
                 if (!(nd < r)) continue;
                 const uint v = neighbours[e];
-                if (state[v].stamp != stamp) {
-                    state[v].stamp = stamp;
-                    state[v].dist = nd;
-                    state[v].relaxed_at = -1.0f;
-                    state[v].queued = 0u;
+                uint vt = state[v].tag;
+                if ((vt & ~7u) != stamp) {
+                    vt = stamp;
                     ball[size++] = v;
                 } else if (nd < state[v].dist) {
-                    state[v].dist = nd;
+                    vt &= ~CPC_RELAXED;
                 } else {
                     continue;
                 }
+                state[v].dist = nd;
                 int b = (int)(nd * inv_delta);
                 b = b < bucket ? bucket : (b > bucket + 1 ? bucket + 1 : b);
                 const uint bit = 1u << (b & 1);
-                if (!(state[v].queued & bit)) {
-                    state[v].queued |= bit;
+                if (!(vt & bit)) {
+                    vt |= bit;
                     if ((b & 1) == 0) {
                         queue0[tail0] = v;
                         tail0 = tail0 + 1 == cap ? 0 : tail0 + 1;
@@ -261,6 +263,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                         tail1 = tail1 + 1 == cap ? 0 : tail1 + 1;
                     }
                 }
+                state[v].tag = vt;
             }
         }
         const float lw = log_w[m], ir = inv_radius[m];

@@ -255,12 +255,12 @@ private:
                    const Buffer& sums, const Buffer& updates, const ProgressFn& progress) {
         if (M == 0) return;
         const uint32_t n = dm.n;
-        const size_t words = (9 * size_t(n) + 3) & ~size_t(1);  // cpc_dense_words in fronts.cl
+        const size_t words = (7 * size_t(n) + 3) & ~size_t(1);  // cpc_dense_words in fronts.cl
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
         const size_t bytes = size_t(workers) * per_worker;
-        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || next_stamp_ + M >= 0xffffffffull) {
+        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || next_stamp_ + M >= (1ull << 29)) {
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
             const cl_uint zero = 0;
@@ -421,7 +421,7 @@ private:
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
     size_t dense_scratch_bytes_ = 0;
-    uint64_t next_stamp_ = 1;        // stamps of fronts_dense, unique since the scratch was zeroed
+    uint64_t next_stamp_ = 1;        // stamps of fronts_dense (29 bits), unique since the scratch was zeroed
     cl_ulong scratch_budget_ = 0;
     std::list<DeviceMesh> uploads_;
 };
