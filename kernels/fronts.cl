@@ -267,9 +267,14 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
             }
         }
         const float lw = log_w[m], ir = inv_radius[m];
-        for (uint i = 0; i < size; ++i) {
-            const uint v = ball[i];
-            sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
+        if (pattern == KC_PATTERN_DISK) { /* f = 1: one rounding for the whole ball */
+            const long c = cpc_fixed_point(lw);
+            for (uint i = 0; i < size; ++i) sums[ball[i]] += c;
+        } else {
+            for (uint i = 0; i < size; ++i) {
+                const uint v = ball[i];
+                sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
+            }
         }
         my_updates += size;
     }
