@@ -23,7 +23,8 @@ find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 
 # OpenCL C sources, embedded as string constants (cascade.cl first: fronts.cl uses it).
-set(CPC_KERNELS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/cascade.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/fronts.cl)
+set(CPC_KERNELS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/cascade.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/metric.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/fronts.cl)
 set(CPC_KERNELS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
 string(REPLACE ";" "|" CPC_KERNELS_ARG "${CPC_KERNELS}")
 add_custom_command(
@@ -45,6 +46,7 @@ add_library(cpc_core OBJECT
   src/mesh/loader.cpp
   src/process/law.cpp
   src/process/cascade.cpp
+  src/geodesic/bounded_front.cpp
   src/engine/reference_engine.cpp
   src/opencl/runtime.cpp
   src/opencl/program.cpp

@@ -228,6 +228,13 @@ CPC_API cpc_result cpc_mesh_create_grid(cpc_context context, double width, doubl
                                         int32_t random_diagonals, uint64_t seed,
                                         cpc_mesh* mesh);
 
+/* Distances from vertex `source` to every vertex of the mesh under `metric`
+ * (cpc_metric), bounded: vertices at `radius` or farther get +infinity.  dst is
+ * caller-owned with `capacity` floats (at least the vertex count).  Errors:
+ * INVALID_PARAMETER (source, radius or metric), BUFFER_TOO_SMALL.  Thread safe. */
+CPC_API cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
+                                      size_t capacity);
+
 /* Releases the mesh and sets *mesh to NULL.  Fields made from it stay valid. */
 CPC_API cpc_result cpc_mesh_destroy(cpc_mesh* mesh);
 
@@ -271,7 +278,12 @@ typedef enum cpc_pattern {
 } cpc_pattern;
 
 typedef enum cpc_metric {
-    CPC_METRIC_GRAPH = 0 /* Dijkstra along edges (the seed's) */
+    CPC_METRIC_GRAPH = 0,    /* Dijkstra along edges (the seed's); balls come out polygonal and
+                                about 13% small */
+    CPC_METRIC_FMM = 1,      /* straight lines across triangles: a front carrying unfolded
+                                sources (accurate geodesics; the default) */
+    CPC_METRIC_EUCLIDEAN = 2 /* the front walks the surface, the value is the straight-line
+                                distance to the centre (the seed's "cartesian") */
 } cpc_metric;
 
 typedef enum cpc_scale_unit {
@@ -300,7 +312,7 @@ typedef struct cpc_params {
     double tp_w1;         /* two-point low value; in (0,1), default 0.5 */
     double tp_w2;         /* two-point high value; > 1, default 1.5 */
     int32_t pattern;      /* cpc_pattern; default CPC_PATTERN_DISK */
-    int32_t metric;       /* cpc_metric; default CPC_METRIC_GRAPH */
+    int32_t metric;       /* cpc_metric; default CPC_METRIC_FMM */
     uint64_t seed;        /* default 1 */
     uint64_t max_multipliers; /* refuse (TOO_MUCH_WORK) above this expected count;
                                  default 2^31 */
@@ -361,7 +373,8 @@ typedef struct cpc_field_report {
     double seconds_setup;      /* parameter resolution and sampling set-up */
     double seconds_synthesis;  /* the fronts and the accumulation */
     double seconds_total;
-    const char* engine;        /* static string: "reference" or "opencl" */
+    const char* engine;        /* static string: the engine that ran, "reference" or "opencl"
+                                  (an OpenCL context runs non-graph metrics on the reference) */
     int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
     double seconds_upload;     /* mesh to the device (0 when already resident) */
     double seconds_sampling;   /* multiplier counts and draws */

@@ -17,6 +17,7 @@
 #define CPC_FN static inline
 #define CPC_PRIVATE __private
 #define CPC_CONSTANT __constant
+#define CPC_GLOBAL __global
 #define cpc_as_ulong(x) as_ulong(x)
 #define cpc_as_double(x) as_double(x)
 #define cpc_sqrt(x) sqrt(x)

@@ -2,14 +2,17 @@
  * fronts.cl - the device engine's kernels: multiplier counts and draws per
  * vertex, bounded delta-stepping fronts per multiplier, and the fixed-point
  * reduction of ln W f(d/r) into ln Q.  OpenCL C 1.2 with cl_khr_fp64 and
- * cl_khr_int64_base_atomics; compiled after cascade.cl (included here when
- * this file is built on its own with -I kernels).
+ * cl_khr_int64_base_atomics; compiled after cascade.cl and metric.cl
+ * (included here when this file is built on its own with -I kernels).
  *
  * Tuned parameters arrive as #defines from the host:
  *   CPC_WORK_GROUP  work-items per work-group of the per-multiplier kernels
  */
 #ifndef CPC_CASCADE_CL
 #include "cascade.cl"
+#endif
+#ifndef CPC_METRIC_CL
+#include "metric.cl"
 #endif
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
 #pragma OPENCL FP_CONTRACT OFF
@@ -281,13 +284,63 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     atom_add(updates, my_updates);
 }
 
-/* sums[v] = the workers' sums of vertex v, which are reset for the next synthesis. */
-__kernel void merge_sums(const uint n, const uint workers, __global uint* scratch, __global long* sums) {
+/*
+ * The fmm and euclidean fronts (metric.cl, the very code the reference runs),
+ * one per multiplier, on workers with dense state like fronts_dense.  Per
+ * worker (cpc_metric_words(n) uints): sums (n longs), carried sources (3n
+ * doubles), heap keys (n ulongs), then stamps, dist, heap positions, heap
+ * vertices and the ball (n uints each).
+ */
+inline ulong cpc_metric_words(const uint n) { return 15ul * n + 2ul; }
+
+__kernel void fronts_metric(const uint first, const uint last, __global uint* next, const uint stamp_base,
+                            const int metric, const uint n, __global const double* positions,
+                            __global const uint* row_offsets, __global const uint* neighbours,
+                            __global const uint* corner_offsets, __global const uint* corner_triangles,
+                            __global const uint* triangles, __global const uint* tie, const int pattern,
+                            __global const uint* work, __global const uint* centre, __global const float* radius,
+                            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
+                            __global ulong* updates) {
+    __global uint* mine = scratch + get_global_id(0) * cpc_metric_words(n);
+    __global long* sums = (__global long*)mine;
+    __global double* src = (__global double*)(mine + 2ul * n);
+    __global ulong* heap_key = (__global ulong*)(mine + 8ul * n);
+    __global uint* stamps = mine + 10ul * n;
+    __global float* dist = (__global float*)(mine + 11ul * n);
+    __global int* pos = (__global int*)(mine + 12ul * n);
+    __global uint* heap_vert = mine + 13ul * n;
+    __global uint* ball = mine + 14ul * n;
+    ulong my_updates = 0;
+    for (;;) {
+        const uint index = first + atomic_inc(next);
+        if (index >= last) break;
+        const uint m = work[index];
+        const uint stamp = stamp_base + index;
+        const uint size =
+            metric == KC_METRIC_FMM
+                ? cpc_fmm_front(positions, corner_offsets, corner_triangles, triangles, tie, centre[m], radius[m],
+                                stamp, stamps, dist, pos, src, heap_key, heap_vert, ball)
+                : cpc_euclidean_front(positions, row_offsets, neighbours, centre[m], radius[m], stamp, stamps, dist,
+                                      ball);
+        const float lw = log_w[m], ir = inv_radius[m];
+        for (uint i = 0; i < size; ++i) {
+            const uint v = ball[i];
+            sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir));
+        }
+        my_updates += size;
+    }
+    atom_add(updates, my_updates);
+}
+
+/* sums[v] = the workers' sums of vertex v (workers `words` uints apart), which
+ * are reset for the next synthesis. */
+__kernel void merge_sums(const uint n, const uint workers, const ulong words, __global uint* scratch,
+                         __global long* sums) {
     const uint v = get_global_id(0);
     if (v >= n) return;
     long total = 0;
     for (uint w = 0; w < workers; ++w) {
-        __global long* theirs = (__global long*)(scratch + w * cpc_dense_words(n));
+        __global long* theirs = (__global long*)(scratch + w * words);
         total += theirs[v];
         theirs[v] = 0;
     }

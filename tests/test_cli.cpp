@@ -80,7 +80,7 @@ TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
     CHECK_THAT(r.out, Catch::Contains("\"name\": \"gamma\""));
     CHECK_THAT(r.out, Catch::Contains("\"k\": 3.0"));
     CHECK_THAT(r.out, Catch::Contains("\"pattern\": \"smooth\""));
-    CHECK_THAT(r.out, Catch::Contains("\"metric\": \"graph\""));
+    CHECK_THAT(r.out, Catch::Contains("\"metric\": \"fmm\""));  // the default
     CHECK_THAT(r.out, Catch::Contains("\"seed\": 9"));
     CHECK_THAT(r.out, Catch::Contains("\"engine\": \""));
     CHECK_THAT(r.out, Catch::Contains("\"engine_description\": \""));

@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
                "4 output not written, 5 cancelled.");
 
     std::string mesh_path, output, builtin = "torus", law_name = "lognormal", pattern_name = "disk",
-                metric_name = "graph";
+                metric_name = "fmm";
     double l = 0, L = 0, l_edges = 2.0, L_frac = 0.25;
     cpc_params params;
     cpc_params_init(&params);
@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
     app.add_option("--pattern", pattern_name, "Pattern f(d/r): " + choices(patterns))
         ->check(CLI::IsMember(patterns))
         ->capture_default_str();
-    const std::map<std::string, int32_t> metrics = {{"graph", CPC_METRIC_GRAPH}};
+    const std::map<std::string, int32_t> metrics = {
+        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
     app.add_option("--metric", metric_name, "Surface distance: " + choices(metrics))
         ->check(CLI::IsMember(metrics))
         ->capture_default_str();

@@ -26,7 +26,7 @@ cpc_params default_params() {
     p.tp_w1 = 0.5;
     p.tp_w2 = 1.5;
     p.pattern = CPC_PATTERN_DISK;
-    p.metric = CPC_METRIC_GRAPH;
+    p.metric = CPC_METRIC_FMM;
     p.seed = 1;
     p.max_multipliers = uint64_t(1) << 31;
     return p;
@@ -61,8 +61,9 @@ cpc::Cascade resolve_cascade(const cpc_params& p, const cpc::MeshReport& mesh) {
     if (p.pattern < CPC_PATTERN_DISK || p.pattern > CPC_PATTERN_GAUSSIAN)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "pattern " + std::to_string(p.pattern) + " is unknown");
     c.pattern = cpc::PatternKind(p.pattern);
-    if (p.metric != CPC_METRIC_GRAPH)
+    if (p.metric < CPC_METRIC_GRAPH || p.metric > CPC_METRIC_EUCLIDEAN)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "metric " + std::to_string(p.metric) + " is unknown");
+    c.metric = p.metric;
     c.seed = p.seed;
     c.validate();
     return c;
@@ -135,7 +136,7 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     r.vertex_updates = result.vertex_updates;
     r.seconds_setup = result.seconds_setup;
     r.seconds_synthesis = result.seconds_synthesis;
-    r.engine = context->engine->name();
+    r.engine = result.engine;
     r.seconds_upload = result.seconds_upload;
     r.seconds_sampling = result.seconds_sampling;
     r.seconds_fronts = result.seconds_fronts;

@@ -1,7 +1,10 @@
 // cpc_mesh_*: meshes from caller arrays, files and generators.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "api/boundary.hpp"
+#include "geodesic/bounded_front.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
 
@@ -115,6 +118,27 @@ cpc_result cpc_mesh_create_grid(cpc_context context, double width, double height
     cpc::api::require_handle(mesh, "mesh");
     return wrap(cpc::make_grid(width, height, nx, ny, jitter, random_diagonals != 0, seed), mesh);
     CPC_END(context)
+}
+
+cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
+                              size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(dst, "dst");
+    const cpc::MeshData& m = *mesh->data;
+    if (source >= m.vertex_count())
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "source vertex " + std::to_string(source) + " does not exist");
+    if (!(radius > 0) || std::isnan(radius)) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "radius must be > 0");
+    if (metric < CPC_METRIC_GRAPH || metric > CPC_METRIC_EUCLIDEAN)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "metric " + std::to_string(metric) + " is unknown");
+    if (capacity < m.vertex_count())
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the mesh has " +
+                                                  std::to_string(m.vertex_count()) + " vertices");
+    std::fill(dst, dst + m.vertex_count(), std::numeric_limits<float>::infinity());
+    const float r = radius >= double(std::numeric_limits<float>::max()) ? std::numeric_limits<float>::max() : float(radius);
+    cpc::BoundedFront front(m, cpc::MetricKind(metric));
+    front.run(source, r, [&](uint32_t v, float d) { dst[v] = d; });
+    CPC_END(nullptr)
 }
 
 cpc_result cpc_mesh_destroy(cpc_mesh* mesh) {

@@ -19,6 +19,7 @@ using ProgressFn = std::function<bool(double fraction)>;
 
 struct FieldData {
     std::vector<double> log_q;  // ln Q per vertex, K subtracted
+    const char* engine = "";    // the engine that computed it (static string)
     uint64_t multipliers = 0;
     uint64_t vertex_updates = 0;
     double seconds_setup = 0;

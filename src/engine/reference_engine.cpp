@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "engine/engine.hpp"
-#include "geodesic/bounded_dijkstra.hpp"
+#include "geodesic/bounded_front.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -32,7 +32,6 @@ public:
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
         const auto t0 = Clock::now();
         const std::size_t n = mesh.vertex_count();
-        const CsrGraph graph{mesh.row_offsets.data(), mesh.neighbours.data(), mesh.edge_lengths.data(), n};
         std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[n]());
         const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
         const int threads = threads_ > 0 ? threads_ : hw;
@@ -45,6 +44,7 @@ public:
         std::exception_ptr failure;
         std::mutex failure_mutex;
         FieldData out;
+        out.engine = "reference";
         out.threads = threads;
         out.seconds_setup = seconds_since(t0);
         const auto t1 = Clock::now();
@@ -60,7 +60,7 @@ public:
         };
         auto work = [&](bool reports) {
             try {
-                BoundedDijkstra dijkstra(graph);
+                BoundedFront front(mesh, MetricKind(cascade.metric));
                 uint64_t my_multipliers = 0, my_updates = 0;
                 for (;;) {
                     if (stop.load(std::memory_order_relaxed)) break;
@@ -72,7 +72,7 @@ public:
                         const uint32_t count = cascade.count_at(k, mesh.vertex_areas[k]);
                         for (uint32_t j = 0; j < count; ++j) {
                             const Multiplier m = cascade.multiplier(k, j);
-                            my_updates += dijkstra.run(k, m.radius, [&](uint32_t v, float d) {
+                            my_updates += front.run(k, m.radius, [&](uint32_t v, float d) {
                                 const float f = pattern_value(cascade.pattern, d * m.inv_radius);
                                 sums[v].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
                             });

@@ -163,6 +163,22 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         }
     }
 
+    // Vertex -> incident triangles (three distinct corners), for the fronts across triangles.
+    m.corner_offsets.assign(n + 1, 0);
+    for (std::size_t i = 0; i < t; ++i) {
+        const uint32_t* v = &m.triangles[3 * i];
+        if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) continue;
+        for (int k = 0; k < 3; ++k) ++m.corner_offsets[v[k] + 1];
+    }
+    for (std::size_t v = 0; v < n; ++v) m.corner_offsets[v + 1] += m.corner_offsets[v];
+    m.corner_triangles.resize(m.corner_offsets[n]);
+    std::vector<uint32_t> corner_fill(m.corner_offsets.begin(), m.corner_offsets.end() - 1);
+    for (std::size_t i = 0; i < t; ++i) {
+        const uint32_t* v = &m.triangles[3 * i];
+        if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) continue;
+        for (int k = 0; k < 3; ++k) m.corner_triangles[corner_fill[v[k]]++] = uint32_t(i);
+    }
+
     bool first = true;
     for (std::size_t v = 0; v < n; ++v) {
         if (!m.used[v]) {

@@ -35,6 +35,8 @@ struct MeshData {
     std::vector<float> edge_lengths;    // length of the edge to neighbours[e]
     std::vector<double> vertex_areas;   // effective area of each vertex
     std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
+    std::vector<uint32_t> corner_offsets;  // triangles around v at [corner_offsets[v], corner_offsets[v+1])
+    std::vector<uint32_t> corner_triangles;  // non-degenerate triangles incident to each vertex
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
 

@@ -72,6 +72,7 @@ struct DeviceMesh {
     uint32_t n = 0;
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
     Buffer row_offsets, neighbours, edge_lengths, areas, input_index_buffer;
+    Buffer positions, corner_offsets, corner_triangles, triangles;  // for the fronts across triangles
     float inv_delta = 0;          // 1 / bucket width
     double area_per_vertex = 0;   // mean effective area of a used vertex
 };
@@ -97,6 +98,7 @@ public:
         fronts_ = make_kernel("fronts");
         fronts_dense_ = make_kernel("fronts_dense");
         merge_sums_ = make_kernel("merge_sums");
+        fronts_metric_ = make_kernel("fronts_metric");
         cl_device_type type = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
         cl_uint units = 1;
@@ -116,8 +118,15 @@ public:
     }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
+        if (cascade.metric != 0 && dense_workers_ == 0) {
+            // The per-front table kernel walks the graph metric only; on such devices the
+            // other metrics run on the reference engine.
+            if (!reference_) reference_ = make_reference_engine(0);
+            return reference_->synthesise(mesh, cascade, progress);
+        }
         const auto t0 = Clock::now();
         FieldData out;
+        out.engine = "opencl";
         out.threads = 0;
         const DeviceMesh& dm = upload(mesh);
         out.seconds_upload = seconds_since(t0);
@@ -255,12 +264,15 @@ private:
                    const Buffer& sums, const Buffer& updates, const ProgressFn& progress) {
         if (M == 0) return;
         const uint32_t n = dm.n;
-        const size_t words = (7 * size_t(n) + 3) & ~size_t(1);  // cpc_dense_words in fronts.cl
+        const bool graph = cascade.metric == 0;
+        // cpc_dense_words / cpc_metric_words in fronts.cl
+        const size_t words = graph ? (7 * size_t(n) + 3) & ~size_t(1) : 15 * size_t(n) + 2;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
         const size_t bytes = size_t(workers) * per_worker;
-        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || next_stamp_ + M >= (1ull << 29)) {
+        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || dense_layout_ != (graph ? 0 : 1) ||
+            next_stamp_ + M >= (1ull << 29)) {
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
             const cl_uint zero = 0;
@@ -268,6 +280,7 @@ private:
                                       nullptr),
                   "clEnqueueFillBuffer");
             dense_scratch_bytes_ = bytes;
+            dense_layout_ = graph ? 0 : 1;
             next_stamp_ = 1;
         }
         // Multipliers are laid out by centre, and centres follow the Morton curve:
@@ -286,20 +299,27 @@ private:
             const cl_uint first = cl_uint(uint64_t(M) * k / launches), last = cl_uint(uint64_t(M) * (k + 1) / launches);
             check(clEnqueueFillBuffer(queue_.get(), next.get(), &zero, sizeof zero, 0, sizeof zero, 0, nullptr, nullptr),
                   "clEnqueueFillBuffer");
-            set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(), dm.neighbours.get(),
-                     dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(), centre.get(), radius.get(),
-                     inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
+            if (graph)
+                set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(),
+                         dm.neighbours.get(), dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(), centre.get(),
+                         radius.get(), inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
+            else
+                set_args(fronts_metric_, first, last, next.get(), stamp_base, cl_int(cascade.metric), n,
+                         dm.positions.get(), dm.row_offsets.get(), dm.neighbours.get(), dm.corner_offsets.get(),
+                         dm.corner_triangles.get(), dm.triangles.get(), dm.input_index_buffer.get(), pattern,
+                         work.get(), centre.get(), radius.get(), inv_radius.get(), log_w.get(), dense_scratch_.get(),
+                         updates.get());
             const size_t global = workers, local = 1;
-            check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
-                                         nullptr),
+            check(clEnqueueNDRangeKernel(queue_.get(), (graph ? fronts_dense_ : fronts_metric_).get(), 1, nullptr,
+                                         &global, &local, 0, nullptr, nullptr),
                   "clEnqueueNDRangeKernel");
             check(clFinish(queue_.get()), "clFinish");
             if (progress && progress(std::min(0.999, double(k + 1) / launches))) {
-                merge(n, workers, sums);  // leaves the workers' sums zeroed for the next synthesis
+                merge(n, workers, words, sums);  // leaves the workers' sums zeroed for the next synthesis
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
             }
         }
-        merge(n, workers, sums);
+        merge(n, workers, words, sums);
     }
 
     static std::vector<uint32_t> identity(uint32_t M) {
@@ -308,8 +328,8 @@ private:
         return order;
     }
 
-    void merge(uint32_t n, cl_uint workers, const Buffer& sums) {
-        set_args(merge_sums_, cl_uint(n), workers, dense_scratch_.get(), sums.get());
+    void merge(uint32_t n, cl_uint workers, size_t words, const Buffer& sums) {
+        set_args(merge_sums_, cl_uint(n), workers, cl_ulong(words), dense_scratch_.get(), sums.get());
         launch(merge_sums_, n);
     }
 
@@ -400,6 +420,25 @@ private:
         // Bucket width: the longest edge, so every edge is light (two live buckets).
         dm.inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
+        // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
+        std::vector<double> positions(3 * size_t(n));
+        std::vector<uint32_t> corner_offsets(n + 1, 0), corner_triangles(mesh.corner_triangles.size());
+        std::vector<uint32_t> triangles(mesh.triangles.size());
+        for (size_t i = 0; i < triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
+        for (uint32_t v = 0; v < n; ++v) {
+            const uint32_t u = dm.input_index[v];
+            for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
+            uint32_t o = corner_offsets[v];
+            for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c)
+                corner_triangles[o++] = mesh.corner_triangles[c];
+            corner_offsets[v + 1] = o;
+        }
+        dm.positions = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * positions.size(), positions.data());
+        dm.corner_offsets =
+            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * corner_offsets.size(), corner_offsets.data());
+        dm.corner_triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                     sizeof(uint32_t) * corner_triangles.size(), corner_triangles.data());
+        dm.triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * triangles.size(), triangles.data());
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
         dm.neighbours = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * nbrs.size(), nbrs.data());
         dm.edge_lengths = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(float) * lengths.size(), lengths.data());
@@ -417,13 +456,15 @@ private:
     Queue queue_;
     Program program_;
     bool program_from_cache_ = false;
-    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_;
+    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_, fronts_metric_;
+    int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
     size_t dense_scratch_bytes_ = 0;
     uint64_t next_stamp_ = 1;        // stamps of fronts_dense (29 bits), unique since the scratch was zeroed
     cl_ulong scratch_budget_ = 0;
     std::list<DeviceMesh> uploads_;
+    std::unique_ptr<Engine> reference_;  // for metrics the kernels do not have
 };
 
 }  // namespace

@@ -22,6 +22,7 @@ struct Cascade {
     double l = 0, L = 0, c = 1;
     Law law;
     PatternKind pattern = PatternKind::Disk;
+    int metric = 0;  // MetricKind (geodesic/bounded_front.hpp): the process does not measure
     uint64_t seed = 1;
 
     // Throws INVALID_PARAMETER naming the offending value.

@@ -29,9 +29,12 @@ inline long cpc_round_to_long(float x) { return long(std::nearbyint(x)); }  // r
 #define CPC_FN inline
 #define CPC_PRIVATE
 #define CPC_CONSTANT
+#define CPC_GLOBAL
 #include "cascade.cl"
+#include "metric.cl"
 #undef CPC_FN
 #undef CPC_PRIVATE
 #undef CPC_CONSTANT
+#undef CPC_GLOBAL
 
 }  // namespace cpc::kc

@@ -1,0 +1,62 @@
+#include "geodesic/bounded_front.hpp"
+
+#include <algorithm>
+
+#include "util/kernel_code.hpp"
+
+namespace cpc {
+namespace {
+
+CsrGraph graph_of(const MeshData& m) {
+    return {m.row_offsets.data(), m.neighbours.data(), m.edge_lengths.data(), m.vertex_count()};
+}
+
+}  // namespace
+
+const char* metric_name(MetricKind kind) {
+    switch (kind) {
+        case MetricKind::Graph: return "graph";
+        case MetricKind::Fmm: return "fmm";
+        case MetricKind::Euclidean: return "euclidean";
+    }
+    return "unknown";
+}
+
+BoundedFront::BoundedFront(const MeshData& mesh, MetricKind metric)
+    : mesh_(mesh), metric_(metric), dijkstra_(metric == MetricKind::Graph ? graph_of(mesh) : CsrGraph{}) {
+    if (metric == MetricKind::Graph) return;
+    const std::size_t n = mesh.vertex_count();
+    stamp_.assign(n, 0);
+    distance_.assign(n, 0.0f);
+    ball_.resize(n);
+    if (metric == MetricKind::Fmm) {
+        heap_pos_.assign(n, -1);
+        source_.assign(3 * n, 0.0);
+        heap_key_.resize(n);
+        heap_vertex_.resize(n);
+        tie_.resize(n);
+        for (std::size_t v = 0; v < n; ++v) tie_[v] = uint32_t(v);
+    }
+}
+
+uint32_t BoundedFront::next_stamp() {
+    if (stamp_counter_ == UINT32_MAX) {  // wrapped: forget every old front
+        std::fill(stamp_.begin(), stamp_.end(), 0u);
+        stamp_counter_ = 0;
+    }
+    return ++stamp_counter_;
+}
+
+std::size_t BoundedFront::run_fmm(uint32_t source, float radius) {
+    return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_triangles.data(),
+                             mesh_.triangles.data(), tie_.data(), source, radius, next_stamp(), stamp_.data(),
+                             distance_.data(), heap_pos_.data(), source_.data(),
+                             reinterpret_cast<kc::ulong*>(heap_key_.data()), heap_vertex_.data(), ball_.data());
+}
+
+std::size_t BoundedFront::run_euclidean(uint32_t source, float radius) {
+    return kc::cpc_euclidean_front(mesh_.positions.data(), mesh_.row_offsets.data(), mesh_.neighbours.data(), source,
+                                   radius, next_stamp(), stamp_.data(), distance_.data(), ball_.data());
+}
+
+}  // namespace cpc

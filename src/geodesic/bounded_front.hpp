@@ -1,0 +1,54 @@
+// The bounded fronts of every metric behind one interface: graph (Dijkstra
+// along edges), fmm (straight lines across triangles with carried sources,
+// kernels/metric.cl) and euclidean (walk the surface, measure straight
+// lines).  Each reports every vertex with distance < radius exactly once.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "geodesic/bounded_dijkstra.hpp"
+#include "mesh/mesh_data.hpp"
+
+namespace cpc {
+
+enum class MetricKind { Graph = 0, Fmm = 1, Euclidean = 2 };
+
+const char* metric_name(MetricKind kind);
+
+class BoundedFront {
+public:
+    BoundedFront(const MeshData& mesh, MetricKind metric);
+
+    // Calls visit(vertex, distance) for each vertex with distance < radius.
+    template <class Visit>
+    std::size_t run(uint32_t source, float radius, Visit&& visit) {
+        if (metric_ == MetricKind::Graph) return dijkstra_.run(source, radius, visit);
+        const std::size_t count = metric_ == MetricKind::Fmm ? run_fmm(source, radius) : run_euclidean(source, radius);
+        for (std::size_t i = 0; i < count; ++i) visit(ball_[i], distance_[ball_[i]]);
+        return count;
+    }
+
+private:
+    std::size_t run_fmm(uint32_t source, float radius);
+    std::size_t run_euclidean(uint32_t source, float radius);
+    uint32_t next_stamp();
+
+    const MeshData& mesh_;
+    MetricKind metric_;
+    BoundedDijkstra dijkstra_;
+    // State of the current front, valid where stamp_[v] == the front's stamp.
+    std::vector<uint32_t> stamp_;
+    std::vector<float> distance_;
+    std::vector<int32_t> heap_pos_;     // fmm: index in the heap, or -1
+    std::vector<double> source_;        // fmm: carried source, 3 per vertex
+    std::vector<uint64_t> heap_key_;    // fmm: (distance bits, tie) of each heap slot
+    std::vector<uint32_t> heap_vertex_;
+    std::vector<uint32_t> tie_;         // fmm: the vertex itself (input order)
+    std::vector<uint32_t> ball_;        // vertices reached by the current front
+    uint32_t stamp_counter_ = 0;
+};
+
+}  // namespace cpc
