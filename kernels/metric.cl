@@ -156,6 +156,8 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
                           CPC_GLOBAL double* src, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
                           CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
+    double ps[3];
+    for (int k = 0; k < 3; ++k) ps[k] = positions[3 * (ulong)source + k];
     uint size = 0, heap = 1;
     stamps[source] = stamp;
     dist[source] = 0.0f;
@@ -197,7 +199,14 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
                 const double via_window = cpc_fmm_window(pu, pw, px, su, win);
                 const int window = via_window >= 0.0;
                 double s_new[3] = {0.0, 0.0, 0.0};
-                const float nd = (float)(window ? via_window : cpc_fmm_edge(pu, px, du, s_new));
+                double candidate = window ? via_window : cpc_fmm_edge(pu, px, du, s_new);
+                if (!((float)candidate < radius)) continue;
+                if (stamps[x] == stamp && !((float)candidate < dist[x])) continue;
+                /* no surface path is shorter than the straight line: unfolding across creases can
+                 * otherwise cut corners */
+                const double chord = cpc_distance3(px, ps);
+                if (candidate < chord) candidate = chord;
+                const float nd = (float)candidate;
                 if (!(nd < radius)) continue;
                 const int fresh = stamps[x] != stamp;
                 if (!fresh && !(nd < dist[x])) continue;

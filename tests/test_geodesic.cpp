@@ -108,3 +108,124 @@ TEST_CASE("the front stops strictly inside the radius", "[geodesic]") {
     CHECK(dijkstra(solver, 0, std::nextafter(1.0f, 2.0f)).size() == 3);
     CHECK(dijkstra(solver, 0, 0.0f).empty());
 }
+
+// ---- the metrics against exact distances ------------------------------------
+
+#include "geodesic/bounded_front.hpp"
+#include "mesh/loader.hpp"
+#include "support.hpp"
+
+namespace {
+
+struct Accuracy {
+    double mean = 0, max = 0;
+    int count = 0;
+};
+
+uint32_t nearest_vertex(const cpc::MeshData& m, double x, double y, double z) {
+    uint32_t best = 0;
+    double bd = 1e300;
+    for (uint32_t v = 0; v < m.vertex_count(); ++v) {
+        const double d = std::hypot(m.positions[3 * v] - x, m.positions[3 * v + 1] - y, m.positions[3 * v + 2] - z);
+        if (d < bd) bd = d, best = v;
+    }
+    return best;
+}
+
+// Relative error of a metric against `exact` for vertices 3 to 30 mean edges from the source.
+template <class Exact>
+Accuracy accuracy(const cpc::MeshData& m, cpc::MetricKind metric, uint32_t source, Exact exact) {
+    const double h = m.report.mean_edge_length;
+    cpc::BoundedFront front(m, metric);
+    Accuracy a;
+    double sum = 0;
+    front.run(source, float(40 * h), [&](uint32_t v, float d) {
+        const double e = exact(v);
+        if (e < 3 * h || e > 30 * h) return;
+        const double r = std::fabs(d - e) / e;
+        sum += r, a.max = std::max(a.max, r), ++a.count;
+    });
+    a.mean = a.count ? sum / a.count : 0;
+    return a;
+}
+
+}  // namespace
+
+TEST_CASE("fmm distances are within 0.5% of exact geodesics on spheres and flat meshes", "[geodesic][metric]") {
+    struct Case {
+        const char* name;
+        cpc::MeshData mesh;
+        bool sphere;
+    };
+    std::vector<Case> cases;
+    cases.push_back({"icosphere", cpc::make_icosphere(1.0, 6), true});
+    cases.push_back({"regular grid, random diagonals", cpc::make_grid(1, 1, 160, 160, 0.0, true, 3), false});
+    cases.push_back({"jittered grid, random diagonals", cpc::make_grid(1, 1, 160, 160, 0.3, true, 4), false});
+    for (const Case& c : cases) {
+        const cpc::MeshData& m = c.mesh;
+        const uint32_t s = c.sphere ? nearest_vertex(m, 0, 0, 1) : nearest_vertex(m, 0.5, 0.5, 0);
+        const double* p = m.positions.data();
+        auto exact = [&](uint32_t v) {
+            if (!c.sphere) return std::hypot(p[3 * v] - p[3 * s], p[3 * v + 1] - p[3 * s + 1], p[3 * v + 2] - p[3 * s + 2]);
+            const double dot = p[3 * v] * p[3 * s] + p[3 * v + 1] * p[3 * s + 1] + p[3 * v + 2] * p[3 * s + 2];
+            return std::acos(std::min(1.0, dot));  // R = 1
+        };
+        const Accuracy fmm = accuracy(m, cpc::MetricKind::Fmm, s, exact);
+        const Accuracy graph = accuracy(m, cpc::MetricKind::Graph, s, exact);
+        const Accuracy euclid = accuracy(m, cpc::MetricKind::Euclidean, s, exact);
+        WARN(c.name << ": mean / max relative error: fmm " << 100 * fmm.mean << "% / " << 100 * fmm.max << "%, graph "
+                    << 100 * graph.mean << "% / " << 100 * graph.max << "%, euclidean " << 100 * euclid.mean << "% / "
+                    << 100 * euclid.max << "%");
+        REQUIRE(fmm.count > 2000);
+        CHECK(fmm.mean <= 0.005);
+        CHECK(fmm.max <= 0.05);
+        CHECK(graph.mean > 0.05);  // the seed's metric: the deficit this metric removes
+        if (!c.sphere) CHECK(euclid.max < 1e-6);
+    }
+}
+
+TEST_CASE("an fmm front on a jittered mesh is round", "[geodesic][metric]") {
+    const cpc::MeshData m = cpc::make_grid(1, 1, 200, 200, 0.3, true, 8);
+    const uint32_t s = nearest_vertex(m, 0.5, 0.5, 0);
+    const double* p = m.positions.data();
+    const float radius = float(40 * m.report.mean_edge_length);
+    auto roundness = [&](cpc::MetricKind metric) {
+        std::vector<double> reach(72, 0.0);  // farthest reached vertex per 5-degree sector
+        cpc::BoundedFront front(m, metric);
+        front.run(s, radius, [&](uint32_t v, float) {
+            const double dx = p[3 * v] - p[3 * s], dy = p[3 * v + 1] - p[3 * s + 1];
+            const int sector = int((std::atan2(dy, dx) + M_PI) / (2 * M_PI) * 72) % 72;
+            reach[sector] = std::max(reach[sector], std::hypot(dx, dy));
+        });
+        return *std::max_element(reach.begin(), reach.end()) / *std::min_element(reach.begin(), reach.end());
+    };
+    const double fmm = roundness(cpc::MetricKind::Fmm), graph = roundness(cpc::MetricKind::Graph);
+    WARN("largest / smallest reached radius over directions: fmm " << fmm << ", graph " << graph);
+    CHECK(fmm <= 1.05);
+    CHECK(graph > fmm);
+}
+
+TEST_CASE("on a real scan with a boundary, fmm lies between the straight line and the graph", "[geodesic][metric][shared]") {
+    const std::string path = cpc_test::shared_mesh("camelhead.obj");
+    if (path.empty()) {
+        WARN("skipped: shared mesh camelhead.obj not found");
+        return;
+    }
+    const cpc::MeshData m = cpc::load_mesh_file(path);
+    const double* p = m.positions.data();
+    const float radius = float(0.3 * m.report.bbox_diagonal);
+    for (uint32_t s : {0u, 1234u, 5555u, 11000u}) {
+        std::vector<float> graph(m.vertex_count(), INFINITY), fmm(m.vertex_count(), INFINITY);
+        cpc::BoundedFront(m, cpc::MetricKind::Graph).run(s, radius, [&](uint32_t v, float d) { graph[v] = d; });
+        size_t reached = 0;
+        cpc::BoundedFront(m, cpc::MetricKind::Fmm).run(s, radius, [&](uint32_t v, float d) {
+            fmm[v] = d;
+            ++reached;
+            const double chord = std::hypot(p[3 * v] - p[3 * s], p[3 * v + 1] - p[3 * s + 1], p[3 * v + 2] - p[3 * s + 2]);
+            REQUIRE(d >= chord * (1 - 1e-6));  // no path is shorter than the straight line
+        });
+        REQUIRE(reached > 100);
+        for (size_t v = 0; v < m.vertex_count(); ++v)
+            if (std::isfinite(graph[v])) REQUIRE(fmm[v] <= graph[v] * (1 + 1e-6));  // nor longer than edges
+    }
+}

@@ -67,9 +67,10 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
     int run = 0;
     for (const cpc::MeshData& m : suite()) {
         for (int i = 0; i < 5; ++i, ++run) {
-            const cpc::Cascade c = cascade_for(m, laws[run % 5], patterns[run % 4], 100 + run);
+            cpc::Cascade c = cascade_for(m, laws[run % 5], patterns[run % 4], 100 + run);
+            c.metric = run % 3;  // graph, fmm, euclidean
             INFO("mesh of " << m.vertex_count() << " vertices, law " << c.law.name() << ", pattern "
-                            << cpc::pattern_name(c.pattern));
+                            << cpc::pattern_name(c.pattern) << ", metric " << c.metric);
             const cpc::FieldData want = reference->synthesise(m, c, nullptr);
             const cpc::FieldData got = dense->synthesise(m, c, nullptr);
             const cpc::FieldData got_tables = table->synthesise(m, c, nullptr);
