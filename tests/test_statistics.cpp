@@ -100,3 +100,176 @@ TEST_CASE("disk cascade on a flat grid: E[Q] = 1, E[ln Q] and Var[ln Q] match th
         CHECK(ev.se < 0.05 * expect_var);
     }
 }
+
+// ---- with exact distances: the plane theory itself ---------------------------
+
+#include "geodesic/bounded_front.hpp"
+
+namespace {
+
+constexpr int kFmm = int(cpc::MetricKind::Fmm), kEuclidean = int(cpc::MetricKind::Euclidean);
+
+std::vector<uint32_t> interior(const cpc::MeshData& m, double margin, double width, double height) {
+    std::vector<uint32_t> w;
+    for (uint32_t v = 0; v < m.vertex_count(); ++v) {
+        const double x = m.positions[3 * v], y = m.positions[3 * v + 1];
+        if (x > margin && x < width - margin && y > margin && y < height - margin) w.push_back(v);
+    }
+    return w;
+}
+
+// Weighted least-squares slope of y against x, with its standard error.
+Estimate weighted_slope(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& se) {
+    double sw = 0, sx = 0, sy = 0;
+    for (size_t i = 0; i < x.size(); ++i) {
+        const double w = 1 / (se[i] * se[i]);
+        sw += w, sx += w * x[i], sy += w * y[i];
+    }
+    const double mx = sx / sw, my = sy / sw;
+    double sxx = 0, sxy = 0;
+    for (size_t i = 0; i < x.size(); ++i) {
+        const double w = 1 / (se[i] * se[i]);
+        sxx += w * (x[i] - mx) * (x[i] - mx), sxy += w * (x[i] - mx) * (y[i] - my);
+    }
+    return {sxy / sxx, std::sqrt(1 / sxx)};
+}
+
+double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
+    return weighted_slope(x, y, std::vector<double>(x.size(), 1.0)).mean;
+}
+
+}  // namespace
+
+TEST_CASE("fmm cascade on a flat grid: E[Q] = 1, E[ln Q] and Var[ln Q] equal the plane formulas", "[stats]") {
+    const uint32_t cells = 200;
+    const cpc::MeshData mesh = cpc::make_grid(1.0, 1.0, cells, cells, 0.25, true, 777);
+    const std::vector<uint32_t> window = interior(mesh, 0.1, 1.0, 1.0);
+    const auto engine = cpc::make_reference_engine(0);
+    for (cpc::PatternKind pattern : {cpc::PatternKind::Disk, cpc::PatternKind::Smooth}) {
+        for (cpc::LawKind law : {cpc::LawKind::LogNormal, cpc::LawKind::LogPoisson}) {
+            cpc::Cascade c;
+            c.l = 2.0 / cells;
+            c.L = 0.1;
+            c.metric = kFmm;
+            c.pattern = pattern;
+            c.law.kind = law;
+            const double expect_mean = c.plane_mean_log(), expect_var = c.plane_var_log();
+            std::vector<double> mean_log, var_log, mean_q;
+            for (uint64_t seed = 1; seed <= 48; ++seed) {
+                c.seed = 5000 + 100 * uint64_t(law) + 10 * uint64_t(pattern) + seed;
+                const cpc::FieldData f = engine->synthesise(mesh, c, nullptr);
+                double a = 0, v = 0, q = 0;
+                for (uint32_t i : window) {
+                    const double x = f.log_q[i];
+                    a += x, v += (x - expect_mean) * (x - expect_mean), q += std::exp(x);
+                }
+                mean_log.push_back(a / window.size());
+                var_log.push_back(v / window.size());
+                mean_q.push_back(q / window.size());
+            }
+            const Estimate eq = across_seeds(mean_q), el = across_seeds(mean_log), ev = across_seeds(var_log);
+            INFO(c.law.name() << ", " << cpc::pattern_name(pattern));
+            INFO("E[Q] " << eq.mean << " +- " << eq.se);
+            INFO("E[ln Q] " << el.mean << " +- " << el.se << " theory " << expect_mean);
+            INFO("Var[ln Q] " << ev.mean << " +- " << ev.se << " theory " << expect_var);
+            CHECK(std::fabs(eq.mean - 1.0) < 4 * eq.se);
+            CHECK(std::fabs(el.mean - expect_mean) < 4 * el.se);
+            CHECK(std::fabs(ev.mean - expect_var) < 4 * ev.se);
+            CHECK(el.mean / expect_mean == Approx(1.0).margin(0.03));
+            CHECK(ev.mean / expect_var == Approx(1.0).margin(0.03));
+        }
+    }
+}
+
+TEST_CASE("moments scale: log E[Q^q] against log(L/l) has slope tau(q)", "[stats]") {
+    const uint32_t cells = 256;
+    const cpc::MeshData mesh = cpc::make_grid(1.0, 1.0, cells, cells, 0.25, true, 99);
+    const auto engine = cpc::make_reference_engine(0);
+    cpc::Cascade c;
+    c.l = 2.0 / cells;
+    c.metric = kEuclidean;  // exact on a plane
+    c.law.sigma = 0.2;      // q = 3 stays measurable
+    const double qs[] = {0.5, 2.0, 3.0};
+    std::vector<double> x;
+    std::vector<std::vector<double>> y(3), se(3);
+    for (double ratio : {4.0, 8.0, 16.0}) {
+        c.L = ratio * c.l;
+        const std::vector<uint32_t> window = interior(mesh, c.L, 1.0, 1.0);
+        std::vector<std::vector<double>> per_seed(3);
+        for (uint64_t seed = 1; seed <= 48; ++seed) {
+            c.seed = 9000 + uint64_t(ratio) * 100 + seed;
+            const cpc::FieldData f = engine->synthesise(mesh, c, nullptr);
+            for (int k = 0; k < 3; ++k) {
+                double s = 0;
+                for (uint32_t i : window) s += std::exp(qs[k] * f.log_q[i]);
+                per_seed[k].push_back(s / window.size());
+            }
+        }
+        x.push_back(std::log(ratio));
+        for (int k = 0; k < 3; ++k) {
+            const Estimate e = across_seeds(per_seed[k]);
+            y[k].push_back(std::log(e.mean));
+            se[k].push_back(e.se / e.mean);  // delta method
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        const double q = qs[k];
+        const double tau = M_PI * c.c * (c.law.moment(q) - 1.0);  // disk: MODEL.md §5
+        const Estimate slope = weighted_slope(x, y[k], se[k]);
+        INFO("q = " << q << ": slope " << slope.mean << " +- " << slope.se << ", tau(q) " << tau);
+        CHECK(std::fabs(slope.mean - tau) < 4 * slope.se);
+        CHECK(slope.se < 0.25 * std::fabs(tau));  // sharp enough to mean something
+    }
+}
+
+TEST_CASE("log-correlation: Cov(ln Q(x), ln Q(y)) falls like -pi c E[(ln W)^2] ln(distance)", "[stats]") {
+    // A regular grid (pairs at exact offsets) twice as wide as tall, with l << delta << L.
+    const uint32_t cells = 256;
+    const double width = 2.0, h = 1.0 / cells;
+    const cpc::MeshData mesh = cpc::make_grid(width, 1.0, 2 * cells, cells, 0.0, true, 5);
+    cpc::Cascade c;
+    c.l = 2 * h;
+    c.L = 0.3;
+    c.metric = kEuclidean;
+    const int offsets[] = {4, 6, 8, 12, 16};
+    const std::vector<uint32_t> window = interior(mesh, c.L, width - 16 * h, 1.0);
+    std::vector<double> x;
+    for (int k : offsets) x.push_back(std::log(k * h));
+    // The exact covariance (MODEL.md §5) over the same distances, by quadrature.
+    auto lens = [](double r, double d) { return 2 * r * r * std::acos(d / (2 * r)) - d / 2 * std::sqrt(4 * r * r - d * d); };
+    std::vector<double> exact;
+    for (int k : offsets) {
+        const double d = k * h, a = std::max(c.l, d / 2);
+        double integral = 0;
+        const int steps = 20000;
+        for (int i = 0; i < steps; ++i) {  // midpoint rule in log r
+            const double r = a * std::pow(c.L / a, (i + 0.5) / steps);
+            integral += lens(r, d) / (r * r * r) * r * std::log(c.L / a) / steps;
+        }
+        exact.push_back(c.c * c.law.mean_log_squared() * integral);
+    }
+    const double exact_slope = ols_slope(x, exact);
+    const double asymptote = -M_PI * c.c * c.law.mean_log_squared();
+
+    const auto engine = cpc::make_reference_engine(0);
+    std::vector<double> slopes;
+    for (uint64_t seed = 1; seed <= 24; ++seed) {
+        c.seed = 31000 + seed;
+        const cpc::FieldData f = engine->synthesise(mesh, c, nullptr);
+        double mu = 0;
+        for (uint32_t i : window) mu += f.log_q[i];
+        mu /= window.size();  // a constant shift of the covariances leaves the slope alone
+        std::vector<double> cov;
+        for (int k : offsets) {
+            double s = 0;
+            for (uint32_t i : window) s += (f.log_q[i] - mu) * (f.log_q[i + k] - mu);  // k cells along x
+            cov.push_back(s / window.size());
+        }
+        slopes.push_back(ols_slope(x, cov));
+    }
+    const Estimate slope = across_seeds(slopes);
+    INFO("slope " << slope.mean << " +- " << slope.se << ", exact " << exact_slope << ", -pi c E[(ln W)^2] " << asymptote);
+    CHECK(std::fabs(slope.mean - exact_slope) < 4 * slope.se);
+    CHECK(slope.mean / asymptote == Approx(1.0).margin(0.10));
+    CHECK(slope.se < 0.05 * std::fabs(asymptote));
+}
