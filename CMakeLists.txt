@@ -99,3 +99,7 @@ install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 add_executable(cpc-bench tools/cpc-bench.cpp)
 target_link_libraries(cpc-bench PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(cpc-bench PRIVATE -Wall -Wextra)
+
+add_executable(cpc-analyze tools/cpc-analyze.cpp)
+target_link_libraries(cpc-analyze PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(cpc-analyze PRIVATE -Wall -Wextra)

@@ -385,6 +385,28 @@ typedef struct cpc_field_report {
 CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
 CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
 
+/* ------------------------------------------------------------------ theory */
+
+/* What the model predicts on a plane with exact distances, away from the
+ * boundary (MODEL.md §5), for the parameters resolved on `mesh` (which sets
+ * the units of l and L).  For checking fields against the paper. */
+typedef struct cpc_theory {
+    size_t size;                  /* sizeof(cpc_theory) */
+    double l, L;                  /* resolved scales */
+    double K;                     /* the normalisation */
+    double mean_log_q;            /* E[ln Q] */
+    double var_log_q;             /* Var[ln Q] */
+    double log_correlation_slope; /* d Cov(ln Q(x), ln Q(y)) / d ln |x - y|, l << |x - y| << L (disk) */
+    double mean_log_w;            /* E[ln W] */
+    double mean_log_w_squared;    /* E[(ln W)^2] */
+} cpc_theory;
+
+CPC_API cpc_result cpc_theory_init(cpc_theory* theory);
+/* Errors: as cpc_synthesize's parameter checks. */
+CPC_API cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
+/* tau(q) = 2 pi c int_0^1 [M(q f) - 1 - q (M(f) - 1)] rho drho: E[Q^q] = (L/l)^tau(q). */
+CPC_API cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau);
+
 /* ------------------------------------------------------------------ output */
 
 typedef struct cpc_ply_options {

@@ -239,6 +239,50 @@ cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report) {
     CPC_END(nullptr)
 }
 
+cpc_result cpc_theory_init(cpc_theory* theory) {
+    CPC_BEGIN
+    cpc::api::require_handle(theory, "theory");
+    *theory = cpc_theory{};
+    theory->size = sizeof(*theory);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    const cpc::Cascade c = resolve_cascade(p, mesh->data->report);
+    cpc_theory t{};
+    t.size = sizeof(t);
+    t.l = c.l;
+    t.L = c.L;
+    t.K = c.normalisation();
+    t.mean_log_q = c.plane_mean_log();
+    t.var_log_q = c.plane_var_log();
+    t.mean_log_w = c.law.mean_log();
+    t.mean_log_w_squared = c.law.mean_log_squared();
+    t.log_correlation_slope = -M_PI * c.c * t.mean_log_w_squared;
+    cpc::api::write_struct(theory, t, "theory");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau) {
+    CPC_BEGIN
+    cpc::api::require_handle(tau, "tau");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    if (!std::isfinite(q)) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "q must be finite");
+    cpc::MeshReport unit;  // tau does not depend on the scales
+    unit.mean_edge_length = 1.0;
+    unit.bbox_diagonal = 1.0;
+    cpc_params scaled = p;
+    scaled.l = 1.0, scaled.l_unit = CPC_UNIT_ABSOLUTE, scaled.L = 2.0, scaled.L_unit = CPC_UNIT_ABSOLUTE;
+    const cpc::Cascade c = resolve_cascade(scaled, unit);
+    *tau = 2.0 * M_PI * c.c * cpc::pattern_integral(c.pattern, [&](double f) {
+        return c.law.moment(q * f) - 1.0 - q * (c.law.moment(f) - 1.0);
+    });
+    CPC_END(nullptr)
+}
+
 static cpc_ply_options default_ply_options() {
     cpc_ply_options o{};
     o.size = sizeof(o);

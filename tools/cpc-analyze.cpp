@@ -1,0 +1,495 @@
+// cpc-analyze: the statistics of a texture on a mesh, beside what the model
+// predicts.  Reads a PLY with a per-vertex scalar (cpc-bake's lnq or q, or any
+// other), and reports the mean and variance of ln Q, E[Q], the moment
+// exponents tau(q) from coarse-graining, and the log-correlation against
+// geodesic distance, each with a standard error from spatial blocks farther
+// apart than 2L (MODEL.md §7); with the model's parameters, the theory beside
+// each.  Draws the histogram of ln Q and the covariance against log-distance
+// as SVG.  A user of cpc.h only.
+#include <cpc.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct Fail {
+    std::string what;
+};
+void check(cpc_result r) {
+    if (r != CPC_SUCCESS) throw Fail{cpc_last_error()};
+}
+
+// ---- one vertex property of a PLY file ----------------------------------------
+
+size_t ply_type_size(const std::string& t) {
+    static const std::map<std::string, size_t> sizes = {
+        {"char", 1},   {"uchar", 1},   {"int8", 1},   {"uint8", 1},   {"short", 2},   {"ushort", 2},
+        {"int16", 2},  {"uint16", 2},  {"int", 4},    {"uint", 4},    {"int32", 4},   {"uint32", 4},
+        {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
+    auto it = sizes.find(t);
+    if (it == sizes.end()) throw Fail{"unknown PLY type '" + t + "'"};
+    return it->second;
+}
+
+double ply_decode(const unsigned char* b, const std::string& t) {
+    auto as = [&](auto v) {
+        std::memcpy(&v, b, sizeof v);
+        return double(v);
+    };
+    if (t == "char" || t == "int8") return as(int8_t());
+    if (t == "uchar" || t == "uint8") return as(uint8_t());
+    if (t == "short" || t == "int16") return as(int16_t());
+    if (t == "ushort" || t == "uint16") return as(uint16_t());
+    if (t == "int" || t == "int32") return as(int32_t());
+    if (t == "uint" || t == "uint32") return as(uint32_t());
+    if (t == "float" || t == "float32") return as(float());
+    return as(double());
+}
+
+// The values of vertex property `name`, in vertex order (ascii or binary little endian;
+// the vertex element must come first, as cpc-bake and most writers put it).
+std::vector<double> read_vertex_property(const std::string& path, const std::string& name) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Fail{"cannot open " + path};
+    std::string line, format;
+    std::vector<std::pair<std::string, std::string>> props;  // (type, name) of the vertex element
+    size_t count = 0;
+    bool in_vertex = false, first_element = true;
+    std::getline(in, line);
+    if (line.rfind("ply", 0) != 0) throw Fail{path + " is not a PLY file"};
+    while (std::getline(in, line)) {
+        std::istringstream s(line);
+        std::string word;
+        s >> word;
+        if (word == "format") {
+            s >> format;
+        } else if (word == "element") {
+            std::string element;
+            s >> element;
+            in_vertex = element == "vertex";
+            if (in_vertex && !first_element) throw Fail{"the vertex element must come first in " + path};
+            if (in_vertex) s >> count;
+            first_element = false;
+        } else if (word == "property" && in_vertex) {
+            std::string type, pname;
+            s >> type >> pname;
+            if (type == "list") throw Fail{"list properties on vertices are not supported"};
+            props.emplace_back(type, pname);
+        } else if (word == "end_header") {
+            break;
+        }
+    }
+    size_t index = props.size();
+    for (size_t i = 0; i < props.size(); ++i)
+        if (props[i].second == name) index = i;
+    if (index == props.size()) throw Fail{path + " has no vertex property '" + name + "'"};
+    std::vector<double> out(count);
+    if (format == "ascii") {
+        for (size_t v = 0; v < count; ++v)
+            for (size_t i = 0; i < props.size(); ++i) {
+                double x;
+                if (!(in >> x)) throw Fail{path + ": vertex data ends early"};
+                if (i == index) out[v] = x;
+            }
+    } else if (format == "binary_little_endian") {
+        size_t stride = 0, offset = 0;
+        for (size_t i = 0; i < props.size(); ++i) {
+            if (i == index) offset = stride;
+            stride += ply_type_size(props[i].first);
+        }
+        std::vector<unsigned char> row(stride);
+        for (size_t v = 0; v < count; ++v) {
+            if (!in.read(reinterpret_cast<char*>(row.data()), std::streamsize(stride)))
+                throw Fail{path + ": vertex data ends early"};
+            out[v] = ply_decode(row.data() + offset, props[index].first);
+        }
+    } else {
+        throw Fail{"unsupported PLY format '" + format + "'"};
+    }
+    return out;
+}
+
+// ---- estimates with standard errors from blocks ---------------------------------
+
+struct Estimate {
+    double value = NAN, se = NAN;
+};
+
+Estimate over_blocks(const std::vector<double>& block_values) {
+    Estimate e;
+    const size_t b = block_values.size();
+    if (b == 0) return e;
+    double m = 0;
+    for (double x : block_values) m += x;
+    m /= double(b);
+    e.value = m;
+    if (b > 1) {
+        double v = 0;
+        for (double x : block_values) v += (x - m) * (x - m);
+        e.se = std::sqrt(v / double(b - 1) / double(b));
+    }
+    return e;
+}
+
+double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
+    double mx = 0, my = 0;
+    for (size_t i = 0; i < x.size(); ++i) mx += x[i], my += y[i];
+    mx /= double(x.size()), my /= double(y.size());
+    double sxx = 0, sxy = 0;
+    for (size_t i = 0; i < x.size(); ++i) sxx += (x[i] - mx) * (x[i] - mx), sxy += (x[i] - mx) * (y[i] - my);
+    return sxy / sxx;
+}
+
+// Jackknife over groups: estimate(all but group g) for each g.
+template <class F>
+Estimate jackknife(size_t groups, F estimate_without) {
+    Estimate e;
+    e.value = estimate_without(groups);  // groups = "leave none out"
+    if (groups < 2) return e;
+    std::vector<double> partial(groups);
+    double mean = 0;
+    for (size_t g = 0; g < groups; ++g) mean += partial[g] = estimate_without(g);
+    mean /= double(groups);
+    double v = 0;
+    for (double x : partial) v += (x - mean) * (x - mean);
+    e.se = std::sqrt(v * double(groups - 1) / double(groups));
+    return e;
+}
+
+// ---- SVG ----------------------------------------------------------------------
+
+struct Plot {
+    double x0, x1, y0, y1;
+    std::string title, xlabel, ylabel;
+    std::ostringstream body;
+    static constexpr double W = 640, H = 420, left = 70, right = 20, top = 40, bottom = 55;
+    double px(double x) const { return left + (x - x0) / (x1 - x0) * (W - left - right); }
+    double py(double y) const { return H - bottom - (y - y0) / (y1 - y0) * (H - top - bottom); }
+    void line(const std::vector<double>& xs, const std::vector<double>& ys, const char* colour, const char* dash = "") {
+        body << "<polyline fill='none' stroke='" << colour << "' stroke-width='2' stroke-dasharray='" << dash << "' points='";
+        for (size_t i = 0; i < xs.size(); ++i) body << px(xs[i]) << "," << py(ys[i]) << " ";
+        body << "'/>\n";
+    }
+    void point(double x, double y, double err, const char* colour) {
+        if (std::isfinite(err))
+            body << "<line x1='" << px(x) << "' y1='" << py(y - err) << "' x2='" << px(x) << "' y2='" << py(y + err)
+                 << "' stroke='" << colour << "'/>\n";
+        body << "<circle cx='" << px(x) << "' cy='" << py(y) << "' r='3.5' fill='" << colour << "'/>\n";
+    }
+    void bar(double xa, double xb, double y, const char* colour) {
+        body << "<rect x='" << px(xa) << "' y='" << py(y) << "' width='" << px(xb) - px(xa) << "' height='"
+             << py(y0) - py(y) << "' fill='" << colour << "'/>\n";
+    }
+    void legend(int row, const char* colour, const std::string& text) {
+        const double y = top + 8 + 18 * row;
+        body << "<rect x='" << W - 250 << "' y='" << y - 9 << "' width='14' height='4' fill='" << colour << "'/>"
+             << "<text x='" << W - 230 << "' y='" << y - 3 << "' font-size='13'>" << text << "</text>\n";
+    }
+    void save(const std::string& path) const {
+        std::ostringstream svg;
+        svg << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
+            << "' font-family='sans-serif'>\n<rect width='100%' height='100%' fill='white'/>\n";
+        svg << "<text x='" << W / 2 << "' y='24' font-size='16' text-anchor='middle'>" << title << "</text>\n";
+        svg << "<line x1='" << left << "' y1='" << H - bottom << "' x2='" << W - right << "' y2='" << H - bottom
+            << "' stroke='black'/><line x1='" << left << "' y1='" << top << "' x2='" << left << "' y2='" << H - bottom
+            << "' stroke='black'/>\n";
+        for (int i = 0; i <= 5; ++i) {
+            const double x = x0 + (x1 - x0) * i / 5, y = y0 + (y1 - y0) * i / 5;
+            char tx[32], ty[32];
+            std::snprintf(tx, sizeof tx, "%.3g", x);
+            std::snprintf(ty, sizeof ty, "%.3g", y);
+            svg << "<text x='" << px(x) << "' y='" << H - bottom + 18 << "' font-size='12' text-anchor='middle'>" << tx
+                << "</text><text x='" << left - 6 << "' y='" << py(y) + 4 << "' font-size='12' text-anchor='end'>" << ty
+                << "</text>\n";
+        }
+        svg << "<text x='" << W / 2 << "' y='" << H - 12 << "' font-size='14' text-anchor='middle'>" << xlabel
+            << "</text><text x='18' y='" << H / 2 << "' font-size='14' text-anchor='middle' transform='rotate(-90 18 "
+            << H / 2 << ")'>" << ylabel << "</text>\n";
+        svg << body.str() << "</svg>\n";
+        std::ofstream out(path + ".tmp");
+        out << svg.str();
+        out.close();
+        if (!out || std::rename((path + ".tmp").c_str(), path.c_str()) != 0) {
+            std::remove((path + ".tmp").c_str());
+            throw Fail{"cannot write " + path};
+        }
+    }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"cpc-analyze: statistics of a texture on a mesh, beside the compound Poisson cascade theory"};
+    std::string path, property = "lnq", metric_name = "fmm", law_name = "lognormal", pattern_name = "disk";
+    std::string histogram_svg, covariance_svg;
+    bool values_are_q = false, json = false;
+    double l = 0, L = 0, l_edges = 2.0, L_frac = 0.25;
+    unsigned samples = 300;
+    uint64_t seed = 1;
+    cpc_params params;
+    cpc_params_init(&params);
+    app.add_option("field", path, "PLY with a per-vertex scalar (e.g. written by cpc-bake)")->required()->check(CLI::ExistingFile);
+    app.add_option("--property", property, "Vertex property holding ln Q (or Q with --q)")->capture_default_str();
+    app.add_flag("--q", values_are_q, "The property holds Q, not ln Q");
+    auto* ol = app.add_option("--l", l, "Model: smallest scale, absolute");
+    auto* ole = app.add_option("--l-edges", l_edges, "Model: smallest scale in mean edge lengths")->capture_default_str();
+    auto* oL = app.add_option("--L", L, "Model: largest scale, absolute");
+    auto* oLf = app.add_option("--L-frac", L_frac, "Model: largest scale / bounding-box diagonal")->capture_default_str();
+    ol->excludes(ole);
+    oL->excludes(oLf);
+    app.add_option("--c", params.c, "Model: intensity")->capture_default_str();
+    const std::map<std::string, int32_t> laws = {{"lognormal", CPC_LAW_LOGNORMAL}, {"logpoisson", CPC_LAW_LOGPOISSON},
+                                                 {"gamma", CPC_LAW_GAMMA},         {"uniform", CPC_LAW_UNIFORM},
+                                                 {"twopoint", CPC_LAW_TWOPOINT}};
+    app.add_option("--law", law_name, "Model: multiplier law")->check(CLI::IsMember(laws))->capture_default_str();
+    app.add_option("--sigma", params.sigma, "Model: log-normal sigma")->capture_default_str();
+    app.add_option("--lp-lambda", params.lp_lambda, "Model: log-Poisson lambda")->capture_default_str();
+    app.add_option("--lp-beta", params.lp_beta, "Model: log-Poisson beta")->capture_default_str();
+    app.add_option("--gamma-k", params.gamma_k, "Model: gamma shape")->capture_default_str();
+    app.add_option("--uniform-a", params.uniform_a, "Model: uniform half-width")->capture_default_str();
+    app.add_option("--w1", params.tp_w1, "Model: two-point low value")->capture_default_str();
+    app.add_option("--w2", params.tp_w2, "Model: two-point high value")->capture_default_str();
+    const std::map<std::string, int32_t> patterns = {{"disk", CPC_PATTERN_DISK}, {"cone", CPC_PATTERN_CONE},
+                                                     {"smooth", CPC_PATTERN_SMOOTH}, {"gaussian", CPC_PATTERN_GAUSSIAN}};
+    app.add_option("--pattern", pattern_name, "Model: pattern")->check(CLI::IsMember(patterns))->capture_default_str();
+    const std::map<std::string, int32_t> metrics = {
+        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
+    app.add_option("--metric", metric_name, "Distance for the correlations and coarse-graining")
+        ->check(CLI::IsMember(metrics))
+        ->capture_default_str();
+    app.add_option("--samples", samples, "Sample centres for correlations and moments")->capture_default_str();
+    app.add_option("--seed", seed, "Seed of the sample centres")->capture_default_str();
+    app.add_option("--histogram", histogram_svg, "Write the histogram of ln Q as SVG");
+    app.add_option("--covariance", covariance_svg, "Write the covariance against log-distance as SVG");
+    app.add_flag("--json", json, "Machine-readable results on stdout");
+    CLI11_PARSE(app, argc, argv);
+
+    cpc_context ctx = nullptr;
+    cpc_mesh mesh = nullptr;
+    try {
+        cpc_context_options o;
+        cpc_context_options_init(&o);
+        o.engine = CPC_ENGINE_REFERENCE;
+        check(cpc_context_create(&o, &ctx));
+        check(cpc_mesh_load(ctx, path.c_str(), &mesh));
+        cpc_mesh_info info;
+        cpc_mesh_info_init(&info);
+        check(cpc_mesh_get_info(mesh, &info));
+        std::vector<double> lnq = read_vertex_property(path, property);
+        if (lnq.size() != info.vertex_count) throw Fail{"property count does not match the vertices"};
+        if (values_are_q)
+            for (double& x : lnq) {
+                if (!(x > 0)) throw Fail{"--q given but a value is not positive"};
+                x = std::log(x);
+            }
+        for (double x : lnq)
+            if (!std::isfinite(x)) throw Fail{"the field holds a non-finite value"};
+
+        params.l = ol->count() ? l : l_edges;
+        params.l_unit = ol->count() ? CPC_UNIT_ABSOLUTE : CPC_UNIT_MEAN_EDGE;
+        params.L = oL->count() ? L : L_frac;
+        params.L_unit = oL->count() ? CPC_UNIT_ABSOLUTE : CPC_UNIT_BBOX_DIAGONAL;
+        params.law = laws.at(law_name);
+        params.pattern = patterns.at(pattern_name);
+        cpc_theory theory;
+        cpc_theory_init(&theory);
+        check(cpc_params_theory(&params, mesh, &theory));
+        const size_t n = lnq.size();
+
+        // Vertex positions for the spatial blocks (read back from the file through the mesh API
+        // is not offered, so from the PLY's x, y, z).
+        const std::vector<double> xs = read_vertex_property(path, "x"), ys = read_vertex_property(path, "y"),
+                                  zs = read_vertex_property(path, "z");
+        const double cell = 2.0 * theory.L;
+        std::map<std::array<long, 3>, std::vector<uint32_t>> blocks;
+        for (uint32_t v = 0; v < n; ++v)
+            blocks[{long(std::floor((xs[v] - info.bbox_min[0]) / cell)), long(std::floor((ys[v] - info.bbox_min[1]) / cell)),
+                    long(std::floor((zs[v] - info.bbox_min[2]) / cell))}]
+                .push_back(v);
+        std::vector<uint32_t> block_of(n);
+        size_t b_index = 0;
+        std::vector<double> b_mean, b_q;
+        for (const auto& [key, members] : blocks) {
+            double s = 0, q = 0;
+            for (uint32_t v : members) s += lnq[v], q += std::exp(lnq[v]), block_of[v] = uint32_t(b_index);
+            b_mean.push_back(s / members.size());
+            b_q.push_back(q / members.size());
+            ++b_index;
+        }
+        const Estimate mean_log = over_blocks(b_mean), mean_q = over_blocks(b_q);
+        std::vector<double> b_var;
+        for (const auto& [key, members] : blocks) {
+            double s = 0;
+            for (uint32_t v : members) s += (lnq[v] - mean_log.value) * (lnq[v] - mean_log.value);
+            b_var.push_back(s / members.size());
+        }
+        const Estimate var_log = over_blocks(b_var);
+
+        // Sample centres; geodesic balls out to L around each.
+        std::mt19937_64 rng(seed);
+        std::vector<uint32_t> centres(std::min<size_t>(samples, n));
+        for (auto& c : centres) c = uint32_t(rng() % n);
+        const int bins = 10;
+        const double dmin = 2 * theory.l, dmax = theory.L / 2;
+        const double radii[] = {theory.l, theory.l * std::pow(theory.L / theory.l, 0.25),
+                                theory.l * std::pow(theory.L / theory.l, 0.5), theory.l * std::pow(theory.L / theory.l, 0.75),
+                                theory.L};
+        const double qs[] = {0.5, 2.0, 3.0};
+        // Per centre: covariance sums per distance bin, and the ball means of Q per radius.
+        std::vector<std::vector<double>> cov_sum(centres.size(), std::vector<double>(bins, 0.0)),
+            cov_count(centres.size(), std::vector<double>(bins, 0.0)), ball_q(centres.size(), std::vector<double>(5, 0.0));
+        std::vector<float> dist(n);
+        for (size_t i = 0; i < centres.size(); ++i) {
+            const uint32_t x = centres[i];
+            check(cpc_mesh_distances(mesh, x, theory.L, metrics.at(metric_name), dist.data(), n));
+            std::vector<double> qsum(5, 0.0), qcount(5, 0.0);
+            for (uint32_t y = 0; y < n; ++y) {
+                const float d = dist[y];
+                if (!std::isfinite(d)) continue;
+                for (int k = 0; k < 5; ++k)
+                    if (d < radii[k]) qsum[k] += std::exp(lnq[y]), qcount[k] += 1;
+                if (d < dmin || d >= dmax) continue;
+                const int bin = std::min(bins - 1, int(std::log(d / dmin) / std::log(dmax / dmin) * bins));
+                cov_sum[i][bin] += (lnq[x] - mean_log.value) * (lnq[y] - mean_log.value);
+                cov_count[i][bin] += 1;
+            }
+            for (int k = 0; k < 5; ++k) ball_q[i][k] = qcount[k] > 0 ? qsum[k] / qcount[k] : 1.0;
+        }
+        // Group the centres by spatial block, for jackknife standard errors.
+        std::map<uint32_t, size_t> group_of_block;
+        std::vector<size_t> group(centres.size());
+        for (size_t i = 0; i < centres.size(); ++i) {
+            auto it = group_of_block.emplace(block_of[centres[i]], group_of_block.size()).first;
+            group[i] = it->second;
+        }
+        const size_t groups = group_of_block.size();
+        std::vector<double> bin_x(bins);
+        for (int b = 0; b < bins; ++b) bin_x[b] = std::log(dmin) + (b + 0.5) / bins * std::log(dmax / dmin);
+        auto covariances = [&](size_t without) {
+            std::vector<double> c(bins, 0.0), w(bins, 0.0);
+            for (size_t i = 0; i < centres.size(); ++i)
+                if (group[i] != without)
+                    for (int b = 0; b < bins; ++b) c[b] += cov_sum[i][b], w[b] += cov_count[i][b];
+            for (int b = 0; b < bins; ++b) c[b] = w[b] > 0 ? c[b] / w[b] : 0.0;
+            return c;
+        };
+        const Estimate corr_slope = jackknife(groups, [&](size_t without) { return ols_slope(bin_x, covariances(without)); });
+        std::vector<Estimate> cov_bins(bins);
+        for (int b = 0; b < bins; ++b) cov_bins[b] = jackknife(groups, [&](size_t g) { return covariances(g)[b]; });
+        std::vector<double> log_r;
+        for (double r : radii) log_r.push_back(std::log(r));
+        std::vector<Estimate> tau_est, tau_theory;
+        for (double q : qs) {
+            auto slope_without = [&](size_t without) {
+                std::vector<double> y(5, 0.0);
+                double count = 0;
+                for (size_t i = 0; i < centres.size(); ++i)
+                    if (group[i] != without) {
+                        for (int k = 0; k < 5; ++k) y[k] += std::pow(ball_q[i][k], q);
+                        count += 1;
+                    }
+                for (int k = 0; k < 5; ++k) y[k] = std::log(y[k] / count);
+                return -ols_slope(log_r, y);  // E[Q_r^q] ~ (L/r)^tau(q)
+            };
+            tau_est.push_back(jackknife(groups, slope_without));
+            Estimate t;
+            check(cpc_params_tau(&params, q, &t.value));
+            tau_theory.push_back(t);
+        }
+
+        if (json) {
+            nlohmann::json j = {{"field", path},
+                                {"vertices", n},
+                                {"blocks", blocks.size()},
+                                {"theory", {{"l", theory.l}, {"L", theory.L}, {"mean_log_q", theory.mean_log_q},
+                                            {"var_log_q", theory.var_log_q},
+                                            {"log_correlation_slope", theory.log_correlation_slope}}},
+                                {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
+                                {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
+                                {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}},
+                                {"log_correlation_slope", {{"value", corr_slope.value}, {"se", corr_slope.se}}}};
+            for (int k = 0; k < 3; ++k)
+                j["tau"][std::to_string(qs[k])] = {{"value", tau_est[k].value}, {"se", tau_est[k].se},
+                                                   {"theory", tau_theory[k].value}};
+            std::cout << j.dump(2) << std::endl;
+        } else {
+            std::printf("%s: %zu vertices, %zu blocks of %.4g for the standard errors\n", path.c_str(), n, blocks.size(), cell);
+            std::printf("model: l = %.4g, L = %.4g, c = %g, law %s, pattern %s\n", theory.l, theory.L, params.c,
+                        law_name.c_str(), pattern_name.c_str());
+            std::printf("%-26s %12s %10s %12s\n", "", "measured", "s.e.", "theory");
+            std::printf("%-26s %12.4f %10.4f %12.4f\n", "E[ln Q]", mean_log.value, mean_log.se, theory.mean_log_q);
+            std::printf("%-26s %12.4f %10.4f %12.4f\n", "Var[ln Q]", var_log.value, var_log.se, theory.var_log_q);
+            std::printf("%-26s %12.4f %10.4f %12.4f\n", "E[Q]", mean_q.value, mean_q.se, 1.0);
+            for (int k = 0; k < 3; ++k)
+                std::printf("tau(%-4g) (coarse-grained) %12.4f %10.4f %12.4f\n", qs[k], tau_est[k].value, tau_est[k].se,
+                            tau_theory[k].value);
+            std::printf("%-26s %12.4f %10.4f %12.4f\n", "d Cov / d ln(distance)", corr_slope.value, corr_slope.se,
+                        theory.log_correlation_slope);
+        }
+
+        if (!histogram_svg.empty()) {
+            const double lo = *std::min_element(lnq.begin(), lnq.end()), hi = *std::max_element(lnq.begin(), lnq.end());
+            const int nb = 60;
+            std::vector<double> counts(nb, 0.0);
+            for (double x : lnq) counts[std::min(nb - 1, int((x - lo) / (hi - lo + 1e-300) * nb))] += 1;
+            const double width = (hi - lo) / nb;
+            double top = 0;
+            for (double& c : counts) top = std::max(top, c /= double(n) * width);
+            Plot p{lo, hi, 0, top * 1.15, "Histogram of ln Q", "ln Q", "density", {}};
+            for (int b = 0; b < nb; ++b) p.bar(lo + b * width, lo + (b + 0.95) * width, counts[b], "#7b5ea7");
+            std::vector<double> gx, gy;
+            for (int i = 0; i <= 200; ++i) {
+                const double x = lo + (hi - lo) * i / 200.0;
+                gx.push_back(x);
+                gy.push_back(std::exp(-(x - theory.mean_log_q) * (x - theory.mean_log_q) / (2 * theory.var_log_q)) /
+                             std::sqrt(2 * M_PI * theory.var_log_q));
+            }
+            p.line(gx, gy, "#e07b39", "6,4");
+            p.legend(0, "#7b5ea7", "measured");
+            p.legend(1, "#e07b39", "normal, theory mean and variance");
+            p.save(histogram_svg);
+        }
+        if (!covariance_svg.empty()) {
+            double lo = 1e300, hi = -1e300;
+            for (const Estimate& e : cov_bins) lo = std::min(lo, e.value - (std::isfinite(e.se) ? e.se : 0)),
+                                               hi = std::max(hi, e.value + (std::isfinite(e.se) ? e.se : 0));
+            // The theory line: slope -pi c E[(ln W)^2], through the measured mean.
+            double mx = 0, my = 0;
+            for (int b = 0; b < bins; ++b) mx += bin_x[b], my += cov_bins[b].value;
+            mx /= bins, my /= bins;
+            std::vector<double> tx = {bin_x.front(), bin_x.back()},
+                                ty = {my + theory.log_correlation_slope * (tx[0] - mx),
+                                      my + theory.log_correlation_slope * (tx[1] - mx)};
+            lo = std::min({lo, ty[0], ty[1]}), hi = std::max({hi, ty[0], ty[1]});
+            const double pad = 0.08 * (hi - lo);
+            Plot p{bin_x.front() - 0.1, bin_x.back() + 0.1, lo - pad, hi + pad,
+                   "Covariance of ln Q against log-distance", "ln(distance)", "Cov(ln Q(x), ln Q(y))", {}};
+            p.line(tx, ty, "#e07b39", "6,4");
+            for (int b = 0; b < bins; ++b) p.point(bin_x[b], cov_bins[b].value, cov_bins[b].se, "#2c6fbb");
+            p.legend(0, "#2c6fbb", "measured (jackknife s.e.)");
+            p.legend(1, "#e07b39", "slope -pi c E[(ln W)^2]");
+            p.save(covariance_svg);
+        }
+    } catch (const Fail& f) {
+        std::fprintf(stderr, "cpc-analyze: %s\n", f.what.c_str());
+        cpc_mesh_destroy(&mesh);
+        cpc_context_destroy(&ctx);
+        return 1;
+    }
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+    return 0;
+}
