@@ -286,6 +286,11 @@ typedef enum cpc_metric {
                                 distance to the centre (the seed's "cartesian") */
 } cpc_metric;
 
+typedef enum cpc_centres {
+    CPC_CENTRES_VERTEX = 0, /* multipliers centred at vertices, chosen by effective area (the seed's) */
+    CPC_CENTRES_SURFACE = 1 /* uniform points on the surface; fronts start at the triangle's corners */
+} cpc_centres;
+
 typedef enum cpc_scale_unit {
     CPC_UNIT_ABSOLUTE = 0,      /* the value is a length in mesh units */
     CPC_UNIT_MEAN_EDGE = 1,     /* the value times the mesh's mean edge length */
@@ -318,6 +323,7 @@ typedef struct cpc_params {
                                  default 2^31 */
     cpc_progress_callback progress; /* optional */
     void* progress_user;  /* passed to progress; borrowed */
+    int32_t centres;      /* cpc_centres; default CPC_CENTRES_SURFACE */
 } cpc_params;
 
 /* Fills *params with the defaults above and sets params->size. */

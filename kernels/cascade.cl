@@ -272,15 +272,50 @@ CPC_FN uint cpc_count_at(ulong seed, uint vertex, double mean) {
 /* The index-th multiplier of vertex `vertex`: its radius r (float), 1/r
  * (float, rounded once from double) and ln W (float).  inv_l2 = l^-2 and
  * span = l^-2 - L^-2: r = (l^-2 - u span)^(-1/2). */
+CPC_FN void cpc_draw_radius(CPC_PRIVATE cpc_stream* s, double inv_l2, double span, CPC_PRIVATE float* radius,
+                            CPC_PRIVATE float* inv_radius) {
+    const double u = cpc_uniform(s);
+    const double q = cpc_sqrt(inv_l2 - u * span);
+    *radius = (float)(1.0 / q);
+    *inv_radius = (float)q;
+}
+
 CPC_FN void cpc_multiplier_at(ulong seed, uint vertex, uint index, double inv_l2, double span, int law,
                               CPC_CONSTANT const double* law_p, CPC_PRIVATE float* radius,
                               CPC_PRIVATE float* inv_radius, CPC_PRIVATE float* log_w) {
     cpc_stream s;
     cpc_stream_init(&s, seed, vertex, index, CPC_STREAM_MULTIPLIER);
-    const double u = cpc_uniform(&s);
-    const double q = cpc_sqrt(inv_l2 - u * span);
-    *radius = (float)(1.0 / q);
-    *inv_radius = (float)q;
+    cpc_draw_radius(&s, inv_l2, span, radius, inv_radius);
+    *log_w = (float)cpc_sample_log_w(law, law_p, &s);
+}
+
+/* Centres on the surface: the count of triangle `triangle` (mean = density x
+ * its area), and its index-th multiplier with a uniform point inside it,
+ * barycentric (b1, b2) for the corners 1 and 2. */
+#define CPC_STREAM_TRIANGLE_COUNT 0x74636e74u
+#define CPC_STREAM_TRIANGLE_MULTIPLIER 0x746d756cu
+
+CPC_FN uint cpc_count_in_triangle(ulong seed, uint triangle, double mean) {
+    cpc_stream s;
+    cpc_stream_init(&s, seed, triangle, 0u, CPC_STREAM_TRIANGLE_COUNT);
+    const ulong n = cpc_poisson(mean, &s);
+    return n > 0xffffffffUL ? 0xffffffffu : (uint)n;
+}
+
+CPC_FN void cpc_multiplier_in_triangle(ulong seed, uint triangle, uint index, double inv_l2, double span, int law,
+                                       CPC_CONSTANT const double* law_p, CPC_PRIVATE float* radius,
+                                       CPC_PRIVATE float* inv_radius, CPC_PRIVATE float* log_w,
+                                       CPC_PRIVATE double* b1, CPC_PRIVATE double* b2) {
+    cpc_stream s;
+    cpc_stream_init(&s, seed, triangle, index, CPC_STREAM_TRIANGLE_MULTIPLIER);
+    cpc_draw_radius(&s, inv_l2, span, radius, inv_radius);
+    double x = cpc_uniform(&s), y = cpc_uniform(&s);
+    if (x + y > 1.0) { /* fold the square onto the triangle: uniform in area */
+        x = 1.0 - x;
+        y = 1.0 - y;
+    }
+    *b1 = x;
+    *b2 = y;
     *log_w = (float)cpc_sample_log_w(law, law_p, &s);
 }
 

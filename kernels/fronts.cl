@@ -34,19 +34,75 @@ __kernel void count_multipliers(const uint n, const ulong seed, const double den
     counts[v] = area > 0.0 ? cpc_count_at(seed, input_index[v], density * area) : 0u;
 }
 
+/* Each multiplier's centre is kept as its seeds: up to three start vertices
+ * (CPC_EMPTY where unused), their distances to the centre, and the centre. */
+inline void cpc_store_seeds(const cpc_seeds* s, const uint m, __global uint* seed_vertex, __global float* seed_dist,
+                            __global double* seed_point) {
+    for (uint i = 0; i < 3; ++i) {
+        seed_vertex[3 * m + i] = i < s->count ? s->vertex[i] : CPC_EMPTY;
+        seed_dist[3 * m + i] = i < s->count ? s->dist[i] : 0.0f;
+        seed_point[3 * m + i] = s->centre[i];
+    }
+}
+
+inline void cpc_load_seeds(const uint m, __global const uint* seed_vertex, __global const float* seed_dist,
+                           __global const double* seed_point, cpc_seeds* s) {
+    s->count = seed_vertex[3 * m + 1] == CPC_EMPTY ? 1u : 3u;
+    for (uint i = 0; i < 3; ++i) {
+        s->vertex[i] = seed_vertex[3 * m + i];
+        s->dist[i] = seed_dist[3 * m + i];
+        s->centre[i] = seed_point[3 * m + i];
+    }
+}
+
 /* The multipliers of each vertex, written at its offset of the prefix sum. */
 __kernel void draw_multipliers(const uint n, const ulong seed, const double inv_l2, const double span,
-                               const int law, __constant const double* law_p,
+                               const int law, __constant const double* law_p, __global const double* positions,
                                __global const uint* input_index, __global const uint* counts,
-                               __global const uint* offsets, __global uint* centre, __global float* radius,
-                               __global float* inv_radius, __global float* log_w) {
+                               __global const uint* offsets, __global uint* seed_vertex, __global float* seed_dist,
+                               __global double* seed_point, __global float* radius, __global float* inv_radius,
+                               __global float* log_w) {
     const uint v = get_global_id(0);
     if (v >= n) return;
     const uint count = counts[v], first = offsets[v];
+    cpc_seeds s;
+    cpc_seeds_at_vertex(positions, v, &s);
     for (uint j = 0; j < count; ++j) {
         float r, ir, lw;
         cpc_multiplier_at(seed, input_index[v], j, inv_l2, span, law, law_p, &r, &ir, &lw);
-        centre[first + j] = v;
+        cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);
+        radius[first + j] = r;
+        inv_radius[first + j] = ir;
+        log_w[first + j] = lw;
+    }
+}
+
+/* Centres on the surface: multipliers per triangle (triangles keep the input's
+ * numbering, so the draws match the reference's). */
+__kernel void count_in_triangles(const uint t, const ulong seed, const double density,
+                                 __global const double* triangle_areas, __global uint* counts) {
+    const uint i = get_global_id(0);
+    if (i >= t) return;
+    const double area = triangle_areas[i];
+    counts[i] = area > 0.0 ? cpc_count_in_triangle(seed, i, density * area) : 0u;
+}
+
+__kernel void draw_in_triangles(const uint t, const ulong seed, const double inv_l2, const double span, const int law,
+                                __constant const double* law_p, __global const double* positions,
+                                __global const uint* triangles, __global const uint* counts,
+                                __global const uint* offsets, __global uint* seed_vertex, __global float* seed_dist,
+                                __global double* seed_point, __global float* radius, __global float* inv_radius,
+                                __global float* log_w) {
+    const uint i = get_global_id(0);
+    if (i >= t) return;
+    const uint count = counts[i], first = offsets[i];
+    for (uint j = 0; j < count; ++j) {
+        float r, ir, lw;
+        double b1, b2;
+        cpc_multiplier_in_triangle(seed, i, j, inv_l2, span, law, law_p, &r, &ir, &lw, &b1, &b2);
+        cpc_seeds s;
+        cpc_seeds_in_triangle(positions, triangles[3 * i], triangles[3 * i + 1], triangles[3 * i + 2], b1, b2, &s);
+        cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);
         radius[first + j] = r;
         inv_radius[first + j] = ir;
         log_w[first + j] = lw;
@@ -80,8 +136,9 @@ __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
 void fronts(const uint count, __global const uint* work, const uint log_capacity,
             __global const uint* row_offsets, __global const uint* neighbours,
             __global const float* edge_lengths, const float inv_delta, const int pattern,
-            __global const uint* centre, __global const float* radius, __global const float* inv_radius,
-            __global const float* log_w, __global uint* scratch, __global uint* overflow,
+            __global const uint* seed_vertex, __global const float* seed_dist, __global const float* radius,
+            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
+            __global uint* overflow,
             __global long* sums, __global ulong* updates) {
     const uint item = get_global_id(0);
     if (item >= count) return;
@@ -97,15 +154,25 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
     for (uint i = 0; i < capacity; ++i) keys[i] = CPC_EMPTY;
 
     const float r = radius[m];
-    const uint source = centre[m];
-    uint size = 1;
-    uint s = cpc_slot(keys, source, log_capacity, mask);
-    keys[s] = source;
-    dist[s] = 0.0f;
-    relaxed_at[s] = -1.0f;
-    queued[s] = 1u;
-    queue0[0] = s;
-    uint head0 = 0, tail0 = 1, head1 = 0, tail1 = 0; /* queue b holds buckets of parity b */
+    uint size = 0;
+    uint head0 = 0, tail0 = 0, head1 = 0, tail1 = 0; /* queue b holds buckets of parity b */
+    for (uint i = 0; i < 3; ++i) { /* the seeds, in bucket 0 or 1 (each is within an edge of the centre) */
+        const uint v = seed_vertex[3 * m + i];
+        const float d = seed_dist[3 * m + i];
+        if (v == CPC_EMPTY || !(d < r)) continue;
+        const uint s = cpc_slot(keys, v, log_capacity, mask);
+        keys[s] = v;
+        dist[s] = d;
+        relaxed_at[s] = -1.0f;
+        ++size;
+        if ((int)(d * inv_delta) == 0) {
+            queued[s] = 1u;
+            queue0[tail0++ & mask] = s;
+        } else {
+            queued[s] = 2u;
+            queue1[tail1++ & mask] = s;
+        }
+    }
     int bucket = 0;
     int failed = 0;
     while (!failed && (head0 != tail0 || head1 != tail1)) {
@@ -193,7 +260,8 @@ typedef struct cpc_vertex_state {
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_base,
                            const uint n, __global const uint* row_offsets, __global const uint* neighbours,
                            __global const float* edge_lengths, const float inv_delta, const int pattern,
-                           __global const uint* work, __global const uint* centre, __global const float* radius,
+                           __global const uint* work, __global const uint* seed_vertex,
+                           __global const float* seed_dist, __global const float* radius,
                            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
                            __global ulong* updates) {
     const uint cap = n + 1u; /* a queue holds each vertex at most once */
@@ -210,12 +278,18 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
         const uint m = work[index];
         const uint stamp = (stamp_base + index) << 3;
         const float r = radius[m];
-        const uint source = centre[m];
-        state[source].tag = stamp | 1u;
-        state[source].dist = 0.0f;
-        queue0[0] = source;
-        ball[0] = source;
-        uint size = 1, head0 = 0, tail0 = 1, head1 = 0, tail1 = 0;
+        uint size = 0, head0 = 0, tail0 = 0, head1 = 0, tail1 = 0;
+        for (uint i = 0; i < 3; ++i) { /* the seeds, in bucket 0 or 1 */
+            const uint v = seed_vertex[3 * m + i];
+            const float d = seed_dist[3 * m + i];
+            if (v == CPC_EMPTY || !(d < r)) continue;
+            const uint b = (int)(d * inv_delta) == 0 ? 0u : 1u;
+            state[v].tag = stamp | (1u << b);
+            state[v].dist = d;
+            ball[size++] = v;
+            if (b == 0) queue0[tail0++] = v;
+            else queue1[tail1++] = v;
+        }
         int bucket = 0;
         while (head0 != tail0 || head1 != tail1) {
             const int parity = bucket & 1;
@@ -298,9 +372,10 @@ __kernel void fronts_metric(const uint first, const uint last, __global uint* ne
                             __global const uint* row_offsets, __global const uint* neighbours,
                             __global const uint* corner_offsets, __global const uint* corner_triangles,
                             __global const uint* triangles, __global const uint* tie, const int pattern,
-                            __global const uint* work, __global const uint* centre, __global const float* radius,
-                            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
-                            __global ulong* updates) {
+                            __global const uint* work, __global const uint* seed_vertex,
+                            __global const float* seed_dist, __global const double* seed_point,
+                            __global const float* radius, __global const float* inv_radius, __global const float* log_w,
+                            __global uint* scratch, __global ulong* updates) {
     __global uint* mine = scratch + get_global_id(0) * cpc_metric_words(n);
     __global long* sums = (__global long*)mine;
     __global double* src = (__global double*)(mine + 2ul * n);
@@ -316,12 +391,13 @@ __kernel void fronts_metric(const uint first, const uint last, __global uint* ne
         if (index >= last) break;
         const uint m = work[index];
         const uint stamp = stamp_base + index;
+        cpc_seeds seeds;
+        cpc_load_seeds(m, seed_vertex, seed_dist, seed_point, &seeds);
         const uint size =
             metric == KC_METRIC_FMM
-                ? cpc_fmm_front(positions, corner_offsets, corner_triangles, triangles, tie, centre[m], radius[m],
-                                stamp, stamps, dist, pos, src, heap_key, heap_vert, ball)
-                : cpc_euclidean_front(positions, row_offsets, neighbours, centre[m], radius[m], stamp, stamps, dist,
-                                      ball);
+                ? cpc_fmm_front(positions, corner_offsets, corner_triangles, triangles, tie, &seeds, radius[m], stamp,
+                                stamps, dist, pos, src, heap_key, heap_vert, ball)
+                : cpc_euclidean_front(positions, row_offsets, neighbours, &seeds, radius[m], stamp, stamps, dist, ball);
         const float lw = log_w[m], ir = inv_radius[m];
         for (uint i = 0; i < size; ++i) {
             const uint v = ball[i];

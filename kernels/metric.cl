@@ -143,7 +143,56 @@ CPC_FN ulong cpc_heap_key(float d, uint tie) {
 }
 
 /*
- * One bounded fmm front from `source`.  Per-vertex state is valid where
+ * A multiplier's centre: a point `centre` (3 doubles) and the vertices the
+ * front starts from (its own vertex, or the three corners of the triangle it
+ * lies in) with their straight-line distances to it.
+ */
+typedef struct cpc_seeds {
+    uint count;
+    uint vertex[3];
+    float dist[3];
+    double centre[3];
+} cpc_seeds;
+
+/* The seeds of a point (b1, b2) in triangle (v0, v1, v2). */
+CPC_FN void cpc_seeds_in_triangle(CPC_GLOBAL const double* positions, uint v0, uint v1, uint v2, double b1, double b2,
+                                  CPC_PRIVATE cpc_seeds* s) {
+    const uint v[3] = {v0, v1, v2};
+    double p[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) p[i][k] = positions[3 * (ulong)v[i] + k];
+    for (int k = 0; k < 3; ++k) s->centre[k] = p[0][k] + b1 * (p[1][k] - p[0][k]) + b2 * (p[2][k] - p[0][k]);
+    s->count = 3;
+    for (int i = 0; i < 3; ++i) {
+        s->vertex[i] = v[i];
+        s->dist[i] = (float)cpc_distance3(p[i], s->centre);
+    }
+}
+
+CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_PRIVATE cpc_seeds* s) {
+    s->count = 1;
+    s->vertex[0] = v;
+    s->dist[0] = 0.0f;
+    for (int k = 0; k < 3; ++k) s->centre[k] = positions[3 * (ulong)v + k];
+}
+
+/* Puts x in the heap at key, or lowers its key. */
+CPC_FN void cpc_heap_offer(CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert, CPC_GLOBAL int* pos,
+                           CPC_PRIVATE uint* heap, uint x, ulong key) {
+    if (pos[x] < 0) {
+        heap_key[*heap] = key;
+        heap_vert[*heap] = x;
+        pos[x] = (int)*heap;
+        *heap += 1;
+        cpc_heap_up(heap_key, heap_vert, pos, *heap - 1);
+    } else {
+        heap_key[pos[x]] = key;
+        cpc_heap_up(heap_key, heap_vert, pos, (uint)pos[x]);
+    }
+}
+
+/*
+ * One bounded fmm front from the seeds.  Per-vertex state is valid where
  * stamps[v] == stamp (so nothing is cleared between fronts): dist, pos (heap
  * index or -1) and src (3 doubles, the carried source).  `tie` orders equal
  * distances (the vertex's input index).  Fills ball[] with the vertices
@@ -151,21 +200,29 @@ CPC_FN ulong cpc_heap_key(float d, uint tie) {
  */
 CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* corner_offsets,
                           CPC_GLOBAL const uint* corner_triangles, CPC_GLOBAL const uint* triangles,
-                          CPC_GLOBAL const uint* tie, const uint source, const float radius, const uint stamp,
-                          CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos,
+                          CPC_GLOBAL const uint* tie, const CPC_PRIVATE cpc_seeds* seeds, const float radius,
+                          const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos,
                           CPC_GLOBAL double* src, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
                           CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
     double ps[3];
-    for (int k = 0; k < 3; ++k) ps[k] = positions[3 * (ulong)source + k];
-    uint size = 0, heap = 1;
-    stamps[source] = stamp;
-    dist[source] = 0.0f;
-    for (int k = 0; k < 3; ++k) src[3 * (ulong)source + k] = positions[3 * (ulong)source + k];
-    ball[size++] = source;
-    heap_key[0] = cpc_heap_key(0.0f, tie[source]);
-    heap_vert[0] = source;
-    pos[source] = 0;
+    for (int k = 0; k < 3; ++k) ps[k] = seeds->centre[k];
+    uint size = 0, heap = 0;
+    for (uint i = 0; i < seeds->count; ++i) {
+        const uint v = seeds->vertex[i];
+        const float d = seeds->dist[i];
+        if (!(d < radius)) continue;
+        if (stamps[v] != stamp) {
+            stamps[v] = stamp;
+            pos[v] = -1;
+            ball[size++] = v;
+        } else if (!(d < dist[v])) {
+            continue;
+        }
+        dist[v] = d;
+        for (int k = 0; k < 3; ++k) src[3 * (ulong)v + k] = ps[k];
+        cpc_heap_offer(heap_key, heap_vert, pos, &heap, v, cpc_heap_key(d, tie[v]));
+    }
     while (heap > 0) {
         const uint u = heap_vert[0];
         heap -= 1;
@@ -218,36 +275,30 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
                 dist[x] = nd;
                 if (window) cpc_fmm_source(pu, pw, px, win, s_new);
                 for (int k = 0; k < 3; ++k) src[3 * (ulong)x + k] = s_new[k];
-                const ulong key = cpc_heap_key(nd, tie[x]);
-                if (pos[x] < 0) {
-                    heap_key[heap] = key;
-                    heap_vert[heap] = x;
-                    pos[x] = (int)heap;
-                    heap += 1;
-                    cpc_heap_up(heap_key, heap_vert, pos, heap - 1);
-                } else {
-                    heap_key[pos[x]] = key;
-                    cpc_heap_up(heap_key, heap_vert, pos, (uint)pos[x]);
-                }
+                cpc_heap_offer(heap_key, heap_vert, pos, &heap, x, cpc_heap_key(nd, tie[x]));
             }
         }
     }
     return size;
 }
 
-/* One bounded euclidean front: breadth-first over the surface through the
- * vertices closer than radius (in a straight line) to the source. */
+/* One bounded euclidean front: breadth-first over the surface from the seeds,
+ * through the vertices closer than radius (in a straight line) to the centre. */
 CPC_FN uint cpc_euclidean_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* row_offsets,
-                                CPC_GLOBAL const uint* neighbours, const uint source, const float radius,
-                                const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist,
+                                CPC_GLOBAL const uint* neighbours, const CPC_PRIVATE cpc_seeds* seeds,
+                                const float radius, const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist,
                                 CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
     double ps[3];
-    for (int k = 0; k < 3; ++k) ps[k] = positions[3 * (ulong)source + k];
+    for (int k = 0; k < 3; ++k) ps[k] = seeds->centre[k];
     uint size = 0;
-    stamps[source] = stamp;
-    dist[source] = 0.0f;
-    ball[size++] = source;
+    for (uint i = 0; i < seeds->count; ++i) {
+        const uint v = seeds->vertex[i];
+        if (stamps[v] == stamp || !(seeds->dist[i] < radius)) continue;
+        stamps[v] = stamp;
+        dist[v] = seeds->dist[i];
+        ball[size++] = v;
+    }
     for (uint head = 0; head < size; ++head) {
         const uint u = ball[head];
         for (uint e = row_offsets[u]; e < row_offsets[u + 1]; ++e) {

@@ -68,9 +68,10 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
     for (const cpc::MeshData& m : suite()) {
         for (int i = 0; i < 5; ++i, ++run) {
             cpc::Cascade c = cascade_for(m, laws[run % 5], patterns[run % 4], 100 + run);
-            c.metric = run % 3;  // graph, fmm, euclidean
+            c.metric = run % 3;             // graph, fmm, euclidean
+            c.surface_centres = run % 2 == 0;  // centres on triangles or at vertices
             INFO("mesh of " << m.vertex_count() << " vertices, law " << c.law.name() << ", pattern "
-                            << cpc::pattern_name(c.pattern) << ", metric " << c.metric);
+                            << cpc::pattern_name(c.pattern) << ", metric " << c.metric << ", surface centres " << c.surface_centres);
             const cpc::FieldData want = reference->synthesise(m, c, nullptr);
             const cpc::FieldData got = dense->synthesise(m, c, nullptr);
             const cpc::FieldData got_tables = table->synthesise(m, c, nullptr);

@@ -140,22 +140,30 @@ double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
 
 }  // namespace
 
-TEST_CASE("fmm cascade on a flat grid: E[Q] = 1, E[ln Q] and Var[ln Q] equal the plane formulas", "[stats]") {
-    const uint32_t cells = 200;
+TEST_CASE("default cascade (fmm, surface centres) on a flat grid: E[Q] = 1, E[ln Q] and Var[ln Q] equal the plane formulas",
+          "[stats]") {
+    // A small L against the mesh (many independent patches per realisation) keeps the
+    // standard errors near 1%, so the 3% ratio test means something.
+    const uint32_t cells = 300;
     const cpc::MeshData mesh = cpc::make_grid(1.0, 1.0, cells, cells, 0.25, true, 777);
-    const std::vector<uint32_t> window = interior(mesh, 0.1, 1.0, 1.0);
+    const std::vector<uint32_t> window = interior(mesh, 0.05, 1.0, 1.0);
     const auto engine = cpc::make_reference_engine(0);
     for (cpc::PatternKind pattern : {cpc::PatternKind::Disk, cpc::PatternKind::Smooth}) {
         for (cpc::LawKind law : {cpc::LawKind::LogNormal, cpc::LawKind::LogPoisson}) {
             cpc::Cascade c;
             c.l = 2.0 / cells;
-            c.L = 0.1;
+            c.L = 0.05;
             c.metric = kFmm;
+            c.surface_centres = true;
             c.pattern = pattern;
             c.law.kind = law;
+            // Laws whose E[ln W] is large against the spread of ln W, so that E[ln Q] is
+            // measured to about 1% (for sigma = 0.4 it is a fifth of the spread).
+            c.law.sigma = 1.0;
+            c.law.lp_lambda = 2.0, c.law.lp_beta = 0.3;
             const double expect_mean = c.plane_mean_log(), expect_var = c.plane_var_log();
             std::vector<double> mean_log, var_log, mean_q;
-            for (uint64_t seed = 1; seed <= 48; ++seed) {
+            for (uint64_t seed = 1; seed <= 40; ++seed) {
                 c.seed = 5000 + 100 * uint64_t(law) + 10 * uint64_t(pattern) + seed;
                 const cpc::FieldData f = engine->synthesise(mesh, c, nullptr);
                 double a = 0, v = 0, q = 0;
@@ -177,6 +185,7 @@ TEST_CASE("fmm cascade on a flat grid: E[Q] = 1, E[ln Q] and Var[ln Q] equal the
             CHECK(std::fabs(ev.mean - expect_var) < 4 * ev.se);
             CHECK(el.mean / expect_mean == Approx(1.0).margin(0.03));
             CHECK(ev.mean / expect_var == Approx(1.0).margin(0.03));
+            CHECK(el.se < 0.015 * std::fabs(expect_mean));  // the ratio test is sharper than its noise
         }
     }
 }

@@ -131,6 +131,11 @@ int main(int argc, char** argv) {
     app.add_option("--metric", metric_name, "Surface distance: " + choices(metrics))
         ->check(CLI::IsMember(metrics))
         ->capture_default_str();
+    std::string centres_name = "surface";
+    const std::map<std::string, int32_t> centres = {{"surface", CPC_CENTRES_SURFACE}, {"vertex", CPC_CENTRES_VERTEX}};
+    app.add_option("--centres", centres_name, "Multiplier centres: surface (uniform on triangles) or vertex (the seed's)")
+        ->check(CLI::IsMember(centres))
+        ->capture_default_str();
     app.add_option("--seed", params.seed, "Random seed")->capture_default_str();
     app.add_option("--threads", threads, "Worker threads (0 = all hardware threads)")
         ->check(CLI::Range(0, 4096))
@@ -242,6 +247,7 @@ int main(int argc, char** argv) {
         params.law = laws.at(law_name);
         params.pattern = patterns.at(pattern_name);
         params.metric = metrics.at(metric_name);
+        params.centres = centres.at(centres_name);
         int last_percent = -1;
         const bool bar = !quiet && isatty(fileno(stderr));
         if (bar) {
@@ -300,6 +306,7 @@ int main(int argc, char** argv) {
                   {"law", law},
                   {"pattern", pattern_name},
                   {"metric", metric_name},
+                  {"centres", centres_name},
                   {"seed", params.seed},
                   {"engine", rep.engine},
                   {"engine_description", engine_text},

@@ -29,6 +29,7 @@ cpc_params default_params() {
     p.metric = CPC_METRIC_FMM;
     p.seed = 1;
     p.max_multipliers = uint64_t(1) << 31;
+    p.centres = CPC_CENTRES_SURFACE;
     return p;
 }
 
@@ -64,6 +65,9 @@ cpc::Cascade resolve_cascade(const cpc_params& p, const cpc::MeshReport& mesh) {
     if (p.metric < CPC_METRIC_GRAPH || p.metric > CPC_METRIC_EUCLIDEAN)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "metric " + std::to_string(p.metric) + " is unknown");
     c.metric = p.metric;
+    if (p.centres != CPC_CENTRES_VERTEX && p.centres != CPC_CENTRES_SURFACE)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "centres " + std::to_string(p.centres) + " is unknown");
+    c.surface_centres = p.centres == CPC_CENTRES_SURFACE;
     c.seed = p.seed;
     c.validate();
     return c;

@@ -36,8 +36,10 @@ public:
         const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
         const int threads = threads_ > 0 ? threads_ : hw;
         // Many more chunks than threads for balance; small enough to report progress.
-        const std::size_t chunk = std::max<std::size_t>(64, std::min<std::size_t>(4096, n / (64 * threads) + 1));
-        const std::size_t chunks = (n + chunk - 1) / chunk;
+        // Work items: vertices, or triangles when centres lie on the surface.
+        const std::size_t items = cascade.surface_centres ? mesh.triangles.size() / 3 : n;
+        const std::size_t chunk = std::max<std::size_t>(64, std::min<std::size_t>(4096, items / (64 * threads) + 1));
+        const std::size_t chunks = (items + chunk - 1) / chunk;
         std::atomic<std::size_t> next{0}, done{0};
         std::atomic<bool> stop{false};
         std::atomic<uint64_t> multipliers{0}, updates{0};
@@ -66,13 +68,25 @@ public:
                     if (stop.load(std::memory_order_relaxed)) break;
                     const std::size_t c = next.fetch_add(1);
                     if (c >= chunks) break;
-                    const uint32_t begin = uint32_t(c * chunk), end = uint32_t(std::min(n, (c + 1) * chunk));
+                    const uint32_t begin = uint32_t(c * chunk), end = uint32_t(std::min(items, (c + 1) * chunk));
                     for (uint32_t k = begin; k < end; ++k) {
-                        if (!mesh.used[k]) continue;
-                        const uint32_t count = cascade.count_at(k, mesh.vertex_areas[k]);
+                        const bool surface = cascade.surface_centres;
+                        const double area = surface ? mesh.triangle_areas[k] : (mesh.used[k] ? mesh.vertex_areas[k] : 0.0);
+                        if (!(area > 0.0)) continue;
+                        const uint32_t count = surface ? cascade.count_in_triangle(k, area) : cascade.count_at(k, area);
                         for (uint32_t j = 0; j < count; ++j) {
-                            const Multiplier m = cascade.multiplier(k, j);
-                            my_updates += front.run(k, m.radius, [&](uint32_t v, float d) {
+                            kc::cpc_seeds seeds;
+                            Multiplier m;
+                            if (surface) {
+                                double b1, b2;
+                                m = cascade.multiplier_in_triangle(k, j, b1, b2);
+                                const uint32_t* t = &mesh.triangles[3 * size_t(k)];
+                                kc::cpc_seeds_in_triangle(mesh.positions.data(), t[0], t[1], t[2], b1, b2, &seeds);
+                            } else {
+                                m = cascade.multiplier(k, j);
+                                kc::cpc_seeds_at_vertex(mesh.positions.data(), k, &seeds);
+                            }
+                            my_updates += front.run(seeds, m.radius, [&](uint32_t v, float d) {
                                 const float f = pattern_value(cascade.pattern, d * m.inv_radius);
                                 sums[v].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
                             });

@@ -30,9 +30,18 @@ public:
     // order of increasing distance.  Returns the number of vertices visited.
     template <class Visit>
     std::size_t run(uint32_t source, float radius, Visit&& visit) {
+        const float zero = 0.0f;
+        return run_seeds(&source, &zero, 1, radius, visit);
+    }
+
+    // The same from several start vertices with initial distances (a centre inside a triangle).
+    template <class Visit>
+    std::size_t run_seeds(const uint32_t* seeds, const float* seed_dist, std::size_t count, float radius,
+                          Visit&& visit) {
         std::size_t visited = 0;
         if (!(radius > 0.0f)) return 0;
-        relax(source, 0.0f);
+        for (std::size_t i = 0; i < count; ++i)
+            if (seed_dist[i] < radius) relax(seeds[i], seed_dist[i]);
         while (!heap_.empty()) {
             std::pop_heap(heap_.begin(), heap_.end(), Later());
             const auto [d, v] = heap_.back();

@@ -47,15 +47,15 @@ uint32_t BoundedFront::next_stamp() {
     return ++stamp_counter_;
 }
 
-std::size_t BoundedFront::run_fmm(uint32_t source, float radius) {
+std::size_t BoundedFront::run_fmm(const kc::cpc_seeds& seeds, float radius) {
     return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_triangles.data(),
-                             mesh_.triangles.data(), tie_.data(), source, radius, next_stamp(), stamp_.data(),
+                             mesh_.triangles.data(), tie_.data(), &seeds, radius, next_stamp(), stamp_.data(),
                              distance_.data(), heap_pos_.data(), source_.data(),
                              reinterpret_cast<kc::ulong*>(heap_key_.data()), heap_vertex_.data(), ball_.data());
 }
 
-std::size_t BoundedFront::run_euclidean(uint32_t source, float radius) {
-    return kc::cpc_euclidean_front(mesh_.positions.data(), mesh_.row_offsets.data(), mesh_.neighbours.data(), source,
+std::size_t BoundedFront::run_euclidean(const kc::cpc_seeds& seeds, float radius) {
+    return kc::cpc_euclidean_front(mesh_.positions.data(), mesh_.row_offsets.data(), mesh_.neighbours.data(), &seeds,
                                    radius, next_stamp(), stamp_.data(), distance_.data(), ball_.data());
 }
 

@@ -11,6 +11,7 @@
 
 #include "geodesic/bounded_dijkstra.hpp"
 #include "mesh/mesh_data.hpp"
+#include "util/kernel_code.hpp"
 
 namespace cpc {
 
@@ -25,15 +26,23 @@ public:
     // Calls visit(vertex, distance) for each vertex with distance < radius.
     template <class Visit>
     std::size_t run(uint32_t source, float radius, Visit&& visit) {
-        if (metric_ == MetricKind::Graph) return dijkstra_.run(source, radius, visit);
-        const std::size_t count = metric_ == MetricKind::Fmm ? run_fmm(source, radius) : run_euclidean(source, radius);
+        kc::cpc_seeds seeds;
+        kc::cpc_seeds_at_vertex(mesh_.positions.data(), source, &seeds);
+        return run(seeds, radius, visit);
+    }
+
+    // The same from a centre anywhere (kernels/metric.cl: cpc_seeds).
+    template <class Visit>
+    std::size_t run(const kc::cpc_seeds& seeds, float radius, Visit&& visit) {
+        if (metric_ == MetricKind::Graph) return dijkstra_.run_seeds(seeds.vertex, seeds.dist, seeds.count, radius, visit);
+        const std::size_t count = metric_ == MetricKind::Fmm ? run_fmm(seeds, radius) : run_euclidean(seeds, radius);
         for (std::size_t i = 0; i < count; ++i) visit(ball_[i], distance_[ball_[i]]);
         return count;
     }
 
 private:
-    std::size_t run_fmm(uint32_t source, float radius);
-    std::size_t run_euclidean(uint32_t source, float radius);
+    std::size_t run_fmm(const kc::cpc_seeds& seeds, float radius);
+    std::size_t run_euclidean(const kc::cpc_seeds& seeds, float radius);
     uint32_t next_stamp();
 
     const MeshData& mesh_;

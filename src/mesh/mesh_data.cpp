@@ -85,6 +85,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     rep.triangles = t;
 
     m.vertex_areas.assign(n, 0.0);
+    m.triangle_areas.assign(t, 0.0);
     m.used.assign(n, 0);
     std::vector<uint64_t> keys;  // undirected edges as (a << 32 | b), one per triangle side
     keys.reserve(3 * t);
@@ -98,6 +99,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         // Relative threshold: an area below rounding noise of the edge lengths is zero.
         if (repeated || area <= 1e-14 * longest * longest) ++rep.degenerate_triangles;
         rep.area += area;
+        m.triangle_areas[i] = area;
         if (!repeated)
             for (uint32_t x : v) m.vertex_areas[x] += area / 3.0;
         uint64_t sides[3];

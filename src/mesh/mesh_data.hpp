@@ -34,6 +34,7 @@ struct MeshData {
     std::vector<uint32_t> neighbours;   // adjacent vertex across each directed edge, sorted per row
     std::vector<float> edge_lengths;    // length of the edge to neighbours[e]
     std::vector<double> vertex_areas;   // effective area of each vertex
+    std::vector<double> triangle_areas; // area of each triangle (0 if degenerate)
     std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
     std::vector<uint32_t> corner_offsets;  // triangles around v at [corner_offsets[v], corner_offsets[v+1])
     std::vector<uint32_t> corner_triangles;  // non-degenerate triangles incident to each vertex

@@ -73,6 +73,9 @@ struct DeviceMesh {
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
     Buffer row_offsets, neighbours, edge_lengths, areas, input_index_buffer;
     Buffer positions, corner_offsets, corner_triangles, triangles;  // for the fronts across triangles
+    Buffer triangle_areas;                   // for centres on the surface
+    uint32_t t = 0;                          // triangles
+    std::vector<uint32_t> triangle_order;    // triangles by their first corner's internal index
     float inv_delta = 0;          // 1 / bucket width
     double area_per_vertex = 0;   // mean effective area of a used vertex
 };
@@ -95,6 +98,8 @@ public:
         program_from_cache_ = built.from_cache;
         count_ = make_kernel("count_multipliers");
         draw_ = make_kernel("draw_multipliers");
+        count_triangles_ = make_kernel("count_in_triangles");
+        draw_triangles_ = make_kernel("draw_in_triangles");
         fronts_ = make_kernel("fronts");
         fronts_dense_ = make_kernel("fronts_dense");
         merge_sums_ = make_kernel("merge_sums");
@@ -132,20 +137,28 @@ public:
         out.seconds_upload = seconds_since(t0);
         const uint32_t n = dm.n;
 
-        // Counts and draws.
+        // Counts and draws, per vertex or per triangle.
         const auto t1 = Clock::now();
-        Buffer counts = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * n, nullptr);
+        const bool surface = cascade.surface_centres;
+        const uint32_t items = surface ? dm.t : n;
+        Buffer counts = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * items, nullptr);
         const cl_ulong seed = cascade.seed;
         const double density = cascade.density();
-        set_args(count_, n, seed, density, dm.areas.get(), dm.input_index_buffer.get(), counts.get());
-        launch(count_, n);
-        std::vector<uint32_t> count_host(n);
-        read(counts, count_host.data(), sizeof(uint32_t) * n);
-        std::vector<uint32_t> offsets(n);
+        if (surface)
+            set_args(count_triangles_, items, seed, density, dm.triangle_areas.get(), counts.get());
+        else
+            set_args(count_, n, seed, density, dm.areas.get(), dm.input_index_buffer.get(), counts.get());
+        launch(surface ? count_triangles_ : count_, items);
+        std::vector<uint32_t> count_host(items);
+        read(counts, count_host.data(), sizeof(uint32_t) * items);
+        // Multipliers laid out along the Morton curve (triangles by their first corner), so
+        // consecutive fronts share cached data.
+        std::vector<uint32_t> offsets(items);
         uint64_t total = 0;
-        for (uint32_t v = 0; v < n; ++v) {
-            offsets[v] = uint32_t(total);
-            total += count_host[v];
+        for (uint32_t k = 0; k < items; ++k) {
+            const uint32_t item = surface ? dm.triangle_order[k] : k;
+            offsets[item] = uint32_t(total);
+            total += count_host[item];
         }
         if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
         const uint32_t M = uint32_t(total);
@@ -157,10 +170,13 @@ public:
               "clEnqueueFillBuffer");
         Buffer updates = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_ulong), (void*)&zero);
         std::vector<float> radius_host(M);
-        Buffer centre, radius, inv_radius, log_w;
+        Buffer seed_vertex, seed_dist, seed_point, radius, inv_radius, log_w;
         if (M > 0) {
-            Buffer offsets_buffer = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, offsets.data());
-            centre = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * M, nullptr);
+            Buffer offsets_buffer =
+                buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, offsets.data());
+            seed_vertex = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * 3 * size_t(M), nullptr);
+            seed_dist = buffer(CL_MEM_READ_WRITE, sizeof(float) * 3 * size_t(M), nullptr);
+            seed_point = buffer(CL_MEM_READ_WRITE, sizeof(double) * 3 * size_t(M), nullptr);
             radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
             inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
             log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
@@ -169,16 +185,23 @@ public:
             const double inv_l2 = 1.0 / (cascade.l * cascade.l);
             const double span = inv_l2 - 1.0 / (cascade.L * cascade.L);
             const cl_int law_kind = law.kind;
-            set_args(draw_, n, seed, inv_l2, span, law_kind, law_p.get(), dm.input_index_buffer.get(), counts.get(),
-                     offsets_buffer.get(), centre.get(), radius.get(), inv_radius.get(), log_w.get());
-            launch(draw_, n);
+            if (surface)
+                set_args(draw_triangles_, items, seed, inv_l2, span, law_kind, law_p.get(), dm.positions.get(),
+                         dm.triangles.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(),
+                         seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
+            else
+                set_args(draw_, n, seed, inv_l2, span, law_kind, law_p.get(), dm.positions.get(),
+                         dm.input_index_buffer.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(),
+                         seed_dist.get(), seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
+            launch(surface ? draw_triangles_ : draw_, items);
             read(radius, radius_host.data(), sizeof(float) * M);
         }
 
         if (dense_workers_ > 0) {
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
-            run_dense(dm, cascade, M, radius_host, centre, radius, inv_radius, log_w, sums, updates, progress);
+            run_dense(dm, cascade, M, seed_vertex, seed_dist, seed_point, radius, inv_radius, log_w, sums, updates,
+                      progress);
             out.seconds_fronts = seconds_since(t2);
             return finish(out, dm, cascade, sums, updates, t0, progress);
         }
@@ -215,8 +238,9 @@ public:
                 Buffer overflow = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * count, nullptr);
                 const cl_uint log_capacity = lg;
                 set_args(fronts_, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.neighbours.get(),
-                         dm.edge_lengths.get(), dm.inv_delta, pattern, centre.get(), radius.get(), inv_radius.get(),
-                         log_w.get(), scratch.get(), overflow.get(), sums.get(), updates.get());
+                         dm.edge_lengths.get(), dm.inv_delta, pattern, seed_vertex.get(), seed_dist.get(),
+                         radius.get(), inv_radius.get(), log_w.get(), scratch.get(), overflow.get(), sums.get(),
+                         updates.get());
                 launch(fronts_, count);
                 std::vector<uint32_t> flags(count);
                 read(overflow, flags.data(), sizeof(uint32_t) * count);
@@ -259,9 +283,9 @@ private:
         return out;
     }
 
-    void run_dense(const DeviceMesh& dm, const Cascade& cascade, uint32_t M, const std::vector<float>& radius_host,
-                   const Buffer& centre, const Buffer& radius, const Buffer& inv_radius, const Buffer& log_w,
-                   const Buffer& sums, const Buffer& updates, const ProgressFn& progress) {
+    void run_dense(const DeviceMesh& dm, const Cascade& cascade, uint32_t M, const Buffer& seed_vertex,
+                   const Buffer& seed_dist, const Buffer& seed_point, const Buffer& radius, const Buffer& inv_radius,
+                   const Buffer& log_w, const Buffer& sums, const Buffer& updates, const ProgressFn& progress) {
         if (M == 0) return;
         const uint32_t n = dm.n;
         const bool graph = cascade.metric == 0;
@@ -301,14 +325,15 @@ private:
                   "clEnqueueFillBuffer");
             if (graph)
                 set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(),
-                         dm.neighbours.get(), dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(), centre.get(),
-                         radius.get(), inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
+                         dm.neighbours.get(), dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(),
+                         seed_vertex.get(), seed_dist.get(), radius.get(), inv_radius.get(), log_w.get(),
+                         dense_scratch_.get(), updates.get());
             else
                 set_args(fronts_metric_, first, last, next.get(), stamp_base, cl_int(cascade.metric), n,
                          dm.positions.get(), dm.row_offsets.get(), dm.neighbours.get(), dm.corner_offsets.get(),
                          dm.corner_triangles.get(), dm.triangles.get(), dm.input_index_buffer.get(), pattern,
-                         work.get(), centre.get(), radius.get(), inv_radius.get(), log_w.get(), dense_scratch_.get(),
-                         updates.get());
+                         work.get(), seed_vertex.get(), seed_dist.get(), seed_point.get(), radius.get(),
+                         inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), (graph ? fronts_dense_ : fronts_metric_).get(), 1, nullptr,
                                          &global, &local, 0, nullptr, nullptr),
@@ -439,6 +464,13 @@ private:
         dm.corner_triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                                      sizeof(uint32_t) * corner_triangles.size(), corner_triangles.data());
         dm.triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * triangles.size(), triangles.data());
+        dm.t = uint32_t(mesh.triangle_areas.size());
+        dm.triangle_areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
+                                   const_cast<double*>(mesh.triangle_areas.data()));
+        dm.triangle_order.resize(dm.t);
+        std::iota(dm.triangle_order.begin(), dm.triangle_order.end(), 0u);
+        std::stable_sort(dm.triangle_order.begin(), dm.triangle_order.end(),
+                         [&](uint32_t a, uint32_t b) { return triangles[3 * size_t(a)] < triangles[3 * size_t(b)]; });
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
         dm.neighbours = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * nbrs.size(), nbrs.data());
         dm.edge_lengths = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(float) * lengths.size(), lengths.data());
@@ -456,7 +488,7 @@ private:
     Queue queue_;
     Program program_;
     bool program_from_cache_ = false;
-    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_, fronts_metric_;
+    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_, fronts_metric_, count_triangles_, draw_triangles_;
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;

@@ -76,4 +76,16 @@ Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
     return m;
 }
 
+uint32_t Cascade::count_in_triangle(uint32_t triangle, double area) const {
+    return kc::cpc_count_in_triangle(seed, triangle, density() * area);
+}
+
+Multiplier Cascade::multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const {
+    const kc::cpc_law_desc law_desc = law.descriptor();
+    Multiplier m;
+    kc::cpc_multiplier_in_triangle(seed, triangle, index, 1.0 / (l * l), 1.0 / (l * l) - 1.0 / (L * L), law_desc.kind,
+                                   law_desc.p, &m.radius, &m.inv_radius, &m.log_w, &b1, &b2);
+    return m;
+}
+
 }  // namespace cpc

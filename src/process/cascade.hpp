@@ -23,6 +23,7 @@ struct Cascade {
     Law law;
     PatternKind pattern = PatternKind::Disk;
     int metric = 0;  // MetricKind (geodesic/bounded_front.hpp): the process does not measure
+    bool surface_centres = false;  // centres uniform on triangles, else at vertices
     uint64_t seed = 1;
 
     // Throws INVALID_PARAMETER naming the offending value.
@@ -39,6 +40,10 @@ struct Cascade {
     uint32_t count_at(uint32_t vertex, double area) const;
     // The j-th multiplier of vertex k.
     Multiplier multiplier(uint32_t vertex, uint32_t index) const;
+    // Centres on the surface: the count of a triangle, and its j-th multiplier
+    // with barycentric coordinates (b1, b2) of its centre.
+    uint32_t count_in_triangle(uint32_t triangle, double area) const;
+    Multiplier multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const;
     // r from a uniform by the inverse CDF of the 1/r^3 law on [l, L].
     double radius_from_uniform(double u) const;
 };
