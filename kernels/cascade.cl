@@ -261,13 +261,16 @@ CPC_FN double cpc_sample_log_w(int kind, CPC_CONSTANT const double* p, CPC_PRIVA
 #define CPC_STREAM_COUNT 0x636f756eu
 #define CPC_STREAM_MULTIPLIER 0x6d756c74u
 
-/* Number of multipliers centred at vertex `vertex` (its input index). */
-CPC_FN uint cpc_count_at(ulong seed, uint vertex, double mean) {
+/* A Poisson count drawn from the stream (seed, item, 0, purpose). */
+CPC_FN uint cpc_count(ulong seed, uint item, uint purpose, double mean) {
     cpc_stream s;
-    cpc_stream_init(&s, seed, vertex, 0u, CPC_STREAM_COUNT);
+    cpc_stream_init(&s, seed, item, 0u, purpose);
     const ulong n = cpc_poisson(mean, &s);
     return n > 0xffffffffUL ? 0xffffffffu : (uint)n;
 }
+
+/* Number of multipliers centred at vertex `vertex` (its input index). */
+CPC_FN uint cpc_count_at(ulong seed, uint vertex, double mean) { return cpc_count(seed, vertex, CPC_STREAM_COUNT, mean); }
 
 /* The index-th multiplier of vertex `vertex`: its radius r (float), 1/r
  * (float, rounded once from double) and ln W (float).  inv_l2 = l^-2 and
@@ -296,10 +299,7 @@ CPC_FN void cpc_multiplier_at(ulong seed, uint vertex, uint index, double inv_l2
 #define CPC_STREAM_TRIANGLE_MULTIPLIER 0x746d756cu
 
 CPC_FN uint cpc_count_in_triangle(ulong seed, uint triangle, double mean) {
-    cpc_stream s;
-    cpc_stream_init(&s, seed, triangle, 0u, CPC_STREAM_TRIANGLE_COUNT);
-    const ulong n = cpc_poisson(mean, &s);
-    return n > 0xffffffffUL ? 0xffffffffu : (uint)n;
+    return cpc_count(seed, triangle, CPC_STREAM_TRIANGLE_COUNT, mean);
 }
 
 CPC_FN void cpc_multiplier_in_triangle(ulong seed, uint triangle, uint index, double inv_l2, double span, int law,

@@ -45,6 +45,13 @@ inline void cpc_store_seeds(const cpc_seeds* s, const uint m, __global uint* see
     }
 }
 
+inline void cpc_store_multiplier(const uint m, const float r, const float ir, const float lw, __global float* radius,
+                                 __global float* inv_radius, __global float* log_w) {
+    radius[m] = r;
+    inv_radius[m] = ir;
+    log_w[m] = lw;
+}
+
 inline void cpc_load_seeds(const uint m, __global const uint* seed_vertex, __global const float* seed_dist,
                            __global const double* seed_point, cpc_seeds* s) {
     s->count = seed_vertex[3 * m + 1] == CPC_EMPTY ? 1u : 3u;
@@ -71,9 +78,7 @@ __kernel void draw_multipliers(const uint n, const ulong seed, const double inv_
         float r, ir, lw;
         cpc_multiplier_at(seed, input_index[v], j, inv_l2, span, law, law_p, &r, &ir, &lw);
         cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);
-        radius[first + j] = r;
-        inv_radius[first + j] = ir;
-        log_w[first + j] = lw;
+        cpc_store_multiplier(first + j, r, ir, lw, radius, inv_radius, log_w);
     }
 }
 
@@ -103,9 +108,7 @@ __kernel void draw_in_triangles(const uint t, const ulong seed, const double inv
         cpc_seeds s;
         cpc_seeds_in_triangle(positions, triangles[3 * i], triangles[3 * i + 1], triangles[3 * i + 2], b1, b2, &s);
         cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);
-        radius[first + j] = r;
-        inv_radius[first + j] = ir;
-        log_w[first + j] = lw;
+        cpc_store_multiplier(first + j, r, ir, lw, radius, inv_radius, log_w);
     }
 }
 
