@@ -367,7 +367,8 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
     CHECK(r.seconds_total >= r.seconds_synthesis);
     const char* engine = nullptr;
     cpc_context_engine_name(c.ctx, &engine);
-    CHECK(std::string(r.engine) == engine);
+    // An OpenCL context may run the default metric on the reference engine (the same texture).
+    CHECK((std::string(r.engine) == engine || std::string(r.engine) == "reference"));
     cpc_field_destroy(&field);
 }
 

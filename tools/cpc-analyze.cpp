@@ -195,8 +195,8 @@ struct Plot {
     }
     void legend(int row, const char* colour, const std::string& text) {
         const double y = top + 8 + 18 * row;
-        body << "<rect x='" << W - 250 << "' y='" << y - 9 << "' width='14' height='4' fill='" << colour << "'/>"
-             << "<text x='" << W - 230 << "' y='" << y - 3 << "' font-size='13'>" << text << "</text>\n";
+        body << "<rect x='" << W - 290 << "' y='" << y - 9 << "' width='14' height='4' fill='" << colour << "'/>"
+             << "<text x='" << W - 270 << "' y='" << y - 3 << "' font-size='13'>" << text << "</text>\n";
     }
     void save(const std::string& path) const {
         std::ostringstream svg;
@@ -387,6 +387,22 @@ int main(int argc, char** argv) {
             return c;
         };
         const Estimate corr_slope = jackknife(groups, [&](size_t without) { return ols_slope(bin_x, covariances(without)); });
+        // The exact covariance for the disk (MODEL.md §5), over the same distances: the lens
+        // of two balls of radius r at distance d, integrated against r^-3 from max(l, d/2) to L.
+        const bool disk = params.pattern == CPC_PATTERN_DISK;
+        std::vector<double> exact_cov(bins, 0.0);
+        for (int b = 0; b < bins; ++b) {
+            const double d = std::exp(bin_x[b]), a = std::max(theory.l, d / 2);
+            const int steps = 4000;
+            for (int i = 0; i < steps; ++i) {  // midpoint rule in ln r
+                const double r = a * std::pow(theory.L / a, (i + 0.5) / steps);
+                const double lens = 2 * r * r * std::acos(std::min(1.0, d / (2 * r))) -
+                                    d / 2 * std::sqrt(std::max(0.0, 4 * r * r - d * d));
+                exact_cov[b] += lens / (r * r) * std::log(theory.L / a) / steps;
+            }
+            exact_cov[b] *= params.c * theory.mean_log_w_squared;
+        }
+        const double exact_slope = disk ? ols_slope(bin_x, exact_cov) : theory.log_correlation_slope;
         std::vector<Estimate> cov_bins(bins);
         for (int b = 0; b < bins; ++b) cov_bins[b] = jackknife(groups, [&](size_t g) { return covariances(g)[b]; });
         std::vector<double> log_r;
@@ -420,7 +436,9 @@ int main(int argc, char** argv) {
                                 {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
                                 {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
                                 {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}},
-                                {"log_correlation_slope", {{"value", corr_slope.value}, {"se", corr_slope.se}}}};
+                                {"log_correlation_slope", {{"value", corr_slope.value}, {"se", corr_slope.se},
+                                                           {"theory_over_these_distances", exact_slope},
+                                                           {"theory_asymptotic", theory.log_correlation_slope}}}};
             for (int k = 0; k < 3; ++k)
                 j["tau"][std::to_string(qs[k])] = {{"value", tau_est[k].value}, {"se", tau_est[k].se},
                                                    {"theory", tau_theory[k].value}};
@@ -436,8 +454,9 @@ int main(int argc, char** argv) {
             for (int k = 0; k < 3; ++k)
                 std::printf("tau(%-4g) (coarse-grained) %12.4f %10.4f %12.4f\n", qs[k], tau_est[k].value, tau_est[k].se,
                             tau_theory[k].value);
-            std::printf("%-26s %12.4f %10.4f %12.4f\n", "d Cov / d ln(distance)", corr_slope.value, corr_slope.se,
-                        theory.log_correlation_slope);
+            std::printf("%-26s %12.4f %10.4f %12.4f  (%s; l << d << L: %.4f)\n", "d Cov / d ln(distance)",
+                        corr_slope.value, corr_slope.se, exact_slope,
+                        disk ? "exact over these distances" : "asymptotic", theory.log_correlation_slope);
         }
 
         if (!histogram_svg.empty()) {
@@ -466,21 +485,24 @@ int main(int argc, char** argv) {
             double lo = 1e300, hi = -1e300;
             for (const Estimate& e : cov_bins) lo = std::min(lo, e.value - (std::isfinite(e.se) ? e.se : 0)),
                                                hi = std::max(hi, e.value + (std::isfinite(e.se) ? e.se : 0));
-            // The theory line: slope -pi c E[(ln W)^2], through the measured mean.
-            double mx = 0, my = 0;
-            for (int b = 0; b < bins; ++b) mx += bin_x[b], my += cov_bins[b].value;
-            mx /= bins, my /= bins;
-            std::vector<double> tx = {bin_x.front(), bin_x.back()},
-                                ty = {my + theory.log_correlation_slope * (tx[0] - mx),
-                                      my + theory.log_correlation_slope * (tx[1] - mx)};
-            lo = std::min({lo, ty[0], ty[1]}), hi = std::max({hi, ty[0], ty[1]});
+            // The theory: the exact disk covariance (or, for other patterns, the asymptotic slope),
+            // shifted to the measured level: the field's own mean biases covariances by a constant.
+            double mx = 0, my = 0, me = 0;
+            for (int b = 0; b < bins; ++b) mx += bin_x[b], my += cov_bins[b].value, me += exact_cov[b];
+            mx /= bins, my /= bins, me /= bins;
+            std::vector<double> tx, ty;
+            for (int b = 0; b < bins; ++b) {
+                tx.push_back(bin_x[b]);
+                ty.push_back(disk ? exact_cov[b] - me + my : my + exact_slope * (bin_x[b] - mx));
+            }
+            for (double y : ty) lo = std::min(lo, y), hi = std::max(hi, y);
             const double pad = 0.08 * (hi - lo);
             Plot p{bin_x.front() - 0.1, bin_x.back() + 0.1, lo - pad, hi + pad,
                    "Covariance of ln Q against log-distance", "ln(distance)", "Cov(ln Q(x), ln Q(y))", {}};
             p.line(tx, ty, "#e07b39", "6,4");
             for (int b = 0; b < bins; ++b) p.point(bin_x[b], cov_bins[b].value, cov_bins[b].se, "#2c6fbb");
             p.legend(0, "#2c6fbb", "measured (jackknife s.e.)");
-            p.legend(1, "#e07b39", "slope -pi c E[(ln W)^2]");
+            p.legend(1, "#e07b39", disk ? "theory (MODEL.md 5), shifted" : "slope -pi c E[(ln W)^2]");
             p.save(covariance_svg);
         }
     } catch (const Fail& f) {

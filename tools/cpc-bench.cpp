@@ -1,7 +1,8 @@
 // cpc-bench: the standard workloads on each engine, in one process, so the
 // ratios compare like with like.  Icospheres of 164k, 655k and 2.6M vertices
 // (unit radius; l = 2 mean edges, L = 0.3, c = 1, log-normal sigma 0.4, disk,
-// graph metric, seed 1) and any mesh files given.  A user of cpc.h only.
+// graph metric, centres at vertices, seed 1) and any mesh files given; other
+// metrics and centres by flag.  A user of cpc.h only.
 #include <cpc.h>
 
 #include <CLI/CLI.hpp>
@@ -56,11 +57,18 @@ int main(int argc, char** argv) {
     std::vector<std::string> meshes;
     int repeat = 3;
     bool json = false, skip_single = false;
+    std::string metric = "graph", centres = "vertex";
     app.add_option("--icospheres", subdivisions, "Icosphere subdivisions (7: 164k, 8: 655k, 9: 2.6M vertices)")
         ->capture_default_str();
     app.add_option("meshes", meshes, "Extra mesh files (e.g. the bunny), run with l = 2 edges, L = 0.25 diagonal");
     app.add_option("--repeat", repeat, "Runs per engine and workload; the fastest is kept")->check(CLI::Range(1, 100));
     app.add_flag("--skip-single-thread", skip_single, "Leave out the one-thread reference run");
+    app.add_option("--metric", metric, "graph (the standard workloads), fmm or euclidean")
+        ->check(CLI::IsMember({"graph", "fmm", "euclidean"}))
+        ->capture_default_str();
+    app.add_option("--centres", centres, "vertex (the standard workloads) or surface")
+        ->check(CLI::IsMember({"vertex", "surface"}))
+        ->capture_default_str();
     app.add_flag("--json", json, "Machine-readable results on stdout");
     CLI11_PARSE(app, argc, argv);
 
@@ -112,6 +120,8 @@ int main(int argc, char** argv) {
             cpc_params p;
             cpc_params_init(&p);
             if (w.sphere) p.L = 0.3, p.L_unit = CPC_UNIT_ABSOLUTE;
+            p.metric = metric == "graph" ? CPC_METRIC_GRAPH : metric == "fmm" ? CPC_METRIC_FMM : CPC_METRIC_EUCLIDEAN;
+            p.centres = centres == "vertex" ? CPC_CENTRES_VERTEX : CPC_CENTRES_SURFACE;
             nlohmann::json row = {{"workload", w.name}, {"vertices", info.vertex_count}};
             std::vector<double> best(engines.size(), 1e300);
             if (!json)

@@ -127,7 +127,9 @@ cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* c
         ctx->engine = cpc::make_opencl_engine(o.device_index);
     } else if (o.engine == CPC_ENGINE_AUTO) {
         try {
-            ctx->engine = cpc::make_opencl_engine(o.device_index);
+            cpc::OpenCLTuning fastest;  // auto: whatever runs each metric fastest on the device
+            fastest.reference_for_metrics = true;
+            ctx->engine = cpc::make_opencl_engine(o.device_index, fastest);
         } catch (const cpc::Error& e) {
             if (e.code() == CPC_ERROR_OUT_OF_MEMORY) throw;
             fallback = e.what();  // no usable OpenCL: the reference engine serves

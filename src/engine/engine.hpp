@@ -52,6 +52,9 @@ struct OpenCLTuning {
     unsigned dense_workers = 0;    // work-items of the dense kernel (compute units)
     uint64_t scratch_budget = 0;   // bytes of table scratch per launch (256 MiB)
     bool force_tables = false;     // use the per-front table kernel even on a CPU
+    bool reference_for_metrics = false;  // on CPU devices run fmm and euclidean on the reference
+                                         // engine: the same texture, natively compiled, faster than
+                                         // PoCL's build of those kernels
 };
 
 // The OpenCL engine on device `device_index` (< 0: a GPU if any, else the

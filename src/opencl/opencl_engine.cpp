@@ -119,13 +119,15 @@ public:
     const char* name() const override { return "opencl"; }
     std::string description() const override {
         return "OpenCL: " + device_.name + " (" + device_.platform_name + ")" +
-               (program_from_cache_ ? ", program from cache" : "");
+               (program_from_cache_ ? ", program from cache" : "") +
+               ((dense_workers_ == 0 || tuning_.reference_for_metrics) ? "; fmm and euclidean fronts on the reference engine"
+                                                                       : "");
     }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
-        if (cascade.metric != 0 && dense_workers_ == 0) {
-            // The per-front table kernel walks the graph metric only; on such devices the
-            // other metrics run on the reference engine.
+        if (cascade.metric != 0 && (dense_workers_ == 0 || tuning_.reference_for_metrics)) {
+            // The per-front table kernel walks the graph metric only; on such devices (and on
+            // CPUs when asked, see OpenCLTuning) the other metrics run on the reference engine.
             if (!reference_) reference_ = make_reference_engine(0);
             return reference_->synthesise(mesh, cascade, progress);
         }
