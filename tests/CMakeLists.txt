@@ -26,7 +26,7 @@ target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
   CPC_BAKE="$<TARGET_FILE:cpc-bake>")
-add_dependencies(cpc_api_tests cpc-bake)
+add_dependencies(cpc_api_tests cpc-bake cpc-analyze)
 catch_discover_tests(cpc_api_tests TEST_PREFIX "api:")
 
 # The public header must be plain C99.

@@ -2,6 +2,7 @@
 // and messages for bad flags and bad meshes.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -196,5 +197,39 @@ TEST_CASE("cpc-bake gives the same texture on OpenCL and on the reference engine
     REQUIRE(a.code == 0);
     REQUIRE(b.code == 0);
     CHECK(slurp(dir + "/ref.ply") == slurp(dir + "/auto.ply"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, and plots them", "[cli][analyze]") {
+    const std::string dir = cpc_test::temp_dir("cli");
+    REQUIRE(bake("--builtin icosphere --L 0.4 --seed 7 -q -o ico.ply", dir).code == 0);
+    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
+    const std::string cmd = "cd '" + dir + "' && '" + analyze +
+                            "' ico.ply --L 0.4 --samples 400 --json --histogram h.svg --covariance c.svg > out.json";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const std::string out = slurp(dir + "/out.json");
+    for (const char* key : {"\"mean_log_q\"", "\"var_log_q\"", "\"mean_q\"", "\"tau\"", "\"log_correlation_slope\"",
+                            "\"theory\"", "\"se\""})
+        CHECK_THAT(out, Catch::Contains(key));
+    // One realisation, standard errors from blocks farther apart than 2L: the measured values
+    // sit within a few of them of the theory (the fixed seed makes this deterministic).
+    auto number_after = [&](const std::string& key, const std::string& field) {
+        const size_t at = out.find("\"" + field + "\"", out.find("\"" + key + "\""));
+        REQUIRE(at != std::string::npos);
+        return std::stod(out.substr(out.find(':', at) + 1));
+    };
+    const double mean = number_after("mean_log_q", "value"), mean_se = number_after("mean_log_q", "se");
+    const double theory_mean = number_after("theory", "mean_log_q");
+    CHECK(std::fabs(mean - theory_mean) < 4 * mean_se);
+    const double slope = number_after("log_correlation_slope", "value");
+    const double slope_se = number_after("log_correlation_slope", "se");
+    const double slope_theory = number_after("log_correlation_slope", "theory_over_these_distances");
+    CHECK(std::fabs(slope - slope_theory) < 4 * slope_se);
+    for (const char* svg : {"/h.svg", "/c.svg"}) {
+        const std::string text = slurp(dir + svg);
+        CHECK(text.rfind("<svg", 0) == 0);
+        CHECK_THAT(text, Catch::Contains("</svg>"));
+    }
+    CHECK(std::system(("'" + analyze + "' '" + dir + "/ico.ply' --property nosuch >/dev/null 2>&1").c_str()) != 0);
     std::filesystem::remove_all(dir);
 }
