@@ -31,7 +31,8 @@ CPC_FN double cpc_norm3(const double* a) { return cpc_sqrt(cpc_dot3(a, a)); }
  * distance to u and its angle to the edge, at (a, -b).  Returns the distance
  * from there to x, or a negative value when the straight line misses the
  * window or the triangle is degenerate; w[0..4] = (a, b, el, xa, xb) for
- * cpc_fmm_source.  Arranged to need two square roots and one division. */
+ * cpc_fmm_source.  Returns the squared distance: arranged to need two square
+ * roots and one division. */
 CPC_FN double cpc_fmm_window(const double* pu, const double* pw, const double* px, const double* su,
                              CPC_PRIVATE double* w) {
     double E[3], F[3], V[3];
@@ -59,7 +60,7 @@ CPC_FN double cpc_fmm_window(const double* pu, const double* pw, const double* p
     w[2] = inv_ee;
     w[3] = ef;
     w[4] = xb;
-    return cpc_sqrt(dxa2 + (xb + b) * (xb + b));
+    return dxa2 + (xb + b) * (xb + b); /* squared: the caller takes the root only if it may win */
 }
 
 /* The unfolded source of a successful cpc_fmm_window, in 3D: u + a e - b perp,
@@ -253,10 +254,14 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
                     pw[k] = positions[3 * (ulong)w + k];
                     px[k] = positions[3 * (ulong)x + k];
                 }
-                const double via_window = cpc_fmm_window(pu, pw, px, su, win);
-                const int window = via_window >= 0.0;
+                const double window2 = cpc_fmm_window(pu, pw, px, su, win);
+                const int window = window2 >= 0.0;
+                if (window && stamps[x] == stamp) { /* cheap rejection before the square root */
+                    const double dx = (double)dist[x];
+                    if (window2 >= dx * dx) continue;
+                }
                 double s_new[3] = {0.0, 0.0, 0.0};
-                double candidate = window ? via_window : cpc_fmm_edge(pu, px, du, s_new);
+                double candidate = window ? cpc_sqrt(window2) : cpc_fmm_edge(pu, px, du, s_new);
                 if (!((float)candidate < radius)) continue;
                 if (stamps[x] == stamp && !((float)candidate < dist[x])) continue;
                 /* no surface path is shorter than the straight line: unfolding across creases can
