@@ -62,6 +62,10 @@ target_include_directories(cpc_core
 target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
 # The shared process code must round exactly as OpenCL does with FP_CONTRACT OFF.
 target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
+# The ABI check (tests/abi) reads the public types from the debug information of the C boundary.
+# Paths in it are relative to the source tree, so the baseline is the same on every machine.
+set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp PROPERTIES
+  COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
 target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads)
 set_target_properties(cpc_core PROPERTIES
@@ -81,25 +85,44 @@ target_link_options(cpc PRIVATE
   "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/src/api/export.map"
   "LINKER:--no-undefined")
 
-add_executable(cpc-bake tools/cpc-bake.cpp)
-target_link_libraries(cpc-bake PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_options(cpc-bake PRIVATE -Wall -Wextra)
+add_library(cpc::cpc ALIAS cpc)
+include(GNUInstallDirs)
+
+foreach(tool cpc-bake cpc-bench cpc-analyze)
+  add_executable(${tool} tools/${tool}.cpp)
+  target_link_libraries(${tool} PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_compile_options(${tool} PRIVATE -Wall -Wextra)
+  set_target_properties(${tool} PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endforeach()
 
 if(CPC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
 
+# Installation: the library, the header, the tools, a CMake package (cpc::cpc) and pkg-config.
 include(GNUInstallDirs)
-install(TARGETS cpc cpc-bake
+include(CMakePackageConfigHelpers)
+target_include_directories(cpc PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+install(TARGETS cpc EXPORT cpcTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS cpc-bake cpc-bench cpc-analyze RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-
-add_executable(cpc-bench tools/cpc-bench.cpp)
-target_link_libraries(cpc-bench PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_options(cpc-bench PRIVATE -Wall -Wextra)
-
-add_executable(cpc-analyze tools/cpc-analyze.cpp)
-target_link_libraries(cpc-analyze PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_options(cpc-analyze PRIVATE -Wall -Wextra)
+install(EXPORT cpcTargets NAMESPACE cpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in
+  "@PACKAGE_INIT@\ninclude(\"\${CMAKE_CURRENT_LIST_DIR}/cpcTargets.cmake\")\ncheck_required_components(cpc)\n")
+configure_package_config_file(${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)
+# 0.x: minor versions may break the ABI (the SONAME says so); from 1.0 on, the major.
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cpcConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/cpcConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc.in
+  "prefix=\${pcfiledir}/../..\nlibdir=\${prefix}/@CMAKE_INSTALL_LIBDIR@\nincludedir=\${prefix}/@CMAKE_INSTALL_INCLUDEDIR@\n\n"
+  "Name: cpc\nDescription: compound Poisson cascade textures on triangle meshes\nVersion: @PROJECT_VERSION@\n"
+  "Libs: -L\${libdir} -lcpc\nCflags: -I\${includedir}\n")
+configure_file(${CMAKE_CURRENT_BINARY_DIR}/cpc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

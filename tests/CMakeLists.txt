@@ -35,3 +35,11 @@ target_link_libraries(cpc_c99 PRIVATE cpc)
 set_target_properties(cpc_c99 PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
 target_compile_options(cpc_c99 PRIVATE -Wall -Wextra -pedantic -Werror)
 add_test(NAME c99:header_compiles_and_runs COMMAND cpc_c99)
+
+# The installed package, used from outside the tree (CMake package and pkg-config).
+add_test(NAME install:consumer_builds_against_the_installed_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+
+# The ABI against the committed baseline (abigail-tools).
+add_test(NAME abi:matches_the_baseline
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/abi/check.sh $<TARGET_FILE:cpc> ${PROJECT_SOURCE_DIR})

@@ -68,6 +68,21 @@ TEST_CASE("codes are pinned: released values never change", "[api]") {
     CHECK(sizeof(cpc_result) == 4);
 }
 
+TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
+    // A change here is an ABI change: append fields only, and update tests/abi with it.
+    CHECK(sizeof(cpc_context_options) == 40);
+    CHECK(sizeof(cpc_mesh_desc) == 80);
+    CHECK(sizeof(cpc_mesh_info) == 152);
+    CHECK(sizeof(cpc_params) == 160);
+    CHECK(sizeof(cpc_field_stats) == 40);
+    CHECK(sizeof(cpc_field_report) == 136);
+    CHECK(sizeof(cpc_ply_options) == 32);
+    CHECK(sizeof(cpc_device_info) == 656);
+    CHECK(sizeof(cpc_theory) == 72);
+    CHECK(offsetof(cpc_params, size) == 0);
+    CHECK(offsetof(cpc_params, seed) == 120);
+}
+
 TEST_CASE("NULL handles and outputs are refused with NULL_ARGUMENT", "[api][misuse]") {
     Context c;
     cpc_mesh mesh = nullptr;
