@@ -14,6 +14,7 @@ endif()
 set(CPC_SOVERSION 0)
 
 option(CPC_BUILD_TESTS "Build the test suite" ON)
+option(CPC_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 
 find_package(OpenMesh REQUIRED)
 find_package(OpenEXR REQUIRED)
@@ -98,6 +99,16 @@ endforeach()
 if(CPC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(CPC_BUILD_FUZZERS)
+  foreach(target fuzz_mesh_load fuzz_mesh_create fuzz_synthesize)
+    add_executable(${target} tests/fuzz/${target}.cpp)
+    # The library's objects linked in: clang puts the sanitizer runtimes in executables only.
+    target_link_libraries(${target} PRIVATE cpc_core)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
 endif()
 
 # Installation: the library, the header, the tools, a CMake package (cpc::cpc) and pkg-config.

@@ -161,7 +161,7 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("cpc-bake --device picks the engine; without OpenCL, auto falls back and says so", "[cli][opencl]") {
+TEST_CASE("cpc-bake --device picks the engine, and without OpenCL auto falls back and says so", "[cli][opencl]") {
     const std::string dir = cpc_test::temp_dir("cli");
     Run r = bake("--list-devices", dir);
     CHECK(r.code == 0);

@@ -263,5 +263,38 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         const cpc_result r = code_of([&] { cpc::load_mesh_file(dir + "/nan.obj"); });
         CHECK((r == CPC_ERROR_NONFINITE_VALUE || r == CPC_ERROR_FILE_FORMAT));
     }
+    SECTION("hostile files are refused up front, never hang or allocate for their claims") {
+        auto refused = [&](const std::string& name, const std::string& text) {
+            cpc_test::write_text(dir + "/" + name, text);
+            return code_of([&] { cpc::load_mesh_file(dir + "/" + name); });
+        };
+        CHECK(refused("empty.obj", "") == CPC_ERROR_FILE_FORMAT);
+        // A PLY header that never ends made OpenMesh's parser loop forever (found by fuzzing).
+        CHECK(refused("loop.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty list uchar \nv 0 0 0\n") ==
+              CPC_ERROR_FILE_FORMAT);
+        // A property before any element crashed OpenMesh's PLY reader (found by fuzzing).
+        CHECK(refused("orphan.ply", "ply\nformat ascii 1.0\nproperty float x\nelement face 0\nend_header\n") ==
+              CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("noformat.ply", "ply\nelement vertex 0\nend_header\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n"
+                                  "property float x\nend_header\n") == CPC_ERROR_FILE_FORMAT);
+        // A bad corner count sent OpenMesh's OFF reader allocating without end (found by fuzzing).
+        CHECK(refused("corners.off", "OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2-3 1 ;3 v c\n") ==
+              CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("sameline.off", "OFF\r3 0 2\n 13 -1 3 1 13 3 3\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("junkname.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float z\xff\xff face 1\n"
+                                      "end_header\n0\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("huge.off", "OFF\n900000000 900000000 0\n0 0 0\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("garbage.stl", std::string("\x7f\x45\x4c\x46\x02\x01\x01\x00\xff\xfe", 10)) ==
+              CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("truncated.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+                                       "property float y\nproperty float z\nelement face 1\n"
+                                       "property list uchar int vertex_indices\nend_header\n\x01\x02") ==
+              CPC_ERROR_FILE_FORMAT);
+        // OpenMesh's OBJ reader aborted the process on an empty face line (found by fuzzing).
+        CHECK(refused("emptyface.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf \nf /2 3\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("ahead.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("repeated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 1 2 3\n") == CPC_SUCCESS);
+    }
     std::filesystem::remove_all(dir);
 }

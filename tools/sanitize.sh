@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The test suite built with AddressSanitizer (leaks included) and
+# UndefinedBehaviorSanitizer, into ./build-sanitize; any report fails.
+# The install and ABI checks run in the normal build only.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$root/tools/setup.sh"
+build="${CPC_SANITIZE_DIR:-$root/build-sanitize}"
+flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
+cmake --build "$build" -j "$(nproc)" -- --no-print-directory >/dev/null
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi):" "$@"
