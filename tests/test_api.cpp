@@ -518,3 +518,60 @@ TEST_CASE("only cpc_ symbols are exported", "[api]") {
     pclose(pipe);
     CHECK(leaked == 0);
 }
+
+TEST_CASE("two contexts in two threads give the same textures as one at a time", "[api][concurrency]") {
+    auto run = [](uint64_t seed, std::vector<double>& out) {
+        cpc_context ctx = nullptr;
+        cpc_context_options o;
+        cpc_context_options_init(&o);
+        o.engine = CPC_ENGINE_REFERENCE;
+        o.threads = 2;
+        if (cpc_context_create(&o, &ctx) != CPC_SUCCESS) return;
+        cpc_mesh mesh = nullptr;
+        cpc_mesh_create_torus(ctx, 1.0, 0.35, 90, 40, &mesh);
+        cpc_params p;
+        cpc_params_init(&p);
+        p.seed = seed;
+        cpc_field field = nullptr;
+        if (cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
+            out.resize(90 * 40);
+            cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, out.data(), out.size());
+        }
+        cpc_field_destroy(&field);
+        cpc_mesh_destroy(&mesh);
+        cpc_context_destroy(&ctx);
+    };
+    std::vector<double> a1, b1, a2, b2;
+    run(1, a1);
+    run(2, b1);
+    std::thread ta([&] { run(1, a2); }), tb([&] { run(2, b2); });
+    ta.join();
+    tb.join();
+    REQUIRE(a1.size() == 3600);
+    CHECK(a2 == a1);
+    CHECK(b2 == b1);
+    CHECK(a1 != b1);
+}
+
+TEST_CASE("one mesh shared by threads synthesising on one context", "[api][concurrency]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 4, &mesh) == CPC_SUCCESS);
+    std::vector<std::vector<float>> out(4);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+        threads.emplace_back([&, t] {
+            cpc_params p;
+            cpc_params_init(&p);
+            p.seed = 7;  // all the same: each thread must get the same texture
+            cpc_field field = nullptr;
+            if (cpc_synthesize(c.ctx, mesh, &p, &field) != CPC_SUCCESS) return;
+            out[t].resize(2562);
+            cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, out[t].data(), out[t].size());
+            cpc_field_destroy(&field);
+        });
+    for (auto& t : threads) t.join();
+    REQUIRE(out[0].size() == 2562);
+    for (int t = 1; t < 4; ++t) CHECK(out[t] == out[0]);
+    cpc_mesh_destroy(&mesh);
+}

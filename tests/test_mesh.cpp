@@ -293,8 +293,61 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
               CPC_ERROR_FILE_FORMAT);
         // OpenMesh's OBJ reader aborted the process on an empty face line (found by fuzzing).
         CHECK(refused("emptyface.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf \nf /2 3\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("crface.obj", std::string(" 0\nv 3\n f\r/3 10 0\0\0 03\0", 26)) == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("ahead.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n") == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("repeated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 1 2 3\n") == CPC_SUCCESS);
     }
     std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("awkward but valid geometry is accepted and counted", "[mesh]") {
+    SECTION("thousands of components") {
+        std::vector<double> p;
+        std::vector<uint32_t> t;
+        for (uint32_t i = 0; i < 3000; ++i) {
+            const double x = 2.0 * i;
+            p.insert(p.end(), {x, 0, 0, x + 1, 0, 0, x, 1, 0});
+            t.insert(t.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+        }
+        const MeshData m = soup(p, t);
+        check_invariants(m);
+        CHECK(m.report.components == 3000);
+        CHECK(m.report.boundary_edges == 9000);
+    }
+    SECTION("a Moebius strip (non-orientable)") {
+        const int n = 24;
+        std::vector<double> p;
+        std::vector<uint32_t> t;
+        for (int i = 0; i < n; ++i) {
+            const double u = 2 * M_PI * i / n;
+            for (double w : {-0.3, 0.3}) {
+                const double r = 1 + w * std::cos(u / 2);
+                p.insert(p.end(), {r * std::cos(u), r * std::sin(u), w * std::sin(u / 2)});
+            }
+        }
+        for (int i = 0; i < n; ++i) {
+            uint32_t a = 2 * i, b = 2 * i + 1, c = 2 * ((i + 1) % n), d = c + 1;
+            if (i == n - 1) std::swap(c, d);  // the half twist
+            t.insert(t.end(), {a, c, b, b, c, d});
+        }
+        const MeshData m = soup(p, t);
+        check_invariants(m);
+        CHECK(m.report.components == 1);
+        CHECK(m.report.boundary_edges == 2 * n);  // one boundary loop of 2n edges
+        CHECK(m.report.nonmanifold_edges == 0);
+    }
+    SECTION("duplicate vertices and a non-manifold vertex (two fans touching at a point)") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0, 1, 0, 0},
+                                {0, 1, 2, 0, 3, 4, 0, 5, 2});  // vertex 5 duplicates vertex 1
+        check_invariants(m);
+        CHECK(m.report.components == 1);  // joined at vertex 0
+        CHECK(m.report.vertices == 6);
+        CHECK(m.report.degenerate_triangles == 0);
+    }
+    SECTION("only degenerate triangles: no area, no multipliers, no NaN") {
+        const MeshData m = soup({0, 0, 0, 1, 0, 0, 2, 0, 0}, {0, 1, 2, 0, 0, 1});
+        check_invariants(m);
+        CHECK(m.report.degenerate_triangles == 2);
+        CHECK(m.report.area == 0.0);
+    }
 }

@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang, AddressSanitizer and
-# UndefinedBehaviorSanitizer into ./build-fuzz and runs each for a bounded time
-# (CPC_FUZZ_SECONDS, default 45) from a small seed corpus; any crash, hang,
-# leak or non-finite texture value fails.
+# UndefinedBehaviorSanitizer into ./build-fuzz and runs each from a fixed seed
+# corpus with a fixed seed for a fixed number of inputs (CPC_FUZZ_SCALE
+# multiplies them; default 1, about 40 s each here), so every run tries the
+# same inputs; any crash, hang, leak or non-finite texture value fails.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/tools/setup.sh"
 build="${CPC_FUZZ_DIR:-$root/build-fuzz}"
-seconds="${CPC_FUZZ_SECONDS:-45}"
+scale="${CPC_FUZZ_SCALE:-1}"
 flags="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all -fno-omit-frame-pointer -g"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPC_BUILD_TESTS=OFF \
   -DCPC_BUILD_FUZZERS=ON -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
@@ -21,16 +22,20 @@ printf '\x00v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n' > "$corpus/l
 printf '\x01ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > "$corpus/load/ply"
 printf '\x02OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 2\n' > "$corpus/load/off"
 printf '\x03solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid s\n' > "$corpus/load/stl"
-for i in 1 2 3 4; do head -c 512 /dev/urandom > "$corpus/create/r$i"; head -c 200 /dev/urandom > "$corpus/synthesize/r$i"; done
+for i in 1 2 3 4; do
+  seq -s ' ' "$i" 7 900 | head -c 512 > "$corpus/create/s$i"
+  seq -s ' ' 3 "$i" 400 | head -c 200 > "$corpus/synthesize/s$i"
+done
 
 export ASAN_OPTIONS="detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export OCL_ICD_VENDORS=/nonexistent  # the reference engine only: no driver under the fuzzer
 status=0
-for pair in "fuzz_mesh_load load" "fuzz_mesh_create create" "fuzz_synthesize synthesize"; do
-  set -- $pair
+for run in "fuzz_mesh_load load 300000" "fuzz_mesh_create create 500000" "fuzz_synthesize synthesize 120000"; do
+  set -- $run
   log="$build/$1.log"
-  if "$build/$1" "$corpus/$2" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if "$build/$1" "$corpus/$2" -seed=1 -runs=$(($3 * scale)) -max_total_time=600 -timeout=10 -rss_limit_mb=2048 \
+      -print_final_stats=1 \
       -artifact_prefix="$build/$1-" >"$log" 2>&1; then
     echo "$1: $(grep -E '^stat::number_of_executed_units' "$log" | awk '{print $2}') executions," \
          "coverage $(grep -oE 'cov: [0-9]+' "$log" | tail -1)"

@@ -9,10 +9,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -230,8 +230,12 @@ void check_off_header(const std::string& path, std::uintmax_t bytes) {
     std::string magic, line;
     std::getline(in, magic);
     while (!magic.empty() && (magic.back() == '\r' || magic.back() == ' ' || magic.back() == '\t')) magic.pop_back();
-    static const std::regex variants("^(ST)?C?N?4?n?OFF$");
-    if (!std::regex_match(magic, variants))
+    auto variant = [](std::string m) {  // [ST][C][N][4][n]OFF
+        for (const char* prefix : {"ST", "C", "N", "4", "n"})
+            if (m.rfind(prefix, 0) == 0) m = m.substr(std::strlen(prefix));
+        return m == "OFF";
+    };
+    if (!variant(magic))
         fail(CPC_ERROR_FILE_FORMAT, "not an OFF file (first line '" + printable(magic) + "'): " + path);
     long long counts[3] = {-1, -1, -1};
     while (std::getline(in, line)) {
@@ -307,15 +311,15 @@ void check_obj_faces(const std::string& path) {
     long long vertices = 0, number = 0;
     while (std::getline(in, line)) {
         ++number;
-        std::size_t i = line.find_first_not_of(" \t");
-        if (i == std::string::npos) continue;
-        if (line.compare(i, 2, "v ") == 0 || line.compare(i, 2, "v\t") == 0) {
+        // Keywords as OpenMesh reads them: the first whitespace-separated token of the line.
+        std::istringstream words(line);
+        std::string keyword, ref;
+        if (!(words >> keyword)) continue;
+        if (keyword == "v") {
             ++vertices;
             continue;
         }
-        if (!(line.compare(i, 2, "f ") == 0 || line.compare(i, 2, "f\t") == 0)) continue;
-        std::istringstream words(line.substr(i + 2));
-        std::string ref;
+        if (keyword != "f") continue;
         int corners = 0;
         while (words >> ref) {
             std::size_t used = 0;
