@@ -293,7 +293,8 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
               CPC_ERROR_FILE_FORMAT);
         // OpenMesh's OBJ reader aborted the process on an empty face line (found by fuzzing).
         CHECK(refused("emptyface.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf \nf /2 3\n") == CPC_ERROR_FILE_FORMAT);
-        CHECK(refused("crface.obj", std::string(" 0\nv 3\n f\r/3 10 0\0\0 03\0", 26)) == CPC_ERROR_FILE_FORMAT);
+        static const char crface[] = " 0\nv 3\n f\r/3 10 0\0\0 03\0";  // embedded NULs: sized by the array
+        CHECK(refused("crface.obj", std::string(crface, sizeof crface - 1)) == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("ahead.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n") == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("repeated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 1 2 3\n") == CPC_SUCCESS);
     }
