@@ -263,7 +263,7 @@ typedef struct cpc_vertex_state {
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_base,
                            const uint n, __global const uint* row_offsets, __global const uint* neighbours,
                            __global const float* edge_lengths, const float inv_delta, const int pattern,
-                           __global const uint* work, __global const uint* seed_vertex,
+                           __global const uint* seed_vertex,
                            __global const float* seed_dist, __global const float* radius,
                            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
                            __global ulong* updates) {
@@ -278,7 +278,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     for (;;) {
         const uint index = first + atomic_inc(next);
         if (index >= last) break;
-        const uint m = work[index];
+        const uint m = index; /* multipliers are laid out along the Morton curve already */
         const uint stamp = (stamp_base + index) << 3;
         const float r = radius[m];
         uint size = 0, head0 = 0, tail0 = 0, head1 = 0, tail1 = 0;
@@ -375,7 +375,7 @@ __kernel void fronts_metric(const uint first, const uint last, __global uint* ne
                             __global const uint* row_offsets, __global const uint* neighbours,
                             __global const uint* corner_offsets, __global const uint* corner_triangles,
                             __global const uint* triangles, __global const uint* tie, const int pattern,
-                            __global const uint* work, __global const uint* seed_vertex,
+                            __global const uint* seed_vertex,
                             __global const float* seed_dist, __global const double* seed_point,
                             __global const float* radius, __global const float* inv_radius, __global const float* log_w,
                             __global uint* scratch, __global ulong* updates) {
@@ -392,7 +392,7 @@ __kernel void fronts_metric(const uint first, const uint last, __global uint* ne
     for (;;) {
         const uint index = first + atomic_inc(next);
         if (index >= last) break;
-        const uint m = work[index];
+        const uint m = index; /* multipliers are laid out along the Morton curve already */
         const uint stamp = stamp_base + index;
         cpc_seeds seeds;
         cpc_load_seeds(m, seed_vertex, seed_dist, seed_point, &seeds);

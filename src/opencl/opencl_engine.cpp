@@ -196,7 +196,7 @@ public:
                          dm.input_index_buffer.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(),
                          seed_dist.get(), seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
             launch(surface ? draw_triangles_ : draw_, items);
-            read(radius, radius_host.data(), sizeof(float) * M);
+            if (dense_workers_ == 0) read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
         }
 
         if (dense_workers_ > 0) {
@@ -211,7 +211,6 @@ public:
         // Classes by table capacity: about twice the expected ball, a power of two.
         const uint32_t max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(double(n) / 0.75 + 1))) + 1);
         std::vector<std::vector<uint32_t>> classes(max_log + 1);
-        std::vector<double> class_work(max_log + 1, 0.0);
         double total_work = 0;
         for (uint32_t i = 0; i < M; ++i) {
             const double ball = 3.14159265358979 * double(radius_host[i]) * radius_host[i] / dm.area_per_vertex;
@@ -312,7 +311,6 @@ private:
         // Multipliers are laid out by centre, and centres follow the Morton curve:
         // consecutive fronts overlap in memory, so most of what one front reads is
         // still in cache for the next.
-        Buffer work = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * M, identity(M).data());
         const cl_uint zero = 0;
         Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
         const cl_uint stamp_base = cl_uint(next_stamp_);
@@ -327,14 +325,14 @@ private:
                   "clEnqueueFillBuffer");
             if (graph)
                 set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(),
-                         dm.neighbours.get(), dm.edge_lengths.get(), dm.inv_delta, pattern, work.get(),
+                         dm.neighbours.get(), dm.edge_lengths.get(), dm.inv_delta, pattern,
                          seed_vertex.get(), seed_dist.get(), radius.get(), inv_radius.get(), log_w.get(),
                          dense_scratch_.get(), updates.get());
             else
                 set_args(fronts_metric_, first, last, next.get(), stamp_base, cl_int(cascade.metric), n,
                          dm.positions.get(), dm.row_offsets.get(), dm.neighbours.get(), dm.corner_offsets.get(),
                          dm.corner_triangles.get(), dm.triangles.get(), dm.input_index_buffer.get(), pattern,
-                         work.get(), seed_vertex.get(), seed_dist.get(), seed_point.get(), radius.get(),
+                         seed_vertex.get(), seed_dist.get(), seed_point.get(), radius.get(),
                          inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), (graph ? fronts_dense_ : fronts_metric_).get(), 1, nullptr,
@@ -349,11 +347,6 @@ private:
         merge(n, workers, words, sums);
     }
 
-    static std::vector<uint32_t> identity(uint32_t M) {
-        std::vector<uint32_t> order(M);
-        std::iota(order.begin(), order.end(), 0u);
-        return order;
-    }
 
     void merge(uint32_t n, cl_uint workers, size_t words, const Buffer& sums) {
         set_args(merge_sums_, cl_uint(n), workers, cl_ulong(words), dense_scratch_.get(), sums.get());

@@ -5,22 +5,23 @@
 namespace cpc::ocl {
 namespace {
 
-std::string platform_string(cl_platform_id p, cl_platform_info what) {
+// An OpenCL info string: query(size, buffer, &size) is clGet*Info bound to an object and a name.
+template <class Query>
+std::string info_string(Query query) {
     size_t size = 0;
-    if (clGetPlatformInfo(p, what, 0, nullptr, &size) != CL_SUCCESS || size == 0) return "";
+    if (query(0, nullptr, &size) != CL_SUCCESS || size == 0) return "";
     std::string s(size, '\0');
-    clGetPlatformInfo(p, what, size, s.data(), nullptr);
+    query(size, s.data(), nullptr);
     s.resize(size - 1);
     return s;
 }
 
+std::string platform_string(cl_platform_id p, cl_platform_info what) {
+    return info_string([&](size_t n, void* v, size_t* r) { return clGetPlatformInfo(p, what, n, v, r); });
+}
+
 std::string device_string(cl_device_id d, cl_device_info what) {
-    size_t size = 0;
-    if (clGetDeviceInfo(d, what, 0, nullptr, &size) != CL_SUCCESS || size == 0) return "";
-    std::string s(size, '\0');
-    clGetDeviceInfo(d, what, size, s.data(), nullptr);
-    s.resize(size - 1);
-    return s;
+    return info_string([&](size_t n, void* v, size_t* r) { return clGetDeviceInfo(d, what, n, v, r); });
 }
 
 }  // namespace

@@ -64,10 +64,6 @@ uint32_t Cascade::count_at(uint32_t vertex, double area) const {
     return kc::cpc_count_at(seed, vertex, density() * area);
 }
 
-double Cascade::radius_from_uniform(double u) const {
-    return 1.0 / std::sqrt(1.0 / (l * l) - u * (1.0 / (l * l) - 1.0 / (L * L)));
-}
-
 Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
     const kc::cpc_law_desc law_desc = law.descriptor();
     Multiplier m;

@@ -44,8 +44,6 @@ struct Cascade {
     // with barycentric coordinates (b1, b2) of its centre.
     uint32_t count_in_triangle(uint32_t triangle, double area) const;
     Multiplier multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const;
-    // r from a uniform by the inverse CDF of the 1/r^3 law on [l, L].
-    double radius_from_uniform(double u) const;
 };
 
 
