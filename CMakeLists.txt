@@ -19,6 +19,8 @@ option(CPC_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 find_package(OpenMesh REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(OpenCL REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(PNG REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
@@ -42,6 +44,7 @@ add_library(cpc_core OBJECT
   src/api/context.cpp
   src/api/mesh.cpp
   src/api/field.cpp
+  src/api/atlas.cpp
   src/mesh/mesh_data.cpp
   src/mesh/generators.cpp
   src/mesh/loader.cpp
@@ -56,6 +59,13 @@ add_library(cpc_core OBJECT
   src/io/atomic_file.cpp
   src/io/colormap.cpp
   src/io/ply_writer.cpp
+  src/io/obj_writer.cpp
+  src/io/png_writer.cpp
+  src/bake/atlas.cpp
+  src/bake/texel_map.cpp
+  src/bake/bake.cpp
+  src/bake/exr_writer.cpp
+  src/bake/preview.cpp
 )
 target_include_directories(cpc_core
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src
@@ -65,10 +75,11 @@ target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
 target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
 # The ABI check (tests/abi) reads the public types from the debug information of the C boundary.
 # Paths in it are relative to the source tree, so the baseline is the same on every machine.
-set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp PROPERTIES
+set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp src/api/atlas.cpp PROPERTIES
   COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
 target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
-target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads)
+target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
+  Eigen3::Eigen)
 set_target_properties(cpc_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden
@@ -76,7 +87,7 @@ set_target_properties(cpc_core PROPERTIES
 
 add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads)
+target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${CPC_SOVERSION}

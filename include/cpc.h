@@ -192,6 +192,11 @@ typedef struct cpc_mesh_desc {
     const void* uvs;           /* optional per-vertex uv pairs (NULL = none) */
     int32_t uv_type;           /* cpc_scalar_type of the uvs */
     size_t uv_stride;          /* bytes between uv pairs; 0 = tightly packed */
+    const void* corner_uvs;    /* optional uvs per triangle corner, tightly packed: corner k of
+                                  triangle t at [6t + 2k, 6t + 2k + 2) (seams: a vertex may have
+                                  several); borrowed, copied.  Takes precedence over uvs for
+                                  atlases */
+    int32_t corner_uv_type;    /* cpc_scalar_type of the corner uvs */
 } cpc_mesh_desc;
 
 /* Fills *desc with an empty description and sets desc->size. */
@@ -430,6 +435,160 @@ CPC_API cpc_result cpc_ply_options_init(cpc_ply_options* options);
  * renamed over it only when complete: on failure (FILE_WRITE) no partial file
  * is left and an existing file is untouched.  options may be NULL. */
 CPC_API cpc_result cpc_field_write_ply(cpc_field field, const char* path,
+                                       const cpc_ply_options* options);
+
+
+/* ---------------------------------------------------------------- atlases */
+
+/* The mesh's uvs, or generated charts, and which texel shows which surface
+ * point at a resolution.  Immutable once made; thread safe to read. */
+typedef struct cpc_atlas_s* cpc_atlas;
+
+typedef enum cpc_uv_source {
+    CPC_UV_AUTO = 0,    /* the mesh's own uvs when it has them, else generated (default) */
+    CPC_UV_MESH = 1,    /* the mesh's own uvs (seams kept); INVALID_PARAMETER if it has none */
+    CPC_UV_GENERATE = 2 /* charts grown over nearly flat regions, flattened by least-squares
+                           conformal maps and packed, even when the mesh has uvs */
+} cpc_uv_source;
+
+typedef struct cpc_atlas_options {
+    size_t size;         /* sizeof(cpc_atlas_options) */
+    int32_t uv_source;   /* cpc_uv_source; default CPC_UV_AUTO */
+    int32_t resolution;  /* texels along each side of the square image, 16..16384; default 2048 */
+    int32_t padding;     /* generated charts: free texels between charts, 0..64; default 4 */
+    int32_t gutter;      /* texels each chart is dilated by when baked, 0..256; default 16 */
+} cpc_atlas_options;
+
+CPC_API cpc_result cpc_atlas_options_init(cpc_atlas_options* options);
+
+/* Makes the atlas of the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
+ * INVALID_PARAMETER (an option out of range, CPC_UV_MESH on a mesh without
+ * uvs), OUT_OF_MEMORY.  Deterministic.  The caller owns *atlas
+ * (cpc_atlas_destroy); it keeps what it needs of the mesh. */
+CPC_API cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_options* options,
+                                    cpc_atlas* atlas);
+
+/* Releases the atlas and sets *atlas to NULL.  Images made with it stay valid. */
+CPC_API cpc_result cpc_atlas_destroy(cpc_atlas* atlas);
+
+typedef struct cpc_atlas_info {
+    size_t size;                /* sizeof(cpc_atlas_info), set by the caller */
+    int32_t resolution;
+    int32_t generated;          /* 1 if the uvs were generated, 0 if they are the mesh's */
+    size_t triangle_count;
+    size_t chart_count;         /* generated charts (0 for the mesh's own uvs) */
+    double efficiency;          /* share of texels whose centre lies in a triangle */
+    size_t covered_texels;      /* texels a triangle touches (conservative coverage) */
+    size_t flipped_triangles;   /* uv orientation opposite to their chart's */
+    double area_stretch_mean;   /* max(uv area / surface area, inverse), totals normalised; 1 = none */
+    double area_stretch_max;
+    double angle_stretch_mean;  /* largest over smallest singular value of the map; 1 = conformal */
+    double angle_stretch_max;
+    double seconds;             /* to build the atlas */
+} cpc_atlas_info;
+
+CPC_API cpc_result cpc_atlas_info_init(cpc_atlas_info* info);
+CPC_API cpc_result cpc_atlas_get_info(cpc_atlas atlas, cpc_atlas_info* info);
+
+/* Copies the uvs: corner k of triangle t at dst[6t + 2k] (u) and [6t + 2k + 1]
+ * (v), `capacity` scalars of `type` (cpc_scalar_type); v = 0 is the image's
+ * bottom row.  Errors: BUFFER_TOO_SMALL below 6 * triangle_count. */
+CPC_API cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t capacity);
+
+/* Writes the mesh with the atlas's uvs as OBJ (v in the mesh's order, one vt
+ * per distinct uv, f v/vt) and, when texture_name is not NULL, an MTL beside
+ * it (the OBJ's path with .mtl) whose map_Kd is texture_name, as given.
+ * Both files atomic.  Errors: FILE_WRITE. */
+CPC_API cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* texture_name);
+
+/* ----------------------------------------------------------------- images */
+
+/* A texture baked into an atlas's texels. */
+typedef struct cpc_image_s* cpc_image;
+
+typedef enum cpc_bake_mode {
+    CPC_BAKE_VERTEX = 0, /* the field's vertex values interpolated across each triangle (default) */
+    CPC_BAKE_TEXEL = 1   /* ln Q evaluated at each texel's own surface point from the fronts, with
+                            the field's multipliers: detail below the triangle size, round spots */
+} cpc_bake_mode;
+
+typedef struct cpc_bake_options {
+    size_t size;                    /* sizeof(cpc_bake_options) */
+    int32_t mode;                   /* cpc_bake_mode; default CPC_BAKE_VERTEX */
+    cpc_progress_callback progress; /* optional; texel mode */
+    void* progress_user;            /* passed to progress; borrowed */
+} cpc_bake_options;
+
+CPC_API cpc_result cpc_bake_options_init(cpc_bake_options* options);
+
+/* Bakes the field into the atlas, then dilates each chart by the atlas's
+ * gutter; texels beyond hold the mean ln Q.  The field must have been made
+ * on the atlas's mesh.  Texel mode runs on the context's CPU threads and is,
+ * like the field, the same for any thread count.  Errors: NULL_ARGUMENT,
+ * STRUCT_SIZE, INVALID_PARAMETER (another mesh's field, unknown mode),
+ * CANCELLED, OUT_OF_MEMORY.  The caller owns *image (cpc_image_destroy). */
+CPC_API cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
+                            const cpc_bake_options* options, cpc_image* image);
+
+CPC_API cpc_result cpc_image_destroy(cpc_image* image);
+
+typedef struct cpc_image_info {
+    size_t size;           /* sizeof(cpc_image_info), set by the caller */
+    int32_t width, height;
+    size_t covered_texels; /* texels a triangle touches */
+    size_t gutter_texels;  /* texels filled by dilation */
+    double log_q_min, log_q_max, log_q_mean; /* over the covered texels */
+    double seconds;        /* to bake */
+} cpc_image_info;
+
+CPC_API cpc_result cpc_image_info_init(cpc_image_info* info);
+CPC_API cpc_result cpc_image_get_info(cpc_image image, cpc_image_info* info);
+
+/* Copies ln Q or Q per texel, row-major, row 0 at the top (v = 1), into dst
+ * (`capacity` values of `type`).  Errors: BUFFER_TOO_SMALL below width * height. */
+CPC_API cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* dst, size_t capacity);
+
+/* Per texel: 2 covered by a triangle, 1 gutter, 0 background. */
+CPC_API cpc_result cpc_image_get_coverage(cpc_image image, uint8_t* dst, size_t capacity);
+
+typedef enum cpc_exr_channels {
+    CPC_EXR_Q = 1,   /* "Y": Q (linear, mean 1) */
+    CPC_EXR_LNQ = 2, /* "lnq": ln Q */
+    CPC_EXR_RGB = 4  /* "R" "G" "B": the perceptual colour map of ln Q, linear light */
+} cpc_exr_channels;
+
+typedef struct cpc_exr_options {
+    size_t size;            /* sizeof(cpc_exr_options) */
+    int32_t channels;       /* cpc_exr_channels bits; default CPC_EXR_Q */
+    int32_t half;           /* 1 = 16-bit half floats; default 0 (32-bit float) */
+    double low_percentile;  /* RGB range from ln Q's percentiles over covered texels; default 1 */
+    double high_percentile; /* default 99 */
+} cpc_exr_options;
+
+CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
+
+/* ZIP-compressed scanline EXR, atomic.  Errors: FILE_WRITE, INVALID_PARAMETER. */
+CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
+
+typedef struct cpc_preview_options {
+    size_t size;            /* sizeof(cpc_preview_options) */
+    int32_t view_size;      /* pixels of each square view, 16..8192; default 512 */
+    int32_t views;          /* views side by side, turned about the y axis, 1..8; default 3 */
+    double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
+    double high_percentile; /* default 99 */
+} cpc_preview_options;
+
+CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
+
+/* A PNG of the mesh textured through the atlas (Lambert shading, the
+ * perceptual colour map), atomic.  `atlas` must be the image's.  Errors:
+ * FILE_WRITE, INVALID_PARAMETER. */
+CPC_API cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
+                                           const cpc_preview_options* options);
+
+/* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
+ * s, t: vertices on uv seams are split, one per distinct uv. */
+CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
                                        const cpc_ply_options* options);
 
 #ifdef __cplusplus

@@ -14,14 +14,19 @@ add_executable(cpc_unit_tests
   test_engine.cpp
   test_statistics.cpp
   test_opencl.cpp
+  test_atlas.cpp
+  test_bake.cpp
+  test_bake_io.cpp
+  test_preview.cpp
 )
 target_link_libraries(cpc_unit_tests PRIVATE cpc_core Catch2::Catch2)
 target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARED_MESHES}")
 catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 
 # Black-box tests through the shared library and the CLI, as users see them.
-add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_cli.cpp)
-target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2)
+add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp)
+# OpenEXR to read the atlases back.
+target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR)
 target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"

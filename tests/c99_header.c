@@ -21,6 +21,23 @@ int main(void) {
     if (cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, values, 16) != CPC_ERROR_BUFFER_TOO_SMALL) return 6;
     cpc_field_stats_init(&stats);
     if (cpc_field_get_stats(field, CPC_QUANTITY_Q, &stats) != CPC_SUCCESS || !(stats.min > 0.0)) return 7;
+    {
+        /* The grid has uvs: baked through its own atlas. */
+        cpc_atlas atlas = NULL;
+        cpc_image image = NULL;
+        cpc_atlas_options aopt;
+        cpc_image_info info;
+        cpc_atlas_options_init(&aopt);
+        aopt.uv_source = CPC_UV_MESH;
+        aopt.resolution = 64;
+        if (cpc_atlas_create(ctx, mesh, &aopt, &atlas) != CPC_SUCCESS) return 9;
+        if (cpc_bake(ctx, field, atlas, NULL, &image) != CPC_SUCCESS) return 10;
+        cpc_image_info_init(&info);
+        if (cpc_image_get_info(image, &info) != CPC_SUCCESS || info.width != 64 || info.covered_texels != 64u * 64u)
+            return 11;
+        cpc_image_destroy(&image);
+        cpc_atlas_destroy(&atlas);
+    }
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);

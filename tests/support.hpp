@@ -3,13 +3,26 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
+
+#include "util/error.hpp"
 
 namespace cpc_test {
 
 // ../shared/meshes/<name>, or "" when the folder is absent (the test then skips).
 std::string shared_mesh(const std::string& name);
+
+// The result code f throws as cpc::Error, or CPC_SUCCESS.
+inline cpc_result code_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const cpc::Error& e) {
+        return e.code();
+    }
+    return CPC_SUCCESS;
+}
 
 // A fresh empty folder under the system temp directory.
 std::string temp_dir(const std::string& tag);

@@ -71,7 +71,7 @@ TEST_CASE("codes are pinned: released values never change", "[api]") {
 TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     // A change here is an ABI change: append fields only, and update tests/abi with it.
     CHECK(sizeof(cpc_context_options) == 40);
-    CHECK(sizeof(cpc_mesh_desc) == 80);
+    CHECK(sizeof(cpc_mesh_desc) == 96);
     CHECK(sizeof(cpc_mesh_info) == 152);
     CHECK(sizeof(cpc_params) == 160);
     CHECK(sizeof(cpc_field_stats) == 40);
@@ -79,6 +79,12 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_ply_options) == 32);
     CHECK(sizeof(cpc_device_info) == 656);
     CHECK(sizeof(cpc_theory) == 72);
+    CHECK(sizeof(cpc_atlas_options) == 24);
+    CHECK(sizeof(cpc_atlas_info) == 96);
+    CHECK(sizeof(cpc_bake_options) == 32);
+    CHECK(sizeof(cpc_image_info) == 64);
+    CHECK(sizeof(cpc_exr_options) == 32);
+    CHECK(sizeof(cpc_preview_options) == 32);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }

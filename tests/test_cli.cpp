@@ -116,6 +116,60 @@ TEST_CASE("cpc-bake bakes a real scan", "[cli][shared]") {
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with s, t and a preview", "[cli][atlas]") {
+    const std::string dir = cpc_test::temp_dir("cli-atlas");
+    const Run r = bake("--builtin icosphere --subdivisions 3 --atlas-size 256 --atlas tex.exr --preview look.png "
+                       "--exr-channels q,lnq --views 2 --preview-size 64 -o m.ply --json",
+                       dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    for (const char* f : {"tex.exr", "tex.obj", "tex.mtl", "m.ply", "look.png"}) CHECK(std::filesystem::exists(dir + "/" + f));
+    CHECK_THAT(slurp(dir + "/tex.mtl"), Catch::Contains("map_Kd tex.exr"));
+    CHECK_THAT(slurp(dir + "/tex.obj"), Catch::Contains("mtllib tex.mtl"));
+    const std::string png = slurp(dir + "/look.png");
+    REQUIRE(png.size() > 8);
+    CHECK(png.substr(1, 3) == "PNG");
+    const cpc_test::Ply ply = cpc_test::read_ply(dir + "/m.ply");
+    CHECK(index_of(ply, "s") > 0);
+    CHECK(index_of(ply, "t") > 0);
+    CHECK(ply.vertices >= 642u);  // seams split the icosphere's 642 vertices
+    CHECK(ply.faces == 1280u);
+    CHECK_THAT(r.out, Catch::Contains("\"efficiency\""));
+    CHECK_THAT(r.out, Catch::Contains("\"uvs\": \"generated\""));
+    CHECK_THAT(r.out, Catch::Contains("\"exr\""));
+
+    SECTION("bad atlas flags and unwritable outputs are refused") {
+        Run bad = bake("--builtin icosphere --subdivisions 2 --atlas t.exr --exr-channels q,depth", dir);
+        CHECK(bad.code == 2);
+        CHECK_THAT(bad.err, Catch::Contains("depth"));
+        bad = bake("--builtin icosphere --subdivisions 2 --atlas t.exr --uv mesh", dir);
+        CHECK(bad.code == 2);
+        CHECK_THAT(bad.err, Catch::Contains("no uvs"));
+        bad = bake("--builtin icosphere --subdivisions 2 --atlas-size 8 --atlas t.exr", dir);
+        CHECK(bad.code == 2);
+        bad = bake("--builtin icosphere --subdivisions 2 --atlas-size 64 --atlas missing/t.exr", dir);
+        CHECK(bad.code == 4);
+        CHECK(!std::filesystem::exists(dir + "/missing"));
+    }
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake bakes an atlas and a preview of the bunny in a few seconds", "[cli][atlas][shared]") {
+    const std::string bunny = cpc_test::shared_mesh("bunny.obj");
+    if (bunny.empty()) {
+        WARN("skipped: shared mesh bunny.obj not found");
+        return;
+    }
+    const std::string dir = cpc_test::temp_dir("cli-bunny");
+    const Run r = bake("'" + bunny + "' --atlas bunny.exr --preview bunny.png --json -q", dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    for (const char* f : {"bunny.exr", "bunny.obj", "bunny.mtl", "bunny.cpc.ply", "bunny.png"})
+        CHECK(std::filesystem::exists(dir + "/" + f));
+    CHECK_THAT(r.out, Catch::Contains("\"flipped_triangles\": 0"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit code", "[cli]") {
     const std::string dir = cpc_test::temp_dir("cli");
     Run r = bake("--help", dir);

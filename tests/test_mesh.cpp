@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <set>
+#include <tuple>
 
 #include "io/ply_writer.hpp"
 #include "mesh/generators.hpp"
@@ -25,14 +26,7 @@ std::vector<uint32_t> row(const MeshData& m, uint32_t v) {
     return {m.neighbours.begin() + m.row_offsets[v], m.neighbours.begin() + m.row_offsets[v + 1]};
 }
 
-cpc_result code_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const cpc::Error& e) {
-        return e.code();
-    }
-    return CPC_SUCCESS;
-}
+using cpc_test::code_of;
 
 // Invariants every flattened mesh must satisfy.
 void check_invariants(const MeshData& m) {
@@ -351,4 +345,29 @@ TEST_CASE("awkward but valid geometry is accepted and counted", "[mesh]") {
         CHECK(m.report.degenerate_triangles == 2);
         CHECK(m.report.area == 0.0);
     }
+}
+
+TEST_CASE("per-corner uvs survive loading, seams included", "[mesh][shared]") {
+    const std::string path = cpc_test::shared_mesh("spot.obj");
+    if (path.empty()) {
+        WARN("skipped: shared mesh spot.obj not found");
+        return;
+    }
+    const cpc::MeshData m = cpc::load_mesh_file(path);
+    REQUIRE(m.corner_uvs.size() == 6 * m.triangles.size() / 3);
+    // spot has 3,225 distinct (vertex, uv) corners over 2,930 vertices.
+    std::set<std::tuple<uint32_t, double, double>> distinct;
+    for (std::size_t c = 0; c < m.triangles.size(); ++c)
+        distinct.insert({m.triangles[c], m.corner_uvs[2 * c], m.corner_uvs[2 * c + 1]});
+    CHECK(distinct.size() == 3225);
+    // Without face corners (a PLY's per-vertex uvs), corners take their vertex's uv.
+    const std::string dir = cpc_test::temp_dir("corner-uv");
+    cpc_test::write_text(dir + "/t.ply",
+                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                         "property float s\nproperty float t\nelement face 1\nproperty list uchar int vertex_indices\n"
+                         "end_header\n0 0 0 0.1 0.2\n1 0 0 0.3 0.4\n0 1 0 0.5 0.6\n3 0 1 2\n");
+    const cpc::MeshData p = cpc::load_mesh_file(dir + "/t.ply");
+    REQUIRE(p.corner_uvs.size() == 6);
+    CHECK(p.corner_uvs[2] == Approx(0.3));
+    CHECK(p.corner_uvs[5] == Approx(0.6));
 }

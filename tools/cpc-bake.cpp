@@ -1,6 +1,7 @@
 // cpc-bake: paints a compound Poisson cascade texture on a mesh and writes it
-// as a PLY with per-vertex q, lnq and colours.  A user of the public C API
-// only (cpc.h); every model parameter is a flag.
+// as a PLY with per-vertex q, lnq and colours, and on request as an EXR
+// texture atlas with the mesh's OBJ + MTL and a PNG preview.  A user of the
+// public C API only (cpc.h); every model parameter is a flag.
 #include <cpc.h>
 
 #include <CLI/CLI.hpp>
@@ -73,7 +74,8 @@ std::string choices(const Map& m) {
 
 int main(int argc, char** argv) {
     CLI::App app{"cpc-bake: paint a multifractal compound Poisson cascade texture on a triangle mesh.\n"
-                 "Writes a PLY with per-vertex float q, float lnq and uchar red green blue."};
+                 "Writes a PLY with per-vertex float q, float lnq and uchar red green blue; with --atlas, an EXR\n"
+                 "texture atlas and the mesh with its uvs (OBJ + MTL); with --preview, a PNG render."};
     app.footer("Exit codes: 0 success, 1 failure, 2 bad flags or parameters, 3 unreadable or invalid mesh,\n"
                "4 output not written, 5 cancelled.");
 
@@ -90,6 +92,10 @@ int main(int argc, char** argv) {
     app.add_option("-o,--output", output, "Output PLY (default: <mesh name>.cpc.ply in the current folder)");
     app.add_option("--builtin", builtin, "Built-in mesh when no MESH is given")
         ->check(CLI::IsMember({"torus", "icosphere"}))
+        ->capture_default_str();
+    int subdivisions = 6;
+    app.add_option("--subdivisions", subdivisions, "Subdivisions of the built-in icosphere (20 * 4^n triangles)")
+        ->check(CLI::Range(0, 9))
         ->capture_default_str();
     auto* opt_l = app.add_option("--l", l, "Smallest scale l, absolute (mesh units)")->check(CLI::PositiveNumber);
     auto* opt_le = app.add_option("--l-edges", l_edges, "Smallest scale l in mean edge lengths")
@@ -147,6 +153,39 @@ int main(int argc, char** argv) {
                    "device number from --list-devices")
         ->capture_default_str();
     app.add_flag("--list-devices", list_devices, "List the OpenCL devices and exit");
+
+    std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
+    int atlas_size = 2048, padding = 4, gutter = 16, view_size = 512, views = 3;
+    bool half = false;
+    auto* atlas_group = "Texture atlas";
+    app.add_option("--atlas", atlas_path,
+                   "Bake the texture into an EXR atlas; also writes the mesh with its uvs beside it "
+                   "(<atlas name>.obj + .mtl), and the PLY gains s, t")
+        ->group(atlas_group);
+    app.add_option("--atlas-size", atlas_size, "Atlas texels per side")
+        ->check(CLI::Range(16, 16384))->capture_default_str()->group(atlas_group);
+    const std::map<std::string, int32_t> uv_sources = {
+        {"auto", CPC_UV_AUTO}, {"mesh", CPC_UV_MESH}, {"generate", CPC_UV_GENERATE}};
+    app.add_option("--uv", uv_name, "UVs: auto (the mesh's, else generated charts), mesh, generate")
+        ->check(CLI::IsMember(uv_sources))->capture_default_str()->group(atlas_group);
+    const std::map<std::string, int32_t> bake_modes = {{"vertex", CPC_BAKE_VERTEX}, {"texel", CPC_BAKE_TEXEL}};
+    app.add_option("--bake", bake_name,
+                   "vertex (interpolate the vertex texture) or texel (evaluate each texel's own surface point: "
+                   "detail below the triangle size)")
+        ->check(CLI::IsMember(bake_modes))->capture_default_str()->group(atlas_group);
+    app.add_option("--padding", padding, "Free texels between generated charts")
+        ->check(CLI::Range(0, 64))->capture_default_str()->group(atlas_group);
+    app.add_option("--gutter", gutter, "Texels each chart is dilated by")
+        ->check(CLI::Range(0, 256))->capture_default_str()->group(atlas_group);
+    app.add_option("--exr-channels", exr_channels, "Comma-separated EXR channels: q (Y), lnq, rgb")
+        ->capture_default_str()->group(atlas_group);
+    app.add_flag("--half", half, "16-bit half floats in the EXR instead of 32-bit")->group(atlas_group);
+    app.add_option("--preview", preview_path, "Write a PNG render of the textured mesh (needs no --atlas)")
+        ->group(atlas_group);
+    app.add_option("--preview-size", view_size, "Pixels of each preview view")
+        ->check(CLI::Range(16, 8192))->capture_default_str()->group(atlas_group);
+    app.add_option("--views", views, "Preview views side by side")
+        ->check(CLI::Range(1, 8))->capture_default_str()->group(atlas_group);
     app.add_flag("--json", json, "Print a machine-readable summary on stdout");
     app.add_flag("--ascii", ascii, "Write ascii PLY instead of binary little endian");
     app.add_flag("-q,--quiet", quiet, "No progress bar and no human-readable summary");
@@ -195,9 +234,33 @@ int main(int argc, char** argv) {
         device_index = int32_t(index);
     }
 
+    int32_t channel_bits = 0;
+    {
+        std::string rest = exr_channels;
+        while (!rest.empty()) {
+            const size_t comma = rest.find(',');
+            const std::string name = rest.substr(0, comma);
+            rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+            if (name == "q") channel_bits |= CPC_EXR_Q;
+            else if (name == "lnq") channel_bits |= CPC_EXR_LNQ;
+            else if (name == "rgb") channel_bits |= CPC_EXR_RGB;
+            else {
+                std::fprintf(stderr, "--exr-channels: '%s' is not one of q, lnq, rgb\n", name.c_str());
+                return kUsage;
+            }
+        }
+        if (channel_bits == 0) {
+            std::fprintf(stderr, "--exr-channels: name at least one of q, lnq, rgb\n");
+            return kUsage;
+        }
+    }
+    const bool baking = !atlas_path.empty() || !preview_path.empty();
+
     cpc_context ctx = nullptr;
     cpc_mesh mesh = nullptr;
     cpc_field field = nullptr;
+    cpc_atlas atlas = nullptr;
+    cpc_image image = nullptr;
     int exit_code = kOk;
     try {
         const auto t_start = std::chrono::steady_clock::now();
@@ -218,7 +281,7 @@ int main(int argc, char** argv) {
             if (builtin == "torus")
                 check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, &mesh));
             else
-                check(cpc_mesh_create_icosphere(ctx, 1.0, 6, &mesh));
+                check(cpc_mesh_create_icosphere(ctx, 1.0, uint32_t(subdivisions), &mesh));
         } else {
             mesh_name = std::filesystem::path(mesh_path).stem().string();
             check(cpc_mesh_load(ctx, mesh_path.c_str(), &mesh));
@@ -258,11 +321,59 @@ int main(int argc, char** argv) {
         if (bar) std::fprintf(stderr, "\n");
         check(sr);
 
+        cpc_atlas_info ainfo;
+        cpc_atlas_info_init(&ainfo);
+        cpc_image_info iinfo;
+        cpc_image_info_init(&iinfo);
+        std::string obj_path;
+        if (baking) {
+            cpc_atlas_options aopt;
+            cpc_atlas_options_init(&aopt);
+            aopt.uv_source = uv_sources.at(uv_name);
+            aopt.resolution = atlas_size;
+            aopt.padding = padding;
+            aopt.gutter = gutter;
+            check(cpc_atlas_create(ctx, mesh, &aopt, &atlas));
+            check(cpc_atlas_get_info(atlas, &ainfo));
+            cpc_bake_options bopt;
+            cpc_bake_options_init(&bopt);
+            bopt.mode = bake_modes.at(bake_name);
+            int bake_percent = -1;
+            if (bar && bopt.mode == CPC_BAKE_TEXEL) {
+                bopt.progress = draw_progress;
+                bopt.progress_user = &bake_percent;
+            }
+            const cpc_result br = cpc_bake(ctx, field, atlas, &bopt, &image);
+            if (bar && bopt.mode == CPC_BAKE_TEXEL) std::fprintf(stderr, "\n");
+            check(br);
+            check(cpc_image_get_info(image, &iinfo));
+        }
+
         const auto t_write = std::chrono::steady_clock::now();
         cpc_ply_options popt;
         cpc_ply_options_init(&popt);
         popt.ascii = ascii ? 1 : 0;
-        check(cpc_field_write_ply(field, output.c_str(), &popt));
+        if (atlas)
+            check(cpc_atlas_write_ply(atlas, field, output.c_str(), &popt));
+        else
+            check(cpc_field_write_ply(field, output.c_str(), &popt));
+        if (!atlas_path.empty()) {
+            cpc_exr_options eopt;
+            cpc_exr_options_init(&eopt);
+            eopt.channels = channel_bits;
+            eopt.half = half ? 1 : 0;
+            check(cpc_image_write_exr(image, atlas_path.c_str(), &eopt));
+            obj_path = std::filesystem::path(atlas_path).replace_extension(".obj").string();
+            const std::string texture = std::filesystem::path(atlas_path).filename().string();
+            check(cpc_atlas_write_obj(atlas, obj_path.c_str(), texture.c_str()));
+        }
+        if (!preview_path.empty()) {
+            cpc_preview_options vopt;
+            cpc_preview_options_init(&vopt);
+            vopt.view_size = view_size;
+            vopt.views = views;
+            check(cpc_image_write_preview(image, atlas, preview_path.c_str(), &vopt));
+        }
         const double seconds_write = seconds_since(t_write);
 
         cpc_field_report rep;
@@ -275,7 +386,8 @@ int main(int argc, char** argv) {
         check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1));
         check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
         const double seconds_total = seconds_since(t_start);
-        const std::string out_abs = std::filesystem::absolute(output).lexically_normal().string();
+        auto absolute = [](const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); };
+        const std::string out_abs = absolute(output);
 
         if (json) {
             nlohmann::json law = {{"name", law_name}};
@@ -327,9 +439,26 @@ int main(int argc, char** argv) {
                   {"sampling", rep.seconds_sampling},
                   {"fronts", rep.seconds_fronts},
                   {"readback", rep.seconds_readback},
+                  {"atlas", ainfo.seconds},
+                  {"bake", iinfo.seconds},
                   {"write", seconds_write},
                   {"total", seconds_total}}},
                 {"outputs", {{"ply", out_abs}}}};
+            if (atlas) {
+                j["atlas"] = {{"resolution", ainfo.resolution},
+                              {"uvs", ainfo.generated ? "generated" : "mesh"},
+                              {"charts", ainfo.chart_count},
+                              {"efficiency", ainfo.efficiency},
+                              {"covered_texels", ainfo.covered_texels},
+                              {"flipped_triangles", ainfo.flipped_triangles},
+                              {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
+                              {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
+                              {"bake", bake_name},
+                              {"gutter_texels", iinfo.gutter_texels},
+                              {"lnq", {{"min", iinfo.log_q_min}, {"max", iinfo.log_q_max}, {"mean", iinfo.log_q_mean}}}};
+            }
+            if (!atlas_path.empty()) j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path);
+            if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
             std::cout << j.dump(2) << std::endl;
         } else if (!quiet) {
             std::printf("mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
@@ -345,7 +474,17 @@ int main(int argc, char** argv) {
             std::printf("ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
             std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
                         seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
+            if (atlas)
+                std::printf("atlas       %d x %d, %s uvs%s, efficiency %.1f%%, area stretch mean %.3f max %.3f, "
+                            "%s bake %.3f s\n",
+                            ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
+                            ainfo.generated ? (" (" + std::to_string(ainfo.chart_count) + " charts)").c_str() : "",
+                            100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
+                            iinfo.seconds);
             std::printf("wrote       %s\n", out_abs.c_str());
+            if (!atlas_path.empty())
+                std::printf("wrote       %s, %s (+ .mtl)\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str());
+            if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
         }
     } catch (const Failure& f) {
         std::fprintf(stderr, "cpc-bake: %s\n", f.message.c_str());
@@ -354,6 +493,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "cpc-bake: %s\n", e.what());
         exit_code = kFailure;
     }
+    cpc_image_destroy(&image);
+    cpc_atlas_destroy(&atlas);
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);

@@ -46,6 +46,27 @@ void require_handle(const T* handle, const char* what) {
     if (!handle) fail(CPC_ERROR_NULL_ARGUMENT, std::string(what) + " is NULL");
 }
 
+// The bodies of the _init and _destroy functions.
+template <class T>
+void fill(T* out, const T& value, const char* what) {
+    require_handle(out, what);
+    *out = value;
+}
+
+template <class T>
+T sized() {
+    T s{};
+    s.size = sizeof(T);
+    return s;
+}
+
+template <class T>
+void destroy_handle(T** handle, const char* what) {
+    require_handle(handle, what);
+    delete *handle;
+    *handle = nullptr;
+}
+
 }  // namespace cpc::api
 
 #define CPC_BEGIN try {

@@ -6,6 +6,7 @@
 #include "api/boundary.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
+#include "util/percentile.hpp"
 
 namespace {
 
@@ -80,14 +81,6 @@ void require_quantity(int32_t quantity) {
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "quantity must be CPC_QUANTITY_LNQ or CPC_QUANTITY_Q");
 }
 
-double percentile_of(const std::vector<double>& sorted, double p) {
-    if (sorted.empty()) return 0.0;
-    const double pos = p / 100.0 * double(sorted.size() - 1);
-    const size_t i = size_t(std::floor(pos));
-    if (i + 1 >= sorted.size()) return sorted.back();
-    const double w = pos - double(i);
-    return sorted[i] + w * (sorted[i + 1] - sorted[i]);
-}
 
 }  // namespace
 
@@ -125,6 +118,7 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     }
     auto f = std::make_unique<cpc_field_s>();
     f->mesh = mesh->data;
+    f->cascade = cascade;
     f->log_q = std::move(result.log_q);
     for (size_t v = 0; v < f->log_q.size(); ++v)
         if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
@@ -222,7 +216,7 @@ cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, dou
     cpc::api::require_handle(value, "value");
     require_quantity(quantity);
     if (!(p >= 0.0 && p <= 100.0)) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "percentile must be in [0, 100]");
-    const double x = percentile_of(field->sorted_log_q, p);
+    const double x = cpc::percentile_of(field->sorted_log_q, p);
     *value = quantity == CPC_QUANTITY_Q ? std::exp(x) : x;
     CPC_END(nullptr)
 }
@@ -304,8 +298,10 @@ cpc_result cpc_ply_options_init(cpc_ply_options* options) {
     CPC_END(nullptr)
 }
 
-cpc_result cpc_field_write_ply(cpc_field field, const char* path, const cpc_ply_options* options) {
-    CPC_BEGIN
+}  // extern "C"
+
+static void write_field_ply(cpc_field field, const std::vector<double>* corner_uvs, const char* path,
+                            const cpc_ply_options* options) {
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(path, "path");
     const cpc_ply_options o =
@@ -314,8 +310,8 @@ cpc_result cpc_field_write_ply(cpc_field field, const char* path, const cpc_ply_
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "colour percentiles must satisfy 0 <= low < high <= 100");
     std::vector<std::array<uint8_t, 3>> colors;
     if (o.colors) {
-        const double lo = percentile_of(field->sorted_log_q, o.low_percentile);
-        const double hi = percentile_of(field->sorted_log_q, o.high_percentile);
+        const double lo = cpc::percentile_of(field->sorted_log_q, o.low_percentile);
+        const double hi = cpc::percentile_of(field->sorted_log_q, o.high_percentile);
         const double span = hi > lo ? hi - lo : 1.0;
         colors.resize(field->log_q.size());
         for (size_t v = 0; v < colors.size(); ++v) colors[v] = cpc::colormap((field->log_q[v] - lo) / span);
@@ -323,7 +319,24 @@ cpc_result cpc_field_write_ply(cpc_field field, const char* path, const cpc_ply_
     cpc::PlyVertexData data;
     data.log_q = &field->log_q;
     data.colors = o.colors ? &colors : nullptr;
+    data.corner_uvs = corner_uvs;
     cpc::write_ply(path, *field->mesh, data, o.ascii != 0);
+}
+
+extern "C" {
+
+cpc_result cpc_field_write_ply(cpc_field field, const char* path, const cpc_ply_options* options) {
+    CPC_BEGIN
+    write_field_ply(field, nullptr, path, options);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path, const cpc_ply_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(atlas, "atlas");
+    cpc::api::require_handle(field, "field");
+    if (field->mesh != atlas->mesh) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the field was made on another mesh than the atlas");
+    write_field_ply(field, &atlas->corner_uvs, path, options);
     CPC_END(nullptr)
 }
 

@@ -8,9 +8,12 @@
 #include <thread>
 #include <vector>
 
+#include "bake/bake.hpp"
+#include "bake/texel_map.hpp"
 #include "cpc.h"
 #include "engine/engine.hpp"
 #include "mesh/mesh_data.hpp"
+#include "process/cascade.hpp"
 
 struct cpc_context_s {
     std::unique_ptr<cpc::Engine> engine;
@@ -27,7 +30,23 @@ struct cpc_mesh_s {
 
 struct cpc_field_s {
     std::shared_ptr<const cpc::MeshData> mesh;  // kept alive with the field
+    cpc::Cascade cascade;                       // what made it, for texel-mode bakes
     std::vector<double> log_q;
     std::vector<double> sorted_log_q;  // used vertices only, for percentiles
     cpc_field_report report{};
+};
+
+struct cpc_atlas_s {
+    std::shared_ptr<const cpc::MeshData> mesh;
+    std::vector<double> corner_uvs;  // 6 per triangle
+    cpc::bake::TexelMap map;
+    cpc_atlas_options options{};
+    cpc_atlas_info info{};
+};
+
+struct cpc_image_s {
+    std::shared_ptr<const cpc::MeshData> mesh;
+    cpc::bake::BakedImage image;
+    std::vector<float> sorted_covered;  // ln Q of covered texels, for percentiles
+    cpc_image_info info{};
 };

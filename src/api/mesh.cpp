@@ -15,6 +15,7 @@ cpc_mesh_desc default_desc() {
     d.size = sizeof(d);
     d.position_type = CPC_SCALAR_FLOAT32;
     d.uv_type = CPC_SCALAR_FLOAT32;
+    d.corner_uv_type = CPC_SCALAR_FLOAT32;
     return d;
 }
 
@@ -80,8 +81,11 @@ cpc_result cpc_mesh_create(cpc_context context, const cpc_mesh_desc* desc, cpc_m
         copy_tuples(d.positions, d.position_type, d.position_stride, d.vertex_count, 3, "position");
     std::vector<double> uvs;
     if (d.uvs) uvs = copy_tuples(d.uvs, d.uv_type, d.uv_stride, d.vertex_count, 2, "uv");
+    std::vector<double> corner_uvs;
+    if (d.corner_uvs) corner_uvs = copy_tuples(d.corner_uvs, d.corner_uv_type, 0, 3 * d.triangle_count, 2, "corner uv");
     std::vector<uint32_t> triangles(d.triangles, d.triangles + 3 * d.triangle_count);
-    return wrap(cpc::build_mesh_data(std::move(positions), std::move(triangles), std::move(uvs)), mesh);
+    return wrap(cpc::build_mesh_data(std::move(positions), std::move(triangles), std::move(uvs), std::move(corner_uvs)),
+                mesh);
     CPC_END(context)
 }
 
@@ -175,7 +179,7 @@ cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info) {
     out.mean_edge_length = r.mean_edge_length;
     for (int k = 0; k < 3; ++k) out.bbox_min[k] = r.bbox_min[k], out.bbox_max[k] = r.bbox_max[k];
     out.bbox_diagonal = r.bbox_diagonal;
-    out.has_uvs = mesh->data->uvs.empty() ? 0 : 1;
+    out.has_uvs = mesh->data->corner_uvs.empty() ? 0 : 1;
     cpc::api::write_struct(info, out, "info");
     CPC_END(nullptr)
 }

@@ -11,11 +11,10 @@
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
 #include "util/kernel_code.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc {
 
-// Returns true to cancel; called from the thread that called synthesise.
-using ProgressFn = std::function<bool(double fraction)>;
 
 struct FieldData {
     std::vector<double> log_q;  // ln Q per vertex, K subtracted

@@ -1,9 +1,12 @@
 #include "io/ply_writer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numeric>
 
 #include "io/atomic_file.hpp"
+#include "util/error.hpp"
 
 namespace cpc {
 namespace {
@@ -15,23 +18,97 @@ void put(std::vector<unsigned char>& buf, T value) {
     buf.insert(buf.end(), bytes, bytes + sizeof(T));
 }
 
+// The PLY's vertices when uvs split them at seams: each one's original
+// vertex and uv, and the triangles renumbered onto them.
+struct SplitVertices {
+    std::vector<uint32_t> origin;
+    std::vector<float> st;  // s, t of each
+    std::vector<uint32_t> triangles;
+};
+
+// One PLY vertex per distinct (vertex, uv) pair, ordered by original vertex,
+// then by the pair's first corner.  Vertices in no triangle have no pair and
+// are left out.
+SplitVertices split_at_seams(const MeshData& mesh, const std::vector<double>& uv) {
+    const std::size_t corners = mesh.triangles.size();
+    const auto& tri = mesh.triangles;
+    auto same_pair = [&](uint32_t a, uint32_t b) {
+        return tri[a] == tri[b] && uv[2 * a] == uv[2 * b] && uv[2 * a + 1] == uv[2 * b + 1];
+    };
+    // Equal pairs side by side, each run led by its first corner.
+    std::vector<uint32_t> by_pair(corners);
+    std::iota(by_pair.begin(), by_pair.end(), 0u);
+    std::sort(by_pair.begin(), by_pair.end(), [&](uint32_t a, uint32_t b) {
+        if (tri[a] != tri[b]) return tri[a] < tri[b];
+        if (uv[2 * a] != uv[2 * b]) return uv[2 * a] < uv[2 * b];
+        if (uv[2 * a + 1] != uv[2 * b + 1]) return uv[2 * a + 1] < uv[2 * b + 1];
+        return a < b;
+    });
+    std::vector<uint32_t> leaders;  // first corner of each pair
+    std::vector<uint32_t> pair_of(corners);
+    for (std::size_t i = 0; i < corners; ++i) {
+        if (i == 0 || !same_pair(by_pair[i - 1], by_pair[i])) leaders.push_back(by_pair[i]);
+        pair_of[by_pair[i]] = uint32_t(leaders.size() - 1);
+    }
+    std::vector<uint32_t> order(leaders.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+        const uint32_t ca = leaders[a], cb = leaders[b];
+        return tri[ca] != tri[cb] ? tri[ca] < tri[cb] : ca < cb;
+    });
+    std::vector<uint32_t> rank(leaders.size());
+    SplitVertices split;
+    split.origin.reserve(leaders.size());
+    split.st.reserve(2 * leaders.size());
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        const uint32_t c = leaders[order[i]];
+        rank[order[i]] = uint32_t(i);
+        split.origin.push_back(tri[c]);
+        split.st.push_back(float(uv[2 * c]));
+        split.st.push_back(float(uv[2 * c + 1]));
+    }
+    split.triangles.resize(corners);
+    for (std::size_t c = 0; c < corners; ++c) split.triangles[c] = rank[pair_of[c]];
+    return split;
+}
+
+std::string make_header(bool ascii, std::size_t vertices, std::size_t faces, bool colors, bool uvs) {
+    std::string header = "ply\nformat ";
+    header += ascii ? "ascii 1.0\n" : "binary_little_endian 1.0\n";
+    header += "comment libcpc compound Poisson cascade texture\n";
+    header += "element vertex " + std::to_string(vertices) + "\n";
+    header += "property float x\nproperty float y\nproperty float z\n";
+    header += "property float q\nproperty float lnq\n";
+    if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+    if (uvs) header += "property float s\nproperty float t\n";
+    header += "element face " + std::to_string(faces) + "\n";
+    header += "property list uchar int vertex_indices\nend_header\n";
+    return header;
+}
+
 }  // namespace
 
 void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexData& data, bool ascii) {
     static_assert(sizeof(float) == 4, "PLY float is 32 bits");
-    const std::size_t n = mesh.vertex_count(), t = mesh.triangles.size() / 3;
+    const std::size_t t = mesh.triangles.size() / 3;
+    if (!data.log_q || data.log_q->size() != mesh.vertex_count())
+        fail(CPC_ERROR_INVALID_PARAMETER, "PLY '" + path + "': ln Q must be given for every vertex");
+    if (data.colors && data.colors->size() != mesh.vertex_count())
+        fail(CPC_ERROR_INVALID_PARAMETER, "PLY '" + path + "': colours must be given for every vertex");
+    if (data.corner_uvs && data.corner_uvs->size() != 6 * t)
+        fail(CPC_ERROR_INVALID_PARAMETER, "PLY '" + path + "': corner uvs must be 6 values per triangle");
+    if (data.corner_uvs && !std::all_of(data.corner_uvs->begin(), data.corner_uvs->end(),
+                                        [](double x) { return std::isfinite(x); }))
+        fail(CPC_ERROR_NONFINITE_VALUE, "PLY '" + path + "': a corner uv is not finite");
     const auto& lnq = *data.log_q;
     const bool colors = data.colors != nullptr;
+    const bool uvs = data.corner_uvs != nullptr;
+    SplitVertices split;
+    if (uvs) split = split_at_seams(mesh, *data.corner_uvs);
+    const std::size_t n = uvs ? split.origin.size() : mesh.vertex_count();
+    const uint32_t* triangles = uvs ? split.triangles.data() : mesh.triangles.data();
     write_file_atomically(path, [&](std::FILE* f) {
-        std::string header = "ply\nformat ";
-        header += ascii ? "ascii 1.0\n" : "binary_little_endian 1.0\n";
-        header += "comment libcpc compound Poisson cascade texture\n";
-        header += "element vertex " + std::to_string(n) + "\n";
-        header += "property float x\nproperty float y\nproperty float z\n";
-        header += "property float q\nproperty float lnq\n";
-        if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-        header += "element face " + std::to_string(t) + "\n";
-        header += "property list uchar int vertex_indices\nend_header\n";
+        const std::string header = make_header(ascii, n, t, colors, uvs);
         if (std::fputs(header.c_str(), f) < 0) return false;
         std::vector<unsigned char> buf;
         buf.reserve(1 << 20);
@@ -41,7 +118,8 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
             return ok;
         };
         char line[256];
-        for (std::size_t v = 0; v < n; ++v) {
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::size_t v = uvs ? split.origin[i] : i;
             const float x = float(mesh.positions[3 * v]), y = float(mesh.positions[3 * v + 1]),
                         z = float(mesh.positions[3 * v + 2]);
             const float lq = float(lnq[v]), q = float(std::exp(lnq[v]));
@@ -51,17 +129,21 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
                     const auto& c = (*data.colors)[v];
                     len += std::snprintf(line + len, sizeof line - len, " %u %u %u", c[0], c[1], c[2]);
                 }
+                if (uvs)
+                    len += std::snprintf(line + len, sizeof line - len, " %.9g %.9g", split.st[2 * i],
+                                         split.st[2 * i + 1]);
                 line[len++] = '\n';
                 buf.insert(buf.end(), line, line + len);
             } else {
                 put(buf, x), put(buf, y), put(buf, z), put(buf, q), put(buf, lq);
                 if (colors)
                     for (uint8_t c : (*data.colors)[v]) put(buf, c);
+                if (uvs) put(buf, split.st[2 * i]), put(buf, split.st[2 * i + 1]);
             }
             if (buf.size() > (1 << 20) - 256 && !flush()) return false;
         }
         for (std::size_t i = 0; i < t; ++i) {
-            const uint32_t* tri = &mesh.triangles[3 * i];
+            const uint32_t* tri = &triangles[3 * i];
             if (ascii) {
                 const int len = std::snprintf(line, sizeof line, "3 %u %u %u\n", tri[0], tri[1], tri[2]);
                 buf.insert(buf.end(), line, line + len);

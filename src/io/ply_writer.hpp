@@ -1,5 +1,6 @@
-// PLY output of a textured mesh: positions, triangles, float q and lnq and
-// uchar red green blue per vertex; binary little endian or ascii.
+// PLY output of a textured mesh: positions, triangles, float q and lnq,
+// optionally uchar red green blue and float s t per vertex; binary little
+// endian or ascii.
 #pragma once
 
 #include <array>
@@ -14,9 +15,17 @@ namespace cpc {
 struct PlyVertexData {
     const std::vector<double>* log_q = nullptr;        // required
     const std::vector<std::array<uint8_t, 3>>* colors = nullptr;  // optional
+    // Optional uv of corner k of triangle t at [6t + 2k, 6t + 2k + 2).  Vertices
+    // are then split at uv seams: one PLY vertex per distinct (vertex, uv) pair,
+    // ordered by original vertex, then by first appearance among the corners,
+    // with float s t after the other properties and the faces renumbered.
+    // Vertices in no triangle are then left out.
+    const std::vector<double>* corner_uvs = nullptr;
 };
 
-// Atomic (see io/atomic_file.hpp); throws cpc::Error(FILE_WRITE).
+// Atomic (see io/atomic_file.hpp).  Throws cpc::Error(INVALID_PARAMETER) when
+// the per-vertex or per-corner arrays do not fit the mesh, (NONFINITE_VALUE)
+// on a uv that is not finite, and (FILE_WRITE) when the file cannot be written.
 void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexData& data, bool ascii);
 
 }  // namespace cpc

@@ -40,6 +40,8 @@ public:
     std::vector<uint32_t> triangles;
     std::vector<double> uvs;    // per vertex, as given or from face corners
     std::vector<uint8_t> has_uv;
+    std::vector<double> triangle_uvs;     // per triangle corner, where the file gives face corner uvs
+    std::vector<uint8_t> triangle_has_uv;
     std::size_t faces = 0;
     std::size_t bad_faces = 0;  // fewer than three corners
 
@@ -60,9 +62,12 @@ public:
                 ++bad_faces;
                 return FaceHandle();
             }
-        for (std::size_t i = 1; i + 1 < corners.size(); ++i)
+        for (std::size_t i = 1; i + 1 < corners.size(); ++i) {
             triangles.insert(triangles.end(), {uint32_t(corners[0].idx()), uint32_t(corners[i].idx()),
                                                uint32_t(corners[i + 1].idx())});
+            triangle_uvs.insert(triangle_uvs.end(), 6, 0.0);
+            triangle_has_uv.push_back(0);
+        }
         return FaceHandle(int(faces++));
     }
     void set_texcoord(VertexHandle v, const Vec2f& t) override { set_uv(v, t[0], t[1], true); }
@@ -125,8 +130,8 @@ private:
         has_uv[v.idx()] = 1;
     }
     // OpenMesh passes a face's corner uvs starting at its first vertex; the
-    // face's corners are the last triangles pushed.  A vertex on a seam keeps
-    // the first uv it was given.
+    // face's corners are the last triangles pushed.  Each triangle keeps its
+    // corners' uvs (seams intact); the per-vertex uv is the first one seen.
     template <class V>
     void corner_uvs(VertexHandle first, const std::vector<V>& t) {
         if (t.empty() || triangles.size() < 3) return;
@@ -140,6 +145,31 @@ private:
         ring.push_back(triangles[base + 3 * (tris - 1) + 2]);
         for (std::size_t i = 0; i < corners && i < ring.size(); ++i)
             set_uv(VertexHandle(int(ring[i])), t[i][0], t[i][1], false);
+        if (corners != tris + 2) return;
+        for (std::size_t i = 0; i < tris; ++i) {
+            const std::size_t fan[3] = {0, i + 1, i + 2};  // add_face's fan triangulation
+            double* uv = &triangle_uvs[2 * base + 6 * i];
+            for (int k = 0; k < 3; ++k) {
+                uv[2 * k] = t[fan[k]][0];
+                uv[2 * k + 1] = t[fan[k]][1];
+            }
+            triangle_has_uv[base / 3 + i] = 1;
+        }
+    }
+
+public:
+    // Per-corner uvs of every triangle: the face's own where given, else its vertices'.
+    std::vector<double> corner_uv_table() const {
+        std::vector<double> out(triangle_uvs);
+        for (std::size_t i = 0; i < triangle_has_uv.size(); ++i) {
+            if (triangle_has_uv[i]) continue;
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t v = triangles[3 * i + k];
+                out[6 * i + 2 * k] = uvs[2 * v];
+                out[6 * i + 2 * k + 1] = uvs[2 * v + 1];
+            }
+        }
+        return out;
     }
 };
 
@@ -391,8 +421,9 @@ MeshData load_mesh_file(const std::string& path) {
         fail(CPC_ERROR_FILE_FORMAT, "no vertices could be read (malformed, or not a mesh): " + path);
     if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
     const bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
+    std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
     return build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
-                           any_uv ? std::move(soup.uvs) : std::vector<double>());
+                           any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
 }
 
 }  // namespace cpc

@@ -18,7 +18,7 @@ struct UndirectedEdge {
 };
 
 void validate(const std::vector<double>& positions, const std::vector<uint32_t>& triangles,
-              const std::vector<double>& uvs) {
+              const std::vector<double>& uvs, const std::vector<double>& corner_uvs) {
     const std::size_t n = positions.size() / 3;
     if (n == 0) fail(CPC_ERROR_EMPTY_MESH, "mesh has no vertices");
     if (triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh has no triangles");
@@ -40,6 +40,14 @@ void validate(const std::vector<double>& positions, const std::vector<uint32_t>&
             if (!std::isfinite(uvs[i]))
                 fail(CPC_ERROR_NONFINITE_VALUE,
                      "vertex " + std::to_string(i / 2) + " has a non-finite uv");
+    }
+    if (!corner_uvs.empty()) {
+        if (corner_uvs.size() != 2 * triangles.size())
+            fail(CPC_ERROR_INTERNAL, "corner uv array size does not match triangles");
+        for (std::size_t i = 0; i < corner_uvs.size(); ++i)
+            if (!std::isfinite(corner_uvs[i]))
+                fail(CPC_ERROR_NONFINITE_VALUE,
+                     "triangle " + std::to_string(i / 6) + " has a non-finite corner uv");
     }
 }
 
@@ -70,14 +78,22 @@ struct UnionFind {
 }  // namespace
 
 MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
-                         std::vector<double> uvs) {
-    validate(positions, triangles, uvs);
+                         std::vector<double> uvs, std::vector<double> corner_uvs) {
+    validate(positions, triangles, uvs, corner_uvs);
+    if (corner_uvs.empty() && !uvs.empty()) {
+        corner_uvs.resize(2 * triangles.size());
+        for (std::size_t c = 0; c < triangles.size(); ++c) {
+            corner_uvs[2 * c] = uvs[2 * triangles[c]];
+            corner_uvs[2 * c + 1] = uvs[2 * triangles[c] + 1];
+        }
+    }
     static std::atomic<uint64_t> next_id{1};
     MeshData m;
     m.id = next_id++;
     m.positions = std::move(positions);
     m.triangles = std::move(triangles);
     m.uvs = std::move(uvs);
+    m.corner_uvs = std::move(corner_uvs);
     const std::size_t n = m.vertex_count();
     const std::size_t t = m.triangles.size() / 3;
     MeshReport& rep = m.report;

@@ -29,7 +29,8 @@ struct MeshReport {
 struct MeshData {
     std::vector<double> positions;      // xyz of vertex v at [3v, 3v+3)
     std::vector<uint32_t> triangles;    // vertex indices of triangle t at [3t, 3t+3)
-    std::vector<double> uvs;            // uv of vertex v at [2v, 2v+2), or empty
+    std::vector<double> uvs;            // uv of vertex v at [2v, 2v+2), or empty (the first seen on seams)
+    std::vector<double> corner_uvs;     // uv of corner k of triangle t at [6t+2k, 6t+2k+2), or empty
     std::vector<uint32_t> row_offsets;  // neighbours of v at [row_offsets[v], row_offsets[v+1])
     std::vector<uint32_t> neighbours;   // adjacent vertex across each directed edge, sorted per row
     std::vector<float> edge_lengths;    // length of the edge to neighbours[e]
@@ -47,7 +48,8 @@ struct MeshData {
 // Validates and flattens.  Throws cpc::Error on empty input, non-finite
 // values or out-of-range indices.  Degenerate triangles are kept in
 // `triangles` and counted, but contribute no edges between a vertex and itself.
+// Per-corner uvs keep seams; without them they come from the vertices' uvs.
 MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
-                         std::vector<double> uvs);
+                         std::vector<double> uvs, std::vector<double> corner_uvs = {});
 
 }  // namespace cpc

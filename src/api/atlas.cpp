@@ -1,0 +1,360 @@
+// cpc_atlas_*, cpc_bake and cpc_image_*: from a field to texture images.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "api/boundary.hpp"
+#include "bake/atlas.hpp"
+#include "bake/exr_writer.hpp"
+#include "bake/preview.hpp"
+#include "io/colormap.hpp"
+#include "io/obj_writer.hpp"
+#include "io/png_writer.hpp"
+#include "util/percentile.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+cpc_atlas_options default_atlas_options() {
+    cpc_atlas_options o{};
+    o.size = sizeof(o);
+    o.uv_source = CPC_UV_AUTO;
+    o.resolution = 2048;
+    o.padding = 4;
+    o.gutter = 16;
+    return o;
+}
+
+cpc_bake_options default_bake_options() {
+    cpc_bake_options o{};
+    o.size = sizeof(o);
+    o.mode = CPC_BAKE_VERTEX;
+    return o;
+}
+
+cpc_exr_options default_exr_options() {
+    cpc_exr_options o{};
+    o.size = sizeof(o);
+    o.channels = CPC_EXR_Q;
+    o.half = 0;
+    o.low_percentile = 1.0;
+    o.high_percentile = 99.0;
+    return o;
+}
+
+cpc_preview_options default_preview_options() {
+    cpc_preview_options o{};
+    o.size = sizeof(o);
+    o.view_size = 512;
+    o.views = 3;
+    o.low_percentile = 1.0;
+    o.high_percentile = 99.0;
+    return o;
+}
+
+void require_range(int32_t value, int32_t lo, int32_t hi, const char* what) {
+    if (value < lo || value > hi)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, std::string(what) + " is " + std::to_string(value) + "; it must be in [" +
+                                                   std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
+
+void require_percentiles(double lo, double hi) {
+    if (!(lo >= 0 && lo < hi && hi <= 100))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "colour percentiles must satisfy 0 <= low < high <= 100");
+}
+
+// The colour map's range over the covered texels.
+std::pair<double, double> colour_range(const cpc_image_s& image, double lo_pct, double hi_pct) {
+    const double lo = cpc::percentile_of(image.sorted_covered, lo_pct);
+    const double hi = cpc::percentile_of(image.sorted_covered, hi_pct);
+    return {lo, hi > lo ? hi : lo + 1.0};
+}
+
+double linear_from_srgb8(uint8_t c) {
+    const double x = c / 255.0;
+    return x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4);
+}
+
+}  // namespace
+
+extern "C" {
+
+cpc_result cpc_atlas_options_init(cpc_atlas_options* options) {
+    CPC_BEGIN cpc::api::fill(options, default_atlas_options(), "options");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_options* options, cpc_atlas* atlas) {
+    CPC_BEGIN
+    const auto t0 = Clock::now();
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(atlas, "atlas");
+    const cpc_atlas_options o =
+        options ? cpc::api::read_struct(options, default_atlas_options(), "options") : default_atlas_options();
+    require_range(o.uv_source, CPC_UV_AUTO, CPC_UV_GENERATE, "options.uv_source");
+    require_range(o.resolution, 16, 16384, "options.resolution");
+    require_range(o.padding, 0, 64, "options.padding");
+    require_range(o.gutter, 0, 256, "options.gutter");
+    const cpc::MeshData& data = *mesh->data;
+    const bool own = !data.corner_uvs.empty();
+    if (o.uv_source == CPC_UV_MESH && !own)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the mesh has no uvs (use CPC_UV_AUTO or CPC_UV_GENERATE)");
+    auto a = std::make_unique<cpc_atlas_s>();
+    a->mesh = mesh->data;
+    a->options = o;
+    cpc::bake::AtlasQuality quality;
+    const bool generate = o.uv_source == CPC_UV_GENERATE || !own;
+    if (generate) {
+        cpc::bake::AtlasOptions ao;
+        ao.resolution = o.resolution;
+        ao.padding = o.padding;
+        cpc::bake::Atlas generated = cpc::bake::generate_atlas(data, ao);
+        a->corner_uvs = std::move(generated.corner_uvs);
+        quality = generated.quality;
+    } else {
+        a->corner_uvs = data.corner_uvs;
+        quality = cpc::bake::measure_atlas(data, a->corner_uvs, {}, o.resolution);
+    }
+    a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution);
+    cpc_atlas_info& info = a->info;
+    info.size = sizeof(info);
+    info.resolution = o.resolution;
+    info.generated = generate ? 1 : 0;
+    info.triangle_count = data.triangles.size() / 3;
+    info.chart_count = generate ? quality.charts : 0;
+    info.efficiency = double(a->map.centres_inside) / (double(o.resolution) * double(o.resolution));
+    info.covered_texels = a->map.covered;
+    info.flipped_triangles = quality.flipped_triangles;
+    info.area_stretch_mean = quality.area_stretch_mean;
+    info.area_stretch_max = quality.area_stretch_max;
+    info.angle_stretch_mean = quality.angle_stretch_mean;
+    info.angle_stretch_max = quality.angle_stretch_max;
+    info.seconds = seconds_since(t0);
+    *atlas = a.release();
+    CPC_END(context)
+}
+
+cpc_result cpc_atlas_destroy(cpc_atlas* atlas) {
+    CPC_BEGIN cpc::api::destroy_handle(atlas, "atlas");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_atlas_info_init(cpc_atlas_info* info) {
+    CPC_BEGIN cpc::api::fill(info, cpc::api::sized<cpc_atlas_info>(), "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_atlas_get_info(cpc_atlas atlas, cpc_atlas_info* info) {
+    CPC_BEGIN cpc::api::require_handle(atlas, "atlas");
+    cpc::api::write_struct(info, atlas->info, "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(atlas, "atlas");
+    cpc::api::require_handle(dst, "dst");
+    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
+    const size_t n = atlas->corner_uvs.size();
+    if (capacity < n)
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " scalars, the atlas has " +
+                                                  std::to_string(n));
+    for (size_t i = 0; i < n; ++i) {
+        if (type == CPC_SCALAR_FLOAT32)
+            static_cast<float*>(dst)[i] = float(atlas->corner_uvs[i]);
+        else
+            static_cast<double*>(dst)[i] = atlas->corner_uvs[i];
+    }
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* texture_name) {
+    CPC_BEGIN
+    cpc::api::require_handle(atlas, "atlas");
+    cpc::api::require_handle(path, "path");
+    cpc::write_obj(path, *atlas->mesh, atlas->corner_uvs, texture_name ? texture_name : "");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_bake_options_init(cpc_bake_options* options) {
+    CPC_BEGIN cpc::api::fill(options, default_bake_options(), "options");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const cpc_bake_options* options,
+                    cpc_image* image) {
+    CPC_BEGIN
+    const auto t0 = Clock::now();
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(atlas, "atlas");
+    cpc::api::require_handle(image, "image");
+    const cpc_bake_options o =
+        options ? cpc::api::read_struct(options, default_bake_options(), "options") : default_bake_options();
+    require_range(o.mode, CPC_BAKE_VERTEX, CPC_BAKE_TEXEL, "options.mode");
+    if (field->mesh != atlas->mesh)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the field was made on another mesh than the atlas");
+    auto img = std::make_unique<cpc_image_s>();
+    img->mesh = atlas->mesh;
+    if (o.mode == CPC_BAKE_TEXEL) {
+        const cpc::ProgressFn progress =
+            o.progress ? cpc::ProgressFn([&](double f) { return o.progress(o.progress_user, f) != 0; }) : nullptr;
+        std::lock_guard<std::mutex> lock(context->synthesis_mutex);
+        img->image = cpc::bake::bake_texels(*atlas->mesh, atlas->map, field->cascade, context->options.threads, progress);
+    } else {
+        img->image = cpc::bake::bake_vertex_values(*atlas->mesh, atlas->map, field->log_q);
+    }
+    cpc::bake::dilate(img->image, atlas->options.gutter);
+    const cpc::bake::BakedImage& b = img->image;
+    for (size_t i = 0; i < b.state.size(); ++i)
+        if (b.state[i] == cpc::bake::kCovered) img->sorted_covered.push_back(b.log_q[i]);
+    std::sort(img->sorted_covered.begin(), img->sorted_covered.end());
+    cpc_image_info& info = img->info;
+    info.size = sizeof(info);
+    info.width = b.width;
+    info.height = b.height;
+    info.covered_texels = b.covered;
+    info.gutter_texels = b.gutter;
+    if (!img->sorted_covered.empty()) {
+        info.log_q_min = img->sorted_covered.front();
+        info.log_q_max = img->sorted_covered.back();
+    }
+    info.log_q_mean = b.background_log_q;
+    info.seconds = seconds_since(t0);
+    *image = img.release();
+    CPC_END(context)
+}
+
+cpc_result cpc_image_destroy(cpc_image* image) {
+    CPC_BEGIN cpc::api::destroy_handle(image, "image");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_info_init(cpc_image_info* info) {
+    CPC_BEGIN cpc::api::fill(info, cpc::api::sized<cpc_image_info>(), "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_get_info(cpc_image image, cpc_image_info* info) {
+    CPC_BEGIN cpc::api::require_handle(image, "image");
+    cpc::api::write_struct(info, image->info, "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(image, "image");
+    cpc::api::require_handle(dst, "dst");
+    if (quantity != CPC_QUANTITY_LNQ && quantity != CPC_QUANTITY_Q)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "quantity must be CPC_QUANTITY_LNQ or CPC_QUANTITY_Q");
+    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
+    const std::vector<float>& v = image->image.log_q;
+    if (capacity < v.size())
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the image has " +
+                                                  std::to_string(v.size()));
+    for (size_t i = 0; i < v.size(); ++i) {
+        const double x = quantity == CPC_QUANTITY_Q ? std::exp(double(v[i])) : double(v[i]);
+        if (type == CPC_SCALAR_FLOAT32)
+            static_cast<float*>(dst)[i] = float(x);
+        else
+            static_cast<double*>(dst)[i] = x;
+    }
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_get_coverage(cpc_image image, uint8_t* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(image, "image");
+    cpc::api::require_handle(dst, "dst");
+    const std::vector<uint8_t>& s = image->image.state;
+    if (capacity < s.size())
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the image has " +
+                                                  std::to_string(s.size()));
+    std::copy(s.begin(), s.end(), dst);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_exr_options_init(cpc_exr_options* options) {
+    CPC_BEGIN cpc::api::fill(options, default_exr_options(), "options");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(image, "image");
+    cpc::api::require_handle(path, "path");
+    const cpc_exr_options o =
+        options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
+    const int32_t all = CPC_EXR_Q | CPC_EXR_LNQ | CPC_EXR_RGB;
+    if (o.channels == 0 || (o.channels & ~all) != 0)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.channels must be a non-empty set of CPC_EXR_Q, _LNQ, _RGB");
+    require_percentiles(o.low_percentile, o.high_percentile);
+    const cpc::bake::BakedImage& b = image->image;
+    const size_t n = b.log_q.size();
+    std::vector<float> q, r, g, bl;
+    std::vector<cpc::bake::ExrChannel> channels;
+    if (o.channels & CPC_EXR_Q) {
+        q.resize(n);
+        for (size_t i = 0; i < n; ++i) q[i] = float(std::exp(double(b.log_q[i])));
+        channels.push_back({"Y", q.data()});
+    }
+    if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
+    if (o.channels & CPC_EXR_RGB) {
+        const auto [lo, hi] = colour_range(*image, o.low_percentile, o.high_percentile);
+        r.resize(n);
+        g.resize(n);
+        bl.resize(n);
+        for (size_t i = 0; i < n; ++i) {
+            const auto c = cpc::colormap((b.log_q[i] - lo) / (hi - lo));
+            r[i] = float(linear_from_srgb8(c[0]));
+            g[i] = float(linear_from_srgb8(c[1]));
+            bl[i] = float(linear_from_srgb8(c[2]));
+        }
+        channels.push_back({"R", r.data()});
+        channels.push_back({"G", g.data()});
+        channels.push_back({"B", bl.data()});
+    }
+    cpc::bake::write_exr(path, b.width, b.height, channels, o.half != 0);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_preview_options_init(cpc_preview_options* options) {
+    CPC_BEGIN cpc::api::fill(options, default_preview_options(), "options");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
+                                   const cpc_preview_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(image, "image");
+    cpc::api::require_handle(atlas, "atlas");
+    cpc::api::require_handle(path, "path");
+    const cpc_preview_options o =
+        options ? cpc::api::read_struct(options, default_preview_options(), "options") : default_preview_options();
+    require_range(o.view_size, 16, 8192, "options.view_size");
+    require_range(o.views, 1, 8, "options.views");
+    require_percentiles(o.low_percentile, o.high_percentile);
+    if (image->mesh != atlas->mesh || image->image.width != atlas->map.width)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the image was baked with another atlas");
+    const auto [lo, hi] = colour_range(*image, o.low_percentile, o.high_percentile);
+    cpc::bake::TextureView texture;
+    texture.values = image->image.log_q.data();
+    texture.width = image->image.width;
+    texture.height = image->image.height;
+    texture.low = lo;
+    texture.high = hi;
+    cpc::bake::PreviewOptions po;
+    po.view_size = o.view_size;
+    po.views = o.views;
+    const cpc::bake::RgbImage rendered = cpc::bake::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
+    cpc::write_png(path, rendered.rgb.data(), rendered.width, rendered.height);
+    CPC_END(nullptr)
+}
+
+}  // extern "C"

@@ -1,0 +1,311 @@
+#include "bake/bake.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "engine/engine.hpp"
+#include "engine/multipliers.hpp"
+#include "geodesic/bounded_front.hpp"
+#include "util/error.hpp"
+
+namespace cpc::bake {
+namespace {
+
+struct Vec3 {
+    double x, y, z;
+};
+
+Vec3 position(const MeshData& mesh, uint32_t v) {
+    const double* p = &mesh.positions[3 * std::size_t(v)];
+    return {p[0], p[1], p[2]};
+}
+Vec3 sub(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+
+// A triangle laid flat: corner 0 at the origin, corner 1 on the x axis.
+struct FlatTriangle {
+    Vec3 origin, e1, e2;  // e1, e2: orthonormal in-plane axes
+    double q[3][2];
+    bool valid = false;
+
+    FlatTriangle(Vec3 a, Vec3 b, Vec3 c) : origin(a) {
+        const Vec3 ab = sub(b, a), ac = sub(c, a);
+        const double lab = norm(ab);
+        if (!(lab > 0)) return;
+        e1 = {ab.x / lab, ab.y / lab, ab.z / lab};
+        const double along = dot(ac, e1);
+        const Vec3 off = {ac.x - along * e1.x, ac.y - along * e1.y, ac.z - along * e1.z};
+        const double height = norm(off);
+        if (!(height > 1e-12 * lab)) return;
+        e2 = {off.x / height, off.y / height, off.z / height};
+        q[0][0] = q[0][1] = 0;
+        q[1][0] = lab;
+        q[1][1] = 0;
+        q[2][0] = along;
+        q[2][1] = height;
+        valid = true;
+    }
+};
+
+// The point in the triangle's plane whose distances to the corners are d[],
+// unfolded behind the edge of the two nearest corners (or inside, for the
+// triangle a front starts in).  False when no such point fits all three
+// corners within tolerance: the front did not arrive as one straight wave.
+bool virtual_source(const FlatTriangle& t, const float d[3], double tolerance, double s[2]) {
+    int order[3] = {0, 1, 2};
+    std::sort(order, order + 3, [&](int a, int b) { return d[a] < d[b]; });
+    const int i = order[0], j = order[1], k = order[2];
+    const double ux = t.q[j][0] - t.q[i][0], uy = t.q[j][1] - t.q[i][1];
+    const double D = std::hypot(ux, uy);
+    if (!(D > 0)) return false;
+    const double di = d[i], dj = d[j];
+    const double x = (di * di - dj * dj + D * D) / (2 * D);
+    const double h2 = di * di - x * x;
+    if (h2 < -tolerance * tolerance) return false;
+    const double h = std::sqrt(std::max(h2, 0.0));
+    double best = INFINITY;
+    for (double sign : {1.0, -1.0}) {
+        const double sx = t.q[i][0] + (x * ux - sign * h * uy) / D;
+        const double sy = t.q[i][1] + (x * uy + sign * h * ux) / D;
+        const double error = std::abs(std::hypot(t.q[k][0] - sx, t.q[k][1] - sy) - d[k]);
+        if (error < best) {
+            best = error;
+            s[0] = sx;
+            s[1] = sy;
+        }
+    }
+    return best <= tolerance;
+}
+
+}  // namespace
+
+BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q) {
+    if (vertex_log_q.size() != mesh.vertex_count())
+        fail(CPC_ERROR_INVALID_PARAMETER, "the field does not belong to the atlas's mesh");
+    BakedImage image;
+    image.width = map.width;
+    image.height = map.height;
+    image.log_q.assign(map.owner.size(), 0.0f);
+    image.state.assign(map.owner.size(), kBackground);
+    for (std::size_t i = 0; i < map.owner.size(); ++i) {
+        if (map.owner[i] < 0) continue;
+        const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
+        const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
+        image.log_q[i] = float((1 - b1 - b2) * vertex_log_q[t[0]] + b1 * vertex_log_q[t[1]] + b2 * vertex_log_q[t[2]]);
+        image.state[i] = kCovered;
+        ++image.covered;
+    }
+    return image;
+}
+
+struct TexelAccumulator::State {
+    const MeshData& mesh;
+    const TexelMap& map;
+    int metric;
+    PatternKind pattern;
+    double longest_edge = 0;
+    std::vector<uint32_t> incident_offsets, incident;  // every triangle at each vertex, degenerate ones too
+    BoundedFront front;
+    std::vector<float> distance;
+    std::vector<uint32_t> vertex_stamp, triangle_stamp;
+    std::vector<uint32_t> reached;
+    uint32_t stamp = 0;
+
+    State(const MeshData& m, const TexelMap& tm, int metric_kind, PatternKind p)
+        : mesh(m), map(tm), metric(metric_kind), pattern(p), front(m, MetricKind(metric_kind)) {
+        const std::size_t n = mesh.vertex_count(), triangles = mesh.triangles.size() / 3;
+        incident_offsets.assign(n + 1, 0);
+        for (uint32_t v : mesh.triangles) ++incident_offsets[v + 1];
+        for (std::size_t v = 0; v < n; ++v) incident_offsets[v + 1] += incident_offsets[v];
+        incident.resize(mesh.triangles.size());
+        std::vector<uint32_t> fill(incident_offsets.begin(), incident_offsets.end() - 1);
+        for (std::size_t t = 0; t < triangles; ++t) {
+            const uint32_t* c = &mesh.triangles[3 * t];
+            for (int k = 0; k < 3; ++k) {
+                if (k > 0 && c[k] == c[0]) continue;
+                if (k > 1 && c[k] == c[1]) continue;
+                incident[fill[c[k]]++] = uint32_t(t);
+            }
+            for (int k = 0; k < 3; ++k)
+                longest_edge = std::max(longest_edge, norm(sub(position(mesh, c[k]), position(mesh, c[(k + 1) % 3]))));
+        }
+        distance.assign(n, 0.0f);
+        vertex_stamp.assign(n, 0);
+        triangle_stamp.assign(triangles, 0);
+    }
+
+    void next_stamp() {
+        if (++stamp == 0) {  // wrapped: forget every old stamp
+            std::fill(vertex_stamp.begin(), vertex_stamp.end(), 0);
+            std::fill(triangle_stamp.begin(), triangle_stamp.end(), 0);
+            stamp = 1;
+        }
+    }
+
+    bool holds_centre(const uint32_t* c, const kc::cpc_seeds& seeds) const {
+        if (seeds.count == 1) return c[0] == seeds.vertex[0] || c[1] == seeds.vertex[0] || c[2] == seeds.vertex[0];
+        for (int k = 0; k < 3; ++k)
+            if (c[k] != seeds.vertex[0] && c[k] != seeds.vertex[1] && c[k] != seeds.vertex[2]) return false;
+        return true;
+    }
+
+    std::size_t triangle(uint32_t t, const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
+        const uint32_t begin = map.offsets[t], end = map.offsets[t + 1];
+        if (begin == end) return 0;
+        const uint32_t* c = &mesh.triangles[3 * std::size_t(t)];
+        float d[3];
+        for (int k = 0; k < 3; ++k) {
+            if (vertex_stamp[c[k]] != stamp) return 0;  // a corner at >= r + longest edge: nothing within r
+            d[k] = distance[c[k]];
+        }
+        const Vec3 p[3] = {position(mesh, c[0]), position(mesh, c[1]), position(mesh, c[2])};
+        const Vec3 centre = {seeds.centre[0], seeds.centre[1], seeds.centre[2]};
+        const bool straight = metric == int(MetricKind::Euclidean) || holds_centre(c, seeds);
+        const FlatTriangle flat(p[0], p[1], p[2]);
+        double source[2] = {0, 0};
+        const bool unfolded = !straight && metric == int(MetricKind::Fmm) && flat.valid &&
+                              virtual_source(flat, d, 1e-2 * longest_edge, source);
+        std::size_t reached_texels = 0;
+        for (uint32_t j = begin; j < end; ++j) {
+            const std::size_t i = map.texels[j];
+            const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1], b0 = 1 - b1 - b2;
+            const Vec3 x = {b0 * p[0].x + b1 * p[1].x + b2 * p[2].x, b0 * p[0].y + b1 * p[1].y + b2 * p[2].y,
+                            b0 * p[0].z + b1 * p[1].z + b2 * p[2].z};
+            double dist;
+            if (straight) {
+                dist = norm(sub(x, centre));
+            } else {
+                dist = INFINITY;  // through a corner: a real path, so never below the geodesic
+                for (int k = 0; k < 3; ++k) dist = std::min(dist, double(d[k]) + norm(sub(x, p[k])));
+                if (unfolded) {
+                    const Vec3 rel = sub(x, flat.origin);
+                    dist = std::min(dist, std::hypot(dot(rel, flat.e1) - source[0], dot(rel, flat.e2) - source[1]));
+                }
+            }
+            const float df = float(dist);
+            if (!(df < m.radius)) continue;
+            const float f = pattern_value(pattern, df * m.inv_radius);
+            sums[j].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
+            ++reached_texels;
+        }
+        return reached_texels;
+    }
+
+    std::size_t add(const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
+        next_stamp();
+        reached.clear();
+        front.run(seeds, float(m.radius + longest_edge), [&](uint32_t v, float d) {
+            distance[v] = d;
+            vertex_stamp[v] = stamp;
+            reached.push_back(v);
+        });
+        std::size_t texels = 0;
+        for (uint32_t v : reached)
+            for (uint32_t e = incident_offsets[v]; e < incident_offsets[v + 1]; ++e) {
+                const uint32_t t = incident[e];
+                if (triangle_stamp[t] == stamp) continue;
+                triangle_stamp[t] = stamp;
+                texels += triangle(t, seeds, m, sums);
+            }
+        return texels;
+    }
+};
+
+TexelAccumulator::TexelAccumulator(const MeshData& mesh, const TexelMap& map, int metric, PatternKind pattern)
+    : state_(new State(mesh, map, metric, pattern)) {}
+TexelAccumulator::~TexelAccumulator() { delete state_; }
+std::size_t TexelAccumulator::add(const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
+    return state_->add(seeds, m, sums);
+}
+
+BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade& cascade, int threads,
+                       const ProgressFn& progress) {
+    const std::size_t covered = map.texels.size();
+    std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[covered]());
+    threads = resolve_threads(threads);
+    const std::size_t items = multiplier_items(mesh, cascade);
+    const std::size_t chunk = std::max<std::size_t>(16, std::min<std::size_t>(1024, items / (64 * threads) + 1));
+    run_chunks((items + chunk - 1) / chunk, threads, progress, [&]() {
+        return [&, acc = std::make_shared<TexelAccumulator>(mesh, map, cascade.metric, cascade.pattern)](std::size_t c) {
+            const uint32_t begin = uint32_t(c * chunk), end = uint32_t(std::min(items, (c + 1) * chunk));
+            for (uint32_t k = begin; k < end; ++k)
+                visit_multipliers(mesh, cascade, k,
+                                  [&](const kc::cpc_seeds& seeds, const Multiplier& m) { acc->add(seeds, m, sums.get()); });
+        };
+    });
+    BakedImage image;
+    image.width = map.width;
+    image.height = map.height;
+    image.log_q.assign(map.owner.size(), 0.0f);
+    image.state.assign(map.owner.size(), kBackground);
+    const double K = cascade.normalisation();
+    for (std::size_t j = 0; j < covered; ++j) {
+        const std::size_t i = map.texels[j];
+        image.log_q[i] = float(double(sums[j].load()) / kFixedPointScale - K);
+        image.state[i] = kCovered;
+    }
+    image.covered = covered;
+    return image;
+}
+
+void dilate(BakedImage& image, int gutter) {
+    const int w = image.width, h = image.height;
+    auto index = [w](int x, int y) { return std::size_t(y) * std::size_t(w) + std::size_t(x); };
+    double sum = 0;
+    for (std::size_t i = 0; i < image.state.size(); ++i)
+        if (image.state[i] == kCovered) sum += image.log_q[i];
+    image.background_log_q = image.covered ? sum / double(image.covered) : 0.0;
+
+    std::vector<uint8_t> queued(image.state.size(), 0);
+    std::vector<std::size_t> ring, next;
+    auto enqueue_neighbours = [&](std::size_t i, std::vector<std::size_t>& out) {
+        const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const int nx = x + dx, ny = y + dy;
+                if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                const std::size_t j = index(nx, ny);
+                if (image.state[j] == kBackground && !queued[j]) {
+                    queued[j] = 1;
+                    out.push_back(j);
+                }
+            }
+    };
+    for (std::size_t i = 0; i < image.state.size(); ++i)
+        if (image.state[i] == kCovered) enqueue_neighbours(i, ring);
+    std::vector<float> values;
+    for (int pass = 0; pass < gutter && !ring.empty(); ++pass) {
+        std::sort(ring.begin(), ring.end());  // texel order, whatever order they were found in
+        values.assign(ring.size(), 0.0f);
+        for (std::size_t r = 0; r < ring.size(); ++r) {
+            const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
+            double s = 0;
+            int count = 0;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    const int nx = x + dx, ny = y + dy;
+                    if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                    const std::size_t j = index(nx, ny);
+                    if (image.state[j] != kBackground) {
+                        s += image.log_q[j];
+                        ++count;
+                    }
+                }
+            values[r] = float(s / count);
+        }
+        for (std::size_t r = 0; r < ring.size(); ++r) {
+            image.log_q[ring[r]] = values[r];
+            image.state[ring[r]] = kGutter;
+        }
+        image.gutter += ring.size();
+        next.clear();
+        for (std::size_t i : ring) enqueue_neighbours(i, next);
+        ring.swap(next);
+    }
+    for (std::size_t i = 0; i < image.state.size(); ++i)
+        if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);
+}
+
+}  // namespace cpc::bake

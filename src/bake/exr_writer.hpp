@@ -1,0 +1,23 @@
+// EXR atlases through OpenEXR: named float channels, float32 or half, ZIP
+// compressed, written atomically (io/atomic_file.hpp).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace cpc::bake {
+
+struct ExrChannel {
+    std::string name;    // "Y", "lnq", "R", "G", "B", ...
+    const float* data;   // width * height values, rows top to bottom
+};
+
+// Channels are stored in OpenEXR's order (sorted by name).  Throws
+// cpc::Error(INVALID_PARAMETER) on a size that is not positive, no channels, a
+// channel without name or data or a name given twice, and
+// cpc::Error(FILE_WRITE) naming the path and the problem when writing fails;
+// the target is then untouched.
+void write_exr(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels,
+               bool half_float);
+
+}  // namespace cpc::bake

@@ -1,0 +1,375 @@
+#include "bake/preview.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "io/colormap.hpp"
+#include "util/error.hpp"
+#include "util/parallel.hpp"
+
+namespace cpc::bake {
+namespace {
+
+constexpr int kSupersample = 2;     // samples per pixel along each axis, box-filtered down
+constexpr int kBandRows = 64;       // sample rows rendered at a time, to bound memory on large views
+constexpr double kMargin = 1.05;    // the bounding sphere's radius, scaled, fills half a view
+constexpr double kAmbient = 0.25;   // share of the colour that unlit surfaces keep
+constexpr int kColourSteps = 1024;  // table of the colour map, interpolated
+constexpr double kPi = 3.14159265358979323846;
+static_assert(kBandRows % kSupersample == 0, "a band holds whole output rows");
+
+struct Vec3 {
+    double x, y, z;
+};
+
+Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
+double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+Vec3 normalized(Vec3 a) {
+    const double length = std::sqrt(dot(a, a));
+    return length > 0 ? (1.0 / length) * a : Vec3{0, 0, 0};
+}
+
+Vec3 position(const MeshData& mesh, uint32_t v) {
+    return {mesh.positions[3 * v], mesh.positions[3 * v + 1], mesh.positions[3 * v + 2]};
+}
+
+// In view space: x right, y up, z toward the eye.  Beside the eye, a little
+// up and to the left, so that the silhouette darkens all around.
+const Vec3 kLight = normalized({-0.25, 0.35, 1.0});
+
+void validate(const MeshData& mesh, const std::vector<double>& corner_uvs, const TextureView& texture,
+              const PreviewOptions& options) {
+    if (options.view_size < 16 || options.view_size > 8192)
+        fail(CPC_ERROR_INVALID_PARAMETER,
+             "preview view size " + std::to_string(options.view_size) + " is outside 16..8192");
+    if (options.views < 1 || options.views > 8)
+        fail(CPC_ERROR_INVALID_PARAMETER, "preview view count " + std::to_string(options.views) +
+                                              " is outside 1..8");
+    if (!texture.values) fail(CPC_ERROR_NULL_ARGUMENT, "preview texture has no values");
+    if (texture.width <= 0 || texture.height <= 0)
+        fail(CPC_ERROR_INVALID_PARAMETER, "preview texture size " + std::to_string(texture.width) + " x " +
+                                              std::to_string(texture.height) + " is not positive");
+    if (!std::isfinite(texture.low) || !std::isfinite(texture.high))
+        fail(CPC_ERROR_NONFINITE_VALUE, "preview colour range is not finite");
+    if (mesh.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "preview of a mesh without triangles");
+    if (corner_uvs.size() != 2 * mesh.triangles.size())
+        fail(CPC_ERROR_INVALID_PARAMETER, "preview needs 6 corner uv values per triangle, got " +
+                                              std::to_string(corner_uvs.size()) + " for " +
+                                              std::to_string(mesh.triangles.size() / 3) + " triangles");
+}
+
+// Centre of the bounding box of the vertices in triangles, and the farthest
+// of them from it: a sphere that holds the mesh in every view.
+struct Sphere {
+    Vec3 centre;
+    double radius;
+};
+
+Sphere bounding_sphere(const MeshData& mesh) {
+    Vec3 low{INFINITY, INFINITY, INFINITY}, high{-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t v : mesh.triangles) {
+        const Vec3 p = position(mesh, v);
+        low = {std::min(low.x, p.x), std::min(low.y, p.y), std::min(low.z, p.z)};
+        high = {std::max(high.x, p.x), std::max(high.y, p.y), std::max(high.z, p.z)};
+    }
+    const Vec3 centre = 0.5 * (low + high);
+    double radius2 = 0;
+    for (uint32_t v : mesh.triangles) {
+        const Vec3 d = position(mesh, v) - centre;
+        radius2 = std::max(radius2, dot(d, d));
+    }
+    const double radius = std::sqrt(radius2);
+    return {centre, radius > 0 ? radius : 1.0};
+}
+
+// Unit normal of each triangle (zero when degenerate), and of each vertex as
+// the area-weighted sum of its triangles' (unnormalised cross products weigh
+// by area).
+struct Normals {
+    std::vector<Vec3> triangle, vertex;
+};
+
+Normals compute_normals(const MeshData& mesh) {
+    Normals normals;
+    const std::size_t triangles = mesh.triangles.size() / 3;
+    normals.triangle.resize(triangles);
+    normals.vertex.assign(mesh.vertex_count(), Vec3{0, 0, 0});
+    for (std::size_t t = 0; t < triangles; ++t) {
+        const uint32_t* tri = &mesh.triangles[3 * t];
+        const Vec3 p0 = position(mesh, tri[0]);
+        const Vec3 n = cross(position(mesh, tri[1]) - p0, position(mesh, tri[2]) - p0);
+        normals.triangle[t] = normalized(n);
+        for (int k = 0; k < 3; ++k) normals.vertex[tri[k]] = normals.vertex[tri[k]] + n;
+    }
+    for (Vec3& n : normals.vertex) n = normalized(n);
+    return normals;
+}
+
+// ln Q at a uv, bilinear between texel centres, clamped at the edges.
+// Texels that hold no finite value are left out of the blend.
+class TextureSampler {
+public:
+    explicit TextureSampler(const TextureView& view) : view_(view) {}
+
+    double operator()(double u, double v) const {
+        const double px = u * view_.width - 0.5, py = (1.0 - v) * view_.height - 0.5;
+        const double fx0 = std::floor(px), fy0 = std::floor(py);
+        const double wx = px - fx0, wy = py - fy0;
+        const int x0 = clamp_index(fx0, view_.width), x1 = clamp_index(fx0 + 1, view_.width);
+        const int y0 = clamp_index(fy0, view_.height), y1 = clamp_index(fy0 + 1, view_.height);
+        double sum = 0, weight = 0;
+        add(x0, y0, (1 - wx) * (1 - wy), sum, weight);
+        add(x1, y0, wx * (1 - wy), sum, weight);
+        add(x0, y1, (1 - wx) * wy, sum, weight);
+        add(x1, y1, wx * wy, sum, weight);
+        return weight > 0 ? sum / weight : NAN;
+    }
+
+private:
+    static int clamp_index(double i, int size) {
+        if (!(i >= 0)) return 0;  // also NaN
+        return i >= size - 1 ? size - 1 : int(i);
+    }
+    void add(int x, int y, double w, double& sum, double& weight) const {
+        const float value = view_.values[std::size_t(y) * std::size_t(view_.width) + std::size_t(x)];
+        if (w > 0 && std::isfinite(value)) sum += w * value, weight += w;
+    }
+
+    const TextureView& view_;
+};
+
+// cpc::colormap tabulated: it is far too slow to call for every sample.
+class ColourTable {
+public:
+    ColourTable() {
+        for (int i = 0; i <= kColourSteps; ++i) {
+            const auto c = colormap(double(i) / kColourSteps);
+            table_[i] = {float(c[0]), float(c[1]), float(c[2])};
+        }
+    }
+    std::array<float, 3> operator()(double t) const {
+        if (!(t > 0)) t = 0;  // NaN too, as colormap does
+        if (t > 1) t = 1;
+        const double x = t * kColourSteps;
+        const int i = std::min(int(x), kColourSteps - 1);
+        const float w = float(x - i);
+        const auto &a = table_[i], &b = table_[i + 1];
+        return {a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])};
+    }
+
+private:
+    std::array<std::array<float, 3>, kColourSteps + 1> table_;
+};
+
+// The mesh as one view sees it: sample coordinates (x right, y down, pixel
+// centres at +0.5), depth toward the eye, and the normals turned likewise.
+struct ViewGeometry {
+    std::vector<double> x, y, depth;
+    std::vector<Vec3> vertex_normals, triangle_normals;
+};
+
+ViewGeometry project(const MeshData& mesh, const Normals& normals, const Sphere& sphere, double angle,
+                     int samples) {
+    const double c = std::cos(angle), s = std::sin(angle);
+    auto turn = [&](Vec3 p) { return Vec3{c * p.x + s * p.z, p.y, -s * p.x + c * p.z}; };
+    const double scale = 0.5 * samples / (kMargin * sphere.radius);
+    const double mid = 0.5 * samples;
+    ViewGeometry view;
+    const std::size_t n = mesh.vertex_count();
+    view.x.resize(n), view.y.resize(n), view.depth.resize(n), view.vertex_normals.resize(n);
+    for (std::size_t v = 0; v < n; ++v) {
+        const Vec3 p = turn(position(mesh, uint32_t(v)) - sphere.centre);
+        view.x[v] = mid + scale * p.x;
+        view.y[v] = mid - scale * p.y;
+        view.depth[v] = p.z;
+        view.vertex_normals[v] = turn(normals.vertex[v]);
+    }
+    view.triangle_normals.resize(normals.triangle.size());
+    for (std::size_t t = 0; t < normals.triangle.size(); ++t)
+        view.triangle_normals[t] = turn(normals.triangle[t]);
+    return view;
+}
+
+// What the z-buffer keeps per sample: the nearest triangle and where in it.
+struct Sample {
+    int32_t triangle = -1;
+    float depth = -INFINITY;
+    float b1 = 0, b2 = 0;
+};
+
+// A horizontal strip of samples, rows [first_row, first_row + rows).
+struct Band {
+    int first_row, rows, width;
+    std::vector<Sample> samples;
+};
+
+// The sample rows (or columns) in [0, limit) whose centres lie in [low, high];
+// none (last < first) when there are none.
+void sample_span(double low, double high, int limit, int& first, int& last) {
+    if (!(low <= high)) {  // NaN from absurd coordinates: draw nothing rather than overflow
+        first = 0, last = -1;
+        return;
+    }
+    first = std::max(0, int(std::ceil(std::clamp(low - 0.5, -1.0, double(limit)))));
+    last = std::min(limit - 1, int(std::floor(std::clamp(high - 0.5, -1.0, double(limit)))));
+}
+
+void rasterize(const MeshData& mesh, const ViewGeometry& view, uint32_t t, Band& band) {
+    const uint32_t* tri = &mesh.triangles[3 * t];
+    const double x0 = view.x[tri[0]], y0 = view.y[tri[0]];
+    const double x1 = view.x[tri[1]], y1 = view.y[tri[1]];
+    const double x2 = view.x[tri[2]], y2 = view.y[tri[2]];
+    const double area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
+    if (!(std::abs(area) > 1e-12)) return;  // edge-on or degenerate: nothing to see
+    const double inverse_area = 1.0 / area;
+    int row_begin, row_end, col_begin, col_end;
+    sample_span(std::min({y0, y1, y2}), std::max({y0, y1, y2}), band.first_row + band.rows, row_begin, row_end);
+    sample_span(std::min({x0, x1, x2}), std::max({x0, x1, x2}), band.width, col_begin, col_end);
+    row_begin = std::max(row_begin, band.first_row);
+    const double z0 = view.depth[tri[0]], z1 = view.depth[tri[1]], z2 = view.depth[tri[2]];
+    constexpr double tolerance = -1e-9;  // closes cracks from rounding on shared edges
+    for (int row = row_begin; row <= row_end; ++row) {
+        const double py = row + 0.5;
+        Sample* line = &band.samples[std::size_t(row - band.first_row) * std::size_t(band.width)];
+        for (int col = col_begin; col <= col_end; ++col) {
+            const double px = col + 0.5;
+            const double b1 = ((px - x0) * (y2 - y0) - (py - y0) * (x2 - x0)) * inverse_area;
+            const double b2 = ((x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)) * inverse_area;
+            const double b0 = 1.0 - b1 - b2;
+            if (b0 < tolerance || b1 < tolerance || b2 < tolerance) continue;
+            const float depth = float(b0 * z0 + b1 * z1 + b2 * z2);
+            Sample& s = line[col];
+            if (depth > s.depth) s = {int32_t(t), depth, float(b1), float(b2)};
+        }
+    }
+}
+
+// The shaded colour of a covered sample, 0..255 per channel.
+struct Shader {
+    const MeshData& mesh;
+    const std::vector<double>& corner_uvs;
+    const ViewGeometry& view;
+    TextureSampler texture;
+    const ColourTable& colours;
+    double low, span;
+
+    std::array<float, 3> operator()(const Sample& s) const {
+        const std::size_t t = std::size_t(s.triangle);
+        const uint32_t* tri = &mesh.triangles[3 * t];
+        const double w[3] = {1.0 - s.b1 - s.b2, s.b1, s.b2};
+        double u = 0, v = 0;
+        Vec3 n{0, 0, 0};
+        for (int k = 0; k < 3; ++k) {
+            u += w[k] * corner_uvs[6 * t + 2 * k];
+            v += w[k] * corner_uvs[6 * t + 2 * k + 1];
+            n = n + w[k] * view.vertex_normals[tri[k]];
+        }
+        n = normalized(n);
+        if (dot(n, n) == 0) n = view.triangle_normals[t];  // opposed vertex normals cancelled
+        const double light = kAmbient + (1.0 - kAmbient) * std::abs(dot(n, kLight));
+        const auto c = colours((texture(u, v) - low) / span);
+        const float f = float(light);
+        return {f * c[0], f * c[1], f * c[2]};
+    }
+};
+
+// Box-filters a shaded band into the image's rows, view at column offset.
+void resolve(const Band& band, const Shader& shade, int offset, RgbImage& image) {
+    const int out_width = band.width / kSupersample;
+    const int out_rows = band.rows / kSupersample;
+    std::vector<float> sum(std::size_t(out_width) * std::size_t(out_rows) * 3, 0.0f);
+    for (int row = 0; row < band.rows; ++row) {
+        for (int col = 0; col < band.width; ++col) {
+            const Sample& s = band.samples[std::size_t(row) * std::size_t(band.width) + std::size_t(col)];
+            const std::array<float, 3> c = s.triangle < 0 ? std::array<float, 3>{255, 255, 255} : shade(s);
+            float* out = &sum[3 * (std::size_t(row / kSupersample) * std::size_t(out_width) +
+                                   std::size_t(col / kSupersample))];
+            for (int k = 0; k < 3; ++k) out[k] += c[k];
+        }
+    }
+    constexpr float weight = 1.0f / (kSupersample * kSupersample);
+    const int first_out_row = band.first_row / kSupersample;
+    for (int row = 0; row < out_rows; ++row) {
+        for (int col = 0; col < out_width; ++col) {
+            const float* in = &sum[3 * (std::size_t(row) * std::size_t(out_width) + std::size_t(col))];
+            uint8_t* px = &image.rgb[3 * (std::size_t(first_out_row + row) * std::size_t(image.width) +
+                                          std::size_t(offset + col))];
+            for (int k = 0; k < 3; ++k) px[k] = uint8_t(std::clamp(std::lround(in[k] * weight), 0l, 255l));
+        }
+    }
+}
+
+// Triangles listed per band of sample rows that their extent meets (CSR).
+struct BandBins {
+    std::vector<uint32_t> offsets, triangles;
+};
+
+BandBins bin_triangles(const MeshData& mesh, const ViewGeometry& view, int samples, int bands) {
+    const std::size_t count = mesh.triangles.size() / 3;
+    std::vector<std::array<int, 2>> spans(count);
+    BandBins bins;
+    bins.offsets.assign(std::size_t(bands) + 1, 0);
+    for (std::size_t t = 0; t < count; ++t) {
+        const uint32_t* tri = &mesh.triangles[3 * t];
+        int first, last;
+        sample_span(std::min({view.y[tri[0]], view.y[tri[1]], view.y[tri[2]]}),
+                    std::max({view.y[tri[0]], view.y[tri[1]], view.y[tri[2]]}), samples, first, last);
+        spans[t] = {first / kBandRows, last < first ? -1 : last / kBandRows};
+        for (int b = spans[t][0]; b <= spans[t][1]; ++b) ++bins.offsets[std::size_t(b) + 1];
+    }
+    for (int b = 0; b < bands; ++b) bins.offsets[std::size_t(b) + 1] += bins.offsets[std::size_t(b)];
+    bins.triangles.resize(bins.offsets.back());
+    std::vector<uint32_t> fill(bins.offsets.begin(), bins.offsets.end() - 1);
+    for (std::size_t t = 0; t < count; ++t)
+        for (int b = spans[t][0]; b <= spans[t][1]; ++b) bins.triangles[fill[std::size_t(b)]++] = uint32_t(t);
+    return bins;
+}
+
+// Bands on all cores: each writes its own rows of the image, so the result
+// does not depend on which thread renders which.
+void render_view(const MeshData& mesh, const ViewGeometry& view, const Shader& shade, int view_size,
+                 int offset, RgbImage& image) {
+    const int samples = view_size * kSupersample;
+    const int bands = (samples + kBandRows - 1) / kBandRows;
+    const BandBins bins = bin_triangles(mesh, view, samples, bands);
+    run_chunks(std::size_t(bands), resolve_threads(0), ProgressFn(), [&]() {
+        return [&, band = Band{0, 0, samples, {}}](std::size_t b) mutable {
+            band.first_row = int(b) * kBandRows;
+            band.rows = std::min(kBandRows, samples - band.first_row);
+            band.samples.assign(std::size_t(band.rows) * std::size_t(samples), Sample{});
+            for (uint32_t i = bins.offsets[b]; i < bins.offsets[b + 1]; ++i)
+                rasterize(mesh, view, bins.triangles[i], band);
+            resolve(band, shade, offset, image);
+        };
+    });
+}
+
+}  // namespace
+
+RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_uvs, const TextureView& texture,
+                        const PreviewOptions& options) {
+    validate(mesh, corner_uvs, texture, options);
+    const Sphere sphere = bounding_sphere(mesh);
+    const Normals normals = compute_normals(mesh);
+    const ColourTable colours;
+    const double span = texture.high > texture.low ? texture.high - texture.low : 1.0;
+    RgbImage image;
+    image.width = options.view_size * options.views;
+    image.height = options.view_size;
+    image.rgb.assign(std::size_t(image.width) * std::size_t(image.height) * 3, 255);
+    for (int i = 0; i < options.views; ++i) {
+        const double angle = 2.0 * kPi * i / options.views;
+        const ViewGeometry view = project(mesh, normals, sphere, angle, options.view_size * kSupersample);
+        const Shader shade{mesh, corner_uvs, view, TextureSampler(texture), colours, texture.low, span};
+        render_view(mesh, view, shade, options.view_size, i * options.view_size, image);
+    }
+    return image;
+}
+
+}  // namespace cpc::bake

@@ -1,0 +1,54 @@
+#include "bake/texel_map.hpp"
+
+#include <limits>
+
+#include "bake/raster.hpp"
+#include "util/error.hpp"
+
+namespace cpc::bake {
+
+TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height) {
+    const std::size_t triangles = mesh.triangles.size() / 3;
+    if (corner_uvs.size() != 6 * triangles)
+        fail(CPC_ERROR_INVALID_PARAMETER, "the atlas has " + std::to_string(corner_uvs.size() / 6) +
+                                              " triangles of uvs but the mesh has " + std::to_string(triangles));
+    if (width <= 0 || height <= 0) fail(CPC_ERROR_INVALID_PARAMETER, "the atlas size must be positive");
+    TexelMap map;
+    map.width = width;
+    map.height = height;
+    const std::size_t texels = std::size_t(width) * std::size_t(height);
+    map.owner.assign(texels, -1);
+    map.bary.assign(2 * texels, 0.0f);
+    map.inside.assign(texels, 0);
+    std::vector<float> distance(texels, std::numeric_limits<float>::infinity());
+    for (std::size_t t = 0; t < triangles; ++t) {
+        Pixel corners[3];
+        for (int k = 0; k < 3; ++k)
+            corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);
+        rasterize_conservative(corners, width, height, [&](int x, int y, const TexelHit& hit) {
+            const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+            const float d = float(hit.distance);
+            if (!(d < distance[i])) return;  // earlier triangles keep ties
+            distance[i] = d;
+            map.owner[i] = int32_t(t);
+            map.bary[2 * i] = float(hit.bary[1]);
+            map.bary[2 * i + 1] = float(hit.bary[2]);
+            map.inside[i] = hit.inside ? 1 : 0;
+        });
+    }
+    map.offsets.assign(triangles + 1, 0);
+    for (std::size_t i = 0; i < texels; ++i)
+        if (map.owner[i] >= 0) {
+            ++map.offsets[std::size_t(map.owner[i]) + 1];
+            ++map.covered;
+            map.centres_inside += map.inside[i];
+        }
+    for (std::size_t t = 0; t < triangles; ++t) map.offsets[t + 1] += map.offsets[t];
+    map.texels.resize(map.covered);
+    std::vector<uint32_t> fill(map.offsets.begin(), map.offsets.end() - 1);
+    for (std::size_t i = 0; i < texels; ++i)
+        if (map.owner[i] >= 0) map.texels[fill[std::size_t(map.owner[i])]++] = uint32_t(i);
+    return map;
+}
+
+}  // namespace cpc::bake

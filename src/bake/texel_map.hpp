@@ -1,0 +1,31 @@
+// Which surface point each texel of an atlas shows: the triangle that owns
+// it and barycentric coordinates there.  A texel whose centre lies in a
+// triangle belongs to it (the lowest index where triangles share an edge);
+// a texel only touched by triangles (conservative coverage along edges)
+// belongs to the nearest and shows the nearest point of it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "mesh/mesh_data.hpp"
+
+namespace cpc::bake {
+
+struct TexelMap {
+    int width = 0, height = 0;
+    std::vector<int32_t> owner;      // triangle per texel (row-major, row 0 at the top), -1 for none
+    std::vector<float> bary;         // barycentric coordinates (b1, b2) of corners 1 and 2, 2 per texel
+    std::vector<uint8_t> inside;     // 1 if the texel centre lies in its triangle
+    std::vector<uint32_t> offsets;   // texels owned by triangle t at texels[offsets[t], offsets[t+1])
+    std::vector<uint32_t> texels;
+    std::size_t covered = 0;         // texels with an owner
+    std::size_t centres_inside = 0;  // of which the centre lies in the triangle
+};
+
+// corner_uvs: 6 per triangle (mesh/mesh_data.hpp).  Throws INVALID_PARAMETER
+// on sizes that do not match.
+TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height);
+
+}  // namespace cpc::bake

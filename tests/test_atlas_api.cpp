@@ -1,0 +1,435 @@
+// Atlases and baked images through the public API: the mesh's own uvs
+// (spot), seams, coverage, gutters, EXR files read back with OpenEXR, and
+// the OBJ, PLY and preview outputs.
+#include <catch2/catch.hpp>
+
+#include <cpc.h>
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "support.hpp"
+
+namespace {
+
+struct Baked {
+    cpc_context ctx = nullptr;
+    cpc_mesh mesh = nullptr;
+    cpc_field field = nullptr;
+    cpc_atlas atlas = nullptr;
+    cpc_image image = nullptr;
+    int res = 0;
+    std::vector<float> uvs, vertex_lnq, texel_lnq;
+    std::vector<uint8_t> coverage;
+    std::vector<uint32_t> triangles;
+    ~Baked() {
+        cpc_image_destroy(&image);
+        cpc_atlas_destroy(&atlas);
+        cpc_field_destroy(&field);
+        cpc_mesh_destroy(&mesh);
+        cpc_context_destroy(&ctx);
+    }
+};
+
+// Loads (or makes) a mesh, synthesises with the defaults but for l, and bakes it.
+void bake(Baked& b, const std::string& path, int32_t uv_source, int res, double l_edges, int32_t mode = CPC_BAKE_VERTEX) {
+    REQUIRE(cpc_context_create(nullptr, &b.ctx) == CPC_SUCCESS);
+    if (path.empty())
+        REQUIRE(cpc_mesh_create_icosphere(b.ctx, 1.0, 3, &b.mesh) == CPC_SUCCESS);
+    else
+        REQUIRE(cpc_mesh_load(b.ctx, path.c_str(), &b.mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.l = l_edges;
+    p.seed = 5;
+    REQUIRE(cpc_synthesize(b.ctx, b.mesh, &p, &b.field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.uv_source = uv_source;
+    ao.resolution = res;
+    INFO(cpc_context_last_error(b.ctx));
+    REQUIRE(cpc_atlas_create(b.ctx, b.mesh, &ao, &b.atlas) == CPC_SUCCESS);
+    cpc_bake_options bo;
+    cpc_bake_options_init(&bo);
+    bo.mode = mode;
+    REQUIRE(cpc_bake(b.ctx, b.field, b.atlas, &bo, &b.image) == CPC_SUCCESS);
+    b.res = res;
+    cpc_mesh_info mi;
+    cpc_mesh_info_init(&mi);
+    cpc_mesh_get_info(b.mesh, &mi);
+    b.uvs.resize(6 * mi.triangle_count);
+    REQUIRE(cpc_atlas_get_uvs(b.atlas, CPC_SCALAR_FLOAT32, b.uvs.data(), b.uvs.size()) == CPC_SUCCESS);
+    b.vertex_lnq.resize(mi.vertex_count);
+    REQUIRE(cpc_field_get(b.field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, b.vertex_lnq.data(), mi.vertex_count) ==
+            CPC_SUCCESS);
+    b.texel_lnq.resize(std::size_t(res) * res);
+    REQUIRE(cpc_image_get(b.image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, b.texel_lnq.data(), b.texel_lnq.size()) ==
+            CPC_SUCCESS);
+    b.coverage.resize(b.texel_lnq.size());
+    REQUIRE(cpc_image_get_coverage(b.image, b.coverage.data(), b.coverage.size()) == CPC_SUCCESS);
+    // The triangles, read back from an OBJ of the atlas (the API gives no index access).
+    const std::string dir = cpc_test::temp_dir("atlas-tris");
+    REQUIRE(cpc_atlas_write_obj(b.atlas, (dir + "/m.obj").c_str(), nullptr) == CPC_SUCCESS);
+    std::ifstream in(dir + "/m.obj");
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.rfind("f ", 0) != 0) continue;
+        unsigned a, ta, c, tc, e, te;
+        REQUIRE(std::sscanf(line.c_str(), "f %u/%u %u/%u %u/%u", &a, &ta, &c, &tc, &e, &te) == 6);
+        b.triangles.insert(b.triangles.end(), {a - 1, c - 1, e - 1});
+    }
+    REQUIRE(b.triangles.size() == 3 * mi.triangle_count);
+}
+
+// Texel index holding uv, or -1 outside the image.
+long texel_at(double u, double v, int res) {
+    const double x = u * res, y = (1 - v) * res;
+    if (!(x >= 0 && y >= 0 && x < res && y < res)) return -1;
+    return long(y) * res + long(x);
+}
+
+bool inside_triangle(const float* t, double u, double v) {
+    auto cross = [](double ax, double ay, double bx, double by, double cx, double cy) {
+        return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+    };
+    const double d0 = cross(t[0], t[1], t[2], t[3], u, v), d1 = cross(t[2], t[3], t[4], t[5], u, v),
+                 d2 = cross(t[4], t[5], t[0], t[1], u, v);
+    return (d0 >= 0 && d1 >= 0 && d2 >= 0) || (d0 <= 0 && d1 <= 0 && d2 <= 0);
+}
+
+// The steepest slope of ln Q in uv (the gradient of the linear interpolant)
+// over the triangles around each vertex and its neighbours: a texel centre
+// near a vertex lies in that two-ring.
+std::vector<double> uv_gradients(const Baked& b) {
+    std::vector<double> g(b.vertex_lnq.size(), 0.0);
+    for (std::size_t t = 0; t < b.triangles.size() / 3; ++t) {
+        const float* uv = &b.uvs[6 * t];
+        const uint32_t* v = &b.triangles[3 * t];
+        const double e1u = uv[2] - uv[0], e1v = uv[3] - uv[1], e2u = uv[4] - uv[0], e2v = uv[5] - uv[1];
+        const double det = e1u * e2v - e1v * e2u;
+        if (det == 0) continue;
+        const double d1 = double(b.vertex_lnq[v[1]]) - b.vertex_lnq[v[0]], d2 = double(b.vertex_lnq[v[2]]) - b.vertex_lnq[v[0]];
+        const double gu = (d1 * e2v - d2 * e1v) / det, gv = (e1u * d2 - e2u * d1) / det;
+        for (int k = 0; k < 3; ++k) g[v[k]] = std::max(g[v[k]], std::hypot(gu, gv));
+    }
+    std::vector<double> ring = g;
+    for (std::size_t t = 0; t < b.triangles.size() / 3; ++t)
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) ring[b.triangles[3 * t + i]] = std::max(ring[b.triangles[3 * t + i]], g[b.triangles[3 * t + j]]);
+    return ring;
+}
+
+}  // namespace
+
+TEST_CASE("spot's own uvs: the baked texture shows each vertex's value, seams agree, no gaps", "[atlas][shared]") {
+    const std::string path = cpc_test::shared_mesh("spot.obj");
+    if (path.empty()) {
+        WARN("skipped: shared mesh spot.obj not found");
+        return;
+    }
+    Baked b;
+    const int res = 1024;
+    bake(b, path, CPC_UV_MESH, res, 4.0);
+    cpc_atlas_info info;
+    cpc_atlas_info_init(&info);
+    REQUIRE(cpc_atlas_get_info(b.atlas, &info) == CPC_SUCCESS);
+    CHECK(info.generated == 0);
+    CHECK(info.triangle_count == 5856);
+    const std::vector<double> grad = uv_gradients(b);
+    const double texel = 1.0 / res;
+
+    SECTION("at each corner's uv the texel holds the vertex's value within one texel of interpolation") {
+        std::size_t checked = 0;
+        for (std::size_t t = 0; t < b.triangles.size() / 3; ++t)
+            for (int k = 0; k < 3; ++k) {
+                const double u = b.uvs[6 * t + 2 * k], v = b.uvs[6 * t + 2 * k + 1];
+                const long i = texel_at(u, v, res);
+                if (i < 0) continue;  // a few of spot's uvs lie just outside the square
+                const uint32_t vert = b.triangles[3 * t + k];
+                REQUIRE(b.coverage[i] == 2);
+                // The texel centre is within sqrt(2)/2 texel of the corner.
+                const double bound = grad[vert] * 0.75 * texel + 1e-5;
+                REQUIRE(std::abs(b.texel_lnq[i] - b.vertex_lnq[vert]) <= bound);
+                ++checked;
+            }
+        CHECK(checked > 17000);
+    }
+
+    SECTION("every texel whose centre lies in a triangle is covered") {
+        for (std::size_t t = 0; t < b.triangles.size() / 3; ++t) {
+            const float* uv = &b.uvs[6 * t];
+            const double lo_u = std::min({uv[0], uv[2], uv[4]}), hi_u = std::max({uv[0], uv[2], uv[4]});
+            const double lo_v = std::min({uv[1], uv[3], uv[5]}), hi_v = std::max({uv[1], uv[3], uv[5]});
+            for (long y = std::max(0L, long((1 - hi_v) * res) - 1); y <= std::min(long(res) - 1, long((1 - lo_v) * res) + 1); ++y)
+                for (long x = std::max(0L, long(lo_u * res) - 1); x <= std::min(long(res) - 1, long(hi_u * res) + 1); ++x) {
+                    const double u = (x + 0.5) / res, v = 1 - (y + 0.5) / res;
+                    if (inside_triangle(uv, u, v)) REQUIRE(b.coverage[std::size_t(y) * res + x] == 2);
+                }
+            // Even a triangle smaller than a texel covers the texel under its centroid.
+            const long c = texel_at((uv[0] + uv[2] + uv[4]) / 3, (uv[1] + uv[3] + uv[5]) / 3, res);
+            if (c >= 0) REQUIRE(b.coverage[c] == 2);
+        }
+    }
+
+    SECTION("across each uv seam both sides show the same surface values") {
+        // Edges whose two triangles give a shared vertex different uvs.
+        std::map<std::pair<uint32_t, uint32_t>, std::vector<std::pair<std::size_t, int>>> edges;
+        for (std::size_t t = 0; t < b.triangles.size() / 3; ++t)
+            for (int k = 0; k < 3; ++k) {
+                uint32_t a = b.triangles[3 * t + k], c = b.triangles[3 * t + (k + 1) % 3];
+                edges[{std::min(a, c), std::max(a, c)}].push_back({t, k});
+            }
+        std::size_t seams = 0;
+        for (const auto& [key, sides] : edges) {
+            if (sides.size() != 2) continue;
+            double mid[2][2];
+            for (int s = 0; s < 2; ++s) {
+                const std::size_t t = sides[s].first;
+                const int k = sides[s].second, k2 = (k + 1) % 3, k3 = (k + 2) % 3;
+                // The edge midpoint, moved a texel into its own triangle.
+                const double mu = 0.5 * (b.uvs[6 * t + 2 * k] + b.uvs[6 * t + 2 * k2]);
+                const double mv = 0.5 * (b.uvs[6 * t + 2 * k + 1] + b.uvs[6 * t + 2 * k2 + 1]);
+                const double du = b.uvs[6 * t + 2 * k3] - mu, dv = b.uvs[6 * t + 2 * k3 + 1] - mv;
+                const double len = std::hypot(du, dv);
+                mid[s][0] = mu + (len > 0 ? du / len * texel : 0);
+                mid[s][1] = mv + (len > 0 ? dv / len * texel : 0);
+            }
+            if (std::hypot(mid[0][0] - mid[1][0], mid[0][1] - mid[1][1]) < 4 * texel) continue;  // not a seam
+            const long i0 = texel_at(mid[0][0], mid[0][1], res), i1 = texel_at(mid[1][0], mid[1][1], res);
+            if (i0 < 0 || i1 < 0) continue;
+            ++seams;
+            // Both texels lie within about two texels of the same edge midpoint.
+            const double bound = std::max(grad[key.first], grad[key.second]) * 2.5 * texel + 1e-5;
+            REQUIRE(std::abs(b.texel_lnq[i0] - b.texel_lnq[i1]) <= bound);
+        }
+        CHECK(seams > 50);
+    }
+
+    SECTION("gutters: every texel within 16 of a covered one is filled") {
+        std::vector<int> ring(b.coverage.size(), 1 << 20);
+        std::vector<std::size_t> frontier;
+        for (std::size_t i = 0; i < b.coverage.size(); ++i)
+            if (b.coverage[i] == 2) ring[i] = 0, frontier.push_back(i);
+        for (int r = 1; r <= 16; ++r) {
+            std::vector<std::size_t> next;
+            for (std::size_t i : frontier) {
+                const long x = long(i % res), y = long(i / res);
+                for (long dy = -1; dy <= 1; ++dy)
+                    for (long dx = -1; dx <= 1; ++dx) {
+                        const long nx = x + dx, ny = y + dy;
+                        if (nx < 0 || ny < 0 || nx >= res || ny >= res) continue;
+                        const std::size_t j = std::size_t(ny) * res + nx;
+                        if (ring[j] > r) ring[j] = r, next.push_back(j);
+                    }
+            }
+            frontier.swap(next);
+        }
+        std::size_t gutter = 0;
+        for (std::size_t i = 0; i < ring.size(); ++i) {
+            REQUIRE(std::isfinite(b.texel_lnq[i]));
+            if (ring[i] >= 1 && ring[i] <= 16) {
+                REQUIRE(b.coverage[i] == 1);
+                ++gutter;
+            }
+        }
+        cpc_image_info ii;
+        cpc_image_info_init(&ii);
+        REQUIRE(cpc_image_get_info(b.image, &ii) == CPC_SUCCESS);
+        CHECK(ii.gutter_texels == gutter);
+    }
+}
+
+TEST_CASE("the EXR atlas reads back through OpenEXR with its channels, size and values", "[atlas][exr]") {
+    Baked b;
+    const int res = 256;
+    bake(b, "", CPC_UV_AUTO, res, 2.0);
+    const std::string dir = cpc_test::temp_dir("atlas-exr");
+    cpc_exr_options eo;
+    cpc_exr_options_init(&eo);
+    CHECK(eo.channels == CPC_EXR_Q);
+    eo.channels = CPC_EXR_Q | CPC_EXR_LNQ | CPC_EXR_RGB;
+    const std::string path = dir + "/t.exr";
+    REQUIRE(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_SUCCESS);
+    Imf::InputFile file(path.c_str());
+    const Imath::Box2i dw = file.header().dataWindow();
+    REQUIRE(dw.max.x - dw.min.x + 1 == res);
+    REQUIRE(dw.max.y - dw.min.y + 1 == res);
+    CHECK(file.header().compression() == Imf::ZIP_COMPRESSION);
+    std::vector<std::string> names;
+    for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) names.push_back(it.name());
+    CHECK(names == std::vector<std::string>{"B", "G", "R", "Y", "lnq"});
+    std::vector<float> y(std::size_t(res) * res), lnq(y.size()), r(y.size());
+    Imf::FrameBuffer fb;
+    fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(y.data()), sizeof(float), sizeof(float) * res));
+    fb.insert("lnq", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(lnq.data()), sizeof(float), sizeof(float) * res));
+    fb.insert("R", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(r.data()), sizeof(float), sizeof(float) * res));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+        REQUIRE(lnq[i] == b.texel_lnq[i]);
+        REQUIRE(y[i] == Approx(std::exp(double(b.texel_lnq[i]))).epsilon(1e-6));
+        REQUIRE(r[i] >= 0.0f);
+        REQUIRE(r[i] <= 1.0f);
+    }
+    SECTION("half floats on request") {
+        eo.half = 1;
+        eo.channels = CPC_EXR_Q;
+        REQUIRE(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_SUCCESS);
+        Imf::InputFile half(path.c_str());
+        CHECK(half.header().channels().findChannel("Y")->type == Imf::HALF);
+        CHECK(half.header().channels().findChannel("lnq") == nullptr);
+    }
+    SECTION("bad options and unwritable paths are refused, leaving nothing") {
+        eo.channels = 0;
+        CHECK(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
+        cpc_exr_options_init(&eo);
+        CHECK(cpc_image_write_exr(b.image, (dir + "/no/such/dir/t.exr").c_str(), &eo) == CPC_ERROR_FILE_WRITE);
+        CHECK(!std::filesystem::exists(dir + "/no"));
+    }
+}
+
+TEST_CASE("atlas and bake options are checked, and misuse is refused", "[atlas]") {
+    cpc_context ctx = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    cpc_mesh mesh = nullptr, other = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(ctx, 1.0, 2, &mesh) == CPC_SUCCESS);
+    REQUIRE(cpc_mesh_create_icosphere(ctx, 1.0, 2, &other) == CPC_SUCCESS);
+    cpc_atlas atlas = nullptr;
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    CHECK(ao.resolution == 2048);
+    CHECK(ao.gutter == 16);
+    ao.resolution = 8;
+    CHECK(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(std::string(cpc_context_last_error(ctx)).find("resolution") != std::string::npos);
+    ao.resolution = 1 << 20;
+    CHECK(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_ERROR_INVALID_PARAMETER);
+    cpc_atlas_options_init(&ao);
+    ao.uv_source = CPC_UV_MESH;  // an icosphere has no uvs
+    CHECK(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(std::string(cpc_context_last_error(ctx)).find("no uvs") != std::string::npos);
+    CHECK(atlas == nullptr);
+    ao.uv_source = CPC_UV_AUTO;
+    ao.resolution = 128;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    cpc_field field = nullptr;
+    cpc_params p;
+    cpc_params_init(&p);
+    REQUIRE(cpc_synthesize(ctx, other, &p, &field) == CPC_SUCCESS);
+    cpc_image image = nullptr;
+    CHECK(cpc_bake(ctx, field, atlas, nullptr, &image) == CPC_ERROR_INVALID_PARAMETER);  // another mesh's field
+    CHECK(image == nullptr);
+    cpc_field_destroy(&field);
+    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_bake_options bo;
+    cpc_bake_options_init(&bo);
+    bo.mode = 7;
+    CHECK(cpc_bake(ctx, field, atlas, &bo, &image) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_bake(ctx, field, atlas, nullptr, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    float small[4];
+    CHECK(cpc_atlas_get_uvs(atlas, CPC_SCALAR_FLOAT32, small, 4) == CPC_ERROR_BUFFER_TOO_SMALL);
+    cpc_field_destroy(&field);
+    cpc_atlas_destroy(&atlas);
+    CHECK(atlas == nullptr);
+    cpc_mesh_destroy(&other);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}
+
+TEST_CASE("texel-mode bakes are cancellable and the same on any thread count", "[atlas][texel]") {
+    auto run = [](int threads, std::vector<float>& out) {
+        cpc_context_options co;
+        cpc_context_options_init(&co);
+        co.threads = threads;
+        cpc_context ctx = nullptr;
+        REQUIRE(cpc_context_create(&co, &ctx) == CPC_SUCCESS);
+        cpc_mesh mesh = nullptr;
+        REQUIRE(cpc_mesh_create_icosphere(ctx, 1.0, 2, &mesh) == CPC_SUCCESS);
+        cpc_params p;
+        cpc_params_init(&p);
+        p.l = 0.3;  // below the edge length: detail inside triangles
+        cpc_field field = nullptr;
+        REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+        cpc_atlas_options ao;
+        cpc_atlas_options_init(&ao);
+        ao.resolution = 256;
+        cpc_atlas atlas = nullptr;
+        REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+        cpc_bake_options bo;
+        cpc_bake_options_init(&bo);
+        bo.mode = CPC_BAKE_TEXEL;
+        cpc_image image = nullptr;
+        REQUIRE(cpc_bake(ctx, field, atlas, &bo, &image) == CPC_SUCCESS);
+        out.resize(256 * 256);
+        REQUIRE(cpc_image_get(image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, out.data(), out.size()) == CPC_SUCCESS);
+        cpc_image_destroy(&image);
+        bo.progress = [](void*, double f) { return f > 0.1 ? 1 : 0; };
+        CHECK(cpc_bake(ctx, field, atlas, &bo, &image) == CPC_ERROR_CANCELLED);
+        CHECK(image == nullptr);
+        cpc_atlas_destroy(&atlas);
+        cpc_field_destroy(&field);
+        cpc_mesh_destroy(&mesh);
+        cpc_context_destroy(&ctx);
+    };
+    std::vector<float> one, two;
+    run(1, one);
+    run(2, two);
+    CHECK(one == two);
+    for (float x : one) REQUIRE(std::isfinite(x));
+}
+
+TEST_CASE("caller meshes keep their per-corner uvs, seams included, in the atlas", "[atlas]") {
+    cpc_context ctx = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    // A unit square of two triangles whose second triangle sits elsewhere in uv: a seam along the diagonal.
+    const float positions[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    const uint32_t triangles[] = {0, 1, 2, 0, 2, 3};
+    const double corner_uvs[] = {0.1, 0.1, 0.4, 0.1, 0.4, 0.4, 0.6, 0.6, 0.9, 0.9, 0.6, 0.9};
+    cpc_mesh_desc d;
+    cpc_mesh_desc_init(&d);
+    d.positions = positions;
+    d.vertex_count = 4;
+    d.triangles = triangles;
+    d.triangle_count = 2;
+    d.corner_uvs = corner_uvs;
+    d.corner_uv_type = CPC_SCALAR_FLOAT64;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create(ctx, &d, &mesh) == CPC_SUCCESS);
+    cpc_mesh_info mi;
+    cpc_mesh_info_init(&mi);
+    REQUIRE(cpc_mesh_get_info(mesh, &mi) == CPC_SUCCESS);
+    CHECK(mi.has_uvs == 1);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.uv_source = CPC_UV_MESH;
+    ao.resolution = 64;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    double uvs[12];
+    REQUIRE(cpc_atlas_get_uvs(atlas, CPC_SCALAR_FLOAT64, uvs, 12) == CPC_SUCCESS);
+    for (int i = 0; i < 12; ++i) CHECK(uvs[i] == corner_uvs[i]);
+    cpc_atlas_info info;
+    cpc_atlas_info_init(&info);
+    REQUIRE(cpc_atlas_get_info(atlas, &info) == CPC_SUCCESS);
+    CHECK(info.generated == 0);
+    // Two right triangles of 0.3 x 0.3 in uv: 0.09 of the square, to within their rims of texels.
+    CHECK(info.efficiency == Approx(0.09).margin(0.01));
+    cpc_atlas_destroy(&atlas);
+    // A non-finite corner uv is refused.
+    const double bad[] = {0.1, 0.1, 0.4, 0.1, 0.4, NAN, 0.6, 0.6, 0.9, 0.9, 0.6, 0.9};
+    d.corner_uvs = bad;
+    cpc_mesh other = nullptr;
+    CHECK(cpc_mesh_create(ctx, &d, &other) == CPC_ERROR_NONFINITE_VALUE);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}

@@ -1,0 +1,470 @@
+// The writers of baked output: EXR atlases read back through OpenEXR, OBJ and
+// MTL pairs, PLY with uvs split at seams, and that failures never leave a
+// partial file or touch an existing one.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <sys/resource.h>
+
+#include <Imath/ImathBox.h>
+#include <Imath/half.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+
+#include "bake/exr_writer.hpp"
+#include "io/obj_writer.hpp"
+#include "io/ply_writer.hpp"
+#include "io/png_writer.hpp"
+#include "mesh/generators.hpp"
+#include "support.hpp"
+#include "util/error.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The error a call throws: its code and message (CPC_SUCCESS when none).
+struct Outcome {
+    cpc_result code = CPC_SUCCESS;
+    std::string message;
+};
+
+Outcome outcome_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const cpc::Error& e) {
+        return {e.code(), e.what()};
+    }
+    return {};
+}
+
+std::string read_text(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::set<std::string> entries(const std::string& dir) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+    return names;
+}
+
+// Makes writes past `bytes` fail (EFBIG rather than a signal) while in scope,
+// so that a writer meets a failure halfway through its file.
+class FileSizeLimit {
+public:
+    explicit FileSizeLimit(rlim_t bytes) {
+        ::getrlimit(RLIMIT_FSIZE, &saved_);
+        previous_ = std::signal(SIGXFSZ, SIG_IGN);
+        rlimit limit = saved_;
+        limit.rlim_cur = bytes;
+        ::setrlimit(RLIMIT_FSIZE, &limit);
+    }
+    ~FileSizeLimit() {
+        ::setrlimit(RLIMIT_FSIZE, &saved_);
+        std::signal(SIGXFSZ, previous_);
+    }
+    FileSizeLimit(const FileSizeLimit&) = delete;
+    FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+private:
+    rlimit saved_{};
+    void (*previous_)(int) = SIG_DFL;
+};
+
+// A unit sphere's uvs in two charts, front (z >= 0, by triangle centroid) on
+// the left half of the square and back on the right: the vertices where the
+// charts meet get two uvs.
+std::vector<double> two_chart_uvs(const cpc::MeshData& m) {
+    std::vector<double> uvs(2 * m.triangles.size());
+    for (std::size_t t = 0; t < m.triangles.size() / 3; ++t) {
+        const uint32_t* tri = &m.triangles[3 * t];
+        double z = 0;
+        for (int k = 0; k < 3; ++k) z += m.positions[3 * tri[k] + 2];
+        const double offset = z < 0 ? 0.5 : 0.0;
+        for (int k = 0; k < 3; ++k) {
+            uvs[6 * t + 2 * k] = offset + 0.25 * (m.positions[3 * tri[k]] + 1.0);
+            uvs[6 * t + 2 * k + 1] = 0.5 * (m.positions[3 * tri[k] + 1] + 1.0);
+        }
+    }
+    return uvs;
+}
+
+struct ExrImage {
+    int width = 0, height = 0;
+    Imf::Compression compression = Imf::NO_COMPRESSION;
+    std::map<std::string, Imf::PixelType> types;
+    std::map<std::string, std::vector<float>> values;
+};
+
+ExrImage read_exr(const std::string& path) {
+    Imf::InputFile in(path.c_str());
+    const Imf::Header& header = in.header();
+    const Imath::Box2i window = header.dataWindow();
+    ExrImage image;
+    image.width = window.max.x - window.min.x + 1;
+    image.height = window.max.y - window.min.y + 1;
+    image.compression = header.compression();
+    Imf::FrameBuffer frame;
+    for (auto it = header.channels().begin(); it != header.channels().end(); ++it) {
+        image.types[it.name()] = it.channel().type;
+        auto& buffer = image.values[it.name()];
+        buffer.assign(std::size_t(image.width) * std::size_t(image.height), -1.0f);
+        frame.insert(it.name(), Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(buffer.data()), sizeof(float),
+                                           sizeof(float) * std::size_t(image.width)));
+    }
+    in.setFrameBuffer(frame);
+    in.readPixels(window.min.y, window.max.y);
+    return image;
+}
+
+// Five channels of distinct, awkward values (tiny, large, negative, zero).
+std::map<std::string, std::vector<float>> test_channels(int width, int height) {
+    std::map<std::string, std::vector<float>> channels;
+    const char* names[] = {"Y", "lnq", "R", "G", "B"};
+    for (int c = 0; c < 5; ++c) {
+        auto& values = channels[names[c]];
+        for (int i = 0; i < width * height; ++i)
+            values.push_back(float((c + 1) * (i % 7 - 3)) * 0.37f + float(i) * 1.25e-3f * float(c - 2));
+    }
+    channels["Y"][0] = 1e-3f, channels["Y"][1] = 3000.5f, channels["Y"][2] = 0.0f, channels["Y"][3] = -7.125f;
+    return channels;
+}
+
+std::vector<cpc::bake::ExrChannel> views_of(const std::map<std::string, std::vector<float>>& channels) {
+    std::vector<cpc::bake::ExrChannel> views;
+    for (const auto& [name, values] : channels) views.push_back({name, values.data()});
+    return views;
+}
+
+}  // namespace
+
+TEST_CASE("EXR atlases read back with their channels, size and compression", "[exr]") {
+    const std::string dir = cpc_test::temp_dir("exr");
+    const int width = 13, height = 7;
+    const auto channels = test_channels(width, height);
+    for (bool half : {false, true}) {
+        const std::string path = dir + (half ? "/half.exr" : "/float.exr");
+        cpc::bake::write_exr(path, width, height, views_of(channels), half);
+        const ExrImage image = read_exr(path);
+        CHECK(image.width == width);
+        CHECK(image.height == height);
+        CHECK(image.compression == Imf::ZIP_COMPRESSION);
+        REQUIRE(image.types.size() == 5);
+        for (const auto& [name, expected] : channels) {
+            INFO("channel " << name << (half ? " half" : " float"));
+            REQUIRE(image.types.count(name) == 1);
+            CHECK(image.types.at(name) == (half ? Imf::HALF : Imf::FLOAT));
+            const auto& got = image.values.at(name);
+            for (std::size_t i = 0; i < expected.size(); ++i) {
+                if (half) {
+                    REQUIRE(got[i] == float(Imath::half(expected[i])));
+                    REQUIRE(std::abs(got[i] - expected[i]) <= std::abs(expected[i]) * (1.0f / 2048) + 1e-7f);
+                } else {
+                    REQUIRE(got[i] == expected[i]);
+                }
+            }
+        }
+    }
+    CHECK(entries(dir) == std::set<std::string>{"float.exr", "half.exr"});
+}
+
+TEST_CASE("EXR rows are stored top to bottom as given", "[exr]") {
+    const std::string dir = cpc_test::temp_dir("exr-rows");
+    std::vector<float> y(4 * 3);
+    for (std::size_t i = 0; i < y.size(); ++i) y[i] = float(i);
+    cpc::bake::write_exr(dir + "/rows.exr", 4, 3, {{"Y", y.data()}}, false);
+    const ExrImage image = read_exr(dir + "/rows.exr");
+    CHECK(image.values.at("Y") == y);
+}
+
+TEST_CASE("EXR failures leave no file behind and never touch the target", "[exr]") {
+    const std::string dir = cpc_test::temp_dir("exr-fail");
+    const auto channels = test_channels(8, 8);
+
+    const Outcome missing =
+        outcome_of([&] { cpc::bake::write_exr(dir + "/missing/a.exr", 8, 8, views_of(channels), false); });
+    CHECK(missing.code == CPC_ERROR_FILE_WRITE);
+    CHECK_THAT(missing.message, Catch::Contains("missing"));
+    CHECK(entries(dir).empty());
+
+    const std::string target = dir + "/keep.exr";
+    cpc_test::write_text(target, "the old atlas");
+    SECTION("a write that fails halfway") {
+        // Noise does not compress: the file far exceeds the limit.
+        const int side = 256;
+        std::mt19937 random(7);
+        std::uniform_real_distribution<float> noise(-1, 1);
+        std::map<std::string, std::vector<float>> big;
+        for (const char* name : {"Y", "R", "G", "B"})
+            for (int i = 0; i < side * side; ++i) big[name].push_back(noise(random));
+        Outcome failed;
+        {
+            FileSizeLimit limit(16 * 1024);
+            failed = outcome_of([&] { cpc::bake::write_exr(target, side, side, views_of(big), false); });
+        }
+        CHECK(failed.code == CPC_ERROR_FILE_WRITE);
+        CHECK_THAT(failed.message, Catch::Contains("keep.exr"));
+    }
+    SECTION("invalid arguments") {
+        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 0, 8, views_of(channels), false); }).code ==
+              CPC_ERROR_INVALID_PARAMETER);
+        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {}, false); }).code ==
+              CPC_ERROR_INVALID_PARAMETER);
+        const float* y = channels.at("Y").data();
+        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {{"Y", y}, {"Y", y}}, true); }).code ==
+              CPC_ERROR_INVALID_PARAMETER);
+        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {{"", y}}, true); }).code ==
+              CPC_ERROR_INVALID_PARAMETER);
+        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {{"Y", nullptr}}, true); }).code ==
+              CPC_ERROR_INVALID_PARAMETER);
+    }
+    SECTION("a directory in the way") {
+        fs::create_directory(dir + "/folder.exr");
+        CHECK(outcome_of([&] { cpc::bake::write_exr(dir + "/folder.exr", 8, 8, views_of(channels), false); })
+                  .code == CPC_ERROR_FILE_WRITE);
+        fs::remove(dir + "/folder.exr");
+    }
+    CHECK(read_text(target) == "the old atlas");
+    CHECK(entries(dir) == std::set<std::string>{"keep.exr"});
+}
+
+TEST_CASE("PNG failures leave no file behind and never touch the target", "[preview][png]") {
+    const std::string dir = cpc_test::temp_dir("png-fail");
+    const std::string target = dir + "/keep.png";
+    cpc_test::write_text(target, "the old preview");
+    const int side = 512;
+    std::vector<uint8_t> noise(std::size_t(side) * side * 3);
+    std::mt19937 random(11);
+    for (auto& b : noise) b = uint8_t(random() >> 24);
+    Outcome failed;
+    {
+        FileSizeLimit limit(16 * 1024);
+        failed = outcome_of([&] { cpc::write_png(target, noise.data(), side, side); });
+    }
+    CHECK(failed.code == CPC_ERROR_FILE_WRITE);
+    CHECK_THAT(failed.message, Catch::Contains("keep.png"));
+    CHECK(outcome_of([&] { cpc::write_png(dir + "/missing/a.png", noise.data(), side, side); }).code ==
+          CPC_ERROR_FILE_WRITE);
+    CHECK(outcome_of([&] { cpc::write_png(target, noise.data(), 0, side); }).code == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(outcome_of([&] { cpc::write_png(target, nullptr, side, side); }).code == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(read_text(target) == "the old preview");
+    CHECK(entries(dir) == std::set<std::string>{"keep.png"});
+}
+
+namespace {
+
+struct Obj {
+    std::vector<std::array<double, 3>> v;
+    std::vector<std::array<double, 2>> vt;
+    std::vector<std::array<std::array<long, 2>, 3>> f;  // 1-based v, vt per corner
+    std::vector<std::string> mtllib, usemtl;
+};
+
+Obj read_obj(const std::string& path) {
+    Obj obj;
+    std::istringstream in(read_text(path));
+    std::string line;
+    while (std::getline(in, line)) {
+        std::istringstream s(line);
+        std::string word;
+        s >> word;
+        if (word == "v") {
+            std::array<double, 3> p{};
+            s >> p[0] >> p[1] >> p[2];
+            obj.v.push_back(p);
+        } else if (word == "vt") {
+            std::array<double, 2> uv{};
+            s >> uv[0] >> uv[1];
+            obj.vt.push_back(uv);
+        } else if (word == "f") {
+            std::array<std::array<long, 2>, 3> face{};
+            for (auto& corner : face) {
+                char slash = 0;
+                s >> corner[0] >> slash >> corner[1];
+                REQUIRE(slash == '/');
+            }
+            std::string extra;
+            CHECK_FALSE(s >> extra);
+            obj.f.push_back(face);
+        } else if (word == "mtllib" || word == "usemtl") {
+            std::string name;
+            s >> name;
+            (word == "mtllib" ? obj.mtllib : obj.usemtl).push_back(name);
+        }
+    }
+    return obj;
+}
+
+}  // namespace
+
+TEST_CASE("OBJ output keeps vertices, splits uvs at seams and references its MTL", "[obj]") {
+    const std::string dir = cpc_test::temp_dir("obj");
+    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 2);
+    const std::vector<double> uvs = two_chart_uvs(mesh);
+    const std::size_t triangles = mesh.triangles.size() / 3;
+    cpc::write_obj(dir + "/sphere.obj", mesh, uvs, "sphere.png");
+    REQUIRE(entries(dir) == std::set<std::string>{"sphere.obj", "sphere.mtl"});
+
+    const Obj obj = read_obj(dir + "/sphere.obj");
+    REQUIRE(obj.v.size() == mesh.vertex_count());
+    for (std::size_t v = 0; v < obj.v.size(); ++v)
+        for (int k = 0; k < 3; ++k) REQUIRE(obj.v[v][k] == mesh.positions[3 * v + k]);  // full precision
+    std::set<std::pair<double, double>> distinct;
+    for (std::size_t c = 0; c < uvs.size() / 2; ++c) distinct.insert({uvs[2 * c], uvs[2 * c + 1]});
+    CHECK(obj.vt.size() == distinct.size());
+    REQUIRE(obj.f.size() == triangles);
+    std::map<long, std::set<long>> uvs_of_vertex;
+    for (std::size_t t = 0; t < triangles; ++t) {
+        for (int k = 0; k < 3; ++k) {
+            const auto [v, vt] = obj.f[t][k];
+            REQUIRE(v == long(mesh.triangles[3 * t + k]) + 1);
+            REQUIRE(vt >= 1);
+            REQUIRE(vt <= long(obj.vt.size()));
+            CHECK(obj.vt[std::size_t(vt - 1)][0] == uvs[6 * t + 2 * k]);
+            CHECK(obj.vt[std::size_t(vt - 1)][1] == uvs[6 * t + 2 * k + 1]);
+            uvs_of_vertex[v].insert(vt);
+        }
+    }
+    std::size_t seam_vertices = 0;
+    for (const auto& [v, set] : uvs_of_vertex) seam_vertices += set.size() > 1;
+    CHECK(seam_vertices > 4);
+    CHECK(obj.mtllib == std::vector<std::string>{"sphere.mtl"});
+    CHECK(obj.usemtl == std::vector<std::string>{"cpc"});
+
+    const std::string mtl = read_text(dir + "/sphere.mtl");
+    CHECK_THAT(mtl, Catch::Contains("newmtl cpc\n"));
+    CHECK_THAT(mtl, Catch::Contains("Kd 1 1 1\n"));
+    CHECK_THAT(mtl, Catch::Contains("map_Kd sphere.png\n"));
+}
+
+TEST_CASE("OBJ output without a texture has no MTL, and bad input is refused", "[obj]") {
+    const std::string dir = cpc_test::temp_dir("obj-plain");
+    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 1);
+    const std::vector<double> uvs = two_chart_uvs(mesh);
+    cpc::write_obj(dir + "/plain.obj", mesh, uvs, "");
+    CHECK(entries(dir) == std::set<std::string>{"plain.obj"});
+    const Obj obj = read_obj(dir + "/plain.obj");
+    CHECK(obj.mtllib.empty());
+    CHECK(obj.usemtl.empty());
+    CHECK(obj.f.size() == mesh.triangles.size() / 3);
+
+    const std::vector<double> short_uvs(uvs.begin(), uvs.end() - 2);
+    CHECK(outcome_of([&] { cpc::write_obj(dir + "/bad.obj", mesh, short_uvs, "t.png"); }).code ==
+          CPC_ERROR_INVALID_PARAMETER);
+    std::vector<double> nan_uvs = uvs;
+    nan_uvs[3] = NAN;
+    CHECK(outcome_of([&] { cpc::write_obj(dir + "/bad.obj", mesh, nan_uvs, "t.png"); }).code ==
+          CPC_ERROR_NONFINITE_VALUE);
+    const Outcome missing = outcome_of([&] { cpc::write_obj(dir + "/missing/a.obj", mesh, uvs, "t.png"); });
+    CHECK(missing.code == CPC_ERROR_FILE_WRITE);
+    CHECK(entries(dir) == std::set<std::string>{"plain.obj"});
+}
+
+TEST_CASE("PLY with uvs splits vertices at seams and gives every corner its uv", "[ply]") {
+    const std::string dir = cpc_test::temp_dir("ply-uv");
+    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 2);
+    const std::vector<double> uvs = two_chart_uvs(mesh);
+    std::vector<double> lnq(mesh.vertex_count());
+    for (std::size_t v = 0; v < lnq.size(); ++v) lnq[v] = 0.01 * double(v) - 1.0;
+    std::vector<std::array<uint8_t, 3>> colors(mesh.vertex_count());
+    for (std::size_t v = 0; v < colors.size(); ++v) colors[v] = {uint8_t(v), uint8_t(v / 3), uint8_t(255 - v)};
+    std::set<std::pair<uint32_t, std::pair<double, double>>> pairs;
+    for (std::size_t c = 0; c < mesh.triangles.size(); ++c)
+        pairs.insert({mesh.triangles[c], {uvs[2 * c], uvs[2 * c + 1]}});
+
+    for (bool ascii : {false, true}) {
+        INFO((ascii ? "ascii" : "binary"));
+        const std::string path = dir + (ascii ? "/a.ply" : "/b.ply");
+        cpc::PlyVertexData data;
+        data.log_q = &lnq;
+        data.colors = &colors;
+        data.corner_uvs = &uvs;
+        cpc::write_ply(path, mesh, data, ascii);
+        const cpc_test::Ply ply = cpc_test::read_ply(path);
+        REQUIRE(ply.vertex_properties ==
+                std::vector<std::string>{"x", "y", "z", "q", "lnq", "red", "green", "blue", "s", "t"});
+        CHECK(ply.vertices == pairs.size());
+        CHECK(ply.vertices > mesh.vertex_count());
+        REQUIRE(ply.faces == mesh.triangles.size() / 3);
+        std::vector<long> origin(ply.vertices, -1);
+        for (std::size_t t = 0; t < ply.faces; ++t) {
+            REQUIRE(ply.face_indices[t].size() == 3);
+            for (int k = 0; k < 3; ++k) {
+                const auto p = std::size_t(ply.face_indices[t][k]);
+                REQUIRE(p < ply.vertices);
+                const uint32_t v = mesh.triangles[3 * t + k];
+                const auto& row = ply.vertex_values[p];  // ascii floats read back as doubles
+                CHECK(float(row[8]) == float(uvs[6 * t + 2 * k]));
+                CHECK(float(row[9]) == float(uvs[6 * t + 2 * k + 1]));
+                CHECK(float(row[0]) == float(mesh.positions[3 * v]));
+                CHECK(float(row[2]) == float(mesh.positions[3 * v + 2]));
+                CHECK(float(row[4]) == float(lnq[v]));
+                CHECK(row[5] == colors[v][0]);
+                CHECK(row[7] == colors[v][2]);
+                REQUIRE((origin[p] == -1 || origin[p] == long(v)));
+                origin[p] = v;
+            }
+        }
+        // Every PLY vertex is used, and they come ordered by original vertex.
+        for (std::size_t p = 0; p < origin.size(); ++p) {
+            REQUIRE(origin[p] >= 0);
+            if (p > 0) REQUIRE(origin[p - 1] <= origin[p]);
+        }
+    }
+    // The same order whatever the format: ascii and binary agree value for value.
+    const auto a = cpc_test::read_ply(dir + "/a.ply"), b = cpc_test::read_ply(dir + "/b.ply");
+    REQUIRE(a.vertices == b.vertices);
+    for (std::size_t p = 0; p < a.vertices; ++p)
+        for (std::size_t k = 0; k < a.vertex_properties.size(); ++k)
+            REQUIRE(float(a.vertex_values[p][k]) == float(b.vertex_values[p][k]));
+    CHECK(a.face_indices == b.face_indices);
+}
+
+TEST_CASE("PLY without uvs keeps its exact format", "[ply]") {
+    const std::string dir = cpc_test::temp_dir("ply-plain");
+    const cpc::MeshData mesh =
+        cpc::build_mesh_data({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0.5}, {0, 1, 2, 0, 2, 3}, {});
+    const std::vector<double> lnq{0.0, -0.5, 1.0, 0.25};
+    const std::vector<std::array<uint8_t, 3>> colors{{{1, 2, 3}}, {{4, 5, 6}}, {{7, 8, 9}}, {{255, 0, 128}}};
+    cpc::PlyVertexData data;
+    data.log_q = &lnq;
+    data.colors = &colors;
+    cpc::write_ply(dir + "/a.ply", mesh, data, true);
+    CHECK(read_text(dir + "/a.ply") ==
+          "ply\nformat ascii 1.0\ncomment libcpc compound Poisson cascade texture\nelement vertex 4\n"
+          "property float x\nproperty float y\nproperty float z\nproperty float q\nproperty float lnq\n"
+          "property uchar red\nproperty uchar green\nproperty uchar blue\nelement face 2\n"
+          "property list uchar int vertex_indices\nend_header\n"
+          "0 0 0 1 0 1 2 3\n1 0 0 0.606530666 -0.5 4 5 6\n1 1 0 2.71828175 1 7 8 9\n"
+          "0 1 0.5 1.28402543 0.25 255 0 128\n3 0 1 2\n3 0 2 3\n");
+    std::vector<double> wrong(10);
+    data.corner_uvs = &wrong;
+    CHECK(outcome_of([&] { cpc::write_ply(dir + "/b.ply", mesh, data, true); }).code ==
+          CPC_ERROR_INVALID_PARAMETER);
+    std::vector<double> infinite(12, 0.5);
+    infinite[7] = INFINITY;
+    data.corner_uvs = &infinite;
+    CHECK(outcome_of([&] { cpc::write_ply(dir + "/b.ply", mesh, data, true); }).code ==
+          CPC_ERROR_NONFINITE_VALUE);
+    const std::vector<double> short_lnq(3, 0.0);
+    data.corner_uvs = nullptr;
+    data.log_q = &short_lnq;
+    CHECK(outcome_of([&] { cpc::write_ply(dir + "/b.ply", mesh, data, true); }).code ==
+          CPC_ERROR_INVALID_PARAMETER);
+    CHECK(entries(dir) == std::set<std::string>{"a.ply"});
+}

@@ -1,0 +1,174 @@
+// The software preview: an icosphere textured low on its left half and high
+// on its right, rendered from the front and the back, and its PNG read back.
+#include <catch2/catch.hpp>
+
+#include <array>
+#include <cmath>
+#include <functional>
+
+#include <png.h>
+
+#include "bake/preview.hpp"
+#include "io/colormap.hpp"
+#include "io/png_writer.hpp"
+#include "mesh/generators.hpp"
+#include "support.hpp"
+#include "util/error.hpp"
+
+namespace {
+
+constexpr int kViewSize = 64;
+constexpr int kTexture = 64;
+constexpr double kRadiusPixels = 0.5 * kViewSize / 1.05;  // the renderer's fit, margin included
+
+using cpc_test::code_of;
+
+// Planar projection of the unit sphere along z: u follows x, v follows y.
+std::vector<double> planar_uvs(const cpc::MeshData& m) {
+    std::vector<double> uvs(2 * m.triangles.size());
+    for (std::size_t c = 0; c < m.triangles.size(); ++c) {
+        const uint32_t v = m.triangles[c];
+        uvs[2 * c] = 0.5 * (m.positions[3 * v] + 1.0);
+        uvs[2 * c + 1] = 0.5 * (m.positions[3 * v + 1] + 1.0);
+    }
+    return uvs;
+}
+
+// -1 (the range's low end) on the texture's left half, +1 on its right.
+std::vector<float> half_and_half() {
+    std::vector<float> texels(kTexture * kTexture);
+    for (int y = 0; y < kTexture; ++y)
+        for (int x = 0; x < kTexture; ++x) texels[std::size_t(y * kTexture + x)] = x < kTexture / 2 ? -1.0f : 1.0f;
+    return texels;
+}
+
+struct Scene {
+    cpc::MeshData mesh = cpc::make_icosphere(1.0, 3);
+    std::vector<double> uvs = planar_uvs(mesh);
+    std::vector<float> texels = half_and_half();
+    cpc::bake::TextureView texture{texels.data(), kTexture, kTexture, -1.0, 1.0};
+
+    cpc::bake::RgbImage render(int views) const {
+        cpc::bake::PreviewOptions options;
+        options.view_size = kViewSize;
+        options.views = views;
+        return cpc::bake::render_preview(mesh, uvs, texture, options);
+    }
+};
+
+std::array<int, 3> pixel(const cpc::bake::RgbImage& image, int x, int y) {
+    const uint8_t* p = &image.rgb[3 * (std::size_t(y) * std::size_t(image.width) + std::size_t(x))];
+    return {p[0], p[1], p[2]};
+}
+
+int brightness(const std::array<int, 3>& c) { return c[0] + c[1] + c[2]; }
+
+// Whether c is colour map entry `reference` darkened by some shading factor
+// between the ambient floor and full light (within rounding).
+bool is_shaded(const std::array<int, 3>& c, const std::array<uint8_t, 3>& reference) {
+    double cr = 0, rr = 0;
+    for (int k = 0; k < 3; ++k) cr += double(c[k]) * reference[k], rr += double(reference[k]) * reference[k];
+    const double s = cr / rr;
+    if (s < 0.2 || s > 1.01) return false;
+    for (int k = 0; k < 3; ++k)
+        if (std::abs(c[k] - s * reference[k]) > 2.5) return false;
+    return true;
+}
+
+}  // namespace
+
+TEST_CASE("the preview shows the mesh on white, coloured by the map and shaded", "[preview]") {
+    const Scene scene;
+    const cpc::bake::RgbImage image = scene.render(2);
+    REQUIRE(image.width == 2 * kViewSize);
+    REQUIRE(image.height == kViewSize);
+    REQUIRE(image.rgb.size() == std::size_t(3 * image.width * image.height));
+
+    // Outside the sphere's outline all is white; well inside nothing is.
+    const double centre = 0.5 * kViewSize;
+    for (int view = 0; view < 2; ++view) {
+        for (int y = 0; y < kViewSize; ++y) {
+            for (int x = 0; x < kViewSize; ++x) {
+                const double r = std::hypot(x + 0.5 - centre, y + 0.5 - centre);
+                const auto c = pixel(image, view * kViewSize + x, y);
+                if (r > kRadiusPixels + 1.0) REQUIRE(c == std::array<int, 3>{255, 255, 255});
+                if (r < kRadiusPixels - 2.0) REQUIRE(c != std::array<int, 3>{255, 255, 255});
+            }
+        }
+    }
+
+    // From the front, low (left) and high (right); from the back, mirrored.
+    const auto low = cpc::colormap(0.0), high = cpc::colormap(1.0);
+    const int mid = kViewSize / 2, off = kViewSize / 4;
+    CHECK(is_shaded(pixel(image, mid - off, mid), low));
+    CHECK(is_shaded(pixel(image, mid + off, mid), high));
+    CHECK(is_shaded(pixel(image, kViewSize + mid - off, mid), high));
+    CHECK(is_shaded(pixel(image, kViewSize + mid + off, mid), low));
+    CHECK(is_shaded(pixel(image, mid + off, mid - off), high));
+    CHECK(is_shaded(pixel(image, mid + off, mid + off), high));
+
+    // Toward the silhouette the light grazes: darker and darker.
+    int previous = brightness(pixel(image, mid + 3, mid));
+    for (int x = mid + 4; x < mid + int(kRadiusPixels) - 1; ++x) {
+        const int b = brightness(pixel(image, x, mid));
+        CHECK(b <= previous);
+        previous = b;
+    }
+    CHECK(brightness(pixel(image, mid + 3, mid)) > previous + 150);
+}
+
+TEST_CASE("the preview is deterministic and one view is the first of several", "[preview]") {
+    const Scene scene;
+    const auto a = scene.render(3), b = scene.render(3);
+    CHECK(a.rgb == b.rgb);
+    const auto one = scene.render(1);
+    REQUIRE(one.width == kViewSize);
+    for (int y = 0; y < kViewSize; ++y)
+        for (int x = 0; x < kViewSize; ++x) REQUIRE(pixel(one, x, y) == pixel(a, x, y));
+}
+
+TEST_CASE("the preview's PNG reads back with its size and pixels", "[preview][png]") {
+    const Scene scene;
+    const auto image = scene.render(2);
+    const std::string path = cpc_test::temp_dir("preview") + "/preview.png";
+    cpc::write_png(path, image.rgb.data(), image.width, image.height);
+
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    REQUIRE(png_image_begin_read_from_file(&png, path.c_str()) != 0);
+    CHECK(png.width == png_uint_32(image.width));
+    CHECK(png.height == png_uint_32(image.height));
+    png.format = PNG_FORMAT_RGB;
+    std::vector<uint8_t> back(PNG_IMAGE_SIZE(png));
+    REQUIRE(png_image_finish_read(&png, nullptr, back.data(), 0, nullptr) != 0);
+    REQUIRE(back.size() == image.rgb.size());
+    const int mid = kViewSize / 2;
+    for (const auto& [x, y] : {std::pair{0, 0}, {mid, mid}, {mid + 10, mid - 5}, {kViewSize + mid, mid},
+                               {2 * kViewSize - 1, kViewSize - 1}}) {
+        const std::size_t i = 3 * (std::size_t(y) * std::size_t(image.width) + std::size_t(x));
+        for (int k = 0; k < 3; ++k) CHECK(back[i + k] == image.rgb[i + k]);
+    }
+    CHECK(back == image.rgb);
+}
+
+TEST_CASE("the preview refuses sizes out of range", "[preview]") {
+    const Scene scene;
+    auto render = [&](int view_size, int views, cpc::bake::TextureView texture, std::vector<double> uvs) {
+        return code_of([&] {
+            cpc::bake::render_preview(scene.mesh, uvs, texture, cpc::bake::PreviewOptions{view_size, views});
+        });
+    };
+    const auto& t = scene.texture;
+    CHECK(render(16, 1, t, scene.uvs) == CPC_SUCCESS);
+    CHECK(render(15, 1, t, scene.uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(8193, 1, t, scene.uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(64, 0, t, scene.uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(64, 9, t, scene.uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(64, 1, {nullptr, kTexture, kTexture, -1, 1}, scene.uvs) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(render(64, 1, {t.values, 0, kTexture, -1, 1}, scene.uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(64, 1, {t.values, kTexture, -3, -1, 1}, scene.uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(64, 1, {t.values, kTexture, kTexture, -1, INFINITY}, scene.uvs) == CPC_ERROR_NONFINITE_VALUE);
+    std::vector<double> short_uvs(scene.uvs.begin(), scene.uvs.end() - 6);
+    CHECK(render(64, 1, t, short_uvs) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(render(64, 1, t, {}) == CPC_ERROR_INVALID_PARAMETER);
+}
