@@ -217,7 +217,7 @@ CPC_API cpc_result cpc_mesh_create(cpc_context context, const cpc_mesh_desc* des
 CPC_API cpc_result cpc_mesh_load(cpc_context context, const char* path, cpc_mesh* mesh);
 
 /* Built-in meshes for demos and tests.  Icosphere of radius `radius` with
- * `subdivisions` loop subdivisions (0..9; 10 * 4^s + 2 vertices). */
+ * `subdivisions` loop subdivisions (0..10; 10 * 4^s + 2 vertices). */
 CPC_API cpc_result cpc_mesh_create_icosphere(cpc_context context, double radius,
                                              uint32_t subdivisions, cpc_mesh* mesh);
 /* Torus around the z axis with major radius R, minor radius r (0 < r < R),

@@ -24,6 +24,20 @@ inline cpc_result code_of(const std::function<void()>& f) {
     return CPC_SUCCESS;
 }
 
+// Makes writes past `bytes` fail (EFBIG rather than a signal) while in scope,
+// as a full disk would, so a writer meets a failure halfway through its file.
+class FileSizeLimit {
+public:
+    explicit FileSizeLimit(unsigned long bytes);
+    ~FileSizeLimit();
+    FileSizeLimit(const FileSizeLimit&) = delete;
+    FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+private:
+    unsigned long saved_cur_ = 0;
+    void (*previous_)(int) = nullptr;
+};
+
 // A fresh empty folder under the system temp directory.
 std::string temp_dir(const std::string& tag);
 

@@ -463,6 +463,12 @@ TEST_CASE("PLY output is complete or absent, never partial", "[api][io]") {
     o.low_percentile = 60, o.high_percentile = 40;
     CHECK(cpc_field_write_ply(field, good.c_str(), &o) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(std::filesystem::file_size(good) == before);
+    {
+        // A disk that fills halfway through the file: FILE_WRITE, the old file intact.
+        cpc_test::FileSizeLimit full(4096);
+        CHECK(cpc_field_write_ply(field, good.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+    }
+    CHECK(std::filesystem::file_size(good) == before);
     size_t entries = 0;
     for (const auto& e : std::filesystem::directory_iterator(dir)) {
         CHECK(e.path().filename().string()[0] != '.');  // no temporary files left

@@ -295,6 +295,23 @@ TEST_CASE("the EXR atlas reads back through OpenEXR with its channels, size and 
         cpc_exr_options_init(&eo);
         CHECK(cpc_image_write_exr(b.image, (dir + "/no/such/dir/t.exr").c_str(), &eo) == CPC_ERROR_FILE_WRITE);
         CHECK(!std::filesystem::exists(dir + "/no"));
+        // A disk that fills halfway: every output refused, the files already there intact.
+        const std::string obj = dir + "/t.obj", ply = dir + "/t.ply", png = dir + "/t.png";
+        REQUIRE(cpc_atlas_write_obj(b.atlas, obj.c_str(), "t.exr") == CPC_SUCCESS);
+        REQUIRE(cpc_atlas_write_ply(b.atlas, b.field, ply.c_str(), nullptr) == CPC_SUCCESS);
+        REQUIRE(cpc_image_write_preview(b.image, b.atlas, png.c_str(), nullptr) == CPC_SUCCESS);
+        std::map<std::string, std::uintmax_t> sizes;
+        for (const std::string& f : {path, obj, ply, png}) sizes[f] = std::filesystem::file_size(f);
+        {
+            cpc_test::FileSizeLimit full(2048);
+            CHECK(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_ERROR_FILE_WRITE);
+            CHECK(cpc_atlas_write_obj(b.atlas, obj.c_str(), "t.exr") == CPC_ERROR_FILE_WRITE);
+            CHECK(cpc_atlas_write_ply(b.atlas, b.field, ply.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+            CHECK(cpc_image_write_preview(b.image, b.atlas, png.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        }
+        for (const auto& [f, size] : sizes) CHECK(std::filesystem::file_size(f) == size);
+        for (const auto& e : std::filesystem::directory_iterator(dir))
+            CHECK(e.path().filename().string()[0] != '.');  // no temporary files left
     }
 }
 

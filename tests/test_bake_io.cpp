@@ -63,28 +63,7 @@ std::set<std::string> entries(const std::string& dir) {
     return names;
 }
 
-// Makes writes past `bytes` fail (EFBIG rather than a signal) while in scope,
-// so that a writer meets a failure halfway through its file.
-class FileSizeLimit {
-public:
-    explicit FileSizeLimit(rlim_t bytes) {
-        ::getrlimit(RLIMIT_FSIZE, &saved_);
-        previous_ = std::signal(SIGXFSZ, SIG_IGN);
-        rlimit limit = saved_;
-        limit.rlim_cur = bytes;
-        ::setrlimit(RLIMIT_FSIZE, &limit);
-    }
-    ~FileSizeLimit() {
-        ::setrlimit(RLIMIT_FSIZE, &saved_);
-        std::signal(SIGXFSZ, previous_);
-    }
-    FileSizeLimit(const FileSizeLimit&) = delete;
-    FileSizeLimit& operator=(const FileSizeLimit&) = delete;
-
-private:
-    rlimit saved_{};
-    void (*previous_)(int) = SIG_DFL;
-};
+using cpc_test::FileSizeLimit;
 
 // A unit sphere's uvs in two charts, front (z >= 0, by triangle centroid) on
 // the left half of the square and back on the right: the vertices where the

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <set>
@@ -291,6 +292,24 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         CHECK(refused("crface.obj", std::string(crface, sizeof crface - 1)) == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("ahead.obj", "v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n") == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("repeated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 1 2 3\n") == CPC_SUCCESS);
+        // An ascii face list claiming billions of corners sent OpenMesh allocating until memory ran out
+        // (found by fuzzing); so does a binary one.
+        const std::string tri_header = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                                       "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+        CHECK(refused("hugelist.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                      "property float z\nelement face 1\nproperty list uint int vertex_indices\n"
+                                      "end_header\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n") == CPC_ERROR_FILE_FORMAT);
+        std::string binary = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                             "property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n";
+        binary += std::string(36, '\0') + std::string("\xff\xff\xff\x7f", 4) + std::string(12, '\0');
+        CHECK(refused("hugelist_bin.ply", binary) == CPC_ERROR_FILE_FORMAT);
+        // A body that stops short, or holds words where numbers belong.
+        CHECK(refused("short.ply", "ply\nformat ascii 1.0\n" + tri_header + "0 0 0\n1 0 0\n0 1\n") ==
+              CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("words.ply", "ply\nformat ascii 1.0\n" + tri_header + "0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n") ==
+              CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("fine.ply", "ply\nformat ascii 1.0\n" + tri_header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n") ==
+              CPC_SUCCESS);
     }
     std::filesystem::remove_all(dir);
 }
@@ -362,12 +381,48 @@ TEST_CASE("per-corner uvs survive loading, seams included", "[mesh][shared]") {
     CHECK(distinct.size() == 3225);
     // Without face corners (a PLY's per-vertex uvs), corners take their vertex's uv.
     const std::string dir = cpc_test::temp_dir("corner-uv");
-    cpc_test::write_text(dir + "/t.ply",
-                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                         "property float s\nproperty float t\nelement face 1\nproperty list uchar int vertex_indices\n"
-                         "end_header\n0 0 0 0.1 0.2\n1 0 0 0.3 0.4\n0 1 0 0.5 0.6\n3 0 1 2\n");
-    const cpc::MeshData p = cpc::load_mesh_file(dir + "/t.ply");
+    // One triangle with per-vertex uvs named u_name, v_name.
+    auto uv_triangle = [&](const std::string& u_name, const std::string& v_name) {
+        const std::string path = dir + "/" + u_name + ".ply";
+        cpc_test::write_text(path, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                   "property float z\nproperty float " + u_name + "\nproperty float " + v_name +
+                                   "\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                   "0 0 0 0.1 0.2\n1 0 0 0.3 0.4\n0 1 0 0.5 0.6\n3 0 1 2\n");
+        return cpc::load_mesh_file(path);
+    };
+    const cpc::MeshData p = uv_triangle("s", "t");
     REQUIRE(p.corner_uvs.size() == 6);
     CHECK(p.corner_uvs[2] == Approx(0.3));
     CHECK(p.corner_uvs[5] == Approx(0.6));
+    // texture_u, texture_v, which OpenMesh's reader does not know, ascii and binary big endian.
+    const cpc::MeshData tex = uv_triangle("texture_u", "texture_v");
+    REQUIRE(tex.uvs.size() == 6);
+    CHECK(tex.uvs[3] == Approx(0.4));
+    CHECK(tex.corner_uvs[4] == Approx(0.5));
+    std::string be = "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                     "property float z\nproperty double texture_u\nproperty double texture_v\nelement face 1\n"
+                     "property list uchar int vertex_indices\nend_header\n";
+    auto put_float = [&](float f) {
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        for (int b = 3; b >= 0; --b) be += char((u >> (8 * b)) & 0xff);
+    };
+    auto put_double = [&](double d) {
+        uint64_t u;
+        std::memcpy(&u, &d, 8);
+        for (int b = 7; b >= 0; --b) be += char((u >> (8 * b)) & 0xff);
+    };
+    const double xyz[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, st[3][2] = {{0.1, 0.2}, {0.3, 0.4}, {0.5, 0.6}};
+    for (int v = 0; v < 3; ++v) {
+        for (double c : xyz[v]) put_float(float(c));
+        for (double c : st[v]) put_double(c);
+    }
+    be += char(3);
+    for (int i : {0, 1, 2}) be += std::string("\0\0\0", 3) + char(i);
+    cpc_test::write_text(dir + "/tex_be.ply", be);
+    const cpc::MeshData tex_be = cpc::load_mesh_file(dir + "/tex_be.ply");
+    REQUIRE(tex_be.uvs.size() == 6);
+    CHECK(tex_be.uvs[2] == 0.3);
+    CHECK(tex_be.uvs[5] == 0.6);
+    CHECK(tex_be.vertex_count() == 3);
 }

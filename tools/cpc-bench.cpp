@@ -29,12 +29,12 @@ void reset_peak_memory() {
     std::ofstream f("/proc/self/clear_refs");
     f << "5";
 }
-double peak_memory_mib() {
+double status_mib(const char* field) {
     std::ifstream f("/proc/self/status");
     std::string key;
     double kib = 0;
     while (f >> key) {
-        if (key == "VmHWM:") {
+        if (key == field) {
             f >> kib;
             break;
         }
@@ -42,6 +42,8 @@ double peak_memory_mib() {
     }
     return kib / 1024.0;
 }
+double peak_memory_mib() { return status_mib("VmHWM:"); }
+double current_memory_mib() { return status_mib("VmRSS:"); }
 
 struct EngineSpec {
     std::string label;
@@ -58,7 +60,7 @@ int main(int argc, char** argv) {
     int repeat = 3;
     bool json = false, skip_single = false;
     std::string metric = "graph", centres = "vertex";
-    app.add_option("--icospheres", subdivisions, "Icosphere subdivisions (7: 164k, 8: 655k, 9: 2.6M vertices)")
+    app.add_option("--icospheres", subdivisions, "Icosphere subdivisions (7: 164k, 8: 655k, 9: 2.6M, 10: 10.5M vertices)")
         ->capture_default_str();
     app.add_option("meshes", meshes, "Extra mesh files (e.g. the bunny), run with l = 2 edges, L = 0.25 diagonal");
     app.add_option("--repeat", repeat, "Runs per engine and workload; the fastest is kept")->check(CLI::Range(1, 100));
@@ -117,17 +119,24 @@ int main(int argc, char** argv) {
             cpc_mesh_info info;
             cpc_mesh_info_init(&info);
             check(cpc_mesh_get_info(mesh, &info));
+            const double mesh_memory = peak_memory_mib() - base_memory;  // building it, at its peak
+            const double held_memory = current_memory_mib();            // before any synthesis
             cpc_params p;
             cpc_params_init(&p);
             if (w.sphere) p.L = 0.3, p.L_unit = CPC_UNIT_ABSOLUTE;
             p.metric = metric == "graph" ? CPC_METRIC_GRAPH : metric == "fmm" ? CPC_METRIC_FMM : CPC_METRIC_EUCLIDEAN;
             p.centres = centres == "vertex" ? CPC_CENTRES_VERTEX : CPC_CENTRES_SURFACE;
-            nlohmann::json row = {{"workload", w.name}, {"vertices", info.vertex_count}};
+            nlohmann::json row = {{"workload", w.name},
+                                  {"vertices", info.vertex_count},
+                                  {"mesh_peak_memory_mib", mesh_memory},
+                                  {"mesh_bytes_per_vertex", mesh_memory * 1048576.0 / double(info.vertex_count)}};
             std::vector<double> best(engines.size(), 1e300);
             if (!json)
-                std::printf("\n%s: %zu vertices\n  %-14s %10s %10s %10s %10s %10s %12s %9s\n", w.name.c_str(),
-                            info.vertex_count, "engine", "synthesis", "upload 1st", "sampling", "fronts", "readback",
-                            "updates/s", "peak MiB");
+                std::printf("\n%s: %zu vertices, building the mesh peaked at %.0f MiB (%.0f bytes/vertex)\n"
+                            "  %-14s %10s %10s %10s %10s %10s %12s %9s %8s %8s\n",
+                            w.name.c_str(), info.vertex_count, mesh_memory,
+                            mesh_memory * 1048576.0 / double(info.vertex_count), "engine", "synthesis", "upload 1st",
+                            "sampling", "fronts", "readback", "updates/s", "peak MiB", "B/vertex", "B/mult.");
             for (size_t e = 0; e < engines.size(); ++e) {
                 cpc_field_report best_report;
                 cpc_field_report_init(&best_report);
@@ -145,6 +154,8 @@ int main(int argc, char** argv) {
                     if (rep.seconds_synthesis < best[e]) best[e] = rep.seconds_synthesis, best_report = rep;
                 }
                 const cpc_field_report& rep = best_report;
+                // What a synthesis needs beyond the mesh: its field, the engine's buffers and scratch.
+                const double extra = std::max(0.0, peak - held_memory) * 1048576.0;
                 const double rate = double(rep.vertex_updates) / rep.seconds_synthesis;
                 row["engines"][engines[e].label] = {{"seconds",
                                                      {{"synthesis", rep.seconds_synthesis},
@@ -157,11 +168,14 @@ int main(int argc, char** argv) {
                                                     {"vertex_updates", rep.vertex_updates},
                                                     {"updates_per_second", rate},
                                                     {"peak_memory_mib", peak},
-                                                    {"peak_memory_above_start_mib", peak - base_memory}};
+                                                    {"peak_memory_above_start_mib", peak - base_memory},
+                                                    {"synthesis_bytes_per_vertex", extra / double(info.vertex_count)},
+                                                    {"synthesis_bytes_per_multiplier", extra / double(rep.multipliers)}};
                 if (!json)
-                    std::printf("  %-14s %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f\n", engines[e].label.c_str(),
-                                rep.seconds_synthesis, first_upload, rep.seconds_sampling, rep.seconds_fronts,
-                                rep.seconds_readback, rate, peak);
+                    std::printf("  %-14s %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f %8.0f %8.0f\n",
+                                engines[e].label.c_str(), rep.seconds_synthesis, first_upload, rep.seconds_sampling,
+                                rep.seconds_fronts, rep.seconds_readback, rate, peak,
+                                extra / double(info.vertex_count), extra / double(rep.multipliers));
             }
             const double ocl = best.back();
             for (size_t e = 0; e + 1 < engines.size(); ++e) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <unordered_map>
 #include <string>
 
 #include "util/error.hpp"
@@ -20,7 +21,7 @@ void require(bool ok, const std::string& message) {
 
 MeshData make_icosphere(double radius, uint32_t subdivisions) {
     require(std::isfinite(radius) && radius > 0, "icosphere radius must be finite and > 0");
-    require(subdivisions <= 9, "icosphere subdivisions must be at most 9");
+    require(subdivisions <= 10, "icosphere subdivisions must be at most 10");
     const double g = (1.0 + std::sqrt(5.0)) / 2.0;
     std::vector<double> p = {-1, g, 0, 1, g, 0, -1, -g, 0, 1, -g, 0, 0, -1, g, 0, 1, g,
                              0, -1, -g, 0, 1, -g, g, 0, -1, g, 0, 1, -g, 0, -1, -g, 0, 1};
@@ -33,7 +34,8 @@ MeshData make_icosphere(double radius, uint32_t subdivisions) {
     };
     for (std::size_t v = 0; v < 12; ++v) normalise(v);
     for (uint32_t s = 0; s < subdivisions; ++s) {
-        std::map<uint64_t, uint32_t> midpoint;
+        std::unordered_map<uint64_t, uint32_t> midpoint;
+        midpoint.reserve(t.size() / 2 + 16);  // one midpoint per edge: 3/2 per triangle
         auto mid = [&](uint32_t a, uint32_t b) {
             const uint64_t key = a < b ? (uint64_t(a) << 32 | b) : (uint64_t(b) << 32 | a);
             auto it = midpoint.find(key);

@@ -16,6 +16,7 @@
 #include <set>
 #include <sstream>
 
+#include "mesh/file_checks.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -179,200 +180,6 @@ std::string lower_extension(const std::string& path) {
     return ext;
 }
 
-// OpenMesh's readers trust their headers: a malformed PLY header makes its
-// parser loop forever, and huge declared counts make it allocate for them.
-// These checks refuse such files before OpenMesh sees them.
-void check_declared_count(unsigned long long count, std::uintmax_t bytes, unsigned long long min_bytes,
-                          const std::string& what, const std::string& path) {
-    if (count > bytes / min_bytes)
-        fail(CPC_ERROR_FILE_FORMAT, "header declares " + std::to_string(count) + " " + what + " but the file holds " +
-                                        std::to_string(bytes) + " bytes: " + path);
-}
-
-bool identifier(const std::string& name) {
-    return !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char ch) {
-        return std::isalnum(ch) || ch == '_' || ch == '-' || ch == '.';
-    });
-}
-
-// A header line as a message may quote it: printable ASCII, at most 60 characters.
-std::string printable(const std::string& line) {
-    std::string out;
-    for (unsigned char ch : line.substr(0, 60)) out += (ch >= 32 && ch < 127) ? char(ch) : '?';
-    return out;
-}
-
-void check_ply_header(const std::string& path, std::uintmax_t bytes) {
-    std::ifstream in(path, std::ios::binary);
-    std::string line;
-    if (!std::getline(in, line) || line.rfind("ply", 0) != 0 || line.find_first_not_of(" \r", 3) != std::string::npos)
-        fail(CPC_ERROR_FILE_FORMAT, "not a PLY file (no 'ply' magic line): " + path);
-    bool binary = false, format_seen = false, in_element = false;
-    std::size_t header_bytes = line.size() + 1;
-    for (int lines = 0;; ++lines) {
-        if (!std::getline(in, line) || lines > 100000 || header_bytes > (1u << 24))
-            fail(CPC_ERROR_FILE_FORMAT, "PLY header has no end_header line: " + path);
-        header_bytes += line.size() + 1;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        std::istringstream words(line);
-        std::string keyword;
-        words >> keyword;
-        if (keyword == "end_header") break;
-        if (keyword == "comment" || keyword == "obj_info" || keyword.empty()) continue;
-        if (keyword == "format") {
-            std::string format, version, extra;
-            words >> format >> version;
-            if ((format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian") ||
-                version != "1.0" || (words >> extra))
-                fail(CPC_ERROR_FILE_FORMAT, "PLY format line '" + printable(line) + "' is not understood: " + path);
-            if (format_seen || in_element) fail(CPC_ERROR_FILE_FORMAT, "misplaced PLY format line: " + path);
-            binary = format != "ascii";
-            format_seen = true;
-        } else if (keyword == "element") {
-            std::string name, extra;
-            long long count = -1;
-            if (!format_seen || !(words >> name >> count) || count < 0 || !identifier(name) || (words >> extra))
-                fail(CPC_ERROR_FILE_FORMAT, "malformed PLY element line '" + printable(line) + "': " + path);
-            check_declared_count((unsigned long long)count, bytes, binary ? 1 : 2, name + " elements", path);
-            in_element = true;
-        } else if (keyword == "property") {
-            static const std::set<std::string> types = {"char",  "uchar", "short",  "ushort", "int",    "uint",
-                                                        "float", "double", "int8",  "uint8",  "int16",  "uint16",
-                                                        "int32", "uint32", "float32", "float64"};
-            std::string type, a, b, c, extra;
-            const bool ok = (words >> type >> a) &&
-                            (type == "list" ? (words >> b >> c) && types.count(a) && types.count(b) && identifier(c)
-                                            : types.count(type) > 0 && identifier(a)) &&
-                            !(words >> extra);
-            if (!ok || !in_element)
-                fail(CPC_ERROR_FILE_FORMAT, "malformed PLY property line '" + printable(line) + "': " + path);
-        } else {
-            fail(CPC_ERROR_FILE_FORMAT, "unknown PLY header keyword '" + printable(keyword) + "': " + path);
-        }
-    }
-    if (!format_seen) fail(CPC_ERROR_FILE_FORMAT, "PLY header has no format line: " + path);
-}
-
-void check_off_header(const std::string& path, std::uintmax_t bytes) {
-    std::ifstream in(path, std::ios::binary);
-    // The magic alone on the first line, the three counts alone on the next one that is not a
-    // comment: as OpenMesh reads them, so both see the same header.
-    std::string magic, line;
-    std::getline(in, magic);
-    while (!magic.empty() && (magic.back() == '\r' || magic.back() == ' ' || magic.back() == '\t')) magic.pop_back();
-    auto variant = [](std::string m) {  // [ST][C][N][4][n]OFF
-        for (const char* prefix : {"ST", "C", "N", "4", "n"})
-            if (m.rfind(prefix, 0) == 0) m = m.substr(std::strlen(prefix));
-        return m == "OFF";
-    };
-    if (!variant(magic))
-        fail(CPC_ERROR_FILE_FORMAT, "not an OFF file (first line '" + printable(magic) + "'): " + path);
-    long long counts[3] = {-1, -1, -1};
-    while (std::getline(in, line)) {
-        const std::size_t i = line.find_first_not_of(" \t\r");
-        if (i == std::string::npos || line[i] == '#') continue;
-        std::istringstream words(line);
-        std::string extra;
-        if (!(words >> counts[0] >> counts[1] >> counts[2]) || (words >> extra) || counts[0] < 0 || counts[1] < 0 ||
-            counts[2] < 0)
-            fail(CPC_ERROR_FILE_FORMAT, "OFF counts line '" + printable(line) + "' is not three counts: " + path);
-        break;
-    }
-    if (counts[0] < 0) fail(CPC_ERROR_FILE_FORMAT, "OFF file has no counts line: " + path);
-    // (Binary OFF, "OFF BINARY", is refused above: its counts line is not numbers.)
-    check_declared_count((unsigned long long)counts[0], bytes, 6, "vertices", path);
-    check_declared_count((unsigned long long)counts[1], bytes, 2, "faces", path);
-    if (magic != "OFF") return;
-    // Plain ascii OFF: OpenMesh reads tokens, each face's corner count and then that many
-    // indices, trusting both; a bad count makes it read (and allocate) without end.  Lines
-    // holding exactly what it will read keep its reading and this check in step.
-    long long vertices = 0, faces = 0;
-    while (faces < counts[1] && std::getline(in, line)) {
-        const std::size_t i = line.find_first_not_of(" \t\r");
-        if (i == std::string::npos || line[i] == '#') continue;
-        std::istringstream words(line);
-        auto whole = [&](auto parse) {  // the next token parses whole, nothing glued to it
-            std::string token;
-            if (!(words >> token)) return false;
-            std::size_t used = 0;
-            try {
-                parse(token, used);
-            } catch (...) {
-                return false;
-            }
-            return used == token.size();
-        };
-        if (vertices < counts[0]) {
-            for (int k = 0; k < 3; ++k)
-                if (!whole([](const std::string& t, std::size_t& used) { std::stod(t, &used); }))
-                    fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " is not three numbers: " + path);
-            std::string extra;
-            if (words >> extra)
-                fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " has extra values: " + path);
-            ++vertices;
-            continue;
-        }
-        auto integer = [&](long long& value) {
-            return whole([&](const std::string& t, std::size_t& used) { value = std::stoll(t, &used); });
-        };
-        long long n = -1;
-        if (!integer(n) || n < 3 || n > counts[0])
-            fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(faces) + " has a bad corner count: " + path);
-        for (long long k = 0; k < n; ++k) {
-            long long index = -1;
-            if (!integer(index) || index < 0 || index >= counts[0])
-                fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(faces) + " names a vertex that does not exist: " +
-                                                path);
-        }
-        std::string extra;
-        if (words >> extra)
-            fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(faces) + " has extra values (face colours are "
-                                                                               "not supported): " + path);
-        ++faces;
-    }
-}
-
-// OpenMesh's OBJ reader asserts (aborting the process) on a face line without
-// usable vertex references, and indexes its vertex list with what the file
-// says: every face reference must name a vertex read before it.
-void check_obj_faces(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::string line;
-    long long vertices = 0, number = 0;
-    while (std::getline(in, line)) {
-        ++number;
-        // Keywords as OpenMesh reads them: the first whitespace-separated token of the line.
-        std::istringstream words(line);
-        std::string keyword, ref;
-        if (!(words >> keyword)) continue;
-        if (keyword == "v") {
-            ++vertices;
-            continue;
-        }
-        if (keyword != "f") continue;
-        int corners = 0;
-        while (words >> ref) {
-            std::size_t used = 0;
-            long long index = 0;
-            try {
-                index = std::stoll(ref, &used);
-            } catch (...) {
-                used = 0;
-            }
-            if (used == 0 || (used < ref.size() && ref[used] != '/'))
-                fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": malformed face reference '" + ref +
-                                                "': " + path);
-            if (index == 0 || index > vertices || index < -vertices)
-                fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": face names vertex " +
-                                                std::to_string(index) + " but " + std::to_string(vertices) +
-                                                " vertices precede it: " + path);
-            ++corners;
-        }
-        if (corners < 3)
-            fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": a face needs three corners: " + path);
-    }
-}
-
 std::mutex& openmesh_mutex() {
     static std::mutex m;  // OpenMesh's IOManager is a process-wide singleton
     return m;
@@ -398,7 +205,8 @@ MeshData load_mesh_file(const std::string& path) {
     const std::uintmax_t bytes = fs::file_size(path, ec);
     if (ec) fail(CPC_ERROR_FILE_READ, "cannot read the size of " + path);
     if (bytes == 0) fail(CPC_ERROR_FILE_FORMAT, "mesh file is empty: " + path);
-    if (ext == ".ply") check_ply_header(path, bytes);
+    PlyExtras ply;
+    if (ext == ".ply") ply = check_ply(path, bytes);
     if (ext == ".off") check_off_header(path, bytes);
     if (ext == ".obj") check_obj_faces(path);
 
@@ -420,7 +228,11 @@ MeshData load_mesh_file(const std::string& path) {
     if (soup.n_vertices() == 0)
         fail(CPC_ERROR_FILE_FORMAT, "no vertices could be read (malformed, or not a mesh): " + path);
     if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
-    const bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
+    bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
+    if (!any_uv && !ply.texture_uvs.empty() && ply.texture_uvs.size() == soup.uvs.size()) {
+        soup.uvs = std::move(ply.texture_uvs);  // texture_u, texture_v: uvs OpenMesh does not read
+        any_uv = true;
+    }
     std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
     return build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
                            any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));

@@ -409,15 +409,17 @@ private:
         const MeshReport& rep = mesh.report;
         const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                         rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-        std::vector<uint64_t> code(n);
+        // (code, index) pairs sort contiguously; equal codes keep the input order.
+        std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
         for (uint32_t v = 0; v < n; ++v)
-            code[v] = morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
-                             (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
-                             (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent);
+            keyed[v] = {morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
+                               (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
+                               (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent),
+                        v};
+        std::sort(keyed.begin(), keyed.end());
         dm.input_index.resize(n);
-        std::iota(dm.input_index.begin(), dm.input_index.end(), 0u);
-        std::stable_sort(dm.input_index.begin(), dm.input_index.end(),
-                         [&](uint32_t a, uint32_t b) { return code[a] < code[b]; });
+        for (uint32_t v = 0; v < n; ++v) dm.input_index[v] = keyed[v].second;
+        std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
         std::vector<uint32_t> internal(n);
         for (uint32_t v = 0; v < n; ++v) internal[dm.input_index[v]] = v;
         std::vector<uint32_t> offsets(n + 1, 0), nbrs(mesh.neighbours.size());
@@ -462,10 +464,14 @@ private:
         dm.t = uint32_t(mesh.triangle_areas.size());
         dm.triangle_areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
                                    const_cast<double*>(mesh.triangle_areas.data()));
+        // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
         dm.triangle_order.resize(dm.t);
-        std::iota(dm.triangle_order.begin(), dm.triangle_order.end(), 0u);
-        std::stable_sort(dm.triangle_order.begin(), dm.triangle_order.end(),
-                         [&](uint32_t a, uint32_t b) { return triangles[3 * size_t(a)] < triangles[3 * size_t(b)]; });
+        {
+            std::vector<uint32_t> start(size_t(n) + 1, 0);
+            for (uint32_t t = 0; t < dm.t; ++t) ++start[size_t(triangles[3 * size_t(t)]) + 1];
+            for (uint32_t v = 0; v < n; ++v) start[v + 1] += start[v];
+            for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[triangles[3 * size_t(t)]]++] = t;
+        }
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
         dm.neighbours = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * nbrs.size(), nbrs.data());
         dm.edge_lengths = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(float) * lengths.size(), lengths.data());
