@@ -49,6 +49,7 @@ add_library(cpc_core OBJECT
   src/mesh/generators.cpp
   src/mesh/loader.cpp
   src/mesh/file_checks.cpp
+  src/mesh/maps.cpp
   src/process/law.cpp
   src/process/cascade.cpp
   src/geodesic/bounded_front.cpp

@@ -23,9 +23,10 @@
  *    context and per thread (cpc_context_last_error) and can also be delivered
  *    to an error callback.
  *  - Thread safety: distinct handles may be used from distinct threads freely.
- *    A cpc_mesh and a cpc_field are immutable after creation and may be read
- *    from many threads at once.  A cpc_context may be shared by threads; calls
- *    that synthesise on the same context are serialised internally.
+ *    A cpc_mesh, cpc_field, cpc_atlas and cpc_image are immutable after
+ *    creation and may be read from many threads at once (writing files from
+ *    them included).  A cpc_context may be shared by threads; calls that
+ *    synthesise or bake texels on the same context are serialised internally.
  */
 #ifndef CPC_H
 #define CPC_H
@@ -265,6 +266,31 @@ typedef struct cpc_mesh_info {
 CPC_API cpc_result cpc_mesh_info_init(cpc_mesh_info* info);
 CPC_API cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info);
 
+/* Built-in sources of parameter maps (cpc_params.c_map and the others). */
+typedef enum cpc_map_source {
+    CPC_MAP_HEIGHT = 0,   /* position along an axis: 0 at the lowest vertex, 1 at the highest */
+    CPC_MAP_DISTANCE = 1, /* straight-line distance from a point: 0 at the point, 1 at the farthest vertex */
+    CPC_MAP_PROPERTY = 2  /* a per-vertex scalar of the file the mesh was loaded from (e.g. PLY
+                             "quality"): 0 at its minimum, 1 at its maximum */
+} cpc_map_source;
+
+typedef struct cpc_map_desc {
+    size_t size;          /* sizeof(cpc_map_desc) */
+    int32_t source;       /* cpc_map_source; default CPC_MAP_HEIGHT */
+    int32_t axis;         /* HEIGHT: 0 x, 1 y (default), 2 z */
+    double point[3];      /* DISTANCE: the point; default the origin */
+    const char* property; /* PROPERTY: its name; borrowed */
+    double low, high;     /* the map runs from low (at 0) to high (at 1); default 1, 1 */
+} cpc_map_desc;
+
+CPC_API cpc_result cpc_map_desc_init(cpc_map_desc* desc);
+
+/* Fills dst (capacity >= the vertex count) with low + (high - low) t, t the
+ * source normalised over the mesh's used vertices as above (0 where the source
+ * is constant).  Errors: INVALID_PARAMETER (unknown source or axis, a property
+ * the mesh does not have: the message lists those it has), BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, double* dst, size_t capacity);
+
 /* ------------------------------------------------------------- parameters */
 
 typedef enum cpc_law {
@@ -329,6 +355,17 @@ typedef struct cpc_params {
     cpc_progress_callback progress; /* optional */
     void* progress_user;  /* passed to progress; borrowed */
     int32_t centres;      /* cpc_centres; default CPC_CENTRES_SURFACE */
+    /* Parameters that vary over the surface (the seed's inhomogeneity): per-vertex
+     * factors (finite, > 0) of c, of the log-normal sigma, of l and of L, each
+     * optional (NULL = uniform), map_length values each; borrowed, copied.  The
+     * multiplier density follows the maps (each vertex or triangle draws with
+     * its own parameters; a triangle's are the mean of its corners'), and K is
+     * the local one, so E[Q] = 1 everywhere.  cpc_mesh_make_map builds maps. */
+    const double* c_map;
+    const double* sigma_map;
+    const double* l_map;
+    const double* L_map;
+    size_t map_length;    /* values in each map given: the mesh's vertex count */
 } cpc_params;
 
 /* Fills *params with the defaults above and sets params->size. */
@@ -385,7 +422,8 @@ typedef struct cpc_field_report {
     double seconds_synthesis;  /* the fronts and the accumulation */
     double seconds_total;
     const char* engine;        /* static string: the engine that ran, "reference" or "opencl"
-                                  (an OpenCL context runs non-graph metrics on the reference) */
+                                  (an OpenCL context on a CPU runs non-graph metrics, and any
+                                  context runs parameter maps, on the reference) */
     int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
     double seconds_upload;     /* mesh to the device (0 when already resident) */
     double seconds_sampling;   /* multiplier counts and draws */

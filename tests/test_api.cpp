@@ -4,6 +4,7 @@
 
 #include <cpc.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -73,7 +74,7 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_context_options) == 40);
     CHECK(sizeof(cpc_mesh_desc) == 96);
     CHECK(sizeof(cpc_mesh_info) == 152);
-    CHECK(sizeof(cpc_params) == 160);
+    CHECK(sizeof(cpc_params) == 200);
     CHECK(sizeof(cpc_field_stats) == 40);
     CHECK(sizeof(cpc_field_report) == 136);
     CHECK(sizeof(cpc_ply_options) == 32);
@@ -85,6 +86,7 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_image_info) == 64);
     CHECK(sizeof(cpc_exr_options) == 32);
     CHECK(sizeof(cpc_preview_options) == 32);
+    CHECK(sizeof(cpc_map_desc) == 64);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }
@@ -585,5 +587,77 @@ TEST_CASE("one mesh shared by threads synthesising on one context", "[api][concu
     for (auto& t : threads) t.join();
     REQUIRE(out[0].size() == 2562);
     for (int t = 1; t < 4; ++t) CHECK(out[t] == out[0]);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, checked", "[api][maps]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1.0, 3, &mesh) == CPC_SUCCESS);
+    cpc_mesh_info info;
+    cpc_mesh_info_init(&info);
+    REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
+    std::vector<double> cmap(info.vertex_count);
+    cpc_map_desc md;
+    REQUIRE(cpc_map_desc_init(&md) == CPC_SUCCESS);
+    md.source = CPC_MAP_HEIGHT;
+    md.axis = 2;
+    md.low = 0.25;
+    md.high = 4.0;
+    REQUIRE(cpc_mesh_make_map(mesh, &md, cmap.data(), cmap.size()) == CPC_SUCCESS);
+    CHECK(*std::min_element(cmap.begin(), cmap.end()) == Approx(0.25));
+    CHECK(*std::max_element(cmap.begin(), cmap.end()) == Approx(4.0));
+    CHECK(cpc_mesh_make_map(mesh, &md, cmap.data(), 3) == CPC_ERROR_BUFFER_TOO_SMALL);
+    md.source = CPC_MAP_PROPERTY;
+    md.property = "quality";
+    CHECK(cpc_mesh_make_map(mesh, &md, cmap.data(), cmap.size()) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx) + std::string(cpc_last_error()), Catch::Contains("quality"));
+    md.source = CPC_MAP_HEIGHT;
+    REQUIRE(cpc_mesh_make_map(mesh, &md, cmap.data(), cmap.size()) == CPC_SUCCESS);
+
+    cpc_params p;
+    cpc_params_init(&p);
+    CHECK(p.c_map == nullptr);
+    p.c_map = cmap.data();
+    p.map_length = 12;
+    cpc_field field = nullptr;
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("map_length"));
+    p.map_length = info.vertex_count;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_field_report rep;
+    cpc_field_report_init(&rep);
+    REQUIRE(cpc_field_get_report(field, &rep) == CPC_SUCCESS);
+    CHECK(std::string(rep.engine) == "reference");  // maps are drawn on the reference engine
+    // Without the map the count is c A (l^-2 - L^-2) / 2; the map's mean factor moves it.
+    cpc_params uniform;
+    cpc_params_init(&uniform);
+    cpc_field plain = nullptr;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &uniform, &plain) == CPC_SUCCESS);
+    cpc_field_report rep_plain;
+    cpc_field_report_init(&rep_plain);
+    REQUIRE(cpc_field_get_report(plain, &rep_plain) == CPC_SUCCESS);
+    CHECK(rep.expected_multipliers / rep_plain.expected_multipliers == Approx((0.25 + 4.0) / 2).epsilon(0.05));
+    // The same texture on any thread count.
+    cpc_context_options co;
+    cpc_context_options_init(&co);
+    co.threads = 1;
+    cpc_context one = nullptr;
+    REQUIRE(cpc_context_create(&co, &one) == CPC_SUCCESS);
+    cpc_field again = nullptr;
+    REQUIRE(cpc_synthesize(one, mesh, &p, &again) == CPC_SUCCESS);
+    std::vector<double> a(info.vertex_count), b(info.vertex_count);
+    REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, a.data(), a.size()) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get(again, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, b.data(), b.size()) == CPC_SUCCESS);
+    CHECK(a == b);
+    // A factor that is not positive is refused, naming its vertex.
+    cmap[9] = 0.0;
+    cpc_field bad = nullptr;
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &bad) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("vertex 9"));
+    cpc_field_destroy(&again);
+    cpc_context_destroy(&one);
+    cpc_field_destroy(&plain);
+    cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
 }

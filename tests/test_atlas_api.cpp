@@ -16,6 +16,7 @@
 #include <fstream>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "support.hpp"
@@ -447,6 +448,50 @@ TEST_CASE("caller meshes keep their per-corner uvs, seams included, in the atlas
     d.corner_uvs = bad;
     cpc_mesh other = nullptr;
     CHECK(cpc_mesh_create(ctx, &d, &other) == CPC_ERROR_NONFINITE_VALUE);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}
+
+TEST_CASE("one atlas shared by threads baking at once gives the images of one at a time", "[atlas][concurrency]") {
+    cpc_context ctx = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_torus(ctx, 1.0, 0.4, 48, 24, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    cpc_field field = nullptr;
+    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 128;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    auto bake_one = [&](int32_t mode, std::vector<float>& out) {
+        cpc_bake_options bo;
+        cpc_bake_options_init(&bo);
+        bo.mode = mode;
+        cpc_image image = nullptr;
+        if (cpc_bake(ctx, field, atlas, &bo, &image) != CPC_SUCCESS) return false;
+        out.resize(128 * 128);
+        const bool ok = cpc_image_get(image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, out.data(), out.size()) == CPC_SUCCESS;
+        cpc_image_destroy(&image);
+        return ok;
+    };
+    std::vector<float> vertex_alone, texel_alone;
+    REQUIRE(bake_one(CPC_BAKE_VERTEX, vertex_alone));
+    REQUIRE(bake_one(CPC_BAKE_TEXEL, texel_alone));
+    std::vector<float> results[4];
+    bool ok[4] = {false, false, false, false};
+    std::vector<std::thread> threads;
+    for (int i = 0; i < 4; ++i)
+        threads.emplace_back([&, i] { ok[i] = bake_one(i % 2 ? CPC_BAKE_TEXEL : CPC_BAKE_VERTEX, results[i]); });
+    for (auto& t : threads) t.join();
+    for (int i = 0; i < 4; ++i) {
+        REQUIRE(ok[i]);
+        CHECK(results[i] == (i % 2 ? texel_alone : vertex_alone));
+    }
+    cpc_atlas_destroy(&atlas);
+    cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);
 }

@@ -170,6 +170,39 @@ TEST_CASE("cpc-bake bakes an atlas and a preview of the bunny in a few seconds",
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --c-map and friends vary the parameters over the surface", "[cli][maps]") {
+    const std::string dir = cpc_test::temp_dir("cli-maps");
+    auto expected_multipliers = [](const std::string& json) {
+        const size_t at = json.find("\"expected_multipliers\":");
+        REQUIRE(at != std::string::npos);
+        return std::stod(json.substr(at + 23));
+    };
+    const Run plain = bake("--builtin icosphere --subdivisions 4 --json -o a.ply", dir);
+    REQUIRE(plain.code == 0);
+    const Run mapped = bake("--builtin icosphere --subdivisions 4 --c-map height:z:0.25:4 --json -o b.ply", dir);
+    INFO(mapped.err);
+    REQUIRE(mapped.code == 0);
+    CHECK(expected_multipliers(mapped.out) / expected_multipliers(plain.out) == Approx(2.125).epsilon(0.05));
+    // A per-vertex scalar of a PLY as the source.
+    cpc_test::write_text(dir + "/q.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                                          "property float z\nproperty float quality\nelement face 2\n"
+                                          "property list uchar int vertex_indices\nend_header\n0 0 0 1\n1 0 0 2\n"
+                                          "1 1 0 3\n0 1 0 4\n3 0 1 2\n3 0 2 3\n");
+    Run r = bake("q.ply --l 0.05 --L 0.5 --sigma-map property:quality:0.5:1.5 --L-map distance:0,0,0:1:0.8 -o q.out.ply", dir);
+    INFO(r.err);
+    CHECK(r.code == 0);
+    r = bake("q.ply --l 0.05 --L 0.5 --c-map property:confidence:1:2 -o q.out.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("quality"));
+    r = bake("--builtin icosphere --subdivisions 2 --c-map height:w:1:2", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("axis"));
+    r = bake("--builtin icosphere --subdivisions 2 --l-map height:z:1", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("SOURCE:ARGUMENT:LOW:HIGH"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit code", "[cli]") {
     const std::string dir = cpc_test::temp_dir("cli");
     Run r = bake("--help", dir);

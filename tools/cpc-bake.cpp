@@ -8,12 +8,14 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
@@ -61,6 +63,52 @@ int draw_progress(void* user, double fraction) {
                  width - filled, "", percent);
     std::fflush(stderr);
     return 0;
+}
+
+// "height:y:0.5:2", "distance:0,0,1:1:3", "property:quality:0.5:2" into a map description;
+// false (with a message) when the text is not one of these.
+bool parse_map(const std::string& text, cpc_map_desc& d, std::string& property, std::string& error) {
+    std::vector<std::string> parts;
+    size_t start = 0;
+    for (;;) {
+        const size_t colon = text.find(':', start);
+        parts.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
+        if (colon == std::string::npos) break;
+        start = colon + 1;
+    }
+    cpc_map_desc_init(&d);
+    auto number = [](const std::string& t, double& x) {
+        char* end = nullptr;
+        x = std::strtod(t.c_str(), &end);
+        return !t.empty() && *end == '\0' && std::isfinite(x);
+    };
+    if (parts.size() != 4 || !number(parts[2], d.low) || !number(parts[3], d.high)) {
+        error = "expected SOURCE:ARGUMENT:LOW:HIGH (height:y:0.5:2, distance:0,0,1:1:3, property:quality:0.5:2)";
+        return false;
+    }
+    if (parts[0] == "height") {
+        d.source = CPC_MAP_HEIGHT;
+        if (parts[1] != "x" && parts[1] != "y" && parts[1] != "z") {
+            error = "height needs an axis x, y or z";
+            return false;
+        }
+        d.axis = parts[1][0] - 'x';
+    } else if (parts[0] == "distance") {
+        d.source = CPC_MAP_DISTANCE;
+        char extra = 0;
+        if (std::sscanf(parts[1].c_str(), "%lf,%lf,%lf%c", &d.point[0], &d.point[1], &d.point[2], &extra) != 3) {
+            error = "distance needs a point X,Y,Z";
+            return false;
+        }
+    } else if (parts[0] == "property") {
+        d.source = CPC_MAP_PROPERTY;
+        property = parts[1];
+        d.property = property.c_str();
+    } else {
+        error = "unknown map source '" + parts[0] + "' (height, distance or property)";
+        return false;
+    }
+    return true;
 }
 
 template <class Map>
@@ -153,6 +201,17 @@ int main(int argc, char** argv) {
                    "device number from --list-devices")
         ->capture_default_str();
     app.add_flag("--list-devices", list_devices, "List the OpenCL devices and exit");
+
+    std::map<std::string, std::string> map_specs;
+    for (const char* name : {"c", "sigma", "l", "L"}) {
+        const std::string what = std::string(name) == "c" ? "the intensity c" : std::string(name) == "sigma"
+                                                                                      ? "the log-normal sigma"
+                                                                                      : "the scale " + std::string(name);
+        app.add_option(std::string("--") + name + "-map", map_specs[name],
+                       "Vary " + what + " over the surface by a factor from a map: height:AXIS:LOW:HIGH, "
+                       "distance:X,Y,Z:LOW:HIGH or property:NAME:LOW:HIGH (a per-vertex PLY scalar)")
+            ->group("Parameter maps");
+    }
 
     std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
     int atlas_size = 2048, padding = 4, gutter = 16, view_size = 512, views = 3;
@@ -311,6 +370,23 @@ int main(int argc, char** argv) {
         params.pattern = patterns.at(pattern_name);
         params.metric = metrics.at(metric_name);
         params.centres = centres.at(centres_name);
+        std::map<std::string, std::vector<double>> maps;
+        for (const auto& [name, spec] : map_specs) {
+            if (spec.empty()) continue;
+            cpc_map_desc md;
+            std::string property, error;
+            if (!parse_map(spec, md, property, error)) throw Failure{CPC_ERROR_INVALID_PARAMETER, "--" + name + "-map: " + error};
+            std::vector<double>& values = maps[name];
+            values.resize(info.vertex_count);
+            check(cpc_mesh_make_map(mesh, &md, values.data(), values.size()));
+        }
+        if (!maps.empty()) {
+            params.map_length = info.vertex_count;
+            if (maps.count("c")) params.c_map = maps["c"].data();
+            if (maps.count("sigma")) params.sigma_map = maps["sigma"].data();
+            if (maps.count("l")) params.l_map = maps["l"].data();
+            if (maps.count("L")) params.L_map = maps["L"].data();
+        }
         int last_percent = -1;
         const bool bar = !quiet && isatty(fileno(stderr));
         if (bar) {

@@ -74,6 +74,45 @@ cpc::Cascade resolve_cascade(const cpc_params& p, const cpc::MeshReport& mesh) {
     return c;
 }
 
+// The caller's maps, copied, with each triangle's factor the mean of its corners'.
+std::shared_ptr<const cpc::ParameterMaps> read_maps(const cpc_params& p, const cpc::MeshData& mesh) {
+    if (!p.c_map && !p.sigma_map && !p.l_map && !p.L_map) return nullptr;
+    const size_t n = mesh.vertex_count(), t = mesh.triangles.size() / 3;
+    if (p.map_length != n)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.map_length is " + std::to_string(p.map_length) +
+                                                   " but the mesh has " + std::to_string(n) + " vertices");
+    auto maps = std::make_shared<cpc::ParameterMaps>();
+    const std::pair<const double*, std::pair<std::vector<double>*, std::vector<double>*>> all[] = {
+        {p.c_map, {&maps->c, &maps->c_tri}},
+        {p.sigma_map, {&maps->law, &maps->law_tri}},
+        {p.l_map, {&maps->l, &maps->l_tri}},
+        {p.L_map, {&maps->L, &maps->L_tri}}};
+    for (const auto& [source, target] : all) {
+        if (!source) continue;
+        target.first->assign(source, source + n);
+        target.second->resize(t);
+        for (size_t i = 0; i < t; ++i) {
+            const uint32_t* c = &mesh.triangles[3 * i];
+            (*target.second)[i] = ((*target.first)[c[0]] + (*target.first)[c[1]] + (*target.first)[c[2]]) / 3.0;
+        }
+    }
+    return maps;
+}
+
+// Expected multipliers: the density, local where maps say so, times the areas that carry it.
+double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
+    if (!cascade.maps) return cascade.density() * mesh.report.area;
+    double sum = 0;
+    if (cascade.surface_centres) {
+        for (size_t i = 0; i < mesh.triangle_areas.size(); ++i)
+            sum += cascade.in_triangle(uint32_t(i)).density() * mesh.triangle_areas[i];
+    } else {
+        for (size_t v = 0; v < mesh.vertex_count(); ++v)
+            if (mesh.used[v]) sum += cascade.at_vertex(uint32_t(v)).density() * mesh.vertex_areas[v];
+    }
+    return sum;
+}
+
 const cpc_field_stats kEmptyStats = {sizeof(cpc_field_stats), 0, 0, 0, 0};
 
 void require_quantity(int32_t quantity) {
@@ -102,8 +141,10 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     cpc::api::require_handle(field, "field");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
     const cpc::MeshData& data = *mesh->data;
-    const cpc::Cascade cascade = resolve_cascade(p, data.report);
-    const double expected = cascade.density() * data.report.area;
+    cpc::Cascade cascade = resolve_cascade(p, data.report);
+    cascade.maps = read_maps(p, data);
+    cascade.validate();
+    const double expected = expected_multipliers(cascade, data);
     if (!(expected <= double(p.max_multipliers)))
         cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(expected) + " multipliers, above the limit of " +
                                                std::to_string(p.max_multipliers) +
@@ -114,7 +155,16 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     cpc::FieldData result;
     {
         std::lock_guard<std::mutex> lock(context->synthesis_mutex);
-        result = context->engine->synthesise(data, cascade, progress);
+        // Maps are drawn by the reference engine only; the texture is the one any engine would give.
+        std::unique_ptr<cpc::Engine> reference;
+        if (cascade.maps && std::string(context->engine->name()) != "reference")
+            reference = cpc::make_reference_engine(context->options.threads);
+        result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress);
+    }
+    if (cascade.maps) {  // the engines subtract the global K; the local one keeps E[Q] = 1
+        const double K = cascade.normalisation();
+        const std::vector<double> local = cascade.normalisations(result.log_q.size());
+        for (size_t v = 0; v < result.log_q.size(); ++v) result.log_q[v] += K - local[v];
     }
     auto f = std::make_unique<cpc_field_s>();
     f->mesh = mesh->data;

@@ -7,6 +7,7 @@
 #include "geodesic/bounded_front.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
+#include "mesh/maps.hpp"
 
 namespace {
 
@@ -181,6 +182,42 @@ cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info) {
     out.bbox_diagonal = r.bbox_diagonal;
     out.has_uvs = mesh->data->corner_uvs.empty() ? 0 : 1;
     cpc::api::write_struct(info, out, "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_map_desc_init(cpc_map_desc* desc) {
+    CPC_BEGIN
+    cpc_map_desc d = cpc::api::sized<cpc_map_desc>();
+    d.source = CPC_MAP_HEIGHT;
+    d.axis = 1;
+    d.low = d.high = 1.0;
+    cpc::api::fill(desc, d, "desc");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, double* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(dst, "dst");
+    cpc_map_desc defaults;
+    cpc_map_desc_init(&defaults);
+    const cpc_map_desc d = cpc::api::read_struct(desc, defaults, "desc");
+    if (d.source < CPC_MAP_HEIGHT || d.source > CPC_MAP_PROPERTY)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->source " + std::to_string(d.source) + " is unknown");
+    if (d.source == CPC_MAP_PROPERTY && !d.property) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->property is NULL");
+    const size_t n = mesh->data->vertex_count();
+    if (capacity < n)
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the mesh has " +
+                                                  std::to_string(n) + " vertices");
+    cpc::MapSpec spec;
+    spec.source = cpc::MapSource(d.source);
+    spec.axis = d.axis;
+    spec.point = {d.point[0], d.point[1], d.point[2]};
+    if (d.property) spec.property = d.property;
+    spec.low = d.low;
+    spec.high = d.high;
+    const std::vector<double> map = cpc::make_map(*mesh->data, spec);
+    std::copy(map.begin(), map.end(), dst);
     CPC_END(nullptr)
 }
 

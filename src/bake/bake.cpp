@@ -240,10 +240,18 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
     image.height = map.height;
     image.log_q.assign(map.owner.size(), 0.0f);
     image.state.assign(map.owner.size(), kBackground);
-    const double K = cascade.normalisation();
+    // K where the texel lies: with maps, interpolated from its triangle's corners.
+    const std::vector<double> K = cascade.normalisations(cascade.maps ? mesh.vertex_count() : 0);
+    const double K_uniform = cascade.normalisation();
     for (std::size_t j = 0; j < covered; ++j) {
         const std::size_t i = map.texels[j];
-        image.log_q[i] = float(double(sums[j].load()) / kFixedPointScale - K);
+        double k = K_uniform;
+        if (cascade.maps) {
+            const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
+            const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
+            k = (1 - b1 - b2) * K[t[0]] + b1 * K[t[1]] + b2 * K[t[2]];
+        }
+        image.log_q[i] = float(double(sums[j].load()) / kFixedPointScale - k);
         image.state[i] = kCovered;
     }
     image.covered = covered;

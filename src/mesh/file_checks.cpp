@@ -245,8 +245,20 @@ PlyExtras check_ply(const std::string& path, std::uintmax_t bytes) {
         }
         const bool texture = e.name == "vertex" && u_index >= 0 && v_index >= 0;
         if (texture) extras.texture_uvs.assign(2 * e.count, 0.0);
+        // The vertices' other scalars, for maps (e.g. "quality"); positions, normals, uvs and colours are read elsewhere.
+        static const std::set<std::string> known = {"x",     "y",   "z",    "nx",    "ny",        "nz",       "s",
+                                                    "t",     "u",   "v",    "red",   "green",     "blue",     "alpha",
+                                                    "texture_u", "texture_v"};
+        std::vector<std::vector<double>*> kept(e.properties.size(), nullptr);
+        if (e.name == "vertex")
+            for (std::size_t k = 0; k < e.properties.size(); ++k)
+                if (!e.properties[k].list && !known.count(e.properties[k].name)) {
+                    kept[k] = &extras.vertex_properties[e.properties[k].name];
+                    kept[k]->assign(e.count, 0.0);
+                }
+        const bool reads = texture || std::any_of(kept.begin(), kept.end(), [](auto* p) { return p != nullptr; });
         const bool fixed = std::none_of(e.properties.begin(), e.properties.end(), [](const PlyProperty& p) { return p.list; });
-        if (layout.binary && fixed && !texture) {  // whole records at once
+        if (layout.binary && fixed && !reads) {  // whole records at once
             unsigned long long record = 0;
             for (const PlyProperty& p : e.properties) record += unsigned(p.item.size);
             if (record != 0 && e.count > body_bytes / record) truncated(e, 0);
@@ -285,6 +297,7 @@ PlyExtras check_ply(const std::string& path, std::uintmax_t bytes) {
                 }
                 if (texture && int(k) == u_index) extras.texture_uvs[2 * i] = value;
                 if (texture && int(k) == v_index) extras.texture_uvs[2 * i + 1] = value;
+                if (kept[k]) (*kept[k])[i] = value;
             }
         }
     }

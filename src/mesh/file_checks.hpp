@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@ namespace cpc {
 // What a PLY holds that OpenMesh does not read.
 struct PlyExtras {
     std::vector<double> texture_uvs;  // (texture_u, texture_v) per vertex, when the file names them so
+    std::map<std::string, std::vector<double>> vertex_properties;  // every other scalar of the vertices
 };
 
 // The header, then the body element by element: every value present and a

@@ -234,8 +234,11 @@ MeshData load_mesh_file(const std::string& path) {
         any_uv = true;
     }
     std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
-    return build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
-                           any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
+    MeshData mesh = build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
+                                    any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
+    for (auto& [name, values] : ply.vertex_properties)
+        if (values.size() == mesh.vertex_count()) mesh.vertex_properties[name] = std::move(values);
+    return mesh;
 }
 
 }  // namespace cpc

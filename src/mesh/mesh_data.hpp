@@ -6,6 +6,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
+#include <string>
 #include <vector>
 
 namespace cpc {
@@ -39,6 +41,7 @@ struct MeshData {
     std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
     std::vector<uint32_t> corner_offsets;  // triangles around v at [corner_offsets[v], corner_offsets[v+1])
     std::vector<uint32_t> corner_triangles;  // non-degenerate triangles incident to each vertex
+    std::map<std::string, std::vector<double>> vertex_properties;  // other per-vertex scalars of the file
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
 

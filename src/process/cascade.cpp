@@ -1,5 +1,6 @@
 #include "process/cascade.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -40,14 +41,86 @@ void Cascade::validate() const {
     law.validate();
     if (pattern < PatternKind::Disk || pattern > PatternKind::Gaussian)
         fail(CPC_ERROR_INVALID_PARAMETER, "unknown pattern");
+    if (!maps) return;
+    if (!maps->law.empty() && law.kind != LawKind::LogNormal)
+        fail(CPC_ERROR_INVALID_PARAMETER, "a law map scales sigma and needs the log-normal law");
+    const std::size_t n = std::max({maps->c.size(), maps->law.size(), maps->l.size(), maps->L.size()});
+    for (const auto* map : {&maps->c, &maps->law, &maps->l, &maps->L})
+        for (std::size_t k = 0; k < map->size(); ++k)
+            if (!std::isfinite((*map)[k]) || !((*map)[k] > 0))
+                fail(CPC_ERROR_INVALID_PARAMETER, "map factors must be finite and > 0 (vertex " + std::to_string(k) + ")");
+    for (std::size_t k = 0; k < n; ++k) {
+        const LocalParameters p = at_vertex(uint32_t(k));
+        if (!(p.l < p.L))
+            fail(CPC_ERROR_INVALID_PARAMETER, "the maps make l >= L at vertex " + std::to_string(k));
+        if (!(p.c <= 1e6)) fail(CPC_ERROR_INVALID_PARAMETER, "the c map makes c > 1e6 at vertex " + std::to_string(k));
+        if (p.L > double(std::numeric_limits<float>::max()) / 4 || p.l < double(std::numeric_limits<float>::min()) * 4)
+            fail(CPC_ERROR_INVALID_PARAMETER, "the maps take l or L out of single-precision range at vertex " +
+                                                  std::to_string(k));
+        p.law.validate();
+    }
 }
 
 double Cascade::density() const { return c * (1.0 / (l * l) - 1.0 / (L * L)) / 2.0; }
 
-double Cascade::normalisation() const {
+namespace {
+
+double normalisation_of(PatternKind pattern, const LocalParameters& p) {
     if (pattern == PatternKind::Disk) return 0.0;  // M(1) = 1
-    const double integral = pattern_integral(pattern, [&](double f) { return law.moment(f) - 1.0; });
-    return 2.0 * kPi * c * std::log(L / l) * integral;
+    const double integral = pattern_integral(pattern, [&](double f) { return p.law.moment(f) - 1.0; });
+    return 2.0 * kPi * p.c * std::log(p.L / p.l) * integral;
+}
+
+LocalParameters scaled(const Cascade& cascade, const std::vector<double>& c, const std::vector<double>& law,
+                       const std::vector<double>& l, const std::vector<double>& L, uint32_t i) {
+    LocalParameters p{cascade.c, cascade.l, cascade.L, cascade.law};
+    if (!c.empty()) p.c *= c[i];
+    if (!l.empty()) p.l *= l[i];
+    if (!L.empty()) p.L *= L[i];
+    if (!law.empty()) p.law.sigma *= law[i];
+    return p;
+}
+
+}  // namespace
+
+LocalParameters Cascade::at_vertex(uint32_t k) const {
+    if (!maps) return {c, l, L, law};
+    return scaled(*this, maps->c, maps->law, maps->l, maps->L, k);
+}
+
+LocalParameters Cascade::in_triangle(uint32_t t) const {
+    if (!maps) return {c, l, L, law};
+    return scaled(*this, maps->c_tri, maps->law_tri, maps->l_tri, maps->L_tri, t);
+}
+
+double Cascade::normalisation() const { return normalisation_of(pattern, {c, l, L, law}); }
+
+std::vector<double> Cascade::normalisations(std::size_t n) const {
+    std::vector<double> K(n, normalisation());
+    if (!maps || pattern == PatternKind::Disk) return K;
+    // K = 2 pi c ln(L/l) I(law): c, l and L scale it directly; the quadrature I depends on
+    // sigma alone, tabulated over the sigmas in use (linear between 513 nodes).
+    const double base = 2.0 * kPi * c * std::log(L / l);
+    double lo = 1, hi = 1;
+    for (double f : maps->law) lo = std::min(lo, f), hi = std::max(hi, f);
+    const int nodes = hi > lo ? 512 : 0;
+    std::vector<double> table(std::size_t(nodes) + 1);
+    for (int i = 0; i <= nodes; ++i) {
+        Law local = law;
+        local.sigma *= nodes ? lo + (hi - lo) * i / nodes : 1.0;
+        table[std::size_t(i)] = pattern_integral(pattern, [&](double f) { return local.moment(f) - 1.0; });
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+        const LocalParameters p = at_vertex(uint32_t(k));
+        double integral = table[0];
+        if (nodes) {
+            const double x = (maps->law[k] - lo) / (hi - lo) * nodes;
+            const int i = std::min(nodes - 1, int(x));
+            integral = table[std::size_t(i)] + (x - i) * (table[std::size_t(i) + 1] - table[std::size_t(i)]);
+        }
+        K[k] = base * (p.c / c) * (std::log(p.L / p.l) / std::log(L / l)) * integral;
+    }
+    return K;
 }
 
 double Cascade::plane_mean_log() const {
@@ -60,27 +133,30 @@ double Cascade::plane_var_log() const {
     return 2.0 * kPi * c * std::log(L / l) * f2 * law.mean_log_squared();
 }
 
+// Without maps the local parameters are the global ones, so both paths draw the same.
 uint32_t Cascade::count_at(uint32_t vertex, double area) const {
-    return kc::cpc_count_at(seed, vertex, density() * area);
+    return kc::cpc_count_at(seed, vertex, (maps ? at_vertex(vertex).density() : density()) * area);
 }
 
 Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
-    const kc::cpc_law_desc law_desc = law.descriptor();
+    const LocalParameters p = at_vertex(vertex);
+    const kc::cpc_law_desc law_desc = p.law.descriptor();
     Multiplier m;
-    kc::cpc_multiplier_at(seed, vertex, index, 1.0 / (l * l), 1.0 / (l * l) - 1.0 / (L * L), law_desc.kind,
+    kc::cpc_multiplier_at(seed, vertex, index, 1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L), law_desc.kind,
                           law_desc.p, &m.radius, &m.inv_radius, &m.log_w);
     return m;
 }
 
 uint32_t Cascade::count_in_triangle(uint32_t triangle, double area) const {
-    return kc::cpc_count_in_triangle(seed, triangle, density() * area);
+    return kc::cpc_count_in_triangle(seed, triangle, (maps ? in_triangle(triangle).density() : density()) * area);
 }
 
 Multiplier Cascade::multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const {
-    const kc::cpc_law_desc law_desc = law.descriptor();
+    const LocalParameters p = in_triangle(triangle);
+    const kc::cpc_law_desc law_desc = p.law.descriptor();
     Multiplier m;
-    kc::cpc_multiplier_in_triangle(seed, triangle, index, 1.0 / (l * l), 1.0 / (l * l) - 1.0 / (L * L), law_desc.kind,
-                                   law_desc.p, &m.radius, &m.inv_radius, &m.log_w, &b1, &b2);
+    kc::cpc_multiplier_in_triangle(seed, triangle, index, 1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L),
+                                   law_desc.kind, law_desc.p, &m.radius, &m.inv_radius, &m.log_w, &b1, &b2);
     return m;
 }
 

@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <vector>
 
 #include "process/law.hpp"
 #include "process/pattern.hpp"
@@ -18,6 +20,22 @@ struct Multiplier {
     float log_w;       // ln W
 };
 
+// Factors of the parameters that vary over the surface (the seed's
+// inhomogeneity maps): per vertex, and per triangle the mean of its corners'.
+// An empty vector leaves that parameter uniform.  The law factor scales the
+// log-normal sigma.
+struct ParameterMaps {
+    std::vector<double> c, law, l, L;                 // per vertex
+    std::vector<double> c_tri, law_tri, l_tri, L_tri;  // per triangle
+};
+
+// The parameters in force at one vertex or triangle.
+struct LocalParameters {
+    double c, l, L;
+    Law law;
+    double density() const { return c * (1.0 / (l * l) - 1.0 / (L * L)) / 2.0; }
+};
+
 struct Cascade {
     double l = 0, L = 0, c = 1;
     Law law;
@@ -25,9 +43,15 @@ struct Cascade {
     int metric = 0;  // MetricKind (geodesic/bounded_front.hpp): the process does not measure
     bool surface_centres = false;  // centres uniform on triangles, else at vertices
     uint64_t seed = 1;
+    std::shared_ptr<const ParameterMaps> maps;  // null: the parameters are the same everywhere
 
-    // Throws INVALID_PARAMETER naming the offending value.
+    // Throws INVALID_PARAMETER naming the offending value (of a map, its vertex).
     void validate() const;
+    // The parameters at vertex k, or in triangle t.
+    LocalParameters at_vertex(uint32_t k) const;
+    LocalParameters in_triangle(uint32_t t) const;
+    // K with the parameters at each of n vertices (normalisation() without maps).
+    std::vector<double> normalisations(std::size_t n) const;
     // Expected multipliers per unit area: c (l^-2 - L^-2) / 2.
     double density() const;
     // K = 2 pi c ln(L/l) int_0^1 (M(f(rho)) - 1) rho drho.
