@@ -54,6 +54,7 @@ add_library(cpc_core OBJECT
   src/process/cascade.cpp
   src/geodesic/bounded_front.cpp
   src/engine/reference_engine.cpp
+  src/engine/orientation.cpp
   src/opencl/runtime.cpp
   src/opencl/program.cpp
   src/opencl/opencl_engine.cpp

@@ -366,6 +366,15 @@ typedef struct cpc_params {
     const double* l_map;
     const double* L_map;
     size_t map_length;    /* values in each map given: the mesh's vertex count */
+    /* Oriented patterns: with anisotropy > 1 each pattern becomes an ellipse of
+     * the disk's area, axes r sqrt(anisotropy) along a tangent direction field
+     * and r / sqrt(anisotropy) across it, measured in the surface.  The field is
+     * per-vertex vectors (3 * map_length values, projected on the tangent
+     * plane; borrowed, copied) or, when NULL, orientation_axis projected on the
+     * surface.  Runs on the CPU threads of the context. */
+    double anisotropy;          /* >= 1; default 1 (round patterns) */
+    const double* orientation;  /* optional per-vertex direction vectors */
+    double orientation_axis[3]; /* default (1, 0, 0) */
 } cpc_params;
 
 /* Fills *params with the defaults above and sets params->size. */
@@ -381,6 +390,14 @@ CPC_API cpc_result cpc_params_init(cpc_params* params);
  * caller owns *field (cpc_field_destroy); it keeps what it needs of the mesh. */
 CPC_API cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params,
                                   cpc_field* field);
+
+/* Correlated textures for colour: `count` (1..16) fields, each a cascade with
+ * the given parameters (the statistics of one texture), made of a process
+ * shared by all of intensity correlation * c and one of its own of intensity
+ * (1 - correlation) * c, so Corr(ln Q_i, ln Q_j) = correlation (0..1).
+ * fields[0..count) are the caller's (cpc_field_destroy each). */
+CPC_API cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                           double correlation, size_t count, cpc_field* fields);
 
 CPC_API cpc_result cpc_field_destroy(cpc_field* field);
 
@@ -464,6 +481,8 @@ typedef struct cpc_ply_options {
     int32_t colors;    /* 1 = uchar red green blue from ln Q (default) */
     double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
     double high_percentile; /* default 99 */
+    const char* colormap;   /* "flame" (default, NULL), "sea", "earth", "ice", "grey", or a
+                               gradient "#rrggbb,#rrggbb[,...]" from low to high; borrowed */
 } cpc_ply_options;
 
 CPC_API cpc_result cpc_ply_options_init(cpc_ply_options* options);
@@ -601,6 +620,7 @@ typedef struct cpc_exr_options {
     int32_t half;           /* 1 = 16-bit half floats; default 0 (32-bit float) */
     double low_percentile;  /* RGB range from ln Q's percentiles over covered texels; default 1 */
     double high_percentile; /* default 99 */
+    const char* colormap;   /* RGB: as cpc_ply_options.colormap */
 } cpc_exr_options;
 
 CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
@@ -608,12 +628,19 @@ CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
 /* ZIP-compressed scanline EXR, atomic.  Errors: FILE_WRITE, INVALID_PARAMETER. */
 CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
 
+/* A colour texture from three images baked on one atlas (e.g. the fields of
+ * cpc_synthesize_channels): channels R, G, B holding each one's Q (linear),
+ * float or half as options->half says, ZIP, atomic. */
+CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
+                                           const cpc_exr_options* options);
+
 typedef struct cpc_preview_options {
     size_t size;            /* sizeof(cpc_preview_options) */
     int32_t view_size;      /* pixels of each square view, 16..8192; default 512 */
     int32_t views;          /* views side by side, turned about the y axis, 1..8; default 3 */
     double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
     double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap */
 } cpc_preview_options;
 
 CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
@@ -623,6 +650,11 @@ CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
  * FILE_WRITE, INVALID_PARAMETER. */
 CPC_API cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
                                            const cpc_preview_options* options);
+
+/* The same render of a colour texture: each image's ln Q, from its low to
+ * its high percentile, drives one of red, green and blue. */
+CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image blue, cpc_atlas atlas,
+                                               const char* path, const cpc_preview_options* options);
 
 /* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
  * s, t: vertices on uv seams are split, one per distinct uv. */

@@ -495,3 +495,129 @@ TEST_CASE("one atlas shared by threads baking at once gives the images of one at
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);
 }
+
+TEST_CASE("colour maps reach the PLY colours, the EXR's rgb and the preview", "[atlas][colormap]") {
+    Baked b;
+    bake(b, "", CPC_UV_AUTO, 128, 2.0);
+    const std::string dir = cpc_test::temp_dir("colormap");
+    cpc_ply_options po;
+    cpc_ply_options_init(&po);
+    CHECK(po.colormap == nullptr);
+    po.colormap = "grey";
+    REQUIRE(cpc_field_write_ply(b.field, (dir + "/g.ply").c_str(), &po) == CPC_SUCCESS);
+    const cpc_test::Ply ply = cpc_test::read_ply(dir + "/g.ply");
+    // Grey: equal channels, brighter with ln Q.
+    std::vector<std::pair<double, double>> by_value;
+    for (const auto& row : ply.vertex_values) {
+        REQUIRE(row[5] == row[6]);
+        REQUIRE(row[6] == row[7]);
+        by_value.push_back({row[4], row[5]});
+    }
+    std::sort(by_value.begin(), by_value.end());
+    for (std::size_t i = 1; i < by_value.size(); ++i) REQUIRE(by_value[i].second >= by_value[i - 1].second);
+    po.colormap = "plaid";
+    CHECK(cpc_field_write_ply(b.field, (dir + "/x.ply").c_str(), &po) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("flame"));
+    CHECK(!std::filesystem::exists(dir + "/x.ply"));
+    cpc_exr_options eo;
+    cpc_exr_options_init(&eo);
+    eo.channels = CPC_EXR_RGB;
+    eo.colormap = "#000000,#0000ff";
+    REQUIRE(cpc_image_write_exr(b.image, (dir + "/c.exr").c_str(), &eo) == CPC_SUCCESS);
+    Imf::InputFile file((dir + "/c.exr").c_str());
+    std::vector<float> red(128 * 128), blue(red.size());
+    Imf::FrameBuffer fb;
+    fb.insert("R", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(red.data()), sizeof(float), sizeof(float) * 128));
+    fb.insert("B", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(blue.data()), sizeof(float), sizeof(float) * 128));
+    file.setFrameBuffer(fb);
+    file.readPixels(0, 127);
+    CHECK(*std::max_element(red.begin(), red.end()) == 0.0f);  // black to blue: no red anywhere
+    CHECK(*std::max_element(blue.begin(), blue.end()) == Approx(1.0f));
+    cpc_preview_options vo;
+    cpc_preview_options_init(&vo);
+    vo.colormap = "sea";
+    vo.view_size = 64;
+    CHECK(cpc_image_write_preview(b.image, b.atlas, (dir + "/p.png").c_str(), &vo) == CPC_SUCCESS);
+    vo.colormap = "#zz0000,#000000";
+    CHECK(cpc_image_write_preview(b.image, b.atlas, (dir + "/q.png").c_str(), &vo) == CPC_ERROR_INVALID_PARAMETER);
+}
+
+TEST_CASE("correlated channels: each a texture of the parameters, correlated as asked", "[atlas][channels]") {
+    cpc_context ctx = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_grid(ctx, 1.0, 1.0, 80, 80, 0.2, 1, 9u, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.L = 0.1;
+    p.L_unit = CPC_UNIT_ABSOLUTE;
+    const size_t n = 81 * 81;
+    auto pearson = [](const std::vector<double>& a, const std::vector<double>& b) {
+        double ma = 0, mb = 0;
+        for (size_t i = 0; i < a.size(); ++i) ma += a[i], mb += b[i];
+        ma /= double(a.size()), mb /= double(b.size());
+        double sab = 0, saa = 0, sbb = 0;
+        for (size_t i = 0; i < a.size(); ++i)
+            sab += (a[i] - ma) * (b[i] - mb), saa += (a[i] - ma) * (a[i] - ma), sbb += (b[i] - mb) * (b[i] - mb);
+        return sab / std::sqrt(saa * sbb);
+    };
+    for (double rho : {0.0, 0.4, 1.0}) {
+        INFO("correlation " << rho);
+        std::vector<double> r01, r12;
+        for (uint64_t seed = 1; seed <= 16; ++seed) {
+            p.seed = seed;
+            cpc_field f[3] = {nullptr, nullptr, nullptr};
+            REQUIRE(cpc_synthesize_channels(ctx, mesh, &p, rho, 3, f) == CPC_SUCCESS);
+            std::vector<double> x[3];
+            for (int k = 0; k < 3; ++k) {
+                x[k].resize(n);
+                REQUIRE(cpc_field_get(f[k], CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, x[k].data(), n) == CPC_SUCCESS);
+                cpc_field_destroy(&f[k]);
+            }
+            r01.push_back(pearson(x[0], x[1]));
+            r12.push_back(pearson(x[1], x[2]));
+        }
+        for (const auto* r : {&r01, &r12}) {
+            double mean = 0, var = 0;
+            for (double v : *r) mean += v;
+            mean /= double(r->size());
+            for (double v : *r) var += (v - mean) * (v - mean);
+            const double se = std::sqrt(var / double(r->size() - 1) / double(r->size()));
+            INFO("measured " << mean << " +- " << se);
+            if (rho == 1.0)
+                CHECK(mean == Approx(1.0));
+            else
+                CHECK(std::abs(mean - rho) < 4 * se + 1e-9);
+        }
+    }
+    cpc_field f[3] = {nullptr, nullptr, nullptr};
+    CHECK(cpc_synthesize_channels(ctx, mesh, &p, 1.5, 3, f) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_synthesize_channels(ctx, mesh, &p, 0.5, 0, f) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(f[0] == nullptr);
+    // Baked and written as one colour EXR; texel bakes sum the channel's cascades.
+    REQUIRE(cpc_synthesize_channels(ctx, mesh, &p, 0.5, 3, f) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 64;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    cpc_bake_options bo;
+    cpc_bake_options_init(&bo);
+    bo.mode = CPC_BAKE_TEXEL;
+    cpc_image im[3] = {nullptr, nullptr, nullptr};
+    for (int k = 0; k < 3; ++k) REQUIRE(cpc_bake(ctx, f[k], atlas, &bo, &im[k]) == CPC_SUCCESS);
+    const std::string dir = cpc_test::temp_dir("channels");
+    REQUIRE(cpc_image_write_exr_rgb(im[0], im[1], im[2], (dir + "/rgb.exr").c_str(), nullptr) == CPC_SUCCESS);
+    Imf::InputFile file((dir + "/rgb.exr").c_str());
+    std::vector<std::string> names;
+    for (auto it = file.header().channels().begin(); it != file.header().channels().end(); ++it) names.push_back(it.name());
+    CHECK(names == std::vector<std::string>{"B", "G", "R"});
+    REQUIRE(cpc_image_write_preview_rgb(im[0], im[1], im[2], atlas, (dir + "/rgb.png").c_str(), nullptr) == CPC_SUCCESS);
+    for (int k = 0; k < 3; ++k) {
+        cpc_image_destroy(&im[k]);
+        cpc_field_destroy(&f[k]);
+    }
+    cpc_atlas_destroy(&atlas);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}

@@ -203,6 +203,28 @@ TEST_CASE("cpc-bake --c-map and friends vary the parameters over the surface", "
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][channels][orientation]") {
+    const std::string dir = cpc_test::temp_dir("cli-colour");
+    Run r = bake("--builtin icosphere --subdivisions 3 --channels 3 --correlation 0.3 --atlas c.exr --atlas-size 64 "
+                 "--preview c.png --preview-size 32 --views 1 -o c.ply",
+                 dir);
+    INFO(r.err);
+    CHECK(r.code == 0);
+    CHECK(std::filesystem::exists(dir + "/c.exr"));
+    CHECK(std::filesystem::exists(dir + "/c.png"));
+    r = bake("--builtin icosphere --subdivisions 3 --anisotropy 4 --orientation-axis 0,0,1 --colormap sea -o o.ply", dir);
+    CHECK(r.code == 0);
+    r = bake("--builtin icosphere --subdivisions 2 --anisotropy 0.5", dir);
+    CHECK(r.code == 2);
+    r = bake("--builtin icosphere --subdivisions 2 --channels 2", dir);
+    CHECK(r.code == 2);
+    r = bake("--builtin icosphere --subdivisions 2 --colormap plaid -o p.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("flame"));
+    CHECK(!std::filesystem::exists(dir + "/p.ply"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit code", "[cli]") {
     const std::string dir = cpc_test::temp_dir("cli");
     Run r = bake("--help", dir);

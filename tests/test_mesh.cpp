@@ -280,6 +280,9 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         CHECK(refused("junkname.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float z\xff\xff face 1\n"
                                       "end_header\n0\n") == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("huge.off", "OFF\n900000000 900000000 0\n0 0 0\n") == CPC_ERROR_FILE_FORMAT);
+        // A body shorter than its counts left OpenMesh reading past the end (a texture from nothing, at times).
+        CHECK(refused("short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("nofaces.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n") == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("garbage.stl", std::string("\x7f\x45\x4c\x46\x02\x01\x01\x00\xff\xfe", 10)) ==
               CPC_ERROR_FILE_FORMAT);
         CHECK(refused("truncated.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"

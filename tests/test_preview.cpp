@@ -172,3 +172,26 @@ TEST_CASE("the preview refuses sizes out of range", "[preview]") {
     CHECK(render(64, 1, t, short_uvs) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(render(64, 1, t, {}) == CPC_ERROR_INVALID_PARAMETER);
 }
+
+TEST_CASE("colour maps: named maps run dark to light, gradients hit their anchors, bad names are refused", "[colormap]") {
+    auto luminance = [](const std::array<uint8_t, 3>& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; };
+    for (const char* name : {"flame", "sea", "earth", "ice", "grey"}) {
+        INFO(name);
+        const cpc::ColourMap map = cpc::ColourMap::parse(name);
+        double previous = -1;
+        for (int i = 0; i <= 64; ++i) {
+            const double y = luminance(map(i / 64.0));
+            CHECK(y >= previous - 1.0);  // ordered: never visibly darker further up
+            previous = y;
+        }
+        CHECK(luminance(map(1.0)) - luminance(map(0.0)) > 150);
+    }
+    CHECK(cpc::ColourMap::standard()(0.3) == cpc::colormap(0.3));
+    const cpc::ColourMap g = cpc::ColourMap::parse("#000000,#ff0000,#ffffff");
+    CHECK(g(0.0) == std::array<uint8_t, 3>{0, 0, 0});
+    CHECK(g(0.5) == std::array<uint8_t, 3>{255, 0, 0});
+    CHECK(g(1.0) == std::array<uint8_t, 3>{255, 255, 255});
+    CHECK(g(std::nan("")) == g(0.0));
+    for (const char* bad : {"rainbow", "#12345", "#000000", "#00000g,#ffffff", "", "#000000,,#ffffff"})
+        CHECK(code_of([&] { cpc::ColourMap::parse(bad); }) == CPC_ERROR_INVALID_PARAMETER);
+}

@@ -213,6 +213,32 @@ int main(int argc, char** argv) {
             ->group("Parameter maps");
     }
 
+    int channels = 1;
+    double correlation = 0.5;
+    app.add_option("--channels", channels,
+                   "1, or 3 for a colour texture: three correlated cascades baked as the EXR's R, G, B and the "
+                   "preview's colours (the PLY holds the first)")
+        ->check(CLI::IsMember({1, 3}))
+        ->capture_default_str()
+        ->group("Colour");
+    app.add_option("--correlation", correlation, "Correlation of ln Q between the channels (shared multipliers)")
+        ->check(CLI::Range(0.0, 1.0))
+        ->capture_default_str()
+        ->group("Colour");
+    std::string colour_map;
+    app.add_option("--colormap", colour_map,
+                   "Colours of the PLY, the EXR's rgb and the preview: flame, sea, earth, ice, grey, or a gradient "
+                   "#rrggbb,#rrggbb[,...] (default flame)");
+    std::string orientation_axis;
+    app.add_option("--anisotropy", params.anisotropy,
+                   "Oriented patterns: ellipses of the disk's area, this ratio of long to short axis (>= 1)")
+        ->check(CLI::Range(1.0, 1000.0))
+        ->capture_default_str()
+        ->group("Orientation");
+    app.add_option("--orientation-axis", orientation_axis,
+                   "X,Y,Z: the direction the ellipses follow, projected on the surface (default 1,0,0)")
+        ->group("Orientation");
+
     std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
     int atlas_size = 2048, padding = 4, gutter = 16, view_size = 512, views = 3;
     bool half = false;
@@ -320,6 +346,8 @@ int main(int argc, char** argv) {
     cpc_field field = nullptr;
     cpc_atlas atlas = nullptr;
     cpc_image image = nullptr;
+    cpc_field extra_fields[2] = {nullptr, nullptr};  // channels 2 and 3 of a colour texture
+    cpc_image extra_images[2] = {nullptr, nullptr};
     int exit_code = kOk;
     try {
         const auto t_start = std::chrono::steady_clock::now();
@@ -370,6 +398,12 @@ int main(int argc, char** argv) {
         params.pattern = patterns.at(pattern_name);
         params.metric = metrics.at(metric_name);
         params.centres = centres.at(centres_name);
+        if (!orientation_axis.empty()) {
+            char extra = 0;
+            if (std::sscanf(orientation_axis.c_str(), "%lf,%lf,%lf%c", &params.orientation_axis[0],
+                            &params.orientation_axis[1], &params.orientation_axis[2], &extra) != 3)
+                throw Failure{CPC_ERROR_INVALID_PARAMETER, "--orientation-axis: expected X,Y,Z"};
+        }
         std::map<std::string, std::vector<double>> maps;
         for (const auto& [name, spec] : map_specs) {
             if (spec.empty()) continue;
@@ -393,7 +427,14 @@ int main(int argc, char** argv) {
             params.progress = draw_progress;
             params.progress_user = &last_percent;
         }
-        const cpc_result sr = cpc_synthesize(ctx, mesh, &params, &field);
+        cpc_field channel_fields[3] = {nullptr, nullptr, nullptr};
+        const cpc_result sr = channels == 3 ? cpc_synthesize_channels(ctx, mesh, &params, correlation, 3, channel_fields)
+                                            : cpc_synthesize(ctx, mesh, &params, &field);
+        if (channels == 3) {  // the first channel stands for the texture in the PLY and the summary
+            field = channel_fields[0];
+            extra_fields[0] = channel_fields[1];
+            extra_fields[1] = channel_fields[2];
+        }
         if (bar) std::fprintf(stderr, "\n");
         check(sr);
 
@@ -422,6 +463,7 @@ int main(int argc, char** argv) {
             const cpc_result br = cpc_bake(ctx, field, atlas, &bopt, &image);
             if (bar && bopt.mode == CPC_BAKE_TEXEL) std::fprintf(stderr, "\n");
             check(br);
+            for (int k = 0; k < 2 && extra_fields[k]; ++k) check(cpc_bake(ctx, extra_fields[k], atlas, &bopt, &extra_images[k]));
             check(cpc_image_get_info(image, &iinfo));
         }
 
@@ -429,6 +471,7 @@ int main(int argc, char** argv) {
         cpc_ply_options popt;
         cpc_ply_options_init(&popt);
         popt.ascii = ascii ? 1 : 0;
+        if (!colour_map.empty()) popt.colormap = colour_map.c_str();
         if (atlas)
             check(cpc_atlas_write_ply(atlas, field, output.c_str(), &popt));
         else
@@ -438,7 +481,11 @@ int main(int argc, char** argv) {
             cpc_exr_options_init(&eopt);
             eopt.channels = channel_bits;
             eopt.half = half ? 1 : 0;
-            check(cpc_image_write_exr(image, atlas_path.c_str(), &eopt));
+            if (!colour_map.empty()) eopt.colormap = colour_map.c_str();
+            if (extra_images[1])
+                check(cpc_image_write_exr_rgb(image, extra_images[0], extra_images[1], atlas_path.c_str(), &eopt));
+            else
+                check(cpc_image_write_exr(image, atlas_path.c_str(), &eopt));
             obj_path = std::filesystem::path(atlas_path).replace_extension(".obj").string();
             const std::string texture = std::filesystem::path(atlas_path).filename().string();
             check(cpc_atlas_write_obj(atlas, obj_path.c_str(), texture.c_str()));
@@ -448,7 +495,12 @@ int main(int argc, char** argv) {
             cpc_preview_options_init(&vopt);
             vopt.view_size = view_size;
             vopt.views = views;
-            check(cpc_image_write_preview(image, atlas, preview_path.c_str(), &vopt));
+            if (!colour_map.empty()) vopt.colormap = colour_map.c_str();
+            if (extra_images[1])
+                check(cpc_image_write_preview_rgb(image, extra_images[0], extra_images[1], atlas, preview_path.c_str(),
+                                                  &vopt));
+            else
+                check(cpc_image_write_preview(image, atlas, preview_path.c_str(), &vopt));
         }
         const double seconds_write = seconds_since(t_write);
 
@@ -570,6 +622,7 @@ int main(int argc, char** argv) {
         exit_code = kFailure;
     }
     cpc_image_destroy(&image);
+    for (int k = 0; k < 2; ++k) cpc_image_destroy(&extra_images[k]), cpc_field_destroy(&extra_fields[k]);
     cpc_atlas_destroy(&atlas);
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 
 #include "api/boundary.hpp"
 #include "bake/atlas.hpp"
@@ -76,6 +77,42 @@ std::pair<double, double> colour_range(const cpc_image_s& image, double lo_pct, 
 double linear_from_srgb8(uint8_t c) {
     const double x = c / 255.0;
     return x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4);
+}
+
+// A preview of one image through the colour map, or of three as red, green and blue.
+void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path, const cpc_preview_options* options) {
+    cpc::api::require_handle(images[0], "image");
+    cpc::api::require_handle(atlas, "atlas");
+    cpc::api::require_handle(path, "path");
+    const cpc_preview_options o =
+        options ? cpc::api::read_struct(options, default_preview_options(), "options") : default_preview_options();
+    require_range(o.view_size, 16, 8192, "options.view_size");
+    require_range(o.views, 1, 8, "options.views");
+    require_percentiles(o.low_percentile, o.high_percentile);
+    for (int k = 0; k < 3; ++k)
+        if (images[k] && (images[k]->mesh != atlas->mesh || images[k]->image.width != atlas->map.width))
+            cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the image was baked with another atlas");
+    const cpc_image_s& image = *images[0];
+    const auto [lo, hi] = colour_range(image, o.low_percentile, o.high_percentile);
+    const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
+    cpc::bake::TextureView texture;
+    texture.colours = &map;
+    texture.values = image.image.log_q.data();
+    texture.width = image.image.width;
+    texture.height = image.image.height;
+    texture.low = lo;
+    texture.high = hi;
+    if (images[1] && images[2]) {
+        texture.green = images[1]->image.log_q.data();
+        texture.blue = images[2]->image.log_q.data();
+        std::tie(texture.green_low, texture.green_high) = colour_range(*images[1], o.low_percentile, o.high_percentile);
+        std::tie(texture.blue_low, texture.blue_high) = colour_range(*images[2], o.low_percentile, o.high_percentile);
+    }
+    cpc::bake::PreviewOptions po;
+    po.view_size = o.view_size;
+    po.views = o.views;
+    const cpc::bake::RgbImage rendered = cpc::bake::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
+    cpc::write_png(path, rendered.rgb.data(), rendered.width, rendered.height);
 }
 
 }  // namespace
@@ -201,11 +238,24 @@ cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the field was made on another mesh than the atlas");
     auto img = std::make_unique<cpc_image_s>();
     img->mesh = atlas->mesh;
+    if (o.mode == CPC_BAKE_TEXEL && field->oriented)
+        cpc::fail(CPC_ERROR_UNSUPPORTED, "texel bakes of oriented patterns are not supported; use CPC_BAKE_VERTEX");
     if (o.mode == CPC_BAKE_TEXEL) {
         const cpc::ProgressFn progress =
             o.progress ? cpc::ProgressFn([&](double f) { return o.progress(o.progress_user, f) != 0; }) : nullptr;
         std::lock_guard<std::mutex> lock(context->synthesis_mutex);
-        img->image = cpc::bake::bake_texels(*atlas->mesh, atlas->map, field->cascade, context->options.threads, progress);
+        for (size_t k = 0; k < field->parts.size(); ++k) {  // correlated channels are sums of cascades
+            const size_t runs = field->parts.size();
+            const cpc::ProgressFn part_progress =
+                progress ? cpc::ProgressFn([&, k, runs](double f) { return progress((double(k) + f) / double(runs)); })
+                         : nullptr;
+            cpc::bake::BakedImage part =
+                cpc::bake::bake_texels(*atlas->mesh, atlas->map, field->parts[k], context->options.threads, part_progress);
+            if (k == 0)
+                img->image = std::move(part);
+            else
+                for (size_t i = 0; i < part.log_q.size(); ++i) img->image.log_q[i] += part.log_q[i];
+        }
     } else {
         img->image = cpc::bake::bake_vertex_values(*atlas->mesh, atlas->map, field->log_q);
     }
@@ -307,11 +357,12 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
     if (o.channels & CPC_EXR_RGB) {
         const auto [lo, hi] = colour_range(*image, o.low_percentile, o.high_percentile);
+        const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
         r.resize(n);
         g.resize(n);
         bl.resize(n);
         for (size_t i = 0; i < n; ++i) {
-            const auto c = cpc::colormap((b.log_q[i] - lo) / (hi - lo));
+            const auto c = map((b.log_q[i] - lo) / (hi - lo));
             r[i] = float(linear_from_srgb8(c[0]));
             g[i] = float(linear_from_srgb8(c[1]));
             bl[i] = float(linear_from_srgb8(c[2]));
@@ -332,28 +383,41 @@ cpc_result cpc_preview_options_init(cpc_preview_options* options) {
 cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
                                    const cpc_preview_options* options) {
     CPC_BEGIN
-    cpc::api::require_handle(image, "image");
-    cpc::api::require_handle(atlas, "atlas");
+    const cpc_image rgb[3] = {image, nullptr, nullptr};
+    write_preview(rgb, atlas, path, options);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image blue, cpc_atlas atlas, const char* path,
+                                       const cpc_preview_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(green, "green");
+    cpc::api::require_handle(blue, "blue");
+    const cpc_image rgb[3] = {red, green, blue};
+    write_preview(rgb, atlas, path, options);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
+                                   const cpc_exr_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(red, "red");
+    cpc::api::require_handle(green, "green");
+    cpc::api::require_handle(blue, "blue");
     cpc::api::require_handle(path, "path");
-    const cpc_preview_options o =
-        options ? cpc::api::read_struct(options, default_preview_options(), "options") : default_preview_options();
-    require_range(o.view_size, 16, 8192, "options.view_size");
-    require_range(o.views, 1, 8, "options.views");
-    require_percentiles(o.low_percentile, o.high_percentile);
-    if (image->mesh != atlas->mesh || image->image.width != atlas->map.width)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the image was baked with another atlas");
-    const auto [lo, hi] = colour_range(*image, o.low_percentile, o.high_percentile);
-    cpc::bake::TextureView texture;
-    texture.values = image->image.log_q.data();
-    texture.width = image->image.width;
-    texture.height = image->image.height;
-    texture.low = lo;
-    texture.high = hi;
-    cpc::bake::PreviewOptions po;
-    po.view_size = o.view_size;
-    po.views = o.views;
-    const cpc::bake::RgbImage rendered = cpc::bake::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
-    cpc::write_png(path, rendered.rgb.data(), rendered.width, rendered.height);
+    const cpc_exr_options o =
+        options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
+    const cpc_image images[3] = {red, green, blue};
+    for (cpc_image im : images)
+        if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
+            cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
+    std::vector<float> q[3];
+    for (int k = 0; k < 3; ++k) {
+        q[k].resize(images[k]->image.log_q.size());
+        for (size_t i = 0; i < q[k].size(); ++i) q[k][i] = float(std::exp(double(images[k]->image.log_q[i])));
+    }
+    cpc::bake::write_exr(path, red->image.width, red->image.height,
+                         {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);
     CPC_END(nullptr)
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "api/boundary.hpp"
+#include "engine/orientation.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
 #include "util/percentile.hpp"
@@ -31,6 +32,8 @@ cpc_params default_params() {
     p.seed = 1;
     p.max_multipliers = uint64_t(1) << 31;
     p.centres = CPC_CENTRES_SURFACE;
+    p.anisotropy = 1.0;
+    p.orientation_axis[0] = 1.0;
     return p;
 }
 
@@ -113,6 +116,105 @@ double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& me
     return sum;
 }
 
+// Parameters read and checked, ready to run.
+struct Prepared {
+    cpc::Cascade cascade;
+    double expected = 0;  // multipliers of one texture
+    std::shared_ptr<const cpc::Orientation> orientation;
+    cpc::ProgressFn progress;
+};
+
+// `work` counts textures' worth of multipliers the call will draw, for the limit.
+Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
+    Prepared job;
+    job.cascade = resolve_cascade(p, data.report);
+    job.cascade.maps = read_maps(p, data);
+    job.cascade.validate();
+    job.expected = expected_multipliers(job.cascade, data);
+    if (!(job.expected * work <= double(p.max_multipliers)))
+        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(job.expected * work) +
+                                               " multipliers, above the limit of " + std::to_string(p.max_multipliers) +
+                                               " (raise l or params.max_multipliers)");
+    if (p.progress) {
+        const cpc_progress_callback callback = p.progress;
+        void* user = p.progress_user;
+        job.progress = [callback, user](double f) { return callback(user, f) != 0; };
+    }
+    if (!(p.anisotropy == 1.0) || p.orientation) {
+        if (p.orientation && p.map_length != data.vertex_count())
+            cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.map_length is " + std::to_string(p.map_length) +
+                                                       " but the mesh has " + std::to_string(data.vertex_count()) +
+                                                       " vertices");
+        const std::vector<double> vectors =
+            p.orientation ? std::vector<double>(p.orientation, p.orientation + 3 * data.vertex_count()) : std::vector<double>();
+        job.orientation = cpc::make_orientation(
+            data, vectors, {p.orientation_axis[0], p.orientation_axis[1], p.orientation_axis[2]}, p.anisotropy);
+    }
+    return job;
+}
+
+// One cascade through the context's engine, or through the CPU paths that maps and orientation take.
+cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const cpc::Cascade& cascade,
+                           const cpc::Orientation* orientation, const cpc::ProgressFn& progress) {
+    cpc::FieldData result;
+    {
+        std::lock_guard<std::mutex> lock(context->synthesis_mutex);
+        if (orientation) {
+            result = cpc::synthesise_oriented(data, cascade, *orientation, context->options.threads, progress);
+        } else {
+            // Maps are drawn by the reference engine only; the texture is the one any engine would give.
+            std::unique_ptr<cpc::Engine> reference;
+            if (cascade.maps && std::string(context->engine->name()) != "reference")
+                reference = cpc::make_reference_engine(context->options.threads);
+            result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress);
+        }
+    }
+    if (cascade.maps) {  // the engines subtract the global K; the local one keeps E[Q] = 1
+        const double K = cascade.normalisation();
+        const std::vector<double> local = cascade.normalisations(result.log_q.size());
+        for (size_t v = 0; v < result.log_q.size(); ++v) result.log_q[v] += K - local[v];
+    }
+    return result;
+}
+
+// Channel i's own seed: a different Philox key, far from any small seed a user picks.
+uint64_t channel_seed(uint64_t seed, size_t channel) {
+    return seed ^ (0x9E3779B97F4A7C15ull * (uint64_t(channel) + 1));
+}
+
+std::unique_ptr<cpc_field_s> make_field(cpc_mesh mesh, std::vector<cpc::Cascade> parts, const Prepared& job,
+                                        cpc::FieldData result, std::chrono::steady_clock::time_point t0) {
+    const cpc::MeshData& data = *mesh->data;
+    auto f = std::make_unique<cpc_field_s>();
+    f->mesh = mesh->data;
+    f->parts = std::move(parts);
+    f->oriented = job.orientation != nullptr;
+    f->log_q = std::move(result.log_q);
+    for (size_t v = 0; v < f->log_q.size(); ++v)
+        if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
+    std::sort(f->sorted_log_q.begin(), f->sorted_log_q.end());
+    const cpc::Cascade& cascade = job.cascade;
+    cpc_field_report& r = f->report;
+    r.size = sizeof(r);
+    r.l = cascade.l;
+    r.L = cascade.L;
+    r.c = cascade.c;
+    r.K = cascade.normalisation();
+    r.expected_multipliers = job.expected;
+    r.multipliers = result.multipliers;
+    r.vertex_updates = result.vertex_updates;
+    r.seconds_setup = result.seconds_setup;
+    r.seconds_synthesis = result.seconds_synthesis;
+    r.engine = result.engine;
+    r.seconds_upload = result.seconds_upload;
+    r.seconds_sampling = result.seconds_sampling;
+    r.seconds_fronts = result.seconds_fronts;
+    r.seconds_readback = result.seconds_readback;
+    r.threads = result.threads;
+    r.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return f;
+}
+
 const cpc_field_stats kEmptyStats = {sizeof(cpc_field_stats), 0, 0, 0, 0};
 
 void require_quantity(int32_t quantity) {
@@ -134,67 +236,76 @@ cpc_result cpc_params_init(cpc_params* params) {
 
 cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
     CPC_BEGIN
-    using Clock = std::chrono::steady_clock;
-    const auto t0 = Clock::now();
+    const auto t0 = std::chrono::steady_clock::now();
     cpc::api::require_handle(context, "context");
     cpc::api::require_handle(mesh, "mesh");
     cpc::api::require_handle(field, "field");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
-    const cpc::MeshData& data = *mesh->data;
-    cpc::Cascade cascade = resolve_cascade(p, data.report);
-    cascade.maps = read_maps(p, data);
-    cascade.validate();
-    const double expected = expected_multipliers(cascade, data);
-    if (!(expected <= double(p.max_multipliers)))
-        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(expected) + " multipliers, above the limit of " +
-                                               std::to_string(p.max_multipliers) +
-                                               " (raise l or params.max_multipliers)");
-    const cpc::ProgressFn progress =
-        p.progress ? cpc::ProgressFn([&](double f) { return p.progress(p.progress_user, f) != 0; }) : nullptr;
-
-    cpc::FieldData result;
-    {
-        std::lock_guard<std::mutex> lock(context->synthesis_mutex);
-        // Maps are drawn by the reference engine only; the texture is the one any engine would give.
-        std::unique_ptr<cpc::Engine> reference;
-        if (cascade.maps && std::string(context->engine->name()) != "reference")
-            reference = cpc::make_reference_engine(context->options.threads);
-        result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress);
-    }
-    if (cascade.maps) {  // the engines subtract the global K; the local one keeps E[Q] = 1
-        const double K = cascade.normalisation();
-        const std::vector<double> local = cascade.normalisations(result.log_q.size());
-        for (size_t v = 0; v < result.log_q.size(); ++v) result.log_q[v] += K - local[v];
-    }
-    auto f = std::make_unique<cpc_field_s>();
-    f->mesh = mesh->data;
-    f->cascade = cascade;
-    f->log_q = std::move(result.log_q);
-    for (size_t v = 0; v < f->log_q.size(); ++v)
-        if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
-    std::sort(f->sorted_log_q.begin(), f->sorted_log_q.end());
-    cpc_field_report& r = f->report;
-    r.size = sizeof(r);
-    r.l = cascade.l;
-    r.L = cascade.L;
-    r.c = cascade.c;
-    r.K = cascade.normalisation();
-    r.expected_multipliers = expected;
-    r.multipliers = result.multipliers;
-    r.vertex_updates = result.vertex_updates;
-    r.seconds_setup = result.seconds_setup;
-    r.seconds_synthesis = result.seconds_synthesis;
-    r.engine = result.engine;
-    r.seconds_upload = result.seconds_upload;
-    r.seconds_sampling = result.seconds_sampling;
-    r.seconds_fronts = result.seconds_fronts;
-    r.seconds_readback = result.seconds_readback;
-    r.threads = result.threads;
-    r.seconds_total = std::chrono::duration<double>(Clock::now() - t0).count();
-    *field = f.release();
+    const Prepared job = prepare(p, *mesh->data, 1.0);
+    cpc::FieldData result = run_cascade(context, *mesh->data, job.cascade, job.orientation.get(), job.progress);
+    *field = make_field(mesh, {job.cascade}, job, std::move(result), t0).release();
     CPC_END(context)
 }
 
+cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params, double correlation,
+                                   size_t count, cpc_field* fields) {
+    CPC_BEGIN
+    const auto t0 = std::chrono::steady_clock::now();
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(fields, "fields");
+    if (count < 1 || count > 16) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "count must be in [1, 16]");
+    if (!(correlation >= 0 && correlation <= 1))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "correlation must be in [0, 1]");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    // A shared process of intensity correlation c, and one of (1 - correlation) c per channel.
+    const double own = 1.0 - correlation;
+    const Prepared job = prepare(p, *mesh->data, (correlation > 0 ? correlation : 0) + own * double(count));
+    std::vector<cpc::Cascade> parts;
+    if (correlation > 0) {
+        parts.push_back(job.cascade);
+        parts.back().c *= correlation;
+    }
+    if (own > 0)
+        for (size_t i = 0; i < count; ++i) {
+            parts.push_back(job.cascade);
+            parts.back().c *= own;
+            parts.back().seed = channel_seed(job.cascade.seed, i);
+        }
+    std::vector<cpc::FieldData> results;
+    for (size_t k = 0; k < parts.size(); ++k) {
+        const size_t runs = parts.size();
+        const cpc::ProgressFn progress =
+            job.progress ? cpc::ProgressFn([&, k, runs](double f) { return job.progress((double(k) + f) / double(runs)); })
+                         : nullptr;
+        results.push_back(run_cascade(context, *mesh->data, parts[k], job.orientation.get(), progress));
+    }
+    std::vector<std::unique_ptr<cpc_field_s>> made;
+    for (size_t i = 0; i < count; ++i) {
+        // Channel i: the shared part (if any) plus its own (if any).
+        std::vector<size_t> mine;
+        if (correlation > 0) mine.push_back(0);
+        if (own > 0) mine.push_back((correlation > 0 ? 1 : 0) + i);
+        cpc::FieldData sum = results[mine[0]];
+        std::vector<cpc::Cascade> its_parts = {parts[mine[0]]};
+        for (size_t j = 1; j < mine.size(); ++j) {
+            const cpc::FieldData& r = results[mine[j]];
+            for (size_t v = 0; v < sum.log_q.size(); ++v) sum.log_q[v] += r.log_q[v];
+            sum.multipliers += r.multipliers;
+            sum.vertex_updates += r.vertex_updates;
+            sum.seconds_setup += r.seconds_setup;
+            sum.seconds_synthesis += r.seconds_synthesis;
+            sum.seconds_upload += r.seconds_upload;
+            sum.seconds_sampling += r.seconds_sampling;
+            sum.seconds_fronts += r.seconds_fronts;
+            sum.seconds_readback += r.seconds_readback;
+            its_parts.push_back(parts[mine[j]]);
+        }
+        made.push_back(make_field(mesh, its_parts, job, std::move(sum), t0));
+    }
+    for (size_t i = 0; i < count; ++i) fields[i] = made[i].release();
+    CPC_END(context)
+}
 cpc_result cpc_field_destroy(cpc_field* field) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
@@ -363,8 +474,9 @@ static void write_field_ply(cpc_field field, const std::vector<double>* corner_u
         const double lo = cpc::percentile_of(field->sorted_log_q, o.low_percentile);
         const double hi = cpc::percentile_of(field->sorted_log_q, o.high_percentile);
         const double span = hi > lo ? hi - lo : 1.0;
+        const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
         colors.resize(field->log_q.size());
-        for (size_t v = 0; v < colors.size(); ++v) colors[v] = cpc::colormap((field->log_q[v] - lo) / span);
+        for (size_t v = 0; v < colors.size(); ++v) colors[v] = map((field->log_q[v] - lo) / span);
     }
     cpc::PlyVertexData data;
     data.log_q = &field->log_q;

@@ -30,7 +30,8 @@ struct cpc_mesh_s {
 
 struct cpc_field_s {
     std::shared_ptr<const cpc::MeshData> mesh;  // kept alive with the field
-    cpc::Cascade cascade;                       // what made it, for texel-mode bakes
+    std::vector<cpc::Cascade> parts;            // what made it (summed), for texel-mode bakes
+    bool oriented = false;                      // made with oriented patterns
     std::vector<double> log_q;
     std::vector<double> sorted_log_q;  // used vertices only, for percentiles
     cpc_field_report report{};

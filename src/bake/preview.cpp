@@ -115,7 +115,7 @@ Normals compute_normals(const MeshData& mesh) {
 // Texels that hold no finite value are left out of the blend.
 class TextureSampler {
 public:
-    explicit TextureSampler(const TextureView& view) : view_(view) {}
+    TextureSampler(const TextureView& view, const float* values) : view_(view), values_(values) {}
 
     double operator()(double u, double v) const {
         const double px = u * view_.width - 0.5, py = (1.0 - v) * view_.height - 0.5;
@@ -137,19 +137,20 @@ private:
         return i >= size - 1 ? size - 1 : int(i);
     }
     void add(int x, int y, double w, double& sum, double& weight) const {
-        const float value = view_.values[std::size_t(y) * std::size_t(view_.width) + std::size_t(x)];
+        const float value = values_[std::size_t(y) * std::size_t(view_.width) + std::size_t(x)];
         if (w > 0 && std::isfinite(value)) sum += w * value, weight += w;
     }
 
     const TextureView& view_;
+    const float* values_;
 };
 
-// cpc::colormap tabulated: it is far too slow to call for every sample.
+// The colour map tabulated: it is far too slow to call for every sample.
 class ColourTable {
 public:
-    ColourTable() {
+    explicit ColourTable(const ColourMap& map) {
         for (int i = 0; i <= kColourSteps; ++i) {
-            const auto c = colormap(double(i) / kColourSteps);
+            const auto c = map(double(i) / kColourSteps);
             table_[i] = {float(c[0]), float(c[1]), float(c[2])};
         }
     }
@@ -258,6 +259,7 @@ struct Shader {
     TextureSampler texture;
     const ColourTable& colours;
     double low, span;
+    const TextureView& channels;  // green and blue, when set
 
     std::array<float, 3> operator()(const Sample& s) const {
         const std::size_t t = std::size_t(s.triangle);
@@ -273,8 +275,16 @@ struct Shader {
         n = normalized(n);
         if (dot(n, n) == 0) n = view.triangle_normals[t];  // opposed vertex normals cancelled
         const double light = kAmbient + (1.0 - kAmbient) * std::abs(dot(n, kLight));
-        const auto c = colours((texture(u, v) - low) / span);
         const float f = float(light);
+        if (channels.green && channels.blue) {
+            auto intensity = [&](double value, double lo, double hi) {
+                return float(255.0 * std::clamp((value - lo) / (hi > lo ? hi - lo : 1.0), 0.0, 1.0));
+            };
+            const TextureSampler green(channels, channels.green), blue(channels, channels.blue);
+            return {f * intensity(texture(u, v), low, low + span), f * intensity(green(u, v), channels.green_low, channels.green_high),
+                    f * intensity(blue(u, v), channels.blue_low, channels.blue_high)};
+        }
+        const auto c = colours((texture(u, v) - low) / span);
         return {f * c[0], f * c[1], f * c[2]};
     }
 };
@@ -357,7 +367,7 @@ RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_
     validate(mesh, corner_uvs, texture, options);
     const Sphere sphere = bounding_sphere(mesh);
     const Normals normals = compute_normals(mesh);
-    const ColourTable colours;
+    const ColourTable colours(texture.colours ? *texture.colours : ColourMap::standard());
     const double span = texture.high > texture.low ? texture.high - texture.low : 1.0;
     RgbImage image;
     image.width = options.view_size * options.views;
@@ -366,7 +376,8 @@ RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_
     for (int i = 0; i < options.views; ++i) {
         const double angle = 2.0 * kPi * i / options.views;
         const ViewGeometry view = project(mesh, normals, sphere, angle, options.view_size * kSupersample);
-        const Shader shade{mesh, corner_uvs, view, TextureSampler(texture), colours, texture.low, span};
+        const Shader shade{mesh, corner_uvs, view, TextureSampler(texture, texture.values), colours, texture.low, span,
+                           texture};
         render_view(mesh, view, shade, options.view_size, i * options.view_size, image);
     }
     return image;

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "io/colormap.hpp"
 #include "mesh/mesh_data.hpp"
 
 namespace cpc::bake {
@@ -17,6 +18,12 @@ struct TextureView {
     const float* values = nullptr;
     int width = 0, height = 0;
     double low = 0, high = 1;
+    const ColourMap* colours = nullptr;  // null: the standard map
+    // Colour textures: when green and blue are set, values is the red
+    // channel and each channel's range maps onto its intensity, no colour map.
+    const float* green = nullptr;
+    const float* blue = nullptr;
+    double green_low = 0, green_high = 1, blue_low = 0, blue_high = 1;
 };
 
 struct PreviewOptions {

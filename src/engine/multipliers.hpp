@@ -3,9 +3,14 @@
 // surface), and its multipliers are pure functions of (seed, k, j).
 #pragma once
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 
+#include "engine/engine.hpp"
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
 #include "util/kernel_code.hpp"
@@ -38,6 +43,52 @@ uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_
         visit(seeds, m);
     }
     return count;
+}
+
+// Every multiplier of the cascade summed into per-vertex ln Q on `threads`
+// CPU threads.  make_worker() runs once per thread and returns a pointer to
+// an object whose add(seeds, multiplier, sums) adds one multiplier's
+// contributions (in fixed point) and returns the vertices it reached.  The
+// sums are exact, so the texture is the same for any thread count.
+template <class MakeWorker>
+FieldData accumulate_multipliers(const MeshData& mesh, const Cascade& cascade, int threads, const ProgressFn& progress,
+                                 const char* engine, MakeWorker&& make_worker) {
+    using Clock = std::chrono::steady_clock;
+    const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+    const auto t0 = Clock::now();
+    const std::size_t n = mesh.vertex_count();
+    std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[n]());
+    threads = resolve_threads(threads);
+    // Many more chunks than threads for balance; small enough to report progress.
+    const std::size_t items = multiplier_items(mesh, cascade);
+    const std::size_t chunk = std::max<std::size_t>(64, std::min<std::size_t>(4096, items / (64 * threads) + 1));
+    const std::size_t chunks = (items + chunk - 1) / chunk;
+    std::atomic<uint64_t> multipliers{0}, updates{0};
+    FieldData out;
+    out.engine = engine;
+    out.threads = threads;
+    out.seconds_setup = seconds_since(t0);
+    const auto t1 = Clock::now();
+    run_chunks(chunks, threads, progress, [&]() {
+        return [&, worker = make_worker()](std::size_t c) {
+            uint64_t my_multipliers = 0, my_updates = 0;
+            const uint32_t begin = uint32_t(c * chunk), end = uint32_t(std::min(items, (c + 1) * chunk));
+            for (uint32_t k = begin; k < end; ++k)
+                my_multipliers += visit_multipliers(mesh, cascade, k, [&](const kc::cpc_seeds& seeds, const Multiplier& m) {
+                    my_updates += worker->add(seeds, m, sums.get());
+                });
+            multipliers += my_multipliers;
+            updates += my_updates;
+        };
+    });
+    const double K = cascade.normalisation();
+    out.log_q.resize(n);
+    for (std::size_t v = 0; v < n; ++v) out.log_q[v] = double(sums[v].load()) / kFixedPointScale - K;
+    out.multipliers = multipliers;
+    out.vertex_updates = updates;
+    out.seconds_synthesis = seconds_since(t1);
+    out.seconds_fronts = out.seconds_synthesis;
+    return out;
 }
 
 }  // namespace cpc

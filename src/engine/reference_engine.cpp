@@ -17,9 +17,22 @@
 namespace cpc {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+// One thread's fronts: each multiplier's ball with ln W f(d/r) summed into its vertices.
+class FrontWorker {
+public:
+    FrontWorker(const MeshData& mesh, const Cascade& cascade)
+        : cascade_(cascade), front_(mesh, MetricKind(cascade.metric)) {}
+    std::size_t add(const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
+        return front_.run(seeds, m.radius, [&](uint32_t v, float d) {
+            const float f = pattern_value(cascade_.pattern, d * m.inv_radius);
+            sums[v].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
+        });
+    }
 
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+private:
+    const Cascade& cascade_;
+    BoundedFront front_;
+};
 
 class ReferenceEngine final : public Engine {
 public:
@@ -30,45 +43,8 @@ public:
     }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
-        const auto t0 = Clock::now();
-        const std::size_t n = mesh.vertex_count();
-        std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[n]());
-        const int threads = resolve_threads(threads_);
-        // Many more chunks than threads for balance; small enough to report progress.
-        const std::size_t items = multiplier_items(mesh, cascade);
-        const std::size_t chunk = std::max<std::size_t>(64, std::min<std::size_t>(4096, items / (64 * threads) + 1));
-        const std::size_t chunks = (items + chunk - 1) / chunk;
-        std::atomic<uint64_t> multipliers{0}, updates{0};
-        FieldData out;
-        out.engine = "reference";
-        out.threads = threads;
-        out.seconds_setup = seconds_since(t0);
-        const auto t1 = Clock::now();
-
-        run_chunks(chunks, threads, progress, [&]() {
-            return [&, front = std::make_shared<BoundedFront>(mesh, MetricKind(cascade.metric))](std::size_t c) {
-                uint64_t my_multipliers = 0, my_updates = 0;
-                const uint32_t begin = uint32_t(c * chunk), end = uint32_t(std::min(items, (c + 1) * chunk));
-                for (uint32_t k = begin; k < end; ++k)
-                    my_multipliers += visit_multipliers(mesh, cascade, k, [&](const kc::cpc_seeds& seeds, const Multiplier& m) {
-                        my_updates += front->run(seeds, m.radius, [&](uint32_t v, float d) {
-                            const float f = pattern_value(cascade.pattern, d * m.inv_radius);
-                            sums[v].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
-                        });
-                    });
-                multipliers += my_multipliers;
-                updates += my_updates;
-            };
-        });
-
-        const double K = cascade.normalisation();
-        out.log_q.resize(n);
-        for (std::size_t v = 0; v < n; ++v) out.log_q[v] = double(sums[v].load()) / kFixedPointScale - K;
-        out.multipliers = multipliers;
-        out.vertex_updates = updates;
-        out.seconds_synthesis = seconds_since(t1);
-        out.seconds_fronts = out.seconds_synthesis;
-        return out;
+        return accumulate_multipliers(mesh, cascade, threads_, progress, "reference",
+                                      [&]() { return std::make_shared<FrontWorker>(mesh, cascade); });
     }
 
 private:

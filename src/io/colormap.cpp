@@ -3,15 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
+#include "util/error.hpp"
+
 namespace cpc {
 namespace {
 
-struct Lab { double L, a, b; };
+struct LabColour { double L, a, b; };
 
 double to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
 double to_srgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
 
-Lab oklab_from_srgb(double r8, double g8, double b8) {
+LabColour oklab_from_srgb(double r8, double g8, double b8) {
     const double r = to_linear(r8 / 255), g = to_linear(g8 / 255), b = to_linear(b8 / 255);
     const double l = std::cbrt(0.4122214708 * r + 0.5363325363 * g + 0.0514459929 * b);
     const double m = std::cbrt(0.2119034982 * r + 0.6806995451 * g + 0.1073969566 * b);
@@ -21,7 +23,7 @@ Lab oklab_from_srgb(double r8, double g8, double b8) {
             0.0259040371 * l + 0.7827717662 * m - 0.8086757660 * s};
 }
 
-std::array<uint8_t, 3> srgb_from_oklab(const Lab& c) {
+std::array<uint8_t, 3> srgb_from_oklab(const LabColour& c) {
     const double l = std::pow(c.L + 0.3963377774 * c.a + 0.2158037573 * c.b, 3);
     const double m = std::pow(c.L - 0.1055613458 * c.a - 0.0638541728 * c.b, 3);
     const double s = std::pow(c.L - 0.0894841775 * c.a - 1.2914855480 * c.b, 3);
@@ -36,19 +38,81 @@ std::array<uint8_t, 3> srgb_from_oklab(const Lab& c) {
 
 }  // namespace
 
-std::array<uint8_t, 3> colormap(double t) {
-    static const Lab anchors[] = {oklab_from_srgb(12, 7, 46),    oklab_from_srgb(84, 26, 130),
-                                  oklab_from_srgb(182, 54, 121), oklab_from_srgb(246, 124, 64),
-                                  oklab_from_srgb(252, 238, 170)};
-    constexpr int segments = int(sizeof(anchors) / sizeof(anchors[0])) - 1;
+namespace {
+
+struct NamedMap {
+    const char* name;
+    std::vector<std::array<uint8_t, 3>> anchors;
+};
+
+const std::vector<NamedMap>& named_maps() {
+    static const std::vector<NamedMap> maps = {
+        {"flame", {{12, 7, 46}, {84, 26, 130}, {182, 54, 121}, {246, 124, 64}, {252, 238, 170}}},
+        {"sea", {{8, 29, 58}, {18, 94, 126}, {32, 160, 140}, {170, 220, 110}, {250, 250, 200}}},
+        {"earth", {{40, 26, 14}, {110, 80, 40}, {90, 140, 60}, {200, 200, 150}, {255, 255, 255}}},
+        {"ice", {{10, 10, 40}, {60, 90, 170}, {150, 200, 230}, {245, 250, 255}}},
+        {"grey", {{0, 0, 0}, {255, 255, 255}}}};
+    return maps;
+}
+
+int hex_digit(char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+}  // namespace
+
+ColourMap::Lab ColourMap::lab(uint8_t r, uint8_t g, uint8_t b) {
+    const LabColour c = oklab_from_srgb(r, g, b);
+    return {c.L, c.a, c.b};
+}
+
+ColourMap ColourMap::parse(const std::string& spec) {
+    ColourMap map;
+    for (const NamedMap& m : named_maps())
+        if (spec == m.name) {
+            for (const auto& c : m.anchors) map.anchors_.push_back(lab(c[0], c[1], c[2]));
+            return map;
+        }
+    std::string names;
+    for (const NamedMap& m : named_maps()) names += (names.empty() ? "" : ", ") + std::string(m.name);
+    const std::string usage = "colour map '" + spec.substr(0, 80) + "' is not one of " + names +
+                              ", nor a gradient #rrggbb,#rrggbb[,...]";
+    std::size_t start = 0;
+    while (start <= spec.size()) {
+        const std::size_t comma = std::min(spec.find(',', start), spec.size());
+        const std::string item = spec.substr(start, comma - start);
+        int digits[6];
+        bool ok = item.size() == 7 && item[0] == '#';
+        for (int k = 0; ok && k < 6; ++k) ok = (digits[k] = hex_digit(item[1 + k])) >= 0;
+        if (!ok) fail(CPC_ERROR_INVALID_PARAMETER, usage);
+        map.anchors_.push_back(lab(uint8_t(16 * digits[0] + digits[1]), uint8_t(16 * digits[2] + digits[3]),
+                                   uint8_t(16 * digits[4] + digits[5])));
+        start = comma + 1;
+    }
+    if (map.anchors_.size() < 2) fail(CPC_ERROR_INVALID_PARAMETER, usage);
+    return map;
+}
+
+const ColourMap& ColourMap::standard() {
+    static const ColourMap map = parse("flame");
+    return map;
+}
+
+std::array<uint8_t, 3> ColourMap::operator()(double t) const {
+    const int segments = int(anchors_.size()) - 1;
     if (!(t > 0)) t = 0;  // also maps NaN to the low end
     if (t > 1) t = 1;
     const double x = t * segments;
     const int i = std::min(int(x), segments - 1);
     const double w = x - i;
-    const Lab& a = anchors[i];
-    const Lab& b = anchors[i + 1];
+    const Lab& a = anchors_[std::size_t(i)];
+    const Lab& b = anchors_[std::size_t(i) + 1];
     return srgb_from_oklab({a.L + w * (b.L - a.L), a.a + w * (b.a - a.a), a.b + w * (b.b - a.b)});
 }
+
+std::array<uint8_t, 3> colormap(double t) { return ColourMap::standard()(t); }
 
 }  // namespace cpc

@@ -1,15 +1,35 @@
-// A perceptually ordered colour map for ln Q: a handful of anchor colours
+// Perceptually ordered colour maps for ln Q: a few anchor colours
 // interpolated in OKLab (Ottosson 2020), so equal steps in value look like
-// equal steps in colour.  Dark blue (low) through magenta and orange to pale
-// yellow (high).
+// equal steps in colour.  Named maps, or a caller's gradient of sRGB anchors.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace cpc {
 
-// t in [0, 1] (clamped) to 8-bit sRGB.
+class ColourMap {
+public:
+    // "flame" (dark blue through magenta and orange to pale yellow, the default),
+    // "sea", "earth", "ice", "grey", or "#rrggbb,#rrggbb[,...]" (low to high).
+    // Throws INVALID_PARAMETER naming the maps and the gradient form.
+    static ColourMap parse(const std::string& spec);
+    static const ColourMap& standard();
+
+    // t in [0, 1] (clamped; NaN to the low end) to 8-bit sRGB.
+    std::array<uint8_t, 3> operator()(double t) const;
+
+private:
+    struct Lab {
+        double L, a, b;
+    };
+    static Lab lab(uint8_t r, uint8_t g, uint8_t b);
+    std::vector<Lab> anchors_;
+};
+
+// The standard map.
 std::array<uint8_t, 3> colormap(double t);
 
 }  // namespace cpc

@@ -380,6 +380,11 @@ void check_off_header(const std::string& path, std::uintmax_t bytes) {
                                                                                "not supported): " + path);
         ++faces;
     }
+    // A body that stops short would leave OpenMesh reading what is not there.
+    if (vertices < counts[0] || faces < counts[1])
+        fail(CPC_ERROR_FILE_FORMAT, "OFF body ends after " + std::to_string(vertices) + " of " +
+                                        std::to_string(counts[0]) + " vertices and " + std::to_string(faces) + " of " +
+                                        std::to_string(counts[1]) + " faces: " + path);
 }
 
 // OpenMesh's OBJ reader asserts (aborting the process) on a face line without
