@@ -28,22 +28,15 @@ CPC_FN double cpc_norm3(const double* a) { return cpc_sqrt(cpc_dot3(a, a)); }
 /* Where x sees u's source through the window (u, w) of triangle (u, w, x):
  * in the triangle's plane with u at the origin and w at (el, 0), x sits at
  * (xa, xb), xb > 0, and u's source, rotated about u into the plane keeping its
- * distance to u and its angle to the edge, at (a, -b).  Returns the distance
- * from there to x, or a negative value when the straight line misses the
- * window or the triangle is degenerate; w[0..4] = (a, b, el, xa, xb) for
- * cpc_fmm_source.  Returns the squared distance: arranged to need two square
- * roots and one division. */
-CPC_FN double cpc_fmm_window(const double* pu, const double* pw, const double* px, const double* su,
+ * distance to u and its angle to the edge, at (a, -b).  With E = w - u,
+ * F = x - u and V = source - u: ee = E.E, ef = E.F, ev = E.V, vv = V.V and
+ * h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns the squared distance
+ * from there to x (the caller takes the root only if it may win), or a
+ * negative value when the straight line misses the window or the triangle is
+ * degenerate; w[0..4] = (a, b, el, xa, xb), scaled, for cpc_fmm_source.
+ * Arranged to need two square roots and one division. */
+CPC_FN double cpc_fmm_window(const double ee, const double ef, const double ev, const double vv, const double h2,
                              CPC_PRIVATE double* w) {
-    double E[3], F[3], V[3];
-    for (int k = 0; k < 3; ++k) {
-        E[k] = pw[k] - pu[k];
-        F[k] = px[k] - pu[k];
-        V[k] = su[k] - pu[k];
-    }
-    const double ee = cpc_dot3(E, E), ef = cpc_dot3(E, F), ev = cpc_dot3(E, V);
-    const double ff = cpc_dot3(F, F), vv = cpc_dot3(V, V);
-    const double h2 = ee * ff - ef * ef; /* |E x F|^2 = (el xb)^2 */
     if (!(ee > 0.0) || !(h2 > 0.0)) return -1.0;
     const double inv_ee = 1.0 / ee;
     const double xb2 = h2 * inv_ee, a2 = ev * ev * inv_ee;
@@ -60,33 +53,18 @@ CPC_FN double cpc_fmm_window(const double* pu, const double* pw, const double* p
     w[2] = inv_ee;
     w[3] = ef;
     w[4] = xb;
-    return dxa2 + (xb + b) * (xb + b); /* squared: the caller takes the root only if it may win */
+    return dxa2 + (xb + b) * (xb + b);
 }
 
 /* The unfolded source of a successful cpc_fmm_window, in 3D: u + a e - b perp,
  * with e the unit edge and perp the in-plane unit normal to it towards x. */
-CPC_FN void cpc_fmm_source(const double* pu, const double* pw, const double* px, const double* w,
+CPC_FN void cpc_fmm_source(const double* pu, const double* E, const double* F, const double* w,
                            CPC_PRIVATE double* out) {
     const double ev = w[0], b = w[1], inv_ee = w[2], ef = w[3], xb = w[4];
     for (int k = 0; k < 3; ++k) {
-        const double E = pw[k] - pu[k], F = px[k] - pu[k];
-        const double perp = (F - ef * inv_ee * E) / xb; /* (F - xa e) / xb */
-        out[k] = pu[k] + ev * inv_ee * E - b * perp;
+        const double perp = (F[k] - ef * inv_ee * E[k]) / xb; /* (F - xa e) / xb */
+        out[k] = pu[k] + ev * inv_ee * E[k] - b * perp;
     }
-}
-
-/* Candidate along the edge (u, x): d(u) + |x - u|, the source behind u. */
-CPC_FN double cpc_fmm_edge(const double* pu, const double* px, const double du, CPC_PRIVATE double* out_source) {
-    double g[3];
-    for (int k = 0; k < 3; ++k) g[k] = pu[k] - px[k];
-    const double len = cpc_norm3(g);
-    if (!(len > 0.0)) {
-        for (int k = 0; k < 3; ++k) out_source[k] = pu[k];
-        return du;
-    }
-    const double s = du / len;
-    for (int k = 0; k < 3; ++k) out_source[k] = pu[k] + g[k] * s;
-    return du + len;
 }
 
 /* Straight-line distance between two points. */
@@ -101,36 +79,38 @@ CPC_FN double cpc_distance3(const double* p, const double* q) {
 /* An indexed binary min-heap: each vertex is in it at most once (pos >= 0),
  * keyed by (distance bits << 32 | tie), unique keys, so both engines pop the
  * same vertices in the same order. */
-CPC_FN void cpc_heap_swap(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i, uint j) {
-    const ulong k = key[i];
-    key[i] = key[j];
-    key[j] = k;
-    const uint v = vert[i];
-    vert[i] = vert[j];
-    vert[j] = v;
-    pos[vert[i]] = (int)i;
-    pos[vert[j]] = (int)j;
-}
-
-CPC_FN void cpc_heap_up(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i) {
+/* Both sifts move the entry (k, v) through a hole rather than swapping at each
+ * level: the same final arrangement as swapping, with half the writes. */
+CPC_FN void cpc_heap_up(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i, ulong k, uint v) {
     while (i > 0) {
         const uint parent = (i - 1) / 2;
-        if (key[parent] <= key[i]) break;
-        cpc_heap_swap(key, vert, pos, i, parent);
+        if (key[parent] <= k) break;
+        key[i] = key[parent];
+        vert[i] = vert[parent];
+        pos[vert[i]] = (int)i;
         i = parent;
     }
+    key[i] = k;
+    vert[i] = v;
+    pos[v] = (int)i;
 }
 
-CPC_FN void cpc_heap_down(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i, uint size) {
+CPC_FN void cpc_heap_down(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i, uint size,
+                          ulong k, uint v) {
     for (;;) {
         const uint l = 2 * i + 1, r = l + 1;
-        uint m = i;
-        if (l < size && key[l] < key[m]) m = l;
-        if (r < size && key[r] < key[m]) m = r;
-        if (m == i) break;
-        cpc_heap_swap(key, vert, pos, i, m);
+        if (l >= size) break;
+        uint m = l;
+        if (r < size) m += (uint)(key[r] < key[l]); /* r = l + 1 */
+        if (!(key[m] < k)) break;
+        key[i] = key[m];
+        vert[i] = vert[m];
+        pos[vert[i]] = (int)i;
         i = m;
     }
+    key[i] = k;
+    vert[i] = v;
+    pos[v] = (int)i;
 }
 
 CPC_FN ulong cpc_heap_key(float d, uint tie) {
@@ -181,15 +161,81 @@ CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_
 CPC_FN void cpc_heap_offer(CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert, CPC_GLOBAL int* pos,
                            CPC_PRIVATE uint* heap, uint x, ulong key) {
     if (pos[x] < 0) {
-        heap_key[*heap] = key;
-        heap_vert[*heap] = x;
-        pos[x] = (int)*heap;
         *heap += 1;
-        cpc_heap_up(heap_key, heap_vert, pos, *heap - 1);
+        cpc_heap_up(heap_key, heap_vert, pos, *heap - 1, key, x);
     } else {
-        heap_key[pos[x]] = key;
-        cpc_heap_up(heap_key, heap_vert, pos, (uint)pos[x]);
+        cpc_heap_up(heap_key, heap_vert, pos, (uint)pos[x], key, x);
     }
+}
+
+/*
+ * Whether x, a corner of a triangle around u (distance du), may still improve.
+ * First touched by this front, x is stamped: out of reach when its chord to
+ * the centre ps is (no surface path is shorter than the straight line), which
+ * is marked by distance 0, so that it counts as behind the front from then on;
+ * else not reached yet, marked by distance `radius` (in the ball, distances
+ * are below it).
+ */
+CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, const float radius, const uint stamp,
+                        CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos, const float du,
+                        const uint x) {
+    if (stamps[x] != stamp) {
+        double px[3];
+        for (int k = 0; k < 3; ++k) px[k] = positions[3 * (ulong)x + k];
+        stamps[x] = stamp;
+        pos[x] = -1;
+        dist[x] = (float)cpc_distance3(px, ps) < radius ? radius : 0.0f;
+    }
+    /* a vertex already as near the source as u is behind the front */
+    return dist[x] > du;
+}
+
+/*
+ * Offers x (at px, F = px - pu) a distance through the window (u, w) of
+ * triangle (u, w, x), E = pw - pu; ee, ef, ev, ff and h2 as cpc_fmm_window
+ * has them.  The candidate is the window's when the straight line crosses it,
+ * else the edge's, raised to the chord |x - ps| (unfolding across creases can
+ * otherwise cut corners); x takes it if it is below x's distance so far (or
+ * the radius).
+ */
+CPC_FN void cpc_fmm_relax(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* tie, const double* ps,
+                          const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
+                          CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert, CPC_GLOBAL uint* ball,
+                          CPC_PRIVATE uint* size, CPC_PRIVATE uint* heap, const double* pu, const double du,
+                          const uint x, const double* px, const double* E, const double* F, const double ee,
+                          const double ef, const double ev, const double ff, const double vv, const double h2) {
+    double win[5];
+    const double window2 = cpc_fmm_window(ee, ef, ev, vv, h2, win);
+    const int window = window2 >= 0.0;
+    const float bound = dist[x]; /* radius while x is not reached */
+    /* cheap rejection before the square root: dx^2 is exact */
+    if (window && window2 >= (double)bound * (double)bound) return;
+    double len = 0.0, candidate;
+    if (window) {
+        candidate = cpc_sqrt(window2);
+    } else {
+        len = cpc_sqrt(ff);
+        candidate = len > 0.0 ? du + len : du;
+    }
+    /* raising the candidate to the chord only makes it worse */
+    if (!((float)candidate < bound)) return;
+    const double chord = cpc_distance3(px, ps);
+    if (candidate < chord) candidate = chord;
+    const float nd = (float)candidate;
+    if (!(nd < bound)) return;
+    if (!(bound < radius)) ball[(*size)++] = x; /* reached for the first time */
+    dist[x] = nd;
+    double s_new[3];
+    if (window) {
+        cpc_fmm_source(pu, E, F, win, s_new);
+    } else if (len > 0.0) { /* behind u on the line from x through u */
+        const double t = du / len;
+        for (int k = 0; k < 3; ++k) s_new[k] = pu[k] - F[k] * t;
+    } else {
+        for (int k = 0; k < 3; ++k) s_new[k] = pu[k];
+    }
+    for (int k = 0; k < 3; ++k) src[3 * (ulong)x + k] = s_new[k];
+    cpc_heap_offer(heap_key, heap_vert, pos, heap, x, cpc_heap_key(nd, tie[x]));
 }
 
 /*
@@ -228,60 +274,42 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         const uint u = heap_vert[0];
         heap -= 1;
         pos[u] = -1;
-        if (heap > 0) {
-            heap_key[0] = heap_key[heap];
-            heap_vert[0] = heap_vert[heap];
-            pos[heap_vert[0]] = 0;
-            cpc_heap_down(heap_key, heap_vert, pos, 0, heap);
-        }
-        const double du = (double)dist[u];
-        double pu[3], su[3];
+        if (heap > 0) cpc_heap_down(heap_key, heap_vert, pos, 0, heap, heap_key[heap], heap_vert[heap]);
+        const float du_f = dist[u];
+        const double du = (double)du_f;
+        double pu[3], V[3];
         for (int k = 0; k < 3; ++k) {
             pu[k] = positions[3 * (ulong)u + k];
-            su[k] = src[3 * (ulong)u + k];
+            V[k] = src[3 * (ulong)u + k] - pu[k];
         }
+        const double vv = cpc_dot3(V, V);
         for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
-            const uint t = corner_triangles[c];
-            const uint t0 = triangles[3 * (ulong)t], t1 = triangles[3 * (ulong)t + 1], t2 = triangles[3 * (ulong)t + 2];
-            const uint a = t0 == u ? t1 : (t1 == u ? t2 : t0);
-            const uint b = t0 == u ? t2 : (t1 == u ? t0 : t1);
-            for (int side = 0; side < 2; ++side) {
-                const uint x = side ? a : b, w = side ? b : a; /* update x through the window (u, w) */
-                /* a vertex already nearer the source than u is behind the front */
-                if (stamps[x] == stamp && dist[x] <= (float)du) continue;
-                double pw[3], px[3], win[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
-                for (int k = 0; k < 3; ++k) {
-                    pw[k] = positions[3 * (ulong)w + k];
-                    px[k] = positions[3 * (ulong)x + k];
-                }
-                const double window2 = cpc_fmm_window(pu, pw, px, su, win);
-                const int window = window2 >= 0.0;
-                if (window && stamps[x] == stamp) { /* cheap rejection before the square root */
-                    const double dx = (double)dist[x];
-                    if (window2 >= dx * dx) continue;
-                }
-                double s_new[3] = {0.0, 0.0, 0.0};
-                double candidate = window ? cpc_sqrt(window2) : cpc_fmm_edge(pu, px, du, s_new);
-                if (!((float)candidate < radius)) continue;
-                if (stamps[x] == stamp && !((float)candidate < dist[x])) continue;
-                /* no surface path is shorter than the straight line: unfolding across creases can
-                 * otherwise cut corners */
-                const double chord = cpc_distance3(px, ps);
-                if (candidate < chord) candidate = chord;
-                const float nd = (float)candidate;
-                if (!(nd < radius)) continue;
-                const int fresh = stamps[x] != stamp;
-                if (!fresh && !(nd < dist[x])) continue;
-                if (fresh) {
-                    stamps[x] = stamp;
-                    pos[x] = -1;
-                    ball[size++] = x;
-                }
-                dist[x] = nd;
-                if (window) cpc_fmm_source(pu, pw, px, win, s_new);
-                for (int k = 0; k < 3; ++k) src[3 * (ulong)x + k] = s_new[k];
-                cpc_heap_offer(heap_key, heap_vert, pos, &heap, x, cpc_heap_key(nd, tie[x]));
+            /* (u, a, b) in the triangle's order; u is there once (the triangle is not degenerate) */
+            const ulong t = 3 * (ulong)corner_triangles[c];
+            const uint t0 = triangles[t], t1 = triangles[t + 1], t2 = triangles[t + 2];
+            /* selected with masks: where u sits in the triangle is irregular, a poor branch */
+            const uint m0 = 0u - (uint)(t0 == u), m1 = 0u - (uint)(t1 == u), m2 = ~(m0 | m1);
+            const uint a = (t1 & m0) | (t2 & m1) | (t0 & m2);
+            const uint b = (t2 & m0) | (t0 & m1) | (t1 & m2);
+            /* b through the window (u, a) and a through (u, b): the same two edge vectors */
+            const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, pos, du_f, b);
+            const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, pos, du_f, a);
+            if (!to_a && !to_b) continue;
+            double pa[3], pb[3], A[3], B[3];
+            for (int k = 0; k < 3; ++k) {
+                pa[k] = positions[3 * (ulong)a + k];
+                pb[k] = positions[3 * (ulong)b + k];
+                A[k] = pa[k] - pu[k];
+                B[k] = pb[k] - pu[k];
             }
+            const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
+            const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
+            if (to_b)
+                cpc_fmm_relax(positions, tie, ps, radius, dist, pos, src, heap_key, heap_vert, ball, &size, &heap, pu,
+                              du, b, pb, A, B, aa, ab, cpc_dot3(A, V), bb, vv, h2);
+            if (to_a)
+                cpc_fmm_relax(positions, tie, ps, radius, dist, pos, src, heap_key, heap_vert, ball, &size, &heap, pu,
+                              du, a, pa, B, A, bb, ab, cpc_dot3(B, V), aa, vv, h2);
         }
     }
     return size;

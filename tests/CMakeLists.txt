@@ -32,7 +32,8 @@ target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR)
 target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
-  CPC_BAKE="$<TARGET_FILE:cpc-bake>")
+  CPC_BAKE="$<TARGET_FILE:cpc-bake>"
+  CPC_PRESETS="${PROJECT_SOURCE_DIR}/tools/presets")
 add_dependencies(cpc_api_tests cpc-bake cpc-analyze)
 catch_discover_tests(cpc_api_tests TEST_PREFIX "api:")
 

@@ -225,6 +225,46 @@ TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake presets: saved, read back to the same texture, shipped ones run", "[cli][presets]") {
+    const std::string dir = cpc_test::temp_dir("cli-presets");
+    Run r = bake("--builtin icosphere --subdivisions 3 --law logpoisson --lp-lambda 1.5 --pattern cone --L 0.7 "
+                 "--c-map height:z:0.5:2 --seed 4 --save-preset p.json -o a.ply",
+                 dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    const std::string preset = slurp(dir + "/p.json");
+    CHECK_THAT(preset, Catch::Contains("\"law\": \"logpoisson\""));
+    CHECK_THAT(preset, Catch::Contains("\"L\": 0.7"));
+    CHECK_THAT(preset, Catch::Contains("height:z:0.5:2"));
+    r = bake("--builtin icosphere --subdivisions 3 --preset p.json -o b.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK(slurp(dir + "/a.ply") == slurp(dir + "/b.ply"));
+    // A flag beside the preset wins.
+    r = bake("--builtin icosphere --subdivisions 3 --preset p.json --seed 5 -o c.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK(slurp(dir + "/a.ply") != slurp(dir + "/c.ply"));
+    for (const char* shipped : {"marble", "lichen", "terrain"}) {
+        INFO(shipped);
+        r = bake(std::string("--builtin icosphere --subdivisions 5 --preset '") + CPC_PRESETS + "/" + shipped +
+                     ".json' -o s.ply",
+                 dir);
+        CHECK(r.code == 0);
+    }
+    cpc_test::write_text(dir + "/bad.json", "{\"sigmma\": 0.4}");
+    r = bake("--builtin icosphere --subdivisions 2 --preset bad.json", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("sigmma"));
+    CHECK_THAT(r.err, Catch::Contains("sigma"));
+    cpc_test::write_text(dir + "/type.json", "{\"sigma\": \"wide\"}");
+    r = bake("--builtin icosphere --subdivisions 2 --preset type.json", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("wrong type"));
+    cpc_test::write_text(dir + "/law.json", "{\"law\": \"cauchy\"}");
+    r = bake("--builtin icosphere --subdivisions 2 --preset law.json", dir);
+    CHECK(r.code == 2);
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit code", "[cli]") {
     const std::string dir = cpc_test::temp_dir("cli");
     Run r = bake("--help", dir);

@@ -7,6 +7,10 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <stdexcept>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -271,11 +275,75 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(16, 8192))->capture_default_str()->group(atlas_group);
     app.add_option("--views", views, "Preview views side by side")
         ->check(CLI::Range(1, 8))->capture_default_str()->group(atlas_group);
+    // Presets: every model parameter and map as JSON; flags given beside --preset win.
+    std::string preset_path, save_preset_path;
+    app.add_option("--preset", preset_path, "Read the model parameters from a JSON preset (flags given here win)")
+        ->check(CLI::ExistingFile)
+        ->group("Presets");
+    app.add_option("--save-preset", save_preset_path, "Write the model parameters in force as a JSON preset")
+        ->group("Presets");
+    bool l_absolute = false, L_absolute = false;
+    struct PresetKey {
+        const char* name;
+        std::function<void(const nlohmann::json&)> load;
+        std::function<nlohmann::json()> save;
+    };
+    auto key = [](const char* name, auto& variable) {
+        return PresetKey{name, [&variable](const nlohmann::json& j) { j.get_to(variable); },
+                         [&variable]() { return nlohmann::json(variable); }};
+    };
+    std::vector<PresetKey> preset_keys = {
+        key("law", law_name), key("sigma", params.sigma), key("lp_lambda", params.lp_lambda),
+        key("lp_beta", params.lp_beta), key("gamma_k", params.gamma_k), key("uniform_a", params.uniform_a),
+        key("w1", params.tp_w1), key("w2", params.tp_w2), key("pattern", pattern_name), key("metric", metric_name),
+        key("centres", centres_name), key("c", params.c), key("seed", params.seed),
+        key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis), key("channels", channels),
+        key("correlation", correlation), key("colormap", colour_map), key("bake", bake_name),
+        key("c_map", map_specs["c"]), key("sigma_map", map_specs["sigma"]), key("l_map", map_specs["l"]),
+        key("L_map", map_specs["L"]),
+        {"l", [&](const nlohmann::json& j) { j.get_to(l), l_absolute = true; },
+         [&]() { return l_absolute ? nlohmann::json(l) : nlohmann::json(); }},
+        {"l_edges", [&](const nlohmann::json& j) { j.get_to(l_edges), l_absolute = false; },
+         [&]() { return l_absolute ? nlohmann::json() : nlohmann::json(l_edges); }},
+        {"L", [&](const nlohmann::json& j) { j.get_to(L), L_absolute = true; },
+         [&]() { return L_absolute ? nlohmann::json(L) : nlohmann::json(); }},
+        {"L_frac", [&](const nlohmann::json& j) { j.get_to(L_frac), L_absolute = false; },
+         [&]() { return L_absolute ? nlohmann::json() : nlohmann::json(L_frac); }}};
+
     app.add_flag("--json", json, "Print a machine-readable summary on stdout");
     app.add_flag("--ascii", ascii, "Write ascii PLY instead of binary little endian");
     app.add_flag("-q,--quiet", quiet, "No progress bar and no human-readable summary");
     app.set_version_flag("--version", std::string("cpc-bake ") + cpc_version_string());
 
+    // The preset first, so that the flags parsed next override it.
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        std::string path;
+        if (arg == "--preset" && i + 1 < argc) path = argv[i + 1];
+        if (arg.rfind("--preset=", 0) == 0) path = arg.substr(9);
+        if (path.empty()) continue;
+        std::ifstream in(path);
+        nlohmann::json preset;
+        std::string known;
+        for (const PresetKey& k : preset_keys) known += (known.empty() ? "" : ", ") + std::string(k.name);
+        try {
+            in >> preset;
+            if (!preset.is_object()) throw std::runtime_error("not a JSON object");
+            for (auto it = preset.begin(); it != preset.end(); ++it) {
+                auto found = std::find_if(preset_keys.begin(), preset_keys.end(),
+                                          [&](const PresetKey& k) { return it.key() == k.name; });
+                if (found == preset_keys.end()) throw std::runtime_error("unknown key '" + it.key() + "' (known: " + known + ")");
+                try {
+                    found->load(it.value());
+                } catch (const std::exception&) {
+                    throw std::runtime_error("key '" + it.key() + "' has a value of the wrong type");
+                }
+            }
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "cpc-bake: preset %s: %s\n", path.c_str(), e.what());
+            return kUsage;
+        }
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -285,6 +353,42 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         app.exit(e);
         return kUsage;
+    }
+    if (opt_l->count()) l_absolute = true;
+    if (opt_le->count()) l_absolute = false;
+    if (opt_L->count()) L_absolute = true;
+    if (opt_Lf->count()) L_absolute = false;
+    for (const auto& [name, table] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+             {"law", {"lognormal", "logpoisson", "gamma", "uniform", "twopoint"}},
+             {"pattern", {"disk", "cone", "smooth", "gaussian"}},
+             {"metric", {"graph", "fmm", "euclidean"}},
+             {"centres", {"surface", "vertex"}},
+             {"bake", {"vertex", "texel"}}}) {
+        const std::string& value = name == "law" ? law_name : name == "pattern" ? pattern_name : name == "metric"
+                                                                                 ? metric_name
+                                                                                 : name == "centres" ? centres_name
+                                                                                                     : bake_name;
+        if (std::find(table.begin(), table.end(), value) == table.end()) {
+            std::fprintf(stderr, "cpc-bake: %s '%s' is unknown\n", name.c_str(), value.c_str());
+            return kUsage;
+        }
+    }
+    if (channels != 1 && channels != 3) {
+        std::fprintf(stderr, "cpc-bake: channels must be 1 or 3\n");
+        return kUsage;
+    }
+    if (!save_preset_path.empty()) {
+        nlohmann::json preset = nlohmann::json::object();
+        for (const PresetKey& k : preset_keys) {
+            const nlohmann::json value = k.save();
+            if (!value.is_null() && !(value.is_string() && value.get<std::string>().empty())) preset[k.name] = value;
+        }
+        std::ofstream out(save_preset_path);
+        out << preset.dump(2) << "\n";
+        if (!out) {
+            std::fprintf(stderr, "cpc-bake: cannot write the preset %s\n", save_preset_path.c_str());
+            return kOutput;
+        }
     }
     if (cpc_version_number() != CPC_VERSION_NUMBER) {
         std::fprintf(stderr, "cpc-bake: built for libcpc %d but linked with %u\n", CPC_VERSION_NUMBER,
@@ -380,14 +484,14 @@ int main(int argc, char** argv) {
         cpc_mesh_info_init(&info);
         check(cpc_mesh_get_info(mesh, &info));
 
-        if (opt_l->count()) {
+        if (l_absolute) {
             params.l = l;
             params.l_unit = CPC_UNIT_ABSOLUTE;
         } else {
             params.l = l_edges;
             params.l_unit = CPC_UNIT_MEAN_EDGE;
         }
-        if (opt_L->count()) {
+        if (L_absolute) {
             params.L = L;
             params.L_unit = CPC_UNIT_ABSOLUTE;
         } else {

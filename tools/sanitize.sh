@@ -12,5 +12,9 @@ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
 cmake --build "$build" -j "$(nproc)" -- --no-print-directory >/dev/null
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
+# Thread-local storage is not taken as a root of reachable memory: LeakSanitizer's
+# scan of the dynamic TLS of the kernel libraries PoCL loads and unloads crashes
+# (a bogus DTLS range), and without TLS roots leak checks are stricter, not looser.
+export LSAN_OPTIONS="use_tls=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi):" "$@"
