@@ -270,8 +270,10 @@ CPC_API cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info);
 typedef enum cpc_map_source {
     CPC_MAP_HEIGHT = 0,   /* position along an axis: 0 at the lowest vertex, 1 at the highest */
     CPC_MAP_DISTANCE = 1, /* straight-line distance from a point: 0 at the point, 1 at the farthest vertex */
-    CPC_MAP_PROPERTY = 2  /* a per-vertex scalar of the file the mesh was loaded from (e.g. PLY
+    CPC_MAP_PROPERTY = 2, /* a per-vertex scalar of the file the mesh was loaded from (e.g. PLY
                              "quality"): 0 at its minimum, 1 at its maximum */
+    CPC_MAP_CURVATURE = 3 /* signed mean curvature (cotangent Laplacian, mixed Voronoi areas): 0 at
+                             its minimum, 1 at its maximum */
 } cpc_map_source;
 
 typedef struct cpc_map_desc {

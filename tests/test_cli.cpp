@@ -191,6 +191,8 @@ TEST_CASE("cpc-bake --c-map and friends vary the parameters over the surface", "
     Run r = bake("q.ply --l 0.05 --L 0.5 --sigma-map property:quality:0.5:1.5 --L-map distance:0,0,0:1:0.8 -o q.out.ply", dir);
     INFO(r.err);
     CHECK(r.code == 0);
+    r = bake("--builtin torus --c-map curvature:mean:0.5:2 -o t.ply", dir);
+    CHECK(r.code == 0);
     r = bake("q.ply --l 0.05 --L 0.5 --c-map property:confidence:1:2 -o q.out.ply", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("quality"));

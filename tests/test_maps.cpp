@@ -226,3 +226,32 @@ TEST_CASE("maps from the mesh: height, distance and the file's own scalars", "[m
         CHECK_THAT(e.what(), Catch::Contains("quality"));  // names what the mesh has
     }
 }
+
+TEST_CASE("mean curvature: 1/R on a sphere, the torus's outer and inner equators", "[maps][mesh]") {
+    const cpc::MeshData sphere = cpc::make_icosphere(2.0, 5);
+    const std::vector<double> hs = cpc::mean_curvature(sphere);
+    double mean = 0;
+    for (double h : hs) mean += h;
+    mean /= double(hs.size());
+    CHECK(mean == Approx(0.5).epsilon(0.01));
+    for (double h : hs) REQUIRE(h == Approx(0.5).epsilon(0.05));
+    // Torus R = 1, r = 0.4: H = (R + 2 r cos v) / (2 r (R + r cos v)).
+    const cpc::MeshData torus = cpc::make_torus(1.0, 0.4, 320, 160);
+    const std::vector<double> ht = cpc::mean_curvature(torus);
+    for (std::size_t vtx = 0; vtx < torus.vertex_count(); vtx += 37) {
+        const double cos_v = (std::hypot(torus.positions[3 * vtx], torus.positions[3 * vtx + 1]) - 1.0) / 0.4;
+        const double expected = (1.0 + 0.8 * cos_v) / (0.8 * (1.0 + 0.4 * cos_v));
+        REQUIRE(ht[vtx] == Approx(expected).margin(0.03));
+    }
+    // As a map source: high on the outer equator, low on the inner one.
+    cpc::MapSpec spec;
+    spec.source = cpc::MapSource::Curvature;
+    spec.low = 1;
+    spec.high = 2;
+    const std::vector<double> map = cpc::make_map(torus, spec);
+    for (std::size_t vtx = 0; vtx < torus.vertex_count(); ++vtx) {
+        const double rho = std::hypot(torus.positions[3 * vtx], torus.positions[3 * vtx + 1]);
+        if (rho > 1.39) REQUIRE(map[vtx] > 1.95);
+        if (rho < 0.61) REQUIRE(map[vtx] < 1.05);
+    }
+}

@@ -87,7 +87,8 @@ bool parse_map(const std::string& text, cpc_map_desc& d, std::string& property, 
         return !t.empty() && *end == '\0' && std::isfinite(x);
     };
     if (parts.size() != 4 || !number(parts[2], d.low) || !number(parts[3], d.high)) {
-        error = "expected SOURCE:ARGUMENT:LOW:HIGH (height:y:0.5:2, distance:0,0,1:1:3, property:quality:0.5:2)";
+        error = "expected SOURCE:ARGUMENT:LOW:HIGH (height:y:0.5:2, distance:0,0,1:1:3, property:quality:0.5:2, "
+                "curvature:mean:1:3)";
         return false;
     }
     if (parts[0] == "height") {
@@ -104,12 +105,18 @@ bool parse_map(const std::string& text, cpc_map_desc& d, std::string& property, 
             error = "distance needs a point X,Y,Z";
             return false;
         }
+    } else if (parts[0] == "curvature") {
+        d.source = CPC_MAP_CURVATURE;
+        if (parts[1] != "mean") {
+            error = "curvature takes the argument mean";
+            return false;
+        }
     } else if (parts[0] == "property") {
         d.source = CPC_MAP_PROPERTY;
         property = parts[1];
         d.property = property.c_str();
     } else {
-        error = "unknown map source '" + parts[0] + "' (height, distance or property)";
+        error = "unknown map source '" + parts[0] + "' (height, distance, property or curvature)";
         return false;
     }
     return true;
@@ -213,7 +220,8 @@ int main(int argc, char** argv) {
                                                                                       : "the scale " + std::string(name);
         app.add_option(std::string("--") + name + "-map", map_specs[name],
                        "Vary " + what + " over the surface by a factor from a map: height:AXIS:LOW:HIGH, "
-                       "distance:X,Y,Z:LOW:HIGH or property:NAME:LOW:HIGH (a per-vertex PLY scalar)")
+                       "distance:X,Y,Z:LOW:HIGH, property:NAME:LOW:HIGH (a per-vertex PLY scalar) or "
+                       "curvature:mean:LOW:HIGH")
             ->group("Parameter maps");
     }
 

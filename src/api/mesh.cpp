@@ -202,7 +202,7 @@ cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, double* ds
     cpc_map_desc defaults;
     cpc_map_desc_init(&defaults);
     const cpc_map_desc d = cpc::api::read_struct(desc, defaults, "desc");
-    if (d.source < CPC_MAP_HEIGHT || d.source > CPC_MAP_PROPERTY)
+    if (d.source < CPC_MAP_HEIGHT || d.source > CPC_MAP_CURVATURE)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->source " + std::to_string(d.source) + " is unknown");
     if (d.source == CPC_MAP_PROPERTY && !d.property) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->property is NULL");
     const size_t n = mesh->data->vertex_count();

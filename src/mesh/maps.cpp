@@ -7,6 +7,68 @@
 
 namespace cpc {
 
+std::vector<double> mean_curvature(const MeshData& mesh) {
+    const std::size_t n = mesh.vertex_count();
+    // Mixed Voronoi areas (Meyer et al. 2003): a third of the area would bias
+    // vertices of unusual valence.
+    std::vector<double> laplacian(3 * n, 0.0), normal(3 * n, 0.0), area(n, 0.0);
+    auto at = [&](uint32_t v, int k) { return mesh.positions[3 * std::size_t(v) + std::size_t(k)]; };
+    for (std::size_t t = 0; t < mesh.triangles.size() / 3; ++t) {
+        if (!(mesh.triangle_areas[t] > 0)) continue;
+        const uint32_t* c = &mesh.triangles[3 * t];
+        double e[3][3];  // e[i]: the edge opposite corner i, from corner i+1 to i+2
+        for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) e[i][k] = at(c[(i + 2) % 3], k) - at(c[(i + 1) % 3], k);
+        const double twice_area = 2.0 * mesh.triangle_areas[t];
+        double face_normal[3];
+        for (int k = 0; k < 3; ++k) face_normal[k] = e[2][(k + 1) % 3] * e[0][(k + 2) % 3] - e[2][(k + 2) % 3] * e[0][(k + 1) % 3];
+        double cot[3], len2[3];
+        bool obtuse = false;
+        for (int i = 0; i < 3; ++i) {
+            const double* a = e[(i + 1) % 3];
+            const double* b = e[(i + 2) % 3];
+            const double dot = -(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+            cot[i] = dot / twice_area;
+            len2[i] = e[i][0] * e[i][0] + e[i][1] * e[i][1] + e[i][2] * e[i][2];
+            obtuse |= dot < 0;
+        }
+        for (int i = 0; i < 3; ++i) {
+            if (obtuse) {
+                const double* a = e[(i + 1) % 3];
+                const double* b = e[(i + 2) % 3];
+                const bool here = -(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) < 0;
+                area[c[i]] += mesh.triangle_areas[t] * (here ? 0.5 : 0.25);
+            } else {  // the Voronoi part: the two edges at corner i, each with the cot of the angle it faces
+                area[c[i]] += (len2[(i + 1) % 3] * cot[(i + 1) % 3] + len2[(i + 2) % 3] * cot[(i + 2) % 3]) / 8.0;
+            }
+        }
+        for (int i = 0; i < 3; ++i) {
+            // The cot of the angle at corner i weighs the edge it faces.
+            const double cot_i = cot[i];
+            const uint32_t p = c[(i + 1) % 3], q = c[(i + 2) % 3];  // the edge the angle faces
+            for (int k = 0; k < 3; ++k) {
+                const double d = at(q, k) - at(p, k);
+                laplacian[3 * std::size_t(p) + std::size_t(k)] += 0.5 * cot_i * d;
+                laplacian[3 * std::size_t(q) + std::size_t(k)] -= 0.5 * cot_i * d;
+            }
+        }
+        for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) normal[3 * std::size_t(c[i]) + std::size_t(k)] += face_normal[k];
+    }
+    // The Laplacian of the positions is -2 H n per unit area.
+    std::vector<double> h(n, 0.0);
+    for (std::size_t v = 0; v < n; ++v) {
+        if (!(area[v] > 0)) continue;
+        const double* l = &laplacian[3 * v];
+        const double* nv = &normal[3 * v];
+        const double nn = std::sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
+        const double magnitude = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]) / (2.0 * area[v]);
+        const double along = nn > 0 ? (l[0] * nv[0] + l[1] * nv[1] + l[2] * nv[2]) / nn : 0.0;
+        h[v] = along > 0 ? -magnitude : magnitude;
+    }
+    return h;
+}
+
 std::vector<double> make_map(const MeshData& mesh, const MapSpec& spec) {
     if (!std::isfinite(spec.low) || !std::isfinite(spec.high))
         fail(CPC_ERROR_INVALID_PARAMETER, "map low and high must be finite");
@@ -39,6 +101,7 @@ std::vector<double> make_map(const MeshData& mesh, const MapSpec& spec) {
                                                           std::to_string(v));
             break;
         }
+        case MapSource::Curvature: raw = mean_curvature(mesh); break;
         default: fail(CPC_ERROR_INVALID_PARAMETER, "unknown map source");
     }
     // The distance map starts at the point itself, not at the nearest vertex.

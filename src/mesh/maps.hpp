@@ -1,6 +1,6 @@
 // Per-vertex maps from the mesh itself, for parameters that vary over the
-// surface: height along an axis, distance from a point, or a scalar the
-// file carried.  Each is normalised to [0, 1] over the used vertices and
+// surface: height along an axis, distance from a point, a scalar the file
+// carried, or the mean curvature.  Each is normalised to [0, 1] over the used vertices and
 // stretched to [low, high].
 #pragma once
 
@@ -12,7 +12,7 @@
 
 namespace cpc {
 
-enum class MapSource { Height = 0, Distance = 1, Property = 2 };
+enum class MapSource { Height = 0, Distance = 1, Property = 2, Curvature = 3 };
 
 struct MapSpec {
     MapSource source = MapSource::Height;
@@ -24,5 +24,11 @@ struct MapSpec {
 
 // Throws INVALID_PARAMETER naming what is wrong (an unknown property lists the known ones).
 std::vector<double> make_map(const MeshData& mesh, const MapSpec& spec);
+
+// Signed mean curvature H per vertex (1/R on a sphere of radius R, positive
+// where the surface bends away from its normals), from the cotangent
+// Laplacian of the positions over the vertex's mixed Voronoi area; 0 at
+// vertices without area.  Meshes oriented inside out give the opposite sign.
+std::vector<double> mean_curvature(const MeshData& mesh);
 
 }  // namespace cpc
