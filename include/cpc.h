@@ -293,6 +293,13 @@ CPC_API cpc_result cpc_map_desc_init(cpc_map_desc* desc);
  * the mesh does not have: the message lists those it has), BUFFER_TOO_SMALL. */
 CPC_API cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, double* dst, size_t capacity);
 
+/* Copies a per-vertex scalar of the file the mesh was loaded from (a PLY
+ * vertex property other than positions, normals, uvs and colours), as read,
+ * into dst (capacity >= the vertex count): e.g. three of them as the vectors
+ * of cpc_params.orientation.  Errors: INVALID_PARAMETER (no such property:
+ * the message lists those the mesh has), BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_mesh_get_property(cpc_mesh mesh, const char* name, double* dst, size_t capacity);
+
 /* ------------------------------------------------------------- parameters */
 
 typedef enum cpc_law {

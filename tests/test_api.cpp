@@ -614,6 +614,8 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     CHECK_THAT(last(c.ctx) + std::string(cpc_last_error()), Catch::Contains("quality"));
     md.source = CPC_MAP_HEIGHT;
     REQUIRE(cpc_mesh_make_map(mesh, &md, cmap.data(), cmap.size()) == CPC_SUCCESS);
+    CHECK(cpc_mesh_get_property(mesh, "quality", cmap.data(), cmap.size()) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_mesh_get_property(mesh, nullptr, cmap.data(), cmap.size()) == CPC_ERROR_NULL_ARGUMENT);
 
     cpc_params p;
     cpc_params_init(&p);

@@ -216,6 +216,17 @@ TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][
     CHECK(std::filesystem::exists(dir + "/c.png"));
     r = bake("--builtin icosphere --subdivisions 3 --anisotropy 4 --orientation-axis 0,0,1 --colormap sea -o o.ply", dir);
     CHECK(r.code == 0);
+    // A direction field from the file's own per-vertex properties.
+    cpc_test::write_text(dir + "/d.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                                          "property float z\nproperty float dx\nproperty float dy\nproperty float dz\n"
+                                          "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                                          "0 0 0 1 0 0\n1 0 0 1 0 0\n1 1 0 1 1 0\n0 1 0 0 1 0\n3 0 1 2\n3 0 2 3\n");
+    r = bake("d.ply --l 0.05 --L 0.5 --anisotropy 3 --orientation-property dx,dy,dz -o d.out.ply", dir);
+    INFO(r.err);
+    CHECK(r.code == 0);
+    r = bake("d.ply --l 0.05 --L 0.5 --anisotropy 3 --orientation-property dx,dy,dw -o d.out.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("dw"));
     r = bake("--builtin icosphere --subdivisions 2 --anisotropy 0.5", dir);
     CHECK(r.code == 2);
     r = bake("--builtin icosphere --subdivisions 2 --channels 2", dir);

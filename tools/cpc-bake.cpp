@@ -69,17 +69,22 @@ int draw_progress(void* user, double fraction) {
     return 0;
 }
 
-// "height:y:0.5:2", "distance:0,0,1:1:3", "property:quality:0.5:2" into a map description;
-// false (with a message) when the text is not one of these.
-bool parse_map(const std::string& text, cpc_map_desc& d, std::string& property, std::string& error) {
+// "a:b::c" split at each separator: {"a", "b", "", "c"}.
+std::vector<std::string> split(const std::string& text, char separator) {
     std::vector<std::string> parts;
     size_t start = 0;
     for (;;) {
-        const size_t colon = text.find(':', start);
-        parts.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
-        if (colon == std::string::npos) break;
-        start = colon + 1;
+        const size_t at = text.find(separator, start);
+        parts.push_back(text.substr(start, at == std::string::npos ? std::string::npos : at - start));
+        if (at == std::string::npos) return parts;
+        start = at + 1;
     }
+}
+
+// "height:y:0.5:2", "distance:0,0,1:1:3", "property:quality:0.5:2" into a map description;
+// false (with a message) when the text is not one of these.
+bool parse_map(const std::string& text, cpc_map_desc& d, std::string& property, std::string& error) {
+    const std::vector<std::string> parts = split(text, ':');
     cpc_map_desc_init(&d);
     auto number = [](const std::string& t, double& x) {
         char* end = nullptr;
@@ -249,6 +254,10 @@ int main(int argc, char** argv) {
         ->group("Orientation");
     app.add_option("--orientation-axis", orientation_axis,
                    "X,Y,Z: the direction the ellipses follow, projected on the surface (default 1,0,0)")
+        ->group("Orientation");
+    std::string orientation_property;
+    app.add_option("--orientation-property", orientation_property,
+                   "NX,NY,NZ: per-vertex PLY properties holding the direction field (instead of an axis)")
         ->group("Orientation");
 
     std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
@@ -515,6 +524,20 @@ int main(int argc, char** argv) {
             if (std::sscanf(orientation_axis.c_str(), "%lf,%lf,%lf%c", &params.orientation_axis[0],
                             &params.orientation_axis[1], &params.orientation_axis[2], &extra) != 3)
                 throw Failure{CPC_ERROR_INVALID_PARAMETER, "--orientation-axis: expected X,Y,Z"};
+        }
+        std::vector<double> directions;
+        if (!orientation_property.empty()) {
+            const std::vector<std::string> names = split(orientation_property, ',');
+            if (names.size() != 3)
+                throw Failure{CPC_ERROR_INVALID_PARAMETER, "--orientation-property: expected three property names NX,NY,NZ"};
+            std::vector<double> component(info.vertex_count);
+            directions.assign(3 * info.vertex_count, 0.0);
+            for (int k = 0; k < 3; ++k) {
+                check(cpc_mesh_get_property(mesh, names[size_t(k)].c_str(), component.data(), component.size()));
+                for (size_t v = 0; v < info.vertex_count; ++v) directions[3 * v + size_t(k)] = component[v];
+            }
+            params.orientation = directions.data();
+            params.map_length = info.vertex_count;
         }
         std::map<std::string, std::vector<double>> maps;
         for (const auto& [name, spec] : map_specs) {

@@ -221,4 +221,17 @@ cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, double* ds
     CPC_END(nullptr)
 }
 
+cpc_result cpc_mesh_get_property(cpc_mesh mesh, const char* name, double* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(name, "name");
+    cpc::api::require_handle(dst, "dst");
+    const std::vector<double>& values = cpc::vertex_property(*mesh->data, name);
+    if (capacity < values.size())
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the mesh has " +
+                                                  std::to_string(values.size()) + " vertices");
+    std::copy(values.begin(), values.end(), dst);
+    CPC_END(nullptr)
+}
+
 }  // extern "C"

@@ -7,6 +7,17 @@
 
 namespace cpc {
 
+const std::vector<double>& vertex_property(const MeshData& mesh, const std::string& name) {
+    const auto it = mesh.vertex_properties.find(name);
+    if (it == mesh.vertex_properties.end()) {
+        std::string known;
+        for (const auto& kv : mesh.vertex_properties) known += (known.empty() ? "" : ", ") + kv.first;
+        fail(CPC_ERROR_INVALID_PARAMETER, "the mesh has no per-vertex property '" + name + "' (it has: " +
+                                              (known.empty() ? std::string("none") : known) + ")");
+    }
+    return it->second;
+}
+
 std::vector<double> mean_curvature(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
     // Mixed Voronoi areas (Meyer et al. 2003): a third of the area would bias
@@ -87,14 +98,7 @@ std::vector<double> make_map(const MeshData& mesh, const MapSpec& spec) {
                                     mesh.positions[3 * v + 2] - spec.point[2]);
             break;
         case MapSource::Property: {
-            const auto it = mesh.vertex_properties.find(spec.property);
-            if (it == mesh.vertex_properties.end()) {
-                std::string known;
-                for (const auto& kv : mesh.vertex_properties) known += (known.empty() ? "" : ", ") + kv.first;
-                fail(CPC_ERROR_INVALID_PARAMETER, "the mesh has no per-vertex property '" + spec.property + "' (it has: " +
-                                                      (known.empty() ? std::string("none") : known) + ")");
-            }
-            raw = it->second;
+            raw = vertex_property(mesh, spec.property);
             for (std::size_t v = 0; v < n; ++v)
                 if (mesh.used[v] && !std::isfinite(raw[v]))
                     fail(CPC_ERROR_INVALID_PARAMETER, "property '" + spec.property + "' is not finite at vertex " +

@@ -25,6 +25,10 @@ struct MapSpec {
 // Throws INVALID_PARAMETER naming what is wrong (an unknown property lists the known ones).
 std::vector<double> make_map(const MeshData& mesh, const MapSpec& spec);
 
+// A per-vertex scalar of the file, as read.  Throws INVALID_PARAMETER naming
+// the properties the mesh has when it has no such one.
+const std::vector<double>& vertex_property(const MeshData& mesh, const std::string& name);
+
 // Signed mean curvature H per vertex (1/R on a sphere of radius R, positive
 // where the surface bends away from its normals), from the cotangent
 // Laplacian of the positions over the vertex's mixed Voronoi area; 0 at
