@@ -283,6 +283,14 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         // A body shorter than its counts left OpenMesh reading past the end (a texture from nothing, at times).
         CHECK(refused("short.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n") == CPC_ERROR_FILE_FORMAT);
         CHECK(refused("nofaces.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n") == CPC_ERROR_FILE_FORMAT);
+        // The variants too: a huge corner count in an STOFF sent OpenMesh allocating (found by fuzzing).
+        CHECK(refused("huge.stoff.off", "STOFF\n4 2 0\n0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n"
+                                        "4444444444444444444 0 1 2\n3 0 2 3\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("short.stoff.off", "STOFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n") == CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("fine.stoff.off", "STOFF\n3 1 0\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n") == CPC_SUCCESS);
+        CHECK(refused("fine.noff.off", "NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n") == CPC_SUCCESS);
+        CHECK(refused("colour.coff.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2\n") ==
+              CPC_ERROR_FILE_FORMAT);
         CHECK(refused("garbage.stl", std::string("\x7f\x45\x4c\x46\x02\x01\x01\x00\xff\xfe", 10)) ==
               CPC_ERROR_FILE_FORMAT);
         CHECK(refused("truncated.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"

@@ -332,10 +332,22 @@ void check_off_header(const std::string& path, std::uintmax_t bytes) {
     // (Binary OFF, "OFF BINARY", is refused above: its counts line is not numbers.)
     check_declared_count((unsigned long long)counts[0], bytes, 6, "vertices", path);
     check_declared_count((unsigned long long)counts[1], bytes, 2, "faces", path);
-    if (magic != "OFF") return;
-    // Plain ascii OFF: OpenMesh reads tokens, each face's corner count and then that many
-    // indices, trusting both; a bad count makes it read (and allocate) without end.  Lines
-    // holding exactly what it will read keep its reading and this check in step.
+    // OpenMesh reads tokens, each face's corner count and then that many indices, trusting
+    // both; a bad count makes it read (and allocate) without end.  Lines holding exactly what
+    // it will read keep its reading and this check in step: xyz, then normals (N), a fourth
+    // coordinate (4) and texture coordinates (ST) as the magic says.  Colours (C), whose
+    // width varies, are not supported.
+    std::string rest = magic.substr(0, magic.size() - 3);
+    auto take = [&](const char* prefix) {
+        if (rest.rfind(prefix, 0) != 0) return false;
+        rest = rest.substr(std::strlen(prefix));
+        return true;
+    };
+    const bool texture = take("ST"), colour = take("C"), normals = take("N"), homogeneous = take("4");
+    if (colour || !rest.empty())
+        fail(CPC_ERROR_FILE_FORMAT, "OFF variant '" + printable(magic) + "' is not supported (plain, N, 4 and ST are): " +
+                                        path);
+    const int per_vertex = 3 + (normals ? 3 : 0) + (homogeneous ? 1 : 0) + (texture ? 2 : 0);
     long long vertices = 0, faces = 0;
     while (faces < counts[1] && std::getline(in, line)) {
         const std::size_t i = line.find_first_not_of(" \t\r");
@@ -353,9 +365,10 @@ void check_off_header(const std::string& path, std::uintmax_t bytes) {
             return used == token.size();
         };
         if (vertices < counts[0]) {
-            for (int k = 0; k < 3; ++k)
+            for (int k = 0; k < per_vertex; ++k)
                 if (!whole([](const std::string& t, std::size_t& used) { std::stod(t, &used); }))
-                    fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " is not three numbers: " + path);
+                    fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " is not " +
+                                                    std::to_string(per_vertex) + " numbers: " + path);
             std::string extra;
             if (words >> extra)
                 fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " has extra values: " + path);
