@@ -55,6 +55,9 @@ add_library(cpc_core OBJECT
   src/geodesic/bounded_front.cpp
   src/engine/reference_engine.cpp
   src/engine/orientation.cpp
+  src/engine/multi_engine.cpp
+  src/mesh/blocks.cpp
+  src/mesh/pack.cpp
   src/opencl/runtime.cpp
   src/opencl/program.cpp
   src/opencl/opencl_engine.cpp
@@ -109,6 +112,19 @@ foreach(tool cpc-bake cpc-bench cpc-analyze)
   target_compile_options(${tool} PRIVATE -Wall -Wextra)
   set_target_properties(${tool} PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 endforeach()
+
+# The distributed driver: optional, and the library stays free of MPI.
+find_package(MPI COMPONENTS C)
+if(MPI_C_FOUND)
+  add_executable(cpc-bake-mpi tools/cpc-bake.cpp tools/bake_mpi.cpp)
+  target_compile_definitions(cpc-bake-mpi PRIVATE CPC_BAKE_MPI)
+  target_link_libraries(cpc-bake-mpi PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json MPI::MPI_C)
+  target_compile_options(cpc-bake-mpi PRIVATE -Wall -Wextra)
+  set_target_properties(cpc-bake-mpi PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+  install(TARGETS cpc-bake-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+else()
+  message(STATUS "MPI not found: cpc-bake-mpi is not built")
+endif()
 
 if(CPC_BUILD_TESTS)
   enable_testing()

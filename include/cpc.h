@@ -125,6 +125,13 @@ typedef struct cpc_context_options {
     cpc_error_callback error_callback; /* optional; default NULL */
     void* error_user;                  /* passed to error_callback; borrowed */
     int32_t device_index;              /* OpenCL device (cpc_device_get_info order); -1 = automatic */
+    /* Several OpenCL devices as one engine (e.g. all GPUs of a machine, or GPU + CPU):
+     * device_count indices in cpc_device_get_info order (borrowed, copied; no index twice).
+     * The multipliers are split among them in shares of equal expected work and their
+     * fixed-point sums added, so the texture is bit-identical to one device's.  With
+     * device_count 0 (default) the context runs one device, by device_index. */
+    const int32_t* devices;
+    size_t device_count;
 } cpc_context_options;
 
 /* Fills *options with defaults and sets options->size. */
@@ -407,6 +414,105 @@ CPC_API cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_
  * fields[0..count) are the caller's (cpc_field_destroy each). */
 CPC_API cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
                                            double correlation, size_t count, cpc_field* fields);
+
+/* ------------------------------------------------- one texture in pieces
+ *
+ * A texture is the sum over its multipliers of ln W f(d/r), kept per vertex as
+ * 64-bit integers in units of 2^-32 (CPC_FIXED_POINT_SCALE), so pieces of the
+ * work add up exactly, in any order: on several processes or machines (e.g.
+ * with MPI_Reduce on MPI_INT64_T), each runs a share and the integer sums are
+ * added.  Passing the total to cpc_field_create_from_sums gives, bit for bit,
+ * the field cpc_synthesize gives.  Channels (cpc_synthesize_channels) are not
+ * split; each is one cpc_params. */
+
+#define CPC_FIXED_POINT_SCALE 4294967296.0
+
+/* Adds, into sums (caller-owned, capacity >= the vertex count, in the mesh's
+ * vertex order; not cleared first), the contributions of the multipliers of
+ * share `share_index` of `share_count`: contiguous runs of centres of equal
+ * expected work, the same split on every process.  The shares 0..share_count-1
+ * together hold every multiplier once.  On a block (cpc_mesh_create_block) only
+ * the multipliers centred in what the block owns are drawn, keyed by the whole
+ * mesh's numbering.  Errors: those of cpc_synthesize, INVALID_PARAMETER
+ * (share_index >= share_count, or a block's halo narrower than the largest
+ * reach: the message gives both), BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                        uint32_t share_index, uint32_t share_count, int64_t* sums,
+                                        size_t capacity);
+
+/* The field of the total sums of every share (count values, the mesh's vertex
+ * count) with the parameters they were made with: K subtracted as
+ * cpc_synthesize does.  The report's counts and timings are 0 (the pieces
+ * know them).  The caller owns *field.  Errors: INVALID_PARAMETER (count, or
+ * the parameters' own errors). */
+CPC_API cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, const int64_t* sums,
+                                              size_t count, cpc_field* field);
+
+/* ---------------------------------------------------------- mesh blocks
+ *
+ * For meshes shared out between processes: block `index` of `count` is a mesh
+ * of its own holding the vertices it owns (a recursive bisection of the whole
+ * mesh balanced by area, the same on every process) and every vertex within
+ * `halo` of them, with the corners of the triangles they touch.  Synthesised
+ * with cpc_synthesize_share, a block draws the multipliers centred in what it
+ * owns, with the whole mesh's keys and scales, and its sums on every vertex it
+ * holds are the contributions of those multipliers: adding each block's sums
+ * into the vertices' owners (cpc_mesh_get_block_vertices) gives the whole
+ * mesh's sums.  The halo must reach as far as the largest pattern
+ * (cpc_params_reach); a narrower one is refused when synthesising. */
+
+typedef struct cpc_block_desc {
+    size_t size;    /* sizeof(cpc_block_desc) */
+    uint32_t index; /* 0 <= index < count; default 0 */
+    uint32_t count; /* blocks the mesh is cut into; default 1 */
+    double halo;    /* width kept around the owned region, in mesh units; default 0 */
+} cpc_block_desc;
+
+CPC_API cpc_result cpc_block_desc_init(cpc_block_desc* desc);
+
+/* Block desc->index of the mesh; the caller owns *block (cpc_mesh_destroy).
+ * Errors: INVALID_PARAMETER (index >= count, count 0, halo NaN or negative, a
+ * mesh that is a block already). */
+CPC_API cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_mesh* block);
+
+typedef struct cpc_block_info {
+    size_t size;                  /* sizeof(cpc_block_info) */
+    int32_t is_block;             /* 0 for a whole mesh (then the rest describes it as block 0 of 1) */
+    uint32_t index, count;
+    double halo;
+    size_t whole_vertex_count;    /* of the mesh the block was cut from */
+    size_t whole_triangle_count;
+    size_t owned_vertex_count;    /* vertices this block owns */
+    size_t halo_vertex_count;     /* vertices it holds for others */
+} cpc_block_info;
+
+CPC_API cpc_result cpc_block_info_init(cpc_block_info* info);
+CPC_API cpc_result cpc_mesh_get_block_info(cpc_mesh mesh, cpc_block_info* info);
+
+/* For each vertex of a block: its index in the whole mesh (whole_index) and the
+ * block that owns it (owner); either may be NULL; capacity >= the vertex count.
+ * On a whole mesh: the identity and 0.  Errors: BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_index, uint32_t* owner,
+                                               size_t capacity);
+
+/* A mesh as bytes, to send to another process (e.g. a block to the rank that
+ * synthesises it, which then never holds the whole mesh) or to keep: its
+ * positions, triangles, uvs, per-vertex properties and, for a block, where it
+ * comes from.  Writes *size; with dst NULL only *size (the bytes needed),
+ * else dst (caller-owned, capacity bytes) receives them.  Errors:
+ * BUFFER_TOO_SMALL.  Thread safe. */
+CPC_API cpc_result cpc_mesh_pack(cpc_mesh mesh, void* dst, size_t capacity, size_t* size);
+
+/* The mesh of bytes from cpc_mesh_pack (of this library version), the same
+ * as the one packed: the same textures, blocks included.  src is borrowed.
+ * Errors: FILE_FORMAT (not such bytes, or parts that disagree: the message
+ * says which), and those of cpc_mesh_create. */
+CPC_API cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t size, cpc_mesh* mesh);
+
+/* The farthest a pattern of these parameters reaches from its centre on this
+ * mesh (L, times the largest L_map factor, times sqrt(anisotropy) for oriented
+ * patterns), in mesh units: the least halo a block needs. */
+CPC_API cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* reach);
 
 CPC_API cpc_result cpc_field_destroy(cpc_field* field);
 

@@ -24,7 +24,8 @@
 #define CPC_EMPTY 0xffffffffu
 
 /* Multipliers per vertex: counts[v] for internal vertex v, drawn by the
- * vertex's input index so the texture does not depend on the internal order. */
+ * vertex's key (its input index, or its index in the whole mesh for a block)
+ * so the texture does not depend on the internal order. */
 __kernel void count_multipliers(const uint n, const ulong seed, const double density,
                                 __global const double* areas, __global const uint* input_index,
                                 __global uint* counts) {
@@ -82,29 +83,31 @@ __kernel void draw_multipliers(const uint n, const ulong seed, const double inv_
     }
 }
 
-/* Centres on the surface: multipliers per triangle (triangles keep the input's
- * numbering, so the draws match the reference's). */
+/* Centres on the surface: multipliers per triangle, drawn by each triangle's
+ * key (its input index, or its index in the whole mesh for a block), so the
+ * draws match the reference's. */
 __kernel void count_in_triangles(const uint t, const ulong seed, const double density,
-                                 __global const double* triangle_areas, __global uint* counts) {
+                                 __global const double* triangle_areas, __global const uint* triangle_keys,
+                                 __global uint* counts) {
     const uint i = get_global_id(0);
     if (i >= t) return;
     const double area = triangle_areas[i];
-    counts[i] = area > 0.0 ? cpc_count_in_triangle(seed, i, density * area) : 0u;
+    counts[i] = area > 0.0 ? cpc_count_in_triangle(seed, triangle_keys[i], density * area) : 0u;
 }
 
 __kernel void draw_in_triangles(const uint t, const ulong seed, const double inv_l2, const double span, const int law,
                                 __constant const double* law_p, __global const double* positions,
-                                __global const uint* triangles, __global const uint* counts,
-                                __global const uint* offsets, __global uint* seed_vertex, __global float* seed_dist,
-                                __global double* seed_point, __global float* radius, __global float* inv_radius,
-                                __global float* log_w) {
+                                __global const uint* triangles, __global const uint* triangle_keys,
+                                __global const uint* counts, __global const uint* offsets, __global uint* seed_vertex,
+                                __global float* seed_dist, __global double* seed_point, __global float* radius,
+                                __global float* inv_radius, __global float* log_w) {
     const uint i = get_global_id(0);
     if (i >= t) return;
     const uint count = counts[i], first = offsets[i];
     for (uint j = 0; j < count; ++j) {
         float r, ir, lw;
         double b1, b2;
-        cpc_multiplier_in_triangle(seed, i, j, inv_l2, span, law, law_p, &r, &ir, &lw, &b1, &b2);
+        cpc_multiplier_in_triangle(seed, triangle_keys[i], j, inv_l2, span, law, law_p, &r, &ir, &lw, &b1, &b2);
         cpc_seeds s;
         cpc_seeds_in_triangle(positions, triangles[3 * i], triangles[3 * i + 1], triangles[3 * i + 2], b1, b2, &s);
         cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);

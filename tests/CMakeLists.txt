@@ -26,7 +26,7 @@ target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARE
 catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 
 # Black-box tests through the shared library and the CLI, as users see them.
-add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp)
+add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp test_pieces.cpp)
 # OpenEXR to read the atlases back.
 target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR)
 target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -36,6 +36,11 @@ target_compile_definitions(cpc_api_tests PRIVATE
   CPC_PRESETS="${PROJECT_SOURCE_DIR}/tools/presets")
 add_dependencies(cpc_api_tests cpc-bake cpc-analyze)
 catch_discover_tests(cpc_api_tests TEST_PREFIX "api:")
+# PoCL shows two CPU devices when asked: the multi-device engine on real devices.
+add_test(NAME "multi-device:a context over two PoCL devices gives one device's texture"
+  COMMAND cpc_api_tests "a context over several devices gives one device's texture")
+set_tests_properties("multi-device:a context over two PoCL devices gives one device's texture"
+  PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread pthread;CPC_TEST_DEVICES=2")
 
 # The public header must be plain C99.
 add_executable(cpc_c99 c99_header.c)
@@ -51,3 +56,25 @@ add_test(NAME install:consumer_builds_against_the_installed_package
 # The ABI against the committed baseline (abigail-tools).
 add_test(NAME abi:matches_the_baseline
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/abi/check.sh $<TARGET_FILE:cpc> ${PROJECT_SOURCE_DIR})
+
+# The distributed driver: the same texture on every number of ranks.
+if(TARGET cpc-bake-mpi)
+  find_program(CPC_MPIRUN NAMES mpirun mpiexec)
+  set(cpc_mpi_cases
+    "torus|builtin|--L,0.05"
+    "icosphere graph vertex centres|builtin|--builtin,icosphere,--subdivisions,6,--metric,graph,--centres,vertex,--L,0.04"
+    "bunny with a c map|${CPC_SHARED_MESHES}/bunny.obj|--L,0.04,--c-map,height:y:0.5:2"
+    "camel head oriented|${CPC_SHARED_MESHES}/camelhead.obj|--L,0.04,--anisotropy,3")
+  foreach(c IN LISTS cpc_mpi_cases)
+    string(REPLACE "|" ";" parts "${c}")
+    list(GET parts 0 name)
+    list(GET parts 1 mesh)
+    list(GET parts 2 flags)
+    string(REPLACE "," ";" flags "${flags}")
+    add_test(NAME "mpi:${name}: 1 to 4 ranks give one process's texture"
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_same_texture.sh $<TARGET_FILE:cpc-bake> $<TARGET_FILE:cpc-bake-mpi>
+              ${mesh} ${flags})
+    set_tests_properties("mpi:${name}: 1 to 4 ranks give one process's texture" PROPERTIES
+      SKIP_REGULAR_EXPRESSION "SKIP:" RUN_SERIAL TRUE)
+  endforeach()
+endif()

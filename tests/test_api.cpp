@@ -71,7 +71,7 @@ TEST_CASE("codes are pinned: released values never change", "[api]") {
 
 TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     // A change here is an ABI change: append fields only, and update tests/abi with it.
-    CHECK(sizeof(cpc_context_options) == 40);
+    CHECK(sizeof(cpc_context_options) == 56);
     CHECK(sizeof(cpc_mesh_desc) == 96);
     CHECK(sizeof(cpc_mesh_info) == 152);
     CHECK(sizeof(cpc_params) == 240);
@@ -87,6 +87,8 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_exr_options) == 40);
     CHECK(sizeof(cpc_preview_options) == 40);
     CHECK(sizeof(cpc_map_desc) == 64);
+    CHECK(sizeof(cpc_block_desc) == 24);
+    CHECK(sizeof(cpc_block_info) == 64);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }

@@ -87,3 +87,37 @@ TEST_CASE("progress runs from 0 to 1 and a cancel stops the synthesis", "[engine
     }
     CHECK(calls == 2);
 }
+
+TEST_CASE("engines side by side, each on a share, give one engine's texture", "[engine][multi]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 4);
+    const cpc::Cascade c = small_cascade(m, cpc::PatternKind::Cone, 5);
+    const cpc::FieldData want = cpc::make_reference_engine(2)->synthesise(m, c, nullptr);
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_reference_engine(1));
+    engines.push_back(cpc::make_reference_engine(1));
+    engines.push_back(cpc::make_reference_engine(2));
+    try {
+        engines.push_back(cpc::make_opencl_engine(-1));  // a device beside CPU threads, where there is one
+    } catch (const cpc::Error& e) {
+        WARN("no OpenCL device: " << e.what());
+    }
+    const std::unique_ptr<cpc::Engine> multi = cpc::make_multi_engine(std::move(engines));
+    const cpc::FieldData got = multi->synthesise(m, c, nullptr);
+    CHECK(got.sums == want.sums);
+    CHECK(got.log_q == want.log_q);
+    CHECK(got.multipliers == want.multipliers);
+    CHECK(got.vertex_updates == want.vertex_updates);
+    CHECK_THAT(multi->description(), Catch::Contains("devices"));
+    // A share of the whole is cut again among the engines, and the shares still tile the work.
+    cpc::FieldData halves[2] = {multi->synthesise(m, c, nullptr, {0, 2}), multi->synthesise(m, c, nullptr, {1, 2})};
+    for (std::size_t v = 0; v < want.sums.size(); ++v) CHECK(halves[0].sums[v] + halves[1].sums[v] == want.sums[v]);
+    CHECK(halves[0].multipliers + halves[1].multipliers == want.multipliers);
+    // A cancel heard by the first engine stops them all.
+    int calls = 0;
+    try {
+        multi->synthesise(m, c, [&](double) { return ++calls >= 2; });
+        FAIL("no cancellation");
+    } catch (const cpc::Error& e) {
+        CHECK(e.code() == CPC_ERROR_CANCELLED);
+    }
+}

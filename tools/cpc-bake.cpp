@@ -23,6 +23,10 @@
 
 #include <unistd.h>
 
+#ifdef CPC_BAKE_MPI
+#include "bake_mpi.hpp"
+#endif
+
 namespace {
 
 // Exit codes, stable for scripts.
@@ -48,6 +52,8 @@ struct Failure {
     cpc_result code;
     std::string message;
 };
+
+struct Done {};  // nothing more for this process to do
 
 void check(cpc_result r) {
     if (r != CPC_SUCCESS) throw Failure{r, cpc_last_error()};
@@ -137,6 +143,13 @@ std::string choices(const Map& m) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef CPC_BAKE_MPI
+    const cpc_mpi::Session mpi(&argc, &argv);
+    const bool root = mpi.rank() == 0;
+    cpc_mpi::Options mpi_options;
+#else
+    const bool root = true;
+#endif
     CLI::App app{"cpc-bake: paint a multifractal compound Poisson cascade texture on a triangle mesh.\n"
                  "Writes a PLY with per-vertex float q, float lnq and uchar red green blue; with --atlas, an EXR\n"
                  "texture atlas and the mesh with its uvs (OBJ + MTL); with --preview, a PNG render."};
@@ -213,9 +226,19 @@ int main(int argc, char** argv) {
     std::string device = "auto";
     bool list_devices = false;
     app.add_option("--device", device,
-                   "Engine: auto (OpenCL GPU, else OpenCL CPU, else reference), reference, or an OpenCL "
-                   "device number from --list-devices")
+                   "Engine: auto (OpenCL GPU, else OpenCL CPU, else reference), reference, or OpenCL "
+                   "device numbers from --list-devices (several, e.g. 0,1: one texture shared out among them)")
         ->capture_default_str();
+#ifdef CPC_BAKE_MPI
+    app.add_flag("--blocks", mpi_options.blocks,
+                 "Cut the mesh into one spatial block per rank (with a halo as wide as the patterns reach): "
+                 "each rank synthesises on its block only")
+        ->group("MPI");
+    app.add_option("--halo", mpi_options.halo, "Width of the blocks' halo in mesh units (default: the patterns' "
+                                                "reach; narrower is refused)")
+        ->check(CLI::NonNegativeNumber)
+        ->group("MPI");
+#endif
     app.add_flag("--list-devices", list_devices, "List the OpenCL devices and exit");
 
     std::map<std::string, std::string> map_specs;
@@ -427,18 +450,31 @@ int main(int argc, char** argv) {
         return kOk;
     }
     int32_t engine_kind = CPC_ENGINE_AUTO, device_index = -1;
+    std::vector<int32_t> device_list;
     if (device == "reference") {
         engine_kind = CPC_ENGINE_REFERENCE;
     } else if (device != "auto") {
-        char* end = nullptr;
-        const long index = std::strtol(device.c_str(), &end, 10);
-        if (device.empty() || *end != '\0' || index < 0 || index > 1 << 20) {
-            std::fprintf(stderr, "--device: expected auto, reference or a device number, got '%s'\n", device.c_str());
-            return kUsage;
+        for (const std::string& item : split(device, ',')) {
+            char* end = nullptr;
+            const long index = std::strtol(item.c_str(), &end, 10);
+            if (item.empty() || *end != '\0' || index < 0 || index > 1 << 20) {
+                std::fprintf(stderr, "--device: expected auto, reference or device numbers, got '%s'\n",
+                             device.c_str());
+                return kUsage;
+            }
+            device_list.push_back(int32_t(index));
         }
         engine_kind = CPC_ENGINE_OPENCL;
-        device_index = int32_t(index);
+        device_index = device_list.front();
+        if (device_list.size() == 1) device_list.clear();
     }
+#ifdef CPC_BAKE_MPI
+    if (channels != 1) {
+        std::fprintf(stderr, "cpc-bake-mpi: --channels 3 is not shared out among ranks; run cpc-bake\n");
+        return kUsage;
+    }
+    if (!root) quiet = true, json = false;
+#endif
 
     int32_t channel_bits = 0;
     {
@@ -477,6 +513,8 @@ int main(int argc, char** argv) {
         copt.threads = threads;
         copt.engine = engine_kind;
         copt.device_index = device_index;
+        copt.devices = device_list.empty() ? nullptr : device_list.data();
+        copt.device_count = device_list.size();
         check(cpc_context_create(&copt, &ctx));
         const char* engine_text = "";
         check(cpc_context_describe(ctx, &engine_text));
@@ -484,7 +522,14 @@ int main(int argc, char** argv) {
 
         const auto t_load = std::chrono::steady_clock::now();
         std::string mesh_name;
-        if (mesh_path.empty()) {
+#ifdef CPC_BAKE_MPI
+        // With blocks, rank 0 alone reads the mesh and sends each rank its block.
+        const bool holds_mesh = root || !mpi_options.blocks;
+#else
+        const bool holds_mesh = true;
+#endif
+        if (!holds_mesh) {
+        } else if (mesh_path.empty()) {
             mesh_name = "builtin-" + builtin;
             if (builtin == "torus")
                 check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, &mesh));
@@ -499,7 +544,7 @@ int main(int argc, char** argv) {
 
         cpc_mesh_info info;
         cpc_mesh_info_init(&info);
-        check(cpc_mesh_get_info(mesh, &info));
+        if (holds_mesh) check(cpc_mesh_get_info(mesh, &info));
 
         if (l_absolute) {
             params.l = l;
@@ -526,7 +571,7 @@ int main(int argc, char** argv) {
                 throw Failure{CPC_ERROR_INVALID_PARAMETER, "--orientation-axis: expected X,Y,Z"};
         }
         std::vector<double> directions;
-        if (!orientation_property.empty()) {
+        if (!orientation_property.empty() && holds_mesh) {
             const std::vector<std::string> names = split(orientation_property, ',');
             if (names.size() != 3)
                 throw Failure{CPC_ERROR_INVALID_PARAMETER, "--orientation-property: expected three property names NX,NY,NZ"};
@@ -541,7 +586,7 @@ int main(int argc, char** argv) {
         }
         std::map<std::string, std::vector<double>> maps;
         for (const auto& [name, spec] : map_specs) {
-            if (spec.empty()) continue;
+            if (spec.empty() || !holds_mesh) continue;
             cpc_map_desc md;
             std::string property, error;
             if (!parse_map(spec, md, property, error)) throw Failure{CPC_ERROR_INVALID_PARAMETER, "--" + name + "-map: " + error};
@@ -563,8 +608,16 @@ int main(int argc, char** argv) {
             params.progress_user = &last_percent;
         }
         cpc_field channel_fields[3] = {nullptr, nullptr, nullptr};
+#ifdef CPC_BAKE_MPI
+        cpc_mpi::Report mpi_report;
+        const cpc_result sr = cpc_mpi::synthesize(ctx, mesh, &params, mpi_options, &field, &mpi_report);
+        if (bar) std::fprintf(stderr, "\n");
+        if (sr != CPC_SUCCESS) throw Failure{sr, mpi_report.failure};
+        if (!root) throw Done{};  // rank 0 writes the outputs
+#else
         const cpc_result sr = channels == 3 ? cpc_synthesize_channels(ctx, mesh, &params, correlation, 3, channel_fields)
                                             : cpc_synthesize(ctx, mesh, &params, &field);
+#endif
         if (channels == 3) {  // the first channel stands for the texture in the PLY and the summary
             field = channel_fields[0];
             extra_fields[0] = channel_fields[1];
@@ -722,6 +775,17 @@ int main(int argc, char** argv) {
             }
             if (!atlas_path.empty()) j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path);
             if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
+#ifdef CPC_BAKE_MPI
+            j["mpi"] = {{"ranks", mpi_report.ranks},
+                        {"blocks", mpi_report.blocks},
+                        {"halo", mpi_report.halo},
+                        {"held_vertices_max", mpi_report.held_vertices_max},
+                        {"owned_vertices_max", mpi_report.owned_vertices_max},
+                        {"bytes_sent_max", mpi_report.bytes_sent_max},
+                        {"seconds_synthesis_max", mpi_report.seconds_synthesis_max},
+                        {"seconds_exchange", mpi_report.seconds_exchange},
+                        {"peak_rss_max_mib", mpi_report.peak_rss_max_mib}};
+#endif
             std::cout << j.dump(2) << std::endl;
         } else if (!quiet) {
             std::printf("mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
@@ -734,6 +798,13 @@ int main(int argc, char** argv) {
                         (unsigned long long)rep.multipliers, rep.expected_multipliers,
                         (unsigned long long)rep.vertex_updates);
             std::printf("engine      %s\n", engine_text);
+#ifdef CPC_BAKE_MPI
+            std::printf("mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
+                        "%zu vertices and sends %.1f MiB, peak memory %.0f MiB\n",
+                        mpi_report.ranks, mpi_report.blocks ? (", blocks with halo " + std::to_string(mpi_report.halo)).c_str() : "",
+                        mpi_report.seconds_synthesis_max, mpi_report.seconds_exchange, mpi_report.held_vertices_max,
+                        double(mpi_report.bytes_sent_max) / 1048576.0, mpi_report.peak_rss_max_mib);
+#endif
             std::printf("ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
             std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
                         seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
@@ -749,8 +820,11 @@ int main(int argc, char** argv) {
                 std::printf("wrote       %s, %s (+ .mtl)\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str());
             if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
         }
+    } catch (const Done&) {
     } catch (const Failure& f) {
-        std::fprintf(stderr, "cpc-bake: %s\n", f.message.c_str());
+        // Every rank of an MPI job fails together; the one that failed and rank 0 say so.
+        if (root || f.message.find("another rank") == std::string::npos)
+            std::fprintf(stderr, "cpc-bake: %s\n", f.message.c_str());
         exit_code = exit_code_for(f.code);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "cpc-bake: %s\n", e.what());

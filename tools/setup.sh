@@ -8,6 +8,7 @@ packages=(
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
   libopenmesh-dev libopenexr-dev catch2
   libcli11-dev nlohmann-json3-dev libpng-dev libeigen3-dev abigail-tools clang libclang-rt-14-dev
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()

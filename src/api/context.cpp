@@ -99,6 +99,8 @@ static cpc_context_options default_context_options() {
     o.engine = CPC_ENGINE_AUTO;
     o.threads = 0;
     o.device_index = -1;
+    o.devices = nullptr;
+    o.device_count = 0;
     return o;
 }
 
@@ -123,7 +125,25 @@ cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* c
     auto ctx = std::make_unique<cpc_context_s>();
     ctx->options = o;
     std::string fallback;
-    if (o.engine == CPC_ENGINE_OPENCL) {
+    if (o.device_count > 0) {
+        // Several devices: OpenCL on each, no fallback (the caller named them).
+        if (!o.devices) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "options.devices is NULL but device_count is not 0");
+        if (o.device_count > 64) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.device_count is above 64");
+        if (o.engine == CPC_ENGINE_REFERENCE)
+            cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.devices names OpenCL devices but engine is REFERENCE");
+        std::vector<std::unique_ptr<cpc::Engine>> engines;
+        for (size_t i = 0; i < o.device_count; ++i) {
+            if (o.devices[i] < 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.devices holds a negative index");
+            for (size_t j = 0; j < i; ++j)
+                if (o.devices[j] == o.devices[i])
+                    cpc::fail(CPC_ERROR_INVALID_PARAMETER,
+                              "options.devices names device " + std::to_string(o.devices[i]) + " twice");
+            cpc::OpenCLTuning tuning;
+            tuning.reference_for_metrics = o.engine == CPC_ENGINE_AUTO;
+            engines.push_back(cpc::make_opencl_engine(o.devices[i], tuning));
+        }
+        ctx->engine = o.device_count == 1 ? std::move(engines.front()) : cpc::make_multi_engine(std::move(engines));
+    } else if (o.engine == CPC_ENGINE_OPENCL) {
         ctx->engine = cpc::make_opencl_engine(o.device_index);
     } else if (o.engine == CPC_ENGINE_AUTO) {
         try {

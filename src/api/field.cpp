@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "api/boundary.hpp"
+#include "engine/multipliers.hpp"
 #include "engine/orientation.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
@@ -104,22 +105,37 @@ std::shared_ptr<const cpc::ParameterMaps> read_maps(const cpc_params& p, const c
 
 // Expected multipliers: the density, local where maps say so, times the areas that carry it.
 double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
-    if (!cascade.maps) return cascade.density() * mesh.report.area;
+    if (!cascade.maps && !mesh.block) return cascade.density() * mesh.report.area;
     double sum = 0;
-    if (cascade.surface_centres) {
-        for (size_t i = 0; i < mesh.triangle_areas.size(); ++i)
-            sum += cascade.in_triangle(uint32_t(i)).density() * mesh.triangle_areas[i];
-    } else {
-        for (size_t v = 0; v < mesh.vertex_count(); ++v)
-            if (mesh.used[v]) sum += cascade.at_vertex(uint32_t(v)).density() * mesh.vertex_areas[v];
+    const size_t items = cpc::multiplier_items(mesh, cascade);
+    for (size_t k = 0; k < items; ++k) {
+        const double area = cpc::item_area(mesh, cascade, uint32_t(k));
+        if (!(area > 0)) continue;
+        const double density = !cascade.maps            ? cascade.density()
+                               : cascade.surface_centres ? cascade.in_triangle(uint32_t(k)).density()
+                                                         : cascade.at_vertex(uint32_t(k)).density();
+        sum += density * area;
     }
     return sum;
+}
+
+// How far a pattern reaches from its centre: the largest L, longer along an ellipse's axis.
+double reach(const cpc_params& p, const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
+    double L = cascade.L;
+    if (cascade.maps && !cascade.maps->L.empty()) {
+        double largest = 0;
+        for (size_t v = 0; v < mesh.vertex_count(); ++v)
+            if (mesh.used[v]) largest = std::max(largest, cascade.maps->L[v]);
+        L *= largest;
+    }
+    return (p.anisotropy > 1.0 ? std::sqrt(p.anisotropy) : 1.0) * L;
 }
 
 // Parameters read and checked, ready to run.
 struct Prepared {
     cpc::Cascade cascade;
     double expected = 0;  // multipliers of one texture
+    double reach = 0;     // the farthest a pattern reaches
     std::shared_ptr<const cpc::Orientation> orientation;
     cpc::ProgressFn progress;
 };
@@ -127,9 +143,14 @@ struct Prepared {
 // `work` counts textures' worth of multipliers the call will draw, for the limit.
 Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     Prepared job;
-    job.cascade = resolve_cascade(p, data.report);
+    job.cascade = resolve_cascade(p, data.whole_report());
     job.cascade.maps = read_maps(p, data);
     job.cascade.validate();
+    job.reach = reach(p, job.cascade, data);
+    if (data.block && data.block->halo < job.reach)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER,
+                  "the block's halo " + std::to_string(data.block->halo) + " is narrower than the patterns' reach " +
+                      std::to_string(job.reach) + ": fronts would leave the block (cut it with a halo >= the reach)");
     job.expected = expected_multipliers(job.cascade, data);
     if (!(job.expected * work <= double(p.max_multipliers)))
         cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(job.expected * work) +
@@ -153,27 +174,41 @@ Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     return job;
 }
 
-// One cascade through the context's engine, or through the CPU paths that maps and orientation take.
+// The texture from its sums: K subtracted, the local K where maps vary it.
+void finish_texture(cpc::FieldData& result, const cpc::Cascade& cascade) {
+    cpc::set_log_q(result, cascade);
+    if (cascade.maps) {  // keeps E[Q] = 1 with the local parameters
+        const double K = cascade.normalisation();
+        const std::vector<double> local = cascade.normalisations(result.log_q.size());
+        for (size_t v = 0; v < result.log_q.size(); ++v) result.log_q[v] += K - local[v];
+    }
+}
+
+// One cascade (or one share of it) through the context's engine, or through the CPU paths
+// that maps and orientation take.
 cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const cpc::Cascade& cascade,
-                           const cpc::Orientation* orientation, const cpc::ProgressFn& progress) {
+                           const cpc::Orientation* orientation, const cpc::ProgressFn& progress,
+                           const cpc::WorkShare& share = cpc::WorkShare()) {
     cpc::FieldData result;
     {
         std::lock_guard<std::mutex> lock(context->synthesis_mutex);
         if (orientation) {
-            result = cpc::synthesise_oriented(data, cascade, *orientation, context->options.threads, progress);
+            result = cpc::synthesise_oriented(data, cascade, *orientation, context->options.threads, progress, share);
         } else {
             // Maps are drawn by the reference engine only; the texture is the one any engine would give.
             std::unique_ptr<cpc::Engine> reference;
             if (cascade.maps && std::string(context->engine->name()) != "reference")
                 reference = cpc::make_reference_engine(context->options.threads);
-            result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress);
+            result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress, share);
         }
     }
-    if (cascade.maps) {  // the engines subtract the global K; the local one keeps E[Q] = 1
-        const double K = cascade.normalisation();
-        const std::vector<double> local = cascade.normalisations(result.log_q.size());
-        for (size_t v = 0; v < result.log_q.size(); ++v) result.log_q[v] += K - local[v];
-    }
+    if (data.block)  // the halo is checked beforehand; this catches a metric that outran it
+        for (size_t v = 0; v < result.sums.size(); ++v)
+            if (data.block->frontier[v] && result.sums[v] != 0)
+                cpc::fail(CPC_ERROR_INTERNAL, "a front reached the edge of the block's halo (vertex " +
+                                                  std::to_string(data.block->global_vertex[v]) +
+                                                  " of the whole mesh): cut the blocks with a wider halo");
+    finish_texture(result, cascade);
     return result;
 }
 
@@ -306,6 +341,62 @@ cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc
     for (size_t i = 0; i < count; ++i) fields[i] = made[i].release();
     CPC_END(context)
 }
+cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params, uint32_t share_index,
+                                uint32_t share_count, int64_t* sums, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(sums, "sums");
+    if (share_count == 0 || share_index >= share_count)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "share " + std::to_string(share_index) + " of " +
+                                                   std::to_string(share_count) + " does not exist");
+    const cpc::MeshData& data = *mesh->data;
+    if (capacity < data.vertex_count())
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "sums holds " + std::to_string(capacity) + " values, the mesh has " +
+                                                  std::to_string(data.vertex_count()) + " vertices");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    const Prepared job = prepare(p, data, 1.0 / double(share_count));
+    const cpc::FieldData result =
+        run_cascade(context, data, job.cascade, job.orientation.get(), job.progress, {share_index, share_count});
+    for (size_t v = 0; v < result.sums.size(); ++v)  // wraps like the engines' own sums: exact modulo 2^64
+        sums[v] = int64_t(uint64_t(sums[v]) + uint64_t(result.sums[v]));
+    CPC_END(context)
+}
+
+cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, const int64_t* sums, size_t count,
+                                      cpc_field* field) {
+    CPC_BEGIN
+    const auto t0 = std::chrono::steady_clock::now();
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(sums, "sums");
+    cpc::api::require_handle(field, "field");
+    const cpc::MeshData& data = *mesh->data;
+    if (count != data.vertex_count())
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "count is " + std::to_string(count) + " but the mesh has " +
+                                                   std::to_string(data.vertex_count()) + " vertices");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    const Prepared job = prepare(p, data, 0.0);
+    cpc::FieldData result;
+    result.engine = "sums";
+    result.sums.assign(sums, sums + count);
+    finish_texture(result, job.cascade);
+    *field = make_field(mesh, {job.cascade}, job, std::move(result), t0).release();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* out) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(out, "reach");
+    const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
+    const cpc::MeshData& data = *mesh->data;
+    cpc::Cascade cascade = resolve_cascade(p, data.whole_report());
+    cascade.maps = read_maps(p, data);
+    cascade.validate();
+    *out = reach(p, cascade, data);
+    CPC_END(nullptr)
+}
+
 cpc_result cpc_field_destroy(cpc_field* field) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");

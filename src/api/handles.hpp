@@ -26,6 +26,11 @@ struct cpc_context_s {
 
 struct cpc_mesh_s {
     std::shared_ptr<const cpc::MeshData> data;
+    // The last cut into blocks (count, the owner of each vertex), so cutting every block of
+    // one count bisects the mesh once.
+    std::mutex blocks_mutex;
+    uint32_t blocks_count = 0;
+    std::shared_ptr<const std::vector<uint32_t>> blocks_owner;
 };
 
 struct cpc_field_s {

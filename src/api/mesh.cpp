@@ -5,8 +5,10 @@
 
 #include "api/boundary.hpp"
 #include "geodesic/bounded_front.hpp"
+#include "mesh/blocks.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
+#include "mesh/pack.hpp"
 #include "mesh/maps.hpp"
 
 namespace {
@@ -151,6 +153,106 @@ cpc_result cpc_mesh_destroy(cpc_mesh* mesh) {
     cpc::api::require_handle(mesh, "mesh");
     delete *mesh;
     *mesh = nullptr;
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_block_desc_init(cpc_block_desc* desc) {
+    CPC_BEGIN
+    cpc_block_desc d = cpc::api::sized<cpc_block_desc>();
+    d.count = 1;
+    cpc::api::fill(desc, d, "desc");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_mesh* block) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(block, "block");
+    cpc_block_desc defaults = cpc::api::sized<cpc_block_desc>();
+    defaults.count = 1;
+    const cpc_block_desc d = cpc::api::read_struct(desc, defaults, "desc");
+    if (d.count == 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc.count must be at least 1");
+    const cpc::MeshData& whole = *mesh->data;
+    if (whole.block) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the mesh is a block already; cut the whole mesh");
+    std::shared_ptr<const std::vector<uint32_t>> owner;
+    {
+        std::lock_guard<std::mutex> lock(mesh->blocks_mutex);
+        if (mesh->blocks_count != d.count || !mesh->blocks_owner) {
+            mesh->blocks_owner = std::make_shared<const std::vector<uint32_t>>(cpc::assign_blocks(whole, d.count));
+            mesh->blocks_count = d.count;
+        }
+        owner = mesh->blocks_owner;
+    }
+    cpc::MeshData data = cpc::extract_block(whole, *owner, d.count, d.index, d.halo);
+    wrap(std::move(data), block);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_pack(cpc_mesh mesh, void* dst, size_t capacity, size_t* size) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(size, "size");
+    const std::vector<uint8_t> bytes = cpc::pack_mesh(*mesh->data);
+    *size = bytes.size();
+    if (dst) {
+        if (capacity < bytes.size())
+            cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "the packed mesh takes " + std::to_string(bytes.size()) +
+                                                      " bytes; capacity is " + std::to_string(capacity));
+        std::memcpy(dst, bytes.data(), bytes.size());
+    }
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t size, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(context, "context");
+    cpc::api::require_handle(src, "src");
+    cpc::api::require_handle(mesh, "mesh");
+    *mesh = nullptr;
+    wrap(cpc::unpack_mesh(static_cast<const uint8_t*>(src), size), mesh);
+    CPC_END(context)
+}
+
+cpc_result cpc_block_info_init(cpc_block_info* info) {
+    CPC_BEGIN
+    cpc::api::fill(info, cpc::api::sized<cpc_block_info>(), "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_get_block_info(cpc_mesh mesh, cpc_block_info* info) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    const cpc::MeshData& data = *mesh->data;
+    cpc_block_info out = cpc::api::sized<cpc_block_info>();
+    out.count = 1;
+    out.whole_vertex_count = out.owned_vertex_count = data.vertex_count();
+    out.whole_triangle_count = data.triangles.size() / 3;
+    if (const cpc::BlockOrigin* b = data.block.get()) {
+        out.is_block = 1;
+        out.index = b->index;
+        out.count = b->count;
+        out.halo = b->halo;
+        out.whole_vertex_count = b->whole.vertices;
+        out.whole_triangle_count = b->whole.triangles;
+        out.owned_vertex_count = size_t(std::count(b->owner.begin(), b->owner.end(), b->index));
+    }
+    out.halo_vertex_count = data.vertex_count() - out.owned_vertex_count;
+    cpc::api::write_struct(info, out, "info");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_index, uint32_t* owner, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    const cpc::MeshData& data = *mesh->data;
+    const size_t n = data.vertex_count();
+    if (capacity < n)
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "capacity " + std::to_string(capacity) + " is below the vertex count " +
+                                                  std::to_string(n));
+    for (size_t v = 0; v < n; ++v) {
+        if (whole_index) whole_index[v] = data.vertex_key(uint32_t(v));
+        if (owner) owner[v] = data.block ? data.block->owner[v] : 0;
+    }
     CPC_END(nullptr)
 }
 

@@ -17,7 +17,8 @@ namespace cpc {
 
 
 struct FieldData {
-    std::vector<double> log_q;  // ln Q per vertex, K subtracted
+    std::vector<int64_t> sums;  // sum of ln W f(d/r) per vertex, in units of 2^-32 (kFixedPointScale)
+    std::vector<double> log_q;  // ln Q per vertex: sums / scale - K
     const char* engine = "";    // the engine that computed it (static string)
     uint64_t multipliers = 0;
     uint64_t vertex_updates = 0;
@@ -30,14 +31,23 @@ struct FieldData {
     int threads = 1;
 };
 
+// One of `count` shares of a cascade's multipliers, balanced by expected work
+// (share_items in engine/multipliers.hpp): the shares' sums add up, exactly,
+// to the whole cascade's, on any devices or processes.
+struct WorkShare {
+    uint32_t index = 0, count = 1;
+};
+
 class Engine {
 public:
     virtual ~Engine() = default;
     virtual const char* name() const = 0;
     // What runs the work, for people: "reference CPU engine, 2 threads", "OpenCL: <device>".
     virtual std::string description() const = 0;
+    // The multipliers of `share` summed into per-vertex sums and ln Q.
     // Throws cpc::Error (CANCELLED when progress asks to stop).
-    virtual FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) = 0;
+    virtual FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
+                                 const WorkShare& share = WorkShare()) = 0;
 };
 
 // The threaded CPU reference engine; threads = 0 means all hardware threads.
@@ -56,6 +66,10 @@ struct OpenCLTuning {
                                          // PoCL's build of those kernels
 };
 
+// Several engines as one: share i of their work runs on engine i, on its own
+// host thread, and the fixed-point sums are added (the texture of one engine).
+std::unique_ptr<Engine> make_multi_engine(std::vector<std::unique_ptr<Engine>> engines);
+
 // The OpenCL engine on device `device_index` (< 0: a GPU if any, else the
 // first supported device).  Throws NO_DEVICE, UNSUPPORTED or DEVICE.
 std::unique_ptr<Engine> make_opencl_engine(int device_index, const OpenCLTuning& tuning = {});
@@ -64,5 +78,13 @@ std::unique_ptr<Engine> make_opencl_engine(int device_index, const OpenCLTuning&
 // kernels/cascade.cl), so the sum is exact and independent of order.
 constexpr double kFixedPointScale = 4294967296.0;
 inline int64_t to_fixed_point(float contribution) { return kc::cpc_fixed_point(contribution); }
+
+// out.log_q from out.sums, with the cascade's global K subtracted; every path
+// from sums to a texture goes through here, so they agree bit for bit.
+inline void set_log_q(FieldData& out, const Cascade& cascade) {
+    const double K = cascade.normalisation();
+    out.log_q.resize(out.sums.size());
+    for (std::size_t v = 0; v < out.sums.size(); ++v) out.log_q[v] = double(out.sums[v]) / kFixedPointScale - K;
+}
 
 }  // namespace cpc

@@ -295,10 +295,10 @@ std::size_t OrientedFootprint::add(const kc::cpc_seeds& seeds, const Multiplier&
 }
 
 FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
-                              int threads, const ProgressFn& progress) {
+                              int threads, const ProgressFn& progress, const WorkShare& share) {
     check_orientation(mesh, orientation);  // before any thread starts
     // The ellipse keeps the disk's area, so K is the round texture's.
-    return accumulate_multipliers(mesh, cascade, threads, progress, "oriented",
+    return accumulate_multipliers(mesh, cascade, threads, progress, share, "oriented",
                                   [&]() { return std::make_shared<OrientedFootprint>(mesh, cascade, orientation); });
 }
 

@@ -36,7 +36,8 @@ std::shared_ptr<const Orientation> make_orientation(const MeshData& mesh, const 
 // thread count.  Anisotropy 1 gives the round texture bit for bit.  Throws
 // CANCELLED when progress asks.
 FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
-                              int threads, const ProgressFn& progress);
+                              int threads, const ProgressFn& progress,
+                              const WorkShare& share = WorkShare());
 
 // Area-weighted unit vertex normals, 3 per vertex (zero for a vertex in no triangle).
 std::vector<double> vertex_normals(const MeshData& mesh);

@@ -42,8 +42,9 @@ public:
         return "reference CPU engine, " + std::to_string(resolve_threads(threads_)) + " threads";
     }
 
-    FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
-        return accumulate_multipliers(mesh, cascade, threads_, progress, "reference",
+    FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
+                         const WorkShare& share) override {
+        return accumulate_multipliers(mesh, cascade, threads_, progress, share, "reference",
                                       [&]() { return std::make_shared<FrontWorker>(mesh, cascade); });
     }
 

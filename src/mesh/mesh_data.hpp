@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,21 @@ struct MeshReport {
     double bbox_diagonal = 0.0;
 };
 
+// Where a block of a larger mesh comes from (mesh/blocks.hpp): the whole
+// mesh's numbering, so the block draws the same multipliers as the whole, and
+// which of its vertices and triangles it owns.
+struct BlockOrigin {
+    uint32_t index = 0, count = 1;       // block index of count
+    double halo = 0;                     // width kept around the owned region
+    double longest_edge = 0;             // of the whole mesh
+    MeshReport whole;                    // the whole mesh's report: scales resolve against it
+    std::vector<uint32_t> global_vertex;    // whole-mesh index of each vertex
+    std::vector<uint32_t> global_triangle;  // whole-mesh index of each triangle
+    std::vector<uint32_t> owner;            // block owning each vertex
+    std::vector<uint8_t> owned_triangle;    // 1 if this block draws the triangle's multipliers
+    std::vector<uint8_t> frontier;          // 1 for corners kept only to close halo triangles
+};
+
 struct MeshData {
     std::vector<double> positions;      // xyz of vertex v at [3v, 3v+3)
     std::vector<uint32_t> triangles;    // vertex indices of triangle t at [3t, 3t+3)
@@ -44,8 +60,17 @@ struct MeshData {
     std::map<std::string, std::vector<double>> vertex_properties;  // other per-vertex scalars of the file
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
+    std::shared_ptr<const BlockOrigin> block;  // null unless this is a block of a larger mesh
 
     std::size_t vertex_count() const { return positions.size() / 3; }
+    // The keys the randomness is drawn by: indices in the whole mesh.
+    uint32_t vertex_key(uint32_t v) const { return block ? block->global_vertex[v] : v; }
+    uint32_t triangle_key(uint32_t t) const { return block ? block->global_triangle[t] : t; }
+    // Whether this mesh draws the multipliers of vertex v or triangle t.
+    bool owns_vertex(uint32_t v) const { return !block || block->owner[v] == block->index; }
+    bool owns_triangle(uint32_t t) const { return !block || block->owned_triangle[t]; }
+    // The report scales (mean edge, bounding box) resolve against.
+    const MeshReport& whole_report() const { return block ? block->whole : report; }
 };
 
 // Validates and flattens.  Throws cpc::Error on empty input, non-finite

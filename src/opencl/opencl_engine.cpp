@@ -12,6 +12,7 @@
 #include <numeric>
 
 #include "engine/engine.hpp"
+#include "engine/multipliers.hpp"
 #include "opencl/kernel_sources.hpp"
 #include "opencl/program.hpp"
 #include "util/error.hpp"
@@ -74,6 +75,7 @@ struct DeviceMesh {
     Buffer row_offsets, neighbours, edge_lengths, areas, input_index_buffer;
     Buffer positions, corner_offsets, corner_triangles, triangles;  // for the fronts across triangles
     Buffer triangle_areas;                   // for centres on the surface
+    Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
     uint32_t t = 0;                          // triangles
     std::vector<uint32_t> triangle_order;    // triangles by their first corner's internal index
     float inv_delta = 0;          // 1 / bucket width
@@ -124,12 +126,13 @@ public:
                                                                        : "");
     }
 
-    FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress) override {
+    FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
+                         const WorkShare& share) override {
         if (cascade.metric != 0 && (dense_workers_ == 0 || tuning_.reference_for_metrics)) {
             // The per-front table kernel walks the graph metric only; on such devices (and on
             // CPUs when asked, see OpenCLTuning) the other metrics run on the reference engine.
             if (!reference_) reference_ = make_reference_engine(0);
-            return reference_->synthesise(mesh, cascade, progress);
+            return reference_->synthesise(mesh, cascade, progress, share);
         }
         const auto t0 = Clock::now();
         FieldData out;
@@ -147,12 +150,25 @@ public:
         const cl_ulong seed = cascade.seed;
         const double density = cascade.density();
         if (surface)
-            set_args(count_triangles_, items, seed, density, dm.triangle_areas.get(), counts.get());
+            set_args(count_triangles_, items, seed, density, dm.triangle_areas.get(), dm.triangle_keys.get(),
+                     counts.get());
         else
-            set_args(count_, n, seed, density, dm.areas.get(), dm.input_index_buffer.get(), counts.get());
+            set_args(count_, n, seed, density, dm.areas.get(), dm.vertex_keys.get(), counts.get());
         launch(surface ? count_triangles_ : count_, items);
         std::vector<uint32_t> count_host(items);
         read(counts, count_host.data(), sizeof(uint32_t) * items);
+        if (share.count > 1 || mesh.block) {
+            // Only the share's items, and of a block only what it owns, draw multipliers here.
+            const auto [first, last] = share_items(mesh, cascade, share);
+            for (uint32_t k = 0; k < items; ++k) {
+                const uint32_t item = surface ? k : dm.input_index[k];
+                if (item < first || item >= last || !(surface ? mesh.owns_triangle(item) : mesh.owns_vertex(item)))
+                    count_host[k] = 0;
+            }
+            check(clEnqueueWriteBuffer(queue_.get(), counts.get(), CL_TRUE, 0, sizeof(uint32_t) * items,
+                                       count_host.data(), 0, nullptr, nullptr),
+                  "clEnqueueWriteBuffer");
+        }
         // Multipliers laid out along the Morton curve (triangles by their first corner), so
         // consecutive fronts share cached data.
         std::vector<uint32_t> offsets(items);
@@ -189,11 +205,11 @@ public:
             const cl_int law_kind = law.kind;
             if (surface)
                 set_args(draw_triangles_, items, seed, inv_l2, span, law_kind, law_p.get(), dm.positions.get(),
-                         dm.triangles.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(),
+                         dm.triangles.get(), dm.triangle_keys.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(),
                          seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
             else
                 set_args(draw_, n, seed, inv_l2, span, law_kind, law_p.get(), dm.positions.get(),
-                         dm.input_index_buffer.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(),
+                         dm.vertex_keys.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(),
                          seed_dist.get(), seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
             launch(surface ? draw_triangles_ : draw_, items);
             if (dense_workers_ == 0) read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
@@ -275,9 +291,9 @@ private:
         cl_ulong updates_host = 0;
         read(updates, &updates_host, sizeof updates_host);
         out.vertex_updates = updates_host;
-        const double K = cascade.normalisation();
-        out.log_q.resize(n);
-        for (uint32_t v = 0; v < n; ++v) out.log_q[dm.input_index[v]] = double(sums_host[v]) / kFixedPointScale - K;
+        out.sums.resize(n);
+        for (uint32_t v = 0; v < n; ++v) out.sums[dm.input_index[v]] = sums_host[v];
+        set_log_q(out, cascade);
         out.seconds_readback = seconds_since(t3);
         out.seconds_synthesis = seconds_since(t0);
         if (progress && progress(1.0)) fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
@@ -478,6 +494,11 @@ private:
         dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
         dm.input_index_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
+        std::vector<uint32_t> keys(std::max<uint32_t>(n, dm.t));
+        for (uint32_t v = 0; v < n; ++v) keys[v] = mesh.vertex_key(dm.input_index[v]);
+        dm.vertex_keys = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, keys.data());
+        for (uint32_t t = 0; t < dm.t; ++t) keys[t] = mesh.triangle_key(t);
+        dm.triangle_keys = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, keys.data());
         uploads_.push_front(std::move(dm));
         while (uploads_.size() > 2) uploads_.pop_back();  // a sweep over one or two meshes stays resident
         return uploads_.front();

@@ -134,28 +134,29 @@ double Cascade::plane_var_log() const {
 }
 
 // Without maps the local parameters are the global ones, so both paths draw the same.
-uint32_t Cascade::count_at(uint32_t vertex, double area) const {
-    return kc::cpc_count_at(seed, vertex, (maps ? at_vertex(vertex).density() : density()) * area);
+uint32_t Cascade::count_at(uint32_t vertex, double area, uint32_t key) const {
+    return kc::cpc_count_at(seed, key, (maps ? at_vertex(vertex).density() : density()) * area);
 }
 
-Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
+Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index, uint32_t key) const {
     const LocalParameters p = at_vertex(vertex);
     const kc::cpc_law_desc law_desc = p.law.descriptor();
     Multiplier m;
-    kc::cpc_multiplier_at(seed, vertex, index, 1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L), law_desc.kind,
+    kc::cpc_multiplier_at(seed, key, index, 1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L), law_desc.kind,
                           law_desc.p, &m.radius, &m.inv_radius, &m.log_w);
     return m;
 }
 
-uint32_t Cascade::count_in_triangle(uint32_t triangle, double area) const {
-    return kc::cpc_count_in_triangle(seed, triangle, (maps ? in_triangle(triangle).density() : density()) * area);
+uint32_t Cascade::count_in_triangle(uint32_t triangle, double area, uint32_t key) const {
+    return kc::cpc_count_in_triangle(seed, key, (maps ? in_triangle(triangle).density() : density()) * area);
 }
 
-Multiplier Cascade::multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const {
+Multiplier Cascade::multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2,
+                                           uint32_t key) const {
     const LocalParameters p = in_triangle(triangle);
     const kc::cpc_law_desc law_desc = p.law.descriptor();
     Multiplier m;
-    kc::cpc_multiplier_in_triangle(seed, triangle, index, 1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L),
+    kc::cpc_multiplier_in_triangle(seed, key, index, 1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L),
                                    law_desc.kind, law_desc.p, &m.radius, &m.inv_radius, &m.log_w, &b1, &b2);
     return m;
 }

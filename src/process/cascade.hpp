@@ -60,14 +60,21 @@ struct Cascade {
     double plane_mean_log() const;
     double plane_var_log() const;
 
-    // N_k ~ Poisson(density * area_k) for vertex k.
-    uint32_t count_at(uint32_t vertex, double area) const;
+    // N_k ~ Poisson(density * area_k) for vertex k, drawn by `key` (the
+    // vertex's index in the whole mesh when the mesh is a block of one).
+    uint32_t count_at(uint32_t vertex, double area, uint32_t key) const;
+    uint32_t count_at(uint32_t vertex, double area) const { return count_at(vertex, area, vertex); }
     // The j-th multiplier of vertex k.
-    Multiplier multiplier(uint32_t vertex, uint32_t index) const;
+    Multiplier multiplier(uint32_t vertex, uint32_t index, uint32_t key) const;
+    Multiplier multiplier(uint32_t vertex, uint32_t index) const { return multiplier(vertex, index, vertex); }
     // Centres on the surface: the count of a triangle, and its j-th multiplier
     // with barycentric coordinates (b1, b2) of its centre.
-    uint32_t count_in_triangle(uint32_t triangle, double area) const;
-    Multiplier multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const;
+    uint32_t count_in_triangle(uint32_t triangle, double area, uint32_t key) const;
+    uint32_t count_in_triangle(uint32_t triangle, double area) const { return count_in_triangle(triangle, area, triangle); }
+    Multiplier multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2, uint32_t key) const;
+    Multiplier multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const {
+        return multiplier_in_triangle(triangle, index, b1, b2, triangle);
+    }
 };
 
 

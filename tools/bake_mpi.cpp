@@ -1,0 +1,288 @@
+#include "bake_mpi.hpp"
+
+// The C API of MPI only (no C++ bindings to link).
+#define OMPI_SKIP_MPICXX 1
+#define MPICH_SKIP_MPICXX 1
+#include <mpi.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace cpc_mpi {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double peak_rss_mib() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) / 1024.0;  // KiB on Linux
+}
+
+// Every rank learns the worst result of all (codes are small non-negative integers).
+cpc_result agree(cpc_result mine, Report& report, const char* what) {
+    int worst = 0, rank = 0;
+    MPI_Allreduce(&mine, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    if (worst != CPC_SUCCESS && mine == CPC_SUCCESS)
+        report.failure = std::string(what) + " failed on another rank (" + cpc_result_name(worst) + ")";
+    else if (mine != CPC_SUCCESS)
+        report.failure = std::string(what) + " on rank " + std::to_string(rank) + ": " + cpc_last_error();
+    return worst;
+}
+
+template <class T>
+void max_over_ranks(T& value, MPI_Datatype type) {
+    T out = value;
+    MPI_Allreduce(&value, &out, 1, type, MPI_MAX, MPI_COMM_WORLD);
+    value = out;
+}
+
+// A per-vertex array of the whole mesh read at a block's vertices (width values each).
+std::vector<double> at_block(const double* whole, const std::vector<uint32_t>& index, int width) {
+    std::vector<double> out;
+    if (!whole) return out;
+    out.reserve(index.size() * size_t(width));
+    for (uint32_t v : index)
+        for (int k = 0; k < width; ++k) out.push_back(whole[size_t(v) * width + k]);
+    return out;
+}
+
+// Messages of any size: MPI counts are ints, so large buffers go in pieces.
+constexpr size_t kPiece = size_t(1) << 30;
+
+void send_bytes(const void* data, size_t size, int to) {
+    const auto* p = static_cast<const uint8_t*>(data);
+    for (size_t at = 0; at < size; at += kPiece)
+        MPI_Send(p + at, int(std::min(kPiece, size - at)), MPI_BYTE, to, 1, MPI_COMM_WORLD);
+}
+
+void receive_bytes(void* data, size_t size, int from) {
+    auto* p = static_cast<uint8_t*>(data);
+    for (size_t at = 0; at < size; at += kPiece)
+        MPI_Recv(p + at, int(std::min(kPiece, size - at)), MPI_BYTE, from, 1, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+}
+
+}  // namespace
+
+Session::Session(int* argc, char*** argv) {
+    MPI_Init(argc, argv);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+Session::~Session() { MPI_Finalize(); }
+
+cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, const Options& options,
+                      cpc_field* field, Report* report_out) {
+    Report report;
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    report.ranks = ranks;
+    report.blocks = options.blocks;
+    *field = nullptr;
+    // With blocks only rank 0 holds the whole mesh; every rank learns its size.
+    uint64_t whole_vertices = 0;
+    if (mesh) {
+        cpc_mesh_info info;
+        cpc_mesh_info_init(&info);
+        cpc_mesh_get_info(mesh, &info);
+        whole_vertices = info.vertex_count;
+    }
+    MPI_Bcast(&whole_vertices, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    const size_t n = whole_vertices;
+    std::vector<int64_t> total(rank == 0 ? n : 0, 0);
+    cpc_result r = CPC_SUCCESS;
+    const auto finish = [&](cpc_result result) {
+        if (report_out) *report_out = report;
+        return result;
+    };
+
+    if (!options.blocks) {
+        // The whole mesh on every rank; rank k draws share k of the multipliers.
+        std::vector<int64_t> sums(n, 0);
+        const auto t0 = Clock::now();
+        r = cpc_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n);
+        report.seconds_synthesis_max = seconds_since(t0);
+        report.held_vertices_max = report.owned_vertices_max = n;
+        if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return finish(r);
+        const auto t1 = Clock::now();
+        MPI_Reduce(sums.data(), total.data(), int(n), MPI_INT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
+        report.seconds_exchange = seconds_since(t1);
+        report.bytes_sent_max = rank == 0 ? 0 : 8 * uint64_t(n);
+    } else {
+        // Rank k holds block k: it draws the multipliers centred in what it owns, then sends
+        // each halo vertex's sum to the vertex's owner and its owned sums to rank 0.  Rank 0
+        // alone holds the whole mesh: it cuts the blocks and sends each its own, with the
+        // parameter maps read at its vertices.
+        double halo = options.halo;
+        if (rank == 0 && halo <= 0) r = cpc_params_reach(mesh, params, &halo);
+        if ((r = agree(r, report, "the patterns' reach")) != CPC_SUCCESS) return finish(r);
+        MPI_Bcast(&halo, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+        report.halo = halo;
+        cpc_mesh block = nullptr;
+        std::vector<double> maps;  // this block's c, sigma, l, L maps and orientation, those given
+        uint32_t map_mask = 0;
+        const double* const whole_maps[5] = {params->c_map, params->sigma_map, params->l_map, params->L_map,
+                                             params->orientation};
+        if (rank == 0) {
+            for (int k = ranks - 1; k >= 0; --k) {  // its own block last, so one block is cut at a time
+                cpc_block_desc desc;
+                cpc_block_desc_init(&desc);
+                desc.index = uint32_t(k);
+                desc.count = uint32_t(ranks);
+                desc.halo = halo;
+                cpc_mesh piece = nullptr;
+                cpc_result pr = r == CPC_SUCCESS ? cpc_mesh_create_block(mesh, &desc, &piece) : r;
+                std::vector<uint8_t> bytes;
+                std::vector<double> piece_maps;
+                uint32_t mask = 0;
+                if (pr == CPC_SUCCESS) {
+                    size_t size = 0, m = 0;
+                    cpc_mesh_pack(piece, nullptr, 0, &size);
+                    if (k > 0) {
+                        bytes.resize(size);
+                        pr = cpc_mesh_pack(piece, bytes.data(), size, &size);
+                    }
+                    cpc_mesh_info pinfo;
+                    cpc_mesh_info_init(&pinfo);
+                    cpc_mesh_get_info(piece, &pinfo);
+                    m = pinfo.vertex_count;
+                    std::vector<uint32_t> index(m);
+                    cpc_mesh_get_block_vertices(piece, index.data(), nullptr, m);
+                    for (int a = 0; a < 5; ++a)
+                        if (whole_maps[a]) {
+                            mask |= 1u << a;
+                            const std::vector<double> values = at_block(whole_maps[a], index, a == 4 ? 3 : 1);
+                            piece_maps.insert(piece_maps.end(), values.begin(), values.end());
+                        }
+                }
+                if (pr != CPC_SUCCESS) r = pr;
+                if (k == 0) {
+                    block = piece;
+                    maps = std::move(piece_maps);
+                    map_mask = mask;
+                    break;
+                }
+                cpc_mesh_destroy(&piece);
+                const uint64_t header[4] = {uint64_t(pr), bytes.size(), mask, piece_maps.size()};
+                MPI_Send(header, 4, MPI_UINT64_T, k, 0, MPI_COMM_WORLD);
+                send_bytes(bytes.data(), bytes.size(), k);
+                send_bytes(piece_maps.data(), sizeof(double) * piece_maps.size(), k);
+                report.bytes_sent_max += bytes.size() + sizeof(double) * piece_maps.size();
+            }
+        } else {
+            uint64_t header[4];
+            MPI_Recv(header, 4, MPI_UINT64_T, 0, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+            std::vector<uint8_t> bytes(header[1]);
+            maps.resize(header[3]);
+            receive_bytes(bytes.data(), bytes.size(), 0);
+            receive_bytes(maps.data(), sizeof(double) * maps.size(), 0);
+            map_mask = uint32_t(header[2]);
+            r = header[0] != CPC_SUCCESS ? cpc_result(header[0])
+                                         : cpc_mesh_unpack(context, bytes.data(), bytes.size(), &block);
+        }
+        if ((r = agree(r, report, "cutting the mesh into blocks")) != CPC_SUCCESS) {
+            cpc_mesh_destroy(&block);
+            return finish(r);
+        }
+        cpc_mesh_info binfo;
+        cpc_mesh_info_init(&binfo);
+        cpc_mesh_get_info(block, &binfo);
+        const size_t m = binfo.vertex_count;
+        std::vector<uint32_t> index(m), owner(m);
+        cpc_mesh_get_block_vertices(block, index.data(), owner.data(), m);
+        cpc_params mine = *params;
+        const double** targets[5] = {&mine.c_map, &mine.sigma_map, &mine.l_map, &mine.L_map, &mine.orientation};
+        for (size_t a = 0, at = 0; a < 5; ++a) {
+            *targets[a] = nullptr;
+            if (map_mask & (1u << a)) {
+                *targets[a] = maps.data() + at;
+                at += (a == 4 ? 3 : 1) * m;
+            }
+        }
+        mine.map_length = map_mask ? m : 0;
+        std::vector<int64_t> sums(m, 0);
+        const auto t0 = Clock::now();
+        r = cpc_synthesize_share(context, block, &mine, 0, 1, sums.data(), m);
+        report.seconds_synthesis_max = seconds_since(t0);
+        cpc_mesh_destroy(&block);
+        report.held_vertices_max = m;
+        if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return finish(r);
+
+        const auto t1 = Clock::now();
+        // Halo sums to their owners, in one all-to-all.
+        const size_t k_ranks = size_t(ranks);
+        std::vector<int> send_counts(k_ranks, 0), recv_counts(k_ranks, 0), send_at(k_ranks, 0), recv_at(k_ranks, 0);
+        for (size_t v = 0; v < m; ++v)
+            if (int(owner[v]) != rank) ++send_counts[owner[v]];
+        MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+        for (int k = 1; k < ranks; ++k) {
+            send_at[size_t(k)] = send_at[size_t(k) - 1] + send_counts[size_t(k) - 1];
+            recv_at[size_t(k)] = recv_at[size_t(k) - 1] + recv_counts[size_t(k) - 1];
+        }
+        const size_t sending = size_t(send_at.back() + send_counts.back());
+        const size_t receiving = size_t(recv_at.back() + recv_counts.back());
+        std::vector<uint32_t> out_index(sending), in_index(receiving);
+        std::vector<int64_t> out_sums(sending), in_sums(receiving);
+        {
+            std::vector<int> fill = send_at;
+            for (size_t v = 0; v < m; ++v)
+                if (int(owner[v]) != rank) {
+                    const int at = fill[owner[v]]++;
+                    out_index[size_t(at)] = index[v];
+                    out_sums[size_t(at)] = sums[v];
+                }
+        }
+        MPI_Alltoallv(out_index.data(), send_counts.data(), send_at.data(), MPI_UINT32_T, in_index.data(),
+                      recv_counts.data(), recv_at.data(), MPI_UINT32_T, MPI_COMM_WORLD);
+        MPI_Alltoallv(out_sums.data(), send_counts.data(), send_at.data(), MPI_INT64_T, in_sums.data(),
+                      recv_counts.data(), recv_at.data(), MPI_INT64_T, MPI_COMM_WORLD);
+        // The block's vertices are in the whole mesh's order: a received index is found by bisection.
+        for (size_t i = 0; i < receiving; ++i) {
+            const auto it = std::lower_bound(index.begin(), index.end(), in_index[i]);
+            sums[size_t(it - index.begin())] += in_sums[i];
+        }
+        // Owned sums to rank 0.
+        std::vector<uint32_t> owned_index;
+        std::vector<int64_t> owned_sums;
+        for (size_t v = 0; v < m; ++v)
+            if (int(owner[v]) == rank) {
+                owned_index.push_back(index[v]);
+                owned_sums.push_back(sums[v]);
+            }
+        report.owned_vertices_max = owned_index.size();
+        const int owned = int(owned_index.size());
+        std::vector<int> counts(rank == 0 ? size_t(ranks) : 0), at(rank == 0 ? size_t(ranks) : 0);
+        MPI_Gather(&owned, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+        size_t gathered = 0;
+        if (rank == 0)
+            for (int k = 0; k < ranks; ++k) at[size_t(k)] = int(gathered), gathered += size_t(counts[size_t(k)]);
+        std::vector<uint32_t> all_index(gathered);
+        std::vector<int64_t> all_sums(gathered);
+        MPI_Gatherv(owned_index.data(), owned, MPI_UINT32_T, all_index.data(), counts.data(), at.data(), MPI_UINT32_T,
+                    0, MPI_COMM_WORLD);
+        MPI_Gatherv(owned_sums.data(), owned, MPI_INT64_T, all_sums.data(), counts.data(), at.data(), MPI_INT64_T, 0,
+                    MPI_COMM_WORLD);
+        for (size_t i = 0; i < gathered; ++i) total[all_index[i]] = all_sums[i];
+        report.seconds_exchange = seconds_since(t1);
+        report.bytes_sent_max += 12 * uint64_t(sending) + (rank == 0 ? 0 : 12 * uint64_t(owned));
+    }
+
+    max_over_ranks(report.held_vertices_max, MPI_UNSIGNED_LONG);
+    max_over_ranks(report.owned_vertices_max, MPI_UNSIGNED_LONG);
+    max_over_ranks(report.bytes_sent_max, MPI_UINT64_T);
+    max_over_ranks(report.seconds_synthesis_max, MPI_DOUBLE);
+    report.peak_rss_max_mib = peak_rss_mib();
+    max_over_ranks(report.peak_rss_max_mib, MPI_DOUBLE);
+    if (rank == 0) r = cpc_field_create_from_sums(mesh, params, total.data(), n, field);
+    r = agree(r, report, "the texture from the sums");
+    return finish(r);
+}
+
+}  // namespace cpc_mpi
