@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -122,29 +123,46 @@ double reach(cpc_mesh mesh, const cpc_params& p) {
     return r;
 }
 
-}  // namespace
-
-TEST_CASE("shares of the multipliers add up to the texture bit for bit", "[api][pieces]") {
-    for (const int32_t engine : {CPC_ENGINE_REFERENCE, CPC_ENGINE_AUTO}) {
-        Owned o(engine);
-        for (const int32_t metric : {CPC_METRIC_GRAPH, CPC_METRIC_FMM}) {
+// check(owned, params, texture of one cpc_synthesize) for each metric and kind of centres,
+// on each of the engines this machine has.
+template <class Check>
+void over_workloads(std::initializer_list<int32_t> engines, std::initializer_list<int32_t> metrics, Check&& check) {
+    for (const int32_t engine : engines) {
+        cpc_context probe = nullptr;
+        cpc_context_options po;
+        cpc_context_options_init(&po);
+        po.engine = engine;
+        if (cpc_context_create(&po, &probe) != CPC_SUCCESS) {
+            WARN("no OpenCL device for engine " << engine);
+            continue;
+        }
+        cpc_context_destroy(&probe);
+        const Owned o(engine);
+        for (const int32_t metric : metrics)
             for (const int32_t centres : {CPC_CENTRES_VERTEX, CPC_CENTRES_SURFACE}) {
                 cpc_params p = small_params();
                 p.metric = metric;
                 p.centres = centres;
-                const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
-                for (const uint32_t count : {1u, 2u, 3u, 7u}) {
-                    INFO("engine " << engine << ", metric " << metric << ", centres " << centres << ", " << count
-                                   << " shares");
-                    std::vector<int64_t> sums(want.size(), 0);
-                    for (uint32_t s = 0; s < count; ++s)  // accumulated in one buffer, in any order
-                        REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, count - 1 - s, count, sums.data(),
-                                                     sums.size()) == CPC_SUCCESS);
-                    CHECK(texture_of(o.mesh, p, sums) == want);
-                }
+                INFO("engine " << engine << ", metric " << metric << ", centres " << centres);
+                check(o, p, whole_texture(o.ctx, o.mesh, p));
             }
-        }
     }
+}
+
+}  // namespace
+
+TEST_CASE("shares of the multipliers add up to the texture bit for bit", "[api][pieces]") {
+    over_workloads({CPC_ENGINE_REFERENCE, CPC_ENGINE_AUTO}, {CPC_METRIC_GRAPH, CPC_METRIC_FMM},
+                   [](const Owned& o, const cpc_params& p, const std::vector<double>& want) {
+                       for (const uint32_t count : {1u, 2u, 3u, 7u}) {
+                           INFO(count << " shares");
+                           std::vector<int64_t> sums(want.size(), 0);
+                           for (uint32_t s = 0; s < count; ++s)  // accumulated in one buffer, in any order
+                               REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, count - 1 - s, count, sums.data(),
+                                                            sums.size()) == CPC_SUCCESS);
+                           CHECK(texture_of(o.mesh, p, sums) == want);
+                       }
+                   });
 }
 
 TEST_CASE("each share holds its part of the work", "[api][pieces]") {
@@ -182,31 +200,15 @@ TEST_CASE("oriented patterns and parameter maps split into shares too", "[api][p
 
 TEST_CASE("blocks of the mesh with halos as wide as the reach give the whole texture", "[api][pieces][blocks]") {
     // AUTO runs graph fronts on the OpenCL kernels where there is a device, OPENCL all metrics.
-    for (const int32_t engine : {CPC_ENGINE_REFERENCE, CPC_ENGINE_AUTO, CPC_ENGINE_OPENCL}) {
-        cpc_context probe = nullptr;
-        cpc_context_options po;
-        cpc_context_options_init(&po);
-        po.engine = engine;
-        if (cpc_context_create(&po, &probe) != CPC_SUCCESS) {
-            WARN("no OpenCL device for engine " << engine);
-            continue;
-        }
-        cpc_context_destroy(&probe);
-        Owned o(engine);
-        for (const int32_t metric : {CPC_METRIC_GRAPH, CPC_METRIC_FMM, CPC_METRIC_EUCLIDEAN}) {
-            for (const int32_t centres : {CPC_CENTRES_VERTEX, CPC_CENTRES_SURFACE}) {
-                cpc_params p = small_params();
-                p.metric = metric;
-                p.centres = centres;
-                const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
-                for (const uint32_t count : {1u, 2u, 3u, 4u}) {
-                    INFO("engine " << engine << ", metric " << metric << ", centres " << centres << ", " << count
-                                   << " blocks");
-                    CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, count, reach(o.mesh, p))) == want);
-                }
-            }
-        }
-    }
+    over_workloads({CPC_ENGINE_REFERENCE, CPC_ENGINE_AUTO, CPC_ENGINE_OPENCL},
+                   {CPC_METRIC_GRAPH, CPC_METRIC_FMM, CPC_METRIC_EUCLIDEAN},
+                   [](const Owned& o, const cpc_params& p, const std::vector<double>& want) {
+                       for (const uint32_t count : {1u, 2u, 3u, 4u}) {
+                           INFO(count << " blocks");
+                           CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, count, reach(o.mesh, p))) ==
+                                 want);
+                       }
+                   });
 }
 
 TEST_CASE("blocks carry maps read from the whole mesh and oriented patterns", "[api][pieces][blocks]") {
