@@ -132,7 +132,7 @@ if(CPC_BUILD_TESTS)
 endif()
 
 if(CPC_BUILD_FUZZERS)
-  foreach(target fuzz_mesh_load fuzz_mesh_create fuzz_synthesize)
+  foreach(target fuzz_mesh_load fuzz_mesh_create fuzz_synthesize fuzz_mesh_unpack)
     add_executable(${target} tests/fuzz/${target}.cpp)
     # The library's objects linked in: clang puts the sanitizer runtimes in executables only.
     target_link_libraries(${target} PRIVATE cpc_core)

@@ -278,8 +278,10 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
     max_over_ranks(report.owned_vertices_max, MPI_UNSIGNED_LONG);
     max_over_ranks(report.bytes_sent_max, MPI_UINT64_T);
     max_over_ranks(report.seconds_synthesis_max, MPI_DOUBLE);
-    report.peak_rss_max_mib = peak_rss_mib();
-    max_over_ranks(report.peak_rss_max_mib, MPI_DOUBLE);
+    report.peak_rss_root_mib = peak_rss_mib();
+    report.peak_rss_others_mib = rank == 0 ? 0.0 : report.peak_rss_root_mib;
+    MPI_Bcast(&report.peak_rss_root_mib, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    max_over_ranks(report.peak_rss_others_mib, MPI_DOUBLE);
     if (rank == 0) r = cpc_field_create_from_sums(mesh, params, total.data(), n, field);
     r = agree(r, report, "the texture from the sums");
     return finish(r);

@@ -43,7 +43,8 @@ struct Report {
     uint64_t vertex_updates = 0;
     double seconds_synthesis_max = 0;
     double seconds_exchange = 0;         // reductions and exchanges, on rank 0
-    double peak_rss_max_mib = 0;         // peak resident memory of a rank
+    double peak_rss_root_mib = 0;        // peak resident memory of rank 0 (which holds the whole mesh)
+    double peak_rss_others_mib = 0;      // the largest of the other ranks' (0 with one rank)
     std::string failure;                 // what failed, on the rank that failed or "rank K failed"
 };
 

@@ -784,7 +784,8 @@ int main(int argc, char** argv) {
                         {"bytes_sent_max", mpi_report.bytes_sent_max},
                         {"seconds_synthesis_max", mpi_report.seconds_synthesis_max},
                         {"seconds_exchange", mpi_report.seconds_exchange},
-                        {"peak_rss_max_mib", mpi_report.peak_rss_max_mib}};
+                        {"peak_rss_root_mib", mpi_report.peak_rss_root_mib},
+                        {"peak_rss_others_mib", mpi_report.peak_rss_others_mib}};
 #endif
             std::cout << j.dump(2) << std::endl;
         } else if (!quiet) {
@@ -800,10 +801,11 @@ int main(int argc, char** argv) {
             std::printf("engine      %s\n", engine_text);
 #ifdef CPC_BAKE_MPI
             std::printf("mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
-                        "%zu vertices and sends %.1f MiB, peak memory %.0f MiB\n",
+                        "%zu vertices and sends %.1f MiB, peak memory %.0f MiB on rank 0, %.0f MiB on the others\n",
                         mpi_report.ranks, mpi_report.blocks ? (", blocks with halo " + std::to_string(mpi_report.halo)).c_str() : "",
                         mpi_report.seconds_synthesis_max, mpi_report.seconds_exchange, mpi_report.held_vertices_max,
-                        double(mpi_report.bytes_sent_max) / 1048576.0, mpi_report.peak_rss_max_mib);
+                        double(mpi_report.bytes_sent_max) / 1048576.0, mpi_report.peak_rss_root_mib,
+                        mpi_report.peak_rss_others_mib);
 #endif
             std::printf("ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
             std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",

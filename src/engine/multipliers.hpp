@@ -100,8 +100,8 @@ FieldData accumulate_multipliers(const MeshData& mesh, const Cascade& cascade, i
     std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[n]());
     threads = resolve_threads(threads);
     // Many more chunks than threads for balance; small enough to report progress.
-    const auto [first, last] = share_items(mesh, cascade, share);
-    const std::size_t items = last - first;
+    const std::pair<std::size_t, std::size_t> range = share_items(mesh, cascade, share);
+    const std::size_t first = range.first, items = range.second - range.first;
     const std::size_t chunk = std::max<std::size_t>(64, std::min<std::size_t>(4096, items / (64 * threads) + 1));
     const std::size_t chunks = (items + chunk - 1) / chunk;
     std::atomic<uint64_t> multipliers{0}, updates{0};

@@ -125,13 +125,17 @@ MeshData unpack_mesh(const uint8_t* bytes, std::size_t size) {
     const std::size_t n = positions.size() / 3, t = triangles.size() / 3;
     if (!uvs.empty() && uvs.size() != 2 * n) Reader::bad("uvs do not match the vertices");
     if (!corner_uvs.empty() && corner_uvs.size() != 6 * t) Reader::bad("corner uvs do not match the triangles");
+    // A packed mesh with uvs carries its corners' too (the mesh derives them): one packing per mesh.
+    if (!uvs.empty() && corner_uvs.empty()) Reader::bad("uvs come without their corner uvs");
     const uint64_t properties = in.scalar<uint64_t>();
     std::map<std::string, std::vector<double>> named;
     for (uint64_t i = 0; i < properties; ++i) {
         const std::vector<char> name = in.array<char>("a property name");
         std::vector<double> values = in.array<double>("a property");
         if (values.size() != n) Reader::bad("a property does not match the vertices");
-        named[std::string(name.begin(), name.end())] = std::move(values);
+        std::string key(name.begin(), name.end());
+        if (!named.empty() && !(named.rbegin()->first < key)) Reader::bad("property names are not in order");
+        named.emplace_hint(named.end(), std::move(key), std::move(values));
     }
     std::shared_ptr<BlockOrigin> origin;
     const uint8_t is_block = in.scalar<uint8_t>();
