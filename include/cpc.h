@@ -384,6 +384,19 @@ typedef struct cpc_params {
     double anisotropy;          /* >= 1; default 1 (round patterns) */
     const double* orientation;  /* optional per-vertex direction vectors */
     double orientation_axis[3]; /* default (1, 0, 0) */
+    /* Curvature-adapted density (the seed's "local curvature may adapt the
+     * multiplier density"): with 1, the density of multipliers of scale r
+     * centred where the Gaussian curvature is K is multiplied by pi r^2 over
+     * the area of a geodesic ball of radius r on the surface of constant
+     * curvature K, (t / sin t)^2 with t = sqrt(K) r / 2 (sinh where K < 0;
+     * 1 + K r^2 / 12 + ... either way), so every point is covered at every
+     * scale as on the plane and K stays the plane's.  K is per vertex, the
+     * angle defect over the mixed Voronoi area (0 on boundaries); a triangle
+     * takes its corners' mean.  The factor is kept within [1/4, 4].  Still a
+     * Poisson process: candidates drawn at the factor's bound over [l, L] are
+     * kept with probability factor / bound, by a uniform of their own.  Runs
+     * on the reference engine (or the CPU threads, with orientation). */
+    int32_t curvature_density; /* 0 (default) or 1 */
 } cpc_params;
 
 /* Fills *params with the defaults above and sets params->size. */
@@ -441,7 +454,8 @@ typedef struct cpc_field_report {
     double l, L;               /* the scales actually used, in mesh units */
     double c;
     double K;                  /* the normalisation subtracted from ln Q */
-    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2 */
+    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2; local with maps, adapted with
+                                    curvature_density */
     uint64_t multipliers;      /* multipliers drawn */
     uint64_t vertex_updates;   /* (multiplier, vertex) contributions accumulated */
     double seconds_setup;      /* parameter resolution and sampling set-up */
@@ -449,7 +463,8 @@ typedef struct cpc_field_report {
     double seconds_total;
     const char* engine;        /* static string: the engine that ran, "reference" or "opencl"
                                   (an OpenCL context on a CPU runs non-graph metrics, and any
-                                  context runs parameter maps, on the reference) */
+                                  context runs parameter maps and the curvature-adapted
+                                  density, on the reference) */
     int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
     double seconds_upload;     /* mesh to the device (0 when already resident) */
     double seconds_sampling;   /* multiplier counts and draws */

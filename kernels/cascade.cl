@@ -319,6 +319,47 @@ CPC_FN void cpc_multiplier_in_triangle(ulong seed, uint triangle, uint index, do
     *log_w = (float)cpc_sample_log_w(law, law_p, &s);
 }
 
+/* ---- curvature-adapted density ------------------------------------------ */
+
+/* The area of a geodesic ball of radius r where the Gaussian curvature is K,
+ * over the plane's pi r^2, as a function of x = K r^2: on the surface of
+ * constant curvature K it is (sin t / t)^2 with t = sqrt(x) / 2 (K > 0; the
+ * whole sphere, 4 / x, once r passes pi / sqrt(K)) and (sinh t / t)^2 (K < 0),
+ * 1 - x/12 + ... either way.  A series in -x/4 and cpc_exp only, so every
+ * device gets the same bits. */
+CPC_FN double cpc_ball_area_ratio(double x) {
+    if (x >= 9.86960440108935862) return 4.0 / x; /* pi^2 */
+    const double z = -0.25 * x;                   /* -t^2 for spheres, t^2 for saddles */
+    if (z > 2.5) {
+        const double t = cpc_sqrt(z);
+        const double s = (cpc_exp(t) - cpc_exp(-t)) * 0.5 / t;
+        return s * s;
+    }
+    /* sin t / t or sinh t / t = 1 + z/(2 3) (1 + z/(4 5) (1 + ...)); |z| <= 2.5, 12 terms: below 1e-17 */
+    double p = 1.0;
+    for (int n = 12; n >= 1; --n) p = 1.0 + z * p / (double)((2 * n) * (2 * n + 1));
+    return p * p;
+}
+
+/* The density factor that gives a ball of radius r the plane's expected
+ * coverage: the inverse of the area ratio, kept within [1/4, 4] so that a
+ * vertex's noisy curvature estimate cannot run away. */
+CPC_FN double cpc_curvature_density_factor(double x) {
+    const double f = 1.0 / cpc_ball_area_ratio(x);
+    return f > 4.0 ? 4.0 : (f < 0.25 ? 0.25 : f);
+}
+
+/* The uniform that thins the index-th candidate multiplier of an item down
+ * to the curvature-adapted density: its own stream, so the multipliers kept
+ * are the ones the plain cascade would draw. */
+#define CPC_STREAM_THINNING 0x7468696eu
+
+CPC_FN double cpc_thinning_uniform(ulong seed, uint item, uint index) {
+    cpc_stream s;
+    cpc_stream_init(&s, seed, item, index, CPC_STREAM_THINNING);
+    return cpc_uniform(&s);
+}
+
 /* ---- patterns and the fixed point ----------------------------------------- */
 
 #define KC_PATTERN_DISK 0

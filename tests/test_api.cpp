@@ -74,7 +74,7 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_context_options) == 40);
     CHECK(sizeof(cpc_mesh_desc) == 96);
     CHECK(sizeof(cpc_mesh_info) == 152);
-    CHECK(sizeof(cpc_params) == 240);
+    CHECK(sizeof(cpc_params) == 248);
     CHECK(sizeof(cpc_field_stats) == 40);
     CHECK(sizeof(cpc_field_report) == 136);
     CHECK(sizeof(cpc_ply_options) == 40);

@@ -205,6 +205,45 @@ TEST_CASE("cpc-bake --c-map and friends vary the parameters over the surface", "
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --curvature-density on a small sphere; cpc-analyze over realisations", "[cli][curvature]") {
+    const std::string dir = cpc_test::temp_dir("cli-curvature");
+    auto number = [](const std::string& json, const std::string& key) {
+        const size_t at = json.find("\"" + key + "\":");
+        REQUIRE(at != std::string::npos);
+        return std::stod(json.substr(json.find(':', at) + 1));
+    };
+    const std::string sphere = "--builtin icosphere --subdivisions 3 --l 0.5 --L 3 --json --device reference ";
+    const Run plain = bake(sphere + "-o a.ply", dir);
+    REQUIRE(plain.code == 0);
+    const Run adapted = bake(sphere + "--curvature-density --save-preset k.json -o b.ply", dir);
+    INFO(adapted.err);
+    REQUIRE(adapted.code == 0);
+    CHECK_THAT(adapted.out, Catch::Contains("\"curvature_density\": true"));
+    // On the unit sphere the density grows by the mean of (t / sin t)^2, t = r / 2, over the scale law.
+    double factor = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const double r = 0.5 * std::pow(6.0, (i + 0.5) / 2000), t = r / 2;
+        factor += std::pow(t / std::sin(t), 2) / (r * r) * std::log(6.0) / 2000;
+    }
+    factor /= (4.0 - 1.0 / 9) / 2;
+    CHECK(number(adapted.out, "expected_multipliers") / number(plain.out, "expected_multipliers") ==
+          Approx(factor).epsilon(0.01));
+    CHECK_THAT(slurp(dir + "/k.json"), Catch::Contains("\"curvature_density\": true"));
+    Run r = bake("--builtin icosphere --subdivisions 3 --preset k.json -o c.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK(slurp(dir + "/b.ply") == slurp(dir + "/c.ply"));
+    r = bake("--builtin icosphere --subdivisions 3 --curvature-density --anisotropy 3 -o d.ply", dir);
+    CHECK(r.code == 0);
+    // Several realisations: moments with standard errors across them.
+    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
+    const std::string cmd = "cd '" + dir + "' && '" + analyze + "' a.ply b.ply c.ply --l 0.5 --L 3 --json > out.json";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const std::string out = slurp(dir + "/out.json");
+    CHECK(number(out, "fields") == 3);
+    for (const char* key : {"\"mean_log_q\"", "\"var_log_q\"", "\"mean_q\"", "\"se\""}) CHECK_THAT(out, Catch::Contains(key));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][channels][orientation]") {
     const std::string dir = cpc_test::temp_dir("cli-colour");
     Run r = bake("--builtin icosphere --subdivisions 3 --channels 3 --correlation 0.3 --atlas c.exr --atlas-size 64 "

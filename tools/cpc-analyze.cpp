@@ -169,6 +169,17 @@ Estimate jackknife(size_t groups, F estimate_without) {
     return e;
 }
 
+// The model line and the first rows of the table: the moments of ln Q and Q beside the theory.
+void print_moments(const cpc_theory& theory, double c, const std::string& law, const std::string& pattern,
+                   const Estimate& mean_log, const Estimate& var_log, const Estimate& mean_q) {
+    std::printf("model: l = %.4g, L = %.4g, c = %g, law %s, pattern %s\n", theory.l, theory.L, c, law.c_str(),
+                pattern.c_str());
+    std::printf("%-26s %12s %10s %12s\n", "", "measured", "s.e.", "theory");
+    std::printf("%-26s %12.4f %10.4f %12.4f\n", "E[ln Q]", mean_log.value, mean_log.se, theory.mean_log_q);
+    std::printf("%-26s %12.4f %10.4f %12.4f\n", "Var[ln Q]", var_log.value, var_log.se, theory.var_log_q);
+    std::printf("%-26s %12.4f %10.4f %12.4f\n", "E[Q]", mean_q.value, mean_q.se, 1.0);
+}
+
 // ---- SVG ----------------------------------------------------------------------
 
 struct Plot {
@@ -241,7 +252,12 @@ int main(int argc, char** argv) {
     uint64_t seed = 1;
     cpc_params params;
     cpc_params_init(&params);
+    std::vector<std::string> more;
     app.add_option("field", path, "PLY with a per-vertex scalar (e.g. written by cpc-bake)")->required()->check(CLI::ExistingFile);
+    app.add_option("more", more,
+                   "Further realisations on the same mesh: E[ln Q], Var[ln Q] and E[Q] over all of them, with "
+                   "standard errors across realisations (for fields whose L is too large for spatial blocks)")
+        ->check(CLI::ExistingFile);
     app.add_option("--property", property, "Vertex property holding ln Q (or Q with --q)")->capture_default_str();
     app.add_flag("--q", values_are_q, "The property holds Q, not ln Q");
     auto* ol = app.add_option("--l", l, "Model: smallest scale, absolute");
@@ -288,15 +304,19 @@ int main(int argc, char** argv) {
         cpc_mesh_info info;
         cpc_mesh_info_init(&info);
         check(cpc_mesh_get_info(mesh, &info));
-        std::vector<double> lnq = read_vertex_property(path, property);
-        if (lnq.size() != info.vertex_count) throw Fail{"property count does not match the vertices"};
-        if (values_are_q)
-            for (double& x : lnq) {
-                if (!(x > 0)) throw Fail{"--q given but a value is not positive"};
-                x = std::log(x);
-            }
-        for (double x : lnq)
-            if (!std::isfinite(x)) throw Fail{"the field holds a non-finite value"};
+        const auto read_log_q = [&](const std::string& file) {
+            std::vector<double> values = read_vertex_property(file, property);
+            if (values.size() != info.vertex_count) throw Fail{file + ": property count does not match the vertices"};
+            if (values_are_q)
+                for (double& x : values) {
+                    if (!(x > 0)) throw Fail{"--q given but a value is not positive"};
+                    x = std::log(x);
+                }
+            for (double x : values)
+                if (!std::isfinite(x)) throw Fail{file + ": the field holds a non-finite value"};
+            return values;
+        };
+        std::vector<double> lnq = read_log_q(path);
 
         params.l = ol->count() ? l : l_edges;
         params.l_unit = ol->count() ? CPC_UNIT_ABSOLUTE : CPC_UNIT_MEAN_EDGE;
@@ -308,6 +328,42 @@ int main(int argc, char** argv) {
         cpc_theory_init(&theory);
         check(cpc_params_theory(&params, mesh, &theory));
         const size_t n = lnq.size();
+        if (!more.empty()) {
+            // Independent realisations: each one's means are one sample.
+            std::vector<std::vector<double>> fields = {lnq};
+            for (const std::string& file : more) fields.push_back(read_log_q(file));
+            std::vector<double> r_mean, r_q, r_var;
+            for (const auto& f : fields) {
+                double s = 0, q = 0;
+                for (double x : f) s += x, q += std::exp(x);
+                r_mean.push_back(s / double(n));
+                r_q.push_back(q / double(n));
+            }
+            const Estimate mean_log = over_blocks(r_mean), mean_q = over_blocks(r_q);
+            for (const auto& f : fields) {
+                double s = 0;
+                for (double x : f) s += (x - mean_log.value) * (x - mean_log.value);
+                r_var.push_back(s / double(n));
+            }
+            const Estimate var_log = over_blocks(r_var);
+            if (json) {
+                std::cout << nlohmann::json{{"fields", fields.size()},
+                                            {"vertices", n},
+                                            {"theory", {{"l", theory.l}, {"L", theory.L}, {"mean_log_q", theory.mean_log_q},
+                                                        {"var_log_q", theory.var_log_q}}},
+                                            {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
+                                            {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
+                                            {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}}}
+                                 .dump(2)
+                          << std::endl;
+            } else {
+                std::printf("%zu realisations of %zu vertices; standard errors across realisations\n", fields.size(), n);
+                print_moments(theory, params.c, law_name, pattern_name, mean_log, var_log, mean_q);
+            }
+            cpc_mesh_destroy(&mesh);
+            cpc_context_destroy(&ctx);
+            return 0;
+        }
 
         // Vertex positions for the spatial blocks (read back from the file through the mesh API
         // is not offered, so from the PLY's x, y, z).
@@ -445,12 +501,7 @@ int main(int argc, char** argv) {
             std::cout << j.dump(2) << std::endl;
         } else {
             std::printf("%s: %zu vertices, %zu blocks of %.4g for the standard errors\n", path.c_str(), n, blocks.size(), cell);
-            std::printf("model: l = %.4g, L = %.4g, c = %g, law %s, pattern %s\n", theory.l, theory.L, params.c,
-                        law_name.c_str(), pattern_name.c_str());
-            std::printf("%-26s %12s %10s %12s\n", "", "measured", "s.e.", "theory");
-            std::printf("%-26s %12.4f %10.4f %12.4f\n", "E[ln Q]", mean_log.value, mean_log.se, theory.mean_log_q);
-            std::printf("%-26s %12.4f %10.4f %12.4f\n", "Var[ln Q]", var_log.value, var_log.se, theory.var_log_q);
-            std::printf("%-26s %12.4f %10.4f %12.4f\n", "E[Q]", mean_q.value, mean_q.se, 1.0);
+            print_moments(theory, params.c, law_name, pattern_name, mean_log, var_log, mean_q);
             for (int k = 0; k < 3; ++k)
                 std::printf("tau(%-4g) (coarse-grained) %12.4f %10.4f %12.4f\n", qs[k], tau_est[k].value, tau_est[k].se,
                             tau_theory[k].value);

@@ -206,6 +206,10 @@ int main(int argc, char** argv) {
     app.add_option("--centres", centres_name, "Multiplier centres: surface (uniform on triangles) or vertex (the seed's)")
         ->check(CLI::IsMember(centres))
         ->capture_default_str();
+    bool curvature_density = false;
+    app.add_flag("--curvature-density", curvature_density,
+                 "Adapt the multiplier density to the Gaussian curvature, so geodesic balls on curved parts "
+                 "cover each point as on the plane");
     app.add_option("--seed", params.seed, "Random seed")->capture_default_str();
     app.add_option("--threads", threads, "Worker threads (0 = all hardware threads)")
         ->check(CLI::Range(0, 4096))
@@ -314,6 +318,7 @@ int main(int argc, char** argv) {
         key("lp_beta", params.lp_beta), key("gamma_k", params.gamma_k), key("uniform_a", params.uniform_a),
         key("w1", params.tp_w1), key("w2", params.tp_w2), key("pattern", pattern_name), key("metric", metric_name),
         key("centres", centres_name), key("c", params.c), key("seed", params.seed),
+        key("curvature_density", curvature_density),
         key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis), key("channels", channels),
         key("correlation", correlation), key("colormap", colour_map), key("bake", bake_name),
         key("c_map", map_specs["c"]), key("sigma_map", map_specs["sigma"]), key("l_map", map_specs["l"]),
@@ -519,6 +524,7 @@ int main(int argc, char** argv) {
         params.pattern = patterns.at(pattern_name);
         params.metric = metrics.at(metric_name);
         params.centres = centres.at(centres_name);
+        params.curvature_density = curvature_density ? 1 : 0;
         if (!orientation_axis.empty()) {
             char extra = 0;
             if (std::sscanf(orientation_axis.c_str(), "%lf,%lf,%lf%c", &params.orientation_axis[0],
@@ -683,6 +689,7 @@ int main(int argc, char** argv) {
                   {"metric", metric_name},
                   {"centres", centres_name},
                   {"seed", params.seed},
+                  {"curvature_density", curvature_density},
                   {"engine", rep.engine},
                   {"engine_description", engine_text},
                   {"threads", rep.threads},

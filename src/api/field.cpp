@@ -7,6 +7,7 @@
 #include "engine/orientation.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
+#include "mesh/maps.hpp"
 #include "util/percentile.hpp"
 
 namespace {
@@ -102,16 +103,41 @@ std::shared_ptr<const cpc::ParameterMaps> read_maps(const cpc_params& p, const c
     return maps;
 }
 
-// Expected multipliers: the density, local where maps say so, times the areas that carry it.
+// Per-vertex Gaussian curvature, and each triangle's corners' mean, for the curvature-adapted density.
+std::shared_ptr<const cpc::CurvatureDensity> read_curvature(const cpc_params& p, const cpc::MeshData& mesh) {
+    if (p.curvature_density != 0 && p.curvature_density != 1)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.curvature_density must be 0 or 1, not " +
+                                                   std::to_string(p.curvature_density));
+    if (!p.curvature_density) return nullptr;
+    auto curvature = std::make_shared<cpc::CurvatureDensity>();
+    curvature->vertex = cpc::gaussian_curvature(mesh);
+    curvature->triangle.resize(mesh.triangles.size() / 3);
+    for (size_t i = 0; i < curvature->triangle.size(); ++i) {
+        const uint32_t* c = &mesh.triangles[3 * i];
+        curvature->triangle[i] = (curvature->vertex[c[0]] + curvature->vertex[c[1]] + curvature->vertex[c[2]]) / 3.0;
+    }
+    return curvature;
+}
+
+// Expected multipliers: the density, local where maps say so and adapted to the curvature if asked,
+// times the areas that carry it.
 double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
-    if (!cascade.maps) return cascade.density() * mesh.report.area;
+    if (!cascade.maps && !cascade.curvature) return cascade.density() * mesh.report.area;
+    const cpc::CurvatureDensity* k = cascade.curvature.get();
     double sum = 0;
     if (cascade.surface_centres) {
-        for (size_t i = 0; i < mesh.triangle_areas.size(); ++i)
-            sum += cascade.in_triangle(uint32_t(i)).density() * mesh.triangle_areas[i];
+        for (uint32_t i = 0; i < mesh.triangle_areas.size(); ++i) {
+            const cpc::LocalParameters p = cascade.in_triangle(i);
+            const double factor = k ? cpc::Cascade::curvature_mean(k->triangle[i], p.l, p.L) : 1.0;
+            sum += p.density() * factor * mesh.triangle_areas[i];
+        }
     } else {
-        for (size_t v = 0; v < mesh.vertex_count(); ++v)
-            if (mesh.used[v]) sum += cascade.at_vertex(uint32_t(v)).density() * mesh.vertex_areas[v];
+        for (uint32_t v = 0; v < mesh.vertex_count(); ++v) {
+            if (!mesh.used[v]) continue;
+            const cpc::LocalParameters p = cascade.at_vertex(v);
+            const double factor = k ? cpc::Cascade::curvature_mean(k->vertex[v], p.l, p.L) : 1.0;
+            sum += p.density() * factor * mesh.vertex_areas[v];
+        }
     }
     return sum;
 }
@@ -129,6 +155,7 @@ Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     Prepared job;
     job.cascade = resolve_cascade(p, data.report);
     job.cascade.maps = read_maps(p, data);
+    job.cascade.curvature = read_curvature(p, data);
     job.cascade.validate();
     job.expected = expected_multipliers(job.cascade, data);
     if (!(job.expected * work <= double(p.max_multipliers)))
@@ -162,9 +189,10 @@ cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const
         if (orientation) {
             result = cpc::synthesise_oriented(data, cascade, *orientation, context->options.threads, progress);
         } else {
-            // Maps are drawn by the reference engine only; the texture is the one any engine would give.
+            // Maps and the curvature-adapted density are drawn by the reference engine only; the
+            // texture is the one any engine would give.
             std::unique_ptr<cpc::Engine> reference;
-            if (cascade.maps && std::string(context->engine->name()) != "reference")
+            if ((cascade.maps || cascade.curvature) && std::string(context->engine->name()) != "reference")
                 reference = cpc::make_reference_engine(context->options.threads);
             result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress);
         }

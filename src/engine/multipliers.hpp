@@ -21,13 +21,15 @@ inline std::size_t multiplier_items(const MeshData& mesh, const Cascade& cascade
     return cascade.surface_centres ? mesh.triangles.size() / 3 : mesh.vertex_count();
 }
 
-// Calls visit(seeds, multiplier) for each multiplier of item k; returns their count.
+// Calls visit(seeds, multiplier) for each multiplier of item k (the
+// candidates the curvature-adapted density keeps); returns their count.
 template <class Visit>
 uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_t k, Visit&& visit) {
     const bool surface = cascade.surface_centres;
     const double area = surface ? mesh.triangle_areas[k] : (mesh.used[k] ? mesh.vertex_areas[k] : 0.0);
     if (!(area > 0.0)) return 0;
     const uint32_t count = surface ? cascade.count_in_triangle(k, area) : cascade.count_at(k, area);
+    uint32_t kept = 0;
     for (uint32_t j = 0; j < count; ++j) {
         kc::cpc_seeds seeds;
         Multiplier m;
@@ -40,9 +42,11 @@ uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_
             m = cascade.multiplier(k, j);
             kc::cpc_seeds_at_vertex(mesh.positions.data(), k, &seeds);
         }
+        if (!cascade.keeps(k, j, m)) continue;
         visit(seeds, m);
+        ++kept;
     }
-    return count;
+    return kept;
 }
 
 // Every multiplier of the cascade summed into per-vertex ln Q on `threads`

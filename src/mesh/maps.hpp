@@ -35,4 +35,9 @@ const std::vector<double>& vertex_property(const MeshData& mesh, const std::stri
 // vertices without area.  Meshes oriented inside out give the opposite sign.
 std::vector<double> mean_curvature(const MeshData& mesh);
 
+// Gaussian curvature K per vertex (1/R^2 on a sphere of radius R): the angle
+// defect over the mixed Voronoi area; 0 on boundaries, at non-manifold
+// vertices and at vertices without area.
+std::vector<double> gaussian_curvature(const MeshData& mesh);
+
 }  // namespace cpc

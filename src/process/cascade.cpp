@@ -133,9 +133,46 @@ double Cascade::plane_var_log() const {
     return 2.0 * kPi * c * std::log(L / l) * f2 * law.mean_log_squared();
 }
 
+double Cascade::curvature_bound(double K, double l, double L) {
+    return std::max(kc::cpc_curvature_density_factor(K * l * l), kc::cpc_curvature_density_factor(K * L * L));
+}
+
+double Cascade::curvature_mean(double K, double l, double L) {
+    // In y = ln r the weight is e^-2y, and (factor - 1) e^-2y is smooth and
+    // about K/12 at small scales: 32 Gauss-Legendre nodes resolve it.
+    static const double node[16] = {0.0483076656877383, 0.1444719615827965, 0.2392873622521371, 0.3318686022821277,
+                                    0.4213512761306353, 0.5068999089322294, 0.5877157572407623, 0.6630442669302152,
+                                    0.7321821187402897, 0.7944837959679424, 0.8493676137325700, 0.8963211557660521,
+                                    0.9349060759377397, 0.9647622555875064, 0.9856115115452684, 0.9972638618494816};
+    static const double weight[16] = {0.0965400885147277, 0.0956387200792747, 0.0938443990808045, 0.0911738786957638,
+                                      0.0876520930044038, 0.0833119242269467, 0.0781938957870702, 0.0723457941088483,
+                                      0.0658222227763617, 0.0586840934785356, 0.0509980592623761, 0.0428358980222268,
+                                      0.0342738629130218, 0.0253920653092620, 0.0162743947309057, 0.0070186100094705};
+    if (K == 0) return 1.0;
+    const double a = std::log(l), b = std::log(L), mid = (a + b) / 2, half = (b - a) / 2;
+    double sum = 0;
+    for (int i = 0; i < 16; ++i)
+        for (double y : {mid - half * node[i], mid + half * node[i]}) {
+            const double r2 = std::exp(2 * y);
+            sum += weight[i] * (kc::cpc_curvature_density_factor(K * r2) - 1.0) / r2;
+        }
+    return 1.0 + sum * half / ((1.0 / (l * l) - 1.0 / (L * L)) / 2.0);
+}
+
+bool Cascade::keeps(uint32_t item, uint32_t index, const Multiplier& m) const {
+    if (!curvature) return true;
+    const LocalParameters p = surface_centres ? in_triangle(item) : at_vertex(item);
+    const double K = surface_centres ? curvature->triangle[item] : curvature->vertex[item];
+    const double r = m.radius;
+    return kc::cpc_thinning_uniform(seed, item, index) * curvature_bound(K, p.l, p.L) <
+           kc::cpc_curvature_density_factor(K * r * r);
+}
+
 // Without maps the local parameters are the global ones, so both paths draw the same.
 uint32_t Cascade::count_at(uint32_t vertex, double area) const {
-    return kc::cpc_count_at(seed, vertex, (maps ? at_vertex(vertex).density() : density()) * area);
+    const LocalParameters p = at_vertex(vertex);
+    const double bound = curvature ? curvature_bound(curvature->vertex[vertex], p.l, p.L) : 1.0;
+    return kc::cpc_count_at(seed, vertex, (maps ? p.density() : density()) * bound * area);
 }
 
 Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
@@ -148,7 +185,9 @@ Multiplier Cascade::multiplier(uint32_t vertex, uint32_t index) const {
 }
 
 uint32_t Cascade::count_in_triangle(uint32_t triangle, double area) const {
-    return kc::cpc_count_in_triangle(seed, triangle, (maps ? in_triangle(triangle).density() : density()) * area);
+    const LocalParameters p = in_triangle(triangle);
+    const double bound = curvature ? curvature_bound(curvature->triangle[triangle], p.l, p.L) : 1.0;
+    return kc::cpc_count_in_triangle(seed, triangle, (maps ? p.density() : density()) * bound * area);
 }
 
 Multiplier Cascade::multiplier_in_triangle(uint32_t triangle, uint32_t index, double& b1, double& b2) const {

@@ -29,6 +29,13 @@ struct ParameterMaps {
     std::vector<double> c_tri, law_tri, l_tri, L_tri;  // per triangle
 };
 
+// Gaussian curvature for the curvature-adapted density (the seed's "local
+// curvature may adapt the multiplier density"): per vertex, and per
+// triangle the mean of its corners'.
+struct CurvatureDensity {
+    std::vector<double> vertex, triangle;
+};
+
 // The parameters in force at one vertex or triangle.
 struct LocalParameters {
     double c, l, L;
@@ -44,6 +51,11 @@ struct Cascade {
     bool surface_centres = false;  // centres uniform on triangles, else at vertices
     uint64_t seed = 1;
     std::shared_ptr<const ParameterMaps> maps;  // null: the parameters are the same everywhere
+    // Non-null: the density at scale r is multiplied by the plane's ball area
+    // over the curved one's (cpc_curvature_density_factor), so every point is
+    // covered at every scale as on the plane.  Drawn as candidates at the
+    // factor's bound over [l, L], each kept with probability factor / bound.
+    std::shared_ptr<const CurvatureDensity> curvature;
 
     // Throws INVALID_PARAMETER naming the offending value (of a map, its vertex).
     void validate() const;
@@ -60,7 +72,16 @@ struct Cascade {
     double plane_mean_log() const;
     double plane_var_log() const;
 
-    // N_k ~ Poisson(density * area_k) for vertex k.
+    // The density factor's largest value over [l, L] where the curvature is K
+    // (it is monotone in r), and its mean over the scale law: the candidates'
+    // and the kept multipliers' densities over the plain one.
+    static double curvature_bound(double K, double l, double L);
+    static double curvature_mean(double K, double l, double L);
+    // Whether candidate `index` of item k (a triangle with surface centres,
+    // else a vertex) is kept; always true without curvature.
+    bool keeps(uint32_t item, uint32_t index, const Multiplier& m) const;
+
+    // N_k ~ Poisson(density * area_k) for vertex k (candidates, with curvature).
     uint32_t count_at(uint32_t vertex, double area) const;
     // The j-th multiplier of vertex k.
     Multiplier multiplier(uint32_t vertex, uint32_t index) const;
