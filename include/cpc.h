@@ -475,6 +475,31 @@ typedef struct cpc_field_report {
 CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
 CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
 
+/* Displacement: the field's texture as relief.  Each vertex moves along its
+ * unit normal (area-weighted over its triangles) by amount * t, t the
+ * quantity normalised over the used vertices, 0 at its minimum and 1 at its
+ * maximum (0 everywhere when it is constant). */
+typedef struct cpc_displace_options {
+    size_t size;      /* sizeof(cpc_displace_options) */
+    double amount;    /* mesh units at t = 1 (negative: inwards), |amount| <= 1000 bounding-box
+                         diagonals; default 0 */
+    int32_t quantity; /* cpc_quantity that sets t: CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q */
+} cpc_displace_options;
+
+CPC_API cpc_result cpc_displace_options_init(cpc_displace_options* options);
+
+/* A new field with the same values on the displaced mesh (its triangles,
+ * uvs and file properties kept): write it as PLY, make an atlas and a preview
+ * of its mesh (cpc_field_get_mesh), bake it in CPC_BAKE_VERTEX mode (texel
+ * bakes are refused: its multipliers lie on the undisplaced surface).
+ * Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (amount not finite or
+ * absurd, unknown quantity).  The caller owns *displaced (cpc_field_destroy). */
+CPC_API cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced);
+
+/* A new handle to the mesh the field lies on (cpc_mesh_destroy it; the field
+ * keeps its own). */
+CPC_API cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh);
+
 /* ------------------------------------------------------------------ theory */
 
 /* What the model predicts on a plane with exact distances, away from the

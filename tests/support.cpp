@@ -141,4 +141,14 @@ Ply read_ply(const std::string& path) {
     return ply;
 }
 
+cpc_context reference_context(int threads) {
+    cpc_context_options o;
+    cpc_context_options_init(&o);
+    o.engine = CPC_ENGINE_REFERENCE;
+    o.threads = threads;
+    cpc_context ctx = nullptr;
+    if (cpc_context_create(&o, &ctx) != CPC_SUCCESS) throw std::runtime_error(cpc_last_error());
+    return ctx;
+}
+
 }  // namespace cpc_test

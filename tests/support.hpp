@@ -38,6 +38,10 @@ private:
     void (*previous_)(int) = nullptr;
 };
 
+// A context on the reference engine (threads 0: all), for tests that need no device;
+// cpc_context_destroy it.
+cpc_context reference_context(int threads = 0);
+
 // A fresh empty folder under the system temp directory.
 std::string temp_dir(const std::string& tag);
 

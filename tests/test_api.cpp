@@ -87,6 +87,7 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_exr_options) == 40);
     CHECK(sizeof(cpc_preview_options) == 40);
     CHECK(sizeof(cpc_map_desc) == 64);
+    CHECK(sizeof(cpc_displace_options) == 24);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }

@@ -244,6 +244,53 @@ TEST_CASE("cpc-bake --curvature-density on a small sphere; cpc-analyze over real
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --displace: the terrain preset writes its relief", "[cli][displace][presets]") {
+    const std::string dir = cpc_test::temp_dir("cli-displace");
+    const std::string terrain = std::string("--builtin icosphere --subdivisions 3 --preset '") + CPC_PRESETS +
+                                "/terrain.json' --json ";
+    const Run relief = bake(terrain + "--atlas t.exr --atlas-size 64 -o t.ply", dir);
+    INFO(relief.err);
+    REQUIRE(relief.code == 0);
+    CHECK_THAT(relief.out, Catch::Contains("\"displace\": 0.03"));
+    REQUIRE(bake(terrain + "--displace 0 -o f.ply", dir).code == 0);
+    const cpc_test::Ply moved = cpc_test::read_ply(dir + "/t.ply"), flat = cpc_test::read_ply(dir + "/f.ply");
+    const std::size_t lnq = index_of(flat, "lnq");
+    // On the unit sphere the normals point outwards: each vertex rises by 0.03 diagonals times
+    // ln Q normalised to [0, 1] (vertices split on seams repeat, so compare by position).
+    const size_t at = relief.out.find("\"bbox_diagonal\":");
+    REQUIRE(at != std::string::npos);
+    const double diagonal = std::stod(relief.out.substr(relief.out.find(':', at) + 1));
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& row : flat.vertex_values) lo = std::min(lo, row[lnq]), hi = std::max(hi, row[lnq]);
+    double worst = 0;
+    for (std::size_t v = 0; v < flat.vertices; ++v) {
+        const auto& a = flat.vertex_values[v];
+        const double rise = 0.03 * diagonal * (a[lnq] - lo) / (hi - lo);
+        bool found = false;
+        for (const auto& b : moved.vertex_values) {
+            const double ra = std::hypot(a[0], a[1], a[2]), rb = std::hypot(b[0], b[1], b[2]);
+            if (std::fabs(b[lnq] - a[lnq]) > 0 || std::fabs((a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (ra * rb) - 1) > 1e-6)
+                continue;
+            worst = std::max(worst, std::fabs(rb - ra - rise));
+            found = true;
+            break;
+        }
+        REQUIRE(found);
+    }
+    CHECK(worst < 2e-3 * 0.03 * diagonal);  // float files, and normals a hair off radial
+    const std::string obj = slurp(dir + "/t.obj");
+    CHECK(obj.find("v ") != std::string::npos);
+    Run r = bake("--builtin icosphere --subdivisions 2 --displace 0.1 --channels 3 -o c.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("one-channel"));
+    r = bake("--builtin icosphere --subdivisions 2 --displace nan -o n.ply", dir);
+    CHECK(r.code == 2);
+    r = bake("--builtin icosphere --subdivisions 2 --displace 0.1 --preview x.png --bake texel -o x.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("displaced"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][channels][orientation]") {
     const std::string dir = cpc_test::temp_dir("cli-colour");
     Run r = bake("--builtin icosphere --subdivisions 3 --channels 3 --correlation 0.3 --atlas c.exr --atlas-size 64 "

@@ -14,6 +14,7 @@
 #include "mesh/generators.hpp"
 #include "mesh/maps.hpp"
 #include "util/kernel_code.hpp"
+#include "support.hpp"
 
 namespace {
 
@@ -139,12 +140,7 @@ TEST_CASE("curvature density: on a small sphere coverage and ln Q match the plan
     // Unit sphere, l = 0.5, L = 3 (the seed's open point at its sharpest: balls wrap around the
     // sphere).  Per realisation: vertex updates per vertex (the coverage, pi c ln(L/l) on a plane),
     // the mean of ln Q and of (ln Q)^2 over the vertices; standard errors across seeds.
-    cpc_context ctx = nullptr;
-    cpc_context_options o;
-    cpc_context_options_init(&o);
-    o.engine = CPC_ENGINE_REFERENCE;
-    o.threads = 1;
-    REQUIRE(cpc_context_create(&o, &ctx) == CPC_SUCCESS);
+    cpc_context ctx = cpc_test::reference_context(1);
     cpc_mesh mesh = nullptr;
     REQUIRE(cpc_mesh_create_icosphere(ctx, 1.0, 3, &mesh) == CPC_SUCCESS);
     cpc_mesh_info info;
@@ -204,11 +200,7 @@ TEST_CASE("curvature density: on a small sphere coverage and ln Q match the plan
 }
 
 TEST_CASE("curvature density: on a flat grid it changes nothing; bad values are refused", "[curvature]") {
-    cpc_context ctx = nullptr;
-    cpc_context_options o;
-    cpc_context_options_init(&o);
-    o.engine = CPC_ENGINE_REFERENCE;
-    REQUIRE(cpc_context_create(&o, &ctx) == CPC_SUCCESS);
+    cpc_context ctx = cpc_test::reference_context();
     cpc_mesh grid = nullptr;
     REQUIRE(cpc_mesh_create_grid(ctx, 1.0, 1.0, 60, 60, 0.3, 1, 4, &grid) == CPC_SUCCESS);
     cpc_params p;

@@ -264,6 +264,11 @@ int main(int argc, char** argv) {
                    "NX,NY,NZ: per-vertex PLY properties holding the direction field (instead of an axis)")
         ->group("Orientation");
 
+    double displace = 0;
+    app.add_option("--displace", displace,
+                   "Displace the vertices along their normals by this fraction of the bounding-box diagonal times "
+                   "ln Q normalised to [0, 1] (the PLY, OBJ and preview show the relief)")
+        ->capture_default_str();
     std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
     int atlas_size = 2048, padding = 4, gutter = 16, view_size = 512, views = 3;
     bool half = false;
@@ -318,7 +323,7 @@ int main(int argc, char** argv) {
         key("lp_beta", params.lp_beta), key("gamma_k", params.gamma_k), key("uniform_a", params.uniform_a),
         key("w1", params.tp_w1), key("w2", params.tp_w2), key("pattern", pattern_name), key("metric", metric_name),
         key("centres", centres_name), key("c", params.c), key("seed", params.seed),
-        key("curvature_density", curvature_density),
+        key("curvature_density", curvature_density), key("displace", displace),
         key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis), key("channels", channels),
         key("correlation", correlation), key("colormap", colour_map), key("bake", bake_name),
         key("c_map", map_specs["c"]), key("sigma_map", map_specs["sigma"]), key("l_map", map_specs["l"]),
@@ -562,6 +567,8 @@ int main(int argc, char** argv) {
             if (maps.count("l")) params.l_map = maps["l"].data();
             if (maps.count("L")) params.L_map = maps["L"].data();
         }
+        if (displace != 0 && channels != 1)
+            throw Failure{CPC_ERROR_INVALID_PARAMETER, "--displace takes a one-channel texture"};
         int last_percent = -1;
         const bool bar = !quiet && isatty(fileno(stderr));
         if (bar) {
@@ -578,6 +585,19 @@ int main(int argc, char** argv) {
         }
         if (bar) std::fprintf(stderr, "\n");
         check(sr);
+        if (displace != 0) {  // from here on the field lies on its relief
+            cpc_displace_options dopt;
+            cpc_displace_options_init(&dopt);
+            dopt.amount = displace * info.bbox_diagonal;
+            cpc_field moved = nullptr;
+            check(cpc_field_displace(field, &dopt, &moved));
+            cpc_field_destroy(&field);
+            field = moved;
+            cpc_mesh moved_mesh = nullptr;
+            check(cpc_field_get_mesh(field, &moved_mesh));
+            cpc_mesh_destroy(&mesh);
+            mesh = moved_mesh;
+        }
 
         cpc_atlas_info ainfo;
         cpc_atlas_info_init(&ainfo);
@@ -690,6 +710,7 @@ int main(int argc, char** argv) {
                   {"centres", centres_name},
                   {"seed", params.seed},
                   {"curvature_density", curvature_density},
+                  {"displace", displace},
                   {"engine", rep.engine},
                   {"engine_description", engine_text},
                   {"threads", rep.threads},

@@ -240,6 +240,10 @@ cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const
     img->mesh = atlas->mesh;
     if (o.mode == CPC_BAKE_TEXEL && field->oriented)
         cpc::fail(CPC_ERROR_UNSUPPORTED, "texel bakes of oriented patterns are not supported; use CPC_BAKE_VERTEX");
+    if (o.mode == CPC_BAKE_TEXEL && field->displaced)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER,
+                  "texel bakes of a displaced field are refused (its multipliers lie on the undisplaced surface); "
+                  "use CPC_BAKE_VERTEX");
     if (o.mode == CPC_BAKE_TEXEL) {
         const cpc::ProgressFn progress =
             o.progress ? cpc::ProgressFn([&](double f) { return o.progress(o.progress_user, f) != 0; }) : nullptr;

@@ -251,6 +251,37 @@ void require_quantity(int32_t quantity) {
 }
 
 
+cpc_displace_options default_displace_options() {
+    cpc_displace_options o{};
+    o.size = sizeof(o);
+    o.quantity = CPC_QUANTITY_LNQ;
+    return o;
+}
+
+// t per vertex: the quantity from 0 at its minimum over the used vertices to 1 at its maximum.
+std::vector<double> displacement_heights(const cpc_field_s& field, int32_t quantity) {
+    const cpc::MeshData& mesh = *field.mesh;
+    auto value = [&](double log_q) { return quantity == CPC_QUANTITY_Q ? std::exp(log_q) : log_q; };
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t v = 0; v < field.log_q.size(); ++v)
+        if (mesh.used[v]) lo = std::min(lo, value(field.log_q[v])), hi = std::max(hi, value(field.log_q[v]));
+    std::vector<double> t(field.log_q.size(), 0.0);
+    if (hi > lo)
+        for (size_t v = 0; v < t.size(); ++v)
+            if (mesh.used[v]) t[v] = (value(field.log_q[v]) - lo) / (hi - lo);
+    return t;
+}
+
+// The mesh with vertex v moved by amount * t[v] along its unit normal; the rest as it was.
+cpc::MeshData displaced_mesh(const cpc::MeshData& mesh, const std::vector<double>& t, double amount) {
+    const std::vector<double> normals = cpc::vertex_normals(mesh);
+    std::vector<double> positions = mesh.positions;
+    for (size_t i = 0; i < positions.size(); ++i) positions[i] += amount * t[i / 3] * normals[i];
+    cpc::MeshData moved = cpc::build_mesh_data(std::move(positions), mesh.triangles, mesh.uvs, mesh.corner_uvs);
+    moved.vertex_properties = mesh.vertex_properties;
+    return moved;
+}
+
 }  // namespace
 
 extern "C" {
@@ -423,6 +454,39 @@ cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::write_struct(report, field->report, "report");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_displace_options_init(cpc_displace_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(options, "options");
+    *options = default_displace_options();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(displaced, "displaced");
+    const cpc_displace_options o = cpc::api::read_struct(options, default_displace_options(), "options");
+    require_quantity(o.quantity);
+    const cpc::MeshData& mesh = *field->mesh;
+    if (!std::isfinite(o.amount) || !(std::fabs(o.amount) <= 1000.0 * mesh.report.bbox_diagonal))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.amount must be finite and at most 1000 bounding-box diagonals");
+    auto f = std::make_unique<cpc_field_s>(*field);
+    f->mesh = std::make_shared<const cpc::MeshData>(displaced_mesh(mesh, displacement_heights(*field, o.quantity), o.amount));
+    f->displaced = true;
+    *displaced = f.release();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(mesh, "mesh");
+    auto m = std::make_unique<cpc_mesh_s>();
+    m->data = field->mesh;
+    *mesh = m.release();
     CPC_END(nullptr)
 }
 

@@ -32,6 +32,7 @@ struct cpc_field_s {
     std::shared_ptr<const cpc::MeshData> mesh;  // kept alive with the field
     std::vector<cpc::Cascade> parts;            // what made it (summed), for texel-mode bakes
     bool oriented = false;                      // made with oriented patterns
+    bool displaced = false;                     // its mesh moved off the surface the multipliers lie on
     std::vector<double> log_q;
     std::vector<double> sorted_log_q;  // used vertices only, for percentiles
     cpc_field_report report{};
