@@ -300,6 +300,21 @@ CPC_API cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, do
  * the message lists those the mesh has), BUFFER_TOO_SMALL. */
 CPC_API cpc_result cpc_mesh_get_property(cpc_mesh mesh, const char* name, double* dst, size_t capacity);
 
+typedef enum cpc_curvature_direction {
+    CPC_CURVATURE_MIN = 0, /* the direction in which the surface bends least (a cylinder's axis) */
+    CPC_CURVATURE_MAX = 1  /* the direction in which it bends most (around a cylinder) */
+} cpc_curvature_direction;
+
+/* Principal curvature directions as a direction field, e.g. for
+ * cpc_params.orientation: per vertex a unit tangent (3 values; dst holds
+ * capacity >= 3 * vertex count) along the smaller or the larger |principal
+ * curvature|, from a least-squares quadric h = a u^2 + b u v + c v^2 over the
+ * vertex's one-ring in its tangent plane (its Hessian is the shape operator);
+ * zero where the ring cannot fix one (fewer than three neighbours, a
+ * degenerate fit), any tangent at umbilics (a sphere).  Errors:
+ * INVALID_PARAMETER (which), BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_mesh_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity);
+
 /* ------------------------------------------------------------- parameters */
 
 typedef enum cpc_law {

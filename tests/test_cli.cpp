@@ -313,6 +313,10 @@ TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][
     r = bake("d.ply --l 0.05 --L 0.5 --anisotropy 3 --orientation-property dx,dy,dw -o d.out.ply", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("dw"));
+    r = bake("--builtin torus --anisotropy 4 --orientation-curvature max -o k.ply", dir);
+    CHECK(r.code == 0);
+    r = bake("--builtin torus --anisotropy 4 --orientation-curvature mid -o k.ply", dir);
+    CHECK(r.code == 2);
     r = bake("--builtin icosphere --subdivisions 2 --anisotropy 0.5", dir);
     CHECK(r.code == 2);
     r = bake("--builtin icosphere --subdivisions 2 --channels 2", dir);

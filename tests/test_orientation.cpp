@@ -320,3 +320,96 @@ TEST_CASE("orientation: the public API synthesises oriented textures and refuses
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&context);
 }
+
+namespace {
+
+// An open cylinder of radius 0.5 along z from -1 to 1, `around` x `along` quads, split by diagonals.
+cpc::MeshData cylinder(uint32_t around, uint32_t along) {
+    std::vector<double> p;
+    std::vector<uint32_t> t;
+    for (uint32_t j = 0; j <= along; ++j)
+        for (uint32_t i = 0; i < around; ++i) {
+            const double a = 2 * kPi * i / around;
+            p.insert(p.end(), {0.5 * std::cos(a), 0.5 * std::sin(a), -1.0 + 2.0 * j / along});
+        }
+    auto id = [&](uint32_t i, uint32_t j) { return j * around + i % around; };
+    for (uint32_t j = 0; j < along; ++j)
+        for (uint32_t i = 0; i < around; ++i)
+            t.insert(t.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    return cpc::build_mesh_data(std::move(p), std::move(t), {});
+}
+
+}  // namespace
+
+TEST_CASE("orientation: principal curvature directions on a cylinder, and the footprint follows them", "[orientation][curvature]") {
+    const uint32_t around = 96, along = 48;
+    const cpc::MeshData m = cylinder(around, along);
+    const std::vector<double> most = cpc::curvature_directions(m, true), least = cpc::curvature_directions(m, false);
+    const double tolerance = std::sin(3.0 * kPi / 180);
+    double worst_most = 0, worst_least = 0;
+    for (uint32_t v = 2 * around; v < (along - 1) * around; ++v) {  // rows away from the rims
+        const double* p = &m.positions[3 * v];
+        const double radial[3] = {p[0] / 0.5, p[1] / 0.5, 0};
+        const double* a = &most[3 * v];
+        const double* b = &least[3 * v];
+        REQUIRE(std::hypot(a[0], a[1], a[2]) == Approx(1.0));
+        // Most bending: around (no axial or radial part); least: along the axis.
+        worst_most = std::max({worst_most, std::fabs(a[2]), std::fabs(a[0] * radial[0] + a[1] * radial[1])});
+        worst_least = std::max(worst_least, std::sqrt(std::max(0.0, 1 - b[2] * b[2])));
+    }
+    INFO("largest sine off: most " << worst_most << ", least " << worst_least);
+    CHECK(worst_most < tolerance);
+    CHECK(worst_least < tolerance);
+
+    // An ellipse of axes 2r along the field and r/2 across it, from a vertex in the middle.
+    const double r = 0.2, anisotropy = 4;
+    const uint32_t c = along / 2 * around;
+    cpc::kc::cpc_seeds seeds;
+    cpc::kc::cpc_seeds_at_vertex(m.positions.data(), c, &seeds);
+    const double edge = 2.0 / along;  // the longer of the two edge lengths of the grid
+    for (bool bend : {false, true}) {
+        INFO((bend ? "most" : "least") << " bending");
+        const auto o = cpc::make_orientation(m, bend ? most : least, {1, 0, 0}, anisotropy);
+        double axial = 0, arc = 0;
+        for (uint32_t v : footprint(m, *o, seeds, float(r))) {
+            const double* p = &m.positions[3 * v];
+            axial = std::max(axial, std::fabs(p[2] - m.positions[3 * c + 2]));
+            arc = std::max(arc, 0.5 * std::fabs(std::atan2(p[1], p[0])));
+        }
+        INFO("extent along the axis " << axial << ", around " << arc);
+        CHECK(std::fabs((bend ? arc : axial) - r * std::sqrt(anisotropy)) < edge);
+        CHECK(std::fabs((bend ? axial : arc) - r / std::sqrt(anisotropy)) < edge);
+    }
+}
+
+TEST_CASE("orientation: curvature directions through the API, with bad requests refused", "[orientation][curvature]") {
+    cpc_context ctx = cpc_test::reference_context();
+    cpc_mesh torus = nullptr;
+    REQUIRE(cpc_mesh_create_torus(ctx, 1.0, 0.4, 64, 32, &torus) == CPC_SUCCESS);
+    std::vector<double> dirs(3 * 64 * 32);
+    REQUIRE(cpc_mesh_curvature_directions(torus, CPC_CURVATURE_MAX, dirs.data(), dirs.size()) == CPC_SUCCESS);
+    // Around the tube (|k| = 2.5) bends more than along the big circle (|k| <= 1.67), everywhere.
+    const cpc::MeshData m = cpc::make_torus(1.0, 0.4, 64, 32);
+    double worst = 0;
+    for (size_t v = 0; v < 64 * 32; ++v) {
+        const double* d = &dirs[3 * v];
+        const double* q = &m.positions[3 * v];
+        REQUIRE(std::hypot(d[0], d[1], d[2]) == Approx(1.0));
+        worst = std::max(worst, std::fabs(-q[1] * d[0] + q[0] * d[1]) / std::hypot(q[0], q[1]));
+    }
+    INFO("largest sine off the tube's circle: " << worst);
+    CHECK(worst < std::sin(3.0 * kPi / 180));
+    cpc_params p;
+    cpc_params_init(&p);
+    p.anisotropy = 4;
+    p.orientation = dirs.data();
+    p.map_length = 64 * 32;
+    cpc_field f = nullptr;
+    CHECK(cpc_synthesize(ctx, torus, &p, &f) == CPC_SUCCESS);
+    cpc_field_destroy(&f);
+    CHECK(cpc_mesh_curvature_directions(torus, 2, dirs.data(), dirs.size()) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_mesh_curvature_directions(torus, CPC_CURVATURE_MIN, dirs.data(), dirs.size() - 1) == CPC_ERROR_BUFFER_TOO_SMALL);
+    CHECK(cpc_mesh_curvature_directions(torus, CPC_CURVATURE_MIN, nullptr, dirs.size()) == CPC_ERROR_NULL_ARGUMENT);
+    cpc_mesh_destroy(&torus);
+    cpc_context_destroy(&ctx);
+}

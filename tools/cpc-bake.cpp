@@ -259,9 +259,14 @@ int main(int argc, char** argv) {
     app.add_option("--orientation-axis", orientation_axis,
                    "X,Y,Z: the direction the ellipses follow, projected on the surface (default 1,0,0)")
         ->group("Orientation");
-    std::string orientation_property;
-    app.add_option("--orientation-property", orientation_property,
-                   "NX,NY,NZ: per-vertex PLY properties holding the direction field (instead of an axis)")
+    std::string orientation_property, orientation_curvature;
+    auto* opt_op = app.add_option("--orientation-property", orientation_property,
+                                  "NX,NY,NZ: per-vertex PLY properties holding the direction field (instead of an axis)")
+                       ->group("Orientation");
+    app.add_option("--orientation-curvature", orientation_curvature,
+                   "min or max: the principal curvature directions as the field (least or most bending)")
+        ->check(CLI::IsMember({"min", "max"}))
+        ->excludes(opt_op)
         ->group("Orientation");
 
     double displace = 0;
@@ -324,7 +329,8 @@ int main(int argc, char** argv) {
         key("w1", params.tp_w1), key("w2", params.tp_w2), key("pattern", pattern_name), key("metric", metric_name),
         key("centres", centres_name), key("c", params.c), key("seed", params.seed),
         key("curvature_density", curvature_density), key("displace", displace),
-        key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis), key("channels", channels),
+        key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis),
+        key("orientation_curvature", orientation_curvature), key("channels", channels),
         key("correlation", correlation), key("colormap", colour_map), key("bake", bake_name),
         key("c_map", map_specs["c"]), key("sigma_map", map_specs["sigma"]), key("l_map", map_specs["l"]),
         key("L_map", map_specs["L"]),
@@ -547,6 +553,15 @@ int main(int argc, char** argv) {
                 check(cpc_mesh_get_property(mesh, names[size_t(k)].c_str(), component.data(), component.size()));
                 for (size_t v = 0; v < info.vertex_count; ++v) directions[3 * v + size_t(k)] = component[v];
             }
+            params.orientation = directions.data();
+            params.map_length = info.vertex_count;
+        }
+        if (!orientation_curvature.empty()) {
+            if (orientation_curvature != "min" && orientation_curvature != "max")
+                throw Failure{CPC_ERROR_INVALID_PARAMETER, "orientation_curvature must be min or max"};
+            directions.resize(3 * info.vertex_count);
+            check(cpc_mesh_curvature_directions(mesh, orientation_curvature == "max" ? CPC_CURVATURE_MAX : CPC_CURVATURE_MIN,
+                                                directions.data(), directions.size()));
             params.orientation = directions.data();
             params.map_length = info.vertex_count;
         }

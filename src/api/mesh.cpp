@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "api/boundary.hpp"
+#include "engine/orientation.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
@@ -231,6 +232,21 @@ cpc_result cpc_mesh_get_property(cpc_mesh mesh, const char* name, double* dst, s
         cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the mesh has " +
                                                   std::to_string(values.size()) + " vertices");
     std::copy(values.begin(), values.end(), dst);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_mesh_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity) {
+    CPC_BEGIN
+    cpc::api::require_handle(mesh, "mesh");
+    cpc::api::require_handle(dst, "dst");
+    if (which != CPC_CURVATURE_MIN && which != CPC_CURVATURE_MAX)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "which must be CPC_CURVATURE_MIN or CPC_CURVATURE_MAX");
+    const size_t needed = 3 * mesh->data->vertex_count();
+    if (capacity < needed)
+        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the directions need " +
+                                                  std::to_string(needed));
+    const std::vector<double> directions = cpc::curvature_directions(*mesh->data, which == CPC_CURVATURE_MAX);
+    std::copy(directions.begin(), directions.end(), dst);
     CPC_END(nullptr)
 }
 

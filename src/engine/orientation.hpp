@@ -38,6 +38,11 @@ std::shared_ptr<const Orientation> make_orientation(const MeshData& mesh, const 
 FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                               int threads, const ProgressFn& progress);
 
+// Principal curvature directions: per vertex the unit tangent along which the surface bends
+// most (or least), |normal curvature|, from a least-squares quadric over the one-ring in the
+// tangent plane; zero where the ring cannot fix one (fewer than three neighbours, degenerate).
+std::vector<double> curvature_directions(const MeshData& mesh, bool most);
+
 // Area-weighted unit vertex normals, 3 per vertex (zero for a vertex in no triangle).
 std::vector<double> vertex_normals(const MeshData& mesh);
 
