@@ -307,6 +307,21 @@ CPC_API cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, do
  * the message lists those the mesh has), BUFFER_TOO_SMALL. */
 CPC_API cpc_result cpc_mesh_get_property(cpc_mesh mesh, const char* name, double* dst, size_t capacity);
 
+typedef enum cpc_curvature_direction {
+    CPC_CURVATURE_MIN = 0, /* the direction in which the surface bends least (a cylinder's axis) */
+    CPC_CURVATURE_MAX = 1  /* the direction in which it bends most (around a cylinder) */
+} cpc_curvature_direction;
+
+/* Principal curvature directions as a direction field, e.g. for
+ * cpc_params.orientation: per vertex a unit tangent (3 values; dst holds
+ * capacity >= 3 * vertex count) along the smaller or the larger |principal
+ * curvature|, from a least-squares quadric h = a u^2 + b u v + c v^2 over the
+ * vertex's one-ring in its tangent plane (its Hessian is the shape operator);
+ * zero where the ring cannot fix one (fewer than three neighbours, a
+ * degenerate fit), any tangent at umbilics (a sphere).  Errors:
+ * INVALID_PARAMETER (which), BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_mesh_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity);
+
 /* ------------------------------------------------------------- parameters */
 
 typedef enum cpc_law {
@@ -391,6 +406,19 @@ typedef struct cpc_params {
     double anisotropy;          /* >= 1; default 1 (round patterns) */
     const double* orientation;  /* optional per-vertex direction vectors */
     double orientation_axis[3]; /* default (1, 0, 0) */
+    /* Curvature-adapted density (the seed's "local curvature may adapt the
+     * multiplier density"): with 1, the density of multipliers of scale r
+     * centred where the Gaussian curvature is K is multiplied by pi r^2 over
+     * the area of a geodesic ball of radius r on the surface of constant
+     * curvature K, (t / sin t)^2 with t = sqrt(K) r / 2 (sinh where K < 0;
+     * 1 + K r^2 / 12 + ... either way), so every point is covered at every
+     * scale as on the plane and K stays the plane's.  K is per vertex, the
+     * angle defect over the mixed Voronoi area (0 on boundaries); a triangle
+     * takes its corners' mean.  The factor is kept within [1/4, 4].  Still a
+     * Poisson process: candidates drawn at the factor's bound over [l, L] are
+     * kept with probability factor / bound, by a uniform of their own.  Runs
+     * on the reference engine (or the CPU threads, with orientation). */
+    int32_t curvature_density; /* 0 (default) or 1 */
 } cpc_params;
 
 /* Fills *params with the defaults above and sets params->size. */
@@ -547,7 +575,8 @@ typedef struct cpc_field_report {
     double l, L;               /* the scales actually used, in mesh units */
     double c;
     double K;                  /* the normalisation subtracted from ln Q */
-    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2 */
+    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2; local with maps, adapted with
+                                    curvature_density */
     uint64_t multipliers;      /* multipliers drawn */
     uint64_t vertex_updates;   /* (multiplier, vertex) contributions accumulated */
     double seconds_setup;      /* parameter resolution and sampling set-up */
@@ -555,7 +584,8 @@ typedef struct cpc_field_report {
     double seconds_total;
     const char* engine;        /* static string: the engine that ran, "reference" or "opencl"
                                   (an OpenCL context on a CPU runs non-graph metrics, and any
-                                  context runs parameter maps, on the reference) */
+                                  context runs parameter maps and the curvature-adapted
+                                  density, on the reference) */
     int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
     double seconds_upload;     /* mesh to the device (0 when already resident) */
     double seconds_sampling;   /* multiplier counts and draws */
@@ -565,6 +595,31 @@ typedef struct cpc_field_report {
 
 CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
 CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
+
+/* Displacement: the field's texture as relief.  Each vertex moves along its
+ * unit normal (area-weighted over its triangles) by amount * t, t the
+ * quantity normalised over the used vertices, 0 at its minimum and 1 at its
+ * maximum (0 everywhere when it is constant). */
+typedef struct cpc_displace_options {
+    size_t size;      /* sizeof(cpc_displace_options) */
+    double amount;    /* mesh units at t = 1 (negative: inwards), |amount| <= 1000 bounding-box
+                         diagonals; default 0 */
+    int32_t quantity; /* cpc_quantity that sets t: CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q */
+} cpc_displace_options;
+
+CPC_API cpc_result cpc_displace_options_init(cpc_displace_options* options);
+
+/* A new field with the same values on the displaced mesh (its triangles,
+ * uvs and file properties kept): write it as PLY, make an atlas and a preview
+ * of its mesh (cpc_field_get_mesh), bake it in CPC_BAKE_VERTEX mode (texel
+ * bakes are refused: its multipliers lie on the undisplaced surface).
+ * Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (amount not finite or
+ * absurd, unknown quantity).  The caller owns *displaced (cpc_field_destroy). */
+CPC_API cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced);
+
+/* A new handle to the mesh the field lies on (cpc_mesh_destroy it; the field
+ * keeps its own). */
+CPC_API cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh);
 
 /* ------------------------------------------------------------------ theory */
 

@@ -74,7 +74,7 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_context_options) == 56);
     CHECK(sizeof(cpc_mesh_desc) == 96);
     CHECK(sizeof(cpc_mesh_info) == 152);
-    CHECK(sizeof(cpc_params) == 240);
+    CHECK(sizeof(cpc_params) == 248);
     CHECK(sizeof(cpc_field_stats) == 40);
     CHECK(sizeof(cpc_field_report) == 136);
     CHECK(sizeof(cpc_ply_options) == 40);
@@ -89,6 +89,7 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_map_desc) == 64);
     CHECK(sizeof(cpc_block_desc) == 24);
     CHECK(sizeof(cpc_block_info) == 64);
+    CHECK(sizeof(cpc_displace_options) == 24);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }

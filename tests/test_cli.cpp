@@ -205,6 +205,92 @@ TEST_CASE("cpc-bake --c-map and friends vary the parameters over the surface", "
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --curvature-density on a small sphere; cpc-analyze over realisations", "[cli][curvature]") {
+    const std::string dir = cpc_test::temp_dir("cli-curvature");
+    auto number = [](const std::string& json, const std::string& key) {
+        const size_t at = json.find("\"" + key + "\":");
+        REQUIRE(at != std::string::npos);
+        return std::stod(json.substr(json.find(':', at) + 1));
+    };
+    const std::string sphere = "--builtin icosphere --subdivisions 3 --l 0.5 --L 3 --json --device reference ";
+    const Run plain = bake(sphere + "-o a.ply", dir);
+    REQUIRE(plain.code == 0);
+    const Run adapted = bake(sphere + "--curvature-density --save-preset k.json -o b.ply", dir);
+    INFO(adapted.err);
+    REQUIRE(adapted.code == 0);
+    CHECK_THAT(adapted.out, Catch::Contains("\"curvature_density\": true"));
+    // On the unit sphere the density grows by the mean of (t / sin t)^2, t = r / 2, over the scale law.
+    double factor = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const double r = 0.5 * std::pow(6.0, (i + 0.5) / 2000), t = r / 2;
+        factor += std::pow(t / std::sin(t), 2) / (r * r) * std::log(6.0) / 2000;
+    }
+    factor /= (4.0 - 1.0 / 9) / 2;
+    CHECK(number(adapted.out, "expected_multipliers") / number(plain.out, "expected_multipliers") ==
+          Approx(factor).epsilon(0.01));
+    CHECK_THAT(slurp(dir + "/k.json"), Catch::Contains("\"curvature_density\": true"));
+    Run r = bake("--builtin icosphere --subdivisions 3 --preset k.json -o c.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK(slurp(dir + "/b.ply") == slurp(dir + "/c.ply"));
+    r = bake("--builtin icosphere --subdivisions 3 --curvature-density --anisotropy 3 -o d.ply", dir);
+    CHECK(r.code == 0);
+    // Several realisations: moments with standard errors across them.
+    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
+    const std::string cmd = "cd '" + dir + "' && '" + analyze + "' a.ply b.ply c.ply --l 0.5 --L 3 --json > out.json";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const std::string out = slurp(dir + "/out.json");
+    CHECK(number(out, "fields") == 3);
+    for (const char* key : {"\"mean_log_q\"", "\"var_log_q\"", "\"mean_q\"", "\"se\""}) CHECK_THAT(out, Catch::Contains(key));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake --displace: the terrain preset writes its relief", "[cli][displace][presets]") {
+    const std::string dir = cpc_test::temp_dir("cli-displace");
+    const std::string terrain = std::string("--builtin icosphere --subdivisions 3 --preset '") + CPC_PRESETS +
+                                "/terrain.json' --json ";
+    const Run relief = bake(terrain + "--atlas t.exr --atlas-size 64 -o t.ply", dir);
+    INFO(relief.err);
+    REQUIRE(relief.code == 0);
+    CHECK_THAT(relief.out, Catch::Contains("\"displace\": 0.03"));
+    REQUIRE(bake(terrain + "--displace 0 -o f.ply", dir).code == 0);
+    const cpc_test::Ply moved = cpc_test::read_ply(dir + "/t.ply"), flat = cpc_test::read_ply(dir + "/f.ply");
+    const std::size_t lnq = index_of(flat, "lnq");
+    // On the unit sphere the normals point outwards: each vertex rises by 0.03 diagonals times
+    // ln Q normalised to [0, 1] (vertices split on seams repeat, so compare by position).
+    const size_t at = relief.out.find("\"bbox_diagonal\":");
+    REQUIRE(at != std::string::npos);
+    const double diagonal = std::stod(relief.out.substr(relief.out.find(':', at) + 1));
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& row : flat.vertex_values) lo = std::min(lo, row[lnq]), hi = std::max(hi, row[lnq]);
+    double worst = 0;
+    for (std::size_t v = 0; v < flat.vertices; ++v) {
+        const auto& a = flat.vertex_values[v];
+        const double rise = 0.03 * diagonal * (a[lnq] - lo) / (hi - lo);
+        bool found = false;
+        for (const auto& b : moved.vertex_values) {
+            const double ra = std::hypot(a[0], a[1], a[2]), rb = std::hypot(b[0], b[1], b[2]);
+            if (std::fabs(b[lnq] - a[lnq]) > 0 || std::fabs((a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (ra * rb) - 1) > 1e-6)
+                continue;
+            worst = std::max(worst, std::fabs(rb - ra - rise));
+            found = true;
+            break;
+        }
+        REQUIRE(found);
+    }
+    CHECK(worst < 2e-3 * 0.03 * diagonal);  // float files, and normals a hair off radial
+    const std::string obj = slurp(dir + "/t.obj");
+    CHECK(obj.find("v ") != std::string::npos);
+    Run r = bake("--builtin icosphere --subdivisions 2 --displace 0.1 --channels 3 -o c.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("one-channel"));
+    r = bake("--builtin icosphere --subdivisions 2 --displace nan -o n.ply", dir);
+    CHECK(r.code == 2);
+    r = bake("--builtin icosphere --subdivisions 2 --displace 0.1 --preview x.png --bake texel -o x.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("displaced"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][channels][orientation]") {
     const std::string dir = cpc_test::temp_dir("cli-colour");
     Run r = bake("--builtin icosphere --subdivisions 3 --channels 3 --correlation 0.3 --atlas c.exr --atlas-size 64 "
@@ -227,6 +313,10 @@ TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][
     r = bake("d.ply --l 0.05 --L 0.5 --anisotropy 3 --orientation-property dx,dy,dw -o d.out.ply", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("dw"));
+    r = bake("--builtin torus --anisotropy 4 --orientation-curvature max -o k.ply", dir);
+    CHECK(r.code == 0);
+    r = bake("--builtin torus --anisotropy 4 --orientation-curvature mid -o k.ply", dir);
+    CHECK(r.code == 2);
     r = bake("--builtin icosphere --subdivisions 2 --anisotropy 0.5", dir);
     CHECK(r.code == 2);
     r = bake("--builtin icosphere --subdivisions 2 --channels 2", dir);

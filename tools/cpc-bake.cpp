@@ -219,6 +219,10 @@ int main(int argc, char** argv) {
     app.add_option("--centres", centres_name, "Multiplier centres: surface (uniform on triangles) or vertex (the seed's)")
         ->check(CLI::IsMember(centres))
         ->capture_default_str();
+    bool curvature_density = false;
+    app.add_flag("--curvature-density", curvature_density,
+                 "Adapt the multiplier density to the Gaussian curvature, so geodesic balls on curved parts "
+                 "cover each point as on the plane");
     app.add_option("--seed", params.seed, "Random seed")->capture_default_str();
     app.add_option("--threads", threads, "Worker threads (0 = all hardware threads)")
         ->check(CLI::Range(0, 4096))
@@ -278,11 +282,21 @@ int main(int argc, char** argv) {
     app.add_option("--orientation-axis", orientation_axis,
                    "X,Y,Z: the direction the ellipses follow, projected on the surface (default 1,0,0)")
         ->group("Orientation");
-    std::string orientation_property;
-    app.add_option("--orientation-property", orientation_property,
-                   "NX,NY,NZ: per-vertex PLY properties holding the direction field (instead of an axis)")
+    std::string orientation_property, orientation_curvature;
+    auto* opt_op = app.add_option("--orientation-property", orientation_property,
+                                  "NX,NY,NZ: per-vertex PLY properties holding the direction field (instead of an axis)")
+                       ->group("Orientation");
+    app.add_option("--orientation-curvature", orientation_curvature,
+                   "min or max: the principal curvature directions as the field (least or most bending)")
+        ->check(CLI::IsMember({"min", "max"}))
+        ->excludes(opt_op)
         ->group("Orientation");
 
+    double displace = 0;
+    app.add_option("--displace", displace,
+                   "Displace the vertices along their normals by this fraction of the bounding-box diagonal times "
+                   "ln Q normalised to [0, 1] (the PLY, OBJ and preview show the relief)")
+        ->capture_default_str();
     std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
     int atlas_size = 2048, padding = 4, gutter = 16, view_size = 512, views = 3;
     bool half = false;
@@ -337,7 +351,9 @@ int main(int argc, char** argv) {
         key("lp_beta", params.lp_beta), key("gamma_k", params.gamma_k), key("uniform_a", params.uniform_a),
         key("w1", params.tp_w1), key("w2", params.tp_w2), key("pattern", pattern_name), key("metric", metric_name),
         key("centres", centres_name), key("c", params.c), key("seed", params.seed),
-        key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis), key("channels", channels),
+        key("curvature_density", curvature_density), key("displace", displace),
+        key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis),
+        key("orientation_curvature", orientation_curvature), key("channels", channels),
         key("correlation", correlation), key("colormap", colour_map), key("bake", bake_name),
         key("c_map", map_specs["c"]), key("sigma_map", map_specs["sigma"]), key("l_map", map_specs["l"]),
         key("L_map", map_specs["L"]),
@@ -564,6 +580,7 @@ int main(int argc, char** argv) {
         params.pattern = patterns.at(pattern_name);
         params.metric = metrics.at(metric_name);
         params.centres = centres.at(centres_name);
+        params.curvature_density = curvature_density ? 1 : 0;
         if (!orientation_axis.empty()) {
             char extra = 0;
             if (std::sscanf(orientation_axis.c_str(), "%lf,%lf,%lf%c", &params.orientation_axis[0],
@@ -584,6 +601,15 @@ int main(int argc, char** argv) {
             params.orientation = directions.data();
             params.map_length = info.vertex_count;
         }
+        if (!orientation_curvature.empty()) {
+            if (orientation_curvature != "min" && orientation_curvature != "max")
+                throw Failure{CPC_ERROR_INVALID_PARAMETER, "orientation_curvature must be min or max"};
+            directions.resize(3 * info.vertex_count);
+            check(cpc_mesh_curvature_directions(mesh, orientation_curvature == "max" ? CPC_CURVATURE_MAX : CPC_CURVATURE_MIN,
+                                                directions.data(), directions.size()));
+            params.orientation = directions.data();
+            params.map_length = info.vertex_count;
+        }
         std::map<std::string, std::vector<double>> maps;
         for (const auto& [name, spec] : map_specs) {
             if (spec.empty() || !holds_mesh) continue;
@@ -601,6 +627,8 @@ int main(int argc, char** argv) {
             if (maps.count("l")) params.l_map = maps["l"].data();
             if (maps.count("L")) params.L_map = maps["L"].data();
         }
+        if (displace != 0 && channels != 1)
+            throw Failure{CPC_ERROR_INVALID_PARAMETER, "--displace takes a one-channel texture"};
         int last_percent = -1;
         const bool bar = !quiet && isatty(fileno(stderr));
         if (bar) {
@@ -625,6 +653,19 @@ int main(int argc, char** argv) {
         }
         if (bar) std::fprintf(stderr, "\n");
         check(sr);
+        if (displace != 0) {  // from here on the field lies on its relief
+            cpc_displace_options dopt;
+            cpc_displace_options_init(&dopt);
+            dopt.amount = displace * info.bbox_diagonal;
+            cpc_field moved = nullptr;
+            check(cpc_field_displace(field, &dopt, &moved));
+            cpc_field_destroy(&field);
+            field = moved;
+            cpc_mesh moved_mesh = nullptr;
+            check(cpc_field_get_mesh(field, &moved_mesh));
+            cpc_mesh_destroy(&mesh);
+            mesh = moved_mesh;
+        }
 
         cpc_atlas_info ainfo;
         cpc_atlas_info_init(&ainfo);
@@ -736,6 +777,8 @@ int main(int argc, char** argv) {
                   {"metric", metric_name},
                   {"centres", centres_name},
                   {"seed", params.seed},
+                  {"curvature_density", curvature_density},
+                  {"displace", displace},
                   {"engine", rep.engine},
                   {"engine_description", engine_text},
                   {"threads", rep.threads},

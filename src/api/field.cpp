@@ -8,6 +8,7 @@
 #include "engine/orientation.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
+#include "mesh/maps.hpp"
 #include "util/percentile.hpp"
 
 namespace {
@@ -103,18 +104,37 @@ std::shared_ptr<const cpc::ParameterMaps> read_maps(const cpc_params& p, const c
     return maps;
 }
 
-// Expected multipliers: the density, local where maps say so, times the areas that carry it.
+// Per-vertex Gaussian curvature, and each triangle's corners' mean, for the curvature-adapted density.
+std::shared_ptr<const cpc::CurvatureDensity> read_curvature(const cpc_params& p, const cpc::MeshData& mesh) {
+    if (p.curvature_density != 0 && p.curvature_density != 1)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.curvature_density must be 0 or 1, not " +
+                                                   std::to_string(p.curvature_density));
+    if (!p.curvature_density) return nullptr;
+    auto curvature = std::make_shared<cpc::CurvatureDensity>();
+    curvature->vertex = cpc::gaussian_curvature(mesh);
+    curvature->triangle.resize(mesh.triangles.size() / 3);
+    for (size_t i = 0; i < curvature->triangle.size(); ++i) {
+        const uint32_t* c = &mesh.triangles[3 * i];
+        curvature->triangle[i] = (curvature->vertex[c[0]] + curvature->vertex[c[1]] + curvature->vertex[c[2]]) / 3.0;
+    }
+    return curvature;
+}
+
+// Expected multipliers: the density, local where maps say so and adapted to the curvature if asked,
+// times the areas that carry it.
 double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
-    if (!cascade.maps && !mesh.block) return cascade.density() * mesh.report.area;
+    if (!cascade.maps && !cascade.curvature && !mesh.block) return cascade.density() * mesh.report.area;
+    const cpc::CurvatureDensity* curvature = cascade.curvature.get();
     double sum = 0;
     const size_t items = cpc::multiplier_items(mesh, cascade);
     for (size_t k = 0; k < items; ++k) {
         const double area = cpc::item_area(mesh, cascade, uint32_t(k));
         if (!(area > 0)) continue;
-        const double density = !cascade.maps            ? cascade.density()
-                               : cascade.surface_centres ? cascade.in_triangle(uint32_t(k)).density()
-                                                         : cascade.at_vertex(uint32_t(k)).density();
-        sum += density * area;
+        const cpc::LocalParameters p = cascade.surface_centres ? cascade.in_triangle(uint32_t(k))
+                                                               : cascade.at_vertex(uint32_t(k));
+        const double K = !curvature ? 0.0 : cascade.surface_centres ? curvature->triangle[k] : curvature->vertex[k];
+        const double factor = curvature ? cpc::Cascade::curvature_mean(K, p.l, p.L) : 1.0;
+        sum += (cascade.maps ? p.density() : cascade.density()) * factor * area;
     }
     return sum;
 }
@@ -145,6 +165,7 @@ Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     Prepared job;
     job.cascade = resolve_cascade(p, data.whole_report());
     job.cascade.maps = read_maps(p, data);
+    job.cascade.curvature = read_curvature(p, data);
     job.cascade.validate();
     job.reach = reach(p, job.cascade, data);
     if (data.block && data.block->halo < job.reach)
@@ -195,9 +216,10 @@ cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const
         if (orientation) {
             result = cpc::synthesise_oriented(data, cascade, *orientation, context->options.threads, progress, share);
         } else {
-            // Maps are drawn by the reference engine only; the texture is the one any engine would give.
+            // Maps and the curvature-adapted density are drawn by the reference engine only; the
+            // texture is the one any engine would give.
             std::unique_ptr<cpc::Engine> reference;
-            if (cascade.maps && std::string(context->engine->name()) != "reference")
+            if ((cascade.maps || cascade.curvature) && std::string(context->engine->name()) != "reference")
                 reference = cpc::make_reference_engine(context->options.threads);
             result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress, share);
         }
@@ -257,6 +279,37 @@ void require_quantity(int32_t quantity) {
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "quantity must be CPC_QUANTITY_LNQ or CPC_QUANTITY_Q");
 }
 
+
+cpc_displace_options default_displace_options() {
+    cpc_displace_options o{};
+    o.size = sizeof(o);
+    o.quantity = CPC_QUANTITY_LNQ;
+    return o;
+}
+
+// t per vertex: the quantity from 0 at its minimum over the used vertices to 1 at its maximum.
+std::vector<double> displacement_heights(const cpc_field_s& field, int32_t quantity) {
+    const cpc::MeshData& mesh = *field.mesh;
+    auto value = [&](double log_q) { return quantity == CPC_QUANTITY_Q ? std::exp(log_q) : log_q; };
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t v = 0; v < field.log_q.size(); ++v)
+        if (mesh.used[v]) lo = std::min(lo, value(field.log_q[v])), hi = std::max(hi, value(field.log_q[v]));
+    std::vector<double> t(field.log_q.size(), 0.0);
+    if (hi > lo)
+        for (size_t v = 0; v < t.size(); ++v)
+            if (mesh.used[v]) t[v] = (value(field.log_q[v]) - lo) / (hi - lo);
+    return t;
+}
+
+// The mesh with vertex v moved by amount * t[v] along its unit normal; the rest as it was.
+cpc::MeshData displaced_mesh(const cpc::MeshData& mesh, const std::vector<double>& t, double amount) {
+    const std::vector<double> normals = cpc::vertex_normals(mesh);
+    std::vector<double> positions = mesh.positions;
+    for (size_t i = 0; i < positions.size(); ++i) positions[i] += amount * t[i / 3] * normals[i];
+    cpc::MeshData moved = cpc::build_mesh_data(std::move(positions), mesh.triangles, mesh.uvs, mesh.corner_uvs);
+    moved.vertex_properties = mesh.vertex_properties;
+    return moved;
+}
 
 }  // namespace
 
@@ -486,6 +539,39 @@ cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::write_struct(report, field->report, "report");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_displace_options_init(cpc_displace_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(options, "options");
+    *options = default_displace_options();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(displaced, "displaced");
+    const cpc_displace_options o = cpc::api::read_struct(options, default_displace_options(), "options");
+    require_quantity(o.quantity);
+    const cpc::MeshData& mesh = *field->mesh;
+    if (!std::isfinite(o.amount) || !(std::fabs(o.amount) <= 1000.0 * mesh.report.bbox_diagonal))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.amount must be finite and at most 1000 bounding-box diagonals");
+    auto f = std::make_unique<cpc_field_s>(*field);
+    f->mesh = std::make_shared<const cpc::MeshData>(displaced_mesh(mesh, displacement_heights(*field, o.quantity), o.amount));
+    f->displaced = true;
+    *displaced = f.release();
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh) {
+    CPC_BEGIN
+    cpc::api::require_handle(field, "field");
+    cpc::api::require_handle(mesh, "mesh");
+    auto m = std::make_unique<cpc_mesh_s>();
+    m->data = field->mesh;
+    *mesh = m.release();
     CPC_END(nullptr)
 }
 

@@ -60,7 +60,8 @@ inline std::pair<std::size_t, std::size_t> share_items(const MeshData& mesh, con
     return {boundary(share.index), boundary(share.index + 1)};
 }
 
-// Calls visit(seeds, multiplier) for each multiplier of item k; returns their count.
+// Calls visit(seeds, multiplier) for each multiplier of item k (the
+// candidates the curvature-adapted density keeps); returns their count.
 template <class Visit>
 uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_t k, Visit&& visit) {
     const bool surface = cascade.surface_centres;
@@ -68,6 +69,7 @@ uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_
     if (!(area > 0.0)) return 0;
     const uint32_t key = surface ? mesh.triangle_key(k) : mesh.vertex_key(k);
     const uint32_t count = surface ? cascade.count_in_triangle(k, area, key) : cascade.count_at(k, area, key);
+    uint32_t kept = 0;
     for (uint32_t j = 0; j < count; ++j) {
         kc::cpc_seeds seeds;
         Multiplier m;
@@ -80,9 +82,11 @@ uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_
             m = cascade.multiplier(k, j, key);
             kc::cpc_seeds_at_vertex(mesh.positions.data(), k, &seeds);
         }
+        if (!cascade.keeps(k, j, m, key)) continue;
         visit(seeds, m);
+        ++kept;
     }
-    return count;
+    return kept;
 }
 
 // Every multiplier of the cascade summed into per-vertex ln Q on `threads`
