@@ -192,6 +192,7 @@ TEST_CASE("oriented patterns and parameter maps split into shares too", "[api][p
         p.map_length = n;
     }
     SECTION("orientation") { p.anisotropy = 3.0; }
+    SECTION("curvature-adapted density") { p.curvature_density = 1; }
     const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
     std::vector<int64_t> sums(n, 0);
     for (uint32_t s = 0; s < 3; ++s) REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n) == CPC_SUCCESS);
@@ -221,6 +222,11 @@ TEST_CASE("blocks carry maps read from the whole mesh and oriented patterns", "[
         p.map_length = n;
         const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
         CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, reach(o.mesh, p), &cmap)) == want);
+    }
+    SECTION("curvature-adapted density") {
+        p.curvature_density = 1;  // curvature of a block's owned vertices is the whole mesh's
+        CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, reach(o.mesh, p))) ==
+              whole_texture(o.ctx, o.mesh, p));
     }
     SECTION("orientation") {
         p.anisotropy = 2.5;

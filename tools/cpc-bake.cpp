@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     int subdivisions = 6;
     app.add_option("--subdivisions", subdivisions, "Subdivisions of the built-in icosphere (20 * 4^n triangles)")
-        ->check(CLI::Range(0, 9))
+        ->check(CLI::Range(0, 10))
         ->capture_default_str();
     auto* opt_l = app.add_option("--l", l, "Smallest scale l, absolute (mesh units)")->check(CLI::PositiveNumber);
     auto* opt_le = app.add_option("--l-edges", l_edges, "Smallest scale l in mean edge lengths")
