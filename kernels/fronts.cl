@@ -366,15 +366,15 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
  * one per multiplier, on workers with dense state like fronts_dense.  Per
  * worker (cpc_metric_words(n) uints): sums (n longs), carried sources (3n
  * doubles), heap keys (n ulongs), then stamps, dist, heap positions, heap
- * vertices and the ball (n uints each).
+ * vertices, the ball and the chords (n uints each).
  */
-inline ulong cpc_metric_words(const uint n) { return 15ul * n + 2ul; }
+inline ulong cpc_metric_words(const uint n) { return 16ul * n + 2ul; }
 
 __kernel void fronts_metric(const uint first, const uint last, __global uint* next, const uint stamp_base,
                             const int metric, const uint n, __global const double* positions,
                             __global const uint* row_offsets, __global const uint* neighbours,
-                            __global const uint* corner_offsets, __global const uint* corner_triangles,
-                            __global const uint* triangles, __global const uint* tie, const int pattern,
+                            __global const uint* corner_offsets, __global const uint* corner_pairs,
+                            __global const uint* tie, const int pattern,
                             __global const uint* seed_vertex,
                             __global const float* seed_dist, __global const double* seed_point,
                             __global const float* radius, __global const float* inv_radius, __global const float* log_w,
@@ -388,6 +388,7 @@ __kernel void fronts_metric(const uint first, const uint last, __global uint* ne
     __global int* pos = (__global int*)(mine + 12ul * n);
     __global uint* heap_vert = mine + 13ul * n;
     __global uint* ball = mine + 14ul * n;
+    __global float* chord = (__global float*)(mine + 15ul * n);
     ulong my_updates = 0;
     for (;;) {
         const uint index = first + atomic_inc(next);
@@ -398,8 +399,8 @@ __kernel void fronts_metric(const uint first, const uint last, __global uint* ne
         cpc_load_seeds(m, seed_vertex, seed_dist, seed_point, &seeds);
         const uint size =
             metric == KC_METRIC_FMM
-                ? cpc_fmm_front(positions, corner_offsets, corner_triangles, triangles, tie, &seeds, radius[m], stamp,
-                                stamps, dist, pos, src, heap_key, heap_vert, ball)
+                ? cpc_fmm_front(positions, corner_offsets, corner_pairs, tie, &seeds, radius[m], stamp, stamps, dist,
+                                chord, pos, src, heap_key, heap_vert, ball)
                 : cpc_euclidean_front(positions, row_offsets, neighbours, &seeds, radius[m], stamp, stamps, dist, ball);
         const float lw = log_w[m], ir = inv_radius[m];
         for (uint i = 0; i < size; ++i) {

@@ -25,27 +25,44 @@ CPC_FN double cpc_dot3(const double* a, const double* b) { return a[0] * b[0] + 
 
 CPC_FN double cpc_norm3(const double* a) { return cpc_sqrt(cpc_dot3(a, a)); }
 
+/* c ? a : b, selected on the bits: a compiler keeps no branch there (into which it
+ * would otherwise sink the square root that only one side needs). */
+CPC_FN float cpc_pick(const int c, const float a, const float b) {
+    const uint m = 0u - (uint)(c != 0);
+#ifdef __OPENCL_VERSION__
+    return as_float((as_uint(a) & m) | (as_uint(b) & ~m));
+#else
+    uint ua, ub;
+    std::memcpy(&ua, &a, sizeof ua);
+    std::memcpy(&ub, &b, sizeof ub);
+    const uint r = (ua & m) | (ub & ~m);
+    float f;
+    std::memcpy(&f, &r, sizeof f);
+    return f;
+#endif
+}
+
 /* Where x sees u's source through the window (u, w) of triangle (u, w, x):
  * in the triangle's plane with u at the origin and w at (el, 0), x sits at
  * (xa, xb), xb > 0, and u's source, rotated about u into the plane keeping its
  * distance to u and its angle to the edge, at (a, -b).  With E = w - u,
  * F = x - u and V = source - u: ee = E.E, ef = E.F, ev = E.V, vv = V.V and
- * h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns the squared distance
- * from there to x (the caller takes the root only if it may win), or a
- * negative value when the straight line misses the window or the triangle is
- * degenerate; w[0..4] = (a, b, el, xa, xb), scaled, for cpc_fmm_source.
- * Arranged to need two square roots and one division. */
-CPC_FN double cpc_fmm_window(const double ee, const double ef, const double ev, const double vv, const double h2,
-                             CPC_PRIVATE double* w) {
-    if (!(ee > 0.0) || !(h2 > 0.0)) return -1.0;
+ * h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns whether the straight
+ * line from there to x crosses the window (and the triangle is not
+ * degenerate); w[0..4] = (a, b, el, xa, xb), scaled, for cpc_fmm_source, and
+ * w[5] the squared distance, meaningful only when it crosses.  Arranged to
+ * need two square roots and one division, and computed whole rather than
+ * left early: whether the line crosses is irregular, a poor branch. */
+CPC_FN int cpc_fmm_window(const double ee, const double ef, const double ev, const double vv, const double h2,
+                          CPC_PRIVATE double* w) {
+    const int valid = (ee > 0.0) & (h2 > 0.0);
     const double inv_ee = 1.0 / ee;
     const double xb2 = h2 * inv_ee, a2 = ev * ev * inv_ee;
     const double b2 = vv - a2 > 0.0 ? vv - a2 : 0.0;
     /* the segment from (a, -b) to (xa, xb) crosses the edge at a + b (xa - a) / (b + xb), in
      * [0, el]; with everything scaled by el: ev xb + b ef in [0, ee (b + xb)] */
-    const double xb = cpc_sqrt(xb2), b = cpc_sqrt(b2);
+    const double xb = cpc_sqrt(valid ? xb2 : 0.0), b = cpc_sqrt(b2);
     const double cross = ev * xb + b * ef;
-    if (cross < 0.0 || cross > ee * (b + xb)) return -1.0;
     /* (xa - a)^2 + (xb + b)^2 with xa = ef / el and a = ev / el */
     const double dxa2 = (ef - ev) * (ef - ev) * inv_ee;
     w[0] = ev;
@@ -53,7 +70,8 @@ CPC_FN double cpc_fmm_window(const double ee, const double ef, const double ev, 
     w[2] = inv_ee;
     w[3] = ef;
     w[4] = xb;
-    return dxa2 + (xb + b) * (xb + b);
+    w[5] = dxa2 + (xb + b) * (xb + b);
+    return valid & !((cross < 0.0) | (cross > ee * (b + xb)));
 }
 
 /* The unfolded source of a successful cpc_fmm_window, in 3D: u + a e - b perp,
@@ -170,58 +188,50 @@ CPC_FN void cpc_heap_offer(CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_ver
 
 /*
  * Whether x, a corner of a triangle around u (distance du), may still improve.
- * First touched by this front, x is stamped: out of reach when its chord to
- * the centre ps is (no surface path is shorter than the straight line), which
- * is marked by distance 0, so that it counts as behind the front from then on;
- * else not reached yet, marked by distance `radius` (in the ball, distances
- * are below it).
+ * First touched by this front, x is stamped and its chord to the centre ps
+ * kept (float: every candidate is raised to it after rounding, which commutes
+ * with the max): out of reach when the chord is (no surface path is shorter
+ * than the straight line), which is marked by distance 0, so that it counts
+ * as behind the front from then on; else not reached yet, marked by distance
+ * `radius` (in the ball, distances are below it).
  */
 CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, const float radius, const uint stamp,
-                        CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos, const float du,
-                        const uint x) {
+                        CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* pos,
+                        const float du, const uint x) {
     if (stamps[x] != stamp) {
         double px[3];
         for (int k = 0; k < 3; ++k) px[k] = positions[3 * (ulong)x + k];
+        const float c = (float)cpc_distance3(px, ps);
         stamps[x] = stamp;
         pos[x] = -1;
-        dist[x] = (float)cpc_distance3(px, ps) < radius ? radius : 0.0f;
+        chord[x] = c;
+        dist[x] = c < radius ? radius : 0.0f;
     }
     /* a vertex already as near the source as u is behind the front */
     return dist[x] > du;
 }
 
 /*
- * Offers x (at px, F = px - pu) a distance through the window (u, w) of
- * triangle (u, w, x), E = pw - pu; ee, ef, ev, ff and h2 as cpc_fmm_window
- * has them.  The candidate is the window's when the straight line crosses it,
- * else the edge's, raised to the chord |x - ps| (unfolding across creases can
- * otherwise cut corners); x takes it if it is below x's distance so far (or
- * the radius).
+ * Offers x (F = px - pu) a distance through the window (u, w) of triangle
+ * (u, w, x), E = pw - pu; ee, ef, ev, ff and h2 as cpc_fmm_window has them.
+ * The candidate is the window's when the straight line crosses it, else the
+ * edge's, raised to x's chord (unfolding across creases can otherwise cut
+ * corners); x takes it if it is below x's distance so far (or the radius).
  */
-CPC_FN void cpc_fmm_relax(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* tie, const double* ps,
-                          const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
+CPC_FN void cpc_fmm_relax(CPC_GLOBAL const uint* tie, const float radius, CPC_GLOBAL float* dist,
+                          CPC_GLOBAL const float* chord, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
                           CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert, CPC_GLOBAL uint* ball,
                           CPC_PRIVATE uint* size, CPC_PRIVATE uint* heap, const double* pu, const double du,
-                          const uint x, const double* px, const double* E, const double* F, const double ee,
-                          const double ef, const double ev, const double ff, const double vv, const double h2) {
-    double win[5];
-    const double window2 = cpc_fmm_window(ee, ef, ev, vv, h2, win);
-    const int window = window2 >= 0.0;
-    const float bound = dist[x]; /* radius while x is not reached */
-    /* cheap rejection before the square root: dx^2 is exact */
-    if (window && window2 >= (double)bound * (double)bound) return;
-    double len = 0.0, candidate;
-    if (window) {
-        candidate = cpc_sqrt(window2);
-    } else {
-        len = cpc_sqrt(ff);
-        candidate = len > 0.0 ? du + len : du;
-    }
-    /* raising the candidate to the chord only makes it worse */
-    if (!((float)candidate < bound)) return;
-    const double chord = cpc_distance3(px, ps);
-    if (candidate < chord) candidate = chord;
-    const float nd = (float)candidate;
+                          const uint x, const double* E, const double* F, const double ee, const double ef,
+                          const double ev, const double ff, const double vv, const double h2) {
+    double win[6];
+    const int window = cpc_fmm_window(ee, ef, ev, vv, h2, win);
+    /* both candidates, then one branch: which one applies is irregular too (du + 0 is du) */
+    const double len = cpc_sqrt(ff), through = cpc_sqrt(win[5]);
+    const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
+    const float rounded = cpc_pick(window, (float)through, (float)(du + len));
+    /* raised to the chord after rounding, as good as before it: rounding is monotonic */
+    const float nd = rounded < cx ? cx : rounded;
     if (!(nd < bound)) return;
     if (!(bound < radius)) ball[(*size)++] = x; /* reached for the first time */
     dist[x] = nd;
@@ -235,20 +245,23 @@ CPC_FN void cpc_fmm_relax(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         for (int k = 0; k < 3; ++k) s_new[k] = pu[k];
     }
     for (int k = 0; k < 3; ++k) src[3 * (ulong)x + k] = s_new[k];
-    cpc_heap_offer(heap_key, heap_vert, pos, heap, x, cpc_heap_key(nd, tie[x]));
+    cpc_heap_offer(heap_key, heap_vert, pos, heap, x, cpc_heap_key(nd, tie ? tie[x] : x));
 }
 
 /*
  * One bounded fmm front from the seeds.  Per-vertex state is valid where
- * stamps[v] == stamp (so nothing is cleared between fronts): dist, pos (heap
- * index or -1) and src (3 doubles, the carried source).  `tie` orders equal
- * distances (the vertex's input index).  Fills ball[] with the vertices
- * reached (distance < radius) and returns their number.
+ * stamps[v] == stamp (so nothing is cleared between fronts): dist, chord (to
+ * the centre), pos (heap index or -1) and src (3 doubles, the carried source).
+ * corner_pairs holds, for each triangle around u (in corner_offsets' ranges),
+ * its other two corners (a, b) in the triangle's order after u.  `tie` orders
+ * equal distances (the vertex's input index; null: the vertex itself).  Fills
+ * ball[] with the vertices reached (distance < radius) and returns their
+ * number.
  */
 CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* corner_offsets,
-                          CPC_GLOBAL const uint* corner_triangles, CPC_GLOBAL const uint* triangles,
-                          CPC_GLOBAL const uint* tie, const CPC_PRIVATE cpc_seeds* seeds, const float radius,
-                          const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL int* pos,
+                          CPC_GLOBAL const uint* corner_pairs, CPC_GLOBAL const uint* tie,
+                          const CPC_PRIVATE cpc_seeds* seeds, const float radius, const uint stamp,
+                          CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* pos,
                           CPC_GLOBAL double* src, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
                           CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
@@ -260,15 +273,18 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         const float d = seeds->dist[i];
         if (!(d < radius)) continue;
         if (stamps[v] != stamp) {
+            double pv[3];
+            for (int k = 0; k < 3; ++k) pv[k] = positions[3 * (ulong)v + k];
             stamps[v] = stamp;
             pos[v] = -1;
+            chord[v] = (float)cpc_distance3(pv, ps);
             ball[size++] = v;
         } else if (!(d < dist[v])) {
             continue;
         }
         dist[v] = d;
         for (int k = 0; k < 3; ++k) src[3 * (ulong)v + k] = ps[k];
-        cpc_heap_offer(heap_key, heap_vert, pos, &heap, v, cpc_heap_key(d, tie[v]));
+        cpc_heap_offer(heap_key, heap_vert, pos, &heap, v, cpc_heap_key(d, tie ? tie[v] : v));
     }
     while (heap > 0) {
         const uint u = heap_vert[0];
@@ -284,32 +300,24 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         }
         const double vv = cpc_dot3(V, V);
         for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
-            /* (u, a, b) in the triangle's order; u is there once (the triangle is not degenerate) */
-            const ulong t = 3 * (ulong)corner_triangles[c];
-            const uint t0 = triangles[t], t1 = triangles[t + 1], t2 = triangles[t + 2];
-            /* selected with masks: where u sits in the triangle is irregular, a poor branch */
-            const uint m0 = 0u - (uint)(t0 == u), m1 = 0u - (uint)(t1 == u), m2 = ~(m0 | m1);
-            const uint a = (t1 & m0) | (t2 & m1) | (t0 & m2);
-            const uint b = (t2 & m0) | (t0 & m1) | (t1 & m2);
+            const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
             /* b through the window (u, a) and a through (u, b): the same two edge vectors */
-            const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, pos, du_f, b);
-            const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, pos, du_f, a);
+            const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, pos, du_f, b);
+            const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, pos, du_f, a);
             if (!to_a && !to_b) continue;
-            double pa[3], pb[3], A[3], B[3];
+            double A[3], B[3];
             for (int k = 0; k < 3; ++k) {
-                pa[k] = positions[3 * (ulong)a + k];
-                pb[k] = positions[3 * (ulong)b + k];
-                A[k] = pa[k] - pu[k];
-                B[k] = pb[k] - pu[k];
+                A[k] = positions[3 * (ulong)a + k] - pu[k];
+                B[k] = positions[3 * (ulong)b + k] - pu[k];
             }
             const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
             const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
             if (to_b)
-                cpc_fmm_relax(positions, tie, ps, radius, dist, pos, src, heap_key, heap_vert, ball, &size, &heap, pu,
-                              du, b, pb, A, B, aa, ab, cpc_dot3(A, V), bb, vv, h2);
+                cpc_fmm_relax(tie, radius, dist, chord, pos, src, heap_key, heap_vert, ball, &size, &heap, pu, du, b, A,
+                              B, aa, ab, cpc_dot3(A, V), bb, vv, h2);
             if (to_a)
-                cpc_fmm_relax(positions, tie, ps, radius, dist, pos, src, heap_key, heap_vert, ball, &size, &heap, pu,
-                              du, a, pa, B, A, bb, ab, cpc_dot3(B, V), aa, vv, h2);
+                cpc_fmm_relax(tie, radius, dist, chord, pos, src, heap_key, heap_vert, ball, &size, &heap, pu, du, a, B,
+                              A, bb, ab, cpc_dot3(B, V), aa, vv, h2);
         }
     }
     return size;

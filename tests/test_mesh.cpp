@@ -53,6 +53,19 @@ void check_invariants(const MeshData& m) {
         if (!m.used[v]) REQUIRE(m.row_offsets[v] == m.row_offsets[v + 1]);
     }
     REQUIRE(area == Approx(m.report.area).epsilon(1e-12));
+    // Corner lists: each vertex's triangles of three distinct corners in input order, with the
+    // other two corners in the triangle's order after it (what the fmm fronts unfold across).
+    std::vector<std::vector<uint32_t>> pairs(n);
+    for (std::size_t i = 0; i + 2 < m.triangles.size(); i += 3) {
+        const uint32_t* t = &m.triangles[i];
+        if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+        for (int k = 0; k < 3; ++k) pairs[t[k]].insert(pairs[t[k]].end(), {t[(k + 1) % 3], t[(k + 2) % 3]});
+    }
+    REQUIRE(m.corner_offsets.size() == n + 1);
+    REQUIRE(m.corner_pairs.size() == 2 * std::size_t(m.corner_offsets[n]));
+    for (std::size_t v = 0; v < n; ++v)
+        REQUIRE(std::vector<uint32_t>(m.corner_pairs.begin() + 2 * m.corner_offsets[v],
+                                      m.corner_pairs.begin() + 2 * m.corner_offsets[v + 1]) == pairs[v]);
 }
 
 }  // namespace

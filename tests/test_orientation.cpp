@@ -161,7 +161,8 @@ TEST_CASE("orientation: a multiplier's footprint on a flat grid is the ellipse a
         const auto o = cpc::make_orientation(m, constant_vectors(m, -std::sin(angle), std::cos(angle), 0.0), {1, 0, 0},
                                              anisotropy);
         const uint32_t mid = nearest_vertex(m, 0.5, 0.5, 0);
-        const uint32_t* t = &m.triangles[3 * std::size_t(m.corner_triangles[m.corner_offsets[mid]])];
+        const uint32_t* t = m.triangles.data();  // the first triangle around mid
+        while (t[0] != mid && t[1] != mid && t[2] != mid) t += 3;
         cpc::kc::cpc_seeds seeds;
         cpc::kc::cpc_seeds_in_triangle(m.positions.data(), t[0], t[1], t[2], 0.3, 0.3, &seeds);
         const Ellipse e = fit_ellipse(m, footprint(m, *o, seeds, float(r)));

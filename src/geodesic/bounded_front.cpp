@@ -31,11 +31,10 @@ BoundedFront::BoundedFront(const MeshData& mesh, MetricKind metric)
     ball_.resize(n);
     if (metric == MetricKind::Fmm) {
         heap_pos_.assign(n, -1);
+        chord_.resize(n);
         source_.assign(3 * n, 0.0);
         heap_key_.resize(n);
         heap_vertex_.resize(n);
-        tie_.resize(n);
-        for (std::size_t v = 0; v < n; ++v) tie_[v] = uint32_t(v);
     }
 }
 
@@ -48,9 +47,9 @@ uint32_t BoundedFront::next_stamp() {
 }
 
 std::size_t BoundedFront::run_fmm(const kc::cpc_seeds& seeds, float radius) {
-    return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_triangles.data(),
-                             mesh_.triangles.data(), tie_.data(), &seeds, radius, next_stamp(), stamp_.data(),
-                             distance_.data(), heap_pos_.data(), source_.data(),
+    return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_pairs.data(),
+                             nullptr, &seeds, radius, next_stamp(), stamp_.data(), distance_.data(),
+                             chord_.data(), heap_pos_.data(), source_.data(),
                              reinterpret_cast<kc::ulong*>(heap_key_.data()), heap_vertex_.data(), ball_.data());
 }
 

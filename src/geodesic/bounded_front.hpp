@@ -52,10 +52,10 @@ private:
     std::vector<uint32_t> stamp_;
     std::vector<float> distance_;
     std::vector<int32_t> heap_pos_;     // fmm: index in the heap, or -1
+    std::vector<float> chord_;          // fmm: straight-line distance to the centre
     std::vector<double> source_;        // fmm: carried source, 3 per vertex
     std::vector<uint64_t> heap_key_;    // fmm: (distance bits, tie) of each heap slot
     std::vector<uint32_t> heap_vertex_;
-    std::vector<uint32_t> tie_;         // fmm: the vertex itself (input order)
     std::vector<uint32_t> ball_;        // vertices reached by the current front
     uint32_t stamp_counter_ = 0;
 };

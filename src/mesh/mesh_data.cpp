@@ -181,7 +181,8 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         }
     }
 
-    // Vertex -> incident triangles (three distinct corners), for the fronts across triangles.
+    // Vertex -> incident triangles (three distinct corners), for the fronts across triangles: the
+    // two other corners inline, so a front reads one contiguous run per vertex.
     m.corner_offsets.assign(n + 1, 0);
     for (std::size_t i = 0; i < t; ++i) {
         const uint32_t* v = &m.triangles[3 * i];
@@ -189,12 +190,16 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         for (int k = 0; k < 3; ++k) ++m.corner_offsets[v[k] + 1];
     }
     for (std::size_t v = 0; v < n; ++v) m.corner_offsets[v + 1] += m.corner_offsets[v];
-    m.corner_triangles.resize(m.corner_offsets[n]);
+    m.corner_pairs.resize(2 * std::size_t(m.corner_offsets[n]));
     std::vector<uint32_t> corner_fill(m.corner_offsets.begin(), m.corner_offsets.end() - 1);
     for (std::size_t i = 0; i < t; ++i) {
         const uint32_t* v = &m.triangles[3 * i];
         if (v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) continue;
-        for (int k = 0; k < 3; ++k) m.corner_triangles[corner_fill[v[k]]++] = uint32_t(i);
+        for (int k = 0; k < 3; ++k) {
+            const std::size_t c = corner_fill[v[k]]++;
+            m.corner_pairs[2 * c] = v[(k + 1) % 3];
+            m.corner_pairs[2 * c + 1] = v[(k + 2) % 3];
+        }
     }
 
     bool first = true;

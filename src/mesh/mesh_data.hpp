@@ -39,8 +39,8 @@ struct MeshData {
     std::vector<double> vertex_areas;   // effective area of each vertex
     std::vector<double> triangle_areas; // area of each triangle (0 if degenerate)
     std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
-    std::vector<uint32_t> corner_offsets;  // triangles around v at [corner_offsets[v], corner_offsets[v+1])
-    std::vector<uint32_t> corner_triangles;  // non-degenerate triangles incident to each vertex
+    std::vector<uint32_t> corner_offsets;  // non-degenerate triangles around v: [corner_offsets[v], corner_offsets[v+1])
+    std::vector<uint32_t> corner_pairs;    // for each (input order), its other two corners in its order after v, at 2c
     std::map<std::string, std::vector<double>> vertex_properties;  // other per-vertex scalars of the file
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches

@@ -72,7 +72,7 @@ struct DeviceMesh {
     uint32_t n = 0;
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
     Buffer row_offsets, neighbours, edge_lengths, areas, input_index_buffer;
-    Buffer positions, corner_offsets, corner_triangles, triangles;  // for the fronts across triangles
+    Buffer positions, corner_offsets, corner_pairs, triangles;  // for the fronts across triangles
     Buffer triangle_areas;                   // for centres on the surface
     uint32_t t = 0;                          // triangles
     std::vector<uint32_t> triangle_order;    // triangles by their first corner's internal index
@@ -291,7 +291,7 @@ private:
         const uint32_t n = dm.n;
         const bool graph = cascade.metric == 0;
         // cpc_dense_words / cpc_metric_words in fronts.cl
-        const size_t words = graph ? (7 * size_t(n) + 3) & ~size_t(1) : 15 * size_t(n) + 2;
+        const size_t words = graph ? (7 * size_t(n) + 3) & ~size_t(1) : 16 * size_t(n) + 2;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -331,7 +331,7 @@ private:
             else
                 set_args(fronts_metric_, first, last, next.get(), stamp_base, cl_int(cascade.metric), n,
                          dm.positions.get(), dm.row_offsets.get(), dm.neighbours.get(), dm.corner_offsets.get(),
-                         dm.corner_triangles.get(), dm.triangles.get(), dm.input_index_buffer.get(), pattern,
+                         dm.corner_pairs.get(), dm.input_index_buffer.get(), pattern,
                          seed_vertex.get(), seed_dist.get(), seed_point.get(), radius.get(),
                          inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
             const size_t global = workers, local = 1;
@@ -444,22 +444,24 @@ private:
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
         std::vector<double> positions(3 * size_t(n));
-        std::vector<uint32_t> corner_offsets(n + 1, 0), corner_triangles(mesh.corner_triangles.size());
+        std::vector<uint32_t> corner_offsets(n + 1, 0), corner_pairs(mesh.corner_pairs.size());
         std::vector<uint32_t> triangles(mesh.triangles.size());
         for (size_t i = 0; i < triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
         for (uint32_t v = 0; v < n; ++v) {
             const uint32_t u = dm.input_index[v];
             for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
             uint32_t o = corner_offsets[v];
-            for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c)
-                corner_triangles[o++] = mesh.corner_triangles[c];
+            for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c, ++o) {
+                corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
+                corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
+            }
             corner_offsets[v + 1] = o;
         }
         dm.positions = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * positions.size(), positions.data());
         dm.corner_offsets =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * corner_offsets.size(), corner_offsets.data());
-        dm.corner_triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                                     sizeof(uint32_t) * corner_triangles.size(), corner_triangles.data());
+        dm.corner_pairs =
+            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * corner_pairs.size(), corner_pairs.data());
         dm.triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * triangles.size(), triangles.data());
         dm.t = uint32_t(mesh.triangle_areas.size());
         dm.triangle_areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),

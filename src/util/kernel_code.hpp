@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace cpc::kc {
 
@@ -23,7 +26,13 @@ inline double cpc_as_double(ulong u) {
     std::memcpy(&x, &u, sizeof x);
     return x;
 }
-inline double cpc_sqrt(double x) { return std::sqrt(x); }          // correctly rounded (IEEE 754)
+// Correctly rounded (IEEE 754).  On SSE2 the instruction itself: std::sqrt keeps
+// a branch to set errno for negative arguments, a cost in the fronts' inner loop.
+#ifdef __SSE2__
+inline double cpc_sqrt(double x) { return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x))); }
+#else
+inline double cpc_sqrt(double x) { return std::sqrt(x); }
+#endif
 inline long cpc_round_to_long(float x) { return long(std::nearbyint(x)); }  // round to nearest even
 
 #define CPC_FN inline
