@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <algorithm>
 #include <thread>
 #include <vector>
 
@@ -72,6 +73,15 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"vertex", "surface"}))
         ->capture_default_str();
     app.add_flag("--json", json, "Machine-readable results on stdout");
+    double sphere_L = 0.3;
+    app.add_option("--L", sphere_L, "Largest scale on the icospheres (unit radius)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    std::vector<unsigned> block_counts;
+    app.add_option("--blocks", block_counts,
+                   "Also cut each workload into this many blocks (several counts: e.g. 2 4 16 64) with a halo of "
+                   "the patterns' reach, and report what the largest block holds: a rank's share of the mesh")
+        ->check(CLI::Range(1, 4096));
     CLI11_PARSE(app, argc, argv);
 
     const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
@@ -123,7 +133,7 @@ int main(int argc, char** argv) {
             const double held_memory = current_memory_mib();            // before any synthesis
             cpc_params p;
             cpc_params_init(&p);
-            if (w.sphere) p.L = 0.3, p.L_unit = CPC_UNIT_ABSOLUTE;
+            if (w.sphere) p.L = sphere_L, p.L_unit = CPC_UNIT_ABSOLUTE;
             p.metric = metric == "graph" ? CPC_METRIC_GRAPH : metric == "fmm" ? CPC_METRIC_FMM : CPC_METRIC_EUCLIDEAN;
             p.centres = centres == "vertex" ? CPC_CENTRES_VERTEX : CPC_CENTRES_SURFACE;
             nlohmann::json row = {{"workload", w.name},
@@ -181,6 +191,38 @@ int main(int argc, char** argv) {
             for (size_t e = 0; e + 1 < engines.size(); ++e) {
                 row["ratios"]["opencl_vs_" + engines[e].label] = best[e] / ocl;
                 if (!json) std::printf("  opencl is %.2fx faster than %s\n", best[e] / ocl, engines[e].label.c_str());
+            }
+            if (!block_counts.empty()) {
+                double reach = 0;
+                check(cpc_params_reach(mesh, &p, &reach));
+                if (!json)
+                    std::printf("  blocks with a halo of the reach %.4g: %6s %14s %10s %16s\n", reach, "count",
+                                "largest block", "of whole", "most halo sent");
+                for (unsigned count : block_counts) {
+                    size_t held = 0, sent = 0;
+                    for (unsigned b = 0; b < count; ++b) {
+                        cpc_block_desc d;
+                        cpc_block_desc_init(&d);
+                        d.index = b;
+                        d.count = count;
+                        d.halo = reach;
+                        cpc_mesh block = nullptr;
+                        check(cpc_mesh_create_block(mesh, &d, &block));
+                        cpc_block_info bi;
+                        cpc_block_info_init(&bi);
+                        check(cpc_mesh_get_block_info(block, &bi));
+                        held = std::max(held, bi.owned_vertex_count + bi.halo_vertex_count);
+                        sent = std::max(sent, bi.halo_vertex_count);
+                        cpc_mesh_destroy(&block);
+                    }
+                    row["blocks"].push_back({{"count", count},
+                                             {"halo", reach},
+                                             {"largest_block_vertices", held},
+                                             {"most_halo_vertices", sent}});
+                    if (!json)
+                        std::printf("  %40u %14zu %9.1f%% %16zu\n", count, held,
+                                    100.0 * double(held) / double(info.vertex_count), sent);
+                }
             }
             results.push_back(row);
             cpc_mesh_destroy(&mesh);
