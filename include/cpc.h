@@ -443,6 +443,60 @@ CPC_API cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_
 CPC_API cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
                                            double correlation, size_t count, cpc_field* fields);
 
+CPC_API cpc_result cpc_field_destroy(cpc_field* field);
+
+typedef enum cpc_quantity {
+    CPC_QUANTITY_LNQ = 0, /* ln Q per vertex */
+    CPC_QUANTITY_Q = 1    /* Q = exp(ln Q) per vertex */
+} cpc_quantity;
+
+/* Number of values in the field (the mesh's vertex count). */
+CPC_API cpc_result cpc_field_vertex_count(cpc_field field, size_t* count);
+
+/* Copies one value per vertex, in the mesh's vertex order, into dst (caller
+ * owned, `capacity` elements of `type`).  Errors: BUFFER_TOO_SMALL if capacity
+ * is below the vertex count.  Isolated vertices get ln Q = -K (no multiplier). */
+CPC_API cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* dst,
+                                 size_t capacity);
+
+typedef struct cpc_field_stats {
+    size_t size;  /* sizeof(cpc_field_stats) */
+    double min, max, mean, stddev; /* over vertices used by triangles */
+} cpc_field_stats;
+
+CPC_API cpc_result cpc_field_stats_init(cpc_field_stats* stats);
+/* Statistics of ln Q or Q over the used vertices. */
+CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stats* stats);
+/* The p-th percentile (p in [0, 100]) of ln Q or Q over the used vertices, with
+ * linear interpolation between order statistics. */
+CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
+
+typedef struct cpc_field_report {
+    size_t size;               /* sizeof(cpc_field_report) */
+    double l, L;               /* the scales actually used, in mesh units */
+    double c;
+    double K;                  /* the normalisation subtracted from ln Q */
+    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2; local with maps, adapted with
+                                    curvature_density */
+    uint64_t multipliers;      /* multipliers drawn */
+    uint64_t vertex_updates;   /* (multiplier, vertex) contributions accumulated */
+    double seconds_setup;      /* parameter resolution and sampling set-up */
+    double seconds_synthesis;  /* the fronts and the accumulation */
+    double seconds_total;
+    const char* engine;        /* static string: the engine that ran, "reference" or "opencl"
+                                  (an OpenCL context on a CPU runs non-graph metrics, and any
+                                  context runs parameter maps and the curvature-adapted
+                                  density, on the reference) */
+    int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
+    double seconds_upload;     /* mesh to the device (0 when already resident) */
+    double seconds_sampling;   /* multiplier counts and draws */
+    double seconds_fronts;     /* geodesic fronts and the ln Q reduction */
+    double seconds_readback;   /* ln Q back to the host */
+} cpc_field_report;
+
+CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
+CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
+
 /* ------------------------------------------------- one texture in pieces
  *
  * A texture is the sum over its multipliers of ln W f(d/r), kept per vertex as
@@ -463,10 +517,12 @@ CPC_API cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, c
  * the multipliers centred in what the block owns are drawn, keyed by the whole
  * mesh's numbering.  Errors: those of cpc_synthesize, INVALID_PARAMETER
  * (share_index >= share_count, or a block's halo narrower than the largest
- * reach: the message gives both), BUFFER_TOO_SMALL. */
+ * reach: the message gives both), BUFFER_TOO_SMALL.  report (optional, NULL
+ * = none; its size set by cpc_field_report_init) receives the share's counts,
+ * engine and timings; its K and statistics are the whole texture's. */
 CPC_API cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params,
                                         uint32_t share_index, uint32_t share_count, int64_t* sums,
-                                        size_t capacity);
+                                        size_t capacity, cpc_field_report* report);
 
 /* The field of the total sums of every share (count values, the mesh's vertex
  * count) with the parameters they were made with: K subtracted as
@@ -542,59 +598,6 @@ CPC_API cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t 
  * patterns), in mesh units: the least halo a block needs. */
 CPC_API cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* reach);
 
-CPC_API cpc_result cpc_field_destroy(cpc_field* field);
-
-typedef enum cpc_quantity {
-    CPC_QUANTITY_LNQ = 0, /* ln Q per vertex */
-    CPC_QUANTITY_Q = 1    /* Q = exp(ln Q) per vertex */
-} cpc_quantity;
-
-/* Number of values in the field (the mesh's vertex count). */
-CPC_API cpc_result cpc_field_vertex_count(cpc_field field, size_t* count);
-
-/* Copies one value per vertex, in the mesh's vertex order, into dst (caller
- * owned, `capacity` elements of `type`).  Errors: BUFFER_TOO_SMALL if capacity
- * is below the vertex count.  Isolated vertices get ln Q = -K (no multiplier). */
-CPC_API cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* dst,
-                                 size_t capacity);
-
-typedef struct cpc_field_stats {
-    size_t size;  /* sizeof(cpc_field_stats) */
-    double min, max, mean, stddev; /* over vertices used by triangles */
-} cpc_field_stats;
-
-CPC_API cpc_result cpc_field_stats_init(cpc_field_stats* stats);
-/* Statistics of ln Q or Q over the used vertices. */
-CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stats* stats);
-/* The p-th percentile (p in [0, 100]) of ln Q or Q over the used vertices, with
- * linear interpolation between order statistics. */
-CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
-
-typedef struct cpc_field_report {
-    size_t size;               /* sizeof(cpc_field_report) */
-    double l, L;               /* the scales actually used, in mesh units */
-    double c;
-    double K;                  /* the normalisation subtracted from ln Q */
-    double expected_multipliers; /* mu = c A (l^-2 - L^-2) / 2; local with maps, adapted with
-                                    curvature_density */
-    uint64_t multipliers;      /* multipliers drawn */
-    uint64_t vertex_updates;   /* (multiplier, vertex) contributions accumulated */
-    double seconds_setup;      /* parameter resolution and sampling set-up */
-    double seconds_synthesis;  /* the fronts and the accumulation */
-    double seconds_total;
-    const char* engine;        /* static string: the engine that ran, "reference" or "opencl"
-                                  (an OpenCL context on a CPU runs non-graph metrics, and any
-                                  context runs parameter maps and the curvature-adapted
-                                  density, on the reference) */
-    int32_t threads;           /* threads the reference engine used; 0 for OpenCL */
-    double seconds_upload;     /* mesh to the device (0 when already resident) */
-    double seconds_sampling;   /* multiplier counts and draws */
-    double seconds_fronts;     /* geodesic fronts and the ln Q reduction */
-    double seconds_readback;   /* ln Q back to the host */
-} cpc_field_report;
-
-CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
-CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
 
 /* Displacement: the field's texture as relief.  Each vertex moves along its
  * unit normal (area-weighted over its triangles) by amount * t, t the

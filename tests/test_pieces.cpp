@@ -94,7 +94,7 @@ std::vector<int64_t> sums_of_blocks(cpc_context ctx, cpc_mesh whole, const cpc_p
             mine.map_length = n;
         }
         std::vector<int64_t> sums(n, 0);
-        REQUIRE(cpc_synthesize_share(ctx, block, &mine, 0, 1, sums.data(), n) == CPC_SUCCESS);
+        REQUIRE(cpc_synthesize_share(ctx, block, &mine, 0, 1, sums.data(), n, nullptr) == CPC_SUCCESS);
         for (size_t v = 0; v < n; ++v) {
             total[index[v]] += sums[v];
             owned_times[index[v]] += owner[v] == b;
@@ -159,7 +159,7 @@ TEST_CASE("shares of the multipliers add up to the texture bit for bit", "[api][
                            std::vector<int64_t> sums(want.size(), 0);
                            for (uint32_t s = 0; s < count; ++s)  // accumulated in one buffer, in any order
                                REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, count - 1 - s, count, sums.data(),
-                                                            sums.size()) == CPC_SUCCESS);
+                                                            sums.size(), nullptr) == CPC_SUCCESS);
                            CHECK(texture_of(o.mesh, p, sums) == want);
                        }
                    });
@@ -170,8 +170,25 @@ TEST_CASE("each share holds its part of the work", "[api][pieces]") {
     const cpc_params p = small_params();
     const size_t n = vertex_count(o.mesh);
     std::vector<int64_t> one(n, 0), two(n, 0);
-    REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n) == CPC_SUCCESS);
-    REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, 1, 2, two.data(), n) == CPC_SUCCESS);
+    cpc_field_report first, second, whole;
+    cpc_field_report_init(&first);
+    cpc_field_report_init(&second);
+    cpc_field_report_init(&whole);
+    REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n, &first) == CPC_SUCCESS);
+    REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, 1, 2, two.data(), n, &second) == CPC_SUCCESS);
+    cpc_field field = nullptr;
+    REQUIRE(cpc_synthesize(o.ctx, o.mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_report(field, &whole) == CPC_SUCCESS);
+    cpc_field_destroy(&field);
+    // The reports count each share's work, which adds up to the whole's, in about equal halves.
+    CHECK(first.multipliers + second.multipliers == whole.multipliers);
+    CHECK(first.vertex_updates + second.vertex_updates == whole.vertex_updates);
+    CHECK(double(first.vertex_updates) == Approx(double(whole.vertex_updates) / 2).epsilon(0.15));
+    CHECK(first.K == whole.K);
+    CHECK(std::string(first.engine) == std::string(whole.engine));
+    cpc_field_report unsized;
+    unsized.size = 0;
+    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n, &unsized) == CPC_ERROR_STRUCT_SIZE);
     // Shares are runs of centres: each half of the torus is mostly one share's.
     const auto touched = [](const std::vector<int64_t>& s) {
         return double(std::count_if(s.begin(), s.end(), [](int64_t x) { return x != 0; })) / double(s.size());
@@ -195,7 +212,7 @@ TEST_CASE("oriented patterns and parameter maps split into shares too", "[api][p
     SECTION("curvature-adapted density") { p.curvature_density = 1; }
     const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
     std::vector<int64_t> sums(n, 0);
-    for (uint32_t s = 0; s < 3; ++s) REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n) == CPC_SUCCESS);
+    for (uint32_t s = 0; s < 3; ++s) REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n, nullptr) == CPC_SUCCESS);
     CHECK(texture_of(o.mesh, p, sums) == want);
 }
 
@@ -250,7 +267,7 @@ TEST_CASE("a halo narrower than the reach is refused, naming both", "[api][piece
     REQUIRE(cpc_mesh_create_block(o.mesh, &d, &block) == CPC_SUCCESS);
     const size_t n = vertex_count(block);
     std::vector<int64_t> sums(n, 0);
-    CHECK(cpc_synthesize_share(o.ctx, block, &p, 0, 1, sums.data(), n) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_synthesize_share(o.ctx, block, &p, 0, 1, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
     CHECK_THAT(std::string(cpc_context_last_error(o.ctx)), Catch::Contains("halo") && Catch::Contains("reach"));
     CHECK(std::all_of(sums.begin(), sums.end(), [](int64_t x) { return x == 0; }));
     cpc_field field = nullptr;
@@ -321,10 +338,10 @@ TEST_CASE("shares and sums refuse what does not fit", "[api][pieces][misuse]") {
     const cpc_params p = small_params();
     const size_t n = vertex_count(o.mesh);
     std::vector<int64_t> sums(n, 0);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 2, 2, sums.data(), n) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 0, sums.data(), n) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 1, sums.data(), n - 1) == CPC_ERROR_BUFFER_TOO_SMALL);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 1, nullptr, n) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 2, 2, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 0, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 1, sums.data(), n - 1, nullptr) == CPC_ERROR_BUFFER_TOO_SMALL);
+    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 1, nullptr, n, nullptr) == CPC_ERROR_NULL_ARGUMENT);
     cpc_field field = nullptr;
     CHECK(cpc_field_create_from_sums(o.mesh, &p, sums.data(), n + 1, &field) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(field == nullptr);
@@ -421,8 +438,8 @@ TEST_CASE("a packed mesh or block unpacks into one that gives the same texture",
         CHECK(a.owned_vertex_count == b.owned_vertex_count);
         CHECK(a.whole_vertex_count == b.whole_vertex_count);
         std::vector<int64_t> want(n, 0), got(n, 0);
-        REQUIRE(cpc_synthesize_share(o.ctx, original, &p, 0, 1, want.data(), n) == CPC_SUCCESS);
-        REQUIRE(cpc_synthesize_share(o.ctx, copy, &p, 0, 1, got.data(), n) == CPC_SUCCESS);
+        REQUIRE(cpc_synthesize_share(o.ctx, original, &p, 0, 1, want.data(), n, nullptr) == CPC_SUCCESS);
+        REQUIRE(cpc_synthesize_share(o.ctx, copy, &p, 0, 1, got.data(), n, nullptr) == CPC_SUCCESS);
         CHECK(got == want);
         cpc_mesh_destroy(&copy);
 

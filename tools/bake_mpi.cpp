@@ -98,6 +98,8 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
     const size_t n = whole_vertices;
     std::vector<int64_t> total(rank == 0 ? n : 0, 0);
     cpc_result r = CPC_SUCCESS;
+    cpc_field_report share_report;
+    cpc_field_report_init(&share_report);
     const auto finish = [&](cpc_result result) {
         if (report_out) *report_out = report;
         return result;
@@ -107,7 +109,7 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
         // The whole mesh on every rank; rank k draws share k of the multipliers.
         std::vector<int64_t> sums(n, 0);
         const auto t0 = Clock::now();
-        r = cpc_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n);
+        r = cpc_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n, &share_report);
         report.seconds_synthesis_max = seconds_since(t0);
         report.held_vertices_max = report.owned_vertices_max = n;
         if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return finish(r);
@@ -209,7 +211,7 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
         mine.map_length = map_mask ? m : 0;
         std::vector<int64_t> sums(m, 0);
         const auto t0 = Clock::now();
-        r = cpc_synthesize_share(context, block, &mine, 0, 1, sums.data(), m);
+        r = cpc_synthesize_share(context, block, &mine, 0, 1, sums.data(), m, &share_report);
         report.seconds_synthesis_max = seconds_since(t0);
         cpc_mesh_destroy(&block);
         report.held_vertices_max = m;
@@ -274,6 +276,11 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
         report.bytes_sent_max += 12 * uint64_t(sending) + (rank == 0 ? 0 : 12 * uint64_t(owned));
     }
 
+    report.engine = share_report.engine ? share_report.engine : "";
+    uint64_t counts[2] = {share_report.multipliers, share_report.vertex_updates}, all[2] = {0, 0};
+    MPI_Allreduce(counts, all, 2, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    report.multipliers = all[0];
+    report.vertex_updates = all[1];
     max_over_ranks(report.held_vertices_max, MPI_UNSIGNED_LONG);
     max_over_ranks(report.owned_vertices_max, MPI_UNSIGNED_LONG);
     max_over_ranks(report.bytes_sent_max, MPI_UINT64_T);

@@ -39,6 +39,7 @@ struct Report {
     std::size_t held_vertices_max = 0;   // vertices a rank synthesises on (its block and halo)
     std::size_t owned_vertices_max = 0;
     uint64_t bytes_sent_max = 0;         // sums (and their indices) a rank sends
+    const char* engine = "";             // rank 0's engine (a static string of the library)
     uint64_t multipliers = 0;            // over all ranks
     uint64_t vertex_updates = 0;
     double seconds_synthesis_max = 0;

@@ -736,6 +736,13 @@ int main(int argc, char** argv) {
         cpc_field_report rep;
         cpc_field_report_init(&rep);
         check(cpc_field_get_report(field, &rep));
+#ifdef CPC_BAKE_MPI
+        // The field was made from the ranks' sums: the work is theirs.
+        rep.engine = mpi_report.engine;
+        rep.multipliers = mpi_report.multipliers;
+        rep.vertex_updates = mpi_report.vertex_updates;
+        rep.seconds_synthesis = mpi_report.seconds_synthesis_max + mpi_report.seconds_exchange;
+#endif
         cpc_field_stats st;
         cpc_field_stats_init(&st);
         check(cpc_field_get_stats(field, CPC_QUANTITY_LNQ, &st));

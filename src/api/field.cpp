@@ -395,7 +395,7 @@ cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc
     CPC_END(context)
 }
 cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params, uint32_t share_index,
-                                uint32_t share_count, int64_t* sums, size_t capacity) {
+                                uint32_t share_count, int64_t* sums, size_t capacity, cpc_field_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");
     cpc::api::require_handle(mesh, "mesh");
@@ -409,10 +409,16 @@ cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_pa
                                                   std::to_string(data.vertex_count()) + " vertices");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
     const Prepared job = prepare(p, data, 1.0 / double(share_count));
-    const cpc::FieldData result =
+    if (report) cpc::api::write_struct(report, cpc_field_report{}, "report");  // checks its size first
+    const auto t0 = std::chrono::steady_clock::now();
+    cpc::FieldData result =
         run_cascade(context, data, job.cascade, job.orientation.get(), job.progress, {share_index, share_count});
     for (size_t v = 0; v < result.sums.size(); ++v)  // wraps like the engines' own sums: exact modulo 2^64
         sums[v] = int64_t(uint64_t(sums[v]) + uint64_t(result.sums[v]));
+    if (report) {
+        const std::unique_ptr<cpc_field_s> f = make_field(mesh, {job.cascade}, job, std::move(result), t0);
+        cpc::api::write_struct(report, f->report, "report");
+    }
     CPC_END(context)
 }
 
