@@ -195,18 +195,8 @@ cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t ca
     CPC_BEGIN
     cpc::api::require_handle(atlas, "atlas");
     cpc::api::require_handle(dst, "dst");
-    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
-    const size_t n = atlas->corner_uvs.size();
-    if (capacity < n)
-        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " scalars, the atlas has " +
-                                                  std::to_string(n));
-    for (size_t i = 0; i < n; ++i) {
-        if (type == CPC_SCALAR_FLOAT32)
-            static_cast<float*>(dst)[i] = float(atlas->corner_uvs[i]);
-        else
-            static_cast<double*>(dst)[i] = atlas->corner_uvs[i];
-    }
+    const std::vector<double>& uvs = atlas->corner_uvs;
+    cpc::api::write_scalars(type, dst, capacity, uvs.size(), "scalars", "the atlas", [&](size_t i) { return uvs[i]; });
     CPC_END(nullptr)
 }
 
@@ -306,19 +296,10 @@ cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* 
     cpc::api::require_handle(dst, "dst");
     if (quantity != CPC_QUANTITY_LNQ && quantity != CPC_QUANTITY_Q)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "quantity must be CPC_QUANTITY_LNQ or CPC_QUANTITY_Q");
-    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
     const std::vector<float>& v = image->image.log_q;
-    if (capacity < v.size())
-        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the image has " +
-                                                  std::to_string(v.size()));
-    for (size_t i = 0; i < v.size(); ++i) {
-        const double x = quantity == CPC_QUANTITY_Q ? std::exp(double(v[i])) : double(v[i]);
-        if (type == CPC_SCALAR_FLOAT32)
-            static_cast<float*>(dst)[i] = float(x);
-        else
-            static_cast<double*>(dst)[i] = x;
-    }
+    cpc::api::write_scalars(type, dst, capacity, v.size(), "values", "the image", [&](size_t i) {
+        return quantity == CPC_QUANTITY_Q ? std::exp(double(v[i])) : double(v[i]);
+    });
     CPC_END(nullptr)
 }
 

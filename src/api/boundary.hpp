@@ -46,6 +46,26 @@ void require_handle(const T* handle, const char* what) {
     if (!handle) fail(CPC_ERROR_NULL_ARGUMENT, std::string(what) + " is NULL");
 }
 
+// Copies count scalars value(i) into the caller's dst as float or double
+// (cpc_scalar_type), after checking the type and that capacity holds them;
+// `unit` and `owner` name them in the message ("values", "the field").
+template <class Value>
+void write_scalars(int32_t type, void* dst, size_t capacity, size_t count, const char* unit, const char* owner,
+                   Value&& value) {
+    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
+        fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
+    if (capacity < count)
+        fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " " + unit + ", " + owner +
+                                             " has " + std::to_string(count));
+    for (size_t i = 0; i < count; ++i) {
+        const double x = value(i);
+        if (type == CPC_SCALAR_FLOAT32)
+            static_cast<float*>(dst)[i] = float(x);
+        else
+            static_cast<double*>(dst)[i] = x;
+    }
+}
+
 // The bodies of the _init and _destroy functions.
 template <class T>
 void fill(T* out, const T& value, const char* what) {

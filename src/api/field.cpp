@@ -477,19 +477,10 @@ cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* 
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(dst, "dst");
     require_quantity(quantity);
-    if (type != CPC_SCALAR_FLOAT32 && type != CPC_SCALAR_FLOAT64)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "type must be CPC_SCALAR_FLOAT32 or CPC_SCALAR_FLOAT64");
-    const size_t n = field->log_q.size();
-    if (capacity < n)
-        cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the field has " +
-                                                  std::to_string(n));
-    for (size_t v = 0; v < n; ++v) {
-        const double x = quantity == CPC_QUANTITY_Q ? std::exp(field->log_q[v]) : field->log_q[v];
-        if (type == CPC_SCALAR_FLOAT32)
-            static_cast<float*>(dst)[v] = float(x);
-        else
-            static_cast<double*>(dst)[v] = x;
-    }
+    const std::vector<double>& log_q = field->log_q;
+    cpc::api::write_scalars(type, dst, capacity, log_q.size(), "values", "the field", [&](size_t v) {
+        return quantity == CPC_QUANTITY_Q ? std::exp(log_q[v]) : log_q[v];
+    });
     CPC_END(nullptr)
 }
 
