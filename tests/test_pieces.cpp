@@ -199,23 +199,6 @@ TEST_CASE("each share holds its part of the work", "[api][pieces]") {
     CHECK(touched(two) < 0.8);
 }
 
-TEST_CASE("oriented patterns and parameter maps split into shares too", "[api][pieces]") {
-    Owned o;
-    const size_t n = vertex_count(o.mesh);
-    cpc_params p = small_params();
-    std::vector<double> cmap = c_map_along_x(o.mesh);
-    SECTION("maps") {
-        p.c_map = cmap.data();
-        p.map_length = n;
-    }
-    SECTION("orientation") { p.anisotropy = 3.0; }
-    SECTION("curvature-adapted density") { p.curvature_density = 1; }
-    const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
-    std::vector<int64_t> sums(n, 0);
-    for (uint32_t s = 0; s < 3; ++s) REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n, nullptr) == CPC_SUCCESS);
-    CHECK(texture_of(o.mesh, p, sums) == want);
-}
-
 TEST_CASE("blocks of the mesh with halos as wide as the reach give the whole texture", "[api][pieces][blocks]") {
     // AUTO runs graph fronts on the OpenCL kernels where there is a device, OPENCL all metrics.
     over_workloads({CPC_ENGINE_REFERENCE, CPC_ENGINE_AUTO, CPC_ENGINE_OPENCL},
@@ -229,30 +212,33 @@ TEST_CASE("blocks of the mesh with halos as wide as the reach give the whole tex
                    });
 }
 
-TEST_CASE("blocks carry maps read from the whole mesh and oriented patterns", "[api][pieces][blocks]") {
+TEST_CASE("maps, oriented patterns and the curvature-adapted density split into shares and blocks",
+          "[api][pieces][blocks]") {
     Owned o;
     const size_t n = vertex_count(o.mesh);
     cpc_params p = small_params();
     std::vector<double> cmap = c_map_along_x(o.mesh);
+    const std::vector<double>* block_map = nullptr;  // blocks read the whole mesh's map at their vertices
     SECTION("maps") {
         p.c_map = cmap.data();
         p.map_length = n;
-        const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
-        CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, reach(o.mesh, p), &cmap)) == want);
-    }
-    SECTION("curvature-adapted density") {
-        p.curvature_density = 1;  // curvature of a block's owned vertices is the whole mesh's
-        CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, reach(o.mesh, p))) ==
-              whole_texture(o.ctx, o.mesh, p));
+        block_map = &cmap;
     }
     SECTION("orientation") {
         p.anisotropy = 2.5;
-        const double r = reach(o.mesh, p);
         cpc_params round = p;
         round.anisotropy = 1.0;
-        CHECK(r == Approx(std::sqrt(2.5) * reach(o.mesh, round)));
-        CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, r)) == whole_texture(o.ctx, o.mesh, p));
+        CHECK(reach(o.mesh, p) == Approx(std::sqrt(2.5) * reach(o.mesh, round)));
     }
+    SECTION("curvature-adapted density") {
+        p.curvature_density = 1;  // curvature of a block's owned vertices is the whole mesh's
+    }
+    const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
+    std::vector<int64_t> sums(n, 0);
+    for (uint32_t s = 0; s < 3; ++s)
+        REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n, nullptr) == CPC_SUCCESS);
+    CHECK(texture_of(o.mesh, p, sums) == want);
+    CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, reach(o.mesh, p), block_map)) == want);
 }
 
 TEST_CASE("a halo narrower than the reach is refused, naming both", "[api][pieces][blocks][misuse]") {

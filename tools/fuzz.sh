@@ -42,7 +42,7 @@ square = (b"CPCMESH1" + arr("d", [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0]) + arr("I"
           arr("d", []) + arr("d", []) + struct.pack("<Q", 0))
 open(sys.argv[1] + "/square", "wb").write(square + b"\x00")
 report = struct.pack("<8Q", 4, 2, 5, 4, 0, 0, 1, 0) + struct.pack("<9d", 1, 1.0828, 0, 0, 0, 1, 1, 0, 1.4142)
-block = (struct.pack("<B", 1) + struct.pack("<IIdd", 0, 2, 0.5, 1.4142) + report + arr("I", [0, 1, 2, 3]) +
+block = (struct.pack("<B", 1) + struct.pack("<IId", 0, 2, 0.5) + report + arr("I", [0, 1, 2, 3]) +
          arr("I", [0, 1]) + arr("I", [0, 1, 1, 0]) + arr("B", [1, 0]) + arr("B", [0, 0, 0, 0]))
 open(sys.argv[1] + "/block", "wb").write(square + block)
 PY

@@ -151,11 +151,19 @@ double reach(const cpc_params& p, const cpc::Cascade& cascade, const cpc::MeshDa
     return (p.anisotropy > 1.0 ? std::sqrt(p.anisotropy) : 1.0) * L;
 }
 
+// The cascade of the parameters on this mesh (scales against the whole mesh for a block), with
+// its maps, checked; without the curvature-adapted density, which prepare() adds.
+cpc::Cascade read_cascade(const cpc_params& p, const cpc::MeshData& data) {
+    cpc::Cascade cascade = resolve_cascade(p, data.whole_report());
+    cascade.maps = read_maps(p, data);
+    cascade.validate();
+    return cascade;
+}
+
 // Parameters read and checked, ready to run.
 struct Prepared {
     cpc::Cascade cascade;
     double expected = 0;  // multipliers of one texture
-    double reach = 0;     // the farthest a pattern reaches
     std::shared_ptr<const cpc::Orientation> orientation;
     cpc::ProgressFn progress;
 };
@@ -163,15 +171,15 @@ struct Prepared {
 // `work` counts textures' worth of multipliers the call will draw, for the limit.
 Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     Prepared job;
-    job.cascade = resolve_cascade(p, data.whole_report());
-    job.cascade.maps = read_maps(p, data);
+    job.cascade = read_cascade(p, data);
     job.cascade.curvature = read_curvature(p, data);
-    job.cascade.validate();
-    job.reach = reach(p, job.cascade, data);
-    if (data.block && data.block->halo < job.reach)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER,
-                  "the block's halo " + std::to_string(data.block->halo) + " is narrower than the patterns' reach " +
-                      std::to_string(job.reach) + ": fronts would leave the block (cut it with a halo >= the reach)");
+    if (data.block) {
+        const double r = reach(p, job.cascade, data);
+        if (data.block->halo < r)
+            cpc::fail(CPC_ERROR_INVALID_PARAMETER,
+                      "the block's halo " + std::to_string(data.block->halo) + " is narrower than the patterns' reach " +
+                          std::to_string(r) + ": fronts would leave the block (cut it with a halo >= the reach)");
+    }
     job.expected = expected_multipliers(job.cascade, data);
     if (!(job.expected * work <= double(p.max_multipliers)))
         cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(job.expected * work) +
@@ -195,9 +203,8 @@ Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     return job;
 }
 
-// The texture from its sums: K subtracted, the local K where maps vary it.
-void finish_texture(cpc::FieldData& result, const cpc::Cascade& cascade) {
-    cpc::set_log_q(result, cascade);
+// ln Q from the engines (the global K subtracted) with the local K where maps vary it.
+void localise_normalisation(cpc::FieldData& result, const cpc::Cascade& cascade) {
     if (cascade.maps) {  // keeps E[Q] = 1 with the local parameters
         const double K = cascade.normalisation();
         const std::vector<double> local = cascade.normalisations(result.log_q.size());
@@ -230,7 +237,7 @@ cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const
                 cpc::fail(CPC_ERROR_INTERNAL, "a front reached the edge of the block's halo (vertex " +
                                                   std::to_string(data.block->global_vertex[v]) +
                                                   " of the whole mesh): cut the blocks with a wider halo");
-    finish_texture(result, cascade);
+    localise_normalisation(result, cascade);
     return result;
 }
 
@@ -239,19 +246,11 @@ uint64_t channel_seed(uint64_t seed, size_t channel) {
     return seed ^ (0x9E3779B97F4A7C15ull * (uint64_t(channel) + 1));
 }
 
-std::unique_ptr<cpc_field_s> make_field(cpc_mesh mesh, std::vector<cpc::Cascade> parts, const Prepared& job,
-                                        cpc::FieldData result, std::chrono::steady_clock::time_point t0) {
-    const cpc::MeshData& data = *mesh->data;
-    auto f = std::make_unique<cpc_field_s>();
-    f->mesh = mesh->data;
-    f->parts = std::move(parts);
-    f->oriented = job.orientation != nullptr;
-    f->log_q = std::move(result.log_q);
-    for (size_t v = 0; v < f->log_q.size(); ++v)
-        if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
-    std::sort(f->sorted_log_q.begin(), f->sorted_log_q.end());
+// What made a texture: its parameters, counts and timings.
+cpc_field_report field_report(const Prepared& job, const cpc::FieldData& result,
+                              std::chrono::steady_clock::time_point t0) {
     const cpc::Cascade& cascade = job.cascade;
-    cpc_field_report& r = f->report;
+    cpc_field_report r{};
     r.size = sizeof(r);
     r.l = cascade.l;
     r.L = cascade.L;
@@ -269,6 +268,21 @@ std::unique_ptr<cpc_field_s> make_field(cpc_mesh mesh, std::vector<cpc::Cascade>
     r.seconds_readback = result.seconds_readback;
     r.threads = result.threads;
     r.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+std::unique_ptr<cpc_field_s> make_field(cpc_mesh mesh, std::vector<cpc::Cascade> parts, const Prepared& job,
+                                        cpc::FieldData result, std::chrono::steady_clock::time_point t0) {
+    const cpc::MeshData& data = *mesh->data;
+    auto f = std::make_unique<cpc_field_s>();
+    f->mesh = mesh->data;
+    f->parts = std::move(parts);
+    f->oriented = job.orientation != nullptr;
+    f->report = field_report(job, result, t0);
+    f->log_q = std::move(result.log_q);
+    for (size_t v = 0; v < f->log_q.size(); ++v)
+        if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
+    std::sort(f->sorted_log_q.begin(), f->sorted_log_q.end());
     return f;
 }
 
@@ -411,14 +425,11 @@ cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_pa
     const Prepared job = prepare(p, data, 1.0 / double(share_count));
     if (report) cpc::api::write_struct(report, cpc_field_report{}, "report");  // checks its size first
     const auto t0 = std::chrono::steady_clock::now();
-    cpc::FieldData result =
+    const cpc::FieldData result =
         run_cascade(context, data, job.cascade, job.orientation.get(), job.progress, {share_index, share_count});
     for (size_t v = 0; v < result.sums.size(); ++v)  // wraps like the engines' own sums: exact modulo 2^64
         sums[v] = int64_t(uint64_t(sums[v]) + uint64_t(result.sums[v]));
-    if (report) {
-        const std::unique_ptr<cpc_field_s> f = make_field(mesh, {job.cascade}, job, std::move(result), t0);
-        cpc::api::write_struct(report, f->report, "report");
-    }
+    if (report) cpc::api::write_struct(report, field_report(job, result, t0), "report");
     CPC_END(context)
 }
 
@@ -438,7 +449,8 @@ cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, c
     cpc::FieldData result;
     result.engine = "sums";
     result.sums.assign(sums, sums + count);
-    finish_texture(result, job.cascade);
+    cpc::set_log_q(result, job.cascade);  // as the engines do
+    localise_normalisation(result, job.cascade);
     *field = make_field(mesh, {job.cascade}, job, std::move(result), t0).release();
     CPC_END(nullptr)
 }
@@ -449,10 +461,7 @@ cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* out
     cpc::api::require_handle(out, "reach");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
     const cpc::MeshData& data = *mesh->data;
-    cpc::Cascade cascade = resolve_cascade(p, data.whole_report());
-    cascade.maps = read_maps(p, data);
-    cascade.validate();
-    *out = reach(p, cascade, data);
+    *out = reach(p, read_cascade(p, data), data);
     CPC_END(nullptr)
 }
 

@@ -116,7 +116,6 @@ MeshData extract_block(const MeshData& mesh, const std::vector<uint32_t>& owner,
             origin->owner.push_back(owner[v]);
             origin->frontier.push_back(inside[v] ? 0 : 1);
         }
-    for (float e : mesh.edge_lengths) origin->longest_edge = std::max(origin->longest_edge, double(e));
     const std::size_t m = origin->global_vertex.size();
     std::vector<double> positions(3 * m), uvs(mesh.uvs.empty() ? 0 : 2 * m);
     for (std::size_t i = 0; i < m; ++i) {

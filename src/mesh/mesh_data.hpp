@@ -35,7 +35,6 @@ struct MeshReport {
 struct BlockOrigin {
     uint32_t index = 0, count = 1;       // block index of count
     double halo = 0;                     // width kept around the owned region
-    double longest_edge = 0;             // of the whole mesh
     MeshReport whole;                    // the whole mesh's report: scales resolve against it
     std::vector<uint32_t> global_vertex;    // whole-mesh index of each vertex
     std::vector<uint32_t> global_triangle;  // whole-mesh index of each triangle

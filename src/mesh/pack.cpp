@@ -101,7 +101,6 @@ std::vector<uint8_t> pack_mesh(const MeshData& mesh) {
         w.scalar(b->index);
         w.scalar(b->count);
         w.scalar(b->halo);
-        w.scalar(b->longest_edge);
         write_report(w, b->whole);
         w.array(b->global_vertex);
         w.array(b->global_triangle);
@@ -145,9 +144,8 @@ MeshData unpack_mesh(const uint8_t* bytes, std::size_t size) {
         origin->index = in.scalar<uint32_t>();
         origin->count = in.scalar<uint32_t>();
         origin->halo = in.scalar<double>();
-        origin->longest_edge = in.scalar<double>();
         if (origin->count == 0 || origin->index >= origin->count) Reader::bad("the block index is not below its count");
-        if (!std::isfinite(origin->halo) || origin->halo < 0 || !std::isfinite(origin->longest_edge))
+        if (!std::isfinite(origin->halo) || origin->halo < 0)
             Reader::bad("the halo is not a finite width");
         origin->whole = read_report(in);
         origin->global_vertex = in.array<uint32_t>("whole-mesh vertex indices");

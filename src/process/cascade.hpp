@@ -80,7 +80,6 @@ struct Cascade {
     // Whether candidate `index` of item k (a triangle with surface centres,
     // else a vertex), drawn by `key`, is kept; always true without curvature.
     bool keeps(uint32_t item, uint32_t index, const Multiplier& m, uint32_t key) const;
-    bool keeps(uint32_t item, uint32_t index, const Multiplier& m) const { return keeps(item, index, m, item); }
 
     // N_k ~ Poisson(density * area_k) for vertex k (candidates, with curvature),
     // drawn by `key` (the vertex's index in the whole mesh when the mesh is a
