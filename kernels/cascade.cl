@@ -164,24 +164,26 @@ CPC_FN double cpc_log_factorial(double k) {
 
 /* ---- exact Poisson variates ------------------------------------------- */
 
+/* Inversion of the uniform u, for 0 < mean < 10. */
+CPC_FN ulong cpc_poisson_inversion(double mean, double u) {
+    /* e^-mean >= 1 - mean: most draws at the tiny per-vertex means end here, without exp */
+    if (u <= 1.0 - mean) return 0;
+    double p = cpc_exp(-mean), cdf = p;
+    ulong k = 0;
+    while (u > cdf) {
+        k += 1;
+        p = p * mean / (double)k;
+        const double next = cdf + p;
+        if (next == cdf) break; /* the tail is below double resolution */
+        cdf = next;
+    }
+    return k;
+}
+
 /* Inversion for means below 10 (one uniform), Hormann's PTRS (1993) above. */
 CPC_FN ulong cpc_poisson(double mean, CPC_PRIVATE cpc_stream* s) {
     if (!(mean > 0.0)) return 0;
-    if (mean < 10.0) {
-        const double u = cpc_uniform(s);
-        /* e^-mean >= 1 - mean: most draws at the tiny per-vertex means end here, without exp */
-        if (u <= 1.0 - mean) return 0;
-        double p = cpc_exp(-mean), cdf = p;
-        ulong k = 0;
-        while (u > cdf) {
-            k += 1;
-            p = p * mean / (double)k;
-            const double next = cdf + p;
-            if (next == cdf) break; /* the tail is below double resolution */
-            cdf = next;
-        }
-        return k;
-    }
+    if (mean < 10.0) return cpc_poisson_inversion(mean, cpc_uniform(s));
     const double slam = cpc_sqrt(mean), loglam = cpc_log(mean);
     const double b = 0.931 + 2.53 * slam;
     const double a = -0.059 + 0.02483 * b;

@@ -23,97 +23,113 @@
 
 #define CPC_EMPTY 0xffffffffu
 
-/* Multipliers per vertex: counts[v] for internal vertex v, drawn by the
- * vertex's key (its input index, or its index in the whole mesh for a block)
- * so the texture does not depend on the internal order. */
-__kernel void count_multipliers(const uint n, const ulong seed, const double density,
-                                __global const double* areas, __global const uint* input_index,
-                                __global uint* counts) {
-    const uint v = get_global_id(0);
-    if (v >= n) return;
-    const double area = areas[v];
-    counts[v] = area > 0.0 ? cpc_count_at(seed, input_index[v], density * area) : 0u;
+/* An edge of the CSR adjacency: its far end and its length, side by side so a
+ * relaxation reads one cache line per row. */
+typedef struct cpc_edge {
+    uint to;
+    float length;
+} cpc_edge;
+
+/* Multipliers per item: per internal vertex, drawn by the vertex's key (its
+ * input index, or its index in the whole mesh for a block), so the texture
+ * does not depend on the internal order; or, for centres on the surface, per
+ * triangle, drawn by the triangle's key.
+ *
+ * Nine items in ten have none (a mean of about 0.1), and the first uniform of
+ * the count's stream says so (cpc_poisson: u <= 1 - mean).  So each work-item
+ * takes CPC_COUNT_LANES items and draws their first Philox blocks side by
+ * side in vector registers (the same integer operations as cpc_philox, so the
+ * same bits); only the items that may have some go through cpc_count. */
+#define CPC_COUNT_LANES 8
+
+CPC_FN uint8 cpc_first_words8(const ulong seed, uint8 x0, const uint purpose, uint8* second) {
+    uint8 x1 = (uint8)(0u), x2 = (uint8)(purpose), x3 = (uint8)(0u);
+    uint k0 = (uint)seed, k1 = (uint)(seed >> 32);
+    for (int round = 0; round < 10; ++round) {
+        const ulong8 p0 = (ulong8)(0xD2511F53ul) * convert_ulong8(x0);
+        const ulong8 p1 = (ulong8)(0xCD9E8D57ul) * convert_ulong8(x2);
+        const uint8 y0 = convert_uint8(p1 >> 32) ^ x1 ^ (uint8)(k0);
+        const uint8 y2 = convert_uint8(p0 >> 32) ^ x3 ^ (uint8)(k1);
+        x1 = convert_uint8(p1);
+        x3 = convert_uint8(p0);
+        x0 = y0;
+        x2 = y2;
+        k0 += 0x9E3779B9u;
+        k1 += 0xBB67AE85u;
+    }
+    *second = x1;
+    return x0;
+}
+
+__kernel void count_multipliers(const uint items, const int surface, const ulong seed, const double density,
+                                __global const double* areas, __global const uint* keys, __global uint* counts) {
+    const uint first = CPC_COUNT_LANES * get_global_id(0);
+    if (first >= items) return;
+    const uint purpose = surface ? CPC_STREAM_TRIANGLE_COUNT : CPC_STREAM_COUNT;
+    double u[CPC_COUNT_LANES];
+    if (items - first >= CPC_COUNT_LANES) {
+        uint8 b1;
+        const uint8 b0 = cpc_first_words8(seed, vload8(0, keys + first), purpose, &b1);
+        const ulong8 bits = ((convert_ulong8(b0) << 32) | convert_ulong8(b1)) >> 12;
+        vstore8((convert_double8(bits) + 0.5) * (1.0 / 4503599627370496.0), 0, u);
+        for (uint i = 0; i < CPC_COUNT_LANES; ++i) { /* cpc_count, given the first uniform */
+            const double area = areas[first + i], mean = density * area;
+            counts[first + i] = !(area > 0.0) || !(mean > 0.0) ? 0u
+                                : mean < 10.0 ? (uint)cpc_poisson_inversion(mean, u[i])
+                                              : cpc_count(seed, keys[first + i], purpose, mean);
+        }
+        return;
+    }
+    for (uint i = first; i < items; ++i) {
+        const double area = areas[i];
+        counts[i] = !(area > 0.0) ? 0u : cpc_count(seed, keys[i], purpose, density * area);
+    }
+}
+
+/* The j-th multiplier of an item: its radius, 1/radius, ln W and its seeds. */
+inline void cpc_draw_item(const int surface, const uint item, const uint j, const ulong seed, const double inv_l2,
+                          const double span, const int law, __constant const double* law_p,
+                          __global const double* positions, __global const uint* triangles, __global const uint* keys,
+                          cpc_seeds* s, float* r, float* ir, float* lw) {
+    if (surface) {
+        double b1, b2;
+        cpc_multiplier_in_triangle(seed, keys[item], j, inv_l2, span, law, law_p, r, ir, lw, &b1, &b2);
+        cpc_seeds_in_triangle(positions, triangles[3 * item], triangles[3 * item + 1], triangles[3 * item + 2], b1, b2,
+                              s);
+    } else {
+        cpc_multiplier_at(seed, keys[item], j, inv_l2, span, law, law_p, r, ir, lw);
+        cpc_seeds_at_vertex(positions, item, s);
+    }
 }
 
 /* Each multiplier's centre is kept as its seeds: up to three start vertices
  * (CPC_EMPTY where unused), their distances to the centre, and the centre. */
-inline void cpc_store_seeds(const cpc_seeds* s, const uint m, __global uint* seed_vertex, __global float* seed_dist,
-                            __global double* seed_point) {
-    for (uint i = 0; i < 3; ++i) {
-        seed_vertex[3 * m + i] = i < s->count ? s->vertex[i] : CPC_EMPTY;
-        seed_dist[3 * m + i] = i < s->count ? s->dist[i] : 0.0f;
-        seed_point[3 * m + i] = s->centre[i];
-    }
-}
-
-inline void cpc_store_multiplier(const uint m, const float r, const float ir, const float lw, __global float* radius,
-                                 __global float* inv_radius, __global float* log_w) {
-    radius[m] = r;
-    inv_radius[m] = ir;
-    log_w[m] = lw;
-}
-
-inline void cpc_load_seeds(const uint m, __global const uint* seed_vertex, __global const float* seed_dist,
-                           __global const double* seed_point, cpc_seeds* s) {
-    s->count = seed_vertex[3 * m + 1] == CPC_EMPTY ? 1u : 3u;
-    for (uint i = 0; i < 3; ++i) {
-        s->vertex[i] = seed_vertex[3 * m + i];
-        s->dist[i] = seed_dist[3 * m + i];
-        s->centre[i] = seed_point[3 * m + i];
-    }
-}
-
-/* The multipliers of each vertex, written at its offset of the prefix sum. */
-__kernel void draw_multipliers(const uint n, const ulong seed, const double inv_l2, const double span,
-                               const int law, __constant const double* law_p, __global const double* positions,
-                               __global const uint* input_index, __global const uint* counts,
-                               __global const uint* offsets, __global uint* seed_vertex, __global float* seed_dist,
-                               __global double* seed_point, __global float* radius, __global float* inv_radius,
-                               __global float* log_w) {
-    const uint v = get_global_id(0);
-    if (v >= n) return;
-    const uint count = counts[v], first = offsets[v];
-    cpc_seeds s;
-    cpc_seeds_at_vertex(positions, v, &s);
-    for (uint j = 0; j < count; ++j) {
-        float r, ir, lw;
-        cpc_multiplier_at(seed, input_index[v], j, inv_l2, span, law, law_p, &r, &ir, &lw);
-        cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);
-        cpc_store_multiplier(first + j, r, ir, lw, radius, inv_radius, log_w);
-    }
-}
-
-/* Centres on the surface: multipliers per triangle, drawn by each triangle's
- * key (its input index, or its index in the whole mesh for a block), so the
- * draws match the reference's. */
-__kernel void count_in_triangles(const uint t, const ulong seed, const double density,
-                                 __global const double* triangle_areas, __global const uint* triangle_keys,
-                                 __global uint* counts) {
+__kernel void draw_multipliers(const uint items, const int surface, const ulong seed, const double inv_l2,
+                               const double span, const int law, __constant const double* law_p,
+                               __global const double* positions, __global const uint* triangles,
+                               __global const uint* keys, __global const uint* counts, __global const uint* offsets,
+                               __global uint* seed_vertex, __global float* seed_dist, __global float* radius,
+                               __global float* inv_radius, __global float* log_w) {
     const uint i = get_global_id(0);
-    if (i >= t) return;
-    const double area = triangle_areas[i];
-    counts[i] = area > 0.0 ? cpc_count_in_triangle(seed, triangle_keys[i], density * area) : 0u;
-}
-
-__kernel void draw_in_triangles(const uint t, const ulong seed, const double inv_l2, const double span, const int law,
-                                __constant const double* law_p, __global const double* positions,
-                                __global const uint* triangles, __global const uint* triangle_keys,
-                                __global const uint* counts, __global const uint* offsets, __global uint* seed_vertex,
-                                __global float* seed_dist, __global double* seed_point, __global float* radius,
-                                __global float* inv_radius, __global float* log_w) {
-    const uint i = get_global_id(0);
-    if (i >= t) return;
+    if (i >= items) return;
     const uint count = counts[i], first = offsets[i];
     for (uint j = 0; j < count; ++j) {
-        float r, ir, lw;
-        double b1, b2;
-        cpc_multiplier_in_triangle(seed, triangle_keys[i], j, inv_l2, span, law, law_p, &r, &ir, &lw, &b1, &b2);
+        const uint m = first + j;
         cpc_seeds s;
-        cpc_seeds_in_triangle(positions, triangles[3 * i], triangles[3 * i + 1], triangles[3 * i + 2], b1, b2, &s);
-        cpc_store_seeds(&s, first + j, seed_vertex, seed_dist, seed_point);
-        cpc_store_multiplier(first + j, r, ir, lw, radius, inv_radius, log_w);
+        float r, ir, lw;
+        cpc_draw_item(surface, i, j, seed, inv_l2, span, law, law_p, positions, triangles, keys, &s, &r, &ir, &lw);
+        radius[m] = r;
+        inv_radius[m] = ir;
+        log_w[m] = lw;
+        for (uint k = 0; k < 3; ++k) {
+            seed_vertex[3 * m + k] = k < s.count ? s.vertex[k] : CPC_EMPTY;
+            seed_dist[3 * m + k] = k < s.count ? s.dist[k] : 0.0f;
+        }
     }
 }
+
+/* The bucket of distance d, kept within int range whatever the width. */
+inline int cpc_bucket(const float d, const float inv_delta) { return (int)fmin(d * inv_delta, 1.0e9f); }
 
 /* Slot of vertex v in an open-addressing table of 2^log_capacity entries. */
 inline uint cpc_slot(__global uint* keys, const uint v, const uint log_capacity, const uint mask) {
@@ -140,8 +156,7 @@ inline uint cpc_slot(__global uint* keys, const uint v, const uint log_capacity,
  */
 __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
 void fronts(const uint count, __global const uint* work, const uint log_capacity,
-            __global const uint* row_offsets, __global const uint* neighbours,
-            __global const float* edge_lengths, const float inv_delta, const int pattern,
+            __global const uint* row_offsets, __global const cpc_edge* adjacency, const float inv_delta, const int pattern,
             __global const uint* seed_vertex, __global const float* seed_dist, __global const float* radius,
             __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
             __global uint* overflow,
@@ -171,7 +186,7 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
         dist[s] = d;
         relaxed_at[s] = -1.0f;
         ++size;
-        if ((int)(d * inv_delta) == 0) {
+        if (cpc_bucket(d, inv_delta) == 0) {
             queued[s] = 1u;
             queue0[tail0++ & mask] = s;
         } else {
@@ -197,9 +212,10 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
         const uint vu = keys[u];
         const uint end = row_offsets[vu + 1];
         for (uint e = row_offsets[vu]; e < end; ++e) {
-            const float nd = du + edge_lengths[e];
+            const cpc_edge edge = adjacency[e];
+            const float nd = du + edge.length;
             if (!(nd < r)) continue;
-            const uint v = neighbours[e];
+            const uint v = edge.to;
             uint t = cpc_slot(keys, v, log_capacity, mask);
             if (keys[t] == CPC_EMPTY) {
                 if (size >= limit) {
@@ -216,7 +232,7 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
             } else {
                 continue;
             }
-            int b = (int)(nd * inv_delta);
+            int b = cpc_bucket(nd, inv_delta);
             b = b < bucket ? bucket : (b > bucket + 1 ? bucket + 1 : b);
             const uint bit = 1u << (b & 1);
             if (!(queued[t] & bit)) {
@@ -241,184 +257,246 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
 }
 
 /*
- * The same fronts for devices with few, large cores (CPUs): each work-item
- * owns dense per-vertex state, so a lookup is an index, not a hash probe, and
- * a stamp (the multiplier's number) marks which entries belong to the current
- * front, so nothing is cleared between fronts.  Work-items take multipliers
- * from a shared counter; the sums do not depend on who takes which.
- *
- * Per work-item scratch (cpc_dense_words(n) uints): its own fixed-point sums
- * (n longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
- * state per vertex (tag = stamp << 3 | relaxed << 2 | queued bits, and dist),
- * queue0 and queue1 (n + 1 uints each, circular) and the ball (n uints).
- * "relaxed" is set when the vertex's edges were relaxed at its current
- * distance; a popped vertex with it set is stale.
+ * On devices with few, large cores (CPUs) a work-item is a worker that owns
+ * dense per-vertex state, so a lookup is an index, not a hash probe, and a
+ * stamp (the worker's count of fronts) marks which entries belong to the
+ * current front, so nothing is cleared between fronts.  Workers take items
+ * (vertices, or triangles for centres on the surface), CPC_GRAB at a time in
+ * the order of the Morton curve, from a shared counter, and draw and run
+ * their multipliers on the spot; the sums do not depend on who takes which.
+ * Scratch per worker ends with two uints: its last stamp, kept from one
+ * launch to the next.
  */
-inline ulong cpc_dense_words(const uint n) { return (7ul * n + 3ul) & ~1ul; }
+#define CPC_GRAB 32u
+
+/* The worker's next stamp; at `limit` its marks (`stride` uints apart) are
+ * cleared, once in 2^29 fronts or so, and the count starts again. */
+inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, const uint stride, const uint n) {
+    if (++*stamp >= limit) {
+        for (uint v = 0; v < n; ++v) marks[(ulong)stride * v] = 0u;
+        *stamp = 1u;
+    }
+    return *stamp;
+}
+
+/*
+ * Graph fronts: delta-stepping in its near-far form.  The near queue holds
+ * the current bucket (distances below (bucket + 1) delta) and is relaxed in
+ * FIFO order until it is empty (label-correcting); every vertex pushed beyond
+ * it, over a light edge or a heavy one (longer than delta), waits in the far
+ * pile.  When the near queue runs dry the bucket moves to the nearest far
+ * distance and the far vertices that fall in it join the near queue.  A
+ * popped vertex whose edges were relaxed at its current distance is stale and
+ * skipped.  Whatever delta is, the distances are the least fixpoint of the
+ * single-precision relaxations d(v) = min(d(u) + w(u,v)), the reference's
+ * Dijkstra distances; delta only trades re-relaxations (large) against bucket
+ * switches (small).
+ *
+ * Per worker scratch (cpc_dense_words(n) uints): its own fixed-point sums (n
+ * longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
+ * state per vertex (tag = stamp << 3 | relaxed << 2 | in far << 1 | in near,
+ * and dist), the near queue (cpc_dense_queue(n) entries, circular: a power of
+ * two above n, as it holds each vertex at most once), the far pile and the
+ * ball (n uints each), and the stamp.
+ */
+inline ulong cpc_dense_queue(const uint n) {
+    ulong q = 1;
+    while (q <= n) q <<= 1;
+    return q;
+}
+inline ulong cpc_dense_words(const uint n) { return ((6ul * n + cpc_dense_queue(n) + 2ul) & ~1ul) + 2ul; }
 
 typedef struct cpc_vertex_state {
     uint tag;
     float dist;
 } cpc_vertex_state;
 
+#define CPC_NEAR 1u
+#define CPC_FAR 2u
 #define CPC_RELAXED 4u
 
-__kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_base,
-                           const uint n, __global const uint* row_offsets, __global const uint* neighbours,
-                           __global const float* edge_lengths, const float inv_delta, const int pattern,
-                           __global const uint* seed_vertex,
-                           __global const float* seed_dist, __global const float* radius,
-                           __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
-                           __global ulong* updates) {
-    const uint cap = n + 1u; /* a queue holds each vertex at most once */
-    __global uint* mine = scratch + get_global_id(0) * cpc_dense_words(n);
-    __global long* sums = (__global long*)mine;
-    __global cpc_vertex_state* state = (__global cpc_vertex_state*)(mine + 2ul * n);
-    __global uint* queue0 = mine + 4ul * n;
-    __global uint* queue1 = queue0 + cap;
-    __global uint* ball = queue1 + cap;
-    ulong my_updates = 0;
-    for (;;) {
-        const uint index = first + atomic_inc(next);
-        if (index >= last) break;
-        const uint m = index; /* multipliers are laid out along the Morton curve already */
-        const uint stamp = (stamp_base + index) << 3;
-        const float r = radius[m];
-        uint size = 0, head0 = 0, tail0 = 0, head1 = 0, tail1 = 0;
-        for (uint i = 0; i < 3; ++i) { /* the seeds, in bucket 0 or 1 */
-            const uint v = seed_vertex[3 * m + i];
-            const float d = seed_dist[3 * m + i];
-            if (v == CPC_EMPTY || !(d < r)) continue;
-            const uint b = (int)(d * inv_delta) == 0 ? 0u : 1u;
-            state[v].tag = stamp | (1u << b);
-            state[v].dist = d;
-            ball[size++] = v;
-            if (b == 0) queue0[tail0++] = v;
-            else queue1[tail1++] = v;
-        }
-        int bucket = 0;
-        while (head0 != tail0 || head1 != tail1) {
-            const int parity = bucket & 1;
-            if ((parity == 0 ? head0 == tail0 : head1 == tail1)) {
-                bucket += 1;
-                continue;
-            }
-            uint u;
-            if (parity == 0) {
-                u = queue0[head0];
-                head0 = head0 + 1 == cap ? 0 : head0 + 1;
-            } else {
-                u = queue1[head1];
-                head1 = head1 + 1 == cap ? 0 : head1 + 1;
-            }
-            const uint tag = state[u].tag & ~(1u << parity);
-            if (tag & CPC_RELAXED) { /* stale: relaxed already at this distance */
-                state[u].tag = tag;
-                continue;
-            }
-            state[u].tag = tag | CPC_RELAXED;
-            const float du = state[u].dist;
-            const uint end = row_offsets[u + 1];
-            for (uint e = row_offsets[u]; e < end; ++e) {
-                const float nd = du + edge_lengths[e];
-                if (!(nd < r)) continue;
-                const uint v = neighbours[e];
-                uint vt = state[v].tag;
-                if ((vt & ~7u) != stamp) {
-                    vt = stamp;
-                    ball[size++] = v;
-                } else if (nd < state[v].dist) {
-                    vt &= ~CPC_RELAXED;
-                } else {
-                    continue;
-                }
-                state[v].dist = nd;
-                int b = (int)(nd * inv_delta);
-                b = b < bucket ? bucket : (b > bucket + 1 ? bucket + 1 : b);
-                const uint bit = 1u << (b & 1);
-                if (!(vt & bit)) {
-                    vt |= bit;
-                    if ((b & 1) == 0) {
-                        queue0[tail0] = v;
-                        tail0 = tail0 + 1 == cap ? 0 : tail0 + 1;
-                    } else {
-                        queue1[tail1] = v;
-                        tail1 = tail1 + 1 == cap ? 0 : tail1 + 1;
-                    }
-                }
-                state[v].tag = vt;
-            }
-        }
-        const float lw = log_w[m], ir = inv_radius[m];
-        if (pattern == KC_PATTERN_DISK) { /* f = 1: one rounding for the whole ball */
-            const long c = cpc_fixed_point(lw);
-            for (uint i = 0; i < size; ++i) sums[ball[i]] += c;
+/* One graph front from seeds s within radius r; returns the ball's size. */
+inline uint cpc_graph_front(const cpc_seeds* s, const float r, const uint stamp, __global const uint* row_offsets,
+                            __global const cpc_edge* adjacency, const float inv_delta,
+                            __global cpc_vertex_state* state, __global uint* near, const uint mask,
+                            __global uint* far, __global uint* ball) {
+    uint size = 0, head = 0, tail = 0, far_size = 0;
+    int bucket = 0;
+    for (uint i = 0; i < s->count; ++i) {
+        const uint v = s->vertex[i];
+        const float d = s->dist[i];
+        if (!(d < r)) continue;
+        state[v].dist = d;
+        ball[size++] = v;
+        if (cpc_bucket(d, inv_delta) <= bucket) {
+            state[v].tag = stamp | CPC_NEAR;
+            near[tail++] = v;
         } else {
-            for (uint i = 0; i < size; ++i) {
-                const uint v = ball[i];
-                sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
-            }
+            state[v].tag = stamp | CPC_FAR;
+            far[far_size++] = v;
         }
-        my_updates += size;
     }
-    atom_add(updates, my_updates);
+    for (;;) {
+        if (head == tail) { /* the bucket is settled: on to the nearest far one */
+            if (far_size == 0) break;
+            int nearest = INT_MAX;
+            for (uint i = 0; i < far_size; ++i) {
+                const int b = cpc_bucket(state[far[i]].dist, inv_delta);
+                nearest = b < nearest ? b : nearest;
+            }
+            bucket = nearest;
+            uint kept = 0;
+            for (uint i = 0; i < far_size; ++i) {
+                const uint v = far[i];
+                const uint tag = state[v].tag;
+                if (cpc_bucket(state[v].dist, inv_delta) > bucket) {
+                    far[kept++] = v;
+                } else if (tag & CPC_RELAXED) {
+                    state[v].tag = tag & ~CPC_FAR; /* relaxed already at this distance */
+                } else {
+                    state[v].tag = (tag & ~CPC_FAR) | CPC_NEAR;
+                    if (!(tag & CPC_NEAR)) near[tail++ & mask] = v;
+                }
+            }
+            far_size = kept;
+            continue;
+        }
+        const uint u = near[head++ & mask];
+        const uint tag = state[u].tag & ~CPC_NEAR;
+        if (tag & CPC_RELAXED) { /* stale: relaxed already at this distance */
+            state[u].tag = tag;
+            continue;
+        }
+        state[u].tag = tag | CPC_RELAXED;
+        const float du = state[u].dist;
+        const uint end = row_offsets[u + 1];
+        for (uint e = row_offsets[u]; e < end; ++e) {
+            const cpc_edge edge = adjacency[e];
+            const float nd = du + edge.length;
+            if (!(nd < r)) continue;
+            const uint v = edge.to;
+            const uint vt = state[v].tag;
+            const float vd = state[v].dist;
+            const uint fresh = (vt & ~7u) != stamp;
+            const uint take = fresh | (nd < vd);            /* first reached, or improved */
+            const uint base = fresh ? stamp : vt & ~CPC_RELAXED;
+            if (take & (cpc_bucket(nd, inv_delta) > bucket)) { /* beyond the bucket: rare when delta is wide */
+                state[v].dist = nd;
+                if (!(base & CPC_FAR)) far[far_size++] = v;
+                state[v].tag = base | CPC_FAR;
+                ball[size] = v;
+                size += fresh;
+                continue;
+            }
+            /* Without branches: which neighbours are new or improved follows no pattern a
+             * predictor could learn, so everything is written and only counters advance. */
+            state[v].tag = take ? base | CPC_NEAR : vt;
+            state[v].dist = take ? nd : vd;
+            near[tail & mask] = v;
+            tail += take & !(base & CPC_NEAR);
+            ball[size] = v; /* the ball has room for one more than n */
+            size += fresh;
+        }
+    }
+    return size;
 }
 
 /*
- * The fmm and euclidean fronts (metric.cl, the very code the reference runs),
- * one per multiplier, on workers with dense state like fronts_dense.  Per
- * worker (cpc_metric_words(n) uints): sums (n longs), carried sources (3n
- * doubles), heap keys (n ulongs), then stamps, dist, heap positions, heap
- * vertices, the ball and the chords (n uints each).
+ * The multipliers of items [first, last) (item k is order[k], or k where
+ * order is null) and their fronts, on workers.  Metric 0 is the graph; fmm
+ * and euclidean run the very code the reference runs (metric.cl), with their
+ * own per worker state: sums (n longs), carried sources (3n doubles), heap
+ * keys (n ulongs), then stamps, dist, heap positions, heap vertices, the ball
+ * and the chords (n uints each), and the stamp (cpc_metric_words(n) uints).
+ * totals[0] counts vertex updates, totals[1] multipliers.
  */
-inline ulong cpc_metric_words(const uint n) { return 16ul * n + 2ul; }
+inline ulong cpc_metric_words(const uint n) { return 16ul * n + 2ul + 2ul; }
 
-__kernel void fronts_metric(const uint first, const uint last, __global uint* next, const uint stamp_base,
-                            const int metric, const uint n, __global const double* positions,
-                            __global const uint* row_offsets, __global const uint* neighbours,
-                            __global const uint* corner_offsets, __global const uint* corner_pairs,
-                            __global const uint* tie, const int pattern,
-                            __global const uint* seed_vertex,
-                            __global const float* seed_dist, __global const double* seed_point,
-                            __global const float* radius, __global const float* inv_radius, __global const float* log_w,
-                            __global uint* scratch, __global ulong* updates) {
-    __global uint* mine = scratch + get_global_id(0) * cpc_metric_words(n);
+__kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_limit,
+                           const int metric, const uint n, const int surface, const ulong seed, const double inv_l2,
+                           const double span, const int law, __constant const double* law_p,
+                           __global const uint* order, __global const uint* counts, __global const uint* keys,
+                           __global const double* positions, __global const uint* triangles,
+                           __global const uint* row_offsets, __global const cpc_edge* adjacency, const float inv_delta,
+                           __global const uint* corner_offsets, __global const uint* corner_pairs,
+                           __global const uint* tie, const int pattern, __global uint* scratch,
+                           __global ulong* totals) {
+    const int graph = metric == KC_METRIC_GRAPH;
+    const ulong words = graph ? cpc_dense_words(n) : cpc_metric_words(n);
+    __global uint* mine = scratch + get_global_id(0) * words;
     __global long* sums = (__global long*)mine;
+    /* graph */
+    const ulong queue = cpc_dense_queue(n);
+    __global cpc_vertex_state* state = (__global cpc_vertex_state*)(mine + 2ul * n);
+    __global uint* near = mine + 4ul * n;
+    __global uint* far = near + queue;
+    __global uint* graph_ball = far + n;
+    /* fmm and euclidean */
     __global double* src = (__global double*)(mine + 2ul * n);
     __global ulong* heap_key = (__global ulong*)(mine + 8ul * n);
     __global uint* stamps = mine + 10ul * n;
     __global float* dist = (__global float*)(mine + 11ul * n);
     __global int* pos = (__global int*)(mine + 12ul * n);
     __global uint* heap_vert = mine + 13ul * n;
-    __global uint* ball = mine + 14ul * n;
+    __global uint* metric_ball = mine + 14ul * n;
     __global float* chord = (__global float*)(mine + 15ul * n);
-    ulong my_updates = 0;
+
+    __global uint* last_stamp = mine + words - 2ul;
+    uint stamp = *last_stamp;
+    ulong my_updates = 0, my_multipliers = 0;
     for (;;) {
-        const uint index = first + atomic_inc(next);
-        if (index >= last) break;
-        const uint m = index; /* multipliers are laid out along the Morton curve already */
-        const uint stamp = stamp_base + index;
-        cpc_seeds seeds;
-        cpc_load_seeds(m, seed_vertex, seed_dist, seed_point, &seeds);
-        const uint size =
-            metric == KC_METRIC_FMM
-                ? cpc_fmm_front(positions, corner_offsets, corner_pairs, tie, &seeds, radius[m], stamp, stamps, dist,
-                                chord, pos, src, heap_key, heap_vert, ball)
-                : cpc_euclidean_front(positions, row_offsets, neighbours, &seeds, radius[m], stamp, stamps, dist, ball);
-        const float lw = log_w[m], ir = inv_radius[m];
-        for (uint i = 0; i < size; ++i) {
-            const uint v = ball[i];
-            sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir));
+        const uint begin = first + atomic_add(next, CPC_GRAB);
+        if (begin >= last) break;
+        const uint end = last - begin < CPC_GRAB ? last : begin + CPC_GRAB;
+        for (uint k = begin; k < end; ++k) {
+            const uint item = order ? order[k] : k;
+            const uint count = counts[item];
+            for (uint j = 0; j < count; ++j) {
+                cpc_seeds s;
+                float r, ir, lw;
+                cpc_draw_item(surface, item, j, seed, inv_l2, span, law, law_p, positions, triangles, keys, &s, &r,
+                              &ir, &lw);
+                uint size;
+                __global const uint* ball;
+                if (graph) {
+                    const uint st = cpc_next_stamp(&stamp, stamp_limit, (__global uint*)state, 2u, n) << 3;
+                    size = cpc_graph_front(&s, r, st, row_offsets, adjacency, inv_delta, state, near,
+                                           (uint)(queue - 1), far, graph_ball);
+                    ball = graph_ball;
+                } else {
+                    const uint st = cpc_next_stamp(&stamp, stamp_limit, stamps, 1u, n);
+                    size = metric == KC_METRIC_FMM
+                               ? cpc_fmm_front(positions, corner_offsets, corner_pairs, tie, &s, r, st, stamps, dist,
+                                               chord, pos, src, heap_key, heap_vert, metric_ball)
+                               : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, r,
+                                                     st, stamps, dist, metric_ball);
+                    ball = metric_ball;
+                }
+                if (pattern == KC_PATTERN_DISK) { /* f = 1: one rounding for the whole ball */
+                    const long c = cpc_fixed_point(lw);
+                    for (uint i = 0; i < size; ++i) sums[ball[i]] += c;
+                } else {
+                    for (uint i = 0; i < size; ++i) {
+                        const uint v = ball[i];
+                        const float d = graph ? state[v].dist : dist[v];
+                        sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, d * ir));
+                    }
+                }
+                my_updates += size;
+            }
+            my_multipliers += count;
         }
-        my_updates += size;
     }
-    atom_add(updates, my_updates);
+    *last_stamp = stamp;
+    atom_add(&totals[0], my_updates);
+    atom_add(&totals[1], my_multipliers);
 }
 
-/* sums[v] = the workers' sums of vertex v (workers `words` uints apart), which
- * are reset for the next synthesis. */
-__kernel void merge_sums(const uint n, const uint workers, const ulong words, __global uint* scratch,
-                         __global long* sums) {
+/* sums[input_index[v]] = the workers' sums of vertex v (workers `words` uints
+ * apart), which are reset for the next synthesis: the sums come back in the
+ * input's order. */
+__kernel void merge_sums(const uint n, const uint workers, const ulong words, __global const uint* input_index,
+                         __global uint* scratch, __global long* sums) {
     const uint v = get_global_id(0);
     if (v >= n) return;
     long total = 0;
@@ -427,5 +505,5 @@ __kernel void merge_sums(const uint n, const uint workers, const ulong words, __
         total += theirs[v];
         theirs[v] = 0;
     }
-    sums[v] = total;
+    sums[input_index[v]] = total;
 }

@@ -324,9 +324,10 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
 }
 
 /* One bounded euclidean front: breadth-first over the surface from the seeds,
- * through the vertices closer than radius (in a straight line) to the centre. */
+ * through the vertices closer than radius (in a straight line) to the centre.
+ * Edge e's neighbour is neighbours[stride * e] (2 where lengths are interleaved). */
 CPC_FN uint cpc_euclidean_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* row_offsets,
-                                CPC_GLOBAL const uint* neighbours, const CPC_PRIVATE cpc_seeds* seeds,
+                                CPC_GLOBAL const uint* neighbours, const uint stride, const CPC_PRIVATE cpc_seeds* seeds,
                                 const float radius, const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist,
                                 CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
@@ -343,7 +344,7 @@ CPC_FN uint cpc_euclidean_front(CPC_GLOBAL const double* positions, CPC_GLOBAL c
     for (uint head = 0; head < size; ++head) {
         const uint u = ball[head];
         for (uint e = row_offsets[u]; e < row_offsets[u + 1]; ++e) {
-            const uint v = neighbours[e];
+            const uint v = neighbours[stride * e];
             if (stamps[v] == stamp) continue;
             double pv[3];
             for (int k = 0; k < 3; ++k) pv[k] = positions[3 * (ulong)v + k];

@@ -84,7 +84,7 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
     }
 }
 
-TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits and table overflows", "[opencl]") {
+TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits, bucket widths and table overflows", "[opencl]") {
     REQUIRE_DEVICE();
     const cpc::MeshData m = cpc::make_icosphere(1.0, 5);
     const cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Smooth, 5);
@@ -98,6 +98,33 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits 
         t.dense_workers = launches % 3 + 1;
         INFO(launches << " launches, " << t.dense_workers << " workers");
         CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, c, nullptr).log_q == want.log_q);
+    }
+    // Bucket widths from a quarter of a mean edge (many buckets, heavy edges) to wider than the
+    // mesh (one FIFO bucket), and stamps that run out every few fronts: the same texture.
+    for (double delta : {0.25, 1.0, 16.0, 1e6}) {
+        for (unsigned limit : {0u, 5u}) {
+            cpc::OpenCLTuning t;
+            t.delta_edges = delta;
+            t.stamp_limit = limit;
+            t.launches = 3;
+            INFO("bucket width " << delta << " mean edges, stamp limit " << limit);
+            const auto tuned = cpc::make_opencl_engine(-1, t);
+            const cpc::FieldData got = tuned->synthesise(m, c, nullptr);
+            CHECK(got.log_q == want.log_q);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            CHECK(got.multipliers == want.multipliers);
+            CHECK(tuned->synthesise(m, c, nullptr).log_q == want.log_q);  // stamps carried over
+        }
+    }
+    {
+        cpc::Cascade fmm = c;
+        fmm.metric = 1;
+        fmm.surface_centres = true;
+        cpc::OpenCLTuning t;
+        t.stamp_limit = 4;
+        INFO("fmm fronts with stamps that run out");
+        CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, fmm, nullptr).log_q ==
+              cpc::make_reference_engine(2)->synthesise(m, fmm, nullptr).log_q);
     }
     for (unsigned wg : {1u, 16u, 128u}) {
         cpc::OpenCLTuning t;

@@ -12,6 +12,8 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <malloc.h>
+
 #include <algorithm>
 #include <thread>
 #include <vector>
@@ -55,17 +57,23 @@ struct EngineSpec {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Large buffers straight from mmap, whatever ran before: otherwise glibc raises its mmap
+    // threshold when the first engine frees its buffers, and the next engine's scratch lands in
+    // the recycled heap (the OpenCL fronts ran 40% slower after the reference than alone).
+    // Each engine is then timed as it runs in a process of its own, as cpc-bake does.
+    mallopt(M_MMAP_THRESHOLD, 4 << 20);
     CLI::App app{"cpc-bench: synthesis time of each engine on the standard workloads"};
     std::vector<unsigned> subdivisions = {7, 8, 9};
     std::vector<std::string> meshes;
     int repeat = 3;
-    bool json = false, skip_single = false;
+    bool json = false, skip_single = false, opencl_only = false;
     std::string metric = "graph", centres = "vertex";
     app.add_option("--icospheres", subdivisions, "Icosphere subdivisions (7: 164k, 8: 655k, 9: 2.6M, 10: 10.5M vertices)")
         ->capture_default_str();
     app.add_option("meshes", meshes, "Extra mesh files (e.g. the bunny), run with l = 2 edges, L = 0.25 diagonal");
     app.add_option("--repeat", repeat, "Runs per engine and workload; the fastest is kept")->check(CLI::Range(1, 100));
     app.add_flag("--skip-single-thread", skip_single, "Leave out the one-thread reference run");
+    app.add_flag("--opencl-only", opencl_only, "Time the OpenCL engine alone (no ratios)");
     app.add_option("--metric", metric, "graph (the standard workloads), fmm or euclidean")
         ->check(CLI::IsMember({"graph", "fmm", "euclidean"}))
         ->capture_default_str();
@@ -86,8 +94,8 @@ int main(int argc, char** argv) {
 
     const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
     std::vector<EngineSpec> engines;
-    if (!skip_single) engines.push_back({"reference-1", CPC_ENGINE_REFERENCE, 1});
-    engines.push_back({"reference-" + std::to_string(hw), CPC_ENGINE_REFERENCE, hw});
+    if (!skip_single && !opencl_only) engines.push_back({"reference-1", CPC_ENGINE_REFERENCE, 1});
+    if (!opencl_only) engines.push_back({"reference-" + std::to_string(hw), CPC_ENGINE_REFERENCE, hw});
     engines.push_back({"opencl", CPC_ENGINE_OPENCL, 0});
 
     nlohmann::json results = nlohmann::json::array();

@@ -54,7 +54,7 @@ std::size_t BoundedFront::run_fmm(const kc::cpc_seeds& seeds, float radius) {
 }
 
 std::size_t BoundedFront::run_euclidean(const kc::cpc_seeds& seeds, float radius) {
-    return kc::cpc_euclidean_front(mesh_.positions.data(), mesh_.row_offsets.data(), mesh_.neighbours.data(), &seeds,
+    return kc::cpc_euclidean_front(mesh_.positions.data(), mesh_.row_offsets.data(), mesh_.neighbours.data(), 1, &seeds,
                                    radius, next_stamp(), stamp_.data(), distance_.data(), ball_.data());
 }
 

@@ -72,13 +72,21 @@ struct DeviceMesh {
     uint64_t mesh_id = 0;
     uint32_t n = 0;
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
-    Buffer row_offsets, neighbours, edge_lengths, areas, input_index_buffer;
+    Buffer row_offsets, adjacency, areas, input_index_buffer;  // adjacency: (neighbour, length) pairs
     Buffer positions, corner_offsets, corner_pairs, triangles;  // for the fronts across triangles
     Buffer triangle_areas;                   // for centres on the surface
     Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
     uint32_t t = 0;                          // triangles
     std::vector<uint32_t> triangle_order;    // triangles by their first corner's internal index
-    float inv_delta = 0;          // 1 / bucket width
+    Buffer triangle_order_buffer;
+    // Per-synthesis buffers, kept with the mesh so a sweep does not fault fresh pages in.
+    struct Outputs {
+        Buffer counts, sums;
+        uint32_t items = 0;
+    };
+    mutable Outputs outputs;
+    float table_inv_delta = 0;    // 1 / bucket width of the table kernel: the longest edge, two live buckets
+    float dense_inv_delta = 0;    // 1 / bucket width of the dense kernel: OpenCLTuning::delta_edges mean edges
     double area_per_vertex = 0;   // mean effective area of a used vertex
 };
 
@@ -87,6 +95,7 @@ public:
     OpenCLEngine(int device_index, const OpenCLTuning& tuning)
         : device_(ocl::choose_device(device_index)), tuning_(tuning) {
         if (tuning_.work_group == 0) tuning_.work_group = 64;
+        if (!(tuning_.delta_edges > 0)) tuning_.delta_edges = 16;
         cl_int status = CL_SUCCESS;
         context_ = Context(clCreateContext(nullptr, 1, &device_.device, nullptr, nullptr, &status));
         check(status, "clCreateContext");
@@ -100,12 +109,9 @@ public:
         program_from_cache_ = built.from_cache;
         count_ = make_kernel("count_multipliers");
         draw_ = make_kernel("draw_multipliers");
-        count_triangles_ = make_kernel("count_in_triangles");
-        draw_triangles_ = make_kernel("draw_in_triangles");
         fronts_ = make_kernel("fronts");
         fronts_dense_ = make_kernel("fronts_dense");
         merge_sums_ = make_kernel("merge_sums");
-        fronts_metric_ = make_kernel("fronts_metric");
         cl_device_type type = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
         cl_uint units = 1;
@@ -146,19 +152,18 @@ public:
         const auto t1 = Clock::now();
         const bool surface = cascade.surface_centres;
         const uint32_t items = surface ? dm.t : n;
-        Buffer counts = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * items, nullptr);
+        const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
+        const Buffer& counts = outputs.counts;
         const cl_ulong seed = cascade.seed;
-        const double density = cascade.density();
-        if (surface)
-            set_args(count_triangles_, items, seed, density, dm.triangle_areas.get(), dm.triangle_keys.get(),
-                     counts.get());
-        else
-            set_args(count_, n, seed, density, dm.areas.get(), dm.vertex_keys.get(), counts.get());
-        launch(surface ? count_triangles_ : count_, items);
-        std::vector<uint32_t> count_host(items);
-        read(counts, count_host.data(), sizeof(uint32_t) * items);
+        const cl_int surface_flag = surface;
+        set_args(count_, items, surface_flag, seed, cascade.density(), (surface ? dm.triangle_areas : dm.areas).get(),
+                 (surface ? dm.triangle_keys : dm.vertex_keys).get(), counts.get());
+        launch(count_, (items + 7) / 8);  // CPC_COUNT_LANES items per work-item
+        std::vector<uint32_t> count_host;
         if (share.count > 1 || mesh.block) {
             // Only the share's items, and of a block only what it owns, draw multipliers here.
+            count_host.resize(items);
+            read(counts, count_host.data(), sizeof(uint32_t) * items);
             const auto [first, last] = share_items(mesh, cascade, share);
             for (uint32_t k = 0; k < items; ++k) {
                 const uint32_t item = surface ? k : dm.input_index[k];
@@ -169,8 +174,29 @@ public:
                                        count_host.data(), 0, nullptr, nullptr),
                   "clEnqueueWriteBuffer");
         }
-        // Multipliers laid out along the Morton curve (triangles by their first corner), so
-        // consecutive fronts share cached data.
+        const kc::cpc_law_desc law = cascade.law.descriptor();
+        Buffer law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
+        const Draws draws{surface_flag, seed, 1.0 / (cascade.l * cascade.l),
+                          1.0 / (cascade.l * cascade.l) - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
+        const cl_ulong zeros[2] = {0, 0};
+        Buffer totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
+        const Buffer& sums = outputs.sums;
+
+        if (dense_workers_ > 0) {
+            // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
+            out.seconds_sampling = seconds_since(t1);
+            const auto t2 = Clock::now();
+            run_dense(dm, cascade, draws, items, counts, law_p, sums, totals, progress);
+            out.seconds_fronts = seconds_since(t2);
+            return finish(out, dm, cascade, sums, totals, true, t0, progress);
+        }
+
+        // Per-front tables: the multipliers drawn first, laid out along the Morton curve
+        // (triangles by their first corner), so consecutive fronts share cached data.
+        if (count_host.empty()) {
+            count_host.resize(items);
+            read(counts, count_host.data(), sizeof(uint32_t) * items);
+        }
         std::vector<uint32_t> offsets(items);
         uint64_t total = 0;
         for (uint32_t k = 0; k < items; ++k) {
@@ -181,47 +207,26 @@ public:
         if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
         const uint32_t M = uint32_t(total);
         out.multipliers = M;
-        Buffer sums = buffer(CL_MEM_READ_WRITE, sizeof(cl_long) * n, nullptr);
         const cl_long zero = 0;
         check(clEnqueueFillBuffer(queue_.get(), sums.get(), &zero, sizeof zero, 0, sizeof(cl_long) * n, 0, nullptr,
                                   nullptr),
               "clEnqueueFillBuffer");
-        Buffer updates = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_ulong), (void*)&zero);
         std::vector<float> radius_host(M);
-        Buffer seed_vertex, seed_dist, seed_point, radius, inv_radius, log_w;
+        Buffer seed_vertex, seed_dist, radius, inv_radius, log_w;
         if (M > 0) {
             Buffer offsets_buffer =
                 buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, offsets.data());
             seed_vertex = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * 3 * size_t(M), nullptr);
             seed_dist = buffer(CL_MEM_READ_WRITE, sizeof(float) * 3 * size_t(M), nullptr);
-            seed_point = buffer(CL_MEM_READ_WRITE, sizeof(double) * 3 * size_t(M), nullptr);
             radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
             inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
             log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-            const kc::cpc_law_desc law = cascade.law.descriptor();
-            Buffer law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
-            const double inv_l2 = 1.0 / (cascade.l * cascade.l);
-            const double span = inv_l2 - 1.0 / (cascade.L * cascade.L);
-            const cl_int law_kind = law.kind;
-            if (surface)
-                set_args(draw_triangles_, items, seed, inv_l2, span, law_kind, law_p.get(), dm.positions.get(),
-                         dm.triangles.get(), dm.triangle_keys.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(),
-                         seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
-            else
-                set_args(draw_, n, seed, inv_l2, span, law_kind, law_p.get(), dm.positions.get(),
-                         dm.vertex_keys.get(), counts.get(), offsets_buffer.get(), seed_vertex.get(),
-                         seed_dist.get(), seed_point.get(), radius.get(), inv_radius.get(), log_w.get());
-            launch(surface ? draw_triangles_ : draw_, items);
-            if (dense_workers_ == 0) read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
-        }
-
-        if (dense_workers_ > 0) {
-            out.seconds_sampling = seconds_since(t1);
-            const auto t2 = Clock::now();
-            run_dense(dm, cascade, M, seed_vertex, seed_dist, seed_point, radius, inv_radius, log_w, sums, updates,
-                      progress);
-            out.seconds_fronts = seconds_since(t2);
-            return finish(out, dm, cascade, sums, updates, t0, progress);
+            set_args(draw_, items, draws.surface, draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     dm.positions.get(), dm.triangles.get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
+                     counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(), radius.get(),
+                     inv_radius.get(), log_w.get());
+            launch(draw_, items);
+            read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
         }
 
         // Classes by table capacity: about twice the expected ball, a power of two.
@@ -254,10 +259,10 @@ public:
                 Buffer scratch = buffer(CL_MEM_READ_WRITE, per_item * count, nullptr);
                 Buffer overflow = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * count, nullptr);
                 const cl_uint log_capacity = lg;
-                set_args(fronts_, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.neighbours.get(),
-                         dm.edge_lengths.get(), dm.inv_delta, pattern, seed_vertex.get(), seed_dist.get(),
+                set_args(fronts_, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.adjacency.get(),
+                         dm.table_inv_delta, pattern, seed_vertex.get(), seed_dist.get(),
                          radius.get(), inv_radius.get(), log_w.get(), scratch.get(), overflow.get(), sums.get(),
-                         updates.get());
+                         totals.get());
                 launch(fronts_, count);
                 std::vector<uint32_t> flags(count);
                 read(overflow, flags.data(), sizeof(uint32_t) * count);
@@ -278,21 +283,36 @@ public:
             std::vector<uint32_t>().swap(work);
         }
         out.seconds_fronts = seconds_since(t2);
-        return finish(out, dm, cascade, sums, updates, t0, progress);
+        return finish(out, dm, cascade, sums, totals, false, t0, progress);
     }
 
 private:
+    // What the multipliers are drawn from, as the kernels take it.
+    struct Draws {
+        cl_int surface;
+        cl_ulong seed;
+        double inv_l2, span;
+        cl_int law;
+    };
+
+    // The sums (in the input's order, or the internal one) and the totals: vertex updates,
+    // then multipliers where the device counted them.
     FieldData& finish(FieldData& out, const DeviceMesh& dm, const Cascade& cascade, const Buffer& sums,
-                      const Buffer& updates, Clock::time_point t0, const ProgressFn& progress) {
+                      const Buffer& totals, bool input_order, Clock::time_point t0, const ProgressFn& progress) {
         const uint32_t n = dm.n;
         const auto t3 = Clock::now();
-        std::vector<cl_long> sums_host(n);
-        read(sums, sums_host.data(), sizeof(cl_long) * n);
-        cl_ulong updates_host = 0;
-        read(updates, &updates_host, sizeof updates_host);
-        out.vertex_updates = updates_host;
         out.sums.resize(n);
-        for (uint32_t v = 0; v < n; ++v) out.sums[dm.input_index[v]] = sums_host[v];
+        if (input_order) {
+            read(sums, out.sums.data(), sizeof(cl_long) * n);
+        } else {
+            std::vector<cl_long> sums_host(n);
+            read(sums, sums_host.data(), sizeof(cl_long) * n);
+            for (uint32_t v = 0; v < n; ++v) out.sums[dm.input_index[v]] = sums_host[v];
+        }
+        cl_ulong totals_host[2] = {0, 0};
+        read(totals, totals_host, sizeof totals_host);
+        out.vertex_updates = totals_host[0];
+        if (input_order) out.multipliers = totals_host[1];
         set_log_q(out, cascade);
         out.seconds_readback = seconds_since(t3);
         out.seconds_synthesis = seconds_since(t0);
@@ -300,20 +320,32 @@ private:
         return out;
     }
 
-    void run_dense(const DeviceMesh& dm, const Cascade& cascade, uint32_t M, const Buffer& seed_vertex,
-                   const Buffer& seed_dist, const Buffer& seed_point, const Buffer& radius, const Buffer& inv_radius,
-                   const Buffer& log_w, const Buffer& sums, const Buffer& updates, const ProgressFn& progress) {
-        if (M == 0) return;
+    const DeviceMesh::Outputs& output_buffers(const DeviceMesh& dm, uint32_t items) {
+        DeviceMesh::Outputs& o = dm.outputs;
+        if (!o.sums.get()) o.sums = buffer(CL_MEM_READ_WRITE, sizeof(cl_long) * dm.n, nullptr);
+        if (!o.counts.get() || o.items < items) {
+            o.counts = Buffer();
+            o.counts = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * items, nullptr);
+            o.items = items;
+        }
+        return o;
+    }
+
+    void run_dense(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
+                   const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
+                   const ProgressFn& progress) {
         const uint32_t n = dm.n;
         const bool graph = cascade.metric == 0;
         // cpc_dense_words / cpc_metric_words in fronts.cl
-        const size_t words = graph ? (7 * size_t(n) + 3) & ~size_t(1) : 16 * size_t(n) + 2;
+        size_t queue = 1;  // cpc_dense_queue
+        while (queue <= n) queue <<= 1;
+        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 16 * size_t(n) + 4;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
         const size_t bytes = size_t(workers) * per_worker;
-        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || dense_layout_ != (graph ? 0 : 1) ||
-            next_stamp_ + M >= (1ull << 29)) {
+        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || dense_layout_ != (graph ? 0 : 1)) {
+            // Zero sums and stamps; the kernels keep them so from then on.
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
             const cl_uint zero = 0;
@@ -322,51 +354,45 @@ private:
                   "clEnqueueFillBuffer");
             dense_scratch_bytes_ = bytes;
             dense_layout_ = graph ? 0 : 1;
-            next_stamp_ = 1;
         }
-        // Multipliers are laid out by centre, and centres follow the Morton curve:
-        // consecutive fronts overlap in memory, so most of what one front reads is
-        // still in cache for the next.
+        // Items are taken along the Morton curve (vertices are stored in its order; triangles
+        // by their first corner): consecutive fronts overlap in memory, so most of what one
+        // front reads is still in cache for the next.
         const cl_uint zero = 0;
         Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
-        const cl_uint stamp_base = cl_uint(next_stamp_);
-        next_stamp_ += M;
         const cl_int pattern = cl_int(cascade.pattern);
+        const cl_uint stamp_limit = tuning_.stamp_limit ? tuning_.stamp_limit : (graph ? 1u << 29 : 0xffffffffu);
         // A few launches, so progress is reported and a cancel is heard.
         const uint32_t launches =
-            tuning_.launches ? std::min(tuning_.launches, M) : std::clamp<uint32_t>(M / 16384, 1, 64);
+            tuning_.launches ? std::min(tuning_.launches, std::max<uint32_t>(items, 1)) : std::clamp<uint32_t>(items / 131072, 1, 64);
         for (uint32_t k = 0; k < launches; ++k) {
-            const cl_uint first = cl_uint(uint64_t(M) * k / launches), last = cl_uint(uint64_t(M) * (k + 1) / launches);
+            const cl_uint first = cl_uint(uint64_t(items) * k / launches);
+            const cl_uint last = cl_uint(uint64_t(items) * (k + 1) / launches);
             check(clEnqueueFillBuffer(queue_.get(), next.get(), &zero, sizeof zero, 0, sizeof zero, 0, nullptr, nullptr),
                   "clEnqueueFillBuffer");
-            if (graph)
-                set_args(fronts_dense_, first, last, next.get(), stamp_base, n, dm.row_offsets.get(),
-                         dm.neighbours.get(), dm.edge_lengths.get(), dm.inv_delta, pattern,
-                         seed_vertex.get(), seed_dist.get(), radius.get(), inv_radius.get(), log_w.get(),
-                         dense_scratch_.get(), updates.get());
-            else
-                set_args(fronts_metric_, first, last, next.get(), stamp_base, cl_int(cascade.metric), n,
-                         dm.positions.get(), dm.row_offsets.get(), dm.neighbours.get(), dm.corner_offsets.get(),
-                         dm.corner_pairs.get(), dm.input_index_buffer.get(), pattern,
-                         seed_vertex.get(), seed_dist.get(), seed_point.get(), radius.get(),
-                         inv_radius.get(), log_w.get(), dense_scratch_.get(), updates.get());
+            set_args(fronts_dense_, first, last, next.get(), stamp_limit, cl_int(cascade.metric), n, draws.surface,
+                     draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
+                     (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
+                     dm.row_offsets.get(), dm.adjacency.get(), dm.dense_inv_delta, dm.corner_offsets.get(),
+                     dm.corner_pairs.get(), dm.input_index_buffer.get(), pattern, dense_scratch_.get(), totals.get());
             const size_t global = workers, local = 1;
-            check(clEnqueueNDRangeKernel(queue_.get(), (graph ? fronts_dense_ : fronts_metric_).get(), 1, nullptr,
-                                         &global, &local, 0, nullptr, nullptr),
+            check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
+                                         nullptr),
                   "clEnqueueNDRangeKernel");
             check(clFinish(queue_.get()), "clFinish");
             if (progress && progress(std::min(0.999, double(k + 1) / launches))) {
-                merge(n, workers, words, sums);  // leaves the workers' sums zeroed for the next synthesis
+                merge(dm, workers, words, sums);  // leaves the workers' sums zeroed for the next synthesis
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
             }
         }
-        merge(n, workers, words, sums);
+        merge(dm, workers, words, sums);
     }
 
-
-    void merge(uint32_t n, cl_uint workers, size_t words, const Buffer& sums) {
-        set_args(merge_sums_, cl_uint(n), workers, cl_ulong(words), dense_scratch_.get(), sums.get());
-        launch(merge_sums_, n);
+    void merge(const DeviceMesh& dm, cl_uint workers, size_t words, const Buffer& sums) {
+        set_args(merge_sums_, cl_uint(dm.n), workers, cl_ulong(words), dm.input_index_buffer.get(),
+                 dense_scratch_.get(), sums.get());
+        launch(merge_sums_, dm.n);
     }
 
     Kernel make_kernel(const char* name) {
@@ -438,8 +464,7 @@ private:
         std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
         std::vector<uint32_t> internal(n);
         for (uint32_t v = 0; v < n; ++v) internal[dm.input_index[v]] = v;
-        std::vector<uint32_t> offsets(n + 1, 0), nbrs(mesh.neighbours.size());
-        std::vector<float> lengths(mesh.neighbours.size());
+        std::vector<uint32_t> offsets(n + 1, 0), adjacency(2 * mesh.neighbours.size());
         std::vector<double> areas(n);
         float longest = 0;
         uint32_t used = 0;
@@ -449,14 +474,18 @@ private:
             used += mesh.used[u];
             uint32_t o = offsets[v];
             for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
-                nbrs[o] = internal[mesh.neighbours[e]];
-                lengths[o] = mesh.edge_lengths[e];
-                longest = std::max(longest, lengths[o]);
+                adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
+                std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
+                longest = std::max(longest, mesh.edge_lengths[e]);
             }
             offsets[v + 1] = o;
         }
-        // Bucket width: the longest edge, so every edge is light (two live buckets).
-        dm.inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
+        // Bucket widths.  The table kernel keeps two live buckets, so its width is the longest
+        // edge.  The dense kernel (near-far) takes any width: wide buckets (many mean edges)
+        // cost few bucket switches and, on meshes, almost no re-relaxation (cpc-bench).
+        dm.table_inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
+        const double mean_edge = mesh.report.mean_edge_length;
+        dm.dense_inv_delta = mean_edge > 0 ? float(1.0 / (tuning_.delta_edges * mean_edge)) : 0.0f;
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
         std::vector<double> positions(3 * size_t(n));
@@ -490,9 +519,11 @@ private:
             for (uint32_t v = 0; v < n; ++v) start[v + 1] += start[v];
             for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[triangles[3 * size_t(t)]]++] = t;
         }
+        dm.triangle_order_buffer =
+            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
-        dm.neighbours = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * nbrs.size(), nbrs.data());
-        dm.edge_lengths = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(float) * lengths.size(), lengths.data());
+        dm.adjacency =
+            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * adjacency.size(), adjacency.data());
         dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
         dm.input_index_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
@@ -512,12 +543,11 @@ private:
     Queue queue_;
     Program program_;
     bool program_from_cache_ = false;
-    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_, fronts_metric_, count_triangles_, draw_triangles_;
+    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_;
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
     size_t dense_scratch_bytes_ = 0;
-    uint64_t next_stamp_ = 1;        // stamps of fronts_dense (29 bits), unique since the scratch was zeroed
     cl_ulong scratch_budget_ = 0;
     std::list<DeviceMesh> uploads_;
     std::unique_ptr<Engine> reference_;  // for metrics the kernels do not have
