@@ -95,7 +95,7 @@ public:
     OpenCLEngine(int device_index, const OpenCLTuning& tuning)
         : device_(ocl::choose_device(device_index)), tuning_(tuning) {
         if (tuning_.work_group == 0) tuning_.work_group = 64;
-        if (!(tuning_.delta_edges > 0)) tuning_.delta_edges = 16;
+        if (!(tuning_.delta_edges > 0)) tuning_.delta_edges = OpenCLTuning().delta_edges;
         cl_int status = CL_SUCCESS;
         context_ = Context(clCreateContext(nullptr, 1, &device_.device, nullptr, nullptr, &status));
         check(status, "clCreateContext");
@@ -176,8 +176,8 @@ public:
         }
         const kc::cpc_law_desc law = cascade.law.descriptor();
         Buffer law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
-        const Draws draws{surface_flag, seed, 1.0 / (cascade.l * cascade.l),
-                          1.0 / (cascade.l * cascade.l) - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
+        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
+        const Draws draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
         const cl_ulong zeros[2] = {0, 0};
         Buffer totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
         const Buffer& sums = outputs.sums;
