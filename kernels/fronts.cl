@@ -258,14 +258,16 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
 
 /*
  * On devices with few, large cores (CPUs) a work-item is a worker that owns
- * dense per-vertex state, so a lookup is an index, not a hash probe, and a
- * stamp (the worker's count of fronts) marks which entries belong to the
- * current front, so nothing is cleared between fronts.  Workers take items
+ * dense per-vertex state, so a lookup is an index, not a hash probe.  Graph
+ * fronts reset what they touched; the other metrics' fronts carry a stamp
+ * (the worker's count of fronts) that marks which entries belong to the
+ * current front, so nothing is cleared between them.  Workers take items
  * (vertices, or triangles for centres on the surface), CPC_GRAB at a time in
  * the order of the Morton curve, from a shared counter, and draw and run
  * their multipliers on the spot; the sums do not depend on who takes which.
- * Scratch per worker ends with two uints: its last stamp, kept from one
- * launch to the next.
+ * Scratch per worker ends with two uints: its last stamp (or, for graph
+ * fronts, whether its state is initialised), kept from one launch to the
+ * next.
  */
 #define CPC_GRAB 32u
 
@@ -281,23 +283,23 @@ inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, 
 
 /*
  * Graph fronts: delta-stepping in its near-far form.  The near queue holds
- * the current bucket (distances below (bucket + 1) delta) and is relaxed in
- * FIFO order until it is empty (label-correcting); every vertex pushed beyond
- * it, over a light edge or a heavy one (longer than delta), waits in the far
- * pile.  When the near queue runs dry the bucket moves to the nearest far
- * distance and the far vertices that fall in it join the near queue.  A
- * popped vertex whose edges were relaxed at its current distance is stale and
- * skipped.  Whatever delta is, the distances are the least fixpoint of the
- * single-precision relaxations d(v) = min(d(u) + w(u,v)), the reference's
- * Dijkstra distances; delta only trades re-relaxations (large) against bucket
- * switches (small).
+ * the current bucket (distances below `limit`: the nearest waiting distance
+ * plus delta, or r) and is relaxed in FIFO order until it is empty
+ * (label-correcting); every vertex pushed beyond it, over a light edge or a
+ * heavy one (longer than delta), waits in the far pile.  When the near queue
+ * runs dry the bucket moves on to the nearest far distance and the far
+ * vertices that fall in it join the near queue.  Whatever delta is, the
+ * distances are the least fixpoint of the single-precision relaxations
+ * d(v) = min(d(u) + w(u,v)), the reference's Dijkstra distances; delta only
+ * trades re-relaxations (large) against bucket switches (small).
  *
  * Per worker scratch (cpc_dense_words(n) uints): its own fixed-point sums (n
  * longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
- * state per vertex (tag = stamp << 3 | relaxed << 2 | in far << 1 | in near,
- * and dist), the near queue (cpc_dense_queue(n) entries, circular: a power of
- * two above n, as it holds each vertex at most once), the far pile and the
- * ball (n uints each), and the stamp.
+ * state per vertex (tag = relaxed << 2 | in far << 1 | in near, and dist:
+ * infinite outside the current front, as every front resets its ball), the
+ * near queue (cpc_dense_queue(n) entries, circular: a power of two above n,
+ * as it holds each vertex at most once), the far pile and the ball (n uints
+ * each, and one more), and a flag: the state is initialised.
  */
 inline ulong cpc_dense_queue(const uint n) {
     ulong q = 1;
@@ -315,90 +317,122 @@ typedef struct cpc_vertex_state {
 #define CPC_FAR 2u
 #define CPC_RELAXED 4u
 
-/* One graph front from seeds s within radius r; returns the ball's size. */
-inline uint cpc_graph_front(const cpc_seeds* s, const float r, const uint stamp, __global const uint* row_offsets,
-                            __global const cpc_edge* adjacency, const float inv_delta,
+/*
+ * The dense fronts' adjacency: CPC_ROW edges per vertex, a cache line, so a
+ * row's place follows from the vertex alone and can be prefetched when the
+ * vertex is queued.  Short rows are padded with edges of infinite length;
+ * a vertex with more neighbours keeps CPC_ROW - 1 of them in its row and, in
+ * the last slot, an edge of NaN length (neither is ever taken) whose `to` is
+ * where the rest are, after all rows: their count, then the edges.
+ */
+#define CPC_ROW 8u
+
+/* A hint, where the compiler has one (OpenCL C's prefetch() is a no-op on PoCL). */
+#if defined(__has_builtin)
+#if __has_builtin(__builtin_prefetch)
+#define cpc_prefetch(p) __builtin_prefetch(p)
+#endif
+#endif
+#ifndef cpc_prefetch
+#define cpc_prefetch(p)
+#endif
+
+typedef struct cpc_graph_walk {
+    float r, limit;
+    uint size, tail, far_size, mask;
+} cpc_graph_walk;
+
+inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk* w, __global cpc_vertex_state* state,
+                            __global uint* near, __global uint* far, __global uint* ball,
+                            __global const cpc_edge* rows) {
+    const float nd = du + edge.length;
+    const uint v = edge.to;
+    if (!(nd < w->limit)) {
+        if (nd < w->r) { /* beyond the bucket: rare when delta is wide */
+            const uint vt = state[v].tag;
+            const float vd = state[v].dist;
+            if (nd < vd) {
+                state[v].dist = nd;
+                state[v].tag = vt | CPC_FAR;
+                if (!(vt & CPC_FAR)) far[w->far_size++] = v;
+                if (vd == INFINITY) ball[w->size++] = v;
+            }
+        }
+        return;
+    }
+    /* Without branches: which neighbours are new or improved follows no pattern a
+     * predictor could learn, so everything is written and only counters advance. */
+    const uint vt = state[v].tag;
+    const float vd = state[v].dist;
+    const uint take = nd < vd;
+    state[v].tag = take ? (vt & ~CPC_RELAXED) | CPC_NEAR : vt;
+    state[v].dist = take ? nd : vd;
+    near[w->tail & w->mask] = v;
+    w->tail += take & !(vt & CPC_NEAR);
+    cpc_prefetch(rows + (ulong)v * CPC_ROW); /* popped later: its row is on the way */
+    ball[w->size] = v; /* the ball has room for one more than n */
+    w->size += vd == INFINITY;
+}
+
+/* One graph front from seeds s within radius r; returns the ball's size.
+ * The caller resets the ball's state afterwards. */
+inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cpc_edge* rows, const float delta,
                             __global cpc_vertex_state* state, __global uint* near, const uint mask,
                             __global uint* far, __global uint* ball) {
-    uint size = 0, head = 0, tail = 0, far_size = 0;
-    int bucket = 0;
+    cpc_graph_walk w = {r, fmin(r, delta), 0u, 0u, 0u, mask};
+    uint head = 0;
     for (uint i = 0; i < s->count; ++i) {
         const uint v = s->vertex[i];
         const float d = s->dist[i];
-        if (!(d < r)) continue;
+        const float vd = state[v].dist;
+        if (!(d < r) || !(d < vd)) continue;
+        if (vd == INFINITY) ball[w.size++] = v;
         state[v].dist = d;
-        ball[size++] = v;
-        if (cpc_bucket(d, inv_delta) <= bucket) {
-            state[v].tag = stamp | CPC_NEAR;
-            near[tail++] = v;
-        } else {
-            state[v].tag = stamp | CPC_FAR;
-            far[far_size++] = v;
+        const uint tag = state[v].tag;
+        const uint flag = d < w.limit ? CPC_NEAR : CPC_FAR;
+        if (!(tag & flag)) {
+            if (flag == CPC_NEAR) near[w.tail++ & mask] = v;
+            else far[w.far_size++] = v;
         }
+        state[v].tag = tag | flag;
     }
     for (;;) {
-        if (head == tail) { /* the bucket is settled: on to the nearest far one */
-            if (far_size == 0) break;
-            int nearest = INT_MAX;
-            for (uint i = 0; i < far_size; ++i) {
-                const int b = cpc_bucket(state[far[i]].dist, inv_delta);
-                nearest = b < nearest ? b : nearest;
-            }
-            bucket = nearest;
+        if (head == w.tail) { /* the bucket is settled: on to the nearest far one */
+            if (w.far_size == 0) break;
+            float nearest = INFINITY;
+            for (uint i = 0; i < w.far_size; ++i) nearest = fmin(nearest, state[far[i]].dist);
+            /* above nearest even where delta is below its rounding */
+            w.limit = fmin(r, fmax(nearest + delta, nextafter(nearest, INFINITY)));
             uint kept = 0;
-            for (uint i = 0; i < far_size; ++i) {
+            for (uint i = 0; i < w.far_size; ++i) {
                 const uint v = far[i];
-                const uint tag = state[v].tag;
-                if (cpc_bucket(state[v].dist, inv_delta) > bucket) {
+                uint tag = state[v].tag;
+                if (!(state[v].dist < w.limit)) {
                     far[kept++] = v;
-                } else if (tag & CPC_RELAXED) {
-                    state[v].tag = tag & ~CPC_FAR; /* relaxed already at this distance */
-                } else {
-                    state[v].tag = (tag & ~CPC_FAR) | CPC_NEAR;
-                    if (!(tag & CPC_NEAR)) near[tail++ & mask] = v;
+                    continue;
                 }
+                tag &= ~CPC_FAR;
+                if (!(tag & (CPC_RELAXED | CPC_NEAR))) { /* not relaxed at this distance yet, nor queued */
+                    near[w.tail++ & mask] = v;
+                    tag |= CPC_NEAR;
+                }
+                state[v].tag = tag;
             }
-            far_size = kept;
+            w.far_size = kept;
             continue;
         }
         const uint u = near[head++ & mask];
-        const uint tag = state[u].tag & ~CPC_NEAR;
-        if (tag & CPC_RELAXED) { /* stale: relaxed already at this distance */
-            state[u].tag = tag;
-            continue;
-        }
-        state[u].tag = tag | CPC_RELAXED;
+        state[u].tag = (state[u].tag & ~CPC_NEAR) | CPC_RELAXED;
         const float du = state[u].dist;
-        const uint end = row_offsets[u + 1];
-        for (uint e = row_offsets[u]; e < end; ++e) {
-            const cpc_edge edge = adjacency[e];
-            const float nd = du + edge.length;
-            if (!(nd < r)) continue;
-            const uint v = edge.to;
-            const uint vt = state[v].tag;
-            const float vd = state[v].dist;
-            const uint fresh = (vt & ~7u) != stamp;
-            const uint take = fresh | (nd < vd);            /* first reached, or improved */
-            const uint base = fresh ? stamp : vt & ~CPC_RELAXED;
-            if (take & (cpc_bucket(nd, inv_delta) > bucket)) { /* beyond the bucket: rare when delta is wide */
-                state[v].dist = nd;
-                if (!(base & CPC_FAR)) far[far_size++] = v;
-                state[v].tag = base | CPC_FAR;
-                ball[size] = v;
-                size += fresh;
-                continue;
-            }
-            /* Without branches: which neighbours are new or improved follows no pattern a
-             * predictor could learn, so everything is written and only counters advance. */
-            state[v].tag = take ? base | CPC_NEAR : vt;
-            state[v].dist = take ? nd : vd;
-            near[tail & mask] = v;
-            tail += take & !(base & CPC_NEAR);
-            ball[size] = v; /* the ball has room for one more than n */
-            size += fresh;
+        __global const cpc_edge* row = rows + (ulong)u * CPC_ROW;
+        for (uint k = 0; k < CPC_ROW; ++k) cpc_graph_relax(row[k], du, &w, state, near, far, ball, rows);
+        if (isnan(row[CPC_ROW - 1].length)) { /* a long row: the rest of it */
+            __global const cpc_edge* rest = rows + row[CPC_ROW - 1].to;
+            const uint count = rest[0].to;
+            for (uint k = 1; k <= count; ++k) cpc_graph_relax(rest[k], du, &w, state, near, far, ball, rows);
         }
     }
-    return size;
+    return w.size;
 }
 
 /*
@@ -417,7 +451,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                            const double span, const int law, __constant const double* law_p,
                            __global const uint* order, __global const uint* counts, __global const uint* keys,
                            __global const double* positions, __global const uint* triangles,
-                           __global const uint* row_offsets, __global const cpc_edge* adjacency, const float inv_delta,
+                           __global const uint* row_offsets, __global const cpc_edge* adjacency,
+                           __global const cpc_edge* rows, const float delta,
                            __global const uint* corner_offsets, __global const uint* corner_pairs,
                            __global const uint* tie, const int pattern, __global uint* scratch,
                            __global ulong* totals) {
@@ -443,6 +478,10 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
 
     __global uint* last_stamp = mine + words - 2ul;
     uint stamp = *last_stamp;
+    if (graph && stamp == 0u) { /* no vertex in a front yet */
+        for (uint v = 0; v < n; ++v) state[v] = (cpc_vertex_state){0u, INFINITY};
+        stamp = 1u;
+    }
     ulong my_updates = 0, my_multipliers = 0;
     for (;;) {
         const uint begin = first + atomic_add(next, CPC_GRAB);
@@ -454,14 +493,12 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;
-                cpc_draw_item(surface, item, j, seed, inv_l2, span, law, law_p, positions, triangles, keys, &s, &r,
-                              &ir, &lw);
+                cpc_draw_item(surface, item, j, seed, inv_l2, span, law, law_p, graph && !surface ? 0 : positions,
+                              triangles, keys, &s, &r, &ir, &lw);
                 uint size;
                 __global const uint* ball;
                 if (graph) {
-                    const uint st = cpc_next_stamp(&stamp, stamp_limit, (__global uint*)state, 2u, n) << 3;
-                    size = cpc_graph_front(&s, r, st, row_offsets, adjacency, inv_delta, state, near,
-                                           (uint)(queue - 1), far, graph_ball);
+                    size = cpc_graph_front(&s, r, rows, delta, state, near, (uint)(queue - 1), far, graph_ball);
                     ball = graph_ball;
                 } else {
                     const uint st = cpc_next_stamp(&stamp, stamp_limit, stamps, 1u, n);
@@ -472,14 +509,21 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                                                      st, stamps, dist, metric_ball);
                     ball = metric_ball;
                 }
-                if (pattern == KC_PATTERN_DISK) { /* f = 1: one rounding for the whole ball */
+                if (graph) { /* the sums, and the ball's state reset for the next front */
+                    const long c = cpc_fixed_point(lw);
+                    for (uint i = 0; i < size; ++i) {
+                        const uint v = ball[i];
+                        sums[v] += pattern == KC_PATTERN_DISK ? c /* f = 1: one rounding for the whole ball */
+                                                              : cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
+                        state[v] = (cpc_vertex_state){0u, INFINITY};
+                    }
+                } else if (pattern == KC_PATTERN_DISK) {
                     const long c = cpc_fixed_point(lw);
                     for (uint i = 0; i < size; ++i) sums[ball[i]] += c;
                 } else {
                     for (uint i = 0; i < size; ++i) {
                         const uint v = ball[i];
-                        const float d = graph ? state[v].dist : dist[v];
-                        sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, d * ir));
+                        sums[v] += cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir));
                     }
                 }
                 my_updates += size;

@@ -168,11 +168,13 @@ CPC_FN void cpc_seeds_in_triangle(CPC_GLOBAL const double* positions, uint v0, u
     }
 }
 
+/* The seeds of vertex v; positions may be null where the centre is not needed
+ * (graph fronts), which spares a cache miss per multiplier. */
 CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_PRIVATE cpc_seeds* s) {
     s->count = 1;
     s->vertex[0] = v;
     s->dist[0] = 0.0f;
-    for (int k = 0; k < 3; ++k) s->centre[k] = positions[3 * (ulong)v + k];
+    for (int k = 0; k < 3; ++k) s->centre[k] = positions ? positions[3 * (ulong)v + k] : 0.0;
 }
 
 /* Puts x in the heap at key, or lowers its key. */

@@ -3,6 +3,7 @@
 // work-group size, launch split or run; and its failures reported clearly.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -38,11 +39,35 @@ cpc::Cascade cascade_for(const cpc::MeshData& m, cpc::LawKind law, cpc::PatternK
     return c;
 }
 
+// Fans side by side: hubs of 8, 9 and 24 neighbours (more than a row of the dense kernel's
+// adjacency holds), each in rings of slightly jittered vertices.
+cpc::MeshData fans() {
+    std::vector<double> p;
+    std::vector<uint32_t> t;
+    const uint32_t segments[] = {8, 9, 24}, rings = 6;
+    for (int f = 0; f < 3; ++f) {
+        const uint32_t s = segments[f], hub = uint32_t(p.size() / 3);
+        p.insert(p.end(), {15.0 * f, 0, 0});
+        for (uint32_t i = 1; i <= rings; ++i)
+            for (uint32_t j = 0; j < s; ++j) {
+                const double a = 6.283185307179586 * (j + 0.13 * (i % 3)) / s, rad = i * (1 + 0.05 * ((i * j) % 3));
+                p.insert(p.end(), {15.0 * f + rad * std::cos(a), rad * std::sin(a), 0.1 * ((i + j) % 2)});
+            }
+        auto at = [&](uint32_t i, uint32_t j) { return hub + 1 + (i - 1) * s + j % s; };
+        for (uint32_t j = 0; j < s; ++j) t.insert(t.end(), {hub, at(1, j), at(1, j + 1)});
+        for (uint32_t i = 1; i < rings; ++i)
+            for (uint32_t j = 0; j < s; ++j)
+                t.insert(t.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+    return cpc::build_mesh_data(p, t, {});
+}
+
 std::vector<cpc::MeshData> suite() {
     std::vector<cpc::MeshData> s;
     s.push_back(cpc::make_icosphere(1.0, 4));
     s.push_back(cpc::make_torus(1.0, 0.3, 97, 41));
     s.push_back(cpc::make_grid(2.0, 1.0, 73, 37, 0.3, true, 9));
+    s.push_back(fans());
     // Non-manifold fin, an isolated vertex and a second component.
     s.push_back(cpc::build_mesh_data({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0.5, 0.5, 1, 5, 5, 0, 6, 5, 0, 5, 6, 0, 9, 9, 9},
                                      {0, 1, 2, 0, 2, 3, 0, 2, 4, 5, 6, 7}, {}));
@@ -100,21 +125,25 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits,
         CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, c, nullptr).log_q == want.log_q);
     }
     // Bucket widths from a quarter of a mean edge (many buckets, heavy edges) to wider than the
-    // mesh (one FIFO bucket), and stamps that run out every few fronts: the same texture.
+    // mesh (one FIFO bucket), on the sphere and on hubs with more neighbours than a row holds:
+    // the same texture, and again from the state the first synthesis left.
+    const cpc::MeshData hubs = fans();
+    const cpc::Cascade hc = cascade_for(hubs, cpc::LawKind::LogNormal, cpc::PatternKind::Cone, 6);
+    const cpc::FieldData hubs_want = cpc::make_reference_engine(1)->synthesise(hubs, hc, nullptr);
     for (double delta : {0.25, 1.0, 16.0, 1e6}) {
-        for (unsigned limit : {0u, 5u}) {
-            cpc::OpenCLTuning t;
-            t.delta_edges = delta;
-            t.stamp_limit = limit;
-            t.launches = 3;
-            INFO("bucket width " << delta << " mean edges, stamp limit " << limit);
-            const auto tuned = cpc::make_opencl_engine(-1, t);
-            const cpc::FieldData got = tuned->synthesise(m, c, nullptr);
-            CHECK(got.log_q == want.log_q);
-            CHECK(got.vertex_updates == want.vertex_updates);
-            CHECK(got.multipliers == want.multipliers);
-            CHECK(tuned->synthesise(m, c, nullptr).log_q == want.log_q);  // stamps carried over
-        }
+        cpc::OpenCLTuning t;
+        t.delta_edges = delta;
+        t.launches = 3;
+        INFO("bucket width " << delta << " mean edges");
+        const auto tuned = cpc::make_opencl_engine(-1, t);
+        const cpc::FieldData got = tuned->synthesise(m, c, nullptr);
+        CHECK(got.log_q == want.log_q);
+        CHECK(got.vertex_updates == want.vertex_updates);
+        CHECK(got.multipliers == want.multipliers);
+        CHECK(tuned->synthesise(m, c, nullptr).log_q == want.log_q);
+        const cpc::FieldData got_hubs = tuned->synthesise(hubs, hc, nullptr);
+        CHECK(got_hubs.log_q == hubs_want.log_q);
+        CHECK(got_hubs.vertex_updates == hubs_want.vertex_updates);
     }
     {
         cpc::Cascade fmm = c;

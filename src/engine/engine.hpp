@@ -58,7 +58,8 @@ std::unique_ptr<Engine> make_reference_engine(int threads);
 struct OpenCLTuning {
     unsigned work_group = 0;       // work-items per group of the table kernel (64)
     unsigned launches = 0;         // launches the dense kernel's work is split into
-    unsigned stamp_limit = 0;      // stamps a dense worker counts to before it clears its marks (2^29)
+    unsigned stamp_limit = 0;      // stamps a dense worker's fmm or euclidean fronts count to before
+                                   // it clears its marks (2^32 - 1); graph fronts reset their balls
     double delta_edges = 16;       // bucket width of the dense kernel's delta-stepping, in mean edge lengths
     unsigned dense_workers = 0;    // work-items of the dense kernel (compute units)
     uint64_t scratch_budget = 0;   // bytes of table scratch per launch (256 MiB)

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <list>
 #include <numeric>
 
@@ -67,12 +68,54 @@ uint64_t morton(double x, double y, double z) {
     return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
 }
 
+// The CSR adjacency (offsets; (neighbour, length bits) pairs) as the dense kernel's rows of
+// kRow edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
+// edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
+std::vector<uint32_t> dense_rows(const std::vector<uint32_t>& offsets, const std::vector<uint32_t>& adjacency) {
+    constexpr uint32_t kRow = 8;
+    const size_t n = offsets.size() - 1;
+    size_t extra = 0;
+    for (size_t v = 0; v < n; ++v) {
+        const uint32_t degree = offsets[v + 1] - offsets[v];
+        if (degree > kRow) extra += 1 + degree - (kRow - 1);
+    }
+    if (n * kRow + extra > std::numeric_limits<uint32_t>::max())
+        fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
+    uint32_t inf_bits = 0, nan_bits = 0;
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    std::memcpy(&inf_bits, &inf, sizeof inf);
+    std::memcpy(&nan_bits, &nan, sizeof nan);
+    std::vector<uint32_t> rows(2 * (n * kRow + extra));
+    size_t rest = n * kRow;  // where the next long row's rest goes, in edges
+    auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
+        rows[2 * slot] = to;
+        rows[2 * slot + 1] = length_bits;
+    };
+    for (size_t v = 0; v < n; ++v) {
+        const uint32_t begin = offsets[v], degree = offsets[v + 1] - begin;
+        const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
+        for (uint32_t k = 0; k < kRow; ++k) {
+            if (k < in_row) put(v * kRow + k, adjacency[2 * size_t(begin + k)], adjacency[2 * size_t(begin + k) + 1]);
+            else put(v * kRow + k, uint32_t(v), inf_bits);
+        }
+        if (degree > kRow) {
+            put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
+            put(rest, degree - in_row, 0);
+            for (uint32_t k = in_row; k < degree; ++k)
+                put(++rest, adjacency[2 * size_t(begin + k)], adjacency[2 * size_t(begin + k) + 1]);
+            ++rest;
+        }
+    }
+    return rows;
+}
+
 // A mesh as it lives on the device.
 struct DeviceMesh {
     uint64_t mesh_id = 0;
     uint32_t n = 0;
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
     Buffer row_offsets, adjacency, areas, input_index_buffer;  // adjacency: (neighbour, length) pairs
+    Buffer rows;  // the same edges, a cache line per vertex (CPC_ROW in fronts.cl), for the dense kernel
     Buffer positions, corner_offsets, corner_pairs, triangles;  // for the fronts across triangles
     Buffer triangle_areas;                   // for centres on the surface
     Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
@@ -86,7 +129,7 @@ struct DeviceMesh {
     };
     mutable Outputs outputs;
     float table_inv_delta = 0;    // 1 / bucket width of the table kernel: the longest edge, two live buckets
-    float dense_inv_delta = 0;    // 1 / bucket width of the dense kernel: OpenCLTuning::delta_edges mean edges
+    float dense_delta = 0;        // bucket width of the dense kernel: OpenCLTuning::delta_edges mean edges
     double area_per_vertex = 0;   // mean effective area of a used vertex
 };
 
@@ -361,7 +404,7 @@ private:
         const cl_uint zero = 0;
         Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
         const cl_int pattern = cl_int(cascade.pattern);
-        const cl_uint stamp_limit = tuning_.stamp_limit ? tuning_.stamp_limit : (graph ? 1u << 29 : 0xffffffffu);
+        const cl_uint stamp_limit = tuning_.stamp_limit ? tuning_.stamp_limit : 0xffffffffu;  // fmm, euclidean
         // A few launches, so progress is reported and a cancel is heard.
         const uint32_t launches =
             tuning_.launches ? std::min(tuning_.launches, std::max<uint32_t>(items, 1)) : std::clamp<uint32_t>(items / 131072, 1, 64);
@@ -374,7 +417,7 @@ private:
                      draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
                      draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
-                     dm.row_offsets.get(), dm.adjacency.get(), dm.dense_inv_delta, dm.corner_offsets.get(),
+                     dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), dm.dense_delta, dm.corner_offsets.get(),
                      dm.corner_pairs.get(), dm.input_index_buffer.get(), pattern, dense_scratch_.get(), totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
@@ -485,7 +528,7 @@ private:
         // cost few bucket switches and, on meshes, almost no re-relaxation (cpc-bench).
         dm.table_inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
         const double mean_edge = mesh.report.mean_edge_length;
-        dm.dense_inv_delta = mean_edge > 0 ? float(1.0 / (tuning_.delta_edges * mean_edge)) : 0.0f;
+        dm.dense_delta = mean_edge > 0 ? float(tuning_.delta_edges * mean_edge) : std::numeric_limits<float>::infinity();
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
         std::vector<double> positions(3 * size_t(n));
@@ -524,6 +567,8 @@ private:
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
         dm.adjacency =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * adjacency.size(), adjacency.data());
+        const std::vector<uint32_t> rows = dense_rows(offsets, adjacency);
+        dm.rows = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * rows.size(), (void*)rows.data());
         dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
         dm.input_index_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
