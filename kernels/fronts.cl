@@ -295,7 +295,7 @@ inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, 
  *
  * Per worker scratch (cpc_dense_words(n) uints): its own fixed-point sums (n
  * longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
- * state per vertex (tag = relaxed << 2 | in far << 1 | in near, and dist:
+ * state per vertex (tag = in ball << 3 | relaxed << 2 | in far << 1 | in near, and dist:
  * infinite outside the current front, as every front resets its ball), the
  * near queue (cpc_dense_queue(n) entries, circular: a power of two above n,
  * as it holds each vertex at most once), the far pile and the ball (n uints
@@ -316,6 +316,7 @@ typedef struct cpc_vertex_state {
 #define CPC_NEAR 1u
 #define CPC_FAR 2u
 #define CPC_RELAXED 4u
+#define CPC_IN_BALL 8u /* popped once: listed in the ball */
 
 /*
  * The dense fronts' adjacency: CPC_ROW edges per vertex, a cache line, so a
@@ -343,8 +344,7 @@ typedef struct cpc_graph_walk {
 } cpc_graph_walk;
 
 inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk* w, __global cpc_vertex_state* state,
-                            __global uint* near, __global uint* far, __global uint* ball,
-                            __global const cpc_edge* rows) {
+                            __global uint* near, __global uint* far, __global const cpc_edge* rows) {
     const float nd = du + edge.length;
     const uint v = edge.to;
     if (!(nd < w->limit)) {
@@ -355,7 +355,6 @@ inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk*
                 state[v].dist = nd;
                 state[v].tag = vt | CPC_FAR;
                 if (!(vt & CPC_FAR)) far[w->far_size++] = v;
-                if (vd == INFINITY) ball[w->size++] = v;
             }
         }
         return;
@@ -370,8 +369,6 @@ inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk*
     near[w->tail & w->mask] = v;
     w->tail += take & !(vt & CPC_NEAR);
     cpc_prefetch(rows + (ulong)v * CPC_ROW); /* popped later: its row is on the way */
-    ball[w->size] = v; /* the ball has room for one more than n */
-    w->size += vd == INFINITY;
 }
 
 /* One graph front from seeds s within radius r; returns the ball's size.
@@ -386,7 +383,6 @@ inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cp
         const float d = s->dist[i];
         const float vd = state[v].dist;
         if (!(d < r) || !(d < vd)) continue;
-        if (vd == INFINITY) ball[w.size++] = v;
         state[v].dist = d;
         const uint tag = state[v].tag;
         const uint flag = d < w.limit ? CPC_NEAR : CPC_FAR;
@@ -422,14 +418,18 @@ inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cp
             continue;
         }
         const uint u = near[head++ & mask];
-        state[u].tag = (state[u].tag & ~CPC_NEAR) | CPC_RELAXED;
+        /* Every vertex of the ball is popped at least once: listed then, not per edge. */
+        const uint tag = state[u].tag;
+        state[u].tag = (tag & ~CPC_NEAR) | CPC_RELAXED | CPC_IN_BALL;
+        ball[w.size] = u;
+        w.size += !(tag & CPC_IN_BALL);
         const float du = state[u].dist;
         __global const cpc_edge* row = rows + (ulong)u * CPC_ROW;
-        for (uint k = 0; k < CPC_ROW; ++k) cpc_graph_relax(row[k], du, &w, state, near, far, ball, rows);
+        for (uint k = 0; k < CPC_ROW; ++k) cpc_graph_relax(row[k], du, &w, state, near, far, rows);
         if (isnan(row[CPC_ROW - 1].length)) { /* a long row: the rest of it */
             __global const cpc_edge* rest = rows + row[CPC_ROW - 1].to;
             const uint count = rest[0].to;
-            for (uint k = 1; k <= count; ++k) cpc_graph_relax(rest[k], du, &w, state, near, far, ball, rows);
+            for (uint k = 1; k <= count; ++k) cpc_graph_relax(rest[k], du, &w, state, near, far, rows);
         }
     }
     return w.size;
