@@ -425,6 +425,7 @@ inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cp
         w.size += !(tag & CPC_IN_BALL);
         const float du = state[u].dist;
         __global const cpc_edge* row = rows + (ulong)u * CPC_ROW;
+#pragma unroll
         for (uint k = 0; k < CPC_ROW; ++k) cpc_graph_relax(row[k], du, &w, state, near, far, rows);
         if (isnan(row[CPC_ROW - 1].length)) { /* a long row: the rest of it */
             __global const cpc_edge* rest = rows + row[CPC_ROW - 1].to;
