@@ -375,7 +375,7 @@ inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk*
  * The caller resets the ball's state afterwards. */
 inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cpc_edge* rows, const float delta,
                             __global cpc_vertex_state* state, __global uint* near, const uint mask,
-                            __global uint* far, __global uint* ball) {
+                            __global uint* far, __global uint* ball, __global long* sums) {
     cpc_graph_walk w = {r, fmin(r, delta), 0u, 0u, 0u, mask};
     uint head = 0;
     for (uint i = 0; i < s->count; ++i) {
@@ -423,6 +423,7 @@ inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cp
         state[u].tag = (tag & ~CPC_NEAR) | CPC_RELAXED | CPC_IN_BALL;
         ball[w.size] = u;
         w.size += !(tag & CPC_IN_BALL);
+        cpc_prefetch(sums + u); /* for the ball's adds after the front */
         const float du = state[u].dist;
         __global const cpc_edge* row = rows + (ulong)u * CPC_ROW;
 #pragma unroll
@@ -499,7 +500,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                 uint size;
                 __global const uint* ball;
                 if (graph) {
-                    size = cpc_graph_front(&s, r, rows, delta, state, near, (uint)(queue - 1), far, graph_ball);
+                    size = cpc_graph_front(&s, r, rows, delta, state, near, (uint)(queue - 1), far, graph_ball, sums);
                     ball = graph_ball;
                 } else {
                     const uint st = cpc_next_stamp(&stamp, stamp_limit, stamps, 1u, n);
