@@ -295,8 +295,9 @@ inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, 
  *
  * Per worker scratch (cpc_dense_words(n) uints): its own fixed-point sums (n
  * longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
- * state per vertex (tag = in ball << 3 | relaxed << 2 | in far << 1 | in near, and dist:
- * infinite outside the current front, as every front resets its ball), the
+ * state per vertex (tag = in ball << 3 | relaxed << 2 | in far << 1 | in
+ * near, and dist: infinite outside the current front, as every front resets
+ * its ball), the
  * near queue (cpc_dense_queue(n) entries, circular: a power of two above n,
  * as it holds each vertex at most once), the far pile and the ball (n uints
  * each, and one more), and a flag: the state is initialised.
@@ -512,11 +513,12 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                     ball = metric_ball;
                 }
                 if (graph) { /* the sums, and the ball's state reset for the next front */
-                    const long c = cpc_fixed_point(lw);
+                    const long c = cpc_fixed_point(lw); /* the disk's f = 1: one rounding for the whole ball */
                     for (uint i = 0; i < size; ++i) {
                         const uint v = ball[i];
-                        sums[v] += pattern == KC_PATTERN_DISK ? c /* f = 1: one rounding for the whole ball */
-                                                              : cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
+                        sums[v] += pattern == KC_PATTERN_DISK
+                                       ? c
+                                       : cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
                         state[v] = (cpc_vertex_state){0u, INFINITY};
                     }
                 } else if (pattern == KC_PATTERN_DISK) {

@@ -567,8 +567,11 @@ private:
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
         dm.adjacency =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * adjacency.size(), adjacency.data());
-        const std::vector<uint32_t> rows = dense_rows(offsets, adjacency);
-        dm.rows = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * rows.size(), (void*)rows.data());
+        if (dense_workers_ > 0) {  // only the dense kernel reads rows
+            const std::vector<uint32_t> rows = dense_rows(offsets, adjacency);  // freed once copied
+            dm.rows =
+                buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * rows.size(), (void*)rows.data());
+        }
         dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
         dm.input_index_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
