@@ -124,13 +124,14 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits,
         INFO(launches << " launches, " << t.dense_workers << " workers");
         CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, c, nullptr).log_q == want.log_q);
     }
-    // Bucket widths from a quarter of a mean edge (many buckets, heavy edges) to wider than the
-    // mesh (one FIFO bucket), on the sphere and on hubs with more neighbours than a row holds:
-    // the same texture, and again from the state the first synthesis left.
+    // Bucket widths from below float resolution (1e-60 rounds to 0: every distance its own
+    // bucket) and a quarter of a mean edge (many buckets, heavy edges) to wider than the mesh (one
+    // FIFO bucket): the same texture on the sphere, twice (the second from the state the first
+    // left), and on hubs with more neighbours than a row holds.
     const cpc::MeshData hubs = fans();
     const cpc::Cascade hc = cascade_for(hubs, cpc::LawKind::LogNormal, cpc::PatternKind::Cone, 6);
     const cpc::FieldData hubs_want = cpc::make_reference_engine(1)->synthesise(hubs, hc, nullptr);
-    for (double delta : {0.25, 1.0, 16.0, 1e6}) {
+    for (double delta : {1e-60, 1e-9, 0.25, 1.0, 16.0, 1e6}) {
         cpc::OpenCLTuning t;
         t.delta_edges = delta;
         t.launches = 3;

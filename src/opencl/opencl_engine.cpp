@@ -71,9 +71,8 @@ uint64_t morton(double x, double y, double z) {
 // The CSR adjacency (offsets; (neighbour, length bits) pairs) as the dense kernel's rows of
 // kRow edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
 // edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
-std::vector<uint32_t> dense_rows(const std::vector<uint32_t>& offsets, const std::vector<uint32_t>& adjacency) {
+std::vector<uint32_t> dense_rows(const uint32_t* offsets, size_t n, const uint32_t* adjacency) {
     constexpr uint32_t kRow = 8;
-    const size_t n = offsets.size() - 1;
     size_t extra = 0;
     for (size_t v = 0; v < n; ++v) {
         const uint32_t degree = offsets[v + 1] - offsets[v];
@@ -115,7 +114,10 @@ struct DeviceMesh {
     uint32_t n = 0;
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
     Buffer row_offsets, adjacency, areas, input_index_buffer;  // adjacency: (neighbour, length) pairs
-    Buffer rows;  // the same edges, a cache line per vertex (CPC_ROW in fronts.cl), for the dense kernel
+    uint32_t edges = 0;  // directed edges in the adjacency
+    // The same edges, a cache line per vertex (CPC_ROW in fronts.cl): built for the dense
+    // kernel's graph fronts the first time a synthesis needs them.
+    mutable Buffer rows;
     Buffer positions, corner_offsets, corner_pairs, triangles;  // for the fronts across triangles
     Buffer triangle_areas;                   // for centres on the surface
     Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
@@ -188,6 +190,7 @@ public:
         out.engine = "opencl";
         out.threads = 0;
         const DeviceMesh& dm = upload(mesh);
+        if (dense_workers_ > 0 && cascade.metric == 0 && !dm.rows.get()) upload_rows(dm);
         out.seconds_upload = seconds_since(t0);
         const uint32_t n = dm.n;
 
@@ -387,7 +390,10 @@ private:
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
         const size_t bytes = size_t(workers) * per_worker;
-        if (!dense_scratch_.get() || dense_scratch_bytes_ != bytes || dense_layout_ != (graph ? 0 : 1)) {
+        // Kept for the next synthesis of the same shape only: another n (even of the same size in
+        // bytes), worker count or layout puts state, queues and sums elsewhere.
+        if (!dense_scratch_.get() || dense_scratch_n_ != n || dense_scratch_workers_ != workers ||
+            dense_layout_ != (graph ? 0 : 1)) {
             // Zero sums and stamps; the kernels keep them so from then on.
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
@@ -395,19 +401,37 @@ private:
             check(clEnqueueFillBuffer(queue_.get(), dense_scratch_.get(), &zero, sizeof zero, 0, bytes, 0, nullptr,
                                       nullptr),
                   "clEnqueueFillBuffer");
-            dense_scratch_bytes_ = bytes;
+            dense_scratch_n_ = n;
+            dense_scratch_workers_ = workers;
             dense_layout_ = graph ? 0 : 1;
         }
-        // Items are taken along the Morton curve (vertices are stored in its order; triangles
-        // by their first corner): consecutive fronts overlap in memory, so most of what one
-        // front reads is still in cache for the next.
+        // A few launches, so progress is reported and a cancel is heard.
+        const uint32_t launches =
+            tuning_.launches ? std::min(tuning_.launches, std::max<uint32_t>(items, 1)) : std::clamp<uint32_t>(items / 131072, 1, 64);
+        try {
+            run_launches(dm, cascade, draws, items, counts, law_p, sums, totals, progress, workers, words, launches);
+        } catch (const Error& e) {
+            // A failed launch may leave fronts half done: the next synthesis starts from zeros.
+            // A cancel comes between launches, with the sums merged (and so zeroed).
+            if (e.code() != CPC_ERROR_CANCELLED) dense_scratch_ = Buffer();
+            throw;
+        } catch (...) {
+            dense_scratch_ = Buffer();
+            throw;
+        }
+    }
+
+    void run_launches(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
+                      const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
+                      const ProgressFn& progress, cl_uint workers, size_t words, uint32_t launches) {
+        const uint32_t n = dm.n;
         const cl_uint zero = 0;
         Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
         const cl_int pattern = cl_int(cascade.pattern);
         const cl_uint stamp_limit = tuning_.stamp_limit ? tuning_.stamp_limit : 0xffffffffu;  // fmm, euclidean
-        // A few launches, so progress is reported and a cancel is heard.
-        const uint32_t launches =
-            tuning_.launches ? std::min(tuning_.launches, std::max<uint32_t>(items, 1)) : std::clamp<uint32_t>(items / 131072, 1, 64);
+        // Items are taken along the Morton curve (vertices are stored in its order; triangles
+        // by their first corner): consecutive fronts overlap in memory, so most of what one
+        // front reads is still in cache for the next.
         for (uint32_t k = 0; k < launches; ++k) {
             const cl_uint first = cl_uint(uint64_t(items) * k / launches);
             const cl_uint last = cl_uint(uint64_t(items) * (k + 1) / launches);
@@ -431,6 +455,34 @@ private:
         }
         merge(dm, workers, words, sums);
     }
+
+    // The dense kernel's rows, from the uploaded CSR (which a CPU device holds in host memory).
+    void upload_rows(const DeviceMesh& dm) {
+        const Mapped offsets(queue_.get(), dm.row_offsets.get(), sizeof(uint32_t) * (size_t(dm.n) + 1));
+        const Mapped adjacency(queue_.get(), dm.adjacency.get(), 8 * size_t(dm.edges));
+        std::vector<uint32_t> rows = dense_rows(offsets.words(), dm.n, adjacency.words());
+        dm.rows = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * rows.size(), rows.data());
+    }
+
+    // A buffer mapped for reading while in scope.
+    struct Mapped {
+        Mapped(cl_command_queue q, cl_mem b, size_t size) : queue(q), buffer(b) {
+            cl_int status = CL_SUCCESS;
+            p = clEnqueueMapBuffer(q, b, CL_TRUE, CL_MAP_READ, 0, std::max<size_t>(size, 4), 0, nullptr, nullptr,
+                                   &status);
+            check(status, "clEnqueueMapBuffer");
+        }
+        Mapped(const Mapped&) = delete;
+        Mapped& operator=(const Mapped&) = delete;
+        ~Mapped() {
+            clEnqueueUnmapMemObject(queue, buffer, p, 0, nullptr, nullptr);
+            clFinish(queue);
+        }
+        const uint32_t* words() const { return static_cast<const uint32_t*>(p); }
+        cl_command_queue queue;
+        cl_mem buffer;
+        void* p = nullptr;
+    };
 
     void merge(const DeviceMesh& dm, cl_uint workers, size_t words, const Buffer& sums) {
         set_args(merge_sums_, cl_uint(dm.n), workers, cl_ulong(words), dm.input_index_buffer.get(),
@@ -528,7 +580,9 @@ private:
         // cost few bucket switches and, on meshes, almost no re-relaxation (cpc-bench).
         dm.table_inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
         const double mean_edge = mesh.report.mean_edge_length;
-        dm.dense_delta = mean_edge > 0 ? float(tuning_.delta_edges * mean_edge) : std::numeric_limits<float>::infinity();
+        // At least the least normal float: a device that flushes denormals still sees the width.
+        dm.dense_delta = mean_edge > 0 ? std::max(float(tuning_.delta_edges * mean_edge), std::numeric_limits<float>::min())
+                                       : std::numeric_limits<float>::infinity();
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
         std::vector<double> positions(3 * size_t(n));
@@ -564,14 +618,10 @@ private:
         }
         dm.triangle_order_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
+        dm.edges = offsets[n];
         dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
         dm.adjacency =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * adjacency.size(), adjacency.data());
-        if (dense_workers_ > 0) {  // only the dense kernel reads rows
-            const std::vector<uint32_t> rows = dense_rows(offsets, adjacency);  // freed once copied
-            dm.rows =
-                buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * rows.size(), (void*)rows.data());
-        }
         dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
         dm.input_index_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
@@ -595,7 +645,8 @@ private:
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
-    size_t dense_scratch_bytes_ = 0;
+    uint32_t dense_scratch_n_ = 0;
+    cl_uint dense_scratch_workers_ = 0;
     cl_ulong scratch_budget_ = 0;
     std::list<DeviceMesh> uploads_;
     std::unique_ptr<Engine> reference_;  // for metrics the kernels do not have
