@@ -18,6 +18,10 @@
 #include "opencl/program.hpp"
 #include "util/error.hpp"
 
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
 namespace cpc {
 namespace {
 
@@ -52,6 +56,19 @@ using Program = Handle<cl_program, clReleaseProgram>;
 using Kernel = Handle<cl_kernel, clReleaseKernel>;
 using Buffer = Handle<cl_mem, clReleaseMemObject>;
 
+
+// Room for n values, its whole 2 MiB blocks advised for transparent huge pages before they are
+// first touched: a 655k texture's sums and ln Q otherwise fault in 2,560 small pages.
+template <class T>
+void reserve_huge(std::vector<T>& v, size_t n) {
+    v.reserve(n);
+#ifdef MADV_HUGEPAGE
+    constexpr uintptr_t kBlock = uintptr_t(2) << 20;
+    const uintptr_t begin = (reinterpret_cast<uintptr_t>(v.data()) + kBlock - 1) & ~(kBlock - 1);
+    const uintptr_t end = (reinterpret_cast<uintptr_t>(v.data()) + sizeof(T) * n) & ~(kBlock - 1);
+    if (v.empty() && end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+}
 
 // 3 x 21-bit Morton code of a point in the unit cube.
 uint64_t morton(double x, double y, double z) {
@@ -347,6 +364,8 @@ private:
                       const Buffer& totals, bool input_order, Clock::time_point t0, const ProgressFn& progress) {
         const uint32_t n = dm.n;
         const auto t3 = Clock::now();
+        reserve_huge(out.sums, n);
+        reserve_huge(out.log_q, n);
         out.sums.resize(n);
         if (input_order) {
             read(sums, out.sums.data(), sizeof(cl_long) * n);
