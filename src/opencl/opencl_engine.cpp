@@ -424,9 +424,13 @@ private:
             dense_scratch_workers_ = workers;
             dense_layout_ = graph ? 0 : 1;
         }
-        // A few launches, so progress is reported and a cancel is heard.
-        const uint32_t launches =
-            tuning_.launches ? std::min(tuning_.launches, std::max<uint32_t>(items, 1)) : std::clamp<uint32_t>(items / 131072, 1, 64);
+        // Launches of about 8M expected vertex updates (n pi c ln(L/l) on a plane), so progress
+        // is reported and a cancel is heard every 0.1 s or so, with few barriers where a worker
+        // waits for the other's last front (one launch for the standard 655k workload).
+        const double expected = double(n) * 3.14159265358979 * cascade.c * std::log(std::max(cascade.L / cascade.l, 1.0));
+        const uint32_t launches = std::min(std::max<uint32_t>(items, 1),
+                                           tuning_.launches ? tuning_.launches
+                                                            : uint32_t(std::clamp(expected / 8e6, 1.0, 64.0)));
         try {
             run_launches(dm, cascade, draws, items, counts, law_p, sums, totals, progress, workers, words, launches);
         } catch (const Error& e) {
