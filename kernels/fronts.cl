@@ -271,8 +271,8 @@ void fronts(const uint count, __global const uint* work, const uint log_capacity
  */
 #define CPC_GRAB 32u
 
-/* The worker's next stamp; at `limit` its marks (`stride` uints apart) are
- * cleared, once in 2^29 fronts or so, and the count starts again. */
+/* The worker's next stamp; at `limit` (2^32 - 1 unless tuned) its marks
+ * (`stride` uints apart) are cleared and the count starts again. */
 inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, const uint stride, const uint n) {
     if (++*stamp >= limit) {
         for (uint v = 0; v < n; ++v) marks[(ulong)stride * v] = 0u;

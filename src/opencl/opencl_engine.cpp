@@ -413,7 +413,8 @@ private:
         // bytes), worker count or layout puts state, queues and sums elsewhere.
         if (!dense_scratch_.get() || dense_scratch_n_ != n || dense_scratch_workers_ != workers ||
             dense_layout_ != (graph ? 0 : 1)) {
-            // Zero sums and stamps; the kernels keep them so from then on.
+            // Zero sums, stamps and (graph) the flag that the state is set up; the kernels keep
+            // them so from then on.
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
             const cl_uint zero = 0;
