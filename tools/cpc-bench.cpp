@@ -126,6 +126,12 @@ int main(int argc, char** argv) {
         for (unsigned s : subdivisions) workloads.push_back({"icosphere-" + std::to_string(s), s, true});
         for (const std::string& path : meshes) workloads.push_back({path, 0, false});
         if (!json) std::printf("OpenCL engine: %s\n", opencl_device.c_str());
+        // The previous sphere, for how time grows with the mesh.
+        struct Previous {
+            std::string name;
+            double vertices = 0, updates = 0;
+            std::vector<double> seconds;
+        } previous;
         for (const Workload& w : workloads) {
             reset_peak_memory();
             const double base_memory = peak_memory_mib();
@@ -149,6 +155,7 @@ int main(int argc, char** argv) {
                                   {"mesh_peak_memory_mib", mesh_memory},
                                   {"mesh_bytes_per_vertex", mesh_memory * 1048576.0 / double(info.vertex_count)}};
             std::vector<double> best(engines.size(), 1e300);
+            double updates = 0;
             if (!json)
                 std::printf("\n%s: %zu vertices, building the mesh peaked at %.0f MiB (%.0f bytes/vertex)\n"
                             "  %-14s %10s %10s %10s %10s %10s %12s %9s %8s %8s\n",
@@ -172,6 +179,7 @@ int main(int argc, char** argv) {
                     if (rep.seconds_synthesis < best[e]) best[e] = rep.seconds_synthesis, best_report = rep;
                 }
                 const cpc_field_report& rep = best_report;
+                updates = double(rep.vertex_updates);
                 // What a synthesis needs beyond the mesh: its field, the engine's buffers and scratch.
                 const double extra = std::max(0.0, peak - held_memory) * 1048576.0;
                 const double rate = double(rep.vertex_updates) / rep.seconds_synthesis;
@@ -200,6 +208,19 @@ int main(int argc, char** argv) {
                 row["ratios"]["opencl_vs_" + engines[e].label] = best[e] / ocl;
                 if (!json) std::printf("  opencl is %.2fx faster than %s\n", best[e] / ocl, engines[e].label.c_str());
             }
+            if (w.sphere && !previous.name.empty()) {
+                const double vertices = double(info.vertex_count) / previous.vertices, work = updates / previous.updates;
+                row["scaling"] = {{"versus", previous.name}, {"vertices", vertices}, {"vertex_updates", work}};
+                for (size_t e = 0; e < engines.size(); ++e) {
+                    const double time = best[e] / previous.seconds[e];
+                    row["scaling"]["seconds_" + engines[e].label] = time;
+                    if (!json)
+                        std::printf("  %s takes %.2fx the %s time, for %.2fx its vertices and %.2fx its vertex "
+                                    "updates (%.2fx the time per update)\n",
+                                    engines[e].label.c_str(), time, previous.name.c_str(), vertices, work, time / work);
+                }
+            }
+            if (w.sphere) previous = {w.name, double(info.vertex_count), updates, best};
             if (!block_counts.empty()) {
                 double reach = 0;
                 check(cpc_params_reach(mesh, &p, &reach));

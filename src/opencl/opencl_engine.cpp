@@ -88,8 +88,10 @@ uint64_t morton(double x, double y, double z) {
 // The CSR adjacency (offsets; (neighbour, length bits) pairs) as the dense kernel's rows of
 // kRow edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
 // edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
-std::vector<uint32_t> dense_rows(const uint32_t* offsets, size_t n, const uint32_t* adjacency) {
-    constexpr uint32_t kRow = 8;
+constexpr uint32_t kRow = 8;
+
+// Words the rows take (two per edge slot).
+size_t dense_rows_words(const uint32_t* offsets, size_t n) {
     size_t extra = 0;
     for (size_t v = 0; v < n; ++v) {
         const uint32_t degree = offsets[v + 1] - offsets[v];
@@ -97,11 +99,15 @@ std::vector<uint32_t> dense_rows(const uint32_t* offsets, size_t n, const uint32
     }
     if (n * kRow + extra > std::numeric_limits<uint32_t>::max())
         fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
+    return 2 * (n * kRow + extra);
+}
+
+// Writes the rows (dense_rows_words words) to `rows`.
+void dense_rows(const uint32_t* offsets, size_t n, const uint32_t* adjacency, uint32_t* rows) {
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
     std::memcpy(&nan_bits, &nan, sizeof nan);
-    std::vector<uint32_t> rows(2 * (n * kRow + extra));
     size_t rest = n * kRow;  // where the next long row's rest goes, in edges
     auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
         rows[2 * slot] = to;
@@ -122,7 +128,6 @@ std::vector<uint32_t> dense_rows(const uint32_t* offsets, size_t n, const uint32
             ++rest;
         }
     }
-    return rows;
 }
 
 // A mesh as it lives on the device.
@@ -180,6 +185,8 @@ public:
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof units, &units, nullptr);
         // Few large cores: dense per-worker state beats hashing; many small ones: tables per front.
         dense_workers_ = ((type & CL_DEVICE_TYPE_GPU) || tuning_.force_tables) ? 0 : std::max<cl_uint>(1, units);
+        // A CPU's buffers live in host memory: allocated there, they are mapped without copies.
+        if (type & CL_DEVICE_TYPE_CPU) fill_flags_ |= CL_MEM_ALLOC_HOST_PTR;
         if (tuning_.dense_workers && dense_workers_) dense_workers_ = tuning_.dense_workers;
         cl_ulong max_alloc = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
@@ -484,8 +491,9 @@ private:
     void upload_rows(const DeviceMesh& dm) {
         const Mapped offsets(queue_.get(), dm.row_offsets.get(), sizeof(uint32_t) * (size_t(dm.n) + 1));
         const Mapped adjacency(queue_.get(), dm.adjacency.get(), 8 * size_t(dm.edges));
-        std::vector<uint32_t> rows = dense_rows(offsets.words(), dm.n, adjacency.words());
-        dm.rows = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * rows.size(), rows.data());
+        Filling<uint32_t> rows(*this, dense_rows_words(offsets.words(), dm.n));
+        dense_rows(offsets.words(), dm.n, adjacency.words(), rows.data());
+        dm.rows = rows.done();
     }
 
     // A buffer mapped for reading while in scope.
@@ -506,6 +514,41 @@ private:
         cl_command_queue queue;
         cl_mem buffer;
         void* p = nullptr;
+    };
+
+    // A new read-only buffer of `count` T, written in place through a mapping: on a CPU device
+    // that is the buffer's own memory, so the mesh is not staged in host vectors and copied
+    // (which faulted in twice the memory: most of the upload time at 10M vertices).
+    template <class T>
+    class Filling {
+    public:
+        Filling(OpenCLEngine& engine, size_t count)
+            : queue_(engine.queue_.get()), buffer_(engine.buffer(engine.fill_flags_, sizeof(T) * count, nullptr)) {
+            cl_int status = CL_SUCCESS;
+            data_ = static_cast<T*>(clEnqueueMapBuffer(queue_, buffer_.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
+                                                       std::max<size_t>(sizeof(T) * count, 4), 0, nullptr, nullptr,
+                                                       &status));
+            check(status, "clEnqueueMapBuffer");
+        }
+        Filling(const Filling&) = delete;
+        Filling& operator=(const Filling&) = delete;
+        ~Filling() {
+            if (data_) clEnqueueUnmapMemObject(queue_, buffer_.get(), data_, 0, nullptr, nullptr);
+        }
+        T* data() { return data_; }
+        T& operator[](size_t i) { return data_[i]; }
+        // The filled buffer, unmapped (kernels enqueued after it see the data).
+        Buffer done() {
+            T* p = data_;
+            data_ = nullptr;
+            check(clEnqueueUnmapMemObject(queue_, buffer_.get(), p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
+            return std::move(buffer_);
+        }
+
+    private:
+        cl_command_queue queue_;
+        Buffer buffer_;
+        T* data_ = nullptr;
     };
 
     void merge(const DeviceMesh& dm, cl_uint workers, size_t words, const Buffer& sums) {
@@ -583,10 +626,11 @@ private:
         std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
         std::vector<uint32_t> internal(n);
         for (uint32_t v = 0; v < n; ++v) internal[dm.input_index[v]] = v;
-        std::vector<uint32_t> offsets(n + 1, 0), adjacency(2 * mesh.neighbours.size());
-        std::vector<double> areas(n);
+        Filling<uint32_t> offsets(*this, size_t(n) + 1), adjacency(*this, 2 * mesh.neighbours.size());
+        Filling<double> areas(*this, n);
         float longest = 0;
         uint32_t used = 0;
+        offsets[0] = 0;
         for (uint32_t v = 0; v < n; ++v) {
             const uint32_t u = dm.input_index[v];
             areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
@@ -599,6 +643,10 @@ private:
             }
             offsets[v + 1] = o;
         }
+        dm.edges = offsets[n];
+        dm.row_offsets = offsets.done();
+        dm.adjacency = adjacency.done();
+        dm.areas = areas.done();
         // Bucket widths.  The table kernel keeps two live buckets, so its width is the longest
         // edge.  The dense kernel (near-far) takes any width: wide buckets (many mean edges)
         // cost few bucket switches and, on meshes, almost no re-relaxation (cpc-bench).
@@ -609,10 +657,11 @@ private:
                                        : std::numeric_limits<float>::infinity();
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
-        std::vector<double> positions(3 * size_t(n));
-        std::vector<uint32_t> corner_offsets(n + 1, 0), corner_pairs(mesh.corner_pairs.size());
-        std::vector<uint32_t> triangles(mesh.triangles.size());
-        for (size_t i = 0; i < triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
+        Filling<double> positions(*this, 3 * size_t(n));
+        Filling<uint32_t> corner_offsets(*this, size_t(n) + 1), corner_pairs(*this, mesh.corner_pairs.size());
+        Filling<uint32_t> triangles(*this, mesh.triangles.size());
+        for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
+        corner_offsets[0] = 0;
         for (uint32_t v = 0; v < n; ++v) {
             const uint32_t u = dm.input_index[v];
             for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
@@ -623,12 +672,9 @@ private:
             }
             corner_offsets[v + 1] = o;
         }
-        dm.positions = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * positions.size(), positions.data());
-        dm.corner_offsets =
-            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * corner_offsets.size(), corner_offsets.data());
-        dm.corner_pairs =
-            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * corner_pairs.size(), corner_pairs.data());
-        dm.triangles = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * triangles.size(), triangles.data());
+        dm.positions = positions.done();
+        dm.corner_offsets = corner_offsets.done();
+        dm.corner_pairs = corner_pairs.done();
         dm.t = uint32_t(mesh.triangle_areas.size());
         dm.triangle_areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
                                    const_cast<double*>(mesh.triangle_areas.data()));
@@ -640,20 +686,16 @@ private:
             for (uint32_t v = 0; v < n; ++v) start[v + 1] += start[v];
             for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[triangles[3 * size_t(t)]]++] = t;
         }
+        dm.triangles = triangles.done();
         dm.triangle_order_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
-        dm.edges = offsets[n];
-        dm.row_offsets = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * (n + 1), offsets.data());
-        dm.adjacency =
-            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * adjacency.size(), adjacency.data());
-        dm.areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * n, areas.data());
         dm.input_index_buffer =
             buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
-        std::vector<uint32_t> keys(std::max<uint32_t>(n, dm.t));
-        for (uint32_t v = 0; v < n; ++v) keys[v] = mesh.vertex_key(dm.input_index[v]);
-        dm.vertex_keys = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, keys.data());
-        for (uint32_t t = 0; t < dm.t; ++t) keys[t] = mesh.triangle_key(t);
-        dm.triangle_keys = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, keys.data());
+        Filling<uint32_t> vertex_keys(*this, n), triangle_keys(*this, dm.t);
+        for (uint32_t v = 0; v < n; ++v) vertex_keys[v] = mesh.vertex_key(dm.input_index[v]);
+        for (uint32_t t = 0; t < dm.t; ++t) triangle_keys[t] = mesh.triangle_key(t);
+        dm.vertex_keys = vertex_keys.done();
+        dm.triangle_keys = triangle_keys.done();
         uploads_.push_front(std::move(dm));
         while (uploads_.size() > 2) uploads_.pop_back();  // a sweep over one or two meshes stays resident
         return uploads_.front();
@@ -666,6 +708,7 @@ private:
     Program program_;
     bool program_from_cache_ = false;
     Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_;
+    cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
