@@ -22,6 +22,7 @@ add_executable(cpc_unit_tests
   test_orientation.cpp
   test_curvature.cpp
   test_displace.cpp
+  test_percentile.cpp
 )
 target_link_libraries(cpc_unit_tests PRIVATE cpc_core Catch2::Catch2)
 target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARED_MESHES}")

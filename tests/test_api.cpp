@@ -382,6 +382,18 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
     CHECK(p100 == hi);
     CHECK((p50 > lo && p50 < hi));
     CHECK(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 101, &p0) == CPC_ERROR_INVALID_PARAMETER);
+    // Any percentile interpolates between order statistics of the sorted values (the two-point
+    // law repeats many), while queries select them and once the values are sorted.
+    std::vector<double> sorted = lnq;
+    std::sort(sorted.begin(), sorted.end());
+    for (double pct : {0.0, 0.5, 1.0, 13.7, 50.0, 99.0, 99.99, 100.0, 33.3, 66.6}) {
+        const double pos = pct / 100.0 * double(n - 1);
+        const size_t i = size_t(std::floor(pos));
+        const double want = i + 1 >= n ? sorted.back() : sorted[i] + (pos - double(i)) * (sorted[i + 1] - sorted[i]);
+        double got = 0;
+        REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, pct, &got) == CPC_SUCCESS);
+        CHECK(got == want);
+    }
     cpc_field_report r;
     cpc_field_report_init(&r);
     REQUIRE(cpc_field_get_report(field, &r) == CPC_SUCCESS);

@@ -69,8 +69,8 @@ void require_percentiles(double lo, double hi) {
 
 // The colour map's range over the covered texels.
 std::pair<double, double> colour_range(const cpc_image_s& image, double lo_pct, double hi_pct) {
-    const double lo = cpc::percentile_of(image.sorted_covered, lo_pct);
-    const double hi = cpc::percentile_of(image.sorted_covered, hi_pct);
+    const double lo = image.percentiles(lo_pct);
+    const double hi = image.percentiles(hi_pct);
     return {lo, hi > lo ? hi : lo + 1.0};
 }
 
@@ -255,19 +255,21 @@ cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const
     }
     cpc::bake::dilate(img->image, atlas->options.gutter);
     const cpc::bake::BakedImage& b = img->image;
+    std::vector<float> covered;
     for (size_t i = 0; i < b.state.size(); ++i)
-        if (b.state[i] == cpc::bake::kCovered) img->sorted_covered.push_back(b.log_q[i]);
-    std::sort(img->sorted_covered.begin(), img->sorted_covered.end());
+        if (b.state[i] == cpc::bake::kCovered) covered.push_back(b.log_q[i]);
     cpc_image_info& info = img->info;
     info.size = sizeof(info);
     info.width = b.width;
     info.height = b.height;
     info.covered_texels = b.covered;
     info.gutter_texels = b.gutter;
-    if (!img->sorted_covered.empty()) {
-        info.log_q_min = img->sorted_covered.front();
-        info.log_q_max = img->sorted_covered.back();
+    if (!covered.empty()) {
+        const auto [lo, hi] = std::minmax_element(covered.begin(), covered.end());
+        info.log_q_min = *lo;
+        info.log_q_max = *hi;
     }
+    img->percentiles = cpc::Percentiles<float>(std::move(covered));
     info.log_q_mean = b.background_log_q;
     info.seconds = seconds_since(t0);
     *image = img.release();

@@ -280,9 +280,11 @@ std::unique_ptr<cpc_field_s> make_field(cpc_mesh mesh, std::vector<cpc::Cascade>
     f->oriented = job.orientation != nullptr;
     f->report = field_report(job, result, t0);
     f->log_q = std::move(result.log_q);
+    std::vector<double> used;
+    used.reserve(f->log_q.size());
     for (size_t v = 0; v < f->log_q.size(); ++v)
-        if (data.used[v]) f->sorted_log_q.push_back(f->log_q[v]);
-    std::sort(f->sorted_log_q.begin(), f->sorted_log_q.end());
+        if (data.used[v]) used.push_back(f->log_q[v]);
+    f->percentiles = cpc::Percentiles<double>(std::move(used));
     return f;
 }
 
@@ -504,18 +506,28 @@ cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stat
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     require_quantity(quantity);
-    const std::vector<double>& s = field->sorted_log_q;
+    // Over the used vertices, in their order (exp is increasing: Q's extremes are ln Q's).
+    const std::vector<double>& log_q = field->log_q;
+    const std::vector<uint8_t>& used = field->mesh->used;
+    auto value = [&](double x) { return quantity == CPC_QUANTITY_Q ? std::exp(x) : x; };
     cpc_field_stats out = kEmptyStats;
-    if (!s.empty()) {
-        auto value = [&](double x) { return quantity == CPC_QUANTITY_Q ? std::exp(x) : x; };
-        out.min = value(s.front());
-        out.max = value(s.back());
-        double sum = 0.0;
-        for (double x : s) sum += value(x);
-        out.mean = sum / double(s.size());
+    double lo = 0, hi = 0, sum = 0;
+    size_t count = 0;
+    for (size_t v = 0; v < log_q.size(); ++v) {
+        if (!used[v]) continue;
+        lo = count ? std::min(lo, log_q[v]) : log_q[v];
+        hi = count ? std::max(hi, log_q[v]) : log_q[v];
+        sum += value(log_q[v]);
+        ++count;
+    }
+    if (count) {
+        out.min = value(lo);
+        out.max = value(hi);
+        out.mean = sum / double(count);
         double ss = 0.0;
-        for (double x : s) ss += (value(x) - out.mean) * (value(x) - out.mean);
-        out.stddev = s.size() > 1 ? std::sqrt(ss / double(s.size() - 1)) : 0.0;
+        for (size_t v = 0; v < log_q.size(); ++v)
+            if (used[v]) ss += (value(log_q[v]) - out.mean) * (value(log_q[v]) - out.mean);
+        out.stddev = count > 1 ? std::sqrt(ss / double(count - 1)) : 0.0;
     }
     cpc::api::write_struct(stats, out, "stats");
     CPC_END(nullptr)
@@ -527,7 +539,7 @@ cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, dou
     cpc::api::require_handle(value, "value");
     require_quantity(quantity);
     if (!(p >= 0.0 && p <= 100.0)) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "percentile must be in [0, 100]");
-    const double x = cpc::percentile_of(field->sorted_log_q, p);
+    const double x = field->percentiles(p);
     *value = quantity == CPC_QUANTITY_Q ? std::exp(x) : x;
     CPC_END(nullptr)
 }
@@ -654,8 +666,8 @@ static void write_field_ply(cpc_field field, const std::vector<double>* corner_u
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "colour percentiles must satisfy 0 <= low < high <= 100");
     std::vector<std::array<uint8_t, 3>> colors;
     if (o.colors) {
-        const double lo = cpc::percentile_of(field->sorted_log_q, o.low_percentile);
-        const double hi = cpc::percentile_of(field->sorted_log_q, o.high_percentile);
+        const double lo = field->percentiles(o.low_percentile);
+        const double hi = field->percentiles(o.high_percentile);
         const double span = hi > lo ? hi - lo : 1.0;
         const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
         colors.resize(field->log_q.size());

@@ -14,6 +14,7 @@
 #include "engine/engine.hpp"
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
+#include "util/percentile.hpp"
 
 struct cpc_context_s {
     std::unique_ptr<cpc::Engine> engine;
@@ -39,7 +40,7 @@ struct cpc_field_s {
     bool oriented = false;                      // made with oriented patterns
     bool displaced = false;                     // its mesh moved off the surface the multipliers lie on
     std::vector<double> log_q;
-    std::vector<double> sorted_log_q;  // used vertices only, for percentiles
+    cpc::Percentiles<double> percentiles;  // of ln Q at the used vertices
     cpc_field_report report{};
 };
 
@@ -54,6 +55,6 @@ struct cpc_atlas_s {
 struct cpc_image_s {
     std::shared_ptr<const cpc::MeshData> mesh;
     cpc::bake::BakedImage image;
-    std::vector<float> sorted_covered;  // ln Q of covered texels, for percentiles
+    cpc::Percentiles<float> percentiles;  // of ln Q at the covered texels
     cpc_image_info info{};
 };

@@ -1,8 +1,11 @@
-// Percentiles of sorted samples, by linear interpolation between order statistics.
+// Percentiles of samples, by linear interpolation between order statistics.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <mutex>
+#include <utility>
 #include <vector>
 
 namespace cpc {
@@ -16,5 +19,52 @@ double percentile_of(const std::vector<T>& sorted, double p) {
     const double w = pos - double(i);
     return double(sorted[i]) + w * (double(sorted[i + 1]) - double(sorted[i]));
 }
+
+// Percentiles of samples in any order, without sorting them up front (sorting millions of
+// samples takes as long as synthesising them): the first few queries select the two order
+// statistics they need (linear time, permuting the samples), later ones sort them once.  The
+// values are percentile_of's on the sorted samples.  Queries may come from several threads.
+template <class T>
+class Percentiles {
+public:
+    Percentiles() = default;
+    explicit Percentiles(std::vector<T> samples) : samples_(std::move(samples)) {}
+    Percentiles(const Percentiles& o) {
+        std::lock_guard<std::mutex> lock(o.mutex_);
+        samples_ = o.samples_;
+        sorted_ = o.sorted_;
+        selections_ = o.selections_;
+    }
+    // While no query runs (a handle being set up).
+    Percentiles& operator=(Percentiles&& o) noexcept {
+        samples_ = std::move(o.samples_);
+        sorted_ = o.sorted_;
+        selections_ = o.selections_;
+        return *this;
+    }
+
+    double operator()(double p) const {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!sorted_ && ++selections_ > kSelections) {
+            std::sort(samples_.begin(), samples_.end());
+            sorted_ = true;
+        }
+        if (sorted_ || samples_.empty()) return percentile_of(samples_, p);
+        const double pos = p / 100.0 * double(samples_.size() - 1);
+        const std::size_t i = std::size_t(std::floor(pos));
+        if (i + 1 >= samples_.size()) return double(*std::max_element(samples_.begin(), samples_.end()));
+        const auto at = samples_.begin() + std::ptrdiff_t(i);
+        std::nth_element(samples_.begin(), at, samples_.end());
+        const double a = double(*at), b = double(*std::min_element(at + 1, samples_.end()));
+        return a + (pos - double(i)) * (b - a);
+    }
+
+private:
+    static constexpr int kSelections = 4;
+    mutable std::mutex mutex_;
+    mutable std::vector<T> samples_;
+    mutable bool sorted_ = false;
+    mutable int selections_ = 0;
+};
 
 }  // namespace cpc
