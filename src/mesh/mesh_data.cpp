@@ -24,6 +24,9 @@ void validate(const std::vector<double>& positions, const std::vector<uint32_t>&
     if (triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh has no triangles");
     if (n > UINT32_MAX - 1)
         fail(CPC_ERROR_INVALID_PARAMETER, "mesh has more than 2^32 - 2 vertices");
+    // Sides and the adjacency's directed edges are counted in 32 bits.
+    if (triangles.size() > UINT32_MAX)
+        fail(CPC_ERROR_INVALID_PARAMETER, "mesh has more than 1,431,655,765 triangles");
     for (std::size_t i = 0; i < positions.size(); ++i)
         if (!std::isfinite(positions[i]))
             fail(CPC_ERROR_NONFINITE_VALUE, "vertex " + std::to_string(i / 3) +
@@ -65,6 +68,25 @@ double triangle_area(const std::vector<double>& p, uint32_t a, uint32_t b, uint3
     return 0.5 * std::sqrt(x * x + y * y + z * z);
 }
 
+// Calls f(a, b) for each distinct side of triangle v with a < b (repeated corners make none or fewer).
+template <class F>
+void for_each_side(const uint32_t* v, F&& f) {
+    uint32_t seen[3][2];
+    int count = 0;
+    for (int s = 0; s < 3; ++s) {
+        uint32_t a = v[s], b = v[(s + 1) % 3];
+        if (a == b) continue;
+        if (a > b) std::swap(a, b);
+        bool repeat = false;
+        for (int k = 0; k < count; ++k) repeat |= seen[k][0] == a && seen[k][1] == b;
+        if (repeat) continue;
+        seen[count][0] = a;
+        seen[count][1] = b;
+        ++count;
+        f(a, b);
+    }
+}
+
 struct UnionFind {
     std::vector<uint32_t> parent;
     explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
@@ -103,8 +125,9 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     m.vertex_areas.assign(n, 0.0);
     m.triangle_areas.assign(t, 0.0);
     m.used.assign(n, 0);
-    std::vector<uint64_t> keys;  // undirected edges as (a << 32 | b), one per triangle side
-    keys.reserve(3 * t);
+    // Undirected sides (a < b) bucketed by a, a counting sort: sides_from[a] .. sides_from[a + 1]
+    // will hold the b of each triangle side whose smaller end is a.
+    std::vector<uint32_t> sides_from(n + 1, 0);
     for (std::size_t i = 0; i < t; ++i) {
         const uint32_t v[3] = {m.triangles[3 * i], m.triangles[3 * i + 1], m.triangles[3 * i + 2]};
         for (uint32_t x : v) m.used[x] = 1;
@@ -118,26 +141,29 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         m.triangle_areas[i] = area;
         if (!repeated)
             for (uint32_t x : v) m.vertex_areas[x] += area / 3.0;
-        uint64_t sides[3];
-        int count = 0;
-        for (int s = 0; s < 3; ++s) {
-            uint32_t a = v[s], b = v[(s + 1) % 3];
-            if (a == b) continue;
-            if (a > b) std::swap(a, b);
-            const uint64_t key = (uint64_t(a) << 32) | b;
-            if (std::find(sides, sides + count, key) == sides + count) sides[count++] = key;
-        }
-        keys.insert(keys.end(), sides, sides + count);
+        for_each_side(v, [&](uint32_t a, uint32_t) { ++sides_from[a + 1]; });
     }
-    std::sort(keys.begin(), keys.end());
-
+    for (std::size_t v = 0; v < n; ++v) sides_from[v + 1] += sides_from[v];
+    std::vector<uint32_t> side_to(sides_from[n]);
+    {
+        std::vector<uint32_t> fill(sides_from.begin(), sides_from.end() - 1);
+        for (std::size_t i = 0; i < t; ++i)
+            for_each_side(&m.triangles[3 * i], [&](uint32_t a, uint32_t b) { side_to[fill[a]++] = b; });
+    }
+    // Each bucket sorted (a few entries), the sides are in (a, b) order: a run of equal b is one
+    // edge, its length the number of triangles on it.  Sorting buckets instead of all 3t sides
+    // at once was most of building a 10M-vertex mesh.
+    for (std::size_t a = 0; a < n; ++a)
+        std::sort(side_to.begin() + std::ptrdiff_t(sides_from[a]), side_to.begin() + std::ptrdiff_t(sides_from[a + 1]));
     std::vector<UndirectedEdge> edges;
-    for (std::size_t i = 0; i < keys.size();) {
-        std::size_t j = i;
-        while (j < keys.size() && keys[j] == keys[i]) ++j;
-        edges.push_back({uint32_t(keys[i] >> 32), uint32_t(keys[i] & 0xffffffffu), uint32_t(j - i)});
-        i = j;
-    }
+    for (std::size_t a = 0; a < n; ++a)
+        for (uint32_t i = sides_from[a]; i < sides_from[a + 1];) {
+            uint32_t j = i;
+            while (j < sides_from[a + 1] && side_to[j] == side_to[i]) ++j;
+            edges.push_back({uint32_t(a), side_to[i], j - i});
+            i = j;
+        }
+    std::vector<uint32_t>().swap(side_to);
     rep.edges = edges.size();
 
     std::vector<uint32_t> degree(n, 0);
