@@ -420,14 +420,23 @@ private:
         // bytes), worker count or layout puts state, queues and sums elsewhere.
         if (!dense_scratch_.get() || dense_scratch_n_ != n || dense_scratch_workers_ != workers ||
             dense_layout_ != (graph ? 0 : 1)) {
-            // Zero sums, stamps and (graph) the flag that the state is set up; the kernels keep
-            // them so from then on.
+            // Zero each worker's sums, stamps and (graph) the flag that the state is set up; the
+            // kernels keep them so from then on.  The rest is written before it is read, so its
+            // pages are only touched as far as the fronts reach (most of the queues never are).
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
             const cl_uint zero = 0;
-            check(clEnqueueFillBuffer(queue_.get(), dense_scratch_.get(), &zero, sizeof zero, 0, bytes, 0, nullptr,
-                                      nullptr),
-                  "clEnqueueFillBuffer");
+            auto clear = [&](size_t offset, size_t size) {
+                check(clEnqueueFillBuffer(queue_.get(), dense_scratch_.get(), &zero, sizeof zero, offset, size, 0,
+                                          nullptr, nullptr),
+                      "clEnqueueFillBuffer");
+            };
+            for (cl_uint w = 0; w < workers; ++w) {
+                const size_t mine = size_t(w) * per_worker;
+                clear(mine, sizeof(cl_long) * n);                                       // sums
+                if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
+                clear(mine + per_worker - 2 * sizeof(uint32_t), 2 * sizeof(uint32_t));  // flag or last stamp
+            }
             dense_scratch_n_ = n;
             dense_scratch_workers_ = workers;
             dense_layout_ = graph ? 0 : 1;
