@@ -24,7 +24,7 @@ void validate(const std::vector<double>& positions, const std::vector<uint32_t>&
     if (triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh has no triangles");
     if (n > UINT32_MAX - 1)
         fail(CPC_ERROR_INVALID_PARAMETER, "mesh has more than 2^32 - 2 vertices");
-    // Sides and the adjacency's directed edges are counted in 32 bits.
+    // Triangle sides are counted in 32 bits.
     if (triangles.size() > UINT32_MAX)
         fail(CPC_ERROR_INVALID_PARAMETER, "mesh has more than 1,431,655,765 triangles");
     for (std::size_t i = 0; i < positions.size(); ++i)
@@ -165,6 +165,9 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         }
     std::vector<uint32_t>().swap(side_to);
     rep.edges = edges.size();
+    if (2 * edges.size() > UINT32_MAX)  // the adjacency's offsets are 32-bit
+        fail(CPC_ERROR_INVALID_PARAMETER, "mesh has " + std::to_string(edges.size()) +
+                                              " edges; at most 2,147,483,647 fit the adjacency");
 
     std::vector<uint32_t> degree(n, 0);
     double length_sum = 0.0;

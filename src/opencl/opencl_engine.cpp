@@ -537,6 +537,10 @@ private:
             data_ = static_cast<T*>(clEnqueueMapBuffer(queue_, buffer_.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
                                                        std::max<size_t>(sizeof(T) * count, 4), 0, nullptr, nullptr,
                                                        &status));
+            // Where a driver allocates lazily, this is where memory runs out.
+            if (status == CL_MEM_OBJECT_ALLOCATION_FAILURE || status == CL_OUT_OF_HOST_MEMORY || status == CL_MAP_FAILURE)
+                fail(CPC_ERROR_OUT_OF_MEMORY, "mapping an OpenCL buffer of " + std::to_string(sizeof(T) * count) +
+                                                  " bytes: " + ocl::status_name(status));
             check(status, "clEnqueueMapBuffer");
         }
         Filling(const Filling&) = delete;
