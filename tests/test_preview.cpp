@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <vector>
 
 #include <png.h>
 
@@ -171,6 +172,23 @@ TEST_CASE("the preview refuses sizes out of range", "[preview]") {
     std::vector<double> short_uvs(scene.uvs.begin(), scene.uvs.end() - 6);
     CHECK(render(64, 1, t, short_uvs) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(render(64, 1, t, {}) == CPC_ERROR_INVALID_PARAMETER);
+}
+
+TEST_CASE("sRGB bytes from the threshold table are the formula's on every value tried", "[colormap]") {
+    // A fine grid, each threshold's neighbourhood down to single steps of the double, the ends.
+    std::vector<double> values = {-1.0, -0.0, 0.0, 1.0, 2.0, 1e-300, std::nan(""), INFINITY};
+    for (int i = 0; i <= 1000000; ++i) values.push_back(i / 1000000.0);
+    for (int k = 1; k < 256; ++k) {  // where byte k starts: sRGB (k - 1/2) / 255 made linear
+        const double s = (k - 0.5) / 255.0;
+        double x = s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
+        for (int step = 0; step < 64; ++step) x = std::nextafter(x, 0.0);
+        for (int step = 0; step < 128; ++step, x = std::nextafter(x, 2.0)) values.push_back(x);
+    }
+    int wrong = 0;
+    for (double v : values) wrong += cpc::srgb8(v) != cpc::srgb8_formula(v);
+    CHECK(wrong == 0);
+    CHECK(cpc::srgb8(1.0) == 255);
+    CHECK(cpc::srgb8(0.0) == 0);
 }
 
 TEST_CASE("colour maps: named maps run dark to light, gradients hit their anchors, bad names are refused", "[colormap]") {

@@ -23,20 +23,58 @@ LabColour oklab_from_srgb(double r8, double g8, double b8) {
             0.0259040371 * l + 0.7827717662 * m - 0.8086757660 * s};
 }
 
+// srgb8_formula without a pow per call (those were most of colouring a large mesh): the formula is
+// non-decreasing in c, so the byte of c is the number of thresholds at or below c, where
+// threshold k is the least double whose byte is k or more (found once by bisection on the
+// formula itself, so the two agree on every double).
+class SrgbBytes {
+public:
+    SrgbBytes() {
+        for (int k = 1; k < 256; ++k) {
+            double lo = 0.0, hi = 1.0;  // formula(lo) < k <= formula(hi)
+            while (true) {
+                const double mid = lo + (hi - lo) / 2;
+                if (mid <= lo || mid >= hi) break;
+                (srgb8_formula(mid) >= k ? hi : lo) = mid;
+            }
+            thresholds_[k - 1] = hi;
+        }
+    }
+    uint8_t operator()(double c) const {
+        if (!(c > 0.0)) return srgb8_formula(c);  // also NaN, as the formula has it
+        unsigned below = 0;  // thresholds <= c, by halving (255 thresholds)
+        for (unsigned step = 128; step > 0; step /= 2)
+            if (below + step <= 255 && thresholds_[below + step - 1] <= c) below += step;
+        return uint8_t(below);
+    }
+
+private:
+    double thresholds_[255];
+};
+
+const SrgbBytes& srgb_bytes() {
+    static const SrgbBytes table;
+    return table;
+}
+
 std::array<uint8_t, 3> srgb_from_oklab(const LabColour& c) {
-    const double l = std::pow(c.L + 0.3963377774 * c.a + 0.2158037573 * c.b, 3);
-    const double m = std::pow(c.L - 0.1055613458 * c.a - 0.0638541728 * c.b, 3);
-    const double s = std::pow(c.L - 0.0894841775 * c.a - 1.2914855480 * c.b, 3);
+    const double lc = c.L + 0.3963377774 * c.a + 0.2158037573 * c.b;
+    const double mc = c.L - 0.1055613458 * c.a - 0.0638541728 * c.b;
+    const double sc = c.L - 0.0894841775 * c.a - 1.2914855480 * c.b;
+    const double l = lc * lc * lc, m = mc * mc * mc, s = sc * sc * sc;
     const double rgb[3] = {4.0767416621 * l - 3.3077115913 * m + 0.2309699292 * s,
                            -1.2684380046 * l + 2.6097574011 * m - 0.3413193965 * s,
                            -0.0041960863 * l - 0.7034186147 * m + 1.7076147010 * s};
-    std::array<uint8_t, 3> out{};
-    for (int i = 0; i < 3; ++i)
-        out[i] = uint8_t(std::lround(255.0 * std::clamp(to_srgb(std::clamp(rgb[i], 0.0, 1.0)), 0.0, 1.0)));
-    return out;
+    return {srgb8(rgb[0]), srgb8(rgb[1]), srgb8(rgb[2])};
 }
 
 }  // namespace
+
+uint8_t srgb8_formula(double linear) {
+    return uint8_t(std::lround(255.0 * std::clamp(to_srgb(std::clamp(linear, 0.0, 1.0)), 0.0, 1.0)));
+}
+
+uint8_t srgb8(double linear) { return srgb_bytes()(linear); }
 
 namespace {
 

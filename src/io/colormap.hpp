@@ -32,4 +32,9 @@ private:
 // The standard map.
 std::array<uint8_t, 3> colormap(double t);
 
+// A linear channel value (clamped to [0, 1]) as 8-bit sRGB: srgb8 looks it up among thresholds,
+// srgb8_formula rounds 255 times the sRGB curve; they agree on every double.
+uint8_t srgb8(double linear);
+uint8_t srgb8_formula(double linear);
+
 }  // namespace cpc
