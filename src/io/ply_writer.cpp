@@ -11,11 +11,11 @@
 namespace cpc {
 namespace {
 
+// Writes value at p and returns the end (x86 and ARM are little endian; PLY says so in its header).
 template <class T>
-void put(std::vector<unsigned char>& buf, T value) {
-    unsigned char bytes[sizeof(T)];
-    std::memcpy(bytes, &value, sizeof(T));  // x86 and ARM are little endian; PLY says so in its header
-    buf.insert(buf.end(), bytes, bytes + sizeof(T));
+unsigned char* put(unsigned char* p, T value) {
+    std::memcpy(p, &value, sizeof(T));
+    return p + sizeof(T);
 }
 
 // The PLY's vertices when uvs split them at seams: each one's original
@@ -134,11 +134,14 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
                                          split.st[2 * i + 1]);
                 line[len++] = '\n';
                 buf.insert(buf.end(), line, line + len);
-            } else {
-                put(buf, x), put(buf, y), put(buf, z), put(buf, q), put(buf, lq);
+            } else {  // one record, appended at once
+                unsigned char record[40];
+                unsigned char* p = record;
+                for (float value : {x, y, z, q, lq}) p = put(p, value);
                 if (colors)
-                    for (uint8_t c : (*data.colors)[v]) put(buf, c);
-                if (uvs) put(buf, split.st[2 * i]), put(buf, split.st[2 * i + 1]);
+                    for (uint8_t c : (*data.colors)[v]) p = put(p, c);
+                if (uvs) p = put(put(p, split.st[2 * i]), split.st[2 * i + 1]);
+                buf.insert(buf.end(), record, p);
             }
             if (buf.size() > (1 << 20) - 256 && !flush()) return false;
         }
@@ -148,8 +151,10 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
                 const int len = std::snprintf(line, sizeof line, "3 %u %u %u\n", tri[0], tri[1], tri[2]);
                 buf.insert(buf.end(), line, line + len);
             } else {
-                put(buf, uint8_t(3));
-                for (int k = 0; k < 3; ++k) put(buf, int32_t(tri[k]));
+                unsigned char record[13];
+                unsigned char* p = put(record, uint8_t(3));
+                for (int k = 0; k < 3; ++k) p = put(p, int32_t(tri[k]));
+                buf.insert(buf.end(), record, p);
             }
             if (buf.size() > (1 << 20) - 256 && !flush()) return false;
         }
