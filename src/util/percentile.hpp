@@ -22,8 +22,9 @@ double percentile_of(const std::vector<T>& sorted, double p) {
 
 // Percentiles of samples in any order, without sorting them up front (sorting millions of
 // samples takes as long as synthesising them): the first few queries select the two order
-// statistics they need (linear time, permuting the samples), later ones sort them once.  The
-// values are percentile_of's on the sorted samples.  Queries may come from several threads.
+// statistics they need (linear time, permuting the samples), later ones sort them once; the
+// first answers are kept for repeated queries.  The values are percentile_of's on the sorted
+// samples.  Queries may come from several threads.
 template <class T>
 class Percentiles {
 public:
@@ -34,17 +35,28 @@ public:
         samples_ = o.samples_;
         sorted_ = o.sorted_;
         selections_ = o.selections_;
+        answers_ = o.answers_;
     }
     // While no query runs (a handle being set up).
     Percentiles& operator=(Percentiles&& o) noexcept {
         samples_ = std::move(o.samples_);
         sorted_ = o.sorted_;
         selections_ = o.selections_;
+        answers_ = std::move(o.answers_);
         return *this;
     }
 
     double operator()(double p) const {
         std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto& [asked, value] : answers_)  // the same percentile is often asked twice
+            if (asked == p) return value;
+        const double value = compute(p);
+        if (answers_.size() < 8) answers_.emplace_back(p, value);
+        return value;
+    }
+
+private:
+    double compute(double p) const {
         if (!sorted_ && ++selections_ > kSelections) {
             std::sort(samples_.begin(), samples_.end());
             sorted_ = true;
@@ -59,12 +71,12 @@ public:
         return a + (pos - double(i)) * (b - a);
     }
 
-private:
     static constexpr int kSelections = 4;
     mutable std::mutex mutex_;
     mutable std::vector<T> samples_;
     mutable bool sorted_ = false;
     mutable int selections_ = 0;
+    mutable std::vector<std::pair<double, double>> answers_;
 };
 
 }  // namespace cpc
