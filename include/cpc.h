@@ -470,7 +470,7 @@ CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_fi
 /* The p-th percentile (p in [0, 100]) of ln Q or Q over the used vertices, with
  * linear interpolation between order statistics.  The first few distinct p take
  * time linear in the vertices; after them the values are sorted once and later
- * calls are logarithmic.  Calls on one field may come from several threads. */
+ * calls take constant time.  Calls on one field may come from several threads. */
 CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
 
 typedef struct cpc_field_report {
