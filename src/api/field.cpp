@@ -526,7 +526,10 @@ cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stat
         out.mean = sum / double(count);
         double ss = 0.0;
         for (size_t v = 0; v < log_q.size(); ++v)
-            if (used[v]) ss += (value(log_q[v]) - out.mean) * (value(log_q[v]) - out.mean);
+            if (used[v]) {
+                const double d = value(log_q[v]) - out.mean;
+                ss += d * d;
+            }
         out.stddev = count > 1 ? std::sqrt(ss / double(count - 1)) : 0.0;
     }
     cpc::api::write_struct(stats, out, "stats");

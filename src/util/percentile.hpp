@@ -10,14 +10,22 @@
 
 namespace cpc {
 
+// The p-th percentile of n samples whose k-th smallest is at(k); at is asked for k = i and then
+// k = i + 1, or for k = n - 1 alone.
+template <class At>
+double percentile_by(std::size_t n, double p, At&& at) {
+    if (n == 0) return 0.0;
+    const double pos = p / 100.0 * double(n - 1);
+    const std::size_t i = std::size_t(std::floor(pos));
+    if (i + 1 >= n) return at(n - 1);
+    const double w = pos - double(i);
+    const double a = at(i);
+    return a + w * (at(i + 1) - a);
+}
+
 template <class T>
 double percentile_of(const std::vector<T>& sorted, double p) {
-    if (sorted.empty()) return 0.0;
-    const double pos = p / 100.0 * double(sorted.size() - 1);
-    const std::size_t i = std::size_t(std::floor(pos));
-    if (i + 1 >= sorted.size()) return double(sorted.back());
-    const double w = pos - double(i);
-    return double(sorted[i]) + w * (double(sorted[i + 1]) - double(sorted[i]));
+    return percentile_by(sorted.size(), p, [&](std::size_t k) { return double(sorted[k]); });
 }
 
 // Percentiles of samples in any order, without sorting them up front (sorting millions of
@@ -61,14 +69,16 @@ private:
             std::sort(samples_.begin(), samples_.end());
             sorted_ = true;
         }
-        if (sorted_ || samples_.empty()) return percentile_of(samples_, p);
-        const double pos = p / 100.0 * double(samples_.size() - 1);
-        const std::size_t i = std::size_t(std::floor(pos));
-        if (i + 1 >= samples_.size()) return double(*std::max_element(samples_.begin(), samples_.end()));
-        const auto at = samples_.begin() + std::ptrdiff_t(i);
-        std::nth_element(samples_.begin(), at, samples_.end());
-        const double a = double(*at), b = double(*std::min_element(at + 1, samples_.end()));
-        return a + (pos - double(i)) * (b - a);
+        if (sorted_) return percentile_of(samples_, p);
+        // The k-th smallest by selection; the next one is then the least of those after it.
+        std::size_t selected = samples_.size();
+        return percentile_by(samples_.size(), p, [&](std::size_t k) {
+            const auto at = samples_.begin() + std::ptrdiff_t(k);
+            if (k == selected + 1) return double(*std::min_element(at, samples_.end()));
+            std::nth_element(samples_.begin(), at, samples_.end());
+            selected = k;
+            return double(*at);
+        });
     }
 
     static constexpr int kSelections = 4;
