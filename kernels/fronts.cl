@@ -8,6 +8,8 @@
  * Tuned parameters arrive as #defines from the host:
  *   CPC_WORK_GROUP  work-items per work-group of the per-multiplier kernels
  */
+#ifndef CPC_FRONTS_CL
+#define CPC_FRONTS_CL
 #ifndef CPC_CASCADE_CL
 #include "cascade.cl"
 #endif
@@ -126,134 +128,6 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
             seed_dist[3 * m + k] = k < s.count ? s.dist[k] : 0.0f;
         }
     }
-}
-
-/* The bucket of distance d, kept within int range whatever the width. */
-inline int cpc_bucket(const float d, const float inv_delta) { return (int)fmin(d * inv_delta, 1.0e9f); }
-
-/* Slot of vertex v in an open-addressing table of 2^log_capacity entries. */
-inline uint cpc_slot(__global uint* keys, const uint v, const uint log_capacity, const uint mask) {
-    uint h = (v * 2654435761u) >> (32u - log_capacity);
-    while (keys[h] != v && keys[h] != CPC_EMPTY) h = (h + 1u) & mask;
-    return h;
-}
-
-/*
- * One bounded front per work-item (Meyer and Sanders' delta-stepping with
- * delta >= the longest edge, so every edge is light and only the current
- * bucket and the next one are ever live): vertices in bucket i are relaxed
- * until the bucket is empty (label-correcting), then bucket i + 1 becomes
- * current.  A popped vertex whose distance has not changed since it was last
- * relaxed is stale and skipped.  Only vertices with d < r enter the table, so
- * the table ends as the ball.  The distances are the least fixpoint of the
- * single-precision relaxations d(v) = min(d(u) + w(u,v)), the same as the
- * reference engine's Dijkstra.  A front that outgrows its table sets its
- * overflow flag and contributes nothing; the host reruns it in a larger class.
- *
- * Scratch per work-item, 2^log_capacity entries each: keys (uint), dist
- * (float), relaxed_at (float), queued (uint: bit b set while in queue b),
- * queue0 and queue1 (uint, circular).
- */
-__kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
-void fronts(const uint count, __global const uint* work, const uint log_capacity,
-            __global const uint* row_offsets, __global const cpc_edge* adjacency, const float inv_delta, const int pattern,
-            __global const uint* seed_vertex, __global const float* seed_dist, __global const float* radius,
-            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
-            __global uint* overflow,
-            __global long* sums, __global ulong* updates) {
-    const uint item = get_global_id(0);
-    if (item >= count) return;
-    const uint m = work[item];
-    const uint capacity = 1u << log_capacity, mask = capacity - 1u;
-    const uint limit = capacity - (capacity >> 2); /* load factor 3/4 */
-    __global uint* keys = scratch + (ulong)item * 6u * capacity;
-    __global float* dist = (__global float*)(keys + capacity);
-    __global float* relaxed_at = (__global float*)(keys + 2u * capacity);
-    __global uint* queued = keys + 3u * capacity;
-    __global uint* queue0 = keys + 4u * capacity;
-    __global uint* queue1 = keys + 5u * capacity;
-    for (uint i = 0; i < capacity; ++i) keys[i] = CPC_EMPTY;
-
-    const float r = radius[m];
-    uint size = 0;
-    uint head0 = 0, tail0 = 0, head1 = 0, tail1 = 0; /* queue b holds buckets of parity b */
-    for (uint i = 0; i < 3; ++i) { /* the seeds, in bucket 0 or 1 (each is within an edge of the centre) */
-        const uint v = seed_vertex[3 * m + i];
-        const float d = seed_dist[3 * m + i];
-        if (v == CPC_EMPTY || !(d < r)) continue;
-        const uint s = cpc_slot(keys, v, log_capacity, mask);
-        keys[s] = v;
-        dist[s] = d;
-        relaxed_at[s] = -1.0f;
-        ++size;
-        if (cpc_bucket(d, inv_delta) == 0) {
-            queued[s] = 1u;
-            queue0[tail0++ & mask] = s;
-        } else {
-            queued[s] = 2u;
-            queue1[tail1++ & mask] = s;
-        }
-    }
-    int bucket = 0;
-    int failed = 0;
-    while (!failed && (head0 != tail0 || head1 != tail1)) {
-        const int parity = bucket & 1;
-        if ((parity == 0 ? head0 == tail0 : head1 == tail1)) { /* current bucket done */
-            bucket += 1;
-            continue;
-        }
-        uint u;
-        if (parity == 0) u = queue0[head0++ & mask];
-        else u = queue1[head1++ & mask];
-        queued[u] &= ~(1u << parity);
-        const float du = dist[u];
-        if (du == relaxed_at[u]) continue; /* stale */
-        relaxed_at[u] = du;
-        const uint vu = keys[u];
-        const uint end = row_offsets[vu + 1];
-        for (uint e = row_offsets[vu]; e < end; ++e) {
-            const cpc_edge edge = adjacency[e];
-            const float nd = du + edge.length;
-            if (!(nd < r)) continue;
-            const uint v = edge.to;
-            uint t = cpc_slot(keys, v, log_capacity, mask);
-            if (keys[t] == CPC_EMPTY) {
-                if (size >= limit) {
-                    failed = 1;
-                    break;
-                }
-                ++size;
-                keys[t] = v;
-                dist[t] = nd;
-                relaxed_at[t] = -1.0f;
-                queued[t] = 0u;
-            } else if (nd < dist[t]) {
-                dist[t] = nd;
-            } else {
-                continue;
-            }
-            int b = cpc_bucket(nd, inv_delta);
-            b = b < bucket ? bucket : (b > bucket + 1 ? bucket + 1 : b);
-            const uint bit = 1u << (b & 1);
-            if (!(queued[t] & bit)) {
-                queued[t] |= bit;
-                if ((b & 1) == 0) queue0[tail0++ & mask] = t;
-                else queue1[tail1++ & mask] = t;
-            }
-        }
-    }
-    if (failed) {
-        overflow[item] = 1u;
-        return;
-    }
-    overflow[item] = 0u;
-    const float lw = log_w[m], ir = inv_radius[m];
-    for (uint i = 0; i < capacity; ++i) {
-        const uint v = keys[i];
-        if (v == CPC_EMPTY) continue;
-        atom_add(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[i] * ir)));
-    }
-    atom_add(updates, (ulong)size);
 }
 
 /*
@@ -555,3 +429,5 @@ __kernel void merge_sums(const uint n, const uint workers, const ulong words, __
     }
     sums[input_index[v]] = total;
 }
+
+#endif /* CPC_FRONTS_CL */

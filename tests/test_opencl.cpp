@@ -85,6 +85,12 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
     cpc::OpenCLTuning tables;
     tables.force_tables = true;
     const auto table = cpc::make_opencl_engine(-1, tables);
+    // Every front one per work-group: tables of up to 2^8 entries in local memory, larger ones in
+    // global scratch.
+    cpc::OpenCLTuning groups = tables;
+    groups.group_from_log = 6;
+    groups.local_log = 8;
+    const auto group = cpc::make_opencl_engine(-1, groups);
     const cpc::LawKind laws[] = {cpc::LawKind::LogNormal, cpc::LawKind::LogPoisson, cpc::LawKind::Gamma,
                                  cpc::LawKind::Uniform, cpc::LawKind::TwoPoint};
     const cpc::PatternKind patterns[] = {cpc::PatternKind::Disk, cpc::PatternKind::Cone, cpc::PatternKind::Smooth,
@@ -100,11 +106,14 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
             const cpc::FieldData want = reference->synthesise(m, c, nullptr);
             const cpc::FieldData got = dense->synthesise(m, c, nullptr);
             const cpc::FieldData got_tables = table->synthesise(m, c, nullptr);
+            const cpc::FieldData got_groups = group->synthesise(m, c, nullptr);
             CHECK(got.multipliers == want.multipliers);
             CHECK(got.vertex_updates == want.vertex_updates);
             CHECK(got.log_q == want.log_q);
             CHECK(got_tables.vertex_updates == want.vertex_updates);
             CHECK(got_tables.log_q == want.log_q);
+            CHECK(got_groups.vertex_updates == want.vertex_updates);
+            CHECK(got_groups.log_q == want.log_q);
         }
     }
 }
@@ -164,6 +173,26 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits,
         INFO("table kernel, work-group " << wg);
         CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, c, nullptr).log_q == want.log_q);
     }
+    // Work-group fronts: group sizes from one work-item (every round serial) to more work-items
+    // than most buckets hold, and bucket widths from below float resolution to wider than the
+    // mesh (one bucket: the rounds are plain Bellman-Ford), on the sphere and the hubs.
+    for (unsigned wg : {1u, 7u, 16u, 128u})
+        for (double delta : {1e-60, 0.25, 4.0, 1e6}) {
+            cpc::OpenCLTuning t;
+            t.force_tables = true;
+            t.group_from_log = 6;  // tables up to 2^10 entries local, larger ones global
+            t.work_group = wg;
+            t.delta_edges = delta;
+            t.scratch_budget = uint64_t(1) << 18;  // several launches of global tables
+            INFO("work-group fronts, " << wg << " work-items, bucket width " << delta << " mean edges");
+            const auto tuned = cpc::make_opencl_engine(-1, t);
+            const cpc::FieldData got = tuned->synthesise(m, c, nullptr);
+            CHECK(got.log_q == want.log_q);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            const cpc::FieldData got_hubs = tuned->synthesise(hubs, hc, nullptr);
+            CHECK(got_hubs.log_q == hubs_want.log_q);
+            CHECK(got_hubs.vertex_updates == hubs_want.vertex_updates);
+        }
     // A mesh much denser in one region than on average overflows the first tables; reruns fix it.
     const cpc::MeshData lopsided = [] {
         cpc::MeshData g = cpc::make_grid(1.0, 1.0, 120, 120, 0.0, false, 1);
@@ -171,11 +200,17 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits,
         for (size_t v = 0; v < p.size() / 3; ++v) p[3 * v] = p[3 * v] * p[3 * v] * p[3 * v];  // crowd x near 0
         return cpc::build_mesh_data(p, g.triangles, {});
     }();
-    cpc::OpenCLTuning t;
-    t.force_tables = true;
     const cpc::Cascade lc = cascade_for(lopsided, cpc::LawKind::Gamma, cpc::PatternKind::Disk, 8);
-    CHECK(cpc::make_opencl_engine(-1, t)->synthesise(lopsided, lc, nullptr).log_q ==
-          cpc::make_reference_engine(2)->synthesise(lopsided, lc, nullptr).log_q);
+    const cpc::FieldData lopsided_want = cpc::make_reference_engine(2)->synthesise(lopsided, lc, nullptr);
+    // Overflows from every kind of table: private, per-item global, local and global work-group ones.
+    for (int kind = 0; kind < 3; ++kind) {
+        cpc::OpenCLTuning t;
+        t.force_tables = true;
+        if (kind == 1) t.private_log = 9;
+        if (kind == 2) t.group_from_log = 6, t.local_log = 8;
+        INFO("table overflows, tuning " << kind);
+        CHECK(cpc::make_opencl_engine(-1, t)->synthesise(lopsided, lc, nullptr).log_q == lopsided_want.log_q);
+    }
 }
 
 TEST_CASE("OpenCL synthesis can be cancelled and then run again", "[opencl]") {

@@ -56,14 +56,20 @@ std::unique_ptr<Engine> make_reference_engine(int threads);
 // Knobs of the OpenCL engine; 0 means the engine's own choice.  The texture
 // does not depend on any of them.
 struct OpenCLTuning {
-    unsigned work_group = 0;       // work-items per group of the table kernel (64)
+    unsigned work_group = 0;       // work-items per group of the table kernels (64)
     unsigned launches = 0;         // launches the dense kernel's work is split into
     unsigned stamp_limit = 0;      // stamps a dense worker's fmm or euclidean fronts count to before
                                    // it clears its marks (2^32 - 1); graph fronts reset their balls
-    double delta_edges = 16;       // bucket width of the dense kernel's delta-stepping, in mean edge lengths
+    double delta_edges = 16;       // bucket width of the near-far fronts (the dense kernel's and the
+                                   // work-group ones), in mean edge lengths
     unsigned dense_workers = 0;    // work-items of the dense kernel (compute units)
     uint64_t scratch_budget = 0;   // bytes of table scratch per launch (256 MiB)
-    bool force_tables = false;     // use the per-front table kernel even on a CPU
+    bool force_tables = false;     // use the table kernels even on a CPU
+    unsigned private_log = 0;      // table kernels: fronts whose table has up to 2^this entries keep it in
+                                   // private memory (6 to 10; 6: expected balls up to 24 vertices)
+    unsigned group_from_log = 0;   // table kernels: fronts whose table has 2^this entries or more run one
+                                   // per work-group (10: expected balls above about 250 vertices)
+    unsigned local_log = 0;        // ... in local memory up to 2^this entries (what fits 32 KiB of it)
     bool reference_for_metrics = false;  // on CPU devices run fmm and euclidean on the reference
                                          // engine: the same texture, natively compiled, faster than
                                          // PoCL's build of those kernels

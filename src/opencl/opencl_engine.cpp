@@ -152,8 +152,8 @@ struct DeviceMesh {
         uint32_t items = 0;
     };
     mutable Outputs outputs;
-    float table_inv_delta = 0;    // 1 / bucket width of the table kernel: the longest edge, two live buckets
-    float dense_delta = 0;        // bucket width of the dense kernel: OpenCLTuning::delta_edges mean edges
+    float table_inv_delta = 0;    // 1 / bucket width of the per-item table kernel: the longest edge, two live buckets
+    float near_far_delta = 0;     // bucket width of the dense and work-group fronts: OpenCLTuning::delta_edges mean edges
     double area_per_vertex = 0;   // mean effective area of a used vertex
 };
 
@@ -168,26 +168,57 @@ public:
         check(status, "clCreateContext");
         queue_ = Queue(clCreateCommandQueue(context_.get(), device_.device, 0, &status));
         check(status, "clCreateCommandQueue");
-        std::string source;
-        for (const KernelSource& k : kernel_sources()) source += std::string("#line 1 \"") + k.name + "\"\n" + k.text;
-        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(tuning_.work_group) + "\n";
-        const ocl::BuildResult built = ocl::build_program(context_.get(), device_, source, defines, "-cl-std=CL1.2");
-        program_ = Program(built.program);
-        program_from_cache_ = built.from_cache;
-        count_ = make_kernel("count_multipliers");
-        draw_ = make_kernel("draw_multipliers");
-        fronts_ = make_kernel("fronts");
-        fronts_dense_ = make_kernel("fronts_dense");
-        merge_sums_ = make_kernel("merge_sums");
         cl_device_type type = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
         cl_uint units = 1;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof units, &units, nullptr);
         // Few large cores: dense per-worker state beats hashing; many small ones: tables per front.
         dense_workers_ = ((type & CL_DEVICE_TYPE_GPU) || tuning_.force_tables) ? 0 : std::max<cl_uint>(1, units);
+        if (tuning_.dense_workers && dense_workers_) dense_workers_ = tuning_.dense_workers;
         // A CPU's buffers live in host memory: allocated there, they are mapped without copies.
         if (type & CL_DEVICE_TYPE_CPU) fill_flags_ |= CL_MEM_ALLOC_HOST_PTR;
-        if (tuning_.dense_workers && dense_workers_) dense_workers_ = tuning_.dense_workers;
+        // Work-group fronts keep their tables in local memory up to what 32 KiB of it holds (8
+        // uints an entry), less the group's counters.
+        cl_ulong local_memory = 0;
+        clGetDeviceInfo(device_.device, CL_DEVICE_LOCAL_MEM_SIZE, sizeof local_memory, &local_memory, nullptr);
+        const cl_ulong local_table = std::min<cl_ulong>(local_memory > 256 ? local_memory - 256 : 0, 32 << 10);
+        local_log_ = 0;
+        while (local_log_ < 24 && (cl_ulong(32) << (local_log_ + 1)) <= local_table) ++local_log_;
+        if (tuning_.local_log) local_log_ = std::min(local_log_, tuning_.local_log);
+        if (local_log_ < 6) local_log_ = 0;  // no local tables
+        group_from_log_ = tuning_.group_from_log ? tuning_.group_from_log : 10;
+        private_log_ = std::clamp(tuning_.private_log ? tuning_.private_log : 6u, 6u, 10u);
+        // The table kernels (item.cl, group.cl) only where they run: PoCL compiles for seconds.
+        const bool tables = dense_workers_ == 0;
+        std::string source;
+        for (const KernelSource& k : kernel_sources()) {
+            const std::string text = std::string("#line 1 \"") + k.name + "\"\n" + k.text;
+            bool table_source = false;
+            // Each twice: its fronts' tables in private or local memory, then in global scratch.
+            for (const char* twice : {"item.cl:CPC_ITEM_PRIVATE", "group.cl:CPC_GROUP_LOCAL"}) {
+                const std::string file(twice, std::strchr(twice, ':')), macro(std::strchr(twice, ':') + 1);
+                if (file != k.name) continue;
+                table_source = true;
+                if (tables) source += "#define " + macro + "\n" + text + "#undef " + macro + "\n";
+            }
+            if (tables || !table_source) source += text;
+        }
+        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(tuning_.work_group) + "\n" +
+                                    "#define CPC_PRIVATE_CAPACITY " + std::to_string(1u << private_log_) + "\n" +
+                                    "#define CPC_LOCAL_CAPACITY " + std::to_string(1u << std::max(local_log_, 6u)) + "\n";
+        const ocl::BuildResult built = ocl::build_program(context_.get(), device_, source, defines, "-cl-std=CL1.2");
+        program_ = Program(built.program);
+        program_from_cache_ = built.from_cache;
+        count_ = make_kernel("count_multipliers");
+        draw_ = make_kernel("draw_multipliers");
+        fronts_dense_ = make_kernel("fronts_dense");
+        merge_sums_ = make_kernel("merge_sums");
+        if (tables) {
+            fronts_item_private_ = make_kernel("fronts_item_private");
+            fronts_item_global_ = make_kernel("fronts_item_global");
+            fronts_group_local_ = make_kernel("fronts_group_local");
+            fronts_group_global_ = make_kernel("fronts_group_global");
+        }
         cl_ulong max_alloc = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
         scratch_budget_ = std::min<cl_ulong>(max_alloc / 2, cl_ulong(256) << 20);
@@ -204,7 +235,7 @@ public:
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
                          const WorkShare& share) override {
         if (cascade.metric != 0 && (dense_workers_ == 0 || tuning_.reference_for_metrics)) {
-            // The per-front table kernel walks the graph metric only; on such devices (and on
+            // The table kernels walk the graph metric only; on such devices (and on
             // CPUs when asked, see OpenCLTuning) the other metrics run on the reference engine.
             if (!reference_) reference_ = make_reference_engine(0);
             return reference_->synthesise(mesh, cascade, progress, share);
@@ -312,28 +343,36 @@ public:
         }
         out.seconds_sampling = seconds_since(t1);
 
-        // Fronts, class by class, in launches bounded by the scratch budget.
+        // Fronts, class by class, in launches bounded by the scratch budget: small ones one per
+        // work-item (the smallest with their tables in private memory), from group_from_log_ one
+        // per work-group, its table in local memory while it fits (every octave of scale costs
+        // the same work, and a single work-item walking a large ball would hold up its launch).
         const auto t2 = Clock::now();
         double done_work = 0;
         const cl_int pattern = cl_int(cascade.pattern);
         for (uint32_t lg = 6; lg <= max_log; ++lg) {
             std::vector<uint32_t>& work = classes[lg];
-            const uint64_t per_item = uint64_t(24) << lg;
+            const bool group = lg >= group_from_log_, local = group ? lg <= local_log_ : lg <= private_log_;
+            const Kernel& kernel = group ? (local ? fronts_group_local_ : fronts_group_global_)
+                                         : (local ? fronts_item_private_ : fronts_item_global_);
+            const uint64_t per_item = local ? 0 : uint64_t(group ? 32 : 24) << lg;  // scratch bytes per front
             const uint64_t wg = tuning_.work_group;
             const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : scratch_budget_;
-            const uint64_t chunk = std::max<uint64_t>(wg, (budget / per_item) / wg * wg);
+            const uint64_t fronts = local ? 65536 : budget / per_item;  // per launch
+            const uint64_t chunk = group ? std::max<uint64_t>(1, fronts) : std::max<uint64_t>(wg, fronts / wg * wg);
             for (size_t begin = 0; begin < work.size(); begin += chunk) {
                 const uint32_t count = uint32_t(std::min<uint64_t>(chunk, work.size() - begin));
                 Buffer work_buffer =
                     buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * count, work.data() + begin);
-                Buffer scratch = buffer(CL_MEM_READ_WRITE, per_item * count, nullptr);
+                Buffer scratch;
+                if (per_item) scratch = buffer(CL_MEM_READ_WRITE, per_item * count, nullptr);
                 Buffer overflow = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * count, nullptr);
                 const cl_uint log_capacity = lg;
-                set_args(fronts_, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.adjacency.get(),
-                         dm.table_inv_delta, pattern, seed_vertex.get(), seed_dist.get(),
+                set_args(kernel, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.adjacency.get(),
+                         group ? dm.near_far_delta : dm.table_inv_delta, pattern, seed_vertex.get(), seed_dist.get(),
                          radius.get(), inv_radius.get(), log_w.get(), scratch.get(), overflow.get(), sums.get(),
                          totals.get());
-                launch(fronts_, count);
+                launch(kernel, group ? count * wg : count);
                 std::vector<uint32_t> flags(count);
                 read(overflow, flags.data(), sizeof(uint32_t) * count);
                 for (uint32_t i = 0; i < count; ++i) {
@@ -481,7 +520,7 @@ private:
                      draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
                      draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
-                     dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), dm.dense_delta, dm.corner_offsets.get(),
+                     dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), dm.near_far_delta, dm.corner_offsets.get(),
                      dm.corner_pairs.get(), dm.input_index_buffer.get(), pattern, dense_scratch_.get(), totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
@@ -660,14 +699,16 @@ private:
         dm.row_offsets = offsets.done();
         dm.adjacency = adjacency.done();
         dm.areas = areas.done();
-        // Bucket widths.  The table kernel keeps two live buckets, so its width is the longest
-        // edge.  The dense kernel (near-far) takes any width: wide buckets (many mean edges)
-        // cost few bucket switches and, on meshes, almost no re-relaxation (cpc-bench).
+        // Bucket widths.  The per-item table kernel keeps two live buckets, so its width is the longest
+        // edge.  The near-far fronts (dense, work-group) take any width: wide buckets (many mean
+        // edges) cost few bucket switches (for work-groups, few barriers) and, on meshes, almost
+        // no re-relaxation (cpc-bench; on PoCL, work-group fronts on the spheres relax a ball
+        // vertex 1.002 times at 16 mean edges).
         dm.table_inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
         const double mean_edge = mesh.report.mean_edge_length;
         // At least the least normal float: a device that flushes denormals still sees the width.
-        dm.dense_delta = mean_edge > 0 ? std::max(float(tuning_.delta_edges * mean_edge), std::numeric_limits<float>::min())
-                                       : std::numeric_limits<float>::infinity();
+        dm.near_far_delta = mean_edge > 0 ? std::max(float(tuning_.delta_edges * mean_edge), std::numeric_limits<float>::min())
+                                          : std::numeric_limits<float>::infinity();
         dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
         Filling<double> positions(*this, 3 * size_t(n));
@@ -720,7 +761,8 @@ private:
     Queue queue_;
     Program program_;
     bool program_from_cache_ = false;
-    Kernel count_, draw_, fronts_, fronts_dense_, merge_sums_;
+    Kernel count_, draw_, fronts_item_private_, fronts_item_global_, fronts_group_local_, fronts_group_global_,
+        fronts_dense_, merge_sums_;
     cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
@@ -728,6 +770,9 @@ private:
     uint32_t dense_scratch_n_ = 0;
     cl_uint dense_scratch_workers_ = 0;
     cl_ulong scratch_budget_ = 0;
+    unsigned private_log_ = 6;      // table classes up to 2^this entries keep their tables in private memory;
+    unsigned group_from_log_ = 10;  // from 2^this entries they run one front per work-group,
+    unsigned local_log_ = 0;        // in local memory up to 2^this entries (0: never)
     std::list<DeviceMesh> uploads_;
     std::unique_ptr<Engine> reference_;  // for metrics the kernels do not have
 };
