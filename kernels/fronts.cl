@@ -19,6 +19,11 @@
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
 #pragma OPENCL FP_CONTRACT OFF
 
+/* Helpers always inlined: under C99 rules a plain `inline` function has no definition to call
+ * where a compiler declines to inline it, and PoCL 3.1's inliner crashes weighing some of them as
+ * `static inline`. */
+#define CPC_INLINE CPC_FN __attribute__((always_inline))
+
 #ifndef CPC_WORK_GROUP
 #define CPC_WORK_GROUP 64
 #endif
@@ -44,7 +49,7 @@ typedef struct cpc_edge {
  * same bits); only the items that may have some go through cpc_count. */
 #define CPC_COUNT_LANES 8
 
-CPC_FN uint8 cpc_first_words8(const ulong seed, uint8 x0, const uint purpose, uint8* second) {
+CPC_INLINE uint8 cpc_first_words8(const ulong seed, uint8 x0, const uint purpose, uint8* second) {
     uint8 x1 = (uint8)(0u), x2 = (uint8)(purpose), x3 = (uint8)(0u);
     uint k0 = (uint)seed, k1 = (uint)(seed >> 32);
     for (int round = 0; round < 10; ++round) {
@@ -89,10 +94,10 @@ __kernel void count_multipliers(const uint items, const int surface, const ulong
 }
 
 /* The j-th multiplier of an item: its radius, 1/radius, ln W and its seeds. */
-inline void cpc_draw_item(const int surface, const uint item, const uint j, const ulong seed, const double inv_l2,
-                          const double span, const int law, __constant const double* law_p,
-                          __global const double* positions, __global const uint* triangles, __global const uint* keys,
-                          cpc_seeds* s, float* r, float* ir, float* lw) {
+CPC_INLINE void cpc_draw_item(const int surface, const uint item, const uint j, const ulong seed,
+                              const double inv_l2, const double span, const int law, __constant const double* law_p,
+                              __global const double* positions, __global const uint* triangles,
+                              __global const uint* keys, cpc_seeds* s, float* r, float* ir, float* lw) {
     if (surface) {
         double b1, b2;
         cpc_multiplier_in_triangle(seed, keys[item], j, inv_l2, span, law, law_p, r, ir, lw, &b1, &b2);
@@ -124,8 +129,8 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
         inv_radius[m] = ir;
         log_w[m] = lw;
         for (uint k = 0; k < 3; ++k) {
-            seed_vertex[3 * m + k] = k < s.count ? s.vertex[k] : CPC_EMPTY;
-            seed_dist[3 * m + k] = k < s.count ? s.dist[k] : 0.0f;
+            seed_vertex[3ul * m + k] = k < s.count ? s.vertex[k] : CPC_EMPTY;
+            seed_dist[3ul * m + k] = k < s.count ? s.dist[k] : 0.0f;
         }
     }
 }
@@ -147,7 +152,7 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
 
 /* The worker's next stamp; at `limit` (2^32 - 1 unless tuned) its marks
  * (`stride` uints apart) are cleared and the count starts again. */
-inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, const uint stride, const uint n) {
+CPC_INLINE uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, const uint stride, const uint n) {
     if (++*stamp >= limit) {
         for (uint v = 0; v < n; ++v) marks[(ulong)stride * v] = 0u;
         *stamp = 1u;
@@ -176,12 +181,12 @@ inline uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, 
  * as it holds each vertex at most once), the far pile and the ball (n uints
  * each, and one more), and a flag: the state is initialised.
  */
-inline ulong cpc_dense_queue(const uint n) {
+CPC_INLINE ulong cpc_dense_queue(const uint n) {
     ulong q = 1;
     while (q <= n) q <<= 1;
     return q;
 }
-inline ulong cpc_dense_words(const uint n) { return ((6ul * n + cpc_dense_queue(n) + 2ul) & ~1ul) + 2ul; }
+CPC_INLINE ulong cpc_dense_words(const uint n) { return ((6ul * n + cpc_dense_queue(n) + 2ul) & ~1ul) + 2ul; }
 
 typedef struct cpc_vertex_state {
     uint tag;
@@ -218,8 +223,9 @@ typedef struct cpc_graph_walk {
     uint size, tail, far_size, mask;
 } cpc_graph_walk;
 
-inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk* w, __global cpc_vertex_state* state,
-                            __global uint* near, __global uint* far, __global const cpc_edge* rows) {
+CPC_INLINE void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk* w,
+                                __global cpc_vertex_state* state, __global uint* near, __global uint* far,
+                                __global const cpc_edge* rows) {
     const float nd = du + edge.length;
     const uint v = edge.to;
     if (!(nd < w->limit)) {
@@ -248,9 +254,9 @@ inline void cpc_graph_relax(const cpc_edge edge, const float du, cpc_graph_walk*
 
 /* One graph front from seeds s within radius r; returns the ball's size.
  * The caller resets the ball's state afterwards. */
-inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cpc_edge* rows, const float delta,
-                            __global cpc_vertex_state* state, __global uint* near, const uint mask,
-                            __global uint* far, __global uint* ball, __global long* sums) {
+CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cpc_edge* rows, const float delta,
+                                __global cpc_vertex_state* state, __global uint* near, const uint mask,
+                                __global uint* far, __global uint* ball, __global long* sums) {
     cpc_graph_walk w = {r, fmin(r, delta), 0u, 0u, 0u, mask};
     uint head = 0;
     for (uint i = 0; i < s->count; ++i) {
@@ -321,7 +327,7 @@ inline uint cpc_graph_front(const cpc_seeds* s, const float r, __global const cp
  * and the chords (n uints each), and the stamp (cpc_metric_words(n) uints).
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
-inline ulong cpc_metric_words(const uint n) { return 16ul * n + 2ul + 2ul; }
+CPC_INLINE ulong cpc_metric_words(const uint n) { return 16ul * n + 2ul + 2ul; }
 
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_limit,
                            const int metric, const uint n, const int surface, const ulong seed, const double inv_l2,

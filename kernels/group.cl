@@ -43,9 +43,10 @@
 #define CPC_G_COUNT 0   /* entries in the round lists: [0] for even rounds, [1] for odd ones */
 #define CPC_G_FAR 2     /* entries in the far pile */
 #define CPC_G_KEPT 3    /* far entries kept at a bucket switch */
-#define CPC_G_SIZE 4    /* slots reserved */
-#define CPC_G_FAILED 5  /* the table is full */
-#define CPC_G_NEAREST 6 /* the nearest far distance (bits) */
+#define CPC_G_RESERVED 4 /* slots claimed or about to be: fewer than the capacity, so probes end */
+#define CPC_G_FAILED 5   /* the table is full */
+#define CPC_G_NEAREST 6  /* the nearest far distance (bits) */
+#define CPC_G_CLAIMED 7  /* slots claimed: the ball so far */
 #define CPC_G_WORDS 8
 #endif
 
@@ -55,10 +56,11 @@ typedef struct CPC_GROUP_NAME(cpc_group_table) {
 } CPC_GROUP_NAME(cpc_group_table);
 
 /* The slot of v, inserted if absent; CPC_EMPTY (and the group's failed flag set) when the table
- * is full.  A slot is reserved before it is claimed, so no more than `limit` are ever taken and a
- * probe always reaches an empty one. */
-inline uint CPC_GROUP_NAME(cpc_group_slot)(const CPC_GROUP_NAME(cpc_group_table) * t, const uint v,
-                                           volatile __local uint* shared) {
+ * is full: more than `limit` slots claimed.  A slot is reserved before it is claimed, and no more
+ * than capacity - 1 are ever reserved, so a probe always reaches an empty one.  (Two work-items
+ * may reserve for the same vertex, so the reservations alone would overstate the ball.) */
+CPC_INLINE uint CPC_GROUP_NAME(cpc_group_slot)(const CPC_GROUP_NAME(cpc_group_table) * t, const uint v,
+                                               volatile __local uint* shared) {
     uint h = (v * 2654435761u) >> (32u - t->log_capacity);
     int reserved = 0;
     for (;;) {
@@ -66,31 +68,36 @@ inline uint CPC_GROUP_NAME(cpc_group_slot)(const CPC_GROUP_NAME(cpc_group_table)
         if (k == v) break;
         if (k == CPC_EMPTY) {
             if (!reserved) {
-                if (atomic_inc(&shared[CPC_G_SIZE]) >= t->limit) {
+                if (atomic_inc(&shared[CPC_G_RESERVED]) >= t->mask) {
                     atomic_xchg(&shared[CPC_G_FAILED], 1u);
                     return CPC_EMPTY;
                 }
                 reserved = 1;
             }
             const uint old = atomic_cmpxchg(&t->keys[h], CPC_EMPTY, v);
-            if (old == CPC_EMPTY) return h;
+            if (old == CPC_EMPTY) {
+                if (atomic_inc(&shared[CPC_G_CLAIMED]) < t->limit) return h;
+                atomic_xchg(&shared[CPC_G_FAILED], 1u);
+                return CPC_EMPTY;
+            }
             if (old == v) break;
         }
         h = (h + 1u) & t->mask;
     }
-    if (reserved) atomic_dec(&shared[CPC_G_SIZE]); /* another work-item claimed v first */
+    if (reserved) atomic_dec(&shared[CPC_G_RESERVED]); /* another work-item claimed v first */
     return h;
 }
 
 /* Slot s offered distance d in `round`: if that lowers it, it is queued once for the next round
  * (within the bucket) or once in the far pile. */
-inline void CPC_GROUP_NAME(cpc_group_lower)(const CPC_GROUP_NAME(cpc_group_table) * t, const uint s, const float d,
-                                            const float bound, const uint round, volatile __local uint* shared) {
+CPC_INLINE void CPC_GROUP_NAME(cpc_group_lower)(const CPC_GROUP_NAME(cpc_group_table) * t, const uint s, const float d,
+                                                const float bound, const uint round, volatile __local uint* shared) {
     const uint bits = as_uint(d);
     if (!(bits < atomic_min(&t->dist[s], bits))) return;
     if (d < bound) {
         const uint next = round + 1u;
-        if (atomic_xchg(&t->queued[s], next) != next) t->lists[next & 1u][atomic_inc(&shared[CPC_G_COUNT + (next & 1u)])] = s;
+        if (atomic_xchg(&t->queued[s], next) != next)
+            t->lists[next & 1u][atomic_inc(&shared[CPC_G_COUNT + (next & 1u)])] = s;
     } else if (atomic_xchg(&t->in_far[s], 1u) == 0u) {
         t->far[atomic_inc(&shared[CPC_G_FAR])] = s;
     }
@@ -148,8 +155,8 @@ void CPC_GROUP_NAME(fronts_group)(const uint count, __global const uint* work, c
     uint round = 0;               /* the seeds are queued for round 1 */
     if (lid == 0) {
         for (uint i = 0; i < 3; ++i) {
-            const uint v = seed_vertex[3 * m + i];
-            const float d = seed_dist[3 * m + i] + 0.0f; /* never -0, whose bits are not the least */
+            const uint v = seed_vertex[3ul * m + i];
+            const float d = seed_dist[3ul * m + i] + 0.0f; /* never -0, whose bits are not the least */
             if (v == CPC_EMPTY || !(d < r)) continue;
             const uint slot = CPC_GROUP_NAME(cpc_group_slot)(&t, v, shared);
             if (slot != CPC_EMPTY) CPC_GROUP_NAME(cpc_group_lower)(&t, slot, d, bound, round, shared);
@@ -176,14 +183,21 @@ void CPC_GROUP_NAME(fronts_group)(const uint count, __global const uint* work, c
                 shared[CPC_G_KEPT] = 0u;
             }
             barrier(CLK_LOCAL_MEM_FENCE);
-            for (uint i = lid; i < far_count; i += width) atomic_min(&shared[CPC_G_NEAREST], t.dist[t.far[i]]);
+            /* Entries relaxed at their distance since they were piled (lowered into a bucket) are
+             * done: they neither set the next bucket nor stay.  Nothing is lowered meanwhile. */
+            for (uint i = lid; i < far_count; i += width) {
+                const uint s = t.far[i];
+                if (t.dist[s] != t.relaxed[s]) atomic_min(&shared[CPC_G_NEAREST], t.dist[s]);
+            }
             barrier(CLK_LOCAL_MEM_FENCE);
             const float nearest = as_float(shared[CPC_G_NEAREST]);
             /* above nearest even where delta is below its rounding */
             bound = fmin(r, fmax(nearest + delta, nextafter(nearest, INFINITY)));
             for (uint i = lid; i < far_count; i += width) {
                 const uint s = t.far[i];
-                if (as_float(t.dist[s]) < bound) {
+                if (t.dist[s] == t.relaxed[s]) {
+                    t.in_far[s] = 0u;
+                } else if (as_float(t.dist[s]) < bound) {
                     t.in_far[s] = 0u;
                     const uint next = round + 1u;
                     if (atomic_xchg(&t.queued[s], next) != next)

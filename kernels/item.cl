@@ -24,12 +24,12 @@
 #ifndef CPC_ITEM_SHARED
 #define CPC_ITEM_SHARED
 /* The bucket of distance d, kept within int range whatever the width. */
-inline int cpc_bucket(const float d, const float inv_delta) { return (int)fmin(d * inv_delta, 1.0e9f); }
+CPC_INLINE int cpc_bucket(const float d, const float inv_delta) { return (int)fmin(d * inv_delta, 1.0e9f); }
 
 #endif
 
 /* Slot of vertex v in an open-addressing table of 2^log_capacity entries. */
-inline uint CPC_ITEM_NAME(cpc_slot)(CPC_IS uint* keys, const uint v, const uint log_capacity, const uint mask) {
+CPC_INLINE uint CPC_ITEM_NAME(cpc_slot)(CPC_IS uint* keys, const uint v, const uint log_capacity, const uint mask) {
     uint h = (v * 2654435761u) >> (32u - log_capacity);
     while (keys[h] != v && keys[h] != CPC_EMPTY) h = (h + 1u) & mask;
     return h;
@@ -53,11 +53,11 @@ inline uint CPC_ITEM_NAME(cpc_slot)(CPC_IS uint* keys, const uint v, const uint 
  */
 __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
 void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, const uint log_capacity,
-            __global const uint* row_offsets, __global const cpc_edge* adjacency, const float inv_delta, const int pattern,
-            __global const uint* seed_vertex, __global const float* seed_dist, __global const float* radius,
-            __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
-            __global uint* overflow,
-            __global long* sums, __global ulong* updates) {
+                                __global const uint* row_offsets, __global const cpc_edge* adjacency,
+                                const float inv_delta, const int pattern, __global const uint* seed_vertex,
+                                __global const float* seed_dist, __global const float* radius,
+                                __global const float* inv_radius, __global const float* log_w, __global uint* scratch,
+                                __global uint* overflow, __global long* sums, __global ulong* updates) {
     const uint item = get_global_id(0);
     if (item >= count) return;
     const uint m = work[item];
@@ -80,8 +80,8 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
     uint size = 0;
     uint head0 = 0, tail0 = 0, head1 = 0, tail1 = 0; /* queue b holds buckets of parity b */
     for (uint i = 0; i < 3; ++i) { /* the seeds, in bucket 0 or 1 (each is within an edge of the centre) */
-        const uint v = seed_vertex[3 * m + i];
-        const float d = seed_dist[3 * m + i];
+        const uint v = seed_vertex[3ul * m + i];
+        const float d = seed_dist[3ul * m + i];
         if (v == CPC_EMPTY || !(d < r)) continue;
         const uint s = CPC_ITEM_NAME(cpc_slot)(keys, v, log_capacity, mask);
         keys[s] = v;

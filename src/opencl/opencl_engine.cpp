@@ -172,6 +172,9 @@ public:
         clGetDeviceInfo(device_.device, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
         cl_uint units = 1;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof units, &units, nullptr);
+        size_t max_group = 0;  // the kernels require their work-group size: no more than the device takes
+        clGetDeviceInfo(device_.device, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof max_group, &max_group, nullptr);
+        if (max_group > 0) tuning_.work_group = std::min<unsigned>(tuning_.work_group, unsigned(max_group));
         // Few large cores: dense per-worker state beats hashing; many small ones: tables per front.
         dense_workers_ = ((type & CL_DEVICE_TYPE_GPU) || tuning_.force_tables) ? 0 : std::max<cl_uint>(1, units);
         if (tuning_.dense_workers && dense_workers_) dense_workers_ = tuning_.dense_workers;
@@ -330,8 +333,10 @@ public:
             read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
         }
 
-        // Classes by table capacity: about twice the expected ball, a power of two.
-        const uint32_t max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(double(n) / 0.75 + 1))) + 1);
+        // Classes by table capacity: about twice the expected ball, a power of two.  The largest
+        // holds the whole mesh with room to spare for a work-group's reservations in flight.
+        const double most = double(n) + double(tuning_.work_group);
+        const uint32_t max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(most / 0.75 + 1))) + 1);
         std::vector<std::vector<uint32_t>> classes(max_log + 1);
         double total_work = 0;
         for (uint32_t i = 0; i < M; ++i) {
