@@ -16,6 +16,9 @@
  */
 #ifndef CPC_METRIC_CL
 #define CPC_METRIC_CL
+#ifndef CPC_CASCADE_CL
+#include "cascade.cl"
+#endif
 
 #define KC_METRIC_GRAPH 0
 #define KC_METRIC_FMM 1

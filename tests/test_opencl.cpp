@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "engine/engine.hpp"
 #include "mesh/generators.hpp"
@@ -246,6 +248,37 @@ TEST_CASE("a kernel that does not compile is reported with its build log", "[ope
         CHECK(e.code() == CPC_ERROR_DEVICE);
         CHECK_THAT(std::string(e.what()), Catch::Contains("build failed") && Catch::Contains("undeclared_name"));
     }
+    unsetenv("CPC_CACHE_DIR");
+    clReleaseContext(ctx);
+}
+
+TEST_CASE("each kernel file builds on its own with the files it includes", "[opencl]") {
+    REQUIRE_DEVICE();
+    const cpc::ocl::DeviceEntry d = cpc::ocl::choose_device(-1);
+    cl_int status = CL_SUCCESS;
+    cl_context ctx = clCreateContext(nullptr, 1, &d.device, nullptr, nullptr, &status);
+    REQUIRE(status == CL_SUCCESS);
+    setenv("CPC_CACHE_DIR", "off", 1);
+    // Relative to the kernels' folder, so a path with spaces needs no quoting in the options.
+    const std::filesystem::path here = std::filesystem::current_path();
+    std::filesystem::current_path(CPC_KERNELS_DIR);
+    const std::pair<const char*, const char*> builds[] = {
+        {"cascade.cl", ""}, {"metric.cl", ""}, {"fronts.cl", ""}, {"item.cl", ""},
+        {"item.cl", "#define CPC_ITEM_PRIVATE\n"}, {"group.cl", ""}, {"group.cl", "#define CPC_GROUP_LOCAL\n"}};
+    for (const auto& [file, defines] : builds) {
+        INFO(file << " " << defines);
+        std::ifstream in(file);
+        REQUIRE(in);
+        const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        try {
+            const cpc::ocl::BuildResult built = cpc::ocl::build_program(ctx, d, text, defines, "-cl-std=CL1.2 -I .");
+            CHECK(built.program != nullptr);
+            clReleaseProgram(built.program);
+        } catch (const cpc::Error& e) {
+            FAIL(e.what());
+        }
+    }
+    std::filesystem::current_path(here);
     unsetenv("CPC_CACHE_DIR");
     clReleaseContext(ctx);
 }
