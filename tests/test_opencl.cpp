@@ -78,6 +78,25 @@ std::vector<cpc::MeshData> suite() {
     return s;
 }
 
+// A context on the default device, for building programs directly, with the program cache off
+// while it lives.
+struct BuildContext {
+    cpc::ocl::DeviceEntry device = cpc::ocl::choose_device(-1);
+    cl_context context = nullptr;
+    BuildContext() {
+        cl_int status = CL_SUCCESS;
+        context = clCreateContext(nullptr, 1, &device.device, nullptr, nullptr, &status);
+        REQUIRE(status == CL_SUCCESS);
+        setenv("CPC_CACHE_DIR", "off", 1);
+    }
+    BuildContext(const BuildContext&) = delete;
+    BuildContext& operator=(const BuildContext&) = delete;
+    ~BuildContext() {
+        unsetenv("CPC_CACHE_DIR");
+        clReleaseContext(context);
+    }
+};
+
 }  // namespace
 
 TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and patterns", "[opencl]") {
@@ -236,32 +255,25 @@ TEST_CASE("OpenCL synthesis can be cancelled and then run again", "[opencl]") {
 
 TEST_CASE("a kernel that does not compile is reported with its build log", "[opencl]") {
     REQUIRE_DEVICE();
-    const cpc::ocl::DeviceEntry d = cpc::ocl::choose_device(-1);
-    cl_int status = CL_SUCCESS;
-    cl_context ctx = clCreateContext(nullptr, 1, &d.device, nullptr, nullptr, &status);
-    REQUIRE(status == CL_SUCCESS);
-    setenv("CPC_CACHE_DIR", "off", 1);
+    const BuildContext b;
     try {
-        cpc::ocl::build_program(ctx, d, "__kernel void broken(__global int* x) { x[0] = undeclared_name; }\n", "", "");
+        cpc::ocl::build_program(b.context, b.device, "__kernel void broken(__global int* x) { x[0] = undeclared_name; }\n", "", "");
         FAIL("the build succeeded");
     } catch (const cpc::Error& e) {
         CHECK(e.code() == CPC_ERROR_DEVICE);
         CHECK_THAT(std::string(e.what()), Catch::Contains("build failed") && Catch::Contains("undeclared_name"));
     }
-    unsetenv("CPC_CACHE_DIR");
-    clReleaseContext(ctx);
 }
 
 TEST_CASE("each kernel file builds on its own with the files it includes", "[opencl]") {
     REQUIRE_DEVICE();
-    const cpc::ocl::DeviceEntry d = cpc::ocl::choose_device(-1);
-    cl_int status = CL_SUCCESS;
-    cl_context ctx = clCreateContext(nullptr, 1, &d.device, nullptr, nullptr, &status);
-    REQUIRE(status == CL_SUCCESS);
-    setenv("CPC_CACHE_DIR", "off", 1);
+    const BuildContext b;
     // Relative to the kernels' folder, so a path with spaces needs no quoting in the options.
-    const std::filesystem::path here = std::filesystem::current_path();
-    std::filesystem::current_path(CPC_KERNELS_DIR);
+    const struct InKernels {
+        std::filesystem::path here = std::filesystem::current_path();
+        InKernels() { std::filesystem::current_path(CPC_KERNELS_DIR); }
+        ~InKernels() { std::filesystem::current_path(here); }
+    } in_kernels;
     const std::pair<const char*, const char*> builds[] = {
         {"cascade.cl", ""}, {"metric.cl", ""}, {"fronts.cl", ""}, {"item.cl", ""},
         {"item.cl", "#define CPC_ITEM_PRIVATE\n"}, {"group.cl", ""}, {"group.cl", "#define CPC_GROUP_LOCAL\n"}};
@@ -271,16 +283,14 @@ TEST_CASE("each kernel file builds on its own with the files it includes", "[ope
         REQUIRE(in);
         const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         try {
-            const cpc::ocl::BuildResult built = cpc::ocl::build_program(ctx, d, text, defines, "-cl-std=CL1.2 -I .");
+            const cpc::ocl::BuildResult built = cpc::ocl::build_program(b.context, b.device, text, defines,
+                                                                           "-cl-std=CL1.2 -I .");
             CHECK(built.program != nullptr);
             clReleaseProgram(built.program);
         } catch (const cpc::Error& e) {
             FAIL(e.what());
         }
     }
-    std::filesystem::current_path(here);
-    unsetenv("CPC_CACHE_DIR");
-    clReleaseContext(ctx);
 }
 
 TEST_CASE("built programs are cached on disk and reused", "[opencl]") {
