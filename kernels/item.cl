@@ -25,7 +25,6 @@
 #define CPC_ITEM_SHARED
 /* The bucket of distance d, kept within int range whatever the width. */
 CPC_INLINE int cpc_bucket(const float d, const float inv_delta) { return (int)fmin(d * inv_delta, 1.0e9f); }
-
 #endif
 
 /* Slot of vertex v in an open-addressing table of 2^log_capacity entries. */
