@@ -195,16 +195,13 @@ public:
         const bool tables = dense_workers_ == 0;
         std::string source;
         for (const KernelSource& k : kernel_sources()) {
-            const std::string text = std::string("#line 1 \"") + k.name + "\"\n" + k.text;
-            bool table_source = false;
-            // Each twice: its fronts' tables in private or local memory, then in global scratch.
-            for (const char* twice : {"item.cl:CPC_ITEM_PRIVATE", "group.cl:CPC_GROUP_LOCAL"}) {
-                const std::string file(twice, std::strchr(twice, ':')), macro(std::strchr(twice, ':') + 1);
-                if (file != k.name) continue;
-                table_source = true;
-                if (tables) source += "#define " + macro + "\n" + text + "#undef " + macro + "\n";
-            }
-            if (tables || !table_source) source += text;
+            const std::string name = k.name, text = "#line 1 \"" + name + "\"\n" + k.text;
+            // The table kernels twice: their fronts' tables in private or local memory first, then
+            // in global scratch.
+            const std::string first = name == "item.cl" ? "CPC_ITEM_PRIVATE" : name == "group.cl" ? "CPC_GROUP_LOCAL" : "";
+            if (!first.empty() && !tables) continue;
+            if (!first.empty()) source += "#define " + first + "\n" + text + "#undef " + first + "\n";
+            source += text;
         }
         const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(tuning_.work_group) + "\n" +
                                     "#define CPC_PRIVATE_CAPACITY " + std::to_string(1u << private_log_) + "\n" +
