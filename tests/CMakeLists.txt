@@ -26,7 +26,7 @@ add_executable(cpc_unit_tests
 )
 target_link_libraries(cpc_unit_tests PRIVATE cpc_core Catch2::Catch2)
 target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
-  CPC_KERNELS_DIR="${PROJECT_SOURCE_DIR}/kernels")
+  CPC_KERNELS_DIR="${PROJECT_SOURCE_DIR}/kernels" CPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 
 # Black-box tests through the shared library and the CLI, as users see them.

@@ -9,7 +9,11 @@ shift 3
 if [ "$mesh" = builtin ]; then
   mesh_args=()
 else
-  [ -f "$mesh" ] || { echo "SKIP: $mesh is absent"; exit 0; }
+  if [ ! -f "$mesh" ]; then
+    # Under CPC_REQUIRE_ALL (CI) a missing mesh fails rather than skips.
+    [ -n "${CPC_REQUIRE_ALL:-}" ] && [ "${CPC_REQUIRE_ALL}" != 0 ] && { echo "cannot run: $mesh is absent"; exit 1; }
+    echo "SKIP: $mesh is absent"; exit 0
+  fi
   mesh_args=("$mesh")
 fi
 if [ "$(id -u)" -eq 0 ]; then  # Open MPI refuses root unless told

@@ -1,6 +1,9 @@
 #include "support.hpp"
 
+#include <catch2/catch.hpp>
+
 #include <atomic>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -34,6 +37,12 @@ FileSizeLimit::~FileSizeLimit() {
 std::string shared_mesh(const std::string& name) {
     const std::filesystem::path p = std::filesystem::path(CPC_SHARED_MESHES) / name;
     return std::filesystem::exists(p) ? p.string() : std::string();
+}
+
+void cannot_run(const std::string& reason) {
+    const char* required = std::getenv("CPC_REQUIRE_ALL");
+    if (required && *required && std::strcmp(required, "0") != 0) FAIL("cannot run: " << reason);
+    WARN("skipped: " << reason);
 }
 
 std::string temp_dir(const std::string& tag) {

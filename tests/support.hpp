@@ -14,6 +14,11 @@ namespace cpc_test {
 // ../shared/meshes/<name>, or "" when the folder is absent (the test then skips).
 std::string shared_mesh(const std::string& name);
 
+// A test that cannot run its subject (no shared mesh, no OpenCL device) says why and returns;
+// where CPC_REQUIRE_ALL is set (as .ci/run sets it) that is a failure instead, so a run that
+// lacks what the suite needs is never green.
+void cannot_run(const std::string& reason);
+
 // The result code f throws as cpc::Error, or CPC_SUCCESS.
 inline cpc_result code_of(const std::function<void()>& f) {
     try {

@@ -294,7 +294,7 @@ TEST_CASE("atlases of the real scans", "[atlas][shared]") {
     for (const char* name : {"bunny.obj", "camelhead.obj"}) {
         const MeshData m = shared_or_empty(name);
         if (m.triangles.empty()) {
-            WARN("skipped: shared mesh " << name << " not found");
+            cpc_test::cannot_run(std::string("shared mesh ") + name + " not found");
             continue;
         }
         check_atlas(name, m, o, 0.60);
@@ -304,7 +304,7 @@ TEST_CASE("atlases of the real scans", "[atlas][shared]") {
 TEST_CASE("the bunny's atlas is deterministic", "[atlas][shared]") {
     const MeshData m = shared_or_empty("bunny.obj");
     if (m.triangles.empty()) {
-        WARN("skipped: shared mesh bunny.obj not found");
+        cpc_test::cannot_run("shared mesh bunny.obj not found");
         return;
     }
     const Atlas a = cpc::bake::generate_atlas(m, AtlasOptions{});
@@ -316,7 +316,7 @@ TEST_CASE("the bunny's atlas is deterministic", "[atlas][shared]") {
 TEST_CASE("measure_atlas on spot's own uvs", "[atlas][shared]") {
     const MeshData m = shared_or_empty("spot.obj");
     if (m.triangles.empty()) {
-        WARN("skipped: shared mesh spot.obj not found");
+        cpc_test::cannot_run("shared mesh spot.obj not found");
         return;
     }
     REQUIRE(m.corner_uvs.size() == 6 * (m.triangles.size() / 3));

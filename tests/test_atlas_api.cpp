@@ -135,7 +135,7 @@ std::vector<double> uv_gradients(const Baked& b) {
 TEST_CASE("spot's own uvs: the baked texture shows each vertex's value, seams agree, no gaps", "[atlas][shared]") {
     const std::string path = cpc_test::shared_mesh("spot.obj");
     if (path.empty()) {
-        WARN("skipped: shared mesh spot.obj not found");
+        cpc_test::cannot_run("shared mesh spot.obj not found");
         return;
     }
     Baked b;

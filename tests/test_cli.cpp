@@ -103,7 +103,7 @@ TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
 TEST_CASE("cpc-bake bakes a real scan", "[cli][shared]") {
     const std::string bunny = cpc_test::shared_mesh("bunny.obj");
     if (bunny.empty()) {
-        WARN("skipped: shared mesh bunny.obj not found");
+        cpc_test::cannot_run("shared mesh bunny.obj not found");
         return;
     }
     const std::string dir = cpc_test::temp_dir("cli");
@@ -157,7 +157,7 @@ TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with 
 TEST_CASE("cpc-bake bakes an atlas and a preview of the bunny in a few seconds", "[cli][atlas][shared]") {
     const std::string bunny = cpc_test::shared_mesh("bunny.obj");
     if (bunny.empty()) {
-        WARN("skipped: shared mesh bunny.obj not found");
+        cpc_test::cannot_run("shared mesh bunny.obj not found");
         return;
     }
     const std::string dir = cpc_test::temp_dir("cli-bunny");

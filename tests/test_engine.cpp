@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "engine/engine.hpp"
+#include "support.hpp"
 #include "geodesic/bounded_dijkstra.hpp"
 #include "mesh/generators.hpp"
 #include "util/error.hpp"
@@ -99,7 +100,7 @@ TEST_CASE("engines side by side, each on a share, give one engine's texture", "[
     try {
         engines.push_back(cpc::make_opencl_engine(-1));  // a device beside CPU threads, where there is one
     } catch (const cpc::Error& e) {
-        WARN("no OpenCL device: " << e.what());
+        cpc_test::cannot_run(std::string("the OpenCL engine beside CPU threads: ") + e.what());
     }
     const std::unique_ptr<cpc::Engine> multi = cpc::make_multi_engine(std::move(engines));
     const cpc::FieldData got = multi->synthesise(m, c, nullptr);

@@ -208,7 +208,7 @@ TEST_CASE("an fmm front on a jittered mesh is round", "[geodesic][metric]") {
 TEST_CASE("on a real scan with a boundary, fmm lies between the straight line and the graph", "[geodesic][metric][shared]") {
     const std::string path = cpc_test::shared_mesh("camelhead.obj");
     if (path.empty()) {
-        WARN("skipped: shared mesh camelhead.obj not found");
+        cpc_test::cannot_run("shared mesh camelhead.obj not found");
         return;
     }
     const cpc::MeshData m = cpc::load_mesh_file(path);

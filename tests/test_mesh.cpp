@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <functional>
 #include <set>
 #include <tuple>
@@ -199,7 +201,7 @@ TEST_CASE("the real scans load with the counts their sources give", "[mesh][shar
                             Expect{"spot.obj", 2930, 5856, 0, 0, true}}) {
         const std::string path = cpc_test::shared_mesh(e.name);
         if (path.empty()) {
-            WARN("skipped: shared mesh " << e.name << " not found");
+            cpc_test::cannot_run(std::string("shared mesh ") + e.name + " not found");
             continue;
         }
         INFO(e.name);
@@ -280,6 +282,23 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         // A PLY header that never ends made OpenMesh's parser loop forever (found by fuzzing).
         CHECK(refused("loop.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty list uchar \nv 0 0 0\n") ==
               CPC_ERROR_FILE_FORMAT);
+        // OpenMesh reads an obj_info line word by word as keywords: a "property" there swallowed
+        // "end_header" as its name and left the reader looping at the end of the file (found by fuzzing).
+        for (const char* word : {"property", "element", "end_header", "comment"})
+            CHECK(refused("objinfo.ply", std::string("ply\nformat binary_little_endian 1.0\nelement vertex 0\n"
+                                                     "obj_info made with ") + word + " x\nend_header\n") ==
+                  CPC_ERROR_FILE_FORMAT);
+        CHECK(refused("objinfo_fine.ply", "ply\nformat ascii 1.0\nobj_info scanned 2024\n" + std::string(
+                                              "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                                              "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                              "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")) == CPC_SUCCESS);
+        {  // The input the fuzzer found, as committed in its corpus (its first byte picks the format).
+            std::ifstream f(std::string(CPC_SOURCE_DIR) + "/tests/fuzz/corpus/load/found-ply-obj-info-hang",
+                            std::ios::binary);
+            const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+            REQUIRE(bytes.size() == 230);
+            CHECK(refused("obj_info_hang.ply", bytes.substr(1)) == CPC_ERROR_FILE_FORMAT);
+        }
         // A property before any element crashed OpenMesh's PLY reader (found by fuzzing).
         CHECK(refused("orphan.ply", "ply\nformat ascii 1.0\nproperty float x\nelement face 0\nend_header\n") ==
               CPC_ERROR_FILE_FORMAT);
@@ -393,7 +412,7 @@ TEST_CASE("awkward but valid geometry is accepted and counted", "[mesh]") {
 TEST_CASE("per-corner uvs survive loading, seams included", "[mesh][shared]") {
     const std::string path = cpc_test::shared_mesh("spot.obj");
     if (path.empty()) {
-        WARN("skipped: shared mesh spot.obj not found");
+        cpc_test::cannot_run("shared mesh spot.obj not found");
         return;
     }
     const cpc::MeshData m = cpc::load_mesh_file(path);

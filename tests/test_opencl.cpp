@@ -27,7 +27,7 @@ bool have_device() {
 
 #define REQUIRE_DEVICE()                                              \
     if (!have_device()) {                                             \
-        WARN("skipped: no OpenCL device with fp64 and int64 atomics"); \
+        cpc_test::cannot_run("no OpenCL device with fp64 and int64 atomics"); \
         return;                                                       \
     }
 

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "support.hpp"
+
 namespace {
 
 struct Owned {
@@ -133,7 +135,7 @@ void over_workloads(std::initializer_list<int32_t> engines, std::initializer_lis
         cpc_context_options_init(&po);
         po.engine = engine;
         if (cpc_context_create(&po, &probe) != CPC_SUCCESS) {
-            WARN("no OpenCL device for engine " << engine);
+            cpc_test::cannot_run("no OpenCL device for engine " + std::to_string(engine));
             continue;
         }
         cpc_context_destroy(&probe);
@@ -367,7 +369,7 @@ TEST_CASE("a context over several devices gives one device's texture", "[api][pi
         if (info.supported) all.push_back(int32_t(i));
     }
     if (all.empty()) {
-        WARN("no supported OpenCL device: only the misuse is checked");
+        cpc_test::cannot_run("no supported OpenCL device: only the misuse is checked");
         return;
     }
     // One process may see one device (then the split is of one); the multi-device ctest entry

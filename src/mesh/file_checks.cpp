@@ -91,7 +91,18 @@ PlyLayout read_ply_header(const std::string& path, std::uintmax_t bytes) {
         std::string keyword;
         words >> keyword;
         if (keyword == "end_header") break;
-        if (keyword == "comment" || keyword == "obj_info" || keyword.empty()) continue;
+        if (keyword == "comment" || keyword.empty()) continue;
+        if (keyword == "obj_info") {
+            // OpenMesh reads an obj_info line word by word, each word as a keyword: a header
+            // word there would be taken as an entry (an "end_header" swallowed as a property's
+            // name leaves it reading the body as keywords without end).
+            std::string word;
+            while (words >> word)
+                if (word == "comment" || word == "element" || word == "property" || word == "end_header")
+                    fail(CPC_ERROR_FILE_FORMAT, "PLY obj_info line '" + printable(line) + "' holds the header keyword '" +
+                                                    word + "': " + path);
+            continue;
+        }
         if (keyword == "format") {
             std::string format, version, extra;
             words >> format >> version;
