@@ -24,6 +24,9 @@ find_package(PNG REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+# Packed meshes carry an xxHash checksum (Debian: libxxhash-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 # OpenCL C sources, embedded as string constants, in the order they are compiled (each uses the
 # ones before it).
@@ -51,6 +54,7 @@ add_library(cpc_core OBJECT
   src/mesh/generators.cpp
   src/mesh/loader.cpp
   src/mesh/file_checks.cpp
+  src/mesh/ply_reader.cpp
   src/mesh/maps.cpp
   src/process/law.cpp
   src/process/cascade.cpp
@@ -87,7 +91,7 @@ set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.c
   COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
 target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
-  Eigen3::Eigen)
+  Eigen3::Eigen PkgConfig::XXHASH)
 set_target_properties(cpc_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden
@@ -95,7 +99,8 @@ set_target_properties(cpc_core PROPERTIES
 
 add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG)
+target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
+  PkgConfig::XXHASH)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${CPC_SOVERSION}

@@ -9,6 +9,7 @@ add_executable(cpc_unit_tests
   main.cpp
   support.cpp
   test_mesh.cpp
+  test_loader.cpp
   test_process.cpp
   test_geodesic.cpp
   test_engine.cpp

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <initializer_list>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -450,4 +451,54 @@ TEST_CASE("a packed mesh or block unpacks into one that gives the same texture",
         CHECK(copy == nullptr);
     }
     cpc_mesh_destroy(&block);
+}
+
+TEST_CASE("every single-byte change of a packed mesh or block is refused as corrupted", "[api][pieces][pack]") {
+    Owned o;
+    cpc_mesh small = nullptr;
+    REQUIRE(cpc_mesh_create_torus(o.ctx, 1.0, 0.4, 6, 4, &small) == CPC_SUCCESS);
+    cpc_block_desc d;
+    cpc_block_desc_init(&d);
+    d.index = 0;
+    d.count = 2;
+    d.halo = 0.5;
+    cpc_mesh block = nullptr;
+    REQUIRE(cpc_mesh_create_block(small, &d, &block) == CPC_SUCCESS);
+    for (cpc_mesh original : {small, block}) {
+        size_t size = 0;
+        REQUIRE(cpc_mesh_pack(original, nullptr, 0, &size) == CPC_SUCCESS);
+        std::vector<unsigned char> bytes(size);
+        REQUIRE(cpc_mesh_pack(original, bytes.data(), bytes.size(), &size) == CPC_SUCCESS);
+        cpc_mesh copy = nullptr;
+        REQUIRE(cpc_mesh_unpack(o.ctx, bytes.data(), bytes.size(), &copy) == CPC_SUCCESS);
+        cpc_mesh_destroy(&copy);
+        // Each byte with each of its bits flipped, and all of them: the magic refused as not a
+        // packed mesh, everything after it by the checksum, before any count in it is believed.
+        const uint8_t changes[] = {1, 2, 4, 8, 16, 32, 64, 128, 255};
+        std::size_t refused = 0, named = 0;
+        for (std::size_t at = 0; at < bytes.size(); ++at)
+            for (const uint8_t change : changes) {
+                std::vector<unsigned char> damaged = bytes;
+                damaged[at] ^= change;
+                refused += cpc_mesh_unpack(o.ctx, damaged.data(), damaged.size(), &copy) == CPC_ERROR_FILE_FORMAT &&
+                           copy == nullptr;
+                const std::string why = cpc_context_last_error(o.ctx);
+                named += why.find(at < 8 ? "cpc_mesh_pack" : "checksum mismatch") != std::string::npos;
+                cpc_mesh_destroy(&copy);
+            }
+        INFO(bytes.size() << " bytes");
+        CHECK(refused == std::size(changes) * bytes.size());
+        CHECK(named == std::size(changes) * bytes.size());
+    }
+    // A packing of the earlier format (no checksum) is told apart from garbage.
+    size_t size = 0;
+    REQUIRE(cpc_mesh_pack(small, nullptr, 0, &size) == CPC_SUCCESS);
+    std::vector<unsigned char> bytes(size);
+    REQUIRE(cpc_mesh_pack(small, bytes.data(), bytes.size(), &size) == CPC_SUCCESS);
+    bytes[7] = '1';
+    cpc_mesh copy = nullptr;
+    CHECK(cpc_mesh_unpack(o.ctx, bytes.data(), bytes.size(), &copy) == CPC_ERROR_FILE_FORMAT);
+    CHECK_THAT(std::string(cpc_context_last_error(o.ctx)), Catch::Contains("another packed format version"));
+    cpc_mesh_destroy(&block);
+    cpc_mesh_destroy(&small);
 }

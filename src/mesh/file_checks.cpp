@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -13,7 +15,36 @@
 #include "util/error.hpp"
 
 namespace cpc {
-namespace {
+
+std::size_t byte_order_mark(const std::string& first_line) {
+    return first_line.rfind("\xEF\xBB\xBF", 0) == 0 ? 3 : 0;
+}
+
+bool parse_real(const std::string& token, double& value, bool& out_of_range) {
+    // Hexadecimal floats are no mesh format's numbers (and stream reading stops at their 'x').
+    if (token.empty() || token.find_first_of("xX") != std::string::npos) return false;
+    char* end = nullptr;
+    errno = 0;
+    value = std::strtod(token.c_str(), &end);
+    out_of_range = errno == ERANGE;
+    return end == token.c_str() + token.size();
+}
+
+void check_vertex_value(double value, bool out_of_range, const std::string& text, const char* what,
+                        unsigned long long vertex, const std::string& path) {
+    const std::string where = "vertex " + std::to_string(vertex);
+    if (!out_of_range && !std::isfinite(value))
+        fail(CPC_ERROR_NONFINITE_VALUE, where + " has a non-finite " + what + ": " + path);
+    const bool over = out_of_range ? std::fabs(value) > 1 : std::fabs(value) > double(FLT_MAX);
+    const bool under = out_of_range ? std::fabs(value) <= 1 : value != 0 && float(value) == 0.0f;
+    if (!over && !under) return;
+    char spelled[40];
+    std::snprintf(spelled, sizeof spelled, "%.17g", value);
+    fail(CPC_ERROR_FILE_FORMAT,
+         where + " has a " + what + " (" + (text.empty() ? std::string(spelled) : printable(text)) +
+             ") that single precision cannot hold: " +
+             (over ? "beyond its range of 3.4e38" : "nonzero but rounding to zero") + ": " + path);
+}
 
 void check_declared_count(unsigned long long count, std::uintmax_t bytes, unsigned long long min_bytes,
                           const std::string& what, const std::string& path) {
@@ -22,333 +53,66 @@ void check_declared_count(unsigned long long count, std::uintmax_t bytes, unsign
                                         std::to_string(bytes) + " bytes: " + path);
 }
 
-bool identifier(const std::string& name) {
-    return !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char ch) {
-        return std::isalnum(ch) || ch == '_' || ch == '-' || ch == '.';
-    });
-}
-
-// A header line as a message may quote it: printable ASCII, at most 60 characters.
 std::string printable(const std::string& line) {
     std::string out;
     for (unsigned char ch : line.substr(0, 60)) out += (ch >= 32 && ch < 127) ? char(ch) : '?';
     return out;
 }
 
-struct PlyType {
-    int size = 0;
-    bool is_float = false, is_signed = false;
+namespace {
+
+// OFF's magic alone on the first line, the three counts alone on the next one that is not a
+// comment: as OpenMesh reads them, so both see the same header.
+struct OffHeader {
+    std::string magic;
+    long long counts[3] = {-1, -1, -1};
+    int per_vertex = 3;  // values on each vertex line
+    bool comments = false;
 };
 
-bool ply_type(const std::string& name, PlyType& t) {
-    static const struct { const char* name; PlyType type; } types[] = {
-        {"char", {1, false, true}},    {"int8", {1, false, true}},    {"uchar", {1, false, false}},
-        {"uint8", {1, false, false}},  {"short", {2, false, true}},   {"int16", {2, false, true}},
-        {"ushort", {2, false, false}}, {"uint16", {2, false, false}}, {"int", {4, false, true}},
-        {"int32", {4, false, true}},   {"uint", {4, false, false}},   {"uint32", {4, false, false}},
-        {"float", {4, true, true}},    {"float32", {4, true, true}},  {"double", {8, true, true}},
-        {"float64", {8, true, true}}};
-    for (const auto& entry : types)
-        if (name == entry.name) {
-            t = entry.type;
-            return true;
-        }
-    return false;
+// A line holding no value: blank, or a comment (noted in `comments`).
+bool off_blank(const std::string& line, bool& comments) {
+    const std::size_t i = line.find_first_not_of(" \t\r");
+    if (i != std::string::npos && line[i] == '#') comments = true;
+    return i == std::string::npos || line[i] == '#';
 }
 
-struct PlyProperty {
-    std::string name;
-    bool list = false;
-    PlyType count, item;  // count: lists only
-};
-
-struct PlyElement {
-    std::string name;
-    unsigned long long count = 0;
-    std::vector<PlyProperty> properties;
-};
-
-struct PlyLayout {
-    bool binary = false, big_endian = false;
-    std::uintmax_t header_bytes = 0;
-    std::vector<PlyElement> elements;
-};
-
-PlyLayout read_ply_header(const std::string& path, std::uintmax_t bytes) {
-    std::ifstream in(path, std::ios::binary);
+OffHeader read_off_header(std::istream& in, std::uintmax_t bytes, const std::string& path) {
+    OffHeader h;
     std::string line;
-    if (!std::getline(in, line) || line.rfind("ply", 0) != 0 || line.find_first_not_of(" \r", 3) != std::string::npos)
-        fail(CPC_ERROR_FILE_FORMAT, "not a PLY file (no 'ply' magic line): " + path);
-    PlyLayout layout;
-    bool format_seen = false;
-    layout.header_bytes = line.size() + 1;
-    for (int lines = 0;; ++lines) {
-        if (!std::getline(in, line) || lines > 100000 || layout.header_bytes > (1u << 24))
-            fail(CPC_ERROR_FILE_FORMAT, "PLY header has no end_header line: " + path);
-        layout.header_bytes += line.size() + 1;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        std::istringstream words(line);
-        std::string keyword;
-        words >> keyword;
-        if (keyword == "end_header") break;
-        if (keyword == "comment" || keyword.empty()) continue;
-        if (keyword == "obj_info") {
-            // OpenMesh reads an obj_info line word by word, each word as a keyword: a header
-            // word there would be taken as an entry (an "end_header" swallowed as a property's
-            // name leaves it reading the body as keywords without end).
-            std::string word;
-            while (words >> word)
-                if (word == "comment" || word == "element" || word == "property" || word == "end_header")
-                    fail(CPC_ERROR_FILE_FORMAT, "PLY obj_info line '" + printable(line) + "' holds the header keyword '" +
-                                                    word + "': " + path);
-            continue;
-        }
-        if (keyword == "format") {
-            std::string format, version, extra;
-            words >> format >> version;
-            if ((format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian") ||
-                version != "1.0" || (words >> extra))
-                fail(CPC_ERROR_FILE_FORMAT, "PLY format line '" + printable(line) + "' is not understood: " + path);
-            if (format_seen || !layout.elements.empty()) fail(CPC_ERROR_FILE_FORMAT, "misplaced PLY format line: " + path);
-            layout.binary = format != "ascii";
-            layout.big_endian = format == "binary_big_endian";
-            format_seen = true;
-        } else if (keyword == "element") {
-            std::string name, extra;
-            long long count = -1;
-            if (!format_seen || !(words >> name >> count) || count < 0 || !identifier(name) || (words >> extra))
-                fail(CPC_ERROR_FILE_FORMAT, "malformed PLY element line '" + printable(line) + "': " + path);
-            check_declared_count((unsigned long long)count, bytes, layout.binary ? 1 : 2, name + " elements", path);
-            layout.elements.push_back({name, (unsigned long long)count, {}});
-        } else if (keyword == "property") {
-            std::string type, a, b, c, extra;
-            PlyProperty p;
-            bool ok = bool(words >> type >> a);
-            if (ok && type == "list") {
-                p.list = true;
-                ok = (words >> b >> c) && ply_type(a, p.count) && !p.count.is_float && ply_type(b, p.item) && identifier(c);
-                p.name = c;
-            } else if (ok) {
-                ok = ply_type(type, p.item) && identifier(a);
-                p.name = a;
-            }
-            if (!ok || (words >> extra) || layout.elements.empty())
-                fail(CPC_ERROR_FILE_FORMAT, "malformed PLY property line '" + printable(line) + "': " + path);
-            layout.elements.back().properties.push_back(p);
-        } else {
-            fail(CPC_ERROR_FILE_FORMAT, "unknown PLY header keyword '" + printable(keyword) + "': " + path);
-        }
-    }
-    if (!format_seen) fail(CPC_ERROR_FILE_FORMAT, "PLY header has no format line: " + path);
-    return layout;
-}
-
-// The body of a PLY read through a buffer, as tokens (ascii) or bytes (binary).
-class PlyBody {
-public:
-    PlyBody(const std::string& path, std::uintmax_t offset, std::uintmax_t size)
-        : in_(path, std::ios::binary), buffer_(1 << 16), size_(size) {
-        in_.seekg(std::streamoff(offset));
-    }
-
-    bool token(std::string& out) {
-        out.clear();
-        int c;
-        while ((c = peek()) != EOF && std::isspace(c)) advance();
-        while ((c = peek()) != EOF && !std::isspace(c)) {
-            if (out.size() > 64) return false;  // no number is this long
-            out += char(c);
-            advance();
-        }
-        return !out.empty();
-    }
-
-    bool read(unsigned char* dst, std::size_t n) {
-        for (std::size_t i = 0; i < n; ++i) {
-            const int c = peek();
-            if (c == EOF) return false;
-            dst[i] = static_cast<unsigned char>(c);
-            advance();
-        }
-        return true;
-    }
-
-    bool skip(unsigned long long n) {
-        if (n > size_ - consumed_) return false;
-        const std::size_t buffered = std::size_t(std::min<unsigned long long>(n, len_ - pos_));
-        pos_ += buffered;
-        consumed_ += n;
-        if (n > buffered) {
-            in_.seekg(std::streamoff(n - buffered), std::ios::cur);
-            pos_ = len_ = 0;
-        }
-        return bool(in_);
-    }
-
-private:
-    int peek() {
-        if (consumed_ >= size_) return EOF;
-        if (pos_ == len_) {
-            in_.read(buffer_.data(), std::streamsize(buffer_.size()));
-            len_ = std::size_t(in_.gcount());
-            pos_ = 0;
-            in_.clear();
-            if (len_ == 0) return EOF;
-        }
-        return static_cast<unsigned char>(buffer_[pos_]);
-    }
-    void advance() {
-        ++pos_;
-        ++consumed_;
-    }
-
-    std::ifstream in_;
-    std::vector<char> buffer_;
-    std::size_t pos_ = 0, len_ = 0;
-    std::uintmax_t size_, consumed_ = 0;
-};
-
-bool number(const std::string& token, double& value) {
-    char* end = nullptr;
-    value = std::strtod(token.c_str(), &end);
-    return !token.empty() && end == token.c_str() + token.size();
-}
-
-double binary_value(const unsigned char* p, const PlyType& t, bool big_endian) {
-    unsigned char b[8];
-    for (int i = 0; i < t.size; ++i) b[i] = big_endian ? p[t.size - 1 - i] : p[i];  // to little endian
-    uint64_t u = 0;
-    for (int i = t.size - 1; i >= 0; --i) u = (u << 8) | b[i];
-    if (t.is_float) {
-        if (t.size == 4) {
-            uint32_t w = uint32_t(u);
-            float f;
-            std::memcpy(&f, &w, 4);
-            return f;
-        }
-        double d;
-        std::memcpy(&d, &u, 8);
-        return d;
-    }
-    if (t.is_signed && t.size < 8 && (u >> (8 * t.size - 1)) != 0) return double(int64_t(u) - (int64_t(1) << (8 * t.size)));
-    return double(u);
-}
-
-}  // namespace
-
-PlyExtras check_ply(const std::string& path, std::uintmax_t bytes) {
-    const PlyLayout layout = read_ply_header(path, bytes);
-    PlyExtras extras;
-    const std::uintmax_t body_bytes = bytes > layout.header_bytes ? bytes - layout.header_bytes : 0;
-    PlyBody body(path, layout.header_bytes, body_bytes);
-    auto truncated = [&](const PlyElement& e, unsigned long long i) {
-        fail(CPC_ERROR_FILE_FORMAT, "PLY body ends or breaks off in " + e.name + " " + std::to_string(i) + " of " +
-                                        std::to_string(e.count) + ": " + path);
-    };
-    std::string token;
-    unsigned char raw[8];
-    for (const PlyElement& e : layout.elements) {
-        int u_index = -1, v_index = -1;
-        for (std::size_t k = 0; k < e.properties.size(); ++k) {
-            if (e.properties[k].list) continue;
-            if (e.properties[k].name == "texture_u") u_index = int(k);
-            if (e.properties[k].name == "texture_v") v_index = int(k);
-        }
-        const bool texture = e.name == "vertex" && u_index >= 0 && v_index >= 0;
-        if (texture) extras.texture_uvs.assign(2 * e.count, 0.0);
-        // The vertices' other scalars, for maps (e.g. "quality"); positions, normals, uvs and colours are read elsewhere.
-        static const std::set<std::string> known = {"x",     "y",   "z",    "nx",    "ny",        "nz",       "s",
-                                                    "t",     "u",   "v",    "red",   "green",     "blue",     "alpha",
-                                                    "texture_u", "texture_v"};
-        std::vector<std::vector<double>*> kept(e.properties.size(), nullptr);
-        if (e.name == "vertex")
-            for (std::size_t k = 0; k < e.properties.size(); ++k)
-                if (!e.properties[k].list && !known.count(e.properties[k].name)) {
-                    kept[k] = &extras.vertex_properties[e.properties[k].name];
-                    kept[k]->assign(e.count, 0.0);
-                }
-        const bool reads = texture || std::any_of(kept.begin(), kept.end(), [](auto* p) { return p != nullptr; });
-        const bool fixed = std::none_of(e.properties.begin(), e.properties.end(), [](const PlyProperty& p) { return p.list; });
-        if (layout.binary && fixed && !reads) {  // whole records at once
-            unsigned long long record = 0;
-            for (const PlyProperty& p : e.properties) record += unsigned(p.item.size);
-            if (record != 0 && e.count > body_bytes / record) truncated(e, 0);
-            if (!body.skip(record * e.count)) truncated(e, 0);
-            continue;
-        }
-        for (unsigned long long i = 0; i < e.count; ++i) {
-            for (std::size_t k = 0; k < e.properties.size(); ++k) {
-                const PlyProperty& p = e.properties[k];
-                double value = 0;
-                if (p.list) {
-                    if (layout.binary) {
-                        if (!body.read(raw, std::size_t(p.count.size))) truncated(e, i);
-                        value = binary_value(raw, p.count, layout.big_endian);
-                    } else if (!body.token(token) || !number(token, value)) {
-                        truncated(e, i);
-                    }
-                    const unsigned long long per_item = layout.binary ? unsigned(p.item.size) : 2;
-                    if (!(value >= 0 && value == std::floor(value) && value <= double(body_bytes / per_item)))
-                        fail(CPC_ERROR_FILE_FORMAT, "PLY " + e.name + " " + std::to_string(i) + " declares a list of " +
-                                                        token + " values, more than the file holds: " + path);
-                    const auto n = (unsigned long long)value;
-                    if (layout.binary) {
-                        if (!body.skip(n * unsigned(p.item.size))) truncated(e, i);
-                    } else {
-                        for (unsigned long long j = 0; j < n; ++j)
-                            if (!body.token(token) || !number(token, value)) truncated(e, i);
-                    }
-                    continue;
-                }
-                if (layout.binary) {
-                    if (!body.read(raw, std::size_t(p.item.size))) truncated(e, i);
-                    value = binary_value(raw, p.item, layout.big_endian);
-                } else if (!body.token(token) || !number(token, value)) {
-                    truncated(e, i);
-                }
-                if (texture && int(k) == u_index) extras.texture_uvs[2 * i] = value;
-                if (texture && int(k) == v_index) extras.texture_uvs[2 * i + 1] = value;
-                if (kept[k]) (*kept[k])[i] = value;
-            }
-        }
-    }
-    return extras;
-}
-void check_off_header(const std::string& path, std::uintmax_t bytes) {
-    std::ifstream in(path, std::ios::binary);
-    // The magic alone on the first line, the three counts alone on the next one that is not a
-    // comment: as OpenMesh reads them, so both see the same header.
-    std::string magic, line;
-    std::getline(in, magic);
-    while (!magic.empty() && (magic.back() == '\r' || magic.back() == ' ' || magic.back() == '\t')) magic.pop_back();
+    std::getline(in, h.magic);
+    h.magic.erase(0, byte_order_mark(h.magic));
+    while (!h.magic.empty() && (h.magic.back() == '\r' || h.magic.back() == ' ' || h.magic.back() == '\t'))
+        h.magic.pop_back();
     auto variant = [](std::string m) {  // [ST][C][N][4][n]OFF
         for (const char* prefix : {"ST", "C", "N", "4", "n"})
             if (m.rfind(prefix, 0) == 0) m = m.substr(std::strlen(prefix));
         return m == "OFF";
     };
-    if (!variant(magic))
-        fail(CPC_ERROR_FILE_FORMAT, "not an OFF file (first line '" + printable(magic) + "'): " + path);
-    long long counts[3] = {-1, -1, -1};
+    const std::size_t binary = h.magic.size() > 7 ? h.magic.size() - 7 : 0;
+    if (binary > 0 && h.magic.compare(binary, 7, " BINARY") == 0 && variant(h.magic.substr(0, binary)))
+        fail(CPC_ERROR_FILE_FORMAT,
+             "binary OFF ('" + printable(h.magic) + "') is not supported; write it as text: " + path);
+    if (!variant(h.magic))
+        fail(CPC_ERROR_FILE_FORMAT, "not an OFF file (first line '" + printable(h.magic) + "'): " + path);
     while (std::getline(in, line)) {
-        const std::size_t i = line.find_first_not_of(" \t\r");
-        if (i == std::string::npos || line[i] == '#') continue;
+        if (off_blank(line, h.comments)) continue;
         std::istringstream words(line);
         std::string extra;
-        if (!(words >> counts[0] >> counts[1] >> counts[2]) || (words >> extra) || counts[0] < 0 || counts[1] < 0 ||
-            counts[2] < 0)
+        long long* c = h.counts;
+        if (!(words >> c[0] >> c[1] >> c[2]) || (words >> extra) || c[0] < 0 || c[1] < 0 || c[2] < 0)
             fail(CPC_ERROR_FILE_FORMAT, "OFF counts line '" + printable(line) + "' is not three counts: " + path);
         break;
     }
-    if (counts[0] < 0) fail(CPC_ERROR_FILE_FORMAT, "OFF file has no counts line: " + path);
-    // (Binary OFF, "OFF BINARY", is refused above: its counts line is not numbers.)
-    check_declared_count((unsigned long long)counts[0], bytes, 6, "vertices", path);
-    check_declared_count((unsigned long long)counts[1], bytes, 2, "faces", path);
+    if (h.counts[0] < 0) fail(CPC_ERROR_FILE_FORMAT, "OFF file has no counts line: " + path);
+    check_declared_count((unsigned long long)h.counts[0], bytes, 6, "vertices", path);
+    check_declared_count((unsigned long long)h.counts[1], bytes, 2, "faces", path);
     // OpenMesh reads tokens, each face's corner count and then that many indices, trusting
     // both; a bad count makes it read (and allocate) without end.  Lines holding exactly what
     // it will read keep its reading and this check in step: xyz, then normals (N), a fourth
     // coordinate (4) and texture coordinates (ST) as the magic says.  Colours (C), whose
     // width varies, are not supported.
-    std::string rest = magic.substr(0, magic.size() - 3);
+    std::string rest = h.magic.substr(0, h.magic.size() - 3);
     auto take = [&](const char* prefix) {
         if (rest.rfind(prefix, 0) != 0) return false;
         rest = rest.substr(std::strlen(prefix));
@@ -356,101 +120,202 @@ void check_off_header(const std::string& path, std::uintmax_t bytes) {
     };
     const bool texture = take("ST"), colour = take("C"), normals = take("N"), homogeneous = take("4");
     if (colour || !rest.empty())
-        fail(CPC_ERROR_FILE_FORMAT, "OFF variant '" + printable(magic) + "' is not supported (plain, N, 4 and ST are): " +
-                                        path);
-    const int per_vertex = 3 + (normals ? 3 : 0) + (homogeneous ? 1 : 0) + (texture ? 2 : 0);
-    long long vertices = 0, faces = 0;
-    while (faces < counts[1] && std::getline(in, line)) {
-        const std::size_t i = line.find_first_not_of(" \t\r");
-        if (i == std::string::npos || line[i] == '#') continue;
-        std::istringstream words(line);
-        auto whole = [&](auto parse) {  // the next token parses whole, nothing glued to it
-            std::string token;
-            if (!(words >> token)) return false;
-            std::size_t used = 0;
-            try {
-                parse(token, used);
-            } catch (...) {
-                return false;
-            }
-            return used == token.size();
-        };
-        if (vertices < counts[0]) {
-            for (int k = 0; k < per_vertex; ++k)
-                if (!whole([](const std::string& t, std::size_t& used) { std::stod(t, &used); }))
-                    fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " is not " +
-                                                    std::to_string(per_vertex) + " numbers: " + path);
-            std::string extra;
-            if (words >> extra)
-                fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertices) + " has extra values: " + path);
-            ++vertices;
-            continue;
-        }
-        auto integer = [&](long long& value) {
-            return whole([&](const std::string& t, std::size_t& used) { value = std::stoll(t, &used); });
-        };
-        long long n = -1;
-        if (!integer(n) || n < 3 || n > counts[0])
-            fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(faces) + " has a bad corner count: " + path);
-        for (long long k = 0; k < n; ++k) {
-            long long index = -1;
-            if (!integer(index) || index < 0 || index >= counts[0])
-                fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(faces) + " names a vertex that does not exist: " +
-                                                path);
-        }
-        std::string extra;
-        if (words >> extra)
-            fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(faces) + " has extra values (face colours are "
-                                                                               "not supported): " + path);
-        ++faces;
-    }
-    // A body that stops short would leave OpenMesh reading what is not there.
-    if (vertices < counts[0] || faces < counts[1])
-        fail(CPC_ERROR_FILE_FORMAT, "OFF body ends after " + std::to_string(vertices) + " of " +
-                                        std::to_string(counts[0]) + " vertices and " + std::to_string(faces) + " of " +
-                                        std::to_string(counts[1]) + " faces: " + path);
+        fail(CPC_ERROR_FILE_FORMAT,
+             "OFF variant '" + printable(h.magic) + "' is not supported (plain, N, 4 and ST are): " + path);
+    h.per_vertex = 3 + (normals ? 3 : 0) + (homogeneous ? 1 : 0) + (texture ? 2 : 0);
+    return h;
 }
 
-// OpenMesh's OBJ reader asserts (aborting the process) on a face line without
-// usable vertex references, and indexes its vertex list with what the file
-// says: every face reference must name a vertex read before it.
-void check_obj_faces(const std::string& path) {
+// The next token of a line parses whole as an integer, nothing glued to it.
+bool next_integer(std::istringstream& words, long long& value) {
+    std::string token;
+    if (!(words >> token)) return false;
+    std::size_t used = 0;
+    try {
+        value = std::stoll(token, &used);
+    } catch (...) {
+        return false;
+    }
+    return used == token.size();
+}
+
+void check_off_vertex(std::istringstream& words, long long vertex, int per_vertex, const std::string& path) {
+    for (int k = 0; k < per_vertex; ++k) {
+        std::string token;
+        double value = 0;
+        bool range = false;
+        if (!(words >> token) || !parse_real(token, value, range))
+            fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertex) + " is not " +
+                                            std::to_string(per_vertex) + " numbers: " + path);
+        check_vertex_value(value, range, token, k < 3 ? "coordinate" : "normal or texture value", vertex, path);
+    }
+    std::string extra;
+    if (words >> extra)
+        fail(CPC_ERROR_FILE_FORMAT, "OFF vertex " + std::to_string(vertex) + " has extra values: " + path);
+}
+
+void check_off_face(std::istringstream& words, long long face, long long vertices, const std::string& path) {
+    long long n = -1;
+    if (!next_integer(words, n) || n < 3 || n > vertices)
+        fail(CPC_ERROR_FILE_FORMAT, "OFF face " + std::to_string(face) + " has a bad corner count: " + path);
+    for (long long k = 0; k < n; ++k) {
+        long long index = -1;
+        if (!next_integer(words, index) || index < 0 || index >= vertices)
+            fail(CPC_ERROR_FILE_FORMAT,
+                 "OFF face " + std::to_string(face) + " names a vertex that does not exist: " + path);
+    }
+    std::string extra;
+    if (words >> extra)
+        fail(CPC_ERROR_FILE_FORMAT,
+             "OFF face " + std::to_string(face) + " has extra values (face colours are not supported): " + path);
+}
+
+}  // namespace
+
+bool check_off_file(const std::string& path, std::uintmax_t bytes) {
+    std::ifstream in(path, std::ios::binary);
+    OffHeader h = read_off_header(in, bytes, path);
+    std::string line;
+    long long vertices = 0, faces = 0;
+    while (faces < h.counts[1] && std::getline(in, line)) {
+        if (off_blank(line, h.comments)) continue;
+        std::istringstream words(line);
+        if (vertices < h.counts[0])
+            check_off_vertex(words, vertices++, h.per_vertex, path);
+        else
+            check_off_face(words, faces++, h.counts[0], path);
+    }
+    // A body that stops short would leave OpenMesh reading what is not there; one that goes on
+    // would have its last faces dropped without a word.
+    if (vertices < h.counts[0] || faces < h.counts[1])
+        fail(CPC_ERROR_FILE_FORMAT, "OFF body ends after " + std::to_string(vertices) + " of " +
+                                        std::to_string(h.counts[0]) + " vertices and " + std::to_string(faces) +
+                                        " of " + std::to_string(h.counts[1]) + " faces: " + path);
+    while (std::getline(in, line))
+        if (!off_blank(line, h.comments))
+            fail(CPC_ERROR_FILE_FORMAT, "OFF body goes on after the " + std::to_string(h.counts[1]) +
+                                            " faces its header declares ('" + printable(line) + "'): " + path);
+    return h.comments;
+}
+
+namespace {
+
+// A face corner "v", "v/t", "v//n" or "v/t/n": each index given must name an element defined
+// before the face (negative: counted back from the last).
+void check_obj_corner(const std::string& ref, const long long defined[3], long long line, const std::string& path) {
+    static const char* names[3] = {"vertex", "texture coordinate", "normal"};
+    static const char* plural[3] = {"vertices", "texture coordinates", "normals"};
+    std::size_t at = 0;
+    for (int part = 0; part < 3 && at <= ref.size(); ++part) {
+        const std::size_t slash = std::min(ref.find('/', at), ref.size());
+        const std::string text = ref.substr(at, slash - at);
+        at = slash + 1;
+        if (text.empty() && part > 0) continue;  // "v//n", "v/t/"
+        std::size_t used = 0;
+        long long index = 0;
+        try {
+            index = std::stoll(text, &used);
+        } catch (...) {
+            used = 0;
+        }
+        if (used == 0 || used != text.size() || (part == 2 && slash != ref.size()))
+            fail(CPC_ERROR_FILE_FORMAT,
+                 "line " + std::to_string(line) + ": malformed face reference '" + printable(ref) + "': " + path);
+        if (index == 0 || index > defined[part] || index < -defined[part])
+            fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(line) + ": face names " + names[part] + " " +
+                                            std::to_string(index) + " but " + std::to_string(defined[part]) + " " +
+                                            plural[part] + " precede it: " + path);
+    }
+}
+
+// The first `count` values of a v, vt or vn line, each a number single precision holds.
+void check_obj_values(std::istringstream& words, int count, const char* what, long long vertex, long long line,
+                      const std::string& path) {
+    for (int k = 0; k < count; ++k) {
+        std::string token;
+        double value = 0;
+        bool range = false;
+        if (!(words >> token) || !parse_real(token, value, range))
+            fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(line) + ": a " + what + " needs " +
+                                            std::to_string(count) + " numbers: " + path);
+        check_vertex_value(value, range, token, what, (unsigned long long)vertex, path);
+    }
+}
+
+}  // namespace
+
+// OpenMesh's OBJ reader asserts (aborting the process) on a face line without usable vertex
+// references, indexes its lists with what the file says, and drops a v, vt or vn line whose
+// numbers its stream cannot read (shifting every later index): each line is checked here.
+void check_obj_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     std::string line;
-    long long vertices = 0, number = 0;
+    long long defined[3] = {0, 0, 0}, number = 0;  // vertices, texture coordinates, normals
     while (std::getline(in, line)) {
-        ++number;
+        if (++number == 1) line.erase(0, byte_order_mark(line));
         // Keywords as OpenMesh reads them: the first whitespace-separated token of the line.
         std::istringstream words(line);
         std::string keyword, ref;
         if (!(words >> keyword)) continue;
         if (keyword == "v") {
-            ++vertices;
-            continue;
-        }
-        if (keyword != "f") continue;
-        int corners = 0;
-        while (words >> ref) {
-            std::size_t used = 0;
-            long long index = 0;
-            try {
-                index = std::stoll(ref, &used);
-            } catch (...) {
-                used = 0;
+            check_obj_values(words, 3, "coordinate", defined[0]++, number, path);
+        } else if (keyword == "vt") {
+            check_obj_values(words, 2, "texture coordinate", defined[1]++, number, path);
+        } else if (keyword == "vn") {
+            check_obj_values(words, 3, "normal", defined[2]++, number, path);
+        } else if (keyword == "f") {
+            int corners = 0;
+            while (words >> ref) {
+                check_obj_corner(ref, defined, number, path);
+                ++corners;
             }
-            if (used == 0 || (used < ref.size() && ref[used] != '/'))
-                fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": malformed face reference '" + ref +
-                                                "': " + path);
-            if (index == 0 || index > vertices || index < -vertices)
-                fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": face names vertex " +
-                                                std::to_string(index) + " but " + std::to_string(vertices) +
-                                                " vertices precede it: " + path);
-            ++corners;
+            if (corners < 3)
+                fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": a face needs three corners: " + path);
         }
-        if (corners < 3)
-            fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": a face needs three corners: " + path);
     }
 }
 
+// OpenMesh takes an STL as binary when its size is that of its declared triangle count, and
+// reads ascii ones through a float stream: nan, inf or a value beyond float's range stops it
+// without a word.  Every vertex and normal is checked, in either form.
+uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
+    // OpenMesh reads a binary header of 84 bytes before it knows the form: a shorter file left it
+    // deciding on bytes it never read (valgrind).  No facet fits in fewer, ascii or binary.
+    if (bytes < 84)
+        fail(CPC_ERROR_FILE_FORMAT, "STL file of " + std::to_string(bytes) + " bytes holds no facet: " + path);
+    std::ifstream in(path, std::ios::binary);
+    unsigned char head[84] = {};
+    in.read(reinterpret_cast<char*>(head), sizeof head);
+    const uint64_t triangles =
+        uint64_t(head[80]) | uint64_t(head[81]) << 8 | uint64_t(head[82]) << 16 | uint64_t(head[83]) << 24;
+    if (bytes >= 84 && bytes == 84 + 50 * triangles) {
+        unsigned char facet[50];
+        for (uint64_t t = 0; t < triangles && in.read(reinterpret_cast<char*>(facet), sizeof facet); ++t)
+            for (int k = 0; k < 12; ++k) {
+                float f;
+                std::memcpy(&f, facet + 4 * k, 4);  // STL is little endian, as this library's hosts are
+                check_vertex_value(f, false, "", k < 3 ? "normal" : "coordinate", 3 * t + (k < 3 ? 0 : (k - 3) / 3),
+                                   path);
+            }
+        return triangles;
+    }
+    in.clear();
+    in.seekg(0);
+    std::string line;
+    long long corner = 0, number = 0;
+    while (std::getline(in, line)) {
+        ++number;
+        std::istringstream words(line);
+        std::string keyword;
+        words >> keyword;
+        if (keyword == "vertex") {
+            check_obj_values(words, 3, "coordinate", corner++, number, path);
+        } else if (keyword == "facet") {
+            std::string normal;
+            if (words >> normal && normal == "normal") check_obj_values(words, 3, "normal", corner, number, path);
+        }
+    }
+    return uint64_t(corner / 3);
+}
 
 }  // namespace cpc

@@ -1,27 +1,41 @@
-// Checks of mesh files before OpenMesh reads them.  OpenMesh's readers trust
-// what files declare: a malformed PLY header makes its parser loop forever,
-// huge declared counts (PLY elements and face lists, OFF counts and corner
-// counts) make it read or allocate without end, and an OBJ face without
-// corners aborts it.  These checks refuse such files with FILE_FORMAT.
+// Checks of mesh files before OpenMesh reads them (OBJ, OFF, STL).  OpenMesh's
+// readers trust what files declare: huge declared counts (OFF counts and corner
+// counts) make them read or allocate without end, an OBJ face without corners
+// aborts them, and they read coordinates as float32 through streams, so a
+// "nan", "inf" or a value beyond float's range breaks their reading without a
+// word.  These checks refuse such files, naming the problem.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
-#include <map>
 #include <string>
-#include <vector>
 
 namespace cpc {
 
-// What a PLY holds that OpenMesh does not read.
-struct PlyExtras {
-    std::vector<double> texture_uvs;  // (texture_u, texture_v) per vertex, when the file names them so
-    std::map<std::string, std::vector<double>> vertex_properties;  // every other scalar of the vertices
-};
+// The body of a text file starts after a UTF-8 byte order mark, if there is one.
+std::size_t byte_order_mark(const std::string& first_line);
 
-// The header, then the body element by element: every value present and a
-// number, list lengths within what the file can hold.
-PlyExtras check_ply(const std::string& path, std::uintmax_t bytes);
-void check_off_header(const std::string& path, std::uintmax_t bytes);
-void check_obj_faces(const std::string& path);
+// A number token parsed whole (strtod); out_of_range when it over- or underflows a double.
+bool parse_real(const std::string& token, double& value, bool& out_of_range);
+
+// Refuses a value of vertex `vertex` that is not finite (NONFINITE_VALUE, "vertex N has a
+// non-finite coordinate" for positions) or that float32 cannot hold: beyond its range, or
+// nonzero and rounding to zero (FILE_FORMAT).  `what` names it ("coordinate", "normal", ...);
+// `text` is its spelling in the file, for the message (empty for binary values).
+void check_vertex_value(double value, bool out_of_range, const std::string& text, const char* what,
+                        unsigned long long vertex, const std::string& path);
+
+// A declared count that could not fit in the file's bytes (FILE_FORMAT).
+void check_declared_count(unsigned long long count, std::uintmax_t bytes, unsigned long long min_bytes,
+                          const std::string& what, const std::string& path);
+
+// A line as a message may quote it: printable ASCII, at most 60 characters.
+std::string printable(const std::string& line);
+
+// Whether the OFF holds comment lines (which OpenMesh's reader cannot read).
+bool check_off_file(const std::string& path, std::uintmax_t bytes);
+void check_obj_file(const std::string& path);
+// The number of facets (triangles) the STL holds.
+uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes);
 
 }  // namespace cpc

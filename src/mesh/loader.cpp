@@ -6,9 +6,13 @@
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 #include <OpenMesh/Core/System/omstream.hh>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cfloat>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +21,7 @@
 #include <sstream>
 
 #include "mesh/file_checks.hpp"
+#include "mesh/ply_reader.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -185,14 +190,105 @@ std::mutex& openmesh_mutex() {
     return m;
 }
 
+// The file OpenMesh reads: the input itself, or a copy without what its readers misread,
+// removed when done: a UTF-8 byte order mark (taken as part of the first keyword) and, in OFF,
+// comment lines (its reader takes them for the counts and vertices, and then reads counts it
+// never set: uninitialised memory, at times billions of faces).
+class OpenMeshInput {
+public:
+    OpenMeshInput(const std::string& path, const std::string& ext, bool drop_comments) : path_(path) {
+        std::ifstream in(path, std::ios::binary);
+        char head[3] = {};
+        const bool bom = in.read(head, 3) && std::string(head, 3) == "\xEF\xBB\xBF";
+        if (!bom && !drop_comments) return;
+        in.clear();
+        in.seekg(bom ? 3 : 0);
+        std::string name = (std::filesystem::temp_directory_path() / ("cpc-mesh-XXXXXX" + ext)).string();
+        const int fd = mkstemps(name.data(), int(ext.size()));
+        if (fd < 0) fail(CPC_ERROR_FILE_READ, "cannot make a temporary copy of " + path + " for its reader");
+        close(fd);
+        copy_ = path_ = name;
+        std::ofstream out(name, std::ios::binary | std::ios::trunc);
+        std::string line;
+        while (std::getline(in, line)) {
+            const std::size_t first = line.find_first_not_of(" \t\r");
+            if (!drop_comments || first == std::string::npos || line[first] != '#') out << line << '\n';
+        }
+        if (!out.flush()) {
+            std::remove(copy_.c_str());
+            fail(CPC_ERROR_FILE_READ, "cannot make a temporary copy of " + path + " for its reader");
+        }
+    }
+    ~OpenMeshInput() {
+        if (!copy_.empty()) std::remove(copy_.c_str());
+    }
+    OpenMeshInput(const OpenMeshInput&) = delete;
+    OpenMeshInput& operator=(const OpenMeshInput&) = delete;
+    const std::string& path() const { return path_; }
+
+private:
+    std::string path_, copy_;
+};
+
+// OBJ, OFF and STL through OpenMesh's readers, after the checks that keep them reading right.
+MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
+    const bool off_comments = ext == ".off" && check_off_file(path, bytes);
+    if (ext == ".obj") check_obj_file(path);
+    const uint64_t facets = ext == ".stl" || ext == ".stla" || ext == ".stlb" ? check_stl_file(path, bytes) : 0;
+    SoupImporter soup;
+    {
+        const OpenMeshInput input(path, ext, off_comments);
+        std::lock_guard<std::mutex> lock(openmesh_mutex());
+        // The library never prints: silence OpenMesh's own streams.
+        omerr().disable();
+        omout().disable();
+        omlog().disable();
+        OMIO::Options options = OMIO::Options::VertexTexCoord | OMIO::Options::FaceTexCoord;
+        if (!OMIO::IOManager().read(input.path(), soup, options))
+            fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
+    }
+    if (soup.bad_faces > 0)
+        fail(CPC_ERROR_FILE_FORMAT, std::to_string(soup.bad_faces) +
+                                        " faces have fewer than three corners or name vertices the file does not "
+                                        "define (a malformed vertex line?): " + path);
+    if (soup.n_vertices() == 0)
+        fail(CPC_ERROR_FILE_FORMAT, "no vertices could be read (malformed, or not a mesh): " + path);
+    // OpenMesh merges an STL's equal corners and drops the facets left with fewer than three.
+    if (soup.triangles.empty() && facets > 0)
+        fail(CPC_ERROR_EMPTY_MESH, "all " + std::to_string(facets) +
+                                       " STL facets have coinciding corners (zero extent, "
+                                       "or only degenerate facets): " +
+                                       path);
+    if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
+    const bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
+    std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
+    return build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
+                           any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
+}
+
+MeshData read_ply_file(const std::string& path, std::uintmax_t bytes) {
+    PlySoup soup = read_ply(path, bytes);
+    if (soup.positions.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no vertices: " + path);
+    if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
+    MeshData mesh = build_mesh_data(std::move(soup.positions), std::move(soup.triangles), std::move(soup.uvs),
+                                    std::move(soup.corner_uvs));
+    mesh.vertex_properties = std::move(soup.vertex_properties);
+    return mesh;
+}
+
 }  // namespace
 
 MeshData load_mesh_file(const std::string& path) {
     namespace fs = std::filesystem;
     std::error_code ec;
     if (path.empty()) fail(CPC_ERROR_FILE_NOT_FOUND, "empty mesh path");
-    if (!fs::exists(path, ec)) fail(CPC_ERROR_FILE_NOT_FOUND, "mesh file not found: " + path);
-    if (fs::is_directory(path, ec)) fail(CPC_ERROR_FILE_READ, "mesh path is a directory: " + path);
+    const fs::file_status status = fs::status(path, ec);
+    if (!fs::exists(status)) fail(CPC_ERROR_FILE_NOT_FOUND, "mesh file not found: " + path);
+    if (fs::is_directory(status)) fail(CPC_ERROR_FILE_READ, "mesh path is a directory: " + path);
+    // Opening a FIFO blocks until a writer comes, and a device or socket has no size to check
+    // declared counts against: only regular files (or links to them) are read.
+    if (!fs::is_regular_file(status))
+        fail(CPC_ERROR_FILE_READ, "mesh path is not a regular file (a FIFO, device or socket): " + path);
     {
         std::ifstream probe(path, std::ios::binary);
         if (!probe) fail(CPC_ERROR_FILE_READ, "cannot open mesh file for reading: " + path);
@@ -205,39 +301,15 @@ MeshData load_mesh_file(const std::string& path) {
     const std::uintmax_t bytes = fs::file_size(path, ec);
     if (ec) fail(CPC_ERROR_FILE_READ, "cannot read the size of " + path);
     if (bytes == 0) fail(CPC_ERROR_FILE_FORMAT, "mesh file is empty: " + path);
-    PlyExtras ply;
-    if (ext == ".ply") ply = check_ply(path, bytes);
-    if (ext == ".off") check_off_header(path, bytes);
-    if (ext == ".obj") check_obj_faces(path);
-
-    SoupImporter soup;
-    {
-        std::lock_guard<std::mutex> lock(openmesh_mutex());
-        // The library never prints: silence OpenMesh's own streams.
-        omerr().disable();
-        omout().disable();
-        omlog().disable();
-        OMIO::Options options = OMIO::Options::VertexTexCoord | OMIO::Options::FaceTexCoord;
-        if (!OMIO::IOManager().read(path, soup, options))
-            fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
-    }
-    if (soup.bad_faces > 0)
-        fail(CPC_ERROR_FILE_FORMAT, std::to_string(soup.bad_faces) +
-                                        " faces have fewer than three corners or name vertices the file does not "
-                                        "define (a malformed vertex line?): " + path);
-    if (soup.n_vertices() == 0)
-        fail(CPC_ERROR_FILE_FORMAT, "no vertices could be read (malformed, or not a mesh): " + path);
-    if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
-    bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
-    if (!any_uv && !ply.texture_uvs.empty() && ply.texture_uvs.size() == soup.uvs.size()) {
-        soup.uvs = std::move(ply.texture_uvs);  // texture_u, texture_v: uvs OpenMesh does not read
-        any_uv = true;
-    }
-    std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
-    MeshData mesh = build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
-                                    any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
-    for (auto& [name, values] : ply.vertex_properties)
-        if (values.size() == mesh.vertex_count()) mesh.vertex_properties[name] = std::move(values);
+    MeshData mesh = ext == ".ply" ? read_ply_file(path, bytes) : read_through_openmesh(path, ext, bytes);
+    // Scales resolve against the extent and edge lengths are single precision: a mesh of one
+    // point, or one wider than float's range, would give zero or infinite scales without a word.
+    const MeshReport& r = mesh.report;
+    if (!(r.bbox_diagonal > 0))
+        fail(CPC_ERROR_EMPTY_MESH, "mesh has zero extent: every vertex of its faces is at the same point: " + path);
+    if (r.bbox_diagonal > double(FLT_MAX))
+        fail(CPC_ERROR_FILE_FORMAT, "mesh extent (bounding-box diagonal " + std::to_string(r.bbox_diagonal) +
+                                        ") is beyond single precision's range: " + path);
     return mesh;
 }
 

@@ -1,5 +1,8 @@
 #include "mesh/pack.hpp"
 
+#include <xxhash.h>
+
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -10,7 +13,15 @@
 namespace cpc {
 namespace {
 
-constexpr char kMagic[8] = {'C', 'P', 'C', 'M', 'E', 'S', 'H', '1'};
+// The magic, then the XXH3 64-bit hash of everything after it, then the mesh: bytes changed in
+// transfer or storage are refused before anything in them is believed.
+constexpr char kMagic[8] = {'C', 'P', 'C', 'M', 'E', 'S', 'H', '2'};
+constexpr std::size_t kHashBytes = 8;
+constexpr std::size_t kHeader = sizeof kMagic + kHashBytes;
+
+uint64_t body_hash(const uint8_t* bytes, std::size_t size) {
+    return XXH3_64bits(bytes + kHeader, size - kHeader);
+}
 
 class Writer {
 public:
@@ -87,6 +98,7 @@ MeshReport read_report(Reader& in) {
 std::vector<uint8_t> pack_mesh(const MeshData& mesh) {
     Writer w;
     w.bytes.assign(kMagic, kMagic + sizeof kMagic);
+    w.scalar(uint64_t(0));  // the hash, once the rest is written
     w.array(mesh.positions);
     w.array(mesh.triangles);
     w.array(mesh.uvs);
@@ -108,14 +120,25 @@ std::vector<uint8_t> pack_mesh(const MeshData& mesh) {
         w.array(b->owned_triangle);
         w.array(b->frontier);
     }
+    const uint64_t hash = body_hash(w.bytes.data(), w.bytes.size());
+    std::memcpy(w.bytes.data() + sizeof kMagic, &hash, kHashBytes);
     return std::move(w.bytes);
 }
 
 MeshData unpack_mesh(const uint8_t* bytes, std::size_t size) {
     if (!bytes) fail(CPC_ERROR_NULL_ARGUMENT, "packed mesh bytes are NULL");
-    if (size < sizeof kMagic || std::memcmp(bytes, kMagic, sizeof kMagic) != 0)
-        Reader::bad("not bytes from cpc_mesh_pack (or from another version)");
-    Reader in(bytes + sizeof kMagic, size - sizeof kMagic);
+    if (size >= sizeof kMagic && std::memcmp(bytes, kMagic, sizeof kMagic - 1) == 0 &&
+        bytes[sizeof kMagic - 1] != uint8_t(kMagic[sizeof kMagic - 1]) && std::isdigit(bytes[sizeof kMagic - 1]))
+        Reader::bad("bytes of another packed format version (" + std::string(reinterpret_cast<const char*>(bytes), 8) +
+                    ", this library reads " + std::string(kMagic, 8) +
+                    "): pack the mesh again with this version's cpc_mesh_pack");
+    if (size < kHeader || std::memcmp(bytes, kMagic, sizeof kMagic) != 0)
+        Reader::bad("not bytes from cpc_mesh_pack (no CPCMESH magic)");
+    uint64_t hash = 0;
+    std::memcpy(&hash, bytes + sizeof kMagic, kHashBytes);
+    if (hash != body_hash(bytes, size))
+        Reader::bad("checksum mismatch: the bytes were corrupted or cut short in transfer or storage");
+    Reader in(bytes + kHeader, size - kHeader);
     std::vector<double> positions = in.array<double>("positions");
     std::vector<uint32_t> triangles = in.array<uint32_t>("triangles");
     std::vector<double> uvs = in.array<double>("uvs");
