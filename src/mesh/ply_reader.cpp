@@ -404,6 +404,7 @@ void read_faces(const PlyElement& e, unsigned long long vertices, PlyValues& val
         for (std::size_t c = 1; c + 1 < face.corners.size(); ++c) {
             const std::size_t fan[3] = {0, c, c + 1};
             for (std::size_t k : fan) soup.triangles.push_back(face.corners[k]);
+            if (texcoords < 0) continue;  // no corner uvs to keep
             for (std::size_t k : fan)
                 soup.corner_uvs.insert(soup.corner_uvs.end(),
                                        {uv ? face.texcoords[2 * k] : 0.0, uv ? face.texcoords[2 * k + 1] : 0.0});
