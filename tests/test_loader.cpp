@@ -399,3 +399,26 @@ TEST_CASE("an STL too short to hold a facet is refused before its reader reads p
         check_refused(files.put("short.stl", bytes), CPC_ERROR_FILE_FORMAT, "bytes holds no facet");
     }
 }
+
+TEST_CASE("an ascii STL facet without three whole vertex lines after its 'outer' is refused", "[mesh][loader]") {
+    // OpenMesh reads the three lines after any line holding "outer" as a word and three floats,
+    // keeping what a failed read leaves: uninitialised values (valgrind; found by fuzzing).
+    Files files("stl-outer");
+    for (const char* found : {"found-stl-outer-without-vertices", "found-stl-outer-bad-vertex"}) {
+        INFO(found);
+        std::ifstream f(std::string(CPC_SOURCE_DIR) + "/tests/fuzz/corpus/load/" + found, std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+        REQUIRE(bytes.size() > 84);
+        CHECK(attempt(files.put("found.stl", bytes.substr(1))).first == CPC_ERROR_FILE_FORMAT);
+    }
+    const std::string head = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n";
+    check_refused(files.put("two.stl", head + "endloop\nendfacet\nendsolid s\n"), CPC_ERROR_FILE_FORMAT,
+                  "line 6: a coordinate needs 3 numbers");
+    check_refused(files.put("short.stl", head + "vertex 0 1\nendloop\nendfacet\nendsolid s\n"), CPC_ERROR_FILE_FORMAT,
+                  "line 6: a coordinate needs 3 numbers");
+    // A normal is not used: one that is no number does not refuse the file.
+    const MeshData m = cpc::load_mesh_file(files.put(
+        "normal.stl", "solid s\nfacet normal x y z\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                      "endloop\nendfacet\nendsolid s\n"));
+    CHECK(m.triangles.size() == 3);
+}

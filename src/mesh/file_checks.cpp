@@ -275,9 +275,10 @@ void check_obj_file(const std::string& path) {
     }
 }
 
-// OpenMesh takes an STL as binary when its size is that of its declared triangle count, and
-// reads ascii ones through a float stream: nan, inf or a value beyond float's range stops it
-// without a word.  Every vertex and normal is checked, in either form.
+// OpenMesh takes an STL as binary when its size is that of its declared triangle count; in an
+// ascii one, any line holding "outer" starts a facet whose next three lines it reads as a word
+// and three floats through a stream, keeping what a failed read leaves (uninitialised, under
+// valgrind).  Those lines are checked as it reads them; normals are not used.
 uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
     // OpenMesh reads a binary header of 84 bytes before it knows the form: a shorter file left it
     // deciding on bytes it never read (valgrind).  No facet fits in fewer, ascii or binary.
@@ -288,14 +289,13 @@ uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
     in.read(reinterpret_cast<char*>(head), sizeof head);
     const uint64_t triangles =
         uint64_t(head[80]) | uint64_t(head[81]) << 8 | uint64_t(head[82]) << 16 | uint64_t(head[83]) << 24;
-    if (bytes >= 84 && bytes == 84 + 50 * triangles) {
+    if (bytes == 84 + 50 * triangles) {
         unsigned char facet[50];
         for (uint64_t t = 0; t < triangles && in.read(reinterpret_cast<char*>(facet), sizeof facet); ++t)
-            for (int k = 0; k < 12; ++k) {
+            for (int k = 3; k < 12; ++k) {  // after the normal, three corners
                 float f;
                 std::memcpy(&f, facet + 4 * k, 4);  // STL is little endian, as this library's hosts are
-                check_vertex_value(f, false, "", k < 3 ? "normal" : "coordinate", 3 * t + (k < 3 ? 0 : (k - 3) / 3),
-                                   path);
+                check_vertex_value(f, false, "", "coordinate", 3 * t + (k - 3) / 3, path);
             }
         return triangles;
     }
@@ -305,14 +305,15 @@ uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
     long long corner = 0, number = 0;
     while (std::getline(in, line)) {
         ++number;
-        std::istringstream words(line);
-        std::string keyword;
-        words >> keyword;
-        if (keyword == "vertex") {
+        if (line.find("outer") == std::string::npos && line.find("OUTER") == std::string::npos) continue;
+        for (int k = 0; k < 3; ++k) {
+            std::string word;
+            ++number;
+            std::istringstream words(std::getline(in, line) ? line : std::string());
+            if (!(words >> word))
+                fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": an STL facet needs three vertex "
+                                                                               "lines after its 'outer loop': " + path);
             check_obj_values(words, 3, "coordinate", corner++, number, path);
-        } else if (keyword == "facet") {
-            std::string normal;
-            if (words >> normal && normal == "normal") check_obj_values(words, 3, "normal", corner, number, path);
         }
     }
     return uint64_t(corner / 3);
