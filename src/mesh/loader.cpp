@@ -255,10 +255,8 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
         fail(CPC_ERROR_FILE_FORMAT, "no vertices could be read (malformed, or not a mesh): " + path);
     // OpenMesh merges an STL's equal corners and drops the facets left with fewer than three.
     if (soup.triangles.empty() && facets > 0)
-        fail(CPC_ERROR_EMPTY_MESH, "all " + std::to_string(facets) +
-                                       " STL facets have coinciding corners (zero extent, "
-                                       "or only degenerate facets): " +
-                                       path);
+        fail(CPC_ERROR_EMPTY_MESH, "all " + std::to_string(facets) + " STL facets have coinciding corners "
+                                   "(zero extent, or only degenerate facets): " + path);
     if (soup.triangles.empty()) fail(CPC_ERROR_EMPTY_MESH, "mesh file has no faces: " + path);
     const bool any_uv = std::find(soup.has_uv.begin(), soup.has_uv.end(), 1) != soup.has_uv.end();
     std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
