@@ -23,6 +23,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PNG REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(TinyGLTF REQUIRED)
 find_package(Threads REQUIRED)
 
 # OpenCL C sources, embedded as string constants, in the order they are compiled (each uses the
@@ -47,6 +48,7 @@ add_library(cpc_core OBJECT
   src/api/mesh.cpp
   src/api/field.cpp
   src/api/atlas.cpp
+  src/api/clients.cpp
   src/mesh/mesh_data.cpp
   src/mesh/generators.cpp
   src/mesh/loader.cpp
@@ -69,6 +71,7 @@ add_library(cpc_core OBJECT
   src/io/ply_writer.cpp
   src/io/obj_writer.cpp
   src/io/png_writer.cpp
+  src/io/gltf_writer.cpp
   src/bake/atlas.cpp
   src/bake/texel_map.cpp
   src/bake/bake.cpp
@@ -83,11 +86,11 @@ target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
 target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
 # The ABI check (tests/abi) reads the public types from the debug information of the C boundary.
 # Paths in it are relative to the source tree, so the baseline is the same on every machine.
-set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp src/api/atlas.cpp PROPERTIES
+set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp src/api/atlas.cpp src/api/clients.cpp PROPERTIES
   COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
 target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
-  Eigen3::Eigen)
+  Eigen3::Eigen TinyGLTF::TinyGLTF)
 set_target_properties(cpc_core PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden
@@ -95,7 +98,8 @@ set_target_properties(cpc_core PROPERTIES
 
 add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG)
+target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
+  TinyGLTF::TinyGLTF)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${CPC_SOVERSION}
@@ -155,6 +159,8 @@ install(TARGETS cpc-bake cpc-bench cpc-analyze RUNTIME DESTINATION ${CMAKE_INSTA
 install(DIRECTORY tools/presets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/libcpc/presets)
 install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT cpcTargets NAMESPACE cpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)
+# The build tree as a package too (cpc_DIR=build), e.g. for the Python package.
+export(EXPORT cpcTargets NAMESPACE cpc:: FILE ${CMAKE_CURRENT_BINARY_DIR}/cpcTargets.cmake)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in
   "@PACKAGE_INIT@\ninclude(\"\${CMAKE_CURRENT_LIST_DIR}/cpcTargets.cmake\")\ncheck_required_components(cpc)\n")
 configure_package_config_file(${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in

@@ -836,6 +836,54 @@ CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, c
 CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
                                        const cpc_ply_options* options);
 
+/* ------------------------------------------- arrays, colours and glTF */
+
+/* The mesh's vertex positions, xyz per vertex in its order (`capacity` scalars of `type`,
+ * at least 3 * vertex count), and its triangles, 3 indices each (capacity >= 3 * triangle
+ * count): e.g. for numpy or a 3D application.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER
+ * (type).  Thread safe. */
+CPC_API cpc_result cpc_mesh_get_positions(cpc_mesh mesh, int32_t type, void* dst, size_t capacity);
+CPC_API cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t capacity);
+
+typedef struct cpc_color_options {
+    size_t size;            /* sizeof(cpc_color_options) */
+    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
+} cpc_color_options;
+
+CPC_API cpc_result cpc_color_options_init(cpc_color_options* options);
+
+/* The perceptual colour map of ln Q as 8-bit sRGB, 3 bytes each: per vertex of a field (the
+ * range over its used vertices, as cpc_field_write_ply colours them), or per texel of an
+ * image, row 0 at the top (the range over its covered texels, as its preview).  options may
+ * be NULL.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER (percentiles, colour map). */
+CPC_API cpc_result cpc_field_get_colors(cpc_field field, const cpc_color_options* options, uint8_t* dst,
+                                        size_t capacity);
+CPC_API cpc_result cpc_image_get_colors(cpc_image image, const cpc_color_options* options, uint8_t* dst,
+                                        size_t capacity);
+
+typedef struct cpc_gltf_options {
+    size_t size;            /* sizeof(cpc_gltf_options) */
+    double low_percentile;  /* colour range as cpc_color_options; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* borrowed */
+} cpc_gltf_options;
+
+CPC_API cpc_result cpc_gltf_options_init(cpc_gltf_options* options);
+
+/* Binary glTF 2.0 (.glb, atomic) of the field's mesh: one primitive with POSITION, NORMAL
+ * (area-weighted) and indices.  With an atlas and an image baked on it: TEXCOORD_0 from the
+ * atlas (vertices split at uv seams), the colour map of the image embedded as a PNG in the
+ * material's pbrMetallicRoughness.baseColorTexture, and Q as a second embedded PNG
+ * (16-bit grey, ln Q linear from its minimum to its maximum over the covered texels) named by
+ * the material's extras "cpc_q" {"index", "texCoord", "lnq_min", "lnq_max"}: Q = exp(lnq_min
+ * + (lnq_max - lnq_min) * value / 65535).  Without them (both NULL): COLOR_0 holds the
+ * field's colours per vertex.  Errors: NULL_ARGUMENT (an image without its atlas or the
+ * reverse), INVALID_PARAMETER (another mesh's atlas or image, options), FILE_WRITE. */
+CPC_API cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image image, const char* path,
+                                        const cpc_gltf_options* options);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

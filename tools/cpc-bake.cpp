@@ -325,6 +325,11 @@ int main(int argc, char** argv) {
     app.add_flag("--half", half, "16-bit half floats in the EXR instead of 32-bit")->group(atlas_group);
     app.add_option("--preview", preview_path, "Write a PNG render of the textured mesh (needs no --atlas)")
         ->group(atlas_group);
+    std::string gltf_path;
+    app.add_option("--gltf", gltf_path,
+                   "Write binary glTF 2.0 (.glb): with --atlas or --preview the colour texture and Q embedded, "
+                   "else vertex colours")
+        ->group(atlas_group);
     app.add_option("--preview-size", view_size, "Pixels of each preview view")
         ->check(CLI::Range(16, 8192))->capture_default_str()->group(atlas_group);
     app.add_option("--views", views, "Preview views side by side")
@@ -731,6 +736,12 @@ int main(int argc, char** argv) {
             else
                 check(cpc_image_write_preview(image, atlas, preview_path.c_str(), &vopt));
         }
+        if (!gltf_path.empty()) {
+            cpc_gltf_options gopt;
+            cpc_gltf_options_init(&gopt);
+            if (!colour_map.empty()) gopt.colormap = colour_map.c_str();
+            check(cpc_field_write_gltf(field, atlas, image, gltf_path.c_str(), &gopt));
+        }
         const double seconds_write = seconds_since(t_write);
 
         cpc_field_report rep;
@@ -825,6 +836,7 @@ int main(int argc, char** argv) {
             }
             if (!atlas_path.empty()) j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path);
             if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
+            if (!gltf_path.empty()) j["outputs"]["gltf"] = absolute(gltf_path);
 #ifdef CPC_BAKE_MPI
             j["mpi"] = {{"ranks", mpi_report.ranks},
                         {"blocks", mpi_report.blocks},
@@ -871,6 +883,7 @@ int main(int argc, char** argv) {
             if (!atlas_path.empty())
                 std::printf("wrote       %s, %s (+ .mtl)\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str());
             if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
+            if (!gltf_path.empty()) std::printf("wrote       %s\n", absolute(gltf_path).c_str());
         }
     } catch (const Done&) {
     } catch (const Failure& f) {

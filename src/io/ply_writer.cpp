@@ -18,17 +18,8 @@ unsigned char* put(unsigned char* p, T value) {
     return p + sizeof(T);
 }
 
-// The PLY's vertices when uvs split them at seams: each one's original
-// vertex and uv, and the triangles renumbered onto them.
-struct SplitVertices {
-    std::vector<uint32_t> origin;
-    std::vector<float> st;  // s, t of each
-    std::vector<uint32_t> triangles;
-};
+}  // namespace
 
-// One PLY vertex per distinct (vertex, uv) pair, ordered by original vertex,
-// then by the pair's first corner.  Vertices in no triangle have no pair and
-// are left out.
 SplitVertices split_at_seams(const MeshData& mesh, const std::vector<double>& uv) {
     const std::size_t corners = mesh.triangles.size();
     const auto& tri = mesh.triangles;
@@ -71,6 +62,8 @@ SplitVertices split_at_seams(const MeshData& mesh, const std::vector<double>& uv
     for (std::size_t c = 0; c < corners; ++c) split.triangles[c] = rank[pair_of[c]];
     return split;
 }
+
+namespace {
 
 std::string make_header(bool ascii, std::size_t vertices, std::size_t faces, bool colors, bool uvs) {
     std::string header = "ply\nformat ";

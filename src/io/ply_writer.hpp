@@ -23,6 +23,17 @@ struct PlyVertexData {
     const std::vector<double>* corner_uvs = nullptr;
 };
 
+// Vertices split where uvs differ at seams: each one's original vertex and uv, and the
+// triangles renumbered onto them.  One per distinct (vertex, uv) pair, ordered by original
+// vertex, then by the pair's first corner; vertices in no triangle have no pair and are left
+// out.  uv: 6 per triangle as in MeshData.
+struct SplitVertices {
+    std::vector<uint32_t> origin;
+    std::vector<float> st;  // s, t of each
+    std::vector<uint32_t> triangles;
+};
+SplitVertices split_at_seams(const MeshData& mesh, const std::vector<double>& uv);
+
 // Atomic (see io/atomic_file.hpp).  Throws cpc::Error(INVALID_PARAMETER) when
 // the per-vertex or per-corner arrays do not fit the mesh, (NONFINITE_VALUE)
 // on a uv that is not finite, and (FILE_WRITE) when the file cannot be written.

@@ -25,8 +25,16 @@ struct PngFailure {
 
 void on_png_warning(png_structp, png_const_charp) {}
 
-// Plain C state only between setjmp and longjmp: no destructor is skipped.
-bool write_rows(std::FILE* file, const uint8_t* rgb, int width, int height, PngFailure* failure) {
+void append_bytes(png_structp png, png_bytep data, png_size_t length) {
+    auto* out = static_cast<std::vector<uint8_t>*>(png_get_io_ptr(png));
+    out->insert(out->end(), data, data + length);
+}
+
+void flush_nothing(png_structp) {}
+
+// Plain C state only between setjmp and longjmp: no destructor is skipped (out was made before).
+bool encode_rows(std::vector<uint8_t>* out, const uint8_t* pixels, int width, int height, int channels, int depth,
+                 PngFailure* failure) {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, failure, on_png_error, on_png_warning);
     if (!png) {
         std::snprintf(failure->message, sizeof failure->message, "out of memory");
@@ -42,12 +50,14 @@ bool write_rows(std::FILE* file, const uint8_t* rgb, int width, int height, PngF
         png_destroy_write_struct(&png, &info);
         return false;
     }
-    png_init_io(png, file);
-    png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+    png_set_write_fn(png, out, append_bytes, flush_nothing);
+    png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), depth,
+                 channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
-    const std::size_t stride = 3 * std::size_t(width);
-    for (int y = 0; y < height; ++y) png_write_row(png, rgb + stride * std::size_t(y));
+    if (depth == 16) png_set_swap(png);  // samples are given in the machine's (little endian) order
+    const std::size_t stride = std::size_t(channels) * std::size_t(depth / 8) * std::size_t(width);
+    for (int y = 0; y < height; ++y) png_write_row(png, pixels + stride * std::size_t(y));
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
     return true;
@@ -55,17 +65,26 @@ bool write_rows(std::FILE* file, const uint8_t* rgb, int width, int height, PngF
 
 }  // namespace
 
-void write_png(const std::string& path, const uint8_t* rgb, int width, int height) {
-    const std::string where = "PNG '" + path + "': ";
-    if (!rgb) fail(CPC_ERROR_NULL_ARGUMENT, where + "no pixels");
+std::vector<uint8_t> encode_png(const uint8_t* pixels, int width, int height, int channels, int depth,
+                                const std::string& what) {
+    const std::string where = what + ": ";
+    if (!pixels) fail(CPC_ERROR_NULL_ARGUMENT, where + "no pixels");
     if (width <= 0 || height <= 0)
         fail(CPC_ERROR_INVALID_PARAMETER,
              where + "size " + std::to_string(width) + " x " + std::to_string(height) + " is not positive");
+    if ((channels != 1 && channels != 3) || (depth != 8 && depth != 16))
+        fail(CPC_ERROR_INVALID_PARAMETER, where + "channels must be 1 or 3 and depth 8 or 16");
+    std::vector<uint8_t> out;
     PngFailure failure;
+    if (!encode_rows(&out, pixels, width, height, channels, depth, &failure))
+        fail(CPC_ERROR_FILE_WRITE, "cannot encode " + where + failure.message);
+    return out;
+}
+
+void write_png(const std::string& path, const uint8_t* rgb, int width, int height) {
+    const std::vector<uint8_t> bytes = encode_png(rgb, width, height, 3, 8, "PNG '" + path + "'");
     write_file_atomically(path, [&](std::FILE* file) {
-        if (!write_rows(file, rgb, width, height, &failure))
-            fail(CPC_ERROR_FILE_WRITE, "cannot write " + where + failure.message);
-        return true;
+        return std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
     });
 }
 

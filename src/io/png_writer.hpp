@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace cpc {
 
@@ -11,5 +12,10 @@ namespace cpc {
 // (FILE_WRITE) naming the path and the problem when writing fails; the target
 // is then untouched.
 void write_png(const std::string& path, const uint8_t* rgb, int width, int height);
+
+// The PNG file's bytes of 1 (grey) or 3 (RGB) channels of 8 or 16 bits (16: uint16_t samples in
+// the machine's order), rows top to bottom; `what` names it in errors, which are as above.
+std::vector<uint8_t> encode_png(const uint8_t* pixels, int width, int height, int channels, int depth,
+                                const std::string& what);
 
 }  // namespace cpc
