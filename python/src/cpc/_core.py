@@ -136,6 +136,25 @@ def _scalar_type(arr):
     raise TypeError("coordinates must be float32 or float64, not %s" % arr.dtype)
 
 
+def _rows(array, width, name):
+    """A float32/float64 array of shape (n, width) and its row stride in bytes: read in place when
+    each row's values are packed (rows may be apart, as in a column slice of a wider array),
+    else copied once into C order."""
+    arr = np.asarray(array)
+    if arr.dtype not in (np.float32, np.float64):
+        arr = arr.astype(np.float64)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError("%s must have shape (n, %d), not %s" % (name, width, arr.shape))
+    if arr.strides[1] != arr.itemsize or arr.strides[0] < width * arr.itemsize:
+        arr = np.ascontiguousarray(arr)
+    return arr, arr.strides[0]
+
+
+def _address(arr):
+    """The array's first element as a C pointer (the caller keeps the array alive)."""
+    return ffi.cast("const void*", arr.__array_interface__["data"][0])
+
+
 class Mesh:
     """A validated triangle mesh (immutable).  Build it with :meth:`from_arrays`, :meth:`load`,
     :meth:`icosphere`, :meth:`torus`, :meth:`grid` or :meth:`from_trimesh`."""
@@ -154,13 +173,10 @@ class Mesh:
     def from_arrays(cls, vertices, faces, uvs=None, context=None):
         """A mesh from numpy arrays: ``vertices`` (n, 3) float32 or float64, ``faces`` (m, 3)
         integer vertex indices, ``uvs`` None, per vertex (n, 2) or per face corner (m, 3, 2)
-        (seams).  The library copies them once, straight from the arrays' memory (float
-        arrays and uint32 faces in C order are read in place)."""
-        v = np.ascontiguousarray(vertices)
-        if v.dtype not in (np.float32, np.float64):
-            v = v.astype(np.float64)
-        if v.ndim != 2 or v.shape[1] != 3:
-            raise ValueError("vertices must have shape (n, 3), not %s" % (v.shape,))
+        (seams).  The library copies them once, straight from the arrays' memory: float rows
+        whose values are packed (any row stride, e.g. a column slice) and C-order uint32 faces
+        are read in place, anything else is converted first."""
+        v, v_stride = _rows(vertices, 3, "vertices")
         f = np.asarray(faces)
         if f.ndim != 2 or f.shape[1] != 3:
             raise ValueError("faces must have shape (m, 3), not %s" % (f.shape,))
@@ -172,19 +188,20 @@ class Mesh:
             f = f.astype(np.uint32)
         f = np.ascontiguousarray(f)
         desc = sized("cpc_mesh_desc", lib.cpc_mesh_desc_init)
-        desc.positions = ffi.from_buffer(v)
+        desc.positions = _address(v)
         desc.position_type = _scalar_type(v)
+        desc.position_stride = v_stride
         desc.vertex_count = len(v)
         desc.triangles = ffi.cast("const uint32_t*", ffi.from_buffer(f))
         desc.triangle_count = len(f)
         keep = [v, f]
         if uvs is not None:
-            u = np.ascontiguousarray(uvs)
-            if u.dtype not in (np.float32, np.float64):
-                u = u.astype(np.float64)
+            u = np.asarray(uvs)
             if u.shape == (len(v), 2):
-                desc.uvs, desc.uv_type = ffi.from_buffer(u), _scalar_type(u)
+                u, desc.uv_stride = _rows(u, 2, "uvs")
+                desc.uvs, desc.uv_type = _address(u), _scalar_type(u)
             elif u.shape == (len(f), 3, 2):
+                u = np.ascontiguousarray(u, dtype=u.dtype if u.dtype in (np.float32, np.float64) else np.float64)
                 desc.corner_uvs, desc.corner_uv_type = ffi.from_buffer(u), _scalar_type(u)
             else:
                 raise ValueError("uvs must have shape (n, 2) per vertex or (m, 3, 2) per corner, not %s" % (u.shape,))
