@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import cpc
-from conftest import need, shared_mesh
+from conftest import need, shared_mesh, unavailable
 
 SMALL = dict(sigma=0.5, seed=3)
 
@@ -334,3 +334,19 @@ def test_field_colours_are_the_ply_colours(tmp_path):
     field.write_ply(tmp_path / "f.ply", colormap="sea")
     back = trimesh.load(str(tmp_path / "f.ply"), process=False)
     assert np.array_equal(back.visual.vertex_colors[:, :3], field.colors(colormap="sea"))
+
+
+def test_opencl_and_reference_contexts_give_the_same_texture():
+    from cpc._native import ffi, lib
+
+    count = ffi.new("size_t*")
+    assert lib.cpc_device_count(count) == lib.CPC_SUCCESS
+    if count[0] == 0:
+        unavailable("no OpenCL device")
+    mesh = icosphere(4)
+    opencl = cpc.Context("opencl")
+    assert opencl.engine == "opencl"
+    on_device = cpc.synthesize(mesh, context=opencl, metric="graph", **SMALL)
+    on_cpu = cpc.synthesize(mesh, context=cpc.Context("reference", threads=2), metric="graph", **SMALL)
+    assert on_device.report["engine"] == "opencl"
+    assert np.array_equal(on_device.lnq, on_cpu.lnq)
