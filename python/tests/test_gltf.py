@@ -102,6 +102,19 @@ def test_without_an_atlas_the_colours_are_per_vertex(tmp_path):
     assert np.array_equal(accessor(gltf, prim.attributes.POSITION), mesh.vertices.astype(np.float32))
 
 
+def test_vertices_in_no_triangle_get_unit_normals(tmp_path):
+    pygltflib = need("pygltflib")
+    grid = cpc.Mesh.grid(1.0, 1.0, 16, 16)
+    vertices = np.vstack([grid.vertices, [[5.0, 5.0, 5.0]]])  # one vertex in no triangle
+    mesh = cpc.Mesh.from_arrays(vertices, grid.faces)
+    path = tmp_path / "isolated.glb"
+    cpc.synthesize(mesh, sigma=0.5).write_gltf(path)
+    gltf = pygltflib.GLTF2().load(str(path))
+    normals = accessor(gltf, gltf.meshes[0].primitives[0].attributes.NORMAL)
+    assert len(normals) == len(vertices)
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1, atol=1e-6)
+
+
 def test_trimesh_reads_the_textured_glb(spot, tmp_path):
     trimesh = need("trimesh")
     need("PIL")

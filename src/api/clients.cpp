@@ -105,11 +105,15 @@ cpc::GltfMesh gltf_mesh(cpc_field field, cpc_atlas atlas, cpc_image image, const
     }
     g.positions.resize(3 * origin.size());
     g.normals.resize(3 * origin.size());
-    for (std::size_t i = 0; i < origin.size(); ++i)
+    for (std::size_t i = 0; i < origin.size(); ++i) {
+        const double* n = &normals[3 * std::size_t(origin[i])];
+        // glTF wants unit normals: a vertex in no triangle (zero normal) gets +z.
+        const bool none = n[0] == 0 && n[1] == 0 && n[2] == 0;
         for (int k = 0; k < 3; ++k) {
             g.positions[3 * i + k] = float(mesh.positions[3 * std::size_t(origin[i]) + k]);
-            g.normals[3 * i + k] = float(normals[3 * std::size_t(origin[i]) + k]);
+            g.normals[3 * i + k] = none ? float(k == 2) : float(n[k]);
         }
+    }
     return g;
 }
 
