@@ -10,6 +10,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libpng-dev libeigen3-dev abigail-tools clang libclang-rt-14-dev
   libopenmpi-dev openmpi-bin
   libxxhash-dev valgrind
+  libtinygltf-dev python3-venv python3-cffi python3-numpy
 )
 
 missing=()
