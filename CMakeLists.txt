@@ -12,6 +12,9 @@ endif()
 
 # ABI number of libcpc.so; bump when a released signature or struct layout changes.
 set(CPC_SOVERSION 0)
+# The version above is the only one: the public header, the tools' --version, the CMake and
+# pkg-config packages and the Debian packages all read it.
+configure_file(cmake/cpc_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/cpc_version.h @ONLY)
 
 option(CPC_BUILD_TESTS "Build the test suite" ON)
 option(CPC_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
@@ -76,7 +79,7 @@ add_library(cpc_core OBJECT
   src/bake/preview.cpp
 )
 target_include_directories(cpc_core
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated/include ${CMAKE_CURRENT_SOURCE_DIR}/src
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
 # The shared process code must round exactly as OpenCL does with FP_CONTRACT OFF.
@@ -94,7 +97,8 @@ set_target_properties(cpc_core PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON)
 
 add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
-target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>)
 target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}
@@ -123,7 +127,7 @@ if(MPI_C_FOUND)
   target_link_libraries(cpc-bake-mpi PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json MPI::MPI_C)
   target_compile_options(cpc-bake-mpi PRIVATE -Wall -Wextra)
   set_target_properties(cpc-bake-mpi PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-  install(TARGETS cpc-bake-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(TARGETS cpc-bake-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT mpi)
 else()
   message(STATUS "MPI not found: cpc-bake-mpi is not built")
 endif()
@@ -147,14 +151,17 @@ endif()
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 target_include_directories(cpc PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Components: runtime (the library), dev (what builds against it), tools, mpi (cmake/packaging.cmake).
 install(TARGETS cpc EXPORT cpcTargets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS cpc-bake cpc-bench cpc-analyze RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY tools/presets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/libcpc/presets)
-install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT cpcTargets NAMESPACE cpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT dev
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
+install(TARGETS cpc-bake cpc-bench cpc-analyze RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
+install(DIRECTORY tools/presets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/libcpc/presets COMPONENT tools)
+install(FILES include/cpc.h ${CMAKE_CURRENT_BINARY_DIR}/generated/include/cpc_version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
+install(FILES tests/abi/libcpc.so.${CPC_SOVERSION}.abi DESTINATION ${CMAKE_INSTALL_DATADIR}/libcpc/abi COMPONENT dev)
+install(EXPORT cpcTargets NAMESPACE cpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc COMPONENT dev)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in
   "@PACKAGE_INIT@\ninclude(\"\${CMAKE_CURRENT_LIST_DIR}/cpcTargets.cmake\")\ncheck_required_components(cpc)\n")
 configure_package_config_file(${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in
@@ -163,10 +170,16 @@ configure_package_config_file(${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cpcConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/cpcConfigVersion.cmake
-  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc COMPONENT dev)
+# The prefix relative to the .pc file, so that an unpacked or relocated tree works (multiarch
+# library folders included).
+file(RELATIVE_PATH CPC_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" CPC_PC_TO_PREFIX "${CPC_PC_TO_PREFIX}")
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc.in
-  "prefix=\${pcfiledir}/../..\nlibdir=\${prefix}/@CMAKE_INSTALL_LIBDIR@\nincludedir=\${prefix}/@CMAKE_INSTALL_INCLUDEDIR@\n\n"
+  "prefix=\${pcfiledir}/@CPC_PC_TO_PREFIX@\nlibdir=\${prefix}/@CMAKE_INSTALL_LIBDIR@\nincludedir=\${prefix}/@CMAKE_INSTALL_INCLUDEDIR@\n\n"
   "Name: cpc\nDescription: compound Poisson cascade textures on triangle meshes\nVersion: @PROJECT_VERSION@\n"
   "Libs: -L\${libdir} -lcpc\nCflags: -I\${includedir}\n")
 configure_file(${CMAKE_CURRENT_BINARY_DIR}/cpc.pc.in ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc @ONLY)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cpc.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT dev)
+include(cmake/manpages.cmake)
+include(cmake/packaging.cmake)

@@ -52,9 +52,8 @@ extern "C" {
 
 /* ---------------------------------------------------------------- versions */
 
-#define CPC_VERSION_MAJOR 0
-#define CPC_VERSION_MINOR 1
-#define CPC_VERSION_PATCH 0
+/* CPC_VERSION_MAJOR, _MINOR and _PATCH, generated from the build's version. */
+#include "cpc_version.h"
 /* major * 10000 + minor * 100 + patch */
 #define CPC_VERSION_NUMBER \
     (CPC_VERSION_MAJOR * 10000 + CPC_VERSION_MINOR * 100 + CPC_VERSION_PATCH)

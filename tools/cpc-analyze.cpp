@@ -291,6 +291,7 @@ int main(int argc, char** argv) {
     app.add_option("--histogram", histogram_svg, "Write the histogram of ln Q as SVG");
     app.add_option("--covariance", covariance_svg, "Write the covariance against log-distance as SVG");
     app.add_flag("--json", json, "Machine-readable results on stdout");
+    app.set_version_flag("--version", std::string("cpc-analyze ") + cpc_version_string());
     CLI11_PARSE(app, argc, argv);
 
     cpc_context ctx = nullptr;

@@ -369,7 +369,11 @@ int main(int argc, char** argv) {
     app.add_flag("--json", json, "Print a machine-readable summary on stdout");
     app.add_flag("--ascii", ascii, "Write ascii PLY instead of binary little endian");
     app.add_flag("-q,--quiet", quiet, "No progress bar and no human-readable summary");
+#ifdef CPC_BAKE_MPI
+    app.set_version_flag("--version", std::string("cpc-bake-mpi ") + cpc_version_string());
+#else
     app.set_version_flag("--version", std::string("cpc-bake ") + cpc_version_string());
+#endif
 
     // The preset first, so that the flags parsed next override it.
     for (int i = 1; i < argc; ++i) {

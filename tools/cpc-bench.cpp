@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
                    "Also cut each workload into this many blocks (several counts: e.g. 2 4 16 64) with a halo of "
                    "the patterns' reach, and report what the largest block holds: a rank's share of the mesh")
         ->check(CLI::Range(1, 4096));
+    app.set_version_flag("--version", std::string("cpc-bench ") + cpc_version_string());
     CLI11_PARSE(app, argc, argv);
 
     const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
