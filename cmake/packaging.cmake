@@ -48,39 +48,43 @@ set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ${CMAKE_CURRENT_BINARY_DIR})
 set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
 set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS_POLICY ">=")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+# Component dependencies become Depends: libcpc0 (= version).
+set(CPACK_DEBIAN_ENABLE_COMPONENT_DEPENDS ON)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 
+# Descriptions: a synopsis, then what every package says, then what this one holds.
+set(cpc_about "libcpc paints multifractal compound Poisson cascade textures directly on
+triangle meshes, without a UV mapping, on OpenCL devices or on the CPU.")
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SECTION libs)
+# The ldconfig trigger Debian asks of a shared library package (CPack also calls ldconfig itself).
+file(WRITE ${cpc_debian}/triggers "activate-noawait ldconfig\n")
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_CONTROL_EXTRA ${cpc_debian}/triggers)
 # Without an OpenCL driver the library runs its CPU reference engine: the ICD is recommended.
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_RECOMMENDS "pocl-opencl-icd | opencl-icd")
 set(CPACK_COMPONENT_RUNTIME_DESCRIPTION "compound Poisson cascade textures on triangle meshes
- libcpc paints multifractal compound Poisson cascade textures directly on
- triangle meshes, without a UV mapping, on OpenCL devices or on the CPU.
- .
- This package holds the shared library.")
+${cpc_about}
+
+This package holds the shared library.")
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_COMPONENT_DEV_DEPENDS runtime)
 set(CPACK_COMPONENT_DEV_DESCRIPTION "compound Poisson cascade textures on meshes (development files)
- libcpc paints multifractal compound Poisson cascade textures directly on
- triangle meshes, without a UV mapping, on OpenCL devices or on the CPU.
- .
- This package holds the C header, the CMake package (cpc::cpc), the
- pkg-config file and the ABI baseline of the library.")
+${cpc_about}
+
+This package holds the C header, the CMake package (cpc::cpc), the
+pkg-config file and the ABI baseline of the library.")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_SECTION graphics)
 set(CPACK_COMPONENT_TOOLS_DEPENDS runtime)
 set(CPACK_COMPONENT_TOOLS_DESCRIPTION "command-line tools of libcpc (bake, analyze, bench)
- libcpc paints multifractal compound Poisson cascade textures directly on
- triangle meshes, without a UV mapping, on OpenCL devices or on the CPU.
- .
- This package holds cpc-bake (PLY, EXR atlases, OBJ, PNG previews),
- cpc-analyze (statistics against the theory), cpc-bench and the presets.")
+${cpc_about}
+
+This package holds cpc-bake (PLY, EXR atlases, OBJ, PNG previews),
+cpc-analyze (statistics against the theory), cpc-bench and the presets.")
 set(CPACK_DEBIAN_MPI_PACKAGE_SECTION graphics)
 set(CPACK_COMPONENT_MPI_DEPENDS runtime)
 set(CPACK_DEBIAN_MPI_PACKAGE_RECOMMENDS "openmpi-bin")
 set(CPACK_COMPONENT_MPI_DESCRIPTION "MPI driver of libcpc's cpc-bake
- libcpc paints multifractal compound Poisson cascade textures directly on
- triangle meshes, without a UV mapping, on OpenCL devices or on the CPU.
- .
- This package holds cpc-bake-mpi, which makes one texture over several
- processes, identical to the one-process texture.")
+${cpc_about}
+
+This package holds cpc-bake-mpi, which makes one texture over several
+processes, identical to the one-process texture.")
 include(CPack)

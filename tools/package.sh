@@ -9,12 +9,15 @@ build="${CPC_BUILD_DIR:-$root/build}"
 bash "$root/tools/setup.sh"
 out="$build/packages"
 rm -rf "$out"
-(cd "$build" && cpack -G DEB -B "$out" >/dev/null)
+if ! log="$(cd "$build" && cpack -G DEB -B "$out" 2>&1)"; then
+  echo "$log" >&2
+  exit 1
+fi
 rm -rf "$out/_CPack_Packages"
 debs=("$out"/*.deb)
 echo "package: built ${debs[*]##*/}"
 
-lintian --fail-on error --no-tag-display-limit "${debs[@]}"
+lintian --fail-on error --tag-display-limit 0 "${debs[@]}"
 echo "package: lintian reports no errors"
 
 # What each package must hold, and what it must depend on or recommend.
