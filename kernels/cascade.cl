@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /*
  * cascade.cl - the random process of a compound Poisson cascade, written once
  * for both engines: OpenCL C 1.2 (with cl_khr_fp64) for the device engine, and

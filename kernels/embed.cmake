@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Turns the OpenCL sources into a C++ file of string constants, at build time,
 # so the library never reads the source tree when it runs.
 # Usage: cmake -DOUTPUT=<file.cpp> -DINPUTS="a.cl|b.cl" -P embed.cmake

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /*
  * fronts.cl - the device engine's kernels: multiplier counts and draws per
  * vertex, bounded delta-stepping fronts per multiplier, and the fixed-point

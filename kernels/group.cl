@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /*
  * group.cl - one bounded front per work-group, for the table path's medium
  * and large balls (devices of many small cores, where a single work-item

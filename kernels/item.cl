@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /*
  * item.cl - one bounded front per work-item, for the table path's small balls
  * (most multipliers: the scales follow 1/r^3, so most balls hold a few dozen

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /*
  * metric.cl - the surface metrics' local updates, shared by both engines like
  * cascade.cl (OpenCL C 1.2 with cl_khr_fp64, and C++17 through

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Compiled as strict C99 with -pedantic -Werror: the public header must be
  * usable from C.  Runs the README's example path end to end. */
 #include <cpc.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # cpc-bake-mpi on 1, 2, 3 and 4 ranks writes the PLY one cpc-bake process
 # writes, byte for byte, with the mesh held by every rank and cut into blocks;
 # a halo narrower than the patterns' reach is refused with no output.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared helpers of the tests: where the real scans are, a suite of meshes
 // with known defects, and a small PLY reader to check what we write.
 #pragma once

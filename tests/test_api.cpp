@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The public C API as a user sees it, through libcpc.so: handles, ownership,
 // size-first structs, result codes and messages, and every misuse.
 #include <catch2/catch.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // UV atlases: charts flattened without flips and with bounded stretch, packed
 // without overlap into the unit square, deterministically; on the built-in
 // meshes and the real scans.  And measure_atlas on hand-made and the scans'

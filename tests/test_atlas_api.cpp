@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Atlases and baked images through the public API: the mesh's own uvs
 // (spot), seams, coverage, gutters, EXR files read back with OpenEXR, and
 // the OBJ, PLY and preview outputs.

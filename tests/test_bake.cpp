@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Rasterising triangles into atlas texels, baking fields and single
 // multipliers into them, and the gutters.
 #include <catch2/catch.hpp>

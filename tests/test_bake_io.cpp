@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The writers of baked output: EXR atlases read back through OpenEXR, OBJ and
 // MTL pairs, PLY with uvs split at seams, and that failures never leave a
 // partial file or touch an existing one.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bake end to end: the PLY it writes, its JSON summary, its exit codes
 // and messages for bad flags and bad meshes.
 #include <catch2/catch.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Curvature-adapted density: the Gaussian curvature from angle defects, the
 // ball-area factor against the constant-curvature closed forms, the thinned
 // process (counts and scales within their Poisson errors of the prediction),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Displacement: the texture as relief along the vertex normals, exactly as
 // documented, written as valid PLY and OBJ, and refused where it cannot hold.
 #include <catch2/catch.hpp>

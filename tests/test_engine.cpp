@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reference engine: what it accumulates, that the result does not
 // depend on threads or runs, and that cancelling stops it cleanly.
 #include <catch2/catch.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The bounded Dijkstra front against brute force: the least fixpoint of
 // single-precision Bellman-Ford relaxations (bit-exact) and all-pairs
 // Floyd-Warshall in double precision.

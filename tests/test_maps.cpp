@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parameters that vary over the surface: the multiplier process follows the
 // maps (counts per region within their Poisson errors), the texture follows
 // the local parameters (exact expectations for the graph metric, as in

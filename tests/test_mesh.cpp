@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Mesh flattening: CSR adjacency, edge lengths, effective areas and the
 // defect report, on hand-computed meshes, a suite of generated meshes and the
 // real scans; and the file loader.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OpenCL engine against the reference: the same texture bit for bit (both
 // sum the same fixed point of the same multipliers), whatever the kernel,
 // work-group size, launch split or run; and its failures reported clearly.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Oriented patterns: a single multiplier's footprint is the ellipse asked for
 // (axes, angle and area on a flat grid; area and extent measured in the
 // surface on a sphere), anisotropy 1 is the round texture bit for bit, the

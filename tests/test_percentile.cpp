@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Percentiles without an up-front sort: the same values as interpolating
 // between the sorted samples' order statistics, whatever the query order,
 // the sample count or the thread asking.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One texture made in pieces, as several devices, processes or machines make
 // it: shares of the multipliers and blocks of the mesh whose fixed-point sums
 // add up, bit for bit, to the texture of one cpc_synthesize.

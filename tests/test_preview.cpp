@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The software preview: an icosphere textured low on its left half and high
 // on its right, rendered from the front and the back, and its PNG read back.
 #include <catch2/catch.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The random process: the counter-based generator, exact Poisson counts, the
 // 1/r^3 scale law, the multiplier laws and the normalisation.  Fixed seeds;
 // tolerances are 4 standard errors of the estimator under the theory.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The texture's statistics against the theory (MODEL.md §5 and §7), on a fine
 // jittered flat grid with the graph metric.  The expectation for vertex m is
 // exact for the discrete process: a multiplier at vertex k with scale r

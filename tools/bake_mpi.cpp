@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "bake_mpi.hpp"
 
 // The C API of MPI only (no C++ bindings to link).

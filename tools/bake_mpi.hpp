@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bake-mpi: one texture over the ranks of an MPI job.  Each rank draws
 // its share of the multipliers (or those centred in its block of the mesh)
 // and the 64-bit fixed-point sums are added exactly, so the texture is the

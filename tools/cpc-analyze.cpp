@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-analyze: the statistics of a texture on a mesh, beside what the model
 // predicts.  Reads a PLY with a per-vertex scalar (cpc-bake's lnq or q, or any
 // other), and reports the mean and variance of ln Q, E[Q], the moment

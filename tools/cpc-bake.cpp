@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bake: paints a compound Poisson cascade texture on a mesh and writes it
 // as a PLY with per-vertex q, lnq and colours, and on request as an EXR
 // texture atlas with the mesh's OBJ + MTL and a PNG preview.  A user of the

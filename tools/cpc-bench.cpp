@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bench: the standard workloads on each engine, in one process, so the
 // ratios compare like with like.  Icospheres of 164k, 655k and 2.6M vertices
 // (unit radius; l = 2 mean edges, L = 0.3, c = 1, log-normal sigma 0.4, disk,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets with clang, AddressSanitizer and
 # UndefinedBehaviorSanitizer into ./build-fuzz, then for each target:
 # 1. the gate: every input of the committed corpus (tests/fuzz/corpus: seeds and

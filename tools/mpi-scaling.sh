@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Strong scaling of cpc-bake-mpi on one workload: 1..K ranks, the mesh on
 # every rank (shares) and cut into blocks, each checked against one cpc-bake
 # process byte for byte.  Prints, per run, the slowest rank's synthesis, the

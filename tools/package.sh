@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The Debian packages (cpack -G DEB) from the build in ./build, then their checks: lintian with no
 # errors, each package's contents, and the packages unpacked with dpkg-deb -x into a scratch
 # root, where the consumer builds with find_package and with pkg-config and cpc-bake bakes the

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The test suite built with AddressSanitizer (leaks included) and
 # UndefinedBehaviorSanitizer, into ./build-sanitize; any report fails.
 # The install and ABI checks run in the normal build only, and so do the MPI

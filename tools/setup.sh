@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the Debian packages libcpc builds against, only those missing, then
 # configures and builds the project into ./build.  Silent when nothing is missing.
 set -euo pipefail

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc_atlas_*, cpc_bake and cpc_image_*: from a field to texture images.
 #include <algorithm>
 #include <chrono>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The C boundary: every exported function body sits between CPC_BEGIN and
 // CPC_END, which turn cpc::Error, std::bad_alloc and anything else into a
 // result code and a recorded message.  Nothing thrown crosses into C.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Versions, result names, contexts and error reporting.
 #include <cstdio>
 #include <thread>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc_params, cpc_synthesize and cpc_field_*: from parameters to a texture.
 #include <algorithm>
 #include <chrono>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc_mesh_*: meshes from caller arrays, files and generators.
 #include <algorithm>
 #include <cmath>

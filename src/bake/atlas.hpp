@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // UV atlases for meshes that have none: charts grown over nearly flat
 // regions, each flattened by least-squares conformal maps (Lévy et al. 2002)
 // with Eigen's sparse solvers, split until no triangle flips and area stretch

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Textures into atlas texels.  Two ways: interpolate a field's vertex values
 // across each triangle (the seed's texture, as a renderer would show it), or
 // evaluate ln Q at every texel's own surface point from the fronts

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // EXR atlases through OpenEXR: named float channels, float32 or half, ZIP
 // compressed, written atomically (io/atomic_file.hpp).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A software render of a textured mesh for a quick look without a 3D viewer:
 // a few views around the vertical (y) axis, z-buffered, Lambert shading from
 // a light beside the eye, colours from the perceptual colour map of ln Q

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Triangles onto a texel grid.  Texel (x, y) is the unit square
 // [x, x+1] x [y, y+1] in pixel coordinates, row 0 at the top of the image
 // (EXR and PNG order), so uv (0, 0) is the bottom-left corner.  Coverage is

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Which surface point each texel of an atlas shows: the triangle that owns
 // it and barycentric coordinates there.  A texel whose centre lies in a
 // triangle belongs to it (the lowest index where triangles share an edge);

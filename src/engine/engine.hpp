@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The internal interface every synthesis engine implements, so the API, the
 // tests and the benchmarks treat the reference and the device engines alike.
 #pragma once

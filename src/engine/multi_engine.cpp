@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Several engines as one texture: engine i runs share i of the multipliers on
 // its own host thread and the fixed-point sums are added, so the texture is
 // the one any single engine gives, bit for bit.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The multipliers of one work item, as every CPU consumer enumerates them:
 // item k is vertex k (centres at vertices) or triangle k (centres on the
 // surface), and its multipliers are pure functions of (seed, k, j).

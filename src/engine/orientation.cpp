@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Oriented patterns.  Per multiplier: a bounded front out to the long
 // semi-axis, then tangent coordinates of the vertices it reached by a discrete
 // exponential map (each vertex steps from its processed neighbours along its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Oriented patterns (the seed's "take a vector field on the surface into
 // account"): each multiplier's pattern becomes an ellipse of the disk's area,
 // its long axis along a tangent direction field at its centre, measured in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The CPU reference engine: per multiplier, a bounded Dijkstra from its
 // centre, accumulating ln W f(d/r) in fixed point.  Vertices are split into
 // chunks handed out dynamically to threads; every multiplier is a pure

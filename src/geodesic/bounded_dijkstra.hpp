@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The graph metric: Dijkstra along mesh edges from one source, stopped at a
 // radius.  Single-precision distances (the device engine computes the same
 // sums in the same order), a binary heap with lazy deletion, and a touched

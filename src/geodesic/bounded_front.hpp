@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The bounded fronts of every metric behind one interface: graph (Dijkstra
 // along edges), fmm (straight lines across triangles with carried sources,
 // kernels/metric.cl) and euclidean (walk the surface, measure straight

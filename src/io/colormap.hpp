@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Perceptually ordered colour maps for ln Q: a few anchor colours
 // interpolated in OKLab (Ottosson 2020), so equal steps in value look like
 // equal steps in colour.  Named maps, or a caller's gradient of sRGB anchors.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OBJ output of a mesh with per-corner uvs, and the MTL that references its
 // texture, so a renderer can load the pair.  Both written atomically.
 #pragma once

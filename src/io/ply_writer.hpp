@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PLY output of a textured mesh: positions, triangles, float q and lnq,
 // optionally uchar red green blue and float s t per vertex; binary little
 // endian or ascii.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // 8-bit RGB PNG through libpng, written atomically (io/atomic_file.hpp).
 #pragma once
 

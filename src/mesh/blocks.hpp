@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Spatial blocks of a mesh, for processes that each synthesise part of one
 // texture: every vertex belongs to one block (recursive bisection, balanced by
 // area, which is what predicts the work), and a block keeps the vertices

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Checks of mesh files before OpenMesh reads them.  OpenMesh's readers trust
 // what files declare: a malformed PLY header makes its parser loop forever,
 // huge declared counts (PLY elements and face lists, OFF counts and corner

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Generators of the built-in meshes.  Parameter checks live here so every
 // caller (API, tests) gets the same messages.
 #include "mesh/generators.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Built-in meshes: an icosphere, a torus and a flat grid (optionally jittered,
 // with random diagonals), for the demo and the tests.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OpenMesh's readers feed a minimal importer that collects the raw polygon
 // soup.  A half-edge mesh would refuse non-manifold faces ("complex edge")
 // and change what the user gave us; the soup keeps every face and vertex.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Mesh files in: OBJ, PLY, OFF, STL (and OM) through OpenMesh's readers.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Per-vertex maps from the mesh itself, for parameters that vary over the
 // surface: height along an axis, distance from a point, a scalar the file
 // carried, or the mean curvature.  Each is normalised to [0, 1] over the used vertices and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Validation and flattening of a triangle soup into MeshData.
 #include "mesh/mesh_data.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MeshData: a triangle mesh flattened for the fronts.  Positions and triangles
 // as given, the CSR vertex adjacency with edge lengths, the per-vertex
 // effective areas (one third of the incident triangle areas, MODEL.md §2), and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A mesh as bytes (cpc_mesh_pack): what build_mesh_data needs to rebuild it,
 // its per-vertex properties and, for a block, where it comes from.  Sent to
 // another process, it rebuilds there into the same MeshData, so a block can

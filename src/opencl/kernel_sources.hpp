@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OpenCL C sources of kernels/, embedded into the library at build time
 // (kernels/embed.cmake), in the order they are compiled.
 #pragma once

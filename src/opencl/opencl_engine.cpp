@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The OpenCL engine: the mesh's CSR adjacency and areas live on the device
 // (uploaded once per mesh, in a locality-friendly vertex order); multipliers
 // are counted and drawn on the device with the reference's own process code

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Building the kernels for one device: the embedded sources with generated
 // #defines, and a disk cache of built binaries keyed by device, driver,
 // sources and options, so a second process does not compile again.

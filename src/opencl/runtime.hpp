@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OpenCL platforms and devices: enumeration, the choice of a device, and the
 // error convention (every failing call becomes cpc::Error(CPC_ERROR_DEVICE)
 // naming the call and the OpenCL status).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The compound Poisson cascade as a random object (MODEL.md §1-2, §4): the
 // resolved parameters, the normalisation K, and the multipliers themselves.
 // Multiplier j at vertex k is a pure function of (seed, k, j), and the count

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The multiplier laws of MODEL.md §3: sampling ln W from uniforms, the
 // moment function M(s) = E[W^s], and the moments of ln W.
 #pragma once

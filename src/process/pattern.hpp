@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The patterns f(rho) of MODEL.md §4, supported on rho in [0, 1).
 #pragma once
 

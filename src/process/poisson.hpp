@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Exact Poisson variates for any mean (kernels/cascade.cl: inversion below a
 // mean of 10, Hormann's PTRS transformed rejection above).  No rounding of the mean.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one exception type inner modules throw: a public result code and a
 // message naming the problem.  Only src/api turns it into a cpc_result.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The shared process code of kernels/cascade.cl compiled as C++, so the
 // reference engine draws exactly what the device engine draws.  The OpenCL
 // built-ins the file relies on are provided here with identical semantics.

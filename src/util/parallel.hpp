@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Chunks of work handed out dynamically to a pool of threads, the calling
 // thread among them.  Results must not depend on which thread runs a chunk:
 // callers accumulate in exact (integer) arithmetic.

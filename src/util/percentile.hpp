@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Percentiles of samples, by linear interpolation between order statistics.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Philox4x32-10 streams for host code, from the shared kernels/cascade.cl:
 // every random number is a pure function of (key, counter).
 #pragma once

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Compares the built library's ABI with the baseline kept in the repository.
 # Any reported change fails: if the change is intended, regenerate the baseline
 # (README, "ABI") and commit it with the change.  Usage: check.sh LIBRARY SOURCE_DIR

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A project outside libcpc's tree that uses the installed package, exactly as
 # the README's "Using libcpc from your project" says.
 cmake_minimum_required(VERSION 3.16)

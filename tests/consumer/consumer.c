@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Consumer check in C: synthesise on a built-in mesh, read Q back, check it. */
 #include <cpc.h>
 #include <math.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Consumer check in C++: the same seed twice gives the same texture.
 #include <cpc.h>
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the build into a scratch prefix and builds the consumer programs
 # against it both ways the README describes: CMake's find_package and pkg-config.
 # With PREFIX, uses that installed tree instead (tools/package.sh: the unpacked Debian packages).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target: meshes from arbitrary caller arrays (counts, strides,
 // float or double positions with any bit patterns, any indices).
 #include <cpc.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target: mesh files from arbitrary bytes, in each format, then a
 // small synthesis on whatever loads.  Any crash, hang, leak or non-finite
 // texture value is a failure.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target: bytes claiming to be a packed mesh (cpc_mesh_pack), as a
 // rank receives them.  Whatever unpacks must pack back into the same bytes
 // and synthesise a finite texture; everything else is refused with a code.

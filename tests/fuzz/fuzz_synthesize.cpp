@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target: synthesis with arbitrary parameters (any doubles, enums,
 // units, seeds) on small built-in meshes.
 #include <cpc.h>
