@@ -22,11 +22,13 @@ lintian --fail-on error --tag-display-limit 0 "${debs[@]}"
 echo "package: lintian reports no errors"
 
 # What each package must hold, and what it must depend on or recommend.
+# grep reading all it is given: grep -q would stop early and, under pipefail, fail the writer.
+has() { grep -E "$1" >/dev/null; }
 expect() {  # package, then patterns of paths it holds
   local deb=("$out/$1"_*.deb) pattern
   shift
   for pattern in "$@"; do
-    dpkg-deb -c "${deb[0]}" | awk '{print $6}' | grep -Eq "$pattern" ||
+    dpkg-deb -c "${deb[0]}" | awk '{print $6}' | has "$pattern" ||
       { echo "package: ${deb[0]##*/} holds no $pattern" >&2; exit 1; }
   done
 }
@@ -37,13 +39,13 @@ expect libcpc-dev '/include/cpc\.h$' '/include/cpc_version\.h$' '/cmake/cpc/cpcC
 expect cpc-tools '/bin/cpc-bake$' '/bin/cpc-analyze$' '/bin/cpc-bench$' '/presets/marble\.json$' \
   '/man1/cpc-bake\.1\.gz$' '/man1/cpc-analyze\.1\.gz$' '/man1/cpc-bench\.1\.gz$'
 for dep in libopenmesh libopenexr libpng ocl-icd-libopencl1; do
-  field libcpc0 Depends | grep -q "$dep" || { echo "package: libcpc0 does not depend on $dep" >&2; exit 1; }
+  field libcpc0 Depends | has "$dep" || { echo "package: libcpc0 does not depend on $dep" >&2; exit 1; }
 done
-field libcpc0 Recommends | grep -q pocl-opencl-icd || { echo "package: libcpc0 does not recommend PoCL" >&2; exit 1; }
-field cpc-tools Depends | grep -q 'libcpc0 (= ' || { echo "package: cpc-tools does not depend on libcpc0" >&2; exit 1; }
+field libcpc0 Recommends | has pocl-opencl-icd || { echo "package: libcpc0 does not recommend PoCL" >&2; exit 1; }
+field cpc-tools Depends | has 'libcpc0 \(= ' || { echo "package: cpc-tools does not depend on libcpc0" >&2; exit 1; }
 if compgen -G "$out/cpc-tools-mpi_*.deb" >/dev/null; then
   expect cpc-tools-mpi '/bin/cpc-bake-mpi$' '/man1/cpc-bake-mpi\.1\.gz$'
-  field cpc-tools-mpi Depends | grep -q libopenmpi || { echo "package: cpc-tools-mpi does not depend on Open MPI" >&2; exit 1; }
+  field cpc-tools-mpi Depends | has libopenmpi || { echo "package: cpc-tools-mpi does not depend on Open MPI" >&2; exit 1; }
 fi
 
 work="$(mktemp -d)"
@@ -55,8 +57,9 @@ bash "$root/tests/consumer/run.sh" "$build" "$root" "$usr"
 
 # The unpacked tools, on the unpacked library (not the build's).
 export LD_LIBRARY_PATH="$libdir"
-ldd "$usr/bin/cpc-bake" | grep -q "libcpc.so.0 => $libdir/" ||
-  { echo "package: the unpacked cpc-bake does not load the unpacked libcpc" >&2; exit 1; }
+linked="$(ldd "$usr/bin/cpc-bake")"
+has "libcpc.so.0 => $libdir/" <<<"$linked" ||
+  { echo "package: the unpacked cpc-bake does not load the unpacked libcpc:" >&2; echo "$linked" >&2; exit 1; }
 for tool in "$usr"/bin/*; do
   version="$("$tool" --version)"
   [ "$version" = "$(basename "$tool") $(field libcpc0 Version)" ] ||
