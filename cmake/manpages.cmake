@@ -24,11 +24,13 @@ foreach(entry IN LISTS cpc_man_names)
   endif()
   set(page ${CMAKE_CURRENT_BINARY_DIR}/man/${tool}.1)
   # Run by name from PATH, so the usage line says "cpc-bake", not the build folder.  Open MPI's
-  # singleton start refuses root unless told (containers build as root).
+  # singleton start refuses root unless told (containers build as root), and keeps allocations to
+  # its exit that a sanitized build's leak check would report (tools/sanitize.sh checks them
+  # elsewhere).
   add_custom_command(OUTPUT ${page}.gz
     COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/man
     COMMAND ${CMAKE_COMMAND} -E env "PATH=$<TARGET_FILE_DIR:${tool}>:$ENV{PATH}" CPC_CACHE_DIR=off
-            OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+            OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ASAN_OPTIONS=detect_leaks=0
             ${CPC_HELP2MAN} --no-info --section=1 --name=${summary} --output=${page} ${tool}
     COMMAND ${CPC_GZIP} -9nf ${page}
     DEPENDS ${tool}

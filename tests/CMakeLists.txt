@@ -63,11 +63,16 @@ add_test(NAME abi:matches_the_baseline
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/abi/check.sh $<TARGET_FILE:cpc> ${PROJECT_SOURCE_DIR})
 
 # One version, from project(VERSION): each tool prints it, read from the library it runs on.
+# The MPI driver's test is named mpi: as the other MPI runs, which the sanitized suite leaves out.
 set(cpc_version_regex "${PROJECT_VERSION_MAJOR}\\.${PROJECT_VERSION_MINOR}\\.${PROJECT_VERSION_PATCH}")
 foreach(tool cpc-bake cpc-bake-mpi cpc-analyze cpc-bench)
   if(TARGET ${tool})
-    add_test(NAME "version:${tool} --version prints the project's version" COMMAND ${tool} --version)
-    set_tests_properties("version:${tool} --version prints the project's version" PROPERTIES
+    set(prefix version)
+    if(tool STREQUAL "cpc-bake-mpi")
+      set(prefix mpi)
+    endif()
+    add_test(NAME "${prefix}:${tool} --version prints the project's version" COMMAND ${tool} --version)
+    set_tests_properties("${prefix}:${tool} --version prints the project's version" PROPERTIES
       PASS_REGULAR_EXPRESSION "^${tool} ${cpc_version_regex}\n$"
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
   endif()
