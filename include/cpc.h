@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /*
  * cpc.h - the public C API of libcpc.
  *
@@ -52,9 +53,8 @@ extern "C" {
 
 /* ---------------------------------------------------------------- versions */
 
-#define CPC_VERSION_MAJOR 0
-#define CPC_VERSION_MINOR 1
-#define CPC_VERSION_PATCH 0
+/* CPC_VERSION_MAJOR, _MINOR and _PATCH, generated from the build's version. */
+#include "cpc_version.h"
 /* major * 10000 + minor * 100 + patch */
 #define CPC_VERSION_NUMBER \
     (CPC_VERSION_MAJOR * 10000 + CPC_VERSION_MINOR * 100 + CPC_VERSION_PATCH)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bake: paints a compound Poisson cascade texture on a mesh and writes it
 // as a PLY with per-vertex q, lnq and colours, and on request as an EXR
 // texture atlas with the mesh's OBJ + MTL and a PNG preview.  A user of the
@@ -374,7 +375,11 @@ int main(int argc, char** argv) {
     app.add_flag("--json", json, "Print a machine-readable summary on stdout");
     app.add_flag("--ascii", ascii, "Write ascii PLY instead of binary little endian");
     app.add_flag("-q,--quiet", quiet, "No progress bar and no human-readable summary");
+#ifdef CPC_BAKE_MPI
+    app.set_version_flag("--version", std::string("cpc-bake-mpi ") + cpc_version_string());
+#else
     app.set_version_flag("--version", std::string("cpc-bake ") + cpc_version_string());
+#endif
 
     // The preset first, so that the flags parsed next override it.
     for (int i = 1; i < argc; ++i) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bench: the standard workloads on each engine, in one process, so the
 // ratios compare like with like.  Icospheres of 164k, 655k and 2.6M vertices
 // (unit radius; l = 2 mean edges, L = 0.3, c = 1, log-normal sigma 0.4, disk,
@@ -90,6 +91,7 @@ int main(int argc, char** argv) {
                    "Also cut each workload into this many blocks (several counts: e.g. 2 4 16 64) with a halo of "
                    "the patterns' reach, and report what the largest block holds: a rank's share of the mesh")
         ->check(CLI::Range(1, 4096));
+    app.set_version_flag("--version", std::string("cpc-bench ") + cpc_version_string());
     CLI11_PARSE(app, argc, argv);
 
     const int hw = int(std::max(1u, std::thread::hardware_concurrency()));

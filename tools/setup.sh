@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the Debian packages libcpc builds against, only those missing, then
 # configures and builds the project into ./build.  Silent when nothing is missing.
 set -euo pipefail
@@ -11,6 +12,7 @@ packages=(
   libopenmpi-dev openmpi-bin
   libxxhash-dev valgrind
   libtinygltf-dev python3-venv python3-cffi python3-numpy
+  help2man lintian file
 )
 
 missing=()

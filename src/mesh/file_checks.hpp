@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Checks of mesh files before OpenMesh reads them (OBJ, OFF, STL).  OpenMesh's
 // readers trust what files declare: huge declared counts (OFF counts and corner
 // counts) make them read or allocate without end, an OBJ face without corners
