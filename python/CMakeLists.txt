@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The Python package: libcpc (found installed, else built from this repository) and the
 # preprocessed public header that cffi reads, installed into the package (component "python").
 cmake_minimum_required(VERSION 3.25)

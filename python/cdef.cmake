@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # cpc.h as cffi declarations: #include lines dropped (cffi knows size_t and the
 # stdint types), then `cc -E -P -undef -dD` (no __GNUC__, so CPC_API is empty;
 # #defines kept for the result codes).  Usage: -DHEADER= -DOUTPUT= -DCC= -P cdef.cmake

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Mesh files read right or refused by name: PLY variants the loader reads
 // itself, values single precision cannot hold, references beyond what a file
 // defines, byte order marks, non-regular files; and packed meshes whose bytes

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The Python package's suite: a fresh virtual environment, `pip install ./python[test]` against
 # the libcpc built in ./build (tools/setup.sh), then pytest.  A run that collects no test fails.
 set -euo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The loader's and packed meshes' tests under valgrind's memcheck, on the Release
 # build tools/setup.sh makes: a read of uninitialised memory, an invalid access or
 # a leak in reading mesh files fails the run.  (OpenMesh's ascii PLY reader once

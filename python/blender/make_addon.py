@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Builds the zip Blender installs (Edit > Preferences > Add-ons > Install...): the add-on
 cpc_blender with the cpc package (as installed in the Python running this, libcpc included)
 inside it, so Blender needs no pip.  Blender's Python must have numpy and cffi (Debian's

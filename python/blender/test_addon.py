@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Headless check of the add-on in Blender (run by tests/test_blender.py):
     blender -b --factory-startup --python-exit-code 1 --python test_addon.py -- ADDON.zip MESH.obj OUT_DIR
 Installs and enables the add-on from its zip, runs both operators on the mesh, checks the

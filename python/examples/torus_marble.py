@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The README's Python figure: the marble preset on a torus, baked and rendered by libcpc.
 Usage: python torus_marble.py OUT.png"""
 

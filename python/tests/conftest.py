@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Shared meshes, the C reference program, and the rule that a test which cannot run its subject
 fails where CPC_REQUIRE_ALL is set (as .ci/run sets it) instead of skipping."""
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* The C API's own answer for the Python tests: synthesises on a mesh file with a seed and
  * sigma on the reference engine, bakes it into an atlas, and writes ln Q per vertex (doubles),
  * ln Q per texel (floats) and the texels' colours (bytes) raw.

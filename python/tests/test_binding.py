@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Python package against the C API: the same textures bit for bit on the shared meshes,
 the library's errors as exceptions, threads, the GIL, progress and cancellation."""
 

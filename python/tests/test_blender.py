@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Blender add-on headless in Debian's Blender: installed from its zip, both operators on a
 shared mesh, attributes, images, node links, a render that differs from an untextured one, and
 Blender's glTF importer on libcpc's glb (python/blender/test_addon.py holds the checks)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """glTF 2.0 output read back with pygltflib and trimesh: positions, normals, uvs, the colour
 texture in baseColorTexture, Q as the second texture named in the material's extras, vertex
 colours without an atlas, and cpc-bake --gltf."""

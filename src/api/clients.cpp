@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What clients other than the C tools ask for: a mesh's arrays (numpy, 3D applications),
 // colours per vertex or texel, and binary glTF (cpc_mesh_get_positions, cpc_*_get_colors,
 // cpc_field_write_gltf).

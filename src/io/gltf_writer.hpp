@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Binary glTF 2.0 (.glb) of one textured or vertex-coloured mesh through tinygltf, the
 // images already encoded (PNG), written atomically (io/atomic_file.hpp).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PLY files, ascii and binary, read by libcpc itself rather than OpenMesh.
 // The file must be walked to be checked anyway (OpenMesh's reader trusts
 // declared counts and loops on malformed headers), and OpenMesh misread valid

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """libcpc in Blender: compound Poisson cascade textures on the active mesh.
 
 Properties editor > Object > CPC texture: the model's parameters and the presets, an operator

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Between Blender's data and the cpc package: mesh arrays out of Blender, attributes, images
 and material nodes back in."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """libcpc for Python: compound Poisson cascade multifractal textures on triangle meshes.
 
     import cpc

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Contexts, meshes, fields, atlases and images over the C handles."""
 
 import os

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The C library through cffi's ABI mode: the declarations are cpc.h itself, preprocessed when
 the package was built, so the binding follows the header without a copy of it."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Keyword arguments to cpc_params: names are the struct's fields, defaults its _init's; enum
 fields also take their names ("lognormal", "smooth", "mean_edge").  The library validates the
 values and its message becomes the exception."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The presets of cpc-bake (JSON, tools/presets/) as keyword arguments of synthesize."""
 
 import json

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Exceptions: one class per family of cpc_result codes, each carrying the code, its name
 ("CPC_ERROR_EMPTY_MESH") and the library's message."""
 
