@@ -419,6 +419,11 @@ typedef struct cpc_params {
      * kept with probability factor / bound, by a uniform of their own.  Runs
      * on the reference engine (or the CPU threads, with orientation). */
     int32_t curvature_density; /* 0 (default) or 1 */
+    /* Refuse (TOO_MUCH_WORK) when the expected vertex updates (each used vertex
+     * times the multipliers covering it, pi c ln(L / l) on the plane, per
+     * texture) exceed this; default 2^30 (geodesic fronts update about 10^6
+     * to 10^7 vertices a second on a 2-core CPU). */
+    uint64_t max_vertex_updates;
 } cpc_params;
 
 /* Fills *params with the defaults above and sets params->size. */
@@ -689,13 +694,15 @@ typedef struct cpc_atlas_options {
     int32_t resolution;  /* texels along each side of the square image, 16..16384; default 2048 */
     int32_t padding;     /* generated charts: free texels between charts, 0..64; default 4 */
     int32_t gutter;      /* texels each chart is dilated by when baked, 0..256; default 16 */
+    cpc_progress_callback progress; /* optional: non-zero cancels (CANCELLED) */
+    void* progress_user;            /* passed to progress; borrowed */
 } cpc_atlas_options;
 
 CPC_API cpc_result cpc_atlas_options_init(cpc_atlas_options* options);
 
 /* Makes the atlas of the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
  * INVALID_PARAMETER (an option out of range, CPC_UV_MESH on a mesh without
- * uvs), OUT_OF_MEMORY.  Deterministic.  The caller owns *atlas
+ * uvs), OUT_OF_MEMORY, CANCELLED (the progress callback asked).  Deterministic.  The caller owns *atlas
  * (cpc_atlas_destroy); it keeps what it needs of the mesh. */
 CPC_API cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_options* options,
                                     cpc_atlas* atlas);

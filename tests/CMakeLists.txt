@@ -46,6 +46,12 @@ add_test(NAME "multi-device:a context over two PoCL devices gives one device's t
 set_tests_properties("multi-device:a context over two PoCL devices gives one device's texture"
   PROPERTIES ENVIRONMENT "POCL_DEVICES=pthread pthread;CPC_TEST_DEVICES=2")
 
+# cpc-bake killed at random (seeded) points of its runs: the previous outputs or the new set, never a mix.
+add_test(NAME "chaos:cpc-bake killed by SIGINT, SIGTERM or SIGKILL leaves the old outputs or the whole new set"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_signals.sh $<TARGET_FILE:cpc-bake> 20 19)
+set_tests_properties("chaos:cpc-bake killed by SIGINT, SIGTERM or SIGKILL leaves the old outputs or the whole new set"
+  PROPERTIES TIMEOUT 120)
+
 # The public header must be plain C99.
 add_executable(cpc_c99 c99_header.c)
 target_link_libraries(cpc_c99 PRIVATE cpc)

@@ -8,9 +8,13 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <sys/stat.h>
 
 #include "support.hpp"
 
@@ -36,6 +40,11 @@ cpc_mesh_desc square_desc() {
 }
 
 std::string last(cpc_context ctx) { return cpc_context_last_error(ctx); }
+
+std::string slurp_file(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
 
 }  // namespace
 
@@ -74,13 +83,13 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_context_options) == 56);
     CHECK(sizeof(cpc_mesh_desc) == 96);
     CHECK(sizeof(cpc_mesh_info) == 152);
-    CHECK(sizeof(cpc_params) == 248);
+    CHECK(sizeof(cpc_params) == 256);
     CHECK(sizeof(cpc_field_stats) == 40);
     CHECK(sizeof(cpc_field_report) == 136);
     CHECK(sizeof(cpc_ply_options) == 40);
     CHECK(sizeof(cpc_device_info) == 656);
     CHECK(sizeof(cpc_theory) == 72);
-    CHECK(sizeof(cpc_atlas_options) == 24);
+    CHECK(sizeof(cpc_atlas_options) == 40);
     CHECK(sizeof(cpc_atlas_info) == 96);
     CHECK(sizeof(cpc_bake_options) == 32);
     CHECK(sizeof(cpc_image_info) == 64);
@@ -677,4 +686,160 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     cpc_field_destroy(&plain);
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("a mesh description with more vertices than 32-bit indices name is refused before allocating", "[api][misuse]") {
+    Context c;
+    cpc_mesh_desc d = square_desc();  // positions for 4 vertices: nothing may read past them
+    d.vertex_count = (size_t(1) << 32) + 1;
+    cpc_mesh mesh = nullptr;
+    CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("vertex_count") && Catch::Contains("4294967297"));
+    CHECK(mesh == nullptr);
+    d = square_desc();
+    d.triangle_count = (size_t(1) << 32) + 1;
+    CHECK(cpc_mesh_create(c.ctx, &d, &mesh) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("triangle_count"));
+}
+
+TEST_CASE("the expected vertex updates are bounded by params.max_vertex_updates", "[api][limits]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 3, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    CHECK(p.max_vertex_updates == uint64_t(1) << 30);
+    p.l = 0.05, p.l_unit = CPC_UNIT_ABSOLUTE;
+    cpc_field field = nullptr;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_field_report rep;
+    cpc_field_report_init(&rep);
+    REQUIRE(cpc_field_get_report(field, &rep) == CPC_SUCCESS);
+    cpc_field_destroy(&field);
+    // The estimate, 642 vertices * pi c ln(L / l), against the count: within a few percent on a sphere.
+    const double expected = 642 * 3.14159265358979 * std::log(rep.L / rep.l);
+    CHECK(double(rep.vertex_updates) == Approx(expected).epsilon(0.15));
+    p.max_vertex_updates = uint64_t(expected / 2);
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_TOO_MUCH_WORK);
+    CHECK_THAT(last(c.ctx), Catch::Contains("vertex updates") && Catch::Contains("max_vertex_updates"));
+    CHECK(field == nullptr);
+    p.max_vertex_updates = uint64_t(expected * 2);
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("oriented patterns refuse an orientation axis of length zero", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.anisotropy = 3;
+    p.orientation_axis[0] = p.orientation_axis[1] = p.orientation_axis[2] = 0;
+    cpc_field field = nullptr;
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(last(c.ctx), Catch::Contains("orientation_axis"));
+    p.anisotropy = 1;  // round patterns need no direction
+    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("atlas building is cancellable from its progress callback", "[api][atlas]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 3, &mesh) == CPC_SUCCESS);
+    cpc_atlas_options o;
+    cpc_atlas_options_init(&o);
+    o.resolution = 256;
+    std::vector<double> seen;
+    o.progress = [](void* user, double f) {
+        static_cast<std::vector<double>*>(user)->push_back(f);
+        return 0;
+    };
+    o.progress_user = &seen;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(c.ctx, mesh, &o, &atlas) == CPC_SUCCESS);
+    cpc_atlas_destroy(&atlas);
+    REQUIRE(seen.size() >= 4);  // between the phases: charts, packing, texel map
+    CHECK(seen.front() == 0.0);
+    CHECK(seen.back() == 1.0);
+    CHECK(std::is_sorted(seen.begin(), seen.end()));
+    for (size_t stop = 1; stop <= seen.size(); ++stop) {  // a cancel at any of them is heard there
+        INFO("cancelled at call " << stop);
+        size_t calls = 0;
+        std::pair<size_t*, size_t> state{&calls, stop};
+        o.progress = [](void* user, double) {
+            auto* s = static_cast<std::pair<size_t*, size_t>*>(user);
+            return ++*s->first >= s->second ? 1 : 0;
+        };
+        o.progress_user = &state;
+        CHECK(cpc_atlas_create(c.ctx, mesh, &o, &atlas) == CPC_ERROR_CANCELLED);
+        CHECK(atlas == nullptr);
+        CHECK(calls == stop);
+    }
+    cpc_mesh_destroy(&mesh);
+}
+
+TEST_CASE("writers refuse non-regular targets and the mesh's own file, and follow symbolic links", "[api][io]") {
+    Context c;
+    const std::string dir = cpc_test::temp_dir("api-targets");
+    const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+    cpc_test::write_text(dir + "/tet.obj", obj);
+    cpc_test::write_text(dir + "/tet.mtl", "newmtl m\n");
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_load(c.ctx, (dir + "/tet.obj").c_str(), &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.l = 0.1, p.l_unit = CPC_UNIT_ABSOLUTE;
+    p.L = 1, p.L_unit = CPC_UNIT_ABSOLUTE;
+    cpc_field field = nullptr;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 64;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    cpc_image image = nullptr;
+    REQUIRE(cpc_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+
+    // The mesh's own file, by any name that reaches it, and the MTL beside it.
+    for (const std::string& target : {dir + "/tet.obj", dir + "/./tet.obj"}) {
+        CHECK(cpc_field_write_ply(field, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("input"));
+        CHECK(cpc_atlas_write_ply(atlas, field, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_exr(image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_preview(image, atlas, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_atlas_write_obj(atlas, target.c_str(), "t.exr") == CPC_ERROR_FILE_WRITE);
+    }
+    // An OBJ of another name whose MTL would be the mesh's own.
+    CHECK(cpc_atlas_write_obj(atlas, (dir + "/tet.OBJ.obj").c_str(), nullptr) == CPC_SUCCESS);
+    CHECK(cpc_atlas_write_obj(atlas, (dir + "/tet.dat").c_str(), "t.exr") == CPC_ERROR_FILE_WRITE);
+    CHECK(slurp_file(dir + "/tet.mtl") == "newmtl m\n");
+    CHECK(slurp_file(dir + "/tet.obj") == obj);
+
+    // A FIFO, a device and a folder stay what they are.
+    REQUIRE(::mkfifo((dir + "/pipe").c_str(), 0644) == 0);
+    std::filesystem::create_directory(dir + "/folder");
+    for (const std::string& target : {dir + "/pipe", std::string("/dev/full"), dir + "/folder"}) {
+        INFO(target);
+        CHECK(cpc_field_write_ply(field, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_exr(image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+    }
+    CHECK(std::filesystem::is_fifo(dir + "/pipe"));
+    CHECK(std::filesystem::is_character_file("/dev/full"));
+    CHECK(std::filesystem::is_directory(dir + "/folder"));
+
+    // A link to a regular file: the file is replaced, the link kept.
+    cpc_test::write_text(dir + "/real.ply", "old");
+    std::filesystem::create_symlink("real.ply", dir + "/link.ply");
+    CHECK(cpc_field_write_ply(field, (dir + "/link.ply").c_str(), nullptr) == CPC_SUCCESS);
+    CHECK(std::filesystem::is_symlink(dir + "/link.ply"));
+    CHECK(cpc_test::read_ply(dir + "/real.ply").vertices == 4);
+    cpc_image_destroy(&image);
+    cpc_atlas_destroy(&atlas);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+    std::filesystem::remove_all(dir);
 }

@@ -2,14 +2,22 @@
 // and messages for bad flags and bad meshes.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
+#include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "support.hpp"
 
@@ -395,8 +403,8 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     CHECK_THAT(r.err, Catch::Contains("sigma"));
 
     r = bake("missing.obj", dir);
-    CHECK(r.code == 2);  // refused by the flag parser: the file does not exist
-    CHECK_THAT(r.err, Catch::Contains("missing.obj"));
+    CHECK(r.code == 3);  // an unreadable mesh, as the README says
+    CHECK_THAT(r.err, Catch::Contains("mesh file not found: missing.obj"));
     cpc_test::write_text(dir + "/broken.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
     r = bake("broken.off -o out.ply", dir);
     CHECK(r.code == 3);
@@ -425,7 +433,7 @@ TEST_CASE("cpc-bake --device picks the engine, and without OpenCL auto falls bac
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("banana"));
     r = bake("--device 999", dir);
-    CHECK(r.code == 1);
+    CHECK(r.code == 2);  // a flag naming a device that is not there
     CHECK_THAT(r.err, Catch::Contains("CPC_ERROR_NO_DEVICE"));
     // An ICD loader that finds no vendor: no platform at all.
     const std::string no_icd = "OCL_ICD_VENDORS='" + dir + "/none' ";
@@ -437,7 +445,7 @@ TEST_CASE("cpc-bake --device picks the engine, and without OpenCL auto falls bac
     CHECK(r.code == 0);
     CHECK_THAT(r.out, Catch::Contains("no OpenCL devices"));
     r = bake("--device 0", dir, no_icd);
-    CHECK(r.code == 1);
+    CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("no OpenCL platform"));
     std::filesystem::remove_all(dir);
 }
@@ -483,5 +491,276 @@ TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, a
         CHECK_THAT(text, Catch::Contains("</svg>"));
     }
     CHECK(std::system(("'" + analyze + "' '" + dir + "/ico.ply' --property nosuch >/dev/null 2>&1").c_str()) != 0);
+    std::filesystem::remove_all(dir);
+}
+
+// ---------------------------------------------------------------- outputs, signals, limits
+
+namespace {
+
+const char* const kSmall = "--builtin icosphere --subdivisions 2 -q ";
+
+// Hidden entries of a folder: staging folders and temporary files left behind.
+std::vector<std::string> hidden_entries(const std::string& dir) {
+    std::vector<std::string> found;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+        if (e.path().filename().string()[0] == '.') found.push_back(e.path().filename().string());
+    return found;
+}
+
+// cpc-bake started in `dir` with stderr to err.txt; its process id.
+pid_t start_bake(const std::string& args, const std::string& dir) {
+    const std::string cmd = "cd '" + dir + "' && exec '" + CPC_BAKE + "' " + args + " >/dev/null 2>err.txt";
+    const char* argv[] = {"sh", "-c", cmd.c_str(), nullptr};
+    pid_t pid = -1;
+    REQUIRE(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ) == 0);
+    return pid;
+}
+
+int exit_code_of(pid_t pid) {
+    int status = 0;
+    REQUIRE(waitpid(pid, &status, 0) == pid);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace
+
+TEST_CASE("cpc-bake refuses outputs that are not regular files before any work", "[cli][outputs]") {
+    const std::string dir = cpc_test::temp_dir("cli-targets");
+    REQUIRE(::mkfifo((dir + "/pipe.ply").c_str(), 0644) == 0);
+    std::filesystem::create_directory(dir + "/folder.exr");
+    struct Case {
+        std::string flags, named;
+    };
+    for (const Case& c : {Case{"-o pipe.ply", "pipe.ply"}, Case{"-o /dev/full", "/dev/full"},
+                          Case{"--atlas folder.exr", "folder.exr"}, Case{"--atlas /dev/full", "/dev/full"},
+                          Case{"--preview /dev/null", "/dev/null"}, Case{"--save-preset pipe.ply", "pipe.ply"}}) {
+        INFO(c.flags);
+        const Run r = bake(kSmall + c.flags + " --l 0.1", dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains(c.named) && Catch::Contains("not a regular file"));
+    }
+    struct stat st {};
+    REQUIRE(::stat((dir + "/pipe.ply").c_str(), &st) == 0);
+    CHECK(S_ISFIFO(st.st_mode));
+    REQUIRE(::stat("/dev/full", &st) == 0);
+    CHECK(S_ISCHR(st.st_mode));
+    CHECK(std::filesystem::is_directory(dir + "/folder.exr"));
+    for (const char* f : {"folder.obj", "folder.mtl", "full.obj", "builtin-icosphere.cpc.ply"})
+        CHECK(!std::filesystem::exists(dir + "/" + f));
+    CHECK(!std::filesystem::exists("/dev/full.obj"));
+    CHECK(hidden_entries(dir).empty());
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake writes through a symbolic link to a regular file and keeps the link", "[cli][outputs]") {
+    const std::string dir = cpc_test::temp_dir("cli-link");
+    std::filesystem::create_directory(dir + "/real");
+    cpc_test::write_text(dir + "/real/out.ply", "old");
+    std::filesystem::create_symlink("real/out.ply", dir + "/link.ply");
+    std::filesystem::create_symlink("real/gone.ply", dir + "/dangling.ply");
+    Run r = bake(std::string(kSmall) + "-o link.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK(std::filesystem::is_symlink(dir + "/link.ply"));
+    CHECK(cpc_test::read_ply(dir + "/real/out.ply").vertices == 162);
+    CHECK(hidden_entries(dir + "/real").empty());
+    r = bake(std::string(kSmall) + "-o dangling.ply", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("dangling.ply") && Catch::Contains("missing file"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, the preset", "[cli][outputs]") {
+    const std::string dir = cpc_test::temp_dir("cli-inputs");
+    const std::string obj = "mtllib scan.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                            "f 1/1 2/2 3/3\nf 1/1 2/2 4/3\nf 1/1 3/2 4/3\nf 2/1 3/2 4/3\n";
+    cpc_test::write_text(dir + "/scan.obj", obj);
+    cpc_test::write_text(dir + "/scan.mtl", "newmtl m\nmap_Kd -bm 1 skin.png\n");
+    cpc_test::write_text(dir + "/skin.png", "png");
+    cpc_test::write_text(dir + "/p.json", "{\"seed\": 3}\n");
+    struct Case {
+        std::string flags, message;
+    };
+    for (const Case& c : {Case{"-o scan.obj", "the PLY 'scan.obj' is the input mesh"},
+                          Case{"--atlas scan.exr", "is the input mesh 'scan.obj'"},
+                          Case{"--atlas other.exr -o scan.mtl", "is the mesh's MTL"},
+                          Case{"--preview skin.png", "is a texture of the mesh"},
+                          Case{"--preset p.json --save-preset p.json", "is the preset"},
+                          Case{"--atlas t.exr -o t.obj", "both name"},
+                          Case{"--atlas look.exr --preview look.exr", "both name"}}) {
+        INFO(c.flags);
+        const Run r = bake("scan.obj --l 0.2 --L 0.9 -q " + c.flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains(c.message));
+    }
+    CHECK(slurp(dir + "/scan.obj") == obj);
+    CHECK(slurp(dir + "/scan.mtl") == "newmtl m\nmap_Kd -bm 1 skin.png\n");
+    CHECK(slurp(dir + "/skin.png") == "png");
+    CHECK(slurp(dir + "/p.json") == "{\"seed\": 3}\n");
+    for (const char* f : {"scan.cpc.ply", "other.exr", "other.obj", "t.exr", "look.exr", "scan.exr"})
+        CHECK(!std::filesystem::exists(dir + "/" + f));
+    CHECK(hidden_entries(dir).empty());
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake writes every output of a run or none, and detects write errors", "[cli][outputs]") {
+    const std::string dir = cpc_test::temp_dir("cli-all-or-none");
+    const std::string outputs = "--atlas tex.exr --atlas-size 64 --preview look.png --preview-size 32 --views 1 "
+                                "--save-preset p.json -o out.ply ";
+    Run r = bake(std::string(kSmall) + outputs + "--seed 1", dir);
+    REQUIRE(r.code == 0);
+    std::map<std::string, std::string> previous;
+    for (const char* f : {"out.ply", "tex.exr", "tex.obj", "tex.mtl", "look.png", "p.json"}) previous[f] = slurp(dir + "/" + f);
+    SECTION("a disk that fills up part way leaves the previous set") {
+        // Room for the PLY, written first, but not for the larger OBJ: the run fails and nothing
+        // of it lands.
+        const auto ply_size = std::filesystem::file_size(dir + "/out.ply");
+        REQUIRE(ply_size < std::filesystem::file_size(dir + "/tex.obj"));
+        {
+            cpc_test::FileSizeLimit limit(ply_size + 16);
+            r = bake(std::string(kSmall) + outputs + "--seed 2", dir);
+        }
+        CHECK(r.code == 4);
+        CHECK_THAT(r.err, Catch::Contains("cannot write 'tex."));
+        CHECK_THAT(r.err, !Catch::Contains(".cpc-bake-"));  // the user's names, not the staging folder's
+    }
+    SECTION("a preset that cannot be written fails the run") {
+        // A long colour gradient makes the preset the largest output.
+        std::string gradient;
+        for (int i = 0; i < 400; ++i) gradient += (i ? ",#" : "#") + std::string(i % 2 ? "102030" : "a0b0c0");
+        const std::string small = "--builtin icosphere --subdivisions 0 --l 0.05 --L 1 -q --save-preset p.json "
+                                  "-o out.ply --colormap '" + gradient + "' ";
+        {
+            cpc_test::FileSizeLimit limit(2000);
+            r = bake(small, dir);
+        }
+        CHECK(r.code == 4);
+        CHECK_THAT(r.err, Catch::Contains("p.json"));
+    }
+    SECTION("standard output that cannot be written fails the run") {
+        const std::string cmd = "cd '" + dir + "' && '" + CPC_BAKE + "' " + kSmall + "--json -o j.ply >/dev/full 2>err.txt";
+        const int status = std::system(cmd.c_str());
+        CHECK((WIFEXITED(status) ? WEXITSTATUS(status) : -1) == 4);
+        CHECK_THAT(slurp(dir + "/err.txt"), Catch::Contains("standard output"));
+        std::filesystem::remove(dir + "/err.txt");
+        std::filesystem::remove(dir + "/j.ply");
+    }
+    for (const auto& [name, content] : previous) CHECK(slurp(dir + "/" + name) == content);
+    CHECK(hidden_entries(dir).empty());
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake cancelled by SIGINT or SIGTERM exits 5 and leaves no output or temporary file", "[cli][signals]") {
+    for (const int signal : {SIGINT, SIGTERM}) {
+        INFO("signal " << signal);
+        const std::string dir = cpc_test::temp_dir("cli-signal");
+        const pid_t pid = start_bake("--device reference --threads 1 --c 40 --progress --atlas t.exr -o out.ply", dir);
+        // Signalled once synthesis is under way (its first progress line).
+        const auto t0 = std::chrono::steady_clock::now();
+        while (slurp(dir + "/err.txt").find("synthesis") == std::string::npos &&
+               std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        REQUIRE(::kill(pid, signal) == 0);
+        CHECK(exit_code_of(pid) == 5);
+        CHECK_THAT(slurp(dir + "/err.txt"), Catch::Contains(signal == SIGINT ? "cancelled by SIGINT" : "cancelled by SIGTERM"));
+        for (const char* f : {"out.ply", "t.exr", "t.obj", "t.mtl"}) CHECK(!std::filesystem::exists(dir + "/" + f));
+        CHECK(hidden_entries(dir).empty());
+        std::filesystem::remove_all(dir);
+    }
+}
+
+TEST_CASE("cpc-bake accepts seeds that are integers 0..2^64-1 exactly and refuses the rest by name", "[cli][seed]") {
+    const std::string dir = cpc_test::temp_dir("cli-seed");
+    Run r = bake(std::string(kSmall) + "--json --seed 18446744073709551615 -o max.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("\"seed\": 18446744073709551615"));
+    r = bake(std::string(kSmall) + "--seed 0 -o zero.ply", dir);
+    CHECK(r.code == 0);
+    for (const char* seed : {"-1", "18446744073709551616", "99999999999999999999999", "1.5", "1e3", "+4", "0x10", "''"}) {
+        INFO(seed);
+        r = bake(std::string(kSmall) + "--seed " + seed, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains("--seed") && Catch::Contains("18446744073709551615"));
+    }
+    for (const char* seed : {"1.5", "-1", "1e23", "18446744073709551616", "\"7\""}) {
+        INFO(seed);
+        cpc_test::write_text(dir + "/p.json", std::string("{\"seed\": ") + seed + "}");
+        r = bake(std::string(kSmall) + "--preset p.json", dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains("seed") && Catch::Contains("18446744073709551615"));
+    }
+    cpc_test::write_text(dir + "/p.json", "{\"seed\": 18446744073709551615}");
+    r = bake(std::string(kSmall) + "--preset p.json -o preset.ply", dir);
+    CHECK(r.code == 0);
+    CHECK(slurp(dir + "/preset.ply") == slurp(dir + "/max.ply"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake refuses --orientation-axis 0,0,0 with anisotropy", "[cli][orientation]") {
+    const std::string dir = cpc_test::temp_dir("cli-axis");
+    const Run r = bake(std::string(kSmall) + "--anisotropy 4 --orientation-axis 0,0,0", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("orientation_axis") && Catch::Contains("direction"));
+    CHECK(!std::filesystem::exists(dir + "/builtin-icosphere.cpc.ply"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake refuses work and memory beyond its limits unless they are raised", "[cli][limits]") {
+    const std::string dir = cpc_test::temp_dir("cli-limits");
+    Run r = bake("--c 1e6 -q", dir);  // the torus: minutes of work
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("multipliers") && Catch::Contains("above the limit"));
+    // This mesh expects about 190 vertex updates (162 vertices, pi ln(L / l) = 1.16) and 9 multipliers.
+    r = bake(std::string(kSmall) + "--max-work 100", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("vertex updates"));
+    r = bake(std::string(kSmall) + "--max-multipliers 5", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("multipliers"));
+    r = bake(std::string(kSmall) + "--c 30 --max-work 1e9 -o raised.ply", dir);
+    CHECK(r.code == 0);
+    r = bake(std::string(kSmall) + "--preview big.png --preview-size 8192 --views 8", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("memory") && Catch::Contains("--max-memory"));
+    r = bake(std::string(kSmall) + "--atlas a.exr --max-memory 1M", dir);
+    CHECK(r.code == 2);
+    r = bake(std::string(kSmall) + "--atlas a.exr --atlas-size 64 --max-memory 1M -o a.ply", dir);
+    CHECK(r.code == 0);
+    r = bake(std::string(kSmall) + "--max-memory lots", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("--max-memory"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake prints a progress line on a stderr that is not a terminal", "[cli][progress]") {
+    const std::string dir = cpc_test::temp_dir("cli-progress");
+    const Run r = bake("--builtin icosphere --subdivisions 3 --progress --atlas t.exr --atlas-size 64 -o p.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Catch::Contains("cpc-bake: synthesis") && Catch::Contains("%"));
+    CHECK_THAT(r.err, Catch::Contains("cpc-bake: atlas"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake says which file is missing or wrong, with the documented exit codes", "[cli][messages]") {
+    const std::string dir = cpc_test::temp_dir("cli-messages");
+    std::filesystem::create_directory(dir + "/folder.obj");
+    Run r = bake("folder.obj", dir);
+    CHECK(r.code == 3);
+    CHECK_THAT(r.err, Catch::Contains("folder.obj") && Catch::Contains("not a regular file"));
+    r = bake("--preset nowhere.json", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("preset file not found: nowhere.json"));
+    CHECK_THAT(r.err, !Catch::Contains("json.exception"));
+    // A small mesh under the default scales: l (2 edges) above L (a quarter diagonal).
+    r = bake("--builtin icosphere --subdivisions 0", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("l must be smaller than L") && Catch::Contains("--l-edges") &&
+                          Catch::Contains("--L-frac"));
+    r = bake("--c 0", dir);
+    CHECK(r.code == 2);
+    CHECK(r.err.size() < 200);  // no 310-digit bound
+    r = bake("--anisotropy 0.5", dir);
+    CHECK(r.code == 2);
+    CHECK(r.err.size() < 200);
     std::filesystem::remove_all(dir);
 }

@@ -8,6 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <csignal>
+#include <cstdarg>
+#include <cstdint>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <stdexcept>
@@ -22,6 +27,8 @@
 #include <vector>
 
 #include <unistd.h>
+
+#include "bake_outputs.hpp"
 
 #ifdef CPC_BAKE_MPI
 #include "bake_mpi.hpp"
@@ -42,6 +49,7 @@ int exit_code_for(cpc_result r) {
         case CPC_ERROR_INDEX_OUT_OF_RANGE: return kInput;
         case CPC_ERROR_FILE_WRITE: return kOutput;
         case CPC_ERROR_INVALID_PARAMETER:
+        case CPC_ERROR_NO_DEVICE:  // --device names one that is not there
         case CPC_ERROR_TOO_MUCH_WORK: return kUsage;
         case CPC_ERROR_CANCELLED: return kCancelled;
         default: return kFailure;
@@ -53,6 +61,22 @@ struct Failure {
     std::string message;
 };
 
+#ifdef CPC_BAKE_MPI
+const char* const kProgram = "cpc-bake-mpi";
+#else
+const char* const kProgram = "cpc-bake";
+#endif
+
+// A message on stderr, prefixed with the program's name.
+void say(const char* format, ...) {
+    std::va_list args;
+    va_start(args, format);
+    std::fprintf(stderr, "%s: ", kProgram);
+    std::vfprintf(stderr, format, args);
+    std::fputc('\n', stderr);
+    va_end(args);
+}
+
 struct Done {};  // nothing more for this process to do
 
 void check(cpc_result r) {
@@ -63,16 +87,97 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-int draw_progress(void* user, double fraction) {
-    auto* last = static_cast<int*>(user);
-    const int width = 40, filled = int(fraction * width + 0.5);
+// The long phases' progress: a bar on a terminal; elsewhere a line every few seconds once a
+// phase has run that long (every second from its start with --progress).  Also how a signal
+// reaches the library: the callback asks it to stop.
+struct Progress {
+    bool bar = false, lines = false, eager = false;
+    const char* phase = "";
+    int last_percent = -1;
+    std::chrono::steady_clock::time_point start, last_line;
+
+    void begin(const char* name) {
+        phase = name;
+        last_percent = -1;
+        start = last_line = std::chrono::steady_clock::now();
+    }
+    void end() {
+        if (bar && last_percent >= 0) std::fprintf(stderr, "\n");
+        last_percent = -1;
+    }
+};
+
+int report_progress(void* user, double fraction) {
+    if (bake_outputs::interrupted()) return 1;
+    auto* p = static_cast<Progress*>(user);
     const int percent = int(fraction * 100 + 0.5);
-    if (percent == *last) return 0;
-    *last = percent;
-    std::fprintf(stderr, "\r  synthesis [%.*s%*s] %3d%%", filled, "########################################",
-                 width - filled, "", percent);
-    std::fflush(stderr);
+    if (p->bar && percent != p->last_percent) {
+        const int width = 40, filled = int(fraction * width + 0.5);
+        std::fprintf(stderr, "\r  %-9s [%.*s%*s] %3d%%", p->phase, filled, "########################################",
+                     width - filled, "", percent);
+        std::fflush(stderr);
+    } else if (p->lines) {
+        const auto now = std::chrono::steady_clock::now();
+        const double since = std::chrono::duration<double>(now - p->last_line).count();
+        if (since >= (p->eager ? 1.0 : 5.0) || (p->eager && p->last_percent < 0)) {
+            p->last_line = now;
+            std::fprintf(stderr, "%s: %s %d%% (%.0f s)\n", kProgram, p->phase, percent,
+                         std::chrono::duration<double>(now - p->start).count());
+            std::fflush(stderr);
+        }
+    }
+    p->last_percent = percent;
     return 0;
+}
+
+// The library writes each output into its staging folder; its messages then name the
+// user's paths, and a staging failure is a write failure.
+class Staged {
+public:
+    explicit Staged(bake_outputs::OutputSet& set) : set_(set) {}
+    std::string path(const std::string& target) {
+        try {
+            const std::string staged = set_.stage(target);
+            names_.emplace_back(std::filesystem::path(staged).parent_path().string() + "/",
+                                std::filesystem::path(target).has_parent_path()
+                                    ? std::filesystem::path(target).parent_path().string() + "/"
+                                    : std::string());
+            return staged;
+        } catch (const std::runtime_error& e) {
+            throw Failure{CPC_ERROR_FILE_WRITE, e.what()};
+        }
+    }
+    void check(cpc_result r) {
+        if (r == CPC_SUCCESS) return;
+        std::string message = cpc_last_error();
+        for (const auto& [from, to] : names_)
+            for (size_t at; (at = message.find(from)) != std::string::npos;) message.replace(at, from.size(), to);
+        throw Failure{r, message};
+    }
+    void text(const std::string& target, const std::string& content) {
+        const std::string staged = path(target);
+        try {
+            bake_outputs::write_text_file(staged, content);
+        } catch (const std::runtime_error&) {
+            throw Failure{CPC_ERROR_FILE_WRITE, "cannot write '" + target + "': " + std::strerror(errno)};
+        }
+    }
+    void commit() {
+        try {
+            set_.commit();
+        } catch (const std::runtime_error& e) {
+            throw Failure{CPC_ERROR_FILE_WRITE, e.what()};
+        }
+    }
+
+private:
+    bake_outputs::OutputSet& set_;
+    std::vector<std::pair<std::string, std::string>> names_;  // staging folder, the user's folder
+};
+
+// Between phases that cannot stop halfway: a signal ends the run here.
+void cancel_point() {
+    if (bake_outputs::interrupted()) throw Failure{CPC_ERROR_CANCELLED, ""};
 }
 
 // "a:b::c" split at each separator: {"a", "b", "", "c"}.
@@ -133,6 +238,81 @@ bool parse_map(const std::string& text, cpc_map_desc& d, std::string& property, 
     return true;
 }
 
+// "4G", "512M", "1e9": bytes.
+bool parse_bytes(const std::string& text, double& bytes) {
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    const std::string unit = end ? end : "";
+    const std::map<std::string, double> units = {{"", 1.0}, {"K", 1024.0}, {"M", 1048576.0},
+                                                 {"G", 1073741824.0}, {"T", 1099511627776.0}};
+    const auto it = units.find(unit);
+    if (text.empty() || it == units.end() || !(value > 0) || !std::isfinite(value)) return false;
+    bytes = value * it->second;
+    return true;
+}
+
+std::string bytes_text(double bytes) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.1f GiB", bytes / 1073741824.0);
+    return text;
+}
+
+// What the atlas and the preview hold at their peak (measured on the built-in meshes): about
+// 40 bytes per atlas texel (texel map, baked image, EXR rows), 5 more per extra channel, and
+// 5 bytes per preview pixel.
+double image_memory(int atlas_size, int channels, int view_size, int views) {
+    const double texels = double(atlas_size) * atlas_size;
+    return texels * (40.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
+}
+
+// CLI11's PositiveNumber prints its bounds in full (DBL_MAX has 309 digits): these say what they want.
+CLI::Validator number_check(const char* name, const char* wanted, bool (*ok)(double)) {
+    return CLI::Validator(
+        [wanted, ok](std::string& text) -> std::string {
+            char* end = nullptr;
+            const double x = std::strtod(text.c_str(), &end);
+            if (text.empty() || *end != '\0' || !std::isfinite(x) || !ok(x))
+                return std::string("expected ") + wanted + ", got " + text;
+            return "";
+        },
+        name);
+}
+const CLI::Validator kPositive = number_check("POSITIVE", "a positive number", [](double x) { return x > 0; });
+const CLI::Validator kNonNegative = number_check("NONNEGATIVE", "a number >= 0", [](double x) { return x >= 0; });
+const CLI::Validator kAtLeastOne = number_check("COUNT", "a number >= 1", [](double x) { return x >= 1 && x < 1.8e19; });
+
+constexpr const char* kSeedRange = "an integer from 0 to 18446744073709551615";
+
+// Decimal digits only, and no more than 2^64 - 1: "-1", "1.5", "1e3" and larger
+// numbers are refused rather than wrapped, rounded or saturated.
+bool parse_seed(const std::string& text, uint64_t& seed, std::string& why) {
+    uint64_t value = 0;
+    bool ok = !text.empty();
+    for (char ch : text) {
+        if (ch < '0' || ch > '9') ok = false;
+        if (!ok) break;
+        const uint64_t digit = uint64_t(ch - '0');
+        if (value > (UINT64_MAX - digit) / 10) ok = false;
+        else value = value * 10 + digit;
+    }
+    if (!ok) {
+        why = std::string("expected ") + kSeedRange + ", got '" + text + "'";
+        return false;
+    }
+    seed = value;
+    return true;
+}
+
+struct SeedError {
+    std::string message;
+};
+
+// A preset's seed: a JSON integer in range (JSON gives 1.5, -1 and 1e23 as other kinds of numbers).
+uint64_t seed_of_json(const nlohmann::json& j) {
+    if (!j.is_number_unsigned()) throw SeedError{std::string("expected ") + kSeedRange + ", got " + j.dump()};
+    return j.get<uint64_t>();
+}
+
 template <class Map>
 std::string choices(const Map& m) {
     std::string s;
@@ -164,8 +344,8 @@ int main(int argc, char** argv) {
     int threads = 0;
     bool json = false, ascii = false, quiet = false;
 
-    app.add_option("mesh", mesh_path, "Input mesh (OBJ, PLY, OFF, STL); omitted: a built-in mesh")
-        ->check(CLI::ExistingFile);
+    // A missing mesh is the loader's to report (exit 3, as any unreadable mesh).
+    app.add_option("mesh", mesh_path, "Input mesh (OBJ, PLY, OFF, STL); omitted: a built-in mesh");
     app.add_option("-o,--output", output, "Output PLY (default: <mesh name>.cpc.ply in the current folder)");
     app.add_option("--builtin", builtin, "Built-in mesh when no MESH is given")
         ->check(CLI::IsMember({"torus", "icosphere"}))
@@ -174,18 +354,18 @@ int main(int argc, char** argv) {
     app.add_option("--subdivisions", subdivisions, "Subdivisions of the built-in icosphere (20 * 4^n triangles)")
         ->check(CLI::Range(0, 10))
         ->capture_default_str();
-    auto* opt_l = app.add_option("--l", l, "Smallest scale l, absolute (mesh units)")->check(CLI::PositiveNumber);
+    auto* opt_l = app.add_option("--l", l, "Smallest scale l, absolute (mesh units)")->check(kPositive);
     auto* opt_le = app.add_option("--l-edges", l_edges, "Smallest scale l in mean edge lengths")
-                       ->check(CLI::PositiveNumber)
+                       ->check(kPositive)
                        ->capture_default_str();
-    auto* opt_L = app.add_option("--L", L, "Largest scale L, absolute (mesh units)")->check(CLI::PositiveNumber);
+    auto* opt_L = app.add_option("--L", L, "Largest scale L, absolute (mesh units)")->check(kPositive);
     auto* opt_Lf = app.add_option("--L-frac", L_frac, "Largest scale L as a fraction of the bounding-box diagonal")
-                       ->check(CLI::PositiveNumber)
+                       ->check(kPositive)
                        ->capture_default_str();
     opt_l->excludes(opt_le);
     opt_L->excludes(opt_Lf);
     app.add_option("--c", params.c, "Intensity c of the multiplier process")
-        ->check(CLI::PositiveNumber)
+        ->check(kPositive)
         ->capture_default_str();
     const std::map<std::string, int32_t> laws = {{"lognormal", CPC_LAW_LOGNORMAL},
                                                  {"logpoisson", CPC_LAW_LOGPOISSON},
@@ -223,7 +403,9 @@ int main(int argc, char** argv) {
     app.add_flag("--curvature-density", curvature_density,
                  "Adapt the multiplier density to the Gaussian curvature, so geodesic balls on curved parts "
                  "cover each point as on the plane");
-    app.add_option("--seed", params.seed, "Random seed")->capture_default_str();
+    std::string seed_text;  // read exactly: an integer 0..2^64-1, nothing that wraps or rounds
+    auto* opt_seed =
+        app.add_option("--seed", seed_text, "Random seed, an integer from 0 to 18446744073709551615")->default_str("1");
     app.add_option("--threads", threads, "Worker threads (0 = all hardware threads)")
         ->check(CLI::Range(0, 4096))
         ->capture_default_str();
@@ -240,7 +422,7 @@ int main(int argc, char** argv) {
         ->group("MPI");
     app.add_option("--halo", mpi_options.halo, "Width of the blocks' halo in mesh units (default: the patterns' "
                                                 "reach; narrower is refused)")
-        ->check(CLI::NonNegativeNumber)
+        ->check(kNonNegative)
         ->group("MPI");
 #endif
     app.add_flag("--list-devices", list_devices, "List the OpenCL devices and exit");
@@ -332,7 +514,6 @@ int main(int argc, char** argv) {
     // Presets: every model parameter and map as JSON; flags given beside --preset win.
     std::string preset_path, save_preset_path;
     app.add_option("--preset", preset_path, "Read the model parameters from a JSON preset (flags given here win)")
-        ->check(CLI::ExistingFile)
         ->group("Presets");
     app.add_option("--save-preset", save_preset_path, "Write the model parameters in force as a JSON preset")
         ->group("Presets");
@@ -350,7 +531,9 @@ int main(int argc, char** argv) {
         key("law", law_name), key("sigma", params.sigma), key("lp_lambda", params.lp_lambda),
         key("lp_beta", params.lp_beta), key("gamma_k", params.gamma_k), key("uniform_a", params.uniform_a),
         key("w1", params.tp_w1), key("w2", params.tp_w2), key("pattern", pattern_name), key("metric", metric_name),
-        key("centres", centres_name), key("c", params.c), key("seed", params.seed),
+        key("centres", centres_name), key("c", params.c),
+        {"seed", [&](const nlohmann::json& j) { params.seed = seed_of_json(j); },
+         [&]() { return nlohmann::json(params.seed); }},
         key("curvature_density", curvature_density), key("displace", displace),
         key("anisotropy", params.anisotropy), key("orientation_axis", orientation_axis),
         key("orientation_curvature", orientation_curvature), key("channels", channels),
@@ -366,9 +549,30 @@ int main(int argc, char** argv) {
         {"L_frac", [&](const nlohmann::json& j) { j.get_to(L_frac), L_absolute = false; },
          [&]() { return L_absolute ? nlohmann::json() : nlohmann::json(L_frac); }}};
 
+    // Limits on what a run may take, checked before it starts.
+    // Tighter than the library's limits (2^30, 2^31): on a 2-core CPU, fronts update about 10^6 to
+    // 10^7 vertices a second and a multiplier costs a few microseconds, so these are minutes.
+    double max_work = double(uint64_t(1) << 28), max_multipliers = double(uint64_t(1) << 24);
+    std::string max_memory_text = "2G";
+    app.add_option("--max-work", max_work, "Refuse runs expecting more vertex updates than this (raise to allow)")
+        ->check(kAtLeastOne)
+        ->capture_default_str()
+        ->group("Limits");
+    app.add_option("--max-multipliers", max_multipliers, "Refuse runs expecting more multipliers than this")
+        ->check(kAtLeastOne)
+        ->capture_default_str()
+        ->group("Limits");
+    app.add_option("--max-memory", max_memory_text,
+                   "Refuse atlases and previews needing more memory than this (bytes, or with K, M, G, T)")
+        ->capture_default_str()
+        ->group("Limits");
     app.add_flag("--json", json, "Print a machine-readable summary on stdout");
     app.add_flag("--ascii", ascii, "Write ascii PLY instead of binary little endian");
     app.add_flag("-q,--quiet", quiet, "No progress bar and no human-readable summary");
+    bool show_progress = false;
+    app.add_flag("--progress", show_progress,
+                 "A progress line on stderr every second when it is not a terminal (without: every five seconds "
+                 "once a phase has run that long)");
     app.set_version_flag("--version", std::string("cpc-bake ") + cpc_version_string());
 
     // The preset first, so that the flags parsed next override it.
@@ -378,6 +582,14 @@ int main(int argc, char** argv) {
         if (arg == "--preset" && i + 1 < argc) path = argv[i + 1];
         if (arg.rfind("--preset=", 0) == 0) path = arg.substr(9);
         if (path.empty()) continue;
+        std::error_code exists_error;
+        if (!std::filesystem::is_regular_file(path, exists_error)) {
+            if (std::filesystem::exists(path, exists_error))
+                say("preset '%s' is not a regular file", path.c_str());
+            else
+                say("preset file not found: %s", path.c_str());
+            return kUsage;
+        }
         std::ifstream in(path);
         nlohmann::json preset;
         std::string known;
@@ -391,12 +603,14 @@ int main(int argc, char** argv) {
                 if (found == preset_keys.end()) throw std::runtime_error("unknown key '" + it.key() + "' (known: " + known + ")");
                 try {
                     found->load(it.value());
+                } catch (const SeedError& e) {
+                    throw std::runtime_error("key 'seed': " + e.message);
                 } catch (const std::exception&) {
                     throw std::runtime_error("key '" + it.key() + "' has a value of the wrong type");
                 }
             }
         } catch (const std::exception& e) {
-            std::fprintf(stderr, "cpc-bake: preset %s: %s\n", path.c_str(), e.what());
+            say("preset %s: %s", path.c_str(), e.what());
             return kUsage;
         }
     }
@@ -409,6 +623,30 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         app.exit(e);
         return kUsage;
+    }
+    if (opt_seed->count()) {
+        std::string why;
+        if (!parse_seed(seed_text, params.seed, why)) {
+            say("--seed: %s", why.c_str());
+            return kUsage;
+        }
+    }
+    params.max_vertex_updates = uint64_t(max_work);
+    params.max_multipliers = uint64_t(max_multipliers);
+    {
+        double max_memory = 0;
+        if (!parse_bytes(max_memory_text, max_memory)) {
+            say("--max-memory: expected a size in bytes such as 4G or 512M, got '%s'", max_memory_text.c_str());
+            return kUsage;
+        }
+        const bool images = !atlas_path.empty() || !preview_path.empty();
+        const double needed = images ? image_memory(atlas_size, channels, preview_path.empty() ? 0 : view_size, views) : 0;
+        if (needed > max_memory) {
+            say("the atlas and preview need about %s of memory, above the limit of %s (lower --atlas-size, "
+                "--preview-size or --views, or raise --max-memory)",
+                bytes_text(needed).c_str(), bytes_text(max_memory).c_str());
+            return kUsage;
+        }
     }
     if (opt_l->count()) l_absolute = true;
     if (opt_le->count()) l_absolute = false;
@@ -425,30 +663,25 @@ int main(int argc, char** argv) {
                                                                                  : name == "centres" ? centres_name
                                                                                                      : bake_name;
         if (std::find(table.begin(), table.end(), value) == table.end()) {
-            std::fprintf(stderr, "cpc-bake: %s '%s' is unknown\n", name.c_str(), value.c_str());
+            say("%s '%s' is unknown", name.c_str(), value.c_str());
             return kUsage;
         }
     }
     if (channels != 1 && channels != 3) {
-        std::fprintf(stderr, "cpc-bake: channels must be 1 or 3\n");
+        say("channels must be 1 or 3");
         return kUsage;
     }
+    std::string preset_text;  // written with the other outputs, all or none
     if (!save_preset_path.empty()) {
         nlohmann::json preset = nlohmann::json::object();
         for (const PresetKey& k : preset_keys) {
             const nlohmann::json value = k.save();
             if (!value.is_null() && !(value.is_string() && value.get<std::string>().empty())) preset[k.name] = value;
         }
-        std::ofstream out(save_preset_path);
-        out << preset.dump(2) << "\n";
-        if (!out) {
-            std::fprintf(stderr, "cpc-bake: cannot write the preset %s\n", save_preset_path.c_str());
-            return kOutput;
-        }
+        preset_text = preset.dump(2) + "\n";
     }
     if (cpc_version_number() != CPC_VERSION_NUMBER) {
-        std::fprintf(stderr, "cpc-bake: built for libcpc %d but linked with %u\n", CPC_VERSION_NUMBER,
-                     cpc_version_number());
+        say("built for libcpc %d but linked with %u", CPC_VERSION_NUMBER, cpc_version_number());
         return kFailure;
     }
 
@@ -474,8 +707,7 @@ int main(int argc, char** argv) {
             char* end = nullptr;
             const long index = std::strtol(item.c_str(), &end, 10);
             if (item.empty() || *end != '\0' || index < 0 || index > 1 << 20) {
-                std::fprintf(stderr, "--device: expected auto, reference or device numbers, got '%s'\n",
-                             device.c_str());
+                say("--device: expected auto, reference or device numbers, got '%s'", device.c_str());
                 return kUsage;
             }
             device_list.push_back(int32_t(index));
@@ -486,7 +718,7 @@ int main(int argc, char** argv) {
     }
 #ifdef CPC_BAKE_MPI
     if (channels != 1) {
-        std::fprintf(stderr, "cpc-bake-mpi: --channels 3 is not shared out among ranks; run cpc-bake\n");
+        say("--channels 3 is not shared out among ranks; run cpc-bake");
         return kUsage;
     }
     if (!root) quiet = true, json = false;
@@ -503,16 +735,52 @@ int main(int argc, char** argv) {
             else if (name == "lnq") channel_bits |= CPC_EXR_LNQ;
             else if (name == "rgb") channel_bits |= CPC_EXR_RGB;
             else {
-                std::fprintf(stderr, "--exr-channels: '%s' is not one of q, lnq, rgb\n", name.c_str());
+                say("--exr-channels: '%s' is not one of q, lnq, rgb", name.c_str());
                 return kUsage;
             }
         }
         if (channel_bits == 0) {
-            std::fprintf(stderr, "--exr-channels: name at least one of q, lnq, rgb\n");
+            say("--exr-channels: name at least one of q, lnq, rgb");
             return kUsage;
         }
     }
     const bool baking = !atlas_path.empty() || !preview_path.empty();
+
+    // Every output checked before any work: none replaces a device, a folder or an input.
+    const std::string mesh_name = mesh_path.empty() ? "builtin-" + builtin
+                                                    : std::filesystem::path(mesh_path).stem().string();
+    if (output.empty()) output = mesh_name + ".cpc.ply";
+    const std::string obj_path =
+        atlas_path.empty() ? "" : std::filesystem::path(atlas_path).replace_extension(".obj").string();
+    const std::string mtl_path = obj_path.empty() ? "" : std::filesystem::path(obj_path).replace_extension(".mtl").string();
+    try {
+        const std::vector<bake_outputs::Output> outputs = {{"the PLY", output},
+                                                           {"the EXR atlas", atlas_path},
+                                                           {"the atlas's OBJ", obj_path},
+                                                           {"the atlas's MTL", mtl_path},
+                                                           {"the preview", preview_path},
+                                                           {"the saved preset", save_preset_path}};
+        bake_outputs::check_outputs(outputs, bake_outputs::inputs_of(mesh_path, preset_path));
+        if (root) bake_outputs::recover(outputs);
+    } catch (const bake_outputs::MissingFolder& r) {
+        say("%s", r.message.c_str());
+        return kOutput;
+    } catch (const bake_outputs::Refusal& r) {
+        say("%s", r.message.c_str());
+        return kUsage;
+    }
+    if (!mesh_path.empty()) {  // a folder or a FIFO would reach the loader as a file it cannot read
+        std::error_code ec;
+        const auto status = std::filesystem::status(mesh_path, ec);
+        if (!std::filesystem::exists(status)) {
+            say("mesh file not found: %s", mesh_path.c_str());
+            return kInput;
+        }
+        if (!std::filesystem::is_regular_file(status)) {
+            say("mesh '%s' is not a regular file", mesh_path.c_str());
+            return kInput;
+        }
+    }
 
     cpc_context ctx = nullptr;
     cpc_mesh mesh = nullptr;
@@ -522,6 +790,7 @@ int main(int argc, char** argv) {
     cpc_field extra_fields[2] = {nullptr, nullptr};  // channels 2 and 3 of a colour texture
     cpc_image extra_images[2] = {nullptr, nullptr};
     int exit_code = kOk;
+    bake_outputs::install_signal_handlers();
     try {
         const auto t_start = std::chrono::steady_clock::now();
         cpc_context_options copt;
@@ -536,8 +805,8 @@ int main(int argc, char** argv) {
         check(cpc_context_describe(ctx, &engine_text));
         const double seconds_context = seconds_since(t_start);
 
+        cancel_point();
         const auto t_load = std::chrono::steady_clock::now();
-        std::string mesh_name;
 #ifdef CPC_BAKE_MPI
         // With blocks, rank 0 alone reads the mesh and sends each rank its block.
         const bool holds_mesh = root || !mpi_options.blocks;
@@ -546,17 +815,15 @@ int main(int argc, char** argv) {
 #endif
         if (!holds_mesh) {
         } else if (mesh_path.empty()) {
-            mesh_name = "builtin-" + builtin;
             if (builtin == "torus")
                 check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, &mesh));
             else
                 check(cpc_mesh_create_icosphere(ctx, 1.0, uint32_t(subdivisions), &mesh));
         } else {
-            mesh_name = std::filesystem::path(mesh_path).stem().string();
             check(cpc_mesh_load(ctx, mesh_path.c_str(), &mesh));
         }
         const double seconds_load = seconds_since(t_load);
-        if (output.empty()) output = mesh_name + ".cpc.ply";
+        cancel_point();
 
         cpc_mesh_info info;
         cpc_mesh_info_init(&info);
@@ -629,17 +896,19 @@ int main(int argc, char** argv) {
         }
         if (displace != 0 && channels != 1)
             throw Failure{CPC_ERROR_INVALID_PARAMETER, "--displace takes a one-channel texture"};
-        int last_percent = -1;
-        const bool bar = !quiet && isatty(fileno(stderr));
-        if (bar) {
-            params.progress = draw_progress;
-            params.progress_user = &last_percent;
-        }
+        Progress progress;
+        progress.bar = !quiet && isatty(fileno(stderr));
+        progress.lines = !quiet && !progress.bar;
+        progress.eager = show_progress;
+        params.progress = report_progress;
+        params.progress_user = &progress;
+        cancel_point();
+        progress.begin("synthesis");
         cpc_field channel_fields[3] = {nullptr, nullptr, nullptr};
 #ifdef CPC_BAKE_MPI
         cpc_mpi::Report mpi_report;
         const cpc_result sr = cpc_mpi::synthesize(ctx, mesh, &params, mpi_options, &field, &mpi_report);
-        if (bar) std::fprintf(stderr, "\n");
+        progress.end();
         if (sr != CPC_SUCCESS) throw Failure{sr, mpi_report.failure};
         if (!root) throw Done{};  // rank 0 writes the outputs
 #else
@@ -651,7 +920,7 @@ int main(int argc, char** argv) {
             extra_fields[0] = channel_fields[1];
             extra_fields[1] = channel_fields[2];
         }
-        if (bar) std::fprintf(stderr, "\n");
+        progress.end();
         check(sr);
         if (displace != 0) {  // from here on the field lies on its relief
             cpc_displace_options dopt;
@@ -671,66 +940,84 @@ int main(int argc, char** argv) {
         cpc_atlas_info_init(&ainfo);
         cpc_image_info iinfo;
         cpc_image_info_init(&iinfo);
-        std::string obj_path;
         if (baking) {
+            cancel_point();
             cpc_atlas_options aopt;
             cpc_atlas_options_init(&aopt);
             aopt.uv_source = uv_sources.at(uv_name);
             aopt.resolution = atlas_size;
             aopt.padding = padding;
             aopt.gutter = gutter;
-            check(cpc_atlas_create(ctx, mesh, &aopt, &atlas));
+            aopt.progress = report_progress;
+            aopt.progress_user = &progress;
+            progress.begin("atlas");
+            const cpc_result ar = cpc_atlas_create(ctx, mesh, &aopt, &atlas);
+            progress.end();
+            check(ar);
             check(cpc_atlas_get_info(atlas, &ainfo));
+            cancel_point();
             cpc_bake_options bopt;
             cpc_bake_options_init(&bopt);
             bopt.mode = bake_modes.at(bake_name);
-            int bake_percent = -1;
-            if (bar && bopt.mode == CPC_BAKE_TEXEL) {
-                bopt.progress = draw_progress;
-                bopt.progress_user = &bake_percent;
-            }
+            bopt.progress = report_progress;
+            bopt.progress_user = &progress;
+            progress.begin("bake");
             const cpc_result br = cpc_bake(ctx, field, atlas, &bopt, &image);
-            if (bar && bopt.mode == CPC_BAKE_TEXEL) std::fprintf(stderr, "\n");
+            progress.end();
             check(br);
             for (int k = 0; k < 2 && extra_fields[k]; ++k) check(cpc_bake(ctx, extra_fields[k], atlas, &bopt, &extra_images[k]));
             check(cpc_image_get_info(image, &iinfo));
         }
 
+        // Every output under a temporary name first; renamed together at the end, or none is.
         const auto t_write = std::chrono::steady_clock::now();
+        bake_outputs::OutputSet staging;
+        Staged staged(staging);
         cpc_ply_options popt;
         cpc_ply_options_init(&popt);
         popt.ascii = ascii ? 1 : 0;
         if (!colour_map.empty()) popt.colormap = colour_map.c_str();
+        cancel_point();
+        const std::string ply_staged = staged.path(output);
         if (atlas)
-            check(cpc_atlas_write_ply(atlas, field, output.c_str(), &popt));
+            staged.check(cpc_atlas_write_ply(atlas, field, ply_staged.c_str(), &popt));
         else
-            check(cpc_field_write_ply(field, output.c_str(), &popt));
+            staged.check(cpc_field_write_ply(field, ply_staged.c_str(), &popt));
         if (!atlas_path.empty()) {
+            cancel_point();
             cpc_exr_options eopt;
             cpc_exr_options_init(&eopt);
             eopt.channels = channel_bits;
             eopt.half = half ? 1 : 0;
             if (!colour_map.empty()) eopt.colormap = colour_map.c_str();
+            const std::string exr_staged = staged.path(atlas_path);
             if (extra_images[1])
-                check(cpc_image_write_exr_rgb(image, extra_images[0], extra_images[1], atlas_path.c_str(), &eopt));
+                staged.check(cpc_image_write_exr_rgb(image, extra_images[0], extra_images[1], exr_staged.c_str(), &eopt));
             else
-                check(cpc_image_write_exr(image, atlas_path.c_str(), &eopt));
-            obj_path = std::filesystem::path(atlas_path).replace_extension(".obj").string();
+                staged.check(cpc_image_write_exr(image, exr_staged.c_str(), &eopt));
+            cancel_point();
             const std::string texture = std::filesystem::path(atlas_path).filename().string();
-            check(cpc_atlas_write_obj(atlas, obj_path.c_str(), texture.c_str()));
+            const std::string obj_staged = staged.path(obj_path);
+            staging.stage_beside(obj_staged, mtl_path);
+            staged.check(cpc_atlas_write_obj(atlas, obj_staged.c_str(), texture.c_str()));
         }
         if (!preview_path.empty()) {
+            cancel_point();
             cpc_preview_options vopt;
             cpc_preview_options_init(&vopt);
             vopt.view_size = view_size;
             vopt.views = views;
             if (!colour_map.empty()) vopt.colormap = colour_map.c_str();
+            const std::string png_staged = staged.path(preview_path);
             if (extra_images[1])
-                check(cpc_image_write_preview_rgb(image, extra_images[0], extra_images[1], atlas, preview_path.c_str(),
-                                                  &vopt));
+                staged.check(cpc_image_write_preview_rgb(image, extra_images[0], extra_images[1], atlas,
+                                                         png_staged.c_str(), &vopt));
             else
-                check(cpc_image_write_preview(image, atlas, preview_path.c_str(), &vopt));
+                staged.check(cpc_image_write_preview(image, atlas, png_staged.c_str(), &vopt));
         }
+        if (!save_preset_path.empty()) staged.text(save_preset_path, preset_text);
+        cancel_point();
+        staged.commit();
         const double seconds_write = seconds_since(t_write);
 
         cpc_field_report rep;
@@ -872,14 +1159,25 @@ int main(int argc, char** argv) {
                 std::printf("wrote       %s, %s (+ .mtl)\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str());
             if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
         }
+        std::cout.flush();
+        if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+            throw Failure{CPC_ERROR_FILE_WRITE, std::string("the outputs are written, but the summary could not be "
+                                                            "written to standard output: ") + std::strerror(errno)};
     } catch (const Done&) {
-    } catch (const Failure& f) {
+    } catch (Failure& f) {
+        if (f.code == CPC_ERROR_CANCELLED && bake_outputs::interrupted())
+            f.message = std::string("cancelled by ") + (bake_outputs::interrupting_signal() == SIGINT ? "SIGINT" : "SIGTERM") +
+                        ": no output written";
+        if (f.code == CPC_ERROR_TOO_MUCH_WORK)
+            f.message += "; --max-work and --max-multipliers raise the limits";
+        if (f.message.find("l must be smaller than L") != std::string::npos && !(l_absolute && L_absolute))
+            f.message += ": for this mesh, lower --l-edges or raise --L-frac (or give --l and --L in mesh units)";
         // Every rank of an MPI job fails together; the one that failed and rank 0 say so.
         if (root || f.message.find("another rank") == std::string::npos)
-            std::fprintf(stderr, "cpc-bake: %s\n", f.message.c_str());
+            say("%s", f.message.c_str());
         exit_code = exit_code_for(f.code);
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "cpc-bake: %s\n", e.what());
+        say("%s", e.what());
         exit_code = kFailure;
     }
     cpc_image_destroy(&image);

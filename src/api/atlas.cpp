@@ -2,12 +2,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <tuple>
 
 #include "api/boundary.hpp"
 #include "bake/atlas.hpp"
 #include "bake/exr_writer.hpp"
 #include "bake/preview.hpp"
+#include "io/atomic_file.hpp"
 #include "io/colormap.hpp"
 #include "io/obj_writer.hpp"
 #include "io/png_writer.hpp"
@@ -84,6 +86,7 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     cpc::api::require_handle(images[0], "image");
     cpc::api::require_handle(atlas, "atlas");
     cpc::api::require_handle(path, "path");
+    cpc::refuse_overwriting_source(path, atlas->mesh->source_path);
     const cpc_preview_options o =
         options ? cpc::api::read_struct(options, default_preview_options(), "options") : default_preview_options();
     require_range(o.view_size, 16, 8192, "options.view_size");
@@ -145,10 +148,17 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     a->options = o;
     cpc::bake::AtlasQuality quality;
     const bool generate = o.uv_source == CPC_UV_GENERATE || !own;
+    // Charts take 80% of the work, the texel map the rest.
+    const auto step = [&o](double fraction) {
+        if (o.progress && o.progress(o.progress_user, fraction) != 0)
+            cpc::fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
+    };
+    step(0.0);
     if (generate) {
         cpc::bake::AtlasOptions ao;
         ao.resolution = o.resolution;
         ao.padding = o.padding;
+        if (o.progress) ao.progress = [&o](double f) { return o.progress(o.progress_user, 0.8 * f) != 0; };
         cpc::bake::Atlas generated = cpc::bake::generate_atlas(data, ao);
         a->corner_uvs = std::move(generated.corner_uvs);
         quality = generated.quality;
@@ -156,7 +166,9 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
         a->corner_uvs = data.corner_uvs;
         quality = cpc::bake::measure_atlas(data, a->corner_uvs, {}, o.resolution);
     }
+    step(0.8);
     a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution);
+    step(1.0);
     cpc_atlas_info& info = a->info;
     info.size = sizeof(info);
     info.resolution = o.resolution;
@@ -204,6 +216,10 @@ cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* te
     CPC_BEGIN
     cpc::api::require_handle(atlas, "atlas");
     cpc::api::require_handle(path, "path");
+    cpc::refuse_overwriting_source(path, atlas->mesh->source_path);
+    if (texture_name)
+        cpc::refuse_overwriting_source(std::filesystem::path(path).replace_extension(".mtl").string(),
+                                       atlas->mesh->source_path);
     cpc::write_obj(path, *atlas->mesh, atlas->corner_uvs, texture_name ? texture_name : "");
     CPC_END(nullptr)
 }
@@ -326,6 +342,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     CPC_BEGIN
     cpc::api::require_handle(image, "image");
     cpc::api::require_handle(path, "path");
+    cpc::refuse_overwriting_source(path, image->mesh->source_path);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
     const int32_t all = CPC_EXR_Q | CPC_EXR_LNQ | CPC_EXR_RGB;
@@ -392,6 +409,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     cpc::api::require_handle(green, "green");
     cpc::api::require_handle(blue, "blue");
     cpc::api::require_handle(path, "path");
+    cpc::refuse_overwriting_source(path, red->mesh->source_path);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
     const cpc_image images[3] = {red, green, blue};

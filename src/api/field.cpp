@@ -2,10 +2,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "api/boundary.hpp"
 #include "engine/multipliers.hpp"
 #include "engine/orientation.hpp"
+#include "io/atomic_file.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
 #include "mesh/maps.hpp"
@@ -33,6 +35,7 @@ cpc_params default_params() {
     p.metric = CPC_METRIC_FMM;
     p.seed = 1;
     p.max_multipliers = uint64_t(1) << 31;
+    p.max_vertex_updates = uint64_t(1) << 30;
     p.centres = CPC_CENTRES_SURFACE;
     p.anisotropy = 1.0;
     p.orientation_axis[0] = 1.0;
@@ -139,6 +142,31 @@ double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& me
     return sum;
 }
 
+// A count in a message: "4.5e+09", not 4500000000.000000.
+std::string readable(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", x);
+    return text;
+}
+
+// Expected vertex updates: each used vertex is covered by pi c ln(L / l) multipliers on the
+// plane (density c / r^3 per unit area and radius, each covering pi r^2), with its local
+// parameters where maps vary them.
+double expected_vertex_updates(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
+    const double pi = 3.14159265358979323846;
+    double sum = 0;
+    for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+        if (!mesh.used[v]) continue;
+        if (!cascade.maps) {
+            sum += 1;
+            continue;
+        }
+        const cpc::LocalParameters p = cascade.at_vertex(uint32_t(v));
+        sum += p.c / cascade.c * std::log(p.L / p.l) / std::log(cascade.L / cascade.l);
+    }
+    return sum * pi * cascade.c * std::log(cascade.L / cascade.l);
+}
+
 // How far a pattern reaches from its centre: the largest L, longer along an ellipse's axis.
 double reach(const cpc_params& p, const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
     double L = cascade.L;
@@ -182,9 +210,14 @@ Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
     }
     job.expected = expected_multipliers(job.cascade, data);
     if (!(job.expected * work <= double(p.max_multipliers)))
-        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + std::to_string(job.expected * work) +
-                                               " multipliers, above the limit of " + std::to_string(p.max_multipliers) +
+        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + readable(job.expected * work) +
+                                               " multipliers, above the limit of " + readable(double(p.max_multipliers)) +
                                                " (raise l or params.max_multipliers)");
+    const double updates = expected_vertex_updates(job.cascade, data) * work;
+    if (!(updates <= double(p.max_vertex_updates)))
+        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + readable(updates) + " vertex updates, above the limit of " +
+                                               readable(double(p.max_vertex_updates)) +
+                                               " (lower c or L / l, or raise params.max_vertex_updates)");
     if (p.progress) {
         const cpc_progress_callback callback = p.progress;
         void* user = p.progress_user;
@@ -663,6 +696,7 @@ static void write_field_ply(cpc_field field, const std::vector<double>* corner_u
                             const cpc_ply_options* options) {
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(path, "path");
+    cpc::refuse_overwriting_source(path, field->mesh->source_path);
     const cpc_ply_options o =
         options ? cpc::api::read_struct(options, default_ply_options(), "options") : default_ply_options();
     if (!(o.low_percentile >= 0 && o.low_percentile < o.high_percentile && o.high_percentile <= 100))

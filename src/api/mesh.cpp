@@ -1,6 +1,7 @@
 // cpc_mesh_*: meshes from caller arrays, files and generators.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "api/boundary.hpp"
@@ -81,6 +82,13 @@ cpc_result cpc_mesh_create(cpc_context context, const cpc_mesh_desc* desc, cpc_m
     if (!d.positions) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->positions is NULL");
     if (!d.triangles) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->triangles is NULL");
     if (d.triangle_count > SIZE_MAX / 12) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->triangle_count is absurd");
+    // Indices are 32-bit: more vertices or triangles could not be named, so refuse before allocating.
+    if (d.vertex_count > UINT32_MAX)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->vertex_count is " + std::to_string(d.vertex_count) +
+                                                   ", above the 4294967295 that 32-bit indices can name");
+    if (d.triangle_count > UINT32_MAX)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->triangle_count is " + std::to_string(d.triangle_count) +
+                                                   ", above 4294967295");
     std::vector<double> positions =
         copy_tuples(d.positions, d.position_type, d.position_stride, d.vertex_count, 3, "position");
     std::vector<double> uvs;
@@ -98,7 +106,10 @@ cpc_result cpc_mesh_load(cpc_context context, const char* path, cpc_mesh* mesh) 
     cpc::api::require_handle(context, "context");
     cpc::api::require_handle(path, "path");
     cpc::api::require_handle(mesh, "mesh");
-    return wrap(cpc::load_mesh_file(path), mesh);
+    cpc::MeshData data = cpc::load_mesh_file(path);
+    std::error_code ec;
+    data.source_path = std::filesystem::absolute(path, ec).string();
+    return wrap(std::move(data), mesh);
     CPC_END(context)
 }
 

@@ -840,7 +840,11 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     check_options(options);
     const std::size_t faces = mesh.triangles.size() / 3;
     if (faces == 0) fail(CPC_ERROR_EMPTY_MESH, "atlas: the mesh has no triangles");
+    const auto step = [&](double fraction) {
+        if (options.progress && options.progress(fraction)) fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
+    };
     const Surface surface = make_surface(mesh);
+    step(0.1);
 
     Scratch scratch;
     scratch.local_vertex.assign(mesh.vertex_count(), -1);
@@ -848,6 +852,7 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     std::vector<Chart> charts;
     for (auto& grown : grow_charts(surface)) flatten(surface, std::move(grown), options.max_area_stretch, scratch, charts);
     attach_degenerate(surface, charts);
+    step(0.6);
 
     std::vector<Shape> shapes;
     shapes.reserve(charts.size());
@@ -866,6 +871,7 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     });
     std::vector<Placement> placements;
     const double scale = fit_scale(shapes, order, area, options, placements);
+    step(0.7);
 
     Atlas atlas;
     atlas.corner_uvs.assign(6 * faces, 0.0);

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "mesh/mesh_data.hpp"
@@ -29,6 +30,8 @@ struct AtlasOptions {
     int resolution = 2048;       // texels along each side of the square the atlas is packed for
     int padding = 4;             // texels kept free between charts and around the border
     double max_area_stretch = 2.0;  // charts exceeding this (or flipping) are split
+    // Optional: told the share done between phases; returning true stops (cpc::Error CANCELLED).
+    std::function<bool(double)> progress;
 };
 
 struct Atlas {

@@ -163,6 +163,8 @@ std::shared_ptr<const Orientation> make_orientation(const MeshData& mesh, const 
                                               " values, expected 3 per vertex (" + std::to_string(3 * n) + ")");
     const Vec3 global{axis[0], axis[1], axis[2]};
     if (vectors.empty() && !finite(global)) fail(CPC_ERROR_INVALID_PARAMETER, "orientation_axis is not finite");
+    if (vectors.empty() && anisotropy > 1.0 && !(dot(global, global) > 0))
+        fail(CPC_ERROR_INVALID_PARAMETER, "orientation_axis is (0, 0, 0): oriented patterns need a direction");
 
     auto out = std::make_shared<Orientation>();
     out->anisotropy = anisotropy;

@@ -16,9 +16,16 @@ namespace cpc {
 void write_file_atomically(const std::string& path, const std::function<bool(std::FILE*)>& write) {
     namespace fs = std::filesystem;
     if (path.empty()) fail(CPC_ERROR_FILE_WRITE, "empty output path");
+    // Only regular files are replaced: renaming over a device, a FIFO or a folder would
+    // destroy it.  A symbolic link keeps pointing at the file it names, which is replaced.
     std::error_code ec;
-    if (fs::is_directory(path, ec)) fail(CPC_ERROR_FILE_WRITE, "output path is a directory: " + path);
-    const fs::path target(path);
+    const fs::file_status status = fs::status(path, ec);
+    if (fs::is_symlink(fs::symlink_status(path, ec)) && !fs::exists(status))
+        fail(CPC_ERROR_FILE_WRITE, "output path is a symbolic link to a missing file: " + path);
+    if (fs::is_directory(status)) fail(CPC_ERROR_FILE_WRITE, "output path is a directory: " + path);
+    if (fs::exists(status) && !fs::is_regular_file(status))
+        fail(CPC_ERROR_FILE_WRITE, "output path is not a regular file (a device, FIFO or socket): " + path);
+    const fs::path target = fs::is_symlink(fs::symlink_status(path, ec)) ? fs::canonical(path, ec) : fs::path(path);
     const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
     std::string pattern = (folder / ("." + target.filename().string() + ".tmp-XXXXXX")).string();
     std::vector<char> name(pattern.begin(), pattern.end());
@@ -46,10 +53,25 @@ void write_file_atomically(const std::string& path, const std::function<bool(std
     if (ok && std::ferror(file)) ok = false;
     if (ok && ::fsync(fileno(file)) != 0 && errno != EINVAL) ok = false, why = std::strerror(errno);
     if (std::fclose(file) != 0 && ok) ok = false, why = std::strerror(errno);
-    if (ok && std::rename(name.data(), path.c_str()) != 0) ok = false, why = std::strerror(errno);
+    if (ok && std::rename(name.data(), target.c_str()) != 0) ok = false, why = std::strerror(errno);
     if (!ok) {
         ::unlink(name.data());
         fail(CPC_ERROR_FILE_WRITE, "cannot write '" + path + "': " + why);
+    }
+}
+
+void refuse_overwriting_source(const std::string& path, const std::string& source) {
+    namespace fs = std::filesystem;
+    if (source.empty() || path.empty()) return;
+    std::vector<fs::path> inputs{source};
+    std::string ext = fs::path(source).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".obj") inputs.push_back(fs::path(source).replace_extension(".mtl"));
+    for (const fs::path& input : inputs) {
+        std::error_code ec;
+        if (fs::equivalent(path, input, ec))
+            fail(CPC_ERROR_FILE_WRITE, "output path '" + path + "' is the mesh's input file '" + input.string() +
+                                           "': an input is never written over");
     }
 }
 

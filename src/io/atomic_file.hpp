@@ -14,4 +14,8 @@ namespace cpc {
 // cpc::Error(CPC_ERROR_FILE_WRITE) names the problem.
 void write_file_atomically(const std::string& path, const std::function<bool(std::FILE*)>& write);
 
+// Throws cpc::Error(FILE_WRITE) when `path` names the file a mesh was read from
+// (`source`, or for an OBJ the MTL beside it): an input is never written over.
+void refuse_overwriting_source(const std::string& path, const std::string& source);
+
 }  // namespace cpc

@@ -60,6 +60,7 @@ struct MeshData {
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
     std::shared_ptr<const BlockOrigin> block;  // null unless this is a block of a larger mesh
+    std::string source_path;            // the file it was loaded from, absolute, or empty: never written over
 
     std::size_t vertex_count() const { return positions.size() / 3; }
     // The keys the randomness is drawn by: indices in the whole mesh.
