@@ -747,6 +747,10 @@ TEST_CASE("cpc-bake says which file is missing or wrong, with the documented exi
     Run r = bake("folder.obj", dir);
     CHECK(r.code == 3);
     CHECK_THAT(r.err, Catch::Contains("folder.obj") && Catch::Contains("not a regular file"));
+    REQUIRE(::mkfifo((dir + "/pipe.ply").c_str(), 0644) == 0);
+    r = bake("pipe.ply", dir);  // refused without opening it: an open would wait for a writer
+    CHECK(r.code == 3);
+    CHECK_THAT(r.err, Catch::Contains("pipe.ply") && Catch::Contains("a FIFO"));
     r = bake("--preset nowhere.json", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("preset file not found: nowhere.json"));
@@ -762,5 +766,33 @@ TEST_CASE("cpc-bake says which file is missing or wrong, with the documented exi
     r = bake("--anisotropy 0.5", dir);
     CHECK(r.code == 2);
     CHECK(r.err.size() < 200);
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake finishes a commit a SIGKILL cut short and removes what killed runs left", "[cli][signals]") {
+    const std::string dir = cpc_test::temp_dir("cli-recover");
+    // A process id that no longer runs: one that has exited and been reaped.
+    const pid_t dead = start_bake("--version", dir);
+    REQUIRE(exit_code_of(dead) == 0);
+    const std::string prefix = dir + "/.cpc-bake-" + std::to_string(dead) + "-";
+    // Killed after its commit point: the PLY renamed, the PNG still staged (with the journal).
+    std::filesystem::create_directory(prefix + "aaaaaa");
+    std::filesystem::create_directory(prefix + "bbbbbb");
+    cpc_test::write_text(prefix + "bbbbbb/look.png", "new png");
+    cpc_test::write_text(prefix + "bbbbbb/.leader", prefix + "aaaaaa\n");
+    cpc_test::write_text(prefix + "aaaaaa/.commit", prefix + "aaaaaa/out.ply\t" + dir + "/out.ply\n" + prefix +
+                                                        "bbbbbb/look.png\t" + dir + "/look.png\n");
+    cpc_test::write_text(dir + "/out.ply", "new ply");
+    cpc_test::write_text(dir + "/look.png", "old png");
+    // Killed before it: only removed.
+    std::filesystem::create_directory(prefix + "cccccc");
+    cpc_test::write_text(prefix + "cccccc/t.exr", "half an exr");
+    // The next run writing into this folder, here one that then fails on its parameters.
+    const Run r = bake(std::string(kSmall) + "-o out.ply --preview look.png --sigma 0", dir);
+    CHECK(r.code == 2);
+    CHECK(slurp(dir + "/out.ply") == "new ply");
+    CHECK(slurp(dir + "/look.png") == "new png");
+    CHECK(!std::filesystem::exists(dir + "/t.exr"));
+    CHECK(hidden_entries(dir).empty());
     std::filesystem::remove_all(dir);
 }

@@ -106,25 +106,37 @@ fs::path target_of(const std::string& path) {
     return fs::absolute(path, ec).lexically_normal();
 }
 
-// Each staging folder's journal: written (and synced) in every folder of a set before the first
-// rename, one "NAME<tab>TARGET" line per file, so that a commit cut short by SIGKILL is finished
-// by the next run instead of leaving a mix of old and new outputs.
+// The commit journal: before the first rename, every other staging folder of the set names the
+// first (".leader"), then the first gets the whole list, one "STAGED<tab>TARGET" line per file,
+// under ".commit" by a rename: the set's commit point.  A commit cut short by SIGKILL is then
+// finished by the next run instead of leaving a mix of old and new outputs.
 const char* kJournal = ".commit";
+const char* kLeader = ".leader";
 
-// Finishes the renames a journal lists (the files still staged), then removes the folder.
-void roll_forward(const fs::path& staging) {
-    std::ifstream journal(staging / kJournal);
+std::string first_line(const fs::path& file) {
+    std::ifstream in(file);
+    std::string line;
+    std::getline(in, line);
+    return line;
+}
+
+// Finishes the renames the leader's journal lists (the files still staged) and removes the
+// staging folders they were in.
+void roll_forward(const fs::path& leader) {
+    std::ifstream journal(leader / kJournal);
     for (std::string line; std::getline(journal, line);) {
         const size_t tab = line.find('\t');
         if (tab == std::string::npos) continue;
-        const fs::path staged = staging / line.substr(0, tab);
+        const fs::path staged = line.substr(0, tab);
         std::error_code ec;
         if (fs::is_regular_file(staged, ec)) std::rename(staged.c_str(), line.substr(tab + 1).c_str());
+        if (fs::path(staged).parent_path().filename().string().rfind(kStagingPrefix, 0) == 0)
+            fs::remove_all(staged.parent_path(), ec);
     }
 }
 
-// Staging folders left by processes that no longer run (a SIGKILL): a committed one is finished,
-// any other removed.
+// Staging folders left by processes that no longer run (a SIGKILL): a committed set is finished,
+// anything else removed.
 void recover_staging(const fs::path& folder) {
     std::error_code ec;
     for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
@@ -134,7 +146,12 @@ void recover_staging(const fs::path& folder) {
         if (pid <= 0 || pid == long(::getpid())) continue;
         if (::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue;  // its process still runs
         std::error_code ignored;
-        if (fs::exists(it->path() / kJournal, ignored)) roll_forward(it->path());
+        const fs::path leader =
+            fs::exists(it->path() / kLeader, ignored) ? fs::path(first_line(it->path() / kLeader)) : it->path();
+        if (leader.filename().string().rfind(kStagingPrefix, 0) == 0 && fs::exists(leader / kJournal, ignored)) {
+            roll_forward(leader);
+            fs::remove_all(leader, ignored);
+        }
         fs::remove_all(it->path(), ignored);
     }
 }
@@ -185,6 +202,15 @@ std::vector<Output> inputs_of(const std::string& mesh_path, const std::string& p
         if (fs::exists(f.path, ec)) out.push_back(f);
     }
     return out;
+}
+
+std::string check_mesh_file(const std::string& path) {
+    if (path.empty()) return "";
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (!fs::exists(status)) return "mesh file not found: " + path;
+    if (!fs::is_regular_file(status)) return "mesh '" + path + "' is " + kind_of(status.type()) + ", not a regular file";
+    return "";
 }
 
 void recover(const std::vector<Output>& outputs) {
@@ -245,6 +271,7 @@ void OutputSet::stage_beside(const std::string& staged, const std::string& path)
 }
 
 void OutputSet::commit() {
+    if (folders_.empty()) return;
     for (const Entry& e : entries_) {
         std::error_code ec;
         if (!fs::is_regular_file(e.staged, ec)) throw std::runtime_error("'" + e.target + "' was not written");
@@ -252,12 +279,14 @@ void OutputSet::commit() {
     std::string failure;
     {
         const HoldSignals hold;  // a signal now would leave a mix of old and new outputs
-        for (const std::string& folder : folders_) {
-            std::string lines;
-            for (const Entry& e : entries_)
-                if (e.folder == folder) lines += fs::path(e.staged).filename().string() + "\t" + e.target + "\n";
-            write_text_file((fs::path(folder) / kJournal).string(), lines);
-        }
+        const fs::path leader = folders_.front();
+        for (size_t i = 1; i < folders_.size(); ++i)
+            write_text_file((fs::path(folders_[i]) / kLeader).string(), leader.string() + "\n");
+        std::string lines;
+        for (const Entry& e : entries_) lines += e.staged + "\t" + e.target + "\n";
+        write_text_file((leader / ".commit-part").string(), lines);
+        if (std::rename((leader / ".commit-part").c_str(), (leader / kJournal).c_str()) != 0)
+            throw std::runtime_error("cannot write in '" + leader.string() + "': " + std::strerror(errno));
         for (const Entry& e : entries_)
             if (std::rename(e.staged.c_str(), e.target.c_str()) != 0) {
                 failure = "cannot write '" + e.target + "': " + std::strerror(errno);

@@ -21,6 +21,10 @@ struct Output {
 // (and a PLY's "comment TextureFile"), and the preset.  Missing ones are left out.
 std::vector<Output> inputs_of(const std::string& mesh_path, const std::string& preset_path);
 
+// Why the mesh file cannot be read ("mesh file not found: PATH", not a regular
+// file: a folder, or a FIFO that would block the loader), or "" (also for no path).
+std::string check_mesh_file(const std::string& path);
+
 // Throws Refusal when an output is not a regular file (a device, a FIFO, a
 // folder, a link to nothing), names one of `inputs`, or is named twice; and
 // MissingFolder when its folder does not exist.

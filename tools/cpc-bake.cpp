@@ -265,6 +265,17 @@ double image_memory(int atlas_size, int channels, int view_size, int views) {
     return texels * (40.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
 }
 
+// Why the images (atlas_size 0: none; view_size 0: no preview) may not be made, or "".
+std::string check_memory(const std::string& limit_text, int atlas_size, int channels, int view_size, int views) {
+    double limit = 0;
+    if (!parse_bytes(limit_text, limit))
+        return "--max-memory: expected a size in bytes such as 4G or 512M, got '" + limit_text + "'";
+    const double needed = image_memory(atlas_size, channels, view_size, views);
+    if (needed <= limit) return "";
+    return "the atlas and preview need about " + bytes_text(needed) + " of memory, above the limit of " +
+           bytes_text(limit) + " (lower --atlas-size, --preview-size or --views, or raise --max-memory)";
+}
+
 // CLI11's PositiveNumber prints its bounds in full (DBL_MAX has 309 digits): these say what they want.
 CLI::Validator number_check(const char* name, const char* wanted, bool (*ok)(double)) {
     return CLI::Validator(
@@ -633,20 +644,12 @@ int main(int argc, char** argv) {
     }
     params.max_vertex_updates = uint64_t(max_work);
     params.max_multipliers = uint64_t(max_multipliers);
-    {
-        double max_memory = 0;
-        if (!parse_bytes(max_memory_text, max_memory)) {
-            say("--max-memory: expected a size in bytes such as 4G or 512M, got '%s'", max_memory_text.c_str());
-            return kUsage;
-        }
-        const bool images = !atlas_path.empty() || !preview_path.empty();
-        const double needed = images ? image_memory(atlas_size, channels, preview_path.empty() ? 0 : view_size, views) : 0;
-        if (needed > max_memory) {
-            say("the atlas and preview need about %s of memory, above the limit of %s (lower --atlas-size, "
-                "--preview-size or --views, or raise --max-memory)",
-                bytes_text(needed).c_str(), bytes_text(max_memory).c_str());
-            return kUsage;
-        }
+    const bool images = !atlas_path.empty() || !preview_path.empty();
+    if (const std::string why = check_memory(max_memory_text, images ? atlas_size : 0, channels,
+                                             preview_path.empty() ? 0 : view_size, views);
+        !why.empty()) {
+        say("%s", why.c_str());
+        return kUsage;
     }
     if (opt_l->count()) l_absolute = true;
     if (opt_le->count()) l_absolute = false;
@@ -769,17 +772,9 @@ int main(int argc, char** argv) {
         say("%s", r.message.c_str());
         return kUsage;
     }
-    if (!mesh_path.empty()) {  // a folder or a FIFO would reach the loader as a file it cannot read
-        std::error_code ec;
-        const auto status = std::filesystem::status(mesh_path, ec);
-        if (!std::filesystem::exists(status)) {
-            say("mesh file not found: %s", mesh_path.c_str());
-            return kInput;
-        }
-        if (!std::filesystem::is_regular_file(status)) {
-            say("mesh '%s' is not a regular file", mesh_path.c_str());
-            return kInput;
-        }
+    if (const std::string why = bake_outputs::check_mesh_file(mesh_path); !why.empty()) {
+        say("%s", why.c_str());
+        return kInput;
     }
 
     cpc_context ctx = nullptr;
