@@ -812,6 +812,7 @@ TEST_CASE("writers refuse non-regular targets and the mesh's own file, and follo
         CHECK(cpc_image_write_exr(image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
         CHECK(cpc_image_write_preview(image, atlas, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
         CHECK(cpc_atlas_write_obj(atlas, target.c_str(), "t.exr") == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_field_write_gltf(field, atlas, image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
     }
     // An OBJ of another name whose MTL would be the mesh's own.
     CHECK(cpc_atlas_write_obj(atlas, (dir + "/tet.OBJ.obj").c_str(), nullptr) == CPC_SUCCESS);

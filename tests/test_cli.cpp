@@ -534,7 +534,8 @@ TEST_CASE("cpc-bake refuses outputs that are not regular files before any work",
     };
     for (const Case& c : {Case{"-o pipe.ply", "pipe.ply"}, Case{"-o /dev/full", "/dev/full"},
                           Case{"--atlas folder.exr", "folder.exr"}, Case{"--atlas /dev/full", "/dev/full"},
-                          Case{"--preview /dev/null", "/dev/null"}, Case{"--save-preset pipe.ply", "pipe.ply"}}) {
+                          Case{"--preview /dev/null", "/dev/null"}, Case{"--gltf folder.exr", "folder.exr"},
+                          Case{"--save-preset pipe.ply", "pipe.ply"}}) {
         INFO(c.flags);
         const Run r = bake(kSmall + c.flags + " --l 0.1", dir);
         CHECK(r.code == 2);
@@ -585,6 +586,8 @@ TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, 
                           Case{"--atlas scan.exr", "is the input mesh 'scan.obj'"},
                           Case{"--atlas other.exr -o scan.mtl", "is the mesh's MTL"},
                           Case{"--preview skin.png", "is a texture of the mesh"},
+                          Case{"--atlas skin.png", "the EXR atlas 'skin.png' is a texture of the mesh"},
+                          Case{"--gltf scan.obj", "the glTF 'scan.obj' is the input mesh"},
                           Case{"--preset p.json --save-preset p.json", "is the preset"},
                           Case{"--atlas t.exr -o t.obj", "both name"},
                           Case{"--atlas look.exr --preview look.exr", "both name"}}) {
@@ -597,7 +600,7 @@ TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, 
     CHECK(slurp(dir + "/scan.mtl") == "newmtl m\nmap_Kd -bm 1 skin.png\n");
     CHECK(slurp(dir + "/skin.png") == "png");
     CHECK(slurp(dir + "/p.json") == "{\"seed\": 3}\n");
-    for (const char* f : {"scan.cpc.ply", "other.exr", "other.obj", "t.exr", "look.exr", "scan.exr"})
+    for (const char* f : {"scan.cpc.ply", "other.exr", "other.obj", "t.exr", "look.exr", "scan.exr", "skin.obj"})
         CHECK(!std::filesystem::exists(dir + "/" + f));
     CHECK(hidden_entries(dir).empty());
     std::filesystem::remove_all(dir);

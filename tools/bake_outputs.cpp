@@ -209,8 +209,8 @@ std::string check_mesh_file(const std::string& path) {
     std::error_code ec;
     const fs::file_status status = fs::status(path, ec);
     if (!fs::exists(status)) return "mesh file not found: " + path;
-    if (!fs::is_regular_file(status)) return "mesh '" + path + "' is " + kind_of(status.type()) + ", not a regular file";
-    return "";
+    if (fs::is_directory(status)) return "mesh '" + path + "' is a folder, not a regular file";
+    return "";  // the loader refuses FIFOs and devices without opening them
 }
 
 void recover(const std::vector<Output>& outputs) {
