@@ -344,8 +344,9 @@ int main(int argc, char** argv) {
     CLI::App app{"cpc-bake: paint a multifractal compound Poisson cascade texture on a triangle mesh.\n"
                  "Writes a PLY with per-vertex float q, float lnq and uchar red green blue; with --atlas, an EXR\n"
                  "texture atlas and the mesh with its uvs (OBJ + MTL); with --preview, a PNG render."};
-    app.footer("Exit codes: 0 success, 1 failure, 2 bad flags or parameters, 3 unreadable or invalid mesh,\n"
-               "4 output not written, 5 cancelled.");
+    app.footer("Exit codes: 0 success, 1 failure, 2 bad flags or parameters (a device that is not there, an output\n"
+               "that is not a regular file or names an input, work or memory above the limits), 3 missing,\n"
+               "unreadable or invalid mesh, 4 output not written, 5 cancelled (SIGINT, SIGTERM).");
 
     std::string mesh_path, output, builtin = "torus", law_name = "lognormal", pattern_name = "disk",
                 metric_name = "fmm";
