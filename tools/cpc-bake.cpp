@@ -257,9 +257,9 @@ std::string bytes_text(double bytes) {
     return text;
 }
 
-// What the atlas and the preview hold at their peak (measured on the built-in meshes): about
-// 40 bytes per atlas texel (texel map, baked image, EXR rows), 5 more per extra channel, and
-// 5 bytes per preview pixel.
+// What the atlas and the preview hold at their peak, from their buffers' sizes: about 40 bytes
+// per atlas texel (texel map 17, baked image 5, EXR rows and their copies), 5 more per extra
+// channel, and 5 bytes per preview pixel (a render of 8192 x 8192 x 8 views reached 1.8 GB).
 double image_memory(int atlas_size, int channels, int view_size, int views) {
     const double texels = double(atlas_size) * atlas_size;
     return texels * (40.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
