@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # cpc-bake killed at random points of a run (SIGINT, SIGTERM or SIGKILL, seeded): every trial
 # leaves either the previous outputs intact or the complete new set; SIGINT and SIGTERM leave no
 # temporary files and exit 5 (or, before the handlers exist, die of the signal with nothing

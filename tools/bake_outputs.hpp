@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-bake's outputs: checked before any work, written under temporary names,
 // committed together at the end or not at all; and the signals that cancel a run.
 #pragma once
