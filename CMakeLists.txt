@@ -74,6 +74,12 @@ add_library(cpc_core OBJECT
   src/bake/bake.cpp
   src/bake/exr_writer.cpp
   src/bake/preview.cpp
+  src/api/fit.cpp
+  src/fit/disk_covariance.cpp
+  src/fit/laws.cpp
+  src/fit/sampling.cpp
+  src/fit/fit.cpp
+  src/fit/image_input.cpp
 )
 target_include_directories(cpc_core
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src
@@ -85,6 +91,7 @@ target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp
 # Paths in it are relative to the source tree, so the baseline is the same on every machine.
 set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp src/api/atlas.cpp PROPERTIES
   COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
+set_source_files_properties(src/api/fit.cpp PROPERTIES COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
 target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
   Eigen3::Eigen)
@@ -108,7 +115,7 @@ target_link_options(cpc PRIVATE
 add_library(cpc::cpc ALIAS cpc)
 include(GNUInstallDirs)
 
-foreach(tool cpc-bake cpc-bench cpc-analyze)
+foreach(tool cpc-bake cpc-bench cpc-analyze cpc-fit)
   add_executable(${tool} tools/${tool}.cpp)
   target_link_libraries(${tool} PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(${tool} PRIVATE -Wall -Wextra)
@@ -151,7 +158,7 @@ install(TARGETS cpc EXPORT cpcTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS cpc-bake cpc-bench cpc-analyze RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS cpc-bake cpc-bench cpc-analyze cpc-fit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY tools/presets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/libcpc/presets)
 install(FILES include/cpc.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT cpcTargets NAMESPACE cpc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cpc)

@@ -836,6 +836,108 @@ CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, c
 CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
                                        const cpc_ply_options* options);
 
+/* ----------------------------------------------------------------- fitting
+ *
+ * The inverse problem: the cascade that made a texture.  From ln Q per vertex
+ * (or Q, or ln Q + b for any b), cpc_fit estimates, with the
+ * disk pattern: c E[(ln W)^2], l and L from the covariance of ln Q against
+ * geodesic distance (MODEL.md §5: s times the lens integral, plus a constant
+ * for the field's own mean); the law, log-normal or log-Poisson, from the
+ * first three cumulants of ln Q (a compound Poisson sum: the n-th is
+ * pi c ln(L/l) E[(ln W)^n]); and, as a check, the exponents tau(q) of the
+ * moments of Q coarse-grained over geodesic balls.  Standard errors are a
+ * jackknife over spatial blocks 2L wide (one realisation is log-correlated). */
+
+typedef struct cpc_fit_options {
+    size_t size;           /* sizeof(cpc_fit_options) */
+    int32_t quantity;      /* the values hold CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q (> 0) */
+    int32_t metric;        /* cpc_metric of the distances; default CPC_METRIC_FMM */
+    uint32_t samples;      /* sample centres, 16..100000; default 1500 */
+    uint64_t seed;         /* of the centres; default 1 */
+    double max_distance;   /* farthest distance measured, in bounding-box diagonals, (0, 1];
+                              default 0.3: a pilot fit with an eighth of the centres finds L up to
+                              half of it, then the fit measures out to 4 L */
+    double law_threshold;  /* log-Poisson when the third cumulant of ln Q lies this many standard
+                              errors off the log-normal's of the same J and variance; default 2 */
+    int32_t threads;       /* worker threads; 0 = all hardware threads */
+} cpc_fit_options;
+
+CPC_API cpc_result cpc_fit_options_init(cpc_fit_options* options);
+
+typedef struct cpc_fit_value {
+    double value;
+    double se;  /* jackknife standard error; NaN with fewer than two blocks */
+} cpc_fit_value;
+
+#define CPC_FIT_MOMENTS 3 /* orders of tau(q): 0.5, 2, 3 */
+#define CPC_FIT_BINS 40   /* most covariance points reported */
+
+typedef struct cpc_fit_report {
+    size_t size;                        /* sizeof(cpc_fit_report) */
+    int32_t law;                        /* CPC_LAW_LOGNORMAL or CPC_LAW_LOGPOISSON */
+    double law_z;                       /* (third cumulant - the log-normal's) / its standard error */
+    char reason[320];                   /* why that law, one sentence */
+    cpc_fit_value c_mean_log_w_squared; /* c E[(ln W)^2]: minus the log-covariance slope over pi */
+    cpc_fit_value l, L;                 /* in mesh units */
+    cpc_fit_value c;
+    cpc_fit_value sigma;                /* log-normal (0 otherwise); where the data cannot tell it
+                                           from 0, the one that makes c = 8 */
+    cpc_fit_value lp_lambda, lp_beta;   /* log-Poisson (0 otherwise) */
+    cpc_fit_value mean_q;               /* E[Q] of the values as given (before b) */
+    cpc_fit_value mean_log_q;           /* E[ln Q], normalised so that E[Q] = 1 */
+    cpc_fit_value var_log_q;            /* Var[ln Q] */
+    cpc_fit_value third_cumulant;       /* of ln Q */
+    double third_cumulant_lognormal;    /* what the log-normal of the same J and variance has */
+    double log_offset;                  /* b making E[Q] = 1: ln Q = ln of the values + b */
+    double tau_q[CPC_FIT_MOMENTS];      /* orders */
+    cpc_fit_value tau[CPC_FIT_MOMENTS]; /* coarse-grained over balls of radii l..L */
+    double tau_model[CPC_FIT_MOMENTS];  /* of the fitted model */
+    double tau_chi2;                    /* sum of ((tau - model) / se)^2 over tau_dof orders */
+    int32_t tau_dof;
+    int32_t bins;                       /* covariance points: distance 0 (the variance) first */
+    double bin_distance[CPC_FIT_BINS];
+    cpc_fit_value bin_covariance[CPC_FIT_BINS];
+    double bin_model[CPC_FIT_BINS];     /* the fitted curve there */
+    double covariance_chi2;             /* sum of ((covariance - model) / se)^2 */
+    int32_t covariance_dof;             /* points - 4 */
+    size_t vertices, centres, blocks;
+    double block_size;                  /* side of the blocks, mesh units */
+} cpc_fit_report;
+
+CPC_API cpc_result cpc_fit_report_init(cpc_fit_report* report);
+
+/* Fits the cascade to `values` (count = the mesh's vertex count; borrowed;
+ * finite, and > 0 for CPC_QUANTITY_Q) on `mesh`.  Deterministic for a seed,
+ * whatever the thread count.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
+ * INVALID_PARAMETER (an option out of range, count not the vertex count, a
+ * non-finite or non-positive value, a constant texture, fewer than 64 used
+ * vertices, a covariance that fits no cascade: the message says which). */
+CPC_API cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
+                           cpc_fit_report* report);
+
+/* The fitted model as parameters over the defaults: law and its parameters,
+ * c, l and L absolute (the fitted mesh's units), disk pattern, fmm metric. */
+CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params);
+
+typedef struct cpc_image_read_options {
+    size_t size;         /* sizeof(cpc_image_read_options) */
+    const char* channel; /* EXR: the channel read (borrowed); default NULL: "Y", else the first */
+    int32_t srgb;        /* PNG: 1 = decode sRGB to linear light; default 0 (values / maximum) */
+} cpc_image_read_options;
+
+CPC_API cpc_result cpc_image_read_options_init(cpc_image_read_options* options);
+
+/* A grey image as a mesh: one vertex per pixel on a regular grid of width 1
+ * (pixel spacing 1 / (width - 1)), vertex j * width + i at (i, j) / (width - 1)
+ * with j counting up from the image's bottom row, with the pixel values as the vertex property "value" (cpc_mesh_get_property):
+ * an EXR channel, or the first channel of an 8- or 16-bit PNG (grey or colour)
+ * in (0, 1], each level k read as (k + 0.5) / 2^bits so none is 0.  Errors:
+ * FILE_NOT_FOUND, FILE_READ, FILE_FORMAT (not EXR or PNG, no such channel:
+ * the message lists those there are, fewer than 2 x 2 pixels, a non-finite
+ * value).  The caller owns *mesh. */
+CPC_API cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path,
+                                              const cpc_image_read_options* options, cpc_mesh* mesh);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

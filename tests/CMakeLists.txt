@@ -30,15 +30,16 @@ target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARE
 catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 
 # Black-box tests through the shared library and the CLI, as users see them.
-add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp test_pieces.cpp)
+add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp test_pieces.cpp
+  test_fit.cpp)
 # OpenEXR to read the atlases back.
-target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR)
+target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR PNG::PNG)
 target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
   CPC_BAKE="$<TARGET_FILE:cpc-bake>"
   CPC_PRESETS="${PROJECT_SOURCE_DIR}/tools/presets")
-add_dependencies(cpc_api_tests cpc-bake cpc-analyze)
+add_dependencies(cpc_api_tests cpc-bake cpc-analyze cpc-fit)
 catch_discover_tests(cpc_api_tests TEST_PREFIX "api:")
 # PoCL shows two CPU devices when asked: the multi-device engine on real devices.
 add_test(NAME "multi-device:a context over two PoCL devices gives one device's texture"

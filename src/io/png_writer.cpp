@@ -7,23 +7,11 @@
 #include <png.h>
 
 #include "io/atomic_file.hpp"
+#include "io/png_error.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
 namespace {
-
-// Where libpng's error callback leaves its message before it jumps back.
-struct PngFailure {
-    char message[256] = "libpng error";
-};
-
-[[noreturn]] void on_png_error(png_structp png, png_const_charp message) {
-    auto* failure = static_cast<PngFailure*>(png_get_error_ptr(png));
-    std::snprintf(failure->message, sizeof failure->message, "%s", message ? message : "libpng error");
-    png_longjmp(png, 1);
-}
-
-void on_png_warning(png_structp, png_const_charp) {}
 
 // Plain C state only between setjmp and longjmp: no destructor is skipped.
 bool write_rows(std::FILE* file, const uint8_t* rgb, int width, int height, PngFailure* failure) {

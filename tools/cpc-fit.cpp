@@ -1,0 +1,235 @@
+// cpc-fit: the cascade that made a texture.  Reads a per-vertex scalar of a
+// mesh (cpc-bake's lnq or q, or any PLY vertex property) or a grey image (an
+// EXR channel, an 8- or 16-bit PNG) and reports the law, c, l, L and the law's
+// parameters with standard errors (cpc_fit), and writes them as a preset that
+// cpc-bake --preset reads.  A user of cpc.h only.
+//
+// Exit codes: 0 done; 1 the input cannot be read or fitted (the message says
+// why); 2 the preset cannot be written; CLI11's codes for bad options.
+#include <cpc.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct Fail {
+    std::string what;
+    int code = 1;
+};
+void check(cpc_result r) {
+    if (r != CPC_SUCCESS) throw Fail{cpc_last_error()};
+}
+
+bool is_image(const std::string& path) {
+    std::string s = path;
+    for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+    auto ends = [&](const char* e) { return s.size() >= 4 && s.compare(s.size() - 4, 4, e) == 0; };
+    return ends(".png") || ends(".exr");
+}
+
+struct Input {
+    cpc_mesh mesh = nullptr;
+    std::vector<double> values;
+};
+
+Input read_input(cpc_context ctx, const std::string& path, const std::string& property, const std::string& channel,
+                 bool srgb) {
+    Input in;
+    std::string name = property;
+    if (is_image(path)) {
+        cpc_image_read_options o;
+        cpc_image_read_options_init(&o);
+        o.channel = channel.empty() ? nullptr : channel.c_str();
+        o.srgb = srgb;
+        check(cpc_mesh_create_from_image(ctx, path.c_str(), &o, &in.mesh));
+        name = "value";
+    } else {
+        check(cpc_mesh_load(ctx, path.c_str(), &in.mesh));
+    }
+    cpc_mesh_info info;
+    cpc_mesh_info_init(&info);
+    check(cpc_mesh_get_info(in.mesh, &info));
+    in.values.resize(info.vertex_count);
+    check(cpc_mesh_get_property(in.mesh, name.c_str(), in.values.data(), in.values.size()));
+    return in;
+}
+
+nlohmann::json value(const cpc_fit_value& v) { return {{"value", v.value}, {"se", v.se}}; }
+
+const char* law_name(int32_t law) { return law == CPC_LAW_LOGPOISSON ? "logpoisson" : "lognormal"; }
+
+nlohmann::json report_json(const cpc_fit_report& r, const std::string& path) {
+    nlohmann::json j = {{"input", path},
+                        {"law", law_name(r.law)},
+                        {"why", r.reason},
+                        {"law_z", r.law_z},
+                        {"c_mean_log_w_squared", value(r.c_mean_log_w_squared)},
+                        {"l", value(r.l)},
+                        {"L", value(r.L)},
+                        {"c", value(r.c)},
+                        {"mean_q", value(r.mean_q)},
+                        {"mean_log_q", value(r.mean_log_q)},
+                        {"var_log_q", value(r.var_log_q)},
+                        {"third_cumulant", value(r.third_cumulant)},
+                        {"third_cumulant_lognormal", r.third_cumulant_lognormal},
+                        {"log_offset", r.log_offset},
+                        {"goodness",
+                         {{"covariance_chi2", r.covariance_chi2}, {"covariance_dof", r.covariance_dof},
+                          {"tau_chi2", r.tau_chi2}, {"tau_dof", r.tau_dof}}},
+                        {"vertices", r.vertices},
+                        {"centres", r.centres},
+                        {"blocks", r.blocks},
+                        {"block_size", r.block_size}};
+    if (r.law == CPC_LAW_LOGPOISSON)
+        j["lp_lambda"] = value(r.lp_lambda), j["lp_beta"] = value(r.lp_beta);
+    else
+        j["sigma"] = value(r.sigma);
+    for (int k = 0; k < CPC_FIT_MOMENTS; ++k)
+        j["tau"].push_back({{"q", r.tau_q[k]}, {"value", r.tau[k].value}, {"se", r.tau[k].se}, {"model", r.tau_model[k]}});
+    for (int b = 0; b < r.bins; ++b)
+        j["covariance"].push_back({{"distance", r.bin_distance[b]}, {"value", r.bin_covariance[b].value},
+                                   {"se", r.bin_covariance[b].se}, {"model", r.bin_model[b]}});
+    return j;
+}
+
+void print_report(const cpc_fit_report& r, const std::string& path) {
+    std::printf("%s: %zu vertices, %zu centres, %zu blocks of %.4g for the standard errors\n", path.c_str(), r.vertices,
+                r.centres, r.blocks, r.block_size);
+    std::printf("law: %s (%s)\n", law_name(r.law), r.reason);
+    std::printf("%-28s %12s %10s\n", "", "fitted", "s.e.");
+    auto row = [](const char* name, const cpc_fit_value& v) { std::printf("%-28s %12.5g %10.3g\n", name, v.value, v.se); };
+    row("c E[(ln W)^2]", r.c_mean_log_w_squared);
+    row("l", r.l);
+    row("L", r.L);
+    row("c", r.c);
+    if (r.law == CPC_LAW_LOGPOISSON) {
+        row("lambda", r.lp_lambda);
+        row("beta", r.lp_beta);
+    } else {
+        row("sigma", r.sigma);
+    }
+    row("E[Q] (values as given)", r.mean_q);
+    row("E[ln Q] (E[Q] = 1)", r.mean_log_q);
+    row("Var[ln Q]", r.var_log_q);
+    std::printf("%-28s %12.5g %10.3g  log-normal: %.5g\n", "third cumulant of ln Q", r.third_cumulant.value,
+                r.third_cumulant.se, r.third_cumulant_lognormal);
+    std::printf("ln Q = ln(value) %+.5g (E[Q] = 1)\n", r.log_offset);
+    for (int k = 0; k < CPC_FIT_MOMENTS; ++k)
+        std::printf("tau(%-3g) coarse-grained       %12.4f %10.3g  model: %.4f\n", r.tau_q[k], r.tau[k].value,
+                    r.tau[k].se, r.tau_model[k]);
+    std::printf("goodness of fit: covariance chi2 %.1f on %d degrees of freedom, tau chi2 %.1f on %d orders\n",
+                r.covariance_chi2, r.covariance_dof, r.tau_chi2, r.tau_dof);
+}
+
+// The preset cpc-bake --preset reads: L as a fraction of the target's
+// bounding-box diagonal (the input's, unless another mesh is named) and l in
+// the target's mean edge lengths, so that L/l stays the fitted one.
+nlohmann::json preset_json(const cpc_fit_report& r, const cpc_mesh_info& input, const cpc_mesh_info& target,
+                           const std::string& metric) {
+    const double L_frac = r.L.value / input.bbox_diagonal, ratio = r.L.value / r.l.value;
+    nlohmann::json j = {{"law", law_name(r.law)},
+                        {"c", r.c.value},
+                        {"pattern", "disk"},
+                        {"metric", metric},
+                        {"L_frac", L_frac},
+                        {"l_edges", L_frac * target.bbox_diagonal / ratio / target.mean_edge_length}};
+    if (r.law == CPC_LAW_LOGPOISSON)
+        j["lp_lambda"] = r.lp_lambda.value, j["lp_beta"] = r.lp_beta.value;
+    else
+        j["sigma"] = r.sigma.value;
+    return j;
+}
+
+void write_atomic(const std::string& path, const std::string& text) {
+    const std::string tmp = path + ".tmp";
+    std::ofstream out(tmp);
+    out << text;
+    out.close();
+    if (!out || std::rename(tmp.c_str(), path.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        throw Fail{"cannot write " + path, 2};
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"cpc-fit: the compound Poisson cascade that made a texture, as a report and a cpc-bake preset"};
+    std::string path, property = "lnq", channel, metric_name = "fmm", preset_out, preset_mesh;
+    bool values_are_q = false, srgb = false, json = false;
+    cpc_fit_options options;
+    cpc_fit_options_init(&options);
+    app.add_option("input", path, "PLY (or other mesh) with a per-vertex scalar, or a grey image (.png, .exr)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    app.add_option("--property", property, "Mesh: the vertex property holding ln Q (or Q with --q)")->capture_default_str();
+    app.add_flag("--q", values_are_q, "Mesh: the property holds Q, not ln Q (images always hold Q-like values)");
+    app.add_option("--channel", channel, "EXR: the channel read (default Y, else the first)");
+    app.add_flag("--srgb", srgb, "PNG: decode sRGB to linear light first");
+    const std::map<std::string, int32_t> metrics = {
+        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
+    app.add_option("--metric", metric_name, "Surface distance")->check(CLI::IsMember(metrics))->capture_default_str();
+    app.add_option("--samples", options.samples, "Sample centres")->check(CLI::Range(16u, 100000u))->capture_default_str();
+    app.add_option("--seed", options.seed, "Seed of the sample centres")->capture_default_str();
+    app.add_option("--max-distance", options.max_distance, "Farthest distance measured, in bounding-box diagonals")
+        ->check(CLI::Range(1e-6, 1.0))
+        ->capture_default_str();
+    app.add_option("--law-threshold", options.law_threshold,
+                   "Standard errors the third cumulant must lie off the log-normal's for log-Poisson")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app.add_option("--threads", options.threads, "Worker threads (0 = all)")->check(CLI::NonNegativeNumber);
+    app.add_option("--preset-out", preset_out, "Write the fitted model as a cpc-bake preset (JSON)");
+    app.add_option("--preset-mesh", preset_mesh, "Express the preset's l for this mesh (default: the input)")
+        ->check(CLI::ExistingFile);
+    app.add_flag("--json", json, "Machine-readable report on stdout");
+    CLI11_PARSE(app, argc, argv);
+
+    cpc_context ctx = nullptr;
+    cpc_mesh target = nullptr;
+    Input in;
+    int status = 0;
+    try {
+        cpc_context_options o;
+        cpc_context_options_init(&o);
+        o.engine = CPC_ENGINE_REFERENCE;
+        check(cpc_context_create(&o, &ctx));
+        in = read_input(ctx, path, property, channel, srgb);
+        options.quantity = values_are_q || is_image(path) ? CPC_QUANTITY_Q : CPC_QUANTITY_LNQ;
+        options.metric = metrics.at(metric_name);
+        cpc_fit_report report;
+        cpc_fit_report_init(&report);
+        check(cpc_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
+        if (json)
+            std::cout << report_json(report, path).dump(2) << std::endl;
+        else
+            print_report(report, path);
+        if (!preset_out.empty()) {
+            cpc_mesh_info info, target_info;
+            cpc_mesh_info_init(&info);
+            check(cpc_mesh_get_info(in.mesh, &info));
+            target_info = info;
+            if (!preset_mesh.empty()) {
+                check(cpc_mesh_load(ctx, preset_mesh.c_str(), &target));
+                check(cpc_mesh_get_info(target, &target_info));
+            }
+            write_atomic(preset_out, preset_json(report, info, target_info, metric_name).dump(2) + "\n");
+        }
+    } catch (const Fail& f) {
+        std::fprintf(stderr, "cpc-fit: %s\n", f.what.c_str());
+        status = f.code;
+    }
+    cpc_mesh_destroy(&target);
+    cpc_mesh_destroy(&in.mesh);
+    cpc_context_destroy(&ctx);
+    return status;
+}
