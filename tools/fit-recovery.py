@@ -159,6 +159,10 @@ def main():
     ap.add_argument("--sets", type=int, default=24)
     ap.add_argument("--all-meshes", action="store_true", help="every set on every mesh")
     args = ap.parse_args()
+    try:  # before the work, not after it
+        import matplotlib  # noqa: F401
+    except ImportError:
+        sys.exit("fit-recovery: the plot needs matplotlib (pip install matplotlib)")
     sets = parameter_sets(args.sets)
     rows = []
     with tempfile.TemporaryDirectory() as work:
