@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc_fit and cpc-fit: the cascade recovered from one texture it made, the
 // misuse refused, grey images read as grids, and the round trip through a
 // preset onto another mesh.

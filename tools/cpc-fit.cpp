@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc-fit: the cascade that made a texture.  Reads a per-vertex scalar of a
 // mesh (cpc-bake's lnq or q, or any PLY vertex property) or a grey image (an
 // EXR channel, an 8- or 16-bit PNG) and reports the law, c, l, L and the law's

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The README's cpc-fit picture: a grey texture, the preset fitted to it, and
 look-alikes grown from the preset on two shared meshes.
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """How well cpc-fit recovers the cascade that made a texture.
 
 One realisation per parameter set (log-normal and log-Poisson, c from 0.5 to 4,

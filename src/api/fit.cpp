@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // cpc_fit and the grey-image mesh: the inverse problem at the C boundary.
 #include <cmath>
 #include <cstdio>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The covariance of ln Q for the disk pattern on a plane (MODEL.md §5), and
 // the least-squares fit of its three parameters to a measured covariance.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The inverse problem: from ln Q per vertex, the cascade that made it.  The
 // log-covariance gives c E[(ln W)^2], l and L (fit_disk_covariance), the
 // cumulants of ln Q the law (laws.hpp), the coarse-grained moments tau(q) the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A grey image for the fit: one value per pixel from an EXR channel or an 8-
 // or 16-bit PNG, and the regular grid mesh it lies on.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The two multiplier laws the fit tells apart, through the cumulants of ln Q.
 // For the disk, ln Q at a point is a compound Poisson sum of Lambda = pi c
 // ln(L/l) terms ln W (MODEL.md §2, §5), so its n-th cumulant is Lambda E[(ln W)^n]:

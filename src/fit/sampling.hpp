@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the fit measures around sample centres: for each, the covariance sums
 // of ln Q with the vertices in log-spaced distance bins, and the mean of Q
 // over geodesic balls of log-spaced radii (the coarse-graining of tau(q)).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libpng's error and warning callbacks for readers and writers: the library
 // never prints, and a failure jumps back to the caller's setjmp with its message.
 #pragma once
