@@ -12,7 +12,8 @@ set(cpc_man_names
   "cpc-bake|tools|paint a compound Poisson cascade texture on a triangle mesh"
   "cpc-bake-mpi|mpi|paint a compound Poisson cascade texture over several MPI processes"
   "cpc-analyze|tools|statistics of a texture on a mesh against the cascade theory"
-  "cpc-bench|tools|time the synthesis engines of libcpc on standard workloads")
+  "cpc-bench|tools|time the synthesis engines of libcpc on standard workloads"
+  "cpc-fit|tools|fit a compound Poisson cascade to a texture and write a cpc-bake preset")
 set(cpc_man_pages)
 foreach(entry IN LISTS cpc_man_names)
   string(REPLACE "|" ";" entry "${entry}")

@@ -73,7 +73,7 @@ add_test(NAME abi:matches_the_baseline
 # One version, from project(VERSION): each tool prints it, read from the library it runs on.
 # The MPI driver's test is named mpi: as the other MPI runs, which the sanitized suite leaves out.
 set(cpc_version_regex "${PROJECT_VERSION_MAJOR}\\.${PROJECT_VERSION_MINOR}\\.${PROJECT_VERSION_PATCH}")
-foreach(tool cpc-bake cpc-bake-mpi cpc-analyze cpc-bench)
+foreach(tool cpc-bake cpc-bake-mpi cpc-analyze cpc-bench cpc-fit)
   if(TARGET ${tool})
     set(prefix version)
     if(tool STREQUAL "cpc-bake-mpi")

@@ -169,6 +169,7 @@ int main(int argc, char** argv) {
     bool values_are_q = false, srgb = false, json = false;
     cpc_fit_options options;
     cpc_fit_options_init(&options);
+    app.set_version_flag("--version", std::string("cpc-fit ") + cpc_version_string());
     app.add_option("input", path, "PLY (or other mesh) with a per-vertex scalar, or a grey image (.png, .exr)")
         ->required()
         ->check(CLI::ExistingFile);

@@ -36,8 +36,8 @@ field() { dpkg-deb -f "$out/$1"_*.deb "$2"; }
 expect libcpc0 '/libcpc\.so\.0$' 'README\.Debian$' '/copyright$'
 expect libcpc-dev '/include/cpc\.h$' '/include/cpc_version\.h$' '/cmake/cpc/cpcConfig\.cmake$' '/pkgconfig/cpc\.pc$' \
   '/libcpc\.so$' '/abi/libcpc\.so\.0\.abi$'
-expect cpc-tools '/bin/cpc-bake$' '/bin/cpc-analyze$' '/bin/cpc-bench$' '/presets/marble\.json$' \
-  '/man1/cpc-bake\.1\.gz$' '/man1/cpc-analyze\.1\.gz$' '/man1/cpc-bench\.1\.gz$'
+expect cpc-tools '/bin/cpc-bake$' '/bin/cpc-analyze$' '/bin/cpc-bench$' '/bin/cpc-fit$' '/presets/marble\.json$' \
+  '/man1/cpc-bake\.1\.gz$' '/man1/cpc-analyze\.1\.gz$' '/man1/cpc-bench\.1\.gz$' '/man1/cpc-fit\.1\.gz$'
 for dep in libopenmesh libopenexr libpng ocl-icd-libopencl1; do
   field libcpc0 Depends | has "$dep" || { echo "package: libcpc0 does not depend on $dep" >&2; exit 1; }
 done
