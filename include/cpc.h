@@ -173,7 +173,7 @@ typedef struct cpc_device_info {
     char platform[256];    /* platform name */
     char driver[128];      /* driver version */
     int32_t is_gpu;
-    int32_t supported;     /* 1 if it has what the kernels need (fp64, 64-bit atomics) */
+    int32_t supported;     /* 1 if it has what the kernels need (fp64) */
 } cpc_device_info;
 
 /* Number of OpenCL devices over all platforms (0 when there is no platform). */

@@ -1,12 +1,17 @@
 /*
  * fronts.cl - the device engine's kernels: multiplier counts and draws per
  * vertex, bounded delta-stepping fronts per multiplier, and the fixed-point
- * reduction of ln W f(d/r) into ln Q.  OpenCL C 1.2 with cl_khr_fp64 and
- * cl_khr_int64_base_atomics; compiled after cascade.cl and metric.cl
+ * reduction of ln W f(d/r) into ln Q.  OpenCL C 1.2 with cl_khr_fp64 (and
+ * cl_khr_int64_base_atomics where the device has it); compiled after cascade.cl and metric.cl
  * (included here when this file is built on its own with -I kernels).
  *
- * Tuned parameters arrive as #defines from the host:
- *   CPC_WORK_GROUP  work-items per work-group of the per-multiplier kernels
+ * Tuned parameters and the device's features arrive as #defines from the host:
+ *   CPC_WORK_GROUP    work-items per work-group of the per-multiplier kernels
+ *   CPC_DENSE_FRONTS  build fronts_dense and merge_sums (devices that run them: CPUs)
+ *   CPC_INT64_ATOMICS the device has cl_khr_int64_base_atomics
+ *   CPC_BIG_ENDIAN    the device is big-endian
+ *   CPC_PREFETCH      cache hints in the dense fronts (CPU devices, whose compilers lower
+ *                     __builtin_prefetch; a simulator or GPU driver may reject the intrinsic)
  */
 #ifndef CPC_FRONTS_CL
 #define CPC_FRONTS_CL
@@ -16,7 +21,9 @@
 #ifndef CPC_METRIC_CL
 #include "metric.cl"
 #endif
+#ifdef CPC_INT64_ATOMICS
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
+#endif
 #pragma OPENCL FP_CONTRACT OFF
 
 /* Helpers always inlined: under C99 rules a plain `inline` function has no definition to call
@@ -26,6 +33,27 @@
 
 #ifndef CPC_WORK_GROUP
 #define CPC_WORK_GROUP 64
+#endif
+
+/* 64-bit sums and counters added atomically: with the device's 64-bit atomics, else as two 32-bit
+ * atomic adds, the high word taking the low word's carry.  Exact whatever the interleaving: each
+ * wrap of the low word is seen by exactly one add, so the words end as the 64-bit sum (only the
+ * final value is ever read). */
+#ifdef CPC_INT64_ATOMICS
+#define cpc_atomic_add64(p, x) atom_add((p), (x))
+#else
+#ifdef CPC_BIG_ENDIAN
+#define CPC_LOW_WORD 1
+#else
+#define CPC_LOW_WORD 0
+#endif
+CPC_INLINE void cpc_add64_words(volatile __global uint* w, const ulong x) {
+    const uint low = (uint)x, high = (uint)(x >> 32);
+    const uint before = atomic_add(&w[CPC_LOW_WORD], low);
+    const uint carry = (uint)(before + low < before);
+    if (high + carry) atomic_add(&w[1 - CPC_LOW_WORD], high + carry);
+}
+#define cpc_atomic_add64(p, x) cpc_add64_words((volatile __global uint*)(p), (ulong)(x))
 #endif
 
 #define CPC_EMPTY 0xffffffffu
@@ -135,6 +163,7 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
     }
 }
 
+#ifdef CPC_DENSE_FRONTS
 /*
  * On devices with few, large cores (CPUs) a work-item is a worker that owns
  * dense per-vertex state, so a lookup is an index, not a hash probe.  Graph
@@ -208,8 +237,9 @@ typedef struct cpc_vertex_state {
  */
 #define CPC_ROW 8u
 
-/* A hint, where the compiler has one (OpenCL C's prefetch() is a no-op on PoCL). */
-#if defined(__has_builtin)
+/* A hint, where the host asks for one and the compiler has it (OpenCL C's prefetch() is a
+ * no-op on PoCL); otherwise nothing. */
+#if defined(CPC_PREFETCH) && defined(__has_builtin)
 #if __has_builtin(__builtin_prefetch)
 #define cpc_prefetch(p) __builtin_prefetch(p)
 #endif
@@ -416,8 +446,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
         }
     }
     *last_stamp = stamp;
-    atom_add(&totals[0], my_updates);
-    atom_add(&totals[1], my_multipliers);
+    cpc_atomic_add64(&totals[0], my_updates);
+    cpc_atomic_add64(&totals[1], my_multipliers);
 }
 
 /* sums[input_index[v]] = the workers' sums of vertex v (workers `words` uints
@@ -435,5 +465,6 @@ __kernel void merge_sums(const uint n, const uint workers, const ulong words, __
     }
     sums[input_index[v]] = total;
 }
+#endif /* CPC_DENSE_FRONTS */
 
 #endif /* CPC_FRONTS_CL */

@@ -238,9 +238,9 @@ void CPC_GROUP_NAME(fronts_group)(const uint count, __global const uint* work, c
         const uint v = t.keys[i];
         if (v == CPC_EMPTY) continue;
         ++size;
-        atom_add(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, as_float(t.dist[i]) * ir)));
+        cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, as_float(t.dist[i]) * ir)));
     }
-    if (size) atom_add(updates, (ulong)size);
+    if (size) cpc_atomic_add64(updates, (ulong)size);
 }
 
 #undef CPC_GS

@@ -152,9 +152,9 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
     for (uint i = 0; i < capacity; ++i) {
         const uint v = keys[i];
         if (v == CPC_EMPTY) continue;
-        atom_add(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[i] * ir)));
+        cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[i] * ir)));
     }
-    atom_add(updates, (ulong)size);
+    cpc_atomic_add64(updates, (ulong)size);
 }
 
 #undef CPC_IS

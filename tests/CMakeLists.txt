@@ -82,3 +82,13 @@ if(TARGET cpc-bake-mpi)
       SKIP_REGULAR_EXPRESSION "SKIP:" RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# The table kernels on Oclgrind's simulated device, race and memory checked (tests/oclgrind.sh;
+# label oclgrind): one entry per work-group size, so they run side by side.
+foreach(wg 1 7 32 64)
+  set(cpc_oclgrind_case "the table kernels under oclgrind with work-groups of ${wg} give the reference texture")
+  add_test(NAME "oclgrind:${cpc_oclgrind_case}"
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/oclgrind.sh $<TARGET_FILE:cpc_unit_tests> "${cpc_oclgrind_case}")
+  set_tests_properties("oclgrind:${cpc_oclgrind_case}" PROPERTIES
+    LABELS oclgrind SKIP_REGULAR_EXPRESSION "SKIP:" TIMEOUT 300)
+endforeach()

@@ -3,6 +3,7 @@
 // work-group size, launch split or run; and its failures reported clearly.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -27,7 +28,7 @@ bool have_device() {
 
 #define REQUIRE_DEVICE()                                              \
     if (!have_device()) {                                             \
-        cpc_test::cannot_run("no OpenCL device with fp64 and int64 atomics"); \
+        cpc_test::cannot_run("no OpenCL device with fp64");           \
         return;                                                       \
     }
 
@@ -62,6 +63,15 @@ cpc::MeshData fans() {
                 t.insert(t.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
     }
     return cpc::build_mesh_data(p, t, {});
+}
+
+// A grid of side x side vertices crowded towards x = 0: much denser in one region than on
+// average, so fronts there outgrow the tables sized from the mean and are rerun.
+cpc::MeshData lopsided_grid(uint32_t side) {
+    cpc::MeshData g = cpc::make_grid(1.0, 1.0, side, side, 0.0, false, 1);
+    std::vector<double> p = g.positions;
+    for (size_t v = 0; v < p.size() / 3; ++v) p[3 * v] = p[3 * v] * p[3 * v] * p[3 * v];  // crowd x near 0
+    return cpc::build_mesh_data(p, g.triangles, {});
 }
 
 std::vector<cpc::MeshData> suite() {
@@ -215,12 +225,7 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits,
             CHECK(got_hubs.vertex_updates == hubs_want.vertex_updates);
         }
     // A mesh much denser in one region than on average overflows the first tables; reruns fix it.
-    const cpc::MeshData lopsided = [] {
-        cpc::MeshData g = cpc::make_grid(1.0, 1.0, 120, 120, 0.0, false, 1);
-        std::vector<double> p = g.positions;
-        for (size_t v = 0; v < p.size() / 3; ++v) p[3 * v] = p[3 * v] * p[3 * v] * p[3 * v];  // crowd x near 0
-        return cpc::build_mesh_data(p, g.triangles, {});
-    }();
+    const cpc::MeshData lopsided = lopsided_grid(120);
     const cpc::Cascade lc = cascade_for(lopsided, cpc::LawKind::Gamma, cpc::PatternKind::Disk, 8);
     const cpc::FieldData lopsided_want = cpc::make_reference_engine(2)->synthesise(lopsided, lc, nullptr);
     // Overflows from every kind of table: private, per-item global, local and global work-group ones.
@@ -275,7 +280,9 @@ TEST_CASE("each kernel file builds on its own with the files it includes", "[ope
         ~InKernels() { std::filesystem::current_path(here); }
     } in_kernels;
     const std::pair<const char*, const char*> builds[] = {
-        {"cascade.cl", ""}, {"metric.cl", ""}, {"fronts.cl", ""}, {"item.cl", ""},
+        {"cascade.cl", ""}, {"metric.cl", ""}, {"fronts.cl", ""}, {"fronts.cl", "#define CPC_DENSE_FRONTS\n"},
+        {"fronts.cl", "#define CPC_DENSE_FRONTS\n#define CPC_PREFETCH\n#define CPC_INT64_ATOMICS\n"},
+        {"fronts.cl", "#define CPC_DENSE_FRONTS\n#define CPC_BIG_ENDIAN\n"}, {"item.cl", ""},
         {"item.cl", "#define CPC_ITEM_PRIVATE\n"}, {"group.cl", ""}, {"group.cl", "#define CPC_GROUP_LOCAL\n"}};
     for (const auto& [file, defines] : builds) {
         INFO(file << " " << defines);
@@ -319,4 +326,175 @@ TEST_CASE("device choice: a missing index is NO_DEVICE", "[opencl]") {
         CHECK(e.code() == CPC_ERROR_NO_DEVICE);
         CHECK_THAT(std::string(e.what()), Catch::Contains("1000"));
     }
+}
+
+TEST_CASE("a kernel the driver refuses is reported with its log and another kernel serves", "[opencl]") {
+    REQUIRE_DEVICE();
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 4);
+    const cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Smooth, 21);
+    const cpc::FieldData want = cpc::make_reference_engine(2)->synthesise(m, c, nullptr);
+    // A kernel renamed by a #define is not in the program: clCreateKernel refuses its name, as a
+    // driver refuses a kernel it cannot compile.
+    const struct {
+        const char* renamed;
+        bool tables;
+        const char* instead;
+    } cases[] = {{"fronts_dense", false, "fronts on the table kernels"},
+                 {"merge_sums", false, "fronts on the table kernels"},
+                 {"fronts_item_private", true, ""},
+                 {"fronts_item_global", true, ""},
+                 {"fronts_group_local", true, ""},
+                 {"fronts_group_global", true, ""}};
+    for (const auto& k : cases) {
+        cpc::OpenCLTuning t;
+        t.force_tables = k.tables;
+        t.group_from_log = 8;  // every kind of table kernel has fronts to run
+        t.local_log = 9;
+        t.kernel_defines = std::string("#define ") + k.renamed + " " + k.renamed + "_elsewhere\n";
+        INFO(k.renamed << " refused");
+        const auto engine = cpc::make_opencl_engine(-1, t);
+        const std::string description = engine->description();
+        CHECK_THAT(description, Catch::Contains(std::string(k.renamed) + " refused by the driver (CL_INVALID_KERNEL_NAME)") &&
+                                    Catch::Contains(k.instead));
+        const cpc::FieldData got = engine->synthesise(m, c, nullptr);
+        CHECK(got.log_q == want.log_q);
+        CHECK(got.vertex_updates == want.vertex_updates);
+    }
+    // Without any kernel for global tables, or without the counts, there is no OpenCL engine.
+    const std::pair<const char*, const char*> fatal[] = {
+        {"#define count_multipliers count_elsewhere\n", "count_multipliers refused by the driver"},
+        {"#define fronts_item_global item_gone\n#define fronts_group_global group_gone\n", "no table kernel with global tables"}};
+    for (const auto& [defines, message] : fatal) {
+        cpc::OpenCLTuning t;
+        t.force_tables = true;
+        t.kernel_defines = defines;
+        INFO(defines);
+        try {
+            cpc::make_opencl_engine(-1, t);
+            FAIL("an engine was made");
+        } catch (const cpc::Error& e) {
+            CHECK(e.code() == CPC_ERROR_DEVICE);
+            CHECK_THAT(std::string(e.what()), Catch::Contains(message));
+        }
+    }
+}
+
+TEST_CASE("without 64-bit atomics the sums are added in 32-bit halves and the texture is the same", "[opencl]") {
+    REQUIRE_DEVICE();
+    const auto reference = cpc::make_reference_engine(2);
+    for (const bool tables : {false, true}) {
+        cpc::OpenCLTuning t;
+        t.force_tables = tables;
+        t.group_from_log = 8;  // work-group fronts too
+        t.kernel_defines = "#undef CPC_INT64_ATOMICS\n";
+        const auto engine = cpc::make_opencl_engine(-1, t);
+        for (const cpc::MeshData& m : {cpc::make_icosphere(1.0, 4), fans()}) {
+            // Log-normal and gamma weights: sums of both signs, so carries and borrows cross the halves.
+            for (const cpc::LawKind law : {cpc::LawKind::LogNormal, cpc::LawKind::Gamma}) {
+                const cpc::Cascade c = cascade_for(m, law, cpc::PatternKind::Smooth, 31);
+                INFO((tables ? "table kernels" : "dense fronts") << ", " << m.vertex_count() << " vertices, law " << c.law.name());
+                const cpc::FieldData want = reference->synthesise(m, c, nullptr);
+                const cpc::FieldData got = engine->synthesise(m, c, nullptr);
+                CHECK(got.log_q == want.log_q);
+                CHECK(got.vertex_updates == want.vertex_updates);
+                CHECK(got.multipliers == want.multipliers);
+            }
+        }
+    }
+}
+
+// The table kernels on Oclgrind, a simulator that checks what PoCL's work-groups (their items run
+// one after another) cannot: races between work-items (--data-races), reads of uninitialized
+// memory (--uninitialized) and accesses out of bounds.  tests/oclgrind.sh runs these under it and
+// fails on any report; here each texture must be the reference engine's, bit for bit.  Tiny
+// meshes: the simulator interprets every instruction.
+namespace {
+
+bool on_oclgrind() {
+    for (const auto& d : cpc::ocl::list_devices())
+        if (d.platform_name.find("Oclgrind") != std::string::npos) return true;
+    return false;
+}
+
+// The part of a mesh nearest its vertex 0: `count` vertices and the triangles among them.
+cpc::MeshData slice(const cpc::MeshData& m, size_t count) {
+    const size_t n = m.vertex_count();
+    std::vector<std::pair<double, uint32_t>> by_distance(n);
+    for (uint32_t v = 0; v < n; ++v) {
+        double d = 0;
+        for (int k = 0; k < 3; ++k) d += std::pow(m.positions[3 * v + k] - m.positions[k], 2);
+        by_distance[v] = {d, v};
+    }
+    std::sort(by_distance.begin(), by_distance.end());
+    std::vector<uint32_t> index(n, UINT32_MAX);
+    std::vector<double> p;
+    for (size_t i = 0; i < std::min(count, n); ++i) {
+        const uint32_t v = by_distance[i].second;
+        index[v] = uint32_t(i);
+        p.insert(p.end(), m.positions.begin() + 3 * v, m.positions.begin() + 3 * v + 3);
+    }
+    std::vector<uint32_t> t;
+    for (size_t f = 0; f + 2 < m.triangles.size(); f += 3)
+        if (index[m.triangles[f]] != UINT32_MAX && index[m.triangles[f + 1]] != UINT32_MAX &&
+            index[m.triangles[f + 2]] != UINT32_MAX)
+            t.insert(t.end(), {index[m.triangles[f]], index[m.triangles[f + 1]], index[m.triangles[f + 2]]});
+    return cpc::build_mesh_data(p, t, {});
+}
+
+// Every table kernel with work-groups of `wg` items: the default classes (private, per-item
+// global, work-group tables from 2^10 entries), every front one per work-group (local tables up
+// to 2^8 entries, then global), and large private tables with the sums in 32-bit halves; on icospheres 2 and 3, the hub fans,
+// a lopsided grid whose dense corner overflows the first tables, and a slice of the bunny.
+void oclgrind_tier(unsigned wg) {
+    if (!on_oclgrind()) {
+        cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
+        return;
+    }
+    std::vector<cpc::MeshData> meshes;
+    meshes.push_back(cpc::make_icosphere(1.0, 2));
+    meshes.push_back(cpc::make_icosphere(1.0, 3));
+    meshes.push_back(fans());
+    meshes.push_back(lopsided_grid(24));
+    const std::string bunny = cpc_test::shared_mesh("bunny.obj");
+    if (bunny.empty()) {
+        cpc_test::cannot_run("no ../shared/meshes/bunny.obj");
+        return;
+    }
+    meshes.push_back(slice(cpc::load_mesh_file(bunny), 400));
+    std::vector<cpc::OpenCLTuning> tunings(3);
+    for (cpc::OpenCLTuning& t : tunings) t.force_tables = true, t.work_group = wg;
+    tunings[1].group_from_log = 6;
+    tunings[1].local_log = 8;
+    tunings[2].private_log = 8;
+    tunings[2].kernel_defines = "#undef CPC_INT64_ATOMICS\n";  // sums added in 32-bit halves
+    const auto reference = cpc::make_reference_engine(1);
+    for (size_t k = 0; k < tunings.size(); ++k) {
+        const auto engine = cpc::make_opencl_engine(-1, tunings[k]);
+        for (size_t i = 0; i < meshes.size(); ++i) {
+            const cpc::MeshData& m = meshes[i];
+            cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Cone, 40 + i);
+            c.surface_centres = (i + k) % 2 == 1;
+            INFO("tuning " << k << ", mesh " << i << " of " << m.vertex_count() << " vertices, work-group " << wg);
+            const cpc::FieldData want = reference->synthesise(m, c, nullptr);
+            const cpc::FieldData got = engine->synthesise(m, c, nullptr);
+            CHECK(got.multipliers == want.multipliers);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            CHECK(got.log_q == want.log_q);
+        }
+    }
+}
+
+}  // namespace
+
+TEST_CASE("the table kernels under oclgrind with work-groups of 1 give the reference texture", "[.][oclgrind]") {
+    oclgrind_tier(1);
+}
+TEST_CASE("the table kernels under oclgrind with work-groups of 7 give the reference texture", "[.][oclgrind]") {
+    oclgrind_tier(7);
+}
+TEST_CASE("the table kernels under oclgrind with work-groups of 32 give the reference texture", "[.][oclgrind]") {
+    oclgrind_tier(32);
+}
+TEST_CASE("the table kernels under oclgrind with work-groups of 64 give the reference texture", "[.][oclgrind]") {
+    oclgrind_tier(64);
 }

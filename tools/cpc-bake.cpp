@@ -461,7 +461,7 @@ int main(int argc, char** argv) {
             cpc_device_info_init(&info);
             cpc_device_get_info(i, &info);
             std::printf("%zu  %s  [%s, %s, driver %s]%s\n", i, info.name, info.platform, info.is_gpu ? "GPU" : "CPU",
-                        info.driver, info.supported ? "" : "  (unsupported: lacks fp64 or 64-bit atomics)");
+                        info.driver, info.supported ? "" : "  (unsupported: lacks fp64)");
         }
         return kOk;
     }

@@ -3,7 +3,8 @@
 # UndefinedBehaviorSanitizer, into ./build-sanitize; any report fails.
 # The install and ABI checks run in the normal build only, and so do the MPI
 # runs: Open MPI keeps allocations to its exit that LeakSanitizer reports, and
-# the driver's own code is the library's, checked here through the API tests.
+# the driver's own code is the library's, checked here through the API tests.  The oclgrind
+# tier too: the simulator is preloaded into the process, where AddressSanitizer must come first.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/tools/setup.sh"
@@ -19,4 +20,4 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 # (a bogus DTLS range), and without TLS roots leak checks are stricter, not looser.
 export LSAN_OPTIONS="use_tls=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi|mpi):" "$@"
+ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi|mpi|oclgrind):" "$@"

@@ -191,33 +191,12 @@ public:
         if (local_log_ < 6) local_log_ = 0;  // no local tables
         group_from_log_ = tuning_.group_from_log ? tuning_.group_from_log : 10;
         private_log_ = std::clamp(tuning_.private_log ? tuning_.private_log : 6u, 6u, 10u);
-        // The table kernels (item.cl, group.cl) only where they run: PoCL compiles for seconds.
-        const bool tables = dense_workers_ == 0;
-        std::string source;
-        for (const KernelSource& k : kernel_sources()) {
-            const std::string name = k.name, text = "#line 1 \"" + name + "\"\n" + k.text;
-            // The table kernels twice: their fronts' tables in private or local memory first, then
-            // in global scratch.
-            const std::string first = name == "item.cl" ? "CPC_ITEM_PRIVATE" : name == "group.cl" ? "CPC_GROUP_LOCAL" : "";
-            if (!first.empty() && !tables) continue;
-            if (!first.empty()) source += "#define " + first + "\n" + text + "#undef " + first + "\n";
-            source += text;
-        }
-        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(tuning_.work_group) + "\n" +
-                                    "#define CPC_PRIVATE_CAPACITY " + std::to_string(1u << private_log_) + "\n" +
-                                    "#define CPC_LOCAL_CAPACITY " + std::to_string(1u << std::max(local_log_, 6u)) + "\n";
-        const ocl::BuildResult built = ocl::build_program(context_.get(), device_, source, defines, "-cl-std=CL1.2");
-        program_ = Program(built.program);
-        program_from_cache_ = built.from_cache;
-        count_ = make_kernel("count_multipliers");
-        draw_ = make_kernel("draw_multipliers");
-        fronts_dense_ = make_kernel("fronts_dense");
-        merge_sums_ = make_kernel("merge_sums");
-        if (tables) {
-            fronts_item_private_ = make_kernel("fronts_item_private");
-            fronts_item_global_ = make_kernel("fronts_item_global");
-            fronts_group_local_ = make_kernel("fronts_group_local");
-            fronts_group_global_ = make_kernel("fronts_group_global");
+        cpu_ = (type & CL_DEVICE_TYPE_CPU) != 0;
+        build_kernels(dense_workers_ == 0);
+        if (dense_workers_ > 0 && !fronts_dense_.get()) {
+            dense_workers_ = 0;  // the driver refused the dense fronts: the table kernels serve
+            build_kernels(true);
+            refused_ += "; fronts on the table kernels";
         }
         cl_ulong max_alloc = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
@@ -229,7 +208,8 @@ public:
         return "OpenCL: " + device_.name + " (" + device_.platform_name + ")" +
                (program_from_cache_ ? ", program from cache" : "") +
                ((dense_workers_ == 0 || tuning_.reference_for_metrics) ? "; fmm and euclidean fronts on the reference engine"
-                                                                       : "");
+                                                                       : "") +
+               refused_;
     }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
@@ -354,9 +334,8 @@ public:
         const cl_int pattern = cl_int(cascade.pattern);
         for (uint32_t lg = 6; lg <= max_log; ++lg) {
             std::vector<uint32_t>& work = classes[lg];
-            const bool group = lg >= group_from_log_, local = group ? lg <= local_log_ : lg <= private_log_;
-            const Kernel& kernel = group ? (local ? fronts_group_local_ : fronts_group_global_)
-                                         : (local ? fronts_item_private_ : fronts_item_global_);
+            bool group = false, local = false;
+            const Kernel& kernel = table_kernel(lg, group, local);
             const uint64_t per_item = local ? 0 : uint64_t(group ? 32 : 24) << lg;  // scratch bytes per front
             const uint64_t wg = tuning_.work_group;
             const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : scratch_budget_;
@@ -611,11 +590,71 @@ private:
         launch(merge_sums_, dm.n);
     }
 
-    Kernel make_kernel(const char* name) {
+    // The program of the kernels this device runs (the dense fronts on CPUs, the table kernels
+    // elsewhere: PoCL compiles those for seconds), its device features as generated #defines.
+    void build_kernels(bool tables) {
+        std::string source;
+        for (const KernelSource& k : kernel_sources()) {
+            const std::string name = k.name, text = "#line 1 \"" + name + "\"\n" + k.text;
+            // The table kernels twice: their fronts' tables in private or local memory first, then
+            // in global scratch.
+            const std::string first = name == "item.cl" ? "CPC_ITEM_PRIVATE" : name == "group.cl" ? "CPC_GROUP_LOCAL" : "";
+            if (!first.empty() && !tables) continue;
+            if (!first.empty()) source += "#define " + first + "\n" + text + "#undef " + first + "\n";
+            source += text;
+        }
+        const std::string defines = "#define CPC_WORK_GROUP " + std::to_string(tuning_.work_group) + "\n" +
+                                    "#define CPC_PRIVATE_CAPACITY " + std::to_string(1u << private_log_) + "\n" +
+                                    "#define CPC_LOCAL_CAPACITY " + std::to_string(1u << std::max(local_log_, 6u)) + "\n" +
+                                    (tables ? "" : cpu_ ? "#define CPC_DENSE_FRONTS\n#define CPC_PREFETCH\n" : "#define CPC_DENSE_FRONTS\n") +
+                                    (device_.int64_atomics ? "#define CPC_INT64_ATOMICS\n" : "") +
+                                    (device_.little_endian ? "" : "#define CPC_BIG_ENDIAN\n") + tuning_.kernel_defines;
+        const ocl::BuildResult built = ocl::build_program(context_.get(), device_, source, defines, "-cl-std=CL1.2");
+        program_ = Program(built.program);
+        program_from_cache_ = built.from_cache;
+        count_ = make_kernel("count_multipliers", true);
+        draw_ = make_kernel("draw_multipliers", true);
+        if (!tables) {
+            fronts_dense_ = make_kernel("fronts_dense", false);
+            merge_sums_ = make_kernel("merge_sums", false);
+            if (!merge_sums_.get()) fronts_dense_ = Kernel();  // one without the other is no use
+            return;
+        }
+        fronts_item_private_ = make_kernel("fronts_item_private", false);
+        fronts_item_global_ = make_kernel("fronts_item_global", false);
+        fronts_group_local_ = make_kernel("fronts_group_local", false);
+        fronts_group_global_ = make_kernel("fronts_group_global", false);
+        if (!fronts_item_global_.get() && !fronts_group_global_.get())
+            fail(CPC_ERROR_DEVICE, "no table kernel with global tables on " + device_.name + refused_);
+    }
+
+    // A kernel of the program.  One the driver refuses is noted once, with the build log, for
+    // the description; `required` ones fail the engine instead.
+    Kernel make_kernel(const char* name, bool required) {
         cl_int status = CL_SUCCESS;
         Kernel k(clCreateKernel(program_.get(), name, &status));
-        check(status, "clCreateKernel");
-        return k;
+        if (status == CL_SUCCESS) return k;
+        const std::string log = ocl::build_log(program_.get(), device_.device);
+        const std::string what = std::string("; ") + name + " refused by the driver (" + ocl::status_name(status) +
+                                 ")" + (log.empty() ? "" : ", build log: " + log);
+        if (required) fail(CPC_ERROR_DEVICE, "clCreateKernel failed on " + device_.name + what);
+        refused_ += what;
+        return Kernel();
+    }
+
+    // The kernel for fronts of 2^lg-entry tables: one per work-group from group_from_log_, in
+    // local (or private) memory while it fits; where the driver refused that one, the nearest
+    // it took (the other memory, then the other kind).
+    const Kernel& table_kernel(uint32_t lg, bool& group, bool& local) const {
+        const bool by_size = lg >= group_from_log_;
+        for (int k = 0; k < 4; ++k) {
+            group = (k < 2) == by_size;
+            local = k % 2 == 0 && lg <= (group ? local_log_ : private_log_);
+            const Kernel& kernel = group ? (local ? fronts_group_local_ : fronts_group_global_)
+                                         : (local ? fronts_item_private_ : fronts_item_global_);
+            if (kernel.get()) return kernel;
+        }
+        fail(CPC_ERROR_INTERNAL, "no table kernel");  // build_kernels keeps a global one
     }
 
     Buffer buffer(cl_mem_flags flags, size_t size, void* host) {
@@ -763,6 +802,8 @@ private:
     Queue queue_;
     Program program_;
     bool program_from_cache_ = false;
+    bool cpu_ = false;
+    std::string refused_;  // "; <kernel> refused by the driver (...)" for each kernel left out
     Kernel count_, draw_, fronts_item_private_, fronts_item_global_, fronts_group_local_, fronts_group_global_,
         fronts_dense_, merge_sums_;
     cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)

@@ -18,15 +18,6 @@ uint64_t fnv1a(const std::string& text, uint64_t h = 1469598103934665603ull) {
     return h;
 }
 
-std::string build_log(cl_program program, cl_device_id device) {
-    size_t size = 0;
-    clGetProgramBuildInfo(program, device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &size);
-    std::string log(size, '\0');
-    if (size) clGetProgramBuildInfo(program, device, CL_PROGRAM_BUILD_LOG, size, log.data(), nullptr);
-    while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
-    return log;
-}
-
 cl_program try_binary(cl_context context, const DeviceEntry& device, const std::string& path,
                       const std::string& options) {
     std::ifstream in(path, std::ios::binary);
@@ -64,6 +55,15 @@ void store_binary(cl_program program, const std::string& path) {
 }
 
 }  // namespace
+
+std::string build_log(cl_program program, cl_device_id device) {
+    size_t size = 0;
+    clGetProgramBuildInfo(program, device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &size);
+    std::string log(size, '\0');
+    if (size) clGetProgramBuildInfo(program, device, CL_PROGRAM_BUILD_LOG, size, log.data(), nullptr);
+    while (!log.empty() && (log.back() == '\0' || log.back() == '\n')) log.pop_back();
+    return log;
+}
 
 std::string cache_directory() {
     if (const char* dir = std::getenv("CPC_CACHE_DIR")) {

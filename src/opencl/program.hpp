@@ -19,6 +19,9 @@ struct BuildResult {
 // $HOME/.cache/libcpc; CPC_CACHE_DIR=off disables the cache.
 std::string cache_directory();
 
+// The device's build log of `program`, trailing newlines dropped ("" when there is none).
+std::string build_log(cl_program program, cl_device_id device);
+
 // Builds `source` (with `defines` prepended) for the device.  A build failure
 // throws cpc::Error(CPC_ERROR_DEVICE) whose message carries the build log.
 BuildResult build_program(cl_context context, const DeviceEntry& device, const std::string& source,

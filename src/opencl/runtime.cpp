@@ -86,9 +86,13 @@ std::vector<DeviceEntry> list_devices() {
             clGetDeviceInfo(d, CL_DEVICE_TYPE, sizeof type, &type, nullptr);
             e.gpu = (type & CL_DEVICE_TYPE_GPU) != 0;
             const std::string ext = " " + device_string(d, CL_DEVICE_EXTENSIONS) + " ";
-            for (const char* need : {"cl_khr_fp64", "cl_khr_int64_base_atomics"})
-                if (ext.find(std::string(" ") + need + " ") == std::string::npos)
-                    e.missing += (e.missing.empty() ? "" : ", ") + std::string(need);
+            auto has = [&](const char* name) { return ext.find(std::string(" ") + name + " ") != std::string::npos; };
+            // 64-bit atomics are a feature the kernels use where present; doubles they need.
+            e.int64_atomics = has("cl_khr_int64_base_atomics");
+            cl_bool little = CL_TRUE;
+            clGetDeviceInfo(d, CL_DEVICE_ENDIAN_LITTLE, sizeof little, &little, nullptr);
+            e.little_endian = little != CL_FALSE;
+            if (!has("cl_khr_fp64")) e.missing = "cl_khr_fp64";
             e.supported = e.missing.empty();
             out.push_back(e);
         }
@@ -112,7 +116,7 @@ DeviceEntry choose_device(int index) {
         if (e.gpu && e.supported) return e;
     for (const DeviceEntry& e : devices)
         if (e.supported) return e;
-    fail(CPC_ERROR_NO_DEVICE, "no OpenCL device supports cl_khr_fp64 and cl_khr_int64_base_atomics");
+    fail(CPC_ERROR_NO_DEVICE, "no OpenCL device supports cl_khr_fp64");
 }
 
 }  // namespace cpc::ocl

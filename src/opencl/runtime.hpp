@@ -16,8 +16,10 @@ struct DeviceEntry {
     cl_device_id device = nullptr;
     std::string name, vendor, platform_name, platform_version, driver_version;
     bool gpu = false;
-    bool supported = false;  // fp64 and 64-bit integer atomics
+    bool supported = false;  // fp64
     std::string missing;     // why not supported
+    bool int64_atomics = false;  // cl_khr_int64_base_atomics (else the kernels add in 32-bit halves)
+    bool little_endian = true;
 };
 
 // Every device of every platform, in platform order; empty when there is no

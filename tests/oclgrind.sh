@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The [oclgrind] tier: unit tests run on Oclgrind's simulated device with its race
+# (--data-races), uninitialized-read (--uninitialized) and out-of-bounds checks.  Fails on a
+# failed test and on any report the simulator makes.  Without oclgrind it skips, which
+# CPC_REQUIRE_ALL (set by .ci/run) turns into a failure.
+# Usage: tests/oclgrind.sh UNIT_TEST_BINARY [CATCH2 TEST SPEC...]
+set -euo pipefail
+binary="$1"
+shift
+oclgrind="${CPC_OCLGRIND:-oclgrind}"
+if ! command -v "$oclgrind" >/dev/null; then
+  if [ -n "${CPC_REQUIRE_ALL:-}" ]; then
+    echo "oclgrind is not installed (tools/setup.sh installs it); CPC_REQUIRE_ALL is set" >&2
+    exit 1
+  fi
+  echo "SKIP: oclgrind is not installed"
+  exit 0
+fi
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+status=0
+# The program cache off: each run builds the kernels as the simulator sees them.
+CPC_CACHE_DIR=off "$oclgrind" --data-races --uninitialized --log "$log" "$binary" "$@" || status=$?
+if [ -s "$log" ]; then
+  echo "oclgrind reported (first 200 lines):"
+  head -n 200 "$log"
+  exit 1
+fi
+exit "$status"
