@@ -443,8 +443,10 @@ cpc::MeshData slice(const cpc::MeshData& m, size_t count) {
 
 // Every table kernel with work-groups of `wg` items: the default classes (private, per-item
 // global, work-group tables from 2^10 entries), every front one per work-group (local tables up
-// to 2^8 entries, then global), and large private tables with the sums in 32-bit halves; on icospheres 2 and 3, the hub fans,
-// a lopsided grid whose dense corner overflows the first tables, and a slice of the bunny.
+// to 2^8 entries, then global), and large private tables with the sums in 32-bit halves, the
+// last two with first tables a quarter of their size, so most fronts overflow and are rerun at
+// every level; on icospheres 2 and 3, the hub fans, a lopsided grid (crowded in one corner) and a
+// slice of the bunny.
 void oclgrind_tier(unsigned wg) {
     if (!on_oclgrind()) {
         cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
@@ -466,6 +468,7 @@ void oclgrind_tier(unsigned wg) {
     tunings[1].group_from_log = 6;
     tunings[1].local_log = 8;
     tunings[2].private_log = 8;
+    for (size_t k = 1; k < tunings.size(); ++k) tunings[k].table_shrink = 2;  // tables forced to overflow
     tunings[2].kernel_defines = "#undef CPC_INT64_ATOMICS\n";  // sums added in 32-bit halves
     const auto reference = cpc::make_reference_engine(1);
     for (size_t k = 0; k < tunings.size(); ++k) {

@@ -6,10 +6,12 @@
 # one JSON summary: device, driver, test result and each workload's synthesis seconds.
 #
 # Usage: tools/gpu-check.sh [--type gpu|any] [--icd FILE] [--oclgrind] [--icospheres "7 8 9"] [--repeat N]
+#                           [--tests SPEC]
 #   --type any     run on whatever device the engine picks when there is no GPU (default: gpu,
 #                  which fails without one)
 #   --icd FILE     only the OpenCL platform of this ICD file (e.g. /etc/OpenCL/vendors/pocl.icd)
 #   --oclgrind     everything on Oclgrind's simulated device (slow: use small --icospheres)
+#   --tests SPEC   the Catch2 test spec to run instead of [opencl]
 # Exit status 0 when the tests pass and every workload ran; the JSON is printed either way.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,6 +19,7 @@ build="${CPC_BUILD_DIR:-$root/build}"
 type=gpu
 spheres="7 8 9"
 repeat=3
+tests="[opencl]"
 runner=()
 while (($#)); do
   case "$1" in
@@ -25,6 +28,7 @@ while (($#)); do
     --oclgrind) runner=(oclgrind); shift ;;
     --icospheres) spheres="$2"; shift 2 ;;
     --repeat) repeat="$2"; shift 2 ;;
+    --tests) tests="$2"; shift 2 ;;
     *) echo "gpu-check: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -56,9 +60,9 @@ device_name="$(sed -E 's/^[0-9]+  (.*)  \[.*$/\1/' <<<"$device_line")"
 platform="$(sed -E 's/^.*\[(.*), (GPU|CPU), driver .*$/\1/' <<<"$device_line")"
 driver="$(sed -E 's/^.*, driver (.*)\]$/\1/' <<<"$device_line")"
 
-echo "== [opencl] tests on $device_name" >&2
+echo "== $tests tests on $device_name" >&2
 tests_status=0
-"${runner[@]}" "$build/tests/cpc_unit_tests" "[opencl]" >"$log/tests" 2>&1 || tests_status=$?
+"${runner[@]}" "$build/tests/cpc_unit_tests" "$tests" >"$log/tests" 2>&1 || tests_status=$?
 tail -n 5 "$log/tests" >&2
 tests_summary="$(grep -E '^(All tests passed|test cases:)' "$log/tests" | tail -n 1)"
 
@@ -71,9 +75,9 @@ echo "== cpc-bench, graph path (graph metric, centres at vertices)" >&2
 "${runner[@]}" "$build/cpc-bench" "${args[@]}" --metric graph --centres vertex >"$log/graph.json" 2>"$log/graph.err" ||
   { bench_status=1; cat "$log/graph.err" >&2; }
 
-python3 - "$log" "$device_name" "$platform" "$driver" "$tests_status" "$tests_summary" "$(($(date +%s) - started))" <<'PY'
+python3 - "$log" "$device_name" "$platform" "$driver" "$tests" "$tests_status" "$tests_summary" "$(($(date +%s) - started))" <<'PY'
 import json, sys
-log, device, platform, driver, tests_status, tests_summary, seconds = sys.argv[1:]
+log, device, platform, driver, spec, tests_status, tests_summary, seconds = sys.argv[1:]
 def figures(name):
     try:
         with open(f"{log}/{name}.json") as f:
@@ -88,7 +92,7 @@ def figures(name):
                               "vertex_updates": e["vertex_updates"]}
     return out
 print(json.dumps({"device": device, "platform": platform, "driver": driver,
-                  "opencl_tests": {"passed": tests_status == "0", "summary": tests_summary},
+                  "tests": {"spec": spec, "passed": tests_status == "0", "summary": tests_summary},
                   "default_path": figures("default"), "graph_path": figures("graph"),
                   "seconds": int(seconds)}, indent=2))
 PY

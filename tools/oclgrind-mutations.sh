@@ -5,10 +5,12 @@
 # copy of the tree, built, and the tier (ctest -L oclgrind) run.  Each must fail the tier; the
 # script says which check caught it: the simulator's data-race, uninitialized-value, memory or
 # barrier reports, or a texture unlike the reference's.  The unmutated copy must pass first.
-# Usage: tools/oclgrind-mutations.sh [WORK_DIR]   (default: build/mutations)
+# Usage: tools/oclgrind-mutations.sh [WORK_DIR [CTEST_REGEX]]
+#   WORK_DIR (default build/mutations) holds the copy; CTEST_REGEX narrows the tier's entries.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 work="${1:-$root/build/mutations}"
+only="${2:-.}"
 command -v oclgrind >/dev/null || { echo "oclgrind-mutations: oclgrind is not installed" >&2; exit 1; }
 mkdir -p "$work/src"
 tar -C "$root" --exclude=./build --exclude=./.git -cf - . | tar -C "$work/src" -xf -
@@ -26,20 +28,23 @@ mutations=(
   "atomic_min of a distance made a plain load and store|s.replace('''    if (!(bits < atomic_min(&t->dist[s], bits))) return;''', '''    const uint was = t->dist[s];
     if (!(bits < was)) return;
     t->dist[s] = bits;''')"
-  "claimed-slot check dropped: a slot taken without claiming it|s.replace('''            const uint old = atomic_cmpxchg(&t->keys[h], CPC_EMPTY, v);
-            if (old == CPC_EMPTY) {''', '''            t->keys[h] = v;
-            {''')"
+  "claimed-slot check dropped: a slot taken by a plain store, not claimed by compare-and-swap|s.replace('''            const uint old = atomic_cmpxchg(&t->keys[h], CPC_EMPTY, v);''', '''            const uint old = CPC_EMPTY;
+            t->keys[h] = v;''')"
 )
 
 # Runs the tier on the copy; prints what caught a failure ("" when it passed).
 run_tier() {
   nice -n 5 cmake --build "$work/build" --target cpc_unit_tests -j "$(nproc)" >/dev/null
   local out="$work/tier.log"
-  if ctest --test-dir "$work/build" -L oclgrind -j "$(nproc)" --output-on-failure >"$out" 2>&1; then
+  if ctest --test-dir "$work/build" -L oclgrind -R "$only" -j "$(nproc)" --output-on-failure >"$out" 2>&1; then
     echo ""
     return
   fi
   local caught=()
+  if grep -q "CL_BUILD_PROGRAM_FAILURE" "$out"; then
+    echo "nothing: the mutant does not compile (see $out)"
+    return
+  fi
   grep -qi "data race" "$out" && caught+=("data-race detector")
   grep -qi "uninitiali[sz]ed" "$out" && caught+=("uninitialized-value check")
   grep -qiE "invalid (read|write)|out-of-bounds" "$out" && caught+=("memory check")
@@ -70,10 +75,10 @@ open(dst, "w").write(mutant)
 PY
   caught="$(run_tier)"
   cp "$work/tier.log" "$work/tier-$(tr -c 'a-z0-9\n' '-' <<<"$name" | head -c 40).log"
-  if [ -n "$caught" ]; then
+  if [ -n "$caught" ] && [ "${caught#nothing}" = "$caught" ]; then
     echo "caught: $name -- by the $caught"
   else
-    echo "MISSED: $name" >&2
+    echo "MISSED: $name ${caught:+($caught)}" >&2
     missed=1
   fi
 done

@@ -73,6 +73,8 @@ struct OpenCLTuning {
     bool reference_for_metrics = false;  // on CPU devices run fmm and euclidean on the reference
                                          // engine: the same texture, natively compiled, faster than
                                          // PoCL's build of those kernels
+    unsigned table_shrink = 0;     // table kernels: first tables this many octaves smaller (tests: most
+                                   // fronts overflow and are rerun, class after class)
     std::string kernel_defines;    // put after the generated #defines: a device feature forced on or
                                    // off, or (tests) a kernel renamed so the driver refuses it
 };

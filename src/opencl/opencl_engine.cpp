@@ -320,7 +320,7 @@ public:
             const double ball = 3.14159265358979 * double(radius_host[i]) * radius_host[i] / dm.area_per_vertex;
             uint32_t lg = 6;
             while (lg < max_log && double(1u << lg) < 2.0 * ball + 16.0) ++lg;
-            classes[lg].push_back(i);
+            classes[std::max(6u, lg - std::min(lg, tuning_.table_shrink))].push_back(i);
             total_work += ball + 1;
         }
         out.seconds_sampling = seconds_since(t1);
