@@ -64,7 +64,7 @@ CPC_INLINE uint CPC_GROUP_NAME(cpc_group_slot)(const CPC_GROUP_NAME(cpc_group_ta
     uint h = (v * 2654435761u) >> (32u - t->log_capacity);
     int reserved = 0;
     for (;;) {
-        const uint k = t->keys[h];
+        const uint k = atomic_or(&t->keys[h], 0u); /* an atomic read: other items claim slots meanwhile */
         if (k == v) break;
         if (k == CPC_EMPTY) {
             if (!reserved) {
@@ -213,11 +213,11 @@ void CPC_GROUP_NAME(fronts_group)(const uint count, __global const uint* work, c
         } else if (more) {
             for (uint i = lid; i < current; i += width) {
                 const uint s = list[i];
-                const uint du_bits = t.dist[s];
+                const uint du_bits = atomic_or(&t.dist[s], 0u); /* atomic: others lower it meanwhile */
                 if (du_bits == t.relaxed[s]) continue; /* stale */
                 t.relaxed[s] = du_bits;
                 const float du = as_float(du_bits);
-                const uint vu = t.keys[s];
+                const uint vu = atomic_or(&t.keys[s], 0u); /* atomic, as the probes' reads are */
                 const uint end = row_offsets[vu + 1];
                 for (uint e = row_offsets[vu]; e < end; ++e) {
                     const cpc_edge edge = adjacency[e];

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The [oclgrind] tier: unit tests run on Oclgrind's simulated device with its race
 # (--data-races), uninitialized-read (--uninitialized) and out-of-bounds checks.  Fails on a
-# failed test and on any report the simulator makes.  Without oclgrind it skips, which
+# failed test and on any report the simulator makes.  Two runs: Oclgrind 21.10 reports no race
+# at all when --uninitialized is given too.  Without oclgrind it skips, which
 # CPC_REQUIRE_ALL (set by .ci/run) turns into a failure.
 # Usage: tests/oclgrind.sh UNIT_TEST_BINARY [CATCH2 TEST SPEC...]
 set -euo pipefail
@@ -18,12 +19,14 @@ if ! command -v "$oclgrind" >/dev/null; then
 fi
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-status=0
-# The program cache off: each run builds the kernels as the simulator sees them.
-CPC_CACHE_DIR=off "$oclgrind" --data-races --uninitialized --log "$log" "$binary" "$@" || status=$?
-if [ -s "$log" ]; then
-  echo "oclgrind reported (first 200 lines):"
-  head -n 200 "$log"
-  exit 1
-fi
-exit "$status"
+for check in --data-races --uninitialized; do
+  # The program cache off: each run builds the kernels as the simulator sees them.
+  status=0
+  CPC_CACHE_DIR=off "$oclgrind" "$check" --log "$log" "$binary" "$@" || status=$?
+  if [ -s "$log" ]; then
+    echo "oclgrind $check reported (first 200 lines):"
+    head -n 200 "$log"
+    exit 1
+  fi
+  [ "$status" = 0 ] || exit "$status"
+done

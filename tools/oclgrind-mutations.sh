@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Mutation checks of the oclgrind tier (opt-in: a build and a tier run per mutation, about
-# N minutes on 2 cores).  Each mutation breaks the work-group fronts (kernels/group.cl) in a
+# 30 minutes on 2 cores).  Each mutation breaks the work-group fronts (kernels/group.cl) in a
 # way PoCL's work-groups, whose items run one after another, do not notice; it is applied to a
 # copy of the tree, built, and the tier (ctest -L oclgrind) run.  Each must fail the tier; the
 # script says which check caught it: the simulator's data-race, uninitialized-value, memory or
