@@ -13,6 +13,7 @@ packages=(
   libxxhash-dev valgrind
   libtinygltf-dev python3-venv python3-cffi python3-numpy
   help2man lintian file
+  oclgrind
 )
 
 missing=()

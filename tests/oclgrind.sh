@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The [oclgrind] tier: unit tests run on Oclgrind's simulated device with its race
+# (--data-races), uninitialized-read (--uninitialized) and out-of-bounds checks.  Fails on a
+# failed test and on any report the simulator makes.  Two runs: Oclgrind 21.10 reports no race
+# at all when --uninitialized is given too.  Without oclgrind it skips, which
+# CPC_REQUIRE_ALL (set by .ci/run) turns into a failure.
+# Usage: tests/oclgrind.sh UNIT_TEST_BINARY [CATCH2 TEST SPEC...]
+set -euo pipefail
+binary="$1"
+shift
+oclgrind="${CPC_OCLGRIND:-oclgrind}"
+if ! command -v "$oclgrind" >/dev/null; then
+  if [ -n "${CPC_REQUIRE_ALL:-}" ]; then
+    echo "oclgrind is not installed (tools/setup.sh installs it); CPC_REQUIRE_ALL is set" >&2
+    exit 1
+  fi
+  echo "SKIP: oclgrind is not installed"
+  exit 0
+fi
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+for check in --data-races --uninitialized; do
+  # The program cache off: each run builds the kernels as the simulator sees them.
+  status=0
+  CPC_CACHE_DIR=off "$oclgrind" "$check" --log "$log" "$binary" "$@" || status=$?
+  if [ -s "$log" ]; then
+    echo "oclgrind $check reported (first 200 lines):"
+    head -n 200 "$log"
+    exit 1
+  fi
+  [ "$status" = 0 ] || exit "$status"
+done
