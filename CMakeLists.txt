@@ -60,6 +60,7 @@ add_library(cpc_core OBJECT
   src/engine/multi_engine.cpp
   src/mesh/blocks.cpp
   src/mesh/pack.cpp
+  src/mesh/normals.cpp
   src/opencl/runtime.cpp
   src/opencl/program.cpp
   src/opencl/opencl_engine.cpp
@@ -69,6 +70,7 @@ add_library(cpc_core OBJECT
   src/io/ply_writer.cpp
   src/io/obj_writer.cpp
   src/io/png_writer.cpp
+  src/bake/uv_islands.cpp
   src/bake/atlas.cpp
   src/bake/texel_map.cpp
   src/bake/bake.cpp

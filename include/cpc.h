@@ -708,15 +708,21 @@ typedef struct cpc_atlas_info {
     int32_t resolution;
     int32_t generated;          /* 1 if the uvs were generated, 0 if they are the mesh's */
     size_t triangle_count;
-    size_t chart_count;         /* generated charts (0 for the mesh's own uvs) */
+    size_t chart_count;         /* generated charts, or the islands of the mesh's own uvs (triangles
+                                   joined across edges whose ends have the same uvs on both sides) */
     double efficiency;          /* share of texels whose centre lies in a triangle */
     size_t covered_texels;      /* texels a triangle touches (conservative coverage) */
-    size_t flipped_triangles;   /* uv orientation opposite to their chart's */
+    size_t flipped_triangles;   /* uv orientation opposite to their chart's (a mirrored chart's
+                                   triangles are not flipped: it counts in mirrored_charts) */
     double area_stretch_mean;   /* max(uv area / surface area, inverse), totals normalised; 1 = none */
     double area_stretch_max;
     double angle_stretch_mean;  /* largest over smallest singular value of the map; 1 = conformal */
     double angle_stretch_max;
     double seconds;             /* to build the atlas */
+    size_t mirrored_charts;     /* charts whose uvs are a mirror image of the surface */
+    size_t overlapping_texels;  /* texel centres inside triangles of two charts: they show one
+                                   chart's texture on the other; not 0 only for a mesh's own uvs, and
+                                   then CPC_UV_GENERATE gives an atlas without overlaps */
 } cpc_atlas_info;
 
 CPC_API cpc_result cpc_atlas_info_init(cpc_atlas_info* info);
@@ -728,8 +734,11 @@ CPC_API cpc_result cpc_atlas_get_info(cpc_atlas atlas, cpc_atlas_info* info);
 CPC_API cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t capacity);
 
 /* Writes the mesh with the atlas's uvs as OBJ (v in the mesh's order, one vt
- * per distinct uv, f v/vt) and, when texture_name is not NULL, an MTL beside
- * it (the OBJ's path with .mtl) whose map_Kd is texture_name, as given.
+ * per distinct uv, vertex normals vn area-weighted and split only along the
+ * mesh's creases (faces bending more than 60 degrees), smooth shading, f
+ * v/vt/vn) and, when texture_name is not NULL, an MTL beside it (the OBJ's
+ * path with .mtl) whose map_Kd is texture_name, as given: a colour texture
+ * (cpc_image_write_png), not the EXR's data.
  * Both files atomic.  Errors: FILE_WRITE. */
 CPC_API cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* texture_name);
 
@@ -809,13 +818,22 @@ CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const 
 CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                            const cpc_exr_options* options);
 
+typedef enum cpc_up_axis {
+    CPC_UP_Y = 0,   /* y up (default) */
+    CPC_UP_X = 1,
+    CPC_UP_Z = 2,
+    CPC_UP_AUTO = 3 /* the axis whose lowest side holds a flat, downward-facing base; else the
+                       thin axis of a flat mesh (a relief); else y */
+} cpc_up_axis;
+
 typedef struct cpc_preview_options {
     size_t size;            /* sizeof(cpc_preview_options) */
     int32_t view_size;      /* pixels of each square view, 16..8192; default 512 */
-    int32_t views;          /* views side by side, turned about the y axis, 1..8; default 3 */
+    int32_t views;          /* views side by side, turned about the up axis, 1..8; default 3 */
     double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
     double high_percentile; /* default 99 */
     const char* colormap;   /* as cpc_ply_options.colormap */
+    int32_t up;             /* cpc_up_axis: the mesh's axis shown upwards; default CPC_UP_Y */
 } cpc_preview_options;
 
 CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
@@ -830,6 +848,30 @@ CPC_API cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, con
  * its high percentile, drives one of red, green and blue. */
 CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image blue, cpc_atlas atlas,
                                                const char* path, const cpc_preview_options* options);
+
+/* The colour texture for a material's base colour (an OBJ's map_Kd): each
+ * texel's ln Q through the perceptual colour map from its low to its high
+ * percentile, as the preview and the EXR's RGB show it, one 8-bit sRGB pixel
+ * per texel, rows top to bottom, PNG, atomic.  The data (Q, ln Q) stays in
+ * the EXR. */
+typedef struct cpc_png_options {
+    size_t size;            /* sizeof(cpc_png_options) */
+    double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
+} cpc_png_options;
+
+CPC_API cpc_result cpc_png_options_init(cpc_png_options* options);
+
+/* Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (percentiles, colour
+ * map), FILE_WRITE.  options may be NULL. */
+CPC_API cpc_result cpc_image_write_png(cpc_image image, const char* path, const cpc_png_options* options);
+
+/* The same of three images baked on one atlas: each one's ln Q, from its low
+ * to its high percentile, drives one of red, green and blue (as
+ * cpc_image_write_preview_rgb). */
+CPC_API cpc_result cpc_image_write_png_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
+                                           const cpc_png_options* options);
 
 /* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
  * s, t: vertices on uv seams are split, one per distinct uv. */

@@ -82,3 +82,10 @@ if(TARGET cpc-bake-mpi)
       SKIP_REGULAR_EXPRESSION "SKIP:" RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+# A real client: Blender opens the OBJ + MTL and the PLY cpc-bake writes.
+add_test(NAME "blender:opens the OBJ with its colour texture and normals, and the PLY"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/blender_opens_outputs.sh $<TARGET_FILE:cpc-bake>
+          --builtin icosphere --subdivisions 3)
+set_tests_properties("blender:opens the OBJ with its colour texture and normals, and the PLY" PROPERTIES
+  SKIP_REGULAR_EXPRESSION "SKIP:")

@@ -160,4 +160,12 @@ cpc_context reference_context(int threads) {
     return ctx;
 }
 
+BoxMesh box_mesh(double sx, double sy, double sz) {
+    BoxMesh b;
+    for (int i = 0; i < 8; ++i) b.positions.insert(b.positions.end(), {sx * (i & 1), sy * ((i >> 1) & 1), sz * ((i >> 2) & 1)});
+    b.triangles = {0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4,
+                   2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5};
+    return b;
+}
+
 }  // namespace cpc_test

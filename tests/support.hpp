@@ -64,4 +64,12 @@ struct Ply {
 // Throws std::runtime_error on anything malformed.
 Ply read_ply(const std::string& path);
 
+// A box [0, sx] x [0, sy] x [0, sz], two outward-facing triangles per side:
+// positions (xyz per vertex) and triangles (three indices each).
+struct BoxMesh {
+    std::vector<double> positions;
+    std::vector<uint32_t> triangles;
+};
+BoxMesh box_mesh(double sx, double sy, double sz);
+
 }  // namespace cpc_test

@@ -12,6 +12,7 @@
 
 #include "bake/atlas.hpp"
 #include "bake/raster.hpp"
+#include "bake/uv_islands.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
 #include "mesh/mesh_data.hpp"
@@ -142,6 +143,8 @@ AtlasQuality check_atlas(const std::string& name, const MeshData& m, const Atlas
     for (uint32_t c : atlas.triangle_chart) REQUIRE(c < q.charts);
 
     CHECK(q.flipped_triangles == 0);
+    CHECK(q.mirrored_charts == 0);
+    CHECK(q.overlapping_texels == 0);
     CHECK(q.area_stretch_max <= o.max_area_stretch);
     CHECK(q.area_stretch_mean >= 1.0);
     CHECK(q.area_stretch_mean <= q.area_stretch_max);
@@ -278,13 +281,18 @@ TEST_CASE("atlases survive degenerate and disconnected input", "[atlas]") {
     CHECK(overlaps.folds == 0);
 }
 
-TEST_CASE("atlases are deterministic", "[atlas]") {
+TEST_CASE("atlases are deterministic, on any thread count", "[atlas]") {
     const MeshData m = cpc::make_torus(1.0, 0.4, 64, 32);
-    const AtlasOptions o;
+    AtlasOptions o;
+    o.threads = 1;
     const Atlas a = cpc::bake::generate_atlas(m, o);
-    const Atlas b = cpc::bake::generate_atlas(m, o);
-    CHECK(a.corner_uvs == b.corner_uvs);
-    CHECK(a.triangle_chart == b.triangle_chart);
+    for (int threads : {1, 2, 5}) {
+        o.threads = threads;
+        const Atlas b = cpc::bake::generate_atlas(m, o);
+        INFO(threads << " threads");
+        CHECK(a.corner_uvs == b.corner_uvs);
+        CHECK(a.triangle_chart == b.triangle_chart);
+    }
 }
 
 TEST_CASE("atlases of the real scans", "[atlas][shared]") {
@@ -301,16 +309,22 @@ TEST_CASE("atlases of the real scans", "[atlas][shared]") {
     }
 }
 
-TEST_CASE("the bunny's atlas is deterministic", "[atlas][shared]") {
+TEST_CASE("the bunny's atlas is the same on any thread count", "[atlas][shared]") {
     const MeshData m = shared_or_empty("bunny.obj");
     if (m.triangles.empty()) {
         cpc_test::cannot_run("shared mesh bunny.obj not found");
         return;
     }
-    const Atlas a = cpc::bake::generate_atlas(m, AtlasOptions{});
-    const Atlas b = cpc::bake::generate_atlas(m, AtlasOptions{});
-    CHECK(a.corner_uvs == b.corner_uvs);
-    CHECK(a.triangle_chart == b.triangle_chart);
+    AtlasOptions o;
+    o.threads = 1;
+    const Atlas a = cpc::bake::generate_atlas(m, o);
+    for (int threads : {1, 2, 3, 8}) {
+        o.threads = threads;
+        const Atlas b = cpc::bake::generate_atlas(m, o);
+        INFO(threads << " threads");
+        CHECK(a.corner_uvs == b.corner_uvs);  // bit for bit
+        CHECK(a.triangle_chart == b.triangle_chart);
+    }
 }
 
 TEST_CASE("measure_atlas on spot's own uvs", "[atlas][shared]") {
@@ -320,10 +334,17 @@ TEST_CASE("measure_atlas on spot's own uvs", "[atlas][shared]") {
         return;
     }
     REQUIRE(m.corner_uvs.size() == 6 * (m.triangles.size() / 3));
-    const AtlasQuality q = cpc::bake::measure_atlas(m, m.corner_uvs, {}, 1024);
-    WARN(describe("spot (own uvs)", q, 0));
-    // An artist's map: a few mirrored islands, uneven texel density.
-    CHECK(q.flipped_triangles < m.triangles.size() / 3 / 10);
+    const AtlasQuality q = cpc::bake::measure_atlas(m, m.corner_uvs, cpc::bake::uv_islands(m, m.corner_uvs), 1024);
+    WARN(describe("spot (own uvs)", q, 0) + ", " + std::to_string(q.mirrored_charts) + " mirrored, " +
+         std::to_string(q.overlapping_texels) + " overlapping texels");
+    // An artist's map: a few islands, uneven texel density, no overlaps.
+    CHECK(q.charts > 1);
+    CHECK(q.charts < m.triangles.size() / 3 / 100);
+    CHECK(q.overlapping_texels == 0);
+    // Measured per island, a mirrored island is no longer a heap of flipped triangles.
+    const AtlasQuality whole = cpc::bake::measure_atlas(m, m.corner_uvs, {}, 1024);
+    CHECK(q.flipped_triangles < whole.flipped_triangles);
+    CHECK(q.flipped_triangles < m.triangles.size() / 3 / 100);
     CHECK(std::isfinite(q.area_stretch_mean));
     CHECK(std::isfinite(q.angle_stretch_mean));
     CHECK(q.area_stretch_mean >= 1.0);

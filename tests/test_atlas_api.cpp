@@ -86,7 +86,7 @@ void bake(Baked& b, const std::string& path, int32_t uv_source, int res, double 
     while (std::getline(in, line)) {
         if (line.rfind("f ", 0) != 0) continue;
         unsigned a, ta, c, tc, e, te;
-        REQUIRE(std::sscanf(line.c_str(), "f %u/%u %u/%u %u/%u", &a, &ta, &c, &tc, &e, &te) == 6);
+        REQUIRE(std::sscanf(line.c_str(), "f %u/%u/%*u %u/%u/%*u %u/%u/%*u", &a, &ta, &c, &tc, &e, &te) == 6);
         b.triangles.insert(b.triangles.end(), {a - 1, c - 1, e - 1});
     }
     REQUIRE(b.triangles.size() == 3 * mi.triangle_count);
@@ -448,6 +448,59 @@ TEST_CASE("caller meshes keep their per-corner uvs, seams included, in the atlas
     d.corner_uvs = bad;
     cpc_mesh other = nullptr;
     CHECK(cpc_mesh_create(ctx, &d, &other) == CPC_ERROR_NONFINITE_VALUE);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}
+
+TEST_CASE("a mesh's own uvs are checked: islands, mirrored islands and overlapping texels are reported", "[atlas]") {
+    cpc_context ctx = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    // Three unit squares side by side in space, each of two triangles.  In uv: the first square at
+    // [0.1, 0.4]^2; the second mirrored (u reversed) at [0.6, 0.9] x [0.1, 0.4]; the third shifted by
+    // 0.1 onto the first, so they overlap in a 0.2 x 0.3 strip.
+    const float positions[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0, 0, 3, 0, 0, 3, 1, 0, 2, 1, 0,
+                               4, 0, 0, 5, 0, 0, 5, 1, 0, 4, 1, 0};
+    const uint32_t triangles[] = {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7, 8, 9, 10, 8, 10, 11};
+    const double a = 0.1, b = 0.4;
+    const double corner_uvs[] = {a, a, b, a, b, b, a, a, b, b, a, b,
+                                 0.9, a, 0.6, a, 0.6, b, 0.9, a, 0.6, b, 0.9, b,
+                                 a + 0.1, a, b + 0.1, a, b + 0.1, b, a + 0.1, a, b + 0.1, b, a + 0.1, b};
+    cpc_mesh_desc d;
+    cpc_mesh_desc_init(&d);
+    d.positions = positions;
+    d.vertex_count = 12;
+    d.triangles = triangles;
+    d.triangle_count = 6;
+    d.corner_uvs = corner_uvs;
+    d.corner_uv_type = CPC_SCALAR_FLOAT64;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create(ctx, &d, &mesh) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.uv_source = CPC_UV_MESH;
+    ao.resolution = 100;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    cpc_atlas_info info;
+    cpc_atlas_info_init(&info);
+    REQUIRE(cpc_atlas_get_info(atlas, &info) == CPC_SUCCESS);
+    CHECK(info.generated == 0);
+    CHECK(info.chart_count == 3);
+    CHECK(info.mirrored_charts == 1);
+    CHECK(info.flipped_triangles == 0);  // the mirrored island is one mirrored chart, not two flipped triangles
+    // The strip [0.2, 0.4] x [0.1, 0.4] at 100 texels: 20 x 30 texel centres, give or take the rims.
+    CHECK(info.overlapping_texels >= 19 * 29);
+    CHECK(info.overlapping_texels <= 21 * 31);
+    cpc_atlas_destroy(&atlas);
+
+    // Generated charts never overlap.
+    ao.uv_source = CPC_UV_GENERATE;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    REQUIRE(cpc_atlas_get_info(atlas, &info) == CPC_SUCCESS);
+    CHECK(info.generated == 1);
+    CHECK(info.overlapping_texels == 0);
+    CHECK(info.mirrored_charts == 0);
+    cpc_atlas_destroy(&atlas);
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);
 }

@@ -248,10 +248,10 @@ TEST_CASE("PNG failures leave no file behind and never touch the target", "[prev
 namespace {
 
 struct Obj {
-    std::vector<std::array<double, 3>> v;
+    std::vector<std::array<double, 3>> v, vn;
     std::vector<std::array<double, 2>> vt;
-    std::vector<std::array<std::array<long, 2>, 3>> f;  // 1-based v, vt per corner
-    std::vector<std::string> mtllib, usemtl;
+    std::vector<std::array<std::array<long, 3>, 3>> f;  // 1-based v, vt (0: none), vn per corner
+    std::vector<std::string> mtllib, usemtl, s;
 };
 
 Obj read_obj(const std::string& path) {
@@ -270,12 +270,25 @@ Obj read_obj(const std::string& path) {
             std::array<double, 2> uv{};
             s >> uv[0] >> uv[1];
             obj.vt.push_back(uv);
+        } else if (word == "vn") {
+            std::array<double, 3> n{};
+            s >> n[0] >> n[1] >> n[2];
+            obj.vn.push_back(n);
+        } else if (word == "s") {
+            std::string group;
+            s >> group;
+            obj.s.push_back(group);
         } else if (word == "f") {
-            std::array<std::array<long, 2>, 3> face{};
+            std::array<std::array<long, 3>, 3> face{};
             for (auto& corner : face) {
-                char slash = 0;
-                s >> corner[0] >> slash >> corner[1];
-                REQUIRE(slash == '/');
+                std::string text;
+                s >> text;
+                // v/vt/vn, or v//vn without uvs
+                const std::size_t first = text.find('/'), second = text.find('/', first + 1);
+                REQUIRE(second != std::string::npos);
+                corner[0] = std::stol(text.substr(0, first));
+                corner[1] = second == first + 1 ? 0 : std::stol(text.substr(first + 1, second - first - 1));
+                corner[2] = std::stol(text.substr(second + 1));
             }
             std::string extra;
             CHECK_FALSE(s >> extra);
@@ -310,7 +323,9 @@ TEST_CASE("OBJ output keeps vertices, splits uvs at seams and references its MTL
     std::map<long, std::set<long>> uvs_of_vertex;
     for (std::size_t t = 0; t < triangles; ++t) {
         for (int k = 0; k < 3; ++k) {
-            const auto [v, vt] = obj.f[t][k];
+            const auto [v, vt, vn] = obj.f[t][k];
+            REQUIRE(vn >= 1);
+            REQUIRE(vn <= long(obj.vn.size()));
             REQUIRE(v == long(mesh.triangles[3 * t + k]) + 1);
             REQUIRE(vt >= 1);
             REQUIRE(vt <= long(obj.vt.size()));
@@ -329,6 +344,56 @@ TEST_CASE("OBJ output keeps vertices, splits uvs at seams and references its MTL
     CHECK_THAT(mtl, Catch::Contains("newmtl cpc\n"));
     CHECK_THAT(mtl, Catch::Contains("Kd 1 1 1\n"));
     CHECK_THAT(mtl, Catch::Contains("map_Kd sphere.png\n"));
+}
+
+// Unit normal of triangle t of the mesh.
+std::array<double, 3> face_normal(const cpc::MeshData& m, std::size_t t) {
+    const double* a = &m.positions[3 * m.triangles[3 * t]];
+    const double* b = &m.positions[3 * m.triangles[3 * t + 1]];
+    const double* c = &m.positions[3 * m.triangles[3 * t + 2]];
+    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    std::array<double, 3> n = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& x : n) x /= l;
+    return n;
+}
+
+double dot3(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+TEST_CASE("OBJ normals are unit, agree with the faces, stay smooth across uv seams and split at creases", "[obj]") {
+    const std::string dir = cpc_test::temp_dir("obj-normals");
+    SECTION("a sphere with a uv seam shades smooth: one normal per vertex, near the radial direction") {
+        const cpc::MeshData mesh = cpc::make_icosphere(1.0, 3);
+        cpc::write_obj(dir + "/sphere.obj", mesh, two_chart_uvs(mesh), "sphere.png");
+        const Obj obj = read_obj(dir + "/sphere.obj");
+        CHECK(obj.s == std::vector<std::string>{"1"});
+        REQUIRE(obj.vn.size() == mesh.vertex_count());
+        for (std::size_t t = 0; t < obj.f.size(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const auto& n = obj.vn[std::size_t(obj.f[t][k][2] - 1)];
+                CHECK(dot3(n, n) == Approx(1.0).margin(1e-12));
+                CHECK(dot3(n, face_normal(mesh, t)) > 0.99);  // within 8 degrees: a level-3 sphere bends less
+                const auto& v = obj.v[std::size_t(obj.f[t][k][0] - 1)];
+                CHECK(dot3(n, v) == Approx(1.0).margin(2e-3));  // the unit sphere's normal is its position
+            }
+    }
+    SECTION("a cube keeps its edges: every corner takes its side's normal") {
+        const cpc_test::BoxMesh box = cpc_test::box_mesh(1, 1, 1);
+        const cpc::MeshData mesh = cpc::build_mesh_data(box.positions, box.triangles, {});
+        cpc::write_obj(dir + "/cube.obj", mesh, {}, "");
+        const Obj obj = read_obj(dir + "/cube.obj");
+        CHECK(obj.vn.size() == 24u);  // 8 vertices, each on 3 sides
+        REQUIRE(obj.f.size() == 12u);
+        for (std::size_t t = 0; t < 12; ++t)
+            for (int k = 0; k < 3; ++k) {
+                CHECK(obj.f[t][k][1] == 0);  // no uvs: v//vn
+                const auto& n = obj.vn[std::size_t(obj.f[t][k][2] - 1)];
+                CHECK(dot3(n, face_normal(mesh, t)) == Approx(1.0).margin(1e-12));
+            }
+    }
+    std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("OBJ output without a texture has no MTL, and bad input is refused", "[obj]") {

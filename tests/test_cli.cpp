@@ -123,8 +123,11 @@ TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with 
                        dir);
     INFO(r.err);
     REQUIRE(r.code == 0);
-    for (const char* f : {"tex.exr", "tex.obj", "tex.mtl", "m.ply", "look.png"}) CHECK(std::filesystem::exists(dir + "/" + f));
-    CHECK_THAT(slurp(dir + "/tex.mtl"), Catch::Contains("map_Kd tex.exr"));
+    for (const char* f : {"tex.exr", "tex.obj", "tex.mtl", "tex_colour.png", "m.ply", "look.png"})
+        CHECK(std::filesystem::exists(dir + "/" + f));
+    // The material's colour is the colour texture, not the data (Q above 1 would render blown out).
+    CHECK_THAT(slurp(dir + "/tex.mtl"), Catch::Contains("map_Kd tex_colour.png\n"));
+    CHECK(slurp(dir + "/tex_colour.png").substr(1, 3) == "PNG");
     CHECK_THAT(slurp(dir + "/tex.obj"), Catch::Contains("mtllib tex.mtl"));
     const std::string png = slurp(dir + "/look.png");
     REQUIRE(png.size() > 8);
@@ -151,6 +154,31 @@ TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with 
         CHECK(bad.code == 4);
         CHECK(!std::filesystem::exists(dir + "/missing"));
     }
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake warns when a mesh's own uvs overlap and names --uv generate", "[cli][atlas]") {
+    const std::string dir = cpc_test::temp_dir("cli-overlap");
+    // Two unit squares whose uvs cover the same half of the texture.
+    {
+        std::ofstream obj(dir + "/overlap.obj");
+        obj << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 3 1 0\nv 2 1 0\n"
+               "vt 0 0\nvt 0.5 0\nvt 0.5 0.5\nvt 0 0.5\n"
+               "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\nf 5/1 6/2 7/3\nf 5/1 7/3 8/4\n";
+    }
+    Run r = bake("overlap.obj --l 0.1 --L 1 --atlas-size 64 --atlas o.exr -o o.ply --json", dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Catch::Contains("warning") && Catch::Contains("overlap") && Catch::Contains("--uv generate"));
+    CHECK_THAT(r.out, Catch::Contains("\"uvs\": \"mesh\""));
+    CHECK_THAT(r.out, Catch::Contains("\"charts\": 2"));
+    CHECK_THAT(r.out, Catch::Contains("\"overlapping_texels\": 1024"));  // 32 x 32 texel centres
+    CHECK_THAT(r.out, Catch::Contains("--uv generate"));                  // in the JSON's warnings
+    r = bake("overlap.obj --l 0.1 --L 1 --atlas-size 64 --atlas g.exr -o g.ply --uv generate --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, !Catch::Contains("warning"));
+    CHECK_THAT(r.out, Catch::Contains("\"overlapping_texels\": 0"));
+    CHECK_THAT(r.out, Catch::Contains("\"warnings\": []"));
     std::filesystem::remove_all(dir);
 }
 

@@ -2,12 +2,16 @@
 // on its right, rendered from the front and the back, and its PNG read back.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include <png.h>
+
+#include <cpc.h>
 
 #include "bake/preview.hpp"
 #include "io/colormap.hpp"
@@ -212,4 +216,135 @@ TEST_CASE("colour maps: named maps run dark to light, gradients hit their anchor
     CHECK(g(std::nan("")) == g(0.0));
     for (const char* bad : {"rainbow", "#12345", "#000000", "#00000g,#ffffff", "", "#000000,,#ffffff"})
         CHECK(code_of([&] { cpc::ColourMap::parse(bad); }) == CPC_ERROR_INVALID_PARAMETER);
+}
+
+TEST_CASE("the colour texture holds the colour map of each texel's ln Q over the preview's range", "[preview][png][atlas]") {
+    cpc_context ctx = nullptr;
+    cpc_mesh mesh = nullptr;
+    cpc_field field = nullptr;
+    cpc_atlas atlas = nullptr;
+    cpc_image image = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    REQUIRE(cpc_mesh_create_icosphere(ctx, 1.0, 3, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.seed = 11;
+    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 128;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    REQUIRE(cpc_bake(ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    const std::string path = cpc_test::temp_dir("colour-texture") + "/colour.png";
+    REQUIRE(cpc_image_write_png(image, path.c_str(), nullptr) == CPC_SUCCESS);
+
+    const std::size_t n = 128 * 128;
+    std::vector<float> lnq(n);
+    std::vector<uint8_t> coverage(n);
+    REQUIRE(cpc_image_get(image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, lnq.data(), n) == CPC_SUCCESS);
+    REQUIRE(cpc_image_get_coverage(image, coverage.data(), n) == CPC_SUCCESS);
+    // The 1st and 99th percentiles of the covered texels, interpolated between order statistics.
+    std::vector<float> covered;
+    for (std::size_t i = 0; i < n; ++i)
+        if (coverage[i] == 2) covered.push_back(lnq[i]);
+    REQUIRE(covered.size() > n / 4);
+    std::sort(covered.begin(), covered.end());
+    auto percentile = [&](double pct) {
+        const double pos = pct / 100.0 * double(covered.size() - 1);
+        const std::size_t i = std::size_t(pos);
+        return covered[i] + (pos - double(i)) * (double(covered[i + 1]) - covered[i]);
+    };
+    const double lo = percentile(1), hi = percentile(99);
+    REQUIRE(hi > lo);
+
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    REQUIRE(png_image_begin_read_from_file(&png, path.c_str()) != 0);
+    REQUIRE(png.width == 128u);
+    REQUIRE(png.height == 128u);
+    png.format = PNG_FORMAT_RGB;
+    std::vector<uint8_t> rgb(PNG_IMAGE_SIZE(png));
+    REQUIRE(png_image_finish_read(&png, nullptr, rgb.data(), 0, nullptr) != 0);
+    std::size_t off = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto want = cpc::colormap((lnq[i] - lo) / (hi - lo));
+        for (int k = 0; k < 3; ++k) off += std::abs(int(rgb[3 * i + k]) - int(want[k])) > 1;
+    }
+    CHECK(off == 0);
+    // Within the range the colours span the map: a texture, not a flat fill.
+    std::vector<uint8_t> reds;
+    for (std::size_t i = 0; i < n; ++i) reds.push_back(rgb[3 * i]);
+    CHECK(*std::max_element(reds.begin(), reds.end()) - *std::min_element(reds.begin(), reds.end()) > 128);
+
+    CHECK(cpc_image_write_png(nullptr, path.c_str(), nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    cpc_png_options po;
+    cpc_png_options_init(&po);
+    po.low_percentile = 50;
+    po.high_percentile = 10;
+    CHECK(cpc_image_write_png(image, path.c_str(), &po) == CPC_ERROR_INVALID_PARAMETER);
+    cpc_image_destroy(&image);
+    cpc_atlas_destroy(&atlas);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}
+
+namespace {
+
+// A square pyramid three times as tall as wide standing on its base along `axis`,
+// with planar uvs from its base's two axes and its height.
+struct Pyramid {
+    cpc::MeshData mesh;
+    std::vector<double> uvs;
+};
+
+Pyramid pyramid(int axis) {
+    const double base[5][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, 3}};
+    std::vector<double> positions;
+    for (const auto& p : base) {  // a cyclic permutation (a rotation) puts the height on `axis`
+        double q[3];
+        for (int k = 0; k < 3; ++k) q[(axis + 1 + k) % 3] = p[k];
+        positions.insert(positions.end(), q, q + 3);
+    }
+    Pyramid out{cpc::build_mesh_data(positions, {0, 2, 1, 0, 3, 2, 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4}, {}), {}};
+    for (uint32_t v : out.mesh.triangles) out.uvs.insert(out.uvs.end(), {base[v][0], base[v][2] / 3});
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("the preview stands a mesh on the axis asked, and auto finds a base or a relief's thin axis", "[preview][up]") {
+    for (int axis = 0; axis < 3; ++axis) CHECK(cpc::bake::detect_up_axis(pyramid(axis).mesh) == axis);
+    // A relief: a grid in the xy plane has a thin z.
+    CHECK(cpc::bake::detect_up_axis(cpc::make_grid(2, 2, 16, 16, 0.0, false, 1)) == 2);
+    // A sphere suggests nothing: y, as before.
+    CHECK(cpc::bake::detect_up_axis(cpc::make_icosphere(1.0, 2)) == 1);
+
+    // The y-up pyramid turned to stand on z (y to z, z to -y), shown with up z, is the y-up one shown with up y.
+    const Pyramid upright_y = pyramid(1);
+    cpc::MeshData turned = upright_y.mesh;
+    for (std::size_t v = 0; v < turned.vertex_count(); ++v) {
+        turned.positions[3 * v + 1] = -upright_y.mesh.positions[3 * v + 2];
+        turned.positions[3 * v + 2] = upright_y.mesh.positions[3 * v + 1];
+    }
+    const std::vector<float> texels = half_and_half();
+    const cpc::bake::TextureView texture{texels.data(), kTexture, kTexture, -1.0, 1.0};
+    cpc::bake::PreviewOptions options;
+    options.view_size = kViewSize;
+    options.views = 2;
+    const auto standing = cpc::bake::render_preview(upright_y.mesh, upright_y.uvs, texture, options);
+    options.up = 2;
+    const auto z_up = cpc::bake::render_preview(turned, upright_y.uvs, texture, options);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < standing.rgb.size(); ++i) differ += std::abs(int(standing.rgb[i]) - int(z_up.rgb[i])) > 1;
+    CHECK(differ <= standing.rgb.size() / 1000);
+    // Shown with y up, the turned pyramid lies on its side: another picture.
+    options.up = 1;
+    const auto lying = cpc::bake::render_preview(turned, upright_y.uvs, texture, options);
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < standing.rgb.size(); ++i) changed += std::abs(int(standing.rgb[i]) - int(lying.rgb[i])) > 1;
+    CHECK(changed > standing.rgb.size() / 10);
+    options.up = 3;
+    CHECK(code_of([&] { cpc::bake::render_preview(upright_y.mesh, upright_y.uvs, texture, options); }) ==
+          CPC_ERROR_INVALID_PARAMETER);
 }

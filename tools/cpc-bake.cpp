@@ -59,6 +59,16 @@ void check(cpc_result r) {
     if (r != CPC_SUCCESS) throw Failure{r, cpc_last_error()};
 }
 
+// What is wrong with the atlas that the bake will show: overlapping own uvs.
+std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
+    std::vector<std::string> out;
+    if (a.overlapping_texels > 0)
+        out.push_back("the mesh's own uvs overlap: " + std::to_string(a.overlapping_texels) +
+                      " texels lie in triangles of two islands and will show another part's texture; "
+                      "use --uv generate for an atlas without overlaps");
+    return out;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -325,6 +335,12 @@ int main(int argc, char** argv) {
     app.add_flag("--half", half, "16-bit half floats in the EXR instead of 32-bit")->group(atlas_group);
     app.add_option("--preview", preview_path, "Write a PNG render of the textured mesh (needs no --atlas)")
         ->group(atlas_group);
+    std::string up_name;
+    const std::map<std::string, int32_t> up_axes = {{"auto", CPC_UP_AUTO}, {"x", CPC_UP_X}, {"y", CPC_UP_Y}, {"z", CPC_UP_Z}};
+    app.add_option("--up", up_name,
+                   "The mesh's up axis in the preview: auto (a flat base, else a relief's thin axis, else y), x, y, z; "
+                   "default auto for files, y for built-ins")
+        ->check(CLI::IsMember(up_axes))->group(atlas_group);
     app.add_option("--preview-size", view_size, "Pixels of each preview view")
         ->check(CLI::Range(16, 8192))->capture_default_str()->group(atlas_group);
     app.add_option("--views", views, "Preview views side by side")
@@ -671,7 +687,7 @@ int main(int argc, char** argv) {
         cpc_atlas_info_init(&ainfo);
         cpc_image_info iinfo;
         cpc_image_info_init(&iinfo);
-        std::string obj_path;
+        std::string obj_path, colour_path;
         if (baking) {
             cpc_atlas_options aopt;
             cpc_atlas_options_init(&aopt);
@@ -681,6 +697,7 @@ int main(int argc, char** argv) {
             aopt.gutter = gutter;
             check(cpc_atlas_create(ctx, mesh, &aopt, &atlas));
             check(cpc_atlas_get_info(atlas, &ainfo));
+            for (const std::string& w : atlas_warnings(ainfo)) std::fprintf(stderr, "cpc-bake: warning: %s\n", w.c_str());
             cpc_bake_options bopt;
             cpc_bake_options_init(&bopt);
             bopt.mode = bake_modes.at(bake_name);
@@ -715,15 +732,26 @@ int main(int argc, char** argv) {
                 check(cpc_image_write_exr_rgb(image, extra_images[0], extra_images[1], atlas_path.c_str(), &eopt));
             else
                 check(cpc_image_write_exr(image, atlas_path.c_str(), &eopt));
+            // The material's base colour: the colour map as an sRGB PNG (the EXR keeps the data).
+            std::filesystem::path colour_png = atlas_path;
+            colour_png.replace_filename(colour_png.stem().string() + "_colour.png");
+            colour_path = colour_png.string();
+            cpc_png_options gopt;
+            cpc_png_options_init(&gopt);
+            if (!colour_map.empty()) gopt.colormap = colour_map.c_str();
+            if (extra_images[1])
+                check(cpc_image_write_png_rgb(image, extra_images[0], extra_images[1], colour_path.c_str(), &gopt));
+            else
+                check(cpc_image_write_png(image, colour_path.c_str(), &gopt));
             obj_path = std::filesystem::path(atlas_path).replace_extension(".obj").string();
-            const std::string texture = std::filesystem::path(atlas_path).filename().string();
-            check(cpc_atlas_write_obj(atlas, obj_path.c_str(), texture.c_str()));
+            check(cpc_atlas_write_obj(atlas, obj_path.c_str(), colour_png.filename().string().c_str()));
         }
         if (!preview_path.empty()) {
             cpc_preview_options vopt;
             cpc_preview_options_init(&vopt);
             vopt.view_size = view_size;
             vopt.views = views;
+            vopt.up = up_axes.at(!up_name.empty() ? up_name : mesh_path.empty() ? "y" : "auto");
             if (!colour_map.empty()) vopt.colormap = colour_map.c_str();
             if (extra_images[1])
                 check(cpc_image_write_preview_rgb(image, extra_images[0], extra_images[1], atlas, preview_path.c_str(),
@@ -817,13 +845,18 @@ int main(int argc, char** argv) {
                               {"efficiency", ainfo.efficiency},
                               {"covered_texels", ainfo.covered_texels},
                               {"flipped_triangles", ainfo.flipped_triangles},
+                              {"mirrored_charts", ainfo.mirrored_charts},
+                              {"overlapping_texels", ainfo.overlapping_texels},
+                              {"warnings", atlas_warnings(ainfo)},
                               {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
                               {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
                               {"bake", bake_name},
                               {"gutter_texels", iinfo.gutter_texels},
                               {"lnq", {{"min", iinfo.log_q_min}, {"max", iinfo.log_q_max}, {"mean", iinfo.log_q_mean}}}};
             }
-            if (!atlas_path.empty()) j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path);
+            if (!atlas_path.empty())
+                j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),
+                j["outputs"]["colour"] = absolute(colour_path);
             if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
 #ifdef CPC_BAKE_MPI
             j["mpi"] = {{"ranks", mpi_report.ranks},
@@ -861,15 +894,16 @@ int main(int argc, char** argv) {
             std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
                         seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
             if (atlas)
-                std::printf("atlas       %d x %d, %s uvs%s, efficiency %.1f%%, area stretch mean %.3f max %.3f, "
-                            "%s bake %.3f s\n",
+                std::printf("atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
+                            "%.3f max %.3f, %s bake %.3f s\n",
                             ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
-                            ainfo.generated ? (" (" + std::to_string(ainfo.chart_count) + " charts)").c_str() : "",
+                            ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
                             100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
                             iinfo.seconds);
             std::printf("wrote       %s\n", out_abs.c_str());
             if (!atlas_path.empty())
-                std::printf("wrote       %s, %s (+ .mtl)\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str());
+                std::printf("wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
+                            absolute(colour_path).c_str());
             if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
         }
     } catch (const Done&) {

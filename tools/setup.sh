@@ -9,6 +9,7 @@ packages=(
   libopenmesh-dev libopenexr-dev catch2
   libcli11-dev nlohmann-json3-dev libpng-dev libeigen3-dev abigail-tools clang libclang-rt-14-dev
   libopenmpi-dev openmpi-bin
+  blender
 )
 
 missing=()

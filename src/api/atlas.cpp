@@ -1,5 +1,6 @@
 // cpc_atlas_*, cpc_bake and cpc_image_*: from a field to texture images.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <tuple>
@@ -8,9 +9,11 @@
 #include "bake/atlas.hpp"
 #include "bake/exr_writer.hpp"
 #include "bake/preview.hpp"
+#include "bake/uv_islands.hpp"
 #include "io/colormap.hpp"
 #include "io/obj_writer.hpp"
 #include "io/png_writer.hpp"
+#include "util/parallel.hpp"
 #include "util/percentile.hpp"
 
 namespace {
@@ -46,6 +49,14 @@ cpc_exr_options default_exr_options() {
     return o;
 }
 
+cpc_png_options default_png_options() {
+    cpc_png_options o{};
+    o.size = sizeof(o);
+    o.low_percentile = 1.0;
+    o.high_percentile = 99.0;
+    return o;
+}
+
 cpc_preview_options default_preview_options() {
     cpc_preview_options o{};
     o.size = sizeof(o);
@@ -53,6 +64,7 @@ cpc_preview_options default_preview_options() {
     o.views = 3;
     o.low_percentile = 1.0;
     o.high_percentile = 99.0;
+    o.up = CPC_UP_Y;
     return o;
 }
 
@@ -79,6 +91,51 @@ double linear_from_srgb8(uint8_t c) {
     return x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4);
 }
 
+// Each texel's ln Q through the colour map over the image's percentile range,
+// 8-bit sRGB: the colours of the EXR's RGB, the colour texture and the preview.
+std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, double lo_pct, double hi_pct,
+                                                  const char* colormap) {
+    const auto [lo, hi] = colour_range(image, lo_pct, hi_pct);
+    const cpc::ColourMap map = colormap ? cpc::ColourMap::parse(colormap) : cpc::ColourMap::standard();
+    const std::vector<float>& v = image.image.log_q;
+    std::vector<std::array<uint8_t, 3>> out(v.size());
+    constexpr size_t kChunk = 1 << 16;  // texels per task: each writes its own
+    cpc::run_chunks((v.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
+        return [&](size_t c) {
+            for (size_t i = c * kChunk; i < std::min(v.size(), (c + 1) * kChunk); ++i) out[i] = map((v[i] - lo) / (hi - lo));
+        };
+    });
+    return out;
+}
+
+// The colour texture of one image, or of three as red, green and blue.
+void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
+    for (int k = 0; k < 3; ++k)
+        if (k == 0 || images[k]) cpc::api::require_handle(images[k], "image");
+    cpc::api::require_handle(path, "path");
+    const cpc_png_options o =
+        options ? cpc::api::read_struct(options, default_png_options(), "options") : default_png_options();
+    require_percentiles(o.low_percentile, o.high_percentile);
+    const cpc_image_s& first = *images[0];
+    const size_t n = first.image.log_q.size();
+    std::vector<uint8_t> rgb(3 * n);
+    if (images[1]) {
+        for (int k = 0; k < 3; ++k) {
+            if (images[k]->image.width != first.image.width || images[k]->image.height != first.image.height ||
+                images[k]->mesh != first.mesh)
+                cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
+            const auto [lo, hi] = colour_range(*images[k], o.low_percentile, o.high_percentile);
+            const std::vector<float>& v = images[k]->image.log_q;
+            for (size_t i = 0; i < n; ++i)
+                rgb[3 * i + k] = uint8_t(std::lround(255.0 * std::clamp((v[i] - lo) / (hi - lo), 0.0, 1.0)));
+        }
+    } else {
+        const auto colours = colour_texels(first, o.low_percentile, o.high_percentile, o.colormap);
+        for (size_t i = 0; i < n; ++i) std::copy(colours[i].begin(), colours[i].end(), &rgb[3 * i]);
+    }
+    cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+}
+
 // A preview of one image through the colour map, or of three as red, green and blue.
 void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path, const cpc_preview_options* options) {
     cpc::api::require_handle(images[0], "image");
@@ -88,6 +145,7 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
         options ? cpc::api::read_struct(options, default_preview_options(), "options") : default_preview_options();
     require_range(o.view_size, 16, 8192, "options.view_size");
     require_range(o.views, 1, 8, "options.views");
+    require_range(o.up, CPC_UP_Y, CPC_UP_AUTO, "options.up");
     require_percentiles(o.low_percentile, o.high_percentile);
     for (int k = 0; k < 3; ++k)
         if (images[k] && (images[k]->mesh != atlas->mesh || images[k]->image.width != atlas->map.width))
@@ -111,6 +169,7 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     cpc::bake::PreviewOptions po;
     po.view_size = o.view_size;
     po.views = o.views;
+    po.up = o.up == CPC_UP_AUTO ? cpc::bake::detect_up_axis(*atlas->mesh) : o.up == CPC_UP_X ? 0 : o.up == CPC_UP_Z ? 2 : 1;
     const cpc::bake::RgbImage rendered = cpc::bake::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
     cpc::write_png(path, rendered.rgb.data(), rendered.width, rendered.height);
 }
@@ -149,12 +208,13 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
         cpc::bake::AtlasOptions ao;
         ao.resolution = o.resolution;
         ao.padding = o.padding;
+        ao.threads = context->options.threads;
         cpc::bake::Atlas generated = cpc::bake::generate_atlas(data, ao);
         a->corner_uvs = std::move(generated.corner_uvs);
         quality = generated.quality;
     } else {
         a->corner_uvs = data.corner_uvs;
-        quality = cpc::bake::measure_atlas(data, a->corner_uvs, {}, o.resolution);
+        quality = cpc::bake::measure_atlas(data, a->corner_uvs, cpc::bake::uv_islands(data, a->corner_uvs), o.resolution);
     }
     a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution);
     cpc_atlas_info& info = a->info;
@@ -162,7 +222,9 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     info.resolution = o.resolution;
     info.generated = generate ? 1 : 0;
     info.triangle_count = data.triangles.size() / 3;
-    info.chart_count = generate ? quality.charts : 0;
+    info.chart_count = quality.charts;
+    info.mirrored_charts = quality.mirrored_charts;
+    info.overlapping_texels = quality.overlapping_texels;
     info.efficiency = double(a->map.centres_inside) / (double(o.resolution) * double(o.resolution));
     info.covered_texels = a->map.covered;
     info.flipped_triangles = quality.flipped_triangles;
@@ -343,13 +405,12 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     }
     if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
     if (o.channels & CPC_EXR_RGB) {
-        const auto [lo, hi] = colour_range(*image, o.low_percentile, o.high_percentile);
-        const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
+        const auto colours = colour_texels(*image, o.low_percentile, o.high_percentile, o.colormap);
         r.resize(n);
         g.resize(n);
         bl.resize(n);
         for (size_t i = 0; i < n; ++i) {
-            const auto c = map((b.log_q[i] - lo) / (hi - lo));
+            const auto& c = colours[i];
             r[i] = float(linear_from_srgb8(c[0]));
             g[i] = float(linear_from_srgb8(c[1]));
             bl[i] = float(linear_from_srgb8(c[2]));
@@ -382,6 +443,29 @@ cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image
     cpc::api::require_handle(blue, "blue");
     const cpc_image rgb[3] = {red, green, blue};
     write_preview(rgb, atlas, path, options);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_png_options_init(cpc_png_options* options) {
+    CPC_BEGIN cpc::api::fill(options, default_png_options(), "options");
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_write_png(cpc_image image, const char* path, const cpc_png_options* options) {
+    CPC_BEGIN
+    const cpc_image one[3] = {image, nullptr, nullptr};
+    write_colour_png(one, path, options);
+    CPC_END(nullptr)
+}
+
+cpc_result cpc_image_write_png_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
+                                   const cpc_png_options* options) {
+    CPC_BEGIN
+    cpc::api::require_handle(red, "red");
+    cpc::api::require_handle(green, "green");
+    cpc::api::require_handle(blue, "blue");
+    const cpc_image rgb[3] = {red, green, blue};
+    write_colour_png(rgb, path, options);
     CPC_END(nullptr)
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <climits>
 #include <cmath>
 #include <limits>
@@ -17,6 +18,7 @@
 
 #include "bake/raster.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc::bake {
 namespace {
@@ -485,6 +487,29 @@ void flatten(const Surface& s, std::vector<uint32_t> faces, double max_stretch, 
     flatten(s, std::move(halves.second), max_stretch, scratch, out);
 }
 
+// Every grown chart flattened (and split) on all threads, largest first so
+// that no big one is left for the end; the pieces are kept in grown order,
+// so the result does not depend on which thread flattened which.
+std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o) {
+    std::vector<uint32_t> order(grown.size());
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return grown[a].size() > grown[b].size(); });
+    std::vector<std::vector<Chart>> pieces(grown.size());
+    run_chunks(grown.size(), resolve_threads(o.threads), ProgressFn(), [&]() {
+        Scratch scratch;
+        scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
+        scratch.local_face.assign(s.faces, -1);
+        return [&, scratch = std::move(scratch)](std::size_t c) mutable {
+            const uint32_t i = order[c];
+            flatten(s, std::move(grown[i]), o.max_area_stretch, scratch, pieces[i]);
+        };
+    });
+    std::vector<Chart> charts;
+    for (auto& list : pieces)
+        for (Chart& c : list) charts.push_back(std::move(c));
+    return charts;
+}
+
 // Faces without area join a chart holding one of their vertices, at that
 // chart's uvs (corners it lacks sit on a corner it has); those touching no
 // chart become charts of their own, collapsed to a point.
@@ -744,10 +769,53 @@ private:
     std::vector<std::vector<Span>> taken_;
 };
 
+// Where a chart goes: the lowest top over its four turns and every column,
+// the first (turn, column) among equals.  The columns are searched in
+// segments on all threads, each pruned by the best top found so far by any;
+// only strictly worse candidates are pruned, so the choice is the one a
+// single thread makes.
+struct Spot {
+    int top = INT_MAX, turns = -1, x = 0, y = 0;
+};
+
+constexpr int kSegments = 8;                // column ranges per turn searched as separate tasks
+constexpr int kParallelWidth = 24;          // narrower footprints are searched on one thread: too quick to share
+
+Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, int threads) {
+    const int resolution = columns.resolution();
+    std::atomic<int> global{INT_MAX};
+    Spot found[4][kSegments];
+    const auto search = [&](std::size_t task) {
+        const int turns = int(task / kSegments), segment = int(task % kSegments);
+        const Footprint& f = prints[turns];
+        const int first = padding, end = resolution - f.width + 1;  // columns [first, end)
+        if (end <= first) return;
+        const int span = (end - first + kSegments - 1) / kSegments;
+        const int from = first + segment * span, to = std::min(end, from + span);
+        Spot& best = found[turns][segment];
+        for (int x = from; x < to; ++x) {
+            const int g = global.load(std::memory_order_relaxed);
+            const int limit = std::min(best.top, g == INT_MAX ? INT_MAX : g + 1);
+            const int y = columns.lowest_fit(f, x, limit);
+            if (y == INT_MAX) continue;
+            best = {y + f.top_max, turns, x, y};
+            for (int seen = g; best.top < seen && !global.compare_exchange_weak(seen, best.top);) {
+            }
+        }
+    };
+    const bool wide = prints[0].width >= kParallelWidth && prints[1].width >= kParallelWidth;
+    run_chunks(4 * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
+    Spot spot;
+    for (int turns = 0; turns < 4; ++turns)
+        for (int segment = 0; segment < kSegments; ++segment)
+            if (found[turns][segment].top < spot.top) spot = found[turns][segment];
+    return spot;
+}
+
 // Packs all charts at `scale` texels per surface unit into a strip as wide
 // as the square and unbounded upwards; returns the rows used.
 int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
-         int padding, std::vector<Placement>& placements) {
+         int padding, int threads, std::vector<Placement>& placements) {
     Columns columns(resolution, padding);
     placements.assign(shapes.size(), Placement{});
     int height = padding;
@@ -756,29 +824,18 @@ int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, d
         Placement& p = placements[c];
         p.grid_width = grid.width;
         p.grid_height = grid.height;
-        int best_top = INT_MAX, best_turns = -1, best_x = 0, best_y = 0;
-        Footprint best_print;
+        Footprint prints[4];
         for (int turns = 0; turns < 4; ++turns) {
             if (turns > 0) grid = quarter_turn(grid);
-            Footprint f = footprint(grid, padding);
-            bool better = false;
-            for (int x = padding; x + f.width <= resolution; ++x) {
-                const int y = columns.lowest_fit(f, x, best_top);
-                if (y == INT_MAX) continue;
-                best_top = y + f.top_max, best_x = x, best_y = y;
-                better = true;
-            }
-            if (better) {
-                best_turns = turns;
-                best_print = std::move(f);
-            }
+            prints[turns] = footprint(grid, padding);
         }
-        if (best_turns < 0) return INT_MAX;  // wider than the square at any turn
-        columns.place(best_print, best_x, best_y);
-        p.turns = best_turns;
-        p.x = best_x;
-        p.y = best_y;
-        height = std::max(height, best_top);
+        const Spot spot = best_spot(columns, prints, padding, threads);
+        if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
+        columns.place(prints[spot.turns], spot.x, spot.y);
+        p.turns = spot.turns;
+        p.x = spot.x;
+        p.y = spot.y;
+        height = std::max(height, spot.top);
     }
     return height;
 }
@@ -792,7 +849,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
     double lo = 0, hi = full, scale = 0.75 * full;
     std::vector<Placement> trial;
     const auto attempt = [&](double s) {
-        const int used = pack(shapes, order, s, o.resolution, o.padding, trial);
+        const int used = pack(shapes, order, s, o.resolution, o.padding, resolve_threads(o.threads), trial);
         if (used <= o.resolution) {
             if (s > lo) lo = s, placements = trial;
         } else {
@@ -842,11 +899,7 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     if (faces == 0) fail(CPC_ERROR_EMPTY_MESH, "atlas: the mesh has no triangles");
     const Surface surface = make_surface(mesh);
 
-    Scratch scratch;
-    scratch.local_vertex.assign(mesh.vertex_count(), -1);
-    scratch.local_face.assign(faces, -1);
-    std::vector<Chart> charts;
-    for (auto& grown : grow_charts(surface)) flatten(surface, std::move(grown), options.max_area_stretch, scratch, charts);
+    std::vector<Chart> charts = flatten_all(surface, grow_charts(surface), options);
     attach_degenerate(surface, charts);
 
     std::vector<Shape> shapes;
@@ -926,6 +979,7 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
     const double normalise = total_uv > 0 ? total_3d / total_uv : 1.0;
     double area_sum = 0, angle_sum = 0;
     q.area_stretch_max = q.angle_stretch_max = 1;
+    for (double o : orientation) q.mirrored_charts += o < 0;
     for (std::size_t t = 0; t < faces; ++t) {
         if (!measured[t]) continue;
         const double side = orientation[chart_of(t)] >= 0 ? 1.0 : -1.0;
@@ -952,14 +1006,22 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
         q.angle_stretch_mean = angle_sum / total_3d;
     }
 
-    std::vector<uint8_t> covered(std::size_t(resolution) * resolution, 0);
+    // Per texel: 0 empty, 1 + the chart whose triangle holds its centre, or kShared.
+    constexpr uint32_t kShared = std::numeric_limits<uint32_t>::max();
+    std::vector<uint32_t> holder(std::size_t(resolution) * resolution, 0);
     std::size_t inside = 0;
     for (std::size_t t = 0; t < faces; ++t) {
         Pixel tri[3];
         for (int k = 0; k < 3; ++k) tri[k] = uv_to_pixel(uv(t, k).x(), uv(t, k).y(), resolution, resolution);
+        const uint32_t mine = chart_of(t) + 1;
         touched_texels(tri, resolution, resolution, [&](int x, int y) {
-            uint8_t& cell = covered[std::size_t(y) * resolution + x];
-            if (!cell && centre_inside(tri, Pixel{x + 0.5, y + 0.5})) cell = 1, ++inside;
+            uint32_t& cell = holder[std::size_t(y) * resolution + x];
+            if (cell == mine || cell == kShared || !centre_inside(tri, Pixel{x + 0.5, y + 0.5})) return;
+            if (cell == 0) {
+                cell = mine, ++inside;
+            } else {
+                cell = kShared, ++q.overlapping_texels;
+            }
         });
     }
     q.efficiency = double(inside) / (double(resolution) * resolution);

@@ -21,6 +21,8 @@ struct AtlasQuality {
     std::size_t charts = 0;
     double efficiency = 0;  // share of the square's texels whose centre lies in a triangle
     std::size_t flipped_triangles = 0;  // uv orientation opposite to the chart's
+    std::size_t mirrored_charts = 0;    // charts whose uvs run clockwise: mirror images of the surface
+    std::size_t overlapping_texels = 0; // texel centres inside triangles of two or more charts
     double area_stretch_mean = 1, area_stretch_max = 1;
     double angle_stretch_mean = 1, angle_stretch_max = 1;
 };
@@ -29,6 +31,7 @@ struct AtlasOptions {
     int resolution = 2048;       // texels along each side of the square the atlas is packed for
     int padding = 4;             // texels kept free between charts and around the border
     double max_area_stretch = 2.0;  // charts exceeding this (or flipping) are split
+    int threads = 0;             // charts flattened at once (0: every core); the atlas does not depend on it
 };
 
 struct Atlas {
@@ -38,16 +41,19 @@ struct Atlas {
 };
 
 // Generates an atlas for the mesh.  Deterministic: the same mesh gives the
-// same atlas.  Triangles without surface area join a chart sharing one of
+// same atlas, on any thread count.  Triangles without surface area join a chart sharing one of
 // their vertices, at that chart's uvs.  Throws cpc::Error when the mesh
 // cannot be parameterised or the charts do not fit the resolution.
 Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options);
 
 // The quality of any per-corner parameterisation of the mesh (its own uvs
-// included), efficiency counted on a resolution x resolution grid;
-// triangle_chart may be empty (one orientation for the whole mesh is then
-// taken from the area-weighted majority, and `charts` is reported as 0).
-// Triangles with no surface area are counted for efficiency only.
+// included, with their islands as charts: bake/uv_islands.hpp), efficiency
+// and overlaps counted on a resolution x resolution grid; triangle_chart may
+// be empty (one orientation for the whole mesh is then taken from the
+// area-weighted majority, and `charts` is reported as 0).  Each chart's
+// orientation is the one holding most of its area: a mirrored chart counts
+// once as mirrored, its triangles not as flipped.  Triangles with no surface
+// area are counted for efficiency only.
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
                            const std::vector<uint32_t>& triangle_chart, int resolution);
 

@@ -51,6 +51,8 @@ void validate(const MeshData& mesh, const std::vector<double>& corner_uvs, const
     if (options.views < 1 || options.views > 8)
         fail(CPC_ERROR_INVALID_PARAMETER, "preview view count " + std::to_string(options.views) +
                                               " is outside 1..8");
+    if (options.up < 0 || options.up > 2)
+        fail(CPC_ERROR_INVALID_PARAMETER, "preview up axis " + std::to_string(options.up) + " is not 0 (x), 1 (y) or 2 (z)");
     if (!texture.values) fail(CPC_ERROR_NULL_ARGUMENT, "preview texture has no values");
     if (texture.width <= 0 || texture.height <= 0)
         fail(CPC_ERROR_INVALID_PARAMETER, "preview texture size " + std::to_string(texture.width) + " x " +
@@ -70,6 +72,13 @@ struct Sphere {
     Vec3 centre;
     double radius;
 };
+
+// A rotation taking the mesh's up axis to y: exact, coordinates only swap and change sign.
+Vec3 upright(Vec3 p, int up) {
+    if (up == 2) return {p.x, p.z, -p.y};
+    if (up == 0) return {-p.y, p.x, p.z};
+    return p;
+}
 
 Sphere bounding_sphere(const MeshData& mesh) {
     Vec3 low{INFINITY, INFINITY, INFINITY}, high{-INFINITY, -INFINITY, -INFINITY};
@@ -176,9 +185,12 @@ struct ViewGeometry {
 };
 
 ViewGeometry project(const MeshData& mesh, const Normals& normals, const Sphere& sphere, double angle,
-                     int samples) {
+                     int samples, int up) {
     const double c = std::cos(angle), s = std::sin(angle);
-    auto turn = [&](Vec3 p) { return Vec3{c * p.x + s * p.z, p.y, -s * p.x + c * p.z}; };
+    auto turn = [&](Vec3 p) {
+        p = upright(p, up);
+        return Vec3{c * p.x + s * p.z, p.y, -s * p.x + c * p.z};
+    };
     const double scale = 0.5 * samples / (kMargin * sphere.radius);
     const double mid = 0.5 * samples;
     ViewGeometry view;
@@ -375,12 +387,39 @@ RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_
     image.rgb.assign(std::size_t(image.width) * std::size_t(image.height) * 3, 255);
     for (int i = 0; i < options.views; ++i) {
         const double angle = 2.0 * kPi * i / options.views;
-        const ViewGeometry view = project(mesh, normals, sphere, angle, options.view_size * kSupersample);
+        const ViewGeometry view = project(mesh, normals, sphere, angle, options.view_size * kSupersample, options.up);
         const Shader shade{mesh, corner_uvs, view, TextureSampler(texture, texture.values), colours, texture.low, span,
                            texture};
         render_view(mesh, view, shade, options.view_size, i * options.view_size, image);
     }
     return image;
+}
+
+int detect_up_axis(const MeshData& mesh) {
+    const MeshReport& r = mesh.report;
+    const double extent[3] = {r.bbox_max[0] - r.bbox_min[0], r.bbox_max[1] - r.bbox_min[1], r.bbox_max[2] - r.bbox_min[2]};
+    const double largest = std::max({extent[0], extent[1], extent[2]});
+    if (!(largest > 0)) return 1;
+    // A base: faces within 1% of the largest extent of the lowest side, facing down within 25 degrees.
+    double base[3] = {0, 0, 0}, total = 0;
+    for (std::size_t t = 0; t < mesh.triangles.size() / 3; ++t) {
+        const uint32_t* tri = &mesh.triangles[3 * t];
+        const Vec3 p0 = position(mesh, tri[0]), p1 = position(mesh, tri[1]), p2 = position(mesh, tri[2]);
+        const Vec3 n = cross(p1 - p0, p2 - p0);
+        const double twice_area = std::sqrt(dot(n, n));
+        if (!(twice_area > 0)) continue;
+        total += twice_area;
+        const double normal[3] = {n.x / twice_area, n.y / twice_area, n.z / twice_area};
+        const double low[3] = {std::max({p0.x, p1.x, p2.x}), std::max({p0.y, p1.y, p2.y}), std::max({p0.z, p1.z, p2.z})};
+        for (int a = 0; a < 3; ++a)
+            if (normal[a] < -0.9 && low[a] - r.bbox_min[a] <= 0.01 * largest) base[a] += twice_area;
+    }
+    const int best = int(std::max_element(base, base + 3) - base);
+    if (base[best] >= 0.02 * total) return best;
+    const int thinnest = int(std::min_element(extent, extent + 3) - extent);
+    for (int a = 0; a < 3; ++a)
+        if (a != thinnest && !(extent[thinnest] < 0.5 * extent[a])) return 1;
+    return thinnest;
 }
 
 }  // namespace cpc::bake

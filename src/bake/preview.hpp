@@ -29,7 +29,14 @@ struct TextureView {
 struct PreviewOptions {
     int view_size = 512;  // pixels of each square view
     int views = 3;        // side by side, turned 360 / views degrees apart
+    int up = 1;           // the mesh's axis shown upwards: 0 x, 1 y, 2 z
 };
+
+// The axis a mesh most likely stands on (0 x, 1 y, 2 z): the one whose
+// lowest side holds the largest downward-facing flat base (at least 2% of
+// the surface); without one, the axis of a flat mesh's least extent (a
+// relief or terrain lies across it); otherwise y.
+int detect_up_axis(const MeshData& mesh);
 
 struct RgbImage {
     int width = 0, height = 0;
@@ -37,7 +44,8 @@ struct RgbImage {
 };
 
 // views images of view_size pixels side by side, white background: the first
-// looks from +z toward -z with y up, each next one turns the mesh a further
+// looks from +z toward -z with y up (with z up: from -y, x to the right; with
+// x up: from +z, y to the left), each next one turns the mesh a further
 // 360 / views degrees about the vertical axis through its bounding sphere's
 // centre (its front moving to the right).  Orthographic, fitted to that
 // sphere with a small margin; smooth two-sided Lambert shading plus ambient;
@@ -45,7 +53,7 @@ struct RgbImage {
 // colormap((value - low) / (high - low)) (a span of 1 when high <= low);
 // 2 x 2 supersampled.  Deterministic.  corner_uvs: 6 values per triangle as
 // in MeshData.  Throws cpc::Error(INVALID_PARAMETER) on sizes out of range
-// (view_size 16..8192, views 1..8, texture size, corner uv count),
+// (view_size 16..8192, views 1..8, up 0..2, texture size, corner uv count),
 // (NULL_ARGUMENT) without texture values, (NONFINITE_VALUE) on a non-finite
 // range and (EMPTY_MESH) without triangles.
 RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_uvs,

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "io/atomic_file.hpp"
+#include "mesh/normals.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -54,7 +55,8 @@ void write_mtl(const std::string& mtl_path, const std::string& texture_name) {
 }
 
 // Streams the OBJ in pieces so a large mesh never sits in memory twice.
-bool write_obj_body(std::FILE* file, const MeshData& mesh, const UvTable& uvs, const std::string& mtl_name) {
+bool write_obj_body(std::FILE* file, const MeshData& mesh, const UvTable& uvs, const CornerNormals& normals,
+                    const std::string& mtl_name) {
     std::string buf = "# libcpc compound Poisson cascade texture\n";
     if (!mtl_name.empty()) buf += "mtllib " + mtl_name + "\n";
     constexpr std::size_t chunk = 1 << 20;
@@ -78,16 +80,24 @@ bool write_obj_body(std::FILE* file, const MeshData& mesh, const UvTable& uvs, c
         buf += '\n';
         if (!flush_if_full()) return false;
     }
+    for (const auto& n : normals.normals) {
+        buf += "vn";
+        for (int k = 0; k < 3; ++k) buf += ' ', append_number(buf, n[k]);
+        buf += '\n';
+        if (!flush_if_full()) return false;
+    }
     if (!mtl_name.empty()) buf += "usemtl cpc\n";
+    buf += "s 1\n";  // smooth shading: the normals carry the creases
     const bool textured = !uvs.corner_index.empty();
-    char line[96];
+    char line[128];
     for (std::size_t c = 0; c < mesh.triangles.size(); c += 3) {
         int len = 0;
         line[len++] = 'f';
         for (std::size_t k = c; k < c + 3; ++k) {
             const unsigned long v = mesh.triangles[k] + 1ul;
-            len += textured ? std::snprintf(line + len, sizeof line - len, " %lu/%lu", v, uvs.corner_index[k] + 1ul)
-                            : std::snprintf(line + len, sizeof line - len, " %lu", v);
+            const unsigned long n = normals.corner[k] + 1ul;
+            len += textured ? std::snprintf(line + len, sizeof line - len, " %lu/%lu/%lu", v, uvs.corner_index[k] + 1ul, n)
+                            : std::snprintf(line + len, sizeof line - len, " %lu//%lu", v, n);
         }
         line[len++] = '\n';
         buf.append(line, std::size_t(len));
@@ -119,7 +129,8 @@ void write_obj(const std::string& obj_path, const MeshData& mesh, const std::vec
         mtl_name = mtl_path.filename().string();
     }
     const UvTable uvs = number_uvs(corner_uvs);
-    write_file_atomically(obj_path, [&](std::FILE* file) { return write_obj_body(file, mesh, uvs, mtl_name); });
+    const CornerNormals normals = crease_normals(mesh);
+    write_file_atomically(obj_path, [&](std::FILE* file) { return write_obj_body(file, mesh, uvs, normals, mtl_name); });
 }
 
 }  // namespace cpc

@@ -43,6 +43,10 @@ bool write_rows(std::FILE* file, const uint8_t* rgb, int width, int height, PngF
         return false;
     }
     png_init_io(png, file);
+    // Fastest deflate and one cheap filter: the bunny's 2048-texel colour texture deflates about
+    // five times faster than at the default level, for a file about a quarter larger.
+    png_set_compression_level(png, 1);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
     png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "util/error.hpp"
+#include "util/union_find.hpp"
 
 namespace cpc {
 namespace {
@@ -86,16 +87,6 @@ void for_each_side(const uint32_t* v, F&& f) {
         f(a, b);
     }
 }
-
-struct UnionFind {
-    std::vector<uint32_t> parent;
-    explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-    uint32_t find(uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    }
-    void unite(uint32_t a, uint32_t b) { parent[find(a)] = find(b); }
-};
 
 }  // namespace
 

@@ -1,0 +1,18 @@
+// The islands of a given parameterisation (a mesh's own uvs): triangles
+// joined across mesh edges whose two ends carry the same uvs on both sides.
+// Seams, mirrored halves and overlapping pieces then read as separate
+// islands, which is how an artist's tools count them.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "mesh/mesh_data.hpp"
+
+namespace cpc::bake {
+
+// The island of each triangle, numbered 0.. in order of each island's first
+// triangle.  corner_uvs: 6 values per triangle, as in MeshData.
+std::vector<uint32_t> uv_islands(const MeshData& mesh, const std::vector<double>& corner_uvs);
+
+}  // namespace cpc::bake

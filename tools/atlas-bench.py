@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Atlas benchmark: cpc-bake's generated atlas against mesh size, and beside
+xatlas (PyPI `xatlas`, the usual open-source atlas library; optional, for
+comparison only) at the same resolution and padding.
+
+For each mesh (icospheres of growing subdivision and the shared scans), runs
+`cpc-bake MESH --atlas OUT.exr --json` on 1 and on 2 threads and reports the
+atlas's and the whole run's seconds, charts, efficiency (texel centres inside
+triangles) and area stretch.  xatlas's uvs are written into an OBJ and
+measured by cpc-bake itself (`--uv mesh`), so both are judged alike.
+
+Usage: tools/atlas-bench.py [--bake build/cpc-bake] [--shared ../shared/meshes]
+                            [--subdivisions 3 4 5 6] [--size 2048] [--padding 4]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def bake(cpc_bake, mesh_args, threads, size, padding, work, extra=()):
+    out = os.path.join(work, "atlas.exr")
+    cmd = [cpc_bake, *mesh_args, "--atlas", out, "--atlas-size", str(size), "--padding", str(padding),
+           "--threads", str(threads), "-o", os.path.join(work, "m.ply"), "--json", *extra]
+    result = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    return json.loads(result.stdout)
+
+
+def row(name, vertices, tool, threads, seconds_atlas, seconds_total, a):
+    print("| %s | %d | %s | %s | %.3f | %s | %d | %.1f%% | %.3f |" % (
+        name, vertices, tool, threads, seconds_atlas, "%.3f" % seconds_total if seconds_total else "-",
+        a["charts"], 100 * a["efficiency"], a["area_stretch"]["max"]), flush=True)
+
+
+def xatlas_row(name, path, cpc_bake, size, padding, work):
+    try:
+        import trimesh
+        import xatlas
+    except ImportError as e:
+        print("| %s | | xatlas | | not run: %s |" % (name, e), flush=True)
+        return
+    mesh = trimesh.load(path, force="mesh", process=False)
+    start = time.perf_counter()
+    atlas = xatlas.Atlas()
+    atlas.add_mesh(mesh.vertices, mesh.faces)
+    pack = xatlas.PackOptions()
+    pack.resolution = size
+    pack.padding = padding
+    atlas.generate(pack_options=pack)
+    seconds = time.perf_counter() - start
+    vmapping, indices, uvs = atlas[0]
+    obj = os.path.join(work, "xatlas.obj")
+    with open(obj, "w") as f:
+        for v in mesh.vertices:
+            f.write("v %.17g %.17g %.17g\n" % tuple(v))
+        for uv in uvs:
+            f.write("vt %.17g %.17g\n" % tuple(uv))
+        for tri in indices:
+            f.write("f %s\n" % " ".join("%d/%d" % (vmapping[i] + 1, i + 1) for i in tri))
+    j = bake(cpc_bake, [obj], 2, size, padding, work, ["--uv", "mesh"])
+    j["atlas"]["charts"] = atlas.chart_count
+    row(name, len(mesh.vertices), "xatlas", 1, seconds, None, j["atlas"])
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--bake", default=os.path.join(here, "..", "build", "cpc-bake"))
+    p.add_argument("--shared", default=os.path.join(here, "..", "..", "shared", "meshes"))
+    p.add_argument("--subdivisions", type=int, nargs="*", default=[3, 4, 5, 6])
+    p.add_argument("--meshes", nargs="*", default=["bunny.obj", "camelhead.obj"])
+    p.add_argument("--size", type=int, default=2048)
+    p.add_argument("--padding", type=int, default=4)
+    p.add_argument("--no-xatlas", action="store_true")
+    args = p.parse_args()
+    cases = [("icosphere(%d)" % s, ["--builtin", "icosphere", "--subdivisions", str(s)], None)
+             for s in args.subdivisions]
+    cases += [(m, [os.path.join(args.shared, m)], os.path.join(args.shared, m)) for m in args.meshes
+              if os.path.exists(os.path.join(args.shared, m))]
+    print("atlas %d texels, padding %d" % (args.size, args.padding))
+    print("| mesh | vertices | atlas | threads | atlas s | total s | charts | efficiency | area stretch max |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as work:
+        for name, mesh_args, path in cases:
+            for threads in (1, 2):
+                j = bake(args.bake, mesh_args, threads, args.size, args.padding, work)
+                row(name, j["mesh"]["vertices"], "cpc", threads, j["seconds"]["atlas"], j["seconds"]["total"], j["atlas"])
+            if path and not args.no_xatlas:
+                xatlas_row(name, path, args.bake, args.size, args.padding, work)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
