@@ -396,9 +396,31 @@ bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
     return false;
 }
 
+// Whether the triangles around some vertex turn through more than a full
+// circle in uv: a fan folded over itself, which no flip reveals and which
+// the boundary test misses at a boundary vertex (its two edges share it).
+bool fan_wraps(const MeshData& m, const Chart& c) {
+    std::vector<std::pair<uint32_t, double>> angles;
+    angles.reserve(3 * c.faces.size());
+    for (std::size_t i = 0; i < c.faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) {
+            const Vec2 a = c.uv[3 * i + (k + 1) % 3] - c.uv[3 * i + k], b = c.uv[3 * i + (k + 2) % 3] - c.uv[3 * i + k];
+            angles.emplace_back(m.triangles[3 * c.faces[i] + k], std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)));
+        }
+    std::sort(angles.begin(), angles.end());
+    for (std::size_t i = 0; i < angles.size();) {
+        double sum = 0;
+        std::size_t j = i;
+        for (; j < angles.size() && angles[j].first == angles[i].first; ++j) sum += angles[j].second;
+        if (sum > 2 * M_PI * (1 + 1e-9)) return true;
+        i = j;
+    }
+    return false;
+}
+
 // Orients the chart counter-clockwise and scales its uv area to its surface
-// area; true when no triangle flips, none stretches beyond the bound and the
-// boundary does not cross itself.
+// area; true when no triangle flips, none stretches beyond the bound, no fan
+// wraps and the boundary does not cross itself.
 bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
     double uv_area = 0;
     for (std::size_t i = 0; i < c.faces.size(); ++i)
@@ -414,7 +436,7 @@ bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
         const double ratio = a / m.triangle_areas[c.faces[i]];
         if (std::max(ratio, 1.0 / ratio) > max_stretch * kStretchSafety) return false;
     }
-    return !boundary_crosses_itself(m, c);
+    return !fan_wraps(m, c) && !boundary_crosses_itself(m, c);
 }
 
 // Two halves grown from two far-apart faces, each face going to the seed
@@ -769,34 +791,41 @@ private:
     std::vector<std::vector<Span>> taken_;
 };
 
-// Where a chart goes: the lowest top over its four turns and every column,
-// the first (turn, column) among equals.  The columns are searched in
-// segments on all threads, each pruned by the best top found so far by any;
-// only strictly worse candidates are pruned, so the choice is the one a
-// single thread makes.
+// Where a chart goes: the lowest top over its four turns and the columns
+// searched, the first (turn, column) among equals.
 struct Spot {
     int top = INT_MAX, turns = -1, x = 0, y = 0;
 };
 
-constexpr int kSegments = 8;                // column ranges per turn searched as separate tasks
-constexpr int kParallelWidth = 24;          // narrower footprints are searched on one thread: too quick to share
+// Columns from, from + step, ... below `to` of one turn.
+struct Window {
+    int from = 0, to = 0, step = 1;
+};
 
-Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, int threads) {
-    const int resolution = columns.resolution();
+constexpr int kSegments = 8;        // pieces of each turn's window searched as separate tasks
+constexpr int kParallelWidth = 24;  // narrower footprints are searched on one thread: too quick to share
+constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
+
+// The best spot of each turn within its window, searched in segments on all
+// threads, each pruned by the best top any has found so far.  Only strictly
+// worse candidates are pruned, so every turn holding the overall best top
+// reports its first column with it, whichever thread searched what; turns
+// reporting worse tops may or may not (the callers ignore them).
+std::array<Spot, 4> search_windows(const Columns& columns, const Footprint prints[4], const Window windows[4],
+                                   int threads) {
     std::atomic<int> global{INT_MAX};
     Spot found[4][kSegments];
     const auto search = [&](std::size_t task) {
         const int turns = int(task / kSegments), segment = int(task % kSegments);
         const Footprint& f = prints[turns];
-        const int first = padding, end = resolution - f.width + 1;  // columns [first, end)
-        if (end <= first) return;
-        const int span = (end - first + kSegments - 1) / kSegments;
-        const int from = first + segment * span, to = std::min(end, from + span);
+        const Window& w = windows[turns];
+        if (w.to <= w.from) return;
+        const int count = (w.to - w.from + w.step - 1) / w.step, share = (count + kSegments - 1) / kSegments;
         Spot& best = found[turns][segment];
-        for (int x = from; x < to; ++x) {
+        for (int i = segment * share; i < std::min(count, (segment + 1) * share); ++i) {
+            const int x = w.from + i * w.step;
             const int g = global.load(std::memory_order_relaxed);
-            const int limit = std::min(best.top, g == INT_MAX ? INT_MAX : g + 1);
-            const int y = columns.lowest_fit(f, x, limit);
+            const int y = columns.lowest_fit(f, x, std::min(best.top, g == INT_MAX ? INT_MAX : g + 1));
             if (y == INT_MAX) continue;
             best = {y + f.top_max, turns, x, y};
             for (int seen = g; best.top < seen && !global.compare_exchange_weak(seen, best.top);) {
@@ -805,10 +834,36 @@ Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, i
     };
     const bool wide = prints[0].width >= kParallelWidth && prints[1].width >= kParallelWidth;
     run_chunks(4 * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
-    Spot spot;
-    for (int turns = 0; turns < 4; ++turns)
+    std::array<Spot, 4> best;
+    int overall = INT_MAX;
+    for (int turns = 0; turns < 4; ++turns) {
         for (int segment = 0; segment < kSegments; ++segment)
-            if (found[turns][segment].top < spot.top) spot = found[turns][segment];
+            if (found[turns][segment].top < best[turns].top) best[turns] = found[turns][segment];
+        overall = std::min(overall, best[turns].top);
+    }
+    for (Spot& b : best)
+        if (b.top != overall) b = Spot{};  // found or not depending on timing: dropped
+    return best;
+}
+
+// A coarse pass over every turn's columns, then every column around the
+// turns that came out best: the search costs a few hundred fits per chart
+// whatever its width, and the same on any thread count.
+Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, int threads) {
+    Window coarse[4], fine[4];
+    for (int turns = 0; turns < 4; ++turns)
+        coarse[turns] = {padding, columns.resolution() - prints[turns].width + 1,
+                         std::max(1, prints[turns].width / kCoarseSteps)};
+    const std::array<Spot, 4> rough = search_windows(columns, prints, coarse, threads);
+    for (int turns = 0; turns < 4; ++turns) {
+        const Window& c = coarse[turns];
+        if (rough[turns].turns >= 0)
+            fine[turns] = {std::max(c.from, rough[turns].x - c.step + 1), std::min(c.to, rough[turns].x + c.step), 1};
+    }
+    const std::array<Spot, 4> exact = search_windows(columns, prints, fine, threads);
+    Spot spot;
+    for (const Spot& s : exact)
+        if (s.top < spot.top) spot = s;
     return spot;
 }
 
