@@ -61,7 +61,7 @@ def xatlas_row(name, path, cpc_bake, size, padding, work):
         for tri in indices:
             f.write("f %s\n" % " ".join("%d/%d" % (vmapping[i] + 1, i + 1) for i in tri))
     j = bake(cpc_bake, [obj], 2, size, padding, work, ["--uv", "mesh"])
-    j["atlas"]["charts"] = atlas.chart_count
+    # cpc-bake counts xatlas's charts as the islands of its uvs.
     row(name, len(mesh.vertices), "xatlas", 1, seconds, None, j["atlas"])
 
 
@@ -75,6 +75,7 @@ def main():
     p.add_argument("--size", type=int, default=2048)
     p.add_argument("--padding", type=int, default=4)
     p.add_argument("--no-xatlas", action="store_true")
+    p.add_argument("--no-cpc", action="store_true", help="xatlas alone")
     args = p.parse_args()
     cases = [("icosphere(%d)" % s, ["--builtin", "icosphere", "--subdivisions", str(s)], None)
              for s in args.subdivisions]
@@ -85,7 +86,7 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for name, mesh_args, path in cases:
-            for threads in (1, 2):
+            for threads in () if args.no_cpc else (1, 2):
                 j = bake(args.bake, mesh_args, threads, args.size, args.padding, work)
                 row(name, j["mesh"]["vertices"], "cpc", threads, j["seconds"]["atlas"], j["seconds"]["total"], j["atlas"])
             if path and not args.no_xatlas:
