@@ -30,9 +30,11 @@ def bake(cpc_bake, mesh_args, threads, size, padding, work, extra=()):
 
 
 def row(name, vertices, tool, threads, seconds_atlas, seconds_total, a):
-    print("| %s | %d | %s | %s | %.3f | %s | %d | %.1f%% | %.3f |" % (
+    stretch = a["area_stretch"]["max"]  # null in the JSON: a triangle without uv area
+    print("| %s | %d | %s | %s | %.3f | %s | %d | %.1f%% | %s (mean %.3f) |" % (
         name, vertices, tool, threads, seconds_atlas, "%.3f" % seconds_total if seconds_total else "-",
-        a["charts"], 100 * a["efficiency"], a["area_stretch"]["max"]), flush=True)
+        a["charts"], 100 * a["efficiency"], "inf" if stretch is None else "%.3f" % stretch,
+        a["area_stretch"]["mean"] or float("inf")), flush=True)
 
 
 def xatlas_row(name, path, cpc_bake, size, padding, work):
