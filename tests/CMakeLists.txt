@@ -119,3 +119,9 @@ foreach(wg 1 7 32 64)
   set_tests_properties("oclgrind:${cpc_oclgrind_case}" PROPERTIES
     LABELS oclgrind SKIP_REGULAR_EXPRESSION "SKIP:" TIMEOUT 300)
 endforeach()
+# A real client: Blender opens the OBJ + MTL and the PLY cpc-bake writes.
+add_test(NAME "blender:opens the OBJ with its colour texture and normals, and the PLY"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/blender_opens_outputs.sh $<TARGET_FILE:cpc-bake>
+          --builtin icosphere --subdivisions 3)
+set_tests_properties("blender:opens the OBJ with its colour texture and normals, and the PLY" PROPERTIES
+  SKIP_REGULAR_EXPRESSION "SKIP:")

@@ -14,6 +14,7 @@ packages=(
   libtinygltf-dev python3-venv python3-cffi python3-numpy
   help2man lintian file
   oclgrind
+  blender
 )
 
 missing=()

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <climits>
 #include <cmath>
 #include <limits>
@@ -18,6 +19,7 @@
 
 #include "bake/raster.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc::bake {
 namespace {
@@ -395,9 +397,31 @@ bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
     return false;
 }
 
+// Whether the triangles around some vertex turn through more than a full
+// circle in uv: a fan folded over itself, which no flip reveals and which
+// the boundary test misses at a boundary vertex (its two edges share it).
+bool fan_wraps(const MeshData& m, const Chart& c) {
+    std::vector<std::pair<uint32_t, double>> angles;
+    angles.reserve(3 * c.faces.size());
+    for (std::size_t i = 0; i < c.faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) {
+            const Vec2 a = c.uv[3 * i + (k + 1) % 3] - c.uv[3 * i + k], b = c.uv[3 * i + (k + 2) % 3] - c.uv[3 * i + k];
+            angles.emplace_back(m.triangles[3 * c.faces[i] + k], std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)));
+        }
+    std::sort(angles.begin(), angles.end());
+    for (std::size_t i = 0; i < angles.size();) {
+        double sum = 0;
+        std::size_t j = i;
+        for (; j < angles.size() && angles[j].first == angles[i].first; ++j) sum += angles[j].second;
+        if (sum > 2 * M_PI * (1 + 1e-9)) return true;
+        i = j;
+    }
+    return false;
+}
+
 // Orients the chart counter-clockwise and scales its uv area to its surface
-// area; true when no triangle flips, none stretches beyond the bound and the
-// boundary does not cross itself.
+// area; true when no triangle flips, none stretches beyond the bound, no fan
+// wraps and the boundary does not cross itself.
 bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
     double uv_area = 0;
     for (std::size_t i = 0; i < c.faces.size(); ++i)
@@ -413,7 +437,7 @@ bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
         const double ratio = a / m.triangle_areas[c.faces[i]];
         if (std::max(ratio, 1.0 / ratio) > max_stretch * kStretchSafety) return false;
     }
-    return !boundary_crosses_itself(m, c);
+    return !fan_wraps(m, c) && !boundary_crosses_itself(m, c);
 }
 
 // Two halves grown from two far-apart faces, each face going to the seed
@@ -484,6 +508,29 @@ void flatten(const Surface& s, std::vector<uint32_t> faces, double max_stretch, 
     auto halves = split_chart(s, c.faces, scratch);
     flatten(s, std::move(halves.first), max_stretch, scratch, out);
     flatten(s, std::move(halves.second), max_stretch, scratch, out);
+}
+
+// Every grown chart flattened (and split) on all threads, largest first so
+// that no big one is left for the end; the pieces are kept in grown order,
+// so the result does not depend on which thread flattened which.
+std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o) {
+    std::vector<uint32_t> order(grown.size());
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return grown[a].size() > grown[b].size(); });
+    std::vector<std::vector<Chart>> pieces(grown.size());
+    run_chunks(grown.size(), resolve_threads(o.threads), ProgressFn(), [&]() {
+        Scratch scratch;
+        scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
+        scratch.local_face.assign(s.faces, -1);
+        return [&, scratch = std::move(scratch)](std::size_t c) mutable {
+            const uint32_t i = order[c];
+            flatten(s, std::move(grown[i]), o.max_area_stretch, scratch, pieces[i]);
+        };
+    });
+    std::vector<Chart> charts;
+    for (auto& list : pieces)
+        for (Chart& c : list) charts.push_back(std::move(c));
+    return charts;
 }
 
 // Faces without area join a chart holding one of their vertices, at that
@@ -745,10 +792,86 @@ private:
     std::vector<std::vector<Span>> taken_;
 };
 
+// Where a chart goes: the lowest top over its four turns and the columns
+// searched, the first (turn, column) among equals.
+struct Spot {
+    int top = INT_MAX, turns = -1, x = 0, y = 0;
+};
+
+// Columns from, from + step, ... below `to` of one turn.
+struct Window {
+    int from = 0, to = 0, step = 1;
+};
+
+constexpr int kSegments = 8;        // pieces of each turn's window searched as separate tasks
+constexpr int kParallelWidth = 24;  // narrower footprints are searched on one thread: too quick to share
+constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
+
+// The best spot of each turn within its window, searched in segments on all
+// threads, each pruned by the best top any has found so far.  Only strictly
+// worse candidates are pruned, so every turn holding the overall best top
+// reports its first column with it, whichever thread searched what; turns
+// reporting worse tops may or may not (the callers ignore them).
+std::array<Spot, 4> search_windows(const Columns& columns, const Footprint prints[4], const Window windows[4],
+                                   int threads) {
+    std::atomic<int> global{INT_MAX};
+    Spot found[4][kSegments];
+    const auto search = [&](std::size_t task) {
+        const int turns = int(task / kSegments), segment = int(task % kSegments);
+        const Footprint& f = prints[turns];
+        const Window& w = windows[turns];
+        if (w.to <= w.from) return;
+        const int count = (w.to - w.from + w.step - 1) / w.step, share = (count + kSegments - 1) / kSegments;
+        Spot& best = found[turns][segment];
+        for (int i = segment * share; i < std::min(count, (segment + 1) * share); ++i) {
+            const int x = w.from + i * w.step;
+            const int g = global.load(std::memory_order_relaxed);
+            const int y = columns.lowest_fit(f, x, std::min(best.top, g == INT_MAX ? INT_MAX : g + 1));
+            if (y == INT_MAX) continue;
+            best = {y + f.top_max, turns, x, y};
+            for (int seen = g; best.top < seen && !global.compare_exchange_weak(seen, best.top);) {
+            }
+        }
+    };
+    const bool wide = prints[0].width >= kParallelWidth && prints[1].width >= kParallelWidth;
+    run_chunks(4 * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
+    std::array<Spot, 4> best;
+    int overall = INT_MAX;
+    for (int turns = 0; turns < 4; ++turns) {
+        for (int segment = 0; segment < kSegments; ++segment)
+            if (found[turns][segment].top < best[turns].top) best[turns] = found[turns][segment];
+        overall = std::min(overall, best[turns].top);
+    }
+    for (Spot& b : best)
+        if (b.top != overall) b = Spot{};  // found or not depending on timing: dropped
+    return best;
+}
+
+// A coarse pass over every turn's columns, then every column around the
+// turns that came out best: the search costs a few hundred fits per chart
+// whatever its width, and the same on any thread count.
+Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, int threads) {
+    Window coarse[4], fine[4];
+    for (int turns = 0; turns < 4; ++turns)
+        coarse[turns] = {padding, columns.resolution() - prints[turns].width + 1,
+                         std::max(1, prints[turns].width / kCoarseSteps)};
+    const std::array<Spot, 4> rough = search_windows(columns, prints, coarse, threads);
+    for (int turns = 0; turns < 4; ++turns) {
+        const Window& c = coarse[turns];
+        if (rough[turns].turns >= 0)
+            fine[turns] = {std::max(c.from, rough[turns].x - c.step + 1), std::min(c.to, rough[turns].x + c.step), 1};
+    }
+    const std::array<Spot, 4> exact = search_windows(columns, prints, fine, threads);
+    Spot spot;
+    for (const Spot& s : exact)
+        if (s.top < spot.top) spot = s;
+    return spot;
+}
+
 // Packs all charts at `scale` texels per surface unit into a strip as wide
 // as the square and unbounded upwards; returns the rows used.
 int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
-         int padding, std::vector<Placement>& placements) {
+         int padding, int threads, std::vector<Placement>& placements) {
     Columns columns(resolution, padding);
     placements.assign(shapes.size(), Placement{});
     int height = padding;
@@ -757,29 +880,18 @@ int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, d
         Placement& p = placements[c];
         p.grid_width = grid.width;
         p.grid_height = grid.height;
-        int best_top = INT_MAX, best_turns = -1, best_x = 0, best_y = 0;
-        Footprint best_print;
+        Footprint prints[4];
         for (int turns = 0; turns < 4; ++turns) {
             if (turns > 0) grid = quarter_turn(grid);
-            Footprint f = footprint(grid, padding);
-            bool better = false;
-            for (int x = padding; x + f.width <= resolution; ++x) {
-                const int y = columns.lowest_fit(f, x, best_top);
-                if (y == INT_MAX) continue;
-                best_top = y + f.top_max, best_x = x, best_y = y;
-                better = true;
-            }
-            if (better) {
-                best_turns = turns;
-                best_print = std::move(f);
-            }
+            prints[turns] = footprint(grid, padding);
         }
-        if (best_turns < 0) return INT_MAX;  // wider than the square at any turn
-        columns.place(best_print, best_x, best_y);
-        p.turns = best_turns;
-        p.x = best_x;
-        p.y = best_y;
-        height = std::max(height, best_top);
+        const Spot spot = best_spot(columns, prints, padding, threads);
+        if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
+        columns.place(prints[spot.turns], spot.x, spot.y);
+        p.turns = spot.turns;
+        p.x = spot.x;
+        p.y = spot.y;
+        height = std::max(height, spot.top);
     }
     return height;
 }
@@ -793,7 +905,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
     double lo = 0, hi = full, scale = 0.75 * full;
     std::vector<Placement> trial;
     const auto attempt = [&](double s) {
-        const int used = pack(shapes, order, s, o.resolution, o.padding, trial);
+        const int used = pack(shapes, order, s, o.resolution, o.padding, resolve_threads(o.threads), trial);
         if (used <= o.resolution) {
             if (s > lo) lo = s, placements = trial;
         } else {
@@ -847,11 +959,7 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     const Surface surface = make_surface(mesh);
     step(0.1);
 
-    Scratch scratch;
-    scratch.local_vertex.assign(mesh.vertex_count(), -1);
-    scratch.local_face.assign(faces, -1);
-    std::vector<Chart> charts;
-    for (auto& grown : grow_charts(surface)) flatten(surface, std::move(grown), options.max_area_stretch, scratch, charts);
+    std::vector<Chart> charts = flatten_all(surface, grow_charts(surface), options);
     attach_degenerate(surface, charts);
     step(0.6);
 
@@ -933,6 +1041,7 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
     const double normalise = total_uv > 0 ? total_3d / total_uv : 1.0;
     double area_sum = 0, angle_sum = 0;
     q.area_stretch_max = q.angle_stretch_max = 1;
+    for (double o : orientation) q.mirrored_charts += o < 0;
     for (std::size_t t = 0; t < faces; ++t) {
         if (!measured[t]) continue;
         const double side = orientation[chart_of(t)] >= 0 ? 1.0 : -1.0;
@@ -959,14 +1068,22 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
         q.angle_stretch_mean = angle_sum / total_3d;
     }
 
-    std::vector<uint8_t> covered(std::size_t(resolution) * resolution, 0);
+    // Per texel: 0 empty, 1 + the chart whose triangle holds its centre, or kShared.
+    constexpr uint32_t kShared = std::numeric_limits<uint32_t>::max();
+    std::vector<uint32_t> holder(std::size_t(resolution) * resolution, 0);
     std::size_t inside = 0;
     for (std::size_t t = 0; t < faces; ++t) {
         Pixel tri[3];
         for (int k = 0; k < 3; ++k) tri[k] = uv_to_pixel(uv(t, k).x(), uv(t, k).y(), resolution, resolution);
+        const uint32_t mine = chart_of(t) + 1;
         touched_texels(tri, resolution, resolution, [&](int x, int y) {
-            uint8_t& cell = covered[std::size_t(y) * resolution + x];
-            if (!cell && centre_inside(tri, Pixel{x + 0.5, y + 0.5})) cell = 1, ++inside;
+            uint32_t& cell = holder[std::size_t(y) * resolution + x];
+            if (cell == mine || cell == kShared || !centre_inside(tri, Pixel{x + 0.5, y + 0.5})) return;
+            if (cell == 0) {
+                cell = mine, ++inside;
+            } else {
+                cell = kShared, ++q.overlapping_texels;
+            }
         });
     }
     q.efficiency = double(inside) / (double(resolution) * resolution);

@@ -40,6 +40,10 @@ bool encode_rows(std::vector<uint8_t>* out, const uint8_t* pixels, int width, in
         return false;
     }
     png_set_write_fn(png, out, append_bytes, flush_nothing);
+    // Fastest deflate and one cheap filter: the bunny's 2048-texel colour texture deflates about
+    // five times faster than at the default level, for a file about a quarter larger.
+    png_set_compression_level(png, 1);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
     png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), depth,
                  channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
