@@ -55,6 +55,7 @@ add_library(cpc_core OBJECT
   src/process/law.cpp
   src/process/cascade.cpp
   src/geodesic/bounded_front.cpp
+  src/geodesic/corner_angles.cpp
   src/engine/reference_engine.cpp
   src/engine/orientation.cpp
   src/engine/multi_engine.cpp

@@ -324,10 +324,11 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  * and euclidean run the very code the reference runs (metric.cl), with their
  * own per worker state: sums (n longs), carried sources (3n doubles), heap
  * keys (n ulongs), then stamps, dist, heap positions, heap vertices, the ball
- * and the chords (n uints each), and the stamp (cpc_metric_words(n) uints).
+ * and the chords (n uints each), the fmm beams' limits (4n floats), and the
+ * stamp (cpc_metric_words(n) uints).
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
-CPC_INLINE ulong cpc_metric_words(const uint n) { return 16ul * n + 2ul + 2ul; }
+CPC_INLINE ulong cpc_metric_words(const uint n) { return 20ul * n + 2ul + 2ul; }
 
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_limit,
                            const int metric, const uint n, const int surface, const ulong seed, const double inv_l2,
@@ -337,7 +338,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                            __global const uint* row_offsets, __global const cpc_edge* adjacency,
                            __global const cpc_edge* rows, const float delta,
                            __global const uint* corner_offsets, __global const uint* corner_pairs,
-                           __global const uint* tie, const int pattern, __global uint* scratch,
+                           __global const float* corner_angles, __global const uint* tie, const int pattern,
+                           __global uint* scratch,
                            __global ulong* totals) {
     const int graph = metric == KC_METRIC_GRAPH;
     const ulong words = graph ? cpc_dense_words(n) : cpc_metric_words(n);
@@ -358,6 +360,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     __global uint* heap_vert = mine + 13ul * n;
     __global uint* metric_ball = mine + 14ul * n;
     __global float* chord = (__global float*)(mine + 15ul * n);
+    __global float* limits = (__global float*)(mine + 16ul * n);
 
     __global uint* last_stamp = mine + words - 2ul;
     uint stamp = *last_stamp;
@@ -386,8 +389,9 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                 } else {
                     const uint st = cpc_next_stamp(&stamp, stamp_limit, stamps, 1u, n);
                     size = metric == KC_METRIC_FMM
-                               ? cpc_fmm_front(positions, corner_offsets, corner_pairs, tie, &s, r, st, stamps, dist,
-                                               chord, pos, src, heap_key, heap_vert, metric_ball)
+                               ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles,
+                                               corner_angles + 4ul * corner_offsets[n], tie, &s, r, st, stamps, dist,
+                                               chord, pos, src, limits, heap_key, heap_vert, metric_ball)
                                : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, r,
                                                      st, stamps, dist, metric_ball);
                     ball = metric_ball;

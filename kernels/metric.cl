@@ -3,16 +3,18 @@
  * cascade.cl (OpenCL C 1.2 with cl_khr_fp64, and C++17 through
  * src/util/kernel_code.hpp).
  *
- * fmm: a front that carries, for each vertex, the position of its (virtual)
- * source unfolded into the plane of the triangle it was reached through, so
- * distances grow along straight lines across triangles rather than along
- * edges (the idea of Surazhsky et al. 2005's approximate algorithm, with a
- * fast-marching front).  To update x across triangle (u, w, x) from u, u's
- * source is rotated about u into the triangle's plane, keeping its distance
- * to u and its angle to the edge (u, w), on the far side of that edge from x;
- * the straight line from it to x must cross the edge (u, w) (the window),
- * which also handles obtuse triangles.  Otherwise x is reached along the
- * edge (u, x), its source placed behind u on the line from x through u.
+ * fmm: a front that carries, for each vertex, its (virtual) source: the
+ * direction to it as an angle in the vertex's fan of triangles (the sum of
+ * the corner angles crossed, so unfolding follows the surface), its distance
+ * and the distance it starts at (0, or a pseudo-source's own), as in window
+ * propagation (Surazhsky et al. 2005) with one window per vertex and a
+ * fast-marching front.  To update x across triangle (u, w, x) from u, u's
+ * source is laid out in the triangle's plane beyond the edge (u, w); the
+ * straight line from it to x must cross that edge (the window), which also
+ * handles obtuse triangles, and stay within the beam's limits (the saddle and
+ * boundary vertices it passed, which it must keep to one side of); past a
+ * limit the path bends around that vertex.  Otherwise x is reached along the
+ * edge (u, x), u becoming its source.
  */
 #ifndef CPC_METRIC_CL
 #define CPC_METRIC_CL
@@ -45,47 +47,109 @@ CPC_FN float cpc_pick(const int c, const float a, const float b) {
 #endif
 }
 
-/* Where x sees u's source through the window (u, w) of triangle (u, w, x):
- * in the triangle's plane with u at the origin and w at (el, 0), x sits at
- * (xa, xb), xb > 0, and u's source, rotated about u into the plane keeping its
- * distance to u and its angle to the edge, at (a, -b).  With E = w - u,
- * F = x - u and V = source - u: ee = E.E, ef = E.F, ev = E.V, vv = V.V and
- * h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns whether the straight
- * line from there to x crosses the window (and the triangle is not
- * degenerate); w[0..4] = (a, b, el, xa, xb), scaled, for cpc_fmm_source, and
- * w[5] the squared distance, meaningful only when it crosses.  Arranged to
- * need two square roots and one division, and computed whole rather than
- * left early: whether the line crosses is irregular, a poor branch. */
-CPC_FN int cpc_fmm_window(const double ee, const double ef, const double ev, const double vv, const double h2,
-                          CPC_PRIVATE double* w) {
-    const int valid = (ee > 0.0) & (h2 > 0.0);
-    const double inv_ee = 1.0 / ee;
-    const double xb2 = h2 * inv_ee, a2 = ev * ev * inv_ee;
-    const double b2 = vv - a2 > 0.0 ? vv - a2 : 0.0;
-    /* the segment from (a, -b) to (xa, xb) crosses the edge at a + b (xa - a) / (b + xb), in
-     * [0, el]; with everything scaled by el: ev xb + b ef in [0, ee (b + xb)] */
-    const double xb = cpc_sqrt(valid ? xb2 : 0.0), b = cpc_sqrt(b2);
-    const double cross = ev * xb + b * ef;
-    /* (xa - a)^2 + (xb + b)^2 with xa = ef / el and a = ev / el */
-    const double dxa2 = (ef - ev) * (ef - ev) * inv_ee;
-    w[0] = ev;
-    w[1] = b;
-    w[2] = inv_ee;
-    w[3] = ef;
-    w[4] = xb;
-    w[5] = dxa2 + (xb + b) * (xb + b);
-    return valid & !((cross < 0.0) | (cross > ee * (b + xb)));
+/* ---- angles, the same bits on every device ------------------------------
+ * Built-in sin, cos and atan2 may differ by an ulp between libraries, so the
+ * fronts use these: argument reduction and Taylor series in plain IEEE
+ * arithmetic (FP_CONTRACT OFF), about 1e-15 accurate where the fronts use
+ * them (|t| < 8 pi). */
+#define CPC_PI 3.14159265358979311600
+#define CPC_PI_2 1.57079632679489655800
+
+CPC_FN void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double* c) {
+    const double q = t * (2.0 / CPC_PI);
+    const long k = (long)(q < 0.0 ? q - 0.5 : q + 0.5);
+    /* pi / 2 in two parts, so that r keeps its accuracy */
+    const double r = (t - (double)k * 1.57079632673412561417) - (double)k * 6.07710050650619224932e-11;
+    const double r2 = r * r;
+    const double sr =
+        r * (1.0 - r2 * (1.0 / 6.0) *
+                       (1.0 - r2 * (1.0 / 20.0) *
+                                  (1.0 - r2 * (1.0 / 42.0) *
+                                             (1.0 - r2 * (1.0 / 72.0) *
+                                                        (1.0 - r2 * (1.0 / 110.0) *
+                                                                   (1.0 - r2 * (1.0 / 156.0) *
+                                                                              (1.0 - r2 * (1.0 / 210.0))))))));
+    const double cr =
+        1.0 - r2 * 0.5 *
+                  (1.0 - r2 * (1.0 / 12.0) *
+                             (1.0 - r2 * (1.0 / 30.0) *
+                                        (1.0 - r2 * (1.0 / 56.0) *
+                                                   (1.0 - r2 * (1.0 / 90.0) *
+                                                              (1.0 - r2 * (1.0 / 132.0) *
+                                                                         (1.0 - r2 * (1.0 / 182.0) *
+                                                                                    (1.0 - r2 * (1.0 / 240.0))))))));
+    const int quadrant = (int)(k & 3);
+    *s = quadrant == 0 ? sr : quadrant == 1 ? cr : quadrant == 2 ? -sr : -cr;
+    *c = quadrant == 0 ? cr : quadrant == 1 ? -sr : quadrant == 2 ? -cr : sr;
 }
 
-/* The unfolded source of a successful cpc_fmm_window, in 3D: u + a e - b perp,
- * with e the unit edge and perp the in-plane unit normal to it towards x. */
-CPC_FN void cpc_fmm_source(const double* pu, const double* E, const double* F, const double* w,
-                           CPC_PRIVATE double* out) {
-    const double ev = w[0], b = w[1], inv_ee = w[2], ef = w[3], xb = w[4];
-    for (int k = 0; k < 3; ++k) {
-        const double perp = (F[k] - ef * inv_ee * E[k]) / xb; /* (F - xa e) / xb */
-        out[k] = pu[k] + ev * inv_ee * E[k] - b * perp;
-    }
+/* atan(t) for 0 <= t <= 1: two half-angle steps bring t below tan(pi / 16). */
+CPC_FN double cpc_atan01(const double t) {
+    const double t1 = t / (1.0 + cpc_sqrt(1.0 + t * t));
+    const double x = t1 / (1.0 + cpc_sqrt(1.0 + t1 * t1));
+    const double x2 = x * x;
+    double p = 1.0 / 21.0;
+    p = 1.0 / 19.0 - x2 * p;
+    p = 1.0 / 17.0 - x2 * p;
+    p = 1.0 / 15.0 - x2 * p;
+    p = 1.0 / 13.0 - x2 * p;
+    p = 1.0 / 11.0 - x2 * p;
+    p = 1.0 / 9.0 - x2 * p;
+    p = 1.0 / 7.0 - x2 * p;
+    p = 1.0 / 5.0 - x2 * p;
+    p = 1.0 / 3.0 - x2 * p;
+    p = 1.0 - x2 * p;
+    return 4.0 * x * p;
+}
+
+/* The angle in [0, pi] of the vector (x, y), y >= 0. */
+CPC_FN double cpc_angle_upper(const double y, const double x) {
+    const double ax = x < 0.0 ? -x : x;
+    if (!(y > 0.0)) return x < 0.0 ? CPC_PI : 0.0;
+    const double a = y <= ax ? cpc_atan01(y / ax) : CPC_PI_2 - cpc_atan01(ax / y);
+    return x < 0.0 ? CPC_PI - a : a;
+}
+
+/* An angle of a fan brought into [0, fan) where the fan closes (fan > 0); open
+ * fans (fan < 0) have no wrap. */
+CPC_FN double cpc_fan_wrap(const double angle, const float fan) {
+    const double f = (double)fan;
+    return fan > 0.0f ? (angle < 0.0 ? angle + f : angle >= f ? angle - f : angle) : angle;
+}
+
+/* Where x sees u's source through the window (u, w) of triangle (u, w, x):
+ * in the triangle's plane with u at the origin and w at (el, 0), x sits at
+ * (xa, xb), xb > 0, and u's source at (sa, -sb), sb >= 0: at distance r from
+ * u and the angle gamma from the edge (u, w) measured along the surface, on
+ * the far side of that edge from x.  With E = w - u, F = x - u: ee = E.E,
+ * ef = E.F and h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns whether the
+ * straight line from the source to x crosses the window (and the triangle is
+ * not degenerate, and the source is on the far side: gamma in [0, pi));
+ * w[0] = the squared distance, w[1] and w[2] the cross and dot products of
+ * x -> u with x -> source (their angle: the direction to the source at x),
+ * meaningful only when it crosses; w[3..7] = (sa, sb, xa, xb, el).  Computed whole rather than left
+ * early: whether the line crosses is irregular, a poor branch. */
+CPC_FN int cpc_fmm_window(const double ee, const double ef, const double h2, const double r, const double gamma,
+                          const int facing, CPC_PRIVATE double* w) {
+    const int valid = (ee > 0.0) & (h2 > 0.0) & facing;
+    double sg, cg;
+    cpc_sincos(valid ? gamma : 0.0, &sg, &cg);
+    const double el = cpc_sqrt(valid ? ee : 1.0), inv_el = 1.0 / el;
+    const double xa = ef * inv_el, xb = cpc_sqrt(valid ? h2 : 0.0) * inv_el;
+    const double sa = r * cg, sb = r * sg;
+    /* the segment from (sa, -sb) to (xa, xb) crosses the edge's line at sa + sb (xa - sa) / (sb + xb): in
+     * [0, el] when sa xb + sb xa is in [0, el (sb + xb)] */
+    const double cross = sa * xb + sb * xa;
+    w[0] = (xa - sa) * (xa - sa) + (xb + sb) * (xb + sb);
+    /* x -> u is (-xa, -xb), x -> source (sa - xa, -sb - xb) */
+    w[1] = cross;
+    w[2] = xa * (xa - sa) + xb * (xb + sb);
+    w[3] = sa;
+    w[4] = sb;
+    w[5] = xa;
+    w[6] = xb;
+    w[7] = el;
+    return valid & (sb >= 0.0) & !((cross < 0.0) | (cross > el * (sb + xb)));
 }
 
 /* Straight-line distance between two points. */
@@ -216,58 +280,171 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
     return dist[x] > du;
 }
 
+/* Lines from a source may pass a vertex on either side where the surface
+ * around it unfolds flat or bends like a cone (angle at most 2 pi): on a
+ * cone the straight line across it in one unfolding is never shorter than
+ * the surface path.  Around a saddle (more than 2 pi), at a boundary or at a
+ * non-manifold vertex, a line on the far side of it in the same unfolding
+ * would be shorter than any path, so a beam of lines that passed such a vertex
+ * keeps to its side (the limits); past it, paths bend around it: the vertex
+ * becomes their source (a pseudo-source, as in exact window propagation). */
+#define CPC_FMM_OPEN 4.0f /* no limit: more than any angle at a source (pi) */
+
+CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-3)); }
+
+/* What a popped vertex u hands on: its distance, its source's distance to it
+ * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
+ * clockwise: the angle at the source, the limiting vertex's distance from it),
+ * whether lines keep to one side of it. */
+typedef struct cpc_fmm_from {
+    double du, r, sigma, limit[4];
+    int bends;
+} cpc_fmm_from;
+
+#define CPC_FMM_EDGE 0
+#define CPC_FMM_WINDOW 1
+#define CPC_FMM_PIVOT 2
+
 /*
- * Offers x (F = px - pu) a distance through the window (u, w) of triangle
- * (u, w, x), E = pw - pu; ee, ef, ev, ff and h2 as cpc_fmm_window has them.
- * The candidate is the window's when the straight line crosses it, else the
- * edge's, raised to x's chord (unfolding across creases can otherwise cut
- * corners); x takes it if it is below x's distance so far (or the radius).
+ * Offers x a distance through the window (u, w) of triangle (u, w, x);
+ * ee, ef, ff and h2 as cpc_fmm_window has them (E = pw - pu, F = px - pu),
+ * gamma the source's angle from the edge (u, w), where `facing` says it lies
+ * beyond that edge.  The candidate is the window's when the straight line
+ * crosses it within the beam's limits; past a limit, the path around the
+ * limiting vertex; else the edge's (u becoming a pseudo-source); raised to
+ * x's chord (unfolding across creases can otherwise cut corners).  x takes it
+ * if it is below x's distance so far (or the radius), and with it its source:
+ * the fan angle at x of its edge to u (x_to_u), turned by the angle at x
+ * towards w's side (turn = +1: the triangle's orientation agrees with the
+ * frame's) or the other (-1).
  */
 CPC_FN void cpc_fmm_relax(CPC_GLOBAL const uint* tie, const float radius, CPC_GLOBAL float* dist,
                           CPC_GLOBAL const float* chord, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
-                          CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert, CPC_GLOBAL uint* ball,
-                          CPC_PRIVATE uint* size, CPC_PRIVATE uint* heap, const double* pu, const double du,
-                          const uint x, const double* E, const double* F, const double ee, const double ef,
-                          const double ev, const double ff, const double vv, const double h2) {
-    double win[6];
-    const int window = cpc_fmm_window(ee, ef, ev, vv, h2, win);
-    /* both candidates, then one branch: which one applies is irregular too (du + 0 is du) */
-    const double len = cpc_sqrt(ff), through = cpc_sqrt(win[5]);
+                          CPC_GLOBAL float* limits, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
+                          CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size, CPC_PRIVATE uint* heap,
+                          const CPC_PRIVATE cpc_fmm_from* from, const uint x, const double ee, const double ef,
+                          const double ff, const double h2, const double gamma, const int facing, const int w_bends,
+                          const float x_to_u, const double turn, const float fan_x) {
+    double win[8];
+    const int crosses = cpc_fmm_window(ee, ef, h2, from->r, gamma, facing, win);
+    const double len = cpc_sqrt(ff), through = cpc_sqrt(win[0]);
+    const double along = from->du + len, via = from->sigma + through;
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
-    const float rounded = cpc_pick(window, (float)through, (float)(du + len));
+    int mode = crosses & (via < along) & ((float)via < bound) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
+    const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
+    double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
+    double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
+    if (mode == CPC_FMM_WINDOW) {
+        /* seen from the source: x is clockwise (in the frame) from u by off_u */
+        const double off_u = cpc_angle_upper(win[1] < 0.0 ? 0.0 : win[1], sb * (xb + sb) - sa * (xa - sa));
+        const double offset = -turn * off_u; /* x from u, counter-clockwise on the surface */
+        const int past_ccw = !(offset < from->limit[0]), past_cw = !(offset > -from->limit[2]);
+        if (past_ccw | past_cw) {
+            /* the limiting vertex p, at distance rho from the source and the angle lambda from u on its side
+             * (counter-clockwise on the surface is turn in the frame) */
+            const double lambda = past_ccw ? from->limit[0] : -from->limit[2];
+            const double rho = past_ccw ? from->limit[1] : from->limit[3];
+            double sn, cs;
+            cpc_sincos(turn * lambda, &sn, &cs);
+            const double inv_r = from->r > 0.0 ? 1.0 / from->r : 0.0;
+            const double da = -sa * inv_r, db = sb * inv_r; /* the unit direction from the source to u */
+            const double pa = sa + rho * (cs * da - sn * db), pb = -sb + rho * (sn * da + cs * db);
+            const double gap = cpc_sqrt((pa - xa) * (pa - xa) + (pb - xb) * (pb - xb));
+            const double around = from->sigma + rho + gap;
+            mode = around < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+            if (mode == CPC_FMM_PIVOT) {
+                cand = around;
+                r_new = gap;
+                sigma_new = from->sigma + rho;
+                cross = xb * pa - xa * pb; /* x -> u with x -> p */
+                dot = xa * (xa - pa) + xb * (xb - pb);
+            }
+        } else {
+            cand = via;
+            r_new = through;
+            sigma_new = from->sigma;
+            cross = win[1] < 0.0 ? 0.0 : win[1];
+            dot = win[2];
+            lim[0] = from->limit[0] - offset;
+            lim[1] = from->limit[1];
+            lim[2] = from->limit[2] + offset;
+            lim[3] = from->limit[3];
+            const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
+            if (from->bends & (from->r > 0.0) & (off_u < lim[u_side])) { /* u stays on its side, unless the source */
+                lim[u_side] = off_u;
+                lim[u_side + 1] = from->r;
+            }
+            if (w_bends) {
+                const double qa = xa - sa, qb = xb + sb, pa = el - sa;
+                const double c = qa * sb - qb * pa;
+                const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
+                if (off_w < lim[w_side]) {
+                    lim[w_side] = off_w;
+                    lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
+                }
+            }
+        }
+    }
+    const float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
     const float nd = rounded < cx ? cx : rounded;
     if (!(nd < bound)) return;
     if (!(bound < radius)) ball[(*size)++] = x; /* reached for the first time */
     dist[x] = nd;
-    double s_new[3];
-    if (window) {
-        cpc_fmm_source(pu, E, F, win, s_new);
-    } else if (len > 0.0) { /* behind u on the line from x through u */
-        const double t = du / len;
-        for (int k = 0; k < 3; ++k) s_new[k] = pu[k] - F[k] * t;
-    } else {
-        for (int k = 0; k < 3; ++k) s_new[k] = pu[k];
-    }
-    for (int k = 0; k < 3; ++k) src[3 * (ulong)x + k] = s_new[k];
+    /* the new source's direction at x: turned from x -> u by the angle of (cross, dot), to w's side of the
+     * edge (x, u) where cross > 0; along the edge: u itself */
+    const double beta = mode == CPC_FMM_EDGE ? 0.0 : cpc_angle_upper(cross < 0.0 ? -cross : cross, dot);
+    src[3 * (ulong)x] = cpc_fan_wrap((double)x_to_u + (cross < 0.0 ? -turn : turn) * beta, fan_x);
+    src[3 * (ulong)x + 1] = r_new;
+    src[3 * (ulong)x + 2] = sigma_new;
+    for (int k = 0; k < 4; ++k) limits[4 * (ulong)x + k] = (float)lim[k];
     cpc_heap_offer(heap_key, heap_vert, pos, heap, x, cpc_heap_key(nd, tie ? tie[x] : x));
+}
+
+/* The direction (fan angle) at seed v of the centre ps, where the centre lies in
+ * triangle (v, a, b) (or on it); NaN where v's fan does not hold that triangle. */
+CPC_FN double cpc_fmm_seed_angle(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* corner_offsets,
+                                 CPC_GLOBAL const uint* corner_pairs, CPC_GLOBAL const float* corner_angles,
+                                 CPC_GLOBAL const float* fans, const double* ps, const uint v, const uint a,
+                                 const uint b) {
+    if (fans[v] == 0.0f) return NAN;
+    for (uint c = corner_offsets[v]; c < corner_offsets[v + 1]; ++c) {
+        if (corner_pairs[2 * (ulong)c] != a || corner_pairs[2 * (ulong)c + 1] != b) continue;
+        double A[3], C[3];
+        for (int k = 0; k < 3; ++k) {
+            A[k] = positions[3 * (ulong)a + k] - positions[3 * (ulong)v + k];
+            C[k] = ps[k] - positions[3 * (ulong)v + k];
+        }
+        const double x0 = A[1] * C[2] - A[2] * C[1], x1 = A[2] * C[0] - A[0] * C[2], x2 = A[0] * C[1] - A[1] * C[0];
+        const double turn = cpc_angle_upper(cpc_sqrt(x0 * x0 + x1 * x1 + x2 * x2), cpc_dot3(A, C));
+        return cpc_fan_wrap((double)corner_angles[4 * (ulong)c] + turn, fans[v]);
+    }
+    return NAN;
 }
 
 /*
  * One bounded fmm front from the seeds.  Per-vertex state is valid where
  * stamps[v] == stamp (so nothing is cleared between fronts): dist, chord (to
- * the centre), pos (heap index or -1) and src (3 doubles, the carried source).
+ * the centre), pos (heap index or -1) and src (3 doubles: the fan angle of
+ * the direction to the vertex's source, its distance to it, and the distance
+ * the source starts at: 0, or a pseudo-source's own) and limits (4 floats:
+ * how far lines from the source may turn counter-clockwise, as an angle at
+ * the source, before they pass a vertex on its other side, and that vertex's
+ * distance from the source; the same clockwise).
  * corner_pairs holds, for each triangle around u (in corner_offsets' ranges),
- * its other two corners (a, b) in the triangle's order after u.  `tie` orders
- * equal distances (the vertex's input index; null: the vertex itself).  Fills
- * ball[] with the vertices reached (distance < radius) and returns their
- * number.
+ * its other two corners (a, b) in the triangle's order after u, and
+ * corner_angles their fan angles (4 per corner), `fans` each vertex's fan's
+ * signed angle, as geodesic/corner_angles.hpp lays them out.  `tie` orders
+ * equal distances (the vertex's input index; null: the vertex itself).
+ * Fills ball[] with the vertices reached (distance < radius) and returns
+ * their number.
  */
 CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* corner_offsets,
-                          CPC_GLOBAL const uint* corner_pairs, CPC_GLOBAL const uint* tie,
-                          const CPC_PRIVATE cpc_seeds* seeds, const float radius, const uint stamp,
-                          CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* pos,
-                          CPC_GLOBAL double* src, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
+                          CPC_GLOBAL const uint* corner_pairs, CPC_GLOBAL const float* corner_angles,
+                          CPC_GLOBAL const float* fans, CPC_GLOBAL const uint* tie, const CPC_PRIVATE cpc_seeds* seeds,
+                          const float radius, const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist,
+                          CPC_GLOBAL float* chord, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
+                          CPC_GLOBAL float* limits, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
                           CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
     double ps[3];
@@ -277,9 +454,9 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         const uint v = seeds->vertex[i];
         const float d = seeds->dist[i];
         if (!(d < radius)) continue;
+        double pv[3];
+        for (int k = 0; k < 3; ++k) pv[k] = positions[3 * (ulong)v + k];
         if (stamps[v] != stamp) {
-            double pv[3];
-            for (int k = 0; k < 3; ++k) pv[k] = positions[3 * (ulong)v + k];
             stamps[v] = stamp;
             pos[v] = -1;
             chord[v] = (float)cpc_distance3(pv, ps);
@@ -288,7 +465,13 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
             continue;
         }
         dist[v] = d;
-        for (int k = 0; k < 3; ++k) src[3 * (ulong)v + k] = ps[k];
+        const int corner = seeds->count == 3;
+        src[3 * (ulong)v] = corner ? cpc_fmm_seed_angle(positions, corner_offsets, corner_pairs, corner_angles, fans,
+                                                        ps, v, seeds->vertex[(i + 1) % 3], seeds->vertex[(i + 2) % 3])
+                                   : 0.0;
+        src[3 * (ulong)v + 1] = corner ? cpc_distance3(pv, ps) : 0.0;
+        src[3 * (ulong)v + 2] = 0.0;
+        for (int k = 0; k < 4; ++k) limits[4 * (ulong)v + k] = k % 2 ? 0.0f : CPC_FMM_OPEN;
         cpc_heap_offer(heap_key, heap_vert, pos, &heap, v, cpc_heap_key(d, tie ? tie[v] : v));
     }
     while (heap > 0) {
@@ -298,12 +481,17 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         if (heap > 0) cpc_heap_down(heap_key, heap_vert, pos, 0, heap, heap_key[heap], heap_vert[heap]);
         const float du_f = dist[u];
         const double du = (double)du_f;
-        double pu[3], V[3];
-        for (int k = 0; k < 3; ++k) {
-            pu[k] = positions[3 * (ulong)u + k];
-            V[k] = src[3 * (ulong)u + k] - pu[k];
-        }
-        const double vv = cpc_dot3(V, V);
+        const double phi = src[3 * (ulong)u];
+        const float fan = fans[u];
+        cpc_fmm_from from;
+        from.du = du;
+        from.r = src[3 * (ulong)u + 1];
+        from.sigma = src[3 * (ulong)u + 2];
+        for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
+        from.bends = cpc_fan_bends(fan);
+        const double wrap = fan > 0.0f ? (double)fan : 0.0;
+        double pu[3];
+        for (int k = 0; k < 3; ++k) pu[k] = positions[3 * (ulong)u + k];
         for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
             const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
             /* b through the window (u, a) and a through (u, b): the same two edge vectors */
@@ -317,12 +505,21 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
             }
             const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
             const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
+            CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
+            /* the source's angle clockwise from (u, a), counter-clockwise from (u, b), within [0, fan) */
+            double from_a = (double)angle[0] - phi, from_b = phi - (double)angle[1];
+            from_a = from_a < 0.0 ? from_a + wrap : from_a;
+            from_b = from_b < 0.0 ? from_b + wrap : from_b;
+            const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
+            const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
             if (to_b)
-                cpc_fmm_relax(tie, radius, dist, chord, pos, src, heap_key, heap_vert, ball, &size, &heap, pu, du, b, A,
-                              B, aa, ab, cpc_dot3(A, V), bb, vv, h2);
+                cpc_fmm_relax(tie, radius, dist, chord, pos, src, limits, heap_key, heap_vert, ball, &size, &heap,
+                              &from, b, aa, ab, bb, h2, from_a, facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0,
+                              fans[b]);
             if (to_a)
-                cpc_fmm_relax(tie, radius, dist, chord, pos, src, heap_key, heap_vert, ball, &size, &heap, pu, du, a, B,
-                              A, bb, ab, cpc_dot3(B, V), aa, vv, h2);
+                cpc_fmm_relax(tie, radius, dist, chord, pos, src, limits, heap_key, heap_vert, ball, &size, &heap,
+                              &from, a, bb, ab, aa, h2, from_b, facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0,
+                              fans[a]);
         }
     }
     return size;

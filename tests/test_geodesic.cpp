@@ -229,3 +229,117 @@ TEST_CASE("on a real scan with a boundary, fmm lies between the straight line an
             if (std::isfinite(graph[v])) REQUIRE(fmm[v] <= graph[v] * (1 + 1e-6));  // nor longer than edges
     }
 }
+
+// ---- the metrics against exact polyhedral geodesics on the shared scans ------
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "util/percentile.hpp"
+
+namespace {
+
+// Exact distances from ../shared/geodesics (its README): per source, vertex -> distance, and the
+// mean edge length the file's bands are measured in.
+struct ExactFile {
+    double h = 0;
+    std::map<uint32_t, std::map<uint32_t, double>> from;
+};
+
+ExactFile read_exact(const std::string& mesh_path, const std::string& name) {
+    const auto path = std::filesystem::path(mesh_path).parent_path().parent_path() / "geodesics" / name;
+    std::ifstream in(path);
+    ExactFile f;
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        if (line[0] == '#') {
+            const auto at = line.find("h = ");
+            if (at != std::string::npos) f.h = std::stod(line.substr(at + 4));
+            continue;
+        }
+        std::istringstream s(line);
+        uint32_t source = 0, v = 0;
+        double d = 0;
+        if (s >> source >> v >> d) f.from[source][v] = d;
+    }
+    return f;
+}
+
+struct Errors {
+    std::vector<double> rel;          // |relative error| of each vertex 3 to 30 edges out
+    size_t below_chord = 0, above_graph = 0;
+    double band_signed[4] = {0, 0, 0, 0};  // mean signed relative error at 3-6, 6-10, 10-20, 20-30 edges
+    size_t band_count[4] = {0, 0, 0, 0};
+    double mean() const {
+        double s = 0;
+        for (double r : rel) s += r;
+        return rel.empty() ? 0 : s / double(rel.size());
+    }
+    double percentile(double p) const {
+        std::vector<double> sorted(rel);
+        std::sort(sorted.begin(), sorted.end());
+        return cpc::percentile_of(sorted, p);
+    }
+};
+
+Errors errors_against(const cpc::MeshData& m, cpc::MetricKind metric, const ExactFile& exact) {
+    Errors e;
+    const double h = exact.h;
+    const double* p = m.positions.data();
+    for (const auto& [s, known] : exact.from) {
+        std::vector<float> graph(m.vertex_count(), INFINITY);
+        cpc::BoundedFront(m, cpc::MetricKind::Graph).run(s, float(40 * h), [&](uint32_t v, float d) { graph[v] = d; });
+        cpc::BoundedFront(m, metric).run(s, float(40 * h), [&](uint32_t v, float d) {
+            const auto it = known.find(v);
+            if (it == known.end() || it->second < 3 * h || it->second > 30 * h) return;
+            const double x = it->second, rel = (d - x) / x;
+            const double chord = std::hypot(p[3 * v] - p[3 * s], p[3 * v + 1] - p[3 * s + 1], p[3 * v + 2] - p[3 * s + 2]);
+            e.below_chord += d < chord * (1 - 1e-6);
+            e.above_graph += d > graph[v] * (1 + 1e-6);
+            e.rel.push_back(std::fabs(rel));
+            const int band = x < 6 * h ? 0 : x < 10 * h ? 1 : x < 20 * h ? 2 : 3;
+            e.band_signed[band] += rel, ++e.band_count[band];
+        });
+    }
+    return e;
+}
+
+}  // namespace
+
+TEST_CASE("fmm matches exact polyhedral geodesics on the shared scans", "[geodesic][metric][shared]") {
+    for (const char* name : {"bunny", "spot", "camelhead"}) {
+        const std::string path = cpc_test::shared_mesh(std::string(name) + ".obj");
+        if (path.empty()) {
+            cpc_test::cannot_run(std::string("shared mesh ") + name + ".obj not found");
+            return;
+        }
+        const ExactFile exact = read_exact(path, std::string(name) + "-exact.txt");
+        if (exact.from.size() != 8) {
+            cpc_test::cannot_run(std::string("exact geodesics of ") + name + " not found");
+            return;
+        }
+        const cpc::MeshData m = cpc::load_mesh_file(path);
+        for (auto kind : {cpc::MetricKind::Graph, cpc::MetricKind::Euclidean}) {
+            const Errors o = errors_against(m, kind, exact);
+            WARN(name << ": " << cpc::metric_name(kind) << " against exact: mean |error| " << 100 * o.mean() << "%, p99 "
+                      << 100 * o.percentile(99) << "%, max " << 100 * o.percentile(100) << "%");
+            REQUIRE(o.rel.size() > 1000);
+            CHECK(o.below_chord == 0);
+            if (kind == cpc::MetricKind::Graph) CHECK(o.band_signed[0] > 0);  // paths along edges: long
+        }
+        const Errors e = errors_against(m, cpc::MetricKind::Fmm, exact);
+        std::ostringstream bands;
+        for (int b = 0; b < 4; ++b) bands << " " << 100 * e.band_signed[b] / double(std::max<size_t>(1, e.band_count[b])) << "%";
+        WARN(name << ": fmm against exact, " << e.rel.size() << " vertices 3 to 30 edges out: mean |error| "
+                  << 100 * e.mean() << "%, p99 " << 100 * e.percentile(99) << "%, max " << 100 * e.percentile(100)
+                  << "%; mean signed error at 3-6 / 6-10 / 10-20 / 20-30 edges:" << bands.str());
+        REQUIRE(e.rel.size() > 1000);
+        CHECK(e.mean() <= 0.003);
+        CHECK(e.percentile(99) <= 0.02);
+        CHECK(e.percentile(100) <= 0.05);
+        CHECK(e.below_chord == 0);
+        CHECK(e.above_graph == 0);
+    }
+}

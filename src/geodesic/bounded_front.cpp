@@ -33,6 +33,7 @@ BoundedFront::BoundedFront(const MeshData& mesh, MetricKind metric)
         heap_pos_.assign(n, -1);
         chord_.resize(n);
         source_.assign(3 * n, 0.0);
+        limits_.assign(4 * n, 0.0f);
         heap_key_.resize(n);
         heap_vertex_.resize(n);
     }
@@ -47,9 +48,10 @@ uint32_t BoundedFront::next_stamp() {
 }
 
 std::size_t BoundedFront::run_fmm(const kc::cpc_seeds& seeds, float radius) {
-    return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_pairs.data(),
-                             nullptr, &seeds, radius, next_stamp(), stamp_.data(), distance_.data(),
-                             chord_.data(), heap_pos_.data(), source_.data(),
+    const float* angles = mesh_.corner_angles.data();
+    return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_pairs.data(), angles,
+                             angles + 4 * std::size_t(mesh_.corner_offsets.back()), nullptr, &seeds, radius, next_stamp(), stamp_.data(), distance_.data(),
+                             chord_.data(), heap_pos_.data(), source_.data(), limits_.data(),
                              reinterpret_cast<kc::ulong*>(heap_key_.data()), heap_vertex_.data(), ball_.data());
 }
 

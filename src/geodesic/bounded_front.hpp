@@ -54,6 +54,7 @@ private:
     std::vector<int32_t> heap_pos_;     // fmm: index in the heap, or -1
     std::vector<float> chord_;          // fmm: straight-line distance to the centre
     std::vector<double> source_;        // fmm: carried source, 3 per vertex
+    std::vector<float> limits_;         // fmm: how far its beam may turn each way, 4 per vertex
     std::vector<uint64_t> heap_key_;    // fmm: (distance bits, tie) of each heap slot
     std::vector<uint32_t> heap_vertex_;
     std::vector<uint32_t> ball_;        // vertices reached by the current front

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <string>
 
+#include "geodesic/corner_angles.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -230,6 +231,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
             m.corner_pairs[2 * c + 1] = v[(k + 2) % 3];
         }
     }
+    m.corner_angles = corner_angles(m.positions, m.corner_offsets, m.corner_pairs);
 
     bool first = true;
     for (std::size_t v = 0; v < n; ++v) {

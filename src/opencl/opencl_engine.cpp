@@ -140,7 +140,7 @@ struct DeviceMesh {
     // The same edges, a cache line per vertex (CPC_ROW in fronts.cl): built for the dense
     // kernel's graph fronts the first time a synthesis needs them.
     mutable Buffer rows;
-    Buffer positions, corner_offsets, corner_pairs, triangles;  // for the fronts across triangles
+    Buffer positions, corner_offsets, corner_pairs, corner_angles, triangles;  // for the fronts across triangles
     Buffer triangle_areas;                   // for centres on the surface
     Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
     uint32_t t = 0;                          // triangles
@@ -452,7 +452,7 @@ private:
         // cpc_dense_words / cpc_metric_words in fronts.cl
         size_t queue = 1;  // cpc_dense_queue
         while (queue <= n) queue <<= 1;
-        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 16 * size_t(n) + 4;
+        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 20 * size_t(n) + 4;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -523,7 +523,7 @@ private:
                      draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), dm.near_far_delta, dm.corner_offsets.get(),
-                     dm.corner_pairs.get(), dm.input_index_buffer.get(), pattern, dense_scratch_.get(), totals.get());
+                     dm.corner_pairs.get(), dm.corner_angles.get(), dm.input_index_buffer.get(), pattern, dense_scratch_.get(), totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
@@ -715,6 +715,8 @@ private:
         // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
         Filling<double> positions(*this, 3 * size_t(n));
         Filling<uint32_t> corner_offsets(*this, size_t(n) + 1), corner_pairs(*this, mesh.corner_pairs.size());
+        Filling<float> corner_angles(*this, mesh.corner_angles.size());  // 4 per corner, then a fan per vertex
+        const size_t corners = mesh.corner_pairs.size() / 2;
         Filling<uint32_t> triangles(*this, mesh.triangles.size());
         for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
         corner_offsets[0] = 0;
@@ -725,12 +727,15 @@ private:
             for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c, ++o) {
                 corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
                 corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
+                for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
             }
+            corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + u];
             corner_offsets[v + 1] = o;
         }
         dm.positions = positions.done();
         dm.corner_offsets = corner_offsets.done();
         dm.corner_pairs = corner_pairs.done();
+        dm.corner_angles = corner_angles.done();
         dm.t = uint32_t(mesh.triangle_areas.size());
         dm.triangle_areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
                                    const_cast<double*>(mesh.triangle_areas.data()));
