@@ -132,8 +132,8 @@ CPC_FN double cpc_fan_wrap(const double angle, const float fan) {
 CPC_FN int cpc_fmm_window(const double ee, const double ef, const double h2, const double r, const double gamma,
                           const int facing, CPC_PRIVATE double* w) {
     const int valid = (ee > 0.0) & (h2 > 0.0) & facing;
-    double sg, cg;
-    cpc_sincos(valid ? gamma : 0.0, &sg, &cg);
+    double sg = 0.0, cg = 1.0; /* sincos(0), exactly */
+    if (valid) cpc_sincos(gamma, &sg, &cg); /* the costly part: only for sources beyond the edge */
     const double el = cpc_sqrt(valid ? ee : 1.0), inv_el = 1.0 / el;
     const double xa = ef * inv_el, xb = cpc_sqrt(valid ? h2 : 0.0) * inv_el;
     const double sa = r * cg, sb = r * sg;
