@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The [oclgrind] tier: unit tests run on Oclgrind's simulated device with its race
 # (--data-races), uninitialized-read (--uninitialized) and out-of-bounds checks.  Fails on a
 # failed test and on any report the simulator makes.  Two runs: Oclgrind 21.10 reports no race

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Atlas benchmark: cpc-bake's generated atlas against mesh size, and beside
 xatlas (PyPI `xatlas`, the usual open-source atlas library; optional, for
 comparison only) at the same resolution and padding.

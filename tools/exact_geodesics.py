@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """Writes the curved test meshes of tests/data/geodesics and their exact polyhedral geodesic
 distances (the Mitchell-Mount-Papadimitriou algorithm of the `gdist` package from PyPI), in the
 format of ../shared/geodesics: `source vertex distance` per line after three `#` lines.

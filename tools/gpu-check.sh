@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The one-shot check of a machine with a GPU: builds Release, lists the OpenCL platforms and
 # devices, runs the [opencl] tests on the first GPU device (the one the engine picks by
 # default), times cpc-bench's default path (fmm metric, centres on the surface) and graph path

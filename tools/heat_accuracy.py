@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """The heat method's error (potpourri3d from PyPI, the usual fast alternative to exact geodesics)
 against the exact polyhedral distances the tests use, for vertices 3 to 30 mean edges from each
 source: mean, 99th percentile and largest |relative error|, one markdown table row per mesh.

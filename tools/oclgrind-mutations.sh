@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Mutation checks of the oclgrind tier (opt-in: a build and a tier run per mutation, about
 # 30 minutes on 2 cores).  Each mutation breaks the work-group fronts (kernels/group.cl) in a
 # way PoCL's work-groups, whose items run one after another, do not notice; it is applied to a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The islands of a given parameterisation (a mesh's own uvs): triangles
 // joined across mesh edges whose two ends carry the same uvs on both sides.
 // Seams, mirrored halves and overlapping pieces then read as separate

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "geodesic/corner_angles.hpp"
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The angles the fmm front unfolds with (kernels/metric.cl): each vertex's
 // triangles laid out around it in one fan, so a direction at the vertex is an
 // angle measured along the surface (the sum of the corner angles crossed), not

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shading normals for renderers: area-weighted vertex normals, split only
 // along the mesh's own creases so that smooth surfaces shade smooth across
 // uv seams and sharp edges stay sharp.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Disjoint sets over 0..n-1 with path halving.  A union keeps the smaller
 // root, so every set is led by its smallest member whatever the order of
 // the unions: numberings built from the roots are deterministic.

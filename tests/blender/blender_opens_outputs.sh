@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Blender (Debian's, 3.4) opens what cpc-bake writes: the OBJ + MTL with its
 # colour texture, and the PLY (check_outputs.py says what is checked).
 # Usage: blender_opens_outputs.sh CPC_BAKE [cpc-bake mesh arguments...]

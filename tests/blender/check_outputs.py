@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Run inside Blender (blender -b --factory-startup --python-exit-code 1 --python
 # check_outputs.py -- OBJ PLY PREVIEW RENDER): imports cpc-bake's OBJ + MTL and
 # its PLY as an artist would and checks what they get.  The OBJ: uvs, unit
