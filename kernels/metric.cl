@@ -331,7 +331,7 @@ CPC_FN void cpc_fmm_relax(CPC_GLOBAL const uint* tie, const float radius, CPC_GL
     const double len = cpc_sqrt(ff), through = cpc_sqrt(win[0]);
     const double along = from->du + len, via = from->sigma + through;
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
-    int mode = crosses & (via < along) & ((float)via < bound) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
+    int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
     double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;

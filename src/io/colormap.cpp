@@ -59,6 +59,12 @@ const SrgbBytes& srgb_bytes() {
 }
 
 std::array<uint8_t, 3> srgb_from_oklab(const LabColour& c) {
+    // A neutral colour is grey: OKLab's matrices map it to equal channels, up to their rounding,
+    // which would otherwise tip a channel to the next byte now and then.
+    if (c.a == 0.0 && c.b == 0.0) {
+        const uint8_t grey = srgb8(c.L * c.L * c.L);
+        return {grey, grey, grey};
+    }
     const double lc = c.L + 0.3963377774 * c.a + 0.2158037573 * c.b;
     const double mc = c.L - 0.1055613458 * c.a - 0.0638541728 * c.b;
     const double sc = c.L - 0.0894841775 * c.a - 1.2914855480 * c.b;
@@ -105,6 +111,7 @@ int hex_digit(char c) {
 
 ColourMap::Lab ColourMap::lab(uint8_t r, uint8_t g, uint8_t b) {
     const LabColour c = oklab_from_srgb(r, g, b);
+    if (r == g && g == b) return {c.L, 0.0, 0.0};  // grey has no chroma: keep it exactly neutral
     return {c.L, c.a, c.b};
 }
 
