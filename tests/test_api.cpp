@@ -91,15 +91,20 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_device_info) == 656);
     CHECK(sizeof(cpc_theory) == 72);
     CHECK(sizeof(cpc_atlas_options) == 40);
-    CHECK(sizeof(cpc_atlas_info) == 96);
+    CHECK(sizeof(cpc_atlas_info) == 112);
     CHECK(sizeof(cpc_bake_options) == 32);
     CHECK(sizeof(cpc_image_info) == 64);
     CHECK(sizeof(cpc_exr_options) == 40);
-    CHECK(sizeof(cpc_preview_options) == 40);
+    CHECK(sizeof(cpc_preview_options) == 48);
     CHECK(sizeof(cpc_map_desc) == 64);
     CHECK(sizeof(cpc_block_desc) == 24);
     CHECK(sizeof(cpc_block_info) == 64);
     CHECK(sizeof(cpc_displace_options) == 24);
+    CHECK(sizeof(cpc_color_options) == 32);
+    CHECK(sizeof(cpc_gltf_options) == 32);
+    CHECK(sizeof(cpc_png_options) == 32);
+    CHECK(sizeof(cpc_fit_options) == 56);
+    CHECK(sizeof(cpc_fit_report) == 1976);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }
