@@ -98,7 +98,8 @@ double linear_from_srgb8(uint8_t c) {
 // 8-bit sRGB: the colours of the EXR's RGB, the colour texture and the preview.
 std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, double lo_pct, double hi_pct,
                                                   const char* colormap) {
-    const auto [lo, hi] = colour_range(image, lo_pct, hi_pct);
+    const auto range = colour_range(image, lo_pct, hi_pct);
+    const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
     const cpc::ColourMap map = colormap ? cpc::ColourMap::parse(colormap) : cpc::ColourMap::standard();
     const std::vector<float>& v = image.image.log_q;
     std::vector<std::array<uint8_t, 3>> out(v.size());
