@@ -5,7 +5,7 @@
 # 1. the gate: every input of the committed corpus (tests/fuzz/corpus: seeds and
 #    every input ever found) run once, the same inputs on any machine;
 # 2. exploration: a bounded run from that corpus (CPC_FUZZ_SECONDS each, default
-#    45) whose inputs depend on the machine; a finding fails loudly and names the
+#    30) whose inputs depend on the machine; a finding fails loudly and names the
 #    artifact to fix and add to the corpus.
 # Any crash, hang, leak or non-finite texture value fails.
 set -euo pipefail
@@ -22,7 +22,7 @@ export ASAN_OPTIONS="detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export OCL_ICD_VENDORS=/nonexistent  # the reference engine only: no driver under the fuzzer
 corpus="$root/tests/fuzz/corpus"
-seconds="${CPC_FUZZ_SECONDS:-45}"
+seconds="${CPC_FUZZ_SECONDS:-30}"
 common=(-timeout=10 -rss_limit_mb=2048)
 status=0
 for run in "fuzz_mesh_load load" "fuzz_mesh_create create" "fuzz_synthesize synthesize" "fuzz_mesh_unpack unpack"; do

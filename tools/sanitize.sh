@@ -21,4 +21,9 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 # (a bogus DTLS range), and without TLS roots leak checks are stricter, not looser.
 export LSAN_OPTIONS="use_tls=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi|mpi|oclgrind):" "$@"
+# The long statistical and whole-scan repetitions run in the main suite only: each repeats code
+# that the sanitized suite's smaller cases of the same features run (the cascades on grids, the
+# bunny's atlas on other thread counts, the fit's round trip), at several times the cost.
+heavy="default cascade \\(fmm, surface centres\\) on a flat grid|disk cascade on a flat grid"
+heavy+="|the bunny's atlas is the same on any thread count|cpc-fit of a texture, cpc-bake --preset of the fit"
+ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi|mpi|oclgrind):|$heavy" "$@"
