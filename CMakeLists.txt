@@ -69,6 +69,8 @@ add_library(cpc_core OBJECT
   src/engine/reference_engine.cpp
   src/engine/orientation.cpp
   src/engine/multi_engine.cpp
+  src/engine/synthesis.cpp
+  src/engine/auto_engine.cpp
   src/mesh/blocks.cpp
   src/mesh/pack.cpp
   src/mesh/normals.cpp

@@ -123,3 +123,228 @@ TEST_CASE("engines side by side, each on a share, give one engine's texture", "[
         CHECK(e.code() == CPC_ERROR_CANCELLED);
     }
 }
+
+// ---- the synthesis entry point: preparation and routing ------------------------
+
+#include "engine/synthesis.hpp"
+
+namespace {
+
+// An engine that runs the reference's code but says what it supports and counts its calls,
+// so the entry point's routing shows.
+class Supporting final : public cpc::Engine {
+public:
+    explicit Supporting(cpc::EngineSupport support) : support_(support), inner_(cpc::make_reference_engine(2)) {}
+    const char* name() const override { return "supporting"; }
+    std::string description() const override { return "test engine"; }
+    cpc::EngineSupport supports() const override { return support_; }
+    cpc::FieldData synthesise(const cpc::MeshData& mesh, const cpc::Cascade& cascade, const cpc::ProgressFn& progress,
+                              const cpc::WorkShare& share) override {
+        ++calls;
+        cpc::FieldData f = inner_->synthesise(mesh, cascade, progress, share);
+        f.engine = name();
+        return f;
+    }
+    cpc::FieldData synthesise_oriented(const cpc::MeshData& mesh, const cpc::Cascade& cascade,
+                                       const cpc::Orientation& orientation, const cpc::ProgressFn& progress,
+                                       const cpc::WorkShare& share) override {
+        ++calls;
+        cpc::FieldData f = inner_->synthesise_oriented(mesh, cascade, orientation, progress, share);
+        f.engine = name();
+        return f;
+    }
+    int calls = 0;
+
+private:
+    cpc::EngineSupport support_;
+    std::unique_ptr<cpc::Engine> inner_;
+};
+
+// The three features beyond a plain cascade, one job each.
+struct FeatureJobs {
+    std::vector<double> c_map, vectors;
+    cpc::SynthesisInputs maps, curvature, oriented;
+};
+
+FeatureJobs feature_inputs(const cpc::MeshData& m) {
+    FeatureJobs j;
+    for (uint32_t v = 0; v < m.vertex_count(); ++v) j.c_map.push_back(0.5 + 0.5 * (m.positions[3 * v] + 1.0));
+    j.maps.map_length = m.vertex_count();
+    j.maps.c_map = j.c_map.data();
+    j.curvature.curvature_density = 1;
+    j.oriented.anisotropy = 4.0;
+    j.oriented.axis = {{0.0, 1.0, 0.0}};
+    return j;
+}
+
+}  // namespace
+
+TEST_CASE("the entry point runs maps, curvature density and orientation on an engine that supports them, "
+          "else on the reference, with the same texture",
+          "[engine][entry]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 9);
+    c.surface_centres = true;
+    const FeatureJobs inputs = feature_inputs(m);
+    const std::pair<const char*, const cpc::SynthesisInputs*> features[] = {
+        {"maps", &inputs.maps}, {"curvature", &inputs.curvature}, {"orientation", &inputs.oriented}};
+    const auto reference = cpc::make_reference_engine(1);
+    for (const auto& feature : features) {
+        INFO(feature.first);
+        const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *feature.second, 1.0);
+        const cpc::FieldData want = cpc::run_synthesis(*reference, 1, m, job, job.cascade, nullptr);
+        CHECK(want.multipliers > 0);
+
+        Supporting none(cpc::EngineSupport{});
+        CHECK_FALSE(cpc::engine_supports(none, job));
+        const cpc::FieldData routed = cpc::run_synthesis(none, 2, m, job, job.cascade, nullptr);
+        CHECK(none.calls == 0);
+        CHECK(routed.engine == std::string(want.engine));  // the reference's paths
+        CHECK(routed.sums == want.sums);
+        CHECK(routed.log_q == want.log_q);
+
+        Supporting all(cpc::EngineSupport{true, true, true});
+        CHECK(cpc::engine_supports(all, job));
+        const cpc::FieldData own = cpc::run_synthesis(all, 2, m, job, job.cascade, nullptr);
+        CHECK(all.calls == 1);
+        CHECK(own.engine == std::string("supporting"));
+        CHECK(own.log_q == want.log_q);
+    }
+    // A plain job runs on any engine.
+    const cpc::SynthesisJob plain = cpc::prepare_synthesis(m, c, cpc::SynthesisInputs(), 1.0);
+    Supporting none(cpc::EngineSupport{});
+    CHECK(cpc::engine_supports(none, plain));
+    CHECK(cpc::run_synthesis(none, 2, m, plain, plain.cascade, nullptr).log_q ==
+          reference->synthesise(m, plain.cascade, nullptr).log_q);
+    CHECK(none.calls == 1);
+}
+
+TEST_CASE("engines side by side support what all of them do, and share oriented patterns exactly", "[engine][entry][multi]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_reference_engine(1));
+    engines.push_back(std::make_unique<Supporting>(cpc::EngineSupport{true, false, true}));
+    const std::unique_ptr<cpc::Engine> multi = cpc::make_multi_engine(std::move(engines));
+    const cpc::EngineSupport s = multi->supports();
+    CHECK(s.maps);
+    CHECK_FALSE(s.curvature);
+    CHECK(s.orientation);
+    const FeatureJobs inputs = feature_inputs(m);
+    const cpc::SynthesisJob job =
+        cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 4), inputs.oriented, 1.0);
+    const cpc::FieldData want = cpc::make_reference_engine(2)->synthesise_oriented(m, job.cascade, *job.orientation,
+                                                                                    nullptr);
+    const cpc::FieldData got = cpc::run_synthesis(*multi, 2, m, job, job.cascade, nullptr);
+    CHECK(got.sums == want.sums);
+    CHECK(got.multipliers == want.multipliers);
+}
+
+TEST_CASE("the entry point refuses bad inputs with the parameter named", "[engine][entry]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 2);
+    const cpc::Cascade c = small_cascade(m, cpc::PatternKind::Disk, 1);
+    const auto code = [&](const cpc::SynthesisInputs& in, const char* words) {
+        try {
+            cpc::prepare_synthesis(m, c, in, 1.0);
+        } catch (const cpc::Error& e) {
+            CHECK_THAT(e.what(), Catch::Contains(words));
+            return e.code();
+        }
+        return CPC_SUCCESS;
+    };
+    std::vector<double> short_map(m.vertex_count() - 1, 1.0);
+    cpc::SynthesisInputs in;
+    in.c_map = short_map.data();
+    in.map_length = short_map.size();
+    CHECK(code(in, "map_length") == CPC_ERROR_INVALID_PARAMETER);
+    in = cpc::SynthesisInputs();
+    in.curvature_density = 2;
+    CHECK(code(in, "curvature_density") == CPC_ERROR_INVALID_PARAMETER);
+    in = cpc::SynthesisInputs();
+    in.max_multipliers = 1;
+    CHECK(code(in, "max_multipliers") == CPC_ERROR_TOO_MUCH_WORK);
+    in = cpc::SynthesisInputs();
+    in.max_vertex_updates = 1;
+    CHECK(code(in, "max_vertex_updates") == CPC_ERROR_TOO_MUCH_WORK);
+}
+
+// ---- auto: the engine the measured figures say is faster ------------------------
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "engine/auto_engine.hpp"
+#include "support.hpp"
+
+TEST_CASE("auto runs each synthesis on the engine whose measured line is lower for its metric and size, "
+          "with the same texture",
+          "[engine][auto]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    cpc::SpeedFigures f;
+    f.source = "given";
+    // graph: the device always faster; fmm: always slower; euclidean: faster only on large work.
+    f.device[0] = {0.0, 1e-9}, f.reference[0] = {0.001, 1e-7};
+    f.device[1] = {0.001, 1e-6}, f.reference[1] = {0.0, 1e-7};
+    f.device[2] = {1.0, 1e-9}, f.reference[2] = {0.0, 1e-7};
+    auto device = std::make_unique<Supporting>(cpc::EngineSupport{});
+    auto reference = std::make_unique<Supporting>(cpc::EngineSupport{true, true, true});
+    Supporting* d = device.get();
+    Supporting* r = reference.get();
+    const auto engine = cpc::make_auto_engine(std::move(device), std::move(reference), f);
+    const auto want = cpc::make_reference_engine(1);
+    for (int metric : {0, 1, 2}) {
+        INFO("metric " << metric);
+        cpc::Cascade c = small_cascade(m, cpc::PatternKind::Disk, 3);
+        c.metric = metric;
+        const int before_d = d->calls, before_r = r->calls;
+        const cpc::FieldData got = engine->synthesise(m, c, nullptr);
+        CHECK(got.log_q == want->synthesise(m, c, nullptr).log_q);
+        CHECK(d->calls - before_d == (metric == 0 ? 1 : 0));
+        CHECK(r->calls - before_r == (metric == 0 ? 0 : 1));
+    }
+    // Maps the device lacks go to the reference whatever the figures.
+    FeatureJobs inputs = feature_inputs(m);
+    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 3), inputs.maps, 1.0);
+    const int before_d = d->calls;
+    cpc::run_synthesis(*engine, 1, m, job, job.cascade, nullptr);
+    CHECK(d->calls == before_d);
+    // The description says why: the figures and the choice per metric.
+    const std::string text = engine->description();
+    CHECK_THAT(text, Catch::Contains("auto, by speed given"));
+    CHECK_THAT(text, Catch::Contains("graph on OpenCL"));
+    CHECK_THAT(text, Catch::Contains("fmm on the reference"));
+    CHECK_THAT(text, Catch::Contains("euclidean on OpenCL from 1.01e+07 vertex updates"));
+    CHECK_THAT(text, Catch::Contains("per million updates"));
+}
+
+TEST_CASE("auto's figures are measured once and kept in the cache folder", "[engine][auto]") {
+    const std::string dir = cpc_test::temp_dir("auto-speed");
+    setenv("CPC_CACHE_DIR", dir.c_str(), 1);
+    Supporting device(cpc::EngineSupport{}), reference(cpc::EngineSupport{true, true, true});
+    const cpc::SpeedFigures first = cpc::cached_speed(device, reference);
+    const int probes = device.calls + reference.calls;
+    CHECK(device.calls > 0);
+    CHECK(reference.calls > 0);
+    for (int m = 0; m < 3; ++m) {
+        CHECK(first.device[m].per_update > 0);
+        CHECK(first.reference[m].per_update > 0);
+    }
+    CHECK_THAT(first.source, Catch::Contains("measured now, kept in " + dir));
+    int files = 0;  // one file of figures, named by the pair, that starts with the pair's key
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        std::ifstream in(entry.path());
+        std::string line;
+        std::getline(in, line);
+        CHECK_THAT(line, Catch::StartsWith("key test engine | test engine | "));
+        CHECK_THAT(entry.path().filename().string(), Catch::StartsWith("auto-speed-"));
+        ++files;
+    }
+    CHECK(files == 1);
+    const cpc::SpeedFigures again = cpc::cached_speed(device, reference);
+    CHECK(device.calls + reference.calls == probes);  // no second probe
+    for (int m = 0; m < 3; ++m) {
+        CHECK(again.device[m].per_update == Approx(first.device[m].per_update).epsilon(1e-6));
+        CHECK(again.reference[m].fixed == Approx(first.reference[m].fixed).epsilon(1e-6).margin(1e-12));
+    }
+    unsetenv("CPC_CACHE_DIR");
+}

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "api/boundary.hpp"
+#include "engine/auto_engine.hpp"
 #include "opencl/runtime.hpp"
 
 namespace cpc::api {
@@ -148,9 +149,8 @@ cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* c
         ctx->engine = cpc::make_opencl_engine(o.device_index);
     } else if (o.engine == CPC_ENGINE_AUTO) {
         try {
-            cpc::OpenCLTuning fastest;  // auto: whatever runs each metric fastest on the device
-            fastest.reference_for_metrics = true;
-            ctx->engine = cpc::make_opencl_engine(o.device_index, fastest);
+            // auto: each synthesis on the engine this machine's measured figures say is faster
+            ctx->engine = cpc::make_auto_engine(cpc::make_opencl_engine(o.device_index), o.threads);
         } catch (const cpc::Error& e) {
             if (e.code() == CPC_ERROR_OUT_OF_MEMORY) throw;
             fallback = e.what();  // no usable OpenCL: the reference engine serves

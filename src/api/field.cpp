@@ -6,8 +6,8 @@
 #include <cstdio>
 
 #include "api/boundary.hpp"
-#include "engine/multipliers.hpp"
 #include "engine/orientation.hpp"
+#include "engine/synthesis.hpp"
 #include "io/atomic_file.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
@@ -83,196 +83,39 @@ cpc::Cascade resolve_cascade(const cpc_params& p, const cpc::MeshReport& mesh) {
     return c;
 }
 
-// The caller's maps, copied, with each triangle's factor the mean of its corners'.
-std::shared_ptr<const cpc::ParameterMaps> read_maps(const cpc_params& p, const cpc::MeshData& mesh) {
-    if (!p.c_map && !p.sigma_map && !p.l_map && !p.L_map) return nullptr;
-    const size_t n = mesh.vertex_count(), t = mesh.triangles.size() / 3;
-    if (p.map_length != n)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.map_length is " + std::to_string(p.map_length) +
-                                                   " but the mesh has " + std::to_string(n) + " vertices");
-    auto maps = std::make_shared<cpc::ParameterMaps>();
-    const std::pair<const double*, std::pair<std::vector<double>*, std::vector<double>*>> all[] = {
-        {p.c_map, {&maps->c, &maps->c_tri}},
-        {p.sigma_map, {&maps->law, &maps->law_tri}},
-        {p.l_map, {&maps->l, &maps->l_tri}},
-        {p.L_map, {&maps->L, &maps->L_tri}}};
-    for (const auto& [source, target] : all) {
-        if (!source) continue;
-        target.first->assign(source, source + n);
-        target.second->resize(t);
-        for (size_t i = 0; i < t; ++i) {
-            const uint32_t* c = &mesh.triangles[3 * i];
-            (*target.second)[i] = ((*target.first)[c[0]] + (*target.first)[c[1]] + (*target.first)[c[2]]) / 3.0;
-        }
-    }
-    return maps;
-}
-
-// Per-vertex Gaussian curvature, and each triangle's corners' mean, for the curvature-adapted density.
-std::shared_ptr<const cpc::CurvatureDensity> read_curvature(const cpc_params& p, const cpc::MeshData& mesh) {
-    if (p.curvature_density != 0 && p.curvature_density != 1)
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.curvature_density must be 0 or 1, not " +
-                                                   std::to_string(p.curvature_density));
-    if (!p.curvature_density) return nullptr;
-    auto curvature = std::make_shared<cpc::CurvatureDensity>();
-    curvature->vertex = cpc::gaussian_curvature(mesh);
-    curvature->triangle.resize(mesh.triangles.size() / 3);
-    for (size_t i = 0; i < curvature->triangle.size(); ++i) {
-        const uint32_t* c = &mesh.triangles[3 * i];
-        curvature->triangle[i] = (curvature->vertex[c[0]] + curvature->vertex[c[1]] + curvature->vertex[c[2]]) / 3.0;
-    }
-    return curvature;
-}
-
-// Expected multipliers: the density, local where maps say so and adapted to the curvature if asked,
-// times the areas that carry it.
-double expected_multipliers(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
-    if (!cascade.maps && !cascade.curvature && !mesh.block) return cascade.density() * mesh.report.area;
-    const cpc::CurvatureDensity* curvature = cascade.curvature.get();
-    double sum = 0;
-    const size_t items = cpc::multiplier_items(mesh, cascade);
-    for (size_t k = 0; k < items; ++k) {
-        const double area = cpc::item_area(mesh, cascade, uint32_t(k));
-        if (!(area > 0)) continue;
-        const cpc::LocalParameters p = cascade.surface_centres ? cascade.in_triangle(uint32_t(k))
-                                                               : cascade.at_vertex(uint32_t(k));
-        const double K = !curvature ? 0.0 : cascade.surface_centres ? curvature->triangle[k] : curvature->vertex[k];
-        const double factor = curvature ? cpc::Cascade::curvature_mean(K, p.l, p.L) : 1.0;
-        sum += (cascade.maps ? p.density() : cascade.density()) * factor * area;
-    }
-    return sum;
-}
-
-// A count in a message: "4.5e+09", not 4500000000.000000.
-std::string readable(double x) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.3g", x);
-    return text;
-}
-
-// Expected vertex updates: each used vertex is covered by pi c ln(L / l) multipliers on the
-// plane (density c / r^3 per unit area and radius, each covering pi r^2), with its local
-// parameters where maps vary them.
-double expected_vertex_updates(const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
-    const double pi = 3.14159265358979323846;
-    double sum = 0;
-    for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-        if (!mesh.used[v]) continue;
-        if (!cascade.maps) {
-            sum += 1;
-            continue;
-        }
-        const cpc::LocalParameters p = cascade.at_vertex(uint32_t(v));
-        sum += p.c / cascade.c * std::log(p.L / p.l) / std::log(cascade.L / cascade.l);
-    }
-    return sum * pi * cascade.c * std::log(cascade.L / cascade.l);
-}
-
-// How far a pattern reaches from its centre: the largest L, longer along an ellipse's axis.
-double reach(const cpc_params& p, const cpc::Cascade& cascade, const cpc::MeshData& mesh) {
-    double L = cascade.L;
-    if (cascade.maps && !cascade.maps->L.empty()) {
-        double largest = 0;
-        for (size_t v = 0; v < mesh.vertex_count(); ++v)
-            if (mesh.used[v]) largest = std::max(largest, cascade.maps->L[v]);
-        L *= largest;
-    }
-    return (p.anisotropy > 1.0 ? std::sqrt(p.anisotropy) : 1.0) * L;
-}
-
-// The cascade of the parameters on this mesh (scales against the whole mesh for a block), with
-// its maps, checked; without the curvature-adapted density, which prepare() adds.
-cpc::Cascade read_cascade(const cpc_params& p, const cpc::MeshData& data) {
-    cpc::Cascade cascade = resolve_cascade(p, data.whole_report());
-    cascade.maps = read_maps(p, data);
-    cascade.validate();
-    return cascade;
-}
-
-// Parameters read and checked, ready to run.
-struct Prepared {
-    cpc::Cascade cascade;
-    double expected = 0;  // multipliers of one texture
-    std::shared_ptr<const cpc::Orientation> orientation;
-    cpc::ProgressFn progress;
-};
-
-// `work` counts textures' worth of multipliers the call will draw, for the limit.
-Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
-    Prepared job;
-    job.cascade = read_cascade(p, data);
-    job.cascade.curvature = read_curvature(p, data);
-    if (data.block) {
-        const double r = reach(p, job.cascade, data);
-        if (data.block->halo < r)
-            cpc::fail(CPC_ERROR_INVALID_PARAMETER,
-                      "the block's halo " + std::to_string(data.block->halo) + " is narrower than the patterns' reach " +
-                          std::to_string(r) + ": fronts would leave the block (cut it with a halo >= the reach)");
-    }
-    job.expected = expected_multipliers(job.cascade, data);
-    if (!(job.expected * work <= double(p.max_multipliers)))
-        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + readable(job.expected * work) +
-                                               " multipliers, above the limit of " + readable(double(p.max_multipliers)) +
-                                               " (raise l or params.max_multipliers)");
-    const double updates = expected_vertex_updates(job.cascade, data) * work;
-    if (!(updates <= double(p.max_vertex_updates)))
-        cpc::fail(CPC_ERROR_TOO_MUCH_WORK, "expected " + readable(updates) + " vertex updates, above the limit of " +
-                                               readable(double(p.max_vertex_updates)) +
-                                               " (lower c or L / l, or raise params.max_vertex_updates)");
+// The rest of the parameters as the synthesis entry point takes them.
+cpc::SynthesisInputs synthesis_inputs(const cpc_params& p) {
+    cpc::SynthesisInputs in;
+    in.map_length = p.map_length;
+    in.c_map = p.c_map, in.sigma_map = p.sigma_map, in.l_map = p.l_map, in.L_map = p.L_map;
+    in.curvature_density = p.curvature_density;
+    in.anisotropy = p.anisotropy;
+    in.orientation = p.orientation;
+    in.axis = {p.orientation_axis[0], p.orientation_axis[1], p.orientation_axis[2]};
+    in.max_multipliers = p.max_multipliers;
+    in.max_vertex_updates = p.max_vertex_updates;
     if (p.progress) {
         const cpc_progress_callback callback = p.progress;
         void* user = p.progress_user;
-        job.progress = [callback, user](double f) { return callback(user, f) != 0; };
+        in.progress = [callback, user](double f) { return callback(user, f) != 0; };
     }
-    if (!(p.anisotropy == 1.0) || p.orientation) {
-        if (p.orientation && p.map_length != data.vertex_count())
-            cpc::fail(CPC_ERROR_INVALID_PARAMETER, "params.map_length is " + std::to_string(p.map_length) +
-                                                       " but the mesh has " + std::to_string(data.vertex_count()) +
-                                                       " vertices");
-        const std::vector<double> vectors =
-            p.orientation ? std::vector<double>(p.orientation, p.orientation + 3 * data.vertex_count()) : std::vector<double>();
-        job.orientation = cpc::make_orientation(
-            data, vectors, {p.orientation_axis[0], p.orientation_axis[1], p.orientation_axis[2]}, p.anisotropy);
-    }
-    return job;
+    return in;
 }
 
-// ln Q from the engines (the global K subtracted) with the local K where maps vary it.
-void localise_normalisation(cpc::FieldData& result, const cpc::Cascade& cascade) {
-    if (cascade.maps) {  // keeps E[Q] = 1 with the local parameters
-        const double K = cascade.normalisation();
-        const std::vector<double> local = cascade.normalisations(result.log_q.size());
-        for (size_t v = 0; v < result.log_q.size(); ++v) result.log_q[v] += K - local[v];
-    }
+using Prepared = cpc::SynthesisJob;
+
+// `work` counts textures' worth of multipliers the call will draw, for the limit (scales
+// against the whole mesh for a block).
+Prepared prepare(const cpc_params& p, const cpc::MeshData& data, double work) {
+    return cpc::prepare_synthesis(data, resolve_cascade(p, data.whole_report()), synthesis_inputs(p), work);
 }
 
-// One cascade (or one share of it) through the context's engine, or through the CPU paths
-// that maps and orientation take.
-cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const cpc::Cascade& cascade,
-                           const cpc::Orientation* orientation, const cpc::ProgressFn& progress,
+// One cascade (or one share of it) through the entry point, one synthesis at a time per context.
+cpc::FieldData run_cascade(cpc_context context, const cpc::MeshData& data, const Prepared& job,
+                           const cpc::Cascade& cascade, const cpc::ProgressFn& progress,
                            const cpc::WorkShare& share = cpc::WorkShare()) {
-    cpc::FieldData result;
-    {
-        std::lock_guard<std::mutex> lock(context->synthesis_mutex);
-        if (orientation) {
-            result = cpc::synthesise_oriented(data, cascade, *orientation, context->options.threads, progress, share);
-        } else {
-            // Maps and the curvature-adapted density are drawn by the reference engine only; the
-            // texture is the one any engine would give.
-            std::unique_ptr<cpc::Engine> reference;
-            if ((cascade.maps || cascade.curvature) && std::string(context->engine->name()) != "reference")
-                reference = cpc::make_reference_engine(context->options.threads);
-            result = (reference ? *reference : *context->engine).synthesise(data, cascade, progress, share);
-        }
-    }
-    if (data.block)  // the halo is checked beforehand; this catches a metric that outran it
-        for (size_t v = 0; v < result.sums.size(); ++v)
-            if (data.block->frontier[v] && result.sums[v] != 0)
-                cpc::fail(CPC_ERROR_INTERNAL, "a front reached the edge of the block's halo (vertex " +
-                                                  std::to_string(data.block->global_vertex[v]) +
-                                                  " of the whole mesh): cut the blocks with a wider halo");
-    localise_normalisation(result, cascade);
-    return result;
+    std::lock_guard<std::mutex> lock(context->synthesis_mutex);
+    return cpc::run_synthesis(*context->engine, context->options.threads, data, job, cascade, progress, share);
 }
 
 // Channel i's own seed: a different Philox key, far from any small seed a user picks.
@@ -380,7 +223,7 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     cpc::api::require_handle(field, "field");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
     const Prepared job = prepare(p, *mesh->data, 1.0);
-    cpc::FieldData result = run_cascade(context, *mesh->data, job.cascade, job.orientation.get(), job.progress);
+    cpc::FieldData result = run_cascade(context, *mesh->data, job, job.cascade, job.progress);
     *field = make_field(mesh, {job.cascade}, job, std::move(result), t0).release();
     CPC_END(context)
 }
@@ -416,7 +259,7 @@ cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc
         const cpc::ProgressFn progress =
             job.progress ? cpc::ProgressFn([&, k, runs](double f) { return job.progress((double(k) + f) / double(runs)); })
                          : nullptr;
-        results.push_back(run_cascade(context, *mesh->data, parts[k], job.orientation.get(), progress));
+        results.push_back(run_cascade(context, *mesh->data, job, parts[k], progress));
     }
     std::vector<std::unique_ptr<cpc_field_s>> made;
     for (size_t i = 0; i < count; ++i) {
@@ -462,7 +305,7 @@ cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_pa
     if (report) cpc::api::write_struct(report, cpc_field_report{}, "report");  // checks its size first
     const auto t0 = std::chrono::steady_clock::now();
     const cpc::FieldData result =
-        run_cascade(context, data, job.cascade, job.orientation.get(), job.progress, {share_index, share_count});
+        run_cascade(context, data, job, job.cascade, job.progress, {share_index, share_count});
     for (size_t v = 0; v < result.sums.size(); ++v)  // wraps like the engines' own sums: exact modulo 2^64
         sums[v] = int64_t(uint64_t(sums[v]) + uint64_t(result.sums[v]));
     if (report) cpc::api::write_struct(report, field_report(job, result, t0), "report");
@@ -486,7 +329,7 @@ cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, c
     result.engine = "sums";
     result.sums.assign(sums, sums + count);
     cpc::set_log_q(result, job.cascade);  // as the engines do
-    localise_normalisation(result, job.cascade);
+    cpc::localise_normalisation(result, job.cascade);
     *field = make_field(mesh, {job.cascade}, job, std::move(result), t0).release();
     CPC_END(nullptr)
 }
@@ -497,7 +340,8 @@ cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* out
     cpc::api::require_handle(out, "reach");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
     const cpc::MeshData& data = *mesh->data;
-    *out = reach(p, read_cascade(p, data), data);
+    *out = cpc::pattern_reach(cpc::with_maps(resolve_cascade(p, data.whole_report()), synthesis_inputs(p), data),
+                              p.anisotropy, data);
     CPC_END(nullptr)
 }
 

@@ -39,6 +39,17 @@ struct WorkShare {
     uint32_t index = 0, count = 1;
 };
 
+struct Orientation;  // engine/orientation.hpp
+
+// The features beyond a plain cascade that an engine computes itself; the
+// entry point (engine/synthesis.hpp) sends a job needing any other to the
+// reference engine, which has them all.
+struct EngineSupport {
+    bool maps = false;         // Cascade::maps
+    bool curvature = false;    // Cascade::curvature
+    bool orientation = false;  // synthesise_oriented
+};
+
 class Engine {
 public:
     virtual ~Engine() = default;
@@ -49,6 +60,11 @@ public:
     // Throws cpc::Error (CANCELLED when progress asks to stop).
     virtual FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
                                  const WorkShare& share = WorkShare()) = 0;
+    // What it runs beyond a plain cascade (none unless it says so).
+    virtual EngineSupport supports() const { return {}; }
+    // Oriented patterns, where supports().orientation; others throw INTERNAL.
+    virtual FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
+                                          const ProgressFn& progress, const WorkShare& share = WorkShare());
 };
 
 // The threaded CPU reference engine; threads = 0 means all hardware threads.

@@ -25,8 +25,33 @@ public:
         return text;
     }
 
+    // What every one of its engines supports.
+    EngineSupport supports() const override {
+        EngineSupport all{true, true, true};
+        for (const auto& e : engines_) {
+            const EngineSupport s = e->supports();
+            all.maps &= s.maps, all.curvature &= s.curvature, all.orientation &= s.orientation;
+        }
+        return all;
+    }
+
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
                          const WorkShare& share) override {
+        return combine(cascade, progress, share, [&](Engine& e, const ProgressFn& mine, const WorkShare& piece) {
+            return e.synthesise(mesh, cascade, mine, piece);
+        });
+    }
+
+    FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
+                                  const ProgressFn& progress, const WorkShare& share) override {
+        return combine(cascade, progress, share, [&](Engine& e, const ProgressFn& mine, const WorkShare& piece) {
+            return e.synthesise_oriented(mesh, cascade, orientation, mine, piece);
+        });
+    }
+
+private:
+    template <class Run>
+    FieldData combine(const Cascade& cascade, const ProgressFn& progress, const WorkShare& share, Run&& run_one) {
         // Share `share` of the caller is cut again into one piece per engine: share.count *
         // engines pieces in all, so the pieces of every share tile the work exactly once.
         const uint32_t k = uint32_t(engines_.size());
@@ -40,7 +65,7 @@ public:
                     return cancelled.load();
                 })
                                                            : ProgressFn([&](double) { return cancelled.load(); });
-                parts[i] = engines_[i]->synthesise(mesh, cascade, mine, {share.index * k + i, share.count * k});
+                parts[i] = run_one(*engines_[i], mine, WorkShare{share.index * k + i, share.count * k});
             } catch (...) {
                 errors[i] = std::current_exception();
                 cancelled = true;  // the others stop at their next progress report
@@ -81,7 +106,6 @@ public:
         return out;
     }
 
-private:
     std::vector<std::unique_ptr<Engine>> engines_;
 };
 

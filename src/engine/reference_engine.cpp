@@ -11,6 +11,7 @@
 
 #include "engine/engine.hpp"
 #include "engine/multipliers.hpp"
+#include "engine/orientation.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "util/error.hpp"
 #include "util/parallel.hpp"
@@ -47,6 +48,12 @@ public:
                          const WorkShare& share) override {
         return accumulate_multipliers(mesh, cascade, threads_, progress, share, "reference",
                                       [&]() { return std::make_shared<FrontWorker>(mesh, cascade); });
+    }
+    // Maps and the curvature density are drawn by the shared CPU enumeration (visit_multipliers).
+    EngineSupport supports() const override { return {true, true, true}; }
+    FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
+                                  const ProgressFn& progress, const WorkShare& share) override {
+        return cpc::synthesise_oriented(mesh, cascade, orientation, threads_, progress, share);
     }
 
 private:
