@@ -283,3 +283,128 @@ TEST_CASE("log-correlation: Cov(ln Q(x), ln Q(y)) falls like -pi c E[(ln W)^2] l
     CHECK(slope.mean / asymptote == Approx(1.0).margin(0.10));
     CHECK(slope.se < 0.05 * std::fabs(asymptote));
 }
+
+// ---- a curved closed surface: the unit sphere --------------------------------
+//
+// On a sphere of radius 1 the geodesic ball of radius r is a cap of area
+// A(r) = 2 pi (1 - cos r), less than the plane's pi r^2, so the number of
+// multipliers reaching a point is Poisson with mean lambda = c int_l^L A(r) r^-3 dr
+// (the plane's pi c ln(L / l) with A = pi r^2).  For the disk ln Q = S - K with
+// S a compound Poisson sum of ln W: E[ln Q] = E[ln W] lambda - K and Var[ln Q] =
+// E[(ln W)^2] lambda.  The errors come from the same theory: two points an angle
+// theta apart are both reached by C(theta) = c int_l^L I(r, theta) r^-3 dr
+// multipliers on average, I the area of two caps' intersection, so over uniform
+// points the spatial mean of S has variance E[(ln W)^2] E_theta[C], and that of
+// (S - E S)^2 has variance E_theta[E[(ln W)^4] C + 2 E[(ln W)^2]^2 C^2] (joint
+// cumulants of a Poisson functional), theta with density sin(theta) / 2.
+
+namespace {
+
+// Area of the intersection of two caps of angular radius a, centres theta apart, on the unit sphere.
+double cap_intersection(double a, double theta) {
+    const int steps = 200;
+    double area = 0;
+    for (int i = 0; i < steps; ++i) {  // rings about the first centre at polar angle phi
+        const double phi = a * (i + 0.5) / steps;
+        const double s = std::sin(phi) * std::sin(theta);
+        double width = 2 * M_PI;  // azimuths of the ring inside the second cap
+        if (s > 1e-12) {
+            const double x = (std::cos(a) - std::cos(phi) * std::cos(theta)) / s;
+            width = 2 * std::acos(std::min(1.0, std::max(-1.0, x)));
+        } else if (std::cos(phi) * std::cos(theta) < std::cos(a)) {
+            width = 0;
+        }
+        area += std::sin(phi) * width * a / steps;
+    }
+    return area;
+}
+
+struct SphereTheory {
+    double lambda = 0;     // mean number of multipliers reaching a point
+    double mean_c = 0;     // E_theta[C(theta)]
+    double mean_c2 = 0;    // E_theta[C(theta)^2]
+};
+
+SphereTheory sphere_theory(const cpc::Cascade& c) {
+    const int r_steps = 120, theta_steps = 240;
+    const auto coverage = [&](double theta) {  // C(theta), midpoint rule in ln r
+        double sum = 0;
+        for (int i = 0; i < r_steps; ++i) {
+            const double r = c.l * std::pow(c.L / c.l, (i + 0.5) / r_steps);
+            sum += c.c * cap_intersection(r, theta) / (r * r * r) * r * std::log(c.L / c.l) / r_steps;
+        }
+        return sum;
+    };
+    SphereTheory t;
+    for (int i = 0; i < r_steps; ++i) {
+        const double r = c.l * std::pow(c.L / c.l, (i + 0.5) / r_steps);
+        t.lambda += c.c * 2 * M_PI * (1 - std::cos(r)) / (r * r) * std::log(c.L / c.l) / r_steps;
+    }
+    for (int j = 0; j < theta_steps; ++j) {
+        const double theta = M_PI * (j + 0.5) / theta_steps, w = std::sin(theta) / 2 * M_PI / theta_steps;
+        const double C = coverage(theta);
+        t.mean_c += w * C;
+        t.mean_c2 += w * C * C;
+    }
+    return t;
+}
+
+}  // namespace
+
+TEST_CASE("default cascade (fmm, surface centres) on a sphere: E[ln Q] and Var[ln Q] follow the cap areas, "
+          "not the plane",
+          "[stats][curved]") {
+    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 4);
+    cpc::Cascade c;
+    c.l = 0.5;
+    c.L = 3.0;  // balls up to most of the sphere: 17% less coverage than the plane's
+    c.metric = kFmm;
+    c.surface_centres = true;
+    c.law.sigma = 0.5;
+    const SphereTheory t = sphere_theory(c);
+    const double m1 = c.law.mean_log(), m2 = c.law.mean_log_squared(), s2 = m2 - m1 * m1;
+    const double m4 = m1 * m1 * m1 * m1 + 6 * m1 * m1 * s2 + 3 * s2 * s2;  // ln W is normal
+    const double K = c.normalisation();
+    const double expect_mean = m1 * t.lambda - K, expect_var = m2 * t.lambda;
+    // The quadrature against closed forms: the mean cap over the sphere is A^2 / (4 pi) per scale.
+    double mean_c = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const double r = c.l + (c.L - c.l) * (i + 0.5) / 2000, A = 2 * M_PI * (1 - std::cos(r));
+        mean_c += c.c * A * A / (4 * M_PI) / (r * r * r) * (c.L - c.l) / 2000;
+    }
+    REQUIRE(t.mean_c == Approx(mean_c).epsilon(0.01));
+    REQUIRE(t.lambda / (M_PI * c.c * std::log(c.L / c.l)) == Approx(0.825).margin(0.01));
+
+    const int seeds = 400;
+    double area = 0;
+    for (uint32_t v = 0; v < mesh.vertex_count(); ++v) area += mesh.vertex_areas[v];
+    const auto engine = cpc::make_reference_engine(0);
+    std::vector<double> means, vars;
+    for (int s = 1; s <= seeds; ++s) {
+        c.seed = 71000 + uint64_t(s);
+        const cpc::FieldData f = engine->synthesise(mesh, c, nullptr);
+        double a = 0, v = 0;  // area-weighted: the spatial means of the theory
+        for (uint32_t i = 0; i < mesh.vertex_count(); ++i) {
+            const double x = f.log_q[i], w = mesh.vertex_areas[i] / area;
+            a += w * x, v += w * (x - expect_mean) * (x - expect_mean);
+        }
+        means.push_back(a), vars.push_back(v);
+    }
+    const Estimate el = across_seeds(means), ev = across_seeds(vars);
+    const double mean_log = el.mean, var_log = ev.mean;
+    const double se_mean = std::sqrt(m2 * t.mean_c / seeds);
+    const double se_var = std::sqrt((m4 * t.mean_c + 2 * m2 * m2 * t.mean_c2) / seeds);
+    const double plane_var = c.plane_var_log();
+    INFO("E[ln Q] " << mean_log << " expected " << expect_mean << " +- " << se_mean << " (plane " << c.plane_mean_log()
+                    << ")");
+    INFO("Var[ln Q] " << var_log << " expected " << expect_var << " +- " << se_var << " (plane " << plane_var << ")");
+    CHECK(std::fabs(mean_log - expect_mean) < 4 * se_mean);
+    CHECK(std::fabs(var_log - expect_var) < 4 * se_var);
+    // The theory's errors are the spread the seeds show (a sample deviation of 400 is good to
+    // about 4%, 8% for the heavier-tailed squares).
+    INFO("spread across seeds: " << el.se << " and " << ev.se);
+    CHECK(el.se / se_mean == Approx(1.0).margin(0.15));
+    CHECK(ev.se / se_var == Approx(1.0).margin(0.3));
+    // Sharp enough to tell the sphere from the plane.
+    CHECK(std::fabs(plane_var - expect_var) > 4 * se_var);
+}
