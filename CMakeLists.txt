@@ -74,6 +74,8 @@ add_library(cpc_core OBJECT
   src/mesh/normals.cpp
   src/opencl/runtime.cpp
   src/opencl/program.cpp
+  src/opencl/handles.cpp
+  src/opencl/device_mesh.cpp
   src/opencl/opencl_engine.cpp
   ${CPC_KERNELS_CPP}
   src/io/atomic_file.cpp

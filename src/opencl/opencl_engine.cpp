@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The OpenCL engine: the mesh's CSR adjacency and areas live on the device
+// The OpenCL engine's scheduler: the mesh's CSR adjacency and areas live on the device
 // (uploaded once per mesh, in a locality-friendly vertex order); multipliers
 // are counted and drawn on the device with the reference's own process code
 // (kernels/cascade.cl); fronts run in classes of table capacity sized from
@@ -15,13 +15,10 @@
 
 #include "engine/engine.hpp"
 #include "engine/multipliers.hpp"
+#include "opencl/device_mesh.hpp"
 #include "opencl/kernel_sources.hpp"
 #include "opencl/program.hpp"
 #include "util/error.hpp"
-
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 namespace cpc {
 namespace {
@@ -31,132 +28,13 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 using ocl::check;
 
-template <class T, cl_int (*Release)(T)>
-class Handle {
-public:
-    Handle() = default;
-    explicit Handle(T h) : h_(h) {}
-    Handle(const Handle&) = delete;
-    Handle& operator=(const Handle&) = delete;
-    Handle(Handle&& o) noexcept : h_(o.h_) { o.h_ = nullptr; }
-    Handle& operator=(Handle&& o) noexcept {
-        std::swap(h_, o.h_);
-        return *this;
-    }
-    ~Handle() {
-        if (h_) Release(h_);
-    }
-    T get() const { return h_; }
-
-private:
-    T h_ = nullptr;
-};
-using Context = Handle<cl_context, clReleaseContext>;
-using Queue = Handle<cl_command_queue, clReleaseCommandQueue>;
-using Program = Handle<cl_program, clReleaseProgram>;
-using Kernel = Handle<cl_kernel, clReleaseKernel>;
-using Buffer = Handle<cl_mem, clReleaseMemObject>;
-
-
-// Room for n values, its whole 2 MiB blocks advised for transparent huge pages before they are
-// first touched: a 655k texture's sums and ln Q otherwise fault in 2,560 small pages.
-template <class T>
-void reserve_huge(std::vector<T>& v, size_t n) {
-    v.reserve(n);
-#ifdef MADV_HUGEPAGE
-    constexpr uintptr_t kBlock = uintptr_t(2) << 20;
-    const uintptr_t begin = (reinterpret_cast<uintptr_t>(v.data()) + kBlock - 1) & ~(kBlock - 1);
-    const uintptr_t end = (reinterpret_cast<uintptr_t>(v.data()) + sizeof(T) * n) & ~(kBlock - 1);
-    if (v.empty() && end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#endif
-}
-
-// 3 x 21-bit Morton code of a point in the unit cube.
-uint64_t morton(double x, double y, double z) {
-    auto spread = [](uint64_t v) {
-        v &= 0x1fffff;
-        v = (v | v << 32) & 0x1f00000000ffffull;
-        v = (v | v << 16) & 0x1f0000ff0000ffull;
-        v = (v | v << 8) & 0x100f00f00f00f00full;
-        v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-        v = (v | v << 2) & 0x1249249249249249ull;
-        return v;
-    };
-    auto q = [](double t) { return uint64_t(std::clamp(t, 0.0, 1.0) * 2097151.0); };
-    return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
-}
-
-// The CSR adjacency (offsets; (neighbour, length bits) pairs) as the dense kernel's rows of
-// kRow edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
-// edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
-constexpr uint32_t kRow = 8;
-
-// Words the rows take (two per edge slot).
-size_t dense_rows_words(const uint32_t* offsets, size_t n) {
-    size_t extra = 0;
-    for (size_t v = 0; v < n; ++v) {
-        const uint32_t degree = offsets[v + 1] - offsets[v];
-        if (degree > kRow) extra += 1 + degree - (kRow - 1);
-    }
-    if (n * kRow + extra > std::numeric_limits<uint32_t>::max())
-        fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
-    return 2 * (n * kRow + extra);
-}
-
-// Writes the rows (dense_rows_words words) to `rows`.
-void dense_rows(const uint32_t* offsets, size_t n, const uint32_t* adjacency, uint32_t* rows) {
-    uint32_t inf_bits = 0, nan_bits = 0;
-    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
-    std::memcpy(&inf_bits, &inf, sizeof inf);
-    std::memcpy(&nan_bits, &nan, sizeof nan);
-    size_t rest = n * kRow;  // where the next long row's rest goes, in edges
-    auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
-        rows[2 * slot] = to;
-        rows[2 * slot + 1] = length_bits;
-    };
-    for (size_t v = 0; v < n; ++v) {
-        const uint32_t begin = offsets[v], degree = offsets[v + 1] - begin;
-        const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
-        for (uint32_t k = 0; k < kRow; ++k) {
-            if (k < in_row) put(v * kRow + k, adjacency[2 * size_t(begin + k)], adjacency[2 * size_t(begin + k) + 1]);
-            else put(v * kRow + k, uint32_t(v), inf_bits);
-        }
-        if (degree > kRow) {
-            put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
-            put(rest, degree - in_row, 0);
-            for (uint32_t k = in_row; k < degree; ++k)
-                put(++rest, adjacency[2 * size_t(begin + k)], adjacency[2 * size_t(begin + k) + 1]);
-            ++rest;
-        }
-    }
-}
-
-// A mesh as it lives on the device.
-struct DeviceMesh {
-    uint64_t mesh_id = 0;
-    uint32_t n = 0;
-    std::vector<uint32_t> input_index;  // internal vertex -> input vertex
-    Buffer row_offsets, adjacency, areas, input_index_buffer;  // adjacency: (neighbour, length) pairs
-    uint32_t edges = 0;  // directed edges in the adjacency
-    // The same edges, a cache line per vertex (CPC_ROW in fronts.cl): built for the dense
-    // kernel's graph fronts the first time a synthesis needs them.
-    mutable Buffer rows;
-    Buffer positions, corner_offsets, corner_pairs, corner_angles, triangles;  // for the fronts across triangles
-    Buffer triangle_areas;                   // for centres on the surface
-    Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
-    uint32_t t = 0;                          // triangles
-    std::vector<uint32_t> triangle_order;    // triangles by their first corner's internal index
-    Buffer triangle_order_buffer;
-    // Per-synthesis buffers, kept with the mesh so a sweep does not fault fresh pages in.
-    struct Outputs {
-        Buffer counts, sums;
-        uint32_t items = 0;
-    };
-    mutable Outputs outputs;
-    float table_inv_delta = 0;    // 1 / bucket width of the per-item table kernel: the longest edge, two live buckets
-    float near_far_delta = 0;     // bucket width of the dense and work-group fronts: OpenCLTuning::delta_edges mean edges
-    double area_per_vertex = 0;   // mean effective area of a used vertex
-};
+using ocl::Buffer;
+using ocl::Context;
+using ocl::DeviceMesh;
+using ocl::Kernel;
+using ocl::Program;
+using ocl::Queue;
+using ocl::reserve_huge;
 
 class OpenCLEngine final : public Engine {
 public:
@@ -226,7 +104,7 @@ public:
         out.engine = "opencl";
         out.threads = 0;
         const DeviceMesh& dm = upload(mesh);
-        if (dense_workers_ > 0 && cascade.metric == 0 && !dm.rows.get()) upload_rows(dm);
+        if (dense_workers_ > 0 && cascade.metric == 0 && !dm.rows.get()) ocl::upload_rows(memory(), dm);
         out.seconds_upload = seconds_since(t0);
         const uint32_t n = dm.n;
 
@@ -517,74 +395,6 @@ private:
         merge(dm, workers, words, sums);
     }
 
-    // The dense kernel's rows, from the uploaded CSR (which a CPU device holds in host memory).
-    void upload_rows(const DeviceMesh& dm) {
-        const Mapped offsets(queue_.get(), dm.row_offsets.get(), sizeof(uint32_t) * (size_t(dm.n) + 1));
-        const Mapped adjacency(queue_.get(), dm.adjacency.get(), 8 * size_t(dm.edges));
-        Filling<uint32_t> rows(*this, dense_rows_words(offsets.words(), dm.n));
-        dense_rows(offsets.words(), dm.n, adjacency.words(), rows.data());
-        dm.rows = rows.done();
-    }
-
-    // A buffer mapped for reading while in scope.
-    struct Mapped {
-        Mapped(cl_command_queue q, cl_mem b, size_t size) : queue(q), buffer(b) {
-            cl_int status = CL_SUCCESS;
-            p = clEnqueueMapBuffer(q, b, CL_TRUE, CL_MAP_READ, 0, std::max<size_t>(size, 4), 0, nullptr, nullptr,
-                                   &status);
-            check(status, "clEnqueueMapBuffer");
-        }
-        Mapped(const Mapped&) = delete;
-        Mapped& operator=(const Mapped&) = delete;
-        ~Mapped() {
-            clEnqueueUnmapMemObject(queue, buffer, p, 0, nullptr, nullptr);
-            clFinish(queue);
-        }
-        const uint32_t* words() const { return static_cast<const uint32_t*>(p); }
-        cl_command_queue queue;
-        cl_mem buffer;
-        void* p = nullptr;
-    };
-
-    // A new read-only buffer of `count` T, written in place through a mapping: on a CPU device
-    // that is the buffer's own memory, so the mesh is not staged in host vectors and copied
-    // (which faulted in twice the memory: most of the upload time at 10M vertices).
-    template <class T>
-    class Filling {
-    public:
-        Filling(OpenCLEngine& engine, size_t count)
-            : queue_(engine.queue_.get()), buffer_(engine.buffer(engine.fill_flags_, sizeof(T) * count, nullptr)) {
-            cl_int status = CL_SUCCESS;
-            data_ = static_cast<T*>(clEnqueueMapBuffer(queue_, buffer_.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
-                                                       std::max<size_t>(sizeof(T) * count, 4), 0, nullptr, nullptr,
-                                                       &status));
-            // Where a driver allocates lazily, this is where memory runs out.
-            if (status == CL_MEM_OBJECT_ALLOCATION_FAILURE || status == CL_OUT_OF_HOST_MEMORY || status == CL_MAP_FAILURE)
-                fail(CPC_ERROR_OUT_OF_MEMORY, "mapping an OpenCL buffer of " + std::to_string(sizeof(T) * count) +
-                                                  " bytes: " + ocl::status_name(status));
-            check(status, "clEnqueueMapBuffer");
-        }
-        Filling(const Filling&) = delete;
-        Filling& operator=(const Filling&) = delete;
-        ~Filling() {
-            if (data_) clEnqueueUnmapMemObject(queue_, buffer_.get(), data_, 0, nullptr, nullptr);
-        }
-        T* data() { return data_; }
-        T& operator[](size_t i) { return data_[i]; }
-        // The filled buffer, unmapped (kernels enqueued after it see the data).
-        Buffer done() {
-            T* p = data_;
-            data_ = nullptr;
-            check(clEnqueueUnmapMemObject(queue_, buffer_.get(), p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
-            return std::move(buffer_);
-        }
-
-    private:
-        cl_command_queue queue_;
-        Buffer buffer_;
-        T* data_ = nullptr;
-    };
-
     void merge(const DeviceMesh& dm, cl_uint workers, size_t words, const Buffer& sums) {
         set_args(merge_sums_, cl_uint(dm.n), workers, cl_ulong(words), dm.input_index_buffer.get(),
                  dense_scratch_.get(), sums.get());
@@ -658,21 +468,9 @@ private:
         fail(CPC_ERROR_INTERNAL, "no table kernel");  // build_kernels keeps a global one
     }
 
-    Buffer buffer(cl_mem_flags flags, size_t size, void* host) {
-        cl_int status = CL_SUCCESS;
-        Buffer b(clCreateBuffer(context_.get(), flags, std::max<size_t>(size, 4), size ? host : nullptr, &status));
-        if (status == CL_MEM_OBJECT_ALLOCATION_FAILURE || status == CL_OUT_OF_HOST_MEMORY ||
-            status == CL_INVALID_BUFFER_SIZE)
-            fail(CPC_ERROR_OUT_OF_MEMORY, "OpenCL buffer of " + std::to_string(size) + " bytes: " + ocl::status_name(status));
-        check(status, "clCreateBuffer");
-        return b;
-    }
-
-    void read(const Buffer& b, void* dst, size_t size) {
-        if (size == 0) return;
-        check(clEnqueueReadBuffer(queue_.get(), b.get(), CL_TRUE, 0, size, dst, 0, nullptr, nullptr),
-              "clEnqueueReadBuffer");
-    }
+    ocl::Memory memory() const { return {context_.get(), queue_.get(), fill_flags_}; }
+    Buffer buffer(cl_mem_flags flags, size_t size, void* host) { return memory().buffer(flags, size, host); }
+    void read(const Buffer& b, void* dst, size_t size) { memory().read(b, dst, size); }
 
     template <class T>
     static void set_arg(cl_kernel k, cl_uint i, const T& value) {
@@ -699,105 +497,7 @@ private:
                 uploads_.splice(uploads_.begin(), uploads_, it);  // most recently used first
                 return uploads_.front();
             }
-        DeviceMesh dm;
-        dm.mesh_id = mesh.id;
-        const uint32_t n = uint32_t(mesh.vertex_count());
-        dm.n = n;
-        // Vertices along a Morton curve: a front then walks contiguous memory.
-        const MeshReport& rep = mesh.report;
-        const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
-                                        rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-        // (code, index) pairs sort contiguously; equal codes keep the input order.
-        std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
-        for (uint32_t v = 0; v < n; ++v)
-            keyed[v] = {morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
-                               (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
-                               (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent),
-                        v};
-        std::sort(keyed.begin(), keyed.end());
-        dm.input_index.resize(n);
-        for (uint32_t v = 0; v < n; ++v) dm.input_index[v] = keyed[v].second;
-        std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
-        std::vector<uint32_t> internal(n);
-        for (uint32_t v = 0; v < n; ++v) internal[dm.input_index[v]] = v;
-        Filling<uint32_t> offsets(*this, size_t(n) + 1), adjacency(*this, 2 * mesh.neighbours.size());
-        Filling<double> areas(*this, n);
-        float longest = 0;
-        uint32_t used = 0;
-        offsets[0] = 0;
-        for (uint32_t v = 0; v < n; ++v) {
-            const uint32_t u = dm.input_index[v];
-            areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-            used += mesh.used[u];
-            uint32_t o = offsets[v];
-            for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
-                adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
-                std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
-                longest = std::max(longest, mesh.edge_lengths[e]);
-            }
-            offsets[v + 1] = o;
-        }
-        dm.edges = offsets[n];
-        dm.row_offsets = offsets.done();
-        dm.adjacency = adjacency.done();
-        dm.areas = areas.done();
-        // Bucket widths.  The per-item table kernel keeps two live buckets, so its width is the longest
-        // edge.  The near-far fronts (dense, work-group) take any width: wide buckets (many mean
-        // edges) cost few bucket switches (for work-groups, few barriers) and, on meshes, almost
-        // no re-relaxation (cpc-bench; on PoCL, work-group fronts on the spheres relax a ball
-        // vertex 1.002 times at 16 mean edges).
-        dm.table_inv_delta = longest > 0 ? float(1.0 / (double(longest) * (1.0 + 1e-6))) : 0.0f;
-        const double mean_edge = mesh.report.mean_edge_length;
-        // At least the least normal float: a device that flushes denormals still sees the width.
-        dm.near_far_delta = mean_edge > 0 ? std::max(float(tuning_.delta_edges * mean_edge), std::numeric_limits<float>::min())
-                                          : std::numeric_limits<float>::infinity();
-        dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
-        // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
-        Filling<double> positions(*this, 3 * size_t(n));
-        Filling<uint32_t> corner_offsets(*this, size_t(n) + 1), corner_pairs(*this, mesh.corner_pairs.size());
-        Filling<float> corner_angles(*this, mesh.corner_angles.size());  // 4 per corner, then a fan per vertex
-        const size_t corners = mesh.corner_pairs.size() / 2;
-        Filling<uint32_t> triangles(*this, mesh.triangles.size());
-        for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
-        corner_offsets[0] = 0;
-        for (uint32_t v = 0; v < n; ++v) {
-            const uint32_t u = dm.input_index[v];
-            for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
-            uint32_t o = corner_offsets[v];
-            for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c, ++o) {
-                corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
-                corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
-                for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
-            }
-            corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + u];
-            corner_offsets[v + 1] = o;
-        }
-        dm.positions = positions.done();
-        dm.corner_offsets = corner_offsets.done();
-        dm.corner_pairs = corner_pairs.done();
-        dm.corner_angles = corner_angles.done();
-        dm.t = uint32_t(mesh.triangle_areas.size());
-        dm.triangle_areas = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
-                                   const_cast<double*>(mesh.triangle_areas.data()));
-        // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
-        dm.triangle_order.resize(dm.t);
-        {
-            std::vector<uint32_t> start(size_t(n) + 1, 0);
-            for (uint32_t t = 0; t < dm.t; ++t) ++start[size_t(triangles[3 * size_t(t)]) + 1];
-            for (uint32_t v = 0; v < n; ++v) start[v + 1] += start[v];
-            for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[triangles[3 * size_t(t)]]++] = t;
-        }
-        dm.triangles = triangles.done();
-        dm.triangle_order_buffer =
-            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
-        dm.input_index_buffer =
-            buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
-        Filling<uint32_t> vertex_keys(*this, n), triangle_keys(*this, dm.t);
-        for (uint32_t v = 0; v < n; ++v) vertex_keys[v] = mesh.vertex_key(dm.input_index[v]);
-        for (uint32_t t = 0; t < dm.t; ++t) triangle_keys[t] = mesh.triangle_key(t);
-        dm.vertex_keys = vertex_keys.done();
-        dm.triangle_keys = triangle_keys.done();
-        uploads_.push_front(std::move(dm));
+        uploads_.push_front(ocl::upload_mesh(memory(), mesh, tuning_.delta_edges));
         while (uploads_.size() > 2) uploads_.pop_back();  // a sweep over one or two meshes stays resident
         return uploads_.front();
     }

@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: Apache-2.0
+// OpenCL objects owned by RAII handles, and the engine's memory: buffers made
+// (out-of-memory statuses as CPC_ERROR_OUT_OF_MEMORY), read, mapped for
+// reading, and filled in place through a mapping.
+#pragma once
+
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include "opencl/runtime.hpp"
+#include "util/error.hpp"
+
+namespace cpc::ocl {
+
+template <class T, cl_int (*Release)(T)>
+class Handle {
+public:
+    Handle() = default;
+    explicit Handle(T h) : h_(h) {}
+    Handle(const Handle&) = delete;
+    Handle& operator=(const Handle&) = delete;
+    Handle(Handle&& o) noexcept : h_(o.h_) { o.h_ = nullptr; }
+    Handle& operator=(Handle&& o) noexcept {
+        std::swap(h_, o.h_);
+        return *this;
+    }
+    ~Handle() {
+        if (h_) Release(h_);
+    }
+    T get() const { return h_; }
+
+private:
+    T h_ = nullptr;
+};
+using Context = Handle<cl_context, clReleaseContext>;
+using Queue = Handle<cl_command_queue, clReleaseCommandQueue>;
+using Program = Handle<cl_program, clReleaseProgram>;
+using Kernel = Handle<cl_kernel, clReleaseKernel>;
+using Buffer = Handle<cl_mem, clReleaseMemObject>;
+
+// The context and queue the engine's buffers belong to.
+struct Memory {
+    cl_context context = nullptr;
+    cl_command_queue queue = nullptr;
+    cl_mem_flags fill_flags = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
+
+    Buffer buffer(cl_mem_flags flags, size_t size, void* host) const;
+    void read(const Buffer& b, void* dst, size_t size) const;
+};
+
+// A buffer mapped for reading while in scope.
+struct Mapped {
+    Mapped(cl_command_queue q, cl_mem b, size_t size) : queue(q), buffer(b) {
+        cl_int status = CL_SUCCESS;
+        p = clEnqueueMapBuffer(q, b, CL_TRUE, CL_MAP_READ, 0, std::max<size_t>(size, 4), 0, nullptr, nullptr,
+                               &status);
+        check(status, "clEnqueueMapBuffer");
+    }
+    Mapped(const Mapped&) = delete;
+    Mapped& operator=(const Mapped&) = delete;
+    ~Mapped() {
+        clEnqueueUnmapMemObject(queue, buffer, p, 0, nullptr, nullptr);
+        clFinish(queue);
+    }
+    const uint32_t* words() const { return static_cast<const uint32_t*>(p); }
+    cl_command_queue queue;
+    cl_mem buffer;
+    void* p = nullptr;
+};
+
+// A new read-only buffer of `count` T, written in place through a mapping: on a CPU device
+// that is the buffer's own memory, so the mesh is not staged in host vectors and copied
+// (which faulted in twice the memory: most of the upload time at 10M vertices).
+template <class T>
+class Filling {
+public:
+    Filling(const Memory& memory, size_t count)
+        : queue_(memory.queue), buffer_(memory.buffer(memory.fill_flags, sizeof(T) * count, nullptr)) {
+        cl_int status = CL_SUCCESS;
+        data_ = static_cast<T*>(clEnqueueMapBuffer(queue_, buffer_.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
+                                                   std::max<size_t>(sizeof(T) * count, 4), 0, nullptr, nullptr,
+                                                   &status));
+        // Where a driver allocates lazily, this is where memory runs out.
+        if (status == CL_MEM_OBJECT_ALLOCATION_FAILURE || status == CL_OUT_OF_HOST_MEMORY || status == CL_MAP_FAILURE)
+            fail(CPC_ERROR_OUT_OF_MEMORY, "mapping an OpenCL buffer of " + std::to_string(sizeof(T) * count) +
+                                              " bytes: " + ocl::status_name(status));
+        check(status, "clEnqueueMapBuffer");
+    }
+    Filling(const Filling&) = delete;
+    Filling& operator=(const Filling&) = delete;
+    ~Filling() {
+        if (data_) clEnqueueUnmapMemObject(queue_, buffer_.get(), data_, 0, nullptr, nullptr);
+    }
+    T* data() { return data_; }
+    T& operator[](size_t i) { return data_[i]; }
+    // The filled buffer, unmapped (kernels enqueued after it see the data).
+    Buffer done() {
+        T* p = data_;
+        data_ = nullptr;
+        check(clEnqueueUnmapMemObject(queue_, buffer_.get(), p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
+        return std::move(buffer_);
+    }
+
+private:
+    cl_command_queue queue_;
+    Buffer buffer_;
+    T* data_ = nullptr;
+};
+
+}  // namespace cpc::ocl
