@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The reference engine: what it accumulates, that the result does not
-// depend on threads or runs, and that cancelling stops it cleanly.
+// depend on threads or runs, and that cancelling stops it cleanly; the
+// synthesis entry point's routing, and auto's choice by measured speed.
 #include <catch2/catch.hpp>
+
+#include <cmath>
 
 #include "engine/engine.hpp"
 #include "support.hpp"
@@ -137,7 +140,7 @@ public:
     explicit Supporting(cpc::EngineSupport support) : support_(support), inner_(cpc::make_reference_engine(2)) {}
     const char* name() const override { return "supporting"; }
     std::string description() const override { return "test engine"; }
-    cpc::EngineSupport supports() const override { return support_; }
+    cpc::EngineSupport supports(const cpc::Cascade&) const override { return support_; }
     cpc::FieldData synthesise(const cpc::MeshData& mesh, const cpc::Cascade& cascade, const cpc::ProgressFn& progress,
                               const cpc::WorkShare& share) override {
         ++calls;
@@ -168,7 +171,7 @@ struct FeatureJobs {
 
 FeatureJobs feature_inputs(const cpc::MeshData& m) {
     FeatureJobs j;
-    for (uint32_t v = 0; v < m.vertex_count(); ++v) j.c_map.push_back(0.5 + 0.5 * (m.positions[3 * v] + 1.0));
+    for (uint32_t v = 0; v < m.vertex_count(); ++v) j.c_map.push_back(1.0 + 0.5 * std::tanh(m.positions[3 * v]));
     j.maps.map_length = m.vertex_count();
     j.maps.c_map = j.c_map.data();
     j.curvature.curvature_density = 1;
@@ -225,7 +228,7 @@ TEST_CASE("engines side by side support what all of them do, and share oriented 
     engines.push_back(cpc::make_reference_engine(1));
     engines.push_back(std::make_unique<Supporting>(cpc::EngineSupport{true, false, true}));
     const std::unique_ptr<cpc::Engine> multi = cpc::make_multi_engine(std::move(engines));
-    const cpc::EngineSupport s = multi->supports();
+    const cpc::EngineSupport s = multi->supports(cpc::Cascade());
     CHECK(s.maps);
     CHECK_FALSE(s.curvature);
     CHECK(s.orientation);
@@ -347,4 +350,50 @@ TEST_CASE("auto's figures are measured once and kept in the cache folder", "[eng
         CHECK(again.reference[m].fixed == Approx(first.reference[m].fixed).epsilon(1e-6).margin(1e-12));
     }
     unsetenv("CPC_CACHE_DIR");
+}
+
+TEST_CASE("the OpenCL table kernels run maps and the curvature density of the graph metric, bit-equal to the "
+          "reference",
+          "[engine][entry][opencl]") {
+    cpc::OpenCLTuning tables;
+    tables.force_tables = true;  // the kernels a GPU runs, on any device
+    std::unique_ptr<cpc::Engine> device;
+    try {
+        device = cpc::make_opencl_engine(-1, tables);
+    } catch (const cpc::Error& e) {
+        cpc_test::cannot_run(std::string("the OpenCL engine: ") + e.what());
+        return;
+    }
+    const cpc::MeshData m = cpc::make_torus(1.0, 0.4, 48, 24);  // positive and negative curvature
+    const FeatureJobs inputs = feature_inputs(m);
+    const auto reference = cpc::make_reference_engine(2);
+    for (bool surface : {false, true}) {
+        for (const cpc::SynthesisInputs* in : {&inputs.maps, &inputs.curvature}) {
+            INFO((surface ? "surface centres, " : "vertex centres, ") << (in == &inputs.maps ? "maps" : "curvature"));
+            cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 21);
+            c.surface_centres = surface;
+            const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
+            REQUIRE(cpc::engine_supports(*device, job));
+            const cpc::FieldData want = cpc::run_synthesis(*reference, 2, m, job, job.cascade, nullptr);
+            const cpc::FieldData got = cpc::run_synthesis(*device, 2, m, job, job.cascade, nullptr);
+            CHECK(got.engine == std::string("opencl"));
+            REQUIRE(want.multipliers > 50);
+            CHECK(got.multipliers == want.multipliers);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            CHECK(got.sums == want.sums);
+            CHECK(got.log_q == want.log_q);
+            // Shares tile the work on the device too.
+            const cpc::FieldData a = cpc::run_synthesis(*device, 2, m, job, job.cascade, nullptr, {0, 2});
+            const cpc::FieldData b = cpc::run_synthesis(*device, 2, m, job, job.cascade, nullptr, {1, 2});
+            bool tiled = true;
+            for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
+            CHECK(tiled);
+        }
+    }
+    // What the table kernels do not walk, or do not draw, goes elsewhere.
+    cpc::Cascade fmm = small_cascade(m, cpc::PatternKind::Disk, 2);
+    fmm.metric = 1;
+    CHECK_FALSE(cpc::engine_supports(*device, cpc::prepare_synthesis(m, fmm, inputs.maps, 1.0)));
+    CHECK_FALSE(cpc::engine_supports(
+        *device, cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 2), inputs.oriented, 1.0)));
 }

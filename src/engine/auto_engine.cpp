@@ -127,7 +127,7 @@ public:
         }
         return text;
     }
-    EngineSupport supports() const override { return reference_->supports(); }
+    EngineSupport supports(const Cascade& cascade) const override { return reference_->supports(cascade); }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
                          const WorkShare& share) override {
@@ -156,7 +156,7 @@ private:
     }
 
     Engine& pick(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, bool oriented) {
-        const EngineSupport s = device_->supports();
+        const EngineSupport s = device_->supports(cascade);
         if ((cascade.maps && !s.maps) || (cascade.curvature && !s.curvature) || (oriented && !s.orientation))
             return *reference_;
         const int m = cascade.metric >= 0 && cascade.metric < 3 ? cascade.metric : 0;

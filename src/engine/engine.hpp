@@ -60,9 +60,9 @@ public:
     // Throws cpc::Error (CANCELLED when progress asks to stop).
     virtual FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
                                  const WorkShare& share = WorkShare()) = 0;
-    // What it runs beyond a plain cascade (none unless it says so).
-    virtual EngineSupport supports() const { return {}; }
-    // Oriented patterns, where supports().orientation; others throw INTERNAL.
+    // What it runs of this cascade beyond a plain one (none unless it says so).
+    virtual EngineSupport supports(const Cascade&) const { return {}; }
+    // Oriented patterns, where supports(cascade).orientation; others throw INTERNAL.
     virtual FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                                           const ProgressFn& progress, const WorkShare& share = WorkShare());
 };

@@ -26,10 +26,10 @@ public:
     }
 
     // What every one of its engines supports.
-    EngineSupport supports() const override {
+    EngineSupport supports(const Cascade& cascade) const override {
         EngineSupport all{true, true, true};
         for (const auto& e : engines_) {
-            const EngineSupport s = e->supports();
+            const EngineSupport s = e->supports(cascade);
             all.maps &= s.maps, all.curvature &= s.curvature, all.orientation &= s.orientation;
         }
         return all;

@@ -50,7 +50,7 @@ public:
                                       [&]() { return std::make_shared<FrontWorker>(mesh, cascade); });
     }
     // Maps and the curvature density are drawn by the shared CPU enumeration (visit_multipliers).
-    EngineSupport supports() const override { return {true, true, true}; }
+    EngineSupport supports(const Cascade&) const override { return {true, true, true}; }
     FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                                   const ProgressFn& progress, const WorkShare& share) override {
         return cpc::synthesise_oriented(mesh, cascade, orientation, threads_, progress, share);

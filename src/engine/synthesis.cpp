@@ -169,7 +169,7 @@ SynthesisJob prepare_synthesis(const MeshData& mesh, const Cascade& resolved, co
 }
 
 bool engine_supports(const Engine& engine, const SynthesisJob& job) {
-    const EngineSupport s = engine.supports();
+    const EngineSupport s = engine.supports(job.cascade);
     return (!job.cascade.maps || s.maps) && (!job.cascade.curvature || s.curvature) &&
            (!job.orientation || s.orientation);
 }

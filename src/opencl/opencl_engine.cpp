@@ -143,6 +143,8 @@ public:
         const Buffer& sums = outputs.sums;
 
         if (dense_workers_ > 0) {
+            if (cascade.maps || cascade.curvature)  // supports() sends these to the table kernels or elsewhere
+                fail(CPC_ERROR_INTERNAL, "the dense kernel draws plain cascades only");
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
@@ -153,41 +155,59 @@ public:
 
         // Per-front tables: the multipliers drawn first, laid out along the Morton curve
         // (triangles by their first corner), so consecutive fronts share cached data.
-        if (count_host.empty()) {
-            count_host.resize(items);
-            read(counts, count_host.data(), sizeof(uint32_t) * items);
+        std::vector<float> radius_host;
+        Buffer seed_vertex, seed_dist, radius, inv_radius, log_w;
+        uint32_t M = 0;
+        if (cascade.maps || cascade.curvature) {
+            // Local parameters and kept candidates: drawn on the host by the reference's own
+            // enumeration, the fronts on the device.
+            HostDraws d = draw_on_host(mesh, cascade, dm, share);
+            M = uint32_t(d.radius.size());
+            radius_host = d.radius;
+            if (M > 0) {
+                const cl_mem_flags in = CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR;
+                seed_vertex = buffer(in, sizeof(uint32_t) * d.seed_vertex.size(), d.seed_vertex.data());
+                seed_dist = buffer(in, sizeof(float) * d.seed_dist.size(), d.seed_dist.data());
+                radius = buffer(in, sizeof(float) * M, d.radius.data());
+                inv_radius = buffer(in, sizeof(float) * M, d.inv_radius.data());
+                log_w = buffer(in, sizeof(float) * M, d.log_w.data());
+            }
+        } else {
+            if (count_host.empty()) {
+                count_host.resize(items);
+                read(counts, count_host.data(), sizeof(uint32_t) * items);
+            }
+            std::vector<uint32_t> offsets(items);
+            uint64_t total = 0;
+            for (uint32_t k = 0; k < items; ++k) {
+                const uint32_t item = surface ? dm.triangle_order[k] : k;
+                offsets[item] = uint32_t(total);
+                total += count_host[item];
+            }
+            if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
+            M = uint32_t(total);
+            radius_host.resize(M);
+            if (M > 0) {
+                Buffer offsets_buffer =
+                    buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, offsets.data());
+                seed_vertex = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * 3 * size_t(M), nullptr);
+                seed_dist = buffer(CL_MEM_READ_WRITE, sizeof(float) * 3 * size_t(M), nullptr);
+                radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+                inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+                log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+                set_args(draw_, items, draws.surface, draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                         dm.positions.get(), dm.triangles.get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
+                         counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(), radius.get(),
+                         inv_radius.get(), log_w.get());
+                launch(draw_, items);
+                read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
+            }
         }
-        std::vector<uint32_t> offsets(items);
-        uint64_t total = 0;
-        for (uint32_t k = 0; k < items; ++k) {
-            const uint32_t item = surface ? dm.triangle_order[k] : k;
-            offsets[item] = uint32_t(total);
-            total += count_host[item];
-        }
-        if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
-        const uint32_t M = uint32_t(total);
         out.multipliers = M;
         const cl_long zero = 0;
         check(clEnqueueFillBuffer(queue_.get(), sums.get(), &zero, sizeof zero, 0, sizeof(cl_long) * n, 0, nullptr,
                                   nullptr),
               "clEnqueueFillBuffer");
-        std::vector<float> radius_host(M);
-        Buffer seed_vertex, seed_dist, radius, inv_radius, log_w;
-        if (M > 0) {
-            Buffer offsets_buffer =
-                buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, offsets.data());
-            seed_vertex = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * 3 * size_t(M), nullptr);
-            seed_dist = buffer(CL_MEM_READ_WRITE, sizeof(float) * 3 * size_t(M), nullptr);
-            radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-            inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-            log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-            set_args(draw_, items, draws.surface, draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
-                     dm.positions.get(), dm.triangles.get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
-                     counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(), radius.get(),
-                     inv_radius.get(), log_w.get());
-            launch(draw_, items);
-            read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
-        }
 
         // Classes by table capacity: about twice the expected ball, a power of two.  The largest
         // holds the whole mesh with room to spare for a work-group's reservations in flight.
@@ -255,7 +275,47 @@ public:
         return finish(out, dm, cascade, sums, totals, false, t0, progress);
     }
 
+    // Maps and the curvature density: their multipliers are drawn on the host for the table
+    // kernels, which walk the graph metric; the dense kernel draws plain cascades only.
+    EngineSupport supports(const Cascade& cascade) const override {
+        const bool tables = dense_workers_ == 0 && cascade.metric == 0;
+        return {tables, tables, false};
+    }
+
 private:
+    // Multipliers in the table kernels' layout: three seeds (internal vertices) each, then r, 1/r, ln W.
+    struct HostDraws {
+        std::vector<uint32_t> seed_vertex;
+        std::vector<float> seed_dist, radius, inv_radius, log_w;
+    };
+
+    // The share's multipliers as the reference enumerates them (visit_multipliers), items along
+    // the Morton curve as the device draws them.
+    static HostDraws draw_on_host(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm,
+                                  const WorkShare& share) {
+        HostDraws d;
+        std::vector<uint32_t> internal(dm.n);
+        for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_index[v]] = v;
+        const bool surface = cascade.surface_centres;
+        const std::pair<std::size_t, std::size_t> range = share_items(mesh, cascade, share);
+        const uint32_t items = surface ? dm.t : dm.n;
+        for (uint32_t k = 0; k < items; ++k) {
+            const uint32_t item = surface ? dm.triangle_order[k] : dm.input_index[k];
+            if (item < range.first || item >= range.second) continue;
+            visit_multipliers(mesh, cascade, item, [&](const kc::cpc_seeds& s, const Multiplier& m) {
+                for (uint32_t i = 0; i < 3; ++i) {
+                    d.seed_vertex.push_back(i < s.count ? internal[s.vertex[i]] : 0xffffffffu);  // CPC_EMPTY
+                    d.seed_dist.push_back(i < s.count ? s.dist[i] : 0.0f);
+                }
+                d.radius.push_back(m.radius);
+                d.inv_radius.push_back(m.inv_radius);
+                d.log_w.push_back(m.log_w);
+            });
+        }
+        if (d.radius.size() >= (std::size_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
+        return d;
+    }
+
     // What the multipliers are drawn from, as the kernels take it.
     struct Draws {
         cl_int surface;
