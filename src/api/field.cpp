@@ -11,7 +11,6 @@
 #include "io/atomic_file.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
-#include "mesh/maps.hpp"
 #include "util/percentile.hpp"
 
 namespace {
