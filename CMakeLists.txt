@@ -69,11 +69,15 @@ add_library(cpc_core OBJECT
   src/engine/reference_engine.cpp
   src/engine/orientation.cpp
   src/engine/multi_engine.cpp
+  src/engine/synthesis.cpp
+  src/engine/auto_engine.cpp
   src/mesh/blocks.cpp
   src/mesh/pack.cpp
   src/mesh/normals.cpp
   src/opencl/runtime.cpp
   src/opencl/program.cpp
+  src/opencl/handles.cpp
+  src/opencl/device_mesh.cpp
   src/opencl/opencl_engine.cpp
   ${CPC_KERNELS_CPP}
   src/io/atomic_file.cpp
