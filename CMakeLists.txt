@@ -83,11 +83,15 @@ add_library(cpc_core OBJECT
   src/io/png_writer.cpp
   src/io/gltf_writer.cpp
   src/bake/uv_islands.cpp
+  src/bake/charts.cpp
+  src/bake/flattening.cpp
+  src/bake/packing.cpp
+  src/bake/measure.cpp
   src/bake/atlas.cpp
   src/bake/texel_map.cpp
   src/bake/bake.cpp
-  src/bake/exr_writer.cpp
-  src/bake/preview.cpp
+  src/io/exr_writer.cpp
+  src/io/preview.cpp
   src/api/fit.cpp
   src/fit/disk_covariance.cpp
   src/fit/laws.cpp

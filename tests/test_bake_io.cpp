@@ -24,7 +24,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 
-#include "bake/exr_writer.hpp"
+#include "io/exr_writer.hpp"
 #include "io/obj_writer.hpp"
 #include "io/ply_writer.hpp"
 #include "io/png_writer.hpp"
@@ -125,8 +125,8 @@ std::map<std::string, std::vector<float>> test_channels(int width, int height) {
     return channels;
 }
 
-std::vector<cpc::bake::ExrChannel> views_of(const std::map<std::string, std::vector<float>>& channels) {
-    std::vector<cpc::bake::ExrChannel> views;
+std::vector<cpc::ExrChannel> views_of(const std::map<std::string, std::vector<float>>& channels) {
+    std::vector<cpc::ExrChannel> views;
     for (const auto& [name, values] : channels) views.push_back({name, values.data()});
     return views;
 }
@@ -139,7 +139,7 @@ TEST_CASE("EXR atlases read back with their channels, size and compression", "[e
     const auto channels = test_channels(width, height);
     for (bool half : {false, true}) {
         const std::string path = dir + (half ? "/half.exr" : "/float.exr");
-        cpc::bake::write_exr(path, width, height, views_of(channels), half);
+        cpc::write_exr(path, width, height, views_of(channels), half);
         const ExrImage image = read_exr(path);
         CHECK(image.width == width);
         CHECK(image.height == height);
@@ -167,7 +167,7 @@ TEST_CASE("EXR rows are stored top to bottom as given", "[exr]") {
     const std::string dir = cpc_test::temp_dir("exr-rows");
     std::vector<float> y(4 * 3);
     for (std::size_t i = 0; i < y.size(); ++i) y[i] = float(i);
-    cpc::bake::write_exr(dir + "/rows.exr", 4, 3, {{"Y", y.data()}}, false);
+    cpc::write_exr(dir + "/rows.exr", 4, 3, {{"Y", y.data()}}, false);
     const ExrImage image = read_exr(dir + "/rows.exr");
     CHECK(image.values.at("Y") == y);
 }
@@ -177,7 +177,7 @@ TEST_CASE("EXR failures leave no file behind and never touch the target", "[exr]
     const auto channels = test_channels(8, 8);
 
     const Outcome missing =
-        outcome_of([&] { cpc::bake::write_exr(dir + "/missing/a.exr", 8, 8, views_of(channels), false); });
+        outcome_of([&] { cpc::write_exr(dir + "/missing/a.exr", 8, 8, views_of(channels), false); });
     CHECK(missing.code == CPC_ERROR_FILE_WRITE);
     CHECK_THAT(missing.message, Catch::Contains("missing"));
     CHECK(entries(dir).empty());
@@ -195,27 +195,27 @@ TEST_CASE("EXR failures leave no file behind and never touch the target", "[exr]
         Outcome failed;
         {
             FileSizeLimit limit(16 * 1024);
-            failed = outcome_of([&] { cpc::bake::write_exr(target, side, side, views_of(big), false); });
+            failed = outcome_of([&] { cpc::write_exr(target, side, side, views_of(big), false); });
         }
         CHECK(failed.code == CPC_ERROR_FILE_WRITE);
         CHECK_THAT(failed.message, Catch::Contains("keep.exr"));
     }
     SECTION("invalid arguments") {
-        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 0, 8, views_of(channels), false); }).code ==
+        CHECK(outcome_of([&] { cpc::write_exr(target, 0, 8, views_of(channels), false); }).code ==
               CPC_ERROR_INVALID_PARAMETER);
-        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {}, false); }).code ==
+        CHECK(outcome_of([&] { cpc::write_exr(target, 8, 8, {}, false); }).code ==
               CPC_ERROR_INVALID_PARAMETER);
         const float* y = channels.at("Y").data();
-        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {{"Y", y}, {"Y", y}}, true); }).code ==
+        CHECK(outcome_of([&] { cpc::write_exr(target, 8, 8, {{"Y", y}, {"Y", y}}, true); }).code ==
               CPC_ERROR_INVALID_PARAMETER);
-        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {{"", y}}, true); }).code ==
+        CHECK(outcome_of([&] { cpc::write_exr(target, 8, 8, {{"", y}}, true); }).code ==
               CPC_ERROR_INVALID_PARAMETER);
-        CHECK(outcome_of([&] { cpc::bake::write_exr(target, 8, 8, {{"Y", nullptr}}, true); }).code ==
+        CHECK(outcome_of([&] { cpc::write_exr(target, 8, 8, {{"Y", nullptr}}, true); }).code ==
               CPC_ERROR_INVALID_PARAMETER);
     }
     SECTION("a directory in the way") {
         fs::create_directory(dir + "/folder.exr");
-        CHECK(outcome_of([&] { cpc::bake::write_exr(dir + "/folder.exr", 8, 8, views_of(channels), false); })
+        CHECK(outcome_of([&] { cpc::write_exr(dir + "/folder.exr", 8, 8, views_of(channels), false); })
                   .code == CPC_ERROR_FILE_WRITE);
         fs::remove(dir + "/folder.exr");
     }

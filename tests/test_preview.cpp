@@ -14,7 +14,7 @@
 
 #include <cpc.h>
 
-#include "bake/preview.hpp"
+#include "io/preview.hpp"
 #include "io/colormap.hpp"
 #include "io/png_writer.hpp"
 #include "mesh/generators.hpp"
@@ -52,17 +52,17 @@ struct Scene {
     cpc::MeshData mesh = cpc::make_icosphere(1.0, 3);
     std::vector<double> uvs = planar_uvs(mesh);
     std::vector<float> texels = half_and_half();
-    cpc::bake::TextureView texture{texels.data(), kTexture, kTexture, -1.0, 1.0};
+    cpc::TextureView texture{texels.data(), kTexture, kTexture, -1.0, 1.0};
 
-    cpc::bake::RgbImage render(int views) const {
-        cpc::bake::PreviewOptions options;
+    cpc::RgbImage render(int views) const {
+        cpc::PreviewOptions options;
         options.view_size = kViewSize;
         options.views = views;
-        return cpc::bake::render_preview(mesh, uvs, texture, options);
+        return cpc::render_preview(mesh, uvs, texture, options);
     }
 };
 
-std::array<int, 3> pixel(const cpc::bake::RgbImage& image, int x, int y) {
+std::array<int, 3> pixel(const cpc::RgbImage& image, int x, int y) {
     const uint8_t* p = &image.rgb[3 * (std::size_t(y) * std::size_t(image.width) + std::size_t(x))];
     return {p[0], p[1], p[2]};
 }
@@ -85,7 +85,7 @@ bool is_shaded(const std::array<int, 3>& c, const std::array<uint8_t, 3>& refere
 
 TEST_CASE("the preview shows the mesh on white, coloured by the map and shaded", "[preview]") {
     const Scene scene;
-    const cpc::bake::RgbImage image = scene.render(2);
+    const cpc::RgbImage image = scene.render(2);
     REQUIRE(image.width == 2 * kViewSize);
     REQUIRE(image.height == kViewSize);
     REQUIRE(image.rgb.size() == std::size_t(3 * image.width * image.height));
@@ -159,9 +159,9 @@ TEST_CASE("the preview's PNG reads back with its size and pixels", "[preview][pn
 
 TEST_CASE("the preview refuses sizes out of range", "[preview]") {
     const Scene scene;
-    auto render = [&](int view_size, int views, cpc::bake::TextureView texture, std::vector<double> uvs) {
+    auto render = [&](int view_size, int views, cpc::TextureView texture, std::vector<double> uvs) {
         return code_of([&] {
-            cpc::bake::render_preview(scene.mesh, uvs, texture, cpc::bake::PreviewOptions{view_size, views});
+            cpc::render_preview(scene.mesh, uvs, texture, cpc::PreviewOptions{view_size, views});
         });
     };
     const auto& t = scene.texture;
@@ -315,11 +315,11 @@ Pyramid pyramid(int axis) {
 }  // namespace
 
 TEST_CASE("the preview stands a mesh on the axis asked, and auto finds a base or a relief's thin axis", "[preview][up]") {
-    for (int axis = 0; axis < 3; ++axis) CHECK(cpc::bake::detect_up_axis(pyramid(axis).mesh) == axis);
+    for (int axis = 0; axis < 3; ++axis) CHECK(cpc::detect_up_axis(pyramid(axis).mesh) == axis);
     // A relief: a grid in the xy plane has a thin z.
-    CHECK(cpc::bake::detect_up_axis(cpc::make_grid(2, 2, 16, 16, 0.0, false, 1)) == 2);
+    CHECK(cpc::detect_up_axis(cpc::make_grid(2, 2, 16, 16, 0.0, false, 1)) == 2);
     // A sphere suggests nothing: y, as before.
-    CHECK(cpc::bake::detect_up_axis(cpc::make_icosphere(1.0, 2)) == 1);
+    CHECK(cpc::detect_up_axis(cpc::make_icosphere(1.0, 2)) == 1);
 
     // The y-up pyramid turned to stand on z (y to z, z to -y), shown with up z, is the y-up one shown with up y.
     const Pyramid upright_y = pyramid(1);
@@ -329,23 +329,23 @@ TEST_CASE("the preview stands a mesh on the axis asked, and auto finds a base or
         turned.positions[3 * v + 2] = upright_y.mesh.positions[3 * v + 1];
     }
     const std::vector<float> texels = half_and_half();
-    const cpc::bake::TextureView texture{texels.data(), kTexture, kTexture, -1.0, 1.0};
-    cpc::bake::PreviewOptions options;
+    const cpc::TextureView texture{texels.data(), kTexture, kTexture, -1.0, 1.0};
+    cpc::PreviewOptions options;
     options.view_size = kViewSize;
     options.views = 2;
-    const auto standing = cpc::bake::render_preview(upright_y.mesh, upright_y.uvs, texture, options);
+    const auto standing = cpc::render_preview(upright_y.mesh, upright_y.uvs, texture, options);
     options.up = 2;
-    const auto z_up = cpc::bake::render_preview(turned, upright_y.uvs, texture, options);
+    const auto z_up = cpc::render_preview(turned, upright_y.uvs, texture, options);
     std::size_t differ = 0;
     for (std::size_t i = 0; i < standing.rgb.size(); ++i) differ += std::abs(int(standing.rgb[i]) - int(z_up.rgb[i])) > 1;
     CHECK(differ <= standing.rgb.size() / 1000);
     // Shown with y up, the turned pyramid lies on its side: another picture.
     options.up = 1;
-    const auto lying = cpc::bake::render_preview(turned, upright_y.uvs, texture, options);
+    const auto lying = cpc::render_preview(turned, upright_y.uvs, texture, options);
     std::size_t changed = 0;
     for (std::size_t i = 0; i < standing.rgb.size(); ++i) changed += std::abs(int(standing.rgb[i]) - int(lying.rgb[i])) > 1;
     CHECK(changed > standing.rgb.size() / 10);
     options.up = 3;
-    CHECK(code_of([&] { cpc::bake::render_preview(upright_y.mesh, upright_y.uvs, texture, options); }) ==
+    CHECK(code_of([&] { cpc::render_preview(upright_y.mesh, upright_y.uvs, texture, options); }) ==
           CPC_ERROR_INVALID_PARAMETER);
 }

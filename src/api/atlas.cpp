@@ -9,8 +9,8 @@
 
 #include "api/boundary.hpp"
 #include "bake/atlas.hpp"
-#include "bake/exr_writer.hpp"
-#include "bake/preview.hpp"
+#include "io/exr_writer.hpp"
+#include "io/preview.hpp"
 #include "io/atomic_file.hpp"
 #include "bake/uv_islands.hpp"
 #include "io/colormap.hpp"
@@ -158,7 +158,7 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     const cpc_image_s& image = *images[0];
     const auto [lo, hi] = colour_range(image, o.low_percentile, o.high_percentile);
     const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
-    cpc::bake::TextureView texture;
+    cpc::TextureView texture;
     texture.colours = &map;
     texture.values = image.image.log_q.data();
     texture.width = image.image.width;
@@ -171,11 +171,11 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
         std::tie(texture.green_low, texture.green_high) = colour_range(*images[1], o.low_percentile, o.high_percentile);
         std::tie(texture.blue_low, texture.blue_high) = colour_range(*images[2], o.low_percentile, o.high_percentile);
     }
-    cpc::bake::PreviewOptions po;
+    cpc::PreviewOptions po;
     po.view_size = o.view_size;
     po.views = o.views;
-    po.up = o.up == CPC_UP_AUTO ? cpc::bake::detect_up_axis(*atlas->mesh) : o.up == CPC_UP_X ? 0 : o.up == CPC_UP_Z ? 2 : 1;
-    const cpc::bake::RgbImage rendered = cpc::bake::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
+    po.up = o.up == CPC_UP_AUTO ? cpc::detect_up_axis(*atlas->mesh) : o.up == CPC_UP_X ? 0 : o.up == CPC_UP_Z ? 2 : 1;
+    const cpc::RgbImage rendered = cpc::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
     cpc::write_png(path, rendered.rgb.data(), rendered.width, rendered.height);
 }
 
@@ -416,7 +416,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     const cpc::bake::BakedImage& b = image->image;
     const size_t n = b.log_q.size();
     std::vector<float> q, r, g, bl;
-    std::vector<cpc::bake::ExrChannel> channels;
+    std::vector<cpc::ExrChannel> channels;
     if (o.channels & CPC_EXR_Q) {
         q.resize(n);
         for (size_t i = 0; i < n; ++i) q[i] = float(std::exp(double(b.log_q[i])));
@@ -438,7 +438,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
         channels.push_back({"G", g.data()});
         channels.push_back({"B", bl.data()});
     }
-    cpc::bake::write_exr(path, b.width, b.height, channels, o.half != 0);
+    cpc::write_exr(path, b.width, b.height, channels, o.half != 0);
     CPC_END(nullptr)
 }
 
@@ -507,7 +507,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
         q[k].resize(images[k]->image.log_q.size());
         for (size_t i = 0; i < q[k].size(); ++i) q[k][i] = float(std::exp(double(images[k]->image.log_q[i])));
     }
-    cpc::bake::write_exr(path, red->image.width, red->image.height,
+    cpc::write_exr(path, red->image.width, red->image.height,
                          {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);
     CPC_END(nullptr)
 }

@@ -11,7 +11,7 @@
 #include "io/colormap.hpp"
 #include "mesh/mesh_data.hpp"
 
-namespace cpc::bake {
+namespace cpc {
 
 // ln Q per texel, row 0 at the top (bake/raster.hpp), and the range mapped
 // onto the colour map.
@@ -60,4 +60,4 @@ struct RgbImage {
 RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_uvs,
                         const TextureView& texture, const PreviewOptions& options);
 
-}  // namespace cpc::bake
+}  // namespace cpc

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace cpc::bake {
+namespace cpc {
 
 struct ExrChannel {
     std::string name;    // "Y", "lnq", "R", "G", "B", ...
@@ -21,4 +21,4 @@ struct ExrChannel {
 void write_exr(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels,
                bool half_float);
 
-}  // namespace cpc::bake
+}  // namespace cpc

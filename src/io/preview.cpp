@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "bake/preview.hpp"
+#include "io/preview.hpp"
 
 #include <algorithm>
 #include <array>
@@ -10,7 +10,7 @@
 #include "util/error.hpp"
 #include "util/parallel.hpp"
 
-namespace cpc::bake {
+namespace cpc {
 namespace {
 
 constexpr int kSupersample = 2;     // samples per pixel along each axis, box-filtered down
@@ -423,4 +423,4 @@ int detect_up_axis(const MeshData& mesh) {
     return thinnest;
 }
 
-}  // namespace cpc::bake
+}  // namespace cpc

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "bake/exr_writer.hpp"
+#include "io/exr_writer.hpp"
 
 #include <cerrno>
 #include <cstdio>
@@ -19,7 +19,7 @@
 #include "io/atomic_file.hpp"
 #include "util/error.hpp"
 
-namespace cpc::bake {
+namespace cpc {
 namespace {
 
 // OpenEXR's output stream over the temporary file of write_file_atomically.
@@ -133,4 +133,4 @@ void write_exr(const std::string& path, int width, int height, const std::vector
     });
 }
 
-}  // namespace cpc::bake
+}  // namespace cpc

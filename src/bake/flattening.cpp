@@ -1,0 +1,371 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "bake/flattening.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+#include <utility>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
+#include "util/parallel.hpp"
+
+namespace cpc::bake {
+namespace {
+
+// Charts are checked against a slightly tighter stretch bound than asked for,
+// so that the rounding of rotation, scaling and placement cannot push a
+// triangle over it.
+constexpr double kStretchSafety = 0.995;
+
+struct Scratch {
+    std::vector<int32_t> local_vertex;  // -1 outside the current chart
+    std::vector<int32_t> local_face;
+};
+
+// LSCM with two far-apart vertices pinned; false when the system is singular.
+bool solve_lscm(const Surface& s, const std::vector<uint32_t>& faces, Scratch& scratch, std::vector<Vec2>& uv) {
+    const MeshData& m = s.mesh;
+    std::vector<uint32_t> verts;
+    // The local numbering lives in shared scratch space; clear it on every exit.
+    struct Release {
+        std::vector<int32_t>& local;
+        const std::vector<uint32_t>& verts;
+        ~Release() {
+            for (uint32_t v : verts) local[v] = -1;
+        }
+    } release{scratch.local_vertex, verts};
+    for (uint32_t f : faces)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t v = m.triangles[3 * f + k];
+            if (scratch.local_vertex[v] < 0) {
+                scratch.local_vertex[v] = int32_t(verts.size());
+                verts.push_back(v);
+            }
+        }
+    const auto farthest_from = [&](uint32_t from) {
+        const Vec3 p = position(m, verts[from]);
+        uint32_t best = from;
+        double best_d = -1;
+        for (uint32_t i = 0; i < verts.size(); ++i) {
+            const double d = (position(m, verts[i]) - p).squaredNorm();
+            if (d > best_d) best_d = d, best = i;
+        }
+        return best;
+    };
+    const uint32_t pin_a = farthest_from(0), pin_b = farthest_from(pin_a);
+    const double span = (position(m, verts[pin_a]) - position(m, verts[pin_b])).norm();
+    const Vec2 pinned[2] = {Vec2(0, 0), Vec2(span, 0)};
+
+    std::vector<int32_t> column(verts.size());
+    int32_t free_count = 0;
+    for (uint32_t i = 0; i < verts.size(); ++i) column[i] = (i == pin_a || i == pin_b) ? -1 : free_count++;
+
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(faces.size() * 12);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * Eigen::Index(faces.size()));
+    const auto add = [&](Eigen::Index row, uint32_t local, int coord, double coef) {
+        if (column[local] >= 0)
+            entries.emplace_back(row, 2 * column[local] + coord, coef);
+        else
+            rhs[row] -= coef * pinned[local == pin_a ? 0 : 1][coord];
+    };
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+        const auto q = planar_corners(m, faces[i]);
+        const double twice_area = q[1].x() * q[2].y();
+        const double scale2 = (q[1] - q[0]).squaredNorm() + (q[2] - q[1]).squaredNorm() + (q[0] - q[2]).squaredNorm();
+        // Slivers would dominate the system's conditioning; their shape is
+        // checked afterwards like any other triangle's.
+        const double w = 1.0 / std::sqrt(std::max(twice_area, 1e-8 * scale2));
+        const Eigen::Index re = 2 * Eigen::Index(i), im = re + 1;
+        for (int j = 0; j < 3; ++j) {
+            const Vec2 e = q[(j + 2) % 3] - q[(j + 1) % 3];
+            const double a = e.x() * w, b = e.y() * w;
+            const uint32_t local = uint32_t(scratch.local_vertex[m.triangles[3 * faces[i] + j]]);
+            // (a + ib)(x + iy): the imaginary part of sum W_j U_j vanishes for a conformal map.
+            add(re, local, 0, a);
+            add(re, local, 1, -b);
+            add(im, local, 0, b);
+            add(im, local, 1, a);
+        }
+    }
+    if (free_count == 0 || span <= 0) return false;
+
+    Eigen::SparseMatrix<double> a(rhs.size(), 2 * free_count);
+    a.setFromTriplets(entries.begin(), entries.end());
+    const Eigen::SparseMatrix<double> normal = a.transpose() * a;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+    if (solver.info() != Eigen::Success) return false;
+    const Eigen::VectorXd x = solver.solve(a.transpose() * rhs);
+    if (solver.info() != Eigen::Success || !x.allFinite()) return false;
+
+    std::vector<Vec2> vertex_uv(verts.size());
+    for (uint32_t i = 0; i < verts.size(); ++i)
+        vertex_uv[i] = column[i] >= 0 ? Vec2(x[2 * column[i]], x[2 * column[i] + 1]) : pinned[i == pin_a ? 0 : 1];
+    uv.resize(3 * faces.size());
+    for (std::size_t i = 0; i < faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) uv[3 * i + k] = vertex_uv[scratch.local_vertex[m.triangles[3 * faces[i] + k]]];
+    return true;
+}
+
+bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
+    const double d1 = signed_area(a, b, c), d2 = signed_area(a, b, d);
+    const double d3 = signed_area(c, d, a), d4 = signed_area(c, d, b);
+    return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+}
+
+// Whether the chart's boundary crosses itself: without flips, the only way
+// a flattened chart can overlap itself.
+bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
+    struct Edge {
+        uint64_t key;
+        uint32_t a, b;
+        Vec2 ua, ub;
+    };
+    std::vector<Edge> edges;
+    edges.reserve(3 * c.faces.size());
+    for (std::size_t i = 0; i < c.faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = m.triangles[3 * c.faces[i] + k], b = m.triangles[3 * c.faces[i] + (k + 1) % 3];
+            edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), a, b, c.uv[3 * i + k],
+                             c.uv[3 * i + (k + 1) % 3]});
+        }
+    std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.key < y.key; });
+    std::vector<Edge> boundary;
+    for (std::size_t i = 0; i < edges.size();) {
+        std::size_t j = i;
+        while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+        if (j - i != 2)
+            for (std::size_t k = i; k < j; ++k) boundary.push_back(edges[k]);
+        i = j;
+    }
+    if (boundary.size() < 4) return false;
+    Vec2 lo = boundary[0].ua, hi = lo;
+    for (const Edge& e : boundary) {
+        lo = lo.cwiseMin(e.ua).cwiseMin(e.ub);
+        hi = hi.cwiseMax(e.ua).cwiseMax(e.ub);
+    }
+    // A uniform grid of about one edge per cell keeps the pair tests local.
+    const int cells = std::clamp(int(std::sqrt(double(boundary.size()))), 1, 512);
+    const Vec2 extent = (hi - lo).cwiseMax(Vec2(1e-300, 1e-300));
+    const auto cell_of = [&](double x, double lo_x, double ext) {
+        return std::clamp(int((x - lo_x) / ext * cells), 0, cells - 1);
+    };
+    std::vector<std::vector<uint32_t>> grid(std::size_t(cells) * cells);
+    for (uint32_t i = 0; i < boundary.size(); ++i) {
+        const Edge& e = boundary[i];
+        const int x0 = cell_of(std::min(e.ua.x(), e.ub.x()), lo.x(), extent.x());
+        const int x1 = cell_of(std::max(e.ua.x(), e.ub.x()), lo.x(), extent.x());
+        const int y0 = cell_of(std::min(e.ua.y(), e.ub.y()), lo.y(), extent.y());
+        const int y1 = cell_of(std::max(e.ua.y(), e.ub.y()), lo.y(), extent.y());
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x) grid[std::size_t(y) * cells + x].push_back(i);
+    }
+    for (const auto& cell : grid)
+        for (std::size_t i = 0; i < cell.size(); ++i)
+            for (std::size_t j = i + 1; j < cell.size(); ++j) {
+                const Edge& e = boundary[cell[i]];
+                const Edge& f = boundary[cell[j]];
+                if (e.a == f.a || e.a == f.b || e.b == f.a || e.b == f.b) continue;
+                if (segments_cross(e.ua, e.ub, f.ua, f.ub)) return true;
+            }
+    return false;
+}
+
+// Whether the triangles around some vertex turn through more than a full
+// circle in uv: a fan folded over itself, which no flip reveals and which
+// the boundary test misses at a boundary vertex (its two edges share it).
+bool fan_wraps(const MeshData& m, const Chart& c) {
+    std::vector<std::pair<uint32_t, double>> angles;
+    angles.reserve(3 * c.faces.size());
+    for (std::size_t i = 0; i < c.faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) {
+            const Vec2 a = c.uv[3 * i + (k + 1) % 3] - c.uv[3 * i + k], b = c.uv[3 * i + (k + 2) % 3] - c.uv[3 * i + k];
+            angles.emplace_back(m.triangles[3 * c.faces[i] + k], std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)));
+        }
+    std::sort(angles.begin(), angles.end());
+    for (std::size_t i = 0; i < angles.size();) {
+        double sum = 0;
+        std::size_t j = i;
+        for (; j < angles.size() && angles[j].first == angles[i].first; ++j) sum += angles[j].second;
+        if (sum > 2 * M_PI * (1 + 1e-9)) return true;
+        i = j;
+    }
+    return false;
+}
+
+// Orients the chart counter-clockwise and scales its uv area to its surface
+// area; true when no triangle flips, none stretches beyond the bound, no fan
+// wraps and the boundary does not cross itself.
+bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
+    double uv_area = 0;
+    for (std::size_t i = 0; i < c.faces.size(); ++i)
+        uv_area += signed_area(c.uv[3 * i], c.uv[3 * i + 1], c.uv[3 * i + 2]);
+    if (!(std::abs(uv_area) > 0) || !std::isfinite(uv_area)) return false;
+    if (uv_area < 0)
+        for (Vec2& p : c.uv) p.x() = -p.x();
+    const double scale = std::sqrt(c.area / std::abs(uv_area));
+    for (Vec2& p : c.uv) p *= scale;
+    for (std::size_t i = 0; i < c.faces.size(); ++i) {
+        const double a = signed_area(c.uv[3 * i], c.uv[3 * i + 1], c.uv[3 * i + 2]);
+        if (!(a > 0)) return false;
+        const double ratio = a / m.triangle_areas[c.faces[i]];
+        if (std::max(ratio, 1.0 / ratio) > max_stretch * kStretchSafety) return false;
+    }
+    return !fan_wraps(m, c) && !boundary_crosses_itself(m, c);
+}
+
+// Two halves grown from two far-apart faces, each face going to the seed
+// nearer along the surface; both halves stay edge-connected.
+std::pair<std::vector<uint32_t>, std::vector<uint32_t>> split_chart(const Surface& s,
+                                                                    const std::vector<uint32_t>& faces,
+                                                                    Scratch& scratch) {
+    const auto farthest_from = [&](uint32_t from) {
+        uint32_t best = from;
+        double best_d = -1;
+        for (uint32_t i = 0; i < faces.size(); ++i) {
+            const double d = (s.centroids[faces[i]] - s.centroids[faces[from]]).squaredNorm();
+            if (d > best_d) best_d = d, best = i;
+        }
+        return best;
+    };
+    const uint32_t a = farthest_from(0);
+    uint32_t b = farthest_from(a);
+    if (b == a) b = (a + 1) % uint32_t(faces.size());
+    for (uint32_t i = 0; i < faces.size(); ++i) scratch.local_face[faces[i]] = int32_t(i);
+
+    std::vector<double> dist(faces.size(), INFINITY);
+    std::vector<int8_t> side(faces.size(), -1);
+    using Item = std::pair<double, std::pair<uint32_t, int8_t>>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+    dist[a] = dist[b] = 0;
+    queue.push({0.0, {a, 0}});
+    queue.push({0.0, {b, 1}});
+    while (!queue.empty()) {
+        const auto [d, item] = queue.top();
+        queue.pop();
+        const auto [i, label] = item;
+        if (side[i] >= 0) continue;
+        side[i] = label;
+        for (uint32_t g : s.across[faces[i]]) {
+            if (g == kNone || scratch.local_face[g] < 0) continue;
+            const uint32_t j = uint32_t(scratch.local_face[g]);
+            const double nd = d + (s.centroids[g] - s.centroids[faces[i]]).norm();
+            if (side[j] < 0 && nd < dist[j]) {
+                dist[j] = nd;
+                queue.push({nd, {j, label}});
+            }
+        }
+    }
+    std::pair<std::vector<uint32_t>, std::vector<uint32_t>> halves;
+    for (uint32_t i = 0; i < faces.size(); ++i) {
+        scratch.local_face[faces[i]] = -1;
+        (side[i] == 1 ? halves.second : halves.first).push_back(faces[i]);
+    }
+    return halves;
+}
+
+void flatten(const Surface& s, std::vector<uint32_t> faces, double max_stretch, Scratch& scratch,
+             std::vector<Chart>& out) {
+    Chart c;
+    c.faces = std::move(faces);
+    for (uint32_t f : c.faces) c.area += s.mesh.triangle_areas[f];
+    if (c.faces.size() == 1) {
+        const auto q = planar_corners(s.mesh, c.faces[0]);
+        c.uv.assign(q.begin(), q.end());
+        out.push_back(std::move(c));
+        return;
+    }
+    if (solve_lscm(s, c.faces, scratch, c.uv) && accept_chart(s.mesh, c, max_stretch)) {
+        out.push_back(std::move(c));
+        return;
+    }
+    auto halves = split_chart(s, c.faces, scratch);
+    flatten(s, std::move(halves.first), max_stretch, scratch, out);
+    flatten(s, std::move(halves.second), max_stretch, scratch, out);
+
+}  // namespace
+
+}
+
+// Every grown chart flattened (and split) on all threads, largest first so
+// that no big one is left for the end; the pieces are kept in grown order,
+// so the result does not depend on which thread flattened which.
+std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o) {
+    std::vector<uint32_t> order(grown.size());
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return grown[a].size() > grown[b].size(); });
+    std::vector<std::vector<Chart>> pieces(grown.size());
+    run_chunks(grown.size(), resolve_threads(o.threads), ProgressFn(), [&]() {
+        Scratch scratch;
+        scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
+        scratch.local_face.assign(s.faces, -1);
+        return [&, scratch = std::move(scratch)](std::size_t c) mutable {
+            const uint32_t i = order[c];
+            flatten(s, std::move(grown[i]), o.max_area_stretch, scratch, pieces[i]);
+        };
+    });
+    std::vector<Chart> charts;
+    for (auto& list : pieces)
+        for (Chart& c : list) charts.push_back(std::move(c));
+    return charts;
+}
+
+// Faces without area join a chart holding one of their vertices, at that
+
+// chart's uvs (corners it lacks sit on a corner it has); those touching no
+// chart become charts of their own, collapsed to a point.
+void attach_degenerate(const Surface& s, std::vector<Chart>& charts) {
+    const MeshData& m = s.mesh;
+    const std::size_t n = m.vertex_count();
+    std::vector<uint32_t> first_chart(n, kNone);
+    for (uint32_t c = 0; c < charts.size(); ++c)
+        for (uint32_t f : charts[c].faces)
+            for (int k = 0; k < 3; ++k) {
+                uint32_t& slot = first_chart[m.triangles[3 * f + k]];
+                if (slot == kNone) slot = c;
+            }
+    std::vector<std::vector<uint32_t>> joining(charts.size());
+    std::vector<uint32_t> alone;
+    for (uint32_t t = 0; t < s.faces; ++t) {
+        if (s.measured[t]) continue;
+        uint32_t c = kNone;
+        for (int k = 0; k < 3 && c == kNone; ++k) c = first_chart[m.triangles[3 * t + k]];
+        (c == kNone ? alone : joining[c]).push_back(t);
+    }
+    std::vector<Vec2> vertex_uv(n);
+    std::vector<uint8_t> known(n, 0);
+    for (uint32_t c = 0; c < charts.size(); ++c) {
+        if (joining[c].empty()) continue;
+        Chart& chart = charts[c];
+        const std::size_t own = chart.faces.size();
+        for (std::size_t i = 0; i < own; ++i)
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t v = m.triangles[3 * chart.faces[i] + k];
+                vertex_uv[v] = chart.uv[3 * i + k];
+                known[v] = 1;
+            }
+        for (uint32_t t : joining[c]) {
+            Vec2 anchor(0, 0);
+            for (int k = 2; k >= 0; --k)
+                if (known[m.triangles[3 * t + k]]) anchor = vertex_uv[m.triangles[3 * t + k]];
+            chart.faces.push_back(t);
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t v = m.triangles[3 * t + k];
+                chart.uv.push_back(known[v] ? vertex_uv[v] : anchor);
+            }
+        }
+        for (std::size_t i = 0; i < own; ++i)
+            for (int k = 0; k < 3; ++k) known[m.triangles[3 * chart.faces[i] + k]] = 0;
+    }
+    for (uint32_t t : alone) {
+        Chart c;
+        c.faces = {t};
+        c.uv.assign(3, Vec2(0, 0));
+        charts.push_back(std::move(c));
+    }
+}
+
+}  // namespace cpc::bake

@@ -1,0 +1,398 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "bake/packing.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <climits>
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "bake/chart_geometry.hpp"
+#include "util/error.hpp"
+#include "util/parallel.hpp"
+
+namespace cpc::bake {
+namespace {
+
+// ---------------------------------------------------------------------------
+// Orientation: the chart turned to the smallest bounding rectangle of its
+// convex hull (rotating calipers over the hull's edges), moved to the origin.
+
+std::vector<Vec2> convex_hull(std::vector<Vec2> p) {
+    std::sort(p.begin(), p.end(), [](const Vec2& a, const Vec2& b) {
+        return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+    });
+    p.erase(std::unique(p.begin(), p.end()), p.end());
+    if (p.size() < 3) return p;
+    std::vector<Vec2> hull(2 * p.size());
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        while (k >= 2 && signed_area(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+        hull[k++] = p[i];
+    }
+    for (std::size_t i = p.size() - 1, lower = k + 1; i-- > 0;) {
+        while (k >= lower && signed_area(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+        hull[k++] = p[i];
+    }
+    hull.resize(k - 1);
+    return hull;
+}
+
+struct Shape {
+    std::vector<Vec2> uv;  // corners, in surface units, with the bounding box at the origin
+    double width = 0, height = 0;
+};
+
+Shape orient(const Chart& c) {
+    const std::vector<Vec2> hull = convex_hull(c.uv);
+    Vec2 axis(1, 0);
+    double best = INFINITY;
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+        const Vec2 e = hull[(i + 1) % hull.size()] - hull[i];
+        if (!(e.norm() > 0)) continue;
+        const Vec2 d = e.normalized(), n(-d.y(), d.x());
+        double lo_d = INFINITY, hi_d = -INFINITY, lo_n = INFINITY, hi_n = -INFINITY;
+        for (const Vec2& p : hull) {
+            lo_d = std::min(lo_d, p.dot(d)), hi_d = std::max(hi_d, p.dot(d));
+            lo_n = std::min(lo_n, p.dot(n)), hi_n = std::max(hi_n, p.dot(n));
+        }
+        const double area = (hi_d - lo_d) * (hi_n - lo_n);
+        if (area < best) best = area, axis = d;
+    }
+    const Vec2 normal(-axis.y(), axis.x());
+    Shape s;
+    s.uv.reserve(c.uv.size());
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+    for (const Vec2& p : c.uv) {
+        const Vec2 r(p.dot(axis), p.dot(normal));  // a rotation: the chart keeps its orientation
+        s.uv.push_back(r);
+        lo = lo.cwiseMin(r), hi = hi.cwiseMax(r);
+    }
+    for (Vec2& p : s.uv) p -= lo;
+    s.width = hi.x() - lo.x();
+    s.height = hi.y() - lo.y();
+    return s;
+}
+
+// ---------------------------------------------------------------------------
+// Packing: each chart's texel coverage, grown by the padding, dropped onto a
+// skyline at the rotation and column where its top ends lowest.  Texel rows
+// count upwards from v = 0 here.
+
+struct Grid {
+    int width = 0, height = 0;
+    std::vector<uint8_t> cells;  // row-major, row 0 at the bottom
+    uint8_t at(int x, int y) const { return cells[std::size_t(y) * width + x]; }
+};
+
+// Texel coordinates of a corner at the given scale: half a texel in from the
+// grid's corner so that no edge touches the grid's border.
+Vec2 to_texels(const Vec2& uv, double scale) { return uv * scale + Vec2(0.5, 0.5); }
+
+// The same point in a grid turned `turns` quarter turns counter-clockwise;
+// grid texel (x, y) goes to (h - 1 - y, x), so the coverage turns exactly.
+Vec2 turn(Vec2 p, int turns, int width, int height) {
+    for (int i = 0; i < turns; ++i) {
+        p = Vec2(height - p.y(), p.x());
+        std::swap(width, height);
+    }
+    return p;
+}
+
+Grid coverage(const Shape& shape, double scale) {
+    Grid g;
+    g.width = int(std::floor(shape.width * scale + 0.5)) + 1;
+    g.height = int(std::floor(shape.height * scale + 0.5)) + 1;
+    g.cells.assign(std::size_t(g.width) * g.height, 0);
+    for (std::size_t i = 0; i < shape.uv.size(); i += 3) {
+        Pixel t[3];
+        for (int k = 0; k < 3; ++k) {
+            const Vec2 p = to_texels(shape.uv[i + k], scale);
+            t[k] = {p.x(), p.y()};
+        }
+        touched_texels(t, g.width, g.height, [&](int x, int y) { g.cells[std::size_t(y) * g.width + x] = 1; });
+    }
+    return g;
+}
+
+Grid quarter_turn(const Grid& g) {
+    Grid r;
+    r.width = g.height;
+    r.height = g.width;
+    r.cells.assign(g.cells.size(), 0);
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x < g.width; ++x)
+            if (g.at(x, y)) r.cells[std::size_t(x) * r.width + (g.height - 1 - y)] = 1;
+    return r;
+}
+
+// The coverage grown by `padding` texels right and up, as column spans
+// [bottom, top).  Two such footprints are disjoint exactly when their
+// coverages are more than `padding` texels apart.
+struct Footprint {
+    int width = 0, top_max = 0;
+    std::vector<int> bottom, top;  // bottom INT_MAX for an empty column
+};
+
+Footprint footprint(const Grid& g, int padding) {
+    std::vector<int> low(g.width, INT_MAX), high(g.width, -1);
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x < g.width; ++x)
+            if (g.at(x, y)) low[x] = std::min(low[x], y), high[x] = std::max(high[x], y);
+    Footprint f;
+    f.width = g.width + padding;
+    f.bottom.assign(f.width, INT_MAX);
+    f.top.assign(f.width, INT_MIN);
+    for (int x = 0; x < g.width; ++x) {
+        if (high[x] < 0) continue;
+        for (int c = x; c <= x + padding; ++c) {
+            f.bottom[c] = std::min(f.bottom[c], low[x]);
+            f.top[c] = std::max(f.top[c], high[x] + padding + 1);
+        }
+    }
+    for (int c = 0; c < f.width; ++c) f.top_max = std::max(f.top_max, f.top[c]);
+    return f;
+}
+
+struct Placement {
+    int turns = 0, x = 0, y = 0;  // grid origin in atlas texels
+    int grid_width = 0, grid_height = 0;  // unturned
+};
+
+// The rows taken in each column, as sorted disjoint spans [low, high): the
+// footprints placed so far and the border below row `padding`.  A chart may
+// land in any gap that holds it, not only on top of the others.
+class Columns {
+public:
+    Columns(int resolution, int padding)
+        : resolution_(resolution), taken_(resolution, std::vector<Span>{{0, padding}}) {}
+
+    // The lowest row at which the footprint fits with its left column at x,
+    // or INT_MAX when it does not fit with its top below `limit`.
+    int lowest_fit(const Footprint& f, int x, int limit) const {
+        int y = 0, passed = 0, c = 0;
+        while (passed < f.width) {
+            if (f.bottom[c] != INT_MAX) {
+                const int low = y + f.bottom[c], high = y + f.top[c];
+                const std::vector<Span>& spans = taken_[x + c];
+                const auto hit = std::upper_bound(spans.begin(), spans.end(), low,
+                                                  [](int row, const Span& s) { return row < s.high; });
+                if (hit != spans.end() && hit->low < high) {
+                    y = hit->high - f.bottom[c];  // the lowest row clearing this span
+                    if (y + f.top_max >= limit) return INT_MAX;
+                    passed = 0;
+                    continue;  // the same column again: the next span may block too
+                }
+            }
+            ++passed;
+            c = c + 1 == f.width ? 0 : c + 1;
+        }
+        return y;
+    }
+
+    void place(const Footprint& f, int x, int y) {
+        for (int c = 0; c < f.width; ++c)
+            if (f.bottom[c] != INT_MAX) insert(taken_[x + c], {y + f.bottom[c], y + f.top[c]});
+    }
+
+    int resolution() const { return resolution_; }
+
+private:
+    struct Span {
+        int low, high;
+    };
+
+    static void insert(std::vector<Span>& spans, Span s) {
+        auto first = std::lower_bound(spans.begin(), spans.end(), s.low,
+                                      [](const Span& t, int row) { return t.high < row; });
+        auto last = first;
+        while (last != spans.end() && last->low <= s.high) {
+            s.low = std::min(s.low, last->low);
+            s.high = std::max(s.high, last->high);
+            ++last;
+        }
+        first = spans.erase(first, last);
+        spans.insert(first, s);
+    }
+
+    int resolution_;
+    std::vector<std::vector<Span>> taken_;
+};
+
+// Where a chart goes: the lowest top over its four turns and the columns
+// searched, the first (turn, column) among equals.
+struct Spot {
+    int top = INT_MAX, turns = -1, x = 0, y = 0;
+};
+
+// Columns from, from + step, ... below `to` of one turn.
+struct Window {
+    int from = 0, to = 0, step = 1;
+};
+
+constexpr int kSegments = 8;        // pieces of each turn's window searched as separate tasks
+constexpr int kParallelWidth = 24;  // narrower footprints are searched on one thread: too quick to share
+constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
+
+// The best spot of each turn within its window, searched in segments on all
+// threads, each pruned by the best top any has found so far.  Only strictly
+// worse candidates are pruned, so every turn holding the overall best top
+// reports its first column with it, whichever thread searched what; turns
+// reporting worse tops may or may not (the callers ignore them).
+std::array<Spot, 4> search_windows(const Columns& columns, const Footprint prints[4], const Window windows[4],
+                                   int threads) {
+    std::atomic<int> global{INT_MAX};
+    Spot found[4][kSegments];
+    const auto search = [&](std::size_t task) {
+        const int turns = int(task / kSegments), segment = int(task % kSegments);
+        const Footprint& f = prints[turns];
+        const Window& w = windows[turns];
+        if (w.to <= w.from) return;
+        const int count = (w.to - w.from + w.step - 1) / w.step, share = (count + kSegments - 1) / kSegments;
+        Spot& best = found[turns][segment];
+        for (int i = segment * share; i < std::min(count, (segment + 1) * share); ++i) {
+            const int x = w.from + i * w.step;
+            const int g = global.load(std::memory_order_relaxed);
+            const int y = columns.lowest_fit(f, x, std::min(best.top, g == INT_MAX ? INT_MAX : g + 1));
+            if (y == INT_MAX) continue;
+            best = {y + f.top_max, turns, x, y};
+            for (int seen = g; best.top < seen && !global.compare_exchange_weak(seen, best.top);) {
+            }
+        }
+    };
+    const bool wide = prints[0].width >= kParallelWidth && prints[1].width >= kParallelWidth;
+    run_chunks(4 * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
+    std::array<Spot, 4> best;
+    int overall = INT_MAX;
+    for (int turns = 0; turns < 4; ++turns) {
+        for (int segment = 0; segment < kSegments; ++segment)
+            if (found[turns][segment].top < best[turns].top) best[turns] = found[turns][segment];
+        overall = std::min(overall, best[turns].top);
+    }
+    for (Spot& b : best)
+        if (b.top != overall) b = Spot{};  // found or not depending on timing: dropped
+    return best;
+}
+
+// A coarse pass over every turn's columns, then every column around the
+// turns that came out best: the search costs a few hundred fits per chart
+// whatever its width, and the same on any thread count.
+Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, int threads) {
+    Window coarse[4], fine[4];
+    for (int turns = 0; turns < 4; ++turns)
+        coarse[turns] = {padding, columns.resolution() - prints[turns].width + 1,
+                         std::max(1, prints[turns].width / kCoarseSteps)};
+    const std::array<Spot, 4> rough = search_windows(columns, prints, coarse, threads);
+    for (int turns = 0; turns < 4; ++turns) {
+        const Window& c = coarse[turns];
+        if (rough[turns].turns >= 0)
+            fine[turns] = {std::max(c.from, rough[turns].x - c.step + 1), std::min(c.to, rough[turns].x + c.step), 1};
+    }
+    const std::array<Spot, 4> exact = search_windows(columns, prints, fine, threads);
+    Spot spot;
+    for (const Spot& s : exact)
+        if (s.top < spot.top) spot = s;
+    return spot;
+}
+
+// Packs all charts at `scale` texels per surface unit into a strip as wide
+// as the square and unbounded upwards; returns the rows used.
+int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
+         int padding, int threads, std::vector<Placement>& placements) {
+    Columns columns(resolution, padding);
+    placements.assign(shapes.size(), Placement{});
+    int height = padding;
+    for (uint32_t c : order) {
+        Grid grid = coverage(shapes[c], scale);
+        Placement& p = placements[c];
+        p.grid_width = grid.width;
+        p.grid_height = grid.height;
+        Footprint prints[4];
+        for (int turns = 0; turns < 4; ++turns) {
+            if (turns > 0) grid = quarter_turn(grid);
+            prints[turns] = footprint(grid, padding);
+        }
+        const Spot spot = best_spot(columns, prints, padding, threads);
+        if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
+        columns.place(prints[spot.turns], spot.x, spot.y);
+        p.turns = spot.turns;
+        p.x = spot.x;
+        p.y = spot.y;
+        height = std::max(height, spot.top);
+    }
+    return height;
+}
+
+// The largest scale (texels per surface unit) found at which the charts fit
+// the square: a few steps of the used strip height's square-root law (the
+// packed area grows with the square of the scale), then bisection.
+double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double area,
+                 const AtlasOptions& o, std::vector<Placement>& placements) {
+    const double full = o.resolution / std::sqrt(area);  // every texel covered: an upper bound
+    double lo = 0, hi = full, scale = 0.75 * full;
+    std::vector<Placement> trial;
+    const auto attempt = [&](double s) {
+        const int used = pack(shapes, order, s, o.resolution, o.padding, resolve_threads(o.threads), trial);
+        if (used <= o.resolution) {
+            if (s > lo) lo = s, placements = trial;
+        } else {
+            hi = std::min(hi, s);
+        }
+        return used;
+    };
+    for (int i = 0; i < 3; ++i) {
+        const int used = attempt(scale);
+        double next = used == INT_MAX ? 0.5 * scale : scale * std::sqrt(double(o.resolution) / used);
+        if (lo > 0 && !(next > lo && next < hi)) next = std::sqrt(lo * hi);
+        scale = next;
+    }
+    for (int i = 0; i < 40 && lo == 0; ++i) attempt(scale *= 0.7);
+    if (lo == 0)
+        fail(CPC_ERROR_INVALID_PARAMETER, "atlas: " + std::to_string(shapes.size()) +
+                                              " charts do not fit a " + std::to_string(o.resolution) +
+                                              "-texel square with padding " + std::to_string(o.padding));
+    // The used height is not monotonic in the scale; every fitting try counts.
+    for (int i = 0; i < 5; ++i) attempt(std::sqrt(lo * hi));
+    return lo;
+}
+
+}  // namespace
+
+void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, std::vector<double>& corner_uvs,
+                 std::vector<uint32_t>& triangle_chart) {
+    std::vector<Shape> shapes;
+    shapes.reserve(charts.size());
+    double area = 0;
+    for (const Chart& c : charts) {
+        shapes.push_back(orient(c));
+        area += c.area;
+    }
+    if (!(area > 0)) area = 1;  // only point charts: any scale packs them
+    // Largest first, by the longer side of the bounding box, so that small
+    // charts fill the gaps the large ones leave.
+    std::vector<uint32_t> order(charts.size());
+    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+        return std::max(shapes[a].width, shapes[a].height) > std::max(shapes[b].width, shapes[b].height);
+    });
+    std::vector<Placement> placements;
+    const double scale = fit_scale(shapes, order, area, options, placements);
+
+    const double texel = 1.0 / options.resolution;
+    for (uint32_t c = 0; c < charts.size(); ++c) {
+        const Placement& p = placements[c];
+        for (std::size_t i = 0; i < charts[c].faces.size(); ++i) {
+            const uint32_t t = charts[c].faces[i];
+            triangle_chart[t] = c;
+            for (int k = 0; k < 3; ++k) {
+                const Vec2 q = turn(to_texels(shapes[c].uv[3 * i + k], scale), p.turns, p.grid_width, p.grid_height);
+                corner_uvs[6 * t + 2 * k] = std::clamp((p.x + q.x()) * texel, 0.0, 1.0);
+                corner_uvs[6 * t + 2 * k + 1] = std::clamp((p.y + q.y()) * texel, 0.0, 1.0);
+            }
+        }
+    }
+}
+
+}  // namespace cpc::bake
