@@ -5,6 +5,7 @@
 // own uvs.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -354,4 +355,46 @@ TEST_CASE("measure_atlas on spot's own uvs", "[atlas][shared]") {
     CHECK(q.angle_stretch_mean < 5.0);
     CHECK(q.efficiency > 0.2);
     CHECK(q.efficiency < 1.0);
+}
+
+TEST_CASE("atlas building reports progress from inside its loops and stops there when cancelled", "[atlas][cancel]") {
+    const MeshData m = cpc::make_torus(1.0, 0.3, 96, 48);  // 9,216 faces
+    AtlasOptions o;
+    o.resolution = 512;
+    o.padding = 2;
+    std::vector<double> seen;
+    o.progress = [&](double f) {
+        seen.push_back(f);
+        return false;
+    };
+    const Atlas full = cpc::bake::generate_atlas(m, o);
+    REQUIRE(!seen.empty());
+    CHECK(seen.back() == 1.0);
+    for (std::size_t i = 1; i < seen.size(); ++i) REQUIRE(seen[i] >= seen[i - 1]);
+    // The phases' shares: growing [0, 0.05), flattening [0.05, 0.3),
+    // packing [0.3, 0.9), measuring [0.9, 1).  Each reports from inside its loop.
+    const auto reports_in = [&](double from, double to) {
+        return std::count_if(seen.begin(), seen.end(), [&](double f) { return f >= from && f < to; });
+    };
+    CHECK(reports_in(0.0, 0.05) >= 3);   // every 4,096 seeds
+    CHECK(reports_in(0.05, 0.3) >= 3);   // as grown charts are flattened
+    CHECK(reports_in(0.3, 0.9) >= 8 * full.quality.charts);  // every chart placed, in each of eight trials
+    CHECK(reports_in(0.9, 1.0) >= 4);    // every 4,096 triangles, stretch and texels
+
+    for (const double threshold : {0.01, 0.1, 0.5, 0.95}) {
+        INFO("cancelled at " << threshold);
+        std::size_t calls_after = 0;
+        double stopped_at = -1;
+        o.progress = [&](double f) {
+            if (stopped_at >= 0) ++calls_after;
+            if (stopped_at < 0 && f >= threshold) stopped_at = f;
+            return stopped_at >= 0;
+        };
+        CHECK(code_of([&] { cpc::bake::generate_atlas(m, o); }) == CPC_ERROR_CANCELLED);
+        CHECK(calls_after == 0);  // the first answer stops it
+        // It stopped inside the phase that holds the threshold, not at its end.
+        const double phase_end = threshold < 0.05 ? 0.05 : threshold < 0.3 ? 0.3 : threshold < 0.9 ? 0.9 : 1.0;
+        CHECK(stopped_at >= threshold);
+        CHECK(stopped_at < phase_end);
+    }
 }

@@ -675,3 +675,51 @@ TEST_CASE("correlated channels: each a texture of the parameters, correlated as 
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);
 }
+
+TEST_CASE("cpc_atlas_create reports progress while it builds and, cancelled part way, returns CANCELLED and no atlas",
+          "[atlas][cancel]") {
+    cpc_context ctx = nullptr;
+    REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(ctx, 1.0, 4, &mesh) == CPC_SUCCESS);  // 5,120 faces
+    struct Log {
+        std::vector<double> seen;
+        double cancel_at = 2;  // never
+    } log;
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 512;
+    ao.progress = [](void* user, double f) {
+        Log& l = *static_cast<Log*>(user);
+        l.seen.push_back(f);
+        return f >= l.cancel_at ? 1 : 0;
+    };
+    ao.progress_user = &log;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    cpc_atlas_destroy(&atlas);
+    REQUIRE(log.seen.size() >= 2);
+    CHECK(log.seen.front() == 0.0);
+    CHECK(log.seen.back() == 1.0);
+    for (size_t i = 1; i < log.seen.size(); ++i) REQUIRE(log.seen[i] >= log.seen[i - 1]);
+    // Charts are 80% of the work, their packing 0.8 * [0.3, 0.9); the texel map the last 20%.
+    const auto reports_in = [&](double from, double to) {
+        return std::count_if(log.seen.begin(), log.seen.end(), [&](double f) { return f > from && f < to; });
+    };
+    CHECK(reports_in(0.0, 0.8) >= 20);
+    CHECK(reports_in(0.8, 1.0) >= 1);
+
+    for (const double at : {0.5, 0.9}) {  // packing; the texel map
+        INFO("cancelled at " << at);
+        log = Log{};
+        log.cancel_at = at;
+        CHECK(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_ERROR_CANCELLED);
+        CHECK(atlas == nullptr);
+        CHECK(std::string(cpc_context_last_error(ctx)).find("cancelled") != std::string::npos);
+        REQUIRE(!log.seen.empty());
+        CHECK(log.seen.back() >= at);
+        CHECK(log.seen.back() < 1.0);  // stopped where it was asked, not at the end
+    }
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+}

@@ -210,27 +210,26 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     cpc::bake::AtlasQuality quality;
     const bool generate = o.uv_source == CPC_UV_GENERATE || !own;
     // Charts take 80% of the work, the texel map the rest.
-    const auto step = [&o](double fraction) {
-        if (o.progress && o.progress(o.progress_user, fraction) != 0)
-            cpc::fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
-    };
-    step(0.0);
+    const cpc::ProgressFn progress =
+        o.progress ? cpc::ProgressFn([&o](double f) { return o.progress(o.progress_user, f) != 0; }) : nullptr;
+    const cpc::bake::Phase whole(progress, 0.0, 1.0);
+    whole.report(0.0);
     if (generate) {
         cpc::bake::AtlasOptions ao;
         ao.resolution = o.resolution;
         ao.padding = o.padding;
-        if (o.progress) ao.progress = [&o](double f) { return o.progress(o.progress_user, 0.8 * f) != 0; };
+        if (progress) ao.progress = [&progress](double f) { return progress(0.8 * f); };
         ao.threads = context->options.threads;
         cpc::bake::Atlas generated = cpc::bake::generate_atlas(data, ao);
         a->corner_uvs = std::move(generated.corner_uvs);
         quality = generated.quality;
     } else {
         a->corner_uvs = data.corner_uvs;
-        quality = cpc::bake::measure_atlas(data, a->corner_uvs, cpc::bake::uv_islands(data, a->corner_uvs), o.resolution);
+        quality = cpc::bake::measure_atlas(data, a->corner_uvs, cpc::bake::uv_islands(data, a->corner_uvs), o.resolution,
+                                           whole.part(0.0, 0.8));
     }
-    step(0.8);
-    a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution);
-    step(1.0);
+    a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution, whole.part(0.8, 1.0));
+    whole.report(1.0);
     cpc_atlas_info& info = a->info;
     info.size = sizeof(info);
     info.resolution = o.resolution;

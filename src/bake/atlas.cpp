@@ -10,6 +10,7 @@
 #include "bake/charts.hpp"
 #include "bake/flattening.hpp"
 #include "bake/packing.hpp"
+#include "bake/phase.hpp"
 #include "util/error.hpp"
 
 namespace cpc::bake {
@@ -32,22 +33,20 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     check_options(options);
     const std::size_t faces = mesh.triangles.size() / 3;
     if (faces == 0) fail(CPC_ERROR_EMPTY_MESH, "atlas: the mesh has no triangles");
-    const auto step = [&](double fraction) {
-        if (options.progress && options.progress(fraction)) fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
-    };
+    // The shares follow where the time goes (packing most, then flattening).
+    const Phase whole(options.progress, 0.0, 1.0);
     const Surface surface = make_surface(mesh);
-    step(0.1);
-
-    std::vector<Chart> charts = flatten_all(surface, grow_charts(surface), options);
+    std::vector<Chart> charts = flatten_all(surface, grow_charts(surface, whole.part(0.0, 0.05)), options,
+                                            whole.part(0.05, 0.3));
     attach_degenerate(surface, charts);
-    step(0.6);
 
     Atlas atlas;
     atlas.corner_uvs.assign(6 * faces, 0.0);
     atlas.triangle_chart.assign(faces, 0);
-    pack_charts(charts, options, atlas.corner_uvs, atlas.triangle_chart);
-    step(0.7);
-    atlas.quality = measure_atlas(mesh, atlas.corner_uvs, atlas.triangle_chart, options.resolution);
+    pack_charts(charts, options, atlas.corner_uvs, atlas.triangle_chart, whole.part(0.3, 0.9));
+    atlas.quality =
+        measure_atlas(mesh, atlas.corner_uvs, atlas.triangle_chart, options.resolution, whole.part(0.9, 1.0));
+    whole.report(1.0);
     return atlas;
 }
 

@@ -19,7 +19,8 @@ struct AtlasOptions {
     int resolution = 2048;       // texels along each side of the square the atlas is packed for
     int padding = 4;             // texels kept free between charts and around the border
     double max_area_stretch = 2.0;  // charts exceeding this (or flipping) are split
-    // Optional: told the share done between phases; returning true stops (cpc::Error CANCELLED).
+    // Optional: told the share done, from inside each long loop (growing, flattening, packing,
+    // measuring), on the calling thread; returning true stops (cpc::Error CANCELLED).
     std::function<bool(double)> progress;
     int threads = 0;             // charts flattened at once (0: every core); the atlas does not depend on it
 };

@@ -106,13 +106,14 @@ Surface make_surface(const MeshData& m) {
     return s;
 }
 
-std::vector<std::vector<uint32_t>> grow_charts(const Surface& s) {
+std::vector<std::vector<uint32_t>> grow_charts(const Surface& s, const Phase& phase) {
     const double min_cos = std::cos(kChartConeDegrees * M_PI / 180.0);
     std::vector<uint32_t> chart_of(s.faces, kNone);
     std::vector<Vec3> normal_sum;
     using Candidate = std::pair<double, uint32_t>;  // (priority, face)
     double mean_edge = s.mesh.report.mean_edge_length > 0 ? s.mesh.report.mean_edge_length : 1.0;
     for (uint32_t seed = 0; seed < s.faces; ++seed) {
+        phase.every(seed, s.faces, 4096);
         if (!s.measured[seed] || chart_of[seed] != kNone) continue;
         const uint32_t id = uint32_t(normal_sum.size());
         normal_sum.push_back(Vec3::Zero());

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "bake/chart_geometry.hpp"
+#include "bake/phase.hpp"
 #include "mesh/mesh_data.hpp"
 
 namespace cpc::bake {
@@ -28,8 +29,8 @@ Surface make_surface(const MeshData& m);
 // Charts grown from seeds taken in face order, nearest faces first (so that
 // charts come out round), each face admitted while its normal stays within
 // the cone around the chart's mean normal; then their boundaries straightened.
-// Faces without area belong to none.
-std::vector<std::vector<uint32_t>> grow_charts(const Surface& s);
+// Faces without area belong to none.  Reports the share of seeds tried.
+std::vector<std::vector<uint32_t>> grow_charts(const Surface& s, const Phase& phase);
 
 // A chart with its uvs: grown, flattened, then placed.
 struct Chart {

@@ -293,12 +293,13 @@ void flatten(const Surface& s, std::vector<uint32_t> faces, double max_stretch, 
 // Every grown chart flattened (and split) on all threads, largest first so
 // that no big one is left for the end; the pieces are kept in grown order,
 // so the result does not depend on which thread flattened which.
-std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o) {
+std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o,
+                               const Phase& phase) {
     std::vector<uint32_t> order(grown.size());
     for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return grown[a].size() > grown[b].size(); });
     std::vector<std::vector<Chart>> pieces(grown.size());
-    run_chunks(grown.size(), resolve_threads(o.threads), ProgressFn(), [&]() {
+    run_chunks(grown.size(), resolve_threads(o.threads), phase.relay(), [&]() {
         Scratch scratch;
         scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
         scratch.local_face.assign(s.faces, -1);

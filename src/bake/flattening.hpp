@@ -10,12 +10,15 @@
 
 #include "bake/atlas.hpp"
 #include "bake/charts.hpp"
+#include "bake/phase.hpp"
 
 namespace cpc::bake {
 
 // Every grown chart flattened (and split) on all threads; the pieces come in
-// grown order, the same on any thread count.  Uvs in surface units.
-std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o);
+// grown order, the same on any thread count.  Uvs in surface units.  Reports
+// the share of grown charts done.
+std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o,
+                               const Phase& phase);
 
 // Faces without area join a chart holding one of their vertices, at that
 // chart's uvs; those touching no chart become charts of their own, collapsed

@@ -27,7 +27,7 @@ std::pair<double, double> singular_values(double a, double b, double c, double d
 }  // namespace
 
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
-                           const std::vector<uint32_t>& triangle_chart, int resolution) {
+                           const std::vector<uint32_t>& triangle_chart, int resolution, const Phase& phase) {
     const std::size_t faces = mesh.triangles.size() / 3;
     if (corner_uvs.size() != 6 * faces)
         fail(CPC_ERROR_INVALID_PARAMETER, "measure_atlas: expected " + std::to_string(6 * faces) +
@@ -39,6 +39,8 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
     for (double x : corner_uvs)
         if (!std::isfinite(x)) fail(CPC_ERROR_NONFINITE_VALUE, "measure_atlas: non-finite uv");
 
+    // Stretch and the texel grid take about equal time.
+    const Phase stretch = phase.part(0.0, 0.5), raster = phase.part(0.5, 1.0);
     const auto chart_of = [&](std::size_t t) { return triangle_chart.empty() ? 0u : triangle_chart[t]; };
     const auto uv = [&](std::size_t t, int k) { return Vec2(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1]); };
     AtlasQuality q;
@@ -67,6 +69,7 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
     q.area_stretch_max = q.angle_stretch_max = 1;
     for (double o : orientation) q.mirrored_charts += o < 0;
     for (std::size_t t = 0; t < faces; ++t) {
+        stretch.every(t, faces, 4096);
         if (!measured[t]) continue;
         const double side = orientation[chart_of(t)] >= 0 ? 1.0 : -1.0;
         if (!(uv_area[t] * side > 0)) ++q.flipped_triangles;
@@ -97,6 +100,7 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
     std::vector<uint32_t> holder(std::size_t(resolution) * resolution, 0);
     std::size_t inside = 0;
     for (std::size_t t = 0; t < faces; ++t) {
+        raster.every(t, faces, 4096);
         Pixel tri[3];
         for (int k = 0; k < 3; ++k) tri[k] = uv_to_pixel(uv(t, k).x(), uv(t, k).y(), resolution, resolution);
         const uint32_t mine = chart_of(t) + 1;

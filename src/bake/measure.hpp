@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "bake/phase.hpp"
 #include "mesh/mesh_data.hpp"
 
 namespace cpc::bake {
@@ -35,6 +36,7 @@ struct AtlasQuality {
 // once as mirrored, its triangles not as flipped.  Triangles with no surface
 // area are counted for efficiency only.
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
-                           const std::vector<uint32_t>& triangle_chart, int resolution);
+                           const std::vector<uint32_t>& triangle_chart, int resolution,
+                           const Phase& phase = Phase());
 
 }  // namespace cpc::bake

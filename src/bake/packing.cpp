@@ -234,6 +234,7 @@ struct Window {
 
 constexpr int kSegments = 8;        // pieces of each turn's window searched as separate tasks
 constexpr int kParallelWidth = 24;  // narrower footprints are searched on one thread: too quick to share
+constexpr int kUsualTrials = 8;     // packings fit_scale tries when the first fits
 constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
 // The best spot of each turn within its window, searched in segments on all
@@ -300,11 +301,13 @@ Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, i
 // Packs all charts at `scale` texels per surface unit into a strip as wide
 // as the square and unbounded upwards; returns the rows used.
 int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
-         int padding, int threads, std::vector<Placement>& placements) {
+         int padding, int threads, const Phase& phase, std::vector<Placement>& placements) {
     Columns columns(resolution, padding);
     placements.assign(shapes.size(), Placement{});
     int height = padding;
-    for (uint32_t c : order) {
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        phase.every(i, order.size(), 1);
+        const uint32_t c = order[i];
         Grid grid = coverage(shapes[c], scale);
         Placement& p = placements[c];
         p.grid_width = grid.width;
@@ -329,12 +332,17 @@ int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, d
 // the square: a few steps of the used strip height's square-root law (the
 // packed area grows with the square of the scale), then bisection.
 double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double area,
-                 const AtlasOptions& o, std::vector<Placement>& placements) {
+                 const AtlasOptions& o, const Phase& phase, std::vector<Placement>& placements) {
     const double full = o.resolution / std::sqrt(area);  // every texel covered: an upper bound
     double lo = 0, hi = full, scale = 0.75 * full;
     std::vector<Placement> trial;
+    int attempts = 0;
     const auto attempt = [&](double s) {
-        const int used = pack(shapes, order, s, o.resolution, o.padding, resolve_threads(o.threads), trial);
+        // Eight trials as a rule (three steps and five bisections); any more
+        // report the phase's end, so that the fractions never go back.
+        const int slot = std::min(attempts++, kUsualTrials);
+        const Phase share = phase.part(double(slot) / kUsualTrials, double(std::min(slot + 1, kUsualTrials)) / kUsualTrials);
+        const int used = pack(shapes, order, s, o.resolution, o.padding, resolve_threads(o.threads), share, trial);
         if (used <= o.resolution) {
             if (s > lo) lo = s, placements = trial;
         } else {
@@ -361,7 +369,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
 }  // namespace
 
 void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, std::vector<double>& corner_uvs,
-                 std::vector<uint32_t>& triangle_chart) {
+                 std::vector<uint32_t>& triangle_chart, const Phase& phase) {
     std::vector<Shape> shapes;
     shapes.reserve(charts.size());
     double area = 0;
@@ -378,7 +386,7 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
         return std::max(shapes[a].width, shapes[a].height) > std::max(shapes[b].width, shapes[b].height);
     });
     std::vector<Placement> placements;
-    const double scale = fit_scale(shapes, order, area, options, placements);
+    const double scale = fit_scale(shapes, order, area, options, phase, placements);
 
     const double texel = 1.0 / options.resolution;
     for (uint32_t c = 0; c < charts.size(); ++c) {

@@ -9,6 +9,7 @@
 
 #include "bake/atlas.hpp"
 #include "bake/charts.hpp"
+#include "bake/phase.hpp"
 
 namespace cpc::bake {
 
@@ -16,8 +17,9 @@ namespace cpc::bake {
 // texel density, `padding` texels apart: writes the uv of corner k of each
 // chart's triangle t at corner_uvs[6t + 2k, 6t + 2k + 2) and the triangle's
 // chart at triangle_chart[t] (both sized by the caller).  The same result on
-// any thread count.  Throws cpc::Error when the charts do not fit.
+// any thread count.  Throws cpc::Error when the charts do not fit.  Reports
+// after each chart placed, each trial packing an equal share.
 void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& o, std::vector<double>& corner_uvs,
-                 std::vector<uint32_t>& triangle_chart);
+                 std::vector<uint32_t>& triangle_chart, const Phase& phase);
 
 }  // namespace cpc::bake

@@ -8,7 +8,8 @@
 
 namespace cpc::bake {
 
-TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height) {
+TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
+                         const Phase& phase) {
     const std::size_t triangles = mesh.triangles.size() / 3;
     if (corner_uvs.size() != 6 * triangles)
         fail(CPC_ERROR_INVALID_PARAMETER, "the atlas has " + std::to_string(corner_uvs.size() / 6) +
@@ -23,6 +24,7 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
     map.inside.assign(texels, 0);
     std::vector<float> distance(texels, std::numeric_limits<float>::infinity());
     for (std::size_t t = 0; t < triangles; ++t) {
+        phase.every(t, triangles, 4096);
         Pixel corners[3];
         for (int k = 0; k < 3; ++k)
             corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);

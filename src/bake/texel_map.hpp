@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "bake/phase.hpp"
 #include "mesh/mesh_data.hpp"
 
 namespace cpc::bake {
@@ -26,7 +27,8 @@ struct TexelMap {
 };
 
 // corner_uvs: 6 per triangle (mesh/mesh_data.hpp).  Throws INVALID_PARAMETER
-// on sizes that do not match.
-TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height);
+// on sizes that do not match.  Reports the share of triangles rasterised.
+TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
+                         const Phase& phase = Phase());
 
 }  // namespace cpc::bake
