@@ -362,6 +362,7 @@ TEST_CASE("atlas building reports progress from inside its loops and stops there
     AtlasOptions o;
     o.resolution = 512;
     o.padding = 2;
+    o.threads = 1;  // flattening reports as the calling thread finishes charts: one thread finishes them all
     std::vector<double> seen;
     o.progress = [&](double f) {
         seen.push_back(f);

@@ -7,7 +7,9 @@ comparison only) at the same resolution and padding.
 For each mesh (icospheres of growing subdivision and the shared scans), runs
 `cpc-bake MESH --atlas OUT.exr --json` on 1 and on 2 threads and reports the
 atlas's and the whole run's seconds, charts, efficiency (texel centres inside
-triangles) and area stretch.  xatlas's uvs are written into an OBJ and
+triangles) and area stretch; CPU seconds (user + system of the run, from
+getrusage) beside wall seconds, since a shared machine's wall time says
+little, and the load average before and after.  xatlas's uvs are written into an OBJ and
 measured by cpc-bake itself (`--uv mesh`), so both are judged alike.
 
 Usage: tools/atlas-bench.py [--bake build/cpc-bake] [--shared ../shared/meshes]
@@ -16,6 +18,7 @@ Usage: tools/atlas-bench.py [--bake build/cpc-bake] [--shared ../shared/meshes]
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -26,16 +29,25 @@ def bake(cpc_bake, mesh_args, threads, size, padding, work, extra=()):
     out = os.path.join(work, "atlas.exr")
     cmd = [cpc_bake, *mesh_args, "--atlas", out, "--atlas-size", str(size), "--padding", str(padding),
            "--threads", str(threads), "-o", os.path.join(work, "m.ply"), "--json", *extra]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     result = subprocess.run(cmd, capture_output=True, text=True, check=True)
-    return json.loads(result.stdout)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    j = json.loads(result.stdout)
+    j["cpu_seconds"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return j
 
 
-def row(name, vertices, tool, threads, seconds_atlas, seconds_total, a):
+def row(name, vertices, tool, threads, seconds_atlas, seconds_total, a, cpu=None):
     stretch = a["area_stretch"]["max"]  # null in the JSON: a triangle without uv area
-    print("| %s | %d | %s | %s | %.3f | %s | %d | %.1f%% | %s (mean %.3f) |" % (
+    print("| %s | %d | %s | %s | %.3f | %s | %s | %d | %.1f%% | %s (mean %.3f) |" % (
         name, vertices, tool, threads, seconds_atlas, "%.3f" % seconds_total if seconds_total else "-",
+        "%.2f" % cpu if cpu is not None else "-",
         a["charts"], 100 * a["efficiency"], "inf" if stretch is None else "%.3f" % stretch,
         a["area_stretch"]["mean"] or float("inf")), flush=True)
+
+
+def load():
+    return "load average %.2f %.2f %.2f" % os.getloadavg()
 
 
 def xatlas_row(name, path, cpc_bake, size, padding, work):
@@ -84,16 +96,18 @@ def main():
              for s in args.subdivisions]
     cases += [(m, [os.path.join(args.shared, m)], os.path.join(args.shared, m)) for m in args.meshes
               if os.path.exists(os.path.join(args.shared, m))]
-    print("atlas %d texels, padding %d" % (args.size, args.padding))
-    print("| mesh | vertices | atlas | threads | atlas s | total s | charts | efficiency | area stretch max |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("atlas %d texels, padding %d; %d cores, %s" % (args.size, args.padding, os.cpu_count(), load()))
+    print("| mesh | vertices | atlas | threads | atlas s | total s | total CPU s | charts | efficiency | area stretch max |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
         for name, mesh_args, path in cases:
             for threads in () if args.no_cpc else (1, 2):
                 j = bake(args.bake, mesh_args, threads, args.size, args.padding, work)
-                row(name, j["mesh"]["vertices"], "cpc", threads, j["seconds"]["atlas"], j["seconds"]["total"], j["atlas"])
+                row(name, j["mesh"]["vertices"], "cpc", threads, j["seconds"]["atlas"], j["seconds"]["total"], j["atlas"],
+                    j["cpu_seconds"])
             if path and not args.no_xatlas:
                 xatlas_row(name, path, args.bake, args.size, args.padding, work)
+    print("after: " + load())
 
 
 if __name__ == "__main__":

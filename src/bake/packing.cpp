@@ -117,17 +117,6 @@ Grid coverage(const Shape& shape, double scale) {
     return g;
 }
 
-Grid quarter_turn(const Grid& g) {
-    Grid r;
-    r.width = g.height;
-    r.height = g.width;
-    r.cells.assign(g.cells.size(), 0);
-    for (int y = 0; y < g.height; ++y)
-        for (int x = 0; x < g.width; ++x)
-            if (g.at(x, y)) r.cells[std::size_t(x) * r.width + (g.height - 1 - y)] = 1;
-    return r;
-}
-
 // The coverage grown by `padding` texels right and up, as column spans
 // [bottom, top).  Two such footprints are disjoint exactly when their
 // coverages are more than `padding` texels apart.
@@ -136,16 +125,15 @@ struct Footprint {
     std::vector<int> bottom, top;  // bottom INT_MAX for an empty column
 };
 
-Footprint footprint(const Grid& g, int padding) {
-    std::vector<int> low(g.width, INT_MAX), high(g.width, -1);
-    for (int y = 0; y < g.height; ++y)
-        for (int x = 0; x < g.width; ++x)
-            if (g.at(x, y)) low[x] = std::min(low[x], y), high[x] = std::max(high[x], y);
+// The footprint of a grid whose column x holds rows [low[x], high[x]]
+// (high -1 for an empty column).
+Footprint footprint(const std::vector<int>& low, const std::vector<int>& high, int padding) {
+    const int width = int(low.size());
     Footprint f;
-    f.width = g.width + padding;
+    f.width = width + padding;
     f.bottom.assign(f.width, INT_MAX);
     f.top.assign(f.width, INT_MIN);
-    for (int x = 0; x < g.width; ++x) {
+    for (int x = 0; x < width; ++x) {
         if (high[x] < 0) continue;
         for (int c = x; c <= x + padding; ++c) {
             f.bottom[c] = std::min(f.bottom[c], low[x]);
@@ -154,6 +142,50 @@ Footprint footprint(const Grid& g, int padding) {
     }
     for (int c = 0; c < f.width; ++c) f.top_max = std::max(f.top_max, f.top[c]);
     return f;
+}
+
+// A chart's coverage at one scale, as the footprints of its four quarter
+// turns counter-clockwise (texel (x, y) of a w x h grid goes to (h - 1 - y, x)
+// at each turn).  A turned grid's columns are the grid's columns or rows,
+// so the four come from the extents of one grid's columns and rows.
+struct Prints {
+    int grid_width = 0, grid_height = 0;  // unturned
+    Footprint turns[4];
+};
+
+Prints chart_prints(const Shape& shape, double scale, int padding) {
+    const Grid g = coverage(shape, scale);
+    const int w = g.width, h = g.height;
+    std::vector<int> column_low(w, INT_MAX), column_high(w, -1), row_low(h, INT_MAX), row_high(h, -1);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            if (g.at(x, y)) {
+                column_low[x] = std::min(column_low[x], y), column_high[x] = std::max(column_high[x], y);
+                row_low[y] = std::min(row_low[y], x), row_high[y] = std::max(row_high[y], x);
+            }
+    // Extents of the turned grids' columns: 1 turn, column h-1-y holds row y's
+    // x; 2 turns, column w-1-x holds rows h-1-y of column x; 3 turns, column y
+    // holds rows w-1-x of row y.
+    std::vector<int> low1(h), high1(h), low2(w), high2(w), low3(h), high3(h);
+    for (int c = 0; c < h; ++c) {
+        const int y = h - 1 - c;
+        low1[c] = row_low[y], high1[c] = row_high[y];
+        const bool empty = row_high[c] < 0;
+        low3[c] = empty ? INT_MAX : w - 1 - row_high[c], high3[c] = empty ? -1 : w - 1 - row_low[c];
+    }
+    for (int c = 0; c < w; ++c) {
+        const int x = w - 1 - c;
+        const bool empty = column_high[x] < 0;
+        low2[c] = empty ? INT_MAX : h - 1 - column_high[x], high2[c] = empty ? -1 : h - 1 - column_low[x];
+    }
+    Prints p;
+    p.grid_width = w;
+    p.grid_height = h;
+    p.turns[0] = footprint(column_low, column_high, padding);
+    p.turns[1] = footprint(low1, high1, padding);
+    p.turns[2] = footprint(low2, high2, padding);
+    p.turns[3] = footprint(low3, high3, padding);
+    return p;
 }
 
 struct Placement {
@@ -302,24 +334,23 @@ Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, i
 // as the square and unbounded upwards; returns the rows used.
 int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
          int padding, int threads, const Phase& phase, std::vector<Placement>& placements) {
+    // Each chart's footprints do not depend on where the others go: found at once on all threads.
+    std::vector<Prints> prints(shapes.size());
+    run_chunks(shapes.size(), threads, ProgressFn(), [&]() {
+        return [&](std::size_t c) { prints[c] = chart_prints(shapes[c], scale, padding); };
+    });
     Columns columns(resolution, padding);
     placements.assign(shapes.size(), Placement{});
     int height = padding;
     for (std::size_t i = 0; i < order.size(); ++i) {
         phase.every(i, order.size(), 1);
         const uint32_t c = order[i];
-        Grid grid = coverage(shapes[c], scale);
         Placement& p = placements[c];
-        p.grid_width = grid.width;
-        p.grid_height = grid.height;
-        Footprint prints[4];
-        for (int turns = 0; turns < 4; ++turns) {
-            if (turns > 0) grid = quarter_turn(grid);
-            prints[turns] = footprint(grid, padding);
-        }
-        const Spot spot = best_spot(columns, prints, padding, threads);
+        p.grid_width = prints[c].grid_width;
+        p.grid_height = prints[c].grid_height;
+        const Spot spot = best_spot(columns, prints[c].turns, padding, threads);
         if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
-        columns.place(prints[spot.turns], spot.x, spot.y);
+        columns.place(prints[c].turns[spot.turns], spot.x, spot.y);
         p.turns = spot.turns;
         p.x = spot.x;
         p.y = spot.y;

@@ -18,6 +18,7 @@
 
 #include "io/atomic_file.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc {
 namespace {
@@ -112,7 +113,10 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
         half_float ? to_half(std::size_t(width) * std::size_t(height), channels) : HalfChannels{};
     try {
         // Destroyed inside the try: its destructor writes the line offsets.
-        auto out = std::make_unique<Imf::OutputFile>(stream, make_header(width, height, channels, half_float));
+        // Blocks are compressed on every core (ZIP's deflate is most of the write); the bytes do
+        // not depend on the thread count.
+        auto out = std::make_unique<Imf::OutputFile>(stream, make_header(width, height, channels, half_float),
+                                                     resolve_threads(0));
         out->setFrameBuffer(make_frame_buffer(width, channels, halves));
         out->writePixels(height);
         out.reset();
