@@ -265,7 +265,11 @@ struct Window {
 };
 
 constexpr int kSegments = 8;        // pieces of each turn's window searched as separate tasks
-constexpr int kParallelWidth = 24;  // narrower footprints are searched on one thread: too quick to share
+// Narrower footprints are searched on one thread: their coarse pass costs
+// about the same at any width and their fine pass is short, less than
+// starting, waiting for and joining threads (which on a busy machine made
+// two threads slower than one on the bunny).
+constexpr int kParallelWidth = 512;
 constexpr int kUsualTrials = 8;     // packings fit_scale tries when the first fits
 constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
