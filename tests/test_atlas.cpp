@@ -362,7 +362,6 @@ TEST_CASE("atlas building reports progress from inside its loops and stops there
     AtlasOptions o;
     o.resolution = 512;
     o.padding = 2;
-    o.threads = 1;  // flattening reports as the calling thread finishes charts: one thread finishes them all
     std::vector<double> seen;
     o.progress = [&](double f) {
         seen.push_back(f);
@@ -378,7 +377,7 @@ TEST_CASE("atlas building reports progress from inside its loops and stops there
         return std::count_if(seen.begin(), seen.end(), [&](double f) { return f >= from && f < to; });
     };
     CHECK(reports_in(0.0, 0.05) >= 3);   // every 4,096 seeds
-    CHECK(reports_in(0.05, 0.3) >= 3);   // as grown charts are flattened
+    CHECK(reports_in(0.05, 0.3) == 15);  // as grown charts are flattened: sixteenths, the last at 0.3
     CHECK(reports_in(0.3, 0.9) >= 8 * full.quality.charts);  // every chart placed, in each of eight trials
     CHECK(reports_in(0.9, 1.0) >= 4);    // every 4,096 triangles, stretch and texels
 

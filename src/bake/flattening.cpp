@@ -20,6 +20,9 @@ namespace {
 // triangle over it.
 constexpr double kStretchSafety = 0.995;
 
+// Progress reports over the flattening of all charts.
+constexpr int kReports = 16;
+
 struct Scratch {
     std::vector<int32_t> local_vertex;  // -1 outside the current chart
     std::vector<int32_t> local_face;
@@ -299,7 +302,7 @@ std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_
     for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return grown[a].size() > grown[b].size(); });
     std::vector<std::vector<Chart>> pieces(grown.size());
-    run_chunks(grown.size(), resolve_threads(o.threads), phase.relay(), [&]() {
+    run_chunks(grown.size(), resolve_threads(o.threads), phase.relay(kReports), [&]() {
         Scratch scratch;
         scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
         scratch.local_face.assign(s.faces, -1);

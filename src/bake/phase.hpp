@@ -38,11 +38,19 @@ public:
     }
 
     // For run_chunks, which stops its threads and throws CANCELLED itself.
-    ProgressFn relay() const {
+    // How often it reports depends on the threads' timing; the callback hears
+    // only `steps` fixed milestones, so that its calls are the same on every run.
+    ProgressFn relay(int steps) const {
         if (!progress_) return {};
         const ProgressFn* progress = progress_;
         const double from = from_, span = to_ - from_;
-        return [progress, from, span](double f) { return (*progress)(from + f * span); };
+        return [progress, from, span, steps, passed = 0](double f) mutable {
+            while (passed < steps && f >= double(passed + 1) / steps) {
+                ++passed;
+                if ((*progress)(from + span * passed / steps)) return true;
+            }
+            return false;
+        };
     }
 
 private:
