@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "bake/exr_writer.hpp"
+#include "io/exr_writer.hpp"
 
 #include <cerrno>
 #include <cstdio>
@@ -18,8 +18,9 @@
 
 #include "io/atomic_file.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
-namespace cpc::bake {
+namespace cpc {
 namespace {
 
 // OpenEXR's output stream over the temporary file of write_file_atomically.
@@ -112,7 +113,10 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
         half_float ? to_half(std::size_t(width) * std::size_t(height), channels) : HalfChannels{};
     try {
         // Destroyed inside the try: its destructor writes the line offsets.
-        auto out = std::make_unique<Imf::OutputFile>(stream, make_header(width, height, channels, half_float));
+        // Blocks are compressed on every core (ZIP's deflate is most of the write); the bytes do
+        // not depend on the thread count.
+        auto out = std::make_unique<Imf::OutputFile>(stream, make_header(width, height, channels, half_float),
+                                                     resolve_threads(0));
         out->setFrameBuffer(make_frame_buffer(width, channels, halves));
         out->writePixels(height);
         out.reset();
@@ -133,4 +137,4 @@ void write_exr(const std::string& path, int width, int height, const std::vector
     });
 }
 
-}  // namespace cpc::bake
+}  // namespace cpc
