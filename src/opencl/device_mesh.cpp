@@ -25,12 +25,12 @@ uint64_t morton(double x, double y, double z) {
     return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
 }
 
-// The CSR adjacency (offsets; (neighbour, length bits) pairs) as the dense kernel's rows of
-// kRow edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
+// The mesh's adjacency, renumbered, as the dense kernel's rows of kRow (neighbour, length
+// bits) edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
 // edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
 constexpr uint32_t kRow = 8;
 
-// Words the rows take (two per edge slot).
+// Words the rows take (two per edge slot): the same in any vertex order.
 size_t dense_rows_words(const uint32_t* offsets, size_t n) {
     size_t extra = 0;
     for (size_t v = 0; v < n; ++v) {
@@ -42,8 +42,10 @@ size_t dense_rows_words(const uint32_t* offsets, size_t n) {
     return 2 * (n * kRow + extra);
 }
 
-// Writes the rows (dense_rows_words words) to `rows`.
-void dense_rows(const uint32_t* offsets, size_t n, const uint32_t* adjacency, uint32_t* rows) {
+// Writes the rows (dense_rows_words words) of the internal vertices to `rows`, straight from
+// the mesh's own CSR (input order; `internal` renumbers).
+void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<uint32_t>& internal, uint32_t* rows) {
+    const size_t n = dm.n;
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
@@ -53,21 +55,33 @@ void dense_rows(const uint32_t* offsets, size_t n, const uint32_t* adjacency, ui
         rows[2 * slot] = to;
         rows[2 * slot + 1] = length_bits;
     };
+    auto edge = [&](size_t slot, uint32_t e) {
+        uint32_t bits;
+        std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
+        put(slot, internal[mesh.neighbours[e]], bits);
+    };
     for (size_t v = 0; v < n; ++v) {
-        const uint32_t begin = offsets[v], degree = offsets[v + 1] - begin;
+        const uint32_t u = dm.input_index[v];
+        const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
         const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
         for (uint32_t k = 0; k < kRow; ++k) {
-            if (k < in_row) put(v * kRow + k, adjacency[2 * size_t(begin + k)], adjacency[2 * size_t(begin + k) + 1]);
+            if (k < in_row) edge(v * kRow + k, begin + k);
             else put(v * kRow + k, uint32_t(v), inf_bits);
         }
         if (degree > kRow) {
             put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
             put(rest, degree - in_row, 0);
-            for (uint32_t k = in_row; k < degree; ++k)
-                put(++rest, adjacency[2 * size_t(begin + k)], adjacency[2 * size_t(begin + k) + 1]);
+            for (uint32_t k = in_row; k < degree; ++k) edge(++rest, begin + k);
             ++rest;
         }
     }
+}
+
+// input vertex -> internal vertex
+std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
+    std::vector<uint32_t> internal(dm.n);
+    for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_index[v]] = v;
+    return internal;
 }
 
 }  // namespace
@@ -92,29 +106,16 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     dm.input_index.resize(n);
     for (uint32_t v = 0; v < n; ++v) dm.input_index[v] = keyed[v].second;
     std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
-    std::vector<uint32_t> internal(n);
-    for (uint32_t v = 0; v < n; ++v) internal[dm.input_index[v]] = v;
-    Filling<uint32_t> offsets(memory, size_t(n) + 1), adjacency(memory, 2 * mesh.neighbours.size());
     Filling<double> areas(memory, n);
-    float longest = 0;
     uint32_t used = 0;
-    offsets[0] = 0;
     for (uint32_t v = 0; v < n; ++v) {
         const uint32_t u = dm.input_index[v];
         areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
         used += mesh.used[u];
-        uint32_t o = offsets[v];
-        for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
-            adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
-            std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
-            longest = std::max(longest, mesh.edge_lengths[e]);
-        }
-        offsets[v + 1] = o;
     }
-    dm.edges = offsets[n];
-    dm.row_offsets = offsets.done();
-    dm.adjacency = adjacency.done();
     dm.areas = areas.done();
+    float longest = 0;
+    for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
     // Bucket widths.  The per-item table kernel keeps two live buckets, so its width is the longest
     // edge.  The near-far fronts (dense, work-group) take any width: wide buckets (many mean
     // edges) cost few bucket switches (for work-groups, few barriers) and, on meshes, almost
@@ -126,17 +127,47 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     dm.near_far_delta = mean_edge > 0 ? std::max(float(delta_edges * mean_edge), std::numeric_limits<float>::min())
                                       : std::numeric_limits<float>::infinity();
     dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
-    // Triangles with internal vertex ids, and each vertex's triangles in the input's order.
     Filling<double> positions(memory, 3 * size_t(n));
+    for (uint32_t v = 0; v < n; ++v)
+        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(dm.input_index[v]) + k];
+    dm.positions = positions.done();
+    dm.t = uint32_t(mesh.triangle_areas.size());
+    dm.input_index_buffer =
+        memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
+    Filling<uint32_t> vertex_keys(memory, n);
+    for (uint32_t v = 0; v < n; ++v) vertex_keys[v] = mesh.vertex_key(dm.input_index[v]);
+    dm.vertex_keys = vertex_keys.done();
+    return dm;
+}
+
+void upload_csr(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    const uint32_t n = dm.n;
+    const std::vector<uint32_t> internal = internal_index(dm);
+    Filling<uint32_t> offsets(memory, size_t(n) + 1), adjacency(memory, 2 * mesh.neighbours.size());
+    offsets[0] = 0;
+    for (uint32_t v = 0; v < n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        uint32_t o = offsets[v];
+        for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
+            adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
+            std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
+        }
+        offsets[v + 1] = o;
+    }
+    dm.row_offsets = offsets.done();
+    dm.adjacency = adjacency.done();
+}
+
+void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    const uint32_t n = dm.n;
+    const std::vector<uint32_t> internal = internal_index(dm);
+    // Each vertex's triangles in the input's order, their corners with internal vertex ids.
     Filling<uint32_t> corner_offsets(memory, size_t(n) + 1), corner_pairs(memory, mesh.corner_pairs.size());
     Filling<float> corner_angles(memory, mesh.corner_angles.size());  // 4 per corner, then a fan per vertex
     const size_t corners = mesh.corner_pairs.size() / 2;
-    Filling<uint32_t> triangles(memory, mesh.triangles.size());
-    for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
     corner_offsets[0] = 0;
     for (uint32_t v = 0; v < n; ++v) {
         const uint32_t u = dm.input_index[v];
-        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
         uint32_t o = corner_offsets[v];
         for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c, ++o) {
             corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
@@ -146,13 +177,18 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
         corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + u];
         corner_offsets[v + 1] = o;
     }
-    dm.positions = positions.done();
     dm.corner_offsets = corner_offsets.done();
     dm.corner_pairs = corner_pairs.done();
     dm.corner_angles = corner_angles.done();
-    dm.t = uint32_t(mesh.triangle_areas.size());
+}
+
+void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    const uint32_t n = dm.n;
+    const std::vector<uint32_t> internal = internal_index(dm);
+    Filling<uint32_t> triangles(memory, mesh.triangles.size());  // with internal vertex ids
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
     dm.triangle_areas = memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
-                               const_cast<double*>(mesh.triangle_areas.data()));
+                                      const_cast<double*>(mesh.triangle_areas.data()));
     // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
     dm.triangle_order.resize(dm.t);
     {
@@ -164,21 +200,14 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     dm.triangles = triangles.done();
     dm.triangle_order_buffer =
         memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
-    dm.input_index_buffer =
-        memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
-    Filling<uint32_t> vertex_keys(memory, n), triangle_keys(memory, dm.t);
-    for (uint32_t v = 0; v < n; ++v) vertex_keys[v] = mesh.vertex_key(dm.input_index[v]);
+    Filling<uint32_t> triangle_keys(memory, dm.t);
     for (uint32_t t = 0; t < dm.t; ++t) triangle_keys[t] = mesh.triangle_key(t);
-    dm.vertex_keys = vertex_keys.done();
     dm.triangle_keys = triangle_keys.done();
-    return dm;
 }
 
-void upload_rows(const Memory& memory, const DeviceMesh& dm) {
-    const Mapped offsets(memory.queue, dm.row_offsets.get(), sizeof(uint32_t) * (size_t(dm.n) + 1));
-    const Mapped adjacency(memory.queue, dm.adjacency.get(), 8 * size_t(dm.edges));
-    Filling<uint32_t> rows(memory, dense_rows_words(offsets.words(), dm.n));
-    dense_rows(offsets.words(), dm.n, adjacency.words(), rows.data());
+void upload_rows(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    Filling<uint32_t> rows(memory, dense_rows_words(mesh.row_offsets.data(), dm.n));
+    dense_rows(mesh, dm, internal_index(dm), rows.data());
     dm.rows = rows.done();
 }
 

@@ -10,23 +10,14 @@
 #include "mesh/mesh_data.hpp"
 #include "opencl/handles.hpp"
 
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
-
 namespace cpc::ocl {
 
-// Room for n values, its whole 2 MiB blocks advised for transparent huge pages before they are
-// first touched: a 655k texture's sums and ln Q otherwise fault in 2,560 small pages.
+// Room for n values, on huge pages (see advise_huge): a 655k texture's sums and ln Q otherwise
+// fault in 2,560 small pages.
 template <class T>
 inline void reserve_huge(std::vector<T>& v, size_t n) {
     v.reserve(n);
-#ifdef MADV_HUGEPAGE
-    constexpr uintptr_t kBlock = uintptr_t(2) << 20;
-    const uintptr_t begin = (reinterpret_cast<uintptr_t>(v.data()) + kBlock - 1) & ~(kBlock - 1);
-    const uintptr_t end = (reinterpret_cast<uintptr_t>(v.data()) + sizeof(T) * n) & ~(kBlock - 1);
-    if (v.empty() && end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#endif
+    if (v.empty()) advise_huge(v.data(), sizeof(T) * n);
 }
 
 // A mesh as it lives on the device.
@@ -34,17 +25,20 @@ struct DeviceMesh {
     uint64_t mesh_id = 0;
     uint32_t n = 0;
     std::vector<uint32_t> input_index;  // internal vertex -> input vertex
-    Buffer row_offsets, adjacency, areas, input_index_buffer;  // adjacency: (neighbour, length) pairs
-    uint32_t edges = 0;  // directed edges in the adjacency
-    // The same edges, a cache line per vertex (CPC_ROW in fronts.cl): built for the dense
-    // kernel's graph fronts the first time a synthesis needs them.
-    mutable Buffer rows;
-    Buffer positions, corner_offsets, corner_pairs, corner_angles, triangles;  // for the fronts across triangles
-    Buffer triangle_areas;                   // for centres on the surface
-    Buffer vertex_keys, triangle_keys;       // what each vertex's and triangle's draws are keyed by
-    uint32_t t = 0;                          // triangles
-    std::vector<uint32_t> triangle_order;    // triangles by their first corner's internal index
-    Buffer triangle_order_buffer;
+    Buffer areas, input_index_buffer;
+    // The adjacency as CSR ((neighbour, length) pairs: the table kernels and euclidean fronts),
+    // or a cache line per vertex (CPC_ROW in fronts.cl: the dense kernel's graph fronts), built
+    // the first time a synthesis needs them (upload_csr, upload_rows).
+    mutable Buffer row_offsets, adjacency, rows;
+    Buffer positions;
+    Buffer vertex_keys;  // what each vertex's draws are keyed by
+    uint32_t t = 0;      // triangles
+    // Uploaded the first time a synthesis needs them (upload_corners, upload_triangles): a graph
+    // front from vertices reads none of them, and they are most of the mesh's bytes.
+    mutable Buffer corner_offsets, corner_pairs, corner_angles;  // for the fmm fronts across triangles
+    mutable Buffer triangles, triangle_areas, triangle_keys;     // for centres on the surface
+    mutable std::vector<uint32_t> triangle_order;                // triangles by their first corner's internal index
+    mutable Buffer triangle_order_buffer;
     // Per-synthesis buffers, kept with the mesh so a sweep does not fault fresh pages in.
     struct Outputs {
         Buffer counts, sums;
@@ -59,7 +53,13 @@ struct DeviceMesh {
 // The mesh as it lives on the device; delta_edges: the near-far bucket width in mean edges.
 DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_edges);
 
-// The dense kernel's rows, from the uploaded CSR (which a CPU device holds in host memory).
-void upload_rows(const Memory& memory, const DeviceMesh& dm);
+// The adjacency (CSR), each vertex's corners (fmm fronts), and the triangles (centres on the surface), of the mesh
+// `dm` was uploaded from.
+void upload_csr(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm);
+void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm);
+void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm);
+
+// The dense kernel's rows of the mesh `dm` was uploaded from.
+void upload_rows(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm);
 
 }  // namespace cpc::ocl

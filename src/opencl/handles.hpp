@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // OpenCL objects owned by RAII handles, and the engine's memory: buffers made
-// (out-of-memory statuses as CPC_ERROR_OUT_OF_MEMORY), read, mapped for
-// reading, and filled in place through a mapping.
+// (out-of-memory statuses as CPC_ERROR_OUT_OF_MEMORY), read, and filled in
+// place through a mapping.
 #pragma once
 
 #include <algorithm>
@@ -11,7 +11,22 @@
 #include "opencl/runtime.hpp"
 #include "util/error.hpp"
 
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
 namespace cpc::ocl {
+
+// Advises the whole 2 MiB blocks of [p, p + bytes) for transparent huge pages, before they are
+// first touched: a 655k mesh's buffers otherwise fault in some 45,000 small pages.
+inline void advise_huge(void* p, size_t bytes) {
+#ifdef MADV_HUGEPAGE
+    constexpr uintptr_t kBlock = uintptr_t(2) << 20;
+    const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kBlock - 1) & ~(kBlock - 1);
+    const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kBlock - 1);
+    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+}
 
 template <class T, cl_int (*Release)(T)>
 class Handle {
@@ -49,26 +64,6 @@ struct Memory {
     void read(const Buffer& b, void* dst, size_t size) const;
 };
 
-// A buffer mapped for reading while in scope.
-struct Mapped {
-    Mapped(cl_command_queue q, cl_mem b, size_t size) : queue(q), buffer(b) {
-        cl_int status = CL_SUCCESS;
-        p = clEnqueueMapBuffer(q, b, CL_TRUE, CL_MAP_READ, 0, std::max<size_t>(size, 4), 0, nullptr, nullptr,
-                               &status);
-        check(status, "clEnqueueMapBuffer");
-    }
-    Mapped(const Mapped&) = delete;
-    Mapped& operator=(const Mapped&) = delete;
-    ~Mapped() {
-        clEnqueueUnmapMemObject(queue, buffer, p, 0, nullptr, nullptr);
-        clFinish(queue);
-    }
-    const uint32_t* words() const { return static_cast<const uint32_t*>(p); }
-    cl_command_queue queue;
-    cl_mem buffer;
-    void* p = nullptr;
-};
-
 // A new read-only buffer of `count` T, written in place through a mapping: on a CPU device
 // that is the buffer's own memory, so the mesh is not staged in host vectors and copied
 // (which faulted in twice the memory: most of the upload time at 10M vertices).
@@ -86,6 +81,7 @@ public:
             fail(CPC_ERROR_OUT_OF_MEMORY, "mapping an OpenCL buffer of " + std::to_string(sizeof(T) * count) +
                                               " bytes: " + ocl::status_name(status));
         check(status, "clEnqueueMapBuffer");
+        if (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) advise_huge(data_, sizeof(T) * count);  // the buffer's own memory
     }
     Filling(const Filling&) = delete;
     Filling& operator=(const Filling&) = delete;

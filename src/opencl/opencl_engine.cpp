@@ -15,6 +15,7 @@
 
 #include "engine/engine.hpp"
 #include "engine/multipliers.hpp"
+#include "geodesic/bounded_front.hpp"
 #include "opencl/device_mesh.hpp"
 #include "opencl/kernel_sources.hpp"
 #include "opencl/program.hpp"
@@ -104,7 +105,14 @@ public:
         out.engine = "opencl";
         out.threads = 0;
         const DeviceMesh& dm = upload(mesh);
-        if (dense_workers_ > 0 && cascade.metric == 0 && !dm.rows.get()) ocl::upload_rows(memory(), dm);
+        // The adjacency as the fronts read it: rows for the dense graph fronts, CSR for the table
+        // kernels and euclidean fronts (fmm fronts read corners).
+        const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
+        if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
+        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean)) && !dm.row_offsets.get())
+            ocl::upload_csr(memory(), mesh, dm);
+        if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
+        if (cascade.surface_centres && !dm.triangle_keys.get()) ocl::upload_triangles(memory(), mesh, dm);
         out.seconds_upload = seconds_since(t0);
         const uint32_t n = dm.n;
 
