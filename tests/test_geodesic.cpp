@@ -352,7 +352,9 @@ TEST_CASE("fmm matches exact polyhedral geodesics on the shared scans", "[geodes
 }
 
 // Exact references made by tools/exact_geodesics.py.  (Its saddle, negatively curved at every
-// vertex, is not here yet: fmm's mean error there is 0.42%, above the bound.)
+// vertex, is not here yet: fmm's mean error there is 0.42%, above the bound, and long.  Beams
+// limited at fewer saddle vertices (angle excess above 3e-3 rather than 1e-3) bring it to 0.21%,
+// but spot's max error to 6.9%: the limits are needed there, so the fix lies elsewhere.)
 TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere and a bumpy sphere",
           "[geodesic][metric]") {
     const std::filesystem::path data = std::filesystem::path(CPC_SOURCE_DIR) / "tests" / "data" / "geodesics";
