@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <numeric>
 #include <utility>
 
 namespace cpc::ocl {
@@ -78,34 +77,6 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<ui
     }
 }
 
-// The indices of `codes` sorted by code, equal codes in index order (the order of sorting the
-// (code, index) pairs): a stable radix sort of the 63-bit codes, 11 bits a pass, in about half
-// the time std::sort takes over the pairs at 655k vertices.
-std::vector<uint32_t> sorted_by_code(std::vector<uint64_t> codes) {
-    constexpr int kBits = 11, kPasses = 6;  // 66 bits
-    constexpr size_t kBuckets = size_t(1) << kBits;
-    const size_t n = codes.size();
-    std::vector<size_t> starts(kPasses * kBuckets, 0);  // every pass's histogram, from one read
-    for (const uint64_t c : codes)
-        for (int p = 0; p < kPasses; ++p) ++starts[p * kBuckets + ((c >> (kBits * p)) & (kBuckets - 1))];
-    std::vector<uint32_t> index(n), next_index(n);
-    std::iota(index.begin(), index.end(), 0u);
-    std::vector<uint64_t> next_codes(n);
-    for (int p = 0; p < kPasses; ++p) {
-        size_t* start = &starts[p * kBuckets];
-        size_t sum = 0;
-        for (size_t b = 0; b < kBuckets; ++b) sum += std::exchange(start[b], sum);
-        for (size_t i = 0; i < n; ++i) {
-            const size_t to = start[(codes[i] >> (kBits * p)) & (kBuckets - 1)]++;
-            next_codes[to] = codes[i];
-            next_index[to] = index[i];
-        }
-        codes.swap(next_codes);
-        index.swap(next_index);
-    }
-    return index;
-}
-
 // input vertex -> internal vertex
 std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
     std::vector<uint32_t> internal(dm.n);
@@ -124,12 +95,17 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                     rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-    std::vector<uint64_t> codes(n);
+    // (code, index) pairs sort contiguously; equal codes keep the input order.
+    std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
     for (uint32_t v = 0; v < n; ++v)
-        codes[v] = morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
-                          (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
-                          (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent);
-    dm.input_index = sorted_by_code(std::move(codes));
+        keyed[v] = {morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
+                           (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
+                           (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent),
+                    v};
+    std::sort(keyed.begin(), keyed.end());
+    dm.input_index.resize(n);
+    for (uint32_t v = 0; v < n; ++v) dm.input_index[v] = keyed[v].second;
+    std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
     Filling<double> areas(memory, n);
     uint32_t used = 0;
     for (uint32_t v = 0; v < n; ++v) {
