@@ -118,6 +118,31 @@ TEST_CASE("cpc_fit recovers c E[(ln W)^2], L and the law of one texture within i
     }
 }
 
+TEST_CASE("cpc_fit recovers c E[(ln W)^2] and L of a sparse cascade whose l lies far below the mesh spacing",
+          "[fit]") {
+    // Few multipliers (c 0.5), L a few edge lengths and L/l 200: the variance then holds scales the
+    // covariance cannot see, and the far bins, where few large multipliers are shared, are noisy.  The
+    // fit weights each covariance point by its block variance and measures past 2L.
+    Context c;
+    Mesh plane;
+    REQUIRE(cpc_mesh_create_grid(c.ctx, 1.0, 1.0, 150, 150, 0.0, 1, 7, &plane.mesh) == CPC_SUCCESS);
+    cpc_params p = plane_params(CPC_LAW_LOGNORMAL, 0.5, 200.0, 31);
+    p.L = 0.05, p.l = p.L / 200;
+    p.sigma = 0.4;
+    const std::vector<double> lnq = synthesize(c.ctx, plane.mesh, p);
+    cpc_fit_report r;
+    REQUIRE(cpc_fit_report_init(&r) == CPC_SUCCESS);
+    REQUIRE(cpc_fit(plane.mesh, lnq.data(), lnq.size(), nullptr, &r) == CPC_SUCCESS);
+    const double s = p.c * mean_log_w_squared(p);
+    INFO("s " << s << " fitted " << r.c_mean_log_w_squared.value << " +- " << r.c_mean_log_w_squared.se << "; L "
+              << p.L << " fitted " << r.L.value << " +- " << r.L.se);
+    CHECK(std::fabs(r.c_mean_log_w_squared.value - s) < 3 * r.c_mean_log_w_squared.se);
+    CHECK(std::fabs(r.c_mean_log_w_squared.value - s) < 0.25 * s);
+    CHECK(std::fabs(r.L.value - p.L) < 3 * r.L.se);
+    CHECK(std::fabs(r.L.value - p.L) < 0.2 * p.L);
+    CHECK(r.L.se > 0);  // not pinned at the largest L measured
+}
+
 TEST_CASE("cpc_fit is deterministic and refuses what it cannot fit, naming the problem", "[fit]") {
     Context c;
     Mesh plane;
@@ -271,6 +296,21 @@ void write_png16(const std::string& path, int w, int h, const std::vector<uint16
     REQUIRE(png_image_write_to_file(&image, path.c_str(), 0, levels.data(), 0, nullptr) != 0);
 }
 
+// A cascade on the image's own grid (width 1, pixels 1 / (n - 1) apart) as a 16-bit PNG of
+// I = (Q / scale)^(1 / a), bottom row last.
+void write_cascade_png(const std::string& path, int n, const cpc_params& p, double a, double scale) {
+    Context c;
+    Mesh grid;
+    REQUIRE(cpc_mesh_create_grid(c.ctx, 1.0, 1.0, n - 1, n - 1, 0.0, 0, 1, &grid.mesh) == CPC_SUCCESS);
+    const std::vector<double> lnq = synthesize(c.ctx, grid.mesh, p);
+    std::vector<uint16_t> levels(n * n);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+            levels[(n - 1 - j) * n + i] =
+                uint16_t(std::min(65535.0, std::round(65536 * std::exp((lnq[j * n + i] - std::log(scale)) / a))));
+    write_png16(path, n, n, levels);
+}
+
 }  // namespace
 
 TEST_CASE("a 16-bit grey PNG is read level by level, optionally decoded from sRGB", "[fit]") {
@@ -304,17 +344,7 @@ TEST_CASE("cpc-fit fits a 16-bit PNG of Q as a grid, refuses a property the mesh
     p.sigma = 0.3;
     p.L = 0.08;
     p.l = p.L / 12;
-    {
-        Context c;
-        Mesh grid;  // the image's own grid: width 1, pixels 1 / (n - 1) apart
-        REQUIRE(cpc_mesh_create_grid(c.ctx, 1.0, 1.0, n - 1, n - 1, 0.0, 0, 1, &grid.mesh) == CPC_SUCCESS);
-        const std::vector<double> lnq = synthesize(c.ctx, grid.mesh, p);
-        std::vector<uint16_t> levels(n * n);
-        for (int j = 0; j < n; ++j)  // I = Q / 40, bottom row last
-            for (int i = 0; i < n; ++i)
-                levels[(n - 1 - j) * n + i] = uint16_t(std::min(65535.0, std::round(65536 / 40.0 * std::exp(lnq[j * n + i]))));
-        write_png16(dir + "/t.png", n, n, levels);
-    }
+    write_cascade_png(dir + "/t.png", n, p, 1.0, 40.0);  // I = Q / 40
     const std::string fit = run(dir, "cpc-fit", "t.png --json");
     INFO(fit);
     const double s = p.c * mean_log_w_squared(p);
@@ -329,4 +359,29 @@ TEST_CASE("cpc-fit fits a 16-bit PNG of Q as a grid, refuses a property the mesh
     const std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
     CHECK(message.find("nosuch") != std::string::npos);
     CHECK(!std::ifstream(dir + "/p.json").good());
+}
+
+TEST_CASE("cpc-fit --fit-exponent recovers a of an image whose values are Q^(1/a) scaled, with its standard error",
+          "[fit][cli]") {
+    const std::string dir = cpc_test::temp_dir("fit-exponent");
+    const int n = 160;
+    cpc_params p = plane_params(CPC_LAW_LOGNORMAL, 2.0, 12.0, 23);
+    p.sigma = 0.3;
+    p.L = 0.06;
+    p.l = 0.005;
+    const double a = 2.5;  // ln Q = a ln I + b: I = (Q / 100)^(1 / a), below 1 everywhere
+    write_cascade_png(dir + "/t.png", n, p, a, 100.0);
+    const double s = p.c * mean_log_w_squared(p);  // held: the covariance of ln I then gives a
+    const std::string fit = run(dir, "cpc-fit", "t.png --json --fit-exponent " + std::to_string(s));
+    INFO(fit);
+    const double fa = json_number(fit, "exponent.value"), se = json_number(fit, "exponent.se");
+    CHECK(std::fabs(fa - a) < 3 * se);
+    CHECK(se > 0.005 * a);
+    CHECK(se < 0.15 * a);
+    CHECK(json_number(fit, "c_mean_log_w_squared.value") == Approx(s).epsilon(1e-4));  // held
+    CHECK(std::fabs(json_number(fit, "L.value") - p.L) < 3 * json_number(fit, "L.se"));
+    // Without the option a stays 1 and c E[(ln W)^2] is that of ln I: a^2 smaller.
+    const std::string plain = run(dir, "cpc-fit", "t.png --json");
+    CHECK(json_number(plain, "exponent.value") == 1);
+    CHECK(json_number(plain, "c_mean_log_w_squared.value") * a * a == Approx(s).epsilon(3 * se / a * 2));
 }

@@ -3,7 +3,8 @@
 // mesh (cpc-bake's lnq or q, or any PLY vertex property) or a grey image (an
 // EXR channel, an 8- or 16-bit PNG) and reports the law, c, l, L and the law's
 // parameters with standard errors (cpc_fit), and writes them as a preset that
-// cpc-bake --preset reads.  A user of cpc.h only.
+// cpc-bake --preset reads.  With --fit-exponent, the values are a monotone
+// map of Q (ln Q = a ln(value) + b) and a is fitted too.  A user of cpc.h only.
 //
 // Exit codes: 0 done; 1 the input cannot be read or fitted (the message says
 // why); 2 the preset cannot be written; CLI11's codes for bad options.
@@ -68,7 +69,7 @@ nlohmann::json value(const cpc_fit_value& v) { return {{"value", v.value}, {"se"
 
 const char* law_name(int32_t law) { return law == CPC_LAW_LOGPOISSON ? "logpoisson" : "lognormal"; }
 
-nlohmann::json report_json(const cpc_fit_report& r, const std::string& path) {
+nlohmann::json report_json(const cpc_fit_report& r, const cpc_fit_value& a, const std::string& path) {
     nlohmann::json j = {{"input", path},
                         {"law", law_name(r.law)},
                         {"why", r.reason},
@@ -83,6 +84,7 @@ nlohmann::json report_json(const cpc_fit_report& r, const std::string& path) {
                         {"third_cumulant", value(r.third_cumulant)},
                         {"third_cumulant_lognormal", r.third_cumulant_lognormal},
                         {"log_offset", r.log_offset},
+                        {"exponent", value(a)},
                         {"goodness",
                          {{"covariance_chi2", r.covariance_chi2}, {"covariance_dof", r.covariance_dof},
                           {"tau_chi2", r.tau_chi2}, {"tau_dof", r.tau_dof}}},
@@ -102,7 +104,7 @@ nlohmann::json report_json(const cpc_fit_report& r, const std::string& path) {
     return j;
 }
 
-void print_report(const cpc_fit_report& r, const std::string& path) {
+void print_report(const cpc_fit_report& r, const cpc_fit_value& a, const std::string& path) {
     std::printf("%s: %zu vertices, %zu centres, %zu blocks of %.4g for the standard errors\n", path.c_str(), r.vertices,
                 r.centres, r.blocks, r.block_size);
     std::printf("law: %s (%s)\n", law_name(r.law), r.reason);
@@ -123,7 +125,7 @@ void print_report(const cpc_fit_report& r, const std::string& path) {
     row("Var[ln Q]", r.var_log_q);
     std::printf("%-28s %12.5g %10.3g  log-normal: %.5g\n", "third cumulant of ln Q", r.third_cumulant.value,
                 r.third_cumulant.se, r.third_cumulant_lognormal);
-    std::printf("ln Q = ln(value) %+.5g (E[Q] = 1)\n", r.log_offset);
+    std::printf("ln Q = %.5g (+- %.3g) ln(value) %+.5g (E[Q] = 1)\n", a.value, a.se, r.log_offset);
     for (int k = 0; k < CPC_FIT_MOMENTS; ++k)
         std::printf("tau(%-3g) coarse-grained       %12.4f %10.3g  model: %.4f\n", r.tau_q[k], r.tau[k].value,
                     r.tau[k].se, r.tau_model[k]);
@@ -150,6 +152,20 @@ nlohmann::json preset_json(const cpc_fit_report& r, const cpc_mesh_info& input, 
     return j;
 }
 
+// ln Q = a ln(value) + b with c E[(ln W)^2] held at s: the covariance of ln(value) gives s / a^2
+// (l and L unchanged), so a = sqrt(s / its slope), and the fit is redone on a ln(value).
+cpc_fit_value fit_exponent(const Input& in, cpc_fit_options options, double s, cpc_fit_report& report) {
+    const cpc_fit_value slope = report.c_mean_log_w_squared;
+    const double a = std::sqrt(s / slope.value);
+    std::vector<double> x(in.values.size());
+    for (std::size_t v = 0; v < x.size(); ++v)  // unused vertices' values are ignored, whatever they hold
+        x[v] = a * (options.quantity == CPC_QUANTITY_Q ? std::log(in.values[v]) : in.values[v]);
+    options.quantity = CPC_QUANTITY_LNQ;
+    cpc_fit_report_init(&report);
+    check(cpc_fit(in.mesh, x.data(), x.size(), &options, &report));
+    return {a, 0.5 * a * slope.se / slope.value};
+}
+
 void write_atomic(const std::string& path, const std::string& text) {
     const std::string tmp = path + ".tmp";
     std::ofstream out(tmp);
@@ -167,6 +183,7 @@ int main(int argc, char** argv) {
     CLI::App app{"cpc-fit: the compound Poisson cascade that made a texture, as a report and a cpc-bake preset"};
     std::string path, property = "lnq", channel, metric_name = "fmm", preset_out, preset_mesh;
     bool values_are_q = false, srgb = false, json = false;
+    double exponent_s = 0;
     cpc_fit_options options;
     cpc_fit_options_init(&options);
     app.set_version_flag("--version", std::string("cpc-fit ") + cpc_version_string());
@@ -189,6 +206,9 @@ int main(int argc, char** argv) {
                    "Standard errors the third cumulant must lie off the log-normal's for log-Poisson")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    app.add_option("--fit-exponent", exponent_s,
+                   "Values a monotone map of Q: fit a of ln Q = a ln(value) + b, holding c E[(ln W)^2] at this")
+        ->check(CLI::Range(1e-6, 1e3));
     app.add_option("--threads", options.threads, "Worker threads (0 = all)")->check(CLI::NonNegativeNumber);
     app.add_option("--preset-out", preset_out, "Write the fitted model as a cpc-bake preset (JSON)");
     app.add_option("--preset-mesh", preset_mesh, "Express the preset's l for this mesh (default: the input)")
@@ -211,10 +231,11 @@ int main(int argc, char** argv) {
         cpc_fit_report report;
         cpc_fit_report_init(&report);
         check(cpc_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
+        const cpc_fit_value a = exponent_s > 0 ? fit_exponent(in, options, exponent_s, report) : cpc_fit_value{1, 0};
         if (json)
-            std::cout << report_json(report, path).dump(2) << std::endl;
+            std::cout << report_json(report, a, path).dump(2) << std::endl;
         else
-            print_report(report, path);
+            print_report(report, a, path);
         if (!preset_out.empty()) {
             cpc_mesh_info info, target_info;
             cpc_mesh_info_init(&info);

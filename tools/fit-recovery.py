@@ -10,7 +10,8 @@ paints it, cpc-fit fits it.  Writes a Markdown table of the recovery
 often the truth lies within 1.96 standard errors) and a plot of fitted
 against true values.
 
-Usage: tools/fit-recovery.py [--build DIR] [--out DIR] [--scan MESH] [--sets N] [--all-meshes]
+Usage: tools/fit-recovery.py [--build DIR] [--out DIR] [--scan MESH] [--sets N] [--all-meshes] [--samples N]
+       tools/fit-recovery.py --summarise OUT/fit-recovery.jsonl   (the table and plot of a run's rows)
 """
 import argparse
 import json
@@ -86,14 +87,14 @@ def run_json(cmd):
     return json.loads(out)
 
 
-def one(build, work, mesh_args, L, p, seed):
+def one(build, work, mesh_args, L, p, seed, samples):
     ply = os.path.join(work, "t.ply")
     law_args = ["--sigma", str(p["sigma"])] if p["law"] == "lognormal" else [
         "--lp-lambda", str(p["lp_lambda"]), "--lp-beta", str(p["lp_beta"])]
     subprocess.run([os.path.join(build, "cpc-bake"), *mesh_args, "-o", ply, "-q", "--threads", "0",
                     "--law", p["law"], *law_args, "--c", str(p["c"]), "--L", str(L), "--l", str(L / p["ratio"]),
                     "--seed", str(seed)], check=True)
-    return run_json([os.path.join(build, "cpc-fit"), ply, "--json"])
+    return run_json([os.path.join(build, "cpc-fit"), ply, "--json", "--samples", str(samples)])
 
 
 def summarise(rows):
@@ -159,42 +160,55 @@ def main():
     ap.add_argument("--scan", default=os.path.join(ROOT, "..", "shared", "meshes", "bunny.obj"))
     ap.add_argument("--sets", type=int, default=24)
     ap.add_argument("--all-meshes", action="store_true", help="every set on every mesh")
+    ap.add_argument("--samples", type=int, default=1500, help="cpc-fit --samples (its default 1500)")
+    ap.add_argument("--summarise", metavar="JSONL", help="only the table and plot of the rows a run wrote")
     args = ap.parse_args()
+    if args.summarise:
+        with open(args.summarise) as f:
+            write_results([json.loads(line) for line in f], args.out)
+        return
     try:  # before the work, not after it
         import matplotlib  # noqa: F401
     except ImportError:
         sys.exit("fit-recovery: the plot needs matplotlib (pip install matplotlib)")
     sets = parameter_sets(args.sets)
     rows = []
+    os.makedirs(args.out, exist_ok=True)
     with tempfile.TemporaryDirectory() as work:
         plane = os.path.join(work, "plane.obj")
         write_plane(plane, 160)
         meshes = [("plane", [plane], 0.06, math.sqrt(2)),
-                  ("sphere", ["--builtin", "icosphere", "--subdivisions", "6"], 0.22, 2 * math.sqrt(3))]
+                  ("sphere", ["--builtin", "icosphere", "--subdivisions", "5"], 0.22, 2 * math.sqrt(3))]
         if os.path.exists(args.scan):
             info = run_json([os.path.join(args.build, "cpc-bake"), args.scan, "-o", os.path.join(work, "s.ply"),
                              "-q", "--json", "--L-frac", "0.05", "--c", "0.1"])
             diag = info["mesh"]["bbox_diagonal"]
             meshes.append(("scan", [args.scan], 0.045 * diag, diag))
-        for m, (name, mesh_args, L, diag) in enumerate(meshes):
-            for i, p in enumerate(sets):
-                if not args.all_meshes and i % len(meshes) != m:
-                    continue
-                fit = one(args.build, work, mesh_args, L, p, seed=100 + i)
-                rows.append({"mesh": name, "p": p, "L": L, "diag": diag, "fit": fit})
-                print(f"{name} {p['law']:10s} c {p['c']:4g} L/l {p['ratio']:4g}: s {p['s']:.4f} -> "
-                      f"{fit['c_mean_log_w_squared']['value']:.4f} +- {fit['c_mean_log_w_squared']['se']:.4f}, "
-                      f"L {L:.4f} -> {fit['L']['value']:.4f} +- {fit['L']['se']:.4f}, law {fit['law']}",
-                      file=sys.stderr, flush=True)
+        # Set by set, every mesh in turn, each row written as it comes: a run cut short still covers them all.
+        with open(os.path.join(args.out, "fit-recovery.jsonl"), "w") as log:
+            for i in sorted(range(len(sets)), key=lambda i: (i % 12, i // 12)):  # the two laws alternating
+                p = sets[i]
+                for m, (name, mesh_args, L, diag) in enumerate(meshes):
+                    if not args.all_meshes and i % len(meshes) != m:
+                        continue
+                    fit = one(args.build, work, mesh_args, L, p, 100 + i, args.samples)
+                    rows.append({"mesh": name, "p": p, "L": L, "diag": diag, "fit": fit})
+                    log.write(json.dumps(rows[-1]) + "\n")
+                    log.flush()
+                    print(f"{name} {p['law']:10s} c {p['c']:4g} L/l {p['ratio']:4g}: s {p['s']:.4f} -> "
+                          f"{fit['c_mean_log_w_squared']['value']:.4f} +- {fit['c_mean_log_w_squared']['se']:.4f}, "
+                          f"L {L:.4f} -> {fit['L']['value']:.4f} +- {fit['L']['se']:.4f}, law {fit['law']}",
+                          file=sys.stderr, flush=True)
+    write_results(rows, args.out)
+
+
+def write_results(rows, out):
     groups = [(m, summarise([r for r in rows if r["mesh"] == m])) for m in ("plane", "sphere", "scan")
               if any(r["mesh"] == m for r in rows)]
     groups.append(("all", summarise(rows)))
     text = table(groups)
     print(text)
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "fit-recovery.json"), "w") as f:
-        json.dump(rows, f, indent=1)
-    plot(rows, os.path.join(args.out, "fit-recovery.png"))
+    plot(rows, os.path.join(out, "fit-recovery.png"))
 
 
 if __name__ == "__main__":

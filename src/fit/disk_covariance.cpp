@@ -43,30 +43,30 @@ const LensIntegral& lens_integral() {
     return h;
 }
 
-// s and offset minimising sum (y - s g - offset)^2; the residual in rss.
-CovarianceFit solve_linear(const std::vector<double>& g, const std::vector<double>& y) {
-    const double n = double(g.size());
-    double sg = 0, sy = 0, sgg = 0, sgy = 0, syy = 0;
+// s and offset <= 0 minimising sum w (y - s g - offset)^2; the residual in rss.
+CovarianceFit solve_linear(const std::vector<double>& g, const std::vector<double>& y, const std::vector<double>& w) {
+    double sw = 0, sg = 0, sy = 0, sgg = 0, sgy = 0, syy = 0;
     for (size_t i = 0; i < g.size(); ++i)
-        sg += g[i], sy += y[i], sgg += g[i] * g[i], sgy += g[i] * y[i], syy += y[i] * y[i];
-    const double det = n * sgg - sg * sg;
+        sw += w[i], sg += w[i] * g[i], sy += w[i] * y[i], sgg += w[i] * g[i] * g[i], sgy += w[i] * g[i] * y[i],
+            syy += w[i] * y[i] * y[i];
+    const double det = sw * sgg - sg * sg;
     CovarianceFit f;
-    if (!(det > 0)) {
-        f.rss = INFINITY;
-        return f;
-    }
-    f.s = (n * sgy - sg * sy) / det;
+    f.rss = INFINITY;
+    if (!(det > 0)) return f;
+    f.s = (sw * sgy - sg * sy) / det;
     f.offset = (sgg * sy - sg * sgy) / det;
-    f.rss = syy - 2 * f.s * sgy - 2 * f.offset * sy + f.s * f.s * sgg + 2 * f.s * f.offset * sg + n * f.offset * f.offset;
-    if (!(f.s > 0)) f.rss = INFINITY;
+    if (f.offset > 0) f.offset = 0, f.s = sgy / sgg;
+    if (!(f.s > 0)) return f;
+    f.rss = syy - 2 * f.s * sgy - 2 * f.offset * sy + f.s * f.s * sgg + 2 * f.s * f.offset * sg + sw * f.offset * f.offset;
     return f;
 }
 
-CovarianceFit evaluate(const std::vector<double>& d, const std::vector<double>& y, double L, double log_ratio) {
+CovarianceFit evaluate(const std::vector<double>& d, const std::vector<double>& y, const std::vector<double>& w,
+                       double L, double log_ratio) {
     const double l = L * std::exp(-log_ratio);
     std::vector<double> g(d.size());
     for (size_t i = 0; i < d.size(); ++i) g[i] = disk_covariance(d[i], l, L);
-    CovarianceFit f = solve_linear(g, y);
+    CovarianceFit f = solve_linear(g, y, w);
     f.l = l;
     f.L = L;
     return f;
@@ -82,8 +82,8 @@ double disk_covariance(double d, double l, double L) {
     return H(d / (2 * L)) - H(d / (2 * a));
 }
 
-CovarianceFit fit_disk_covariance(const std::vector<double>& d, const std::vector<double>& y, double L_min,
-                                  double L_max) {
+CovarianceFit fit_disk_covariance(const std::vector<double>& d, const std::vector<double>& y,
+                                  const std::vector<double>& w, double L_min, double L_max) {
     // A coarse grid in (ln L, ln L/l), then finer grids around the best point.
     double lo_L = std::log(L_min), hi_L = std::log(L_max), lo_r = std::log(1.2), hi_r = 12.0;
     CovarianceFit best;
@@ -93,7 +93,7 @@ CovarianceFit fit_disk_covariance(const std::vector<double>& d, const std::vecto
         for (int i = 0; i <= n; ++i)
             for (int j = 0; j <= n; ++j) {
                 const double ln_L = lo_L + (hi_L - lo_L) * i / n, r = lo_r + (hi_r - lo_r) * j / n;
-                const CovarianceFit f = evaluate(d, y, std::exp(ln_L), r);
+                const CovarianceFit f = evaluate(d, y, w, std::exp(ln_L), r);
                 if (f.rss < best.rss) best = f;
             }
         if (!std::isfinite(best.rss)) break;

@@ -20,9 +20,11 @@ struct CovarianceFit {
 };
 
 // Fits s * disk_covariance(d_b; l, L) + offset to the points (d_b, y_b), d = 0
-// being the variance, with L searched in [L_min, L_max] and L / l in
-// [1.2, e^12].  s and offset are solved exactly for each (l, L).
-CovarianceFit fit_disk_covariance(const std::vector<double>& d, const std::vector<double>& y, double L_min,
-                                  double L_max);
+// being the variance, by least squares weighted by w_b (1 / the point's
+// variance; 0 leaves a point out), with L searched in [L_min, L_max] and L / l
+// in [1.2, e^12].  s and offset are solved exactly for each (l, L), the offset
+// kept <= 0: subtracting the field's own mean can only lower every covariance.
+CovarianceFit fit_disk_covariance(const std::vector<double>& d, const std::vector<double>& y,
+                                  const std::vector<double>& w, double L_min, double L_max);
 
 }  // namespace cpc::fit

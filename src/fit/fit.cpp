@@ -47,6 +47,8 @@ struct Setting {
     double L_min = 0, L_max = 0;
     double tau_lo = 0, tau_hi = 0;  // the radii tau(q) is fitted over
     std::vector<double> radii;
+    // Per covariance point (the variance first): 1 / its block variance, or empty for equal weights.
+    std::vector<double> weight;
 };
 
 double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
@@ -58,11 +60,24 @@ double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
     return sxy / sxx;
 }
 
+// The variance, then each bin's covariance (NaN where the bin is empty).
 void covariance_points(const Part& p, std::vector<double>& d, std::vector<double>& y) {
     d = {0.0};
     y = {p.s2 / p.w};
-    for (std::size_t b = 0; b < p.cov.size(); ++b)
-        if (p.weight[b] > 0) d.push_back(p.dist[b] / p.weight[b]), y.push_back(p.cov[b] / p.weight[b]);
+    for (std::size_t b = 0; b < p.cov.size(); ++b) {
+        const bool some = p.weight[b] > 0;
+        d.push_back(some ? p.dist[b] / p.weight[b] : NAN), y.push_back(some ? p.cov[b] / p.weight[b] : NAN);
+    }
+}
+
+CovarianceFit fit_covariance(const Part& p, const Setting& set) {
+    std::vector<double> d, y;
+    covariance_points(p, d, y);
+    std::vector<double> w(d.size(), 0.0);
+    for (std::size_t i = 0; i < d.size(); ++i)
+        if (std::isfinite(y[i])) w[i] = set.weight.empty() ? 1.0 : set.weight[i];
+        else d[i] = y[i] = 0;
+    return fit_disk_covariance(d, y, w, set.L_min, set.L_max);
 }
 
 // -d ln E[Q_r^q] / d ln r over the radii in [tau_lo, tau_hi]: E[Q_r^q] ~ (L / r)^tau(q).
@@ -75,9 +90,8 @@ double coarse_tau(const Part& p, const Setting& set, std::size_t order) {
 }
 
 std::vector<double> quantities(const Part& p, const Setting& set) {
-    std::vector<double> q(BINS, NAN), d, y;
-    covariance_points(p, d, y);
-    const CovarianceFit f = fit_disk_covariance(d, y, set.L_min, set.L_max);
+    std::vector<double> q(BINS, NAN);
+    const CovarianceFit f = fit_covariance(p, set);
     q[S] = f.s, q[BIG_L] = f.L, q[SMALL_L] = f.l, q[OFFSET] = f.offset;
     const double mu = p.s1 / p.w;
     Cumulants k;
@@ -94,8 +108,9 @@ std::vector<double> quantities(const Part& p, const Setting& set) {
     q[MEAN_Q] = p.sq / p.w * std::exp(set.mean);
     q[MEAN_LNQ] = set.mean + mu;
     for (std::size_t i = 0; i < moment_orders.size(); ++i) q[TAU + i] = coarse_tau(p, set, i);
-    q.push_back(y[0]);  // every bin after the variance, empty ones as NaN
-    for (std::size_t b = 0; b < p.cov.size(); ++b) q.push_back(p.weight[b] > 0 ? p.cov[b] / p.weight[b] : NAN);
+    std::vector<double> d, y;
+    covariance_points(p, d, y);
+    q.insert(q.end(), y.begin(), y.end());  // every bin after the variance, empty ones as NaN
     return q;
 }
 
@@ -130,9 +145,10 @@ std::vector<Part> block_parts(const MeshData& mesh, const std::vector<double>& x
     return parts;
 }
 
-// Values on all blocks, standard errors by leaving each block out in turn.
-std::vector<Value> jackknife(const std::vector<Part>& parts, const Part& total, const Setting& set) {
-    const std::vector<double> full = quantities(total, set);
+// Values of f on all blocks, standard errors by leaving each block out in turn.
+template <class F>
+std::vector<Value> jackknife(const std::vector<Part>& parts, const Part& total, F f) {
+    const std::vector<double> full = f(total);
     std::vector<Value> out(full.size());
     for (std::size_t i = 0; i < full.size(); ++i) out[i] = {full[i], NAN};
     const std::size_t g = parts.size();
@@ -142,7 +158,7 @@ std::vector<Value> jackknife(const std::vector<Part>& parts, const Part& total, 
         Part rest = total;
         rest.add(p, -1);
         if (rest.centres < 1) continue;
-        partial.push_back(quantities(rest, set));
+        partial.push_back(f(rest));
     }
     for (std::size_t i = 0; i < full.size(); ++i) {
         double mean = 0, var = 0;
@@ -152,6 +168,20 @@ std::vector<Value> jackknife(const std::vector<Part>& parts, const Part& total, 
         out[i].se = std::sqrt(var * double(partial.size() - 1) / double(partial.size()));
     }
     return out;
+}
+
+// 1 / the block variance of each covariance point, 0 where it has none: the far bins, where few
+// large multipliers are shared, and the nearest, with few pairs, count for what they are worth.
+std::vector<double> point_weights(const std::vector<Part>& parts, const Part& total) {
+    const std::vector<Value> points = jackknife(parts, total, [](const Part& p) {
+        std::vector<double> d, y;
+        covariance_points(p, d, y);
+        return y;
+    });
+    std::vector<double> w(points.size(), 0.0);
+    for (std::size_t i = 0; i < w.size(); ++i)
+        if (points[i].se > 0 && std::isfinite(points[i].value)) w[i] = 1 / (points[i].se * points[i].se);
+    return w;
 }
 
 double model_tau(const FitResult& r, double q) {
@@ -221,27 +251,22 @@ double pilot_L(const MeshData& mesh, const std::vector<double>& log_q, SampleSet
     return L;
 }
 
-}  // namespace
-
-FitResult fit_texture(const MeshData& mesh, const std::vector<double>& log_q, const FitOptions& options) {
-    std::size_t used = 0;
-    for (uint8_t u : mesh.used) used += u;
-    if (used < 64) fail(CPC_ERROR_INVALID_PARAMETER, "the texture has " + std::to_string(used) + " used vertices; the fit needs 64 or more");
-    const double h = mesh.report.mean_edge_length;
-    if (!(options.max_distance > 4 * h))
-        fail(CPC_ERROR_INVALID_PARAMETER, "the largest distance measured must exceed four mean edge lengths");
-    SampleSetup setup;
-    setup.metric = options.metric, setup.centres = options.centres, setup.seed = options.seed;
-    setup.threads = options.threads;
-    setup.d_min = 0.5 * h, setup.d_max = options.max_distance;
-    const double L0 = pilot_L(mesh, log_q, setup);
-    setup.d_max = std::min(options.max_distance, std::max(4 * L0, 4 * h));
-    // Centres and moments away from the boundary where enough of the surface is (a tenth of
-    // the graph distance's overestimate added).
-    setup.interior = interior_vertices(mesh, 1.1 * L0);
+// Centres and moments away from the boundary where enough of the surface is (a tenth of the graph
+// distance's overestimate added).
+std::vector<uint8_t> centre_region(const MeshData& mesh, double L) {
+    std::vector<uint8_t> interior = interior_vertices(mesh, 1.1 * L);
     double inside = 0;
-    for (std::size_t v = 0; v < setup.interior.size(); ++v) inside += setup.interior[v] ? mesh.vertex_areas[v] : 0.0;
-    if (inside < 0.25 * mesh.report.area) setup.interior = mesh.used;
+    for (std::size_t v = 0; v < interior.size(); ++v) inside += interior[v] ? mesh.vertex_areas[v] : 0.0;
+    return inside < 0.25 * mesh.report.area ? mesh.used : interior;
+}
+
+// The fit with fronts out to four L0 (the zero of the covariance at 2L, and the flat tail beyond it
+// that fixes the offset): centres, blocks 2L wide, the weighted covariance fit, the jackknife.
+FitResult fit_measured(const MeshData& mesh, const std::vector<double>& log_q, SampleSetup setup, double L0,
+                       double max_distance, double law_threshold) {
+    const double h = mesh.report.mean_edge_length;
+    setup.d_max = std::min(max_distance, std::max(4 * L0, 4 * h));
+    setup.interior = centre_region(mesh, L0);
     const Samples samples = sample_centres(mesh, log_q, setup);
     Setting set;
     set.mean = samples.mean, set.radii = samples.radii;
@@ -258,8 +283,36 @@ FitResult fit_texture(const MeshData& mesh, const std::vector<double>& log_q, co
     std::vector<double> d_bins = {0.0};
     for (std::size_t b = 0; b + 1 < samples.edges.size(); ++b)
         d_bins.push_back(total.weight[b] > 0 ? total.dist[b] / total.weight[b] : NAN);
-    FitResult r = report(jackknife(parts, total, set), d_bins, set, options.law_threshold);
-    r.blocks = parts.size(), r.centres = samples.centres.size(), r.vertices = used, r.block_size = cell;
+    if (parts.size() >= 8) set.weight = point_weights(parts, total);  // fewer blocks: too noisy to weight by
+    FitResult r = report(jackknife(parts, total, [&](const Part& p) { return quantities(p, set); }), d_bins, set,
+                         law_threshold);
+    r.blocks = parts.size(), r.centres = samples.centres.size(), r.block_size = cell;
+    r.L_max = set.L_max;
+    return r;
+}
+
+}  // namespace
+
+FitResult fit_texture(const MeshData& mesh, const std::vector<double>& log_q, const FitOptions& options) {
+    std::size_t used = 0;
+    for (uint8_t u : mesh.used) used += u;
+    if (used < 64) fail(CPC_ERROR_INVALID_PARAMETER, "the texture has " + std::to_string(used) + " used vertices; the fit needs 64 or more");
+    const double h = mesh.report.mean_edge_length;
+    if (!(options.max_distance > 4 * h))
+        fail(CPC_ERROR_INVALID_PARAMETER, "the largest distance measured must exceed four mean edge lengths");
+    SampleSetup setup;
+    setup.metric = options.metric, setup.centres = options.centres, setup.seed = options.seed;
+    setup.threads = options.threads;
+    setup.d_min = 0.5 * h, setup.d_max = options.max_distance;
+    double L0 = pilot_L(mesh, log_q, setup);
+    FitResult r = fit_measured(mesh, log_q, setup, L0, options.max_distance, options.law_threshold);
+    // The pilot's few centres may put L short: where the fit presses on the largest L the fronts
+    // allow, measure farther (twice at most).
+    for (int again = 0; again < 2 && r.L.value > 0.8 * r.L_max && 4 * L0 < options.max_distance; ++again) {
+        L0 = std::max(r.L.value, 1.5 * L0);
+        r = fit_measured(mesh, log_q, setup, L0, options.max_distance, options.law_threshold);
+    }
+    r.vertices = used;
     return r;
 }
 

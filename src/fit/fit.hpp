@@ -43,6 +43,7 @@ struct FitResult {
     int covariance_dof = 0, tau_dof = 0;
     std::size_t blocks = 0, centres = 0, vertices = 0;
     double block_size = 0;
+    double L_max = 0;  // the largest L the fronts measured allow
 };
 
 // Throws Error(INVALID_PARAMETER) when the values cannot be fitted (constant,
