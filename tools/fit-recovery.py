@@ -93,7 +93,7 @@ def one(build, work, mesh_args, L, p, seed, samples):
         "--lp-lambda", str(p["lp_lambda"]), "--lp-beta", str(p["lp_beta"])]
     subprocess.run([os.path.join(build, "cpc-bake"), *mesh_args, "-o", ply, "-q", "--threads", "0",
                     "--law", p["law"], *law_args, "--c", str(p["c"]), "--L", str(L), "--l", str(L / p["ratio"]),
-                    "--seed", str(seed)], check=True)
+                    "--seed", str(seed), "--max-multipliers", "1e9"], check=True)  # the scan at c 4, L/l 200
     return run_json([os.path.join(build, "cpc-fit"), ply, "--json", "--samples", str(samples)])
 
 
