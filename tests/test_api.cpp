@@ -105,6 +105,8 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_png_options) == 32);
     CHECK(sizeof(cpc_fit_options) == 56);
     CHECK(sizeof(cpc_fit_report) == 1976);
+    CHECK(sizeof(cpc_fit_value) == 16);
+    CHECK(sizeof(cpc_image_read_options) == 24);
     CHECK(offsetof(cpc_params, size) == 0);
     CHECK(offsetof(cpc_params, seed) == 120);
 }
@@ -135,6 +137,106 @@ TEST_CASE("NULL handles and outputs are refused with NULL_ARGUMENT", "[api][misu
     CHECK(cpc_field_destroy(&none) == CPC_SUCCESS);
     cpc_mesh_destroy(&mesh);
     CHECK(mesh == nullptr);
+}
+
+namespace {
+
+// An _init must set the size of the struct the caller compiled, give the documented
+// defaults (checked where each struct is used) and refuse NULL.
+template <class T>
+void check_init(cpc_result (*init)(T*)) {
+    T s;
+    std::memset(&s, 0xab, sizeof s);
+    REQUIRE(init(&s) == CPC_SUCCESS);
+    CHECK(s.size == sizeof(T));
+    CHECK(init(nullptr) == CPC_ERROR_NULL_ARGUMENT);
+}
+
+}  // namespace
+
+TEST_CASE("every _init sets its struct's size and refuses NULL", "[api]") {
+    check_init(cpc_context_options_init);
+    check_init(cpc_device_info_init);
+    check_init(cpc_mesh_desc_init);
+    check_init(cpc_image_read_options_init);
+    check_init(cpc_mesh_info_init);
+    check_init(cpc_map_desc_init);
+    check_init(cpc_params_init);
+    check_init(cpc_theory_init);
+    check_init(cpc_field_stats_init);
+    check_init(cpc_field_report_init);
+    check_init(cpc_displace_options_init);
+    check_init(cpc_color_options_init);
+    check_init(cpc_ply_options_init);
+    check_init(cpc_gltf_options_init);
+    check_init(cpc_atlas_options_init);
+    check_init(cpc_atlas_info_init);
+    check_init(cpc_bake_options_init);
+    check_init(cpc_image_info_init);
+    check_init(cpc_exr_options_init);
+    check_init(cpc_preview_options_init);
+    check_init(cpc_png_options_init);
+    check_init(cpc_fit_options_init);
+    check_init(cpc_fit_report_init);
+    check_init(cpc_block_desc_init);
+    check_init(cpc_block_info_init);
+    cpc_field_report report;
+    REQUIRE(cpc_field_report_init(&report) == CPC_SUCCESS);
+    CHECK(std::string(report.engine).empty());  // a string, never NULL
+    cpc_block_desc block;
+    REQUIRE(cpc_block_desc_init(&block) == CPC_SUCCESS);
+    CHECK(block.count == 1);
+}
+
+TEST_CASE("info structs on every handle are written only as far as the caller's size reaches", "[api]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
+    cpc_params params;
+    cpc_params_init(&params);
+    cpc_field field = nullptr;
+    REQUIRE(cpc_synthesize(c.ctx, mesh, &params, &field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 64;
+    cpc_atlas atlas = nullptr;
+    REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    cpc_image image = nullptr;
+    REQUIRE(cpc_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    // Each answer cut after its first field: that field written, the next byte untouched.
+    auto first_field_only = [](auto* out, size_t end, auto get) {
+        std::memset(static_cast<void*>(out), 0xab, sizeof *out);
+        out->size = end;
+        REQUIRE(get(out) == CPC_SUCCESS);
+        CHECK(out->size == end);
+        unsigned char next;
+        std::memcpy(&next, reinterpret_cast<unsigned char*>(out) + end, 1);
+        CHECK(next == 0xab);
+    };
+    cpc_atlas_info ai;
+    first_field_only(&ai, offsetof(cpc_atlas_info, generated), [&](cpc_atlas_info* i) { return cpc_atlas_get_info(atlas, i); });
+    CHECK(ai.resolution == 64);
+    cpc_image_info ii;
+    first_field_only(&ii, offsetof(cpc_image_info, height), [&](cpc_image_info* i) { return cpc_image_get_info(image, i); });
+    CHECK(ii.width == 64);
+    cpc_field_report fr;
+    first_field_only(&fr, offsetof(cpc_field_report, L), [&](cpc_field_report* r) { return cpc_field_get_report(field, r); });
+    CHECK(fr.l > 0);
+    cpc_block_info bi;
+    first_field_only(&bi, offsetof(cpc_block_info, index), [&](cpc_block_info* i) { return cpc_mesh_get_block_info(mesh, i); });
+    CHECK(bi.is_block == 0);
+    cpc_field_stats fs;
+    first_field_only(&fs, offsetof(cpc_field_stats, max), [&](cpc_field_stats* s) { return cpc_field_get_stats(field, CPC_QUANTITY_LNQ, s); });
+    CHECK(fs.min < 0);
+    // A NULL handle is refused before the struct is looked at.
+    cpc_atlas_info_init(&ai);
+    CHECK(cpc_atlas_get_info(nullptr, &ai) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_image_get_info(nullptr, &ii) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_field_get_report(nullptr, &fr) == CPC_ERROR_NULL_ARGUMENT);
+    cpc_image_destroy(&image);
+    cpc_atlas_destroy(&atlas);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
 }
 
 TEST_CASE("a struct whose size was not set is refused with STRUCT_SIZE", "[api][misuse]") {

@@ -26,8 +26,7 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 cpc_atlas_options default_atlas_options() {
-    cpc_atlas_options o{};
-    o.size = sizeof(o);
+    cpc_atlas_options o = cpc::api::sized<cpc_atlas_options>();
     o.uv_source = CPC_UV_AUTO;
     o.resolution = 2048;
     o.padding = 4;
@@ -36,15 +35,13 @@ cpc_atlas_options default_atlas_options() {
 }
 
 cpc_bake_options default_bake_options() {
-    cpc_bake_options o{};
-    o.size = sizeof(o);
+    cpc_bake_options o = cpc::api::sized<cpc_bake_options>();
     o.mode = CPC_BAKE_VERTEX;
     return o;
 }
 
 cpc_exr_options default_exr_options() {
-    cpc_exr_options o{};
-    o.size = sizeof(o);
+    cpc_exr_options o = cpc::api::sized<cpc_exr_options>();
     o.channels = CPC_EXR_Q;
     o.half = 0;
     o.low_percentile = 1.0;
@@ -53,16 +50,14 @@ cpc_exr_options default_exr_options() {
 }
 
 cpc_png_options default_png_options() {
-    cpc_png_options o{};
-    o.size = sizeof(o);
+    cpc_png_options o = cpc::api::sized<cpc_png_options>();
     o.low_percentile = 1.0;
     o.high_percentile = 99.0;
     return o;
 }
 
 cpc_preview_options default_preview_options() {
-    cpc_preview_options o{};
-    o.size = sizeof(o);
+    cpc_preview_options o = cpc::api::sized<cpc_preview_options>();
     o.view_size = 512;
     o.views = 3;
     o.low_percentile = 1.0;
@@ -184,8 +179,7 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
 extern "C" {
 
 cpc_result cpc_atlas_options_init(cpc_atlas_options* options) {
-    CPC_BEGIN cpc::api::fill(options, default_atlas_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_atlas_options(), "options");
 }
 
 cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_options* options, cpc_atlas* atlas) {
@@ -231,8 +225,7 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     step(0.8);
     a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution);
     step(1.0);
-    cpc_atlas_info& info = a->info;
-    info.size = sizeof(info);
+    cpc_atlas_info& info = a->info = cpc::api::sized<cpc_atlas_info>();
     info.resolution = o.resolution;
     info.generated = generate ? 1 : 0;
     info.triangle_count = data.triangles.size() / 3;
@@ -257,14 +250,11 @@ cpc_result cpc_atlas_destroy(cpc_atlas* atlas) {
 }
 
 cpc_result cpc_atlas_info_init(cpc_atlas_info* info) {
-    CPC_BEGIN cpc::api::fill(info, cpc::api::sized<cpc_atlas_info>(), "info");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(info, cpc::api::sized<cpc_atlas_info>(), "info");
 }
 
 cpc_result cpc_atlas_get_info(cpc_atlas atlas, cpc_atlas_info* info) {
-    CPC_BEGIN cpc::api::require_handle(atlas, "atlas");
-    cpc::api::write_struct(info, atlas->info, "info");
-    CPC_END(nullptr)
+    return cpc::api::get_struct(atlas, "atlas", info, "info", [&] { return atlas->info; });
 }
 
 cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t capacity) {
@@ -289,8 +279,7 @@ cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* te
 }
 
 cpc_result cpc_bake_options_init(cpc_bake_options* options) {
-    CPC_BEGIN cpc::api::fill(options, default_bake_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_bake_options(), "options");
 }
 
 cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const cpc_bake_options* options,
@@ -338,8 +327,7 @@ cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const
     std::vector<float> covered;
     for (size_t i = 0; i < b.state.size(); ++i)
         if (b.state[i] == cpc::bake::kCovered) covered.push_back(b.log_q[i]);
-    cpc_image_info& info = img->info;
-    info.size = sizeof(info);
+    cpc_image_info& info = img->info = cpc::api::sized<cpc_image_info>();
     info.width = b.width;
     info.height = b.height;
     info.covered_texels = b.covered;
@@ -362,14 +350,11 @@ cpc_result cpc_image_destroy(cpc_image* image) {
 }
 
 cpc_result cpc_image_info_init(cpc_image_info* info) {
-    CPC_BEGIN cpc::api::fill(info, cpc::api::sized<cpc_image_info>(), "info");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(info, cpc::api::sized<cpc_image_info>(), "info");
 }
 
 cpc_result cpc_image_get_info(cpc_image image, cpc_image_info* info) {
-    CPC_BEGIN cpc::api::require_handle(image, "image");
-    cpc::api::write_struct(info, image->info, "info");
-    CPC_END(nullptr)
+    return cpc::api::get_struct(image, "image", info, "info", [&] { return image->info; });
 }
 
 cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* dst, size_t capacity) {
@@ -398,8 +383,7 @@ cpc_result cpc_image_get_coverage(cpc_image image, uint8_t* dst, size_t capacity
 }
 
 cpc_result cpc_exr_options_init(cpc_exr_options* options) {
-    CPC_BEGIN cpc::api::fill(options, default_exr_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_exr_options(), "options");
 }
 
 cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options) {
@@ -443,8 +427,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
 }
 
 cpc_result cpc_preview_options_init(cpc_preview_options* options) {
-    CPC_BEGIN cpc::api::fill(options, default_preview_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_preview_options(), "options");
 }
 
 cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
@@ -466,8 +449,7 @@ cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image
 }
 
 cpc_result cpc_png_options_init(cpc_png_options* options) {
-    CPC_BEGIN cpc::api::fill(options, default_png_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_png_options(), "options");
 }
 
 cpc_result cpc_image_write_png(cpc_image image, const char* path, const cpc_png_options* options) {

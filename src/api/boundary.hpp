@@ -67,13 +67,8 @@ void write_scalars(int32_t type, void* dst, size_t capacity, size_t count, const
     }
 }
 
-// The bodies of the _init and _destroy functions.
-template <class T>
-void fill(T* out, const T& value, const char* what) {
-    require_handle(out, what);
-    *out = value;
-}
-
+// A size-first struct with every field zero and its size set: where every _init's
+// defaults and every _get_info's answer start.
 template <class T>
 T sized() {
     T s{};
@@ -106,3 +101,27 @@ void destroy_handle(T** handle, const char* what) {
         return cpc::api::record_failure(context, CPC_ERROR_INTERNAL, "unknown internal error"); \
     }                                                                                    \
     return CPC_SUCCESS;
+
+namespace cpc::api {
+
+// The whole body of an _init function: *out = defaults (made from sized<T>()).  The
+// library's own code, compiled with this header, always has the full size.
+template <class T>
+cpc_result init_struct(T* out, const T& defaults, const char* what) {
+    CPC_BEGIN
+    require_handle(out, what);
+    *out = defaults;
+    CPC_END(nullptr)
+}
+
+// The whole body of a _get_info-style function on a handle: the answer `make()` builds,
+// written as far as the caller's size reaches.
+template <class Handle, class T, class Make>
+cpc_result get_struct(const Handle* handle, const char* handle_name, T* out, const char* what, Make&& make) {
+    CPC_BEGIN
+    require_handle(handle, handle_name);
+    write_struct(out, make(), what);
+    CPC_END(nullptr)
+}
+
+}  // namespace cpc::api

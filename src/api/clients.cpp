@@ -144,9 +144,7 @@ cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t capacity)
 }
 
 cpc_result cpc_color_options_init(cpc_color_options* options) {
-    CPC_BEGIN
-    cpc::api::fill(options, default_color_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_color_options(), "options");
 }
 
 cpc_result cpc_field_get_colors(cpc_field field, const cpc_color_options* options, uint8_t* dst, size_t capacity) {
@@ -164,9 +162,7 @@ cpc_result cpc_image_get_colors(cpc_image image, const cpc_color_options* option
 }
 
 cpc_result cpc_gltf_options_init(cpc_gltf_options* options) {
-    CPC_BEGIN
-    cpc::api::fill(options, default_gltf_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_gltf_options(), "options");
 }
 
 cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image image, const char* path,

@@ -95,8 +95,7 @@ const char* cpc_result_message(cpc_result result) {
 }
 
 static cpc_context_options default_context_options() {
-    cpc_context_options o{};
-    o.size = sizeof(o);
+    cpc_context_options o = cpc::api::sized<cpc_context_options>();
     o.engine = CPC_ENGINE_AUTO;
     o.threads = 0;
     o.device_index = -1;
@@ -106,10 +105,7 @@ static cpc_context_options default_context_options() {
 }
 
 cpc_result cpc_context_options_init(cpc_context_options* options) {
-    CPC_BEGIN
-    cpc::api::require_handle(options, "options");
-    *options = default_context_options();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_context_options(), "options");
 }
 
 cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* context) {
@@ -194,11 +190,7 @@ cpc_result cpc_device_count(size_t* count) {
 }
 
 cpc_result cpc_device_info_init(cpc_device_info* info) {
-    CPC_BEGIN
-    cpc::api::require_handle(info, "info");
-    *info = cpc_device_info{};
-    info->size = sizeof(*info);
-    CPC_END(nullptr)
+    return cpc::api::init_struct(info, cpc::api::sized<cpc_device_info>(), "info");
 }
 
 cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
@@ -208,8 +200,7 @@ cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "device " + std::to_string(index) + " does not exist (" +
                                                    std::to_string(devices.size()) + " found)");
     const auto& d = devices[index];
-    cpc_device_info out{};
-    out.size = sizeof(out);
+    cpc_device_info out = cpc::api::sized<cpc_device_info>();
     std::snprintf(out.name, sizeof out.name, "%s", d.name.c_str());
     std::snprintf(out.platform, sizeof out.platform, "%s", d.platform_name.c_str());
     std::snprintf(out.driver, sizeof out.driver, "%s", d.driver_version.c_str());

@@ -366,10 +366,7 @@ cpc::MeshData displaced_mesh(const cpc::MeshData& mesh, const std::vector<double
 extern "C" {
 
 cpc_result cpc_params_init(cpc_params* params) {
-    CPC_BEGIN
-    cpc::api::require_handle(params, "params");
-    *params = default_params();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(params, default_params(), "params");
 }
 
 cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
@@ -530,10 +527,7 @@ cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* 
 }
 
 cpc_result cpc_field_stats_init(cpc_field_stats* stats) {
-    CPC_BEGIN
-    cpc::api::require_handle(stats, "stats");
-    *stats = kEmptyStats;
-    CPC_END(nullptr)
+    return cpc::api::init_struct(stats, kEmptyStats, "stats");
 }
 
 cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stats* stats) {
@@ -582,26 +576,17 @@ cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, dou
 }
 
 cpc_result cpc_field_report_init(cpc_field_report* report) {
-    CPC_BEGIN
-    cpc::api::require_handle(report, "report");
-    *report = cpc_field_report{};
-    report->size = sizeof(*report);
-    report->engine = "";
-    CPC_END(nullptr)
+    cpc_field_report empty = cpc::api::sized<cpc_field_report>();
+    empty.engine = "";
+    return cpc::api::init_struct(report, empty, "report");
 }
 
 cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report) {
-    CPC_BEGIN
-    cpc::api::require_handle(field, "field");
-    cpc::api::write_struct(report, field->report, "report");
-    CPC_END(nullptr)
+    return cpc::api::get_struct(field, "field", report, "report", [&] { return field->report; });
 }
 
 cpc_result cpc_displace_options_init(cpc_displace_options* options) {
-    CPC_BEGIN
-    cpc::api::require_handle(options, "options");
-    *options = default_displace_options();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_displace_options(), "options");
 }
 
 cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced) {
@@ -631,11 +616,7 @@ cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh) {
 }
 
 cpc_result cpc_theory_init(cpc_theory* theory) {
-    CPC_BEGIN
-    cpc::api::require_handle(theory, "theory");
-    *theory = cpc_theory{};
-    theory->size = sizeof(*theory);
-    CPC_END(nullptr)
+    return cpc::api::init_struct(theory, cpc::api::sized<cpc_theory>(), "theory");
 }
 
 cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory) {
@@ -685,10 +666,7 @@ static cpc_ply_options default_ply_options() {
 }
 
 cpc_result cpc_ply_options_init(cpc_ply_options* options) {
-    CPC_BEGIN
-    cpc::api::require_handle(options, "options");
-    *options = default_ply_options();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_ply_options(), "options");
 }
 
 }  // extern "C"

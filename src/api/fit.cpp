@@ -10,8 +10,7 @@
 namespace {
 
 cpc_fit_options default_fit_options() {
-    cpc_fit_options o{};
-    o.size = sizeof(o);
+    cpc_fit_options o = cpc::api::sized<cpc_fit_options>();
     o.quantity = CPC_QUANTITY_LNQ;
     o.metric = CPC_METRIC_FMM;
     o.samples = 1500;
@@ -77,15 +76,11 @@ void fill_report(const cpc::fit::FitResult& r, cpc_fit_report& out) {
 extern "C" {
 
 cpc_result cpc_fit_options_init(cpc_fit_options* options) {
-    CPC_BEGIN
-    cpc::api::fill(options, default_fit_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_fit_options(), "options");
 }
 
 cpc_result cpc_fit_report_init(cpc_fit_report* report) {
-    CPC_BEGIN
-    cpc::api::fill(report, cpc::api::sized<cpc_fit_report>(), "report");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(report, cpc::api::sized<cpc_fit_report>(), "report");
 }
 
 cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
@@ -140,9 +135,7 @@ cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* param
 }
 
 cpc_result cpc_image_read_options_init(cpc_image_read_options* options) {
-    CPC_BEGIN
-    cpc::api::fill(options, cpc::api::sized<cpc_image_read_options>(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, cpc::api::sized<cpc_image_read_options>(), "options");
 }
 
 cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path, const cpc_image_read_options* options,

@@ -16,9 +16,22 @@
 
 namespace {
 
+cpc_block_desc default_block_desc() {
+    cpc_block_desc d = cpc::api::sized<cpc_block_desc>();
+    d.count = 1;
+    return d;
+}
+
+cpc_map_desc default_map_desc() {
+    cpc_map_desc d = cpc::api::sized<cpc_map_desc>();
+    d.source = CPC_MAP_HEIGHT;
+    d.axis = 1;
+    d.low = d.high = 1.0;
+    return d;
+}
+
 cpc_mesh_desc default_desc() {
-    cpc_mesh_desc d{};
-    d.size = sizeof(d);
+    cpc_mesh_desc d = cpc::api::sized<cpc_mesh_desc>();
     d.position_type = CPC_SCALAR_FLOAT32;
     d.uv_type = CPC_SCALAR_FLOAT32;
     d.corner_uv_type = CPC_SCALAR_FLOAT32;
@@ -67,10 +80,7 @@ cpc_result wrap(cpc::MeshData&& data, cpc_mesh* mesh) {
 extern "C" {
 
 cpc_result cpc_mesh_desc_init(cpc_mesh_desc* desc) {
-    CPC_BEGIN
-    cpc::api::require_handle(desc, "desc");
-    *desc = default_desc();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(desc, default_desc(), "desc");
 }
 
 cpc_result cpc_mesh_create(cpc_context context, const cpc_mesh_desc* desc, cpc_mesh* mesh) {
@@ -170,20 +180,14 @@ cpc_result cpc_mesh_destroy(cpc_mesh* mesh) {
 }
 
 cpc_result cpc_block_desc_init(cpc_block_desc* desc) {
-    CPC_BEGIN
-    cpc_block_desc d = cpc::api::sized<cpc_block_desc>();
-    d.count = 1;
-    cpc::api::fill(desc, d, "desc");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(desc, default_block_desc(), "desc");
 }
 
 cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_mesh* block) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     cpc::api::require_handle(block, "block");
-    cpc_block_desc defaults = cpc::api::sized<cpc_block_desc>();
-    defaults.count = 1;
-    const cpc_block_desc d = cpc::api::read_struct(desc, defaults, "desc");
+    const cpc_block_desc d = cpc::api::read_struct(desc, default_block_desc(), "desc");
     if (d.count == 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc.count must be at least 1");
     const cpc::MeshData& whole = *mesh->data;
     if (whole.block) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the mesh is a block already; cut the whole mesh");
@@ -227,9 +231,7 @@ cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t size, cp
 }
 
 cpc_result cpc_block_info_init(cpc_block_info* info) {
-    CPC_BEGIN
-    cpc::api::fill(info, cpc::api::sized<cpc_block_info>(), "info");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(info, cpc::api::sized<cpc_block_info>(), "info");
 }
 
 cpc_result cpc_mesh_get_block_info(cpc_mesh mesh, cpc_block_info* info) {
@@ -270,19 +272,14 @@ cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_index, uin
 }
 
 cpc_result cpc_mesh_info_init(cpc_mesh_info* info) {
-    CPC_BEGIN
-    cpc::api::require_handle(info, "info");
-    *info = cpc_mesh_info{};
-    info->size = sizeof(*info);
-    CPC_END(nullptr)
+    return cpc::api::init_struct(info, cpc::api::sized<cpc_mesh_info>(), "info");
 }
 
 cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     const cpc::MeshReport& r = mesh->data->report;
-    cpc_mesh_info out{};
-    out.size = sizeof(out);
+    cpc_mesh_info out = cpc::api::sized<cpc_mesh_info>();
     out.vertex_count = r.vertices;
     out.triangle_count = r.triangles;
     out.edge_count = r.edges;
@@ -301,22 +298,14 @@ cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info) {
 }
 
 cpc_result cpc_map_desc_init(cpc_map_desc* desc) {
-    CPC_BEGIN
-    cpc_map_desc d = cpc::api::sized<cpc_map_desc>();
-    d.source = CPC_MAP_HEIGHT;
-    d.axis = 1;
-    d.low = d.high = 1.0;
-    cpc::api::fill(desc, d, "desc");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(desc, default_map_desc(), "desc");
 }
 
 cpc_result cpc_mesh_make_map(cpc_mesh mesh, const cpc_map_desc* desc, double* dst, size_t capacity) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     cpc::api::require_handle(dst, "dst");
-    cpc_map_desc defaults;
-    cpc_map_desc_init(&defaults);
-    const cpc_map_desc d = cpc::api::read_struct(desc, defaults, "desc");
+    const cpc_map_desc d = cpc::api::read_struct(desc, default_map_desc(), "desc");
     if (d.source < CPC_MAP_HEIGHT || d.source > CPC_MAP_CURVATURE)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc->source " + std::to_string(d.source) + " is unknown");
     if (d.source == CPC_MAP_PROPERTY && !d.property) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "desc->property is NULL");
