@@ -9,15 +9,31 @@
  * f(d/r).  The texture is Q = exp(ln Q) per vertex; no UV mapping is needed.
  *
  * Conventions
+ *  - Names are cpc_<object>_<verb>[_<what>]: the object is the handle or
+ *    struct the call acts on or, for a creator, the one it makes
+ *    (cpc_atlas_create makes an atlas); getters say get.  The library-wide cpc_version_*, cpc_result_* and the error
+ *    strings (cpc_last_error, cpc_context_last_error) are the exceptions.
+ *  - Arguments come in one order: the context (when the call takes one), the
+ *    object (for a creator: what it is made from), its inputs and options,
+ *    then the outputs (a caller buffer followed by its capacity).
+ *  - A call takes the context when it makes a handle from outside data
+ *    (arrays, files, bytes, built-in shapes) or runs work on the context's
+ *    engine or threads (synthesis, atlases, bakes): its failures are recorded
+ *    there.  Calls on an existing handle, including creators that derive one
+ *    handle from another (blocks, displaced fields, fields from sums), take
+ *    none: the handle holds what they need.
+ *  - The header is grouped by object: context, devices, meshes, parameters,
+ *    fields, atlases, images, fitting; the experimental calls (shares, blocks,
+ *    packing) close it, marked as such.
  *  - Every function returns a cpc_result; CPC_SUCCESS (0) is success.  Output
  *    arguments are written only on success.
  *  - Handles are opaque.  Every *_create has a *_destroy taking a pointer to
  *    the handle; it releases the object and sets the handle to NULL.
  *    Destroying a NULL handle is a no-op returning CPC_SUCCESS.
- *  - Structs that may grow open with `size_t size`.  Fill them with their
- *    *_init function (which sets size = sizeof the struct you compiled with);
- *    the library reads only the fields your size covers and uses defaults for
- *    the rest.
+ *  - Structs that may grow open with `size_t size`.  Fill every one, input
+ *    or output, with its *_init function first (which sets size = sizeof the
+ *    struct you compiled with); the library reads only the fields your size
+ *    covers and uses defaults for the rest, and writes no further.
  *  - Pointers passed in are borrowed for the duration of the call unless a
  *    function says otherwise; arrays are copied.
  *  - The library never prints.  The message of the last failure is kept per
@@ -104,6 +120,13 @@ typedef struct cpc_context_s* cpc_context; /* engine choice, threads, errors */
 typedef struct cpc_mesh_s*    cpc_mesh;    /* a validated, flattened mesh */
 typedef struct cpc_field_s*   cpc_field;   /* a synthesised texture on a mesh */
 
+/* The mesh's uvs, or generated charts, and which texel shows which surface
+ * point at a resolution.  Immutable once made; thread safe to read. */
+typedef struct cpc_atlas_s* cpc_atlas;
+
+/* A texture baked into an atlas's texels. */
+typedef struct cpc_image_s* cpc_image;
+
 /* ---------------------------------------------------------------- context */
 
 typedef enum cpc_engine_kind {
@@ -119,7 +142,7 @@ typedef enum cpc_engine_kind {
 typedef void (*cpc_error_callback)(void* user, cpc_result result, const char* message);
 
 typedef struct cpc_context_options {
-    size_t size;                       /* sizeof(cpc_context_options) */
+    size_t size;                       /* sizeof(cpc_context_options): set by cpc_context_options_init */
     int32_t engine;                    /* cpc_engine_kind; default CPC_ENGINE_AUTO */
     int32_t threads;                   /* worker threads; 0 = all hardware threads */
     cpc_error_callback error_callback; /* optional; default NULL */
@@ -168,7 +191,7 @@ CPC_API cpc_result cpc_context_describe(cpc_context context, const char** text);
 /* ----------------------------------------------------------------- devices */
 
 typedef struct cpc_device_info {
-    size_t size;           /* sizeof(cpc_device_info), set by cpc_device_info_init */
+    size_t size;           /* sizeof(cpc_device_info): set by cpc_device_info_init */
     char name[256];        /* device name */
     char platform[256];    /* platform name */
     char driver[128];      /* driver version */
@@ -190,7 +213,7 @@ typedef enum cpc_scalar_type {
 } cpc_scalar_type;
 
 typedef struct cpc_mesh_desc {
-    size_t size;               /* sizeof(cpc_mesh_desc) */
+    size_t size;               /* sizeof(cpc_mesh_desc): set by cpc_mesh_desc_init */
     const void* positions;     /* vertex_count xyz triples; borrowed, copied */
     int32_t position_type;     /* cpc_scalar_type of the coordinates */
     size_t position_stride;    /* bytes between vertices; 0 = tightly packed */
@@ -241,18 +264,30 @@ CPC_API cpc_result cpc_mesh_create_grid(cpc_context context, double width, doubl
                                         int32_t random_diagonals, uint64_t seed,
                                         cpc_mesh* mesh);
 
-/* Distances from vertex `source` to every vertex of the mesh under `metric`
- * (cpc_metric), bounded: vertices at `radius` or farther get +infinity.  dst is
- * caller-owned with `capacity` floats (at least the vertex count).  Errors:
- * INVALID_PARAMETER (source, radius or metric), BUFFER_TOO_SMALL.  Thread safe. */
-CPC_API cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
-                                      size_t capacity);
+typedef struct cpc_image_read_options {
+    size_t size;         /* sizeof(cpc_image_read_options): set by cpc_image_read_options_init */
+    const char* channel; /* EXR: the channel read (borrowed); default NULL: "Y", else the first */
+    int32_t srgb;        /* PNG: 1 = decode sRGB to linear light; default 0 (values / maximum) */
+} cpc_image_read_options;
+
+CPC_API cpc_result cpc_image_read_options_init(cpc_image_read_options* options);
+
+/* A grey image as a mesh: one vertex per pixel on a regular grid of width 1
+ * (pixel spacing 1 / (width - 1)), vertex j * width + i at (i, j) / (width - 1)
+ * with j counting up from the image's bottom row, with the pixel values as the vertex property "value" (cpc_mesh_get_property):
+ * an EXR channel, or the first channel of an 8- or 16-bit PNG (grey or colour)
+ * in (0, 1], each level k read as (k + 0.5) / 2^bits so none is 0.  Errors:
+ * FILE_NOT_FOUND, FILE_READ, FILE_FORMAT (not EXR or PNG, no such channel:
+ * the message lists those there are, fewer than 2 x 2 pixels, a non-finite
+ * value).  The caller owns *mesh. */
+CPC_API cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path,
+                                              const cpc_image_read_options* options, cpc_mesh* mesh);
 
 /* Releases the mesh and sets *mesh to NULL.  Fields made from it stay valid. */
 CPC_API cpc_result cpc_mesh_destroy(cpc_mesh* mesh);
 
 typedef struct cpc_mesh_info {
-    size_t size;                   /* sizeof(cpc_mesh_info), set by the caller */
+    size_t size;                   /* sizeof(cpc_mesh_info): set by cpc_mesh_info_init */
     size_t vertex_count;           /* as given, unused vertices included */
     size_t triangle_count;         /* after triangulation */
     size_t edge_count;             /* distinct undirected edges */
@@ -269,9 +304,23 @@ typedef struct cpc_mesh_info {
     int32_t has_uvs;
 } cpc_mesh_info;
 
-/* Sets info->size and fills the info.  Thread safe. */
+/* cpc_mesh_info_init sets info->size; cpc_mesh_get_info fills the info.  Thread safe. */
 CPC_API cpc_result cpc_mesh_info_init(cpc_mesh_info* info);
 CPC_API cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info);
+
+/* The mesh's vertex positions, xyz per vertex in its order (`capacity` scalars of `type`,
+ * at least 3 * vertex count), and its triangles, 3 indices each (capacity >= 3 * triangle
+ * count): e.g. for numpy or a 3D application.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER
+ * (type).  Thread safe. */
+CPC_API cpc_result cpc_mesh_get_positions(cpc_mesh mesh, int32_t type, void* dst, size_t capacity);
+CPC_API cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t capacity);
+
+/* Distances from vertex `source` to every vertex of the mesh under `metric`
+ * (cpc_metric), bounded: vertices at `radius` or farther get +infinity.  dst is
+ * caller-owned with `capacity` floats (at least the vertex count).  Errors:
+ * INVALID_PARAMETER (source, radius or metric), BUFFER_TOO_SMALL.  Thread safe. */
+CPC_API cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
+                                      size_t capacity);
 
 /* Built-in sources of parameter maps (cpc_params.c_map and the others). */
 typedef enum cpc_map_source {
@@ -284,7 +333,7 @@ typedef enum cpc_map_source {
 } cpc_map_source;
 
 typedef struct cpc_map_desc {
-    size_t size;          /* sizeof(cpc_map_desc) */
+    size_t size;          /* sizeof(cpc_map_desc): set by cpc_map_desc_init */
     int32_t source;       /* cpc_map_source; default CPC_MAP_HEIGHT */
     int32_t axis;         /* HEIGHT: 0 x, 1 y (default), 2 z */
     double point[3];      /* DISTANCE: the point; default the origin */
@@ -364,7 +413,7 @@ typedef enum cpc_scale_unit {
 typedef int (*cpc_progress_callback)(void* user, double fraction);
 
 typedef struct cpc_params {
-    size_t size;          /* sizeof(cpc_params) */
+    size_t size;          /* sizeof(cpc_params): set by cpc_params_init */
     double l;             /* smallest scale; default 2 mean edge lengths */
     int32_t l_unit;       /* cpc_scale_unit; default CPC_UNIT_MEAN_EDGE */
     double L;             /* largest scale; default 0.25 bounding-box diagonals */
@@ -429,6 +478,26 @@ typedef struct cpc_params {
 /* Fills *params with the defaults above and sets params->size. */
 CPC_API cpc_result cpc_params_init(cpc_params* params);
 
+/* What the model predicts on a plane with exact distances, away from the
+ * boundary (MODEL.md §5), for the parameters resolved on `mesh` (which sets
+ * the units of l and L).  For checking fields against the paper. */
+typedef struct cpc_theory {
+    size_t size;                  /* sizeof(cpc_theory): set by cpc_theory_init */
+    double l, L;                  /* resolved scales */
+    double K;                     /* the normalisation */
+    double mean_log_q;            /* E[ln Q] */
+    double var_log_q;             /* Var[ln Q] */
+    double log_correlation_slope; /* d Cov(ln Q(x), ln Q(y)) / d ln |x - y|, l << |x - y| << L (disk) */
+    double mean_log_w;            /* E[ln W] */
+    double mean_log_w_squared;    /* E[(ln W)^2] */
+} cpc_theory;
+
+CPC_API cpc_result cpc_theory_init(cpc_theory* theory);
+/* Errors: as cpc_synthesize's parameter checks. */
+CPC_API cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
+/* tau(q) = 2 pi c int_0^1 [M(q f) - 1 - q (M(f) - 1)] rho drho: E[Q^q] = (L/l)^tau(q). */
+CPC_API cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau);
+
 /* ----------------------------------------------------------------- fields */
 
 /* Synthesises a texture on the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
@@ -465,7 +534,7 @@ CPC_API cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type
                                  size_t capacity);
 
 typedef struct cpc_field_stats {
-    size_t size;  /* sizeof(cpc_field_stats) */
+    size_t size;  /* sizeof(cpc_field_stats): set by cpc_field_stats_init */
     double min, max, mean, stddev; /* over vertices used by triangles */
 } cpc_field_stats;
 
@@ -479,7 +548,7 @@ CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_fi
 CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
 
 typedef struct cpc_field_report {
-    size_t size;               /* sizeof(cpc_field_report) */
+    size_t size;               /* sizeof(cpc_field_report): set by cpc_field_report_init */
     double l, L;               /* the scales actually used, in mesh units */
     double c;
     double K;                  /* the normalisation subtracted from ln Q */
@@ -503,6 +572,383 @@ typedef struct cpc_field_report {
 
 CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
 CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
+
+/* Displacement: the field's texture as relief.  Each vertex moves along its
+ * unit normal (area-weighted over its triangles) by amount * t, t the
+ * quantity normalised over the used vertices, 0 at its minimum and 1 at its
+ * maximum (0 everywhere when it is constant). */
+typedef struct cpc_displace_options {
+    size_t size;      /* sizeof(cpc_displace_options): set by cpc_displace_options_init */
+    double amount;    /* mesh units at t = 1 (negative: inwards), |amount| <= 1000 bounding-box
+                         diagonals; default 0 */
+    int32_t quantity; /* cpc_quantity that sets t: CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q */
+} cpc_displace_options;
+
+CPC_API cpc_result cpc_displace_options_init(cpc_displace_options* options);
+
+/* A new field with the same values on the displaced mesh (its triangles,
+ * uvs and file properties kept): write it as PLY, make an atlas and a preview
+ * of its mesh (cpc_field_get_mesh), bake it in CPC_BAKE_VERTEX mode (texel
+ * bakes are refused: its multipliers lie on the undisplaced surface).
+ * Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (amount not finite or
+ * absurd, unknown quantity).  The caller owns *displaced (cpc_field_destroy). */
+CPC_API cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced);
+
+/* A new handle to the mesh the field lies on (cpc_mesh_destroy it; the field
+ * keeps its own). */
+CPC_API cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh);
+
+typedef struct cpc_color_options {
+    size_t size;            /* sizeof(cpc_color_options): set by cpc_color_options_init */
+    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
+} cpc_color_options;
+
+CPC_API cpc_result cpc_color_options_init(cpc_color_options* options);
+
+/* The perceptual colour map of ln Q as 8-bit sRGB, 3 bytes each: per vertex of a field (the
+ * range over its used vertices, as cpc_field_write_ply colours them), or per texel of an
+ * image, row 0 at the top (the range over its covered texels, as its preview).  options may
+ * be NULL.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER (percentiles, colour map). */
+CPC_API cpc_result cpc_field_get_colors(cpc_field field, const cpc_color_options* options, uint8_t* dst,
+                                        size_t capacity);
+
+typedef struct cpc_ply_options {
+    size_t size;       /* sizeof(cpc_ply_options): set by cpc_ply_options_init */
+    int32_t ascii;     /* 0 = binary little endian (default), 1 = ascii */
+    int32_t colors;    /* 1 = uchar red green blue from ln Q (default) */
+    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* "flame" (default, NULL), "sea", "earth", "ice", "grey", or a
+                               gradient "#rrggbb,#rrggbb[,...]" from low to high; borrowed */
+} cpc_ply_options;
+
+CPC_API cpc_result cpc_ply_options_init(cpc_ply_options* options);
+
+/* Writes the field's mesh with per-vertex float q, float lnq and colours to
+ * `path`.  The file is written beside the target under a temporary name and
+ * renamed over it only when complete: on failure (FILE_WRITE) no partial file
+ * is left and an existing file is untouched.  options may be NULL. */
+CPC_API cpc_result cpc_field_write_ply(cpc_field field, const char* path,
+                                       const cpc_ply_options* options);
+
+typedef struct cpc_gltf_options {
+    size_t size;            /* sizeof(cpc_gltf_options): set by cpc_gltf_options_init */
+    double low_percentile;  /* colour range as cpc_color_options; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* borrowed */
+} cpc_gltf_options;
+
+CPC_API cpc_result cpc_gltf_options_init(cpc_gltf_options* options);
+
+/* Binary glTF 2.0 (.glb, atomic) of the field's mesh: one primitive with POSITION, NORMAL
+ * (area-weighted) and indices.  With an atlas and an image baked on it: TEXCOORD_0 from the
+ * atlas (vertices split at uv seams), the colour map of the image embedded as a PNG in the
+ * material's pbrMetallicRoughness.baseColorTexture, and Q as a second embedded PNG
+ * (16-bit grey, ln Q linear from its minimum to its maximum over the covered texels) named by
+ * the material's extras "cpc_q" {"index", "texCoord", "lnq_min", "lnq_max"}: Q = exp(lnq_min
+ * + (lnq_max - lnq_min) * value / 65535).  Without them (both NULL): COLOR_0 holds the
+ * field's colours per vertex.  Errors: NULL_ARGUMENT (an image without its atlas or the
+ * reverse), INVALID_PARAMETER (another mesh's atlas or image, options), FILE_WRITE. */
+CPC_API cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image image, const char* path,
+                                        const cpc_gltf_options* options);
+
+/* ---------------------------------------------------------------- atlases */
+
+typedef enum cpc_uv_source {
+    CPC_UV_AUTO = 0,    /* the mesh's own uvs when it has them, else generated (default) */
+    CPC_UV_MESH = 1,    /* the mesh's own uvs (seams kept); INVALID_PARAMETER if it has none */
+    CPC_UV_GENERATE = 2 /* charts grown over nearly flat regions, flattened by least-squares
+                           conformal maps and packed, even when the mesh has uvs */
+} cpc_uv_source;
+
+typedef struct cpc_atlas_options {
+    size_t size;         /* sizeof(cpc_atlas_options): set by cpc_atlas_options_init */
+    int32_t uv_source;   /* cpc_uv_source; default CPC_UV_AUTO */
+    int32_t resolution;  /* texels along each side of the square image, 16..16384; default 2048 */
+    int32_t padding;     /* generated charts: free texels between charts, 0..64; default 4 */
+    int32_t gutter;      /* texels each chart is dilated by when baked, 0..256; default 16 */
+    cpc_progress_callback progress; /* optional: non-zero cancels (CANCELLED) */
+    void* progress_user;            /* passed to progress; borrowed */
+} cpc_atlas_options;
+
+CPC_API cpc_result cpc_atlas_options_init(cpc_atlas_options* options);
+
+/* Makes the atlas of the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
+ * INVALID_PARAMETER (an option out of range, CPC_UV_MESH on a mesh without
+ * uvs), OUT_OF_MEMORY, CANCELLED (the progress callback asked).  Deterministic.  The caller owns *atlas
+ * (cpc_atlas_destroy); it keeps what it needs of the mesh. */
+CPC_API cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_options* options,
+                                    cpc_atlas* atlas);
+
+/* Releases the atlas and sets *atlas to NULL.  Images made with it stay valid. */
+CPC_API cpc_result cpc_atlas_destroy(cpc_atlas* atlas);
+
+typedef struct cpc_atlas_info {
+    size_t size;                /* sizeof(cpc_atlas_info): set by cpc_atlas_info_init */
+    int32_t resolution;
+    int32_t generated;          /* 1 if the uvs were generated, 0 if they are the mesh's */
+    size_t triangle_count;
+    size_t chart_count;         /* generated charts, or the islands of the mesh's own uvs (triangles
+                                   joined across edges whose ends have the same uvs on both sides) */
+    double efficiency;          /* share of texels whose centre lies in a triangle */
+    size_t covered_texels;      /* texels a triangle touches (conservative coverage) */
+    size_t flipped_triangles;   /* uv orientation opposite to their chart's (a mirrored chart's
+                                   triangles are not flipped: it counts in mirrored_charts) */
+    double area_stretch_mean;   /* max(uv area / surface area, inverse), totals normalised; 1 = none */
+    double area_stretch_max;
+    double angle_stretch_mean;  /* largest over smallest singular value of the map; 1 = conformal */
+    double angle_stretch_max;
+    double seconds;             /* to build the atlas */
+    size_t mirrored_charts;     /* charts whose uvs are a mirror image of the surface */
+    size_t overlapping_texels;  /* texel centres inside triangles of two charts: they show one
+                                   chart's texture on the other; not 0 only for a mesh's own uvs, and
+                                   then CPC_UV_GENERATE gives an atlas without overlaps */
+} cpc_atlas_info;
+
+CPC_API cpc_result cpc_atlas_info_init(cpc_atlas_info* info);
+CPC_API cpc_result cpc_atlas_get_info(cpc_atlas atlas, cpc_atlas_info* info);
+
+/* Copies the uvs: corner k of triangle t at dst[6t + 2k] (u) and [6t + 2k + 1]
+ * (v), `capacity` scalars of `type` (cpc_scalar_type); v = 0 is the image's
+ * bottom row.  Errors: BUFFER_TOO_SMALL below 6 * triangle_count. */
+CPC_API cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t capacity);
+
+/* Writes the mesh with the atlas's uvs as OBJ (v in the mesh's order, one vt
+ * per distinct uv, vertex normals vn area-weighted and split only along the
+ * mesh's creases (faces bending more than 60 degrees), smooth shading, f
+ * v/vt/vn) and, when texture_name is not NULL, an MTL beside it (the OBJ's
+ * path with .mtl) whose map_Kd is texture_name, as given: a colour texture
+ * (cpc_image_write_png), not the EXR's data.
+ * Both files atomic.  Errors: FILE_WRITE. */
+CPC_API cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* texture_name);
+
+/* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
+ * s, t: vertices on uv seams are split, one per distinct uv. */
+CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
+                                       const cpc_ply_options* options);
+
+/* ----------------------------------------------------------------- images */
+
+typedef enum cpc_bake_mode {
+    CPC_BAKE_VERTEX = 0, /* the field's vertex values interpolated across each triangle (default) */
+    CPC_BAKE_TEXEL = 1   /* ln Q evaluated at each texel's own surface point from the fronts, with
+                            the field's multipliers: detail below the triangle size, round spots */
+} cpc_bake_mode;
+
+typedef struct cpc_bake_options {
+    size_t size;                    /* sizeof(cpc_bake_options): set by cpc_bake_options_init */
+    int32_t mode;                   /* cpc_bake_mode; default CPC_BAKE_VERTEX */
+    cpc_progress_callback progress; /* optional; texel mode */
+    void* progress_user;            /* passed to progress; borrowed */
+} cpc_bake_options;
+
+CPC_API cpc_result cpc_bake_options_init(cpc_bake_options* options);
+
+/* Bakes the field into the atlas, then dilates each chart by the atlas's
+ * gutter; texels beyond hold the mean ln Q.  The field must have been made
+ * on the atlas's mesh.  Texel mode runs on the context's CPU threads and is,
+ * like the field, the same for any thread count.  Errors: NULL_ARGUMENT,
+ * STRUCT_SIZE, INVALID_PARAMETER (another mesh's field, unknown mode),
+ * CANCELLED, OUT_OF_MEMORY.  The caller owns *image (cpc_image_destroy). */
+CPC_API cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
+                            const cpc_bake_options* options, cpc_image* image);
+
+CPC_API cpc_result cpc_image_destroy(cpc_image* image);
+
+typedef struct cpc_image_info {
+    size_t size;           /* sizeof(cpc_image_info): set by cpc_image_info_init */
+    int32_t width, height;
+    size_t covered_texels; /* texels a triangle touches */
+    size_t gutter_texels;  /* texels filled by dilation */
+    double log_q_min, log_q_max, log_q_mean; /* over the covered texels */
+    double seconds;        /* to bake */
+} cpc_image_info;
+
+CPC_API cpc_result cpc_image_info_init(cpc_image_info* info);
+CPC_API cpc_result cpc_image_get_info(cpc_image image, cpc_image_info* info);
+
+/* Copies ln Q or Q per texel, row-major, row 0 at the top (v = 1), into dst
+ * (`capacity` values of `type`).  Errors: BUFFER_TOO_SMALL below width * height. */
+CPC_API cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* dst, size_t capacity);
+
+/* Per texel: 2 covered by a triangle, 1 gutter, 0 background. */
+CPC_API cpc_result cpc_image_get_coverage(cpc_image image, uint8_t* dst, size_t capacity);
+
+typedef enum cpc_exr_channels {
+    CPC_EXR_Q = 1,   /* "Y": Q (linear, mean 1) */
+    CPC_EXR_LNQ = 2, /* "lnq": ln Q */
+    CPC_EXR_RGB = 4  /* "R" "G" "B": the perceptual colour map of ln Q, linear light */
+} cpc_exr_channels;
+
+typedef struct cpc_exr_options {
+    size_t size;            /* sizeof(cpc_exr_options): set by cpc_exr_options_init */
+    int32_t channels;       /* cpc_exr_channels bits; default CPC_EXR_Q */
+    int32_t half;           /* 1 = 16-bit half floats; default 0 (32-bit float) */
+    double low_percentile;  /* RGB range from ln Q's percentiles over covered texels; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* RGB: as cpc_ply_options.colormap */
+} cpc_exr_options;
+
+CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
+
+/* ZIP-compressed scanline EXR, atomic.  Errors: FILE_WRITE, INVALID_PARAMETER. */
+CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
+
+/* A colour texture from three images baked on one atlas (e.g. the fields of
+ * cpc_synthesize_channels): channels R, G, B holding each one's Q (linear),
+ * float or half as options->half says, ZIP, atomic. */
+CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
+                                           const cpc_exr_options* options);
+
+typedef enum cpc_up_axis {
+    CPC_UP_Y = 0,   /* y up (default) */
+    CPC_UP_X = 1,
+    CPC_UP_Z = 2,
+    CPC_UP_AUTO = 3 /* the axis whose lowest side holds a flat, downward-facing base; else the
+                       thin axis of a flat mesh (a relief); else y */
+} cpc_up_axis;
+
+typedef struct cpc_preview_options {
+    size_t size;            /* sizeof(cpc_preview_options): set by cpc_preview_options_init */
+    int32_t view_size;      /* pixels of each square view, 16..8192; default 512 */
+    int32_t views;          /* views side by side, turned about the up axis, 1..8; default 3 */
+    double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap */
+    int32_t up;             /* cpc_up_axis: the mesh's axis shown upwards; default CPC_UP_Y */
+} cpc_preview_options;
+
+CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
+
+/* A PNG of the mesh textured through the atlas (Lambert shading, the
+ * perceptual colour map), atomic.  `atlas` must be the image's.  Errors:
+ * FILE_WRITE, INVALID_PARAMETER. */
+CPC_API cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
+                                           const cpc_preview_options* options);
+
+/* The same render of a colour texture: each image's ln Q, from its low to
+ * its high percentile, drives one of red, green and blue. */
+CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image blue, cpc_atlas atlas,
+                                               const char* path, const cpc_preview_options* options);
+
+/* The colour texture for a material's base colour (an OBJ's map_Kd): each
+ * texel's ln Q through the perceptual colour map from its low to its high
+ * percentile, as the preview and the EXR's RGB show it, one 8-bit sRGB pixel
+ * per texel, rows top to bottom, PNG, atomic.  The data (Q, ln Q) stays in
+ * the EXR. */
+typedef struct cpc_png_options {
+    size_t size;            /* sizeof(cpc_png_options): set by cpc_png_options_init */
+    double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
+} cpc_png_options;
+
+CPC_API cpc_result cpc_png_options_init(cpc_png_options* options);
+
+/* Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (percentiles, colour
+ * map), FILE_WRITE.  options may be NULL. */
+CPC_API cpc_result cpc_image_write_png(cpc_image image, const char* path, const cpc_png_options* options);
+
+/* The same of three images baked on one atlas: each one's ln Q, from its low
+ * to its high percentile, drives one of red, green and blue (as
+ * cpc_image_write_preview_rgb). */
+CPC_API cpc_result cpc_image_write_png_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
+                                           const cpc_png_options* options);
+
+CPC_API cpc_result cpc_image_get_colors(cpc_image image, const cpc_color_options* options, uint8_t* dst,
+                                        size_t capacity);
+
+/* ----------------------------------------------------------------- fitting
+ *
+ * The inverse problem: the cascade that made a texture.  From ln Q per vertex
+ * (or Q, or ln Q + b for any b), cpc_fit estimates, with the
+ * disk pattern: c E[(ln W)^2], l and L from the covariance of ln Q against
+ * geodesic distance (MODEL.md §5: s times the lens integral, plus a constant
+ * for the field's own mean); the law, log-normal or log-Poisson, from the
+ * first three cumulants of ln Q (a compound Poisson sum: the n-th is
+ * pi c ln(L/l) E[(ln W)^n]); and, as a check, the exponents tau(q) of the
+ * moments of Q coarse-grained over geodesic balls.  Standard errors are a
+ * jackknife over spatial blocks 2L wide (one realisation is log-correlated). */
+
+typedef struct cpc_fit_options {
+    size_t size;           /* sizeof(cpc_fit_options): set by cpc_fit_options_init */
+    int32_t quantity;      /* the values hold CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q (> 0) */
+    int32_t metric;        /* cpc_metric of the distances; default CPC_METRIC_FMM */
+    uint32_t samples;      /* sample centres, 16..100000; default 1500 */
+    uint64_t seed;         /* of the centres; default 1 */
+    double max_distance;   /* farthest distance measured, in bounding-box diagonals, (0, 1];
+                              default 0.3: a pilot fit with an eighth of the centres finds L up to
+                              half of it, then the fit measures out to 4 L */
+    double law_threshold;  /* log-Poisson when the third cumulant of ln Q lies this many standard
+                              errors off the log-normal's of the same J and variance; default 2 */
+    int32_t threads;       /* worker threads; 0 = all hardware threads */
+} cpc_fit_options;
+
+CPC_API cpc_result cpc_fit_options_init(cpc_fit_options* options);
+
+typedef struct cpc_fit_value {
+    double value;
+    double se;  /* jackknife standard error; NaN with fewer than two blocks */
+} cpc_fit_value;
+
+#define CPC_FIT_MOMENTS 3 /* orders of tau(q): 0.5, 2, 3 */
+#define CPC_FIT_BINS 40   /* most covariance points reported */
+
+typedef struct cpc_fit_report {
+    size_t size;                        /* sizeof(cpc_fit_report): set by cpc_fit_report_init */
+    int32_t law;                        /* CPC_LAW_LOGNORMAL or CPC_LAW_LOGPOISSON */
+    double law_z;                       /* (third cumulant - the log-normal's) / its standard error */
+    char reason[320];                   /* why that law, one sentence */
+    cpc_fit_value c_mean_log_w_squared; /* c E[(ln W)^2]: minus the log-covariance slope over pi */
+    cpc_fit_value l, L;                 /* in mesh units */
+    cpc_fit_value c;
+    cpc_fit_value sigma;                /* log-normal (0 otherwise); where the data cannot tell it
+                                           from 0, the one that makes c = 8 */
+    cpc_fit_value lp_lambda, lp_beta;   /* log-Poisson (0 otherwise) */
+    cpc_fit_value mean_q;               /* E[Q] of the values as given (before b) */
+    cpc_fit_value mean_log_q;           /* E[ln Q], normalised so that E[Q] = 1 */
+    cpc_fit_value var_log_q;            /* Var[ln Q] */
+    cpc_fit_value third_cumulant;       /* of ln Q */
+    double third_cumulant_lognormal;    /* what the log-normal of the same J and variance has */
+    double log_offset;                  /* b making E[Q] = 1: ln Q = ln of the values + b */
+    double tau_q[CPC_FIT_MOMENTS];      /* orders */
+    cpc_fit_value tau[CPC_FIT_MOMENTS]; /* coarse-grained over balls of radii l..L */
+    double tau_model[CPC_FIT_MOMENTS];  /* of the fitted model */
+    double tau_chi2;                    /* sum of ((tau - model) / se)^2 over tau_dof orders */
+    int32_t tau_dof;
+    int32_t bins;                       /* covariance points: distance 0 (the variance) first */
+    double bin_distance[CPC_FIT_BINS];
+    cpc_fit_value bin_covariance[CPC_FIT_BINS];
+    double bin_model[CPC_FIT_BINS];     /* the fitted curve there */
+    double covariance_chi2;             /* sum of ((covariance - model) / se)^2 */
+    int32_t covariance_dof;             /* points - 4 */
+    size_t vertices, centres, blocks;
+    double block_size;                  /* side of the blocks, mesh units */
+} cpc_fit_report;
+
+CPC_API cpc_result cpc_fit_report_init(cpc_fit_report* report);
+
+/* Fits the cascade to `values` (count = the mesh's vertex count; borrowed;
+ * finite, and > 0 for CPC_QUANTITY_Q) on `mesh`.  Deterministic for a seed,
+ * whatever the thread count.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
+ * INVALID_PARAMETER (an option out of range, count not the vertex count, a
+ * non-finite or non-positive value, a constant texture, fewer than 64 used
+ * vertices, a covariance that fits no cascade: the message says which). */
+CPC_API cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
+                           cpc_fit_report* report);
+
+/* The fitted model as parameters over the defaults: law and its parameters,
+ * c, l and L absolute (the fitted mesh's units), disk pattern, fmm metric. */
+CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params);
+
+/* ============================================================ experimental
+ *
+ * Shares, blocks and packing: one texture made by several processes.  These
+ * calls work and are tested, but their names, arguments and the packed bytes
+ * may still change in a minor version; the rest of this header is what 1.0
+ * freezes. */
 
 /* ------------------------------------------------- one texture in pieces
  *
@@ -553,7 +999,7 @@ CPC_API cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* p
  * (cpc_params_reach); a narrower one is refused when synthesising. */
 
 typedef struct cpc_block_desc {
-    size_t size;    /* sizeof(cpc_block_desc) */
+    size_t size;    /* sizeof(cpc_block_desc): set by cpc_block_desc_init */
     uint32_t index; /* 0 <= index < count; default 0 */
     uint32_t count; /* blocks the mesh is cut into; default 1 */
     double halo;    /* width kept around the owned region, in mesh units; default 0 */
@@ -567,7 +1013,7 @@ CPC_API cpc_result cpc_block_desc_init(cpc_block_desc* desc);
 CPC_API cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_mesh* block);
 
 typedef struct cpc_block_info {
-    size_t size;                  /* sizeof(cpc_block_info) */
+    size_t size;                  /* sizeof(cpc_block_info): set by cpc_block_info_init */
     int32_t is_block;             /* 0 for a whole mesh (then the rest describes it as block 0 of 1) */
     uint32_t index, count;
     double halo;
@@ -586,6 +1032,11 @@ CPC_API cpc_result cpc_mesh_get_block_info(cpc_mesh mesh, cpc_block_info* info);
 CPC_API cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_index, uint32_t* owner,
                                                size_t capacity);
 
+/* The farthest a pattern of these parameters reaches from its centre on this
+ * mesh (L, times the largest L_map factor, times sqrt(anisotropy) for oriented
+ * patterns), in mesh units: the least halo a block needs. */
+CPC_API cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* reach);
+
 /* A mesh as bytes, to send to another process (e.g. a block to the rank that
  * synthesises it, which then never holds the whole mesh) or to keep: its
  * positions, triangles, uvs, per-vertex properties and, for a block, where it
@@ -599,441 +1050,6 @@ CPC_API cpc_result cpc_mesh_pack(cpc_mesh mesh, void* dst, size_t capacity, size
  * Errors: FILE_FORMAT (not such bytes, or parts that disagree: the message
  * says which), and those of cpc_mesh_create. */
 CPC_API cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t size, cpc_mesh* mesh);
-
-/* The farthest a pattern of these parameters reaches from its centre on this
- * mesh (L, times the largest L_map factor, times sqrt(anisotropy) for oriented
- * patterns), in mesh units: the least halo a block needs. */
-CPC_API cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* reach);
-
-
-/* Displacement: the field's texture as relief.  Each vertex moves along its
- * unit normal (area-weighted over its triangles) by amount * t, t the
- * quantity normalised over the used vertices, 0 at its minimum and 1 at its
- * maximum (0 everywhere when it is constant). */
-typedef struct cpc_displace_options {
-    size_t size;      /* sizeof(cpc_displace_options) */
-    double amount;    /* mesh units at t = 1 (negative: inwards), |amount| <= 1000 bounding-box
-                         diagonals; default 0 */
-    int32_t quantity; /* cpc_quantity that sets t: CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q */
-} cpc_displace_options;
-
-CPC_API cpc_result cpc_displace_options_init(cpc_displace_options* options);
-
-/* A new field with the same values on the displaced mesh (its triangles,
- * uvs and file properties kept): write it as PLY, make an atlas and a preview
- * of its mesh (cpc_field_get_mesh), bake it in CPC_BAKE_VERTEX mode (texel
- * bakes are refused: its multipliers lie on the undisplaced surface).
- * Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (amount not finite or
- * absurd, unknown quantity).  The caller owns *displaced (cpc_field_destroy). */
-CPC_API cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced);
-
-/* A new handle to the mesh the field lies on (cpc_mesh_destroy it; the field
- * keeps its own). */
-CPC_API cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh);
-
-/* ------------------------------------------------------------------ theory */
-
-/* What the model predicts on a plane with exact distances, away from the
- * boundary (MODEL.md §5), for the parameters resolved on `mesh` (which sets
- * the units of l and L).  For checking fields against the paper. */
-typedef struct cpc_theory {
-    size_t size;                  /* sizeof(cpc_theory) */
-    double l, L;                  /* resolved scales */
-    double K;                     /* the normalisation */
-    double mean_log_q;            /* E[ln Q] */
-    double var_log_q;             /* Var[ln Q] */
-    double log_correlation_slope; /* d Cov(ln Q(x), ln Q(y)) / d ln |x - y|, l << |x - y| << L (disk) */
-    double mean_log_w;            /* E[ln W] */
-    double mean_log_w_squared;    /* E[(ln W)^2] */
-} cpc_theory;
-
-CPC_API cpc_result cpc_theory_init(cpc_theory* theory);
-/* Errors: as cpc_synthesize's parameter checks. */
-CPC_API cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
-/* tau(q) = 2 pi c int_0^1 [M(q f) - 1 - q (M(f) - 1)] rho drho: E[Q^q] = (L/l)^tau(q). */
-CPC_API cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau);
-
-/* ------------------------------------------------------------------ output */
-
-typedef struct cpc_ply_options {
-    size_t size;       /* sizeof(cpc_ply_options) */
-    int32_t ascii;     /* 0 = binary little endian (default), 1 = ascii */
-    int32_t colors;    /* 1 = uchar red green blue from ln Q (default) */
-    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* "flame" (default, NULL), "sea", "earth", "ice", "grey", or a
-                               gradient "#rrggbb,#rrggbb[,...]" from low to high; borrowed */
-} cpc_ply_options;
-
-CPC_API cpc_result cpc_ply_options_init(cpc_ply_options* options);
-
-/* Writes the field's mesh with per-vertex float q, float lnq and colours to
- * `path`.  The file is written beside the target under a temporary name and
- * renamed over it only when complete: on failure (FILE_WRITE) no partial file
- * is left and an existing file is untouched.  options may be NULL. */
-CPC_API cpc_result cpc_field_write_ply(cpc_field field, const char* path,
-                                       const cpc_ply_options* options);
-
-
-/* ---------------------------------------------------------------- atlases */
-
-/* The mesh's uvs, or generated charts, and which texel shows which surface
- * point at a resolution.  Immutable once made; thread safe to read. */
-typedef struct cpc_atlas_s* cpc_atlas;
-
-typedef enum cpc_uv_source {
-    CPC_UV_AUTO = 0,    /* the mesh's own uvs when it has them, else generated (default) */
-    CPC_UV_MESH = 1,    /* the mesh's own uvs (seams kept); INVALID_PARAMETER if it has none */
-    CPC_UV_GENERATE = 2 /* charts grown over nearly flat regions, flattened by least-squares
-                           conformal maps and packed, even when the mesh has uvs */
-} cpc_uv_source;
-
-typedef struct cpc_atlas_options {
-    size_t size;         /* sizeof(cpc_atlas_options) */
-    int32_t uv_source;   /* cpc_uv_source; default CPC_UV_AUTO */
-    int32_t resolution;  /* texels along each side of the square image, 16..16384; default 2048 */
-    int32_t padding;     /* generated charts: free texels between charts, 0..64; default 4 */
-    int32_t gutter;      /* texels each chart is dilated by when baked, 0..256; default 16 */
-    cpc_progress_callback progress; /* optional: non-zero cancels (CANCELLED) */
-    void* progress_user;            /* passed to progress; borrowed */
-} cpc_atlas_options;
-
-CPC_API cpc_result cpc_atlas_options_init(cpc_atlas_options* options);
-
-/* Makes the atlas of the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
- * INVALID_PARAMETER (an option out of range, CPC_UV_MESH on a mesh without
- * uvs), OUT_OF_MEMORY, CANCELLED (the progress callback asked).  Deterministic.  The caller owns *atlas
- * (cpc_atlas_destroy); it keeps what it needs of the mesh. */
-CPC_API cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_options* options,
-                                    cpc_atlas* atlas);
-
-/* Releases the atlas and sets *atlas to NULL.  Images made with it stay valid. */
-CPC_API cpc_result cpc_atlas_destroy(cpc_atlas* atlas);
-
-typedef struct cpc_atlas_info {
-    size_t size;                /* sizeof(cpc_atlas_info), set by the caller */
-    int32_t resolution;
-    int32_t generated;          /* 1 if the uvs were generated, 0 if they are the mesh's */
-    size_t triangle_count;
-    size_t chart_count;         /* generated charts, or the islands of the mesh's own uvs (triangles
-                                   joined across edges whose ends have the same uvs on both sides) */
-    double efficiency;          /* share of texels whose centre lies in a triangle */
-    size_t covered_texels;      /* texels a triangle touches (conservative coverage) */
-    size_t flipped_triangles;   /* uv orientation opposite to their chart's (a mirrored chart's
-                                   triangles are not flipped: it counts in mirrored_charts) */
-    double area_stretch_mean;   /* max(uv area / surface area, inverse), totals normalised; 1 = none */
-    double area_stretch_max;
-    double angle_stretch_mean;  /* largest over smallest singular value of the map; 1 = conformal */
-    double angle_stretch_max;
-    double seconds;             /* to build the atlas */
-    size_t mirrored_charts;     /* charts whose uvs are a mirror image of the surface */
-    size_t overlapping_texels;  /* texel centres inside triangles of two charts: they show one
-                                   chart's texture on the other; not 0 only for a mesh's own uvs, and
-                                   then CPC_UV_GENERATE gives an atlas without overlaps */
-} cpc_atlas_info;
-
-CPC_API cpc_result cpc_atlas_info_init(cpc_atlas_info* info);
-CPC_API cpc_result cpc_atlas_get_info(cpc_atlas atlas, cpc_atlas_info* info);
-
-/* Copies the uvs: corner k of triangle t at dst[6t + 2k] (u) and [6t + 2k + 1]
- * (v), `capacity` scalars of `type` (cpc_scalar_type); v = 0 is the image's
- * bottom row.  Errors: BUFFER_TOO_SMALL below 6 * triangle_count. */
-CPC_API cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, size_t capacity);
-
-/* Writes the mesh with the atlas's uvs as OBJ (v in the mesh's order, one vt
- * per distinct uv, vertex normals vn area-weighted and split only along the
- * mesh's creases (faces bending more than 60 degrees), smooth shading, f
- * v/vt/vn) and, when texture_name is not NULL, an MTL beside it (the OBJ's
- * path with .mtl) whose map_Kd is texture_name, as given: a colour texture
- * (cpc_image_write_png), not the EXR's data.
- * Both files atomic.  Errors: FILE_WRITE. */
-CPC_API cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* texture_name);
-
-/* ----------------------------------------------------------------- images */
-
-/* A texture baked into an atlas's texels. */
-typedef struct cpc_image_s* cpc_image;
-
-typedef enum cpc_bake_mode {
-    CPC_BAKE_VERTEX = 0, /* the field's vertex values interpolated across each triangle (default) */
-    CPC_BAKE_TEXEL = 1   /* ln Q evaluated at each texel's own surface point from the fronts, with
-                            the field's multipliers: detail below the triangle size, round spots */
-} cpc_bake_mode;
-
-typedef struct cpc_bake_options {
-    size_t size;                    /* sizeof(cpc_bake_options) */
-    int32_t mode;                   /* cpc_bake_mode; default CPC_BAKE_VERTEX */
-    cpc_progress_callback progress; /* optional; texel mode */
-    void* progress_user;            /* passed to progress; borrowed */
-} cpc_bake_options;
-
-CPC_API cpc_result cpc_bake_options_init(cpc_bake_options* options);
-
-/* Bakes the field into the atlas, then dilates each chart by the atlas's
- * gutter; texels beyond hold the mean ln Q.  The field must have been made
- * on the atlas's mesh.  Texel mode runs on the context's CPU threads and is,
- * like the field, the same for any thread count.  Errors: NULL_ARGUMENT,
- * STRUCT_SIZE, INVALID_PARAMETER (another mesh's field, unknown mode),
- * CANCELLED, OUT_OF_MEMORY.  The caller owns *image (cpc_image_destroy). */
-CPC_API cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
-                            const cpc_bake_options* options, cpc_image* image);
-
-CPC_API cpc_result cpc_image_destroy(cpc_image* image);
-
-typedef struct cpc_image_info {
-    size_t size;           /* sizeof(cpc_image_info), set by the caller */
-    int32_t width, height;
-    size_t covered_texels; /* texels a triangle touches */
-    size_t gutter_texels;  /* texels filled by dilation */
-    double log_q_min, log_q_max, log_q_mean; /* over the covered texels */
-    double seconds;        /* to bake */
-} cpc_image_info;
-
-CPC_API cpc_result cpc_image_info_init(cpc_image_info* info);
-CPC_API cpc_result cpc_image_get_info(cpc_image image, cpc_image_info* info);
-
-/* Copies ln Q or Q per texel, row-major, row 0 at the top (v = 1), into dst
- * (`capacity` values of `type`).  Errors: BUFFER_TOO_SMALL below width * height. */
-CPC_API cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* dst, size_t capacity);
-
-/* Per texel: 2 covered by a triangle, 1 gutter, 0 background. */
-CPC_API cpc_result cpc_image_get_coverage(cpc_image image, uint8_t* dst, size_t capacity);
-
-typedef enum cpc_exr_channels {
-    CPC_EXR_Q = 1,   /* "Y": Q (linear, mean 1) */
-    CPC_EXR_LNQ = 2, /* "lnq": ln Q */
-    CPC_EXR_RGB = 4  /* "R" "G" "B": the perceptual colour map of ln Q, linear light */
-} cpc_exr_channels;
-
-typedef struct cpc_exr_options {
-    size_t size;            /* sizeof(cpc_exr_options) */
-    int32_t channels;       /* cpc_exr_channels bits; default CPC_EXR_Q */
-    int32_t half;           /* 1 = 16-bit half floats; default 0 (32-bit float) */
-    double low_percentile;  /* RGB range from ln Q's percentiles over covered texels; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* RGB: as cpc_ply_options.colormap */
-} cpc_exr_options;
-
-CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
-
-/* ZIP-compressed scanline EXR, atomic.  Errors: FILE_WRITE, INVALID_PARAMETER. */
-CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
-
-/* A colour texture from three images baked on one atlas (e.g. the fields of
- * cpc_synthesize_channels): channels R, G, B holding each one's Q (linear),
- * float or half as options->half says, ZIP, atomic. */
-CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
-                                           const cpc_exr_options* options);
-
-typedef enum cpc_up_axis {
-    CPC_UP_Y = 0,   /* y up (default) */
-    CPC_UP_X = 1,
-    CPC_UP_Z = 2,
-    CPC_UP_AUTO = 3 /* the axis whose lowest side holds a flat, downward-facing base; else the
-                       thin axis of a flat mesh (a relief); else y */
-} cpc_up_axis;
-
-typedef struct cpc_preview_options {
-    size_t size;            /* sizeof(cpc_preview_options) */
-    int32_t view_size;      /* pixels of each square view, 16..8192; default 512 */
-    int32_t views;          /* views side by side, turned about the up axis, 1..8; default 3 */
-    double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* as cpc_ply_options.colormap */
-    int32_t up;             /* cpc_up_axis: the mesh's axis shown upwards; default CPC_UP_Y */
-} cpc_preview_options;
-
-CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
-
-/* A PNG of the mesh textured through the atlas (Lambert shading, the
- * perceptual colour map), atomic.  `atlas` must be the image's.  Errors:
- * FILE_WRITE, INVALID_PARAMETER. */
-CPC_API cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
-                                           const cpc_preview_options* options);
-
-/* The same render of a colour texture: each image's ln Q, from its low to
- * its high percentile, drives one of red, green and blue. */
-CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image blue, cpc_atlas atlas,
-                                               const char* path, const cpc_preview_options* options);
-
-/* The colour texture for a material's base colour (an OBJ's map_Kd): each
- * texel's ln Q through the perceptual colour map from its low to its high
- * percentile, as the preview and the EXR's RGB show it, one 8-bit sRGB pixel
- * per texel, rows top to bottom, PNG, atomic.  The data (Q, ln Q) stays in
- * the EXR. */
-typedef struct cpc_png_options {
-    size_t size;            /* sizeof(cpc_png_options) */
-    double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
-} cpc_png_options;
-
-CPC_API cpc_result cpc_png_options_init(cpc_png_options* options);
-
-/* Errors: NULL_ARGUMENT, STRUCT_SIZE, INVALID_PARAMETER (percentiles, colour
- * map), FILE_WRITE.  options may be NULL. */
-CPC_API cpc_result cpc_image_write_png(cpc_image image, const char* path, const cpc_png_options* options);
-
-/* The same of three images baked on one atlas: each one's ln Q, from its low
- * to its high percentile, drives one of red, green and blue (as
- * cpc_image_write_preview_rgb). */
-CPC_API cpc_result cpc_image_write_png_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
-                                           const cpc_png_options* options);
-
-/* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
- * s, t: vertices on uv seams are split, one per distinct uv. */
-CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
-                                       const cpc_ply_options* options);
-
-/* ------------------------------------------- arrays, colours and glTF */
-
-/* The mesh's vertex positions, xyz per vertex in its order (`capacity` scalars of `type`,
- * at least 3 * vertex count), and its triangles, 3 indices each (capacity >= 3 * triangle
- * count): e.g. for numpy or a 3D application.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER
- * (type).  Thread safe. */
-CPC_API cpc_result cpc_mesh_get_positions(cpc_mesh mesh, int32_t type, void* dst, size_t capacity);
-CPC_API cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t capacity);
-
-typedef struct cpc_color_options {
-    size_t size;            /* sizeof(cpc_color_options) */
-    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
-} cpc_color_options;
-
-CPC_API cpc_result cpc_color_options_init(cpc_color_options* options);
-
-/* The perceptual colour map of ln Q as 8-bit sRGB, 3 bytes each: per vertex of a field (the
- * range over its used vertices, as cpc_field_write_ply colours them), or per texel of an
- * image, row 0 at the top (the range over its covered texels, as its preview).  options may
- * be NULL.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER (percentiles, colour map). */
-CPC_API cpc_result cpc_field_get_colors(cpc_field field, const cpc_color_options* options, uint8_t* dst,
-                                        size_t capacity);
-CPC_API cpc_result cpc_image_get_colors(cpc_image image, const cpc_color_options* options, uint8_t* dst,
-                                        size_t capacity);
-
-typedef struct cpc_gltf_options {
-    size_t size;            /* sizeof(cpc_gltf_options) */
-    double low_percentile;  /* colour range as cpc_color_options; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* borrowed */
-} cpc_gltf_options;
-
-CPC_API cpc_result cpc_gltf_options_init(cpc_gltf_options* options);
-
-/* Binary glTF 2.0 (.glb, atomic) of the field's mesh: one primitive with POSITION, NORMAL
- * (area-weighted) and indices.  With an atlas and an image baked on it: TEXCOORD_0 from the
- * atlas (vertices split at uv seams), the colour map of the image embedded as a PNG in the
- * material's pbrMetallicRoughness.baseColorTexture, and Q as a second embedded PNG
- * (16-bit grey, ln Q linear from its minimum to its maximum over the covered texels) named by
- * the material's extras "cpc_q" {"index", "texCoord", "lnq_min", "lnq_max"}: Q = exp(lnq_min
- * + (lnq_max - lnq_min) * value / 65535).  Without them (both NULL): COLOR_0 holds the
- * field's colours per vertex.  Errors: NULL_ARGUMENT (an image without its atlas or the
- * reverse), INVALID_PARAMETER (another mesh's atlas or image, options), FILE_WRITE. */
-CPC_API cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image image, const char* path,
-                                        const cpc_gltf_options* options);
-
-/* ----------------------------------------------------------------- fitting
- *
- * The inverse problem: the cascade that made a texture.  From ln Q per vertex
- * (or Q, or ln Q + b for any b), cpc_fit estimates, with the
- * disk pattern: c E[(ln W)^2], l and L from the covariance of ln Q against
- * geodesic distance (MODEL.md §5: s times the lens integral, plus a constant
- * for the field's own mean); the law, log-normal or log-Poisson, from the
- * first three cumulants of ln Q (a compound Poisson sum: the n-th is
- * pi c ln(L/l) E[(ln W)^n]); and, as a check, the exponents tau(q) of the
- * moments of Q coarse-grained over geodesic balls.  Standard errors are a
- * jackknife over spatial blocks 2L wide (one realisation is log-correlated). */
-
-typedef struct cpc_fit_options {
-    size_t size;           /* sizeof(cpc_fit_options) */
-    int32_t quantity;      /* the values hold CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q (> 0) */
-    int32_t metric;        /* cpc_metric of the distances; default CPC_METRIC_FMM */
-    uint32_t samples;      /* sample centres, 16..100000; default 1500 */
-    uint64_t seed;         /* of the centres; default 1 */
-    double max_distance;   /* farthest distance measured, in bounding-box diagonals, (0, 1];
-                              default 0.3: a pilot fit with an eighth of the centres finds L up to
-                              half of it, then the fit measures out to 4 L */
-    double law_threshold;  /* log-Poisson when the third cumulant of ln Q lies this many standard
-                              errors off the log-normal's of the same J and variance; default 2 */
-    int32_t threads;       /* worker threads; 0 = all hardware threads */
-} cpc_fit_options;
-
-CPC_API cpc_result cpc_fit_options_init(cpc_fit_options* options);
-
-typedef struct cpc_fit_value {
-    double value;
-    double se;  /* jackknife standard error; NaN with fewer than two blocks */
-} cpc_fit_value;
-
-#define CPC_FIT_MOMENTS 3 /* orders of tau(q): 0.5, 2, 3 */
-#define CPC_FIT_BINS 40   /* most covariance points reported */
-
-typedef struct cpc_fit_report {
-    size_t size;                        /* sizeof(cpc_fit_report) */
-    int32_t law;                        /* CPC_LAW_LOGNORMAL or CPC_LAW_LOGPOISSON */
-    double law_z;                       /* (third cumulant - the log-normal's) / its standard error */
-    char reason[320];                   /* why that law, one sentence */
-    cpc_fit_value c_mean_log_w_squared; /* c E[(ln W)^2]: minus the log-covariance slope over pi */
-    cpc_fit_value l, L;                 /* in mesh units */
-    cpc_fit_value c;
-    cpc_fit_value sigma;                /* log-normal (0 otherwise); where the data cannot tell it
-                                           from 0, the one that makes c = 8 */
-    cpc_fit_value lp_lambda, lp_beta;   /* log-Poisson (0 otherwise) */
-    cpc_fit_value mean_q;               /* E[Q] of the values as given (before b) */
-    cpc_fit_value mean_log_q;           /* E[ln Q], normalised so that E[Q] = 1 */
-    cpc_fit_value var_log_q;            /* Var[ln Q] */
-    cpc_fit_value third_cumulant;       /* of ln Q */
-    double third_cumulant_lognormal;    /* what the log-normal of the same J and variance has */
-    double log_offset;                  /* b making E[Q] = 1: ln Q = ln of the values + b */
-    double tau_q[CPC_FIT_MOMENTS];      /* orders */
-    cpc_fit_value tau[CPC_FIT_MOMENTS]; /* coarse-grained over balls of radii l..L */
-    double tau_model[CPC_FIT_MOMENTS];  /* of the fitted model */
-    double tau_chi2;                    /* sum of ((tau - model) / se)^2 over tau_dof orders */
-    int32_t tau_dof;
-    int32_t bins;                       /* covariance points: distance 0 (the variance) first */
-    double bin_distance[CPC_FIT_BINS];
-    cpc_fit_value bin_covariance[CPC_FIT_BINS];
-    double bin_model[CPC_FIT_BINS];     /* the fitted curve there */
-    double covariance_chi2;             /* sum of ((covariance - model) / se)^2 */
-    int32_t covariance_dof;             /* points - 4 */
-    size_t vertices, centres, blocks;
-    double block_size;                  /* side of the blocks, mesh units */
-} cpc_fit_report;
-
-CPC_API cpc_result cpc_fit_report_init(cpc_fit_report* report);
-
-/* Fits the cascade to `values` (count = the mesh's vertex count; borrowed;
- * finite, and > 0 for CPC_QUANTITY_Q) on `mesh`.  Deterministic for a seed,
- * whatever the thread count.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
- * INVALID_PARAMETER (an option out of range, count not the vertex count, a
- * non-finite or non-positive value, a constant texture, fewer than 64 used
- * vertices, a covariance that fits no cascade: the message says which). */
-CPC_API cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
-                           cpc_fit_report* report);
-
-/* The fitted model as parameters over the defaults: law and its parameters,
- * c, l and L absolute (the fitted mesh's units), disk pattern, fmm metric. */
-CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params);
-
-typedef struct cpc_image_read_options {
-    size_t size;         /* sizeof(cpc_image_read_options) */
-    const char* channel; /* EXR: the channel read (borrowed); default NULL: "Y", else the first */
-    int32_t srgb;        /* PNG: 1 = decode sRGB to linear light; default 0 (values / maximum) */
-} cpc_image_read_options;
-
-CPC_API cpc_result cpc_image_read_options_init(cpc_image_read_options* options);
-
-/* A grey image as a mesh: one vertex per pixel on a regular grid of width 1
- * (pixel spacing 1 / (width - 1)), vertex j * width + i at (i, j) / (width - 1)
- * with j counting up from the image's bottom row, with the pixel values as the vertex property "value" (cpc_mesh_get_property):
- * an EXR channel, or the first channel of an 8- or 16-bit PNG (grey or colour)
- * in (0, 1], each level k read as (k + 0.5) / 2^bits so none is 0.  Errors:
- * FILE_NOT_FOUND, FILE_READ, FILE_FORMAT (not EXR or PNG, no such channel:
- * the message lists those there are, fewer than 2 x 2 pixels, a non-finite
- * value).  The caller owns *mesh. */
-CPC_API cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path,
-                                              const cpc_image_read_options* options, cpc_mesh* mesh);
 
 #ifdef __cplusplus
 } /* extern "C" */
