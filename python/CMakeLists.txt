@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(cpc_python LANGUAGES C CXX)
 
-find_package(cpc 0.1 CONFIG QUIET)
+find_package(cpc 0.2 CONFIG QUIET)
 if(cpc_FOUND)
   message(STATUS "cpc: using the installed libcpc (${cpc_DIR})")
   get_target_property(CPC_HEADER_DIR cpc::cpc INTERFACE_INCLUDE_DIRECTORIES)
