@@ -11,7 +11,8 @@
  * Conventions
  *  - Names are cpc_<object>_<verb>[_<what>]: the object is the handle or
  *    struct the call acts on or, for a creator, the one it makes
- *    (cpc_atlas_create makes an atlas); getters say get.  The library-wide cpc_version_*, cpc_result_* and the error
+ *    (cpc_field_synthesize makes a field, cpc_image_bake an image); getters
+ *    say get.  The library-wide cpc_version_*, cpc_result_* and the error
  *    strings (cpc_last_error, cpc_context_last_error) are the exceptions.
  *  - Arguments come in one order: the context (when the call takes one), the
  *    object (for a creator: what it is made from), its inputs and options,
@@ -181,7 +182,7 @@ CPC_API const char* cpc_context_last_error(cpc_context context);
 CPC_API const char* cpc_last_error(void);
 
 /* The name of the engine the context runs: "reference" or "opencl"; a static string. */
-CPC_API cpc_result cpc_context_engine_name(cpc_context context, const char** name);
+CPC_API cpc_result cpc_context_get_engine_name(cpc_context context, const char** name);
 
 /* A sentence on what runs the work, e.g. "OpenCL: <device> (<platform>)" or
  * "reference CPU engine, 2 threads (no OpenCL platform or device found)".
@@ -200,7 +201,7 @@ typedef struct cpc_device_info {
 } cpc_device_info;
 
 /* Number of OpenCL devices over all platforms (0 when there is no platform). */
-CPC_API cpc_result cpc_device_count(size_t* count);
+CPC_API cpc_result cpc_device_get_count(size_t* count);
 CPC_API cpc_result cpc_device_info_init(cpc_device_info* info);
 /* Describes device `index` (0 <= index < count).  Errors: INVALID_PARAMETER. */
 CPC_API cpc_result cpc_device_get_info(size_t index, cpc_device_info* info);
@@ -319,8 +320,8 @@ CPC_API cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t c
  * (cpc_metric), bounded: vertices at `radius` or farther get +infinity.  dst is
  * caller-owned with `capacity` floats (at least the vertex count).  Errors:
  * INVALID_PARAMETER (source, radius or metric), BUFFER_TOO_SMALL.  Thread safe. */
-CPC_API cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
-                                      size_t capacity);
+CPC_API cpc_result cpc_mesh_get_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
+                                          size_t capacity);
 
 /* Built-in sources of parameter maps (cpc_params.c_map and the others). */
 typedef enum cpc_map_source {
@@ -369,7 +370,7 @@ typedef enum cpc_curvature_direction {
  * zero where the ring cannot fix one (fewer than three neighbours, a
  * degenerate fit), any tangent at umbilics (a sphere).  Errors:
  * INVALID_PARAMETER (which), BUFFER_TOO_SMALL. */
-CPC_API cpc_result cpc_mesh_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity);
+CPC_API cpc_result cpc_mesh_get_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity);
 
 /* ------------------------------------------------------------- parameters */
 
@@ -409,7 +410,7 @@ typedef enum cpc_scale_unit {
 } cpc_scale_unit;
 
 /* Return non-zero to cancel; `fraction` runs from 0 to 1.  Called from the
- * thread that called cpc_synthesize, at most a few hundred times. */
+ * thread that called cpc_field_synthesize, at most a few hundred times. */
 typedef int (*cpc_progress_callback)(void* user, double fraction);
 
 typedef struct cpc_params {
@@ -493,10 +494,10 @@ typedef struct cpc_theory {
 } cpc_theory;
 
 CPC_API cpc_result cpc_theory_init(cpc_theory* theory);
-/* Errors: as cpc_synthesize's parameter checks. */
-CPC_API cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
+/* Errors: as cpc_field_synthesize's parameter checks. */
+CPC_API cpc_result cpc_params_get_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
 /* tau(q) = 2 pi c int_0^1 [M(q f) - 1 - q (M(f) - 1)] rho drho: E[Q^q] = (L/l)^tau(q). */
-CPC_API cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau);
+CPC_API cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau);
 
 /* ----------------------------------------------------------------- fields */
 
@@ -506,16 +507,16 @@ CPC_API cpc_result cpc_params_tau(const cpc_params* params, double q, double* ta
  * *field is untouched), OUT_OF_MEMORY.  The result is a pure function of the
  * mesh, the parameters and the seed: the same for any thread count.  The
  * caller owns *field (cpc_field_destroy); it keeps what it needs of the mesh. */
-CPC_API cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params,
-                                  cpc_field* field);
+CPC_API cpc_result cpc_field_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                        cpc_field* field);
 
 /* Correlated textures for colour: `count` (1..16) fields, each a cascade with
  * the given parameters (the statistics of one texture), made of a process
  * shared by all of intensity correlation * c and one of its own of intensity
  * (1 - correlation) * c, so Corr(ln Q_i, ln Q_j) = correlation (0..1).
  * fields[0..count) are the caller's (cpc_field_destroy each). */
-CPC_API cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
-                                           double correlation, size_t count, cpc_field* fields);
+CPC_API cpc_result cpc_field_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                                 double correlation, size_t count, cpc_field* fields);
 
 CPC_API cpc_result cpc_field_destroy(cpc_field* field);
 
@@ -525,7 +526,7 @@ typedef enum cpc_quantity {
 } cpc_quantity;
 
 /* Number of values in the field (the mesh's vertex count). */
-CPC_API cpc_result cpc_field_vertex_count(cpc_field field, size_t* count);
+CPC_API cpc_result cpc_field_get_vertex_count(cpc_field field, size_t* count);
 
 /* Copies one value per vertex, in the mesh's vertex order, into dst (caller
  * owned, `capacity` elements of `type`).  Errors: BUFFER_TOO_SMALL if capacity
@@ -545,7 +546,7 @@ CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_fi
  * linear interpolation between order statistics.  The first few distinct p take
  * time linear in the vertices; after them the values are sorted once and later
  * calls take constant time.  Calls on one field may come from several threads. */
-CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
+CPC_API cpc_result cpc_field_get_percentile(cpc_field field, int32_t quantity, double p, double* value);
 
 typedef struct cpc_field_report {
     size_t size;               /* sizeof(cpc_field_report): set by cpc_field_report_init */
@@ -752,8 +753,8 @@ CPC_API cpc_result cpc_bake_options_init(cpc_bake_options* options);
  * like the field, the same for any thread count.  Errors: NULL_ARGUMENT,
  * STRUCT_SIZE, INVALID_PARAMETER (another mesh's field, unknown mode),
  * CANCELLED, OUT_OF_MEMORY.  The caller owns *image (cpc_image_destroy). */
-CPC_API cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
-                            const cpc_bake_options* options, cpc_image* image);
+CPC_API cpc_result cpc_image_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
+                                  const cpc_bake_options* options, cpc_image* image);
 
 CPC_API cpc_result cpc_image_destroy(cpc_image* image);
 
@@ -797,7 +798,7 @@ CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
 CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
 
 /* A colour texture from three images baked on one atlas (e.g. the fields of
- * cpc_synthesize_channels): channels R, G, B holding each one's Q (linear),
+ * cpc_field_synthesize_channels): channels R, G, B holding each one's Q (linear),
  * float or half as options->half says, ZIP, atomic. */
 CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                            const cpc_exr_options* options);
@@ -863,7 +864,7 @@ CPC_API cpc_result cpc_image_get_colors(cpc_image image, const cpc_color_options
 /* ----------------------------------------------------------------- fitting
  *
  * The inverse problem: the cascade that made a texture.  From ln Q per vertex
- * (or Q, or ln Q + b for any b), cpc_fit estimates, with the
+ * (or Q, or ln Q + b for any b), cpc_mesh_fit estimates, with the
  * disk pattern: c E[(ln W)^2], l and L from the covariance of ln Q against
  * geodesic distance (MODEL.md §5: s times the lens integral, plus a constant
  * for the field's own mean); the law, log-normal or log-Poisson, from the
@@ -936,12 +937,12 @@ CPC_API cpc_result cpc_fit_report_init(cpc_fit_report* report);
  * INVALID_PARAMETER (an option out of range, count not the vertex count, a
  * non-finite or non-positive value, a constant texture, fewer than 64 used
  * vertices, a covariance that fits no cascade: the message says which). */
-CPC_API cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
-                           cpc_fit_report* report);
+CPC_API cpc_result cpc_mesh_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
+                                cpc_fit_report* report);
 
 /* The fitted model as parameters over the defaults: law and its parameters,
  * c, l and L absolute (the fitted mesh's units), disk pattern, fmm metric. */
-CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params);
+CPC_API cpc_result cpc_fit_report_get_params(const cpc_fit_report* report, cpc_params* params);
 
 /* ============================================================ experimental
  *
@@ -957,7 +958,7 @@ CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_param
  * work add up exactly, in any order: on several processes or machines (e.g.
  * with MPI_Reduce on MPI_INT64_T), each runs a share and the integer sums are
  * added.  Passing the total to cpc_field_create_from_sums gives, bit for bit,
- * the field cpc_synthesize gives.  Channels (cpc_synthesize_channels) are not
+ * the field cpc_field_synthesize gives.  Channels (cpc_field_synthesize_channels) are not
  * split; each is one cpc_params. */
 
 #define CPC_FIXED_POINT_SCALE 4294967296.0
@@ -968,18 +969,18 @@ CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_param
  * expected work, the same split on every process.  The shares 0..share_count-1
  * together hold every multiplier once.  On a block (cpc_mesh_create_block) only
  * the multipliers centred in what the block owns are drawn, keyed by the whole
- * mesh's numbering.  Errors: those of cpc_synthesize, INVALID_PARAMETER
+ * mesh's numbering.  Errors: those of cpc_field_synthesize, INVALID_PARAMETER
  * (share_index >= share_count, or a block's halo narrower than the largest
  * reach: the message gives both), BUFFER_TOO_SMALL.  report (optional, NULL
  * = none; its size set by cpc_field_report_init) receives the share's counts,
  * engine and timings; its K and statistics are the whole texture's. */
-CPC_API cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params,
-                                        uint32_t share_index, uint32_t share_count, int64_t* sums,
-                                        size_t capacity, cpc_field_report* report);
+CPC_API cpc_result cpc_field_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                              uint32_t share_index, uint32_t share_count, int64_t* sums,
+                                              size_t capacity, cpc_field_report* report);
 
 /* The field of the total sums of every share (count values, the mesh's vertex
  * count) with the parameters they were made with: K subtracted as
- * cpc_synthesize does.  The report's counts and timings are 0 (the pieces
+ * cpc_field_synthesize does.  The report's counts and timings are 0 (the pieces
  * know them).  The caller owns *field.  Errors: INVALID_PARAMETER (count, or
  * the parameters' own errors). */
 CPC_API cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, const int64_t* sums,
@@ -991,12 +992,12 @@ CPC_API cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* p
  * of its own holding the vertices it owns (a recursive bisection of the whole
  * mesh balanced by area, the same on every process) and every vertex within
  * `halo` of them, with the corners of the triangles they touch.  Synthesised
- * with cpc_synthesize_share, a block draws the multipliers centred in what it
+ * with cpc_field_synthesize_share, a block draws the multipliers centred in what it
  * owns, with the whole mesh's keys and scales, and its sums on every vertex it
  * holds are the contributions of those multipliers: adding each block's sums
  * into the vertices' owners (cpc_mesh_get_block_vertices) gives the whole
  * mesh's sums.  The halo must reach as far as the largest pattern
- * (cpc_params_reach); a narrower one is refused when synthesising. */
+ * (cpc_params_get_reach); a narrower one is refused when synthesising. */
 
 typedef struct cpc_block_desc {
     size_t size;    /* sizeof(cpc_block_desc): set by cpc_block_desc_init */
@@ -1035,7 +1036,7 @@ CPC_API cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_in
 /* The farthest a pattern of these parameters reaches from its centre on this
  * mesh (L, times the largest L_map factor, times sqrt(anisotropy) for oriented
  * patterns), in mesh units: the least halo a block needs. */
-CPC_API cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* reach);
+CPC_API cpc_result cpc_params_get_reach(const cpc_params* params, cpc_mesh mesh, double* reach);
 
 /* A mesh as bytes, to send to another process (e.g. a block to the rank that
  * synthesises it, which then never holds the whole mesh) or to keep: its

@@ -17,8 +17,8 @@ int main(void) {
     if (cpc_mesh_create_grid(ctx, 1.0, 1.0, 40, 40, 0.2, 1, 7u, &mesh) != CPC_SUCCESS) return 3;
     cpc_params_init(&params);
     params.seed = 42u;
-    if (cpc_synthesize(ctx, mesh, &params, &field) != CPC_SUCCESS) return 4;
-    if (cpc_field_vertex_count(field, &n) != CPC_SUCCESS || n != 41u * 41u) return 5;
+    if (cpc_field_synthesize(ctx, mesh, &params, &field) != CPC_SUCCESS) return 4;
+    if (cpc_field_get_vertex_count(field, &n) != CPC_SUCCESS || n != 41u * 41u) return 5;
     if (cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, values, 16) != CPC_ERROR_BUFFER_TOO_SMALL) return 6;
     cpc_field_stats_init(&stats);
     if (cpc_field_get_stats(field, CPC_QUANTITY_Q, &stats) != CPC_SUCCESS || !(stats.min > 0.0)) return 7;
@@ -32,7 +32,7 @@ int main(void) {
         aopt.uv_source = CPC_UV_MESH;
         aopt.resolution = 64;
         if (cpc_atlas_create(ctx, mesh, &aopt, &atlas) != CPC_SUCCESS) return 9;
-        if (cpc_bake(ctx, field, atlas, NULL, &image) != CPC_SUCCESS) return 10;
+        if (cpc_image_bake(ctx, field, atlas, NULL, &image) != CPC_SUCCESS) return 10;
         cpc_image_info_init(&info);
         if (cpc_image_get_info(image, &info) != CPC_SUCCESS || info.width != 64 || info.covered_texels != 64u * 64u)
             return 11;

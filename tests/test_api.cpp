@@ -122,12 +122,12 @@ TEST_CASE("NULL handles and outputs are refused with NULL_ARGUMENT", "[api][misu
     CHECK(cpc_mesh_create_icosphere(c.ctx, 1, 1, nullptr) == CPC_ERROR_NULL_ARGUMENT);
     CHECK(cpc_mesh_load(c.ctx, nullptr, &mesh) == CPC_ERROR_NULL_ARGUMENT);
     CHECK_THAT(last(c.ctx), Catch::Contains("path"));
-    CHECK(cpc_synthesize(c.ctx, nullptr, &params, &field) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_field_synthesize(c.ctx, nullptr, &params, &field) == CPC_ERROR_NULL_ARGUMENT);
     CHECK_THAT(last(c.ctx), Catch::Contains("mesh"));
     REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
-    CHECK(cpc_synthesize(c.ctx, mesh, nullptr, &field) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, nullptr, &field) == CPC_ERROR_NULL_ARGUMENT);
     CHECK_THAT(last(c.ctx), Catch::Contains("params"));
-    CHECK(cpc_synthesize(c.ctx, mesh, &params, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &params, nullptr) == CPC_ERROR_NULL_ARGUMENT);
     CHECK(cpc_field_get(nullptr, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, &params, 1) == CPC_ERROR_NULL_ARGUMENT);
     CHECK_THAT(last(nullptr), Catch::Contains("field"));
     CHECK(cpc_mesh_get_info(mesh, nullptr) == CPC_ERROR_NULL_ARGUMENT);
@@ -195,14 +195,14 @@ TEST_CASE("info structs on every handle are written only as far as the caller's 
     cpc_params params;
     cpc_params_init(&params);
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &params, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &params, &field) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
     ao.resolution = 64;
     cpc_atlas atlas = nullptr;
     REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
     cpc_image image = nullptr;
-    REQUIRE(cpc_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    REQUIRE(cpc_image_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
     // Each answer cut after its first field: that field written, the next byte untouched.
     auto first_field_only = [](auto* out, size_t end, auto get) {
         std::memset(static_cast<void*>(out), 0xab, sizeof *out);
@@ -247,10 +247,10 @@ TEST_CASE("a struct whose size was not set is refused with STRUCT_SIZE", "[api][
     cpc_params_init(&params);
     params.size = 0;
     cpc_field field = nullptr;
-    CHECK(cpc_synthesize(c.ctx, mesh, &params, &field) == CPC_ERROR_STRUCT_SIZE);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &params, &field) == CPC_ERROR_STRUCT_SIZE);
     CHECK_THAT(last(c.ctx), Catch::Contains("params->size"));
     params.size = size_t(1) << 40;
-    CHECK(cpc_synthesize(c.ctx, mesh, &params, &field) == CPC_ERROR_STRUCT_SIZE);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &params, &field) == CPC_ERROR_STRUCT_SIZE);
     cpc_mesh_info info;
     std::memset(&info, 0, sizeof info);
     CHECK(cpc_mesh_get_info(mesh, &info) == CPC_ERROR_STRUCT_SIZE);
@@ -268,10 +268,10 @@ TEST_CASE("structs are read only as far as the caller's size reaches", "[api]") 
     params.seed = 99;  // likewise
     params.size = offsetof(cpc_params, c);
     cpc_field short_field = nullptr, default_field = nullptr;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &params, &short_field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &params, &short_field) == CPC_SUCCESS);
     cpc_params defaults;
     cpc_params_init(&defaults);
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &defaults, &default_field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &defaults, &default_field) == CPC_SUCCESS);
     cpc_field_report a, b;
     cpc_field_report_init(&a);
     cpc_field_report_init(&b);
@@ -387,7 +387,7 @@ TEST_CASE("bad parameters are refused by name", "[api][misuse]") {
         cpc_params p;
         cpc_params_init(&p);
         tweak(p);
-        return cpc_synthesize(c.ctx, mesh, &p, &field);
+        return cpc_field_synthesize(c.ctx, mesh, &p, &field);
     };
     CHECK(attempt([](cpc_params& p) { p.l = 1, p.l_unit = CPC_UNIT_ABSOLUTE, p.L = 0.5, p.L_unit = CPC_UNIT_ABSOLUTE; }) ==
           CPC_ERROR_INVALID_PARAMETER);
@@ -443,7 +443,7 @@ TEST_CASE("the last error is kept per context and per thread, and reaches the ca
     CHECK(none == nullptr);
     CHECK_THAT(last(nullptr), Catch::Contains("threads"));
     const char* engine = nullptr;
-    CHECK(cpc_context_engine_name(a, &engine) == CPC_SUCCESS);
+    CHECK(cpc_context_get_engine_name(a, &engine) == CPC_SUCCESS);
     CHECK((std::string(engine) == "reference" || std::string(engine) == "opencl"));
     const char* text = nullptr;
     CHECK(cpc_context_describe(a, &text) == CPC_SUCCESS);
@@ -461,13 +461,13 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
     p.law = CPC_LAW_TWOPOINT;
     p.pattern = CPC_PATTERN_CONE;
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_mesh_info info;
     cpc_mesh_info_init(&info);
     REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
     cpc_mesh_destroy(&mesh);  // the field keeps what it needs
     size_t n = 0;
-    REQUIRE(cpc_field_vertex_count(field, &n) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_vertex_count(field, &n) == CPC_SUCCESS);
     REQUIRE(n == 61 * 61);
     std::vector<double> lnq(n), q(n);
     std::vector<float> qf(n);
@@ -492,13 +492,13 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
     CHECK(st.mean == Approx(sum / n));
     CHECK(st.stddev > 0);
     double p0, p50, p100;
-    REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 0, &p0) == CPC_SUCCESS);
-    REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 50, &p50) == CPC_SUCCESS);
-    REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 100, &p100) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 0, &p0) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 50, &p50) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 100, &p100) == CPC_SUCCESS);
     CHECK(p0 == lo);
     CHECK(p100 == hi);
     CHECK((p50 > lo && p50 < hi));
-    CHECK(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 101, &p0) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 101, &p0) == CPC_ERROR_INVALID_PARAMETER);
     // Any percentile interpolates between order statistics of the sorted values (the two-point
     // law repeats many), while queries select them and once the values are sorted.
     std::vector<double> sorted = lnq;
@@ -508,7 +508,7 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
         const size_t i = size_t(std::floor(pos));
         const double want = i + 1 >= n ? sorted.back() : sorted[i] + (pos - double(i)) * (sorted[i + 1] - sorted[i]);
         double got = 0;
-        REQUIRE(cpc_field_percentile(field, CPC_QUANTITY_LNQ, pct, &got) == CPC_SUCCESS);
+        REQUIRE(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, pct, &got) == CPC_SUCCESS);
         CHECK(got == want);
     }
     cpc_field_report r;
@@ -521,7 +521,7 @@ TEST_CASE("a field gives ln Q and Q, statistics and percentiles, and outlives it
     CHECK(r.L == Approx(0.25 * info.bbox_diagonal));
     CHECK(r.seconds_total >= r.seconds_synthesis);
     const char* engine = nullptr;
-    cpc_context_engine_name(c.ctx, &engine);
+    cpc_context_get_engine_name(c.ctx, &engine);
     // An OpenCL context may run the default metric on the reference engine (the same texture).
     CHECK((std::string(r.engine) == engine || std::string(r.engine) == "reference"));
     cpc_field_destroy(&field);
@@ -537,11 +537,11 @@ TEST_CASE("the synthesis is cancellable from the progress callback", "[api]") {
     p.progress = [](void* user, double) { return ++*static_cast<int*>(user) >= 1 ? 1 : 0; };
     p.progress_user = &calls;
     cpc_field field = nullptr;
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_CANCELLED);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_CANCELLED);
     CHECK(field == nullptr);
     CHECK(calls == 1);  // the first answer is heard
     p.progress = [](void*, double) { return 0; };
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
 }
@@ -554,7 +554,7 @@ TEST_CASE("PLY output is complete or absent, never partial", "[api][io]") {
     cpc_field field = nullptr;
     cpc_params p;
     cpc_params_init(&p);
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     std::vector<double> lnq(800);
     REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, lnq.data(), lnq.size()) == CPC_SUCCESS);
 
@@ -628,7 +628,7 @@ TEST_CASE("engines are chosen by the context options", "[api][opencl]") {
     cpc_context_destroy(&ref);
 
     size_t devices = 0;
-    REQUIRE(cpc_device_count(&devices) == CPC_SUCCESS);
+    REQUIRE(cpc_device_get_count(&devices) == CPC_SUCCESS);
     cpc_device_info info;
     cpc_device_info_init(&info);
     CHECK(cpc_device_get_info(devices, &info) == CPC_ERROR_INVALID_PARAMETER);
@@ -679,7 +679,7 @@ TEST_CASE("two contexts in two threads give the same textures as one at a time",
         cpc_params_init(&p);
         p.seed = seed;
         cpc_field field = nullptr;
-        if (cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
+        if (cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
             out.resize(90 * 40);
             cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, out.data(), out.size());
         }
@@ -711,7 +711,7 @@ TEST_CASE("one mesh shared by threads synthesising on one context", "[api][concu
             cpc_params_init(&p);
             p.seed = 7;  // all the same: each thread must get the same texture
             cpc_field field = nullptr;
-            if (cpc_synthesize(c.ctx, mesh, &p, &field) != CPC_SUCCESS) return;
+            if (cpc_field_synthesize(c.ctx, mesh, &p, &field) != CPC_SUCCESS) return;
             out[t].resize(2562);
             cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, out[t].data(), out[t].size());
             cpc_field_destroy(&field);
@@ -755,10 +755,10 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     p.c_map = cmap.data();
     p.map_length = 12;
     cpc_field field = nullptr;
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
     CHECK_THAT(last(c.ctx), Catch::Contains("map_length"));
     p.map_length = info.vertex_count;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_field_report rep;
     cpc_field_report_init(&rep);
     REQUIRE(cpc_field_get_report(field, &rep) == CPC_SUCCESS);
@@ -767,7 +767,7 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     cpc_params uniform;
     cpc_params_init(&uniform);
     cpc_field plain = nullptr;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &uniform, &plain) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &uniform, &plain) == CPC_SUCCESS);
     cpc_field_report rep_plain;
     cpc_field_report_init(&rep_plain);
     REQUIRE(cpc_field_get_report(plain, &rep_plain) == CPC_SUCCESS);
@@ -779,7 +779,7 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     cpc_context one = nullptr;
     REQUIRE(cpc_context_create(&co, &one) == CPC_SUCCESS);
     cpc_field again = nullptr;
-    REQUIRE(cpc_synthesize(one, mesh, &p, &again) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(one, mesh, &p, &again) == CPC_SUCCESS);
     std::vector<double> a(info.vertex_count), b(info.vertex_count);
     REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, a.data(), a.size()) == CPC_SUCCESS);
     REQUIRE(cpc_field_get(again, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, b.data(), b.size()) == CPC_SUCCESS);
@@ -787,7 +787,7 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     // A factor that is not positive is refused, naming its vertex.
     cmap[9] = 0.0;
     cpc_field bad = nullptr;
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &bad) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &bad) == CPC_ERROR_INVALID_PARAMETER);
     CHECK_THAT(last(c.ctx), Catch::Contains("vertex 9"));
     cpc_field_destroy(&again);
     cpc_context_destroy(&one);
@@ -819,7 +819,7 @@ TEST_CASE("the expected vertex updates are bounded by params.max_vertex_updates"
     CHECK(p.max_vertex_updates == uint64_t(1) << 30);
     p.l = 0.05, p.l_unit = CPC_UNIT_ABSOLUTE;
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_field_report rep;
     cpc_field_report_init(&rep);
     REQUIRE(cpc_field_get_report(field, &rep) == CPC_SUCCESS);
@@ -828,11 +828,11 @@ TEST_CASE("the expected vertex updates are bounded by params.max_vertex_updates"
     const double expected = 642 * 3.14159265358979 * std::log(rep.L / rep.l);
     CHECK(double(rep.vertex_updates) == Approx(expected).epsilon(0.15));
     p.max_vertex_updates = uint64_t(expected / 2);
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_TOO_MUCH_WORK);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_TOO_MUCH_WORK);
     CHECK_THAT(last(c.ctx), Catch::Contains("vertex updates") && Catch::Contains("max_vertex_updates"));
     CHECK(field == nullptr);
     p.max_vertex_updates = uint64_t(expected * 2);
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
 }
@@ -846,10 +846,10 @@ TEST_CASE("oriented patterns refuse an orientation axis of length zero", "[api][
     p.anisotropy = 3;
     p.orientation_axis[0] = p.orientation_axis[1] = p.orientation_axis[2] = 0;
     cpc_field field = nullptr;
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
     CHECK_THAT(last(c.ctx), Catch::Contains("orientation_axis"));
     p.anisotropy = 1;  // round patterns need no direction
-    CHECK(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    CHECK(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_field_destroy(&field);
     cpc_mesh_destroy(&mesh);
 }
@@ -903,14 +903,14 @@ TEST_CASE("writers refuse non-regular targets and the mesh's own file, and follo
     p.l = 0.1, p.l_unit = CPC_UNIT_ABSOLUTE;
     p.L = 1, p.L_unit = CPC_UNIT_ABSOLUTE;
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
     ao.resolution = 64;
     cpc_atlas atlas = nullptr;
     REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
     cpc_image image = nullptr;
-    REQUIRE(cpc_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    REQUIRE(cpc_image_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
 
     // The mesh's own file, by any name that reaches it, and the MTL beside it.
     for (const std::string& target : {dir + "/tet.obj", dir + "/./tet.obj"}) {

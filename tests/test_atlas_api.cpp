@@ -54,7 +54,7 @@ void bake(Baked& b, const std::string& path, int32_t uv_source, int res, double 
     cpc_params_init(&p);
     p.l = l_edges;
     p.seed = 5;
-    REQUIRE(cpc_synthesize(b.ctx, b.mesh, &p, &b.field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(b.ctx, b.mesh, &p, &b.field) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
     ao.uv_source = uv_source;
@@ -64,7 +64,7 @@ void bake(Baked& b, const std::string& path, int32_t uv_source, int res, double 
     cpc_bake_options bo;
     cpc_bake_options_init(&bo);
     bo.mode = mode;
-    REQUIRE(cpc_bake(b.ctx, b.field, b.atlas, &bo, &b.image) == CPC_SUCCESS);
+    REQUIRE(cpc_image_bake(b.ctx, b.field, b.atlas, &bo, &b.image) == CPC_SUCCESS);
     b.res = res;
     cpc_mesh_info mi;
     cpc_mesh_info_init(&mi);
@@ -344,17 +344,17 @@ TEST_CASE("atlas and bake options are checked, and misuse is refused", "[atlas]"
     cpc_field field = nullptr;
     cpc_params p;
     cpc_params_init(&p);
-    REQUIRE(cpc_synthesize(ctx, other, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, other, &p, &field) == CPC_SUCCESS);
     cpc_image image = nullptr;
-    CHECK(cpc_bake(ctx, field, atlas, nullptr, &image) == CPC_ERROR_INVALID_PARAMETER);  // another mesh's field
+    CHECK(cpc_image_bake(ctx, field, atlas, nullptr, &image) == CPC_ERROR_INVALID_PARAMETER);  // another mesh's field
     CHECK(image == nullptr);
     cpc_field_destroy(&field);
-    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_bake_options bo;
     cpc_bake_options_init(&bo);
     bo.mode = 7;
-    CHECK(cpc_bake(ctx, field, atlas, &bo, &image) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_bake(ctx, field, atlas, nullptr, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_image_bake(ctx, field, atlas, &bo, &image) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_image_bake(ctx, field, atlas, nullptr, nullptr) == CPC_ERROR_NULL_ARGUMENT);
     float small[4];
     CHECK(cpc_atlas_get_uvs(atlas, CPC_SCALAR_FLOAT32, small, 4) == CPC_ERROR_BUFFER_TOO_SMALL);
     cpc_field_destroy(&field);
@@ -378,7 +378,7 @@ TEST_CASE("texel-mode bakes are cancellable and the same on any thread count", "
         cpc_params_init(&p);
         p.l = 0.3;  // below the edge length: detail inside triangles
         cpc_field field = nullptr;
-        REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+        REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
         cpc_atlas_options ao;
         cpc_atlas_options_init(&ao);
         ao.resolution = 256;
@@ -388,12 +388,12 @@ TEST_CASE("texel-mode bakes are cancellable and the same on any thread count", "
         cpc_bake_options_init(&bo);
         bo.mode = CPC_BAKE_TEXEL;
         cpc_image image = nullptr;
-        REQUIRE(cpc_bake(ctx, field, atlas, &bo, &image) == CPC_SUCCESS);
+        REQUIRE(cpc_image_bake(ctx, field, atlas, &bo, &image) == CPC_SUCCESS);
         out.resize(256 * 256);
         REQUIRE(cpc_image_get(image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, out.data(), out.size()) == CPC_SUCCESS);
         cpc_image_destroy(&image);
         bo.progress = [](void*, double f) { return f > 0.1 ? 1 : 0; };
-        CHECK(cpc_bake(ctx, field, atlas, &bo, &image) == CPC_ERROR_CANCELLED);
+        CHECK(cpc_image_bake(ctx, field, atlas, &bo, &image) == CPC_ERROR_CANCELLED);
         CHECK(image == nullptr);
         cpc_atlas_destroy(&atlas);
         cpc_field_destroy(&field);
@@ -514,7 +514,7 @@ TEST_CASE("one atlas shared by threads baking at once gives the images of one at
     cpc_params p;
     cpc_params_init(&p);
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
     ao.resolution = 128;
@@ -525,7 +525,7 @@ TEST_CASE("one atlas shared by threads baking at once gives the images of one at
         cpc_bake_options_init(&bo);
         bo.mode = mode;
         cpc_image image = nullptr;
-        if (cpc_bake(ctx, field, atlas, &bo, &image) != CPC_SUCCESS) return false;
+        if (cpc_image_bake(ctx, field, atlas, &bo, &image) != CPC_SUCCESS) return false;
         out.resize(128 * 128);
         const bool ok = cpc_image_get(image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, out.data(), out.size()) == CPC_SUCCESS;
         cpc_image_destroy(&image);
@@ -621,7 +621,7 @@ TEST_CASE("correlated channels: each a texture of the parameters, correlated as 
         for (uint64_t seed = 1; seed <= 16; ++seed) {
             p.seed = seed;
             cpc_field f[3] = {nullptr, nullptr, nullptr};
-            REQUIRE(cpc_synthesize_channels(ctx, mesh, &p, rho, 3, f) == CPC_SUCCESS);
+            REQUIRE(cpc_field_synthesize_channels(ctx, mesh, &p, rho, 3, f) == CPC_SUCCESS);
             std::vector<double> x[3];
             for (int k = 0; k < 3; ++k) {
                 x[k].resize(n);
@@ -645,11 +645,11 @@ TEST_CASE("correlated channels: each a texture of the parameters, correlated as 
         }
     }
     cpc_field f[3] = {nullptr, nullptr, nullptr};
-    CHECK(cpc_synthesize_channels(ctx, mesh, &p, 1.5, 3, f) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_synthesize_channels(ctx, mesh, &p, 0.5, 0, f) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize_channels(ctx, mesh, &p, 1.5, 3, f) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize_channels(ctx, mesh, &p, 0.5, 0, f) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(f[0] == nullptr);
     // Baked and written as one colour EXR; texel bakes sum the channel's cascades.
-    REQUIRE(cpc_synthesize_channels(ctx, mesh, &p, 0.5, 3, f) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize_channels(ctx, mesh, &p, 0.5, 3, f) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
     ao.resolution = 64;
@@ -659,7 +659,7 @@ TEST_CASE("correlated channels: each a texture of the parameters, correlated as 
     cpc_bake_options_init(&bo);
     bo.mode = CPC_BAKE_TEXEL;
     cpc_image im[3] = {nullptr, nullptr, nullptr};
-    for (int k = 0; k < 3; ++k) REQUIRE(cpc_bake(ctx, f[k], atlas, &bo, &im[k]) == CPC_SUCCESS);
+    for (int k = 0; k < 3; ++k) REQUIRE(cpc_image_bake(ctx, f[k], atlas, &bo, &im[k]) == CPC_SUCCESS);
     const std::string dir = cpc_test::temp_dir("channels");
     REQUIRE(cpc_image_write_exr_rgb(im[0], im[1], im[2], (dir + "/rgb.exr").c_str(), nullptr) == CPC_SUCCESS);
     Imf::InputFile file((dir + "/rgb.exr").c_str());

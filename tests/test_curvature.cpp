@@ -170,7 +170,7 @@ TEST_CASE("curvature density: on a small sphere coverage and ln Q match the plan
             p.seed = uint64_t(s);
             p.curvature_density = adapted;
             cpc_field f = nullptr;
-            REQUIRE(cpc_synthesize(ctx, mesh, &p, &f) == CPC_SUCCESS);
+            REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &f) == CPC_SUCCESS);
             cpc_field_report rep;
             cpc_field_report_init(&rep);
             REQUIRE(cpc_field_get_report(f, &rep) == CPC_SUCCESS);
@@ -209,17 +209,17 @@ TEST_CASE("curvature density: on a flat grid it changes nothing; bad values are 
     p.seed = 9;
     std::vector<double> plain(61 * 61), adapted(61 * 61);
     cpc_field f = nullptr;
-    REQUIRE(cpc_synthesize(ctx, grid, &p, &f) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, grid, &p, &f) == CPC_SUCCESS);
     REQUIRE(cpc_field_get(f, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, plain.data(), plain.size()) == CPC_SUCCESS);
     cpc_field_destroy(&f);
     p.curvature_density = 1;
-    REQUIRE(cpc_synthesize(ctx, grid, &p, &f) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, grid, &p, &f) == CPC_SUCCESS);
     REQUIRE(cpc_field_get(f, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, adapted.data(), adapted.size()) == CPC_SUCCESS);
     cpc_field_destroy(&f);
     CHECK(plain == adapted);
     for (int32_t bad : {-1, 2, 1000}) {
         p.curvature_density = bad;
-        CHECK(cpc_synthesize(ctx, grid, &p, &f) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK(cpc_field_synthesize(ctx, grid, &p, &f) == CPC_ERROR_INVALID_PARAMETER);
         CHECK_THAT(cpc_last_error(), Catch::Contains("curvature_density"));
     }
     cpc_mesh_destroy(&grid);

@@ -40,7 +40,7 @@ TEST_CASE("displacement: every vertex moves by amount * t along its normal, writ
     cpc_params_init(&p);
     p.seed = 5;
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
     const std::vector<double>& before = field->mesh->positions;
     const std::vector<double> normals = cpc::vertex_normals(*field->mesh);
     const double amount = 0.1;
@@ -121,12 +121,12 @@ TEST_CASE("displacement: every vertex moves by amount * t along its normal, writ
     CHECK(v == after.size() / 3);
     // Vertex bakes of the relief work; texel bakes would evaluate fronts off the surface.
     cpc_image image = nullptr;
-    CHECK(cpc_bake(ctx, moved, atlas, nullptr, &image) == CPC_SUCCESS);
+    CHECK(cpc_image_bake(ctx, moved, atlas, nullptr, &image) == CPC_SUCCESS);
     cpc_image_destroy(&image);
     cpc_bake_options bo;
     cpc_bake_options_init(&bo);
     bo.mode = CPC_BAKE_TEXEL;
-    CHECK(cpc_bake(ctx, moved, atlas, &bo, &image) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_image_bake(ctx, moved, atlas, &bo, &image) == CPC_ERROR_INVALID_PARAMETER);
     CHECK_THAT(cpc_last_error(), Catch::Contains("displaced"));
     cpc_atlas_destroy(&atlas);
     cpc_mesh_destroy(&relief);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc_fit and cpc-fit: the cascade recovered from one texture it made, the
+// cpc_mesh_fit and cpc-fit: the cascade recovered from one texture it made, the
 // misuse refused, grey images read as grids, and the round trip through a
 // preset onto another mesh.
 #include <catch2/catch.hpp>
@@ -36,9 +36,9 @@ struct Mesh {
 
 std::vector<double> synthesize(cpc_context ctx, cpc_mesh mesh, const cpc_params& p) {
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
     size_t n = 0;
-    cpc_field_vertex_count(field, &n);
+    cpc_field_get_vertex_count(field, &n);
     std::vector<double> lnq(n);
     REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, lnq.data(), n) == CPC_SUCCESS);
     cpc_field_destroy(&field);
@@ -75,7 +75,7 @@ std::string run(const std::string& dir, const std::string& tool, const std::stri
 
 }  // namespace
 
-TEST_CASE("cpc_fit recovers c E[(ln W)^2], L and the law of one texture within its standard errors", "[fit]") {
+TEST_CASE("cpc_mesh_fit recovers c E[(ln W)^2], L and the law of one texture within its standard errors", "[fit]") {
     Context c;
     Mesh plane;
     REQUIRE(cpc_mesh_create_grid(c.ctx, 1.0, 1.0, 150, 150, 0.0, 1, 7, &plane.mesh) == CPC_SUCCESS);
@@ -90,7 +90,7 @@ TEST_CASE("cpc_fit recovers c E[(ln W)^2], L and the law of one texture within i
         const std::vector<double> lnq = synthesize(c.ctx, plane.mesh, p);
         cpc_fit_report r;
         REQUIRE(cpc_fit_report_init(&r) == CPC_SUCCESS);
-        REQUIRE(cpc_fit(plane.mesh, lnq.data(), lnq.size(), nullptr, &r) == CPC_SUCCESS);
+        REQUIRE(cpc_mesh_fit(plane.mesh, lnq.data(), lnq.size(), nullptr, &r) == CPC_SUCCESS);
         const double s = p.c * mean_log_w_squared(p);
         INFO("law " << p.law << ": s " << s << " fitted " << r.c_mean_log_w_squared.value << " +- "
                     << r.c_mean_log_w_squared.se << "; L " << p.L << " fitted " << r.L.value << " +- " << r.L.se
@@ -109,7 +109,7 @@ TEST_CASE("cpc_fit recovers c E[(ln W)^2], L and the law of one texture within i
         // The fitted model turns back into parameters of the same law and scales.
         cpc_params back;
         cpc_params_init(&back);
-        REQUIRE(cpc_fit_report_params(&r, &back) == CPC_SUCCESS);
+        REQUIRE(cpc_fit_report_get_params(&r, &back) == CPC_SUCCESS);
         CHECK(back.law == r.law);
         CHECK(back.L == r.L.value);
         CHECK(back.l == r.l.value);
@@ -118,7 +118,7 @@ TEST_CASE("cpc_fit recovers c E[(ln W)^2], L and the law of one texture within i
     }
 }
 
-TEST_CASE("cpc_fit is deterministic and refuses what it cannot fit, naming the problem", "[fit]") {
+TEST_CASE("cpc_mesh_fit is deterministic and refuses what it cannot fit, naming the problem", "[fit]") {
     Context c;
     Mesh plane;
     REQUIRE(cpc_mesh_create_grid(c.ctx, 1.0, 1.0, 40, 40, 0.0, 0, 1, &plane.mesh) == CPC_SUCCESS);
@@ -132,9 +132,9 @@ TEST_CASE("cpc_fit is deterministic and refuses what it cannot fit, naming the p
     cpc_fit_report a, b;
     cpc_fit_report_init(&a);
     cpc_fit_report_init(&b);
-    REQUIRE(cpc_fit(plane.mesh, lnq.data(), lnq.size(), &o, &a) == CPC_SUCCESS);
+    REQUIRE(cpc_mesh_fit(plane.mesh, lnq.data(), lnq.size(), &o, &a) == CPC_SUCCESS);
     o.threads = 1;
-    REQUIRE(cpc_fit(plane.mesh, lnq.data(), lnq.size(), &o, &b) == CPC_SUCCESS);
+    REQUIRE(cpc_mesh_fit(plane.mesh, lnq.data(), lnq.size(), &o, &b) == CPC_SUCCESS);
     CHECK(a.c_mean_log_w_squared.value == b.c_mean_log_w_squared.value);
     CHECK(a.L.se == b.L.se);
     CHECK(std::string(a.reason) == b.reason);
@@ -143,7 +143,7 @@ TEST_CASE("cpc_fit is deterministic and refuses what it cannot fit, naming the p
         cpc_fit_report r;
         cpc_fit_report_init(&r);
         r.law = 77;
-        CHECK(cpc_fit(plane.mesh, v.data(), count, opt, &r) == CPC_ERROR_INVALID_PARAMETER);
+        CHECK(cpc_mesh_fit(plane.mesh, v.data(), count, opt, &r) == CPC_ERROR_INVALID_PARAMETER);
         CHECK(std::string(cpc_last_error()).find(words) != std::string::npos);
         CHECK(r.law == 77);  // untouched
     };
@@ -164,15 +164,15 @@ TEST_CASE("cpc_fit is deterministic and refuses what it cannot fit, naming the p
     refused(lnq, lnq.size(), &q, "samples");
     cpc_fit_report r;
     cpc_fit_report_init(&r);
-    CHECK(cpc_fit(nullptr, lnq.data(), lnq.size(), nullptr, &r) == CPC_ERROR_NULL_ARGUMENT);
-    CHECK(cpc_fit(plane.mesh, nullptr, lnq.size(), nullptr, &r) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_mesh_fit(nullptr, lnq.data(), lnq.size(), nullptr, &r) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_mesh_fit(plane.mesh, nullptr, lnq.size(), nullptr, &r) == CPC_ERROR_NULL_ARGUMENT);
     r.size = 0;
-    CHECK(cpc_fit(plane.mesh, lnq.data(), lnq.size(), nullptr, &r) == CPC_ERROR_STRUCT_SIZE);
+    CHECK(cpc_mesh_fit(plane.mesh, lnq.data(), lnq.size(), nullptr, &r) == CPC_ERROR_STRUCT_SIZE);
     cpc_fit_report empty;
     cpc_fit_report_init(&empty);
     cpc_params back;
     cpc_params_init(&back);
-    CHECK(cpc_fit_report_params(&empty, &back) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_fit_report_get_params(&empty, &back) == CPC_ERROR_INVALID_PARAMETER);
 }
 
 TEST_CASE("a grey EXR channel becomes a grid mesh whose vertex property holds the pixels", "[fit]") {

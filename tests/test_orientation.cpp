@@ -303,9 +303,9 @@ TEST_CASE("orientation: the public API synthesises oriented textures and refuses
     params.orientation_axis[0] = 0;
     params.orientation_axis[2] = 1;
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(context, mesh, &params, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(context, mesh, &params, &field) == CPC_SUCCESS);
     size_t n = 0;
-    REQUIRE(cpc_field_vertex_count(field, &n) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_vertex_count(field, &n) == CPC_SUCCESS);
     std::vector<double> log_q(n);
     REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, log_q.data(), n) == CPC_SUCCESS);
     bool varies = false;
@@ -317,7 +317,7 @@ TEST_CASE("orientation: the public API synthesises oriented textures and refuses
     cpc_field_destroy(&field);
 
     params.anisotropy = 0.5;
-    CHECK(cpc_synthesize(context, mesh, &params, &field) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize(context, mesh, &params, &field) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(field == nullptr);
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&context);
@@ -389,7 +389,7 @@ TEST_CASE("orientation: curvature directions through the API, with bad requests 
     cpc_mesh torus = nullptr;
     REQUIRE(cpc_mesh_create_torus(ctx, 1.0, 0.4, 64, 32, &torus) == CPC_SUCCESS);
     std::vector<double> dirs(3 * 64 * 32);
-    REQUIRE(cpc_mesh_curvature_directions(torus, CPC_CURVATURE_MAX, dirs.data(), dirs.size()) == CPC_SUCCESS);
+    REQUIRE(cpc_mesh_get_curvature_directions(torus, CPC_CURVATURE_MAX, dirs.data(), dirs.size()) == CPC_SUCCESS);
     // Around the tube (|k| = 2.5) bends more than along the big circle (|k| <= 1.67), everywhere.
     const cpc::MeshData m = cpc::make_torus(1.0, 0.4, 64, 32);
     double worst = 0;
@@ -407,11 +407,11 @@ TEST_CASE("orientation: curvature directions through the API, with bad requests 
     p.orientation = dirs.data();
     p.map_length = 64 * 32;
     cpc_field f = nullptr;
-    CHECK(cpc_synthesize(ctx, torus, &p, &f) == CPC_SUCCESS);
+    CHECK(cpc_field_synthesize(ctx, torus, &p, &f) == CPC_SUCCESS);
     cpc_field_destroy(&f);
-    CHECK(cpc_mesh_curvature_directions(torus, 2, dirs.data(), dirs.size()) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_mesh_curvature_directions(torus, CPC_CURVATURE_MIN, dirs.data(), dirs.size() - 1) == CPC_ERROR_BUFFER_TOO_SMALL);
-    CHECK(cpc_mesh_curvature_directions(torus, CPC_CURVATURE_MIN, nullptr, dirs.size()) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_mesh_get_curvature_directions(torus, 2, dirs.data(), dirs.size()) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_mesh_get_curvature_directions(torus, CPC_CURVATURE_MIN, dirs.data(), dirs.size() - 1) == CPC_ERROR_BUFFER_TOO_SMALL);
+    CHECK(cpc_mesh_get_curvature_directions(torus, CPC_CURVATURE_MIN, nullptr, dirs.size()) == CPC_ERROR_NULL_ARGUMENT);
     cpc_mesh_destroy(&torus);
     cpc_context_destroy(&ctx);
 }

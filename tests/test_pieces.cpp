@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // One texture made in pieces, as several devices, processes or machines make
 // it: shares of the multipliers and blocks of the mesh whose fixed-point sums
-// add up, bit for bit, to the texture of one cpc_synthesize.
+// add up, bit for bit, to the texture of one cpc_field_synthesize.
 #include <catch2/catch.hpp>
 
 #include <cpc.h>
@@ -43,16 +43,16 @@ size_t vertex_count(cpc_mesh mesh) {
 
 std::vector<double> log_q(cpc_field field) {
     size_t n = 0;
-    REQUIRE(cpc_field_vertex_count(field, &n) == CPC_SUCCESS);
+    REQUIRE(cpc_field_get_vertex_count(field, &n) == CPC_SUCCESS);
     std::vector<double> out(n);
     REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, out.data(), n) == CPC_SUCCESS);
     return out;
 }
 
-// ln Q of one cpc_synthesize.
+// ln Q of one cpc_field_synthesize.
 std::vector<double> whole_texture(cpc_context ctx, cpc_mesh mesh, const cpc_params& p) {
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
     std::vector<double> out = log_q(field);
     cpc_field_destroy(&field);
     return out;
@@ -98,7 +98,7 @@ std::vector<int64_t> sums_of_blocks(cpc_context ctx, cpc_mesh whole, const cpc_p
             mine.map_length = n;
         }
         std::vector<int64_t> sums(n, 0);
-        REQUIRE(cpc_synthesize_share(ctx, block, &mine, 0, 1, sums.data(), n, nullptr) == CPC_SUCCESS);
+        REQUIRE(cpc_field_synthesize_share(ctx, block, &mine, 0, 1, sums.data(), n, nullptr) == CPC_SUCCESS);
         for (size_t v = 0; v < n; ++v) {
             total[index[v]] += sums[v];
             owned_times[index[v]] += owner[v] == b;
@@ -123,11 +123,11 @@ std::vector<double> c_map_along_x(cpc_mesh mesh) {
 
 double reach(cpc_mesh mesh, const cpc_params& p) {
     double r = 0;
-    REQUIRE(cpc_params_reach(mesh, &p, &r) == CPC_SUCCESS);
+    REQUIRE(cpc_params_get_reach(&p, mesh, &r) == CPC_SUCCESS);
     return r;
 }
 
-// check(owned, params, texture of one cpc_synthesize) for each metric and kind of centres,
+// check(owned, params, texture of one cpc_field_synthesize) for each metric and kind of centres,
 // on each of the engines this machine has.
 template <class Check>
 void over_workloads(std::initializer_list<int32_t> engines, std::initializer_list<int32_t> metrics, Check&& check) {
@@ -162,7 +162,7 @@ TEST_CASE("shares of the multipliers add up to the texture bit for bit", "[api][
                            INFO(count << " shares");
                            std::vector<int64_t> sums(want.size(), 0);
                            for (uint32_t s = 0; s < count; ++s)  // accumulated in one buffer, in any order
-                               REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, count - 1 - s, count, sums.data(),
+                               REQUIRE(cpc_field_synthesize_share(o.ctx, o.mesh, &p, count - 1 - s, count, sums.data(),
                                                             sums.size(), nullptr) == CPC_SUCCESS);
                            CHECK(texture_of(o.mesh, p, sums) == want);
                        }
@@ -178,10 +178,10 @@ TEST_CASE("each share holds its part of the work", "[api][pieces]") {
     cpc_field_report_init(&first);
     cpc_field_report_init(&second);
     cpc_field_report_init(&whole);
-    REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n, &first) == CPC_SUCCESS);
-    REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, 1, 2, two.data(), n, &second) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n, &first) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 1, 2, two.data(), n, &second) == CPC_SUCCESS);
     cpc_field field = nullptr;
-    REQUIRE(cpc_synthesize(o.ctx, o.mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(o.ctx, o.mesh, &p, &field) == CPC_SUCCESS);
     REQUIRE(cpc_field_get_report(field, &whole) == CPC_SUCCESS);
     cpc_field_destroy(&field);
     // The reports count each share's work, which adds up to the whole's, in about equal halves.
@@ -192,7 +192,7 @@ TEST_CASE("each share holds its part of the work", "[api][pieces]") {
     CHECK(std::string(first.engine) == std::string(whole.engine));
     cpc_field_report unsized;
     unsized.size = 0;
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n, &unsized) == CPC_ERROR_STRUCT_SIZE);
+    CHECK(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 0, 2, one.data(), n, &unsized) == CPC_ERROR_STRUCT_SIZE);
     // Shares are runs of centres: each half of the torus is mostly one share's.
     const auto touched = [](const std::vector<int64_t>& s) {
         return double(std::count_if(s.begin(), s.end(), [](int64_t x) { return x != 0; })) / double(s.size());
@@ -240,7 +240,7 @@ TEST_CASE("maps, oriented patterns and the curvature-adapted density split into 
     const std::vector<double> want = whole_texture(o.ctx, o.mesh, p);
     std::vector<int64_t> sums(n, 0);
     for (uint32_t s = 0; s < 3; ++s)
-        REQUIRE(cpc_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n, nullptr) == CPC_SUCCESS);
+        REQUIRE(cpc_field_synthesize_share(o.ctx, o.mesh, &p, s, 3, sums.data(), n, nullptr) == CPC_SUCCESS);
     CHECK(texture_of(o.mesh, p, sums) == want);
     CHECK(texture_of(o.mesh, p, sums_of_blocks(o.ctx, o.mesh, p, 3, reach(o.mesh, p), block_map)) == want);
 }
@@ -257,11 +257,11 @@ TEST_CASE("a halo narrower than the reach is refused, naming both", "[api][piece
     REQUIRE(cpc_mesh_create_block(o.mesh, &d, &block) == CPC_SUCCESS);
     const size_t n = vertex_count(block);
     std::vector<int64_t> sums(n, 0);
-    CHECK(cpc_synthesize_share(o.ctx, block, &p, 0, 1, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize_share(o.ctx, block, &p, 0, 1, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
     CHECK_THAT(std::string(cpc_context_last_error(o.ctx)), Catch::Contains("halo") && Catch::Contains("reach"));
     CHECK(std::all_of(sums.begin(), sums.end(), [](int64_t x) { return x == 0; }));
     cpc_field field = nullptr;
-    CHECK(cpc_synthesize(o.ctx, block, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize(o.ctx, block, &p, &field) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(field == nullptr);
     // A block is not cut again, and the desc is checked.
     cpc_mesh again = nullptr;
@@ -328,10 +328,10 @@ TEST_CASE("shares and sums refuse what does not fit", "[api][pieces][misuse]") {
     const cpc_params p = small_params();
     const size_t n = vertex_count(o.mesh);
     std::vector<int64_t> sums(n, 0);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 2, 2, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 0, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 1, sums.data(), n - 1, nullptr) == CPC_ERROR_BUFFER_TOO_SMALL);
-    CHECK(cpc_synthesize_share(o.ctx, o.mesh, &p, 0, 1, nullptr, n, nullptr) == CPC_ERROR_NULL_ARGUMENT);
+    CHECK(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 2, 2, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 0, 0, sums.data(), n, nullptr) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 0, 1, sums.data(), n - 1, nullptr) == CPC_ERROR_BUFFER_TOO_SMALL);
+    CHECK(cpc_field_synthesize_share(o.ctx, o.mesh, &p, 0, 1, nullptr, n, nullptr) == CPC_ERROR_NULL_ARGUMENT);
     cpc_field field = nullptr;
     CHECK(cpc_field_create_from_sums(o.mesh, &p, sums.data(), n + 1, &field) == CPC_ERROR_INVALID_PARAMETER);
     CHECK(field == nullptr);
@@ -350,7 +350,7 @@ TEST_CASE("shares and sums refuse what does not fit", "[api][pieces][misuse]") {
 
 TEST_CASE("a context over several devices gives one device's texture", "[api][pieces][opencl]") {
     size_t devices = 0;
-    REQUIRE(cpc_device_count(&devices) == CPC_SUCCESS);
+    REQUIRE(cpc_device_get_count(&devices) == CPC_SUCCESS);
     cpc_context_options o;
     cpc_context_options_init(&o);
     CHECK(o.devices == nullptr);
@@ -428,8 +428,8 @@ TEST_CASE("a packed mesh or block unpacks into one that gives the same texture",
         CHECK(a.owned_vertex_count == b.owned_vertex_count);
         CHECK(a.whole_vertex_count == b.whole_vertex_count);
         std::vector<int64_t> want(n, 0), got(n, 0);
-        REQUIRE(cpc_synthesize_share(o.ctx, original, &p, 0, 1, want.data(), n, nullptr) == CPC_SUCCESS);
-        REQUIRE(cpc_synthesize_share(o.ctx, copy, &p, 0, 1, got.data(), n, nullptr) == CPC_SUCCESS);
+        REQUIRE(cpc_field_synthesize_share(o.ctx, original, &p, 0, 1, want.data(), n, nullptr) == CPC_SUCCESS);
+        REQUIRE(cpc_field_synthesize_share(o.ctx, copy, &p, 0, 1, got.data(), n, nullptr) == CPC_SUCCESS);
         CHECK(got == want);
         cpc_mesh_destroy(&copy);
 

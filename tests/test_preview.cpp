@@ -230,12 +230,12 @@ TEST_CASE("the colour texture holds the colour map of each texel's ln Q over the
     cpc_params p;
     cpc_params_init(&p);
     p.seed = 11;
-    REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
+    REQUIRE(cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
     ao.resolution = 128;
     REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
-    REQUIRE(cpc_bake(ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    REQUIRE(cpc_image_bake(ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
     const std::string path = cpc_test::temp_dir("colour-texture") + "/colour.png";
     REQUIRE(cpc_image_write_png(image, path.c_str(), nullptr) == CPC_SUCCESS);
 

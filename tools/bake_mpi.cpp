@@ -110,7 +110,7 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
         // The whole mesh on every rank; rank k draws share k of the multipliers.
         std::vector<int64_t> sums(n, 0);
         const auto t0 = Clock::now();
-        r = cpc_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n, &share_report);
+        r = cpc_field_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n, &share_report);
         report.seconds_synthesis_max = seconds_since(t0);
         report.held_vertices_max = report.owned_vertices_max = n;
         if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return finish(r);
@@ -124,7 +124,7 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
         // alone holds the whole mesh: it cuts the blocks and sends each its own, with the
         // parameter maps read at its vertices.
         double halo = options.halo;
-        if (rank == 0 && halo <= 0) r = cpc_params_reach(mesh, params, &halo);
+        if (rank == 0 && halo <= 0) r = cpc_params_get_reach(params, mesh, &halo);
         if ((r = agree(r, report, "the patterns' reach")) != CPC_SUCCESS) return finish(r);
         MPI_Bcast(&halo, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
         report.halo = halo;
@@ -212,7 +212,7 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
         mine.map_length = map_mask ? m : 0;
         std::vector<int64_t> sums(m, 0);
         const auto t0 = Clock::now();
-        r = cpc_synthesize_share(context, block, &mine, 0, 1, sums.data(), m, &share_report);
+        r = cpc_field_synthesize_share(context, block, &mine, 0, 1, sums.data(), m, &share_report);
         report.seconds_synthesis_max = seconds_since(t0);
         cpc_mesh_destroy(&block);
         report.held_vertices_max = m;

@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
         params.pattern = patterns.at(pattern_name);
         cpc_theory theory;
         cpc_theory_init(&theory);
-        check(cpc_params_theory(&params, mesh, &theory));
+        check(cpc_params_get_theory(&params, mesh, &theory));
         const size_t n = lnq.size();
         if (!more.empty()) {
             // Independent realisations: each one's means are one sample.
@@ -412,7 +412,7 @@ int main(int argc, char** argv) {
         std::vector<float> dist(n);
         for (size_t i = 0; i < centres.size(); ++i) {
             const uint32_t x = centres[i];
-            check(cpc_mesh_distances(mesh, x, theory.L, metrics.at(metric_name), dist.data(), n));
+            check(cpc_mesh_get_distances(mesh, x, theory.L, metrics.at(metric_name), dist.data(), n));
             std::vector<double> qsum(5, 0.0), qcount(5, 0.0);
             for (uint32_t y = 0; y < n; ++y) {
                 const float d = dist[y];
@@ -480,7 +480,7 @@ int main(int argc, char** argv) {
             };
             tau_est.push_back(jackknife(groups, slope_without));
             Estimate t;
-            check(cpc_params_tau(&params, q, &t.value));
+            check(cpc_params_get_tau(&params, q, &t.value));
             tau_theory.push_back(t);
         }
 

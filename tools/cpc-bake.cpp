@@ -717,7 +717,7 @@ int main(int argc, char** argv) {
 
     if (list_devices) {
         size_t count = 0;
-        cpc_device_count(&count);
+        cpc_device_get_count(&count);
         if (count == 0) std::printf("no OpenCL devices (the reference CPU engine will be used)\n");
         for (size_t i = 0; i < count; ++i) {
             cpc_device_info info;
@@ -902,7 +902,7 @@ int main(int argc, char** argv) {
             if (orientation_curvature != "min" && orientation_curvature != "max")
                 throw Failure{CPC_ERROR_INVALID_PARAMETER, "orientation_curvature must be min or max"};
             directions.resize(3 * info.vertex_count);
-            check(cpc_mesh_curvature_directions(mesh, orientation_curvature == "max" ? CPC_CURVATURE_MAX : CPC_CURVATURE_MIN,
+            check(cpc_mesh_get_curvature_directions(mesh, orientation_curvature == "max" ? CPC_CURVATURE_MAX : CPC_CURVATURE_MIN,
                                                 directions.data(), directions.size()));
             params.orientation = directions.data();
             params.map_length = info.vertex_count;
@@ -942,8 +942,8 @@ int main(int argc, char** argv) {
         if (sr != CPC_SUCCESS) throw Failure{sr, mpi_report.failure};
         if (!root) throw Done{};  // rank 0 writes the outputs
 #else
-        const cpc_result sr = channels == 3 ? cpc_synthesize_channels(ctx, mesh, &params, correlation, 3, channel_fields)
-                                            : cpc_synthesize(ctx, mesh, &params, &field);
+        const cpc_result sr = channels == 3 ? cpc_field_synthesize_channels(ctx, mesh, &params, correlation, 3, channel_fields)
+                                            : cpc_field_synthesize(ctx, mesh, &params, &field);
 #endif
         if (channels == 3) {  // the first channel stands for the texture in the PLY and the summary
             field = channel_fields[0];
@@ -993,10 +993,10 @@ int main(int argc, char** argv) {
             bopt.progress = report_progress;
             bopt.progress_user = &progress;
             progress.begin("bake");
-            const cpc_result br = cpc_bake(ctx, field, atlas, &bopt, &image);
+            const cpc_result br = cpc_image_bake(ctx, field, atlas, &bopt, &image);
             progress.end();
             check(br);
-            for (int k = 0; k < 2 && extra_fields[k]; ++k) check(cpc_bake(ctx, extra_fields[k], atlas, &bopt, &extra_images[k]));
+            for (int k = 0; k < 2 && extra_fields[k]; ++k) check(cpc_image_bake(ctx, extra_fields[k], atlas, &bopt, &extra_images[k]));
             check(cpc_image_get_info(image, &iinfo));
         }
 
@@ -1084,8 +1084,8 @@ int main(int argc, char** argv) {
         cpc_field_stats_init(&st);
         check(cpc_field_get_stats(field, CPC_QUANTITY_LNQ, &st));
         double p1 = 0, p99 = 0;
-        check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1));
-        check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
+        check(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1));
+        check(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
         const double seconds_total = seconds_since(t_start);
         auto absolute = [](const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); };
         const std::string out_abs = absolute(output);

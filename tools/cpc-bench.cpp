@@ -171,7 +171,7 @@ int main(int argc, char** argv) {
                 for (int r = 0; r < repeat; ++r) {
                     reset_peak_memory();
                     cpc_field field = nullptr;
-                    check(cpc_synthesize(contexts[e], mesh, &p, &field));
+                    check(cpc_field_synthesize(contexts[e], mesh, &p, &field));
                     peak = std::max(peak, peak_memory_mib());
                     cpc_field_report rep;
                     cpc_field_report_init(&rep);
@@ -225,7 +225,7 @@ int main(int argc, char** argv) {
             if (w.sphere) previous = {w.name, double(info.vertex_count), updates, best};
             if (!block_counts.empty()) {
                 double reach = 0;
-                check(cpc_params_reach(mesh, &p, &reach));
+                check(cpc_params_get_reach(&p, mesh, &reach));
                 if (!json)
                     std::printf("  blocks with a halo of the reach %.4g: %6s %14s %10s %16s\n", reach, "count",
                                 "largest block", "of whole", "most halo sent");

@@ -2,7 +2,7 @@
 // cpc-fit: the cascade that made a texture.  Reads a per-vertex scalar of a
 // mesh (cpc-bake's lnq or q, or any PLY vertex property) or a grey image (an
 // EXR channel, an 8- or 16-bit PNG) and reports the law, c, l, L and the law's
-// parameters with standard errors (cpc_fit), and writes them as a preset that
+// parameters with standard errors (cpc_mesh_fit), and writes them as a preset that
 // cpc-bake --preset reads.  A user of cpc.h only.
 //
 // Exit codes: 0 done; 1 the input cannot be read or fitted (the message says
@@ -210,7 +210,7 @@ int main(int argc, char** argv) {
         options.metric = metrics.at(metric_name);
         cpc_fit_report report;
         cpc_fit_report_init(&report);
-        check(cpc_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
+        check(cpc_mesh_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
         if (json)
             std::cout << report_json(report, path).dump(2) << std::endl;
         else

@@ -37,9 +37,9 @@ int main(int argc, char** argv) {
     p.seed = strtoull(argv[2], NULL, 10);
     p.sigma = atof(argv[3]);
     cpc_field field;
-    CHECK(cpc_synthesize(ctx, mesh, &p, &field));
+    CHECK(cpc_field_synthesize(ctx, mesh, &p, &field));
     size_t n;
-    CHECK(cpc_field_vertex_count(field, &n));
+    CHECK(cpc_field_get_vertex_count(field, &n));
     double* lnq = malloc(n * sizeof *lnq);
     CHECK(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, lnq, n));
     if (write_all(argv[6], lnq, n * sizeof *lnq)) return 1;
@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
     cpc_atlas atlas;
     CHECK(cpc_atlas_create(ctx, mesh, &ao, &atlas));
     cpc_image image;
-    CHECK(cpc_bake(ctx, field, atlas, NULL, &image));
+    CHECK(cpc_image_bake(ctx, field, atlas, NULL, &image));
     size_t texels = (size_t)ao.resolution * (size_t)ao.resolution;
     float* texel_lnq = malloc(texels * sizeof *texel_lnq);
     CHECK(cpc_image_get(image, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT32, texel_lnq, texels));

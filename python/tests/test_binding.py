@@ -341,7 +341,7 @@ def test_opencl_and_reference_contexts_give_the_same_texture():
     from cpc._native import ffi, lib
 
     count = ffi.new("size_t*")
-    assert lib.cpc_device_count(count) == lib.CPC_SUCCESS
+    assert lib.cpc_device_get_count(count) == lib.CPC_SUCCESS
     if count[0] == 0:
         unavailable("no OpenCL device")
     mesh = icosphere(4)

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc_atlas_*, cpc_bake and cpc_image_*: from a field to texture images.
+// cpc_atlas_*, cpc_image_bake and cpc_image_*: from a field to texture images.
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -282,7 +282,7 @@ cpc_result cpc_bake_options_init(cpc_bake_options* options) {
     return cpc::api::init_struct(options, default_bake_options(), "options");
 }
 
-cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const cpc_bake_options* options,
+cpc_result cpc_image_bake(cpc_context context, cpc_field field, cpc_atlas atlas, const cpc_bake_options* options,
                     cpc_image* image) {
     CPC_BEGIN
     const auto t0 = Clock::now();

@@ -182,7 +182,7 @@ cpc_result cpc_context_describe(cpc_context context, const char** text) {
     CPC_END(context)
 }
 
-cpc_result cpc_device_count(size_t* count) {
+cpc_result cpc_device_get_count(size_t* count) {
     CPC_BEGIN
     cpc::api::require_handle(count, "count");
     *count = cpc::ocl::list_devices().size();
@@ -212,7 +212,7 @@ cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
 
 const char* cpc_last_error(void) { return cpc_context_last_error(nullptr); }
 
-cpc_result cpc_context_engine_name(cpc_context context, const char** name) {
+cpc_result cpc_context_get_engine_name(cpc_context context, const char** name) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");
     cpc::api::require_handle(name, "name");

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc_params, cpc_synthesize and cpc_field_*: from parameters to a texture.
+// cpc_params, cpc_field_synthesize and cpc_field_*: from parameters to a texture.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -369,7 +369,7 @@ cpc_result cpc_params_init(cpc_params* params) {
     return cpc::api::init_struct(params, default_params(), "params");
 }
 
-cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
+cpc_result cpc_field_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
     CPC_BEGIN
     const auto t0 = std::chrono::steady_clock::now();
     cpc::api::require_handle(context, "context");
@@ -382,7 +382,7 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     CPC_END(context)
 }
 
-cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params, double correlation,
+cpc_result cpc_field_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params, double correlation,
                                    size_t count, cpc_field* fields) {
     CPC_BEGIN
     const auto t0 = std::chrono::steady_clock::now();
@@ -441,7 +441,7 @@ cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc
     for (size_t i = 0; i < count; ++i) fields[i] = made[i].release();
     CPC_END(context)
 }
-cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params, uint32_t share_index,
+cpc_result cpc_field_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params, uint32_t share_index,
                                 uint32_t share_count, int64_t* sums, size_t capacity, cpc_field_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");
@@ -488,7 +488,7 @@ cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, c
     CPC_END(nullptr)
 }
 
-cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* out) {
+cpc_result cpc_params_get_reach(const cpc_params* params, cpc_mesh mesh, double* out) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     cpc::api::require_handle(out, "reach");
@@ -506,7 +506,7 @@ cpc_result cpc_field_destroy(cpc_field* field) {
     CPC_END(nullptr)
 }
 
-cpc_result cpc_field_vertex_count(cpc_field field, size_t* count) {
+cpc_result cpc_field_get_vertex_count(cpc_field field, size_t* count) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(count, "count");
@@ -564,7 +564,7 @@ cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stat
     CPC_END(nullptr)
 }
 
-cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value) {
+cpc_result cpc_field_get_percentile(cpc_field field, int32_t quantity, double p, double* value) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(value, "value");
@@ -619,7 +619,7 @@ cpc_result cpc_theory_init(cpc_theory* theory) {
     return cpc::api::init_struct(theory, cpc::api::sized<cpc_theory>(), "theory");
 }
 
-cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory) {
+cpc_result cpc_params_get_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
@@ -638,7 +638,7 @@ cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory
     CPC_END(nullptr)
 }
 
-cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau) {
+cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau) {
     CPC_BEGIN
     cpc::api::require_handle(tau, "tau");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc_fit and the grey-image mesh: the inverse problem at the C boundary.
+// cpc_mesh_fit and the grey-image mesh: the inverse problem at the C boundary.
 #include <cmath>
 #include <cstdio>
 
@@ -83,7 +83,7 @@ cpc_result cpc_fit_report_init(cpc_fit_report* report) {
     return cpc::api::init_struct(report, cpc::api::sized<cpc_fit_report>(), "report");
 }
 
-cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
+cpc_result cpc_mesh_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
                    cpc_fit_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
@@ -112,14 +112,14 @@ cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_
     CPC_END(nullptr)
 }
 
-cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params) {
+cpc_result cpc_fit_report_get_params(const cpc_fit_report* report, cpc_params* params) {
     CPC_BEGIN
     const cpc_fit_report r = cpc::api::read_struct(report, cpc::api::sized<cpc_fit_report>(), "report");
     cpc::api::require_handle(params, "params");
     cpc_params p;
     cpc_params_init(&p);
     if (!(r.L.value > r.l.value && r.l.value > 0 && r.c.value > 0))
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the report holds no fitted model (run cpc_fit first)");
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the report holds no fitted model (run cpc_mesh_fit first)");
     p.law = r.law;
     p.c = r.c.value;
     p.l = r.l.value, p.l_unit = CPC_UNIT_ABSOLUTE;

@@ -150,7 +150,7 @@ cpc_result cpc_mesh_create_grid(cpc_context context, double width, double height
     CPC_END(context)
 }
 
-cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
+cpc_result cpc_mesh_get_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
                               size_t capacity) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
@@ -338,7 +338,7 @@ cpc_result cpc_mesh_get_property(cpc_mesh mesh, const char* name, double* dst, s
     CPC_END(nullptr)
 }
 
-cpc_result cpc_mesh_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity) {
+cpc_result cpc_mesh_get_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     cpc::api::require_handle(dst, "dst");

@@ -18,11 +18,11 @@ int main(void) {
     if (cpc_mesh_create_icosphere(ctx, 1.0, 4, &mesh) != CPC_SUCCESS) return 3;
     cpc_params_init(&params);
     params.seed = 11;
-    if (cpc_synthesize(ctx, mesh, &params, &field) != CPC_SUCCESS) {
+    if (cpc_field_synthesize(ctx, mesh, &params, &field) != CPC_SUCCESS) {
         fprintf(stderr, "%s\n", cpc_last_error());
         return 4;
     }
-    cpc_field_vertex_count(field, &n);
+    cpc_field_get_vertex_count(field, &n);
     q = malloc(n * sizeof *q);
     if (!q || cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, q, n) != CPC_SUCCESS) return 5;
     for (i = 0; i < n; ++i) {

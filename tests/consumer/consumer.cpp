@@ -12,9 +12,9 @@ static std::vector<double> texture(cpc_context ctx, cpc_mesh mesh, uint64_t seed
     params.law = CPC_LAW_GAMMA;
     cpc_field field = nullptr;
     std::vector<double> out;
-    if (cpc_synthesize(ctx, mesh, &params, &field) != CPC_SUCCESS) return out;
+    if (cpc_field_synthesize(ctx, mesh, &params, &field) != CPC_SUCCESS) return out;
     size_t n = 0;
-    cpc_field_vertex_count(field, &n);
+    cpc_field_get_vertex_count(field, &n);
     out.resize(n);
     cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, out.data(), n);
     cpc_field_destroy(&field);

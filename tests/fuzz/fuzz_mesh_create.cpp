@@ -43,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         cpc_params_init(&p);
         p.max_multipliers = 2000;
         cpc_field field = nullptr;
-        if (cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
+        if (cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
             std::vector<float> q(vertices);
             cpc_field_get(field, CPC_QUANTITY_Q, CPC_SCALAR_FLOAT32, q.data(), vertices);
             for (float x : q)

@@ -32,9 +32,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         cpc_params_init(&p);
         p.max_multipliers = 2000;  // keep each input fast
         cpc_field field = nullptr;
-        if (cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
+        if (cpc_field_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS) {
             size_t n = 0;
-            cpc_field_vertex_count(field, &n);
+            cpc_field_get_vertex_count(field, &n);
             std::vector<double> v(n);
             cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, v.data(), n);
             for (double x : v)

@@ -41,7 +41,7 @@ void synthesise(cpc_mesh mesh) {
     p.L = 0.5;
     p.max_multipliers = 2000;
     std::vector<int64_t> sums(info.vertex_count, 0);
-    const cpc_result s = cpc_synthesize_share(ctx, mesh, &p, 0, 1, sums.data(), sums.size(), nullptr);
+    const cpc_result s = cpc_field_synthesize_share(ctx, mesh, &p, 0, 1, sums.data(), sums.size(), nullptr);
     if (s == CPC_SUCCESS) {
         cpc_field field = nullptr;
         if (cpc_field_create_from_sums(mesh, &p, sums.data(), sums.size(), &field) != CPC_SUCCESS) std::abort();

@@ -35,10 +35,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (p.max_multipliers > 5000) p.max_multipliers = 5000;
     cpc_mesh mesh = meshes[size ? data[0] & 1 : 0];
     cpc_field field = nullptr;
-    const cpc_result r = cpc_synthesize(ctx, mesh, &p, &field);
+    const cpc_result r = cpc_field_synthesize(ctx, mesh, &p, &field);
     if (r == CPC_SUCCESS) {
         size_t count = 0;
-        cpc_field_vertex_count(field, &count);
+        cpc_field_get_vertex_count(field, &count);
         std::vector<double> v(count);
         cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, v.data(), count);
         for (double x : v)

@@ -102,7 +102,7 @@ class Context:
     def engine(self):
         """"reference" or "opencl"."""
         name = ffi.new("const char**")
-        check(lib.cpc_context_engine_name(self._h, name), self._h)
+        check(lib.cpc_context_get_engine_name(self._h, name), self._h)
         return ffi.string(name[0]).decode()
 
     def describe(self):
@@ -333,7 +333,7 @@ class Field(_Quantities):
     def _get(self, quantity):
         if quantity not in self._cache:
             n = ffi.new("size_t*")
-            check(lib.cpc_field_vertex_count(self._h, n))
+            check(lib.cpc_field_get_vertex_count(self._h, n))
             out = np.empty(n[0], dtype=np.float64)
             check(lib.cpc_field_get(self._h, _QUANTITY[quantity], _F64, ffi.from_buffer(out), out.size))
             self._cache[quantity] = _readonly(out)
@@ -353,7 +353,7 @@ class Field(_Quantities):
 
     def percentile(self, p, quantity="lnq"):
         value = ffi.new("double*")
-        check(lib.cpc_field_percentile(self._h, _QUANTITY[quantity], p, value))
+        check(lib.cpc_field_get_percentile(self._h, _QUANTITY[quantity], p, value))
         return value[0]
 
     @property
@@ -409,7 +409,7 @@ def synthesize(mesh, context=None, progress=None, **params):
     p.progress = watch.c
     out = ffi.new("cpc_field*")
     ctx = _ctx(context)
-    watch.run(lib.cpc_synthesize(ctx, mesh._h, p, out), ctx)
+    watch.run(lib.cpc_field_synthesize(ctx, mesh._h, p, out), ctx)
     del keep
     return Field(_owned("cpc_field", out[0], lib.cpc_field_destroy))
 
@@ -419,7 +419,7 @@ def synthesize_channels(mesh, count=3, correlation=0.5, context=None, **params):
     p, keep = _params.build(mesh, params)
     out = ffi.new("cpc_field[]", count)
     ctx = _ctx(context)
-    check(lib.cpc_synthesize_channels(ctx, mesh._h, p, correlation, count, out), ctx)
+    check(lib.cpc_field_synthesize_channels(ctx, mesh._h, p, correlation, count, out), ctx)
     del keep
     return [Field(_owned("cpc_field", out[i], lib.cpc_field_destroy)) for i in range(count)]
 
@@ -531,7 +531,7 @@ def bake(field, atlas, mode="vertex", context=None, progress=None):
     o.progress = watch.c
     out = ffi.new("cpc_image*")
     ctx = _ctx(context)
-    watch.run(lib.cpc_bake(ctx, field._h, atlas._h, o, out), ctx)
+    watch.run(lib.cpc_image_bake(ctx, field._h, atlas._h, o, out), ctx)
     return Image(_owned("cpc_image", out[0], lib.cpc_image_destroy))
 
 
