@@ -9,15 +9,32 @@
  * f(d/r).  The texture is Q = exp(ln Q) per vertex; no UV mapping is needed.
  *
  * Conventions
+ *  - Names are cpc_<object>_<verb>[_<what>]: the object is the handle or
+ *    struct the call acts on or, for a creator, the one it makes
+ *    (cpc_field_synthesize makes a field, cpc_image_bake an image); getters
+ *    say get.  The library-wide cpc_version_*, cpc_result_* and the error
+ *    strings (cpc_last_error, cpc_context_last_error) are the exceptions.
+ *  - Arguments come in one order: the context (when the call takes one), the
+ *    object (for a creator: what it is made from), its inputs and options,
+ *    then the outputs (a caller buffer followed by its capacity).
+ *  - A call takes the context when it makes a handle from outside data
+ *    (arrays, files, bytes, built-in shapes) or runs work on the context's
+ *    engine or threads (synthesis, atlases, bakes): its failures are recorded
+ *    there.  Calls on an existing handle, including creators that derive one
+ *    handle from another (blocks, displaced fields, fields from sums), take
+ *    none: the handle holds what they need.
+ *  - The header is grouped by object: context, devices, meshes, parameters,
+ *    fields, atlases, images, fitting; the experimental calls (shares, blocks,
+ *    packing) close it, marked as such.
  *  - Every function returns a cpc_result; CPC_SUCCESS (0) is success.  Output
  *    arguments are written only on success.
  *  - Handles are opaque.  Every *_create has a *_destroy taking a pointer to
  *    the handle; it releases the object and sets the handle to NULL.
  *    Destroying a NULL handle is a no-op returning CPC_SUCCESS.
- *  - Structs that may grow open with `size_t size`.  Fill them with their
- *    *_init function (which sets size = sizeof the struct you compiled with);
- *    the library reads only the fields your size covers and uses defaults for
- *    the rest.
+ *  - Structs that may grow open with `size_t size`.  Fill every one, input
+ *    or output, with its *_init function first (which sets size = sizeof the
+ *    struct you compiled with); the library reads only the fields your size
+ *    covers and uses defaults for the rest, and writes no further.
  *  - Pointers passed in are borrowed for the duration of the call unless a
  *    function says otherwise; arrays are copied.
  *  - The library never prints.  The message of the last failure is kept per
@@ -104,6 +121,13 @@ typedef struct cpc_context_s* cpc_context; /* engine choice, threads, errors */
 typedef struct cpc_mesh_s*    cpc_mesh;    /* a validated, flattened mesh */
 typedef struct cpc_field_s*   cpc_field;   /* a synthesised texture on a mesh */
 
+/* The mesh's uvs, or generated charts, and which texel shows which surface
+ * point at a resolution.  Immutable once made; thread safe to read. */
+typedef struct cpc_atlas_s* cpc_atlas;
+
+/* A texture baked into an atlas's texels. */
+typedef struct cpc_image_s* cpc_image;
+
 /* ---------------------------------------------------------------- context */
 
 typedef enum cpc_engine_kind {
@@ -119,7 +143,7 @@ typedef enum cpc_engine_kind {
 typedef void (*cpc_error_callback)(void* user, cpc_result result, const char* message);
 
 typedef struct cpc_context_options {
-    size_t size;                       /* sizeof(cpc_context_options) */
+    size_t size;                       /* sizeof(cpc_context_options): set by cpc_context_options_init */
     int32_t engine;                    /* cpc_engine_kind; default CPC_ENGINE_AUTO */
     int32_t threads;                   /* worker threads; 0 = all hardware threads */
     cpc_error_callback error_callback; /* optional; default NULL */
@@ -158,7 +182,7 @@ CPC_API const char* cpc_context_last_error(cpc_context context);
 CPC_API const char* cpc_last_error(void);
 
 /* The name of the engine the context runs: "reference" or "opencl"; a static string. */
-CPC_API cpc_result cpc_context_engine_name(cpc_context context, const char** name);
+CPC_API cpc_result cpc_context_get_engine_name(cpc_context context, const char** name);
 
 /* A sentence on what runs the work, e.g. "OpenCL: <device> (<platform>)" or
  * "reference CPU engine, 2 threads (no OpenCL platform or device found)".
@@ -168,7 +192,7 @@ CPC_API cpc_result cpc_context_describe(cpc_context context, const char** text);
 /* ----------------------------------------------------------------- devices */
 
 typedef struct cpc_device_info {
-    size_t size;           /* sizeof(cpc_device_info), set by cpc_device_info_init */
+    size_t size;           /* sizeof(cpc_device_info): set by cpc_device_info_init */
     char name[256];        /* device name */
     char platform[256];    /* platform name */
     char driver[128];      /* driver version */
@@ -177,7 +201,7 @@ typedef struct cpc_device_info {
 } cpc_device_info;
 
 /* Number of OpenCL devices over all platforms (0 when there is no platform). */
-CPC_API cpc_result cpc_device_count(size_t* count);
+CPC_API cpc_result cpc_device_get_count(size_t* count);
 CPC_API cpc_result cpc_device_info_init(cpc_device_info* info);
 /* Describes device `index` (0 <= index < count).  Errors: INVALID_PARAMETER. */
 CPC_API cpc_result cpc_device_get_info(size_t index, cpc_device_info* info);
@@ -190,7 +214,7 @@ typedef enum cpc_scalar_type {
 } cpc_scalar_type;
 
 typedef struct cpc_mesh_desc {
-    size_t size;               /* sizeof(cpc_mesh_desc) */
+    size_t size;               /* sizeof(cpc_mesh_desc): set by cpc_mesh_desc_init */
     const void* positions;     /* vertex_count xyz triples; borrowed, copied */
     int32_t position_type;     /* cpc_scalar_type of the coordinates */
     size_t position_stride;    /* bytes between vertices; 0 = tightly packed */
@@ -241,18 +265,30 @@ CPC_API cpc_result cpc_mesh_create_grid(cpc_context context, double width, doubl
                                         int32_t random_diagonals, uint64_t seed,
                                         cpc_mesh* mesh);
 
-/* Distances from vertex `source` to every vertex of the mesh under `metric`
- * (cpc_metric), bounded: vertices at `radius` or farther get +infinity.  dst is
- * caller-owned with `capacity` floats (at least the vertex count).  Errors:
- * INVALID_PARAMETER (source, radius or metric), BUFFER_TOO_SMALL.  Thread safe. */
-CPC_API cpc_result cpc_mesh_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
-                                      size_t capacity);
+typedef struct cpc_image_read_options {
+    size_t size;         /* sizeof(cpc_image_read_options): set by cpc_image_read_options_init */
+    const char* channel; /* EXR: the channel read (borrowed); default NULL: "Y", else the first */
+    int32_t srgb;        /* PNG: 1 = decode sRGB to linear light; default 0 (values / maximum) */
+} cpc_image_read_options;
+
+CPC_API cpc_result cpc_image_read_options_init(cpc_image_read_options* options);
+
+/* A grey image as a mesh: one vertex per pixel on a regular grid of width 1
+ * (pixel spacing 1 / (width - 1)), vertex j * width + i at (i, j) / (width - 1)
+ * with j counting up from the image's bottom row, with the pixel values as the vertex property "value" (cpc_mesh_get_property):
+ * an EXR channel, or the first channel of an 8- or 16-bit PNG (grey or colour)
+ * in (0, 1], each level k read as (k + 0.5) / 2^bits so none is 0.  Errors:
+ * FILE_NOT_FOUND, FILE_READ, FILE_FORMAT (not EXR or PNG, no such channel:
+ * the message lists those there are, fewer than 2 x 2 pixels, a non-finite
+ * value).  The caller owns *mesh. */
+CPC_API cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path,
+                                              const cpc_image_read_options* options, cpc_mesh* mesh);
 
 /* Releases the mesh and sets *mesh to NULL.  Fields made from it stay valid. */
 CPC_API cpc_result cpc_mesh_destroy(cpc_mesh* mesh);
 
 typedef struct cpc_mesh_info {
-    size_t size;                   /* sizeof(cpc_mesh_info), set by the caller */
+    size_t size;                   /* sizeof(cpc_mesh_info): set by cpc_mesh_info_init */
     size_t vertex_count;           /* as given, unused vertices included */
     size_t triangle_count;         /* after triangulation */
     size_t edge_count;             /* distinct undirected edges */
@@ -269,9 +305,23 @@ typedef struct cpc_mesh_info {
     int32_t has_uvs;
 } cpc_mesh_info;
 
-/* Sets info->size and fills the info.  Thread safe. */
+/* cpc_mesh_info_init sets info->size; cpc_mesh_get_info fills the info.  Thread safe. */
 CPC_API cpc_result cpc_mesh_info_init(cpc_mesh_info* info);
 CPC_API cpc_result cpc_mesh_get_info(cpc_mesh mesh, cpc_mesh_info* info);
+
+/* The mesh's vertex positions, xyz per vertex in its order (`capacity` scalars of `type`,
+ * at least 3 * vertex count), and its triangles, 3 indices each (capacity >= 3 * triangle
+ * count): e.g. for numpy or a 3D application.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER
+ * (type).  Thread safe. */
+CPC_API cpc_result cpc_mesh_get_positions(cpc_mesh mesh, int32_t type, void* dst, size_t capacity);
+CPC_API cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t capacity);
+
+/* Distances from vertex `source` to every vertex of the mesh under `metric`
+ * (cpc_metric), bounded: vertices at `radius` or farther get +infinity.  dst is
+ * caller-owned with `capacity` floats (at least the vertex count).  Errors:
+ * INVALID_PARAMETER (source, radius or metric), BUFFER_TOO_SMALL.  Thread safe. */
+CPC_API cpc_result cpc_mesh_get_distances(cpc_mesh mesh, uint32_t source, double radius, int32_t metric, float* dst,
+                                          size_t capacity);
 
 /* Built-in sources of parameter maps (cpc_params.c_map and the others). */
 typedef enum cpc_map_source {
@@ -284,7 +334,7 @@ typedef enum cpc_map_source {
 } cpc_map_source;
 
 typedef struct cpc_map_desc {
-    size_t size;          /* sizeof(cpc_map_desc) */
+    size_t size;          /* sizeof(cpc_map_desc): set by cpc_map_desc_init */
     int32_t source;       /* cpc_map_source; default CPC_MAP_HEIGHT */
     int32_t axis;         /* HEIGHT: 0 x, 1 y (default), 2 z */
     double point[3];      /* DISTANCE: the point; default the origin */
@@ -320,7 +370,7 @@ typedef enum cpc_curvature_direction {
  * zero where the ring cannot fix one (fewer than three neighbours, a
  * degenerate fit), any tangent at umbilics (a sphere).  Errors:
  * INVALID_PARAMETER (which), BUFFER_TOO_SMALL. */
-CPC_API cpc_result cpc_mesh_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity);
+CPC_API cpc_result cpc_mesh_get_curvature_directions(cpc_mesh mesh, int32_t which, double* dst, size_t capacity);
 
 /* ------------------------------------------------------------- parameters */
 
@@ -360,11 +410,11 @@ typedef enum cpc_scale_unit {
 } cpc_scale_unit;
 
 /* Return non-zero to cancel; `fraction` runs from 0 to 1.  Called from the
- * thread that called cpc_synthesize, at most a few hundred times. */
+ * thread that called cpc_field_synthesize, at most a few hundred times. */
 typedef int (*cpc_progress_callback)(void* user, double fraction);
 
 typedef struct cpc_params {
-    size_t size;          /* sizeof(cpc_params) */
+    size_t size;          /* sizeof(cpc_params): set by cpc_params_init */
     double l;             /* smallest scale; default 2 mean edge lengths */
     int32_t l_unit;       /* cpc_scale_unit; default CPC_UNIT_MEAN_EDGE */
     double L;             /* largest scale; default 0.25 bounding-box diagonals */
@@ -429,6 +479,26 @@ typedef struct cpc_params {
 /* Fills *params with the defaults above and sets params->size. */
 CPC_API cpc_result cpc_params_init(cpc_params* params);
 
+/* What the model predicts on a plane with exact distances, away from the
+ * boundary (MODEL.md §5), for the parameters resolved on `mesh` (which sets
+ * the units of l and L).  For checking fields against the paper. */
+typedef struct cpc_theory {
+    size_t size;                  /* sizeof(cpc_theory): set by cpc_theory_init */
+    double l, L;                  /* resolved scales */
+    double K;                     /* the normalisation */
+    double mean_log_q;            /* E[ln Q] */
+    double var_log_q;             /* Var[ln Q] */
+    double log_correlation_slope; /* d Cov(ln Q(x), ln Q(y)) / d ln |x - y|, l << |x - y| << L (disk) */
+    double mean_log_w;            /* E[ln W] */
+    double mean_log_w_squared;    /* E[(ln W)^2] */
+} cpc_theory;
+
+CPC_API cpc_result cpc_theory_init(cpc_theory* theory);
+/* Errors: as cpc_field_synthesize's parameter checks. */
+CPC_API cpc_result cpc_params_get_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
+/* tau(q) = 2 pi c int_0^1 [M(q f) - 1 - q (M(f) - 1)] rho drho: E[Q^q] = (L/l)^tau(q). */
+CPC_API cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau);
+
 /* ----------------------------------------------------------------- fields */
 
 /* Synthesises a texture on the mesh.  Errors: NULL_ARGUMENT, STRUCT_SIZE,
@@ -437,16 +507,16 @@ CPC_API cpc_result cpc_params_init(cpc_params* params);
  * *field is untouched), OUT_OF_MEMORY.  The result is a pure function of the
  * mesh, the parameters and the seed: the same for any thread count.  The
  * caller owns *field (cpc_field_destroy); it keeps what it needs of the mesh. */
-CPC_API cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params,
-                                  cpc_field* field);
+CPC_API cpc_result cpc_field_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                        cpc_field* field);
 
 /* Correlated textures for colour: `count` (1..16) fields, each a cascade with
  * the given parameters (the statistics of one texture), made of a process
  * shared by all of intensity correlation * c and one of its own of intensity
  * (1 - correlation) * c, so Corr(ln Q_i, ln Q_j) = correlation (0..1).
  * fields[0..count) are the caller's (cpc_field_destroy each). */
-CPC_API cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
-                                           double correlation, size_t count, cpc_field* fields);
+CPC_API cpc_result cpc_field_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                                 double correlation, size_t count, cpc_field* fields);
 
 CPC_API cpc_result cpc_field_destroy(cpc_field* field);
 
@@ -456,7 +526,7 @@ typedef enum cpc_quantity {
 } cpc_quantity;
 
 /* Number of values in the field (the mesh's vertex count). */
-CPC_API cpc_result cpc_field_vertex_count(cpc_field field, size_t* count);
+CPC_API cpc_result cpc_field_get_vertex_count(cpc_field field, size_t* count);
 
 /* Copies one value per vertex, in the mesh's vertex order, into dst (caller
  * owned, `capacity` elements of `type`).  Errors: BUFFER_TOO_SMALL if capacity
@@ -465,7 +535,7 @@ CPC_API cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type
                                  size_t capacity);
 
 typedef struct cpc_field_stats {
-    size_t size;  /* sizeof(cpc_field_stats) */
+    size_t size;  /* sizeof(cpc_field_stats): set by cpc_field_stats_init */
     double min, max, mean, stddev; /* over vertices used by triangles */
 } cpc_field_stats;
 
@@ -476,10 +546,10 @@ CPC_API cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_fi
  * linear interpolation between order statistics.  The first few distinct p take
  * time linear in the vertices; after them the values are sorted once and later
  * calls take constant time.  Calls on one field may come from several threads. */
-CPC_API cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value);
+CPC_API cpc_result cpc_field_get_percentile(cpc_field field, int32_t quantity, double p, double* value);
 
 typedef struct cpc_field_report {
-    size_t size;               /* sizeof(cpc_field_report) */
+    size_t size;               /* sizeof(cpc_field_report): set by cpc_field_report_init */
     double l, L;               /* the scales actually used, in mesh units */
     double c;
     double K;                  /* the normalisation subtracted from ln Q */
@@ -504,114 +574,12 @@ typedef struct cpc_field_report {
 CPC_API cpc_result cpc_field_report_init(cpc_field_report* report);
 CPC_API cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report);
 
-/* ------------------------------------------------- one texture in pieces
- *
- * A texture is the sum over its multipliers of ln W f(d/r), kept per vertex as
- * 64-bit integers in units of 2^-32 (CPC_FIXED_POINT_SCALE), so pieces of the
- * work add up exactly, in any order: on several processes or machines (e.g.
- * with MPI_Reduce on MPI_INT64_T), each runs a share and the integer sums are
- * added.  Passing the total to cpc_field_create_from_sums gives, bit for bit,
- * the field cpc_synthesize gives.  Channels (cpc_synthesize_channels) are not
- * split; each is one cpc_params. */
-
-#define CPC_FIXED_POINT_SCALE 4294967296.0
-
-/* Adds, into sums (caller-owned, capacity >= the vertex count, in the mesh's
- * vertex order; not cleared first), the contributions of the multipliers of
- * share `share_index` of `share_count`: contiguous runs of centres of equal
- * expected work, the same split on every process.  The shares 0..share_count-1
- * together hold every multiplier once.  On a block (cpc_mesh_create_block) only
- * the multipliers centred in what the block owns are drawn, keyed by the whole
- * mesh's numbering.  Errors: those of cpc_synthesize, INVALID_PARAMETER
- * (share_index >= share_count, or a block's halo narrower than the largest
- * reach: the message gives both), BUFFER_TOO_SMALL.  report (optional, NULL
- * = none; its size set by cpc_field_report_init) receives the share's counts,
- * engine and timings; its K and statistics are the whole texture's. */
-CPC_API cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params,
-                                        uint32_t share_index, uint32_t share_count, int64_t* sums,
-                                        size_t capacity, cpc_field_report* report);
-
-/* The field of the total sums of every share (count values, the mesh's vertex
- * count) with the parameters they were made with: K subtracted as
- * cpc_synthesize does.  The report's counts and timings are 0 (the pieces
- * know them).  The caller owns *field.  Errors: INVALID_PARAMETER (count, or
- * the parameters' own errors). */
-CPC_API cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, const int64_t* sums,
-                                              size_t count, cpc_field* field);
-
-/* ---------------------------------------------------------- mesh blocks
- *
- * For meshes shared out between processes: block `index` of `count` is a mesh
- * of its own holding the vertices it owns (a recursive bisection of the whole
- * mesh balanced by area, the same on every process) and every vertex within
- * `halo` of them, with the corners of the triangles they touch.  Synthesised
- * with cpc_synthesize_share, a block draws the multipliers centred in what it
- * owns, with the whole mesh's keys and scales, and its sums on every vertex it
- * holds are the contributions of those multipliers: adding each block's sums
- * into the vertices' owners (cpc_mesh_get_block_vertices) gives the whole
- * mesh's sums.  The halo must reach as far as the largest pattern
- * (cpc_params_reach); a narrower one is refused when synthesising. */
-
-typedef struct cpc_block_desc {
-    size_t size;    /* sizeof(cpc_block_desc) */
-    uint32_t index; /* 0 <= index < count; default 0 */
-    uint32_t count; /* blocks the mesh is cut into; default 1 */
-    double halo;    /* width kept around the owned region, in mesh units; default 0 */
-} cpc_block_desc;
-
-CPC_API cpc_result cpc_block_desc_init(cpc_block_desc* desc);
-
-/* Block desc->index of the mesh; the caller owns *block (cpc_mesh_destroy).
- * Errors: INVALID_PARAMETER (index >= count, count 0, halo NaN or negative, a
- * mesh that is a block already). */
-CPC_API cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_mesh* block);
-
-typedef struct cpc_block_info {
-    size_t size;                  /* sizeof(cpc_block_info) */
-    int32_t is_block;             /* 0 for a whole mesh (then the rest describes it as block 0 of 1) */
-    uint32_t index, count;
-    double halo;
-    size_t whole_vertex_count;    /* of the mesh the block was cut from */
-    size_t whole_triangle_count;
-    size_t owned_vertex_count;    /* vertices this block owns */
-    size_t halo_vertex_count;     /* vertices it holds for others */
-} cpc_block_info;
-
-CPC_API cpc_result cpc_block_info_init(cpc_block_info* info);
-CPC_API cpc_result cpc_mesh_get_block_info(cpc_mesh mesh, cpc_block_info* info);
-
-/* For each vertex of a block: its index in the whole mesh (whole_index) and the
- * block that owns it (owner); either may be NULL; capacity >= the vertex count.
- * On a whole mesh: the identity and 0.  Errors: BUFFER_TOO_SMALL. */
-CPC_API cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_index, uint32_t* owner,
-                                               size_t capacity);
-
-/* A mesh as bytes, to send to another process (e.g. a block to the rank that
- * synthesises it, which then never holds the whole mesh) or to keep: its
- * positions, triangles, uvs, per-vertex properties and, for a block, where it
- * comes from.  Writes *size; with dst NULL only *size (the bytes needed),
- * else dst (caller-owned, capacity bytes) receives them.  Errors:
- * BUFFER_TOO_SMALL.  Thread safe. */
-CPC_API cpc_result cpc_mesh_pack(cpc_mesh mesh, void* dst, size_t capacity, size_t* size);
-
-/* The mesh of bytes from cpc_mesh_pack (of this library version), the same
- * as the one packed: the same textures, blocks included.  src is borrowed.
- * Errors: FILE_FORMAT (not such bytes, or parts that disagree: the message
- * says which), and those of cpc_mesh_create. */
-CPC_API cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t size, cpc_mesh* mesh);
-
-/* The farthest a pattern of these parameters reaches from its centre on this
- * mesh (L, times the largest L_map factor, times sqrt(anisotropy) for oriented
- * patterns), in mesh units: the least halo a block needs. */
-CPC_API cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* reach);
-
-
 /* Displacement: the field's texture as relief.  Each vertex moves along its
  * unit normal (area-weighted over its triangles) by amount * t, t the
  * quantity normalised over the used vertices, 0 at its minimum and 1 at its
  * maximum (0 everywhere when it is constant). */
 typedef struct cpc_displace_options {
-    size_t size;      /* sizeof(cpc_displace_options) */
+    size_t size;      /* sizeof(cpc_displace_options): set by cpc_displace_options_init */
     double amount;    /* mesh units at t = 1 (negative: inwards), |amount| <= 1000 bounding-box
                          diagonals; default 0 */
     int32_t quantity; /* cpc_quantity that sets t: CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q */
@@ -631,32 +599,24 @@ CPC_API cpc_result cpc_field_displace(cpc_field field, const cpc_displace_option
  * keeps its own). */
 CPC_API cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh);
 
-/* ------------------------------------------------------------------ theory */
+typedef struct cpc_color_options {
+    size_t size;            /* sizeof(cpc_color_options): set by cpc_color_options_init */
+    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
+} cpc_color_options;
 
-/* What the model predicts on a plane with exact distances, away from the
- * boundary (MODEL.md §5), for the parameters resolved on `mesh` (which sets
- * the units of l and L).  For checking fields against the paper. */
-typedef struct cpc_theory {
-    size_t size;                  /* sizeof(cpc_theory) */
-    double l, L;                  /* resolved scales */
-    double K;                     /* the normalisation */
-    double mean_log_q;            /* E[ln Q] */
-    double var_log_q;             /* Var[ln Q] */
-    double log_correlation_slope; /* d Cov(ln Q(x), ln Q(y)) / d ln |x - y|, l << |x - y| << L (disk) */
-    double mean_log_w;            /* E[ln W] */
-    double mean_log_w_squared;    /* E[(ln W)^2] */
-} cpc_theory;
+CPC_API cpc_result cpc_color_options_init(cpc_color_options* options);
 
-CPC_API cpc_result cpc_theory_init(cpc_theory* theory);
-/* Errors: as cpc_synthesize's parameter checks. */
-CPC_API cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory);
-/* tau(q) = 2 pi c int_0^1 [M(q f) - 1 - q (M(f) - 1)] rho drho: E[Q^q] = (L/l)^tau(q). */
-CPC_API cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau);
-
-/* ------------------------------------------------------------------ output */
+/* The perceptual colour map of ln Q as 8-bit sRGB, 3 bytes each: per vertex of a field (the
+ * range over its used vertices, as cpc_field_write_ply colours them), or per texel of an
+ * image, row 0 at the top (the range over its covered texels, as its preview).  options may
+ * be NULL.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER (percentiles, colour map). */
+CPC_API cpc_result cpc_field_get_colors(cpc_field field, const cpc_color_options* options, uint8_t* dst,
+                                        size_t capacity);
 
 typedef struct cpc_ply_options {
-    size_t size;       /* sizeof(cpc_ply_options) */
+    size_t size;       /* sizeof(cpc_ply_options): set by cpc_ply_options_init */
     int32_t ascii;     /* 0 = binary little endian (default), 1 = ascii */
     int32_t colors;    /* 1 = uchar red green blue from ln Q (default) */
     double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
@@ -674,12 +634,28 @@ CPC_API cpc_result cpc_ply_options_init(cpc_ply_options* options);
 CPC_API cpc_result cpc_field_write_ply(cpc_field field, const char* path,
                                        const cpc_ply_options* options);
 
+typedef struct cpc_gltf_options {
+    size_t size;            /* sizeof(cpc_gltf_options): set by cpc_gltf_options_init */
+    double low_percentile;  /* colour range as cpc_color_options; default 1 */
+    double high_percentile; /* default 99 */
+    const char* colormap;   /* borrowed */
+} cpc_gltf_options;
+
+CPC_API cpc_result cpc_gltf_options_init(cpc_gltf_options* options);
+
+/* Binary glTF 2.0 (.glb, atomic) of the field's mesh: one primitive with POSITION, NORMAL
+ * (area-weighted) and indices.  With an atlas and an image baked on it: TEXCOORD_0 from the
+ * atlas (vertices split at uv seams), the colour map of the image embedded as a PNG in the
+ * material's pbrMetallicRoughness.baseColorTexture, and Q as a second embedded PNG
+ * (16-bit grey, ln Q linear from its minimum to its maximum over the covered texels) named by
+ * the material's extras "cpc_q" {"index", "texCoord", "lnq_min", "lnq_max"}: Q = exp(lnq_min
+ * + (lnq_max - lnq_min) * value / 65535).  Without them (both NULL): COLOR_0 holds the
+ * field's colours per vertex.  Errors: NULL_ARGUMENT (an image without its atlas or the
+ * reverse), INVALID_PARAMETER (another mesh's atlas or image, options), FILE_WRITE. */
+CPC_API cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image image, const char* path,
+                                        const cpc_gltf_options* options);
 
 /* ---------------------------------------------------------------- atlases */
-
-/* The mesh's uvs, or generated charts, and which texel shows which surface
- * point at a resolution.  Immutable once made; thread safe to read. */
-typedef struct cpc_atlas_s* cpc_atlas;
 
 typedef enum cpc_uv_source {
     CPC_UV_AUTO = 0,    /* the mesh's own uvs when it has them, else generated (default) */
@@ -689,7 +665,7 @@ typedef enum cpc_uv_source {
 } cpc_uv_source;
 
 typedef struct cpc_atlas_options {
-    size_t size;         /* sizeof(cpc_atlas_options) */
+    size_t size;         /* sizeof(cpc_atlas_options): set by cpc_atlas_options_init */
     int32_t uv_source;   /* cpc_uv_source; default CPC_UV_AUTO */
     int32_t resolution;  /* texels along each side of the square image, 16..16384; default 2048 */
     int32_t padding;     /* generated charts: free texels between charts, 0..64; default 4 */
@@ -711,7 +687,7 @@ CPC_API cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cp
 CPC_API cpc_result cpc_atlas_destroy(cpc_atlas* atlas);
 
 typedef struct cpc_atlas_info {
-    size_t size;                /* sizeof(cpc_atlas_info), set by the caller */
+    size_t size;                /* sizeof(cpc_atlas_info): set by cpc_atlas_info_init */
     int32_t resolution;
     int32_t generated;          /* 1 if the uvs were generated, 0 if they are the mesh's */
     size_t triangle_count;
@@ -749,10 +725,12 @@ CPC_API cpc_result cpc_atlas_get_uvs(cpc_atlas atlas, int32_t type, void* dst, s
  * Both files atomic.  Errors: FILE_WRITE. */
 CPC_API cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* texture_name);
 
-/* ----------------------------------------------------------------- images */
+/* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
+ * s, t: vertices on uv seams are split, one per distinct uv. */
+CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
+                                       const cpc_ply_options* options);
 
-/* A texture baked into an atlas's texels. */
-typedef struct cpc_image_s* cpc_image;
+/* ----------------------------------------------------------------- images */
 
 typedef enum cpc_bake_mode {
     CPC_BAKE_VERTEX = 0, /* the field's vertex values interpolated across each triangle (default) */
@@ -761,7 +739,7 @@ typedef enum cpc_bake_mode {
 } cpc_bake_mode;
 
 typedef struct cpc_bake_options {
-    size_t size;                    /* sizeof(cpc_bake_options) */
+    size_t size;                    /* sizeof(cpc_bake_options): set by cpc_bake_options_init */
     int32_t mode;                   /* cpc_bake_mode; default CPC_BAKE_VERTEX */
     cpc_progress_callback progress; /* optional; texel mode */
     void* progress_user;            /* passed to progress; borrowed */
@@ -775,13 +753,13 @@ CPC_API cpc_result cpc_bake_options_init(cpc_bake_options* options);
  * like the field, the same for any thread count.  Errors: NULL_ARGUMENT,
  * STRUCT_SIZE, INVALID_PARAMETER (another mesh's field, unknown mode),
  * CANCELLED, OUT_OF_MEMORY.  The caller owns *image (cpc_image_destroy). */
-CPC_API cpc_result cpc_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
-                            const cpc_bake_options* options, cpc_image* image);
+CPC_API cpc_result cpc_image_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
+                                  const cpc_bake_options* options, cpc_image* image);
 
 CPC_API cpc_result cpc_image_destroy(cpc_image* image);
 
 typedef struct cpc_image_info {
-    size_t size;           /* sizeof(cpc_image_info), set by the caller */
+    size_t size;           /* sizeof(cpc_image_info): set by cpc_image_info_init */
     int32_t width, height;
     size_t covered_texels; /* texels a triangle touches */
     size_t gutter_texels;  /* texels filled by dilation */
@@ -806,7 +784,7 @@ typedef enum cpc_exr_channels {
 } cpc_exr_channels;
 
 typedef struct cpc_exr_options {
-    size_t size;            /* sizeof(cpc_exr_options) */
+    size_t size;            /* sizeof(cpc_exr_options): set by cpc_exr_options_init */
     int32_t channels;       /* cpc_exr_channels bits; default CPC_EXR_Q */
     int32_t half;           /* 1 = 16-bit half floats; default 0 (32-bit float) */
     double low_percentile;  /* RGB range from ln Q's percentiles over covered texels; default 1 */
@@ -820,7 +798,7 @@ CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
 CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
 
 /* A colour texture from three images baked on one atlas (e.g. the fields of
- * cpc_synthesize_channels): channels R, G, B holding each one's Q (linear),
+ * cpc_field_synthesize_channels): channels R, G, B holding each one's Q (linear),
  * float or half as options->half says, ZIP, atomic. */
 CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                            const cpc_exr_options* options);
@@ -834,7 +812,7 @@ typedef enum cpc_up_axis {
 } cpc_up_axis;
 
 typedef struct cpc_preview_options {
-    size_t size;            /* sizeof(cpc_preview_options) */
+    size_t size;            /* sizeof(cpc_preview_options): set by cpc_preview_options_init */
     int32_t view_size;      /* pixels of each square view, 16..8192; default 512 */
     int32_t views;          /* views side by side, turned about the up axis, 1..8; default 3 */
     double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
@@ -862,7 +840,7 @@ CPC_API cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, c
  * per texel, rows top to bottom, PNG, atomic.  The data (Q, ln Q) stays in
  * the EXR. */
 typedef struct cpc_png_options {
-    size_t size;            /* sizeof(cpc_png_options) */
+    size_t size;            /* sizeof(cpc_png_options): set by cpc_png_options_init */
     double low_percentile;  /* colour range from ln Q's percentiles over covered texels; default 1 */
     double high_percentile; /* default 99 */
     const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
@@ -880,63 +858,13 @@ CPC_API cpc_result cpc_image_write_png(cpc_image image, const char* path, const 
 CPC_API cpc_result cpc_image_write_png_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                            const cpc_png_options* options);
 
-/* The field as PLY (as cpc_field_write_ply) with the atlas's uvs as float
- * s, t: vertices on uv seams are split, one per distinct uv. */
-CPC_API cpc_result cpc_atlas_write_ply(cpc_atlas atlas, cpc_field field, const char* path,
-                                       const cpc_ply_options* options);
-
-/* ------------------------------------------- arrays, colours and glTF */
-
-/* The mesh's vertex positions, xyz per vertex in its order (`capacity` scalars of `type`,
- * at least 3 * vertex count), and its triangles, 3 indices each (capacity >= 3 * triangle
- * count): e.g. for numpy or a 3D application.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER
- * (type).  Thread safe. */
-CPC_API cpc_result cpc_mesh_get_positions(cpc_mesh mesh, int32_t type, void* dst, size_t capacity);
-CPC_API cpc_result cpc_mesh_get_triangles(cpc_mesh mesh, uint32_t* dst, size_t capacity);
-
-typedef struct cpc_color_options {
-    size_t size;            /* sizeof(cpc_color_options) */
-    double low_percentile;  /* colour range from ln Q's percentiles; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* as cpc_ply_options.colormap; borrowed */
-} cpc_color_options;
-
-CPC_API cpc_result cpc_color_options_init(cpc_color_options* options);
-
-/* The perceptual colour map of ln Q as 8-bit sRGB, 3 bytes each: per vertex of a field (the
- * range over its used vertices, as cpc_field_write_ply colours them), or per texel of an
- * image, row 0 at the top (the range over its covered texels, as its preview).  options may
- * be NULL.  Errors: BUFFER_TOO_SMALL, INVALID_PARAMETER (percentiles, colour map). */
-CPC_API cpc_result cpc_field_get_colors(cpc_field field, const cpc_color_options* options, uint8_t* dst,
-                                        size_t capacity);
 CPC_API cpc_result cpc_image_get_colors(cpc_image image, const cpc_color_options* options, uint8_t* dst,
                                         size_t capacity);
-
-typedef struct cpc_gltf_options {
-    size_t size;            /* sizeof(cpc_gltf_options) */
-    double low_percentile;  /* colour range as cpc_color_options; default 1 */
-    double high_percentile; /* default 99 */
-    const char* colormap;   /* borrowed */
-} cpc_gltf_options;
-
-CPC_API cpc_result cpc_gltf_options_init(cpc_gltf_options* options);
-
-/* Binary glTF 2.0 (.glb, atomic) of the field's mesh: one primitive with POSITION, NORMAL
- * (area-weighted) and indices.  With an atlas and an image baked on it: TEXCOORD_0 from the
- * atlas (vertices split at uv seams), the colour map of the image embedded as a PNG in the
- * material's pbrMetallicRoughness.baseColorTexture, and Q as a second embedded PNG
- * (16-bit grey, ln Q linear from its minimum to its maximum over the covered texels) named by
- * the material's extras "cpc_q" {"index", "texCoord", "lnq_min", "lnq_max"}: Q = exp(lnq_min
- * + (lnq_max - lnq_min) * value / 65535).  Without them (both NULL): COLOR_0 holds the
- * field's colours per vertex.  Errors: NULL_ARGUMENT (an image without its atlas or the
- * reverse), INVALID_PARAMETER (another mesh's atlas or image, options), FILE_WRITE. */
-CPC_API cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image image, const char* path,
-                                        const cpc_gltf_options* options);
 
 /* ----------------------------------------------------------------- fitting
  *
  * The inverse problem: the cascade that made a texture.  From ln Q per vertex
- * (or Q, or ln Q + b for any b), cpc_fit estimates, with the
+ * (or Q, or ln Q + b for any b), cpc_mesh_fit estimates, with the
  * disk pattern: c E[(ln W)^2], l and L from the covariance of ln Q against
  * geodesic distance (MODEL.md §5: s times the lens integral, plus a constant
  * for the field's own mean); the law, log-normal or log-Poisson, from the
@@ -946,7 +874,7 @@ CPC_API cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_im
  * jackknife over spatial blocks 2L wide (one realisation is log-correlated). */
 
 typedef struct cpc_fit_options {
-    size_t size;           /* sizeof(cpc_fit_options) */
+    size_t size;           /* sizeof(cpc_fit_options): set by cpc_fit_options_init */
     int32_t quantity;      /* the values hold CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q (> 0) */
     int32_t metric;        /* cpc_metric of the distances; default CPC_METRIC_FMM */
     uint32_t samples;      /* sample centres, 16..100000; default 1500 */
@@ -970,7 +898,7 @@ typedef struct cpc_fit_value {
 #define CPC_FIT_BINS 40   /* most covariance points reported */
 
 typedef struct cpc_fit_report {
-    size_t size;                        /* sizeof(cpc_fit_report) */
+    size_t size;                        /* sizeof(cpc_fit_report): set by cpc_fit_report_init */
     int32_t law;                        /* CPC_LAW_LOGNORMAL or CPC_LAW_LOGPOISSON */
     double law_z;                       /* (third cumulant - the log-normal's) / its standard error */
     char reason[320];                   /* why that law, one sentence */
@@ -1009,31 +937,120 @@ CPC_API cpc_result cpc_fit_report_init(cpc_fit_report* report);
  * INVALID_PARAMETER (an option out of range, count not the vertex count, a
  * non-finite or non-positive value, a constant texture, fewer than 64 used
  * vertices, a covariance that fits no cascade: the message says which). */
-CPC_API cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
-                           cpc_fit_report* report);
+CPC_API cpc_result cpc_mesh_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
+                                cpc_fit_report* report);
 
 /* The fitted model as parameters over the defaults: law and its parameters,
  * c, l and L absolute (the fitted mesh's units), disk pattern, fmm metric. */
-CPC_API cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params);
+CPC_API cpc_result cpc_fit_report_get_params(const cpc_fit_report* report, cpc_params* params);
 
-typedef struct cpc_image_read_options {
-    size_t size;         /* sizeof(cpc_image_read_options) */
-    const char* channel; /* EXR: the channel read (borrowed); default NULL: "Y", else the first */
-    int32_t srgb;        /* PNG: 1 = decode sRGB to linear light; default 0 (values / maximum) */
-} cpc_image_read_options;
+/* ============================================================ experimental
+ *
+ * Shares, blocks and packing: one texture made by several processes.  These
+ * calls work and are tested, but their names, arguments and the packed bytes
+ * may still change in a minor version; the rest of this header is what 1.0
+ * freezes. */
 
-CPC_API cpc_result cpc_image_read_options_init(cpc_image_read_options* options);
+/* ------------------------------------------------- one texture in pieces
+ *
+ * A texture is the sum over its multipliers of ln W f(d/r), kept per vertex as
+ * 64-bit integers in units of 2^-32 (CPC_FIXED_POINT_SCALE), so pieces of the
+ * work add up exactly, in any order: on several processes or machines (e.g.
+ * with MPI_Reduce on MPI_INT64_T), each runs a share and the integer sums are
+ * added.  Passing the total to cpc_field_create_from_sums gives, bit for bit,
+ * the field cpc_field_synthesize gives.  Channels (cpc_field_synthesize_channels) are not
+ * split; each is one cpc_params. */
 
-/* A grey image as a mesh: one vertex per pixel on a regular grid of width 1
- * (pixel spacing 1 / (width - 1)), vertex j * width + i at (i, j) / (width - 1)
- * with j counting up from the image's bottom row, with the pixel values as the vertex property "value" (cpc_mesh_get_property):
- * an EXR channel, or the first channel of an 8- or 16-bit PNG (grey or colour)
- * in (0, 1], each level k read as (k + 0.5) / 2^bits so none is 0.  Errors:
- * FILE_NOT_FOUND, FILE_READ, FILE_FORMAT (not EXR or PNG, no such channel:
- * the message lists those there are, fewer than 2 x 2 pixels, a non-finite
- * value).  The caller owns *mesh. */
-CPC_API cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path,
-                                              const cpc_image_read_options* options, cpc_mesh* mesh);
+#define CPC_FIXED_POINT_SCALE 4294967296.0
+
+/* Adds, into sums (caller-owned, capacity >= the vertex count, in the mesh's
+ * vertex order; not cleared first), the contributions of the multipliers of
+ * share `share_index` of `share_count`: contiguous runs of centres of equal
+ * expected work, the same split on every process.  The shares 0..share_count-1
+ * together hold every multiplier once.  On a block (cpc_mesh_create_block) only
+ * the multipliers centred in what the block owns are drawn, keyed by the whole
+ * mesh's numbering.  Errors: those of cpc_field_synthesize, INVALID_PARAMETER
+ * (share_index >= share_count, or a block's halo narrower than the largest
+ * reach: the message gives both), BUFFER_TOO_SMALL.  report (optional, NULL
+ * = none; its size set by cpc_field_report_init) receives the share's counts,
+ * engine and timings; its K and statistics are the whole texture's. */
+CPC_API cpc_result cpc_field_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params,
+                                              uint32_t share_index, uint32_t share_count, int64_t* sums,
+                                              size_t capacity, cpc_field_report* report);
+
+/* The field of the total sums of every share (count values, the mesh's vertex
+ * count) with the parameters they were made with: K subtracted as
+ * cpc_field_synthesize does.  The report's counts and timings are 0 (the pieces
+ * know them).  The caller owns *field.  Errors: INVALID_PARAMETER (count, or
+ * the parameters' own errors). */
+CPC_API cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, const int64_t* sums,
+                                              size_t count, cpc_field* field);
+
+/* ---------------------------------------------------------- mesh blocks
+ *
+ * For meshes shared out between processes: block `index` of `count` is a mesh
+ * of its own holding the vertices it owns (a recursive bisection of the whole
+ * mesh balanced by area, the same on every process) and every vertex within
+ * `halo` of them, with the corners of the triangles they touch.  Synthesised
+ * with cpc_field_synthesize_share, a block draws the multipliers centred in what it
+ * owns, with the whole mesh's keys and scales, and its sums on every vertex it
+ * holds are the contributions of those multipliers: adding each block's sums
+ * into the vertices' owners (cpc_mesh_get_block_vertices) gives the whole
+ * mesh's sums.  The halo must reach as far as the largest pattern
+ * (cpc_params_get_reach); a narrower one is refused when synthesising. */
+
+typedef struct cpc_block_desc {
+    size_t size;    /* sizeof(cpc_block_desc): set by cpc_block_desc_init */
+    uint32_t index; /* 0 <= index < count; default 0 */
+    uint32_t count; /* blocks the mesh is cut into; default 1 */
+    double halo;    /* width kept around the owned region, in mesh units; default 0 */
+} cpc_block_desc;
+
+CPC_API cpc_result cpc_block_desc_init(cpc_block_desc* desc);
+
+/* Block desc->index of the mesh; the caller owns *block (cpc_mesh_destroy).
+ * Errors: INVALID_PARAMETER (index >= count, count 0, halo NaN or negative, a
+ * mesh that is a block already). */
+CPC_API cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_mesh* block);
+
+typedef struct cpc_block_info {
+    size_t size;                  /* sizeof(cpc_block_info): set by cpc_block_info_init */
+    int32_t is_block;             /* 0 for a whole mesh (then the rest describes it as block 0 of 1) */
+    uint32_t index, count;
+    double halo;
+    size_t whole_vertex_count;    /* of the mesh the block was cut from */
+    size_t whole_triangle_count;
+    size_t owned_vertex_count;    /* vertices this block owns */
+    size_t halo_vertex_count;     /* vertices it holds for others */
+} cpc_block_info;
+
+CPC_API cpc_result cpc_block_info_init(cpc_block_info* info);
+CPC_API cpc_result cpc_mesh_get_block_info(cpc_mesh mesh, cpc_block_info* info);
+
+/* For each vertex of a block: its index in the whole mesh (whole_index) and the
+ * block that owns it (owner); either may be NULL; capacity >= the vertex count.
+ * On a whole mesh: the identity and 0.  Errors: BUFFER_TOO_SMALL. */
+CPC_API cpc_result cpc_mesh_get_block_vertices(cpc_mesh mesh, uint32_t* whole_index, uint32_t* owner,
+                                               size_t capacity);
+
+/* The farthest a pattern of these parameters reaches from its centre on this
+ * mesh (L, times the largest L_map factor, times sqrt(anisotropy) for oriented
+ * patterns), in mesh units: the least halo a block needs. */
+CPC_API cpc_result cpc_params_get_reach(const cpc_params* params, cpc_mesh mesh, double* reach);
+
+/* A mesh as bytes, to send to another process (e.g. a block to the rank that
+ * synthesises it, which then never holds the whole mesh) or to keep: its
+ * positions, triangles, uvs, per-vertex properties and, for a block, where it
+ * comes from.  Writes *size; with dst NULL only *size (the bytes needed),
+ * else dst (caller-owned, capacity bytes) receives them.  Errors:
+ * BUFFER_TOO_SMALL.  Thread safe. */
+CPC_API cpc_result cpc_mesh_pack(cpc_mesh mesh, void* dst, size_t capacity, size_t* size);
+
+/* The mesh of bytes from cpc_mesh_pack (of this library version), the same
+ * as the one packed: the same textures, blocks included.  src is borrowed.
+ * Errors: FILE_FORMAT (not such bytes, or parts that disagree: the message
+ * says which), and those of cpc_mesh_create. */
+CPC_API cpc_result cpc_mesh_unpack(cpc_context context, const void* src, size_t size, cpc_mesh* mesh);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -176,8 +176,8 @@ LoadedMesh load(cpc_context loader, const Workload& w) {
 // One engine on one path: the first call on a fresh context, then the best of `repeat` warm ones.
 struct Timing {
     cpc_field_report warm{};   // the fastest warm run's report
-    double warm_seconds = 1e300;  // its cpc_synthesize, wall clock
-    double first_seconds = 0;     // the first cpc_synthesize on a fresh context, wall clock
+    double warm_seconds = 1e300;  // its cpc_field_synthesize, wall clock
+    double first_seconds = 0;     // the first cpc_field_synthesize on a fresh context, wall clock
     double first_upload = 0, context_seconds = 0, peak_mib = 0;
 };
 
@@ -185,7 +185,7 @@ double timed_synthesis(cpc_context ctx, cpc_mesh mesh, const cpc_params& p, cpc_
     reset_peak_memory();
     cpc_field field = nullptr;
     const auto t0 = std::chrono::steady_clock::now();
-    check(cpc_synthesize(ctx, mesh, &p, &field));
+    check(cpc_field_synthesize(ctx, mesh, &p, &field));
     const double seconds = seconds_since(t0);
     peak = std::max(peak, peak_memory_mib());
     cpc_field_report_init(&report);
@@ -319,7 +319,7 @@ void report_scaling(const Options& o, const std::vector<EngineSpec>& engines, co
 nlohmann::json report_blocks(const Options& o, const LoadedMesh& m, const cpc_params& p) {
     nlohmann::json out = nlohmann::json::array();
     double reach = 0;
-    check(cpc_params_reach(m.mesh, &p, &reach));
+    check(cpc_params_get_reach(&p, m.mesh, &reach));
     if (!o.json)
         std::printf("  blocks with a halo of the reach %.4g: %6s %14s %10s %16s\n", reach, "count", "largest block",
                     "of whole", "most halo sent");

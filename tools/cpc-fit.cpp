@@ -2,7 +2,7 @@
 // cpc-fit: the cascade that made a texture.  Reads a per-vertex scalar of a
 // mesh (cpc-bake's lnq or q, or any PLY vertex property) or a grey image (an
 // EXR channel, an 8- or 16-bit PNG) and reports the law, c, l, L and the law's
-// parameters with standard errors (cpc_fit), and writes them as a preset that
+// parameters with standard errors (cpc_mesh_fit), and writes them as a preset that
 // cpc-bake --preset reads.  With --fit-exponent, the values are a monotone
 // map of Q (ln Q = a ln(value) + b) and a is fitted too.  A user of cpc.h only.
 //
@@ -162,7 +162,7 @@ cpc_fit_value fit_exponent(const Input& in, cpc_fit_options options, double s, c
         x[v] = a * (options.quantity == CPC_QUANTITY_Q ? std::log(in.values[v]) : in.values[v]);
     options.quantity = CPC_QUANTITY_LNQ;
     cpc_fit_report_init(&report);
-    check(cpc_fit(in.mesh, x.data(), x.size(), &options, &report));
+    check(cpc_mesh_fit(in.mesh, x.data(), x.size(), &options, &report));
     return {a, 0.5 * a * slope.se / slope.value};
 }
 
@@ -230,7 +230,7 @@ int main(int argc, char** argv) {
         options.metric = metrics.at(metric_name);
         cpc_fit_report report;
         cpc_fit_report_init(&report);
-        check(cpc_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
+        check(cpc_mesh_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
         const cpc_fit_value a = exponent_s > 0 ? fit_exponent(in, options, exponent_s, report) : cpc_fit_value{1, 0};
         if (json)
             std::cout << report_json(report, a, path).dump(2) << std::endl;

@@ -96,8 +96,7 @@ const char* cpc_result_message(cpc_result result) {
 }
 
 static cpc_context_options default_context_options() {
-    cpc_context_options o{};
-    o.size = sizeof(o);
+    cpc_context_options o = cpc::api::sized<cpc_context_options>();
     o.engine = CPC_ENGINE_AUTO;
     o.threads = 0;
     o.device_index = -1;
@@ -107,10 +106,7 @@ static cpc_context_options default_context_options() {
 }
 
 cpc_result cpc_context_options_init(cpc_context_options* options) {
-    CPC_BEGIN
-    cpc::api::require_handle(options, "options");
-    *options = default_context_options();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_context_options(), "options");
 }
 
 cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* context) {
@@ -186,7 +182,7 @@ cpc_result cpc_context_describe(cpc_context context, const char** text) {
     CPC_END(context)
 }
 
-cpc_result cpc_device_count(size_t* count) {
+cpc_result cpc_device_get_count(size_t* count) {
     CPC_BEGIN
     cpc::api::require_handle(count, "count");
     *count = cpc::ocl::list_devices().size();
@@ -194,11 +190,7 @@ cpc_result cpc_device_count(size_t* count) {
 }
 
 cpc_result cpc_device_info_init(cpc_device_info* info) {
-    CPC_BEGIN
-    cpc::api::require_handle(info, "info");
-    *info = cpc_device_info{};
-    info->size = sizeof(*info);
-    CPC_END(nullptr)
+    return cpc::api::init_struct(info, cpc::api::sized<cpc_device_info>(), "info");
 }
 
 cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
@@ -208,8 +200,7 @@ cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "device " + std::to_string(index) + " does not exist (" +
                                                    std::to_string(devices.size()) + " found)");
     const auto& d = devices[index];
-    cpc_device_info out{};
-    out.size = sizeof(out);
+    cpc_device_info out = cpc::api::sized<cpc_device_info>();
     std::snprintf(out.name, sizeof out.name, "%s", d.name.c_str());
     std::snprintf(out.platform, sizeof out.platform, "%s", d.platform_name.c_str());
     std::snprintf(out.driver, sizeof out.driver, "%s", d.driver_version.c_str());
@@ -221,7 +212,7 @@ cpc_result cpc_device_get_info(size_t index, cpc_device_info* info) {
 
 const char* cpc_last_error(void) { return cpc_context_last_error(nullptr); }
 
-cpc_result cpc_context_engine_name(cpc_context context, const char** name) {
+cpc_result cpc_context_get_engine_name(cpc_context context, const char** name) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");
     cpc::api::require_handle(name, "name");

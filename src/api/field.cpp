@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc_params, cpc_synthesize and cpc_field_*: from parameters to a texture.
+// cpc_params, cpc_field_synthesize and cpc_field_*: from parameters to a texture.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -208,13 +208,10 @@ cpc::MeshData displaced_mesh(const cpc::MeshData& mesh, const std::vector<double
 extern "C" {
 
 cpc_result cpc_params_init(cpc_params* params) {
-    CPC_BEGIN
-    cpc::api::require_handle(params, "params");
-    *params = default_params();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(params, default_params(), "params");
 }
 
-cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
+cpc_result cpc_field_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, cpc_field* field) {
     CPC_BEGIN
     const auto t0 = std::chrono::steady_clock::now();
     cpc::api::require_handle(context, "context");
@@ -227,7 +224,7 @@ cpc_result cpc_synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* 
     CPC_END(context)
 }
 
-cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params, double correlation,
+cpc_result cpc_field_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc_params* params, double correlation,
                                    size_t count, cpc_field* fields) {
     CPC_BEGIN
     const auto t0 = std::chrono::steady_clock::now();
@@ -286,7 +283,7 @@ cpc_result cpc_synthesize_channels(cpc_context context, cpc_mesh mesh, const cpc
     for (size_t i = 0; i < count; ++i) fields[i] = made[i].release();
     CPC_END(context)
 }
-cpc_result cpc_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params, uint32_t share_index,
+cpc_result cpc_field_synthesize_share(cpc_context context, cpc_mesh mesh, const cpc_params* params, uint32_t share_index,
                                 uint32_t share_count, int64_t* sums, size_t capacity, cpc_field_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");
@@ -333,7 +330,7 @@ cpc_result cpc_field_create_from_sums(cpc_mesh mesh, const cpc_params* params, c
     CPC_END(nullptr)
 }
 
-cpc_result cpc_params_reach(cpc_mesh mesh, const cpc_params* params, double* out) {
+cpc_result cpc_params_get_reach(const cpc_params* params, cpc_mesh mesh, double* out) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     cpc::api::require_handle(out, "reach");
@@ -352,7 +349,7 @@ cpc_result cpc_field_destroy(cpc_field* field) {
     CPC_END(nullptr)
 }
 
-cpc_result cpc_field_vertex_count(cpc_field field, size_t* count) {
+cpc_result cpc_field_get_vertex_count(cpc_field field, size_t* count) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(count, "count");
@@ -373,10 +370,7 @@ cpc_result cpc_field_get(cpc_field field, int32_t quantity, int32_t type, void* 
 }
 
 cpc_result cpc_field_stats_init(cpc_field_stats* stats) {
-    CPC_BEGIN
-    cpc::api::require_handle(stats, "stats");
-    *stats = kEmptyStats;
-    CPC_END(nullptr)
+    return cpc::api::init_struct(stats, kEmptyStats, "stats");
 }
 
 cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stats* stats) {
@@ -413,7 +407,7 @@ cpc_result cpc_field_get_stats(cpc_field field, int32_t quantity, cpc_field_stat
     CPC_END(nullptr)
 }
 
-cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, double* value) {
+cpc_result cpc_field_get_percentile(cpc_field field, int32_t quantity, double p, double* value) {
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(value, "value");
@@ -425,26 +419,17 @@ cpc_result cpc_field_percentile(cpc_field field, int32_t quantity, double p, dou
 }
 
 cpc_result cpc_field_report_init(cpc_field_report* report) {
-    CPC_BEGIN
-    cpc::api::require_handle(report, "report");
-    *report = cpc_field_report{};
-    report->size = sizeof(*report);
-    report->engine = "";
-    CPC_END(nullptr)
+    cpc_field_report empty = cpc::api::sized<cpc_field_report>();
+    empty.engine = "";
+    return cpc::api::init_struct(report, empty, "report");
 }
 
 cpc_result cpc_field_get_report(cpc_field field, cpc_field_report* report) {
-    CPC_BEGIN
-    cpc::api::require_handle(field, "field");
-    cpc::api::write_struct(report, field->report, "report");
-    CPC_END(nullptr)
+    return cpc::api::get_struct(field, "field", report, "report", [&] { return field->report; });
 }
 
 cpc_result cpc_displace_options_init(cpc_displace_options* options) {
-    CPC_BEGIN
-    cpc::api::require_handle(options, "options");
-    *options = default_displace_options();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_displace_options(), "options");
 }
 
 cpc_result cpc_field_displace(cpc_field field, const cpc_displace_options* options, cpc_field* displaced) {
@@ -474,14 +459,10 @@ cpc_result cpc_field_get_mesh(cpc_field field, cpc_mesh* mesh) {
 }
 
 cpc_result cpc_theory_init(cpc_theory* theory) {
-    CPC_BEGIN
-    cpc::api::require_handle(theory, "theory");
-    *theory = cpc_theory{};
-    theory->size = sizeof(*theory);
-    CPC_END(nullptr)
+    return cpc::api::init_struct(theory, cpc::api::sized<cpc_theory>(), "theory");
 }
 
-cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory) {
+cpc_result cpc_params_get_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory* theory) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
@@ -500,7 +481,7 @@ cpc_result cpc_params_theory(const cpc_params* params, cpc_mesh mesh, cpc_theory
     CPC_END(nullptr)
 }
 
-cpc_result cpc_params_tau(const cpc_params* params, double q, double* tau) {
+cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau) {
     CPC_BEGIN
     cpc::api::require_handle(tau, "tau");
     const cpc_params p = cpc::api::read_struct(params, default_params(), "params");
@@ -528,10 +509,7 @@ static cpc_ply_options default_ply_options() {
 }
 
 cpc_result cpc_ply_options_init(cpc_ply_options* options) {
-    CPC_BEGIN
-    cpc::api::require_handle(options, "options");
-    *options = default_ply_options();
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_ply_options(), "options");
 }
 
 }  // extern "C"

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc_fit and the grey-image mesh: the inverse problem at the C boundary.
+// cpc_mesh_fit and the grey-image mesh: the inverse problem at the C boundary.
 #include <cmath>
 #include <cstdio>
 
@@ -10,8 +10,7 @@
 namespace {
 
 cpc_fit_options default_fit_options() {
-    cpc_fit_options o{};
-    o.size = sizeof(o);
+    cpc_fit_options o = cpc::api::sized<cpc_fit_options>();
     o.quantity = CPC_QUANTITY_LNQ;
     o.metric = CPC_METRIC_FMM;
     o.samples = 1500;
@@ -77,18 +76,14 @@ void fill_report(const cpc::fit::FitResult& r, cpc_fit_report& out) {
 extern "C" {
 
 cpc_result cpc_fit_options_init(cpc_fit_options* options) {
-    CPC_BEGIN
-    cpc::api::fill(options, default_fit_options(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, default_fit_options(), "options");
 }
 
 cpc_result cpc_fit_report_init(cpc_fit_report* report) {
-    CPC_BEGIN
-    cpc::api::fill(report, cpc::api::sized<cpc_fit_report>(), "report");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(report, cpc::api::sized<cpc_fit_report>(), "report");
 }
 
-cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
+cpc_result cpc_mesh_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_fit_options* options,
                    cpc_fit_report* report) {
     CPC_BEGIN
     cpc::api::require_handle(mesh, "mesh");
@@ -117,14 +112,14 @@ cpc_result cpc_fit(cpc_mesh mesh, const double* values, size_t count, const cpc_
     CPC_END(nullptr)
 }
 
-cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* params) {
+cpc_result cpc_fit_report_get_params(const cpc_fit_report* report, cpc_params* params) {
     CPC_BEGIN
     const cpc_fit_report r = cpc::api::read_struct(report, cpc::api::sized<cpc_fit_report>(), "report");
     cpc::api::require_handle(params, "params");
     cpc_params p;
     cpc_params_init(&p);
     if (!(r.L.value > r.l.value && r.l.value > 0 && r.c.value > 0))
-        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the report holds no fitted model (run cpc_fit first)");
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the report holds no fitted model (run cpc_mesh_fit first)");
     p.law = r.law;
     p.c = r.c.value;
     p.l = r.l.value, p.l_unit = CPC_UNIT_ABSOLUTE;
@@ -140,9 +135,7 @@ cpc_result cpc_fit_report_params(const cpc_fit_report* report, cpc_params* param
 }
 
 cpc_result cpc_image_read_options_init(cpc_image_read_options* options) {
-    CPC_BEGIN
-    cpc::api::fill(options, cpc::api::sized<cpc_image_read_options>(), "options");
-    CPC_END(nullptr)
+    return cpc::api::init_struct(options, cpc::api::sized<cpc_image_read_options>(), "options");
 }
 
 cpc_result cpc_mesh_create_from_image(cpc_context context, const char* path, const cpc_image_read_options* options,
