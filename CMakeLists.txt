@@ -48,73 +48,124 @@ add_custom_command(
   DEPENDS ${CPC_KERNELS} ${CMAKE_CURRENT_SOURCE_DIR}/kernels/embed.cmake
   COMMENT "Embedding OpenCL kernels")
 
-# The library's code, compiled once: linked into libcpc.so and, for white-box
-# tests of the internals, straight into the test program.
-add_library(cpc_core OBJECT
-  src/api/context.cpp
-  src/api/mesh.cpp
-  src/api/field.cpp
-  src/api/atlas.cpp
-  src/api/clients.cpp
+# The library's code as modules, one static library each, whose links encode the layering
+# (ARCHITECTURE.md): a module sees its own headers and those of the modules it links, and no
+# others, so an include against the layers fails to build.  Each module's headers are staged
+# as <build>/modules/<name>/<name>, a link to src/<name>; src/ itself is on no include path.
+# libcpc.so is the modules' objects together; the white-box tests link the modules they test.
+set(CPC_MODULES)
+function(cpc_module name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "SOURCES;DEPENDS;LIBRARIES")
+  set(stage ${CMAKE_CURRENT_BINARY_DIR}/modules/${name})
+  file(MAKE_DIRECTORY ${stage})
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/src/${name} ${stage}/${name} SYMBOLIC)
+  if(arg_SOURCES)
+    add_library(cpc_${name} STATIC ${arg_SOURCES})
+    target_include_directories(cpc_${name} PUBLIC ${stage})
+    target_link_libraries(cpc_${name} PUBLIC ${arg_DEPENDS} ${arg_LIBRARIES})
+    target_compile_definitions(cpc_${name} PRIVATE CPC_BUILDING_LIBRARY)
+    # The shared process code must round exactly as OpenCL does with FP_CONTRACT OFF.
+    target_compile_options(cpc_${name} PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
+    set_target_properties(cpc_${name} PROPERTIES
+      POSITION_INDEPENDENT_CODE ON
+      CXX_VISIBILITY_PRESET hidden
+      VISIBILITY_INLINES_HIDDEN ON)
+    set(CPC_MODULES ${CPC_MODULES} cpc_${name} PARENT_SCOPE)
+  else()  # headers only
+    add_library(cpc_${name} INTERFACE)
+    target_include_directories(cpc_${name} INTERFACE ${stage})
+    target_link_libraries(cpc_${name} INTERFACE ${arg_DEPENDS} ${arg_LIBRARIES})
+  endif()
+endfunction()
+
+# Below everything: errors, threads, random numbers, the kernels' shared C code, the public
+# header's types.
+cpc_module(util LIBRARIES Threads::Threads)
+target_include_directories(cpc_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/include ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_compile_definitions(cpc_util INTERFACE CL_TARGET_OPENCL_VERSION=120)
+
+cpc_module(mesh DEPENDS cpc_util LIBRARIES OpenMeshCore PkgConfig::XXHASH SOURCES
   src/mesh/mesh_data.cpp
+  src/mesh/corner_angles.cpp
+  src/mesh/differential.cpp
   src/mesh/generators.cpp
   src/mesh/loader.cpp
   src/mesh/file_checks.cpp
   src/mesh/ply_reader.cpp
   src/mesh/maps.cpp
+  src/mesh/blocks.cpp
+  src/mesh/pack.cpp
+)
+cpc_module(process DEPENDS cpc_util SOURCES
   src/process/law.cpp
   src/process/cascade.cpp
+)
+cpc_module(geodesic DEPENDS cpc_mesh cpc_util SOURCES
   src/geodesic/bounded_front.cpp
-  src/geodesic/corner_angles.cpp
+)
+cpc_module(engine DEPENDS cpc_geodesic cpc_process cpc_mesh cpc_util SOURCES
   src/engine/reference_engine.cpp
   src/engine/orientation.cpp
   src/engine/multi_engine.cpp
-  src/mesh/blocks.cpp
-  src/mesh/pack.cpp
-  src/mesh/normals.cpp
-  src/opencl/runtime.cpp
-  src/opencl/program.cpp
-  src/opencl/opencl_engine.cpp
-  ${CPC_KERNELS_CPP}
+)
+cpc_module(io DEPENDS cpc_mesh cpc_util LIBRARIES PNG::PNG TinyGLTF::TinyGLTF OpenEXR::OpenEXR SOURCES
   src/io/atomic_file.cpp
   src/io/colormap.cpp
   src/io/ply_writer.cpp
   src/io/obj_writer.cpp
   src/io/png_writer.cpp
   src/io/gltf_writer.cpp
+)
+cpc_module(opencl DEPENDS cpc_engine cpc_io cpc_util LIBRARIES OpenCL::OpenCL SOURCES
+  src/opencl/runtime.cpp
+  src/opencl/program.cpp
+  src/opencl/opencl_engine.cpp
+  ${CPC_KERNELS_CPP}
+)
+cpc_module(bake DEPENDS cpc_engine cpc_geodesic cpc_io cpc_process cpc_mesh cpc_util
+  LIBRARIES Eigen3::Eigen OpenEXR::OpenEXR SOURCES
   src/bake/uv_islands.cpp
   src/bake/atlas.cpp
   src/bake/texel_map.cpp
   src/bake/bake.cpp
   src/bake/exr_writer.cpp
   src/bake/preview.cpp
-  src/api/fit.cpp
+)
+cpc_module(fit DEPENDS cpc_geodesic cpc_io cpc_mesh cpc_util LIBRARIES PNG::PNG OpenEXR::OpenEXR SOURCES
   src/fit/disk_covariance.cpp
   src/fit/laws.cpp
   src/fit/sampling.cpp
   src/fit/fit.cpp
   src/fit/image_input.cpp
 )
-target_include_directories(cpc_core
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_BINARY_DIR}/generated/include ${CMAKE_CURRENT_SOURCE_DIR}/src
-  ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
-target_compile_definitions(cpc_core PRIVATE CPC_BUILDING_LIBRARY)
-# The shared process code must round exactly as OpenCL does with FP_CONTRACT OFF.
-target_compile_options(cpc_core PRIVATE -Wall -Wextra -Wno-unused-parameter -ffp-contract=off)
+# The C boundary, over all of them; nothing depends on it but the shared library.
+cpc_module(api DEPENDS cpc_bake cpc_fit cpc_opencl cpc_engine cpc_geodesic cpc_io cpc_process cpc_mesh cpc_util
+  SOURCES
+  src/api/context.cpp
+  src/api/mesh.cpp
+  src/api/field.cpp
+  src/api/atlas.cpp
+  src/api/clients.cpp
+  src/api/fit.cpp
+)
 # The ABI check (tests/abi) reads the public types from the debug information of the C boundary.
-# Paths in it are relative to the source tree, so the baseline is the same on every machine.
-set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp src/api/atlas.cpp src/api/clients.cpp PROPERTIES
-  COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
-set_source_files_properties(src/api/fit.cpp PROPERTIES COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.")
-target_compile_definitions(cpc_core PUBLIC CL_TARGET_OPENCL_VERSION=120)
-target_link_libraries(cpc_core PUBLIC OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
-  Eigen3::Eigen PkgConfig::XXHASH TinyGLTF::TinyGLTF)
-set_target_properties(cpc_core PROPERTIES
-  POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden
-  VISIBILITY_INLINES_HIDDEN ON)
+# Paths in it are relative to the source tree, so the baseline is the same on every machine
+# (the staged headers map back to src/ first; ccache's base_dir writes them relative).
+set(cpc_debug_maps)
+foreach(m util mesh process geodesic engine io opencl bake fit api)
+  file(RELATIVE_PATH rel ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/src/${m})
+  list(APPEND cpc_debug_maps "-fdebug-prefix-map=${CMAKE_CURRENT_BINARY_DIR}/modules/${m}/${m}=./src/${m}"
+    "-fdebug-prefix-map=modules/${m}/${m}=${rel}")
+endforeach()
+set_source_files_properties(src/api/context.cpp src/api/mesh.cpp src/api/field.cpp src/api/atlas.cpp src/api/clients.cpp
+  src/api/fit.cpp PROPERTIES COMPILE_OPTIONS "-g;-fdebug-prefix-map=${CMAKE_CURRENT_SOURCE_DIR}=.;${cpc_debug_maps}")
+# Everything the library is made of, for executables that link the internals whole (the fuzzers).
+add_library(cpc_core INTERFACE)
+target_link_libraries(cpc_core INTERFACE cpc_api)
 
-add_library(cpc SHARED $<TARGET_OBJECTS:cpc_core>)
+list(TRANSFORM CPC_MODULES REPLACE "(.+)" "$<TARGET_OBJECTS:\\1>" OUTPUT_VARIABLE cpc_module_objects)
+add_library(cpc SHARED ${cpc_module_objects})
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>)
 target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG

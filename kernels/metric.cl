@@ -435,7 +435,7 @@ CPC_FN double cpc_fmm_seed_angle(CPC_GLOBAL const double* positions, CPC_GLOBAL 
  * corner_pairs holds, for each triangle around u (in corner_offsets' ranges),
  * its other two corners (a, b) in the triangle's order after u, and
  * corner_angles their fan angles (4 per corner), `fans` each vertex's fan's
- * signed angle, as geodesic/corner_angles.hpp lays them out.  `tie` orders
+ * signed angle, as mesh/corner_angles.hpp lays them out.  `tie` orders
  * equal distances (the vertex's input index; null: the vertex itself).
  * Fills ball[] with the vertices reached (distance < radius) and returns
  * their number.

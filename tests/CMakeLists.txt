@@ -5,30 +5,55 @@ include(Catch)
 # Real scans live beside the repository; tests that need them skip when absent.
 get_filename_component(CPC_SHARED_MESHES "${PROJECT_SOURCE_DIR}/../shared/meshes" ABSOLUTE)
 
-# White-box tests of the internals, linked with the library's objects.
-add_executable(cpc_unit_tests
-  main.cpp
-  support.cpp
-  test_mesh.cpp
+# White-box tests of the internals, grouped by the module each tests: a group compiles against
+# that module's headers and those of the modules below it, nothing else.
+set(cpc_unit_defs CPC_SHARED_MESHES="${CPC_SHARED_MESHES}" CPC_KERNELS_DIR="${PROJECT_SOURCE_DIR}/kernels"
+  CPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set(cpc_unit_groups)
+function(cpc_unit_group module)
+  add_library(cpc_unit_${module} OBJECT ${ARGN})
+  target_link_libraries(cpc_unit_${module} PRIVATE cpc_${module} Catch2::Catch2)
+  target_compile_definitions(cpc_unit_${module} PRIVATE ${cpc_unit_defs})
+  set(cpc_unit_groups ${cpc_unit_groups} cpc_unit_${module} PARENT_SCOPE)
+endfunction()
+cpc_unit_group(util
+  test_percentile.cpp
+)
+cpc_unit_group(mesh
   test_loader.cpp
+)
+cpc_unit_group(process
   test_process.cpp
+)
+cpc_unit_group(geodesic
   test_geodesic.cpp
+)
+cpc_unit_group(engine
   test_engine.cpp
   test_statistics.cpp
+  test_maps.cpp
+)
+cpc_unit_group(io
+  test_mesh.cpp
+)
+cpc_unit_group(opencl
   test_opencl.cpp
+)
+cpc_unit_group(bake
   test_atlas.cpp
   test_bake.cpp
   test_bake_io.cpp
   test_preview.cpp
-  test_maps.cpp
+)
+# These also drive the C API, on the internals they check.
+cpc_unit_group(api
   test_orientation.cpp
   test_curvature.cpp
   test_displace.cpp
-  test_percentile.cpp
 )
-target_link_libraries(cpc_unit_tests PRIVATE cpc_core Catch2::Catch2)
-target_compile_definitions(cpc_unit_tests PRIVATE CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
-  CPC_KERNELS_DIR="${PROJECT_SOURCE_DIR}/kernels" CPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(cpc_unit_tests main.cpp support.cpp)
+target_link_libraries(cpc_unit_tests PRIVATE ${cpc_unit_groups} cpc_api Catch2::Catch2)
+target_compile_definitions(cpc_unit_tests PRIVATE ${cpc_unit_defs})
 catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 
 # Black-box tests through the shared library and the CLI, as users see them.
@@ -36,7 +61,6 @@ add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cp
   test_fit.cpp)
 # OpenEXR to read the atlases back.
 target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR PNG::PNG)
-target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
   CPC_BAKE="$<TARGET_FILE:cpc-bake>"
@@ -54,6 +78,36 @@ add_test(NAME "chaos:cpc-bake killed by SIGINT, SIGTERM or SIGKILL leaves the ol
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_signals.sh $<TARGET_FILE:cpc-bake> 20 19)
 set_tests_properties("chaos:cpc-bake killed by SIGINT, SIGTERM or SIGKILL leaves the old outputs or the whole new set"
   PROPERTIES TIMEOUT 120)
+
+# The layering holds: each entry compiles one include, through the module that makes it, and
+# expects the compiler to find (allowed) or not find (forbidden) the header.
+set(cpc_layering_cases
+  "engine|engine/engine.hpp|allowed" "engine|mesh/mesh_data.hpp|allowed" "api|api/handles.hpp|allowed"
+  "mesh|engine/engine.hpp|forbidden" "geodesic|process/cascade.hpp|forbidden" "engine|opencl/runtime.hpp|forbidden"
+  "io|bake/atlas.hpp|forbidden" "bake|api/handles.hpp|forbidden" "util|mesh/mesh_data.hpp|forbidden"
+  "public|mesh/mesh_data.hpp|forbidden")
+foreach(c IN LISTS cpc_layering_cases)
+  string(REPLACE "|" ";" parts "${c}")
+  list(GET parts 0 module)
+  list(GET parts 1 header)
+  list(GET parts 2 verdict)
+  string(MAKE_C_IDENTIFIER "cpc_layering_${module}_${header}" target)
+  add_library(${target} OBJECT EXCLUDE_FROM_ALL layering/include_one.cpp)
+  target_compile_definitions(${target} PRIVATE CPC_LAYERING_HEADER="${header}")
+  if(module STREQUAL "public")  # what a black-box test or a user sees: the shared library
+    target_link_libraries(${target} PRIVATE cpc)
+  else()
+    target_link_libraries(${target} PRIVATE cpc_${module})
+  endif()
+  set(name "layering:${module} ${verdict} to include ${header}")
+  add_test(NAME "${name}" COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target ${target})
+  if(verdict STREQUAL "allowed")
+    set_tests_properties("${name}" PROPERTIES FAIL_REGULAR_EXPRESSION "No such file")
+  else()
+    set_tests_properties("${name}" PROPERTIES PASS_REGULAR_EXPRESSION "${header}: No such file or directory")
+  endif()
+  set_tests_properties("${name}" PROPERTIES RESOURCE_LOCK cpc_build_tree)
+endforeach()
 
 # The public header must be plain C99.
 add_executable(cpc_c99 c99_header.c)

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "util/error.hpp"
+#include "cpc.h"
 
 namespace cpc_test {
 
@@ -19,16 +19,6 @@ std::string shared_mesh(const std::string& name);
 // where CPC_REQUIRE_ALL is set (as .ci/run sets it) that is a failure instead, so a run that
 // lacks what the suite needs is never green.
 void cannot_run(const std::string& reason);
-
-// The result code f throws as cpc::Error, or CPC_SUCCESS.
-inline cpc_result code_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const cpc::Error& e) {
-        return e.code();
-    }
-    return CPC_SUCCESS;
-}
 
 // Makes writes past `bytes` fail (EFBIG rather than a signal) while in scope,
 // as a full disk would, so a writer meets a failure halfway through its file.

@@ -18,6 +18,7 @@
 #include "mesh/loader.hpp"
 #include "mesh/mesh_data.hpp"
 #include "support.hpp"
+#include "white_box.hpp"
 #include "util/error.hpp"
 
 using cpc::MeshData;

@@ -12,6 +12,7 @@
 
 #include "cpc.h"
 #include "engine/multipliers.hpp"
+#include "mesh/differential.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/maps.hpp"
 #include "util/kernel_code.hpp"

@@ -11,16 +11,38 @@
 #include <string>
 #include <vector>
 
-#include "api/handles.hpp"
 #include "cpc.h"
-#include "engine/orientation.hpp"
+#include "mesh/differential.hpp"
+#include "mesh/mesh_data.hpp"
 #include "support.hpp"
 
 namespace {
 
+// The field's mesh as the public API gives it: positions and triangles.
+struct Surface {
+    std::vector<double> positions;
+    std::vector<uint32_t> triangles;
+};
+
+Surface surface_of(cpc_field field) {
+    cpc_mesh mesh = nullptr;
+    REQUIRE(cpc_field_get_mesh(field, &mesh) == CPC_SUCCESS);
+    cpc_mesh_info info;
+    cpc_mesh_info_init(&info);
+    REQUIRE(cpc_mesh_get_info(mesh, &info) == CPC_SUCCESS);
+    Surface s{std::vector<double>(3 * info.vertex_count), std::vector<uint32_t>(3 * info.triangle_count)};
+    REQUIRE(cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, s.positions.data(), s.positions.size()) == CPC_SUCCESS);
+    REQUIRE(cpc_mesh_get_triangles(mesh, s.triangles.data(), s.triangles.size()) == CPC_SUCCESS);
+    cpc_mesh_destroy(&mesh);
+    return s;
+}
+
 // ln Q (or Q) normalised to [0, 1] over the vertices, as the documentation says.
 std::vector<double> heights(cpc_field field, bool q) {
-    std::vector<double> x = field->log_q;
+    size_t n = 0;
+    REQUIRE(cpc_field_vertex_count(field, &n) == CPC_SUCCESS);
+    std::vector<double> x(n);
+    REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, x.data(), x.size()) == CPC_SUCCESS);
     if (q)
         for (double& y : x) y = std::exp(y);
     double lo = INFINITY, hi = -INFINITY;
@@ -41,8 +63,10 @@ TEST_CASE("displacement: every vertex moves by amount * t along its normal, writ
     p.seed = 5;
     cpc_field field = nullptr;
     REQUIRE(cpc_synthesize(ctx, mesh, &p, &field) == CPC_SUCCESS);
-    const std::vector<double>& before = field->mesh->positions;
-    const std::vector<double> normals = cpc::vertex_normals(*field->mesh);
+    const Surface original = surface_of(field);
+    const std::vector<double>& before = original.positions;
+    const std::vector<double> normals =
+        cpc::vertex_normals(cpc::build_mesh_data(original.positions, original.triangles, {}));
     const double amount = 0.1;
     for (bool q : {false, true}) {
         INFO((q ? "Q" : "ln Q"));
@@ -53,7 +77,8 @@ TEST_CASE("displacement: every vertex moves by amount * t along its normal, writ
         cpc_field moved = nullptr;
         REQUIRE(cpc_field_displace(field, &d, &moved) == CPC_SUCCESS);
         const std::vector<double> t = heights(field, q);
-        const std::vector<double>& after = moved->mesh->positions;
+        const Surface relief = surface_of(moved);
+        const std::vector<double>& after = relief.positions;
         REQUIRE(after.size() == before.size());
         for (size_t v : {size_t(0), size_t(17), size_t(100), size_t(641)})
             for (int k = 0; k < 3; ++k)
@@ -71,7 +96,7 @@ TEST_CASE("displacement: every vertex moves by amount * t along its normal, writ
         REQUIRE(cpc_field_get(field, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, a.data(), a.size()) == CPC_SUCCESS);
         REQUIRE(cpc_field_get(moved, CPC_QUANTITY_LNQ, CPC_SCALAR_FLOAT64, b.data(), b.size()) == CPC_SUCCESS);
         CHECK(a == b);
-        CHECK(moved->mesh->triangles == field->mesh->triangles);
+        CHECK(relief.triangles == original.triangles);
         cpc_field_destroy(&moved);
     }
 
@@ -84,7 +109,7 @@ TEST_CASE("displacement: every vertex moves by amount * t along its normal, writ
     const std::string dir = cpc_test::temp_dir("displace");
     REQUIRE(cpc_field_write_ply(moved, (dir + "/m.ply").c_str(), nullptr) == CPC_SUCCESS);
     const cpc_test::Ply ply = cpc_test::read_ply(dir + "/m.ply");
-    const std::vector<double>& after = moved->mesh->positions;
+    const std::vector<double> after = surface_of(moved).positions;
     REQUIRE(ply.vertices == after.size() / 3);
     for (size_t v = 0; v < ply.vertices; ++v)
         for (int k = 0; k < 3; ++k) REQUIRE(ply.vertex_values[v][size_t(k)] == double(float(after[3 * v + k])));

@@ -20,6 +20,7 @@
 #include "mesh/loader.hpp"
 #include "mesh/pack.hpp"
 #include "support.hpp"
+#include "white_box.hpp"
 
 using cpc::MeshData;
 

@@ -11,10 +11,12 @@
 #include "engine/engine.hpp"
 #include "geodesic/bounded_dijkstra.hpp"
 #include "geodesic/bounded_front.hpp"
+#include "mesh/differential.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
 #include "mesh/maps.hpp"
 #include "support.hpp"
+#include "white_box.hpp"
 
 using cpc_test::code_of;
 

@@ -15,8 +15,10 @@
 #include "engine/engine.hpp"
 #include "engine/orientation.hpp"
 #include "geodesic/bounded_front.hpp"
+#include "mesh/differential.hpp"
 #include "mesh/generators.hpp"
 #include "support.hpp"
+#include "white_box.hpp"
 
 using cpc_test::code_of;
 

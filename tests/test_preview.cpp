@@ -19,6 +19,7 @@
 #include "io/png_writer.hpp"
 #include "mesh/generators.hpp"
 #include "support.hpp"
+#include "white_box.hpp"
 #include "util/error.hpp"
 
 namespace {

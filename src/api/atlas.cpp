@@ -18,12 +18,12 @@
 #include "io/png_writer.hpp"
 #include "util/parallel.hpp"
 #include "util/percentile.hpp"
+#include "util/timing.hpp"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using cpc::Clock;
+using cpc::seconds_since;
 
 cpc_atlas_options default_atlas_options() {
     cpc_atlas_options o{};

@@ -6,12 +6,12 @@
 #include <cmath>
 
 #include "api/boundary.hpp"
-#include "engine/orientation.hpp"
 #include "io/atomic_file.hpp"
 #include "io/colormap.hpp"
 #include "io/gltf_writer.hpp"
 #include "io/ply_writer.hpp"
 #include "io/png_writer.hpp"
+#include "mesh/differential.hpp"
 
 namespace {
 

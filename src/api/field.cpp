@@ -11,6 +11,7 @@
 #include "io/atomic_file.hpp"
 #include "io/colormap.hpp"
 #include "io/ply_writer.hpp"
+#include "mesh/differential.hpp"
 #include "mesh/maps.hpp"
 #include "util/percentile.hpp"
 

@@ -6,9 +6,9 @@
 #include <limits>
 
 #include "api/boundary.hpp"
-#include "engine/orientation.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "mesh/blocks.hpp"
+#include "mesh/differential.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
 #include "mesh/pack.hpp"

@@ -9,21 +9,16 @@
 #include "engine/multipliers.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "util/error.hpp"
+#include "util/vec3.hpp"
 
 namespace cpc::bake {
 namespace {
-
-struct Vec3 {
-    double x, y, z;
-};
 
 Vec3 position(const MeshData& mesh, uint32_t v) {
     const double* p = &mesh.positions[3 * std::size_t(v)];
     return {p[0], p[1], p[2]};
 }
 Vec3 sub(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
 
 // A triangle laid flat: corner 0 at the origin, corner 1 on the x axis.
 struct FlatTriangle {

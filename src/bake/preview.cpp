@@ -9,6 +9,7 @@
 #include "io/colormap.hpp"
 #include "util/error.hpp"
 #include "util/parallel.hpp"
+#include "util/vec3.hpp"
 
 namespace cpc::bake {
 namespace {
@@ -20,16 +21,6 @@ constexpr double kAmbient = 0.25;   // share of the colour that unlit surfaces k
 constexpr int kColourSteps = 1024;  // table of the colour map, interpolated
 constexpr double kPi = 3.14159265358979323846;
 static_assert(kBandRows % kSupersample == 0, "a band holds whole output rows");
-
-struct Vec3 {
-    double x, y, z;
-};
-
-Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 
 Vec3 normalized(Vec3 a) {
     const double length = std::sqrt(dot(a, a));

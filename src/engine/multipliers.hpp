@@ -18,6 +18,7 @@
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
 #include "util/kernel_code.hpp"
+#include "util/timing.hpp"
 
 namespace cpc {
 
@@ -98,8 +99,6 @@ uint32_t visit_multipliers(const MeshData& mesh, const Cascade& cascade, uint32_
 template <class MakeWorker>
 FieldData accumulate_multipliers(const MeshData& mesh, const Cascade& cascade, int threads, const ProgressFn& progress,
                                  const WorkShare& share, const char* engine, MakeWorker&& make_worker) {
-    using Clock = std::chrono::steady_clock;
-    const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
     const auto t0 = Clock::now();
     const std::size_t n = mesh.vertex_count();
     std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[n]());

@@ -15,41 +15,13 @@
 
 #include "engine/multipliers.hpp"
 #include "geodesic/bounded_front.hpp"
+#include "mesh/differential.hpp"
 #include "util/error.hpp"
 #include "util/parallel.hpp"
+#include "util/vec3.hpp"
 
 namespace cpc {
 namespace {
-
-struct Vec3 {
-    double x = 0, y = 0, z = 0;
-};
-
-Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-Vec3 cross(Vec3 a, Vec3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
-
-Vec3 load(const std::vector<double>& values, std::size_t i) { return {values[3 * i], values[3 * i + 1], values[3 * i + 2]}; }
-Vec3 load(const double* values) { return {values[0], values[1], values[2]}; }
-void store(std::vector<double>& values, std::size_t i, Vec3 a) {
-    values[3 * i] = a.x;
-    values[3 * i + 1] = a.y;
-    values[3 * i + 2] = a.z;
-}
-
-bool finite(Vec3 a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
-
-// A unit vector perpendicular to unit n (any unit vector when n is zero).
-Vec3 any_perpendicular(Vec3 n) {
-    const double ax = std::fabs(n.x), ay = std::fabs(n.y), az = std::fabs(n.z);
-    const Vec3 axis = ax <= ay && ax <= az ? Vec3{1, 0, 0} : ay <= az ? Vec3{0, 1, 0} : Vec3{0, 0, 1};
-    const Vec3 t = cross(n, axis);
-    const double len = norm(t);
-    return len > 0 ? (1.0 / len) * t : Vec3{1, 0, 0};
-}
 
 // a minus its component along unit n, normalised; false where (relative to
 // a) almost nothing is left, so the direction would be noise.
@@ -93,67 +65,6 @@ void check_orientation(const MeshData& mesh, const Orientation& orientation) {
 }
 
 }  // namespace
-
-std::vector<double> vertex_normals(const MeshData& mesh) {
-    std::vector<double> sums(mesh.positions.size(), 0.0);
-    for (std::size_t t = 0; t + 2 < mesh.triangles.size(); t += 3) {
-        const uint32_t* c = &mesh.triangles[t];
-        const Vec3 p0 = load(mesh.positions, c[0]);
-        // |cross| is twice the area: the area weighting for free.
-        const Vec3 w = cross(load(mesh.positions, c[1]) - p0, load(mesh.positions, c[2]) - p0);
-        for (int k = 0; k < 3; ++k) store(sums, c[k], load(sums, c[k]) + w);
-    }
-    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-        const Vec3 s = load(sums, v);
-        const double len = norm(s);
-        store(sums, v, len > 0 ? (1.0 / len) * s : Vec3{});
-    }
-    return sums;
-}
-
-std::vector<double> curvature_directions(const MeshData& mesh, bool most) {
-    const std::vector<double> normals = vertex_normals(mesh);
-    std::vector<double> out(mesh.positions.size(), 0.0);
-    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-        const Vec3 n = load(normals, v), p = load(mesh.positions, v);
-        const uint32_t begin = mesh.row_offsets[v], end = mesh.row_offsets[v + 1];
-        if (norm(n) == 0 || end - begin < 3) continue;
-        const Vec3 e1 = any_perpendicular(n), e2 = cross(n, e1);
-        // Least squares for the height over the tangent plane, h = a u^2 + b u w + c w^2:
-        // its Hessian is the shape operator in (e1, e2).
-        double m[3][3] = {}, rhs[3] = {};
-        for (uint32_t e = begin; e < end; ++e) {
-            const Vec3 d = load(mesh.positions, mesh.neighbours[e]) - p;
-            const double u = dot(d, e1), w = dot(d, e2), h = dot(d, n);
-            const double row[3] = {u * u, u * w, w * w};
-            for (int i = 0; i < 3; ++i) {
-                rhs[i] += row[i] * h;
-                for (int j = 0; j < 3; ++j) m[i][j] += row[i] * row[j];
-            }
-        }
-        const auto det3 = [](const double a[3][3]) {
-            return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-                   a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-        };
-        const double det = det3(m), scale = m[0][0] + m[1][1] + m[2][2];
-        if (!(std::fabs(det) > 1e-12 * scale * scale * scale)) continue;  // the ring does not pin a quadric
-        double coef[3];
-        for (int k = 0; k < 3; ++k) {  // Cramer's rule
-            double mk[3][3];
-            for (int i = 0; i < 3; ++i)
-                for (int j = 0; j < 3; ++j) mk[i][j] = j == k ? rhs[i] : m[i][j];
-            coef[k] = det3(mk) / det;
-        }
-        // Shape operator [[2a, b], [b, 2c]]: the eigenvector of the larger eigenvalue lies at
-        // angle theta; the bending's size is the eigenvalue's magnitude, whatever the normals' side.
-        const double a = coef[0], b = coef[1], c = coef[2];
-        const double mean = a + c, spread = std::hypot(a - c, b), theta = 0.5 * std::atan2(b, a - c);
-        const bool first_bends_most = std::fabs(mean + spread) >= std::fabs(mean - spread);
-        const double angle = first_bends_most == most ? theta : theta + 1.5707963267948966;
-        store(out, v, std::cos(angle) * e1 + std::sin(angle) * e2);
-    }
-    return out;
-}
 
 std::shared_ptr<const Orientation> make_orientation(const MeshData& mesh, const std::vector<double>& vectors,
                                                     const std::array<double, 3>& axis, double anisotropy) {

@@ -40,14 +40,6 @@ FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, cons
                               int threads, const ProgressFn& progress,
                               const WorkShare& share = WorkShare());
 
-// Principal curvature directions: per vertex the unit tangent along which the surface bends
-// most (or least), |normal curvature|, from a least-squares quadric over the one-ring in the
-// tangent plane; zero where the ring cannot fix one (fewer than three neighbours, degenerate).
-std::vector<double> curvature_directions(const MeshData& mesh, bool most);
-
-// Area-weighted unit vertex normals, 3 per vertex (zero for a vertex in no triangle).
-std::vector<double> vertex_normals(const MeshData& mesh);
-
 // A vertex the front of a multiplier reached, with its tangent coordinates
 // about the centre: along the direction there (e1) and across it (e2 = n x e1).
 struct TangentPoint {

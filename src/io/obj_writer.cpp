@@ -10,7 +10,7 @@
 #include <utility>
 
 #include "io/atomic_file.hpp"
-#include "mesh/normals.hpp"
+#include "mesh/differential.hpp"
 #include "util/error.hpp"
 
 namespace cpc {

@@ -13,7 +13,7 @@ namespace cpc {
 // corner_uvs: uv of corner k of triangle t at [6t + 2k, 6t + 2k + 2), or
 // empty for an untextured OBJ.  Writes v lines in the mesh's vertex order, one
 // vt per distinct uv (in order of first appearance), one vn per smooth fan of
-// faces at a vertex (mesh/normals.hpp: split at creases only, not at uv
+// faces at a vertex (mesh/differential.hpp: split at creases only, not at uv
 // seams), smooth shading (s 1), and f v/vt/vn (v//vn untextured) per triangle.
 // Numbers are written in full double precision.  With a texture name, first
 // writes obj_path with .mtl in place of its extension (material "cpc", map_Kd

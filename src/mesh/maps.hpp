@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Per-vertex maps from the mesh itself, for parameters that vary over the
 // surface: height along an axis, distance from a point, a scalar the file
-// carried, or the mean curvature.  Each is normalised to [0, 1] over the used vertices and
+// carried, or the mean curvature (mesh/differential.hpp).  Each is normalised to [0, 1] over the used vertices and
 // stretched to [low, high].
 #pragma once
 
@@ -29,16 +29,5 @@ std::vector<double> make_map(const MeshData& mesh, const MapSpec& spec);
 // A per-vertex scalar of the file, as read.  Throws INVALID_PARAMETER naming
 // the properties the mesh has when it has no such one.
 const std::vector<double>& vertex_property(const MeshData& mesh, const std::string& name);
-
-// Signed mean curvature H per vertex (1/R on a sphere of radius R, positive
-// where the surface bends away from its normals), from the cotangent
-// Laplacian of the positions over the vertex's mixed Voronoi area; 0 at
-// vertices without area.  Meshes oriented inside out give the opposite sign.
-std::vector<double> mean_curvature(const MeshData& mesh);
-
-// Gaussian curvature K per vertex (1/R^2 on a sphere of radius R): the angle
-// defect over the mixed Voronoi area; 0 on boundaries, at non-manifold
-// vertices and at vertices without area.
-std::vector<double> gaussian_curvature(const MeshData& mesh);
 
 }  // namespace cpc

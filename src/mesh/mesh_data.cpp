@@ -8,7 +8,7 @@
 #include <numeric>
 #include <string>
 
-#include "geodesic/corner_angles.hpp"
+#include "mesh/corner_angles.hpp"
 #include "util/error.hpp"
 #include "util/union_find.hpp"
 

@@ -57,7 +57,7 @@ struct MeshData {
     std::vector<uint8_t> used;          // 1 if the vertex is in at least one triangle
     std::vector<uint32_t> corner_offsets;  // non-degenerate triangles around v: [corner_offsets[v], corner_offsets[v+1])
     std::vector<uint32_t> corner_pairs;    // for each (input order), its other two corners in its order after v, at 2c
-    std::vector<float> corner_angles;      // the fans the fmm front unfolds in (geodesic/corner_angles.hpp)
+    std::vector<float> corner_angles;      // the fans the fmm front unfolds in (mesh/corner_angles.hpp)
     std::map<std::string, std::vector<double>> vertex_properties;  // other per-vertex scalars of the file
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches

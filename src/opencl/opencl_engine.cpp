@@ -18,6 +18,7 @@
 #include "opencl/kernel_sources.hpp"
 #include "opencl/program.hpp"
 #include "util/error.hpp"
+#include "util/timing.hpp"
 
 #ifdef __linux__
 #include <sys/mman.h>
@@ -26,8 +27,6 @@
 namespace cpc {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 using ocl::check;
 

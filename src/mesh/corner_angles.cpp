@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "geodesic/corner_angles.hpp"
+#include "mesh/corner_angles.hpp"
 
 #include <cmath>
 
