@@ -8,9 +8,6 @@
 #include "util/vec3.hpp"
 
 namespace cpc {
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 std::vector<double> vertex_normals(const MeshData& mesh) {
     std::vector<double> sums(mesh.positions.size(), 0.0);
@@ -169,9 +166,10 @@ CornerNormals crease_normals(const MeshData& m, double crease_degrees) {
     return out;
 }
 
-
 // Curvatures.
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 // One triangle's corners: the edge opposite each, the cotangent and the angle there.
 struct Corners {
