@@ -276,7 +276,7 @@ TEST_CASE("the entry point refuses bad inputs with the parameter named", "[engin
 #include <filesystem>
 #include <fstream>
 
-#include "engine/auto_engine.hpp"
+#include "opencl/auto_engine.hpp"
 #include "support.hpp"
 
 TEST_CASE("auto runs each synthesis on the engine whose measured line is lower for its metric and size, "

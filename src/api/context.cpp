@@ -4,7 +4,7 @@
 #include <thread>
 
 #include "api/boundary.hpp"
-#include "engine/auto_engine.hpp"
+#include "opencl/auto_engine.hpp"
 #include "opencl/runtime.hpp"
 
 namespace cpc::api {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/multipliers.hpp"
+#include "mesh/differential.hpp"
 #include "mesh/maps.hpp"
 #include "util/error.hpp"
 

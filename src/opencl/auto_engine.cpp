@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The auto engine: per synthesis, the engine whose measured speed line is
 // lower at the synthesis's expected vertex updates.
-#include "engine/auto_engine.hpp"
+#include "opencl/auto_engine.hpp"
 
 #include <sys/stat.h>
 
