@@ -5,7 +5,8 @@
  * vertices).  Compiled twice, after fronts.cl: with CPC_ITEM_PRIVATE defined
  * the front's table is a private array of CPC_PRIVATE_CAPACITY entries (a
  * power of two from the host) and the kernel is fronts_item_private; without
- * it, the table is in global scratch and the kernel is fronts_item_global.
+ * it, the table is in global scratch and the kernel is fronts_item_global;
+ * that pass also builds fronts_item_metric, the fmm and euclidean fronts.
  */
 #ifndef CPC_FRONTS_CL
 #include "fronts.cl"
@@ -157,6 +158,91 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
     }
     cpc_atomic_add64(updates, (ulong)size);
 }
+
+#ifndef CPC_ITEM_PRIVATE
+/*
+ * fmm and euclidean fronts, one per work-item.  Their updates (metric.cl, the
+ * reference's own code) keep state per vertex of the mesh, for which a table
+ * cannot stand in, so each work-item is a worker holding that state for the
+ * whole mesh, stamped (valid where stamps[v] is the worker's current front:
+ * nothing is cleared between fronts).  Workers take items (item k is
+ * order[k], or k where order is null), CPC_ITEM_GRAB at a time, from a shared
+ * counter and draw their multipliers on the spot; a front is the reference's
+ * whichever worker runs it, and its fixed-point sums are added atomically, so
+ * the texture does not depend on who takes what.  Per worker
+ * (cpc_item_metric_words(n) uints): carried sources (3n doubles), heap keys
+ * (n ulongs), stamps, dist, heap positions, heap vertices, the ball and the
+ * chords (n uints each), the beams' limits (4n floats) and the last stamp
+ * (two uints).  The first launch (fresh) clears the stamps; the rest is
+ * written before it is read.  totals[0] counts vertex updates, totals[1]
+ * multipliers.
+ */
+#define CPC_ITEM_GRAB 4u
+CPC_INLINE ulong cpc_item_metric_words(const uint n) { return 18ul * n + 2ul; }
+
+__kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
+void fronts_item_metric(const uint workers, const int fresh, const uint first, const uint last, __global uint* next,
+                        const int metric,
+                        const uint n, const int surface, const ulong seed, const double inv_l2, const double span,
+                        const int law, __constant const double* law_p, __global const uint* order,
+                        __global const uint* counts, __global const uint* keys, __global const double* positions,
+                        __global const uint* triangles, __global const uint* row_offsets,
+                        __global const cpc_edge* adjacency, __global const uint* corner_offsets,
+                        __global const uint* corner_pairs, __global const float* corner_angles,
+                        __global const uint* tie, const int pattern, __global uint* scratch, __global long* sums,
+                        __global ulong* totals) {
+    if (get_global_id(0) >= workers) return;
+    __global uint* mine = scratch + get_global_id(0) * cpc_item_metric_words(n);
+    __global double* src = (__global double*)mine;
+    __global ulong* heap_key = (__global ulong*)(mine + 6ul * n);
+    __global uint* stamps = mine + 8ul * n;
+    __global float* dist = (__global float*)(mine + 9ul * n);
+    __global int* pos = (__global int*)(mine + 10ul * n);
+    __global uint* heap_vert = mine + 11ul * n;
+    __global uint* ball = mine + 12ul * n;
+    __global float* chord = (__global float*)(mine + 13ul * n);
+    __global float* limits = (__global float*)(mine + 14ul * n);
+    __global const float* fans = corner_angles + 4ul * corner_offsets[n];
+    __global uint* last_stamp = mine + 18ul * n;
+    if (fresh) {
+        for (uint v = 0; v < n; ++v) stamps[v] = 0u;
+        *last_stamp = 0u;
+    }
+    uint stamp = *last_stamp; /* fewer than 2^31 multipliers: it never wraps */
+    ulong my_updates = 0, my_multipliers = 0;
+    for (;;) {
+        const uint begin = first + atomic_add(next, CPC_ITEM_GRAB);
+        if (begin >= last) break;
+        const uint end = last - begin < CPC_ITEM_GRAB ? last : begin + CPC_ITEM_GRAB;
+        for (uint k = begin; k < end; ++k) {
+            const uint item = order ? order[k] : k;
+            const uint count = counts[item];
+            for (uint j = 0; j < count; ++j) {
+                cpc_seeds s;
+                float r, ir, lw;
+                cpc_draw_item(surface, item, j, seed, inv_l2, span, law, law_p, positions, triangles, keys, &s, &r,
+                              &ir, &lw);
+                ++stamp;
+                const uint size =
+                    metric == KC_METRIC_FMM
+                        ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, tie, &s, r,
+                                        stamp, stamps, dist, chord, pos, src, limits, heap_key, heap_vert, ball)
+                        : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, r,
+                                              stamp, stamps, dist, ball);
+                for (uint i = 0; i < size; ++i) {
+                    const uint v = ball[i];
+                    cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir)));
+                }
+                my_updates += size;
+            }
+            my_multipliers += count;
+        }
+    }
+    *last_stamp = stamp;
+    cpc_atomic_add64(&totals[0], my_updates);
+    cpc_atomic_add64(&totals[1], my_multipliers);
+}
+#endif /* !CPC_ITEM_PRIVATE */
 
 #undef CPC_IS
 #undef CPC_ITEM_NAME

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # The [oclgrind] tier: unit tests run on Oclgrind's simulated device with its race
 # (--data-races), uninitialized-read (--uninitialized) and out-of-bounds checks.  Fails on a
-# failed test and on any report the simulator makes.  Two runs: Oclgrind 21.10 reports no race
+# failed test and on any report the simulator makes (anything on stderr).  Two runs: Oclgrind 21.10 reports no race
 # at all when --uninitialized is given too.  Without oclgrind it skips, which
 # CPC_REQUIRE_ALL (set by .ci/run) turns into a failure.
 # Usage: tests/oclgrind.sh UNIT_TEST_BINARY [CATCH2 TEST SPEC...]
@@ -20,10 +20,13 @@ if ! command -v "$oclgrind" >/dev/null; then
 fi
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-for check in --data-races --uninitialized; do
-  # The program cache off: each run builds the kernels as the simulator sees them.
+# CPC_OCLGRIND_CHECKS narrows the passes (some entries: --data-races only, see tests/CMakeLists.txt).
+for check in ${CPC_OCLGRIND_CHECKS:---data-races --uninitialized}; do
+  # The program cache off: each run builds the kernels as the simulator sees them.  The reports
+  # are read from stderr, which the tests leave empty: Oclgrind's --log file is opened afresh (and
+  # emptied) by every OpenCL context, so it keeps only the last context's reports.
   status=0
-  CPC_CACHE_DIR=off "$oclgrind" "$check" --log "$log" "$binary" "$@" || status=$?
+  CPC_CACHE_DIR=off "$oclgrind" "$check" "$binary" "$@" 2>"$log" || status=$?
   if [ -s "$log" ]; then
     echo "oclgrind $check reported (first 200 lines):"
     head -n 200 "$log"

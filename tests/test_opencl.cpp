@@ -146,6 +146,9 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
             CHECK(got_tables.log_q == want.log_q);
             CHECK(got_groups.vertex_updates == want.vertex_updates);
             CHECK(got_groups.log_q == want.log_q);
+            // Every metric runs on the table path's kernels, none on the reference engine.
+            CHECK(std::string(got_tables.engine) == "opencl");
+            CHECK(std::string(got_groups.engine) == "opencl");
         }
     }
 }
@@ -194,8 +197,25 @@ TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits,
         cpc::OpenCLTuning t;
         t.stamp_limit = 4;
         INFO("fmm fronts with stamps that run out");
-        CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, fmm, nullptr).log_q ==
-              cpc::make_reference_engine(2)->synthesise(m, fmm, nullptr).log_q);
+        const cpc::FieldData fmm_want = cpc::make_reference_engine(2)->synthesise(m, fmm, nullptr);
+        CHECK(cpc::make_opencl_engine(-1, t)->synthesise(m, fmm, nullptr).log_q == fmm_want.log_q);
+        // The table path's fmm workers: one (a scratch budget below a worker's state) to many,
+        // over several launches.
+        for (const uint64_t budget : {uint64_t(1), uint64_t(1) << 26}) {
+            cpc::OpenCLTuning tables;
+            tables.force_tables = true;
+            tables.work_group = 7;
+            tables.launches = 5;
+            tables.scratch_budget = budget;
+            INFO("fmm fronts on the table path, scratch budget " << budget);
+            const auto engine_tables = cpc::make_opencl_engine(-1, tables);
+            const cpc::FieldData got = engine_tables->synthesise(m, fmm, nullptr);
+            CHECK(std::string(got.engine) == "opencl");
+            CHECK(got.log_q == fmm_want.log_q);
+            CHECK(got.vertex_updates == fmm_want.vertex_updates);
+            CHECK(got.multipliers == fmm_want.multipliers);
+            CHECK(engine_tables->description().find("reference") == std::string::npos);
+        }
     }
     for (unsigned wg : {1u, 16u, 128u}) {
         cpc::OpenCLTuning t;
@@ -442,6 +462,41 @@ cpc::MeshData slice(const cpc::MeshData& m, size_t count) {
     return cpc::build_mesh_data(p, t, {});
 }
 
+// A wheel: a hub of `spokes` neighbours in `rings` rings of slightly jittered vertices, so a front
+// through the hub queues its whole first ring at once and every work-item relaxing that ring
+// offers distances to the hub and to the same neighbours in the same round.
+cpc::MeshData wheel(uint32_t spokes, uint32_t rings) {
+    std::vector<double> p = {0, 0, 0};
+    std::vector<uint32_t> t;
+    for (uint32_t i = 1; i <= rings; ++i)
+        for (uint32_t j = 0; j < spokes; ++j) {
+            const double a = 6.283185307179586 * (j + 0.2 * (i % 2)) / spokes, rad = i * (1 + 0.03 * ((i + j) % 3));
+            p.insert(p.end(), {rad * std::cos(a), rad * std::sin(a), 0.05 * ((i * j) % 4)});
+        }
+    auto at = [&](uint32_t i, uint32_t j) { return 1 + (i - 1) * spokes + j % spokes; };
+    for (uint32_t j = 0; j < spokes; ++j) t.insert(t.end(), {0, at(1, j), at(1, j + 1)});
+    for (uint32_t i = 1; i < rings; ++i)
+        for (uint32_t j = 0; j < spokes; ++j)
+            t.insert(t.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    return cpc::build_mesh_data(p, t, {});
+}
+
+// The tier's engines build the kernels in CPC_TEST_KERNEL_DIR where it is set: the mutants of
+// tools/oclgrind-mutations.sh.
+void use_test_kernels(cpc::OpenCLTuning& t) {
+    if (const char* dir = std::getenv("CPC_TEST_KERNEL_DIR"); dir && *dir) t.kernel_dir = dir;
+}
+
+// The engine's texture against the reference's, bit for bit, with its counts.
+void check_like_reference(cpc::Engine& reference, cpc::Engine& engine, const cpc::MeshData& m, const cpc::Cascade& c) {
+    const cpc::FieldData want = reference.synthesise(m, c, nullptr);
+    const cpc::FieldData got = engine.synthesise(m, c, nullptr);
+    CHECK(std::string(got.engine) == "opencl");
+    CHECK(got.multipliers == want.multipliers);
+    CHECK(got.vertex_updates == want.vertex_updates);
+    CHECK(got.log_q == want.log_q);
+}
+
 // Every table kernel with work-groups of `wg` items: the default classes (private, per-item
 // global, work-group tables from 2^10 entries), every front one per work-group (local tables up
 // to 2^8 entries, then global), and large private tables with the sums in 32-bit halves, the
@@ -465,7 +520,7 @@ void oclgrind_tier(unsigned wg) {
     }
     meshes.push_back(slice(cpc::load_mesh_file(bunny), 400));
     std::vector<cpc::OpenCLTuning> tunings(3);
-    for (cpc::OpenCLTuning& t : tunings) t.force_tables = true, t.work_group = wg;
+    for (cpc::OpenCLTuning& t : tunings) t.force_tables = true, t.work_group = wg, use_test_kernels(t);
     tunings[1].group_from_log = 6;
     tunings[1].local_log = 8;
     tunings[2].private_log = 8;
@@ -479,11 +534,67 @@ void oclgrind_tier(unsigned wg) {
             cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Cone, 40 + i);
             c.surface_centres = (i + k) % 2 == 1;
             INFO("tuning " << k << ", mesh " << i << " of " << m.vertex_count() << " vertices, work-group " << wg);
-            const cpc::FieldData want = reference->synthesise(m, c, nullptr);
-            const cpc::FieldData got = engine->synthesise(m, c, nullptr);
-            CHECK(got.multipliers == want.multipliers);
-            CHECK(got.vertex_updates == want.vertex_updates);
-            CHECK(got.log_q == want.log_q);
+            check_like_reference(*reference, *engine, m, c);
+        }
+    }
+}
+
+// The fmm or euclidean fronts of the table path (fronts_item_metric: a worker per work-item,
+// work-groups of 7) on the hub fans and 300 vertices of the shared bunny, centres on the surface
+// and at vertices.
+void oclgrind_metric(int metric) {
+    if (!on_oclgrind()) {
+        cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
+        return;
+    }
+    const std::string bunny = cpc_test::shared_mesh("bunny.obj");
+    if (bunny.empty()) {
+        cpc_test::cannot_run("no ../shared/meshes/bunny.obj");
+        return;
+    }
+    const cpc::MeshData meshes[] = {fans(), slice(cpc::load_mesh_file(bunny), 300)};
+    cpc::OpenCLTuning t;
+    t.force_tables = true;
+    t.work_group = 7;
+    use_test_kernels(t);
+    const auto engine = cpc::make_opencl_engine(-1, t);
+    const auto reference = cpc::make_reference_engine(1);
+    for (size_t i = 0; i < 2; ++i)
+        for (const bool surface : {true, false}) {
+            cpc::Cascade c = cascade_for(meshes[i], cpc::LawKind::Gamma, cpc::PatternKind::Smooth, 60 + i + metric);
+            c.metric = metric;
+            c.surface_centres = surface;
+            INFO("metric " << metric << ", mesh " << i << ", surface centres " << surface);
+            check_like_reference(*reference, *engine, meshes[i], c);
+        }
+}
+
+// Contention for the work-group fronts, which their atomics must resolve: every front one per
+// work-group of 32 items, its table a quarter of its usual size (so probes collide and tables
+// overflow), in local memory and in global scratch; on a wheel of 48 spokes, whose first ring is
+// relaxed all in one round, every item offering distances to the hub and to shared neighbours,
+// and on icosphere 3.
+void oclgrind_contention() {
+    if (!on_oclgrind()) {
+        cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
+        return;
+    }
+    const cpc::MeshData meshes[] = {wheel(48, 5), cpc::make_icosphere(1.0, 3)};
+    const auto reference = cpc::make_reference_engine(1);
+    for (const unsigned local_log : {8u, 1u}) {  // 1: below the least local table, so none
+        cpc::OpenCLTuning t;
+        t.force_tables = true;
+        t.work_group = 32;
+        t.group_from_log = 6;
+        t.local_log = local_log;
+        t.table_shrink = 2;
+        use_test_kernels(t);
+        const auto engine = cpc::make_opencl_engine(-1, t);
+        for (size_t i = 0; i < 2; ++i) {
+            cpc::Cascade c = cascade_for(meshes[i], cpc::LawKind::LogNormal, cpc::PatternKind::Cone, 70 + i);
+            c.surface_centres = i == 1;
+            INFO((local_log > 1 ? "local" : "global") << " tables, mesh " << i);
+            check_like_reference(*reference, *engine, meshes[i], c);
         }
     }
 }
@@ -501,4 +612,14 @@ TEST_CASE("the table kernels under oclgrind with work-groups of 32 give the refe
 }
 TEST_CASE("the table kernels under oclgrind with work-groups of 64 give the reference texture", "[.][oclgrind]") {
     oclgrind_tier(64);
+}
+TEST_CASE("the table kernels under oclgrind contend for slots and distances and give the reference texture",
+          "[.][oclgrind]") {
+    oclgrind_contention();
+}
+TEST_CASE("the fmm fronts of the table path under oclgrind give the reference texture", "[.][oclgrind]") {
+    oclgrind_metric(1);
+}
+TEST_CASE("the euclidean fronts of the table path under oclgrind give the reference texture", "[.][oclgrind]") {
+    oclgrind_metric(2);
 }

@@ -1,26 +1,32 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# Mutation checks of the oclgrind tier (opt-in: a build and a tier run per mutation, about
-# 30 minutes on 2 cores).  Each mutation breaks the work-group fronts (kernels/group.cl) in a
-# way PoCL's work-groups, whose items run one after another, do not notice; it is applied to a
-# copy of the tree, built, and the tier (ctest -L oclgrind) run.  Each must fail the tier; the
-# script says which check caught it: the simulator's data-race, uninitialized-value, memory or
-# barrier reports, or a texture unlike the reference's.  The unmutated copy must pass first.
-# Usage: tools/oclgrind-mutations.sh [WORK_DIR [CTEST_REGEX]]
-#   WORK_DIR (default build/mutations) holds the copy; CTEST_REGEX narrows the tier's entries.
+# Mutation checks of the oclgrind tier: each mutation breaks the work-group fronts
+# (kernels/group.cl) in a way PoCL's work-groups, whose items run one after another, do not
+# notice.  The mutant is a copy of kernels/ that the tier's engines build instead of the
+# library's own kernels (CPC_TEST_KERNEL_DIR, OpenCLTuning::kernel_dir), so no rebuild is
+# needed; the tier's contention case (work-groups of 32, every item offering a hub its distance,
+# tables too small for their balls) runs on it under tests/oclgrind.sh.  Each mutation must fail
+# it, and the script says which check caught it: Oclgrind's data-race detector, its
+# uninitialized-value or memory checks, or a texture (or count) unlike the reference engine's.
+# The unmutated copy must pass first.  Without oclgrind it skips, which CPC_REQUIRE_ALL turns
+# into a failure.
+# Usage: tools/oclgrind-mutations.sh UNIT_TEST_BINARY
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-work="${1:-$root/build/mutations}"
-only="${2:-.}"
-command -v oclgrind >/dev/null || { echo "oclgrind-mutations: oclgrind is not installed" >&2; exit 1; }
-mkdir -p "$work/src"
-tar -C "$root" --exclude=./build --exclude=./.git -cf - . | tar -C "$work/src" -xf -
-ln -sfn "$root/../shared" "$work/shared"  # the tests read ../shared beside the tree
-original="$work/group.cl.original"
-cp "$root/kernels/group.cl" "$original"
-cmake -S "$work/src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+binary="$1"
+case_name="the table kernels under oclgrind contend for slots and distances and give the reference texture"
+if ! command -v "${CPC_OCLGRIND:-oclgrind}" >/dev/null; then
+  if [ -n "${CPC_REQUIRE_ALL:-}" ]; then
+    echo "oclgrind is not installed (tools/setup.sh installs it); CPC_REQUIRE_ALL is set" >&2
+    exit 1
+  fi
+  echo "SKIP: oclgrind is not installed"
+  exit 0
+fi
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
 
-# name | python expression turning the kernel's text `s` into the mutant
+# name | python expression turning group.cl's text `s` into the mutant
 mutations=(
   "no barrier between reading the round's count and resetting it|s.replace('''        failed = shared[CPC_G_FAILED] != 0u;
         barrier(CLK_LOCAL_MEM_FENCE);
@@ -33,39 +39,43 @@ mutations=(
             t->keys[h] = v;''')"
 )
 
-# Runs the tier on the copy; prints what caught a failure ("" when it passed).
+# Runs the contention case on the kernels in $work/kernels; prints what caught a failure ("" when
+# it passed).
 run_tier() {
-  nice -n 5 cmake --build "$work/build" --target cpc_unit_tests -j "$(nproc)" >/dev/null
-  local out="$work/tier.log"
-  if ctest --test-dir "$work/build" -L oclgrind -R "$only" -j "$(nproc)" --output-on-failure >"$out" 2>&1; then
+  local out="$work/tier.log" status=0
+  CPC_TEST_KERNEL_DIR="$work/kernels" bash "$root/tests/oclgrind.sh" "$binary" "$case_name" >"$out" 2>&1 || status=$?
+  if [ "$status" = 0 ] && ! grep -q "^SKIP" "$out"; then
     echo ""
     return
   fi
   local caught=()
-  if grep -q "CL_BUILD_PROGRAM_FAILURE" "$out"; then
-    echo "nothing: the mutant does not compile (see $out)"
-    return
-  fi
+  grep -q "CL_BUILD_PROGRAM_FAILURE\|program build failed" "$out" && { echo "nothing: the mutant does not compile"; return; }
   grep -qi "data race" "$out" && caught+=("data-race detector")
-  grep -qi "uninitiali[sz]ed" "$out" && caught+=("uninitialized-value check")
-  grep -qiE "invalid (read|write)|out-of-bounds" "$out" && caught+=("memory check")
-  grep -qi "barrier" "$out" && grep -qiE "divergence|work-group divergence" "$out" && caught+=("barrier-divergence check")
+  grep -qi "uninitiali[sz]ed value" "$out" && caught+=("uninitialized-value check")
+  grep -qiE "invalid (read|write)|out-of-bounds|out of bounds" "$out" && caught+=("memory check")
+  grep -qiE "barrier divergence|work-group divergence" "$out" && caught+=("barrier-divergence check")
   grep -q "log_q == want.log_q" "$out" && caught+=("texture unlike the reference")
-  grep -qiE "vertex_updates == want|multipliers == want" "$out" && caught+=("counts unlike the reference")
-  ((${#caught[@]})) || caught+=("tier failed (see $out)")
+  grep -qE "vertex_updates == want|multipliers == want" "$out" && caught+=("counts unlike the reference")
+  ((${#caught[@]})) || caught+=("tier failed: $(tail -n 3 "$out" | tr '\n' ' ')")
   local IFS=,
-  echo "${caught[*]}"
+  echo "${caught[*]}" | sed 's/,/, /g'
 }
 
-cp "$original" "$work/src/kernels/group.cl"
+cp -r "$root/kernels" "$work/kernels"
+original="$work/group.cl.original"
+cp "$root/kernels/group.cl" "$original"
 baseline="$(run_tier)"
-[ -z "$baseline" ] || { echo "the unmutated kernels fail the tier: $baseline" >&2; exit 1; }
-echo "unmutated: the tier passes"
+if [ -n "$baseline" ]; then
+  echo "the unmutated kernels fail the contention case: $baseline" >&2
+  cat "$work/tier.log" >&2
+  exit 1
+fi
+echo "unmutated: the contention case passes"
 missed=0
 for m in "${mutations[@]}"; do
   name="${m%%|*}"
   expression="${m#*|}"
-  python3 - "$original" "$work/src/kernels/group.cl" "$expression" <<'PY'
+  python3 - "$original" "$work/kernels/group.cl" "$expression" <<'PY'
 import sys
 src, dst, expression = sys.argv[1:]
 s = open(src).read()
@@ -75,13 +85,14 @@ if mutant == s:
 open(dst, "w").write(mutant)
 PY
   caught="$(run_tier)"
-  cp "$work/tier.log" "$work/tier-$(tr -c 'a-z0-9\n' '-' <<<"$name" | head -c 40).log"
   if [ -n "$caught" ] && [ "${caught#nothing}" = "$caught" ]; then
     echo "caught: $name -- by the $caught"
+    first="$(grep -m 1 -iE "data race|uninitiali[sz]ed value|invalid (read|write)|divergence" "$work/tier.log" || true)"
+    [ -z "$first" ] || echo "  first report: $first"
   else
     echo "MISSED: $name ${caught:+($caught)}" >&2
+    head -n 40 "$work/tier.log" >&2
     missed=1
   fi
 done
-cp "$original" "$work/src/kernels/group.cl"
 exit "$missed"

@@ -78,6 +78,8 @@ struct OpenCLTuning {
                                    // fronts overflow and are rerun, class after class)
     std::string kernel_defines;    // put after the generated #defines: a device feature forced on or
                                    // off, or (tests) a kernel renamed so the driver refuses it
+    std::string kernel_dir;        // (mutation checks) the kernels' sources read from this directory
+                                   // instead of the copies built into the library
 };
 
 // Several engines as one: share i of their work runs on engine i, on its own

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <list>
 #include <numeric>
@@ -202,22 +204,27 @@ public:
         cl_ulong max_alloc = 0;
         clGetDeviceInfo(device_.device, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof max_alloc, &max_alloc, nullptr);
         scratch_budget_ = std::min<cl_ulong>(max_alloc / 2, cl_ulong(256) << 20);
+        metric_budget_ = std::min<cl_ulong>(max_alloc, cl_ulong(4) << 30);
+        units_ = units;
     }
 
     const char* name() const override { return "opencl"; }
+    // fmm and euclidean: on the dense kernel or fronts_item_metric, unless asked otherwise (or refused).
+    bool metrics_on_reference() const {
+        return tuning_.reference_for_metrics || (dense_workers_ == 0 && !fronts_item_metric_.get());
+    }
     std::string description() const override {
         return "OpenCL: " + device_.name + " (" + device_.platform_name + ")" +
                (program_from_cache_ ? ", program from cache" : "") +
-               ((dense_workers_ == 0 || tuning_.reference_for_metrics) ? "; fmm and euclidean fronts on the reference engine"
-                                                                       : "") +
+               (metrics_on_reference() ? "; fmm and euclidean fronts on the reference engine" : "") +
                refused_;
     }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
                          const WorkShare& share) override {
-        if (cascade.metric != 0 && (dense_workers_ == 0 || tuning_.reference_for_metrics)) {
-            // The table kernels walk the graph metric only; on such devices (and on
-            // CPUs when asked, see OpenCLTuning) the other metrics run on the reference engine.
+        if (cascade.metric != 0 && metrics_on_reference()) {
+            // Where the driver refused the kernels of the other metrics (and when asked, see
+            // OpenCLTuning), they run on the reference engine.
             if (!reference_) reference_ = make_reference_engine(0);
             return reference_->synthesise(mesh, cascade, progress, share);
         }
@@ -264,13 +271,14 @@ public:
         Buffer totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
         const Buffer& sums = outputs.sums;
 
-        if (dense_workers_ > 0) {
+        if (dense_workers_ > 0 || cascade.metric != 0) {
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
-            run_dense(dm, cascade, draws, items, counts, law_p, sums, totals, progress);
+            if (dense_workers_ > 0) run_dense(dm, cascade, draws, items, counts, law_p, sums, totals, progress);
+            else run_item_metric(dm, cascade, draws, items, counts, law_p, sums, totals, progress);
             out.seconds_fronts = seconds_since(t2);
-            return finish(out, dm, cascade, sums, totals, true, t0, progress);
+            return finish(out, dm, cascade, sums, totals, dense_workers_ > 0, t0, progress);
         }
 
         // Per-front tables: the multipliers drawn first, laid out along the Morton curve
@@ -405,7 +413,7 @@ private:
         cl_ulong totals_host[2] = {0, 0};
         read(totals, totals_host, sizeof totals_host);
         out.vertex_updates = totals_host[0];
-        if (input_order) out.multipliers = totals_host[1];
+        if (totals_host[1]) out.multipliers = totals_host[1];  // where the fronts drew them
         set_log_q(out, cascade);
         out.seconds_readback = seconds_since(t3);
         out.seconds_synthesis = seconds_since(t0);
@@ -462,13 +470,9 @@ private:
             dense_scratch_workers_ = workers;
             dense_layout_ = graph ? 0 : 1;
         }
-        // Launches of about 8M expected vertex updates (n pi c ln(L/l) on a plane), so progress
-        // is reported and a cancel is heard every 0.1 s or so, with few barriers where a worker
-        // waits for the other's last front (one launch for the standard 655k workload).
-        const double expected = double(n) * 3.14159265358979 * cascade.c * std::log(std::max(cascade.L / cascade.l, 1.0));
-        const uint32_t launches = std::min(std::max<uint32_t>(items, 1),
-                                           tuning_.launches ? tuning_.launches
-                                                            : uint32_t(std::clamp(expected / 8e6, 1.0, 64.0)));
+        // Few launches (launch_count), so few barriers where a worker waits for the other's last
+        // front (one launch for the standard 655k workload).
+        const uint32_t launches = launch_count(dm, cascade, items);
         try {
             run_launches(dm, cascade, draws, items, counts, law_p, sums, totals, progress, workers, words, launches);
         } catch (const Error& e) {
@@ -479,6 +483,50 @@ private:
         } catch (...) {
             dense_scratch_ = Buffer();
             throw;
+        }
+    }
+
+    // Launches of about 8M expected vertex updates (n pi c ln(L/l) on a plane), so progress is
+    // reported and a cancel is heard every 0.1 s or so.
+    uint32_t launch_count(const DeviceMesh& dm, const Cascade& cascade, uint32_t items) const {
+        const double expected =
+            double(dm.n) * 3.14159265358979 * cascade.c * std::log(std::max(cascade.L / cascade.l, 1.0));
+        return std::min(std::max<uint32_t>(items, 1),
+                        tuning_.launches ? tuning_.launches : uint32_t(std::clamp(expected / 8e6, 1.0, 64.0)));
+    }
+
+    // fmm and euclidean fronts on the table path (fronts_item_metric): workers with a whole mesh's
+    // state each, as many as the scratch budget holds, up to a work-group per compute unit.
+    void run_item_metric(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
+                         const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
+                         const ProgressFn& progress) {
+        const uint32_t n = dm.n;
+        const cl_long zero_sum = 0;
+        check(clEnqueueFillBuffer(queue_.get(), sums.get(), &zero_sum, sizeof zero_sum, 0, sizeof(cl_long) * n, 0,
+                                  nullptr, nullptr),
+              "clEnqueueFillBuffer");
+        const size_t per_worker = (18 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
+        const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
+        const cl_uint workers =
+            cl_uint(std::clamp<uint64_t>(budget / per_worker, 1, uint64_t(units_) * tuning_.work_group));
+        Buffer scratch = buffer(CL_MEM_READ_WRITE, per_worker * workers, nullptr);  // the first launch sets it up
+        const uint32_t launches = launch_count(dm, cascade, items);
+        for (uint32_t k = 0; k < launches; ++k) {
+            const cl_uint first = cl_uint(uint64_t(items) * k / launches);
+            const cl_uint last = cl_uint(uint64_t(items) * (k + 1) / launches);
+            // The items' counter, written from the host: Oclgrind counts a filled buffer as unwritten.
+            cl_uint zero = 0;
+            Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zero, &zero);
+            set_args(fronts_item_metric_, workers, cl_int(k == 0), first, last, next.get(), cl_int(cascade.metric), n, draws.surface,
+                     draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
+                     (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
+                     dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
+                     dm.corner_angles.get(), dm.input_index_buffer.get(), cl_int(cascade.pattern), scratch.get(),
+                     sums.get(), totals.get());
+            launch(fronts_item_metric_, workers);
+            if (progress && progress(std::min(0.999, double(k + 1) / launches)))
+                fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
         }
     }
 
@@ -591,12 +639,21 @@ private:
         launch(merge_sums_, dm.n);
     }
 
+    // A kernel's source: the embedded copy, or (mutation checks) the file of that name in
+    // tuning_.kernel_dir.
+    std::string kernel_text(const KernelSource& k) const {
+        if (tuning_.kernel_dir.empty()) return k.text;
+        std::ifstream in(tuning_.kernel_dir + "/" + k.name, std::ios::binary);
+        if (!in) fail(CPC_ERROR_FILE_READ, "cannot read " + tuning_.kernel_dir + "/" + k.name);
+        return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+
     // The program of the kernels this device runs (the dense fronts on CPUs, the table kernels
     // elsewhere: PoCL compiles those for seconds), its device features as generated #defines.
     void build_kernels(bool tables) {
         std::string source;
         for (const KernelSource& k : kernel_sources()) {
-            const std::string name = k.name, text = "#line 1 \"" + name + "\"\n" + k.text;
+            const std::string name = k.name, text = "#line 1 \"" + name + "\"\n" + kernel_text(k);
             // The table kernels twice: their fronts' tables in private or local memory first, then
             // in global scratch.
             const std::string first = name == "item.cl" ? "CPC_ITEM_PRIVATE" : name == "group.cl" ? "CPC_GROUP_LOCAL" : "";
@@ -625,6 +682,7 @@ private:
         fronts_item_global_ = make_kernel("fronts_item_global", false);
         fronts_group_local_ = make_kernel("fronts_group_local", false);
         fronts_group_global_ = make_kernel("fronts_group_global", false);
+        fronts_item_metric_ = make_kernel("fronts_item_metric", false);
         if (!fronts_item_global_.get() && !fronts_group_global_.get())
             fail(CPC_ERROR_DEVICE, "no table kernel with global tables on " + device_.name + refused_);
     }
@@ -811,7 +869,7 @@ private:
     bool cpu_ = false;
     std::string refused_;  // "; <kernel> refused by the driver (...)" for each kernel left out
     Kernel count_, draw_, fronts_item_private_, fronts_item_global_, fronts_group_local_, fronts_group_global_,
-        fronts_dense_, merge_sums_;
+        fronts_dense_, merge_sums_, fronts_item_metric_;
     cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
@@ -819,6 +877,8 @@ private:
     uint32_t dense_scratch_n_ = 0;
     cl_uint dense_scratch_workers_ = 0;
     cl_ulong scratch_budget_ = 0;
+    cl_ulong metric_budget_ = 0;  // bytes of fronts_item_metric's scratch: workers with a whole mesh's state each
+    cl_uint units_ = 1;
     unsigned private_log_ = 6;      // table classes up to 2^this entries keep their tables in private memory;
     unsigned group_from_log_ = 10;  // from 2^this entries they run one front per work-group,
     unsigned local_log_ = 0;        // in local memory up to 2^this entries (0: never)
