@@ -365,7 +365,8 @@ TEST_CASE("a kernel the driver refuses is reported with its log and another kern
                  {"fronts_item_private", true, ""},
                  {"fronts_item_global", true, ""},
                  {"fronts_group_local", true, ""},
-                 {"fronts_group_global", true, ""}};
+                 {"fronts_group_global", true, ""},
+                 {"fronts_item_metric", true, "fmm and euclidean fronts on the reference engine"}};
     for (const auto& k : cases) {
         cpc::OpenCLTuning t;
         t.force_tables = k.tables;
@@ -380,6 +381,13 @@ TEST_CASE("a kernel the driver refuses is reported with its log and another kern
         const cpc::FieldData got = engine->synthesise(m, c, nullptr);
         CHECK(got.log_q == want.log_q);
         CHECK(got.vertex_updates == want.vertex_updates);
+        if (std::string(k.renamed) == "fronts_item_metric") {  // the fmm fronts go to the reference engine
+            cpc::Cascade fmm = c;
+            fmm.metric = 1;
+            const cpc::FieldData got_fmm = engine->synthesise(m, fmm, nullptr);
+            CHECK(std::string(got_fmm.engine) == "reference");
+            CHECK(got_fmm.log_q == cpc::make_reference_engine(2)->synthesise(m, fmm, nullptr).log_q);
+        }
     }
     // Without any kernel for global tables, or without the counts, there is no OpenCL engine.
     const std::pair<const char*, const char*> fatal[] = {
