@@ -15,14 +15,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 binary="$1"
 case_name="the table kernels under oclgrind contend for slots and distances and give the reference texture"
-if ! command -v "${CPC_OCLGRIND:-oclgrind}" >/dev/null; then
-  if [ -n "${CPC_REQUIRE_ALL:-}" ]; then
-    echo "oclgrind is not installed (tools/setup.sh installs it); CPC_REQUIRE_ALL is set" >&2
-    exit 1
-  fi
-  echo "SKIP: oclgrind is not installed"
-  exit 0
-fi
+# Without oclgrind: the tier's own skip (a failure under CPC_REQUIRE_ALL).
+command -v "${CPC_OCLGRIND:-oclgrind}" >/dev/null || exec bash "$root/tests/oclgrind.sh" "$binary"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
