@@ -56,6 +56,7 @@ add_library(cpc_core OBJECT
   src/api/field.cpp
   src/api/atlas.cpp
   src/api/clients.cpp
+  src/api/limits.cpp
   src/mesh/mesh_data.cpp
   src/mesh/generators.cpp
   src/mesh/loader.cpp

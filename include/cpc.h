@@ -87,7 +87,7 @@ typedef int32_t cpc_result;
 #define CPC_ERROR_CANCELLED         12 /* the progress callback asked to stop */
 #define CPC_ERROR_UNSUPPORTED       13 /* a valid request this build or device cannot serve */
 #define CPC_ERROR_BUFFER_TOO_SMALL  14 /* a caller buffer holds fewer elements than needed */
-#define CPC_ERROR_TOO_MUCH_WORK     15 /* the expected multiplier count exceeds the limit */
+#define CPC_ERROR_TOO_MUCH_WORK     15 /* the expected work or memory exceeds a limit (message: both) */
 #define CPC_ERROR_NO_DEVICE         16 /* no OpenCL platform or device matches the request */
 #define CPC_ERROR_DEVICE            17 /* an OpenCL call or program build failed */
 #define CPC_ERROR_INTERNAL          18 /* a bug: please report it */
@@ -696,6 +696,10 @@ typedef struct cpc_atlas_options {
     int32_t gutter;      /* texels each chart is dilated by when baked, 0..256; default 16 */
     cpc_progress_callback progress; /* optional: non-zero cancels (CANCELLED) */
     void* progress_user;            /* passed to progress; borrowed */
+    /* Refuse (TOO_MUCH_WORK, before any work) when the atlas and an image baked on it,
+     * estimated at 32 bytes a texel (resolution^2 * 32: the texel map, one baked image and
+     * its EXR rows; measured 29), exceed this many bytes; default 2^32 (4 GiB). */
+    uint64_t max_memory;
 } cpc_atlas_options;
 
 CPC_API cpc_result cpc_atlas_options_init(cpc_atlas_options* options);
@@ -841,6 +845,10 @@ typedef struct cpc_preview_options {
     double high_percentile; /* default 99 */
     const char* colormap;   /* as cpc_ply_options.colormap */
     int32_t up;             /* cpc_up_axis: the mesh's axis shown upwards; default CPC_UP_Y */
+    /* Refuse (TOO_MUCH_WORK, before rendering) when the render, estimated at 5 bytes a
+     * pixel (view_size^2 * views * 5: the image and the PNG's rows; measured 3.1), exceeds
+     * this many bytes; default 2^32 (4 GiB). */
+    uint64_t max_memory;
 } cpc_preview_options;
 
 CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);

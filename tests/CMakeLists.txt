@@ -33,7 +33,7 @@ catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 
 # Black-box tests through the shared library and the CLI, as users see them.
 add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp test_pieces.cpp
-  test_fit.cpp)
+  test_fit.cpp test_limits.cpp)
 # OpenEXR to read the atlases back.
 target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR PNG::PNG)
 target_include_directories(cpc_api_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -741,7 +742,7 @@ TEST_CASE("cpc-bake refuses work and memory beyond its limits unless they are ra
     const std::string dir = cpc_test::temp_dir("cli-limits");
     Run r = bake("--c 1e6 -q", dir);  // the torus: minutes of work
     CHECK(r.code == 2);
-    CHECK_THAT(r.err, Catch::Contains("multipliers") && Catch::Contains("above the limit"));
+    CHECK_THAT(r.err, Catch::Contains("expected ") && Catch::Contains("multipliers, above the limit of 1.68e+07"));
     // This mesh expects about 190 vertex updates (162 vertices, pi ln(L / l) = 1.16) and 9 multipliers.
     r = bake(std::string(kSmall) + "--max-work 100", dir);
     CHECK(r.code == 2);
@@ -753,7 +754,10 @@ TEST_CASE("cpc-bake refuses work and memory beyond its limits unless they are ra
     CHECK(r.code == 0);
     r = bake(std::string(kSmall) + "--preview big.png --preview-size 8192 --views 8", dir);
     CHECK(r.code == 2);
-    CHECK_THAT(r.err, Catch::Contains("memory") && Catch::Contains("--max-memory"));
+    // The default atlas (2048^2 texels at 32 bytes) and 8 views of 8192^2 pixels at 5 bytes.
+    CHECK_THAT(r.err, Catch::Contains("about 2.6 GiB") && Catch::Contains("limit of 2.0 GiB") &&
+                          Catch::Contains("--max-memory"));
+    CHECK(!std::filesystem::exists(dir + "/big.png"));
     r = bake(std::string(kSmall) + "--atlas a.exr --max-memory 1M", dir);
     CHECK(r.code == 2);
     r = bake(std::string(kSmall) + "--atlas a.exr --atlas-size 64 --max-memory 1M -o a.ply", dir);
@@ -761,6 +765,83 @@ TEST_CASE("cpc-bake refuses work and memory beyond its limits unless they are ra
     r = bake(std::string(kSmall) + "--max-memory lots", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("--max-memory"));
+    std::filesystem::remove_all(dir);
+}
+
+namespace {
+
+// The peak resident memory of one cpc-bake run, in bytes (its exit code must be 0).
+double peak_memory_of(const std::string& args, const std::string& dir) {
+    const pid_t pid = start_bake(args, dir);
+    int status = 0;
+    struct rusage usage {};
+    REQUIRE(::wait4(pid, &status, 0, &usage) == pid);
+    REQUIRE(WIFEXITED(status));
+    REQUIRE(WEXITSTATUS(status) == 0);
+    return double(usage.ru_maxrss) * 1024.0;
+}
+
+}  // namespace
+
+// The estimates that --max-memory (and the library's max_memory) compare against the limit:
+// 32 bytes per atlas texel, 5 per preview pixel.  What the images add to the peak RSS of a run
+// without them must not exceed the estimate, and the estimate must not exceed twice that.
+TEST_CASE("cpc-bake's memory estimate for atlases and previews is within a factor 2 of what they use", "[cli][limits]") {
+    const std::string dir = cpc_test::temp_dir("cli-memory");
+    const std::string small = std::string(kSmall) + "--l 0.3 --max-memory 8G ";
+    const double base = peak_memory_of(small + "-o base.ply", dir);
+    const double atlas = peak_memory_of(small + "--atlas a.exr --atlas-size 1024 -o a.ply", dir) - base;
+    const double atlas_estimate = 32.0 * 1024 * 1024;
+    INFO("atlas: " << atlas / 1048576 << " MiB used, " << atlas_estimate / 1048576 << " MiB estimated");
+    CHECK(atlas <= atlas_estimate);
+    CHECK(atlas_estimate <= 2 * atlas);
+    // The preview on a 64-texel atlas (its 128 KiB count with the run's).
+    const double preview = peak_memory_of(small + "--preview p.png --atlas-size 64 --preview-size 1024 --views 3 -o p.ply",
+                                          dir) - base;
+    const double preview_estimate = 5.0 * 1024 * 1024 * 3 + 32.0 * 64 * 64;
+    INFO("preview: " << preview / 1048576 << " MiB used, " << preview_estimate / 1048576 << " MiB estimated");
+    CHECK(preview <= preview_estimate);
+    CHECK(preview_estimate <= 2 * preview);
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake -o - writes the binary PLY alone to standard output and the summary to standard error",
+          "[cli][stdout]") {
+    const std::string dir = cpc_test::temp_dir("cli-stdout");
+    const std::string small = "--builtin icosphere --subdivisions 2 --l 0.3 --seed 4 ";
+    Run r = bake(small + "-q -o file.ply", dir);
+    REQUIRE(r.code == 0);
+    r = bake(small + "-o -", dir);
+    REQUIRE(r.code == 0);
+    CHECK(r.out == slurp(dir + "/file.ply"));  // byte for byte the PLY, nothing else
+    CHECK(r.out.rfind("ply\nformat binary_little_endian 1.0\n", 0) == 0);
+    CHECK_THAT(r.err, Catch::Contains("wrote       standard output") && Catch::Contains("multipliers"));
+    CHECK(!std::filesystem::exists(dir + "/-"));
+    r = bake(small + "--json -o -", dir);  // --json goes to standard error beside it
+    REQUIRE(r.code == 0);
+    CHECK(r.out == slurp(dir + "/file.ply"));
+    CHECK_THAT(r.err, Catch::Contains("\"ply\": \"-\"") && Catch::Contains("\"vertex_updates\""));
+    // With the other outputs: they are written as files, standard output still holds the PLY alone.
+    std::filesystem::create_directory(dir + "/tmp");  // where the PLY waits: left empty
+    r = bake(small + "-q --atlas a.exr --atlas-size 64 -o -", dir, "TMPDIR='" + dir + "/tmp' ");
+    REQUIRE(r.code == 0);
+    CHECK(r.out.rfind("ply\n", 0) == 0);
+    CHECK(std::filesystem::exists(dir + "/a.exr"));
+    CHECK(std::filesystem::is_empty(dir + "/tmp"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake -o - exits 4 when standard output cannot be written, and commits no other output", "[cli][stdout]") {
+    const std::string dir = cpc_test::temp_dir("cli-stdout-full");
+    const std::string cmd = "cd '" + dir + "' && '" + CPC_BAKE +
+                            "' --builtin icosphere --subdivisions 2 --l 0.3 -q --atlas a.exr --atlas-size 64 -o - "
+                            ">/dev/full 2>err.txt";
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 4);
+    CHECK_THAT(slurp(dir + "/err.txt"), Catch::Contains("standard output") && Catch::Contains("No space left"));
+    CHECK(!std::filesystem::exists(dir + "/a.exr"));
+    CHECK(!std::filesystem::exists(dir + "/a.obj"));
     std::filesystem::remove_all(dir);
 }
 

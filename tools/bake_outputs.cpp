@@ -251,6 +251,42 @@ void check_outputs(const std::vector<Output>& outputs, const std::vector<Output>
     }
 }
 
+StreamedOutput::~StreamedOutput() {
+    std::error_code ec;
+    if (!folder_.empty()) fs::remove_all(folder_, ec);
+}
+
+std::string StreamedOutput::stage(const std::string& name) {
+    std::error_code ec;
+    const fs::path temp = fs::temp_directory_path(ec);
+    const fs::path folder = ec ? fs::path("/tmp") : temp;
+    recover_staging(folder);  // what a killed run left there
+    std::string pattern = (folder / (kStagingPrefix + std::to_string(::getpid()) + "-XXXXXX")).string();
+    if (!::mkdtemp(pattern.data()))
+        throw std::runtime_error("cannot create a temporary file for standard output: " + std::string(std::strerror(errno)));
+    folder_ = pattern;
+    staged_ = (fs::path(folder_) / name).string();
+    return staged_;
+}
+
+void StreamedOutput::send() {
+    std::FILE* in = std::fopen(staged_.c_str(), "rb");
+    if (!in) throw std::runtime_error("the PLY for standard output was not written");
+    void (*previous)(int) = std::signal(SIGPIPE, SIG_IGN);
+    char buffer[1 << 16];
+    bool ok = true;
+    int error = 0;
+    for (size_t n; ok && (n = std::fread(buffer, 1, sizeof buffer, in)) > 0;)
+        if (std::fwrite(buffer, 1, n, stdout) != n) ok = false, error = errno;
+    if (ok && std::fflush(stdout) != 0) ok = false, error = errno;
+    ok = ok && !std::ferror(in) && !std::ferror(stdout);
+    std::fclose(in);
+    std::signal(SIGPIPE, previous);
+    if (!ok)
+        throw std::runtime_error("cannot write the PLY to standard output: " +
+                                 std::string(error ? std::strerror(error) : "write error"));
+}
+
 OutputSet::~OutputSet() { abandon(); }
 
 std::string OutputSet::stage(const std::string& path) {

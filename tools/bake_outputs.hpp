@@ -67,6 +67,26 @@ private:
     std::vector<std::string> folders_;
 };
 
+// `-o -`: the PLY written in a private folder of the system's temporary directory,
+// then copied to standard output by send() once every other output is staged (before
+// they are committed); the folder is removed with the object.
+class StreamedOutput {
+public:
+    StreamedOutput() = default;
+    ~StreamedOutput();
+    StreamedOutput(const StreamedOutput&) = delete;
+    StreamedOutput& operator=(const StreamedOutput&) = delete;
+
+    // The path to write the content to now; throws std::runtime_error.
+    std::string stage(const std::string& name);
+    // Copies it to standard output and flushes; throws std::runtime_error naming
+    // the failure (a closed pipe is one: SIGPIPE is ignored meanwhile).
+    void send();
+
+private:
+    std::string folder_, staged_;
+};
+
 // Writes text to path (a staged one) and checks that every byte reached the
 // disk; throws std::runtime_error naming the problem.
 void write_text_file(const std::string& path, const std::string& text);

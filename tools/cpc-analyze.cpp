@@ -15,7 +15,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -33,94 +32,16 @@ void check(cpc_result r) {
     if (r != CPC_SUCCESS) throw Fail{cpc_last_error()};
 }
 
-// ---- one vertex property of a PLY file ----------------------------------------
+// ---- one vertex property of a mesh file ---------------------------------------
 
-size_t ply_type_size(const std::string& t) {
-    static const std::map<std::string, size_t> sizes = {
-        {"char", 1},   {"uchar", 1},   {"int8", 1},   {"uint8", 1},   {"short", 2},   {"ushort", 2},
-        {"int16", 2},  {"uint16", 2},  {"int", 4},    {"uint", 4},    {"int32", 4},   {"uint32", 4},
-        {"float", 4},  {"float32", 4}, {"double", 8}, {"float64", 8}};
-    auto it = sizes.find(t);
-    if (it == sizes.end()) throw Fail{"unknown PLY type '" + t + "'"};
-    return it->second;
-}
-
-double ply_decode(const unsigned char* b, const std::string& t) {
-    auto as = [&](auto v) {
-        std::memcpy(&v, b, sizeof v);
-        return double(v);
-    };
-    if (t == "char" || t == "int8") return as(int8_t());
-    if (t == "uchar" || t == "uint8") return as(uint8_t());
-    if (t == "short" || t == "int16") return as(int16_t());
-    if (t == "ushort" || t == "uint16") return as(uint16_t());
-    if (t == "int" || t == "int32") return as(int32_t());
-    if (t == "uint" || t == "uint32") return as(uint32_t());
-    if (t == "float" || t == "float32") return as(float());
-    return as(double());
-}
-
-// The values of vertex property `name`, in vertex order (ascii or binary little endian;
-// the vertex element must come first, as cpc-bake and most writers put it).
-std::vector<double> read_vertex_property(const std::string& path, const std::string& name) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Fail{"cannot open " + path};
-    std::string line, format;
-    std::vector<std::pair<std::string, std::string>> props;  // (type, name) of the vertex element
-    size_t count = 0;
-    bool in_vertex = false, first_element = true;
-    std::getline(in, line);
-    if (line.rfind("ply", 0) != 0) throw Fail{path + " is not a PLY file"};
-    while (std::getline(in, line)) {
-        std::istringstream s(line);
-        std::string word;
-        s >> word;
-        if (word == "format") {
-            s >> format;
-        } else if (word == "element") {
-            std::string element;
-            s >> element;
-            in_vertex = element == "vertex";
-            if (in_vertex && !first_element) throw Fail{"the vertex element must come first in " + path};
-            if (in_vertex) s >> count;
-            first_element = false;
-        } else if (word == "property" && in_vertex) {
-            std::string type, pname;
-            s >> type >> pname;
-            if (type == "list") throw Fail{"list properties on vertices are not supported"};
-            props.emplace_back(type, pname);
-        } else if (word == "end_header") {
-            break;
-        }
-    }
-    size_t index = props.size();
-    for (size_t i = 0; i < props.size(); ++i)
-        if (props[i].second == name) index = i;
-    if (index == props.size()) throw Fail{path + " has no vertex property '" + name + "'"};
-    std::vector<double> out(count);
-    if (format == "ascii") {
-        for (size_t v = 0; v < count; ++v)
-            for (size_t i = 0; i < props.size(); ++i) {
-                double x;
-                if (!(in >> x)) throw Fail{path + ": vertex data ends early"};
-                if (i == index) out[v] = x;
-            }
-    } else if (format == "binary_little_endian") {
-        size_t stride = 0, offset = 0;
-        for (size_t i = 0; i < props.size(); ++i) {
-            if (i == index) offset = stride;
-            stride += ply_type_size(props[i].first);
-        }
-        std::vector<unsigned char> row(stride);
-        for (size_t v = 0; v < count; ++v) {
-            if (!in.read(reinterpret_cast<char*>(row.data()), std::streamsize(stride)))
-                throw Fail{path + ": vertex data ends early"};
-            out[v] = ply_decode(row.data() + offset, props[index].first);
-        }
-    } else {
-        throw Fail{"unsupported PLY format '" + format + "'"};
-    }
-    return out;
+// The values of vertex property `name` of the file `mesh` was loaded from, read by the library.
+std::vector<double> vertex_property(cpc_mesh mesh, const std::string& name) {
+    cpc_mesh_info info;
+    cpc_mesh_info_init(&info);
+    check(cpc_mesh_get_info(mesh, &info));
+    std::vector<double> values(info.vertex_count);
+    check(cpc_mesh_get_property(mesh, name.c_str(), values.data(), values.size()));
+    return values;
 }
 
 // ---- estimates with standard errors from blocks ---------------------------------
@@ -307,7 +228,20 @@ int main(int argc, char** argv) {
         cpc_mesh_info_init(&info);
         check(cpc_mesh_get_info(mesh, &info));
         const auto read_log_q = [&](const std::string& file) {
-            std::vector<double> values = read_vertex_property(file, property);
+            std::vector<double> values;
+            if (file == path) {
+                values = vertex_property(mesh, property);
+            } else {
+                cpc_mesh other = nullptr;
+                check(cpc_mesh_load(ctx, file.c_str(), &other));
+                try {
+                    values = vertex_property(other, property);
+                } catch (const Fail&) {
+                    cpc_mesh_destroy(&other);
+                    throw;
+                }
+                cpc_mesh_destroy(&other);
+            }
             if (values.size() != info.vertex_count) throw Fail{file + ": property count does not match the vertices"};
             if (values_are_q)
                 for (double& x : values) {
@@ -367,15 +301,15 @@ int main(int argc, char** argv) {
             return 0;
         }
 
-        // Vertex positions for the spatial blocks (read back from the file through the mesh API
-        // is not offered, so from the PLY's x, y, z).
-        const std::vector<double> xs = read_vertex_property(path, "x"), ys = read_vertex_property(path, "y"),
-                                  zs = read_vertex_property(path, "z");
+        // Vertex positions for the spatial blocks.
+        std::vector<double> xyz(3 * n);
+        check(cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()));
         const double cell = 2.0 * theory.L;
         std::map<std::array<long, 3>, std::vector<uint32_t>> blocks;
         for (uint32_t v = 0; v < n; ++v)
-            blocks[{long(std::floor((xs[v] - info.bbox_min[0]) / cell)), long(std::floor((ys[v] - info.bbox_min[1]) / cell)),
-                    long(std::floor((zs[v] - info.bbox_min[2]) / cell))}]
+            blocks[{long(std::floor((xyz[3 * v] - info.bbox_min[0]) / cell)),
+                    long(std::floor((xyz[3 * v + 1] - info.bbox_min[1]) / cell)),
+                    long(std::floor((xyz[3 * v + 2] - info.bbox_min[2]) / cell))}]
                 .push_back(v);
         std::vector<uint32_t> block_of(n);
         size_t b_index = 0;

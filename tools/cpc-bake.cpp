@@ -186,6 +186,22 @@ private:
     std::vector<std::pair<std::string, std::string>> names_;  // staging folder, the user's folder
 };
 
+// `-o -`: the PLY's temporary file, and its copy to standard output; failures are write failures.
+std::string stream_path(bake_outputs::StreamedOutput& streamed) {
+    try {
+        return streamed.stage("stdout.ply");
+    } catch (const std::runtime_error& e) {
+        throw Failure{CPC_ERROR_FILE_WRITE, e.what()};
+    }
+}
+void send(bake_outputs::StreamedOutput& streamed) {
+    try {
+        streamed.send();
+    } catch (const std::runtime_error& e) {
+        throw Failure{CPC_ERROR_FILE_WRITE, e.what()};
+    }
+}
+
 // Between phases that cannot stop halfway: a signal ends the run here.
 void cancel_point() {
     if (bake_outputs::interrupted()) throw Failure{CPC_ERROR_CANCELLED, ""};
@@ -268,17 +284,19 @@ std::string bytes_text(double bytes) {
     return text;
 }
 
-// What the atlas and the preview hold at their peak, from their buffers' sizes: about 40 bytes
-// per atlas texel (texel map 17, baked image 5, EXR rows and their copies), 5 more per extra
-// channel, and 5 bytes per preview pixel (a render of 8192 x 8192 x 8 views reached 1.8 GB).
+// What the atlas and the preview hold at their peak, as the library estimates them
+// (cpc_atlas_options.max_memory, cpc_preview_options.max_memory): 32 bytes per atlas texel
+// (texel map 17, baked image 5, EXR rows), 5 more per extra channel's image, and 5 bytes per
+// preview pixel.  Peak RSS measured 29 and 3.1 (README, "Limits").
 double image_memory(int atlas_size, int channels, int view_size, int views) {
     const double texels = double(atlas_size) * atlas_size;
-    return texels * (40.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
+    return texels * (32.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
 }
 
-// Why the images (atlas_size 0: none; view_size 0: no preview) may not be made, or "".
-std::string check_memory(const std::string& limit_text, int atlas_size, int channels, int view_size, int views) {
-    double limit = 0;
+// Why the images (atlas_size 0: none; view_size 0: no preview) may not be made, or "";
+// the limit in bytes into `limit`.
+std::string check_memory(const std::string& limit_text, int atlas_size, int channels, int view_size, int views,
+                         double& limit) {
     if (!parse_bytes(limit_text, limit))
         return "--max-memory: expected a size in bytes such as 4G or 512M, got '" + limit_text + "'";
     const double needed = image_memory(atlas_size, channels, view_size, views);
@@ -369,7 +387,9 @@ int main(int argc, char** argv) {
 
     // A missing mesh is the loader's to report (exit 3, as any unreadable mesh).
     app.add_option("mesh", mesh_path, "Input mesh (OBJ, PLY, OFF, STL); omitted: a built-in mesh");
-    app.add_option("-o,--output", output, "Output PLY (default: <mesh name>.cpc.ply in the current folder)");
+    app.add_option("-o,--output", output,
+                   "Output PLY (default: <mesh name>.cpc.ply in the current folder); - writes it to standard "
+                   "output, alone: the summary and --json then go to standard error");
     app.add_option("--builtin", builtin, "Built-in mesh when no MESH is given")
         ->check(CLI::IsMember({"torus", "icosphere"}))
         ->capture_default_str();
@@ -672,8 +692,9 @@ int main(int argc, char** argv) {
     params.max_vertex_updates = uint64_t(max_work);
     params.max_multipliers = uint64_t(max_multipliers);
     const bool images = !atlas_path.empty() || !preview_path.empty();
+    double max_memory = 0;
     if (const std::string why = check_memory(max_memory_text, images ? atlas_size : 0, channels,
-                                             preview_path.empty() ? 0 : view_size, views);
+                                             preview_path.empty() ? 0 : view_size, views, max_memory);
         !why.empty()) {
         say("%s", why.c_str());
         return kUsage;
@@ -780,6 +801,7 @@ int main(int argc, char** argv) {
     const std::string mesh_name = mesh_path.empty() ? "builtin-" + builtin
                                                     : std::filesystem::path(mesh_path).stem().string();
     if (output.empty()) output = mesh_name + ".cpc.ply";
+    const bool to_stdout = output == "-";
     const std::string obj_path =
         atlas_path.empty() ? "" : std::filesystem::path(atlas_path).replace_extension(".obj").string();
     const std::string mtl_path = obj_path.empty() ? "" : std::filesystem::path(obj_path).replace_extension(".mtl").string();
@@ -790,7 +812,7 @@ int main(int argc, char** argv) {
         colour_path = colour_png.string();
     }
     try {
-        const std::vector<bake_outputs::Output> outputs = {{"the PLY", output},
+        const std::vector<bake_outputs::Output> outputs = {{"the PLY", to_stdout ? "" : output},
                                                            {"the EXR atlas", atlas_path},
                                                            {"the atlas's OBJ", obj_path},
                                                            {"the atlas's MTL", mtl_path},
@@ -978,6 +1000,7 @@ int main(int argc, char** argv) {
             aopt.resolution = atlas_size;
             aopt.padding = padding;
             aopt.gutter = gutter;
+            aopt.max_memory = uint64_t(std::min(max_memory, 1.8e19));
             aopt.progress = report_progress;
             aopt.progress_user = &progress;
             progress.begin("atlas");
@@ -1009,7 +1032,8 @@ int main(int argc, char** argv) {
         popt.ascii = ascii ? 1 : 0;
         if (!colour_map.empty()) popt.colormap = colour_map.c_str();
         cancel_point();
-        const std::string ply_staged = staged.path(output);
+        bake_outputs::StreamedOutput streamed;
+        const std::string ply_staged = to_stdout ? stream_path(streamed) : staged.path(output);
         if (atlas)
             staged.check(cpc_atlas_write_ply(atlas, field, ply_staged.c_str(), &popt));
         else
@@ -1048,6 +1072,7 @@ int main(int argc, char** argv) {
             cpc_preview_options_init(&vopt);
             vopt.view_size = view_size;
             vopt.views = views;
+            vopt.max_memory = uint64_t(std::min(max_memory, 1.8e19));
             vopt.up = up_axes.at(!up_name.empty() ? up_name : mesh_path.empty() ? "y" : "auto");
             if (!colour_map.empty()) vopt.colormap = colour_map.c_str();
             const std::string png_staged = staged.path(preview_path);
@@ -1067,6 +1092,7 @@ int main(int argc, char** argv) {
         }
         if (!save_preset_path.empty()) staged.text(save_preset_path, preset_text);
         cancel_point();
+        if (to_stdout) send(streamed);
         staged.commit();
         const double seconds_write = seconds_since(t_write);
 
@@ -1088,7 +1114,8 @@ int main(int argc, char** argv) {
         check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
         const double seconds_total = seconds_since(t_start);
         auto absolute = [](const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); };
-        const std::string out_abs = absolute(output);
+        const std::string out_abs = to_stdout ? "-" : absolute(output);
+        std::FILE* const report = to_stdout ? stderr : stdout;  // stdout holds the PLY alone
 
         if (json) {
             nlohmann::json law = {{"name", law_name}};
@@ -1180,42 +1207,42 @@ int main(int argc, char** argv) {
                         {"peak_rss_root_mib", mpi_report.peak_rss_root_mib},
                         {"peak_rss_others_mib", mpi_report.peak_rss_others_mib}};
 #endif
-            std::cout << j.dump(2) << std::endl;
+            std::fprintf(report, "%s\n", j.dump(2).c_str());
         } else if (!quiet) {
-            std::printf("mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
+            std::fprintf(report, "mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
                         mesh_path.empty() ? mesh_name.c_str() : mesh_path.c_str(), info.vertex_count,
                         info.triangle_count, info.boundary_edge_count, info.component_count);
-            std::printf("cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
+            std::fprintf(report, "cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
                         rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
                         (unsigned long long)params.seed);
-            std::printf("work        %llu multipliers (expected %.1f), %llu vertex updates\n",
+            std::fprintf(report, "work        %llu multipliers (expected %.1f), %llu vertex updates\n",
                         (unsigned long long)rep.multipliers, rep.expected_multipliers,
                         (unsigned long long)rep.vertex_updates);
-            std::printf("engine      %s\n", engine_text);
+            std::fprintf(report, "engine      %s\n", engine_text);
 #ifdef CPC_BAKE_MPI
-            std::printf("mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
+            std::fprintf(report, "mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
                         "%zu vertices and sends %.1f MiB, peak memory %.0f MiB on rank 0, %.0f MiB on the others\n",
                         mpi_report.ranks, mpi_report.blocks ? (", blocks with halo " + std::to_string(mpi_report.halo)).c_str() : "",
                         mpi_report.seconds_synthesis_max, mpi_report.seconds_exchange, mpi_report.held_vertices_max,
                         double(mpi_report.bytes_sent_max) / 1048576.0, mpi_report.peak_rss_root_mib,
                         mpi_report.peak_rss_others_mib);
 #endif
-            std::printf("ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
-            std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
+            std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
+            std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
                         seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
             if (atlas)
-                std::printf("atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
+                std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
                             "%.3f max %.3f, %s bake %.3f s\n",
                             ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
                             ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
                             100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
                             iinfo.seconds);
-            std::printf("wrote       %s\n", out_abs.c_str());
+            std::fprintf(report, "wrote       %s\n", to_stdout ? "standard output" : out_abs.c_str());
             if (!atlas_path.empty())
-                std::printf("wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
+                std::fprintf(report, "wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
                             absolute(colour_path).c_str());
-            if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
-            if (!gltf_path.empty()) std::printf("wrote       %s\n", absolute(gltf_path).c_str());
+            if (!preview_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(preview_path).c_str());
+            if (!gltf_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(gltf_path).c_str());
         }
         std::cout.flush();
         if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
@@ -1227,7 +1254,9 @@ int main(int argc, char** argv) {
             f.message = std::string("cancelled by ") + (bake_outputs::interrupting_signal() == SIGINT ? "SIGINT" : "SIGTERM") +
                         ": no output written";
         if (f.code == CPC_ERROR_TOO_MUCH_WORK)
-            f.message += "; --max-work and --max-multipliers raise the limits";
+            f.message += f.message.find("memory") != std::string::npos
+                             ? "; --max-memory raises the limit"
+                             : "; --max-work and --max-multipliers raise the limits";
         if (f.message.find("l must be smaller than L") != std::string::npos && !(l_absolute && L_absolute))
             f.message += ": for this mesh, lower --l-edges or raise --L-frac (or give --l and --L in mesh units)";
         // Every rank of an MPI job fails together; the one that failed and rank 0 say so.

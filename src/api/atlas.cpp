@@ -8,6 +8,7 @@
 #include <tuple>
 
 #include "api/boundary.hpp"
+#include "api/limits.hpp"
 #include "bake/atlas.hpp"
 #include "bake/exr_writer.hpp"
 #include "bake/preview.hpp"
@@ -32,6 +33,7 @@ cpc_atlas_options default_atlas_options() {
     o.resolution = 2048;
     o.padding = 4;
     o.gutter = 16;
+    o.max_memory = cpc::api::kDefaultMaxMemory;
     return o;
 }
 
@@ -68,6 +70,7 @@ cpc_preview_options default_preview_options() {
     o.low_percentile = 1.0;
     o.high_percentile = 99.0;
     o.up = CPC_UP_Y;
+    o.max_memory = cpc::api::kDefaultMaxMemory;
     return o;
 }
 
@@ -152,6 +155,10 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     require_range(o.views, 1, 8, "options.views");
     require_range(o.up, CPC_UP_Y, CPC_UP_AUTO, "options.up");
     require_percentiles(o.low_percentile, o.high_percentile);
+    cpc::api::require_memory(double(o.view_size) * o.view_size * o.views * cpc::api::kPreviewBytesPerPixel, o.max_memory,
+                             "a preview of " + std::to_string(o.views) + " views of " + std::to_string(o.view_size) +
+                                 " x " + std::to_string(o.view_size) + " pixels",
+                             "options.max_memory");
     for (int k = 0; k < 3; ++k)
         if (images[k] && (images[k]->mesh != atlas->mesh || images[k]->image.width != atlas->map.width))
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the image was baked with another atlas");
@@ -200,6 +207,10 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     require_range(o.resolution, 16, 16384, "options.resolution");
     require_range(o.padding, 0, 64, "options.padding");
     require_range(o.gutter, 0, 256, "options.gutter");
+    cpc::api::require_memory(double(o.resolution) * o.resolution * cpc::api::kAtlasBytesPerTexel, o.max_memory,
+                             "an atlas of " + std::to_string(o.resolution) + " x " + std::to_string(o.resolution) +
+                                 " texels",
+                             "options.max_memory");
     const cpc::MeshData& data = *mesh->data;
     const bool own = !data.corner_uvs.empty();
     if (o.uv_source == CPC_UV_MESH && !own)

@@ -73,7 +73,7 @@ const ResultText kResults[] = {
     {"CPC_ERROR_CANCELLED", "cancelled by the progress callback"},
     {"CPC_ERROR_UNSUPPORTED", "not supported by this build or device"},
     {"CPC_ERROR_BUFFER_TOO_SMALL", "the caller's buffer is too small"},
-    {"CPC_ERROR_TOO_MUCH_WORK", "the expected number of multipliers exceeds the limit"},
+    {"CPC_ERROR_TOO_MUCH_WORK", "the expected work or memory exceeds a limit"},
     {"CPC_ERROR_NO_DEVICE", "no OpenCL platform or device matches the request"},
     {"CPC_ERROR_DEVICE", "an OpenCL call or program build failed"},
     {"CPC_ERROR_INTERNAL", "internal error"},
