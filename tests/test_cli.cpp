@@ -845,6 +845,35 @@ TEST_CASE("cpc-bake -o - exits 4 when standard output cannot be written, and com
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake and cpc-analyze take the model's flags from one table, with the same checks", "[cli][analyze]") {
+    const std::string dir = cpc_test::temp_dir("cli-model-flags");
+    const std::string tools = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/'));
+    REQUIRE(bake(std::string(kSmall) + "--l 0.3 -o f.ply", dir).code == 0);
+    const auto run = [&](const std::string& tool, const std::string& args) {
+        const std::string cmd = "cd '" + dir + "' && '" + tools + "/" + tool + "' " + args + " >out.txt 2>&1";
+        const int status = std::system(cmd.c_str());
+        return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir + "/out.txt"));
+    };
+    const std::string bake_help = run("cpc-bake", "--help").second, analyze_help = run("cpc-analyze", "f.ply --help").second;
+    for (const char* flag : {"--l ", "--l-edges", "--L ", "--L-frac", "--c ", "--law", "--sigma", "--lp-lambda", "--lp-beta",
+                             "--gamma-k", "--uniform-a", "--w1", "--w2", "--pattern", "--metric"}) {
+        INFO(flag);
+        CHECK_THAT(bake_help, Catch::Contains(flag));
+        CHECK_THAT(analyze_help, Catch::Contains(flag));
+    }
+    CHECK_THAT(analyze_help, Catch::Contains("Model: Smallest scale l, absolute (mesh units)"));
+    for (const std::string& tool : {"cpc-bake", "cpc-analyze"}) {
+        INFO(tool);
+        const std::string field = tool == "cpc-analyze" ? "f.ply " : "";
+        const auto [code, text] = run(tool, field + "--c 0");
+        CHECK(code != 0);
+        CHECK_THAT(text, Catch::Contains("expected a positive number, got 0"));
+        CHECK_THAT(run(tool, field + "--law nosuch").second, Catch::Contains("--law") && Catch::Contains("nosuch"));
+        CHECK(run(tool, field + "--l 0.1 --l-edges 2").first != 0);  // one of the two
+    }
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake prints a progress line on a stderr that is not a terminal", "[cli][progress]") {
     const std::string dir = cpc_test::temp_dir("cli-progress");
     const Run r = bake("--builtin icosphere --subdivisions 3 --progress --atlas t.exr --atlas-size 64 -o p.ply", dir);

@@ -12,6 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "model_flags.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -166,14 +168,14 @@ struct Plot {
 
 int main(int argc, char** argv) {
     CLI::App app{"cpc-analyze: statistics of a texture on a mesh, beside the compound Poisson cascade theory"};
-    std::string path, property = "lnq", metric_name = "fmm", law_name = "lognormal", pattern_name = "disk";
+    std::string path, property = "lnq", metric_name = "fmm";
     std::string histogram_svg, covariance_svg;
     bool values_are_q = false, json = false;
-    double l = 0, L = 0, l_edges = 2.0, L_frac = 0.25;
     unsigned samples = 300;
     uint64_t seed = 1;
-    cpc_params params;
-    cpc_params_init(&params);
+    model_flags::Model model;  // the model the theory columns follow, flags shared with cpc-bake
+    cpc_params& params = model.params;
+    const std::string &law_name = model.law, &pattern_name = model.pattern;
     std::vector<std::string> more;
     app.add_option("field", path, "PLY with a per-vertex scalar (e.g. written by cpc-bake)")->required()->check(CLI::ExistingFile);
     app.add_option("more", more,
@@ -182,31 +184,10 @@ int main(int argc, char** argv) {
         ->check(CLI::ExistingFile);
     app.add_option("--property", property, "Vertex property holding ln Q (or Q with --q)")->capture_default_str();
     app.add_flag("--q", values_are_q, "The property holds Q, not ln Q");
-    auto* ol = app.add_option("--l", l, "Model: smallest scale, absolute");
-    auto* ole = app.add_option("--l-edges", l_edges, "Model: smallest scale in mean edge lengths")->capture_default_str();
-    auto* oL = app.add_option("--L", L, "Model: largest scale, absolute");
-    auto* oLf = app.add_option("--L-frac", L_frac, "Model: largest scale / bounding-box diagonal")->capture_default_str();
-    ol->excludes(ole);
-    oL->excludes(oLf);
-    app.add_option("--c", params.c, "Model: intensity")->capture_default_str();
-    const std::map<std::string, int32_t> laws = {{"lognormal", CPC_LAW_LOGNORMAL}, {"logpoisson", CPC_LAW_LOGPOISSON},
-                                                 {"gamma", CPC_LAW_GAMMA},         {"uniform", CPC_LAW_UNIFORM},
-                                                 {"twopoint", CPC_LAW_TWOPOINT}};
-    app.add_option("--law", law_name, "Model: multiplier law")->check(CLI::IsMember(laws))->capture_default_str();
-    app.add_option("--sigma", params.sigma, "Model: log-normal sigma")->capture_default_str();
-    app.add_option("--lp-lambda", params.lp_lambda, "Model: log-Poisson lambda")->capture_default_str();
-    app.add_option("--lp-beta", params.lp_beta, "Model: log-Poisson beta")->capture_default_str();
-    app.add_option("--gamma-k", params.gamma_k, "Model: gamma shape")->capture_default_str();
-    app.add_option("--uniform-a", params.uniform_a, "Model: uniform half-width")->capture_default_str();
-    app.add_option("--w1", params.tp_w1, "Model: two-point low value")->capture_default_str();
-    app.add_option("--w2", params.tp_w2, "Model: two-point high value")->capture_default_str();
-    const std::map<std::string, int32_t> patterns = {{"disk", CPC_PATTERN_DISK}, {"cone", CPC_PATTERN_CONE},
-                                                     {"smooth", CPC_PATTERN_SMOOTH}, {"gaussian", CPC_PATTERN_GAUSSIAN}};
-    app.add_option("--pattern", pattern_name, "Model: pattern")->check(CLI::IsMember(patterns))->capture_default_str();
-    const std::map<std::string, int32_t> metrics = {
-        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
+    using namespace model_flags;
+    add_flags(app, model, kWithScales | kWithIntensity | kWithLaw | kWithPattern, "Model: ");
     app.add_option("--metric", metric_name, "Distance for the correlations and coarse-graining")
-        ->check(CLI::IsMember(metrics))
+        ->check(CLI::IsMember(model_flags::kMetrics))
         ->capture_default_str();
     app.add_option("--samples", samples, "Sample centres for correlations and moments")->capture_default_str();
     app.add_option("--seed", seed, "Seed of the sample centres")->capture_default_str();
@@ -254,12 +235,8 @@ int main(int argc, char** argv) {
         };
         std::vector<double> lnq = read_log_q(path);
 
-        params.l = ol->count() ? l : l_edges;
-        params.l_unit = ol->count() ? CPC_UNIT_ABSOLUTE : CPC_UNIT_MEAN_EDGE;
-        params.L = oL->count() ? L : L_frac;
-        params.L_unit = oL->count() ? CPC_UNIT_ABSOLUTE : CPC_UNIT_BBOX_DIAGONAL;
-        params.law = laws.at(law_name);
-        params.pattern = patterns.at(pattern_name);
+        model_flags::read_units(model);
+        model_flags::apply(model);
         cpc_theory theory;
         cpc_theory_init(&theory);
         check(cpc_params_theory(&params, mesh, &theory));
@@ -346,7 +323,7 @@ int main(int argc, char** argv) {
         std::vector<float> dist(n);
         for (size_t i = 0; i < centres.size(); ++i) {
             const uint32_t x = centres[i];
-            check(cpc_mesh_distances(mesh, x, theory.L, metrics.at(metric_name), dist.data(), n));
+            check(cpc_mesh_distances(mesh, x, theory.L, model_flags::kMetrics.at(metric_name), dist.data(), n));
             std::vector<double> qsum(5, 0.0), qcount(5, 0.0);
             for (uint32_t y = 0; y < n; ++y) {
                 const float d = dist[y];

@@ -30,6 +30,7 @@
 #include <unistd.h>
 
 #include "bake_outputs.hpp"
+#include "model_flags.hpp"
 
 #ifdef CPC_BAKE_MPI
 #include "bake_mpi.hpp"
@@ -305,21 +306,9 @@ std::string check_memory(const std::string& limit_text, int atlas_size, int chan
            bytes_text(limit) + " (lower --atlas-size, --preview-size or --views, or raise --max-memory)";
 }
 
-// CLI11's PositiveNumber prints its bounds in full (DBL_MAX has 309 digits): these say what they want.
-CLI::Validator number_check(const char* name, const char* wanted, bool (*ok)(double)) {
-    return CLI::Validator(
-        [wanted, ok](std::string& text) -> std::string {
-            char* end = nullptr;
-            const double x = std::strtod(text.c_str(), &end);
-            if (text.empty() || *end != '\0' || !std::isfinite(x) || !ok(x))
-                return std::string("expected ") + wanted + ", got " + text;
-            return "";
-        },
-        name);
-}
-const CLI::Validator kPositive = number_check("POSITIVE", "a positive number", [](double x) { return x > 0; });
-const CLI::Validator kNonNegative = number_check("NONNEGATIVE", "a number >= 0", [](double x) { return x >= 0; });
-const CLI::Validator kAtLeastOne = number_check("COUNT", "a number >= 1", [](double x) { return x >= 1 && x < 1.8e19; });
+using model_flags::kAtLeastOne;
+using model_flags::kNonNegative;
+using model_flags::kPositive;
 
 constexpr const char* kSeedRange = "an integer from 0 to 18446744073709551615";
 
@@ -353,12 +342,7 @@ uint64_t seed_of_json(const nlohmann::json& j) {
     return j.get<uint64_t>();
 }
 
-template <class Map>
-std::string choices(const Map& m) {
-    std::string s;
-    for (const auto& kv : m) s += (s.empty() ? "" : ", ") + kv.first;
-    return s;
-}
+using model_flags::choices;
 
 }  // namespace
 
@@ -377,11 +361,12 @@ int main(int argc, char** argv) {
                "that is not a regular file or names an input, work or memory above the limits), 3 missing,\n"
                "unreadable or invalid mesh, 4 output not written, 5 cancelled (SIGINT, SIGTERM).");
 
-    std::string mesh_path, output, builtin = "torus", law_name = "lognormal", pattern_name = "disk",
-                metric_name = "fmm";
-    double l = 0, L = 0, l_edges = 2.0, L_frac = 0.25;
-    cpc_params params;
-    cpc_params_init(&params);
+    std::string mesh_path, output, builtin = "torus";
+    model_flags::Model model;  // the model's flags, shared with the other tools
+    cpc_params& params = model.params;
+    std::string &law_name = model.law, &pattern_name = model.pattern, &metric_name = model.metric,
+                &centres_name = model.centres;
+    double &l = model.l, &L = model.L, &l_edges = model.l_edges, &L_frac = model.L_frac;
     int threads = 0;
     bool json = false, ascii = false, quiet = false;
 
@@ -397,51 +382,7 @@ int main(int argc, char** argv) {
     app.add_option("--subdivisions", subdivisions, "Subdivisions of the built-in icosphere (20 * 4^n triangles)")
         ->check(CLI::Range(0, 10))
         ->capture_default_str();
-    auto* opt_l = app.add_option("--l", l, "Smallest scale l, absolute (mesh units)")->check(kPositive);
-    auto* opt_le = app.add_option("--l-edges", l_edges, "Smallest scale l in mean edge lengths")
-                       ->check(kPositive)
-                       ->capture_default_str();
-    auto* opt_L = app.add_option("--L", L, "Largest scale L, absolute (mesh units)")->check(kPositive);
-    auto* opt_Lf = app.add_option("--L-frac", L_frac, "Largest scale L as a fraction of the bounding-box diagonal")
-                       ->check(kPositive)
-                       ->capture_default_str();
-    opt_l->excludes(opt_le);
-    opt_L->excludes(opt_Lf);
-    app.add_option("--c", params.c, "Intensity c of the multiplier process")
-        ->check(kPositive)
-        ->capture_default_str();
-    const std::map<std::string, int32_t> laws = {{"lognormal", CPC_LAW_LOGNORMAL},
-                                                 {"logpoisson", CPC_LAW_LOGPOISSON},
-                                                 {"gamma", CPC_LAW_GAMMA},
-                                                 {"uniform", CPC_LAW_UNIFORM},
-                                                 {"twopoint", CPC_LAW_TWOPOINT}};
-    app.add_option("--law", law_name, "Multiplier law: " + choices(laws))
-        ->check(CLI::IsMember(laws))
-        ->capture_default_str();
-    app.add_option("--sigma", params.sigma, "Log-normal: standard deviation of ln W")->capture_default_str();
-    app.add_option("--lp-lambda", params.lp_lambda, "Log-Poisson: lambda")->capture_default_str();
-    app.add_option("--lp-beta", params.lp_beta, "Log-Poisson: beta in (0,1)")->capture_default_str();
-    app.add_option("--gamma-k", params.gamma_k, "Gamma: shape k")->capture_default_str();
-    app.add_option("--uniform-a", params.uniform_a, "Uniform: half-width a in (0,1)")->capture_default_str();
-    app.add_option("--w1", params.tp_w1, "Two-point: low value w1 < 1")->capture_default_str();
-    app.add_option("--w2", params.tp_w2, "Two-point: high value w2 > 1")->capture_default_str();
-    const std::map<std::string, int32_t> patterns = {{"disk", CPC_PATTERN_DISK},
-                                                     {"cone", CPC_PATTERN_CONE},
-                                                     {"smooth", CPC_PATTERN_SMOOTH},
-                                                     {"gaussian", CPC_PATTERN_GAUSSIAN}};
-    app.add_option("--pattern", pattern_name, "Pattern f(d/r): " + choices(patterns))
-        ->check(CLI::IsMember(patterns))
-        ->capture_default_str();
-    const std::map<std::string, int32_t> metrics = {
-        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
-    app.add_option("--metric", metric_name, "Surface distance: " + choices(metrics))
-        ->check(CLI::IsMember(metrics))
-        ->capture_default_str();
-    std::string centres_name = "surface";
-    const std::map<std::string, int32_t> centres = {{"surface", CPC_CENTRES_SURFACE}, {"vertex", CPC_CENTRES_VERTEX}};
-    app.add_option("--centres", centres_name, "Multiplier centres: surface (uniform on triangles) or vertex (the seed's)")
-        ->check(CLI::IsMember(centres))
-        ->capture_default_str();
+    model_flags::add_flags(app, model, model_flags::kWithEvery);
     bool curvature_density = false;
     app.add_flag("--curvature-density", curvature_density,
                  "Adapt the multiplier density to the Gaussian curvature, so geodesic balls on curved parts "
@@ -571,7 +512,7 @@ int main(int argc, char** argv) {
         ->group("Presets");
     app.add_option("--save-preset", save_preset_path, "Write the model parameters in force as a JSON preset")
         ->group("Presets");
-    bool l_absolute = false, L_absolute = false;
+    bool &l_absolute = model.l_absolute, &L_absolute = model.L_absolute;
     struct PresetKey {
         const char* name;
         std::function<void(const nlohmann::json&)> load;
@@ -699,22 +640,17 @@ int main(int argc, char** argv) {
         say("%s", why.c_str());
         return kUsage;
     }
-    if (opt_l->count()) l_absolute = true;
-    if (opt_le->count()) l_absolute = false;
-    if (opt_L->count()) L_absolute = true;
-    if (opt_Lf->count()) L_absolute = false;
-    for (const auto& [name, table] : std::vector<std::pair<std::string, std::vector<std::string>>>{
-             {"law", {"lognormal", "logpoisson", "gamma", "uniform", "twopoint"}},
-             {"pattern", {"disk", "cone", "smooth", "gaussian"}},
-             {"metric", {"graph", "fmm", "euclidean"}},
-             {"centres", {"surface", "vertex"}},
-             {"bake", {"vertex", "texel"}}}) {
-        const std::string& value = name == "law" ? law_name : name == "pattern" ? pattern_name : name == "metric"
-                                                                                 ? metric_name
-                                                                                 : name == "centres" ? centres_name
-                                                                                                     : bake_name;
-        if (std::find(table.begin(), table.end(), value) == table.end()) {
-            say("%s '%s' is unknown", name.c_str(), value.c_str());
+    model_flags::read_units(model);
+    struct Named {
+        const char* what;
+        const std::string& value;
+        const model_flags::Names& table;
+    };
+    for (const Named& n : {Named{"law", law_name, model_flags::kLaws}, Named{"pattern", pattern_name, model_flags::kPatterns},
+                           Named{"metric", metric_name, model_flags::kMetrics},
+                           Named{"centres", centres_name, model_flags::kCentres}, Named{"bake", bake_name, bake_modes}}) {
+        if (!n.table.count(n.value)) {  // a preset's names (the flags' are checked as parsed)
+            say("%s '%s' is unknown", n.what, n.value.c_str());
             return kUsage;
         }
     }
@@ -881,24 +817,7 @@ int main(int argc, char** argv) {
         cpc_mesh_info_init(&info);
         if (holds_mesh) check(cpc_mesh_get_info(mesh, &info));
 
-        if (l_absolute) {
-            params.l = l;
-            params.l_unit = CPC_UNIT_ABSOLUTE;
-        } else {
-            params.l = l_edges;
-            params.l_unit = CPC_UNIT_MEAN_EDGE;
-        }
-        if (L_absolute) {
-            params.L = L;
-            params.L_unit = CPC_UNIT_ABSOLUTE;
-        } else {
-            params.L = L_frac;
-            params.L_unit = CPC_UNIT_BBOX_DIAGONAL;
-        }
-        params.law = laws.at(law_name);
-        params.pattern = patterns.at(pattern_name);
-        params.metric = metrics.at(metric_name);
-        params.centres = centres.at(centres_name);
+        model_flags::apply(model);
         params.curvature_density = curvature_density ? 1 : 0;
         if (!orientation_axis.empty()) {
             char extra = 0;

@@ -12,6 +12,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "model_flags.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -177,9 +179,9 @@ int main(int argc, char** argv) {
     app.add_flag("--q", values_are_q, "Mesh: the property holds Q, not ln Q (images always hold Q-like values)");
     app.add_option("--channel", channel, "EXR: the channel read (default Y, else the first)");
     app.add_flag("--srgb", srgb, "PNG: decode sRGB to linear light first");
-    const std::map<std::string, int32_t> metrics = {
-        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
-    app.add_option("--metric", metric_name, "Surface distance")->check(CLI::IsMember(metrics))->capture_default_str();
+    app.add_option("--metric", metric_name, "Surface distance")
+        ->check(CLI::IsMember(model_flags::kMetrics))
+        ->capture_default_str();
     app.add_option("--samples", options.samples, "Sample centres")->check(CLI::Range(16u, 100000u))->capture_default_str();
     app.add_option("--seed", options.seed, "Seed of the sample centres")->capture_default_str();
     app.add_option("--max-distance", options.max_distance, "Farthest distance measured, in bounding-box diagonals")
@@ -207,7 +209,7 @@ int main(int argc, char** argv) {
         check(cpc_context_create(&o, &ctx));
         in = read_input(ctx, path, property, channel, srgb);
         options.quantity = values_are_q || is_image(path) ? CPC_QUANTITY_Q : CPC_QUANTITY_LNQ;
-        options.metric = metrics.at(metric_name);
+        options.metric = model_flags::kMetrics.at(metric_name);
         cpc_fit_report report;
         cpc_fit_report_init(&report);
         check(cpc_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
