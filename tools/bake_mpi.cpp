@@ -295,4 +295,28 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
     return finish(r);
 }
 
+nlohmann::json report_json(const Report& report) {
+    return {{"ranks", report.ranks},
+            {"blocks", report.blocks},
+            {"halo", report.halo},
+            {"held_vertices_max", report.held_vertices_max},
+            {"owned_vertices_max", report.owned_vertices_max},
+            {"bytes_sent_max", report.bytes_sent_max},
+            {"seconds_synthesis_max", report.seconds_synthesis_max},
+            {"seconds_exchange", report.seconds_exchange},
+            {"peak_rss_root_mib", report.peak_rss_root_mib},
+            {"peak_rss_others_mib", report.peak_rss_others_mib}};
+}
+
+std::string report_line(const Report& report) {
+    char line[512];
+    std::snprintf(line, sizeof line, "mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
+                        "%zu vertices and sends %.1f MiB, peak memory %.0f MiB on rank 0, %.0f MiB on the others",
+                        report.ranks, report.blocks ? (", blocks with halo " + std::to_string(report.halo)).c_str() : "",
+                        report.seconds_synthesis_max, report.seconds_exchange, report.held_vertices_max,
+                        double(report.bytes_sent_max) / 1048576.0, report.peak_rss_root_mib,
+                        report.peak_rss_others_mib);
+    return line;
+}
+
 }  // namespace cpc_mpi

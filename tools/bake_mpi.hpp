@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace cpc_mpi {
 
 // MPI_Init on construction, MPI_Finalize on destruction.
@@ -57,5 +59,9 @@ struct Report {
 // agree before exchanging anything, so none waits forever.
 cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, const Options& options,
                       cpc_field* field, Report* report);
+
+// The report's lines in cpc-bake-mpi's summary: its "mpi" object and its text line.
+nlohmann::json report_json(const Report& report);
+std::string report_line(const Report& report);
 
 }  // namespace cpc_mpi

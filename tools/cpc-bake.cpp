@@ -30,6 +30,7 @@
 #include <unistd.h>
 
 #include "bake_outputs.hpp"
+#include "bake_report.hpp"
 #include "model_flags.hpp"
 
 #ifdef CPC_BAKE_MPI
@@ -85,15 +86,7 @@ void check(cpc_result r) {
     if (r != CPC_SUCCESS) throw Failure{r, cpc_last_error()};
 }
 
-// What is wrong with the atlas that the bake will show: overlapping own uvs.
-std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
-    std::vector<std::string> out;
-    if (a.overlapping_texels > 0)
-        out.push_back("the mesh's own uvs overlap: " + std::to_string(a.overlapping_texels) +
-                      " texels lie in triangles of two islands and will show another part's texture; "
-                      "use --uv generate for an atlas without overlaps");
-    return out;
-}
+using bake_report::atlas_warnings;
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -1032,137 +1025,22 @@ int main(int argc, char** argv) {
         check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1));
         check(cpc_field_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
         const double seconds_total = seconds_since(t_start);
-        auto absolute = [](const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); };
-        const std::string out_abs = to_stdout ? "-" : absolute(output);
-        std::FILE* const report = to_stdout ? stderr : stdout;  // stdout holds the PLY alone
-
-        if (json) {
-            nlohmann::json law = {{"name", law_name}};
-            if (law_name == "lognormal") law["sigma"] = params.sigma;
-            if (law_name == "logpoisson") law["lambda"] = params.lp_lambda, law["beta"] = params.lp_beta;
-            if (law_name == "gamma") law["k"] = params.gamma_k;
-            if (law_name == "uniform") law["a"] = params.uniform_a;
-            if (law_name == "twopoint") law["w1"] = params.tp_w1, law["w2"] = params.tp_w2;
-            nlohmann::json j = {
-                {"version", cpc_version_string()},
-                {"mesh",
-                 {{"source", mesh_path.empty() ? mesh_name : mesh_path},
-                  {"vertices", info.vertex_count},
-                  {"triangles", info.triangle_count},
-                  {"edges", info.edge_count},
-                  {"boundary_edges", info.boundary_edge_count},
-                  {"nonmanifold_edges", info.nonmanifold_edge_count},
-                  {"isolated_vertices", info.isolated_vertex_count},
-                  {"components", info.component_count},
-                  {"degenerate_triangles", info.degenerate_triangle_count},
-                  {"area", info.area},
-                  {"mean_edge_length", info.mean_edge_length},
-                  {"bbox_diagonal", info.bbox_diagonal}}},
-                {"params",
-                 {{"l", rep.l},
-                  {"L", rep.L},
-                  {"c", rep.c},
-                  {"law", law},
-                  {"pattern", pattern_name},
-                  {"metric", metric_name},
-                  {"centres", centres_name},
-                  {"seed", params.seed},
-                  {"curvature_density", curvature_density},
-                  {"displace", displace},
-                  {"engine", rep.engine},
-                  {"engine_description", engine_text},
-                  {"threads", rep.threads},
-                  {"K", rep.K}}},
-                {"counts",
-                 {{"multipliers", rep.multipliers},
-                  {"expected_multipliers", rep.expected_multipliers},
-                  {"vertex_updates", rep.vertex_updates}}},
-                {"lnq", {{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"stddev", st.stddev},
-                         {"p1", p1}, {"p99", p99}}},
-                {"seconds",
-                 {{"context", seconds_context},
-                  {"load", seconds_load},
-                  {"setup", rep.seconds_setup},
-                  {"synthesis", rep.seconds_synthesis},
-                  {"upload", rep.seconds_upload},
-                  {"sampling", rep.seconds_sampling},
-                  {"fronts", rep.seconds_fronts},
-                  {"readback", rep.seconds_readback},
-                  {"atlas", ainfo.seconds},
-                  {"bake", iinfo.seconds},
-                  {"write", seconds_write},
-                  {"total", seconds_total}}},
-                {"outputs", {{"ply", out_abs}}}};
-            if (atlas) {
-                j["atlas"] = {{"resolution", ainfo.resolution},
-                              {"uvs", ainfo.generated ? "generated" : "mesh"},
-                              {"charts", ainfo.chart_count},
-                              {"efficiency", ainfo.efficiency},
-                              {"covered_texels", ainfo.covered_texels},
-                              {"flipped_triangles", ainfo.flipped_triangles},
-                              {"mirrored_charts", ainfo.mirrored_charts},
-                              {"overlapping_texels", ainfo.overlapping_texels},
-                              {"warnings", atlas_warnings(ainfo)},
-                              {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
-                              {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
-                              {"bake", bake_name},
-                              {"gutter_texels", iinfo.gutter_texels},
-                              {"lnq", {{"min", iinfo.log_q_min}, {"max", iinfo.log_q_max}, {"mean", iinfo.log_q_mean}}}};
-            }
-            if (!atlas_path.empty())
-                j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),
-                j["outputs"]["colour"] = absolute(colour_path);
-            if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
-            if (!gltf_path.empty()) j["outputs"]["gltf"] = absolute(gltf_path);
+        bake_report::Facts facts{};
+        facts.params = params, facts.info = info, facts.rep = rep, facts.st = st, facts.ainfo = ainfo, facts.iinfo = iinfo;
+        facts.atlas = atlas != nullptr;
+        facts.p1 = p1, facts.p99 = p99;
+        facts.law = law_name, facts.pattern = pattern_name, facts.metric = metric_name, facts.centres = centres_name;
+        facts.bake = bake_name, facts.mesh_path = mesh_path, facts.mesh_name = mesh_name;
+        facts.ply = output, facts.atlas_path = atlas_path, facts.obj_path = obj_path, facts.colour_path = colour_path;
+        facts.preview_path = preview_path, facts.gltf_path = gltf_path;
+        facts.curvature_density = curvature_density, facts.displace = displace, facts.engine_text = engine_text;
+        facts.seconds_context = seconds_context, facts.seconds_load = seconds_load, facts.seconds_write = seconds_write;
+        facts.seconds_total = seconds_total;
 #ifdef CPC_BAKE_MPI
-            j["mpi"] = {{"ranks", mpi_report.ranks},
-                        {"blocks", mpi_report.blocks},
-                        {"halo", mpi_report.halo},
-                        {"held_vertices_max", mpi_report.held_vertices_max},
-                        {"owned_vertices_max", mpi_report.owned_vertices_max},
-                        {"bytes_sent_max", mpi_report.bytes_sent_max},
-                        {"seconds_synthesis_max", mpi_report.seconds_synthesis_max},
-                        {"seconds_exchange", mpi_report.seconds_exchange},
-                        {"peak_rss_root_mib", mpi_report.peak_rss_root_mib},
-                        {"peak_rss_others_mib", mpi_report.peak_rss_others_mib}};
+        facts.mpi = cpc_mpi::report_json(mpi_report);
+        facts.mpi_line = cpc_mpi::report_line(mpi_report);
 #endif
-            std::fprintf(report, "%s\n", j.dump(2).c_str());
-        } else if (!quiet) {
-            std::fprintf(report, "mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
-                        mesh_path.empty() ? mesh_name.c_str() : mesh_path.c_str(), info.vertex_count,
-                        info.triangle_count, info.boundary_edge_count, info.component_count);
-            std::fprintf(report, "cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
-                        rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
-                        (unsigned long long)params.seed);
-            std::fprintf(report, "work        %llu multipliers (expected %.1f), %llu vertex updates\n",
-                        (unsigned long long)rep.multipliers, rep.expected_multipliers,
-                        (unsigned long long)rep.vertex_updates);
-            std::fprintf(report, "engine      %s\n", engine_text);
-#ifdef CPC_BAKE_MPI
-            std::fprintf(report, "mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
-                        "%zu vertices and sends %.1f MiB, peak memory %.0f MiB on rank 0, %.0f MiB on the others\n",
-                        mpi_report.ranks, mpi_report.blocks ? (", blocks with halo " + std::to_string(mpi_report.halo)).c_str() : "",
-                        mpi_report.seconds_synthesis_max, mpi_report.seconds_exchange, mpi_report.held_vertices_max,
-                        double(mpi_report.bytes_sent_max) / 1048576.0, mpi_report.peak_rss_root_mib,
-                        mpi_report.peak_rss_others_mib);
-#endif
-            std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
-            std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
-                        seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
-            if (atlas)
-                std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
-                            "%.3f max %.3f, %s bake %.3f s\n",
-                            ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
-                            ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
-                            100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
-                            iinfo.seconds);
-            std::fprintf(report, "wrote       %s\n", to_stdout ? "standard output" : out_abs.c_str());
-            if (!atlas_path.empty())
-                std::fprintf(report, "wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
-                            absolute(colour_path).c_str());
-            if (!preview_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(preview_path).c_str());
-            if (!gltf_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(gltf_path).c_str());
-        }
+        bake_report::print(to_stdout ? stderr : stdout, facts, json, quiet);  // stdout holds the PLY alone
         std::cout.flush();
         if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
             throw Failure{CPC_ERROR_FILE_WRITE, std::string("the outputs are written, but the summary could not be "

@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: Apache-2.0
+// cpc-bake's report of a run: the human-readable summary or the JSON one,
+// from what the run measured and wrote.
+#pragma once
+
+#include <cpc.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace bake_report {
+
+struct Facts {
+    cpc_params params;
+    cpc_mesh_info info;
+    cpc_field_report rep;
+    cpc_field_stats st;
+    cpc_atlas_info ainfo;
+    cpc_image_info iinfo;
+    bool atlas = false;  // an atlas was made (ainfo and iinfo hold it)
+    double p1 = 0, p99 = 0;  // percentiles of ln Q
+    std::string law, pattern, metric, centres, bake, mesh_path, mesh_name;
+    std::string ply;  // the PLY's path as given, "-" for standard output
+    std::string atlas_path, obj_path, colour_path, preview_path, gltf_path;  // "" where not written
+    bool curvature_density = false;
+    double displace = 0;
+    const char* engine_text = "";
+    double seconds_context = 0, seconds_load = 0, seconds_write = 0, seconds_total = 0;
+    nlohmann::json mpi;    // cpc-bake-mpi: its "mpi" object; null otherwise
+    std::string mpi_line;  // and its line of the summary
+};
+
+// What is wrong with the atlas that the bake will show: overlapping own uvs.
+std::vector<std::string> atlas_warnings(const cpc_atlas_info& a);
+
+// The JSON summary with json, else the human-readable one unless quiet, on `report`.
+void print(std::FILE* report, const Facts& facts, bool json, bool quiet);
+
+}  // namespace bake_report
