@@ -30,6 +30,8 @@
 #include <unistd.h>
 
 #include "bake_outputs.hpp"
+#include "bake_report.hpp"
+#include "model_flags.hpp"
 
 #ifdef CPC_BAKE_MPI
 #include "bake_mpi.hpp"
@@ -84,15 +86,7 @@ void check(cpc_result r) {
     if (r != CPC_SUCCESS) throw Failure{r, cpc_last_error()};
 }
 
-// What is wrong with the atlas that the bake will show: overlapping own uvs.
-std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
-    std::vector<std::string> out;
-    if (a.overlapping_texels > 0)
-        out.push_back("the mesh's own uvs overlap: " + std::to_string(a.overlapping_texels) +
-                      " texels lie in triangles of two islands and will show another part's texture; "
-                      "use --uv generate for an atlas without overlaps");
-    return out;
-}
+using bake_report::atlas_warnings;
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -186,6 +180,22 @@ private:
     std::vector<std::pair<std::string, std::string>> names_;  // staging folder, the user's folder
 };
 
+// `-o -`: the PLY's temporary file, and its copy to standard output; failures are write failures.
+std::string stream_path(bake_outputs::StreamedOutput& streamed) {
+    try {
+        return streamed.stage("stdout.ply");
+    } catch (const std::runtime_error& e) {
+        throw Failure{CPC_ERROR_FILE_WRITE, e.what()};
+    }
+}
+void send(bake_outputs::StreamedOutput& streamed) {
+    try {
+        streamed.send();
+    } catch (const std::runtime_error& e) {
+        throw Failure{CPC_ERROR_FILE_WRITE, e.what()};
+    }
+}
+
 // Between phases that cannot stop halfway: a signal ends the run here.
 void cancel_point() {
     if (bake_outputs::interrupted()) throw Failure{CPC_ERROR_CANCELLED, ""};
@@ -268,17 +278,19 @@ std::string bytes_text(double bytes) {
     return text;
 }
 
-// What the atlas and the preview hold at their peak, from their buffers' sizes: about 40 bytes
-// per atlas texel (texel map 17, baked image 5, EXR rows and their copies), 5 more per extra
-// channel, and 5 bytes per preview pixel (a render of 8192 x 8192 x 8 views reached 1.8 GB).
+// What the atlas and the preview hold at their peak, as the library estimates them
+// (cpc_atlas_options.max_memory, cpc_preview_options.max_memory): 32 bytes per atlas texel
+// (texel map 17, baked image 5, EXR rows), 5 more per extra channel's image, and 5 bytes per
+// preview pixel.  Peak RSS measured 29 and 3.1 (README, "Limits").
 double image_memory(int atlas_size, int channels, int view_size, int views) {
     const double texels = double(atlas_size) * atlas_size;
-    return texels * (40.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
+    return texels * (32.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
 }
 
-// Why the images (atlas_size 0: none; view_size 0: no preview) may not be made, or "".
-std::string check_memory(const std::string& limit_text, int atlas_size, int channels, int view_size, int views) {
-    double limit = 0;
+// Why the images (atlas_size 0: none; view_size 0: no preview) may not be made, or "";
+// the limit in bytes into `limit`.
+std::string check_memory(const std::string& limit_text, int atlas_size, int channels, int view_size, int views,
+                         double& limit) {
     if (!parse_bytes(limit_text, limit))
         return "--max-memory: expected a size in bytes such as 4G or 512M, got '" + limit_text + "'";
     const double needed = image_memory(atlas_size, channels, view_size, views);
@@ -287,21 +299,9 @@ std::string check_memory(const std::string& limit_text, int atlas_size, int chan
            bytes_text(limit) + " (lower --atlas-size, --preview-size or --views, or raise --max-memory)";
 }
 
-// CLI11's PositiveNumber prints its bounds in full (DBL_MAX has 309 digits): these say what they want.
-CLI::Validator number_check(const char* name, const char* wanted, bool (*ok)(double)) {
-    return CLI::Validator(
-        [wanted, ok](std::string& text) -> std::string {
-            char* end = nullptr;
-            const double x = std::strtod(text.c_str(), &end);
-            if (text.empty() || *end != '\0' || !std::isfinite(x) || !ok(x))
-                return std::string("expected ") + wanted + ", got " + text;
-            return "";
-        },
-        name);
-}
-const CLI::Validator kPositive = number_check("POSITIVE", "a positive number", [](double x) { return x > 0; });
-const CLI::Validator kNonNegative = number_check("NONNEGATIVE", "a number >= 0", [](double x) { return x >= 0; });
-const CLI::Validator kAtLeastOne = number_check("COUNT", "a number >= 1", [](double x) { return x >= 1 && x < 1.8e19; });
+using model_flags::kAtLeastOne;
+using model_flags::kNonNegative;
+using model_flags::kPositive;
 
 constexpr const char* kSeedRange = "an integer from 0 to 18446744073709551615";
 
@@ -335,12 +335,7 @@ uint64_t seed_of_json(const nlohmann::json& j) {
     return j.get<uint64_t>();
 }
 
-template <class Map>
-std::string choices(const Map& m) {
-    std::string s;
-    for (const auto& kv : m) s += (s.empty() ? "" : ", ") + kv.first;
-    return s;
-}
+using model_flags::choices;
 
 }  // namespace
 
@@ -359,17 +354,20 @@ int main(int argc, char** argv) {
                "that is not a regular file or names an input, work or memory above the limits), 3 missing,\n"
                "unreadable or invalid mesh, 4 output not written, 5 cancelled (SIGINT, SIGTERM).");
 
-    std::string mesh_path, output, builtin = "torus", law_name = "lognormal", pattern_name = "disk",
-                metric_name = "fmm";
-    double l = 0, L = 0, l_edges = 2.0, L_frac = 0.25;
-    cpc_params params;
-    cpc_params_init(&params);
+    std::string mesh_path, output, builtin = "torus";
+    model_flags::Model model;  // the model's flags, shared with the other tools
+    cpc_params& params = model.params;
+    std::string &law_name = model.law, &pattern_name = model.pattern, &metric_name = model.metric,
+                &centres_name = model.centres;
+    double &l = model.l, &L = model.L, &l_edges = model.l_edges, &L_frac = model.L_frac;
     int threads = 0;
     bool json = false, ascii = false, quiet = false;
 
     // A missing mesh is the loader's to report (exit 3, as any unreadable mesh).
     app.add_option("mesh", mesh_path, "Input mesh (OBJ, PLY, OFF, STL); omitted: a built-in mesh");
-    app.add_option("-o,--output", output, "Output PLY (default: <mesh name>.cpc.ply in the current folder)");
+    app.add_option("-o,--output", output,
+                   "Output PLY (default: <mesh name>.cpc.ply in the current folder); - writes it to standard "
+                   "output, alone: the summary and --json then go to standard error");
     app.add_option("--builtin", builtin, "Built-in mesh when no MESH is given")
         ->check(CLI::IsMember({"torus", "icosphere"}))
         ->capture_default_str();
@@ -377,51 +375,7 @@ int main(int argc, char** argv) {
     app.add_option("--subdivisions", subdivisions, "Subdivisions of the built-in icosphere (20 * 4^n triangles)")
         ->check(CLI::Range(0, 10))
         ->capture_default_str();
-    auto* opt_l = app.add_option("--l", l, "Smallest scale l, absolute (mesh units)")->check(kPositive);
-    auto* opt_le = app.add_option("--l-edges", l_edges, "Smallest scale l in mean edge lengths")
-                       ->check(kPositive)
-                       ->capture_default_str();
-    auto* opt_L = app.add_option("--L", L, "Largest scale L, absolute (mesh units)")->check(kPositive);
-    auto* opt_Lf = app.add_option("--L-frac", L_frac, "Largest scale L as a fraction of the bounding-box diagonal")
-                       ->check(kPositive)
-                       ->capture_default_str();
-    opt_l->excludes(opt_le);
-    opt_L->excludes(opt_Lf);
-    app.add_option("--c", params.c, "Intensity c of the multiplier process")
-        ->check(kPositive)
-        ->capture_default_str();
-    const std::map<std::string, int32_t> laws = {{"lognormal", CPC_LAW_LOGNORMAL},
-                                                 {"logpoisson", CPC_LAW_LOGPOISSON},
-                                                 {"gamma", CPC_LAW_GAMMA},
-                                                 {"uniform", CPC_LAW_UNIFORM},
-                                                 {"twopoint", CPC_LAW_TWOPOINT}};
-    app.add_option("--law", law_name, "Multiplier law: " + choices(laws))
-        ->check(CLI::IsMember(laws))
-        ->capture_default_str();
-    app.add_option("--sigma", params.sigma, "Log-normal: standard deviation of ln W")->capture_default_str();
-    app.add_option("--lp-lambda", params.lp_lambda, "Log-Poisson: lambda")->capture_default_str();
-    app.add_option("--lp-beta", params.lp_beta, "Log-Poisson: beta in (0,1)")->capture_default_str();
-    app.add_option("--gamma-k", params.gamma_k, "Gamma: shape k")->capture_default_str();
-    app.add_option("--uniform-a", params.uniform_a, "Uniform: half-width a in (0,1)")->capture_default_str();
-    app.add_option("--w1", params.tp_w1, "Two-point: low value w1 < 1")->capture_default_str();
-    app.add_option("--w2", params.tp_w2, "Two-point: high value w2 > 1")->capture_default_str();
-    const std::map<std::string, int32_t> patterns = {{"disk", CPC_PATTERN_DISK},
-                                                     {"cone", CPC_PATTERN_CONE},
-                                                     {"smooth", CPC_PATTERN_SMOOTH},
-                                                     {"gaussian", CPC_PATTERN_GAUSSIAN}};
-    app.add_option("--pattern", pattern_name, "Pattern f(d/r): " + choices(patterns))
-        ->check(CLI::IsMember(patterns))
-        ->capture_default_str();
-    const std::map<std::string, int32_t> metrics = {
-        {"graph", CPC_METRIC_GRAPH}, {"fmm", CPC_METRIC_FMM}, {"euclidean", CPC_METRIC_EUCLIDEAN}};
-    app.add_option("--metric", metric_name, "Surface distance: " + choices(metrics))
-        ->check(CLI::IsMember(metrics))
-        ->capture_default_str();
-    std::string centres_name = "surface";
-    const std::map<std::string, int32_t> centres = {{"surface", CPC_CENTRES_SURFACE}, {"vertex", CPC_CENTRES_VERTEX}};
-    app.add_option("--centres", centres_name, "Multiplier centres: surface (uniform on triangles) or vertex (the seed's)")
-        ->check(CLI::IsMember(centres))
-        ->capture_default_str();
+    model_flags::add_flags(app, model, model_flags::kWithEvery);
     bool curvature_density = false;
     app.add_flag("--curvature-density", curvature_density,
                  "Adapt the multiplier density to the Gaussian curvature, so geodesic balls on curved parts "
@@ -551,7 +505,7 @@ int main(int argc, char** argv) {
         ->group("Presets");
     app.add_option("--save-preset", save_preset_path, "Write the model parameters in force as a JSON preset")
         ->group("Presets");
-    bool l_absolute = false, L_absolute = false;
+    bool &l_absolute = model.l_absolute, &L_absolute = model.L_absolute;
     struct PresetKey {
         const char* name;
         std::function<void(const nlohmann::json&)> load;
@@ -672,28 +626,24 @@ int main(int argc, char** argv) {
     params.max_vertex_updates = uint64_t(max_work);
     params.max_multipliers = uint64_t(max_multipliers);
     const bool images = !atlas_path.empty() || !preview_path.empty();
+    double max_memory = 0;
     if (const std::string why = check_memory(max_memory_text, images ? atlas_size : 0, channels,
-                                             preview_path.empty() ? 0 : view_size, views);
+                                             preview_path.empty() ? 0 : view_size, views, max_memory);
         !why.empty()) {
         say("%s", why.c_str());
         return kUsage;
     }
-    if (opt_l->count()) l_absolute = true;
-    if (opt_le->count()) l_absolute = false;
-    if (opt_L->count()) L_absolute = true;
-    if (opt_Lf->count()) L_absolute = false;
-    for (const auto& [name, table] : std::vector<std::pair<std::string, std::vector<std::string>>>{
-             {"law", {"lognormal", "logpoisson", "gamma", "uniform", "twopoint"}},
-             {"pattern", {"disk", "cone", "smooth", "gaussian"}},
-             {"metric", {"graph", "fmm", "euclidean"}},
-             {"centres", {"surface", "vertex"}},
-             {"bake", {"vertex", "texel"}}}) {
-        const std::string& value = name == "law" ? law_name : name == "pattern" ? pattern_name : name == "metric"
-                                                                                 ? metric_name
-                                                                                 : name == "centres" ? centres_name
-                                                                                                     : bake_name;
-        if (std::find(table.begin(), table.end(), value) == table.end()) {
-            say("%s '%s' is unknown", name.c_str(), value.c_str());
+    model_flags::read_units(model);
+    struct Named {
+        const char* what;
+        const std::string& value;
+        const model_flags::Names& table;
+    };
+    for (const Named& n : {Named{"law", law_name, model_flags::kLaws}, Named{"pattern", pattern_name, model_flags::kPatterns},
+                           Named{"metric", metric_name, model_flags::kMetrics},
+                           Named{"centres", centres_name, model_flags::kCentres}, Named{"bake", bake_name, bake_modes}}) {
+        if (!n.table.count(n.value)) {  // a preset's names (the flags' are checked as parsed)
+            say("%s '%s' is unknown", n.what, n.value.c_str());
             return kUsage;
         }
     }
@@ -780,6 +730,7 @@ int main(int argc, char** argv) {
     const std::string mesh_name = mesh_path.empty() ? "builtin-" + builtin
                                                     : std::filesystem::path(mesh_path).stem().string();
     if (output.empty()) output = mesh_name + ".cpc.ply";
+    const bool to_stdout = output == "-";
     const std::string obj_path =
         atlas_path.empty() ? "" : std::filesystem::path(atlas_path).replace_extension(".obj").string();
     const std::string mtl_path = obj_path.empty() ? "" : std::filesystem::path(obj_path).replace_extension(".mtl").string();
@@ -790,7 +741,7 @@ int main(int argc, char** argv) {
         colour_path = colour_png.string();
     }
     try {
-        const std::vector<bake_outputs::Output> outputs = {{"the PLY", output},
+        const std::vector<bake_outputs::Output> outputs = {{"the PLY", to_stdout ? "" : output},
                                                            {"the EXR atlas", atlas_path},
                                                            {"the atlas's OBJ", obj_path},
                                                            {"the atlas's MTL", mtl_path},
@@ -859,24 +810,7 @@ int main(int argc, char** argv) {
         cpc_mesh_info_init(&info);
         if (holds_mesh) check(cpc_mesh_get_info(mesh, &info));
 
-        if (l_absolute) {
-            params.l = l;
-            params.l_unit = CPC_UNIT_ABSOLUTE;
-        } else {
-            params.l = l_edges;
-            params.l_unit = CPC_UNIT_MEAN_EDGE;
-        }
-        if (L_absolute) {
-            params.L = L;
-            params.L_unit = CPC_UNIT_ABSOLUTE;
-        } else {
-            params.L = L_frac;
-            params.L_unit = CPC_UNIT_BBOX_DIAGONAL;
-        }
-        params.law = laws.at(law_name);
-        params.pattern = patterns.at(pattern_name);
-        params.metric = metrics.at(metric_name);
-        params.centres = centres.at(centres_name);
+        model_flags::apply(model);
         params.curvature_density = curvature_density ? 1 : 0;
         if (!orientation_axis.empty()) {
             char extra = 0;
@@ -978,6 +912,7 @@ int main(int argc, char** argv) {
             aopt.resolution = atlas_size;
             aopt.padding = padding;
             aopt.gutter = gutter;
+            aopt.max_memory = uint64_t(std::min(max_memory, 1.8e19));
             aopt.progress = report_progress;
             aopt.progress_user = &progress;
             progress.begin("atlas");
@@ -1009,7 +944,8 @@ int main(int argc, char** argv) {
         popt.ascii = ascii ? 1 : 0;
         if (!colour_map.empty()) popt.colormap = colour_map.c_str();
         cancel_point();
-        const std::string ply_staged = staged.path(output);
+        bake_outputs::StreamedOutput streamed;
+        const std::string ply_staged = to_stdout ? stream_path(streamed) : staged.path(output);
         if (atlas)
             staged.check(cpc_atlas_write_ply(atlas, field, ply_staged.c_str(), &popt));
         else
@@ -1048,6 +984,7 @@ int main(int argc, char** argv) {
             cpc_preview_options_init(&vopt);
             vopt.view_size = view_size;
             vopt.views = views;
+            vopt.max_memory = uint64_t(std::min(max_memory, 1.8e19));
             vopt.up = up_axes.at(!up_name.empty() ? up_name : mesh_path.empty() ? "y" : "auto");
             if (!colour_map.empty()) vopt.colormap = colour_map.c_str();
             const std::string png_staged = staged.path(preview_path);
@@ -1067,6 +1004,7 @@ int main(int argc, char** argv) {
         }
         if (!save_preset_path.empty()) staged.text(save_preset_path, preset_text);
         cancel_point();
+        if (to_stdout) send(streamed);
         staged.commit();
         const double seconds_write = seconds_since(t_write);
 
@@ -1087,136 +1025,22 @@ int main(int argc, char** argv) {
         check(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 1.0, &p1));
         check(cpc_field_get_percentile(field, CPC_QUANTITY_LNQ, 99.0, &p99));
         const double seconds_total = seconds_since(t_start);
-        auto absolute = [](const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); };
-        const std::string out_abs = absolute(output);
-
-        if (json) {
-            nlohmann::json law = {{"name", law_name}};
-            if (law_name == "lognormal") law["sigma"] = params.sigma;
-            if (law_name == "logpoisson") law["lambda"] = params.lp_lambda, law["beta"] = params.lp_beta;
-            if (law_name == "gamma") law["k"] = params.gamma_k;
-            if (law_name == "uniform") law["a"] = params.uniform_a;
-            if (law_name == "twopoint") law["w1"] = params.tp_w1, law["w2"] = params.tp_w2;
-            nlohmann::json j = {
-                {"version", cpc_version_string()},
-                {"mesh",
-                 {{"source", mesh_path.empty() ? mesh_name : mesh_path},
-                  {"vertices", info.vertex_count},
-                  {"triangles", info.triangle_count},
-                  {"edges", info.edge_count},
-                  {"boundary_edges", info.boundary_edge_count},
-                  {"nonmanifold_edges", info.nonmanifold_edge_count},
-                  {"isolated_vertices", info.isolated_vertex_count},
-                  {"components", info.component_count},
-                  {"degenerate_triangles", info.degenerate_triangle_count},
-                  {"area", info.area},
-                  {"mean_edge_length", info.mean_edge_length},
-                  {"bbox_diagonal", info.bbox_diagonal}}},
-                {"params",
-                 {{"l", rep.l},
-                  {"L", rep.L},
-                  {"c", rep.c},
-                  {"law", law},
-                  {"pattern", pattern_name},
-                  {"metric", metric_name},
-                  {"centres", centres_name},
-                  {"seed", params.seed},
-                  {"curvature_density", curvature_density},
-                  {"displace", displace},
-                  {"engine", rep.engine},
-                  {"engine_description", engine_text},
-                  {"threads", rep.threads},
-                  {"K", rep.K}}},
-                {"counts",
-                 {{"multipliers", rep.multipliers},
-                  {"expected_multipliers", rep.expected_multipliers},
-                  {"vertex_updates", rep.vertex_updates}}},
-                {"lnq", {{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"stddev", st.stddev},
-                         {"p1", p1}, {"p99", p99}}},
-                {"seconds",
-                 {{"context", seconds_context},
-                  {"load", seconds_load},
-                  {"setup", rep.seconds_setup},
-                  {"synthesis", rep.seconds_synthesis},
-                  {"upload", rep.seconds_upload},
-                  {"sampling", rep.seconds_sampling},
-                  {"fronts", rep.seconds_fronts},
-                  {"readback", rep.seconds_readback},
-                  {"atlas", ainfo.seconds},
-                  {"bake", iinfo.seconds},
-                  {"write", seconds_write},
-                  {"total", seconds_total}}},
-                {"outputs", {{"ply", out_abs}}}};
-            if (atlas) {
-                j["atlas"] = {{"resolution", ainfo.resolution},
-                              {"uvs", ainfo.generated ? "generated" : "mesh"},
-                              {"charts", ainfo.chart_count},
-                              {"efficiency", ainfo.efficiency},
-                              {"covered_texels", ainfo.covered_texels},
-                              {"flipped_triangles", ainfo.flipped_triangles},
-                              {"mirrored_charts", ainfo.mirrored_charts},
-                              {"overlapping_texels", ainfo.overlapping_texels},
-                              {"warnings", atlas_warnings(ainfo)},
-                              {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
-                              {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
-                              {"bake", bake_name},
-                              {"gutter_texels", iinfo.gutter_texels},
-                              {"lnq", {{"min", iinfo.log_q_min}, {"max", iinfo.log_q_max}, {"mean", iinfo.log_q_mean}}}};
-            }
-            if (!atlas_path.empty())
-                j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),
-                j["outputs"]["colour"] = absolute(colour_path);
-            if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
-            if (!gltf_path.empty()) j["outputs"]["gltf"] = absolute(gltf_path);
+        bake_report::Facts facts{};
+        facts.params = params, facts.info = info, facts.rep = rep, facts.st = st, facts.ainfo = ainfo, facts.iinfo = iinfo;
+        facts.atlas = atlas != nullptr;
+        facts.p1 = p1, facts.p99 = p99;
+        facts.law = law_name, facts.pattern = pattern_name, facts.metric = metric_name, facts.centres = centres_name;
+        facts.bake = bake_name, facts.mesh_path = mesh_path, facts.mesh_name = mesh_name;
+        facts.ply = output, facts.atlas_path = atlas_path, facts.obj_path = obj_path, facts.colour_path = colour_path;
+        facts.preview_path = preview_path, facts.gltf_path = gltf_path;
+        facts.curvature_density = curvature_density, facts.displace = displace, facts.engine_text = engine_text;
+        facts.seconds_context = seconds_context, facts.seconds_load = seconds_load, facts.seconds_write = seconds_write;
+        facts.seconds_total = seconds_total;
 #ifdef CPC_BAKE_MPI
-            j["mpi"] = {{"ranks", mpi_report.ranks},
-                        {"blocks", mpi_report.blocks},
-                        {"halo", mpi_report.halo},
-                        {"held_vertices_max", mpi_report.held_vertices_max},
-                        {"owned_vertices_max", mpi_report.owned_vertices_max},
-                        {"bytes_sent_max", mpi_report.bytes_sent_max},
-                        {"seconds_synthesis_max", mpi_report.seconds_synthesis_max},
-                        {"seconds_exchange", mpi_report.seconds_exchange},
-                        {"peak_rss_root_mib", mpi_report.peak_rss_root_mib},
-                        {"peak_rss_others_mib", mpi_report.peak_rss_others_mib}};
+        facts.mpi = cpc_mpi::report_json(mpi_report);
+        facts.mpi_line = cpc_mpi::report_line(mpi_report);
 #endif
-            std::cout << j.dump(2) << std::endl;
-        } else if (!quiet) {
-            std::printf("mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
-                        mesh_path.empty() ? mesh_name.c_str() : mesh_path.c_str(), info.vertex_count,
-                        info.triangle_count, info.boundary_edge_count, info.component_count);
-            std::printf("cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
-                        rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
-                        (unsigned long long)params.seed);
-            std::printf("work        %llu multipliers (expected %.1f), %llu vertex updates\n",
-                        (unsigned long long)rep.multipliers, rep.expected_multipliers,
-                        (unsigned long long)rep.vertex_updates);
-            std::printf("engine      %s\n", engine_text);
-#ifdef CPC_BAKE_MPI
-            std::printf("mpi         %d ranks%s: synthesis %.3f s (slowest rank), exchange %.3f s, a rank holds at most "
-                        "%zu vertices and sends %.1f MiB, peak memory %.0f MiB on rank 0, %.0f MiB on the others\n",
-                        mpi_report.ranks, mpi_report.blocks ? (", blocks with halo " + std::to_string(mpi_report.halo)).c_str() : "",
-                        mpi_report.seconds_synthesis_max, mpi_report.seconds_exchange, mpi_report.held_vertices_max,
-                        double(mpi_report.bytes_sent_max) / 1048576.0, mpi_report.peak_rss_root_mib,
-                        mpi_report.peak_rss_others_mib);
-#endif
-            std::printf("ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
-            std::printf("seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
-                        seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
-            if (atlas)
-                std::printf("atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
-                            "%.3f max %.3f, %s bake %.3f s\n",
-                            ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
-                            ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
-                            100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
-                            iinfo.seconds);
-            std::printf("wrote       %s\n", out_abs.c_str());
-            if (!atlas_path.empty())
-                std::printf("wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
-                            absolute(colour_path).c_str());
-            if (!preview_path.empty()) std::printf("wrote       %s\n", absolute(preview_path).c_str());
-            if (!gltf_path.empty()) std::printf("wrote       %s\n", absolute(gltf_path).c_str());
-        }
+        bake_report::print(to_stdout ? stderr : stdout, facts, json, quiet);  // stdout holds the PLY alone
         std::cout.flush();
         if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
             throw Failure{CPC_ERROR_FILE_WRITE, std::string("the outputs are written, but the summary could not be "
@@ -1227,7 +1051,9 @@ int main(int argc, char** argv) {
             f.message = std::string("cancelled by ") + (bake_outputs::interrupting_signal() == SIGINT ? "SIGINT" : "SIGTERM") +
                         ": no output written";
         if (f.code == CPC_ERROR_TOO_MUCH_WORK)
-            f.message += "; --max-work and --max-multipliers raise the limits";
+            f.message += f.message.find("memory") != std::string::npos
+                             ? "; --max-memory raises the limit"
+                             : "; --max-work and --max-multipliers raise the limits";
         if (f.message.find("l must be smaller than L") != std::string::npos && !(l_absolute && L_absolute))
             f.message += ": for this mesh, lower --l-edges or raise --L-frac (or give --l and --L in mesh units)";
         // Every rank of an MPI job fails together; the one that failed and rank 0 say so.
