@@ -827,13 +827,17 @@ typedef struct cpc_preview_options {
      * pixel (view_size^2 * views * 5: the image and the PNG's rows; measured 3.1), exceeds
      * this many bytes; default 2^32 (4 GiB). */
     uint64_t max_memory;
+    /* Called with the fraction rendered (0..1) from the calling thread; non-zero cancels the
+     * render (CANCELLED, no file written).  Optional. */
+    cpc_progress_callback progress;
+    void* progress_user; /* passed to progress; borrowed */
 } cpc_preview_options;
 
 CPC_API cpc_result cpc_preview_options_init(cpc_preview_options* options);
 
 /* A PNG of the mesh textured through the atlas (Lambert shading, the
  * perceptual colour map), atomic.  `atlas` must be the image's.  Errors:
- * FILE_WRITE, INVALID_PARAMETER. */
+ * FILE_WRITE, INVALID_PARAMETER, TOO_MUCH_WORK (options.max_memory), CANCELLED. */
 CPC_API cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char* path,
                                            const cpc_preview_options* options);
 

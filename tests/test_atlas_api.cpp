@@ -723,3 +723,44 @@ TEST_CASE("cpc_atlas_create reports progress while it builds and, cancelled part
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);
 }
+
+TEST_CASE("cpc_image_write_preview reports progress while it renders and, cancelled part way, returns CANCELLED and "
+          "writes no file",
+          "[atlas][cancel][preview]") {
+    Baked b;
+    bake(b, "", CPC_UV_AUTO, 128, 2.0);
+    const std::string dir = cpc_test::temp_dir("preview-cancel");
+    const std::string png = dir + "/p.png";
+    struct Log {
+        std::vector<double> seen;
+        double cancel_at = 2;  // never
+    } log;
+    cpc_preview_options vo;
+    cpc_preview_options_init(&vo);
+    CHECK(vo.progress == nullptr);
+    vo.view_size = 256;
+    vo.views = 4;
+    vo.progress = [](void* user, double f) {
+        Log& l = *static_cast<Log*>(user);
+        l.seen.push_back(f);
+        return f >= l.cancel_at ? 1 : 0;
+    };
+    vo.progress_user = &log;
+    REQUIRE(cpc_image_write_preview(b.image, b.atlas, png.c_str(), &vo) == CPC_SUCCESS);
+    REQUIRE(std::filesystem::exists(png));
+    REQUIRE(log.seen.size() >= 4);  // at least each view's end
+    CHECK(log.seen.back() == 1.0);
+    for (size_t i = 1; i < log.seen.size(); ++i) REQUIRE(log.seen[i] >= log.seen[i - 1]);
+    for (const double f : log.seen) REQUIRE((f >= 0.0 && f <= 1.0));
+    std::filesystem::remove(png);
+
+    log = Log{};
+    log.cancel_at = 0.5;  // in the third of four views
+    CHECK(cpc_image_write_preview(b.image, b.atlas, png.c_str(), &vo) == CPC_ERROR_CANCELLED);
+    CHECK(std::string(cpc_last_error()).find("cancelled") != std::string::npos);
+    REQUIRE(!log.seen.empty());
+    CHECK(log.seen.back() >= 0.5);
+    CHECK(log.seen.back() < 1.0);  // stopped there, not at the end
+    CHECK(!std::filesystem::exists(png));
+    for (const auto& e : std::filesystem::directory_iterator(dir)) FAIL("left behind: " << e.path());
+}

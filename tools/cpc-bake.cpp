@@ -987,12 +987,16 @@ int main(int argc, char** argv) {
             vopt.max_memory = uint64_t(std::min(max_memory, 1.8e19));
             vopt.up = up_axes.at(!up_name.empty() ? up_name : mesh_path.empty() ? "y" : "auto");
             if (!colour_map.empty()) vopt.colormap = colour_map.c_str();
+            vopt.progress = report_progress;
+            vopt.progress_user = &progress;
+            progress.begin("preview");
             const std::string png_staged = staged.path(preview_path);
             if (extra_images[1])
                 staged.check(cpc_image_write_preview_rgb(image, extra_images[0], extra_images[1], atlas,
                                                          png_staged.c_str(), &vopt));
             else
                 staged.check(cpc_image_write_preview(image, atlas, png_staged.c_str(), &vopt));
+            progress.end();
         }
         if (!gltf_path.empty()) {
             cancel_point();

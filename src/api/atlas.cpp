@@ -177,6 +177,8 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     po.view_size = o.view_size;
     po.views = o.views;
     po.up = o.up == CPC_UP_AUTO ? cpc::detect_up_axis(*atlas->mesh) : o.up == CPC_UP_X ? 0 : o.up == CPC_UP_Z ? 2 : 1;
+    if (o.progress)
+        po.progress = [&o](double fraction) { return o.progress(o.progress_user, fraction) != 0; };
     const cpc::RgbImage rendered = cpc::render_preview(*atlas->mesh, atlas->corner_uvs, texture, po);
     cpc::write_png(path, rendered.rgb.data(), rendered.width, rendered.height);
 }

@@ -348,11 +348,11 @@ BandBins bin_triangles(const MeshData& mesh, const ViewGeometry& view, int sampl
 // Bands on all cores: each writes its own rows of the image, so the result
 // does not depend on which thread renders which.
 void render_view(const MeshData& mesh, const ViewGeometry& view, const Shader& shade, int view_size,
-                 int offset, RgbImage& image) {
+                 int offset, const ProgressFn& progress, RgbImage& image) {
     const int samples = view_size * kSupersample;
     const int bands = (samples + kBandRows - 1) / kBandRows;
     const BandBins bins = bin_triangles(mesh, view, samples, bands);
-    run_chunks(std::size_t(bands), resolve_threads(0), ProgressFn(), [&]() {
+    run_chunks(std::size_t(bands), resolve_threads(0), progress, [&]() {
         return [&, band = Band{0, 0, samples, {}}](std::size_t b) mutable {
             band.first_row = int(b) * kBandRows;
             band.rows = std::min(kBandRows, samples - band.first_row);
@@ -382,7 +382,11 @@ RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_
         const ViewGeometry view = project(mesh, normals, sphere, angle, options.view_size * kSupersample, options.up);
         const Shader shade{mesh, corner_uvs, view, TextureSampler(texture, texture.values), colours, texture.low, span,
                            texture};
-        render_view(mesh, view, shade, options.view_size, i * options.view_size, image);
+        // This view's bands are the fractions (i, i + 1) / views of the render.
+        ProgressFn view_progress;
+        if (options.progress)
+            view_progress = [&options, i](double f) { return options.progress((i + f) / options.views); };
+        render_view(mesh, view, shade, options.view_size, i * options.view_size, view_progress, image);
     }
     return image;
 }

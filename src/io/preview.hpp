@@ -10,6 +10,7 @@
 
 #include "io/colormap.hpp"
 #include "mesh/mesh_data.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc {
 
@@ -31,6 +32,7 @@ struct PreviewOptions {
     int view_size = 512;  // pixels of each square view
     int views = 3;        // side by side, turned 360 / views degrees apart
     int up = 1;           // the mesh's axis shown upwards: 0 x, 1 y, 2 z
+    ProgressFn progress;  // the fraction rendered; true cancels (Error CANCELLED)
 };
 
 // The axis a mesh most likely stands on (0 x, 1 y, 2 z): the one whose
