@@ -45,7 +45,9 @@ struct Shape {
     double width = 0, height = 0;
 };
 
-Shape orient(const Chart& c) {
+// `extra_turn` radians more (counter-clockwise) give the packer a second
+// orientation between the quarter turns: charts interlock better.
+Shape orient(const Chart& c, double extra_turn) {
     const std::vector<Vec2> hull = convex_hull(c.uv);
     Vec2 axis(1, 0);
     double best = INFINITY;
@@ -61,6 +63,8 @@ Shape orient(const Chart& c) {
         const double area = (hi_d - lo_d) * (hi_n - lo_n);
         if (area < best) best = area, axis = d;
     }
+    axis = Vec2(axis.x() * std::cos(extra_turn) - axis.y() * std::sin(extra_turn),
+                axis.x() * std::sin(extra_turn) + axis.y() * std::cos(extra_turn));
     const Vec2 normal(-axis.y(), axis.x());
     Shape s;
     s.uv.reserve(c.uv.size());
@@ -270,6 +274,8 @@ constexpr int kSegments = 8;        // pieces of each turn's window searched as 
 // starting, waiting for and joining threads (which on a busy machine made
 // two threads slower than one on the bunny).
 constexpr int kParallelWidth = 512;
+constexpr int kOrientations = 2;    // the smallest box, and the same turned by an eighth of a turn
+constexpr int kTurns = 4 * kOrientations;
 constexpr int kUsualTrials = 8;     // packings fit_scale tries when the first fits
 constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
@@ -278,13 +284,13 @@ constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 
 // worse candidates are pruned, so every turn holding the overall best top
 // reports its first column with it, whichever thread searched what; turns
 // reporting worse tops may or may not (the callers ignore them).
-std::array<Spot, 4> search_windows(const Columns& columns, const Footprint prints[4], const Window windows[4],
+std::array<Spot, kTurns> search_windows(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns],
                                    int threads) {
     std::atomic<int> global{INT_MAX};
-    Spot found[4][kSegments];
+    Spot found[kTurns][kSegments];
     const auto search = [&](std::size_t task) {
         const int turns = int(task / kSegments), segment = int(task % kSegments);
-        const Footprint& f = prints[turns];
+        const Footprint& f = *prints[turns];
         const Window& w = windows[turns];
         if (w.to <= w.from) return;
         const int count = (w.to - w.from + w.step - 1) / w.step, share = (count + kSegments - 1) / kSegments;
@@ -299,11 +305,11 @@ std::array<Spot, 4> search_windows(const Columns& columns, const Footprint print
             }
         }
     };
-    const bool wide = prints[0].width >= kParallelWidth && prints[1].width >= kParallelWidth;
-    run_chunks(4 * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
-    std::array<Spot, 4> best;
+    const bool wide = prints[0]->width >= kParallelWidth && prints[1]->width >= kParallelWidth;
+    run_chunks(kTurns * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
+    std::array<Spot, kTurns> best;
     int overall = INT_MAX;
-    for (int turns = 0; turns < 4; ++turns) {
+    for (int turns = 0; turns < kTurns; ++turns) {
         for (int segment = 0; segment < kSegments; ++segment)
             if (found[turns][segment].top < best[turns].top) best[turns] = found[turns][segment];
         overall = std::min(overall, best[turns].top);
@@ -316,18 +322,18 @@ std::array<Spot, 4> search_windows(const Columns& columns, const Footprint print
 // A coarse pass over every turn's columns, then every column around the
 // turns that came out best: the search costs a few hundred fits per chart
 // whatever its width, and the same on any thread count.
-Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, int threads) {
-    Window coarse[4], fine[4];
-    for (int turns = 0; turns < 4; ++turns)
-        coarse[turns] = {padding, columns.resolution() - prints[turns].width + 1,
-                         std::max(1, prints[turns].width / kCoarseSteps)};
-    const std::array<Spot, 4> rough = search_windows(columns, prints, coarse, threads);
-    for (int turns = 0; turns < 4; ++turns) {
+Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, int threads) {
+    Window coarse[kTurns], fine[kTurns];
+    for (int turns = 0; turns < kTurns; ++turns)
+        coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
+                         std::max(1, prints[turns]->width / kCoarseSteps)};
+    const std::array<Spot, kTurns> rough = search_windows(columns, prints, coarse, threads);
+    for (int turns = 0; turns < kTurns; ++turns) {
         const Window& c = coarse[turns];
         if (rough[turns].turns >= 0)
             fine[turns] = {std::max(c.from, rough[turns].x - c.step + 1), std::min(c.to, rough[turns].x + c.step), 1};
     }
-    const std::array<Spot, 4> exact = search_windows(columns, prints, fine, threads);
+    const std::array<Spot, kTurns> exact = search_windows(columns, prints, fine, threads);
     Spot spot;
     for (const Spot& s : exact)
         if (s.top < spot.top) spot = s;
@@ -339,22 +345,24 @@ Spot best_spot(const Columns& columns, const Footprint prints[4], int padding, i
 int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
          int padding, int threads, const Phase& phase, std::vector<Placement>& placements) {
     // Each chart's footprints do not depend on where the others go: found at once on all threads.
-    std::vector<Prints> prints(shapes.size());
+    std::vector<Prints> prints(shapes.size());  // chart c's orientation o at kOrientations * c + o
     run_chunks(shapes.size(), threads, ProgressFn(), [&]() {
         return [&](std::size_t c) { prints[c] = chart_prints(shapes[c], scale, padding); };
     });
     Columns columns(resolution, padding);
-    placements.assign(shapes.size(), Placement{});
+    placements.assign(shapes.size() / kOrientations, Placement{});
     int height = padding;
     for (std::size_t i = 0; i < order.size(); ++i) {
         phase.every(i, order.size(), 1);
         const uint32_t c = order[i];
         Placement& p = placements[c];
-        p.grid_width = prints[c].grid_width;
-        p.grid_height = prints[c].grid_height;
-        const Spot spot = best_spot(columns, prints[c].turns, padding, threads);
+        const Footprint* turns[kTurns];
+        for (int t = 0; t < kTurns; ++t) turns[t] = &prints[kOrientations * c + t / 4].turns[t % 4];
+        const Spot spot = best_spot(columns, turns, padding, threads);
         if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
-        columns.place(prints[c].turns[spot.turns], spot.x, spot.y);
+        columns.place(*turns[spot.turns], spot.x, spot.y);
+        p.grid_width = prints[kOrientations * c + spot.turns / 4].grid_width;
+        p.grid_height = prints[kOrientations * c + spot.turns / 4].grid_height;
         p.turns = spot.turns;
         p.x = spot.x;
         p.y = spot.y;
@@ -393,7 +401,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
     }
     for (int i = 0; i < 40 && lo == 0; ++i) attempt(scale *= 0.7);
     if (lo == 0)
-        fail(CPC_ERROR_INVALID_PARAMETER, "atlas: " + std::to_string(shapes.size()) +
+        fail(CPC_ERROR_INVALID_PARAMETER, "atlas: " + std::to_string(shapes.size() / kOrientations) +
                                               " charts do not fit a " + std::to_string(o.resolution) +
                                               "-texel square with padding " + std::to_string(o.padding));
     // The used height is not monotonic in the scale; every fitting try counts.
@@ -409,7 +417,7 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
     shapes.reserve(charts.size());
     double area = 0;
     for (const Chart& c : charts) {
-        shapes.push_back(orient(c));
+        for (int o = 0; o < kOrientations; ++o) shapes.push_back(orient(c, o * M_PI / 2 / kOrientations));
         area += c.area;
     }
     if (!(area > 0)) area = 1;  // only point charts: any scale packs them
@@ -420,7 +428,8 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
     std::vector<uint32_t> order(charts.size());
     for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-        return shapes[a].width * shapes[a].height > shapes[b].width * shapes[b].height;
+        const Shape &x = shapes[kOrientations * a], &y = shapes[kOrientations * b];
+        return x.width * x.height > y.width * y.height;
     });
     std::vector<Placement> placements;
     const double scale = fit_scale(shapes, order, area, options, phase, placements);
@@ -432,7 +441,8 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
             const uint32_t t = charts[c].faces[i];
             triangle_chart[t] = c;
             for (int k = 0; k < 3; ++k) {
-                const Vec2 q = turn(to_texels(shapes[c].uv[3 * i + k], scale), p.turns, p.grid_width, p.grid_height);
+                const Shape& shape = shapes[kOrientations * c + p.turns / 4];
+                const Vec2 q = turn(to_texels(shape.uv[3 * i + k], scale), p.turns % 4, p.grid_width, p.grid_height);
                 corner_uvs[6 * t + 2 * k] = std::clamp((p.x + q.x()) * texel, 0.0, 1.0);
                 corner_uvs[6 * t + 2 * k + 1] = std::clamp((p.y + q.y()) * texel, 0.0, 1.0);
             }
