@@ -297,7 +297,7 @@ TEST_CASE("atlases are deterministic, on any thread count", "[atlas]") {
     }
 }
 
-TEST_CASE("atlases of the real scans", "[atlas][shared]") {
+TEST_CASE("atlases of the real scans cover at least 69% of the square's texels, area stretch at most 2", "[atlas][shared]") {
     const AtlasOptions o;  // 2048 texels, padding 4, area stretch at most 2
     REQUIRE(o.resolution == 2048);
     REQUIRE(o.padding == 4);
@@ -307,7 +307,7 @@ TEST_CASE("atlases of the real scans", "[atlas][shared]") {
             cpc_test::cannot_run(std::string("shared mesh ") + name + " not found");
             continue;
         }
-        check_atlas(name, m, o, 0.60);
+        check_atlas(name, m, o, 0.69);
     }
 }
 

@@ -421,16 +421,13 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
         area += c.area;
     }
     if (!(area > 0)) area = 1;  // only point charts: any scale packs them
-    // Largest first, by the area of the bounding box, so that small charts
-    // fill the gaps the large ones leave (by the area rather than the longer
-    // side: 67.5% rather than 65.4% of the bunny's texels, 67.1% rather than
-    // 63.4% of the camel head's).
+    // Largest first, by the chart's area, so that small charts fill the gaps
+    // the large ones leave (by the area rather than the bounding box's longer
+    // side or area: on the bunny and the camel head 1 to 4 points more of
+    // the square's texels covered).
     std::vector<uint32_t> order(charts.size());
     for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-        const Shape &x = shapes[kOrientations * a], &y = shapes[kOrientations * b];
-        return x.width * x.height > y.width * y.height;
-    });
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return charts[a].area > charts[b].area; });
     std::vector<Placement> placements;
     const double scale = fit_scale(shapes, order, area, options, phase, placements);
 

@@ -32,8 +32,9 @@ public:
     // The sub-share [from, to) of this phase.
     Phase part(double from, double to) const {
         Phase p = *this;
-        p.from_ = from_ + from * (to_ - from_);
-        p.to_ = from_ + to * (to_ - from_);
+        // The end exactly: from_ + (to_ - from_) may round past to_, above the next phase's start.
+        p.from_ = from >= 1.0 ? to_ : from_ + from * (to_ - from_);
+        p.to_ = to >= 1.0 ? to_ : from_ + to * (to_ - from_);
         return p;
     }
 
