@@ -236,7 +236,7 @@ TEST_CASE("atlas options are validated", "[atlas]") {
 }
 
 TEST_CASE("atlases of the built-in meshes", "[atlas]") {
-    // Few, large charts here: the scans' 0.60 target is for many charts.
+    // Few, large charts here: the scans' 0.69 target is for many charts.
     AtlasOptions o;
     o.resolution = 1024;
     o.padding = 4;
