@@ -15,10 +15,10 @@ constexpr double kChartConeDegrees = 60.0;
 
 // Growth takes the candidate with the least normal deviation plus this much
 // per mean edge length of distance from the seed: charts come out rounder,
-// which packs with less waste and less padding per texel (0.15 rather than
-// 0.05: the bunny 69.5% of texels rather than 68.8%, the camel head 69.2%
-// rather than 67.8%; 0.1, 0.2 and 0.3 pack worse).
-constexpr double kRoundness = 0.15;
+// which packs with less waste and less padding per texel (0.17 rather than
+// 0.05: the bunny 70.7% of texels rather than 68.8%, the camel head 69.9%
+// rather than 67.8%; from 0.12 to 0.3 the figures move by 2 to 4 points).
+constexpr double kRoundness = 0.17;
 
 // Passes of boundary straightening after growth.
 constexpr int kSmoothingPasses = 5;
