@@ -202,7 +202,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
     __global uint* ball = mine + 12ul * n;
     __global float* chord = (__global float*)(mine + 13ul * n);
     __global float* limits = (__global float*)(mine + 14ul * n);
-    __global const float* fans = corner_angles + 4ul * corner_offsets[n];
+    /* the corner tables exist for fmm only (the euclidean fronts get null buffers) */
+    __global const float* fans = metric == KC_METRIC_FMM ? corner_angles + 4ul * corner_offsets[n] : corner_angles;
     __global uint* last_stamp = mine + 18ul * n;
     if (fresh) {
         for (uint v = 0; v < n; ++v) stamps[v] = 0u;

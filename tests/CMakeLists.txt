@@ -178,13 +178,9 @@ foreach(wg 1 7 32 64 contention fmm euclidean)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/oclgrind.sh $<TARGET_FILE:cpc_unit_tests> "${cpc_oclgrind_case}")
   set_tests_properties("oclgrind:${cpc_oclgrind_case}" PROPERTIES
     LABELS oclgrind SKIP_REGULAR_EXPRESSION "SKIP:" TIMEOUT 300)
-  if(NOT wg STREQUAL "contention")
-    # Oclgrind's uninitialized-value pass reports words the per-item kernels (fronts_item_global,
-    # fronts_item_metric) wrote themselves as unwritten (the textures match the reference bit for
-    # bit); until that is traced these entries are race-checked only (README, "The kernels on a
-    # strict simulator").
-    set_tests_properties("oclgrind:${cpc_oclgrind_case}" PROPERTIES ENVIRONMENT "CPC_OCLGRIND_CHECKS=--data-races")
-  endif()
+  # Every entry runs both passes, --data-races and --uninitialized.  Oclgrind 21.10 sizes a
+  # buffer's shadow by the last host store into its slot, so the engine writes buffers whole
+  # there (ocl::Memory::whole_host_writes; README, "The kernels on a strict simulator").
 endforeach()
 # Each mutation of the work-group fronts (a barrier removed, an atomic_min made a plain store, the
 # claimed-slot check dropped) fails the contention case (tools/oclgrind-mutations.sh).

@@ -59,8 +59,15 @@ struct Memory {
     cl_context context = nullptr;
     cl_command_queue queue = nullptr;
     cl_mem_flags fill_flags = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
+    // Oclgrind's uninitialized-value check (21.10) keeps a buffer's shadow at the extent of the
+    // last host store into its slot, even one the buffer's predecessor there made: there, every
+    // buffer is written whole by the host once, and zeroed by writes of whole buffers, not fills.
+    bool whole_host_writes = false;
 
     Buffer buffer(cl_mem_flags flags, size_t size, void* host) const;
+    // Zeros `size` bytes of b from `offset` (clEnqueueFillBuffer, or a host write where
+    // whole_host_writes is set).
+    void zero(const Buffer& b, size_t offset, size_t size) const;
     void read(const Buffer& b, void* dst, size_t size) const;
 };
 

@@ -61,6 +61,7 @@ public:
         if (tuning_.dense_workers && dense_workers_) dense_workers_ = tuning_.dense_workers;
         // A CPU's buffers live in host memory: allocated there, they are mapped without copies.
         if (type & CL_DEVICE_TYPE_CPU) fill_flags_ |= CL_MEM_ALLOC_HOST_PTR;
+        whole_host_writes_ = device_.name == "Oclgrind Simulator";  // ocl::Memory::whole_host_writes
         // Work-group fronts keep their tables in local memory up to what 32 KiB of it holds (8
         // uints an entry), less the group's counters.
         cl_ulong local_memory = 0;
@@ -219,10 +220,7 @@ public:
             }
         }
         out.multipliers = M;
-        const cl_long zero = 0;
-        check(clEnqueueFillBuffer(queue_.get(), sums.get(), &zero, sizeof zero, 0, sizeof(cl_long) * n, 0, nullptr,
-                                  nullptr),
-              "clEnqueueFillBuffer");
+        memory().zero(sums, 0, sizeof(cl_long) * n);
 
         // Classes by table capacity: about twice the expected ball, a power of two.  The largest
         // holds the whole mesh with room to spare for a work-group's reservations in flight.
@@ -399,11 +397,8 @@ private:
             // pages are only touched as far as the fronts reach (most of the queues never are).
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
-            const cl_uint zero = 0;
-            auto clear = [&](size_t offset, size_t size) {
-                check(clEnqueueFillBuffer(queue_.get(), dense_scratch_.get(), &zero, sizeof zero, offset, size, 0,
-                                          nullptr, nullptr),
-                      "clEnqueueFillBuffer");
+            auto clear = [&](size_t offset, size_t size) {  // where whole_host_writes_, buffer() zeroed it all
+                if (!whole_host_writes_) memory().zero(dense_scratch_, offset, size);
             };
             for (cl_uint w = 0; w < workers; ++w) {
                 const size_t mine = size_t(w) * per_worker;
@@ -446,10 +441,7 @@ private:
                          const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
                          const ProgressFn& progress) {
         const uint32_t n = dm.n;
-        const cl_long zero_sum = 0;
-        check(clEnqueueFillBuffer(queue_.get(), sums.get(), &zero_sum, sizeof zero_sum, 0, sizeof(cl_long) * n, 0,
-                                  nullptr, nullptr),
-              "clEnqueueFillBuffer");
+        memory().zero(sums, 0, sizeof(cl_long) * n);
         const size_t per_worker = (18 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
         const cl_uint workers =
@@ -489,8 +481,7 @@ private:
         for (uint32_t k = 0; k < launches; ++k) {
             const cl_uint first = cl_uint(uint64_t(items) * k / launches);
             const cl_uint last = cl_uint(uint64_t(items) * (k + 1) / launches);
-            check(clEnqueueFillBuffer(queue_.get(), next.get(), &zero, sizeof zero, 0, sizeof zero, 0, nullptr, nullptr),
-                  "clEnqueueFillBuffer");
+            memory().zero(next, 0, sizeof zero);
             set_args(fronts_dense_, first, last, next.get(), stamp_limit, cl_int(cascade.metric), n, draws.surface,
                      draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
                      draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
@@ -593,7 +584,7 @@ private:
         fail(CPC_ERROR_INTERNAL, "no table kernel");  // build_kernels keeps a global one
     }
 
-    ocl::Memory memory() const { return {context_.get(), queue_.get(), fill_flags_}; }
+    ocl::Memory memory() const { return {context_.get(), queue_.get(), fill_flags_, whole_host_writes_}; }
     Buffer buffer(cl_mem_flags flags, size_t size, void* host) { return memory().buffer(flags, size, host); }
     void read(const Buffer& b, void* dst, size_t size) { memory().read(b, dst, size); }
 
@@ -638,6 +629,7 @@ private:
     Kernel count_, draw_, fronts_item_private_, fronts_item_global_, fronts_group_local_, fronts_group_global_,
         fronts_dense_, merge_sums_, fronts_item_metric_;
     cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
+    bool whole_host_writes_ = false;
     int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
