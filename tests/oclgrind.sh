@@ -20,7 +20,7 @@ if ! command -v "$oclgrind" >/dev/null; then
 fi
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-# CPC_OCLGRIND_CHECKS narrows the passes (some entries: --data-races only, see tests/CMakeLists.txt).
+# CPC_OCLGRIND_CHECKS narrows the passes (for a run by hand; every CTest entry runs both).
 for check in ${CPC_OCLGRIND_CHECKS:---data-races --uninitialized}; do
   # The program cache off: each run builds the kernels as the simulator sees them.  The reports
   # are read from stderr, which the tests leave empty: Oclgrind's --log file is opened afresh (and
