@@ -54,8 +54,13 @@ std::pair<double, double> warm_run(Engine& engine, const MeshData& mesh, const C
 SpeedLine fit(const std::pair<double, double>& small, const std::pair<double, double>& large) {
     SpeedLine line;
     const double du = large.second - small.second;
-    line.per_update = du > 0 ? std::max(0.0, (large.first - small.first) / du) : 0.0;
-    line.fixed = std::max(0.0, small.first - line.per_update * small.second);
+    if (du > 0 && large.first > small.first) {
+        line.per_update = (large.first - small.first) / du;
+        line.fixed = std::max(0.0, small.first - line.per_update * small.second);
+    } else if (large.second > 0) {
+        // The probes did not separate (a busy machine): the large one's time, all of it per update.
+        line.per_update = large.first / large.second;
+    }
     return line;
 }
 

@@ -118,10 +118,7 @@ public:
         if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
         if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean)) && !dm.row_offsets.get())
             ocl::upload_csr(memory(), mesh, dm);
-        // fmm fronts read corners; so does the table path's fronts_item_metric for either metric.
-        const bool item_metric = dense_workers_ == 0 && cascade.metric != int(MetricKind::Graph);
-        if ((cascade.metric == int(MetricKind::Fmm) || item_metric) && !dm.corner_offsets.get())
-            ocl::upload_corners(memory(), mesh, dm);
+        if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
         if (cascade.surface_centres && !dm.triangle_keys.get()) ocl::upload_triangles(memory(), mesh, dm);
         out.seconds_upload = seconds_since(t0);
         const uint32_t n = dm.n;
