@@ -26,4 +26,6 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # bunny's atlas on other thread counts, the fit's round trip), at several times the cost.
 heavy="default cascade \\(fmm, surface centres\\) on a flat grid|disk cascade on a flat grid"
 heavy+="|the bunny's atlas is the same on any thread count|cpc-fit of a texture, cpc-bake --preset of the fit"
+# Peak memory against the estimates means nothing under AddressSanitizer (shadow memory, quarantine).
+heavy+="|memory estimate for atlases and previews is within a factor 2"
 ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi|mpi|oclgrind):|$heavy" "$@"
