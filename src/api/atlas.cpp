@@ -138,6 +138,14 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
 }
 
+// The channels of a colour output: three images, each one named when missing.
+std::array<cpc_image, 3> rgb_channels(cpc_image red, cpc_image green, cpc_image blue) {
+    cpc::api::require_handle(red, "red");
+    cpc::api::require_handle(green, "green");
+    cpc::api::require_handle(blue, "blue");
+    return {red, green, blue};
+}
+
 // A preview of one image through the colour map, or of three as red, green and blue.
 void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path, const cpc_preview_options* options) {
     cpc::api::require_handle(images[0], "image");
@@ -453,10 +461,7 @@ cpc_result cpc_image_write_preview(cpc_image image, cpc_atlas atlas, const char*
 cpc_result cpc_image_write_preview_rgb(cpc_image red, cpc_image green, cpc_image blue, cpc_atlas atlas, const char* path,
                                        const cpc_preview_options* options) {
     CPC_BEGIN
-    cpc::api::require_handle(green, "green");
-    cpc::api::require_handle(blue, "blue");
-    const cpc_image rgb[3] = {red, green, blue};
-    write_preview(rgb, atlas, path, options);
+    write_preview(rgb_channels(red, green, blue).data(), atlas, path, options);
     CPC_END(nullptr)
 }
 
@@ -474,25 +479,18 @@ cpc_result cpc_image_write_png(cpc_image image, const char* path, const cpc_png_
 cpc_result cpc_image_write_png_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                    const cpc_png_options* options) {
     CPC_BEGIN
-    cpc::api::require_handle(red, "red");
-    cpc::api::require_handle(green, "green");
-    cpc::api::require_handle(blue, "blue");
-    const cpc_image rgb[3] = {red, green, blue};
-    write_colour_png(rgb, path, options);
+    write_colour_png(rgb_channels(red, green, blue).data(), path, options);
     CPC_END(nullptr)
 }
 
 cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                    const cpc_exr_options* options) {
     CPC_BEGIN
-    cpc::api::require_handle(red, "red");
-    cpc::api::require_handle(green, "green");
-    cpc::api::require_handle(blue, "blue");
+    const std::array<cpc_image, 3> images = rgb_channels(red, green, blue);
     cpc::api::require_handle(path, "path");
     cpc::refuse_overwriting_source(path, red->mesh->source_path);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
-    const cpc_image images[3] = {red, green, blue};
     for (cpc_image im : images)
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
