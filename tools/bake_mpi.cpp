@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "bake_mpi.hpp"
+#include "model_flags.hpp"
 
 // The C API of MPI only (no C++ bindings to link).
 #define OMPI_SKIP_MPICXX 1
@@ -317,6 +318,41 @@ std::string report_line(const Report& report) {
                         double(report.bytes_sent_max) / 1048576.0, report.peak_rss_root_mib,
                         report.peak_rss_others_mib);
     return line;
+}
+
+void Synthesis::add_flags(CLI::App& app) {
+    app.add_flag("--blocks", options_.blocks,
+                 "Cut the mesh into one spatial block per rank (with a halo as wide as the patterns reach): "
+                 "each rank synthesises on its block only")
+        ->group("MPI");
+    app.add_option("--halo", options_.halo, "Width of the blocks' halo in mesh units (default: the patterns' "
+                                            "reach; narrower is refused)")
+        ->check(model_flags::kNonNegative)
+        ->group("MPI");
+}
+
+std::string Synthesis::refusal(int channels) const {
+    return channels != 1 ? "--channels 3 is not shared out among ranks; run cpc-bake" : "";
+}
+
+cpc_result Synthesis::synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, int /*channels*/,
+                                 double /*correlation*/, cpc_field fields[3], std::string& failure) {
+    const cpc_result r = cpc_mpi::synthesize(context, mesh, params, options_, &fields[0], &report_);
+    if (r != CPC_SUCCESS) failure = report_.failure;
+    return r;
+}
+
+void Synthesis::amend(cpc_field_report& rep) const {
+    // The field was made from the ranks' sums: the work is theirs.
+    rep.engine = report_.engine;
+    rep.multipliers = report_.multipliers;
+    rep.vertex_updates = report_.vertex_updates;
+    rep.seconds_synthesis = report_.seconds_synthesis_max + report_.seconds_exchange;
+}
+
+void Synthesis::describe(bake_report::Facts& facts) const {
+    facts.mpi = report_json(report_);
+    facts.mpi_line = report_line(report_);
 }
 
 }  // namespace cpc_mpi

@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bake_run.hpp"
+
 namespace cpc_mpi {
 
 // MPI_Init on construction, MPI_Finalize on destruction.
@@ -63,5 +65,26 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
 // The report's lines in cpc-bake-mpi's summary: its "mpi" object and its text line.
 nlohmann::json report_json(const Report& report);
 std::string report_line(const Report& report);
+
+// cpc-bake-mpi's synthesis: its flags, and the texture summed over the ranks.
+class Synthesis : public bake_run::SynthesisStrategy {
+public:
+    explicit Synthesis(const Session& session) : session_(session) {}
+    const char* program() const override { return "cpc-bake-mpi"; }
+    bool root() const override { return session_.rank() == 0; }
+    void add_flags(CLI::App& app) override;
+    std::string refusal(int channels) const override;
+    // With blocks, rank 0 alone reads the mesh and sends each rank its block.
+    bool holds_mesh() const override { return root() || !options_.blocks; }
+    cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, int channels,
+                          double correlation, cpc_field fields[3], std::string& failure) override;
+    void amend(cpc_field_report& rep) const override;
+    void describe(bake_report::Facts& facts) const override;
+
+private:
+    const Session& session_;
+    Options options_;
+    Report report_;
+};
 
 }  // namespace cpc_mpi

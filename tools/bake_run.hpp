@@ -1,0 +1,45 @@
+// SPDX-License-Identifier: Apache-2.0
+// cpc-bake's run, from its flags to its outputs and summary.  What differs in
+// cpc-bake-mpi (its flags, who reads the mesh, how the texture is synthesised,
+// what the summary adds) is a synthesis strategy; each program's main picks one.
+#pragma once
+
+#include <cpc.h>
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "bake_report.hpp"
+
+namespace bake_run {
+
+class SynthesisStrategy {
+public:
+    virtual ~SynthesisStrategy() = default;
+    virtual const char* program() const = 0;  // the name messages and --version start with
+    virtual bool root() const { return true; }  // this process writes the outputs and the summary
+    virtual void add_flags(CLI::App&) {}
+    // Why these flags are refused (exit 2), or "".
+    virtual std::string refusal(int /*channels*/) const { return ""; }
+    virtual bool holds_mesh() const { return true; }  // this process reads the mesh
+    // The texture's `channels` fields into fields[0..channels-1] (the caller owns them); on
+    // failure `failure` says what failed.
+    virtual cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, int channels,
+                                  double correlation, cpc_field fields[3], std::string& failure) = 0;
+    virtual void amend(cpc_field_report&) const {}     // the work as the summary counts it
+    virtual void describe(bake_report::Facts&) const {}  // the summary's additions
+};
+
+// One process, the library's own synthesis.
+class LocalSynthesis : public SynthesisStrategy {
+public:
+    const char* program() const override { return "cpc-bake"; }
+    cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, int channels,
+                          double correlation, cpc_field fields[3], std::string& failure) override;
+};
+
+// Parses the flags, bakes and reports; the process's exit code.
+int run(int argc, char** argv, SynthesisStrategy& strategy);
+
+}  // namespace bake_run
