@@ -198,14 +198,14 @@ foreach(tool cpc-bake cpc-bench cpc-analyze cpc-fit)
   set_target_properties(${tool} PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 endforeach()
 # cpc-bake's outputs, committed together, and its signals; the model's flags, one table for the tools.
-target_sources(cpc-bake PRIVATE tools/bake_run.cpp tools/bake_outputs.cpp tools/bake_report.cpp tools/model_flags.cpp)
+target_sources(cpc-bake PRIVATE tools/bake_run.cpp tools/bake_options.cpp tools/bake_pipeline.cpp tools/bake_outputs.cpp tools/bake_report.cpp tools/model_flags.cpp)
 target_sources(cpc-analyze PRIVATE tools/model_flags.cpp)
 target_sources(cpc-fit PRIVATE tools/model_flags.cpp)
 
 # The distributed driver: optional, and the library stays free of MPI.
 find_package(MPI COMPONENTS C)
 if(MPI_C_FOUND)
-  add_executable(cpc-bake-mpi tools/cpc-bake-mpi.cpp tools/bake_run.cpp tools/bake_mpi.cpp tools/bake_outputs.cpp tools/bake_report.cpp
+  add_executable(cpc-bake-mpi tools/cpc-bake-mpi.cpp tools/bake_run.cpp tools/bake_options.cpp tools/bake_pipeline.cpp tools/bake_mpi.cpp tools/bake_outputs.cpp tools/bake_report.cpp
     tools/model_flags.cpp)
   target_link_libraries(cpc-bake-mpi PRIVATE cpc CLI11::CLI11 nlohmann_json::nlohmann_json MPI::MPI_C)
   target_compile_options(cpc-bake-mpi PRIVATE -Wall -Wextra)

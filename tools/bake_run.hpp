@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// cpc-bake's run, from its flags to its outputs and summary.  What differs in
-// cpc-bake-mpi (its flags, who reads the mesh, how the texture is synthesised,
-// what the summary adds) is a synthesis strategy; each program's main picks one.
+// cpc-bake's run, from its flags to its outputs and summary: the options
+// (bake_options), the pipeline (bake_pipeline) and the report (bake_report).
+// What differs in cpc-bake-mpi (its flags, who reads the mesh, how the texture is
+// synthesised, what the summary adds) is a synthesis strategy; each program's main picks one.
 #pragma once
 
 #include <cpc.h>
@@ -13,6 +14,9 @@
 #include "bake_report.hpp"
 
 namespace bake_run {
+
+// Exit codes, stable for scripts.
+enum Exit { kOk = 0, kFailure = 1, kUsage = 2, kInput = 3, kOutput = 4, kCancelled = 5 };
 
 class SynthesisStrategy {
 public:
@@ -38,6 +42,12 @@ public:
     cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, int channels,
                           double correlation, cpc_field fields[3], std::string& failure) override;
 };
+
+// The running program's name (the strategy's), which messages start with.
+const char* program();
+
+// A message on stderr, prefixed with the program's name.
+void say(const char* format, ...) __attribute__((format(printf, 1, 2)));
 
 // Parses the flags, bakes and reports; the process's exit code.
 int run(int argc, char** argv, SynthesisStrategy& strategy);
