@@ -79,6 +79,253 @@ Session::Session(int* argc, char*** argv) {
 
 Session::~Session() { MPI_Finalize(); }
 
+namespace {
+
+// The whole mesh on every rank; rank k draws share k of the multipliers, summed on rank 0 into `total`.
+cpc_result synthesize_whole(cpc_context context, cpc_mesh mesh, const cpc_params* params, size_t n,
+                            std::vector<int64_t>& total, Report& report, cpc_field_report& share_report) {
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    std::vector<int64_t> sums(n, 0);
+    const auto t0 = Clock::now();
+    cpc_result r =
+        cpc_field_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n, &share_report);
+    report.seconds_synthesis_max = seconds_since(t0);
+    report.held_vertices_max = report.owned_vertices_max = n;
+    if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return r;
+    const auto t1 = Clock::now();
+    MPI_Reduce(sums.data(), total.data(), int(n), MPI_INT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
+    report.seconds_exchange = seconds_since(t1);
+    report.bytes_sent_max = rank == 0 ? 0 : 8 * uint64_t(n);
+    return CPC_SUCCESS;
+}
+
+// A rank's block of the mesh, with the parameter maps read at its vertices.
+struct Block {
+    cpc_mesh mesh = nullptr;
+    std::vector<double> maps;  // this block's c, sigma, l, L maps and orientation, those given
+    uint32_t map_mask = 0;     // which of the five it holds
+};
+
+// Rank 0 cuts block k of `mesh` (r: the failure so far, which it passes on); packed into
+// `bytes` for another rank.
+cpc_result cut_block(cpc_mesh mesh, const cpc_params* params, int k, int ranks, double halo, cpc_result r,
+                     std::vector<uint8_t>& bytes, Block& piece) {
+    const double* const whole_maps[5] = {params->c_map, params->sigma_map, params->l_map, params->L_map,
+                                         params->orientation};
+    cpc_block_desc desc;
+    cpc_block_desc_init(&desc);
+    desc.index = uint32_t(k);
+    desc.count = uint32_t(ranks);
+    desc.halo = halo;
+    cpc_result pr = r == CPC_SUCCESS ? cpc_mesh_create_block(mesh, &desc, &piece.mesh) : r;
+    if (pr == CPC_SUCCESS) {
+        size_t size = 0, m = 0;
+        cpc_mesh_pack(piece.mesh, nullptr, 0, &size);
+        if (k > 0) {
+            bytes.resize(size);
+            pr = cpc_mesh_pack(piece.mesh, bytes.data(), size, &size);
+        }
+        cpc_mesh_info pinfo;
+        cpc_mesh_info_init(&pinfo);
+        cpc_mesh_get_info(piece.mesh, &pinfo);
+        m = pinfo.vertex_count;
+        std::vector<uint32_t> index(m);
+        cpc_mesh_get_block_vertices(piece.mesh, index.data(), nullptr, m);
+        for (int a = 0; a < 5; ++a)
+            if (whole_maps[a]) {
+                piece.map_mask |= 1u << a;
+                const std::vector<double> values = at_block(whole_maps[a], index, a == 4 ? 3 : 1);
+                piece.maps.insert(piece.maps.end(), values.begin(), values.end());
+            }
+    }
+    return pr;
+}
+
+// Rank 0 cuts the blocks and sends each its own; the others receive theirs.  This rank's block.
+cpc_result deal_blocks(cpc_context context, cpc_mesh mesh, const cpc_params* params, double halo, cpc_result r,
+                       Block& block, Report& report) {
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    if (rank != 0) {
+        uint64_t header[4];
+        MPI_Recv(header, 4, MPI_UINT64_T, 0, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+        std::vector<uint8_t> bytes(header[1]);
+        block.maps.resize(header[3]);
+        receive_bytes(bytes.data(), bytes.size(), 0);
+        receive_bytes(block.maps.data(), sizeof(double) * block.maps.size(), 0);
+        block.map_mask = uint32_t(header[2]);
+        return header[0] != CPC_SUCCESS ? cpc_result(header[0])
+                                        : cpc_mesh_unpack(context, bytes.data(), bytes.size(), &block.mesh);
+    }
+    for (int k = ranks - 1; k >= 0; --k) {  // its own block last, so one block is cut at a time
+        std::vector<uint8_t> bytes;
+        Block piece;
+        const cpc_result pr = cut_block(mesh, params, k, ranks, halo, r, bytes, piece);
+        if (pr != CPC_SUCCESS) r = pr;
+        if (k == 0) {
+            block = std::move(piece);
+            break;
+        }
+        cpc_mesh_destroy(&piece.mesh);
+        const uint64_t header[4] = {uint64_t(pr), bytes.size(), piece.map_mask, piece.maps.size()};
+        MPI_Send(header, 4, MPI_UINT64_T, k, 0, MPI_COMM_WORLD);
+        send_bytes(bytes.data(), bytes.size(), k);
+        send_bytes(piece.maps.data(), sizeof(double) * piece.maps.size(), k);
+        report.bytes_sent_max += bytes.size() + sizeof(double) * piece.maps.size();
+    }
+    return r;
+}
+
+// The parameters with their maps pointing at the block's values (m vertices).
+cpc_params block_params(const cpc_params* params, const Block& block, size_t m) {
+    cpc_params mine = *params;
+    const double** targets[5] = {&mine.c_map, &mine.sigma_map, &mine.l_map, &mine.L_map, &mine.orientation};
+    for (size_t a = 0, at = 0; a < 5; ++a) {
+        *targets[a] = nullptr;
+        if (block.map_mask & (1u << a)) {
+            *targets[a] = block.maps.data() + at;
+            at += (a == 4 ? 3 : 1) * m;
+        }
+    }
+    mine.map_length = block.map_mask ? m : 0;
+    return mine;
+}
+
+// Each halo vertex's sum added to its owner's, in one all-to-all; the vertices this rank sent.
+size_t exchange_halo(const std::vector<uint32_t>& index, const std::vector<uint32_t>& owner,
+                     std::vector<int64_t>& sums) {
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    const size_t m = index.size(), k_ranks = size_t(ranks);
+    std::vector<int> send_counts(k_ranks, 0), recv_counts(k_ranks, 0), send_at(k_ranks, 0), recv_at(k_ranks, 0);
+    for (size_t v = 0; v < m; ++v)
+        if (int(owner[v]) != rank) ++send_counts[owner[v]];
+    MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    for (int k = 1; k < ranks; ++k) {
+        send_at[size_t(k)] = send_at[size_t(k) - 1] + send_counts[size_t(k) - 1];
+        recv_at[size_t(k)] = recv_at[size_t(k) - 1] + recv_counts[size_t(k) - 1];
+    }
+    const size_t sending = size_t(send_at.back() + send_counts.back());
+    const size_t receiving = size_t(recv_at.back() + recv_counts.back());
+    std::vector<uint32_t> out_index(sending), in_index(receiving);
+    std::vector<int64_t> out_sums(sending), in_sums(receiving);
+    {
+        std::vector<int> fill = send_at;
+        for (size_t v = 0; v < m; ++v)
+            if (int(owner[v]) != rank) {
+                const int at = fill[owner[v]]++;
+                out_index[size_t(at)] = index[v];
+                out_sums[size_t(at)] = sums[v];
+            }
+    }
+    MPI_Alltoallv(out_index.data(), send_counts.data(), send_at.data(), MPI_UINT32_T, in_index.data(),
+                  recv_counts.data(), recv_at.data(), MPI_UINT32_T, MPI_COMM_WORLD);
+    MPI_Alltoallv(out_sums.data(), send_counts.data(), send_at.data(), MPI_INT64_T, in_sums.data(),
+                  recv_counts.data(), recv_at.data(), MPI_INT64_T, MPI_COMM_WORLD);
+    // The block's vertices are in the whole mesh's order: a received index is found by bisection.
+    for (size_t i = 0; i < receiving; ++i) {
+        const auto it = std::lower_bound(index.begin(), index.end(), in_index[i]);
+        sums[size_t(it - index.begin())] += in_sums[i];
+    }
+    return sending;
+}
+
+// The owned vertices' sums gathered on rank 0 into `total`; the vertices this rank owns.
+size_t gather_owned(const std::vector<uint32_t>& index, const std::vector<uint32_t>& owner,
+                    const std::vector<int64_t>& sums, std::vector<int64_t>& total) {
+    int rank = 0, ranks = 1;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    std::vector<uint32_t> owned_index;
+    std::vector<int64_t> owned_sums;
+    for (size_t v = 0; v < index.size(); ++v)
+        if (int(owner[v]) == rank) {
+            owned_index.push_back(index[v]);
+            owned_sums.push_back(sums[v]);
+        }
+    const int owned = int(owned_index.size());
+    std::vector<int> counts(rank == 0 ? size_t(ranks) : 0), at(rank == 0 ? size_t(ranks) : 0);
+    MPI_Gather(&owned, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    size_t gathered = 0;
+    if (rank == 0)
+        for (int k = 0; k < ranks; ++k) at[size_t(k)] = int(gathered), gathered += size_t(counts[size_t(k)]);
+    std::vector<uint32_t> all_index(gathered);
+    std::vector<int64_t> all_sums(gathered);
+    MPI_Gatherv(owned_index.data(), owned, MPI_UINT32_T, all_index.data(), counts.data(), at.data(), MPI_UINT32_T,
+                0, MPI_COMM_WORLD);
+    MPI_Gatherv(owned_sums.data(), owned, MPI_INT64_T, all_sums.data(), counts.data(), at.data(), MPI_INT64_T, 0,
+                MPI_COMM_WORLD);
+    for (size_t i = 0; i < gathered; ++i) total[all_index[i]] = all_sums[i];
+    return owned_index.size();
+}
+
+// Rank k holds block k: it draws the multipliers centred in what it owns, then sends
+// each halo vertex's sum to the vertex's owner and its owned sums to rank 0.  Rank 0
+// alone holds the whole mesh: it cuts the blocks and sends each its own, with the
+// parameter maps read at its vertices.
+cpc_result synthesize_blocks(cpc_context context, cpc_mesh mesh, const cpc_params* params, const Options& options,
+                             std::vector<int64_t>& total, Report& report, cpc_field_report& share_report) {
+    int rank = 0;
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    cpc_result r = CPC_SUCCESS;
+    double halo = options.halo;
+    if (rank == 0 && halo <= 0) r = cpc_params_get_reach(params, mesh, &halo);
+    if ((r = agree(r, report, "the patterns' reach")) != CPC_SUCCESS) return r;
+    MPI_Bcast(&halo, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    report.halo = halo;
+    Block block;
+    r = deal_blocks(context, mesh, params, halo, r, block, report);
+    if ((r = agree(r, report, "cutting the mesh into blocks")) != CPC_SUCCESS) {
+        cpc_mesh_destroy(&block.mesh);
+        return r;
+    }
+    cpc_mesh_info binfo;
+    cpc_mesh_info_init(&binfo);
+    cpc_mesh_get_info(block.mesh, &binfo);
+    const size_t m = binfo.vertex_count;
+    std::vector<uint32_t> index(m), owner(m);
+    cpc_mesh_get_block_vertices(block.mesh, index.data(), owner.data(), m);
+    const cpc_params mine = block_params(params, block, m);
+    std::vector<int64_t> sums(m, 0);
+    const auto t0 = Clock::now();
+    r = cpc_field_synthesize_share(context, block.mesh, &mine, 0, 1, sums.data(), m, &share_report);
+    report.seconds_synthesis_max = seconds_since(t0);
+    cpc_mesh_destroy(&block.mesh);
+    report.held_vertices_max = m;
+    if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return r;
+
+    const auto t1 = Clock::now();
+    const size_t sending = exchange_halo(index, owner, sums);
+    const size_t owned = gather_owned(index, owner, sums, total);
+    report.owned_vertices_max = owned;
+    report.seconds_exchange = seconds_since(t1);
+    report.bytes_sent_max += 12 * uint64_t(sending) + (rank == 0 ? 0 : 12 * uint64_t(owned));
+    return CPC_SUCCESS;
+}
+
+// The work summed and the sizes maxed over the ranks.
+void total_report(Report& report, const cpc_field_report& share_report, int rank) {
+    report.engine = share_report.engine ? share_report.engine : "";
+    uint64_t counts[2] = {share_report.multipliers, share_report.vertex_updates}, all[2] = {0, 0};
+    MPI_Allreduce(counts, all, 2, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+    report.multipliers = all[0];
+    report.vertex_updates = all[1];
+    max_over_ranks(report.held_vertices_max, MPI_UNSIGNED_LONG);
+    max_over_ranks(report.owned_vertices_max, MPI_UNSIGNED_LONG);
+    max_over_ranks(report.bytes_sent_max, MPI_UINT64_T);
+    max_over_ranks(report.seconds_synthesis_max, MPI_DOUBLE);
+    report.peak_rss_root_mib = peak_rss_mib();
+    report.peak_rss_others_mib = rank == 0 ? 0.0 : report.peak_rss_root_mib;
+    MPI_Bcast(&report.peak_rss_root_mib, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    max_over_ranks(report.peak_rss_others_mib, MPI_DOUBLE);
+}
+
+}  // namespace
+
 cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* params, const Options& options,
                       cpc_field* field, Report* report_out) {
     Report report;
@@ -99,201 +346,17 @@ cpc_result synthesize(cpc_context context, cpc_mesh mesh, const cpc_params* para
     MPI_Bcast(&whole_vertices, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
     const size_t n = whole_vertices;
     std::vector<int64_t> total(rank == 0 ? n : 0, 0);
-    cpc_result r = CPC_SUCCESS;
     cpc_field_report share_report;
     cpc_field_report_init(&share_report);
-    const auto finish = [&](cpc_result result) {
-        if (report_out) *report_out = report;
-        return result;
-    };
-
-    if (!options.blocks) {
-        // The whole mesh on every rank; rank k draws share k of the multipliers.
-        std::vector<int64_t> sums(n, 0);
-        const auto t0 = Clock::now();
-        r = cpc_field_synthesize_share(context, mesh, params, uint32_t(rank), uint32_t(ranks), sums.data(), n, &share_report);
-        report.seconds_synthesis_max = seconds_since(t0);
-        report.held_vertices_max = report.owned_vertices_max = n;
-        if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return finish(r);
-        const auto t1 = Clock::now();
-        MPI_Reduce(sums.data(), total.data(), int(n), MPI_INT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
-        report.seconds_exchange = seconds_since(t1);
-        report.bytes_sent_max = rank == 0 ? 0 : 8 * uint64_t(n);
-    } else {
-        // Rank k holds block k: it draws the multipliers centred in what it owns, then sends
-        // each halo vertex's sum to the vertex's owner and its owned sums to rank 0.  Rank 0
-        // alone holds the whole mesh: it cuts the blocks and sends each its own, with the
-        // parameter maps read at its vertices.
-        double halo = options.halo;
-        if (rank == 0 && halo <= 0) r = cpc_params_get_reach(params, mesh, &halo);
-        if ((r = agree(r, report, "the patterns' reach")) != CPC_SUCCESS) return finish(r);
-        MPI_Bcast(&halo, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-        report.halo = halo;
-        cpc_mesh block = nullptr;
-        std::vector<double> maps;  // this block's c, sigma, l, L maps and orientation, those given
-        uint32_t map_mask = 0;
-        const double* const whole_maps[5] = {params->c_map, params->sigma_map, params->l_map, params->L_map,
-                                             params->orientation};
-        if (rank == 0) {
-            for (int k = ranks - 1; k >= 0; --k) {  // its own block last, so one block is cut at a time
-                cpc_block_desc desc;
-                cpc_block_desc_init(&desc);
-                desc.index = uint32_t(k);
-                desc.count = uint32_t(ranks);
-                desc.halo = halo;
-                cpc_mesh piece = nullptr;
-                cpc_result pr = r == CPC_SUCCESS ? cpc_mesh_create_block(mesh, &desc, &piece) : r;
-                std::vector<uint8_t> bytes;
-                std::vector<double> piece_maps;
-                uint32_t mask = 0;
-                if (pr == CPC_SUCCESS) {
-                    size_t size = 0, m = 0;
-                    cpc_mesh_pack(piece, nullptr, 0, &size);
-                    if (k > 0) {
-                        bytes.resize(size);
-                        pr = cpc_mesh_pack(piece, bytes.data(), size, &size);
-                    }
-                    cpc_mesh_info pinfo;
-                    cpc_mesh_info_init(&pinfo);
-                    cpc_mesh_get_info(piece, &pinfo);
-                    m = pinfo.vertex_count;
-                    std::vector<uint32_t> index(m);
-                    cpc_mesh_get_block_vertices(piece, index.data(), nullptr, m);
-                    for (int a = 0; a < 5; ++a)
-                        if (whole_maps[a]) {
-                            mask |= 1u << a;
-                            const std::vector<double> values = at_block(whole_maps[a], index, a == 4 ? 3 : 1);
-                            piece_maps.insert(piece_maps.end(), values.begin(), values.end());
-                        }
-                }
-                if (pr != CPC_SUCCESS) r = pr;
-                if (k == 0) {
-                    block = piece;
-                    maps = std::move(piece_maps);
-                    map_mask = mask;
-                    break;
-                }
-                cpc_mesh_destroy(&piece);
-                const uint64_t header[4] = {uint64_t(pr), bytes.size(), mask, piece_maps.size()};
-                MPI_Send(header, 4, MPI_UINT64_T, k, 0, MPI_COMM_WORLD);
-                send_bytes(bytes.data(), bytes.size(), k);
-                send_bytes(piece_maps.data(), sizeof(double) * piece_maps.size(), k);
-                report.bytes_sent_max += bytes.size() + sizeof(double) * piece_maps.size();
-            }
-        } else {
-            uint64_t header[4];
-            MPI_Recv(header, 4, MPI_UINT64_T, 0, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-            std::vector<uint8_t> bytes(header[1]);
-            maps.resize(header[3]);
-            receive_bytes(bytes.data(), bytes.size(), 0);
-            receive_bytes(maps.data(), sizeof(double) * maps.size(), 0);
-            map_mask = uint32_t(header[2]);
-            r = header[0] != CPC_SUCCESS ? cpc_result(header[0])
-                                         : cpc_mesh_unpack(context, bytes.data(), bytes.size(), &block);
-        }
-        if ((r = agree(r, report, "cutting the mesh into blocks")) != CPC_SUCCESS) {
-            cpc_mesh_destroy(&block);
-            return finish(r);
-        }
-        cpc_mesh_info binfo;
-        cpc_mesh_info_init(&binfo);
-        cpc_mesh_get_info(block, &binfo);
-        const size_t m = binfo.vertex_count;
-        std::vector<uint32_t> index(m), owner(m);
-        cpc_mesh_get_block_vertices(block, index.data(), owner.data(), m);
-        cpc_params mine = *params;
-        const double** targets[5] = {&mine.c_map, &mine.sigma_map, &mine.l_map, &mine.L_map, &mine.orientation};
-        for (size_t a = 0, at = 0; a < 5; ++a) {
-            *targets[a] = nullptr;
-            if (map_mask & (1u << a)) {
-                *targets[a] = maps.data() + at;
-                at += (a == 4 ? 3 : 1) * m;
-            }
-        }
-        mine.map_length = map_mask ? m : 0;
-        std::vector<int64_t> sums(m, 0);
-        const auto t0 = Clock::now();
-        r = cpc_field_synthesize_share(context, block, &mine, 0, 1, sums.data(), m, &share_report);
-        report.seconds_synthesis_max = seconds_since(t0);
-        cpc_mesh_destroy(&block);
-        report.held_vertices_max = m;
-        if ((r = agree(r, report, "synthesis")) != CPC_SUCCESS) return finish(r);
-
-        const auto t1 = Clock::now();
-        // Halo sums to their owners, in one all-to-all.
-        const size_t k_ranks = size_t(ranks);
-        std::vector<int> send_counts(k_ranks, 0), recv_counts(k_ranks, 0), send_at(k_ranks, 0), recv_at(k_ranks, 0);
-        for (size_t v = 0; v < m; ++v)
-            if (int(owner[v]) != rank) ++send_counts[owner[v]];
-        MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-        for (int k = 1; k < ranks; ++k) {
-            send_at[size_t(k)] = send_at[size_t(k) - 1] + send_counts[size_t(k) - 1];
-            recv_at[size_t(k)] = recv_at[size_t(k) - 1] + recv_counts[size_t(k) - 1];
-        }
-        const size_t sending = size_t(send_at.back() + send_counts.back());
-        const size_t receiving = size_t(recv_at.back() + recv_counts.back());
-        std::vector<uint32_t> out_index(sending), in_index(receiving);
-        std::vector<int64_t> out_sums(sending), in_sums(receiving);
-        {
-            std::vector<int> fill = send_at;
-            for (size_t v = 0; v < m; ++v)
-                if (int(owner[v]) != rank) {
-                    const int at = fill[owner[v]]++;
-                    out_index[size_t(at)] = index[v];
-                    out_sums[size_t(at)] = sums[v];
-                }
-        }
-        MPI_Alltoallv(out_index.data(), send_counts.data(), send_at.data(), MPI_UINT32_T, in_index.data(),
-                      recv_counts.data(), recv_at.data(), MPI_UINT32_T, MPI_COMM_WORLD);
-        MPI_Alltoallv(out_sums.data(), send_counts.data(), send_at.data(), MPI_INT64_T, in_sums.data(),
-                      recv_counts.data(), recv_at.data(), MPI_INT64_T, MPI_COMM_WORLD);
-        // The block's vertices are in the whole mesh's order: a received index is found by bisection.
-        for (size_t i = 0; i < receiving; ++i) {
-            const auto it = std::lower_bound(index.begin(), index.end(), in_index[i]);
-            sums[size_t(it - index.begin())] += in_sums[i];
-        }
-        // Owned sums to rank 0.
-        std::vector<uint32_t> owned_index;
-        std::vector<int64_t> owned_sums;
-        for (size_t v = 0; v < m; ++v)
-            if (int(owner[v]) == rank) {
-                owned_index.push_back(index[v]);
-                owned_sums.push_back(sums[v]);
-            }
-        report.owned_vertices_max = owned_index.size();
-        const int owned = int(owned_index.size());
-        std::vector<int> counts(rank == 0 ? size_t(ranks) : 0), at(rank == 0 ? size_t(ranks) : 0);
-        MPI_Gather(&owned, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-        size_t gathered = 0;
-        if (rank == 0)
-            for (int k = 0; k < ranks; ++k) at[size_t(k)] = int(gathered), gathered += size_t(counts[size_t(k)]);
-        std::vector<uint32_t> all_index(gathered);
-        std::vector<int64_t> all_sums(gathered);
-        MPI_Gatherv(owned_index.data(), owned, MPI_UINT32_T, all_index.data(), counts.data(), at.data(), MPI_UINT32_T,
-                    0, MPI_COMM_WORLD);
-        MPI_Gatherv(owned_sums.data(), owned, MPI_INT64_T, all_sums.data(), counts.data(), at.data(), MPI_INT64_T, 0,
-                    MPI_COMM_WORLD);
-        for (size_t i = 0; i < gathered; ++i) total[all_index[i]] = all_sums[i];
-        report.seconds_exchange = seconds_since(t1);
-        report.bytes_sent_max += 12 * uint64_t(sending) + (rank == 0 ? 0 : 12 * uint64_t(owned));
+    cpc_result r = options.blocks ? synthesize_blocks(context, mesh, params, options, total, report, share_report)
+                                  : synthesize_whole(context, mesh, params, n, total, report, share_report);
+    if (r == CPC_SUCCESS) {
+        total_report(report, share_report, rank);
+        if (rank == 0) r = cpc_field_create_from_sums(mesh, params, total.data(), n, field);
+        r = agree(r, report, "the texture from the sums");
     }
-
-    report.engine = share_report.engine ? share_report.engine : "";
-    uint64_t counts[2] = {share_report.multipliers, share_report.vertex_updates}, all[2] = {0, 0};
-    MPI_Allreduce(counts, all, 2, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
-    report.multipliers = all[0];
-    report.vertex_updates = all[1];
-    max_over_ranks(report.held_vertices_max, MPI_UNSIGNED_LONG);
-    max_over_ranks(report.owned_vertices_max, MPI_UNSIGNED_LONG);
-    max_over_ranks(report.bytes_sent_max, MPI_UINT64_T);
-    max_over_ranks(report.seconds_synthesis_max, MPI_DOUBLE);
-    report.peak_rss_root_mib = peak_rss_mib();
-    report.peak_rss_others_mib = rank == 0 ? 0.0 : report.peak_rss_root_mib;
-    MPI_Bcast(&report.peak_rss_root_mib, 1, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-    max_over_ranks(report.peak_rss_others_mib, MPI_DOUBLE);
-    if (rank == 0) r = cpc_field_create_from_sums(mesh, params, total.data(), n, field);
-    r = agree(r, report, "the texture from the sums");
-    return finish(r);
+    if (report_out) *report_out = report;
+    return r;
 }
 
 nlohmann::json report_json(const Report& report) {

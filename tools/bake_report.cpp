@@ -18,9 +18,30 @@ namespace {
 
 std::string absolute(const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); }
 
-}  // namespace
 
-void print(std::FILE* report, const Facts& f, bool json, bool quiet) {
+// The JSON summary's "atlas" object.
+nlohmann::json atlas_json(const Facts& f) {
+    const cpc_atlas_info& ainfo = f.ainfo;
+    const cpc_image_info& iinfo = f.iinfo;
+    const std::string& bake_name = f.bake;
+    return {{"resolution", ainfo.resolution},
+            {"uvs", ainfo.generated ? "generated" : "mesh"},
+            {"charts", ainfo.chart_count},
+            {"efficiency", ainfo.efficiency},
+            {"covered_texels", ainfo.covered_texels},
+            {"flipped_triangles", ainfo.flipped_triangles},
+            {"mirrored_charts", ainfo.mirrored_charts},
+            {"overlapping_texels", ainfo.overlapping_texels},
+            {"warnings", atlas_warnings(ainfo)},
+            {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
+            {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
+            {"bake", bake_name},
+            {"gutter_texels", iinfo.gutter_texels},
+            {"lnq", {{"min", iinfo.log_q_min}, {"max", iinfo.log_q_max}, {"mean", iinfo.log_q_mean}}}};
+}
+
+// The JSON summary.
+nlohmann::json summary_json(const Facts& f) {
     const cpc_params& params = f.params;
     const cpc_mesh_info& info = f.info;
     const cpc_field_report& rep = f.rep;
@@ -30,7 +51,7 @@ void print(std::FILE* report, const Facts& f, bool json, bool quiet) {
     const bool atlas = f.atlas, to_stdout = f.ply == "-";
     const double p1 = f.p1, p99 = f.p99;
     const std::string &law_name = f.law, &pattern_name = f.pattern, &metric_name = f.metric,
-                      &centres_name = f.centres, &bake_name = f.bake, &mesh_path = f.mesh_path, &mesh_name = f.mesh_name;
+                      &centres_name = f.centres, &mesh_path = f.mesh_path, &mesh_name = f.mesh_name;
     const std::string out_abs = to_stdout ? "-" : absolute(f.ply);
     const std::string &atlas_path = f.atlas_path, &obj_path = f.obj_path, &colour_path = f.colour_path,
                       &preview_path = f.preview_path, &gltf_path = f.gltf_path;
@@ -39,115 +60,126 @@ void print(std::FILE* report, const Facts& f, bool json, bool quiet) {
     const char* const engine_text = f.engine_text;
     const double seconds_context = f.seconds_context, seconds_load = f.seconds_load, seconds_write = f.seconds_write,
                  seconds_total = f.seconds_total;
-    if (json) {
-        nlohmann::json law = {{"name", law_name}};
-        if (law_name == "lognormal") law["sigma"] = params.sigma;
-        if (law_name == "logpoisson") law["lambda"] = params.lp_lambda, law["beta"] = params.lp_beta;
-        if (law_name == "gamma") law["k"] = params.gamma_k;
-        if (law_name == "uniform") law["a"] = params.uniform_a;
-        if (law_name == "twopoint") law["w1"] = params.tp_w1, law["w2"] = params.tp_w2;
-        nlohmann::json j = {
-            {"version", cpc_version_string()},
-            {"mesh",
-             {{"source", mesh_path.empty() ? mesh_name : mesh_path},
-              {"vertices", info.vertex_count},
-              {"triangles", info.triangle_count},
-              {"edges", info.edge_count},
-              {"boundary_edges", info.boundary_edge_count},
-              {"nonmanifold_edges", info.nonmanifold_edge_count},
-              {"isolated_vertices", info.isolated_vertex_count},
-              {"components", info.component_count},
-              {"degenerate_triangles", info.degenerate_triangle_count},
-              {"area", info.area},
-              {"mean_edge_length", info.mean_edge_length},
-              {"bbox_diagonal", info.bbox_diagonal}}},
-            {"params",
-             {{"l", rep.l},
-              {"L", rep.L},
-              {"c", rep.c},
-              {"law", law},
-              {"pattern", pattern_name},
-              {"metric", metric_name},
-              {"centres", centres_name},
-              {"seed", params.seed},
-              {"curvature_density", curvature_density},
-              {"displace", displace},
-              {"engine", rep.engine},
-              {"engine_description", engine_text},
-              {"threads", rep.threads},
-              {"K", rep.K}}},
-            {"counts",
-             {{"multipliers", rep.multipliers},
-              {"expected_multipliers", rep.expected_multipliers},
-              {"vertex_updates", rep.vertex_updates}}},
-            {"lnq", {{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"stddev", st.stddev},
-                     {"p1", p1}, {"p99", p99}}},
-            {"seconds",
-             {{"context", seconds_context},
-              {"load", seconds_load},
-              {"setup", rep.seconds_setup},
-              {"synthesis", rep.seconds_synthesis},
-              {"upload", rep.seconds_upload},
-              {"sampling", rep.seconds_sampling},
-              {"fronts", rep.seconds_fronts},
-              {"readback", rep.seconds_readback},
-              {"atlas", ainfo.seconds},
-              {"bake", iinfo.seconds},
-              {"write", seconds_write},
-              {"total", seconds_total}}},
-            {"outputs", {{"ply", out_abs}}}};
-        if (atlas) {
-            j["atlas"] = {{"resolution", ainfo.resolution},
-                          {"uvs", ainfo.generated ? "generated" : "mesh"},
-                          {"charts", ainfo.chart_count},
-                          {"efficiency", ainfo.efficiency},
-                          {"covered_texels", ainfo.covered_texels},
-                          {"flipped_triangles", ainfo.flipped_triangles},
-                          {"mirrored_charts", ainfo.mirrored_charts},
-                          {"overlapping_texels", ainfo.overlapping_texels},
-                          {"warnings", atlas_warnings(ainfo)},
-                          {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
-                          {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
-                          {"bake", bake_name},
-                          {"gutter_texels", iinfo.gutter_texels},
-                          {"lnq", {{"min", iinfo.log_q_min}, {"max", iinfo.log_q_max}, {"mean", iinfo.log_q_mean}}}};
-        }
-        if (!atlas_path.empty())
-            j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),
-            j["outputs"]["colour"] = absolute(colour_path);
-        if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
-        if (!gltf_path.empty()) j["outputs"]["gltf"] = absolute(gltf_path);
-        if (!f.mpi.is_null()) j["mpi"] = f.mpi;
-        std::fprintf(report, "%s\n", j.dump(2).c_str());
-    } else if (!quiet) {
-        std::fprintf(report, "mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
-                    mesh_path.empty() ? mesh_name.c_str() : mesh_path.c_str(), info.vertex_count,
-                    info.triangle_count, info.boundary_edge_count, info.component_count);
-        std::fprintf(report, "cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
-                    rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
-                    (unsigned long long)params.seed);
-        std::fprintf(report, "work        %llu multipliers (expected %.1f), %llu vertex updates\n",
-                    (unsigned long long)rep.multipliers, rep.expected_multipliers,
-                    (unsigned long long)rep.vertex_updates);
-        std::fprintf(report, "engine      %s\n", engine_text);
-        if (!f.mpi_line.empty()) std::fprintf(report, "%s\n", f.mpi_line.c_str());
-        std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
-        std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
-                    seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
-        if (atlas)
-            std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
-                        "%.3f max %.3f, %s bake %.3f s\n",
-                        ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
-                        ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
-                        100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
-                        iinfo.seconds);
-        std::fprintf(report, "wrote       %s\n", to_stdout ? "standard output" : out_abs.c_str());
-        if (!atlas_path.empty())
-            std::fprintf(report, "wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
-                        absolute(colour_path).c_str());
-        if (!preview_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(preview_path).c_str());
-        if (!gltf_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(gltf_path).c_str());
-    }
+    nlohmann::json law = {{"name", law_name}};
+    if (law_name == "lognormal") law["sigma"] = params.sigma;
+    if (law_name == "logpoisson") law["lambda"] = params.lp_lambda, law["beta"] = params.lp_beta;
+    if (law_name == "gamma") law["k"] = params.gamma_k;
+    if (law_name == "uniform") law["a"] = params.uniform_a;
+    if (law_name == "twopoint") law["w1"] = params.tp_w1, law["w2"] = params.tp_w2;
+    nlohmann::json j = {
+        {"version", cpc_version_string()},
+        {"mesh",
+         {{"source", mesh_path.empty() ? mesh_name : mesh_path},
+          {"vertices", info.vertex_count},
+          {"triangles", info.triangle_count},
+          {"edges", info.edge_count},
+          {"boundary_edges", info.boundary_edge_count},
+          {"nonmanifold_edges", info.nonmanifold_edge_count},
+          {"isolated_vertices", info.isolated_vertex_count},
+          {"components", info.component_count},
+          {"degenerate_triangles", info.degenerate_triangle_count},
+          {"area", info.area},
+          {"mean_edge_length", info.mean_edge_length},
+          {"bbox_diagonal", info.bbox_diagonal}}},
+        {"params",
+         {{"l", rep.l},
+          {"L", rep.L},
+          {"c", rep.c},
+          {"law", law},
+          {"pattern", pattern_name},
+          {"metric", metric_name},
+          {"centres", centres_name},
+          {"seed", params.seed},
+          {"curvature_density", curvature_density},
+          {"displace", displace},
+          {"engine", rep.engine},
+          {"engine_description", engine_text},
+          {"threads", rep.threads},
+          {"K", rep.K}}},
+        {"counts",
+         {{"multipliers", rep.multipliers},
+          {"expected_multipliers", rep.expected_multipliers},
+          {"vertex_updates", rep.vertex_updates}}},
+        {"lnq", {{"min", st.min}, {"max", st.max}, {"mean", st.mean}, {"stddev", st.stddev},
+                 {"p1", p1}, {"p99", p99}}},
+        {"seconds",
+         {{"context", seconds_context},
+          {"load", seconds_load},
+          {"setup", rep.seconds_setup},
+          {"synthesis", rep.seconds_synthesis},
+          {"upload", rep.seconds_upload},
+          {"sampling", rep.seconds_sampling},
+          {"fronts", rep.seconds_fronts},
+          {"readback", rep.seconds_readback},
+          {"atlas", ainfo.seconds},
+          {"bake", iinfo.seconds},
+          {"write", seconds_write},
+          {"total", seconds_total}}},
+        {"outputs", {{"ply", out_abs}}}};
+    if (atlas) j["atlas"] = atlas_json(f);
+    if (!atlas_path.empty())
+        j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),
+        j["outputs"]["colour"] = absolute(colour_path);
+    if (!preview_path.empty()) j["outputs"]["preview"] = absolute(preview_path);
+    if (!gltf_path.empty()) j["outputs"]["gltf"] = absolute(gltf_path);
+    if (!f.mpi.is_null()) j["mpi"] = f.mpi;
+    return j;
+}
+
+// The human-readable summary.
+void print_text(std::FILE* report, const Facts& f) {
+    const cpc_params& params = f.params;
+    const cpc_mesh_info& info = f.info;
+    const cpc_field_report& rep = f.rep;
+    const cpc_field_stats& st = f.st;
+    const cpc_atlas_info& ainfo = f.ainfo;
+    const cpc_image_info& iinfo = f.iinfo;
+    const bool atlas = f.atlas, to_stdout = f.ply == "-";
+    const double p1 = f.p1, p99 = f.p99;
+    const std::string &law_name = f.law, &pattern_name = f.pattern, &metric_name = f.metric,
+                      &bake_name = f.bake, &mesh_path = f.mesh_path, &mesh_name = f.mesh_name;
+    const std::string out_abs = to_stdout ? "-" : absolute(f.ply);
+    const std::string &atlas_path = f.atlas_path, &obj_path = f.obj_path, &colour_path = f.colour_path,
+                      &preview_path = f.preview_path, &gltf_path = f.gltf_path;
+    const char* const engine_text = f.engine_text;
+    const double seconds_context = f.seconds_context, seconds_load = f.seconds_load, seconds_write = f.seconds_write,
+                 seconds_total = f.seconds_total;
+    std::fprintf(report, "mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
+                mesh_path.empty() ? mesh_name.c_str() : mesh_path.c_str(), info.vertex_count,
+                info.triangle_count, info.boundary_edge_count, info.component_count);
+    std::fprintf(report, "cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
+                rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
+                (unsigned long long)params.seed);
+    std::fprintf(report, "work        %llu multipliers (expected %.1f), %llu vertex updates\n",
+                (unsigned long long)rep.multipliers, rep.expected_multipliers,
+                (unsigned long long)rep.vertex_updates);
+    std::fprintf(report, "engine      %s\n", engine_text);
+    if (!f.mpi_line.empty()) std::fprintf(report, "%s\n", f.mpi_line.c_str());
+    std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
+    std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
+                seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
+    if (atlas)
+        std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
+                    "%.3f max %.3f, %s bake %.3f s\n",
+                    ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
+                    ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
+                    100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
+                    iinfo.seconds);
+    std::fprintf(report, "wrote       %s\n", to_stdout ? "standard output" : out_abs.c_str());
+    if (!atlas_path.empty())
+        std::fprintf(report, "wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
+                    absolute(colour_path).c_str());
+    if (!preview_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(preview_path).c_str());
+    if (!gltf_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(gltf_path).c_str());
+}
+
+}  // namespace
+
+void print(std::FILE* report, const Facts& f, bool json, bool quiet) {
+    if (json)
+        std::fprintf(report, "%s\n", summary_json(f).dump(2).c_str());
+    else if (!quiet)
+        print_text(report, f);
 }
 
 }  // namespace bake_report
