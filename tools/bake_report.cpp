@@ -128,49 +128,35 @@ nlohmann::json summary_json(const Facts& f) {
 
 // The human-readable summary.
 void print_text(std::FILE* report, const Facts& f) {
-    const cpc_params& params = f.params;
-    const cpc_mesh_info& info = f.info;
-    const cpc_field_report& rep = f.rep;
-    const cpc_field_stats& st = f.st;
-    const cpc_atlas_info& ainfo = f.ainfo;
-    const cpc_image_info& iinfo = f.iinfo;
-    const bool atlas = f.atlas, to_stdout = f.ply == "-";
-    const double p1 = f.p1, p99 = f.p99;
-    const std::string &law_name = f.law, &pattern_name = f.pattern, &metric_name = f.metric,
-                      &bake_name = f.bake, &mesh_path = f.mesh_path, &mesh_name = f.mesh_name;
+    const bool to_stdout = f.ply == "-";
     const std::string out_abs = to_stdout ? "-" : absolute(f.ply);
-    const std::string &atlas_path = f.atlas_path, &obj_path = f.obj_path, &colour_path = f.colour_path,
-                      &preview_path = f.preview_path, &gltf_path = f.gltf_path;
-    const char* const engine_text = f.engine_text;
-    const double seconds_context = f.seconds_context, seconds_load = f.seconds_load, seconds_write = f.seconds_write,
-                 seconds_total = f.seconds_total;
     std::fprintf(report, "mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
-                mesh_path.empty() ? mesh_name.c_str() : mesh_path.c_str(), info.vertex_count,
-                info.triangle_count, info.boundary_edge_count, info.component_count);
+                f.mesh_path.empty() ? f.mesh_name.c_str() : f.mesh_path.c_str(), f.info.vertex_count,
+                f.info.triangle_count, f.info.boundary_edge_count, f.info.component_count);
     std::fprintf(report, "cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
-                rep.l, rep.L, rep.c, law_name.c_str(), pattern_name.c_str(), metric_name.c_str(),
-                (unsigned long long)params.seed);
+                f.rep.l, f.rep.L, f.rep.c, f.law.c_str(), f.pattern.c_str(), f.metric.c_str(),
+                (unsigned long long)f.params.seed);
     std::fprintf(report, "work        %llu multipliers (expected %.1f), %llu vertex updates\n",
-                (unsigned long long)rep.multipliers, rep.expected_multipliers,
-                (unsigned long long)rep.vertex_updates);
-    std::fprintf(report, "engine      %s\n", engine_text);
+                (unsigned long long)f.rep.multipliers, f.rep.expected_multipliers,
+                (unsigned long long)f.rep.vertex_updates);
+    std::fprintf(report, "engine      %s\n", f.engine_text);
     if (!f.mpi_line.empty()) std::fprintf(report, "%s\n", f.mpi_line.c_str());
-    std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", st.mean, st.stddev, p1, p99);
+    std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", f.st.mean, f.st.stddev, f.p1, f.p99);
     std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
-                seconds_context, seconds_load, rep.seconds_synthesis, seconds_write, seconds_total);
-    if (atlas)
+                f.seconds_context, f.seconds_load, f.rep.seconds_synthesis, f.seconds_write, f.seconds_total);
+    if (f.atlas)
         std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
                     "%.3f max %.3f, %s bake %.3f s\n",
-                    ainfo.resolution, ainfo.resolution, ainfo.generated ? "generated" : "the mesh's",
-                    ainfo.chart_count, ainfo.generated ? "charts" : "islands", ainfo.mirrored_charts,
-                    100 * ainfo.efficiency, ainfo.area_stretch_mean, ainfo.area_stretch_max, bake_name.c_str(),
-                    iinfo.seconds);
+                    f.ainfo.resolution, f.ainfo.resolution, f.ainfo.generated ? "generated" : "the mesh's",
+                    f.ainfo.chart_count, f.ainfo.generated ? "charts" : "islands", f.ainfo.mirrored_charts,
+                    100 * f.ainfo.efficiency, f.ainfo.area_stretch_mean, f.ainfo.area_stretch_max, f.bake.c_str(),
+                    f.iinfo.seconds);
     std::fprintf(report, "wrote       %s\n", to_stdout ? "standard output" : out_abs.c_str());
-    if (!atlas_path.empty())
-        std::fprintf(report, "wrote       %s, %s (+ .mtl), %s\n", absolute(atlas_path).c_str(), absolute(obj_path).c_str(),
-                    absolute(colour_path).c_str());
-    if (!preview_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(preview_path).c_str());
-    if (!gltf_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(gltf_path).c_str());
+    if (!f.atlas_path.empty())
+        std::fprintf(report, "wrote       %s, %s (+ .mtl), %s\n", absolute(f.atlas_path).c_str(), absolute(f.obj_path).c_str(),
+                    absolute(f.colour_path).c_str());
+    if (!f.preview_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(f.preview_path).c_str());
+    if (!f.gltf_path.empty()) std::fprintf(report, "wrote       %s\n", absolute(f.gltf_path).c_str());
 }
 
 }  // namespace

@@ -164,318 +164,397 @@ struct Plot {
     }
 };
 
-}  // namespace
+// ---- the run --------------------------------------------------------------------
 
-int main(int argc, char** argv) {
-    CLI::App app{"cpc-analyze: statistics of a texture on a mesh, beside the compound Poisson cascade theory"};
+struct Args {
     std::string path, property = "lnq", metric_name = "fmm";
     std::string histogram_svg, covariance_svg;
     bool values_are_q = false, json = false;
     unsigned samples = 300;
     uint64_t seed = 1;
     model_flags::Model model;  // the model the theory columns follow, flags shared with cpc-bake
-    cpc_params& params = model.params;
-    const std::string &law_name = model.law, &pattern_name = model.pattern;
     std::vector<std::string> more;
-    app.add_option("field", path, "PLY with a per-vertex scalar (e.g. written by cpc-bake)")->required()->check(CLI::ExistingFile);
-    app.add_option("more", more,
+};
+
+void add_flags(CLI::App& app, Args& a) {
+    app.add_option("field", a.path, "PLY with a per-vertex scalar (e.g. written by cpc-bake)")->required()->check(CLI::ExistingFile);
+    app.add_option("more", a.more,
                    "Further realisations on the same mesh: E[ln Q], Var[ln Q] and E[Q] over all of them, with "
                    "standard errors across realisations (for fields whose L is too large for spatial blocks)")
         ->check(CLI::ExistingFile);
-    app.add_option("--property", property, "Vertex property holding ln Q (or Q with --q)")->capture_default_str();
-    app.add_flag("--q", values_are_q, "The property holds Q, not ln Q");
+    app.add_option("--property", a.property, "Vertex property holding ln Q (or Q with --q)")->capture_default_str();
+    app.add_flag("--q", a.values_are_q, "The property holds Q, not ln Q");
     using namespace model_flags;
-    add_flags(app, model, kWithScales | kWithIntensity | kWithLaw | kWithPattern, "Model: ");
-    app.add_option("--metric", metric_name, "Distance for the correlations and coarse-graining")
+    model_flags::add_flags(app, a.model, kWithScales | kWithIntensity | kWithLaw | kWithPattern, "Model: ");
+    app.add_option("--metric", a.metric_name, "Distance for the correlations and coarse-graining")
         ->check(CLI::IsMember(model_flags::kMetrics))
         ->capture_default_str();
-    app.add_option("--samples", samples, "Sample centres for correlations and moments")->capture_default_str();
-    app.add_option("--seed", seed, "Seed of the sample centres")->capture_default_str();
-    app.add_option("--histogram", histogram_svg, "Write the histogram of ln Q as SVG");
-    app.add_option("--covariance", covariance_svg, "Write the covariance against log-distance as SVG");
-    app.add_flag("--json", json, "Machine-readable results on stdout");
+    app.add_option("--samples", a.samples, "Sample centres for correlations and moments")->capture_default_str();
+    app.add_option("--seed", a.seed, "Seed of the sample centres")->capture_default_str();
+    app.add_option("--histogram", a.histogram_svg, "Write the histogram of ln Q as SVG");
+    app.add_option("--covariance", a.covariance_svg, "Write the covariance against log-distance as SVG");
+    app.add_flag("--json", a.json, "Machine-readable results on stdout");
     app.set_version_flag("--version", std::string("cpc-analyze ") + cpc_version_string());
+}
+
+// ln Q of `file` (the one `mesh` was loaded from, or another realisation on it), checked.
+std::vector<double> read_log_q(cpc_context ctx, cpc_mesh mesh, size_t vertices, const std::string& file, const Args& a) {
+    std::vector<double> values;
+    if (file == a.path) {
+        values = vertex_property(mesh, a.property);
+    } else {
+        cpc_mesh other = nullptr;
+        check(cpc_mesh_load(ctx, file.c_str(), &other));
+        try {
+            values = vertex_property(other, a.property);
+        } catch (const Fail&) {
+            cpc_mesh_destroy(&other);
+            throw;
+        }
+        cpc_mesh_destroy(&other);
+    }
+    if (values.size() != vertices) throw Fail{file + ": property count does not match the vertices"};
+    if (a.values_are_q)
+        for (double& x : values) {
+            if (!(x > 0)) throw Fail{"--q given but a value is not positive"};
+            x = std::log(x);
+        }
+    for (double x : values)
+        if (!std::isfinite(x)) throw Fail{file + ": the field holds a non-finite value"};
+    return values;
+}
+
+// Independent realisations: each one's means are one sample.
+void analyse_realisations(const std::vector<std::vector<double>>& fields, const cpc_theory& theory, const Args& a) {
+    const size_t n = fields.front().size();
+    std::vector<double> r_mean, r_q, r_var;
+    for (const auto& f : fields) {
+        double s = 0, q = 0;
+        for (double x : f) s += x, q += std::exp(x);
+        r_mean.push_back(s / double(n));
+        r_q.push_back(q / double(n));
+    }
+    const Estimate mean_log = over_blocks(r_mean), mean_q = over_blocks(r_q);
+    for (const auto& f : fields) {
+        double s = 0;
+        for (double x : f) s += (x - mean_log.value) * (x - mean_log.value);
+        r_var.push_back(s / double(n));
+    }
+    const Estimate var_log = over_blocks(r_var);
+    if (a.json) {
+        std::cout << nlohmann::json{{"fields", fields.size()},
+                                    {"vertices", n},
+                                    {"theory", {{"l", theory.l}, {"L", theory.L}, {"mean_log_q", theory.mean_log_q},
+                                                {"var_log_q", theory.var_log_q}}},
+                                    {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
+                                    {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
+                                    {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}}}
+                         .dump(2)
+                  << std::endl;
+    } else {
+        std::printf("%zu realisations of %zu vertices; standard errors across realisations\n", fields.size(), n);
+        print_moments(theory, a.model.params.c, a.model.law, a.model.pattern, mean_log, var_log, mean_q);
+    }
+}
+
+// Cubes of side 2L: the spatial blocks, and the moments with standard errors over them.
+struct Blocks {
+    double cell = 0;
+    std::map<std::array<long, 3>, std::vector<uint32_t>> members;
+    std::vector<uint32_t> block_of;  // per vertex
+    Estimate mean_log, mean_q, var_log;
+};
+
+Blocks spatial_blocks(cpc_mesh mesh, const cpc_mesh_info& info, const std::vector<double>& lnq, const cpc_theory& theory) {
+    const size_t n = lnq.size();
+    Blocks b;
+    std::vector<double> xyz(3 * n);
+    check(cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()));
+    b.cell = 2.0 * theory.L;
+    for (uint32_t v = 0; v < n; ++v)
+        b.members[{long(std::floor((xyz[3 * v] - info.bbox_min[0]) / b.cell)),
+                   long(std::floor((xyz[3 * v + 1] - info.bbox_min[1]) / b.cell)),
+                   long(std::floor((xyz[3 * v + 2] - info.bbox_min[2]) / b.cell))}]
+            .push_back(v);
+    b.block_of.resize(n);
+    size_t b_index = 0;
+    std::vector<double> b_mean, b_q;
+    for (const auto& [key, members] : b.members) {
+        double s = 0, q = 0;
+        for (uint32_t v : members) s += lnq[v], q += std::exp(lnq[v]), b.block_of[v] = uint32_t(b_index);
+        b_mean.push_back(s / members.size());
+        b_q.push_back(q / members.size());
+        ++b_index;
+    }
+    b.mean_log = over_blocks(b_mean), b.mean_q = over_blocks(b_q);
+    std::vector<double> b_var;
+    for (const auto& [key, members] : b.members) {
+        double s = 0;
+        for (uint32_t v : members) s += (lnq[v] - b.mean_log.value) * (lnq[v] - b.mean_log.value);
+        b_var.push_back(s / members.size());
+    }
+    b.var_log = over_blocks(b_var);
+    return b;
+}
+
+constexpr int kBins = 10;                   // distance bins of the covariance
+constexpr double kQs[] = {0.5, 2.0, 3.0};  // the moments tau(q) is measured at
+
+// Sample centres with geodesic balls out to L around each: per centre, covariance sums per
+// distance bin and the ball means of Q per radius; the centres grouped by spatial block.
+struct Balls {
+    double dmin = 0, dmax = 0, radii[5] = {};
+    std::vector<uint32_t> centres;
+    std::vector<std::vector<double>> cov_sum, cov_count, ball_q;
+    std::vector<size_t> group;  // per centre
+    size_t groups = 0;
+};
+
+Balls sample_balls(cpc_mesh mesh, const std::vector<double>& lnq, const cpc_theory& theory, const Blocks& blocks,
+                   const Args& a) {
+    const size_t n = lnq.size();
+    const int bins = kBins;
+    Balls s;
+    std::mt19937_64 rng(a.seed);
+    s.centres.resize(std::min<size_t>(a.samples, n));
+    for (auto& c : s.centres) c = uint32_t(rng() % n);
+    s.dmin = 2 * theory.l, s.dmax = theory.L / 2;
+    const double radii[] = {theory.l, theory.l * std::pow(theory.L / theory.l, 0.25),
+                            theory.l * std::pow(theory.L / theory.l, 0.5), theory.l * std::pow(theory.L / theory.l, 0.75),
+                            theory.L};
+    std::copy(std::begin(radii), std::end(radii), s.radii);
+    const size_t count = s.centres.size();
+    s.cov_sum.assign(count, std::vector<double>(bins, 0.0));
+    s.cov_count.assign(count, std::vector<double>(bins, 0.0));
+    s.ball_q.assign(count, std::vector<double>(5, 0.0));
+    std::vector<float> dist(n);
+    for (size_t i = 0; i < count; ++i) {
+        const uint32_t x = s.centres[i];
+        check(cpc_mesh_get_distances(mesh, x, theory.L, model_flags::kMetrics.at(a.metric_name), dist.data(), n));
+        std::vector<double> qsum(5, 0.0), qcount(5, 0.0);
+        for (uint32_t y = 0; y < n; ++y) {
+            const float d = dist[y];
+            if (!std::isfinite(d)) continue;
+            for (int k = 0; k < 5; ++k)
+                if (d < radii[k]) qsum[k] += std::exp(lnq[y]), qcount[k] += 1;
+            if (d < s.dmin || d >= s.dmax) continue;
+            const int bin = std::min(bins - 1, int(std::log(d / s.dmin) / std::log(s.dmax / s.dmin) * bins));
+            s.cov_sum[i][bin] += (lnq[x] - blocks.mean_log.value) * (lnq[y] - blocks.mean_log.value);
+            s.cov_count[i][bin] += 1;
+        }
+        for (int k = 0; k < 5; ++k) s.ball_q[i][k] = qcount[k] > 0 ? qsum[k] / qcount[k] : 1.0;
+    }
+    // Group the centres by spatial block, for jackknife standard errors.
+    std::map<uint32_t, size_t> group_of_block;
+    s.group.resize(count);
+    for (size_t i = 0; i < count; ++i) {
+        auto it = group_of_block.emplace(blocks.block_of[s.centres[i]], group_of_block.size()).first;
+        s.group[i] = it->second;
+    }
+    s.groups = group_of_block.size();
+    return s;
+}
+
+// The exact covariance for the disk (MODEL.md §5), over the bins' distances: the lens
+// of two balls of radius r at distance d, integrated against r^-3 from max(l, d/2) to L.
+std::vector<double> exact_covariance(const std::vector<double>& bin_x, const cpc_theory& theory, double c) {
+    std::vector<double> exact_cov(bin_x.size(), 0.0);
+    for (size_t b = 0; b < bin_x.size(); ++b) {
+        const double d = std::exp(bin_x[b]), a = std::max(theory.l, d / 2);
+        const int steps = 4000;
+        for (int i = 0; i < steps; ++i) {  // midpoint rule in ln r
+            const double r = a * std::pow(theory.L / a, (i + 0.5) / steps);
+            const double lens = 2 * r * r * std::acos(std::min(1.0, d / (2 * r))) -
+                                d / 2 * std::sqrt(std::max(0.0, 4 * r * r - d * d));
+            exact_cov[b] += lens / (r * r) * std::log(theory.L / a) / steps;
+        }
+        exact_cov[b] *= c * theory.mean_log_w_squared;
+    }
+    return exact_cov;
+}
+
+// What the balls measure: the covariance against log-distance and tau(q), beside the theory.
+struct Correlations {
+    bool disk = false;
+    std::vector<double> bin_x, exact_cov;  // ln distance per bin; the disk's exact covariance
+    Estimate slope;
+    double exact_slope = 0;
+    std::vector<Estimate> cov_bins, tau_est, tau_theory;
+};
+
+Correlations correlations(const Balls& s, const cpc_theory& theory, const cpc_params& params) {
+    const int bins = kBins;
+    Correlations k;
+    k.bin_x.resize(bins);
+    for (int b = 0; b < bins; ++b) k.bin_x[b] = std::log(s.dmin) + (b + 0.5) / bins * std::log(s.dmax / s.dmin);
+    auto covariances = [&](size_t without) {
+        std::vector<double> c(bins, 0.0), w(bins, 0.0);
+        for (size_t i = 0; i < s.centres.size(); ++i)
+            if (s.group[i] != without)
+                for (int b = 0; b < bins; ++b) c[b] += s.cov_sum[i][b], w[b] += s.cov_count[i][b];
+        for (int b = 0; b < bins; ++b) c[b] = w[b] > 0 ? c[b] / w[b] : 0.0;
+        return c;
+    };
+    k.slope = jackknife(s.groups, [&](size_t without) { return ols_slope(k.bin_x, covariances(without)); });
+    k.disk = params.pattern == CPC_PATTERN_DISK;
+    k.exact_cov = exact_covariance(k.bin_x, theory, params.c);
+    k.exact_slope = k.disk ? ols_slope(k.bin_x, k.exact_cov) : theory.log_correlation_slope;
+    k.cov_bins.resize(bins);
+    for (int b = 0; b < bins; ++b) k.cov_bins[b] = jackknife(s.groups, [&](size_t g) { return covariances(g)[b]; });
+    std::vector<double> log_r;
+    for (double r : s.radii) log_r.push_back(std::log(r));
+    for (double q : kQs) {
+        auto slope_without = [&](size_t without) {
+            std::vector<double> y(5, 0.0);
+            double count = 0;
+            for (size_t i = 0; i < s.centres.size(); ++i)
+                if (s.group[i] != without) {
+                    for (int j = 0; j < 5; ++j) y[j] += std::pow(s.ball_q[i][j], q);
+                    count += 1;
+                }
+            for (int j = 0; j < 5; ++j) y[j] = std::log(y[j] / count);
+            return -ols_slope(log_r, y);  // E[Q_r^q] ~ (L/r)^tau(q)
+        };
+        k.tau_est.push_back(jackknife(s.groups, slope_without));
+        Estimate t;
+        check(cpc_params_get_tau(&params, q, &t.value));
+        k.tau_theory.push_back(t);
+    }
+    return k;
+}
+
+void print_results(const Args& a, size_t n, const cpc_theory& theory, const Blocks& blocks, const Correlations& k) {
+    const Estimate &mean_log = blocks.mean_log, &var_log = blocks.var_log, &mean_q = blocks.mean_q;
+    if (a.json) {
+        nlohmann::json j = {{"field", a.path},
+                            {"vertices", n},
+                            {"blocks", blocks.members.size()},
+                            {"theory", {{"l", theory.l}, {"L", theory.L}, {"mean_log_q", theory.mean_log_q},
+                                        {"var_log_q", theory.var_log_q},
+                                        {"log_correlation_slope", theory.log_correlation_slope}}},
+                            {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
+                            {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
+                            {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}},
+                            {"log_correlation_slope", {{"value", k.slope.value}, {"se", k.slope.se},
+                                                       {"theory_over_these_distances", k.exact_slope},
+                                                       {"theory_asymptotic", theory.log_correlation_slope}}}};
+        for (int q = 0; q < 3; ++q)
+            j["tau"][std::to_string(kQs[q])] = {{"value", k.tau_est[q].value}, {"se", k.tau_est[q].se},
+                                                {"theory", k.tau_theory[q].value}};
+        std::cout << j.dump(2) << std::endl;
+    } else {
+        std::printf("%s: %zu vertices, %zu blocks of %.4g for the standard errors\n", a.path.c_str(), n,
+                    blocks.members.size(), blocks.cell);
+        print_moments(theory, a.model.params.c, a.model.law, a.model.pattern, mean_log, var_log, mean_q);
+        for (int q = 0; q < 3; ++q)
+            std::printf("tau(%-4g) (coarse-grained) %12.4f %10.4f %12.4f\n", kQs[q], k.tau_est[q].value,
+                        k.tau_est[q].se, k.tau_theory[q].value);
+        std::printf("%-26s %12.4f %10.4f %12.4f  (%s; l << d << L: %.4f)\n", "d Cov / d ln(distance)", k.slope.value,
+                    k.slope.se, k.exact_slope, k.disk ? "exact over these distances" : "asymptotic",
+                    theory.log_correlation_slope);
+    }
+}
+
+void write_histogram(const std::string& svg, const std::vector<double>& lnq, const cpc_theory& theory) {
+    const size_t n = lnq.size();
+    const double lo = *std::min_element(lnq.begin(), lnq.end()), hi = *std::max_element(lnq.begin(), lnq.end());
+    const int nb = 60;
+    std::vector<double> counts(nb, 0.0);
+    for (double x : lnq) counts[std::min(nb - 1, int((x - lo) / (hi - lo + 1e-300) * nb))] += 1;
+    const double width = (hi - lo) / nb;
+    double top = 0;
+    for (double& c : counts) top = std::max(top, c /= double(n) * width);
+    Plot p{lo, hi, 0, top * 1.15, "Histogram of ln Q", "ln Q", "density", {}};
+    for (int b = 0; b < nb; ++b) p.bar(lo + b * width, lo + (b + 0.95) * width, counts[b], "#7b5ea7");
+    std::vector<double> gx, gy;
+    for (int i = 0; i <= 200; ++i) {
+        const double x = lo + (hi - lo) * i / 200.0;
+        gx.push_back(x);
+        gy.push_back(std::exp(-(x - theory.mean_log_q) * (x - theory.mean_log_q) / (2 * theory.var_log_q)) /
+                     std::sqrt(2 * M_PI * theory.var_log_q));
+    }
+    p.line(gx, gy, "#e07b39", "6,4");
+    p.legend(0, "#7b5ea7", "measured");
+    p.legend(1, "#e07b39", "normal, theory mean and variance");
+    p.save(svg);
+}
+
+void write_covariance(const std::string& svg, const Correlations& k) {
+    const int bins = kBins;
+    const std::vector<double>& bin_x = k.bin_x;
+    double lo = 1e300, hi = -1e300;
+    for (const Estimate& e : k.cov_bins) lo = std::min(lo, e.value - (std::isfinite(e.se) ? e.se : 0)),
+                                         hi = std::max(hi, e.value + (std::isfinite(e.se) ? e.se : 0));
+    // The theory: the exact disk covariance (or, for other patterns, the asymptotic slope),
+    // shifted to the measured level: the field's own mean biases covariances by a constant.
+    double mx = 0, my = 0, me = 0;
+    for (int b = 0; b < bins; ++b) mx += bin_x[b], my += k.cov_bins[b].value, me += k.exact_cov[b];
+    mx /= bins, my /= bins, me /= bins;
+    std::vector<double> tx, ty;
+    for (int b = 0; b < bins; ++b) {
+        tx.push_back(bin_x[b]);
+        ty.push_back(k.disk ? k.exact_cov[b] - me + my : my + k.exact_slope * (bin_x[b] - mx));
+    }
+    for (double y : ty) lo = std::min(lo, y), hi = std::max(hi, y);
+    const double pad = 0.08 * (hi - lo);
+    Plot p{bin_x.front() - 0.1, bin_x.back() + 0.1, lo - pad, hi + pad,
+           "Covariance of ln Q against log-distance", "ln(distance)", "Cov(ln Q(x), ln Q(y))", {}};
+    p.line(tx, ty, "#e07b39", "6,4");
+    for (int b = 0; b < bins; ++b) p.point(bin_x[b], k.cov_bins[b].value, k.cov_bins[b].se, "#2c6fbb");
+    p.legend(0, "#2c6fbb", "measured (jackknife s.e.)");
+    p.legend(1, "#e07b39", k.disk ? "theory (MODEL.md 5), shifted" : "slope -pi c E[(ln W)^2]");
+    p.save(svg);
+}
+
+// Loads the field, measures and reports; throws Fail.
+void analyse(cpc_context& ctx, cpc_mesh& mesh, Args& a) {
+    cpc_context_options o;
+    cpc_context_options_init(&o);
+    o.engine = CPC_ENGINE_REFERENCE;
+    check(cpc_context_create(&o, &ctx));
+    check(cpc_mesh_load(ctx, a.path.c_str(), &mesh));
+    cpc_mesh_info info;
+    cpc_mesh_info_init(&info);
+    check(cpc_mesh_get_info(mesh, &info));
+    std::vector<double> lnq = read_log_q(ctx, mesh, info.vertex_count, a.path, a);
+
+    model_flags::read_units(a.model);
+    model_flags::apply(a.model);
+    cpc_theory theory;
+    cpc_theory_init(&theory);
+    check(cpc_params_get_theory(&a.model.params, mesh, &theory));
+    if (!a.more.empty()) {
+        std::vector<std::vector<double>> fields = {lnq};
+        for (const std::string& file : a.more) fields.push_back(read_log_q(ctx, mesh, info.vertex_count, file, a));
+        analyse_realisations(fields, theory, a);
+        return;
+    }
+    const Blocks blocks = spatial_blocks(mesh, info, lnq, theory);
+    const Balls balls = sample_balls(mesh, lnq, theory, blocks, a);
+    const Correlations k = correlations(balls, theory, a.model.params);
+    print_results(a, lnq.size(), theory, blocks, k);
+    if (!a.histogram_svg.empty()) write_histogram(a.histogram_svg, lnq, theory);
+    if (!a.covariance_svg.empty()) write_covariance(a.covariance_svg, k);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"cpc-analyze: statistics of a texture on a mesh, beside the compound Poisson cascade theory"};
+    Args args;
+    add_flags(app, args);
     CLI11_PARSE(app, argc, argv);
 
     cpc_context ctx = nullptr;
     cpc_mesh mesh = nullptr;
+    int code = 0;
     try {
-        cpc_context_options o;
-        cpc_context_options_init(&o);
-        o.engine = CPC_ENGINE_REFERENCE;
-        check(cpc_context_create(&o, &ctx));
-        check(cpc_mesh_load(ctx, path.c_str(), &mesh));
-        cpc_mesh_info info;
-        cpc_mesh_info_init(&info);
-        check(cpc_mesh_get_info(mesh, &info));
-        const auto read_log_q = [&](const std::string& file) {
-            std::vector<double> values;
-            if (file == path) {
-                values = vertex_property(mesh, property);
-            } else {
-                cpc_mesh other = nullptr;
-                check(cpc_mesh_load(ctx, file.c_str(), &other));
-                try {
-                    values = vertex_property(other, property);
-                } catch (const Fail&) {
-                    cpc_mesh_destroy(&other);
-                    throw;
-                }
-                cpc_mesh_destroy(&other);
-            }
-            if (values.size() != info.vertex_count) throw Fail{file + ": property count does not match the vertices"};
-            if (values_are_q)
-                for (double& x : values) {
-                    if (!(x > 0)) throw Fail{"--q given but a value is not positive"};
-                    x = std::log(x);
-                }
-            for (double x : values)
-                if (!std::isfinite(x)) throw Fail{file + ": the field holds a non-finite value"};
-            return values;
-        };
-        std::vector<double> lnq = read_log_q(path);
-
-        model_flags::read_units(model);
-        model_flags::apply(model);
-        cpc_theory theory;
-        cpc_theory_init(&theory);
-        check(cpc_params_get_theory(&params, mesh, &theory));
-        const size_t n = lnq.size();
-        if (!more.empty()) {
-            // Independent realisations: each one's means are one sample.
-            std::vector<std::vector<double>> fields = {lnq};
-            for (const std::string& file : more) fields.push_back(read_log_q(file));
-            std::vector<double> r_mean, r_q, r_var;
-            for (const auto& f : fields) {
-                double s = 0, q = 0;
-                for (double x : f) s += x, q += std::exp(x);
-                r_mean.push_back(s / double(n));
-                r_q.push_back(q / double(n));
-            }
-            const Estimate mean_log = over_blocks(r_mean), mean_q = over_blocks(r_q);
-            for (const auto& f : fields) {
-                double s = 0;
-                for (double x : f) s += (x - mean_log.value) * (x - mean_log.value);
-                r_var.push_back(s / double(n));
-            }
-            const Estimate var_log = over_blocks(r_var);
-            if (json) {
-                std::cout << nlohmann::json{{"fields", fields.size()},
-                                            {"vertices", n},
-                                            {"theory", {{"l", theory.l}, {"L", theory.L}, {"mean_log_q", theory.mean_log_q},
-                                                        {"var_log_q", theory.var_log_q}}},
-                                            {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
-                                            {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
-                                            {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}}}
-                                 .dump(2)
-                          << std::endl;
-            } else {
-                std::printf("%zu realisations of %zu vertices; standard errors across realisations\n", fields.size(), n);
-                print_moments(theory, params.c, law_name, pattern_name, mean_log, var_log, mean_q);
-            }
-            cpc_mesh_destroy(&mesh);
-            cpc_context_destroy(&ctx);
-            return 0;
-        }
-
-        // Vertex positions for the spatial blocks.
-        std::vector<double> xyz(3 * n);
-        check(cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()));
-        const double cell = 2.0 * theory.L;
-        std::map<std::array<long, 3>, std::vector<uint32_t>> blocks;
-        for (uint32_t v = 0; v < n; ++v)
-            blocks[{long(std::floor((xyz[3 * v] - info.bbox_min[0]) / cell)),
-                    long(std::floor((xyz[3 * v + 1] - info.bbox_min[1]) / cell)),
-                    long(std::floor((xyz[3 * v + 2] - info.bbox_min[2]) / cell))}]
-                .push_back(v);
-        std::vector<uint32_t> block_of(n);
-        size_t b_index = 0;
-        std::vector<double> b_mean, b_q;
-        for (const auto& [key, members] : blocks) {
-            double s = 0, q = 0;
-            for (uint32_t v : members) s += lnq[v], q += std::exp(lnq[v]), block_of[v] = uint32_t(b_index);
-            b_mean.push_back(s / members.size());
-            b_q.push_back(q / members.size());
-            ++b_index;
-        }
-        const Estimate mean_log = over_blocks(b_mean), mean_q = over_blocks(b_q);
-        std::vector<double> b_var;
-        for (const auto& [key, members] : blocks) {
-            double s = 0;
-            for (uint32_t v : members) s += (lnq[v] - mean_log.value) * (lnq[v] - mean_log.value);
-            b_var.push_back(s / members.size());
-        }
-        const Estimate var_log = over_blocks(b_var);
-
-        // Sample centres; geodesic balls out to L around each.
-        std::mt19937_64 rng(seed);
-        std::vector<uint32_t> centres(std::min<size_t>(samples, n));
-        for (auto& c : centres) c = uint32_t(rng() % n);
-        const int bins = 10;
-        const double dmin = 2 * theory.l, dmax = theory.L / 2;
-        const double radii[] = {theory.l, theory.l * std::pow(theory.L / theory.l, 0.25),
-                                theory.l * std::pow(theory.L / theory.l, 0.5), theory.l * std::pow(theory.L / theory.l, 0.75),
-                                theory.L};
-        const double qs[] = {0.5, 2.0, 3.0};
-        // Per centre: covariance sums per distance bin, and the ball means of Q per radius.
-        std::vector<std::vector<double>> cov_sum(centres.size(), std::vector<double>(bins, 0.0)),
-            cov_count(centres.size(), std::vector<double>(bins, 0.0)), ball_q(centres.size(), std::vector<double>(5, 0.0));
-        std::vector<float> dist(n);
-        for (size_t i = 0; i < centres.size(); ++i) {
-            const uint32_t x = centres[i];
-            check(cpc_mesh_get_distances(mesh, x, theory.L, model_flags::kMetrics.at(metric_name), dist.data(), n));
-            std::vector<double> qsum(5, 0.0), qcount(5, 0.0);
-            for (uint32_t y = 0; y < n; ++y) {
-                const float d = dist[y];
-                if (!std::isfinite(d)) continue;
-                for (int k = 0; k < 5; ++k)
-                    if (d < radii[k]) qsum[k] += std::exp(lnq[y]), qcount[k] += 1;
-                if (d < dmin || d >= dmax) continue;
-                const int bin = std::min(bins - 1, int(std::log(d / dmin) / std::log(dmax / dmin) * bins));
-                cov_sum[i][bin] += (lnq[x] - mean_log.value) * (lnq[y] - mean_log.value);
-                cov_count[i][bin] += 1;
-            }
-            for (int k = 0; k < 5; ++k) ball_q[i][k] = qcount[k] > 0 ? qsum[k] / qcount[k] : 1.0;
-        }
-        // Group the centres by spatial block, for jackknife standard errors.
-        std::map<uint32_t, size_t> group_of_block;
-        std::vector<size_t> group(centres.size());
-        for (size_t i = 0; i < centres.size(); ++i) {
-            auto it = group_of_block.emplace(block_of[centres[i]], group_of_block.size()).first;
-            group[i] = it->second;
-        }
-        const size_t groups = group_of_block.size();
-        std::vector<double> bin_x(bins);
-        for (int b = 0; b < bins; ++b) bin_x[b] = std::log(dmin) + (b + 0.5) / bins * std::log(dmax / dmin);
-        auto covariances = [&](size_t without) {
-            std::vector<double> c(bins, 0.0), w(bins, 0.0);
-            for (size_t i = 0; i < centres.size(); ++i)
-                if (group[i] != without)
-                    for (int b = 0; b < bins; ++b) c[b] += cov_sum[i][b], w[b] += cov_count[i][b];
-            for (int b = 0; b < bins; ++b) c[b] = w[b] > 0 ? c[b] / w[b] : 0.0;
-            return c;
-        };
-        const Estimate corr_slope = jackknife(groups, [&](size_t without) { return ols_slope(bin_x, covariances(without)); });
-        // The exact covariance for the disk (MODEL.md §5), over the same distances: the lens
-        // of two balls of radius r at distance d, integrated against r^-3 from max(l, d/2) to L.
-        const bool disk = params.pattern == CPC_PATTERN_DISK;
-        std::vector<double> exact_cov(bins, 0.0);
-        for (int b = 0; b < bins; ++b) {
-            const double d = std::exp(bin_x[b]), a = std::max(theory.l, d / 2);
-            const int steps = 4000;
-            for (int i = 0; i < steps; ++i) {  // midpoint rule in ln r
-                const double r = a * std::pow(theory.L / a, (i + 0.5) / steps);
-                const double lens = 2 * r * r * std::acos(std::min(1.0, d / (2 * r))) -
-                                    d / 2 * std::sqrt(std::max(0.0, 4 * r * r - d * d));
-                exact_cov[b] += lens / (r * r) * std::log(theory.L / a) / steps;
-            }
-            exact_cov[b] *= params.c * theory.mean_log_w_squared;
-        }
-        const double exact_slope = disk ? ols_slope(bin_x, exact_cov) : theory.log_correlation_slope;
-        std::vector<Estimate> cov_bins(bins);
-        for (int b = 0; b < bins; ++b) cov_bins[b] = jackknife(groups, [&](size_t g) { return covariances(g)[b]; });
-        std::vector<double> log_r;
-        for (double r : radii) log_r.push_back(std::log(r));
-        std::vector<Estimate> tau_est, tau_theory;
-        for (double q : qs) {
-            auto slope_without = [&](size_t without) {
-                std::vector<double> y(5, 0.0);
-                double count = 0;
-                for (size_t i = 0; i < centres.size(); ++i)
-                    if (group[i] != without) {
-                        for (int k = 0; k < 5; ++k) y[k] += std::pow(ball_q[i][k], q);
-                        count += 1;
-                    }
-                for (int k = 0; k < 5; ++k) y[k] = std::log(y[k] / count);
-                return -ols_slope(log_r, y);  // E[Q_r^q] ~ (L/r)^tau(q)
-            };
-            tau_est.push_back(jackknife(groups, slope_without));
-            Estimate t;
-            check(cpc_params_get_tau(&params, q, &t.value));
-            tau_theory.push_back(t);
-        }
-
-        if (json) {
-            nlohmann::json j = {{"field", path},
-                                {"vertices", n},
-                                {"blocks", blocks.size()},
-                                {"theory", {{"l", theory.l}, {"L", theory.L}, {"mean_log_q", theory.mean_log_q},
-                                            {"var_log_q", theory.var_log_q},
-                                            {"log_correlation_slope", theory.log_correlation_slope}}},
-                                {"mean_log_q", {{"value", mean_log.value}, {"se", mean_log.se}}},
-                                {"var_log_q", {{"value", var_log.value}, {"se", var_log.se}}},
-                                {"mean_q", {{"value", mean_q.value}, {"se", mean_q.se}, {"theory", 1.0}}},
-                                {"log_correlation_slope", {{"value", corr_slope.value}, {"se", corr_slope.se},
-                                                           {"theory_over_these_distances", exact_slope},
-                                                           {"theory_asymptotic", theory.log_correlation_slope}}}};
-            for (int k = 0; k < 3; ++k)
-                j["tau"][std::to_string(qs[k])] = {{"value", tau_est[k].value}, {"se", tau_est[k].se},
-                                                   {"theory", tau_theory[k].value}};
-            std::cout << j.dump(2) << std::endl;
-        } else {
-            std::printf("%s: %zu vertices, %zu blocks of %.4g for the standard errors\n", path.c_str(), n, blocks.size(), cell);
-            print_moments(theory, params.c, law_name, pattern_name, mean_log, var_log, mean_q);
-            for (int k = 0; k < 3; ++k)
-                std::printf("tau(%-4g) (coarse-grained) %12.4f %10.4f %12.4f\n", qs[k], tau_est[k].value, tau_est[k].se,
-                            tau_theory[k].value);
-            std::printf("%-26s %12.4f %10.4f %12.4f  (%s; l << d << L: %.4f)\n", "d Cov / d ln(distance)",
-                        corr_slope.value, corr_slope.se, exact_slope,
-                        disk ? "exact over these distances" : "asymptotic", theory.log_correlation_slope);
-        }
-
-        if (!histogram_svg.empty()) {
-            const double lo = *std::min_element(lnq.begin(), lnq.end()), hi = *std::max_element(lnq.begin(), lnq.end());
-            const int nb = 60;
-            std::vector<double> counts(nb, 0.0);
-            for (double x : lnq) counts[std::min(nb - 1, int((x - lo) / (hi - lo + 1e-300) * nb))] += 1;
-            const double width = (hi - lo) / nb;
-            double top = 0;
-            for (double& c : counts) top = std::max(top, c /= double(n) * width);
-            Plot p{lo, hi, 0, top * 1.15, "Histogram of ln Q", "ln Q", "density", {}};
-            for (int b = 0; b < nb; ++b) p.bar(lo + b * width, lo + (b + 0.95) * width, counts[b], "#7b5ea7");
-            std::vector<double> gx, gy;
-            for (int i = 0; i <= 200; ++i) {
-                const double x = lo + (hi - lo) * i / 200.0;
-                gx.push_back(x);
-                gy.push_back(std::exp(-(x - theory.mean_log_q) * (x - theory.mean_log_q) / (2 * theory.var_log_q)) /
-                             std::sqrt(2 * M_PI * theory.var_log_q));
-            }
-            p.line(gx, gy, "#e07b39", "6,4");
-            p.legend(0, "#7b5ea7", "measured");
-            p.legend(1, "#e07b39", "normal, theory mean and variance");
-            p.save(histogram_svg);
-        }
-        if (!covariance_svg.empty()) {
-            double lo = 1e300, hi = -1e300;
-            for (const Estimate& e : cov_bins) lo = std::min(lo, e.value - (std::isfinite(e.se) ? e.se : 0)),
-                                               hi = std::max(hi, e.value + (std::isfinite(e.se) ? e.se : 0));
-            // The theory: the exact disk covariance (or, for other patterns, the asymptotic slope),
-            // shifted to the measured level: the field's own mean biases covariances by a constant.
-            double mx = 0, my = 0, me = 0;
-            for (int b = 0; b < bins; ++b) mx += bin_x[b], my += cov_bins[b].value, me += exact_cov[b];
-            mx /= bins, my /= bins, me /= bins;
-            std::vector<double> tx, ty;
-            for (int b = 0; b < bins; ++b) {
-                tx.push_back(bin_x[b]);
-                ty.push_back(disk ? exact_cov[b] - me + my : my + exact_slope * (bin_x[b] - mx));
-            }
-            for (double y : ty) lo = std::min(lo, y), hi = std::max(hi, y);
-            const double pad = 0.08 * (hi - lo);
-            Plot p{bin_x.front() - 0.1, bin_x.back() + 0.1, lo - pad, hi + pad,
-                   "Covariance of ln Q against log-distance", "ln(distance)", "Cov(ln Q(x), ln Q(y))", {}};
-            p.line(tx, ty, "#e07b39", "6,4");
-            for (int b = 0; b < bins; ++b) p.point(bin_x[b], cov_bins[b].value, cov_bins[b].se, "#2c6fbb");
-            p.legend(0, "#2c6fbb", "measured (jackknife s.e.)");
-            p.legend(1, "#e07b39", disk ? "theory (MODEL.md 5), shifted" : "slope -pi c E[(ln W)^2]");
-            p.save(covariance_svg);
-        }
+        analyse(ctx, mesh, args);
     } catch (const Fail& f) {
         std::fprintf(stderr, "cpc-analyze: %s\n", f.what.c_str());
-        cpc_mesh_destroy(&mesh);
-        cpc_context_destroy(&ctx);
-        return 1;
+        code = 1;
     }
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);
-    return 0;
+    return code;
 }
