@@ -52,6 +52,11 @@ cpc_unit_group(api
   test_displace.cpp
 )
 add_executable(cpc_unit_tests main.cpp support.cpp)
+# The tests read PLY files through the library's one PLY reader (mesh/ply_reader.hpp), behind
+# support.hpp: the black-box tests still include cpc.h and support.hpp only.
+add_library(cpc_test_ply STATIC support_ply.cpp)
+target_link_libraries(cpc_test_ply PRIVATE cpc_mesh)
+target_link_libraries(cpc_unit_tests PRIVATE cpc_test_ply)
 target_link_libraries(cpc_unit_tests PRIVATE ${cpc_unit_groups} cpc_api Catch2::Catch2)
 target_compile_definitions(cpc_unit_tests PRIVATE ${cpc_unit_defs})
 catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
@@ -60,7 +65,7 @@ catch_discover_tests(cpc_unit_tests TEST_PREFIX "unit:")
 add_executable(cpc_api_tests main.cpp support.cpp test_api.cpp test_atlas_api.cpp test_cli.cpp test_pieces.cpp
   test_fit.cpp test_limits.cpp)
 # OpenEXR to read the atlases back.
-target_link_libraries(cpc_api_tests PRIVATE cpc Catch2::Catch2 OpenEXR::OpenEXR PNG::PNG)
+target_link_libraries(cpc_api_tests PRIVATE cpc cpc_test_ply Catch2::Catch2 OpenEXR::OpenEXR PNG::PNG)
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
   CPC_BAKE="$<TARGET_FILE:cpc-bake>"

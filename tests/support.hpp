@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Shared helpers of the tests: where the real scans are, a suite of meshes
-// with known defects, and a small PLY reader to check what we write.
+// with known defects, and PLY files read back (through the library's reader) to check what we write.
 #pragma once
 
 #include <cstdint>
@@ -51,8 +51,8 @@ struct Ply {
     std::vector<std::vector<int64_t>> face_indices;
 };
 
-// Reads the PLY subset libcpc writes (vertex scalars, one face list).
-// Throws std::runtime_error on anything malformed.
+// A PLY file as laid out (format, vertex scalars in order, faces as listed), read by the
+// library's own PLY reader (support_ply.cpp).  Throws std::runtime_error on anything malformed.
 Ply read_ply(const std::string& path);
 
 // A box [0, sx] x [0, sy] x [0, sz], two outward-facing triangles per side:

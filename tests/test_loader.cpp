@@ -19,6 +19,7 @@
 
 #include "mesh/loader.hpp"
 #include "mesh/pack.hpp"
+#include "mesh/ply_reader.hpp"
 #include "support.hpp"
 #include "white_box.hpp"
 
@@ -104,31 +105,36 @@ void square_vertices(PlyBody& body) {
 
 }  // namespace
 
+// Four vertices with colours, a quality and a vertex list; two faces with a scalar; an edge element.
+std::string extras_ply(const char* format) {
+    PlyBody body{format, ""};
+    const std::string header = "ply\nformat " + std::string(format) + " 1.0\ncomment made by a scanner\n"
+                               "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                               "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                               "property float quality\nproperty list uchar int neighbours\n"
+                               "element face 2\nproperty list uchar int vertex_indices\nproperty int flags\n"
+                               "element edge 2\nproperty int vertex1\nproperty int vertex2\nend_header\n";
+    body.row({{"float", 0}, {"float", 0}, {"float", 0}, {"uchar", 255}, {"uchar", 0}, {"uchar", 0},
+              {"float", 0.5}, {"uchar", 2}, {"int", 1}, {"int", 3}});
+    body.row({{"float", 1}, {"float", 0}, {"float", 0}, {"uchar", 0}, {"uchar", 255}, {"uchar", 0},
+              {"float", 1.5}, {"uchar", 0}});
+    body.row({{"float", 1}, {"float", 1}, {"float", 0}, {"uchar", 0}, {"uchar", 0}, {"uchar", 255},
+              {"float", 2.5}, {"uchar", 3}, {"int", 0}, {"int", 1}, {"int", 3}});
+    body.row({{"float", 0}, {"float", 1}, {"float", 0}, {"uchar", 9}, {"uchar", 9}, {"uchar", 9},
+              {"float", 3.5}, {"uchar", 1}, {"int", 2}});
+    body.row({{"uchar", 3}, {"int", 0}, {"int", 1}, {"int", 2}, {"int", 7}});
+    body.row({{"uchar", 3}, {"int", 0}, {"int", 2}, {"int", 3}, {"int", 8}});
+    body.row({{"int", 0}, {"int", 1}});
+    body.row({{"int", 2}, {"int", 3}});
+    return header + body.bytes;
+}
+
 TEST_CASE("a PLY with colours, a quality, vertex lists, face scalars and an edge element reads its own vertices "
           "and faces", "[mesh][loader]") {
     Files files("ply-extras");
     for (const char* format : kFormats) {
         INFO(format);
-        PlyBody body{format, ""};
-        const std::string header = "ply\nformat " + std::string(format) + " 1.0\ncomment made by a scanner\n"
-                                   "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
-                                   "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-                                   "property float quality\nproperty list uchar int neighbours\n"
-                                   "element face 2\nproperty list uchar int vertex_indices\nproperty int flags\n"
-                                   "element edge 2\nproperty int vertex1\nproperty int vertex2\nend_header\n";
-        body.row({{"float", 0}, {"float", 0}, {"float", 0}, {"uchar", 255}, {"uchar", 0}, {"uchar", 0},
-                  {"float", 0.5}, {"uchar", 2}, {"int", 1}, {"int", 3}});
-        body.row({{"float", 1}, {"float", 0}, {"float", 0}, {"uchar", 0}, {"uchar", 255}, {"uchar", 0},
-                  {"float", 1.5}, {"uchar", 0}});
-        body.row({{"float", 1}, {"float", 1}, {"float", 0}, {"uchar", 0}, {"uchar", 0}, {"uchar", 255},
-                  {"float", 2.5}, {"uchar", 3}, {"int", 0}, {"int", 1}, {"int", 3}});
-        body.row({{"float", 0}, {"float", 1}, {"float", 0}, {"uchar", 9}, {"uchar", 9}, {"uchar", 9},
-                  {"float", 3.5}, {"uchar", 1}, {"int", 2}});
-        body.row({{"uchar", 3}, {"int", 0}, {"int", 1}, {"int", 2}, {"int", 7}});
-        body.row({{"uchar", 3}, {"int", 0}, {"int", 2}, {"int", 3}, {"int", 8}});
-        body.row({{"int", 0}, {"int", 1}});
-        body.row({{"int", 2}, {"int", 3}});
-        const MeshData m = cpc::load_mesh_file(files.put("extras.ply", header + body.bytes));
+        const MeshData m = cpc::load_mesh_file(files.put("extras.ply", extras_ply(format)));
         CHECK(m.positions == std::vector<double>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
         CHECK(m.triangles == std::vector<uint32_t>{0, 1, 2, 0, 2, 3});
         CHECK(m.report.area == Approx(1.0));
@@ -137,6 +143,34 @@ TEST_CASE("a PLY with colours, a quality, vertex lists, face scalars and an edge
         CHECK(m.vertex_properties.count("red") == 0);  // colours are no map
         CHECK(m.uvs.empty());
     }
+}
+
+TEST_CASE("a PLY read as laid out keeps its format, its vertex scalars in order and each face as listed",
+          "[mesh][loader]") {
+    Files files("ply-table");
+    for (const char* format : kFormats) {
+        INFO(format);
+        const std::string path = files.put("extras.ply", extras_ply(format));
+        const cpc::PlyTable t = cpc::read_ply_table(path, std::filesystem::file_size(path));
+        CHECK(t.binary == (std::string(format) != "ascii"));
+        CHECK(t.vertex_properties == std::vector<std::string>{"x", "y", "z", "red", "green", "blue", "quality"});
+        REQUIRE(t.vertex_values.size() == 4);
+        CHECK(t.vertex_values[0] == std::vector<double>{0, 0, 0, 255, 0, 0, 0.5});
+        CHECK(t.vertex_values[3] == std::vector<double>{0, 1, 0, 9, 9, 9, 3.5});
+        CHECK(t.faces == std::vector<std::vector<uint32_t>>{{0, 1, 2}, {0, 2, 3}});
+    }
+    // A quad stays one face of four corners (the loader fans it into two triangles).
+    const std::string quad = files.put("quad.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                                                   "property float y\nproperty float z\nelement face 1\n"
+                                                   "property list uchar int vertex_indices\nend_header\n"
+                                                   "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
+    CHECK(cpc::read_ply_table(quad, std::filesystem::file_size(quad)).faces ==
+          std::vector<std::vector<uint32_t>>{{0, 1, 2, 3}});
+    // Its checks are the loader's: a face naming a vertex the file lacks is refused by name.
+    const std::string bad = files.put("bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                                 "property float y\nproperty float z\nelement face 1\n"
+                                                 "property list uchar int vertex_indices\nend_header\n0 0 0\n3 0 1 2\n");
+    CHECK_THROWS_WITH(cpc::read_ply_table(bad, std::filesystem::file_size(bad)), Catch::Contains("names vertex 1"));
 }
 
 TEST_CASE("MeshLab's per-face texcoords and uint or ushort list lengths read as written", "[mesh][loader]") {

@@ -438,13 +438,19 @@ void complete_uvs(PlySoup& soup, std::vector<uint8_t>& has_uv, const std::vector
     }
 }
 
+// The file's first vertex element: a PLY mesh must have one.
+const PlyElement* vertex_element(const PlyLayout& layout, const std::string& path) {
+    const auto vertex = std::find_if(layout.elements.begin(), layout.elements.end(),
+                                     [](const PlyElement& e) { return e.name == "vertex"; });
+    if (vertex == layout.elements.end()) fail(CPC_ERROR_FILE_FORMAT, "PLY file has no vertex element: " + path);
+    return &*vertex;
+}
+
 }  // namespace
 
 PlySoup read_ply(const std::string& path, std::uintmax_t bytes) {
     const PlyLayout layout = read_ply_header(path, bytes);
-    const auto vertex = std::find_if(layout.elements.begin(), layout.elements.end(),
-                                     [](const PlyElement& e) { return e.name == "vertex"; });
-    if (vertex == layout.elements.end()) fail(CPC_ERROR_FILE_FORMAT, "PLY file has no vertex element: " + path);
+    const PlyElement* const vertex = vertex_element(layout, path);
     PlyValues values(path, layout, bytes > layout.header_bytes ? bytes - layout.header_bytes : 0);
     PlySoup soup;
     std::vector<uint8_t> has_uv, triangle_has_uv;
@@ -463,6 +469,39 @@ PlySoup read_ply(const std::string& path, std::uintmax_t bytes) {
     }
     complete_uvs(soup, has_uv, triangle_has_uv);
     return soup;
+}
+
+PlyTable read_ply_table(const std::string& path, std::uintmax_t bytes) {
+    const PlyLayout layout = read_ply_header(path, bytes);
+    const PlyElement* const vertex = vertex_element(layout, path);
+    PlyValues values(path, layout, bytes > layout.header_bytes ? bytes - layout.header_bytes : 0);
+    PlyTable table;
+    table.binary = layout.binary;
+    bool vertices_read = false, faces_read = false;
+    for (const PlyElement& e : layout.elements) {
+        if (e.name == "vertex" && !vertices_read) {
+            for (const PlyProperty& p : e.properties)
+                if (!p.list) table.vertex_properties.push_back(p.name);
+            table.vertex_values.resize(e.count);
+            for (unsigned long long i = 0; i < e.count; ++i)
+                for (const PlyProperty& p : e.properties)
+                    p.list ? values.skip_list(p, e, i) : table.vertex_values[i].push_back(values.scalar(p.item, e, i));
+            vertices_read = true;
+        } else if (e.name == "face" && !faces_read) {
+            int indices = e.find("vertex_indices", true);
+            if (indices < 0) indices = e.find("vertex_index", true);
+            if (indices < 0) fail(CPC_ERROR_FILE_FORMAT, "PLY face element has no vertex_indices list: " + path);
+            FaceRecord face;
+            for (unsigned long long i = 0; i < e.count; ++i) {
+                read_face(e, i, indices, e.find("texcoord", true), vertex->count, values, face, path);
+                table.faces.push_back(face.corners);
+            }
+            faces_read = true;
+        } else {
+            values.skip_element(e);
+        }
+    }
+    return table;
 }
 
 }  // namespace cpc

@@ -27,4 +27,15 @@ struct PlySoup {
 // NONFINITE_VALUE for a coordinate that is not finite.
 PlySoup read_ply(const std::string& path, std::uintmax_t bytes);
 
+// The file as it is laid out, for checking what a writer wrote: its format, the first vertex
+// element's scalars in their order with each vertex's values, and each face's corners as
+// listed.  The same parse and checks as read_ply.
+struct PlyTable {
+    bool binary = false;
+    std::vector<std::string> vertex_properties;
+    std::vector<std::vector<double>> vertex_values;  // per vertex, per property
+    std::vector<std::vector<uint32_t>> faces;
+};
+PlyTable read_ply_table(const std::string& path, std::uintmax_t bytes);
+
 }  // namespace cpc
