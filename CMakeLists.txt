@@ -32,6 +32,8 @@ find_package(Threads REQUIRED)
 # Packed meshes carry an xxHash checksum (Debian: libxxhash-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+# The EXR's ZIP chunks are deflated by libdeflate (Debian: libdeflate-dev).
+pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 # OpenCL C sources, embedded as string constants, in the order they are compiled (each uses the
 # ones before it).
@@ -110,7 +112,8 @@ cpc_module(engine DEPENDS cpc_geodesic cpc_process cpc_mesh cpc_util SOURCES
   src/engine/multi_engine.cpp
   src/engine/synthesis.cpp
 )
-cpc_module(io DEPENDS cpc_mesh cpc_util LIBRARIES PNG::PNG TinyGLTF::TinyGLTF OpenEXR::OpenEXR SOURCES
+cpc_module(io DEPENDS cpc_mesh cpc_util LIBRARIES PNG::PNG TinyGLTF::TinyGLTF OpenEXR::OpenEXR OpenEXR::OpenEXRCore
+  PkgConfig::DEFLATE SOURCES
   src/io/atomic_file.cpp
   src/io/colormap.cpp
   src/io/ply_writer.cpp
@@ -178,7 +181,7 @@ add_library(cpc SHARED ${cpc_module_objects})
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>)
 target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
-  PkgConfig::XXHASH TinyGLTF::TinyGLTF)
+  PkgConfig::XXHASH TinyGLTF::TinyGLTF OpenEXR::OpenEXRCore PkgConfig::DEFLATE)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${CPC_SOVERSION}

@@ -172,6 +172,37 @@ TEST_CASE("EXR rows are stored top to bottom as given", "[exr]") {
     CHECK(image.values.at("Y") == y);
 }
 
+TEST_CASE("EXR ZIP chunks shrink smooth data, read back exactly and are the same bytes on any thread count",
+          "[exr]") {
+    const std::string dir = cpc_test::temp_dir("exr-chunks");
+    const int width = 301, height = 53;  // four chunks of 16 lines, the last one short
+    std::map<std::string, std::vector<float>> channels;
+    std::mt19937 random(11);
+    std::uniform_real_distribution<float> noise(0.5f, 2.0f);
+    for (int i = 0; i < width * height; ++i) {
+        channels["Y"].push_back(1.0f + float(i % width) / 64.0f);  // smooth: deflates well
+        channels["lnq"].push_back(std::log(noise(random)));      // noise: about as large as it was
+    }
+    for (bool half : {false, true}) {
+        INFO((half ? "half" : "float"));
+        std::string first;
+        for (int threads : {1, 2, 5}) {
+            const std::string path = dir + "/t" + std::to_string(threads) + (half ? "h" : "f") + ".exr";
+            cpc::write_exr(path, width, height, views_of(channels), half, threads);
+            const std::string bytes = read_text(path);
+            if (first.empty()) first = bytes;
+            CHECK(bytes == first);
+        }
+        const std::size_t raw = std::size_t(width) * height * 2 * (half ? 2 : 4);
+        CHECK(first.size() < raw * 3 / 4);
+        const ExrImage image = read_exr(dir + "/t1" + (half ? "h" : "f") + ".exr");
+        CHECK(image.compression == Imf::ZIP_COMPRESSION);
+        for (const auto& [name, expected] : channels)
+            for (std::size_t i = 0; i < expected.size(); ++i)
+                REQUIRE(image.values.at(name)[i] == (half ? float(Imath::half(expected[i])) : expected[i]));
+    }
+}
+
 TEST_CASE("EXR failures leave no file behind and never touch the target", "[exr]") {
     const std::string dir = cpc_test::temp_dir("exr-fail");
     const auto channels = test_channels(8, 8);

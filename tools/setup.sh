@@ -11,6 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libpng-dev libeigen3-dev abigail-tools clang libclang-rt-14-dev
   libopenmpi-dev openmpi-bin
   libxxhash-dev valgrind
+  libdeflate-dev
   libtinygltf-dev python3-venv python3-cffi python3-numpy
   help2man lintian file
   oclgrind

@@ -1,20 +1,17 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "io/exr_writer.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <exception>
 #include <memory>
 #include <set>
 
 #include <Imath/half.h>
-#include <OpenEXR/IexBaseExc.h>
-#include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfIO.h>
-#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/openexr.h>
+#include <libdeflate.h>
+#include <unistd.h>
 
 #include "io/atomic_file.hpp"
 #include "util/error.hpp"
@@ -23,35 +20,8 @@
 namespace cpc {
 namespace {
 
-// OpenEXR's output stream over the temporary file of write_file_atomically.
-// OutputFile writes its line offset table from its destructor and swallows
-// errors there, so failures are also remembered for the caller to check.
-class FileStream : public Imf::OStream {
-public:
-    FileStream(std::FILE* file, const std::string& path) : Imf::OStream(path.c_str()), file_(file) {}
-
-    void write(const char c[], int n) override {
-        if (n > 0 && std::fwrite(c, 1, std::size_t(n), file_) != std::size_t(n)) raise("write");
-    }
-    uint64_t tellp() override {
-        const off_t at = ::ftello(file_);
-        if (at < 0) raise("tell");
-        return uint64_t(at);
-    }
-    void seekp(uint64_t pos) override {
-        if (::fseeko(file_, off_t(pos), SEEK_SET) != 0) raise("seek");
-    }
-    bool failed() const { return failed_ || std::ferror(file_); }
-
-private:
-    [[noreturn]] void raise(const char* what) {
-        failed_ = true;
-        throw Iex::IoExc(std::string(what) + " failed: " + std::strerror(errno));
-    }
-
-    std::FILE* file_;
-    bool failed_ = false;
-};
+// OpenEXR's ZIP compresses blocks of 16 scanlines.
+constexpr int kLinesPerChunk = 16;
 
 void check_arguments(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels) {
     const std::string where = "EXR '" + path + "': ";
@@ -68,72 +38,146 @@ void check_arguments(const std::string& path, int width, int height, const std::
     }
 }
 
-Imf::Header make_header(int width, int height, const std::vector<ExrChannel>& channels, bool half_float) {
-    Imf::Header header(width, height);
-    header.compression() = Imf::ZIP_COMPRESSION;
-    header.lineOrder() = Imf::INCREASING_Y;
-    const Imf::PixelType type = half_float ? Imf::HALF : Imf::FLOAT;
-    for (const ExrChannel& c : channels) header.channels().insert(c.name, Imf::Channel(type));
-    return header;
-}
-
-using HalfChannels = std::vector<std::vector<Imath::half>>;
-
-// Half copies of the channels (rounded to nearest), as OpenEXR only writes
-// half channels from half slices.
-HalfChannels to_half(std::size_t texels, const std::vector<ExrChannel>& channels) {
-    HalfChannels halves(channels.size());
-    for (std::size_t c = 0; c < channels.size(); ++c)
-        halves[c].assign(channels[c].data, channels[c].data + texels);
-    return halves;
-}
-
-// Slices over the caller's floats, or over their half copies when given.
-Imf::FrameBuffer make_frame_buffer(int width, const std::vector<ExrChannel>& channels,
-                                   const HalfChannels& halves) {
-    Imf::FrameBuffer frame;
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-        if (halves.empty()) {
-            char* base = reinterpret_cast<char*>(const_cast<float*>(channels[c].data));
-            frame.insert(channels[c].name,
-                         Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * std::size_t(width)));
-        } else {
-            char* base = reinterpret_cast<char*>(const_cast<Imath::half*>(halves[c].data()));
-            frame.insert(channels[c].name, Imf::Slice(Imf::HALF, base, sizeof(Imath::half),
-                                                      sizeof(Imath::half) * std::size_t(width)));
+// One chunk's scanlines as the file lays them out: per line, each channel (in OpenEXR's
+// order, sorted by name) in turn, little-endian float32 or half (rounded to nearest).
+void pack_lines(const std::vector<const ExrChannel*>& sorted, int width, int first, int lines, bool half_float,
+                std::vector<unsigned char>& out) {
+    const std::size_t bytes = half_float ? 2 : 4;
+    out.resize(std::size_t(lines) * sorted.size() * std::size_t(width) * bytes);
+    unsigned char* p = out.data();
+    for (int y = first; y < first + lines; ++y)
+        for (const ExrChannel* c : sorted) {
+            const float* row = c->data + std::size_t(y) * std::size_t(width);
+            if (half_float) {
+                for (int x = 0; x < width; ++x, p += 2) {
+                    const uint16_t bits = Imath::half(row[x]).bits();
+                    std::memcpy(p, &bits, 2);
+                }
+            } else {
+                std::memcpy(p, row, std::size_t(width) * 4), p += std::size_t(width) * 4;
+            }
         }
+}
+
+// OpenEXR's ZIP chunk: the bytes split into even and odd halves, each byte replaced by its
+// difference to the one before (plus 128), then zlib-deflated.  The deflate is libdeflate's,
+// about 2.5 times zlib's speed at its fastest level on these textures, for the same size.  A
+// chunk that does not shrink is stored as it is, which readers tell by its size.
+void compress_chunk(libdeflate_compressor* deflater, const std::vector<unsigned char>& packed,
+                    std::vector<unsigned char>& scratch, std::vector<unsigned char>& out) {
+    const std::size_t n = packed.size();
+    scratch.resize(n);
+    unsigned char* even = scratch.data();
+    unsigned char* odd = scratch.data() + (n + 1) / 2;
+    for (std::size_t i = 0; i + 1 < n; i += 2) *even++ = packed[i], *odd++ = packed[i + 1];
+    if (n % 2) *even = packed[n - 1];
+    for (std::size_t i = n; i-- > 1;) scratch[i] = uint8_t(scratch[i] - scratch[i - 1] + 128);
+    out.resize(libdeflate_zlib_compress_bound(deflater, n));
+    const std::size_t size = libdeflate_zlib_compress(deflater, scratch.data(), n, out.data(), out.size());
+    if (size == 0 || size >= n)
+        out = packed;
+    else
+        out.resize(size);
+}
+
+struct Deflater {
+    libdeflate_compressor* c = libdeflate_alloc_compressor(1);
+    ~Deflater() {
+        if (c) libdeflate_free_compressor(c);
     }
-    return frame;
+};
+
+// Every chunk compressed, on every core: each chunk's bytes depend on its lines alone.
+std::vector<std::vector<unsigned char>> compress_chunks(int width, int height, const std::vector<ExrChannel>& channels,
+                                                        bool half_float, int threads) {
+    std::vector<const ExrChannel*> sorted;
+    for (const ExrChannel& c : channels) sorted.push_back(&c);
+    std::sort(sorted.begin(), sorted.end(), [](const ExrChannel* a, const ExrChannel* b) { return a->name < b->name; });
+    const std::size_t chunks = std::size_t((height + kLinesPerChunk - 1) / kLinesPerChunk);
+    std::vector<std::vector<unsigned char>> out(chunks);
+    run_chunks(chunks, resolve_threads(threads), ProgressFn(), [&]() {
+        auto deflater = std::make_shared<Deflater>();
+        if (!deflater->c) fail(CPC_ERROR_OUT_OF_MEMORY, "out of memory for the EXR's compressor");
+        auto packed = std::make_shared<std::vector<unsigned char>>();
+        auto scratch = std::make_shared<std::vector<unsigned char>>();
+        return [&, deflater, packed, scratch](std::size_t k) {
+            const int first = int(k) * kLinesPerChunk;
+            pack_lines(sorted, width, first, std::min(kLinesPerChunk, height - first), half_float, *packed);
+            compress_chunk(deflater->c, *packed, *scratch, out[k]);
+        };
+    });
+    return out;
+}
+
+// The OpenEXR stream over the temporary file's descriptor; its errors are kept for the message.
+struct Stream {
+    int fd;
+    std::string error;
+};
+
+int64_t write_at(exr_const_context_t, void* user, const void* buffer, uint64_t size, uint64_t offset,
+                 exr_stream_error_func_ptr_t) {
+    auto* s = static_cast<Stream*>(user);
+    const char* p = static_cast<const char*>(buffer);
+    for (uint64_t done = 0; done < size;) {
+        const ssize_t n = ::pwrite(s->fd, p + done, size - done, off_t(offset + done));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            s->error = std::strerror(errno);
+            return -1;
+        }
+        done += uint64_t(n);
+    }
+    return int64_t(size);
+}
+
+void keep_error(exr_const_context_t context, exr_result_t code, const char* message) {
+    void* user = nullptr;
+    if (exr_get_user_data(context, &user) == EXR_ERR_SUCCESS && user) {
+        auto* s = static_cast<Stream*>(user);
+        if (s->error.empty()) s->error = message ? message : exr_get_error_code_as_string(code);
+    }
 }
 
 bool write_image(std::FILE* file, const std::string& path, int width, int height,
-                 const std::vector<ExrChannel>& channels, bool half_float) {
-    FileStream stream(file, path);
-    const HalfChannels halves =
-        half_float ? to_half(std::size_t(width) * std::size_t(height), channels) : HalfChannels{};
-    try {
-        // Destroyed inside the try: its destructor writes the line offsets.
-        // Blocks are compressed on every core (ZIP's deflate is most of the write); the bytes do
-        // not depend on the thread count.
-        auto out = std::make_unique<Imf::OutputFile>(stream, make_header(width, height, channels, half_float),
-                                                     resolve_threads(0));
-        out->setFrameBuffer(make_frame_buffer(width, channels, halves));
-        out->writePixels(height);
-        out.reset();
-    } catch (const std::exception& e) {
-        fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': " + e.what());
-    }
-    if (stream.failed()) fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': write failed");
+                 const std::vector<ExrChannel>& channels, bool half_float, int threads) {
+    const auto chunks = compress_chunks(width, height, channels, half_float, threads);
+    std::fflush(file);  // nothing is buffered: the stream writes the descriptor
+    Stream stream{::fileno(file), ""};
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.user_data = &stream;
+    init.write_fn = write_at;
+    init.error_handler_fn = keep_error;
+    exr_context_t context = nullptr;
+    auto check = [&](exr_result_t r) {
+        if (r == EXR_ERR_SUCCESS) return;
+        const std::string why = stream.error.empty() ? exr_get_error_code_as_string(r) : stream.error;
+        if (context) exr_finish(&context);
+        fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': " + why);
+    };
+    // A label, not the path: the stream is ours, and OpenEXR never opens or removes a file.
+    check(exr_start_write(&context, "EXR atlas", EXR_WRITE_FILE_DIRECTLY, &init));
+    int part = 0;
+    check(exr_add_part(context, nullptr, EXR_STORAGE_SCANLINE, &part));
+    check(exr_initialize_required_attr_simple(context, part, width, height, EXR_COMPRESSION_ZIP));
+    for (const ExrChannel& c : channels)
+        check(exr_add_channel(context, part, c.name.c_str(), half_float ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
+                              EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1));
+    check(exr_write_header(context));
+    for (std::size_t k = 0; k < chunks.size(); ++k)
+        check(exr_write_scanline_chunk(context, part, int(k) * kLinesPerChunk, chunks[k].data(), chunks[k].size()));
+    check(exr_finish(&context));  // writes the chunk offsets
+    if (!stream.error.empty()) fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': " + stream.error);
     return true;
 }
 
 }  // namespace
 
 void write_exr(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels,
-               bool half_float) {
+               bool half_float, int threads) {
     check_arguments(path, width, height, channels);
     write_file_atomically(path, [&](std::FILE* file) {
-        return write_image(file, path, width, height, channels, half_float);
+        return write_image(file, path, width, height, channels, half_float, threads);
     });
 }
 

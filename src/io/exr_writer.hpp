@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// EXR atlases through OpenEXR: named float channels, float32 or half, ZIP
-// compressed, written atomically (io/atomic_file.hpp).
+// EXR atlases through OpenEXR's core library: named float channels, float32 or half, ZIP
+// compressed (by libdeflate, on `threads` threads; 0: all), written atomically
+// (io/atomic_file.hpp).  The bytes do not depend on the thread count.
 #pragma once
 
 #include <string>
@@ -19,6 +20,6 @@ struct ExrChannel {
 // cpc::Error(FILE_WRITE) naming the path and the problem when writing fails;
 // the target is then untouched.
 void write_exr(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels,
-               bool half_float);
+               bool half_float, int threads = 0);
 
 }  // namespace cpc
