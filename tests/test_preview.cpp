@@ -190,6 +190,9 @@ TEST_CASE("sRGB bytes from the threshold table are the formula's on every value 
         for (int step = 0; step < 64; ++step) x = std::nextafter(x, 0.0);
         for (int step = 0; step < 128; ++step, x = std::nextafter(x, 2.0)) values.push_back(x);
     }
+    for (int b = 0; b <= 4096; ++b)  // the table's buckets start at multiples of 1/4096
+        for (double x : {b / 4096.0, std::nextafter(b / 4096.0, 0.0), std::nextafter(b / 4096.0, 2.0)})
+            values.push_back(x);
     int wrong = 0;
     for (double v : values) wrong += cpc::srgb8(v) != cpc::srgb8_formula(v);
     CHECK(wrong == 0);

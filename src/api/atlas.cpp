@@ -110,6 +110,19 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
     return out;
 }
 
+// Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million).
+std::vector<float> q_of(const std::vector<float>& log_q) {
+    std::vector<float> q(log_q.size());
+    constexpr size_t kChunk = 1 << 16;
+    cpc::run_chunks((q.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
+        return [&](size_t c) {
+            for (size_t i = c * kChunk; i < std::min(q.size(), (c + 1) * kChunk); ++i)
+                q[i] = float(std::exp(double(log_q[i])));
+        };
+    });
+    return q;
+}
+
 // The colour texture of one image, or of three as red, green and blue.
 void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
     for (int k = 0; k < 3; ++k)
@@ -422,8 +435,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     std::vector<float> q, r, g, bl;
     std::vector<cpc::ExrChannel> channels;
     if (o.channels & CPC_EXR_Q) {
-        q.resize(n);
-        for (size_t i = 0; i < n; ++i) q[i] = float(std::exp(double(b.log_q[i])));
+        q = q_of(b.log_q);
         channels.push_back({"Y", q.data()});
     }
     if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
@@ -495,10 +507,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
     std::vector<float> q[3];
-    for (int k = 0; k < 3; ++k) {
-        q[k].resize(images[k]->image.log_q.size());
-        for (size_t i = 0; i < q[k].size(); ++i) q[k][i] = float(std::exp(double(images[k]->image.log_q[i])));
-    }
+    for (int k = 0; k < 3; ++k) q[k] = q_of(images[k]->image.log_q);
     cpc::write_exr(path, red->image.width, red->image.height,
                          {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);
     CPC_END(nullptr)

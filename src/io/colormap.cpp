@@ -40,17 +40,29 @@ public:
             }
             thresholds_[k - 1] = hi;
         }
+        for (int b = 0; b < kBuckets; ++b) first_[b] = uint8_t(count_at_or_below(double(b) / kBuckets));
     }
     uint8_t operator()(double c) const {
         if (!(c > 0.0)) return srgb8_formula(c);  // also NaN, as the formula has it
-        unsigned below = 0;  // thresholds <= c, by halving (255 thresholds)
-        for (unsigned step = 128; step > 0; step /= 2)
-            if (below + step <= 255 && thresholds_[below + step - 1] <= c) below += step;
+        if (c >= 1.0) return 255;
+        // The count at the start of c's bucket, then the few thresholds inside it (c * kBuckets
+        // scales by a power of two, exactly, so the bucket's start is at or below c).
+        const int bucket = int(c * kBuckets);
+        unsigned below = first_[bucket];
+        while (below < 255 && thresholds_[below] <= c) ++below;
         return uint8_t(below);
     }
 
 private:
+    unsigned count_at_or_below(double c) const {
+        unsigned below = 0;
+        while (below < 255 && thresholds_[below] <= c) ++below;
+        return below;
+    }
+
+    static constexpr int kBuckets = 4096;
     double thresholds_[255];
+    uint8_t first_[kBuckets];  // thresholds at or below each bucket's start
 };
 
 const SrgbBytes& srgb_bytes() {

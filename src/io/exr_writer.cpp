@@ -87,26 +87,20 @@ struct Deflater {
     }
 };
 
-// Every chunk compressed, on every core: each chunk's bytes depend on its lines alone.
-std::vector<std::vector<unsigned char>> compress_chunks(int width, int height, const std::vector<ExrChannel>& channels,
-                                                        bool half_float, int threads) {
-    std::vector<const ExrChannel*> sorted;
-    for (const ExrChannel& c : channels) sorted.push_back(&c);
-    std::sort(sorted.begin(), sorted.end(), [](const ExrChannel* a, const ExrChannel* b) { return a->name < b->name; });
-    const std::size_t chunks = std::size_t((height + kLinesPerChunk - 1) / kLinesPerChunk);
-    std::vector<std::vector<unsigned char>> out(chunks);
-    run_chunks(chunks, resolve_threads(threads), ProgressFn(), [&]() {
+// Chunks [begin, end) compressed, on every core: each chunk's bytes depend on its lines alone.
+void compress_chunks(const std::vector<const ExrChannel*>& sorted, int width, int height, bool half_float,
+                     int threads, std::size_t begin, std::vector<std::vector<unsigned char>>& out) {
+    run_chunks(out.size(), threads, ProgressFn(), [&]() {
         auto deflater = std::make_shared<Deflater>();
         if (!deflater->c) fail(CPC_ERROR_OUT_OF_MEMORY, "out of memory for the EXR's compressor");
         auto packed = std::make_shared<std::vector<unsigned char>>();
         auto scratch = std::make_shared<std::vector<unsigned char>>();
         return [&, deflater, packed, scratch](std::size_t k) {
-            const int first = int(k) * kLinesPerChunk;
+            const int first = int(begin + k) * kLinesPerChunk;
             pack_lines(sorted, width, first, std::min(kLinesPerChunk, height - first), half_float, *packed);
             compress_chunk(deflater->c, *packed, *scratch, out[k]);
         };
     });
-    return out;
 }
 
 // The OpenEXR stream over the temporary file's descriptor; its errors are kept for the message.
@@ -141,7 +135,9 @@ void keep_error(exr_const_context_t context, exr_result_t code, const char* mess
 
 bool write_image(std::FILE* file, const std::string& path, int width, int height,
                  const std::vector<ExrChannel>& channels, bool half_float, int threads) {
-    const auto chunks = compress_chunks(width, height, channels, half_float, threads);
+    std::vector<const ExrChannel*> sorted;
+    for (const ExrChannel& c : channels) sorted.push_back(&c);
+    std::sort(sorted.begin(), sorted.end(), [](const ExrChannel* a, const ExrChannel* b) { return a->name < b->name; });
     std::fflush(file);  // nothing is buffered: the stream writes the descriptor
     Stream stream{::fileno(file), ""};
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
@@ -164,8 +160,18 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
         check(exr_add_channel(context, part, c.name.c_str(), half_float ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
                               EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1));
     check(exr_write_header(context));
-    for (std::size_t k = 0; k < chunks.size(); ++k)
-        check(exr_write_scanline_chunk(context, part, int(k) * kLinesPerChunk, chunks[k].data(), chunks[k].size()));
+    // In batches of a few chunks per thread, so the compressed image never sits in memory whole.
+    const int workers = resolve_threads(threads);
+    const std::size_t chunks = std::size_t((height + kLinesPerChunk - 1) / kLinesPerChunk);
+    const std::size_t batch = 4 * std::size_t(workers);
+    std::vector<std::vector<unsigned char>> compressed;
+    for (std::size_t begin = 0; begin < chunks; begin += batch) {
+        compressed.resize(std::min(batch, chunks - begin));
+        compress_chunks(sorted, width, height, half_float, workers, begin, compressed);
+        for (std::size_t k = 0; k < compressed.size(); ++k)
+            check(exr_write_scanline_chunk(context, part, int(begin + k) * kLinesPerChunk, compressed[k].data(),
+                                           compressed[k].size()));
+    }
     check(exr_finish(&context));  // writes the chunk offsets
     if (!stream.error.empty()) fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': " + stream.error);
     return true;

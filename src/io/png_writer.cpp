@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include <png.h>
+#include <zlib.h>
 
 #include "io/atomic_file.hpp"
 #include "io/png_error.hpp"
@@ -40,10 +41,13 @@ bool encode_rows(std::vector<uint8_t>* out, const uint8_t* pixels, int width, in
         return false;
     }
     png_set_write_fn(png, out, append_bytes, flush_nothing);
-    // Fastest deflate and one cheap filter: the bunny's 2048-texel colour texture deflates about
-    // five times faster than at the default level, for a file about a quarter larger.
+    // Fastest deflate, run-length matches only, and one cheap filter: the bunny's 2048-texel
+    // colour texture deflates about six times faster than at the default level, for a file
+    // about a quarter larger (the up filter with run-length matches: a quarter faster than
+    // the sub filter with full matches, the same size).
     png_set_compression_level(png, 1);
-    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
+    png_set_compression_strategy(png, Z_RLE);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
     png_set_IHDR(png, info, png_uint_32(width), png_uint_32(height), depth,
                  channels == 3 ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
