@@ -254,6 +254,35 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
     return image;
 }
 
+namespace {
+
+// The background texels with a covered one among their eight neighbours, in texel order: by
+// rows, each texel's column of three or'ed, then three columns side by side, without a branch
+// per neighbour (visiting every covered texel's neighbours was most of the dilation).
+void first_ring(const BakedImage& image, std::vector<uint8_t>& queued, std::vector<std::size_t>& ring) {
+    const int w = image.width, h = image.height;
+    std::vector<uint8_t> column(std::size_t(w) + 2, 0);  // padded by one on each side
+    for (int y = 0; y < h; ++y) {
+        const uint8_t* rows[3];
+        for (int k = 0; k < 3; ++k) {
+            const int r = std::clamp(y + k - 1, 0, h - 1);
+            rows[k] = image.state.data() + std::size_t(r) * std::size_t(w);
+        }
+        for (int x = 0; x < w; ++x)
+            column[std::size_t(x) + 1] = uint8_t((rows[0][x] == kCovered) | (rows[1][x] == kCovered) |
+                                                 (rows[2][x] == kCovered));
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
+            if (rows[1][x] != kBackground || !(column[std::size_t(x)] | column[std::size_t(x) + 1] | column[std::size_t(x) + 2]))
+                continue;
+            queued[i] = 1;
+            ring.push_back(i);
+        }
+    }
+}
+
+}  // namespace
+
 void dilate(BakedImage& image, int gutter) {
     const int w = image.width, h = image.height;
     auto index = [w](int x, int y) { return std::size_t(y) * std::size_t(w) + std::size_t(x); };
@@ -277,8 +306,7 @@ void dilate(BakedImage& image, int gutter) {
                 }
             }
     };
-    for (std::size_t i = 0; i < image.state.size(); ++i)
-        if (image.state[i] == kCovered) enqueue_neighbours(i, ring);
+    first_ring(image, queued, ring);
     std::vector<float> values;
     for (int pass = 0; pass < gutter && !ring.empty(); ++pass) {
         std::sort(ring.begin(), ring.end());  // texel order, whatever order they were found in
