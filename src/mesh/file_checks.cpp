@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cfloat>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -201,6 +202,32 @@ bool check_off_file(const std::string& path, std::uintmax_t bytes) {
 
 namespace {
 
+// The words of a line as a stream's >> reads them (split at C-locale white space), without a
+// stream per line: checking a large OBJ through streams took as long as OpenMesh's reading it.
+class Words {
+public:
+    explicit Words(const std::string& line) : line_(line) {}
+    bool next(std::string& word) {
+        while (at_ < line_.size() && std::isspace(static_cast<unsigned char>(line_[at_]))) ++at_;
+        if (at_ == line_.size()) return false;
+        const std::size_t start = at_;
+        while (at_ < line_.size() && !std::isspace(static_cast<unsigned char>(line_[at_]))) ++at_;
+        word.assign(line_, start, at_ - start);
+        return true;
+    }
+
+private:
+    const std::string& line_;
+    std::size_t at_ = 0;
+};
+
+// A whole word as a decimal integer, as std::stoll reads one (an optional sign).
+bool whole_integer(const char* first, const char* last, long long& value) {
+    if (last - first > 1 && *first == '+' && std::isdigit(static_cast<unsigned char>(first[1]))) ++first;
+    const auto [end, error] = std::from_chars(first, last, value);
+    return error == std::errc() && end == last && first != last;
+}
+
 // A face corner "v", "v/t", "v//n" or "v/t/n": each index given must name an element defined
 // before the face (negative: counted back from the last).
 void check_obj_corner(const std::string& ref, const long long defined[3], long long line, const std::string& path) {
@@ -209,17 +236,12 @@ void check_obj_corner(const std::string& ref, const long long defined[3], long l
     std::size_t at = 0;
     for (int part = 0; part < 3 && at <= ref.size(); ++part) {
         const std::size_t slash = std::min(ref.find('/', at), ref.size());
-        const std::string text = ref.substr(at, slash - at);
+        const char* first = ref.data() + at;
+        const char* last = ref.data() + slash;
         at = slash + 1;
-        if (text.empty() && part > 0) continue;  // "v//n", "v/t/"
-        std::size_t used = 0;
+        if (first == last && part > 0) continue;  // "v//n", "v/t/"
         long long index = 0;
-        try {
-            index = std::stoll(text, &used);
-        } catch (...) {
-            used = 0;
-        }
-        if (used == 0 || used != text.size() || (part == 2 && slash != ref.size()))
+        if (!whole_integer(first, last, index) || (part == 2 && slash != ref.size()))
             fail(CPC_ERROR_FILE_FORMAT,
                  "line " + std::to_string(line) + ": malformed face reference '" + printable(ref) + "': " + path);
         if (index == 0 || index > defined[part] || index < -defined[part])
@@ -230,13 +252,13 @@ void check_obj_corner(const std::string& ref, const long long defined[3], long l
 }
 
 // The first `count` values of a v, vt or vn line, each a number single precision holds.
-void check_obj_values(std::istringstream& words, int count, const char* what, long long vertex, long long line,
+void check_obj_values(Words& words, int count, const char* what, long long vertex, long long line,
                       const std::string& path) {
+    std::string token;
     for (int k = 0; k < count; ++k) {
-        std::string token;
         double value = 0;
         bool range = false;
-        if (!(words >> token) || !parse_real(token, value, range))
+        if (!words.next(token) || !parse_real(token, value, range))
             fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(line) + ": a " + what + " needs " +
                                             std::to_string(count) + " numbers: " + path);
         check_vertex_value(value, range, token, what, (unsigned long long)vertex, path);
@@ -250,14 +272,13 @@ void check_obj_values(std::istringstream& words, int count, const char* what, lo
 // numbers its stream cannot read (shifting every later index): each line is checked here.
 void check_obj_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
-    std::string line;
+    std::string line, keyword, ref;
     long long defined[3] = {0, 0, 0}, number = 0;  // vertices, texture coordinates, normals
     while (std::getline(in, line)) {
         if (++number == 1) line.erase(0, byte_order_mark(line));
         // Keywords as OpenMesh reads them: the first whitespace-separated token of the line.
-        std::istringstream words(line);
-        std::string keyword, ref;
-        if (!(words >> keyword)) continue;
+        Words words(line);
+        if (!words.next(keyword)) continue;
         if (keyword == "v") {
             check_obj_values(words, 3, "coordinate", defined[0]++, number, path);
         } else if (keyword == "vt") {
@@ -266,7 +287,7 @@ void check_obj_file(const std::string& path) {
             check_obj_values(words, 3, "normal", defined[2]++, number, path);
         } else if (keyword == "f") {
             int corners = 0;
-            while (words >> ref) {
+            while (words.next(ref)) {
                 check_obj_corner(ref, defined, number, path);
                 ++corners;
             }
@@ -310,8 +331,9 @@ uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
         for (int k = 0; k < 3; ++k) {
             std::string word;
             ++number;
-            std::istringstream words(std::getline(in, line) ? line : std::string());
-            if (!(words >> word))
+            if (!std::getline(in, line)) line.clear();
+            Words words(line);
+            if (!words.next(word))
                 fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": an STL facet needs three vertex "
                                                                                "lines after its 'outer loop': " + path);
             check_obj_values(words, 3, "coordinate", corner++, number, path);
