@@ -5,8 +5,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <map>
+#include <unordered_map>
 #include <utility>
 
 #include "io/atomic_file.hpp"
@@ -34,10 +35,22 @@ struct UvTable {
     std::vector<uint32_t> corner_index;
 };
 
+// Equal pairs hash alike: +0.0 has made -0 into 0 and the uvs are finite, so equal values
+// have equal bits.
+struct PairHash {
+    std::size_t operator()(const std::pair<double, double>& uv) const {
+        uint64_t a, b;
+        std::memcpy(&a, &uv.first, 8);
+        std::memcpy(&b, &uv.second, 8);
+        return std::size_t((a * 0x9E3779B97F4A7C15ull) ^ (b + 0x7F4A7C159E3779B9ull + (a << 6) + (a >> 2)));
+    }
+};
+
 UvTable number_uvs(const std::vector<double>& corner_uvs) {
     UvTable table;
-    std::map<std::pair<double, double>, uint32_t> seen;
+    std::unordered_map<std::pair<double, double>, uint32_t, PairHash> seen;
     const std::size_t corners = corner_uvs.size() / 2;
+    seen.reserve(corners);
     table.corner_index.resize(corners);
     for (std::size_t c = 0; c < corners; ++c) {
         // + 0.0 turns -0 into 0, so they share one vt as they compare equal.
@@ -90,18 +103,21 @@ bool write_obj_body(std::FILE* file, const MeshData& mesh, const UvTable& uvs, c
     if (!mtl_name.empty()) buf += "usemtl cpc\n";
     buf += "s 1\n";  // smooth shading: the normals carry the creases
     const bool textured = !uvs.corner_index.empty();
-    char line[128];
+    auto append_index = [&](unsigned long index) {
+        char text[24];
+        buf.append(text, std::to_chars(text, text + sizeof text, index).ptr);
+    };
     for (std::size_t c = 0; c < mesh.triangles.size(); c += 3) {
-        int len = 0;
-        line[len++] = 'f';
-        for (std::size_t k = c; k < c + 3; ++k) {
-            const unsigned long v = mesh.triangles[k] + 1ul;
-            const unsigned long n = normals.corner[k] + 1ul;
-            len += textured ? std::snprintf(line + len, sizeof line - len, " %lu/%lu/%lu", v, uvs.corner_index[k] + 1ul, n)
-                            : std::snprintf(line + len, sizeof line - len, " %lu//%lu", v, n);
+        buf += 'f';
+        for (std::size_t k = c; k < c + 3; ++k) {  // " v/t/n" or " v//n", 1-based
+            buf += ' ';
+            append_index(mesh.triangles[k] + 1ul);
+            buf += '/';
+            if (textured) append_index(uvs.corner_index[k] + 1ul);
+            buf += '/';
+            append_index(normals.corner[k] + 1ul);
         }
-        line[len++] = '\n';
-        buf.append(line, std::size_t(len));
+        buf += '\n';
         if (!flush_if_full()) return false;
     }
     return write_text(file, buf);
