@@ -167,6 +167,31 @@ TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with 
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --atlas writes the same files byte for byte on any thread count", "[cli][atlas]") {
+    const std::string dir = cpc_test::temp_dir("cli-atlas-threads");
+    const char* files[] = {"tex.exr", "tex.obj", "tex.mtl", "tex_colour.png", "m.ply", "look.png"};
+    std::map<std::string, std::string> first;
+    for (int threads : {1, 2, 3}) {
+        INFO("threads " << threads);
+        const Run r = bake("--builtin icosphere --subdivisions 3 --atlas-size 512 --atlas tex.exr --preview look.png "
+                           "--exr-channels q,lnq --views 2 --preview-size 64 -o m.ply -q --threads " +
+                               std::to_string(threads),
+                           dir);
+        INFO(r.err);
+        REQUIRE(r.code == 0);
+        for (const char* f : files) {
+            INFO(f);
+            const std::string bytes = slurp(dir + "/" + f);
+            REQUIRE(!bytes.empty());
+            if (threads == 1)
+                first[f] = bytes;
+            else
+                CHECK(bytes == first[f]);
+        }
+    }
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake warns when a mesh's own uvs overlap and names --uv generate", "[cli][atlas]") {
     const std::string dir = cpc_test::temp_dir("cli-overlap");
     // Two unit squares whose uvs cover the same half of the texture.
