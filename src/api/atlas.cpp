@@ -2,9 +2,14 @@
 // cpc_atlas_*, cpc_image_bake and cpc_image_*: from a field to texture images.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <tuple>
 
 #include "api/boundary.hpp"
@@ -123,6 +128,36 @@ std::vector<float> q_of(const std::vector<float>& log_q) {
     return q;
 }
 
+// Rows made in bands, in order, on a thread of their own; wait(y) returns once row y is made.
+class RowProducer {
+public:
+    RowProducer(int height, std::function<void(int, int)> make)
+        : thread_([this, height, make = std::move(make)] {
+              constexpr int kBand = 16;
+              for (int y = 0; y < height && !stop_; y += kBand) {
+                  make(y, std::min(height, y + kBand));
+                  std::lock_guard<std::mutex> lock(mutex_);
+                  made_ = std::min(height, y + kBand);
+                  changed_.notify_all();
+              }
+          }) {}
+    ~RowProducer() {
+        stop_ = true;
+        thread_.join();
+    }
+    void wait(int y) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return made_ > y; });
+    }
+
+private:
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    int made_ = 0;
+    std::atomic<bool> stop_{false};
+    std::thread thread_;  // last: started once the members it uses exist
+};
+
 // The colour texture of one image, or of three as red, green and blue.
 void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
     for (int k = 0; k < 3; ++k)
@@ -144,11 +179,23 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
             for (size_t i = 0; i < n; ++i)
                 rgb[3 * i + k] = uint8_t(std::lround(255.0 * std::clamp((v[i] - lo) / (hi - lo), 0.0, 1.0)));
         }
-    } else {
-        const auto colours = colour_texels(first, o.low_percentile, o.high_percentile, o.colormap);
-        for (size_t i = 0; i < n; ++i) std::copy(colours[i].begin(), colours[i].end(), &rgb[3 * i]);
+        cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+        return;
     }
-    cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+    // One image: its colours made a band of rows at a time on a second thread, while libpng
+    // compresses the rows before (its deflate runs on one thread only).
+    const auto range = colour_range(first, o.low_percentile, o.high_percentile);
+    const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
+    const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
+    const std::vector<float>& v = first.image.log_q;
+    const size_t width = size_t(first.image.width);
+    RowProducer rows(first.image.height, [&](int y0, int y1) {
+        for (size_t i = size_t(y0) * width; i < size_t(y1) * width; ++i) {
+            const std::array<uint8_t, 3> c = map((v[i] - lo) / (hi - lo));
+            std::copy(c.begin(), c.end(), &rgb[3 * i]);
+        }
+    });
+    cpc::write_png(path, rgb.data(), first.image.width, first.image.height, [&](int y) { rows.wait(y); });
 }
 
 // The channels of a colour output: three images, each one named when missing.

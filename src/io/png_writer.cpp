@@ -24,7 +24,7 @@ void flush_nothing(png_structp) {}
 
 // Plain C state only between setjmp and longjmp: no destructor is skipped (out was made before).
 bool encode_rows(std::vector<uint8_t>* out, const uint8_t* pixels, int width, int height, int channels, int depth,
-                 PngFailure* failure) {
+                 const std::function<void(int)>* ready, PngFailure* failure) {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, failure, on_png_error, on_png_warning);
     if (!png) {
         std::snprintf(failure->message, sizeof failure->message, "out of memory");
@@ -54,7 +54,10 @@ bool encode_rows(std::vector<uint8_t>* out, const uint8_t* pixels, int width, in
     png_write_info(png, info);
     if (depth == 16) png_set_swap(png);  // samples are given in the machine's (little endian) order
     const std::size_t stride = std::size_t(channels) * std::size_t(depth / 8) * std::size_t(width);
-    for (int y = 0; y < height; ++y) png_write_row(png, pixels + stride * std::size_t(y));
+    for (int y = 0; y < height; ++y) {
+        if (ready) (*ready)(y);
+        png_write_row(png, pixels + stride * std::size_t(y));
+    }
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
     return true;
@@ -62,8 +65,10 @@ bool encode_rows(std::vector<uint8_t>* out, const uint8_t* pixels, int width, in
 
 }  // namespace
 
-std::vector<uint8_t> encode_png(const uint8_t* pixels, int width, int height, int channels, int depth,
-                                const std::string& what) {
+namespace {
+
+std::vector<uint8_t> encode(const uint8_t* pixels, int width, int height, int channels, int depth,
+                            const std::string& what, const std::function<void(int)>* ready) {
     const std::string where = what + ": ";
     if (!pixels) fail(CPC_ERROR_NULL_ARGUMENT, where + "no pixels");
     if (width <= 0 || height <= 0)
@@ -73,16 +78,31 @@ std::vector<uint8_t> encode_png(const uint8_t* pixels, int width, int height, in
         fail(CPC_ERROR_INVALID_PARAMETER, where + "channels must be 1 or 3 and depth 8 or 16");
     std::vector<uint8_t> out;
     PngFailure failure;
-    if (!encode_rows(&out, pixels, width, height, channels, depth, &failure))
+    if (!encode_rows(&out, pixels, width, height, channels, depth, ready, &failure))
         fail(CPC_ERROR_FILE_WRITE, "cannot encode " + where + failure.message);
     return out;
 }
 
-void write_png(const std::string& path, const uint8_t* rgb, int width, int height) {
-    const std::vector<uint8_t> bytes = encode_png(rgb, width, height, 3, 8, "PNG '" + path + "'");
+void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
     write_file_atomically(path, [&](std::FILE* file) {
         return std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
     });
+}
+
+}  // namespace
+
+std::vector<uint8_t> encode_png(const uint8_t* pixels, int width, int height, int channels, int depth,
+                                const std::string& what) {
+    return encode(pixels, width, height, channels, depth, what, nullptr);
+}
+
+void write_png(const std::string& path, const uint8_t* rgb, int width, int height) {
+    write_bytes(path, encode(rgb, width, height, 3, 8, "PNG '" + path + "'", nullptr));
+}
+
+void write_png(const std::string& path, const uint8_t* rgb, int width, int height,
+               const std::function<void(int row)>& ready) {
+    write_bytes(path, encode(rgb, width, height, 3, 8, "PNG '" + path + "'", &ready));
 }
 
 }  // namespace cpc
