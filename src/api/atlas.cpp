@@ -2,9 +2,14 @@
 // cpc_atlas_*, cpc_image_bake and cpc_image_*: from a field to texture images.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <tuple>
 
 #include "api/boundary.hpp"
@@ -110,6 +115,49 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
     return out;
 }
 
+// Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million).
+std::vector<float> q_of(const std::vector<float>& log_q) {
+    std::vector<float> q(log_q.size());
+    constexpr size_t kChunk = 1 << 16;
+    cpc::run_chunks((q.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
+        return [&](size_t c) {
+            for (size_t i = c * kChunk; i < std::min(q.size(), (c + 1) * kChunk); ++i)
+                q[i] = float(std::exp(double(log_q[i])));
+        };
+    });
+    return q;
+}
+
+// Rows made in bands, in order, on a thread of their own; wait(y) returns once row y is made.
+class RowProducer {
+public:
+    RowProducer(int height, std::function<void(int, int)> make)
+        : thread_([this, height, make = std::move(make)] {
+              constexpr int kBand = 16;
+              for (int y = 0; y < height && !stop_; y += kBand) {
+                  make(y, std::min(height, y + kBand));
+                  std::lock_guard<std::mutex> lock(mutex_);
+                  made_ = std::min(height, y + kBand);
+                  changed_.notify_all();
+              }
+          }) {}
+    ~RowProducer() {
+        stop_ = true;
+        thread_.join();
+    }
+    void wait(int y) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait(lock, [&] { return made_ > y; });
+    }
+
+private:
+    std::mutex mutex_;
+    std::condition_variable changed_;
+    int made_ = 0;
+    std::atomic<bool> stop_{false};
+    std::thread thread_;  // last: started once the members it uses exist
+};
+
 // The colour texture of one image, or of three as red, green and blue.
 void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
     for (int k = 0; k < 3; ++k)
@@ -131,11 +179,23 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
             for (size_t i = 0; i < n; ++i)
                 rgb[3 * i + k] = uint8_t(std::lround(255.0 * std::clamp((v[i] - lo) / (hi - lo), 0.0, 1.0)));
         }
-    } else {
-        const auto colours = colour_texels(first, o.low_percentile, o.high_percentile, o.colormap);
-        for (size_t i = 0; i < n; ++i) std::copy(colours[i].begin(), colours[i].end(), &rgb[3 * i]);
+        cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+        return;
     }
-    cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+    // One image: its colours made a band of rows at a time on a second thread, while libpng
+    // compresses the rows before (its deflate runs on one thread only).
+    const auto range = colour_range(first, o.low_percentile, o.high_percentile);
+    const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
+    const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
+    const std::vector<float>& v = first.image.log_q;
+    const size_t width = size_t(first.image.width);
+    RowProducer rows(first.image.height, [&](int y0, int y1) {
+        for (size_t i = size_t(y0) * width; i < size_t(y1) * width; ++i) {
+            const std::array<uint8_t, 3> c = map((v[i] - lo) / (hi - lo));
+            std::copy(c.begin(), c.end(), &rgb[3 * i]);
+        }
+    });
+    cpc::write_png(path, rgb.data(), first.image.width, first.image.height, [&](int y) { rows.wait(y); });
 }
 
 // The channels of a colour output: three images, each one named when missing.
@@ -422,8 +482,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     std::vector<float> q, r, g, bl;
     std::vector<cpc::ExrChannel> channels;
     if (o.channels & CPC_EXR_Q) {
-        q.resize(n);
-        for (size_t i = 0; i < n; ++i) q[i] = float(std::exp(double(b.log_q[i])));
+        q = q_of(b.log_q);
         channels.push_back({"Y", q.data()});
     }
     if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
@@ -495,10 +554,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
     std::vector<float> q[3];
-    for (int k = 0; k < 3; ++k) {
-        q[k].resize(images[k]->image.log_q.size());
-        for (size_t i = 0; i < q[k].size(); ++i) q[k][i] = float(std::exp(double(images[k]->image.log_q[i])));
-    }
+    for (int k = 0; k < 3; ++k) q[k] = q_of(images[k]->image.log_q);
     cpc::write_exr(path, red->image.width, red->image.height,
                          {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);
     CPC_END(nullptr)
