@@ -353,13 +353,14 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  * The multipliers of items [first, last) (item k is order[k], or k where
  * order is null) and their fronts, on workers.  Metric 0 is the graph; fmm
  * and euclidean run the very code the reference runs (metric.cl), with their
- * own per worker state: sums (n longs), carried sources (3n doubles), heap
- * keys (n ulongs), then stamps, dist, heap positions, heap vertices, the ball
- * and the chords (n uints each), the fmm beams' limits (4n floats), and the
- * stamp (cpc_metric_words(n) uints).
+ * own per worker state: sums (n longs), carried sources (3n doubles), then
+ * the near queue, the far pile, stamps, dist, queue flags, the ball and the
+ * chords (n uints each), the fmm beams' limits (4n floats), and the stamp
+ * (cpc_metric_words(n) uints).  delta is the bucket width of the metric's
+ * fronts (graph or fmm).
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
-CPC_INLINE ulong cpc_metric_words(const uint n) { return 20ul * n + 2ul + 2ul; }
+CPC_INLINE ulong cpc_metric_words(const uint n) { return 19ul * n + 2ul + 2ul; }
 
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_limit,
                            const int metric, const uint n, const int surface, const ulong seed, const double inv_l2,
@@ -369,7 +370,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                            __global const uint* row_offsets, __global const cpc_edge* adjacency,
                            __global const cpc_edge* rows, const float delta,
                            __global const uint* corner_offsets, __global const uint* corner_pairs,
-                           __global const float* corner_angles, __global const uint* tie, const int pattern,
+                           __global const float* corner_angles, const int pattern,
                            __global uint* scratch,
                            __global ulong* totals) {
     const int graph = metric == KC_METRIC_GRAPH;
@@ -384,14 +385,14 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     __global uint* graph_ball = far + n;
     /* fmm and euclidean */
     __global double* src = (__global double*)(mine + 2ul * n);
-    __global ulong* heap_key = (__global ulong*)(mine + 8ul * n);
+    __global uint* fmm_near = mine + 8ul * n;
+    __global uint* fmm_far = mine + 9ul * n;
     __global uint* stamps = mine + 10ul * n;
     __global float* dist = (__global float*)(mine + 11ul * n);
-    __global int* pos = (__global int*)(mine + 12ul * n);
-    __global uint* heap_vert = mine + 13ul * n;
-    __global uint* metric_ball = mine + 14ul * n;
-    __global float* chord = (__global float*)(mine + 15ul * n);
-    __global float* limits = (__global float*)(mine + 16ul * n);
+    __global int* flags = (__global int*)(mine + 12ul * n);
+    __global uint* metric_ball = mine + 13ul * n;
+    __global float* chord = (__global float*)(mine + 14ul * n);
+    __global float* limits = (__global float*)(mine + 15ul * n);
 
     __global uint* last_stamp = mine + words - 2ul;
     uint stamp = *last_stamp;
@@ -421,8 +422,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                     const uint st = cpc_next_stamp(&stamp, stamp_limit, stamps, 1u, n);
                     size = metric == KC_METRIC_FMM
                                ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles,
-                                               corner_angles + 4ul * corner_offsets[n], tie, &s, r, st, stamps, dist,
-                                               chord, pos, src, limits, heap_key, heap_vert, metric_ball)
+                                               corner_angles + 4ul * corner_offsets[n], n, &s, r, delta, st, stamps,
+                                               dist, chord, flags, src, limits, fmm_near, fmm_far, metric_ball)
                                : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, r,
                                                      st, stamps, dist, metric_ball);
                     ball = metric_ball;

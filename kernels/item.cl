@@ -170,15 +170,15 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * counter and draw their multipliers on the spot; a front is the reference's
  * whichever worker runs it, and its fixed-point sums are added atomically, so
  * the texture does not depend on who takes what.  Per worker
- * (cpc_item_metric_words(n) uints): carried sources (3n doubles), heap keys
- * (n ulongs), stamps, dist, heap positions, heap vertices, the ball and the
- * chords (n uints each), the beams' limits (4n floats) and the last stamp
- * (two uints).  The first launch (fresh) clears the stamps; the rest is
+ * (cpc_item_metric_words(n) uints): carried sources (3n doubles), the near
+ * queue, the far pile, stamps, dist, queue flags, the ball and the chords (n
+ * uints each), the beams' limits (4n floats) and the last stamp (two uints);
+ * delta is the fmm fronts' bucket width.  The first launch (fresh) clears the stamps; the rest is
  * written before it is read.  totals[0] counts vertex updates, totals[1]
  * multipliers.
  */
 #define CPC_ITEM_GRAB 4u
-CPC_INLINE ulong cpc_item_metric_words(const uint n) { return 18ul * n + 2ul; }
+CPC_INLINE ulong cpc_item_metric_words(const uint n) { return 17ul * n + 2ul; }
 
 __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
 void fronts_item_metric(const uint workers, const int fresh, const uint first, const uint last, __global uint* next,
@@ -189,22 +189,22 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                         __global const uint* triangles, __global const uint* row_offsets,
                         __global const cpc_edge* adjacency, __global const uint* corner_offsets,
                         __global const uint* corner_pairs, __global const float* corner_angles,
-                        __global const uint* tie, const int pattern, __global uint* scratch, __global long* sums,
+                        const float delta, const int pattern, __global uint* scratch, __global long* sums,
                         __global ulong* totals) {
     if (get_global_id(0) >= workers) return;
     __global uint* mine = scratch + get_global_id(0) * cpc_item_metric_words(n);
     __global double* src = (__global double*)mine;
-    __global ulong* heap_key = (__global ulong*)(mine + 6ul * n);
+    __global uint* near = mine + 6ul * n;
+    __global uint* far = mine + 7ul * n;
     __global uint* stamps = mine + 8ul * n;
     __global float* dist = (__global float*)(mine + 9ul * n);
-    __global int* pos = (__global int*)(mine + 10ul * n);
-    __global uint* heap_vert = mine + 11ul * n;
-    __global uint* ball = mine + 12ul * n;
-    __global float* chord = (__global float*)(mine + 13ul * n);
-    __global float* limits = (__global float*)(mine + 14ul * n);
+    __global int* flags = (__global int*)(mine + 10ul * n);
+    __global uint* ball = mine + 11ul * n;
+    __global float* chord = (__global float*)(mine + 12ul * n);
+    __global float* limits = (__global float*)(mine + 13ul * n);
     /* the corner tables exist for fmm only (the euclidean fronts get null buffers) */
     __global const float* fans = metric == KC_METRIC_FMM ? corner_angles + 4ul * corner_offsets[n] : corner_angles;
-    __global uint* last_stamp = mine + 18ul * n;
+    __global uint* last_stamp = mine + 17ul * n;
     if (fresh) {
         for (uint v = 0; v < n; ++v) stamps[v] = 0u;
         *last_stamp = 0u;
@@ -226,8 +226,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                 ++stamp;
                 const uint size =
                     metric == KC_METRIC_FMM
-                        ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, tie, &s, r,
-                                        stamp, stamps, dist, chord, pos, src, limits, heap_key, heap_vert, ball)
+                        ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, n, &s, r, delta,
+                                        stamp, stamps, dist, chord, flags, src, limits, near, far, ball)
                         : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, r,
                                               stamp, stamps, dist, ball);
                 for (uint i = 0; i < size; ++i) {

@@ -162,51 +162,94 @@ CPC_FN double cpc_distance3(const double* p, const double* q) {
 
 /* ---- the fmm front, written once for both engines ------------------------- */
 
-/* An indexed binary min-heap: each vertex is in it at most once (pos >= 0),
- * keyed by (distance bits << 32 | tie), unique keys, so both engines pop the
- * same vertices in the same order. */
-/* Both sifts move the entry (k, v) through a hole rather than swapping at each
- * level: the same final arrangement as swapping, with half the writes. */
-CPC_FN void cpc_heap_up(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i, ulong k, uint v) {
-    while (i > 0) {
-        const uint parent = (i - 1) / 2;
-        if (key[parent] <= k) break;
-        key[i] = key[parent];
-        vert[i] = vert[parent];
-        pos[vert[i]] = (int)i;
-        i = parent;
-    }
-    key[i] = k;
-    vert[i] = v;
-    pos[v] = (int)i;
+/* The fmm fronts run near-far buckets as the graph's dense fronts do
+ * (label-correcting: a vertex is relaxed again when its distance drops,
+ * handing its neighbours the better source), in FIFO order, so both engines
+ * relax the same vertices in the same order; an indexed heap cost more than
+ * the re-relaxations.  The bucket width trades re-relaxations (wide buckets,
+ * each a window per corner) against bucket switches (narrow ones): 1 to 4
+ * mean edges cost about the same on the icospheres (cpc-bench). */
+#define CPC_FMM_DELTA_EDGES 2.0
+
+/* The bucket width of a mesh whose mean edge is `mean_edge`: at least the least normal float (a
+ * device that flushes denormals still sees it), infinite where there are no edges. */
+CPC_FN float cpc_fmm_delta(const double mean_edge) {
+    const float d = (float)(CPC_FMM_DELTA_EDGES * mean_edge);
+    return mean_edge > 0.0 ? (d > 1.17549435e-38f ? d : 1.17549435e-38f) : INFINITY;
 }
 
-CPC_FN void cpc_heap_down(CPC_GLOBAL ulong* key, CPC_GLOBAL uint* vert, CPC_GLOBAL int* pos, uint i, uint size,
-                          ulong k, uint v) {
-    for (;;) {
-        const uint l = 2 * i + 1, r = l + 1;
-        if (l >= size) break;
-        uint m = l;
-        if (r < size) m += (uint)(key[r] < key[l]); /* r = l + 1 */
-        if (!(key[m] < k)) break;
-        key[i] = key[m];
-        vert[i] = vert[m];
-        pos[vert[i]] = (int)i;
-        i = m;
-    }
-    key[i] = k;
-    vert[i] = v;
-    pos[v] = (int)i;
+/* A vertex's queue flags (in the int per vertex that is reset when it is first touched). */
+#define CPC_FMM_NEAR 1
+#define CPC_FMM_FAR 2
+#define CPC_FMM_RELAXED 4 /* relaxed at its current distance */
+
+/* The near queue (circular, `cap` entries: each vertex is in it at most once) and the far pile. */
+typedef struct cpc_fmm_queue {
+    float limit;
+    uint head, tail, count, far_size, cap;
+} cpc_fmm_queue;
+
+CPC_FN void cpc_fmm_enqueue(CPC_GLOBAL uint* near, CPC_PRIVATE cpc_fmm_queue* q, const uint v) {
+    near[q->tail] = v;
+    q->tail = q->tail + 1 == q->cap ? 0 : q->tail + 1;
+    q->count += 1;
 }
 
-CPC_FN ulong cpc_heap_key(float d, uint tie) {
+/* Queues x, whose distance d just dropped: in the near queue below the bucket's limit, else on
+ * the far pile. */
+CPC_FN void cpc_fmm_push(CPC_GLOBAL int* flags, CPC_GLOBAL uint* near, CPC_GLOBAL uint* far,
+                         CPC_PRIVATE cpc_fmm_queue* q, const uint x, const float d) {
+    const int f = flags[x] & ~CPC_FMM_RELAXED;
+    if (d < q->limit) {
+        if (!(f & CPC_FMM_NEAR)) cpc_fmm_enqueue(near, q, x);
+        flags[x] = f | CPC_FMM_NEAR;
+    } else {
+        if (!(f & CPC_FMM_FAR)) far[q->far_size++] = x;
+        flags[x] = f | CPC_FMM_FAR;
+    }
+}
+
+/* The next float above d >= 0 (finite), the same in both languages. */
+CPC_FN float cpc_float_above(const float d) {
 #ifdef __OPENCL_VERSION__
-    const uint bits = as_uint(d);
+    return as_float(as_uint(d) + 1u);
 #else
-    uint bits;
-    std::memcpy(&bits, &d, sizeof bits);
+    uint u;
+    std::memcpy(&u, &d, sizeof u);
+    u += 1u;
+    float f;
+    std::memcpy(&f, &u, sizeof f);
+    return f;
 #endif
-    return ((ulong)bits << 32) | (ulong)tie; /* d >= 0: its bits order like its value */
+}
+
+/* The near queue ran dry: the bucket moves on to the nearest far distance (within radius) and
+ * the far vertices in it that are not relaxed at their distance yet join the near queue. */
+CPC_FN void cpc_fmm_next_bucket(CPC_GLOBAL const float* dist, CPC_GLOBAL int* flags, CPC_GLOBAL uint* near,
+                                CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q, const float radius,
+                                const float delta) {
+    float nearest = INFINITY;
+    for (uint i = 0; i < q->far_size; ++i) nearest = dist[far[i]] < nearest ? dist[far[i]] : nearest;
+    const float wide = nearest + delta;
+    /* above nearest even where delta is below its rounding */
+    const float above = wide > nearest ? wide : cpc_float_above(nearest);
+    q->limit = above < radius ? above : radius;
+    uint kept = 0;
+    for (uint i = 0; i < q->far_size; ++i) {
+        const uint v = far[i];
+        int f = flags[v];
+        if (!(dist[v] < q->limit)) {
+            far[kept++] = v;
+            continue;
+        }
+        f &= ~CPC_FMM_FAR;
+        if (!(f & (CPC_FMM_RELAXED | CPC_FMM_NEAR))) {
+            cpc_fmm_enqueue(near, q, v);
+            f |= CPC_FMM_NEAR;
+        }
+        flags[v] = f;
+    }
+    q->far_size = kept;
 }
 
 /*
@@ -245,17 +288,6 @@ CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_
     for (int k = 0; k < 3; ++k) s->centre[k] = positions ? positions[3 * (ulong)v + k] : 0.0;
 }
 
-/* Puts x in the heap at key, or lowers its key. */
-CPC_FN void cpc_heap_offer(CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert, CPC_GLOBAL int* pos,
-                           CPC_PRIVATE uint* heap, uint x, ulong key) {
-    if (pos[x] < 0) {
-        *heap += 1;
-        cpc_heap_up(heap_key, heap_vert, pos, *heap - 1, key, x);
-    } else {
-        cpc_heap_up(heap_key, heap_vert, pos, (uint)pos[x], key, x);
-    }
-}
-
 /*
  * Whether x, a corner of a triangle around u (distance du), may still improve.
  * First touched by this front, x is stamped and its chord to the centre ps
@@ -266,14 +298,14 @@ CPC_FN void cpc_heap_offer(CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_ver
  * `radius` (in the ball, distances are below it).
  */
 CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, const float radius, const uint stamp,
-                        CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* pos,
+                        CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
                         const float du, const uint x) {
     if (stamps[x] != stamp) {
         double px[3];
         for (int k = 0; k < 3; ++k) px[k] = positions[3 * (ulong)x + k];
         const float c = (float)cpc_distance3(px, ps);
         stamps[x] = stamp;
-        pos[x] = -1;
+        flags[x] = 0;
         chord[x] = c;
         dist[x] = c < radius ? radius : 0.0f;
     }
@@ -319,10 +351,10 @@ typedef struct cpc_fmm_from {
  * towards w's side (turn = +1: the triangle's orientation agrees with the
  * frame's) or the other (-1).
  */
-CPC_FN void cpc_fmm_relax(CPC_GLOBAL const uint* tie, const float radius, CPC_GLOBAL float* dist,
-                          CPC_GLOBAL const float* chord, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
-                          CPC_GLOBAL float* limits, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
-                          CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size, CPC_PRIVATE uint* heap,
+CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL const float* chord,
+                          CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
+                          CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
+                          CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                           const CPC_PRIVATE cpc_fmm_from* from, const uint x, const double ee, const double ef,
                           const double ff, const double h2, const double gamma, const int facing, const int w_bends,
                           const float x_to_u, const double turn, const float fan_x) {
@@ -399,7 +431,7 @@ CPC_FN void cpc_fmm_relax(CPC_GLOBAL const uint* tie, const float radius, CPC_GL
     src[3 * (ulong)x + 1] = r_new;
     src[3 * (ulong)x + 2] = sigma_new;
     for (int k = 0; k < 4; ++k) limits[4 * (ulong)x + k] = (float)lim[k];
-    cpc_heap_offer(heap_key, heap_vert, pos, heap, x, cpc_heap_key(nd, tie ? tie[x] : x));
+    cpc_fmm_push(flags, near, far, q, x, nd);
 }
 
 /* The direction (fan angle) at seed v of the centre ps, where the centre lies in
@@ -423,34 +455,88 @@ CPC_FN double cpc_fmm_seed_angle(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     return NAN;
 }
 
+/* Relaxes the corners of the triangles around u, just taken from the near queue. */
+CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* corner_offsets,
+                                 CPC_GLOBAL const uint* corner_pairs, CPC_GLOBAL const float* corner_angles,
+                                 CPC_GLOBAL const float* fans, const double* ps, const float radius, const uint stamp,
+                                 CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord,
+                                 CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
+                                 CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
+                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size, const uint u) {
+    const float du_f = dist[u];
+    const double du = (double)du_f;
+    const double phi = src[3 * (ulong)u];
+    const float fan = fans[u];
+    cpc_fmm_from from;
+    from.du = du;
+    from.r = src[3 * (ulong)u + 1];
+    from.sigma = src[3 * (ulong)u + 2];
+    for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
+    from.bends = cpc_fan_bends(fan);
+    const double wrap = fan > 0.0f ? (double)fan : 0.0;
+    double pu[3];
+    for (int k = 0; k < 3; ++k) pu[k] = positions[3 * (ulong)u + k];
+    for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
+        const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
+        /* b through the window (u, a) and a through (u, b): the same two edge vectors */
+        const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, flags, du_f, b);
+        const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, flags, du_f, a);
+        if (!to_a && !to_b) continue;
+        double A[3], B[3];
+        for (int k = 0; k < 3; ++k) {
+            A[k] = positions[3 * (ulong)a + k] - pu[k];
+            B[k] = positions[3 * (ulong)b + k] - pu[k];
+        }
+        const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
+        const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
+        CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
+        /* the source's angle clockwise from (u, a), counter-clockwise from (u, b), within [0, fan) */
+        double from_a = (double)angle[0] - phi, from_b = phi - (double)angle[1];
+        from_a = from_a < 0.0 ? from_a + wrap : from_a;
+        from_b = from_b < 0.0 ? from_b + wrap : from_b;
+        const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
+        const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
+        if (to_b)
+            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, aa, ab, bb, h2,
+                          from_a, facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0, fans[b]);
+        if (to_a)
+            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, bb, ab, aa, h2,
+                          from_b, facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0, fans[a]);
+    }
+}
+
 /*
  * One bounded fmm front from the seeds.  Per-vertex state is valid where
  * stamps[v] == stamp (so nothing is cleared between fronts): dist, chord (to
- * the centre), pos (heap index or -1) and src (3 doubles: the fan angle of
- * the direction to the vertex's source, its distance to it, and the distance
- * the source starts at: 0, or a pseudo-source's own) and limits (4 floats:
- * how far lines from the source may turn counter-clockwise, as an angle at
- * the source, before they pass a vertex on its other side, and that vertex's
- * distance from the source; the same clockwise).
+ * the centre), flags (CPC_FMM_NEAR, _FAR, _RELAXED) and src (3 doubles: the
+ * fan angle of the direction to the vertex's source, its distance to it, and
+ * the distance the source starts at: 0, or a pseudo-source's own) and limits
+ * (4 floats: how far lines from the source may turn counter-clockwise, as an
+ * angle at the source, before they pass a vertex on its other side, and that
+ * vertex's distance from the source; the same clockwise).
  * corner_pairs holds, for each triangle around u (in corner_offsets' ranges),
  * its other two corners (a, b) in the triangle's order after u, and
  * corner_angles their fan angles (4 per corner), `fans` each vertex's fan's
- * signed angle, as mesh/corner_angles.hpp lays them out.  `tie` orders
- * equal distances (the vertex's input index; null: the vertex itself).
+ * signed angle, as mesh/corner_angles.hpp lays them out.  delta is the bucket
+ * width (cpc_fmm_delta); near and far hold n uints each (n: the vertices).
  * Fills ball[] with the vertices reached (distance < radius) and returns
  * their number.
  */
 CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const uint* corner_offsets,
                           CPC_GLOBAL const uint* corner_pairs, CPC_GLOBAL const float* corner_angles,
-                          CPC_GLOBAL const float* fans, CPC_GLOBAL const uint* tie, const CPC_PRIVATE cpc_seeds* seeds,
-                          const float radius, const uint stamp, CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist,
-                          CPC_GLOBAL float* chord, CPC_GLOBAL int* pos, CPC_GLOBAL double* src,
-                          CPC_GLOBAL float* limits, CPC_GLOBAL ulong* heap_key, CPC_GLOBAL uint* heap_vert,
-                          CPC_GLOBAL uint* ball) {
+                          CPC_GLOBAL const float* fans, const uint n, const CPC_PRIVATE cpc_seeds* seeds,
+                          const float radius, const float delta, const uint stamp, CPC_GLOBAL uint* stamps,
+                          CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
+                          CPC_GLOBAL double* src, CPC_GLOBAL float* limits, CPC_GLOBAL uint* near,
+                          CPC_GLOBAL uint* far, CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
     double ps[3];
     for (int k = 0; k < 3; ++k) ps[k] = seeds->centre[k];
-    uint size = 0, heap = 0;
+    uint size = 0;
+    cpc_fmm_queue q;
+    q.limit = delta < radius ? delta : radius;
+    q.head = q.tail = q.count = q.far_size = 0;
+    q.cap = n;
     for (uint i = 0; i < seeds->count; ++i) {
         const uint v = seeds->vertex[i];
         const float d = seeds->dist[i];
@@ -459,7 +545,7 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         for (int k = 0; k < 3; ++k) pv[k] = positions[3 * (ulong)v + k];
         if (stamps[v] != stamp) {
             stamps[v] = stamp;
-            pos[v] = -1;
+            flags[v] = 0;
             chord[v] = (float)cpc_distance3(pv, ps);
             ball[size++] = v;
         } else if (!(d < dist[v])) {
@@ -473,55 +559,20 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         src[3 * (ulong)v + 1] = corner ? cpc_distance3(pv, ps) : 0.0;
         src[3 * (ulong)v + 2] = 0.0;
         for (int k = 0; k < 4; ++k) limits[4 * (ulong)v + k] = k % 2 ? 0.0f : CPC_FMM_OPEN;
-        cpc_heap_offer(heap_key, heap_vert, pos, &heap, v, cpc_heap_key(d, tie ? tie[v] : v));
+        cpc_fmm_push(flags, near, far, &q, v, d);
     }
-    while (heap > 0) {
-        const uint u = heap_vert[0];
-        heap -= 1;
-        pos[u] = -1;
-        if (heap > 0) cpc_heap_down(heap_key, heap_vert, pos, 0, heap, heap_key[heap], heap_vert[heap]);
-        const float du_f = dist[u];
-        const double du = (double)du_f;
-        const double phi = src[3 * (ulong)u];
-        const float fan = fans[u];
-        cpc_fmm_from from;
-        from.du = du;
-        from.r = src[3 * (ulong)u + 1];
-        from.sigma = src[3 * (ulong)u + 2];
-        for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
-        from.bends = cpc_fan_bends(fan);
-        const double wrap = fan > 0.0f ? (double)fan : 0.0;
-        double pu[3];
-        for (int k = 0; k < 3; ++k) pu[k] = positions[3 * (ulong)u + k];
-        for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
-            const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
-            /* b through the window (u, a) and a through (u, b): the same two edge vectors */
-            const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, pos, du_f, b);
-            const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, pos, du_f, a);
-            if (!to_a && !to_b) continue;
-            double A[3], B[3];
-            for (int k = 0; k < 3; ++k) {
-                A[k] = positions[3 * (ulong)a + k] - pu[k];
-                B[k] = positions[3 * (ulong)b + k] - pu[k];
-            }
-            const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
-            const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
-            CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
-            /* the source's angle clockwise from (u, a), counter-clockwise from (u, b), within [0, fan) */
-            double from_a = (double)angle[0] - phi, from_b = phi - (double)angle[1];
-            from_a = from_a < 0.0 ? from_a + wrap : from_a;
-            from_b = from_b < 0.0 ? from_b + wrap : from_b;
-            const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
-            const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
-            if (to_b)
-                cpc_fmm_relax(tie, radius, dist, chord, pos, src, limits, heap_key, heap_vert, ball, &size, &heap,
-                              &from, b, aa, ab, bb, h2, from_a, facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0,
-                              fans[b]);
-            if (to_a)
-                cpc_fmm_relax(tie, radius, dist, chord, pos, src, limits, heap_key, heap_vert, ball, &size, &heap,
-                              &from, a, bb, ab, aa, h2, from_b, facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0,
-                              fans[a]);
+    for (;;) {
+        if (q.count == 0) {
+            if (q.far_size == 0) break;
+            cpc_fmm_next_bucket(dist, flags, near, far, &q, radius, delta);
+            continue;
         }
+        const uint u = near[q.head];
+        q.head = q.head + 1 == q.cap ? 0 : q.head + 1;
+        q.count -= 1;
+        flags[u] = (flags[u] & ~CPC_FMM_NEAR) | CPC_FMM_RELAXED;
+        cpc_fmm_relax_around(positions, corner_offsets, corner_pairs, corner_angles, fans, ps, radius, stamp, stamps,
+                             dist, chord, flags, src, limits, near, far, &q, ball, &size, u);
     }
     return size;
 }

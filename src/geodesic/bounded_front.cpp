@@ -31,12 +31,13 @@ BoundedFront::BoundedFront(const MeshData& mesh, MetricKind metric)
     distance_.assign(n, 0.0f);
     ball_.resize(n);
     if (metric == MetricKind::Fmm) {
-        heap_pos_.assign(n, -1);
+        flags_.assign(n, 0);
         chord_.resize(n);
         source_.assign(3 * n, 0.0);
         limits_.assign(4 * n, 0.0f);
-        heap_key_.resize(n);
-        heap_vertex_.resize(n);
+        near_.resize(n);
+        far_.resize(n);
+        fmm_delta_ = kc::cpc_fmm_delta(mesh.whole_report().mean_edge_length);
     }
 }
 
@@ -51,9 +52,9 @@ uint32_t BoundedFront::next_stamp() {
 std::size_t BoundedFront::run_fmm(const kc::cpc_seeds& seeds, float radius) {
     const float* angles = mesh_.corner_angles.data();
     return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_pairs.data(), angles,
-                             angles + 4 * std::size_t(mesh_.corner_offsets.back()), nullptr, &seeds, radius, next_stamp(), stamp_.data(), distance_.data(),
-                             chord_.data(), heap_pos_.data(), source_.data(), limits_.data(),
-                             reinterpret_cast<kc::ulong*>(heap_key_.data()), heap_vertex_.data(), ball_.data());
+                             angles + 4 * std::size_t(mesh_.corner_offsets.back()), kc::uint(mesh_.vertex_count()),
+                             &seeds, radius, fmm_delta_, next_stamp(), stamp_.data(), distance_.data(), chord_.data(),
+                             flags_.data(), source_.data(), limits_.data(), near_.data(), far_.data(), ball_.data());
 }
 
 std::size_t BoundedFront::run_euclidean(const kc::cpc_seeds& seeds, float radius) {

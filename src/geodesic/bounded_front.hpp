@@ -52,14 +52,15 @@ private:
     // State of the current front, valid where stamp_[v] == the front's stamp.
     std::vector<uint32_t> stamp_;
     std::vector<float> distance_;
-    std::vector<int32_t> heap_pos_;     // fmm: index in the heap, or -1
+    std::vector<int32_t> flags_;        // fmm: in the near queue, on the far pile, relaxed
     std::vector<float> chord_;          // fmm: straight-line distance to the centre
     std::vector<double> source_;        // fmm: carried source, 3 per vertex
     std::vector<float> limits_;         // fmm: how far its beam may turn each way, 4 per vertex
-    std::vector<uint64_t> heap_key_;    // fmm: (distance bits, tie) of each heap slot
-    std::vector<uint32_t> heap_vertex_;
+    std::vector<uint32_t> near_;        // fmm: the near queue (circular)
+    std::vector<uint32_t> far_;         // fmm: the far pile
     std::vector<uint32_t> ball_;        // vertices reached by the current front
     uint32_t stamp_counter_ = 0;
+    float fmm_delta_ = 0;               // fmm: the bucket width (cpc_fmm_delta)
 };
 
 }  // namespace cpc

@@ -7,6 +7,8 @@
 #include <limits>
 #include <utility>
 
+#include "util/kernel_code.hpp"
+
 namespace cpc::ocl {
 namespace {
 
@@ -126,6 +128,7 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     // At least the least normal float: a device that flushes denormals still sees the width.
     dm.near_far_delta = mean_edge > 0 ? std::max(float(delta_edges * mean_edge), std::numeric_limits<float>::min())
                                       : std::numeric_limits<float>::infinity();
+    dm.fmm_delta = kc::cpc_fmm_delta(mesh.whole_report().mean_edge_length);
     dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
     Filling<double> positions(memory, 3 * size_t(n));
     for (uint32_t v = 0; v < n; ++v)

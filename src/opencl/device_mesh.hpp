@@ -47,6 +47,7 @@ struct DeviceMesh {
     mutable Outputs outputs;
     float table_inv_delta = 0;    // 1 / bucket width of the per-item table kernel: the longest edge, two live buckets
     float near_far_delta = 0;     // bucket width of the dense and work-group fronts: OpenCLTuning::delta_edges mean edges
+    float fmm_delta = 0;          // bucket width of the fmm fronts: the reference's (cpc_fmm_delta)
     double area_per_vertex = 0;   // mean effective area of a used vertex
 };
 

@@ -383,7 +383,7 @@ private:
         // cpc_dense_words / cpc_metric_words in fronts.cl
         size_t queue = 1;  // cpc_dense_queue
         while (queue <= n) queue <<= 1;
-        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 20 * size_t(n) + 4;
+        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 19 * size_t(n) + 4;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -442,7 +442,7 @@ private:
                          const ProgressFn& progress) {
         const uint32_t n = dm.n;
         memory().zero(sums, 0, sizeof(cl_long) * n);
-        const size_t per_worker = (18 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
+        const size_t per_worker = (17 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
         const cl_uint workers =
             cl_uint(std::clamp<uint64_t>(budget / per_worker, 1, uint64_t(units_) * tuning_.work_group));
@@ -459,7 +459,7 @@ private:
                      draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
-                     dm.corner_angles.get(), dm.input_index_buffer.get(), cl_int(cascade.pattern), scratch.get(),
+                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), scratch.get(),
                      sums.get(), totals.get());
             launch(fronts_item_metric_, workers);
             if (progress && progress(std::min(0.999, double(k + 1) / launches)))
@@ -486,8 +486,8 @@ private:
                      draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
                      draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
-                     dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), dm.near_far_delta, dm.corner_offsets.get(),
-                     dm.corner_pairs.get(), dm.corner_angles.get(), dm.input_index_buffer.get(), pattern, dense_scratch_.get(), totals.get());
+                     dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta,
+                     dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern, dense_scratch_.get(), totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
