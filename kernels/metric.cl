@@ -358,11 +358,16 @@ CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL
                           const CPC_PRIVATE cpc_fmm_from* from, const uint x, const double ee, const double ef,
                           const double ff, const double h2, const double gamma, const int facing, const int w_bends,
                           const float x_to_u, const double turn, const float fan_x) {
+    const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
+    const double len = cpc_sqrt(ff), along = from->du + len;
+    /* Left before the window is laid out where the outcome is already known: no candidate ends
+     * below x's chord, and a window that cannot open (cpc_fmm_window's `valid`) leaves the edge's,
+     * which x takes only if it is below x's distance. */
+    if (!(cx < bound)) return;
+    if (!((ee > 0.0) & (h2 > 0.0) & facing) & !((float)along < bound)) return;
     double win[8];
     const int crosses = cpc_fmm_window(ee, ef, h2, from->r, gamma, facing, win);
-    const double len = cpc_sqrt(ff), through = cpc_sqrt(win[0]);
-    const double along = from->du + len, via = from->sigma + through;
-    const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
+    const double through = cpc_sqrt(win[0]), via = from->sigma + through;
     int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
     double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
