@@ -237,7 +237,7 @@ TEST_CASE("atlas options are validated", "[atlas]") {
 }
 
 TEST_CASE("atlases of the built-in meshes", "[atlas]") {
-    // Few, large charts here: the scans' 0.69 target is for many charts.
+    // Few, large charts here: the scans' 0.70 target is for many charts.
     AtlasOptions o;
     o.resolution = 1024;
     o.padding = 4;
@@ -298,7 +298,7 @@ TEST_CASE("atlases are deterministic, on any thread count", "[atlas]") {
     }
 }
 
-TEST_CASE("atlases of the real scans cover at least 69% of the square's texels, area stretch at most 2", "[atlas][shared]") {
+TEST_CASE("atlases of the real scans cover at least 70% of the square's texels, area stretch at most 2", "[atlas][shared]") {
     const AtlasOptions o;  // 2048 texels, padding 4, area stretch at most 2
     REQUIRE(o.resolution == 2048);
     REQUIRE(o.padding == 4);
@@ -308,7 +308,7 @@ TEST_CASE("atlases of the real scans cover at least 69% of the square's texels, 
             cpc_test::cannot_run(std::string("shared mesh ") + name + " not found");
             continue;
         }
-        check_atlas(name, m, o, 0.69);
+        check_atlas(name, m, o, 0.70);
     }
 }
 
@@ -380,7 +380,7 @@ TEST_CASE("atlas building reports progress from inside its loops and stops there
     CHECK(reports_in(0.0, 0.05) >= 3);   // every 4,096 seeds
     CHECK(reports_in(0.05, 0.3) == 15);  // as grown charts are flattened: sixteenths, the last at 0.3
     CHECK(reports_in(0.3, 0.9) >= 8 * full.quality.charts);  // every chart placed, in each of eight trials
-    CHECK(reports_in(0.9, 1.0) >= 4);    // every 4,096 triangles, stretch and texels
+    CHECK(reports_in(0.9, 1.0) >= 4);    // every 4,096 triangles for stretch, sixteenths of the rows for texels
 
     for (const double threshold : {0.01, 0.1, 0.5, 0.95}) {
         INFO("cancelled at " << threshold);

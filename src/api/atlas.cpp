@@ -241,9 +241,10 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     } else {
         a->corner_uvs = data.corner_uvs;
         quality = cpc::bake::measure_atlas(data, a->corner_uvs, cpc::bake::uv_islands(data, a->corner_uvs), o.resolution,
-                                           whole.part(0.0, 0.8));
+                                           whole.part(0.0, 0.8), context->options.threads);
     }
-    a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution, whole.part(0.8, 1.0));
+    a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution, whole.part(0.8, 1.0),
+                                        context->options.threads);
     whole.report(1.0);
     cpc_atlas_info& info = a->info = cpc::api::sized<cpc_atlas_info>();
     info.resolution = o.resolution;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The small geometry the atlas modules share: a mesh's points and triangles,
-// the test for surface area, a triangle laid into its plane, and the texels a
-// uv triangle touches or holds the centre of.
+// the test for surface area, a triangle laid into its plane, and whether a
+// uv triangle holds a texel centre.
 #pragma once
 
 #include <algorithm>
@@ -48,22 +48,6 @@ inline std::array<Vec2, 3> planar_corners(const MeshData& m, uint32_t t) {
 
 inline double signed_area(const Vec2& a, const Vec2& b, const Vec2& c) {
     return 0.5 * ((b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x()));
-}
-
-// Calls visit(x, y) for every texel of the grid that triangle t (pixel
-// coordinates) touches: rasterize_conservative's texels, without the
-// distances its callers need and this one does not.
-template <class Visit>
-inline void touched_texels(const Pixel t[3], int width, int height, Visit&& visit) {
-    const double min_x = std::min({t[0].x, t[1].x, t[2].x}), max_x = std::max({t[0].x, t[1].x, t[2].x});
-    const double min_y = std::min({t[0].y, t[1].y, t[2].y}), max_y = std::max({t[0].y, t[1].y, t[2].y});
-    const int x_begin = std::max(0, int(std::floor(min_x))), x_end = std::min(width - 1, int(std::floor(max_x)));
-    const int y_begin = std::max(0, int(std::floor(min_y))), y_end = std::min(height - 1, int(std::floor(max_y)));
-    for (int y = y_begin; y <= y_end; ++y)
-        for (int x = x_begin; x <= x_end; ++x)
-            if (!detail::separated_by_edge(t[0], t[1], t[2], x, y) && !detail::separated_by_edge(t[1], t[2], t[0], x, y) &&
-                !detail::separated_by_edge(t[2], t[0], t[1], x, y))
-                visit(x, y);
 }
 
 // Whether p lies in triangle t: the same arithmetic as locate(t, p).inside.

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <queue>
 #include <utility>
 
@@ -14,6 +15,8 @@
 
 namespace cpc::bake {
 namespace {
+
+using Complex = std::complex<double>;
 
 // Charts are checked against a slightly tighter stretch bound than asked for,
 // so that the rounding of rotation, scaling and placement cannot push a
@@ -60,21 +63,21 @@ bool solve_lscm(const Surface& s, const std::vector<uint32_t>& faces, Scratch& s
     };
     const uint32_t pin_a = farthest_from(0), pin_b = farthest_from(pin_a);
     const double span = (position(m, verts[pin_a]) - position(m, verts[pin_b])).norm();
-    const Vec2 pinned[2] = {Vec2(0, 0), Vec2(span, 0)};
+    const Complex pinned[2] = {Complex(0, 0), Complex(span, 0)};
 
     std::vector<int32_t> column(verts.size());
     int32_t free_count = 0;
     for (uint32_t i = 0; i < verts.size(); ++i) column[i] = (i == pin_a || i == pin_b) ? -1 : free_count++;
+    if (free_count == 0 || span <= 0) return false;
 
-    std::vector<Eigen::Triplet<double>> entries;
-    entries.reserve(faces.size() * 12);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(2 * Eigen::Index(faces.size()));
-    const auto add = [&](Eigen::Index row, uint32_t local, int coord, double coef) {
-        if (column[local] >= 0)
-            entries.emplace_back(row, 2 * column[local] + coord, coef);
-        else
-            rhs[row] -= coef * pinned[local == pin_a ? 0 : 1][coord];
-    };
+    // Each triangle's residual is sum_j w_j U_j over its corners' complex
+    // uvs U_j, zero for a conformal map; the normal equations A^H A U = A^H b
+    // (b from the pins) are Hermitian, one complex unknown per vertex: a
+    // quarter of the real system's entries and its factor.  Only the lower
+    // triangle is assembled, all the solver reads.
+    std::vector<Eigen::Triplet<Complex>> entries;
+    entries.reserve(faces.size() * 6);
+    Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(free_count);
     for (std::size_t i = 0; i < faces.size(); ++i) {
         const auto q = planar_corners(m, faces[i]);
         const double twice_area = q[1].x() * q[2].y();
@@ -82,31 +85,35 @@ bool solve_lscm(const Surface& s, const std::vector<uint32_t>& faces, Scratch& s
         // Slivers would dominate the system's conditioning; their shape is
         // checked afterwards like any other triangle's.
         const double w = 1.0 / std::sqrt(std::max(twice_area, 1e-8 * scale2));
-        const Eigen::Index re = 2 * Eigen::Index(i), im = re + 1;
+        Complex coef[3], pinned_part(0, 0);
+        int32_t col[3];
         for (int j = 0; j < 3; ++j) {
             const Vec2 e = q[(j + 2) % 3] - q[(j + 1) % 3];
-            const double a = e.x() * w, b = e.y() * w;
+            coef[j] = Complex(e.x() * w, e.y() * w);
             const uint32_t local = uint32_t(scratch.local_vertex[m.triangles[3 * faces[i] + j]]);
-            // (a + ib)(x + iy): the imaginary part of sum W_j U_j vanishes for a conformal map.
-            add(re, local, 0, a);
-            add(re, local, 1, -b);
-            add(im, local, 0, b);
-            add(im, local, 1, a);
+            col[j] = column[local];
+            if (col[j] < 0) pinned_part += coef[j] * pinned[local == pin_a ? 0 : 1];
+        }
+        for (int j = 0; j < 3; ++j) {
+            if (col[j] < 0) continue;
+            rhs[col[j]] -= std::conj(coef[j]) * pinned_part;
+            for (int k = 0; k < 3; ++k)
+                if (col[k] >= 0 && col[k] <= col[j]) entries.emplace_back(col[j], col[k], std::conj(coef[j]) * coef[k]);
         }
     }
-    if (free_count == 0 || span <= 0) return false;
 
-    Eigen::SparseMatrix<double> a(rhs.size(), 2 * free_count);
-    a.setFromTriplets(entries.begin(), entries.end());
-    const Eigen::SparseMatrix<double> normal = a.transpose() * a;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+    Eigen::SparseMatrix<Complex> normal(free_count, free_count);
+    normal.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<Complex>> solver(normal);
     if (solver.info() != Eigen::Success) return false;
-    const Eigen::VectorXd x = solver.solve(a.transpose() * rhs);
+    const Eigen::VectorXcd x = solver.solve(rhs);
     if (solver.info() != Eigen::Success || !x.allFinite()) return false;
 
     std::vector<Vec2> vertex_uv(verts.size());
-    for (uint32_t i = 0; i < verts.size(); ++i)
-        vertex_uv[i] = column[i] >= 0 ? Vec2(x[2 * column[i]], x[2 * column[i] + 1]) : pinned[i == pin_a ? 0 : 1];
+    for (uint32_t i = 0; i < verts.size(); ++i) {
+        const Complex z = column[i] >= 0 ? x[column[i]] : pinned[i == pin_a ? 0 : 1];
+        vertex_uv[i] = Vec2(z.real(), z.imag());
+    }
     uv.resize(3 * faces.size());
     for (std::size_t i = 0; i < faces.size(); ++i)
         for (int k = 0; k < 3; ++k) uv[3 * i + k] = vertex_uv[scratch.local_vertex[m.triangles[3 * faces[i] + k]]];

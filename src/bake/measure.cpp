@@ -13,6 +13,7 @@
 #include "bake/chart_geometry.hpp"
 #include "bake/raster.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc::bake {
 namespace {
@@ -26,8 +27,16 @@ std::pair<double, double> singular_values(double a, double b, double c, double d
 
 }  // namespace
 
+namespace {
+
+constexpr int kBandRows = 16;  // rows rasterised as one task
+constexpr int kReports = 16;   // progress reports over the bands
+
+}  // namespace
+
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
-                           const std::vector<uint32_t>& triangle_chart, int resolution, const Phase& phase) {
+                           const std::vector<uint32_t>& triangle_chart, int resolution, const Phase& phase,
+                           int threads) {
     const std::size_t faces = mesh.triangles.size() / 3;
     if (corner_uvs.size() != 6 * faces)
         fail(CPC_ERROR_INVALID_PARAMETER, "measure_atlas: expected " + std::to_string(6 * faces) +
@@ -95,25 +104,34 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
         q.angle_stretch_mean = angle_sum / total_3d;
     }
 
-    // Per texel: 0 empty, 1 + the chart whose triangle holds its centre, or kShared.
+    // Per texel: 0 empty, 1 + the chart whose triangle holds its centre, or
+    // kShared.  Bands of rows on all threads, each counting its own texels.
     constexpr uint32_t kShared = std::numeric_limits<uint32_t>::max();
     std::vector<uint32_t> holder(std::size_t(resolution) * resolution, 0);
-    std::size_t inside = 0;
-    for (std::size_t t = 0; t < faces; ++t) {
-        raster.every(t, faces, 4096);
-        Pixel tri[3];
-        for (int k = 0; k < 3; ++k) tri[k] = uv_to_pixel(uv(t, k).x(), uv(t, k).y(), resolution, resolution);
-        const uint32_t mine = chart_of(t) + 1;
-        touched_texels(tri, resolution, resolution, [&](int x, int y) {
-            uint32_t& cell = holder[std::size_t(y) * resolution + x];
-            if (cell == mine || cell == kShared || !centre_inside(tri, Pixel{x + 0.5, y + 0.5})) return;
-            if (cell == 0) {
-                cell = mine, ++inside;
-            } else {
-                cell = kShared, ++q.overlapping_texels;
+    const Bands bands = band_triangles(corner_uvs, resolution, resolution, kBandRows);
+    std::vector<std::size_t> inside_of(bands.offsets.size() - 1, 0), shared_of(inside_of.size(), 0);
+    run_chunks(inside_of.size(), resolve_threads(threads), raster.relay(kReports), [&]() {
+        return [&](std::size_t band) {
+            const int row_begin = int(band) * kBandRows, row_end = std::min(resolution, row_begin + kBandRows);
+            for (uint32_t i = bands.offsets[band]; i < bands.offsets[band + 1]; ++i) {
+                const uint32_t t = bands.triangles[i];
+                Pixel tri[3];
+                for (int k = 0; k < 3; ++k) tri[k] = uv_to_pixel(uv(t, k).x(), uv(t, k).y(), resolution, resolution);
+                const uint32_t mine = chart_of(t) + 1;
+                touched_rows(tri, resolution, row_begin, row_end, [&](int x, int y) {
+                    uint32_t& cell = holder[std::size_t(y) * resolution + x];
+                    if (cell == mine || cell == kShared || !centre_inside(tri, Pixel{x + 0.5, y + 0.5})) return;
+                    if (cell == 0) {
+                        cell = mine, ++inside_of[band];
+                    } else {
+                        cell = kShared, ++shared_of[band];
+                    }
+                });
             }
-        });
-    }
+        };
+    });
+    std::size_t inside = 0;
+    for (std::size_t band = 0; band < inside_of.size(); ++band) inside += inside_of[band], q.overlapping_texels += shared_of[band];
     q.efficiency = double(inside) / (double(resolution) * resolution);
     return q;
 }

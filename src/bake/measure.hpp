@@ -34,9 +34,10 @@ struct AtlasQuality {
 // area-weighted majority, and `charts` is reported as 0).  Each chart's
 // orientation is the one holding most of its area: a mirrored chart counts
 // once as mirrored, its triangles not as flipped.  Triangles with no surface
-// area are counted for efficiency only.
+// area are counted for efficiency only.  The texels are counted on `threads`
+// threads (0: every core), the same on any count.
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
                            const std::vector<uint32_t>& triangle_chart, int resolution,
-                           const Phase& phase = Phase());
+                           const Phase& phase = Phase(), int threads = 1);
 
 }  // namespace cpc::bake

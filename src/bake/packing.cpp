@@ -2,8 +2,6 @@
 #include "bake/packing.hpp"
 
 #include <algorithm>
-#include <array>
-#include <atomic>
 #include <climits>
 #include <cmath>
 #include <string>
@@ -42,12 +40,66 @@ std::vector<Vec2> convex_hull(std::vector<Vec2> p) {
 
 struct Shape {
     std::vector<Vec2> uv;  // corners, in surface units, with the bounding box at the origin
+    std::vector<Vec2> outline;  // the ends of the chart's outline segments (outline()), in the same frame
     double width = 0, height = 0;
 };
 
-// `extra_turn` radians more (counter-clockwise) give the packer a second
-// orientation between the quarter turns: charts interlock better.
-Shape orient(const Chart& c, double extra_turn) {
+// The segments bounding the union of a chart's triangles, as pairs of corner
+// indices: every edge but those met in the opposite direction by a triangle
+// of positive area on its other side (the same two uv points: one vertex has
+// one uv in a chart), both sides of which are covered.  The lowest and highest
+// point of the chart within any strip lie on these (a minimum lies on the
+// boundary), and they are a few of the triangles' edges.
+std::vector<uint32_t> outline(const Chart& c) {
+    const uint32_t corners = uint32_t(c.uv.size());
+    // One id per distinct uv point, in order of (u, v).
+    std::vector<uint32_t> sorted(corners), point(corners);
+    for (uint32_t i = 0; i < corners; ++i) sorted[i] = i;
+    const auto less = [&](uint32_t a, uint32_t b) {
+        return c.uv[a].x() != c.uv[b].x() ? c.uv[a].x() < c.uv[b].x() : c.uv[a].y() < c.uv[b].y();
+    };
+    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return less(a, b) || (!less(b, a) && a < b); });
+    for (uint32_t i = 0, id = 0; i < corners; ++i) {
+        if (i > 0 && less(sorted[i - 1], sorted[i])) ++id;
+        point[sorted[i]] = id;
+    }
+    struct Edge {
+        uint64_t key;  // the unordered pair of points
+        bool forward;  // from the lower point to the higher
+        uint32_t corner;  // the edge from this corner to the next of its triangle
+    };
+    const auto next = [](uint32_t corner) { return corner - corner % 3 + (corner % 3 + 1) % 3; };
+    std::vector<Edge> edges;
+    std::vector<uint32_t> segments;
+    edges.reserve(corners);
+    for (uint32_t i = 0; i + 2 < corners; i += 3) {
+        const bool covers = signed_area(c.uv[i], c.uv[i + 1], c.uv[i + 2]) > 0;
+        for (uint32_t k = i; k < i + 3; ++k) {
+            const uint32_t a = point[k], b = point[next(k)];
+            if (covers)
+                edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), a < b, k});
+            else
+                segments.insert(segments.end(), {k, next(k)});  // covers neither side
+        }
+    }
+    std::sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) {
+        return a.key != b.key ? a.key < b.key : a.forward != b.forward ? b.forward : a.corner < b.corner;
+    });
+    for (std::size_t i = 0; i < edges.size();) {
+        std::size_t j = i, back = i;
+        while (j < edges.size() && edges[j].key == edges[i].key) back += !edges[j++].forward;
+        // [i, back) run backwards, [back, j) forwards: as many of each as pair up are inside.
+        const std::size_t pairs = std::min(back - i, j - back);
+        for (std::size_t k = i; k < j; ++k)
+            if (k < back ? k - i >= pairs : k - back >= pairs) segments.insert(segments.end(), {edges[k].corner, next(edges[k].corner)});
+        i = j;
+    }
+    return segments;
+}
+
+// `extra_turn` radians more (counter-clockwise) give the packer other
+// orientations between the quarter turns: charts interlock better.
+Shape orient(const Chart& c, const std::vector<uint32_t>& segments, double extra_turn) {
     const std::vector<Vec2> hull = convex_hull(c.uv);
     Vec2 axis(1, 0);
     double best = INFINITY;
@@ -75,21 +127,17 @@ Shape orient(const Chart& c, double extra_turn) {
         lo = lo.cwiseMin(r), hi = hi.cwiseMax(r);
     }
     for (Vec2& p : s.uv) p -= lo;
+    s.outline.reserve(segments.size());
+    for (uint32_t corner : segments) s.outline.push_back(s.uv[corner]);
     s.width = hi.x() - lo.x();
     s.height = hi.y() - lo.y();
     return s;
 }
 
 // ---------------------------------------------------------------------------
-// Packing: each chart's texel coverage, grown by the padding, dropped onto a
-// skyline at the rotation and column where its top ends lowest.  Texel rows
-// count upwards from v = 0 here.
-
-struct Grid {
-    int width = 0, height = 0;
-    std::vector<uint8_t> cells;  // row-major, row 0 at the bottom
-    uint8_t at(int x, int y) const { return cells[std::size_t(y) * width + x]; }
-};
+// Packing: each chart's texel coverage, grown by the padding, dropped at the
+// rotation and column where its top ends lowest.  Texel rows count upwards
+// from v = 0 here.
 
 // Texel coordinates of a corner at the given scale: half a texel in from the
 // grid's corner so that no edge touches the grid's border.
@@ -105,20 +153,71 @@ Vec2 turn(Vec2 p, int turns, int width, int height) {
     return p;
 }
 
-Grid coverage(const Shape& shape, double scale) {
-    Grid g;
-    g.width = int(std::floor(shape.width * scale + 0.5)) + 1;
-    g.height = int(std::floor(shape.height * scale + 0.5)) + 1;
-    g.cells.assign(std::size_t(g.width) * g.height, 0);
-    for (std::size_t i = 0; i < shape.uv.size(); i += 3) {
-        Pixel t[3];
-        for (int k = 0; k < 3; ++k) {
-            const Vec2 p = to_texels(shape.uv[i + k], scale);
-            t[k] = {p.x(), p.y()};
-        }
-        touched_texels(t, g.width, g.height, [&](int x, int y) { g.cells[std::size_t(y) * g.width + x] = 1; });
+// For each strip [s, s + 1] of the first coordinate crossed by the segment
+// from (a0, b0) to (a1, b1), widens [low[s], high[s]] to the texels of the
+// second coordinate that the segment touches within the strip: its extent
+// there is that of its ends in the strip.  Over a chart's outline, these are
+// the chart's column extents (all the packing needs), at a few operations per
+// strip rather than a test per texel.
+void widen_strips(double a0, double b0, double a1, double b1, std::vector<int>& low, std::vector<int>& high) {
+    if (a1 < a0) std::swap(a0, a1), std::swap(b0, b1);
+    const double slope = a1 > a0 ? (b1 - b0) / (a1 - a0) : 0.0;
+    const int strips = int(low.size());
+    const int first = std::max(0, int(a0)), last = std::min(strips - 1, int(a1));
+    for (int s = first; s <= last; ++s) {
+        const double from = std::max(double(s), a0), to = std::min(double(s + 1), a1);
+        double lo = b0 + (from - a0) * slope, hi = b0 + (to - a0) * slope;
+        if (a1 == a0) lo = b0, hi = b1;  // along the strip: both ends
+        if (hi < lo) std::swap(lo, hi);
+        // Truncation is the floor here: texel coordinates are positive (to_texels),
+        // up to rounding, and the caller clamps to the grid.
+        low[s] = std::min(low[s], int(lo));
+        high[s] = std::max(high[s], int(hi));
     }
-    return g;
+}
+
+// The rows each column of a chart's texel grid touches, [low, high] (high -1
+// for an empty column), and the columns each row touches.
+struct Extents {
+    int width = 0, height = 0;
+    std::vector<int> column_low, column_high, row_low, row_high;
+};
+
+Extents extents(const Shape& shape, double scale) {
+    Extents e;
+    e.width = int(std::floor(shape.width * scale + 0.5)) + 1;
+    e.height = int(std::floor(shape.height * scale + 0.5)) + 1;
+    e.column_low.assign(e.width, INT_MAX), e.column_high.assign(e.width, -1);
+    e.row_low.assign(e.height, INT_MAX), e.row_high.assign(e.height, -1);
+    for (std::size_t i = 0; i < shape.outline.size(); i += 2) {
+        const Vec2 p = to_texels(shape.outline[i], scale), q = to_texels(shape.outline[i + 1], scale);
+        widen_strips(p.x(), p.y(), q.x(), q.y(), e.column_low, e.column_high);
+        widen_strips(p.y(), p.x(), q.y(), q.x(), e.row_low, e.row_high);
+    }
+    const auto clamp_to = [](std::vector<int>& low, std::vector<int>& high, int size) {
+        for (std::size_t s = 0; s < low.size(); ++s)
+            if (high[s] >= 0) low[s] = std::max(low[s], 0), high[s] = std::min(high[s], size - 1);
+    };
+    clamp_to(e.column_low, e.column_high, e.height);
+    clamp_to(e.row_low, e.row_high, e.width);
+    return e;
+}
+
+// Free runs are classed by length: level k holds runs of at least
+// run_length(k) rows, four levels per octave (1 to 8, then 10, 12, 14, 16,
+// 20, ...), so that a column's class is within a quarter of its height.
+constexpr int kRunLevels = 64;
+
+long run_length(int k) {
+    if (k < 8) return k + 1;
+    return (4L + (k - 8) % 4 + 1) << ((k - 8) / 4 + 1);
+}
+
+// The highest level whose runs are no longer than h rows.
+int run_level(int h) {
+    int k = 0;
+    while (k + 1 < kRunLevels && run_length(k + 1) <= h) ++k;
+    return k;
 }
 
 // The coverage grown by `padding` texels right and up, as column spans
@@ -127,6 +226,10 @@ Grid coverage(const Shape& shape, double scale) {
 struct Footprint {
     int width = 0, top_max = 0;
     std::vector<int> bottom, top;  // bottom INT_MAX for an empty column
+    // The non-empty columns, tallest first, and for each the run level of its
+    // height (run_level): the free run of that level a column needs at least
+    // (Columns::bound).  The tallest columns bound a spot best.
+    std::vector<int> filled, level;
 };
 
 // The footprint of a grid whose column x holds rows [low[x], high[x]]
@@ -144,7 +247,14 @@ Footprint footprint(const std::vector<int>& low, const std::vector<int>& high, i
             f.top[c] = std::max(f.top[c], high[x] + padding + 1);
         }
     }
-    for (int c = 0; c < f.width; ++c) f.top_max = std::max(f.top_max, f.top[c]);
+    for (int c = 0; c < f.width; ++c) {
+        if (f.bottom[c] == INT_MAX) continue;
+        f.top_max = std::max(f.top_max, f.top[c]);
+        f.filled.push_back(c);
+    }
+    std::stable_sort(f.filled.begin(), f.filled.end(),
+                     [&](int a, int b) { return f.top[a] - f.bottom[a] > f.top[b] - f.bottom[b]; });
+    for (int c : f.filled) f.level.push_back(run_level(f.top[c] - f.bottom[c]));
     return f;
 }
 
@@ -158,15 +268,10 @@ struct Prints {
 };
 
 Prints chart_prints(const Shape& shape, double scale, int padding) {
-    const Grid g = coverage(shape, scale);
-    const int w = g.width, h = g.height;
-    std::vector<int> column_low(w, INT_MAX), column_high(w, -1), row_low(h, INT_MAX), row_high(h, -1);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            if (g.at(x, y)) {
-                column_low[x] = std::min(column_low[x], y), column_high[x] = std::max(column_high[x], y);
-                row_low[y] = std::min(row_low[y], x), row_high[y] = std::max(row_high[y], x);
-            }
+    Extents e = extents(shape, scale);
+    const int w = e.width, h = e.height;
+    std::vector<int>&column_low = e.column_low, &column_high = e.column_high, &row_low = e.row_low,
+    &row_high = e.row_high;
     // Extents of the turned grids' columns: 1 turn, column h-1-y holds row y's
     // x; 2 turns, column w-1-x holds rows h-1-y of column x; 3 turns, column y
     // holds rows w-1-x of row y.
@@ -199,38 +304,68 @@ struct Placement {
 
 // The rows taken in each column, as sorted disjoint spans [low, high): the
 // footprints placed so far and the border below row `padding`.  A chart may
-// land in any gap that holds it, not only on top of the others.
+// land in any gap that holds it, not only on top of the others.  For each
+// column and level k, the row where its lowest free run of run_length(k) rows
+// or more starts: a footprint column needing h rows cannot sit lower than
+// that of level run_level(h), which bounds a spot from below at one look-up
+// per column, before the exact fit's search of the spans.
 class Columns {
 public:
     Columns(int resolution, int padding)
-        : resolution_(resolution), taken_(resolution, std::vector<Span>{{0, padding}}) {}
+        : resolution_(resolution), levels_(level_count(resolution)),
+          taken_(resolution, std::vector<Span>{{0, padding}}), runs_(std::size_t(levels_) * resolution, padding) {}
 
-    // The lowest row at which the footprint fits with its left column at x,
-    // or INT_MAX when it does not fit with its top below `limit`.
-    int lowest_fit(const Footprint& f, int x, int limit) const {
-        int y = 0, passed = 0, c = 0;
-        while (passed < f.width) {
-            if (f.bottom[c] != INT_MAX) {
-                const int low = y + f.bottom[c], high = y + f.top[c];
-                const std::vector<Span>& spans = taken_[x + c];
-                const auto hit = std::upper_bound(spans.begin(), spans.end(), low,
-                                                  [](int row, const Span& s) { return row < s.high; });
-                if (hit != spans.end() && hit->low < high) {
-                    y = hit->high - f.bottom[c];  // the lowest row clearing this span
-                    if (y + f.top_max >= limit) return INT_MAX;
-                    passed = 0;
-                    continue;  // the same column again: the next span may block too
-                }
+    // Below which row the footprint's tallest column cannot sit with the
+    // footprint's left column at from + i * step, for i in [0, count).
+    void first_bound(const Footprint& f, int from, int count, int step, std::vector<int>& bound) const {
+        bound.resize(count);
+        const int c = f.filled[0], b = f.bottom[c];
+        const int* run = &runs_[std::size_t(std::min(f.level[0], levels_ - 1)) * resolution_ + from + c];
+        for (int i = 0; i < count; ++i) bound[i] = run[i * step] - b;
+    }
+
+    // Below which row the footprint cannot sit with its left column at x, or
+    // INT_MAX as soon as that reaches `ceiling`.
+    int bound(const Footprint& f, int x, int ceiling) const {
+        int low = INT_MIN;
+        for (std::size_t j = 0; j < f.filled.size(); ++j) {
+            const int c = f.filled[j];
+            const int row = runs_[std::size_t(std::min(f.level[j], levels_ - 1)) * resolution_ + x + c] - f.bottom[c];
+            if (row > low && (low = row) >= ceiling) return INT_MAX;
+        }
+        return low;
+    }
+
+    // The lowest row, from `start` up, at which the footprint fits with its
+    // left column at x, or INT_MAX when it does not fit with its top below `limit`.
+    int lowest_fit(const Footprint& f, int x, int start, int limit) const {
+        int y = start, passed = 0;
+        std::size_t j = 0;
+        const std::size_t n = f.filled.size();
+        if (y + f.top_max >= limit) return INT_MAX;
+        while (passed < int(n)) {
+            const int c = f.filled[j];
+            const int low = y + f.bottom[c], high = y + f.top[c];
+            const std::vector<Span>& spans = taken_[x + c];
+            const auto hit = std::upper_bound(spans.begin(), spans.end(), low,
+                                              [](int row, const Span& s) { return row < s.high; });
+            if (hit != spans.end() && hit->low < high) {
+                y = hit->high - f.bottom[c];  // the lowest row clearing this span
+                if (y + f.top_max >= limit) return INT_MAX;
+                passed = 0;
+                continue;  // the same column again: the next span may block too
             }
             ++passed;
-            c = c + 1 == f.width ? 0 : c + 1;
+            j = j + 1 == n ? 0 : j + 1;
         }
         return y;
     }
 
     void place(const Footprint& f, int x, int y) {
-        for (int c = 0; c < f.width; ++c)
-            if (f.bottom[c] != INT_MAX) insert(taken_[x + c], {y + f.bottom[c], y + f.top[c]});
+        for (int c : f.filled) {
+            insert(taken_[x + c], {y + f.bottom[c], y + f.top[c]});
+            refresh(x + c);
+        }
     }
 
     int resolution() const { return resolution_; }
@@ -239,6 +374,9 @@ private:
     struct Span {
         int low, high;
     };
+
+    // Levels up to the first longer than the square's side: footprints taller never fit.
+    static int level_count(int resolution) { return run_level(resolution) + 2; }
 
     static void insert(std::vector<Span>& spans, Span s) {
         auto first = std::lower_bound(spans.begin(), spans.end(), s.low,
@@ -253,104 +391,105 @@ private:
         spans.insert(first, s);
     }
 
-    int resolution_;
+    // The free runs of column x from the bottom: the first of each level's length.
+    void refresh(int x) {
+        const std::vector<Span>& spans = taken_[x];
+        int k = 0;
+        for (std::size_t i = 0; i < spans.size() && k < levels_; ++i) {
+            const int bottom = spans[i].high;
+            const long length = i + 1 < spans.size() ? long(spans[i + 1].low) - bottom : LONG_MAX;
+            for (; k < levels_ && length >= run_length(k); ++k) runs_[std::size_t(k) * resolution_ + x] = bottom;
+        }
+    }
+
+    int resolution_, levels_;
     std::vector<std::vector<Span>> taken_;
+    std::vector<int> runs_;  // level k of column x at k * resolution + x
 };
 
-// Where a chart goes: the lowest top over its four turns and the columns
-// searched, the first (turn, column) among equals.
+// Where a chart goes: the lowest top over its turns and columns, the first
+// (turn, column) among equals.
 struct Spot {
     int top = INT_MAX, turns = -1, x = 0, y = 0;
+    bool before(int t, int turn, int column) const {
+        return top != t ? top < t : turns != turn ? turns < turn : x < column;
+    }
 };
+
+// The smallest box, and the same turned by a third and two thirds of a
+// quarter turn (three rather than two: the bunny 70.3% rather than 70.7%,
+// the camel head 70.4% rather than 68.3%).
+constexpr int kOrientations = 3;
+constexpr int kTurns = 4 * kOrientations;
+constexpr int kUsualTrials = 8;     // packings fit_scale tries when the first fits
+
+constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
 // Columns from, from + step, ... below `to` of one turn.
 struct Window {
     int from = 0, to = 0, step = 1;
 };
 
-constexpr int kSegments = 8;        // pieces of each turn's window searched as separate tasks
-// Narrower footprints are searched on one thread: their coarse pass costs
-// about the same at any width and their fine pass is short, less than
-// starting, waiting for and joining threads (which on a busy machine made
-// two threads slower than one on the bunny).
-constexpr int kParallelWidth = 512;
-constexpr int kOrientations = 2;    // the smallest box, and the same turned by an eighth of a turn
-constexpr int kTurns = 4 * kOrientations;
-constexpr int kUsualTrials = 8;     // packings fit_scale tries when the first fits
-constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
-
-// The best spot of each turn within its window, searched in segments on all
-// threads, each pruned by the best top any has found so far.  Only strictly
-// worse candidates are pruned, so every turn holding the overall best top
-// reports its first column with it, whichever thread searched what; turns
-// reporting worse tops may or may not (the callers ignore them).
-std::array<Spot, kTurns> search_windows(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns],
-                                   int threads) {
-    std::atomic<int> global{INT_MAX};
-    Spot found[kTurns][kSegments];
-    const auto search = [&](std::size_t task) {
-        const int turns = int(task / kSegments), segment = int(task % kSegments);
+// The spot of each turn's window columns that beats `best`, each column
+// bounded from below first (Columns::bound) and fitted exactly only where
+// the bound could beat the best spot so far; each turn's lowest first bound
+// is fitted first, so that the bound prunes from the start.
+void search(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns],
+            std::vector<int>& first, Spot& best) {
+    for (int turns = 0; turns < kTurns; ++turns) {
         const Footprint& f = *prints[turns];
         const Window& w = windows[turns];
-        if (w.to <= w.from) return;
-        const int count = (w.to - w.from + w.step - 1) / w.step, share = (count + kSegments - 1) / kSegments;
-        Spot& best = found[turns][segment];
-        for (int i = segment * share; i < std::min(count, (segment + 1) * share); ++i) {
+        if (w.to <= w.from || f.filled.empty()) continue;
+        const int count = (w.to - w.from + w.step - 1) / w.step;
+        columns.first_bound(f, w.from, count, w.step, first);
+        const auto attempt = [&](int i) {
             const int x = w.from + i * w.step;
-            const int g = global.load(std::memory_order_relaxed);
-            const int y = columns.lowest_fit(f, x, std::min(best.top, g == INT_MAX ? INT_MAX : g + 1));
-            if (y == INT_MAX) continue;
-            best = {y + f.top_max, turns, x, y};
-            for (int seen = g; best.top < seen && !global.compare_exchange_weak(seen, best.top);) {
-            }
-        }
-    };
-    const bool wide = prints[0]->width >= kParallelWidth && prints[1]->width >= kParallelWidth;
-    run_chunks(kTurns * kSegments, wide ? threads : 1, ProgressFn(), [&]() { return search; });
-    std::array<Spot, kTurns> best;
-    int overall = INT_MAX;
-    for (int turns = 0; turns < kTurns; ++turns) {
-        for (int segment = 0; segment < kSegments; ++segment)
-            if (found[turns][segment].top < best[turns].top) best[turns] = found[turns][segment];
-        overall = std::min(overall, best[turns].top);
+            // Equal tops win only from earlier turns or columns.
+            const int limit = best.top == INT_MAX ? INT_MAX : best.before(best.top, turns, x) ? best.top : best.top + 1;
+            if (limit != INT_MAX && first[i] >= limit - f.top_max) return;
+            const int low = columns.bound(f, x, limit == INT_MAX ? INT_MAX : limit - f.top_max);
+            if (low == INT_MAX) return;
+            const int y = columns.lowest_fit(f, x, std::max(0, low), limit);
+            if (y != INT_MAX) best = {y + f.top_max, turns, x, y};
+        };
+        attempt(int(std::min_element(first.begin(), first.begin() + count) - first.begin()));
+        for (int i = 0; i < count; ++i) attempt(i);
     }
-    for (Spot& b : best)
-        if (b.top != overall) b = Spot{};  // found or not depending on timing: dropped
-    return best;
 }
 
 // A coarse pass over every turn's columns, then every column around the
-// turns that came out best: the search costs a few hundred fits per chart
-// whatever its width, and the same on any thread count.
-Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, int threads) {
+// best coarse spot of each turn that could still win.
+Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, std::vector<int>& bound) {
     Window coarse[kTurns], fine[kTurns];
     for (int turns = 0; turns < kTurns; ++turns)
         coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
                          std::max(1, prints[turns]->width / kCoarseSteps)};
-    const std::array<Spot, kTurns> rough = search_windows(columns, prints, coarse, threads);
-    for (int turns = 0; turns < kTurns; ++turns) {
-        const Window& c = coarse[turns];
-        if (rough[turns].turns >= 0)
-            fine[turns] = {std::max(c.from, rough[turns].x - c.step + 1), std::min(c.to, rough[turns].x + c.step), 1};
-    }
-    const std::array<Spot, kTurns> exact = search_windows(columns, prints, fine, threads);
-    Spot spot;
-    for (const Spot& s : exact)
-        if (s.top < spot.top) spot = s;
-    return spot;
+    Spot best;
+    search(columns, prints, coarse, bound, best);
+    if (best.turns < 0) return best;
+    const Window& c = coarse[best.turns];
+    fine[best.turns] = {std::max(c.from, best.x - c.step + 1), std::min(c.to, best.x + c.step), 1};
+    search(columns, prints, fine, bound, best);
+    return best;
 }
 
-// Packs all charts at `scale` texels per surface unit into a strip as wide
-// as the square and unbounded upwards; returns the rows used.
-int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double scale, int resolution,
-         int padding, int threads, const Phase& phase, std::vector<Placement>& placements) {
-    // Each chart's footprints do not depend on where the others go: found at once on all threads.
+// Every chart's footprints at `scale` texels per surface unit: they do not
+// depend on where the others go, so they are found at once on all threads.
+std::vector<Prints> all_prints(const std::vector<Shape>& shapes, double scale, int padding, int threads) {
     std::vector<Prints> prints(shapes.size());  // chart c's orientation o at kOrientations * c + o
     run_chunks(shapes.size(), threads, ProgressFn(), [&]() {
         return [&](std::size_t c) { prints[c] = chart_prints(shapes[c], scale, padding); };
     });
+    return prints;
+}
+
+// Packs all charts in `order` into a strip as wide as the square and
+// unbounded upwards; returns the rows used.
+int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, int resolution, int padding,
+         const Phase& phase, std::vector<Placement>& placements) {
     Columns columns(resolution, padding);
-    placements.assign(shapes.size() / kOrientations, Placement{});
+    std::vector<int> bound;
+    placements.assign(prints.size() / kOrientations, Placement{});
     int height = padding;
     for (std::size_t i = 0; i < order.size(); ++i) {
         phase.every(i, order.size(), 1);
@@ -358,7 +497,7 @@ int pack(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, d
         Placement& p = placements[c];
         const Footprint* turns[kTurns];
         for (int t = 0; t < kTurns; ++t) turns[t] = &prints[kOrientations * c + t / 4].turns[t % 4];
-        const Spot spot = best_spot(columns, turns, padding, threads);
+        const Spot spot = best_spot(columns, turns, padding, bound);
         if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
         columns.place(*turns[spot.turns], spot.x, spot.y);
         p.grid_width = prints[kOrientations * c + spot.turns / 4].grid_width;
@@ -385,7 +524,8 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
         // report the phase's end, so that the fractions never go back.
         const int slot = std::min(attempts++, kUsualTrials);
         const Phase share = phase.part(double(slot) / kUsualTrials, double(std::min(slot + 1, kUsualTrials)) / kUsualTrials);
-        const int used = pack(shapes, order, s, o.resolution, o.padding, resolve_threads(o.threads), share, trial);
+        const std::vector<Prints> prints = all_prints(shapes, s, o.padding, resolve_threads(o.threads));
+        const int used = pack(prints, order, o.resolution, o.padding, share, trial);
         if (used <= o.resolution) {
             if (s > lo) lo = s, placements = trial;
         } else {
@@ -417,7 +557,8 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
     shapes.reserve(charts.size());
     double area = 0;
     for (const Chart& c : charts) {
-        for (int o = 0; o < kOrientations; ++o) shapes.push_back(orient(c, o * M_PI / 2 / kOrientations));
+        const std::vector<uint32_t> segments = outline(c);
+        for (int o = 0; o < kOrientations; ++o) shapes.push_back(orient(c, segments, o * M_PI / 2 / kOrientations));
         area += c.area;
     }
     if (!(area > 0)) area = 1;  // only point charts: any scale packs them

@@ -1,15 +1,24 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "bake/texel_map.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include "bake/raster.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc::bake {
 
+namespace {
+
+constexpr int kBandRows = 16;  // rows rasterised as one task
+constexpr int kReports = 16;   // progress reports over the bands
+
+}  // namespace
+
 TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
-                         const Phase& phase) {
+                         const Phase& phase, int threads) {
     const std::size_t triangles = mesh.triangles.size() / 3;
     if (corner_uvs.size() != 6 * triangles)
         fail(CPC_ERROR_INVALID_PARAMETER, "the atlas has " + std::to_string(corner_uvs.size() / 6) +
@@ -23,22 +32,32 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
     map.bary.assign(2 * texels, 0.0f);
     map.inside.assign(texels, 0);
     std::vector<float> distance(texels, std::numeric_limits<float>::infinity());
-    for (std::size_t t = 0; t < triangles; ++t) {
-        phase.every(t, triangles, 4096);
-        Pixel corners[3];
-        for (int k = 0; k < 3; ++k)
-            corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);
-        rasterize_conservative(corners, width, height, [&](int x, int y, const TexelHit& hit) {
-            const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-            const float d = float(hit.distance);
-            if (!(d < distance[i])) return;  // earlier triangles keep ties
-            distance[i] = d;
-            map.owner[i] = int32_t(t);
-            map.bary[2 * i] = float(hit.bary[1]);
-            map.bary[2 * i + 1] = float(hit.bary[2]);
-            map.inside[i] = hit.inside ? 1 : 0;
-        });
-    }
+    // Bands of rows on all threads: each texel is one band's, and a band
+    // takes its triangles in index order, so ties go as on one thread.
+    const Bands bands = band_triangles(corner_uvs, width, height, kBandRows);
+    const std::size_t count = bands.offsets.size() - 1;
+    run_chunks(count, resolve_threads(threads), phase.relay(kReports), [&]() {
+        return [&](std::size_t band) {
+            const int row_begin = int(band) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
+            for (uint32_t i = bands.offsets[band]; i < bands.offsets[band + 1]; ++i) {
+                const uint32_t t = bands.triangles[i];
+                Pixel corners[3];
+                for (int k = 0; k < 3; ++k)
+                    corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);
+                touched_rows(corners, width, row_begin, row_end, [&](int x, int y) {
+                    const TexelHit hit = locate(corners, Pixel{x + 0.5, y + 0.5});
+                    const std::size_t j = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                    const float d = float(hit.distance);
+                    if (!(d < distance[j])) return;  // earlier triangles keep ties
+                    distance[j] = d;
+                    map.owner[j] = int32_t(t);
+                    map.bary[2 * j] = float(hit.bary[1]);
+                    map.bary[2 * j + 1] = float(hit.bary[2]);
+                    map.inside[j] = hit.inside ? 1 : 0;
+                });
+            }
+        };
+    });
     map.offsets.assign(triangles + 1, 0);
     for (std::size_t i = 0; i < texels; ++i)
         if (map.owner[i] >= 0) {

@@ -27,8 +27,9 @@ struct TexelMap {
 };
 
 // corner_uvs: 6 per triangle (mesh/mesh_data.hpp).  Throws INVALID_PARAMETER
-// on sizes that do not match.  Reports the share of triangles rasterised.
+// on sizes that do not match.  Rasterised on `threads` threads (0: every
+// core), the same map on any count; reports the share of the rows done.
 TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
-                         const Phase& phase = Phase());
+                         const Phase& phase = Phase(), int threads = 1);
 
 }  // namespace cpc::bake
