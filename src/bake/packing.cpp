@@ -226,10 +226,14 @@ int run_level(int h) {
 struct Footprint {
     int width = 0, top_max = 0;
     std::vector<int> bottom, top;  // bottom INT_MAX for an empty column
-    // The non-empty columns, tallest first, and for each the run level of its
-    // height (run_level): the free run of that level a column needs at least
-    // (Columns::bound).  The tallest columns bound a spot best.
-    std::vector<int> filled, level;
+    // The non-empty columns, tallest first, each with its rows and the run
+    // level of its height (run_level): the free run of that level it needs at
+    // least (Columns::bound).  The tallest columns bound a spot best; kept
+    // together so that the searches read them in order.
+    struct Column {
+        int x, bottom, top, level;
+    };
+    std::vector<Column> filled;
 };
 
 // The footprint of a grid whose column x holds rows [low[x], high[x]]
@@ -250,11 +254,11 @@ Footprint footprint(const std::vector<int>& low, const std::vector<int>& high, i
     for (int c = 0; c < f.width; ++c) {
         if (f.bottom[c] == INT_MAX) continue;
         f.top_max = std::max(f.top_max, f.top[c]);
-        f.filled.push_back(c);
+        f.filled.push_back({c, f.bottom[c], f.top[c], run_level(f.top[c] - f.bottom[c])});
     }
-    std::stable_sort(f.filled.begin(), f.filled.end(),
-                     [&](int a, int b) { return f.top[a] - f.bottom[a] > f.top[b] - f.bottom[b]; });
-    for (int c : f.filled) f.level.push_back(run_level(f.top[c] - f.bottom[c]));
+    std::stable_sort(f.filled.begin(), f.filled.end(), [](const Footprint::Column& a, const Footprint::Column& b) {
+        return a.top - a.bottom > b.top - b.bottom;
+    });
     return f;
 }
 
@@ -319,18 +323,17 @@ public:
     // footprint's left column at from + i * step, for i in [0, count).
     void first_bound(const Footprint& f, int from, int count, int step, std::vector<int>& bound) const {
         bound.resize(count);
-        const int c = f.filled[0], b = f.bottom[c];
-        const int* run = &runs_[std::size_t(std::min(f.level[0], levels_ - 1)) * resolution_ + from + c];
-        for (int i = 0; i < count; ++i) bound[i] = run[i * step] - b;
+        const Footprint::Column& c = f.filled[0];
+        const int* run = &runs_[std::size_t(std::min(c.level, levels_ - 1)) * resolution_ + from + c.x];
+        for (int i = 0; i < count; ++i) bound[i] = run[i * step] - c.bottom;
     }
 
     // Below which row the footprint cannot sit with its left column at x, or
     // INT_MAX as soon as that reaches `ceiling`.
     int bound(const Footprint& f, int x, int ceiling) const {
         int low = INT_MIN;
-        for (std::size_t j = 0; j < f.filled.size(); ++j) {
-            const int c = f.filled[j];
-            const int row = runs_[std::size_t(std::min(f.level[j], levels_ - 1)) * resolution_ + x + c] - f.bottom[c];
+        for (const Footprint::Column& c : f.filled) {
+            const int row = runs_[std::size_t(std::min(c.level, levels_ - 1)) * resolution_ + x + c.x] - c.bottom;
             if (row > low && (low = row) >= ceiling) return INT_MAX;
         }
         return low;
@@ -344,13 +347,13 @@ public:
         const std::size_t n = f.filled.size();
         if (y + f.top_max >= limit) return INT_MAX;
         while (passed < int(n)) {
-            const int c = f.filled[j];
-            const int low = y + f.bottom[c], high = y + f.top[c];
-            const std::vector<Span>& spans = taken_[x + c];
+            const Footprint::Column& c = f.filled[j];
+            const int low = y + c.bottom, high = y + c.top;
+            const std::vector<Span>& spans = taken_[x + c.x];
             const auto hit = std::upper_bound(spans.begin(), spans.end(), low,
                                               [](int row, const Span& s) { return row < s.high; });
             if (hit != spans.end() && hit->low < high) {
-                y = hit->high - f.bottom[c];  // the lowest row clearing this span
+                y = hit->high - c.bottom;  // the lowest row clearing this span
                 if (y + f.top_max >= limit) return INT_MAX;
                 passed = 0;
                 continue;  // the same column again: the next span may block too
@@ -362,9 +365,9 @@ public:
     }
 
     void place(const Footprint& f, int x, int y) {
-        for (int c : f.filled) {
-            insert(taken_[x + c], {y + f.bottom[c], y + f.top[c]});
-            refresh(x + c);
+        for (const Footprint::Column& c : f.filled) {
+            insert(taken_[x + c.x], {y + c.bottom, y + c.top});
+            refresh(x + c.x);
         }
     }
 
