@@ -134,6 +134,7 @@ cpc_module(bake DEPENDS cpc_engine cpc_geodesic cpc_io cpc_process cpc_mesh cpc_
   src/bake/uv_islands.cpp
   src/bake/charts.cpp
   src/bake/flattening.cpp
+  src/bake/footprints.cpp
   src/bake/packing.cpp
   src/bake/measure.cpp
   src/bake/atlas.cpp

@@ -1,0 +1,247 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "bake/footprints.hpp"
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <utility>
+
+namespace cpc::bake {
+namespace {
+
+std::vector<Vec2> convex_hull(std::vector<Vec2> p) {
+    std::sort(p.begin(), p.end(), [](const Vec2& a, const Vec2& b) {
+        return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+    });
+    p.erase(std::unique(p.begin(), p.end()), p.end());
+    if (p.size() < 3) return p;
+    std::vector<Vec2> hull(2 * p.size());
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        while (k >= 2 && signed_area(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+        hull[k++] = p[i];
+    }
+    for (std::size_t i = p.size() - 1, lower = k + 1; i-- > 0;) {
+        while (k >= lower && signed_area(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+        hull[k++] = p[i];
+    }
+    hull.resize(k - 1);
+    return hull;
+}
+
+
+
+// For each strip [s, s + 1] of the first coordinate crossed by the segment
+// from (a0, b0) to (a1, b1), widens [low[s], high[s]] to the texels of the
+// second coordinate that the segment touches within the strip: its extent
+// there is that of its ends in the strip.  Over a chart's outline, these are
+// the chart's column extents (all the packing needs), at a few operations per
+// strip rather than a test per texel.
+void widen_strips(double a0, double b0, double a1, double b1, std::vector<int>& low, std::vector<int>& high) {
+    if (a1 < a0) std::swap(a0, a1), std::swap(b0, b1);
+    const double slope = a1 > a0 ? (b1 - b0) / (a1 - a0) : 0.0;
+    const int strips = int(low.size());
+    const int first = std::max(0, int(a0)), last = std::min(strips - 1, int(a1));
+    for (int s = first; s <= last; ++s) {
+        const double from = std::max(double(s), a0), to = std::min(double(s + 1), a1);
+        double lo = b0 + (from - a0) * slope, hi = b0 + (to - a0) * slope;
+        if (a1 == a0) lo = b0, hi = b1;  // along the strip: both ends
+        if (hi < lo) std::swap(lo, hi);
+        // Truncation is the floor here: texel coordinates are positive (to_texels),
+        // up to rounding, and the caller clamps to the grid.
+        low[s] = std::min(low[s], int(lo));
+        high[s] = std::max(high[s], int(hi));
+    }
+}
+
+// The rows each column of a chart's texel grid touches, [low, high] (high -1
+// for an empty column), and the columns each row touches.
+struct Extents {
+    int width = 0, height = 0;
+    std::vector<int> column_low, column_high, row_low, row_high;
+};
+
+Extents extents(const Shape& shape, double scale) {
+    Extents e;
+    e.width = int(std::floor(shape.width * scale + 0.5)) + 1;
+    e.height = int(std::floor(shape.height * scale + 0.5)) + 1;
+    e.column_low.assign(e.width, INT_MAX), e.column_high.assign(e.width, -1);
+    e.row_low.assign(e.height, INT_MAX), e.row_high.assign(e.height, -1);
+    for (std::size_t i = 0; i < shape.outline.size(); i += 2) {
+        const Vec2 p = to_texels(shape.outline[i], scale), q = to_texels(shape.outline[i + 1], scale);
+        widen_strips(p.x(), p.y(), q.x(), q.y(), e.column_low, e.column_high);
+        widen_strips(p.y(), p.x(), q.y(), q.x(), e.row_low, e.row_high);
+    }
+    const auto clamp_to = [](std::vector<int>& low, std::vector<int>& high, int size) {
+        for (std::size_t s = 0; s < low.size(); ++s)
+            if (high[s] >= 0) low[s] = std::max(low[s], 0), high[s] = std::min(high[s], size - 1);
+    };
+    clamp_to(e.column_low, e.column_high, e.height);
+    clamp_to(e.row_low, e.row_high, e.width);
+    return e;
+}
+
+
+
+// The footprint of a grid whose column x holds rows [low[x], high[x]]
+// (high -1 for an empty column).
+Footprint footprint(const std::vector<int>& low, const std::vector<int>& high, int padding) {
+    const int width = int(low.size());
+    Footprint f;
+    f.width = width + padding;
+    f.bottom.assign(f.width, INT_MAX);
+    f.top.assign(f.width, INT_MIN);
+    for (int x = 0; x < width; ++x) {
+        if (high[x] < 0) continue;
+        for (int c = x; c <= x + padding; ++c) {
+            f.bottom[c] = std::min(f.bottom[c], low[x]);
+            f.top[c] = std::max(f.top[c], high[x] + padding + 1);
+        }
+    }
+    for (int c = 0; c < f.width; ++c) {
+        if (f.bottom[c] == INT_MAX) continue;
+        f.top_max = std::max(f.top_max, f.top[c]);
+        f.filled.push_back({c, f.bottom[c], f.top[c], run_level(f.top[c] - f.bottom[c])});
+    }
+    std::stable_sort(f.filled.begin(), f.filled.end(), [](const Footprint::Column& a, const Footprint::Column& b) {
+        return a.top - a.bottom > b.top - b.bottom;
+    });
+    return f;
+}
+
+}  // namespace
+
+std::vector<uint32_t> outline(const Chart& c) {
+    const uint32_t corners = uint32_t(c.uv.size());
+    // One id per distinct uv point, in order of (u, v).
+    std::vector<uint32_t> sorted(corners), point(corners);
+    for (uint32_t i = 0; i < corners; ++i) sorted[i] = i;
+    const auto less = [&](uint32_t a, uint32_t b) {
+        return c.uv[a].x() != c.uv[b].x() ? c.uv[a].x() < c.uv[b].x() : c.uv[a].y() < c.uv[b].y();
+    };
+    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return less(a, b) || (!less(b, a) && a < b); });
+    for (uint32_t i = 0, id = 0; i < corners; ++i) {
+        if (i > 0 && less(sorted[i - 1], sorted[i])) ++id;
+        point[sorted[i]] = id;
+    }
+    struct Edge {
+        uint64_t key;  // the unordered pair of points
+        bool forward;  // from the lower point to the higher
+        uint32_t corner;  // the edge from this corner to the next of its triangle
+    };
+    const auto next = [](uint32_t corner) { return corner - corner % 3 + (corner % 3 + 1) % 3; };
+    std::vector<Edge> edges;
+    std::vector<uint32_t> segments;
+    edges.reserve(corners);
+    for (uint32_t i = 0; i + 2 < corners; i += 3) {
+        const bool covers = signed_area(c.uv[i], c.uv[i + 1], c.uv[i + 2]) > 0;
+        for (uint32_t k = i; k < i + 3; ++k) {
+            const uint32_t a = point[k], b = point[next(k)];
+            if (covers)
+                edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), a < b, k});
+            else
+                segments.insert(segments.end(), {k, next(k)});  // covers neither side
+        }
+    }
+    std::sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) {
+        return a.key != b.key ? a.key < b.key : a.forward != b.forward ? b.forward : a.corner < b.corner;
+    });
+    for (std::size_t i = 0; i < edges.size();) {
+        std::size_t j = i, back = i;
+        while (j < edges.size() && edges[j].key == edges[i].key) back += !edges[j++].forward;
+        // [i, back) run backwards, [back, j) forwards: as many of each as pair up are inside.
+        const std::size_t pairs = std::min(back - i, j - back);
+        for (std::size_t k = i; k < j; ++k)
+            if (k < back ? k - i >= pairs : k - back >= pairs) segments.insert(segments.end(), {edges[k].corner, next(edges[k].corner)});
+        i = j;
+    }
+    return segments;
+}
+
+Shape orient(const Chart& c, const std::vector<uint32_t>& segments, double extra_turn) {
+    const std::vector<Vec2> hull = convex_hull(c.uv);
+    Vec2 axis(1, 0);
+    double best = INFINITY;
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+        const Vec2 e = hull[(i + 1) % hull.size()] - hull[i];
+        if (!(e.norm() > 0)) continue;
+        const Vec2 d = e.normalized(), n(-d.y(), d.x());
+        double lo_d = INFINITY, hi_d = -INFINITY, lo_n = INFINITY, hi_n = -INFINITY;
+        for (const Vec2& p : hull) {
+            lo_d = std::min(lo_d, p.dot(d)), hi_d = std::max(hi_d, p.dot(d));
+            lo_n = std::min(lo_n, p.dot(n)), hi_n = std::max(hi_n, p.dot(n));
+        }
+        const double area = (hi_d - lo_d) * (hi_n - lo_n);
+        if (area < best) best = area, axis = d;
+    }
+    axis = Vec2(axis.x() * std::cos(extra_turn) - axis.y() * std::sin(extra_turn),
+                axis.x() * std::sin(extra_turn) + axis.y() * std::cos(extra_turn));
+    const Vec2 normal(-axis.y(), axis.x());
+    Shape s;
+    s.uv.reserve(c.uv.size());
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+    for (const Vec2& p : c.uv) {
+        const Vec2 r(p.dot(axis), p.dot(normal));  // a rotation: the chart keeps its orientation
+        s.uv.push_back(r);
+        lo = lo.cwiseMin(r), hi = hi.cwiseMax(r);
+    }
+    for (Vec2& p : s.uv) p -= lo;
+    s.outline.reserve(segments.size());
+    for (uint32_t corner : segments) s.outline.push_back(s.uv[corner]);
+    s.width = hi.x() - lo.x();
+    s.height = hi.y() - lo.y();
+    return s;
+}
+
+Vec2 to_texels(const Vec2& uv, double scale) { return uv * scale + Vec2(0.5, 0.5); }
+
+Vec2 turn(Vec2 p, int turns, int width, int height) {
+    for (int i = 0; i < turns; ++i) {
+        p = Vec2(height - p.y(), p.x());
+        std::swap(width, height);
+    }
+    return p;
+}
+
+long run_length(int k) {
+    if (k < 8) return k + 1;
+    return (4L + (k - 8) % 4 + 1) << ((k - 8) / 4 + 1);
+}
+
+int run_level(int h) {
+    int k = 0;
+    while (k + 1 < kRunLevels && run_length(k + 1) <= h) ++k;
+    return k;
+}
+
+Prints chart_prints(const Shape& shape, double scale, int padding) {
+    Extents e = extents(shape, scale);
+    const int w = e.width, h = e.height;
+    std::vector<int>&column_low = e.column_low, &column_high = e.column_high, &row_low = e.row_low,
+    &row_high = e.row_high;
+    // Extents of the turned grids' columns: 1 turn, column h-1-y holds row y's
+    // x; 2 turns, column w-1-x holds rows h-1-y of column x; 3 turns, column y
+    // holds rows w-1-x of row y.
+    std::vector<int> low1(h), high1(h), low2(w), high2(w), low3(h), high3(h);
+    for (int c = 0; c < h; ++c) {
+        const int y = h - 1 - c;
+        low1[c] = row_low[y], high1[c] = row_high[y];
+        const bool empty = row_high[c] < 0;
+        low3[c] = empty ? INT_MAX : w - 1 - row_high[c], high3[c] = empty ? -1 : w - 1 - row_low[c];
+    }
+    for (int c = 0; c < w; ++c) {
+        const int x = w - 1 - c;
+        const bool empty = column_high[x] < 0;
+        low2[c] = empty ? INT_MAX : h - 1 - column_high[x], high2[c] = empty ? -1 : h - 1 - column_low[x];
+    }
+    Prints p;
+    p.grid_width = w;
+    p.grid_height = h;
+    p.turns[0] = footprint(column_low, column_high, padding);
+    p.turns[1] = footprint(low1, high1, padding);
+    p.turns[2] = footprint(low2, high2, padding);
+    p.turns[3] = footprint(low3, high3, padding);
+    return p;
+}
+
+}  // namespace cpc::bake
