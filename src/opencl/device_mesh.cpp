@@ -7,6 +7,8 @@
 #include <limits>
 #include <utility>
 
+#include "util/parallel.hpp"
+
 namespace cpc::ocl {
 namespace {
 
@@ -23,6 +25,60 @@ uint64_t morton(double x, double y, double z) {
     };
     auto q = [](double t) { return uint64_t(std::clamp(t, 0.0, 1.0) * 2097151.0); };
     return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
+}
+
+// A vector of n T on huge pages: the upload's temporaries otherwise fault in a small page each
+// 4 KiB (a third of the upload's time at 655k).
+template <class T>
+std::vector<T> huge_vector(size_t n) {
+    std::vector<T> v;
+    reserve_huge(v, n);
+    v.resize(n);
+    return v;
+}
+
+// Vertices per chunk of the upload's parallel loops.
+constexpr size_t kChunk = 16384;
+
+// Runs body(begin, end) over [0, n) in chunks on the machine's threads; each chunk writes its
+// own range, so the result does not depend on which thread runs which.
+template <class Body>
+void parallel_ranges(size_t n, const Body& body) {
+    run_chunks((n + kChunk - 1) / kChunk, resolve_threads(0), nullptr, [&]() {
+        return [&](size_t c) { body(c * kChunk, std::min(n, (c + 1) * kChunk)); };
+    });
+}
+
+// The vertices along a Morton curve (positions from `low`, scaled by 1 / extent), equal codes in
+// input order: the order of sorting (code, index) pairs, as buckets by the codes' top bits
+// (a stable counting pass), each sorted on its own in cache, in parallel.
+std::vector<uint32_t> morton_order(const double* positions, uint32_t n, const double* low, double extent) {
+    constexpr int kTop = 11, kShift = 63 - kTop;
+    struct Keyed {
+        uint64_t code;
+        uint32_t index;
+        bool operator<(const Keyed& o) const { return code != o.code ? code < o.code : index < o.index; }
+    };
+    std::vector<Keyed> a = huge_vector<Keyed>(n), b = huge_vector<Keyed>(n);
+    parallel_ranges(n, [&](size_t begin, size_t end) {
+        for (size_t v = begin; v < end; ++v) {
+            const double* p = positions + 3 * v;
+            a[v] = {morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent), uint32_t(v)};
+        }
+    });
+    std::vector<size_t> start((size_t(1) << kTop) + 1, 0);
+    for (const Keyed& e : a) ++start[(e.code >> kShift) + 1];
+    for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
+    std::vector<size_t> next(start.begin(), start.end() - 1);
+    for (const Keyed& e : a) b[next[e.code >> kShift]++] = e;
+    std::vector<uint32_t> order = huge_vector<uint32_t>(n);
+    run_chunks(start.size() - 1, resolve_threads(0), nullptr, [&]() {
+        return [&](size_t d) {
+            std::sort(b.begin() + start[d], b.begin() + start[d + 1]);
+            for (size_t i = start[d]; i < start[d + 1]; ++i) order[i] = b[i].index;
+        };
+    });
+    return order;
 }
 
 // The mesh's adjacency, renumbered, as the dense kernel's rows of kRow (neighbour, length
@@ -43,15 +99,21 @@ size_t dense_rows_words(const uint32_t* offsets, size_t n) {
 }
 
 // Writes the rows (dense_rows_words words) of the internal vertices to `rows`, straight from
-// the mesh's own CSR (input order; `internal` renumbers).
+// the mesh's own CSR (input order; `internal` renumbers), in parallel chunks: each long row's
+// rest goes where the rows before it in internal order leave off.
 void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<uint32_t>& internal, uint32_t* rows) {
     const size_t n = dm.n;
+    std::vector<size_t> rests((n + kChunk - 1) / kChunk + 1, n * kRow);  // where each chunk's first rest goes, in edges
+    for (size_t v = 0; v < n; ++v) {
+        const uint32_t u = dm.input_index[v], degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
+        if (degree > kRow) rests[v / kChunk + 1] += 1 + degree - (kRow - 1);
+    }
+    for (size_t c = 1; c < rests.size(); ++c) rests[c] += rests[c - 1] - n * kRow;
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
     std::memcpy(&nan_bits, &nan, sizeof nan);
-    size_t rest = n * kRow;  // where the next long row's rest goes, in edges
-    auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
+    auto put = [rows](size_t slot, uint32_t to, uint32_t length_bits) {
         rows[2 * slot] = to;
         rows[2 * slot + 1] = length_bits;
     };
@@ -60,28 +122,49 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<ui
         std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
         put(slot, internal[mesh.neighbours[e]], bits);
     };
-    for (size_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
-        const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
-        for (uint32_t k = 0; k < kRow; ++k) {
-            if (k < in_row) edge(v * kRow + k, begin + k);
-            else put(v * kRow + k, uint32_t(v), inf_bits);
+    parallel_ranges(n, [&](size_t first, size_t end) {
+        size_t rest = rests[first / kChunk];  // where the next long row's rest goes, in edges
+        for (size_t v = first; v < end; ++v) {
+            const uint32_t u = dm.input_index[v];
+            const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
+            const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
+            for (uint32_t k = 0; k < kRow; ++k) {
+                if (k < in_row) edge(v * kRow + k, begin + k);
+                else put(v * kRow + k, uint32_t(v), inf_bits);
+            }
+            if (degree > kRow) {
+                put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
+                put(rest, degree - in_row, 0);
+                for (uint32_t k = in_row; k < degree; ++k) edge(++rest, begin + k);
+                ++rest;
+            }
         }
-        if (degree > kRow) {
-            put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
-            put(rest, degree - in_row, 0);
-            for (uint32_t k = in_row; k < degree; ++k) edge(++rest, begin + k);
-            ++rest;
-        }
-    }
+    });
 }
 
 // input vertex -> internal vertex
 std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
-    std::vector<uint32_t> internal(dm.n);
+    std::vector<uint32_t> internal = huge_vector<uint32_t>(dm.n);
     for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_index[v]] = v;
     return internal;
+}
+
+// A per-vertex CSR of the mesh (`offsets`, input order) renumbered: writes its offsets in the
+// internal order to `out`, then calls f(i, o) for each entry i of each vertex's run
+// and its place o in the new CSR, in parallel.
+template <class F>
+void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, uint32_t* out, const F& f) {
+    out[0] = 0;
+    for (uint32_t v = 0; v < dm.n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        out[v + 1] = out[v] + (offsets[u + 1] - offsets[u]);
+    }
+    parallel_ranges(dm.n, [&](size_t begin, size_t end) {
+        for (size_t v = begin; v < end; ++v) {
+            const uint32_t u = dm.input_index[v];
+            for (uint32_t i = offsets[u], o = out[v]; i < offsets[u + 1]; ++i, ++o) f(i, o);
+        }
+    });
 }
 
 }  // namespace
@@ -95,24 +178,20 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                     rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-    // (code, index) pairs sort contiguously; equal codes keep the input order.
-    std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
-    for (uint32_t v = 0; v < n; ++v)
-        keyed[v] = {morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
-                           (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
-                           (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent),
-                    v};
-    std::sort(keyed.begin(), keyed.end());
-    dm.input_index.resize(n);
-    for (uint32_t v = 0; v < n; ++v) dm.input_index[v] = keyed[v].second;
-    std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
-    Filling<double> areas(memory, n);
-    uint32_t used = 0;
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-        used += mesh.used[u];
-    }
+    dm.input_index = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
+    // Each vertex's values gathered along the curve, in parallel.
+    Filling<double> areas(memory, n), positions(memory, 3 * size_t(n));
+    Filling<uint32_t> input_index(memory, n), vertex_keys(memory, n);
+    parallel_ranges(n, [&](size_t begin, size_t end) {
+        for (size_t v = begin; v < end; ++v) {
+            const uint32_t u = dm.input_index[v];
+            areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
+            for (int k = 0; k < 3; ++k) positions[3 * v + k] = mesh.positions[3 * size_t(u) + k];
+            input_index[v] = u;
+            vertex_keys[v] = mesh.vertex_key(u);
+        }
+    });
+    const size_t used = size_t(std::count(mesh.used.begin(), mesh.used.end(), uint8_t(1)));
     dm.areas = areas.done();
     float longest = 0;
     for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
@@ -127,15 +206,9 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     dm.near_far_delta = mean_edge > 0 ? std::max(float(delta_edges * mean_edge), std::numeric_limits<float>::min())
                                       : std::numeric_limits<float>::infinity();
     dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
-    Filling<double> positions(memory, 3 * size_t(n));
-    for (uint32_t v = 0; v < n; ++v)
-        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(dm.input_index[v]) + k];
     dm.positions = positions.done();
     dm.t = uint32_t(mesh.triangle_areas.size());
-    dm.input_index_buffer =
-        memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
-    Filling<uint32_t> vertex_keys(memory, n);
-    for (uint32_t v = 0; v < n; ++v) vertex_keys[v] = mesh.vertex_key(dm.input_index[v]);
+    dm.input_index_buffer = input_index.done();
     dm.vertex_keys = vertex_keys.done();
     return dm;
 }
@@ -144,16 +217,10 @@ void upload_csr(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm
     const uint32_t n = dm.n;
     const std::vector<uint32_t> internal = internal_index(dm);
     Filling<uint32_t> offsets(memory, size_t(n) + 1), adjacency(memory, 2 * mesh.neighbours.size());
-    offsets[0] = 0;
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        uint32_t o = offsets[v];
-        for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
-            adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
-            std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
-        }
-        offsets[v + 1] = o;
-    }
+    renumber_runs(mesh.row_offsets, dm, offsets.data(), [&](uint32_t e, uint32_t o) {
+        adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
+        std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
+    });
     dm.row_offsets = offsets.done();
     dm.adjacency = adjacency.done();
 }
@@ -165,18 +232,12 @@ void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh
     Filling<uint32_t> corner_offsets(memory, size_t(n) + 1), corner_pairs(memory, mesh.corner_pairs.size());
     Filling<float> corner_angles(memory, mesh.corner_angles.size());  // 4 per corner, then a fan per vertex
     const size_t corners = mesh.corner_pairs.size() / 2;
-    corner_offsets[0] = 0;
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        uint32_t o = corner_offsets[v];
-        for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c, ++o) {
-            corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
-            corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
-            for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
-        }
-        corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + u];
-        corner_offsets[v + 1] = o;
-    }
+    renumber_runs(mesh.corner_offsets, dm, corner_offsets.data(), [&](uint32_t c, uint32_t o) {
+        corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
+        corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
+        for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
+    });
+    for (uint32_t v = 0; v < n; ++v) corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + dm.input_index[v]];
     dm.corner_offsets = corner_offsets.done();
     dm.corner_pairs = corner_pairs.done();
     dm.corner_angles = corner_angles.done();
@@ -186,7 +247,9 @@ void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMe
     const uint32_t n = dm.n;
     const std::vector<uint32_t> internal = internal_index(dm);
     Filling<uint32_t> triangles(memory, mesh.triangles.size());  // with internal vertex ids
-    for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
+    parallel_ranges(mesh.triangles.size(), [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) triangles[i] = internal[mesh.triangles[i]];
+    });
     dm.triangle_areas = memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
                                       const_cast<double*>(mesh.triangle_areas.data()));
     // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
@@ -201,7 +264,9 @@ void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMe
     dm.triangle_order_buffer =
         memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
     Filling<uint32_t> triangle_keys(memory, dm.t);
-    for (uint32_t t = 0; t < dm.t; ++t) triangle_keys[t] = mesh.triangle_key(t);
+    parallel_ranges(dm.t, [&](size_t begin, size_t end) {
+        for (size_t t = begin; t < end; ++t) triangle_keys[t] = mesh.triangle_key(uint32_t(t));
+    });
     dm.triangle_keys = triangle_keys.done();
 }
 
