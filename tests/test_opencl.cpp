@@ -44,19 +44,18 @@ cpc::Cascade cascade_for(const cpc::MeshData& m, cpc::LawKind law, cpc::PatternK
 }
 
 // Fans side by side: hubs of 8, 9 and 24 neighbours (more than a row of the dense kernel's
-// adjacency holds), each in rings of slightly jittered vertices; `copies` rows of them.
-cpc::MeshData fans(uint32_t copies = 1) {
+// adjacency holds), each in rings of slightly jittered vertices.
+cpc::MeshData fans() {
     std::vector<double> p;
     std::vector<uint32_t> t;
     const uint32_t segments[] = {8, 9, 24}, rings = 6;
-    for (uint32_t f = 0; f < 3 * copies; ++f) {
-        const uint32_t s = segments[f % 3], hub = uint32_t(p.size() / 3);
-        const double x = 15.0 * (f % 3), y = 15.0 * (f / 3);
-        p.insert(p.end(), {x, y, 0});
+    for (int f = 0; f < 3; ++f) {
+        const uint32_t s = segments[f], hub = uint32_t(p.size() / 3);
+        p.insert(p.end(), {15.0 * f, 0, 0});
         for (uint32_t i = 1; i <= rings; ++i)
             for (uint32_t j = 0; j < s; ++j) {
                 const double a = 6.283185307179586 * (j + 0.13 * (i % 3)) / s, rad = i * (1 + 0.05 * ((i * j) % 3));
-                p.insert(p.end(), {x + rad * std::cos(a), y + rad * std::sin(a), 0.1 * ((i + j) % 2)});
+                p.insert(p.end(), {15.0 * f + rad * std::cos(a), rad * std::sin(a), 0.1 * ((i + j) % 2)});
             }
         auto at = [&](uint32_t i, uint32_t j) { return hub + 1 + (i - 1) * s + j % s; };
         for (uint32_t j = 0; j < s; ++j) t.insert(t.end(), {hub, at(1, j), at(1, j + 1)});
@@ -151,29 +150,6 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
             CHECK(std::string(got_tables.engine) == "opencl");
             CHECK(std::string(got_groups.engine) == "opencl");
         }
-    }
-}
-
-TEST_CASE("a mesh uploaded in many parallel chunks, long rows in each, gives the reference texture bit for bit",
-          "[opencl]") {
-    REQUIRE_DEVICE();
-    const cpc::MeshData m = fans(160);  // 39,840 vertices: the upload's loops run in three chunks or more
-    REQUIRE(m.vertex_count() > 2 * 16384);
-    const auto reference = cpc::make_reference_engine(2);
-    const auto dense = cpc::make_opencl_engine(-1);
-    cpc::OpenCLTuning tables;
-    tables.force_tables = true;
-    const auto table = cpc::make_opencl_engine(-1, tables);
-    for (int metric = 0; metric < 3; ++metric) {  // rows, corners and CSR
-        cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 7 + metric);
-        c.L = 6 * m.report.mean_edge_length;
-        c.metric = metric;
-        c.surface_centres = metric == 1;  // the triangles too
-        INFO("metric " << metric);
-        const cpc::FieldData want = reference->synthesise(m, c, nullptr);
-        REQUIRE(want.vertex_updates > 0);
-        CHECK(dense->synthesise(m, c, nullptr).log_q == want.log_q);
-        CHECK(table->synthesise(m, c, nullptr).log_q == want.log_q);
     }
 }
 

@@ -5,9 +5,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <utility>
-
-#include "util/parallel.hpp"
 
 namespace cpc::ocl {
 namespace {
@@ -37,21 +36,10 @@ std::vector<T> huge_vector(size_t n) {
     return v;
 }
 
-// Vertices per chunk of the upload's parallel loops.
-constexpr size_t kChunk = 16384;
-
-// Runs body(begin, end) over [0, n) in chunks on the machine's threads; each chunk writes its
-// own range, so the result does not depend on which thread runs which.
-template <class Body>
-void parallel_ranges(size_t n, const Body& body) {
-    run_chunks((n + kChunk - 1) / kChunk, resolve_threads(0), nullptr, [&]() {
-        return [&](size_t c) { body(c * kChunk, std::min(n, (c + 1) * kChunk)); };
-    });
-}
-
 // The vertices along a Morton curve (positions from `low`, scaled by 1 / extent), equal codes in
 // input order: the order of sorting (code, index) pairs, as buckets by the codes' top bits
-// (a stable counting pass), each sorted on its own in cache, in parallel.
+// (a stable counting pass), each sorted on its own in cache (at 655k, with the temporaries on
+// huge pages, 0.05 s instead of 0.08 s of CPU for the whole upload_mesh).
 std::vector<uint32_t> morton_order(const double* positions, uint32_t n, const double* low, double extent) {
     constexpr int kTop = 11, kShift = 63 - kTop;
     struct Keyed {
@@ -60,24 +48,18 @@ std::vector<uint32_t> morton_order(const double* positions, uint32_t n, const do
         bool operator<(const Keyed& o) const { return code != o.code ? code < o.code : index < o.index; }
     };
     std::vector<Keyed> a = huge_vector<Keyed>(n), b = huge_vector<Keyed>(n);
-    parallel_ranges(n, [&](size_t begin, size_t end) {
-        for (size_t v = begin; v < end; ++v) {
-            const double* p = positions + 3 * v;
-            a[v] = {morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent), uint32_t(v)};
-        }
-    });
+    for (uint32_t v = 0; v < n; ++v) {
+        const double* p = positions + 3 * size_t(v);
+        a[v] = {morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent), v};
+    }
     std::vector<size_t> start((size_t(1) << kTop) + 1, 0);
     for (const Keyed& e : a) ++start[(e.code >> kShift) + 1];
     for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
     std::vector<size_t> next(start.begin(), start.end() - 1);
     for (const Keyed& e : a) b[next[e.code >> kShift]++] = e;
     std::vector<uint32_t> order = huge_vector<uint32_t>(n);
-    run_chunks(start.size() - 1, resolve_threads(0), nullptr, [&]() {
-        return [&](size_t d) {
-            std::sort(b.begin() + start[d], b.begin() + start[d + 1]);
-            for (size_t i = start[d]; i < start[d + 1]; ++i) order[i] = b[i].index;
-        };
-    });
+    for (size_t d = 0; d + 1 < start.size(); ++d) std::sort(b.begin() + start[d], b.begin() + start[d + 1]);
+    for (uint32_t v = 0; v < n; ++v) order[v] = b[v].index;
     return order;
 }
 
@@ -99,21 +81,15 @@ size_t dense_rows_words(const uint32_t* offsets, size_t n) {
 }
 
 // Writes the rows (dense_rows_words words) of the internal vertices to `rows`, straight from
-// the mesh's own CSR (input order; `internal` renumbers), in parallel chunks: each long row's
-// rest goes where the rows before it in internal order leave off.
+// the mesh's own CSR (input order; `internal` renumbers).
 void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<uint32_t>& internal, uint32_t* rows) {
     const size_t n = dm.n;
-    std::vector<size_t> rests((n + kChunk - 1) / kChunk + 1, n * kRow);  // where each chunk's first rest goes, in edges
-    for (size_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v], degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
-        if (degree > kRow) rests[v / kChunk + 1] += 1 + degree - (kRow - 1);
-    }
-    for (size_t c = 1; c < rests.size(); ++c) rests[c] += rests[c - 1] - n * kRow;
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
     std::memcpy(&nan_bits, &nan, sizeof nan);
-    auto put = [rows](size_t slot, uint32_t to, uint32_t length_bits) {
+    size_t rest = n * kRow;  // where the next long row's rest goes, in edges
+    auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
         rows[2 * slot] = to;
         rows[2 * slot + 1] = length_bits;
     };
@@ -122,24 +98,21 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<ui
         std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
         put(slot, internal[mesh.neighbours[e]], bits);
     };
-    parallel_ranges(n, [&](size_t first, size_t end) {
-        size_t rest = rests[first / kChunk];  // where the next long row's rest goes, in edges
-        for (size_t v = first; v < end; ++v) {
-            const uint32_t u = dm.input_index[v];
-            const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
-            const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
-            for (uint32_t k = 0; k < kRow; ++k) {
-                if (k < in_row) edge(v * kRow + k, begin + k);
-                else put(v * kRow + k, uint32_t(v), inf_bits);
-            }
-            if (degree > kRow) {
-                put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
-                put(rest, degree - in_row, 0);
-                for (uint32_t k = in_row; k < degree; ++k) edge(++rest, begin + k);
-                ++rest;
-            }
+    for (size_t v = 0; v < n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
+        const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
+        for (uint32_t k = 0; k < kRow; ++k) {
+            if (k < in_row) edge(v * kRow + k, begin + k);
+            else put(v * kRow + k, uint32_t(v), inf_bits);
         }
-    });
+        if (degree > kRow) {
+            put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
+            put(rest, degree - in_row, 0);
+            for (uint32_t k = in_row; k < degree; ++k) edge(++rest, begin + k);
+            ++rest;
+        }
+    }
 }
 
 // input vertex -> internal vertex
@@ -151,7 +124,7 @@ std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
 
 // A per-vertex CSR of the mesh (`offsets`, input order) renumbered: writes its offsets in the
 // internal order to `out`, then calls f(i, o) for each entry i of each vertex's run
-// and its place o in the new CSR, in parallel.
+// and its place o in the new CSR.
 template <class F>
 void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, uint32_t* out, const F& f) {
     out[0] = 0;
@@ -159,12 +132,10 @@ void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, u
         const uint32_t u = dm.input_index[v];
         out[v + 1] = out[v] + (offsets[u + 1] - offsets[u]);
     }
-    parallel_ranges(dm.n, [&](size_t begin, size_t end) {
-        for (size_t v = begin; v < end; ++v) {
-            const uint32_t u = dm.input_index[v];
-            for (uint32_t i = offsets[u], o = out[v]; i < offsets[u + 1]; ++i, ++o) f(i, o);
-        }
-    });
+    for (uint32_t v = 0; v < dm.n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        for (uint32_t i = offsets[u], o = out[v]; i < offsets[u + 1]; ++i, ++o) f(i, o);
+    }
 }
 
 }  // namespace
@@ -179,19 +150,17 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                     rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
     dm.input_index = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
-    // Each vertex's values gathered along the curve, in parallel.
+    // Each vertex's values gathered along the curve, in one pass.
     Filling<double> areas(memory, n), positions(memory, 3 * size_t(n));
     Filling<uint32_t> input_index(memory, n), vertex_keys(memory, n);
-    parallel_ranges(n, [&](size_t begin, size_t end) {
-        for (size_t v = begin; v < end; ++v) {
-            const uint32_t u = dm.input_index[v];
-            areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-            for (int k = 0; k < 3; ++k) positions[3 * v + k] = mesh.positions[3 * size_t(u) + k];
-            input_index[v] = u;
-            vertex_keys[v] = mesh.vertex_key(u);
-        }
-    });
-    const size_t used = size_t(std::count(mesh.used.begin(), mesh.used.end(), uint8_t(1)));
+    for (uint32_t v = 0; v < n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
+        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
+        input_index[v] = u;
+        vertex_keys[v] = mesh.vertex_key(u);
+    }
+    const size_t used = std::accumulate(mesh.used.begin(), mesh.used.end(), size_t(0));
     dm.areas = areas.done();
     float longest = 0;
     for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
@@ -247,9 +216,7 @@ void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMe
     const uint32_t n = dm.n;
     const std::vector<uint32_t> internal = internal_index(dm);
     Filling<uint32_t> triangles(memory, mesh.triangles.size());  // with internal vertex ids
-    parallel_ranges(mesh.triangles.size(), [&](size_t begin, size_t end) {
-        for (size_t i = begin; i < end; ++i) triangles[i] = internal[mesh.triangles[i]];
-    });
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
     dm.triangle_areas = memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
                                       const_cast<double*>(mesh.triangle_areas.data()));
     // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
@@ -264,9 +231,7 @@ void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMe
     dm.triangle_order_buffer =
         memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
     Filling<uint32_t> triangle_keys(memory, dm.t);
-    parallel_ranges(dm.t, [&](size_t begin, size_t end) {
-        for (size_t t = begin; t < end; ++t) triangle_keys[t] = mesh.triangle_key(uint32_t(t));
-    });
+    for (uint32_t t = 0; t < dm.t; ++t) triangle_keys[t] = mesh.triangle_key(t);
     dm.triangle_keys = triangle_keys.done();
 }
 
