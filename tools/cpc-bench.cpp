@@ -179,6 +179,7 @@ struct Timing {
     double warm_seconds = 1e300;  // its cpc_field_synthesize, wall clock
     double first_seconds = 0;     // the first cpc_field_synthesize on a fresh context, wall clock
     double first_upload = 0, context_seconds = 0, peak_mib = 0;
+    double first_sampling = 0, first_fronts = 0;  // the first call's other parts: where it pays for fresh memory
 };
 
 double timed_synthesis(cpc_context ctx, cpc_mesh mesh, const cpc_params& p, cpc_field_report& report, double& peak) {
@@ -202,6 +203,8 @@ Timing time_engine(const EngineSpec& e, cpc_mesh mesh, const cpc_params& p, int 
     cpc_field_report first;
     t.first_seconds = timed_synthesis(ctx, mesh, p, first, t.peak_mib);
     t.first_upload = first.seconds_upload;
+    t.first_sampling = first.seconds_sampling;
+    t.first_fronts = first.seconds_fronts;
     for (int r = 0; r < repeat; ++r) {
         cpc_field_report rep;
         const double s = timed_synthesis(ctx, mesh, p, rep, t.peak_mib);
@@ -222,6 +225,8 @@ nlohmann::json timing_json(const Timing& t, const LoadedMesh& m) {
               {"context", t.context_seconds},
               {"upload", rep.seconds_upload},
               {"first_upload", t.first_upload},
+              {"first_sampling", t.first_sampling},
+              {"first_fronts", t.first_fronts},
               {"sampling", rep.seconds_sampling},
               {"fronts", rep.seconds_fronts},
               {"readback", rep.seconds_readback}}},
