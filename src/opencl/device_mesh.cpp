@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <utility>
 
 #include "util/kernel_code.hpp"
@@ -25,6 +26,43 @@ uint64_t morton(double x, double y, double z) {
     };
     auto q = [](double t) { return uint64_t(std::clamp(t, 0.0, 1.0) * 2097151.0); };
     return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
+}
+
+// A vector of n T on huge pages: the upload's temporaries otherwise fault in a small page each
+// 4 KiB (a third of the upload's time at 655k).
+template <class T>
+std::vector<T> huge_vector(size_t n) {
+    std::vector<T> v;
+    reserve_huge(v, n);
+    v.resize(n);
+    return v;
+}
+
+// The vertices along a Morton curve (positions from `low`, scaled by 1 / extent), equal codes in
+// input order: the order of sorting (code, index) pairs, as buckets by the codes' top bits
+// (a stable counting pass), each sorted on its own in cache (at 655k, with the temporaries on
+// huge pages, 0.05 s instead of 0.08 s of CPU for the whole upload_mesh).
+std::vector<uint32_t> morton_order(const double* positions, uint32_t n, const double* low, double extent) {
+    constexpr int kTop = 11, kShift = 63 - kTop;
+    struct Keyed {
+        uint64_t code;
+        uint32_t index;
+        bool operator<(const Keyed& o) const { return code != o.code ? code < o.code : index < o.index; }
+    };
+    std::vector<Keyed> a = huge_vector<Keyed>(n), b = huge_vector<Keyed>(n);
+    for (uint32_t v = 0; v < n; ++v) {
+        const double* p = positions + 3 * size_t(v);
+        a[v] = {morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent), v};
+    }
+    std::vector<size_t> start((size_t(1) << kTop) + 1, 0);
+    for (const Keyed& e : a) ++start[(e.code >> kShift) + 1];
+    for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
+    std::vector<size_t> next(start.begin(), start.end() - 1);
+    for (const Keyed& e : a) b[next[e.code >> kShift]++] = e;
+    std::vector<uint32_t> order = huge_vector<uint32_t>(n);
+    for (size_t d = 0; d + 1 < start.size(); ++d) std::sort(b.begin() + start[d], b.begin() + start[d + 1]);
+    for (uint32_t v = 0; v < n; ++v) order[v] = b[v].index;
+    return order;
 }
 
 // The mesh's adjacency, renumbered, as the dense kernel's rows of kRow (neighbour, length
@@ -81,9 +119,25 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<ui
 
 // input vertex -> internal vertex
 std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
-    std::vector<uint32_t> internal(dm.n);
+    std::vector<uint32_t> internal = huge_vector<uint32_t>(dm.n);
     for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_index[v]] = v;
     return internal;
+}
+
+// A per-vertex CSR of the mesh (`offsets`, input order) renumbered: writes its offsets in the
+// internal order to `out`, then calls f(i, o) for each entry i of each vertex's run
+// and its place o in the new CSR.
+template <class F>
+void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, uint32_t* out, const F& f) {
+    out[0] = 0;
+    for (uint32_t v = 0; v < dm.n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        out[v + 1] = out[v] + (offsets[u + 1] - offsets[u]);
+    }
+    for (uint32_t v = 0; v < dm.n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        for (uint32_t i = offsets[u], o = out[v]; i < offsets[u + 1]; ++i, ++o) f(i, o);
+    }
 }
 
 }  // namespace
@@ -97,24 +151,18 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                     rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-    // (code, index) pairs sort contiguously; equal codes keep the input order.
-    std::vector<std::pair<uint64_t, uint32_t>> keyed(n);
-    for (uint32_t v = 0; v < n; ++v)
-        keyed[v] = {morton((mesh.positions[3 * v] - rep.bbox_min[0]) / extent,
-                           (mesh.positions[3 * v + 1] - rep.bbox_min[1]) / extent,
-                           (mesh.positions[3 * v + 2] - rep.bbox_min[2]) / extent),
-                    v};
-    std::sort(keyed.begin(), keyed.end());
-    dm.input_index.resize(n);
-    for (uint32_t v = 0; v < n; ++v) dm.input_index[v] = keyed[v].second;
-    std::vector<std::pair<uint64_t, uint32_t>>().swap(keyed);
-    Filling<double> areas(memory, n);
-    uint32_t used = 0;
+    dm.input_index = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
+    // Each vertex's values gathered along the curve, in one pass.
+    Filling<double> areas(memory, n), positions(memory, 3 * size_t(n));
+    Filling<uint32_t> input_index(memory, n), vertex_keys(memory, n);
     for (uint32_t v = 0; v < n; ++v) {
         const uint32_t u = dm.input_index[v];
         areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-        used += mesh.used[u];
+        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
+        input_index[v] = u;
+        vertex_keys[v] = mesh.vertex_key(u);
     }
+    const size_t used = std::accumulate(mesh.used.begin(), mesh.used.end(), size_t(0));
     dm.areas = areas.done();
     float longest = 0;
     for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
@@ -130,15 +178,9 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
                                       : std::numeric_limits<float>::infinity();
     dm.fmm_delta = kc::cpc_fmm_delta(mesh.whole_report().mean_edge_length);
     dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
-    Filling<double> positions(memory, 3 * size_t(n));
-    for (uint32_t v = 0; v < n; ++v)
-        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(dm.input_index[v]) + k];
     dm.positions = positions.done();
     dm.t = uint32_t(mesh.triangle_areas.size());
-    dm.input_index_buffer =
-        memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * n, dm.input_index.data());
-    Filling<uint32_t> vertex_keys(memory, n);
-    for (uint32_t v = 0; v < n; ++v) vertex_keys[v] = mesh.vertex_key(dm.input_index[v]);
+    dm.input_index_buffer = input_index.done();
     dm.vertex_keys = vertex_keys.done();
     return dm;
 }
@@ -147,16 +189,10 @@ void upload_csr(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm
     const uint32_t n = dm.n;
     const std::vector<uint32_t> internal = internal_index(dm);
     Filling<uint32_t> offsets(memory, size_t(n) + 1), adjacency(memory, 2 * mesh.neighbours.size());
-    offsets[0] = 0;
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        uint32_t o = offsets[v];
-        for (uint32_t e = mesh.row_offsets[u]; e < mesh.row_offsets[u + 1]; ++e, ++o) {
-            adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
-            std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
-        }
-        offsets[v + 1] = o;
-    }
+    renumber_runs(mesh.row_offsets, dm, offsets.data(), [&](uint32_t e, uint32_t o) {
+        adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
+        std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
+    });
     dm.row_offsets = offsets.done();
     dm.adjacency = adjacency.done();
 }
@@ -168,18 +204,12 @@ void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh
     Filling<uint32_t> corner_offsets(memory, size_t(n) + 1), corner_pairs(memory, mesh.corner_pairs.size());
     Filling<float> corner_angles(memory, mesh.corner_angles.size());  // 4 per corner, then a fan per vertex
     const size_t corners = mesh.corner_pairs.size() / 2;
-    corner_offsets[0] = 0;
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        uint32_t o = corner_offsets[v];
-        for (uint32_t c = mesh.corner_offsets[u]; c < mesh.corner_offsets[u + 1]; ++c, ++o) {
-            corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
-            corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
-            for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
-        }
-        corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + u];
-        corner_offsets[v + 1] = o;
-    }
+    renumber_runs(mesh.corner_offsets, dm, corner_offsets.data(), [&](uint32_t c, uint32_t o) {
+        corner_pairs[2 * size_t(o)] = internal[mesh.corner_pairs[2 * size_t(c)]];
+        corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
+        for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
+    });
+    for (uint32_t v = 0; v < n; ++v) corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + dm.input_index[v]];
     dm.corner_offsets = corner_offsets.done();
     dm.corner_pairs = corner_pairs.done();
     dm.corner_angles = corner_angles.done();
