@@ -288,7 +288,9 @@ Errors errors_against(const cpc::MeshData& m, cpc::MetricKind metric, const Exac
     Errors e;
     const double h = exact.h;
     const double* p = m.positions.data();
-    for (const auto& [s, known] : exact.from) {
+    for (const auto& from : exact.from) {
+        const auto s = from.first;
+        const auto& known = from.second; // named, not bound: lambdas capture it
         std::vector<float> graph(m.vertex_count(), INFINITY);
         cpc::BoundedFront(m, cpc::MetricKind::Graph).run(s, float(40 * h), [&](uint32_t v, float d) { graph[v] = d; });
         cpc::BoundedFront(m, metric).run(s, float(40 * h), [&](uint32_t v, float d) {

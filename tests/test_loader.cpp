@@ -97,9 +97,8 @@ std::string xyz_header(const std::string& format, int vertices) {
 
 // The unit square as four vertices, in the given format.
 void square_vertices(PlyBody& body) {
-    for (const double* v : {(const double[]){0, 0, 0}, (const double[]){1, 0, 0}, (const double[]){1, 1, 0},
-                            (const double[]){0, 1, 0}})
-        body.row({{"float", v[0]}, {"float", v[1]}, {"float", v[2]}});
+    static const double corners[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    for (const auto& v : corners) body.row({{"float", v[0]}, {"float", v[1]}, {"float", v[2]}});
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# Builds the libFuzzer targets with clang, AddressSanitizer and
-# UndefinedBehaviorSanitizer into ./build-fuzz, then for each target:
+# Builds the libFuzzer targets in the sanitized clang build (tools/asan-build.sh,
+# ./build-sanitize), then for each target:
 # 1. the gate: every input of the committed corpus (tests/fuzz/corpus: seeds and
 #    every input ever found) run once, the same inputs on any machine;
 # 2. exploration: a bounded run from that corpus (CPC_FUZZ_SECONDS each, default
@@ -10,13 +10,9 @@
 # Any crash, hang, leak or non-finite texture value fails.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$root/tools/setup.sh"
-build="${CPC_FUZZ_DIR:-$root/build-fuzz}"
-flags="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=all -fno-omit-frame-pointer -g"
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCPC_BUILD_TESTS=OFF \
-  -DCPC_BUILD_FUZZERS=ON -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
-  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
-cmake --build "$build" -j "$(nproc)" --target fuzz_mesh_load fuzz_mesh_create fuzz_synthesize fuzz_mesh_unpack -- --no-print-directory >/dev/null
+build="${CPC_SANITIZE_DIR:-$root/build-sanitize}"
+# The sanitized build tools/sanitize.sh made, when it ran first (as in CI): only the fuzzers are left to link.
+bash "$root/tools/asan-build.sh" fuzz_mesh_load fuzz_mesh_create fuzz_synthesize fuzz_mesh_unpack
 
 export ASAN_OPTIONS="detect_leaks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"

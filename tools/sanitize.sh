@@ -1,20 +1,15 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # The test suite built with AddressSanitizer (leaks included) and
-# UndefinedBehaviorSanitizer, into ./build-sanitize; any report fails.
+# UndefinedBehaviorSanitizer (tools/asan-build.sh, ./build-sanitize); any report fails.
 # The install and ABI checks run in the normal build only, and so do the MPI
 # runs: Open MPI keeps allocations to its exit that LeakSanitizer reports, and
 # the driver's own code is the library's, checked here through the API tests.  The oclgrind
 # tier too: the simulator is preloaded into the process, where AddressSanitizer must come first.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-bash "$root/tools/setup.sh"
 build="${CPC_SANITIZE_DIR:-$root/build-sanitize}"
-flags="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" \
-  -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
-cmake --build "$build" -j "$(nproc)" -- --no-print-directory >/dev/null
+bash "$root/tools/asan-build.sh"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"
 # Thread-local storage is not taken as a root of reachable memory: LeakSanitizer's
 # scan of the dynamic TLS of the kernel libraries PoCL loads and unloads crashes
