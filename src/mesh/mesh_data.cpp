@@ -90,31 +90,12 @@ void for_each_side(const uint32_t* v, F&& f) {
     }
 }
 
-}  // namespace
-
-MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
-                         std::vector<double> uvs, std::vector<double> corner_uvs) {
-    validate(positions, triangles, uvs, corner_uvs);
-    if (corner_uvs.empty() && !uvs.empty()) {
-        corner_uvs.resize(2 * triangles.size());
-        for (std::size_t c = 0; c < triangles.size(); ++c) {
-            corner_uvs[2 * c] = uvs[2 * triangles[c]];
-            corner_uvs[2 * c + 1] = uvs[2 * triangles[c] + 1];
-        }
-    }
-    static std::atomic<uint64_t> next_id{1};
-    MeshData m;
-    m.id = next_id++;
-    m.positions = std::move(positions);
-    m.triangles = std::move(triangles);
-    m.uvs = std::move(uvs);
-    m.corner_uvs = std::move(corner_uvs);
+// Vertex and triangle areas, degenerate triangles, and the undirected edges (a < b, sorted) with
+// the number of triangles on each.
+std::vector<UndirectedEdge> areas_and_edges(MeshData& m) {
     const std::size_t n = m.vertex_count();
     const std::size_t t = m.triangles.size() / 3;
     MeshReport& rep = m.report;
-    rep.vertices = n;
-    rep.triangles = t;
-
     m.vertex_areas.assign(n, 0.0);
     m.triangle_areas.assign(t, 0.0);
     m.used.assign(n, 0);
@@ -162,9 +143,16 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         fail(CPC_ERROR_INVALID_PARAMETER, "mesh has " + std::to_string(edges.size()) +
                                               " edges; at most 2,147,483,647 fit the adjacency");
 
+    return edges;
+}
+
+// The adjacency as CSR rows, each in ascending neighbour order, with the edges' lengths; the
+// report's edge counts and mean length; uf joins the ends of every edge.
+void build_rows(MeshData& m, const std::vector<UndirectedEdge>& edges, UnionFind& uf) {
+    const std::size_t n = m.vertex_count();
+    MeshReport& rep = m.report;
     std::vector<uint32_t> degree(n, 0);
     double length_sum = 0.0;
-    UnionFind uf(n);
     for (const UndirectedEdge& e : edges) {
         if (e.triangles == 1) ++rep.boundary_edges;
         if (e.triangles >= 3) ++rep.nonmanifold_edges;
@@ -203,6 +191,11 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
         }
     }
 
+}
+
+void build_corners(MeshData& m) {
+    const std::size_t n = m.vertex_count();
+    const std::size_t t = m.triangles.size() / 3;
     // Vertex -> incident triangles (three distinct corners), for the fronts across triangles: the
     // two other corners inline, so a front reads one contiguous run per vertex.
     m.corner_offsets.assign(n + 1, 0);
@@ -225,6 +218,12 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     }
     m.corner_angles = corner_angles(m.positions, m.corner_offsets, m.corner_pairs);
 
+}
+
+// Isolated vertices, components and the bounding box.
+void finish_report(MeshData& m, UnionFind& uf) {
+    const std::size_t n = m.vertex_count();
+    MeshReport& rep = m.report;
     bool first = true;
     for (std::size_t v = 0; v < n; ++v) {
         if (!m.used[v]) {
@@ -242,6 +241,38 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) d2 += (rep.bbox_max[k] - rep.bbox_min[k]) * (rep.bbox_max[k] - rep.bbox_min[k]);
     rep.bbox_diagonal = std::sqrt(d2);
+}
+
+}  // namespace
+
+MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
+                         std::vector<double> uvs, std::vector<double> corner_uvs) {
+    validate(positions, triangles, uvs, corner_uvs);
+    if (corner_uvs.empty() && !uvs.empty()) {
+        corner_uvs.resize(2 * triangles.size());
+        for (std::size_t c = 0; c < triangles.size(); ++c) {
+            corner_uvs[2 * c] = uvs[2 * triangles[c]];
+            corner_uvs[2 * c + 1] = uvs[2 * triangles[c] + 1];
+        }
+    }
+    static std::atomic<uint64_t> next_id{1};
+    MeshData m;
+    m.id = next_id++;
+    m.positions = std::move(positions);
+    m.triangles = std::move(triangles);
+    m.uvs = std::move(uvs);
+    m.corner_uvs = std::move(corner_uvs);
+    const std::size_t n = m.vertex_count();
+    const std::size_t t = m.triangles.size() / 3;
+    MeshReport& rep = m.report;
+    rep.vertices = n;
+    rep.triangles = t;
+
+    const std::vector<UndirectedEdge> edges = areas_and_edges(m);
+    UnionFind uf(n);
+    build_rows(m, edges, uf);
+    build_corners(m);
+    finish_report(m, uf);
     return m;
 }
 
