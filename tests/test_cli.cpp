@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -52,6 +53,13 @@ Run bake(const std::string& args, const std::string& dir, const std::string& env
     return r;
 }
 
+// stderr without its progress lines, which a phase that runs five seconds prints when stderr is no
+// terminal (a slow machine, a sanitized build): what is left is warnings and errors.
+std::string without_progress(const std::string& err) {
+    static const std::regex progress(R"(cpc-bake: [a-z ]+ [0-9]+% \([0-9]+ s\)\n)");
+    return std::regex_replace(err, progress, "");
+}
+
 std::size_t index_of(const cpc_test::Ply& ply, const std::string& name) {
     for (std::size_t i = 0; i < ply.vertex_properties.size(); ++i)
         if (ply.vertex_properties[i] == name) return i;
@@ -65,7 +73,7 @@ TEST_CASE("cpc-bake with no mesh writes the built-in torus into the current fold
     const std::string dir = cpc_test::temp_dir("cli");
     const Run r = bake("--seed 3", dir);
     REQUIRE(r.code == 0);
-    CHECK(r.err.empty());
+    CHECK(without_progress(r.err).empty());
     CHECK_THAT(r.out, Catch::Contains("wrote") && Catch::Contains("builtin-torus.cpc.ply"));
     CHECK_THAT(r.out, Catch::Contains("multipliers") && Catch::Contains("vertex updates"));
     const cpc_test::Ply ply = cpc_test::read_ply(dir + "/builtin-torus.cpc.ply");
