@@ -86,6 +86,11 @@ TEST_CASE("cpc_mesh_fit recovers c E[(ln W)^2], L and the law of one texture wit
     lognormal.sigma = 0.3;
     cpc_params logpoisson = plane_params(CPC_LAW_LOGPOISSON, 0.5, 10.0, 12);
     logpoisson.lp_lambda = 0.5, logpoisson.lp_beta = 0.45;
+    // L a small fraction of the plane: some 100 blocks 2L wide, as the fit needs (README).
+    for (cpc_params* p : {&lognormal, &logpoisson}) {
+        const double ratio = p->L / p->l;
+        p->L = 0.045, p->l = p->L / ratio;
+    }
     for (const cpc_params& p : {lognormal, logpoisson}) {
         const std::vector<double> lnq = synthesize(c.ctx, plane.mesh, p);
         cpc_fit_report r;

@@ -11,6 +11,7 @@ often the truth lies within 1.96 standard errors) and a plot of fitted
 against true values.
 
 Usage: tools/fit-recovery.py [--build DIR] [--out DIR] [--scan MESH] [--sets N] [--all-meshes] [--samples N]
+                             [--meshes plane,sphere,scan]
        tools/fit-recovery.py --summarise OUT/fit-recovery.jsonl   (the table and plot of a run's rows)
 """
 import argparse
@@ -108,8 +109,11 @@ def summarise(rows):
     es = sorted(rel(r, "c_mean_log_w_squared", r["p"]["s"]) for r in rows)
     eL = sorted(rel(r, "L", r["L"]) for r in rows)
     med = lambda x: x[len(x) // 2] if len(x) % 2 else (x[len(x) // 2 - 1] + x[len(x) // 2]) / 2
+    blocks = sorted(r["fit"]["blocks"] for r in rows)
+    se_s = sorted(r["fit"]["c_mean_log_w_squared"]["se"] / r["p"]["s"] for r in rows)
+    se_L = sorted(r["fit"]["L"]["se"] / r["L"] for r in rows)
     return {
-        "n": len(rows),
+        "n": len(rows), "blocks": med(blocks), "se_s": med(se_s), "se_L": med(se_L),
         "s_median": med(es), "s_worst": es[-1],
         "L_median": med(eL), "L_worst": eL[-1],
         "law": sum(r["fit"]["law"] == r["p"]["law"] for r in rows) / len(rows),
@@ -119,11 +123,14 @@ def summarise(rows):
 
 
 def table(groups):
-    lines = ["| mesh | sets | c E[(ln W)^2]: median / worst error | L: median / worst error | law right | "
-             "truth within 1.96 s.e.: c E[(ln W)^2] / L |", "|---|---|---|---|---|---|"]
+    lines = ["| mesh | sets | blocks 2L wide | c E[(ln W)^2]: median / worst error | L: median / worst error | "
+             "law right | s.e. / truth: c E[(ln W)^2] / L | truth within 1.96 s.e.: c E[(ln W)^2] / L |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, s in groups:
-        lines.append(f"| {name} | {s['n']} | {100 * s['s_median']:.1f}% / {100 * s['s_worst']:.1f}% | "
+        lines.append(f"| {name} | {s['n']} | {s['blocks']:.0f} | "
+                     f"{100 * s['s_median']:.1f}% / {100 * s['s_worst']:.1f}% | "
                      f"{100 * s['L_median']:.1f}% / {100 * s['L_worst']:.1f}% | {100 * s['law']:.0f}% | "
+                     f"{100 * s['se_s']:.0f}% / {100 * s['se_L']:.0f}% | "
                      f"{100 * s['s_cover']:.0f}% / {100 * s['L_cover']:.0f}% |")
     return "\n".join(lines)
 
@@ -161,6 +168,7 @@ def main():
     ap.add_argument("--sets", type=int, default=24)
     ap.add_argument("--all-meshes", action="store_true", help="every set on every mesh")
     ap.add_argument("--samples", type=int, default=1500, help="cpc-fit --samples (its default 1500)")
+    ap.add_argument("--meshes", default="plane,sphere,scan", help="which of plane, sphere, scan (comma-separated)")
     ap.add_argument("--summarise", metavar="JSONL", help="only the table and plot of the rows a run wrote")
     args = ap.parse_args()
     if args.summarise:
@@ -176,14 +184,17 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     with tempfile.TemporaryDirectory() as work:
         plane = os.path.join(work, "plane.obj")
-        write_plane(plane, 160)
-        meshes = [("plane", [plane], 0.06, math.sqrt(2)),
-                  ("sphere", ["--builtin", "icosphere", "--subdivisions", "5"], 0.22, 2 * math.sqrt(3))]
+        # L a small fraction of each surface, a few hundred blocks 2L wide (the standard errors fall
+        # like 1 / sqrt(blocks)), at some 9 (plane) and 6 (sphere, scan) mean edge lengths.
+        write_plane(plane, 256)
+        meshes = [("plane", [plane], 0.035, math.sqrt(2)),
+                  ("sphere", ["--builtin", "icosphere", "--subdivisions", "6"], 0.11, 2 * math.sqrt(3))]
         if os.path.exists(args.scan):
             info = run_json([os.path.join(args.build, "cpc-bake"), args.scan, "-o", os.path.join(work, "s.ply"),
                              "-q", "--json", "--L-frac", "0.05", "--c", "0.1"])
             diag = info["mesh"]["bbox_diagonal"]
-            meshes.append(("scan", [args.scan], 0.045 * diag, diag))
+            meshes.append(("scan", [args.scan], 0.03 * diag, diag))
+        meshes = [m for m in meshes if m[0] in args.meshes.split(",")]
         # Set by set, every mesh in turn, each row written as it comes: a run cut short still covers them all.
         with open(os.path.join(args.out, "fit-recovery.jsonl"), "w") as log:
             for i in sorted(range(len(sets)), key=lambda i: (i % 12, i // 12)):  # the two laws alternating

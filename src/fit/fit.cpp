@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 
 #include "fit/disk_covariance.hpp"
@@ -27,6 +28,7 @@ struct Part {
     std::vector<double> cov, weight, dist;         // per bin
     std::vector<double> ball;                      // sum of Q_r^q, at [order * radii + radius]
     double centres = 0;
+    std::array<long, 3> cell = {0, 0, 0};  // the block's place on the grid of blocks
 
     Part(std::size_t bins, std::size_t balls) : cov(bins), weight(bins), dist(bins), ball(balls) {}
     void add(const Part& o, double sign) {
@@ -128,7 +130,7 @@ std::vector<Part> block_parts(const MeshData& mesh, const std::vector<double>& x
         const std::array<long, 3> key = {long(std::floor((p[0] - lo[0]) / cell)), long(std::floor((p[1] - lo[1]) / cell)),
                                          long(std::floor((p[2] - lo[2]) / cell))};
         const auto it = index.emplace(key, parts.size()).first;
-        if (it->second == parts.size()) parts.emplace_back(bins, balls);
+        if (it->second == parts.size()) parts.emplace_back(bins, balls), parts.back().cell = key;
         Part& part = parts[block_of[v] = it->second];
         const double a = mesh.vertex_areas[v], e = x[v] - s.mean;
         part.w += a, part.s1 += a * e, part.s2 += a * e * e, part.s3 += a * e * e * e, part.sq += a * std::exp(e);
@@ -145,39 +147,65 @@ std::vector<Part> block_parts(const MeshData& mesh, const std::vector<double>& x
     return parts;
 }
 
-// Values of f on all blocks, standard errors by leaving each block out in turn.
+// Weight of the product of two blocks' deviations: a Bartlett window of width two blocks along each
+// axis (1 for the block itself, 1/2 per axis a neighbour steps), positive semi-definite like its 1D
+// factors.  A centre's sums reach vertices up to 4L away, two blocks: neighbouring blocks' leave-outs
+// move together, and the plain jackknife, which takes them as independent, counts too little.
+double neighbour_weight(const Part& a, const Part& b) {
+    double w = 1;
+    for (int k = 0; k < 3; ++k) {
+        const long step = std::labs(a.cell[k] - b.cell[k]);
+        if (step > 1) return 0;
+        w *= step ? 0.5 : 1.0;
+    }
+    return w;
+}
+
+// Values of f on all blocks, standard errors by leaving each block out in turn, the products of
+// neighbouring blocks' deviations counted with the Bartlett window above when `neighbours`.
 template <class F>
-std::vector<Value> jackknife(const std::vector<Part>& parts, const Part& total, F f) {
+std::vector<Value> jackknife(const std::vector<Part>& parts, const Part& total, F f, bool neighbours = true) {
     const std::vector<double> full = f(total);
     std::vector<Value> out(full.size());
     for (std::size_t i = 0; i < full.size(); ++i) out[i] = {full[i], NAN};
-    const std::size_t g = parts.size();
-    if (g < 2) return out;
+    if (parts.size() < 2) return out;
     std::vector<std::vector<double>> partial;
+    std::vector<const Part*> left_out;
     for (const Part& p : parts) {
         Part rest = total;
         rest.add(p, -1);
         if (rest.centres < 1) continue;
-        partial.push_back(f(rest));
+        partial.push_back(f(rest)), left_out.push_back(&p);
     }
+    const std::size_t g = partial.size();
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;  // neighbours, a < b
+    std::vector<double> pair_weight;
+    for (std::size_t a = 0; a < g && neighbours; ++a)
+        for (std::size_t b = a + 1; b < g; ++b)
+            if (const double w = neighbour_weight(*left_out[a], *left_out[b]); w > 0)
+                pairs.emplace_back(a, b), pair_weight.push_back(w);
+    std::vector<double> dev(g);
     for (std::size_t i = 0; i < full.size(); ++i) {
-        double mean = 0, var = 0;
+        double mean = 0;
         for (const auto& q : partial) mean += q[i];
-        mean /= double(partial.size());
-        for (const auto& q : partial) var += (q[i] - mean) * (q[i] - mean);
-        out[i].se = std::sqrt(var * double(partial.size() - 1) / double(partial.size()));
+        mean /= double(g);
+        double var = 0;
+        for (std::size_t a = 0; a < g; ++a) dev[a] = partial[a][i] - mean, var += dev[a] * dev[a];
+        for (std::size_t k = 0; k < pairs.size(); ++k) var += 2 * pair_weight[k] * dev[pairs[k].first] * dev[pairs[k].second];
+        out[i].se = std::sqrt(std::max(var, 0.0) * double(g - 1) / double(g));
     }
     return out;
 }
 
 // 1 / the block variance of each covariance point, 0 where it has none: the far bins, where few
 // large multipliers are shared, and the nearest, with few pairs, count for what they are worth.
+// Relative weights: the blocks taken as independent, whose variances are the less noisy.
 std::vector<double> point_weights(const std::vector<Part>& parts, const Part& total) {
     const std::vector<Value> points = jackknife(parts, total, [](const Part& p) {
         std::vector<double> d, y;
         covariance_points(p, d, y);
         return y;
-    });
+    }, false);
     std::vector<double> w(points.size(), 0.0);
     for (std::size_t i = 0; i < w.size(); ++i)
         if (points[i].se > 0 && std::isfinite(points[i].value)) w[i] = 1 / (points[i].se * points[i].se);
