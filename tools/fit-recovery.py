@@ -184,16 +184,17 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     with tempfile.TemporaryDirectory() as work:
         plane = os.path.join(work, "plane.obj")
-        # L a small fraction of each surface, a few hundred blocks 2L wide (the standard errors fall
-        # like 1 / sqrt(blocks)), at some 9 (plane) and 6 (sphere, scan) mean edge lengths.
+        # L a small fraction of each surface, some 500 blocks 2L wide (the standard errors fall like
+        # 1 / sqrt(blocks)), yet some 5 edges long (plane 5.6 cell sides, sphere 5.0 and scan 4.4
+        # mean edges: a pilot of the previous worst sets showed no discretisation bias).
         write_plane(plane, 256)
-        meshes = [("plane", [plane], 0.035, math.sqrt(2)),
-                  ("sphere", ["--builtin", "icosphere", "--subdivisions", "6"], 0.11, 2 * math.sqrt(3))]
+        meshes = [("plane", [plane], 0.022, math.sqrt(2)),
+                  ("sphere", ["--builtin", "icosphere", "--subdivisions", "6"], 0.095, 2 * math.sqrt(3))]
         if os.path.exists(args.scan):
             info = run_json([os.path.join(args.build, "cpc-bake"), args.scan, "-o", os.path.join(work, "s.ply"),
                              "-q", "--json", "--L-frac", "0.05", "--c", "0.1"])
             diag = info["mesh"]["bbox_diagonal"]
-            meshes.append(("scan", [args.scan], 0.03 * diag, diag))
+            meshes.append(("scan", [args.scan], 0.022 * diag, diag))
         meshes = [m for m in meshes if m[0] in args.meshes.split(",")]
         # Set by set, every mesh in turn, each row written as it comes: a run cut short still covers them all.
         with open(os.path.join(args.out, "fit-recovery.jsonl"), "w") as log:
