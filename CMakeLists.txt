@@ -230,7 +230,8 @@ if(CPC_BUILD_FUZZERS)
     # The library's objects linked in: clang puts the sanitizer runtimes in executables only.
     target_link_libraries(${target} PRIVATE cpc_core)
     target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
-    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+    # The sanitizer runtime linked in whole: libFuzzer pulls libstdc++ in ahead of a shared one.
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer -static-libsan)
   endforeach()
 endif()
 
