@@ -232,19 +232,37 @@ def test_ctrl_c_cancels_synthesis_and_bakes():
     assert len(calls) == 2
 
 
+def test_ctrl_c_in_the_last_progress_call_is_not_lost():
+    # A Ctrl-C that lands in the last call (fraction 1) still cancels: it is raised, and the
+    # binding releases whatever the call had made.
+    seen = []
+
+    def interrupt_at_the_end(fraction):
+        seen.append(fraction)
+        if fraction >= 1.0:
+            _thread.interrupt_main()
+            time.sleep(0.01)  # checks for signals: the KeyboardInterrupt is raised here, in the callback
+
+    with pytest.raises(KeyboardInterrupt):
+        cpc.synthesize(icosphere(4), progress=interrupt_at_the_end, **SMALL)
+    assert seen[-1] == 1.0
+
+
 def test_ctrl_c_without_a_callback_still_cancels():
     # The binding always passes a callback, so a pending KeyboardInterrupt stops the work.
     mesh = icosphere(6)
-    timer = threading.Timer(0.05, _thread.interrupt_main)
+    cpc.synthesize(icosphere(2), **SMALL)  # the context made (its engines measured) before any clock
+    start = time.monotonic()
+    cpc.synthesize(mesh, l=1.0, **SMALL)
+    full = time.monotonic() - start
+    timer = threading.Timer(full / 4, _thread.interrupt_main)
     timer.start()
     start = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
         cpc.synthesize(mesh, l=1.0, **SMALL)
     cancelled_after = time.monotonic() - start
     timer.join()
-    full = time.monotonic()
-    cpc.synthesize(mesh, l=1.0, **SMALL)
-    assert cancelled_after < time.monotonic() - full
+    assert cancelled_after < full
 
 
 def test_tqdm_bars_advance_to_their_total():

@@ -427,12 +427,14 @@ private:
     }
 
     // Launches of about 8M expected vertex updates (n pi c ln(L/l) on a plane), so progress is
-    // reported and a cancel is heard every 0.1 s or so.
+    // reported and a cancel is heard every 0.1 s or so; an fmm update costs some 20 graph ones, so
+    // its launches hold a thirty-second of that.  The texture is the same for any number of launches.
     uint32_t launch_count(const DeviceMesh& dm, const Cascade& cascade, uint32_t items) const {
         const double expected =
             double(dm.n) * 3.14159265358979 * cascade.c * std::log(std::max(cascade.L / cascade.l, 1.0));
-        return std::min(std::max<uint32_t>(items, 1),
-                        tuning_.launches ? tuning_.launches : uint32_t(std::clamp(expected / 8e6, 1.0, 64.0)));
+        const double per_launch = cascade.metric == int(MetricKind::Fmm) ? 2.5e5 : 8e6;
+        return std::min(std::max<uint32_t>(items, 1), tuning_.launches ? tuning_.launches
+                                                                       : uint32_t(std::clamp(expected / per_launch, 1.0, 64.0)));
     }
 
     // fmm and euclidean fronts on the table path (fronts_item_metric): workers with a whole mesh's

@@ -75,9 +75,13 @@ class _Progress:
         self.error = value
         return 1
 
-    def run(self, result, context):
-        """check(result), raising the callback's own exception first when it cancelled."""
-        if self.error is not None and result == lib.CPC_ERROR_CANCELLED:
+    def run(self, result, context, release):
+        """check(result), raising the callback's own exception first: when it cancelled, and also
+        when it came in the last call, after which the library had nothing left to stop (a Ctrl-C
+        is never lost).  `release` frees what the call made in that case."""
+        if self.error is not None:
+            if result == lib.CPC_SUCCESS:
+                release()
             raise self.error
         check(result, context)
 
@@ -409,7 +413,7 @@ def synthesize(mesh, context=None, progress=None, **params):
     p.progress = watch.c
     out = ffi.new("cpc_field*")
     ctx = _ctx(context)
-    watch.run(lib.cpc_field_synthesize(ctx, mesh._h, p, out), ctx)
+    watch.run(lib.cpc_field_synthesize(ctx, mesh._h, p, out), ctx, lambda: lib.cpc_field_destroy(out))
     del keep
     return Field(_owned("cpc_field", out[0], lib.cpc_field_destroy))
 
@@ -531,7 +535,7 @@ def bake(field, atlas, mode="vertex", context=None, progress=None):
     o.progress = watch.c
     out = ffi.new("cpc_image*")
     ctx = _ctx(context)
-    watch.run(lib.cpc_image_bake(ctx, field._h, atlas._h, o, out), ctx)
+    watch.run(lib.cpc_image_bake(ctx, field._h, atlas._h, o, out), ctx, lambda: lib.cpc_image_destroy(out))
     return Image(_owned("cpc_image", out[0], lib.cpc_image_destroy))
 
 
