@@ -4,6 +4,7 @@ the library's errors as exceptions, threads, the GIL, progress and cancellation.
 
 import _thread
 import io
+import signal
 import subprocess
 import threading
 import time
@@ -212,7 +213,16 @@ def test_an_exception_in_the_callback_cancels_and_is_raised():
         cpc.synthesize(mesh, progress=boom, **SMALL)
 
 
-def test_ctrl_c_cancels_synthesis_and_bakes():
+@pytest.fixture
+def ctrl_c():
+    # Python's own SIGINT handler, which _thread.interrupt_main needs: a shell starts background
+    # jobs with SIGINT ignored, and Python then keeps it ignored.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_cancels_synthesis_and_bakes(ctrl_c):
     mesh = icosphere(5)
     calls = []
 
@@ -232,7 +242,7 @@ def test_ctrl_c_cancels_synthesis_and_bakes():
     assert len(calls) == 2
 
 
-def test_ctrl_c_in_the_last_progress_call_is_not_lost():
+def test_ctrl_c_in_the_last_progress_call_is_not_lost(ctrl_c):
     # A Ctrl-C that lands in the last call (fraction 1) still cancels: it is raised, and the
     # binding releases whatever the call had made.
     seen = []
@@ -248,7 +258,7 @@ def test_ctrl_c_in_the_last_progress_call_is_not_lost():
     assert seen[-1] == 1.0
 
 
-def test_ctrl_c_without_a_callback_still_cancels():
+def test_ctrl_c_without_a_callback_still_cancels(ctrl_c):
     # The binding always passes a callback, so a pending KeyboardInterrupt stops the work.
     mesh = icosphere(6)
     cpc.synthesize(icosphere(2), **SMALL)  # the context made (its engines measured) before any clock
