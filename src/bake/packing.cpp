@@ -176,19 +176,36 @@ void search(const Columns& columns, const Footprint* const prints[kTurns], const
     }
 }
 
+// Which member of a team searches a turn: for two, one quarter turn of each
+// width in every orientation (turns 0 and 3, 1 and 2), so that both get as
+// many columns.
+int searcher(int turns, int members) { return (turns ^ (turns >> 1)) % members; }
+
 // A coarse pass over every turn's columns, then every column around the
-// best coarse spot of each turn that could still win.
-Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, std::vector<int>& bound) {
+// best coarse spot of each turn that could still win.  The coarse pass's
+// turns are shared among the team, each member keeping its own best: spots
+// are ordered totally (top, turn, column), so the best of theirs is the one
+// a single pass over all turns finds, on any number of threads.
+Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, Team& team,
+               std::vector<std::vector<int>>& bounds, std::vector<Spot>& found) {
     Window coarse[kTurns], fine[kTurns];
     for (int turns = 0; turns < kTurns; ++turns)
         coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
                          std::max(1, prints[turns]->width / kCoarseSteps)};
+    team.run([&](int member) {
+        Window mine[kTurns];
+        for (int turns = 0; turns < kTurns; ++turns)
+            if (searcher(turns, team.size()) == member) mine[turns] = coarse[turns];
+        found[std::size_t(member)] = Spot();
+        search(columns, prints, mine, bounds[std::size_t(member)], found[std::size_t(member)]);
+    });
     Spot best;
-    search(columns, prints, coarse, bound, best);
+    for (const Spot& s : found)
+        if (s.turns >= 0 && (best.turns < 0 || s.before(best.top, best.turns, best.x))) best = s;
     if (best.turns < 0) return best;
     const Window& c = coarse[best.turns];
     fine[best.turns] = {std::max(c.from, best.x - c.step + 1), std::min(c.to, best.x + c.step), 1};
-    search(columns, prints, fine, bound, best);
+    search(columns, prints, fine, bounds[0], best);
     return best;
 }
 
@@ -205,9 +222,10 @@ std::vector<Prints> all_prints(const std::vector<Shape>& shapes, double scale, i
 // Packs all charts in `order` into a strip as wide as the square and
 // unbounded upwards; returns the rows used.
 int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, int resolution, int padding,
-         const Phase& phase, std::vector<Placement>& placements) {
+         Team& team, const Phase& phase, std::vector<Placement>& placements) {
     Columns columns(resolution, padding);
-    std::vector<int> bound;
+    std::vector<std::vector<int>> bounds(std::size_t(team.size()));
+    std::vector<Spot> found(std::size_t(team.size()));
     placements.assign(prints.size() / kOrientations, Placement{});
     int height = padding;
     for (std::size_t i = 0; i < order.size(); ++i) {
@@ -216,7 +234,7 @@ int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, 
         Placement& p = placements[c];
         const Footprint* turns[kTurns];
         for (int t = 0; t < kTurns; ++t) turns[t] = &prints[kOrientations * c + t / 4].turns[t % 4];
-        const Spot spot = best_spot(columns, turns, padding, bound);
+        const Spot spot = best_spot(columns, turns, padding, team, bounds, found);
         if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
         columns.place(*turns[spot.turns], spot.x, spot.y);
         p.grid_width = prints[kOrientations * c + spot.turns / 4].grid_width;
@@ -237,6 +255,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
     const double full = o.resolution / std::sqrt(area);  // every texel covered: an upper bound
     double lo = 0, hi = full, scale = 0.75 * full;
     std::vector<Placement> trial;
+    Team team(std::min(resolve_threads(o.threads), kTurns));
     int attempts = 0;
     const auto attempt = [&](double s) {
         // Eight trials as a rule (three steps and five bisections); any more
@@ -244,7 +263,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
         const int slot = std::min(attempts++, kUsualTrials);
         const Phase share = phase.part(double(slot) / kUsualTrials, double(std::min(slot + 1, kUsualTrials)) / kUsualTrials);
         const std::vector<Prints> prints = all_prints(shapes, s, o.padding, resolve_threads(o.threads));
-        const int used = pack(prints, order, o.resolution, o.padding, share, trial);
+        const int used = pack(prints, order, o.resolution, o.padding, team, share, trial);
         if (used <= o.resolution) {
             if (s > lo) lo = s, placements = trial;
         } else {

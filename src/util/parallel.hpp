@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <exception>
 #include <functional>
 #include <mutex>
@@ -73,5 +74,85 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
     if (failure) std::rethrow_exception(failure);
     if (stop || (progress && progress(1.0))) fail(CPC_ERROR_CANCELLED, "cancelled by the progress callback");
 }
+
+// A fixed team of threads, the calling one among them, for many short rounds of
+// work (too short to start threads for each): run(job) calls job(member) for
+// every member in [0, size()) and returns once all have; the helpers wait
+// between rounds.  The first exception of a round is rethrown by run.
+class Team {
+public:
+    explicit Team(int threads) {
+        for (int m = 1; m < threads; ++m) helpers_.emplace_back([this, m] { serve(m); });
+    }
+    Team(const Team&) = delete;
+    Team& operator=(const Team&) = delete;
+    ~Team() {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            closing_ = true;
+        }
+        start_.notify_all();
+        for (std::thread& t : helpers_) t.join();
+    }
+
+    int size() const { return int(helpers_.size()) + 1; }
+
+    template <class Job>
+    void run(Job&& job) {
+        if (helpers_.empty()) return job(0);
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            job_ = std::function<void(int)>(std::ref(job));
+            busy_ = int(helpers_.size());
+            failure_ = nullptr;
+            ++round_;
+        }
+        start_.notify_all();
+        std::exception_ptr own;
+        try {
+            job(0);
+        } catch (...) {
+            own = std::current_exception();
+        }
+        std::unique_lock<std::mutex> lock(mutex_);
+        done_.wait(lock, [&] { return busy_ == 0; });
+        job_ = nullptr;
+        if (own) std::rethrow_exception(own);
+        if (failure_) std::rethrow_exception(failure_);
+    }
+
+private:
+    void serve(int member) {
+        unsigned long seen = 0;
+        for (;;) {
+            std::function<void(int)> job;
+            {
+                std::unique_lock<std::mutex> lock(mutex_);
+                start_.wait(lock, [&] { return closing_ || round_ != seen; });
+                if (closing_) return;
+                seen = round_;
+                job = job_;
+            }
+            std::exception_ptr failure;
+            try {
+                job(member);
+            } catch (...) {
+                failure = std::current_exception();
+            }
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (failure && !failure_) failure_ = failure;
+            if (--busy_ == 0) done_.notify_one();
+        }
+    }
+
+    std::mutex mutex_;
+    std::condition_variable start_, done_;
+    std::function<void(int)> job_;
+    std::exception_ptr failure_;
+    unsigned long round_ = 0;
+    int busy_ = 0;
+    bool closing_ = false;
+    std::vector<std::thread> helpers_;  // last: started once the members they use exist
+};
 
 }  // namespace cpc
