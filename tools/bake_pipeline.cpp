@@ -6,6 +6,7 @@
 #include <cpc.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
@@ -13,12 +14,16 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <thread>
 #include <vector>
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include "bake_outputs.hpp"
@@ -130,8 +135,11 @@ public:
         }
     }
     void check(cpc_result r) {
+        if (r != CPC_SUCCESS) check(r, cpc_last_error());
+    }
+    // A failure whose message was taken on the thread that made the call.
+    void check(cpc_result r, std::string message) {
         if (r == CPC_SUCCESS) return;
-        std::string message = cpc_last_error();
         for (const auto& [from, to] : names_)
             for (size_t at; (at = message.find(from)) != std::string::npos;) message.replace(at, from.size(), to);
         throw Failure{r, message};
@@ -372,9 +380,8 @@ void synthesize(Handles& h, Options& o, bake_run::SynthesisStrategy& strategy, P
     }
 }
 
-// The atlas and each channel's baked image.
-void bake(Handles& h, const Options& o, Progress& progress, Measures& m) {
-    cancel_point();
+// The run's atlas options; no progress callback.
+cpc_atlas_options atlas_options(const Options& o) {
     cpc_atlas_options aopt;
     cpc_atlas_options_init(&aopt);
     aopt.uv_source = bake_options::kUvSources.at(o.uv_name);
@@ -382,12 +389,87 @@ void bake(Handles& h, const Options& o, Progress& progress, Measures& m) {
     aopt.padding = o.padding;
     aopt.gutter = o.gutter;
     aopt.max_memory = uint64_t(std::min(o.max_memory, 1.8e19));
-    aopt.progress = report_progress;
-    aopt.progress_user = &progress;
-    progress.begin("atlas");
-    const cpc_result ar = cpc_atlas_create(h.ctx, h.mesh, &aopt, &h.atlas);
-    progress.end();
-    check(ar);
+    return aopt;
+}
+
+// The atlas built on a thread of its own while the texture is synthesised: it depends on
+// the mesh alone, and much of it runs on one thread.  Its progress lines are its own; on a
+// terminal its bar shows once the synthesis is done.  Asked to stop and joined, whatever
+// way the run ends, before the handles go.
+class AtlasJob {
+public:
+    AtlasJob() = default;
+    AtlasJob(const AtlasJob&) = delete;
+    AtlasJob& operator=(const AtlasJob&) = delete;
+    ~AtlasJob() {
+        stop_ = true;
+        if (thread_.joinable()) thread_.join();
+        cpc_atlas_destroy(&atlas_);
+    }
+
+    void start(cpc_context ctx, cpc_mesh mesh, const Options& o, const Progress& like) {
+        progress_.lines = like.lines;
+        progress_.eager = like.eager;
+        wants_bar_ = like.bar;
+        cpc_atlas_options aopt = atlas_options(o);
+        aopt.progress = heard;
+        aopt.progress_user = this;
+        thread_ = std::thread([this, ctx, mesh, aopt] {
+            progress_.begin("atlas");
+            result_ = cpc_atlas_create(ctx, mesh, &aopt, &atlas_);
+            progress_.end();
+            if (result_ != CPC_SUCCESS) message_ = cpc_last_error();
+        });
+    }
+    bool started() const { return thread_.joinable(); }
+
+    // The atlas, owned by the caller from here on; its failure thrown.
+    cpc_atlas finish() {
+        bar_ = wants_bar_;
+        thread_.join();
+        if (result_ != CPC_SUCCESS) throw Failure{result_, message_};
+        cpc_atlas atlas = atlas_;
+        atlas_ = nullptr;
+        return atlas;
+    }
+
+private:
+    static int heard(void* user, double fraction) {
+        auto* job = static_cast<AtlasJob*>(user);
+        if (job->stop_) return 1;
+        job->progress_.bar = job->bar_;
+        return report_progress(&job->progress_, fraction);
+    }
+
+    Progress progress_;  // the job's thread's alone
+    bool wants_bar_ = false;
+    std::atomic<bool> bar_{false}, stop_{false};
+    cpc_result result_ = CPC_SUCCESS;
+    std::string message_;
+    cpc_atlas atlas_ = nullptr;
+    std::thread thread_;
+};
+
+// Whether the atlas can be built while the texture is synthesised: this process bakes and
+// holds the mesh, and the texture stays on the mesh it was given.
+bool atlas_alongside(const Options& o, const bake_run::SynthesisStrategy& strategy) {
+    return o.baking && o.displace == 0 && strategy.holds_mesh() && strategy.root();
+}
+
+// The atlas (the job's, where it was started) and each channel's baked image.
+void bake(Handles& h, const Options& o, AtlasJob& job, Progress& progress, Measures& m) {
+    cancel_point();
+    if (job.started()) {
+        h.atlas = job.finish();
+    } else {
+        cpc_atlas_options aopt = atlas_options(o);
+        aopt.progress = report_progress;
+        aopt.progress_user = &progress;
+        progress.begin("atlas");
+        const cpc_result ar = cpc_atlas_create(h.ctx, h.mesh, &aopt, &h.atlas);
+        progress.end();
+        check(ar);
+    }
     check(cpc_atlas_get_info(h.atlas, &m.ainfo));
     cancel_point();
     for (const std::string& w : bake_report::atlas_warnings(m.ainfo))
@@ -406,39 +488,79 @@ void bake(Handles& h, const Options& o, Progress& progress, Measures& m) {
     check(cpc_image_get_info(h.image, &m.iinfo));
 }
 
+// Outputs written at once in lanes, each lane on a thread of its own and its writes one
+// after the other: the texel images (EXR, colour PNG, glTF) in one, so that no two of their
+// buffers are held at once (the memory estimates count one), the mesh's files (PLY, OBJ) in
+// another, the preview in a third.  Every call's result and message kept, the first failure
+// in the order added thrown once all have ended.
+class Writers {
+public:
+    enum Lane { kTexels, kVertices, kPreview, kLanes };
+
+    void add(Lane lane, std::function<cpc_result()> write) {
+        lanes_[lane].push_back(writes_.size());
+        writes_.push_back(std::move(write));
+    }
+
+    void run(Staged& staged) {
+        std::vector<std::pair<cpc_result, std::string>> results(writes_.size(), {CPC_SUCCESS, ""});
+        const auto write_lane = [&](int lane) {
+            for (std::size_t i : lanes_[lane]) {
+                const cpc_result r = writes_[i]();
+                if (r != CPC_SUCCESS) results[i] = {r, cpc_last_error()};
+            }
+        };
+        std::vector<std::thread> threads;
+        for (int lane = 1; lane < kLanes; ++lane) {
+            if (lanes_[lane].empty()) continue;
+            try {
+                threads.emplace_back(write_lane, lane);
+            } catch (const std::system_error&) {  // no thread to be had: written here
+                write_lane(lane);
+            }
+        }
+        write_lane(0);
+        for (std::thread& t : threads) t.join();
+        for (auto& [r, message] : results) staged.check(r, std::move(message));
+    }
+
+private:
+    std::vector<std::function<cpc_result()>> writes_;
+    std::vector<std::size_t> lanes_[kLanes];
+};
+
 // The atlas's EXR, its colour texture and its OBJ + MTL, staged.
-void write_atlas_files(const Handles& h, const Options& o, bake_outputs::OutputSet& staging, Staged& staged) {
-    cancel_point();
+void write_atlas_files(const Handles& h, const Options& o, bake_outputs::OutputSet& staging, Staged& staged,
+                       Writers& writers) {
     cpc_exr_options eopt;
     cpc_exr_options_init(&eopt);
     eopt.channels = o.exr_bits;
     eopt.half = o.half ? 1 : 0;
     if (!o.colour_map.empty()) eopt.colormap = o.colour_map.c_str();
     const std::string exr_staged = staged.path(o.atlas_path);
-    if (h.extra_images[1])
-        staged.check(cpc_image_write_exr_rgb(h.image, h.extra_images[0], h.extra_images[1], exr_staged.c_str(), &eopt));
-    else
-        staged.check(cpc_image_write_exr(h.image, exr_staged.c_str(), &eopt));
-    cancel_point();
+    writers.add(Writers::kTexels, [&h, exr_staged, eopt] {
+        return h.extra_images[1]
+                   ? cpc_image_write_exr_rgb(h.image, h.extra_images[0], h.extra_images[1], exr_staged.c_str(), &eopt)
+                   : cpc_image_write_exr(h.image, exr_staged.c_str(), &eopt);
+    });
     // The material's base colour: the colour map as an sRGB PNG (the EXR keeps the data).
     cpc_png_options gopt;
     cpc_png_options_init(&gopt);
     if (!o.colour_map.empty()) gopt.colormap = o.colour_map.c_str();
     const std::string colour_staged = staged.path(o.colour_path);
-    if (h.extra_images[1])
-        staged.check(cpc_image_write_png_rgb(h.image, h.extra_images[0], h.extra_images[1], colour_staged.c_str(), &gopt));
-    else
-        staged.check(cpc_image_write_png(h.image, colour_staged.c_str(), &gopt));
-    cancel_point();
+    writers.add(Writers::kTexels, [&h, colour_staged, gopt] {
+        return h.extra_images[1] ? cpc_image_write_png_rgb(h.image, h.extra_images[0], h.extra_images[1],
+                                                           colour_staged.c_str(), &gopt)
+                                 : cpc_image_write_png(h.image, colour_staged.c_str(), &gopt);
+    });
     const std::string texture = std::filesystem::path(o.colour_path).filename().string();
     const std::string obj_staged = staged.path(o.obj_path);
     staging.stage_beside(obj_staged, o.mtl_path);
-    staged.check(cpc_atlas_write_obj(h.atlas, obj_staged.c_str(), texture.c_str()));
+    writers.add(Writers::kVertices, [&h, obj_staged, texture] { return cpc_atlas_write_obj(h.atlas, obj_staged.c_str(), texture.c_str()); });
 }
 
-// The preview's PNG, staged.
-void write_preview(const Handles& h, const Options& o, Progress& progress, Staged& staged) {
-    cancel_point();
+// The preview's PNG, staged; its progress the only one shown while the outputs are written.
+void write_preview(const Handles& h, const Options& o, Progress& progress, Staged& staged, Writers& writers) {
     cpc_preview_options vopt;
     cpc_preview_options_init(&vopt);
     vopt.view_size = o.view_size;
@@ -448,20 +570,23 @@ void write_preview(const Handles& h, const Options& o, Progress& progress, Stage
     if (!o.colour_map.empty()) vopt.colormap = o.colour_map.c_str();
     vopt.progress = report_progress;
     vopt.progress_user = &progress;
-    progress.begin("preview");
     const std::string png_staged = staged.path(o.preview_path);
-    if (h.extra_images[1])
-        staged.check(cpc_image_write_preview_rgb(h.image, h.extra_images[0], h.extra_images[1], h.atlas,
-                                                 png_staged.c_str(), &vopt));
-    else
-        staged.check(cpc_image_write_preview(h.image, h.atlas, png_staged.c_str(), &vopt));
-    progress.end();
+    writers.add(Writers::kPreview, [&h, &progress, png_staged, vopt] {
+        progress.begin("preview");
+        const cpc_result r = h.extra_images[1] ? cpc_image_write_preview_rgb(h.image, h.extra_images[0], h.extra_images[1],
+                                                                             h.atlas, png_staged.c_str(), &vopt)
+                                               : cpc_image_write_preview(h.image, h.atlas, png_staged.c_str(), &vopt);
+        progress.end();
+        return r;
+    });
 }
 
-// Every output under a temporary name first; renamed together at the end, or none is.
+// Every output under a temporary name first, written at once; renamed together at the end,
+// or none is.
 void write_outputs(const Handles& h, const Options& o, Progress& progress) {
     bake_outputs::OutputSet staging;
     Staged staged(staging);
+    Writers writers;
     cpc_ply_options popt;
     cpc_ply_options_init(&popt);
     popt.ascii = o.ascii ? 1 : 0;
@@ -469,20 +594,20 @@ void write_outputs(const Handles& h, const Options& o, Progress& progress) {
     cancel_point();
     bake_outputs::StreamedOutput streamed;
     const std::string ply_staged = o.to_stdout ? stream_path(streamed) : staged.path(o.output);
-    if (h.atlas)
-        staged.check(cpc_atlas_write_ply(h.atlas, h.field, ply_staged.c_str(), &popt));
-    else
-        staged.check(cpc_field_write_ply(h.field, ply_staged.c_str(), &popt));
-    if (!o.atlas_path.empty()) write_atlas_files(h, o, staging, staged);
-    if (!o.preview_path.empty()) write_preview(h, o, progress, staged);
+    writers.add(Writers::kVertices, [&h, ply_staged, popt] {
+        return h.atlas ? cpc_atlas_write_ply(h.atlas, h.field, ply_staged.c_str(), &popt)
+                       : cpc_field_write_ply(h.field, ply_staged.c_str(), &popt);
+    });
+    if (!o.atlas_path.empty()) write_atlas_files(h, o, staging, staged, writers);
+    if (!o.preview_path.empty()) write_preview(h, o, progress, staged, writers);
     if (!o.gltf_path.empty()) {
-        cancel_point();
         cpc_gltf_options gopt;
         cpc_gltf_options_init(&gopt);
         if (!o.colour_map.empty()) gopt.colormap = o.colour_map.c_str();
         const std::string glb_staged = staged.path(o.gltf_path);
-        staged.check(cpc_field_write_gltf(h.field, h.atlas, h.image, glb_staged.c_str(), &gopt));
+        writers.add(Writers::kTexels, [&h, glb_staged, gopt] { return cpc_field_write_gltf(h.field, h.atlas, h.image, glb_staged.c_str(), &gopt); });
     }
+    writers.run(staged);
     if (!o.save_preset_path.empty()) staged.text(o.save_preset_path, o.preset_text);
     cancel_point();
     if (o.to_stdout) send(streamed);
@@ -559,6 +684,10 @@ int list_devices() {
 }
 
 int run(Options& o, bake_run::SynthesisStrategy& strategy) {
+    // Buffers of a megabyte or more mapped on their own, so that freeing one returns it
+    // whatever thread freed it: the atlas, the synthesis and the writers run on threads of
+    // their own, and each thread's malloc arena would otherwise keep what it once held.
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
     const bool root = strategy.root();
     if (const int refused = check_outputs(o, root); refused != bake_options::kGoOn) return refused;
     Handles h;
@@ -574,8 +703,10 @@ int run(Options& o, bake_run::SynthesisStrategy& strategy) {
         progress.eager = o.show_progress;
         o.model.params.progress = report_progress;
         o.model.params.progress_user = &progress;
+        AtlasJob atlas_job;
+        if (atlas_alongside(o, strategy)) atlas_job.start(h.ctx, h.mesh, o, progress);
         synthesize(h, o, strategy, progress, m.info);
-        if (o.baking) bake(h, o, progress, m);
+        if (o.baking) bake(h, o, atlas_job, progress, m);
         const auto t_write = std::chrono::steady_clock::now();
         write_outputs(h, o, progress);
         m.seconds_write = seconds_since(t_write);
