@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <random>
 
@@ -166,6 +167,27 @@ TEST_CASE("vertex baking interpolates the vertex values, and gutters fill around
     // The gutter continues the chart's border values (no jump to the background).
     const std::size_t edge = std::size_t(64) * res + 32, outside = std::size_t(64) * res + 20;
     CHECK(image.log_q[outside] == Approx(image.log_q[edge]).margin(0.05));
+}
+
+TEST_CASE("gutters are the same, texel for texel, on any thread count", "[bake]") {
+    // Rings longer than one chunk of the dilation's work (4096 texels), so that threads share them.
+    const MeshData m = unit_grid(8, 0.25, 0.0625);
+    std::vector<double> lnq(m.vertex_count());
+    for (std::size_t v = 0; v < lnq.size(); ++v) lnq[v] = std::sin(7.0 * m.positions[3 * v]) * std::cos(5.0 * m.positions[3 * v + 1]);
+    const int res = 2048;
+    const TexelMap map = build_texel_map(m, m.corner_uvs, res, res);
+    const BakedImage bare = bake_vertex_values(m, map, lnq);
+    BakedImage one = bare;
+    dilate(one, 16, 1);
+    REQUIRE(one.gutter > 16u * 4u * 1024u);
+    for (int threads : {2, 3, 8}) {
+        INFO(threads << " threads");
+        BakedImage many = bare;
+        dilate(many, 16, threads);
+        CHECK(many.gutter == one.gutter);
+        CHECK(many.state == one.state);
+        CHECK(std::memcmp(many.log_q.data(), one.log_q.data(), one.log_q.size() * sizeof(float)) == 0);
+    }
 }
 
 TEST_CASE("texel mode: a single multiplier's footprint is a disk of its radius", "[bake][texel]") {

@@ -190,8 +190,10 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     const std::vector<float>& v = first.image.log_q;
     const size_t width = size_t(first.image.width);
     RowProducer rows(first.image.height, [&](int y0, int y1) {
+        std::array<uint8_t, 3> c{};
         for (size_t i = size_t(y0) * width; i < size_t(y1) * width; ++i) {
-            const std::array<uint8_t, 3> c = map((v[i] - lo) / (hi - lo));
+            // Runs of one value (the background, gutters) keep their colour: the map is costly.
+            if (i == size_t(y0) * width || !(v[i] == v[i - 1])) c = map((v[i] - lo) / (hi - lo));
             std::copy(c.begin(), c.end(), &rgb[3 * i]);
         }
     });
@@ -403,7 +405,7 @@ cpc_result cpc_image_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
     } else {
         img->image = cpc::bake::bake_vertex_values(*atlas->mesh, atlas->map, field->log_q);
     }
-    cpc::bake::dilate(img->image, atlas->options.gutter);
+    cpc::bake::dilate(img->image, atlas->options.gutter, context->options.threads);
     const cpc::bake::BakedImage& b = img->image;
     std::vector<float> covered;
     for (size_t i = 0; i < b.state.size(); ++i)

@@ -9,6 +9,7 @@
 #include "engine/multipliers.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 #include "util/vec3.hpp"
 
 namespace cpc::bake {
@@ -283,7 +284,7 @@ void first_ring(const BakedImage& image, std::vector<uint8_t>& queued, std::vect
 
 }  // namespace
 
-void dilate(BakedImage& image, int gutter) {
+void dilate(BakedImage& image, int gutter, int threads) {
     const int w = image.width, h = image.height;
     auto index = [w](int x, int y) { return std::size_t(y) * std::size_t(w) + std::size_t(x); };
     double sum = 0;
@@ -291,50 +292,64 @@ void dilate(BakedImage& image, int gutter) {
         if (image.state[i] == kCovered) sum += image.log_q[i];
     image.background_log_q = image.covered ? sum / double(image.covered) : 0.0;
 
+    // Each ring's texels in chunks on all threads: a texel's value reads the rings before
+    // only, and the next ring is the set of texels claimed (once each, whichever chunk came
+    // first) around this one, sorted: the same image on any thread count.
     std::vector<uint8_t> queued(image.state.size(), 0);
-    std::vector<std::size_t> ring, next;
-    auto enqueue_neighbours = [&](std::size_t i, std::vector<std::size_t>& out) {
-        const int x = int(i % std::size_t(w)), y = int(i / std::size_t(w));
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx) {
-                const int nx = x + dx, ny = y + dy;
-                if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-                const std::size_t j = index(nx, ny);
-                if (image.state[j] == kBackground && !queued[j]) {
-                    queued[j] = 1;
-                    out.push_back(j);
-                }
-            }
-    };
+    std::vector<std::size_t> ring;
     first_ring(image, queued, ring);
+    constexpr std::size_t kChunk = 4096;
     std::vector<float> values;
+    std::vector<std::vector<std::size_t>> claimed;
+    const int workers = resolve_threads(threads);
     for (int pass = 0; pass < gutter && !ring.empty(); ++pass) {
         std::sort(ring.begin(), ring.end());  // texel order, whatever order they were found in
+        const std::size_t chunks = (ring.size() + kChunk - 1) / kChunk;
         values.assign(ring.size(), 0.0f);
-        for (std::size_t r = 0; r < ring.size(); ++r) {
-            const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
-            double s = 0;
-            int count = 0;
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dx = -1; dx <= 1; ++dx) {
-                    const int nx = x + dx, ny = y + dy;
-                    if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-                    const std::size_t j = index(nx, ny);
-                    if (image.state[j] != kBackground) {
-                        s += image.log_q[j];
-                        ++count;
-                    }
+        run_chunks(chunks, workers, ProgressFn(), [&]() {
+            return [&](std::size_t c) {
+                for (std::size_t r = c * kChunk; r < std::min(ring.size(), (c + 1) * kChunk); ++r) {
+                    const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
+                    double s = 0;
+                    int count = 0;
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            const int nx = x + dx, ny = y + dy;
+                            if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                            const std::size_t j = index(nx, ny);
+                            if (image.state[j] != kBackground) {
+                                s += image.log_q[j];
+                                ++count;
+                            }
+                        }
+                    values[r] = float(s / count);
                 }
-            values[r] = float(s / count);
-        }
+            };
+        });
         for (std::size_t r = 0; r < ring.size(); ++r) {
             image.log_q[ring[r]] = values[r];
             image.state[ring[r]] = kGutter;
         }
         image.gutter += ring.size();
-        next.clear();
-        for (std::size_t i : ring) enqueue_neighbours(i, next);
-        ring.swap(next);
+        claimed.assign(chunks, {});
+        run_chunks(chunks, workers, ProgressFn(), [&]() {
+            return [&](std::size_t c) {
+                for (std::size_t r = c * kChunk; r < std::min(ring.size(), (c + 1) * kChunk); ++r) {
+                    const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            const int nx = x + dx, ny = y + dy;
+                            if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                            const std::size_t j = index(nx, ny);
+                            if (image.state[j] == kBackground && __atomic_load_n(&queued[j], __ATOMIC_RELAXED) == 0 &&
+                                __atomic_exchange_n(&queued[j], uint8_t(1), __ATOMIC_RELAXED) == 0)
+                                claimed[c].push_back(j);
+                        }
+                }
+            };
+        });
+        ring.clear();
+        for (const std::vector<std::size_t>& part : claimed) ring.insert(ring.end(), part.begin(), part.end());
     }
     for (std::size_t i = 0; i < image.state.size(); ++i)
         if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);

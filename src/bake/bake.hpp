@@ -58,7 +58,7 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
 
 // Fills up to `gutter` texels around the covered ones, ring by ring, each
 // with the mean of its already filled 8-neighbours; the rest gets the mean
-// of the covered texels.
-void dilate(BakedImage& image, int gutter);
+// of the covered texels.  The same image on any number of threads (0: all).
+void dilate(BakedImage& image, int gutter, int threads = 0);
 
 }  // namespace cpc::bake

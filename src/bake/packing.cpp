@@ -291,14 +291,17 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
 
 void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, std::vector<double>& corner_uvs,
                  std::vector<uint32_t>& triangle_chart, const Phase& phase) {
-    std::vector<Shape> shapes;
-    shapes.reserve(charts.size());
+    // Each chart's outline and orientations at once on all threads: they depend on it alone.
+    std::vector<Shape> shapes(kOrientations * charts.size());
+    run_chunks(charts.size(), resolve_threads(options.threads), ProgressFn(), [&]() {
+        return [&](std::size_t c) {
+            const std::vector<uint32_t> segments = outline(charts[c]);
+            for (int o = 0; o < kOrientations; ++o)
+                shapes[kOrientations * c + std::size_t(o)] = orient(charts[c], segments, o * M_PI / 2 / kOrientations);
+        };
+    });
     double area = 0;
-    for (const Chart& c : charts) {
-        const std::vector<uint32_t> segments = outline(c);
-        for (int o = 0; o < kOrientations; ++o) shapes.push_back(orient(c, segments, o * M_PI / 2 / kOrientations));
-        area += c.area;
-    }
+    for (const Chart& c : charts) area += c.area;
     if (!(area > 0)) area = 1;  // only point charts: any scale packs them
     // Largest first, by the chart's area, so that small charts fill the gaps
     // the large ones leave (by the area rather than the bounding box's longer
