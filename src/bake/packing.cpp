@@ -2,6 +2,7 @@
 #include "bake/packing.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <climits>
 #include <cmath>
 #include <string>
@@ -152,9 +153,11 @@ struct Window {
 // The spot of each turn's window columns that beats `best`, each column
 // bounded from below first (Columns::bound) and fitted exactly only where
 // the bound could beat the best spot so far; each turn's lowest first bound
-// is fitted first, so that the bound prunes from the start.
+// is fitted first, so that the bound prunes from the start.  With `shared`,
+// the lowest top any member of a team has found so far also prunes, but
+// only spots strictly higher: the best spot of all is never pruned.
 void search(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns],
-            std::vector<int>& first, Spot& best) {
+            std::vector<int>& first, Spot& best, std::atomic<int>* shared = nullptr) {
     for (int turns = 0; turns < kTurns; ++turns) {
         const Footprint& f = *prints[turns];
         const Window& w = windows[turns];
@@ -164,12 +167,21 @@ void search(const Columns& columns, const Footprint* const prints[kTurns], const
         const auto attempt = [&](int i) {
             const int x = w.from + i * w.step;
             // Equal tops win only from earlier turns or columns.
-            const int limit = best.top == INT_MAX ? INT_MAX : best.before(best.top, turns, x) ? best.top : best.top + 1;
+            int limit = best.top == INT_MAX ? INT_MAX : best.before(best.top, turns, x) ? best.top : best.top + 1;
+            if (shared) {
+                const int lowest = shared->load(std::memory_order_relaxed);
+                if (lowest != INT_MAX) limit = std::min(limit, lowest + 1);
+            }
             if (limit != INT_MAX && first[i] >= limit - f.top_max) return;
             const int low = columns.bound(f, x, limit == INT_MAX ? INT_MAX : limit - f.top_max);
             if (low == INT_MAX) return;
             const int y = columns.lowest_fit(f, x, std::max(0, low), limit);
-            if (y != INT_MAX) best = {y + f.top_max, turns, x, y};
+            if (y == INT_MAX) return;
+            best = {y + f.top_max, turns, x, y};
+            if (shared)
+                for (int lowest = shared->load(std::memory_order_relaxed);
+                     best.top < lowest && !shared->compare_exchange_weak(lowest, best.top, std::memory_order_relaxed);) {
+                }
         };
         attempt(int(std::min_element(first.begin(), first.begin() + count) - first.begin()));
         for (int i = 0; i < count; ++i) attempt(i);
@@ -192,12 +204,13 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
     for (int turns = 0; turns < kTurns; ++turns)
         coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
                          std::max(1, prints[turns]->width / kCoarseSteps)};
+    std::atomic<int> lowest{INT_MAX};
     team.run([&](int member) {
         Window mine[kTurns];
         for (int turns = 0; turns < kTurns; ++turns)
             if (searcher(turns, team.size()) == member) mine[turns] = coarse[turns];
         found[std::size_t(member)] = Spot();
-        search(columns, prints, mine, bounds[std::size_t(member)], found[std::size_t(member)]);
+        search(columns, prints, mine, bounds[std::size_t(member)], found[std::size_t(member)], &lowest);
     });
     Spot best;
     for (const Spot& s : found)
