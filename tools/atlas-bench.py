@@ -12,8 +12,13 @@ getrusage) beside wall seconds, since a shared machine's wall time says
 little, and the load average before and after.  xatlas's uvs are written into an OBJ and
 measured by cpc-bake itself (`--uv mesh`), so both are judged alike.
 
+With --split MESH (repeatable), also MESH with every triangle split into four
+at its edges' midpoints (the bunny's 35,947 vertices become 140,235: the size
+of a large scan), written to a temporary OBJ.
+
 Usage: tools/atlas-bench.py [--bake build/cpc-bake] [--shared ../shared/meshes]
                             [--subdivisions 3 4 5 6] [--size 2048] [--padding 4]
+                            [--split bunny.obj]
 """
 import argparse
 import json
@@ -44,6 +49,36 @@ def row(name, vertices, tool, threads, seconds_atlas, seconds_total, a, cpu=None
         "%.2f" % cpu if cpu is not None else "-",
         a["charts"], 100 * a["efficiency"], "inf" if stretch is None else "%.3f" % stretch,
         a["area_stretch"]["mean"] or float("inf")), flush=True)
+
+
+def split_obj(path, out):
+    """The OBJ's triangles each split into four at its edges' midpoints."""
+    vertices, faces = [], []
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if parts and parts[0] == "v":
+                vertices.append(tuple(float(x) for x in parts[1:4]))
+            elif parts and parts[0] == "f":
+                faces.append(tuple(int(p.split("/")[0]) - 1 for p in parts[1:4]))
+    middle = {}
+
+    def mid(a, b):
+        key = (min(a, b), max(a, b))
+        if key not in middle:
+            middle[key] = len(vertices)
+            vertices.append(tuple((x + y) / 2 for x, y in zip(vertices[a], vertices[b])))
+        return middle[key]
+
+    split = []
+    for a, b, c in faces:
+        ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+        split += [(a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca)]
+    with open(out, "w") as f:
+        for v in vertices:
+            f.write("v %.9g %.9g %.9g\n" % v)
+        for t in split:
+            f.write("f %d %d %d\n" % tuple(i + 1 for i in t))
 
 
 def load():
@@ -91,6 +126,7 @@ def main():
     p.add_argument("--padding", type=int, default=4)
     p.add_argument("--no-xatlas", action="store_true")
     p.add_argument("--no-cpc", action="store_true", help="xatlas alone")
+    p.add_argument("--split", nargs="*", default=[], help="shared meshes also benchmarked split 1 to 4")
     args = p.parse_args()
     cases = [("icosphere(%d)" % s, ["--builtin", "icosphere", "--subdivisions", str(s)], None)
              for s in args.subdivisions]
@@ -100,6 +136,10 @@ def main():
     print("| mesh | vertices | atlas | threads | atlas s | total s | total CPU s | charts | efficiency | area stretch max |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as work:
+        for m in args.split:
+            split = os.path.join(work, "split-" + os.path.basename(m))
+            split_obj(os.path.join(args.shared, m), split)
+            cases.append((m + " split 1:4", [split], None))
         for name, mesh_args, path in cases:
             for threads in () if args.no_cpc else (1, 2):
                 j = bake(args.bake, mesh_args, threads, args.size, args.padding, work)

@@ -417,6 +417,8 @@ public:
         thread_ = std::thread([this, ctx, mesh, aopt] {
             progress_.begin("atlas");
             result_ = cpc_atlas_create(ctx, mesh, &aopt, &atlas_);
+            // What the atlas freed goes back now: this thread's malloc arena would keep it.
+            malloc_trim(0);
             progress_.end();
             if (result_ != CPC_SUCCESS) message_ = cpc_last_error();
         });
@@ -684,10 +686,6 @@ int list_devices() {
 }
 
 int run(Options& o, bake_run::SynthesisStrategy& strategy) {
-    // Buffers of a megabyte or more mapped on their own, so that freeing one returns it
-    // whatever thread freed it: the atlas, the synthesis and the writers run on threads of
-    // their own, and each thread's malloc arena would otherwise keep what it once held.
-    mallopt(M_MMAP_THRESHOLD, 1 << 20);
     const bool root = strategy.root();
     if (const int refused = check_outputs(o, root); refused != bake_options::kGoOn) return refused;
     Handles h;
