@@ -414,14 +414,17 @@ public:
         cpc_atlas_options aopt = atlas_options(o);
         aopt.progress = heard;
         aopt.progress_user = this;
-        thread_ = std::thread([this, ctx, mesh, aopt] {
-            progress_.begin("atlas");
-            result_ = cpc_atlas_create(ctx, mesh, &aopt, &atlas_);
-            // What the atlas freed goes back now: this thread's malloc arena would keep it.
-            malloc_trim(0);
-            progress_.end();
-            if (result_ != CPC_SUCCESS) message_ = cpc_last_error();
-        });
+        try {
+            thread_ = std::thread([this, ctx, mesh, aopt] {
+                progress_.begin("atlas");
+                result_ = cpc_atlas_create(ctx, mesh, &aopt, &atlas_);
+                if (result_ != CPC_SUCCESS) message_ = cpc_last_error();
+                // What the atlas freed goes back now: this thread's malloc arena would keep it.
+                malloc_trim(0);
+                progress_.end();
+            });
+        } catch (const std::system_error&) {  // no thread to be had: bake() builds it
+        }
     }
     bool started() const { return thread_.joinable(); }
 
