@@ -10,10 +10,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <numeric>
+#include <random>
 
 #include "engine/engine.hpp"
+#include "mesh/blocks.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
+#include "opencl/device_mesh.hpp"
 #include "opencl/program.hpp"
 #include "opencl/runtime.hpp"
 #include "support.hpp"
@@ -151,6 +155,118 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
             CHECK(std::string(got_groups.engine) == "opencl");
         }
     }
+}
+
+TEST_CASE("OpenCL gives the reference texture from meshes read in place, in input order or copied along the curve", "[opencl]") {
+    REQUIRE_DEVICE();
+    const auto reference = cpc::make_reference_engine(2);
+    cpc::OpenCLTuning morton, tables, tables_morton;
+    morton.morton_copy = true;
+    tables.force_tables = true;
+    tables_morton = tables;
+    tables_morton.morton_copy = true;
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_opencl_engine(-1));
+    engines.push_back(cpc::make_opencl_engine(-1, morton));
+    engines.push_back(cpc::make_opencl_engine(-1, tables));
+    engines.push_back(cpc::make_opencl_engine(-1, tables_morton));
+    // Meshes, and a block of a larger mesh (its own keys); each synthesised twice, so the second
+    // runs on the device mesh the first left (its arrays in place made again).
+    std::vector<cpc::MeshData> meshes;
+    meshes.push_back(cpc::make_icosphere(1.0, 4));
+    meshes.push_back(fans());
+    const cpc::MeshData torus = cpc::make_torus(1.0, 0.3, 97, 41);
+    meshes.push_back(cpc::extract_block(torus, cpc::assign_blocks(torus, 3), 3, 1, 0.2));
+    int run = 0;
+    for (const cpc::MeshData& mesh : meshes)
+        for (int metric = 0; metric < 3; ++metric)
+            for (int surface = 0; surface < 2; ++surface, ++run) {
+                const cpc::MeshData* m = &mesh;
+                cpc::Cascade c = cascade_for(*m, cpc::LawKind::LogNormal,
+                                             run % 2 ? cpc::PatternKind::Smooth : cpc::PatternKind::Disk, 300 + run);
+                c.metric = metric;
+                c.surface_centres = surface == 1;
+                const cpc::FieldData want = reference->synthesise(*m, c, nullptr);
+                for (size_t e = 0; e < engines.size(); ++e) {
+                    INFO("mesh of " << m->vertex_count() << " vertices, metric " << metric << ", surface centres "
+                                    << surface << ", engine " << e);
+                    for (int again = 0; again < 2; ++again) {
+                        const cpc::FieldData got = engines[e]->synthesise(*m, c, nullptr);
+                        CHECK(got.vertex_updates == want.vertex_updates);
+                        CHECK(got.sums == want.sums);
+                        CHECK(got.log_q == want.log_q);
+                    }
+                }
+            }
+}
+
+TEST_CASE("where buffers live in host memory the mesh's arrays are the device's, for one synthesis at a time", "[opencl]") {
+    REQUIRE_DEVICE();
+    BuildContext b;
+    cl_int status = CL_SUCCESS;
+    cl_command_queue queue = clCreateCommandQueue(b.context, b.device.device, 0, &status);
+    REQUIRE(status == CL_SUCCESS);
+    {
+        const cpc::ocl::Memory memory{b.context, queue, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, false};
+        auto host_ptr = [](const cpc::ocl::Buffer& buffer) {
+            void* p = nullptr;
+            REQUIRE(clGetMemObjectInfo(buffer.get(), CL_MEM_HOST_PTR, sizeof p, &p, nullptr) == CL_SUCCESS);
+            return p;
+        };
+        auto upload = [&](const cpc::MeshData& m, cpc::ocl::Storage storage) {
+            cpc::ocl::DeviceMesh dm = cpc::ocl::upload_mesh(memory, m, 16, storage);
+            cpc::ocl::upload_positions(memory, m, dm);
+            cpc::ocl::upload_corners(memory, m, dm);
+            cpc::ocl::upload_triangles(memory, m, dm);
+            return dm;
+        };
+        const cpc::MeshData mesh = cpc::make_icosphere(1.0, 3);
+        const uint32_t n = uint32_t(mesh.vertex_count());
+        const cpc::ocl::DeviceMesh in_place = upload(mesh, cpc::ocl::Storage::InputOrder);
+        CHECK(in_place.in_place);
+        CHECK(host_ptr(in_place.positions) == mesh.positions.data());
+        CHECK(host_ptr(in_place.areas) == mesh.vertex_areas.data());
+        CHECK(host_ptr(in_place.corner_angles) == mesh.corner_angles.data());
+        CHECK(host_ptr(in_place.triangles) == mesh.triangles.data());
+        // Dropped when the synthesis ends, made again (on the same arrays) for the next.
+        cpc::ocl::release_in_place(in_place);
+        CHECK(!in_place.positions.get());
+        CHECK(!in_place.corner_angles.get());
+        CHECK(in_place.triangle_keys.get());  // built for the mesh: kept
+        cpc::ocl::attach_in_place(memory, mesh, in_place);
+        CHECK(host_ptr(in_place.positions) == mesh.positions.data());
+        CHECK(host_ptr(in_place.corner_pairs) == mesh.corner_pairs.data());
+        // Fronts still go along the curve: every vertex once, consecutive ones close together.
+        std::vector<uint32_t> sorted = in_place.vertex_order;
+        std::sort(sorted.begin(), sorted.end());
+        std::vector<uint32_t> all(n);
+        std::iota(all.begin(), all.end(), 0u);
+        CHECK(sorted == all);
+        auto mean_step = [&](const std::vector<uint32_t>& order) {
+            double sum = 0;
+            for (uint32_t k = 1; k < n; ++k) {
+                const double* p = &mesh.positions[3 * size_t(order[k - 1])];
+                const double* q = &mesh.positions[3 * size_t(order[k])];
+                sum += std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+            }
+            return sum / (n - 1);
+        };
+        std::vector<uint32_t> shuffled = all;
+        std::shuffle(shuffled.begin(), shuffled.end(), std::mt19937(7));
+        INFO("mean step along the curve " << mean_step(in_place.vertex_order) << ", in input order " << mean_step(all)
+                                          << ", shuffled " << mean_step(shuffled));
+        CHECK(mean_step(in_place.vertex_order) < 0.25 * mean_step(shuffled));
+        // Along the curve, and where buffers do not live in host memory (a GPU), everything is a copy.
+        const cpc::ocl::DeviceMesh morton = upload(mesh, cpc::ocl::Storage::Morton);
+        CHECK(!morton.in_place);
+        CHECK(!morton.input_order);
+        CHECK(host_ptr(morton.positions) == nullptr);
+        const cpc::ocl::Memory device_memory{b.context, queue, CL_MEM_READ_ONLY, false};
+        const cpc::ocl::DeviceMesh on_device = cpc::ocl::upload_mesh(device_memory, mesh, 16, cpc::ocl::Storage::InputOrder);
+        CHECK(!on_device.in_place);
+        CHECK(host_ptr(on_device.areas) == nullptr);
+    }
+    clReleaseCommandQueue(queue);
 }
 
 TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits, bucket widths and table overflows", "[opencl]") {

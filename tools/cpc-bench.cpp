@@ -242,15 +242,15 @@ nlohmann::json timing_json(const Timing& t, const LoadedMesh& m) {
 }
 
 void print_path_header(const Path& path) {
-    std::printf("  %s path\n  %-14s %10s %10s %8s %10s %10s %10s %10s %12s %9s\n", path.name.c_str(), "engine",
-                "warm call", "1st call", "1st/warm", "upload 1st", "sampling", "fronts", "readback", "updates/s",
-                "peak MiB");
+    std::printf("  %s path\n  %-14s %10s %10s %8s %10s %10s %10s %10s %10s %12s %9s\n", path.name.c_str(), "engine",
+                "warm call", "1st call", "1st/warm", "upload 1st", "fronts 1st", "sampling", "fronts", "readback",
+                "updates/s", "peak MiB");
 }
 
 void print_timing(const std::string& label, const Timing& t) {
     const cpc_field_report& rep = t.warm;
-    std::printf("  %-14s %10.4f %10.4f %8.2f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f\n", label.c_str(),
-                t.warm_seconds, t.first_seconds, t.first_seconds / t.warm_seconds, t.first_upload,
+    std::printf("  %-14s %10.4f %10.4f %8.2f %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f\n", label.c_str(),
+                t.warm_seconds, t.first_seconds, t.first_seconds / t.warm_seconds, t.first_upload, t.first_fronts,
                 rep.seconds_sampling, rep.seconds_fronts, rep.seconds_readback,
                 double(rep.vertex_updates) / rep.seconds_synthesis, t.peak_mib);
 }
@@ -271,11 +271,14 @@ nlohmann::json run_path(const Options& o, const std::vector<EngineSpec>& engines
         out["engines"][e.label] = timing_json(timings.back(), m);
         if (!o.json) print_timing(e.label, timings.back());
     }
-    const double ocl = timings.back().warm_seconds;
+    const Timing& ocl = timings.back();
     for (size_t e = 0; e + 1 < engines.size(); ++e) {
-        out["ratios"]["opencl_vs_" + engines[e].label] = timings[e].warm_seconds / ocl;
+        const double warm = timings[e].warm_seconds / ocl.warm_seconds, first = timings[e].first_seconds / ocl.first_seconds;
+        out["ratios"]["opencl_vs_" + engines[e].label] = warm;
+        out["ratios"]["opencl_vs_" + engines[e].label + "_first_call"] = first;
         if (!o.json)
-            std::printf("  opencl is %.2fx faster than %s\n", timings[e].warm_seconds / ocl, engines[e].label.c_str());
+            std::printf("  opencl is %.2fx faster than %s warm, %.2fx on a first call\n", warm, engines[e].label.c_str(),
+                        first);
     }
     return out;
 }

@@ -96,6 +96,8 @@ struct OpenCLTuning {
                                    // off, or (tests) a kernel renamed so the driver refuses it
     std::string kernel_dir;        // (mutation checks) the kernels' sources read from this directory
                                    // instead of the copies built into the library
+    bool morton_copy = false;      // store the mesh renumbered along the Morton curve (a GPU's copy) even
+                                   // where the device reads host memory (there: the mesh's arrays in place)
 };
 
 // Several engines as one: share i of their work runs on engine i, on its own

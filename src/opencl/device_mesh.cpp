@@ -13,18 +13,17 @@
 namespace cpc::ocl {
 namespace {
 
-// 3 x 21-bit Morton code of a point in the unit cube.
-uint64_t morton(double x, double y, double z) {
-    auto spread = [](uint64_t v) {
-        v &= 0x1fffff;
-        v = (v | v << 32) & 0x1f00000000ffffull;
-        v = (v | v << 16) & 0x1f0000ff0000ffull;
-        v = (v | v << 8) & 0x100f00f00f00f00full;
-        v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-        v = (v | v << 2) & 0x1249249249249249ull;
+// 3 x 10-bit Morton code of a point in the unit cube: cells of 1/1024 of the box's side
+// (about a mean edge on a 655k sphere), fine enough for consecutive fronts to share memory.
+uint32_t morton(double x, double y, double z) {
+    auto spread = [](uint32_t v) {  // bit i to bit 3i
+        v = (v | v << 16) & 0x030000ffu;
+        v = (v | v << 8) & 0x0300f00fu;
+        v = (v | v << 4) & 0x030c30c3u;
+        v = (v | v << 2) & 0x09249249u;
         return v;
     };
-    auto q = [](double t) { return uint64_t(std::clamp(t, 0.0, 1.0) * 2097151.0); };
+    auto q = [](double t) { return uint32_t(std::clamp(t, 0.0, 1.0) * 1023.0); };
     return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
 }
 
@@ -39,29 +38,28 @@ std::vector<T> huge_vector(size_t n) {
 }
 
 // The vertices along a Morton curve (positions from `low`, scaled by 1 / extent), equal codes in
-// input order: the order of sorting (code, index) pairs, as buckets by the codes' top bits
-// (a stable counting pass), each sorted on its own in cache (at 655k, with the temporaries on
-// huge pages, 0.05 s instead of 0.08 s of CPU for the whole upload_mesh).
+// input order: a stable radix sort of the codes, ten bits a pass (at 655k some 0.01 s of CPU
+// where sorting 63-bit codes took 0.05 s).
 std::vector<uint32_t> morton_order(const double* positions, uint32_t n, const double* low, double extent) {
-    constexpr int kTop = 11, kShift = 63 - kTop;
-    struct Keyed {
-        uint64_t code;
-        uint32_t index;
-        bool operator<(const Keyed& o) const { return code != o.code ? code < o.code : index < o.index; }
-    };
-    std::vector<Keyed> a = huge_vector<Keyed>(n), b = huge_vector<Keyed>(n);
+    std::vector<uint32_t> code = huge_vector<uint32_t>(n), order = huge_vector<uint32_t>(n);
+    std::vector<uint32_t> code_out = huge_vector<uint32_t>(n), order_out = huge_vector<uint32_t>(n);
     for (uint32_t v = 0; v < n; ++v) {
         const double* p = positions + 3 * size_t(v);
-        a[v] = {morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent), v};
+        code[v] = morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent);
+        order[v] = v;
     }
-    std::vector<size_t> start((size_t(1) << kTop) + 1, 0);
-    for (const Keyed& e : a) ++start[(e.code >> kShift) + 1];
-    for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
-    std::vector<size_t> next(start.begin(), start.end() - 1);
-    for (const Keyed& e : a) b[next[e.code >> kShift]++] = e;
-    std::vector<uint32_t> order = huge_vector<uint32_t>(n);
-    for (size_t d = 0; d + 1 < start.size(); ++d) std::sort(b.begin() + start[d], b.begin() + start[d + 1]);
-    for (uint32_t v = 0; v < n; ++v) order[v] = b[v].index;
+    for (int shift = 0; shift < 30; shift += 10) {
+        uint32_t start[1025] = {};
+        for (uint32_t v = 0; v < n; ++v) ++start[((code[v] >> shift) & 1023u) + 1];
+        for (int d = 1; d <= 1024; ++d) start[d] += start[d - 1];
+        for (uint32_t v = 0; v < n; ++v) {
+            const uint32_t at = start[(code[v] >> shift) & 1023u]++;
+            code_out[at] = code[v];
+            order_out[at] = order[v];
+        }
+        code.swap(code_out);
+        order.swap(order_out);
+    }
     return order;
 }
 
@@ -83,8 +81,9 @@ size_t dense_rows_words(const uint32_t* offsets, size_t n) {
 }
 
 // Writes the rows (dense_rows_words words) of the internal vertices to `rows`, straight from
-// the mesh's own CSR (input order; `internal` renumbers).
-void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<uint32_t>& internal, uint32_t* rows) {
+// the mesh's own CSR (input order; internal(u) renumbers).
+template <class Internal>
+void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& internal, uint32_t* rows) {
     const size_t n = dm.n;
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
@@ -98,10 +97,10 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<ui
     auto edge = [&](size_t slot, uint32_t e) {
         uint32_t bits;
         std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
-        put(slot, internal[mesh.neighbours[e]], bits);
+        put(slot, internal(mesh.neighbours[e]), bits);
     };
     for (size_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
+        const uint32_t u = dm.input_vertex(uint32_t(v));
         const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
         const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
         for (uint32_t k = 0; k < kRow; ++k) {
@@ -120,8 +119,69 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const std::vector<ui
 // input vertex -> internal vertex
 std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
     std::vector<uint32_t> internal = huge_vector<uint32_t>(dm.n);
-    for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_index[v]] = v;
+    for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_vertex(v)] = v;
     return internal;
+}
+
+// A read-only buffer holding `v` (at least one element's room), part `part` of dm: `v` itself
+// where dm holds the mesh in place (no bytes written: a CPU device reads the mesh's memory),
+// else a copy.
+template <class T>
+Buffer mesh_array(const Memory& memory, const DeviceMesh& dm, unsigned part, const std::vector<T>& v) {
+    if (dm.in_place) {
+        dm.in_place_parts |= part;
+        if (!v.empty())
+            return memory.buffer(CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, sizeof(T) * v.size(), const_cast<T*>(v.data()));
+    }
+    Filling<T> copy(memory, v.size());
+    std::copy(v.begin(), v.end(), copy.data());
+    return copy.done();
+}
+
+// A buffer of `values`, copied.
+Buffer copied(const Memory& memory, const std::vector<uint32_t>& values) {
+    Filling<uint32_t> copy(memory, values.size());
+    std::copy(values.begin(), values.end(), copy.data());
+    return copy.done();
+}
+
+// The buffer of the keys of `count` items (key(i) for item i): 0, 1, 2, ... unless the mesh is a block.
+template <class Key>
+Buffer item_keys(const Memory& memory, const MeshData& mesh, size_t count, const Key& key) {
+    Filling<uint32_t> keys(memory, count);
+    if (mesh.block) {
+        for (size_t i = 0; i < count; ++i) keys[i] = key(uint32_t(i));
+    } else {
+        std::iota(keys.data(), keys.data() + count, 0u);
+    }
+    return keys.done();
+}
+
+// Input order: the per-vertex buffers, the mesh's own arrays where they can be used in place.
+void vertices_in_input_order(const Memory& memory, const MeshData& mesh, DeviceMesh& dm) {
+    dm.areas = mesh_array(memory, dm, kAreas, mesh.vertex_areas);  // 0 at unused vertices: no triangle adds to them
+    dm.vertex_keys = item_keys(memory, mesh, dm.n, [&](uint32_t v) { return mesh.vertex_key(v); });
+    Filling<uint32_t> identity(memory, dm.n);  // merge_sums' input_index
+    std::iota(identity.data(), identity.data() + dm.n, 0u);
+    dm.input_index_buffer = identity.done();
+    dm.vertex_order_buffer = copied(memory, dm.vertex_order);
+}
+
+// Morton order: each vertex's values gathered along the curve, in one pass (the positions when
+// a synthesis reads them: upload_positions).
+void vertices_along_curve(const Memory& memory, const MeshData& mesh, DeviceMesh& dm) {
+    const uint32_t n = dm.n;
+    Filling<double> areas(memory, n);
+    Filling<uint32_t> input_index(memory, n), vertex_keys(memory, n);
+    for (uint32_t v = 0; v < n; ++v) {
+        const uint32_t u = dm.input_index[v];
+        areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
+        input_index[v] = u;
+        vertex_keys[v] = mesh.vertex_key(u);
+    }
+    dm.areas = areas.done();
+    dm.input_index_buffer = input_index.done();
+    dm.vertex_keys = vertex_keys.done();
 }
 
 // A per-vertex CSR of the mesh (`offsets`, input order) renumbered: writes its offsets in the
@@ -131,39 +191,37 @@ template <class F>
 void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, uint32_t* out, const F& f) {
     out[0] = 0;
     for (uint32_t v = 0; v < dm.n; ++v) {
-        const uint32_t u = dm.input_index[v];
+        const uint32_t u = dm.input_vertex(v);
         out[v + 1] = out[v] + (offsets[u + 1] - offsets[u]);
     }
     for (uint32_t v = 0; v < dm.n; ++v) {
-        const uint32_t u = dm.input_index[v];
+        const uint32_t u = dm.input_vertex(v);
         for (uint32_t i = offsets[u], o = out[v]; i < offsets[u + 1]; ++i, ++o) f(i, o);
     }
 }
 
 }  // namespace
 
-DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_edges) {
+DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_edges, Storage storage) {
     DeviceMesh dm;
     dm.mesh_id = mesh.id;
     const uint32_t n = uint32_t(mesh.vertex_count());
     dm.n = n;
-    // Vertices along a Morton curve: a front then walks contiguous memory.
+    // Fronts along a Morton curve walk memory a neighbour front has just walked.
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                     rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-    dm.input_index = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
-    // Each vertex's values gathered along the curve, in one pass.
-    Filling<double> areas(memory, n), positions(memory, 3 * size_t(n));
-    Filling<uint32_t> input_index(memory, n), vertex_keys(memory, n);
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(u) + k];
-        input_index[v] = u;
-        vertex_keys[v] = mesh.vertex_key(u);
+    std::vector<uint32_t> curve = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
+    dm.input_order = storage == Storage::InputOrder;
+    if (dm.input_order) {
+        dm.in_place = (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) != 0;  // the device reads host memory
+        dm.vertex_order = std::move(curve);
+        vertices_in_input_order(memory, mesh, dm);
+    } else {
+        dm.input_index = std::move(curve);
+        vertices_along_curve(memory, mesh, dm);
     }
     const size_t used = std::accumulate(mesh.used.begin(), mesh.used.end(), size_t(0));
-    dm.areas = areas.done();
     float longest = 0;
     for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
     // Bucket widths.  The per-item table kernel keeps two live buckets, so its width is the longest
@@ -178,26 +236,48 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
                                       : std::numeric_limits<float>::infinity();
     dm.fmm_delta = kc::cpc_fmm_delta(mesh.whole_report().mean_edge_length);
     dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
-    dm.positions = positions.done();
     dm.t = uint32_t(mesh.triangle_areas.size());
-    dm.input_index_buffer = input_index.done();
-    dm.vertex_keys = vertex_keys.done();
     return dm;
+}
+
+void upload_positions(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    if (dm.input_order) {
+        dm.positions = mesh_array(memory, dm, kPositions, mesh.positions);
+        return;
+    }
+    Filling<double> positions(memory, 3 * size_t(dm.n));
+    for (uint32_t v = 0; v < dm.n; ++v)
+        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(dm.input_index[v]) + k];
+    dm.positions = positions.done();
 }
 
 void upload_csr(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
     const uint32_t n = dm.n;
-    const std::vector<uint32_t> internal = internal_index(dm);
-    Filling<uint32_t> offsets(memory, size_t(n) + 1), adjacency(memory, 2 * mesh.neighbours.size());
-    renumber_runs(mesh.row_offsets, dm, offsets.data(), [&](uint32_t e, uint32_t o) {
-        adjacency[2 * size_t(o)] = internal[mesh.neighbours[e]];
+    Filling<uint32_t> adjacency(memory, 2 * mesh.neighbours.size());
+    auto pair = [&](uint32_t e, uint32_t o, uint32_t to) {
+        adjacency[2 * size_t(o)] = to;
         std::memcpy(&adjacency[2 * size_t(o) + 1], &mesh.edge_lengths[e], sizeof(float));
-    });
-    dm.row_offsets = offsets.done();
+    };
+    if (dm.input_order) {
+        dm.row_offsets = mesh_array(memory, dm, kRowOffsets, mesh.row_offsets);
+        for (uint32_t e = 0; e < mesh.neighbours.size(); ++e) pair(e, e, mesh.neighbours[e]);
+    } else {
+        const std::vector<uint32_t> internal = internal_index(dm);
+        Filling<uint32_t> offsets(memory, size_t(n) + 1);
+        renumber_runs(mesh.row_offsets, dm, offsets.data(),
+                      [&](uint32_t e, uint32_t o) { pair(e, o, internal[mesh.neighbours[e]]); });
+        dm.row_offsets = offsets.done();
+    }
     dm.adjacency = adjacency.done();
 }
 
 void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    if (dm.input_order) {  // the mesh's own tables
+        dm.corner_offsets = mesh_array(memory, dm, kCorners, mesh.corner_offsets);
+        dm.corner_pairs = mesh_array(memory, dm, kCorners, mesh.corner_pairs);
+        dm.corner_angles = mesh_array(memory, dm, kCorners, mesh.corner_angles);
+        return;
+    }
     const uint32_t n = dm.n;
     const std::vector<uint32_t> internal = internal_index(dm);
     // Each vertex's triangles in the input's order, their corners with internal vertex ids.
@@ -217,31 +297,69 @@ void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh
 
 void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
     const uint32_t n = dm.n;
-    const std::vector<uint32_t> internal = internal_index(dm);
-    Filling<uint32_t> triangles(memory, mesh.triangles.size());  // with internal vertex ids
-    for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
-    dm.triangle_areas = memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * std::max<size_t>(1, dm.t),
-                                      const_cast<double*>(mesh.triangle_areas.data()));
+    // Each vertex's place on the curve.
+    std::vector<uint32_t> place;
+    if (dm.input_order) {
+        place = huge_vector<uint32_t>(n);
+        for (uint32_t k = 0; k < n; ++k) place[dm.vertex_order[k]] = k;
+        dm.triangles = mesh_array(memory, dm, kTriangles, mesh.triangles);
+    } else {
+        const std::vector<uint32_t> internal = internal_index(dm);
+        Filling<uint32_t> triangles(memory, mesh.triangles.size());  // with internal vertex ids
+        for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
+        dm.triangles = triangles.done();
+        place = internal;  // the internal order is the curve's
+    }
+    dm.triangle_areas = mesh_array(memory, dm, kTriangles, mesh.triangle_areas);
     // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
     dm.triangle_order.resize(dm.t);
     {
         std::vector<uint32_t> start(size_t(n) + 1, 0);
-        for (uint32_t t = 0; t < dm.t; ++t) ++start[size_t(triangles[3 * size_t(t)]) + 1];
+        for (uint32_t t = 0; t < dm.t; ++t) ++start[size_t(place[mesh.triangles[3 * size_t(t)]]) + 1];
         for (uint32_t v = 0; v < n; ++v) start[v + 1] += start[v];
-        for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[triangles[3 * size_t(t)]]++] = t;
+        for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[place[mesh.triangles[3 * size_t(t)]]]++] = t;
     }
-    dm.triangles = triangles.done();
-    dm.triangle_order_buffer =
-        memory.buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * dm.t, dm.triangle_order.data());
-    Filling<uint32_t> triangle_keys(memory, dm.t);
-    for (uint32_t t = 0; t < dm.t; ++t) triangle_keys[t] = mesh.triangle_key(t);
-    dm.triangle_keys = triangle_keys.done();
+    dm.triangle_order_buffer = copied(memory, dm.triangle_order);
+    dm.triangle_keys = item_keys(memory, mesh, dm.t, [&](uint32_t t) { return mesh.triangle_key(t); });
 }
 
 void upload_rows(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
     Filling<uint32_t> rows(memory, dense_rows_words(mesh.row_offsets.data(), dm.n));
-    dense_rows(mesh, dm, internal_index(dm), rows.data());
+    if (dm.input_order) {
+        dense_rows(mesh, dm, [](uint32_t u) { return u; }, rows.data());
+    } else {
+        const std::vector<uint32_t> internal = internal_index(dm);
+        dense_rows(mesh, dm, [&](uint32_t u) { return internal[u]; }, rows.data());
+    }
     dm.rows = rows.done();
+}
+
+void attach_in_place(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    auto attach = [&](unsigned part, Buffer& b, const auto& v) {
+        if ((dm.in_place_parts & part) && !b.get()) b = mesh_array(memory, dm, part, v);
+    };
+    attach(kAreas, dm.areas, mesh.vertex_areas);
+    attach(kPositions, dm.positions, mesh.positions);
+    attach(kRowOffsets, dm.row_offsets, mesh.row_offsets);
+    attach(kCorners, dm.corner_offsets, mesh.corner_offsets);
+    attach(kCorners, dm.corner_pairs, mesh.corner_pairs);
+    attach(kCorners, dm.corner_angles, mesh.corner_angles);
+    attach(kTriangles, dm.triangles, mesh.triangles);
+    attach(kTriangles, dm.triangle_areas, mesh.triangle_areas);
+}
+
+void release_in_place(const DeviceMesh& dm) {
+    auto release = [&](unsigned part, Buffer& b) {
+        if (dm.in_place_parts & part) b = Buffer();
+    };
+    release(kAreas, dm.areas);
+    release(kPositions, dm.positions);
+    release(kRowOffsets, dm.row_offsets);
+    release(kCorners, dm.corner_offsets);
+    release(kCorners, dm.corner_pairs);
+    release(kCorners, dm.corner_angles);
+    release(kTriangles, dm.triangles);
+    release(kTriangles, dm.triangle_areas);
 }
 
 }  // namespace cpc::ocl

@@ -111,181 +111,42 @@ public:
         FieldData out;
         out.engine = "opencl";
         out.threads = 0;
-        const DeviceMesh& dm = upload(mesh);
-        // The adjacency as the fronts read it: rows for the dense graph fronts, CSR for the table
-        // kernels and euclidean fronts (fmm fronts read corners).
-        const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
-        if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
-        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean)) && !dm.row_offsets.get())
-            ocl::upload_csr(memory(), mesh, dm);
-        if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
-        if (cascade.surface_centres && !dm.triangle_keys.get()) ocl::upload_triangles(memory(), mesh, dm);
+        const DeviceMesh& dm = upload(mesh, cascade);
+        const InPlace in_place(dm, queue_.get());
+        prepare(mesh, cascade, dm);
         out.seconds_upload = seconds_since(t0);
-        const uint32_t n = dm.n;
 
-        // Counts and draws, per vertex or per triangle.
+        // Counts, per vertex or per triangle.
         const auto t1 = Clock::now();
-        const bool surface = cascade.surface_centres;
-        const uint32_t items = surface ? dm.t : n;
+        const uint32_t items = cascade.surface_centres ? dm.t : dm.n;
         const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
-        const Buffer& counts = outputs.counts;
-        const cl_ulong seed = cascade.seed;
-        const cl_int surface_flag = surface;
-        set_args(count_, items, surface_flag, seed, cascade.density(), (surface ? dm.triangle_areas : dm.areas).get(),
-                 (surface ? dm.triangle_keys : dm.vertex_keys).get(), counts.get());
-        launch(count_, (items + 7) / 8);  // CPC_COUNT_LANES items per work-item
-        std::vector<uint32_t> count_host;
-        if (share.count > 1 || mesh.block) {
-            // Only the share's items, and of a block only what it owns, draw multipliers here.
-            count_host.resize(items);
-            read(counts, count_host.data(), sizeof(uint32_t) * items);
-            const auto [first, last] = share_items(mesh, cascade, share);
-            for (uint32_t k = 0; k < items; ++k) {
-                const uint32_t item = surface ? k : dm.input_index[k];
-                if (item < first || item >= last || !(surface ? mesh.owns_triangle(item) : mesh.owns_vertex(item)))
-                    count_host[k] = 0;
-            }
-            check(clEnqueueWriteBuffer(queue_.get(), counts.get(), CL_TRUE, 0, sizeof(uint32_t) * items,
-                                       count_host.data(), 0, nullptr, nullptr),
-                  "clEnqueueWriteBuffer");
-        }
-        const kc::cpc_law_desc law = cascade.law.descriptor();
-        Buffer law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
-        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
-        const Draws draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
-        const cl_ulong zeros[2] = {0, 0};
-        Buffer totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
-        const Buffer& sums = outputs.sums;
-
+        Job job = count_items(mesh, cascade, share, dm, items, outputs.counts);
         if (dense_workers_ > 0 || cascade.metric != 0) {
             if (cascade.maps || cascade.curvature)  // supports() sends these to the table kernels or elsewhere
                 fail(CPC_ERROR_INTERNAL, "the worker kernels draw plain cascades only");
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
-            if (dense_workers_ > 0) run_dense(dm, cascade, draws, items, counts, law_p, sums, totals, progress);
-            else run_item_metric(dm, cascade, draws, items, counts, law_p, sums, totals, progress);
+            if (dense_workers_ > 0)
+                run_dense(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals, progress);
+            else
+                run_item_metric(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals,
+                                progress);
             out.seconds_fronts = seconds_since(t2);
-            return finish(out, dm, cascade, sums, totals, dense_workers_ > 0, t0, progress);
+            return finish(out, dm, cascade, outputs.sums, job.totals, dense_workers_ > 0, t0, progress);
         }
 
         // Per-front tables: the multipliers drawn first, laid out along the Morton curve
         // (triangles by their first corner), so consecutive fronts share cached data.
-        std::vector<float> radius_host;
-        Buffer seed_vertex, seed_dist, radius, inv_radius, log_w;
-        uint32_t M = 0;
-        if (cascade.maps || cascade.curvature) {
-            // Local parameters and kept candidates: drawn on the host by the reference's own
-            // enumeration, the fronts on the device.
-            HostDraws d = draw_on_host(mesh, cascade, dm, share);
-            M = uint32_t(d.radius.size());
-            radius_host = d.radius;
-            if (M > 0) {
-                const cl_mem_flags in = CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR;
-                seed_vertex = buffer(in, sizeof(uint32_t) * d.seed_vertex.size(), d.seed_vertex.data());
-                seed_dist = buffer(in, sizeof(float) * d.seed_dist.size(), d.seed_dist.data());
-                radius = buffer(in, sizeof(float) * M, d.radius.data());
-                inv_radius = buffer(in, sizeof(float) * M, d.inv_radius.data());
-                log_w = buffer(in, sizeof(float) * M, d.log_w.data());
-            }
-        } else {
-            if (count_host.empty()) {
-                count_host.resize(items);
-                read(counts, count_host.data(), sizeof(uint32_t) * items);
-            }
-            std::vector<uint32_t> offsets(items);
-            uint64_t total = 0;
-            for (uint32_t k = 0; k < items; ++k) {
-                const uint32_t item = surface ? dm.triangle_order[k] : k;
-                offsets[item] = uint32_t(total);
-                total += count_host[item];
-            }
-            if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
-            M = uint32_t(total);
-            radius_host.resize(M);
-            if (M > 0) {
-                Buffer offsets_buffer =
-                    buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, offsets.data());
-                seed_vertex = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * 3 * size_t(M), nullptr);
-                seed_dist = buffer(CL_MEM_READ_WRITE, sizeof(float) * 3 * size_t(M), nullptr);
-                radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-                inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-                log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
-                set_args(draw_, items, draws.surface, draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
-                         dm.positions.get(), dm.triangles.get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
-                         counts.get(), offsets_buffer.get(), seed_vertex.get(), seed_dist.get(), radius.get(),
-                         inv_radius.get(), log_w.get());
-                launch(draw_, items);
-                read(radius, radius_host.data(), sizeof(float) * M);  // to size the tables
-            }
-        }
-        out.multipliers = M;
-        memory().zero(sums, 0, sizeof(cl_long) * n);
-
-        // Classes by table capacity: about twice the expected ball, a power of two.  The largest
-        // holds the whole mesh with room to spare for a work-group's reservations in flight.
-        const double most = double(n) + double(tuning_.work_group);
-        const uint32_t max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(most / 0.75 + 1))) + 1);
-        std::vector<std::vector<uint32_t>> classes(max_log + 1);
-        double total_work = 0;
-        for (uint32_t i = 0; i < M; ++i) {
-            const double ball = 3.14159265358979 * double(radius_host[i]) * radius_host[i] / dm.area_per_vertex;
-            uint32_t lg = 6;
-            while (lg < max_log && double(1u << lg) < 2.0 * ball + 16.0) ++lg;
-            classes[std::max(6u, lg - std::min(lg, tuning_.table_shrink))].push_back(i);
-            total_work += ball + 1;
-        }
+        TableDraws d = draw_for_tables(mesh, cascade, share, dm, job, outputs.counts);
+        out.multipliers = d.count;
+        memory().zero(outputs.sums, 0, sizeof(cl_long) * dm.n);
+        Classes classes = table_classes(dm, d);
         out.seconds_sampling = seconds_since(t1);
-
-        // Fronts, class by class, in launches bounded by the scratch budget: small ones one per
-        // work-item (the smallest with their tables in private memory), from group_from_log_ one
-        // per work-group, its table in local memory while it fits (every octave of scale costs
-        // the same work, and a single work-item walking a large ball would hold up its launch).
         const auto t2 = Clock::now();
-        double done_work = 0;
-        const cl_int pattern = cl_int(cascade.pattern);
-        for (uint32_t lg = 6; lg <= max_log; ++lg) {
-            std::vector<uint32_t>& work = classes[lg];
-            bool group = false, local = false;
-            const Kernel& kernel = table_kernel(lg, group, local);
-            const uint64_t per_item = local ? 0 : uint64_t(group ? 32 : 24) << lg;  // scratch bytes per front
-            const uint64_t wg = tuning_.work_group;
-            const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : scratch_budget_;
-            const uint64_t fronts = local ? 65536 : budget / per_item;  // per launch
-            const uint64_t chunk = group ? std::max<uint64_t>(1, fronts) : std::max<uint64_t>(wg, fronts / wg * wg);
-            for (size_t begin = 0; begin < work.size(); begin += chunk) {
-                const uint32_t count = uint32_t(std::min<uint64_t>(chunk, work.size() - begin));
-                Buffer work_buffer =
-                    buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * count, work.data() + begin);
-                Buffer scratch;
-                if (per_item) scratch = buffer(CL_MEM_READ_WRITE, per_item * count, nullptr);
-                Buffer overflow = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * count, nullptr);
-                const cl_uint log_capacity = lg;
-                set_args(kernel, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.adjacency.get(),
-                         group ? dm.near_far_delta : dm.table_inv_delta, pattern, seed_vertex.get(), seed_dist.get(),
-                         radius.get(), inv_radius.get(), log_w.get(), scratch.get(), overflow.get(), sums.get(),
-                         totals.get());
-                launch(kernel, group ? count * wg : count);
-                std::vector<uint32_t> flags(count);
-                read(overflow, flags.data(), sizeof(uint32_t) * count);
-                for (uint32_t i = 0; i < count; ++i) {
-                    const uint32_t m = work[begin + i];
-                    const double ball = 3.14159265358979 * double(radius_host[m]) * radius_host[m] / dm.area_per_vertex;
-                    if (!flags[i]) {
-                        done_work += ball + 1;
-                    } else if (lg < max_log) {
-                        classes[lg + 1].push_back(m);  // rerun with a table twice as large
-                    } else {
-                        fail(CPC_ERROR_INTERNAL, "a front outgrew a table larger than the mesh");
-                    }
-                }
-                if (progress && progress(std::min(0.999, done_work / std::max(1.0, total_work))))
-                    fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
-            }
-            std::vector<uint32_t>().swap(work);
-        }
+        run_tables(dm, cascade, d, classes, outputs.sums, job.totals, progress);
         out.seconds_fronts = seconds_since(t2);
-        return finish(out, dm, cascade, sums, totals, false, t0, progress);
+        return finish(out, dm, cascade, outputs.sums, job.totals, false, t0, progress);
     }
 
     // Maps and the curvature density: their multipliers are drawn on the host for the table
@@ -308,12 +169,12 @@ private:
                                   const WorkShare& share) {
         HostDraws d;
         std::vector<uint32_t> internal(dm.n);
-        for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_index[v]] = v;
+        for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_vertex(v)] = v;
         const bool surface = cascade.surface_centres;
         const std::pair<std::size_t, std::size_t> range = share_items(mesh, cascade, share);
         const uint32_t items = surface ? dm.t : dm.n;
         for (uint32_t k = 0; k < items; ++k) {
-            const uint32_t item = surface ? dm.triangle_order[k] : dm.input_index[k];
+            const uint32_t item = surface ? dm.triangle_order[k] : dm.input_vertex(dm.curve_vertex(k));
             if (item < range.first || item >= range.second) continue;
             visit_multipliers(mesh, cascade, item, [&](const kc::cpc_seeds& s, const Multiplier& m) {
                 for (uint32_t i = 0; i < 3; ++i) {
@@ -337,6 +198,215 @@ private:
         cl_int law;
     };
 
+    // What this synthesis's fronts read of the mesh on the device: rows for the dense graph
+    // fronts, CSR for the table kernels and euclidean fronts, corners for fmm fronts, the
+    // triangles for centres on the surface.
+    void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm) {
+        ocl::attach_in_place(memory(), mesh, dm);
+        const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
+        if (!(dense_graph && !cascade.surface_centres) && !dm.positions.get()) ocl::upload_positions(memory(), mesh, dm);
+        if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
+        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean)) && !dm.row_offsets.get())
+            ocl::upload_csr(memory(), mesh, dm);
+        if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
+        if (cascade.surface_centres && !dm.triangle_keys.get()) ocl::upload_triangles(memory(), mesh, dm);
+    }
+
+    // The buffers on the mesh's own arrays, dropped when a synthesis ends (the mesh may not
+    // outlive it), once the device is done with them.
+    struct InPlace {
+        const DeviceMesh& dm;
+        cl_command_queue queue;
+        InPlace(const DeviceMesh& d, cl_command_queue q) : dm(d), queue(q) {}
+        InPlace(const InPlace&) = delete;
+        InPlace& operator=(const InPlace&) = delete;
+        ~InPlace() {
+            clFinish(queue);
+            ocl::release_in_place(dm);
+        }
+    };
+
+    // What a synthesis's fronts draw from and add to.
+    struct Job {
+        Draws draws{};
+        Buffer law_p, totals;            // the law's parameters; vertex updates and multipliers
+        std::vector<uint32_t> count_host;  // the counts, where they were read back (else empty)
+    };
+
+    // Counts each item's multipliers on the device (of a share or a block, only its own items'),
+    // and sets up what the fronts draw from.
+    Job count_items(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
+                    uint32_t items, const Buffer& counts) {
+        Job job;
+        const bool surface = cascade.surface_centres;
+        const cl_ulong seed = cascade.seed;
+        const cl_int surface_flag = surface;
+        set_args(count_, items, surface_flag, seed, cascade.density(), (surface ? dm.triangle_areas : dm.areas).get(),
+                 (surface ? dm.triangle_keys : dm.vertex_keys).get(), counts.get());
+        launch(count_, (items + 7) / 8);  // CPC_COUNT_LANES items per work-item
+        if (share.count > 1 || mesh.block) {
+            // Only the share's items, and of a block only what it owns, draw multipliers here.
+            job.count_host.resize(items);
+            read(counts, job.count_host.data(), sizeof(uint32_t) * items);
+            const auto [first, last] = share_items(mesh, cascade, share);
+            for (uint32_t k = 0; k < items; ++k) {
+                const uint32_t item = surface ? k : dm.input_vertex(k);
+                if (item < first || item >= last || !(surface ? mesh.owns_triangle(item) : mesh.owns_vertex(item)))
+                    job.count_host[k] = 0;
+            }
+            check(clEnqueueWriteBuffer(queue_.get(), counts.get(), CL_TRUE, 0, sizeof(uint32_t) * items,
+                                       job.count_host.data(), 0, nullptr, nullptr),
+                  "clEnqueueWriteBuffer");
+        }
+        const kc::cpc_law_desc law = cascade.law.descriptor();
+        job.law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
+        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
+        job.draws = Draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
+        const cl_ulong zeros[2] = {0, 0};
+        job.totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
+        return job;
+    }
+
+    // The table kernels' multipliers: three seeds (internal vertices) each, then r, 1/r, ln W.
+    struct TableDraws {
+        uint32_t count = 0;
+        std::vector<float> radius_host;  // to size the tables
+        Buffer seed_vertex, seed_dist, radius, inv_radius, log_w;
+    };
+
+    // The multipliers for the table kernels, in the order of the items along the curve: maps and
+    // the curvature density drawn on the host by the reference's own enumeration, plain
+    // cascades on the device.
+    TableDraws draw_for_tables(const MeshData& mesh, const Cascade& cascade, const WorkShare& share,
+                               const DeviceMesh& dm, Job& job, const Buffer& counts) {
+        TableDraws t;
+        const bool surface = cascade.surface_centres;
+        const uint32_t items = surface ? dm.t : dm.n;
+        if (cascade.maps || cascade.curvature) {
+            HostDraws d = draw_on_host(mesh, cascade, dm, share);
+            t.count = uint32_t(d.radius.size());
+            t.radius_host = d.radius;
+            if (t.count > 0) {
+                const cl_mem_flags in = CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR;
+                t.seed_vertex = buffer(in, sizeof(uint32_t) * d.seed_vertex.size(), d.seed_vertex.data());
+                t.seed_dist = buffer(in, sizeof(float) * d.seed_dist.size(), d.seed_dist.data());
+                t.radius = buffer(in, sizeof(float) * t.count, d.radius.data());
+                t.inv_radius = buffer(in, sizeof(float) * t.count, d.inv_radius.data());
+                t.log_w = buffer(in, sizeof(float) * t.count, d.log_w.data());
+            }
+            return t;
+        }
+        std::vector<uint32_t>& count_host = job.count_host;
+        if (count_host.empty()) {
+            count_host.resize(items);
+            read(counts, count_host.data(), sizeof(uint32_t) * items);
+        }
+        std::vector<uint32_t> offsets(items);
+        uint64_t total = 0;
+        for (uint32_t k = 0; k < items; ++k) {
+            const uint32_t item = surface ? dm.triangle_order[k] : dm.curve_vertex(k);
+            offsets[item] = uint32_t(total);
+            total += count_host[item];
+        }
+        if (total >= (uint64_t(1) << 31)) fail(CPC_ERROR_TOO_MUCH_WORK, "more than 2^31 multipliers drawn");
+        const uint32_t M = uint32_t(total);
+        t.count = M;
+        t.radius_host.resize(M);
+        if (M == 0) return t;
+        Buffer offsets_buffer = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, offsets.data());
+        t.seed_vertex = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * 3 * size_t(M), nullptr);
+        t.seed_dist = buffer(CL_MEM_READ_WRITE, sizeof(float) * 3 * size_t(M), nullptr);
+        t.radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+        t.inv_radius = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+        t.log_w = buffer(CL_MEM_READ_WRITE, sizeof(float) * M, nullptr);
+        const Draws& draws = job.draws;
+        set_args(draw_, items, draws.surface, draws.seed, draws.inv_l2, draws.span, draws.law, job.law_p.get(),
+                 dm.positions.get(), dm.triangles.get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
+                 counts.get(), offsets_buffer.get(), t.seed_vertex.get(), t.seed_dist.get(), t.radius.get(),
+                 t.inv_radius.get(), t.log_w.get());
+        launch(draw_, items);
+        read(t.radius, t.radius_host.data(), sizeof(float) * M);
+        return t;
+    }
+
+    // The expected ball of a front of radius r, in vertices.
+    static double expected_ball(const DeviceMesh& dm, float r) {
+        return 3.14159265358979 * double(r) * r / dm.area_per_vertex;
+    }
+
+    // Multipliers by table capacity: about twice the expected ball, a power of two.  The largest
+    // holds the whole mesh with room to spare for a work-group's reservations in flight.
+    struct Classes {
+        uint32_t max_log = 6;
+        std::vector<std::vector<uint32_t>> work;  // by log2 of the capacity
+        double total_work = 0;                   // expected vertex updates, for progress
+    };
+    Classes table_classes(const DeviceMesh& dm, const TableDraws& d) const {
+        Classes c;
+        const double most = double(dm.n) + double(tuning_.work_group);
+        c.max_log = std::max<uint32_t>(6, uint32_t(std::ceil(std::log2(most / 0.75 + 1))) + 1);
+        c.work.resize(c.max_log + 1);
+        for (uint32_t i = 0; i < d.count; ++i) {
+            const double ball = expected_ball(dm, d.radius_host[i]);
+            uint32_t lg = 6;
+            while (lg < c.max_log && double(1u << lg) < 2.0 * ball + 16.0) ++lg;
+            c.work[std::max(6u, lg - std::min(lg, tuning_.table_shrink))].push_back(i);
+            c.total_work += ball + 1;
+        }
+        return c;
+    }
+
+    // Fronts, class by class, in launches bounded by the scratch budget: small ones one per
+    // work-item (the smallest with their tables in private memory), from group_from_log_ one
+    // per work-group, its table in local memory while it fits (every octave of scale costs
+    // the same work, and a single work-item walking a large ball would hold up its launch).
+    // A front that outgrows its table is rerun in the next class.
+    void run_tables(const DeviceMesh& dm, const Cascade& cascade, const TableDraws& d, Classes& classes,
+                    const Buffer& sums, const Buffer& totals, const ProgressFn& progress) {
+        double done_work = 0;
+        const cl_int pattern = cl_int(cascade.pattern);
+        const uint32_t max_log = classes.max_log;
+        for (uint32_t lg = 6; lg <= max_log; ++lg) {
+            std::vector<uint32_t>& work = classes.work[lg];
+            bool group = false, local = false;
+            const Kernel& kernel = table_kernel(lg, group, local);
+            const uint64_t per_item = local ? 0 : uint64_t(group ? 32 : 24) << lg;  // scratch bytes per front
+            const uint64_t wg = tuning_.work_group;
+            const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : scratch_budget_;
+            const uint64_t fronts = local ? 65536 : budget / per_item;  // per launch
+            const uint64_t chunk = group ? std::max<uint64_t>(1, fronts) : std::max<uint64_t>(wg, fronts / wg * wg);
+            for (size_t begin = 0; begin < work.size(); begin += chunk) {
+                const uint32_t count = uint32_t(std::min<uint64_t>(chunk, work.size() - begin));
+                Buffer work_buffer =
+                    buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * count, work.data() + begin);
+                Buffer scratch;
+                if (per_item) scratch = buffer(CL_MEM_READ_WRITE, per_item * count, nullptr);
+                Buffer overflow = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * count, nullptr);
+                const cl_uint log_capacity = lg;
+                set_args(kernel, count, work_buffer.get(), log_capacity, dm.row_offsets.get(), dm.adjacency.get(),
+                         group ? dm.near_far_delta : dm.table_inv_delta, pattern, d.seed_vertex.get(),
+                         d.seed_dist.get(), d.radius.get(), d.inv_radius.get(), d.log_w.get(), scratch.get(),
+                         overflow.get(), sums.get(), totals.get());
+                launch(kernel, group ? count * wg : count);
+                std::vector<uint32_t> flags(count);
+                read(overflow, flags.data(), sizeof(uint32_t) * count);
+                for (uint32_t i = 0; i < count; ++i) {
+                    const uint32_t m = work[begin + i];
+                    if (!flags[i]) {
+                        done_work += expected_ball(dm, d.radius_host[m]) + 1;
+                    } else if (lg < max_log) {
+                        classes.work[lg + 1].push_back(m);  // rerun with a table twice as large
+                    } else {
+                        fail(CPC_ERROR_INTERNAL, "a front outgrew a table larger than the mesh");
+                    }
+                }
+                if (progress && progress(std::min(0.999, done_work / std::max(1.0, classes.total_work))))
+                    fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
+            }
+            std::vector<uint32_t>().swap(work);
+        }
+    }
+
     // The sums (in the input's order, or the internal one) and the totals: vertex updates,
     // then multipliers where the device counted them.
     FieldData& finish(FieldData& out, const DeviceMesh& dm, const Cascade& cascade, const Buffer& sums,
@@ -351,7 +421,7 @@ private:
         } else {
             std::vector<cl_long> sums_host(n);
             read(sums, sums_host.data(), sizeof(cl_long) * n);
-            for (uint32_t v = 0; v < n; ++v) out.sums[dm.input_index[v]] = sums_host[v];
+            for (uint32_t v = 0; v < n; ++v) out.sums[dm.input_vertex(v)] = sums_host[v];
         }
         cl_ulong totals_host[2] = {0, 0};
         read(totals, totals_host, sizeof totals_host);
@@ -458,7 +528,7 @@ private:
             Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zero, &zero);
             set_args(fronts_item_metric_, workers, cl_int(k == 0), first, last, next.get(), cl_int(cascade.metric), n, draws.surface,
                      draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
-                     draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
+                     dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
                      dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), scratch.get(),
@@ -486,7 +556,7 @@ private:
             memory().zero(next, 0, sizeof zero);
             set_args(fronts_dense_, first, last, next.get(), stamp_limit, cl_int(cascade.metric), n, draws.surface,
                      draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
-                     draws.surface ? dm.triangle_order_buffer.get() : nullptr, counts.get(),
+                     dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta,
                      dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern, dense_scratch_.get(), totals.get());
@@ -609,13 +679,21 @@ private:
         check(clFinish(queue_.get()), "clFinish");
     }
 
-    const DeviceMesh& upload(const MeshData& mesh) {
+    // The mesh as stored for this synthesis's fronts.  Where buffers live in host memory, fmm
+    // and euclidean fronts read the mesh's own arrays in place (input order); graph fronts,
+    // which wait on memory more than any, read copies renumbered along the curve (at 655k
+    // their warm fronts 10% to 20% faster), as every front does on other devices, which need
+    // copies anyway.
+    const DeviceMesh& upload(const MeshData& mesh, const Cascade& cascade) {
+        const bool host_memory = (fill_flags_ & CL_MEM_ALLOC_HOST_PTR) && !tuning_.morton_copy;
+        const bool input_order = host_memory && cascade.metric != int(MetricKind::Graph);
         for (auto it = uploads_.begin(); it != uploads_.end(); ++it)
-            if (it->mesh_id == mesh.id) {
+            if (it->mesh_id == mesh.id && it->input_order == input_order) {
                 uploads_.splice(uploads_.begin(), uploads_, it);  // most recently used first
                 return uploads_.front();
             }
-        uploads_.push_front(ocl::upload_mesh(memory(), mesh, tuning_.delta_edges));
+        uploads_.push_front(ocl::upload_mesh(memory(), mesh, tuning_.delta_edges,
+                                             input_order ? ocl::Storage::InputOrder : ocl::Storage::Morton));
         while (uploads_.size() > 2) uploads_.pop_back();  // a sweep over one or two meshes stays resident
         return uploads_.front();
     }
