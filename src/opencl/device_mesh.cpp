@@ -214,7 +214,9 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     std::vector<uint32_t> curve = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
     dm.input_order = storage == Storage::InputOrder;
     if (dm.input_order) {
-        dm.in_place = (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) != 0;  // the device reads host memory
+        // Where the device reads host memory; not on Oclgrind, whose uninitialized-value check
+        // counts a buffer on host memory as never written.
+        dm.in_place = (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) && !memory.whole_host_writes;
         dm.vertex_order = std::move(curve);
         vertices_in_input_order(memory, mesh, dm);
     } else {
