@@ -889,7 +889,7 @@ typedef struct cpc_fit_options {
     size_t size;           /* sizeof(cpc_fit_options): set by cpc_fit_options_init */
     int32_t quantity;      /* the values hold CPC_QUANTITY_LNQ (default) or CPC_QUANTITY_Q (> 0) */
     int32_t metric;        /* cpc_metric of the distances; default CPC_METRIC_FMM */
-    uint32_t samples;      /* sample centres, 16..100000; default 1500 */
+    uint32_t samples;      /* sample centres, 16..100000; default 6000 */
     uint64_t seed;         /* of the centres; default 1 */
     double max_distance;   /* farthest distance measured, in bounding-box diagonals, (0, 1];
                               default 0.3: a pilot fit with an eighth of the centres finds L up to

@@ -11,7 +11,7 @@ often the truth lies within 1.96 standard errors) and a plot of fitted
 against true values.
 
 Usage: tools/fit-recovery.py [--build DIR] [--out DIR] [--scan MESH] [--sets N] [--all-meshes] [--samples N]
-                             [--meshes plane,sphere,scan]
+                             [--meshes plane,sphere,scan] [--only I,J,...]
        tools/fit-recovery.py --summarise OUT/fit-recovery.jsonl   (the table and plot of a run's rows)
 """
 import argparse
@@ -160,6 +160,21 @@ def plot(rows, path):
     fig.savefig(path, dpi=80)
 
 
+def schedule(count, meshes, all_meshes, only):
+    """(set, mesh) in the order to fit them: the two laws alternating; with every set on every mesh,
+    each mesh starts a third of the way further along, so that the meshes (run side by side or in
+    turn) cover different sets first and a run cut short after k rounds holds 3k of them."""
+    order = sorted(range(count), key=lambda i: (i % 12, i // 12))
+    start = {"plane": 0, "sphere": count // 3, "scan": 2 * count // 3}
+    out = []
+    for k in range(count):
+        for m, mesh in enumerate(meshes):
+            i = order[(k + start[mesh[0]]) % count] if all_meshes or only is not None else order[k]
+            if (only is None or i in only) and (all_meshes or only is not None or i % len(meshes) == m):
+                out.append((i, mesh))
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
@@ -167,8 +182,9 @@ def main():
     ap.add_argument("--scan", default=os.path.join(ROOT, "..", "shared", "meshes", "bunny.obj"))
     ap.add_argument("--sets", type=int, default=24)
     ap.add_argument("--all-meshes", action="store_true", help="every set on every mesh")
-    ap.add_argument("--samples", type=int, default=1500, help="cpc-fit --samples (its default 1500)")
+    ap.add_argument("--samples", type=int, default=6000, help="cpc-fit --samples (its default 6000)")
     ap.add_argument("--meshes", default="plane,sphere,scan", help="which of plane, sphere, scan (comma-separated)")
+    ap.add_argument("--only", help="only these sets, by index from 0 (comma-separated; with every mesh named)")
     ap.add_argument("--summarise", metavar="JSONL", help="only the table and plot of the rows a run wrote")
     args = ap.parse_args()
     if args.summarise:
@@ -196,21 +212,19 @@ def main():
             diag = info["mesh"]["bbox_diagonal"]
             meshes.append(("scan", [args.scan], 0.022 * diag, diag))
         meshes = [m for m in meshes if m[0] in args.meshes.split(",")]
-        # Set by set, every mesh in turn, each row written as it comes: a run cut short still covers them all.
+        # Each row written as it comes, every mesh in turn; a run cut short still covers many sets.
         with open(os.path.join(args.out, "fit-recovery.jsonl"), "w") as log:
-            for i in sorted(range(len(sets)), key=lambda i: (i % 12, i // 12)):  # the two laws alternating
+            only = {int(k) for k in args.only.split(",")} if args.only else None
+            for i, (name, mesh_args, L, diag) in schedule(len(sets), meshes, args.all_meshes, only):
                 p = sets[i]
-                for m, (name, mesh_args, L, diag) in enumerate(meshes):
-                    if not args.all_meshes and i % len(meshes) != m:
-                        continue
-                    fit = one(args.build, work, mesh_args, L, p, 100 + i, args.samples)
-                    rows.append({"mesh": name, "p": p, "L": L, "diag": diag, "fit": fit})
-                    log.write(json.dumps(rows[-1]) + "\n")
-                    log.flush()
-                    print(f"{name} {p['law']:10s} c {p['c']:4g} L/l {p['ratio']:4g}: s {p['s']:.4f} -> "
-                          f"{fit['c_mean_log_w_squared']['value']:.4f} +- {fit['c_mean_log_w_squared']['se']:.4f}, "
-                          f"L {L:.4f} -> {fit['L']['value']:.4f} +- {fit['L']['se']:.4f}, law {fit['law']}",
-                          file=sys.stderr, flush=True)
+                fit = one(args.build, work, mesh_args, L, p, 100 + i, args.samples)
+                rows.append({"mesh": name, "p": p, "L": L, "diag": diag, "fit": fit})
+                log.write(json.dumps(rows[-1]) + "\n")
+                log.flush()
+                print(f"{name} set {i} {p['law']:10s} c {p['c']:4g} L/l {p['ratio']:4g}: s {p['s']:.4f} -> "
+                      f"{fit['c_mean_log_w_squared']['value']:.4f} +- {fit['c_mean_log_w_squared']['se']:.4f}, "
+                      f"L {L:.4f} -> {fit['L']['value']:.4f} +- {fit['L']['se']:.4f}, law {fit['law']}",
+                      file=sys.stderr, flush=True)
     write_results(rows, args.out)
 
 

@@ -13,7 +13,7 @@ cpc_fit_options default_fit_options() {
     cpc_fit_options o = cpc::api::sized<cpc_fit_options>();
     o.quantity = CPC_QUANTITY_LNQ;
     o.metric = CPC_METRIC_FMM;
-    o.samples = 1500;
+    o.samples = 6000;
     o.seed = 1;
     o.max_distance = 0.3;
     o.law_threshold = 2.0;
