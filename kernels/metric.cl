@@ -84,23 +84,32 @@ CPC_FN void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double
     *c = quadrant == 0 ? cr : quadrant == 1 ? -sr : quadrant == 2 ? -cr : sr;
 }
 
-/* atan(t) for 0 <= t <= 1: two half-angle steps bring t below tan(pi / 16). */
+/* atan(k / 8), k = 0..8, for cpc_atan01. */
+CPC_CONSTANT const double cpc_atan_eighths[9] = {0.0,
+                                                 0.12435499454676144,
+                                                 0.24497866312686414,
+                                                 0.35877067027057225,
+                                                 0.4636476090008061,
+                                                 0.5585993153435624,
+                                                 0.6435011087932844,
+                                                 0.7188299996216245,
+                                                 0.7853981633974483};
+
+/* atan(t) for 0 <= t <= 1: atan(c) + atan((t - c) / (1 + t c)) with c the nearest eighth leaves
+ * |z| <= 1/16, where six terms of the series are within 2e-17 (half-angle steps cost two square
+ * roots and two divisions more). */
 CPC_FN double cpc_atan01(const double t) {
-    const double t1 = t / (1.0 + cpc_sqrt(1.0 + t * t));
-    const double x = t1 / (1.0 + cpc_sqrt(1.0 + t1 * t1));
-    const double x2 = x * x;
-    double p = 1.0 / 21.0;
-    p = 1.0 / 19.0 - x2 * p;
-    p = 1.0 / 17.0 - x2 * p;
-    p = 1.0 / 15.0 - x2 * p;
-    p = 1.0 / 13.0 - x2 * p;
-    p = 1.0 / 11.0 - x2 * p;
-    p = 1.0 / 9.0 - x2 * p;
-    p = 1.0 / 7.0 - x2 * p;
-    p = 1.0 / 5.0 - x2 * p;
-    p = 1.0 / 3.0 - x2 * p;
-    p = 1.0 - x2 * p;
-    return 4.0 * x * p;
+    const int k = (int)(t * 8.0 + 0.5);
+    const double c = (double)k * 0.125;
+    const double z = (t - c) / (1.0 + t * c);
+    const double z2 = z * z;
+    double p = 1.0 / 11.0;
+    p = 1.0 / 9.0 - z2 * p;
+    p = 1.0 / 7.0 - z2 * p;
+    p = 1.0 / 5.0 - z2 * p;
+    p = 1.0 / 3.0 - z2 * p;
+    p = 1.0 - z2 * p;
+    return cpc_atan_eighths[k] + z * p;
 }
 
 /* The angle in [0, pi] of the vector (x, y), y >= 0. */

@@ -27,6 +27,7 @@ cpc_unit_group(process
 )
 cpc_unit_group(geodesic
   test_geodesic.cpp
+  test_front_angles.cpp
 )
 cpc_unit_group(engine
   test_statistics.cpp
