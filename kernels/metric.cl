@@ -127,25 +127,51 @@ CPC_FN double cpc_fan_wrap(const double angle, const float fan) {
     return fan > 0.0f ? (angle < 0.0 ? angle + f : angle >= f ? angle - f : angle) : angle;
 }
 
-/* Where x sees u's source through the window (u, w) of triangle (u, w, x):
- * in the triangle's plane with u at the origin and w at (el, 0), x sits at
- * (xa, xb), xb > 0, and u's source at (sa, -sb), sb >= 0: at distance r from
- * u and the angle gamma from the edge (u, w) measured along the surface, on
- * the far side of that edge from x.  With E = w - u, F = x - u: ee = E.E,
- * ef = E.F and h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns whether the
+/* A triangle (u, w, x) laid out in its plane with u at the origin and w at
+ * (el, 0): x at (xa, xb), xb > 0, its edge to u of length len; flat says the
+ * triangle is not degenerate (else the frame is meaningless).  Both ways
+ * round a corner of u share the square roots: cpc_fmm_frames. */
+typedef struct cpc_fmm_frame {
+    double el, xa, xb, len;
+    int flat;
+} cpc_fmm_frame;
+
+/* The frames of triangle (u, a, b) from A = a - u, B = b - u: b seen over the
+ * edge (u, a), and a over (u, b).  With aa = A.A, bb = B.B, ab = A.B and
+ * h2 = aa bb - ab^2 = |A x B|^2: the height over (u, a) is |A x B| / |A|. */
+CPC_FN void cpc_fmm_frames(const double aa, const double bb, const double ab, const double h2,
+                           CPC_PRIVATE cpc_fmm_frame* to_b, CPC_PRIVATE cpc_fmm_frame* to_a) {
+    const int flat = (aa > 0.0) & (bb > 0.0) & (h2 > 0.0);
+    const double la = cpc_sqrt(aa), lb = cpc_sqrt(bb), h = cpc_sqrt(flat ? h2 : 0.0);
+    const double inv_a = 1.0 / (flat ? la : 1.0), inv_b = 1.0 / (flat ? lb : 1.0);
+    to_b->el = flat ? la : 1.0;
+    to_b->xa = ab * inv_a;
+    to_b->xb = h * inv_a;
+    to_b->len = lb;
+    to_b->flat = flat;
+    to_a->el = flat ? lb : 1.0;
+    to_a->xa = ab * inv_b;
+    to_a->xb = h * inv_b;
+    to_a->len = la;
+    to_a->flat = flat;
+}
+
+/* Where x sees u's source through the window (u, w) of triangle (u, w, x),
+ * laid out as the frame f has it: u's source at (sa, -sb), sb >= 0, at
+ * distance r from u and the angle gamma from the edge (u, w) measured along
+ * the surface, on the far side of that edge from x.  Returns whether the
  * straight line from the source to x crosses the window (and the triangle is
  * not degenerate, and the source is on the far side: gamma in [0, pi));
  * w[0] = the squared distance, w[1] and w[2] the cross and dot products of
  * x -> u with x -> source (their angle: the direction to the source at x),
  * meaningful only when it crosses; w[3..7] = (sa, sb, xa, xb, el).  Computed whole rather than left
  * early: whether the line crosses is irregular, a poor branch. */
-CPC_FN int cpc_fmm_window(const double ee, const double ef, const double h2, const double r, const double gamma,
-                          const int facing, CPC_PRIVATE double* w) {
-    const int valid = (ee > 0.0) & (h2 > 0.0) & facing;
+CPC_FN int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, const double gamma, const int facing,
+                          CPC_PRIVATE double* w) {
+    const int valid = f->flat & facing;
     double sg = 0.0, cg = 1.0; /* sincos(0), exactly */
     if (valid) cpc_sincos(gamma, &sg, &cg); /* the costly part: only for sources beyond the edge */
-    const double el = cpc_sqrt(valid ? ee : 1.0), inv_el = 1.0 / el;
-    const double xa = ef * inv_el, xb = cpc_sqrt(valid ? h2 : 0.0) * inv_el;
+    const double el = f->el, xa = f->xa, xb = f->xb;
     const double sa = r * cg, sb = r * sg;
     /* the segment from (sa, -sb) to (xa, xb) crosses the edge's line at sa + sb (xa - sa) / (sb + xb): in
      * [0, el] when sa xb + sb xa is in [0, el (sb + xb)] */
@@ -348,9 +374,8 @@ typedef struct cpc_fmm_from {
 #define CPC_FMM_PIVOT 2
 
 /*
- * Offers x a distance through the window (u, w) of triangle (u, w, x);
- * ee, ef, ff and h2 as cpc_fmm_window has them (E = pw - pu, F = px - pu),
- * gamma the source's angle from the edge (u, w), where `facing` says it lies
+ * Offers x a distance through the window (u, w) of triangle (u, w, x),
+ * laid out as the frame f has it; gamma the source's angle from the edge (u, w), where `facing` says it lies
  * beyond that edge.  The candidate is the window's when the straight line
  * crosses it within the beam's limits; past a limit, the path around the
  * limiting vertex; else the edge's (u becoming a pseudo-source); raised to
@@ -364,18 +389,18 @@ CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL
                           CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
                           CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                           CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
-                          const CPC_PRIVATE cpc_fmm_from* from, const uint x, const double ee, const double ef,
-                          const double ff, const double h2, const double gamma, const int facing, const int w_bends,
+                          const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
+                          const double gamma, const int facing, const int w_bends,
                           const float x_to_u, const double turn, const float fan_x) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
-    const double len = cpc_sqrt(ff), along = from->du + len;
+    const double len = f->len, along = from->du + len;
     /* Left before the window is laid out where the outcome is already known: no candidate ends
      * below x's chord, and a window that cannot open (cpc_fmm_window's `valid`) leaves the edge's,
      * which x takes only if it is below x's distance. */
     if (!(cx < bound)) return;
-    if (!((ee > 0.0) & (h2 > 0.0) & facing) & !((float)along < bound)) return;
+    if (!(f->flat & facing) & !((float)along < bound)) return;
     double win[8];
-    const int crosses = cpc_fmm_window(ee, ef, h2, from->r, gamma, facing, win);
+    const int crosses = cpc_fmm_window(f, from->r, gamma, facing, win);
     const double through = cpc_sqrt(win[0]), via = from->sigma + through;
     int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
@@ -502,7 +527,8 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
             B[k] = positions[3 * (ulong)b + k] - pu[k];
         }
         const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
-        const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
+        cpc_fmm_frame over_a, over_b;
+        cpc_fmm_frames(aa, bb, ab, aa * bb - ab * ab, &over_a, &over_b);
         CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
         /* the source's angle clockwise from (u, a), counter-clockwise from (u, b), within [0, fan) */
         double from_a = (double)angle[0] - phi, from_b = phi - (double)angle[1];
@@ -511,11 +537,11 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (to_b)
-            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, aa, ab, bb, h2,
-                          from_a, facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0, fans[b]);
+            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
+                          facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0, fans[b]);
         if (to_a)
-            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, bb, ab, aa, h2,
-                          from_b, facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0, fans[a]);
+            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
+                          facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0, fans[a]);
     }
 }
 
