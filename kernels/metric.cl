@@ -188,6 +188,13 @@ CPC_FN int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, co
     return valid & (sb >= 0.0) & !((cross < 0.0) | (cross > el * (sb + xb)));
 }
 
+/* The dot product of (ax, ay, az) and (bx, by, bz), in cpc_dot3's order: scalars, where vectors
+ * just built in a private array would be read back across two stores (a stall on PoCL's CPUs). */
+CPC_FN double cpc_dot3s(const double ax, const double ay, const double az, const double bx, const double by,
+                        const double bz) {
+    return ax * bx + ay * by + az * bz;
+}
+
 /* Straight-line distance between two points. */
 CPC_FN double cpc_distance3(const double* p, const double* q) {
     double g[3];
@@ -336,9 +343,9 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
                         CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
                         const float du, const uint x) {
     if (stamps[x] != stamp) {
-        double px[3];
-        for (int k = 0; k < 3; ++k) px[k] = positions[3 * (ulong)x + k];
-        const float c = (float)cpc_distance3(px, ps);
+        CPC_GLOBAL const double* px = positions + 3 * (ulong)x;
+        const double gx = px[0] - ps[0], gy = px[1] - ps[1], gz = px[2] - ps[2];
+        const float c = (float)cpc_sqrt(cpc_dot3s(gx, gy, gz, gx, gy, gz)); /* cpc_distance3, in scalars */
         stamps[x] = stamp;
         flags[x] = 0;
         chord[x] = c;
@@ -513,20 +520,19 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
     from.bends = cpc_fan_bends(fan);
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
-    double pu[3];
-    for (int k = 0; k < 3; ++k) pu[k] = positions[3 * (ulong)u + k];
+    const double ux = positions[3 * (ulong)u], uy = positions[3 * (ulong)u + 1], uz = positions[3 * (ulong)u + 2];
     for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
         const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
         /* b through the window (u, a) and a through (u, b): the same two edge vectors */
         const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, flags, du_f, b);
         const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, flags, du_f, a);
         if (!to_a && !to_b) continue;
-        double A[3], B[3];
-        for (int k = 0; k < 3; ++k) {
-            A[k] = positions[3 * (ulong)a + k] - pu[k];
-            B[k] = positions[3 * (ulong)b + k] - pu[k];
-        }
-        const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
+        CPC_GLOBAL const double* pa = positions + 3 * (ulong)a;
+        CPC_GLOBAL const double* pb = positions + 3 * (ulong)b;
+        const double ax = pa[0] - ux, ay = pa[1] - uy, az = pa[2] - uz;
+        const double bx = pb[0] - ux, by = pb[1] - uy, bz = pb[2] - uz;
+        const double aa = cpc_dot3s(ax, ay, az, ax, ay, az), bb = cpc_dot3s(bx, by, bz, bx, by, bz);
+        const double ab = cpc_dot3s(ax, ay, az, bx, by, bz);
         cpc_fmm_frame over_a, over_b;
         cpc_fmm_frames(aa, bb, ab, aa * bb - ab * ab, &over_a, &over_b);
         CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
