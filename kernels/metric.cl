@@ -61,24 +61,18 @@ CPC_FN void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double
     const long k = (long)(q < 0.0 ? q - 0.5 : q + 0.5);
     /* pi / 2 in two parts, so that r keeps its accuracy */
     const double r = (t - (double)k * 1.57079632673412561417) - (double)k * 6.07710050650619224932e-11;
-    const double r2 = r * r;
-    const double sr =
-        r * (1.0 - r2 * (1.0 / 6.0) *
-                       (1.0 - r2 * (1.0 / 20.0) *
-                                  (1.0 - r2 * (1.0 / 42.0) *
-                                             (1.0 - r2 * (1.0 / 72.0) *
-                                                        (1.0 - r2 * (1.0 / 110.0) *
-                                                                   (1.0 - r2 * (1.0 / 156.0) *
-                                                                              (1.0 - r2 * (1.0 / 210.0))))))));
-    const double cr =
-        1.0 - r2 * 0.5 *
-                  (1.0 - r2 * (1.0 / 12.0) *
-                             (1.0 - r2 * (1.0 / 30.0) *
-                                        (1.0 - r2 * (1.0 / 56.0) *
-                                                   (1.0 - r2 * (1.0 / 90.0) *
-                                                              (1.0 - r2 * (1.0 / 132.0) *
-                                                                         (1.0 - r2 * (1.0 / 182.0) *
-                                                                                    (1.0 - r2 * (1.0 / 240.0))))))));
+    /* the series to r^15 and r^16 (|r| <= pi / 4), evaluated in pairs of terms (Estrin's scheme): a
+     * fraction of Horner's chain of dependent steps, which a candidate of the front waits on */
+    const double z = r * r, z2 = z * z, z4 = z2 * z2;
+    const double s01 = -0.16666666666666666 + z * 0.008333333333333333;
+    const double s23 = -0.0001984126984126984 + z * 2.7557319223985893e-06;
+    const double s45 = -2.505210838544172e-08 + z * 1.6059043836821613e-10;
+    const double sr = r + (r * z) * ((s01 + z2 * s23) + z4 * (s45 + z2 * -7.647163731819816e-13));
+    const double c01 = -0.5 + z * 0.041666666666666664;
+    const double c23 = -0.001388888888888889 + z * 2.48015873015873e-05;
+    const double c45 = -2.755731922398589e-07 + z * 2.08767569878681e-09;
+    const double c67 = -1.1470745597729725e-11 + z * 4.779477332387385e-14;
+    const double cr = 1.0 + z * ((c01 + z2 * c23) + z4 * (c45 + z2 * c67));
     const int quadrant = (int)(k & 3);
     *s = quadrant == 0 ? sr : quadrant == 1 ? cr : quadrant == 2 ? -sr : -cr;
     *c = quadrant == 0 ? cr : quadrant == 1 ? -sr : quadrant == 2 ? -cr : sr;
@@ -102,13 +96,9 @@ CPC_FN double cpc_atan01(const double t) {
     const int k = (int)(t * 8.0 + 0.5);
     const double c = (double)k * 0.125;
     const double z = (t - c) / (1.0 + t * c);
-    const double z2 = z * z;
-    double p = 1.0 / 11.0;
-    p = 1.0 / 9.0 - z2 * p;
-    p = 1.0 / 7.0 - z2 * p;
-    p = 1.0 / 5.0 - z2 * p;
-    p = 1.0 / 3.0 - z2 * p;
-    p = 1.0 - z2 * p;
+    const double z2 = z * z, z4 = z2 * z2; /* in pairs of terms, as cpc_sincos */
+    const double p =
+        (1.0 - z2 * (1.0 / 3.0)) + z4 * ((1.0 / 5.0 - z2 * (1.0 / 7.0)) + z4 * (1.0 / 9.0 - z2 * (1.0 / 11.0)));
     return cpc_atan_eighths[k] + z * p;
 }
 
