@@ -27,6 +27,14 @@
 #define KC_METRIC_FMM 1
 #define KC_METRIC_EUCLIDEAN 2
 
+/* The fmm front's per-candidate steps, inlined on the device: PoCL's build otherwise calls them
+ * with their arguments and results on the stack. */
+#ifdef __OPENCL_VERSION__
+#define CPC_FMM_STEP CPC_FN __attribute__((always_inline))
+#else
+#define CPC_FMM_STEP CPC_FN
+#endif
+
 CPC_FN double cpc_dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 CPC_FN double cpc_norm3(const double* a) { return cpc_sqrt(cpc_dot3(a, a)); }
@@ -56,7 +64,7 @@ CPC_FN float cpc_pick(const int c, const float a, const float b) {
 #define CPC_PI 3.14159265358979311600
 #define CPC_PI_2 1.57079632679489655800
 
-CPC_FN void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double* c) {
+CPC_FMM_STEP void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double* c) {
     const double q = t * (2.0 / CPC_PI);
     const long k = (long)(q < 0.0 ? q - 0.5 : q + 0.5);
     /* pi / 2 in two parts, so that r keeps its accuracy */
@@ -382,13 +390,13 @@ typedef struct cpc_fmm_from {
  * towards w's side (turn = +1: the triangle's orientation agrees with the
  * frame's) or the other (-1).
  */
-CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL const float* chord,
-                          CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
-                          CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
-                          CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
-                          const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
-                          const double gamma, const int facing, const int w_bends,
-                          const float x_to_u, const double turn, const float fan_x) {
+CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL const float* chord,
+                                CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
+                                CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
+                                CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
+                                const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
+                                const double gamma, const int facing, const int w_bends,
+                                const float x_to_u, const double turn, const float fan_x) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
     const double len = f->len, along = from->du + len;
     /* Left before the window is laid out where the outcome is already known: no candidate ends
