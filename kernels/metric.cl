@@ -323,15 +323,34 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
  * becomes their source (a pseudo-source, as in exact window propagation). */
 #define CPC_FMM_OPEN 4.0f /* no limit: more than any angle at a source (pi) */
 
-CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-3)); }
+CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-4)); }
+
+/* A beam keeps to its side of a saddle vertex only up to a slack.  A line passing a saddle of
+ * angle excess e on its far side at distance d is shorter than any path by at most about e d (the
+ * unfoldings on its two sides differ by a turn of e about the vertex), so a line turned s past the
+ * limit of a vertex at distance rho from the source is short by at most e rho s: a fraction e s of
+ * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex bends such lines around
+ * the saddle where the line on its near side belongs to no vertex's window, which made paths on
+ * negatively curved surfaces long.  Past the widened limit the path bends around the point at the
+ * vertex's distance and the widened angle, rho s from the vertex: CPC_FMM_SLACK_MAX keeps that
+ * close.  Boundary and non-manifold vertices get none; -1: the vertex sets no limit. */
+#define CPC_FMM_SHORTFALL 3e-4
+#define CPC_FMM_SLACK_MAX 0.08
+
+CPC_FN double cpc_fan_slack(const float fan) {
+    if (!cpc_fan_bends(fan)) return -1.0;
+    if (!(fan > 0.0f)) return 0.0;
+    const double s = CPC_FMM_SHORTFALL / ((double)fan - 2.0 * CPC_PI);
+    return s < CPC_FMM_SLACK_MAX ? s : CPC_FMM_SLACK_MAX;
+}
 
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
  * clockwise: the angle at the source, the limiting vertex's distance from it),
- * whether lines keep to one side of it. */
+ * how far past u lines may pass it (cpc_fan_slack). */
 typedef struct cpc_fmm_from {
     double du, r, sigma, limit[4];
-    int bends;
+    double slack;
 } cpc_fmm_from;
 
 #define CPC_FMM_EDGE 0
@@ -356,7 +375,7 @@ CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL
                           CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                           CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                           const CPC_PRIVATE cpc_fmm_from* from, const uint x, const double ee, const double ef,
-                          const double ff, const double h2, const double gamma, const int facing, const int w_bends,
+                          const double ff, const double h2, const double gamma, const int facing, const double w_slack,
                           const float x_to_u, const double turn, const float fan_x) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
     const double len = cpc_sqrt(ff), along = from->du + len;
@@ -408,16 +427,17 @@ CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL
             lim[2] = from->limit[2] + offset;
             lim[3] = from->limit[3];
             const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
-            if (from->bends & (from->r > 0.0) & (off_u < lim[u_side])) { /* u stays on its side, unless the source */
-                lim[u_side] = off_u;
+            /* u stays on its side (up to its slack), unless the source */
+            if ((from->slack >= 0.0) & (from->r > 0.0) & (off_u + from->slack < lim[u_side])) {
+                lim[u_side] = off_u + from->slack;
                 lim[u_side + 1] = from->r;
             }
-            if (w_bends) {
+            if (w_slack >= 0.0) {
                 const double qa = xa - sa, qb = xb + sb, pa = el - sa;
                 const double c = qa * sb - qb * pa;
                 const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
-                if (off_w < lim[w_side]) {
-                    lim[w_side] = off_w;
+                if (off_w + w_slack < lim[w_side]) {
+                    lim[w_side] = off_w + w_slack;
                     lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
                 }
             }
@@ -477,7 +497,7 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     from.r = src[3 * (ulong)u + 1];
     from.sigma = src[3 * (ulong)u + 2];
     for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
-    from.bends = cpc_fan_bends(fan);
+    from.slack = cpc_fan_slack(fan);
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
     double pu[3];
     for (int k = 0; k < 3; ++k) pu[k] = positions[3 * (ulong)u + k];
@@ -503,10 +523,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (to_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, aa, ab, bb, h2,
-                          from_a, facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0, fans[b]);
+                          from_a, facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b]);
         if (to_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, bb, ab, aa, h2,
-                          from_b, facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0, fans[a]);
+                          from_b, facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a]);
     }
 }
 

@@ -270,6 +270,7 @@ ExactFile read_exact(const std::string& path) {
 struct Errors {
     std::vector<double> rel;          // |relative error| of each vertex 3 to 30 edges out
     size_t below_chord = 0, above_graph = 0;
+    double lo = 0, hi = 0;            // the most short and the most long (signed relative error)
     double band_signed[4] = {0, 0, 0, 0};  // mean signed relative error at 3-6, 6-10, 10-20, 20-30 edges
     size_t band_count[4] = {0, 0, 0, 0};
     double mean() const {
@@ -301,6 +302,7 @@ Errors errors_against(const cpc::MeshData& m, cpc::MetricKind metric, const Exac
             e.below_chord += d < chord * (1 - 1e-6);
             e.above_graph += d > graph[v] * (1 + 1e-6);
             e.rel.push_back(std::fabs(rel));
+            e.lo = std::min(e.lo, rel), e.hi = std::max(e.hi, rel);
             const int band = x < 6 * h ? 0 : x < 10 * h ? 1 : x < 20 * h ? 2 : 3;
             e.band_signed[band] += rel, ++e.band_count[band];
         });
@@ -330,7 +332,8 @@ void check_against_exact(const std::string& name, const std::string& mesh_path, 
     for (int b = 0; b < 4; ++b) bands << " " << 100 * e.band_signed[b] / double(std::max<size_t>(1, e.band_count[b])) << "%";
     WARN(name << ": fmm against exact, " << e.rel.size() << " vertices 3 to 30 edges out: mean |error| " << 100 * e.mean()
               << "%, p99 " << 100 * e.percentile(99) << "%, max " << 100 * e.percentile(100)
-              << "%; mean signed error at 3-6 / 6-10 / 10-20 / 20-30 edges:" << bands.str());
+              << "% (signed " << 100 * e.lo << "% to " << 100 * e.hi
+              << "%); mean signed error at 3-6 / 6-10 / 10-20 / 20-30 edges:" << bands.str());
     REQUIRE(e.rel.size() > 100);
     CHECK(e.mean() <= 0.003);
     CHECK(e.percentile(99) <= 0.02);
@@ -353,13 +356,10 @@ TEST_CASE("fmm matches exact polyhedral geodesics on the shared scans", "[geodes
     }
 }
 
-// Exact references made by tools/exact_geodesics.py.  (Its saddle, negatively curved at every
-// vertex, is not here yet: fmm's mean error there is 0.42%, above the bound, and long.  Beams
-// limited at fewer saddle vertices (angle excess above 3e-3 rather than 1e-3) bring it to 0.21%,
-// but spot's max error to 6.9%: the limits are needed there, so the fix lies elsewhere.)
-TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere and a bumpy sphere",
+// Exact references made by tools/exact_geodesics.py; the saddle is negatively curved at every vertex.
+TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere, a saddle and a bumpy sphere",
           "[geodesic][metric]") {
     const std::filesystem::path data = std::filesystem::path(CPC_SOURCE_DIR) / "tests" / "data" / "geodesics";
-    for (const std::string name : {"torus", "icosphere", "bumpy-sphere"})
+    for (const std::string name : {"torus", "icosphere", "saddle", "bumpy-sphere"})
         check_against_exact(name, (data / (name + ".obj")).string(), (data / (name + "-exact.txt")).string());
 }
