@@ -13,9 +13,10 @@
  * source is laid out in the triangle's plane beyond the edge (u, w); the
  * straight line from it to x must cross that edge (the window), which also
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
- * boundary vertices it passed, which it must keep to one side of); past a
- * limit the path bends around that vertex.  Otherwise x is reached along the
- * edge (u, x), u becoming its source.
+ * boundary vertices it passed, which it must keep to one side of, saddles up
+ * to a slack: cpc_fan_slack); past a limit the path bends around that
+ * vertex.  Otherwise x is reached along the edge (u, x), u becoming its
+ * source.
  */
 #ifndef CPC_METRIC_CL
 #define CPC_METRIC_CL
