@@ -13,9 +13,10 @@
  * source is laid out in the triangle's plane beyond the edge (u, w); the
  * straight line from it to x must cross that edge (the window), which also
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
- * boundary vertices it passed, which it must keep to one side of); past a
- * limit the path bends around that vertex.  Otherwise x is reached along the
- * edge (u, x), u becoming its source.
+ * boundary vertices it passed, which it must keep to one side of, saddles up
+ * to a slack: cpc_fan_slack); past a limit the path bends around that
+ * vertex.  Otherwise x is reached along the edge (u, x), u becoming its
+ * source.
  */
 #ifndef CPC_METRIC_CL
 #define CPC_METRIC_CL
@@ -26,6 +27,14 @@
 #define KC_METRIC_GRAPH 0
 #define KC_METRIC_FMM 1
 #define KC_METRIC_EUCLIDEAN 2
+
+/* The fmm front's per-candidate steps, inlined on the device: PoCL's build otherwise calls them
+ * with their arguments and results on the stack. */
+#ifdef __OPENCL_VERSION__
+#define CPC_FMM_STEP CPC_FN __attribute__((always_inline))
+#else
+#define CPC_FMM_STEP CPC_FN
+#endif
 
 CPC_FN double cpc_dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -56,51 +65,50 @@ CPC_FN float cpc_pick(const int c, const float a, const float b) {
 #define CPC_PI 3.14159265358979311600
 #define CPC_PI_2 1.57079632679489655800
 
-CPC_FN void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double* c) {
+CPC_FMM_STEP void cpc_sincos(const double t, CPC_PRIVATE double* s, CPC_PRIVATE double* c) {
     const double q = t * (2.0 / CPC_PI);
     const long k = (long)(q < 0.0 ? q - 0.5 : q + 0.5);
     /* pi / 2 in two parts, so that r keeps its accuracy */
     const double r = (t - (double)k * 1.57079632673412561417) - (double)k * 6.07710050650619224932e-11;
-    const double r2 = r * r;
-    const double sr =
-        r * (1.0 - r2 * (1.0 / 6.0) *
-                       (1.0 - r2 * (1.0 / 20.0) *
-                                  (1.0 - r2 * (1.0 / 42.0) *
-                                             (1.0 - r2 * (1.0 / 72.0) *
-                                                        (1.0 - r2 * (1.0 / 110.0) *
-                                                                   (1.0 - r2 * (1.0 / 156.0) *
-                                                                              (1.0 - r2 * (1.0 / 210.0))))))));
-    const double cr =
-        1.0 - r2 * 0.5 *
-                  (1.0 - r2 * (1.0 / 12.0) *
-                             (1.0 - r2 * (1.0 / 30.0) *
-                                        (1.0 - r2 * (1.0 / 56.0) *
-                                                   (1.0 - r2 * (1.0 / 90.0) *
-                                                              (1.0 - r2 * (1.0 / 132.0) *
-                                                                         (1.0 - r2 * (1.0 / 182.0) *
-                                                                                    (1.0 - r2 * (1.0 / 240.0))))))));
+    /* the series to r^15 and r^16 (|r| <= pi / 4), evaluated in pairs of terms (Estrin's scheme): a
+     * fraction of Horner's chain of dependent steps, which a candidate of the front waits on */
+    const double z = r * r, z2 = z * z, z4 = z2 * z2;
+    const double s01 = -0.16666666666666666 + z * 0.008333333333333333;
+    const double s23 = -0.0001984126984126984 + z * 2.7557319223985893e-06;
+    const double s45 = -2.505210838544172e-08 + z * 1.6059043836821613e-10;
+    const double sr = r + (r * z) * ((s01 + z2 * s23) + z4 * (s45 + z2 * -7.647163731819816e-13));
+    const double c01 = -0.5 + z * 0.041666666666666664;
+    const double c23 = -0.001388888888888889 + z * 2.48015873015873e-05;
+    const double c45 = -2.755731922398589e-07 + z * 2.08767569878681e-09;
+    const double c67 = -1.1470745597729725e-11 + z * 4.779477332387385e-14;
+    const double cr = 1.0 + z * ((c01 + z2 * c23) + z4 * (c45 + z2 * c67));
     const int quadrant = (int)(k & 3);
     *s = quadrant == 0 ? sr : quadrant == 1 ? cr : quadrant == 2 ? -sr : -cr;
     *c = quadrant == 0 ? cr : quadrant == 1 ? -sr : quadrant == 2 ? -cr : sr;
 }
 
-/* atan(t) for 0 <= t <= 1: two half-angle steps bring t below tan(pi / 16). */
+/* atan(k / 8), k = 0..8, for cpc_atan01. */
+CPC_CONSTANT const double cpc_atan_eighths[9] = {0.0,
+                                                 0.12435499454676144,
+                                                 0.24497866312686414,
+                                                 0.35877067027057225,
+                                                 0.4636476090008061,
+                                                 0.5585993153435624,
+                                                 0.6435011087932844,
+                                                 0.7188299996216245,
+                                                 0.7853981633974483};
+
+/* atan(t) for 0 <= t <= 1: atan(c) + atan((t - c) / (1 + t c)) with c the nearest eighth leaves
+ * |z| <= 1/16, where six terms of the series are within 2e-17 (half-angle steps cost two square
+ * roots and two divisions more). */
 CPC_FN double cpc_atan01(const double t) {
-    const double t1 = t / (1.0 + cpc_sqrt(1.0 + t * t));
-    const double x = t1 / (1.0 + cpc_sqrt(1.0 + t1 * t1));
-    const double x2 = x * x;
-    double p = 1.0 / 21.0;
-    p = 1.0 / 19.0 - x2 * p;
-    p = 1.0 / 17.0 - x2 * p;
-    p = 1.0 / 15.0 - x2 * p;
-    p = 1.0 / 13.0 - x2 * p;
-    p = 1.0 / 11.0 - x2 * p;
-    p = 1.0 / 9.0 - x2 * p;
-    p = 1.0 / 7.0 - x2 * p;
-    p = 1.0 / 5.0 - x2 * p;
-    p = 1.0 / 3.0 - x2 * p;
-    p = 1.0 - x2 * p;
-    return 4.0 * x * p;
+    const int k = (int)(t * 8.0 + 0.5);
+    const double c = (double)k * 0.125;
+    const double z = (t - c) / (1.0 + t * c);
+    const double z2 = z * z, z4 = z2 * z2; /* in pairs of terms, as cpc_sincos */
+    const double p =
+        (1.0 - z2 * (1.0 / 3.0)) + z4 * ((1.0 / 5.0 - z2 * (1.0 / 7.0)) + z4 * (1.0 / 9.0 - z2 * (1.0 / 11.0)));
+    return cpc_atan_eighths[k] + z * p;
 }
 
 /* The angle in [0, pi] of the vector (x, y), y >= 0. */
@@ -118,25 +126,51 @@ CPC_FN double cpc_fan_wrap(const double angle, const float fan) {
     return fan > 0.0f ? (angle < 0.0 ? angle + f : angle >= f ? angle - f : angle) : angle;
 }
 
-/* Where x sees u's source through the window (u, w) of triangle (u, w, x):
- * in the triangle's plane with u at the origin and w at (el, 0), x sits at
- * (xa, xb), xb > 0, and u's source at (sa, -sb), sb >= 0: at distance r from
- * u and the angle gamma from the edge (u, w) measured along the surface, on
- * the far side of that edge from x.  With E = w - u, F = x - u: ee = E.E,
- * ef = E.F and h2 = ee ff - ef^2 = |E x F|^2 = (el xb)^2.  Returns whether the
+/* A triangle (u, w, x) laid out in its plane with u at the origin and w at
+ * (el, 0): x at (xa, xb), xb > 0, its edge to u of length len; flat says the
+ * triangle is not degenerate (else the frame is meaningless).  Both ways
+ * round a corner of u share the square roots: cpc_fmm_frames. */
+typedef struct cpc_fmm_frame {
+    double el, xa, xb, len;
+    int flat;
+} cpc_fmm_frame;
+
+/* The frames of triangle (u, a, b) from A = a - u, B = b - u: b seen over the
+ * edge (u, a), and a over (u, b).  With aa = A.A, bb = B.B, ab = A.B and
+ * h2 = aa bb - ab^2 = |A x B|^2: the height over (u, a) is |A x B| / |A|. */
+CPC_FN void cpc_fmm_frames(const double aa, const double bb, const double ab, const double h2,
+                           CPC_PRIVATE cpc_fmm_frame* to_b, CPC_PRIVATE cpc_fmm_frame* to_a) {
+    const int flat = (aa > 0.0) & (bb > 0.0) & (h2 > 0.0);
+    const double la = cpc_sqrt(aa), lb = cpc_sqrt(bb), h = cpc_sqrt(flat ? h2 : 0.0);
+    const double inv_a = 1.0 / (flat ? la : 1.0), inv_b = 1.0 / (flat ? lb : 1.0);
+    to_b->el = flat ? la : 1.0;
+    to_b->xa = ab * inv_a;
+    to_b->xb = h * inv_a;
+    to_b->len = lb;
+    to_b->flat = flat;
+    to_a->el = flat ? lb : 1.0;
+    to_a->xa = ab * inv_b;
+    to_a->xb = h * inv_b;
+    to_a->len = la;
+    to_a->flat = flat;
+}
+
+/* Where x sees u's source through the window (u, w) of triangle (u, w, x),
+ * laid out as the frame f has it: u's source at (sa, -sb), sb >= 0, at
+ * distance r from u and the angle gamma from the edge (u, w) measured along
+ * the surface, on the far side of that edge from x.  Returns whether the
  * straight line from the source to x crosses the window (and the triangle is
  * not degenerate, and the source is on the far side: gamma in [0, pi));
  * w[0] = the squared distance, w[1] and w[2] the cross and dot products of
  * x -> u with x -> source (their angle: the direction to the source at x),
  * meaningful only when it crosses; w[3..7] = (sa, sb, xa, xb, el).  Computed whole rather than left
  * early: whether the line crosses is irregular, a poor branch. */
-CPC_FN int cpc_fmm_window(const double ee, const double ef, const double h2, const double r, const double gamma,
-                          const int facing, CPC_PRIVATE double* w) {
-    const int valid = (ee > 0.0) & (h2 > 0.0) & facing;
+CPC_FN int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, const double gamma, const int facing,
+                          CPC_PRIVATE double* w) {
+    const int valid = f->flat & facing;
     double sg = 0.0, cg = 1.0; /* sincos(0), exactly */
     if (valid) cpc_sincos(gamma, &sg, &cg); /* the costly part: only for sources beyond the edge */
-    const double el = cpc_sqrt(valid ? ee : 1.0), inv_el = 1.0 / el;
-    const double xa = ef * inv_el, xb = cpc_sqrt(valid ? h2 : 0.0) * inv_el;
+    const double el = f->el, xa = f->xa, xb = f->xb;
     const double sa = r * cg, sb = r * sg;
     /* the segment from (sa, -sb) to (xa, xb) crosses the edge's line at sa + sb (xa - sa) / (sb + xb): in
      * [0, el] when sa xb + sb xa is in [0, el (sb + xb)] */
@@ -151,6 +185,13 @@ CPC_FN int cpc_fmm_window(const double ee, const double ef, const double h2, con
     w[6] = xb;
     w[7] = el;
     return valid & (sb >= 0.0) & !((cross < 0.0) | (cross > el * (sb + xb)));
+}
+
+/* The dot product of (ax, ay, az) and (bx, by, bz), in cpc_dot3's order: scalars, where vectors
+ * just built in a private array would be read back across two stores (a stall on PoCL's CPUs). */
+CPC_FN double cpc_dot3s(const double ax, const double ay, const double az, const double bx, const double by,
+                        const double bz) {
+    return ax * bx + ay * by + az * bz;
 }
 
 /* Straight-line distance between two points. */
@@ -301,9 +342,9 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
                         CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
                         const float du, const uint x) {
     if (stamps[x] != stamp) {
-        double px[3];
-        for (int k = 0; k < 3; ++k) px[k] = positions[3 * (ulong)x + k];
-        const float c = (float)cpc_distance3(px, ps);
+        CPC_GLOBAL const double* px = positions + 3 * (ulong)x;
+        const double gx = px[0] - ps[0], gy = px[1] - ps[1], gz = px[2] - ps[2];
+        const float c = (float)cpc_sqrt(cpc_dot3s(gx, gy, gz, gx, gy, gz)); /* cpc_distance3, in scalars */
         stamps[x] = stamp;
         flags[x] = 0;
         chord[x] = c;
@@ -323,15 +364,34 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
  * becomes their source (a pseudo-source, as in exact window propagation). */
 #define CPC_FMM_OPEN 4.0f /* no limit: more than any angle at a source (pi) */
 
-CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-3)); }
+CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-4)); }
+
+/* A beam keeps to its side of a saddle vertex only up to a slack.  A line passing a saddle of
+ * angle excess e on its far side at distance d is shorter than any path by at most about e d (the
+ * unfoldings on its two sides differ by a turn of e about the vertex), so a line turned s past the
+ * limit of a vertex at distance rho from the source is short by at most e rho s: a fraction e s of
+ * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex bends such lines around
+ * the saddle where the line on its near side belongs to no vertex's window, which made paths on
+ * negatively curved surfaces long.  Past the widened limit the path bends around the point at the
+ * vertex's distance and the widened angle, rho s from the vertex: CPC_FMM_SLACK_MAX keeps that
+ * close.  Boundary and non-manifold vertices get none; -1: the vertex sets no limit. */
+#define CPC_FMM_SHORTFALL 3e-4
+#define CPC_FMM_SLACK_MAX 0.08
+
+CPC_FN double cpc_fan_slack(const float fan) {
+    if (!cpc_fan_bends(fan)) return -1.0;
+    if (!(fan > 0.0f)) return 0.0;
+    const double s = CPC_FMM_SHORTFALL / ((double)fan - 2.0 * CPC_PI);
+    return s < CPC_FMM_SLACK_MAX ? s : CPC_FMM_SLACK_MAX;
+}
 
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
  * clockwise: the angle at the source, the limiting vertex's distance from it),
- * whether lines keep to one side of it. */
+ * how far past u lines may pass it (cpc_fan_slack). */
 typedef struct cpc_fmm_from {
     double du, r, sigma, limit[4];
-    int bends;
+    double slack;
 } cpc_fmm_from;
 
 #define CPC_FMM_EDGE 0
@@ -339,9 +399,8 @@ typedef struct cpc_fmm_from {
 #define CPC_FMM_PIVOT 2
 
 /*
- * Offers x a distance through the window (u, w) of triangle (u, w, x);
- * ee, ef, ff and h2 as cpc_fmm_window has them (E = pw - pu, F = px - pu),
- * gamma the source's angle from the edge (u, w), where `facing` says it lies
+ * Offers x a distance through the window (u, w) of triangle (u, w, x),
+ * laid out as the frame f has it; gamma the source's angle from the edge (u, w), where `facing` says it lies
  * beyond that edge.  The candidate is the window's when the straight line
  * crosses it within the beam's limits; past a limit, the path around the
  * limiting vertex; else the edge's (u becoming a pseudo-source); raised to
@@ -351,22 +410,22 @@ typedef struct cpc_fmm_from {
  * towards w's side (turn = +1: the triangle's orientation agrees with the
  * frame's) or the other (-1).
  */
-CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL const float* chord,
-                          CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
-                          CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
-                          CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
-                          const CPC_PRIVATE cpc_fmm_from* from, const uint x, const double ee, const double ef,
-                          const double ff, const double h2, const double gamma, const int facing, const int w_bends,
-                          const float x_to_u, const double turn, const float fan_x) {
+CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL const float* chord,
+                                CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
+                                CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
+                                CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
+                                const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
+                                const double gamma, const int facing, const double w_slack,
+                                const float x_to_u, const double turn, const float fan_x) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
-    const double len = cpc_sqrt(ff), along = from->du + len;
+    const double len = f->len, along = from->du + len;
     /* Left before the window is laid out where the outcome is already known: no candidate ends
      * below x's chord, and a window that cannot open (cpc_fmm_window's `valid`) leaves the edge's,
      * which x takes only if it is below x's distance. */
     if (!(cx < bound)) return;
-    if (!((ee > 0.0) & (h2 > 0.0) & facing) & !((float)along < bound)) return;
+    if (!(f->flat & facing) & !((float)along < bound)) return;
     double win[8];
-    const int crosses = cpc_fmm_window(ee, ef, h2, from->r, gamma, facing, win);
+    const int crosses = cpc_fmm_window(f, from->r, gamma, facing, win);
     const double through = cpc_sqrt(win[0]), via = from->sigma + through;
     int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
@@ -408,16 +467,17 @@ CPC_FN void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL
             lim[2] = from->limit[2] + offset;
             lim[3] = from->limit[3];
             const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
-            if (from->bends & (from->r > 0.0) & (off_u < lim[u_side])) { /* u stays on its side, unless the source */
-                lim[u_side] = off_u;
+            /* u stays on its side (up to its slack), unless the source */
+            if ((from->slack >= 0.0) & (from->r > 0.0) & (off_u + from->slack < lim[u_side])) {
+                lim[u_side] = off_u + from->slack;
                 lim[u_side + 1] = from->r;
             }
-            if (w_bends) {
+            if (w_slack >= 0.0) {
                 const double qa = xa - sa, qb = xb + sb, pa = el - sa;
                 const double c = qa * sb - qb * pa;
                 const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
-                if (off_w < lim[w_side]) {
-                    lim[w_side] = off_w;
+                if (off_w + w_slack < lim[w_side]) {
+                    lim[w_side] = off_w + w_slack;
                     lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
                 }
             }
@@ -477,23 +537,23 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     from.r = src[3 * (ulong)u + 1];
     from.sigma = src[3 * (ulong)u + 2];
     for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
-    from.bends = cpc_fan_bends(fan);
+    from.slack = cpc_fan_slack(fan);
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
-    double pu[3];
-    for (int k = 0; k < 3; ++k) pu[k] = positions[3 * (ulong)u + k];
+    const double ux = positions[3 * (ulong)u], uy = positions[3 * (ulong)u + 1], uz = positions[3 * (ulong)u + 2];
     for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
         const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
         /* b through the window (u, a) and a through (u, b): the same two edge vectors */
         const int to_b = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, flags, du_f, b);
         const int to_a = cpc_fmm_open(positions, ps, radius, stamp, stamps, dist, chord, flags, du_f, a);
         if (!to_a && !to_b) continue;
-        double A[3], B[3];
-        for (int k = 0; k < 3; ++k) {
-            A[k] = positions[3 * (ulong)a + k] - pu[k];
-            B[k] = positions[3 * (ulong)b + k] - pu[k];
-        }
-        const double aa = cpc_dot3(A, A), bb = cpc_dot3(B, B), ab = cpc_dot3(A, B);
-        const double h2 = aa * bb - ab * ab; /* the same with the roles swapped */
+        CPC_GLOBAL const double* pa = positions + 3 * (ulong)a;
+        CPC_GLOBAL const double* pb = positions + 3 * (ulong)b;
+        const double ax = pa[0] - ux, ay = pa[1] - uy, az = pa[2] - uz;
+        const double bx = pb[0] - ux, by = pb[1] - uy, bz = pb[2] - uz;
+        const double aa = cpc_dot3s(ax, ay, az, ax, ay, az), bb = cpc_dot3s(bx, by, bz, bx, by, bz);
+        const double ab = cpc_dot3s(ax, ay, az, bx, by, bz);
+        cpc_fmm_frame over_a, over_b;
+        cpc_fmm_frames(aa, bb, ab, aa * bb - ab * ab, &over_a, &over_b);
         CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
         /* the source's angle clockwise from (u, a), counter-clockwise from (u, b), within [0, fan) */
         double from_a = (double)angle[0] - phi, from_b = phi - (double)angle[1];
@@ -502,11 +562,11 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (to_b)
-            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, aa, ab, bb, h2,
-                          from_a, facing_a, cpc_fan_bends(fans[a]), angle[2], 1.0, fans[b]);
+            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
+                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b]);
         if (to_a)
-            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, bb, ab, aa, h2,
-                          from_b, facing_b, cpc_fan_bends(fans[b]), angle[3], -1.0, fans[a]);
+            cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
+                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a]);
     }
 }
 
