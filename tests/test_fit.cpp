@@ -350,7 +350,9 @@ TEST_CASE("cpc-fit fits a 16-bit PNG of Q as a grid, refuses a property the mesh
     p.L = 0.08;
     p.l = p.L / 12;
     write_cascade_png(dir + "/t.png", n, p, 1.0, 40.0);  // I = Q / 40
-    const std::string fit = run(dir, "cpc-fit", "t.png --json");
+    // The quicker, rougher fit of 1500 centres: this case is about reading the image, and its
+    // checks are in the fit's own standard errors.
+    const std::string fit = run(dir, "cpc-fit", "t.png --json --samples 1500");
     INFO(fit);
     const double s = p.c * mean_log_w_squared(p);
     CHECK(std::fabs(json_number(fit, "c_mean_log_w_squared.value") - s) < 3 * json_number(fit, "c_mean_log_w_squared.se"));
@@ -377,7 +379,8 @@ TEST_CASE("cpc-fit --fit-exponent recovers a of an image whose values are Q^(1/a
     const double a = 2.5;  // ln Q = a ln I + b: I = (Q / 100)^(1 / a), below 1 everywhere
     write_cascade_png(dir + "/t.png", n, p, a, 100.0);
     const double s = p.c * mean_log_w_squared(p);  // held: the covariance of ln I then gives a
-    const std::string fit = run(dir, "cpc-fit", "t.png --json --fit-exponent " + std::to_string(s));
+    // 1500 centres, the quicker fit: the checks are in the fit's own standard errors.
+    const std::string fit = run(dir, "cpc-fit", "t.png --json --samples 1500 --fit-exponent " + std::to_string(s));
     INFO(fit);
     const double fa = json_number(fit, "exponent.value"), se = json_number(fit, "exponent.se");
     CHECK(std::fabs(fa - a) < 3 * se);
@@ -386,7 +389,7 @@ TEST_CASE("cpc-fit --fit-exponent recovers a of an image whose values are Q^(1/a
     CHECK(json_number(fit, "c_mean_log_w_squared.value") == Approx(s).epsilon(1e-4));  // held
     CHECK(std::fabs(json_number(fit, "L.value") - p.L) < 3 * json_number(fit, "L.se"));
     // Without the option a stays 1 and c E[(ln W)^2] is that of ln I: a^2 smaller.
-    const std::string plain = run(dir, "cpc-fit", "t.png --json");
+    const std::string plain = run(dir, "cpc-fit", "t.png --json --samples 1500");
     CHECK(json_number(plain, "exponent.value") == 1);
     CHECK(json_number(plain, "c_mean_log_w_squared.value") * a * a == Approx(s).epsilon(3 * se / a * 2));
 }
