@@ -379,7 +379,9 @@ TEST_CASE("atlas building reports progress from inside its loops and stops there
     };
     CHECK(reports_in(0.0, 0.05) >= 3);   // every 4,096 seeds
     CHECK(reports_in(0.05, 0.3) == 15);  // as grown charts are flattened: sixteenths, the last at 0.3
-    CHECK(reports_in(0.3, 0.9) >= 8 * full.quality.charts);  // every chart placed, in each of eight trials
+    // Every chart placed in the three trials whose height counts; the later
+    // ones stop once a chart passes the square's top.
+    CHECK(reports_in(0.3, 0.9) >= 3 * full.quality.charts);
     CHECK(reports_in(0.9, 1.0) >= 4);    // every 4,096 triangles for stretch, sixteenths of the rows for texels
 
     for (const double threshold : {0.01, 0.1, 0.5, 0.95}) {

@@ -277,50 +277,90 @@ std::pair<std::vector<uint32_t>, std::vector<uint32_t>> split_chart(const Surfac
     return halves;
 }
 
-void flatten(const Surface& s, std::vector<uint32_t> faces, double max_stretch, Scratch& scratch,
-             std::vector<Chart>& out) {
-    Chart c;
-    c.faces = std::move(faces);
+// A chart being flattened: its faces, then either its flattened chart or,
+// when that was refused, the two pieces it was split into.
+struct Piece {
+    std::vector<uint32_t> faces;
+    Chart chart;
+    bool accepted = false;
+    uint32_t halves[2] = {0, 0};  // piece indices, when split
+};
+
+// Flattens the piece's faces, or splits them in two (into `halves`).
+void flatten(const Surface& s, Piece& p, double max_stretch, Scratch& scratch,
+             std::pair<std::vector<uint32_t>, std::vector<uint32_t>>& halves) {
+    Chart& c = p.chart;
+    c.faces = std::move(p.faces);
     for (uint32_t f : c.faces) c.area += s.mesh.triangle_areas[f];
     if (c.faces.size() == 1) {
         const auto q = planar_corners(s.mesh, c.faces[0]);
         c.uv.assign(q.begin(), q.end());
-        out.push_back(std::move(c));
+        p.accepted = true;
         return;
     }
     if (solve_lscm(s, c.faces, scratch, c.uv) && accept_chart(s.mesh, c, max_stretch)) {
-        out.push_back(std::move(c));
+        p.accepted = true;
         return;
     }
-    auto halves = split_chart(s, c.faces, scratch);
-    flatten(s, std::move(halves.first), max_stretch, scratch, out);
-    flatten(s, std::move(halves.second), max_stretch, scratch, out);
+    halves = split_chart(s, c.faces, scratch);
+    c = Chart();
+}
+
+// The accepted charts under piece i, first half before second.
+void collect(std::vector<Piece>& pieces, uint32_t i, std::vector<Chart>& out) {
+    if (pieces[i].accepted) return out.push_back(std::move(pieces[i].chart));
+    const uint32_t first = pieces[i].halves[0], second = pieces[i].halves[1];
+    collect(pieces, first, out);
+    collect(pieces, second, out);
+}
 
 }  // namespace
 
-}
-
-// Every grown chart flattened (and split) on all threads, largest first so
-// that no big one is left for the end; the pieces are kept in grown order,
-// so the result does not depend on which thread flattened which.
+// Every grown chart flattened on all threads, in rounds: the charts refused
+// in one round are split, and both halves of every split chart flattened in
+// the next, so that the halves of one large chart do not wait for one thread.
+// Each round takes its pieces largest first, so that no big one is left for
+// the end; the charts come out in grown order, each split chart's first half
+// before its second, whichever thread flattened which.
 std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o,
                                const Phase& phase) {
-    std::vector<uint32_t> order(grown.size());
-    for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return grown[a].size() > grown[b].size(); });
-    std::vector<std::vector<Chart>> pieces(grown.size());
-    run_chunks(grown.size(), resolve_threads(o.threads), phase.relay(kReports), [&]() {
-        Scratch scratch;
-        scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
-        scratch.local_face.assign(s.faces, -1);
-        return [&, scratch = std::move(scratch)](std::size_t c) mutable {
-            const uint32_t i = order[c];
-            flatten(s, std::move(grown[i]), o.max_area_stretch, scratch, pieces[i]);
-        };
-    });
+    std::vector<Piece> pieces(grown.size());
+    std::vector<uint32_t> round(grown.size());
+    for (uint32_t i = 0; i < grown.size(); ++i) pieces[i].faces = std::move(grown[i]), round[i] = i;
+    // Progress: round k covers [1 - 2^-k, 1 - 2^-(k+1)) of the phase, then the end.
+    ProgressFn relay = phase.relay(kReports);
+    for (int k = 0; !round.empty(); ++k) {
+        std::stable_sort(round.begin(), round.end(),
+                         [&](uint32_t a, uint32_t b) { return pieces[a].faces.size() > pieces[b].faces.size(); });
+        std::vector<std::pair<std::vector<uint32_t>, std::vector<uint32_t>>> halves(round.size());
+        const double from = 1 - std::ldexp(1.0, -k), span = std::ldexp(1.0, -k - 1);
+        ProgressFn progress;
+        if (relay) progress = [&relay, from, span](double f) { return relay(from + span * f); };
+        run_chunks(round.size(), resolve_threads(o.threads), progress, [&]() {
+            Scratch scratch;
+            scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
+            scratch.local_face.assign(s.faces, -1);
+            return [&, scratch = std::move(scratch)](std::size_t c) mutable {
+                flatten(s, pieces[round[c]], o.max_area_stretch, scratch, halves[c]);
+            };
+        });
+        // The next round's pieces, numbered in this round's (sorted) order.
+        std::vector<uint32_t> next;
+        for (std::size_t c = 0; c < round.size(); ++c) {
+            if (pieces[round[c]].accepted) continue;
+            for (int h = 0; h < 2; ++h) {
+                const uint32_t id = uint32_t(pieces.size());
+                pieces[round[c]].halves[h] = id;
+                next.push_back(id);
+                pieces.emplace_back();
+                pieces.back().faces = std::move(h == 0 ? halves[c].first : halves[c].second);
+            }
+        }
+        round = std::move(next);
+    }
+    if (relay && relay(1.0)) fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
     std::vector<Chart> charts;
-    for (auto& list : pieces)
-        for (Chart& c : list) charts.push_back(std::move(c));
+    for (uint32_t i = 0; i < grown.size(); ++i) collect(pieces, i, charts);
     return charts;
 }
 

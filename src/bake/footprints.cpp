@@ -5,6 +5,7 @@
 #include <climits>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 namespace cpc::bake {
 namespace {
@@ -98,14 +99,21 @@ Footprint footprint(const std::vector<int>& low, const std::vector<int>& high, i
             f.top[c] = std::max(f.top[c], high[x] + padding + 1);
         }
     }
+    // Tallest first, columns of one height left to right: a counting sort by height.
+    int tallest = 0;
+    for (int c = 0; c < f.width; ++c)
+        if (f.bottom[c] != INT_MAX) tallest = std::max(tallest, f.top[c] - f.bottom[c]);
+    std::vector<int> start(std::size_t(tallest) + 2, 0);
+    for (int c = 0; c < f.width; ++c)
+        if (f.bottom[c] != INT_MAX) ++start[std::size_t(tallest - (f.top[c] - f.bottom[c])) + 1];
+    for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    f.filled.resize(std::size_t(start.back()));
     for (int c = 0; c < f.width; ++c) {
         if (f.bottom[c] == INT_MAX) continue;
+        const int h = f.top[c] - f.bottom[c];
         f.top_max = std::max(f.top_max, f.top[c]);
-        f.filled.push_back({c, f.bottom[c], f.top[c], run_level(f.top[c] - f.bottom[c])});
+        f.filled[std::size_t(start[std::size_t(tallest - h)]++)] = {c, f.bottom[c], f.top[c], run_level(h)};
     }
-    std::stable_sort(f.filled.begin(), f.filled.end(), [](const Footprint::Column& a, const Footprint::Column& b) {
-        return a.top - a.bottom > b.top - b.bottom;
-    });
     return f;
 }
 
@@ -158,7 +166,7 @@ std::vector<uint32_t> outline(const Chart& c) {
     return segments;
 }
 
-Shape orient(const Chart& c, const std::vector<uint32_t>& segments, double extra_turn) {
+Vec2 box_axis(const Chart& c) {
     const std::vector<Vec2> hull = convex_hull(c.uv);
     Vec2 axis(1, 0);
     double best = INFINITY;
@@ -174,6 +182,10 @@ Shape orient(const Chart& c, const std::vector<uint32_t>& segments, double extra
         const double area = (hi_d - lo_d) * (hi_n - lo_n);
         if (area < best) best = area, axis = d;
     }
+    return axis;
+}
+
+Shape orient(const Chart& c, const std::vector<uint32_t>& segments, Vec2 axis, double extra_turn) {
     axis = Vec2(axis.x() * std::cos(extra_turn) - axis.y() * std::sin(extra_turn),
                 axis.x() * std::sin(extra_turn) + axis.y() * std::cos(extra_turn));
     const Vec2 normal(-axis.y(), axis.x());
@@ -209,6 +221,17 @@ long run_length(int k) {
 }
 
 int run_level(int h) {
+    // Looked up for every column of every footprint: a table for the usual heights.
+    static const std::vector<uint8_t> table = [] {
+        std::vector<uint8_t> levels(std::size_t(1) << 17);
+        int k = 0;
+        for (std::size_t i = 0; i < levels.size(); ++i) {
+            while (k + 1 < kRunLevels && run_length(k + 1) <= long(i)) ++k;
+            levels[i] = uint8_t(k);
+        }
+        return levels;
+    }();
+    if (h >= 0 && std::size_t(h) < table.size()) return table[std::size_t(h)];
     int k = 0;
     while (k + 1 < kRunLevels && run_length(k + 1) <= h) ++k;
     return k;

@@ -28,10 +28,15 @@ struct Shape {
 // boundary), and they are a few of the triangles' edges.
 std::vector<uint32_t> outline(const Chart& c);
 
-// The chart turned to the smallest bounding rectangle of its convex hull
-// (rotating calipers over the hull's edges), then `extra_turn` radians more
-// (counter-clockwise), and moved to the origin; `segments` its outline().
-Shape orient(const Chart& c, const std::vector<uint32_t>& segments, double extra_turn);
+// The direction of the smallest bounding rectangle of the chart's convex hull
+// (rotating calipers over the hull's edges): found once per chart, shared by
+// its orientations.
+Vec2 box_axis(const Chart& c);
+
+// The chart turned so that `axis` (box_axis()) runs along u, then
+// `extra_turn` radians more (counter-clockwise), and moved to the origin;
+// `segments` its outline().
+Shape orient(const Chart& c, const std::vector<uint32_t>& segments, Vec2 axis, double extra_turn);
 
 // Texel coordinates of a corner at the given scale: half a texel in from the
 // grid's corner so that no edge touches the grid's border.

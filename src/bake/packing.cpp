@@ -45,22 +45,39 @@ public:
         for (int i = 0; i < count; ++i) bound[i] = run[i * step] - c.bottom;
     }
 
-    // Below which row the footprint cannot sit with its left column at x, or
-    // INT_MAX as soon as that reaches `ceiling`.
-    int bound(const Footprint& f, int x, int ceiling) const {
-        int low = INT_MIN;
+    // Where each column of the footprint reads its run level's row (for the
+    // footprint's left column at 0), so that bound() makes no index sums.
+    void offsets(const Footprint& f, std::vector<int>& offset, std::vector<int>& bottom) const {
+        offset.clear(), bottom.clear();
         for (const Footprint::Column& c : f.filled) {
-            const int row = runs_[std::size_t(std::min(c.level, levels_ - 1)) * resolution_ + x + c.x] - c.bottom;
-            if (row > low && (low = row) >= ceiling) return INT_MAX;
+            offset.push_back(std::min(c.level, levels_ - 1) * resolution_ + c.x);
+            bottom.push_back(c.bottom);
+        }
+    }
+
+    // Below which row the footprint (offsets()) cannot sit with its left
+    // column at x, or INT_MAX as soon as that reaches `ceiling`; `low` is its
+    // tallest column's bound (first_bound()), the rest are read here.  The
+    // column that passed the ceiling last (`hint`) is read first: the next
+    // columns of the square tend to fail on it too.
+    int bound(const std::vector<int>& offset, const std::vector<int>& bottom, int x, int low, int ceiling,
+              std::size_t& hint) const {
+        const int* runs = runs_.data() + x;
+        if (low >= ceiling || runs[offset[hint]] - bottom[hint] >= ceiling) return INT_MAX;
+        for (std::size_t j = 1; j < offset.size(); ++j) {
+            const int row = runs[offset[j]] - bottom[j];
+            if (row > low && (low = row) >= ceiling) return hint = j, INT_MAX;
         }
         return low;
     }
 
     // The lowest row, from `start` up, at which the footprint fits with its
-    // left column at x, or INT_MAX when it does not fit with its top below `limit`.
-    int lowest_fit(const Footprint& f, int x, int start, int limit) const {
+    // left column at x, or INT_MAX when it does not fit with its top below
+    // `limit`.  Any order of the columns finds the same row: it starts from
+    // the one that blocked last (`hint`).
+    int lowest_fit(const Footprint& f, int x, int start, int limit, std::size_t& hint) const {
         int y = start, passed = 0;
-        std::size_t j = 0;
+        std::size_t j = hint;
         const std::size_t n = f.filled.size();
         if (y + f.top_max >= limit) return INT_MAX;
         while (passed < int(n)) {
@@ -71,6 +88,7 @@ public:
                                               [](int row, const Span& s) { return row < s.high; });
             if (hit != spans.end() && hit->low < high) {
                 y = hit->high - c.bottom;  // the lowest row clearing this span
+                hint = j;
                 if (y + f.top_max >= limit) return INT_MAX;
                 passed = 0;
                 continue;  // the same column again: the next span may block too
@@ -134,6 +152,15 @@ struct Spot {
     bool before(int t, int turn, int column) const {
         return top != t ? top < t : turns != turn ? turns < turn : x < column;
     }
+    // No spot yet, but only those with their top at `ceiling` or lower count
+    // (INT_MAX: any): a spot just above it, before every turn.
+    static Spot below(int ceiling) { return ceiling == INT_MAX ? Spot() : Spot{ceiling + 1, -1, 0, 0}; }
+};
+
+// A member's scratch space for its searches.
+struct Scratch {
+    std::vector<int> first, offset, bottom;
+    std::size_t bound_hint = 0, fit_hint = 0;  // for Columns::bound and lowest_fit
 };
 
 // The smallest box, and the same turned by a third and two thirds of a
@@ -157,13 +184,16 @@ struct Window {
 // the lowest top any member of a team has found so far also prunes, but
 // only spots strictly higher: the best spot of all is never pruned.
 void search(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns],
-            std::vector<int>& first, Spot& best, std::atomic<int>* shared = nullptr) {
+            Scratch& scratch, Spot& best, std::atomic<int>* shared = nullptr) {
+    std::vector<int>& first = scratch.first;
     for (int turns = 0; turns < kTurns; ++turns) {
         const Footprint& f = *prints[turns];
         const Window& w = windows[turns];
         if (w.to <= w.from || f.filled.empty()) continue;
         const int count = (w.to - w.from + w.step - 1) / w.step;
         columns.first_bound(f, w.from, count, w.step, first);
+        columns.offsets(f, scratch.offset, scratch.bottom);
+        scratch.bound_hint = scratch.fit_hint = 0;
         const auto attempt = [&](int i) {
             const int x = w.from + i * w.step;
             // Equal tops win only from earlier turns or columns.
@@ -173,9 +203,11 @@ void search(const Columns& columns, const Footprint* const prints[kTurns], const
                 if (lowest != INT_MAX) limit = std::min(limit, lowest + 1);
             }
             if (limit != INT_MAX && first[i] >= limit - f.top_max) return;
-            const int low = columns.bound(f, x, limit == INT_MAX ? INT_MAX : limit - f.top_max);
+            const int low =
+                columns.bound(scratch.offset, scratch.bottom, x, first[i], limit == INT_MAX ? INT_MAX : limit - f.top_max,
+                              scratch.bound_hint);
             if (low == INT_MAX) return;
-            const int y = columns.lowest_fit(f, x, std::max(0, low), limit);
+            const int y = columns.lowest_fit(f, x, std::max(0, low), limit, scratch.fit_hint);
             if (y == INT_MAX) return;
             best = {y + f.top_max, turns, x, y};
             if (shared)
@@ -183,8 +215,19 @@ void search(const Columns& columns, const Footprint* const prints[kTurns], const
                      best.top < lowest && !shared->compare_exchange_weak(lowest, best.top, std::memory_order_relaxed);) {
                 }
         };
+        // A looser cut than attempt's (ties allowed everywhere), checked in a
+        // tight loop: only the columns it passes are attempted.
+        const auto cut = [&]() {
+            int limit = best.top == INT_MAX ? INT_MAX : best.top + 1;
+            if (shared) {
+                const int lowest = shared->load(std::memory_order_relaxed);
+                if (lowest != INT_MAX) limit = std::min(limit, lowest + 1);
+            }
+            return limit == INT_MAX ? INT_MAX : limit - f.top_max;
+        };
         attempt(int(std::min_element(first.begin(), first.begin() + count) - first.begin()));
-        for (int i = 0; i < count; ++i) attempt(i);
+        for (int i = 0, below = cut(); i < count; ++i)
+            if (first[i] < below) attempt(i), below = cut();
     }
 }
 
@@ -198,8 +241,8 @@ int searcher(int turns, int members) { return (turns ^ (turns >> 1)) % members; 
 // turns are shared among the team, each member keeping its own best: spots
 // are ordered totally (top, turn, column), so the best of theirs is the one
 // a single pass over all turns finds, on any number of threads.
-Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, Team& team,
-               std::vector<std::vector<int>>& bounds, std::vector<Spot>& found) {
+Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, int ceiling, Team& team,
+               std::vector<Scratch>& scratch, std::vector<Spot>& found) {
     Window coarse[kTurns], fine[kTurns];
     for (int turns = 0; turns < kTurns; ++turns)
         coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
@@ -209,8 +252,8 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
         Window mine[kTurns];
         for (int turns = 0; turns < kTurns; ++turns)
             if (searcher(turns, team.size()) == member) mine[turns] = coarse[turns];
-        found[std::size_t(member)] = Spot();
-        search(columns, prints, mine, bounds[std::size_t(member)], found[std::size_t(member)], &lowest);
+        found[std::size_t(member)] = Spot::below(ceiling);
+        search(columns, prints, mine, scratch[std::size_t(member)], found[std::size_t(member)], &lowest);
     });
     Spot best;
     for (const Spot& s : found)
@@ -218,7 +261,7 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
     if (best.turns < 0) return best;
     const Window& c = coarse[best.turns];
     fine[best.turns] = {std::max(c.from, best.x - c.step + 1), std::min(c.to, best.x + c.step), 1};
-    search(columns, prints, fine, bounds[0], best);
+    search(columns, prints, fine, scratch[0], best);
     return best;
 }
 
@@ -233,11 +276,12 @@ std::vector<Prints> all_prints(const std::vector<Shape>& shapes, double scale, i
 }
 
 // Packs all charts in `order` into a strip as wide as the square and
-// unbounded upwards; returns the rows used.
+// unbounded upwards; returns the rows used, or INT_MAX as soon as a chart's
+// top would pass `ceiling` (INT_MAX: none), when only whether they fit counts.
 int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, int resolution, int padding,
-         Team& team, const Phase& phase, std::vector<Placement>& placements) {
+         int ceiling, Team& team, const Phase& phase, std::vector<Placement>& placements) {
     Columns columns(resolution, padding);
-    std::vector<std::vector<int>> bounds(std::size_t(team.size()));
+    std::vector<Scratch> scratch(std::size_t(team.size()));
     std::vector<Spot> found(std::size_t(team.size()));
     placements.assign(prints.size() / kOrientations, Placement{});
     int height = padding;
@@ -247,8 +291,8 @@ int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, 
         Placement& p = placements[c];
         const Footprint* turns[kTurns];
         for (int t = 0; t < kTurns; ++t) turns[t] = &prints[kOrientations * c + t / 4].turns[t % 4];
-        const Spot spot = best_spot(columns, turns, padding, team, bounds, found);
-        if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn
+        const Spot spot = best_spot(columns, turns, padding, ceiling, team, scratch, found);
+        if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn, or above the ceiling
         columns.place(*turns[spot.turns], spot.x, spot.y);
         p.grid_width = prints[kOrientations * c + spot.turns / 4].grid_width;
         p.grid_height = prints[kOrientations * c + spot.turns / 4].grid_height;
@@ -270,13 +314,15 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
     std::vector<Placement> trial;
     Team team(std::min(resolve_threads(o.threads), kTurns));
     int attempts = 0;
-    const auto attempt = [&](double s) {
+    // Only the first three trials need the height used (the square-root law);
+    // the rest only whether the charts fit.
+    const auto attempt = [&](double s, int ceiling) {
         // Eight trials as a rule (three steps and five bisections); any more
         // report the phase's end, so that the fractions never go back.
         const int slot = std::min(attempts++, kUsualTrials);
         const Phase share = phase.part(double(slot) / kUsualTrials, double(std::min(slot + 1, kUsualTrials)) / kUsualTrials);
         const std::vector<Prints> prints = all_prints(shapes, s, o.padding, resolve_threads(o.threads));
-        const int used = pack(prints, order, o.resolution, o.padding, team, share, trial);
+        const int used = pack(prints, order, o.resolution, o.padding, ceiling, team, share, trial);
         if (used <= o.resolution) {
             if (s > lo) lo = s, placements = trial;
         } else {
@@ -285,18 +331,18 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
         return used;
     };
     for (int i = 0; i < 3; ++i) {
-        const int used = attempt(scale);
+        const int used = attempt(scale, INT_MAX);
         double next = used == INT_MAX ? 0.5 * scale : scale * std::sqrt(double(o.resolution) / used);
         if (lo > 0 && !(next > lo && next < hi)) next = std::sqrt(lo * hi);
         scale = next;
     }
-    for (int i = 0; i < 40 && lo == 0; ++i) attempt(scale *= 0.7);
+    for (int i = 0; i < 40 && lo == 0; ++i) attempt(scale *= 0.7, o.resolution);
     if (lo == 0)
         fail(CPC_ERROR_INVALID_PARAMETER, "atlas: " + std::to_string(shapes.size() / kOrientations) +
                                               " charts do not fit a " + std::to_string(o.resolution) +
                                               "-texel square with padding " + std::to_string(o.padding));
     // The used height is not monotonic in the scale; every fitting try counts.
-    for (int i = 0; i < 5; ++i) attempt(std::sqrt(lo * hi));
+    for (int i = 0; i < 5; ++i) attempt(std::sqrt(lo * hi), o.resolution);
     return lo;
 }
 
@@ -309,8 +355,9 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
     run_chunks(charts.size(), resolve_threads(options.threads), ProgressFn(), [&]() {
         return [&](std::size_t c) {
             const std::vector<uint32_t> segments = outline(charts[c]);
+            const Vec2 axis = box_axis(charts[c]);
             for (int o = 0; o < kOrientations; ++o)
-                shapes[kOrientations * c + std::size_t(o)] = orient(charts[c], segments, o * M_PI / 2 / kOrientations);
+                shapes[kOrientations * c + std::size_t(o)] = orient(charts[c], segments, axis, o * M_PI / 2 / kOrientations);
         };
     });
     double area = 0;
