@@ -168,7 +168,7 @@ struct Scratch {
 // the camel head 70.4% rather than 68.3%).
 constexpr int kOrientations = 3;
 constexpr int kTurns = 4 * kOrientations;
-constexpr int kUsualTrials = 8;     // packings fit_scale tries when the first fits
+constexpr int kUsualTrials = 5;     // packings fit_scale tries when the first fits
 
 constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
@@ -305,8 +305,15 @@ int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, 
 }
 
 // The largest scale (texels per surface unit) found at which the charts fit
-// the square: a few steps of the used strip height's square-root law (the
-// packed area grows with the square of the scale), then bisection.
+// the square: three steps of the used strip height's square-root law (the
+// packed area grows with the square of the scale), then bisections (the
+// first at 1% above the law's last guess when no step overflowed): two, and
+// up to five while the bracket is wider than 0.5% (few large charts, whose
+// used height follows the scale smoothly).  Near the fit of many charts the used height
+// jumps by a few percent between close scales, so more bisections there
+// mostly draw more lots: five, bracketed up to the scale covering every
+// texel, gave the bunny, the camel head and the bunny split 1:4 0.05, 0 and
+// 0.02 points more of the square at 60% more packings.
 double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& order, double area,
                  const AtlasOptions& o, const Phase& phase, std::vector<Placement>& placements) {
     const double full = o.resolution / std::sqrt(area);  // every texel covered: an upper bound
@@ -317,7 +324,7 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
     // Only the first three trials need the height used (the square-root law);
     // the rest only whether the charts fit.
     const auto attempt = [&](double s, int ceiling) {
-        // Eight trials as a rule (three steps and five bisections); any more
+        // Five trials as a rule (three steps and two bisections); any more
         // report the phase's end, so that the fractions never go back.
         const int slot = std::min(attempts++, kUsualTrials);
         const Phase share = phase.part(double(slot) / kUsualTrials, double(std::min(slot + 1, kUsualTrials)) / kUsualTrials);
@@ -342,7 +349,9 @@ double fit_scale(const std::vector<Shape>& shapes, const std::vector<uint32_t>& 
                                               " charts do not fit a " + std::to_string(o.resolution) +
                                               "-texel square with padding " + std::to_string(o.padding));
     // The used height is not monotonic in the scale; every fitting try counts.
-    for (int i = 0; i < 5; ++i) attempt(std::sqrt(lo * hi), o.resolution);
+    int bisections = 0;
+    if (hi == full) attempt(std::min(full, 1.01 * std::max(scale, lo)), o.resolution), ++bisections;
+    for (; bisections < 5 && (bisections < 2 || hi > 1.005 * lo); ++bisections) attempt(std::sqrt(lo * hi), o.resolution);
     return lo;
 }
 
