@@ -26,6 +26,14 @@ constexpr double kStretchSafety = 0.995;
 // Progress reports over the flattening of all charts.
 constexpr int kReports = 16;
 
+// Larger charts are split before any solve: the factorisation's cost grows
+// as the 1.5th power of a chart's size, so this keeps flattening linear in
+// the mesh's size.  No chart of more faces passed the checks on the real
+// scans (the bunny's largest accepted 8,230, the bunny split 1:4's 32,308;
+// the five larger of that one, 36,560 to 70,347 faces, were all split, and
+// took most of its flattening time).
+constexpr std::size_t kMaxSolvedFaces = 32768;
+
 struct Scratch {
     std::vector<int32_t> local_vertex;  // -1 outside the current chart
     std::vector<int32_t> local_face;
@@ -298,7 +306,8 @@ void flatten(const Surface& s, Piece& p, double max_stretch, Scratch& scratch,
         p.accepted = true;
         return;
     }
-    if (solve_lscm(s, c.faces, scratch, c.uv) && accept_chart(s.mesh, c, max_stretch)) {
+    if (c.faces.size() <= kMaxSolvedFaces && solve_lscm(s, c.faces, scratch, c.uv) &&
+        accept_chart(s.mesh, c, max_stretch)) {
         p.accepted = true;
         return;
     }
