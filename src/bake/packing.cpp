@@ -244,15 +244,21 @@ int searcher(int turns, int members) { return (turns ^ (turns >> 1)) % members; 
 Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, int ceiling, Team& team,
                std::vector<Scratch>& scratch, std::vector<Spot>& found) {
     Window coarse[kTurns], fine[kTurns];
-    for (int turns = 0; turns < kTurns; ++turns)
+    bool every_column = true;
+    for (int turns = 0; turns < kTurns; ++turns) {
         coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
                          std::max(1, prints[turns]->width / kCoarseSteps)};
+        every_column = every_column && coarse[turns].step == 1;
+    }
+    // The ceiling prunes the coarse pass only where it tries every column:
+    // elsewhere the fine pass may find a spot below it under a coarse spot above.
+    const int prune = every_column ? ceiling : INT_MAX;
     std::atomic<int> lowest{INT_MAX};
     team.run([&](int member) {
         Window mine[kTurns];
         for (int turns = 0; turns < kTurns; ++turns)
             if (searcher(turns, team.size()) == member) mine[turns] = coarse[turns];
-        found[std::size_t(member)] = Spot::below(ceiling);
+        found[std::size_t(member)] = Spot::below(prune);
         search(columns, prints, mine, scratch[std::size_t(member)], found[std::size_t(member)], &lowest);
     });
     Spot best;
@@ -262,7 +268,7 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
     const Window& c = coarse[best.turns];
     fine[best.turns] = {std::max(c.from, best.x - c.step + 1), std::min(c.to, best.x + c.step), 1};
     search(columns, prints, fine, scratch[0], best);
-    return best;
+    return best.top > ceiling ? Spot() : best;
 }
 
 // Every chart's footprints at `scale` texels per surface unit: they do not
