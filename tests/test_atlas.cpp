@@ -261,6 +261,22 @@ TEST_CASE("atlases of the built-in meshes", "[atlas]") {
     }
 }
 
+TEST_CASE("charts of more than 32,768 faces are split before flattening", "[atlas]") {
+    // A flat 2:1 grid of 40,000 faces: one chart without stretch, were it not for its size.
+    const MeshData m = cpc::make_grid(2.0, 1.0, 200, 100, 0.0, false, 1);
+    REQUIRE(m.triangles.size() / 3 == 40000);
+    AtlasOptions o;
+    o.resolution = 1024;
+    o.padding = 2;
+    const AtlasQuality q = check_atlas("grid of 40,000 faces", m, o, 0.3);
+    const Atlas atlas = cpc::bake::generate_atlas(m, o);
+    std::vector<std::size_t> faces(q.charts, 0);
+    for (uint32_t c : atlas.triangle_chart) ++faces[c];
+    CHECK(q.charts >= 2);
+    for (std::size_t n : faces) CHECK(n <= 32768);
+    CHECK(q.area_stretch_max == Approx(1.0).epsilon(1e-6));  // pieces of a plane flatten exactly
+}
+
 TEST_CASE("atlases survive degenerate and disconnected input", "[atlas]") {
     // Two separate triangles, one with a repeated vertex, one zero-area sliver
     // sharing vertices with the first, and an unreferenced vertex.
