@@ -216,7 +216,8 @@ CPC_FN ulong cpc_poisson(double mean, CPC_PRIVATE cpc_stream* s) {
 /* The law as the sampler needs it; the host derives every constant once.
  * p[0..5] by law: lognormal (sigma, -sigma^2/2); logpoisson (lambda,
  * lambda (1 - beta), ln beta); gamma (k, ln k); uniform (1 - a, 2 a);
- * twopoint (p, ln w1, ln w2). */
+ * twopoint (p, ln w1, ln w2).  The samplers read a private copy: an item
+ * with maps has its own. */
 typedef struct cpc_law_desc {
     int kind;
     double p[6];
@@ -251,7 +252,7 @@ CPC_FN double cpc_log_gamma_variate(double k, CPC_PRIVATE cpc_stream* s) {
     }
 }
 
-CPC_FN double cpc_sample_log_w(int kind, CPC_CONSTANT const double* p, CPC_PRIVATE cpc_stream* s) {
+CPC_FN double cpc_sample_log_w(int kind, CPC_PRIVATE const double* p, CPC_PRIVATE cpc_stream* s) {
     if (kind == KC_LAW_LOGNORMAL) return p[1] + p[0] * cpc_normal(s);
     if (kind == KC_LAW_LOGPOISSON) return p[1] + (double)cpc_poisson(p[0], s) * p[2];
     if (kind == KC_LAW_GAMMA) return cpc_log_gamma_variate(p[0], s) - p[1];
@@ -287,7 +288,7 @@ CPC_FN void cpc_draw_radius(CPC_PRIVATE cpc_stream* s, double inv_l2, double spa
 }
 
 CPC_FN void cpc_multiplier_at(ulong seed, uint vertex, uint index, double inv_l2, double span, int law,
-                              CPC_CONSTANT const double* law_p, CPC_PRIVATE float* radius,
+                              CPC_PRIVATE const double* law_p, CPC_PRIVATE float* radius,
                               CPC_PRIVATE float* inv_radius, CPC_PRIVATE float* log_w) {
     cpc_stream s;
     cpc_stream_init(&s, seed, vertex, index, CPC_STREAM_MULTIPLIER);
@@ -306,7 +307,7 @@ CPC_FN uint cpc_count_in_triangle(ulong seed, uint triangle, double mean) {
 }
 
 CPC_FN void cpc_multiplier_in_triangle(ulong seed, uint triangle, uint index, double inv_l2, double span, int law,
-                                       CPC_CONSTANT const double* law_p, CPC_PRIVATE float* radius,
+                                       CPC_PRIVATE const double* law_p, CPC_PRIVATE float* radius,
                                        CPC_PRIVATE float* inv_radius, CPC_PRIVATE float* log_w,
                                        CPC_PRIVATE double* b1, CPC_PRIVATE double* b2) {
     cpc_stream s;

@@ -97,8 +97,17 @@ CPC_INLINE uint8 cpc_first_words8(const ulong seed, uint8 x0, const uint purpose
     return x0;
 }
 
+/* Where maps or the curvature density vary the process over the surface, each
+ * item has its own draw (CPC_ITEM_WORDS doubles, computed on the host as the
+ * reference computes them): l^-2 and l^-2 - L^-2, the log-normal law's p[0]
+ * and p[1] (the cascade's own for other laws), the curvature K and the
+ * density factor's bound (0 and 1 without), and the rate, the candidates'
+ * density, whose product with the item's area is its count's mean. */
+#define CPC_ITEM_WORDS 8
+
 __kernel void count_multipliers(const uint items, const int surface, const ulong seed, const double density,
-                                __global const double* areas, __global const uint* keys, __global uint* counts) {
+                                __global const double* item_params, __global const double* areas,
+                                __global const uint* keys, __global uint* counts) {
     const uint first = CPC_COUNT_LANES * get_global_id(0);
     if (first >= items) return;
     const uint purpose = surface ? CPC_STREAM_TRIANGLE_COUNT : CPC_STREAM_COUNT;
@@ -109,7 +118,8 @@ __kernel void count_multipliers(const uint items, const int surface, const ulong
         const ulong8 bits = ((convert_ulong8(b0) << 32) | convert_ulong8(b1)) >> 12;
         vstore8((convert_double8(bits) + 0.5) * (1.0 / 4503599627370496.0), 0, u);
         for (uint i = 0; i < CPC_COUNT_LANES; ++i) { /* cpc_count, given the first uniform */
-            const double area = areas[first + i], mean = density * area;
+            const double rate = item_params ? item_params[CPC_ITEM_WORDS * (ulong)(first + i) + 6] : density;
+            const double area = areas[first + i], mean = rate * area;
             counts[first + i] = !(area > 0.0) || !(mean > 0.0) ? 0u
                                 : mean < 10.0 ? (uint)cpc_poisson_inversion(mean, u[i])
                                               : cpc_count(seed, keys[first + i], purpose, mean);
@@ -117,25 +127,52 @@ __kernel void count_multipliers(const uint items, const int surface, const ulong
         return;
     }
     for (uint i = first; i < items; ++i) {
+        const double rate = item_params ? item_params[CPC_ITEM_WORDS * (ulong)i + 6] : density;
         const double area = areas[i];
-        counts[i] = !(area > 0.0) ? 0u : cpc_count(seed, keys[i], purpose, density * area);
+        counts[i] = !(area > 0.0) ? 0u : cpc_count(seed, keys[i], purpose, rate * area);
     }
 }
 
+/* What an item's multipliers are drawn from. */
+typedef struct cpc_item_draw {
+    double inv_l2, span;
+    int law;
+    double law_p[6];
+} cpc_item_draw;
+
+CPC_INLINE cpc_item_draw cpc_cascade_draw(const double inv_l2, const double span, const int law,
+                                          __constant const double* law_p) {
+    cpc_item_draw d;
+    d.inv_l2 = inv_l2;
+    d.span = span;
+    d.law = law;
+    for (int i = 0; i < 6; ++i) d.law_p[i] = law_p[i];
+    return d;
+}
+
 /* The j-th multiplier of an item: its radius, 1/radius, ln W and its seeds. */
+CPC_INLINE void cpc_draw_multiplier(const int surface, const uint item, const uint j, const ulong seed,
+                                    const cpc_item_draw* d, __global const double* positions,
+                                    __global const uint* triangles, __global const uint* keys, cpc_seeds* s, float* r,
+                                    float* ir, float* lw) {
+    if (surface) {
+        double b1, b2;
+        cpc_multiplier_in_triangle(seed, keys[item], j, d->inv_l2, d->span, d->law, d->law_p, r, ir, lw, &b1, &b2);
+        cpc_seeds_in_triangle(positions, triangles[3 * item], triangles[3 * item + 1], triangles[3 * item + 2], b1, b2,
+                              s);
+    } else {
+        cpc_multiplier_at(seed, keys[item], j, d->inv_l2, d->span, d->law, d->law_p, r, ir, lw);
+        cpc_seeds_at_vertex(positions, item, s);
+    }
+}
+
+/* The same for a cascade whose process is one over the surface. */
 CPC_INLINE void cpc_draw_item(const int surface, const uint item, const uint j, const ulong seed,
                               const double inv_l2, const double span, const int law, __constant const double* law_p,
                               __global const double* positions, __global const uint* triangles,
                               __global const uint* keys, cpc_seeds* s, float* r, float* ir, float* lw) {
-    if (surface) {
-        double b1, b2;
-        cpc_multiplier_in_triangle(seed, keys[item], j, inv_l2, span, law, law_p, r, ir, lw, &b1, &b2);
-        cpc_seeds_in_triangle(positions, triangles[3 * item], triangles[3 * item + 1], triangles[3 * item + 2], b1, b2,
-                              s);
-    } else {
-        cpc_multiplier_at(seed, keys[item], j, inv_l2, span, law, law_p, r, ir, lw);
-        cpc_seeds_at_vertex(positions, item, s);
-    }
+    const cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
+    cpc_draw_multiplier(surface, item, j, seed, &d, positions, triangles, keys, s, r, ir, lw);
 }
 
 /* Each multiplier's centre is kept as its seeds: up to three start vertices
@@ -149,11 +186,12 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
     const uint i = get_global_id(0);
     if (i >= items) return;
     const uint count = counts[i], first = offsets[i];
+    const cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
     for (uint j = 0; j < count; ++j) {
         const uint m = first + j;
         cpc_seeds s;
         float r, ir, lw;
-        cpc_draw_item(surface, i, j, seed, inv_l2, span, law, law_p, positions, triangles, keys, &s, &r, &ir, &lw);
+        cpc_draw_multiplier(surface, i, j, seed, &d, positions, triangles, keys, &s, &r, &ir, &lw);
         radius[m] = r;
         inv_radius[m] = ir;
         log_w[m] = lw;
@@ -357,7 +395,9 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  * the near queue, the far pile, stamps, dist, queue flags, the ball and the
  * chords (n uints each), the fmm beams' limits (4n floats), and the stamp
  * (cpc_metric_words(n) uints).  delta is the bucket width of the metric's
- * fronts (graph or fmm).
+ * fronts (graph or fmm).  item_params (null for a process that is one over
+ * the surface) gives each item its own draw, and `curved` thins its
+ * candidates to the curvature-adapted density as the reference does.
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
 CPC_INLINE ulong cpc_metric_words(const uint n) { return 19ul * n + 2ul + 2ul; }
@@ -371,7 +411,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                            __global const cpc_edge* rows, const float delta,
                            __global const uint* corner_offsets, __global const uint* corner_pairs,
                            __global const float* corner_angles, const int pattern,
-                           __global uint* scratch,
+                           __global const double* item_params, const int curved, __global uint* scratch,
                            __global ulong* totals) {
     const int graph = metric == KC_METRIC_GRAPH;
     const ulong words = graph ? cpc_dense_words(n) : cpc_metric_words(n);
@@ -401,6 +441,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
         stamp = 1u;
     }
     ulong my_updates = 0, my_multipliers = 0;
+    cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
     for (;;) {
         const uint begin = first + atomic_add(next, CPC_GRAB);
         if (begin >= last) break;
@@ -408,11 +449,24 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
         for (uint k = begin; k < end; ++k) {
             const uint item = order ? order[k] : k;
             const uint count = counts[item];
+            if (count == 0) continue;
+            __global const double* own = item_params ? item_params + CPC_ITEM_WORDS * (ulong)item : 0;
+            if (own) {
+                d.inv_l2 = own[0];
+                d.span = own[1];
+                d.law_p[0] = own[2];
+                d.law_p[1] = own[3];
+            }
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;
-                cpc_draw_item(surface, item, j, seed, inv_l2, span, law, law_p, graph && !surface ? 0 : positions,
-                              triangles, keys, &s, &r, &ir, &lw);
+                cpc_draw_multiplier(surface, item, j, seed, &d, graph && !surface ? 0 : positions, triangles, keys,
+                                    &s, &r, &ir, &lw);
+                if (curved) { /* Cascade::keeps: a candidate kept with probability factor / bound */
+                    const double K = own[4], rd = (double)r;
+                    if (!(cpc_thinning_uniform(seed, keys[item], j) * own[5] < cpc_curvature_density_factor(K * rd * rd)))
+                        continue;
+                }
                 uint size;
                 __global const uint* ball;
                 if (graph) {
@@ -447,8 +501,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                     }
                 }
                 my_updates += size;
+                my_multipliers += 1;
             }
-            my_multipliers += count;
         }
     }
     *last_stamp = stamp;

@@ -277,6 +277,7 @@ TEST_CASE("the entry point refuses bad inputs with the parameter named", "[engin
 #include <fstream>
 
 #include "opencl/auto_engine.hpp"
+#include "opencl/runtime.hpp"
 #include "support.hpp"
 
 TEST_CASE("auto runs each synthesis on the engine whose measured line is lower for its metric and size, "
@@ -352,48 +353,60 @@ TEST_CASE("auto's figures are measured once and kept in the cache folder", "[eng
     unsetenv("CPC_CACHE_DIR");
 }
 
-TEST_CASE("the OpenCL table kernels run maps and the curvature density of the graph metric, bit-equal to the "
-          "reference",
+TEST_CASE("the OpenCL engine runs maps and the curvature density bit-equal to the reference: the table kernels "
+          "on the graph metric, the dense kernel on every metric",
           "[engine][entry][opencl]") {
     cpc::OpenCLTuning tables;
     tables.force_tables = true;  // the kernels a GPU runs, on any device
-    std::unique_ptr<cpc::Engine> device;
+    std::unique_ptr<cpc::Engine> device, dense;
     try {
         device = cpc::make_opencl_engine(-1, tables);
+        dense = cpc::make_opencl_engine(-1);  // on a CPU device, the dense kernel
     } catch (const cpc::Error& e) {
         cpc_test::cannot_run(std::string("the OpenCL engine: ") + e.what());
         return;
     }
+    const bool dense_kernel = !cpc::ocl::choose_device(-1).gpu;  // GPUs run the table kernels only
     const cpc::MeshData m = cpc::make_torus(1.0, 0.4, 48, 24);  // positive and negative curvature
     const FeatureJobs inputs = feature_inputs(m);
     const auto reference = cpc::make_reference_engine(2);
-    for (bool surface : {false, true}) {
-        for (const cpc::SynthesisInputs* in : {&inputs.maps, &inputs.curvature}) {
-            INFO((surface ? "surface centres, " : "vertex centres, ") << (in == &inputs.maps ? "maps" : "curvature"));
-            cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 21);
-            c.surface_centres = surface;
-            const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
-            REQUIRE(cpc::engine_supports(*device, job));
-            const cpc::FieldData want = cpc::run_synthesis(*reference, 2, m, job, job.cascade, nullptr);
-            const cpc::FieldData got = cpc::run_synthesis(*device, 2, m, job, job.cascade, nullptr);
-            CHECK(got.engine == std::string("opencl"));
-            REQUIRE(want.multipliers > 50);
-            CHECK(got.multipliers == want.multipliers);
-            CHECK(got.vertex_updates == want.vertex_updates);
-            CHECK(got.sums == want.sums);
-            CHECK(got.log_q == want.log_q);
-            // Shares tile the work on the device too.
-            const cpc::FieldData a = cpc::run_synthesis(*device, 2, m, job, job.cascade, nullptr, {0, 2});
-            const cpc::FieldData b = cpc::run_synthesis(*device, 2, m, job, job.cascade, nullptr, {1, 2});
-            bool tiled = true;
-            for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
-            CHECK(tiled);
+    for (int metric = 0; metric < 3; ++metric)
+        for (bool surface : {false, true}) {
+            for (const cpc::SynthesisInputs* in : {&inputs.maps, &inputs.curvature}) {
+                INFO("metric " << metric << (surface ? ", surface centres, " : ", vertex centres, ")
+                               << (in == &inputs.maps ? "maps" : "curvature"));
+                cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 21 + metric);
+                c.surface_centres = surface;
+                c.metric = metric;
+                const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
+                const cpc::FieldData want = cpc::run_synthesis(*reference, 2, m, job, job.cascade, nullptr);
+                REQUIRE(want.multipliers > 50);
+                std::vector<cpc::Engine*> engines;
+                if (metric == 0) engines.push_back(device.get());
+                if (dense_kernel) engines.push_back(dense.get());
+                for (cpc::Engine* e : engines) {
+                    INFO((e == device.get() ? "table kernels" : "dense kernel"));
+                    REQUIRE(cpc::engine_supports(*e, job));
+                    const cpc::FieldData got = cpc::run_synthesis(*e, 2, m, job, job.cascade, nullptr);
+                    CHECK(got.engine == std::string("opencl"));
+                    CHECK(got.multipliers == want.multipliers);
+                    CHECK(got.vertex_updates == want.vertex_updates);
+                    CHECK(got.sums == want.sums);
+                    CHECK(got.log_q == want.log_q);
+                    // Shares tile the work on the device too.
+                    const cpc::FieldData a = cpc::run_synthesis(*e, 2, m, job, job.cascade, nullptr, {0, 2});
+                    const cpc::FieldData b = cpc::run_synthesis(*e, 2, m, job, job.cascade, nullptr, {1, 2});
+                    bool tiled = true;
+                    for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
+                    CHECK(tiled);
+                }
+            }
         }
-    }
     // What the table kernels do not walk, or do not draw, goes elsewhere.
     cpc::Cascade fmm = small_cascade(m, cpc::PatternKind::Disk, 2);
     fmm.metric = 1;
     CHECK_FALSE(cpc::engine_supports(*device, cpc::prepare_synthesis(m, fmm, inputs.maps, 1.0)));
     CHECK_FALSE(cpc::engine_supports(
         *device, cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 2), inputs.oriented, 1.0)));
+    if (dense_kernel) CHECK(cpc::engine_supports(*dense, cpc::prepare_synthesis(m, fmm, inputs.maps, 1.0)));
 }

@@ -14,6 +14,7 @@
 #include <random>
 
 #include "engine/engine.hpp"
+#include "engine/synthesis.hpp"
 #include "mesh/blocks.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
@@ -155,6 +156,87 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
             CHECK(std::string(got_groups.engine) == "opencl");
         }
     }
+}
+
+// Maps of every parameter (c, l and L by position; sigma too under the log-normal law), the
+// curvature-adapted density, and both at once, as the entry point takes them.
+struct VaryingInputs {
+    std::vector<double> c, sigma, l, L;
+    cpc::SynthesisInputs maps, curvature, both;
+    explicit VaryingInputs(const cpc::MeshData& m, bool log_normal) {
+        for (uint32_t v = 0; v < m.vertex_count(); ++v) {
+            const double* p = &m.positions[3 * size_t(v)];
+            c.push_back(1.0 + 0.5 * std::tanh(2 * p[0]));
+            sigma.push_back(0.6 + 0.4 * std::cos(3 * p[1]) * std::cos(3 * p[1]));
+            l.push_back(0.8 + 0.4 * (p[2] > 0));
+            L.push_back(0.7 + 0.3 * std::sin(2 * p[0] + p[1]) * std::sin(2 * p[0] + p[1]));
+        }
+        maps.map_length = m.vertex_count();
+        maps.c_map = c.data();
+        maps.sigma_map = log_normal ? sigma.data() : nullptr;
+        maps.l_map = l.data();
+        maps.L_map = L.data();
+        curvature.curvature_density = 1;
+        both = maps;
+        both.curvature_density = 1;
+    }
+};
+
+TEST_CASE("the dense kernel draws maps and the curvature density on every metric, bit-equal to the reference, "
+          "for any workers, launches and shares",
+          "[opencl][maps]") {
+    REQUIRE_DEVICE();
+    const bool gpu = cpc::ocl::choose_device(-1).gpu;  // the dense kernel runs on CPU devices
+    const auto reference = cpc::make_reference_engine(2);
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_opencl_engine(-1));
+    cpc::OpenCLTuning split;
+    split.dense_workers = 3;
+    split.launches = 7;
+    engines.push_back(cpc::make_opencl_engine(-1, split));
+    const cpc::LawKind laws[] = {cpc::LawKind::LogNormal, cpc::LawKind::Gamma, cpc::LawKind::LogPoisson};
+    const cpc::PatternKind patterns[] = {cpc::PatternKind::Smooth, cpc::PatternKind::Disk, cpc::PatternKind::Gaussian,
+                                         cpc::PatternKind::Cone};
+    std::vector<cpc::MeshData> meshes;
+    meshes.push_back(cpc::make_torus(1.0, 0.3, 97, 41));  // curvature of both signs
+    meshes.push_back(cpc::make_icosphere(1.0, 3));
+    int run = 0;
+    for (const cpc::MeshData& m : meshes)
+        for (int metric = 0; metric < 3; ++metric)
+            for (int surface = 0; surface < 2; ++surface) {
+                const cpc::LawKind law = laws[run % 3];
+                const VaryingInputs inputs(m, law == cpc::LawKind::LogNormal);
+                for (const cpc::SynthesisInputs* in : {&inputs.maps, &inputs.curvature, &inputs.both}) {
+                    cpc::Cascade c = cascade_for(m, law, patterns[run % 4], 500 + run);
+                    ++run;
+                    c.metric = metric;
+                    c.surface_centres = surface == 1;
+                    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
+                    const char* what = in == &inputs.maps ? "maps" : in == &inputs.curvature ? "curvature" : "both";
+                    INFO("mesh of " << m.vertex_count() << " vertices, metric " << metric << ", surface centres "
+                                    << surface << ", " << what << ", law " << c.law.name() << ", pattern "
+                                    << cpc::pattern_name(c.pattern));
+                    const cpc::FieldData want = cpc::run_synthesis(*reference, 2, m, job, job.cascade, nullptr);
+                    REQUIRE(want.multipliers > 30);
+                    for (size_t e = 0; e < engines.size(); ++e) {
+                        INFO("engine " << e);
+                        CHECK(cpc::engine_supports(*engines[e], job) == (!gpu || metric == 0));
+                        const cpc::FieldData got = cpc::run_synthesis(*engines[e], 2, m, job, job.cascade, nullptr);
+                        if (!gpu) CHECK(std::string(got.engine) == "opencl");
+                        CHECK(got.multipliers == want.multipliers);
+                        CHECK(got.vertex_updates == want.vertex_updates);
+                        CHECK(got.sums == want.sums);
+                        CHECK(got.log_q == want.log_q);
+                    }
+                    // Shares tile the work on the device too.
+                    const cpc::FieldData a = cpc::run_synthesis(*engines[0], 2, m, job, job.cascade, nullptr, {0, 2});
+                    const cpc::FieldData b = cpc::run_synthesis(*engines[1], 2, m, job, job.cascade, nullptr, {1, 2});
+                    bool tiled = true;
+                    for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
+                    CHECK(tiled);
+                    CHECK(a.multipliers + b.multipliers == want.multipliers);
+                }
+            }
 }
 
 TEST_CASE("OpenCL gives the reference texture from meshes read in place, in input order or copied along the curve", "[opencl]") {

@@ -120,15 +120,17 @@ public:
         const auto t1 = Clock::now();
         const uint32_t items = cascade.surface_centres ? dm.t : dm.n;
         const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
-        Job job = count_items(mesh, cascade, share, dm, items, outputs.counts);
-        if (dense_workers_ > 0 || cascade.metric != 0) {
-            if (cascade.maps || cascade.curvature)  // supports() sends these to the table kernels or elsewhere
-                fail(CPC_ERROR_INTERNAL, "the worker kernels draw plain cascades only");
+        const bool workers = dense_workers_ > 0 || cascade.metric != 0;
+        const bool varied = cascade.maps || cascade.curvature;
+        if (workers && dense_workers_ == 0 && varied)  // supports() sends these elsewhere
+            fail(CPC_ERROR_INTERNAL, "the table path's metric kernel draws plain cascades only");
+        Job job = count_items(mesh, cascade, share, dm, items, outputs.counts, workers && varied);
+        if (workers) {
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
             if (dense_workers_ > 0)
-                run_dense(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals, progress);
+                run_dense(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
             else
                 run_item_metric(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals,
                                 progress);
@@ -149,11 +151,12 @@ public:
         return finish(out, dm, cascade, outputs.sums, job.totals, false, t0, progress);
     }
 
-    // Maps and the curvature density: their multipliers are drawn on the host for the table
-    // kernels, which walk the graph metric; the dense kernel draws plain cascades only.
+    // Maps and the curvature density: the dense kernel's workers draw each item's multipliers
+    // from its own parameters (every metric); for the table kernels, which walk the graph
+    // metric, they are drawn on the host; the reference runs what the driver refused.
     EngineSupport supports(const Cascade& cascade) const override {
-        const bool tables = dense_workers_ == 0 && cascade.metric == 0;
-        return {tables, tables, false};
+        const bool varied = dense_workers_ > 0 || cascade.metric == 0 || metrics_on_reference();
+        return {varied, varied, false};
     }
 
 private:
@@ -230,19 +233,54 @@ private:
     struct Job {
         Draws draws{};
         Buffer law_p, totals;            // the law's parameters; vertex updates and multipliers
+        Buffer item_params;              // each item's own draw (maps, curvature), else none
+        cl_int curved = 0;               // candidates thinned to the curvature-adapted density
         std::vector<uint32_t> count_host;  // the counts, where they were read back (else empty)
     };
 
+    // Each item's own draw where maps or the curvature density vary the process (CPC_ITEM_WORDS
+    // in fronts.cl), computed as Cascade's count, multiplier and keeps compute them, so the
+    // workers draw and keep the reference's multipliers.
+    Buffer item_params(const Cascade& cascade, const DeviceMesh& dm, uint32_t items) {
+        constexpr std::size_t words = 8, chunk = 16384;
+        std::vector<double> params(words * items);
+        const bool surface = cascade.surface_centres;
+        const CurvatureDensity* curvature = cascade.curvature.get();
+        run_chunks((items + chunk - 1) / chunk, 0, nullptr, [&]() {
+            return [&](std::size_t c) {
+                const uint32_t end = uint32_t(std::min<std::size_t>(items, (c + 1) * chunk));
+                for (uint32_t k = uint32_t(c * chunk); k < end; ++k) {
+                    const uint32_t item = surface ? k : dm.input_vertex(k);
+                    const LocalParameters p = surface ? cascade.in_triangle(item) : cascade.at_vertex(item);
+                    const kc::cpc_law_desc law = p.law.descriptor();
+                    const double K = !curvature ? 0.0 : surface ? curvature->triangle[item] : curvature->vertex[item];
+                    const double bound = curvature ? Cascade::curvature_bound(K, p.l, p.L) : 1.0;
+                    double* o = &params[words * k];
+                    o[0] = 1.0 / (p.l * p.l);
+                    o[1] = 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L);
+                    o[2] = law.p[0], o[3] = law.p[1];
+                    o[4] = K, o[5] = bound;
+                    o[6] = (cascade.maps ? p.density() : cascade.density()) * bound;
+                    o[7] = 0.0;
+                }
+            };
+        });
+        return buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * params.size(), params.data());
+    }
+
     // Counts each item's multipliers on the device (of a share or a block, only its own items'),
-    // and sets up what the fronts draw from.
+    // and sets up what the fronts draw from: with `own_draws`, each item's own parameters.
     Job count_items(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
-                    uint32_t items, const Buffer& counts) {
+                    uint32_t items, const Buffer& counts, bool own_draws) {
         Job job;
         const bool surface = cascade.surface_centres;
         const cl_ulong seed = cascade.seed;
         const cl_int surface_flag = surface;
-        set_args(count_, items, surface_flag, seed, cascade.density(), (surface ? dm.triangle_areas : dm.areas).get(),
-                 (surface ? dm.triangle_keys : dm.vertex_keys).get(), counts.get());
+        if (own_draws && items > 0) job.item_params = item_params(cascade, dm, items);
+        job.curved = own_draws && cascade.curvature;
+        set_args(count_, items, surface_flag, seed, cascade.density(), job.item_params.get(),
+                 (surface ? dm.triangle_areas : dm.areas).get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
+                 counts.get());
         launch(count_, (items + 7) / 8);  // CPC_COUNT_LANES items per work-item
         if (share.count > 1 || mesh.block) {
             // Only the share's items, and of a block only what it owns, draw multipliers here.
@@ -445,9 +483,8 @@ private:
         return o;
     }
 
-    void run_dense(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
-                   const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
-                   const ProgressFn& progress) {
+    void run_dense(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items, const Buffer& counts,
+                   const Buffer& sums, const ProgressFn& progress) {
         const uint32_t n = dm.n;
         const bool graph = cascade.metric == 0;
         // cpc_dense_words / cpc_metric_words in fronts.cl
@@ -484,7 +521,7 @@ private:
         // front (one launch for the standard 655k workload).
         const uint32_t launches = launch_count(dm, cascade, items);
         try {
-            run_launches(dm, cascade, draws, items, counts, law_p, sums, totals, progress, workers, words, launches);
+            run_launches(dm, cascade, job, items, counts, sums, progress, workers, words, launches);
         } catch (const Error& e) {
             // A failed launch may leave fronts half done: the next synthesis starts from zeros.
             // A cancel comes between launches, with the sums merged (and so zeroed).
@@ -539,10 +576,11 @@ private:
         }
     }
 
-    void run_launches(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
-                      const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
-                      const ProgressFn& progress, cl_uint workers, size_t words, uint32_t launches) {
+    void run_launches(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items,
+                      const Buffer& counts, const Buffer& sums, const ProgressFn& progress, cl_uint workers,
+                      size_t words, uint32_t launches) {
         const uint32_t n = dm.n;
+        const Draws& draws = job.draws;
         const cl_uint zero = 0;
         Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
         const cl_int pattern = cl_int(cascade.pattern);
@@ -555,11 +593,12 @@ private:
             const cl_uint last = cl_uint(uint64_t(items) * (k + 1) / launches);
             memory().zero(next, 0, sizeof zero);
             set_args(fronts_dense_, first, last, next.get(), stamp_limit, cl_int(cascade.metric), n, draws.surface,
-                     draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     draws.seed, draws.inv_l2, draws.span, draws.law, job.law_p.get(),
                      dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta,
-                     dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern, dense_scratch_.get(), totals.get());
+                     dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern,
+                     job.item_params.get(), job.curved, dense_scratch_.get(), job.totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
