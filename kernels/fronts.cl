@@ -97,17 +97,8 @@ CPC_INLINE uint8 cpc_first_words8(const ulong seed, uint8 x0, const uint purpose
     return x0;
 }
 
-/* Where maps or the curvature density vary the process over the surface, each
- * item has its own draw (CPC_ITEM_WORDS doubles, computed on the host as the
- * reference computes them): l^-2 and l^-2 - L^-2, the log-normal law's p[0]
- * and p[1] (the cascade's own for other laws), the curvature K and the
- * density factor's bound (0 and 1 without), and the rate, the candidates'
- * density, whose product with the item's area is its count's mean. */
-#define CPC_ITEM_WORDS 8
-
 __kernel void count_multipliers(const uint items, const int surface, const ulong seed, const double density,
-                                __global const double* item_params, __global const double* areas,
-                                __global const uint* keys, __global uint* counts) {
+                                __global const double* areas, __global const uint* keys, __global uint* counts) {
     const uint first = CPC_COUNT_LANES * get_global_id(0);
     if (first >= items) return;
     const uint purpose = surface ? CPC_STREAM_TRIANGLE_COUNT : CPC_STREAM_COUNT;
@@ -118,8 +109,7 @@ __kernel void count_multipliers(const uint items, const int surface, const ulong
         const ulong8 bits = ((convert_ulong8(b0) << 32) | convert_ulong8(b1)) >> 12;
         vstore8((convert_double8(bits) + 0.5) * (1.0 / 4503599627370496.0), 0, u);
         for (uint i = 0; i < CPC_COUNT_LANES; ++i) { /* cpc_count, given the first uniform */
-            const double rate = item_params ? item_params[CPC_ITEM_WORDS * (ulong)(first + i) + 6] : density;
-            const double area = areas[first + i], mean = rate * area;
+            const double area = areas[first + i], mean = density * area;
             counts[first + i] = !(area > 0.0) || !(mean > 0.0) ? 0u
                                 : mean < 10.0 ? (uint)cpc_poisson_inversion(mean, u[i])
                                               : cpc_count(seed, keys[first + i], purpose, mean);
@@ -127,11 +117,17 @@ __kernel void count_multipliers(const uint items, const int surface, const ulong
         return;
     }
     for (uint i = first; i < items; ++i) {
-        const double rate = item_params ? item_params[CPC_ITEM_WORDS * (ulong)i + 6] : density;
         const double area = areas[i];
-        counts[i] = !(area > 0.0) ? 0u : cpc_count(seed, keys[i], purpose, rate * area);
+        counts[i] = !(area > 0.0) ? 0u : cpc_count(seed, keys[i], purpose, density * area);
     }
 }
+
+/* Where maps or the curvature density vary the process over the surface, an
+ * item with multipliers has its own draw (CPC_ITEM_WORDS doubles, computed on
+ * the host as the reference computes them, its count too): l^-2 and
+ * l^-2 - L^-2, the log-normal law's p[0] and p[1] (the cascade's own for
+ * other laws), the curvature K and the density factor's bound over [l, L]. */
+#define CPC_ITEM_WORDS 6
 
 /* What an item's multipliers are drawn from. */
 typedef struct cpc_item_draw {

@@ -200,6 +200,9 @@ TEST_CASE("the dense kernel draws maps and the curvature density on every metric
     std::vector<cpc::MeshData> meshes;
     meshes.push_back(cpc::make_torus(1.0, 0.3, 97, 41));  // curvature of both signs
     meshes.push_back(cpc::make_icosphere(1.0, 3));
+    // A block of a larger mesh: its own keys, and only what it owns draws multipliers.
+    const cpc::MeshData whole = cpc::make_torus(1.0, 0.3, 97, 41);
+    meshes.push_back(cpc::extract_block(whole, cpc::assign_blocks(whole, 3), 3, 1, 1.0));
     int run = 0;
     for (const cpc::MeshData& m : meshes)
         for (int metric = 0; metric < 3; ++metric)

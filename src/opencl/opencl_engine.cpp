@@ -238,49 +238,85 @@ private:
         std::vector<uint32_t> count_host;  // the counts, where they were read back (else empty)
     };
 
-    // Each item's own draw where maps or the curvature density vary the process (CPC_ITEM_WORDS
-    // in fronts.cl), computed as Cascade's count, multiplier and keeps compute them, so the
-    // workers draw and keep the reference's multipliers.
-    Buffer item_params(const Cascade& cascade, const DeviceMesh& dm, uint32_t items) {
-        constexpr std::size_t words = 8, chunk = 16384;
-        std::vector<double> params(words * items);
+    // Each item's count and, where it has multipliers, its own draw (CPC_ITEM_WORDS in
+    // fronts.cl) where maps or the curvature density vary the process, as Cascade's count,
+    // multiplier and keeps compute them, so the workers draw and keep the reference's
+    // multipliers.  Nine items in ten have none, which the count's first uniform says whatever
+    // the density factor (at most 4): only the others pay for the factor's bound.
+    void own_draws(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
+                   uint32_t items, const Buffer& counts, Job& job) {
+        constexpr std::size_t words = 6, chunk = 16384;
+        std::vector<uint32_t> count(items, 0);
+        ocl::Filling<double> params(memory(), words * items);  // read only where an item has multipliers
         const bool surface = cascade.surface_centres;
         const CurvatureDensity* curvature = cascade.curvature.get();
+        const std::pair<std::size_t, std::size_t> range = share_items(mesh, cascade, share);
+        const uint32_t purpose = surface ? CPC_STREAM_TRIANGLE_COUNT : CPC_STREAM_COUNT;
         run_chunks((items + chunk - 1) / chunk, 0, nullptr, [&]() {
             return [&](std::size_t c) {
                 const uint32_t end = uint32_t(std::min<std::size_t>(items, (c + 1) * chunk));
                 for (uint32_t k = uint32_t(c * chunk); k < end; ++k) {
                     const uint32_t item = surface ? k : dm.input_vertex(k);
+                    const double area = item_area(mesh, cascade, item);
+                    if (item < range.first || item >= range.second || !(area > 0)) continue;
+                    const double density = !cascade.maps ? cascade.density()
+                                           : surface      ? cascade.in_triangle(item).density()
+                                                          : cascade.at_vertex(item).density();
+                    const double upper = density * (curvature ? 4.0 : 1.0) * area;
+                    const uint32_t key = surface ? mesh.triangle_key(item) : mesh.vertex_key(item);
+                    kc::cpc_stream stream;
+                    kc::cpc_stream_init(&stream, cascade.seed, key, 0u, purpose);
+                    if (kc::cpc_uniform(&stream) <= 1.0 - upper) continue;  // cpc_poisson_inversion's zero
+                    count[k] = surface ? cascade.count_in_triangle(item, area, key) : cascade.count_at(item, area, key);
                     const LocalParameters p = surface ? cascade.in_triangle(item) : cascade.at_vertex(item);
                     const kc::cpc_law_desc law = p.law.descriptor();
                     const double K = !curvature ? 0.0 : surface ? curvature->triangle[item] : curvature->vertex[item];
-                    const double bound = curvature ? Cascade::curvature_bound(K, p.l, p.L) : 1.0;
                     double* o = &params[words * k];
                     o[0] = 1.0 / (p.l * p.l);
                     o[1] = 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L);
                     o[2] = law.p[0], o[3] = law.p[1];
-                    o[4] = K, o[5] = bound;
-                    o[6] = (cascade.maps ? p.density() : cascade.density()) * bound;
-                    o[7] = 0.0;
+                    o[4] = K, o[5] = curvature ? Cascade::curvature_bound(K, p.l, p.L) : 1.0;
                 }
             };
         });
-        return buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(double) * params.size(), params.data());
+        check(clEnqueueWriteBuffer(queue_.get(), counts.get(), CL_TRUE, 0, sizeof(uint32_t) * items, count.data(), 0,
+                                   nullptr, nullptr),
+              "clEnqueueWriteBuffer");
+        job.item_params = params.done();
+        job.curved = cascade.curvature != nullptr;
     }
 
-    // Counts each item's multipliers on the device (of a share or a block, only its own items'),
-    // and sets up what the fronts draw from: with `own_draws`, each item's own parameters.
+    // Counts each item's multipliers (of a share or a block, only its own items'), on the
+    // device, or with `varied` on the host with each item's own draw, and sets up what the
+    // fronts draw from.
     Job count_items(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
-                    uint32_t items, const Buffer& counts, bool own_draws) {
+                    uint32_t items, const Buffer& counts, bool varied) {
         Job job;
         const bool surface = cascade.surface_centres;
         const cl_ulong seed = cascade.seed;
         const cl_int surface_flag = surface;
-        if (own_draws && items > 0) job.item_params = item_params(cascade, dm, items);
-        job.curved = own_draws && cascade.curvature;
-        set_args(count_, items, surface_flag, seed, cascade.density(), job.item_params.get(),
-                 (surface ? dm.triangle_areas : dm.areas).get(), (surface ? dm.triangle_keys : dm.vertex_keys).get(),
-                 counts.get());
+        if (varied && items > 0) {
+            own_draws(mesh, cascade, share, dm, items, counts, job);
+        } else {
+            count_on_device(mesh, cascade, share, dm, items, counts, job);
+        }
+        const kc::cpc_law_desc law = cascade.law.descriptor();
+        job.law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
+        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
+        job.draws = Draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
+        const cl_ulong zeros[2] = {0, 0};
+        job.totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
+        return job;
+    }
+
+    // The counts of a process that is one over the surface, on the device.
+    void count_on_device(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
+                         uint32_t items, const Buffer& counts, Job& job) {
+        const bool surface = cascade.surface_centres;
+        const cl_ulong seed = cascade.seed;
+        const cl_int surface_flag = surface;
+        set_args(count_, items, surface_flag, seed, cascade.density(), (surface ? dm.triangle_areas : dm.areas).get(),
+                 (surface ? dm.triangle_keys : dm.vertex_keys).get(), counts.get());
         launch(count_, (items + 7) / 8);  // CPC_COUNT_LANES items per work-item
         if (share.count > 1 || mesh.block) {
             // Only the share's items, and of a block only what it owns, draw multipliers here.
@@ -296,13 +332,6 @@ private:
                                        job.count_host.data(), 0, nullptr, nullptr),
                   "clEnqueueWriteBuffer");
         }
-        const kc::cpc_law_desc law = cascade.law.descriptor();
-        job.law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
-        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
-        job.draws = Draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
-        const cl_ulong zeros[2] = {0, 0};
-        job.totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
-        return job;
     }
 
     // The table kernels' multipliers: three seeds (internal vertices) each, then r, 1/r, ln W.
