@@ -281,7 +281,7 @@ TEST_CASE("the entry point refuses bad inputs with the parameter named", "[engin
 #include "support.hpp"
 
 TEST_CASE("auto runs each synthesis on the engine whose measured line is lower for its metric and size, "
-          "with the same texture",
+          "maps and curvature density too where the device supports them, with the same texture",
           "[engine][auto]") {
     const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
     cpc::SpeedFigures f;
@@ -312,6 +312,26 @@ TEST_CASE("auto runs each synthesis on the engine whose measured line is lower f
     const int before_d = d->calls;
     cpc::run_synthesis(*engine, 1, m, job, job.cascade, nullptr);
     CHECK(d->calls == before_d);
+    // Maps and the curvature density a device supports go by the figures, as plain cascades do.
+    {
+        auto supporting = std::make_unique<Supporting>(cpc::EngineSupport{true, true, false});
+        auto other = std::make_unique<Supporting>(cpc::EngineSupport{true, true, true});
+        Supporting* sd = supporting.get();
+        Supporting* sr = other.get();
+        const auto by_figures = cpc::make_auto_engine(std::move(supporting), std::move(other), f);
+        for (int metric : {0, 1})
+            for (const cpc::SynthesisInputs* in : {&inputs.maps, &inputs.curvature}) {
+                INFO("metric " << metric << (in == &inputs.maps ? ", maps" : ", curvature"));
+                cpc::Cascade c = small_cascade(m, cpc::PatternKind::Disk, 3);
+                c.metric = metric;
+                const cpc::SynthesisJob varied = cpc::prepare_synthesis(m, c, *in, 1.0);
+                const int before_sd = sd->calls, before_sr = sr->calls;
+                const cpc::FieldData got = cpc::run_synthesis(*by_figures, 1, m, varied, varied.cascade, nullptr);
+                CHECK(got.log_q == cpc::run_synthesis(*want, 1, m, varied, varied.cascade, nullptr).log_q);
+                CHECK(sd->calls - before_sd == (metric == 0 ? 1 : 0));
+                CHECK(sr->calls - before_sr == (metric == 0 ? 0 : 1));
+            }
+    }
     // The description says why: the figures and the choice per metric.
     const std::string text = engine->description();
     CHECK_THAT(text, Catch::Contains("auto, by speed given"));
