@@ -162,13 +162,26 @@ CPC_INLINE void cpc_draw_multiplier(const int surface, const uint item, const ui
     }
 }
 
-/* The same for a cascade whose process is one over the surface. */
-CPC_INLINE void cpc_draw_item(const int surface, const uint item, const uint j, const ulong seed,
-                              const double inv_l2, const double span, const int law, __constant const double* law_p,
-                              __global const double* positions, __global const uint* triangles,
-                              __global const uint* keys, cpc_seeds* s, float* r, float* ir, float* lw) {
-    const cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
-    cpc_draw_multiplier(surface, item, j, seed, &d, positions, triangles, keys, s, r, ir, lw);
+/* Item `item`'s own draw into d where item_params has one (maps, the
+ * curvature density); returns its row, or null. */
+CPC_INLINE __global const double* cpc_own_draw(__global const double* item_params, const uint item,
+                                               cpc_item_draw* d) {
+    if (!item_params) return 0;
+    __global const double* own = item_params + CPC_ITEM_WORDS * (ulong)item;
+    d->inv_l2 = own[0];
+    d->span = own[1];
+    d->law_p[0] = own[2];
+    d->law_p[1] = own[3];
+    return own;
+}
+
+/* Cascade::keeps: candidate j of radius r kept with probability factor / bound (always
+ * where not `curved`). */
+CPC_INLINE int cpc_kept(const int curved, __global const double* own, const ulong seed, const uint key, const uint j,
+                        const float r) {
+    if (!curved) return 1;
+    const double K = own[4], rd = (double)r;
+    return cpc_thinning_uniform(seed, key, j) * own[5] < cpc_curvature_density_factor(K * rd * rd);
 }
 
 /* Each multiplier's centre is kept as its seeds: up to three start vertices
@@ -446,23 +459,13 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
             const uint item = order ? order[k] : k;
             const uint count = counts[item];
             if (count == 0) continue;
-            __global const double* own = item_params ? item_params + CPC_ITEM_WORDS * (ulong)item : 0;
-            if (own) {
-                d.inv_l2 = own[0];
-                d.span = own[1];
-                d.law_p[0] = own[2];
-                d.law_p[1] = own[3];
-            }
+            __global const double* own = cpc_own_draw(item_params, item, &d);
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;
                 cpc_draw_multiplier(surface, item, j, seed, &d, graph && !surface ? 0 : positions, triangles, keys,
                                     &s, &r, &ir, &lw);
-                if (curved) { /* Cascade::keeps: a candidate kept with probability factor / bound */
-                    const double K = own[4], rd = (double)r;
-                    if (!(cpc_thinning_uniform(seed, keys[item], j) * own[5] < cpc_curvature_density_factor(K * rd * rd)))
-                        continue;
-                }
+                if (!cpc_kept(curved, own, seed, keys[item], j, r)) continue;
                 uint size;
                 __global const uint* ball;
                 if (graph) {

@@ -173,7 +173,8 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * (cpc_item_metric_words(n) uints): carried sources (3n doubles), the near
  * queue, the far pile, stamps, dist, queue flags, the ball and the chords (n
  * uints each), the beams' limits (4n floats) and the last stamp (two uints);
- * delta is the fmm fronts' bucket width.  The first launch (fresh) clears the stamps; the rest is
+ * delta is the fmm fronts' bucket width; item_params and curved as for fronts_dense (maps, the
+ * curvature density).  The first launch (fresh) clears the stamps; the rest is
  * written before it is read.  totals[0] counts vertex updates, totals[1]
  * multipliers.
  */
@@ -189,8 +190,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                         __global const uint* triangles, __global const uint* row_offsets,
                         __global const cpc_edge* adjacency, __global const uint* corner_offsets,
                         __global const uint* corner_pairs, __global const float* corner_angles,
-                        const float delta, const int pattern, __global uint* scratch, __global long* sums,
-                        __global ulong* totals) {
+                        const float delta, const int pattern, __global const double* item_params,
+                        const int curved, __global uint* scratch, __global long* sums, __global ulong* totals) {
     if (get_global_id(0) >= workers) return;
     __global uint* mine = scratch + get_global_id(0) * cpc_item_metric_words(n);
     __global double* src = (__global double*)mine;
@@ -211,6 +212,7 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
     }
     uint stamp = *last_stamp; /* fewer than 2^31 multipliers: it never wraps */
     ulong my_updates = 0, my_multipliers = 0;
+    cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
     for (;;) {
         const uint begin = first + atomic_add(next, CPC_ITEM_GRAB);
         if (begin >= last) break;
@@ -218,11 +220,13 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
         for (uint k = begin; k < end; ++k) {
             const uint item = order ? order[k] : k;
             const uint count = counts[item];
+            if (count == 0) continue;
+            __global const double* own = cpc_own_draw(item_params, item, &d); /* maps, curvature */
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;
-                cpc_draw_item(surface, item, j, seed, inv_l2, span, law, law_p, positions, triangles, keys, &s, &r,
-                              &ir, &lw);
+                cpc_draw_multiplier(surface, item, j, seed, &d, positions, triangles, keys, &s, &r, &ir, &lw);
+                if (!cpc_kept(curved, own, seed, keys[item], j, r)) continue;
                 ++stamp;
                 const uint size =
                     metric == KC_METRIC_FMM
@@ -235,8 +239,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                     cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir)));
                 }
                 my_updates += size;
+                my_multipliers += 1;
             }
-            my_multipliers += count;
         }
     }
     *last_stamp = stamp;

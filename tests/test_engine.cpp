@@ -373,8 +373,8 @@ TEST_CASE("auto's figures are measured once and kept in the cache folder", "[eng
     unsetenv("CPC_CACHE_DIR");
 }
 
-TEST_CASE("the OpenCL engine runs maps and the curvature density bit-equal to the reference: the table kernels "
-          "on the graph metric, the dense kernel on every metric",
+TEST_CASE("the OpenCL engine runs maps and the curvature density of every metric bit-equal to the reference, on "
+          "the table path and on the dense kernel",
           "[engine][entry][opencl]") {
     cpc::OpenCLTuning tables;
     tables.force_tables = true;  // the kernels a GPU runs, on any device
@@ -402,10 +402,10 @@ TEST_CASE("the OpenCL engine runs maps and the curvature density bit-equal to th
                 const cpc::FieldData want = cpc::run_synthesis(*reference, 2, m, job, job.cascade, nullptr);
                 REQUIRE(want.multipliers > 50);
                 std::vector<cpc::Engine*> engines;
-                if (metric == 0) engines.push_back(device.get());
+                engines.push_back(device.get());
                 if (dense_kernel) engines.push_back(dense.get());
                 for (cpc::Engine* e : engines) {
-                    INFO((e == device.get() ? "table kernels" : "dense kernel"));
+                    INFO((e == device.get() ? "table path" : "dense kernel"));
                     REQUIRE(cpc::engine_supports(*e, job));
                     const cpc::FieldData got = cpc::run_synthesis(*e, 2, m, job, job.cascade, nullptr);
                     CHECK(got.engine == std::string("opencl"));
@@ -422,11 +422,9 @@ TEST_CASE("the OpenCL engine runs maps and the curvature density bit-equal to th
                 }
             }
         }
-    // What the table kernels do not walk, or do not draw, goes elsewhere.
-    cpc::Cascade fmm = small_cascade(m, cpc::PatternKind::Disk, 2);
-    fmm.metric = 1;
-    CHECK_FALSE(cpc::engine_supports(*device, cpc::prepare_synthesis(m, fmm, inputs.maps, 1.0)));
+    // Oriented patterns have no kernel: they go elsewhere.
     CHECK_FALSE(cpc::engine_supports(
         *device, cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 2), inputs.oriented, 1.0)));
-    if (dense_kernel) CHECK(cpc::engine_supports(*dense, cpc::prepare_synthesis(m, fmm, inputs.maps, 1.0)));
+    CHECK_FALSE(cpc::engine_supports(
+        *dense, cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 2), inputs.oriented, 1.0)));
 }

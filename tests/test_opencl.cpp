@@ -182,18 +182,22 @@ struct VaryingInputs {
     }
 };
 
-TEST_CASE("the dense kernel draws maps and the curvature density on every metric, bit-equal to the reference, "
-          "for any workers, launches and shares",
+TEST_CASE("the OpenCL workers draw maps and the curvature density on every metric, bit-equal to the reference, "
+          "for any kernel, workers, launches and shares",
           "[opencl][maps]") {
     REQUIRE_DEVICE();
-    const bool gpu = cpc::ocl::choose_device(-1).gpu;  // the dense kernel runs on CPU devices
     const auto reference = cpc::make_reference_engine(2);
     std::vector<std::unique_ptr<cpc::Engine>> engines;
-    engines.push_back(cpc::make_opencl_engine(-1));
+    engines.push_back(cpc::make_opencl_engine(-1));  // the dense kernel on a CPU device
     cpc::OpenCLTuning split;
     split.dense_workers = 3;
     split.launches = 7;
     engines.push_back(cpc::make_opencl_engine(-1, split));
+    cpc::OpenCLTuning tables;  // a GPU's kernels: graph fronts on tables, the others on fronts_item_metric
+    tables.force_tables = true;
+    tables.launches = 3;
+    tables.work_group = 7;
+    engines.push_back(cpc::make_opencl_engine(-1, tables));
     const cpc::LawKind laws[] = {cpc::LawKind::LogNormal, cpc::LawKind::Gamma, cpc::LawKind::LogPoisson};
     const cpc::PatternKind patterns[] = {cpc::PatternKind::Smooth, cpc::PatternKind::Disk, cpc::PatternKind::Gaussian,
                                          cpc::PatternKind::Cone};
@@ -223,9 +227,9 @@ TEST_CASE("the dense kernel draws maps and the curvature density on every metric
                     REQUIRE(want.multipliers > 30);
                     for (size_t e = 0; e < engines.size(); ++e) {
                         INFO("engine " << e);
-                        CHECK(cpc::engine_supports(*engines[e], job) == (!gpu || metric == 0));
+                        CHECK(cpc::engine_supports(*engines[e], job));
                         const cpc::FieldData got = cpc::run_synthesis(*engines[e], 2, m, job, job.cascade, nullptr);
-                        if (!gpu) CHECK(std::string(got.engine) == "opencl");
+                        CHECK(std::string(got.engine) == "opencl");
                         CHECK(got.multipliers == want.multipliers);
                         CHECK(got.vertex_updates == want.vertex_updates);
                         CHECK(got.sums == want.sums);

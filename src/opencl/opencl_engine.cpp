@@ -122,8 +122,6 @@ public:
         const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
         const bool workers = dense_workers_ > 0 || cascade.metric != 0;
         const bool varied = cascade.maps || cascade.curvature;
-        if (workers && dense_workers_ == 0 && varied)  // supports() sends these elsewhere
-            fail(CPC_ERROR_INTERNAL, "the table path's metric kernel draws plain cascades only");
         Job job = count_items(mesh, cascade, share, dm, items, outputs.counts, workers && varied);
         if (workers) {
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
@@ -132,8 +130,7 @@ public:
             if (dense_workers_ > 0)
                 run_dense(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
             else
-                run_item_metric(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals,
-                                progress);
+                run_item_metric(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
             out.seconds_fronts = seconds_since(t2);
             return finish(out, dm, cascade, outputs.sums, job.totals, dense_workers_ > 0, t0, progress);
         }
@@ -151,13 +148,11 @@ public:
         return finish(out, dm, cascade, outputs.sums, job.totals, false, t0, progress);
     }
 
-    // Maps and the curvature density: the dense kernel's workers draw each item's multipliers
-    // from its own parameters (every metric); for the table kernels, which walk the graph
-    // metric, they are drawn on the host; the reference runs what the driver refused.
-    EngineSupport supports(const Cascade& cascade) const override {
-        const bool varied = dense_workers_ > 0 || cascade.metric == 0 || metrics_on_reference();
-        return {varied, varied, false};
-    }
+    // Maps and the curvature density, every metric: the workers (the dense kernel, the table
+    // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
+    // for the graph table kernels they are drawn on the host; the reference runs what the
+    // driver refused.  Oriented patterns have no kernel.
+    EngineSupport supports(const Cascade&) const override { return {true, true, false}; }
 
 private:
     // Multipliers in the table kernels' layout: three seeds (internal vertices) each, then r, 1/r, ln W.
@@ -575,10 +570,10 @@ private:
 
     // fmm and euclidean fronts on the table path (fronts_item_metric): workers with a whole mesh's
     // state each, as many as the scratch budget holds, up to a work-group per compute unit.
-    void run_item_metric(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
-                         const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
-                         const ProgressFn& progress) {
+    void run_item_metric(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items,
+                         const Buffer& counts, const Buffer& sums, const ProgressFn& progress) {
         const uint32_t n = dm.n;
+        const Draws& draws = job.draws;
         memory().zero(sums, 0, sizeof(cl_long) * n);
         const size_t per_worker = (17 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
@@ -593,12 +588,12 @@ private:
             cl_uint zero = 0;
             Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zero, &zero);
             set_args(fronts_item_metric_, workers, cl_int(k == 0), first, last, next.get(), cl_int(cascade.metric), n, draws.surface,
-                     draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     draws.seed, draws.inv_l2, draws.span, draws.law, job.law_p.get(),
                      dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
-                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), scratch.get(),
-                     sums.get(), totals.get());
+                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(), job.curved,
+                     scratch.get(), sums.get(), job.totals.get());
             launch(fronts_item_metric_, workers);
             if (progress && progress(std::min(0.999, double(k + 1) / launches)))
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
