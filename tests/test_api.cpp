@@ -762,7 +762,8 @@ TEST_CASE("parameter maps: built from the mesh, followed by the synthesis, check
     cpc_field_report rep;
     cpc_field_report_init(&rep);
     REQUIRE(cpc_field_get_report(field, &rep) == CPC_SUCCESS);
-    CHECK(std::string(rep.engine) == "reference");  // maps are drawn on the reference engine
+    // Either engine draws maps (auto picks by speed), the same texture on both.
+    CHECK((std::string(rep.engine) == "reference" || std::string(rep.engine) == "opencl"));
     // Without the map the count is c A (l^-2 - L^-2) / 2; the map's mean factor moves it.
     cpc_params uniform;
     cpc_params_init(&uniform);
