@@ -123,10 +123,11 @@ __kernel void count_multipliers(const uint items, const int surface, const ulong
 }
 
 /* Where maps or the curvature density vary the process over the surface, an
- * item with multipliers has its own draw (CPC_ITEM_WORDS doubles, computed on
- * the host as the reference computes them, its count too): l^-2 and
- * l^-2 - L^-2, the log-normal law's p[0] and p[1] (the cascade's own for
- * other laws), the curvature K and the density factor's bound over [l, L]. */
+ * item with multipliers has its own draw, row item_rows[item] of CPC_ITEM_WORDS
+ * doubles (computed on the host as the reference computes them, its count
+ * too): l^-2 and l^-2 - L^-2, the log-normal law's p[0] and p[1] (the
+ * cascade's own for other laws), the curvature K and the density factor's
+ * bound over [l, L]. */
 #define CPC_ITEM_WORDS 6
 
 /* What an item's multipliers are drawn from. */
@@ -164,10 +165,10 @@ CPC_INLINE void cpc_draw_multiplier(const int surface, const uint item, const ui
 
 /* Item `item`'s own draw into d where item_params has one (maps, the
  * curvature density); returns its row, or null. */
-CPC_INLINE __global const double* cpc_own_draw(__global const double* item_params, const uint item,
-                                               cpc_item_draw* d) {
+CPC_INLINE __global const double* cpc_own_draw(__global const double* item_params, __global const uint* item_rows,
+                                               const uint item, cpc_item_draw* d) {
     if (!item_params) return 0;
-    __global const double* own = item_params + CPC_ITEM_WORDS * (ulong)item;
+    __global const double* own = item_params + CPC_ITEM_WORDS * (ulong)item_rows[item];
     d->inv_l2 = own[0];
     d->span = own[1];
     d->law_p[0] = own[2];
@@ -404,9 +405,10 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  * the near queue, the far pile, stamps, dist, queue flags, the ball and the
  * chords (n uints each), the fmm beams' limits (4n floats), and the stamp
  * (cpc_metric_words(n) uints).  delta is the bucket width of the metric's
- * fronts (graph or fmm).  item_params (null for a process that is one over
- * the surface) gives each item its own draw, and `curved` thins its
- * candidates to the curvature-adapted density as the reference does.
+ * fronts (graph or fmm).  item_params and item_rows (null for a process
+ * that is one over the surface) give each item its own draw, and `curved`
+ * thins its candidates to the curvature-adapted density as the reference
+ * does.
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
 CPC_INLINE ulong cpc_metric_words(const uint n) { return 19ul * n + 2ul + 2ul; }
@@ -420,8 +422,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                            __global const cpc_edge* rows, const float delta,
                            __global const uint* corner_offsets, __global const uint* corner_pairs,
                            __global const float* corner_angles, const int pattern,
-                           __global const double* item_params, const int curved, __global uint* scratch,
-                           __global ulong* totals) {
+                           __global const double* item_params, __global const uint* item_rows, const int curved,
+                           __global uint* scratch, __global ulong* totals) {
     const int graph = metric == KC_METRIC_GRAPH;
     const ulong words = graph ? cpc_dense_words(n) : cpc_metric_words(n);
     __global uint* mine = scratch + get_global_id(0) * words;
@@ -459,7 +461,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
             const uint item = order ? order[k] : k;
             const uint count = counts[item];
             if (count == 0) continue;
-            __global const double* own = cpc_own_draw(item_params, item, &d);
+            __global const double* own = cpc_own_draw(item_params, item_rows, item, &d);
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;

@@ -173,8 +173,8 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * (cpc_item_metric_words(n) uints): carried sources (3n doubles), the near
  * queue, the far pile, stamps, dist, queue flags, the ball and the chords (n
  * uints each), the beams' limits (4n floats) and the last stamp (two uints);
- * delta is the fmm fronts' bucket width; item_params and curved as for fronts_dense (maps, the
- * curvature density).  The first launch (fresh) clears the stamps; the rest is
+ * delta is the fmm fronts' bucket width; item_params, item_rows and curved as for
+ * fronts_dense (maps, the curvature density).  The first launch (fresh) clears the stamps; the rest is
  * written before it is read.  totals[0] counts vertex updates, totals[1]
  * multipliers.
  */
@@ -191,7 +191,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                         __global const cpc_edge* adjacency, __global const uint* corner_offsets,
                         __global const uint* corner_pairs, __global const float* corner_angles,
                         const float delta, const int pattern, __global const double* item_params,
-                        const int curved, __global uint* scratch, __global long* sums, __global ulong* totals) {
+                        __global const uint* item_rows, const int curved, __global uint* scratch,
+                        __global long* sums, __global ulong* totals) {
     if (get_global_id(0) >= workers) return;
     __global uint* mine = scratch + get_global_id(0) * cpc_item_metric_words(n);
     __global double* src = (__global double*)mine;
@@ -221,7 +222,7 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
             const uint item = order ? order[k] : k;
             const uint count = counts[item];
             if (count == 0) continue;
-            __global const double* own = cpc_own_draw(item_params, item, &d); /* maps, curvature */
+            __global const double* own = cpc_own_draw(item_params, item_rows, item, &d); /* maps, curvature */
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;

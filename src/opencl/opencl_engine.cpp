@@ -228,26 +228,28 @@ private:
     struct Job {
         Draws draws{};
         Buffer law_p, totals;            // the law's parameters; vertex updates and multipliers
-        Buffer item_params;              // each item's own draw (maps, curvature), else none
+        Buffer item_params, item_rows;   // the items' own draws and each item's row (maps, curvature)
         cl_int curved = 0;               // candidates thinned to the curvature-adapted density
         std::vector<uint32_t> count_host;  // the counts, where they were read back (else empty)
     };
 
-    // Each item's count and, where it has multipliers, its own draw (CPC_ITEM_WORDS in
-    // fronts.cl) where maps or the curvature density vary the process, as Cascade's count,
-    // multiplier and keeps compute them, so the workers draw and keep the reference's
-    // multipliers.  Nine items in ten have none, which the count's first uniform says whatever
-    // the density factor (at most 4): only the others pay for the factor's bound.
+    // Each item's count and, where it has multipliers, its own draw (a row of CPC_ITEM_WORDS in
+    // fronts.cl, item_rows[k] the row of item k) where maps or the curvature density vary the
+    // process, as Cascade's count, multiplier and keeps compute them, so the workers draw and
+    // keep the reference's multipliers.  Nine items in ten have none, which the count's first
+    // uniform says whatever the density factor (at most 4): only the others pay for the factor's
+    // bound, and only they have rows.
     void own_draws(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
                    uint32_t items, const Buffer& counts, Job& job) {
         constexpr std::size_t words = 6, chunk = 16384;
-        std::vector<uint32_t> count(items, 0);
-        ocl::Filling<double> params(memory(), words * items);  // read only where an item has multipliers
+        const std::size_t chunks = (items + chunk - 1) / chunk;
+        std::vector<uint32_t> count(items, 0), row(items, 0);
+        std::vector<std::vector<double>> rows(chunks);  // each chunk's, in item order
         const bool surface = cascade.surface_centres;
         const CurvatureDensity* curvature = cascade.curvature.get();
         const std::pair<std::size_t, std::size_t> range = share_items(mesh, cascade, share);
         const uint32_t purpose = surface ? CPC_STREAM_TRIANGLE_COUNT : CPC_STREAM_COUNT;
-        run_chunks((items + chunk - 1) / chunk, 0, nullptr, [&]() {
+        run_chunks(chunks, 0, nullptr, [&]() {
             return [&](std::size_t c) {
                 const uint32_t end = uint32_t(std::min<std::size_t>(items, (c + 1) * chunk));
                 for (uint32_t k = uint32_t(c * chunk); k < end; ++k) {
@@ -263,21 +265,30 @@ private:
                     kc::cpc_stream_init(&stream, cascade.seed, key, 0u, purpose);
                     if (kc::cpc_uniform(&stream) <= 1.0 - upper) continue;  // cpc_poisson_inversion's zero
                     count[k] = surface ? cascade.count_in_triangle(item, area, key) : cascade.count_at(item, area, key);
+                    if (count[k] == 0) continue;
                     const LocalParameters p = surface ? cascade.in_triangle(item) : cascade.at_vertex(item);
                     const kc::cpc_law_desc law = p.law.descriptor();
                     const double K = !curvature ? 0.0 : surface ? curvature->triangle[item] : curvature->vertex[item];
-                    double* o = &params[words * k];
-                    o[0] = 1.0 / (p.l * p.l);
-                    o[1] = 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L);
-                    o[2] = law.p[0], o[3] = law.p[1];
-                    o[4] = K, o[5] = curvature ? Cascade::curvature_bound(K, p.l, p.L) : 1.0;
+                    const double bound = curvature ? Cascade::curvature_bound(K, p.l, p.L) : 1.0;
+                    row[k] = uint32_t(rows[c].size() / words);
+                    rows[c].insert(rows[c].end(), {1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L), law.p[0],
+                                                   law.p[1], K, bound});
                 }
             };
         });
+        std::vector<std::size_t> base(chunks + 1, 0);  // the chunks' rows one after another
+        for (std::size_t c = 0; c < chunks; ++c) base[c + 1] = base[c] + rows[c].size() / words;
+        ocl::Filling<double> params(memory(), std::max<std::size_t>(1, words * base[chunks]));
+        for (std::size_t c = 0; c < chunks; ++c) {
+            std::copy(rows[c].begin(), rows[c].end(), params.data() + words * base[c]);
+            const uint32_t end = uint32_t(std::min<std::size_t>(items, (c + 1) * chunk));
+            for (uint32_t k = uint32_t(c * chunk); k < end; ++k) row[k] += uint32_t(base[c]);
+        }
         check(clEnqueueWriteBuffer(queue_.get(), counts.get(), CL_TRUE, 0, sizeof(uint32_t) * items, count.data(), 0,
                                    nullptr, nullptr),
               "clEnqueueWriteBuffer");
         job.item_params = params.done();
+        job.item_rows = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, row.data());
         job.curved = cascade.curvature != nullptr;
     }
 
@@ -592,8 +603,8 @@ private:
                      dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
-                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(), job.curved,
-                     scratch.get(), sums.get(), job.totals.get());
+                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(),
+                     job.item_rows.get(), job.curved, scratch.get(), sums.get(), job.totals.get());
             launch(fronts_item_metric_, workers);
             if (progress && progress(std::min(0.999, double(k + 1) / launches)))
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
@@ -622,7 +633,7 @@ private:
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta,
                      dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern,
-                     job.item_params.get(), job.curved, dense_scratch_.get(), job.totals.get());
+                     job.item_params.get(), job.item_rows.get(), job.curved, dense_scratch_.get(), job.totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
