@@ -137,14 +137,14 @@ typedef struct cpc_item_draw {
     double law_p[6];
 } cpc_item_draw;
 
-CPC_INLINE cpc_item_draw cpc_cascade_draw(const double inv_l2, const double span, const int law,
-                                          __constant const double* law_p) {
-    cpc_item_draw d;
-    d.inv_l2 = inv_l2;
-    d.span = span;
-    d.law = law;
-    for (int i = 0; i < 6; ++i) d.law_p[i] = law_p[i];
-    return d;
+/* The cascade's own draw into d (through a pointer: Oclgrind cannot inline a struct returned
+ * by value). */
+CPC_INLINE void cpc_cascade_draw(cpc_item_draw* d, const double inv_l2, const double span, const int law,
+                                 __constant const double* law_p) {
+    d->inv_l2 = inv_l2;
+    d->span = span;
+    d->law = law;
+    for (int i = 0; i < 6; ++i) d->law_p[i] = law_p[i];
 }
 
 /* The j-th multiplier of an item: its radius, 1/radius, ln W and its seeds. */
@@ -196,7 +196,8 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
     const uint i = get_global_id(0);
     if (i >= items) return;
     const uint count = counts[i], first = offsets[i];
-    const cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
+    cpc_item_draw d;
+    cpc_cascade_draw(&d, inv_l2, span, law, law_p);
     for (uint j = 0; j < count; ++j) {
         const uint m = first + j;
         cpc_seeds s;
@@ -452,7 +453,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
         stamp = 1u;
     }
     ulong my_updates = 0, my_multipliers = 0;
-    cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
+    cpc_item_draw d;
+    cpc_cascade_draw(&d, inv_l2, span, law, law_p);
     for (;;) {
         const uint begin = first + atomic_add(next, CPC_GRAB);
         if (begin >= last) break;

@@ -213,7 +213,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
     }
     uint stamp = *last_stamp; /* fewer than 2^31 multipliers: it never wraps */
     ulong my_updates = 0, my_multipliers = 0;
-    cpc_item_draw d = cpc_cascade_draw(inv_l2, span, law, law_p);
+    cpc_item_draw d;
+    cpc_cascade_draw(&d, inv_l2, span, law, law_p);
     for (;;) {
         const uint begin = first + atomic_add(next, CPC_ITEM_GRAB);
         if (begin >= last) break;

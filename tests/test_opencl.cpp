@@ -754,7 +754,7 @@ void oclgrind_tier(unsigned wg) {
 
 // The fmm or euclidean fronts of the table path (fronts_item_metric: a worker per work-item,
 // work-groups of 7) on the hub fans and 300 vertices of the shared bunny, centres on the surface
-// and at vertices.
+// and at vertices, plain and with maps and the curvature density (each item's own draw).
 void oclgrind_metric(int metric) {
     if (!on_oclgrind()) {
         cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
@@ -779,6 +779,14 @@ void oclgrind_metric(int metric) {
             c.surface_centres = surface;
             INFO("metric " << metric << ", mesh " << i << ", surface centres " << surface);
             check_like_reference(*reference, *engine, meshes[i], c);
+            const VaryingInputs inputs(meshes[i], false);
+            const cpc::SynthesisJob job = cpc::prepare_synthesis(meshes[i], c, inputs.both, 1.0);
+            const cpc::FieldData want = cpc::run_synthesis(*reference, 1, meshes[i], job, job.cascade, nullptr);
+            const cpc::FieldData got = cpc::run_synthesis(*engine, 1, meshes[i], job, job.cascade, nullptr);
+            CHECK(std::string(got.engine) == "opencl");
+            CHECK(got.multipliers == want.multipliers);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            CHECK(got.log_q == want.log_q);
         }
 }
 
