@@ -158,6 +158,8 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
     }
 }
 
+namespace {
+
 // Maps of every parameter (c, l and L by position; sigma too under the log-normal law), the
 // curvature-adapted density, and both at once, as the entry point takes them.
 struct VaryingInputs {
@@ -181,6 +183,32 @@ struct VaryingInputs {
         both.curvature_density = 1;
     }
 };
+
+// Every engine gives the reference's multipliers, vertex updates and texture for `job`, whole
+// and (the first two engines) in two shares that tile it.
+void check_job_like_reference(cpc::Engine& reference, const std::vector<std::unique_ptr<cpc::Engine>>& engines,
+                              const cpc::MeshData& m, const cpc::SynthesisJob& job, uint64_t least_multipliers) {
+    const cpc::FieldData want = cpc::run_synthesis(reference, 2, m, job, job.cascade, nullptr);
+    REQUIRE(want.multipliers > least_multipliers);
+    for (size_t e = 0; e < engines.size(); ++e) {
+        INFO("engine " << e);
+        CHECK(cpc::engine_supports(*engines[e], job));
+        const cpc::FieldData got = cpc::run_synthesis(*engines[e], 2, m, job, job.cascade, nullptr);
+        CHECK(std::string(got.engine) == "opencl");
+        CHECK(got.multipliers == want.multipliers);
+        CHECK(got.vertex_updates == want.vertex_updates);
+        CHECK(got.sums == want.sums);
+        CHECK(got.log_q == want.log_q);
+    }
+    const cpc::FieldData a = cpc::run_synthesis(*engines[0], 2, m, job, job.cascade, nullptr, {0, 2});
+    const cpc::FieldData b = cpc::run_synthesis(*engines[1], 2, m, job, job.cascade, nullptr, {1, 2});
+    bool tiled = true;
+    for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
+    CHECK(tiled);
+    CHECK(a.multipliers + b.multipliers == want.multipliers);
+}
+
+}  // namespace
 
 TEST_CASE("the OpenCL workers draw maps and the curvature density on every metric, bit-equal to the reference, "
           "for any kernel, workers, launches and shares",
@@ -223,27 +251,66 @@ TEST_CASE("the OpenCL workers draw maps and the curvature density on every metri
                     INFO("mesh of " << m.vertex_count() << " vertices, metric " << metric << ", surface centres "
                                     << surface << ", " << what << ", law " << c.law.name() << ", pattern "
                                     << cpc::pattern_name(c.pattern));
-                    const cpc::FieldData want = cpc::run_synthesis(*reference, 2, m, job, job.cascade, nullptr);
-                    REQUIRE(want.multipliers > 30);
-                    for (size_t e = 0; e < engines.size(); ++e) {
-                        INFO("engine " << e);
-                        CHECK(cpc::engine_supports(*engines[e], job));
-                        const cpc::FieldData got = cpc::run_synthesis(*engines[e], 2, m, job, job.cascade, nullptr);
-                        CHECK(std::string(got.engine) == "opencl");
-                        CHECK(got.multipliers == want.multipliers);
-                        CHECK(got.vertex_updates == want.vertex_updates);
-                        CHECK(got.sums == want.sums);
-                        CHECK(got.log_q == want.log_q);
-                    }
-                    // Shares tile the work on the device too.
-                    const cpc::FieldData a = cpc::run_synthesis(*engines[0], 2, m, job, job.cascade, nullptr, {0, 2});
-                    const cpc::FieldData b = cpc::run_synthesis(*engines[1], 2, m, job, job.cascade, nullptr, {1, 2});
-                    bool tiled = true;
-                    for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
-                    CHECK(tiled);
-                    CHECK(a.multipliers + b.multipliers == want.multipliers);
+                    check_job_like_reference(*reference, engines, m, job, 30);
                 }
             }
+}
+
+TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metrics bit-equal to the reference, "
+          "with maps and the curvature density, for any workers, launches, stamps and shares",
+          "[opencl][orientation]") {
+    REQUIRE_DEVICE();
+    if (cpc::ocl::choose_device(-1).gpu) {  // the dense kernel runs on CPU devices
+        cpc_test::cannot_run("the default device is a GPU: no dense kernel");
+        return;
+    }
+    const auto reference = cpc::make_reference_engine(2);
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_opencl_engine(-1));
+    cpc::OpenCLTuning split;
+    split.dense_workers = 3;
+    split.launches = 5;
+    split.stamp_limit = 4;  // the front stamps, and with them the processed marks, start again
+    engines.push_back(cpc::make_opencl_engine(-1, split));
+    cpc::OpenCLTuning morton;
+    morton.morton_copy = true;  // the mesh renumbered: ties still broken by input index
+    engines.push_back(cpc::make_opencl_engine(-1, morton));
+    std::vector<cpc::MeshData> meshes;
+    meshes.push_back(cpc::make_torus(1.0, 0.3, 61, 27));
+    meshes.push_back(cpc::make_icosphere(1.0, 3));
+    const cpc::MeshData whole = cpc::make_torus(1.0, 0.3, 97, 41);  // a block: its own keys and owned items
+    meshes.push_back(cpc::extract_block(whole, cpc::assign_blocks(whole, 3), 3, 2, 1.2));
+    const cpc::PatternKind patterns[] = {cpc::PatternKind::Smooth, cpc::PatternKind::Cone, cpc::PatternKind::Gaussian};
+    int run = 0;
+    for (const cpc::MeshData& m : meshes)
+        for (int metric = 1; metric < 3; ++metric)
+            for (int surface = 0; surface < 2; ++surface, ++run) {
+                VaryingInputs inputs(m, true);
+                std::vector<double> field;  // a field of its own, turning with position
+                for (uint32_t v = 0; v < m.vertex_count(); ++v)
+                    field.insert(field.end(), {std::cos(3 * m.positions[3 * v + 2]), std::sin(3 * m.positions[3 * v + 2]), 0.3});
+                cpc::SynthesisInputs oriented, everything = inputs.both;
+                oriented.anisotropy = 4.0;
+                oriented.axis = {{0.0, 1.0, 0.0}};
+                everything.anisotropy = 2.5;
+                everything.orientation = field.data();
+                for (const cpc::SynthesisInputs* in : {&oriented, &everything}) {
+                    cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, patterns[run % 3], 700 + run);
+                    c.L = 0.15 * m.report.bbox_diagonal;
+                    c.metric = metric;
+                    c.surface_centres = surface == 1;
+                    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
+                    INFO("mesh of " << m.vertex_count() << " vertices, metric " << metric << ", surface centres "
+                                    << surface << (in == &oriented ? ", axis" : ", field, maps and curvature"));
+                    REQUIRE(job.orientation);
+                    check_job_like_reference(*reference, engines, m, job, 20);
+                }
+            }
+    // The graph metric's oriented fronts have no kernel: the reference runs them.
+    cpc::Cascade graph = cascade_for(meshes[1], cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 9);
+    cpc::SynthesisInputs oriented;
+    oriented.anisotropy = 3.0;
+    CHECK_FALSE(cpc::engine_supports(*engines[0], cpc::prepare_synthesis(meshes[1], graph, oriented, 1.0)));
 }
 
 TEST_CASE("OpenCL gives the reference texture from meshes read in place, in input order or copied along the curve", "[opencl]") {

@@ -17,6 +17,7 @@
 
 #include "engine/engine.hpp"
 #include "engine/multipliers.hpp"
+#include "engine/orientation.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "opencl/device_mesh.hpp"
 #include "opencl/kernel_sources.hpp"
@@ -107,13 +108,32 @@ public:
             if (!reference_) reference_ = make_reference_engine(0);
             return reference_->synthesise(mesh, cascade, progress, share);
         }
+        return run(mesh, cascade, progress, share, nullptr);
+    }
+
+    // Oriented patterns on the dense kernel's fmm and euclidean workers (cpc_oriented_add);
+    // anisotropy 1 is the round texture.
+    FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
+                                  const ProgressFn& progress, const WorkShare& share) override {
+        if (orientation.anisotropy == 1.0) return synthesise(mesh, cascade, progress, share);
+        if (cascade.metric != 0 && metrics_on_reference()) {
+            if (!reference_) reference_ = make_reference_engine(0);
+            return reference_->synthesise_oriented(mesh, cascade, orientation, progress, share);
+        }
+        if (!supports(cascade).orientation) return Engine::synthesise_oriented(mesh, cascade, orientation, progress, share);
+        return run(mesh, cascade, progress, share, &orientation);
+    }
+
+private:
+    FieldData run(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress, const WorkShare& share,
+                  const Orientation* orientation) {
         const auto t0 = Clock::now();
         FieldData out;
         out.engine = "opencl";
         out.threads = 0;
         const DeviceMesh& dm = upload(mesh, cascade);
         const InPlace in_place(dm, queue_.get());
-        prepare(mesh, cascade, dm);
+        prepare(mesh, cascade, dm, orientation != nullptr);
         out.seconds_upload = seconds_since(t0);
 
         // Counts, per vertex or per triangle.
@@ -123,6 +143,7 @@ public:
         const bool workers = dense_workers_ > 0 || cascade.metric != 0;
         const bool varied = cascade.maps || cascade.curvature;
         Job job = count_items(mesh, cascade, share, dm, items, outputs.counts, workers && varied);
+        if (orientation) orient(*orientation, dm, job);
         if (workers) {
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
@@ -148,11 +169,15 @@ public:
         return finish(out, dm, cascade, outputs.sums, job.totals, false, t0, progress);
     }
 
+public:
     // Maps and the curvature density, every metric: the workers (the dense kernel, the table
     // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
     // for the graph table kernels they are drawn on the host; the reference runs what the
-    // driver refused.  Oriented patterns have no kernel.
-    EngineSupport supports(const Cascade&) const override { return {true, true, false}; }
+    // driver refused.  Oriented patterns: the dense kernel's fmm and euclidean fronts.
+    EngineSupport supports(const Cascade& cascade) const override {
+        const bool oriented = cascade.metric != 0 && (metrics_on_reference() || dense_workers_ > 0);
+        return {true, true, oriented};
+    }
 
 private:
     // Multipliers in the table kernels' layout: three seeds (internal vertices) each, then r, 1/r, ln W.
@@ -199,12 +224,12 @@ private:
     // What this synthesis's fronts read of the mesh on the device: rows for the dense graph
     // fronts, CSR for the table kernels and euclidean fronts, corners for fmm fronts, the
     // triangles for centres on the surface.
-    void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm) {
+    void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm, bool oriented) {
         ocl::attach_in_place(memory(), mesh, dm);
         const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
         if (!(dense_graph && !cascade.surface_centres) && !dm.positions.get()) ocl::upload_positions(memory(), mesh, dm);
         if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
-        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean)) && !dm.row_offsets.get())
+        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean) || oriented) && !dm.row_offsets.get())
             ocl::upload_csr(memory(), mesh, dm);
         if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
         if (cascade.surface_centres && !dm.triangle_keys.get()) ocl::upload_triangles(memory(), mesh, dm);
@@ -230,6 +255,9 @@ private:
         Buffer law_p, totals;            // the law's parameters; vertex updates and multipliers
         Buffer item_params, item_rows;   // the items' own draws and each item's row (maps, curvature)
         cl_int curved = 0;               // candidates thinned to the curvature-adapted density
+        bool oriented = false;           // the dense kernel's oriented patterns, with these:
+        Buffer directions, normals;
+        double anisotropy = 1;
         std::vector<uint32_t> count_host;  // the counts, where they were read back (else empty)
     };
 
@@ -338,6 +366,20 @@ private:
                                        job.count_host.data(), 0, nullptr, nullptr),
                   "clEnqueueWriteBuffer");
         }
+    }
+
+    // The orientation's directions and normals in the device's vertex order.
+    void orient(const Orientation& orientation, const DeviceMesh& dm, Job& job) {
+        ocl::Filling<double> directions(memory(), 3 * size_t(dm.n)), normals(memory(), 3 * size_t(dm.n));
+        for (uint32_t v = 0; v < dm.n; ++v)
+            for (uint32_t i = 0; i < 3; ++i) {
+                directions[3 * size_t(v) + i] = orientation.directions[3 * size_t(dm.input_vertex(v)) + i];
+                normals[3 * size_t(v) + i] = orientation.normals[3 * size_t(dm.input_vertex(v)) + i];
+            }
+        job.directions = directions.done();
+        job.normals = normals.done();
+        job.anisotropy = orientation.anisotropy;
+        job.oriented = true;
     }
 
     // The table kernels' multipliers: three seeds (internal vertices) each, then r, 1/r, ln W.
@@ -525,7 +567,9 @@ private:
         // cpc_dense_words / cpc_metric_words in fronts.cl
         size_t queue = 1;  // cpc_dense_queue
         while (queue <= n) queue <<= 1;
-        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 19 * size_t(n) + 4;
+        const int layout = graph ? 0 : job.oriented ? 2 : 1;  // cpc_oriented_words for 2
+        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2
+                                   : job.oriented ? 38 * size_t(n) + 2 : 19 * size_t(n) + 4;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -533,7 +577,7 @@ private:
         // Kept for the next synthesis of the same shape only: another n (even of the same size in
         // bytes), worker count or layout puts state, queues and sums elsewhere.
         if (!dense_scratch_.get() || dense_scratch_n_ != n || dense_scratch_workers_ != workers ||
-            dense_layout_ != (graph ? 0 : 1)) {
+            dense_layout_ != layout) {
             // Zero each worker's sums, stamps and (graph) the flag that the state is set up; the
             // kernels keep them so from then on.  The rest is written before it is read, so its
             // pages are only touched as far as the fronts reach (most of the queues never are).
@@ -546,11 +590,12 @@ private:
                 const size_t mine = size_t(w) * per_worker;
                 clear(mine, sizeof(cl_long) * n);                                       // sums
                 if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
+                if (job.oriented) clear(mine + 37 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // processed marks
                 clear(mine + per_worker - 2 * sizeof(uint32_t), 2 * sizeof(uint32_t));  // flag or last stamp
             }
             dense_scratch_n_ = n;
             dense_scratch_workers_ = workers;
-            dense_layout_ = graph ? 0 : 1;
+            dense_layout_ = layout;
         }
         // Few launches (launch_count), so few barriers where a worker waits for the other's last
         // front (one launch for the standard 655k workload).
@@ -633,7 +678,9 @@ private:
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta,
                      dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern,
-                     job.item_params.get(), job.item_rows.get(), job.curved, dense_scratch_.get(), job.totals.get());
+                     job.item_params.get(), job.item_rows.get(), job.curved, dm.input_index_buffer.get(),
+                     job.directions.get(), job.normals.get(), job.anisotropy, std::sqrt(job.anisotropy),
+                     dense_scratch_.get(), job.totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
@@ -784,7 +831,7 @@ private:
         fronts_dense_, merge_sums_, fronts_item_metric_;
     cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
     bool whole_host_writes_ = false;
-    int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
+    int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state, 2: oriented
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
     uint32_t dense_scratch_n_ = 0;
