@@ -14,6 +14,7 @@
 #include <random>
 
 #include "engine/engine.hpp"
+#include "engine/synthesis.hpp"
 #include "mesh/blocks.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
@@ -155,6 +156,161 @@ TEST_CASE("OpenCL gives the reference texture bit for bit over meshes, laws and 
             CHECK(std::string(got_groups.engine) == "opencl");
         }
     }
+}
+
+namespace {
+
+// Maps of every parameter (c, l and L by position; sigma too under the log-normal law), the
+// curvature-adapted density, and both at once, as the entry point takes them.
+struct VaryingInputs {
+    std::vector<double> c, sigma, l, L;
+    cpc::SynthesisInputs maps, curvature, both;
+    explicit VaryingInputs(const cpc::MeshData& m, bool log_normal) {
+        for (uint32_t v = 0; v < m.vertex_count(); ++v) {
+            const double* p = &m.positions[3 * size_t(v)];
+            c.push_back(1.0 + 0.5 * std::tanh(2 * p[0]));
+            sigma.push_back(0.6 + 0.4 * std::cos(3 * p[1]) * std::cos(3 * p[1]));
+            l.push_back(0.8 + 0.4 * (p[2] > 0));
+            L.push_back(0.7 + 0.3 * std::sin(2 * p[0] + p[1]) * std::sin(2 * p[0] + p[1]));
+        }
+        maps.map_length = m.vertex_count();
+        maps.c_map = c.data();
+        maps.sigma_map = log_normal ? sigma.data() : nullptr;
+        maps.l_map = l.data();
+        maps.L_map = L.data();
+        curvature.curvature_density = 1;
+        both = maps;
+        both.curvature_density = 1;
+    }
+};
+
+// Every engine gives the reference's multipliers, vertex updates and texture for `job`, whole
+// and (the first two engines) in two shares that tile it.
+void check_job_like_reference(cpc::Engine& reference, const std::vector<std::unique_ptr<cpc::Engine>>& engines,
+                              const cpc::MeshData& m, const cpc::SynthesisJob& job, uint64_t least_multipliers) {
+    const cpc::FieldData want = cpc::run_synthesis(reference, 2, m, job, job.cascade, nullptr);
+    REQUIRE(want.multipliers > least_multipliers);
+    for (size_t e = 0; e < engines.size(); ++e) {
+        INFO("engine " << e);
+        CHECK(cpc::engine_supports(*engines[e], job));
+        const cpc::FieldData got = cpc::run_synthesis(*engines[e], 2, m, job, job.cascade, nullptr);
+        CHECK(std::string(got.engine) == "opencl");
+        CHECK(got.multipliers == want.multipliers);
+        CHECK(got.vertex_updates == want.vertex_updates);
+        CHECK(got.sums == want.sums);
+        CHECK(got.log_q == want.log_q);
+    }
+    const cpc::FieldData a = cpc::run_synthesis(*engines[0], 2, m, job, job.cascade, nullptr, {0, 2});
+    const cpc::FieldData b = cpc::run_synthesis(*engines[1], 2, m, job, job.cascade, nullptr, {1, 2});
+    bool tiled = true;
+    for (std::size_t v = 0; v < want.sums.size(); ++v) tiled &= a.sums[v] + b.sums[v] == want.sums[v];
+    CHECK(tiled);
+    CHECK(a.multipliers + b.multipliers == want.multipliers);
+}
+
+}  // namespace
+
+TEST_CASE("the OpenCL workers draw maps and the curvature density on every metric, bit-equal to the reference, "
+          "for any kernel, workers, launches and shares",
+          "[opencl][maps]") {
+    REQUIRE_DEVICE();
+    const auto reference = cpc::make_reference_engine(2);
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_opencl_engine(-1));  // the dense kernel on a CPU device
+    cpc::OpenCLTuning split;
+    split.dense_workers = 3;
+    split.launches = 7;
+    engines.push_back(cpc::make_opencl_engine(-1, split));
+    cpc::OpenCLTuning tables;  // a GPU's kernels: graph fronts on tables, the others on fronts_item_metric
+    tables.force_tables = true;
+    tables.launches = 3;
+    tables.work_group = 7;
+    engines.push_back(cpc::make_opencl_engine(-1, tables));
+    const cpc::LawKind laws[] = {cpc::LawKind::LogNormal, cpc::LawKind::Gamma, cpc::LawKind::LogPoisson};
+    const cpc::PatternKind patterns[] = {cpc::PatternKind::Smooth, cpc::PatternKind::Disk, cpc::PatternKind::Gaussian,
+                                         cpc::PatternKind::Cone};
+    std::vector<cpc::MeshData> meshes;
+    meshes.push_back(cpc::make_torus(1.0, 0.3, 97, 41));  // curvature of both signs
+    meshes.push_back(cpc::make_icosphere(1.0, 3));
+    // A block of a larger mesh: its own keys, and only what it owns draws multipliers.
+    const cpc::MeshData whole = cpc::make_torus(1.0, 0.3, 97, 41);
+    meshes.push_back(cpc::extract_block(whole, cpc::assign_blocks(whole, 3), 3, 1, 1.0));
+    int run = 0;
+    for (const cpc::MeshData& m : meshes)
+        for (int metric = 0; metric < 3; ++metric)
+            for (int surface = 0; surface < 2; ++surface) {
+                const cpc::LawKind law = laws[run % 3];
+                const VaryingInputs inputs(m, law == cpc::LawKind::LogNormal);
+                for (const cpc::SynthesisInputs* in : {&inputs.maps, &inputs.curvature, &inputs.both}) {
+                    cpc::Cascade c = cascade_for(m, law, patterns[run % 4], 500 + run);
+                    ++run;
+                    c.metric = metric;
+                    c.surface_centres = surface == 1;
+                    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
+                    const char* what = in == &inputs.maps ? "maps" : in == &inputs.curvature ? "curvature" : "both";
+                    INFO("mesh of " << m.vertex_count() << " vertices, metric " << metric << ", surface centres "
+                                    << surface << ", " << what << ", law " << c.law.name() << ", pattern "
+                                    << cpc::pattern_name(c.pattern));
+                    check_job_like_reference(*reference, engines, m, job, 30);
+                }
+            }
+}
+
+TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metrics bit-equal to the reference, "
+          "with maps and the curvature density, for any workers, launches, stamps and shares",
+          "[opencl][orientation]") {
+    REQUIRE_DEVICE();
+    if (cpc::ocl::choose_device(-1).gpu) {  // the dense kernel runs on CPU devices
+        cpc_test::cannot_run("the default device is a GPU: no dense kernel");
+        return;
+    }
+    const auto reference = cpc::make_reference_engine(2);
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_opencl_engine(-1));
+    cpc::OpenCLTuning split;
+    split.dense_workers = 3;
+    split.launches = 5;
+    split.stamp_limit = 4;  // the front stamps, and with them the processed marks, start again
+    engines.push_back(cpc::make_opencl_engine(-1, split));
+    cpc::OpenCLTuning morton;
+    morton.morton_copy = true;  // the mesh renumbered: ties still broken by input index
+    engines.push_back(cpc::make_opencl_engine(-1, morton));
+    std::vector<cpc::MeshData> meshes;
+    meshes.push_back(cpc::make_torus(1.0, 0.3, 61, 27));
+    meshes.push_back(cpc::make_icosphere(1.0, 3));
+    const cpc::MeshData whole = cpc::make_torus(1.0, 0.3, 97, 41);  // a block: its own keys and owned items
+    meshes.push_back(cpc::extract_block(whole, cpc::assign_blocks(whole, 3), 3, 2, 1.2));
+    const cpc::PatternKind patterns[] = {cpc::PatternKind::Smooth, cpc::PatternKind::Cone, cpc::PatternKind::Gaussian};
+    int run = 0;
+    for (const cpc::MeshData& m : meshes)
+        for (int metric = 1; metric < 3; ++metric)
+            for (int surface = 0; surface < 2; ++surface, ++run) {
+                VaryingInputs inputs(m, true);
+                std::vector<double> field;  // a field of its own, turning with position
+                for (uint32_t v = 0; v < m.vertex_count(); ++v)
+                    field.insert(field.end(), {std::cos(3 * m.positions[3 * v + 2]), std::sin(3 * m.positions[3 * v + 2]), 0.3});
+                cpc::SynthesisInputs oriented, everything = inputs.both;
+                oriented.anisotropy = 4.0;
+                oriented.axis = {{0.0, 1.0, 0.0}};
+                everything.anisotropy = 2.5;
+                everything.orientation = field.data();
+                for (const cpc::SynthesisInputs* in : {&oriented, &everything}) {
+                    cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, patterns[run % 3], 700 + run);
+                    c.L = 0.15 * m.report.bbox_diagonal;
+                    c.metric = metric;
+                    c.surface_centres = surface == 1;
+                    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, *in, 1.0);
+                    INFO("mesh of " << m.vertex_count() << " vertices, metric " << metric << ", surface centres "
+                                    << surface << (in == &oriented ? ", axis" : ", field, maps and curvature"));
+                    REQUIRE(job.orientation);
+                    check_job_like_reference(*reference, engines, m, job, 20);
+                }
+            }
+    // The graph metric's oriented fronts have no kernel: the reference runs them.
+    cpc::Cascade graph = cascade_for(meshes[1], cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 9);
+    cpc::SynthesisInputs oriented;
+    oriented.anisotropy = 3.0;
+    CHECK_FALSE(cpc::engine_supports(*engines[0], cpc::prepare_synthesis(meshes[1], graph, oriented, 1.0)));
 }
 
 TEST_CASE("OpenCL gives the reference texture from meshes read in place, in input order or copied along the curve", "[opencl]") {
@@ -665,7 +821,7 @@ void oclgrind_tier(unsigned wg) {
 
 // The fmm or euclidean fronts of the table path (fronts_item_metric: a worker per work-item,
 // work-groups of 7) on the hub fans and 300 vertices of the shared bunny, centres on the surface
-// and at vertices.
+// and at vertices, plain and with maps and the curvature density (each item's own draw).
 void oclgrind_metric(int metric) {
     if (!on_oclgrind()) {
         cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
@@ -690,6 +846,14 @@ void oclgrind_metric(int metric) {
             c.surface_centres = surface;
             INFO("metric " << metric << ", mesh " << i << ", surface centres " << surface);
             check_like_reference(*reference, *engine, meshes[i], c);
+            const VaryingInputs inputs(meshes[i], false);
+            const cpc::SynthesisJob job = cpc::prepare_synthesis(meshes[i], c, inputs.both, 1.0);
+            const cpc::FieldData want = cpc::run_synthesis(*reference, 1, meshes[i], job, job.cascade, nullptr);
+            const cpc::FieldData got = cpc::run_synthesis(*engine, 1, meshes[i], job, job.cascade, nullptr);
+            CHECK(std::string(got.engine) == "opencl");
+            CHECK(got.multipliers == want.multipliers);
+            CHECK(got.vertex_updates == want.vertex_updates);
+            CHECK(got.log_q == want.log_q);
         }
 }
 

@@ -17,6 +17,7 @@
 
 #include "engine/engine.hpp"
 #include "engine/multipliers.hpp"
+#include "engine/orientation.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "opencl/device_mesh.hpp"
 #include "opencl/kernel_sources.hpp"
@@ -107,31 +108,50 @@ public:
             if (!reference_) reference_ = make_reference_engine(0);
             return reference_->synthesise(mesh, cascade, progress, share);
         }
+        return run(mesh, cascade, progress, share, nullptr);
+    }
+
+    // Oriented patterns on the dense kernel's fmm and euclidean workers (cpc_oriented_add);
+    // anisotropy 1 is the round texture.
+    FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
+                                  const ProgressFn& progress, const WorkShare& share) override {
+        if (orientation.anisotropy == 1.0) return synthesise(mesh, cascade, progress, share);
+        if (cascade.metric != 0 && metrics_on_reference()) {
+            if (!reference_) reference_ = make_reference_engine(0);
+            return reference_->synthesise_oriented(mesh, cascade, orientation, progress, share);
+        }
+        if (!supports(cascade).orientation) return Engine::synthesise_oriented(mesh, cascade, orientation, progress, share);
+        return run(mesh, cascade, progress, share, &orientation);
+    }
+
+private:
+    FieldData run(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress, const WorkShare& share,
+                  const Orientation* orientation) {
         const auto t0 = Clock::now();
         FieldData out;
         out.engine = "opencl";
         out.threads = 0;
         const DeviceMesh& dm = upload(mesh, cascade);
         const InPlace in_place(dm, queue_.get());
-        prepare(mesh, cascade, dm);
+        prepare(mesh, cascade, dm, orientation != nullptr);
         out.seconds_upload = seconds_since(t0);
 
         // Counts, per vertex or per triangle.
         const auto t1 = Clock::now();
         const uint32_t items = cascade.surface_centres ? dm.t : dm.n;
         const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
-        Job job = count_items(mesh, cascade, share, dm, items, outputs.counts);
-        if (dense_workers_ > 0 || cascade.metric != 0) {
-            if (cascade.maps || cascade.curvature)  // supports() sends these to the table kernels or elsewhere
-                fail(CPC_ERROR_INTERNAL, "the worker kernels draw plain cascades only");
+        const bool workers = dense_workers_ > 0 || cascade.metric != 0;
+        const bool varied = cascade.maps || cascade.curvature;
+        Job job = count_items(mesh, cascade, share, dm, items, outputs.counts, workers && varied);
+        if (orientation) orient(*orientation, dm, job);
+        if (workers) {
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
             if (dense_workers_ > 0)
-                run_dense(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals, progress);
+                run_dense(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
             else
-                run_item_metric(dm, cascade, job.draws, items, outputs.counts, job.law_p, outputs.sums, job.totals,
-                                progress);
+                run_item_metric(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
             out.seconds_fronts = seconds_since(t2);
             return finish(out, dm, cascade, outputs.sums, job.totals, dense_workers_ > 0, t0, progress);
         }
@@ -149,11 +169,14 @@ public:
         return finish(out, dm, cascade, outputs.sums, job.totals, false, t0, progress);
     }
 
-    // Maps and the curvature density: their multipliers are drawn on the host for the table
-    // kernels, which walk the graph metric; the dense kernel draws plain cascades only.
+public:
+    // Maps and the curvature density, every metric: the workers (the dense kernel, the table
+    // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
+    // for the graph table kernels they are drawn on the host; the reference runs what the
+    // driver refused.  Oriented patterns: the dense kernel's fmm and euclidean fronts.
     EngineSupport supports(const Cascade& cascade) const override {
-        const bool tables = dense_workers_ == 0 && cascade.metric == 0;
-        return {tables, tables, false};
+        const bool oriented = cascade.metric != 0 && (metrics_on_reference() || dense_workers_ > 0);
+        return {true, true, oriented};
     }
 
 private:
@@ -201,12 +224,12 @@ private:
     // What this synthesis's fronts read of the mesh on the device: rows for the dense graph
     // fronts, CSR for the table kernels and euclidean fronts, corners for fmm fronts, the
     // triangles for centres on the surface.
-    void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm) {
+    void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm, bool oriented) {
         ocl::attach_in_place(memory(), mesh, dm);
         const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
         if (!(dense_graph && !cascade.surface_centres) && !dm.positions.get()) ocl::upload_positions(memory(), mesh, dm);
         if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
-        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean)) && !dm.row_offsets.get())
+        if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean) || oriented) && !dm.row_offsets.get())
             ocl::upload_csr(memory(), mesh, dm);
         if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
         if (cascade.surface_centres && !dm.triangle_keys.get()) ocl::upload_triangles(memory(), mesh, dm);
@@ -230,14 +253,99 @@ private:
     struct Job {
         Draws draws{};
         Buffer law_p, totals;            // the law's parameters; vertex updates and multipliers
+        Buffer item_params, item_rows;   // the items' own draws and each item's row (maps, curvature)
+        cl_int curved = 0;               // candidates thinned to the curvature-adapted density
+        bool oriented = false;           // the dense kernel's oriented patterns, with these:
+        Buffer directions, normals;
+        double anisotropy = 1;
         std::vector<uint32_t> count_host;  // the counts, where they were read back (else empty)
     };
 
-    // Counts each item's multipliers on the device (of a share or a block, only its own items'),
-    // and sets up what the fronts draw from.
+    // Each item's count and, where it has multipliers, its own draw (a row of CPC_ITEM_WORDS in
+    // fronts.cl, item_rows[k] the row of item k) where maps or the curvature density vary the
+    // process, as Cascade's count, multiplier and keeps compute them, so the workers draw and
+    // keep the reference's multipliers.  Nine items in ten have none, which the count's first
+    // uniform says whatever the density factor (at most 4): only the others pay for the factor's
+    // bound, and only they have rows.
+    void own_draws(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
+                   uint32_t items, const Buffer& counts, Job& job) {
+        constexpr std::size_t words = 6, chunk = 16384;
+        const std::size_t chunks = (items + chunk - 1) / chunk;
+        std::vector<uint32_t> count(items, 0), row(items, 0);
+        std::vector<std::vector<double>> rows(chunks);  // each chunk's, in item order
+        const bool surface = cascade.surface_centres;
+        const CurvatureDensity* curvature = cascade.curvature.get();
+        const std::pair<std::size_t, std::size_t> range = share_items(mesh, cascade, share);
+        const uint32_t purpose = surface ? CPC_STREAM_TRIANGLE_COUNT : CPC_STREAM_COUNT;
+        run_chunks(chunks, 0, nullptr, [&]() {
+            return [&](std::size_t c) {
+                const uint32_t end = uint32_t(std::min<std::size_t>(items, (c + 1) * chunk));
+                for (uint32_t k = uint32_t(c * chunk); k < end; ++k) {
+                    const uint32_t item = surface ? k : dm.input_vertex(k);
+                    const double area = item_area(mesh, cascade, item);
+                    if (item < range.first || item >= range.second || !(area > 0)) continue;
+                    const double density = !cascade.maps ? cascade.density()
+                                           : surface      ? cascade.in_triangle(item).density()
+                                                          : cascade.at_vertex(item).density();
+                    const double upper = density * (curvature ? 4.0 : 1.0) * area;
+                    const uint32_t key = surface ? mesh.triangle_key(item) : mesh.vertex_key(item);
+                    kc::cpc_stream stream;
+                    kc::cpc_stream_init(&stream, cascade.seed, key, 0u, purpose);
+                    if (kc::cpc_uniform(&stream) <= 1.0 - upper) continue;  // cpc_poisson_inversion's zero
+                    count[k] = surface ? cascade.count_in_triangle(item, area, key) : cascade.count_at(item, area, key);
+                    if (count[k] == 0) continue;
+                    const LocalParameters p = surface ? cascade.in_triangle(item) : cascade.at_vertex(item);
+                    const kc::cpc_law_desc law = p.law.descriptor();
+                    const double K = !curvature ? 0.0 : surface ? curvature->triangle[item] : curvature->vertex[item];
+                    const double bound = curvature ? Cascade::curvature_bound(K, p.l, p.L) : 1.0;
+                    row[k] = uint32_t(rows[c].size() / words);
+                    rows[c].insert(rows[c].end(), {1.0 / (p.l * p.l), 1.0 / (p.l * p.l) - 1.0 / (p.L * p.L), law.p[0],
+                                                   law.p[1], K, bound});
+                }
+            };
+        });
+        std::vector<std::size_t> base(chunks + 1, 0);  // the chunks' rows one after another
+        for (std::size_t c = 0; c < chunks; ++c) base[c + 1] = base[c] + rows[c].size() / words;
+        ocl::Filling<double> params(memory(), std::max<std::size_t>(1, words * base[chunks]));
+        for (std::size_t c = 0; c < chunks; ++c) {
+            std::copy(rows[c].begin(), rows[c].end(), params.data() + words * base[c]);
+            const uint32_t end = uint32_t(std::min<std::size_t>(items, (c + 1) * chunk));
+            for (uint32_t k = uint32_t(c * chunk); k < end; ++k) row[k] += uint32_t(base[c]);
+        }
+        check(clEnqueueWriteBuffer(queue_.get(), counts.get(), CL_TRUE, 0, sizeof(uint32_t) * items, count.data(), 0,
+                                   nullptr, nullptr),
+              "clEnqueueWriteBuffer");
+        job.item_params = params.done();
+        job.item_rows = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(uint32_t) * items, row.data());
+        job.curved = cascade.curvature != nullptr;
+    }
+
+    // Counts each item's multipliers (of a share or a block, only its own items'), on the
+    // device, or with `varied` on the host with each item's own draw, and sets up what the
+    // fronts draw from.
     Job count_items(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
-                    uint32_t items, const Buffer& counts) {
+                    uint32_t items, const Buffer& counts, bool varied) {
         Job job;
+        const bool surface = cascade.surface_centres;
+        const cl_ulong seed = cascade.seed;
+        const cl_int surface_flag = surface;
+        if (varied && items > 0) {
+            own_draws(mesh, cascade, share, dm, items, counts, job);
+        } else {
+            count_on_device(mesh, cascade, share, dm, items, counts, job);
+        }
+        const kc::cpc_law_desc law = cascade.law.descriptor();
+        job.law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
+        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
+        job.draws = Draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
+        const cl_ulong zeros[2] = {0, 0};
+        job.totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
+        return job;
+    }
+
+    // The counts of a process that is one over the surface, on the device.
+    void count_on_device(const MeshData& mesh, const Cascade& cascade, const WorkShare& share, const DeviceMesh& dm,
+                         uint32_t items, const Buffer& counts, Job& job) {
         const bool surface = cascade.surface_centres;
         const cl_ulong seed = cascade.seed;
         const cl_int surface_flag = surface;
@@ -258,13 +366,20 @@ private:
                                        job.count_host.data(), 0, nullptr, nullptr),
                   "clEnqueueWriteBuffer");
         }
-        const kc::cpc_law_desc law = cascade.law.descriptor();
-        job.law_p = buffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof law.p, (void*)law.p);
-        const double inv_l2 = 1.0 / (cascade.l * cascade.l);
-        job.draws = Draws{surface_flag, seed, inv_l2, inv_l2 - 1.0 / (cascade.L * cascade.L), cl_int(law.kind)};
-        const cl_ulong zeros[2] = {0, 0};
-        job.totals = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zeros, (void*)zeros);
-        return job;
+    }
+
+    // The orientation's directions and normals in the device's vertex order.
+    void orient(const Orientation& orientation, const DeviceMesh& dm, Job& job) {
+        ocl::Filling<double> directions(memory(), 3 * size_t(dm.n)), normals(memory(), 3 * size_t(dm.n));
+        for (uint32_t v = 0; v < dm.n; ++v)
+            for (uint32_t i = 0; i < 3; ++i) {
+                directions[3 * size_t(v) + i] = orientation.directions[3 * size_t(dm.input_vertex(v)) + i];
+                normals[3 * size_t(v) + i] = orientation.normals[3 * size_t(dm.input_vertex(v)) + i];
+            }
+        job.directions = directions.done();
+        job.normals = normals.done();
+        job.anisotropy = orientation.anisotropy;
+        job.oriented = true;
     }
 
     // The table kernels' multipliers: three seeds (internal vertices) each, then r, 1/r, ln W.
@@ -445,15 +560,16 @@ private:
         return o;
     }
 
-    void run_dense(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
-                   const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
-                   const ProgressFn& progress) {
+    void run_dense(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items, const Buffer& counts,
+                   const Buffer& sums, const ProgressFn& progress) {
         const uint32_t n = dm.n;
         const bool graph = cascade.metric == 0;
         // cpc_dense_words / cpc_metric_words in fronts.cl
         size_t queue = 1;  // cpc_dense_queue
         while (queue <= n) queue <<= 1;
-        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2 : 19 * size_t(n) + 4;
+        const int layout = graph ? 0 : job.oriented ? 2 : 1;  // cpc_oriented_words for 2
+        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2
+                                   : job.oriented ? 38 * size_t(n) + 2 : 19 * size_t(n) + 4;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -461,7 +577,7 @@ private:
         // Kept for the next synthesis of the same shape only: another n (even of the same size in
         // bytes), worker count or layout puts state, queues and sums elsewhere.
         if (!dense_scratch_.get() || dense_scratch_n_ != n || dense_scratch_workers_ != workers ||
-            dense_layout_ != (graph ? 0 : 1)) {
+            dense_layout_ != layout) {
             // Zero each worker's sums, stamps and (graph) the flag that the state is set up; the
             // kernels keep them so from then on.  The rest is written before it is read, so its
             // pages are only touched as far as the fronts reach (most of the queues never are).
@@ -474,17 +590,18 @@ private:
                 const size_t mine = size_t(w) * per_worker;
                 clear(mine, sizeof(cl_long) * n);                                       // sums
                 if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
+                if (job.oriented) clear(mine + 37 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // processed marks
                 clear(mine + per_worker - 2 * sizeof(uint32_t), 2 * sizeof(uint32_t));  // flag or last stamp
             }
             dense_scratch_n_ = n;
             dense_scratch_workers_ = workers;
-            dense_layout_ = graph ? 0 : 1;
+            dense_layout_ = layout;
         }
         // Few launches (launch_count), so few barriers where a worker waits for the other's last
         // front (one launch for the standard 655k workload).
         const uint32_t launches = launch_count(dm, cascade, items);
         try {
-            run_launches(dm, cascade, draws, items, counts, law_p, sums, totals, progress, workers, words, launches);
+            run_launches(dm, cascade, job, items, counts, sums, progress, workers, words, launches);
         } catch (const Error& e) {
             // A failed launch may leave fronts half done: the next synthesis starts from zeros.
             // A cancel comes between launches, with the sums merged (and so zeroed).
@@ -509,10 +626,10 @@ private:
 
     // fmm and euclidean fronts on the table path (fronts_item_metric): workers with a whole mesh's
     // state each, as many as the scratch budget holds, up to a work-group per compute unit.
-    void run_item_metric(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
-                         const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
-                         const ProgressFn& progress) {
+    void run_item_metric(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items,
+                         const Buffer& counts, const Buffer& sums, const ProgressFn& progress) {
         const uint32_t n = dm.n;
+        const Draws& draws = job.draws;
         memory().zero(sums, 0, sizeof(cl_long) * n);
         const size_t per_worker = (17 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
@@ -527,22 +644,23 @@ private:
             cl_uint zero = 0;
             Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof zero, &zero);
             set_args(fronts_item_metric_, workers, cl_int(k == 0), first, last, next.get(), cl_int(cascade.metric), n, draws.surface,
-                     draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     draws.seed, draws.inv_l2, draws.span, draws.law, job.law_p.get(),
                      dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
-                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), scratch.get(),
-                     sums.get(), totals.get());
+                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(),
+                     job.item_rows.get(), job.curved, scratch.get(), sums.get(), job.totals.get());
             launch(fronts_item_metric_, workers);
             if (progress && progress(std::min(0.999, double(k + 1) / launches)))
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
         }
     }
 
-    void run_launches(const DeviceMesh& dm, const Cascade& cascade, const Draws& draws, uint32_t items,
-                      const Buffer& counts, const Buffer& law_p, const Buffer& sums, const Buffer& totals,
-                      const ProgressFn& progress, cl_uint workers, size_t words, uint32_t launches) {
+    void run_launches(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items,
+                      const Buffer& counts, const Buffer& sums, const ProgressFn& progress, cl_uint workers,
+                      size_t words, uint32_t launches) {
         const uint32_t n = dm.n;
+        const Draws& draws = job.draws;
         const cl_uint zero = 0;
         Buffer next = buffer(CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, sizeof(cl_uint), (void*)&zero);
         const cl_int pattern = cl_int(cascade.pattern);
@@ -555,11 +673,14 @@ private:
             const cl_uint last = cl_uint(uint64_t(items) * (k + 1) / launches);
             memory().zero(next, 0, sizeof zero);
             set_args(fronts_dense_, first, last, next.get(), stamp_limit, cl_int(cascade.metric), n, draws.surface,
-                     draws.seed, draws.inv_l2, draws.span, draws.law, law_p.get(),
+                     draws.seed, draws.inv_l2, draws.span, draws.law, job.law_p.get(),
                      dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta,
-                     dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern, dense_scratch_.get(), totals.get());
+                     dm.corner_offsets.get(), dm.corner_pairs.get(), dm.corner_angles.get(), pattern,
+                     job.item_params.get(), job.item_rows.get(), job.curved, dm.input_index_buffer.get(),
+                     job.directions.get(), job.normals.get(), job.anisotropy, std::sqrt(job.anisotropy),
+                     dense_scratch_.get(), job.totals.get());
             const size_t global = workers, local = 1;
             check(clEnqueueNDRangeKernel(queue_.get(), fronts_dense_.get(), 1, nullptr, &global, &local, 0, nullptr,
                                          nullptr),
@@ -710,7 +831,7 @@ private:
         fronts_dense_, merge_sums_, fronts_item_metric_;
     cl_mem_flags fill_flags_ = CL_MEM_READ_ONLY;  // the mesh's buffers (Filling)
     bool whole_host_writes_ = false;
-    int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state
+    int dense_layout_ = -1;          // 0: graph state, 1: fmm/euclidean state, 2: oriented
     cl_uint dense_workers_ = 0;      // > 0: run fronts_dense with this many work-items
     Buffer dense_scratch_;
     uint32_t dense_scratch_n_ = 0;
