@@ -11,6 +11,7 @@
 #include <random>
 
 #include "bake/bake.hpp"
+#include "bake/measure.hpp"
 #include "bake/raster.hpp"
 #include "bake/texel_map.hpp"
 #include "engine/engine.hpp"
@@ -132,6 +133,31 @@ TEST_CASE("a uv grid over the whole square covers every texel once", "[bake][ras
         REQUIRE(x == Approx(u).margin(1e-6));
         REQUIRE(y == Approx(v).margin(1e-6));
     }
+}
+
+TEST_CASE("the texel map counts overlapping texels as measuring does, in its own pass, on any thread count",
+          "[bake][raster]") {
+    // Every second column of cells moved by a third of a cell: its triangles overlap their neighbours'.
+    const uint32_t n = 6;
+    MeshData m = unit_grid(n);
+    std::vector<double> uvs = m.corner_uvs;
+    std::vector<uint32_t> charts(m.triangles.size() / 3);
+    for (std::size_t t = 0; t < charts.size(); ++t) {
+        charts[t] = uint32_t((t / 2) % n);  // one chart per column of cells
+        if (charts[t] % 2)
+            for (int k = 0; k < 3; ++k) uvs[6 * t + 2 * k] += 1.0 / (3.0 * n) * (uvs[6 * t + 2 * k] < 0.9 ? 1 : -1);
+    }
+    const int res = 96;
+    const std::size_t expected = measure_atlas(m, uvs, charts, res).overlapping_texels;
+    CHECK(expected > std::size_t(res) * 8);
+    for (int threads : {1, 3}) {
+        INFO(threads << " threads");
+        CHECK(build_texel_map(m, uvs, res, res, Phase(), threads, &charts).overlapping_texels == expected);
+    }
+    CHECK(build_texel_map(m, uvs, res, res).overlapping_texels == 0);  // not told the charts: not counted
+    const std::vector<uint32_t> one;                                   // one chart: nothing overlaps another
+    CHECK(build_texel_map(m, uvs, res, res, Phase(), 1, &one).overlapping_texels == 0);
+    CHECK(measure_atlas(m, uvs, charts, res, Phase(), 1, false).overlapping_texels == 0);
 }
 
 TEST_CASE("vertex baking interpolates the vertex values, and gutters fill around charts", "[bake]") {

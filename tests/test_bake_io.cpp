@@ -5,7 +5,9 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <csetjmp>
 #include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +18,8 @@
 #include <sstream>
 
 #include <sys/resource.h>
+
+#include <png.h>
 
 #include <Imath/ImathBox.h>
 #include <Imath/half.h>
@@ -275,6 +279,67 @@ TEST_CASE("PNG failures leave no file behind and never touch the target", "[prev
     CHECK(outcome_of([&] { cpc::write_png(target, nullptr, side, side); }).code == CPC_ERROR_NULL_ARGUMENT);
     CHECK(read_text(target) == "the old preview");
     CHECK(entries(dir) == std::set<std::string>{"keep.png"});
+}
+
+namespace {
+
+// A PNG's samples as libpng reads them, 16-bit ones in the machine's order.
+std::vector<uint8_t> decode_png(const std::vector<uint8_t>& file, int& width, int& height, int& channels, int& depth) {
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    REQUIRE(png_image_begin_read_from_memory(&png, file.data(), file.size()) != 0);
+    width = int(png.width), height = int(png.height);
+    channels = PNG_IMAGE_SAMPLE_CHANNELS(png.format);
+    depth = (png.format & PNG_FORMAT_FLAG_LINEAR) ? 16 : 8;
+    png_image_free(&png);
+    // The simplified reader converts 16-bit grey to linear light: rows read through the plain API.
+    png_structp read = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png_create_info_struct(read);
+    REQUIRE(setjmp(png_jmpbuf(read)) == 0);
+    struct Source {
+        const std::vector<uint8_t>* bytes;
+        std::size_t at = 0;
+    } source{&file};
+    png_set_read_fn(read, &source, [](png_structp p, png_bytep out, png_size_t n) {
+        auto* s = static_cast<Source*>(png_get_io_ptr(p));
+        std::memcpy(out, s->bytes->data() + s->at, n);
+        s->at += n;
+    });
+    png_read_info(read, info);
+    depth = png_get_bit_depth(read, info);
+    if (depth == 16) png_set_swap(read);
+    const std::size_t stride = png_get_rowbytes(read, info);
+    std::vector<uint8_t> samples(stride * std::size_t(height));
+    for (int y = 0; y < height; ++y) png_read_row(read, samples.data() + stride * std::size_t(y), nullptr);
+    png_read_end(read, nullptr);
+    png_destroy_read_struct(&read, &info, nullptr);
+    return samples;
+}
+
+}  // namespace
+
+TEST_CASE("PNGs deflated in bands of rows read back exactly, 8-bit RGB and 16-bit grey, at any height", "[png]") {
+    std::mt19937 random(5);
+    for (int height : {1, 63, 64, 65, 130}) {
+        INFO(height << " rows");
+        const int width = 37;
+        // Noise and runs (what run-length matches and the up filter meet in textures).
+        std::vector<uint8_t> rgb(std::size_t(width) * height * 3);
+        for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = (i / 90) % 3 ? uint8_t(random() >> 24) : uint8_t(i / 90);
+        std::vector<uint16_t> grey(std::size_t(width) * height);
+        for (auto& g : grey) g = uint16_t(random() >> 16);
+        int w = 0, h = 0, channels = 0, depth = 0;
+        const std::vector<uint8_t> colour = decode_png(cpc::encode_png(rgb.data(), width, height, 3, 8, "rgb"), w, h,
+                                                       channels, depth);
+        CHECK((w == width && h == height && channels == 3 && depth == 8));
+        CHECK(colour == rgb);
+        const std::vector<uint8_t> back = decode_png(
+            cpc::encode_png(reinterpret_cast<const uint8_t*>(grey.data()), width, height, 1, 16, "grey"), w, h, channels,
+            depth);
+        CHECK((w == width && h == height && channels == 1 && depth == 16));
+        REQUIRE(back.size() == 2 * grey.size());
+        CHECK(std::memcmp(back.data(), grey.data(), back.size()) == 0);
+    }
 }
 
 namespace {

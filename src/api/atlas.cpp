@@ -2,14 +2,11 @@
 // cpc_atlas_*, cpc_image_bake and cpc_image_*: from a field to texture images.
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <mutex>
-#include <thread>
 #include <tuple>
 
 #include "api/boundary.hpp"
@@ -128,37 +125,6 @@ std::vector<float> q_of(const std::vector<float>& log_q) {
     return q;
 }
 
-// Rows made in bands, in order, on a thread of their own; wait(y) returns once row y is made.
-class RowProducer {
-public:
-    RowProducer(int height, std::function<void(int, int)> make)
-        : thread_([this, height, make = std::move(make)] {
-              constexpr int kBand = 16;
-              for (int y = 0; y < height && !stop_; y += kBand) {
-                  make(y, std::min(height, y + kBand));
-                  std::lock_guard<std::mutex> lock(mutex_);
-                  made_ = std::min(height, y + kBand);
-                  changed_.notify_all();
-              }
-          }) {}
-    ~RowProducer() {
-        stop_ = true;
-        thread_.join();
-    }
-    void wait(int y) {
-        std::unique_lock<std::mutex> lock(mutex_);
-        changed_.wait(lock, [&] { return made_ > y; });
-    }
-
-private:
-    std::mutex mutex_;
-    std::condition_variable changed_;
-    int made_ = 0;
-    std::atomic<bool> stop_{false};
-    std::thread thread_;  // last: started once the members it uses exist
-};
-
-// The colour texture of one image, or of three as red, green and blue.
 void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
     for (int k = 0; k < 3; ++k)
         if (k == 0 || images[k]) cpc::api::require_handle(images[k], "image");
@@ -182,22 +148,25 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
         cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
         return;
     }
-    // One image: its colours made a band of rows at a time on a second thread, while libpng
-    // compresses the rows before (its deflate runs on one thread only).
+    // One image: its colours made in bands of rows on all threads (the map is costly).
     const auto range = colour_range(first, o.low_percentile, o.high_percentile);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
     const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
     const std::vector<float>& v = first.image.log_q;
-    const size_t width = size_t(first.image.width);
-    RowProducer rows(first.image.height, [&](int y0, int y1) {
-        std::array<uint8_t, 3> c{};
-        for (size_t i = size_t(y0) * width; i < size_t(y1) * width; ++i) {
-            // Runs of one value (the background, gutters) keep their colour: the map is costly.
-            if (i == size_t(y0) * width || !(v[i] == v[i - 1])) c = map((v[i] - lo) / (hi - lo));
-            std::copy(c.begin(), c.end(), &rgb[3 * i]);
-        }
+    const size_t width = size_t(first.image.width), height = size_t(first.image.height);
+    constexpr size_t kBand = 16;
+    cpc::run_chunks((height + kBand - 1) / kBand, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
+        return [&](size_t band) {
+            std::array<uint8_t, 3> c{};
+            const size_t begin = band * kBand * width, end = std::min(height, (band + 1) * kBand) * width;
+            for (size_t i = begin; i < end; ++i) {
+                // Runs of one value (the background, gutters) keep their colour.
+                if (i == begin || !(v[i] == v[i - 1])) c = map((v[i] - lo) / (hi - lo));
+                std::copy(c.begin(), c.end(), &rgb[3 * i]);
+            }
+        };
     });
-    cpc::write_png(path, rgb.data(), first.image.width, first.image.height, [&](int y) { rows.wait(y); });
+    cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
 }
 
 // The channels of a colour output: three images, each one named when missing.
@@ -285,6 +254,7 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
     a->mesh = mesh->data;
     a->options = o;
     cpc::bake::AtlasQuality quality;
+    std::vector<uint32_t> charts;  // each triangle's
     const bool generate = o.uv_source == CPC_UV_GENERATE || !own;
     // Charts take 80% of the work, the texel map the rest.
     const cpc::ProgressFn progress =
@@ -297,16 +267,20 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
         ao.padding = o.padding;
         if (progress) ao.progress = [&progress](double f) { return progress(0.8 * f); };
         ao.threads = context->options.threads;
+        ao.count_texels = false;  // the texel map counts them: one pass over the texels
         cpc::bake::Atlas generated = cpc::bake::generate_atlas(data, ao);
         a->corner_uvs = std::move(generated.corner_uvs);
+        charts = std::move(generated.triangle_chart);
         quality = generated.quality;
     } else {
         a->corner_uvs = data.corner_uvs;
-        quality = cpc::bake::measure_atlas(data, a->corner_uvs, cpc::bake::uv_islands(data, a->corner_uvs), o.resolution,
-                                           whole.part(0.0, 0.8), context->options.threads);
+        charts = cpc::bake::uv_islands(data, a->corner_uvs);
+        quality = cpc::bake::measure_atlas(data, a->corner_uvs, charts, o.resolution, whole.part(0.0, 0.8),
+                                           context->options.threads, false);
     }
     a->map = cpc::bake::build_texel_map(data, a->corner_uvs, o.resolution, o.resolution, whole.part(0.8, 1.0),
-                                        context->options.threads);
+                                        context->options.threads, &charts);
+    quality.overlapping_texels = a->map.overlapping_texels;
     whole.report(1.0);
     cpc_atlas_info& info = a->info = cpc::api::sized<cpc_atlas_info>();
     info.resolution = o.resolution;

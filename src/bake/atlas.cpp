@@ -45,7 +45,8 @@ Atlas generate_atlas(const MeshData& mesh, const AtlasOptions& options) {
     atlas.triangle_chart.assign(faces, 0);
     pack_charts(charts, options, atlas.corner_uvs, atlas.triangle_chart, whole.part(0.3, 0.9));
     atlas.quality =
-        measure_atlas(mesh, atlas.corner_uvs, atlas.triangle_chart, options.resolution, whole.part(0.9, 1.0), options.threads);
+        measure_atlas(mesh, atlas.corner_uvs, atlas.triangle_chart, options.resolution, whole.part(0.9, 1.0), options.threads,
+                      options.count_texels);
     whole.report(1.0);
     return atlas;
 }

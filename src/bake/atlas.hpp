@@ -23,6 +23,7 @@ struct AtlasOptions {
     // measuring), on the calling thread; returning true stops (cpc::Error CANCELLED).
     std::function<bool(double)> progress;
     int threads = 0;             // charts flattened at once (0: every core); the atlas does not depend on it
+    bool count_texels = true;    // efficiency and overlaps on the grid (false: 0, for a texel map to count)
 };
 
 struct Atlas {

@@ -257,29 +257,35 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
 
 namespace {
 
-// The background texels with a covered one among their eight neighbours, in texel order: by
-// rows, each texel's column of three or'ed, then three columns side by side, without a branch
-// per neighbour (visiting every covered texel's neighbours was most of the dilation).
-void first_ring(const BakedImage& image, std::vector<uint8_t>& queued, std::vector<std::size_t>& ring) {
+// Each texel's ring: its distance in steps to the nearest covered texel, a step to any of the
+// eight neighbours (the chessboard distance), capped at `cap`.  Two raster passes of the 3 x 3
+// mask (Rosenfeld and Pfaltz's chamfer, exact for this distance): ring k is what a
+// breadth-first dilation from the covered texels reaches in its k-th step.
+std::vector<uint16_t> rings(const BakedImage& image, uint16_t cap) {
     const int w = image.width, h = image.height;
-    std::vector<uint8_t> column(std::size_t(w) + 2, 0);  // padded by one on each side
-    for (int y = 0; y < h; ++y) {
-        const uint8_t* rows[3];
-        for (int k = 0; k < 3; ++k) {
-            const int r = std::clamp(y + k - 1, 0, h - 1);
-            rows[k] = image.state.data() + std::size_t(r) * std::size_t(w);
-        }
-        for (int x = 0; x < w; ++x)
-            column[std::size_t(x) + 1] = uint8_t((rows[0][x] == kCovered) | (rows[1][x] == kCovered) |
-                                                 (rows[2][x] == kCovered));
+    std::vector<uint16_t> d(image.state.size());
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] = image.state[i] == kCovered ? 0 : cap;
+    const auto at = [&](int x, int y) -> uint16_t& { return d[std::size_t(y) * std::size_t(w) + std::size_t(x)]; };
+    const auto step = [cap](uint16_t v) { return uint16_t(std::min<int>(cap, v + 1)); };
+    for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
-            if (rows[1][x] != kBackground || !(column[std::size_t(x)] | column[std::size_t(x) + 1] | column[std::size_t(x) + 2]))
-                continue;
-            queued[i] = 1;
-            ring.push_back(i);
+            uint16_t v = at(x, y);
+            if (x > 0) v = std::min(v, step(at(x - 1, y)));
+            if (y > 0)
+                for (int dx = -1; dx <= 1; ++dx)
+                    if (x + dx >= 0 && x + dx < w) v = std::min(v, step(at(x + dx, y - 1)));
+            at(x, y) = v;
         }
-    }
+    for (int y = h; y-- > 0;)
+        for (int x = w; x-- > 0;) {
+            uint16_t v = at(x, y);
+            if (x + 1 < w) v = std::min(v, step(at(x + 1, y)));
+            if (y + 1 < h)
+                for (int dx = -1; dx <= 1; ++dx)
+                    if (x + dx >= 0 && x + dx < w) v = std::min(v, step(at(x + dx, y + 1)));
+            at(x, y) = v;
+        }
+    return d;
 }
 
 }  // namespace
@@ -292,23 +298,32 @@ void dilate(BakedImage& image, int gutter, int threads) {
         if (image.state[i] == kCovered) sum += image.log_q[i];
     image.background_log_q = image.covered ? sum / double(image.covered) : 0.0;
 
-    // Each ring's texels in chunks on all threads: a texel's value reads the rings before
-    // only, and the next ring is the set of texels claimed (once each, whichever chunk came
-    // first) around this one, sorted: the same image on any thread count.
-    std::vector<uint8_t> queued(image.state.size(), 0);
-    std::vector<std::size_t> ring;
-    first_ring(image, queued, ring);
+    // The gutter's rings, each in texel order; ring k's texels take the mean of their
+    // neighbours of the rings before (covered texels ring 0), in chunks on all threads: the
+    // same image on any thread count.
+    const int passes = std::clamp(gutter, 0, 65534);
+    const std::vector<uint16_t> ring_of = passes ? rings(image, uint16_t(passes + 1)) : std::vector<uint16_t>();
+    // Ring k (1 to passes) at ordered[start[k] - start[1], start[k + 1] - start[1]).
+    std::vector<std::size_t> start(std::size_t(passes) + 3, 0), ordered;
+    for (uint16_t r : ring_of) ++start[std::size_t(r) + 1];
+    for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    if (passes) {
+        ordered.resize(start[std::size_t(passes) + 1] - start[1]);
+        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t i = 0; i < ring_of.size(); ++i)
+            if (ring_of[i] >= 1 && ring_of[i] <= passes) ordered[fill[ring_of[i]]++ - start[1]] = i;
+    }
     constexpr std::size_t kChunk = 4096;
     std::vector<float> values;
-    std::vector<std::vector<std::size_t>> claimed;
     const int workers = resolve_threads(threads);
-    for (int pass = 0; pass < gutter && !ring.empty(); ++pass) {
-        std::sort(ring.begin(), ring.end());  // texel order, whatever order they were found in
-        const std::size_t chunks = (ring.size() + kChunk - 1) / kChunk;
-        values.assign(ring.size(), 0.0f);
-        run_chunks(chunks, workers, ProgressFn(), [&]() {
+    for (int pass = 1; pass <= passes; ++pass) {
+        const std::size_t* ring = ordered.data() + (start[std::size_t(pass)] - start[1]);
+        const std::size_t size = start[std::size_t(pass) + 1] - start[std::size_t(pass)];
+        if (size == 0) break;
+        values.assign(size, 0.0f);
+        run_chunks((size + kChunk - 1) / kChunk, workers, ProgressFn(), [&]() {
             return [&](std::size_t c) {
-                for (std::size_t r = c * kChunk; r < std::min(ring.size(), (c + 1) * kChunk); ++r) {
+                for (std::size_t r = c * kChunk; r < std::min(size, (c + 1) * kChunk); ++r) {
                     const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
                     double s = 0;
                     int count = 0;
@@ -326,30 +341,11 @@ void dilate(BakedImage& image, int gutter, int threads) {
                 }
             };
         });
-        for (std::size_t r = 0; r < ring.size(); ++r) {
+        for (std::size_t r = 0; r < size; ++r) {
             image.log_q[ring[r]] = values[r];
             image.state[ring[r]] = kGutter;
         }
-        image.gutter += ring.size();
-        claimed.assign(chunks, {});
-        run_chunks(chunks, workers, ProgressFn(), [&]() {
-            return [&](std::size_t c) {
-                for (std::size_t r = c * kChunk; r < std::min(ring.size(), (c + 1) * kChunk); ++r) {
-                    const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const int nx = x + dx, ny = y + dy;
-                            if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-                            const std::size_t j = index(nx, ny);
-                            if (image.state[j] == kBackground && __atomic_load_n(&queued[j], __ATOMIC_RELAXED) == 0 &&
-                                __atomic_exchange_n(&queued[j], uint8_t(1), __ATOMIC_RELAXED) == 0)
-                                claimed[c].push_back(j);
-                        }
-                }
-            };
-        });
-        ring.clear();
-        for (const std::vector<std::size_t>& part : claimed) ring.insert(ring.end(), part.begin(), part.end());
+        image.gutter += size;
     }
     for (std::size_t i = 0; i < image.state.size(); ++i)
         if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <string>
 #include <utility>
 
@@ -36,7 +35,7 @@ constexpr int kReports = 16;   // progress reports over the bands
 
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
                            const std::vector<uint32_t>& triangle_chart, int resolution, const Phase& phase,
-                           int threads) {
+                           int threads, bool count_texels) {
     const std::size_t faces = mesh.triangles.size() / 3;
     if (corner_uvs.size() != 6 * faces)
         fail(CPC_ERROR_INVALID_PARAMETER, "measure_atlas: expected " + std::to_string(6 * faces) +
@@ -104,10 +103,10 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
         q.angle_stretch_mean = angle_sum / total_3d;
     }
 
-    // Per texel: 0 empty, 1 + the chart whose triangle holds its centre, or
-    // kShared.  Bands of rows on all threads, each counting its own texels.
-    constexpr uint32_t kShared = std::numeric_limits<uint32_t>::max();
-    std::vector<uint32_t> holder(std::size_t(resolution) * resolution, 0);
+    if (!count_texels) return q;
+
+    // Bands of rows on all threads, each counting its own texels.
+    CentreCharts holders(std::size_t(resolution) * resolution);
     const Bands bands = band_triangles(corner_uvs, resolution, resolution, kBandRows);
     std::vector<std::size_t> inside_of(bands.offsets.size() - 1, 0), shared_of(inside_of.size(), 0);
     run_chunks(inside_of.size(), resolve_threads(threads), raster.relay(kReports), [&]() {
@@ -117,15 +116,11 @@ AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corn
                 const uint32_t t = bands.triangles[i];
                 Pixel tri[3];
                 for (int k = 0; k < 3; ++k) tri[k] = uv_to_pixel(uv(t, k).x(), uv(t, k).y(), resolution, resolution);
-                const uint32_t mine = chart_of(t) + 1;
                 touched_rows(tri, resolution, row_begin, row_end, [&](int x, int y) {
-                    uint32_t& cell = holder[std::size_t(y) * resolution + x];
-                    if (cell == mine || cell == kShared || !centre_inside(tri, Pixel{x + 0.5, y + 0.5})) return;
-                    if (cell == 0) {
-                        cell = mine, ++inside_of[band];
-                    } else {
-                        cell = kShared, ++shared_of[band];
-                    }
+                    if (!centre_inside(tri, Pixel{x + 0.5, y + 0.5})) return;
+                    const CentreCharts::Change c = holders.add(std::size_t(y) * resolution + x, chart_of(t));
+                    inside_of[band] += c == CentreCharts::kFirst;
+                    shared_of[band] += c == CentreCharts::kShared;
                 });
             }
         };

@@ -35,9 +35,31 @@ struct AtlasQuality {
 // orientation is the one holding most of its area: a mirrored chart counts
 // once as mirrored, its triangles not as flipped.  Triangles with no surface
 // area are counted for efficiency only.  The texels are counted on `threads`
-// threads (0: every core), the same on any count.
+// threads (0: every core), the same on any count.  Without count_texels the grid is not
+// rasterised (efficiency and overlapping_texels stay 0): for a caller whose texel map
+// (bake/texel_map.hpp) counts them in its own pass over the same texels.
 AtlasQuality measure_atlas(const MeshData& mesh, const std::vector<double>& corner_uvs,
                            const std::vector<uint32_t>& triangle_chart, int resolution,
-                           const Phase& phase = Phase(), int threads = 1);
+                           const Phase& phase = Phase(), int threads = 1, bool count_texels = true);
+
+// Which charts hold each texel's centre, as far as it matters: none, one (which), or two or
+// more.  add() is told of one triangle's chart holding texel j's centre and returns what
+// that changed: kFirst (the texel's first chart), kShared (its second), or kSame.
+class CentreCharts {
+public:
+    enum Change { kSame, kFirst, kShared };
+    explicit CentreCharts(std::size_t texels) : holder_(texels, 0) {}
+    Change add(std::size_t j, uint32_t chart) {
+        uint32_t& cell = holder_[j];
+        const uint32_t mine = chart + 1;
+        if (cell == mine || cell == kMany) return kSame;
+        if (cell == 0) return cell = mine, kFirst;
+        return cell = kMany, kShared;
+    }
+
+private:
+    static constexpr uint32_t kMany = 0xFFFFFFFFu;
+    std::vector<uint32_t> holder_;  // 0, 1 + the chart, or kMany
+};
 
 }  // namespace cpc::bake

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <limits>
 
+#include "bake/measure.hpp"
 #include "bake/raster.hpp"
 #include "util/error.hpp"
 #include "util/parallel.hpp"
@@ -18,12 +19,14 @@ constexpr int kReports = 16;   // progress reports over the bands
 }  // namespace
 
 TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
-                         const Phase& phase, int threads) {
+                         const Phase& phase, int threads, const std::vector<uint32_t>* triangle_chart) {
     const std::size_t triangles = mesh.triangles.size() / 3;
     if (corner_uvs.size() != 6 * triangles)
         fail(CPC_ERROR_INVALID_PARAMETER, "the atlas has " + std::to_string(corner_uvs.size() / 6) +
                                               " triangles of uvs but the mesh has " + std::to_string(triangles));
     if (width <= 0 || height <= 0) fail(CPC_ERROR_INVALID_PARAMETER, "the atlas size must be positive");
+    if (triangle_chart && !triangle_chart->empty() && triangle_chart->size() != triangles)
+        fail(CPC_ERROR_INVALID_PARAMETER, "the texel map needs one chart per triangle");
     TexelMap map;
     map.width = width;
     map.height = height;
@@ -36,6 +39,10 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
     // takes its triangles in index order, so ties go as on one thread.
     const Bands bands = band_triangles(corner_uvs, width, height, kBandRows);
     const std::size_t count = bands.offsets.size() - 1;
+    // Overlaps: texel centres in triangles of two charts (a centre inside is where locate says so).
+    CentreCharts holders(triangle_chart ? texels : 0);
+    std::vector<std::size_t> shared_of(count, 0);
+    const auto chart_of = [&](uint32_t t) { return triangle_chart->empty() ? 0u : (*triangle_chart)[t]; };
     run_chunks(count, resolve_threads(threads), phase.relay(kReports), [&]() {
         return [&](std::size_t band) {
             const int row_begin = int(band) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
@@ -47,6 +54,8 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
                 touched_rows(corners, width, row_begin, row_end, [&](int x, int y) {
                     const TexelHit hit = locate(corners, Pixel{x + 0.5, y + 0.5});
                     const std::size_t j = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                    if (triangle_chart && hit.inside)
+                        shared_of[band] += holders.add(j, chart_of(t)) == CentreCharts::kShared;
                     const float d = float(hit.distance);
                     if (!(d < distance[j])) return;  // earlier triangles keep ties
                     distance[j] = d;
@@ -58,6 +67,7 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
             }
         };
     });
+    for (std::size_t s : shared_of) map.overlapping_texels += s;
     map.offsets.assign(triangles + 1, 0);
     for (std::size_t i = 0; i < texels; ++i)
         if (map.owner[i] >= 0) {

@@ -24,12 +24,16 @@ struct TexelMap {
     std::vector<uint32_t> texels;
     std::size_t covered = 0;         // texels with an owner
     std::size_t centres_inside = 0;  // of which the centre lies in the triangle
+    std::size_t overlapping_texels = 0;  // centres inside triangles of two or more charts (when told the charts)
 };
 
 // corner_uvs: 6 per triangle (mesh/mesh_data.hpp).  Throws INVALID_PARAMETER
 // on sizes that do not match.  Rasterised on `threads` threads (0: every
-// core), the same map on any count; reports the share of the rows done.
+// core), the same map on any count; reports the share of the rows done.  Given each
+// triangle's chart, it also counts overlapping_texels as measure_atlas does, in the same
+// pass over the texels (measuring's own pass then need not run).
 TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
-                         const Phase& phase = Phase(), int threads = 1);
+                         const Phase& phase = Phase(), int threads = 1,
+                         const std::vector<uint32_t>* triangle_chart = nullptr);
 
 }  // namespace cpc::bake
