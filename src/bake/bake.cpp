@@ -262,30 +262,30 @@ namespace {
 // mask (Rosenfeld and Pfaltz's chamfer, exact for this distance): ring k is what a
 // breadth-first dilation from the covered texels reaches in its k-th step.
 std::vector<uint16_t> rings(const BakedImage& image, uint16_t cap) {
-    const int w = image.width, h = image.height;
-    std::vector<uint16_t> d(image.state.size());
-    for (std::size_t i = 0; i < d.size(); ++i) d[i] = image.state[i] == kCovered ? 0 : cap;
-    const auto at = [&](int x, int y) -> uint16_t& { return d[std::size_t(y) * std::size_t(w) + std::size_t(x)]; };
-    const auto step = [cap](uint16_t v) { return uint16_t(std::min<int>(cap, v + 1)); };
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            uint16_t v = at(x, y);
-            if (x > 0) v = std::min(v, step(at(x - 1, y)));
-            if (y > 0)
-                for (int dx = -1; dx <= 1; ++dx)
-                    if (x + dx >= 0 && x + dx < w) v = std::min(v, step(at(x + dx, y - 1)));
-            at(x, y) = v;
-        }
-    for (int y = h; y-- > 0;)
-        for (int x = w; x-- > 0;) {
-            uint16_t v = at(x, y);
-            if (x + 1 < w) v = std::min(v, step(at(x + 1, y)));
-            if (y + 1 < h)
-                for (int dx = -1; dx <= 1; ++dx)
-                    if (x + dx >= 0 && x + dx < w) v = std::min(v, step(at(x + dx, y + 1)));
-            at(x, y) = v;
-        }
-    return d;
+    const std::size_t w = std::size_t(image.width), h = std::size_t(image.height), padded = w + 2;
+    // Rows padded by a texel of `cap` on each side, and a padding row above and below: no
+    // bounds tests in the passes.  Each pass takes a row's three neighbours across (a plain
+    // loop) then runs along it; values never exceed cap, so cap + 1 fits.
+    std::vector<uint16_t> d((h + 2) * padded, cap);
+    for (std::size_t y = 0; y < h; ++y)
+        for (std::size_t x = 0; x < w; ++x)
+            if (image.state[y * w + x] == kCovered) d[(y + 1) * padded + x + 1] = 0;
+    const auto pass = [&](std::size_t y, std::size_t across, bool forward) {
+        uint16_t* row = &d[y * padded];
+        const uint16_t* other = &d[across * padded];
+        for (std::size_t x = 1; x <= w; ++x)
+            row[x] = std::min<uint16_t>({row[x], uint16_t(other[x - 1] + 1), uint16_t(other[x] + 1),
+                                         uint16_t(other[x + 1] + 1)});
+        if (forward)
+            for (std::size_t x = 1; x <= w; ++x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x - 1] + 1));
+        else
+            for (std::size_t x = w; x >= 1; --x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x + 1] + 1));
+    };
+    for (std::size_t y = 1; y <= h; ++y) pass(y, y - 1, true);
+    for (std::size_t y = h; y >= 1; --y) pass(y, y + 1, false);
+    std::vector<uint16_t> out(w * h);
+    for (std::size_t y = 0; y < h; ++y) std::copy_n(&d[(y + 1) * padded + 1], w, &out[y * w]);
+    return out;
 }
 
 }  // namespace
@@ -301,7 +301,7 @@ void dilate(BakedImage& image, int gutter, int threads) {
     // The gutter's rings, each in texel order; ring k's texels take the mean of their
     // neighbours of the rings before (covered texels ring 0), in chunks on all threads: the
     // same image on any thread count.
-    const int passes = std::clamp(gutter, 0, 65534);
+    const int passes = std::clamp(gutter, 0, 65533);  // ring values to passes + 1, and one more in rings()
     const std::vector<uint16_t> ring_of = passes ? rings(image, uint16_t(passes + 1)) : std::vector<uint16_t>();
     // Ring k (1 to passes) at ordered[start[k] - start[1], start[k + 1] - start[1]).
     std::vector<std::size_t> start(std::size_t(passes) + 3, 0), ordered;
