@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <limits>
 
+#include "bake/chart_geometry.hpp"
 #include "bake/measure.hpp"
 #include "bake/raster.hpp"
 #include "util/error.hpp"
@@ -52,8 +53,14 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
                 for (int k = 0; k < 3; ++k)
                     corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);
                 touched_rows(corners, width, row_begin, row_end, [&](int x, int y) {
-                    const TexelHit hit = locate(corners, Pixel{x + 0.5, y + 0.5});
                     const std::size_t j = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                    const Pixel centre{x + 0.5, y + 0.5};
+                    if (distance[j] == 0.0f) {  // an earlier triangle holds the centre: it keeps the texel
+                        if (triangle_chart && centre_inside(corners, centre))
+                            shared_of[band] += holders.add(j, chart_of(t)) == CentreCharts::kShared;
+                        return;
+                    }
+                    const TexelHit hit = locate(corners, centre);
                     if (triangle_chart && hit.inside)
                         shared_of[band] += holders.add(j, chart_of(t)) == CentreCharts::kShared;
                     const float d = float(hit.distance);
