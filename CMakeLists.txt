@@ -21,6 +21,8 @@ option(CPC_BUILD_TESTS "Build the test suite" ON)
 option(CPC_BUILD_FUZZERS "Build the libFuzzer targets (clang)" OFF)
 
 find_package(OpenMesh REQUIRED)
+# OBJ files are read by tinyobjloader, in double precision (Debian: libtinyobjloader-dev).
+find_package(tinyobjloader REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(OpenCL REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
@@ -87,7 +89,7 @@ target_include_directories(cpc_util INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/includ
   ${CMAKE_CURRENT_BINARY_DIR}/generated/include ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_compile_definitions(cpc_util INTERFACE CL_TARGET_OPENCL_VERSION=120)
 
-cpc_module(mesh DEPENDS cpc_util LIBRARIES OpenMeshCore PkgConfig::XXHASH SOURCES
+cpc_module(mesh DEPENDS cpc_util LIBRARIES OpenMeshCore tinyobjloader::tinyobjloader_double PkgConfig::XXHASH SOURCES
   src/mesh/mesh_data.cpp
   src/mesh/corner_angles.cpp
   src/mesh/differential.cpp
@@ -181,7 +183,7 @@ list(TRANSFORM CPC_MODULES REPLACE "(.+)" "$<TARGET_OBJECTS:\\1>" OUTPUT_VARIABL
 add_library(cpc SHARED ${cpc_module_objects})
 target_include_directories(cpc PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>)
-target_link_libraries(cpc PRIVATE OpenMeshCore OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
+target_link_libraries(cpc PRIVATE OpenMeshCore tinyobjloader::tinyobjloader_double OpenCL::OpenCL Threads::Threads OpenEXR::OpenEXR PNG::PNG
   PkgConfig::XXHASH TinyGLTF::TinyGLTF OpenEXR::OpenEXRCore PkgConfig::DEFLATE)
 set_target_properties(cpc PROPERTIES
   VERSION ${PROJECT_VERSION}

@@ -231,6 +231,23 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         CHECK(m.positions[3 * 4] == 2.0);
         CHECK(m.report.area == Approx(2.0));
     }
+    SECTION("OBJ faces: repeated corners dropped, each vertex's uv the last a face gives it, groups and "
+            "negative references") {
+        const std::string p = dir + "/faces.obj";
+        cpc_test::write_text(p, "o a\nv 0 0 0\nv 1 0 0\nv 1 1 0\ng b\n  v 0 1 0\nv 0.5 .5 -1.25e-1\n"
+                                "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\nvt 0.25 0.75\n"
+                                "f 1/1 2/2 3/3 4/4\r\nf -5/1 -4/2 -1/5\nf 2 2 3 5\nf 1 1 2\no c\nf 3/3\t4 5/6\n");
+        const MeshData m = cpc::load_mesh_file(p);
+        REQUIRE(m.triangles == std::vector<uint32_t>{0, 1, 2, 0, 2, 3, 0, 1, 4, 1, 2, 4, 2, 3, 4});
+        CHECK(m.positions[3 * 4 + 1] == 0.5);
+        CHECK(m.positions[3 * 4 + 2] == -0.125);
+        // Face corner uvs where the face gives one per corner, else the vertex's: vertex 4's
+        // last is vt 6 (the face with a corner without one).
+        const std::vector<double> expected = {0, 0, 1, 0, 1, 1, 0, 0, 1, 1, 0, 1, 0, 0, 1, 0, 0.5, 0.5,
+                                              1, 0, 1, 1, 0.25, 0.75, 1, 1, 0, 1, 0.25, 0.75};
+        REQUIRE(m.corner_uvs.size() == expected.size());
+        for (std::size_t i = 0; i < expected.size(); ++i) CHECK(m.corner_uvs[i] == Approx(expected[i]));
+    }
     SECTION("OFF") {
         const std::string p = dir + "/tet.off";
         cpc_test::write_text(p, "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");

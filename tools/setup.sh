@@ -12,6 +12,7 @@ packages=(
   libopenmpi-dev openmpi-bin
   libxxhash-dev valgrind
   libdeflate-dev
+  libtinyobjloader-dev
   libtinygltf-dev python3-venv python3-cffi python3-numpy
   help2man lintian file
   oclgrind

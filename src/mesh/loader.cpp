@@ -7,6 +7,7 @@
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 #include <OpenMesh/Core/System/omstream.hh>
+#include <tiny_obj_loader.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -231,23 +232,8 @@ private:
     std::string path_, copy_;
 };
 
-// OBJ, OFF and STL through OpenMesh's readers, after the checks that keep them reading right.
-MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
-    const bool off_comments = ext == ".off" && check_off_file(path, bytes);
-    if (ext == ".obj") check_obj_file(path);
-    const uint64_t facets = ext == ".stl" || ext == ".stla" || ext == ".stlb" ? check_stl_file(path, bytes) : 0;
-    SoupImporter soup;
-    {
-        const OpenMeshInput input(path, ext, off_comments);
-        std::lock_guard<std::mutex> lock(openmesh_mutex());
-        // The library never prints: silence OpenMesh's own streams.
-        omerr().disable();
-        omout().disable();
-        omlog().disable();
-        OMIO::Options options = OMIO::Options::VertexTexCoord | OMIO::Options::FaceTexCoord;
-        if (!OMIO::IOManager().read(input.path(), soup, options))
-            fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
-    }
+// The mesh of a soup a reader filled, or the reason there is none.
+MeshData mesh_from_soup(SoupImporter& soup, const std::string& path, uint64_t facets) {
     if (soup.bad_faces > 0)
         fail(CPC_ERROR_FILE_FORMAT, std::to_string(soup.bad_faces) +
                                         " faces have fewer than three corners or name vertices the file does not "
@@ -263,6 +249,74 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
     std::vector<double> corner_uvs = any_uv ? soup.corner_uv_table() : std::vector<double>();
     return build_mesh_data(std::move(soup.positions), std::move(soup.triangles),
                            any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
+}
+
+// OFF and STL through OpenMesh's readers, after the checks that keep them reading right.
+MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
+    const bool off_comments = ext == ".off" && check_off_file(path, bytes);
+    const uint64_t facets = ext == ".stl" || ext == ".stla" || ext == ".stlb" ? check_stl_file(path, bytes) : 0;
+    SoupImporter soup;
+    {
+        const OpenMeshInput input(path, ext, off_comments);
+        std::lock_guard<std::mutex> lock(openmesh_mutex());
+        // The library never prints: silence OpenMesh's own streams.
+        omerr().disable();
+        omout().disable();
+        omlog().disable();
+        OMIO::Options options = OMIO::Options::VertexTexCoord | OMIO::Options::FaceTexCoord;
+        if (!OMIO::IOManager().read(input.path(), soup, options))
+            fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
+    }
+    return mesh_from_soup(soup, path, facets);
+}
+
+// OBJ through tinyobjloader (OpenMesh's reader took about three times as long on the bunny), after
+// check_obj_file has checked every line, so both read the same numbers.  Its faces go to
+// the soup as OpenMesh's OBJ reader gave them, so the mesh is the same: single-precision
+// points, a corner's repeats of an earlier corner of its face dropped (fewer than three
+// left: no face), each vertex's uv the last one a face gave it, the face's corner uvs.
+MeshData read_obj_file(const std::string& path) {
+    check_obj_file(path);
+    std::ifstream in(path, std::ios::binary);
+    char head[3] = {};
+    if (!(in.read(head, 3) && std::string(head, 3) == "\xEF\xBB\xBF")) {  // a UTF-8 byte order mark is skipped
+        in.clear();
+        in.seekg(0);
+    }
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    std::vector<tinyobj::material_t> materials;
+    std::string warnings, errors;
+    if (!in || !tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &in, nullptr, false, false))
+        fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
+    SoupImporter soup;
+    const std::vector<tinyobj::real_t>& v = attrib.vertices;
+    for (std::size_t i = 0; i + 2 < v.size(); i += 3) soup.add_vertex(Vec3f(float(v[i]), float(v[i + 1]), float(v[i + 2])));
+    const bool uv_lines = !attrib.texcoords.empty();
+    OMIO::BaseImporter::VHandles corners, face;
+    std::vector<Vec2f> uvs;
+    for (const tinyobj::shape_t& shape : shapes) {
+        std::size_t at = 0;
+        for (const auto count : shape.mesh.num_face_vertices) {
+            corners.clear();
+            uvs.clear();
+            for (std::size_t k = at; k < at + count; ++k) {
+                const tinyobj::index_t& c = shape.mesh.indices[k];
+                corners.push_back(VertexHandle(c.vertex_index));
+                if (!uv_lines || c.texcoord_index < 0) continue;
+                const std::size_t t = 2 * std::size_t(c.texcoord_index);
+                uvs.emplace_back(float(attrib.texcoords[t]), float(attrib.texcoords[t + 1]));
+                soup.set_texcoord(corners.back(), uvs.back());
+            }
+            at += count;
+            face.clear();
+            for (const VertexHandle& c : corners)
+                if (std::find(face.begin(), face.end(), c) == face.end()) face.push_back(c);
+            const FaceHandle added = face.size() > 2 ? soup.add_face(face) : FaceHandle();
+            if (added.is_valid()) soup.add_face_texcoords(added, corners[0], uvs);
+        }
+    }
+    return mesh_from_soup(soup, path, 0);
 }
 
 MeshData read_ply_file(const std::string& path, std::uintmax_t bytes) {
@@ -300,7 +354,9 @@ MeshData load_mesh_file(const std::string& path) {
     const std::uintmax_t bytes = fs::file_size(path, ec);
     if (ec) fail(CPC_ERROR_FILE_READ, "cannot read the size of " + path);
     if (bytes == 0) fail(CPC_ERROR_FILE_FORMAT, "mesh file is empty: " + path);
-    MeshData mesh = ext == ".ply" ? read_ply_file(path, bytes) : read_through_openmesh(path, ext, bytes);
+    MeshData mesh = ext == ".ply"   ? read_ply_file(path, bytes)
+                    : ext == ".obj" ? read_obj_file(path)
+                                    : read_through_openmesh(path, ext, bytes);
     // Scales resolve against the extent and edge lengths are single precision: a mesh of one
     // point, or one wider than float's range, would give zero or infinite scales without a word.
     const MeshReport& r = mesh.report;
