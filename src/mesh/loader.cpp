@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// OpenMesh's readers feed a minimal importer that collects the raw polygon
-// soup.  A half-edge mesh would refuse non-manifold faces ("complex edge")
-// and change what the user gave us; the soup keeps every face and vertex.
+// OpenMesh's readers (OFF, STL) and tinyobjloader's faces (OBJ) feed a minimal
+// importer that collects the raw polygon soup.  A half-edge mesh would refuse
+// non-manifold faces ("complex edge") and change what the user gave us; the
+// soup keeps every face and vertex.
 #include "mesh/loader.hpp"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
