@@ -377,7 +377,7 @@ cpc_result cpc_image_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
                 for (size_t i = 0; i < part.log_q.size(); ++i) img->image.log_q[i] += part.log_q[i];
         }
     } else {
-        img->image = cpc::bake::bake_vertex_values(*atlas->mesh, atlas->map, field->log_q);
+        img->image = cpc::bake::bake_vertex_values(*atlas->mesh, atlas->map, field->log_q, context->options.threads);
     }
     cpc::bake::dilate(img->image, atlas->options.gutter, context->options.threads);
     const cpc::bake::BakedImage& b = img->image;

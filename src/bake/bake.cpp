@@ -78,7 +78,8 @@ bool virtual_source(const FlatTriangle& t, const float d[3], double tolerance, d
 
 }  // namespace
 
-BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q) {
+BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q,
+                              int threads) {
     if (vertex_log_q.size() != mesh.vertex_count())
         fail(CPC_ERROR_INVALID_PARAMETER, "the field does not belong to the atlas's mesh");
     BakedImage image;
@@ -86,14 +87,21 @@ BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const s
     image.height = map.height;
     image.log_q.assign(map.owner.size(), 0.0f);
     image.state.assign(map.owner.size(), kBackground);
-    for (std::size_t i = 0; i < map.owner.size(); ++i) {
-        if (map.owner[i] < 0) continue;
-        const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
-        const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
-        image.log_q[i] = float((1 - b1 - b2) * vertex_log_q[t[0]] + b1 * vertex_log_q[t[1]] + b2 * vertex_log_q[t[2]]);
-        image.state[i] = kCovered;
-        ++image.covered;
-    }
+    constexpr std::size_t kChunk = 1 << 16;
+    const std::size_t texels = map.owner.size();
+    run_chunks((texels + kChunk - 1) / kChunk, resolve_threads(threads), ProgressFn(), [&]() {
+        return [&](std::size_t c) {
+            for (std::size_t i = c * kChunk; i < std::min(texels, (c + 1) * kChunk); ++i) {
+                if (map.owner[i] < 0) continue;
+                const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
+                const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
+                image.log_q[i] =
+                    float((1 - b1 - b2) * vertex_log_q[t[0]] + b1 * vertex_log_q[t[1]] + b2 * vertex_log_q[t[2]]);
+                image.state[i] = kCovered;
+            }
+        };
+    });
+    image.covered = map.covered;
     return image;
 }
 

@@ -30,8 +30,10 @@ struct BakedImage {
     double background_log_q = 0;  // mean ln Q of the covered texels, given to the background
 };
 
-// ln Q of the vertices (one per mesh vertex) interpolated at each covered texel.
-BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q);
+// ln Q of the vertices (one per mesh vertex) interpolated at each covered texel, on `threads`
+// threads (0: every core; each texel on its own, the same image on any count).
+BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q,
+                              int threads = 1);
 
 // Sums ln W f(d/r) of single multipliers into the covered texels of a map,
 // in 2^-32 fixed point like the engines, with d measured at the texel's own
