@@ -248,6 +248,28 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         REQUIRE(m.corner_uvs.size() == expected.size());
         for (std::size_t i = 0; i < expected.size(); ++i) CHECK(m.corner_uvs[i] == Approx(expected[i]));
     }
+    SECTION("OBJ whose lines a lone carriage return separates is one line, as the checks read it") {
+        const std::string p = dir + "/cr.obj";
+        cpc_test::write_text(p, "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r");
+        CHECK(code_of([&] { cpc::load_mesh_file(p); }) == CPC_ERROR_EMPTY_MESH);
+        cpc_test::write_text(p, "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n");  // CR LF ends lines
+        CHECK(cpc::load_mesh_file(p).report.triangles == 1);
+    }
+    SECTION("OBJ with a face of 300 corners") {
+        const std::string p = dir + "/disk.obj";
+        std::string text, face = "f";
+        for (int i = 0; i < 300; ++i) {
+            const double a = 2 * M_PI * i / 300;
+            text += "v " + std::to_string(std::cos(a)) + " " + std::to_string(std::sin(a)) + " 0\n";
+            face += " " + std::to_string(i + 1);
+        }
+        cpc_test::write_text(p, text + face + "\n");
+        const MeshData m = cpc::load_mesh_file(p);
+        CHECK(m.report.vertices == 300);
+        CHECK(m.report.triangles == 298);
+        CHECK(m.report.isolated_vertices == 0);
+        CHECK(m.report.area == Approx(M_PI).epsilon(1e-3));
+    }
     SECTION("OFF") {
         const std::string p = dir + "/tet.off";
         cpc_test::write_text(p, "OFF\n4 4 6\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");

@@ -270,11 +270,14 @@ void check_obj_values(Words& words, int count, const char* what, long long verte
 // OpenMesh's OBJ reader asserts (aborting the process) on a face line without usable vertex
 // references, indexes its lists with what the file says, and drops a v, vt or vn line whose
 // numbers its stream cannot read (shifting every later index): each line is checked here.
-void check_obj_file(const std::string& path) {
+ObjLayout check_obj_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     std::string line, keyword, ref;
     long long defined[3] = {0, 0, 0}, number = 0;  // vertices, texture coordinates, normals
+    ObjLayout layout;
     while (std::getline(in, line)) {
+        const std::size_t cr = line.find('\r');
+        layout.inner_carriage_return |= cr != std::string::npos && cr + 1 < line.size();
         if (++number == 1) line.erase(0, byte_order_mark(line));
         // Keywords as OpenMesh reads them: the first whitespace-separated token of the line.
         Words words(line);
@@ -293,8 +296,10 @@ void check_obj_file(const std::string& path) {
             }
             if (corners < 3)
                 fail(CPC_ERROR_FILE_FORMAT, "line " + std::to_string(number) + ": a face needs three corners: " + path);
+            layout.most_corners = std::max(layout.most_corners, std::size_t(corners));
         }
     }
+    return layout;
 }
 
 // OpenMesh takes an STL as binary when its size is that of its declared triangle count; in an

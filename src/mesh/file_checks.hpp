@@ -35,7 +35,13 @@ std::string printable(const std::string& line);
 
 // Whether the OFF holds comment lines (which OpenMesh's reader cannot read).
 bool check_off_file(const std::string& path, std::uintmax_t bytes);
-void check_obj_file(const std::string& path);
+// What an OBJ holds beyond its checked lines: the most corners of a face, and whether a
+// carriage return stands inside a line (not before its line feed).
+struct ObjLayout {
+    std::size_t most_corners = 0;
+    bool inner_carriage_return = false;
+};
+ObjLayout check_obj_file(const std::string& path);
 // The number of facets (triangles) the STL holds.
 uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes);
 

@@ -252,7 +252,8 @@ MeshData mesh_from_soup(SoupImporter& soup, const std::string& path, uint64_t fa
                            any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
 }
 
-// OFF and STL through OpenMesh's readers, after the checks that keep them reading right.
+// OFF, STL (and the OBJ files tinyobjloader would read otherwise) through OpenMesh's readers,
+// after the checks that keep them reading right (an OBJ's are its caller's).
 MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
     const bool off_comments = ext == ".off" && check_off_file(path, bytes);
     const uint64_t facets = ext == ".stl" || ext == ".stla" || ext == ".stlb" ? check_stl_file(path, bytes) : 0;
@@ -276,8 +277,11 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
 // the soup as OpenMesh's OBJ reader gave them, so the mesh is the same: single-precision
 // points, a corner's repeats of an earlier corner of its face dropped (fewer than three
 // left: no face), each vertex's uv the last one a face gave it, the face's corner uvs.
-MeshData read_obj_file(const std::string& path) {
-    check_obj_file(path);
+MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
+    // tinyobjloader counts a face's corners in a byte, and ends a line at a lone carriage return
+    // (where the checks and OpenMesh read on): such files go to OpenMesh's reader.
+    const ObjLayout layout = check_obj_file(path);
+    if (layout.most_corners > 255 || layout.inner_carriage_return) return read_through_openmesh(path, ".obj", bytes);
     std::ifstream in(path, std::ios::binary);
     char head[3] = {};
     if (!(in.read(head, 3) && std::string(head, 3) == "\xEF\xBB\xBF")) {  // a UTF-8 byte order mark is skipped
@@ -356,7 +360,7 @@ MeshData load_mesh_file(const std::string& path) {
     if (ec) fail(CPC_ERROR_FILE_READ, "cannot read the size of " + path);
     if (bytes == 0) fail(CPC_ERROR_FILE_FORMAT, "mesh file is empty: " + path);
     MeshData mesh = ext == ".ply"   ? read_ply_file(path, bytes)
-                    : ext == ".obj" ? read_obj_file(path)
+                    : ext == ".obj" ? read_obj_file(path, bytes)
                                     : read_through_openmesh(path, ext, bytes);
     // Scales resolve against the extent and edge lengths are single precision: a mesh of one
     // point, or one wider than float's range, would give zero or infinite scales without a word.
