@@ -78,7 +78,8 @@ bool virtual_source(const FlatTriangle& t, const float d[3], double tolerance, d
 
 }  // namespace
 
-BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q) {
+BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const std::vector<double>& vertex_log_q,
+                              int threads) {
     if (vertex_log_q.size() != mesh.vertex_count())
         fail(CPC_ERROR_INVALID_PARAMETER, "the field does not belong to the atlas's mesh");
     BakedImage image;
@@ -86,14 +87,21 @@ BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const s
     image.height = map.height;
     image.log_q.assign(map.owner.size(), 0.0f);
     image.state.assign(map.owner.size(), kBackground);
-    for (std::size_t i = 0; i < map.owner.size(); ++i) {
-        if (map.owner[i] < 0) continue;
-        const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
-        const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
-        image.log_q[i] = float((1 - b1 - b2) * vertex_log_q[t[0]] + b1 * vertex_log_q[t[1]] + b2 * vertex_log_q[t[2]]);
-        image.state[i] = kCovered;
-        ++image.covered;
-    }
+    constexpr std::size_t kChunk = 1 << 16;
+    const std::size_t texels = map.owner.size();
+    run_chunks((texels + kChunk - 1) / kChunk, resolve_threads(threads), ProgressFn(), [&]() {
+        return [&](std::size_t c) {
+            for (std::size_t i = c * kChunk; i < std::min(texels, (c + 1) * kChunk); ++i) {
+                if (map.owner[i] < 0) continue;
+                const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
+                const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
+                image.log_q[i] =
+                    float((1 - b1 - b2) * vertex_log_q[t[0]] + b1 * vertex_log_q[t[1]] + b2 * vertex_log_q[t[2]]);
+                image.state[i] = kCovered;
+            }
+        };
+    });
+    image.covered = map.covered;
     return image;
 }
 
@@ -257,29 +265,35 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
 
 namespace {
 
-// The background texels with a covered one among their eight neighbours, in texel order: by
-// rows, each texel's column of three or'ed, then three columns side by side, without a branch
-// per neighbour (visiting every covered texel's neighbours was most of the dilation).
-void first_ring(const BakedImage& image, std::vector<uint8_t>& queued, std::vector<std::size_t>& ring) {
-    const int w = image.width, h = image.height;
-    std::vector<uint8_t> column(std::size_t(w) + 2, 0);  // padded by one on each side
-    for (int y = 0; y < h; ++y) {
-        const uint8_t* rows[3];
-        for (int k = 0; k < 3; ++k) {
-            const int r = std::clamp(y + k - 1, 0, h - 1);
-            rows[k] = image.state.data() + std::size_t(r) * std::size_t(w);
-        }
-        for (int x = 0; x < w; ++x)
-            column[std::size_t(x) + 1] = uint8_t((rows[0][x] == kCovered) | (rows[1][x] == kCovered) |
-                                                 (rows[2][x] == kCovered));
-        for (int x = 0; x < w; ++x) {
-            const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
-            if (rows[1][x] != kBackground || !(column[std::size_t(x)] | column[std::size_t(x) + 1] | column[std::size_t(x) + 2]))
-                continue;
-            queued[i] = 1;
-            ring.push_back(i);
-        }
-    }
+// Each texel's ring: its distance in steps to the nearest covered texel, a step to any of the
+// eight neighbours (the chessboard distance), capped at `cap`.  Two raster passes of the 3 x 3
+// mask (Rosenfeld and Pfaltz's chamfer, exact for this distance): ring k is what a
+// breadth-first dilation from the covered texels reaches in its k-th step.
+std::vector<uint16_t> rings(const BakedImage& image, uint16_t cap) {
+    const std::size_t w = std::size_t(image.width), h = std::size_t(image.height), padded = w + 2;
+    // Rows padded by a texel of `cap` on each side, and a padding row above and below: no
+    // bounds tests in the passes.  Each pass takes a row's three neighbours across (a plain
+    // loop) then runs along it; values never exceed cap, so cap + 1 fits.
+    std::vector<uint16_t> d((h + 2) * padded, cap);
+    for (std::size_t y = 0; y < h; ++y)
+        for (std::size_t x = 0; x < w; ++x)
+            if (image.state[y * w + x] == kCovered) d[(y + 1) * padded + x + 1] = 0;
+    const auto pass = [&](std::size_t y, std::size_t across, bool forward) {
+        uint16_t* row = &d[y * padded];
+        const uint16_t* other = &d[across * padded];
+        for (std::size_t x = 1; x <= w; ++x)
+            row[x] = std::min<uint16_t>({row[x], uint16_t(other[x - 1] + 1), uint16_t(other[x] + 1),
+                                         uint16_t(other[x + 1] + 1)});
+        if (forward)
+            for (std::size_t x = 1; x <= w; ++x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x - 1] + 1));
+        else
+            for (std::size_t x = w; x >= 1; --x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x + 1] + 1));
+    };
+    for (std::size_t y = 1; y <= h; ++y) pass(y, y - 1, true);
+    for (std::size_t y = h; y >= 1; --y) pass(y, y + 1, false);
+    std::vector<uint16_t> out(w * h);
+    for (std::size_t y = 0; y < h; ++y) std::copy_n(&d[(y + 1) * padded + 1], w, &out[y * w]);
+    return out;
 }
 
 }  // namespace
@@ -292,23 +306,32 @@ void dilate(BakedImage& image, int gutter, int threads) {
         if (image.state[i] == kCovered) sum += image.log_q[i];
     image.background_log_q = image.covered ? sum / double(image.covered) : 0.0;
 
-    // Each ring's texels in chunks on all threads: a texel's value reads the rings before
-    // only, and the next ring is the set of texels claimed (once each, whichever chunk came
-    // first) around this one, sorted: the same image on any thread count.
-    std::vector<uint8_t> queued(image.state.size(), 0);
-    std::vector<std::size_t> ring;
-    first_ring(image, queued, ring);
+    // The gutter's rings, each in texel order; ring k's texels take the mean of their
+    // neighbours of the rings before (covered texels ring 0), in chunks on all threads: the
+    // same image on any thread count.
+    const int passes = std::clamp(gutter, 0, 65533);  // ring values to passes + 1, and one more in rings()
+    const std::vector<uint16_t> ring_of = passes ? rings(image, uint16_t(passes + 1)) : std::vector<uint16_t>();
+    // Ring k (1 to passes) at ordered[start[k] - start[1], start[k + 1] - start[1]).
+    std::vector<std::size_t> start(std::size_t(passes) + 3, 0), ordered;
+    for (uint16_t r : ring_of) ++start[std::size_t(r) + 1];
+    for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    if (passes) {
+        ordered.resize(start[std::size_t(passes) + 1] - start[1]);
+        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t i = 0; i < ring_of.size(); ++i)
+            if (ring_of[i] >= 1 && ring_of[i] <= passes) ordered[fill[ring_of[i]]++ - start[1]] = i;
+    }
     constexpr std::size_t kChunk = 4096;
     std::vector<float> values;
-    std::vector<std::vector<std::size_t>> claimed;
     const int workers = resolve_threads(threads);
-    for (int pass = 0; pass < gutter && !ring.empty(); ++pass) {
-        std::sort(ring.begin(), ring.end());  // texel order, whatever order they were found in
-        const std::size_t chunks = (ring.size() + kChunk - 1) / kChunk;
-        values.assign(ring.size(), 0.0f);
-        run_chunks(chunks, workers, ProgressFn(), [&]() {
+    for (int pass = 1; pass <= passes; ++pass) {
+        const std::size_t* ring = ordered.data() + (start[std::size_t(pass)] - start[1]);
+        const std::size_t size = start[std::size_t(pass) + 1] - start[std::size_t(pass)];
+        if (size == 0) break;
+        values.assign(size, 0.0f);
+        run_chunks((size + kChunk - 1) / kChunk, workers, ProgressFn(), [&]() {
             return [&](std::size_t c) {
-                for (std::size_t r = c * kChunk; r < std::min(ring.size(), (c + 1) * kChunk); ++r) {
+                for (std::size_t r = c * kChunk; r < std::min(size, (c + 1) * kChunk); ++r) {
                     const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
                     double s = 0;
                     int count = 0;
@@ -326,30 +349,11 @@ void dilate(BakedImage& image, int gutter, int threads) {
                 }
             };
         });
-        for (std::size_t r = 0; r < ring.size(); ++r) {
+        for (std::size_t r = 0; r < size; ++r) {
             image.log_q[ring[r]] = values[r];
             image.state[ring[r]] = kGutter;
         }
-        image.gutter += ring.size();
-        claimed.assign(chunks, {});
-        run_chunks(chunks, workers, ProgressFn(), [&]() {
-            return [&](std::size_t c) {
-                for (std::size_t r = c * kChunk; r < std::min(ring.size(), (c + 1) * kChunk); ++r) {
-                    const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const int nx = x + dx, ny = y + dy;
-                            if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-                            const std::size_t j = index(nx, ny);
-                            if (image.state[j] == kBackground && __atomic_load_n(&queued[j], __ATOMIC_RELAXED) == 0 &&
-                                __atomic_exchange_n(&queued[j], uint8_t(1), __ATOMIC_RELAXED) == 0)
-                                claimed[c].push_back(j);
-                        }
-                }
-            };
-        });
-        ring.clear();
-        for (const std::vector<std::size_t>& part : claimed) ring.insert(ring.end(), part.begin(), part.end());
+        image.gutter += size;
     }
     for (std::size_t i = 0; i < image.state.size(); ++i)
         if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);
