@@ -89,6 +89,7 @@ target_compile_definitions(cpc_util INTERFACE CL_TARGET_OPENCL_VERSION=120)
 
 cpc_module(mesh DEPENDS cpc_util LIBRARIES OpenMeshCore PkgConfig::XXHASH SOURCES
   src/mesh/mesh_data.cpp
+  src/mesh/curve.cpp
   src/mesh/corner_angles.cpp
   src/mesh/differential.cpp
   src/mesh/generators.cpp

@@ -15,6 +15,7 @@
 
 #include "engine/engine.hpp"
 #include "mesh/blocks.hpp"
+#include "mesh/curve.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
 #include "opencl/device_mesh.hpp"
@@ -48,25 +49,28 @@ cpc::Cascade cascade_for(const cpc::MeshData& m, cpc::LawKind law, cpc::PatternK
 }
 
 // Fans side by side: hubs of 8, 9 and 24 neighbours (more than a row of the dense kernel's
-// adjacency holds), each in rings of slightly jittered vertices.
-cpc::MeshData fans() {
+// adjacency holds), each in rings of slightly jittered vertices; `copies` such rows of three,
+// 17 a line.
+cpc::MeshData fans(uint32_t copies = 1) {
     std::vector<double> p;
     std::vector<uint32_t> t;
     const uint32_t segments[] = {8, 9, 24}, rings = 6;
-    for (int f = 0; f < 3; ++f) {
-        const uint32_t s = segments[f], hub = uint32_t(p.size() / 3);
-        p.insert(p.end(), {15.0 * f, 0, 0});
-        for (uint32_t i = 1; i <= rings; ++i)
-            for (uint32_t j = 0; j < s; ++j) {
-                const double a = 6.283185307179586 * (j + 0.13 * (i % 3)) / s, rad = i * (1 + 0.05 * ((i * j) % 3));
-                p.insert(p.end(), {15.0 * f + rad * std::cos(a), rad * std::sin(a), 0.1 * ((i + j) % 2)});
-            }
-        auto at = [&](uint32_t i, uint32_t j) { return hub + 1 + (i - 1) * s + j % s; };
-        for (uint32_t j = 0; j < s; ++j) t.insert(t.end(), {hub, at(1, j), at(1, j + 1)});
-        for (uint32_t i = 1; i < rings; ++i)
-            for (uint32_t j = 0; j < s; ++j)
-                t.insert(t.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
-    }
+    for (uint32_t copy = 0; copy < copies; ++copy)
+        for (int f = 0; f < 3; ++f) {
+            const uint32_t s = segments[f], hub = uint32_t(p.size() / 3);
+            const double x0 = 15.0 * f + 45.0 * (copy % 17), y0 = 15.0 * (copy / 17);
+            p.insert(p.end(), {x0, y0, 0});
+            for (uint32_t i = 1; i <= rings; ++i)
+                for (uint32_t j = 0; j < s; ++j) {
+                    const double a = 6.283185307179586 * (j + 0.13 * (i % 3)) / s, rad = i * (1 + 0.05 * ((i * j) % 3));
+                    p.insert(p.end(), {x0 + rad * std::cos(a), y0 + rad * std::sin(a), 0.1 * ((i + j) % 2)});
+                }
+            auto at = [&](uint32_t i, uint32_t j) { return hub + 1 + (i - 1) * s + j % s; };
+            for (uint32_t j = 0; j < s; ++j) t.insert(t.end(), {hub, at(1, j), at(1, j + 1)});
+            for (uint32_t i = 1; i < rings; ++i)
+                for (uint32_t j = 0; j < s; ++j)
+                    t.insert(t.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+        }
     return cpc::build_mesh_data(p, t, {});
 }
 
@@ -237,7 +241,8 @@ TEST_CASE("where buffers live in host memory the mesh's arrays are the device's,
         CHECK(host_ptr(in_place.positions) == mesh.positions.data());
         CHECK(host_ptr(in_place.corner_pairs) == mesh.corner_pairs.data());
         // Fronts still go along the curve: every vertex once, consecutive ones close together.
-        std::vector<uint32_t> sorted = in_place.vertex_order;
+        const std::vector<uint32_t>& along = in_place.curve->vertices;
+        std::vector<uint32_t> sorted = along;
         std::sort(sorted.begin(), sorted.end());
         std::vector<uint32_t> all(n);
         std::iota(all.begin(), all.end(), 0u);
@@ -253,9 +258,9 @@ TEST_CASE("where buffers live in host memory the mesh's arrays are the device's,
         };
         std::vector<uint32_t> shuffled = all;
         std::shuffle(shuffled.begin(), shuffled.end(), std::mt19937(7));
-        INFO("mean step along the curve " << mean_step(in_place.vertex_order) << ", in input order " << mean_step(all)
-                                          << ", shuffled " << mean_step(shuffled));
-        CHECK(mean_step(in_place.vertex_order) < 0.25 * mean_step(shuffled));
+        INFO("mean step along the curve " << mean_step(along) << ", in input order " << mean_step(all) << ", shuffled "
+                                          << mean_step(shuffled));
+        CHECK(mean_step(along) < 0.25 * mean_step(shuffled));
         // Along the curve, and where buffers do not live in host memory (a GPU), everything is a copy.
         const cpc::ocl::DeviceMesh morton = upload(mesh, cpc::ocl::Storage::Morton);
         CHECK(!morton.in_place);
@@ -267,6 +272,93 @@ TEST_CASE("where buffers live in host memory the mesh's arrays are the device's,
         CHECK(host_ptr(on_device.areas) == nullptr);
     }
     clReleaseCommandQueue(queue);
+}
+
+TEST_CASE("the mesh keeps its curve: made once, shared by its copies and every upload, and in Morton order", "[opencl]") {
+    REQUIRE_DEVICE();
+    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 7);  // enough vertices to sort on several threads
+    const size_t n = mesh.vertex_count(), t = mesh.triangles.size() / 3;
+    const std::shared_ptr<const cpc::VertexCurve> curve = cpc::vertex_curve(mesh);
+    CHECK(cpc::vertex_curve(mesh) == curve);
+    const cpc::MeshData copy = mesh;
+    CHECK(cpc::vertex_curve(copy) == curve);
+    CHECK(cpc::triangle_curve(copy) == cpc::triangle_curve(mesh));
+    // The vertices by the Morton code of their cell, input order within a cell; place inverts it.
+    const cpc::MeshReport& r = mesh.report;
+    const double scale = 1.0 / std::max({r.bbox_max[0] - r.bbox_min[0], r.bbox_max[1] - r.bbox_min[1],
+                                         r.bbox_max[2] - r.bbox_min[2]});
+    auto code = [&](uint32_t v) {
+        uint64_t c = 0;
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t q = uint32_t(std::clamp((mesh.positions[3 * v + k] - r.bbox_min[k]) * scale, 0.0, 1.0) * 1023.0);
+            for (int b = 0; b < 10; ++b) c |= uint64_t((q >> b) & 1u) << (3 * b + k);
+        }
+        return c;
+    };
+    REQUIRE(curve->vertices.size() == n);
+    size_t out_of_order = 0, misplaced = 0;
+    for (size_t k = 0; k < n; ++k) {
+        misplaced += curve->place[curve->vertices[k]] != k;
+        if (k == 0) continue;
+        const uint32_t a = curve->vertices[k - 1], b = curve->vertices[k];
+        out_of_order += code(a) > code(b) || (code(a) == code(b) && a > b);
+    }
+    CHECK(misplaced == 0);
+    CHECK(out_of_order == 0);
+    // The triangles by their first corner's place, input order among equals.
+    const std::vector<uint32_t>& triangles = *cpc::triangle_curve(mesh);
+    REQUIRE(triangles.size() == t);
+    out_of_order = 0;
+    for (size_t k = 1; k < t; ++k) {
+        const uint32_t pa = curve->place[mesh.triangles[3 * size_t(triangles[k - 1])]];
+        const uint32_t pb = curve->place[mesh.triangles[3 * size_t(triangles[k])]];
+        out_of_order += pa > pb || (pa == pb && triangles[k - 1] > triangles[k]);
+    }
+    CHECK(out_of_order == 0);
+    // Uploads in either storage, in any context, take the mesh's curve: none is sorted again.
+    BuildContext b;
+    cl_int status = CL_SUCCESS;
+    cl_command_queue queue = clCreateCommandQueue(b.context, b.device.device, 0, &status);
+    REQUIRE(status == CL_SUCCESS);
+    {
+        const cpc::ocl::Memory memory{b.context, queue, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, false};
+        for (const cpc::ocl::Storage storage : {cpc::ocl::Storage::InputOrder, cpc::ocl::Storage::Morton}) {
+            const cpc::ocl::DeviceMesh dm = cpc::ocl::upload_mesh(memory, copy, 16, storage);
+            cpc::ocl::upload_triangles(memory, copy, dm);
+            CHECK(dm.curve == curve);
+            CHECK(dm.triangle_order.of == cpc::triangle_curve(mesh));
+            void* host = nullptr;  // the curve's own memory, where the device reads host memory
+            REQUIRE(clGetMemObjectInfo(dm.triangle_order_buffer.get(), CL_MEM_HOST_PTR, sizeof host, &host, nullptr) ==
+                    CL_SUCCESS);
+            CHECK(host == triangles.data());
+        }
+    }
+    clReleaseCommandQueue(queue);
+}
+
+TEST_CASE("OpenCL gives the reference texture on meshes whose curve and rows are built on several threads", "[opencl]") {
+    REQUIRE_DEVICE();
+    const auto reference = cpc::make_reference_engine(2);
+    const auto engine = cpc::make_opencl_engine(-1);
+    // Over 65,536 vertices: shares of the curve's sort and of the rows, long rows in each.
+    const cpc::MeshData hubs = fans(280);
+    const cpc::MeshData sphere = cpc::make_icosphere(1.0, 7);
+    REQUIRE(hubs.vertex_count() > 65536);
+    int run = 0;
+    for (const cpc::MeshData* m : {&hubs, &sphere})
+        for (int metric : {0, 1})
+            for (int surface = 0; surface < 2; ++surface, ++run) {
+                cpc::Cascade c = cascade_for(*m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 900 + run);
+                c.L = 4 * c.l;
+                c.metric = metric;
+                c.surface_centres = surface == 1;
+                INFO("mesh of " << m->vertex_count() << " vertices, metric " << metric << ", surface centres " << surface);
+                const cpc::FieldData want = reference->synthesise(*m, c, nullptr);
+                const cpc::FieldData got = engine->synthesise(*m, c, nullptr);
+                CHECK(got.vertex_updates == want.vertex_updates);
+                CHECK(got.sums == want.sums);
+                CHECK(got.log_q == want.log_q);
+            }
 }
 
 TEST_CASE("OpenCL is deterministic across runs, work-group sizes, launch splits, bucket widths and table overflows", "[opencl]") {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "mesh/corner_angles.hpp"
+#include "mesh/curve.hpp"
 #include "util/error.hpp"
 #include "util/union_find.hpp"
 
@@ -258,6 +259,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     static std::atomic<uint64_t> next_id{1};
     MeshData m;
     m.id = next_id++;
+    m.cache = new_mesh_cache();
     m.positions = std::move(positions);
     m.triangles = std::move(triangles);
     m.uvs = std::move(uvs);

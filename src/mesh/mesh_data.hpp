@@ -44,6 +44,8 @@ struct BlockOrigin {
     std::vector<uint8_t> frontier;          // 1 for corners kept only to close halo triangles
 };
 
+struct MeshCache;  // what is derived from the mesh once, on first need (mesh/curve.hpp)
+
 struct MeshData {
     std::vector<double> positions;      // xyz of vertex v at [3v, 3v+3)
     std::vector<uint32_t> triangles;    // vertex indices of triangle t at [3t, 3t+3)
@@ -63,6 +65,7 @@ struct MeshData {
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
     std::shared_ptr<const BlockOrigin> block;  // null unless this is a block of a larger mesh
     std::string source_path;            // the file it was loaded from, absolute, or empty: never written over
+    std::shared_ptr<MeshCache> cache;   // shared by copies (same id); null: derived data made each time
 
     std::size_t vertex_count() const { return positions.size() / 3; }
     // The keys the randomness is drawn by: indices in the whole mesh.

@@ -9,87 +9,37 @@
 #include <utility>
 
 #include "util/kernel_code.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc::ocl {
 namespace {
-
-// 3 x 10-bit Morton code of a point in the unit cube: cells of 1/1024 of the box's side
-// (about a mean edge on a 655k sphere), fine enough for consecutive fronts to share memory.
-uint32_t morton(double x, double y, double z) {
-    auto spread = [](uint32_t v) {  // bit i to bit 3i
-        v = (v | v << 16) & 0x030000ffu;
-        v = (v | v << 8) & 0x0300f00fu;
-        v = (v | v << 4) & 0x030c30c3u;
-        v = (v | v << 2) & 0x09249249u;
-        return v;
-    };
-    auto q = [](double t) { return uint32_t(std::clamp(t, 0.0, 1.0) * 1023.0); };
-    return spread(q(x)) | spread(q(y)) << 1 | spread(q(z)) << 2;
-}
-
-// A vector of n T on huge pages: the upload's temporaries otherwise fault in a small page each
-// 4 KiB (a third of the upload's time at 655k).
-template <class T>
-std::vector<T> huge_vector(size_t n) {
-    std::vector<T> v;
-    reserve_huge(v, n);
-    v.resize(n);
-    return v;
-}
-
-// The vertices along a Morton curve (positions from `low`, scaled by 1 / extent), equal codes in
-// input order: a stable radix sort of the codes, ten bits a pass (at 655k some 0.01 s of CPU
-// where sorting 63-bit codes took 0.05 s).
-std::vector<uint32_t> morton_order(const double* positions, uint32_t n, const double* low, double extent) {
-    std::vector<uint32_t> code = huge_vector<uint32_t>(n), order = huge_vector<uint32_t>(n);
-    std::vector<uint32_t> code_out = huge_vector<uint32_t>(n), order_out = huge_vector<uint32_t>(n);
-    for (uint32_t v = 0; v < n; ++v) {
-        const double* p = positions + 3 * size_t(v);
-        code[v] = morton((p[0] - low[0]) / extent, (p[1] - low[1]) / extent, (p[2] - low[2]) / extent);
-        order[v] = v;
-    }
-    for (int shift = 0; shift < 30; shift += 10) {
-        uint32_t start[1025] = {};
-        for (uint32_t v = 0; v < n; ++v) ++start[((code[v] >> shift) & 1023u) + 1];
-        for (int d = 1; d <= 1024; ++d) start[d] += start[d - 1];
-        for (uint32_t v = 0; v < n; ++v) {
-            const uint32_t at = start[(code[v] >> shift) & 1023u]++;
-            code_out[at] = code[v];
-            order_out[at] = order[v];
-        }
-        code.swap(code_out);
-        order.swap(order_out);
-    }
-    return order;
-}
 
 // The mesh's adjacency, renumbered, as the dense kernel's rows of kRow (neighbour, length
 // bits) edges (CPC_ROW in fronts.cl): padded with infinite lengths; a longer row keeps kRow - 1
 // edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
 constexpr uint32_t kRow = 8;
 
-// Words the rows take (two per edge slot): the same in any vertex order.
-size_t dense_rows_words(const uint32_t* offsets, size_t n) {
+// Edge slots past the rows (a long row's count and rest) of internal vertices [begin, end).
+size_t overflow_slots(const MeshData& mesh, const DeviceMesh& dm, size_t begin, size_t end) {
     size_t extra = 0;
-    for (size_t v = 0; v < n; ++v) {
-        const uint32_t degree = offsets[v + 1] - offsets[v];
+    for (size_t v = begin; v < end; ++v) {
+        const uint32_t u = dm.input_vertex(uint32_t(v));
+        const uint32_t degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
         if (degree > kRow) extra += 1 + degree - (kRow - 1);
     }
-    if (n * kRow + extra > std::numeric_limits<uint32_t>::max())
-        fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
-    return 2 * (n * kRow + extra);
+    return extra;
 }
 
-// Writes the rows (dense_rows_words words) of the internal vertices to `rows`, straight from
-// the mesh's own CSR (input order; internal(u) renumbers).
+// Writes the rows of internal vertices [begin, end) to `rows` (two words an edge slot), their
+// long rows' rest from edge slot `rest` on, straight from the mesh's own CSR (input order;
+// internal(u) renumbers).
 template <class Internal>
-void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& internal, uint32_t* rows) {
-    const size_t n = dm.n;
+void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& internal, uint32_t* rows, size_t begin,
+                size_t end, size_t rest) {
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
     std::memcpy(&nan_bits, &nan, sizeof nan);
-    size_t rest = n * kRow;  // where the next long row's rest goes, in edges
     auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
         rows[2 * slot] = to;
         rows[2 * slot + 1] = length_bits;
@@ -99,28 +49,44 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& inte
         std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
         put(slot, internal(mesh.neighbours[e]), bits);
     };
-    for (size_t v = 0; v < n; ++v) {
+    for (size_t v = begin; v < end; ++v) {
         const uint32_t u = dm.input_vertex(uint32_t(v));
-        const uint32_t begin = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - begin;
+        const uint32_t first = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - first;
         const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
-        for (uint32_t k = 0; k < kRow; ++k) {
-            if (k < in_row) edge(v * kRow + k, begin + k);
-            else put(v * kRow + k, uint32_t(v), inf_bits);
-        }
+        for (uint32_t k = 0; k < in_row; ++k) edge(v * kRow + k, first + k);
+        for (uint32_t k = in_row; k < kRow; ++k) put(v * kRow + k, uint32_t(v), inf_bits);
         if (degree > kRow) {
             put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
             put(rest, degree - in_row, 0);
-            for (uint32_t k = in_row; k < degree; ++k) edge(++rest, begin + k);
+            for (uint32_t k = in_row; k < degree; ++k) edge(++rest, first + k);
             ++rest;
         }
     }
 }
 
-// input vertex -> internal vertex
-std::vector<uint32_t> internal_index(const DeviceMesh& dm) {
-    std::vector<uint32_t> internal = huge_vector<uint32_t>(dm.n);
-    for (uint32_t v = 0; v < dm.n; ++v) internal[dm.input_vertex(v)] = v;
-    return internal;
+// The rows (CPC_ROW in fronts.cl) on the team, each member its share of the vertices: first
+// where each share's long rows go on, then the rows.
+template <class Internal>
+Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm, const Internal& internal) {
+    const size_t n = dm.n;
+    Team team(threads_for(n));
+    const int members = team.size();
+    std::vector<size_t> rest(size_t(members) + 1, 0);
+    team.run([&](int m) {
+        const std::pair<size_t, size_t> mine = member_share(n, m, members);
+        rest[size_t(m) + 1] = overflow_slots(mesh, dm, mine.first, mine.second);
+    });
+    rest[0] = n * kRow;
+    for (int m = 0; m < members; ++m) rest[size_t(m) + 1] += rest[size_t(m)];
+    if (rest.back() > std::numeric_limits<uint32_t>::max())
+        fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
+    Filling<uint32_t> rows(memory, 2 * rest.back());
+    uint32_t* out = rows.data();
+    team.run([&](int m) {
+        const std::pair<size_t, size_t> mine = member_share(n, m, members);
+        dense_rows(mesh, dm, internal, out, mine.first, mine.second, rest[size_t(m)]);
+    });
+    return rows.done();
 }
 
 // A read-only buffer holding `v` (at least one element's room), part `part` of dm: `v` itself
@@ -138,50 +104,68 @@ Buffer mesh_array(const Memory& memory, const DeviceMesh& dm, unsigned part, con
     return copy.done();
 }
 
-// A buffer of `values`, copied.
-Buffer copied(const Memory& memory, const std::vector<uint32_t>& values) {
+// A read-only buffer of `values`, an array of the curve dm keeps: the array itself where the
+// device reads host memory (nothing written; it lives as long as dm), else a copy.
+Buffer curve_array(const Memory& memory, const DeviceMesh& dm, const std::vector<uint32_t>& values) {
+    if (dm.host_reads && !values.empty())
+        return memory.buffer(CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, sizeof(uint32_t) * values.size(),
+                             const_cast<uint32_t*>(values.data()));
     Filling<uint32_t> copy(memory, values.size());
     std::copy(values.begin(), values.end(), copy.data());
     return copy.done();
 }
 
-// The buffer of the keys of `count` items (key(i) for item i): 0, 1, 2, ... unless the mesh is a block.
+// Another handle on b's buffer.
+Buffer shared(const Buffer& b) {
+    check(clRetainMemObject(b.get()), "clRetainMemObject");
+    return Buffer(b.get());
+}
+
+// The buffer of the keys of `count` items (key(i) for item i).
 template <class Key>
-Buffer item_keys(const Memory& memory, const MeshData& mesh, size_t count, const Key& key) {
+Buffer item_keys(const Memory& memory, size_t count, const Key& key) {
     Filling<uint32_t> keys(memory, count);
-    if (mesh.block) {
-        for (size_t i = 0; i < count; ++i) keys[i] = key(uint32_t(i));
-    } else {
-        std::iota(keys.data(), keys.data() + count, 0u);
-    }
+    for (size_t i = 0; i < count; ++i) keys[i] = key(uint32_t(i));
     return keys.done();
 }
 
-// Input order: the per-vertex buffers, the mesh's own arrays where they can be used in place.
-void vertices_in_input_order(const Memory& memory, const MeshData& mesh, DeviceMesh& dm) {
-    dm.areas = mesh_array(memory, dm, kAreas, mesh.vertex_areas);  // 0 at unused vertices: no triangle adds to them
-    dm.vertex_keys = item_keys(memory, mesh, dm.n, [&](uint32_t v) { return mesh.vertex_key(v); });
-    Filling<uint32_t> identity(memory, dm.n);  // merge_sums' input_index
-    std::iota(identity.data(), identity.data() + dm.n, 0u);
-    dm.input_index_buffer = identity.done();
-    dm.vertex_order_buffer = copied(memory, dm.vertex_order);
+// 0, 1, ..., count - 1.
+Buffer identity(const Memory& memory, size_t count) {
+    Filling<uint32_t> ids(memory, count);
+    std::iota(ids.data(), ids.data() + count, 0u);
+    return ids.done();
 }
 
-// Morton order: each vertex's values gathered along the curve, in one pass (the positions when
-// a synthesis reads them: upload_positions).
+// Input order: the per-vertex buffers, the mesh's own arrays where they can be used in place.
+// Unless the mesh is a block an item's key is its index: one identity serves as merge_sums'
+// input_index and as the vertices' and the triangles' keys.
+void vertices_in_input_order(const Memory& memory, const MeshData& mesh, DeviceMesh& dm) {
+    dm.areas = mesh_array(memory, dm, kAreas, mesh.vertex_areas);  // 0 at unused vertices: no triangle adds to them
+    dm.input_index_buffer = identity(memory, mesh.block ? dm.n : std::max(dm.n, dm.t));
+    dm.vertex_keys = mesh.block ? item_keys(memory, dm.n, [&](uint32_t v) { return mesh.vertex_key(v); })
+                                : shared(dm.input_index_buffer);
+    dm.vertex_order_buffer = curve_array(memory, dm, dm.curve->vertices);
+}
+
+// Morton order: the areas gathered along the curve (the positions when a synthesis reads them:
+// upload_positions); the curve is the input index, and unless the mesh is a block the keys.
 void vertices_along_curve(const Memory& memory, const MeshData& mesh, DeviceMesh& dm) {
     const uint32_t n = dm.n;
+    const std::vector<uint32_t>& input = dm.curve->vertices;
     Filling<double> areas(memory, n);
-    Filling<uint32_t> input_index(memory, n), vertex_keys(memory, n);
-    for (uint32_t v = 0; v < n; ++v) {
-        const uint32_t u = dm.input_index[v];
-        areas[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-        input_index[v] = u;
-        vertex_keys[v] = mesh.vertex_key(u);
-    }
+    double* out = areas.data();
+    Team team(threads_for(n));
+    team.run([&](int m) {
+        const std::pair<size_t, size_t> mine = member_share(n, m, team.size());
+        for (size_t v = mine.first; v < mine.second; ++v) {
+            const uint32_t u = input[v];
+            out[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
+        }
+    });
     dm.areas = areas.done();
-    dm.input_index_buffer = input_index.done();
-    dm.vertex_keys = vertex_keys.done();
+    dm.input_index_buffer = curve_array(memory, dm, input);
+    dm.vertex_keys = mesh.block ? item_keys(memory, n, [&](uint32_t v) { return mesh.vertex_key(input[v]); })
+                                : shared(dm.input_index_buffer);
 }
 
 // A per-vertex CSR of the mesh (`offsets`, input order) renumbered: writes its offsets in the
@@ -200,32 +184,41 @@ void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, u
     }
 }
 
+// The mesh's longest edge and its used vertices' count, on all threads.
+std::pair<float, size_t> longest_and_used(const MeshData& mesh) {
+    Team team(threads_for(mesh.edge_lengths.size()));
+    std::vector<float> longest(size_t(team.size()), 0.0f);
+    std::vector<size_t> used(size_t(team.size()), 0);
+    team.run([&](int m) {
+        const std::pair<size_t, size_t> edges = member_share(mesh.edge_lengths.size(), m, team.size());
+        float l = 0;
+        for (size_t e = edges.first; e < edges.second; ++e) l = std::max(l, mesh.edge_lengths[e]);
+        const std::pair<size_t, size_t> vertices = member_share(mesh.used.size(), m, team.size());
+        longest[size_t(m)] = l;
+        used[size_t(m)] = std::accumulate(mesh.used.begin() + long(vertices.first), mesh.used.begin() + long(vertices.second), size_t(0));
+    });
+    return {*std::max_element(longest.begin(), longest.end()), std::accumulate(used.begin(), used.end(), size_t(0))};
+}
+
 }  // namespace
 
 DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_edges, Storage storage) {
     DeviceMesh dm;
     dm.mesh_id = mesh.id;
-    const uint32_t n = uint32_t(mesh.vertex_count());
-    dm.n = n;
+    dm.n = uint32_t(mesh.vertex_count());
+    dm.t = uint32_t(mesh.triangle_areas.size());
     // Fronts along a Morton curve walk memory a neighbour front has just walked.
-    const MeshReport& rep = mesh.report;
-    const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
-                                    rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
-    std::vector<uint32_t> curve = morton_order(mesh.positions.data(), n, rep.bbox_min, extent);
+    dm.curve = vertex_curve(mesh);
+    // Not on Oclgrind, whose uninitialized-value check counts a buffer on host memory as never written.
+    dm.host_reads = (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) && !memory.whole_host_writes;
     dm.input_order = storage == Storage::InputOrder;
     if (dm.input_order) {
-        // Where the device reads host memory; not on Oclgrind, whose uninitialized-value check
-        // counts a buffer on host memory as never written.
-        dm.in_place = (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) && !memory.whole_host_writes;
-        dm.vertex_order = std::move(curve);
+        dm.in_place = dm.host_reads;
         vertices_in_input_order(memory, mesh, dm);
     } else {
-        dm.input_index = std::move(curve);
         vertices_along_curve(memory, mesh, dm);
     }
-    const size_t used = std::accumulate(mesh.used.begin(), mesh.used.end(), size_t(0));
-    float longest = 0;
-    for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
+    const auto [longest, used] = longest_and_used(mesh);
     // Bucket widths.  The per-item table kernel keeps two live buckets, so its width is the longest
     // edge.  The near-far fronts (dense, work-group) take any width: wide buckets (many mean
     // edges) cost few bucket switches (for work-groups, few barriers) and, on meshes, almost
@@ -237,8 +230,7 @@ DeviceMesh upload_mesh(const Memory& memory, const MeshData& mesh, double delta_
     dm.near_far_delta = mean_edge > 0 ? std::max(float(delta_edges * mean_edge), std::numeric_limits<float>::min())
                                       : std::numeric_limits<float>::infinity();
     dm.fmm_delta = kc::cpc_fmm_delta(mesh.whole_report().mean_edge_length);
-    dm.area_per_vertex = used ? std::max(rep.area / used, 1e-300) : 1.0;
-    dm.t = uint32_t(mesh.triangle_areas.size());
+    dm.area_per_vertex = used ? std::max(mesh.report.area / used, 1e-300) : 1.0;
     return dm;
 }
 
@@ -249,7 +241,7 @@ void upload_positions(const Memory& memory, const MeshData& mesh, const DeviceMe
     }
     Filling<double> positions(memory, 3 * size_t(dm.n));
     for (uint32_t v = 0; v < dm.n; ++v)
-        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(dm.input_index[v]) + k];
+        for (int k = 0; k < 3; ++k) positions[3 * size_t(v) + k] = mesh.positions[3 * size_t(dm.input_vertex(v)) + k];
     dm.positions = positions.done();
 }
 
@@ -264,7 +256,7 @@ void upload_csr(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm
         dm.row_offsets = mesh_array(memory, dm, kRowOffsets, mesh.row_offsets);
         for (uint32_t e = 0; e < mesh.neighbours.size(); ++e) pair(e, e, mesh.neighbours[e]);
     } else {
-        const std::vector<uint32_t> internal = internal_index(dm);
+        const std::vector<uint32_t>& internal = dm.curve->place;
         Filling<uint32_t> offsets(memory, size_t(n) + 1);
         renumber_runs(mesh.row_offsets, dm, offsets.data(),
                       [&](uint32_t e, uint32_t o) { pair(e, o, internal[mesh.neighbours[e]]); });
@@ -281,7 +273,7 @@ void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh
         return;
     }
     const uint32_t n = dm.n;
-    const std::vector<uint32_t> internal = internal_index(dm);
+    const std::vector<uint32_t>& internal = dm.curve->place;
     // Each vertex's triangles in the input's order, their corners with internal vertex ids.
     Filling<uint32_t> corner_offsets(memory, size_t(n) + 1), corner_pairs(memory, mesh.corner_pairs.size());
     Filling<float> corner_angles(memory, mesh.corner_angles.size());  // 4 per corner, then a fan per vertex
@@ -291,49 +283,37 @@ void upload_corners(const Memory& memory, const MeshData& mesh, const DeviceMesh
         corner_pairs[2 * size_t(o) + 1] = internal[mesh.corner_pairs[2 * size_t(c) + 1]];
         for (int k = 0; k < 4; ++k) corner_angles[4 * size_t(o) + k] = mesh.corner_angles[4 * size_t(c) + k];
     });
-    for (uint32_t v = 0; v < n; ++v) corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + dm.input_index[v]];
+    for (uint32_t v = 0; v < n; ++v) corner_angles[4 * corners + v] = mesh.corner_angles[4 * corners + dm.input_vertex(v)];
     dm.corner_offsets = corner_offsets.done();
     dm.corner_pairs = corner_pairs.done();
     dm.corner_angles = corner_angles.done();
 }
 
 void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
-    const uint32_t n = dm.n;
-    // Each vertex's place on the curve.
-    std::vector<uint32_t> place;
     if (dm.input_order) {
-        place = huge_vector<uint32_t>(n);
-        for (uint32_t k = 0; k < n; ++k) place[dm.vertex_order[k]] = k;
         dm.triangles = mesh_array(memory, dm, kTriangles, mesh.triangles);
     } else {
-        const std::vector<uint32_t> internal = internal_index(dm);
+        const std::vector<uint32_t>& internal = dm.curve->place;
         Filling<uint32_t> triangles(memory, mesh.triangles.size());  // with internal vertex ids
         for (size_t i = 0; i < mesh.triangles.size(); ++i) triangles[i] = internal[mesh.triangles[i]];
         dm.triangles = triangles.done();
-        place = internal;  // the internal order is the curve's
     }
     dm.triangle_areas = mesh_array(memory, dm, kTriangles, mesh.triangle_areas);
-    // Triangles by their first corner's place on the curve, in input order among equals (a counting sort).
-    dm.triangle_order.resize(dm.t);
-    {
-        std::vector<uint32_t> start(size_t(n) + 1, 0);
-        for (uint32_t t = 0; t < dm.t; ++t) ++start[size_t(place[mesh.triangles[3 * size_t(t)]]) + 1];
-        for (uint32_t v = 0; v < n; ++v) start[v + 1] += start[v];
-        for (uint32_t t = 0; t < dm.t; ++t) dm.triangle_order[start[place[mesh.triangles[3 * size_t(t)]]]++] = t;
-    }
-    dm.triangle_order_buffer = copied(memory, dm.triangle_order);
-    dm.triangle_keys = item_keys(memory, mesh, dm.t, [&](uint32_t t) { return mesh.triangle_key(t); });
+    dm.triangle_order.of = triangle_curve(mesh);
+    dm.triangle_order_buffer = curve_array(memory, dm, *dm.triangle_order.of);
+    if (mesh.block)
+        dm.triangle_keys = item_keys(memory, dm.t, [&](uint32_t t) { return mesh.triangle_key(t); });
+    else  // in input order the identity covers the triangles too
+        dm.triangle_keys = dm.input_order ? shared(dm.input_index_buffer) : identity(memory, dm.t);
 }
 
 void upload_rows(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
-    Filling<uint32_t> rows(memory, dense_rows_words(mesh.row_offsets.data(), dm.n));
     if (dm.input_order) {
-        dense_rows(mesh, dm, [](uint32_t u) { return u; }, rows.data());
+        dm.rows = dense_rows_buffer(memory, mesh, dm, [](uint32_t u) { return u; });
     } else {
-        const std::vector<uint32_t> internal = internal_index(dm);
-        dense_rows(mesh, dm, [&](uint32_t u) { return internal[u]; }, rows.data());
+        const uint32_t* internal = dm.curve->place.data();
+        dm.rows = dense_rows_buffer(memory, mesh, dm, [internal](uint32_t u) { return internal[u]; });
     }
-    dm.rows = rows.done();
 }
 
 void attach_in_place(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {

@@ -3,25 +3,22 @@
 // uploaded once.  Where the device shares host memory, the vertices stay in the
 // input's order and the mesh's own arrays serve as buffers in place; elsewhere
 // they are copied in a locality-friendly (Morton) order.  Either way fronts are
-// taken along the Morton curve.  The dense kernel's rows are built from the
-// mesh; host buffers on huge pages.
+// taken along the Morton curve, which the mesh keeps (mesh/curve.hpp).  The
+// dense kernel's rows are built from the mesh on all threads; host buffers on
+// huge pages.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
+#include "mesh/curve.hpp"
 #include "mesh/mesh_data.hpp"
 #include "opencl/handles.hpp"
 
 namespace cpc::ocl {
 
-// Room for n values, on huge pages (see advise_huge): a 655k texture's sums and ln Q otherwise
-// fault in 2,560 small pages.
-template <class T>
-inline void reserve_huge(std::vector<T>& v, size_t n) {
-    v.reserve(n);
-    if (v.empty()) advise_huge(v.data(), sizeof(T) * n);
-}
+using cpc::reserve_huge;
 
 // How a mesh is stored on the device.
 enum class Storage {
@@ -44,8 +41,12 @@ struct DeviceMesh {
     // (release_in_place); making them writes nothing.
     bool in_place = false;
     mutable unsigned in_place_parts = 0;
-    std::vector<uint32_t> input_index;   // internal vertex -> input vertex (Morton; empty in input order)
-    std::vector<uint32_t> vertex_order;  // input order: internal vertices along the Morton curve (empty in Morton)
+    // The device reads host memory (and is not Oclgrind): the curve's arrays, which dm keeps
+    // alive, serve as buffers in place, for as long as dm lives.
+    bool host_reads = false;
+    // The mesh's curve: in input order the order fronts are taken in; along the curve the
+    // input vertex of each internal one (vertices) and the internal one of each input vertex (place).
+    std::shared_ptr<const VertexCurve> curve;
     mutable Buffer areas;
     Buffer input_index_buffer, vertex_order_buffer;
     // The adjacency as CSR ((neighbour, length) pairs: the table kernels and euclidean fronts),
@@ -59,7 +60,12 @@ struct DeviceMesh {
     // front from vertices reads none of them, and they are most of the mesh's bytes.
     mutable Buffer corner_offsets, corner_pairs, corner_angles;  // for the fmm fronts across triangles
     mutable Buffer triangles, triangle_areas, triangle_keys;     // for centres on the surface
-    mutable std::vector<uint32_t> triangle_order;                // triangles by their first corner's place on the curve
+    // Triangles by their first corner's place on the curve (the mesh's triangle_curve).
+    struct Order {
+        std::shared_ptr<const std::vector<uint32_t>> of;
+        uint32_t operator[](size_t k) const { return (*of)[k]; }
+    };
+    mutable Order triangle_order;
     mutable Buffer triangle_order_buffer;
     // Per-synthesis buffers, kept with the mesh so a sweep does not fault fresh pages in.
     struct Outputs {
@@ -73,9 +79,9 @@ struct DeviceMesh {
     double area_per_vertex = 0;   // mean effective area of a used vertex
 
     // The input vertex stored at internal index v.
-    uint32_t input_vertex(uint32_t v) const { return input_order ? v : input_index[v]; }
+    uint32_t input_vertex(uint32_t v) const { return input_order ? v : curve->vertices[v]; }
     // The internal vertex k-th along the Morton curve.
-    uint32_t curve_vertex(uint32_t k) const { return input_order ? vertex_order[k] : k; }
+    uint32_t curve_vertex(uint32_t k) const { return input_order ? curve->vertices[k] : k; }
     // The order fronts from items are taken in (triangles, or vertices), or null: by index.
     cl_mem item_order(bool surface) const {
         return surface ? triangle_order_buffer.get() : vertex_order_buffer.get();

@@ -10,23 +10,11 @@
 
 #include "opencl/runtime.hpp"
 #include "util/error.hpp"
-
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
+#include "util/huge_pages.hpp"
 
 namespace cpc::ocl {
 
-// Advises the whole 2 MiB blocks of [p, p + bytes) for transparent huge pages, before they are
-// first touched: a 655k mesh's buffers otherwise fault in some 45,000 small pages.
-inline void advise_huge(void* p, size_t bytes) {
-#ifdef MADV_HUGEPAGE
-    constexpr uintptr_t kBlock = uintptr_t(2) << 20;
-    const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kBlock - 1) & ~(kBlock - 1);
-    const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kBlock - 1);
-    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#endif
-}
+using cpc::advise_huge;
 
 template <class T, cl_int (*Release)(T)>
 class Handle {

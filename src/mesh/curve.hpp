@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: Apache-2.0
+// The mesh along a Morton curve: the order engines take fronts in, so that
+// consecutive fronts walk memory a neighbour front has just walked.  Derived
+// once per mesh, on all hardware threads, and kept with it (shared by its
+// copies, which have its id), so another synthesis or context on the same mesh
+// finds it made.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "mesh/mesh_data.hpp"
+
+namespace cpc {
+
+struct VertexCurve {
+    std::vector<uint32_t> vertices;  // the vertices along the curve
+    std::vector<uint32_t> place;     // each vertex's place on it: vertices[place[v]] == v
+};
+
+// The vertices by the 3 x 10-bit Morton code of their cell (1/1024 of the bounding box's
+// longest side: about a mean edge on a 655k sphere), input order within a cell.
+std::shared_ptr<const VertexCurve> vertex_curve(const MeshData& mesh);
+
+// The triangles by their first corner's place on the curve, input order among equals.
+std::shared_ptr<const std::vector<uint32_t>> triangle_curve(const MeshData& mesh);
+
+// An empty cache for a newly built mesh.
+std::shared_ptr<MeshCache> new_mesh_cache();
+
+}  // namespace cpc
