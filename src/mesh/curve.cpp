@@ -2,6 +2,7 @@
 #include "mesh/curve.hpp"
 
 #include <algorithm>
+#include <array>
 #include <mutex>
 
 #include "util/huge_pages.hpp"
@@ -37,9 +38,9 @@ void counting_scatter(Team& team, std::size_t count, std::size_t buckets, const 
     const int members = team.size();
     std::vector<std::vector<uint32_t>> start(std::size_t(members), std::vector<uint32_t>(buckets, 0));
     team.run([&](int m) {
-        const auto [begin, end] = member_share(count, m, members);
+        const std::pair<std::size_t, std::size_t> range = member_share(count, m, members);
         uint32_t* mine = start[std::size_t(m)].data();
-        for (std::size_t i = begin; i < end; ++i) ++mine[key(i)];
+        for (std::size_t i = range.first; i < range.second; ++i) ++mine[key(i)];
     });
     uint32_t at = 0;
     for (std::size_t b = 0; b < buckets; ++b)
@@ -49,14 +50,14 @@ void counting_scatter(Team& team, std::size_t count, std::size_t buckets, const 
             at += c;
         }
     team.run([&](int m) {
-        const auto [begin, end] = member_share(count, m, members);
+        const std::pair<std::size_t, std::size_t> range = member_share(count, m, members);
         uint32_t* mine = start[std::size_t(m)].data();
-        for (std::size_t i = begin; i < end; ++i) put(mine[key(i)]++, i);
+        for (std::size_t i = range.first; i < range.second; ++i) put(mine[key(i)]++, i);
     });
 }
 
 // Bit i of v to bit 3i.
-uint64_t spread(uint32_t v) {
+uint32_t spread(uint32_t v) {
     v = (v | v << 16) & 0x030000ffu;
     v = (v | v << 8) & 0x0300f00fu;
     v = (v | v << 4) & 0x030c30c3u;
@@ -71,15 +72,17 @@ std::vector<uint64_t> coded_vertices(Team& team, const MeshData& mesh) {
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
                                     rep.bbox_max[2] - rep.bbox_min[2], 1e-300});
     const double scale = 1.0 / extent;
+    std::array<uint32_t, 1024> spread_bits;  // a table: the shifts cost more than the rest of the code
+    for (uint32_t q = 0; q < 1024; ++q) spread_bits[q] = spread(q);
     std::vector<uint64_t> coded = huge_vector<uint64_t>(n);
     team.run([&](int m) {
-        const auto [begin, end] = member_share(n, m, team.size());
-        for (std::size_t v = begin; v < end; ++v) {
+        const std::pair<std::size_t, std::size_t> mine = member_share(n, m, team.size());
+        for (std::size_t v = mine.first; v < mine.second; ++v) {
             const double* p = &mesh.positions[3 * v];
             uint64_t code = 0;
             for (int k = 0; k < 3; ++k) {
                 const double t = std::clamp((p[k] - rep.bbox_min[k]) * scale, 0.0, 1.0);
-                code |= spread(uint32_t(t * 1023.0)) << k;
+                code |= uint64_t(spread_bits[uint32_t(t * 1023.0)]) << k;
             }
             coded[v] = code << 32 | v;
         }
@@ -103,8 +106,8 @@ VertexCurve make_vertex_curve(const MeshData& mesh) {
     curve.vertices = huge_vector<uint32_t>(n);
     curve.place = huge_vector<uint32_t>(n);
     team.run([&](int m) {
-        const auto [begin, end] = member_share(n, m, team.size());
-        for (std::size_t k = begin; k < end; ++k) {
+        const std::pair<std::size_t, std::size_t> mine = member_share(n, m, team.size());
+        for (std::size_t k = mine.first; k < mine.second; ++k) {
             const uint32_t v = uint32_t(coded[k]);
             curve.vertices[k] = v;
             curve.place[v] = uint32_t(k);
@@ -118,8 +121,8 @@ std::vector<uint32_t> make_triangle_curve(const MeshData& mesh, const VertexCurv
     Team team(threads_for(t));
     std::vector<uint32_t> first = huge_vector<uint32_t>(t), order = huge_vector<uint32_t>(t);
     team.run([&](int m) {
-        const auto [begin, end] = member_share(t, m, team.size());
-        for (std::size_t i = begin; i < end; ++i) first[i] = curve.place[mesh.triangles[3 * i]];
+        const std::pair<std::size_t, std::size_t> mine = member_share(t, m, team.size());
+        for (std::size_t i = mine.first; i < mine.second; ++i) first[i] = curve.place[mesh.triangles[3 * i]];
     });
     counting_scatter(
         team, t, mesh.vertex_count(), [&](std::size_t i) { return first[i]; },

@@ -173,6 +173,7 @@ void build_rows(MeshData& m, const std::vector<UndirectedEdge>& edges, UnionFind
     // for the a side; the b side is sorted afterwards.
     for (const UndirectedEdge& e : edges) {
         const float len = float(distance(m.positions, e.a, e.b));
+        m.report.longest_edge = std::max(m.report.longest_edge, len);
         m.neighbours[fill[e.a]] = e.b;
         m.edge_lengths[fill[e.a]++] = len;
         m.neighbours[fill[e.b]] = e.a;

@@ -25,6 +25,7 @@ struct MeshReport {
     std::size_t degenerate_triangles = 0;
     double area = 0.0;
     double mean_edge_length = 0.0;
+    float longest_edge = 0.0f;  // of edge_lengths
     double bbox_min[3] = {0, 0, 0};
     double bbox_max[3] = {0, 0, 0};
     double bbox_diagonal = 0.0;

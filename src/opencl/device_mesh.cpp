@@ -8,6 +8,10 @@
 #include <numeric>
 #include <utility>
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include "util/kernel_code.hpp"
 #include "util/parallel.hpp"
 
@@ -30,6 +34,19 @@ size_t overflow_slots(const MeshData& mesh, const DeviceMesh& dm, size_t begin, 
     return extra;
 }
 
+// Stores a row (16 words, a cache line) at `to`, past the caches where it can: the rows are
+// written once and read by the fronts much later, so their lines need not be read in first.
+inline void store_row(uint32_t* to, const uint32_t* row) {
+#ifdef __SSE2__
+    if (reinterpret_cast<uintptr_t>(to) % 16 == 0) {
+        for (int k = 0; k < 4; ++k)
+            _mm_stream_si128(reinterpret_cast<__m128i*>(to) + k, _mm_loadu_si128(reinterpret_cast<const __m128i*>(row) + k));
+        return;
+    }
+#endif
+    std::memcpy(to, row, 2 * kRow * sizeof(uint32_t));
+}
+
 // Writes the rows of internal vertices [begin, end) to `rows` (two words an edge slot), their
 // long rows' rest from edge slot `rest` on, straight from the mesh's own CSR (input order;
 // internal(u) renumbers).
@@ -40,28 +57,33 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& inte
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
     std::memcpy(&nan_bits, &nan, sizeof nan);
-    auto put = [&](size_t slot, uint32_t to, uint32_t length_bits) {
-        rows[2 * slot] = to;
-        rows[2 * slot + 1] = length_bits;
+    auto put = [&](uint32_t* at, size_t slot, uint32_t to, uint32_t length_bits) {
+        at[2 * slot] = to;
+        at[2 * slot + 1] = length_bits;
     };
-    auto edge = [&](size_t slot, uint32_t e) {
+    auto edge = [&](uint32_t* at, size_t slot, uint32_t e) {
         uint32_t bits;
         std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
-        put(slot, internal(mesh.neighbours[e]), bits);
+        put(at, slot, internal(mesh.neighbours[e]), bits);
     };
     for (size_t v = begin; v < end; ++v) {
         const uint32_t u = dm.input_vertex(uint32_t(v));
         const uint32_t first = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - first;
         const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
-        for (uint32_t k = 0; k < in_row; ++k) edge(v * kRow + k, first + k);
-        for (uint32_t k = in_row; k < kRow; ++k) put(v * kRow + k, uint32_t(v), inf_bits);
+        uint32_t row[2 * kRow];
+        for (uint32_t k = 0; k < in_row; ++k) edge(row, k, first + k);
+        for (uint32_t k = in_row; k < kRow; ++k) put(row, k, uint32_t(v), inf_bits);
         if (degree > kRow) {
-            put(v * kRow + kRow - 1, uint32_t(rest), nan_bits);
-            put(rest, degree - in_row, 0);
-            for (uint32_t k = in_row; k < degree; ++k) edge(++rest, first + k);
+            put(row, kRow - 1, uint32_t(rest), nan_bits);
+            put(rows, rest, degree - in_row, 0);
+            for (uint32_t k = in_row; k < degree; ++k) edge(rows, ++rest, first + k);
             ++rest;
         }
+        store_row(rows + 2 * kRow * v, row);
     }
+#ifdef __SSE2__
+    _mm_sfence();  // the streamed rows are seen before the buffer is unmapped
+#endif
 }
 
 // The rows (CPC_ROW in fronts.cl) on the team, each member its share of the vertices: first
@@ -184,20 +206,15 @@ void renumber_runs(const std::vector<uint32_t>& offsets, const DeviceMesh& dm, u
     }
 }
 
-// The mesh's longest edge and its used vertices' count, on all threads.
+// The mesh's longest edge and its used vertices' count: from its report where build_mesh_data
+// filled it, else counted.
 std::pair<float, size_t> longest_and_used(const MeshData& mesh) {
-    Team team(threads_for(mesh.edge_lengths.size()));
-    std::vector<float> longest(size_t(team.size()), 0.0f);
-    std::vector<size_t> used(size_t(team.size()), 0);
-    team.run([&](int m) {
-        const std::pair<size_t, size_t> edges = member_share(mesh.edge_lengths.size(), m, team.size());
-        float l = 0;
-        for (size_t e = edges.first; e < edges.second; ++e) l = std::max(l, mesh.edge_lengths[e]);
-        const std::pair<size_t, size_t> vertices = member_share(mesh.used.size(), m, team.size());
-        longest[size_t(m)] = l;
-        used[size_t(m)] = std::accumulate(mesh.used.begin() + long(vertices.first), mesh.used.begin() + long(vertices.second), size_t(0));
-    });
-    return {*std::max_element(longest.begin(), longest.end()), std::accumulate(used.begin(), used.end(), size_t(0))};
+    const MeshReport& rep = mesh.report;
+    if (rep.vertices == mesh.vertex_count() && rep.edges == mesh.neighbours.size() / 2)
+        return {rep.longest_edge, rep.vertices - rep.isolated_vertices};
+    float longest = 0;
+    for (const float length : mesh.edge_lengths) longest = std::max(longest, length);
+    return {longest, std::accumulate(mesh.used.begin(), mesh.used.end(), size_t(0))};
 }
 
 }  // namespace
