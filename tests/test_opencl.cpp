@@ -276,7 +276,7 @@ TEST_CASE("where buffers live in host memory the mesh's arrays are the device's,
 
 TEST_CASE("the mesh keeps its curve: made once, shared by its copies and every upload, and in Morton order", "[opencl]") {
     REQUIRE_DEVICE();
-    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 7);  // enough vertices to sort on several threads
+    const cpc::MeshData mesh = cpc::make_icosphere(1.0, 7);
     const size_t n = mesh.vertex_count(), t = mesh.triangles.size() / 3;
     const std::shared_ptr<const cpc::VertexCurve> curve = cpc::vertex_curve(mesh);
     CHECK(cpc::vertex_curve(mesh) == curve);
@@ -336,11 +336,11 @@ TEST_CASE("the mesh keeps its curve: made once, shared by its copies and every u
     clReleaseCommandQueue(queue);
 }
 
-TEST_CASE("OpenCL gives the reference texture on meshes whose curve and rows are built on several threads", "[opencl]") {
+TEST_CASE("OpenCL gives the reference texture on large meshes with long adjacency rows", "[opencl]") {
     REQUIRE_DEVICE();
     const auto reference = cpc::make_reference_engine(2);
     const auto engine = cpc::make_opencl_engine(-1);
-    // Over 65,536 vertices: shares of the curve's sort and of the rows, long rows in each.
+    // Some 70,000 vertices with hubs of 24 neighbours throughout, and a 164k sphere.
     const cpc::MeshData hubs = fans(280);
     const cpc::MeshData sphere = cpc::make_icosphere(1.0, 7);
     REQUIRE(hubs.vertex_count() > 65536);

@@ -6,7 +6,6 @@
 #include <mutex>
 
 #include "util/huge_pages.hpp"
-#include "util/parallel.hpp"
 
 namespace cpc {
 
@@ -31,29 +30,19 @@ std::shared_ptr<const T> cached(const MeshData& mesh, std::shared_ptr<const T> M
     return kept;
 }
 
-// A stable counting sort on the team: put(position, i) for every item i of [0, count), items of
-// equal key(i) (< buckets) in the order of i.  Each member counts and places its own share.
+// A stable counting sort: put(position, i) for every item i of [0, count), items of equal
+// key(i) (< buckets) in the order of i.
 template <class Key, class Put>
-void counting_scatter(Team& team, std::size_t count, std::size_t buckets, const Key& key, const Put& put) {
-    const int members = team.size();
-    std::vector<std::vector<uint32_t>> start(std::size_t(members), std::vector<uint32_t>(buckets, 0));
-    team.run([&](int m) {
-        const std::pair<std::size_t, std::size_t> range = member_share(count, m, members);
-        uint32_t* mine = start[std::size_t(m)].data();
-        for (std::size_t i = range.first; i < range.second; ++i) ++mine[key(i)];
-    });
+void counting_scatter(std::size_t count, std::size_t buckets, const Key& key, const Put& put) {
+    std::vector<uint32_t> start(buckets, 0);
+    for (std::size_t i = 0; i < count; ++i) ++start[key(i)];
     uint32_t at = 0;
-    for (std::size_t b = 0; b < buckets; ++b)
-        for (int m = 0; m < members; ++m) {
-            const uint32_t c = start[std::size_t(m)][b];
-            start[std::size_t(m)][b] = at;
-            at += c;
-        }
-    team.run([&](int m) {
-        const std::pair<std::size_t, std::size_t> range = member_share(count, m, members);
-        uint32_t* mine = start[std::size_t(m)].data();
-        for (std::size_t i = range.first; i < range.second; ++i) put(mine[key(i)]++, i);
-    });
+    for (uint32_t& s : start) {
+        const uint32_t c = s;
+        s = at;
+        at += c;
+    }
+    for (std::size_t i = 0; i < count; ++i) put(start[key(i)]++, i);
 }
 
 // Bit i of v to bit 3i.
@@ -66,7 +55,7 @@ uint32_t spread(uint32_t v) {
 }
 
 // Each vertex's Morton code above its index (code << 32 | v), so that one array moves.
-std::vector<uint64_t> coded_vertices(Team& team, const MeshData& mesh) {
+std::vector<uint64_t> coded_vertices(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
@@ -75,57 +64,46 @@ std::vector<uint64_t> coded_vertices(Team& team, const MeshData& mesh) {
     std::array<uint32_t, 1024> spread_bits;  // a table: the shifts cost more than the rest of the code
     for (uint32_t q = 0; q < 1024; ++q) spread_bits[q] = spread(q);
     std::vector<uint64_t> coded = huge_vector<uint64_t>(n);
-    team.run([&](int m) {
-        const std::pair<std::size_t, std::size_t> mine = member_share(n, m, team.size());
-        for (std::size_t v = mine.first; v < mine.second; ++v) {
-            const double* p = &mesh.positions[3 * v];
-            uint64_t code = 0;
-            for (int k = 0; k < 3; ++k) {
-                const double t = std::clamp((p[k] - rep.bbox_min[k]) * scale, 0.0, 1.0);
-                code |= uint64_t(spread_bits[uint32_t(t * 1023.0)]) << k;
-            }
-            coded[v] = code << 32 | v;
+    for (std::size_t v = 0; v < n; ++v) {
+        const double* p = &mesh.positions[3 * v];
+        uint64_t code = 0;
+        for (int k = 0; k < 3; ++k) {
+            const double t = std::clamp((p[k] - rep.bbox_min[k]) * scale, 0.0, 1.0);
+            code |= uint64_t(spread_bits[uint32_t(t * 1023.0)]) << k;
         }
-    });
+        coded[v] = code << 32 | v;
+    }
     return coded;
 }
 
 VertexCurve make_vertex_curve(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
-    Team team(threads_for(n));
-    std::vector<uint64_t> coded = coded_vertices(team, mesh), sorted = huge_vector<uint64_t>(n);
+    std::vector<uint64_t> coded = coded_vertices(mesh), sorted = huge_vector<uint64_t>(n);
     // A stable radix sort of the 30-bit codes, ten bits a pass: at 655k a few milliseconds where
     // sorting the codes with their indices took 0.05 s.
     for (int shift = 32; shift < 62; shift += 10) {
         counting_scatter(
-            team, n, 1024, [&](std::size_t i) { return (coded[i] >> shift) & 1023u; },
+            n, 1024, [&](std::size_t i) { return (coded[i] >> shift) & 1023u; },
             [&](uint32_t at, std::size_t i) { sorted[at] = coded[i]; });
         coded.swap(sorted);
     }
     VertexCurve curve;
     curve.vertices = huge_vector<uint32_t>(n);
     curve.place = huge_vector<uint32_t>(n);
-    team.run([&](int m) {
-        const std::pair<std::size_t, std::size_t> mine = member_share(n, m, team.size());
-        for (std::size_t k = mine.first; k < mine.second; ++k) {
-            const uint32_t v = uint32_t(coded[k]);
-            curve.vertices[k] = v;
-            curve.place[v] = uint32_t(k);
-        }
-    });
+    for (std::size_t k = 0; k < n; ++k) {
+        const uint32_t v = uint32_t(coded[k]);
+        curve.vertices[k] = v;
+        curve.place[v] = uint32_t(k);
+    }
     return curve;
 }
 
 std::vector<uint32_t> make_triangle_curve(const MeshData& mesh, const VertexCurve& curve) {
     const std::size_t t = mesh.triangles.size() / 3;
-    Team team(threads_for(t));
     std::vector<uint32_t> first = huge_vector<uint32_t>(t), order = huge_vector<uint32_t>(t);
-    team.run([&](int m) {
-        const std::pair<std::size_t, std::size_t> mine = member_share(t, m, team.size());
-        for (std::size_t i = mine.first; i < mine.second; ++i) first[i] = curve.place[mesh.triangles[3 * i]];
-    });
+    for (std::size_t i = 0; i < t; ++i) first[i] = curve.place[mesh.triangles[3 * i]];
     counting_scatter(
-        team, t, mesh.vertex_count(), [&](std::size_t i) { return first[i]; },
+        t, mesh.vertex_count(), [&](std::size_t i) { return first[i]; },
         [&](uint32_t at, std::size_t i) { order[at] = uint32_t(i); });
     return order;
 }

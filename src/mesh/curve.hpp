@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The mesh along a Morton curve: the order engines take fronts in, so that
 // consecutive fronts walk memory a neighbour front has just walked.  Derived
-// once per mesh, on all hardware threads, and kept with it (shared by its
+// once per mesh (on one thread: on a busy machine the passes are too short to
+// gain from more) and kept with it (shared by its
 // copies, which have its id), so another synthesis or context on the same mesh
 // finds it made.
 #pragma once

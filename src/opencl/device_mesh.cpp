@@ -13,7 +13,6 @@
 #endif
 
 #include "util/kernel_code.hpp"
-#include "util/parallel.hpp"
 
 namespace cpc::ocl {
 namespace {
@@ -23,10 +22,10 @@ namespace {
 // edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
 constexpr uint32_t kRow = 8;
 
-// Edge slots past the rows (a long row's count and rest) of internal vertices [begin, end).
-size_t overflow_slots(const MeshData& mesh, const DeviceMesh& dm, size_t begin, size_t end) {
+// Edge slots past the rows (the long rows' counts and rests).
+size_t overflow_slots(const MeshData& mesh, const DeviceMesh& dm) {
     size_t extra = 0;
-    for (size_t v = begin; v < end; ++v) {
+    for (size_t v = 0; v < dm.n; ++v) {
         const uint32_t u = dm.input_vertex(uint32_t(v));
         const uint32_t degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
         if (degree > kRow) extra += 1 + degree - (kRow - 1);
@@ -47,12 +46,11 @@ inline void store_row(uint32_t* to, const uint32_t* row) {
     std::memcpy(to, row, 2 * kRow * sizeof(uint32_t));
 }
 
-// Writes the rows of internal vertices [begin, end) to `rows` (two words an edge slot), their
-// long rows' rest from edge slot `rest` on, straight from the mesh's own CSR (input order;
-// internal(u) renumbers).
+// Writes the rows to `rows` (two words an edge slot), the long rows' rests after them, straight
+// from the mesh's own CSR (input order; internal(u) renumbers).
 template <class Internal>
-void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& internal, uint32_t* rows, size_t begin,
-                size_t end, size_t rest) {
+void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& internal, uint32_t* rows) {
+    size_t rest = size_t(dm.n) * kRow;  // where the next long row's rest goes, in edge slots
     uint32_t inf_bits = 0, nan_bits = 0;
     const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&inf_bits, &inf, sizeof inf);
@@ -66,7 +64,7 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& inte
         std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
         put(at, slot, internal(mesh.neighbours[e]), bits);
     };
-    for (size_t v = begin; v < end; ++v) {
+    for (size_t v = 0; v < dm.n; ++v) {
         const uint32_t u = dm.input_vertex(uint32_t(v));
         const uint32_t first = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - first;
         const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
@@ -86,28 +84,14 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& inte
 #endif
 }
 
-// The rows (CPC_ROW in fronts.cl) on the team, each member its share of the vertices: first
-// where each share's long rows go on, then the rows.
+// The rows (CPC_ROW in fronts.cl): first where the long rows go on, then the rows.
 template <class Internal>
 Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm, const Internal& internal) {
-    const size_t n = dm.n;
-    Team team(threads_for(n));
-    const int members = team.size();
-    std::vector<size_t> rest(size_t(members) + 1, 0);
-    team.run([&](int m) {
-        const std::pair<size_t, size_t> mine = member_share(n, m, members);
-        rest[size_t(m) + 1] = overflow_slots(mesh, dm, mine.first, mine.second);
-    });
-    rest[0] = n * kRow;
-    for (int m = 0; m < members; ++m) rest[size_t(m) + 1] += rest[size_t(m)];
-    if (rest.back() > std::numeric_limits<uint32_t>::max())
+    const size_t slots = size_t(dm.n) * kRow + overflow_slots(mesh, dm);
+    if (slots > std::numeric_limits<uint32_t>::max())
         fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
-    Filling<uint32_t> rows(memory, 2 * rest.back());
-    uint32_t* out = rows.data();
-    team.run([&](int m) {
-        const std::pair<size_t, size_t> mine = member_share(n, m, members);
-        dense_rows(mesh, dm, internal, out, mine.first, mine.second, rest[size_t(m)]);
-    });
+    Filling<uint32_t> rows(memory, 2 * slots);
+    dense_rows(mesh, dm, internal, rows.data());
     return rows.done();
 }
 
@@ -175,15 +159,7 @@ void vertices_along_curve(const Memory& memory, const MeshData& mesh, DeviceMesh
     const uint32_t n = dm.n;
     const std::vector<uint32_t>& input = dm.curve->vertices;
     Filling<double> areas(memory, n);
-    double* out = areas.data();
-    Team team(threads_for(n));
-    team.run([&](int m) {
-        const std::pair<size_t, size_t> mine = member_share(n, m, team.size());
-        for (size_t v = mine.first; v < mine.second; ++v) {
-            const uint32_t u = input[v];
-            out[v] = mesh.used[u] ? mesh.vertex_areas[u] : 0.0;
-        }
-    });
+    for (uint32_t v = 0; v < n; ++v) areas[v] = mesh.used[input[v]] ? mesh.vertex_areas[input[v]] : 0.0;
     dm.areas = areas.done();
     dm.input_index_buffer = curve_array(memory, dm, input);
     dm.vertex_keys = mesh.block ? item_keys(memory, n, [&](uint32_t v) { return mesh.vertex_key(input[v]); })

@@ -4,8 +4,7 @@
 // input's order and the mesh's own arrays serve as buffers in place; elsewhere
 // they are copied in a locality-friendly (Morton) order.  Either way fronts are
 // taken along the Morton curve, which the mesh keeps (mesh/curve.hpp).  The
-// dense kernel's rows are built from the mesh on all threads; host buffers on
-// huge pages.
+// dense kernel's rows are built from the mesh; host buffers on huge pages.
 #pragma once
 
 #include <cstdint>

@@ -12,7 +12,6 @@
 #include <functional>
 #include <mutex>
 #include <thread>
-#include <utility>
 #include <vector>
 
 #include "util/error.hpp"
@@ -155,14 +154,5 @@ private:
     bool closing_ = false;
     std::vector<std::thread> helpers_;  // last: started once the members they use exist
 };
-
-// Threads for a pass over `count` items: one below 65,536 (starting threads would cost more),
-// else every hardware thread.
-inline int threads_for(std::size_t count) { return count < (std::size_t(1) << 16) ? 1 : resolve_threads(0); }
-
-// Member m's share [first, second) of `count` items split among `members`, in order.
-inline std::pair<std::size_t, std::size_t> member_share(std::size_t count, int m, int members) {
-    return {count * std::size_t(m) / std::size_t(members), count * std::size_t(m + 1) / std::size_t(members)};
-}
 
 }  // namespace cpc
