@@ -8,10 +8,6 @@
 #include <numeric>
 #include <utility>
 
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
-
 #include "util/kernel_code.hpp"
 
 namespace cpc::ocl {
@@ -31,19 +27,6 @@ size_t overflow_slots(const MeshData& mesh, const DeviceMesh& dm) {
         if (degree > kRow) extra += 1 + degree - (kRow - 1);
     }
     return extra;
-}
-
-// Stores a row (16 words, a cache line) at `to`, past the caches where it can: the rows are
-// written once and read by the fronts much later, so their lines need not be read in first.
-inline void store_row(uint32_t* to, const uint32_t* row) {
-#ifdef __SSE2__
-    if (reinterpret_cast<uintptr_t>(to) % 16 == 0) {
-        for (int k = 0; k < 4; ++k)
-            _mm_stream_si128(reinterpret_cast<__m128i*>(to) + k, _mm_loadu_si128(reinterpret_cast<const __m128i*>(row) + k));
-        return;
-    }
-#endif
-    std::memcpy(to, row, 2 * kRow * sizeof(uint32_t));
 }
 
 // Writes the rows to `rows` (two words an edge slot), the long rows' rests after them, straight
@@ -77,11 +60,8 @@ void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& inte
             for (uint32_t k = in_row; k < degree; ++k) edge(rows, ++rest, first + k);
             ++rest;
         }
-        store_row(rows + 2 * kRow * v, row);
+        std::memcpy(rows + 2 * kRow * v, row, sizeof row);
     }
-#ifdef __SSE2__
-    _mm_sfence();  // the streamed rows are seen before the buffer is unmapped
-#endif
 }
 
 // The rows (CPC_ROW in fronts.cl): first where the long rows go on, then the rows.
