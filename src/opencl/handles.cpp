@@ -29,16 +29,6 @@ void Memory::zero(const Buffer& b, size_t offset, size_t size) const {
           "clEnqueueFillBuffer");
 }
 
-void Memory::advise_huge(const Buffer& b, size_t offset, size_t size) const {
-    if (!(fill_flags & CL_MEM_ALLOC_HOST_PTR) || whole_host_writes || size == 0) return;
-    cl_int status = CL_SUCCESS;
-    void* p = clEnqueueMapBuffer(queue, b.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, offset, size, 0, nullptr,
-                                 nullptr, &status);
-    if (status != CL_SUCCESS) return;  // advice only: the buffer serves as it is
-    cpc::advise_huge(p, size);
-    check(clEnqueueUnmapMemObject(queue, b.get(), p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
-}
-
 void Memory::read(const Buffer& b, void* dst, size_t size) const {
     if (size == 0) return;
     check(clEnqueueReadBuffer(queue, b.get(), CL_TRUE, 0, size, dst, 0, nullptr, nullptr),

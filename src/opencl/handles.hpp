@@ -57,10 +57,6 @@ struct Memory {
     // whole_host_writes is set).
     void zero(const Buffer& b, size_t offset, size_t size) const;
     void read(const Buffer& b, void* dst, size_t size) const;
-    // Advises [offset, offset + size) of b for huge pages where buffers live in host memory (a
-    // CPU device), before anything touches it: for what a synthesis writes whole (sums, front
-    // state) the first call then faults in a page per 2 MiB, not per 4 KiB.
-    void advise_huge(const Buffer& b, size_t offset, size_t size) const;
 };
 
 // A new read-only buffer of `count` T, written in place through a mapping: on a CPU device

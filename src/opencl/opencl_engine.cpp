@@ -472,7 +472,6 @@ private:
             };
             for (cl_uint w = 0; w < workers; ++w) {
                 const size_t mine = size_t(w) * per_worker;
-                memory().advise_huge(dense_scratch_, mine, (graph ? 4 : 2) * sizeof(uint32_t) * n);  // sums, state: written whole
                 clear(mine, sizeof(cl_long) * n);                                       // sums
                 if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
                 clear(mine + per_worker - 2 * sizeof(uint32_t), 2 * sizeof(uint32_t));  // flag or last stamp
