@@ -9,6 +9,7 @@
 #include <string>
 
 #include "mesh/corner_angles.hpp"
+#include "mesh/curve.hpp"
 #include "util/error.hpp"
 #include "util/union_find.hpp"
 
@@ -172,6 +173,7 @@ void build_rows(MeshData& m, const std::vector<UndirectedEdge>& edges, UnionFind
     // for the a side; the b side is sorted afterwards.
     for (const UndirectedEdge& e : edges) {
         const float len = float(distance(m.positions, e.a, e.b));
+        m.report.longest_edge = std::max(m.report.longest_edge, len);
         m.neighbours[fill[e.a]] = e.b;
         m.edge_lengths[fill[e.a]++] = len;
         m.neighbours[fill[e.b]] = e.a;
@@ -258,6 +260,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     static std::atomic<uint64_t> next_id{1};
     MeshData m;
     m.id = next_id++;
+    m.cache = new_mesh_cache();
     m.positions = std::move(positions);
     m.triangles = std::move(triangles);
     m.uvs = std::move(uvs);
