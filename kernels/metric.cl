@@ -385,6 +385,28 @@ CPC_FN double cpc_fan_slack(const float fan) {
     return s < CPC_FMM_SLACK_MAX ? s : CPC_FMM_SLACK_MAX;
 }
 
+/* Narrows the limits lim of a line from (pa, pb) in the direction (da, db) to keep vertex q, at (qa, qb)
+ * in the frame with the given slack (cpc_fan_slack), on the line's counter-clockwise side in the frame
+ * (ccw = 1) or its clockwise side (0), as lines through a window keep to the window's ends; turn
+ * relates the frame's sides to the surface's.  0 where the line passes q on its other side by more
+ * than the slack. */
+CPC_FMM_STEP int cpc_fmm_keep_side(const double pa, const double pb, const double da, const double db,
+                                   const double qa, const double qb, const double slack, const int ccw,
+                                   const double turn, CPC_PRIVATE double* lim) {
+    if (slack < 0.0) return 1;
+    const double ea = qa - pa, eb = qb - pb;
+    const double c = da * eb - db * ea; /* > 0: q counter-clockwise of the line in the frame */
+    const double alpha = cpc_angle_upper(c < 0.0 ? -c : c, da * ea + db * eb);
+    const double off = ((c > 0.0) == (ccw != 0) ? alpha : -alpha) + slack;
+    if (off < 0.0) return 0;
+    const int side = ((turn > 0.0) == (ccw != 0)) ? 0 : 2;
+    if (off < lim[side]) {
+        lim[side] = off;
+        lim[side + 1] = cpc_sqrt(ea * ea + eb * eb);
+    }
+    return 1;
+}
+
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
  * clockwise: the angle at the source, the limiting vertex's distance from it),
@@ -448,7 +470,16 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             const double pa = sa + rho * (cs * da - sn * db), pb = -sb + rho * (sn * da + cs * db);
             const double gap = cpc_sqrt((pa - xa) * (pa - xa) + (pb - xb) * (pb - xb));
             const double around = from->sigma + rho + gap;
-            mode = around < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+            /* the bent path's last leg, from p to x, is a line of a fresh beam from p that passes the
+             * window's ends: it keeps to their sides as a line through the window does (u on the
+             * frame's counter-clockwise side, w on its clockwise side), up to their slacks, else it is
+             * shorter than any path (with no limits, the beam from p crossed saddles freely) */
+            const double qa = xa - pa, qb = xb - pb;
+            const int kept = cpc_fmm_keep_side(pa, pb, qa, qb, 0.0, 0.0, from->slack, 1, turn, lim) &
+                             cpc_fmm_keep_side(pa, pb, qa, qb, el, 0.0, w_slack, 0, turn, lim);
+            mode = (around < along) & kept ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+            if (mode == CPC_FMM_EDGE)
+                for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
             if (mode == CPC_FMM_PIVOT) {
                 cand = around;
                 r_new = gap;
