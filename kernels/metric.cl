@@ -14,9 +14,9 @@
  * straight line from it to x must cross that edge (the window), which also
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
  * boundary vertices it passed, which it must keep to one side of, saddles up
- * to a slack: cpc_fan_slack); past a limit the path bends around that
- * vertex.  Otherwise x is reached along the edge (u, x), u becoming its
- * source.
+ * to a slack: cpc_fan_slack) and inside the saddles of u's fan it sweeps past
+ * (cpc_fmm_fan_kept); past a limit the path bends around that vertex.
+ * Otherwise x is reached along the edge (u, x), u becoming its source.
  */
 #ifndef CPC_METRIC_CL
 #define CPC_METRIC_CL
@@ -407,6 +407,49 @@ CPC_FMM_STEP int cpc_fmm_keep_side(const double pa, const double pb, const doubl
     return 1;
 }
 
+/* u's fan as cpc_fmm_relax_around reads it: where the corners around u are, and u itself. */
+typedef struct cpc_fmm_fan {
+    CPC_GLOBAL const double* positions;
+    CPC_GLOBAL const uint* corner_offsets;
+    CPC_GLOBAL const uint* corner_pairs;
+    CPC_GLOBAL const float* corner_angles;
+    CPC_GLOBAL const float* fans;
+    uint u;
+} cpc_fmm_fan;
+
+/* A line from (la, lb) to x, laid out around u (the frame's origin) from its source's side up to the
+ * window's end w (fan angle angle_w), sweeps the edges of u's fan from w to within span of it: it is a
+ * path through u's triangles only where it passes between u and each vertex q at their far ends.  One
+ * it passes outside, a saddle beyond its slack, is a vertex no beam limit names (only the window's
+ * ends are), where the line is shorter than any path: 0, with q's place in the frame; the saddles it
+ * passes inside narrow the limits lim as the window's ends do (cpc_fmm_keep_side). */
+CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
+                                  const double span, const double la, const double lb, const double xa,
+                                  const double xb, CPC_PRIVATE double* lim, CPC_PRIVATE double* q_at) {
+    const uint u = fan->u;
+    const double wrap = (double)fan->fans[u];
+    if (!(wrap > 0.0)) return 1;
+    CPC_GLOBAL const double* pu = fan->positions + 3 * (ulong)u;
+    for (uint c = fan->corner_offsets[u]; c < fan->corner_offsets[u + 1]; ++c) {
+        const uint q = fan->corner_pairs[2 * (ulong)c];
+        const double psi = (double)fan->corner_angles[4 * (ulong)c];
+        double delta = turn > 0.0 ? angle_w - psi : psi - angle_w;
+        delta = delta < 0.0 ? delta + wrap : delta;
+        if (!((delta > 0.0) & (delta < span))) continue;
+        const double slack = cpc_fan_slack(fan->fans[q]);
+        if (slack < 0.0) continue;
+        CPC_GLOBAL const double* pq = fan->positions + 3 * (ulong)q;
+        const double ex = pq[0] - pu[0], ey = pq[1] - pu[1], ez = pq[2] - pu[2];
+        const double len = cpc_sqrt(cpc_dot3s(ex, ey, ez, ex, ey, ez));
+        double sn, cs;
+        cpc_sincos(delta, &sn, &cs);
+        q_at[0] = len * cs;
+        q_at[1] = -len * sn;
+        if (!cpc_fmm_keep_side(la, lb, xa - la, xb - lb, q_at[0], q_at[1], slack, 0, turn, lim)) return 0;
+    }
+    return 1;
+}
+
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
  * clockwise: the angle at the source, the limiting vertex's distance from it),
@@ -419,6 +462,38 @@ typedef struct cpc_fmm_from {
 #define CPC_FMM_EDGE 0
 #define CPC_FMM_WINDOW 1
 #define CPC_FMM_PIVOT 2
+
+/* Where the line to x, from (la, lb) (the source, or the vertex a path bends around: span < 0), passes
+ * a vertex q of u's fan that no limit names (cpc_fmm_fan_kept), the path bends around q, a few times
+ * at most, or else runs along the edge (u, x) (length len, u at du, the candidate along).  cand,
+ * r_new, sigma_new, cross and dot: the candidate, its source's distance and start, and the (cross,
+ * dot) of its direction at x, as cpc_fmm_relax keeps them; returns the mode. */
+CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
+                                     double span, double la, double lb, const double xa, const double xb,
+                                     const double len, const double du, const double along, int mode,
+                                     CPC_PRIVATE double* cand, CPC_PRIVATE double* r_new,
+                                     CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross,
+                                     CPC_PRIVATE double* dot, CPC_PRIVATE double* lim) {
+    for (int bends = 0; (mode != CPC_FMM_EDGE) & (bends < 4); ++bends) {
+        span = span < 0.0 ? cpc_angle_upper(lb > 0.0 ? 0.0 : -lb, la) : span;
+        double q_at[2];
+        if (cpc_fmm_fan_kept(fan, angle_w, turn, span, la, lb, xa, xb, lim, q_at)) break;
+        const double to_q = cpc_sqrt((q_at[0] - la) * (q_at[0] - la) + (q_at[1] - lb) * (q_at[1] - lb));
+        const double gap = cpc_sqrt((q_at[0] - xa) * (q_at[0] - xa) + (q_at[1] - xb) * (q_at[1] - xb));
+        const double start = *sigma_new;
+        for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
+        mode = start + to_q + gap < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+        *cand = mode == CPC_FMM_PIVOT ? start + to_q + gap : along;
+        *r_new = mode == CPC_FMM_PIVOT ? gap : len;
+        *sigma_new = mode == CPC_FMM_PIVOT ? start + to_q : du;
+        *cross = mode == CPC_FMM_PIVOT ? xb * q_at[0] - xa * q_at[1] : 0.0;
+        *dot = mode == CPC_FMM_PIVOT ? xa * (xa - q_at[0]) + xb * (xb - q_at[1]) : 0.0;
+        la = q_at[0];
+        lb = q_at[1];
+        span = -1.0;
+    }
+    return mode;
+}
 
 /*
  * Offers x a distance through the window (u, w) of triangle (u, w, x),
@@ -438,7 +513,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
                                 const double gamma, const int facing, const double w_slack,
-                                const float x_to_u, const double turn, const float fan_x) {
+                                const float x_to_u, const double turn, const float fan_x,
+                                const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
     const double len = f->len, along = from->du + len;
     /* Left before the window is laid out where the outcome is already known: no candidate ends
@@ -453,6 +529,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
     double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
+    double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
         /* seen from the source: x is clockwise (in the frame) from u by off_u */
         const double off_u = cpc_angle_upper(win[1] < 0.0 ? 0.0 : win[1], sb * (xb + sb) - sa * (xa - sa));
@@ -481,6 +558,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             if (mode == CPC_FMM_EDGE)
                 for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
             if (mode == CPC_FMM_PIVOT) {
+                la = pa;
+                lb = pb;
                 cand = around;
                 r_new = gap;
                 sigma_new = from->sigma + rho;
@@ -514,6 +593,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             }
         }
     }
+    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len, from->du,
+                               along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim);
     const float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
     const float nd = rounded < cx ? cx : rounded;
@@ -570,6 +651,13 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
     from.slack = cpc_fan_slack(fan);
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
+    cpc_fmm_fan ring;
+    ring.positions = positions;
+    ring.corner_offsets = corner_offsets;
+    ring.corner_pairs = corner_pairs;
+    ring.corner_angles = corner_angles;
+    ring.fans = fans;
+    ring.u = u;
     const double ux = positions[3 * (ulong)u], uy = positions[3 * (ulong)u + 1], uz = positions[3 * (ulong)u + 2];
     for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
         const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
@@ -594,10 +682,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (to_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b]);
+                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0]);
         if (to_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a]);
+                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1]);
     }
 }
 

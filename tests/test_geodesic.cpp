@@ -356,10 +356,12 @@ TEST_CASE("fmm matches exact polyhedral geodesics on the shared scans", "[geodes
     }
 }
 
-// Exact references made by tools/exact_geodesics.py; the saddle is negatively curved at every vertex.
-TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere, a saddle and a bumpy sphere",
+// Exact references made by tools/exact_geodesics.py; the saddle is negatively curved at every vertex, the
+// noisy sphere's vertices are sharp cones and saddles.
+TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere, a saddle, a bumpy sphere and a "
+          "noisy sphere",
           "[geodesic][metric]") {
     const std::filesystem::path data = std::filesystem::path(CPC_SOURCE_DIR) / "tests" / "data" / "geodesics";
-    for (const std::string name : {"torus", "icosphere", "saddle", "bumpy-sphere"})
+    for (const std::string name : {"torus", "icosphere", "saddle", "bumpy-sphere", "noisy-sphere"})
         check_against_exact(name, (data / (name + ".obj")).string(), (data / (name + "-exact.txt")).string());
 }

@@ -79,6 +79,14 @@ def bumpy_sphere(level):
     return v * r[:, None], f
 
 
+def noisy_bumpy_sphere(level, rng):
+    """Waves along one direction and 4% radial noise: cones and saddles of large angle defect."""
+    v, f = icosphere(level)
+    d = v @ (np.array([0.3, 0.5, 0.8]) / np.linalg.norm([0.3, 0.5, 0.8]))
+    r = 1 + 0.12 * np.sin(7 * d) + 0.04 * rng.standard_normal(len(v))
+    return v * r[:, None], f
+
+
 def mean_edge(v, f):
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     e = np.unique(np.sort(e, 1), axis=0)
@@ -120,6 +128,9 @@ def main():
     v, f = bumpy_sphere(4)
     write(folder, "bumpy-sphere", v, f, rng.choice(len(v), 4, replace=False),
           "icosphere of 4 subdivisions, radius 1 + 0.12 sin 4x sin 4y sin (4z + 1): bumps and saddles")
+    v, f = noisy_bumpy_sphere(4, rng)
+    write(folder, "noisy-sphere", v, f, rng.choice(len(v), 4, replace=False),
+          "icosphere of 4 subdivisions, radius 1 + 0.12 sin 7d (d along (3, 5, 8)) with 4% radial noise")
 
 
 if __name__ == "__main__":
