@@ -330,7 +330,9 @@ CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_
 }
 
 /*
- * Whether x, a corner of a triangle around u (distance du), may still improve.
+ * Whether x, a corner of a triangle around u (distance du), may still improve:
+ * CPC_FMM_AHEAD where it is farther than u, CPC_FMM_BEHIND where it is not but
+ * is above its chord (cpc_fmm_reach decides), 0 where it is at its chord.
  * First touched by this front, x is stamped and its chord to the centre ps
  * kept (float: every candidate is raised to it after rounding, which commutes
  * with the max): out of reach when the chord is (no surface path is shorter
@@ -338,6 +340,8 @@ CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_
  * as behind the front from then on; else not reached yet, marked by distance
  * `radius` (in the ball, distances are below it).
  */
+#define CPC_FMM_AHEAD 2
+#define CPC_FMM_BEHIND 1
 CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, const float radius, const uint stamp,
                         CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
                         const float du, const uint x) {
@@ -351,7 +355,21 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
         dist[x] = c < radius ? radius : 0.0f;
     }
     /* a vertex already as near the source as u is behind the front */
-    return dist[x] > du;
+    return dist[x] > du ? CPC_FMM_AHEAD : dist[x] > chord[x] ? CPC_FMM_BEHIND : 0;
+}
+
+/* Whether u relaxes x (cpc_fmm_open's `open`) across triangle (u, w, x), its edge to u of
+ * squared length xx and dot product xw with the edge to w; base the least of u's distance and
+ * its source's start plus distance (a distance raised to the chord is above the latter).  A line
+ * from a source that crosses the edge (u, w) reaches x nearer than both u and w only where the
+ * triangle is obtuse at x (x lies inside the circle about the source through the nearer of them,
+ * beyond the chord through u and w, where it sees that chord at more than a right angle): thin
+ * triangles have such corners, whose vertices the front would otherwise leave long when they are
+ * first reached along another edge.  There x is relaxed from behind too, while the candidate from
+ * u (at least base - |u x|: the triangle inequality) can be below its distance dx. */
+CPC_FN int cpc_fmm_reach(const int open, const double base, const float dx, const double xx, const double xw) {
+    const double gap = base - (double)dx;
+    return (open == CPC_FMM_AHEAD) | ((open == CPC_FMM_BEHIND) & (xw > xx) & ((gap < 0.0) | (gap * gap < xx)));
 }
 
 /* Lines from a source may pass a vertex on either side where the surface
@@ -650,6 +668,7 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     from.sigma = src[3 * (ulong)u + 2];
     for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
     from.slack = cpc_fan_slack(fan);
+    const double start = from.sigma + from.r, base = start < du ? start : du;
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
     cpc_fmm_fan ring;
     ring.positions = positions;
@@ -671,6 +690,9 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const double bx = pb[0] - ux, by = pb[1] - uy, bz = pb[2] - uz;
         const double aa = cpc_dot3s(ax, ay, az, ax, ay, az), bb = cpc_dot3s(bx, by, bz, bx, by, bz);
         const double ab = cpc_dot3s(ax, ay, az, bx, by, bz);
+        const int reach_b = cpc_fmm_reach(to_b, base, dist[b], bb, ab);
+        const int reach_a = cpc_fmm_reach(to_a, base, dist[a], aa, ab);
+        if (!reach_a && !reach_b) continue;
         cpc_fmm_frame over_a, over_b;
         cpc_fmm_frames(aa, bb, ab, aa * bb - ab * ab, &over_a, &over_b);
         CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
@@ -680,10 +702,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         from_b = from_b < 0.0 ? from_b + wrap : from_b;
         const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
-        if (to_b)
+        if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
                           facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0]);
-        if (to_a)
+        if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
                           facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1]);
     }

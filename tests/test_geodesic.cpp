@@ -185,6 +185,30 @@ TEST_CASE("fmm distances are within 0.5% of exact geodesics on spheres and flat 
     }
 }
 
+TEST_CASE("fmm is exact on flat grids of needle triangles with obtuse corners", "[geodesic][metric]") {
+    // Cells 10 and 20 times wider than tall, jittered, random diagonals: triangles of aspect 10:1 to 20:1, many
+    // obtuse, where a vertex the straight line reaches through its obtuse corner is nearer than both ends of the
+    // edge it crosses.  The domain is flat and convex: exact distances are straight lines.  What is left: float
+    // fan angles and distances (1e-6), and a vertex reached along an edge whose window the line misses by a hair
+    // becomes the source of the lines beyond (1.2e-4 at one source here); the vertices left long behind obtuse
+    // corners were 5e-4 to 1e-3.
+    for (const double aspect : {10.0, 20.0}) {
+        const cpc::MeshData m = cpc::make_grid(1.0, 1.0 / aspect, 41, 41, 0.3, true, 11);
+        const double* p = m.positions.data();
+        for (const double x : {0.3, 0.5, 0.7}) {
+            const uint32_t s = nearest_vertex(m, x, 0.4 / aspect, 0);
+            auto exact = [&](uint32_t v) {
+                return std::hypot(p[3 * v] - p[3 * s], p[3 * v + 1] - p[3 * s + 1], p[3 * v + 2] - p[3 * s + 2]);
+            };
+            const Accuracy fmm = accuracy(m, cpc::MetricKind::Fmm, s, exact);
+            INFO("aspect " << aspect << " source " << s << ": fmm mean " << fmm.mean << ", max " << fmm.max);
+            REQUIRE(fmm.count > 500);
+            CHECK(fmm.mean <= 1e-6);
+            CHECK(fmm.max <= 2e-4);
+        }
+    }
+}
+
 TEST_CASE("an fmm front on a jittered mesh is round", "[geodesic][metric]") {
     const cpc::MeshData m = cpc::make_grid(1, 1, 200, 200, 0.3, true, 8);
     const uint32_t s = nearest_vertex(m, 0.5, 0.5, 0);
