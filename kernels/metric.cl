@@ -14,9 +14,9 @@
  * straight line from it to x must cross that edge (the window), which also
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
  * boundary vertices it passed, which it must keep to one side of, saddles up
- * to a slack: cpc_fan_slack); past a limit the path bends around that
- * vertex.  Otherwise x is reached along the edge (u, x), u becoming its
- * source.
+ * to a slack: cpc_fan_slack) and inside the saddles of u's fan it sweeps past
+ * (cpc_fmm_fan_kept); past a limit the path bends around that vertex.
+ * Otherwise x is reached along the edge (u, x), u becoming its source.
  */
 #ifndef CPC_METRIC_CL
 #define CPC_METRIC_CL
@@ -330,7 +330,9 @@ CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_
 }
 
 /*
- * Whether x, a corner of a triangle around u (distance du), may still improve.
+ * Whether x, a corner of a triangle around u (distance du), may still improve:
+ * CPC_FMM_AHEAD where it is farther than u, CPC_FMM_BEHIND where it is not but
+ * is above its chord (cpc_fmm_reach decides), 0 where it is at its chord.
  * First touched by this front, x is stamped and its chord to the centre ps
  * kept (float: every candidate is raised to it after rounding, which commutes
  * with the max): out of reach when the chord is (no surface path is shorter
@@ -338,6 +340,8 @@ CPC_FN void cpc_seeds_at_vertex(CPC_GLOBAL const double* positions, uint v, CPC_
  * as behind the front from then on; else not reached yet, marked by distance
  * `radius` (in the ball, distances are below it).
  */
+#define CPC_FMM_AHEAD 2
+#define CPC_FMM_BEHIND 1
 CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, const float radius, const uint stamp,
                         CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
                         const float du, const uint x) {
@@ -351,7 +355,21 @@ CPC_FN int cpc_fmm_open(CPC_GLOBAL const double* positions, const double* ps, co
         dist[x] = c < radius ? radius : 0.0f;
     }
     /* a vertex already as near the source as u is behind the front */
-    return dist[x] > du;
+    return dist[x] > du ? CPC_FMM_AHEAD : dist[x] > chord[x] ? CPC_FMM_BEHIND : 0;
+}
+
+/* Whether u relaxes x (cpc_fmm_open's `open`) across triangle (u, w, x), its edge to u of
+ * squared length xx and dot product xw with the edge to w; base the least of u's distance and
+ * its source's start plus distance (a distance raised to the chord is above the latter).  A line
+ * from a source that crosses the edge (u, w) reaches x nearer than both u and w only where the
+ * triangle is obtuse at x (x lies inside the circle about the source through the nearer of them,
+ * beyond the chord through u and w, where it sees that chord at more than a right angle): thin
+ * triangles have such corners, whose vertices the front would otherwise leave long when they are
+ * first reached along another edge.  There x is relaxed from behind too, while the candidate from
+ * u (at least base - |u x|: the triangle inequality) can be below its distance dx. */
+CPC_FN int cpc_fmm_reach(const int open, const double base, const float dx, const double xx, const double xw) {
+    const double gap = base - (double)dx;
+    return (open == CPC_FMM_AHEAD) | ((open == CPC_FMM_BEHIND) & (xw > xx) & ((gap < 0.0) | (gap * gap < xx)));
 }
 
 /* Lines from a source may pass a vertex on either side where the surface
@@ -385,6 +403,71 @@ CPC_FN double cpc_fan_slack(const float fan) {
     return s < CPC_FMM_SLACK_MAX ? s : CPC_FMM_SLACK_MAX;
 }
 
+/* Narrows the limits lim of a line from (pa, pb) in the direction (da, db) to keep vertex q, at (qa, qb)
+ * in the frame with the given slack (cpc_fan_slack), on the line's counter-clockwise side in the frame
+ * (ccw = 1) or its clockwise side (0), as lines through a window keep to the window's ends; turn
+ * relates the frame's sides to the surface's.  0 where the line passes q on its other side by more
+ * than the slack. */
+CPC_FMM_STEP int cpc_fmm_keep_side(const double pa, const double pb, const double da, const double db,
+                                   const double qa, const double qb, const double slack, const int ccw,
+                                   const double turn, CPC_PRIVATE double* lim) {
+    if (slack < 0.0) return 1;
+    const double ea = qa - pa, eb = qb - pb;
+    const double c = da * eb - db * ea; /* > 0: q counter-clockwise of the line in the frame */
+    const double alpha = cpc_angle_upper(c < 0.0 ? -c : c, da * ea + db * eb);
+    const double off = ((c > 0.0) == (ccw != 0) ? alpha : -alpha) + slack;
+    if (off < 0.0) return 0;
+    const int side = ((turn > 0.0) == (ccw != 0)) ? 0 : 2;
+    if (off < lim[side]) {
+        lim[side] = off;
+        lim[side + 1] = cpc_sqrt(ea * ea + eb * eb);
+    }
+    return 1;
+}
+
+/* u's fan as cpc_fmm_relax_around reads it: where the corners around u are, and u itself. */
+typedef struct cpc_fmm_fan {
+    CPC_GLOBAL const double* positions;
+    CPC_GLOBAL const uint* corner_offsets;
+    CPC_GLOBAL const uint* corner_pairs;
+    CPC_GLOBAL const float* corner_angles;
+    CPC_GLOBAL const float* fans;
+    uint u;
+} cpc_fmm_fan;
+
+/* A line from (la, lb) to x, laid out around u (the frame's origin) from its source's side up to the
+ * window's end w (fan angle angle_w), sweeps the edges of u's fan from w to within span of it: it is a
+ * path through u's triangles only where it passes between u and each vertex q at their far ends.  One
+ * it passes outside, a saddle beyond its slack, is a vertex no beam limit names (only the window's
+ * ends are), where the line is shorter than any path: 0, with q's place in the frame; the saddles it
+ * passes inside narrow the limits lim as the window's ends do (cpc_fmm_keep_side). */
+CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
+                                  const double span, const double la, const double lb, const double xa,
+                                  const double xb, CPC_PRIVATE double* lim, CPC_PRIVATE double* q_at) {
+    const uint u = fan->u;
+    const double wrap = (double)fan->fans[u];
+    if (!(wrap > 0.0)) return 1;
+    CPC_GLOBAL const double* pu = fan->positions + 3 * (ulong)u;
+    for (uint c = fan->corner_offsets[u]; c < fan->corner_offsets[u + 1]; ++c) {
+        const uint q = fan->corner_pairs[2 * (ulong)c];
+        const double psi = (double)fan->corner_angles[4 * (ulong)c];
+        double delta = turn > 0.0 ? angle_w - psi : psi - angle_w;
+        delta = delta < 0.0 ? delta + wrap : delta;
+        if (!((delta > 0.0) & (delta < span))) continue;
+        const double slack = cpc_fan_slack(fan->fans[q]);
+        if (slack < 0.0) continue;
+        CPC_GLOBAL const double* pq = fan->positions + 3 * (ulong)q;
+        const double ex = pq[0] - pu[0], ey = pq[1] - pu[1], ez = pq[2] - pu[2];
+        const double len = cpc_sqrt(cpc_dot3s(ex, ey, ez, ex, ey, ez));
+        double sn, cs;
+        cpc_sincos(delta, &sn, &cs);
+        q_at[0] = len * cs;
+        q_at[1] = -len * sn;
+        if (!cpc_fmm_keep_side(la, lb, xa - la, xb - lb, q_at[0], q_at[1], slack, 0, turn, lim)) return 0;
+    }
+    return 1;
+}
+
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
  * clockwise: the angle at the source, the limiting vertex's distance from it),
@@ -397,6 +480,38 @@ typedef struct cpc_fmm_from {
 #define CPC_FMM_EDGE 0
 #define CPC_FMM_WINDOW 1
 #define CPC_FMM_PIVOT 2
+
+/* Where the line to x, from (la, lb) (the source, or the vertex a path bends around: span < 0), passes
+ * a vertex q of u's fan that no limit names (cpc_fmm_fan_kept), the path bends around q, a few times
+ * at most, or else runs along the edge (u, x) (length len, u at du, the candidate along).  cand,
+ * r_new, sigma_new, cross and dot: the candidate, its source's distance and start, and the (cross,
+ * dot) of its direction at x, as cpc_fmm_relax keeps them; returns the mode. */
+CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
+                                     double span, double la, double lb, const double xa, const double xb,
+                                     const double len, const double du, const double along, int mode,
+                                     CPC_PRIVATE double* cand, CPC_PRIVATE double* r_new,
+                                     CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross,
+                                     CPC_PRIVATE double* dot, CPC_PRIVATE double* lim) {
+    for (int bends = 0; (mode != CPC_FMM_EDGE) & (bends < 4); ++bends) {
+        span = span < 0.0 ? cpc_angle_upper(lb > 0.0 ? 0.0 : -lb, la) : span;
+        double q_at[2];
+        if (cpc_fmm_fan_kept(fan, angle_w, turn, span, la, lb, xa, xb, lim, q_at)) break;
+        const double to_q = cpc_sqrt((q_at[0] - la) * (q_at[0] - la) + (q_at[1] - lb) * (q_at[1] - lb));
+        const double gap = cpc_sqrt((q_at[0] - xa) * (q_at[0] - xa) + (q_at[1] - xb) * (q_at[1] - xb));
+        const double start = *sigma_new;
+        for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
+        mode = start + to_q + gap < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+        *cand = mode == CPC_FMM_PIVOT ? start + to_q + gap : along;
+        *r_new = mode == CPC_FMM_PIVOT ? gap : len;
+        *sigma_new = mode == CPC_FMM_PIVOT ? start + to_q : du;
+        *cross = mode == CPC_FMM_PIVOT ? xb * q_at[0] - xa * q_at[1] : 0.0;
+        *dot = mode == CPC_FMM_PIVOT ? xa * (xa - q_at[0]) + xb * (xb - q_at[1]) : 0.0;
+        la = q_at[0];
+        lb = q_at[1];
+        span = -1.0;
+    }
+    return mode;
+}
 
 /*
  * Offers x a distance through the window (u, w) of triangle (u, w, x),
@@ -416,7 +531,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
                                 const double gamma, const int facing, const double w_slack,
-                                const float x_to_u, const double turn, const float fan_x) {
+                                const float x_to_u, const double turn, const float fan_x,
+                                const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
     const double len = f->len, along = from->du + len;
     /* Left before the window is laid out where the outcome is already known: no candidate ends
@@ -431,6 +547,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
     double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
+    double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
         /* seen from the source: x is clockwise (in the frame) from u by off_u */
         const double off_u = cpc_angle_upper(win[1] < 0.0 ? 0.0 : win[1], sb * (xb + sb) - sa * (xa - sa));
@@ -448,8 +565,19 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             const double pa = sa + rho * (cs * da - sn * db), pb = -sb + rho * (sn * da + cs * db);
             const double gap = cpc_sqrt((pa - xa) * (pa - xa) + (pb - xb) * (pb - xb));
             const double around = from->sigma + rho + gap;
-            mode = around < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+            /* the bent path's last leg, from p to x, is a line of a fresh beam from p that passes the
+             * window's ends: it keeps to their sides as a line through the window does (u on the
+             * frame's counter-clockwise side, w on its clockwise side), up to their slacks, else it is
+             * shorter than any path (with no limits, the beam from p crossed saddles freely) */
+            const double qa = xa - pa, qb = xb - pb;
+            const int kept = cpc_fmm_keep_side(pa, pb, qa, qb, 0.0, 0.0, from->slack, 1, turn, lim) &
+                             cpc_fmm_keep_side(pa, pb, qa, qb, el, 0.0, w_slack, 0, turn, lim);
+            mode = (around < along) & kept ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+            if (mode == CPC_FMM_EDGE)
+                for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
             if (mode == CPC_FMM_PIVOT) {
+                la = pa;
+                lb = pb;
                 cand = around;
                 r_new = gap;
                 sigma_new = from->sigma + rho;
@@ -483,6 +611,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             }
         }
     }
+    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len, from->du,
+                               along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim);
     const float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
     const float nd = rounded < cx ? cx : rounded;
@@ -538,7 +668,15 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     from.sigma = src[3 * (ulong)u + 2];
     for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
     from.slack = cpc_fan_slack(fan);
+    const double start = from.sigma + from.r, base = start < du ? start : du;
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
+    cpc_fmm_fan ring;
+    ring.positions = positions;
+    ring.corner_offsets = corner_offsets;
+    ring.corner_pairs = corner_pairs;
+    ring.corner_angles = corner_angles;
+    ring.fans = fans;
+    ring.u = u;
     const double ux = positions[3 * (ulong)u], uy = positions[3 * (ulong)u + 1], uz = positions[3 * (ulong)u + 2];
     for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
         const uint a = corner_pairs[2 * (ulong)c], b = corner_pairs[2 * (ulong)c + 1];
@@ -552,6 +690,9 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const double bx = pb[0] - ux, by = pb[1] - uy, bz = pb[2] - uz;
         const double aa = cpc_dot3s(ax, ay, az, ax, ay, az), bb = cpc_dot3s(bx, by, bz, bx, by, bz);
         const double ab = cpc_dot3s(ax, ay, az, bx, by, bz);
+        const int reach_b = cpc_fmm_reach(to_b, base, dist[b], bb, ab);
+        const int reach_a = cpc_fmm_reach(to_a, base, dist[a], aa, ab);
+        if (!reach_a && !reach_b) continue;
         cpc_fmm_frame over_a, over_b;
         cpc_fmm_frames(aa, bb, ab, aa * bb - ab * ab, &over_a, &over_b);
         CPC_GLOBAL const float* angle = corner_angles + 4 * (ulong)c;
@@ -561,12 +702,12 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         from_b = from_b < 0.0 ? from_b + wrap : from_b;
         const int facing_a = (fan != 0.0f) & (from_a >= 0.0) & (from_a < CPC_PI);
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
-        if (to_b)
+        if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b]);
-        if (to_a)
+                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0]);
+        if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a]);
+                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1]);
     }
 }
 
