@@ -255,6 +255,20 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         cpc_test::write_text(p, "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n");  // CR LF ends lines
         CHECK(cpc::load_mesh_file(p).report.triangles == 1);
     }
+    SECTION("OBJ with a NUL byte inside its uv lines (found by fuzzing) reads every uv from the file") {
+        // tinyobjloader ends a number at a NUL where the checks read on, and read uvs the file does
+        // not hold.  Such files go to OpenMesh's reader, as lone carriage returns do.
+        std::ifstream f(std::string(CPC_SOURCE_DIR) + "/tests/fuzz/corpus/load/found-obj-nul-in-uv-line",
+                        std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+        REQUIRE(bytes.size() > 100);
+        const std::string p = dir + "/nul.obj";
+        cpc_test::write_text(p, bytes.substr(1));  // the fuzz target's first byte picks the format
+        const MeshData m = cpc::load_mesh_file(p);
+        CHECK(m.report.triangles == 6);  // its six face lines of three corners
+        CHECK(m.corner_uvs.empty());      // none of them names a uv
+        for (const double uv : m.uvs) CHECK(std::isfinite(uv));
+    }
     SECTION("OBJ with a face of 300 corners") {
         const std::string p = dir + "/disk.obj";
         std::string text, face = "f";

@@ -278,6 +278,7 @@ ObjLayout check_obj_file(const std::string& path) {
     while (std::getline(in, line)) {
         const std::size_t cr = line.find('\r');
         layout.inner_carriage_return |= cr != std::string::npos && cr + 1 < line.size();
+        layout.nul_byte |= line.find('\0') != std::string::npos;
         if (++number == 1) line.erase(0, byte_order_mark(line));
         // Keywords as OpenMesh reads them: the first whitespace-separated token of the line.
         Words words(line);

@@ -35,11 +35,12 @@ std::string printable(const std::string& line);
 
 // Whether the OFF holds comment lines (which OpenMesh's reader cannot read).
 bool check_off_file(const std::string& path, std::uintmax_t bytes);
-// What an OBJ holds beyond its checked lines: the most corners of a face, and whether a
-// carriage return stands inside a line (not before its line feed).
+// What an OBJ holds beyond its checked lines: the most corners of a face, whether a
+// carriage return stands inside a line (not before its line feed), and whether a NUL byte does.
 struct ObjLayout {
     std::size_t most_corners = 0;
     bool inner_carriage_return = false;
+    bool nul_byte = false;
 };
 ObjLayout check_obj_file(const std::string& path);
 // The number of facets (triangles) the STL holds.

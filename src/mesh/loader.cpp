@@ -279,9 +279,11 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
 // left: no face), each vertex's uv the last one a face gave it, the face's corner uvs.
 MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
     // tinyobjloader counts a face's corners in a byte, and ends a line at a lone carriage return
-    // (where the checks and OpenMesh read on): such files go to OpenMesh's reader.
+    // and a number at a NUL byte (where the checks and OpenMesh read on): such files go to
+    // OpenMesh's reader.
     const ObjLayout layout = check_obj_file(path);
-    if (layout.most_corners > 255 || layout.inner_carriage_return) return read_through_openmesh(path, ".obj", bytes);
+    if (layout.most_corners > 255 || layout.inner_carriage_return || layout.nul_byte)
+        return read_through_openmesh(path, ".obj", bytes);
     std::ifstream in(path, std::ios::binary);
     char head[3] = {};
     if (!(in.read(head, 3) && std::string(head, 3) == "\xEF\xBB\xBF")) {  // a UTF-8 byte order mark is skipped
@@ -308,8 +310,10 @@ MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
             for (std::size_t k = at; k < at + count; ++k) {
                 const tinyobj::index_t& c = shape.mesh.indices[k];
                 corners.push_back(VertexHandle(c.vertex_index));
+                // A corner naming a uv line the file lacks keeps no uv, as in OpenMesh's reader.
                 if (!uv_lines || c.texcoord_index < 0) continue;
                 const std::size_t t = 2 * std::size_t(c.texcoord_index);
+                if (t + 1 >= attrib.texcoords.size()) continue;
                 uvs.emplace_back(float(attrib.texcoords[t]), float(attrib.texcoords[t + 1]));
                 soup.set_texcoord(corners.back(), uvs.back());
             }
