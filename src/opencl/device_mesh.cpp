@@ -2,13 +2,19 @@
 #include "opencl/device_mesh.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <numeric>
 #include <utility>
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include "util/kernel_code.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc::ocl {
 namespace {
@@ -18,61 +24,101 @@ namespace {
 // edges and, in its last slot, a NaN length and the place of a count and the rest, after all rows.
 constexpr uint32_t kRow = 8;
 
-// Edge slots past the rows (the long rows' counts and rests).
-size_t overflow_slots(const MeshData& mesh, const DeviceMesh& dm) {
-    size_t extra = 0;
-    for (size_t v = 0; v < dm.n; ++v) {
-        const uint32_t u = dm.input_vertex(uint32_t(v));
-        const uint32_t degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
-        if (degree > kRow) extra += 1 + degree - (kRow - 1);
-    }
-    return extra;
+uint32_t float_bits(float f) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    return bits;
 }
 
-// Writes the rows to `rows` (two words an edge slot), the long rows' rests after them, straight
-// from the mesh's own CSR (input order; internal(u) renumbers).
+// A row's cache line to its place, past the caches where the CPU can: the rows are written
+// once, far apart, and read only by the kernels, later.
+void store_line(uint32_t* to, const uint32_t (&line)[2 * kRow]) {
+#ifdef __SSE2__
+    if (reinterpret_cast<std::uintptr_t>(to) % 16 == 0) {
+        for (int q = 0; q < 4; ++q)
+            _mm_stream_si128(reinterpret_cast<__m128i*>(to) + q, _mm_loadu_si128(reinterpret_cast<const __m128i*>(line) + q));
+        return;
+    }
+#endif
+    std::memcpy(to, line, sizeof line);
+}
+// The streamed lines in memory before the buffer is unmapped (run on each thread that streamed).
+void fence_lines() {
+#ifdef __SSE2__
+    _mm_sfence();
+#endif
+}
+
+// Input vertices per chunk of the rows' build: chunks are what threads take, and where each
+// chunk's long rows put their rests is fixed by the chunk alone, so the rows are the same on
+// any number of threads.
+constexpr uint32_t kRowChunk = 1u << 14;
+
+// The end of chunk c of n vertices.
+uint32_t chunk_end(uint32_t c, uint32_t n) { return uint32_t(std::min<size_t>(n, size_t(c + 1) * kRowChunk)); }
+
+// Edge slots input vertex u takes past the rows: for a long row its count and its rest.
+uint32_t rest_slots(const MeshData& mesh, uint32_t u) {
+    const uint32_t degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
+    return degree > kRow ? 1 + degree - (kRow - 1) : 0;
+}
+
+// Writes the row of input vertex u at `row` (two words an edge slot) and its rest, if it has
+// one, at edge slot `rest` of `rows`; internal(u) renumbers.  Returns the slots the rest took.
 template <class Internal>
-void dense_rows(const MeshData& mesh, const DeviceMesh& dm, const Internal& internal, uint32_t* rows) {
-    size_t rest = size_t(dm.n) * kRow;  // where the next long row's rest goes, in edge slots
-    uint32_t inf_bits = 0, nan_bits = 0;
-    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
-    std::memcpy(&inf_bits, &inf, sizeof inf);
-    std::memcpy(&nan_bits, &nan, sizeof nan);
-    auto put = [&](uint32_t* at, size_t slot, uint32_t to, uint32_t length_bits) {
+uint32_t dense_row(const MeshData& mesh, const Internal& internal, uint32_t u, uint32_t* row, uint32_t* rows,
+                   size_t rest) {
+    static const uint32_t inf_bits = float_bits(std::numeric_limits<float>::infinity()),
+                          nan_bits = float_bits(std::numeric_limits<float>::quiet_NaN());
+    auto put = [](uint32_t* at, size_t slot, uint32_t to, uint32_t length_bits) {
         at[2 * slot] = to;
         at[2 * slot + 1] = length_bits;
     };
     auto edge = [&](uint32_t* at, size_t slot, uint32_t e) {
-        uint32_t bits;
-        std::memcpy(&bits, &mesh.edge_lengths[e], sizeof bits);
-        put(at, slot, internal(mesh.neighbours[e]), bits);
+        put(at, slot, internal(mesh.neighbours[e]), float_bits(mesh.edge_lengths[e]));
     };
-    for (size_t v = 0; v < dm.n; ++v) {
-        const uint32_t u = dm.input_vertex(uint32_t(v));
-        const uint32_t first = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - first;
-        const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
-        uint32_t row[2 * kRow];
-        for (uint32_t k = 0; k < in_row; ++k) edge(row, k, first + k);
-        for (uint32_t k = in_row; k < kRow; ++k) put(row, k, uint32_t(v), inf_bits);
-        if (degree > kRow) {
-            put(row, kRow - 1, uint32_t(rest), nan_bits);
-            put(rows, rest, degree - in_row, 0);
-            for (uint32_t k = in_row; k < degree; ++k) edge(rows, ++rest, first + k);
-            ++rest;
-        }
-        std::memcpy(rows + 2 * kRow * v, row, sizeof row);
+    const uint32_t first = mesh.row_offsets[u], degree = mesh.row_offsets[u + 1] - first;
+    const uint32_t in_row = degree > kRow ? kRow - 1 : degree;
+    uint32_t line[2 * kRow];
+    for (uint32_t k = 0; k < in_row; ++k) edge(line, k, first + k);
+    for (uint32_t k = in_row; k < kRow; ++k) put(line, k, internal(u), inf_bits);
+    if (degree > kRow) {
+        put(line, kRow - 1, uint32_t(rest), nan_bits);
+        put(rows, rest, degree - in_row, 0);
+        for (uint32_t k = in_row; k < degree; ++k) edge(rows, rest + 1 + k - in_row, first + k);
     }
+    store_line(row, line);
+    return degree > kRow ? 1 + degree - in_row : 0;
 }
 
-// The rows (CPC_ROW in fronts.cl): first where the long rows go on, then the rows.
+// The rows (CPC_ROW in fronts.cl), the long rows' rests after them, straight from the mesh's
+// own CSR (input order; internal(u) renumbers), on every thread.  The CSR is read in its own
+// order and each row streamed to where it goes: read along the curve, the mesh's runs came at
+// random and the build waited on memory (at 655k twice the CPU time, on one thread).
 template <class Internal>
 Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm, const Internal& internal) {
-    const size_t slots = size_t(dm.n) * kRow + overflow_slots(mesh, dm);
-    if (slots > std::numeric_limits<uint32_t>::max())
+    const uint32_t n = dm.n, chunks = uint32_t((size_t(n) + kRowChunk - 1) / kRowChunk);
+    std::vector<size_t> rest_at(size_t(chunks) + 1, size_t(n) * kRow);  // each chunk's first rest slot
+    for (uint32_t c = 0; c < chunks; ++c) {
+        size_t extra = 0;
+        for (uint32_t u = c * kRowChunk; u < chunk_end(c, n); ++u) extra += rest_slots(mesh, u);
+        rest_at[c + 1] = rest_at[c] + extra;
+    }
+    if (rest_at[chunks] > std::numeric_limits<uint32_t>::max())
         fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
-    Filling<uint32_t> rows(memory, 2 * slots);
-    dense_rows(mesh, dm, internal, rows.data());
-    return rows.done();
+    Filling<uint32_t> filling(memory, 2 * rest_at[chunks]);
+    uint32_t* rows = filling.data();
+    std::atomic<uint32_t> next{0};
+    Team team(int(std::min<size_t>(resolve_threads(0), chunks)));  // no polling: the build takes milliseconds
+    team.run([&](int) {
+        for (uint32_t c = next++; c < chunks; c = next++) {
+            size_t rest = rest_at[c];
+            for (uint32_t u = c * kRowChunk, end = chunk_end(c, n); u < end; ++u)
+                rest += dense_row(mesh, internal, u, rows + 2 * kRow * size_t(internal(u)), rows, rest);
+        }
+        fence_lines();
+    });
+    return filling.done();
 }
 
 // A read-only buffer holding `v` (at least one element's room), part `part` of dm: `v` itself
