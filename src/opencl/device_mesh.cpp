@@ -94,7 +94,7 @@ uint32_t dense_row(const MeshData& mesh, const Internal& internal, uint32_t u, u
 // The rows (CPC_ROW in fronts.cl), the long rows' rests after them, straight from the mesh's
 // own CSR (input order; internal(u) renumbers), on every thread.  The CSR is read in its own
 // order and each row streamed to where it goes: read along the curve, the mesh's runs came at
-// random and the build waited on memory (at 655k twice the CPU time, on one thread).
+// random and the build waited on memory (at 655k two to three times the CPU time, on one thread).
 template <class Internal>
 Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm, const Internal& internal) {
     const uint32_t n = dm.n, chunks = uint32_t((size_t(n) + kRowChunk - 1) / kRowChunk);
@@ -109,7 +109,8 @@ Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const Devic
     Filling<uint32_t> filling(memory, 2 * rest_at[chunks]);
     uint32_t* rows = filling.data();
     std::atomic<uint32_t> next{0};
-    Team team(int(std::min<size_t>(resolve_threads(0), chunks)));  // no polling: the build takes milliseconds
+    // A team, not run_chunks: its 5 ms polls would be much of a build of milliseconds.
+    Team team(int(std::min<size_t>(resolve_threads(0), chunks)));
     team.run([&](int) {
         for (uint32_t c = next++; c < chunks; c = next++) {
             size_t rest = rest_at[c];
