@@ -258,7 +258,67 @@ int check_outputs(const Options& o, bool root) {
     return bake_options::kGoOn;
 }
 
-// The context and, where this process holds it, the mesh and its facts.
+// The run's context made on a thread of its own while the mesh loads: starting an OpenCL
+// platform takes about as long as reading a mesh, and the load needs no engine (it runs on a
+// reference context of its own, freed once the mesh is made).  Joined whatever way the run ends;
+// its failure comes first, as when it was made before the load.
+class ContextJob {
+public:
+    ContextJob() = default;
+    ContextJob(const ContextJob&) = delete;
+    ContextJob& operator=(const ContextJob&) = delete;
+    ~ContextJob() {
+        if (thread_.joinable()) thread_.join();
+        cpc_context_destroy(&ctx_);
+    }
+
+    void start(const cpc_context_options& options) {
+        options_ = options;
+        try {
+            thread_ = std::thread([this] { make(); });
+        } catch (const std::system_error&) {  // no thread to be had: made here
+            make();
+        }
+    }
+    // The context, owned by the caller from here on, with the seconds it took; its failure thrown.
+    cpc_context finish(double& seconds) {
+        if (thread_.joinable()) thread_.join();
+        if (result_ != CPC_SUCCESS) throw Failure{result_, message_};
+        seconds = seconds_;
+        cpc_context ctx = ctx_;
+        ctx_ = nullptr;
+        return ctx;
+    }
+
+private:
+    void make() {
+        const auto t0 = std::chrono::steady_clock::now();
+        result_ = cpc_context_create(&options_, &ctx_);
+        if (result_ != CPC_SUCCESS) message_ = cpc_last_error();
+        seconds_ = seconds_since(t0);
+    }
+
+    cpc_context_options options_{};
+    cpc_result result_ = CPC_SUCCESS;
+    std::string message_;
+    double seconds_ = 0;
+    cpc_context ctx_ = nullptr;
+    std::thread thread_;
+};
+
+// The mesh the options name, made with `ctx`.
+void load_mesh(cpc_context ctx, const Options& o, cpc_mesh* mesh) {
+    if (o.mesh_path.empty()) {
+        if (o.builtin == "torus")
+            check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, mesh));
+        else
+            check(cpc_mesh_create_icosphere(ctx, 1.0, uint32_t(o.subdivisions), mesh));
+    } else {
+        check(cpc_mesh_load(ctx, o.mesh_path.c_str(), mesh));
+    }
+}
+
+// The context and, where this process holds it, the mesh and its facts: both at once.
 void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
     cpc_context_options copt;
     cpc_context_options_init(&copt);
@@ -267,23 +327,30 @@ void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
     copt.device_index = o.device_index;
     copt.devices = o.device_list.empty() ? nullptr : o.device_list.data();
     copt.device_count = o.device_list.size();
-    check(cpc_context_create(&copt, &h.ctx));
-    check(cpc_context_describe(h.ctx, &m.engine_text));
-    m.seconds_context = seconds_since(m.start);
-
-    cancel_point();
+    ContextJob context;
+    context.start(copt);
     const auto t_load = std::chrono::steady_clock::now();
-    if (!holds_mesh) {
-    } else if (o.mesh_path.empty()) {
-        if (o.builtin == "torus")
-            check(cpc_mesh_create_torus(h.ctx, 1.0, 0.4, 320, 128, &h.mesh));
-        else
-            check(cpc_mesh_create_icosphere(h.ctx, 1.0, uint32_t(o.subdivisions), &h.mesh));
-    } else {
-        check(cpc_mesh_load(h.ctx, o.mesh_path.c_str(), &h.mesh));
+    cpc_result loaded = CPC_SUCCESS;
+    std::string load_message;
+    if (holds_mesh && !bake_outputs::interrupted()) {
+        cpc_context_options lopt;
+        cpc_context_options_init(&lopt);
+        lopt.engine = CPC_ENGINE_REFERENCE;
+        lopt.threads = o.threads;
+        cpc_context loader = nullptr;
+        try {
+            check(cpc_context_create(&lopt, &loader));
+            load_mesh(loader, o, &h.mesh);
+        } catch (const Failure& f) {
+            loaded = f.code, load_message = f.message;
+        }
+        cpc_context_destroy(&loader);
     }
     m.seconds_load = seconds_since(t_load);
+    h.ctx = context.finish(m.seconds_context);
+    check(cpc_context_describe(h.ctx, &m.engine_text));
     cancel_point();
+    if (loaded != CPC_SUCCESS) throw Failure{loaded, load_message};
     if (holds_mesh) check(cpc_mesh_get_info(h.mesh, &m.info));
 }
 
@@ -461,8 +528,8 @@ bool atlas_alongside(const Options& o, const bake_run::SynthesisStrategy& strate
     return o.baking && o.displace == 0 && strategy.holds_mesh() && strategy.root();
 }
 
-// The atlas (the job's, where it was started) and each channel's baked image.
-void bake(Handles& h, const Options& o, AtlasJob& job, Progress& progress, Measures& m) {
+// The atlas (the job's, where it was started), its warnings said.
+void take_atlas(Handles& h, const Options& o, AtlasJob& job, Progress& progress, Measures& m) {
     cancel_point();
     if (job.started()) {
         h.atlas = job.finish();
@@ -479,6 +546,11 @@ void bake(Handles& h, const Options& o, AtlasJob& job, Progress& progress, Measu
     cancel_point();
     for (const std::string& w : bake_report::atlas_warnings(m.ainfo))
         std::fprintf(stderr, "cpc-bake: warning: %s\n", w.c_str());
+}
+
+// Each channel's baked image.
+void bake_images(Handles& h, const Options& o, Progress& progress, Measures& m) {
+    cancel_point();
     cpc_bake_options bopt;
     cpc_bake_options_init(&bopt);
     bopt.mode = bake_options::kBakeModes.at(o.bake_name);
@@ -496,42 +568,64 @@ void bake(Handles& h, const Options& o, AtlasJob& job, Progress& progress, Measu
 // Outputs written at once in lanes, each lane on a thread of its own and its writes one
 // after the other: the texel images (EXR, colour PNG, glTF) in one, so that no two of their
 // buffers are held at once (the memory estimates count one), the mesh's files (PLY, OBJ) in
-// another, the preview in a third.  Every call's result and message kept, the first failure
-// in the order added thrown once all have ended.
+// another (started while the texture is baked: they need the atlas and the field alone), the
+// preview in a third.  Every call's result and message kept, the first failure in the order
+// added thrown once all have ended; the lanes joined whatever way the run ends.
 class Writers {
 public:
     enum Lane { kTexels, kVertices, kPreview, kLanes };
+
+    Writers() = default;
+    Writers(const Writers&) = delete;
+    Writers& operator=(const Writers&) = delete;
+    ~Writers() { join(); }
 
     void add(Lane lane, std::function<cpc_result()> write) {
         lanes_[lane].push_back(writes_.size());
         writes_.push_back(std::move(write));
     }
 
-    void run(Staged& staged) {
-        std::vector<std::pair<cpc_result, std::string>> results(writes_.size(), {CPC_SUCCESS, ""});
-        const auto write_lane = [&](int lane) {
-            for (std::size_t i : lanes_[lane]) {
-                const cpc_result r = writes_[i]();
-                if (r != CPC_SUCCESS) results[i] = {r, cpc_last_error()};
-            }
-        };
-        std::vector<std::thread> threads;
-        for (int lane = 1; lane < kLanes; ++lane) {
-            if (lanes_[lane].empty()) continue;
-            try {
-                threads.emplace_back(write_lane, lane);
-            } catch (const std::system_error&) {  // no thread to be had: written here
-                write_lane(lane);
-            }
+    // The lane's writes begun on a thread of their own (here, when none is to be had); every
+    // write is added before the first lane starts.
+    void start(Lane lane) {
+        results_.resize(writes_.size(), {CPC_SUCCESS, ""});
+        started_[lane] = true;
+        if (lanes_[lane].empty()) return;
+        try {
+            threads_.emplace_back([this, lane] { write_lane(lane); });
+        } catch (const std::system_error&) {
+            write_lane(lane);
         }
-        write_lane(0);
-        for (std::thread& t : threads) t.join();
-        for (auto& [r, message] : results) staged.check(r, std::move(message));
+    }
+
+    // The lanes not started, the texel images' here; then every write's end awaited.
+    void finish(Staged& staged) {
+        results_.resize(writes_.size(), {CPC_SUCCESS, ""});
+        for (int lane = kVertices; lane < kLanes; ++lane)
+            if (!started_[lane]) start(Lane(lane));
+        write_lane(kTexels);
+        join();
+        for (auto& [r, message] : results_) staged.check(r, std::move(message));
     }
 
 private:
+    void write_lane(int lane) {
+        for (std::size_t i : lanes_[lane]) {
+            const cpc_result r = writes_[i]();
+            if (r != CPC_SUCCESS) results_[i] = {r, cpc_last_error()};
+        }
+    }
+    void join() {
+        for (std::thread& t : threads_)
+            if (t.joinable()) t.join();
+        threads_.clear();
+    }
+
     std::vector<std::function<cpc_result()>> writes_;
     std::vector<std::size_t> lanes_[kLanes];
+    std::vector<std::pair<cpc_result, std::string>> results_;
+    bool started_[kLanes] = {};
+    std::vector<std::thread> threads_;
 };
 
 // The atlas's EXR, its colour texture and its OBJ + MTL, staged.
@@ -586,9 +680,10 @@ void write_preview(const Handles& h, const Options& o, Progress& progress, Stage
     });
 }
 
-// Every output under a temporary name first, written at once; renamed together at the end,
-// or none is.
-void write_outputs(const Handles& h, const Options& o, Progress& progress) {
+// The texture baked and every output written: each under a temporary name first, written at
+// once (the mesh's files while the texture is baked); renamed together at the end, or none is.
+// The write's seconds run from the first output's start to the last one's end.
+void bake_and_write(Handles& h, const Options& o, Progress& progress, Measures& m) {
     bake_outputs::OutputSet staging;
     Staged staged(staging);
     Writers writers;
@@ -612,7 +707,11 @@ void write_outputs(const Handles& h, const Options& o, Progress& progress) {
         const std::string glb_staged = staged.path(o.gltf_path);
         writers.add(Writers::kTexels, [&h, glb_staged, gopt] { return cpc_field_write_gltf(h.field, h.atlas, h.image, glb_staged.c_str(), &gopt); });
     }
-    writers.run(staged);
+    const auto t_write = std::chrono::steady_clock::now();
+    writers.start(Writers::kVertices);
+    if (o.baking) bake_images(h, o, progress, m);
+    writers.finish(staged);
+    m.seconds_write = seconds_since(t_write);
     if (!o.save_preset_path.empty()) staged.text(o.save_preset_path, o.preset_text);
     cancel_point();
     if (o.to_stdout) send(streamed);
@@ -707,10 +806,8 @@ int run(Options& o, bake_run::SynthesisStrategy& strategy) {
         AtlasJob atlas_job;
         if (atlas_alongside(o, strategy)) atlas_job.start(h.ctx, h.mesh, o, progress);
         synthesize(h, o, strategy, progress, m.info);
-        if (o.baking) bake(h, o, atlas_job, progress, m);
-        const auto t_write = std::chrono::steady_clock::now();
-        write_outputs(h, o, progress);
-        m.seconds_write = seconds_since(t_write);
+        if (o.baking) take_atlas(h, o, atlas_job, progress, m);
+        bake_and_write(h, o, progress, m);
         report(h, o, strategy, m);
     } catch (const Done&) {
     } catch (Failure& f) {
