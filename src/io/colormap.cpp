@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "util/error.hpp"
 
@@ -40,15 +41,20 @@ public:
             }
             thresholds_[k - 1] = hi;
         }
+        thresholds_[255] = 2.0;  // past every c the buckets hold
         for (int b = 0; b < kBuckets; ++b) first_[b] = uint8_t(count_at_or_below(double(b) / kBuckets));
+        for (int b = 0; b + 1 < kBuckets; ++b) one_each_ = one_each_ && first_[b + 1] - first_[b] <= 1;
+        one_each_ = one_each_ && count_at_or_below(std::nextafter(1.0, 0.0)) - first_[kBuckets - 1] <= 1;
     }
     uint8_t operator()(double c) const {
         if (!(c > 0.0)) return srgb8_formula(c);  // also NaN, as the formula has it
         if (c >= 1.0) return 255;
-        // The count at the start of c's bucket, then the few thresholds inside it (c * kBuckets
-        // scales by a power of two, exactly, so the bucket's start is at or below c).
+        // The count at the start of c's bucket, then the thresholds inside it (c * kBuckets
+        // scales by a power of two, exactly, so the bucket's start is at or below c).  Thresholds
+        // lie at least 1 / (12.92 * 255) apart, wider than a bucket: one test, no branch.
         const int bucket = int(c * kBuckets);
         unsigned below = first_[bucket];
+        if (one_each_) return uint8_t(below + (thresholds_[below] <= c));
         while (below < 255 && thresholds_[below] <= c) ++below;
         return uint8_t(below);
     }
@@ -61,7 +67,8 @@ private:
     }
 
     static constexpr int kBuckets = 4096;
-    double thresholds_[255];
+    double thresholds_[256];  // the last a sentinel
+    bool one_each_ = true;    // no bucket holds two thresholds
     uint8_t first_[kBuckets];  // thresholds at or below each bucket's start
 };
 
@@ -71,6 +78,7 @@ const SrgbBytes& srgb_bytes() {
 }
 
 std::array<uint8_t, 3> srgb_from_oklab(const LabColour& c) {
+    const SrgbBytes& srgb8 = srgb_bytes();  // once per colour, not per channel
     // A neutral colour is grey: OKLab's matrices map it to equal channels, up to their rounding,
     // which would otherwise tip a channel to the next byte now and then.
     if (c.a == 0.0 && c.b == 0.0) {
@@ -84,7 +92,17 @@ std::array<uint8_t, 3> srgb_from_oklab(const LabColour& c) {
     const double rgb[3] = {4.0767416621 * l - 3.3077115913 * m + 0.2309699292 * s,
                            -1.2684380046 * l + 2.6097574011 * m - 0.3413193965 * s,
                            -0.0041960863 * l - 0.7034186147 * m + 1.7076147010 * s};
-    return {srgb8(rgb[0]), srgb8(rgb[1]), srgb8(rgb[2])};
+    // The three bytes joined in a register and copied out in memory order: stored one by one,
+    // reading them back as the return value stalled (about a third of a colour's time).
+    const uint32_t r = srgb8(rgb[0]), g = srgb8(rgb[1]), b = srgb8(rgb[2]);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
+    const uint32_t packed = r << 24 | g << 16 | b << 8;
+#else
+    const uint32_t packed = r | g << 8 | b << 16;
+#endif
+    std::array<uint8_t, 3> out;
+    std::memcpy(out.data(), &packed, 3);
+    return out;
 }
 
 }  // namespace
