@@ -362,6 +362,18 @@ TEST_CASE("cpc-bake --displace: the terrain preset writes its relief", "[cli][di
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake whose bake fails while the PLY and OBJ are being written leaves no file", "[cli][output]") {
+    // The texel bake of a displaced field is refused after the mesh's files have started.
+    const std::string dir = cpc_test::temp_dir("cli-bake-fails");
+    const Run r = bake("--builtin icosphere --subdivisions 4 --displace 0.1 --bake texel --atlas x.exr "
+                       "--atlas-size 256 --preview x.png -o x.ply",
+                       dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("displaced"));
+    CHECK(std::filesystem::is_empty(dir));  // no output, no staging folder left
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][channels][orientation]") {
     const std::string dir = cpc_test::temp_dir("cli-colour");
     Run r = bake("--builtin icosphere --subdivisions 3 --channels 3 --correlation 0.3 --atlas c.exr --atlas-size 64 "
