@@ -2,9 +2,16 @@
 #include "bake/flattening.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <complex>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <queue>
+#include <system_error>
+#include <thread>
 #include <utility>
 
 #include <Eigen/Core>
@@ -315,8 +322,100 @@ void flatten(const Surface& s, Piece& p, double max_stretch, Scratch& scratch,
     c = Chart();
 }
 
+// The pieces waiting to be flattened, largest first (the first made among
+// equals), shared by the threads: a refused piece's halves join at once, so
+// that the chain of splits of one large chart, the longest stretch of the
+// work, starts each link as soon as the one before is refused rather than
+// when every other piece of its round is done.  Which thread flattens which
+// piece changes nothing: each is flattened or split on its own, and the
+// charts come out in the order of the tree of splits (collect()).
+class Pieces {
+public:
+    Pieces(std::vector<std::vector<uint32_t>> grown) : pieces_(grown.size()) {
+        for (std::size_t i = 0; i < grown.size(); ++i) {
+            total_ += grown[i].size();
+            pieces_[i].faces = std::move(grown[i]);
+            queue_.push({pieces_[i].faces.size(), uint32_t(i)});
+        }
+    }
+
+    // Flattens pieces until none is left, or until stopped; the thread that
+    // calls with `relay` reports the share of the faces in accepted charts.
+    void work(const Surface& s, double max_stretch, const ProgressFn* relay) {
+        Scratch scratch;
+        scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
+        scratch.local_face.assign(s.faces, -1);
+        std::unique_lock<std::mutex> lock(mutex_);
+        for (;;) {
+            const auto ready = [&] { return stop_ || !queue_.empty() || busy_ == 0; };
+            if (relay) {
+                // Report outside the lock, then wait a little at a time so that reports go on.
+                const double fraction = double(accepted_) / double(std::max<std::size_t>(total_, 1));
+                lock.unlock();
+                const bool cancel = (*relay)(std::min(fraction, 0.999));
+                lock.lock();
+                if (cancel) stop_ = true, wake_.notify_all();
+                if (!wake_.wait_for(lock, std::chrono::milliseconds(5), ready)) continue;
+            } else {
+                wake_.wait(lock, ready);
+            }
+            if (stop_ || queue_.empty()) return;
+            Piece& p = pieces_[queue_.top().second];
+            queue_.pop();
+            ++busy_;
+            lock.unlock();
+            std::pair<std::vector<uint32_t>, std::vector<uint32_t>> halves;
+            std::exception_ptr failure;
+            try {
+                flatten(s, p, max_stretch, scratch, halves);
+            } catch (...) {
+                failure = std::current_exception();
+            }
+            lock.lock();
+            --busy_;
+            if (failure) {
+                if (!failure_) failure_ = failure;
+                stop_ = true;
+            } else if (p.accepted) {
+                accepted_ += p.chart.faces.size();
+            } else {
+                for (int h = 0; h < 2; ++h) {
+                    p.halves[h] = uint32_t(pieces_.size());
+                    pieces_.emplace_back();
+                    pieces_.back().faces = std::move(h == 0 ? halves.first : halves.second);
+                    queue_.push({pieces_.back().faces.size(), p.halves[h]});
+                }
+            }
+            wake_.notify_all();
+        }
+    }
+
+    // Throws what a thread threw, or CANCELLED when stopped.
+    void check() const {
+        if (failure_) std::rethrow_exception(failure_);
+        if (stop_) fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
+    }
+
+    Piece& operator[](uint32_t i) { return pieces_[i]; }
+
+private:
+    struct Later {  // the priority queue's order: fewer faces, then made later, come out later
+        bool operator()(const std::pair<std::size_t, uint32_t>& a, const std::pair<std::size_t, uint32_t>& b) const {
+            return a.first != b.first ? a.first < b.first : a.second > b.second;
+        }
+    };
+    std::deque<Piece> pieces_;  // a deque: a piece stays put while others are added
+    std::priority_queue<std::pair<std::size_t, uint32_t>, std::vector<std::pair<std::size_t, uint32_t>>, Later> queue_;
+    std::size_t total_ = 0, accepted_ = 0;  // faces
+    int busy_ = 0;                           // pieces being flattened
+    bool stop_ = false;
+    std::exception_ptr failure_;
+    std::mutex mutex_;
+    std::condition_variable wake_;
+};
+
 // The accepted charts under piece i, first half before second.
-void collect(std::vector<Piece>& pieces, uint32_t i, std::vector<Chart>& out) {
+void collect(Pieces& pieces, uint32_t i, std::vector<Chart>& out) {
     if (pieces[i].accepted) return out.push_back(std::move(pieces[i].chart));
     const uint32_t first = pieces[i].halves[0], second = pieces[i].halves[1];
     collect(pieces, first, out);
@@ -325,51 +424,27 @@ void collect(std::vector<Piece>& pieces, uint32_t i, std::vector<Chart>& out) {
 
 }  // namespace
 
-// Every grown chart flattened on all threads, in rounds: the charts refused
-// in one round are split, and both halves of every split chart flattened in
-// the next, so that the halves of one large chart do not wait for one thread.
-// Each round takes its pieces largest first, so that no big one is left for
-// the end; the charts come out in grown order, each split chart's first half
-// before its second, whichever thread flattened which.
+// Every grown chart flattened on all threads (Pieces); the charts come out
+// in grown order, each split chart's first half before its second.
 std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o,
                                const Phase& phase) {
-    std::vector<Piece> pieces(grown.size());
-    std::vector<uint32_t> round(grown.size());
-    for (uint32_t i = 0; i < grown.size(); ++i) pieces[i].faces = std::move(grown[i]), round[i] = i;
-    // Progress: round k covers [1 - 2^-k, 1 - 2^-(k+1)) of the phase, then the end.
+    const std::size_t count = grown.size();
+    Pieces pieces(std::move(grown));
     ProgressFn relay = phase.relay(kReports);
-    for (int k = 0; !round.empty(); ++k) {
-        std::stable_sort(round.begin(), round.end(),
-                         [&](uint32_t a, uint32_t b) { return pieces[a].faces.size() > pieces[b].faces.size(); });
-        std::vector<std::pair<std::vector<uint32_t>, std::vector<uint32_t>>> halves(round.size());
-        const double from = 1 - std::ldexp(1.0, -k), span = std::ldexp(1.0, -k - 1);
-        ProgressFn progress;
-        if (relay) progress = [&relay, from, span](double f) { return relay(from + span * f); };
-        run_chunks(round.size(), resolve_threads(o.threads), progress, [&]() {
-            Scratch scratch;
-            scratch.local_vertex.assign(s.mesh.vertex_count(), -1);
-            scratch.local_face.assign(s.faces, -1);
-            return [&, scratch = std::move(scratch)](std::size_t c) mutable {
-                flatten(s, pieces[round[c]], o.max_area_stretch, scratch, halves[c]);
-            };
-        });
-        // The next round's pieces, numbered in this round's (sorted) order.
-        std::vector<uint32_t> next;
-        for (std::size_t c = 0; c < round.size(); ++c) {
-            if (pieces[round[c]].accepted) continue;
-            for (int h = 0; h < 2; ++h) {
-                const uint32_t id = uint32_t(pieces.size());
-                pieces[round[c]].halves[h] = id;
-                next.push_back(id);
-                pieces.emplace_back();
-                pieces.back().faces = std::move(h == 0 ? halves[c].first : halves[c].second);
-            }
+    std::vector<std::thread> helpers;
+    for (int t = 1; t < resolve_threads(o.threads); ++t) {
+        try {
+            helpers.emplace_back([&] { pieces.work(s, o.max_area_stretch, nullptr); });
+        } catch (const std::system_error&) {  // no thread to be had: fewer do the work
+            break;
         }
-        round = std::move(next);
     }
+    pieces.work(s, o.max_area_stretch, relay ? &relay : nullptr);
+    for (std::thread& t : helpers) t.join();
+    pieces.check();
     if (relay && relay(1.0)) fail(CPC_ERROR_CANCELLED, "atlas cancelled by the progress callback");
     std::vector<Chart> charts;
-    for (uint32_t i = 0; i < grown.size(); ++i) collect(pieces, i, charts);
+    for (uint32_t i = 0; i < count; ++i) collect(pieces, i, charts);
     return charts;
 }
 

@@ -49,8 +49,9 @@ class CentreCharts {
 public:
     enum Change { kSame, kFirst, kShared };
     explicit CentreCharts(std::size_t texels) : holder_(texels, 0) {}
-    Change add(std::size_t j, uint32_t chart) {
-        uint32_t& cell = holder_[j];
+    Change add(std::size_t j, uint32_t chart) { return add_to(holder_[j], chart); }
+    // The same on a cell of the caller's (0 when no chart holds it yet).
+    static Change add_to(uint32_t& cell, uint32_t chart) {
         const uint32_t mine = chart + 1;
         if (cell == mine || cell == kMany) return kSame;
         if (cell == 0) return cell = mine, kFirst;

@@ -14,8 +14,20 @@ namespace cpc::bake {
 
 namespace {
 
-constexpr int kBandRows = 16;  // rows rasterised as one task
-constexpr int kReports = 16;   // progress reports over the bands
+// Rows rasterised as one task: eight rows of cells (below) stay in a core's
+// L2 cache while the band's triangles, in index order, visit them.
+constexpr int kBandRows = 8;
+constexpr int kReports = 16;  // progress reports over the bands
+
+// A texel's state while its band is rasterised, kept together so that a
+// visit reads one cache line rather than one in each of five texel-sized arrays.
+struct Cell {
+    float distance;  // to the nearest triangle so far: 0 where one holds the centre
+    int32_t owner;
+    float bary[2];
+    uint32_t holder;  // the charts holding the centre (CentreCharts::add_to)
+    uint8_t inside;
+};
 
 }  // namespace
 
@@ -32,45 +44,54 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
     map.width = width;
     map.height = height;
     const std::size_t texels = std::size_t(width) * std::size_t(height);
-    map.owner.assign(texels, -1);
-    map.bary.assign(2 * texels, 0.0f);
-    map.inside.assign(texels, 0);
-    std::vector<float> distance(texels, std::numeric_limits<float>::infinity());
+    // Every band writes all its texels: no fill needed beyond the vectors' own.
+    map.owner.resize(texels);
+    map.bary.resize(2 * texels);
+    map.inside.resize(texels);
     // Bands of rows on all threads: each texel is one band's, and a band
     // takes its triangles in index order, so ties go as on one thread.
     const Bands bands = band_triangles(corner_uvs, width, height, kBandRows);
     const std::size_t count = bands.offsets.size() - 1;
     // Overlaps: texel centres in triangles of two charts (a centre inside is where locate says so).
-    CentreCharts holders(triangle_chart ? texels : 0);
     std::vector<std::size_t> shared_of(count, 0);
     const auto chart_of = [&](uint32_t t) { return triangle_chart->empty() ? 0u : (*triangle_chart)[t]; };
     run_chunks(count, resolve_threads(threads), phase.relay(kReports), [&]() {
-        return [&](std::size_t band) {
+        std::vector<Cell> cells(std::size_t(kBandRows) * std::size_t(width));
+        return [&, cells = std::move(cells)](std::size_t band) mutable {
             const int row_begin = int(band) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
+            const std::size_t first = std::size_t(row_begin) * std::size_t(width);
+            const std::size_t size = std::size_t(row_end - row_begin) * std::size_t(width);
+            std::fill(cells.begin(), cells.begin() + std::ptrdiff_t(size),
+                      Cell{std::numeric_limits<float>::infinity(), -1, {0.0f, 0.0f}, 0, 0});
+            const auto hold = [&](Cell& cell, uint32_t t) {
+                shared_of[band] += CentreCharts::add_to(cell.holder, chart_of(t)) == CentreCharts::kShared;
+            };
             for (uint32_t i = bands.offsets[band]; i < bands.offsets[band + 1]; ++i) {
                 const uint32_t t = bands.triangles[i];
                 Pixel corners[3];
                 for (int k = 0; k < 3; ++k)
                     corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);
                 touched_rows(corners, width, row_begin, row_end, [&](int x, int y) {
-                    const std::size_t j = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                    Cell& cell = cells[std::size_t(y - row_begin) * std::size_t(width) + std::size_t(x)];
                     const Pixel centre{x + 0.5, y + 0.5};
-                    if (distance[j] == 0.0f) {  // an earlier triangle holds the centre: it keeps the texel
-                        if (triangle_chart && centre_inside(corners, centre))
-                            shared_of[band] += holders.add(j, chart_of(t)) == CentreCharts::kShared;
+                    if (cell.distance == 0.0f) {  // an earlier triangle holds the centre: it keeps the texel
+                        if (triangle_chart && centre_inside(corners, centre)) hold(cell, t);
                         return;
                     }
                     const TexelHit hit = locate(corners, centre);
-                    if (triangle_chart && hit.inside)
-                        shared_of[band] += holders.add(j, chart_of(t)) == CentreCharts::kShared;
+                    if (triangle_chart && hit.inside) hold(cell, t);
                     const float d = float(hit.distance);
-                    if (!(d < distance[j])) return;  // earlier triangles keep ties
-                    distance[j] = d;
-                    map.owner[j] = int32_t(t);
-                    map.bary[2 * j] = float(hit.bary[1]);
-                    map.bary[2 * j + 1] = float(hit.bary[2]);
-                    map.inside[j] = hit.inside ? 1 : 0;
+                    if (!(d < cell.distance)) return;  // earlier triangles keep ties
+                    cell = {d, int32_t(t), {float(hit.bary[1]), float(hit.bary[2])}, cell.holder,
+                            uint8_t(hit.inside ? 1 : 0)};
                 });
+            }
+            for (std::size_t i = 0; i < size; ++i) {
+                const Cell& cell = cells[i];
+                map.owner[first + i] = cell.owner;
+                map.bary[2 * (first + i)] = cell.bary[0];
+                map.bary[2 * (first + i) + 1] = cell.bary[1];
+                map.inside[first + i] = cell.inside;
             }
         };
     });
