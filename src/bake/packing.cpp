@@ -172,6 +172,10 @@ constexpr int kUsualTrials = 5;     // packings fit_scale tries when the first f
 
 constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
+// Coarse passes of fewer candidate columns (over all turns) run on one thread:
+// the large charts', a few hundred columns, take less time than a team's round.
+constexpr std::size_t kTeamCandidates = 4096;
+
 // Columns from, from + step, ... below `to` of one turn.
 struct Window {
     int from = 0, to = 0, step = 1;
@@ -253,17 +257,27 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
     // The ceiling prunes the coarse pass only where it tries every column:
     // elsewhere the fine pass may find a spot below it under a coarse spot above.
     const int prune = every_column ? ceiling : INT_MAX;
+    // A short pass is searched by one member: waking the team would cost more than it shares.
+    std::size_t candidates = 0;
+    for (const Window& w : coarse) candidates += w.to > w.from ? std::size_t((w.to - w.from + w.step - 1) / w.step) : 0;
+    const int members = candidates < kTeamCandidates ? 1 : team.size();
     std::atomic<int> lowest{INT_MAX};
-    team.run([&](int member) {
+    const auto job = [&](int member) {
         Window mine[kTurns];
         for (int turns = 0; turns < kTurns; ++turns)
-            if (searcher(turns, team.size()) == member) mine[turns] = coarse[turns];
+            if (searcher(turns, members) == member) mine[turns] = coarse[turns];
         found[std::size_t(member)] = Spot::below(prune);
         search(columns, prints, mine, scratch[std::size_t(member)], found[std::size_t(member)], &lowest);
-    });
+    };
+    if (members == 1)
+        job(0);
+    else
+        team.run(job);
     Spot best;
-    for (const Spot& s : found)
+    for (int m = 0; m < members; ++m) {
+        const Spot& s = found[std::size_t(m)];
         if (s.turns >= 0 && (best.turns < 0 || s.before(best.top, best.turns, best.x))) best = s;
+    }
     if (best.turns < 0) return best;
     const Window& c = coarse[best.turns];
     fine[best.turns] = {std::max(c.from, best.x - c.step + 1), std::min(c.to, best.x + c.step), 1};
