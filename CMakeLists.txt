@@ -40,7 +40,7 @@ pkg_check_modules(DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # OpenCL C sources, embedded as string constants, in the order they are compiled (each uses the
 # ones before it).
 set(CPC_KERNELS ${CMAKE_CURRENT_SOURCE_DIR}/kernels/cascade.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/metric.cl
-  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/fronts.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/orientation.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/fronts.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/kernels/item.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/group.cl)
 set(CPC_KERNELS_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
 string(REPLACE ";" "|" CPC_KERNELS_ARG "${CPC_KERNELS}")

@@ -3,7 +3,8 @@
  * fronts.cl - the device engine's kernels: multiplier counts and draws per
  * vertex, bounded delta-stepping fronts per multiplier, and the fixed-point
  * reduction of ln W f(d/r) into ln Q.  OpenCL C 1.2 with cl_khr_fp64 (and
- * cl_khr_int64_base_atomics where the device has it); compiled after cascade.cl and metric.cl
+ * cl_khr_int64_base_atomics where the device has it); compiled after cascade.cl, metric.cl and
+ * orientation.cl
  * (included here when this file is built on its own with -I kernels).
  *
  * Tuned parameters and the device's features arrive as #defines from the host:
@@ -21,6 +22,9 @@
 #endif
 #ifndef CPC_METRIC_CL
 #include "metric.cl"
+#endif
+#ifndef CPC_ORIENTATION_CL
+#include "orientation.cl"
 #endif
 #ifdef CPC_INT64_ATOMICS
 #pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable
@@ -399,11 +403,10 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
 }
 
 /*
- * Oriented patterns (engine/orientation.cpp, the reference's oriented front,
- * operation for operation): the metric's front out to r sqrt(a), its ball
- * sorted by (distance, input index), tangent coordinates carried vertex by
- * vertex in that order by the discrete exponential map, then the ellipse's
- * pattern.  fmm and euclidean fronts of fronts_dense, given directions.  Per
+ * Oriented patterns (orientation.cl, the code the reference runs): the
+ * metric's front out to r sqrt(a), its ball sorted by (distance, input
+ * index), tangent coordinates carried vertex by vertex in that order by the
+ * discrete exponential map, then the ellipse's pattern.  fmm and euclidean fronts of fronts_dense, given directions.  Per
  * worker scratch (cpc_oriented_words uints): the metric layout in its first
  * 19n + 2, then from 20n the tangent coordinates (2n doubles), the centre's
  * axes carried into each slot's tangent plane (6n doubles), each processed
@@ -412,204 +415,18 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  */
 CPC_INLINE ulong cpc_oriented_words(const uint n) { return 38ul * n + 2ul; }
 
-typedef struct cpc_v3 {
-    double x, y, z;
-} cpc_v3;
-
-CPC_INLINE cpc_v3 cpc_v3_at(__global const double* a, const uint i) {
-    cpc_v3 r = {a[3ul * i], a[3ul * i + 1], a[3ul * i + 2]};
-    return r;
-}
-CPC_INLINE cpc_v3 cpc_v3_sub(const cpc_v3 a, const cpc_v3 b) {
-    cpc_v3 r = {a.x - b.x, a.y - b.y, a.z - b.z};
-    return r;
-}
-CPC_INLINE cpc_v3 cpc_v3_add(const cpc_v3 a, const cpc_v3 b) {
-    cpc_v3 r = {a.x + b.x, a.y + b.y, a.z + b.z};
-    return r;
-}
-CPC_INLINE cpc_v3 cpc_v3_scale(const double s, const cpc_v3 a) {
-    cpc_v3 r = {s * a.x, s * a.y, s * a.z};
-    return r;
-}
-CPC_INLINE double cpc_v3_dot(const cpc_v3 a, const cpc_v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-CPC_INLINE cpc_v3 cpc_v3_cross(const cpc_v3 a, const cpc_v3 b) {
-    cpc_v3 r = {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-    return r;
-}
-CPC_INLINE double cpc_v3_norm(const cpc_v3 a) { return sqrt(cpc_v3_dot(a, a)); }
-
-/* util/vec3.hpp's any_perpendicular */
-CPC_INLINE cpc_v3 cpc_any_perpendicular(const cpc_v3 n) {
-    const double ax = fabs(n.x), ay = fabs(n.y), az = fabs(n.z);
-    cpc_v3 axis = {0.0, 0.0, 1.0};
-    if (ax <= ay && ax <= az) axis.x = 1.0, axis.z = 0.0;
-    else if (ay <= az) axis.y = 1.0, axis.z = 0.0;
-    const cpc_v3 t = cpc_v3_cross(n, axis);
-    const double len = cpc_v3_norm(t);
-    const cpc_v3 x = {1.0, 0.0, 0.0};
-    return len > 0 ? cpc_v3_scale(1.0 / len, t) : x;
-}
-
-/* orientation.cpp's tangent_direction */
-CPC_INLINE int cpc_tangent_direction(const cpc_v3 a, const cpc_v3 n, cpc_v3* out) {
-    const cpc_v3 t = cpc_v3_sub(a, cpc_v3_scale(cpc_v3_dot(a, n), n));
-    const double len = cpc_v3_norm(t), scale = cpc_v3_norm(a);
-    if (!(len > 1e-6 * scale) || !(len > 0)) return 0;
-    *out = cpc_v3_scale(1.0 / len, t);
-    return 1;
-}
-
-/* orientation.cpp's rotate_between */
-CPC_INLINE cpc_v3 cpc_rotate_between(const cpc_v3 from, const cpc_v3 to, const cpc_v3 x) {
-    const double c = cpc_v3_dot(from, to);
-    if (!(c > -1.0 + 1e-9)) return x;
-    const cpc_v3 k = cpc_v3_cross(from, to);
-    return cpc_v3_add(cpc_v3_add(cpc_v3_scale(c, x), cpc_v3_cross(k, x)), cpc_v3_scale(cpc_v3_dot(k, x) / (1.0 + c), k));
-}
-
-/* The centre's frame (orientation.cpp's centre_frame): normal, e1, e2. */
-CPC_INLINE void cpc_centre_frame(const cpc_seeds* s, __global const double* positions, __global const double* directions,
-                                 __global const double* normals, cpc_v3* normal, cpc_v3* e1, cpc_v3* e2) {
-    const cpc_v3 centre = {s->centre[0], s->centre[1], s->centre[2]};
-    double weight[3] = {1.0, 0.0, 0.0};
-    if (s->count == 3) {
-        const cpc_v3 p0 = cpc_v3_at(positions, s->vertex[0]);
-        const cpc_v3 a = cpc_v3_sub(cpc_v3_at(positions, s->vertex[1]), p0);
-        const cpc_v3 b = cpc_v3_sub(cpc_v3_at(positions, s->vertex[2]), p0);
-        const cpc_v3 q = cpc_v3_sub(centre, p0);
-        const double d00 = cpc_v3_dot(a, a), d01 = cpc_v3_dot(a, b), d11 = cpc_v3_dot(b, b);
-        const double d20 = cpc_v3_dot(q, a), d21 = cpc_v3_dot(q, b);
-        const double det = d00 * d11 - d01 * d01;
-        if (det > 0) { /* std::max(0.0, x) */
-            const double w1 = (d11 * d20 - d01 * d21) / det, w2 = (d00 * d21 - d01 * d20) / det;
-            weight[1] = 0.0 < w1 ? w1 : 0.0;
-            weight[2] = 0.0 < w2 ? w2 : 0.0;
-            const double w0 = 1.0 - weight[1] - weight[2];
-            weight[0] = 0.0 < w0 ? w0 : 0.0;
-        }
-    }
-    uint heaviest = 0;
-    for (uint i = 1; i < s->count; ++i)
-        if (weight[i] > weight[heaviest]) heaviest = i;
-    const cpc_v3 reference = cpc_v3_at(directions, s->vertex[heaviest]);
-    cpc_v3 n = {0.0, 0.0, 0.0}, d = {0.0, 0.0, 0.0};
-    for (uint i = 0; i < s->count; ++i) {
-        const cpc_v3 di = cpc_v3_at(directions, s->vertex[i]);
-        n = cpc_v3_add(n, cpc_v3_scale(weight[i], cpc_v3_at(normals, s->vertex[i])));
-        d = cpc_v3_add(d, cpc_v3_scale(cpc_v3_dot(di, reference) < 0 ? -weight[i] : weight[i], di));
-    }
-    const double len = cpc_v3_norm(n);
-    *normal = len > 0 ? cpc_v3_scale(1.0 / len, n) : cpc_any_perpendicular(reference);
-    if (!cpc_tangent_direction(d, *normal, e1) && !cpc_tangent_direction(reference, *normal, e1))
-        *e1 = cpc_any_perpendicular(*normal);
-    *e2 = cpc_v3_cross(*normal, *e1);
-}
-
-/* Vertex a before b in the map's order: by distance, ties by input index. */
-CPC_INLINE int cpc_map_before(const uint a, const uint b, __global const float* dist, __global const uint* input_index) {
-    const float da = dist[a], db = dist[b];
-    return da < db || (da == db && input_index[a] < input_index[b]);
-}
-
-CPC_INLINE void cpc_map_sift(__global uint* x, uint i, const uint size, __global const float* dist,
-                             __global const uint* input_index) {
-    for (;;) {
-        uint c = 2u * i + 1u;
-        if (c >= size) return;
-        if (c + 1u < size && cpc_map_before(x[c], x[c + 1u], dist, input_index)) ++c;
-        if (!cpc_map_before(x[i], x[c], dist, input_index)) return;
-        const uint t = x[i];
-        x[i] = x[c];
-        x[c] = t;
-        i = c;
-    }
-}
-
-/* The ball in the map's order (heap sort: the order is total, so any sort gives it). */
-CPC_INLINE void cpc_map_sort(__global uint* ball, const uint size, __global const float* dist,
-                             __global const uint* input_index) {
-    for (uint i = size / 2u; i > 0u; --i) cpc_map_sift(ball, i - 1u, size, dist, input_index);
-    for (uint end = size; end > 1u; --end) {
-        const uint t = ball[0];
-        ball[0] = ball[end - 1u];
-        ball[end - 1u] = t;
-        cpc_map_sift(ball, 0u, end - 1u, dist, input_index);
-    }
-}
-
-/* Where the exponential map keeps its state. */
-typedef struct cpc_map_state {
-    __global double* coords; /* along, across per slot */
-    __global double* axes;   /* e1 then e2 carried into each slot's tangent plane */
-    __global uint* slot;
-    __global uint* done; /* == the front's stamp: processed */
-} cpc_map_state;
-
-/* Tangent coordinates of the sorted ball (orientation.cpp's exponential_map). */
-CPC_INLINE void cpc_exponential_map(const cpc_seeds* s, __global const uint* ball, const uint size, const uint st,
-                                    __global const double* positions, __global const uint* row_offsets,
-                                    __global const cpc_edge* adjacency, __global const double* directions,
-                                    __global const double* normals, const cpc_map_state* m) {
-    cpc_v3 normal, e1, e2;
-    cpc_centre_frame(s, positions, directions, normals, &normal, &e1, &e2);
-    const cpc_v3 centre = {s->centre[0], s->centre[1], s->centre[2]};
-    for (uint i = 0; i < size; ++i) {
-        const uint v = ball[i];
-        const cpc_v3 p = cpc_v3_at(positions, v);
-        int seed = 0;
-        for (uint k = 0; k < s->count; ++k) seed = seed || s->vertex[k] == v;
-        double a = 0, b = 0, total = 0;
-        if (!seed) { /* steps from the processed neighbours, weighted by 1 / |edge| */
-            for (uint e = row_offsets[v]; e < row_offsets[v + 1]; ++e) {
-                const uint w = adjacency[e].to;
-                const float length = adjacency[e].length;
-                if (m->done[w] != st || !(length > 0)) continue;
-                const uint ws = m->slot[w];
-                const cpc_v3 edge = cpc_v3_sub(p, cpc_v3_at(positions, w));
-                const cpc_v3 a1 = cpc_v3_at(m->axes, 2u * ws), a2 = cpc_v3_at(m->axes, 2u * ws + 1u);
-                const double along = cpc_v3_dot(edge, a1), across = cpc_v3_dot(edge, a2);
-                const double projected = sqrt(along * along + across * across);
-                const double scale = projected > 0 ? cpc_v3_norm(edge) / projected : 0.0;
-                const double weight = 1.0 / (double)length;
-                a += weight * (m->coords[2ul * ws] + scale * along);
-                b += weight * (m->coords[2ul * ws + 1] + scale * across);
-                total += weight;
-            }
-        }
-        if (total > 0) {
-            m->coords[2ul * i] = a / total;
-            m->coords[2ul * i + 1] = b / total;
-        } else { /* a seed, or nothing processed beside it: straight onto the centre's plane */
-            const cpc_v3 q = cpc_v3_sub(p, centre);
-            m->coords[2ul * i] = cpc_v3_dot(q, e1);
-            m->coords[2ul * i + 1] = cpc_v3_dot(q, e2);
-        }
-        const cpc_v3 nv = cpc_v3_at(normals, v);
-        const int tilted = cpc_v3_dot(nv, nv) > 0;
-        const cpc_v3 x1 = tilted ? cpc_rotate_between(normal, nv, e1) : e1;
-        const cpc_v3 x2 = tilted ? cpc_rotate_between(normal, nv, e2) : e2;
-        __global double* ax = m->axes + 6ul * i;
-        ax[0] = x1.x, ax[1] = x1.y, ax[2] = x1.z, ax[3] = x2.x, ax[4] = x2.y, ax[5] = x2.z;
-        m->done[v] = st;
-        m->slot[v] = i;
-    }
-}
-
-/* An oriented pattern on front st's ball: sorted, mapped, and ln W f(rho) of the ellipse's radius
- * added where rho < 1; returns how many vertices that is. */
+/* An oriented pattern on front st's ball (orientation.cl): sorted, mapped, and ln W f(rho) of the
+ * ellipse's radius added where rho < 1; returns how many vertices that is.  A vertex's front
+ * distance is dist[dist_stride * v]. */
 CPC_INLINE uint cpc_oriented_add(const cpc_seeds* s, __global uint* ball, const uint size, const uint st,
-                                 __global const float* dist, __global const uint* input_index,
-                                 __global const double* positions, __global const uint* row_offsets,
-                                 __global const cpc_edge* adjacency, __global const double* directions,
-                                 __global const double* normals, const cpc_map_state* map, const double anisotropy,
+                                 __global const float* dist, const uint dist_stride, __global const uint* input_index,
+                                 const cpc_map_mesh* mesh, const cpc_map_state* map, const double anisotropy,
                                  const float ir, const float lw, const int pattern, __global long* sums) {
-    cpc_map_sort(ball, size, dist, input_index);
-    cpc_exponential_map(s, ball, size, st, positions, row_offsets, adjacency, directions, normals, map);
+    cpc_map_sort(ball, size, dist, dist_stride, input_index);
+    cpc_exponential_map(s, ball, size, st, mesh, map);
     uint reached = 0;
     for (uint i = 0; i < size; ++i) {
-        const double along = map->coords[2ul * i], across = map->coords[2ul * i + 1];
-        const double rho = sqrt(along * along / anisotropy + across * across * anisotropy) * (double)ir;
+        const double rho = cpc_ellipse_rho(map, i, anisotropy, ir);
         if (!(rho < 1.0)) continue;
         sums[ball[i]] += cpc_fixed_point(lw * cpc_pattern(pattern, (float)rho));
         ++reached;
@@ -673,6 +490,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     map.axes = (__global double*)(mine + 24ul * n);
     map.slot = mine + 36ul * n;
     map.done = mine + 37ul * n;
+    const cpc_map_mesh map_mesh = {positions, row_offsets, (__global const uint*)adjacency,
+                                   (__global const float*)adjacency + 1, 2u, directions, normals};
 
     __global uint* last_stamp = mine + words - 2ul;
     uint stamp = *last_stamp;
@@ -716,8 +535,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                                                      reach, st, stamps, dist, metric_ball);
                     ball = metric_ball;
                     if (oriented)
-                        size = cpc_oriented_add(&s, metric_ball, size, st, dist, input_index, positions, row_offsets,
-                                                adjacency, directions, normals, &map, anisotropy, ir, lw, pattern, sums);
+                        size = cpc_oriented_add(&s, metric_ball, size, st, dist, 1u, input_index, &map_mesh, &map,
+                                                anisotropy, ir, lw, pattern, sums);
                 }
                 if (graph) { /* the sums, and the ball's state reset for the next front */
                     const long c = cpc_fixed_point(lw); /* the disk's f = 1: one rounding for the whole ball */

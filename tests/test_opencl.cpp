@@ -665,7 +665,7 @@ TEST_CASE("each kernel file builds on its own with the files it includes", "[ope
         ~InKernels() { std::filesystem::current_path(here); }
     } in_kernels;
     const std::pair<const char*, const char*> builds[] = {
-        {"cascade.cl", ""}, {"metric.cl", ""}, {"fronts.cl", ""}, {"fronts.cl", "#define CPC_DENSE_FRONTS\n"},
+        {"cascade.cl", ""}, {"metric.cl", ""}, {"orientation.cl", ""}, {"fronts.cl", ""}, {"fronts.cl", "#define CPC_DENSE_FRONTS\n"},
         {"fronts.cl", "#define CPC_DENSE_FRONTS\n#define CPC_PREFETCH\n#define CPC_INT64_ATOMICS\n"},
         {"fronts.cl", "#define CPC_DENSE_FRONTS\n#define CPC_BIG_ENDIAN\n"}, {"item.cl", ""},
         {"item.cl", "#define CPC_ITEM_PRIVATE\n"}, {"group.cl", ""}, {"group.cl", "#define CPC_GROUP_LOCAL\n"}};

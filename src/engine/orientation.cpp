@@ -1,11 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-// Oriented patterns.  Per multiplier: a bounded front out to the long
-// semi-axis, then tangent coordinates of the vertices it reached by a discrete
-// exponential map (each vertex steps from its processed neighbours along its
-// edges, the steps expressed in the centre's frame after the minimal rotation
-// of each neighbour's tangent plane onto the centre's), then the pattern of
-// the ellipse's radius.  Sums are fixed point, as in the reference engine, so
-// the texture is the same for any thread count.
+// Oriented patterns.  The host's part: the direction field, projected on the
+// tangent planes, and per multiplier a bounded front out to the long
+// semi-axis.  The exponential map and the ellipse's radius are
+// kernels/orientation.cl, the code the device engine runs.  Sums are fixed
+// point, as in the reference engine, so the texture is the same for any
+// thread count.
 #include "engine/orientation.hpp"
 
 #include <algorithm>
@@ -17,19 +16,21 @@
 #include "geodesic/bounded_front.hpp"
 #include "mesh/differential.hpp"
 #include "util/error.hpp"
+#include "util/orientation_code.hpp"
 #include "util/parallel.hpp"
 #include "util/vec3.hpp"
 
 namespace cpc {
 namespace {
 
-// a minus its component along unit n, normalised; false where (relative to
-// a) almost nothing is left, so the direction would be noise.
+kc::cpc_v3 v3(Vec3 a) { return {a.x, a.y, a.z}; }
+
+// The kernel's tangent direction (a minus its component along unit n, normalised; false where
+// almost nothing is left), on Vec3.
 bool tangent_direction(Vec3 a, Vec3 n, Vec3& out) {
-    const Vec3 t = a - dot(a, n) * n;
-    const double len = norm(t), scale = norm(a);
-    if (!(len > 1e-6 * scale) || !(len > 0)) return false;
-    out = (1.0 / len) * t;
+    kc::cpc_v3 t;
+    if (!kc::cpc_tangent_direction(v3(a), v3(n), &t)) return false;
+    out = Vec3{t.x, t.y, t.z};
     return true;
 }
 
@@ -40,15 +41,6 @@ Vec3 fallback_tangent(const MeshData& mesh, uint32_t v, Vec3 n) {
     for (uint32_t e = mesh.row_offsets[v]; e < mesh.row_offsets[v + 1]; ++e)
         if (tangent_direction(load(mesh.positions, mesh.neighbours[e]) - p, n, t)) return t;
     return any_perpendicular(n);
-}
-
-// The minimal rotation taking unit `from` onto unit `to`, applied to x
-// (identity when they are opposite, where no rotation is minimal).
-Vec3 rotate_between(Vec3 from, Vec3 to, Vec3 x) {
-    const double c = dot(from, to);
-    if (!(c > -1.0 + 1e-9)) return x;
-    const Vec3 k = cross(from, to);
-    return c * x + cross(k, x) + (dot(k, x) / (1.0 + c)) * k;
 }
 
 void check_anisotropy(double anisotropy) {
@@ -101,124 +93,50 @@ std::shared_ptr<const Orientation> make_orientation(const MeshData& mesh, const 
 
 struct OrientedFootprint::State {
     State(const MeshData& m, const Cascade& c, const Orientation& o)
-        : mesh(m), orientation(o), pattern(c.pattern), front(m, MetricKind(c.metric)),
-          stamp(m.vertex_count(), 0), slot(m.vertex_count(), 0) {
+        : mesh(m), orientation(o), pattern(c.pattern), front(m, MetricKind(c.metric)), dist(m.vertex_count(), 0.0f),
+          slot(m.vertex_count(), 0), done(m.vertex_count(), 0) {
         check_orientation(m, o);
         sqrt_anisotropy = std::sqrt(o.anisotropy);
+        map_mesh = {m.positions.data(), m.row_offsets.data(), m.neighbours.data(), m.edge_lengths.data(), 1u,
+                    o.directions.data(), o.normals.data()};
     }
 
-    // The centre's frame: normal and direction interpolated from the seeds.
-    void centre_frame(const kc::cpc_seeds& seeds);
-    // Tangent coordinates of the vertices at front distance < radius into `points`.
+    // The front out to `radius`, its ball sorted, and tangent coordinates for each (slot i for ball[i]).
     void exponential_map(const kc::cpc_seeds& seeds, float radius);
-    // The step from processed neighbour w (at slot s) to v, in the centre's frame.
-    void step(uint32_t s, Vec3 edge, double& a, double& b) const;
 
     const MeshData& mesh;
     const Orientation& orientation;
     PatternKind pattern;
     double sqrt_anisotropy = 1;
     BoundedFront front;
-    Vec3 centre, normal, e1, e2;
-    std::vector<TangentPoint> points;
-    // Per processed vertex (by slot): the centre's axes rotated into its tangent plane.
-    std::vector<Vec3> axis1, axis2;
-    std::vector<uint32_t> stamp;  // stamp[v] == current: v processed, at slot[v]
-    std::vector<uint32_t> slot;
+    kc::cpc_map_mesh map_mesh{};
+    kc::cpc_map_state map_state{};
+    std::vector<uint32_t> ball;
+    std::vector<float> dist;            // the front's distance, per vertex of the ball
+    std::vector<double> coords, axes;   // per slot: along and across; the centre's axes carried there
+    std::vector<uint32_t> slot, done;   // per vertex: its slot, and done[v] == current once processed
     uint32_t current = 0;
+    std::vector<TangentPoint> points;   // map()'s answer
 };
 
-void OrientedFootprint::State::centre_frame(const kc::cpc_seeds& seeds) {
-    centre = load(seeds.centre);
-    double weight[3] = {1, 0, 0};
-    if (seeds.count == 3) {  // barycentric coordinates of the centre in its triangle
-        const Vec3 p0 = load(mesh.positions, seeds.vertex[0]);
-        const Vec3 a = load(mesh.positions, seeds.vertex[1]) - p0, b = load(mesh.positions, seeds.vertex[2]) - p0;
-        const Vec3 q = centre - p0;
-        const double d00 = dot(a, a), d01 = dot(a, b), d11 = dot(b, b), d20 = dot(q, a), d21 = dot(q, b);
-        const double det = d00 * d11 - d01 * d01;
-        if (det > 0) {
-            weight[1] = std::max(0.0, (d11 * d20 - d01 * d21) / det);
-            weight[2] = std::max(0.0, (d00 * d21 - d01 * d20) / det);
-            weight[0] = std::max(0.0, 1.0 - weight[1] - weight[2]);
-        }
-    }
-    // Directions are axes of an ellipse, their sign free: align them with the heaviest seed's.
-    int heaviest = 0;
-    for (uint32_t i = 1; i < seeds.count; ++i)
-        if (weight[i] > weight[heaviest]) heaviest = int(i);
-    const Vec3 reference = load(orientation.directions, seeds.vertex[heaviest]);
-    Vec3 n, d;
-    for (uint32_t i = 0; i < seeds.count; ++i) {
-        const Vec3 di = load(orientation.directions, seeds.vertex[i]);
-        n = n + weight[i] * load(orientation.normals, seeds.vertex[i]);
-        d = d + (dot(di, reference) < 0 ? -weight[i] : weight[i]) * di;
-    }
-    const double len = norm(n);
-    normal = len > 0 ? (1.0 / len) * n : any_perpendicular(reference);
-    if (!tangent_direction(d, normal, e1) && !tangent_direction(reference, normal, e1)) e1 = any_perpendicular(normal);
-    e2 = cross(normal, e1);
-}
-
-void OrientedFootprint::State::step(uint32_t s, Vec3 edge, double& a, double& b) const {
-    const double along = dot(edge, axis1[s]), across = dot(edge, axis2[s]);
-    // The projection on w's tangent plane keeps the edge's length, so
-    // coordinates measure along the surface.
-    const double projected = std::sqrt(along * along + across * across);
-    const double scale = projected > 0 ? norm(edge) / projected : 0.0;
-    a = scale * along;
-    b = scale * across;
-}
-
 void OrientedFootprint::State::exponential_map(const kc::cpc_seeds& seeds, float radius) {
-    centre_frame(seeds);
-    points.clear();
-    front.run(seeds, radius, [&](uint32_t v, float d) { points.push_back({v, d, 0.0, 0.0}); });
-    // Order by distance, ties by vertex: the map then depends on nothing but the front's distances.
-    std::sort(points.begin(), points.end(), [](const TangentPoint& x, const TangentPoint& y) {
-        return x.distance < y.distance || (x.distance == y.distance && x.vertex < y.vertex);
+    ball.clear();
+    front.run(seeds, radius, [&](uint32_t v, float d) {
+        ball.push_back(v);
+        dist[v] = d;
     });
-    if (++current == 0) {  // wrapped: forget every old stamp
-        std::fill(stamp.begin(), stamp.end(), 0u);
+    const auto size = kc::uint(ball.size());
+    kc::cpc_map_sort(ball.data(), size, dist.data(), 1u, nullptr);
+    if (++current == 0) {  // wrapped: forget every old mark
+        std::fill(done.begin(), done.end(), 0u);
         current = 1;
     }
-    axis1.resize(points.size());
-    axis2.resize(points.size());
-    for (uint32_t s = 0; s < points.size(); ++s) {
-        TangentPoint& pt = points[s];
-        const uint32_t v = pt.vertex;
-        const Vec3 p = load(mesh.positions, v);
-        bool seed = false;
-        for (uint32_t i = 0; i < seeds.count; ++i) seed = seed || seeds.vertex[i] == v;
-        double a = 0, b = 0, total = 0;
-        if (!seed) {  // steps from the processed neighbours, weighted by 1 / |edge|
-            for (uint32_t e = mesh.row_offsets[v]; e < mesh.row_offsets[v + 1]; ++e) {
-                const uint32_t w = mesh.neighbours[e];
-                if (stamp[w] != current || !(mesh.edge_lengths[e] > 0)) continue;
-                const uint32_t ws = slot[w];
-                double da, db;
-                step(ws, p - load(mesh.positions, w), da, db);
-                const double weight = 1.0 / mesh.edge_lengths[e];
-                a += weight * (points[ws].along + da);
-                b += weight * (points[ws].across + db);
-                total += weight;
-            }
-        }
-        if (total > 0) {
-            pt.along = a / total;
-            pt.across = b / total;
-        } else {  // a seed, or nothing processed beside it: straight onto the centre's plane
-            const Vec3 q = p - centre;
-            pt.along = dot(q, e1);
-            pt.across = dot(q, e2);
-        }
-        // The centre's axes carried into v's tangent plane, for the steps out of v.
-        const Vec3 nv = load(orientation.normals, v);
-        axis1[s] = dot(nv, nv) > 0 ? rotate_between(normal, nv, e1) : e1;
-        axis2[s] = dot(nv, nv) > 0 ? rotate_between(normal, nv, e2) : e2;
-        stamp[v] = current;
-        slot[v] = s;
+    if (coords.size() < 2 * std::size_t(size)) {
+        coords.resize(2 * std::size_t(size));
+        axes.resize(6 * std::size_t(size));
     }
+    map_state = {coords.data(), axes.data(), slot.data(), done.data()};
+    kc::cpc_exponential_map(&seeds, ball.data(), size, current, &map_mesh, &map_state);
 }
 
 OrientedFootprint::OrientedFootprint(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation)
@@ -227,8 +145,12 @@ OrientedFootprint::OrientedFootprint(const MeshData& mesh, const Cascade& cascad
 OrientedFootprint::~OrientedFootprint() = default;
 
 const std::vector<TangentPoint>& OrientedFootprint::map(const kc::cpc_seeds& seeds, float radius) {
-    state_->exponential_map(seeds, radius);
-    return state_->points;
+    State& s = *state_;
+    s.exponential_map(seeds, radius);
+    s.points.resize(s.ball.size());
+    for (std::size_t i = 0; i < s.ball.size(); ++i)
+        s.points[i] = {s.ball[i], s.dist[s.ball[i]], s.coords[2 * i], s.coords[2 * i + 1]};
+    return s.points;
 }
 
 std::size_t OrientedFootprint::add(const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
@@ -240,13 +162,12 @@ std::size_t OrientedFootprint::add(const kc::cpc_seeds& seeds, const Multiplier&
         });
     }
     s.exponential_map(seeds, float(double(m.radius) * s.sqrt_anisotropy));
-    const double a = s.orientation.anisotropy;
     std::size_t reached = 0;
-    for (const TangentPoint& pt : s.points) {
-        const double rho = std::sqrt(pt.along * pt.along / a + pt.across * pt.across * a) * double(m.inv_radius);
+    for (kc::uint i = 0; i < s.ball.size(); ++i) {
+        const double rho = kc::cpc_ellipse_rho(&s.map_state, i, s.orientation.anisotropy, m.inv_radius);
         if (!(rho < 1.0)) continue;
         const float f = pattern_value(s.pattern, float(rho));
-        sums[pt.vertex].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
+        sums[s.ball[i]].fetch_add(to_fixed_point(m.log_w * f), std::memory_order_relaxed);
         ++reached;
     }
     return reached;
