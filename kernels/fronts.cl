@@ -414,6 +414,10 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  * last stamp.
  */
 CPC_INLINE ulong cpc_oriented_words(const uint n) { return 38ul * n + 2ul; }
+/* Graph fronts' oriented patterns: the graph layout (cpc_dense_words), then from its last two
+ * words the same 18n of the map, then the flag, which counts the fronts as a stamp does (the
+ * processed marks' stamp, from 2 on: 1 is the state's being initialised). */
+CPC_INLINE ulong cpc_graph_oriented_words(const uint n) { return cpc_dense_words(n) + 18ul * n; }
 
 /* An oriented pattern on front st's ball (orientation.cl): sorted, mapped, and ln W f(rho) of the
  * ellipse's radius added where rho < 1; returns how many vertices that is.  A vertex's front
@@ -445,8 +449,8 @@ CPC_INLINE uint cpc_oriented_add(const cpc_seeds* s, __global uint* ball, const 
  * fronts (graph or fmm).  item_params and item_rows (null for a process
  * that is one over the surface) give each item its own draw, and `curved`
  * thins its candidates to the curvature-adapted density as the reference
- * does.  directions (null: round patterns) and normals orient the fmm and
- * euclidean patterns into ellipses (cpc_oriented_add), input_index breaking
+ * does.  directions (null: round patterns) and normals orient every
+ * metric's patterns into ellipses (cpc_oriented_add), input_index breaking
  * the map's ties.
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
@@ -465,8 +469,9 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                            __global const uint* input_index, __global const double* directions,
                            __global const double* normals, const double anisotropy, const double sqrt_anisotropy,
                            __global uint* scratch, __global ulong* totals) {
-    const int graph = metric == KC_METRIC_GRAPH, oriented = !graph && directions;
-    const ulong words = graph ? cpc_dense_words(n) : oriented ? cpc_oriented_words(n) : cpc_metric_words(n);
+    const int graph = metric == KC_METRIC_GRAPH, oriented = directions != 0;
+    const ulong words = graph ? (oriented ? cpc_graph_oriented_words(n) : cpc_dense_words(n))
+                              : oriented ? cpc_oriented_words(n) : cpc_metric_words(n);
     __global uint* mine = scratch + get_global_id(0) * words;
     __global long* sums = (__global long*)mine;
     /* graph */
@@ -486,10 +491,11 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     __global float* chord = (__global float*)(mine + 14ul * n);
     __global float* limits = (__global float*)(mine + 15ul * n);
     cpc_map_state map; /* oriented */
-    map.coords = (__global double*)(mine + 20ul * n);
-    map.axes = (__global double*)(mine + 24ul * n);
-    map.slot = mine + 36ul * n;
-    map.done = mine + 37ul * n;
+    const ulong map_at = graph ? cpc_dense_words(n) - 2ul : 20ul * n;
+    map.coords = (__global double*)(mine + map_at);
+    map.axes = (__global double*)(mine + map_at + 4ul * n);
+    map.slot = mine + map_at + 16ul * n;
+    map.done = mine + map_at + 17ul * n;
     const cpc_map_mesh map_mesh = {positions, row_offsets, (__global const uint*)adjacency,
                                    (__global const float*)adjacency + 1, 2u, directions, normals};
 
@@ -514,19 +520,27 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
             for (uint j = 0; j < count; ++j) {
                 cpc_seeds s;
                 float r, ir, lw;
-                cpc_draw_multiplier(surface, item, j, seed, &d, graph && !surface ? 0 : positions, triangles, keys,
-                                    &s, &r, &ir, &lw);
+                cpc_draw_multiplier(surface, item, j, seed, &d, graph && !surface && !oriented ? 0 : positions,
+                                    triangles, keys, &s, &r, &ir, &lw);
                 if (!cpc_kept(curved, own, seed, keys[item], j, r)) continue;
                 uint size;
                 __global const uint* ball;
+                const float reach = oriented ? (float)((double)r * sqrt_anisotropy) : r;
                 if (graph) {
-                    size = cpc_graph_front(&s, r, rows, delta, state, near, (uint)(queue - 1), far, graph_ball, sums);
+                    size = cpc_graph_front(&s, reach, rows, delta, state, near, (uint)(queue - 1), far, graph_ball,
+                                           sums);
                     ball = graph_ball;
+                    if (oriented) { /* the ball's state reset for the next front once it is mapped */
+                        const uint st = cpc_next_stamp(&stamp, stamp_limit, map.done, 1u, n);
+                        const uint reached = cpc_oriented_add(&s, graph_ball, size, st, &state->dist, 2u, input_index,
+                                                              &map_mesh, &map, anisotropy, ir, lw, pattern, sums);
+                        for (uint i = 0; i < size; ++i) state[graph_ball[i]] = (cpc_vertex_state){0u, INFINITY};
+                        size = reached;
+                    }
                 } else {
                     const uint st = cpc_next_stamp(&stamp, stamp_limit, stamps, 1u, n);
                     if (oriented && st == 1u) /* the stamps started again: so do the processed marks */
                         for (uint v = 0; v < n; ++v) map.done[v] = 0u;
-                    const float reach = oriented ? (float)((double)r * sqrt_anisotropy) : r;
                     size = metric == KC_METRIC_FMM
                                ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles,
                                                corner_angles + 4ul * corner_offsets[n], n, &s, reach, delta, st,
@@ -538,7 +552,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                         size = cpc_oriented_add(&s, metric_ball, size, st, dist, 1u, input_index, &map_mesh, &map,
                                                 anisotropy, ir, lw, pattern, sums);
                 }
-                if (graph) { /* the sums, and the ball's state reset for the next front */
+                if (oriented) { /* added by cpc_oriented_add */
+                } else if (graph) { /* the sums, and the ball's state reset for the next front */
                     const long c = cpc_fixed_point(lw); /* the disk's f = 1: one rounding for the whole ball */
                     for (uint i = 0; i < size; ++i) {
                         const uint v = ball[i];
@@ -547,7 +562,6 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                                        : cpc_fixed_point(lw * cpc_pattern(pattern, state[v].dist * ir));
                         state[v] = (cpc_vertex_state){0u, INFINITY};
                     }
-                } else if (oriented) { /* added by cpc_oriented_add */
                 } else if (pattern == KC_PATTERN_DISK) {
                     const long c = cpc_fixed_point(lw);
                     for (uint i = 0; i < size; ++i) sums[ball[i]] += c;

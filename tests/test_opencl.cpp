@@ -260,13 +260,17 @@ TEST_CASE("the OpenCL workers draw maps and the curvature density on every metri
             }
 }
 
-TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metrics bit-equal to the reference, "
-          "with maps and the curvature density, for any workers, launches, stamps and shares",
-          "[opencl][orientation]") {
-    REQUIRE_DEVICE();
+namespace {
+
+// Oriented patterns of `metrics` on the dense kernel (its default workers; 3 workers over 5
+// launches with stamps that run out every 4 fronts; the mesh copied along the curve), along an
+// axis and along a field of their own with maps and the curvature density, vertex and surface
+// centres, a torus, an icosphere and a block: the reference's texture bit for bit, whole and in
+// two shares.  False where the default device has no dense kernel.
+bool check_oriented_on_dense_kernel(std::initializer_list<int> metrics) {
     if (cpc::ocl::choose_device(-1).gpu) {  // the dense kernel runs on CPU devices
         cpc_test::cannot_run("the default device is a GPU: no dense kernel");
-        return;
+        return false;
     }
     const auto reference = cpc::make_reference_engine(2);
     std::vector<std::unique_ptr<cpc::Engine>> engines;
@@ -287,7 +291,7 @@ TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metr
     const cpc::PatternKind patterns[] = {cpc::PatternKind::Smooth, cpc::PatternKind::Cone, cpc::PatternKind::Gaussian};
     int run = 0;
     for (const cpc::MeshData& m : meshes)
-        for (int metric = 1; metric < 3; ++metric)
+        for (int metric : metrics)
             for (int surface = 0; surface < 2; ++surface, ++run) {
                 VaryingInputs inputs(m, true);
                 std::vector<double> field;  // a field of its own, turning with position
@@ -310,11 +314,33 @@ TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metr
                     check_job_like_reference(*reference, engines, m, job, 20);
                 }
             }
-    // The graph metric's oriented fronts have no kernel: the reference runs them.
-    cpc::Cascade graph = cascade_for(meshes[1], cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 9);
+    return true;
+}
+
+}  // namespace
+
+TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metrics bit-equal to the reference, "
+          "with maps and the curvature density, for any workers, launches, stamps and shares",
+          "[opencl][orientation]") {
+    REQUIRE_DEVICE();
+    check_oriented_on_dense_kernel({1, 2});
+}
+
+TEST_CASE("the dense kernel runs oriented patterns of the graph metric bit-equal to the reference, "
+          "with maps and the curvature density, for any workers, launches, stamps and shares; the table "
+          "kernels leave them to the reference",
+          "[opencl][orientation]") {
+    REQUIRE_DEVICE();
+    if (!check_oriented_on_dense_kernel({0})) return;
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    cpc::Cascade graph = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 9);
     cpc::SynthesisInputs oriented;
     oriented.anisotropy = 3.0;
-    CHECK_FALSE(cpc::engine_supports(*engines[0], cpc::prepare_synthesis(meshes[1], graph, oriented, 1.0)));
+    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, graph, oriented, 1.0);
+    CHECK(cpc::engine_supports(*cpc::make_opencl_engine(-1), job));
+    cpc::OpenCLTuning tables;  // a GPU's kernels: no oriented version yet
+    tables.force_tables = true;
+    CHECK_FALSE(cpc::engine_supports(*cpc::make_opencl_engine(-1, tables), job));
 }
 
 TEST_CASE("OpenCL gives the reference texture from meshes read in place, in input order or copied along the curve", "[opencl]") {

@@ -111,7 +111,7 @@ public:
         return run(mesh, cascade, progress, share, nullptr);
     }
 
-    // Oriented patterns on the dense kernel's fmm and euclidean workers (cpc_oriented_add);
+    // Oriented patterns on the dense kernel's workers, every metric (cpc_oriented_add);
     // anisotropy 1 is the round texture.
     FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                                   const ProgressFn& progress, const WorkShare& share) override {
@@ -173,9 +173,9 @@ public:
     // Maps and the curvature density, every metric: the workers (the dense kernel, the table
     // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
     // for the graph table kernels they are drawn on the host; the reference runs what the
-    // driver refused.  Oriented patterns: the dense kernel's fmm and euclidean fronts.
+    // driver refused.  Oriented patterns: the dense kernel's fronts, every metric.
     EngineSupport supports(const Cascade& cascade) const override {
-        const bool oriented = cascade.metric != 0 && (metrics_on_reference() || dense_workers_ > 0);
+        const bool oriented = dense_workers_ > 0 || (cascade.metric != 0 && metrics_on_reference());
         return {true, true, oriented};
     }
 
@@ -227,7 +227,8 @@ private:
     void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm, bool oriented) {
         ocl::attach_in_place(memory(), mesh, dm);
         const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
-        if (!(dense_graph && !cascade.surface_centres) && !dm.positions.get()) ocl::upload_positions(memory(), mesh, dm);
+        if (!(dense_graph && !cascade.surface_centres && !oriented) && !dm.positions.get())
+            ocl::upload_positions(memory(), mesh, dm);
         if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
         if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean) || oriented) && !dm.row_offsets.get())
             ocl::upload_csr(memory(), mesh, dm);
@@ -567,8 +568,11 @@ private:
         // cpc_dense_words / cpc_metric_words in fronts.cl
         size_t queue = 1;  // cpc_dense_queue
         while (queue <= n) queue <<= 1;
-        const int layout = graph ? 0 : job.oriented ? 2 : 1;  // cpc_oriented_words for 2
-        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2
+        // cpc_oriented_words for 2, cpc_graph_oriented_words for 3: the map's 18n from map_at
+        const int layout = graph ? (job.oriented ? 3 : 0) : job.oriented ? 2 : 1;
+        const size_t dense_words = ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2;
+        const size_t map_at = graph ? dense_words - 2 : 20 * size_t(n);
+        const size_t words = graph ? dense_words + (job.oriented ? 18 * size_t(n) : 0)
                                    : job.oriented ? 38 * size_t(n) + 2 : 19 * size_t(n) + 4;
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
@@ -590,7 +594,8 @@ private:
                 const size_t mine = size_t(w) * per_worker;
                 clear(mine, sizeof(cl_long) * n);                                       // sums
                 if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
-                if (job.oriented) clear(mine + 37 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // processed marks
+                if (job.oriented)  // processed marks
+                    clear(mine + (map_at + 17 * size_t(n)) * sizeof(uint32_t), sizeof(uint32_t) * n);
                 clear(mine + per_worker - 2 * sizeof(uint32_t), 2 * sizeof(uint32_t));  // flag or last stamp
             }
             dense_scratch_n_ = n;
