@@ -280,6 +280,20 @@ TEST_CASE("the entry point refuses bad inputs with the parameter named", "[engin
 #include "opencl/runtime.hpp"
 #include "support.hpp"
 
+namespace {
+
+// `job` through `engine` runs once on `on` and not on `off`, with the reference's texture.
+void check_runs_on(cpc::Engine& engine, const cpc::MeshData& m, const cpc::SynthesisJob& job, const Supporting& on,
+                   const Supporting& off) {
+    const int before_on = on.calls, before_off = off.calls;
+    const cpc::FieldData got = cpc::run_synthesis(engine, 1, m, job, job.cascade, nullptr);
+    CHECK(got.log_q == cpc::run_synthesis(*cpc::make_reference_engine(1), 1, m, job, job.cascade, nullptr).log_q);
+    CHECK(on.calls - before_on == 1);
+    CHECK(off.calls - before_off == 0);
+}
+
+}  // namespace
+
 TEST_CASE("auto runs each synthesis on the engine whose measured line is lower for its metric and size, "
           "maps and curvature density too where the device supports them, with the same texture",
           "[engine][auto]") {
@@ -325,11 +339,7 @@ TEST_CASE("auto runs each synthesis on the engine whose measured line is lower f
                 cpc::Cascade c = small_cascade(m, cpc::PatternKind::Disk, 3);
                 c.metric = metric;
                 const cpc::SynthesisJob varied = cpc::prepare_synthesis(m, c, *in, 1.0);
-                const int before_sd = sd->calls, before_sr = sr->calls;
-                const cpc::FieldData got = cpc::run_synthesis(*by_figures, 1, m, varied, varied.cascade, nullptr);
-                CHECK(got.log_q == cpc::run_synthesis(*want, 1, m, varied, varied.cascade, nullptr).log_q);
-                CHECK(sd->calls - before_sd == (metric == 0 ? 1 : 0));
-                CHECK(sr->calls - before_sr == (metric == 0 ? 0 : 1));
+                check_runs_on(*by_figures, m, varied, metric == 0 ? *sd : *sr, metric == 0 ? *sr : *sd);
             }
     }
     // The description says why: the figures and the choice per metric.
@@ -341,15 +351,47 @@ TEST_CASE("auto runs each synthesis on the engine whose measured line is lower f
     CHECK_THAT(text, Catch::Contains("per million updates"));
 }
 
-TEST_CASE("auto's figures are measured once and kept in the cache folder", "[engine][auto]") {
+TEST_CASE("auto runs oriented patterns on the engine whose measured oriented line is lower, not by the round "
+          "line, and by the round line where none was measured",
+          "[engine][auto][orientation]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    cpc::SpeedFigures f;
+    f.source = "given";
+    // Round: the device faster on every metric.  Oriented: graph faster on the reference, fmm on
+    // the device, euclidean not measured.
+    for (int metric = 0; metric < 3; ++metric) f.device[metric] = {0.0, 1e-9}, f.reference[metric] = {0.0, 1e-7};
+    f.device[cpc::kOrientedLines + 0] = {0.0, 1e-6}, f.reference[cpc::kOrientedLines + 0] = {0.0, 1e-7};
+    f.device[cpc::kOrientedLines + 1] = {0.0, 1e-9}, f.reference[cpc::kOrientedLines + 1] = {0.0, 1e-7};
+    auto device = std::make_unique<Supporting>(cpc::EngineSupport{true, true, true});
+    auto reference = std::make_unique<Supporting>(cpc::EngineSupport{true, true, true});
+    Supporting* d = device.get();
+    Supporting* r = reference.get();
+    const auto engine = cpc::make_auto_engine(std::move(device), std::move(reference), f);
+    const FeatureJobs inputs = feature_inputs(m);
+    for (int metric : {0, 1, 2}) {
+        INFO("metric " << metric);
+        cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 5);
+        c.metric = metric;
+        const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, inputs.oriented, 1.0);
+        REQUIRE(job.orientation);
+        check_runs_on(*engine, m, job, metric == 0 ? *r : *d, metric == 0 ? *d : *r);
+    }
+    const std::string text = engine->description();
+    CHECK_THAT(text, Catch::Contains("oriented-graph on the reference"));
+    CHECK_THAT(text, Catch::Contains("oriented-fmm on OpenCL"));
+    CHECK_THAT(text, Catch::Contains("oriented-euclidean by the round line (not measured)"));
+}
+
+TEST_CASE("auto's figures are measured once and kept in the cache folder, oriented lines too", "[engine][auto]") {
     const std::string dir = cpc_test::temp_dir("auto-speed");
     setenv("CPC_CACHE_DIR", dir.c_str(), 1);
-    Supporting device(cpc::EngineSupport{}), reference(cpc::EngineSupport{true, true, true});
+    Supporting device(cpc::EngineSupport{true, true, true}), reference(cpc::EngineSupport{true, true, true});
     const cpc::SpeedFigures first = cpc::cached_speed(device, reference);
     const int probes = device.calls + reference.calls;
     CHECK(device.calls > 0);
     CHECK(reference.calls > 0);
-    for (int m = 0; m < 3; ++m) {
+    for (int m = 0; m < 6; ++m) {  // round then oriented lines of each metric
+        INFO("line " << m);
         CHECK(first.device[m].per_update > 0);
         CHECK(first.reference[m].per_update > 0);
     }
@@ -366,7 +408,7 @@ TEST_CASE("auto's figures are measured once and kept in the cache folder", "[eng
     CHECK(files == 1);
     const cpc::SpeedFigures again = cpc::cached_speed(device, reference);
     CHECK(device.calls + reference.calls == probes);  // no second probe
-    for (int m = 0; m < 3; ++m) {
+    for (int m = 0; m < 6; ++m) {
         CHECK(again.device[m].per_update == Approx(first.device[m].per_update).epsilon(1e-6));
         CHECK(again.reference[m].fixed == Approx(first.reference[m].fixed).epsilon(1e-6).margin(1e-12));
     }

@@ -24,7 +24,9 @@
 namespace cpc {
 namespace {
 
-constexpr const char* kMetricNames[3] = {"graph", "fmm", "euclidean"};
+constexpr int kLines = 6;
+constexpr const char* kMetricNames[kLines] = {"graph", "fmm", "euclidean",
+                                              "oriented-graph", "oriented-fmm", "oriented-euclidean"};
 
 // The default workload (l = 2 mean edges, L = 0.25 diagonal, surface centres) of `metric`.
 Cascade probe_cascade(const MeshData& mesh, int metric) {
@@ -38,12 +40,15 @@ Cascade probe_cascade(const MeshData& mesh, int metric) {
     return c;
 }
 
-// Warm seconds (the best of two, after one that uploads the mesh) and vertex updates.
-std::pair<double, double> warm_run(Engine& engine, const MeshData& mesh, const Cascade& cascade) {
+// Warm seconds (the best of two, after one that uploads the mesh) and vertex updates; oriented
+// patterns where `orientation` is given.
+std::pair<double, double> warm_run(Engine& engine, const MeshData& mesh, const Cascade& cascade,
+                                   const Orientation* orientation = nullptr) {
     double best = 1e300, updates = 0;
     for (int run = 0; run < 3; ++run) {
         const auto t0 = std::chrono::steady_clock::now();
-        const FieldData f = engine.synthesise(mesh, cascade, nullptr);
+        const FieldData f = orientation ? engine.synthesise_oriented(mesh, cascade, *orientation, nullptr)
+                                        : engine.synthesise(mesh, cascade, nullptr);
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (run > 0) best = std::min(best, s);
         updates = double(f.vertex_updates);
@@ -86,7 +91,7 @@ bool read_figures(const std::string& path, const std::string& key, SpeedFigures&
     std::ifstream in(path);
     std::string line;
     if (!in || !std::getline(in, line) || line != "key " + key) return false;
-    for (int m = 0; m < 3; ++m) {
+    for (int m = 0; m < kLines; ++m) {
         std::string name;
         SpeedLine& d = out.device[m];
         SpeedLine& r = out.reference[m];
@@ -103,7 +108,7 @@ void store_figures(const std::string& path, const std::string& key, const SpeedF
         mkdir(ocl::cache_directory().c_str(), 0755);
         write_file_atomically(path, [&](std::FILE* file) {
             std::fprintf(file, "key %s\n", key.c_str());
-            for (int m = 0; m < 3; ++m)
+            for (int m = 0; m < kLines; ++m)
                 std::fprintf(file, "%s %.9g %.9g %.9g %.9g\n", kMetricNames[m], f.device[m].fixed,
                              f.device[m].per_update, f.reference[m].fixed, f.reference[m].per_update);
             return true;
@@ -125,10 +130,14 @@ public:
     const char* name() const override { return device_->name(); }  // an auto context is an OpenCL one
     std::string description() const override {
         std::string text = device_->description() + "; auto, by speed " + figures_.source + ":";
-        for (int m = 0; m < 3; ++m) {
+        for (int m = 0; m < kLines; ++m) {
             const SpeedLine &d = figures_.device[m], &r = figures_.reference[m];
-            text += std::string(m ? ";" : "") + " " + kMetricNames[m] + " " + choice_text(d, r) + " (OpenCL " +
-                    seconds_text(d) + ", reference " + seconds_text(r) + ")";
+            text += std::string(m ? ";" : "") + " " + kMetricNames[m] + " ";
+            if (m >= kOrientedLines && d.per_update == 0 && r.per_update == 0) {
+                text += "by the round line (not measured)";
+                continue;
+            }
+            text += choice_text(d, r) + " (OpenCL " + seconds_text(d) + ", reference " + seconds_text(r) + ")";
         }
         return text;
     }
@@ -164,7 +173,9 @@ private:
         const EngineSupport s = device_->supports(cascade);
         if ((cascade.maps && !s.maps) || (cascade.curvature && !s.curvature) || (oriented && !s.orientation))
             return *reference_;
-        const int m = cascade.metric >= 0 && cascade.metric < 3 ? cascade.metric : 0;
+        int m = cascade.metric >= 0 && cascade.metric < 3 ? cascade.metric : 0;
+        if (oriented && figures_.device[kOrientedLines + m].per_update + figures_.reference[kOrientedLines + m].per_update > 0)
+            m += kOrientedLines;  // else not measured: the round line stands in
         // Expected vertex updates: pi c ln(L / l) per used vertex on the plane, this share's part.
         double used = 0;
         for (std::size_t v = 0; v < mesh.vertex_count(); ++v) used += mesh.used[v];
@@ -181,10 +192,20 @@ private:
 SpeedFigures measure_speed(Engine& device, Engine& reference) {
     SpeedFigures f;
     const MeshData small = make_icosphere(1.0, 3), large = make_icosphere(1.0, 5);  // 642 and 10,242 vertices
+    const auto along = [](const MeshData& mesh) { return make_orientation(mesh, {}, {{0.0, 1.0, 0.0}}, 4.0); };
+    const auto os = along(small), ol = along(large);
     for (int m = 0; m < 3; ++m) {
         const Cascade cs = probe_cascade(small, m), cl = probe_cascade(large, m);
         f.device[m] = fit(warm_run(device, small, cs), warm_run(device, large, cl));
         f.reference[m] = fit(warm_run(reference, small, cs), warm_run(reference, large, cl));
+        if (!device.supports(cs).orientation) continue;  // left at zero: such jobs go to the reference
+        // Their fronts reach 2 L: a shorter L keeps the probe to about the round one's time.
+        Cascade ocs = cs, ocl = cl;
+        ocs.L = 0.06 * small.report.bbox_diagonal;
+        ocl.L = 0.06 * large.report.bbox_diagonal;
+        const int o = kOrientedLines + m;
+        f.device[o] = fit(warm_run(device, small, ocs, os.get()), warm_run(device, large, ocl, ol.get()));
+        f.reference[o] = fit(warm_run(reference, small, ocs, os.get()), warm_run(reference, large, ocl, ol.get()));
     }
     f.source = "measured now";
     return f;

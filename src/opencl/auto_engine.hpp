@@ -21,13 +21,17 @@ struct SpeedLine {
     double seconds(double updates) const { return fixed + per_update * updates; }
 };
 
-// Per metric (MetricKind: graph, fmm, euclidean), the device's and the reference's lines.
+// Per metric (MetricKind: graph, fmm, euclidean), the device's and the reference's lines: round
+// patterns at [metric], oriented ones at [kOrientedLines + metric] (zero where not measured, as
+// where the device has none: the round line stands in).
+constexpr int kOrientedLines = 3;
 struct SpeedFigures {
-    std::array<SpeedLine, 3> device, reference;
+    std::array<SpeedLine, 6> device, reference;
     std::string source;  // "measured", "cached" or "given"
 };
 
-// Both lines of every metric from warm syntheses of the default workload on two icospheres.
+// Both lines of every metric from warm syntheses of the default workload on two icospheres, round
+// and oriented (anisotropy 4 along an axis, where the device supports them).
 SpeedFigures measure_speed(Engine& device, Engine& reference);
 
 // The figures of this pair from the cache, else measured and stored there.
