@@ -217,6 +217,28 @@ __kernel void draw_multipliers(const uint items, const int surface, const ulong 
     }
 }
 
+/* An oriented pattern on front st's ball (orientation.cl): sorted, mapped, and ln W f(rho) of the
+ * ellipse's radius added where rho < 1 (atomically where `atomic`: sums shared among workers);
+ * returns how many vertices that is.  A vertex's front distance is dist[dist_stride * v]. */
+CPC_INLINE uint cpc_oriented_add(const cpc_seeds* s, __global uint* ball, const uint size, const uint st,
+                                 __global const float* dist, const uint dist_stride, __global const uint* input_index,
+                                 const cpc_map_mesh* mesh, const cpc_map_state* map, const double anisotropy,
+                                 const float ir, const float lw, const int pattern, const int atomic,
+                                 __global long* sums) {
+    cpc_map_sort(ball, size, dist, dist_stride, input_index);
+    cpc_exponential_map(s, ball, size, st, mesh, map);
+    uint reached = 0;
+    for (uint i = 0; i < size; ++i) {
+        const double rho = cpc_ellipse_rho(map, i, anisotropy, ir);
+        if (!(rho < 1.0)) continue;
+        const long x = cpc_fixed_point(lw * cpc_pattern(pattern, (float)rho));
+        if (atomic) cpc_atomic_add64(&sums[ball[i]], x);
+        else sums[ball[i]] += x;
+        ++reached;
+    }
+    return reached;
+}
+
 #ifdef CPC_DENSE_FRONTS
 /*
  * On devices with few, large cores (CPUs) a work-item is a worker that owns
@@ -419,25 +441,6 @@ CPC_INLINE ulong cpc_oriented_words(const uint n) { return 38ul * n + 2ul; }
  * processed marks' stamp, from 2 on: 1 is the state's being initialised). */
 CPC_INLINE ulong cpc_graph_oriented_words(const uint n) { return cpc_dense_words(n) + 18ul * n; }
 
-/* An oriented pattern on front st's ball (orientation.cl): sorted, mapped, and ln W f(rho) of the
- * ellipse's radius added where rho < 1; returns how many vertices that is.  A vertex's front
- * distance is dist[dist_stride * v]. */
-CPC_INLINE uint cpc_oriented_add(const cpc_seeds* s, __global uint* ball, const uint size, const uint st,
-                                 __global const float* dist, const uint dist_stride, __global const uint* input_index,
-                                 const cpc_map_mesh* mesh, const cpc_map_state* map, const double anisotropy,
-                                 const float ir, const float lw, const int pattern, __global long* sums) {
-    cpc_map_sort(ball, size, dist, dist_stride, input_index);
-    cpc_exponential_map(s, ball, size, st, mesh, map);
-    uint reached = 0;
-    for (uint i = 0; i < size; ++i) {
-        const double rho = cpc_ellipse_rho(map, i, anisotropy, ir);
-        if (!(rho < 1.0)) continue;
-        sums[ball[i]] += cpc_fixed_point(lw * cpc_pattern(pattern, (float)rho));
-        ++reached;
-    }
-    return reached;
-}
-
 /*
  * The multipliers of items [first, last) (item k is order[k], or k where
  * order is null) and their fronts, on workers.  Metric 0 is the graph; fmm
@@ -533,7 +536,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                     if (oriented) { /* the ball's state reset for the next front once it is mapped */
                         const uint st = cpc_next_stamp(&stamp, stamp_limit, map.done, 1u, n);
                         const uint reached = cpc_oriented_add(&s, graph_ball, size, st, &state->dist, 2u, input_index,
-                                                              &map_mesh, &map, anisotropy, ir, lw, pattern, sums);
+                                                              &map_mesh, &map, anisotropy, ir, lw, pattern, 0,
+                                                              sums);
                         for (uint i = 0; i < size; ++i) state[graph_ball[i]] = (cpc_vertex_state){0u, INFINITY};
                         size = reached;
                     }
@@ -550,7 +554,7 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                     ball = metric_ball;
                     if (oriented)
                         size = cpc_oriented_add(&s, metric_ball, size, st, dist, 1u, input_index, &map_mesh, &map,
-                                                anisotropy, ir, lw, pattern, sums);
+                                                anisotropy, ir, lw, pattern, 0, sums);
                 }
                 if (oriented) { /* added by cpc_oriented_add */
                 } else if (graph) { /* the sums, and the ball's state reset for the next front */

@@ -175,11 +175,15 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * uints each), the beams' limits (4n floats) and the last stamp (two uints);
  * delta is the fmm fronts' bucket width; item_params, item_rows and curved as for
  * fronts_dense (maps, the curvature density).  The first launch (fresh) clears the stamps; the rest is
- * written before it is read.  totals[0] counts vertex updates, totals[1]
- * multipliers.
+ * written before it is read.  directions (null: round patterns), normals and input_index orient
+ * the patterns into ellipses as on fronts_dense (cpc_oriented_add); the map's state then follows
+ * from 18n (cpc_item_oriented_words): tangent coordinates (2n doubles), the centre's axes carried
+ * into each slot (6n doubles), slots and processed marks (n uints each), the marks cleared with the
+ * stamps.  totals[0] counts vertex updates, totals[1] multipliers.
  */
 #define CPC_ITEM_GRAB 4u
 CPC_INLINE ulong cpc_item_metric_words(const uint n) { return 17ul * n + 2ul; }
+CPC_INLINE ulong cpc_item_oriented_words(const uint n) { return 36ul * n; }
 
 __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
 void fronts_item_metric(const uint workers, const int fresh, const uint first, const uint last, __global uint* next,
@@ -191,10 +195,14 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                         __global const cpc_edge* adjacency, __global const uint* corner_offsets,
                         __global const uint* corner_pairs, __global const float* corner_angles,
                         const float delta, const int pattern, __global const double* item_params,
-                        __global const uint* item_rows, const int curved, __global uint* scratch,
-                        __global long* sums, __global ulong* totals) {
+                        __global const uint* item_rows, const int curved, __global const uint* input_index,
+                        __global const double* directions, __global const double* normals, const double anisotropy,
+                        const double sqrt_anisotropy, __global uint* scratch, __global long* sums,
+                        __global ulong* totals) {
     if (get_global_id(0) >= workers) return;
-    __global uint* mine = scratch + get_global_id(0) * cpc_item_metric_words(n);
+    const int oriented = directions != 0;
+    __global uint* mine =
+        scratch + get_global_id(0) * (oriented ? cpc_item_oriented_words(n) : cpc_item_metric_words(n));
     __global double* src = (__global double*)mine;
     __global uint* near = mine + 6ul * n;
     __global uint* far = mine + 7ul * n;
@@ -207,8 +215,17 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
     /* the corner tables exist for fmm only (the euclidean fronts get null buffers) */
     __global const float* fans = metric == KC_METRIC_FMM ? corner_angles + 4ul * corner_offsets[n] : corner_angles;
     __global uint* last_stamp = mine + 17ul * n;
+    cpc_map_state map; /* oriented */
+    map.coords = (__global double*)(mine + 18ul * n);
+    map.axes = (__global double*)(mine + 22ul * n);
+    map.slot = mine + 34ul * n;
+    map.done = mine + 35ul * n;
+    const cpc_map_mesh map_mesh = {positions, row_offsets, (__global const uint*)adjacency,
+                                   (__global const float*)adjacency + 1, 2u, directions, normals};
     if (fresh) {
         for (uint v = 0; v < n; ++v) stamps[v] = 0u;
+        if (oriented)
+            for (uint v = 0; v < n; ++v) map.done[v] = 0u;
         *last_stamp = 0u;
     }
     uint stamp = *last_stamp; /* fewer than 2^31 multipliers: it never wraps */
@@ -230,16 +247,21 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                 cpc_draw_multiplier(surface, item, j, seed, &d, positions, triangles, keys, &s, &r, &ir, &lw);
                 if (!cpc_kept(curved, own, seed, keys[item], j, r)) continue;
                 ++stamp;
-                const uint size =
+                const float reach = oriented ? (float)((double)r * sqrt_anisotropy) : r;
+                uint size =
                     metric == KC_METRIC_FMM
-                        ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, n, &s, r, delta,
-                                        stamp, stamps, dist, chord, flags, src, limits, near, far, ball)
-                        : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, r,
+                        ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, n, &s, reach,
+                                        delta, stamp, stamps, dist, chord, flags, src, limits, near, far, ball)
+                        : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, reach,
                                               stamp, stamps, dist, ball);
-                for (uint i = 0; i < size; ++i) {
-                    const uint v = ball[i];
-                    cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir)));
-                }
+                if (oriented)
+                    size = cpc_oriented_add(&s, ball, size, stamp, dist, 1u, input_index, &map_mesh, &map, anisotropy,
+                                            ir, lw, pattern, 1, sums);
+                else
+                    for (uint i = 0; i < size; ++i) {
+                        const uint v = ball[i];
+                        cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir)));
+                    }
                 my_updates += size;
                 my_multipliers += 1;
             }

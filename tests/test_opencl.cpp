@@ -262,27 +262,13 @@ TEST_CASE("the OpenCL workers draw maps and the curvature density on every metri
 
 namespace {
 
-// Oriented patterns of `metrics` on the dense kernel (its default workers; 3 workers over 5
-// launches with stamps that run out every 4 fronts; the mesh copied along the curve), along an
-// axis and along a field of their own with maps and the curvature density, vertex and surface
+// Oriented patterns of `metrics` on `engines` (two at least: the first two run the shares), along
+// an axis and along a field of their own with maps and the curvature density, vertex and surface
 // centres, a torus, an icosphere and a block: the reference's texture bit for bit, whole and in
-// two shares.  False where the default device has no dense kernel.
-bool check_oriented_on_dense_kernel(std::initializer_list<int> metrics) {
-    if (cpc::ocl::choose_device(-1).gpu) {  // the dense kernel runs on CPU devices
-        cpc_test::cannot_run("the default device is a GPU: no dense kernel");
-        return false;
-    }
+// two shares.
+void check_oriented_like_reference(const std::vector<std::unique_ptr<cpc::Engine>>& engines,
+                                   std::initializer_list<int> metrics) {
     const auto reference = cpc::make_reference_engine(2);
-    std::vector<std::unique_ptr<cpc::Engine>> engines;
-    engines.push_back(cpc::make_opencl_engine(-1));
-    cpc::OpenCLTuning split;
-    split.dense_workers = 3;
-    split.launches = 5;
-    split.stamp_limit = 4;  // the front stamps, and with them the processed marks, start again
-    engines.push_back(cpc::make_opencl_engine(-1, split));
-    cpc::OpenCLTuning morton;
-    morton.morton_copy = true;  // the mesh renumbered: ties still broken by input index
-    engines.push_back(cpc::make_opencl_engine(-1, morton));
     std::vector<cpc::MeshData> meshes;
     meshes.push_back(cpc::make_torus(1.0, 0.3, 61, 27));
     meshes.push_back(cpc::make_icosphere(1.0, 3));
@@ -314,7 +300,27 @@ bool check_oriented_on_dense_kernel(std::initializer_list<int> metrics) {
                     check_job_like_reference(*reference, engines, m, job, 20);
                 }
             }
-    return true;
+}
+
+// The dense kernel as its oriented tests run it: its default workers; 3 workers over 5 launches
+// with stamps that run out every 4 fronts; the mesh copied along the curve.  Empty where the
+// default device has no dense kernel.
+std::vector<std::unique_ptr<cpc::Engine>> dense_engines() {
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    if (cpc::ocl::choose_device(-1).gpu) {  // the dense kernel runs on CPU devices
+        cpc_test::cannot_run("the default device is a GPU: no dense kernel");
+        return engines;
+    }
+    engines.push_back(cpc::make_opencl_engine(-1));
+    cpc::OpenCLTuning split;
+    split.dense_workers = 3;
+    split.launches = 5;
+    split.stamp_limit = 4;  // the front stamps, and with them the processed marks, start again
+    engines.push_back(cpc::make_opencl_engine(-1, split));
+    cpc::OpenCLTuning morton;
+    morton.morton_copy = true;  // the mesh renumbered: ties still broken by input index
+    engines.push_back(cpc::make_opencl_engine(-1, morton));
+    return engines;
 }
 
 }  // namespace
@@ -323,7 +329,23 @@ TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metr
           "with maps and the curvature density, for any workers, launches, stamps and shares",
           "[opencl][orientation]") {
     REQUIRE_DEVICE();
-    check_oriented_on_dense_kernel({1, 2});
+    const auto engines = dense_engines();
+    if (!engines.empty()) check_oriented_like_reference(engines, {1, 2});
+}
+
+TEST_CASE("the table path's fmm and euclidean workers run oriented patterns bit-equal to the reference, with "
+          "maps and the curvature density, for any work-group, launches and shares",
+          "[opencl][orientation]") {
+    REQUIRE_DEVICE();
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    cpc::OpenCLTuning tables;  // a GPU's kernels, on any device: fronts_item_metric
+    tables.force_tables = true;
+    engines.push_back(cpc::make_opencl_engine(-1, tables));
+    tables.work_group = 7;
+    tables.launches = 3;
+    tables.morton_copy = true;  // the mesh renumbered: ties still broken by input index
+    engines.push_back(cpc::make_opencl_engine(-1, tables));
+    check_oriented_like_reference(engines, {1, 2});
 }
 
 TEST_CASE("the dense kernel runs oriented patterns of the graph metric bit-equal to the reference, "
@@ -331,14 +353,16 @@ TEST_CASE("the dense kernel runs oriented patterns of the graph metric bit-equal
           "kernels leave them to the reference",
           "[opencl][orientation]") {
     REQUIRE_DEVICE();
-    if (!check_oriented_on_dense_kernel({0})) return;
+    const auto engines = dense_engines();
+    if (engines.empty()) return;
+    check_oriented_like_reference(engines, {0});
     const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
     cpc::Cascade graph = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 9);
     cpc::SynthesisInputs oriented;
     oriented.anisotropy = 3.0;
     const cpc::SynthesisJob job = cpc::prepare_synthesis(m, graph, oriented, 1.0);
     CHECK(cpc::engine_supports(*cpc::make_opencl_engine(-1), job));
-    cpc::OpenCLTuning tables;  // a GPU's kernels: no oriented version yet
+    cpc::OpenCLTuning tables;  // a GPU's kernels: no oriented version of the graph tables
     tables.force_tables = true;
     CHECK_FALSE(cpc::engine_supports(*cpc::make_opencl_engine(-1, tables), job));
 }
@@ -939,7 +963,8 @@ void oclgrind_tier(unsigned wg) {
 
 // The fmm or euclidean fronts of the table path (fronts_item_metric: a worker per work-item,
 // work-groups of 7) on the hub fans and 300 vertices of the shared bunny, centres on the surface
-// and at vertices, plain and with maps and the curvature density (each item's own draw).
+// and at vertices, plain, with maps and the curvature density (each item's own draw), and
+// oriented (the exponential map's state per worker).
 void oclgrind_metric(int metric) {
     if (!on_oclgrind()) {
         cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
@@ -964,14 +989,19 @@ void oclgrind_metric(int metric) {
             c.surface_centres = surface;
             INFO("metric " << metric << ", mesh " << i << ", surface centres " << surface);
             check_like_reference(*reference, *engine, meshes[i], c);
-            const VaryingInputs inputs(meshes[i], false);
-            const cpc::SynthesisJob job = cpc::prepare_synthesis(meshes[i], c, inputs.both, 1.0);
-            const cpc::FieldData want = cpc::run_synthesis(*reference, 1, meshes[i], job, job.cascade, nullptr);
-            const cpc::FieldData got = cpc::run_synthesis(*engine, 1, meshes[i], job, job.cascade, nullptr);
-            CHECK(std::string(got.engine) == "opencl");
-            CHECK(got.multipliers == want.multipliers);
-            CHECK(got.vertex_updates == want.vertex_updates);
-            CHECK(got.log_q == want.log_q);
+            VaryingInputs inputs(meshes[i], false);
+            cpc::SynthesisInputs oriented;
+            oriented.anisotropy = 2.0;
+            oriented.axis = {{0.0, 1.0, 0.0}};
+            for (const cpc::SynthesisInputs* in : {&inputs.both, &oriented}) {
+                const cpc::SynthesisJob job = cpc::prepare_synthesis(meshes[i], c, *in, 1.0);
+                const cpc::FieldData want = cpc::run_synthesis(*reference, 1, meshes[i], job, job.cascade, nullptr);
+                const cpc::FieldData got = cpc::run_synthesis(*engine, 1, meshes[i], job, job.cascade, nullptr);
+                CHECK(std::string(got.engine) == "opencl");
+                CHECK(got.multipliers == want.multipliers);
+                CHECK(got.vertex_updates == want.vertex_updates);
+                CHECK(got.log_q == want.log_q);
+            }
         }
 }
 

@@ -111,8 +111,8 @@ public:
         return run(mesh, cascade, progress, share, nullptr);
     }
 
-    // Oriented patterns on the dense kernel's workers, every metric (cpc_oriented_add);
-    // anisotropy 1 is the round texture.
+    // Oriented patterns on the workers (cpc_oriented_add): the dense kernel's, every metric, and
+    // fronts_item_metric's, fmm and euclidean; anisotropy 1 is the round texture.
     FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                                   const ProgressFn& progress, const WorkShare& share) override {
         if (orientation.anisotropy == 1.0) return synthesise(mesh, cascade, progress, share);
@@ -173,9 +173,10 @@ public:
     // Maps and the curvature density, every metric: the workers (the dense kernel, the table
     // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
     // for the graph table kernels they are drawn on the host; the reference runs what the
-    // driver refused.  Oriented patterns: the dense kernel's fronts, every metric.
+    // driver refused.  Oriented patterns: the dense kernel's fronts, every metric; on the table
+    // path the fmm and euclidean fronts (fronts_item_metric), not the graph tables.
     EngineSupport supports(const Cascade& cascade) const override {
-        const bool oriented = dense_workers_ > 0 || (cascade.metric != 0 && metrics_on_reference());
+        const bool oriented = dense_workers_ > 0 || cascade.metric != 0;
         return {true, true, oriented};
     }
 
@@ -636,7 +637,8 @@ private:
         const uint32_t n = dm.n;
         const Draws& draws = job.draws;
         memory().zero(sums, 0, sizeof(cl_long) * n);
-        const size_t per_worker = (17 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
+        // cpc_item_metric_words, or cpc_item_oriented_words, in item.cl
+        const size_t per_worker = (job.oriented ? 36 * size_t(n) : 17 * size_t(n) + 2) * sizeof(uint32_t);
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
         const cl_uint workers =
             cl_uint(std::clamp<uint64_t>(budget / per_worker, 1, uint64_t(units_) * tuning_.work_group));
@@ -654,7 +656,9 @@ private:
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
                      dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(),
-                     job.item_rows.get(), job.curved, scratch.get(), sums.get(), job.totals.get());
+                     job.item_rows.get(), job.curved, dm.input_index_buffer.get(), job.directions.get(),
+                     job.normals.get(), job.anisotropy, std::sqrt(job.anisotropy), scratch.get(), sums.get(),
+                     job.totals.get());
             launch(fronts_item_metric_, workers);
             if (progress && progress(std::min(0.999, double(k + 1) / launches)))
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
