@@ -457,7 +457,8 @@ CPC_INLINE ulong cpc_graph_oriented_words(const uint n) { return cpc_dense_words
  * the map's ties.
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
-CPC_INLINE ulong cpc_metric_words(const uint n) { return 19ul * n + 2ul + 2ul; }
+/* Even, so that every worker's sums and doubles are 8-byte aligned whatever n. */
+CPC_INLINE ulong cpc_metric_words(const uint n) { return (19ul * n + 2ul + 2ul + 1ul) & ~1ul; }
 
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_limit,
                            const int metric, const uint n, const int surface, const ulong seed, const double inv_l2,

@@ -182,7 +182,8 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * stamps.  totals[0] counts vertex updates, totals[1] multipliers.
  */
 #define CPC_ITEM_GRAB 4u
-CPC_INLINE ulong cpc_item_metric_words(const uint n) { return 17ul * n + 2ul; }
+/* Even, so that every worker's carried sources (doubles) are 8-byte aligned whatever n. */
+CPC_INLINE ulong cpc_item_metric_words(const uint n) { return (17ul * n + 2ul + 1ul) & ~1ul; }
 CPC_INLINE ulong cpc_item_oriented_words(const uint n) { return 36ul * n; }
 
 __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
