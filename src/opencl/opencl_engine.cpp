@@ -111,8 +111,8 @@ public:
         return run(mesh, cascade, progress, share, nullptr);
     }
 
-    // Oriented patterns on the dense kernel's fmm and euclidean workers (cpc_oriented_add);
-    // anisotropy 1 is the round texture.
+    // Oriented patterns on the workers (cpc_oriented_add): the dense kernel's, every metric, and
+    // fronts_item_metric's, fmm and euclidean; anisotropy 1 is the round texture.
     FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                                   const ProgressFn& progress, const WorkShare& share) override {
         if (orientation.anisotropy == 1.0) return synthesise(mesh, cascade, progress, share);
@@ -173,9 +173,10 @@ public:
     // Maps and the curvature density, every metric: the workers (the dense kernel, the table
     // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
     // for the graph table kernels they are drawn on the host; the reference runs what the
-    // driver refused.  Oriented patterns: the dense kernel's fmm and euclidean fronts.
+    // driver refused.  Oriented patterns: the dense kernel's fronts, every metric; on the table
+    // path the fmm and euclidean fronts (fronts_item_metric), not the graph tables.
     EngineSupport supports(const Cascade& cascade) const override {
-        const bool oriented = cascade.metric != 0 && (metrics_on_reference() || dense_workers_ > 0);
+        const bool oriented = dense_workers_ > 0 || cascade.metric != 0;
         return {true, true, oriented};
     }
 
@@ -227,7 +228,8 @@ private:
     void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm, bool oriented) {
         ocl::attach_in_place(memory(), mesh, dm);
         const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
-        if (!(dense_graph && !cascade.surface_centres) && !dm.positions.get()) ocl::upload_positions(memory(), mesh, dm);
+        if (!(dense_graph && !cascade.surface_centres && !oriented) && !dm.positions.get())
+            ocl::upload_positions(memory(), mesh, dm);
         if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
         if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean) || oriented) && !dm.row_offsets.get())
             ocl::upload_csr(memory(), mesh, dm);
@@ -567,9 +569,12 @@ private:
         // cpc_dense_words / cpc_metric_words in fronts.cl
         size_t queue = 1;  // cpc_dense_queue
         while (queue <= n) queue <<= 1;
-        const int layout = graph ? 0 : job.oriented ? 2 : 1;  // cpc_oriented_words for 2
-        const size_t words = graph ? ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2
-                                   : job.oriented ? 38 * size_t(n) + 2 : 19 * size_t(n) + 4;
+        // cpc_oriented_words for 2, cpc_graph_oriented_words for 3: the map's 18n from map_at
+        const int layout = graph ? (job.oriented ? 3 : 0) : job.oriented ? 2 : 1;
+        const size_t dense_words = ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2;
+        const size_t map_at = graph ? dense_words - 2 : 20 * size_t(n);
+        const size_t words = graph ? dense_words + (job.oriented ? 18 * size_t(n) : 0)
+                                   : job.oriented ? 38 * size_t(n) + 2 : (19 * size_t(n) + 5) & ~size_t(1);
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -590,7 +595,8 @@ private:
                 const size_t mine = size_t(w) * per_worker;
                 clear(mine, sizeof(cl_long) * n);                                       // sums
                 if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
-                if (job.oriented) clear(mine + 37 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // processed marks
+                if (job.oriented)  // processed marks
+                    clear(mine + (map_at + 17 * size_t(n)) * sizeof(uint32_t), sizeof(uint32_t) * n);
                 clear(mine + per_worker - 2 * sizeof(uint32_t), 2 * sizeof(uint32_t));  // flag or last stamp
             }
             dense_scratch_n_ = n;
@@ -631,7 +637,9 @@ private:
         const uint32_t n = dm.n;
         const Draws& draws = job.draws;
         memory().zero(sums, 0, sizeof(cl_long) * n);
-        const size_t per_worker = (17 * size_t(n) + 2) * sizeof(uint32_t);  // cpc_item_metric_words in item.cl
+        // cpc_item_metric_words, or cpc_item_oriented_words, in item.cl
+        const size_t words = job.oriented ? 36 * size_t(n) : (17 * size_t(n) + 3) & ~size_t(1);
+        const size_t per_worker = words * sizeof(uint32_t);
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
         const cl_uint workers =
             cl_uint(std::clamp<uint64_t>(budget / per_worker, 1, uint64_t(units_) * tuning_.work_group));
@@ -649,7 +657,9 @@ private:
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
                      dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
                      dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(),
-                     job.item_rows.get(), job.curved, scratch.get(), sums.get(), job.totals.get());
+                     job.item_rows.get(), job.curved, dm.input_index_buffer.get(), job.directions.get(),
+                     job.normals.get(), job.anisotropy, std::sqrt(job.anisotropy), scratch.get(), sums.get(),
+                     job.totals.get());
             launch(fronts_item_metric_, workers);
             if (progress && progress(std::min(0.999, double(k + 1) / launches)))
                 fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
