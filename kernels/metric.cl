@@ -14,8 +14,9 @@
  * straight line from it to x must cross that edge (the window), which also
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
  * boundary vertices it passed, which it must keep to one side of, saddles up
- * to a slack: cpc_fan_slack) and inside the saddles of u's fan it sweeps past
- * (cpc_fmm_fan_kept); past a limit the path bends around that vertex.
+ * to a slack: cpc_excess_slack) and inside the saddles of u's fan it sweeps past
+ * (cpc_fmm_fan_kept); past a limit the path goes round that vertex, straight
+ * in the unfolding on its other side or bent at it (cpc_fmm_round_vertex).
  * Otherwise x is reached along the edge (u, x), u becoming its source.
  */
 #ifndef CPC_METRIC_CL
@@ -250,19 +251,29 @@ CPC_FN void cpc_fmm_push(CPC_GLOBAL int* flags, CPC_GLOBAL uint* near, CPC_GLOBA
     }
 }
 
-/* The next float above d >= 0 (finite), the same in both languages. */
-CPC_FN float cpc_float_above(const float d) {
+/* A float's bits and back, the same in both languages. */
+CPC_FN uint cpc_float_bits(const float f) {
 #ifdef __OPENCL_VERSION__
-    return as_float(as_uint(d) + 1u);
+    return as_uint(f);
 #else
     uint u;
-    std::memcpy(&u, &d, sizeof u);
-    u += 1u;
+    std::memcpy(&u, &f, sizeof u);
+    return u;
+#endif
+}
+
+CPC_FN float cpc_bits_float(const uint u) {
+#ifdef __OPENCL_VERSION__
+    return as_float(u);
+#else
     float f;
     std::memcpy(&f, &u, sizeof f);
     return f;
 #endif
 }
+
+/* The next float above d >= 0 (finite), the same in both languages. */
+CPC_FN float cpc_float_above(const float d) { return cpc_bits_float(cpc_float_bits(d) + 1u); }
 
 /* The near queue ran dry: the bucket moves on to the nearest far distance (within radius) and
  * the far vertices in it that are not relaxed at their distance yet join the near queue. */
@@ -384,45 +395,107 @@ CPC_FN int cpc_fmm_reach(const int open, const double base, const float dx, cons
 
 CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-4)); }
 
+/* A limiting vertex's angle excess e: the fan's angle above 2 pi at a saddle, pi at boundary and
+ * non-manifold vertices (every line past them bends round them); -1: the vertex sets no limit. */
+CPC_FN double cpc_fan_excess(const float fan) {
+    if (!cpc_fan_bends(fan)) return -1.0;
+    return fan > 0.0f ? (double)fan - 2.0 * CPC_PI : CPC_PI;
+}
+
+/* A limit's vertex distance rho and excess e share one float of the per-vertex limits: rho keeps its
+ * upper 15 bits of mantissa (3e-5 relative), e is coded below them in 8 bits on a square-root scale
+ * over [0, pi] (about 10% of e at 0.02, where what it turns costs e rho, a fraction of an edge). */
+CPC_FN float cpc_fmm_limit_pack(const double rho, const double e) {
+    const double t = cpc_sqrt((e < CPC_PI ? (e > 0.0 ? e : 0.0) : CPC_PI) * (1.0 / CPC_PI));
+    const uint code = (uint)(t * 255.0 + 0.5);
+    return cpc_bits_float((cpc_float_bits((float)rho) & ~0xFFu) | code);
+}
+
+CPC_FN void cpc_fmm_limit_unpack(const float f, CPC_PRIVATE double* rho, CPC_PRIVATE double* e) {
+    const uint bits = cpc_float_bits(f);
+    const double t = (double)(bits & 0xFFu) * (1.0 / 255.0);
+    *rho = (double)cpc_bits_float(bits & ~0xFFu);
+    *e = t * t * CPC_PI;
+}
+
+/* The limits a line starts with: none on either side (angle, distance, excess per side, then the
+ * excesses). */
+CPC_FN void cpc_fmm_open_limits(CPC_PRIVATE double* lim) {
+    lim[0] = lim[2] = CPC_FMM_OPEN;
+    lim[1] = lim[3] = lim[4] = lim[5] = 0.0;
+}
+
 /* A beam keeps to its side of a saddle vertex only up to a slack.  A line passing a saddle of
  * angle excess e on its far side at distance d is shorter than any path by at most about e d (the
  * unfoldings on its two sides differ by a turn of e about the vertex), so a line turned s past the
  * limit of a vertex at distance rho from the source is short by at most e rho s: a fraction e s of
- * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex bends such lines around
+ * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex sends such lines round
  * the saddle where the line on its near side belongs to no vertex's window, which made paths on
- * negatively curved surfaces long.  Past the widened limit the path bends around the point at the
+ * negatively curved surfaces long.  Past the widened limit the path goes round the point at the
  * vertex's distance and the widened angle, rho s from the vertex: CPC_FMM_SLACK_MAX keeps that
- * close.  Boundary and non-manifold vertices get none; -1: the vertex sets no limit. */
+ * close.  Boundary and non-manifold vertices (excess pi) get none. */
 #define CPC_FMM_SHORTFALL 3e-4
 #define CPC_FMM_SLACK_MAX 0.08
 
-CPC_FN double cpc_fan_slack(const float fan) {
-    if (!cpc_fan_bends(fan)) return -1.0;
-    if (!(fan > 0.0f)) return 0.0;
-    const double s = CPC_FMM_SHORTFALL / ((double)fan - 2.0 * CPC_PI);
+CPC_FN double cpc_excess_slack(const double e) {
+    if (!(e < CPC_PI)) return 0.0;
+    const double s = CPC_FMM_SHORTFALL / e;
     return s < CPC_FMM_SLACK_MAX ? s : CPC_FMM_SLACK_MAX;
 }
 
 /* Narrows the limits lim of a line from (pa, pb) in the direction (da, db) to keep vertex q, at (qa, qb)
- * in the frame with the given slack (cpc_fan_slack), on the line's counter-clockwise side in the frame
- * (ccw = 1) or its clockwise side (0), as lines through a window keep to the window's ends; turn
- * relates the frame's sides to the surface's.  0 where the line passes q on its other side by more
- * than the slack. */
+ * in the frame, of excess e (cpc_fan_excess), on the line's counter-clockwise side in the frame
+ * (ccw = 1) or its clockwise side (0), up to its slack, as lines through a window keep to the
+ * window's ends; turn relates the frame's sides to the surface's.  0 where the line passes q on its
+ * other side by more than the slack. */
 CPC_FMM_STEP int cpc_fmm_keep_side(const double pa, const double pb, const double da, const double db,
-                                   const double qa, const double qb, const double slack, const int ccw,
+                                   const double qa, const double qb, const double e, const int ccw,
                                    const double turn, CPC_PRIVATE double* lim) {
-    if (slack < 0.0) return 1;
+    if (e < 0.0) return 1;
     const double ea = qa - pa, eb = qb - pb;
     const double c = da * eb - db * ea; /* > 0: q counter-clockwise of the line in the frame */
     const double alpha = cpc_angle_upper(c < 0.0 ? -c : c, da * ea + db * eb);
-    const double off = ((c > 0.0) == (ccw != 0) ? alpha : -alpha) + slack;
+    const double off = ((c > 0.0) == (ccw != 0) ? alpha : -alpha) + cpc_excess_slack(e);
     if (off < 0.0) return 0;
     const int side = ((turn > 0.0) == (ccw != 0)) ? 0 : 2;
     if (off < lim[side]) {
         lim[side] = off;
         lim[side + 1] = cpc_sqrt(ea * ea + eb * eb);
+        lim[4 + side / 2] = e;
     }
     return 1;
+}
+
+/* The line from (la, lb) to x at (xa, xb) passes vertex p at (pa, pb), of excess e (cpc_fan_excess), on
+ * the side where this unfolding is not the surface.  With one window per vertex, the lines round p's
+ * other side may belong to no vertex's window, so the path goes round there itself: in the unfolding
+ * turned by e about p, its start turned away from x so that the angle at p between the start and x
+ * grows by e.  Writes that start to (na, nb) and returns its distance to x, straight while the angle
+ * stays below pi; else the path bends at p (*bent = 1: the start is p itself).  The turned line is
+ * exact round an isolated saddle but checks no saddle beside p: it bends instead where the turn moves
+ * the line's direction at x by more than CPC_FMM_TURN_MAX (about e rho / g for a start rho from p and
+ * x g from it), where other saddles fit between the two unfoldings, and for a line of a beam that
+ * was turned already (no_turn): chained turns came out short where saddles cluster. */
+#define CPC_FMM_TURN_MAX 0.2
+
+CPC_FMM_STEP double cpc_fmm_round_vertex(const double la, const double lb, const double pa, const double pb,
+                                         const double e, const double xa, const double xb, const int no_turn,
+                                         CPC_PRIVATE double* na, CPC_PRIVATE double* nb, CPC_PRIVATE int* bent) {
+    const double ta = xa - pa, tb = xb - pb, va = la - pa, vb = lb - pb;
+    const double g = cpc_sqrt(ta * ta + tb * tb), rho = cpc_sqrt(va * va + vb * vb), gr = g * rho;
+    const double c = ta * vb - tb * va; /* > 0: the start counter-clockwise of p -> x */
+    double se, ce;
+    cpc_sincos(e, &se, &ce);
+    const double inv = gr > 0.0 ? 1.0 / gr : 0.0;
+    const double cphi = (ta * va + tb * vb) * inv, sphi = (c < 0.0 ? -c : c) * inv;
+    const double cn = cphi * ce - sphi * se, sn = sphi * ce + cphi * se; /* the angle at p plus e */
+    *bent = !(sn > 0.0) | !(gr > 0.0) | no_turn | !(e * rho <= CPC_FMM_TURN_MAX * g);
+    /* unit vectors along p -> x and across it to the start's side, scaled by rho / g */
+    const double k = g > 0.0 ? rho / g : 0.0, side = c < 0.0 ? -1.0 : 1.0;
+    *na = *bent ? pa : pa + k * (cn * ta - sn * side * tb);
+    *nb = *bent ? pb : pb + k * (cn * tb + sn * side * ta);
+    const double da = xa - *na, db = xb - *nb;
+    return cpc_sqrt(da * da + db * db);
 }
 
 /* u's fan as cpc_fmm_relax_around reads it: where the corners around u are, and u itself. */
@@ -438,8 +511,8 @@ typedef struct cpc_fmm_fan {
 /* A line from (la, lb) to x, laid out around u (the frame's origin) from its source's side up to the
  * window's end w (fan angle angle_w), sweeps the edges of u's fan from w to within span of it: it is a
  * path through u's triangles only where it passes between u and each vertex q at their far ends.  One
- * it passes outside, a saddle beyond its slack, is a vertex no beam limit names (only the window's
- * ends are), where the line is shorter than any path: 0, with q's place in the frame; the saddles it
+ * it passes outside, a saddle, is a vertex no beam limit names (only the window's ends are), where the
+ * line is shorter than any path: 0, with q's place in the frame and its excess (q_at); the saddles it
  * passes inside narrow the limits lim as the window's ends do (cpc_fmm_keep_side). */
 CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
                                   const double span, const double la, const double lb, const double xa,
@@ -454,8 +527,8 @@ CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const doub
         double delta = turn > 0.0 ? angle_w - psi : psi - angle_w;
         delta = delta < 0.0 ? delta + wrap : delta;
         if (!((delta > 0.0) & (delta < span))) continue;
-        const double slack = cpc_fan_slack(fan->fans[q]);
-        if (slack < 0.0) continue;
+        const double e = cpc_fan_excess(fan->fans[q]);
+        if (e < 0.0) continue;
         CPC_GLOBAL const double* pq = fan->positions + 3 * (ulong)q;
         const double ex = pq[0] - pu[0], ey = pq[1] - pu[1], ez = pq[2] - pu[2];
         const double len = cpc_sqrt(cpc_dot3s(ex, ey, ez, ex, ey, ez));
@@ -463,27 +536,39 @@ CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const doub
         cpc_sincos(delta, &sn, &cs);
         q_at[0] = len * cs;
         q_at[1] = -len * sn;
-        if (!cpc_fmm_keep_side(la, lb, xa - la, xb - lb, q_at[0], q_at[1], slack, 0, turn, lim)) return 0;
+        q_at[2] = e;
+        if (!cpc_fmm_keep_side(la, lb, xa - la, xb - lb, q_at[0], q_at[1], e, 0, turn, lim)) return 0;
     }
     return 1;
 }
 
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
- * clockwise: the angle at the source, the limiting vertex's distance from it),
- * how far past u lines may pass it (cpc_fan_slack). */
+ * clockwise: the angle at the source, the limiting vertex's distance from it;
+ * then the two vertices' excesses), u's own excess (cpc_fan_excess). */
 typedef struct cpc_fmm_from {
-    double du, r, sigma, limit[4];
-    double slack;
+    double du, r, sigma, limit[6];
+    double excess;
+    int turned;
 } cpc_fmm_from;
+
+/* A line from (na, nb) to x that passes vertex p, of excess e, keeps p on the side it passes it on. */
+CPC_FMM_STEP void cpc_fmm_limit_at(const double na, const double nb, const double xa, const double xb,
+                                   const double pa, const double pb, const double e, const double turn,
+                                   CPC_PRIVATE double* lim) {
+    const double da = xa - na, db = xb - nb;
+    const int ccw = da * (pb - nb) - db * (pa - na) > 0.0;
+    cpc_fmm_keep_side(na, nb, da, db, pa, pb, e, ccw, turn, lim);
+}
 
 #define CPC_FMM_EDGE 0
 #define CPC_FMM_WINDOW 1
 #define CPC_FMM_PIVOT 2
 
 /* Where the line to x, from (la, lb) (the source, or the vertex a path bends around: span < 0), passes
- * a vertex q of u's fan that no limit names (cpc_fmm_fan_kept), the path bends around q, a few times
- * at most, or else runs along the edge (u, x) (length len, u at du, the candidate along).  cand,
+ * a vertex q of u's fan that no limit names (cpc_fmm_fan_kept), the path goes round q
+ * (cpc_fmm_round_vertex; bent at q, a few times at most), or else runs along the edge (u, x) (length
+ * len, u at du, the candidate along).  cand,
  * r_new, sigma_new, cross and dot: the candidate, its source's distance and start, and the (cross,
  * dot) of its direction at x, as cpc_fmm_relax keeps them; returns the mode. */
 CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
@@ -491,23 +576,32 @@ CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const d
                                      const double len, const double du, const double along, int mode,
                                      CPC_PRIVATE double* cand, CPC_PRIVATE double* r_new,
                                      CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross,
-                                     CPC_PRIVATE double* dot, CPC_PRIVATE double* lim) {
+                                     CPC_PRIVATE double* dot, CPC_PRIVATE double* lim, const int no_turn,
+                                     CPC_PRIVATE int* turned) {
     for (int bends = 0; (mode != CPC_FMM_EDGE) & (bends < 4); ++bends) {
         span = span < 0.0 ? cpc_angle_upper(lb > 0.0 ? 0.0 : -lb, la) : span;
-        double q_at[2];
+        double q_at[3];
         if (cpc_fmm_fan_kept(fan, angle_w, turn, span, la, lb, xa, xb, lim, q_at)) break;
-        const double to_q = cpc_sqrt((q_at[0] - la) * (q_at[0] - la) + (q_at[1] - lb) * (q_at[1] - lb));
-        const double gap = cpc_sqrt((q_at[0] - xa) * (q_at[0] - xa) + (q_at[1] - xb) * (q_at[1] - xb));
-        const double start = *sigma_new;
-        for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
-        mode = start + to_q + gap < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
-        *cand = mode == CPC_FMM_PIVOT ? start + to_q + gap : along;
+        double na, nb;
+        int bent;
+        const double gap = cpc_fmm_round_vertex(la, lb, q_at[0], q_at[1], q_at[2], xa, xb, no_turn, &na, &nb, &bent);
+        *turned |= !bent;
+        const double to_q = bent ? cpc_sqrt((q_at[0] - la) * (q_at[0] - la) + (q_at[1] - lb) * (q_at[1] - lb)) : 0.0;
+        const double start = *sigma_new + to_q;
+        /* bent: a fresh beam from q; straight: the line's limits, turned by q's small excess, and q */
+        if (bent) cpc_fmm_open_limits(lim);
+        else cpc_fmm_limit_at(na, nb, xa, xb, q_at[0], q_at[1], q_at[2], turn, lim);
+        mode = start + gap < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+        if (mode == CPC_FMM_EDGE) cpc_fmm_open_limits(lim);
+        *cand = mode == CPC_FMM_PIVOT ? start + gap : along;
         *r_new = mode == CPC_FMM_PIVOT ? gap : len;
-        *sigma_new = mode == CPC_FMM_PIVOT ? start + to_q : du;
-        *cross = mode == CPC_FMM_PIVOT ? xb * q_at[0] - xa * q_at[1] : 0.0;
-        *dot = mode == CPC_FMM_PIVOT ? xa * (xa - q_at[0]) + xb * (xb - q_at[1]) : 0.0;
-        la = q_at[0];
-        lb = q_at[1];
+        *sigma_new = mode == CPC_FMM_PIVOT ? start : du;
+        *cross = mode == CPC_FMM_PIVOT ? xb * na - xa * nb : 0.0;
+        *dot = mode == CPC_FMM_PIVOT ? xa * (xa - na) + xb * (xb - nb) : 0.0;
+        /* a line straight round q passes q as the fan check found it: it is not checked again */
+        if (!bent) break;
+        la = na;
+        lb = nb;
         span = -1.0;
     }
     return mode;
@@ -530,7 +624,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
-                                const double gamma, const int facing, const double w_slack,
+                                const double gamma, const int facing, const double w_excess,
                                 const float x_to_u, const double turn, const float fan_x,
                                 const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
@@ -545,8 +639,10 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const double through = cpc_sqrt(win[0]), via = from->sigma + through;
     int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
-    double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
+    double lim[6];
+    cpc_fmm_open_limits(lim);
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
+    int turned = 0; /* the line went straight round a saddle (cpc_fmm_round_vertex) */
     double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
         /* seen from the source: x is clockwise (in the frame) from u by off_u */
@@ -555,34 +651,44 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
         const int past_ccw = !(offset < from->limit[0]), past_cw = !(offset > -from->limit[2]);
         if (past_ccw | past_cw) {
             /* the limiting vertex p, at distance rho from the source and the angle lambda from u on its side
-             * (counter-clockwise on the surface is turn in the frame) */
+             * (counter-clockwise on the surface is turn in the frame), of excess e */
             const double lambda = past_ccw ? from->limit[0] : -from->limit[2];
             const double rho = past_ccw ? from->limit[1] : from->limit[3];
+            const double e = past_ccw ? from->limit[4] : from->limit[5];
             double sn, cs;
             cpc_sincos(turn * lambda, &sn, &cs);
             const double inv_r = from->r > 0.0 ? 1.0 / from->r : 0.0;
             const double da = -sa * inv_r, db = sb * inv_r; /* the unit direction from the source to u */
             const double pa = sa + rho * (cs * da - sn * db), pb = -sb + rho * (sn * da + cs * db);
-            const double gap = cpc_sqrt((pa - xa) * (pa - xa) + (pb - xb) * (pb - xb));
-            const double around = from->sigma + rho + gap;
-            /* the bent path's last leg, from p to x, is a line of a fresh beam from p that passes the
-             * window's ends: it keeps to their sides as a line through the window does (u on the
-             * frame's counter-clockwise side, w on its clockwise side), up to their slacks, else it is
-             * shorter than any path (with no limits, the beam from p crossed saddles freely) */
-            const double qa = xa - pa, qb = xb - pb;
-            const int kept = cpc_fmm_keep_side(pa, pb, qa, qb, 0.0, 0.0, from->slack, 1, turn, lim) &
-                             cpc_fmm_keep_side(pa, pb, qa, qb, el, 0.0, w_slack, 0, turn, lim);
+            double na, nb;
+            int bent;
+            const double gap = cpc_fmm_round_vertex(sa, -sb, pa, pb, e, xa, xb, from->turned, &na, &nb, &bent);
+            turned |= !bent;
+            const double start = from->sigma + (bent ? rho : 0.0), around = start + gap;
+            /* the path's last leg, from p or the turned source, passes the window's ends: it keeps to
+             * their sides as a line through the window does (u on the frame's counter-clockwise side, w
+             * on its clockwise side), else it is shorter than any path; a straight one keeps p on its side */
+            const double qa = xa - na, qb = xb - nb;
+            if (!bent) {
+                /* round p's other side the line keeps its other limit, turned by p's excess */
+                const int other = past_ccw ? 2 : 0;
+                lim[other] = from->limit[other] + (past_ccw ? offset : -offset);
+                lim[other + 1] = from->limit[other + 1];
+                lim[4 + other / 2] = from->limit[4 + other / 2];
+            }
+            const int kept = cpc_fmm_keep_side(na, nb, qa, qb, 0.0, 0.0, from->excess, 1, turn, lim) &
+                             cpc_fmm_keep_side(na, nb, qa, qb, el, 0.0, w_excess, 0, turn, lim);
+            if (!bent) cpc_fmm_limit_at(na, nb, xa, xb, pa, pb, e, turn, lim);
             mode = (around < along) & kept ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
-            if (mode == CPC_FMM_EDGE)
-                for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
+            if (mode == CPC_FMM_EDGE) cpc_fmm_open_limits(lim);
             if (mode == CPC_FMM_PIVOT) {
-                la = pa;
-                lb = pb;
+                la = na;
+                lb = nb;
                 cand = around;
                 r_new = gap;
-                sigma_new = from->sigma + rho;
-                cross = xb * pa - xa * pb; /* x -> u with x -> p */
-                dot = xa * (xa - pa) + xb * (xb - pb);
+                sigma_new = start;
+                cross = xb * na - xa * nb; /* x -> u with x -> the path's last start */
+                dot = xa * (xa - na) + xb * (xb - nb);
             }
         } else {
             cand = via;
@@ -594,25 +700,30 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             lim[1] = from->limit[1];
             lim[2] = from->limit[2] + offset;
             lim[3] = from->limit[3];
+            lim[4] = from->limit[4];
+            lim[5] = from->limit[5];
             const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
-            /* u stays on its side (up to its slack), unless the source */
-            if ((from->slack >= 0.0) & (from->r > 0.0) & (off_u + from->slack < lim[u_side])) {
-                lim[u_side] = off_u + from->slack;
+            /* u stays on its side, unless the source */
+            if ((from->excess >= 0.0) & (from->r > 0.0) & (off_u + cpc_excess_slack(from->excess) < lim[u_side])) {
+                lim[u_side] = off_u + cpc_excess_slack(from->excess);
                 lim[u_side + 1] = from->r;
+                lim[4 + u_side / 2] = from->excess;
             }
-            if (w_slack >= 0.0) {
+            if (w_excess >= 0.0) {
                 const double qa = xa - sa, qb = xb + sb, pa = el - sa;
                 const double c = qa * sb - qb * pa;
                 const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
-                if (off_w + w_slack < lim[w_side]) {
-                    lim[w_side] = off_w + w_slack;
+                if (off_w + cpc_excess_slack(w_excess) < lim[w_side]) {
+                    lim[w_side] = off_w + cpc_excess_slack(w_excess);
                     lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
+                    lim[4 + w_side / 2] = w_excess;
                 }
             }
         }
     }
-    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len, from->du,
-                               along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim);
+    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len,
+                                   from->du, along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim,
+                                   from->turned, &turned);
     const float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
     const float nd = rounded < cx ? cx : rounded;
@@ -623,9 +734,14 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
      * edge (x, u) where cross > 0; along the edge: u itself */
     const double beta = mode == CPC_FMM_EDGE ? 0.0 : cpc_angle_upper(cross < 0.0 ? -cross : cross, dot);
     src[3 * (ulong)x] = cpc_fan_wrap((double)x_to_u + (cross < 0.0 ? -turn : turn) * beta, fan_x);
-    src[3 * (ulong)x + 1] = r_new;
+    /* a line that went straight round a saddle, and the lines of its beam, carry that in r's sign bit */
+    const int carries = ((mode == CPC_FMM_PIVOT) & turned) | ((mode == CPC_FMM_WINDOW) & from->turned);
+    src[3 * (ulong)x + 1] = cpc_as_double(cpc_as_ulong(r_new) | ((ulong)carries << 63));
     src[3 * (ulong)x + 2] = sigma_new;
-    for (int k = 0; k < 4; ++k) limits[4 * (ulong)x + k] = (float)lim[k];
+    limits[4 * (ulong)x] = (float)lim[0];
+    limits[4 * (ulong)x + 1] = cpc_fmm_limit_pack(lim[1], lim[4]);
+    limits[4 * (ulong)x + 2] = (float)lim[2];
+    limits[4 * (ulong)x + 3] = cpc_fmm_limit_pack(lim[3], lim[5]);
     cpc_fmm_push(flags, near, far, q, x, nd);
 }
 
@@ -664,10 +780,15 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     const float fan = fans[u];
     cpc_fmm_from from;
     from.du = du;
-    from.r = src[3 * (ulong)u + 1];
+    const ulong r_bits = cpc_as_ulong(src[3 * (ulong)u + 1]);
+    from.r = cpc_as_double(r_bits & ~((ulong)1 << 63));
+    from.turned = (int)(r_bits >> 63);
     from.sigma = src[3 * (ulong)u + 2];
-    for (int k = 0; k < 4; ++k) from.limit[k] = (double)limits[4 * (ulong)u + k];
-    from.slack = cpc_fan_slack(fan);
+    from.limit[0] = (double)limits[4 * (ulong)u];
+    cpc_fmm_limit_unpack(limits[4 * (ulong)u + 1], &from.limit[1], &from.limit[4]);
+    from.limit[2] = (double)limits[4 * (ulong)u + 2];
+    cpc_fmm_limit_unpack(limits[4 * (ulong)u + 3], &from.limit[3], &from.limit[5]);
+    from.excess = cpc_fan_excess(fan);
     const double start = from.sigma + from.r, base = start < du ? start : du;
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
     cpc_fmm_fan ring;
@@ -704,10 +825,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0]);
+                          facing_a, cpc_fan_excess(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0]);
         if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1]);
+                          facing_b, cpc_fan_excess(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1]);
     }
 }
 

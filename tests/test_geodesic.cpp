@@ -381,11 +381,12 @@ TEST_CASE("fmm matches exact polyhedral geodesics on the shared scans", "[geodes
 }
 
 // Exact references made by tools/exact_geodesics.py; the saddle is negatively curved at every vertex, the
-// noisy sphere's vertices are sharp cones and saddles.
-TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere, a saddle, a bumpy sphere and a "
-          "noisy sphere",
+// noisy sphere's vertices are sharp cones and saddles, the jittered torus has saddles of varied excess side
+// by side, where lines pass saddles on the side their windows do not hold.
+TEST_CASE("fmm matches exact polyhedral geodesics on a coarse torus, a low icosphere, a saddle, a bumpy sphere, a "
+          "noisy sphere and a jittered coarse torus",
           "[geodesic][metric]") {
     const std::filesystem::path data = std::filesystem::path(CPC_SOURCE_DIR) / "tests" / "data" / "geodesics";
-    for (const std::string name : {"torus", "icosphere", "saddle", "bumpy-sphere", "noisy-sphere"})
+    for (const std::string name : {"torus", "icosphere", "saddle", "bumpy-sphere", "noisy-sphere", "jittered-torus"})
         check_against_exact(name, (data / (name + ".obj")).string(), (data / (name + "-exact.txt")).string());
 }

@@ -87,6 +87,21 @@ def noisy_bumpy_sphere(level, rng):
     return v * r[:, None], f
 
 
+def jittered_torus(big, small, nu, nv, rng):
+    """A coarse torus with its vertices moved by up to 30% of a step and its quads split at random: saddles
+    of varied excess side by side on the inner half."""
+    u = 2 * np.pi * (np.arange(nu)[:, None] + 0.3 * rng.uniform(-1, 1, (nu, nv))) / nu
+    w = 2 * np.pi * (np.arange(nv)[None, :] + 0.3 * rng.uniform(-1, 1, (nu, nv))) / nv
+    v = np.stack([(big + small * np.cos(w)) * np.cos(u), (big + small * np.cos(w)) * np.sin(u), small * np.sin(w)], -1)
+    f = []
+    for i in range(nu):
+        for j in range(nv):
+            a, b = i * nv + j, ((i + 1) % nu) * nv + j
+            c, d = ((i + 1) % nu) * nv + (j + 1) % nv, i * nv + (j + 1) % nv
+            f += [(a, b, c), (a, c, d)] if rng.uniform() < 0.5 else [(a, b, d), (b, c, d)]
+    return v.reshape(-1, 3), np.array(f)
+
+
 def mean_edge(v, f):
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     e = np.unique(np.sort(e, 1), axis=0)
@@ -131,6 +146,9 @@ def main():
     v, f = noisy_bumpy_sphere(4, rng)
     write(folder, "noisy-sphere", v, f, rng.choice(len(v), 4, replace=False),
           "icosphere of 4 subdivisions, radius 1 + 0.12 sin 7d (d along (3, 5, 8)) with 4% radial noise")
+    v, f = jittered_torus(1.0, 0.45, 28, 11, rng)
+    write(folder, "jittered-torus", v, f, rng.choice(len(v), 8, replace=False),
+          "coarse torus, R = 1, r = 0.45, 28 x 11, vertices jittered by 30% of a step, random diagonals")
 
 
 if __name__ == "__main__":

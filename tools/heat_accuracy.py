@@ -66,7 +66,7 @@ def main():
     cases = [(n, os.path.join(shared, "meshes", n + ".obj"), os.path.join(shared, "geodesics", n + "-exact.txt"))
              for n in ("bunny", "spot", "camelhead")]
     cases += [(n, os.path.join(generated, n + ".obj"), os.path.join(generated, n + "-exact.txt"))
-              for n in ("torus", "icosphere", "saddle", "bumpy-sphere", "noisy-sphere")]
+              for n in ("torus", "icosphere", "saddle", "bumpy-sphere", "noisy-sphere", "jittered-torus")]
     print("| mesh | heat mean | heat p99 | heat max |")
     print("|---|---|---|---|")
     for name, obj, exact in cases:
