@@ -382,35 +382,65 @@ TEST_CASE("auto runs oriented patterns on the engine whose measured oriented lin
     CHECK_THAT(text, Catch::Contains("oriented-euclidean by the round line (not measured)"));
 }
 
-TEST_CASE("auto's figures are measured once and kept in the cache folder, oriented lines too", "[engine][auto]") {
+TEST_CASE("auto's figures are measured once and kept in the cache folder, an oriented line at its first job",
+          "[engine][auto][orientation]") {
     const std::string dir = cpc_test::temp_dir("auto-speed");
     setenv("CPC_CACHE_DIR", dir.c_str(), 1);
-    Supporting device(cpc::EngineSupport{true, true, true}), reference(cpc::EngineSupport{true, true, true});
-    const cpc::SpeedFigures first = cpc::cached_speed(device, reference);
-    const int probes = device.calls + reference.calls;
-    CHECK(device.calls > 0);
-    CHECK(reference.calls > 0);
-    for (int m = 0; m < 6; ++m) {  // round then oriented lines of each metric
-        INFO("line " << m);
-        CHECK(first.device[m].per_update > 0);
-        CHECK(first.reference[m].per_update > 0);
-    }
-    CHECK_THAT(first.source, Catch::Contains("measured now, kept in " + dir));
-    int files = 0;  // one file of figures, named by the pair, that starts with the pair's key
-    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-        std::ifstream in(entry.path());
-        std::string line;
-        std::getline(in, line);
-        CHECK_THAT(line, Catch::StartsWith("key test engine | test engine | "));
-        CHECK_THAT(entry.path().filename().string(), Catch::StartsWith("auto-speed-"));
-        ++files;
-    }
-    CHECK(files == 1);
-    const cpc::SpeedFigures again = cpc::cached_speed(device, reference);
-    CHECK(device.calls + reference.calls == probes);  // no second probe
-    for (int m = 0; m < 6; ++m) {
-        CHECK(again.device[m].per_update == Approx(first.device[m].per_update).epsilon(1e-6));
-        CHECK(again.reference[m].fixed == Approx(first.reference[m].fixed).epsilon(1e-6).margin(1e-12));
+    auto device = std::make_unique<Supporting>(cpc::EngineSupport{true, true, true});
+    auto reference = std::make_unique<Supporting>(cpc::EngineSupport{true, true, true});
+    Supporting* d = device.get();
+    Supporting* r = reference.get();
+    const auto engine = cpc::make_measuring_auto_engine(std::move(device), std::move(reference));
+    const int probes = d->calls + r->calls;
+    CHECK(d->calls > 0);
+    CHECK(r->calls > 0);
+    const auto file_lines = [&dir]() {  // one file of figures, named by the pair, starting with its key
+        std::vector<std::string> lines;
+        int files = 0;
+        for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+            CHECK_THAT(entry.path().filename().string(), Catch::StartsWith("auto-speed-"));
+            std::ifstream in(entry.path());
+            for (std::string line; std::getline(in, line);) lines.push_back(line);
+            ++files;
+        }
+        CHECK(files == 1);
+        return lines;
+    };
+    std::vector<std::string> lines = file_lines();
+    REQUIRE(lines.size() == 7);
+    CHECK_THAT(lines[0], Catch::StartsWith("key test engine | test engine | "));
+    CHECK_THAT(lines[5], Catch::Equals("oriented-fmm 0 0 0 0"));  // not measured with the round lines
+    CHECK_THAT(engine->description(), Catch::Contains("oriented-fmm not measured yet"));
+
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    const FeatureJobs inputs = feature_inputs(m);
+    cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 5);
+    c.metric = 0;
+    engine->synthesise(m, c, nullptr);
+    CHECK(d->calls + r->calls == probes + 1);  // a round job probes nothing
+    c.metric = 1;
+    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, inputs.oriented, 1.0);
+    REQUIRE(job.orientation);
+    cpc::run_synthesis(*engine, 1, m, job, job.cascade, nullptr);
+    const int after_oriented = d->calls + r->calls;
+    CHECK(after_oriented > probes + 2);  // the oriented fmm line probed on both engines
+    lines = file_lines();
+    REQUIRE(lines.size() == 7);
+    CHECK_THAT(lines[5], !Catch::Equals("oriented-fmm 0 0 0 0"));
+    CHECK_THAT(lines[4], Catch::Equals("oriented-graph 0 0 0 0"));  // still not asked for
+    CHECK_THAT(engine->description(), !Catch::Contains("oriented-fmm not measured yet"));
+    cpc::run_synthesis(*engine, 1, m, job, job.cascade, nullptr);
+    CHECK(d->calls + r->calls == after_oriented + 1);  // measured once
+
+    // A second context of the pair reads them all back: no probe, the oriented line included.
+    Supporting again_d(cpc::EngineSupport{true, true, true}), again_r(cpc::EngineSupport{true, true, true});
+    const cpc::SpeedFigures first = cpc::cached_speed(again_d, again_r);
+    CHECK(again_d.calls + again_r.calls == 0);
+    CHECK(first.device[cpc::kOrientedLines + 1].per_update > 0);
+    CHECK(first.reference[cpc::kOrientedLines + 1].per_update > 0);
+    for (int metric = 0; metric < 3; ++metric) {
+        CHECK(first.device[metric].per_update > 0);
+        CHECK(first.reference[metric].per_update > 0);
     }
     unsetenv("CPC_CACHE_DIR");
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -125,8 +126,11 @@ std::string seconds_text(const SpeedLine& s) {
 
 class AutoEngine final : public Engine {
 public:
-    AutoEngine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference, SpeedFigures figures)
-        : device_(std::move(device)), reference_(std::move(reference)), figures_(std::move(figures)) {}
+    // keep: where figures measured later go (the cache); none for given figures, which stay as given.
+    AutoEngine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference, SpeedFigures figures,
+               std::function<void(const SpeedFigures&)> keep = {})
+        : device_(std::move(device)), reference_(std::move(reference)), figures_(std::move(figures)),
+          keep_(std::move(keep)) {}
     const char* name() const override { return device_->name(); }  // an auto context is an OpenCL one
     std::string description() const override {
         std::string text = device_->description() + "; auto, by speed " + figures_.source + ":";
@@ -134,7 +138,7 @@ public:
             const SpeedLine &d = figures_.device[m], &r = figures_.reference[m];
             text += std::string(m ? ";" : "") + " " + kMetricNames[m] + " ";
             if (m >= kOrientedLines && d.per_update == 0 && r.per_update == 0) {
-                text += "by the round line (not measured)";
+                text += keep_ ? "not measured yet (at the first such job)" : "by the round line (not measured)";
                 continue;
             }
             text += choice_text(d, r) + " (OpenCL " + seconds_text(d) + ", reference " + seconds_text(r) + ")";
@@ -174,6 +178,7 @@ private:
         if ((cascade.maps && !s.maps) || (cascade.curvature && !s.curvature) || (oriented && !s.orientation))
             return *reference_;
         int m = cascade.metric >= 0 && cascade.metric < 3 ? cascade.metric : 0;
+        if (oriented && keep_) measure_oriented_once(m);
         if (oriented && figures_.device[kOrientedLines + m].per_update + figures_.reference[kOrientedLines + m].per_update > 0)
             m += kOrientedLines;  // else not measured: the round line stands in
         // Expected vertex updates: pi c ln(L / l) per used vertex on the plane, this share's part.
@@ -183,41 +188,62 @@ private:
         return figures_.device[m].seconds(updates) <= figures_.reference[m].seconds(updates) ? *device_ : *reference_;
     }
 
+    // An oriented line is probed at the first oriented job of its metric, not with the round ones:
+    // most runs have none, and its probe would double a machine's first context.
+    void measure_oriented_once(int metric) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        const int o = kOrientedLines + metric;
+        if (tried_[metric] || figures_.device[o].per_update + figures_.reference[o].per_update > 0) return;
+        tried_[metric] = true;
+        const auto lines = measure_oriented(*device_, *reference_, metric);
+        figures_.device[o] = lines.first;
+        figures_.reference[o] = lines.second;
+        keep_(figures_);
+    }
+
     std::unique_ptr<Engine> device_, reference_;
     SpeedFigures figures_;
+    std::function<void(const SpeedFigures&)> keep_;
+    std::mutex mutex_;
+    bool tried_[3] = {false, false, false};
 };
+
+// Figures of the pairs known to this process, by key: once per process as well, for when the
+// cache folder is off or not writable.
+std::mutex known_mutex;
+std::map<std::string, SpeedFigures> known_figures;
 
 }  // namespace
 
 SpeedFigures measure_speed(Engine& device, Engine& reference) {
     SpeedFigures f;
     const MeshData small = make_icosphere(1.0, 3), large = make_icosphere(1.0, 5);  // 642 and 10,242 vertices
-    const auto along = [](const MeshData& mesh) { return make_orientation(mesh, {}, {{0.0, 1.0, 0.0}}, 4.0); };
-    const auto os = along(small), ol = along(large);
     for (int m = 0; m < 3; ++m) {
         const Cascade cs = probe_cascade(small, m), cl = probe_cascade(large, m);
         f.device[m] = fit(warm_run(device, small, cs), warm_run(device, large, cl));
         f.reference[m] = fit(warm_run(reference, small, cs), warm_run(reference, large, cl));
-        if (!device.supports(cs).orientation) continue;  // left at zero: such jobs go to the reference
-        // Their fronts reach 2 L: a shorter L keeps the probe to about the round one's time.
-        Cascade ocs = cs, ocl = cl;
-        ocs.L = 0.06 * small.report.bbox_diagonal;
-        ocl.L = 0.06 * large.report.bbox_diagonal;
-        const int o = kOrientedLines + m;
-        f.device[o] = fit(warm_run(device, small, ocs, os.get()), warm_run(device, large, ocl, ol.get()));
-        f.reference[o] = fit(warm_run(reference, small, ocs, os.get()), warm_run(reference, large, ocl, ol.get()));
     }
     f.source = "measured now";
     return f;
 }
 
+std::pair<SpeedLine, SpeedLine> measure_oriented(Engine& device, Engine& reference, int metric) {
+    const MeshData small = make_icosphere(1.0, 3), large = make_icosphere(1.0, 5);
+    Cascade cs = probe_cascade(small, metric), cl = probe_cascade(large, metric);
+    if (!device.supports(cs).orientation) return {};  // left at zero: such jobs go to the reference
+    // Their fronts reach 2 L: a shorter L keeps the probe to about the round one's time.
+    cs.L = 0.06 * small.report.bbox_diagonal;
+    cl.L = 0.06 * large.report.bbox_diagonal;
+    const auto along = [](const MeshData& mesh) { return make_orientation(mesh, {}, {{0.0, 1.0, 0.0}}, 4.0); };
+    const auto os = along(small), ol = along(large);
+    return {fit(warm_run(device, small, cs, os.get()), warm_run(device, large, cl, ol.get())),
+            fit(warm_run(reference, small, cs, os.get()), warm_run(reference, large, cl, ol.get()))};
+}
+
 SpeedFigures cached_speed(Engine& device, Engine& reference) {
     const std::string key = cache_key(device, reference), path = cache_file(key);
-    // Once per process as well, for when the cache folder is off or not writable.
-    static std::mutex mutex;
-    static std::map<std::string, SpeedFigures> known;
-    std::lock_guard<std::mutex> lock(mutex);
-    if (const auto it = known.find(key); it != known.end()) return it->second;
+    std::lock_guard<std::mutex> lock(known_mutex);
+    if (const auto it = known_figures.find(key); it != known_figures.end()) return it->second;
     SpeedFigures f;
     if (path.empty() || !read_figures(path, key, f)) {
         f = measure_speed(device, reference);
@@ -226,7 +252,7 @@ SpeedFigures cached_speed(Engine& device, Engine& reference) {
             f.source = "measured now, kept in " + path;
         }
     }
-    known[key] = f;
+    known_figures[key] = f;
     return f;
 }
 
@@ -235,10 +261,19 @@ std::unique_ptr<Engine> make_auto_engine(std::unique_ptr<Engine> device, std::un
     return std::make_unique<AutoEngine>(std::move(device), std::move(reference), figures);
 }
 
-std::unique_ptr<Engine> make_auto_engine(std::unique_ptr<Engine> device, int threads) {
-    std::unique_ptr<Engine> reference = make_reference_engine(threads);
+std::unique_ptr<Engine> make_measuring_auto_engine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference) {
     const SpeedFigures figures = cached_speed(*device, *reference);
-    return make_auto_engine(std::move(device), std::move(reference), figures);
+    const std::string key = cache_key(*device, *reference), path = cache_file(key);
+    auto keep = [key, path](const SpeedFigures& f) {
+        std::lock_guard<std::mutex> lock(known_mutex);
+        known_figures[key] = f;
+        if (!path.empty()) store_figures(path, key, f);
+    };
+    return std::make_unique<AutoEngine>(std::move(device), std::move(reference), figures, std::move(keep));
+}
+
+std::unique_ptr<Engine> make_auto_engine(std::unique_ptr<Engine> device, int threads) {
+    return make_measuring_auto_engine(std::move(device), make_reference_engine(threads));
 }
 
 }  // namespace cpc

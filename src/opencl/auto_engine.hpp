@@ -10,6 +10,7 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "engine/engine.hpp"
 
@@ -22,7 +23,7 @@ struct SpeedLine {
 };
 
 // Per metric (MetricKind: graph, fmm, euclidean), the device's and the reference's lines: round
-// patterns at [metric], oriented ones at [kOrientedLines + metric] (zero where not measured, as
+// patterns at [metric], oriented ones at [kOrientedLines + metric] (zero where not measured yet, or
 // where the device has none: the round line stands in).
 constexpr int kOrientedLines = 3;
 struct SpeedFigures {
@@ -30,18 +31,25 @@ struct SpeedFigures {
     std::string source;  // "measured", "cached" or "given"
 };
 
-// Both lines of every metric from warm syntheses of the default workload on two icospheres, round
-// and oriented (anisotropy 4 along an axis, where the device supports them).
+// Both round lines of every metric from warm syntheses of the default workload on two icospheres.
 SpeedFigures measure_speed(Engine& device, Engine& reference);
 
-// The figures of this pair from the cache, else measured and stored there.
+// The device's and the reference's oriented lines of `metric` (anisotropy 4 along an axis); zero
+// where the device does not support oriented patterns.
+std::pair<SpeedLine, SpeedLine> measure_oriented(Engine& device, Engine& reference, int metric);
+
+// The figures of this pair from the cache, else the round lines measured and stored there.
 SpeedFigures cached_speed(Engine& device, Engine& reference);
 
 // The auto engine over the two with these figures.
 std::unique_ptr<Engine> make_auto_engine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference,
                                          const SpeedFigures& figures);
 
-// The auto engine with the cached or measured figures of `device` beside a reference engine of `threads`.
+// The auto engine over the two with their cached or measured figures; an oriented line not known yet
+// is measured at the first oriented job of its metric and kept in the cache.
+std::unique_ptr<Engine> make_measuring_auto_engine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference);
+
+// make_measuring_auto_engine of `device` beside a reference engine of `threads`.
 std::unique_ptr<Engine> make_auto_engine(std::unique_ptr<Engine> device, int threads);
 
 }  // namespace cpc
