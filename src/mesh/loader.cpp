@@ -299,7 +299,6 @@ MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
     SoupImporter soup;
     const std::vector<tinyobj::real_t>& v = attrib.vertices;
     for (std::size_t i = 0; i + 2 < v.size(); i += 3) soup.add_vertex(Vec3f(float(v[i]), float(v[i + 1]), float(v[i + 2])));
-    const bool uv_lines = !attrib.texcoords.empty();
     OMIO::BaseImporter::VHandles corners, face;
     std::vector<Vec2f> uvs;
     for (const tinyobj::shape_t& shape : shapes) {
@@ -311,7 +310,7 @@ MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
                 const tinyobj::index_t& c = shape.mesh.indices[k];
                 corners.push_back(VertexHandle(c.vertex_index));
                 // A corner naming a uv line the file lacks keeps no uv, as in OpenMesh's reader.
-                if (!uv_lines || c.texcoord_index < 0) continue;
+                if (c.texcoord_index < 0) continue;
                 const std::size_t t = 2 * std::size_t(c.texcoord_index);
                 if (t + 1 >= attrib.texcoords.size()) continue;
                 uvs.emplace_back(float(attrib.texcoords[t]), float(attrib.texcoords[t + 1]));
