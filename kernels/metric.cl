@@ -29,13 +29,10 @@
 #define KC_METRIC_FMM 1
 #define KC_METRIC_EUCLIDEAN 2
 
-/* The fmm front's per-candidate steps, inlined on the device: PoCL's build otherwise calls them
- * with their arguments and results on the stack. */
-#ifdef __OPENCL_VERSION__
+/* The fmm front's per-candidate steps, inlined on both engines: PoCL's build otherwise calls them
+ * with their arguments and results on the stack, and the reference's called cpc_fmm_relax (two
+ * call sites per corner, 20 arguments: a sixth of the fronts' instructions). */
 #define CPC_FMM_STEP CPC_FN __attribute__((always_inline))
-#else
-#define CPC_FMM_STEP CPC_FN
-#endif
 
 CPC_FN double cpc_dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
