@@ -824,8 +824,8 @@ typedef struct cpc_preview_options {
     const char* colormap;   /* as cpc_ply_options.colormap */
     int32_t up;             /* cpc_up_axis: the mesh's axis shown upwards; default CPC_UP_Y */
     /* Refuse (TOO_MUCH_WORK, before rendering) when the render, estimated at 5 bytes a
-     * pixel (view_size^2 * views * 5: the image and the PNG's rows; measured 3.1), exceeds
-     * this many bytes; default 2^32 (4 GiB). */
+     * pixel and 4 MiB (view_size^2 * views * 5 + 4 MiB: the image, the PNG's rows, the
+     * renderer's threads and the encoder's state), exceeds this many bytes; default 2^32 (4 GiB). */
     uint64_t max_memory;
     /* Called with the fraction rendered (0..1) from the calling thread; non-zero cancels the
      * render (CANCELLED, no file written).  Optional. */

@@ -829,24 +829,28 @@ double peak_memory_of(const std::string& args, const std::string& dir) {
 }  // namespace
 
 // The estimates that --max-memory (and the library's max_memory) compare against the limit:
-// 32 bytes per atlas texel, 5 per preview pixel.  What the images add to the peak RSS of a run
+// 32 bytes per atlas texel, 5 per preview pixel and 4 MiB a preview.  What the images add to the peak RSS of a run
 // without them must not exceed the estimate, and the estimate must not exceed twice that.
 TEST_CASE("cpc-bake's memory estimate for atlases and previews is within a factor 2 of what they use", "[cli][limits]") {
     const std::string dir = cpc_test::temp_dir("cli-memory");
-    const std::string small = std::string(kSmall) + "--l 0.3 --max-memory 8G ";
-    const double base = peak_memory_of(small + "-o base.ply", dir);
-    const double atlas = peak_memory_of(small + "--atlas a.exr --atlas-size 1024 -o a.ply", dir) - base;
-    const double atlas_estimate = 32.0 * 1024 * 1024;
-    INFO("atlas: " << atlas / 1048576 << " MiB used, " << atlas_estimate / 1048576 << " MiB estimated");
-    CHECK(atlas <= atlas_estimate);
-    CHECK(atlas_estimate <= 2 * atlas);
-    // The preview on a 64-texel atlas (its 128 KiB count with the run's).
-    const double preview = peak_memory_of(small + "--preview p.png --atlas-size 64 --preview-size 1024 --views 3 -o p.ply",
-                                          dir) - base;
-    const double preview_estimate = 5.0 * 1024 * 1024 * 3 + 32.0 * 64 * 64;
-    INFO("preview: " << preview / 1048576 << " MiB used, " << preview_estimate / 1048576 << " MiB estimated");
-    CHECK(preview <= preview_estimate);
-    CHECK(preview_estimate <= 2 * preview);
+    // The reference engine's run holds no OpenCL runtime whose memory could hide the images'.
+    for (const char* engine : {"", "--device reference "}) {
+        INFO("engine flags: '" << engine << "'");
+        const std::string small = std::string(kSmall) + engine + "--l 0.3 --max-memory 8G ";
+        const double base = peak_memory_of(small + "-o base.ply", dir);
+        const double atlas = peak_memory_of(small + "--atlas a.exr --atlas-size 1024 -o a.ply", dir) - base;
+        const double atlas_estimate = 32.0 * 1024 * 1024;
+        INFO("atlas: " << atlas / 1048576 << " MiB used, " << atlas_estimate / 1048576 << " MiB estimated");
+        CHECK(atlas <= atlas_estimate);
+        CHECK(atlas_estimate <= 2 * atlas);
+        // The preview on a 64-texel atlas (its 128 KiB count with the run's).
+        const double preview = peak_memory_of(small + "--preview p.png --atlas-size 64 --preview-size 1024 --views 3 -o p.ply",
+                                              dir) - base;
+        const double preview_estimate = 5.0 * 1024 * 1024 * 3 + 4.0 * 1048576 + 32.0 * 64 * 64;
+        INFO("preview: " << preview / 1048576 << " MiB used, " << preview_estimate / 1048576 << " MiB estimated");
+        CHECK(preview <= preview_estimate);
+        CHECK(preview_estimate <= 2 * preview);
+    }
     std::filesystem::remove_all(dir);
 }
 

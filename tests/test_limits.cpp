@@ -74,13 +74,13 @@ TEST_CASE("a preview whose estimated memory exceeds options.max_memory is refuse
     cpc_preview_options o;
     cpc_preview_options_init(&o);
     CHECK(o.max_memory == uint64_t(1) << 32);
-    o.max_memory = uint64_t(1) << 20;
-    o.view_size = 512, o.views = 1;  // 512^2 pixels at 5 bytes: 1.25 MiB
+    o.max_memory = uint64_t(5) << 20;
+    o.view_size = 512, o.views = 1;  // 512^2 pixels at 5 bytes and 4 MiB: 5.25 MiB
     CHECK(cpc_image_write_preview(image, atlas, png.c_str(), &o) == CPC_ERROR_TOO_MUCH_WORK);
     CHECK_THAT(cpc_last_error(), Catch::Contains("1 views of 512 x 512") && Catch::Contains("MiB") &&
                                                     Catch::Contains("max_memory"));
     CHECK(!std::filesystem::exists(png));
-    o.view_size = 256, o.views = 3;  // 0.94 MiB: within
+    o.view_size = 256, o.views = 3;  // 4.94 MiB: within
     CHECK(cpc_image_write_preview(image, atlas, png.c_str(), &o) == CPC_SUCCESS);
     CHECK(std::filesystem::exists(png));
     std::filesystem::remove_all(dir);

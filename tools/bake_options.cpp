@@ -113,10 +113,11 @@ std::string bytes_text(double bytes) {
 // What the atlas and the preview hold at their peak, as the library estimates them
 // (cpc_atlas_options.max_memory, cpc_preview_options.max_memory): 32 bytes per atlas texel
 // (texel map 17, baked image 5, EXR rows), 5 more per extra channel's image, and 5 bytes per
-// preview pixel.  Peak RSS measured 29 and 3.1 (README, "Limits").
+// preview pixel and 4 MiB for a preview.  Peak RSS measured 29 and 3.1 to 3.9 (README, "Limits").
 double image_memory(int atlas_size, int channels, int view_size, int views) {
     const double texels = double(atlas_size) * atlas_size;
-    return texels * (32.0 + 5.0 * (channels - 1)) + 5.0 * double(view_size) * view_size * views;
+    const double preview = view_size > 0 && views > 0 ? 5.0 * double(view_size) * view_size * views + 4.0 * 1048576 : 0.0;
+    return texels * (32.0 + 5.0 * (channels - 1)) + preview;
 }
 
 // Why the images (atlas_size 0: none; view_size 0: no preview) may not be made, or "";

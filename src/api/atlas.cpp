@@ -189,7 +189,9 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     require_range(o.views, 1, 8, "options.views");
     require_range(o.up, CPC_UP_Y, CPC_UP_AUTO, "options.up");
     require_percentiles(o.low_percentile, o.high_percentile);
-    cpc::api::require_memory(double(o.view_size) * o.view_size * o.views * cpc::api::kPreviewBytesPerPixel, o.max_memory,
+    cpc::api::require_memory(double(o.view_size) * o.view_size * o.views * cpc::api::kPreviewBytesPerPixel +
+                                 cpc::api::kPreviewFixedBytes,
+                             o.max_memory,
                              "a preview of " + std::to_string(o.views) + " views of " + std::to_string(o.view_size) +
                                  " x " + std::to_string(o.view_size) + " pixels",
                              "options.max_memory");

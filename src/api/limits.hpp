@@ -12,8 +12,11 @@ namespace cpc::api {
 // (owner 4, barycentrics 8, inside 1, texel lists 4), the baked ln Q and state (5) and the
 // EXR's rows; peak RSS measured 29 (README, "Limits").
 constexpr double kAtlasBytesPerTexel = 32.0;
-// Bytes per preview pixel: the RGB image (3) and the PNG encoder's rows; measured 3.1.
+// Bytes per preview pixel: the RGB image (3) and the PNG encoder's rows; measured 3.1 to 3.9.
 constexpr double kPreviewBytesPerPixel = 5.0;
+// Bytes of a preview whatever its size: the renderer's threads and the encoder's state; a run of
+// the reference engine measured 2 to 3 MiB above the pixels' part at 256^2 to 1024^2.
+constexpr double kPreviewFixedBytes = 4.0 * 1048576;
 
 constexpr uint64_t kDefaultMaxMemory = uint64_t(1) << 32;
 
