@@ -258,67 +258,7 @@ int check_outputs(const Options& o, bool root) {
     return bake_options::kGoOn;
 }
 
-// The run's context made on a thread of its own while the mesh loads: starting an OpenCL
-// platform takes about as long as reading a mesh, and the load needs no engine (it runs on a
-// reference context of its own, freed once the mesh is made).  Joined whatever way the run ends;
-// its failure comes first, as when it was made before the load.
-class ContextJob {
-public:
-    ContextJob() = default;
-    ContextJob(const ContextJob&) = delete;
-    ContextJob& operator=(const ContextJob&) = delete;
-    ~ContextJob() {
-        if (thread_.joinable()) thread_.join();
-        cpc_context_destroy(&ctx_);
-    }
-
-    void start(const cpc_context_options& options) {
-        options_ = options;
-        try {
-            thread_ = std::thread([this] { make(); });
-        } catch (const std::system_error&) {  // no thread to be had: made here
-            make();
-        }
-    }
-    // The context, owned by the caller from here on, with the seconds it took; its failure thrown.
-    cpc_context finish(double& seconds) {
-        if (thread_.joinable()) thread_.join();
-        if (result_ != CPC_SUCCESS) throw Failure{result_, message_};
-        seconds = seconds_;
-        cpc_context ctx = ctx_;
-        ctx_ = nullptr;
-        return ctx;
-    }
-
-private:
-    void make() {
-        const auto t0 = std::chrono::steady_clock::now();
-        result_ = cpc_context_create(&options_, &ctx_);
-        if (result_ != CPC_SUCCESS) message_ = cpc_last_error();
-        seconds_ = seconds_since(t0);
-    }
-
-    cpc_context_options options_{};
-    cpc_result result_ = CPC_SUCCESS;
-    std::string message_;
-    double seconds_ = 0;
-    cpc_context ctx_ = nullptr;
-    std::thread thread_;
-};
-
-// The mesh the options name, made with `ctx`.
-void load_mesh(cpc_context ctx, const Options& o, cpc_mesh* mesh) {
-    if (o.mesh_path.empty()) {
-        if (o.builtin == "torus")
-            check(cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, mesh));
-        else
-            check(cpc_mesh_create_icosphere(ctx, 1.0, uint32_t(o.subdivisions), mesh));
-    } else {
-        check(cpc_mesh_load(ctx, o.mesh_path.c_str(), mesh));
-    }
-}
-
-// The context and, where this process holds it, the mesh and its facts: both at once.
+// The context and, where this process holds it, the mesh and its facts.
 void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
     cpc_context_options copt;
     cpc_context_options_init(&copt);
@@ -327,30 +267,23 @@ void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
     copt.device_index = o.device_index;
     copt.devices = o.device_list.empty() ? nullptr : o.device_list.data();
     copt.device_count = o.device_list.size();
-    ContextJob context;
-    context.start(copt);
+    check(cpc_context_create(&copt, &h.ctx));
+    check(cpc_context_describe(h.ctx, &m.engine_text));
+    m.seconds_context = seconds_since(m.start);
+
+    cancel_point();
     const auto t_load = std::chrono::steady_clock::now();
-    cpc_result loaded = CPC_SUCCESS;
-    std::string load_message;
-    if (holds_mesh && !bake_outputs::interrupted()) {
-        cpc_context_options lopt;
-        cpc_context_options_init(&lopt);
-        lopt.engine = CPC_ENGINE_REFERENCE;
-        lopt.threads = o.threads;
-        cpc_context loader = nullptr;
-        try {
-            check(cpc_context_create(&lopt, &loader));
-            load_mesh(loader, o, &h.mesh);
-        } catch (const Failure& f) {
-            loaded = f.code, load_message = f.message;
-        }
-        cpc_context_destroy(&loader);
+    if (!holds_mesh) {
+    } else if (o.mesh_path.empty()) {
+        if (o.builtin == "torus")
+            check(cpc_mesh_create_torus(h.ctx, 1.0, 0.4, 320, 128, &h.mesh));
+        else
+            check(cpc_mesh_create_icosphere(h.ctx, 1.0, uint32_t(o.subdivisions), &h.mesh));
+    } else {
+        check(cpc_mesh_load(h.ctx, o.mesh_path.c_str(), &h.mesh));
     }
     m.seconds_load = seconds_since(t_load);
-    h.ctx = context.finish(m.seconds_context);
-    check(cpc_context_describe(h.ctx, &m.engine_text));
     cancel_point();
-    if (loaded != CPC_SUCCESS) throw Failure{loaded, load_message};
     if (holds_mesh) check(cpc_mesh_get_info(h.mesh, &m.info));
 }
 
