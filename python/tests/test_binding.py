@@ -259,17 +259,19 @@ def test_ctrl_c_in_the_last_progress_call_is_not_lost(ctrl_c):
 
 
 def test_ctrl_c_without_a_callback_still_cancels(ctrl_c):
-    # The binding always passes a callback, so a pending KeyboardInterrupt stops the work.
-    mesh = icosphere(6)
+    # The binding always passes a callback, so a pending KeyboardInterrupt stops the work.  A
+    # cancel is heard between launches of some 0.1 s of fronts each: the mesh has several (an
+    # icosphere 6 had two, so its cancelled run often took as long as a whole one).
+    mesh = icosphere(7)
     cpc.synthesize(icosphere(2), **SMALL)  # the context made (its engines measured) before any clock
     start = time.monotonic()
-    cpc.synthesize(mesh, l=1.0, **SMALL)
+    cpc.synthesize(mesh, **SMALL)
     full = time.monotonic() - start
-    timer = threading.Timer(full / 4, _thread.interrupt_main)
+    timer = threading.Timer(full / 8, _thread.interrupt_main)
     timer.start()
     start = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
-        cpc.synthesize(mesh, l=1.0, **SMALL)
+        cpc.synthesize(mesh, **SMALL)
     cancelled_after = time.monotonic() - start
     timer.join()
     assert cancelled_after < full
