@@ -240,8 +240,11 @@ std::pair<SpeedLine, SpeedLine> measure_oriented(Engine& device, Engine& referen
             fit(warm_run(reference, small, cs, os.get()), warm_run(reference, large, cl, ol.get()))};
 }
 
-SpeedFigures cached_speed(Engine& device, Engine& reference) {
-    const std::string key = cache_key(device, reference), path = cache_file(key);
+namespace {
+
+// The figures kept under `key` (in this process, else in the file at `path`), measured now where
+// neither has them.
+SpeedFigures cached_speed_at(Engine& device, Engine& reference, const std::string& key, const std::string& path) {
     std::lock_guard<std::mutex> lock(known_mutex);
     if (const auto it = known_figures.find(key); it != known_figures.end()) return it->second;
     SpeedFigures f;
@@ -256,14 +259,21 @@ SpeedFigures cached_speed(Engine& device, Engine& reference) {
     return f;
 }
 
+}  // namespace
+
+SpeedFigures cached_speed(Engine& device, Engine& reference) {
+    const std::string key = cache_key(device, reference);
+    return cached_speed_at(device, reference, key, cache_file(key));
+}
+
 std::unique_ptr<Engine> make_auto_engine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference,
                                          const SpeedFigures& figures) {
     return std::make_unique<AutoEngine>(std::move(device), std::move(reference), figures);
 }
 
 std::unique_ptr<Engine> make_measuring_auto_engine(std::unique_ptr<Engine> device, std::unique_ptr<Engine> reference) {
-    const SpeedFigures figures = cached_speed(*device, *reference);
     const std::string key = cache_key(*device, *reference), path = cache_file(key);
+    const SpeedFigures figures = cached_speed_at(*device, *reference, key, path);
     auto keep = [key, path](const SpeedFigures& f) {
         std::lock_guard<std::mutex> lock(known_mutex);
         known_figures[key] = f;
