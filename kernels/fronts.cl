@@ -239,32 +239,6 @@ CPC_INLINE uint cpc_oriented_add(const cpc_seeds* s, __global uint* ball, const 
     return reached;
 }
 
-#ifdef CPC_DENSE_FRONTS
-/*
- * On devices with few, large cores (CPUs) a work-item is a worker that owns
- * dense per-vertex state, so a lookup is an index, not a hash probe.  Graph
- * fronts reset what they touched; the other metrics' fronts carry a stamp
- * (the worker's count of fronts) that marks which entries belong to the
- * current front, so nothing is cleared between them.  Workers take items
- * (vertices, or triangles for centres on the surface), CPC_GRAB at a time in
- * the order of the Morton curve, from a shared counter, and draw and run
- * their multipliers on the spot; the sums do not depend on who takes which.
- * Scratch per worker ends with two uints: its last stamp (or, for graph
- * fronts, whether its state is initialised), kept from one launch to the
- * next.
- */
-#define CPC_GRAB 32u
-
-/* The worker's next stamp; at `limit` (2^32 - 1 unless tuned) its marks
- * (`stride` uints apart) are cleared and the count starts again. */
-CPC_INLINE uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, const uint stride, const uint n) {
-    if (++*stamp >= limit) {
-        for (uint v = 0; v < n; ++v) marks[(ulong)stride * v] = 0u;
-        *stamp = 1u;
-    }
-    return *stamp;
-}
-
 /*
  * Graph fronts: delta-stepping in its near-far form.  The near queue holds
  * the current bucket (distances below `limit`: the nearest waiting distance
@@ -276,6 +250,10 @@ CPC_INLINE uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* mar
  * distances are the least fixpoint of the single-precision relaxations
  * d(v) = min(d(u) + w(u,v)), the reference's Dijkstra distances; delta only
  * trades re-relaxations (large) against bucket switches (small).
+ *
+ * The dense kernel's workers (CPUs) run them, and so do the table path's
+ * workers for oriented graph patterns (fronts_item_metric, item.cl), with
+ * the same state in a layout of their own.
  *
  * Per worker scratch (cpc_dense_words(n) uints): its own fixed-point sums (n
  * longs, so the adds need no atomics; merge_sums folds them), 8 bytes of
@@ -422,6 +400,32 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
         }
     }
     return w.size;
+}
+
+#ifdef CPC_DENSE_FRONTS
+/*
+ * On devices with few, large cores (CPUs) a work-item is a worker that owns
+ * dense per-vertex state, so a lookup is an index, not a hash probe.  Graph
+ * fronts reset what they touched; the other metrics' fronts carry a stamp
+ * (the worker's count of fronts) that marks which entries belong to the
+ * current front, so nothing is cleared between them.  Workers take items
+ * (vertices, or triangles for centres on the surface), CPC_GRAB at a time in
+ * the order of the Morton curve, from a shared counter, and draw and run
+ * their multipliers on the spot; the sums do not depend on who takes which.
+ * Scratch per worker ends with two uints: its last stamp (or, for graph
+ * fronts, whether its state is initialised), kept from one launch to the
+ * next.
+ */
+#define CPC_GRAB 32u
+
+/* The worker's next stamp; at `limit` (2^32 - 1 unless tuned) its marks
+ * (`stride` uints apart) are cleared and the count starts again. */
+CPC_INLINE uint cpc_next_stamp(uint* stamp, const uint limit, __global uint* marks, const uint stride, const uint n) {
+    if (++*stamp >= limit) {
+        for (uint v = 0; v < n; ++v) marks[(ulong)stride * v] = 0u;
+        *stamp = 1u;
+    }
+    return *stamp;
 }
 
 /*

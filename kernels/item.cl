@@ -6,7 +6,8 @@
  * the front's table is a private array of CPC_PRIVATE_CAPACITY entries (a
  * power of two from the host) and the kernel is fronts_item_private; without
  * it, the table is in global scratch and the kernel is fronts_item_global;
- * that pass also builds fronts_item_metric, the fmm and euclidean fronts.
+ * that pass also builds fronts_item_metric, the fmm and euclidean fronts and
+ * the oriented graph ones.
  */
 #ifndef CPC_FRONTS_CL
 #include "fronts.cl"
@@ -179,7 +180,11 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * the patterns into ellipses as on fronts_dense (cpc_oriented_add); the map's state then follows
  * from 18n (cpc_item_oriented_words): tangent coordinates (2n doubles), the centre's axes carried
  * into each slot (6n doubles), slots and processed marks (n uints each), the marks cleared with the
- * stamps.  totals[0] counts vertex updates, totals[1] multipliers.
+ * stamps.  Oriented graph patterns run here too (metric 0; the graph tables have no room for the
+ * map): cpc_graph_front on `rows` (the dense kernel's, delta its bucket width) with its state (8
+ * bytes a vertex), near queue (cpc_dense_queue(n) entries), far pile and ball (n uints each, and
+ * one more) in the first 6n + 1 words, set up by the first launch and reset by each front, then
+ * the map's 18n as for the other metrics.  totals[0] counts vertex updates, totals[1] multipliers.
  */
 #define CPC_ITEM_GRAB 4u
 /* Even, so that every worker's carried sources (doubles) are 8-byte aligned whatever n. */
@@ -193,7 +198,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                         const int law, __constant const double* law_p, __global const uint* order,
                         __global const uint* counts, __global const uint* keys, __global const double* positions,
                         __global const uint* triangles, __global const uint* row_offsets,
-                        __global const cpc_edge* adjacency, __global const uint* corner_offsets,
+                        __global const cpc_edge* adjacency, __global const cpc_edge* rows,
+                        __global const uint* corner_offsets,
                         __global const uint* corner_pairs, __global const float* corner_angles,
                         const float delta, const int pattern, __global const double* item_params,
                         __global const uint* item_rows, const int curved, __global const uint* input_index,
@@ -216,6 +222,17 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
     /* the corner tables exist for fmm only (the euclidean fronts get null buffers) */
     __global const float* fans = metric == KC_METRIC_FMM ? corner_angles + 4ul * corner_offsets[n] : corner_angles;
     __global uint* last_stamp = mine + 17ul * n;
+    /* graph (oriented) */
+    const int graph = metric == KC_METRIC_GRAPH;
+    const ulong queue = cpc_dense_queue(n);
+    __global cpc_vertex_state* state = (__global cpc_vertex_state*)mine;
+    __global uint* graph_near = mine + 2ul * n;
+    __global uint* graph_far = mine + 4ul * n;
+    __global uint* graph_ball = mine + 5ul * n;
+    __global uint* front_ball = graph ? graph_ball : ball;
+    /* a vertex's front distance: front_dist[stride * v] */
+    __global const float* front_dist = graph ? &state->dist : dist;
+    const uint stride = graph ? 2u : 1u;
     cpc_map_state map; /* oriented */
     map.coords = (__global double*)(mine + 18ul * n);
     map.axes = (__global double*)(mine + 22ul * n);
@@ -227,6 +244,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
         for (uint v = 0; v < n; ++v) stamps[v] = 0u;
         if (oriented)
             for (uint v = 0; v < n; ++v) map.done[v] = 0u;
+        if (graph) /* no vertex in a front yet */
+            for (uint v = 0; v < n; ++v) state[v] = (cpc_vertex_state){0u, INFINITY};
         *last_stamp = 0u;
     }
     uint stamp = *last_stamp; /* fewer than 2^31 multipliers: it never wraps */
@@ -249,21 +268,27 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                 if (!cpc_kept(curved, own, seed, keys[item], j, r)) continue;
                 ++stamp;
                 const float reach = oriented ? (float)((double)r * sqrt_anisotropy) : r;
-                uint size =
-                    metric == KC_METRIC_FMM
+                const uint size =
+                    graph ? cpc_graph_front(&s, reach, rows, delta, state, graph_near, (uint)(queue - 1u), graph_far,
+                                            graph_ball, sums)
+                    : metric == KC_METRIC_FMM
                         ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, n, &s, reach,
                                         delta, stamp, stamps, dist, chord, flags, src, limits, near, far, ball)
                         : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, reach,
                                               stamp, stamps, dist, ball);
+                uint reached = size;
                 if (oriented)
-                    size = cpc_oriented_add(&s, ball, size, stamp, dist, 1u, input_index, &map_mesh, &map, anisotropy,
-                                            ir, lw, pattern, 1, sums);
+                    reached = cpc_oriented_add(&s, front_ball, size, stamp, front_dist, stride, input_index, &map_mesh,
+                                               &map, anisotropy, ir, lw, pattern, 1, sums);
                 else
                     for (uint i = 0; i < size; ++i) {
-                        const uint v = ball[i];
-                        cpc_atomic_add64(&sums[v], cpc_fixed_point(lw * cpc_pattern(pattern, dist[v] * ir)));
+                        const uint v = front_ball[i];
+                        cpc_atomic_add64(&sums[v],
+                                         cpc_fixed_point(lw * cpc_pattern(pattern, front_dist[stride * v] * ir)));
                     }
-                my_updates += size;
+                if (graph) /* the ball's state reset for the next front */
+                    for (uint i = 0; i < size; ++i) state[front_ball[i]] = (cpc_vertex_state){0u, INFINITY};
+                my_updates += reached;
                 my_multipliers += 1;
             }
         }

@@ -174,11 +174,13 @@ endif()
 
 # The table kernels on Oclgrind's simulated device, race and memory checked (tests/oclgrind.sh;
 # label oclgrind): one entry per work-group size, one of contention, one of the fmm and euclidean
-# fronts, so they run side by side.
-foreach(wg 1 7 32 64 contention fmm euclidean)
+# fronts and one of the oriented graph fronts, so they run side by side.
+foreach(wg 1 7 32 64 contention fmm euclidean oriented_graph)
   set(cpc_oclgrind_case "the table kernels under oclgrind with work-groups of ${wg} give the reference texture")
   if(wg STREQUAL "contention")
     set(cpc_oclgrind_case "the table kernels under oclgrind contend for slots and distances and give the reference texture")
+  elseif(wg STREQUAL "oriented_graph")
+    set(cpc_oclgrind_case "the oriented graph fronts of the table path under oclgrind give the reference texture")
   elseif(NOT wg MATCHES "^[0-9]+$")
     set(cpc_oclgrind_case "the ${wg} fronts of the table path under oclgrind give the reference texture")
   endif()

@@ -494,10 +494,11 @@ TEST_CASE("the OpenCL engine runs maps and the curvature density of every metric
                 }
             }
         }
-    // Oriented patterns of the graph metric: the dense kernel has them, the graph tables do not.
+    // Oriented patterns of the graph metric: the dense kernel has them, and the table path's
+    // workers (the graph tables have no oriented version).
     const cpc::SynthesisJob oriented =
         cpc::prepare_synthesis(m, small_cascade(m, cpc::PatternKind::Disk, 2), inputs.oriented, 1.0);
     REQUIRE(oriented.cascade.metric == 0);
-    CHECK_FALSE(cpc::engine_supports(*device, oriented));
-    CHECK(cpc::engine_supports(*dense, oriented) == dense_kernel);
+    CHECK(cpc::engine_supports(*device, oriented));
+    CHECK(cpc::engine_supports(*dense, oriented));
 }

@@ -333,8 +333,8 @@ TEST_CASE("the dense kernel runs oriented patterns of the fmm and euclidean metr
     if (!engines.empty()) check_oriented_like_reference(engines, {1, 2});
 }
 
-TEST_CASE("the table path's fmm and euclidean workers run oriented patterns bit-equal to the reference, with "
-          "maps and the curvature density, for any work-group, launches and shares",
+TEST_CASE("the table path's workers run oriented patterns of the graph, fmm and euclidean metrics bit-equal to "
+          "the reference, with maps and the curvature density, for any work-group, launches and shares",
           "[opencl][orientation]") {
     REQUIRE_DEVICE();
     std::vector<std::unique_ptr<cpc::Engine>> engines;
@@ -345,12 +345,19 @@ TEST_CASE("the table path's fmm and euclidean workers run oriented patterns bit-
     tables.launches = 3;
     tables.morton_copy = true;  // the mesh renumbered: ties still broken by input index
     engines.push_back(cpc::make_opencl_engine(-1, tables));
-    check_oriented_like_reference(engines, {1, 2});
+    // The graph tables have no oriented version: those jobs run on the workers, not the reference.
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    cpc::SynthesisInputs oriented;
+    oriented.anisotropy = 3.0;
+    const cpc::SynthesisJob job =
+        cpc::prepare_synthesis(m, cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 9), oriented, 1.0);
+    REQUIRE(job.cascade.metric == 0);
+    for (const auto& e : engines) CHECK(cpc::engine_supports(*e, job));
+    check_oriented_like_reference(engines, {0, 1, 2});
 }
 
 TEST_CASE("the dense kernel runs oriented patterns of the graph metric bit-equal to the reference, "
-          "with maps and the curvature density, for any workers, launches, stamps and shares; the table "
-          "kernels leave them to the reference",
+          "with maps and the curvature density, for any workers, launches, stamps and shares",
           "[opencl][orientation]") {
     REQUIRE_DEVICE();
     const auto engines = dense_engines();
@@ -362,9 +369,6 @@ TEST_CASE("the dense kernel runs oriented patterns of the graph metric bit-equal
     oriented.anisotropy = 3.0;
     const cpc::SynthesisJob job = cpc::prepare_synthesis(m, graph, oriented, 1.0);
     CHECK(cpc::engine_supports(*cpc::make_opencl_engine(-1), job));
-    cpc::OpenCLTuning tables;  // a GPU's kernels: no oriented version of the graph tables
-    tables.force_tables = true;
-    CHECK_FALSE(cpc::engine_supports(*cpc::make_opencl_engine(-1, tables), job));
 }
 
 TEST_CASE("OpenCL gives the reference texture from meshes read in place, in input order or copied along the curve", "[opencl]") {
@@ -964,7 +968,8 @@ void oclgrind_tier(unsigned wg) {
 // The fmm or euclidean fronts of the table path (fronts_item_metric: a worker per work-item,
 // work-groups of 7) on the hub fans and 300 vertices of the shared bunny, centres on the surface
 // and at vertices, plain, with maps and the curvature density (each item's own draw), and
-// oriented (the exponential map's state per worker).
+// oriented (the exponential map's state per worker); for the graph metric (0) the oriented
+// fronts are fronts_item_metric's, the others the graph tables'.
 void oclgrind_metric(int metric) {
     if (!on_oclgrind()) {
         cpc_test::cannot_run("not under oclgrind (tests/oclgrind.sh runs this tier)");
@@ -1058,4 +1063,7 @@ TEST_CASE("the fmm fronts of the table path under oclgrind give the reference te
 }
 TEST_CASE("the euclidean fronts of the table path under oclgrind give the reference texture", "[.][oclgrind]") {
     oclgrind_metric(2);
+}
+TEST_CASE("the oriented graph fronts of the table path under oclgrind give the reference texture", "[.][oclgrind]") {
+    oclgrind_metric(0);
 }

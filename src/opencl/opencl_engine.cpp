@@ -111,8 +111,8 @@ public:
         return run(mesh, cascade, progress, share, nullptr);
     }
 
-    // Oriented patterns on the workers (cpc_oriented_add): the dense kernel's, every metric, and
-    // fronts_item_metric's, fmm and euclidean; anisotropy 1 is the round texture.
+    // Oriented patterns on the workers (cpc_oriented_add): the dense kernel's or
+    // fronts_item_metric's, every metric; anisotropy 1 is the round texture.
     FieldData synthesise_oriented(const MeshData& mesh, const Cascade& cascade, const Orientation& orientation,
                                   const ProgressFn& progress, const WorkShare& share) override {
         if (orientation.anisotropy == 1.0) return synthesise(mesh, cascade, progress, share);
@@ -140,7 +140,8 @@ private:
         const auto t1 = Clock::now();
         const uint32_t items = cascade.surface_centres ? dm.t : dm.n;
         const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
-        const bool workers = dense_workers_ > 0 || cascade.metric != 0;
+        // The graph tables have no room for the map: oriented graph fronts run on the workers too.
+        const bool workers = dense_workers_ > 0 || cascade.metric != 0 || orientation;
         const bool varied = cascade.maps || cascade.curvature;
         Job job = count_items(mesh, cascade, share, dm, items, outputs.counts, workers && varied);
         if (orientation) orient(*orientation, dm, job);
@@ -173,10 +174,10 @@ public:
     // Maps and the curvature density, every metric: the workers (the dense kernel, the table
     // path's fmm and euclidean fronts) draw each item's multipliers from its own parameters;
     // for the graph table kernels they are drawn on the host; the reference runs what the
-    // driver refused.  Oriented patterns: the dense kernel's fronts, every metric; on the table
-    // path the fmm and euclidean fronts (fronts_item_metric), not the graph tables.
+    // driver refused.  Oriented patterns, every metric: the dense kernel's fronts, or on the
+    // table path fronts_item_metric's (the graph ones there unless the driver refused it).
     EngineSupport supports(const Cascade& cascade) const override {
-        const bool oriented = dense_workers_ > 0 || cascade.metric != 0;
+        const bool oriented = dense_workers_ > 0 || cascade.metric != 0 || fronts_item_metric_.get();
         return {true, true, oriented};
     }
 
@@ -223,14 +224,15 @@ private:
     };
 
     // What this synthesis's fronts read of the mesh on the device: rows for the dense graph
-    // fronts, CSR for the table kernels and euclidean fronts, corners for fmm fronts, the
-    // triangles for centres on the surface.
+    // fronts (and the table path's oriented ones), CSR for the table kernels and euclidean
+    // fronts, corners for fmm fronts, the triangles for centres on the surface.
     void prepare(const MeshData& mesh, const Cascade& cascade, const DeviceMesh& dm, bool oriented) {
         ocl::attach_in_place(memory(), mesh, dm);
-        const bool dense_graph = dense_workers_ > 0 && cascade.metric == int(MetricKind::Graph);
+        const bool graph = cascade.metric == int(MetricKind::Graph);
+        const bool dense_graph = dense_workers_ > 0 && graph;
         if (!(dense_graph && !cascade.surface_centres && !oriented) && !dm.positions.get())
             ocl::upload_positions(memory(), mesh, dm);
-        if (dense_graph && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
+        if ((dense_graph || (graph && oriented)) && !dm.rows.get()) ocl::upload_rows(memory(), mesh, dm);
         if ((dense_workers_ == 0 || cascade.metric == int(MetricKind::Euclidean) || oriented) && !dm.row_offsets.get())
             ocl::upload_csr(memory(), mesh, dm);
         if (cascade.metric == int(MetricKind::Fmm) && !dm.corner_offsets.get()) ocl::upload_corners(memory(), mesh, dm);
@@ -630,8 +632,9 @@ private:
                                                                        : uint32_t(std::clamp(expected / per_launch, 1.0, 64.0)));
     }
 
-    // fmm and euclidean fronts on the table path (fronts_item_metric): workers with a whole mesh's
-    // state each, as many as the scratch budget holds, up to a work-group per compute unit.
+    // fmm and euclidean fronts, and oriented graph ones, on the table path (fronts_item_metric):
+    // workers with a whole mesh's state each, as many as the scratch budget holds, up to a
+    // work-group per compute unit.
     void run_item_metric(const DeviceMesh& dm, const Cascade& cascade, const Job& job, uint32_t items,
                          const Buffer& counts, const Buffer& sums, const ProgressFn& progress) {
         const uint32_t n = dm.n;
@@ -655,8 +658,9 @@ private:
                      draws.seed, draws.inv_l2, draws.span, draws.law, job.law_p.get(),
                      dm.item_order(draws.surface), counts.get(),
                      (draws.surface ? dm.triangle_keys : dm.vertex_keys).get(), dm.positions.get(), dm.triangles.get(),
-                     dm.row_offsets.get(), dm.adjacency.get(), dm.corner_offsets.get(), dm.corner_pairs.get(),
-                     dm.corner_angles.get(), dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(),
+                     dm.row_offsets.get(), dm.adjacency.get(), dm.rows.get(), dm.corner_offsets.get(),
+                     dm.corner_pairs.get(), dm.corner_angles.get(),
+                     cascade.metric == 0 ? dm.near_far_delta : dm.fmm_delta, cl_int(cascade.pattern), job.item_params.get(),
                      job.item_rows.get(), job.curved, dm.input_index_buffer.get(), job.directions.get(),
                      job.normals.get(), job.anisotropy, std::sqrt(job.anisotropy), scratch.get(), sums.get(),
                      job.totals.get());
