@@ -784,7 +784,7 @@ TEST_CASE("a kernel the driver refuses is reported with its log and another kern
                  {"fronts_item_global", true, ""},
                  {"fronts_group_local", true, ""},
                  {"fronts_group_global", true, ""},
-                 {"fronts_item_metric", true, "fmm and euclidean fronts on the reference engine"}};
+                 {"fronts_item_metric", true, "fmm and euclidean fronts on the reference engine, oriented graph ones too"}};
     for (const auto& k : cases) {
         cpc::OpenCLTuning t;
         t.force_tables = k.tables;
@@ -805,6 +805,16 @@ TEST_CASE("a kernel the driver refuses is reported with its log and another kern
             const cpc::FieldData got_fmm = engine->synthesise(m, fmm, nullptr);
             CHECK(std::string(got_fmm.engine) == "reference");
             CHECK(got_fmm.log_q == cpc::make_reference_engine(2)->synthesise(m, fmm, nullptr).log_q);
+            // Oriented graph jobs too: the graph tables have no oriented version.
+            cpc::SynthesisInputs oriented;
+            oriented.anisotropy = 3.0;
+            const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, oriented, 1.0);
+            REQUIRE(job.cascade.metric == 0);
+            CHECK_FALSE(cpc::engine_supports(*engine, job));
+            const cpc::FieldData got_oriented = cpc::run_synthesis(*engine, 2, m, job, job.cascade, nullptr);
+            CHECK(std::string(got_oriented.engine) != "opencl");  // the reference's oriented fronts
+            CHECK(got_oriented.log_q ==
+                  cpc::run_synthesis(*cpc::make_reference_engine(2), 2, m, job, job.cascade, nullptr).log_q);
         }
     }
     // Without any kernel for global tables, or without the counts, there is no OpenCL engine.

@@ -94,10 +94,13 @@ public:
         return tuning_.reference_for_metrics || (dense_workers_ == 0 && !fronts_item_metric_.get());
     }
     std::string description() const override {
+        // Without fronts_item_metric the table path has no oriented graph fronts either.
+        const bool refused = dense_workers_ == 0 && !fronts_item_metric_.get();
+        const char* on_reference = !metrics_on_reference() ? ""
+                                   : refused ? "; fmm and euclidean fronts on the reference engine, oriented graph ones too"
+                                             : "; fmm and euclidean fronts on the reference engine";
         return "OpenCL: " + device_.name + " (" + device_.platform_name + ")" +
-               (program_from_cache_ ? ", program from cache" : "") +
-               (metrics_on_reference() ? "; fmm and euclidean fronts on the reference engine" : "") +
-               refused_;
+               (program_from_cache_ ? ", program from cache" : "") + on_reference + refused_;
     }
 
     FieldData synthesise(const MeshData& mesh, const Cascade& cascade, const ProgressFn& progress,
