@@ -505,8 +505,11 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
 
     __global uint* last_stamp = mine + words - 2ul;
     uint stamp = *last_stamp;
-    if (graph && stamp == 0u) { /* no vertex in a front yet */
-        for (uint v = 0; v < n; ++v) state[v] = (cpc_vertex_state){0u, INFINITY};
+    if (graph && stamp == 0u) { /* no vertex in a front yet: the state and the sums set up on the worker's thread */
+        for (uint v = 0; v < n; ++v) {
+            state[v] = (cpc_vertex_state){0u, INFINITY};
+            sums[v] = 0;
+        }
         stamp = 1u;
     }
     ulong my_updates = 0, my_multipliers = 0;

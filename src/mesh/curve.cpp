@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <array>
+#include <memory>
 #include <mutex>
+#include <utility>
 
 #include "util/huge_pages.hpp"
 
@@ -54,8 +56,16 @@ uint32_t spread(uint32_t v) {
     return v;
 }
 
+// n codes, uninitialised, on huge pages: every one is written before it is read, so no pass
+// clears them first (at 655k that was 10 MB written twice).
+std::unique_ptr<uint64_t[]> fresh_codes(std::size_t n) {
+    std::unique_ptr<uint64_t[]> codes(new uint64_t[std::max<std::size_t>(n, 1)]);
+    advise_huge(codes.get(), sizeof(uint64_t) * n);
+    return codes;
+}
+
 // Each vertex's Morton code above its index (code << 32 | v), so that one array moves.
-std::vector<uint64_t> coded_vertices(const MeshData& mesh) {
+std::unique_ptr<uint64_t[]> coded_vertices(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
@@ -63,7 +73,7 @@ std::vector<uint64_t> coded_vertices(const MeshData& mesh) {
     const double scale = 1.0 / extent;
     std::array<uint32_t, 1024> spread_bits;  // a table: the shifts cost more than the rest of the code
     for (uint32_t q = 0; q < 1024; ++q) spread_bits[q] = spread(q);
-    std::vector<uint64_t> coded = huge_vector<uint64_t>(n);
+    std::unique_ptr<uint64_t[]> coded = fresh_codes(n);
     for (std::size_t v = 0; v < n; ++v) {
         const double* p = &mesh.positions[3 * v];
         uint64_t code = 0;
@@ -76,24 +86,35 @@ std::vector<uint64_t> coded_vertices(const MeshData& mesh) {
     return coded;
 }
 
+// Ten bits of a code, digit `d` (0 the lowest).
+uint32_t digit(uint64_t coded, int d) { return uint32_t(coded >> (32 + 10 * d)) & 1023u; }
+
 VertexCurve make_vertex_curve(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
-    std::vector<uint64_t> coded = coded_vertices(mesh), sorted = huge_vector<uint64_t>(n);
+    std::unique_ptr<uint64_t[]> coded = coded_vertices(mesh), sorted = fresh_codes(n);
     // A stable radix sort of the 30-bit codes, ten bits a pass: at 655k a few milliseconds where
-    // sorting the codes with their indices took 0.05 s.
-    for (int shift = 32; shift < 62; shift += 10) {
-        counting_scatter(
-            n, 1024, [&](std::size_t i) { return (coded[i] >> shift) & 1023u; },
-            [&](uint32_t at, std::size_t i) { sorted[at] = coded[i]; });
+    // sorting the codes with their indices took 0.05 s.  The three digits are counted in one
+    // read, and the last pass puts each vertex on the curve itself, not a code to read again.
+    std::vector<uint32_t> start(3 * 1024, 0);
+    for (std::size_t i = 0; i < n; ++i)
+        for (int d = 0; d < 3; ++d) ++start[1024 * d + digit(coded[i], d)];
+    for (int d = 0; d < 3; ++d) {
+        uint32_t at = 0;
+        for (uint32_t b = 0; b < 1024; ++b) at += std::exchange(start[1024 * d + b], at);
+    }
+    for (int d = 0; d < 2; ++d) {
+        uint32_t* next = &start[1024 * d];
+        for (std::size_t i = 0; i < n; ++i) sorted[next[digit(coded[i], d)]++] = coded[i];
         coded.swap(sorted);
     }
     VertexCurve curve;
     curve.vertices = huge_vector<uint32_t>(n);
     curve.place = huge_vector<uint32_t>(n);
-    for (std::size_t k = 0; k < n; ++k) {
-        const uint32_t v = uint32_t(coded[k]);
+    uint32_t* next = &start[2048];
+    for (std::size_t i = 0; i < n; ++i) {
+        const uint32_t v = uint32_t(coded[i]), k = next[digit(coded[i], 2)]++;
         curve.vertices[k] = v;
-        curve.place[v] = uint32_t(k);
+        curve.place[v] = k;
     }
     return curve;
 }

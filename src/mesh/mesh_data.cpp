@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <future>
 #include <numeric>
 #include <string>
+#include <system_error>
 
 #include "mesh/corner_angles.hpp"
 #include "mesh/curve.hpp"
@@ -222,17 +224,13 @@ void build_corners(MeshData& m) {
 
 }
 
-// Isolated vertices, components and the bounding box.
-void finish_report(MeshData& m, UnionFind& uf) {
+// The used vertices' bounding box.
+void bounding_box(MeshData& m) {
     const std::size_t n = m.vertex_count();
     MeshReport& rep = m.report;
     bool first = true;
     for (std::size_t v = 0; v < n; ++v) {
-        if (!m.used[v]) {
-            ++rep.isolated_vertices;
-            continue;
-        }
-        if (uf.find(uint32_t(v)) == v) ++rep.components;
+        if (!m.used[v]) continue;
         for (int k = 0; k < 3; ++k) {
             const double x = m.positions[3 * v + k];
             rep.bbox_min[k] = first ? x : std::min(rep.bbox_min[k], x);
@@ -243,6 +241,39 @@ void finish_report(MeshData& m, UnionFind& uf) {
     double d2 = 0.0;
     for (int k = 0; k < 3; ++k) d2 += (rep.bbox_max[k] - rep.bbox_min[k]) * (rep.bbox_max[k] - rep.bbox_min[k]);
     rep.bbox_diagonal = std::sqrt(d2);
+}
+
+// Isolated vertices and components.
+void finish_report(MeshData& m, UnionFind& uf) {
+    const std::size_t n = m.vertex_count();
+    MeshReport& rep = m.report;
+    for (std::size_t v = 0; v < n; ++v) {
+        if (!m.used[v])
+            ++rep.isolated_vertices;
+        else if (uf.find(uint32_t(v)) == v)
+            ++rep.components;
+    }
+}
+
+// Meshes from this many vertices make their curves on a thread of their own.
+constexpr std::size_t kCurveThreadVertices = std::size_t(1) << 15;
+
+// The mesh's curves (mesh/curve.hpp), made with it rather than by the first synthesis on the
+// OpenCL engine, which waited on the sorts (at 655k vertices a third of its upload).  They read
+// the positions, triangles and bounding box only, so on a large mesh they are made on a thread
+// of their own beside the adjacency and the corners; the returned future joins it.
+std::future<void> start_curves(const MeshData& m) {
+    auto make = [&m] {
+        triangle_curve(m);  // and the vertices' curve it is made from
+    };
+    if (m.vertex_count() >= kCurveThreadVertices) {
+        try {
+            return std::async(std::launch::async, make);
+        } catch (const std::system_error&) {  // no thread to be had: made here
+        }
+    }
+    make();
+    return {};
 }
 
 }  // namespace
@@ -272,10 +303,13 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     rep.triangles = t;
 
     const std::vector<UndirectedEdge> edges = areas_and_edges(m);
+    bounding_box(m);
+    std::future<void> curves = start_curves(m);
     UnionFind uf(n);
     build_rows(m, edges, uf);
     build_corners(m);
     finish_report(m, uf);
+    if (curves.valid()) curves.get();
     return m;
 }
 

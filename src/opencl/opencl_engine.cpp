@@ -583,9 +583,11 @@ private:
         // bytes), worker count or layout puts state, queues and sums elsewhere.
         if (!dense_scratch_.get() || dense_scratch_n_ != n || dense_scratch_workers_ != workers ||
             dense_layout_ != layout) {
-            // Zero each worker's sums, stamps and (graph) the flag that the state is set up; the
-            // kernels keep them so from then on.  The rest is written before it is read, so its
-            // pages are only touched as far as the fronts reach (most of the queues never are).
+            // Zero each worker's stamps and (graph) the flag that the state is set up, and (else)
+            // its sums; the kernels keep them so from then on.  A graph worker zeroes its own sums
+            // with its state, in parallel: one fill here took a 655k mesh's first fronts 2,600
+            // page faults on one thread.  The rest is written before it is read, so its pages are
+            // only touched as far as the fronts reach (most of the queues never are).
             dense_scratch_ = Buffer();
             dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
             auto clear = [&](size_t offset, size_t size) {  // where whole_host_writes_, buffer() zeroed it all
@@ -593,7 +595,7 @@ private:
             };
             for (cl_uint w = 0; w < workers; ++w) {
                 const size_t mine = size_t(w) * per_worker;
-                clear(mine, sizeof(cl_long) * n);                                       // sums
+                if (!graph) clear(mine, sizeof(cl_long) * n);                           // sums
                 if (!graph) clear(mine + 10 * sizeof(uint32_t) * n, sizeof(uint32_t) * n);  // stamps
                 if (job.oriented)  // processed marks
                     clear(mine + (map_at + 17 * size_t(n)) * sizeof(uint32_t), sizeof(uint32_t) * n);
