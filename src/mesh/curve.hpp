@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The mesh along a Morton curve: the order engines take fronts in, so that
-// consecutive fronts walk memory a neighbour front has just walked.  Derived
-// once per mesh (on one thread: on a busy machine the passes are too short to
-// gain from more) and kept with it (shared by its
-// copies, which have its id), so another synthesis or context on the same mesh
-// finds it made.
+// consecutive fronts walk memory a neighbour front has just walked.  Made with
+// the mesh (build_mesh_data; on one thread: on a busy machine the passes are too
+// short to gain from more) and kept with it (shared by its copies, which have its
+// id), so no synthesis or context on the mesh sorts it.
 #pragma once
 
 #include <cstdint>
