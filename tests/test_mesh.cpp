@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include "io/ply_writer.hpp"
+#include "mesh/curve.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
 #include "mesh/mesh_data.hpp"
@@ -523,4 +524,22 @@ TEST_CASE("per-corner uvs survive loading, seams included", "[mesh][shared]") {
     CHECK(tex_be.uvs[2] == 0.3);
     CHECK(tex_be.uvs[5] == 0.6);
     CHECK(tex_be.vertex_count() == 3);
+}
+
+TEST_CASE("a built mesh keeps its curves: made beside it as they are made alone", "[mesh]") {
+    // Subdivision 3 (642 vertices) makes them inline, 6 (40,962) on a thread of its own.
+    for (const unsigned subdivisions : {3u, 6u}) {
+        const cpc::MeshData mesh = cpc::make_icosphere(1.0, subdivisions);
+        INFO("icosphere " << subdivisions << ", " << mesh.vertex_count() << " vertices");
+        CHECK(cpc::curves_made(mesh));
+        cpc::MeshData alone = mesh;
+        alone.cache = nullptr;  // no cache: each curve made here, now
+        CHECK_FALSE(cpc::curves_made(alone));
+        const auto kept = cpc::vertex_curve(mesh), made = cpc::vertex_curve(alone);
+        REQUIRE(made != kept);
+        CHECK(made->vertices == kept->vertices);
+        CHECK(made->place == kept->place);
+        CHECK(*cpc::triangle_curve(alone) == *cpc::triangle_curve(mesh));
+        CHECK(kept->vertices.size() == mesh.vertex_count());
+    }
 }

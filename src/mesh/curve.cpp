@@ -19,6 +19,12 @@ struct MeshCache {
 
 std::shared_ptr<MeshCache> new_mesh_cache() { return std::make_shared<MeshCache>(); }
 
+bool curves_made(const MeshData& mesh) {
+    if (!mesh.cache) return false;
+    std::lock_guard<std::mutex> lock(mesh.cache->mutex);
+    return mesh.cache->vertices && mesh.cache->triangles;
+}
+
 namespace {
 
 // What mesh.cache keeps in `slot`, made by make() the first time (where the mesh has no

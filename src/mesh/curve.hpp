@@ -26,6 +26,9 @@ std::shared_ptr<const VertexCurve> vertex_curve(const MeshData& mesh);
 // The triangles by their first corner's place on the curve, input order among equals.
 std::shared_ptr<const std::vector<uint32_t>> triangle_curve(const MeshData& mesh);
 
+// Whether the mesh keeps both its curves already (build_mesh_data makes them).
+bool curves_made(const MeshData& mesh);
+
 // An empty cache for a newly built mesh.
 std::shared_ptr<MeshCache> new_mesh_cache();
 
