@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "bake/atlas.hpp"
+#include "bake/charts.hpp"
+#include "bake/flattening.hpp"
 #include "bake/raster.hpp"
 #include "bake/uv_islands.hpp"
 #include "mesh/generators.hpp"
@@ -275,6 +277,35 @@ TEST_CASE("charts of more than 32,768 faces are split before flattening", "[atla
     CHECK(q.charts >= 2);
     for (std::size_t n : faces) CHECK(n <= 32768);
     CHECK(q.area_stretch_max == Approx(1.0).epsilon(1e-6));  // pieces of a plane flatten exactly
+}
+
+TEST_CASE("a chart's total curvature is its interior vertices' angle defects: 4 pi on a closed sphere, 0 on a plane", "[atlas]") {
+    const auto all_faces = [](const MeshData& m) {
+        std::vector<uint32_t> faces(m.triangles.size() / 3);
+        for (uint32_t f = 0; f < faces.size(); ++f) faces[f] = f;
+        return faces;
+    };
+    const MeshData sphere = cpc::make_icosphere(1.0, 3);
+    CHECK(cpc::bake::total_curvature(cpc::bake::make_surface(sphere), all_faces(sphere)) ==
+          Approx(4 * M_PI).epsilon(1e-9));  // Gauss-Bonnet: every vertex interior, all defects positive
+    const MeshData plane = cpc::make_grid(2.0, 1.0, 40, 20, 0.0, false, 1);
+    CHECK(cpc::bake::total_curvature(cpc::bake::make_surface(plane), all_faces(plane)) == Approx(0.0).margin(1e-9));
+    // Half the sphere's faces: the rim's vertices are boundary and do not count.
+    std::vector<uint32_t> upper;
+    for (uint32_t f = 0; f < sphere.triangles.size() / 3; ++f)
+        if (sphere.positions[3 * sphere.triangles[3 * f] + 2] > 1e-9 && sphere.positions[3 * sphere.triangles[3 * f + 1] + 2] > 1e-9 &&
+            sphere.positions[3 * sphere.triangles[3 * f + 2] + 2] > 1e-9)
+            upper.push_back(f);
+    const double cap = cpc::bake::total_curvature(cpc::bake::make_surface(sphere), upper);
+    CHECK(cap > 0);
+    CHECK(cap < 2 * M_PI);
+}
+
+TEST_CASE("large smooth charts are flattened whole: an icosphere(6)'s six charts of up to 20,000 faces", "[atlas]") {
+    AtlasOptions o;
+    o.resolution = 1024;
+    const AtlasQuality q = check_atlas("icosphere(6)", cpc::make_icosphere(1.0, 6), o, 0.45);
+    CHECK(q.charts == 6);  // none split for its size: their total curvature is about 3, below 4 pi
 }
 
 TEST_CASE("atlases survive degenerate and disconnected input", "[atlas]") {

@@ -41,6 +41,16 @@ constexpr int kReports = 16;
 // took most of its flattening time).
 constexpr std::size_t kMaxSolvedFaces = 32768;
 
+// Charts of more faces than this are split before any solve when their
+// total absolute curvature (total_curvature) passes kMaxSolvedCurvature, the
+// whole sphere's: on the scans every such chart was refused after its solve
+// (the bunny's four of 12,128 to 17,769 faces, 44 to 97, about half its
+// factorisation time), while smooth ones, an icosphere's sixths of 20,000
+// faces at 3.1, pass.  Small charts are left to the solve: there the sum,
+// mostly the scan's noise, says nothing.
+constexpr std::size_t kCurvatureCheckedFaces = 10000;
+constexpr double kMaxSolvedCurvature = 4 * M_PI;
+
 struct Scratch {
     std::vector<int32_t> local_vertex;  // -1 outside the current chart
     std::vector<int32_t> local_face;
@@ -134,6 +144,40 @@ bool solve_lscm(const Surface& s, const std::vector<uint32_t>& faces, Scratch& s
         for (int k = 0; k < 3; ++k) uv[3 * i + k] = vertex_uv[scratch.local_vertex[m.triangles[3 * faces[i] + k]]];
     return true;
 }
+
+}  // namespace
+
+double total_curvature(const Surface& s, const std::vector<uint32_t>& faces) {
+    const MeshData& m = s.mesh;
+    std::vector<uint32_t> verts;
+    std::vector<int32_t> local(m.vertex_count(), -1);
+    std::vector<uint8_t> in_chart(s.faces, 0);
+    for (uint32_t f : faces) in_chart[f] = 1;
+    std::vector<double> angle;
+    std::vector<uint8_t> boundary;
+    for (uint32_t f : faces)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = m.triangles[3 * f + k], b = m.triangles[3 * f + (k + 1) % 3],
+                           c = m.triangles[3 * f + (k + 2) % 3];
+            for (uint32_t v : {a, b})
+                if (local[v] < 0) {
+                    local[v] = int32_t(verts.size());
+                    verts.push_back(v);
+                    angle.push_back(0.0);
+                    boundary.push_back(0);
+                }
+            const Vec3 u = position(m, b) - position(m, a), w = position(m, c) - position(m, a);
+            angle[local[a]] += std::atan2(u.cross(w).norm(), u.dot(w));
+            const uint32_t g = s.across[f][k];
+            if (g == kNone || !in_chart[g]) boundary[local[a]] = boundary[local[b]] = 1;
+        }
+    double sum = 0;
+    for (std::size_t i = 0; i < verts.size(); ++i)
+        if (!boundary[i]) sum += std::abs(2 * M_PI - angle[i]);
+    return sum;
+}
+
+namespace {
 
 bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
     const double d1 = signed_area(a, b, c), d2 = signed_area(a, b, d);
@@ -313,7 +357,9 @@ void flatten(const Surface& s, Piece& p, double max_stretch, Scratch& scratch,
         p.accepted = true;
         return;
     }
-    if (c.faces.size() <= kMaxSolvedFaces && solve_lscm(s, c.faces, scratch, c.uv) &&
+    const bool hopeless = c.faces.size() > kMaxSolvedFaces ||
+                          (c.faces.size() > kCurvatureCheckedFaces && total_curvature(s, c.faces) > kMaxSolvedCurvature);
+    if (!hopeless && solve_lscm(s, c.faces, scratch, c.uv) &&
         accept_chart(s.mesh, c, max_stretch)) {
         p.accepted = true;
         return;

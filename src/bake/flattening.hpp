@@ -20,6 +20,10 @@ namespace cpc::bake {
 std::vector<Chart> flatten_all(const Surface& s, std::vector<std::vector<uint32_t>> grown, const AtlasOptions& o,
                                const Phase& phase);
 
+// The sum over the chart's interior vertices of |2 pi - the angles around
+// it|: the total absolute curvature (radians) the flattening must absorb.
+double total_curvature(const Surface& s, const std::vector<uint32_t>& faces);
+
 // Faces without area join a chart holding one of their vertices, at that
 // chart's uvs; those touching no chart become charts of their own, collapsed
 // to a point.
