@@ -19,6 +19,7 @@
 #include "io/colormap.hpp"
 #include "io/obj_writer.hpp"
 #include "io/png_writer.hpp"
+#include "util/default_init.hpp"
 #include "util/parallel.hpp"
 #include "util/percentile.hpp"
 #include "util/timing.hpp"
@@ -112,9 +113,10 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
     return out;
 }
 
-// Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million).
-std::vector<float> q_of(const std::vector<float>& log_q) {
-    std::vector<float> q(log_q.size());
+// Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million), each
+// written once: no zero fill first.
+cpc::UninitVector<float> q_of(const std::vector<float>& log_q) {
+    cpc::UninitVector<float> q(log_q.size());
     constexpr size_t kChunk = 1 << 16;
     cpc::run_chunks((q.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
         return [&](size_t c) {
@@ -134,7 +136,7 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc_image_s& first = *images[0];
     const size_t n = first.image.log_q.size();
-    std::vector<uint8_t> rgb(3 * n);
+    cpc::UninitVector<uint8_t> rgb(3 * n);  // every byte written below
     if (images[1]) {
         for (int k = 0; k < 3; ++k) {
             if (images[k]->image.width != first.image.width || images[k]->image.height != first.image.height ||
@@ -458,7 +460,8 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc::bake::BakedImage& b = image->image;
     const size_t n = b.log_q.size();
-    std::vector<float> q, r, g, bl;
+    cpc::UninitVector<float> q;
+    std::vector<float> r, g, bl;
     std::vector<cpc::ExrChannel> channels;
     if (o.channels & CPC_EXR_Q) {
         q = q_of(b.log_q);
@@ -532,7 +535,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     for (cpc_image im : images)
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
-    std::vector<float> q[3];
+    cpc::UninitVector<float> q[3];
     for (int k = 0; k < 3; ++k) q[k] = q_of(images[k]->image.log_q);
     cpc::write_exr(path, red->image.width, red->image.height,
                          {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);

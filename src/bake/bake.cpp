@@ -8,6 +8,7 @@
 #include "engine/engine.hpp"
 #include "engine/multipliers.hpp"
 #include "geodesic/bounded_front.hpp"
+#include "util/default_init.hpp"
 #include "util/error.hpp"
 #include "util/parallel.hpp"
 #include "util/vec3.hpp"
@@ -265,35 +266,99 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
 
 namespace {
 
+// Rows of texels per task of the rings' transform and ordering.
+constexpr std::size_t kStripRows = 128;
+
+// The gutter's rings: each texel's ring (`of`), and the texels of rings 1 to passes listed ring
+// by ring, each ring in texel order (ring k at ordered[start[k], start[k + 1])).
+struct Rings {
+    UninitVector<uint16_t> of;
+    UninitVector<std::size_t> ordered;
+    std::vector<std::size_t> start;
+};
+
 // Each texel's ring: its distance in steps to the nearest covered texel, a step to any of the
 // eight neighbours (the chessboard distance), capped at `cap`.  Two raster passes of the 3 x 3
 // mask (Rosenfeld and Pfaltz's chamfer, exact for this distance): ring k is what a
-// breadth-first dilation from the covered texels reaches in its k-th step.
-std::vector<uint16_t> rings(const BakedImage& image, uint16_t cap) {
+// breadth-first dilation from the covered texels reaches in its k-th step.  In strips of rows
+// on all threads, each strip's passes run over it and `cap` rows either side: a distance below
+// cap has its covered texel within those rows and a shortest path between the two, so the
+// values are the whole image's.  Each strip counts its texels of each ring (counts, cap + 1
+// per strip).
+void ring_distances(const BakedImage& image, uint16_t cap, int threads, Rings& r, std::vector<std::size_t>& counts) {
     const std::size_t w = std::size_t(image.width), h = std::size_t(image.height), padded = w + 2;
-    // Rows padded by a texel of `cap` on each side, and a padding row above and below: no
-    // bounds tests in the passes.  Each pass takes a row's three neighbours across (a plain
-    // loop) then runs along it; values never exceed cap, so cap + 1 fits.
-    std::vector<uint16_t> d((h + 2) * padded, cap);
-    for (std::size_t y = 0; y < h; ++y)
-        for (std::size_t x = 0; x < w; ++x)
-            if (image.state[y * w + x] == kCovered) d[(y + 1) * padded + x + 1] = 0;
-    const auto pass = [&](std::size_t y, std::size_t across, bool forward) {
-        uint16_t* row = &d[y * padded];
-        const uint16_t* other = &d[across * padded];
-        for (std::size_t x = 1; x <= w; ++x)
-            row[x] = std::min<uint16_t>({row[x], uint16_t(other[x - 1] + 1), uint16_t(other[x] + 1),
-                                         uint16_t(other[x + 1] + 1)});
-        if (forward)
-            for (std::size_t x = 1; x <= w; ++x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x - 1] + 1));
-        else
-            for (std::size_t x = w; x >= 1; --x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x + 1] + 1));
-    };
-    for (std::size_t y = 1; y <= h; ++y) pass(y, y - 1, true);
-    for (std::size_t y = h; y >= 1; --y) pass(y, y + 1, false);
-    std::vector<uint16_t> out(w * h);
-    for (std::size_t y = 0; y < h; ++y) std::copy_n(&d[(y + 1) * padded + 1], w, &out[y * w]);
-    return out;
+    const std::size_t strips = (h + kStripRows - 1) / kStripRows;
+    r.of.resize(w * h);
+    counts.assign(strips * (std::size_t(cap) + 1), 0);
+    run_chunks(strips, threads, ProgressFn(), [&]() {
+        return [&, d = std::vector<uint16_t>()](std::size_t strip) mutable {
+            const std::size_t y0 = strip * kStripRows, y1 = std::min(h, y0 + kStripRows);
+            const std::size_t lo = y0 > cap ? y0 - cap : 0, hi = std::min(h, y1 + cap), rows = hi - lo;
+            // Rows padded by a texel of `cap` on each side, and a padding row above and below: no
+            // bounds tests in the passes.  Each pass takes a row's three neighbours across (a
+            // plain loop) then runs along it; values never exceed cap, so cap + 1 fits.
+            d.assign((rows + 2) * padded, cap);
+            for (std::size_t y = lo; y < hi; ++y)
+                for (std::size_t x = 0; x < w; ++x)
+                    if (image.state[y * w + x] == kCovered) d[(y - lo + 1) * padded + x + 1] = 0;
+            const auto pass = [&](std::size_t y, std::size_t across, bool forward) {
+                uint16_t* row = &d[y * padded];
+                const uint16_t* other = &d[across * padded];
+                for (std::size_t x = 1; x <= w; ++x)
+                    row[x] = std::min<uint16_t>({row[x], uint16_t(other[x - 1] + 1), uint16_t(other[x] + 1),
+                                                 uint16_t(other[x + 1] + 1)});
+                if (forward)
+                    for (std::size_t x = 1; x <= w; ++x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x - 1] + 1));
+                else
+                    for (std::size_t x = w; x >= 1; --x) row[x] = std::min<uint16_t>(row[x], uint16_t(row[x + 1] + 1));
+            };
+            for (std::size_t y = 1; y <= rows; ++y) pass(y, y - 1, true);
+            for (std::size_t y = rows; y >= 1; --y) pass(y, y + 1, false);
+            std::size_t* count = &counts[strip * (std::size_t(cap) + 1)];
+            for (std::size_t y = y0; y < y1; ++y) {
+                const uint16_t* row = &d[(y - lo + 1) * padded + 1];
+                std::copy_n(row, w, &r.of[y * w]);
+                for (std::size_t x = 0; x < w; ++x) ++count[row[x]];
+            }
+        };
+    });
+}
+
+// The rings of a gutter of `passes` rings, each strip listing its own texels of each ring.
+Rings rings(const BakedImage& image, int passes, int threads) {
+    Rings r;
+    const uint16_t cap = uint16_t(passes + 1);
+    std::vector<std::size_t> counts;
+    ring_distances(image, cap, threads, r, counts);
+    const std::size_t levels = std::size_t(cap) + 1, strips = counts.size() / levels;
+    // Each strip's place in each ring: the rings in order, a ring's strips in order.
+    r.start.assign(std::size_t(passes) + 2, 0);
+    std::vector<std::size_t> place(counts.size());
+    std::size_t at = 0;
+    for (std::size_t k = 1; k <= std::size_t(passes); ++k) {
+        r.start[k] = at;
+        for (std::size_t strip = 0; strip < strips; ++strip) {
+            place[strip * levels + k] = at;
+            at += counts[strip * levels + k];
+        }
+    }
+    r.start[std::size_t(passes) + 1] = at;
+    r.ordered.resize(at);
+    const std::size_t w = std::size_t(image.width), texels = r.of.size();
+    run_chunks(strips, threads, ProgressFn(), [&]() {
+        return [&](std::size_t strip) {
+            std::size_t* next = &place[strip * levels];
+            for (std::size_t i = strip * kStripRows * w; i < std::min(texels, (strip + 1) * kStripRows * w); ++i)
+                if (r.of[i] >= 1 && r.of[i] <= passes) r.ordered[next[r.of[i]]++] = i;
+        };
+    });
+    return r;
+}
+
+// The texels no ring reached take the background's value.
+void fill_background(BakedImage& image) {
+    for (std::size_t i = 0; i < image.state.size(); ++i)
+        if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);
 }
 
 }  // namespace
@@ -308,31 +373,21 @@ void dilate(BakedImage& image, int gutter, int threads) {
 
     // The gutter's rings, each in texel order; ring k's texels take the mean of their
     // neighbours of the rings before (covered texels ring 0), in chunks on all threads: the
-    // same image on any thread count.
+    // same image on any thread count.  A ring's texels are written in its own pass: the
+    // neighbours read are of earlier rings, which no texel of the pass writes.
     const int passes = std::clamp(gutter, 0, 65533);  // ring values to passes + 1, and one more in rings()
-    const std::vector<uint16_t> ring_of = passes ? rings(image, uint16_t(passes + 1)) : std::vector<uint16_t>();
-    // Ring k (1 to passes) at ordered[start[k] - start[1], start[k + 1] - start[1]).
-    std::vector<std::size_t> start(std::size_t(passes) + 3, 0), ordered;
-    for (uint16_t r : ring_of) ++start[std::size_t(r) + 1];
-    for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
-    if (passes) {
-        ordered.resize(start[std::size_t(passes) + 1] - start[1]);
-        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t i = 0; i < ring_of.size(); ++i)
-            if (ring_of[i] >= 1 && ring_of[i] <= passes) ordered[fill[ring_of[i]]++ - start[1]] = i;
-    }
-    constexpr std::size_t kChunk = 4096;
-    std::vector<float> values;
+    if (passes == 0) return fill_background(image);
     const int workers = resolve_threads(threads);
+    const Rings r = rings(image, passes, workers);
+    constexpr std::size_t kChunk = 4096;
     for (int pass = 1; pass <= passes; ++pass) {
-        const std::size_t* ring = ordered.data() + (start[std::size_t(pass)] - start[1]);
-        const std::size_t size = start[std::size_t(pass) + 1] - start[std::size_t(pass)];
+        const std::size_t* ring = r.ordered.data() + r.start[std::size_t(pass)];
+        const std::size_t size = r.start[std::size_t(pass) + 1] - r.start[std::size_t(pass)];
         if (size == 0) break;
-        values.assign(size, 0.0f);
         run_chunks((size + kChunk - 1) / kChunk, workers, ProgressFn(), [&]() {
             return [&](std::size_t c) {
-                for (std::size_t r = c * kChunk; r < std::min(size, (c + 1) * kChunk); ++r) {
-                    const int x = int(ring[r] % std::size_t(w)), y = int(ring[r] / std::size_t(w));
+                for (std::size_t k = c * kChunk; k < std::min(size, (c + 1) * kChunk); ++k) {
+                    const int x = int(ring[k] % std::size_t(w)), y = int(ring[k] / std::size_t(w));
                     double s = 0;
                     int count = 0;
                     for (int dy = -1; dy <= 1; ++dy)
@@ -340,23 +395,19 @@ void dilate(BakedImage& image, int gutter, int threads) {
                             const int nx = x + dx, ny = y + dy;
                             if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
                             const std::size_t j = index(nx, ny);
-                            if (image.state[j] != kBackground) {
+                            if (r.of[j] < pass) {
                                 s += image.log_q[j];
                                 ++count;
                             }
                         }
-                    values[r] = float(s / count);
+                    image.log_q[ring[k]] = float(s / count);
+                    image.state[ring[k]] = kGutter;
                 }
             };
         });
-        for (std::size_t r = 0; r < size; ++r) {
-            image.log_q[ring[r]] = values[r];
-            image.state[ring[r]] = kGutter;
-        }
         image.gutter += size;
     }
-    for (std::size_t i = 0; i < image.state.size(); ++i)
-        if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);
+    fill_background(image);
 }
 
 }  // namespace cpc::bake

@@ -12,16 +12,18 @@
 
 #include "bake/phase.hpp"
 #include "mesh/mesh_data.hpp"
+#include "util/default_init.hpp"
 
 namespace cpc::bake {
 
 struct TexelMap {
     int width = 0, height = 0;
-    std::vector<int32_t> owner;      // triangle per texel (row-major, row 0 at the top), -1 for none
-    std::vector<float> bary;         // barycentric coordinates (b1, b2) of corners 1 and 2, 2 per texel
-    std::vector<uint8_t> inside;     // 1 if the texel centre lies in its triangle
+    // The texel-sized buffers are written in full by bands of rows on all threads: not zeroed first.
+    UninitVector<int32_t> owner;     // triangle per texel (row-major, row 0 at the top), -1 for none
+    UninitVector<float> bary;        // barycentric coordinates (b1, b2) of corners 1 and 2, 2 per texel
+    UninitVector<uint8_t> inside;    // 1 if the texel centre lies in its triangle
     std::vector<uint32_t> offsets;   // texels owned by triangle t at texels[offsets[t], offsets[t+1])
-    std::vector<uint32_t> texels;
+    UninitVector<uint32_t> texels;
     std::size_t covered = 0;         // texels with an owner
     std::size_t centres_inside = 0;  // of which the centre lies in the triangle
     std::size_t overlapping_texels = 0;  // centres inside triangles of two or more charts (when told the charts)
