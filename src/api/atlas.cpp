@@ -386,6 +386,7 @@ cpc_result cpc_image_bake(cpc_context context, cpc_field field, cpc_atlas atlas,
     cpc::bake::dilate(img->image, atlas->options.gutter, context->options.threads);
     const cpc::bake::BakedImage& b = img->image;
     std::vector<float> covered;
+    covered.reserve(b.covered);
     for (size_t i = 0; i < b.state.size(); ++i)
         if (b.state[i] == cpc::bake::kCovered) covered.push_back(b.log_q[i]);
     cpc_image_info& info = img->info = cpc::api::sized<cpc_image_info>();

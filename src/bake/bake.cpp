@@ -355,10 +355,17 @@ Rings rings(const BakedImage& image, int passes, int threads) {
     return r;
 }
 
-// The texels no ring reached take the background's value.
-void fill_background(BakedImage& image) {
-    for (std::size_t i = 0; i < image.state.size(); ++i)
-        if (image.state[i] == kBackground) image.log_q[i] = float(image.background_log_q);
+// The texels no ring reached take the background's value, in chunks on all threads.
+void fill_background(BakedImage& image, int threads) {
+    constexpr std::size_t kChunk = 1 << 16;
+    const std::size_t texels = image.state.size();
+    const float value = float(image.background_log_q);
+    run_chunks((texels + kChunk - 1) / kChunk, threads, ProgressFn(), [&]() {
+        return [&](std::size_t c) {
+            for (std::size_t i = c * kChunk; i < std::min(texels, (c + 1) * kChunk); ++i)
+                if (image.state[i] == kBackground) image.log_q[i] = value;
+        };
+    });
 }
 
 }  // namespace
@@ -376,8 +383,8 @@ void dilate(BakedImage& image, int gutter, int threads) {
     // same image on any thread count.  A ring's texels are written in its own pass: the
     // neighbours read are of earlier rings, which no texel of the pass writes.
     const int passes = std::clamp(gutter, 0, 65533);  // ring values to passes + 1, and one more in rings()
-    if (passes == 0) return fill_background(image);
     const int workers = resolve_threads(threads);
+    if (passes == 0) return fill_background(image, workers);
     const Rings r = rings(image, passes, workers);
     constexpr std::size_t kChunk = 4096;
     for (int pass = 1; pass <= passes; ++pass) {
@@ -407,7 +414,7 @@ void dilate(BakedImage& image, int gutter, int threads) {
         });
         image.gutter += size;
     }
-    fill_background(image);
+    fill_background(image, workers);
 }
 
 }  // namespace cpc::bake
