@@ -41,14 +41,18 @@ constexpr int kReports = 16;
 // took most of its flattening time).
 constexpr std::size_t kMaxSolvedFaces = 32768;
 
-// Charts of more faces than this are split before any solve when their
-// total absolute curvature (total_curvature) passes kMaxSolvedCurvature, the
-// whole sphere's: on the scans every such chart was refused after its solve
-// (the bunny's four of 12,128 to 17,769 faces, 44 to 97, about half its
-// factorisation time), while smooth ones, an icosphere's sixths of 20,000
-// faces at 3.1, pass.  Small charts are left to the solve: there the sum,
+// Charts of more faces than this, and than kCheckedShare of the mesh's, are
+// split before any solve when their total absolute curvature (total_curvature)
+// passes kMaxSolvedCurvature, the whole sphere's: on the scans every such chart
+// was refused after its solve (the bunny's four of 12,128 to 17,769 faces, 17%
+// to 26% of its faces, at 44 to 97: about half its factorisation time).  Smooth
+// charts pass the curvature test (an icosphere's sixths of 20,000 faces: 3.1),
+// and the share keeps the large charts of dense meshes solved (the bunny split
+// 1:4 accepts one of 32,308 faces, 12% of its own; splitting it unsolved cost
+// 5 points of efficiency).  Small charts are left to the solve: there the sum,
 // mostly the scan's noise, says nothing.
 constexpr std::size_t kCurvatureCheckedFaces = 10000;
+constexpr double kCheckedShare = 1.0 / 7.0;
 constexpr double kMaxSolvedCurvature = 4 * M_PI;
 
 struct Scratch {
@@ -358,7 +362,8 @@ void flatten(const Surface& s, Piece& p, double max_stretch, Scratch& scratch,
         return;
     }
     const bool hopeless = c.faces.size() > kMaxSolvedFaces ||
-                          (c.faces.size() > kCurvatureCheckedFaces && total_curvature(s, c.faces) > kMaxSolvedCurvature);
+                          (c.faces.size() > kCurvatureCheckedFaces && double(c.faces.size()) > kCheckedShare * double(s.faces) &&
+                           total_curvature(s, c.faces) > kMaxSolvedCurvature);
     if (!hopeless && solve_lscm(s, c.faces, scratch, c.uv) &&
         accept_chart(s.mesh, c, max_stretch)) {
         p.accepted = true;
