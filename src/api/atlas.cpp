@@ -20,6 +20,7 @@
 #include "io/obj_writer.hpp"
 #include "io/png_writer.hpp"
 #include "util/default_init.hpp"
+#include "util/huge_pages.hpp"
 #include "util/parallel.hpp"
 #include "util/percentile.hpp"
 #include "util/timing.hpp"
@@ -116,7 +117,9 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
 // Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million), each
 // written once: no zero fill first.
 cpc::UninitVector<float> q_of(const std::vector<float>& log_q) {
-    cpc::UninitVector<float> q(log_q.size());
+    cpc::UninitVector<float> q;
+    cpc::reserve_huge(q, log_q.size());
+    q.resize(log_q.size());
     constexpr size_t kChunk = 1 << 16;
     cpc::run_chunks((q.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
         return [&](size_t c) {
@@ -136,7 +139,9 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc_image_s& first = *images[0];
     const size_t n = first.image.log_q.size();
-    cpc::UninitVector<uint8_t> rgb(3 * n);  // every byte written below
+    cpc::UninitVector<uint8_t> rgb;  // every byte written below
+    cpc::reserve_huge(rgb, 3 * n);
+    rgb.resize(3 * n);
     if (images[1]) {
         for (int k = 0; k < 3; ++k) {
             if (images[k]->image.width != first.image.width || images[k]->image.height != first.image.height ||

@@ -10,6 +10,7 @@
 #include "geodesic/bounded_front.hpp"
 #include "util/default_init.hpp"
 #include "util/error.hpp"
+#include "util/huge_pages.hpp"
 #include "util/parallel.hpp"
 #include "util/vec3.hpp"
 
@@ -86,6 +87,8 @@ BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const s
     BakedImage image;
     image.width = map.width;
     image.height = map.height;
+    reserve_huge(image.log_q, map.owner.size());
+    reserve_huge(image.state, map.owner.size());
     image.log_q.assign(map.owner.size(), 0.0f);
     image.state.assign(map.owner.size(), kBackground);
     constexpr std::size_t kChunk = 1 << 16;
@@ -244,6 +247,8 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
     BakedImage image;
     image.width = map.width;
     image.height = map.height;
+    reserve_huge(image.log_q, map.owner.size());
+    reserve_huge(image.state, map.owner.size());
     image.log_q.assign(map.owner.size(), 0.0f);
     image.state.assign(map.owner.size(), kBackground);
     // K where the texel lies: with maps, interpolated from its triangle's corners.
@@ -288,6 +293,7 @@ struct Rings {
 void ring_distances(const BakedImage& image, uint16_t cap, int threads, Rings& r, std::vector<std::size_t>& counts) {
     const std::size_t w = std::size_t(image.width), h = std::size_t(image.height), padded = w + 2;
     const std::size_t strips = (h + kStripRows - 1) / kStripRows;
+    reserve_huge(r.of, w * h);
     r.of.resize(w * h);
     counts.assign(strips * (std::size_t(cap) + 1), 0);
     run_chunks(strips, threads, ProgressFn(), [&]() {
@@ -343,6 +349,7 @@ Rings rings(const BakedImage& image, int passes, int threads) {
         }
     }
     r.start[std::size_t(passes) + 1] = at;
+    reserve_huge(r.ordered, at);
     r.ordered.resize(at);
     const std::size_t w = std::size_t(image.width), texels = r.of.size();
     run_chunks(strips, threads, ProgressFn(), [&]() {

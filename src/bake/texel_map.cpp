@@ -8,6 +8,7 @@
 #include "bake/measure.hpp"
 #include "bake/raster.hpp"
 #include "util/error.hpp"
+#include "util/huge_pages.hpp"
 #include "util/parallel.hpp"
 
 namespace cpc::bake {
@@ -59,6 +60,7 @@ void group_by_triangle(const Bands& bands, std::size_t triangles, int threads, s
             fill[bands.triangles[i]] += n;
         }
     }
+    reserve_huge(map.texels, map.covered);
     map.texels.resize(map.covered);
     const std::size_t width = std::size_t(map.width), height = std::size_t(map.height);
     run_chunks(bands.offsets.size() - 1, resolve_threads(threads), ProgressFn(), [&]() {
@@ -88,6 +90,9 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
     map.height = height;
     const std::size_t texels = std::size_t(width) * std::size_t(height);
     // Every band writes all its texels: no fill needed beyond the vectors' own.
+    reserve_huge(map.owner, texels);
+    reserve_huge(map.bary, 2 * texels);
+    reserve_huge(map.inside, texels);
     map.owner.resize(texels);
     map.bary.resize(2 * texels);
     map.inside.resize(texels);

@@ -29,8 +29,8 @@ inline void advise_huge(void* p, std::size_t bytes) {
 
 // Room for n values, on huge pages (see advise_huge): a 655k texture's sums and ln Q otherwise
 // fault in 2,560 small pages.
-template <class T>
-inline void reserve_huge(std::vector<T>& v, std::size_t n) {
+template <class T, class A>
+inline void reserve_huge(std::vector<T, A>& v, std::size_t n) {
     v.reserve(n);
     if (v.empty()) advise_huge(v.data(), sizeof(T) * n);
 }
