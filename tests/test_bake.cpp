@@ -160,6 +160,32 @@ TEST_CASE("the texel map counts overlapping texels as measuring does, in its own
     CHECK(measure_atlas(m, uvs, charts, res, Phase(), 1, false).overlapping_texels == 0);
 }
 
+TEST_CASE("the texel map lists each triangle's texels in texel order, the same on any thread count", "[bake][raster]") {
+    // Cells spanning many bands of rows, overlapping ones (two charts) included.
+    MeshData m = unit_grid(7);
+    std::vector<double> uvs = m.corner_uvs;
+    for (std::size_t t = 0; t < uvs.size() / 6; t += 3)
+        for (int k = 0; k < 3; ++k) uvs[6 * t + 2 * k + 1] = std::min(1.0, uvs[6 * t + 2 * k + 1] * 1.1);
+    const std::vector<uint32_t> charts(m.triangles.size() / 3, 0);
+    const TexelMap one = build_texel_map(m, uvs, 200, 136, Phase(), 1, &charts);
+    REQUIRE(one.offsets.size() == m.triangles.size() / 3 + 1);
+    REQUIRE(one.offsets.back() == one.covered);
+    std::vector<uint32_t> expected;
+    for (std::size_t t = 0; t + 1 < one.offsets.size(); ++t)
+        for (std::size_t i = 0; i < one.owner.size(); ++i)
+            if (one.owner[i] == int32_t(t)) expected.push_back(uint32_t(i));
+    REQUIRE(expected.size() == one.covered);
+    CHECK(std::equal(expected.begin(), expected.end(), one.texels.begin(), one.texels.end()));
+    for (int threads : {2, 3, 8}) {
+        INFO(threads << " threads");
+        const TexelMap other = build_texel_map(m, uvs, 200, 136, Phase(), threads, &charts);
+        CHECK(other.offsets == one.offsets);
+        CHECK(std::equal(other.texels.begin(), other.texels.end(), one.texels.begin(), one.texels.end()));
+        CHECK(std::equal(other.owner.begin(), other.owner.end(), one.owner.begin(), one.owner.end()));
+        CHECK(other.centres_inside == one.centres_inside);
+    }
+}
+
 TEST_CASE("vertex baking interpolates the vertex values, and gutters fill around charts", "[bake]") {
     // A grid over the middle of the square only, so there is background around it.
     const MeshData m = unit_grid(4, 0.25, 0.125);
