@@ -430,12 +430,12 @@ CPC_INLINE uint cpc_graph_front(const cpc_seeds* s, const float r, __global cons
  * index), tangent coordinates carried vertex by vertex in that order by the
  * discrete exponential map, then the ellipse's pattern.  fmm and euclidean fronts of fronts_dense, given directions.  Per
  * worker scratch (cpc_oriented_words uints): the metric layout in its first
- * 19n + 2, then from 20n the tangent coordinates (2n doubles), the centre's
+ * 30n + 2, then from 32n (doubles aligned whatever n) the tangent coordinates (2n doubles), the centre's
  * axes carried into each slot's tangent plane (6n doubles), each processed
  * vertex's slot and the front it was processed in (n uints each), and the
  * last stamp.
  */
-CPC_INLINE ulong cpc_oriented_words(const uint n) { return 38ul * n + 2ul; }
+CPC_INLINE ulong cpc_oriented_words(const uint n) { return 50ul * n + 2ul; }
 /* Graph fronts' oriented patterns: the graph layout (cpc_dense_words), then from its last two
  * words the same 18n of the map, then the flag, which counts the fronts as a stamp does (the
  * processed marks' stamp, from 2 on: 1 is the state's being initialised). */
@@ -447,8 +447,9 @@ CPC_INLINE ulong cpc_graph_oriented_words(const uint n) { return cpc_dense_words
  * and euclidean run the very code the reference runs (metric.cl), with their
  * own per worker state: sums (n longs), carried sources (3n doubles), then
  * the near queue, the far pile, stamps, dist, queue flags, the ball and the
- * chords (n uints each), the fmm beams' limits (4n floats), and the stamp
- * (cpc_metric_words(n) uints).  delta is the bucket width of the metric's
+ * chords (n uints each), the fmm beams' limits (4n floats), the second
+ * windows' distances (n floats), sources (3n doubles) and limits (4n floats),
+ * and the stamp (cpc_metric_words(n) uints).  delta is the bucket width of the metric's
  * fronts (graph or fmm).  item_params and item_rows (null for a process
  * that is one over the surface) give each item its own draw, and `curved`
  * thins its candidates to the curvature-adapted density as the reference
@@ -458,7 +459,7 @@ CPC_INLINE ulong cpc_graph_oriented_words(const uint n) { return cpc_dense_words
  * totals[0] counts vertex updates, totals[1] multipliers.
  */
 /* Even, so that every worker's sums and doubles are 8-byte aligned whatever n. */
-CPC_INLINE ulong cpc_metric_words(const uint n) { return (19ul * n + 2ul + 2ul + 1ul) & ~1ul; }
+CPC_INLINE ulong cpc_metric_words(const uint n) { return (30ul * n + 2ul + 2ul + 1ul) & ~1ul; }
 
 __kernel void fronts_dense(const uint first, const uint last, __global uint* next, const uint stamp_limit,
                            const int metric, const uint n, const int surface, const ulong seed, const double inv_l2,
@@ -494,8 +495,11 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
     __global uint* metric_ball = mine + 13ul * n;
     __global float* chord = (__global float*)(mine + 14ul * n);
     __global float* limits = (__global float*)(mine + 15ul * n);
+    __global float* dist2 = (__global float*)(mine + 19ul * n);
+    __global double* src2 = (__global double*)(mine + 20ul * n);
+    __global float* limits2 = (__global float*)(mine + 26ul * n);
     cpc_map_state map; /* oriented */
-    const ulong map_at = graph ? cpc_dense_words(n) - 2ul : 20ul * n;
+    const ulong map_at = graph ? cpc_dense_words(n) - 2ul : 32ul * n;
     map.coords = (__global double*)(mine + map_at);
     map.axes = (__global double*)(mine + map_at + 4ul * n);
     map.slot = mine + map_at + 16ul * n;
@@ -549,7 +553,8 @@ __kernel void fronts_dense(const uint first, const uint last, __global uint* nex
                     size = metric == KC_METRIC_FMM
                                ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles,
                                                corner_angles + 4ul * corner_offsets[n], n, &s, reach, delta, st,
-                                               stamps, dist, chord, flags, src, limits, fmm_near, fmm_far, metric_ball)
+                                               stamps, dist, chord, flags, src, limits, dist2, src2, limits2, fmm_near,
+                                               fmm_far, metric_ball)
                                : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s,
                                                      reach, st, stamps, dist, metric_ball);
                     ball = metric_ball;

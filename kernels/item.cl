@@ -172,19 +172,20 @@ void CPC_ITEM_NAME(fronts_item)(const uint count, __global const uint* work, con
  * the texture does not depend on who takes what.  Per worker
  * (cpc_item_metric_words(n) uints): carried sources (3n doubles), the near
  * queue, the far pile, stamps, dist, queue flags, the ball and the chords (n
- * uints each), the beams' limits (4n floats) and the last stamp (two uints);
+ * uints each), the beams' limits (4n floats), the second windows' distances (n floats), sources
+ * (3n doubles) and limits (4n floats), and the last stamp (two uints);
  * delta is the fmm fronts' bucket width; item_params, item_rows and curved as for
  * fronts_dense (maps, the curvature density).  The first launch (fresh) clears the stamps; the rest is
  * written before it is read.  directions (null: round patterns), normals and input_index orient
  * the patterns into ellipses as on fronts_dense (cpc_oriented_add); the map's state then follows
- * from 18n (cpc_item_oriented_words): tangent coordinates (2n doubles), the centre's axes carried
+ * from 30n (cpc_item_oriented_words): tangent coordinates (2n doubles), the centre's axes carried
  * into each slot (6n doubles), slots and processed marks (n uints each), the marks cleared with the
  * stamps.  totals[0] counts vertex updates, totals[1] multipliers.
  */
 #define CPC_ITEM_GRAB 4u
 /* Even, so that every worker's carried sources (doubles) are 8-byte aligned whatever n. */
-CPC_INLINE ulong cpc_item_metric_words(const uint n) { return (17ul * n + 2ul + 1ul) & ~1ul; }
-CPC_INLINE ulong cpc_item_oriented_words(const uint n) { return 36ul * n; }
+CPC_INLINE ulong cpc_item_metric_words(const uint n) { return (28ul * n + 2ul + 1ul) & ~1ul; }
+CPC_INLINE ulong cpc_item_oriented_words(const uint n) { return 48ul * n; }
 
 __kernel __attribute__((reqd_work_group_size(CPC_WORK_GROUP, 1, 1)))
 void fronts_item_metric(const uint workers, const int fresh, const uint first, const uint last, __global uint* next,
@@ -213,14 +214,17 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
     __global uint* ball = mine + 11ul * n;
     __global float* chord = (__global float*)(mine + 12ul * n);
     __global float* limits = (__global float*)(mine + 13ul * n);
+    __global float* dist2 = (__global float*)(mine + 17ul * n);
+    __global double* src2 = (__global double*)(mine + 18ul * n);
+    __global float* limits2 = (__global float*)(mine + 24ul * n);
     /* the corner tables exist for fmm only (the euclidean fronts get null buffers) */
     __global const float* fans = metric == KC_METRIC_FMM ? corner_angles + 4ul * corner_offsets[n] : corner_angles;
-    __global uint* last_stamp = mine + 17ul * n;
+    __global uint* last_stamp = mine + 28ul * n;
     cpc_map_state map; /* oriented */
-    map.coords = (__global double*)(mine + 18ul * n);
-    map.axes = (__global double*)(mine + 22ul * n);
-    map.slot = mine + 34ul * n;
-    map.done = mine + 35ul * n;
+    map.coords = (__global double*)(mine + 30ul * n);
+    map.axes = (__global double*)(mine + 34ul * n);
+    map.slot = mine + 46ul * n;
+    map.done = mine + 47ul * n;
     const cpc_map_mesh map_mesh = {positions, row_offsets, (__global const uint*)adjacency,
                                    (__global const float*)adjacency + 1, 2u, directions, normals};
     if (fresh) {
@@ -252,7 +256,8 @@ void fronts_item_metric(const uint workers, const int fresh, const uint first, c
                 uint size =
                     metric == KC_METRIC_FMM
                         ? cpc_fmm_front(positions, corner_offsets, corner_pairs, corner_angles, fans, n, &s, reach,
-                                        delta, stamp, stamps, dist, chord, flags, src, limits, near, far, ball)
+                                        delta, stamp, stamps, dist, chord, flags, src, limits, dist2, src2, limits2,
+                                        near, far, ball)
                         : cpc_euclidean_front(positions, row_offsets, (__global const uint*)adjacency, 2u, &s, reach,
                                               stamp, stamps, dist, ball);
                 if (oriented)

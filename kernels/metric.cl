@@ -8,15 +8,14 @@
  * direction to it as an angle in the vertex's fan of triangles (the sum of
  * the corner angles crossed, so unfolding follows the surface), its distance
  * and the distance it starts at (0, or a pseudo-source's own), as in window
- * propagation (Surazhsky et al. 2005) with one window per vertex and a
- * fast-marching front.  To update x across triangle (u, w, x) from u, u's
+ * propagation (Surazhsky et al. 2005) with two windows per vertex (the
+ * nearest source's and another's: cpc_fmm_second) and a fast-marching front.  To update x across triangle (u, w, x) from u, u's
  * source is laid out in the triangle's plane beyond the edge (u, w); the
  * straight line from it to x must cross that edge (the window), which also
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
  * boundary vertices it passed, which it must keep to one side of, saddles up
- * to a slack: cpc_excess_slack) and inside the saddles of u's fan it sweeps past
- * (cpc_fmm_fan_kept); past a limit the path goes round that vertex, straight
- * in the unfolding on its other side or bent at it (cpc_fmm_round_vertex).
+ * to a slack: cpc_fan_slack) and inside the saddles of u's fan it sweeps past
+ * (cpc_fmm_fan_kept); past a limit the path bends around that vertex.
  * Otherwise x is reached along the edge (u, x), u becoming its source.
  */
 #ifndef CPC_METRIC_CL
@@ -221,6 +220,7 @@ CPC_FN float cpc_fmm_delta(const double mean_edge) {
 #define CPC_FMM_NEAR 1
 #define CPC_FMM_FAR 2
 #define CPC_FMM_RELAXED 4 /* relaxed at its current distance */
+#define CPC_FMM_SECOND 8  /* holds a second window (cpc_fmm_second) */
 
 /* The near queue (circular, `cap` entries: each vertex is in it at most once) and the far pile. */
 typedef struct cpc_fmm_queue {
@@ -248,29 +248,19 @@ CPC_FN void cpc_fmm_push(CPC_GLOBAL int* flags, CPC_GLOBAL uint* near, CPC_GLOBA
     }
 }
 
-/* A float's bits and back, the same in both languages. */
-CPC_FN uint cpc_float_bits(const float f) {
+/* The next float above d >= 0 (finite), the same in both languages. */
+CPC_FN float cpc_float_above(const float d) {
 #ifdef __OPENCL_VERSION__
-    return as_uint(f);
+    return as_float(as_uint(d) + 1u);
 #else
     uint u;
-    std::memcpy(&u, &f, sizeof u);
-    return u;
-#endif
-}
-
-CPC_FN float cpc_bits_float(const uint u) {
-#ifdef __OPENCL_VERSION__
-    return as_float(u);
-#else
+    std::memcpy(&u, &d, sizeof u);
+    u += 1u;
     float f;
     std::memcpy(&f, &u, sizeof f);
     return f;
 #endif
 }
-
-/* The next float above d >= 0 (finite), the same in both languages. */
-CPC_FN float cpc_float_above(const float d) { return cpc_bits_float(cpc_float_bits(d) + 1u); }
 
 /* The near queue ran dry: the bucket moves on to the nearest far distance (within radius) and
  * the far vertices in it that are not relaxed at their distance yet join the near queue. */
@@ -392,107 +382,45 @@ CPC_FN int cpc_fmm_reach(const int open, const double base, const float dx, cons
 
 CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float)(2.0 * CPC_PI + 1e-4)); }
 
-/* A limiting vertex's angle excess e: the fan's angle above 2 pi at a saddle, pi at boundary and
- * non-manifold vertices (every line past them bends round them); -1: the vertex sets no limit. */
-CPC_FN double cpc_fan_excess(const float fan) {
-    if (!cpc_fan_bends(fan)) return -1.0;
-    return fan > 0.0f ? (double)fan - 2.0 * CPC_PI : CPC_PI;
-}
-
-/* A limit's vertex distance rho and excess e share one float of the per-vertex limits: rho keeps its
- * upper 15 bits of mantissa (3e-5 relative), e is coded below them in 8 bits on a square-root scale
- * over [0, pi] (about 10% of e at 0.02, where what it turns costs e rho, a fraction of an edge). */
-CPC_FN float cpc_fmm_limit_pack(const double rho, const double e) {
-    const double t = cpc_sqrt((e < CPC_PI ? (e > 0.0 ? e : 0.0) : CPC_PI) * (1.0 / CPC_PI));
-    const uint code = (uint)(t * 255.0 + 0.5);
-    return cpc_bits_float((cpc_float_bits((float)rho) & ~0xFFu) | code);
-}
-
-CPC_FN void cpc_fmm_limit_unpack(const float f, CPC_PRIVATE double* rho, CPC_PRIVATE double* e) {
-    const uint bits = cpc_float_bits(f);
-    const double t = (double)(bits & 0xFFu) * (1.0 / 255.0);
-    *rho = (double)cpc_bits_float(bits & ~0xFFu);
-    *e = t * t * CPC_PI;
-}
-
-/* The limits a line starts with: none on either side (angle, distance, excess per side, then the
- * excesses). */
-CPC_FN void cpc_fmm_open_limits(CPC_PRIVATE double* lim) {
-    lim[0] = lim[2] = CPC_FMM_OPEN;
-    lim[1] = lim[3] = lim[4] = lim[5] = 0.0;
-}
-
 /* A beam keeps to its side of a saddle vertex only up to a slack.  A line passing a saddle of
  * angle excess e on its far side at distance d is shorter than any path by at most about e d (the
  * unfoldings on its two sides differ by a turn of e about the vertex), so a line turned s past the
  * limit of a vertex at distance rho from the source is short by at most e rho s: a fraction e s of
- * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex sends such lines round
+ * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex bends such lines around
  * the saddle where the line on its near side belongs to no vertex's window, which made paths on
- * negatively curved surfaces long.  Past the widened limit the path goes round the point at the
+ * negatively curved surfaces long.  Past the widened limit the path bends around the point at the
  * vertex's distance and the widened angle, rho s from the vertex: CPC_FMM_SLACK_MAX keeps that
- * close.  Boundary and non-manifold vertices (excess pi) get none. */
+ * close.  Boundary and non-manifold vertices get none; -1: the vertex sets no limit. */
 #define CPC_FMM_SHORTFALL 3e-4
 #define CPC_FMM_SLACK_MAX 0.08
 
-CPC_FN double cpc_excess_slack(const double e) {
-    if (!(e < CPC_PI)) return 0.0;
-    const double s = CPC_FMM_SHORTFALL / e;
+CPC_FN double cpc_fan_slack(const float fan) {
+    if (!cpc_fan_bends(fan)) return -1.0;
+    if (!(fan > 0.0f)) return 0.0;
+    const double s = CPC_FMM_SHORTFALL / ((double)fan - 2.0 * CPC_PI);
     return s < CPC_FMM_SLACK_MAX ? s : CPC_FMM_SLACK_MAX;
 }
 
 /* Narrows the limits lim of a line from (pa, pb) in the direction (da, db) to keep vertex q, at (qa, qb)
- * in the frame, of excess e (cpc_fan_excess), on the line's counter-clockwise side in the frame
- * (ccw = 1) or its clockwise side (0), up to its slack, as lines through a window keep to the
- * window's ends; turn relates the frame's sides to the surface's.  0 where the line passes q on its
- * other side by more than the slack. */
+ * in the frame with the given slack (cpc_fan_slack), on the line's counter-clockwise side in the frame
+ * (ccw = 1) or its clockwise side (0), as lines through a window keep to the window's ends; turn
+ * relates the frame's sides to the surface's.  0 where the line passes q on its other side by more
+ * than the slack. */
 CPC_FMM_STEP int cpc_fmm_keep_side(const double pa, const double pb, const double da, const double db,
-                                   const double qa, const double qb, const double e, const int ccw,
+                                   const double qa, const double qb, const double slack, const int ccw,
                                    const double turn, CPC_PRIVATE double* lim) {
-    if (e < 0.0) return 1;
+    if (slack < 0.0) return 1;
     const double ea = qa - pa, eb = qb - pb;
     const double c = da * eb - db * ea; /* > 0: q counter-clockwise of the line in the frame */
     const double alpha = cpc_angle_upper(c < 0.0 ? -c : c, da * ea + db * eb);
-    const double off = ((c > 0.0) == (ccw != 0) ? alpha : -alpha) + cpc_excess_slack(e);
+    const double off = ((c > 0.0) == (ccw != 0) ? alpha : -alpha) + slack;
     if (off < 0.0) return 0;
     const int side = ((turn > 0.0) == (ccw != 0)) ? 0 : 2;
     if (off < lim[side]) {
         lim[side] = off;
         lim[side + 1] = cpc_sqrt(ea * ea + eb * eb);
-        lim[4 + side / 2] = e;
     }
     return 1;
-}
-
-/* The line from (la, lb) to x at (xa, xb) passes vertex p at (pa, pb), of excess e (cpc_fan_excess), on
- * the side where this unfolding is not the surface.  With one window per vertex, the lines round p's
- * other side may belong to no vertex's window, so the path goes round there itself: in the unfolding
- * turned by e about p, its start turned away from x so that the angle at p between the start and x
- * grows by e.  Writes that start to (na, nb) and returns its distance to x, straight while the angle
- * stays below pi; else the path bends at p (*bent = 1: the start is p itself).  The turned line is
- * exact round an isolated saddle but checks no saddle beside p: it bends instead where the turn moves
- * the line's direction at x by more than CPC_FMM_TURN_MAX (about e rho / g for a start rho from p and
- * x g from it), where other saddles fit between the two unfoldings, and for a line of a beam that
- * was turned already (no_turn): chained turns came out short where saddles cluster. */
-#define CPC_FMM_TURN_MAX 0.2
-
-CPC_FMM_STEP double cpc_fmm_round_vertex(const double la, const double lb, const double pa, const double pb,
-                                         const double e, const double xa, const double xb, const int no_turn,
-                                         CPC_PRIVATE double* na, CPC_PRIVATE double* nb, CPC_PRIVATE int* bent) {
-    const double ta = xa - pa, tb = xb - pb, va = la - pa, vb = lb - pb;
-    const double g = cpc_sqrt(ta * ta + tb * tb), rho = cpc_sqrt(va * va + vb * vb), gr = g * rho;
-    const double c = ta * vb - tb * va; /* > 0: the start counter-clockwise of p -> x */
-    double se, ce;
-    cpc_sincos(e, &se, &ce);
-    const double inv = gr > 0.0 ? 1.0 / gr : 0.0;
-    const double cphi = (ta * va + tb * vb) * inv, sphi = (c < 0.0 ? -c : c) * inv;
-    const double cn = cphi * ce - sphi * se, sn = sphi * ce + cphi * se; /* the angle at p plus e */
-    *bent = !(sn > 0.0) | !(gr > 0.0) | no_turn | !(e * rho <= CPC_FMM_TURN_MAX * g);
-    /* unit vectors along p -> x and across it to the start's side, scaled by rho / g */
-    const double k = g > 0.0 ? rho / g : 0.0, side = c < 0.0 ? -1.0 : 1.0;
-    *na = *bent ? pa : pa + k * (cn * ta - sn * side * tb);
-    *nb = *bent ? pb : pb + k * (cn * tb + sn * side * ta);
-    const double da = xa - *na, db = xb - *nb;
-    return cpc_sqrt(da * da + db * db);
 }
 
 /* u's fan as cpc_fmm_relax_around reads it: where the corners around u are, and u itself. */
@@ -508,8 +436,8 @@ typedef struct cpc_fmm_fan {
 /* A line from (la, lb) to x, laid out around u (the frame's origin) from its source's side up to the
  * window's end w (fan angle angle_w), sweeps the edges of u's fan from w to within span of it: it is a
  * path through u's triangles only where it passes between u and each vertex q at their far ends.  One
- * it passes outside, a saddle, is a vertex no beam limit names (only the window's ends are), where the
- * line is shorter than any path: 0, with q's place in the frame and its excess (q_at); the saddles it
+ * it passes outside, a saddle beyond its slack, is a vertex no beam limit names (only the window's
+ * ends are), where the line is shorter than any path: 0, with q's place in the frame; the saddles it
  * passes inside narrow the limits lim as the window's ends do (cpc_fmm_keep_side). */
 CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
                                   const double span, const double la, const double lb, const double xa,
@@ -524,8 +452,8 @@ CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const doub
         double delta = turn > 0.0 ? angle_w - psi : psi - angle_w;
         delta = delta < 0.0 ? delta + wrap : delta;
         if (!((delta > 0.0) & (delta < span))) continue;
-        const double e = cpc_fan_excess(fan->fans[q]);
-        if (e < 0.0) continue;
+        const double slack = cpc_fan_slack(fan->fans[q]);
+        if (slack < 0.0) continue;
         CPC_GLOBAL const double* pq = fan->positions + 3 * (ulong)q;
         const double ex = pq[0] - pu[0], ey = pq[1] - pu[1], ez = pq[2] - pu[2];
         const double len = cpc_sqrt(cpc_dot3s(ex, ey, ez, ex, ey, ez));
@@ -533,29 +461,42 @@ CPC_FMM_STEP int cpc_fmm_fan_kept(const CPC_PRIVATE cpc_fmm_fan* fan, const doub
         cpc_sincos(delta, &sn, &cs);
         q_at[0] = len * cs;
         q_at[1] = -len * sn;
-        q_at[2] = e;
-        if (!cpc_fmm_keep_side(la, lb, xa - la, xb - lb, q_at[0], q_at[1], e, 0, turn, lim)) return 0;
+        if (!cpc_fmm_keep_side(la, lb, xa - la, xb - lb, q_at[0], q_at[1], slack, 0, turn, lim)) return 0;
     }
     return 1;
 }
 
 /* What a popped vertex u hands on: its distance, its source's distance to it
  * and own start (pseudo-sources), its beam's limits (counter-clockwise, then
- * clockwise: the angle at the source, the limiting vertex's distance from it;
- * then the two vertices' excesses), u's own excess (cpc_fan_excess). */
+ * clockwise: the angle at the source, the limiting vertex's distance from it),
+ * how far past u lines may pass it (cpc_fan_slack). */
 typedef struct cpc_fmm_from {
-    double du, r, sigma, limit[6];
-    double excess;
-    int turned;
+    double du, r, sigma, limit[4];
+    double slack;
 } cpc_fmm_from;
 
-/* A line from (na, nb) to x that passes vertex p, of excess e, keeps p on the side it passes it on. */
-CPC_FMM_STEP void cpc_fmm_limit_at(const double na, const double nb, const double xa, const double xb,
-                                   const double pa, const double pb, const double e, const double turn,
-                                   CPC_PRIVATE double* lim) {
-    const double da = xa - na, db = xb - nb;
-    const int ccw = da * (pb - nb) - db * (pa - na) > 0.0;
-    cpc_fmm_keep_side(na, nb, da, db, pa, pb, e, ccw, turn, lim);
+/* Each vertex keeps two windows: the nearest source's, and the nearest of another source (where
+ * flags hold CPC_FMM_SECOND), with its distance, source (3 doubles) and limits (4 floats) laid out
+ * as dist, src and limits hold the first's.  One window per vertex loses the lines of a source
+ * whose beam reaches a vertex a little later than another's: past it they are often the short
+ * ones (thin triangles and clustered saddles on scans made distances up to 8% long), and the
+ * second window carries them on.  Sources are the same within CPC_FMM_SAME_SOURCE of direction
+ * at the vertex and a millionth of its distance in start. */
+typedef struct cpc_fmm_second {
+    CPC_GLOBAL float* dist;
+    CPC_GLOBAL double* src;
+    CPC_GLOBAL float* limits;
+} cpc_fmm_second;
+
+#define CPC_FMM_SAME_SOURCE 1e-3
+
+/* Stores window (phi, r, sigma, lim) as x's in src and limits. */
+CPC_FMM_STEP void cpc_fmm_store(CPC_GLOBAL double* src, CPC_GLOBAL float* limits, const uint x, const double phi,
+                                const double r, const double sigma, const CPC_PRIVATE double* lim) {
+    src[3 * (ulong)x] = phi;
+    src[3 * (ulong)x + 1] = r;
+    src[3 * (ulong)x + 2] = sigma;
+    for (int k = 0; k < 4; ++k) limits[4 * (ulong)x + k] = (float)lim[k];
 }
 
 #define CPC_FMM_EDGE 0
@@ -563,9 +504,8 @@ CPC_FMM_STEP void cpc_fmm_limit_at(const double na, const double nb, const doubl
 #define CPC_FMM_PIVOT 2
 
 /* Where the line to x, from (la, lb) (the source, or the vertex a path bends around: span < 0), passes
- * a vertex q of u's fan that no limit names (cpc_fmm_fan_kept), the path goes round q
- * (cpc_fmm_round_vertex; bent at q, a few times at most), or else runs along the edge (u, x) (length
- * len, u at du, the candidate along).  cand,
+ * a vertex q of u's fan that no limit names (cpc_fmm_fan_kept), the path bends around q, a few times
+ * at most, or else runs along the edge (u, x) (length len, u at du, the candidate along).  cand,
  * r_new, sigma_new, cross and dot: the candidate, its source's distance and start, and the (cross,
  * dot) of its direction at x, as cpc_fmm_relax keeps them; returns the mode. */
 CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w, const double turn,
@@ -573,32 +513,23 @@ CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const d
                                      const double len, const double du, const double along, int mode,
                                      CPC_PRIVATE double* cand, CPC_PRIVATE double* r_new,
                                      CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross,
-                                     CPC_PRIVATE double* dot, CPC_PRIVATE double* lim, const int no_turn,
-                                     CPC_PRIVATE int* turned) {
+                                     CPC_PRIVATE double* dot, CPC_PRIVATE double* lim) {
     for (int bends = 0; (mode != CPC_FMM_EDGE) & (bends < 4); ++bends) {
         span = span < 0.0 ? cpc_angle_upper(lb > 0.0 ? 0.0 : -lb, la) : span;
-        double q_at[3];
+        double q_at[2];
         if (cpc_fmm_fan_kept(fan, angle_w, turn, span, la, lb, xa, xb, lim, q_at)) break;
-        double na, nb;
-        int bent;
-        const double gap = cpc_fmm_round_vertex(la, lb, q_at[0], q_at[1], q_at[2], xa, xb, no_turn, &na, &nb, &bent);
-        *turned |= !bent;
-        const double to_q = bent ? cpc_sqrt((q_at[0] - la) * (q_at[0] - la) + (q_at[1] - lb) * (q_at[1] - lb)) : 0.0;
-        const double start = *sigma_new + to_q;
-        /* bent: a fresh beam from q; straight: the line's limits, turned by q's small excess, and q */
-        if (bent) cpc_fmm_open_limits(lim);
-        else cpc_fmm_limit_at(na, nb, xa, xb, q_at[0], q_at[1], q_at[2], turn, lim);
-        mode = start + gap < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
-        if (mode == CPC_FMM_EDGE) cpc_fmm_open_limits(lim);
-        *cand = mode == CPC_FMM_PIVOT ? start + gap : along;
+        const double to_q = cpc_sqrt((q_at[0] - la) * (q_at[0] - la) + (q_at[1] - lb) * (q_at[1] - lb));
+        const double gap = cpc_sqrt((q_at[0] - xa) * (q_at[0] - xa) + (q_at[1] - xb) * (q_at[1] - xb));
+        const double start = *sigma_new;
+        for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
+        mode = start + to_q + gap < along ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
+        *cand = mode == CPC_FMM_PIVOT ? start + to_q + gap : along;
         *r_new = mode == CPC_FMM_PIVOT ? gap : len;
-        *sigma_new = mode == CPC_FMM_PIVOT ? start : du;
-        *cross = mode == CPC_FMM_PIVOT ? xb * na - xa * nb : 0.0;
-        *dot = mode == CPC_FMM_PIVOT ? xa * (xa - na) + xb * (xb - nb) : 0.0;
-        /* a line straight round q passes q as the fan check found it: it is not checked again */
-        if (!bent) break;
-        la = na;
-        lb = nb;
+        *sigma_new = mode == CPC_FMM_PIVOT ? start + to_q : du;
+        *cross = mode == CPC_FMM_PIVOT ? xb * q_at[0] - xa * q_at[1] : 0.0;
+        *dot = mode == CPC_FMM_PIVOT ? xa * (xa - q_at[0]) + xb * (xb - q_at[1]) : 0.0;
+        la = q_at[0];
+        lb = q_at[1];
         span = -1.0;
     }
     return mode;
@@ -621,9 +552,10 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
-                                const double gamma, const int facing, const double w_excess,
+                                const double gamma, const int facing, const double w_slack,
                                 const float x_to_u, const double turn, const float fan_x,
-                                const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w) {
+                                const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w,
+                                const CPC_PRIVATE cpc_fmm_second* second) {
     const float bound = dist[x], cx = chord[x]; /* bound: radius while x is not reached */
     const double len = f->len, along = from->du + len;
     /* Left before the window is laid out where the outcome is already known: no candidate ends
@@ -636,10 +568,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const double through = cpc_sqrt(win[0]), via = from->sigma + through;
     int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
-    double lim[6];
-    cpc_fmm_open_limits(lim);
+    double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
-    int turned = 0; /* the line went straight round a saddle (cpc_fmm_round_vertex) */
     double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
         /* seen from the source: x is clockwise (in the frame) from u by off_u */
@@ -648,44 +578,34 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
         const int past_ccw = !(offset < from->limit[0]), past_cw = !(offset > -from->limit[2]);
         if (past_ccw | past_cw) {
             /* the limiting vertex p, at distance rho from the source and the angle lambda from u on its side
-             * (counter-clockwise on the surface is turn in the frame), of excess e */
+             * (counter-clockwise on the surface is turn in the frame) */
             const double lambda = past_ccw ? from->limit[0] : -from->limit[2];
             const double rho = past_ccw ? from->limit[1] : from->limit[3];
-            const double e = past_ccw ? from->limit[4] : from->limit[5];
             double sn, cs;
             cpc_sincos(turn * lambda, &sn, &cs);
             const double inv_r = from->r > 0.0 ? 1.0 / from->r : 0.0;
             const double da = -sa * inv_r, db = sb * inv_r; /* the unit direction from the source to u */
             const double pa = sa + rho * (cs * da - sn * db), pb = -sb + rho * (sn * da + cs * db);
-            double na, nb;
-            int bent;
-            const double gap = cpc_fmm_round_vertex(sa, -sb, pa, pb, e, xa, xb, from->turned, &na, &nb, &bent);
-            turned |= !bent;
-            const double start = from->sigma + (bent ? rho : 0.0), around = start + gap;
-            /* the path's last leg, from p or the turned source, passes the window's ends: it keeps to
-             * their sides as a line through the window does (u on the frame's counter-clockwise side, w
-             * on its clockwise side), else it is shorter than any path; a straight one keeps p on its side */
-            const double qa = xa - na, qb = xb - nb;
-            if (!bent) {
-                /* round p's other side the line keeps its other limit, turned by p's excess */
-                const int other = past_ccw ? 2 : 0;
-                lim[other] = from->limit[other] + (past_ccw ? offset : -offset);
-                lim[other + 1] = from->limit[other + 1];
-                lim[4 + other / 2] = from->limit[4 + other / 2];
-            }
-            const int kept = cpc_fmm_keep_side(na, nb, qa, qb, 0.0, 0.0, from->excess, 1, turn, lim) &
-                             cpc_fmm_keep_side(na, nb, qa, qb, el, 0.0, w_excess, 0, turn, lim);
-            if (!bent) cpc_fmm_limit_at(na, nb, xa, xb, pa, pb, e, turn, lim);
+            const double gap = cpc_sqrt((pa - xa) * (pa - xa) + (pb - xb) * (pb - xb));
+            const double around = from->sigma + rho + gap;
+            /* the bent path's last leg, from p to x, is a line of a fresh beam from p that passes the
+             * window's ends: it keeps to their sides as a line through the window does (u on the
+             * frame's counter-clockwise side, w on its clockwise side), up to their slacks, else it is
+             * shorter than any path (with no limits, the beam from p crossed saddles freely) */
+            const double qa = xa - pa, qb = xb - pb;
+            const int kept = cpc_fmm_keep_side(pa, pb, qa, qb, 0.0, 0.0, from->slack, 1, turn, lim) &
+                             cpc_fmm_keep_side(pa, pb, qa, qb, el, 0.0, w_slack, 0, turn, lim);
             mode = (around < along) & kept ? CPC_FMM_PIVOT : CPC_FMM_EDGE;
-            if (mode == CPC_FMM_EDGE) cpc_fmm_open_limits(lim);
+            if (mode == CPC_FMM_EDGE)
+                for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
             if (mode == CPC_FMM_PIVOT) {
-                la = na;
-                lb = nb;
+                la = pa;
+                lb = pb;
                 cand = around;
                 r_new = gap;
-                sigma_new = start;
-                cross = xb * na - xa * nb; /* x -> u with x -> the path's last start */
-                dot = xa * (xa - na) + xb * (xb - nb);
+                sigma_new = from->sigma + rho;
+                cross = xb * pa - xa * pb; /* x -> u with x -> p */
+                dot = xa * (xa - pa) + xb * (xb - pb);
             }
         } else {
             cand = via;
@@ -697,48 +617,56 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             lim[1] = from->limit[1];
             lim[2] = from->limit[2] + offset;
             lim[3] = from->limit[3];
-            lim[4] = from->limit[4];
-            lim[5] = from->limit[5];
             const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
-            /* u stays on its side, unless the source */
-            if ((from->excess >= 0.0) & (from->r > 0.0) & (off_u + cpc_excess_slack(from->excess) < lim[u_side])) {
-                lim[u_side] = off_u + cpc_excess_slack(from->excess);
+            /* u stays on its side (up to its slack), unless the source */
+            if ((from->slack >= 0.0) & (from->r > 0.0) & (off_u + from->slack < lim[u_side])) {
+                lim[u_side] = off_u + from->slack;
                 lim[u_side + 1] = from->r;
-                lim[4 + u_side / 2] = from->excess;
             }
-            if (w_excess >= 0.0) {
+            if (w_slack >= 0.0) {
                 const double qa = xa - sa, qb = xb + sb, pa = el - sa;
                 const double c = qa * sb - qb * pa;
                 const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
-                if (off_w + cpc_excess_slack(w_excess) < lim[w_side]) {
-                    lim[w_side] = off_w + cpc_excess_slack(w_excess);
+                if (off_w + w_slack < lim[w_side]) {
+                    lim[w_side] = off_w + w_slack;
                     lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
-                    lim[4 + w_side / 2] = w_excess;
                 }
             }
         }
     }
-    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len,
-                                   from->du, along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim,
-                                   from->turned, &turned);
+    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len, from->du,
+                               along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim);
     const float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
     const float nd = rounded < cx ? cx : rounded;
-    if (!(nd < bound)) return;
-    if (!(bound < radius)) ball[(*size)++] = x; /* reached for the first time */
-    dist[x] = nd;
+    const int has_second = (flags[x] & CPC_FMM_SECOND) != 0;
+    if (!(nd < (has_second ? second->dist[x] : bound))) return;
     /* the new source's direction at x: turned from x -> u by the angle of (cross, dot), to w's side of the
      * edge (x, u) where cross > 0; along the edge: u itself */
     const double beta = mode == CPC_FMM_EDGE ? 0.0 : cpc_angle_upper(cross < 0.0 ? -cross : cross, dot);
-    src[3 * (ulong)x] = cpc_fan_wrap((double)x_to_u + (cross < 0.0 ? -turn : turn) * beta, fan_x);
-    /* a line that went straight round a saddle, and the lines of its beam, carry that in r's sign bit */
-    const int carries = ((mode == CPC_FMM_PIVOT) & turned) | ((mode == CPC_FMM_WINDOW) & from->turned);
-    src[3 * (ulong)x + 1] = cpc_as_double(cpc_as_ulong(r_new) | ((ulong)carries << 63));
-    src[3 * (ulong)x + 2] = sigma_new;
-    limits[4 * (ulong)x] = (float)lim[0];
-    limits[4 * (ulong)x + 1] = cpc_fmm_limit_pack(lim[1], lim[4]);
-    limits[4 * (ulong)x + 2] = (float)lim[2];
-    limits[4 * (ulong)x + 3] = cpc_fmm_limit_pack(lim[3], lim[5]);
+    const double phi = cpc_fan_wrap((double)x_to_u + (cross < 0.0 ? -turn : turn) * beta, fan_x);
+    const int reached = bound < radius;
+    const double turn_from = phi - src[3 * (ulong)x], start_from = sigma_new - src[3 * (ulong)x + 2];
+    const int other = !reached | !((turn_from < 0.0 ? -turn_from : turn_from) <= CPC_FMM_SAME_SOURCE) |
+                      !((start_from < 0.0 ? -start_from : start_from) <= 1e-6 * (double)nd);
+    if (!(nd < bound)) { /* x's second window, where the source is another */
+        if (!other) return;
+        second->dist[x] = nd;
+        cpc_fmm_store(second->src, second->limits, x, phi, r_new, sigma_new, lim);
+        flags[x] |= CPC_FMM_SECOND;
+        cpc_fmm_push(flags, near, far, q, x, nd);
+        return;
+    }
+    if (!reached) {
+        ball[(*size)++] = x; /* reached for the first time */
+    } else if (other) { /* the first window becomes the second */
+        second->dist[x] = bound;
+        for (int k = 0; k < 3; ++k) second->src[3 * (ulong)x + k] = src[3 * (ulong)x + k];
+        for (int k = 0; k < 4; ++k) second->limits[4 * (ulong)x + k] = limits[4 * (ulong)x + k];
+        flags[x] |= CPC_FMM_SECOND;
+    }
+    dist[x] = nd;
+    cpc_fmm_store(src, limits, x, phi, r_new, sigma_new, lim);
     cpc_fmm_push(flags, near, far, q, x, nd);
 }
 
@@ -770,22 +698,21 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
                                  CPC_GLOBAL uint* stamps, CPC_GLOBAL float* dist, CPC_GLOBAL float* chord,
                                  CPC_GLOBAL int* flags, CPC_GLOBAL double* src, CPC_GLOBAL float* limits,
                                  CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
-                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size, const uint u) {
-    const float du_f = dist[u];
+                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
+                                 const CPC_PRIVATE cpc_fmm_second* second, const uint u, const int window) {
+    /* window 1: u's second window */
+    CPC_GLOBAL const double* u_src = window ? second->src : src;
+    CPC_GLOBAL const float* u_limits = window ? second->limits : limits;
+    const float du_f = window ? second->dist[u] : dist[u];
     const double du = (double)du_f;
-    const double phi = src[3 * (ulong)u];
+    const double phi = u_src[3 * (ulong)u];
     const float fan = fans[u];
     cpc_fmm_from from;
     from.du = du;
-    const ulong r_bits = cpc_as_ulong(src[3 * (ulong)u + 1]);
-    from.r = cpc_as_double(r_bits & ~((ulong)1 << 63));
-    from.turned = (int)(r_bits >> 63);
-    from.sigma = src[3 * (ulong)u + 2];
-    from.limit[0] = (double)limits[4 * (ulong)u];
-    cpc_fmm_limit_unpack(limits[4 * (ulong)u + 1], &from.limit[1], &from.limit[4]);
-    from.limit[2] = (double)limits[4 * (ulong)u + 2];
-    cpc_fmm_limit_unpack(limits[4 * (ulong)u + 3], &from.limit[3], &from.limit[5]);
-    from.excess = cpc_fan_excess(fan);
+    from.r = u_src[3 * (ulong)u + 1];
+    from.sigma = u_src[3 * (ulong)u + 2];
+    for (int k = 0; k < 4; ++k) from.limit[k] = (double)u_limits[4 * (ulong)u + k];
+    from.slack = cpc_fan_slack(fan);
     const double start = from.sigma + from.r, base = start < du ? start : du;
     const double wrap = fan > 0.0f ? (double)fan : 0.0;
     cpc_fmm_fan ring;
@@ -822,10 +749,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, cpc_fan_excess(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0]);
+                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
         if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, cpc_fan_excess(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1]);
+                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
     }
 }
 
@@ -837,7 +764,8 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
  * the distance the source starts at: 0, or a pseudo-source's own) and limits
  * (4 floats: how far lines from the source may turn counter-clockwise, as an
  * angle at the source, before they pass a vertex on its other side, and that
- * vertex's distance from the source; the same clockwise).
+ * vertex's distance from the source; the same clockwise), and a second window in
+ * dist2, src2 and limits2 (cpc_fmm_second).
  * corner_pairs holds, for each triangle around u (in corner_offsets' ranges),
  * its other two corners (a, b) in the triangle's order after u, and
  * corner_angles their fan angles (4 per corner), `fans` each vertex's fan's
@@ -851,9 +779,14 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
                           CPC_GLOBAL const float* fans, const uint n, const CPC_PRIVATE cpc_seeds* seeds,
                           const float radius, const float delta, const uint stamp, CPC_GLOBAL uint* stamps,
                           CPC_GLOBAL float* dist, CPC_GLOBAL float* chord, CPC_GLOBAL int* flags,
-                          CPC_GLOBAL double* src, CPC_GLOBAL float* limits, CPC_GLOBAL uint* near,
+                          CPC_GLOBAL double* src, CPC_GLOBAL float* limits, CPC_GLOBAL float* dist2,
+                          CPC_GLOBAL double* src2, CPC_GLOBAL float* limits2, CPC_GLOBAL uint* near,
                           CPC_GLOBAL uint* far, CPC_GLOBAL uint* ball) {
     if (!(radius > 0.0f)) return 0;
+    cpc_fmm_second second;
+    second.dist = dist2;
+    second.src = src2;
+    second.limits = limits2;
     double ps[3];
     for (int k = 0; k < 3; ++k) ps[k] = seeds->centre[k];
     uint size = 0;
@@ -895,8 +828,10 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         q.head = q.head + 1 == q.cap ? 0 : q.head + 1;
         q.count -= 1;
         flags[u] = (flags[u] & ~CPC_FMM_NEAR) | CPC_FMM_RELAXED;
-        cpc_fmm_relax_around(positions, corner_offsets, corner_pairs, corner_angles, fans, ps, radius, stamp, stamps,
-                             dist, chord, flags, src, limits, near, far, &q, ball, &size, u);
+        const int windows = flags[u] & CPC_FMM_SECOND ? 2 : 1;
+        for (int w = 0; w < windows; ++w)
+            cpc_fmm_relax_around(positions, corner_offsets, corner_pairs, corner_angles, fans, ps, radius, stamp,
+                                 stamps, dist, chord, flags, src, limits, near, far, &q, ball, &size, &second, u, w);
     }
     return size;
 }

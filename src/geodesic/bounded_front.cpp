@@ -35,6 +35,9 @@ BoundedFront::BoundedFront(const MeshData& mesh, MetricKind metric)
         chord_.resize(n);
         source_.assign(3 * n, 0.0);
         limits_.assign(4 * n, 0.0f);
+        second_distance_.assign(n, 0.0f);
+        second_source_.assign(3 * n, 0.0);
+        second_limits_.assign(4 * n, 0.0f);
         near_.resize(n);
         far_.resize(n);
         fmm_delta_ = kc::cpc_fmm_delta(mesh.whole_report().mean_edge_length);
@@ -54,7 +57,8 @@ std::size_t BoundedFront::run_fmm(const kc::cpc_seeds& seeds, float radius) {
     return kc::cpc_fmm_front(mesh_.positions.data(), mesh_.corner_offsets.data(), mesh_.corner_pairs.data(), angles,
                              angles + 4 * std::size_t(mesh_.corner_offsets.back()), kc::uint(mesh_.vertex_count()),
                              &seeds, radius, fmm_delta_, next_stamp(), stamp_.data(), distance_.data(), chord_.data(),
-                             flags_.data(), source_.data(), limits_.data(), near_.data(), far_.data(), ball_.data());
+                             flags_.data(), source_.data(), limits_.data(), second_distance_.data(), second_source_.data(),
+                             second_limits_.data(), near_.data(), far_.data(), ball_.data());
 }
 
 std::size_t BoundedFront::run_euclidean(const kc::cpc_seeds& seeds, float radius) {

@@ -52,10 +52,13 @@ private:
     // State of the current front, valid where stamp_[v] == the front's stamp.
     std::vector<uint32_t> stamp_;
     std::vector<float> distance_;
-    std::vector<int32_t> flags_;        // fmm: in the near queue, on the far pile, relaxed
+    std::vector<int32_t> flags_;        // fmm: in the near queue, on the far pile, relaxed, two windows
     std::vector<float> chord_;          // fmm: straight-line distance to the centre
     std::vector<double> source_;        // fmm: carried source, 3 per vertex
     std::vector<float> limits_;         // fmm: how far its beam may turn each way, 4 per vertex
+    std::vector<float> second_distance_;  // fmm: each vertex's second window (another source's): distance,
+    std::vector<double> second_source_;   // source, 3 per vertex,
+    std::vector<float> second_limits_;    // and limits, 4 per vertex
     std::vector<uint32_t> near_;        // fmm: the near queue (circular)
     std::vector<uint32_t> far_;         // fmm: the far pile
     std::vector<uint32_t> ball_;        // vertices reached by the current front

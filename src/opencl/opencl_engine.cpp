@@ -572,9 +572,9 @@ private:
         // cpc_oriented_words for 2, cpc_graph_oriented_words for 3: the map's 18n from map_at
         const int layout = graph ? (job.oriented ? 3 : 0) : job.oriented ? 2 : 1;
         const size_t dense_words = ((6 * size_t(n) + queue + 2) & ~size_t(1)) + 2;
-        const size_t map_at = graph ? dense_words - 2 : 20 * size_t(n);
+        const size_t map_at = graph ? dense_words - 2 : 32 * size_t(n);
         const size_t words = graph ? dense_words + (job.oriented ? 18 * size_t(n) : 0)
-                                   : job.oriented ? 38 * size_t(n) + 2 : (19 * size_t(n) + 5) & ~size_t(1);
+                                   : job.oriented ? 50 * size_t(n) + 2 : (30 * size_t(n) + 5) & ~size_t(1);
         // Memory stays bounded on many-core hosts: fewer workers rather than more than 4 GiB.
         const size_t per_worker = words * sizeof(uint32_t);
         const cl_uint workers = cl_uint(std::clamp<size_t>((size_t(4) << 30) / per_worker, 1, dense_workers_));
@@ -638,7 +638,7 @@ private:
         const Draws& draws = job.draws;
         memory().zero(sums, 0, sizeof(cl_long) * n);
         // cpc_item_metric_words, or cpc_item_oriented_words, in item.cl
-        const size_t words = job.oriented ? 36 * size_t(n) : (17 * size_t(n) + 3) & ~size_t(1);
+        const size_t words = job.oriented ? 48 * size_t(n) : (28 * size_t(n) + 3) & ~size_t(1);
         const size_t per_worker = words * sizeof(uint32_t);
         const uint64_t budget = tuning_.scratch_budget ? tuning_.scratch_budget : metric_budget_;
         const cl_uint workers =
