@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The mesh along a Morton curve: the order engines take fronts in, so that
-// consecutive fronts walk memory a neighbour front has just walked.  Derived
-// once per mesh (on one thread: on a busy machine the passes are too short to
-// gain from more) and kept with it (shared by its
-// copies, which have its id), so another synthesis or context on the same mesh
-// finds it made.
+// consecutive fronts walk memory a neighbour front has just walked.  Made with
+// the mesh (build_mesh_data; on one thread: on a busy machine the passes are too
+// short to gain from more) and kept with it (shared by its copies, which have its
+// id), so no synthesis or context on the mesh sorts it.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +25,9 @@ std::shared_ptr<const VertexCurve> vertex_curve(const MeshData& mesh);
 
 // The triangles by their first corner's place on the curve, input order among equals.
 std::shared_ptr<const std::vector<uint32_t>> triangle_curve(const MeshData& mesh);
+
+// Whether the mesh keeps both its curves already (build_mesh_data makes them).
+bool curves_made(const MeshData& mesh);
 
 // An empty cache for a newly built mesh.
 std::shared_ptr<MeshCache> new_mesh_cache();
