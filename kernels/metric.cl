@@ -386,7 +386,7 @@ CPC_FN int cpc_fan_bends(const float fan) { return !(fan > 0.0f) | (fan > (float
  * angle excess e on its far side at distance d is shorter than any path by at most about e d (the
  * unfoldings on its two sides differ by a turn of e about the vertex), so a line turned s past the
  * limit of a vertex at distance rho from the source is short by at most e rho s: a fraction e s of
- * its length, held to CPC_FMM_SHORTFALL.  Without it, one window per vertex bends such lines around
+ * its length, held to CPC_FMM_SHORTFALL.  Without it, the windows bent such lines around
  * the saddle where the line on its near side belongs to no vertex's window, which made paths on
  * negatively curved surfaces long.  Past the widened limit the path bends around the point at the
  * vertex's distance and the widened angle, rho s from the vertex: CPC_FMM_SLACK_MAX keeps that
