@@ -567,6 +567,11 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const int crosses = cpc_fmm_window(f, from->r, gamma, facing, win);
     const double through = cpc_sqrt(win[0]), via = from->sigma + through;
     int mode = (crosses & (via < along) & ((float)via < bound)) ? CPC_FMM_WINDOW : CPC_FMM_EDGE;
+    /* every candidate is at least the straight line's (bent paths are longer) or the edge's: left
+     * where that cannot beat the window x would give up for it */
+    const int has_second = (flags[x] & CPC_FMM_SECOND) != 0;
+    const float keep = has_second ? second->dist[x] : bound, least = (float)(mode == CPC_FMM_WINDOW ? via : along);
+    if (!((least < cx ? cx : least) < keep)) return;
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
     double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
@@ -639,8 +644,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
     const float nd = rounded < cx ? cx : rounded;
-    const int has_second = (flags[x] & CPC_FMM_SECOND) != 0;
-    if (!(nd < (has_second ? second->dist[x] : bound))) return;
+    if (!(nd < keep)) return;
     /* the new source's direction at x: turned from x -> u by the angle of (cross, dot), to w's side of the
      * edge (x, u) where cross > 0; along the edge: u itself */
     const double beta = mode == CPC_FMM_EDGE ? 0.0 : cpc_angle_upper(cross < 0.0 ? -cross : cross, dot);
@@ -756,6 +760,37 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     }
 }
 
+/* Whether u's second window offers (next to) nothing its first does not, where the first's lines
+ * are not limited: its source reaches the second's (both laid out around u, fan angles as the
+ * unfolding's angles) by the second's start, so that no line from the second's source is shorter
+ * than the first's to the same point (the triangle inequality; on smooth surfaces mostly the
+ * first window's own edge, taken as a pseudo-source), or the two are one source seen along
+ * directions less than CPC_FMM_HIDDEN_TURN apart, whose lines to u's neighbours differ by at most
+ * that fraction of the edges.  Such a second window is kept (its distance bounds what x takes
+ * as its second) but not relaxed: it cost as much as the first, for nothing. */
+#define CPC_FMM_HIDDEN_TURN 3e-3
+
+CPC_FN int cpc_fmm_second_hidden(CPC_GLOBAL const double* src, CPC_GLOBAL const float* limits,
+                                 const CPC_PRIVATE cpc_fmm_second* second, const float fan, const uint u) {
+    /* a limit names its vertex's distance from the source; an open one, none */
+    if (!(fan > 0.0f) | (limits[4 * (ulong)u + 1] != 0.0f) | (limits[4 * (ulong)u + 3] != 0.0f)) return 0;
+    CPC_GLOBAL const double* s1 = src + 3 * (ulong)u;
+    CPC_GLOBAL const double* s2 = second->src + 3 * (ulong)u;
+    double turn = s1[0] - s2[0];
+    turn = turn < 0.0 ? -turn : turn;
+    turn = turn > (double)fan - turn ? (double)fan - turn : turn;
+    double sn, c = -1.0;
+    if (turn < CPC_PI) cpc_sincos(turn, &sn, &c);
+    const double apart2 = s1[1] * s1[1] + s2[1] * s2[1] - 2.0 * s1[1] * s2[1] * c;
+    const double ahead = s2[2] - s1[2];
+    /* up to a millionth of the start: a second window's source on the first's line, as rounded */
+    const double reach = ahead * (1.0 + 1e-6);
+    /* the same source seen along directions CPC_FMM_HIDDEN_TURN apart: the second's lines beat the
+     * first's by at most that fraction of u's edges */
+    const int same = (turn < CPC_FMM_HIDDEN_TURN) & ((ahead < 0.0 ? -ahead : ahead) <= 1e-6 * s2[1]);
+    return same | ((ahead >= 0.0) & (reach * reach >= apart2));
+}
+
 /*
  * One bounded fmm front from the seeds.  Per-vertex state is valid where
  * stamps[v] == stamp (so nothing is cleared between fronts): dist, chord (to
@@ -828,8 +863,8 @@ CPC_FN uint cpc_fmm_front(CPC_GLOBAL const double* positions, CPC_GLOBAL const u
         q.head = q.head + 1 == q.cap ? 0 : q.head + 1;
         q.count -= 1;
         flags[u] = (flags[u] & ~CPC_FMM_NEAR) | CPC_FMM_RELAXED;
-        const int windows = flags[u] & CPC_FMM_SECOND ? 2 : 1;
-        for (int w = 0; w < windows; ++w)
+        const int two = (flags[u] & CPC_FMM_SECOND) && !cpc_fmm_second_hidden(src, limits, &second, fans[u], u);
+        for (int w = 0; w < 1 + two; ++w)
             cpc_fmm_relax_around(positions, corner_offsets, corner_pairs, corner_angles, fans, ps, radius, stamp,
                                  stamps, dist, chord, flags, src, limits, near, far, &q, ball, &size, &second, u, w);
     }
