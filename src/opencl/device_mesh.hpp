@@ -70,6 +70,11 @@ struct DeviceMesh {
     struct Outputs {
         Buffer counts, sums;
         uint32_t items = 0;
+        // The sums' buffer (n longs), made the first time a synthesis needs one.
+        const Buffer& sums_buffer(const Memory& memory, uint32_t n) {
+            if (!sums.get()) sums = memory.scratch(sizeof(int64_t) * n);
+            return sums;
+        }
     };
     mutable Outputs outputs;
     float table_inv_delta = 0;    // 1 / bucket width of the per-item table kernel: the longest edge, two live buckets

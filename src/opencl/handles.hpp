@@ -57,7 +57,18 @@ struct Memory {
     // whole_host_writes is set).
     void zero(const Buffer& b, size_t offset, size_t size) const;
     void read(const Buffer& b, void* dst, size_t size) const;
+    // A new read-write buffer of `size` bytes for the kernels' own use, on huge pages where
+    // buffers live in host memory (fill_flags): advised before anything touches it, it faults in
+    // a 2 MiB page at a time (a 655k mesh's dense workers took 5,200 small-page faults on their
+    // first fronts).
+    Buffer scratch(size_t size) const;
+    // The first `size` bytes of host memory of b, a CL_MEM_USE_HOST_PTR buffer, up to date with
+    // the device's writes: a map and unmap, which copy nothing where the device works on that memory.
+    void sync_to_host(const Buffer& b, size_t size) const;
 };
+
+// Maps the first `size` bytes of b (blocking); out of memory where a driver allocates lazily.
+void* map_buffer(cl_command_queue queue, cl_mem b, cl_map_flags flags, size_t size);
 
 // A new read-only buffer of `count` T, written in place through a mapping: on a CPU device
 // that is the buffer's own memory, so the mesh is not staged in host vectors and copied
@@ -67,15 +78,8 @@ class Filling {
 public:
     Filling(const Memory& memory, size_t count)
         : queue_(memory.queue), buffer_(memory.buffer(memory.fill_flags, sizeof(T) * count, nullptr)) {
-        cl_int status = CL_SUCCESS;
-        data_ = static_cast<T*>(clEnqueueMapBuffer(queue_, buffer_.get(), CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
-                                                   std::max<size_t>(sizeof(T) * count, 4), 0, nullptr, nullptr,
-                                                   &status));
-        // Where a driver allocates lazily, this is where memory runs out.
-        if (status == CL_MEM_OBJECT_ALLOCATION_FAILURE || status == CL_OUT_OF_HOST_MEMORY || status == CL_MAP_FAILURE)
-            fail(CPC_ERROR_OUT_OF_MEMORY, "mapping an OpenCL buffer of " + std::to_string(sizeof(T) * count) +
-                                              " bytes: " + ocl::status_name(status));
-        check(status, "clEnqueueMapBuffer");
+        data_ = static_cast<T*>(map_buffer(queue_, buffer_.get(), CL_MAP_WRITE_INVALIDATE_REGION,
+                                           std::max<size_t>(sizeof(T) * count, 4)));
         if (memory.fill_flags & CL_MEM_ALLOC_HOST_PTR) advise_huge(data_, sizeof(T) * count);  // the buffer's own memory
     }
     Filling(const Filling&) = delete;

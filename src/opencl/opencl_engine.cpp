@@ -142,7 +142,7 @@ private:
         // Counts, per vertex or per triangle.
         const auto t1 = Clock::now();
         const uint32_t items = cascade.surface_centres ? dm.t : dm.n;
-        const DeviceMesh::Outputs& outputs = output_buffers(dm, items);
+        DeviceMesh::Outputs& outputs = output_buffers(dm, items);
         // The graph tables have no room for the map: oriented graph fronts run on the workers too.
         const bool workers = dense_workers_ > 0 || cascade.metric != 0 || orientation;
         const bool varied = cascade.maps || cascade.curvature;
@@ -152,25 +152,33 @@ private:
             // Workers draw each item's multipliers as they take it: no per-multiplier buffers.
             out.seconds_sampling = seconds_since(t1);
             const auto t2 = Clock::now();
-            if (dense_workers_ > 0)
-                run_dense(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
-            else
-                run_item_metric(dm, cascade, job, items, outputs.counts, outputs.sums, progress);
+            if (dense_workers_ > 0) {
+                const Buffer in_field = sums_in_field(dm, out);
+                const Buffer& sums = in_field.get() ? in_field : outputs.sums_buffer(memory(), dm.n);
+                run_dense(dm, cascade, job, items, outputs.counts, sums, progress);
+                out.seconds_fronts = seconds_since(t2);
+                finish(out, dm, cascade, sums, job.totals, in_field.get() ? SumsAt::Field : SumsAt::InputOrder, t0,
+                       progress);
+                return out;
+            }
+            run_item_metric(dm, cascade, job, items, outputs.counts, outputs.sums_buffer(memory(), dm.n), progress);
             out.seconds_fronts = seconds_since(t2);
-            return finish(out, dm, cascade, outputs.sums, job.totals, dense_workers_ > 0, t0, progress);
+            finish(out, dm, cascade, outputs.sums, job.totals, SumsAt::Internal, t0, progress);
+            return out;
         }
 
         // Per-front tables: the multipliers drawn first, laid out along the Morton curve
         // (triangles by their first corner), so consecutive fronts share cached data.
         TableDraws d = draw_for_tables(mesh, cascade, share, dm, job, outputs.counts);
         out.multipliers = d.count;
-        memory().zero(outputs.sums, 0, sizeof(cl_long) * dm.n);
+        memory().zero(outputs.sums_buffer(memory(), dm.n), 0, sizeof(cl_long) * dm.n);
         Classes classes = table_classes(dm, d);
         out.seconds_sampling = seconds_since(t1);
         const auto t2 = Clock::now();
         run_tables(dm, cascade, d, classes, outputs.sums, job.totals, progress);
         out.seconds_fronts = seconds_since(t2);
-        return finish(out, dm, cascade, outputs.sums, job.totals, false, t0, progress);
+        finish(out, dm, cascade, outputs.sums, job.totals, SumsAt::Internal, t0, progress);
+        return out;
     }
 
 public:
@@ -529,16 +537,29 @@ private:
         }
     }
 
-    // The sums (in the input's order, or the internal one) and the totals: vertex updates,
-    // then multipliers where the device counted them.
-    FieldData& finish(FieldData& out, const DeviceMesh& dm, const Cascade& cascade, const Buffer& sums,
-                      const Buffer& totals, bool input_order, Clock::time_point t0, const ProgressFn& progress) {
+    // Where a synthesis's sums are: in a buffer in the input's order or the internal one, or
+    // in the field's own memory already (sums_in_field).
+    enum class SumsAt { InputOrder, Internal, Field };
+
+    // The field's own sums as the buffer merge_sums writes them to (it writes every vertex's, in
+    // the input's order), where the device reads host memory: no device copy to fault in on a
+    // first call and nothing to read back and copy on any.  Else none.
+    Buffer sums_in_field(const DeviceMesh& dm, FieldData& out) {
+        if (!dm.host_reads || dm.n == 0) return Buffer();
+        out.sums = huge_vector<int64_t>(dm.n);
+        return buffer(CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, sizeof(cl_long) * dm.n, out.sums.data());
+    }
+
+    // The sums and the totals: vertex updates, then multipliers where the device counted them.
+    void finish(FieldData& out, const DeviceMesh& dm, const Cascade& cascade, const Buffer& sums, const Buffer& totals,
+                SumsAt at, Clock::time_point t0, const ProgressFn& progress) {
         const uint32_t n = dm.n;
         const auto t3 = Clock::now();
-        reserve_huge(out.sums, n);
         reserve_huge(out.log_q, n);
-        out.sums.resize(n);
-        if (input_order) {
+        if (at != SumsAt::Field) out.sums = huge_vector<int64_t>(n);
+        if (at == SumsAt::Field) {
+            memory().sync_to_host(sums, sizeof(cl_long) * n);
+        } else if (at == SumsAt::InputOrder) {
             read(sums, out.sums.data(), sizeof(cl_long) * n);
         } else {
             std::vector<cl_long> sums_host(n);
@@ -553,15 +574,13 @@ private:
         out.seconds_readback = seconds_since(t3);
         out.seconds_synthesis = seconds_since(t0);
         if (progress && progress(1.0)) fail(CPC_ERROR_CANCELLED, "synthesis cancelled by the progress callback");
-        return out;
     }
 
-    const DeviceMesh::Outputs& output_buffers(const DeviceMesh& dm, uint32_t items) {
+    DeviceMesh::Outputs& output_buffers(const DeviceMesh& dm, uint32_t items) {
         DeviceMesh::Outputs& o = dm.outputs;
-        if (!o.sums.get()) o.sums = buffer(CL_MEM_READ_WRITE, sizeof(cl_long) * dm.n, nullptr);
         if (!o.counts.get() || o.items < items) {
             o.counts = Buffer();
-            o.counts = buffer(CL_MEM_READ_WRITE, sizeof(uint32_t) * items, nullptr);
+            o.counts = memory().scratch(sizeof(uint32_t) * items);
             o.items = items;
         }
         return o;
@@ -594,7 +613,7 @@ private:
             // page faults on one thread.  The rest is written before it is read, so its pages are
             // only touched as far as the fronts reach (most of the queues never are).
             dense_scratch_ = Buffer();
-            dense_scratch_ = buffer(CL_MEM_READ_WRITE, bytes, nullptr);
+            dense_scratch_ = memory().scratch(bytes);
             auto clear = [&](size_t offset, size_t size) {  // where whole_host_writes_, buffer() zeroed it all
                 if (!whole_host_writes_) memory().zero(dense_scratch_, offset, size);
             };
