@@ -40,12 +40,14 @@ void Memory::zero(const Buffer& b, size_t offset, size_t size) const {
           "clEnqueueFillBuffer");
 }
 
-Buffer Memory::scratch(size_t size) const {
+Buffer Memory::scratch(size_t size, const std::vector<Span>& huge) const {
     if (!(fill_flags & CL_MEM_ALLOC_HOST_PTR) || whole_host_writes || size == 0)
         return buffer(CL_MEM_READ_WRITE, size, nullptr);
     Buffer b = buffer(CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, size, nullptr);
     void* p = map_buffer(queue, b.get(), CL_MAP_WRITE_INVALIDATE_REGION, size);
-    advise_huge(p, size);  // the buffer's own memory, not yet touched
+    // The buffer's own memory, not yet touched.
+    if (huge.empty()) advise_huge(p, size);
+    for (const Span& span : huge) advise_huge(static_cast<char*>(p) + span.offset, span.size);
     check(clEnqueueUnmapMemObject(queue, b.get(), p, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
     return b;
 }

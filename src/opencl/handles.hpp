@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "opencl/runtime.hpp"
 #include "util/error.hpp"
@@ -60,8 +61,12 @@ struct Memory {
     // A new read-write buffer of `size` bytes for the kernels' own use, on huge pages where
     // buffers live in host memory (fill_flags): advised before anything touches it, it faults in
     // a 2 MiB page at a time (a 655k mesh's dense workers took 5,200 small-page faults on their
-    // first fronts).
-    Buffer scratch(size_t size) const;
+    // first fronts).  `huge`: the parts to advise, those the kernels touch whole (none given: all
+    // of it); the rest faults in only where it is touched.
+    struct Span {
+        size_t offset, size;
+    };
+    Buffer scratch(size_t size, const std::vector<Span>& huge = {}) const;
     // The first `size` bytes of host memory of b, a CL_MEM_USE_HOST_PTR buffer, up to date with
     // the device's writes: a map and unmap, which copy nothing where the device works on that memory.
     void sync_to_host(const Buffer& b, size_t size) const;

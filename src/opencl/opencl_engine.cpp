@@ -613,7 +613,10 @@ private:
             // page faults on one thread.  The rest is written before it is read, so its pages are
             // only touched as far as the fronts reach (most of the queues never are).
             dense_scratch_ = Buffer();
-            dense_scratch_ = memory().scratch(bytes);
+            // A graph worker touches its sums and state whole, its queues only as far as its fronts reach.
+            std::vector<ocl::Memory::Span> huge;
+            for (cl_uint w = 0; graph && w < workers; ++w) huge.push_back({size_t(w) * per_worker, 4 * sizeof(uint32_t) * n});
+            dense_scratch_ = memory().scratch(bytes, huge);
             auto clear = [&](size_t offset, size_t size) {  // where whole_host_writes_, buffer() zeroed it all
                 if (!whole_host_writes_) memory().zero(dense_scratch_, offset, size);
             };
