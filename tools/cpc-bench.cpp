@@ -18,6 +18,7 @@
 #include <iostream>
 #include <string>
 #include <malloc.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <thread>
@@ -173,6 +174,14 @@ LoadedMesh load(cpc_context loader, const Workload& w) {
     return m;
 }
 
+// What one cpc_field_synthesize cost: wall clock; the process's CPU time, every thread's (the
+// calls run one at a time), which a loaded machine's waits leave out; and its minor page faults,
+// the fresh memory it touched.
+struct CallCost {
+    double seconds = 0, cpu_seconds = 0;
+    long minor_faults = 0;
+};
+
 // One engine on one path: the first call on a fresh context, then the best of `repeat` warm ones.
 struct Timing {
     cpc_field_report warm{};   // the fastest warm run's report
@@ -180,19 +189,30 @@ struct Timing {
     double first_seconds = 0;     // the first cpc_field_synthesize on a fresh context, wall clock
     double first_upload = 0, context_seconds = 0, peak_mib = 0;
     double first_sampling = 0, first_fronts = 0;  // the first call's other parts: where it pays for fresh memory
+    CallCost first_cost, warm_cost;               // the first call's and the fastest warm one's
 };
 
-double timed_synthesis(cpc_context ctx, cpc_mesh mesh, const cpc_params& p, cpc_field_report& report, double& peak) {
+double cpu_seconds(const rusage& u) {
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+CallCost timed_synthesis(cpc_context ctx, cpc_mesh mesh, const cpc_params& p, cpc_field_report& report, double& peak) {
     reset_peak_memory();
     cpc_field field = nullptr;
+    rusage before{}, after{};
+    getrusage(RUSAGE_SELF, &before);
     const auto t0 = std::chrono::steady_clock::now();
     check(cpc_field_synthesize(ctx, mesh, &p, &field));
-    const double seconds = seconds_since(t0);
+    CallCost cost;
+    cost.seconds = seconds_since(t0);
+    getrusage(RUSAGE_SELF, &after);
+    cost.cpu_seconds = cpu_seconds(after) - cpu_seconds(before);
+    cost.minor_faults = after.ru_minflt - before.ru_minflt;
     peak = std::max(peak, peak_memory_mib());
     cpc_field_report_init(&report);
     check(cpc_field_get_report(field, &report));
     cpc_field_destroy(&field);
-    return seconds;
+    return cost;
 }
 
 Timing time_engine(const EngineSpec& e, cpc_mesh mesh, const cpc_params& p, int repeat) {
@@ -201,14 +221,15 @@ Timing time_engine(const EngineSpec& e, cpc_mesh mesh, const cpc_params& p, int 
     cpc_context ctx = make_context(e);
     t.context_seconds = seconds_since(t0);
     cpc_field_report first;
-    t.first_seconds = timed_synthesis(ctx, mesh, p, first, t.peak_mib);
+    t.first_cost = timed_synthesis(ctx, mesh, p, first, t.peak_mib);
+    t.first_seconds = t.first_cost.seconds;
     t.first_upload = first.seconds_upload;
     t.first_sampling = first.seconds_sampling;
     t.first_fronts = first.seconds_fronts;
     for (int r = 0; r < repeat; ++r) {
         cpc_field_report rep;
-        const double s = timed_synthesis(ctx, mesh, p, rep, t.peak_mib);
-        if (s < t.warm_seconds) t.warm_seconds = s, t.warm = rep;
+        const CallCost c = timed_synthesis(ctx, mesh, p, rep, t.peak_mib);
+        if (c.seconds < t.warm_seconds) t.warm_seconds = c.seconds, t.warm = rep, t.warm_cost = c;
     }
     cpc_context_destroy(&ctx);
     return t;
@@ -229,8 +250,12 @@ nlohmann::json timing_json(const Timing& t, const LoadedMesh& m) {
               {"first_fronts", t.first_fronts},
               {"sampling", rep.seconds_sampling},
               {"fronts", rep.seconds_fronts},
-              {"readback", rep.seconds_readback}}},
+              {"readback", rep.seconds_readback},
+              {"first_call_cpu", t.first_cost.cpu_seconds},
+              {"warm_call_cpu", t.warm_cost.cpu_seconds}}},
             {"first_vs_warm", t.first_seconds / t.warm_seconds},
+            {"first_vs_warm_cpu", t.first_cost.cpu_seconds / t.warm_cost.cpu_seconds},
+            {"minor_faults", {{"first_call", t.first_cost.minor_faults}, {"warm_call", t.warm_cost.minor_faults}}},
             {"engine_used", rep.engine ? rep.engine : ""},
             {"multipliers", rep.multipliers},
             {"vertex_updates", rep.vertex_updates},
@@ -242,17 +267,18 @@ nlohmann::json timing_json(const Timing& t, const LoadedMesh& m) {
 }
 
 void print_path_header(const Path& path) {
-    std::printf("  %s path\n  %-14s %10s %10s %8s %10s %10s %10s %10s %10s %12s %9s\n", path.name.c_str(), "engine",
-                "warm call", "1st call", "1st/warm", "upload 1st", "fronts 1st", "sampling", "fronts", "readback",
-                "updates/s", "peak MiB");
+    std::printf("  %s path\n  %-14s %10s %10s %8s %10s %10s %10s %10s %10s %12s %9s %9s %9s %9s\n", path.name.c_str(),
+                "engine", "warm call", "1st call", "1st/warm", "upload 1st", "fronts 1st", "sampling", "fronts", "readback",
+                "updates/s", "peak MiB", "cpu 1st/w", "flt 1st", "flt warm");
 }
 
 void print_timing(const std::string& label, const Timing& t) {
     const cpc_field_report& rep = t.warm;
-    std::printf("  %-14s %10.4f %10.4f %8.2f %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f\n", label.c_str(),
-                t.warm_seconds, t.first_seconds, t.first_seconds / t.warm_seconds, t.first_upload, t.first_fronts,
-                rep.seconds_sampling, rep.seconds_fronts, rep.seconds_readback,
-                double(rep.vertex_updates) / rep.seconds_synthesis, t.peak_mib);
+    std::printf("  %-14s %10.4f %10.4f %8.2f %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f %9.2f %9ld %9ld\n",
+                label.c_str(), t.warm_seconds, t.first_seconds, t.first_seconds / t.warm_seconds, t.first_upload,
+                t.first_fronts, rep.seconds_sampling, rep.seconds_fronts, rep.seconds_readback,
+                double(rep.vertex_updates) / rep.seconds_synthesis, t.peak_mib,
+                t.first_cost.cpu_seconds / t.warm_cost.cpu_seconds, t.first_cost.minor_faults, t.warm_cost.minor_faults);
 }
 
 // Every engine on one path of one workload; `timings` gets one per engine.
