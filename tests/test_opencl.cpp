@@ -414,6 +414,45 @@ TEST_CASE("OpenCL gives the reference texture from meshes read in place, in inpu
             }
 }
 
+TEST_CASE("the kernels' scratch lives in host memory where buffers do, and a buffer on a host array reads back in it", "[opencl]") {
+    REQUIRE_DEVICE();
+    BuildContext b;
+    cl_int status = CL_SUCCESS;
+    cl_command_queue queue = clCreateCommandQueue(b.context, b.device.device, 0, &status);
+    REQUIRE(status == CL_SUCCESS);
+    {
+        const cpc::ocl::Memory host{b.context, queue, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, false};
+        const cpc::ocl::Memory device{b.context, queue, CL_MEM_READ_ONLY, false};
+        auto flags = [](const cpc::ocl::Buffer& buffer) {
+            cl_mem_flags f = 0;
+            REQUIRE(clGetMemObjectInfo(buffer.get(), CL_MEM_FLAGS, sizeof f, &f, nullptr) == CL_SUCCESS);
+            return f;
+        };
+        const size_t size = size_t(5) << 20;  // past a huge page, advised in part and whole
+        for (const cpc::ocl::Memory* memory : {&host, &device})
+            for (const bool part : {true, false}) {
+                const cpc::ocl::Buffer scratch =
+                    part ? memory->scratch(size, {{size_t(1) << 20, size_t(3) << 20}}) : memory->scratch(size);
+                CHECK((flags(scratch) & CL_MEM_READ_WRITE));
+                CHECK(bool(flags(scratch) & CL_MEM_ALLOC_HOST_PTR) == (memory == &host));
+                memory->zero(scratch, 0, size);
+                std::vector<unsigned char> back(size, 1);
+                memory->read(scratch, back.data(), size);
+                CHECK(std::count(back.begin(), back.end(), 0) == std::ptrdiff_t(size));
+            }
+        // What the device writes into a buffer on a host array (the field's sums) is in the array.
+        std::vector<int64_t> field(100000, -1);
+        const cpc::ocl::Buffer on_field =
+            host.buffer(CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, sizeof(int64_t) * field.size(), field.data());
+        const cl_long pattern = 0x0123456789abcdefll;
+        REQUIRE(clEnqueueFillBuffer(queue, on_field.get(), &pattern, sizeof pattern, 0, sizeof(int64_t) * field.size(), 0,
+                                    nullptr, nullptr) == CL_SUCCESS);
+        host.sync_to_host(on_field, sizeof(int64_t) * field.size());
+        CHECK(std::count(field.begin(), field.end(), int64_t(pattern)) == std::ptrdiff_t(field.size()));
+    }
+    clReleaseCommandQueue(queue);
+}
+
 TEST_CASE("where buffers live in host memory the mesh's arrays are the device's, for one synthesis at a time", "[opencl]") {
     REQUIRE_DEVICE();
     BuildContext b;
