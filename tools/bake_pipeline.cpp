@@ -258,8 +258,48 @@ int check_outputs(const Options& o, bool root) {
     return bake_options::kGoOn;
 }
 
-// The context and, where this process holds it, the mesh and its facts.
+// The mesh, read or built on a context of the reference engine of its own: the load needs no
+// engine, and the mesh outlives that context (cpc.h), so it can run beside the real context's
+// creation (the OpenCL platform and its program cache, on the calling thread).
+struct MeshLoad {
+    cpc_result result = CPC_SUCCESS;
+    std::string message;
+    cpc_mesh mesh = nullptr;
+    double seconds = 0;
+
+    void run(const Options& o) {
+        const auto t0 = std::chrono::steady_clock::now();
+        cpc_context_options copt;
+        cpc_context_options_init(&copt);
+        copt.engine = CPC_ENGINE_REFERENCE;
+        copt.threads = o.threads;
+        cpc_context ctx = nullptr;
+        result = cpc_context_create(&copt, &ctx);
+        if (result == CPC_SUCCESS) {
+            if (o.mesh_path.empty())
+                result = o.builtin == "torus" ? cpc_mesh_create_torus(ctx, 1.0, 0.4, 320, 128, &mesh)
+                                              : cpc_mesh_create_icosphere(ctx, 1.0, uint32_t(o.subdivisions), &mesh);
+            else
+                result = cpc_mesh_load(ctx, o.mesh_path.c_str(), &mesh);
+        }
+        if (result != CPC_SUCCESS) message = cpc_last_error();
+        cpc_context_destroy(&ctx);
+        seconds = seconds_since(t0);
+    }
+};
+
+// The context and, where this process holds it, the mesh and its facts: the mesh loaded on a
+// thread of its own meanwhile (here, when no thread is to be had).  A failed context is the
+// failure reported, as when the load came after it.
 void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
+    MeshLoad load;
+    std::thread loader;
+    if (holds_mesh) {
+        try {
+            loader = std::thread([&load, &o] { load.run(o); });
+        } catch (const std::system_error&) {
+        }
+    }
     cpc_context_options copt;
     cpc_context_options_init(&copt);
     copt.threads = o.threads;
@@ -267,23 +307,19 @@ void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
     copt.device_index = o.device_index;
     copt.devices = o.device_list.empty() ? nullptr : o.device_list.data();
     copt.device_count = o.device_list.size();
-    check(cpc_context_create(&copt, &h.ctx));
-    check(cpc_context_describe(h.ctx, &m.engine_text));
+    const cpc_result made = cpc_context_create(&copt, &h.ctx);
+    const std::string made_message = made == CPC_SUCCESS ? "" : cpc_last_error();
     m.seconds_context = seconds_since(m.start);
-
+    if (loader.joinable())
+        loader.join();
+    else if (holds_mesh)
+        load.run(o);
+    h.mesh = load.mesh;
+    if (made != CPC_SUCCESS) throw Failure{made, made_message};
+    check(cpc_context_describe(h.ctx, &m.engine_text));
     cancel_point();
-    const auto t_load = std::chrono::steady_clock::now();
-    if (!holds_mesh) {
-    } else if (o.mesh_path.empty()) {
-        if (o.builtin == "torus")
-            check(cpc_mesh_create_torus(h.ctx, 1.0, 0.4, 320, 128, &h.mesh));
-        else
-            check(cpc_mesh_create_icosphere(h.ctx, 1.0, uint32_t(o.subdivisions), &h.mesh));
-    } else {
-        check(cpc_mesh_load(h.ctx, o.mesh_path.c_str(), &h.mesh));
-    }
-    m.seconds_load = seconds_since(t_load);
-    cancel_point();
+    if (load.result != CPC_SUCCESS) throw Failure{load.result, load.message};
+    m.seconds_load = load.seconds;
     if (holds_mesh) check(cpc_mesh_get_info(h.mesh, &m.info));
 }
 
