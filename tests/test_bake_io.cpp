@@ -176,6 +176,29 @@ TEST_CASE("EXR rows are stored top to bottom as given", "[exr]") {
     CHECK(image.values.at("Y") == y);
 }
 
+TEST_CASE("EXR channels of exp(data) hold the same bytes as channels given float(exp(data))", "[exr]") {
+    const std::string dir = cpc_test::temp_dir("exr-exp");
+    const int width = 37, height = 19;  // two chunks, the second short
+    std::vector<float> log_q, q;
+    for (int i = 0; i < width * height; ++i) {
+        // Runs of one value (as the background and gutters have), -0 beside 0, and varied values.
+        const int x = i % width;
+        const float v = x < 9 ? -0.75f : x == 9 ? -0.0f : x == 10 ? 0.0f : float((i * 37) % 101) * 0.05f - 2.5f;
+        log_q.push_back(v);
+        q.push_back(float(std::exp(double(v))));
+    }
+    for (bool half : {false, true}) {
+        INFO((half ? "half" : "float"));
+        const std::string given = dir + "/given.exr", made = dir + "/made.exr";
+        cpc::write_exr(given, width, height, {{"Y", q.data()}, {"lnq", log_q.data()}}, half, 2);
+        cpc::write_exr(made, width, height, {{"Y", log_q.data(), true}, {"lnq", log_q.data()}}, half, 3);
+        CHECK(read_text(made) == read_text(given));
+        const ExrImage image = read_exr(made);
+        for (std::size_t i = 0; i < q.size(); ++i)
+            REQUIRE(image.values.at("Y")[i] == (half ? float(Imath::half(q[i])) : q[i]));
+    }
+}
+
 TEST_CASE("EXR ZIP chunks shrink smooth data, read back exactly and are the same bytes on any thread count",
           "[exr]") {
     const std::string dir = cpc_test::temp_dir("exr-chunks");

@@ -535,14 +535,16 @@ void bake_images(Handles& h, const Options& o, Progress& progress, Measures& m) 
 }
 
 // Outputs written at once in lanes, each lane on a thread of its own and its writes one
-// after the other: the texel images (EXR, colour PNG, glTF) in one, so that no two of their
-// buffers are held at once (the memory estimates count one), the mesh's files (PLY, OBJ) in
-// another (started while the texture is baked: they need the atlas and the field alone), the
-// preview in a third.  Every call's result and message kept, the first failure in the order
+// after the other: the texel images (EXR, glTF, a colour PNG of three channels) in one, so that
+// no two of their larger buffers are held at once (the memory estimates count one), one image's
+// colour PNG in another where the EXR holds no colours (its bytes, 3 a texel, fit beside the
+// EXR's Q within the estimate),
+// the mesh's files (PLY, OBJ) in a third (started while the texture is baked: they need the atlas
+// and the field alone), the preview in a fourth.  Every call's result and message kept, the first failure in the order
 // added thrown once all have ended; the lanes joined whatever way the run ends.
 class Writers {
 public:
-    enum Lane { kTexels, kVertices, kPreview, kLanes };
+    enum Lane { kTexels, kColour, kVertices, kPreview, kLanes };
 
     Writers() = default;
     Writers(const Writers&) = delete;
@@ -570,7 +572,7 @@ public:
     // The lanes not started, the texel images' here; then every write's end awaited.
     void finish(Staged& staged) {
         results_.resize(writes_.size(), {CPC_SUCCESS, ""});
-        for (int lane = kVertices; lane < kLanes; ++lane)
+        for (int lane = kColour; lane < kLanes; ++lane)
             if (!started_[lane]) start(Lane(lane));
         write_lane(kTexels);
         join();
@@ -616,7 +618,9 @@ void write_atlas_files(const Handles& h, const Options& o, bake_outputs::OutputS
     cpc_png_options_init(&gopt);
     if (!o.colour_map.empty()) gopt.colormap = o.colour_map.c_str();
     const std::string colour_staged = staged.path(o.colour_path);
-    writers.add(Writers::kTexels, [&h, colour_staged, gopt] {
+    // Beside the EXR only where both hold their smallest buffers: one image, no colours in the EXR.
+    const bool beside = !h.extra_fields[1] && !(o.exr_bits & CPC_EXR_RGB);
+    writers.add(beside ? Writers::kColour : Writers::kTexels, [&h, colour_staged, gopt] {
         return h.extra_images[1] ? cpc_image_write_png_rgb(h.image, h.extra_images[0], h.extra_images[1],
                                                            colour_staged.c_str(), &gopt)
                                  : cpc_image_write_png(h.image, colour_staged.c_str(), &gopt);

@@ -114,22 +114,6 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
     return out;
 }
 
-// Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million), each
-// written once: no zero fill first.
-cpc::UninitVector<float> q_of(const std::vector<float>& log_q) {
-    cpc::UninitVector<float> q;
-    cpc::reserve_huge(q, log_q.size());
-    q.resize(log_q.size());
-    constexpr size_t kChunk = 1 << 16;
-    cpc::run_chunks((q.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
-        return [&](size_t c) {
-            for (size_t i = c * kChunk; i < std::min(q.size(), (c + 1) * kChunk); ++i)
-                q[i] = float(std::exp(double(log_q[i])));
-        };
-    });
-    return q;
-}
-
 void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
     for (int k = 0; k < 3; ++k)
         if (k == 0 || images[k]) cpc::api::require_handle(images[k], "image");
@@ -466,13 +450,9 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc::bake::BakedImage& b = image->image;
     const size_t n = b.log_q.size();
-    cpc::UninitVector<float> q;
     std::vector<float> r, g, bl;
     std::vector<cpc::ExrChannel> channels;
-    if (o.channels & CPC_EXR_Q) {
-        q = q_of(b.log_q);
-        channels.push_back({"Y", q.data()});
-    }
+    if (o.channels & CPC_EXR_Q) channels.push_back({"Y", b.log_q.data(), true});
     if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
     if (o.channels & CPC_EXR_RGB) {
         const auto colours = colour_texels(*image, o.low_percentile, o.high_percentile, o.colormap);
@@ -541,10 +521,11 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     for (cpc_image im : images)
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
-    cpc::UninitVector<float> q[3];
-    for (int k = 0; k < 3; ++k) q[k] = q_of(images[k]->image.log_q);
     cpc::write_exr(path, red->image.width, red->image.height,
-                         {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);
+                   {{"R", images[0]->image.log_q.data(), true},
+                    {"G", images[1]->image.log_q.data(), true},
+                    {"B", images[2]->image.log_q.data(), true}},
+                   o.half != 0);
     CPC_END(nullptr)
 }
 

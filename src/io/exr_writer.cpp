@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -38,6 +39,14 @@ void check_arguments(const std::string& path, int width, int height, const std::
     }
 }
 
+// float(exp(x)) of a row; runs of one value (the background, gutters) keep theirs.
+const float* exp_row(const float* row, int width, std::vector<float>& out) {
+    out.resize(std::size_t(width));
+    for (int x = 0; x < width; ++x)
+        out[std::size_t(x)] = x > 0 && row[x] == row[x - 1] ? out[std::size_t(x) - 1] : float(std::exp(double(row[x])));
+    return out.data();
+}
+
 // One chunk's scanlines as the file lays them out: per line, each channel (in OpenEXR's
 // order, sorted by name) in turn, little-endian float32 or half (rounded to nearest).
 void pack_lines(const std::vector<const ExrChannel*>& sorted, int width, int first, int lines, bool half_float,
@@ -45,9 +54,11 @@ void pack_lines(const std::vector<const ExrChannel*>& sorted, int width, int fir
     const std::size_t bytes = half_float ? 2 : 4;
     out.resize(std::size_t(lines) * sorted.size() * std::size_t(width) * bytes);
     unsigned char* p = out.data();
+    std::vector<float> values;  // an exp channel's row
     for (int y = first; y < first + lines; ++y)
         for (const ExrChannel* c : sorted) {
             const float* row = c->data + std::size_t(y) * std::size_t(width);
+            if (c->exp) row = exp_row(row, width, values);
             if (half_float) {
                 for (int x = 0; x < width; ++x, p += 2) {
                     const uint16_t bits = Imath::half(row[x]).bits();

@@ -12,6 +12,9 @@ namespace cpc {
 struct ExrChannel {
     std::string name;    // "Y", "lnq", "R", "G", "B", ...
     const float* data;   // width * height values, rows top to bottom
+    // The file holds float(exp(data)) (Q from ln Q), made row by row as the chunks are packed:
+    // no image of Q is held.
+    bool exp = false;
 };
 
 // Channels are stored in OpenEXR's order (sorted by name).  Throws
