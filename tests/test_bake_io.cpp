@@ -4,6 +4,7 @@
 // partial file or touch an existing one.
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <cmath>
 #include <csetjmp>
 #include <csignal>
@@ -363,6 +364,33 @@ TEST_CASE("PNGs deflated in bands of rows read back exactly, 8-bit RGB and 16-bi
         REQUIRE(back.size() == 2 * grey.size());
         CHECK(std::memcmp(back.data(), grey.data(), back.size()) == 0);
     }
+}
+
+TEST_CASE("PNGs whose rows are made as they are compressed are the same file as from the whole image", "[png]") {
+    const std::string dir = cpc_test::temp_dir("png-rows");
+    std::mt19937 random(9);
+    for (int height : {1, 64, 65, 130}) {
+        INFO(height << " rows");
+        const int width = 29;
+        std::vector<uint8_t> rgb(std::size_t(width) * height * 3);
+        for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = (i / 70) % 2 ? uint8_t(random() >> 24) : uint8_t(i / 70);
+        std::atomic<int> calls{0}, outside{0};  // counted on the compressing threads (Catch2 asserts on one)
+        cpc::write_png(dir + "/whole.png", rgb.data(), width, height);
+        cpc::write_png_rows(
+            dir + "/rows.png",
+            [&](int y, uint8_t* row) {
+                if (y < 0 || y >= height) return void(++outside);
+                std::memcpy(row, rgb.data() + std::size_t(y) * width * 3, std::size_t(width) * 3);
+                ++calls;
+            },
+            width, height);
+        CHECK(outside == 0);
+        CHECK(read_text(dir + "/rows.png") == read_text(dir + "/whole.png"));
+        CHECK(calls == height + (height - 1) / 64);  // each row once, the row above each later band again
+    }
+    CHECK(outcome_of([&] { cpc::write_png_rows(dir + "/none.png", [](int, uint8_t*) {}, 0, 4); }).code ==
+          CPC_ERROR_INVALID_PARAMETER);
+    CHECK(entries(dir) == std::set<std::string>{"whole.png", "rows.png"});
 }
 
 namespace {

@@ -123,10 +123,10 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc_image_s& first = *images[0];
     const size_t n = first.image.log_q.size();
-    cpc::UninitVector<uint8_t> rgb;  // every byte written below
-    cpc::reserve_huge(rgb, 3 * n);
-    rgb.resize(3 * n);
     if (images[1]) {
+        cpc::UninitVector<uint8_t> rgb;  // every byte written below
+        cpc::reserve_huge(rgb, 3 * n);
+        rgb.resize(3 * n);
         for (int k = 0; k < 3; ++k) {
             if (images[k]->image.width != first.image.width || images[k]->image.height != first.image.height ||
                 images[k]->mesh != first.mesh)
@@ -139,25 +139,25 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
         cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
         return;
     }
-    // One image: its colours made in bands of rows on all threads (the map is costly).
+    // One image: its colours made row by row as the PNG's bands are compressed, on all threads
+    // (the map is costly; no image of the colours is held).
     const auto range = colour_range(first, o.low_percentile, o.high_percentile);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
     const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
     const std::vector<float>& v = first.image.log_q;
-    const size_t width = size_t(first.image.width), height = size_t(first.image.height);
-    constexpr size_t kBand = 16;
-    cpc::run_chunks((height + kBand - 1) / kBand, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
-        return [&](size_t band) {
+    const size_t width = size_t(first.image.width);
+    cpc::write_png_rows(
+        path,
+        [&](int y, uint8_t* row) {
+            const float* values = v.data() + size_t(y) * width;
             std::array<uint8_t, 3> c{};
-            const size_t begin = band * kBand * width, end = std::min(height, (band + 1) * kBand) * width;
-            for (size_t i = begin; i < end; ++i) {
+            for (size_t x = 0; x < width; ++x) {
                 // Runs of one value (the background, gutters) keep their colour.
-                if (i == begin || !(v[i] == v[i - 1])) c = map((v[i] - lo) / (hi - lo));
-                std::copy(c.begin(), c.end(), &rgb[3 * i]);
+                if (x == 0 || !(values[x] == values[x - 1])) c = map((values[x] - lo) / (hi - lo));
+                std::copy(c.begin(), c.end(), row + 3 * x);
             }
-        };
-    });
-    cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+        },
+        first.image.width, first.image.height);
 }
 
 // The channels of a colour output: three images, each one named when missing.

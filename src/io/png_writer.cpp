@@ -27,21 +27,14 @@ void flush_nothing(png_structp) {}
 constexpr int kBandRows = 64;  // rows deflated as one piece of the stream
 
 // Rows [y0, y1) as PNG's filtered scanlines: a filter byte, then each byte less the one above
-// (the up filter; none on the first row), 16-bit samples big-endian.
-void filter_rows(const uint8_t* pixels, std::size_t stride, int depth, int y0, int y1, std::vector<uint8_t>& out) {
+// (the up filter; none on the first row); each row's bytes as `load` gives them.
+void filter_rows(const PngRows& load, std::size_t stride, int y0, int y1, std::vector<uint8_t>& out) {
     out.resize((stride + 1) * std::size_t(y1 - y0));
     std::vector<uint8_t> above(stride, 0), row(stride);
-    const auto load = [&](int y, std::vector<uint8_t>& to) {
-        const uint8_t* p = pixels + stride * std::size_t(y);
-        if (depth == 16)
-            for (std::size_t i = 0; i + 1 < stride; i += 2) to[i] = p[i + 1], to[i + 1] = p[i];
-        else
-            std::memcpy(to.data(), p, stride);
-    };
-    if (y0 > 0) load(y0 - 1, above);
+    if (y0 > 0) load(y0 - 1, above.data());
     uint8_t* o = out.data();
     for (int y = y0; y < y1; ++y, o += stride + 1) {
-        load(y, row);
+        load(y, row.data());
         o[0] = y == 0 ? 0 : 2;
         for (std::size_t i = 0; i < stride; ++i) o[1 + i] = uint8_t(row[i] - above[i]);
         std::swap(row, above);
@@ -72,7 +65,7 @@ std::vector<uint8_t> deflate_band(const std::vector<uint8_t>& rows, bool last, s
 // The zlib stream of the image's scanlines, in pieces (one per band, deflated on all threads)
 // that joined are the stream: its header before the first, the Adler-32 of all the scanlines
 // after the last.
-std::vector<std::vector<uint8_t>> image_stream(const uint8_t* pixels, std::size_t stride, int height, int depth) {
+std::vector<std::vector<uint8_t>> image_stream(const PngRows& load, std::size_t stride, int height) {
     const std::size_t bands = std::size_t((height + kBandRows - 1) / kBandRows);
     std::vector<std::vector<uint8_t>> pieces(bands);
     std::vector<uLong> sums(bands);
@@ -80,7 +73,7 @@ std::vector<std::vector<uint8_t>> image_stream(const uint8_t* pixels, std::size_
     run_chunks(bands, resolve_threads(0), ProgressFn(), [&]() {
         return [&, rows = std::vector<uint8_t>(), scratch = std::vector<uint8_t>()](std::size_t b) mutable {
             const int y0 = int(b) * kBandRows, y1 = std::min(height, y0 + kBandRows);
-            filter_rows(pixels, stride, depth, y0, y1, rows);
+            filter_rows(load, stride, y0, y1, rows);
             sums[b] = adler32(adler32(0, nullptr, 0), rows.data(), uInt(rows.size()));
             lengths[b] = rows.size();
             pieces[b] = deflate_band(rows, b + 1 == bands, scratch);
@@ -132,22 +125,39 @@ bool encode_rows(std::vector<uint8_t>* out, std::vector<std::vector<uint8_t>>* p
 
 namespace {
 
-std::vector<uint8_t> encode(const uint8_t* pixels, int width, int height, int channels, int depth,
-                            const std::string& what) {
-    const std::string where = what + ": ";
-    if (!pixels) fail(CPC_ERROR_NULL_ARGUMENT, where + "no pixels");
+std::vector<uint8_t> encode_rows_of(const PngRows& load, int width, int height, int channels, int depth,
+                                    const std::string& where) {
     if (width <= 0 || height <= 0)
         fail(CPC_ERROR_INVALID_PARAMETER,
              where + "size " + std::to_string(width) + " x " + std::to_string(height) + " is not positive");
     if ((channels != 1 && channels != 3) || (depth != 8 && depth != 16))
         fail(CPC_ERROR_INVALID_PARAMETER, where + "channels must be 1 or 3 and depth 8 or 16");
     const std::size_t stride = std::size_t(channels) * std::size_t(depth / 8) * std::size_t(width);
-    std::vector<std::vector<uint8_t>> pieces = image_stream(pixels, stride, height, depth);
+    std::vector<std::vector<uint8_t>> pieces = image_stream(load, stride, height);
     std::vector<uint8_t> out;
+    std::size_t bytes = 1024;  // signature, header and end, and 12 per chunk: the file grows in place
+    for (const std::vector<uint8_t>& piece : pieces) bytes += piece.size() + 12;
+    out.reserve(bytes);
     PngFailure failure;
     if (!encode_rows(&out, &pieces, width, height, channels, depth, &failure))
         fail(CPC_ERROR_FILE_WRITE, "cannot encode " + where + failure.message);
     return out;
+}
+
+// Rows of a pixel array, 16-bit samples big-endian as PNG has them.
+std::vector<uint8_t> encode(const uint8_t* pixels, int width, int height, int channels, int depth,
+                            const std::string& what) {
+    const std::string where = what + ": ";
+    if (!pixels) fail(CPC_ERROR_NULL_ARGUMENT, where + "no pixels");
+    const std::size_t stride = std::size_t(channels) * std::size_t(depth / 8) * std::size_t(std::max(width, 0));
+    const PngRows load = [&](int y, uint8_t* to) {
+        const uint8_t* p = pixels + stride * std::size_t(y);
+        if (depth == 16)
+            for (std::size_t i = 0; i + 1 < stride; i += 2) to[i] = p[i + 1], to[i + 1] = p[i];
+        else
+            std::memcpy(to, p, stride);
+    };
+    return encode_rows_of(load, width, height, channels, depth, where);
 }
 
 void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
@@ -165,6 +175,10 @@ std::vector<uint8_t> encode_png(const uint8_t* pixels, int width, int height, in
 
 void write_png(const std::string& path, const uint8_t* rgb, int width, int height) {
     write_bytes(path, encode(rgb, width, height, 3, 8, "PNG '" + path + "'"));
+}
+
+void write_png_rows(const std::string& path, const PngRows& rgb_rows, int width, int height) {
+    write_bytes(path, encode_rows_of(rgb_rows, width, height, 3, 8, "PNG '" + path + "': "));
 }
 
 }  // namespace cpc
