@@ -34,7 +34,9 @@ template <class MakeWorker>
 void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, MakeWorker&& make_worker) {
     std::atomic<std::size_t> next{0}, done{0};
     std::atomic<bool> stop{false};
-    std::atomic<int> finished{0};
+    int finished = 0;  // threads done, under finish_mutex
+    std::mutex finish_mutex;
+    std::condition_variable finish_signal;
     std::exception_ptr failure;
     std::mutex failure_mutex;
     double reported = -1.0;
@@ -61,14 +63,22 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
             if (!failure) failure = std::current_exception();
             stop = true;
         }
-        ++finished;
+        {
+            std::lock_guard<std::mutex> lock(finish_mutex);
+            ++finished;
+        }
+        finish_signal.notify_one();
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads; ++t) pool.emplace_back(run, false);
     run(true);
-    while (finished.load() < threads) {  // keep reporting while the others finish
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    // Reporting every 5 ms while the others finish, woken as the last one does (a sleep of 5 ms
+    // at a time kept a short call's caller waiting up to 5 ms past its end).
+    for (std::unique_lock<std::mutex> lock(finish_mutex); finished < threads;) {
+        finish_signal.wait_for(lock, std::chrono::milliseconds(5));
+        lock.unlock();
         report();
+        lock.lock();
     }
     for (std::thread& t : pool) t.join();
     if (failure) std::rethrow_exception(failure);
