@@ -114,22 +114,6 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
     return out;
 }
 
-// Q = exp(ln Q) per texel, on every core (a 2048-texel image holds four million), each
-// written once: no zero fill first.
-cpc::UninitVector<float> q_of(const std::vector<float>& log_q) {
-    cpc::UninitVector<float> q;
-    cpc::reserve_huge(q, log_q.size());
-    q.resize(log_q.size());
-    constexpr size_t kChunk = 1 << 16;
-    cpc::run_chunks((q.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
-        return [&](size_t c) {
-            for (size_t i = c * kChunk; i < std::min(q.size(), (c + 1) * kChunk); ++i)
-                q[i] = float(std::exp(double(log_q[i])));
-        };
-    });
-    return q;
-}
-
 void write_colour_png(const cpc_image images[3], const char* path, const cpc_png_options* options) {
     for (int k = 0; k < 3; ++k)
         if (k == 0 || images[k]) cpc::api::require_handle(images[k], "image");
@@ -139,10 +123,10 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc_image_s& first = *images[0];
     const size_t n = first.image.log_q.size();
-    cpc::UninitVector<uint8_t> rgb;  // every byte written below
-    cpc::reserve_huge(rgb, 3 * n);
-    rgb.resize(3 * n);
     if (images[1]) {
+        cpc::UninitVector<uint8_t> rgb;  // every byte written below
+        cpc::reserve_huge(rgb, 3 * n);
+        rgb.resize(3 * n);
         for (int k = 0; k < 3; ++k) {
             if (images[k]->image.width != first.image.width || images[k]->image.height != first.image.height ||
                 images[k]->mesh != first.mesh)
@@ -155,25 +139,25 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
         cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
         return;
     }
-    // One image: its colours made in bands of rows on all threads (the map is costly).
+    // One image: its colours made row by row as the PNG's bands are compressed, on all threads
+    // (the map is costly; no image of the colours is held).
     const auto range = colour_range(first, o.low_percentile, o.high_percentile);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
     const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
     const std::vector<float>& v = first.image.log_q;
-    const size_t width = size_t(first.image.width), height = size_t(first.image.height);
-    constexpr size_t kBand = 16;
-    cpc::run_chunks((height + kBand - 1) / kBand, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
-        return [&](size_t band) {
+    const size_t width = size_t(first.image.width);
+    cpc::write_png_rows(
+        path,
+        [&](int y, uint8_t* row) {
+            const float* values = v.data() + size_t(y) * width;
             std::array<uint8_t, 3> c{};
-            const size_t begin = band * kBand * width, end = std::min(height, (band + 1) * kBand) * width;
-            for (size_t i = begin; i < end; ++i) {
+            for (size_t x = 0; x < width; ++x) {
                 // Runs of one value (the background, gutters) keep their colour.
-                if (i == begin || !(v[i] == v[i - 1])) c = map((v[i] - lo) / (hi - lo));
-                std::copy(c.begin(), c.end(), &rgb[3 * i]);
+                if (x == 0 || !(values[x] == values[x - 1])) c = map((values[x] - lo) / (hi - lo));
+                std::copy(c.begin(), c.end(), row + 3 * x);
             }
-        };
-    });
-    cpc::write_png(path, rgb.data(), first.image.width, first.image.height);
+        },
+        first.image.width, first.image.height);
 }
 
 // The channels of a colour output: three images, each one named when missing.
@@ -466,13 +450,9 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     require_percentiles(o.low_percentile, o.high_percentile);
     const cpc::bake::BakedImage& b = image->image;
     const size_t n = b.log_q.size();
-    cpc::UninitVector<float> q;
     std::vector<float> r, g, bl;
     std::vector<cpc::ExrChannel> channels;
-    if (o.channels & CPC_EXR_Q) {
-        q = q_of(b.log_q);
-        channels.push_back({"Y", q.data()});
-    }
+    if (o.channels & CPC_EXR_Q) channels.push_back({"Y", b.log_q.data(), true});
     if (o.channels & CPC_EXR_LNQ) channels.push_back({"lnq", b.log_q.data()});
     if (o.channels & CPC_EXR_RGB) {
         const auto colours = colour_texels(*image, o.low_percentile, o.high_percentile, o.colormap);
@@ -541,10 +521,11 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     for (cpc_image im : images)
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
-    cpc::UninitVector<float> q[3];
-    for (int k = 0; k < 3; ++k) q[k] = q_of(images[k]->image.log_q);
     cpc::write_exr(path, red->image.width, red->image.height,
-                         {{"R", q[0].data()}, {"G", q[1].data()}, {"B", q[2].data()}}, o.half != 0);
+                   {{"R", images[0]->image.log_q.data(), true},
+                    {"G", images[1]->image.log_q.data(), true},
+                    {"B", images[2]->image.log_q.data(), true}},
+                   o.half != 0);
     CPC_END(nullptr)
 }
 
