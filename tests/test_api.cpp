@@ -409,6 +409,43 @@ TEST_CASE("bad parameters are refused by name", "[api][misuse]") {
     cpc_mesh_destroy(&mesh);
 }
 
+TEST_CASE("tau(q) is refused where the moment does not exist instead of NaN or a finite wrong value", "[api][misuse]") {
+    cpc_params p;
+    cpc_params_init(&p);
+    double tau = 0;
+    // The log-normal disk: tau(2) = pi c (exp(sigma^2) - 1).
+    REQUIRE(cpc_params_get_tau(&p, 2.0, &tau) == CPC_SUCCESS);
+    CHECK(tau == Approx(M_PI * (std::exp(0.16) - 1.0)).epsilon(1e-9));
+    tau = 7;
+    CHECK(cpc_params_get_tau(&p, 1e9, &tau) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("tau(1e+09) overflows"));
+    CHECK(tau == 7);
+    p.law = CPC_LAW_GAMMA;  // E[W^q] = Gamma(k + q) / (Gamma(k) k^q): finite only for q > -k
+    REQUIRE(cpc_params_get_tau(&p, -3.5, &tau) == CPC_SUCCESS);
+    CHECK(std::isfinite(tau));
+    tau = 7;
+    CHECK(cpc_params_get_tau(&p, -4.5, &tau) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("diverges for q <= -gamma_k (4)"));
+    CHECK(tau == 7);
+}
+
+TEST_CASE("a fit report's params are refused when its law is not one a fit gives", "[api][misuse]") {
+    cpc_fit_report r;
+    cpc_fit_report_init(&r);
+    r.law = CPC_LAW_LOGNORMAL;
+    r.l.value = 0.01, r.L.value = 0.1, r.c.value = 2, r.sigma.value = 0.3;
+    cpc_params back;
+    cpc_params_init(&back);
+    REQUIRE(cpc_fit_report_get_params(&r, &back) == CPC_SUCCESS);
+    CHECK(back.law == CPC_LAW_LOGNORMAL);
+    CHECK(back.sigma == 0.3);
+    r.law = 77;
+    cpc_params_init(&back);
+    CHECK(cpc_fit_report_get_params(&r, &back) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("report->law is 77"));
+    CHECK(back.law == CPC_LAW_LOGNORMAL);
+}
+
 TEST_CASE("the last error is kept per context and per thread, and reaches the callback", "[api]") {
     struct Log {
         int calls = 0;

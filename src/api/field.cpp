@@ -482,6 +482,12 @@ cpc_result cpc_params_get_theory(const cpc_params* params, cpc_mesh mesh, cpc_th
     CPC_END(nullptr)
 }
 
+static std::string shortest(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", x);
+    return text;
+}
+
 cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau) {
     CPC_BEGIN
     cpc::api::require_handle(tau, "tau");
@@ -493,9 +499,17 @@ cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau) {
     cpc_params scaled = p;
     scaled.l = 1.0, scaled.l_unit = CPC_UNIT_ABSOLUTE, scaled.L = 2.0, scaled.L_unit = CPC_UNIT_ABSOLUTE;
     const cpc::Cascade c = resolve_cascade(scaled, unit);
-    *tau = 2.0 * M_PI * c.c * cpc::pattern_integral(c.pattern, [&](double f) {
+    // E[W^s] of a gamma law diverges for s <= -k, though lgamma stays finite there.
+    if (p.law == CPC_LAW_GAMMA && q <= -p.gamma_k)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "tau(" + shortest(q) + ") does not exist for the gamma law: E[W^q] "
+                                               "diverges for q <= -gamma_k (" + shortest(p.gamma_k) + ")");
+    const double value = 2.0 * M_PI * c.c * cpc::pattern_integral(c.pattern, [&](double f) {
         return c.law.moment(q * f) - 1.0 - q * (c.law.moment(f) - 1.0);
     });
+    if (!std::isfinite(value))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "tau(" + shortest(q) + ") overflows double precision for this law: "
+                                               "E[W^q] is beyond its range");
+    *tau = value;
     CPC_END(nullptr)
 }
 

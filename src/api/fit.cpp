@@ -120,6 +120,9 @@ cpc_result cpc_fit_report_get_params(const cpc_fit_report* report, cpc_params* p
     cpc_params_init(&p);
     if (!(r.L.value > r.l.value && r.l.value > 0 && r.c.value > 0))
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the report holds no fitted model (run cpc_mesh_fit first)");
+    if (r.law != CPC_LAW_LOGNORMAL && r.law != CPC_LAW_LOGPOISSON)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "report->law is " + std::to_string(r.law) +
+                                               "; a fit gives CPC_LAW_LOGNORMAL or CPC_LAW_LOGPOISSON");
     p.law = r.law;
     p.c = r.c.value;
     p.l = r.l.value, p.l_unit = CPC_UNIT_ABSOLUTE;
