@@ -100,6 +100,37 @@ def test_mesh_errors_carry_the_library_code_and_message():
         cpc.Mesh.from_arrays(v[:, :2], np.array([[0, 1, 2]]))
 
 
+def test_arrays_of_booleans_complex_numbers_strings_or_objects_are_refused_by_name():
+    m = cpc.Mesh.icosphere(1.0, 2)
+    v, f = np.array(m.vertices), np.array(m.faces)
+    for bad in (v.astype(np.complex128), v.astype(str), v.astype(object), v > 0):
+        with pytest.raises(TypeError, match="vertices must hold real numbers .* not " + str(bad.dtype)):
+            cpc.Mesh.from_arrays(bad, f)
+    with pytest.raises(TypeError, match="uvs must hold real numbers"):
+        cpc.Mesh.from_arrays(v, f, uvs=np.zeros((len(f), 3, 2), dtype=np.complex64))
+    with pytest.raises(TypeError, match="c_map must hold real numbers"):
+        cpc.synthesize(m, c_map=np.array(["1"] * m.vertex_count))
+    with pytest.raises(TypeError, match="orientation must hold real numbers"):
+        cpc.synthesize(m, anisotropy=2, orientation=np.ones((m.vertex_count, 3), dtype=complex))
+    # Integers are real: converted, the same mesh.
+    assert np.array_equal(cpc.Mesh.from_arrays(np.round(v * 100).astype(np.int32), f).vertices, np.round(v * 100))
+
+
+def test_unknown_choice_names_are_refused_naming_the_choices():
+    m = cpc.Mesh.icosphere(1.0, 2)
+    field = cpc.synthesize(m, seed=1)
+    with pytest.raises(ValueError, match="engine must be one of auto, reference, opencl, not 'gpu'"):
+        cpc.Context("gpu")
+    with pytest.raises(ValueError, match="uv_source must be one of auto, mesh, generate"):
+        cpc.Atlas(m, uv_source="charts", resolution=64)
+    with pytest.raises(ValueError, match="mode must be one of vertex, texel"):
+        cpc.bake(field, cpc.Atlas(m, resolution=64), mode="texels")
+    with pytest.raises(ValueError, match="quantity must be one of lnq, q"):
+        field.stats("Q")
+    with pytest.raises(ValueError, match="quantity must be one of lnq, q"):
+        field.displace(0.1, quantity="height")
+
+
 def test_file_errors_are_os_errors(tmp_path):
     with pytest.raises(cpc.FileError, match="CPC_ERROR_FILE_NOT_FOUND") as e:
         cpc.Mesh.load(tmp_path / "missing.obj")

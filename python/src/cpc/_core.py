@@ -17,6 +17,15 @@ _F64 = 1
 _F32 = 0
 
 
+def _choice(table, value, what):
+    """The number of a named choice (a number passes through for the library to check)."""
+    if not isinstance(value, str):
+        return value
+    if value not in table:
+        raise ValueError("%s must be one of %s, not %r" % (what, ", ".join(table), value))
+    return table[value]
+
+
 def _owned(ctype, handle, destroy):
     """The handle, released by `destroy` when Python drops it."""
     return ffi.gc(handle, lambda h: destroy(ffi.new(ctype + "*", h)))
@@ -95,7 +104,7 @@ class Context:
 
     def __init__(self, engine="auto", threads=0, device_index=-1):
         options = sized("cpc_context_options", lib.cpc_context_options_init)
-        options.engine = self._ENGINES[engine] if isinstance(engine, str) else engine
+        options.engine = _choice(self._ENGINES, engine, "engine")
         options.threads = threads
         options.device_index = device_index
         out = ffi.new("cpc_context*")
@@ -145,7 +154,7 @@ def _rows(array, width, name):
     """A float32/float64 array of shape (n, width) and its row stride in bytes: read in place when
     each row's values are packed (rows may be apart, as in a column slice of a wider array),
     else copied once into C order."""
-    arr = np.asarray(array)
+    arr = _params.real_array(array, name)
     if arr.dtype not in (np.float32, np.float64):
         arr = arr.astype(np.float64)
     if arr.ndim != 2 or arr.shape[1] != width:
@@ -201,7 +210,7 @@ class Mesh:
         desc.triangle_count = len(f)
         keep = [v, f]
         if uvs is not None:
-            u = np.asarray(uvs)
+            u = _params.real_array(uvs, "uvs")
             if u.shape == (len(v), 2):
                 u, desc.uv_stride = _rows(u, 2, "uvs")
                 desc.uvs, desc.uv_type = _address(u), _scalar_type(u)
@@ -352,12 +361,12 @@ class Field(_Quantities):
     def stats(self, quantity="lnq"):
         """min, max, mean, stddev over the used vertices."""
         s = sized("cpc_field_stats", lib.cpc_field_stats_init)
-        check(lib.cpc_field_get_stats(self._h, _QUANTITY[quantity], s))
+        check(lib.cpc_field_get_stats(self._h, _choice(_QUANTITY, quantity, "quantity"), s))
         return {"min": s.min, "max": s.max, "mean": s.mean, "stddev": s.stddev}
 
     def percentile(self, p, quantity="lnq"):
         value = ffi.new("double*")
-        check(lib.cpc_field_get_percentile(self._h, _QUANTITY[quantity], p, value))
+        check(lib.cpc_field_get_percentile(self._h, _choice(_QUANTITY, quantity, "quantity"), p, value))
         return value[0]
 
     @property
@@ -379,7 +388,7 @@ class Field(_Quantities):
     def displace(self, amount, quantity="lnq"):
         """A field with the same values on the mesh moved along its normals by amount * t."""
         o = sized("cpc_displace_options", lib.cpc_displace_options_init)
-        o.amount, o.quantity = amount, _QUANTITY[quantity]
+        o.amount, o.quantity = amount, _choice(_QUANTITY, quantity, "quantity")
         out = ffi.new("cpc_field*")
         check(lib.cpc_field_displace(self._h, o, out))
         return Field(_owned("cpc_field", out[0], lib.cpc_field_destroy))
@@ -439,7 +448,7 @@ class Atlas:
 
     def __init__(self, mesh, uv_source="auto", resolution=2048, padding=4, gutter=16, context=None):
         o = sized("cpc_atlas_options", lib.cpc_atlas_options_init)
-        o.uv_source = _UV_SOURCE[uv_source] if isinstance(uv_source, str) else uv_source
+        o.uv_source = _choice(_UV_SOURCE, uv_source, "uv_source")
         o.resolution, o.padding, o.gutter = resolution, padding, gutter
         out = ffi.new("cpc_atlas*")
         ctx = _ctx(context)
@@ -530,7 +539,7 @@ class Image(_Quantities):
 def bake(field, atlas, mode="vertex", context=None, progress=None):
     """Bakes the field into the atlas ("vertex" or "texel" mode); the GIL is released."""
     o = sized("cpc_bake_options", lib.cpc_bake_options_init)
-    o.mode = _BAKE_MODE[mode] if isinstance(mode, str) else mode
+    o.mode = _choice(_BAKE_MODE, mode, "mode")
     watch = _Progress(progress)
     o.progress = watch.c
     out = ffi.new("cpc_image*")

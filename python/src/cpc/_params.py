@@ -43,6 +43,16 @@ def enum_value(field, value):
     return value
 
 
+def real_array(value, name, dtype=None):
+    """``value`` as a numpy array of real numbers (floats or integers; converted to ``dtype`` when
+    given).  Booleans, complex numbers, strings and objects are refused by name rather than cast:
+    numpy's cast would drop imaginary parts or parse text silently."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "fiu":
+        raise TypeError("%s must hold real numbers (a float or integer array), not %s" % (name, arr.dtype))
+    return arr if dtype is None else np.ascontiguousarray(arr, dtype=dtype)
+
+
 def build(mesh, keywords):
     """(cpc_params*, keep-alive list) from keyword arguments; maps may be arrays or map specs
     ("height:y:0.3:2", see Mesh.make_map)."""
@@ -54,7 +64,7 @@ def build(mesh, keywords):
         if name in MAPS:
             if value is None:
                 continue
-            arr = mesh.make_map(value) if isinstance(value, str) else np.ascontiguousarray(value, dtype=np.float64)
+            arr = mesh.make_map(value) if isinstance(value, str) else real_array(value, name, np.float64)
             if arr.shape != (n,):
                 raise ValueError("%s must hold one value per vertex (%d), not shape %s" % (name, n, arr.shape))
             keep.append(arr)
@@ -63,7 +73,7 @@ def build(mesh, keywords):
         elif name == "orientation":
             if value is None:
                 continue
-            arr = np.ascontiguousarray(value, dtype=np.float64)
+            arr = real_array(value, "orientation", np.float64)
             if arr.shape != (n, 3):
                 raise ValueError("orientation must be (vertex count, 3) = (%d, 3), not %s" % (n, arr.shape))
             keep.append(arr)
