@@ -127,6 +127,11 @@ add_test(NAME c99:header_compiles_and_runs COMMAND cpc_c99)
 # The installed package, used from outside the tree (CMake package and pkg-config).
 add_test(NAME install:consumer_builds_against_the_installed_package
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+# The README's C API example, as printed, against the installed package.
+add_test(NAME install:the_readme_c_example_compiles_and_writes_what_it_names
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/readme_example.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install:the_readme_c_example_compiles_and_writes_what_it_names PROPERTIES
+  SKIP_REGULAR_EXPRESSION "SKIP:")
 
 # The ABI against the committed baseline (abigail-tools).
 add_test(NAME abi:matches_the_baseline
