@@ -569,6 +569,30 @@ TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, a
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-analyze's covariance slope leaves out distance bins that hold no vertex pairs", "[cli][analyze]") {
+    // Edges near 2l: the distances from 2l to L/2 come in rings and some bins are empty; read
+    // as covariance 0 they made the slope +0.16 +- 0.11 against the theory's -0.83.
+    const std::string dir = cpc_test::temp_dir("cli");
+    REQUIRE(bake("--builtin icosphere --subdivisions 5 --l 0.019 --L 0.19 --c 2 --seed 3 -q -o ico.ply", dir).code == 0);
+    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
+    const std::string cmd = "cd '" + dir + "' && '" + analyze +
+                            "' ico.ply --l 0.019 --L 0.19 --c 2 --samples 400 --json --covariance c.svg > out.json";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    const std::string out = slurp(dir + "/out.json");
+    auto number_after = [&](const std::string& key, const std::string& field) {
+        const size_t at = out.find("\"" + field + "\"", out.find("\"" + key + "\""));
+        REQUIRE(at != std::string::npos);
+        return std::stod(out.substr(out.find(':', at) + 1));
+    };
+    const double slope = number_after("log_correlation_slope", "value");
+    const double slope_se = number_after("log_correlation_slope", "se");
+    const double slope_theory = number_after("log_correlation_slope", "theory_over_these_distances");
+    CHECK(slope_theory < 0);
+    CHECK(slope_se > 0);
+    CHECK(std::fabs(slope - slope_theory) < 3 * slope_se);
+    std::filesystem::remove_all(dir);
+}
+
 // ---------------------------------------------------------------- outputs, signals, limits
 
 namespace {

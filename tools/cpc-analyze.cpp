@@ -383,16 +383,29 @@ struct Correlations {
 };
 
 Correlations correlations(const Balls& s, const cpc_theory& theory, const cpc_params& params) {
-    const int bins = kBins;
     Correlations k;
-    k.bin_x.resize(bins);
-    for (int b = 0; b < bins; ++b) k.bin_x[b] = std::log(s.dmin) + (b + 0.5) / bins * std::log(s.dmax / s.dmin);
+    // Only the bins that hold pairs: on a mesh whose edges are near 2l the distances come in
+    // rings, and an empty bin read as covariance 0 would drag the slope.
+    std::vector<int> kept;
+    for (int b = 0; b < kBins; ++b) {
+        double w = 0;
+        for (const auto& counts : s.cov_count) w += counts[b];
+        if (w > 0) kept.push_back(b);
+    }
+    if (kept.size() < 2)
+        throw Fail{"fewer than two distance bins between 2l and L/2 hold vertex pairs: the mesh is too coarse for "
+                   "these l and L"};
+    const size_t bins = kept.size();
+    for (int b : kept) k.bin_x.push_back(std::log(s.dmin) + (b + 0.5) / kBins * std::log(s.dmax / s.dmin));
     auto covariances = [&](size_t without) {
-        std::vector<double> c(bins, 0.0), w(bins, 0.0);
+        std::vector<double> c(bins, 0.0), w(bins, 0.0), sum(bins, 0.0), pairs(bins, 0.0);
         for (size_t i = 0; i < s.centres.size(); ++i)
-            if (s.group[i] != without)
-                for (int b = 0; b < bins; ++b) c[b] += s.cov_sum[i][b], w[b] += s.cov_count[i][b];
-        for (int b = 0; b < bins; ++b) c[b] = w[b] > 0 ? c[b] / w[b] : 0.0;
+            for (size_t j = 0; j < bins; ++j) {
+                sum[j] += s.cov_sum[i][kept[j]], pairs[j] += s.cov_count[i][kept[j]];
+                if (s.group[i] != without) c[j] += s.cov_sum[i][kept[j]], w[j] += s.cov_count[i][kept[j]];
+            }
+        // A bin whose pairs all lie in the group left out keeps the whole sample's value.
+        for (size_t j = 0; j < bins; ++j) c[j] = w[j] > 0 ? c[j] / w[j] : sum[j] / pairs[j];
         return c;
     };
     k.slope = jackknife(s.groups, [&](size_t without) { return ols_slope(k.bin_x, covariances(without)); });
@@ -400,7 +413,7 @@ Correlations correlations(const Balls& s, const cpc_theory& theory, const cpc_pa
     k.exact_cov = exact_covariance(k.bin_x, theory, params.c);
     k.exact_slope = k.disk ? ols_slope(k.bin_x, k.exact_cov) : theory.log_correlation_slope;
     k.cov_bins.resize(bins);
-    for (int b = 0; b < bins; ++b) k.cov_bins[b] = jackknife(s.groups, [&](size_t g) { return covariances(g)[b]; });
+    for (size_t b = 0; b < bins; ++b) k.cov_bins[b] = jackknife(s.groups, [&](size_t g) { return covariances(g)[b]; });
     std::vector<double> log_r;
     for (double r : s.radii) log_r.push_back(std::log(r));
     for (double q : kQs) {
@@ -480,7 +493,7 @@ void write_histogram(const std::string& svg, const std::vector<double>& lnq, con
 }
 
 void write_covariance(const std::string& svg, const Correlations& k) {
-    const int bins = kBins;
+    const size_t bins = k.bin_x.size();
     const std::vector<double>& bin_x = k.bin_x;
     double lo = 1e300, hi = -1e300;
     for (const Estimate& e : k.cov_bins) lo = std::min(lo, e.value - (std::isfinite(e.se) ? e.se : 0)),
@@ -488,10 +501,10 @@ void write_covariance(const std::string& svg, const Correlations& k) {
     // The theory: the exact disk covariance (or, for other patterns, the asymptotic slope),
     // shifted to the measured level: the field's own mean biases covariances by a constant.
     double mx = 0, my = 0, me = 0;
-    for (int b = 0; b < bins; ++b) mx += bin_x[b], my += k.cov_bins[b].value, me += k.exact_cov[b];
-    mx /= bins, my /= bins, me /= bins;
+    for (size_t b = 0; b < bins; ++b) mx += bin_x[b], my += k.cov_bins[b].value, me += k.exact_cov[b];
+    mx /= double(bins), my /= double(bins), me /= double(bins);
     std::vector<double> tx, ty;
-    for (int b = 0; b < bins; ++b) {
+    for (size_t b = 0; b < bins; ++b) {
         tx.push_back(bin_x[b]);
         ty.push_back(k.disk ? k.exact_cov[b] - me + my : my + k.exact_slope * (bin_x[b] - mx));
     }
@@ -500,7 +513,7 @@ void write_covariance(const std::string& svg, const Correlations& k) {
     Plot p{bin_x.front() - 0.1, bin_x.back() + 0.1, lo - pad, hi + pad,
            "Covariance of ln Q against log-distance", "ln(distance)", "Cov(ln Q(x), ln Q(y))", {}};
     p.line(tx, ty, "#e07b39", "6,4");
-    for (int b = 0; b < bins; ++b) p.point(bin_x[b], k.cov_bins[b].value, k.cov_bins[b].se, "#2c6fbb");
+    for (size_t b = 0; b < bins; ++b) p.point(bin_x[b], k.cov_bins[b].value, k.cov_bins[b].se, "#2c6fbb");
     p.legend(0, "#2c6fbb", "measured (jackknife s.e.)");
     p.legend(1, "#e07b39", k.disk ? "theory (MODEL.md 5), shifted" : "slope -pi c E[(ln W)^2]");
     p.save(svg);
