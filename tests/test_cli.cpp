@@ -535,6 +535,24 @@ TEST_CASE("cpc-bake gives the same texture on OpenCL and on the reference engine
     std::filesystem::remove_all(dir);
 }
 
+namespace {
+
+// The number of `field` in the first object after `key` in cpc-analyze's JSON.
+double json_number(const std::string& out, const std::string& key, const std::string& field) {
+    const size_t at = out.find("\"" + field + "\"", out.find("\"" + key + "\""));
+    REQUIRE(at != std::string::npos);
+    return std::stod(out.substr(out.find(':', at) + 1));
+}
+
+// cpc-analyze run in dir with args, its JSON report read back.
+std::string analyze_json(const std::string& dir, const std::string& args) {
+    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
+    REQUIRE(std::system(("cd '" + dir + "' && '" + analyze + "' " + args + " --json > out.json").c_str()) == 0);
+    return slurp(dir + "/out.json");
+}
+
+}  // namespace
+
 TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, and plots them", "[cli][analyze]") {
     const std::string dir = cpc_test::temp_dir("cli");
     REQUIRE(bake("--builtin icosphere --L 0.4 --seed 7 -q -o ico.ply", dir).code == 0);
@@ -548,17 +566,12 @@ TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, a
         CHECK_THAT(out, Catch::Contains(key));
     // One realisation, standard errors from blocks farther apart than 2L: the measured values
     // sit within a few of them of the theory (the fixed seed makes this deterministic).
-    auto number_after = [&](const std::string& key, const std::string& field) {
-        const size_t at = out.find("\"" + field + "\"", out.find("\"" + key + "\""));
-        REQUIRE(at != std::string::npos);
-        return std::stod(out.substr(out.find(':', at) + 1));
-    };
-    const double mean = number_after("mean_log_q", "value"), mean_se = number_after("mean_log_q", "se");
-    const double theory_mean = number_after("theory", "mean_log_q");
+    const double mean = json_number(out, "mean_log_q", "value"), mean_se = json_number(out, "mean_log_q", "se");
+    const double theory_mean = json_number(out, "theory", "mean_log_q");
     CHECK(std::fabs(mean - theory_mean) < 4 * mean_se);
-    const double slope = number_after("log_correlation_slope", "value");
-    const double slope_se = number_after("log_correlation_slope", "se");
-    const double slope_theory = number_after("log_correlation_slope", "theory_over_these_distances");
+    const double slope = json_number(out, "log_correlation_slope", "value");
+    const double slope_se = json_number(out, "log_correlation_slope", "se");
+    const double slope_theory = json_number(out, "log_correlation_slope", "theory_over_these_distances");
     CHECK(std::fabs(slope - slope_theory) < 4 * slope_se);
     for (const char* svg : {"/h.svg", "/c.svg"}) {
         const std::string text = slurp(dir + svg);
@@ -574,19 +587,10 @@ TEST_CASE("cpc-analyze's covariance slope leaves out distance bins that hold no 
     // as covariance 0 they made the slope +0.16 +- 0.11 against the theory's -0.83.
     const std::string dir = cpc_test::temp_dir("cli");
     REQUIRE(bake("--builtin icosphere --subdivisions 5 --l 0.019 --L 0.19 --c 2 --seed 3 -q -o ico.ply", dir).code == 0);
-    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
-    const std::string cmd = "cd '" + dir + "' && '" + analyze +
-                            "' ico.ply --l 0.019 --L 0.19 --c 2 --samples 400 --json --covariance c.svg > out.json";
-    REQUIRE(std::system(cmd.c_str()) == 0);
-    const std::string out = slurp(dir + "/out.json");
-    auto number_after = [&](const std::string& key, const std::string& field) {
-        const size_t at = out.find("\"" + field + "\"", out.find("\"" + key + "\""));
-        REQUIRE(at != std::string::npos);
-        return std::stod(out.substr(out.find(':', at) + 1));
-    };
-    const double slope = number_after("log_correlation_slope", "value");
-    const double slope_se = number_after("log_correlation_slope", "se");
-    const double slope_theory = number_after("log_correlation_slope", "theory_over_these_distances");
+    const std::string out = analyze_json(dir, "ico.ply --l 0.019 --L 0.19 --c 2 --samples 400 --covariance c.svg");
+    const double slope = json_number(out, "log_correlation_slope", "value");
+    const double slope_se = json_number(out, "log_correlation_slope", "se");
+    const double slope_theory = json_number(out, "log_correlation_slope", "theory_over_these_distances");
     CHECK(slope_theory < 0);
     CHECK(slope_se > 0);
     CHECK(std::fabs(slope - slope_theory) < 3 * slope_se);
