@@ -446,6 +446,50 @@ TEST_CASE("a fit report's params are refused when its law is not one a fit gives
     CHECK(back.law == CPC_LAW_LOGNORMAL);
 }
 
+TEST_CASE("yes-or-no writer options other than 0 or 1 are refused by name and write nothing", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    cpc_field field = nullptr;
+    cpc_atlas atlas = nullptr;
+    cpc_image image = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 32;
+    REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    REQUIRE(cpc_image_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    const std::string dir = cpc_test::temp_dir("api");
+    const std::string ply = dir + "/f.ply", exr = dir + "/f.exr";
+    cpc_ply_options po;
+    cpc_ply_options_init(&po);
+    po.ascii = 7;  // e.g. a count or a mode given where the flag goes
+    CHECK(cpc_field_write_ply(field, ply.c_str(), &po) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("options.ascii must be 0 or 1, not 7"));
+    cpc_ply_options_init(&po);
+    po.colors = -1;
+    CHECK(cpc_atlas_write_ply(atlas, field, ply.c_str(), &po) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("options.colors must be 0 or 1, not -1"));
+    cpc_exr_options eo;
+    cpc_exr_options_init(&eo);
+    eo.half = 16;
+    CHECK(cpc_image_write_exr(image, exr.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("options.half must be 0 or 1, not 16"));
+    CHECK(cpc_image_write_exr_rgb(image, image, image, exr.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_FALSE(std::filesystem::exists(ply));
+    CHECK_FALSE(std::filesystem::exists(exr));
+    po.colors = 0, po.ascii = 1;
+    CHECK(cpc_field_write_ply(field, ply.c_str(), &po) == CPC_SUCCESS);
+    CHECK(std::filesystem::exists(ply));
+    std::filesystem::remove_all(dir);
+    cpc_image_destroy(&image);
+    cpc_atlas_destroy(&atlas);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+}
+
 TEST_CASE("the last error is kept per context and per thread, and reaches the callback", "[api]") {
     struct Log {
         int calls = 0;

@@ -460,6 +460,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     cpc::refuse_overwriting_source(path, image->mesh->source_path);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
+    cpc::api::require_flag(o.half, "options.half");
     const int32_t all = CPC_EXR_Q | CPC_EXR_LNQ | CPC_EXR_RGB;
     if (o.channels == 0 || (o.channels & ~all) != 0)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.channels must be a non-empty set of CPC_EXR_Q, _LNQ, _RGB");
@@ -538,6 +539,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     cpc::refuse_overwriting_source(path, red->mesh->source_path);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
+    cpc::api::require_flag(o.half, "options.half");
     for (cpc_image im : images)
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");

@@ -42,6 +42,12 @@ void write_struct(T* out, const T& value, const char* what) {
     out->size = size;
 }
 
+// A yes/no option: anything but 0 or 1 is more likely a misplaced value than a choice.
+inline void require_flag(int32_t value, const char* what) {
+    if (value != 0 && value != 1)
+        fail(CPC_ERROR_INVALID_PARAMETER, std::string(what) + " must be 0 or 1, not " + std::to_string(value));
+}
+
 template <class T>
 void require_handle(const T* handle, const char* what) {
     if (!handle) fail(CPC_ERROR_NULL_ARGUMENT, std::string(what) + " is NULL");

@@ -538,6 +538,8 @@ static void write_field_ply(cpc_field field, const std::vector<double>* corner_u
         options ? cpc::api::read_struct(options, default_ply_options(), "options") : default_ply_options();
     if (!(o.low_percentile >= 0 && o.low_percentile < o.high_percentile && o.high_percentile <= 100))
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "colour percentiles must satisfy 0 <= low < high <= 100");
+    cpc::api::require_flag(o.ascii, "options.ascii");
+    cpc::api::require_flag(o.colors, "options.colors");
     std::vector<std::array<uint8_t, 3>> colors;
     if (o.colors) {
         const double lo = field->percentiles(o.low_percentile);
