@@ -409,6 +409,87 @@ TEST_CASE("bad parameters are refused by name", "[api][misuse]") {
     cpc_mesh_destroy(&mesh);
 }
 
+TEST_CASE("tau(q) is refused where the moment does not exist instead of NaN or a finite wrong value", "[api][misuse]") {
+    cpc_params p;
+    cpc_params_init(&p);
+    double tau = 0;
+    // The log-normal disk: tau(2) = pi c (exp(sigma^2) - 1).
+    REQUIRE(cpc_params_get_tau(&p, 2.0, &tau) == CPC_SUCCESS);
+    CHECK(tau == Approx(M_PI * (std::exp(0.16) - 1.0)).epsilon(1e-9));
+    tau = 7;
+    CHECK(cpc_params_get_tau(&p, 1e9, &tau) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("tau(1e+09) overflows"));
+    CHECK(tau == 7);
+    p.law = CPC_LAW_GAMMA;  // E[W^q] = Gamma(k + q) / (Gamma(k) k^q): finite only for q > -k
+    REQUIRE(cpc_params_get_tau(&p, -3.5, &tau) == CPC_SUCCESS);
+    CHECK(std::isfinite(tau));
+    tau = 7;
+    CHECK(cpc_params_get_tau(&p, -4.5, &tau) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("diverges for q <= -gamma_k (4)"));
+    CHECK(tau == 7);
+}
+
+TEST_CASE("a fit report's params are refused when its law is not one a fit gives", "[api][misuse]") {
+    cpc_fit_report r;
+    cpc_fit_report_init(&r);
+    r.law = CPC_LAW_LOGNORMAL;
+    r.l.value = 0.01, r.L.value = 0.1, r.c.value = 2, r.sigma.value = 0.3;
+    cpc_params back;
+    cpc_params_init(&back);
+    REQUIRE(cpc_fit_report_get_params(&r, &back) == CPC_SUCCESS);
+    CHECK(back.law == CPC_LAW_LOGNORMAL);
+    CHECK(back.sigma == 0.3);
+    r.law = 77;
+    cpc_params_init(&back);
+    CHECK(cpc_fit_report_get_params(&r, &back) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("report->law is 77"));
+    CHECK(back.law == CPC_LAW_LOGNORMAL);
+}
+
+TEST_CASE("yes-or-no writer options other than 0 or 1 are refused by name and write nothing", "[api][misuse]") {
+    Context c;
+    cpc_mesh mesh = nullptr;
+    cpc_field field = nullptr;
+    cpc_atlas atlas = nullptr;
+    cpc_image image = nullptr;
+    REQUIRE(cpc_mesh_create_icosphere(c.ctx, 1, 2, &mesh) == CPC_SUCCESS);
+    cpc_params p;
+    cpc_params_init(&p);
+    REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 32;
+    REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+    REQUIRE(cpc_image_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+    const std::string dir = cpc_test::temp_dir("api");
+    const std::string ply = dir + "/f.ply", exr = dir + "/f.exr";
+    cpc_ply_options po;
+    cpc_ply_options_init(&po);
+    po.ascii = 7;  // e.g. a count or a mode given where the flag goes
+    CHECK(cpc_field_write_ply(field, ply.c_str(), &po) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("options.ascii must be 0 or 1, not 7"));
+    cpc_ply_options_init(&po);
+    po.colors = -1;
+    CHECK(cpc_atlas_write_ply(atlas, field, ply.c_str(), &po) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("options.colors must be 0 or 1, not -1"));
+    cpc_exr_options eo;
+    cpc_exr_options_init(&eo);
+    eo.half = 16;
+    CHECK(cpc_image_write_exr(image, exr.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("options.half must be 0 or 1, not 16"));
+    CHECK(cpc_image_write_exr_rgb(image, image, image, exr.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
+    CHECK_FALSE(std::filesystem::exists(ply));
+    CHECK_FALSE(std::filesystem::exists(exr));
+    po.colors = 0, po.ascii = 1;
+    CHECK(cpc_field_write_ply(field, ply.c_str(), &po) == CPC_SUCCESS);
+    CHECK(std::filesystem::exists(ply));
+    std::filesystem::remove_all(dir);
+    cpc_image_destroy(&image);
+    cpc_atlas_destroy(&atlas);
+    cpc_field_destroy(&field);
+    cpc_mesh_destroy(&mesh);
+}
+
 TEST_CASE("the last error is kept per context and per thread, and reaches the callback", "[api]") {
     struct Log {
         int calls = 0;

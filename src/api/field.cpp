@@ -482,6 +482,12 @@ cpc_result cpc_params_get_theory(const cpc_params* params, cpc_mesh mesh, cpc_th
     CPC_END(nullptr)
 }
 
+static std::string shortest(double x) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", x);
+    return text;
+}
+
 cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau) {
     CPC_BEGIN
     cpc::api::require_handle(tau, "tau");
@@ -493,9 +499,17 @@ cpc_result cpc_params_get_tau(const cpc_params* params, double q, double* tau) {
     cpc_params scaled = p;
     scaled.l = 1.0, scaled.l_unit = CPC_UNIT_ABSOLUTE, scaled.L = 2.0, scaled.L_unit = CPC_UNIT_ABSOLUTE;
     const cpc::Cascade c = resolve_cascade(scaled, unit);
-    *tau = 2.0 * M_PI * c.c * cpc::pattern_integral(c.pattern, [&](double f) {
+    // E[W^s] of a gamma law diverges for s <= -k, though lgamma stays finite there.
+    if (p.law == CPC_LAW_GAMMA && q <= -p.gamma_k)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "tau(" + shortest(q) + ") does not exist for the gamma law: E[W^q] "
+                                               "diverges for q <= -gamma_k (" + shortest(p.gamma_k) + ")");
+    const double value = 2.0 * M_PI * c.c * cpc::pattern_integral(c.pattern, [&](double f) {
         return c.law.moment(q * f) - 1.0 - q * (c.law.moment(f) - 1.0);
     });
+    if (!std::isfinite(value))
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "tau(" + shortest(q) + ") overflows double precision for this law: "
+                                               "E[W^q] is beyond its range");
+    *tau = value;
     CPC_END(nullptr)
 }
 
@@ -524,6 +538,8 @@ static void write_field_ply(cpc_field field, const std::vector<double>* corner_u
         options ? cpc::api::read_struct(options, default_ply_options(), "options") : default_ply_options();
     if (!(o.low_percentile >= 0 && o.low_percentile < o.high_percentile && o.high_percentile <= 100))
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "colour percentiles must satisfy 0 <= low < high <= 100");
+    cpc::api::require_flag(o.ascii, "options.ascii");
+    cpc::api::require_flag(o.colors, "options.colors");
     std::vector<std::array<uint8_t, 3>> colors;
     if (o.colors) {
         const double lo = field->percentiles(o.low_percentile);
