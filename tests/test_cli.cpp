@@ -476,6 +476,18 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     r = bake("--sigma 0", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("sigma"));
+    // A flag where a value belongs is refused, not taken as a file name: `--preview --json` wrote
+    // a preview named "--json" and printed no JSON.
+    for (const char* flags : {"--builtin icosphere --subdivisions 2 --preview --json",
+                              "--builtin icosphere --subdivisions 2 -o --ascii", "--atlas -o x.ply"}) {
+        INFO(flags);
+        r = bake(flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains("expected a value, got the flag"));
+    }
+    CHECK(!std::filesystem::exists(dir + "/--json"));
+    CHECK(!std::filesystem::exists(dir + "/--ascii"));
+    CHECK(!std::filesystem::exists(dir + "/-o"));
 
     r = bake("missing.obj", dir);
     CHECK(r.code == 3);  // an unreadable mesh, as the README says
