@@ -249,6 +249,20 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         REQUIRE(m.corner_uvs.size() == expected.size());
         for (std::size_t i = 0; i < expected.size(); ++i) CHECK(m.corner_uvs[i] == Approx(expected[i]));
     }
+    SECTION("OBJ far from the origin (a georeferenced scan) keeps its points apart") {
+        // Rounded to float, points 1e6 units out fall on a 0.0625 grid: these 0.05 apart merged.
+        const std::string p = dir + "/geo.obj";
+        std::string text;
+        for (int j = 0; j < 3; ++j)
+            for (int i = 0; i < 3; ++i)
+                text += "v " + std::to_string(1000000 + 0.05 * i) + " " + std::to_string(5000000 + 0.05 * j) + " 250\n";
+        cpc_test::write_text(p, text + "f 1 2 5 4\nf 2 3 6 5\nf 4 5 8 7\nf 5 6 9 8\n");
+        const MeshData m = cpc::load_mesh_file(p);
+        REQUIRE(m.report.vertices == 9);
+        CHECK(m.positions[3 * 1] == Approx(1000000.05).epsilon(0).margin(1e-6));
+        CHECK(m.positions[3 * 3 + 1] == Approx(5000000.05).epsilon(0).margin(1e-6));
+        CHECK(m.report.area == Approx(0.01).epsilon(1e-6));
+    }
     SECTION("OBJ whose lines a lone carriage return separates is one line, as the checks read it") {
         const std::string p = dir + "/cr.obj";
         cpc_test::write_text(p, "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r");

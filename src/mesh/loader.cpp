@@ -274,9 +274,10 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
 
 // OBJ through tinyobjloader (OpenMesh's reader took about three times as long on the bunny), after
 // check_obj_file has checked every line, so both read the same numbers.  Its faces go to
-// the soup as OpenMesh's OBJ reader gave them, so the mesh is the same: single-precision
-// points, a corner's repeats of an earlier corner of its face dropped (fewer than three
-// left: no face), each vertex's uv the last one a face gave it, the face's corner uvs.
+// the soup as OpenMesh's OBJ reader gave them, so the mesh is the same but for points kept in
+// double precision (OpenMesh's are float): a corner's repeats of an earlier corner of its face
+// dropped (fewer than three left: no face), each vertex's uv the last one a face gave it, the
+// face's corner uvs.
 MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
     // tinyobjloader counts a face's corners in a byte, and ends a line at a lone carriage return
     // and a number at a NUL byte (where the checks and OpenMesh read on): such files go to
@@ -298,7 +299,9 @@ MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
         fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
     SoupImporter soup;
     const std::vector<tinyobj::real_t>& v = attrib.vertices;
-    for (std::size_t i = 0; i + 2 < v.size(); i += 3) soup.add_vertex(Vec3f(float(v[i]), float(v[i + 1]), float(v[i + 2])));
+    // Points keep tinyobjloader's double precision: rounded to float, a scan 1e6 units from the
+    // origin (georeferenced) had its vertices 0.06 apart merged onto a 0.0625 grid.
+    for (std::size_t i = 0; i + 2 < v.size(); i += 3) soup.add_vertex(Vec3d(v[i], v[i + 1], v[i + 2]));
     OMIO::BaseImporter::VHandles corners, face;
     std::vector<Vec2f> uvs;
     for (const tinyobj::shape_t& shape : shapes) {
