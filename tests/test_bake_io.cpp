@@ -576,6 +576,30 @@ TEST_CASE("PLY with uvs splits vertices at seams and gives every corner its uv",
     CHECK(a.face_indices == b.face_indices);
 }
 
+TEST_CASE("PLY of a mesh far from the origin writes its points as double, and they read back apart", "[ply]") {
+    // A georeferenced scan: float's 0.0625 steps at 1e6 merged these points 0.05 apart.
+    const std::string dir = cpc_test::temp_dir("ply-far");
+    const cpc::MeshData mesh = cpc::build_mesh_data(
+        {1e6, 5e6, 250, 1e6 + 0.05, 5e6, 250, 1e6 + 0.05, 5e6 + 0.05, 250.01, 1e6, 5e6 + 0.05, 250.02},
+        {0, 1, 2, 0, 2, 3}, {});
+    const std::vector<double> lnq{0.0, -0.5, 1.0, 0.25};
+    cpc::PlyVertexData data;
+    data.log_q = &lnq;
+    for (bool ascii : {false, true}) {
+        INFO((ascii ? "ascii" : "binary"));
+        const std::string path = dir + (ascii ? "/a.ply" : "/b.ply");
+        cpc::write_ply(path, mesh, data, ascii);
+        CHECK_THAT(read_text(path), Catch::Contains("property double x\nproperty double y\nproperty double z\n"));
+        const auto ply = cpc_test::read_ply(path);
+        REQUIRE(ply.vertices == 4);
+        REQUIRE(ply.vertex_properties.size() >= 5);
+        for (std::size_t v = 0; v < 4; ++v) {
+            for (int k = 0; k < 3; ++k) CHECK(ply.vertex_values[v][k] == mesh.positions[3 * v + k]);
+            CHECK(ply.vertex_values[v][4] == Approx(lnq[v]));
+        }
+    }
+}
+
 TEST_CASE("PLY without uvs keeps its exact format", "[ply]") {
     const std::string dir = cpc_test::temp_dir("ply-plain");
     const cpc::MeshData mesh =

@@ -66,12 +66,24 @@ SplitVertices split_at_seams(const MeshData& mesh, const std::vector<double>& uv
 
 namespace {
 
-std::string make_header(bool ascii, std::size_t vertices, std::size_t faces, bool colors, bool uvs) {
+// Float holds a point to 2^-24 of its distance from the origin: for a mesh further out than 16
+// times its size (a georeferenced scan) that is more than 1e-6 of the mesh, and 0.06 units at 1e6,
+// which merged its vertices.  Such a mesh's points are written as double.
+bool needs_double_positions(const MeshData& mesh) {
+    double far = 0;
+    for (int k = 0; k < 3; ++k)
+        far = std::max({far, std::abs(mesh.report.bbox_min[k]), std::abs(mesh.report.bbox_max[k])});
+    return far > 16 * mesh.report.bbox_diagonal;
+}
+
+std::string make_header(bool ascii, std::size_t vertices, std::size_t faces, bool colors, bool uvs,
+                        bool double_positions) {
     std::string header = "ply\nformat ";
     header += ascii ? "ascii 1.0\n" : "binary_little_endian 1.0\n";
     header += "comment libcpc compound Poisson cascade texture\n";
     header += "element vertex " + std::to_string(vertices) + "\n";
-    header += "property float x\nproperty float y\nproperty float z\n";
+    header += double_positions ? "property double x\nproperty double y\nproperty double z\n"
+                               : "property float x\nproperty float y\nproperty float z\n";
     header += "property float q\nproperty float lnq\n";
     if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
     if (uvs) header += "property float s\nproperty float t\n";
@@ -101,8 +113,9 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
     if (uvs) split = split_at_seams(mesh, *data.corner_uvs);
     const std::size_t n = uvs ? split.origin.size() : mesh.vertex_count();
     const uint32_t* triangles = uvs ? split.triangles.data() : mesh.triangles.data();
+    const bool wide = needs_double_positions(mesh);
     write_file_atomically(path, [&](std::FILE* f) {
-        const std::string header = make_header(ascii, n, t, colors, uvs);
+        const std::string header = make_header(ascii, n, t, colors, uvs, wide);
         if (std::fputs(header.c_str(), f) < 0) return false;
         std::vector<unsigned char> buf;
         buf.reserve(1 << 20);
@@ -114,11 +127,13 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
         char line[256];
         for (std::size_t i = 0; i < n; ++i) {
             const std::size_t v = uvs ? split.origin[i] : i;
-            const float x = float(mesh.positions[3 * v]), y = float(mesh.positions[3 * v + 1]),
-                        z = float(mesh.positions[3 * v + 2]);
+            const double* xyz = &mesh.positions[3 * v];
+            const float x = float(xyz[0]), y = float(xyz[1]), z = float(xyz[2]);
             const float lq = float(lnq[v]), q = float(std::exp(lnq[v]));
             if (ascii) {
-                int len = std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g", x, y, z, q, lq);
+                int len = wide ? std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.9g %.9g", xyz[0], xyz[1],
+                                               xyz[2], q, lq)
+                               : std::snprintf(line, sizeof line, "%.9g %.9g %.9g %.9g %.9g", x, y, z, q, lq);
                 if (colors) {
                     const auto& c = (*data.colors)[v];
                     len += std::snprintf(line + len, sizeof line - len, " %u %u %u", c[0], c[1], c[2]);
@@ -129,9 +144,13 @@ void write_ply(const std::string& path, const MeshData& mesh, const PlyVertexDat
                 line[len++] = '\n';
                 buf.insert(buf.end(), line, line + len);
             } else {  // one record, appended at once
-                unsigned char record[40];
+                unsigned char record[52];
                 unsigned char* p = record;
-                for (float value : {x, y, z, q, lq}) p = put(p, value);
+                if (wide)
+                    for (int k = 0; k < 3; ++k) p = put(p, xyz[k]);
+                else
+                    for (float value : {x, y, z}) p = put(p, value);
+                for (float value : {q, lq}) p = put(p, value);
                 if (colors)
                     for (uint8_t c : (*data.colors)[v]) p = put(p, c);
                 if (uvs) p = put(put(p, split.st[2 * i]), split.st[2 * i + 1]);
