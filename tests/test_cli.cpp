@@ -932,6 +932,15 @@ TEST_CASE("cpc-bake and cpc-analyze take the model's flags from one table, with 
         CHECK_THAT(run(tool, field + "--law nosuch").second, Catch::Contains("--law") && Catch::Contains("nosuch"));
         CHECK(run(tool, field + "--l 0.1 --l-edges 2").first != 0);  // one of the two
     }
+    // A flag where a value belongs is refused by every tool, not taken as a name.
+    for (const std::string& args : {"cpc-analyze f.ply --property --json", "cpc-fit f.ply --preset-out --json"}) {
+        INFO(args);
+        const std::string tool = args.substr(0, args.find(' '));
+        const auto [code, text] = run(tool, args.substr(tool.size() + 1));
+        CHECK(code != 0);
+        CHECK_THAT(text, Catch::Contains("expected a value, got the flag '--json'"));
+        CHECK(!std::filesystem::exists(dir + "/--json"));
+    }
     std::filesystem::remove_all(dir);
 }
 

@@ -394,24 +394,7 @@ bool load_presets(int argc, char** argv, const std::vector<PresetKey>& preset_ke
 }
 
 // The values no flag's own check covers (a preset's among them); false when one is refused.
-// CLI11 takes the word after an option as its value even when it is one of our flags:
-// `--preview --json` wrote a preview named "--json" and no JSON.
-bool no_flag_as_value(const CLI::App& app) {
-    for (const CLI::Option* opt : app.get_options()) {
-        if (opt->get_type_size() == 0) continue;  // a flag takes no value
-        for (const std::string& value : opt->results()) {
-            if (value.size() < 2 || value[0] != '-' || !app.get_option_no_throw(value.substr(0, value.find('='))))
-                continue;
-            say("%s: expected a value, got the flag '%s' (for a file of that name, write ./%s)",
-                opt->get_name().c_str(), value.c_str(), value.c_str());
-            return false;
-        }
-    }
-    return true;
-}
-
 bool check_values(CLI::App& app, Options& o, const std::vector<PresetKey>& preset_keys) {
-    if (!no_flag_as_value(app)) return false;
     cpc_params& params = o.model.params;
     if (app.count("--seed")) {
         std::string why;
@@ -531,6 +514,7 @@ int parse(int argc, char** argv, bake_run::SynthesisStrategy& strategy, Options&
     add_texture_flags(app, o);
     add_image_flags(app, o);
     add_run_flags(app, o);
+    model_flags::refuse_flags_as_values(app);
     const std::vector<PresetKey> keys = preset_keys(o);
     if (!load_presets(argc, argv, keys)) return kUsage;
     try {

@@ -543,6 +543,7 @@ int main(int argc, char** argv) {
     CLI::App app{"cpc-analyze: statistics of a texture on a mesh, beside the compound Poisson cascade theory"};
     Args args;
     add_flags(app, args);
+    model_flags::refuse_flags_as_values(app);
     CLI11_PARSE(app, argc, argv);
 
     cpc_context ctx = nullptr;

@@ -216,6 +216,7 @@ int main(int argc, char** argv) {
     app.add_option("--preset-mesh", preset_mesh, "Express the preset's l for this mesh (default: the input)")
         ->check(CLI::ExistingFile);
     app.add_flag("--json", json, "Machine-readable report on stdout");
+    model_flags::refuse_flags_as_values(app);
     CLI11_PARSE(app, argc, argv);
 
     cpc_context ctx = nullptr;

@@ -43,6 +43,18 @@ const CLI::Validator kNonNegative = number_check("NONNEGATIVE", "a number >= 0",
 const CLI::Validator kAtLeastOne =
     number_check("COUNT", "a number >= 1", [](double x) { return x >= 1 && x < 1.8e19; });
 
+void refuse_flags_as_values(CLI::App& app) {
+    app.parse_complete_callback([&app] {
+        for (const CLI::Option* opt : app.get_options()) {
+            if (opt->get_type_size() == 0) continue;  // a flag takes no value
+            for (const std::string& value : opt->results())
+                if (value.size() > 1 && value[0] == '-' && app.get_option_no_throw(value.substr(0, value.find('='))))
+                    throw CLI::ValidationError(opt->get_name(), "expected a value, got the flag '" + value +
+                                                                    "' (for a file of that name, write ./" + value + ")");
+        }
+    });
+}
+
 void add_flags(CLI::App& app, Model& m, unsigned parts, const std::string& prefix) {
     cpc_params& p = m.params;
     if (parts & kWithScales) {

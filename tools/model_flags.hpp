@@ -47,6 +47,9 @@ enum Part : unsigned {
 
 // Adds the flags of the parts given; `prefix` begins each description.
 void add_flags(CLI::App& app, Model& model, unsigned parts, const std::string& prefix = "");
+// Makes parsing refuse a flag given where a value belongs (CLI11 would take `--preview --json`'s
+// `--json` as the preview's file name), as a CLI::ValidationError naming both.
+void refuse_flags_as_values(CLI::App& app);
 // After parsing: the scale flags given decide the units (over a preset's).
 void read_units(Model& model);
 // The scales with their units and the names' values into model.params.
