@@ -22,6 +22,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "support.hpp"
 
 namespace {
@@ -115,6 +117,36 @@ TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
     REQUIRE(again.code == 0);
     CHECK(again.out.empty());
     CHECK(slurp(dir + "/ico.ply") == slurp(dir + "/ico1.ply"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake and cpc-analyze --json stay valid JSON when a path is not UTF-8", "[cli][analyze]") {
+    // A Latin-1 name from an archive: the JSON library threw after the outputs were written
+    // (cpc-bake exited 1 with no JSON; cpc-analyze aborted).  Its bad bytes now read U+FFFD.
+    const std::string dir = cpc_test::temp_dir("cli-latin1");
+    std::string obj;
+    for (int j = 0; j <= 6; ++j)
+        for (int i = 0; i <= 6; ++i) obj += "v " + std::to_string(i / 6.0) + " " + std::to_string(j / 6.0) + " 0\n";
+    for (int j = 0; j < 6; ++j)
+        for (int i = 0; i < 6; ++i) {
+            const int a = 7 * j + i + 1;
+            obj += "f " + std::to_string(a) + " " + std::to_string(a + 1) + " " + std::to_string(a + 8) + " " +
+                   std::to_string(a + 7) + "\n";
+        }
+    cpc_test::write_text(dir + "/sc\xe9ne.obj", obj);
+    const Run r = bake("'sc\xe9ne.obj' --l-edges 0.5 --json -o 'f\xe9.ply'", dir);
+    REQUIRE(r.code == 0);
+    nlohmann::json j;
+    REQUIRE_NOTHROW(j = nlohmann::json::parse(r.out));
+    CHECK(j["mesh"]["source"] == "sc\xef\xbf\xbdne.obj");
+    CHECK(std::filesystem::exists(dir + "/f\xe9.ply"));
+    const std::string tools = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/'));
+    const std::string cmd =
+        "cd '" + dir + "' && '" + tools + "/cpc-analyze' 'f\xe9.ply' --l-edges 0.5 --json >a.json 2>/dev/null";
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    CHECK_NOTHROW(nlohmann::json::parse(slurp(dir + "/a.json")));
     std::filesystem::remove_all(dir);
 }
 

@@ -236,7 +236,8 @@ int main(int argc, char** argv) {
         check(cpc_mesh_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
         const cpc_fit_value a = exponent_s > 0 ? fit_exponent(in, options, exponent_s, report) : cpc_fit_value{1, 0};
         if (json)
-            std::cout << report_json(report, a, path).dump(2) << std::endl;
+            std::cout << report_json(report, a, path).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+                      << std::endl;  // paths need not be UTF-8
         else
             print_report(report, a, path);
         if (!preset_out.empty()) {
