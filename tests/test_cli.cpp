@@ -150,6 +150,30 @@ TEST_CASE("cpc-bake and cpc-analyze --json stay valid JSON when a path is not UT
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake refuses an output named for another format than the one written", "[cli][outputs]") {
+    // `-o scan.obj` wrote a PLY under an OBJ's name, `--gltf t.gltf` binary glTF, `--atlas t.png` an EXR.
+    const std::string dir = cpc_test::temp_dir("cli-ext");
+    struct Case {
+        const char* flags;
+        const char* message;
+    };
+    for (const Case& c : {Case{"-o scan.obj", "the PLY 'scan.obj' is written as PLY, not OBJ: name it scan.ply"},
+                          Case{"--atlas t.png", "the EXR atlas 't.png' is written as EXR, not PNG: name it t.exr"},
+                          Case{"--preview p.exr", "the preview 'p.exr' is written as PNG, not EXR: name it p.png"},
+                          Case{"--gltf g.gltf", "the glTF 'g.gltf' is written as GLB, not GLTF: name it g.glb"}}) {
+        INFO(c.flags);
+        const Run r = bake(std::string("--builtin icosphere --subdivisions 2 --atlas-size 64 ") + c.flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains(c.message));
+        CHECK(std::filesystem::is_empty(dir));  // nothing written
+    }
+    // Names without an extension, or of the format written in any case, are the user's choice.
+    const Run r = bake("--builtin icosphere --subdivisions 2 -q --atlas-size 64 -o OUT.PLY --atlas tex --preview p", dir);
+    CHECK(r.code == 0);
+    for (const char* name : {"OUT.PLY", "tex", "tex.obj", "p"}) CHECK(std::filesystem::exists(dir + "/" + name));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake bakes a real scan", "[cli][shared]") {
     const std::string bunny = cpc_test::shared_mesh("bunny.obj");
     if (bunny.empty()) {

@@ -249,6 +249,22 @@ void check_outputs(const std::vector<Output>& outputs, const std::vector<Output>
                 throw Refusal{o.what + " and " + other->what + " both name '" + target.string() + "'"};
         seen.emplace_back(&o, target);
     }
+    // After the checks above, whose messages say more: `-o scan.obj` wrote a PLY that an OBJ
+    // importer then failed on, `--gltf t.gltf` binary glTF where text is expected.
+    static const char* known[] = {".ply", ".obj", ".mtl", ".off", ".stl", ".exr", ".png", ".jpg", ".jpeg",
+                                  ".tif", ".tiff", ".hdr", ".glb", ".gltf", ".fbx", ".usd", ".usda", ".usdc",
+                                  ".abc", ".json"};
+    for (const Output& o : outputs) {
+        const std::string ext = lower(fs::path(o.path).extension().string());
+        if (o.path.empty() || o.extension.empty() || ext == o.extension ||
+            std::find(std::begin(known), std::end(known), ext) == std::end(known))
+            continue;
+        std::string format = o.extension.substr(1), claimed = ext.substr(1);
+        for (std::string* s : {&format, &claimed})
+            std::transform(s->begin(), s->end(), s->begin(), [](unsigned char c) { return char(std::toupper(c)); });
+        throw Refusal{o.what + " '" + o.path + "' is written as " + format + ", not " + claimed + ": name it " +
+                      fs::path(o.path).replace_extension(o.extension).string()};
+    }
 }
 
 StreamedOutput::~StreamedOutput() {

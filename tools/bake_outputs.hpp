@@ -16,6 +16,7 @@ struct Refusal {
 struct Output {
     std::string what;  // "PLY", "EXR atlas", ...: for messages
     std::string path;
+    std::string extension = "";  // the one its format has, where its name must not claim another
 };
 
 // The files a run reads: the mesh, for an OBJ its MTL files and their textures
@@ -27,7 +28,8 @@ std::vector<Output> inputs_of(const std::string& mesh_path, const std::string& p
 std::string check_mesh_file(const std::string& path);
 
 // Throws Refusal when an output is not a regular file (a device, a FIFO, a
-// folder, a link to nothing), names one of `inputs`, or is named twice; and
+// folder, a link to nothing), names one of `inputs`, is named twice, or ends in another
+// format's extension than its own (a PLY named scan.obj); and
 // MissingFolder when its folder does not exist.
 struct MissingFolder : Refusal {};
 void check_outputs(const std::vector<Output>& outputs, const std::vector<Output>& inputs);

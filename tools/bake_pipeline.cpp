@@ -234,13 +234,13 @@ struct VertexInputs {
 // kGoOn, or the exit code of a refusal.
 int check_outputs(const Options& o, bool root) {
     try {
-        const std::vector<bake_outputs::Output> outputs = {{"the PLY", o.to_stdout ? "" : o.output},
-                                                           {"the EXR atlas", o.atlas_path},
+        const std::vector<bake_outputs::Output> outputs = {{"the PLY", o.to_stdout ? "" : o.output, ".ply"},
+                                                           {"the EXR atlas", o.atlas_path, ".exr"},
                                                            {"the atlas's OBJ", o.obj_path},
                                                            {"the atlas's MTL", o.mtl_path},
                                                            {"the atlas's colour texture", o.colour_path},
-                                                           {"the preview", o.preview_path},
-                                                           {"the glTF", o.gltf_path},
+                                                           {"the preview", o.preview_path, ".png"},
+                                                           {"the glTF", o.gltf_path, ".glb"},
                                                            {"the saved preset", o.save_preset_path}};
         bake_outputs::check_outputs(outputs, bake_outputs::inputs_of(o.mesh_path, o.preset_path));
         if (root) bake_outputs::recover(outputs);
