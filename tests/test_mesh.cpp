@@ -263,6 +263,29 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         CHECK(m.positions[3 * 3 + 1] == Approx(5000000.05).epsilon(0).margin(1e-6));
         CHECK(m.report.area == Approx(0.01).epsilon(1e-6));
     }
+    SECTION("OFF far from the origin, which its float reader would merge, is refused by name") {
+        const std::string p = dir + "/geo.off";
+        std::string text = "OFF\n9 4 0\n";
+        for (int j = 0; j < 3; ++j)
+            for (int i = 0; i < 3; ++i)
+                text += std::to_string(1000000 + 0.05 * i) + " " + std::to_string(5000000 + 0.05 * j) + " 250\n";
+        const std::string faces = "4 0 1 4 3\n4 1 2 5 4\n4 3 4 7 6\n4 4 5 8 7\n";
+        cpc_test::write_text(p, text + faces);
+        try {
+            cpc::load_mesh_file(p);
+            FAIL("read a mesh its reader moved by more than a hundredth of its edges");
+        } catch (const cpc::Error& e) {
+            CHECK(e.code() == CPC_ERROR_FILE_FORMAT);
+            CHECK_THAT(e.what(), Catch::Contains("OFF is read in single precision") && Catch::Contains("geo.off"));
+        }
+        // The same mesh 1e3 out (float's steps a thousandth of its edges) reads.
+        std::string near = "OFF\n9 4 0\n";
+        for (int j = 0; j < 3; ++j)
+            for (int i = 0; i < 3; ++i)
+                near += std::to_string(1000 + 0.05 * i) + " " + std::to_string(0.05 * j) + " 0\n";
+        cpc_test::write_text(p, near + faces);
+        CHECK(cpc::load_mesh_file(p).report.area == Approx(0.01).epsilon(1e-3));
+    }
     SECTION("OBJ whose lines a lone carriage return separates is one line, as the checks read it") {
         const std::string p = dir + "/cr.obj";
         cpc_test::write_text(p, "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r");

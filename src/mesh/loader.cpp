@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cfloat>
 #include <cstdio>
 #include <cstdlib>
@@ -252,6 +253,22 @@ MeshData mesh_from_soup(SoupImporter& soup, const std::string& path, uint64_t fa
                            any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
 }
 
+// OpenMesh reads OFF and OBJ numbers as float, whose steps are 2^-24 of a point's distance from
+// the origin: a scan far out (0.06 units at 1e6) would be read with its points moved by more than
+// a hundredth of its edges, up to merging them.  Such a file is refused by name, not misread.
+void check_float_reading(const MeshData& mesh, const char* format, const std::string& path) {
+    const MeshReport& r = mesh.report;
+    double far = 0;
+    for (int k = 0; k < 3; ++k) far = std::max({far, std::abs(r.bbox_min[k]), std::abs(r.bbox_max[k])});
+    const double moved = far * std::ldexp(1.0, -24);
+    if (!(r.bbox_diagonal > 0) || !(moved > 1e-2 * r.mean_edge_length)) return;  // zero extent: the caller's
+    char numbers[160];
+    std::snprintf(numbers, sizeof numbers, "points %.3g from the origin move by up to %.3g, against edges of %.3g",
+                  far, moved, r.mean_edge_length);
+    fail(CPC_ERROR_FILE_FORMAT, std::string(format) + " is read in single precision, and its " + numbers +
+                                    ": move the mesh near the origin, or write it as PLY: " + path);
+}
+
 // OFF, STL (and the OBJ files tinyobjloader would read otherwise) through OpenMesh's readers,
 // after the checks that keep them reading right (an OBJ's are its caller's).
 MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
@@ -269,7 +286,10 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
         if (!OMIO::IOManager().read(input.path(), soup, options))
             fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
     }
-    return mesh_from_soup(soup, path, facets);
+    MeshData mesh = mesh_from_soup(soup, path, facets);
+    if (ext == ".off" || ext == ".obj") check_float_reading(mesh, ext == ".off" ? "OFF" : "this OBJ", path);
+    // (binary STL holds float itself; ascii STL is read as it is)
+    return mesh;
 }
 
 // OBJ through tinyobjloader (OpenMesh's reader took about three times as long on the bunny), after
