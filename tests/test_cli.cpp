@@ -22,6 +22,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include "support.hpp"
 
 namespace {
@@ -115,6 +117,60 @@ TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
     REQUIRE(again.code == 0);
     CHECK(again.out.empty());
     CHECK(slurp(dir + "/ico.ply") == slurp(dir + "/ico1.ply"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake and cpc-analyze --json stay valid JSON when a path is not UTF-8", "[cli][analyze]") {
+    // A Latin-1 name from an archive: the JSON library threw after the outputs were written
+    // (cpc-bake exited 1 with no JSON; cpc-analyze aborted).  Its bad bytes now read U+FFFD.
+    const std::string dir = cpc_test::temp_dir("cli-latin1");
+    std::string obj;
+    for (int j = 0; j <= 6; ++j)
+        for (int i = 0; i <= 6; ++i) obj += "v " + std::to_string(i / 6.0) + " " + std::to_string(j / 6.0) + " 0\n";
+    for (int j = 0; j < 6; ++j)
+        for (int i = 0; i < 6; ++i) {
+            const int a = 7 * j + i + 1;
+            obj += "f " + std::to_string(a) + " " + std::to_string(a + 1) + " " + std::to_string(a + 8) + " " +
+                   std::to_string(a + 7) + "\n";
+        }
+    cpc_test::write_text(dir + "/sc\xe9ne.obj", obj);
+    const Run r = bake("'sc\xe9ne.obj' --l-edges 0.5 --json -o 'f\xe9.ply'", dir);
+    REQUIRE(r.code == 0);
+    nlohmann::json j;
+    REQUIRE_NOTHROW(j = nlohmann::json::parse(r.out));
+    CHECK(j["mesh"]["source"] == "sc\xef\xbf\xbdne.obj");
+    CHECK(std::filesystem::exists(dir + "/f\xe9.ply"));
+    const std::string tools = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/'));
+    const std::string cmd =
+        "cd '" + dir + "' && '" + tools + "/cpc-analyze' 'f\xe9.ply' --l-edges 0.5 --json >a.json 2>/dev/null";
+    const int status = std::system(cmd.c_str());
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);
+    CHECK_NOTHROW(nlohmann::json::parse(slurp(dir + "/a.json")));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake refuses an output named for another format than the one written", "[cli][outputs]") {
+    // `-o scan.obj` wrote a PLY under an OBJ's name, `--gltf t.gltf` binary glTF, `--atlas t.png` an EXR.
+    const std::string dir = cpc_test::temp_dir("cli-ext");
+    struct Case {
+        const char* flags;
+        const char* message;
+    };
+    for (const Case& c : {Case{"-o scan.obj", "the PLY 'scan.obj' is written as PLY, not OBJ: name it scan.ply"},
+                          Case{"--atlas t.png", "the EXR atlas 't.png' is written as EXR, not PNG: name it t.exr"},
+                          Case{"--preview p.exr", "the preview 'p.exr' is written as PNG, not EXR: name it p.png"},
+                          Case{"--gltf g.gltf", "the glTF 'g.gltf' is written as GLB, not GLTF: name it g.glb"}}) {
+        INFO(c.flags);
+        const Run r = bake(std::string("--builtin icosphere --subdivisions 2 --atlas-size 64 ") + c.flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains(c.message));
+        CHECK(std::filesystem::is_empty(dir));  // nothing written
+    }
+    // Names without an extension, or of the format written in any case, are the user's choice.
+    const Run r = bake("--builtin icosphere --subdivisions 2 -q --atlas-size 64 -o OUT.PLY --atlas tex --preview p", dir);
+    CHECK(r.code == 0);
+    for (const char* name : {"OUT.PLY", "tex", "tex.obj", "p"}) CHECK(std::filesystem::exists(dir + "/" + name));
     std::filesystem::remove_all(dir);
 }
 
@@ -476,6 +532,18 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     r = bake("--sigma 0", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("sigma"));
+    // A flag where a value belongs is refused, not taken as a file name: `--preview --json` wrote
+    // a preview named "--json" and printed no JSON.
+    for (const char* flags : {"--builtin icosphere --subdivisions 2 --preview --json",
+                              "--builtin icosphere --subdivisions 2 -o --ascii", "--atlas -o x.ply"}) {
+        INFO(flags);
+        r = bake(flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains("expected a value, got the flag"));
+    }
+    CHECK(!std::filesystem::exists(dir + "/--json"));
+    CHECK(!std::filesystem::exists(dir + "/--ascii"));
+    CHECK(!std::filesystem::exists(dir + "/-o"));
 
     r = bake("missing.obj", dir);
     CHECK(r.code == 3);  // an unreadable mesh, as the README says
@@ -947,6 +1015,15 @@ TEST_CASE("cpc-bake and cpc-analyze take the model's flags from one table, with 
         CHECK_THAT(text, Catch::Contains("expected a positive number, got 0"));
         CHECK_THAT(run(tool, field + "--law nosuch").second, Catch::Contains("--law") && Catch::Contains("nosuch"));
         CHECK(run(tool, field + "--l 0.1 --l-edges 2").first != 0);  // one of the two
+    }
+    // A flag where a value belongs is refused by every tool, not taken as a name.
+    for (const std::string& args : {"cpc-analyze f.ply --property --json", "cpc-fit f.ply --preset-out --json"}) {
+        INFO(args);
+        const std::string tool = args.substr(0, args.find(' '));
+        const auto [code, text] = run(tool, args.substr(tool.size() + 1));
+        CHECK(code != 0);
+        CHECK_THAT(text, Catch::Contains("expected a value, got the flag '--json'"));
+        CHECK(!std::filesystem::exists(dir + "/--json"));
     }
     std::filesystem::remove_all(dir);
 }

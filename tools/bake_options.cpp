@@ -514,6 +514,7 @@ int parse(int argc, char** argv, bake_run::SynthesisStrategy& strategy, Options&
     add_texture_flags(app, o);
     add_image_flags(app, o);
     add_run_flags(app, o);
+    model_flags::refuse_flags_as_values(app);
     const std::vector<PresetKey> keys = preset_keys(o);
     if (!load_presets(argc, argv, keys)) return kUsage;
     try {

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cfloat>
 #include <cstdio>
 #include <cstdlib>
@@ -252,6 +253,22 @@ MeshData mesh_from_soup(SoupImporter& soup, const std::string& path, uint64_t fa
                            any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
 }
 
+// OpenMesh reads OFF and OBJ numbers as float, whose steps are 2^-24 of a point's distance from
+// the origin: a scan far out (0.06 units at 1e6) would be read with its points moved by more than
+// a hundredth of its edges, up to merging them.  Such a file is refused by name, not misread.
+void check_float_reading(const MeshData& mesh, const char* format, const std::string& path) {
+    const MeshReport& r = mesh.report;
+    double far = 0;
+    for (int k = 0; k < 3; ++k) far = std::max({far, std::abs(r.bbox_min[k]), std::abs(r.bbox_max[k])});
+    const double moved = far * std::ldexp(1.0, -24);
+    if (!(r.bbox_diagonal > 0) || !(moved > 1e-2 * r.mean_edge_length)) return;  // zero extent: the caller's
+    char numbers[160];
+    std::snprintf(numbers, sizeof numbers, "points %.3g from the origin move by up to %.3g, against edges of %.3g",
+                  far, moved, r.mean_edge_length);
+    fail(CPC_ERROR_FILE_FORMAT, std::string(format) + " is read in single precision, and its " + numbers +
+                                    ": move the mesh near the origin, or write it as PLY: " + path);
+}
+
 // OFF, STL (and the OBJ files tinyobjloader would read otherwise) through OpenMesh's readers,
 // after the checks that keep them reading right (an OBJ's are its caller's).
 MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
@@ -269,14 +286,18 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
         if (!OMIO::IOManager().read(input.path(), soup, options))
             fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
     }
-    return mesh_from_soup(soup, path, facets);
+    MeshData mesh = mesh_from_soup(soup, path, facets);
+    if (ext == ".off" || ext == ".obj") check_float_reading(mesh, ext == ".off" ? "OFF" : "this OBJ", path);
+    // (binary STL holds float itself; ascii STL is read as it is)
+    return mesh;
 }
 
 // OBJ through tinyobjloader (OpenMesh's reader took about three times as long on the bunny), after
 // check_obj_file has checked every line, so both read the same numbers.  Its faces go to
-// the soup as OpenMesh's OBJ reader gave them, so the mesh is the same: single-precision
-// points, a corner's repeats of an earlier corner of its face dropped (fewer than three
-// left: no face), each vertex's uv the last one a face gave it, the face's corner uvs.
+// the soup as OpenMesh's OBJ reader gave them, so the mesh is the same but for points kept in
+// double precision (OpenMesh's are float): a corner's repeats of an earlier corner of its face
+// dropped (fewer than three left: no face), each vertex's uv the last one a face gave it, the
+// face's corner uvs.
 MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
     // tinyobjloader counts a face's corners in a byte, and ends a line at a lone carriage return
     // and a number at a NUL byte (where the checks and OpenMesh read on): such files go to
@@ -298,7 +319,9 @@ MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
         fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
     SoupImporter soup;
     const std::vector<tinyobj::real_t>& v = attrib.vertices;
-    for (std::size_t i = 0; i + 2 < v.size(); i += 3) soup.add_vertex(Vec3f(float(v[i]), float(v[i + 1]), float(v[i + 2])));
+    // Points keep tinyobjloader's double precision: rounded to float, a scan 1e6 units from the
+    // origin (georeferenced) had its vertices 0.06 apart merged onto a 0.0625 grid.
+    for (std::size_t i = 0; i + 2 < v.size(); i += 3) soup.add_vertex(Vec3d(v[i], v[i + 1], v[i + 2]));
     OMIO::BaseImporter::VHandles corners, face;
     std::vector<Vec2f> uvs;
     for (const tinyobj::shape_t& shape : shapes) {
