@@ -161,9 +161,10 @@ CPC_FN void cpc_fmm_frames(const double aa, const double bb, const double ab, co
  * w[0] = the squared distance, w[1] and w[2] the cross and dot products of
  * x -> u with x -> source (their angle: the direction to the source at x),
  * meaningful only when it crosses; w[3..7] = (sa, sb, xa, xb, el).  Computed whole rather than left
- * early: whether the line crosses is irregular, a poor branch. */
-CPC_FN int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, const double gamma, const int facing,
-                          CPC_PRIVATE double* w) {
+ * early: whether the line crosses is irregular, a poor branch.  Inlined: gcc called it, w through
+ * memory (8% of the reference's fronts' instructions; PoCL inlined it already). */
+CPC_FMM_STEP int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, const double gamma,
+                                const int facing, CPC_PRIVATE double* w) {
     const int valid = f->flat & facing;
     double sg = 0.0, cg = 1.0; /* sincos(0), exactly */
     if (valid) cpc_sincos(gamma, &sg, &cg); /* the costly part: only for sources beyond the edge */
@@ -552,7 +553,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
-                                const double gamma, const int facing, const double w_slack,
+                                const double gamma, const int facing, const float w_fan,
                                 const float x_to_u, const double turn, const float fan_x,
                                 const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w,
                                 const CPC_PRIVATE cpc_fmm_second* second) {
@@ -577,6 +578,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
     double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
+        const double w_slack = cpc_fan_slack(w_fan); /* here, where few candidates get: it divides */
         /* seen from the source: x is clockwise (in the frame) from u by off_u */
         const double off_u = cpc_angle_upper(win[1] < 0.0 ? 0.0 : win[1], sb * (xb + sb) - sa * (xa - sa));
         const double offset = -turn * off_u; /* x from u, counter-clockwise on the surface */
@@ -753,10 +755,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
+                          facing_a, fans[a], angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
         if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
+                          facing_b, fans[b], angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
     }
 }
 
