@@ -161,10 +161,9 @@ CPC_FN void cpc_fmm_frames(const double aa, const double bb, const double ab, co
  * w[0] = the squared distance, w[1] and w[2] the cross and dot products of
  * x -> u with x -> source (their angle: the direction to the source at x),
  * meaningful only when it crosses; w[3..7] = (sa, sb, xa, xb, el).  Computed whole rather than left
- * early: whether the line crosses is irregular, a poor branch.  Inlined: gcc called it, w through
- * memory (8% of the reference's fronts' instructions; PoCL inlined it already). */
-CPC_FMM_STEP int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, const double gamma,
-                                const int facing, CPC_PRIVATE double* w) {
+ * early: whether the line crosses is irregular, a poor branch. */
+CPC_FN int cpc_fmm_window(const CPC_PRIVATE cpc_fmm_frame* f, const double r, const double gamma, const int facing,
+                          CPC_PRIVATE double* w) {
     const int valid = f->flat & facing;
     double sg = 0.0, cg = 1.0; /* sincos(0), exactly */
     if (valid) cpc_sincos(gamma, &sg, &cg); /* the costly part: only for sources beyond the edge */
