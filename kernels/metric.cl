@@ -552,7 +552,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
-                                const double gamma, const int facing, const double w_slack,
+                                const double gamma, const int facing, const float w_fan,
                                 const float x_to_u, const double turn, const float fan_x,
                                 const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w,
                                 const CPC_PRIVATE cpc_fmm_second* second) {
@@ -577,6 +577,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
     double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
+        const double w_slack = cpc_fan_slack(w_fan); /* here, where few candidates get: it divides */
         /* seen from the source: x is clockwise (in the frame) from u by off_u */
         const double off_u = cpc_angle_upper(win[1] < 0.0 ? 0.0 : win[1], sb * (xb + sb) - sa * (xa - sa));
         const double offset = -turn * off_u; /* x from u, counter-clockwise on the surface */
@@ -753,10 +754,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, cpc_fan_slack(fans[a]), angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
+                          facing_a, fans[a], angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
         if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, cpc_fan_slack(fans[b]), angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
+                          facing_b, fans[b], angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
     }
 }
 
