@@ -124,14 +124,17 @@ TEST_CASE("cpc-bake and cpc-analyze --json stay valid JSON when a path is not UT
     // A Latin-1 name from an archive: the JSON library threw after the outputs were written
     // (cpc-bake exited 1 with no JSON; cpc-analyze aborted).  Its bad bytes now read U+FFFD.
     const std::string dir = cpc_test::temp_dir("cli-latin1");
+    // A grid fine enough that cpc-analyze has distance bins between 2l and L/2 to fit.
+    const int n = 24;
     std::string obj;
-    for (int j = 0; j <= 6; ++j)
-        for (int i = 0; i <= 6; ++i) obj += "v " + std::to_string(i / 6.0) + " " + std::to_string(j / 6.0) + " 0\n";
-    for (int j = 0; j < 6; ++j)
-        for (int i = 0; i < 6; ++i) {
-            const int a = 7 * j + i + 1;
-            obj += "f " + std::to_string(a) + " " + std::to_string(a + 1) + " " + std::to_string(a + 8) + " " +
-                   std::to_string(a + 7) + "\n";
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i)
+            obj += "v " + std::to_string(double(i) / n) + " " + std::to_string(double(j) / n) + " 0\n";
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const int a = (n + 1) * j + i + 1;
+            obj += "f " + std::to_string(a) + " " + std::to_string(a + 1) + " " + std::to_string(a + n + 2) + " " +
+                   std::to_string(a + n + 1) + "\n";
         }
     cpc_test::write_text(dir + "/sc\xe9ne.obj", obj);
     const Run r = bake("'sc\xe9ne.obj' --l-edges 0.5 --json -o 'f\xe9.ply'", dir);
