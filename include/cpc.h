@@ -894,8 +894,9 @@ typedef struct cpc_fit_options {
     double max_distance;   /* farthest distance measured, in bounding-box diagonals, (0, 1];
                               default 0.3: a pilot fit with an eighth of the centres finds L up to
                               half of it, then the fit measures out to 4 L */
-    double law_threshold;  /* log-Poisson when the third cumulant of ln Q lies this many standard
-                              errors off the log-normal's of the same J and variance; default 2 */
+    double law_threshold;  /* log-Poisson when the third cumulant of ln Q lies more than this many
+                              standard errors from the log-normal's of the same J and variance, above
+                              or below (|law_z| > law_threshold); default 2 */
     int32_t threads;       /* worker threads; 0 = all hardware threads */
 } cpc_fit_options;
 

@@ -665,6 +665,59 @@ TEST_CASE("cpc-analyze's covariance slope leaves out distance bins that hold no 
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-analyze refuses a constant texture and exits 2 for bad model values, as cpc-bake", "[cli][analyze]") {
+    // A constant field was measured (variance 0, tau ~1e-15); bad model values exited 1.
+    const std::string dir = cpc_test::temp_dir("cli-analyze-refusals");
+    {
+        const int n = 24;
+        std::ofstream ply(dir + "/flat.ply");
+        ply << "ply\nformat ascii 1.0\nelement vertex " << n * n
+            << "\nproperty float x\nproperty float y\nproperty float z\nproperty float lnq\nelement face "
+            << 2 * (n - 1) * (n - 1) << "\nproperty list uchar int vertex_indices\nend_header\n";
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) ply << i / double(n - 1) << " " << j / double(n - 1) << " 0 -0.25\n";
+        for (int j = 0; j + 1 < n; ++j)
+            for (int i = 0; i + 1 < n; ++i) {
+                const int v = j * n + i;
+                ply << "3 " << v << " " << v + 1 << " " << v + n + 1 << "\n3 " << v << " " << v + n + 1 << " " << v + n
+                    << "\n";
+            }
+    }
+    const std::string analyze = std::string(CPC_BAKE).substr(0, std::string(CPC_BAKE).rfind('/')) + "/cpc-analyze";
+    const auto run = [&](const std::string& args) {
+        const int status = std::system(("cd '" + dir + "' && '" + analyze + "' " + args + " >out.txt 2>err.txt").c_str());
+        return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir + "/err.txt"));
+    };
+    std::pair<int, std::string> r = run("flat.ply --l 0.02 --L 0.3 --json");
+    CHECK(r.first == 1);
+    CHECK_THAT(r.second, Catch::Contains("flat.ply: the texture is constant: nothing to measure"));
+    CHECK(slurp(dir + "/out.txt").empty());  // no measurement of it
+    REQUIRE(bake(std::string("--builtin icosphere --subdivisions 2 -q -o f.ply"), dir).code == 0);
+    r = run("f.ply --l 1 --L 0.5");
+    CHECK(r.first == 2);
+    CHECK_THAT(r.second, Catch::Contains("l must be smaller than L"));
+    r = run("f.ply --c 0");
+    CHECK(r.first == 2);
+    CHECK_THAT(r.second, Catch::Contains("--c: expected a positive number, got 0"));
+    CHECK(run("f.ply --help").first == 0);
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake warns when Q underflows single precision on many vertices", "[cli]") {
+    // --sigma 8 --c 4: float q is 0 at every vertex (ln Q near -400), and nothing said so.
+    const std::string dir = cpc_test::temp_dir("cli-q-range");
+    Run r = bake("--builtin icosphere --subdivisions 2 --sigma 8 --c 4 -q --json -o u.ply", dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Catch::Contains("cpc-bake: warning: Q underflows single precision") && Catch::Contains("lnq"));
+    CHECK_THAT(r.out, Catch::Contains("\"warnings\": [\n    \"Q underflows single precision"));
+    r = bake("--builtin icosphere --subdivisions 2 -q --json -o d.ply", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(without_progress(r.err), !Catch::Contains("warning"));
+    CHECK_THAT(r.out, !Catch::Contains("single precision"));
+    std::filesystem::remove_all(dir);
+}
+
 // ---------------------------------------------------------------- outputs, signals, limits
 
 namespace {

@@ -277,6 +277,7 @@ TEST_CASE("cpc-fit of a texture, cpc-bake --preset of the fit on another mesh: c
     const std::string fit = run(dir, "cpc-fit", "a.ply --json --preset-out p.json --preset-mesh torus.ply");
     const std::string preset = run(dir, "cpc-bake", "torus.ply --preset p.json --seed 9 -q -o b.ply && cat p.json");
     CHECK(preset.find("\"law\": \"lognormal\"") != std::string::npos);
+    CHECK(fit.find("\"warnings\": []") != std::string::npos);  // a good fit: none of the small mesh's warnings
     const double l = json_number(fit, "l.value"), L = json_number(fit, "L.value");
     const double L_b = json_number(preset, "L_frac") * std::sqrt(2.8 * 2.8 * 2 + 0.8 * 0.8);  // the torus's diagonal
     const std::string a = run(dir, "cpc-analyze", "a.ply --json --l " + std::to_string(l) + " --L " + std::to_string(L));
@@ -392,4 +393,26 @@ TEST_CASE("cpc-fit --fit-exponent recovers a of an image whose values are Q^(1/a
     const std::string plain = run(dir, "cpc-fit", "t.png --json --samples 1500");
     CHECK(json_number(plain, "exponent.value") == 1);
     CHECK(json_number(plain, "c_mean_log_w_squared.value") * a * a == Approx(s).epsilon(3 * se / a * 2));
+}
+
+TEST_CASE("cpc-fit warns when its blocks are too few for the standard errors or a scale sits on a bound",
+          "[fit][cli]") {
+    // On a 642-vertex icosphere (8 blocks) the fit was confidently wrong (L 0.43 +- 0.07 against
+    // 0.87, tau chi2 13858 on 3 orders) and said nothing.
+    const std::string dir = cpc_test::temp_dir("fit-warnings");
+    run(dir, "cpc-bake", "--builtin icosphere --subdivisions 3 -q -o s.ply");
+    const std::string fit = run(dir, "cpc-fit", "s.ply --json");
+    INFO(fit);
+    const double blocks = json_number(fit, "blocks");
+    REQUIRE(blocks < 16);
+    CHECK_THAT(fit, Catch::Contains("\"warnings\": [") && Catch::Contains("blocks of") &&
+                        Catch::Contains("(16 or more wanted)"));
+    // L went to the largest the fronts allow, the same in every leave-out: a bound, not a measurement.
+    REQUIRE(!(json_number(fit, "L.se") > 1e-9 * json_number(fit, "L.value")));
+    CHECK_THAT(fit, Catch::Contains("L = ") && Catch::Contains("sits on a bound of the fit"));
+    std::ifstream err(dir + "/err.txt");
+    const std::string message((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+    CHECK_THAT(message, Catch::Contains("cpc-fit: warning: only 8 blocks"));
+    const std::string text = run(dir, "cpc-fit", "s.ply");
+    CHECK_THAT(text, Catch::Contains("warning: only ") && Catch::Contains("warning: L = "));
 }

@@ -517,16 +517,7 @@ int parse(int argc, char** argv, bake_run::SynthesisStrategy& strategy, Options&
     model_flags::refuse_flags_as_values(app);
     const std::vector<PresetKey> keys = preset_keys(o);
     if (!load_presets(argc, argv, keys)) return kUsage;
-    try {
-        app.parse(argc, argv);
-    } catch (const CLI::CallForHelp& e) {
-        return app.exit(e);
-    } catch (const CLI::CallForVersion& e) {
-        return app.exit(e);
-    } catch (const CLI::ParseError& e) {
-        app.exit(e);
-        return kUsage;
-    }
+    if (const int code = model_flags::parse(app, argc, argv, kUsage); code >= 0) return code;
     if (!check_values(app, o, keys)) return kUsage;
     if (cpc_version_number() != CPC_VERSION_NUMBER) {
         say("built for libcpc %d but linked with %u", CPC_VERSION_NUMBER, cpc_version_number());

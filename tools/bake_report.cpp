@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "bake_report.hpp"
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 
 namespace bake_report {
 
@@ -11,6 +13,26 @@ std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
         out.push_back("the mesh's own uvs overlap: " + std::to_string(a.overlapping_texels) +
                       " texels lie in triangles of two islands and will show another part's texture; "
                       "use --uv generate for an atlas without overlaps");
+    return out;
+}
+
+std::vector<std::string> texture_warnings(double p1, double p99) {
+    const double lo = std::log(double(std::numeric_limits<float>::min())),
+                 hi = std::log(double(std::numeric_limits<float>::max()));
+    std::vector<std::string> out;
+    char text[320];
+    if (p1 < lo) {
+        std::snprintf(text, sizeof text,
+                      "Q underflows single precision on 1%% or more of the vertices (ln Q at the 1st percentile "
+                      "%.4g, below %.4g): the float q written there is 0 or denormal; lnq holds it exactly", p1, lo);
+        out.push_back(text);
+    }
+    if (p99 > hi) {
+        std::snprintf(text, sizeof text,
+                      "Q overflows single precision on 1%% or more of the vertices (ln Q at the 99th percentile "
+                      "%.4g, above %.4g): the float q written there is infinite; lnq holds it exactly", p99, hi);
+        out.push_back(text);
+    }
     return out;
 }
 
@@ -115,7 +137,8 @@ nlohmann::json summary_json(const Facts& f) {
           {"bake", iinfo.seconds},
           {"write", seconds_write},
           {"total", seconds_total}}},
-        {"outputs", {{"ply", out_abs}}}};
+        {"outputs", {{"ply", out_abs}}},
+        {"warnings", texture_warnings(p1, p99)}};
     if (atlas) j["atlas"] = atlas_json(f);
     if (!atlas_path.empty())
         j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),

@@ -36,6 +36,10 @@ struct Facts {
 // What is wrong with the atlas that the bake will show: overlapping own uvs.
 std::vector<std::string> atlas_warnings(const cpc_atlas_info& a);
 
+// Where the PLY's and the atlas's float q cannot hold Q on 1% or more of the vertices (ln Q beyond
+// float's normal range at the 1st or 99th percentile, p1 and p99): lnq still holds it.
+std::vector<std::string> texture_warnings(double p1, double p99);
+
 // The JSON summary with json, else the human-readable one unless quiet, on `report`.
 void print(std::FILE* report, const Facts& facts, bool json, bool quiet);
 

@@ -7,6 +7,10 @@
 // apart than 2L (MODEL.md §7); with the model's parameters, the theory beside
 // each.  Draws the histogram of ln Q and the covariance against log-distance
 // as SVG.  A user of cpc.h only.
+//
+// Exit codes: 0 done; 1 the input cannot be read or measured (a constant
+// texture, a missing property: the message says why); 2 bad flags or model
+// values, as cpc-bake's.
 #include <cpc.h>
 
 #include <CLI/CLI.hpp>
@@ -18,6 +22,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <random>
@@ -29,7 +34,9 @@ namespace {
 
 struct Fail {
     std::string what;
+    int code = 1;
 };
+constexpr int kBadFlags = 2;  // bad flags or model values, as cpc-bake's exit code 2
 void check(cpc_result r) {
     if (r != CPC_SUCCESS) throw Fail{cpc_last_error()};
 }
@@ -221,6 +228,9 @@ std::vector<double> read_log_q(cpc_context ctx, cpc_mesh mesh, size_t vertices, 
         }
     for (double x : values)
         if (!std::isfinite(x)) throw Fail{file + ": the field holds a non-finite value"};
+    // A constant field has no variance to measure: its tau and slopes would be rounding noise.
+    if (std::adjacent_find(values.begin(), values.end(), std::not_equal_to<>()) == values.end())
+        throw Fail{file + ": the texture is constant: nothing to measure"};
     return values;
 }
 
@@ -535,7 +545,8 @@ void analyse(cpc_context& ctx, cpc_mesh& mesh, Args& a) {
     model_flags::apply(a.model);
     cpc_theory theory;
     cpc_theory_init(&theory);
-    check(cpc_params_get_theory(&a.model.params, mesh, &theory));
+    if (cpc_params_get_theory(&a.model.params, mesh, &theory) != CPC_SUCCESS)
+        throw Fail{cpc_last_error(), kBadFlags};
     if (!a.more.empty()) {
         std::vector<std::vector<double>> fields = {lnq};
         for (const std::string& file : a.more) fields.push_back(read_log_q(ctx, mesh, info.vertex_count, file, a));
@@ -556,8 +567,9 @@ int main(int argc, char** argv) {
     CLI::App app{"cpc-analyze: statistics of a texture on a mesh, beside the compound Poisson cascade theory"};
     Args args;
     add_flags(app, args);
+    app.footer("Exit codes: 0 success, 1 input unreadable or not measurable, 2 bad flags or model values.");
     model_flags::refuse_flags_as_values(app);
-    CLI11_PARSE(app, argc, argv);
+    if (const int code = model_flags::parse(app, argc, argv, kBadFlags); code >= 0) return code;
 
     cpc_context ctx = nullptr;
     cpc_mesh mesh = nullptr;
@@ -566,7 +578,7 @@ int main(int argc, char** argv) {
         analyse(ctx, mesh, args);
     } catch (const Fail& f) {
         std::fprintf(stderr, "cpc-analyze: %s\n", f.what.c_str());
-        code = 1;
+        code = f.code;
     }
     cpc_mesh_destroy(&mesh);
     cpc_context_destroy(&ctx);

@@ -15,6 +15,7 @@
 
 #include "model_flags.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -67,6 +68,55 @@ Input read_input(cpc_context ctx, const std::string& path, const std::string& pr
     return in;
 }
 
+// P(chi2 >= x) on k degrees of freedom, in closed form for integer k: e^-h sum h^e / Gamma(e + 1)
+// over e = 0, 1, .. (k even) or erfc(sqrt h) plus the sum over e = 1/2, 3/2, .. (k odd), h = x / 2.
+double chi2_survival(double x, int k) {
+    if (k <= 0 || !(x > 0)) return 1;
+    const double h = 0.5 * x;
+    const bool odd = k % 2 == 1;
+    double e = odd ? 0.5 : 0, term = std::exp(-h) * (odd ? 2 * std::sqrt(h / std::acos(-1.0)) : 1);
+    double sum = odd ? std::erfc(std::sqrt(h)) : 0;
+    for (int i = 0; i < k / 2; ++i, e += 1) sum += term, term *= h / (e + 1);
+    return std::min(1.0, sum);
+}
+
+// Where the standard errors cannot be taken at their word: a covariance chi2 no model with these
+// errors would give (p below 1e-6); so few blocks that the jackknife's own error is large (its
+// relative error is about 1 / sqrt(2 (blocks - 1))); l or L with no spread over the leave-outs (the
+// fit pressed on a bound).  Not tau's chi2: one realisation's tau(q) comes out low, so a good fit's
+// is large too.
+constexpr double kImplausibleP = 1e-6;
+constexpr std::size_t kFewBlocks = 16;
+
+std::vector<std::string> fit_warnings(const cpc_fit_report& r) {
+    std::vector<std::string> w;
+    char text[320];
+    if (r.covariance_dof > 0 && chi2_survival(r.covariance_chi2, r.covariance_dof) < kImplausibleP) {
+        std::snprintf(text, sizeof text,
+                      "covariance chi2 %.4g on %d degrees of freedom (p < 1e-6): the disk cascade does not describe "
+                      "this covariance within its standard errors",
+                      r.covariance_chi2, r.covariance_dof);
+        w.push_back(text);
+    }
+    if (r.blocks < kFewBlocks) {
+        std::snprintf(text, sizeof text,
+                      "only %zu blocks of %.4g for the jackknife (%zu or more wanted): its standard errors are "
+                      "uncertain by about %.0f%% themselves; a larger mesh (or a smaller L) gives more",
+                      r.blocks, r.block_size, kFewBlocks,
+                      100 / std::sqrt(2.0 * double(std::max<std::size_t>(r.blocks, 2) - 1)));
+        w.push_back(text);
+    }
+    for (const auto& [name, v] : {std::make_pair("l", r.l), std::make_pair("L", r.L)})
+        if (!(v.se > 1e-9 * std::fabs(v.value))) {
+            std::snprintf(text, sizeof text,
+                          "%s = %.4g has a standard error of %.3g: every leave-out fit gives the same, so it sits on "
+                          "a bound of the fit (the scales the mesh and the fronts can show), not at a measured value",
+                          name, v.value, v.se);
+            w.push_back(text);
+        }
+    return w;
+}
+
 nlohmann::json value(const cpc_fit_value& v) { return {{"value", v.value}, {"se", v.se}}; }
 
 const char* law_name(int32_t law) { return law == CPC_LAW_LOGPOISSON ? "logpoisson" : "lognormal"; }
@@ -93,7 +143,8 @@ nlohmann::json report_json(const cpc_fit_report& r, const cpc_fit_value& a, cons
                         {"vertices", r.vertices},
                         {"centres", r.centres},
                         {"blocks", r.blocks},
-                        {"block_size", r.block_size}};
+                        {"block_size", r.block_size},
+                        {"warnings", fit_warnings(r)}};
     if (r.law == CPC_LAW_LOGPOISSON)
         j["lp_lambda"] = value(r.lp_lambda), j["lp_beta"] = value(r.lp_beta);
     else
@@ -133,6 +184,7 @@ void print_report(const cpc_fit_report& r, const cpc_fit_value& a, const std::st
                     r.tau[k].se, r.tau_model[k]);
     std::printf("goodness of fit: covariance chi2 %.1f on %d degrees of freedom, tau chi2 %.1f on %d orders\n",
                 r.covariance_chi2, r.covariance_dof, r.tau_chi2, r.tau_dof);
+    for (const std::string& w : fit_warnings(r)) std::printf("warning: %s\n", w.c_str());
 }
 
 // The preset cpc-bake --preset reads: L as a fraction of the target's
@@ -235,11 +287,13 @@ int main(int argc, char** argv) {
         cpc_fit_report_init(&report);
         check(cpc_mesh_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
         const cpc_fit_value a = exponent_s > 0 ? fit_exponent(in, options, exponent_s, report) : cpc_fit_value{1, 0};
-        if (json)
+        if (json) {
             std::cout << report_json(report, a, path).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
                       << std::endl;  // paths need not be UTF-8
-        else
+            for (const std::string& w : fit_warnings(report)) std::fprintf(stderr, "cpc-fit: warning: %s\n", w.c_str());
+        } else {
             print_report(report, a, path);
+        }
         if (!preset_out.empty()) {
             cpc_mesh_info info, target_info;
             cpc_mesh_info_init(&info);

@@ -98,6 +98,20 @@ void add_flags(CLI::App& app, Model& m, unsigned parts, const std::string& prefi
             ->capture_default_str();
 }
 
+int parse(CLI::App& app, int argc, char** argv, int usage) {
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return usage;
+    }
+    return -1;
+}
+
 void read_units(Model& m) {
     if (!m.opt_l) return;
     if (m.opt_l->count()) m.l_absolute = true;

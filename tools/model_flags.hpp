@@ -50,6 +50,9 @@ void add_flags(CLI::App& app, Model& model, unsigned parts, const std::string& p
 // Makes parsing refuse a flag given where a value belongs (CLI11 would take `--preview --json`'s
 // `--json` as the preview's file name), as a CLI::ValidationError naming both.
 void refuse_flags_as_values(CLI::App& app);
+// Parses argv: help and version exit as CLI11 has them (their code returned), any other parse
+// error is said and `usage` returned; -1 to go on.
+int parse(CLI::App& app, int argc, char** argv, int usage);
 // After parsing: the scale flags given decide the units (over a preset's).
 void read_units(Model& model);
 // The scales with their units and the names' values into model.params.
