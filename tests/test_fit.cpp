@@ -416,3 +416,36 @@ TEST_CASE("cpc-fit warns when its blocks are too few for the standard errors or 
     const std::string text = run(dir, "cpc-fit", "s.ply");
     CHECK_THAT(text, Catch::Contains("warning: only ") && Catch::Contains("warning: L = "));
 }
+
+TEST_CASE("cpc-fit warns when the covariance's chi2 rules the disk cascade out", "[fit][cli]") {
+    // The sum of two cascades, L = 0.05 and L = 1.2: one disk covariance cannot follow both.
+    const std::string dir = cpc_test::temp_dir("fit-chi2");
+    run(dir, "cpc-bake", "--builtin icosphere --subdivisions 5 --L 0.05 --l 0.02 --c 3 --seed 2 -q -o a.ply");
+    run(dir, "cpc-bake", "--builtin icosphere --subdivisions 5 --L 1.2 --l 0.6 --c 3 --seed 3 -q -o b.ply");
+    const cpc_test::Ply a = cpc_test::read_ply(dir + "/a.ply"), b = cpc_test::read_ply(dir + "/b.ply");
+    std::size_t lnq = 0;
+    while (a.vertex_properties[lnq] != "lnq") ++lnq;
+    {
+        std::ofstream out(dir + "/sum.ply");
+        out << "ply\nformat ascii 1.0\nelement vertex " << a.vertices
+            << "\nproperty double x\nproperty double y\nproperty double z\nproperty double lnq\nelement face " << a.faces
+            << "\nproperty list uchar int vertex_indices\nend_header\n";
+        out.precision(17);
+        for (std::size_t v = 0; v < a.vertices; ++v) {
+            const std::vector<double>& p = a.vertex_values[v];
+            out << p[0] << " " << p[1] << " " << p[2] << " " << p[lnq] + b.vertex_values[v][lnq] << "\n";
+        }
+        for (const std::vector<int64_t>& f : a.face_indices) out << "3 " << f[0] << " " << f[1] << " " << f[2] << "\n";
+    }
+    const std::string fit = run(dir, "cpc-fit", "sum.ply --json --samples 1500");
+    INFO(fit);
+    const double chi2 = json_number(fit, "goodness.covariance_chi2"), dof = json_number(fit, "goodness.covariance_dof");
+    REQUIRE(dof == 20);
+    REQUIRE(chi2 > 65.5);  // p < 1e-6 on 20 degrees of freedom lies beyond 65.5
+    CHECK_THAT(fit, Catch::Contains("\"covariance chi2 ") && Catch::Contains("on 20 degrees of freedom (p < 1e-6)"));
+    // One cascade on the same mesh and centres: no such warning (chi2 within its degrees of freedom).
+    const std::string one = run(dir, "cpc-fit", "a.ply --json --samples 1500");
+    INFO(one);
+    CHECK(json_number(one, "goodness.covariance_chi2") < 65.5);
+    CHECK_THAT(one, !Catch::Contains("\"covariance chi2 "));
+}
