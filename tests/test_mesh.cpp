@@ -89,6 +89,12 @@ TEST_CASE("a single triangle flattens to three edges and thirds of its area", "[
     CHECK(m.report.bbox_diagonal == Approx(5.0));
 }
 
+TEST_CASE("a mesh's farthest coordinate is the largest |x|, |y|, |z| of its bounding box", "[mesh]") {
+    CHECK(soup({0, 0, 0, 3, 0, 0, 0, 4, 0}, {0, 1, 2}).report.farthest_coordinate() == 4.0);
+    CHECK(soup({-7, 1, 2, 3, 1, 2, 0, 4, 2}, {0, 1, 2}).report.farthest_coordinate() == 7.0);
+    CHECK(soup({1, 1, -2, 1, 2, -9.5, 2, 1, 3}, {0, 1, 2}).report.farthest_coordinate() == 9.5);
+}
+
 TEST_CASE("a unit square of two triangles shares its diagonal", "[mesh]") {
     const MeshData m = soup({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {0, 1, 2, 0, 2, 3});
     check_invariants(m);

@@ -70,10 +70,7 @@ namespace {
 // times its size (a georeferenced scan) that is more than 1e-6 of the mesh, and 0.06 units at 1e6,
 // which merged its vertices.  Such a mesh's points are written as double.
 bool needs_double_positions(const MeshData& mesh) {
-    double far = 0;
-    for (int k = 0; k < 3; ++k)
-        far = std::max({far, std::abs(mesh.report.bbox_min[k]), std::abs(mesh.report.bbox_max[k])});
-    return far > 16 * mesh.report.bbox_diagonal;
+    return mesh.report.farthest_coordinate() > 16 * mesh.report.bbox_diagonal;
 }
 
 std::string make_header(bool ascii, std::size_t vertices, std::size_t faces, bool colors, bool uvs,

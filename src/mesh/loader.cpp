@@ -258,8 +258,7 @@ MeshData mesh_from_soup(SoupImporter& soup, const std::string& path, uint64_t fa
 // a hundredth of its edges, up to merging them.  Such a file is refused by name, not misread.
 void check_float_reading(const MeshData& mesh, const char* format, const std::string& path) {
     const MeshReport& r = mesh.report;
-    double far = 0;
-    for (int k = 0; k < 3; ++k) far = std::max({far, std::abs(r.bbox_min[k]), std::abs(r.bbox_max[k])});
+    const double far = r.farthest_coordinate();
     const double moved = far * std::ldexp(1.0, -24);
     if (!(r.bbox_diagonal > 0) || !(moved > 1e-2 * r.mean_edge_length)) return;  // zero extent: the caller's
     char numbers[160];

@@ -278,6 +278,12 @@ std::future<void> start_curves(const MeshData& m) {
 
 }  // namespace
 
+double MeshReport::farthest_coordinate() const {
+    double far = 0;
+    for (int k = 0; k < 3; ++k) far = std::max({far, std::abs(bbox_min[k]), std::abs(bbox_max[k])});
+    return far;
+}
+
 MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> triangles,
                          std::vector<double> uvs, std::vector<double> corner_uvs) {
     validate(positions, triangles, uvs, corner_uvs);

@@ -29,6 +29,9 @@ struct MeshReport {
     double bbox_min[3] = {0, 0, 0};
     double bbox_max[3] = {0, 0, 0};
     double bbox_diagonal = 0.0;
+
+    // The largest |coordinate| of the bounding box: float's steps at the mesh are 2^-24 of it.
+    double farthest_coordinate() const;
 };
 
 // Where a block of a larger mesh comes from (mesh/blocks.hpp): the whole
