@@ -4,6 +4,7 @@
 // real scans; and the file loader.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -33,6 +34,17 @@ std::vector<uint32_t> row(const MeshData& m, uint32_t v) {
 }
 
 using cpc_test::code_of;
+
+// Loading `path` fails as a far-from-origin file read in float must: by name, with the file's.
+void check_refused_as_float(const std::string& path, const std::string& what) {
+    try {
+        cpc::load_mesh_file(path);
+        FAIL("read a mesh its reader moved by more than a hundredth of its edges");
+    } catch (const cpc::Error& e) {
+        CHECK(e.code() == CPC_ERROR_FILE_FORMAT);
+        CHECK_THAT(e.what(), Catch::Contains(what + " is read in single precision") && Catch::Contains(path));
+    }
+}
 
 // Invariants every flattened mesh must satisfy.
 void check_invariants(const MeshData& m) {
@@ -277,13 +289,7 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
                 text += std::to_string(1000000 + 0.05 * i) + " " + std::to_string(5000000 + 0.05 * j) + " 250\n";
         const std::string faces = "4 0 1 4 3\n4 1 2 5 4\n4 3 4 7 6\n4 4 5 8 7\n";
         cpc_test::write_text(p, text + faces);
-        try {
-            cpc::load_mesh_file(p);
-            FAIL("read a mesh its reader moved by more than a hundredth of its edges");
-        } catch (const cpc::Error& e) {
-            CHECK(e.code() == CPC_ERROR_FILE_FORMAT);
-            CHECK_THAT(e.what(), Catch::Contains("OFF is read in single precision") && Catch::Contains("geo.off"));
-        }
+        check_refused_as_float(p, "OFF");
         // The same mesh 1e3 out (float's steps a thousandth of its edges) reads.
         std::string near = "OFF\n9 4 0\n";
         for (int j = 0; j < 3; ++j)
@@ -453,6 +459,56 @@ TEST_CASE("the loader reads each format and triangulates polygons", "[mesh][io]"
         CHECK(refused("fine.ply", "ply\nformat ascii 1.0\n" + tri_header + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n") ==
               CPC_SUCCESS);
     }
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("an ASCII STL far from the origin, which its float reader would move, is refused by name",
+          "[mesh][io]") {
+    const std::string dir = cpc_test::temp_dir("loader-stl");
+    // Two facets per cell of a 3 x 3 grid of step h at (x0, y0).
+    const auto facets = [](double x0, double y0, double h) {
+        const auto corner = [&](int i, int j) { return std::array<double, 3>{x0 + h * i, y0 + h * j, 250}; };
+        std::vector<std::array<double, 3>> out;
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i)
+                for (const auto& c : {corner(i, j), corner(i + 1, j), corner(i + 1, j + 1), corner(i, j),
+                                      corner(i + 1, j + 1), corner(i, j + 1)})
+                    out.push_back(c);
+        return out;
+    };
+    const auto ascii = [](const std::vector<std::array<double, 3>>& corners) {
+        std::string text = "solid geo\n";
+        for (std::size_t c = 0; c < corners.size(); c += 3) {
+            text += "facet normal 0 0 1\nouter loop\n";
+            for (std::size_t k = c; k < c + 3; ++k)
+                text += "vertex " + std::to_string(corners[k][0]) + " " + std::to_string(corners[k][1]) + " " +
+                        std::to_string(corners[k][2]) + "\n";
+            text += "endloop\nendfacet\n";
+        }
+        return text + "endsolid geo\n";
+    };
+    const std::string p = dir + "/geo.stl";
+    cpc_test::write_text(p, ascii(facets(1000000, 0, 0.05)));
+    check_refused_as_float(p, "ASCII STL");
+    cpc_test::write_text(p, ascii(facets(1000, 0, 0.05)));  // float's steps a thousandth of its edges
+    CHECK(cpc::load_mesh_file(p).report.area == Approx(0.01).epsilon(1e-3));
+    // A binary STL holds float itself: its reader moves nothing, and a grid 1e6 out whose
+    // points float holds exactly (the ascii check would refuse its 0.25 edges) is read.
+    std::string binary(80, ' ');
+    const auto far = facets(1000000, 1000000, 0.25);
+    const uint32_t count = uint32_t(far.size() / 3);
+    binary.append(reinterpret_cast<const char*>(&count), 4);
+    for (std::size_t c = 0; c < far.size(); c += 3) {
+        float facet[12] = {0, 0, 1};
+        for (int k = 0; k < 3; ++k)
+            for (int d = 0; d < 3; ++d) facet[3 + 3 * k + d] = float(far[c + k][d]);
+        binary.append(reinterpret_cast<const char*>(facet), sizeof facet);
+        binary.append(2, '\0');
+    }
+    cpc_test::write_text(p, binary);
+    const MeshData m = cpc::load_mesh_file(p);
+    CHECK(m.report.vertices == 9);
+    CHECK(m.report.area == Approx(0.25));
     std::filesystem::remove_all(dir);
 }
 

@@ -307,7 +307,7 @@ ObjLayout check_obj_file(const std::string& path) {
 // ascii one, any line holding "outer" starts a facet whose next three lines it reads as a word
 // and three floats through a stream, keeping what a failed read leaves (uninitialised, under
 // valgrind).  Those lines are checked as it reads them; normals are not used.
-uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
+StlLayout check_stl_file(const std::string& path, std::uintmax_t bytes) {
     // OpenMesh reads a binary header of 84 bytes before it knows the form: a shorter file left it
     // deciding on bytes it never read (valgrind).  No facet fits in fewer, ascii or binary.
     if (bytes < 84)
@@ -325,7 +325,7 @@ uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
                 std::memcpy(&f, facet + 4 * k, 4);  // STL is little endian, as this library's hosts are
                 check_vertex_value(f, false, "", "coordinate", 3 * t + (k - 3) / 3, path);
             }
-        return triangles;
+        return {triangles, false};
     }
     in.clear();
     in.seekg(0);
@@ -345,7 +345,7 @@ uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes) {
             check_obj_values(words, 3, "coordinate", corner++, number, path);
         }
     }
-    return uint64_t(corner / 3);
+    return {uint64_t(corner / 3), true};
 }
 
 }  // namespace cpc

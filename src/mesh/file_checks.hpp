@@ -43,7 +43,12 @@ struct ObjLayout {
     bool nul_byte = false;
 };
 ObjLayout check_obj_file(const std::string& path);
-// The number of facets (triangles) the STL holds.
-uint64_t check_stl_file(const std::string& path, std::uintmax_t bytes);
+// What an STL holds: its facets (triangles), and whether it is ascii (its numbers text, which
+// OpenMesh reads as float; a binary STL's are float themselves).
+struct StlLayout {
+    uint64_t facets = 0;
+    bool ascii = false;
+};
+StlLayout check_stl_file(const std::string& path, std::uintmax_t bytes);
 
 }  // namespace cpc

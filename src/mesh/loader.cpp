@@ -253,9 +253,9 @@ MeshData mesh_from_soup(SoupImporter& soup, const std::string& path, uint64_t fa
                            any_uv ? std::move(soup.uvs) : std::vector<double>(), std::move(corner_uvs));
 }
 
-// OpenMesh reads OFF and OBJ numbers as float, whose steps are 2^-24 of a point's distance from
-// the origin: a scan far out (0.06 units at 1e6) would be read with its points moved by more than
-// a hundredth of its edges, up to merging them.  Such a file is refused by name, not misread.
+// OpenMesh reads OFF, OBJ and ASCII STL numbers as float, whose steps are 2^-24 of a point's
+// distance from the origin: a scan far out (0.06 units at 1e6) would be read with its points moved
+// by more than a hundredth of its edges, up to merging them.  Such a file is refused by name.
 void check_float_reading(const MeshData& mesh, const char* format, const std::string& path) {
     const MeshReport& r = mesh.report;
     const double far = r.farthest_coordinate();
@@ -272,7 +272,7 @@ void check_float_reading(const MeshData& mesh, const char* format, const std::st
 // after the checks that keep them reading right (an OBJ's are its caller's).
 MeshData read_through_openmesh(const std::string& path, const std::string& ext, std::uintmax_t bytes) {
     const bool off_comments = ext == ".off" && check_off_file(path, bytes);
-    const uint64_t facets = ext == ".stl" || ext == ".stla" || ext == ".stlb" ? check_stl_file(path, bytes) : 0;
+    const StlLayout stl = ext == ".stl" || ext == ".stla" || ext == ".stlb" ? check_stl_file(path, bytes) : StlLayout();
     SoupImporter soup;
     {
         const OpenMeshInput input(path, ext, off_comments);
@@ -285,9 +285,10 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
         if (!OMIO::IOManager().read(input.path(), soup, options))
             fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
     }
-    MeshData mesh = mesh_from_soup(soup, path, facets);
-    if (ext == ".off" || ext == ".obj") check_float_reading(mesh, ext == ".off" ? "OFF" : "this OBJ", path);
-    // (binary STL holds float itself; ascii STL is read as it is)
+    MeshData mesh = mesh_from_soup(soup, path, stl.facets);
+    // (a binary STL holds float itself: its reader moves no point)
+    if (ext == ".off" || ext == ".obj" || stl.ascii)
+        check_float_reading(mesh, ext == ".off" ? "OFF" : ext == ".obj" ? "this OBJ" : "ASCII STL", path);
     return mesh;
 }
 
