@@ -148,7 +148,9 @@ typedef struct cpc_context_options {
     int32_t threads;                   /* worker threads; 0 = all hardware threads */
     cpc_error_callback error_callback; /* optional; default NULL */
     void* error_user;                  /* passed to error_callback; borrowed */
-    int32_t device_index;              /* OpenCL device (cpc_device_get_info order); -1 = automatic */
+    int32_t device_index;              /* OpenCL device (cpc_device_get_info order); -1 = automatic.
+                                          An index with no device is refused (CPC_ERROR_NO_DEVICE)
+                                          under AUTO as under OPENCL; REFERENCE ignores it */
     /* Several OpenCL devices as one engine (e.g. all GPUs of a machine, or GPU + CPU):
      * device_count indices in cpc_device_get_info order (borrowed, copied; no index twice).
      * The multipliers are split among them in shares of equal expected work and their

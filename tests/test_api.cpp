@@ -718,6 +718,15 @@ TEST_CASE("engines are chosen by the context options", "[api][opencl]") {
     cpc_context none = nullptr;
     CHECK(cpc_context_create(&o, &none) == CPC_ERROR_NO_DEVICE);
     CHECK(none == nullptr);
+    // The automatic engine refuses it too, naming it and the count, rather than falling back
+    // on the reference engine as for a machine without OpenCL.
+    o.engine = CPC_ENGINE_AUTO;
+    CHECK(cpc_context_create(&o, &none) == CPC_ERROR_NO_DEVICE);
+    CHECK(none == nullptr);
+    const std::string count = devices == 0 ? "none found" : std::to_string(devices) + " found";
+    CHECK_THAT(cpc_last_error(), Catch::Contains("device " + std::to_string(devices) + " does not exist") &&
+                                     Catch::Contains(count));
+    o.engine = CPC_ENGINE_OPENCL;
     o.device_index = -7;
     CHECK(cpc_context_create(&o, &none) == CPC_ERROR_INVALID_PARAMETER);
     for (size_t i = 0; i < devices; ++i) {

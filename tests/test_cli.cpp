@@ -580,7 +580,8 @@ TEST_CASE("cpc-bake --device picks the engine, and without OpenCL auto falls bac
     CHECK_THAT(r.err, Catch::Contains("banana"));
     r = bake("--device 999", dir);
     CHECK(r.code == 2);  // a flag naming a device that is not there
-    CHECK_THAT(r.err, Catch::Contains("CPC_ERROR_NO_DEVICE"));
+    CHECK_THAT(r.err, Catch::Contains("CPC_ERROR_NO_DEVICE") && Catch::Contains("device 999 does not exist") &&
+                          Catch::Contains(" found"));
     // An ICD loader that finds no vendor: no platform at all.
     const std::string no_icd = "OCL_ICD_VENDORS='" + dir + "/none' ";
     r = bake("--json -o fallback.ply", dir, no_icd);

@@ -109,6 +109,26 @@ cpc_result cpc_context_options_init(cpc_context_options* options) {
     return cpc::api::init_struct(options, default_context_options(), "options");
 }
 
+// The engine over options.devices: OpenCL on each, no fallback (the caller named them).
+static std::unique_ptr<cpc::Engine> make_listed_engine(const cpc_context_options& o) {
+    if (!o.devices) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "options.devices is NULL but device_count is not 0");
+    if (o.device_count > 64) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.device_count is above 64");
+    if (o.engine == CPC_ENGINE_REFERENCE)
+        cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.devices names OpenCL devices but engine is REFERENCE");
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    for (size_t i = 0; i < o.device_count; ++i) {
+        if (o.devices[i] < 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.devices holds a negative index");
+        for (size_t j = 0; j < i; ++j)
+            if (o.devices[j] == o.devices[i])
+                cpc::fail(CPC_ERROR_INVALID_PARAMETER,
+                          "options.devices names device " + std::to_string(o.devices[i]) + " twice");
+        cpc::OpenCLTuning tuning;
+        tuning.reference_for_metrics = o.engine == CPC_ENGINE_AUTO;
+        engines.push_back(cpc::make_opencl_engine(o.devices[i], tuning));
+    }
+    return o.device_count == 1 ? std::move(engines.front()) : cpc::make_multi_engine(std::move(engines));
+}
+
 cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* context) {
     CPC_BEGIN
     cpc::api::require_handle(context, "context");
@@ -124,26 +144,12 @@ cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* c
     ctx->options = o;
     std::string fallback;
     if (o.device_count > 0) {
-        // Several devices: OpenCL on each, no fallback (the caller named them).
-        if (!o.devices) cpc::fail(CPC_ERROR_NULL_ARGUMENT, "options.devices is NULL but device_count is not 0");
-        if (o.device_count > 64) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.device_count is above 64");
-        if (o.engine == CPC_ENGINE_REFERENCE)
-            cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.devices names OpenCL devices but engine is REFERENCE");
-        std::vector<std::unique_ptr<cpc::Engine>> engines;
-        for (size_t i = 0; i < o.device_count; ++i) {
-            if (o.devices[i] < 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.devices holds a negative index");
-            for (size_t j = 0; j < i; ++j)
-                if (o.devices[j] == o.devices[i])
-                    cpc::fail(CPC_ERROR_INVALID_PARAMETER,
-                              "options.devices names device " + std::to_string(o.devices[i]) + " twice");
-            cpc::OpenCLTuning tuning;
-            tuning.reference_for_metrics = o.engine == CPC_ENGINE_AUTO;
-            engines.push_back(cpc::make_opencl_engine(o.devices[i], tuning));
-        }
-        ctx->engine = o.device_count == 1 ? std::move(engines.front()) : cpc::make_multi_engine(std::move(engines));
+        ctx->engine = make_listed_engine(o);
     } else if (o.engine == CPC_ENGINE_OPENCL) {
         ctx->engine = cpc::make_opencl_engine(o.device_index);
     } else if (o.engine == CPC_ENGINE_AUTO) {
+        // A device the caller named that is not there is their mistake, not a machine without OpenCL.
+        cpc::ocl::require_device(cpc::ocl::list_devices(), o.device_index);
         try {
             // auto: each synthesis on the engine this machine's measured figures say is faster
             ctx->engine = cpc::make_auto_engine(cpc::make_opencl_engine(o.device_index), o.threads);

@@ -101,13 +101,19 @@ std::vector<DeviceEntry> list_devices() {
     return out;
 }
 
+void require_device(const std::vector<DeviceEntry>& devices, int index) {
+    if (index < 0 || size_t(index) < devices.size()) return;
+    fail(CPC_ERROR_NO_DEVICE, "OpenCL device " + std::to_string(index) + " does not exist (" +
+                                  (devices.empty() ? std::string("none found: no OpenCL platform or device")
+                                                   : std::to_string(devices.size()) + " found, numbered from 0") +
+                                  ")");
+}
+
 DeviceEntry choose_device(int index) {
     const std::vector<DeviceEntry> devices = list_devices();
+    require_device(devices, index);
     if (devices.empty()) fail(CPC_ERROR_NO_DEVICE, "no OpenCL platform or device found");
     if (index >= 0) {
-        if (size_t(index) >= devices.size())
-            fail(CPC_ERROR_NO_DEVICE, "OpenCL device " + std::to_string(index) + " does not exist (" +
-                                          std::to_string(devices.size()) + " found)");
         const DeviceEntry& e = devices[size_t(index)];
         if (!e.supported)
             fail(CPC_ERROR_UNSUPPORTED, "OpenCL device " + std::to_string(index) + " (" + e.name + ") lacks " + e.missing);

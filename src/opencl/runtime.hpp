@@ -27,6 +27,9 @@ struct DeviceEntry {
 // platform (no ICD installed) or the loader fails.
 std::vector<DeviceEntry> list_devices();
 
+// NO_DEVICE, naming the index and how many there are, when index >= 0 names no entry of devices.
+void require_device(const std::vector<DeviceEntry>& devices, int index);
+
 // index >= 0: that entry (NO_DEVICE if absent, UNSUPPORTED if it lacks what
 // the kernels need); index < 0: the first supported GPU, else the first
 // supported device.  Throws NO_DEVICE when there is none.
