@@ -392,6 +392,26 @@ struct Correlations {
     std::vector<Estimate> cov_bins, tau_est, tau_theory;
 };
 
+// The covariance in each kept bin with each group left out, at [g]; at [groups], none left out.
+// Made once for the slope and every bin's jackknife.
+std::vector<std::vector<double>> leave_out_covariances(const Balls& s, const std::vector<int>& kept) {
+    const size_t bins = kept.size();
+    std::vector<double> sum(bins, 0.0), pairs(bins, 0.0);  // the whole sample's
+    for (size_t i = 0; i < s.centres.size(); ++i)
+        for (size_t j = 0; j < bins; ++j) sum[j] += s.cov_sum[i][kept[j]], pairs[j] += s.cov_count[i][kept[j]];
+    std::vector<std::vector<double>> out(s.groups + 1);
+    for (size_t without = 0; without <= s.groups; ++without) {
+        std::vector<double> c(bins, 0.0), w(bins, 0.0);
+        for (size_t i = 0; i < s.centres.size(); ++i)
+            if (s.group[i] != without)
+                for (size_t j = 0; j < bins; ++j) c[j] += s.cov_sum[i][kept[j]], w[j] += s.cov_count[i][kept[j]];
+        // A bin whose pairs all lie in the group left out keeps the whole sample's value.
+        for (size_t j = 0; j < bins; ++j) c[j] = w[j] > 0 ? c[j] / w[j] : sum[j] / pairs[j];
+        out[without] = std::move(c);
+    }
+    return out;
+}
+
 Correlations correlations(const Balls& s, const cpc_theory& theory, const cpc_params& params) {
     Correlations k;
     // Only the bins that hold pairs: on a mesh whose edges are near 2l the distances come in
@@ -407,23 +427,13 @@ Correlations correlations(const Balls& s, const cpc_theory& theory, const cpc_pa
                    "these l and L"};
     const size_t bins = kept.size();
     for (int b : kept) k.bin_x.push_back(std::log(s.dmin) + (b + 0.5) / kBins * std::log(s.dmax / s.dmin));
-    auto covariances = [&](size_t without) {
-        std::vector<double> c(bins, 0.0), w(bins, 0.0), sum(bins, 0.0), pairs(bins, 0.0);
-        for (size_t i = 0; i < s.centres.size(); ++i)
-            for (size_t j = 0; j < bins; ++j) {
-                sum[j] += s.cov_sum[i][kept[j]], pairs[j] += s.cov_count[i][kept[j]];
-                if (s.group[i] != without) c[j] += s.cov_sum[i][kept[j]], w[j] += s.cov_count[i][kept[j]];
-            }
-        // A bin whose pairs all lie in the group left out keeps the whole sample's value.
-        for (size_t j = 0; j < bins; ++j) c[j] = w[j] > 0 ? c[j] / w[j] : sum[j] / pairs[j];
-        return c;
-    };
-    k.slope = jackknife(s.groups, [&](size_t without) { return ols_slope(k.bin_x, covariances(without)); });
+    const std::vector<std::vector<double>> without = leave_out_covariances(s, kept);
+    k.slope = jackknife(s.groups, [&](size_t g) { return ols_slope(k.bin_x, without[g]); });
     k.disk = params.pattern == CPC_PATTERN_DISK;
     k.exact_cov = exact_covariance(k.bin_x, theory, params.c);
     k.exact_slope = k.disk ? ols_slope(k.bin_x, k.exact_cov) : theory.log_correlation_slope;
     k.cov_bins.resize(bins);
-    for (size_t b = 0; b < bins; ++b) k.cov_bins[b] = jackknife(s.groups, [&](size_t g) { return covariances(g)[b]; });
+    for (size_t b = 0; b < bins; ++b) k.cov_bins[b] = jackknife(s.groups, [&](size_t g) { return without[g][b]; });
     std::vector<double> log_r;
     for (double r : s.radii) log_r.push_back(std::log(r));
     for (double q : kQs) {
