@@ -120,7 +120,7 @@ TEST_CASE("cpc-bake --json reports parameters, counts and seconds", "[cli]") {
     std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("cpc-bake and cpc-analyze --json stay valid JSON when a path is not UTF-8", "[cli][analyze]") {
+TEST_CASE("cpc-bake, cpc-analyze and cpc-fit --json stay valid JSON when a path is not UTF-8", "[cli][analyze]") {
     // A Latin-1 name from an archive: the JSON library threw after the outputs were written
     // (cpc-bake exited 1 with no JSON; cpc-analyze aborted).  Its bad bytes now read U+FFFD.
     const std::string dir = cpc_test::temp_dir("cli-latin1");
@@ -150,6 +150,13 @@ TEST_CASE("cpc-bake and cpc-analyze --json stay valid JSON when a path is not UT
     REQUIRE(WIFEXITED(status));
     CHECK(WEXITSTATUS(status) == 0);
     CHECK_NOTHROW(nlohmann::json::parse(slurp(dir + "/a.json")));
+    // cpc-fit's report names its input too.
+    const std::string fit = "cd '" + dir + "' && '" + tools + "/cpc-fit' 'f\xe9.ply' --json >f.json 2>/dev/null";
+    const int fitted = std::system(fit.c_str());
+    REQUIRE(WIFEXITED(fitted));
+    CHECK(WEXITSTATUS(fitted) == 0);
+    REQUIRE_NOTHROW(j = nlohmann::json::parse(slurp(dir + "/f.json")));
+    CHECK(j["input"] == "f\xef\xbf\xbd.ply");
     std::filesystem::remove_all(dir);
 }
 

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "bake_report.hpp"
 
+#include "json_text.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -185,11 +187,8 @@ void print_text(std::FILE* report, const Facts& f) {
 }  // namespace
 
 void print(std::FILE* report, const Facts& f, bool json, bool quiet) {
-    // A path need not be UTF-8 (a Latin-1 name from an archive): its bad bytes become U+FFFD, where
-    // dump's default threw after the outputs were written, and printed no JSON.
     if (json)
-        std::fprintf(report, "%s\n",
-                     summary_json(f).dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
+        std::fprintf(report, "%s\n", json_text::dump(summary_json(f)).c_str());
     else if (!quiet)
         print_text(report, f);
 }

@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "json_text.hpp"
 #include "model_flags.hpp"
 
 #include <algorithm>
@@ -474,7 +475,7 @@ void print_results(const Args& a, size_t n, const cpc_theory& theory, const Bloc
         for (int q = 0; q < 3; ++q)
             j["tau"][std::to_string(kQs[q])] = {{"value", k.tau_est[q].value}, {"se", k.tau_est[q].se},
                                                 {"theory", k.tau_theory[q].value}};
-        std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << std::endl;  // paths need not be UTF-8
+        std::cout << json_text::dump(j) << std::endl;
     } else {
         std::printf("%s: %zu vertices, %zu blocks of %.4g for the standard errors\n", a.path.c_str(), n,
                     blocks.members.size(), blocks.cell);

@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "json_text.hpp"
 #include "model_flags.hpp"
 
 #include <algorithm>
@@ -121,7 +122,8 @@ nlohmann::json value(const cpc_fit_value& v) { return {{"value", v.value}, {"se"
 
 const char* law_name(int32_t law) { return law == CPC_LAW_LOGPOISSON ? "logpoisson" : "lognormal"; }
 
-nlohmann::json report_json(const cpc_fit_report& r, const cpc_fit_value& a, const std::string& path) {
+nlohmann::json report_json(const cpc_fit_report& r, const cpc_fit_value& a, const std::string& path,
+                           const std::vector<std::string>& warnings) {
     nlohmann::json j = {{"input", path},
                         {"law", law_name(r.law)},
                         {"why", r.reason},
@@ -144,7 +146,7 @@ nlohmann::json report_json(const cpc_fit_report& r, const cpc_fit_value& a, cons
                         {"centres", r.centres},
                         {"blocks", r.blocks},
                         {"block_size", r.block_size},
-                        {"warnings", fit_warnings(r)}};
+                        {"warnings", warnings}};
     if (r.law == CPC_LAW_LOGPOISSON)
         j["lp_lambda"] = value(r.lp_lambda), j["lp_beta"] = value(r.lp_beta);
     else
@@ -288,9 +290,9 @@ int main(int argc, char** argv) {
         check(cpc_mesh_fit(in.mesh, in.values.data(), in.values.size(), &options, &report));
         const cpc_fit_value a = exponent_s > 0 ? fit_exponent(in, options, exponent_s, report) : cpc_fit_value{1, 0};
         if (json) {
-            std::cout << report_json(report, a, path).dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
-                      << std::endl;  // paths need not be UTF-8
-            for (const std::string& w : fit_warnings(report)) std::fprintf(stderr, "cpc-fit: warning: %s\n", w.c_str());
+            const std::vector<std::string> warnings = fit_warnings(report);
+            std::cout << json_text::dump(report_json(report, a, path, warnings)) << std::endl;
+            for (const std::string& w : warnings) std::fprintf(stderr, "cpc-fit: warning: %s\n", w.c_str());
         } else {
             print_report(report, a, path);
         }
