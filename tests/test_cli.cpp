@@ -78,6 +78,8 @@ TEST_CASE("cpc-bake with no mesh writes the built-in torus into the current fold
     CHECK(without_progress(r.err).empty());
     CHECK_THAT(r.out, Catch::Contains("wrote") && Catch::Contains("builtin-torus.cpc.ply"));
     CHECK_THAT(r.out, Catch::Contains("multipliers") && Catch::Contains("vertex updates"));
+    // Counts of one read as English: the torus is closed and of one piece.
+    CHECK_THAT(r.out, Catch::Contains("40960 vertices, 81920 triangles, 0 boundary edges, 1 component\n"));
     const cpc_test::Ply ply = cpc_test::read_ply(dir + "/builtin-torus.cpc.ply");
     CHECK(ply.binary);
     CHECK(ply.vertices == 320 * 128);

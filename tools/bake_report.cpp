@@ -42,6 +42,10 @@ namespace {
 
 std::string absolute(const std::string& p) { return std::filesystem::absolute(p).lexically_normal().string(); }
 
+// "1 component", "2 components".
+std::string counted(std::size_t n, const char* one, const char* many) {
+    return std::to_string(n) + " " + (n == 1 ? one : many);
+}
 
 // The JSON summary's "atlas" object.
 nlohmann::json atlas_json(const Facts& f) {
@@ -155,9 +159,12 @@ nlohmann::json summary_json(const Facts& f) {
 void print_text(std::FILE* report, const Facts& f) {
     const bool to_stdout = f.ply == "-";
     const std::string out_abs = to_stdout ? "-" : absolute(f.ply);
-    std::fprintf(report, "mesh        %s: %zu vertices, %zu triangles, %zu boundary edges, %zu components\n",
-                f.mesh_path.empty() ? f.mesh_name.c_str() : f.mesh_path.c_str(), f.info.vertex_count,
-                f.info.triangle_count, f.info.boundary_edge_count, f.info.component_count);
+    std::fprintf(report, "mesh        %s: %s, %s, %s, %s\n",
+                f.mesh_path.empty() ? f.mesh_name.c_str() : f.mesh_path.c_str(),
+                counted(f.info.vertex_count, "vertex", "vertices").c_str(),
+                counted(f.info.triangle_count, "triangle", "triangles").c_str(),
+                counted(f.info.boundary_edge_count, "boundary edge", "boundary edges").c_str(),
+                counted(f.info.component_count, "component", "components").c_str());
     std::fprintf(report, "cascade     l = %.6g, L = %.6g, c = %g, law %s, pattern %s, metric %s, seed %llu\n",
                 f.rep.l, f.rep.L, f.rep.c, f.law.c_str(), f.pattern.c_str(), f.metric.c_str(),
                 (unsigned long long)f.params.seed);
