@@ -538,6 +538,14 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     r = bake("--l 0.5 --L 0.1", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("l must be smaller than L"));
+    // A tiny scale is printed as it is (it read "L = 0.000000"), and the hint names the flags of
+    // the units given (it said --l-edges to a user who gave --l).
+    r = bake("--L 1e-9", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("L = 1e-09)") && Catch::Contains("lower --l-edges or raise --L\n"));
+    r = bake("--l 10", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("(l = 10, L = ") && Catch::Contains("lower --l or raise --L-frac\n"));
     r = bake("--l 0.1 --l-edges 3", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("excludes"));

@@ -738,8 +738,11 @@ int failed(Failure& f, const Options& o, bool root) {
         f.message += f.message.find("memory") != std::string::npos
                          ? "; --max-memory raises the limit"
                          : "; --max-work and --max-multipliers raise the limits";
-    if (f.message.find("l must be smaller than L") != std::string::npos && !(o.model.l_absolute && o.model.L_absolute))
-        f.message += ": for this mesh, lower --l-edges or raise --L-frac (or give --l and --L in mesh units)";
+    // The hint names the flags of the units in force: `--l 10` is lowered by --l, not --l-edges.
+    const bool l_abs = o.model.l_absolute, L_abs = o.model.L_absolute;
+    if (f.message.find("l must be smaller than L") != std::string::npos && !(l_abs && L_abs))
+        f.message += std::string(": for this mesh, lower ") + (l_abs ? "--l" : "--l-edges") + " or raise " +
+                     (L_abs ? "--L" : "--L-frac") + (l_abs || L_abs ? "" : " (or give --l and --L in mesh units)");
     // Every rank of an MPI job fails together; the one that failed and rank 0 say so.
     if (root || f.message.find("another rank") == std::string::npos)
         say("%s", f.message.c_str());

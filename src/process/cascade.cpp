@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <string>
 
 #include "util/error.hpp"
 
@@ -34,8 +36,11 @@ bool parse_pattern(const std::string& name, PatternKind& kind) {
 void Cascade::validate() const {
     if (!std::isfinite(l) || l <= 0) fail(CPC_ERROR_INVALID_PARAMETER, "l (smallest scale) must be finite and > 0");
     if (!std::isfinite(L) || L <= 0) fail(CPC_ERROR_INVALID_PARAMETER, "L (largest scale) must be finite and > 0");
-    if (!(l < L)) fail(CPC_ERROR_INVALID_PARAMETER, "l must be smaller than L (l = " + std::to_string(l) +
-                                                        ", L = " + std::to_string(L) + ")");
+    if (!(l < L)) {
+        char both[80];  // %g: a small scale printed as 0.000000 read as none
+        std::snprintf(both, sizeof both, "l = %.6g, L = %.6g", l, L);
+        fail(CPC_ERROR_INVALID_PARAMETER, std::string("l must be smaller than L (") + both + ")");
+    }
     if (!std::isfinite(c) || c <= 0 || c > 1e6) fail(CPC_ERROR_INVALID_PARAMETER, "c (intensity) must be in (0, 1e6]");
     if (L > double(std::numeric_limits<float>::max()) / 4 || l < double(std::numeric_limits<float>::min()) * 4)
         fail(CPC_ERROR_INVALID_PARAMETER, "l and L must lie within single-precision range");
