@@ -535,6 +535,16 @@ TEST_CASE("cpc-bake refuses bad flags and bad meshes with a message and an exit 
     CHECK_THAT(r.err, Catch::Contains("cauchy"));
     r = bake("--c -1", dir);
     CHECK(r.code == 2);
+    // The built-in mesh's flags where they would do nothing.
+    r = bake("--builtin torus --subdivisions 3", dir);
+    CHECK(r.code == 2);
+    CHECK_THAT(r.err, Catch::Contains("--subdivisions refines the built-in icosphere"));
+    cpc_test::write_text(dir + "/tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    for (const char* flags : {"tri.obj --builtin icosphere", "tri.obj --subdivisions 2"}) {
+        r = bake(flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains("with the mesh 'tri.obj' it would do nothing"));
+    }
     r = bake("--l 0.5 --L 0.1", dir);
     CHECK(r.code == 2);
     CHECK_THAT(r.err, Catch::Contains("l must be smaller than L"));

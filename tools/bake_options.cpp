@@ -394,6 +394,22 @@ bool load_presets(int argc, char** argv, const std::vector<PresetKey>& preset_ke
 }
 
 // The values no flag's own check covers (a preset's among them); false when one is refused.
+// --builtin and --subdivisions shape the built-in mesh: with a mesh file, or --subdivisions with the
+// torus, they did nothing without a word.
+bool check_builtin_flags(const CLI::App& app, const Options& o) {
+    const bool builtin = app.count("--builtin") > 0, subdivisions = app.count("--subdivisions") > 0;
+    if (!o.mesh_path.empty() && (builtin || subdivisions)) {
+        say("%s shapes the built-in mesh made when none is given: with the mesh '%s' it would do nothing",
+            builtin ? "--builtin" : "--subdivisions", o.mesh_path.c_str());
+        return false;
+    }
+    if (subdivisions && o.builtin != "icosphere") {
+        say("--subdivisions refines the built-in icosphere (--builtin icosphere): the torus has none");
+        return false;
+    }
+    return true;
+}
+
 bool check_values(CLI::App& app, Options& o, const std::vector<PresetKey>& preset_keys) {
     cpc_params& params = o.model.params;
     if (app.count("--seed")) {
@@ -518,7 +534,7 @@ int parse(int argc, char** argv, bake_run::SynthesisStrategy& strategy, Options&
     const std::vector<PresetKey> keys = preset_keys(o);
     if (!load_presets(argc, argv, keys)) return kUsage;
     if (const int code = model_flags::parse(app, argc, argv, kUsage); code >= 0) return code;
-    if (!check_values(app, o, keys)) return kUsage;
+    if (!check_values(app, o, keys) || !check_builtin_flags(app, o)) return kUsage;
     if (cpc_version_number() != CPC_VERSION_NUMBER) {
         say("built for libcpc %d but linked with %u", CPC_VERSION_NUMBER, cpc_version_number());
         return kFailure;
