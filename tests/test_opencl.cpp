@@ -585,6 +585,70 @@ TEST_CASE("the mesh keeps its curve: made once, shared by its copies and every u
     clReleaseCommandQueue(queue);
 }
 
+TEST_CASE("the mesh keeps its dense rows where the device reads host memory: built once, the words of a fresh build",
+          "[opencl]") {
+    REQUIRE_DEVICE();
+    BuildContext b;
+    cl_int status = CL_SUCCESS;
+    cl_command_queue queue = clCreateCommandQueue(b.context, b.device.device, 0, &status);
+    REQUIRE(status == CL_SUCCESS);
+    auto words_of = [&](const cpc::ocl::Buffer& buffer) {
+        size_t bytes = 0;
+        REQUIRE(clGetMemObjectInfo(buffer.get(), CL_MEM_SIZE, sizeof bytes, &bytes, nullptr) == CL_SUCCESS);
+        std::vector<uint32_t> words(bytes / sizeof(uint32_t));
+        REQUIRE(clEnqueueReadBuffer(queue, buffer.get(), CL_TRUE, 0, bytes, words.data(), 0, nullptr, nullptr) ==
+                CL_SUCCESS);
+        return words;
+    };
+    {
+        const cpc::ocl::Memory host{b.context, queue, CL_MEM_READ_ONLY | CL_MEM_ALLOC_HOST_PTR, false};
+        const cpc::ocl::Memory device{b.context, queue, CL_MEM_READ_ONLY, false};
+        for (const cpc::MeshData& mesh : {fans(), cpc::make_icosphere(1.0, 5)}) {
+            INFO(mesh.vertex_count() << " vertices");
+            cpc::MeshData uncached = mesh;  // a copy without the cache: its rows built into the buffer
+            uncached.cache = nullptr;
+            const cpc::ocl::DeviceMesh fresh = cpc::ocl::upload_mesh(host, uncached, 16, cpc::ocl::Storage::Morton);
+            cpc::ocl::upload_rows(host, uncached, fresh);
+            CHECK(!fresh.kept_rows);
+            const std::vector<uint32_t> want = words_of(fresh.rows);
+            // The first upload that needs them builds the mesh's; every later one, in any context
+            // or copy of the mesh, takes them: the buffer is on their memory, nothing built.
+            const cpc::MeshData copy = mesh;
+            std::shared_ptr<const cpc::HugeUninitVector<uint32_t>> kept;
+            for (const cpc::MeshData* m : {&mesh, &copy, &mesh}) {
+                const cpc::ocl::DeviceMesh dm = cpc::ocl::upload_mesh(host, *m, 16, cpc::ocl::Storage::Morton);
+                cpc::ocl::upload_rows(host, *m, dm);
+                REQUIRE(dm.kept_rows);
+                if (!kept) kept = dm.kept_rows;
+                CHECK(dm.kept_rows == kept);
+                void* at = nullptr;
+                REQUIRE(clGetMemObjectInfo(dm.rows.get(), CL_MEM_HOST_PTR, sizeof at, &at, nullptr) == CL_SUCCESS);
+                CHECK(at == kept->data());
+                CHECK(reinterpret_cast<std::uintptr_t>(at) % 64 == 0);  // rows are read as cache lines
+                CHECK(words_of(dm.rows) == want);
+            }
+            CHECK(std::vector<uint32_t>(kept->begin(), kept->end()) == want);
+            // A device with memory of its own gets a copy; the mesh's rows stay as they were.
+            const cpc::ocl::DeviceMesh on_device = cpc::ocl::upload_mesh(device, mesh, 16, cpc::ocl::Storage::Morton);
+            cpc::ocl::upload_rows(device, mesh, on_device);
+            CHECK(!on_device.kept_rows);
+            CHECK(words_of(on_device.rows) == want);
+        }
+    }
+    clReleaseCommandQueue(queue);
+    // Engines on one mesh, the second on the first's rows: the reference texture from both.
+    const cpc::MeshData mesh = fans();
+    cpc::Cascade c = cascade_for(mesh, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 77);
+    c.metric = 0;
+    const cpc::FieldData want = cpc::make_reference_engine(2)->synthesise(mesh, c, nullptr);
+    for (int e = 0; e < 2; ++e) {
+        INFO("engine " << e);
+        const cpc::FieldData got = cpc::make_opencl_engine(-1)->synthesise(mesh, c, nullptr);
+        CHECK(got.sums == want.sums);
+        CHECK(got.log_q == want.log_q);
+    }
+}
+
 TEST_CASE("OpenCL gives the reference texture on large meshes with long adjacency rows", "[opencl]") {
     REQUIRE_DEVICE();
     const auto reference = cpc::make_reference_engine(2);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <utility>
@@ -15,6 +16,7 @@ struct MeshCache {
     std::mutex mutex;
     std::shared_ptr<const VertexCurve> vertices;
     std::shared_ptr<const std::vector<uint32_t>> triangles;
+    std::shared_ptr<const HugeUninitVector<uint32_t>> rows;
 };
 
 std::shared_ptr<MeshCache> new_mesh_cache() { return std::make_shared<MeshCache>(); }
@@ -140,6 +142,11 @@ std::vector<uint32_t> make_triangle_curve(const MeshData& mesh, const VertexCurv
 std::shared_ptr<const VertexCurve> vertex_curve(const MeshData& mesh) {
     return cached(mesh, &MeshCache::vertices,
                   [&] { return std::make_shared<const VertexCurve>(make_vertex_curve(mesh)); });
+}
+
+std::shared_ptr<const HugeUninitVector<uint32_t>> curve_rows(const MeshData& mesh,
+                                                        const std::function<HugeUninitVector<uint32_t>()>& make) {
+    return cached(mesh, &MeshCache::rows, [&] { return std::make_shared<const HugeUninitVector<uint32_t>>(make()); });
 }
 
 std::shared_ptr<const std::vector<uint32_t>> triangle_curve(const MeshData& mesh) {

@@ -7,10 +7,12 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
 #include "mesh/mesh_data.hpp"
+#include "util/huge_pages.hpp"
 
 namespace cpc {
 
@@ -25,6 +27,12 @@ std::shared_ptr<const VertexCurve> vertex_curve(const MeshData& mesh);
 
 // The triangles by their first corner's place on the curve, input order among equals.
 std::shared_ptr<const std::vector<uint32_t>> triangle_curve(const MeshData& mesh);
+
+// The adjacency as rows along the curve (the OpenCL dense fronts' layout, made by make() the
+// first time a device that reads host memory needs it): kept with the mesh, so that a second
+// context or engine on it does not build them again.
+std::shared_ptr<const HugeUninitVector<uint32_t>> curve_rows(const MeshData& mesh,
+                                                        const std::function<HugeUninitVector<uint32_t>()>& make);
 
 // Whether the mesh keeps both its curves already (build_mesh_data makes them).
 bool curves_made(const MeshData& mesh);

@@ -57,6 +57,22 @@ constexpr uint32_t kRowChunk = 1u << 14;
 // The end of chunk c of n vertices.
 uint32_t chunk_end(uint32_t c, uint32_t n) { return uint32_t(std::min<size_t>(n, size_t(c + 1) * kRowChunk)); }
 
+// The chunks of n vertices.
+uint32_t chunk_count(uint32_t n) { return uint32_t((size_t(n) + kRowChunk - 1) / kRowChunk); }
+
+// job(c) for every chunk c of n vertices, on every thread, each taking chunks as they come: a
+// team, not run_chunks, whose 5 ms polls would be much of a pass of milliseconds.  A first
+// upload's passes write fresh memory, so each thread also faults in its own share of it.
+template <class Job>
+void over_chunks(uint32_t n, const Job& job) {
+    const uint32_t chunks = chunk_count(n);
+    std::atomic<uint32_t> next{0};
+    Team team(int(std::clamp<size_t>(chunks, 1, size_t(resolve_threads(0)))));
+    team.run([&](int) {
+        for (uint32_t c = next++; c < chunks; c = next++) job(c, c * kRowChunk, chunk_end(c, n));
+    });
+}
+
 // Edge slots input vertex u takes past the rows: for a long row its count and its rest.
 uint32_t rest_slots(const MeshData& mesh, uint32_t u) {
     const uint32_t degree = mesh.row_offsets[u + 1] - mesh.row_offsets[u];
@@ -91,14 +107,10 @@ uint32_t dense_row(const MeshData& mesh, const Internal& internal, uint32_t u, u
     return degree > kRow ? 1 + degree - in_row : 0;
 }
 
-// The rows (CPC_ROW in fronts.cl), the long rows' rests after them, straight from the mesh's
-// own CSR (input order; internal(u) renumbers), on every thread.  The CSR is read in its own
-// order and each row streamed to where it goes: read along the curve, the mesh's runs came at
-// random and the build waited on memory (at 655k two to three times the CPU time, on one thread).
-template <class Internal>
-Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm, const Internal& internal) {
-    const uint32_t n = dm.n, chunks = uint32_t((size_t(n) + kRowChunk - 1) / kRowChunk);
-    std::vector<size_t> rest_at(size_t(chunks) + 1, size_t(n) * kRow);  // each chunk's first rest slot
+// Each chunk's first edge slot past the rows for its long rows' rests; the last, all the slots.
+std::vector<size_t> rest_offsets(const MeshData& mesh, uint32_t n) {
+    const uint32_t chunks = chunk_count(n);
+    std::vector<size_t> rest_at(size_t(chunks) + 1, size_t(n) * kRow);
     for (uint32_t c = 0; c < chunks; ++c) {
         size_t extra = 0;
         for (uint32_t u = c * kRowChunk; u < chunk_end(c, n); ++u) extra += rest_slots(mesh, u);
@@ -106,20 +118,47 @@ Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const Devic
     }
     if (rest_at[chunks] > std::numeric_limits<uint32_t>::max())
         fail(CPC_ERROR_TOO_MUCH_WORK, "the mesh's adjacency rows do not fit 32-bit indices");
-    Filling<uint32_t> filling(memory, 2 * rest_at[chunks]);
-    uint32_t* rows = filling.data();
-    std::atomic<uint32_t> next{0};
-    // A team, not run_chunks: its 5 ms polls would be much of a build of milliseconds.
-    Team team(int(std::min<size_t>(resolve_threads(0), chunks)));
-    team.run([&](int) {
-        for (uint32_t c = next++; c < chunks; c = next++) {
-            size_t rest = rest_at[c];
-            for (uint32_t u = c * kRowChunk, end = chunk_end(c, n); u < end; ++u)
-                rest += dense_row(mesh, internal, u, rows + 2 * kRow * size_t(internal(u)), rows, rest);
-        }
+    return rest_at;
+}
+
+// The rows (CPC_ROW in fronts.cl), the long rows' rests after them (rest_offsets), to `rows`,
+// straight from the mesh's own CSR (input order; internal(u) renumbers), on every thread.  The
+// CSR is read in its own order and each row streamed to where it goes: read along the curve,
+// the mesh's runs came at random and the build waited on memory (at 655k two to three times the
+// CPU time, on one thread).
+template <class Internal>
+void fill_rows(const MeshData& mesh, uint32_t n, const Internal& internal, const std::vector<size_t>& rest_at,
+               uint32_t* rows) {
+    over_chunks(n, [&](uint32_t c, uint32_t begin, uint32_t end) {
+        size_t rest = rest_at[c];
+        for (uint32_t u = begin; u < end; ++u)
+            rest += dense_row(mesh, internal, u, rows + 2 * kRow * size_t(internal(u)), rows, rest);
         fence_lines();
     });
+}
+
+// The rows' buffer, filled in place.
+template <class Internal>
+Buffer dense_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm, const Internal& internal) {
+    const std::vector<size_t> rest_at = rest_offsets(mesh, dm.n);
+    Filling<uint32_t> filling(memory, 2 * rest_at.back());
+    fill_rows(mesh, dm.n, internal, rest_at, filling.data());
     return filling.done();
+}
+
+// The rows along the curve where the device reads host memory: the mesh's own (curve_rows), made
+// the first time any context needs them and the buffer on them, so a second context or engine on
+// the mesh writes nothing (at 655k 42 MB, 0.03 s of a first upload).
+Buffer kept_rows_buffer(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
+    const uint32_t* internal = dm.curve->place.data();
+    dm.kept_rows = curve_rows(mesh, [&] {
+        const std::vector<size_t> rest_at = rest_offsets(mesh, dm.n);
+        HugeUninitVector<uint32_t> rows(2 * rest_at.back());  // every word written by fill_rows
+        fill_rows(mesh, dm.n, [internal](uint32_t u) { return internal[u]; }, rest_at, rows.data());
+        return rows;
+    });
+    return memory.buffer(CL_MEM_READ_ONLY | CL_MEM_USE_HOST_PTR, sizeof(uint32_t) * dm.kept_rows->size(),
+                         const_cast<uint32_t*>(dm.kept_rows->data()));
 }
 
 // A read-only buffer holding `v` (at least one element's room), part `part` of dm: `v` itself
@@ -186,7 +225,10 @@ void vertices_along_curve(const Memory& memory, const MeshData& mesh, DeviceMesh
     const uint32_t n = dm.n;
     const std::vector<uint32_t>& input = dm.curve->vertices;
     Filling<double> areas(memory, n);
-    for (uint32_t v = 0; v < n; ++v) areas[v] = mesh.used[input[v]] ? mesh.vertex_areas[input[v]] : 0.0;
+    double* to = areas.data();
+    over_chunks(n, [&](uint32_t, uint32_t begin, uint32_t end) {  // at 655k 5 ms on one thread
+        for (uint32_t v = begin; v < end; ++v) to[v] = mesh.used[input[v]] ? mesh.vertex_areas[input[v]] : 0.0;
+    });
     dm.areas = areas.done();
     dm.input_index_buffer = curve_array(memory, dm, input);
     dm.vertex_keys = mesh.block ? item_keys(memory, n, [&](uint32_t v) { return mesh.vertex_key(input[v]); })
@@ -328,7 +370,9 @@ void upload_triangles(const Memory& memory, const MeshData& mesh, const DeviceMe
 }
 
 void upload_rows(const Memory& memory, const MeshData& mesh, const DeviceMesh& dm) {
-    if (dm.input_order) {
+    if (dm.host_reads && !dm.input_order && mesh.cache) {
+        dm.rows = kept_rows_buffer(memory, mesh, dm);
+    } else if (dm.input_order) {
         dm.rows = dense_rows_buffer(memory, mesh, dm, [](uint32_t u) { return u; });
     } else {
         const uint32_t* internal = dm.curve->place.data();

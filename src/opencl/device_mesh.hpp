@@ -4,7 +4,8 @@
 // input's order and the mesh's own arrays serve as buffers in place; elsewhere
 // they are copied in a locality-friendly (Morton) order.  Either way fronts are
 // taken along the Morton curve, which the mesh keeps (mesh/curve.hpp).  The
-// dense kernel's rows are built from the mesh; host buffers on huge pages.
+// dense kernel's rows are built from the mesh (where the device reads host
+// memory, once: the mesh keeps them for every context); host buffers on huge pages.
 #pragma once
 
 #include <cstdint>
@@ -52,6 +53,8 @@ struct DeviceMesh {
     // or a cache line per vertex (CPC_ROW in fronts.cl: the dense kernel's graph fronts), built
     // the first time a synthesis needs them (upload_csr, upload_rows).
     mutable Buffer row_offsets, adjacency, rows;
+    // The rows along the curve the mesh keeps, where `rows` is a buffer on them (host_reads).
+    mutable std::shared_ptr<const HugeUninitVector<uint32_t>> kept_rows;
     mutable Buffer positions;  // all but the dense kernel's graph fronts from vertices read them
     Buffer vertex_keys;  // what each vertex's draws are keyed by
     uint32_t t = 0;      // triangles

@@ -5,7 +5,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <vector>
+
+#include "util/default_init.hpp"
+#include <cstdlib>
 
 #ifdef __linux__
 #include <sys/mman.h>
@@ -26,6 +30,29 @@ inline void advise_huge(void* p, std::size_t bytes) {
     (void)bytes;
 #endif
 }
+
+// Storage from a 2 MiB boundary, advised for huge pages: whole huge pages from its first byte,
+// and aligned to cache lines (which kernels read rows of data as).
+template <class T>
+struct HugeAllocator {
+    static constexpr std::size_t kBlock = std::size_t(2) << 20;
+    using value_type = T;
+    HugeAllocator() = default;
+    template <class U>
+    HugeAllocator(const HugeAllocator<U>&) noexcept {}
+    T* allocate(std::size_t n) {
+        void* p = ::operator new(sizeof(T) * n, std::align_val_t(kBlock));
+        advise_huge(p, sizeof(T) * n);
+        return static_cast<T*>(p);
+    }
+    void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t(kBlock)); }
+    friend bool operator==(const HugeAllocator&, const HugeAllocator&) { return true; }
+    friend bool operator!=(const HugeAllocator&, const HugeAllocator&) { return false; }
+};
+
+// A vector on huge pages (HugeAllocator) whose resize() leaves trivial elements unwritten.
+template <class T>
+using HugeUninitVector = std::vector<T, DefaultInitAllocator<T, HugeAllocator<T>>>;
 
 // Room for n values, on huge pages (see advise_huge): a 655k texture's sums and ln Q otherwise
 // fault in 2,560 small pages.
