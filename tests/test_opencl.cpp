@@ -12,6 +12,7 @@
 #include <iterator>
 #include <numeric>
 #include <random>
+#include <thread>
 
 #include "engine/engine.hpp"
 #include "engine/synthesis.hpp"
@@ -647,6 +648,14 @@ TEST_CASE("the mesh keeps its dense rows where the device reads host memory: bui
         CHECK(got.sums == want.sums);
         CHECK(got.log_q == want.log_q);
     }
+    // Two engines in two threads on a mesh with no rows yet: one builds them, both get its texture.
+    const cpc::MeshData fresh = fans();
+    std::vector<cpc::FieldData> got(2);
+    std::vector<std::thread> threads;
+    for (int e = 0; e < 2; ++e)
+        threads.emplace_back([&, e] { got[e] = cpc::make_opencl_engine(-1)->synthesise(fresh, c, nullptr); });
+    for (std::thread& t : threads) t.join();
+    for (const cpc::FieldData& g : got) CHECK(g.sums == want.sums);
 }
 
 TEST_CASE("OpenCL gives the reference texture on large meshes with long adjacency rows", "[opencl]") {
