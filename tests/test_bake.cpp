@@ -120,7 +120,8 @@ TEST_CASE("a uv grid over the whole square covers every texel once", "[bake][ras
     const TexelMap map = build_texel_map(m, m.corner_uvs, 64, 48);
     CHECK(map.covered == 64u * 48u);
     CHECK(map.centres_inside == 64u * 48u);
-    CHECK(map.offsets.back() == map.covered);
+    const TexelLists lists = list_texels(map, m.triangles.size() / 3);
+    CHECK(lists.offsets.back() == map.covered);
     for (std::size_t i = 0; i < map.owner.size(); ++i) {
         REQUIRE(map.owner[i] >= 0);
         double u, v;
@@ -167,21 +168,26 @@ TEST_CASE("the texel map lists each triangle's texels in texel order, the same o
     for (std::size_t t = 0; t < uvs.size() / 6; t += 3)
         for (int k = 0; k < 3; ++k) uvs[6 * t + 2 * k + 1] = std::min(1.0, uvs[6 * t + 2 * k + 1] * 1.1);
     const std::vector<uint32_t> charts(m.triangles.size() / 3, 0);
+    const std::size_t triangles = m.triangles.size() / 3;
     const TexelMap one = build_texel_map(m, uvs, 200, 136, Phase(), 1, &charts);
-    REQUIRE(one.offsets.size() == m.triangles.size() / 3 + 1);
-    REQUIRE(one.offsets.back() == one.covered);
+    const TexelLists lists = list_texels(one, triangles);
+    REQUIRE(lists.offsets.size() == triangles + 1);
+    REQUIRE(lists.offsets.back() == one.covered);
     std::vector<uint32_t> expected;
-    for (std::size_t t = 0; t + 1 < one.offsets.size(); ++t)
+    for (std::size_t t = 0; t < triangles; ++t) {
+        CHECK(lists.offsets[t] == expected.size());
         for (std::size_t i = 0; i < one.owner.size(); ++i)
             if (one.owner[i] == int32_t(t)) expected.push_back(uint32_t(i));
+    }
     REQUIRE(expected.size() == one.covered);
-    CHECK(std::equal(expected.begin(), expected.end(), one.texels.begin(), one.texels.end()));
+    CHECK(std::equal(expected.begin(), expected.end(), lists.texels.begin(), lists.texels.end()));
     for (int threads : {2, 3, 8}) {
         INFO(threads << " threads");
         const TexelMap other = build_texel_map(m, uvs, 200, 136, Phase(), threads, &charts);
-        CHECK(other.offsets == one.offsets);
-        CHECK(std::equal(other.texels.begin(), other.texels.end(), one.texels.begin(), one.texels.end()));
         CHECK(std::equal(other.owner.begin(), other.owner.end(), one.owner.begin(), one.owner.end()));
+        CHECK(std::equal(other.bary.begin(), other.bary.end(), one.bary.begin(), one.bary.end()));
+        CHECK(std::equal(other.inside.begin(), other.inside.end(), one.inside.begin(), one.inside.end()));
+        CHECK(other.covered == one.covered);
         CHECK(other.centres_inside == one.centres_inside);
     }
 }
@@ -247,6 +253,7 @@ TEST_CASE("texel mode: a single multiplier's footprint is a disk of its radius",
     const MeshData m = unit_grid(4);
     const int res = 256;
     const TexelMap map = build_texel_map(m, m.corner_uvs, res, res);
+    const TexelLists lists = list_texels(map, m.triangles.size() / 3);
     struct Case {
         double x, y;
         float r;
@@ -260,15 +267,15 @@ TEST_CASE("texel mode: a single multiplier's footprint is a disk of its radius",
     };
     for (const Case& c : cases) {
         INFO("centre " << c.x << ", " << c.y << ", r " << c.r);
-        std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[map.texels.size()]());
-        TexelAccumulator acc(m, map, c.metric, PatternKind::Disk);
+        std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[lists.texels.size()]());
+        TexelAccumulator acc(m, map, lists, c.metric, PatternKind::Disk);
         const kc::cpc_seeds seeds = seeds_at_point(m, triangle_containing(m, c.x, c.y), c.x, c.y);
         const std::size_t reached = acc.add(seeds, make_multiplier(c.r, 1.0f), sums.get());
         std::size_t inside = 0;
         const double texel = 1.0 / res;
-        for (std::size_t j = 0; j < map.texels.size(); ++j) {
+        for (std::size_t j = 0; j < lists.texels.size(); ++j) {
             double u, v;
-            texel_uv(map.texels[j], res, res, u, v);
+            texel_uv(lists.texels[j], res, res, u, v);
             const double rho = std::hypot(u - c.x, v - c.y);
             const bool in = sums[j].load() != 0;
             if (rho < c.r - texel) REQUIRE(in);
@@ -286,14 +293,15 @@ TEST_CASE("texel mode: a single multiplier's footprint is a disk of its radius",
 TEST_CASE("texel mode: graph distances extend through the nearest corner", "[bake][texel]") {
     const MeshData m = unit_grid(4);
     const TexelMap map = build_texel_map(m, m.corner_uvs, 64, 64);
-    std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[map.texels.size()]());
-    TexelAccumulator acc(m, map, int(MetricKind::Graph), PatternKind::Cone);
+    const TexelLists lists = list_texels(map, m.triangles.size() / 3);
+    std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[lists.texels.size()]());
+    TexelAccumulator acc(m, map, lists, int(MetricKind::Graph), PatternKind::Cone);
     const kc::cpc_seeds seeds = seeds_at_point(m, triangle_containing(m, 0.3, 0.3), 0.3, 0.3);
     REQUIRE(acc.add(seeds, make_multiplier(0.3f, 1.0f), sums.get()) > 0);
     // Graph paths are never shorter than straight lines: the cone is never above 1 - rho.
-    for (std::size_t j = 0; j < map.texels.size(); ++j) {
+    for (std::size_t j = 0; j < lists.texels.size(); ++j) {
         double u, v;
-        texel_uv(map.texels[j], 64, 64, u, v);
+        texel_uv(lists.texels[j], 64, 64, u, v);
         const double rho = std::hypot(u - 0.3, v - 0.3) / 0.3;
         REQUIRE(double(sums[j].load()) / kFixedPointScale <= std::max(0.0, 1.0 - rho) + 1e-5);
     }

@@ -103,7 +103,7 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
     const auto range = colour_range(image, lo_pct, hi_pct);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
     const cpc::ColourMap map = colormap ? cpc::ColourMap::parse(colormap) : cpc::ColourMap::standard();
-    const std::vector<float>& v = image.image.log_q;
+    const auto& v = image.image.log_q;
     std::vector<std::array<uint8_t, 3>> out(v.size());
     constexpr size_t kChunk = 1 << 16;  // texels per task: each writes its own
     cpc::run_chunks((v.size() + kChunk - 1) / kChunk, cpc::resolve_threads(0), cpc::ProgressFn(), [&]() {
@@ -132,7 +132,7 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
                 images[k]->mesh != first.mesh)
                 cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
             const auto [lo, hi] = colour_range(*images[k], o.low_percentile, o.high_percentile);
-            const std::vector<float>& v = images[k]->image.log_q;
+            const auto& v = images[k]->image.log_q;
             for (size_t i = 0; i < n; ++i)
                 rgb[3 * i + k] = uint8_t(std::lround(255.0 * std::clamp((v[i] - lo) / (hi - lo), 0.0, 1.0)));
         }
@@ -144,7 +144,7 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     const auto range = colour_range(first, o.low_percentile, o.high_percentile);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
     const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
-    const std::vector<float>& v = first.image.log_q;
+    const auto& v = first.image.log_q;
     const size_t width = size_t(first.image.width);
     cpc::write_png_rows(
         path,
@@ -414,7 +414,7 @@ cpc_result cpc_image_get(cpc_image image, int32_t quantity, int32_t type, void* 
     cpc::api::require_handle(dst, "dst");
     if (quantity != CPC_QUANTITY_LNQ && quantity != CPC_QUANTITY_Q)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "quantity must be CPC_QUANTITY_LNQ or CPC_QUANTITY_Q");
-    const std::vector<float>& v = image->image.log_q;
+    const auto& v = image->image.log_q;
     cpc::api::write_scalars(type, dst, capacity, v.size(), "values", "the image", [&](size_t i) {
         return quantity == CPC_QUANTITY_Q ? std::exp(double(v[i])) : double(v[i]);
     });
@@ -425,7 +425,7 @@ cpc_result cpc_image_get_coverage(cpc_image image, uint8_t* dst, size_t capacity
     CPC_BEGIN
     cpc::api::require_handle(image, "image");
     cpc::api::require_handle(dst, "dst");
-    const std::vector<uint8_t>& s = image->image.state;
+    const auto& s = image->image.state;
     if (capacity < s.size())
         cpc::fail(CPC_ERROR_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(capacity) + " values, the image has " +
                                                   std::to_string(s.size()));

@@ -87,16 +87,20 @@ BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const s
     BakedImage image;
     image.width = map.width;
     image.height = map.height;
-    reserve_huge(image.log_q, map.owner.size());
-    reserve_huge(image.state, map.owner.size());
-    image.log_q.assign(map.owner.size(), 0.0f);
-    image.state.assign(map.owner.size(), kBackground);
-    constexpr std::size_t kChunk = 1 << 16;
     const std::size_t texels = map.owner.size();
+    reserve_huge(image.log_q, texels);
+    reserve_huge(image.state, texels);
+    image.log_q.resize(texels);
+    image.state.resize(texels);
+    constexpr std::size_t kChunk = 1 << 16;
     run_chunks((texels + kChunk - 1) / kChunk, resolve_threads(threads), ProgressFn(), [&]() {
         return [&](std::size_t c) {
             for (std::size_t i = c * kChunk; i < std::min(texels, (c + 1) * kChunk); ++i) {
-                if (map.owner[i] < 0) continue;
+                if (map.owner[i] < 0) {
+                    image.log_q[i] = 0.0f;
+                    image.state[i] = kBackground;
+                    continue;
+                }
                 const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];
                 const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1];
                 image.log_q[i] =
@@ -112,6 +116,7 @@ BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const s
 struct TexelAccumulator::State {
     const MeshData& mesh;
     const TexelMap& map;
+    const TexelLists& lists;
     int metric;
     PatternKind pattern;
     double longest_edge = 0;
@@ -122,8 +127,8 @@ struct TexelAccumulator::State {
     std::vector<uint32_t> reached;
     uint32_t stamp = 0;
 
-    State(const MeshData& m, const TexelMap& tm, int metric_kind, PatternKind p)
-        : mesh(m), map(tm), metric(metric_kind), pattern(p), front(m, MetricKind(metric_kind)) {
+    State(const MeshData& m, const TexelMap& tm, const TexelLists& tl, int metric_kind, PatternKind p)
+        : mesh(m), map(tm), lists(tl), metric(metric_kind), pattern(p), front(m, MetricKind(metric_kind)) {
         const std::size_t n = mesh.vertex_count(), triangles = mesh.triangles.size() / 3;
         incident_offsets.assign(n + 1, 0);
         for (uint32_t v : mesh.triangles) ++incident_offsets[v + 1];
@@ -161,7 +166,7 @@ struct TexelAccumulator::State {
     }
 
     std::size_t triangle(uint32_t t, const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
-        const uint32_t begin = map.offsets[t], end = map.offsets[t + 1];
+        const uint32_t begin = lists.offsets[t], end = lists.offsets[t + 1];
         if (begin == end) return 0;
         const uint32_t* c = &mesh.triangles[3 * std::size_t(t)];
         float d[3];
@@ -178,7 +183,7 @@ struct TexelAccumulator::State {
                               virtual_source(flat, d, 1e-2 * longest_edge, source);
         std::size_t reached_texels = 0;
         for (uint32_t j = begin; j < end; ++j) {
-            const std::size_t i = map.texels[j];
+            const std::size_t i = lists.texels[j];
             const double b1 = map.bary[2 * i], b2 = map.bary[2 * i + 1], b0 = 1 - b1 - b2;
             const Vec3 x = {b0 * p[0].x + b1 * p[1].x + b2 * p[2].x, b0 * p[0].y + b1 * p[1].y + b2 * p[2].y,
                             b0 * p[0].z + b1 * p[1].z + b2 * p[2].z};
@@ -222,8 +227,9 @@ struct TexelAccumulator::State {
     }
 };
 
-TexelAccumulator::TexelAccumulator(const MeshData& mesh, const TexelMap& map, int metric, PatternKind pattern)
-    : state_(new State(mesh, map, metric, pattern)) {}
+TexelAccumulator::TexelAccumulator(const MeshData& mesh, const TexelMap& map, const TexelLists& lists, int metric,
+                                   PatternKind pattern)
+    : state_(new State(mesh, map, lists, metric, pattern)) {}
 TexelAccumulator::~TexelAccumulator() { delete state_; }
 std::size_t TexelAccumulator::add(const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums) {
     return state_->add(seeds, m, sums);
@@ -231,13 +237,14 @@ std::size_t TexelAccumulator::add(const kc::cpc_seeds& seeds, const Multiplier& 
 
 BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade& cascade, int threads,
                        const ProgressFn& progress) {
-    const std::size_t covered = map.texels.size();
+    const TexelLists lists = list_texels(map, mesh.triangles.size() / 3);
+    const std::size_t covered = lists.texels.size();
     std::unique_ptr<std::atomic<int64_t>[]> sums(new std::atomic<int64_t>[covered]());
     threads = resolve_threads(threads);
     const std::size_t items = multiplier_items(mesh, cascade);
     const std::size_t chunk = std::max<std::size_t>(16, std::min<std::size_t>(1024, items / (64 * threads) + 1));
     run_chunks((items + chunk - 1) / chunk, threads, progress, [&]() {
-        return [&, acc = std::make_shared<TexelAccumulator>(mesh, map, cascade.metric, cascade.pattern)](std::size_t c) {
+        return [&, acc = std::make_shared<TexelAccumulator>(mesh, map, lists, cascade.metric, cascade.pattern)](std::size_t c) {
             const uint32_t begin = uint32_t(c * chunk), end = uint32_t(std::min(items, (c + 1) * chunk));
             for (uint32_t k = begin; k < end; ++k)
                 visit_multipliers(mesh, cascade, k,
@@ -255,7 +262,7 @@ BakedImage bake_texels(const MeshData& mesh, const TexelMap& map, const Cascade&
     const std::vector<double> K = cascade.normalisations(cascade.maps ? mesh.vertex_count() : 0);
     const double K_uniform = cascade.normalisation();
     for (std::size_t j = 0; j < covered; ++j) {
-        const std::size_t i = map.texels[j];
+        const std::size_t i = lists.texels[j];
         double k = K_uniform;
         if (cascade.maps) {
             const uint32_t* t = &mesh.triangles[3 * std::size_t(map.owner[i])];

@@ -15,6 +15,7 @@
 #include "bake/texel_map.hpp"
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
+#include "util/default_init.hpp"
 #include "util/kernel_code.hpp"
 #include "util/parallel.hpp"
 
@@ -24,8 +25,9 @@ enum TexelState : uint8_t { kBackground = 0, kGutter = 1, kCovered = 2 };
 
 struct BakedImage {
     int width = 0, height = 0;
-    std::vector<float> log_q;   // per texel, rows top to bottom; finite everywhere
-    std::vector<uint8_t> state; // TexelState per texel
+    // Texel-sized: first written by the bakes' threads, in parallel, rather than zeroed first.
+    UninitVector<float> log_q;    // per texel, rows top to bottom; finite everywhere
+    UninitVector<uint8_t> state;  // TexelState per texel
     std::size_t covered = 0, gutter = 0;
     double background_log_q = 0;  // mean ln Q of the covered texels, given to the background
 };
@@ -42,9 +44,11 @@ BakedImage bake_vertex_values(const MeshData& mesh, const TexelMap& map, const s
 // lines to the centre (euclidean), or through the nearest corner (graph).
 class TexelAccumulator {
 public:
-    TexelAccumulator(const MeshData& mesh, const TexelMap& map, int metric, PatternKind pattern);
+    // map and lists (list_texels of map) are kept by reference.
+    TexelAccumulator(const MeshData& mesh, const TexelMap& map, const TexelLists& lists, int metric,
+                     PatternKind pattern);
     ~TexelAccumulator();
-    // Adds one multiplier into sums (one per covered texel, in map.texels order).
+    // Adds one multiplier into sums (one per covered texel, in lists.texels order).
     // Returns the texels it reached.
     std::size_t add(const kc::cpc_seeds& seeds, const Multiplier& m, std::atomic<int64_t>* sums);
 

@@ -30,50 +30,6 @@ struct Cell {
     uint8_t inside;
 };
 
-// Each triangle's place in the current band's list of triangles (bands.triangles), set as the
-// band begins; read only for the band's own triangles (the only owners of its texels).
-class BandSlots {
-public:
-    explicit BandSlots(std::size_t triangles) : slot_(triangles) {}
-    void enter(const Bands& bands, std::size_t band) {
-        for (uint32_t i = bands.offsets[band]; i < bands.offsets[band + 1]; ++i) slot_[bands.triangles[i]] = i;
-    }
-    uint32_t operator[](uint32_t t) const { return slot_[t]; }
-
-private:
-    UninitVector<uint32_t> slot_;
-};
-
-// The covered texels listed by owner, each triangle's in texel order (offsets, texels), from the
-// counts each band gave each of its triangles (owned): a band's texels of a triangle follow the
-// bands above, so each band writes its own places, on all threads.
-void group_by_triangle(const Bands& bands, std::size_t triangles, int threads, std::vector<uint32_t>& owned,
-                       TexelMap& map) {
-    map.offsets.assign(triangles + 1, 0);
-    for (std::size_t i = 0; i < owned.size(); ++i) map.offsets[std::size_t(bands.triangles[i]) + 1] += owned[i];
-    for (std::size_t t = 0; t < triangles; ++t) map.offsets[t + 1] += map.offsets[t];
-    {
-        std::vector<uint32_t> fill(map.offsets.begin(), map.offsets.end() - 1);
-        for (std::size_t i = 0; i < owned.size(); ++i) {  // bands in order: each count becomes its first place
-            const uint32_t n = owned[i];
-            owned[i] = fill[bands.triangles[i]];
-            fill[bands.triangles[i]] += n;
-        }
-    }
-    reserve_huge(map.texels, map.covered);
-    map.texels.resize(map.covered);
-    const std::size_t width = std::size_t(map.width), height = std::size_t(map.height);
-    run_chunks(bands.offsets.size() - 1, resolve_threads(threads), ProgressFn(), [&]() {
-        return [&, slot = BandSlots(triangles)](std::size_t band) mutable {
-            slot.enter(bands, band);
-            const std::size_t first = band * std::size_t(bands.rows) * width;
-            const std::size_t end = std::min(height, (band + 1) * std::size_t(bands.rows)) * width;
-            for (std::size_t i = first; i < end; ++i)
-                if (map.owner[i] >= 0) map.texels[owned[slot[uint32_t(map.owner[i])]]++] = uint32_t(i);
-        };
-    });
-}
-
 }  // namespace
 
 TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
@@ -102,12 +58,10 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
     const std::size_t count = bands.offsets.size() - 1;
     // Overlaps: texel centres in triangles of two charts (a centre inside is where locate says so).
     std::vector<std::size_t> shared_of(count, 0), covered_of(count, 0), inside_of(count, 0);
-    // Texels each band gives each of its triangles, at the triangle's place in the band's list.
-    std::vector<uint32_t> owned(bands.triangles.size(), 0);
     const auto chart_of = [&](uint32_t t) { return triangle_chart->empty() ? 0u : (*triangle_chart)[t]; };
     run_chunks(count, resolve_threads(threads), phase.relay(kReports), [&]() {
         std::vector<Cell> cells(std::size_t(kBandRows) * std::size_t(width));
-        return [&, cells = std::move(cells), slot = BandSlots(triangles)](std::size_t band) mutable {
+        return [&, cells = std::move(cells)](std::size_t band) mutable {
             const int row_begin = int(band) * kBandRows, row_end = std::min(height, row_begin + kBandRows);
             const std::size_t first = std::size_t(row_begin) * std::size_t(width);
             const std::size_t size = std::size_t(row_end - row_begin) * std::size_t(width);
@@ -136,7 +90,6 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
                             uint8_t(hit.inside ? 1 : 0)};
                 });
             }
-            slot.enter(bands, band);
             for (std::size_t i = 0; i < size; ++i) {
                 const Cell& cell = cells[i];
                 map.owner[first + i] = cell.owner;
@@ -144,7 +97,6 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
                 map.bary[2 * (first + i) + 1] = cell.bary[1];
                 map.inside[first + i] = cell.inside;
                 if (cell.owner < 0) continue;
-                ++owned[slot[uint32_t(cell.owner)]];
                 ++covered_of[band];
                 inside_of[band] += cell.inside;
             }
@@ -155,8 +107,21 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
         map.covered += covered_of[b];
         map.centres_inside += inside_of[b];
     }
-    group_by_triangle(bands, triangles, threads, owned, map);
     return map;
+}
+
+TexelLists list_texels(const TexelMap& map, std::size_t triangles) {
+    TexelLists lists;
+    lists.offsets.assign(triangles + 1, 0);
+    for (const int32_t t : map.owner)
+        if (t >= 0) ++lists.offsets[std::size_t(t) + 1];
+    for (std::size_t t = 0; t < triangles; ++t) lists.offsets[t + 1] += lists.offsets[t];
+    std::vector<uint32_t> fill(lists.offsets.begin(), lists.offsets.end() - 1);
+    reserve_huge(lists.texels, lists.offsets.back());
+    lists.texels.resize(lists.offsets.back());
+    for (std::size_t i = 0; i < map.owner.size(); ++i)  // in texel order: each triangle's list sorted
+        if (map.owner[i] >= 0) lists.texels[fill[std::size_t(map.owner[i])]++] = uint32_t(i);
+    return lists;
 }
 
 }  // namespace cpc::bake

@@ -22,8 +22,6 @@ struct TexelMap {
     UninitVector<int32_t> owner;     // triangle per texel (row-major, row 0 at the top), -1 for none
     UninitVector<float> bary;        // barycentric coordinates (b1, b2) of corners 1 and 2, 2 per texel
     UninitVector<uint8_t> inside;    // 1 if the texel centre lies in its triangle
-    std::vector<uint32_t> offsets;   // texels owned by triangle t at texels[offsets[t], offsets[t+1])
-    UninitVector<uint32_t> texels;
     std::size_t covered = 0;         // texels with an owner
     std::size_t centres_inside = 0;  // of which the centre lies in the triangle
     std::size_t overlapping_texels = 0;  // centres inside triangles of two or more charts (when told the charts)
@@ -37,5 +35,13 @@ struct TexelMap {
 TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner_uvs, int width, int height,
                          const Phase& phase = Phase(), int threads = 1,
                          const std::vector<uint32_t>* triangle_chart = nullptr);
+
+// The covered texels listed by owner, each triangle's in texel order: what the texel bake
+// visits.  Made only where it is asked for, from the owners (the vertex bake needs none).
+struct TexelLists {
+    std::vector<uint32_t> offsets;  // texels owned by triangle t at texels[offsets[t], offsets[t+1])
+    UninitVector<uint32_t> texels;
+};
+TexelLists list_texels(const TexelMap& map, std::size_t triangles);
 
 }  // namespace cpc::bake

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <mutex>
 #include <set>
 
 #include <Imath/half.h>
@@ -98,18 +99,35 @@ struct Deflater {
     }
 };
 
-// Chunks [begin, end) compressed, on every core: each chunk's bytes depend on its lines alone.
-void compress_chunks(const std::vector<const ExrChannel*>& sorted, int width, int height, bool half_float,
-                     int threads, std::size_t begin, std::vector<std::vector<unsigned char>>& out) {
-    run_chunks(out.size(), threads, ProgressFn(), [&]() {
+// Every chunk compressed on all cores (each chunk's bytes depend on its lines alone) and handed
+// to write(k, bytes) in chunk order, under a lock, as soon as the chunks before it are: one pass
+// with one compressor per thread, the writes between compressions rather than after batches of
+// them, and no more than about a chunk per thread waiting in memory.
+template <class Write>
+void compress_in_order(const std::vector<const ExrChannel*>& sorted, int width, int height, bool half_float,
+                       int threads, Write&& write) {
+    const std::size_t chunks = std::size_t((height + kLinesPerChunk - 1) / kLinesPerChunk);
+    std::vector<std::vector<unsigned char>> waiting(chunks);
+    std::vector<char> done(chunks, 0);
+    std::size_t next = 0;
+    std::mutex order;
+    run_chunks(chunks, threads, ProgressFn(), [&]() {
         auto deflater = std::make_shared<Deflater>();
         if (!deflater->c) fail(CPC_ERROR_OUT_OF_MEMORY, "out of memory for the EXR's compressor");
         auto packed = std::make_shared<std::vector<unsigned char>>();
         auto scratch = std::make_shared<std::vector<unsigned char>>();
         return [&, deflater, packed, scratch](std::size_t k) {
-            const int first = int(begin + k) * kLinesPerChunk;
+            const int first = int(k) * kLinesPerChunk;
             pack_lines(sorted, width, first, std::min(kLinesPerChunk, height - first), half_float, *packed);
-            compress_chunk(deflater->c, *packed, *scratch, out[k]);
+            std::vector<unsigned char> out;
+            compress_chunk(deflater->c, *packed, *scratch, out);
+            const std::lock_guard<std::mutex> lock(order);
+            waiting[k] = std::move(out);
+            done[k] = 1;
+            for (; next < chunks && done[next]; ++next) {
+                write(next, waiting[next]);
+                std::vector<unsigned char>().swap(waiting[next]);
+            }
         };
     });
 }
@@ -171,18 +189,15 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
         check(exr_add_channel(context, part, c.name.c_str(), half_float ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
                               EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1));
     check(exr_write_header(context));
-    // In batches of a few chunks per thread, so the compressed image never sits in memory whole.
-    const int workers = resolve_threads(threads);
-    const std::size_t chunks = std::size_t((height + kLinesPerChunk - 1) / kLinesPerChunk);
-    const std::size_t batch = 4 * std::size_t(workers);
-    std::vector<std::vector<unsigned char>> compressed;
-    for (std::size_t begin = 0; begin < chunks; begin += batch) {
-        compressed.resize(std::min(batch, chunks - begin));
-        compress_chunks(sorted, width, height, half_float, workers, begin, compressed);
-        for (std::size_t k = 0; k < compressed.size(); ++k)
-            check(exr_write_scanline_chunk(context, part, int(begin + k) * kLinesPerChunk, compressed[k].data(),
-                                           compressed[k].size()));
-    }
+    // The first failed write stops the writing; it is reported once the compressors have ended.
+    exr_result_t written = EXR_ERR_SUCCESS;
+    compress_in_order(sorted, width, height, half_float, resolve_threads(threads),
+                      [&](std::size_t k, const std::vector<unsigned char>& bytes) {
+                          if (written == EXR_ERR_SUCCESS)
+                              written = exr_write_scanline_chunk(context, part, int(k) * kLinesPerChunk, bytes.data(),
+                                                                 bytes.size());
+                      });
+    check(written);
     check(exr_finish(&context));  // writes the chunk offsets
     if (!stream.error.empty()) fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': " + stream.error);
     return true;
