@@ -24,7 +24,9 @@ std::size_t byte_order_mark(const std::string& first_line) {
 
 bool parse_real(const std::string& token, double& value, bool& out_of_range) {
     // Hexadecimal floats are no mesh format's numbers (and stream reading stops at their 'x').
-    if (token.empty() || token.find_first_of("xX") != std::string::npos) return false;
+    // (A plain scan: find_first_of with a set cost more than strtod on the bunny's lines.)
+    if (token.empty() || std::any_of(token.begin(), token.end(), [](char c) { return c == 'x' || c == 'X'; }))
+        return false;
     char* end = nullptr;
     errno = 0;
     value = std::strtod(token.c_str(), &end);
@@ -34,12 +36,12 @@ bool parse_real(const std::string& token, double& value, bool& out_of_range) {
 
 void check_vertex_value(double value, bool out_of_range, const std::string& text, const char* what,
                         unsigned long long vertex, const std::string& path) {
-    const std::string where = "vertex " + std::to_string(vertex);
-    if (!out_of_range && !std::isfinite(value))
-        fail(CPC_ERROR_NONFINITE_VALUE, where + " has a non-finite " + what + ": " + path);
+    const bool finite = out_of_range || std::isfinite(value);
     const bool over = out_of_range ? std::fabs(value) > 1 : std::fabs(value) > double(FLT_MAX);
     const bool under = out_of_range ? std::fabs(value) <= 1 : value != 0 && float(value) == 0.0f;
-    if (!over && !under) return;
+    if (finite && !over && !under) return;  // every value of a good file: no message made
+    const std::string where = "vertex " + std::to_string(vertex);
+    if (!finite) fail(CPC_ERROR_NONFINITE_VALUE, where + " has a non-finite " + what + ": " + path);
     char spelled[40];
     std::snprintf(spelled, sizeof spelled, "%.17g", value);
     fail(CPC_ERROR_FILE_FORMAT,
