@@ -1017,6 +1017,8 @@ TEST_CASE("cpc-bake's memory estimate for atlases and previews is within a facto
     for (const char* engine : {"", "--device reference "}) {
         INFO("engine flags: '" << engine << "'");
         const std::string small = std::string(kSmall) + engine + "--l 0.3 --max-memory 8G ";
+        // A first run may build kernels or measure the engines for the cache, a peak of its own.
+        peak_memory_of(small + "-o warm.ply", dir);
         const double base = peak_memory_of(small + "-o base.ply", dir);
         const double atlas = peak_memory_of(small + "--atlas a.exr --atlas-size 1024 -o a.ply", dir) - base;
         const double atlas_estimate = 32.0 * 1024 * 1024;
