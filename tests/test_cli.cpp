@@ -80,6 +80,13 @@ TEST_CASE("cpc-bake with no mesh writes the built-in torus into the current fold
     CHECK_THAT(r.out, Catch::Contains("multipliers") && Catch::Contains("vertex updates"));
     // Counts of one read as English: the torus is closed and of one piece.
     CHECK_THAT(r.out, Catch::Contains("40960 vertices, 81920 triangles, 0 boundary edges, 1 component\n"));
+    // The engine line names the engine that ran, not auto's table of figures (--json has those).
+    const std::size_t engine = r.out.find("\nengine      ");
+    REQUIRE(engine != std::string::npos);
+    const std::string engine_line = r.out.substr(engine + 1, r.out.find('\n', engine + 1) - engine - 1);
+    CHECK(engine_line.size() < 300);
+    CHECK_THAT(engine_line, Catch::Contains("this job on the opencl engine") || Catch::Contains("this job on the reference engine"));
+    CHECK_THAT(engine_line, !Catch::Contains("per million updates"));
     const cpc_test::Ply ply = cpc_test::read_ply(dir + "/builtin-torus.cpc.ply");
     CHECK(ply.binary);
     CHECK(ply.vertices == 320 * 128);

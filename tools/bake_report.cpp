@@ -155,6 +155,18 @@ nlohmann::json summary_json(const Facts& f) {
     return j;
 }
 
+// The engine line: the context's description, where auto chooses by speed without its table of
+// figures (hundreds of characters; --json's engine_description keeps them), and the engine this
+// job ran on.
+std::string engine_line(const Facts& f) {
+    const std::string text = f.engine_text;
+    const std::size_t automatic = text.find("; auto, by speed");
+    const std::size_t table = automatic == std::string::npos ? automatic : text.find(": graph ", automatic);
+    if (table == std::string::npos) return text;
+    return text.substr(0, table) + ": this job on the " + f.rep.engine +
+           " engine (every metric's figures: --json's engine_description)";
+}
+
 // The human-readable summary.
 void print_text(std::FILE* report, const Facts& f) {
     const bool to_stdout = f.ply == "-";
@@ -171,7 +183,7 @@ void print_text(std::FILE* report, const Facts& f) {
     std::fprintf(report, "work        %llu multipliers (expected %.1f), %llu vertex updates\n",
                 (unsigned long long)f.rep.multipliers, f.rep.expected_multipliers,
                 (unsigned long long)f.rep.vertex_updates);
-    std::fprintf(report, "engine      %s\n", f.engine_text);
+    std::fprintf(report, "engine      %s\n", engine_line(f).c_str());
     if (!f.mpi_line.empty()) std::fprintf(report, "%s\n", f.mpi_line.c_str());
     std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", f.st.mean, f.st.stddev, f.p1, f.p99);
     std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
