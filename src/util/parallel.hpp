@@ -69,6 +69,9 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
         }
         finish_signal.notify_one();
     };
+    // 0 first, so every run reports its start and its end (and may be cancelled before any work),
+    // however few chunks the calling thread gets to report between them.
+    report();
     std::vector<std::thread> pool;
     for (int t = 1; t < threads; ++t) pool.emplace_back(run, false);
     run(true);
