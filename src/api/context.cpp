@@ -149,7 +149,7 @@ cpc_result cpc_context_create(const cpc_context_options* options, cpc_context* c
         ctx->engine = cpc::make_opencl_engine(o.device_index);
     } else if (o.engine == CPC_ENGINE_AUTO) {
         // A device the caller named that is not there is their mistake, not a machine without OpenCL.
-        cpc::ocl::require_device(cpc::ocl::list_devices(), o.device_index);
+        if (o.device_index >= 0) cpc::ocl::require_device(cpc::ocl::list_devices(), o.device_index);
         try {
             // auto: each synthesis on the engine this machine's measured figures say is faster
             ctx->engine = cpc::make_auto_engine(cpc::make_opencl_engine(o.device_index), o.threads);
