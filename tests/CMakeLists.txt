@@ -70,8 +70,11 @@ target_link_libraries(cpc_api_tests PRIVATE cpc cpc_test_ply Catch2::Catch2 Open
 target_compile_definitions(cpc_api_tests PRIVATE
   CPC_SHARED_MESHES="${CPC_SHARED_MESHES}"
   CPC_BAKE="$<TARGET_FILE:cpc-bake>"
+  CPC_PEAK_RSS="$<TARGET_FILE:cpc_peak_rss>"
   CPC_PRESETS="${PROJECT_SOURCE_DIR}/tools/presets")
-add_dependencies(cpc_api_tests cpc-bake cpc-analyze cpc-fit)
+# Runs a program and reports its own peak resident memory (peak_rss.c).
+add_executable(cpc_peak_rss peak_rss.c)
+add_dependencies(cpc_api_tests cpc-bake cpc-analyze cpc-fit cpc_peak_rss)
 catch_discover_tests(cpc_api_tests TEST_PREFIX "api:")
 # PoCL shows two CPU devices when asked: the multi-device engine on real devices.
 add_test(NAME "multi-device:a context over two PoCL devices gives one device's texture"

@@ -17,7 +17,6 @@
 #include <vector>
 
 #include <spawn.h>
-#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -771,8 +770,9 @@ std::vector<std::string> hidden_entries(const std::string& dir) {
 }
 
 // cpc-bake started in `dir` with stderr to err.txt; its process id.
-pid_t start_bake(const std::string& args, const std::string& dir) {
-    const std::string cmd = "cd '" + dir + "' && exec '" + CPC_BAKE + "' " + args + " >/dev/null 2>err.txt";
+// cpc-bake with `args` in `dir`, started through `wrapper` (a command and its arguments) if given.
+pid_t start_bake(const std::string& args, const std::string& dir, const std::string& wrapper = "") {
+    const std::string cmd = "cd '" + dir + "' && exec " + wrapper + "'" + CPC_BAKE + "' " + args + " >/dev/null 2>err.txt";
     const char* argv[] = {"sh", "-c", cmd.c_str(), nullptr};
     pid_t pid = -1;
     REQUIRE(posix_spawn(&pid, "/bin/sh", nullptr, nullptr, const_cast<char* const*>(argv), environ) == 0);
@@ -1002,15 +1002,17 @@ TEST_CASE("cpc-bake refuses work and memory beyond its limits unless they are ra
 
 namespace {
 
-// The peak resident memory of one cpc-bake run, in bytes (its exit code must be 0).
+// The peak resident memory of one cpc-bake run, in bytes (its exit code must be 0), as
+// cpc_peak_rss reports it: the run's own, whatever this process's size (a child of this
+// process would report at least this process's peak).
 double peak_memory_of(const std::string& args, const std::string& dir) {
-    const pid_t pid = start_bake(args, dir);
-    int status = 0;
-    struct rusage usage {};
-    REQUIRE(::wait4(pid, &status, 0, &usage) == pid);
-    REQUIRE(WIFEXITED(status));
-    REQUIRE(WEXITSTATUS(status) == 0);
-    return double(usage.ru_maxrss) * 1024.0;
+    const std::string file = dir + "/peak.txt";
+    std::filesystem::remove(file);
+    REQUIRE(exit_code_of(start_bake(args, dir, "'" + std::string(CPC_PEAK_RSS) + "' '" + file + "' ")) == 0);
+    std::istringstream in(slurp(file));
+    double bytes = 0;
+    REQUIRE(in >> bytes);
+    return bytes;
 }
 
 }  // namespace
