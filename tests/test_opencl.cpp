@@ -415,6 +415,35 @@ TEST_CASE("OpenCL gives the reference texture from meshes read in place, in inpu
             }
 }
 
+// The field's sums are not zeroed before the engine writes them, so it must write every one.
+TEST_CASE("OpenCL writes every vertex's sum: on memory that freed arrays left dirty it gives the reference's", "[opencl]") {
+    REQUIRE_DEVICE();
+    const auto reference = cpc::make_reference_engine(1);
+    cpc::OpenCLTuning morton, tables;
+    morton.morton_copy = true;
+    tables.force_tables = true;
+    std::vector<std::unique_ptr<cpc::Engine>> engines;
+    engines.push_back(cpc::make_opencl_engine(-1));  // dense workers, sums straight into the field
+    engines.push_back(cpc::make_opencl_engine(-1, morton));
+    engines.push_back(cpc::make_opencl_engine(-1, tables));
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 3);
+    for (int metric = 0; metric < 2; ++metric) {
+        cpc::Cascade c = cascade_for(m, cpc::LawKind::LogNormal, cpc::PatternKind::Disk, 70 + metric);
+        c.metric = metric;
+        const cpc::FieldData want = reference->synthesise(m, c, nullptr);
+        for (size_t e = 0; e < engines.size(); ++e)
+            for (int again = 0; again < 2; ++again) {
+                INFO("metric " << metric << ", engine " << e << ", run " << again);
+                // Arrays of the sums' size, freed: the next ones of that size are likely on their memory.
+                std::vector<std::vector<int64_t>> dirty(8, std::vector<int64_t>(m.vertex_count(), 0x5a5a5a5a5a5a5a5all));
+                dirty.clear();
+                const cpc::FieldData got = engines[e]->synthesise(m, c, nullptr);
+                CHECK(got.sums == want.sums);
+                CHECK(got.log_q == want.log_q);
+            }
+    }
+}
+
 TEST_CASE("the kernels' scratch lives in host memory where buffers do, and a buffer on a host array reads back in it", "[opencl]") {
     REQUIRE_DEVICE();
     BuildContext b;

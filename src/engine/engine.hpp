@@ -11,6 +11,7 @@
 
 #include "mesh/mesh_data.hpp"
 #include "process/cascade.hpp"
+#include "util/default_init.hpp"
 #include "util/kernel_code.hpp"
 #include "util/parallel.hpp"
 
@@ -18,7 +19,9 @@ namespace cpc {
 
 
 struct FieldData {
-    std::vector<int64_t> sums;  // sum of ln W f(d/r) per vertex, in units of 2^-32 (kFixedPointScale)
+    // Sum of ln W f(d/r) per vertex, in units of 2^-32 (kFixedPointScale).  resize() leaves them
+    // unwritten: every engine writes each one (a device straight into this memory).
+    UninitVector<int64_t> sums;
     std::vector<double> log_q;  // ln Q per vertex: sums / scale - K
     const char* engine = "";    // the engine that computed it (static string)
     uint64_t multipliers = 0;

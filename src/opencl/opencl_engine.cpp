@@ -546,7 +546,7 @@ private:
     // first call and nothing to read back and copy on any.  Else none.
     Buffer sums_in_field(const DeviceMesh& dm, FieldData& out) {
         if (!dm.host_reads || dm.n == 0) return Buffer();
-        out.sums = huge_vector<int64_t>(dm.n);
+        out.sums = huge_unwritten<int64_t>(dm.n);  // merge_sums writes every one
         return buffer(CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, sizeof(cl_long) * dm.n, out.sums.data());
     }
 
@@ -556,7 +556,7 @@ private:
         const uint32_t n = dm.n;
         const auto t3 = Clock::now();
         reserve_huge(out.log_q, n);
-        if (at != SumsAt::Field) out.sums = huge_vector<int64_t>(n);
+        if (at != SumsAt::Field) out.sums = huge_unwritten<int64_t>(n);  // each one read back below
         if (at == SumsAt::Field) {
             memory().sync_to_host(sums, sizeof(cl_long) * n);
         } else if (at == SumsAt::InputOrder) {

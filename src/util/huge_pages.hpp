@@ -62,6 +62,16 @@ inline void reserve_huge(std::vector<T, A>& v, std::size_t n) {
     if (v.empty()) advise_huge(v.data(), sizeof(T) * n);
 }
 
+// n values on huge pages, unwritten: for arrays written whole before they are read (a zero
+// fill first would touch every page on one thread, only to be overwritten).
+template <class T>
+UninitVector<T> huge_unwritten(std::size_t n) {
+    UninitVector<T> v;
+    reserve_huge(v, n);
+    v.resize(n);
+    return v;
+}
+
 // n values, value-initialised, on huge pages.
 template <class T>
 std::vector<T> huge_vector(std::size_t n) {
