@@ -1003,13 +1003,18 @@ TEST_CASE("writers refuse non-regular targets and the mesh's own file, and follo
     cpc_image image = nullptr;
     REQUIRE(cpc_image_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
 
-    // The mesh's own file, by any name that reaches it, and the MTL beside it.
-    for (const std::string& target : {dir + "/tet.obj", dir + "/./tet.obj"}) {
+    // The mesh's own file, by any name that reaches it, and the MTL beside it: every writer.
+    for (const std::string& target : {dir + "/tet.obj", dir + "/./tet.obj", dir + "/tet.mtl"}) {
+        INFO(target);
         CHECK(cpc_field_write_ply(field, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
         CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("input"));
         CHECK(cpc_atlas_write_ply(atlas, field, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
         CHECK(cpc_image_write_exr(image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
         CHECK(cpc_image_write_preview(image, atlas, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_png(image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_png_rgb(image, image, image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_exr_rgb(image, image, image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_preview_rgb(image, image, image, atlas, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
         CHECK(cpc_atlas_write_obj(atlas, target.c_str(), "t.exr") == CPC_ERROR_FILE_WRITE);
         CHECK(cpc_field_write_gltf(field, atlas, image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
     }

@@ -118,6 +118,7 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     for (int k = 0; k < 3; ++k)
         if (k == 0 || images[k]) cpc::api::require_handle(images[k], "image");
     cpc::api::require_handle(path, "path");
+    cpc::refuse_overwriting_source(path, images[0]->mesh->source_path);
     const cpc_png_options o =
         options ? cpc::api::read_struct(options, default_png_options(), "options") : default_png_options();
     require_percentiles(o.low_percentile, o.high_percentile);
