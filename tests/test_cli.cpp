@@ -835,12 +835,21 @@ TEST_CASE("cpc-bake writes through a symbolic link to a regular file and keeps t
 
 TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, the preset", "[cli][outputs]") {
     const std::string dir = cpc_test::temp_dir("cli-inputs");
-    const std::string obj = "mtllib scan.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+    const std::string obj = "mtllib scan.mtl\nmtllib looks.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
                             "f 1/1 2/2 3/3\nf 1/1 2/2 4/3\nf 1/1 3/2 4/3\nf 2/1 3/2 4/3\n";
     cpc_test::write_text(dir + "/scan.obj", obj);
     cpc_test::write_text(dir + "/scan.mtl", "newmtl m\nmap_Kd -bm 1 skin.png\n");
     cpc_test::write_text(dir + "/skin.png", "png");
     cpc_test::write_text(dir + "/p.json", "{\"seed\": 3}\n");
+    // A second material library, of another name than the mesh, whose texture is named as an
+    // atlas's colour texture would be; and a PLY naming its texture in its header.
+    cpc_test::write_text(dir + "/looks.mtl", "newmtl n\nmap_Kd paint_colour.png\n");
+    cpc_test::write_text(dir + "/paint_colour.png", "png");
+    const std::string ply = "ply\nformat ascii 1.0\ncomment TextureFile photo.png\nelement vertex 3\n"
+                            "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+                            "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    cpc_test::write_text(dir + "/photo.ply", ply);
+    cpc_test::write_text(dir + "/photo.png", "png");
     struct Case {
         std::string flags, message;
     };
@@ -852,17 +861,30 @@ TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, 
                           Case{"--gltf scan.obj", "the glTF 'scan.obj' is the input mesh"},
                           Case{"--preset p.json --save-preset p.json", "is the preset"},
                           Case{"--atlas t.exr -o t.obj", "both name"},
-                          Case{"--atlas look.exr --preview look.exr", "both name"}}) {
+                          Case{"--atlas look.exr --preview look.exr", "both name"},
+                          Case{"--atlas looks.exr", "the atlas's MTL 'looks.mtl' is the mesh's MTL"},
+                          Case{"--atlas paint.exr", "the atlas's colour texture 'paint_colour.png' is a texture of"},
+                          Case{"-o paint_colour.png", "the PLY 'paint_colour.png' is a texture"}}) {
         INFO(c.flags);
         const Run r = bake("scan.obj --l 0.2 --L 0.9 -q " + c.flags, dir);
         CHECK(r.code == 2);
         CHECK_THAT(r.err, Catch::Contains(c.message));
     }
+    for (const char* flags : {"--preview photo.png", "--atlas photo.png", "-o photo.png"}) {
+        INFO(flags);
+        const Run r = bake(std::string("photo.ply --l 0.2 --L 0.9 -q ") + flags, dir);
+        CHECK(r.code == 2);
+        CHECK_THAT(r.err, Catch::Contains("'photo.png' is a texture of the mesh"));
+    }
+    CHECK(slurp(dir + "/looks.mtl") == "newmtl n\nmap_Kd paint_colour.png\n");
+    CHECK(slurp(dir + "/photo.ply") == ply);
+    for (const char* f : {"paint_colour.png", "photo.png"}) CHECK(slurp(dir + "/" + f) == "png");
     CHECK(slurp(dir + "/scan.obj") == obj);
     CHECK(slurp(dir + "/scan.mtl") == "newmtl m\nmap_Kd -bm 1 skin.png\n");
     CHECK(slurp(dir + "/skin.png") == "png");
     CHECK(slurp(dir + "/p.json") == "{\"seed\": 3}\n");
-    for (const char* f : {"scan.cpc.ply", "other.exr", "other.obj", "t.exr", "look.exr", "scan.exr", "skin.obj"})
+    for (const char* f : {"scan.cpc.ply", "other.exr", "other.obj", "t.exr", "look.exr", "scan.exr", "skin.obj",
+                          "looks.obj", "looks.exr", "paint.obj", "paint.exr", "photo.obj", "photo.cpc.ply"})
         CHECK(!std::filesystem::exists(dir + "/" + f));
     CHECK(hidden_entries(dir).empty());
     std::filesystem::remove_all(dir);
