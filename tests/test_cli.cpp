@@ -291,6 +291,10 @@ TEST_CASE("cpc-bake warns when a mesh's own uvs overlap and names --uv generate"
     CHECK_THAT(r.out, Catch::Contains("\"charts\": 2"));
     CHECK_THAT(r.out, Catch::Contains("\"overlapping_texels\": 1024"));  // 32 x 32 texel centres
     CHECK_THAT(r.out, Catch::Contains("--uv generate"));                  // in the JSON's warnings
+    r = bake("overlap.obj --l 0.1 --L 1 --atlas-size 64 --atlas o.exr -o o.ply", dir);  // the text report
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.out, Catch::Contains("the mesh's uvs (2 islands, 0 mirrored, 1024 overlapping texels)"));
+    CHECK_THAT(r.err, Catch::Contains("--uv generate"));
     r = bake("overlap.obj --l 0.1 --L 1 --atlas-size 64 --atlas g.exr -o g.ply --uv generate --json", dir);
     REQUIRE(r.code == 0);
     CHECK_THAT(r.err, !Catch::Contains("warning"));

@@ -188,12 +188,15 @@ void print_text(std::FILE* report, const Facts& f) {
     std::fprintf(report, "ln Q        mean %.4f, std %.4f, 1%%..99%% [%.4f, %.4f]\n", f.st.mean, f.st.stddev, f.p1, f.p99);
     std::fprintf(report, "seconds     context %.3f, load %.3f, synthesis %.3f, write %.3f, total %.3f\n",
                 f.seconds_context, f.seconds_load, f.rep.seconds_synthesis, f.seconds_write, f.seconds_total);
+    // A mesh's own uvs may overlap (the warning says so too); generated ones never do.
+    const std::string overlaps =
+        f.ainfo.generated ? "" : ", " + std::to_string(f.ainfo.overlapping_texels) + " overlapping texels";
     if (f.atlas)
-        std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored), efficiency %.1f%%, area stretch mean "
-                    "%.3f max %.3f, %s bake %.3f s\n",
+        std::fprintf(report, "atlas       %d x %d, %s uvs (%zu %s, %zu mirrored%s), efficiency %.1f%%, area stretch "
+                    "mean %.3f max %.3f, %s bake %.3f s\n",
                     f.ainfo.resolution, f.ainfo.resolution, f.ainfo.generated ? "generated" : "the mesh's",
                     f.ainfo.chart_count, f.ainfo.generated ? "charts" : "islands", f.ainfo.mirrored_charts,
-                    100 * f.ainfo.efficiency, f.ainfo.area_stretch_mean, f.ainfo.area_stretch_max, f.bake.c_str(),
+                    overlaps.c_str(), 100 * f.ainfo.efficiency, f.ainfo.area_stretch_mean, f.ainfo.area_stretch_max, f.bake.c_str(),
                     f.iinfo.seconds);
     std::fprintf(report, "wrote       %s\n", to_stdout ? "standard output" : out_abs.c_str());
     if (!f.atlas_path.empty())
