@@ -452,6 +452,30 @@ TEST_CASE("cpc-bake whose bake fails while the PLY and OBJ are being written lea
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake --up: a Z-up mesh file stands upright by default, the built-ins keep y", "[cli][up]") {
+    const std::string dir = cpc_test::temp_dir("cli-up");
+    // A pyramid three times as tall as wide standing on its base in the xy plane: a Z-up scan.
+    cpc_test::write_text(dir + "/zup.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 3\n"
+                                           "f 1 3 2\nf 1 4 3\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n");
+    auto preview = [&](const std::string& mesh, const std::string& up) {
+        const Run r = bake(mesh + " --l 0.2 --L 1 -q --preview p.png --preview-size 48 --views 2 -o m.ply " + up, dir);
+        INFO(mesh << " " << up << ": " << r.err);
+        REQUIRE(r.code == 0);
+        return slurp(dir + "/p.png");
+    };
+    const std::string standing = preview("zup.obj", "--up z");
+    CHECK(preview("zup.obj", "") == standing);  // auto, the default for a file, finds the base
+    CHECK(preview("zup.obj", "--up auto") == standing);
+    CHECK(preview("zup.obj", "--up y") != standing);  // lying on its side
+    const std::string builtin = "--builtin torus";
+    CHECK(preview(builtin, "") == preview(builtin, "--up y"));
+    CHECK(preview(builtin, "") != preview(builtin, "--up z"));
+    const Run bad = bake("zup.obj --up w -q -o m.ply", dir);
+    CHECK(bad.code == 2);
+    CHECK_THAT(bad.err, Catch::Contains("--up"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake colour textures, oriented patterns and colour maps", "[cli][channels][orientation]") {
     const std::string dir = cpc_test::temp_dir("cli-colour");
     Run r = bake("--builtin icosphere --subdivisions 3 --channels 3 --correlation 0.3 --atlas c.exr --atlas-size 64 "
