@@ -349,6 +349,7 @@ TEST_CASE("atlases of the real scans cover at least 70% of the square's texels, 
     const AtlasOptions o;  // 2048 texels, padding 4, area stretch at most 2
     REQUIRE(o.resolution == 2048);
     REQUIRE(o.padding == 4);
+    REQUIRE(o.max_area_stretch == 2.0);  // check_atlas holds the stretch to it
     for (const char* name : {"bunny.obj", "camelhead.obj"}) {
         const MeshData m = shared_or_empty(name);
         if (m.triangles.empty()) {

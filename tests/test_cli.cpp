@@ -21,7 +21,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <ImfFrameBuffer.h>
+#include <ImfInputFile.h>
 #include <nlohmann/json.hpp>
+#include <png.h>
 
 #include "support.hpp"
 
@@ -246,6 +249,55 @@ TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with 
         CHECK(bad.code == 4);
         CHECK(!std::filesystem::exists(dir + "/missing"));
     }
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake's MTL names a colour texture that exists and holds a colour map of the EXR's ln Q", "[cli][atlas]") {
+    const std::string dir = cpc_test::temp_dir("cli-material");
+    const int res = 128;
+    const Run r = bake("--builtin icosphere --subdivisions 3 --atlas-size " + std::to_string(res) +
+                           " --atlas tex.exr --exr-channels q,lnq --colormap grey -o m.ply -q",
+                       dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    const std::string mtl = slurp(dir + "/tex.mtl");
+    std::smatch kd;
+    REQUIRE(std::regex_search(mtl, kd, std::regex("map_Kd ([^\n]+)\n")));
+    const std::string texture = dir + "/" + kd[1].str();
+    REQUIRE(std::filesystem::is_regular_file(texture));
+    png_image png{};
+    png.version = PNG_IMAGE_VERSION;
+    REQUIRE(png_image_begin_read_from_file(&png, texture.c_str()) != 0);
+    REQUIRE(png.width == unsigned(res));
+    REQUIRE(png.height == unsigned(res));
+    png.format = PNG_FORMAT_RGB;
+    std::vector<uint8_t> rgb(PNG_IMAGE_SIZE(png));
+    REQUIRE(png_image_finish_read(&png, nullptr, rgb.data(), 0, nullptr) != 0);
+
+    std::vector<float> q(std::size_t(res) * res), lnq(q.size());
+    Imf::InputFile exr((dir + "/tex.exr").c_str());
+    Imf::FrameBuffer fb;
+    fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(q.data()), sizeof(float), sizeof(float) * res));
+    fb.insert("lnq", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(lnq.data()), sizeof(float), sizeof(float) * res));
+    exr.setFrameBuffer(fb);
+    exr.readPixels(0, res - 1);
+    // The same texels (PNG and EXR both run top row first): grey levels that never fall as ln Q rises,
+    // spread over most of the range.  Raw Q as a colour would clip at 1: a third of the texels white.
+    std::vector<std::pair<float, int>> by_lnq;
+    std::size_t white = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        REQUIRE(rgb[3 * i] == rgb[3 * i + 1]);
+        REQUIRE(rgb[3 * i + 1] == rgb[3 * i + 2]);
+        REQUIRE(std::log(q[i]) == Approx(lnq[i]).margin(1e-4));
+        by_lnq.emplace_back(lnq[i], rgb[3 * i]);
+        white += rgb[3 * i] == 255;
+    }
+    std::sort(by_lnq.begin(), by_lnq.end());
+    std::size_t falls = 0;
+    for (std::size_t i = 1; i < by_lnq.size(); ++i) falls += by_lnq[i].second < by_lnq[i - 1].second;
+    CHECK(falls == 0);
+    CHECK(by_lnq.back().second - by_lnq.front().second > 200);
+    CHECK(white < q.size() / 20);  // the 99th percentile and above, and no more
     std::filesystem::remove_all(dir);
 }
 
