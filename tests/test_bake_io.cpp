@@ -527,6 +527,28 @@ TEST_CASE("OBJ normals are unit, agree with the faces, stay smooth across uv sea
                 CHECK(dot3(n, v) == Approx(1.0).margin(2e-3));  // the unit sphere's normal is its position
             }
     }
+    SECTION("a smooth vertex's normal weighs its faces by area") {
+        // Two faces meeting at 30 degrees along the edge from vertex 0 to 2, each with a right angle at
+        // vertex 0 (so angle weights are equal) and the second three times the first's area.
+        const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+        const cpc::MeshData mesh = cpc::build_mesh_data({0, 0, 0, 1, 0, 0, 0, 1, 0, -3 * c, 0, 3 * s}, {0, 1, 2, 0, 2, 3}, {});
+        cpc::write_obj(dir + "/fan.obj", mesh, {}, "");
+        const Obj obj = read_obj(dir + "/fan.obj");
+        REQUIRE(obj.vn.size() == 4u);  // one per vertex: the faces share theirs at 0 and 2
+        const double area[2] = {0.5, 1.5};
+        std::array<double, 3> want{};
+        for (int t = 0; t < 2; ++t)
+            for (int k = 0; k < 3; ++k) want[std::size_t(k)] += area[t] * face_normal(mesh, std::size_t(t))[std::size_t(k)];
+        const double len = std::sqrt(dot3(want, want));
+        for (double& x : want) x /= len;
+        for (std::size_t t = 0; t < 2; ++t)
+            for (int k = 0; k < 3; ++k) {
+                const long v = obj.f[t][k][0] - 1;
+                const auto& n = obj.vn[std::size_t(obj.f[t][k][2] - 1)];
+                INFO("face " << t << " vertex " << v);
+                CHECK(dot3(n, v == 0 || v == 2 ? want : face_normal(mesh, t)) == Approx(1.0).margin(1e-12));
+            }
+    }
     SECTION("a cube keeps its edges: every corner takes its side's normal") {
         const cpc_test::BoxMesh box = cpc_test::box_mesh(1, 1, 1);
         const cpc::MeshData mesh = cpc::build_mesh_data(box.positions, box.triangles, {});
