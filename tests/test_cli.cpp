@@ -923,7 +923,8 @@ TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, 
     cpc_test::write_text(dir + "/p.json", "{\"seed\": 3}\n");
     // A second material library, of another name than the mesh, whose texture is named as an
     // atlas's colour texture would be; and a PLY naming its texture in its header.
-    cpc_test::write_text(dir + "/looks.mtl", "newmtl n\nmap_Kd paint_colour.png\n");
+    cpc_test::write_text(dir + "/looks.mtl", "newmtl n\nmap_Kd paint_colour.png\nmap_Ks -s 1 1 1 old paint.png\n");
+    cpc_test::write_text(dir + "/old paint.png", "png");
     cpc_test::write_text(dir + "/paint_colour.png", "png");
     const std::string ply = "ply\nformat ascii 1.0\ncomment TextureFile photo.png\nelement vertex 3\n"
                             "property float x\nproperty float y\nproperty float z\nelement face 1\n"
@@ -944,7 +945,8 @@ TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, 
                           Case{"--atlas look.exr --preview look.exr", "both name"},
                           Case{"--atlas looks.exr", "the atlas's MTL 'looks.mtl' is the mesh's MTL"},
                           Case{"--atlas paint.exr", "the atlas's colour texture 'paint_colour.png' is a texture of"},
-                          Case{"-o paint_colour.png", "the PLY 'paint_colour.png' is a texture"}}) {
+                          Case{"-o paint_colour.png", "the PLY 'paint_colour.png' is a texture"},
+                          Case{"--preview 'old paint.png'", "the preview 'old paint.png' is a texture"}}) {
         INFO(c.flags);
         const Run r = bake("scan.obj --l 0.2 --L 0.9 -q " + c.flags, dir);
         CHECK(r.code == 2);
@@ -956,9 +958,9 @@ TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, 
         CHECK(r.code == 2);
         CHECK_THAT(r.err, Catch::Contains("'photo.png' is a texture of the mesh"));
     }
-    CHECK(slurp(dir + "/looks.mtl") == "newmtl n\nmap_Kd paint_colour.png\n");
+    CHECK(slurp(dir + "/looks.mtl") == "newmtl n\nmap_Kd paint_colour.png\nmap_Ks -s 1 1 1 old paint.png\n");
     CHECK(slurp(dir + "/photo.ply") == ply);
-    for (const char* f : {"paint_colour.png", "photo.png"}) CHECK(slurp(dir + "/" + f) == "png");
+    for (const char* f : {"paint_colour.png", "photo.png", "old paint.png"}) CHECK(slurp(dir + "/" + f) == "png");
     CHECK(slurp(dir + "/scan.obj") == obj);
     CHECK(slurp(dir + "/scan.mtl") == "newmtl m\nmap_Kd -bm 1 skin.png\n");
     CHECK(slurp(dir + "/skin.png") == "png");

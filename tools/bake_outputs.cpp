@@ -46,6 +46,17 @@ void add_named(const fs::path& folder, const std::vector<std::string>& w, size_t
     if (w.size() > first + 1) out.push_back({what, (folder / joined).string()});
 }
 
+// A map's file name comes after its options (-bm 1, -o u v w, ...) and may hold spaces: each
+// tail of the line's words is a candidate.
+void add_tails(const fs::path& folder, const std::vector<std::string>& w, const std::string& what,
+               std::vector<Output>& out) {
+    std::string tail;
+    for (size_t i = w.size() - 1; i >= 1; --i) {
+        tail = tail.empty() ? w[i] : w[i] + " " + tail;
+        out.push_back({what, (folder / tail).string()});
+    }
+}
+
 void textures_of_mtl(const fs::path& mtl, std::vector<Output>& out) {
     std::ifstream in(mtl);
     for (std::string line; std::getline(in, line);) {
@@ -54,7 +65,7 @@ void textures_of_mtl(const fs::path& mtl, std::vector<Output>& out) {
         const std::string key = lower(w[0]);
         if (key.rfind("map_", 0) == 0 || key == "bump" || key == "disp" || key == "decal" || key == "refl" ||
             key == "norm")
-            add_named(mtl.parent_path(), w, w.size() - 1, "a texture of the mesh", out);
+            add_tails(mtl.parent_path(), w, "a texture of the mesh", out);
     }
 }
 
