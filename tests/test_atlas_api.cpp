@@ -453,38 +453,52 @@ TEST_CASE("caller meshes keep their per-corner uvs, seams included, in the atlas
     cpc_context_destroy(&ctx);
 }
 
-TEST_CASE("a mesh's own uvs are checked: islands, mirrored islands and overlapping texels are reported", "[atlas]") {
+namespace {
+
+// The info of an atlas of the given triangles with the given corner uvs (float64, 6 per triangle).
+cpc_atlas_info own_uv_atlas_info(const std::vector<float>& positions, const std::vector<uint32_t>& triangles,
+                                 const std::vector<double>& corner_uvs, int32_t uv_source, int resolution) {
     cpc_context ctx = nullptr;
     REQUIRE(cpc_context_create(nullptr, &ctx) == CPC_SUCCESS);
-    // Three unit squares side by side in space, each of two triangles.  In uv: the first square at
-    // [0.1, 0.4]^2; the second mirrored (u reversed) at [0.6, 0.9] x [0.1, 0.4]; the third shifted by
-    // 0.1 onto the first, so they overlap in a 0.2 x 0.3 strip.
-    const float positions[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0, 0, 3, 0, 0, 3, 1, 0, 2, 1, 0,
-                               4, 0, 0, 5, 0, 0, 5, 1, 0, 4, 1, 0};
-    const uint32_t triangles[] = {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7, 8, 9, 10, 8, 10, 11};
-    const double a = 0.1, b = 0.4;
-    const double corner_uvs[] = {a, a, b, a, b, b, a, a, b, b, a, b,
-                                 0.9, a, 0.6, a, 0.6, b, 0.9, a, 0.6, b, 0.9, b,
-                                 a + 0.1, a, b + 0.1, a, b + 0.1, b, a + 0.1, a, b + 0.1, b, a + 0.1, b};
     cpc_mesh_desc d;
     cpc_mesh_desc_init(&d);
-    d.positions = positions;
-    d.vertex_count = 12;
-    d.triangles = triangles;
-    d.triangle_count = 6;
-    d.corner_uvs = corner_uvs;
+    d.positions = positions.data();
+    d.vertex_count = positions.size() / 3;
+    d.triangles = triangles.data();
+    d.triangle_count = triangles.size() / 3;
+    d.corner_uvs = corner_uvs.data();
     d.corner_uv_type = CPC_SCALAR_FLOAT64;
     cpc_mesh mesh = nullptr;
     REQUIRE(cpc_mesh_create(ctx, &d, &mesh) == CPC_SUCCESS);
     cpc_atlas_options ao;
     cpc_atlas_options_init(&ao);
-    ao.uv_source = CPC_UV_MESH;
-    ao.resolution = 100;
+    ao.uv_source = uv_source;
+    ao.resolution = resolution;
     cpc_atlas atlas = nullptr;
     REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
     cpc_atlas_info info;
     cpc_atlas_info_init(&info);
     REQUIRE(cpc_atlas_get_info(atlas, &info) == CPC_SUCCESS);
+    cpc_atlas_destroy(&atlas);
+    cpc_mesh_destroy(&mesh);
+    cpc_context_destroy(&ctx);
+    return info;
+}
+
+}  // namespace
+
+TEST_CASE("a mesh's own uvs are checked: islands, mirrored islands and overlapping texels are reported", "[atlas]") {
+    // Three unit squares side by side in space, each of two triangles.  In uv: the first square at
+    // [0.1, 0.4]^2; the second mirrored (u reversed) at [0.6, 0.9] x [0.1, 0.4]; the third shifted by
+    // 0.1 onto the first, so they overlap in a 0.2 x 0.3 strip.
+    const std::vector<float> positions = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0, 0, 3, 0, 0, 3, 1, 0, 2, 1, 0,
+                                          4, 0, 0, 5, 0, 0, 5, 1, 0, 4, 1, 0};
+    const std::vector<uint32_t> triangles = {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7, 8, 9, 10, 8, 10, 11};
+    const double a = 0.1, b = 0.4;
+    const std::vector<double> corner_uvs = {a, a, b, a, b, b, a, a, b, b, a, b,
+                                            0.9, a, 0.6, a, 0.6, b, 0.9, a, 0.6, b, 0.9, b,
+                                            a + 0.1, a, b + 0.1, a, b + 0.1, b, a + 0.1, a, b + 0.1, b, a + 0.1, b};
+    cpc_atlas_info info = own_uv_atlas_info(positions, triangles, corner_uvs, CPC_UV_MESH, 100);
     CHECK(info.generated == 0);
     CHECK(info.chart_count == 3);
     CHECK(info.mirrored_charts == 1);
@@ -492,18 +506,32 @@ TEST_CASE("a mesh's own uvs are checked: islands, mirrored islands and overlappi
     // The strip [0.2, 0.4] x [0.1, 0.4] at 100 texels: 20 x 30 texel centres, give or take the rims.
     CHECK(info.overlapping_texels >= 19 * 29);
     CHECK(info.overlapping_texels <= 21 * 31);
-    cpc_atlas_destroy(&atlas);
 
     // Generated charts never overlap.
-    ao.uv_source = CPC_UV_GENERATE;
-    REQUIRE(cpc_atlas_create(ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
-    REQUIRE(cpc_atlas_get_info(atlas, &info) == CPC_SUCCESS);
+    info = own_uv_atlas_info(positions, triangles, corner_uvs, CPC_UV_GENERATE, 100);
     CHECK(info.generated == 1);
     CHECK(info.overlapping_texels == 0);
     CHECK(info.mirrored_charts == 0);
-    cpc_atlas_destroy(&atlas);
-    cpc_mesh_destroy(&mesh);
-    cpc_context_destroy(&ctx);
+}
+
+TEST_CASE("own uvs folded over a shared edge (a mirrored half, a projection) are two islands that overlap", "[atlas]") {
+    // Two unit squares meeting at a right angle along the edge x = 0 (an open book), each of two
+    // triangles.  Both map onto [0.1, 0.4]^2, folded over the spine's uvs, which they share: the
+    // uvs join across the spine, as a mirrored half's do along its mirror line, yet the two pages
+    // show one texture.
+    const std::vector<float> positions = {0, 0, 0, 0, 1, 0, 1, 1, 0, 1, 0, 0, 0, 1, 1, 0, 0, 1};
+    const std::vector<uint32_t> triangles = {0, 3, 2, 0, 2, 1, 0, 1, 4, 0, 4, 5};
+    const double a = 0.1, b = 0.4;
+    // Spine (vertices 0, 1) at u = a; each page's far edge at u = b.
+    const std::vector<double> corner_uvs = {a, a, b, a, b, b, a, a, b, b, a, b,
+                                            a, a, a, b, b, b, a, a, b, b, b, a};
+    const cpc_atlas_info info = own_uv_atlas_info(positions, triangles, corner_uvs, CPC_UV_MESH, 100);
+    CHECK(info.chart_count == 2);
+    CHECK(info.mirrored_charts == 1);  // one page is the other's mirror image
+    CHECK(info.flipped_triangles == 0);
+    // The whole square [0.1, 0.4]^2 at 100 texels: 30 x 30 texel centres, give or take the rims.
+    CHECK(info.overlapping_texels >= 29 * 29);
+    CHECK(info.overlapping_texels <= 31 * 31);
 }
 
 TEST_CASE("one atlas shared by threads baking at once gives the images of one at a time", "[atlas][concurrency]") {

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The islands of a given parameterisation (a mesh's own uvs): triangles
-// joined across mesh edges whose two ends carry the same uvs on both sides.
-// Seams, mirrored halves and overlapping pieces then read as separate
-// islands, which is how an artist's tools count them.
+// joined across mesh edges whose two ends carry the same uvs on both sides,
+// unless the uvs fold there (both triangles on one side of the edge in uv).
+// Seams, mirrored halves (also those sharing the mirror line's uvs) and
+// overlapping pieces then read as separate islands, so that measuring counts
+// a fold's overlap as overlapping islands.
 #pragma once
 
 #include <cstdint>
