@@ -688,6 +688,49 @@ TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, a
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-analyze measures the texture on the vertices of triangles, not on stray points", "[cli][analyze]") {
+    // A scan's points in no triangle hold no texture (cpc-bake writes ln Q = 0, Q = 1 there); they
+    // were measured, so a mesh with as many stray points as vertices had its E[ln Q] halved.
+    const std::string dir = cpc_test::temp_dir("cli-analyze-stray");
+    REQUIRE(bake("--builtin icosphere --subdivisions 5 --l 0.019 --L 0.19 --seed 3 -q --ascii -o ico.ply", dir).code == 0);
+    {
+        // The same file with a stray copy of every vertex appended, as cpc-bake writes one.
+        std::istringstream in(slurp(dir + "/ico.ply"));
+        std::ofstream out(dir + "/stray.ply");
+        std::vector<std::string> names, vertices;  // the vertex properties' names; the vertex lines
+        std::string line;
+        bool vertex_element = false;
+        while (std::getline(in, line) && line != "end_header") {
+            if (line.rfind("element ", 0) == 0) vertex_element = line.rfind("element vertex ", 0) == 0;
+            if (vertex_element && line.rfind("element ", 0) == 0) {
+                vertices.resize(std::stoul(line.substr(15)));
+                line = "element vertex " + std::to_string(2 * vertices.size());
+            }
+            if (vertex_element && line.rfind("property ", 0) == 0) names.push_back(line.substr(line.rfind(' ') + 1));
+            out << line << "\n";
+        }
+        out << "end_header\n";
+        for (std::string& vertex : vertices) {
+            REQUIRE(std::getline(in, vertex));
+            out << vertex << "\n";
+        }
+        for (const std::string& vertex : vertices) {
+            std::istringstream values(vertex);
+            std::string value;
+            for (std::size_t k = 0; values >> value; ++k)
+                out << (k ? " " : "") << (names[k] == "lnq" ? "0" : names[k] == "q" ? "1" : value);
+            out << "\n";
+        }
+        out << in.rdbuf();
+    }
+    const std::string args = " --l 0.019 --L 0.19 --samples 200";
+    const std::string plain = analyze_json(dir, "ico.ply" + args), stray = analyze_json(dir, "stray.ply" + args);
+    for (const char* key : {"mean_log_q", "var_log_q", "mean_q", "log_correlation_slope"})
+        CHECK(json_number(stray, key, "value") == json_number(plain, key, "value"));
+    CHECK(json_number(stray, "tau", "value") == json_number(plain, "tau", "value"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-analyze's covariance slope leaves out distance bins that hold no vertex pairs", "[cli][analyze]") {
     // Edges near 2l: the distances from 2l to L/2 come in rings and some bins are empty; read
     // as covariance 0 they made the slope +0.16 +- 0.11 against the theory's -0.83.

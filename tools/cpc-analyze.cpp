@@ -54,6 +54,19 @@ std::vector<double> vertex_property(cpc_mesh mesh, const std::string& name) {
     return values;
 }
 
+// The vertices some triangle uses: the texture's.  A vertex in no triangle holds no texture
+// (cpc-bake writes ln Q = 0 there), so it must not count, as a scan's stray points do not.
+std::vector<uint32_t> used_vertices(cpc_mesh mesh, const cpc_mesh_info& info) {
+    std::vector<uint32_t> triangles(3 * info.triangle_count);
+    check(cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()));
+    std::vector<uint8_t> in_use(info.vertex_count, 0);
+    for (uint32_t v : triangles) in_use[v] = 1;
+    std::vector<uint32_t> used;
+    for (uint32_t v = 0; v < info.vertex_count; ++v)
+        if (in_use[v]) used.push_back(v);
+    return used;
+}
+
 // ---- estimates with standard errors from blocks ---------------------------------
 
 struct Estimate {
@@ -236,19 +249,20 @@ std::vector<double> read_log_q(cpc_context ctx, cpc_mesh mesh, size_t vertices, 
 }
 
 // Independent realisations: each one's means are one sample.
-void analyse_realisations(const std::vector<std::vector<double>>& fields, const cpc_theory& theory, const Args& a) {
-    const size_t n = fields.front().size();
+void analyse_realisations(const std::vector<std::vector<double>>& fields, const std::vector<uint32_t>& used,
+                          const cpc_theory& theory, const Args& a) {
+    const size_t n = used.size();
     std::vector<double> r_mean, r_q, r_var;
     for (const auto& f : fields) {
         double s = 0, q = 0;
-        for (double x : f) s += x, q += std::exp(x);
+        for (uint32_t v : used) s += f[v], q += std::exp(f[v]);
         r_mean.push_back(s / double(n));
         r_q.push_back(q / double(n));
     }
     const Estimate mean_log = over_blocks(r_mean), mean_q = over_blocks(r_q);
     for (const auto& f : fields) {
         double s = 0;
-        for (double x : f) s += (x - mean_log.value) * (x - mean_log.value);
+        for (uint32_t v : used) s += (f[v] - mean_log.value) * (f[v] - mean_log.value);
         r_var.push_back(s / double(n));
     }
     const Estimate var_log = over_blocks(r_var);
@@ -276,13 +290,14 @@ struct Blocks {
     Estimate mean_log, mean_q, var_log;
 };
 
-Blocks spatial_blocks(cpc_mesh mesh, const cpc_mesh_info& info, const std::vector<double>& lnq, const cpc_theory& theory) {
+Blocks spatial_blocks(cpc_mesh mesh, const cpc_mesh_info& info, const std::vector<double>& lnq,
+                      const std::vector<uint32_t>& used, const cpc_theory& theory) {
     const size_t n = lnq.size();
     Blocks b;
     std::vector<double> xyz(3 * n);
     check(cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()));
     b.cell = 2.0 * theory.L;
-    for (uint32_t v = 0; v < n; ++v)
+    for (uint32_t v : used)
         b.members[{long(std::floor((xyz[3 * v] - info.bbox_min[0]) / b.cell)),
                    long(std::floor((xyz[3 * v + 1] - info.bbox_min[1]) / b.cell)),
                    long(std::floor((xyz[3 * v + 2] - info.bbox_min[2]) / b.cell))}]
@@ -321,14 +336,16 @@ struct Balls {
     size_t groups = 0;
 };
 
-Balls sample_balls(cpc_mesh mesh, const std::vector<double>& lnq, const cpc_theory& theory, const Blocks& blocks,
-                   const Args& a) {
+Balls sample_balls(cpc_mesh mesh, const std::vector<double>& lnq, const std::vector<uint32_t>& used,
+                   const cpc_theory& theory, const Blocks& blocks, const Args& a) {
     const size_t n = lnq.size();
     const int bins = kBins;
     Balls s;
     std::mt19937_64 rng(a.seed);
-    s.centres.resize(std::min<size_t>(a.samples, n));
-    for (auto& c : s.centres) c = uint32_t(rng() % n);
+    s.centres.resize(std::min<size_t>(a.samples, used.size()));
+    for (auto& c : s.centres) c = used[rng() % used.size()];
+    std::vector<uint8_t> in_use(n, 0);
+    for (uint32_t v : used) in_use[v] = 1;
     s.dmin = 2 * theory.l, s.dmax = theory.L / 2;
     const double radii[] = {theory.l, theory.l * std::pow(theory.L / theory.l, 0.25),
                             theory.l * std::pow(theory.L / theory.l, 0.5), theory.l * std::pow(theory.L / theory.l, 0.75),
@@ -345,7 +362,7 @@ Balls sample_balls(cpc_mesh mesh, const std::vector<double>& lnq, const cpc_theo
         std::vector<double> qsum(5, 0.0), qcount(5, 0.0);
         for (uint32_t y = 0; y < n; ++y) {
             const float d = dist[y];
-            if (!std::isfinite(d)) continue;
+            if (!std::isfinite(d) || !in_use[y]) continue;
             for (int k = 0; k < 5; ++k)
                 if (d < radii[k]) qsum[k] += std::exp(lnq[y]), qcount[k] += 1;
             if (d < s.dmin || d >= s.dmax) continue;
@@ -489,7 +506,10 @@ void print_results(const Args& a, size_t n, const cpc_theory& theory, const Bloc
     }
 }
 
-void write_histogram(const std::string& svg, const std::vector<double>& lnq, const cpc_theory& theory) {
+void write_histogram(const std::string& svg, const std::vector<double>& all, const std::vector<uint32_t>& used,
+                     const cpc_theory& theory) {
+    std::vector<double> lnq;
+    for (uint32_t v : used) lnq.push_back(all[v]);
     const size_t n = lnq.size();
     const double lo = *std::min_element(lnq.begin(), lnq.end()), hi = *std::max_element(lnq.begin(), lnq.end());
     const int nb = 60;
@@ -551,6 +571,7 @@ void analyse(cpc_context& ctx, cpc_mesh& mesh, Args& a) {
     cpc_mesh_info_init(&info);
     check(cpc_mesh_get_info(mesh, &info));
     std::vector<double> lnq = read_log_q(ctx, mesh, info.vertex_count, a.path, a);
+    const std::vector<uint32_t> used = used_vertices(mesh, info);
 
     model_flags::read_units(a.model);
     model_flags::apply(a.model);
@@ -561,14 +582,14 @@ void analyse(cpc_context& ctx, cpc_mesh& mesh, Args& a) {
     if (!a.more.empty()) {
         std::vector<std::vector<double>> fields = {lnq};
         for (const std::string& file : a.more) fields.push_back(read_log_q(ctx, mesh, info.vertex_count, file, a));
-        analyse_realisations(fields, theory, a);
+        analyse_realisations(fields, used, theory, a);
         return;
     }
-    const Blocks blocks = spatial_blocks(mesh, info, lnq, theory);
-    const Balls balls = sample_balls(mesh, lnq, theory, blocks, a);
+    const Blocks blocks = spatial_blocks(mesh, info, lnq, used, theory);
+    const Balls balls = sample_balls(mesh, lnq, used, theory, blocks, a);
     const Correlations k = correlations(balls, theory, a.model.params);
-    print_results(a, lnq.size(), theory, blocks, k);
-    if (!a.histogram_svg.empty()) write_histogram(a.histogram_svg, lnq, theory);
+    print_results(a, used.size(), theory, blocks, k);
+    if (!a.histogram_svg.empty()) write_histogram(a.histogram_svg, lnq, used, theory);
     if (!a.covariance_svg.empty()) write_covariance(a.covariance_svg, k);
 }
 
