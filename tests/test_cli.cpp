@@ -275,6 +275,46 @@ TEST_CASE("cpc-bake --atlas writes the same files byte for byte on any thread co
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake warns when most triangles have no area, and names float far from the origin", "[cli]") {
+    // A grid of 24 x 24 points 0.01 apart in a binary PLY of 4-byte floats: near the origin a
+    // surface; 10^6 away, where float steps by 0.0625, its points fall onto a few (a georeferenced
+    // scan saved in float), and nearly every triangle has no area.  It was baked without a word.
+    const std::string dir = cpc_test::temp_dir("cli-degenerate");
+    const auto write_grid = [&](const std::string& name, float offset) {
+        const int n = 24;
+        std::ofstream ply(dir + "/" + name, std::ios::binary);
+        ply << "ply\nformat binary_little_endian 1.0\nelement vertex " << n * n
+            << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << 2 * (n - 1) * (n - 1)
+            << "\nproperty list uchar int vertex_indices\nend_header\n";
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                const float p[3] = {offset + 0.01f * float(i), offset + 0.01f * float(j), 0.0f};
+                ply.write(reinterpret_cast<const char*>(p), sizeof p);
+            }
+        for (int j = 0; j + 1 < n; ++j)
+            for (int i = 0; i + 1 < n; ++i) {
+                const int v = j * n + i;
+                const int32_t faces[2][3] = {{v, v + 1, v + n + 1}, {v, v + n + 1, v + n}};
+                for (const auto& f : faces) {
+                    ply.put(3);
+                    ply.write(reinterpret_cast<const char*>(f), sizeof f);
+                }
+            }
+    };
+    write_grid("near.ply", 0.0f);
+    write_grid("far.ply", 1e6f);
+    Run r = bake("far.ply --l 0.02 --L 0.1 -o far.cpc.ply --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Catch::Contains("warning") && Catch::Contains("have no area") &&
+                          Catch::Contains("from the origin") && Catch::Contains("single precision"));
+    CHECK_THAT(r.out, Catch::Contains("have no area"));  // in the JSON's warnings
+    r = bake("near.ply --l 0.02 --L 0.1 -o near.cpc.ply --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(without_progress(r.err), !Catch::Contains("warning"));
+    CHECK_THAT(r.out, Catch::Contains("\"warnings\": []"));
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake warns when a mesh's own uvs overlap and names --uv generate", "[cli][atlas]") {
     const std::string dir = cpc_test::temp_dir("cli-overlap");
     // Two unit squares whose uvs cover the same half of the texture.

@@ -721,7 +721,7 @@ void report(const Handles& h, const Options& o, const bake_run::SynthesisStrateg
     facts.seconds_total = seconds_total;
     strategy.describe(facts);
     bake_report::print(o.to_stdout ? stderr : stdout, facts, o.json, o.quiet);  // stdout holds the PLY alone
-    for (const std::string& w : bake_report::texture_warnings(p1, p99))
+    for (const std::string& w : bake_report::run_warnings(m.info, p1, p99))
         std::fprintf(stderr, "cpc-bake: warning: %s\n", w.c_str());
     std::cout.flush();
     if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))

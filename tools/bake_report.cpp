@@ -18,6 +18,41 @@ std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
     return out;
 }
 
+std::vector<std::string> mesh_warnings(const cpc_mesh_info& m) {
+    std::vector<std::string> out;
+    if (m.triangle_count == 0 || 10 * m.degenerate_triangle_count < m.triangle_count) return out;
+    char text[480];
+    std::snprintf(text, sizeof text,
+                  "%zu of the mesh's %zu triangles (%.0f%%) have no area (repeated corners, or corners that "
+                  "coincide or lie on a line): the texture there says nothing of the surface",
+                  m.degenerate_triangle_count, m.triangle_count,
+                  100.0 * double(m.degenerate_triangle_count) / double(m.triangle_count));
+    std::string w = text;
+    // Far from the origin, a file's float coordinates (4-byte PLY and STL) sit on a coarse grid.
+    double centre = 0, diagonal = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double c = 0.5 * (m.bbox_min[k] + m.bbox_max[k]), e = m.bbox_max[k] - m.bbox_min[k];
+        centre += c * c, diagonal += e * e;
+    }
+    centre = std::sqrt(centre), diagonal = std::sqrt(diagonal);
+    if (centre > 16 * diagonal) {
+        std::snprintf(text, sizeof text,
+                      "; the mesh lies %.3g from the origin at a size of %.3g, where single precision steps by "
+                      "%.3g: if the file holds float coordinates, they lost the detail (write them as double, or "
+                      "move the mesh near the origin first)",
+                      centre, diagonal, double(std::nextafter(float(centre), INFINITY) - float(centre)));
+        w += text;
+    }
+    out.push_back(w);
+    return out;
+}
+
+std::vector<std::string> run_warnings(const cpc_mesh_info& m, double p1, double p99) {
+    std::vector<std::string> out = mesh_warnings(m);
+    for (std::string& w : texture_warnings(p1, p99)) out.push_back(std::move(w));
+    return out;
+}
+
 std::vector<std::string> texture_warnings(double p1, double p99) {
     const double lo = std::log(double(std::numeric_limits<float>::min())),
                  hi = std::log(double(std::numeric_limits<float>::max()));
@@ -144,7 +179,7 @@ nlohmann::json summary_json(const Facts& f) {
           {"write", seconds_write},
           {"total", seconds_total}}},
         {"outputs", {{"ply", out_abs}}},
-        {"warnings", texture_warnings(p1, p99)}};
+        {"warnings", run_warnings(info, p1, p99)}};
     if (atlas) j["atlas"] = atlas_json(f);
     if (!atlas_path.empty())
         j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),

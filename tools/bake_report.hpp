@@ -40,6 +40,13 @@ std::vector<std::string> atlas_warnings(const cpc_atlas_info& a);
 // float's normal range at the 1st or 99th percentile, p1 and p99): lnq still holds it.
 std::vector<std::string> texture_warnings(double p1, double p99);
 
+// Where a tenth or more of the mesh's triangles have no area (a file in float far from the
+// origin, whose points collapsed onto float's grid, is named as the likely cause).
+std::vector<std::string> mesh_warnings(const cpc_mesh_info& m);
+
+// Every warning of a run: the mesh's, then the texture's.
+std::vector<std::string> run_warnings(const cpc_mesh_info& m, double p1, double p99);
+
 // The JSON summary with json, else the human-readable one unless quiet, on `report`.
 void print(std::FILE* report, const Facts& facts, bool json, bool quiet);
 
