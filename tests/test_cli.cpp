@@ -62,6 +62,23 @@ std::string without_progress(const std::string& err) {
     return std::regex_replace(err, progress, "");
 }
 
+// Bakes `warned` and then `clean` in dir, each with --json: the first warns, on stderr and in the
+// JSON's warnings, with every one of `words`; the second warns of nothing.
+void check_warns_only_first(const std::string& dir, const std::string& warned, const std::string& clean,
+                            const std::vector<std::string>& words) {
+    Run r = bake(warned + " --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Catch::Contains("cpc-bake: warning: "));
+    for (const std::string& w : words) {
+        CHECK_THAT(r.err, Catch::Contains(w));
+        CHECK_THAT(r.out, Catch::Contains(w));
+    }
+    r = bake(clean + " --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(without_progress(r.err), !Catch::Contains("warning"));
+    CHECK_THAT(r.out, Catch::Contains("\"warnings\": []"));
+}
+
 std::size_t index_of(const cpc_test::Ply& ply, const std::string& name) {
     for (std::size_t i = 0; i < ply.vertex_properties.size(); ++i)
         if (ply.vertex_properties[i] == name) return i;
@@ -303,15 +320,30 @@ TEST_CASE("cpc-bake warns when most triangles have no area, and names float far 
     };
     write_grid("near.ply", 0.0f);
     write_grid("far.ply", 1e6f);
-    Run r = bake("far.ply --l 0.02 --L 0.1 -o far.cpc.ply --json", dir);
-    REQUIRE(r.code == 0);
-    CHECK_THAT(r.err, Catch::Contains("warning") && Catch::Contains("have no area") &&
-                          Catch::Contains("from the origin") && Catch::Contains("single precision"));
-    CHECK_THAT(r.out, Catch::Contains("have no area"));  // in the JSON's warnings
-    r = bake("near.ply --l 0.02 --L 0.1 -o near.cpc.ply --json", dir);
-    REQUIRE(r.code == 0);
-    CHECK_THAT(without_progress(r.err), !Catch::Contains("warning"));
-    CHECK_THAT(r.out, Catch::Contains("\"warnings\": []"));
+    check_warns_only_first(dir, "far.ply --l 0.02 --L 0.1 -o far.cpc.ply", "near.ply --l 0.02 --L 0.1 -o near.cpc.ply",
+                           {"have no area", "from the origin", "single precision"});
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake warns when the mesh is cut where its vertices lie on others (split uv seams)", "[cli]") {
+    // A strip of 8 x 1 unit squares; cut.obj splits it between its 4th and 5th square, as files
+    // whose vertices are split along uv seams do.  Distances stop at the cut, so the texture
+    // breaks along it: the warning says so and names the remedy.
+    const std::string dir = cpc_test::temp_dir("cli-coincident");
+    const auto write_strip = [&](const std::string& name, bool cut) {
+        std::ofstream obj(dir + "/" + name);
+        for (int i = 0; i <= 8; ++i) obj << "v " << i << " 0 0\nv " << i << " 1 0\n";
+        if (cut) obj << "v 4 0 0\nv 4 1 0\n";  // vertices 19, 20: the right half's copies of 9, 10
+        for (int i = 0; i < 8; ++i) {
+            int a = 2 * i + 1, b = 2 * i + 2, c = 2 * i + 3, d = 2 * i + 4;
+            if (cut && i == 4) a = 19, b = 20;
+            obj << "f " << a << " " << c << " " << d << "\nf " << a << " " << d << " " << b << "\n";
+        }
+    };
+    write_strip("cut.obj", true);
+    write_strip("whole.obj", false);
+    check_warns_only_first(dir, "cut.obj --l 0.2 --L 1 -o cut.ply", "whole.obj --l 0.2 --L 1 -o whole.ply",
+                           {"2 of the mesh's vertices lie exactly on others", "merge the vertices"});
     std::filesystem::remove_all(dir);
 }
 

@@ -215,6 +215,7 @@ struct Measures {
     const char* engine_text = "";
     double seconds_context = 0, seconds_load = 0, seconds_write = 0;
     cpc_mesh_info info;
+    std::size_t coincident_vertices = 0;
     cpc_atlas_info ainfo;
     cpc_image_info iinfo;
     Measures() {
@@ -320,7 +321,9 @@ void open(Handles& h, const Options& o, bool holds_mesh, Measures& m) {
     cancel_point();
     if (load.result != CPC_SUCCESS) throw Failure{load.result, load.message};
     m.seconds_load = load.seconds;
-    if (holds_mesh) check(cpc_mesh_get_info(h.mesh, &m.info));
+    if (!holds_mesh) return;
+    check(cpc_mesh_get_info(h.mesh, &m.info));
+    m.coincident_vertices = bake_report::coincident_vertices(h.mesh, m.info);
 }
 
 // The orientation field's directions into the parameters (kept in `in`).
@@ -719,9 +722,10 @@ void report(const Handles& h, const Options& o, const bake_run::SynthesisStrateg
     facts.seconds_context = m.seconds_context, facts.seconds_load = m.seconds_load;
     facts.seconds_write = m.seconds_write;
     facts.seconds_total = seconds_total;
+    facts.coincident_vertices = m.coincident_vertices;
     strategy.describe(facts);
     bake_report::print(o.to_stdout ? stderr : stdout, facts, o.json, o.quiet);  // stdout holds the PLY alone
-    for (const std::string& w : bake_report::run_warnings(m.info, p1, p99))
+    for (const std::string& w : bake_report::run_warnings(m.info, m.coincident_vertices, p1, p99))
         std::fprintf(stderr, "cpc-bake: warning: %s\n", w.c_str());
     std::cout.flush();
     if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))

@@ -3,6 +3,8 @@
 
 #include "json_text.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -47,8 +49,29 @@ std::vector<std::string> mesh_warnings(const cpc_mesh_info& m) {
     return out;
 }
 
-std::vector<std::string> run_warnings(const cpc_mesh_info& m, double p1, double p99) {
+std::size_t coincident_vertices(cpc_mesh mesh, const cpc_mesh_info& info) {
+    std::vector<double> xyz(3 * info.vertex_count);
+    std::vector<uint32_t> triangles(3 * info.triangle_count);
+    if (cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()) != CPC_SUCCESS ||
+        cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()) != CPC_SUCCESS)
+        return 0;
+    std::vector<uint32_t> used(triangles);
+    std::sort(used.begin(), used.end());
+    used.erase(std::unique(used.begin(), used.end()), used.end());
+    const auto point = [&](uint32_t v) { return std::array<double, 3>{xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]}; };
+    std::sort(used.begin(), used.end(), [&](uint32_t a, uint32_t b) { return point(a) < point(b); });
+    std::size_t count = 0;
+    for (std::size_t i = 1; i < used.size(); ++i) count += point(used[i]) == point(used[i - 1]);
+    return count;
+}
+
+std::vector<std::string> run_warnings(const cpc_mesh_info& m, std::size_t coincident, double p1, double p99) {
     std::vector<std::string> out = mesh_warnings(m);
+    if (coincident > 0)
+        out.push_back(std::to_string(coincident) +
+                      " of the mesh's vertices lie exactly on others (the mesh is cut there, as files whose "
+                      "vertices are split along uv seams are): distances stop at the cuts, so the texture breaks "
+                      "along them; merge the vertices by position first");
     for (std::string& w : texture_warnings(p1, p99)) out.push_back(std::move(w));
     return out;
 }
@@ -179,7 +202,7 @@ nlohmann::json summary_json(const Facts& f) {
           {"write", seconds_write},
           {"total", seconds_total}}},
         {"outputs", {{"ply", out_abs}}},
-        {"warnings", run_warnings(info, p1, p99)}};
+        {"warnings", run_warnings(info, f.coincident_vertices, p1, p99)}};
     if (atlas) j["atlas"] = atlas_json(f);
     if (!atlas_path.empty())
         j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),

@@ -25,6 +25,7 @@ struct Facts {
     std::string law, pattern, metric, centres, bake, mesh_path, mesh_name;
     std::string ply;  // the PLY's path as given, "-" for standard output
     std::string atlas_path, obj_path, colour_path, preview_path, gltf_path;  // "" where not written
+    std::size_t coincident_vertices = 0;  // coincident_vertices()
     bool curvature_density = false;
     double displace = 0;
     const char* engine_text = "";
@@ -44,8 +45,12 @@ std::vector<std::string> texture_warnings(double p1, double p99);
 // origin, whose points collapsed onto float's grid, is named as the likely cause).
 std::vector<std::string> mesh_warnings(const cpc_mesh_info& m);
 
-// Every warning of a run: the mesh's, then the texture's.
-std::vector<std::string> run_warnings(const cpc_mesh_info& m, double p1, double p99);
+// The used vertices at exactly the position of another used vertex: where the mesh is cut
+// (vertices split along uv seams), which distances, and so the texture, do not cross.
+std::size_t coincident_vertices(cpc_mesh mesh, const cpc_mesh_info& info);
+
+// Every warning of a run: the mesh's (its `coincident` vertices among them), then the texture's.
+std::vector<std::string> run_warnings(const cpc_mesh_info& m, std::size_t coincident, double p1, double p99);
 
 // The JSON summary with json, else the human-readable one unless quiet, on `report`.
 void print(std::FILE* report, const Facts& facts, bool json, bool quiet);
