@@ -347,6 +347,25 @@ TEST_CASE("cpc-bake warns when the mesh is cut where its vertices lie on others 
     std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("cpc-bake warns when a mesh's own uvs leave part of the surface outside the unit square", "[cli][atlas]") {
+    // Two unit squares side by side; tiled.obj's uvs run on into the next tile, u from 0 to 1 and
+    // 1 to 2 (as tiled or UDIM uvs do), so half the surface has no texels of its own; inside.obj
+    // keeps both halves in the square.  The half outside was baked without a word.
+    const std::string dir = cpc_test::temp_dir("cli-unmapped");
+    const auto write_strip = [&](const std::string& name, double scale) {
+        std::ofstream obj(dir + "/" + name);
+        obj << "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nv 1 1 0\nv 2 1 0\n";
+        for (int i = 0; i <= 2; ++i) obj << "vt " << i * scale << " 0\nvt " << i * scale << " " << scale << "\n";
+        obj << "f 1/1 2/3 5/4\nf 1/1 5/4 4/2\nf 2/3 3/5 6/6\nf 2/3 6/6 5/4\n";
+    };
+    write_strip("tiled.obj", 1.0);
+    write_strip("inside.obj", 0.5);
+    check_warns_only_first(dir, "tiled.obj --l 0.1 --L 1 --atlas-size 64 --atlas t.exr -o t.ply",
+                           "inside.obj --l 0.1 --L 1 --atlas-size 64 --atlas i.exr -o i.ply",
+                           {"50% of the mesh's surface has its own uvs outside the unit square", "--uv generate"});
+    std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("cpc-bake warns when a mesh's own uvs overlap and names --uv generate", "[cli][atlas]") {
     const std::string dir = cpc_test::temp_dir("cli-overlap");
     // Two unit squares whose uvs cover the same half of the texture.

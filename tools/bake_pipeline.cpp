@@ -216,6 +216,7 @@ struct Measures {
     double seconds_context = 0, seconds_load = 0, seconds_write = 0;
     cpc_mesh_info info;
     std::size_t coincident_vertices = 0;
+    double unmapped_share = 0;
     cpc_atlas_info ainfo;
     cpc_image_info iinfo;
     Measures() {
@@ -516,7 +517,8 @@ void take_atlas(Handles& h, const Options& o, AtlasJob& job, Progress& progress,
     }
     check(cpc_atlas_get_info(h.atlas, &m.ainfo));
     cancel_point();
-    for (const std::string& w : bake_report::atlas_warnings(m.ainfo))
+    if (!m.ainfo.generated) m.unmapped_share = bake_report::unmapped_share(h.atlas, h.mesh, m.info);
+    for (const std::string& w : bake_report::atlas_warnings(m.ainfo, m.unmapped_share))
         std::fprintf(stderr, "cpc-bake: warning: %s\n", w.c_str());
 }
 
@@ -722,7 +724,7 @@ void report(const Handles& h, const Options& o, const bake_run::SynthesisStrateg
     facts.seconds_context = m.seconds_context, facts.seconds_load = m.seconds_load;
     facts.seconds_write = m.seconds_write;
     facts.seconds_total = seconds_total;
-    facts.coincident_vertices = m.coincident_vertices;
+    facts.coincident_vertices = m.coincident_vertices, facts.unmapped_share = m.unmapped_share;
     strategy.describe(facts);
     bake_report::print(o.to_stdout ? stderr : stdout, facts, o.json, o.quiet);  // stdout holds the PLY alone
     for (const std::string& w : bake_report::run_warnings(m.info, m.coincident_vertices, p1, p99))

@@ -11,8 +11,41 @@
 
 namespace bake_report {
 
-std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
+double unmapped_share(cpc_atlas atlas, cpc_mesh mesh, const cpc_mesh_info& info) {
+    std::vector<double> uv(6 * info.triangle_count), xyz(3 * info.vertex_count);
+    std::vector<uint32_t> triangles(3 * info.triangle_count);
+    if (cpc_atlas_get_uvs(atlas, CPC_SCALAR_FLOAT64, uv.data(), uv.size()) != CPC_SUCCESS ||
+        cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()) != CPC_SUCCESS ||
+        cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()) != CPC_SUCCESS)
+        return 0;
+    double total = 0, unmapped = 0;
+    for (std::size_t t = 0; t < info.triangle_count; ++t) {
+        const double* p[3];
+        for (int k = 0; k < 3; ++k) p[k] = &xyz[3 * std::size_t(triangles[3 * t + k])];
+        const double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+        const double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+        const double area = 0.5 * std::sqrt(std::pow(e1[1] * e2[2] - e1[2] * e2[1], 2) +
+                                            std::pow(e1[2] * e2[0] - e1[0] * e2[2], 2) +
+                                            std::pow(e1[0] * e2[1] - e1[1] * e2[0], 2));
+        const double* u = &uv[6 * t];
+        const double cu = (u[0] + u[2] + u[4]) / 3, cv = (u[1] + u[3] + u[5]) / 3;
+        const double uv_area = (u[2] - u[0]) * (u[5] - u[1]) - (u[3] - u[1]) * (u[4] - u[0]);
+        total += area;
+        if (!(cu >= 0 && cu <= 1 && cv >= 0 && cv <= 1) || uv_area == 0) unmapped += area;
+    }
+    return total > 0 ? unmapped / total : 0;
+}
+
+std::vector<std::string> atlas_warnings(const cpc_atlas_info& a, double unmapped) {
     std::vector<std::string> out;
+    if (!a.generated && unmapped >= 0.01) {
+        char text[320];
+        std::snprintf(text, sizeof text,
+                      "%.0f%% of the mesh's surface has its own uvs outside the unit square, or of no area: the "
+                      "atlas holds no texture of its own there; use --uv generate for an atlas of the whole surface",
+                      100 * unmapped);
+        out.push_back(text);
+    }
     if (a.overlapping_texels > 0)
         out.push_back("the mesh's own uvs overlap: " + std::to_string(a.overlapping_texels) +
                       " texels lie in triangles of two islands and will show another part's texture; "
@@ -118,7 +151,7 @@ nlohmann::json atlas_json(const Facts& f) {
             {"flipped_triangles", ainfo.flipped_triangles},
             {"mirrored_charts", ainfo.mirrored_charts},
             {"overlapping_texels", ainfo.overlapping_texels},
-            {"warnings", atlas_warnings(ainfo)},
+            {"warnings", atlas_warnings(ainfo, f.unmapped_share)},
             {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
             {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
             {"bake", bake_name},

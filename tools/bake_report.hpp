@@ -26,6 +26,7 @@ struct Facts {
     std::string ply;  // the PLY's path as given, "-" for standard output
     std::string atlas_path, obj_path, colour_path, preview_path, gltf_path;  // "" where not written
     std::size_t coincident_vertices = 0;  // coincident_vertices()
+    double unmapped_share = 0;            // unmapped_share(), where there is an atlas
     bool curvature_density = false;
     double displace = 0;
     const char* engine_text = "";
@@ -34,8 +35,13 @@ struct Facts {
     std::string mpi_line;  // and its line of the summary
 };
 
-// What is wrong with the atlas that the bake will show: overlapping own uvs.
-std::vector<std::string> atlas_warnings(const cpc_atlas_info& a);
+// The share of the surface whose triangles' uvs have their centre outside the unit square or no
+// area: a mesh's own uvs that leave it without texels (tiles beyond [0, 1], collapsed uvs).
+double unmapped_share(cpc_atlas atlas, cpc_mesh mesh, const cpc_mesh_info& info);
+
+// What is wrong with the atlas that the bake will show: own uvs that overlap, or that leave 1% or
+// more of the surface (`unmapped`, unmapped_share()) without texels.
+std::vector<std::string> atlas_warnings(const cpc_atlas_info& a, double unmapped);
 
 // Where the PLY's and the atlas's float q cannot hold Q on 1% or more of the vertices (ln Q beyond
 // float's normal range at the 1st or 99th percentile, p1 and p99): lnq still holds it.
