@@ -64,6 +64,23 @@ std::string without_progress(const std::string& err) {
     return std::regex_replace(err, progress, "");
 }
 
+// Bakes `warned` and then `clean` in dir, each with --json: the first warns, on stderr and in the
+// JSON's warnings, with every one of `words`; the second warns of nothing.
+void check_warns_only_first(const std::string& dir, const std::string& warned, const std::string& clean,
+                            const std::vector<std::string>& words) {
+    Run r = bake(warned + " --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(r.err, Catch::Contains("cpc-bake: warning: "));
+    for (const std::string& w : words) {
+        CHECK_THAT(r.err, Catch::Contains(w));
+        CHECK_THAT(r.out, Catch::Contains(w));
+    }
+    r = bake(clean + " --json", dir);
+    REQUIRE(r.code == 0);
+    CHECK_THAT(without_progress(r.err), !Catch::Contains("warning"));
+    CHECK_THAT(r.out, Catch::Contains("\"warnings\": []"));
+}
+
 std::size_t index_of(const cpc_test::Ply& ply, const std::string& name) {
     for (std::size_t i = 0; i < ply.vertex_properties.size(); ++i)
         if (ply.vertex_properties[i] == name) return i;
@@ -323,6 +340,80 @@ TEST_CASE("cpc-bake --atlas writes the same files byte for byte on any thread co
                 CHECK(bytes == first[f]);
         }
     }
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake warns when most triangles have no area, and names float far from the origin", "[cli]") {
+    // A grid of 24 x 24 points 0.01 apart in a binary PLY of 4-byte floats: near the origin a
+    // surface; 10^6 away, where float steps by 0.0625, its points fall onto a few (a georeferenced
+    // scan saved in float), and nearly every triangle has no area.  It was baked without a word.
+    const std::string dir = cpc_test::temp_dir("cli-degenerate");
+    const auto write_grid = [&](const std::string& name, float offset) {
+        const int n = 24;
+        std::ofstream ply(dir + "/" + name, std::ios::binary);
+        ply << "ply\nformat binary_little_endian 1.0\nelement vertex " << n * n
+            << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << 2 * (n - 1) * (n - 1)
+            << "\nproperty list uchar int vertex_indices\nend_header\n";
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                const float p[3] = {offset + 0.01f * float(i), offset + 0.01f * float(j), 0.0f};
+                ply.write(reinterpret_cast<const char*>(p), sizeof p);
+            }
+        for (int j = 0; j + 1 < n; ++j)
+            for (int i = 0; i + 1 < n; ++i) {
+                const int v = j * n + i;
+                const int32_t faces[2][3] = {{v, v + 1, v + n + 1}, {v, v + n + 1, v + n}};
+                for (const auto& f : faces) {
+                    ply.put(3);
+                    ply.write(reinterpret_cast<const char*>(f), sizeof f);
+                }
+            }
+    };
+    write_grid("near.ply", 0.0f);
+    write_grid("far.ply", 1e6f);
+    check_warns_only_first(dir, "far.ply --l 0.02 --L 0.1 -o far.cpc.ply", "near.ply --l 0.02 --L 0.1 -o near.cpc.ply",
+                           {"have no area", "from the origin", "single precision"});
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake warns when the mesh is cut where its vertices lie on others (split uv seams)", "[cli]") {
+    // A strip of 8 x 1 unit squares; cut.obj splits it between its 4th and 5th square, as files
+    // whose vertices are split along uv seams do.  Distances stop at the cut, so the texture
+    // breaks along it: the warning says so and names the remedy.
+    const std::string dir = cpc_test::temp_dir("cli-coincident");
+    const auto write_strip = [&](const std::string& name, bool cut) {
+        std::ofstream obj(dir + "/" + name);
+        for (int i = 0; i <= 8; ++i) obj << "v " << i << " 0 0\nv " << i << " 1 0\n";
+        if (cut) obj << "v 4 0 0\nv 4 1 0\n";  // vertices 19, 20: the right half's copies of 9, 10
+        for (int i = 0; i < 8; ++i) {
+            int a = 2 * i + 1, b = 2 * i + 2, c = 2 * i + 3, d = 2 * i + 4;
+            if (cut && i == 4) a = 19, b = 20;
+            obj << "f " << a << " " << c << " " << d << "\nf " << a << " " << d << " " << b << "\n";
+        }
+    };
+    write_strip("cut.obj", true);
+    write_strip("whole.obj", false);
+    check_warns_only_first(dir, "cut.obj --l 0.2 --L 1 -o cut.ply", "whole.obj --l 0.2 --L 1 -o whole.ply",
+                           {"2 of the mesh's vertices lie exactly on others", "merge the vertices"});
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-bake warns when a mesh's own uvs leave part of the surface outside the unit square", "[cli][atlas]") {
+    // Two unit squares side by side; tiled.obj's uvs run on into the next tile, u from 0 to 1 and
+    // 1 to 2 (as tiled or UDIM uvs do), so half the surface has no texels of its own; inside.obj
+    // keeps both halves in the square.  The half outside was baked without a word.
+    const std::string dir = cpc_test::temp_dir("cli-unmapped");
+    const auto write_strip = [&](const std::string& name, double scale) {
+        std::ofstream obj(dir + "/" + name);
+        obj << "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nv 1 1 0\nv 2 1 0\n";
+        for (int i = 0; i <= 2; ++i) obj << "vt " << i * scale << " 0\nvt " << i * scale << " " << scale << "\n";
+        obj << "f 1/1 2/3 5/4\nf 1/1 5/4 4/2\nf 2/3 3/5 6/6\nf 2/3 6/6 5/4\n";
+    };
+    write_strip("tiled.obj", 1.0);
+    write_strip("inside.obj", 0.5);
+    check_warns_only_first(dir, "tiled.obj --l 0.1 --L 1 --atlas-size 64 --atlas t.exr -o t.ply",
+                           "inside.obj --l 0.1 --L 1 --atlas-size 64 --atlas i.exr -o i.ply",
+                           {"50% of the mesh's surface has its own uvs outside the unit square", "--uv generate"});
     std::filesystem::remove_all(dir);
 }
 
@@ -764,6 +855,49 @@ TEST_CASE("cpc-analyze reports a baked texture's statistics beside the theory, a
         CHECK_THAT(text, Catch::Contains("</svg>"));
     }
     CHECK(std::system(("'" + analyze + "' '" + dir + "/ico.ply' --property nosuch >/dev/null 2>&1").c_str()) != 0);
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("cpc-analyze measures the texture on the vertices of triangles, not on stray points", "[cli][analyze]") {
+    // A scan's points in no triangle hold no texture (cpc-bake writes ln Q = 0, Q = 1 there); they
+    // were measured, so a mesh with as many stray points as vertices had its E[ln Q] halved.
+    const std::string dir = cpc_test::temp_dir("cli-analyze-stray");
+    REQUIRE(bake("--builtin icosphere --subdivisions 5 --l 0.019 --L 0.19 --seed 3 -q --ascii -o ico.ply", dir).code == 0);
+    {
+        // The same file with a stray copy of every vertex appended, as cpc-bake writes one.
+        std::istringstream in(slurp(dir + "/ico.ply"));
+        std::ofstream out(dir + "/stray.ply");
+        std::vector<std::string> names, vertices;  // the vertex properties' names; the vertex lines
+        std::string line;
+        bool vertex_element = false;
+        while (std::getline(in, line) && line != "end_header") {
+            if (line.rfind("element ", 0) == 0) vertex_element = line.rfind("element vertex ", 0) == 0;
+            if (vertex_element && line.rfind("element ", 0) == 0) {
+                vertices.resize(std::stoul(line.substr(15)));
+                line = "element vertex " + std::to_string(2 * vertices.size());
+            }
+            if (vertex_element && line.rfind("property ", 0) == 0) names.push_back(line.substr(line.rfind(' ') + 1));
+            out << line << "\n";
+        }
+        out << "end_header\n";
+        for (std::string& vertex : vertices) {
+            REQUIRE(std::getline(in, vertex));
+            out << vertex << "\n";
+        }
+        for (const std::string& vertex : vertices) {
+            std::istringstream values(vertex);
+            std::string value;
+            for (std::size_t k = 0; values >> value; ++k)
+                out << (k ? " " : "") << (names[k] == "lnq" ? "0" : names[k] == "q" ? "1" : value);
+            out << "\n";
+        }
+        out << in.rdbuf();
+    }
+    const std::string args = " --l 0.019 --L 0.19 --samples 200";
+    const std::string plain = analyze_json(dir, "ico.ply" + args), stray = analyze_json(dir, "stray.ply" + args);
+    for (const char* key : {"mean_log_q", "var_log_q", "mean_q", "log_correlation_slope"})
+        CHECK(json_number(stray, key, "value") == json_number(plain, key, "value"));
+    CHECK(json_number(stray, "tau", "value") == json_number(plain, "tau", "value"));
     std::filesystem::remove_all(dir);
 }
 

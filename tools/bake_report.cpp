@@ -3,18 +3,109 @@
 
 #include "json_text.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 
 namespace bake_report {
 
-std::vector<std::string> atlas_warnings(const cpc_atlas_info& a) {
+double unmapped_share(cpc_atlas atlas, cpc_mesh mesh, const cpc_mesh_info& info) {
+    std::vector<double> uv(6 * info.triangle_count), xyz(3 * info.vertex_count);
+    std::vector<uint32_t> triangles(3 * info.triangle_count);
+    if (cpc_atlas_get_uvs(atlas, CPC_SCALAR_FLOAT64, uv.data(), uv.size()) != CPC_SUCCESS ||
+        cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()) != CPC_SUCCESS ||
+        cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()) != CPC_SUCCESS)
+        return 0;
+    double total = 0, unmapped = 0;
+    for (std::size_t t = 0; t < info.triangle_count; ++t) {
+        const double* p[3];
+        for (int k = 0; k < 3; ++k) p[k] = &xyz[3 * std::size_t(triangles[3 * t + k])];
+        const double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+        const double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+        const double area = 0.5 * std::sqrt(std::pow(e1[1] * e2[2] - e1[2] * e2[1], 2) +
+                                            std::pow(e1[2] * e2[0] - e1[0] * e2[2], 2) +
+                                            std::pow(e1[0] * e2[1] - e1[1] * e2[0], 2));
+        const double* u = &uv[6 * t];
+        const double cu = (u[0] + u[2] + u[4]) / 3, cv = (u[1] + u[3] + u[5]) / 3;
+        const double uv_area = (u[2] - u[0]) * (u[5] - u[1]) - (u[3] - u[1]) * (u[4] - u[0]);
+        total += area;
+        if (!(cu >= 0 && cu <= 1 && cv >= 0 && cv <= 1) || uv_area == 0) unmapped += area;
+    }
+    return total > 0 ? unmapped / total : 0;
+}
+
+std::vector<std::string> atlas_warnings(const cpc_atlas_info& a, double unmapped) {
     std::vector<std::string> out;
+    if (!a.generated && unmapped >= 0.01) {
+        char text[320];
+        std::snprintf(text, sizeof text,
+                      "%.0f%% of the mesh's surface has its own uvs outside the unit square, or of no area: the "
+                      "atlas holds no texture of its own there; use --uv generate for an atlas of the whole surface",
+                      100 * unmapped);
+        out.push_back(text);
+    }
     if (a.overlapping_texels > 0)
         out.push_back("the mesh's own uvs overlap: " + std::to_string(a.overlapping_texels) +
                       " texels lie in triangles of two islands and will show another part's texture; "
                       "use --uv generate for an atlas without overlaps");
+    return out;
+}
+
+std::vector<std::string> mesh_warnings(const cpc_mesh_info& m) {
+    std::vector<std::string> out;
+    if (m.triangle_count == 0 || 10 * m.degenerate_triangle_count < m.triangle_count) return out;
+    char text[480];
+    std::snprintf(text, sizeof text,
+                  "%zu of the mesh's %zu triangles (%.0f%%) have no area (repeated corners, or corners that "
+                  "coincide or lie on a line): the texture there says nothing of the surface",
+                  m.degenerate_triangle_count, m.triangle_count,
+                  100.0 * double(m.degenerate_triangle_count) / double(m.triangle_count));
+    std::string w = text;
+    // Far from the origin, a file's float coordinates (4-byte PLY and STL) sit on a coarse grid.
+    double centre = 0, diagonal = 0;
+    for (int k = 0; k < 3; ++k) {
+        const double c = 0.5 * (m.bbox_min[k] + m.bbox_max[k]), e = m.bbox_max[k] - m.bbox_min[k];
+        centre += c * c, diagonal += e * e;
+    }
+    centre = std::sqrt(centre), diagonal = std::sqrt(diagonal);
+    if (centre > 16 * diagonal) {
+        std::snprintf(text, sizeof text,
+                      "; the mesh lies %.3g from the origin at a size of %.3g, where single precision steps by "
+                      "%.3g: if the file holds float coordinates, they lost the detail (write them as double, or "
+                      "move the mesh near the origin first)",
+                      centre, diagonal, double(std::nextafter(float(centre), INFINITY) - float(centre)));
+        w += text;
+    }
+    out.push_back(w);
+    return out;
+}
+
+std::size_t coincident_vertices(cpc_mesh mesh, const cpc_mesh_info& info) {
+    std::vector<double> xyz(3 * info.vertex_count);
+    std::vector<uint32_t> triangles(3 * info.triangle_count);
+    if (cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()) != CPC_SUCCESS ||
+        cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()) != CPC_SUCCESS)
+        return 0;
+    std::vector<uint32_t> used(triangles);
+    std::sort(used.begin(), used.end());
+    used.erase(std::unique(used.begin(), used.end()), used.end());
+    const auto point = [&](uint32_t v) { return std::array<double, 3>{xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]}; };
+    std::sort(used.begin(), used.end(), [&](uint32_t a, uint32_t b) { return point(a) < point(b); });
+    std::size_t count = 0;
+    for (std::size_t i = 1; i < used.size(); ++i) count += point(used[i]) == point(used[i - 1]);
+    return count;
+}
+
+std::vector<std::string> run_warnings(const cpc_mesh_info& m, std::size_t coincident, double p1, double p99) {
+    std::vector<std::string> out = mesh_warnings(m);
+    if (coincident > 0)
+        out.push_back(std::to_string(coincident) +
+                      " of the mesh's vertices lie exactly on others (the mesh is cut there, as files whose "
+                      "vertices are split along uv seams are): distances stop at the cuts, so the texture breaks "
+                      "along them; merge the vertices by position first");
+    for (std::string& w : texture_warnings(p1, p99)) out.push_back(std::move(w));
     return out;
 }
 
@@ -60,7 +151,7 @@ nlohmann::json atlas_json(const Facts& f) {
             {"flipped_triangles", ainfo.flipped_triangles},
             {"mirrored_charts", ainfo.mirrored_charts},
             {"overlapping_texels", ainfo.overlapping_texels},
-            {"warnings", atlas_warnings(ainfo)},
+            {"warnings", atlas_warnings(ainfo, f.unmapped_share)},
             {"area_stretch", {{"mean", ainfo.area_stretch_mean}, {"max", ainfo.area_stretch_max}}},
             {"angle_stretch", {{"mean", ainfo.angle_stretch_mean}, {"max", ainfo.angle_stretch_max}}},
             {"bake", bake_name},
@@ -144,7 +235,7 @@ nlohmann::json summary_json(const Facts& f) {
           {"write", seconds_write},
           {"total", seconds_total}}},
         {"outputs", {{"ply", out_abs}}},
-        {"warnings", texture_warnings(p1, p99)}};
+        {"warnings", run_warnings(info, f.coincident_vertices, p1, p99)}};
     if (atlas) j["atlas"] = atlas_json(f);
     if (!atlas_path.empty())
         j["outputs"]["exr"] = absolute(atlas_path), j["outputs"]["obj"] = absolute(obj_path),
