@@ -147,6 +147,14 @@ cpc_module(bake DEPENDS cpc_engine cpc_geodesic cpc_io cpc_process cpc_mesh cpc_
   src/bake/texel_map.cpp
   src/bake/bake.cpp
 )
+# LSCM's complex products without C99's recovery of infinities from NaN results (GCC's
+# -fcx-fortran-rules): the same bits for finite values, and a non-finite solve is refused either
+# way; the flattening's factorisation runs a third fewer instructions without the checks.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-fcx-fortran-rules CPC_HAVE_CX_FORTRAN_RULES)
+if(CPC_HAVE_CX_FORTRAN_RULES)
+  set_source_files_properties(src/bake/flattening.cpp PROPERTIES COMPILE_OPTIONS -fcx-fortran-rules)
+endif()
 cpc_module(fit DEPENDS cpc_geodesic cpc_io cpc_mesh cpc_util LIBRARIES PNG::PNG OpenEXR::OpenEXR SOURCES
   src/fit/disk_covariance.cpp
   src/fit/laws.cpp

@@ -18,6 +18,7 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include "bake/key_ids.hpp"
 #include "util/parallel.hpp"
 
 namespace cpc::bake {
@@ -60,26 +61,38 @@ struct Scratch {
     std::vector<int32_t> local_face;
 };
 
+// The chart's vertices numbered in the order its faces' corners meet them,
+// in shared scratch space (`local`, -1 elsewhere), cleared on every exit.
+class Numbering {
+public:
+    Numbering(const MeshData& m, const std::vector<uint32_t>& faces, std::vector<int32_t>& local,
+              std::vector<uint32_t>& verts)
+        : local_(local), verts_(verts) {
+        for (uint32_t f : faces)
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t v = m.triangles[3 * f + k];
+                if (local[v] < 0) {
+                    local[v] = int32_t(verts.size());
+                    verts.push_back(v);
+                }
+            }
+    }
+    ~Numbering() {
+        for (uint32_t v : verts_) local_[v] = -1;
+    }
+    Numbering(const Numbering&) = delete;
+    Numbering& operator=(const Numbering&) = delete;
+
+private:
+    std::vector<int32_t>& local_;
+    const std::vector<uint32_t>& verts_;
+};
+
 // LSCM with two far-apart vertices pinned; false when the system is singular.
 bool solve_lscm(const Surface& s, const std::vector<uint32_t>& faces, Scratch& scratch, std::vector<Vec2>& uv) {
     const MeshData& m = s.mesh;
     std::vector<uint32_t> verts;
-    // The local numbering lives in shared scratch space; clear it on every exit.
-    struct Release {
-        std::vector<int32_t>& local;
-        const std::vector<uint32_t>& verts;
-        ~Release() {
-            for (uint32_t v : verts) local[v] = -1;
-        }
-    } release{scratch.local_vertex, verts};
-    for (uint32_t f : faces)
-        for (int k = 0; k < 3; ++k) {
-            const uint32_t v = m.triangles[3 * f + k];
-            if (scratch.local_vertex[v] < 0) {
-                scratch.local_vertex[v] = int32_t(verts.size());
-                verts.push_back(v);
-            }
-        }
+    const Numbering numbering(m, faces, scratch.local_vertex, verts);
     const auto farthest_from = [&](uint32_t from) {
         const Vec3 p = position(m, verts[from]);
         uint32_t best = from;
@@ -193,27 +206,28 @@ bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) 
 // a flattened chart can overlap itself.
 bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
     struct Edge {
-        uint64_t key;
         uint32_t a, b;
         Vec2 ua, ub;
     };
-    std::vector<Edge> edges;
-    edges.reserve(3 * c.faces.size());
-    for (std::size_t i = 0; i < c.faces.size(); ++i)
-        for (int k = 0; k < 3; ++k) {
-            const uint32_t a = m.triangles[3 * c.faces[i] + k], b = m.triangles[3 * c.faces[i] + (k + 1) % 3];
-            edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), a, b, c.uv[3 * i + k],
-                             c.uv[3 * i + (k + 1) % 3]});
-        }
-    std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.key < y.key; });
-    std::vector<Edge> boundary;
-    for (std::size_t i = 0; i < edges.size();) {
-        std::size_t j = i;
-        while (j < edges.size() && edges[j].key == edges[i].key) ++j;
-        if (j - i != 2)
-            for (std::size_t k = i; k < j; ++k) boundary.push_back(edges[k]);
-        i = j;
+    // The edges by vertex pair, counted in one pass: those not met exactly twice bound the chart.
+    const std::size_t corners = 3 * c.faces.size();
+    KeyIds ids(corners / 2 + 1);  // most edges are met twice
+    std::vector<uint32_t> id_of(corners);
+    std::vector<uint8_t> met;
+    for (std::size_t i = 0; i < corners; ++i) {
+        const uint32_t a = m.triangles[3 * c.faces[i / 3] + i % 3], b = m.triangles[3 * c.faces[i / 3] + (i + 1) % 3];
+        const auto [id, fresh] = ids.insert((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
+        if (fresh) met.push_back(0);
+        id_of[i] = id;
+        met[id] = uint8_t(std::min(met[id] + 1, 3));
     }
+    std::vector<Edge> boundary;
+    for (std::size_t i = 0; i < corners; ++i)
+        if (met[id_of[i]] != 2) {
+            const std::size_t f = i / 3, k = i % 3;
+            boundary.push_back({m.triangles[3 * c.faces[f] + k], m.triangles[3 * c.faces[f] + (k + 1) % 3], c.uv[3 * f + k],
+                                c.uv[3 * f + (k + 1) % 3]});
+        }
     if (boundary.size() < 4) return false;
     Vec2 lo = boundary[0].ua, hi = lo;
     for (const Edge& e : boundary) {
@@ -250,21 +264,30 @@ bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
 // Whether the triangles around some vertex turn through more than a full
 // circle in uv: a fan folded over itself, which no flip reveals and which
 // the boundary test misses at a boundary vertex (its two edges share it).
-bool fan_wraps(const MeshData& m, const Chart& c) {
-    std::vector<std::pair<uint32_t, double>> angles;
-    angles.reserve(3 * c.faces.size());
+bool fan_wraps(const MeshData& m, const Chart& c, Scratch& scratch) {
+    // The corners' angles bucketed by vertex, each bucket summed in increasing
+    // order: the sums that sorting all the (vertex, angle) pairs gives, at a
+    // count and a few short sorts.
+    std::vector<uint32_t> verts;
+    const Numbering numbering(m, c.faces, scratch.local_vertex, verts);
+    std::vector<uint32_t> start(verts.size() + 1, 0);
+    for (std::size_t i = 0; i < 3 * c.faces.size(); ++i)
+        ++start[std::size_t(scratch.local_vertex[m.triangles[3 * c.faces[i / 3] + i % 3]]) + 1];
+    for (std::size_t v = 0; v < verts.size(); ++v) start[v + 1] += start[v];
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    std::vector<double> angles(3 * c.faces.size());
     for (std::size_t i = 0; i < c.faces.size(); ++i)
         for (int k = 0; k < 3; ++k) {
             const Vec2 a = c.uv[3 * i + (k + 1) % 3] - c.uv[3 * i + k], b = c.uv[3 * i + (k + 2) % 3] - c.uv[3 * i + k];
-            angles.emplace_back(m.triangles[3 * c.faces[i] + k], std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)));
+            const int32_t v = scratch.local_vertex[m.triangles[3 * c.faces[i] + k]];
+            angles[fill[std::size_t(v)]++] = std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b));
         }
-    std::sort(angles.begin(), angles.end());
-    for (std::size_t i = 0; i < angles.size();) {
+    for (std::size_t v = 0; v < verts.size(); ++v) {
+        const auto first = angles.begin() + start[v], last = angles.begin() + start[v + 1];
+        std::sort(first, last);
         double sum = 0;
-        std::size_t j = i;
-        for (; j < angles.size() && angles[j].first == angles[i].first; ++j) sum += angles[j].second;
+        for (auto a = first; a != last; ++a) sum += *a;
         if (sum > 2 * M_PI * (1 + 1e-9)) return true;
-        i = j;
     }
     return false;
 }
@@ -272,7 +295,7 @@ bool fan_wraps(const MeshData& m, const Chart& c) {
 // Orients the chart counter-clockwise and scales its uv area to its surface
 // area; true when no triangle flips, none stretches beyond the bound, no fan
 // wraps and the boundary does not cross itself.
-bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
+bool accept_chart(const MeshData& m, Chart& c, double max_stretch, Scratch& scratch) {
     double uv_area = 0;
     for (std::size_t i = 0; i < c.faces.size(); ++i)
         uv_area += signed_area(c.uv[3 * i], c.uv[3 * i + 1], c.uv[3 * i + 2]);
@@ -287,7 +310,7 @@ bool accept_chart(const MeshData& m, Chart& c, double max_stretch) {
         const double ratio = a / m.triangle_areas[c.faces[i]];
         if (std::max(ratio, 1.0 / ratio) > max_stretch * kStretchSafety) return false;
     }
-    return !fan_wraps(m, c) && !boundary_crosses_itself(m, c);
+    return !fan_wraps(m, c, scratch) && !boundary_crosses_itself(m, c);
 }
 
 // Two halves grown from two far-apart faces, each face going to the seed
@@ -365,7 +388,7 @@ void flatten(const Surface& s, Piece& p, double max_stretch, Scratch& scratch,
                           (c.faces.size() > kCurvatureCheckedFaces && double(c.faces.size()) > kCheckedShare * double(s.faces) &&
                            total_curvature(s, c.faces) > kMaxSolvedCurvature);
     if (!hopeless && solve_lscm(s, c.faces, scratch, c.uv) &&
-        accept_chart(s.mesh, c, max_stretch)) {
+        accept_chart(s.mesh, c, max_stretch, scratch)) {
         p.accepted = true;
         return;
     }

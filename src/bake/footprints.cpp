@@ -4,11 +4,23 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstring>
 #include <utility>
 #include <vector>
 
+#include "bake/key_ids.hpp"
+
 namespace cpc::bake {
 namespace {
+
+// A uv point's hash, the same for either sign of zero (equal points, equal hashes).
+std::size_t point_hash(const Vec2& p) {
+    const double x = p.x() + 0.0, y = p.y() + 0.0;  // -0 + 0 is +0
+    uint64_t bx, by;
+    std::memcpy(&bx, &x, sizeof bx);
+    std::memcpy(&by, &y, sizeof by);
+    return std::size_t(mix_bits(bx ^ mix_bits(by)));
+}
 
 std::vector<Vec2> convex_hull(std::vector<Vec2> p) {
     std::sort(p.begin(), p.end(), [](const Vec2& a, const Vec2& b) {
@@ -121,53 +133,72 @@ Footprint footprint(const std::vector<int>& low, const std::vector<int>& high, i
 
 std::vector<uint32_t> outline(const Chart& c) {
     const uint32_t corners = uint32_t(c.uv.size());
-    // One id per distinct uv point, in order of (u, v).
-    std::vector<uint32_t> sorted(corners), point(corners);
-    for (uint32_t i = 0; i < corners; ++i) sorted[i] = i;
-    const auto less = [&](uint32_t a, uint32_t b) {
-        return c.uv[a].x() != c.uv[b].x() ? c.uv[a].x() < c.uv[b].x() : c.uv[a].y() < c.uv[b].y();
-    };
-    std::sort(sorted.begin(), sorted.end(), [&](uint32_t a, uint32_t b) { return less(a, b) || (!less(b, a) && a < b); });
-    for (uint32_t i = 0, id = 0; i < corners; ++i) {
-        if (i > 0 && less(sorted[i - 1], sorted[i])) ++id;
-        point[sorted[i]] = id;
+    // One id per distinct uv point (either zero's sign alike), and the
+    // covering triangles' edges by their two points, with the count forward
+    // (from the lower point to the higher) less the count back: both found
+    // in open-addressed tables in one pass, where sorting the corners and
+    // the edges cost the packing a quarter of its time on large meshes.
+    std::vector<uint32_t> point(corners);
+    {
+        const std::size_t size = slot_count(corners);
+        std::vector<uint32_t> first(size, kNone);  // a corner holding the slot's point
+        uint32_t ids = 0;
+        for (uint32_t i = 0; i < corners; ++i) {
+            const Vec2& p = c.uv[i];
+            for (std::size_t s = point_hash(p) & (size - 1);; s = (s + 1) & (size - 1)) {
+                if (first[s] == kNone) {
+                    first[s] = i, point[i] = ids++;
+                    break;
+                }
+                const Vec2& q = c.uv[first[s]];
+                if (q.x() == p.x() && q.y() == p.y()) {
+                    point[i] = point[first[s]];
+                    break;
+                }
+            }
+        }
     }
     struct Edge {
-        uint64_t key;  // the unordered pair of points
-        bool forward;  // from the lower point to the higher
-        uint32_t corner;  // the edge from this corner to the next of its triangle
+        int net = 0;  // forward less back
+        uint32_t corner[2] = {kNone, kNone};  // one edge back, one forward: from this corner to the next
     };
     const auto next = [](uint32_t corner) { return corner - corner % 3 + (corner % 3 + 1) % 3; };
+    KeyIds ids(corners / 2 + 1);  // most edges are met twice
     std::vector<Edge> edges;
     std::vector<uint32_t> segments;
-    edges.reserve(corners);
     for (uint32_t i = 0; i + 2 < corners; i += 3) {
         const bool covers = signed_area(c.uv[i], c.uv[i + 1], c.uv[i + 2]) > 0;
         for (uint32_t k = i; k < i + 3; ++k) {
             const uint32_t a = point[k], b = point[next(k)];
-            if (covers)
-                edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), a < b, k});
-            else
+            if (!covers) {
                 segments.insert(segments.end(), {k, next(k)});  // covers neither side
+                continue;
+            }
+            const auto [id, fresh] = ids.insert((uint64_t(std::min(a, b)) << 32) | std::max(a, b));
+            if (fresh) edges.emplace_back();
+            Edge& e = edges[id];
+            e.net += a < b ? 1 : -1;
+            if (e.corner[a < b] == kNone) e.corner[a < b] = k;
         }
     }
-    std::sort(edges.begin(), edges.end(), [](const Edge& a, const Edge& b) {
-        return a.key != b.key ? a.key < b.key : a.forward != b.forward ? b.forward : a.corner < b.corner;
-    });
-    for (std::size_t i = 0; i < edges.size();) {
-        std::size_t j = i, back = i;
-        while (j < edges.size() && edges[j].key == edges[i].key) back += !edges[j++].forward;
-        // [i, back) run backwards, [back, j) forwards: as many of each as pair up are inside.
-        const std::size_t pairs = std::min(back - i, j - back);
-        for (std::size_t k = i; k < j; ++k)
-            if (k < back ? k - i >= pairs : k - back >= pairs) segments.insert(segments.end(), {edges[k].corner, next(edges[k].corner)});
-        i = j;
+    // Edges met as often in each direction are inside; the rest bound the
+    // union, as many times as one direction outnumbers the other.  All the
+    // edges of one key join the same two points, so which corner stands for
+    // them changes no segment's ends.
+    for (const Edge& e : edges) {
+        const uint32_t corner = e.corner[e.net > 0];
+        for (int n = 0; n < std::abs(e.net); ++n) segments.insert(segments.end(), {corner, next(corner)});
     }
     return segments;
 }
 
-Vec2 box_axis(const Chart& c) {
-    const std::vector<Vec2> hull = convex_hull(c.uv);
+Vec2 box_axis(const Chart& c, const std::vector<uint32_t>& segments) {
+    // The hull's corners are the outline's: a corner of the hull has its
+    // triangles on one side, so the edges at it bound the union.
+    std::vector<Vec2> ends;
+    ends.reserve(segments.size());
+    for (uint32_t corner : segments) ends.push_back(c.uv[corner]);
+    const std::vector<Vec2> hull = convex_hull(segments.empty() ? c.uv : std::move(ends));
     Vec2 axis(1, 0);
     double best = INFINITY;
     for (std::size_t i = 0; i < hull.size(); ++i) {

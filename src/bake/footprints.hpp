@@ -29,9 +29,9 @@ struct Shape {
 std::vector<uint32_t> outline(const Chart& c);
 
 // The direction of the smallest bounding rectangle of the chart's convex hull
-// (rotating calipers over the hull's edges): found once per chart, shared by
-// its orientations.
-Vec2 box_axis(const Chart& c);
+// (rotating calipers over the hull's edges), the hull of its outline's
+// `segments` (outline()): found once per chart, shared by its orientations.
+Vec2 box_axis(const Chart& c, const std::vector<uint32_t>& segments);
 
 // The chart turned so that `axis` (box_axis()) runs along u, then
 // `extra_turn` radians more (counter-clockwise), and moved to the origin;

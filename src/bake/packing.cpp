@@ -384,7 +384,7 @@ void pack_charts(const std::vector<Chart>& charts, const AtlasOptions& options, 
     run_chunks(charts.size(), resolve_threads(options.threads), ProgressFn(), [&]() {
         return [&](std::size_t c) {
             const std::vector<uint32_t> segments = outline(charts[c]);
-            const Vec2 axis = box_axis(charts[c]);
+            const Vec2 axis = box_axis(charts[c], segments);
             for (int o = 0; o < kOrientations; ++o)
                 shapes[kOrientations * c + std::size_t(o)] = orient(charts[c], segments, axis, o * M_PI / 2 / kOrientations);
         };
