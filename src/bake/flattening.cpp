@@ -204,12 +204,14 @@ bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) 
 
 // Whether the chart's boundary crosses itself: without flips, the only way
 // a flattened chart can overlap itself.
-bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
-    struct Edge {
-        uint32_t a, b;
-        Vec2 ua, ub;
-    };
-    // The edges by vertex pair, counted in one pass: those not met exactly twice bound the chart.
+// A chart's edge between vertices a and b, at uvs ua and ub.
+struct UvEdge {
+    uint32_t a, b;
+    Vec2 ua, ub;
+};
+
+// The chart's edges by vertex pair, counted in one pass: those not met exactly twice bound it.
+std::vector<UvEdge> boundary_edges(const MeshData& m, const Chart& c) {
     const std::size_t corners = 3 * c.faces.size();
     KeyIds ids(corners / 2 + 1);  // most edges are met twice
     std::vector<uint32_t> id_of(corners);
@@ -221,16 +223,21 @@ bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
         id_of[i] = id;
         met[id] = uint8_t(std::min(met[id] + 1, 3));
     }
-    std::vector<Edge> boundary;
+    std::vector<UvEdge> boundary;
     for (std::size_t i = 0; i < corners; ++i)
         if (met[id_of[i]] != 2) {
             const std::size_t f = i / 3, k = i % 3;
             boundary.push_back({m.triangles[3 * c.faces[f] + k], m.triangles[3 * c.faces[f] + (k + 1) % 3], c.uv[3 * f + k],
                                 c.uv[3 * f + (k + 1) % 3]});
         }
+    return boundary;
+}
+
+bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
+    const std::vector<UvEdge> boundary = boundary_edges(m, c);
     if (boundary.size() < 4) return false;
     Vec2 lo = boundary[0].ua, hi = lo;
-    for (const Edge& e : boundary) {
+    for (const UvEdge& e : boundary) {
         lo = lo.cwiseMin(e.ua).cwiseMin(e.ub);
         hi = hi.cwiseMax(e.ua).cwiseMax(e.ub);
     }
@@ -242,7 +249,7 @@ bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
     };
     std::vector<std::vector<uint32_t>> grid(std::size_t(cells) * cells);
     for (uint32_t i = 0; i < boundary.size(); ++i) {
-        const Edge& e = boundary[i];
+        const UvEdge& e = boundary[i];
         const int x0 = cell_of(std::min(e.ua.x(), e.ub.x()), lo.x(), extent.x());
         const int x1 = cell_of(std::max(e.ua.x(), e.ub.x()), lo.x(), extent.x());
         const int y0 = cell_of(std::min(e.ua.y(), e.ub.y()), lo.y(), extent.y());
@@ -253,8 +260,8 @@ bool boundary_crosses_itself(const MeshData& m, const Chart& c) {
     for (const auto& cell : grid)
         for (std::size_t i = 0; i < cell.size(); ++i)
             for (std::size_t j = i + 1; j < cell.size(); ++j) {
-                const Edge& e = boundary[cell[i]];
-                const Edge& f = boundary[cell[j]];
+                const UvEdge& e = boundary[cell[i]];
+                const UvEdge& f = boundary[cell[j]];
                 if (e.a == f.a || e.a == f.b || e.b == f.a || e.b == f.b) continue;
                 if (segments_cross(e.ua, e.ub, f.ua, f.ub)) return true;
             }

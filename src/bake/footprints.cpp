@@ -246,11 +246,6 @@ Vec2 turn(Vec2 p, int turns, int width, int height) {
     return p;
 }
 
-long run_length(int k) {
-    if (k < 8) return k + 1;
-    return (4L + (k - 8) % 4 + 1) << ((k - 8) / 4 + 1);
-}
-
 int run_level(int h) {
     // Looked up for every column of every footprint: a table for the usual heights.
     static const std::vector<uint8_t> table = [] {

@@ -50,7 +50,10 @@ Vec2 turn(Vec2 p, int turns, int width, int height);
 // run_length(k) rows, four levels per octave (1 to 8, then 10, 12, 14, 16,
 // 20, ...), so that a column's class is within a quarter of its height.
 constexpr int kRunLevels = 64;
-long run_length(int k);
+inline long run_length(int k) {  // inline: the packing reads it for every column it fills
+    if (k < 8) return k + 1;
+    return (4L + (k - 8) % 4 + 1) << ((k - 8) / 4 + 1);
+}
 
 // The highest level whose runs are no longer than h rows.
 int run_level(int h);
