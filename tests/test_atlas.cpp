@@ -15,6 +15,8 @@
 #include "bake/atlas.hpp"
 #include "bake/charts.hpp"
 #include "bake/flattening.hpp"
+#include "bake/footprints.hpp"
+#include "bake/key_ids.hpp"
 #include "bake/raster.hpp"
 #include "bake/uv_islands.hpp"
 #include "mesh/generators.hpp"
@@ -447,4 +449,44 @@ TEST_CASE("atlas building reports progress from inside its loops and stops there
         CHECK(stopped_at >= threshold);
         CHECK(stopped_at < phase_end);
     }
+}
+
+TEST_CASE("key ids are dense, in the order keys are first met, past the expected count", "[atlas]") {
+    cpc::bake::KeyIds ids(2);  // far fewer than inserted: the table grows
+    std::vector<uint64_t> keys;
+    for (uint64_t k = 0; k < 1000; ++k) keys.push_back(k * 0x100000001ull);
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        const auto [id, fresh] = ids.insert(keys[i]);
+        CHECK(fresh);
+        CHECK(id == i);
+    }
+    for (std::size_t i = 0; i < keys.size(); i += 7) {
+        const auto [id, fresh] = ids.insert(keys[i]);
+        CHECK_FALSE(fresh);
+        CHECK(id == i);
+    }
+    CHECK(ids.size() == keys.size());
+}
+
+TEST_CASE("a chart's outline: its edges but those met in both directions, whatever the sign of a zero", "[atlas]") {
+    using cpc::bake::Vec2;
+    cpc::bake::Chart c;
+    // A unit square of two counter-clockwise triangles, the second's (0, 0) written as (-0, 0),
+    // and a triangle without area beside it, which covers neither side of its edges.
+    c.faces = {0, 1, 2};
+    c.uv = {Vec2(0, 0), Vec2(1, 0), Vec2(1, 1), Vec2(-0.0, 0), Vec2(1, 1), Vec2(0, 1),
+            Vec2(2, 0), Vec2(3, 0), Vec2(3, 0)};
+    const std::vector<uint32_t> segments = cpc::bake::outline(c);
+    REQUIRE(segments.size() % 2 == 0);
+    std::vector<std::pair<std::pair<double, double>, std::pair<double, double>>> found;
+    for (std::size_t i = 0; i < segments.size(); i += 2) {
+        auto a = std::make_pair(c.uv[segments[i]].x() + 0.0, c.uv[segments[i]].y());
+        auto b = std::make_pair(c.uv[segments[i + 1]].x() + 0.0, c.uv[segments[i + 1]].y());
+        found.push_back(std::min(a, b) == a ? std::make_pair(a, b) : std::make_pair(b, a));
+    }
+    std::sort(found.begin(), found.end());
+    const std::vector<std::pair<std::pair<double, double>, std::pair<double, double>>> expected = {
+        {{0, 0}, {0, 1}}, {{0, 0}, {1, 0}}, {{0, 1}, {1, 1}}, {{1, 0}, {1, 1}},  // the square's sides, not its diagonal
+        {{2, 0}, {3, 0}}, {{2, 0}, {3, 0}}, {{3, 0}, {3, 0}}};                  // the flat triangle's three edges
+    CHECK(found == expected);
 }
