@@ -104,7 +104,8 @@ TEST_CASE("cpc-bake with no mesh writes the built-in torus into the current fold
     REQUIRE(engine != std::string::npos);
     const std::string engine_line = r.out.substr(engine + 1, r.out.find('\n', engine + 1) - engine - 1);
     CHECK(engine_line.size() < 300);
-    CHECK_THAT(engine_line, Catch::Contains("this job on the opencl engine") || Catch::Contains("this job on the reference engine"));
+    CHECK_THAT(engine_line, Catch::StartsWith("engine      the opencl engine ran this job (auto, by speed") ||
+                                Catch::StartsWith("engine      the reference engine ran this job (auto, by speed"));
     CHECK_THAT(engine_line, !Catch::Contains("per million updates"));
     const cpc_test::Ply ply = cpc_test::read_ply(dir + "/builtin-torus.cpc.ply");
     CHECK(ply.binary);

@@ -254,8 +254,10 @@ std::string engine_line(const Facts& f) {
     const std::size_t automatic = text.find("; auto, by speed");
     const std::size_t table = automatic == std::string::npos ? automatic : text.find(": graph ", automatic);
     if (table == std::string::npos) return text;
-    return text.substr(0, table) + ": this job on the " + f.rep.engine +
-           " engine (every metric's figures: --json's engine_description)";
+    // What ran comes first: the context's device leads the description even where auto chose the other engine.
+    return std::string("the ") + f.rep.engine + " engine ran this job (" + text.substr(automatic + 2, table - automatic - 2) +
+           "; the context's device: " + text.substr(0, automatic) +
+           "; every metric's figures: --json's engine_description)";
 }
 
 // The human-readable summary.
