@@ -265,6 +265,39 @@ TEST_CASE("atlases of the built-in meshes", "[atlas]") {
     }
 }
 
+TEST_CASE("thousands of small charts pack: every chart placed, none overlapping, the same on any thread count", "[atlas]") {
+    // 3,000 disjoint flat pieces, one chart each, of sizes 1 to 3 and two
+    // shapes: a rectangle and a triangle.  Past the first charts the packing
+    // takes another path (the skyline); before it, one such search grew with
+    // every chart placed.
+    constexpr uint32_t kPieces = 3000;
+    std::vector<double> positions;
+    std::vector<uint32_t> triangles;
+    for (uint32_t i = 0; i < kPieces; ++i) {
+        const double x = 4.0 * (i % 60), y = 4.0 * (i / 60);
+        const double w = 1.0 + (i * 37 % 101) / 50.0, h = 1.0 + (i * 53 % 97) / 48.5;
+        const uint32_t v = uint32_t(positions.size() / 3);
+        positions.insert(positions.end(), {x, y, 0, x + w, y, 0, x + w, y + h, 0, x, y + h, 0});
+        triangles.insert(triangles.end(), {v, v + 1, v + 2});
+        if (i % 2 == 0) triangles.insert(triangles.end(), {v, v + 2, v + 3});
+    }
+    const MeshData m = cpc::build_mesh_data(positions, triangles, {});
+    AtlasOptions o;
+    o.resolution = 1024;
+    o.padding = 2;
+    const AtlasQuality q = check_atlas("3,000 pieces", m, o, 0.45);
+    CHECK(q.charts == kPieces);
+    o.threads = 1;
+    const Atlas a = cpc::bake::generate_atlas(m, o);
+    for (int threads : {2, 3}) {
+        o.threads = threads;
+        const Atlas b = cpc::bake::generate_atlas(m, o);
+        INFO(threads << " threads");
+        CHECK(a.corner_uvs == b.corner_uvs);
+        CHECK(a.triangle_chart == b.triangle_chart);
+    }
+}
+
 TEST_CASE("charts of more than 32,768 faces are split before flattening", "[atlas]") {
     // A flat 2:1 grid of 40,000 faces: one chart without stretch, were it not for its size.
     const MeshData m = cpc::make_grid(2.0, 1.0, 200, 100, 0.0, false, 1);

@@ -16,7 +16,8 @@ namespace cpc::bake {
 namespace {
 
 // Each chart's footprints (bake/footprints.hpp) dropped, largest chart
-// first, at the turn and column where its top ends lowest.
+// first, at the turn and column where its top ends lowest: the first
+// kHoleCharts into any gap that holds them, the rest onto the skyline.
 
 struct Placement {
     int turns = 0, x = 0, y = 0;  // grid origin in atlas texels
@@ -34,23 +35,24 @@ class Columns {
 public:
     Columns(int resolution, int padding)
         : resolution_(resolution), levels_(level_count(resolution)),
-          taken_(resolution, std::vector<Span>{{0, padding}}), runs_(std::size_t(levels_) * resolution, padding) {}
+          taken_(resolution, std::vector<Span>{{0, padding}}), runs_(std::size_t(levels_ + 1) * resolution, padding) {}
 
     // Below which row the footprint's tallest column cannot sit with the
-    // footprint's left column at from + i * step, for i in [0, count).
-    void first_bound(const Footprint& f, int from, int count, int step, std::vector<int>& bound) const {
+    // footprint's left column at from + i * step, for i in [0, count); on the
+    // skyline, where it sits above every span.
+    void first_bound(const Footprint& f, int from, int count, int step, bool skyline, std::vector<int>& bound) const {
         bound.resize(count);
         const Footprint::Column& c = f.filled[0];
-        const int* run = &runs_[std::size_t(std::min(c.level, levels_ - 1)) * resolution_ + from + c.x];
+        const int* run = &runs_[std::size_t(row_of(c, skyline)) * resolution_ + from + c.x];
         for (int i = 0; i < count; ++i) bound[i] = run[i * step] - c.bottom;
     }
 
     // Where each column of the footprint reads its run level's row (for the
     // footprint's left column at 0), so that bound() makes no index sums.
-    void offsets(const Footprint& f, std::vector<int>& offset, std::vector<int>& bottom) const {
+    void offsets(const Footprint& f, bool skyline, std::vector<int>& offset, std::vector<int>& bottom) const {
         offset.clear(), bottom.clear();
         for (const Footprint::Column& c : f.filled) {
-            offset.push_back(std::min(c.level, levels_ - 1) * resolution_ + c.x);
+            offset.push_back(row_of(c, skyline) * resolution_ + c.x);
             bottom.push_back(c.bottom);
         }
     }
@@ -99,8 +101,21 @@ public:
         return y;
     }
 
-    void place(const Footprint& f, int x, int y) {
+    // lowest_fit, or on the skyline (first_bound) the row `start` itself:
+    // above the skyline every row is free, so the bound is the fit.
+    int fit(const Footprint& f, int x, int start, int limit, bool skyline, std::size_t& hint) const {
+        if (!skyline) return lowest_fit(f, x, start, limit, hint);
+        return start + f.top_max < limit ? start : INT_MAX;
+    }
+
+    // On the skyline (fit()) only the skyline is kept, the footprint above
+    // it: once a chart goes there every later one does, and reads nothing else.
+    void place(const Footprint& f, int x, int y, bool skyline) {
         for (const Footprint::Column& c : f.filled) {
+            if (skyline) {
+                runs_[std::size_t(levels_) * resolution_ + x + c.x] = y + c.top;
+                continue;
+            }
             insert(taken_[x + c.x], {y + c.bottom, y + c.top});
             refresh(x + c.x);
         }
@@ -115,6 +130,10 @@ private:
 
     // Levels up to the first longer than the square's side: footprints taller never fit.
     static int level_count(int resolution) { return run_level(resolution) + 2; }
+
+    // The run table's row a footprint column reads: its level's, or the
+    // skyline's (the row above the levels: where each column's last span ends).
+    int row_of(const Footprint::Column& c, bool skyline) const { return skyline ? levels_ : std::min(c.level, levels_ - 1); }
 
     static void insert(std::vector<Span>& spans, Span s) {
         auto first = std::lower_bound(spans.begin(), spans.end(), s.low,
@@ -138,11 +157,12 @@ private:
             const long length = i + 1 < spans.size() ? long(spans[i + 1].low) - bottom : LONG_MAX;
             for (; k < levels_ && length >= run_length(k); ++k) runs_[std::size_t(k) * resolution_ + x] = bottom;
         }
+        runs_[std::size_t(levels_) * resolution_ + x] = spans.back().high;
     }
 
     int resolution_, levels_;
     std::vector<std::vector<Span>> taken_;
-    std::vector<int> runs_;  // level k of column x at k * resolution + x
+    std::vector<int> runs_;  // level k of column x at k * resolution + x, the skyline at k = levels_
 };
 
 // Where a chart goes: the lowest top over its turns and columns, the first
@@ -172,6 +192,17 @@ constexpr int kUsualTrials = 5;     // packings fit_scale tries when the first f
 
 constexpr int kCoarseSteps = 16;    // the first pass tries a column every 1/16 of the footprint's width
 
+// Charts past the first kHoleCharts (largest first) go on the skyline, above
+// every span, rather than into the lowest gap that holds them.  A gap too
+// small for a chart is searched again by every later chart, and their
+// number grows with the charts placed: packing thousands of small charts
+// went quadratic (a noisy scan's 44,356 charts never finished).  On the
+// skyline a chart costs at most a bound per column and turn, of its first
+// orientation's four turns only.  The first 512 are every chart of the
+// shared scans (their atlases stay as they were) and the larger charts of
+// noisy ones, which hold most of their area.
+constexpr std::size_t kHoleCharts = 512;
+
 // Coarse passes of fewer candidate columns (over all turns) run on one thread:
 // the large charts', a few hundred columns, take less time than a team's round.
 constexpr std::size_t kTeamCandidates = 4096;
@@ -187,7 +218,7 @@ struct Window {
 // is fitted first, so that the bound prunes from the start.  With `shared`,
 // the lowest top any member of a team has found so far also prunes, but
 // only spots strictly higher: the best spot of all is never pruned.
-void search(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns],
+void search(const Columns& columns, const Footprint* const prints[kTurns], const Window windows[kTurns], bool skyline,
             Scratch& scratch, Spot& best, std::atomic<int>* shared = nullptr) {
     std::vector<int>& first = scratch.first;
     for (int turns = 0; turns < kTurns; ++turns) {
@@ -195,8 +226,8 @@ void search(const Columns& columns, const Footprint* const prints[kTurns], const
         const Window& w = windows[turns];
         if (w.to <= w.from || f.filled.empty()) continue;
         const int count = (w.to - w.from + w.step - 1) / w.step;
-        columns.first_bound(f, w.from, count, w.step, first);
-        columns.offsets(f, scratch.offset, scratch.bottom);
+        columns.first_bound(f, w.from, count, w.step, skyline, first);
+        columns.offsets(f, skyline, scratch.offset, scratch.bottom);
         scratch.bound_hint = scratch.fit_hint = 0;
         const auto attempt = [&](int i) {
             const int x = w.from + i * w.step;
@@ -211,7 +242,7 @@ void search(const Columns& columns, const Footprint* const prints[kTurns], const
                 columns.bound(scratch.offset, scratch.bottom, x, first[i], limit == INT_MAX ? INT_MAX : limit - f.top_max,
                               scratch.bound_hint);
             if (low == INT_MAX) return;
-            const int y = columns.lowest_fit(f, x, std::max(0, low), limit, scratch.fit_hint);
+            const int y = columns.fit(f, x, std::max(0, low), limit, skyline, scratch.fit_hint);
             if (y == INT_MAX) return;
             best = {y + f.top_max, turns, x, y};
             if (shared)
@@ -245,11 +276,12 @@ int searcher(int turns, int members) { return (turns ^ (turns >> 1)) % members; 
 // turns are shared among the team, each member keeping its own best: spots
 // are ordered totally (top, turn, column), so the best of theirs is the one
 // a single pass over all turns finds, on any number of threads.
-Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, int ceiling, Team& team,
-               std::vector<Scratch>& scratch, std::vector<Spot>& found) {
+Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], int padding, int ceiling, bool skyline,
+               Team& team, std::vector<Scratch>& scratch, std::vector<Spot>& found) {
     Window coarse[kTurns], fine[kTurns];
     bool every_column = true;
-    for (int turns = 0; turns < kTurns; ++turns) {
+    const int searched = skyline ? 4 : kTurns;  // on the skyline the first orientation alone (kHoleCharts)
+    for (int turns = 0; turns < searched; ++turns) {
         coarse[turns] = {padding, columns.resolution() - prints[turns]->width + 1,
                          std::max(1, prints[turns]->width / kCoarseSteps)};
         every_column = every_column && coarse[turns].step == 1;
@@ -267,7 +299,7 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
         for (int turns = 0; turns < kTurns; ++turns)
             if (searcher(turns, members) == member) mine[turns] = coarse[turns];
         found[std::size_t(member)] = Spot::below(prune);
-        search(columns, prints, mine, scratch[std::size_t(member)], found[std::size_t(member)], &lowest);
+        search(columns, prints, mine, skyline, scratch[std::size_t(member)], found[std::size_t(member)], &lowest);
     };
     if (members == 1)
         job(0);
@@ -281,7 +313,7 @@ Spot best_spot(const Columns& columns, const Footprint* const prints[kTurns], in
     if (best.turns < 0) return best;
     const Window& c = coarse[best.turns];
     fine[best.turns] = {std::max(c.from, best.x - c.step + 1), std::min(c.to, best.x + c.step), 1};
-    search(columns, prints, fine, scratch[0], best);
+    search(columns, prints, fine, skyline, scratch[0], best);
     return best.top > ceiling ? Spot() : best;
 }
 
@@ -311,9 +343,10 @@ int pack(const std::vector<Prints>& prints, const std::vector<uint32_t>& order, 
         Placement& p = placements[c];
         const Footprint* turns[kTurns];
         for (int t = 0; t < kTurns; ++t) turns[t] = &prints[kOrientations * c + t / 4].turns[t % 4];
-        const Spot spot = best_spot(columns, turns, padding, ceiling, team, scratch, found);
+        const bool skyline = i >= kHoleCharts;
+        const Spot spot = best_spot(columns, turns, padding, ceiling, skyline, team, scratch, found);
         if (spot.turns < 0) return INT_MAX;  // wider than the square at any turn, or above the ceiling
-        columns.place(*turns[spot.turns], spot.x, spot.y);
+        columns.place(*turns[spot.turns], spot.x, spot.y, skyline);
         p.grid_width = prints[kOrientations * c + spot.turns / 4].grid_width;
         p.grid_height = prints[kOrientations * c + spot.turns / 4].grid_height;
         p.turns = spot.turns;

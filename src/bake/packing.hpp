@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Packing: flattened charts turned to their smallest bounding rectangle and
 // dropped, largest first, at the lowest spot they fit in the square (any of
-// four quarter turns), with the scale searched so that they fill it.
+// four quarter turns; past the first 512 charts, on top of those placed),
+// with the scale searched so that they fill it.
 #pragma once
 
 #include <cstdint>
