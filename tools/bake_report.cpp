@@ -4,8 +4,8 @@
 #include "json_text.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 
@@ -84,17 +84,48 @@ std::vector<std::string> mesh_warnings(const cpc_mesh_info& m) {
 
 std::size_t coincident_vertices(cpc_mesh mesh, const cpc_mesh_info& info) {
     std::vector<double> xyz(3 * info.vertex_count);
-    std::vector<uint32_t> triangles(3 * info.triangle_count);
-    if (cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()) != CPC_SUCCESS ||
-        cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()) != CPC_SUCCESS)
-        return 0;
-    std::vector<uint32_t> used(triangles);
-    std::sort(used.begin(), used.end());
-    used.erase(std::unique(used.begin(), used.end()), used.end());
-    const auto point = [&](uint32_t v) { return std::array<double, 3>{xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]}; };
-    std::sort(used.begin(), used.end(), [&](uint32_t a, uint32_t b) { return point(a) < point(b); });
+    if (cpc_mesh_get_positions(mesh, CPC_SCALAR_FLOAT64, xyz.data(), xyz.size()) != CPC_SUCCESS) return 0;
+    std::vector<uint8_t> used(info.vertex_count, 1);
+    if (info.isolated_vertex_count > 0) {  // stray points hold no texture: only triangles' corners count
+        std::vector<uint32_t> triangles(3 * info.triangle_count);
+        if (cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()) != CPC_SUCCESS) return 0;
+        std::fill(used.begin(), used.end(), 0);
+        for (uint32_t v : triangles) used[v] = 1;
+    }
+    // Grouped by a hash of the position's bits (a sort of integers, not of coordinate triples:
+    // this runs on every bake), equal points compared within a group.
+    const auto bits = [&](uint32_t v, int k) {
+        const double x = xyz[3 * std::size_t(v) + k] + 0.0;  // -0 + 0 is +0: equal points, equal bits
+        uint64_t b;
+        std::memcpy(&b, &x, sizeof b);
+        return b;
+    };
+    std::vector<std::pair<uint64_t, uint32_t>> keyed;
+    keyed.reserve(info.vertex_count);
+    for (uint32_t v = 0; v < info.vertex_count; ++v)
+        if (used[v]) {
+            uint64_t h = 0;
+            for (int k = 0; k < 3; ++k) h = (h ^ bits(v, k)) * 0x9E3779B97F4A7C15ull, h ^= h >> 29;
+            keyed.push_back({h, v});
+        }
+    std::sort(keyed.begin(), keyed.end());
+    const auto point = [&](uint32_t v) { return &xyz[3 * std::size_t(v)]; };
+    const auto less = [&](const std::pair<uint64_t, uint32_t>& a, const std::pair<uint64_t, uint32_t>& b) {
+        return std::lexicographical_compare(point(a.second), point(a.second) + 3, point(b.second), point(b.second) + 3);
+    };
     std::size_t count = 0;
-    for (std::size_t i = 1; i < used.size(); ++i) count += point(used[i]) == point(used[i - 1]);
+    for (std::size_t i = 0; i < keyed.size();) {
+        std::size_t j = i + 1;
+        while (j < keyed.size() && keyed[j].first == keyed[i].first) ++j;
+        // Within a group (one point's copies, or a rare collision) in coordinate order, each vertex
+        // on the one before it counts once, as a cut.
+        if (j - i > 1) {
+            std::sort(keyed.begin() + std::ptrdiff_t(i), keyed.begin() + std::ptrdiff_t(j), less);
+            for (std::size_t a = i + 1; a < j; ++a)
+                count += std::equal(point(keyed[a].second), point(keyed[a].second) + 3, point(keyed[a - 1].second));
+        }
+        i = j;
+    }
     return count;
 }
 
