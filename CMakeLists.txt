@@ -96,6 +96,7 @@ cpc_module(mesh DEPENDS cpc_util LIBRARIES OpenMeshCore tinyobjloader::tinyobjlo
   src/mesh/differential.cpp
   src/mesh/generators.cpp
   src/mesh/loader.cpp
+  src/mesh/input_files.cpp
   src/mesh/file_checks.cpp
   src/mesh/ply_reader.cpp
   src/mesh/maps.cpp

@@ -1048,3 +1048,57 @@ TEST_CASE("writers refuse non-regular targets and the mesh's own file, and follo
     cpc_mesh_destroy(&mesh);
     std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("writers refuse the MTL an OBJ's mtllib names, its textures and a PLY's TextureFile", "[api][io]") {
+    Context c;
+    const std::string dir = cpc_test::temp_dir("api-companions");
+    const std::string tet = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+    const std::string obj = "mtllib skin tone.mtl\n" + tet + "f 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+    const std::string mtl = "newmtl m\nmap_Kd -bm 1 albedo.png\r\nbump normal map.png\n";
+    const std::string ply = "ply\nformat ascii 1.0\ncomment TextureFile scan texture.png\nelement vertex 4\n"
+                            "property float x\nproperty float y\nproperty float z\nelement face 4\n"
+                            "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+                            "3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n";
+    const std::vector<std::pair<std::string, std::string>> files = {
+        {"scan.obj", obj}, {"skin tone.mtl", mtl}, {"albedo.png", "a"}, {"normal map.png", "n"},
+        {"scan.ply", ply}, {"scan texture.png", "t"}};
+    for (const auto& [name, text] : files) cpc_test::write_text(dir + "/" + name, text);
+    cpc_params p;
+    cpc_params_init(&p);
+    p.l = 0.1, p.l_unit = CPC_UNIT_ABSOLUTE;
+    p.L = 1, p.L_unit = CPC_UNIT_ABSOLUTE;
+    cpc_atlas_options ao;
+    cpc_atlas_options_init(&ao);
+    ao.resolution = 64;
+    const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+        {"scan.obj", {"skin tone.mtl", "albedo.png", "normal map.png"}}, {"scan.ply", {"scan texture.png"}}};
+    for (const auto& [mesh_name, companions] : cases) {
+        cpc_mesh mesh = nullptr;
+        cpc_field field = nullptr;
+        cpc_atlas atlas = nullptr;
+        cpc_image image = nullptr;
+        REQUIRE(cpc_mesh_load(c.ctx, (dir + "/" + mesh_name).c_str(), &mesh) == CPC_SUCCESS);
+        REQUIRE(cpc_field_synthesize(c.ctx, mesh, &p, &field) == CPC_SUCCESS);
+        REQUIRE(cpc_atlas_create(c.ctx, mesh, &ao, &atlas) == CPC_SUCCESS);
+        REQUIRE(cpc_image_bake(c.ctx, field, atlas, nullptr, &image) == CPC_SUCCESS);
+        for (const std::string& name : companions) {
+            const std::string target = dir + "/" + name;
+            INFO(mesh_name << ": " << name);
+            CHECK(cpc_image_write_png(image, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+            CHECK_THAT(std::string(cpc_last_error()), Catch::Contains("input"));
+            CHECK(cpc_image_write_preview(image, atlas, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+            CHECK(cpc_field_write_ply(field, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+            CHECK(cpc_atlas_write_obj(atlas, target.c_str(), nullptr) == CPC_ERROR_FILE_WRITE);
+        }
+        // An OBJ whose own MTL would be the mesh's is refused; a file the mesh does not name is written.
+        if (mesh_name == "scan.obj")
+            CHECK(cpc_atlas_write_obj(atlas, (dir + "/skin tone.obj").c_str(), "t.png") == CPC_ERROR_FILE_WRITE);
+        CHECK(cpc_image_write_png(image, (dir + "/other.png").c_str(), nullptr) == CPC_SUCCESS);
+        cpc_image_destroy(&image);
+        cpc_atlas_destroy(&atlas);
+        cpc_field_destroy(&field);
+        cpc_mesh_destroy(&mesh);
+    }
+    for (const auto& [name, text] : files) CHECK(slurp_file(dir + "/" + name) == text);
+    std::filesystem::remove_all(dir);
+}

@@ -118,7 +118,7 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     for (int k = 0; k < 3; ++k)
         if (k == 0 || images[k]) cpc::api::require_handle(images[k], "image");
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, images[0]->mesh->source_path);
+    cpc::refuse_overwriting_source(path, images[0]->mesh->input_files);
     const cpc_png_options o =
         options ? cpc::api::read_struct(options, default_png_options(), "options") : default_png_options();
     require_percentiles(o.low_percentile, o.high_percentile);
@@ -174,7 +174,7 @@ void write_preview(const cpc_image images[3], cpc_atlas atlas, const char* path,
     cpc::api::require_handle(images[0], "image");
     cpc::api::require_handle(atlas, "atlas");
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, atlas->mesh->source_path);
+    cpc::refuse_overwriting_source(path, atlas->mesh->input_files);
     const cpc_preview_options o =
         options ? cpc::api::read_struct(options, default_preview_options(), "options") : default_preview_options();
     require_range(o.view_size, 16, 8192, "options.view_size");
@@ -321,10 +321,10 @@ cpc_result cpc_atlas_write_obj(cpc_atlas atlas, const char* path, const char* te
     CPC_BEGIN
     cpc::api::require_handle(atlas, "atlas");
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, atlas->mesh->source_path);
+    cpc::refuse_overwriting_source(path, atlas->mesh->input_files);
     if (texture_name)
         cpc::refuse_overwriting_source(std::filesystem::path(path).replace_extension(".mtl").string(),
-                                       atlas->mesh->source_path);
+                                       atlas->mesh->input_files);
     cpc::write_obj(path, *atlas->mesh, atlas->corner_uvs, texture_name ? texture_name : "");
     CPC_END(nullptr)
 }
@@ -442,7 +442,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     CPC_BEGIN
     cpc::api::require_handle(image, "image");
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, image->mesh->source_path);
+    cpc::refuse_overwriting_source(path, image->mesh->input_files);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
     cpc::api::require_flag(o.half, "options.half");
@@ -517,7 +517,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     CPC_BEGIN
     const std::array<cpc_image, 3> images = rgb_channels(red, green, blue);
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, red->mesh->source_path);
+    cpc::refuse_overwriting_source(path, red->mesh->input_files);
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
     cpc::api::require_flag(o.half, "options.half");

@@ -170,7 +170,7 @@ cpc_result cpc_field_write_gltf(cpc_field field, cpc_atlas atlas, cpc_image imag
     CPC_BEGIN
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, field->mesh->source_path);
+    cpc::refuse_overwriting_source(path, field->mesh->input_files);
     if (!atlas != !image) cpc::fail(CPC_ERROR_NULL_ARGUMENT, atlas ? "an atlas without its image" : "an image without its atlas");
     if (atlas && (atlas->mesh != field->mesh || image->mesh != field->mesh))
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the atlas or the image was made on another mesh than the field");

@@ -533,7 +533,7 @@ static void write_field_ply(cpc_field field, const std::vector<double>* corner_u
                             const cpc_ply_options* options) {
     cpc::api::require_handle(field, "field");
     cpc::api::require_handle(path, "path");
-    cpc::refuse_overwriting_source(path, field->mesh->source_path);
+    cpc::refuse_overwriting_source(path, field->mesh->input_files);
     const cpc_ply_options o =
         options ? cpc::api::read_struct(options, default_ply_options(), "options") : default_ply_options();
     if (!(o.low_percentile >= 0 && o.low_percentile < o.high_percentile && o.high_percentile <= 100))

@@ -2,7 +2,6 @@
 // cpc_mesh_*: meshes from caller arrays, files and generators.
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 
 #include "api/boundary.hpp"
@@ -10,6 +9,7 @@
 #include "mesh/blocks.hpp"
 #include "mesh/differential.hpp"
 #include "mesh/generators.hpp"
+#include "mesh/input_files.hpp"
 #include "mesh/loader.hpp"
 #include "mesh/pack.hpp"
 #include "mesh/maps.hpp"
@@ -118,8 +118,7 @@ cpc_result cpc_mesh_load(cpc_context context, const char* path, cpc_mesh* mesh) 
     cpc::api::require_handle(path, "path");
     cpc::api::require_handle(mesh, "mesh");
     cpc::MeshData data = cpc::load_mesh_file(path);
-    std::error_code ec;
-    data.source_path = std::filesystem::absolute(path, ec).string();
+    data.input_files = cpc::mesh_input_files(path);
     return wrap(std::move(data), mesh);
     CPC_END(context)
 }

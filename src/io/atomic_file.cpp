@@ -61,17 +61,12 @@ void write_file_atomically(const std::string& path, const std::function<bool(std
     }
 }
 
-void refuse_overwriting_source(const std::string& path, const std::string& source) {
-    namespace fs = std::filesystem;
-    if (source.empty() || path.empty()) return;
-    std::vector<fs::path> inputs{source};
-    std::string ext = fs::path(source).extension().string();
-    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == ".obj") inputs.push_back(fs::path(source).replace_extension(".mtl"));
-    for (const fs::path& input : inputs) {
+void refuse_overwriting_source(const std::string& path, const std::vector<std::string>& inputs) {
+    if (path.empty()) return;
+    for (const std::string& input : inputs) {
         std::error_code ec;
-        if (fs::equivalent(path, input, ec))
-            fail(CPC_ERROR_FILE_WRITE, "output path '" + path + "' is the mesh's input file '" + input.string() +
+        if (std::filesystem::equivalent(path, input, ec))
+            fail(CPC_ERROR_FILE_WRITE, "output path '" + path + "' is the mesh's input file '" + input +
                                            "': an input is never written over");
     }
 }

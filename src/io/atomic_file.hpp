@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace cpc {
 
@@ -15,8 +16,9 @@ namespace cpc {
 // cpc::Error(CPC_ERROR_FILE_WRITE) names the problem.
 void write_file_atomically(const std::string& path, const std::function<bool(std::FILE*)>& write);
 
-// Throws cpc::Error(FILE_WRITE) when `path` names the file a mesh was read from
-// (`source`, or for an OBJ the MTL beside it): an input is never written over.
-void refuse_overwriting_source(const std::string& path, const std::string& source);
+// Throws cpc::Error(FILE_WRITE) when `path` names one of the files a mesh was read from
+// (mesh_input_files: the mesh, an OBJ's MTL files and their textures, a PLY's texture):
+// an input is never written over.
+void refuse_overwriting_source(const std::string& path, const std::vector<std::string>& inputs);
 
 }  // namespace cpc

@@ -68,7 +68,7 @@ struct MeshData {
     MeshReport report;
     uint64_t id = 0;                    // unique per built mesh, for engines' upload caches
     std::shared_ptr<const BlockOrigin> block;  // null unless this is a block of a larger mesh
-    std::string source_path;            // the file it was loaded from, absolute, or empty: never written over
+    std::vector<std::string> input_files;  // the file it was loaded from and those it names (mesh_input_files): never written over
     std::shared_ptr<MeshCache> cache;   // shared by copies (same id); null: derived data made each time
 
     std::size_t vertex_count() const { return positions.size() / 3; }
