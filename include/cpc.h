@@ -813,8 +813,9 @@ typedef enum cpc_up_axis {
     CPC_UP_Y = 0,   /* y up (default) */
     CPC_UP_X = 1,
     CPC_UP_Z = 2,
-    CPC_UP_AUTO = 3 /* the axis whose lowest side holds a flat, downward-facing base; else the
-                       thin axis of a flat mesh (a relief); else y */
+    CPC_UP_AUTO = 3 /* the axis whose lowest side the mesh would rest on: a flat, downward-facing
+                       base, or feet spanning a support polygon under its centroid; else the thin
+                       axis of a flat mesh (a relief); else y */
 } cpc_up_axis;
 
 typedef struct cpc_preview_options {

@@ -316,9 +316,48 @@ Pyramid pyramid(int axis) {
     return out;
 }
 
+// An animal on four legs, standing along `axis`: a round body (an ellipsoid 1 x 2 x 0.6 wide, long
+// and tall, 1 above the ground) on four thin legs, each a closed box of its own, within the body's
+// outline.  The feet are under 1% of the surface, no flat base, but they span the body's centre.
+cpc::MeshData quadruped(int axis) {
+    std::vector<double> positions;
+    std::vector<uint32_t> triangles;
+    auto put = [&](const double p[3]) {  // (width, length, height) to the axes, height along `axis`
+        for (int k = 0; k < 3; ++k) positions.push_back(p[(k - axis + 5) % 3]);
+    };
+    const cpc::MeshData sphere = cpc::make_icosphere(1.0, 3);
+    for (std::size_t v = 0; v < sphere.vertex_count(); ++v) {
+        const double* s = &sphere.positions[3 * v];
+        const double p[3] = {0.5 + 0.5 * s[0], 1 + s[1], 1.3 + 0.3 * s[2]};
+        put(p);
+    }
+    triangles = sphere.triangles;
+    for (double x : {0.2, 0.7})
+        for (double y : {0.3, 1.6}) {
+            const uint32_t first = uint32_t(positions.size() / 3);
+            for (int corner = 0; corner < 8; ++corner) {
+                const double p[3] = {x + 0.1 * (corner & 1), y + 0.1 * (corner >> 1 & 1), 1.05 * (corner >> 2 & 1)};
+                put(p);
+            }
+            for (int a = 0; a < 3; ++a)
+                for (int side = 0; side < 2; ++side) {  // each face counter-clockwise seen from outside
+                    const int b = (a + 1) % 3, c = (a + 2) % 3, order[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+                    uint32_t quad[4];
+                    for (int i = 0; i < 4; ++i) {
+                        const int* o = order[side ? i : 3 - i];
+                        quad[i] = first + uint32_t(side << a | o[0] << b | o[1] << c);
+                    }
+                    triangles.insert(triangles.end(), {quad[0], quad[1], quad[2], quad[0], quad[2], quad[3]});
+                }
+        }
+    return cpc::build_mesh_data(positions, triangles, {});
+}
+
 }  // namespace
 
 TEST_CASE("the preview stands a mesh on the axis asked, and auto finds a base or a relief's thin axis", "[preview][up]") {
+    // Feet span a support polygon under the body's centre: upright along any axis.
+    for (int axis = 0; axis < 3; ++axis) CHECK(cpc::detect_up_axis(quadruped(axis)) == axis);
     for (int axis = 0; axis < 3; ++axis) CHECK(cpc::detect_up_axis(pyramid(axis).mesh) == axis);
     // A relief: a grid in the xy plane has a thin z.
     CHECK(cpc::detect_up_axis(cpc::make_grid(2, 2, 16, 16, 0.0, false, 1)) == 2);

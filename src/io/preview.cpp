@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "io/colormap.hpp"
 #include "util/error.hpp"
@@ -391,27 +392,120 @@ RgbImage render_preview(const MeshData& mesh, const std::vector<double>& corner_
     return image;
 }
 
+namespace {
+
+double coord(const Vec3& v, int axis) { return axis == 0 ? v.x : axis == 1 ? v.y : v.z; }
+
+// Twice the signed area of the triangle (o, a, b) in the plane.
+double turn(const std::array<double, 2>& o, const std::array<double, 2>& a, const std::array<double, 2>& b) {
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+// The corners of the convex hull of points in the plane, counter-clockwise, by wrapping: from the
+// lowest point, each next corner the one no point lies to the right of (the farthest of collinear
+// ones).  The hulls here have few corners.
+std::vector<std::array<double, 2>> convex_hull(std::vector<std::array<double, 2>> points) {
+    std::sort(points.begin(), points.end());
+    points.erase(std::unique(points.begin(), points.end()), points.end());
+    std::vector<std::array<double, 2>> hull;
+    if (points.size() < 3) return points;
+    auto distance = [](const std::array<double, 2>& a, const std::array<double, 2>& b) {
+        return std::hypot(b[0] - a[0], b[1] - a[1]);
+    };
+    std::size_t corner = 0;  // the smallest x (then y): a corner
+    do {
+        hull.push_back(points[corner]);
+        std::size_t next = corner == 0 ? 1 : 0;
+        for (std::size_t i = 0; i < points.size(); ++i) {
+            const double t = turn(points[corner], points[next], points[i]);
+            if (t < 0 || (t == 0 && distance(points[corner], points[i]) > distance(points[corner], points[next])))
+                next = i;
+        }
+        corner = next;
+    } while (corner != 0 && hull.size() <= points.size());
+    return hull;
+}
+
+// What the lowest side of each axis offers as a ground: the area of its faces facing down within
+// 25 degrees (a flat base), of those facing down at all (feet, a noisy base), and the support
+// polygon of its vertices (the hull of their footprint: a cow's four hooves span one).
+struct Ground {
+    double flat = 0, down = 0;
+    std::vector<std::array<double, 2>> contacts;
+};
+
+struct Grounds {
+    Ground side[3];
+    double total = 0;               // twice the surface's area
+    double centroid[3] = {0, 0, 0};  // the surface's, times `total`
+};
+
+// Each axis's lowest side: the faces and vertices within `band` of it.
+Grounds gather_grounds(const MeshData& mesh, double band) {
+    const MeshReport& r = mesh.report;
+    Grounds g;
+    for (std::size_t t = 0; t < mesh.triangles.size() / 3; ++t) {
+        const uint32_t* tri = &mesh.triangles[3 * t];
+        const Vec3 p[3] = {position(mesh, tri[0]), position(mesh, tri[1]), position(mesh, tri[2])};
+        const Vec3 n = cross(p[1] - p[0], p[2] - p[0]);
+        const double twice_area = std::sqrt(dot(n, n));
+        for (int a = 0; a < 3; ++a) {
+            for (const Vec3& q : p)
+                if (coord(q, a) - r.bbox_min[a] <= band)
+                    g.side[a].contacts.push_back({coord(q, (a + 1) % 3), coord(q, (a + 2) % 3)});
+            if (!(twice_area > 0)) continue;
+            g.centroid[a] += twice_area * (coord(p[0], a) + coord(p[1], a) + coord(p[2], a)) / 3;
+            const double normal = coord(n, a) / twice_area;
+            if (std::max({coord(p[0], a), coord(p[1], a), coord(p[2], a)}) - r.bbox_min[a] > band || !(normal < 0))
+                continue;
+            g.side[a].down += twice_area;
+            if (normal < -0.9) g.side[a].flat += twice_area;
+        }
+        if (twice_area > 0) g.total += twice_area;
+    }
+    return g;
+}
+
+// The area of the contacts' hull when it holds `above` (strictly inside), else 0.
+double support_area(std::vector<std::array<double, 2>> contacts, const std::array<double, 2>& above) {
+    const std::vector<std::array<double, 2>> hull = convex_hull(std::move(contacts));
+    if (hull.size() < 3) return 0;
+    double area = 0;
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+        const std::array<double, 2>& next = hull[(i + 1) % hull.size()];
+        if (!(turn(hull[i], next, above) > 0)) return 0;
+        area += turn({0, 0}, hull[i], next) / 2;
+    }
+    return area;
+}
+
+}  // namespace
+
+// A mesh stands on the side where it would rest on a table: its area centroid above the support
+// polygon of the vertices within 1% of the largest extent of that side, the polygon spanning a
+// tenth or more of the mesh's cross-section there, with some downward-facing surface in the band
+// (a relief's edge has none).  Of several, the widest support; a flat base of 2% of the surface
+// counts as before.
 int detect_up_axis(const MeshData& mesh) {
     const MeshReport& r = mesh.report;
     const double extent[3] = {r.bbox_max[0] - r.bbox_min[0], r.bbox_max[1] - r.bbox_min[1], r.bbox_max[2] - r.bbox_min[2]};
     const double largest = std::max({extent[0], extent[1], extent[2]});
     if (!(largest > 0)) return 1;
-    // A base: faces within 1% of the largest extent of the lowest side, facing down within 25 degrees.
-    double base[3] = {0, 0, 0}, total = 0;
-    for (std::size_t t = 0; t < mesh.triangles.size() / 3; ++t) {
-        const uint32_t* tri = &mesh.triangles[3 * t];
-        const Vec3 p0 = position(mesh, tri[0]), p1 = position(mesh, tri[1]), p2 = position(mesh, tri[2]);
-        const Vec3 n = cross(p1 - p0, p2 - p0);
-        const double twice_area = std::sqrt(dot(n, n));
-        if (!(twice_area > 0)) continue;
-        total += twice_area;
-        const double normal[3] = {n.x / twice_area, n.y / twice_area, n.z / twice_area};
-        const double low[3] = {std::max({p0.x, p1.x, p2.x}), std::max({p0.y, p1.y, p2.y}), std::max({p0.z, p1.z, p2.z})};
-        for (int a = 0; a < 3; ++a)
-            if (normal[a] < -0.9 && low[a] - r.bbox_min[a] <= 0.01 * largest) base[a] += twice_area;
+    Grounds g = gather_grounds(mesh, 0.01 * largest);
+    if (!(g.total > 0)) return 1;
+    int best = -1;
+    double widest = 0;
+    for (int a : {1, 2, 0}) {  // y first: it wins ties
+        const int b = (a + 1) % 3, c = (a + 2) % 3;
+        const double section = extent[b] * extent[c];
+        const bool feet = section > 0 && g.side[a].down >= 0.001 * g.total;
+        const double support =
+            feet ? support_area(std::move(g.side[a].contacts), {g.centroid[b] / g.total, g.centroid[c] / g.total}) / section
+                 : 0;
+        const double score = g.side[a].flat >= 0.02 * g.total ? std::max(support, 1.0) : support;
+        if (score >= 0.1 && score > widest) best = a, widest = score;
     }
-    const int best = int(std::max_element(base, base + 3) - base);
-    if (base[best] >= 0.02 * total) return best;
+    if (best >= 0) return best;
     const int thinnest = int(std::min_element(extent, extent + 3) - extent);
     for (int a = 0; a < 3; ++a)
         if (a != thinnest && !(extent[thinnest] < 0.5 * extent[a])) return 1;
