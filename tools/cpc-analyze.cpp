@@ -56,14 +56,19 @@ std::vector<double> vertex_property(cpc_mesh mesh, const std::string& name) {
 
 // The vertices some triangle uses: the texture's.  A vertex in no triangle holds no texture
 // (cpc-bake writes ln Q = 0 there), so it must not count, as a scan's stray points do not.
-std::vector<uint32_t> used_vertices(cpc_mesh mesh, const cpc_mesh_info& info) {
+// Both as a list (to sum over) and as a mask (to test a vertex the balls reach).
+struct UsedVertices {
+    std::vector<uint32_t> list;
+    std::vector<uint8_t> mask;
+};
+
+UsedVertices used_vertices(cpc_mesh mesh, const cpc_mesh_info& info) {
     std::vector<uint32_t> triangles(3 * info.triangle_count);
     check(cpc_mesh_get_triangles(mesh, triangles.data(), triangles.size()));
-    std::vector<uint8_t> in_use(info.vertex_count, 0);
-    for (uint32_t v : triangles) in_use[v] = 1;
-    std::vector<uint32_t> used;
+    UsedVertices used{{}, std::vector<uint8_t>(info.vertex_count, 0)};
+    for (uint32_t v : triangles) used.mask[v] = 1;
     for (uint32_t v = 0; v < info.vertex_count; ++v)
-        if (in_use[v]) used.push_back(v);
+        if (used.mask[v]) used.list.push_back(v);
     return used;
 }
 
@@ -336,16 +341,15 @@ struct Balls {
     size_t groups = 0;
 };
 
-Balls sample_balls(cpc_mesh mesh, const std::vector<double>& lnq, const std::vector<uint32_t>& used,
+Balls sample_balls(cpc_mesh mesh, const std::vector<double>& lnq, const UsedVertices& used,
                    const cpc_theory& theory, const Blocks& blocks, const Args& a) {
     const size_t n = lnq.size();
     const int bins = kBins;
     Balls s;
     std::mt19937_64 rng(a.seed);
-    s.centres.resize(std::min<size_t>(a.samples, used.size()));
-    for (auto& c : s.centres) c = used[rng() % used.size()];
-    std::vector<uint8_t> in_use(n, 0);
-    for (uint32_t v : used) in_use[v] = 1;
+    s.centres.resize(std::min<size_t>(a.samples, used.list.size()));
+    for (auto& c : s.centres) c = used.list[rng() % used.list.size()];
+    const std::vector<uint8_t>& in_use = used.mask;
     s.dmin = 2 * theory.l, s.dmax = theory.L / 2;
     const double radii[] = {theory.l, theory.l * std::pow(theory.L / theory.l, 0.25),
                             theory.l * std::pow(theory.L / theory.l, 0.5), theory.l * std::pow(theory.L / theory.l, 0.75),
@@ -571,7 +575,8 @@ void analyse(cpc_context& ctx, cpc_mesh& mesh, Args& a) {
     cpc_mesh_info_init(&info);
     check(cpc_mesh_get_info(mesh, &info));
     std::vector<double> lnq = read_log_q(ctx, mesh, info.vertex_count, a.path, a);
-    const std::vector<uint32_t> used = used_vertices(mesh, info);
+    const UsedVertices used_set = used_vertices(mesh, info);
+    const std::vector<uint32_t>& used = used_set.list;
 
     model_flags::read_units(a.model);
     model_flags::apply(a.model);
@@ -586,7 +591,7 @@ void analyse(cpc_context& ctx, cpc_mesh& mesh, Args& a) {
         return;
     }
     const Blocks blocks = spatial_blocks(mesh, info, lnq, used, theory);
-    const Balls balls = sample_balls(mesh, lnq, used, theory, blocks, a);
+    const Balls balls = sample_balls(mesh, lnq, used_set, theory, blocks, a);
     const Correlations k = correlations(balls, theory, a.model.params);
     print_results(a, used.size(), theory, blocks, k);
     if (!a.histogram_svg.empty()) write_histogram(a.histogram_svg, lnq, used, theory);
