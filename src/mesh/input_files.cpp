@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace cpc {
@@ -37,12 +38,29 @@ std::vector<std::vector<std::string>> lines_of(const fs::path& file, std::size_t
     std::ifstream in(file, std::ios::binary);
     std::string line;
     for (std::size_t n = 0; n < max_lines && std::getline(in, line); ++n) {
-        if (line.size() > 1 && (line[0] == 'v' || line[0] == 'f') && line[1] == ' ') continue;  // the bulk of an OBJ
         std::istringstream words(line);
         std::vector<std::string> w;
         for (std::string word; words >> word;) w.push_back(word);
         if (w.size() >= 2 && keep(lowercase(w[0]), w)) out.push_back(std::move(w));
         if (line == "end_header" || line == "end_header\r") break;
+    }
+    return out;
+}
+
+// The words of an OBJ's `mtllib` lines.  The file is searched whole for the keyword: a scan's
+// millions of `v` and `f` lines read one by one cost a tenth of its load.
+std::vector<std::vector<std::string>> mtllib_lines(const fs::path& obj) {
+    std::ifstream in(obj, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::vector<std::string>> out;
+    for (std::size_t at = text.find("mtllib"); at != std::string::npos; at = text.find("mtllib", at + 6)) {
+        std::size_t start = at;
+        while (start > 0 && (text[start - 1] == ' ' || text[start - 1] == '\t')) --start;
+        if (start > 0 && text[start - 1] != '\n') continue;  // not the line's keyword
+        std::istringstream words(text.substr(at, text.find('\n', at) - at));
+        std::vector<std::string> w;
+        for (std::string word; words >> word;) w.push_back(word);
+        if (w.size() >= 2 && w[0] == "mtllib") out.push_back(std::move(w));
     }
     return out;
 }
@@ -59,11 +77,10 @@ std::vector<std::string> mesh_input_files(const std::string& path) {
     const fs::path mesh = fs::absolute(path, ec).lexically_normal();
     const fs::path folder = mesh.parent_path();
     const std::string ext = lowercase(mesh.extension().string());
-    std::vector<fs::path> candidates{mesh}, textures;
+    std::vector<fs::path> candidates{mesh};
     if (ext == ".obj") {
         std::vector<fs::path> mtls{fs::path(mesh).replace_extension(".mtl")};
-        for (const auto& w : lines_of(mesh, SIZE_MAX, [](const std::string& k, auto&) { return k == "mtllib"; }))
-            add_candidates(folder, w, 1, mtls);
+        for (const auto& w : mtllib_lines(mesh)) add_candidates(folder, w, 1, mtls);
         for (const fs::path& mtl : mtls) {
             if (!fs::is_regular_file(mtl, ec)) continue;
             candidates.push_back(mtl);
