@@ -15,6 +15,7 @@
 #include <tuple>
 
 #include "io/ply_writer.hpp"
+#include "mesh/corner_angles.hpp"
 #include "mesh/curve.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/loader.hpp"
@@ -640,5 +641,79 @@ TEST_CASE("a built mesh keeps its curves: made beside it as they are made alone"
         CHECK(made->place == kept->place);
         CHECK(*cpc::triangle_curve(alone) == *cpc::triangle_curve(mesh));
         CHECK(kept->vertices.size() == mesh.vertex_count());
+    }
+}
+
+TEST_CASE("a built mesh keeps its corners: made beside it as they are made alone", "[mesh]") {
+    // Subdivision 3 (642 vertices) makes them inline, 6 (40,962) on a thread of its own.
+    for (const unsigned subdivisions : {3u, 6u}) {
+        const cpc::MeshData mesh = cpc::make_icosphere(1.0, subdivisions);
+        INFO("icosphere " << subdivisions << ", " << mesh.vertex_count() << " vertices");
+        REQUIRE(mesh.corner_offsets.size() == mesh.vertex_count() + 1);
+        CHECK(mesh.corner_offsets.back() == mesh.triangles.size());  // every corner of every triangle
+        CHECK(mesh.corner_angles == cpc::corner_angles(mesh.positions, mesh.corner_offsets, mesh.corner_pairs));
+        // A sphere's every fan is closed and turns through less than a full circle.
+        const std::size_t corners = mesh.corner_offsets.back();
+        for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+            const float fan = mesh.corner_angles[4 * corners + v];
+            REQUIRE(fan > 0.9f * float(2 * M_PI));
+            REQUIRE(fan < float(2 * M_PI));
+        }
+    }
+}
+
+TEST_CASE("a large OBJ checked and parsed at once on two threads reads as on one", "[mesh][io]") {
+    // Past a mebibyte the check and the parse run side by side where two threads are allowed.
+    const std::string dir = cpc_test::temp_dir("loader-threads");
+    std::string text;
+    const int side = 200;  // 40,000 vertices: the corners made on their own thread too
+    for (int j = 0; j < side; ++j)
+        for (int i = 0; i < side; ++i)
+            text += "v " + std::to_string(i * 0.01) + " " + std::to_string(j * 0.01) + " " +
+                    std::to_string(0.05 * std::sin(0.1 * i) * std::cos(0.13 * j)) + "\n";
+    for (int j = 0; j + 1 < side; ++j)
+        for (int i = 0; i + 1 < side; ++i) {
+            const int a = j * side + i + 1, b = a + 1, c = a + side, d = c + 1;
+            text += "f " + std::to_string(a) + " " + std::to_string(b) + " " + std::to_string(d) + " " +
+                    std::to_string(c) + "\n";
+        }
+    REQUIRE(text.size() > (std::size_t(1) << 20));
+    SECTION("a valid file: the same mesh on any thread count") {
+        const std::string p = dir + "/grid.obj";
+        cpc_test::write_text(p, text);
+        const MeshData one = cpc::load_mesh_file(p, 1);
+        CHECK(one.report.vertices == std::size_t(side) * side);
+        CHECK(one.report.triangles == 2 * std::size_t(side - 1) * (side - 1));
+        for (const int threads : {2, 0}) {
+            INFO(threads << " threads");
+            const MeshData many = cpc::load_mesh_file(p, threads);
+            CHECK(many.positions == one.positions);
+            CHECK(many.triangles == one.triangles);
+            CHECK(many.corner_angles == one.corner_angles);
+        }
+    }
+    SECTION("a file the check refuses at its last line fails alike, the parse's work dropped") {
+        const std::string p = dir + "/bad.obj";
+        cpc_test::write_text(p, text + "f 1 2 " + std::to_string(side * side + 1) + "\n");
+        std::string messages[2];
+        for (const int threads : {1, 2}) {
+            try {
+                cpc::load_mesh_file(p, threads);
+                FAIL("read a face naming a vertex the file does not define");
+            } catch (const cpc::Error& e) {
+                CHECK(e.code() == CPC_ERROR_FILE_FORMAT);
+                messages[threads - 1] = e.what();
+            }
+        }
+        CHECK_THAT(messages[0], Catch::Contains(p));
+        CHECK(messages[1] == messages[0]);
+    }
+    SECTION("a file with a lone carriage return goes to the other reader on any thread count") {
+        const std::string p = dir + "/cr.obj";
+        cpc_test::write_text(p, "v 0 0 0\rv 1 0 0\n" + text);
+        const MeshData one = cpc::load_mesh_file(p, 1), two = cpc::load_mesh_file(p, 2);
+        CHECK(one.report.vertices >= std::size_t(side) * side);
+        CHECK(two.positions == one.positions);
+        CHECK(two.triangles == one.triangles);
     }
 }

@@ -117,7 +117,7 @@ cpc_result cpc_mesh_load(cpc_context context, const char* path, cpc_mesh* mesh) 
     cpc::api::require_handle(context, "context");
     cpc::api::require_handle(path, "path");
     cpc::api::require_handle(mesh, "mesh");
-    cpc::MeshData data = cpc::load_mesh_file(path);
+    cpc::MeshData data = cpc::load_mesh_file(path, context->options.threads);
     std::error_code ec;
     data.source_path = std::filesystem::absolute(path, ec).string();
     return wrap(std::move(data), mesh);

@@ -20,13 +20,17 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <system_error>
 
 #include "mesh/file_checks.hpp"
 #include "mesh/ply_reader.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc {
 namespace {
@@ -298,25 +302,57 @@ MeshData read_through_openmesh(const std::string& path, const std::string& ext, 
 // double precision (OpenMesh's are float): a corner's repeats of an earlier corner of its face
 // dropped (fewer than three left: no face), each vertex's uv the last one a face gave it, the
 // face's corner uvs.
-MeshData read_obj_file(const std::string& path, std::uintmax_t bytes) {
-    // tinyobjloader counts a face's corners in a byte, and ends a line at a lone carriage return
-    // and a number at a NUL byte (where the checks and OpenMesh read on): such files go to
-    // OpenMesh's reader.
-    const ObjLayout layout = check_obj_file(path);
-    if (layout.most_corners > 255 || layout.inner_carriage_return || layout.nul_byte)
-        return read_through_openmesh(path, ".obj", bytes);
+// What tinyobjloader read of an OBJ file; `read` false when it failed.
+struct ObjParse {
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    bool read = false;
+};
+
+ObjParse parse_obj(const std::string& path) {
+    ObjParse parse;
     std::ifstream in(path, std::ios::binary);
     char head[3] = {};
     if (!(in.read(head, 3) && std::string(head, 3) == "\xEF\xBB\xBF")) {  // a UTF-8 byte order mark is skipped
         in.clear();
         in.seekg(0);
     }
-    tinyobj::attrib_t attrib;
-    std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> materials;
     std::string warnings, errors;
-    if (!in || !tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &in, nullptr, false, false))
-        fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
+    parse.read = in && tinyobj::LoadObj(&parse.attrib, &parse.shapes, &materials, &warnings, &errors, &in, nullptr,
+                                        false, false);
+    return parse;
+}
+
+// Files from this size are parsed on a second thread while this one checks them: the two
+// passes take about as long, and the check's verdict only decides whether the parse is used.
+constexpr std::uintmax_t kConcurrentParseBytes = std::uintmax_t(1) << 20;
+
+// The file checked (check_obj_file) and parsed by tinyobjloader, both passes at once on two
+// threads where `threads` allows and the file is large: the parse is used only once the check
+// has passed, so a file the check refuses fails as it did with the passes in turn.
+std::optional<ObjParse> checked_obj_parse(const std::string& path, std::uintmax_t bytes, int threads) {
+    std::future<ObjParse> parsing;
+    if (threads >= 2 && bytes >= kConcurrentParseBytes) {
+        try {
+            parsing = std::async(std::launch::async, parse_obj, path);
+        } catch (const std::system_error&) {  // no thread to be had: parsed after the check
+        }
+    }
+    // tinyobjloader counts a face's corners in a byte, and ends a line at a lone carriage return
+    // and a number at a NUL byte (where the checks and OpenMesh read on): such files go to
+    // OpenMesh's reader.
+    const ObjLayout layout = check_obj_file(path);  // a refusal waits for the parse (the future's end)
+    if (layout.most_corners > 255 || layout.inner_carriage_return || layout.nul_byte) return std::nullopt;
+    return parsing.valid() ? parsing.get() : parse_obj(path);
+}
+
+MeshData read_obj_file(const std::string& path, std::uintmax_t bytes, int threads) {
+    std::optional<ObjParse> parse = checked_obj_parse(path, bytes, threads);
+    if (!parse) return read_through_openmesh(path, ".obj", bytes);
+    if (!parse->read) fail(CPC_ERROR_FILE_FORMAT, "malformed or unreadable mesh file: " + path);
+    const tinyobj::attrib_t& attrib = parse->attrib;
+    const std::vector<tinyobj::shape_t>& shapes = parse->shapes;
     SoupImporter soup;
     const std::vector<tinyobj::real_t>& v = attrib.vertices;
     // Points keep tinyobjloader's double precision: rounded to float, a scan 1e6 units from the
@@ -362,7 +398,7 @@ MeshData read_ply_file(const std::string& path, std::uintmax_t bytes) {
 
 }  // namespace
 
-MeshData load_mesh_file(const std::string& path) {
+MeshData load_mesh_file(const std::string& path, int threads) {
     namespace fs = std::filesystem;
     std::error_code ec;
     if (path.empty()) fail(CPC_ERROR_FILE_NOT_FOUND, "empty mesh path");
@@ -386,7 +422,7 @@ MeshData load_mesh_file(const std::string& path) {
     if (ec) fail(CPC_ERROR_FILE_READ, "cannot read the size of " + path);
     if (bytes == 0) fail(CPC_ERROR_FILE_FORMAT, "mesh file is empty: " + path);
     MeshData mesh = ext == ".ply"   ? read_ply_file(path, bytes)
-                    : ext == ".obj" ? read_obj_file(path, bytes)
+                    : ext == ".obj" ? read_obj_file(path, bytes, resolve_threads(threads))
                                     : read_through_openmesh(path, ext, bytes);
     // Scales resolve against the extent and edge lengths are single precision: a mesh of one
     // point, or one wider than float's range, would give zero or infinite scales without a word.

@@ -10,7 +10,8 @@ namespace cpc {
 
 // Reads the file, fan-triangulates polygons and keeps the file's vertex order
 // (unreferenced vertices included).  Throws cpc::Error: FILE_NOT_FOUND,
-// FILE_READ, FILE_FORMAT, or those of build_mesh_data.
-MeshData load_mesh_file(const std::string& path);
+// FILE_READ, FILE_FORMAT, or those of build_mesh_data.  Up to `threads` threads
+// (0: every core) read it; the mesh is the same on any count.
+MeshData load_mesh_file(const std::string& path, int threads = 1);
 
 }  // namespace cpc

@@ -276,6 +276,20 @@ std::future<void> start_curves(const MeshData& m) {
     return {};
 }
 
+// The corners and their angles (build_corners) read the positions and triangles alone, so on
+// a large mesh they are made on a thread of their own beside the areas, edges and adjacency
+// (their fans' angles were a fifth of loading a 140k-vertex scan); the returned future joins it.
+std::future<void> start_corners(MeshData& m) {
+    if (m.vertex_count() >= kCurveThreadVertices) {
+        try {
+            return std::async(std::launch::async, [&m] { build_corners(m); });
+        } catch (const std::system_error&) {  // no thread to be had: made here
+        }
+    }
+    build_corners(m);
+    return {};
+}
+
 }  // namespace
 
 double MeshReport::farthest_coordinate() const {
@@ -308,13 +322,14 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     rep.vertices = n;
     rep.triangles = t;
 
+    std::future<void> corners = start_corners(m);
     const std::vector<UndirectedEdge> edges = areas_and_edges(m);
     bounding_box(m);
     std::future<void> curves = start_curves(m);
     UnionFind uf(n);
     build_rows(m, edges, uf);
-    build_corners(m);
     finish_report(m, uf);
+    if (corners.valid()) corners.get();
     if (curves.valid()) curves.get();
     return m;
 }
