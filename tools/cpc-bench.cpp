@@ -175,10 +175,11 @@ LoadedMesh load(cpc_context loader, const Workload& w) {
 }
 
 // What one cpc_field_synthesize cost: wall clock; the process's CPU time, every thread's (the
-// calls run one at a time), which a loaded machine's waits leave out; and its minor page faults,
-// the fresh memory it touched.
+// calls run one at a time), which a loaded machine's waits leave out, and the part of it spent in
+// the kernel (mostly faulting in and zeroing fresh memory, whose cost varies with the machine's
+// free memory, not with the library); and its minor page faults, the fresh memory it touched.
 struct CallCost {
-    double seconds = 0, cpu_seconds = 0;
+    double seconds = 0, cpu_seconds = 0, system_seconds = 0;
     long minor_faults = 0;
 };
 
@@ -192,9 +193,8 @@ struct Timing {
     CallCost first_cost, warm_cost;               // the first call's and the fastest warm one's
 };
 
-double cpu_seconds(const rusage& u) {
-    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
+double seconds_of(const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); }
+double cpu_seconds(const rusage& u) { return seconds_of(u.ru_utime) + seconds_of(u.ru_stime); }
 
 CallCost timed_synthesis(cpc_context ctx, cpc_mesh mesh, const cpc_params& p, cpc_field_report& report, double& peak) {
     reset_peak_memory();
@@ -207,6 +207,7 @@ CallCost timed_synthesis(cpc_context ctx, cpc_mesh mesh, const cpc_params& p, cp
     cost.seconds = seconds_since(t0);
     getrusage(RUSAGE_SELF, &after);
     cost.cpu_seconds = cpu_seconds(after) - cpu_seconds(before);
+    cost.system_seconds = seconds_of(after.ru_stime) - seconds_of(before.ru_stime);
     cost.minor_faults = after.ru_minflt - before.ru_minflt;
     peak = std::max(peak, peak_memory_mib());
     cpc_field_report_init(&report);
@@ -252,7 +253,9 @@ nlohmann::json timing_json(const Timing& t, const LoadedMesh& m) {
               {"fronts", rep.seconds_fronts},
               {"readback", rep.seconds_readback},
               {"first_call_cpu", t.first_cost.cpu_seconds},
-              {"warm_call_cpu", t.warm_cost.cpu_seconds}}},
+              {"warm_call_cpu", t.warm_cost.cpu_seconds},
+              {"first_call_system", t.first_cost.system_seconds},
+              {"warm_call_system", t.warm_cost.system_seconds}}},
             {"first_vs_warm", t.first_seconds / t.warm_seconds},
             {"first_vs_warm_cpu", t.first_cost.cpu_seconds / t.warm_cost.cpu_seconds},
             {"minor_faults", {{"first_call", t.first_cost.minor_faults}, {"warm_call", t.warm_cost.minor_faults}}},
@@ -267,18 +270,19 @@ nlohmann::json timing_json(const Timing& t, const LoadedMesh& m) {
 }
 
 void print_path_header(const Path& path) {
-    std::printf("  %s path\n  %-14s %10s %10s %8s %10s %10s %10s %10s %10s %12s %9s %9s %9s %9s\n", path.name.c_str(),
-                "engine", "warm call", "1st call", "1st/warm", "upload 1st", "fronts 1st", "sampling", "fronts", "readback",
-                "updates/s", "peak MiB", "cpu 1st/w", "flt 1st", "flt warm");
+    std::printf("  %s path\n  %-14s %10s %10s %8s %10s %10s %10s %10s %10s %12s %9s %9s %9s %9s %9s %9s\n",
+                path.name.c_str(), "engine", "warm call", "1st call", "1st/warm", "upload 1st", "fronts 1st", "sampling",
+                "fronts", "readback", "updates/s", "peak MiB", "cpu 1st/w", "sys 1st", "sys warm", "flt 1st", "flt warm");
 }
 
 void print_timing(const std::string& label, const Timing& t) {
     const cpc_field_report& rep = t.warm;
-    std::printf("  %-14s %10.4f %10.4f %8.2f %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f %9.2f %9ld %9ld\n",
+    std::printf("  %-14s %10.4f %10.4f %8.2f %10.4f %10.4f %10.4f %10.4f %10.4f %12.3g %9.0f %9.2f %9.4f %9.4f %9ld %9ld\n",
                 label.c_str(), t.warm_seconds, t.first_seconds, t.first_seconds / t.warm_seconds, t.first_upload,
                 t.first_fronts, rep.seconds_sampling, rep.seconds_fronts, rep.seconds_readback,
                 double(rep.vertex_updates) / rep.seconds_synthesis, t.peak_mib,
-                t.first_cost.cpu_seconds / t.warm_cost.cpu_seconds, t.first_cost.minor_faults, t.warm_cost.minor_faults);
+                t.first_cost.cpu_seconds / t.warm_cost.cpu_seconds, t.first_cost.system_seconds,
+                t.warm_cost.system_seconds, t.first_cost.minor_faults, t.warm_cost.minor_faults);
 }
 
 // Every engine on one path of one workload; `timings` gets one per engine.
