@@ -130,6 +130,7 @@ TEST_CASE("engines side by side, each on a share, give one engine's texture", "[
 // ---- the synthesis entry point: preparation and routing ------------------------
 
 #include "engine/synthesis.hpp"
+#include "mesh/curve.hpp"
 
 namespace {
 
@@ -220,6 +221,45 @@ TEST_CASE("the entry point runs maps, curvature density and orientation on an en
     CHECK(cpc::run_synthesis(none, 2, m, plain, plain.cascade, nullptr).log_q ==
           reference->synthesise(m, plain.cascade, nullptr).log_q);
     CHECK(none.calls == 1);
+}
+
+namespace {
+
+// An engine that notes what the mesh still keeps of its build when a synthesis reaches it.
+class KeptProbe final : public cpc::Engine {
+public:
+    const char* name() const override { return "kept probe"; }
+    std::string description() const override { return "test engine"; }
+    cpc::FieldData synthesise(const cpc::MeshData& mesh, const cpc::Cascade&, const cpc::ProgressFn&,
+                              const cpc::WorkShare&) override {
+        kept_then = cpc::build_pages_kept(mesh);
+        cpc::FieldData f;
+        f.engine = name();
+        f.sums.resize(mesh.vertex_count());
+        f.log_q.resize(mesh.vertex_count());
+        return f;
+    }
+    std::size_t kept_then = 1;
+};
+
+}  // namespace
+
+TEST_CASE("a mesh keeps its build's large temporaries for its first synthesis, which frees them before it runs",
+          "[engine][entry]") {
+    const cpc::MeshData m = cpc::make_icosphere(1.0, 7);  // 164k vertices: temporaries of whole huge pages
+    const std::size_t kept = cpc::build_pages_kept(m);
+    // At least the sides (4 bytes each, 3 a triangle) and the edges (12 bytes each), both above 2 MiB here.
+    CHECK(kept >= 12 * (m.triangles.size() / 3) + 12 * m.report.edges);
+    const cpc::MeshData copy = m;  // shares what the mesh keeps
+    CHECK(cpc::build_pages_kept(copy) == kept);
+    const cpc::Cascade c = small_cascade(m, cpc::PatternKind::Smooth, 9);
+    const cpc::SynthesisJob job = cpc::prepare_synthesis(m, c, cpc::SynthesisInputs(), 1.0);
+    KeptProbe probe;
+    cpc::run_synthesis(probe, 1, copy, job, job.cascade, nullptr);
+    CHECK(probe.kept_then == 0);  // freed before the engine made its buffers
+    CHECK(cpc::build_pages_kept(m) == 0);
+    // Below a huge page a temporary is freed as before.
+    CHECK(cpc::build_pages_kept(cpc::make_icosphere(1.0, 3)) == 0);
 }
 
 TEST_CASE("engines side by side support what all of them do, and share oriented patterns exactly", "[engine][entry][multi]") {

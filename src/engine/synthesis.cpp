@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/multipliers.hpp"
+#include "mesh/curve.hpp"
 #include "mesh/differential.hpp"
 #include "mesh/maps.hpp"
 #include "util/error.hpp"
@@ -181,6 +182,7 @@ FieldData run_synthesis(Engine& engine, int threads, const MeshData& mesh, const
     std::unique_ptr<Engine> reference;
     if (!engine_supports(engine, job)) reference = make_reference_engine(threads);
     Engine& runner = reference ? *reference : engine;
+    release_build_pages(mesh);  // its buffers take those pages
     FieldData result = job.orientation ? runner.synthesise_oriented(mesh, cascade, *job.orientation, progress, share)
                                        : runner.synthesise(mesh, cascade, progress, share);
     if (mesh.block)  // the halo is checked beforehand; this catches a metric that outran it

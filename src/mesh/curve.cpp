@@ -17,9 +17,36 @@ struct MeshCache {
     std::shared_ptr<const VertexCurve> vertices;
     std::shared_ptr<const std::vector<uint32_t>> triangles;
     std::shared_ptr<const HugeUninitVector<uint32_t>> rows;
+    // keep_build_pages: a lock of their own, as the curves are kept while being made under `mutex`
+    std::mutex pages_mutex;
+    std::vector<std::shared_ptr<void>> build_pages;
+    std::size_t build_bytes = 0;
 };
 
 std::shared_ptr<MeshCache> new_mesh_cache() { return std::make_shared<MeshCache>(); }
+
+void keep_build_pages(const MeshData& mesh, std::shared_ptr<void> storage, std::size_t bytes) {
+    if (!mesh.cache || bytes < HugeAllocator<char>::kBlock) return;
+    std::lock_guard<std::mutex> lock(mesh.cache->pages_mutex);
+    mesh.cache->build_pages.push_back(std::move(storage));
+    mesh.cache->build_bytes += bytes;
+}
+
+void release_build_pages(const MeshData& mesh) {
+    if (!mesh.cache) return;
+    std::vector<std::shared_ptr<void>> pages;
+    {
+        std::lock_guard<std::mutex> lock(mesh.cache->pages_mutex);
+        pages.swap(mesh.cache->build_pages);
+        mesh.cache->build_bytes = 0;
+    }
+}  // freed here, outside the lock
+
+std::size_t build_pages_kept(const MeshData& mesh) {
+    if (!mesh.cache) return 0;
+    std::lock_guard<std::mutex> lock(mesh.cache->pages_mutex);
+    return mesh.cache->build_bytes;
+}
 
 bool curves_made(const MeshData& mesh) {
     if (!mesh.cache) return false;
@@ -66,14 +93,10 @@ uint32_t spread(uint32_t v) {
 
 // n codes, uninitialised, on huge pages: every one is written before it is read, so no pass
 // clears them first (at 655k that was 10 MB written twice).
-std::unique_ptr<uint64_t[]> fresh_codes(std::size_t n) {
-    std::unique_ptr<uint64_t[]> codes(new uint64_t[std::max<std::size_t>(n, 1)]);
-    advise_huge(codes.get(), sizeof(uint64_t) * n);
-    return codes;
-}
+HugeUninitVector<uint64_t> fresh_codes(std::size_t n) { return HugeUninitVector<uint64_t>(std::max<std::size_t>(n, 1)); }
 
 // Each vertex's Morton code above its index (code << 32 | v), so that one array moves.
-std::unique_ptr<uint64_t[]> coded_vertices(const MeshData& mesh) {
+HugeUninitVector<uint64_t> coded_vertices(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
     const MeshReport& rep = mesh.report;
     const double extent = std::max({rep.bbox_max[0] - rep.bbox_min[0], rep.bbox_max[1] - rep.bbox_min[1],
@@ -81,7 +104,7 @@ std::unique_ptr<uint64_t[]> coded_vertices(const MeshData& mesh) {
     const double scale = 1.0 / extent;
     std::array<uint32_t, 1024> spread_bits;  // a table: the shifts cost more than the rest of the code
     for (uint32_t q = 0; q < 1024; ++q) spread_bits[q] = spread(q);
-    std::unique_ptr<uint64_t[]> coded = fresh_codes(n);
+    HugeUninitVector<uint64_t> coded = fresh_codes(n);
     for (std::size_t v = 0; v < n; ++v) {
         const double* p = &mesh.positions[3 * v];
         uint64_t code = 0;
@@ -99,7 +122,7 @@ uint32_t digit(uint64_t coded, int d) { return uint32_t(coded >> (32 + 10 * d)) 
 
 VertexCurve make_vertex_curve(const MeshData& mesh) {
     const std::size_t n = mesh.vertex_count();
-    std::unique_ptr<uint64_t[]> coded = coded_vertices(mesh), sorted = fresh_codes(n);
+    HugeUninitVector<uint64_t> coded = coded_vertices(mesh), sorted = fresh_codes(n);
     // A stable radix sort of the 30-bit codes, ten bits a pass: at 655k a few milliseconds where
     // sorting the codes with their indices took 0.05 s.  The three digits are counted in one
     // read, and the last pass puts each vertex on the curve itself, not a code to read again.
@@ -124,6 +147,8 @@ VertexCurve make_vertex_curve(const MeshData& mesh) {
         curve.vertices[k] = v;
         curve.place[v] = k;
     }
+    keep_build_pages(mesh, std::move(coded));  // the codes: 16 bytes a vertex
+    keep_build_pages(mesh, std::move(sorted));
     return curve;
 }
 
@@ -134,6 +159,7 @@ std::vector<uint32_t> make_triangle_curve(const MeshData& mesh, const VertexCurv
     counting_scatter(
         t, mesh.vertex_count(), [&](std::size_t i) { return first[i]; },
         [&](uint32_t at, std::size_t i) { order[at] = uint32_t(i); });
+    keep_build_pages(mesh, std::move(first));
     return order;
 }
 

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "mesh/mesh_data.hpp"
@@ -39,5 +41,22 @@ bool curves_made(const MeshData& mesh);
 
 // An empty cache for a newly built mesh.
 std::shared_ptr<MeshCache> new_mesh_cache();
+
+// A large temporary of the mesh's build (`bytes` of memory it has faulted in, on huge pages),
+// kept with the mesh instead of freed, until its first synthesis frees it just before making its
+// own buffers (release_build_pages), which the kernel then fills with those pages first: memory
+// fresh to the process costs far more on a machine that hands free memory back to its host (a
+// first synthesis at 655k touches some 70 MB of it).  Where the mesh has no cache, or below a
+// huge page, `storage` is freed now.
+void keep_build_pages(const MeshData& mesh, std::shared_ptr<void> storage, std::size_t bytes);
+template <class V>
+void keep_build_pages(const MeshData& mesh, V&& v) {
+    using Vector = std::decay_t<V>;
+    const std::size_t bytes = sizeof(typename Vector::value_type) * v.size();  // those it wrote
+    keep_build_pages(mesh, std::make_shared<Vector>(std::move(v)), bytes);
+}
+// Frees what the mesh's build kept (a synthesis calls it first); the bytes it keeps.
+void release_build_pages(const MeshData& mesh);
+std::size_t build_pages_kept(const MeshData& mesh);
 
 }  // namespace cpc

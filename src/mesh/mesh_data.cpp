@@ -13,6 +13,7 @@
 #include "mesh/corner_angles.hpp"
 #include "mesh/curve.hpp"
 #include "util/error.hpp"
+#include "util/huge_pages.hpp"
 #include "util/union_find.hpp"
 
 namespace cpc {
@@ -95,7 +96,8 @@ void for_each_side(const uint32_t* v, F&& f) {
 
 // Vertex and triangle areas, degenerate triangles, and the undirected edges (a < b, sorted) with
 // the number of triangles on each.
-std::vector<UndirectedEdge> areas_and_edges(MeshData& m) {
+using EdgeList = std::vector<UndirectedEdge, HugeAllocator<UndirectedEdge>>;
+EdgeList areas_and_edges(MeshData& m) {
     const std::size_t n = m.vertex_count();
     const std::size_t t = m.triangles.size() / 3;
     MeshReport& rep = m.report;
@@ -121,7 +123,7 @@ std::vector<UndirectedEdge> areas_and_edges(MeshData& m) {
         for_each_side(v, [&](uint32_t a, uint32_t) { ++sides_from[a + 1]; });
     }
     for (std::size_t v = 0; v < n; ++v) sides_from[v + 1] += sides_from[v];
-    std::vector<uint32_t> side_to(sides_from[n]);
+    HugeUninitVector<uint32_t> side_to(sides_from[n]);
     {
         std::vector<uint32_t> fill(sides_from.begin(), sides_from.end() - 1);
         for (std::size_t i = 0; i < t; ++i)
@@ -132,7 +134,8 @@ std::vector<UndirectedEdge> areas_and_edges(MeshData& m) {
     // at once was most of building a 10M-vertex mesh.
     for (std::size_t a = 0; a < n; ++a)
         std::sort(side_to.begin() + std::ptrdiff_t(sides_from[a]), side_to.begin() + std::ptrdiff_t(sides_from[a + 1]));
-    std::vector<UndirectedEdge> edges;
+    EdgeList edges;
+    edges.reserve(sides_from[n]);
     for (std::size_t a = 0; a < n; ++a)
         for (uint32_t i = sides_from[a]; i < sides_from[a + 1];) {
             uint32_t j = i;
@@ -140,7 +143,7 @@ std::vector<UndirectedEdge> areas_and_edges(MeshData& m) {
             edges.push_back({uint32_t(a), side_to[i], j - i});
             i = j;
         }
-    std::vector<uint32_t>().swap(side_to);
+    keep_build_pages(m, std::move(side_to));  // 12 bytes a triangle (keep_build_pages)
     rep.edges = edges.size();
     if (2 * edges.size() > UINT32_MAX)  // the adjacency's offsets are 32-bit
         fail(CPC_ERROR_INVALID_PARAMETER, "mesh has " + std::to_string(edges.size()) +
@@ -151,7 +154,7 @@ std::vector<UndirectedEdge> areas_and_edges(MeshData& m) {
 
 // The adjacency as CSR rows, each in ascending neighbour order, with the edges' lengths; the
 // report's edge counts and mean length; uf joins the ends of every edge.
-void build_rows(MeshData& m, const std::vector<UndirectedEdge>& edges, UnionFind& uf) {
+void build_rows(MeshData& m, const EdgeList& edges, UnionFind& uf) {
     const std::size_t n = m.vertex_count();
     MeshReport& rep = m.report;
     std::vector<uint32_t> degree(n, 0);
@@ -308,7 +311,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     rep.vertices = n;
     rep.triangles = t;
 
-    const std::vector<UndirectedEdge> edges = areas_and_edges(m);
+    EdgeList edges = areas_and_edges(m);
     bounding_box(m);
     std::future<void> curves = start_curves(m);
     UnionFind uf(n);
@@ -316,6 +319,7 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     build_corners(m);
     finish_report(m, uf);
     if (curves.valid()) curves.get();
+    keep_build_pages(m, std::move(edges));
     return m;
 }
 
