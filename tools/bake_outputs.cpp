@@ -73,8 +73,9 @@ void companions_of_obj(const fs::path& obj, std::vector<Output>& out) {
     std::vector<Output> mtls{{"the mesh's MTL", fs::path(obj).replace_extension(".mtl").string()}};
     std::ifstream in(obj);
     for (std::string line; std::getline(in, line);) {
-        if (line.compare(0, 6, "mtllib") != 0) continue;
-        add_named(obj.parent_path(), words(line), 1, "the mesh's MTL", mtls);
+        const std::vector<std::string> w = words(line);  // an OBJ line may be indented
+        if (w.empty() || w[0] != "mtllib") continue;
+        add_named(obj.parent_path(), w, 1, "the mesh's MTL", mtls);
     }
     for (const Output& m : mtls) {
         std::error_code ec;
