@@ -48,6 +48,7 @@ cpc_unit_group(bake
 )
 # These also drive the C API, on the internals they check.
 cpc_unit_group(api
+  test_mesh_handles.cpp
   test_orientation.cpp
   test_curvature.cpp
   test_displace.cpp

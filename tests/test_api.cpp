@@ -1053,7 +1053,8 @@ TEST_CASE("writers refuse the MTL an OBJ's mtllib names, its textures and a PLY'
     Context c;
     const std::string dir = cpc_test::temp_dir("api-companions");
     const std::string tet = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
-    const std::string obj = "mtllib skin tone.mtl\n" + tet + "f 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
+    // After a UTF-8 byte-order mark, indented.
+    const std::string obj = "\xEF\xBB\xBF  mtllib skin tone.mtl\n" + tet + "f 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n";
     const std::string mtl = "newmtl m\nmap_Kd -bm 1 albedo.png\r\nbump normal map.png\n";
     const std::string ply = "ply\nformat ascii 1.0\ncomment TextureFile scan texture.png\nelement vertex 4\n"
                             "property float x\nproperty float y\nproperty float z\nelement face 4\n"

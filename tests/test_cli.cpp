@@ -1050,14 +1050,15 @@ TEST_CASE("cpc-bake writes through a symbolic link to a regular file and keeps t
 
 TEST_CASE("cpc-bake never overwrites an input: the mesh, its MTL, its textures, the preset", "[cli][outputs]") {
     const std::string dir = cpc_test::temp_dir("cli-inputs");
-    const std::string obj = "mtllib scan.mtl\n  mtllib looks.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+    const std::string obj = "\xEF\xBB\xBF  mtllib looks.mtl\nmtllib scan.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
                             "f 1/1 2/2 3/3\nf 1/1 2/2 4/3\nf 1/1 3/2 4/3\nf 2/1 3/2 4/3\n";
     cpc_test::write_text(dir + "/scan.obj", obj);
     cpc_test::write_text(dir + "/scan.mtl", "newmtl m\nmap_Kd -bm 1 skin.png\n");
     cpc_test::write_text(dir + "/skin.png", "png");
     cpc_test::write_text(dir + "/p.json", "{\"seed\": 3}\n");
-    // A second material library (its line indented), of another name than the mesh, whose texture is named as an
-    // atlas's colour texture would be; and a PLY naming its texture in its header.
+    // A second material library (its line indented, after a byte-order mark), of another name
+    // than the mesh, whose texture is named as an atlas's colour texture would be; and a PLY
+    // naming its texture in its header.
     cpc_test::write_text(dir + "/looks.mtl", "newmtl n\nmap_Kd paint_colour.png\nmap_Ks -s 1 1 1 old paint.png\n");
     cpc_test::write_text(dir + "/old paint.png", "png");
     cpc_test::write_text(dir + "/paint_colour.png", "png");

@@ -316,6 +316,21 @@ Pyramid pyramid(int axis) {
     return out;
 }
 
+// The 12 triangles of a box whose 8 corners follow `first`, corner i at bits (x, y, z) of i, each
+// face counter-clockwise seen from outside.
+void box_faces(uint32_t first, std::vector<uint32_t>& triangles) {
+    for (int a = 0; a < 3; ++a)
+        for (int side = 0; side < 2; ++side) {
+            const int b = (a + 1) % 3, c = (a + 2) % 3, order[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+            uint32_t quad[4];
+            for (int i = 0; i < 4; ++i) {
+                const int* o = order[side ? i : 3 - i];
+                quad[i] = first + uint32_t(side << a | o[0] << b | o[1] << c);
+            }
+            triangles.insert(triangles.end(), {quad[0], quad[1], quad[2], quad[0], quad[2], quad[3]});
+        }
+}
+
 // An animal on four legs, standing along `axis`: a round body (an ellipsoid 1 x 2 x 0.6 wide, long
 // and tall, 1 above the ground) on four thin legs, each a closed box of its own, within the body's
 // outline.  The feet are under 1% of the surface, no flat base, but they span the body's centre.
@@ -339,17 +354,20 @@ cpc::MeshData quadruped(int axis) {
                 const double p[3] = {x + 0.1 * (corner & 1), y + 0.1 * (corner >> 1 & 1), 1.05 * (corner >> 2 & 1)};
                 put(p);
             }
-            for (int a = 0; a < 3; ++a)
-                for (int side = 0; side < 2; ++side) {  // each face counter-clockwise seen from outside
-                    const int b = (a + 1) % 3, c = (a + 2) % 3, order[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-                    uint32_t quad[4];
-                    for (int i = 0; i < 4; ++i) {
-                        const int* o = order[side ? i : 3 - i];
-                        quad[i] = first + uint32_t(side << a | o[0] << b | o[1] << c);
-                    }
-                    triangles.insert(triangles.end(), {quad[0], quad[1], quad[2], quad[0], quad[2], quad[3]});
-                }
+            box_faces(first, triangles);
         }
+    return cpc::build_mesh_data(positions, triangles, {});
+}
+
+// A closed box (width, length, height), the height along `axis`.
+cpc::MeshData box(double width, double length, double height, int axis) {
+    std::vector<double> positions;
+    std::vector<uint32_t> triangles;
+    for (int corner = 0; corner < 8; ++corner) {
+        const double p[3] = {width * (corner & 1), length * (corner >> 1 & 1), height * (corner >> 2 & 1)};
+        for (int k = 0; k < 3; ++k) positions.push_back(p[(k - axis + 5) % 3]);
+    }
+    box_faces(0, triangles);
     return cpc::build_mesh_data(positions, triangles, {});
 }
 
@@ -359,6 +377,13 @@ TEST_CASE("the preview stands a mesh on the axis asked, and auto finds a base or
     // Feet span a support polygon under the body's centre: upright along any axis.
     for (int axis = 0; axis < 3; ++axis) CHECK(cpc::detect_up_axis(quadruped(axis)) == axis);
     for (int axis = 0; axis < 3; ++axis) CHECK(cpc::detect_up_axis(pyramid(axis).mesh) == axis);
+    // A box rests on its largest face, a slab with sides on its base, whichever other sides are flat too.
+    for (int axis = 0; axis < 3; ++axis) {
+        INFO("axis " << axis);
+        CHECK(cpc::detect_up_axis(box(4, 2, 1, axis)) == axis);
+        CHECK(cpc::detect_up_axis(box(2, 4, 1, axis)) == axis);
+        CHECK(cpc::detect_up_axis(box(10, 10, 0.5, axis)) == axis);
+    }
     // A relief: a grid in the xy plane has a thin z.
     CHECK(cpc::detect_up_axis(cpc::make_grid(2, 2, 16, 16, 0.0, false, 1)) == 2);
     // A sphere suggests nothing: y, as before.

@@ -269,7 +269,7 @@ void add_image_flags(CLI::App& app, Options& o) {
                    "else vertex colours")
         ->group(atlas_group);
     app.add_option("--up", o.up_name,
-                   "The mesh's up axis in the preview: auto (a flat base, else a relief's thin axis, else y), x, y, z; "
+                   "The mesh's up axis in the preview: auto (a flat base, else feet under the centre, else a relief's thin axis, else y), x, y, z; "
                    "default auto for files, y for built-ins")
         ->check(CLI::IsMember(kUpAxes))->group(atlas_group);
     app.add_option("--preview-size", o.view_size, "Pixels of each preview view")

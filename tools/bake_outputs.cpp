@@ -72,8 +72,12 @@ void textures_of_mtl(const fs::path& mtl, std::vector<Output>& out) {
 void companions_of_obj(const fs::path& obj, std::vector<Output>& out) {
     std::vector<Output> mtls{{"the mesh's MTL", fs::path(obj).replace_extension(".mtl").string()}};
     std::ifstream in(obj);
-    for (std::string line; std::getline(in, line);) {
-        const std::vector<std::string> w = words(line);  // an OBJ line may be indented
+    std::string line;
+    for (bool first = true; std::getline(in, line); first = false) {
+        if (first && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // a UTF-8 byte-order mark
+        const std::size_t start = line.find_first_not_of(" \t");  // an OBJ line may be indented
+        if (start == std::string::npos || line.compare(start, 6, "mtllib") != 0) continue;
+        const std::vector<std::string> w = words(line);
         if (w.empty() || w[0] != "mtllib") continue;
         add_named(obj.parent_path(), w, 1, "the mesh's MTL", mtls);
     }

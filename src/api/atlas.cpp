@@ -19,6 +19,7 @@
 #include "io/colormap.hpp"
 #include "io/obj_writer.hpp"
 #include "io/png_writer.hpp"
+#include "mesh/curve.hpp"
 #include "util/default_init.hpp"
 #include "util/huge_pages.hpp"
 #include "util/parallel.hpp"
@@ -241,6 +242,7 @@ cpc_result cpc_atlas_create(cpc_context context, cpc_mesh mesh, const cpc_atlas_
                                  " texels",
                              "options.max_memory");
     const cpc::MeshData& data = *mesh->data;
+    cpc::release_build_pages(data);  // kept for a first synthesis; an atlas made first would hold them on
     const bool own = !data.corner_uvs.empty();
     if (o.uv_source == CPC_UV_MESH && !own)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the mesh has no uvs (use CPC_UV_AUTO or CPC_UV_GENERATE)");

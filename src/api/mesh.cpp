@@ -7,6 +7,7 @@
 #include "api/boundary.hpp"
 #include "geodesic/bounded_front.hpp"
 #include "mesh/blocks.hpp"
+#include "mesh/curve.hpp"
 #include "mesh/differential.hpp"
 #include "mesh/generators.hpp"
 #include "mesh/input_files.hpp"
@@ -190,6 +191,7 @@ cpc_result cpc_mesh_create_block(cpc_mesh mesh, const cpc_block_desc* desc, cpc_
     if (d.count == 0) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "desc.count must be at least 1");
     const cpc::MeshData& whole = *mesh->data;
     if (whole.block) cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the mesh is a block already; cut the whole mesh");
+    cpc::release_build_pages(whole);  // a mesh cut into blocks is not synthesised whole
     std::shared_ptr<const std::vector<uint32_t>> owner;
     {
         std::lock_guard<std::mutex> lock(mesh->blocks_mutex);

@@ -401,28 +401,21 @@ double turn(const std::array<double, 2>& o, const std::array<double, 2>& a, cons
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
 }
 
-// The corners of the convex hull of points in the plane, counter-clockwise, by wrapping: from the
-// lowest point, each next corner the one no point lies to the right of (the farthest of collinear
-// ones).  The hulls here have few corners.
+// The corners of the convex hull of points in the plane, counter-clockwise (Andrew's monotone
+// chain: linear after the sort, for a flat base of a million points).
 std::vector<std::array<double, 2>> convex_hull(std::vector<std::array<double, 2>> points) {
     std::sort(points.begin(), points.end());
     points.erase(std::unique(points.begin(), points.end()), points.end());
-    std::vector<std::array<double, 2>> hull;
     if (points.size() < 3) return points;
-    auto distance = [](const std::array<double, 2>& a, const std::array<double, 2>& b) {
-        return std::hypot(b[0] - a[0], b[1] - a[1]);
+    std::vector<std::array<double, 2>> hull(2 * points.size());
+    std::size_t k = 0;
+    auto add = [&](const std::array<double, 2>& p, std::size_t floor) {
+        while (k >= floor && !(turn(hull[k - 2], hull[k - 1], p) > 0)) --k;
+        hull[k++] = p;
     };
-    std::size_t corner = 0;  // the smallest x (then y): a corner
-    do {
-        hull.push_back(points[corner]);
-        std::size_t next = corner == 0 ? 1 : 0;
-        for (std::size_t i = 0; i < points.size(); ++i) {
-            const double t = turn(points[corner], points[next], points[i]);
-            if (t < 0 || (t == 0 && distance(points[corner], points[i]) > distance(points[corner], points[next])))
-                next = i;
-        }
-        corner = next;
-    } while (corner != 0 && hull.size() <= points.size());
+    for (const auto& p : points) add(p, 2);                                              // lower chain
+    for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) add(points[i], lower);  // upper chain
+    hull.resize(k - 1);  // the last is the first again
     return hull;
 }
 
@@ -450,9 +443,6 @@ Grounds gather_grounds(const MeshData& mesh, double band) {
         const Vec3 n = cross(p[1] - p[0], p[2] - p[0]);
         const double twice_area = std::sqrt(dot(n, n));
         for (int a = 0; a < 3; ++a) {
-            for (const Vec3& q : p)
-                if (coord(q, a) - r.bbox_min[a] <= band)
-                    g.side[a].contacts.push_back({coord(q, (a + 1) % 3), coord(q, (a + 2) % 3)});
             if (!(twice_area > 0)) continue;
             g.centroid[a] += twice_area * (coord(p[0], a) + coord(p[1], a) + coord(p[2], a)) / 3;
             const double normal = coord(n, a) / twice_area;
@@ -462,6 +452,13 @@ Grounds gather_grounds(const MeshData& mesh, double band) {
             if (normal < -0.9) g.side[a].flat += twice_area;
         }
         if (twice_area > 0) g.total += twice_area;
+    }
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+        if (!mesh.used[v]) continue;
+        const Vec3 q = position(mesh, uint32_t(v));
+        for (int a = 0; a < 3; ++a)
+            if (coord(q, a) - r.bbox_min[a] <= band)
+                g.side[a].contacts.push_back({coord(q, (a + 1) % 3), coord(q, (a + 2) % 3)});
     }
     return g;
 }
@@ -481,11 +478,11 @@ double support_area(std::vector<std::array<double, 2>> contacts, const std::arra
 
 }  // namespace
 
-// A mesh stands on the side where it would rest on a table: its area centroid above the support
-// polygon of the vertices within 1% of the largest extent of that side, the polygon spanning a
-// tenth or more of the mesh's cross-section there, with some downward-facing surface in the band
-// (a relief's edge has none).  Of several, the widest support; a flat base of 2% of the surface
-// counts as before.
+// A mesh stands on its flat base where it has one (faces facing down within 25 degrees, 2% of the
+// surface or more, the largest of the three), else on feet: the side whose vertices within 1% of
+// the largest extent span a support polygon under the area centroid, a tenth or more of the mesh's
+// cross-section there, with some downward-facing surface in the band (a relief's edge has none);
+// of several, the largest polygon.
 int detect_up_axis(const MeshData& mesh) {
     const MeshReport& r = mesh.report;
     const double extent[3] = {r.bbox_max[0] - r.bbox_min[0], r.bbox_max[1] - r.bbox_min[1], r.bbox_max[2] - r.bbox_min[2]};
@@ -493,17 +490,19 @@ int detect_up_axis(const MeshData& mesh) {
     if (!(largest > 0)) return 1;
     Grounds g = gather_grounds(mesh, 0.01 * largest);
     if (!(g.total > 0)) return 1;
+    int flat = 0;
+    for (int a = 1; a < 3; ++a)
+        if (g.side[a].flat > g.side[flat].flat) flat = a;
+    if (g.side[flat].flat >= 0.02 * g.total) return flat;
     int best = -1;
     double widest = 0;
     for (int a : {1, 2, 0}) {  // y first: it wins ties
         const int b = (a + 1) % 3, c = (a + 2) % 3;
         const double section = extent[b] * extent[c];
-        const bool feet = section > 0 && g.side[a].down >= 0.001 * g.total;
-        const double support =
-            feet ? support_area(std::move(g.side[a].contacts), {g.centroid[b] / g.total, g.centroid[c] / g.total}) / section
-                 : 0;
-        const double score = g.side[a].flat >= 0.02 * g.total ? std::max(support, 1.0) : support;
-        if (score >= 0.1 && score > widest) best = a, widest = score;
+        if (!(section > 0) || !(g.side[a].down >= 0.001 * g.total)) continue;
+        const double area =
+            support_area(std::move(g.side[a].contacts), {g.centroid[b] / g.total, g.centroid[c] / g.total});
+        if (area >= 0.1 * section && area > widest) best = a, widest = area;
     }
     if (best >= 0) return best;
     const int thinnest = int(std::min_element(extent, extent + 3) - extent);

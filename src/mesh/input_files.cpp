@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 
 namespace cpc {
@@ -47,17 +46,18 @@ std::vector<std::vector<std::string>> lines_of(const fs::path& file, std::size_t
     return out;
 }
 
-// The words of an OBJ's `mtllib` lines.  The file is searched whole for the keyword: a scan's
-// millions of `v` and `f` lines read one by one cost a tenth of its load.
+// The words of an OBJ's `mtllib` lines (indented or after a UTF-8 byte-order mark too).  Only
+// lines whose first word is the keyword are split: a scan's millions of `v` and `f` lines split
+// into words cost a tenth of its load.
 std::vector<std::vector<std::string>> mtllib_lines(const fs::path& obj) {
     std::ifstream in(obj, std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::vector<std::vector<std::string>> out;
-    for (std::size_t at = text.find("mtllib"); at != std::string::npos; at = text.find("mtllib", at + 6)) {
-        std::size_t start = at;
-        while (start > 0 && (text[start - 1] == ' ' || text[start - 1] == '\t')) --start;
-        if (start > 0 && text[start - 1] != '\n') continue;  // not the line's keyword
-        std::istringstream words(text.substr(at, text.find('\n', at) - at));
+    std::string line;
+    for (bool first = true; std::getline(in, line); first = false) {
+        if (first && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
+        const std::size_t start = line.find_first_not_of(" \t");
+        if (start == std::string::npos || line.compare(start, 6, "mtllib") != 0) continue;
+        std::istringstream words(line);
         std::vector<std::string> w;
         for (std::string word; words >> word;) w.push_back(word);
         if (w.size() >= 2 && w[0] == "mtllib") out.push_back(std::move(w));
@@ -74,7 +74,7 @@ bool names_a_texture(const std::string& key) {
 
 std::vector<std::string> mesh_input_files(const std::string& path) {
     std::error_code ec;
-    const fs::path mesh = fs::absolute(path, ec).lexically_normal();
+    const fs::path mesh = fs::absolute(path, ec);  // not normalised: `link/..` is not the folder
     const fs::path folder = mesh.parent_path();
     const std::string ext = lowercase(mesh.extension().string());
     std::vector<fs::path> candidates{mesh};
@@ -96,7 +96,7 @@ std::vector<std::string> mesh_input_files(const std::string& path) {
     }
     std::vector<std::string> out;
     for (const fs::path& c : candidates) {
-        const std::string name = c.lexically_normal().string();
+        const std::string name = c.string();
         if (fs::exists(c, ec) && std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
     }
     return out;

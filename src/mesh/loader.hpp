@@ -10,8 +10,9 @@ namespace cpc {
 
 // Reads the file, fan-triangulates polygons and keeps the file's vertex order
 // (unreferenced vertices included).  Throws cpc::Error: FILE_NOT_FOUND,
-// FILE_READ, FILE_FORMAT, or those of build_mesh_data.  Up to `threads` threads
-// (0: every core) read it; the mesh is the same on any count.
+// FILE_READ, FILE_FORMAT, or those of build_mesh_data.  A large OBJ is checked and parsed on
+// two threads when `threads` (0: every core) allows; a large mesh builds its corners and curves on
+// threads of their own whatever `threads` says.  The mesh is the same on any count.
 MeshData load_mesh_file(const std::string& path, int threads = 1);
 
 }  // namespace cpc
