@@ -21,6 +21,9 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # bunny's atlas on other thread counts, the fit's round trip), at several times the cost.
 heavy="default cascade \\(fmm, surface centres\\) on a flat grid|disk cascade on a flat grid"
 heavy+="|the bunny's atlas is the same on any thread count|cpc-fit of a texture, cpc-bake --preset of the fit"
+# The fit's statistical recoveries (hundreds of blocks, minutes under the sanitizers): its refusals,
+# its determinism, a PNG's fit and its warnings run the same code here on fewer blocks.
+heavy+="|cpc_mesh_fit recovers|cpc-fit --fit-exponent recovers|cpc-fit warns when the covariance's chi2"
 # Peak memory against the estimates means nothing under AddressSanitizer (shadow memory, quarantine).
 heavy+="|memory estimate for atlases and previews is within a factor 2"
 ctest --test-dir "$build" -j "$(nproc)" --output-on-failure -E "^(install|abi|mpi|oclgrind):|$heavy" "$@"
