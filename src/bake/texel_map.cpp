@@ -67,11 +67,15 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
             const std::size_t size = std::size_t(row_end - row_begin) * std::size_t(width);
             std::fill(cells.begin(), cells.begin() + std::ptrdiff_t(size),
                       Cell{std::numeric_limits<float>::infinity(), -1, {0.0f, 0.0f}, 0, 0});
-            const auto hold = [&](Cell& cell, uint32_t t) {
-                shared_of[band] += CentreCharts::add_to(cell.holder, chart_of(t)) == CentreCharts::kShared;
-            };
+            // Counted here, stored once per band: an add to shared_of in the visit went through
+            // memory at every texel (a tenth of the map's time).
+            std::size_t shared = 0;
             for (uint32_t i = bands.offsets[band]; i < bands.offsets[band + 1]; ++i) {
                 const uint32_t t = bands.triangles[i];
+                const uint32_t chart = triangle_chart ? chart_of(t) : 0;
+                const auto hold = [&](Cell& cell) {
+                    shared += CentreCharts::add_to(cell.holder, chart) == CentreCharts::kShared;
+                };
                 Pixel corners[3];
                 for (int k = 0; k < 3; ++k)
                     corners[k] = uv_to_pixel(corner_uvs[6 * t + 2 * k], corner_uvs[6 * t + 2 * k + 1], width, height);
@@ -79,17 +83,18 @@ TexelMap build_texel_map(const MeshData& mesh, const std::vector<double>& corner
                     Cell& cell = cells[std::size_t(y - row_begin) * std::size_t(width) + std::size_t(x)];
                     const Pixel centre{x + 0.5, y + 0.5};
                     if (cell.distance == 0.0f) {  // an earlier triangle holds the centre: it keeps the texel
-                        if (triangle_chart && centre_inside(corners, centre)) hold(cell, t);
+                        if (triangle_chart && centre_inside(corners, centre)) hold(cell);
                         return;
                     }
                     const TexelHit hit = locate(corners, centre);
-                    if (triangle_chart && hit.inside) hold(cell, t);
+                    if (triangle_chart && hit.inside) hold(cell);
                     const float d = float(hit.distance);
                     if (!(d < cell.distance)) return;  // earlier triangles keep ties
                     cell = {d, int32_t(t), {float(hit.bary[1]), float(hit.bary[2])}, cell.holder,
                             uint8_t(hit.inside ? 1 : 0)};
                 });
             }
+            shared_of[band] = shared;
             for (std::size_t i = 0; i < size; ++i) {
                 const Cell& cell = cells[i];
                 map.owner[first + i] = cell.owner;
