@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -198,6 +199,42 @@ TEST_CASE("sRGB bytes from the threshold table are the formula's on every value 
     CHECK(wrong == 0);
     CHECK(cpc::srgb8(1.0) == 255);
     CHECK(cpc::srgb8(0.0) == 0);
+}
+
+TEST_CASE("the tabulated colour map gives the map's bytes on every value tried", "[colormap]") {
+    // Every bucket's ends and their neighbouring doubles, each byte's threshold crossing found by
+    // bisection on the map, random values, the ends and what lies outside.
+    for (const char* spec : {"flame", "sea", "earth", "ice", "grey", "#000000,#ff0000,#ffffff", "#ff0000,#00ffff",
+                             "#102030,#808080,#203010,#ffffff,#000000,#fe01fe,#01fe01"}) {
+        INFO(spec);
+        const cpc::ColourMap map = cpc::ColourMap::parse(spec);
+        const cpc::ColourLut lut(map);
+        CHECK(lut.held_share() > 0.9);  // tabulated for the most part, or it gains nothing
+        std::vector<double> values = {-1.0, -0.0, 0.0, 1.0, 2.0, 1e-300, std::nan(""), INFINITY, -INFINITY};
+        for (int b = 0; b <= (1 << 16); ++b) {
+            double x = std::nextafter(b / 65536.0, -1.0);
+            for (int step = 0; step < 5; ++step, x = std::nextafter(x, 2.0)) values.push_back(x);
+            values.push_back((b + 0.5) / 65536.0);
+        }
+        std::uint64_t state = 12345;
+        for (int i = 0; i < 1000000; ++i) {
+            state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+            values.push_back(double(state >> 11) / 9007199254740992.0);
+        }
+        for (int i = 0; i < 4096; ++i) {  // where the colour changes between two grid points
+            double lo = i / 4096.0, hi = (i + 1) / 4096.0;
+            if (map(lo) == map(hi)) continue;
+            while (std::nextafter(lo, 2.0) < hi) {
+                const double mid = lo + (hi - lo) / 2;
+                if (mid <= lo || mid >= hi) break;
+                (map(mid) == map(lo) ? lo : hi) = mid;
+            }
+            for (double x : {std::nextafter(lo, 0.0), lo, hi, std::nextafter(hi, 2.0)}) values.push_back(x);
+        }
+        int wrong = 0;
+        for (double v : values) wrong += lut(v) != map(v);
+        CHECK(wrong == 0);
+    }
 }
 
 TEST_CASE("colour maps: named maps run dark to light, gradients hit their anchors, bad names are refused", "[colormap]") {

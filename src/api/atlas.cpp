@@ -103,7 +103,7 @@ std::vector<std::array<uint8_t, 3>> colour_texels(const cpc_image_s& image, doub
                                                   const char* colormap) {
     const auto range = colour_range(image, lo_pct, hi_pct);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
-    const cpc::ColourMap map = colormap ? cpc::ColourMap::parse(colormap) : cpc::ColourMap::standard();
+    const cpc::ColourLut map(colormap ? cpc::ColourMap::parse(colormap) : cpc::ColourMap::standard());
     const auto& v = image.image.log_q;
     std::vector<std::array<uint8_t, 3>> out(v.size());
     constexpr size_t kChunk = 1 << 16;  // texels per task: each writes its own
@@ -145,7 +145,7 @@ void write_colour_png(const cpc_image images[3], const char* path, const cpc_png
     // (the map is costly; no image of the colours is held).
     const auto range = colour_range(first, o.low_percentile, o.high_percentile);
     const double lo = range.first, hi = range.second;  // plain names: lambdas capture them (C++17)
-    const cpc::ColourMap map = o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard();
+    const cpc::ColourLut map(o.colormap ? cpc::ColourMap::parse(o.colormap) : cpc::ColourMap::standard());
     const auto& v = first.image.log_q;
     const size_t width = size_t(first.image.width);
     cpc::write_png_rows(

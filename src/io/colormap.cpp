@@ -77,21 +77,38 @@ const SrgbBytes& srgb_bytes() {
     return table;
 }
 
+// OKLab to linear sRGB: the cone responses (l, m, s) are cubes of these rows times (L, a, b),
+// the channels these rows times (l, m, s).
+constexpr double kToCones[3][3] = {{1.0, 0.3963377774, 0.2158037573},
+                                   {1.0, -0.1055613458, -0.0638541728},
+                                   {1.0, -0.0894841775, -1.2914855480}};
+constexpr double kToRgb[3][3] = {{4.0767416621, -3.3077115913, 0.2309699292},
+                                 {-1.2684380046, 2.6097574011, -0.3413193965},
+                                 {-0.0041960863, -0.7034186147, 1.7076147010}};
+
+// The linear channels of c; true where c is neutral, its channels then all L^3: OKLab's
+// matrices map a neutral colour to equal channels only up to their rounding, which would
+// otherwise tip a channel to the next byte now and then.
+bool linear_rgb(const LabColour& c, double rgb[3]) {
+    if (c.a == 0.0 && c.b == 0.0) {
+        rgb[0] = rgb[1] = rgb[2] = c.L * c.L * c.L;
+        return true;
+    }
+    const double lc = c.L + kToCones[0][1] * c.a + kToCones[0][2] * c.b;
+    const double mc = c.L + kToCones[1][1] * c.a + kToCones[1][2] * c.b;
+    const double sc = c.L + kToCones[2][1] * c.a + kToCones[2][2] * c.b;
+    const double l = lc * lc * lc, m = mc * mc * mc, s = sc * sc * sc;
+    for (int k = 0; k < 3; ++k) rgb[k] = kToRgb[k][0] * l + kToRgb[k][1] * m + kToRgb[k][2] * s;
+    return false;
+}
+
 std::array<uint8_t, 3> srgb_from_oklab(const LabColour& c) {
     const SrgbBytes& srgb8 = srgb_bytes();  // once per colour, not per channel
-    // A neutral colour is grey: OKLab's matrices map it to equal channels, up to their rounding,
-    // which would otherwise tip a channel to the next byte now and then.
-    if (c.a == 0.0 && c.b == 0.0) {
-        const uint8_t grey = srgb8(c.L * c.L * c.L);
+    double rgb[3];
+    if (linear_rgb(c, rgb)) {
+        const uint8_t grey = srgb8(rgb[0]);
         return {grey, grey, grey};
     }
-    const double lc = c.L + 0.3963377774 * c.a + 0.2158037573 * c.b;
-    const double mc = c.L - 0.1055613458 * c.a - 0.0638541728 * c.b;
-    const double sc = c.L - 0.0894841775 * c.a - 1.2914855480 * c.b;
-    const double l = lc * lc * lc, m = mc * mc * mc, s = sc * sc * sc;
-    const double rgb[3] = {4.0767416621 * l - 3.3077115913 * m + 0.2309699292 * s,
-                           -1.2684380046 * l + 2.6097574011 * m - 0.3413193965 * s,
-                           -0.0041960863 * l - 0.7034186147 * m + 1.7076147010 * s};
     // The three bytes joined in a register and copied out in memory order: stored one by one,
     // reading them back as the return value stalled (about a third of a colour's time).
     const uint32_t r = srgb8(rgb[0]), g = srgb8(rgb[1]), b = srgb8(rgb[2]);
@@ -177,7 +194,7 @@ const ColourMap& ColourMap::standard() {
     return map;
 }
 
-std::array<uint8_t, 3> ColourMap::operator()(double t) const {
+ColourMap::Lab ColourMap::at(double t, int& segment) const {
     const int segments = int(anchors_.size()) - 1;
     if (!(t > 0)) t = 0;  // also maps NaN to the low end
     if (t > 1) t = 1;
@@ -186,7 +203,82 @@ std::array<uint8_t, 3> ColourMap::operator()(double t) const {
     const double w = x - i;
     const Lab& a = anchors_[std::size_t(i)];
     const Lab& b = anchors_[std::size_t(i) + 1];
-    return srgb_from_oklab({a.L + w * (b.L - a.L), a.a + w * (b.a - a.a), a.b + w * (b.b - a.b)});
+    segment = i;
+    return {a.L + w * (b.L - a.L), a.a + w * (b.a - a.a), a.b + w * (b.b - a.b)};
+}
+
+std::array<uint8_t, 3> ColourMap::operator()(double t) const {
+    int segment;
+    const Lab c = at(t, segment);
+    return srgb_from_oklab({c.L, c.a, c.b});
+}
+
+namespace {
+
+// How far a channel of segment [a, b] (t spanning `segments` of them) can bend away from its
+// chord: a bound on its second derivative in t.  Each channel is a sum of cubes of functions
+// linear in t (kToCones times the interpolated Lab), so the bound is that of each cube's.
+double curvature_bound(const LabColour& a, const LabColour& b, bool neutral, int segments) {
+    double cone_bound[3];
+    for (int j = 0; j < 3; ++j) {
+        const auto linear = [&](const LabColour& c) {
+            return neutral ? c.L : kToCones[j][0] * c.L + kToCones[j][1] * c.a + kToCones[j][2] * c.b;
+        };
+        const double p = linear(a), q = linear(b) - p;  // the cone response's root is p + q w
+        cone_bound[j] = 6 * std::max(std::abs(p), std::abs(p + q)) * q * q;  // |(p + q w)^3 ''|
+    }
+    double bound = 0;
+    for (int k = 0; k < 3; ++k)
+        bound = neutral ? cone_bound[0]
+                        : std::max(bound, std::abs(kToRgb[k][0]) * cone_bound[0] + std::abs(kToRgb[k][1]) * cone_bound[1] +
+                                              std::abs(kToRgb[k][2]) * cone_bound[2]);
+    return bound * segments * segments;
+}
+
+bool spans_zero(double x0, double x1, double margin) { return std::min(x0, x1) <= margin && std::max(x0, x1) >= -margin; }
+
+}  // namespace
+
+ColourLut::ColourLut(const ColourMap& map) : map_(map), entries_(kBuckets, 0) {
+    const int segments = int(map.anchors_.size()) - 1;
+    std::vector<double> bounds(std::size_t(segments), 0.0);
+    std::vector<bool> neutral(std::size_t(segments), false);
+    for (int i = 0; i < segments; ++i) {
+        const ColourMap::Lab &a = map.anchors_[std::size_t(i)], &b = map.anchors_[std::size_t(i) + 1];
+        neutral[std::size_t(i)] = a.a == 0.0 && a.b == 0.0 && b.a == 0.0 && b.b == 0.0;
+        bounds[std::size_t(i)] = curvature_bound({a.L, a.a, a.b}, {b.L, b.a, b.b}, neutral[std::size_t(i)], segments);
+    }
+    // The rounding of the map's arithmetic, far above its few units in the last place.
+    constexpr double kRounding = 1e-11;
+    const double width = 1.0 / kBuckets;
+    const SrgbBytes& srgb8 = srgb_bytes();
+    int segment_end;
+    ColourMap::Lab end = map.at(0.0, segment_end);
+    for (int j = 0; j < kBuckets; ++j) {
+        const ColourMap::Lab start = end;
+        end = map.at(double(j + 1) / kBuckets, segment_end);
+        // The bucket's segment (integer arithmetic: no rounding); one that holds a knot inside, where
+        // the channels bend, asks the map.
+        const long long i = std::min<long long>(1LL * j * segments / kBuckets, segments - 1);
+        if (i + 1 < segments && (i + 1) * kBuckets < 1LL * (j + 1) * segments) continue;
+        // Nearly neutral colours may take the neutral formula, which the bound does not cover.
+        if (!neutral[std::size_t(i)] && spans_zero(start.a, end.a, 1e-9) && spans_zero(start.b, end.b, 1e-9)) continue;
+        double c0[3], c1[3];
+        linear_rgb({start.L, start.a, start.b}, c0);
+        linear_rgb({end.L, end.a, end.b}, c1);
+        // Over the bucket a channel stays within its ends' values widened by its bend from the chord.
+        const double spread = bounds[std::size_t(i)] * width * width / 8 * 1.01 + kRounding;
+        uint32_t entry = kHeld;
+        for (int k = 0; k < 3 && entry; ++k) {
+            const uint8_t lo = srgb8(std::min(c0[k], c1[k]) - spread), hi = srgb8(std::max(c0[k], c1[k]) + spread);
+            entry = lo == hi ? entry | uint32_t(lo) << (8 * k) : 0;
+        }
+        entries_[std::size_t(j)] = entry;
+    }
+}
+
+double ColourLut::held_share() const {
+    return double(std::count_if(entries_.begin(), entries_.end(), [](uint32_t e) { return e & kHeld; })) / kBuckets;
 }
 
 std::array<uint8_t, 3> colormap(double t) { return ColourMap::standard()(t); }

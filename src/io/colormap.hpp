@@ -23,11 +23,36 @@ public:
     std::array<uint8_t, 3> operator()(double t) const;
 
 private:
+    friend class ColourLut;
     struct Lab {
         double L, a, b;
     };
     static Lab lab(uint8_t r, uint8_t g, uint8_t b);
+    Lab at(double t, int& segment) const;  // t clamped as operator() does; the anchors' segment
     std::vector<Lab> anchors_;
+};
+
+// A colour map's bytes tabulated over t in buckets of 2^-16: the same bytes as the map's for
+// every t.  A bucket holds its colour where no channel's byte can change within it (the
+// channels' spread over the bucket bounded from its ends and their curvature); the rest, the
+// few where a byte changes, and t outside (0, 1), ask the map.  For millions of texels.
+class ColourLut {
+public:
+    explicit ColourLut(const ColourMap& map);
+    std::array<uint8_t, 3> operator()(double t) const {
+        if (t > 0 && t < 1) {  // t * kBuckets is exact: its bucket, below kBuckets
+            const uint32_t e = entries_[std::size_t(t * kBuckets)];
+            if (e & kHeld) return {uint8_t(e), uint8_t(e >> 8), uint8_t(e >> 16)};
+        }
+        return map_(t);
+    }
+    double held_share() const;  // of the buckets
+
+private:
+    static constexpr int kBuckets = 1 << 16;
+    static constexpr uint32_t kHeld = 1u << 24;
+    ColourMap map_;
+    std::vector<uint32_t> entries_;  // r | g << 8 | b << 16, and kHeld where the bucket holds one colour
 };
 
 // The standard map.
