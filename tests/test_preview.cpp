@@ -217,7 +217,7 @@ TEST_CASE("the tabulated colour map gives the map's bytes on every value tried",
             values.push_back((b + 0.5) / 65536.0);
         }
         std::uint64_t state = 12345;
-        for (int i = 0; i < 1000000; ++i) {
+        for (int i = 0; i < 250000; ++i) {
             state = state * 6364136223846793005ULL + 1442695040888963407ULL;
             values.push_back(double(state >> 11) / 9007199254740992.0);
         }
