@@ -194,7 +194,7 @@ const ColourMap& ColourMap::standard() {
     return map;
 }
 
-ColourMap::Lab ColourMap::at(double t, int& segment) const {
+ColourMap::Lab ColourMap::at(double t) const {
     const int segments = int(anchors_.size()) - 1;
     if (!(t > 0)) t = 0;  // also maps NaN to the low end
     if (t > 1) t = 1;
@@ -203,13 +203,11 @@ ColourMap::Lab ColourMap::at(double t, int& segment) const {
     const double w = x - i;
     const Lab& a = anchors_[std::size_t(i)];
     const Lab& b = anchors_[std::size_t(i) + 1];
-    segment = i;
     return {a.L + w * (b.L - a.L), a.a + w * (b.a - a.a), a.b + w * (b.b - a.b)};
 }
 
 std::array<uint8_t, 3> ColourMap::operator()(double t) const {
-    int segment;
-    const Lab c = at(t, segment);
+    const Lab c = at(t);
     return srgb_from_oklab({c.L, c.a, c.b});
 }
 
@@ -252,11 +250,10 @@ ColourLut::ColourLut(const ColourMap& map) : map_(map), entries_(kBuckets, 0) {
     constexpr double kRounding = 1e-11;
     const double width = 1.0 / kBuckets;
     const SrgbBytes& srgb8 = srgb_bytes();
-    int segment_end;
-    ColourMap::Lab end = map.at(0.0, segment_end);
+    ColourMap::Lab end = map.at(0.0);
     for (int j = 0; j < kBuckets; ++j) {
         const ColourMap::Lab start = end;
-        end = map.at(double(j + 1) / kBuckets, segment_end);
+        end = map.at(double(j + 1) / kBuckets);
         // The bucket's segment (integer arithmetic: no rounding); one that holds a knot inside, where
         // the channels bend, asks the map.
         const long long i = std::min<long long>(1LL * j * segments / kBuckets, segments - 1);

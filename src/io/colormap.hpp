@@ -28,7 +28,7 @@ private:
         double L, a, b;
     };
     static Lab lab(uint8_t r, uint8_t g, uint8_t b);
-    Lab at(double t, int& segment) const;  // t clamped as operator() does; the anchors' segment
+    Lab at(double t) const;  // the colour at t, clamped as operator() does
     std::vector<Lab> anchors_;
 };
 
