@@ -7,7 +7,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -204,12 +206,26 @@ TEST_CASE("sRGB bytes from the threshold table are the formula's on every value 
 TEST_CASE("the tabulated colour map gives the map's bytes on every value tried", "[colormap]") {
     // Every bucket's ends and their neighbouring doubles, each byte's threshold crossing found by
     // bisection on the map, random values, the ends and what lies outside.
-    for (const char* spec : {"flame", "sea", "earth", "ice", "grey", "#000000,#ff0000,#ffffff", "#ff0000,#00ffff",
-                             "#102030,#808080,#203010,#ffffff,#000000,#fe01fe,#01fe01"}) {
-        INFO(spec);
+    // Long gradients (300 random anchors; more segments than steps) are tabulated little or not at
+    // all: there only the knots keep the table right, so they are checked for exactness alone.
+    std::string long_gradient;
+    std::uint64_t anchors = 987654321;
+    for (int i = 0; i < 300; ++i) {
+        anchors = anchors * 6364136223846793005ULL + 1442695040888963407ULL;
+        char hex[9];
+        std::snprintf(hex, sizeof hex, "#%06x,", unsigned(anchors >> 40) & 0xffffffu);
+        long_gradient += hex;
+    }
+    long_gradient.pop_back();
+    const std::string gradients[] = {"#000000,#ff0000,#ffffff", "#ff0000,#00ffff",
+                                     "#102030,#808080,#203010,#ffffff,#000000,#fe01fe,#01fe01", long_gradient};
+    std::vector<std::string> specs = {"flame", "sea", "earth", "ice", "grey"};
+    specs.insert(specs.end(), std::begin(gradients), std::end(gradients));
+    for (const std::string& spec : specs) {
+        INFO(spec.substr(0, 60));
         const cpc::ColourMap map = cpc::ColourMap::parse(spec);
         const cpc::ColourLut lut(map);
-        CHECK(lut.held_share() > 0.9);  // tabulated for the most part, or it gains nothing
+        if (spec != long_gradient) CHECK(lut.held_share() > 0.9);  // tabulated for the most part, or it gains nothing
         std::vector<double> values = {-1.0, -0.0, 0.0, 1.0, 2.0, 1e-300, std::nan(""), INFINITY, -INFINITY};
         for (int b = 0; b <= (1 << 16); ++b) {
             double x = std::nextafter(b / 65536.0, -1.0);
@@ -221,7 +237,7 @@ TEST_CASE("the tabulated colour map gives the map's bytes on every value tried",
             state = state * 6364136223846793005ULL + 1442695040888963407ULL;
             values.push_back(double(state >> 11) / 9007199254740992.0);
         }
-        for (int i = 0; i < 4096; ++i) {  // where the colour changes between two grid points
+        for (int i = 0; i < 4096; ++i) {  // one change of colour in each grid step whose ends differ
             double lo = i / 4096.0, hi = (i + 1) / 4096.0;
             if (map(lo) == map(hi)) continue;
             while (std::nextafter(lo, 2.0) < hi) {

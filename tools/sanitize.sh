@@ -22,7 +22,8 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 heavy="default cascade \\(fmm, surface centres\\) on a flat grid|disk cascade on a flat grid"
 heavy+="|the bunny's atlas is the same on any thread count|cpc-fit of a texture, cpc-bake --preset of the fit"
 # The fit's statistical recoveries (hundreds of blocks, minutes under the sanitizers): its refusals,
-# its determinism, a PNG's fit and its warnings run the same code here on fewer blocks.
+# its determinism, a PNG's fit and its warnings on too few blocks run the same code here on fewer
+# blocks; its chi2 warning's branch runs in the main suite only.
 heavy+="|cpc_mesh_fit recovers|cpc-fit --fit-exponent recovers|cpc-fit warns when the covariance's chi2"
 # Peak memory against the estimates means nothing under AddressSanitizer (shadow memory, quarantine).
 heavy+="|memory estimate for atlases and previews is within a factor 2"
