@@ -10,8 +10,6 @@
 namespace cpc {
 namespace {
 
-struct LabColour { double L, a, b; };
-
 double to_linear(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
 double to_srgb(double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1.0 / 2.4) - 0.055; }
 
@@ -156,10 +154,10 @@ int hex_digit(char c) {
 
 }  // namespace
 
-ColourMap::Lab ColourMap::lab(uint8_t r, uint8_t g, uint8_t b) {
+LabColour ColourMap::lab(uint8_t r, uint8_t g, uint8_t b) {
     const LabColour c = oklab_from_srgb(r, g, b);
     if (r == g && g == b) return {c.L, 0.0, 0.0};  // grey has no chroma: keep it exactly neutral
-    return {c.L, c.a, c.b};
+    return c;
 }
 
 ColourMap ColourMap::parse(const std::string& spec) {
@@ -194,21 +192,20 @@ const ColourMap& ColourMap::standard() {
     return map;
 }
 
-ColourMap::Lab ColourMap::at(double t) const {
+LabColour ColourMap::at(double t) const {
     const int segments = int(anchors_.size()) - 1;
     if (!(t > 0)) t = 0;  // also maps NaN to the low end
     if (t > 1) t = 1;
     const double x = t * segments;
     const int i = std::min(int(x), segments - 1);
     const double w = x - i;
-    const Lab& a = anchors_[std::size_t(i)];
-    const Lab& b = anchors_[std::size_t(i) + 1];
+    const LabColour& a = anchors_[std::size_t(i)];
+    const LabColour& b = anchors_[std::size_t(i) + 1];
     return {a.L + w * (b.L - a.L), a.a + w * (b.a - a.a), a.b + w * (b.b - a.b)};
 }
 
 std::array<uint8_t, 3> ColourMap::operator()(double t) const {
-    const Lab c = at(t);
-    return srgb_from_oklab({c.L, c.a, c.b});
+    return srgb_from_oklab(at(t));
 }
 
 namespace {
@@ -242,17 +239,17 @@ ColourLut::ColourLut(const ColourMap& map) : map_(map), entries_(kBuckets, 0) {
     std::vector<double> bounds(std::size_t(segments), 0.0);
     std::vector<bool> neutral(std::size_t(segments), false);
     for (int i = 0; i < segments; ++i) {
-        const ColourMap::Lab &a = map.anchors_[std::size_t(i)], &b = map.anchors_[std::size_t(i) + 1];
+        const LabColour &a = map.anchors_[std::size_t(i)], &b = map.anchors_[std::size_t(i) + 1];
         neutral[std::size_t(i)] = a.a == 0.0 && a.b == 0.0 && b.a == 0.0 && b.b == 0.0;
-        bounds[std::size_t(i)] = curvature_bound({a.L, a.a, a.b}, {b.L, b.a, b.b}, neutral[std::size_t(i)], segments);
+        bounds[std::size_t(i)] = curvature_bound(a, b, neutral[std::size_t(i)], segments);
     }
     // The rounding of the map's arithmetic, far above its few units in the last place.
     constexpr double kRounding = 1e-11;
     const double width = 1.0 / kBuckets;
     const SrgbBytes& srgb8 = srgb_bytes();
-    ColourMap::Lab end = map.at(0.0);
+    LabColour end = map.at(0.0);
     for (int j = 0; j < kBuckets; ++j) {
-        const ColourMap::Lab start = end;
+        const LabColour start = end;
         end = map.at(double(j + 1) / kBuckets);
         // The bucket's segment (integer arithmetic: no rounding); one that holds a knot inside, where
         // the channels bend, asks the map.
@@ -261,8 +258,8 @@ ColourLut::ColourLut(const ColourMap& map) : map_(map), entries_(kBuckets, 0) {
         // Nearly neutral colours may take the neutral formula, which the bound does not cover.
         if (!neutral[std::size_t(i)] && spans_zero(start.a, end.a, 1e-9) && spans_zero(start.b, end.b, 1e-9)) continue;
         double c0[3], c1[3];
-        linear_rgb({start.L, start.a, start.b}, c0);
-        linear_rgb({end.L, end.a, end.b}, c1);
+        linear_rgb(start, c0);
+        linear_rgb(end, c1);
         // Over the bucket a channel stays within its ends' values widened by its bend from the chord.
         const double spread = bounds[std::size_t(i)] * width * width / 8 * 1.01 + kRounding;
         uint32_t entry = kHeld;

@@ -11,6 +11,11 @@
 
 namespace cpc {
 
+// A colour in OKLab.
+struct LabColour {
+    double L, a, b;
+};
+
 class ColourMap {
 public:
     // "flame" (dark blue through magenta and orange to pale yellow, the default),
@@ -24,12 +29,9 @@ public:
 
 private:
     friend class ColourLut;
-    struct Lab {
-        double L, a, b;
-    };
-    static Lab lab(uint8_t r, uint8_t g, uint8_t b);
-    Lab at(double t) const;  // the colour at t, clamped as operator() does
-    std::vector<Lab> anchors_;
+    static LabColour lab(uint8_t r, uint8_t g, uint8_t b);
+    LabColour at(double t) const;  // the colour at t, clamped as operator() does
+    std::vector<LabColour> anchors_;
 };
 
 // A colour map's bytes tabulated over t in buckets of 2^-16: the same bytes as the map's for

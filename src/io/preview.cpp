@@ -442,8 +442,9 @@ Grounds gather_grounds(const MeshData& mesh, double band) {
         const Vec3 p[3] = {position(mesh, tri[0]), position(mesh, tri[1]), position(mesh, tri[2])};
         const Vec3 n = cross(p[1] - p[0], p[2] - p[0]);
         const double twice_area = std::sqrt(dot(n, n));
+        if (!(twice_area > 0)) continue;
+        g.total += twice_area;
         for (int a = 0; a < 3; ++a) {
-            if (!(twice_area > 0)) continue;
             g.centroid[a] += twice_area * (coord(p[0], a) + coord(p[1], a) + coord(p[2], a)) / 3;
             const double normal = coord(n, a) / twice_area;
             if (std::max({coord(p[0], a), coord(p[1], a), coord(p[2], a)}) - r.bbox_min[a] > band || !(normal < 0))
@@ -451,7 +452,6 @@ Grounds gather_grounds(const MeshData& mesh, double band) {
             g.side[a].down += twice_area;
             if (normal < -0.9) g.side[a].flat += twice_area;
         }
-        if (twice_area > 0) g.total += twice_area;
     }
     for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
         if (!mesh.used[v]) continue;

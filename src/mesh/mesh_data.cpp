@@ -257,38 +257,20 @@ void finish_report(MeshData& m, UnionFind& uf) {
     }
 }
 
-// Meshes from this many vertices make their curves on a thread of their own.
-constexpr std::size_t kCurveThreadVertices = std::size_t(1) << 15;
+// Meshes from this many vertices make their curves and corners on threads of their own.
+constexpr std::size_t kThreadedBuildVertices = std::size_t(1) << 15;
 
-// The mesh's curves (mesh/curve.hpp), made with it rather than by the first synthesis on the
-// OpenCL engine, which waited on the sorts (at 655k vertices a third of its upload).  They read
-// the positions, triangles and bounding box only, so on a large mesh they are made on a thread
-// of their own beside the adjacency and the corners; the returned future joins it.
-std::future<void> start_curves(const MeshData& m) {
-    auto make = [&m] {
-        triangle_curve(m);  // and the vertices' curve it is made from
-    };
-    if (m.vertex_count() >= kCurveThreadVertices) {
+// `make` run on a thread of its own beside the rest of the build where the mesh is large (and a
+// thread is to be had), else here; the returned future joins it.
+template <class Make>
+std::future<void> beside_build(const MeshData& m, Make make) {
+    if (m.vertex_count() >= kThreadedBuildVertices) {
         try {
             return std::async(std::launch::async, make);
         } catch (const std::system_error&) {  // no thread to be had: made here
         }
     }
     make();
-    return {};
-}
-
-// The corners and their angles (build_corners) read the positions and triangles alone, so on
-// a large mesh they are made on a thread of their own beside the areas, edges and adjacency
-// (their fans' angles were a fifth of loading a 140k-vertex scan); the returned future joins it.
-std::future<void> start_corners(MeshData& m) {
-    if (m.vertex_count() >= kCurveThreadVertices) {
-        try {
-            return std::async(std::launch::async, [&m] { build_corners(m); });
-        } catch (const std::system_error&) {  // no thread to be had: made here
-        }
-    }
-    build_corners(m);
     return {};
 }
 
@@ -324,10 +306,17 @@ MeshData build_mesh_data(std::vector<double> positions, std::vector<uint32_t> tr
     rep.vertices = n;
     rep.triangles = t;
 
-    std::future<void> corners = start_corners(m);
+    // The corners and their angles read the positions and triangles alone (their fans' angles
+    // were a fifth of loading a 140k-vertex scan).
+    std::future<void> corners = beside_build(m, [&m] { build_corners(m); });
     EdgeList edges = areas_and_edges(m);
     bounding_box(m);
-    std::future<void> curves = start_curves(m);
+    // The mesh's curves (mesh/curve.hpp), made with it rather than by the first synthesis on the
+    // OpenCL engine, which waited on the sorts (at 655k vertices a third of its upload); they read
+    // the positions, triangles and bounding box only.
+    std::future<void> curves = beside_build(m, [&m] {
+        triangle_curve(m);  // and the vertices' curve it is made from
+    });
     UnionFind uf(n);
     build_rows(m, edges, uf);
     finish_report(m, uf);
