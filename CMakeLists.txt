@@ -120,6 +120,7 @@ cpc_module(io DEPENDS cpc_mesh cpc_util LIBRARIES PNG::PNG TinyGLTF::TinyGLTF Op
   PkgConfig::DEFLATE SOURCES
   src/io/atomic_file.cpp
   src/io/colormap.cpp
+  src/io/corner_pairs.cpp
   src/io/ply_writer.cpp
   src/io/obj_writer.cpp
   src/io/png_writer.cpp

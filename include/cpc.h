@@ -789,6 +789,15 @@ typedef enum cpc_exr_channels {
     CPC_EXR_RGB = 4  /* "R" "G" "B": the perceptual colour map of ln Q, linear light */
 } cpc_exr_channels;
 
+typedef enum cpc_exr_compression {
+    /* ZIP where it pays, none where it does not: 32-bit Q and ln Q, whose low mantissa bytes are
+     * noise on a texture, shrink by about a sixth under ZIP for more time than the rest of the
+     * write; half floats and RGB shrink by about half. */
+    CPC_EXR_COMPRESSION_AUTO = 0,
+    CPC_EXR_COMPRESSION_NONE = 1, /* scanlines stored as they are */
+    CPC_EXR_COMPRESSION_ZIP = 2   /* OpenEXR's ZIP: lossless, blocks of 16 scanlines */
+} cpc_exr_compression;
+
 typedef struct cpc_exr_options {
     size_t size;            /* sizeof(cpc_exr_options): set by cpc_exr_options_init */
     int32_t channels;       /* cpc_exr_channels bits; default CPC_EXR_Q */
@@ -796,16 +805,21 @@ typedef struct cpc_exr_options {
     double low_percentile;  /* RGB range from ln Q's percentiles over covered texels; default 1 */
     double high_percentile; /* default 99 */
     const char* colormap;   /* RGB: as cpc_ply_options.colormap */
+    /* cpc_exr_compression; default CPC_EXR_COMPRESSION_AUTO: ZIP for half floats or RGB,
+     * else none */
+    int32_t compression;
 } cpc_exr_options;
 
 CPC_API cpc_result cpc_exr_options_init(cpc_exr_options* options);
 
-/* ZIP-compressed scanline EXR, atomic.  Errors: FILE_WRITE, INVALID_PARAMETER. */
+/* Scanline EXR, compressed as options->compression says, atomic.
+ * Errors: FILE_WRITE, INVALID_PARAMETER. */
 CPC_API cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_options* options);
 
 /* A colour texture from three images baked on one atlas (e.g. the fields of
  * cpc_field_synthesize_channels): channels R, G, B holding each one's Q (linear),
- * float or half as options->half says, ZIP, atomic. */
+ * float or half as options->half says, compressed as options->compression says (AUTO: ZIP
+ * for half floats, else none), atomic. */
 CPC_API cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blue, const char* path,
                                            const cpc_exr_options* options);
 

@@ -291,6 +291,40 @@ TEST_CASE("the EXR atlas reads back through OpenEXR with its channels, size and 
         CHECK(half.header().channels().findChannel("Y")->type == Imf::HALF);
         CHECK(half.header().channels().findChannel("lnq") == nullptr);
     }
+    SECTION("compression: automatic where it pays, either kind on request, the same values") {
+        CHECK(eo.compression == CPC_EXR_COMPRESSION_AUTO);
+        struct Case {
+            int32_t channels, half, compression;
+            Imf::Compression expected;
+        };
+        const Case cases[] = {
+            {CPC_EXR_Q, 0, CPC_EXR_COMPRESSION_AUTO, Imf::NO_COMPRESSION},  // float Q: its low bytes are noise
+            {CPC_EXR_Q | CPC_EXR_LNQ, 0, CPC_EXR_COMPRESSION_AUTO, Imf::NO_COMPRESSION},
+            {CPC_EXR_Q, 1, CPC_EXR_COMPRESSION_AUTO, Imf::ZIP_COMPRESSION},
+            {CPC_EXR_RGB, 0, CPC_EXR_COMPRESSION_AUTO, Imf::ZIP_COMPRESSION},
+            {CPC_EXR_Q, 0, CPC_EXR_COMPRESSION_ZIP, Imf::ZIP_COMPRESSION},
+            {CPC_EXR_Q | CPC_EXR_RGB, 1, CPC_EXR_COMPRESSION_NONE, Imf::NO_COMPRESSION},
+        };
+        for (const Case& c : cases) {
+            INFO("channels " << c.channels << " half " << c.half << " compression " << c.compression);
+            eo.channels = c.channels, eo.half = c.half, eo.compression = c.compression;
+            REQUIRE(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_SUCCESS);
+            Imf::InputFile in(path.c_str());
+            CHECK(in.header().compression() == c.expected);
+            if (c.channels != CPC_EXR_Q || c.half) continue;
+            std::vector<float> q(y.size());
+            Imf::FrameBuffer frame;
+            frame.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(q.data()), sizeof(float), sizeof(float) * res));
+            in.setFrameBuffer(frame);
+            in.readPixels(dw.min.y, dw.max.y);
+            CHECK(q == y);  // float Q alike stored or zipped
+        }
+        for (int32_t bad : {-1, 3, 99}) {
+            eo.compression = bad;
+            CHECK(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
+            CHECK_THAT(cpc_last_error(), Catch::Contains("compression"));
+        }
+    }
     SECTION("bad options and unwritable paths are refused, leaving nothing") {
         eo.channels = 0;
         CHECK(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);

@@ -4,7 +4,9 @@
 // partial file or touch an existing one.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <csetjmp>
 #include <csignal>
@@ -17,6 +19,8 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <thread>
 
 #include <sys/resource.h>
 
@@ -29,6 +33,7 @@
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
 
+#include "io/corner_pairs.hpp"
 #include "io/exr_writer.hpp"
 #include "io/obj_writer.hpp"
 #include "io/ply_writer.hpp"
@@ -36,6 +41,7 @@
 #include "mesh/generators.hpp"
 #include "support.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace fs = std::filesystem;
 
@@ -228,6 +234,121 @@ TEST_CASE("EXR ZIP chunks shrink smooth data, read back exactly and are the same
         for (const auto& [name, expected] : channels)
             for (std::size_t i = 0; i < expected.size(); ++i)
                 REQUIRE(image.values.at(name)[i] == (half ? float(Imath::half(expected[i])) : expected[i]));
+    }
+}
+
+TEST_CASE("EXR without compression stores its scanlines as they are, one a chunk, and reads back exactly",
+          "[exr]") {
+    const std::string dir = cpc_test::temp_dir("exr-none");
+    const int width = 29, height = 21;
+    const auto channels = test_channels(width, height);
+    for (bool half : {false, true}) {
+        INFO((half ? "half" : "float"));
+        std::string first;
+        for (int threads : {1, 2, 5}) {
+            const std::string path = dir + "/t" + std::to_string(threads) + (half ? "h" : "f") + ".exr";
+            cpc::write_exr(path, width, height, views_of(channels), half, threads, cpc::ExrCompression::kNone);
+            const std::string bytes = read_text(path);
+            if (first.empty()) first = bytes;
+            CHECK(bytes == first);
+        }
+        // Every scanline's pixels in full, each behind its offset (8 bytes) and its chunk's
+        // y and size (4 + 4), after the header.
+        const std::size_t raw = std::size_t(width) * height * channels.size() * (half ? 2 : 4);
+        CHECK(first.size() > raw + 16 * std::size_t(height));
+        CHECK(first.size() < raw + 16 * std::size_t(height) + 1024);
+        const ExrImage image = read_exr(dir + "/t1" + (half ? "h" : "f") + ".exr");
+        CHECK(image.compression == Imf::NO_COMPRESSION);
+        for (const auto& [name, expected] : channels)
+            for (std::size_t i = 0; i < expected.size(); ++i)
+                REQUIRE(image.values.at(name)[i] == (half ? float(Imath::half(expected[i])) : expected[i]));
+    }
+}
+
+TEST_CASE("results made on many threads are handed on in order, each once", "[parallel]") {
+    for (int threads : {1, 2, 5}) {
+        for (std::size_t chunks : {std::size_t(0), std::size_t(1), std::size_t(7), std::size_t(300)}) {
+            INFO(threads << " threads, " << chunks << " chunks");
+            std::vector<std::size_t> seen;
+            std::atomic<int> workers{0};
+            cpc::run_in_order<std::vector<std::size_t>>(
+                chunks, threads,
+                [&]() {
+                    ++workers;
+                    return [](std::size_t k) {
+                        // Uneven work, so later chunks often finish first.
+                        if (k % 3 == 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
+                        return std::vector<std::size_t>(k % 4 + 1, k);
+                    };
+                },
+                [&](std::size_t k, const std::vector<std::size_t>& result) {
+                    REQUIRE(result == std::vector<std::size_t>(k % 4 + 1, k));
+                    seen.push_back(k);
+                });
+            std::vector<std::size_t> expected(chunks);
+            for (std::size_t k = 0; k < chunks; ++k) expected[k] = k;
+            CHECK(seen == expected);
+            CHECK(workers.load() == threads);
+        }
+    }
+}
+
+namespace {
+
+// The pairs as the header defines them, the slow way: a pair per distinct (vertex, uv) in order
+// of its vertex, then its first corner.
+cpc::CornerPairs pairs_by_definition(const cpc::MeshData& mesh, const std::vector<double>& uv) {
+    std::map<std::tuple<uint32_t, double, double>, uint32_t> first;  // (vertex, uv) -> first corner
+    for (std::size_t c = 0; c < mesh.triangles.size(); ++c)
+        first.emplace(std::make_tuple(mesh.triangles[c], uv[2 * c] + 0.0, uv[2 * c + 1] + 0.0), uint32_t(c));
+    std::vector<std::pair<uint32_t, uint32_t>> order;  // (vertex, first corner)
+    for (const auto& [key, c] : first) order.push_back({std::get<0>(key), c});
+    std::sort(order.begin(), order.end());
+    cpc::CornerPairs pairs;
+    std::map<uint32_t, uint32_t> index_of_first;
+    for (const auto& [v, c] : order) {
+        index_of_first[c] = uint32_t(pairs.first.size());
+        pairs.first.push_back(c);
+    }
+    for (std::size_t c = 0; c < mesh.triangles.size(); ++c)
+        pairs.of_corner.push_back(
+            index_of_first.at(first.at(std::make_tuple(mesh.triangles[c], uv[2 * c] + 0.0, uv[2 * c + 1] + 0.0))));
+    return pairs;
+}
+
+}  // namespace
+
+TEST_CASE("corners pair by vertex and uv in the documented order, at a cone's apex too", "[ply][obj]") {
+    SECTION("a sphere cut in two charts, some uvs -0 beside 0") {
+        const cpc::MeshData mesh = cpc::make_icosphere(1.0, 2);
+        std::vector<double> uvs = two_chart_uvs(mesh);
+        for (std::size_t c = 0; c < uvs.size() / 2; c += 5) uvs[2 * c] = c % 2 ? -0.0 : 0.0;
+        const cpc::CornerPairs got = cpc::pair_corners(mesh, uvs), want = pairs_by_definition(mesh, uvs);
+        CHECK(got.first == want.first);
+        CHECK(got.of_corner == want.of_corner);
+        CHECK(got.first.size() > mesh.vertex_count());
+    }
+    SECTION("an apex in 90 triangles (more than a vertex's usual few), its uvs in runs and repeats") {
+        std::vector<double> positions{0, 0, 1};
+        std::vector<uint32_t> triangles;
+        const uint32_t n = 90;
+        for (uint32_t k = 0; k < n; ++k) {
+            const double a = 2 * M_PI * k / n;
+            positions.insert(positions.end(), {std::cos(a), std::sin(a), 0.0});
+            triangles.insert(triangles.end(), {0, 1 + k, 1 + (k + 1) % n});
+        }
+        const cpc::MeshData mesh = cpc::build_mesh_data(positions, triangles, {});
+        std::vector<double> uvs(2 * triangles.size());
+        for (std::size_t c = 0; c < triangles.size(); ++c) {
+            const std::size_t t = c / 3;
+            // The apex's uv repeats every 7 triangles and in runs of 3; the rim's follow the triangle.
+            uvs[2 * c] = triangles[c] == 0 ? double((t / 3 * 5) % 7) : double(t) * 0.01;  // 0, 5, 3, 1, ...
+            uvs[2 * c + 1] = triangles[c] == 0 ? (t % 2 ? -0.0 : 0.0) : double(c % 3);
+        }
+        const cpc::CornerPairs got = cpc::pair_corners(mesh, uvs), want = pairs_by_definition(mesh, uvs);
+        CHECK(got.first == want.first);
+        CHECK(got.of_corner == want.of_corner);
+        CHECK(std::count_if(got.first.begin(), got.first.end(), [&](uint32_t c) { return triangles[c] == 0; }) == 7);
     }
 }
 

@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <nlohmann/json.hpp>
 #include <png.h>
@@ -253,11 +254,24 @@ TEST_CASE("cpc-bake --atlas writes the EXR, the OBJ + MTL beside it, a PLY with 
     CHECK_THAT(r.out, Catch::Contains("\"efficiency\""));
     CHECK_THAT(r.out, Catch::Contains("\"uvs\": \"generated\""));
     CHECK_THAT(r.out, Catch::Contains("\"exr\""));
+    // 32-bit q and lnq stored as they are by default; zip, or half floats, compress.
+    CHECK(Imf::InputFile((dir + "/tex.exr").c_str()).header().compression() == Imf::NO_COMPRESSION);
+    for (const char* flags : {"--exr-compression zip", "--half"}) {
+        INFO(flags);
+        const Run z = bake(std::string("--builtin icosphere --subdivisions 2 --atlas-size 64 --atlas z.exr -o z.ply -q ") +
+                               flags,
+                           dir);
+        REQUIRE(z.code == 0);
+        CHECK(Imf::InputFile((dir + "/z.exr").c_str()).header().compression() == Imf::ZIP_COMPRESSION);
+    }
 
     SECTION("bad atlas flags and unwritable outputs are refused") {
         Run bad = bake("--builtin icosphere --subdivisions 2 --atlas t.exr --exr-channels q,depth", dir);
         CHECK(bad.code == 2);
         CHECK_THAT(bad.err, Catch::Contains("depth"));
+        bad = bake("--builtin icosphere --subdivisions 2 --atlas t.exr --exr-compression piz", dir);
+        CHECK(bad.code == 2);
+        CHECK_THAT(bad.err, Catch::Contains("--exr-compression"));
         bad = bake("--builtin icosphere --subdivisions 2 --atlas t.exr --uv mesh", dir);
         CHECK(bad.code == 2);
         CHECK_THAT(bad.err, Catch::Contains("no uvs"));
@@ -1117,8 +1131,8 @@ TEST_CASE("cpc-bake writes every output of a run or none, and detects write erro
     std::map<std::string, std::string> previous;
     for (const char* f : {"out.ply", "tex.exr", "tex.obj", "tex.mtl", "look.png", "p.json"}) previous[f] = slurp(dir + "/" + f);
     SECTION("a disk that fills up part way leaves the previous set") {
-        // Room for the PLY, written first, but not for the larger OBJ: the run fails and nothing
-        // of it lands.
+        // Room for the PLY, but not for the larger OBJ (nor the stored EXR): the run fails and
+        // nothing of it lands.
         const auto ply_size = std::filesystem::file_size(dir + "/out.ply");
         REQUIRE(ply_size < std::filesystem::file_size(dir + "/tex.obj"));
         {
@@ -1126,7 +1140,7 @@ TEST_CASE("cpc-bake writes every output of a run or none, and detects write erro
             r = bake(std::string(kSmall) + outputs + "--seed 2", dir);
         }
         CHECK(r.code == 4);
-        CHECK_THAT(r.err, Catch::Contains("cannot write 'tex."));
+        CHECK_THAT(r.err, Catch::Contains("cannot write") && Catch::Contains(" 'tex."));
         CHECK_THAT(r.err, !Catch::Contains(".cpc-bake-"));  // the user's names, not the staging folder's
     }
     SECTION("a preset that cannot be written fails the run") {

@@ -25,6 +25,8 @@ namespace bake_options {
 const model_flags::Names kUvSources = {{"auto", CPC_UV_AUTO}, {"mesh", CPC_UV_MESH}, {"generate", CPC_UV_GENERATE}};
 const model_flags::Names kBakeModes = {{"vertex", CPC_BAKE_VERTEX}, {"texel", CPC_BAKE_TEXEL}};
 const model_flags::Names kUpAxes = {{"auto", CPC_UP_AUTO}, {"x", CPC_UP_X}, {"y", CPC_UP_Y}, {"z", CPC_UP_Z}};
+const model_flags::Names kExrCompressions = {
+    {"auto", CPC_EXR_COMPRESSION_AUTO}, {"none", CPC_EXR_COMPRESSION_NONE}, {"zip", CPC_EXR_COMPRESSION_ZIP}};
 
 // "a:b::c" split at each separator: {"a", "b", "", "c"}.
 std::vector<std::string> split(const std::string& text, char separator) {
@@ -262,6 +264,10 @@ void add_image_flags(CLI::App& app, Options& o) {
     app.add_option("--exr-channels", o.exr_channels, "Comma-separated EXR channels: q (Y), lnq, rgb")
         ->capture_default_str()->group(atlas_group);
     app.add_flag("--half", o.half, "16-bit half floats in the EXR instead of 32-bit")->group(atlas_group);
+    app.add_option("--exr-compression", o.exr_compression,
+                   "EXR compression: auto (zip for --half or rgb, where it halves the file; none for 32-bit q "
+                   "and lnq, which zip shrinks by a sixth for more time than the rest of the write), none, zip")
+        ->check(CLI::IsMember(kExrCompressions))->capture_default_str()->group(atlas_group);
     app.add_option("--preview", o.preview_path, "Write a PNG render of the textured mesh (needs no --atlas)")
         ->group(atlas_group);
     app.add_option("--gltf", o.gltf_path,

@@ -15,7 +15,7 @@
 
 namespace bake_options {
 
-extern const model_flags::Names kUvSources, kBakeModes, kUpAxes;
+extern const model_flags::Names kUvSources, kBakeModes, kUpAxes, kExrCompressions;
 
 struct Options {
     // The flags' values (and a preset's).
@@ -33,6 +33,7 @@ struct Options {
     std::string colour_map, orientation_axis, orientation_property, orientation_curvature;
     double displace = 0;
     std::string atlas_path, preview_path, uv_name = "auto", bake_name = "vertex", exr_channels = "q";
+    std::string exr_compression = "auto";
     int atlas_size = 2048, padding = 4, gutter = 16, view_size = 512, views = 3;
     bool half = false;
     std::string gltf_path, up_name, preset_path, save_preset_path;

@@ -543,13 +543,13 @@ void bake_images(Handles& h, const Options& o, Progress& progress, Measures& m) 
 // after the other: the texel images (EXR, glTF, a colour PNG of three channels) in one, so that
 // no two of their larger buffers are held at once (the memory estimates count one), one image's
 // colour PNG in another where the EXR holds no colours (its bytes, 3 a texel, fit beside the
-// EXR's Q within the estimate),
-// the mesh's files (PLY, OBJ) in a third (started while the texture is baked: they need the atlas
-// and the field alone), the preview in a fourth.  Every call's result and message kept, the first failure in the order
-// added thrown once all have ended; the lanes joined whatever way the run ends.
+// EXR's Q within the estimate), the PLY and the OBJ in one each (started while the texture is
+// baked: they need the atlas and the field alone; on a large scan either takes as long as the
+// bake), the preview in a fifth.  Every call's result and message kept, the first failure in
+// the order added thrown once all have ended; the lanes joined whatever way the run ends.
 class Writers {
 public:
-    enum Lane { kTexels, kColour, kVertices, kPreview, kLanes };
+    enum Lane { kTexels, kColour, kPly, kObj, kPreview, kLanes };
 
     Writers() = default;
     Writers(const Writers&) = delete;
@@ -611,6 +611,7 @@ void write_atlas_files(const Handles& h, const Options& o, bake_outputs::OutputS
     cpc_exr_options_init(&eopt);
     eopt.channels = o.exr_bits;
     eopt.half = o.half ? 1 : 0;
+    eopt.compression = bake_options::kExrCompressions.at(o.exr_compression);
     if (!o.colour_map.empty()) eopt.colormap = o.colour_map.c_str();
     const std::string exr_staged = staged.path(o.atlas_path);
     writers.add(Writers::kTexels, [&h, exr_staged, eopt] {
@@ -633,7 +634,7 @@ void write_atlas_files(const Handles& h, const Options& o, bake_outputs::OutputS
     const std::string texture = std::filesystem::path(o.colour_path).filename().string();
     const std::string obj_staged = staged.path(o.obj_path);
     staging.stage_beside(obj_staged, o.mtl_path);
-    writers.add(Writers::kVertices, [&h, obj_staged, texture] { return cpc_atlas_write_obj(h.atlas, obj_staged.c_str(), texture.c_str()); });
+    writers.add(Writers::kObj, [&h, obj_staged, texture] { return cpc_atlas_write_obj(h.atlas, obj_staged.c_str(), texture.c_str()); });
 }
 
 // The preview's PNG, staged; its progress the only one shown while the outputs are written.
@@ -672,7 +673,7 @@ void bake_and_write(Handles& h, const Options& o, Progress& progress, Measures& 
     cancel_point();
     bake_outputs::StreamedOutput streamed;
     const std::string ply_staged = o.to_stdout ? stream_path(streamed) : staged.path(o.output);
-    writers.add(Writers::kVertices, [&h, ply_staged, popt] {
+    writers.add(Writers::kPly, [&h, ply_staged, popt] {
         return h.atlas ? cpc_atlas_write_ply(h.atlas, h.field, ply_staged.c_str(), &popt)
                        : cpc_field_write_ply(h.field, ply_staged.c_str(), &popt);
     });
@@ -686,7 +687,8 @@ void bake_and_write(Handles& h, const Options& o, Progress& progress, Measures& 
         writers.add(Writers::kTexels, [&h, glb_staged, gopt] { return cpc_field_write_gltf(h.field, h.atlas, h.image, glb_staged.c_str(), &gopt); });
     }
     const auto t_write = std::chrono::steady_clock::now();
-    writers.start(Writers::kVertices);
+    writers.start(Writers::kPly);
+    writers.start(Writers::kObj);
     if (o.baking) bake_images(h, o, progress, m);
     writers.finish(staged);
     m.seconds_write = seconds_since(t_write);

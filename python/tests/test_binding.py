@@ -338,6 +338,12 @@ def test_bakes_and_writers(tmp_path):
         assert (tmp_path / name).stat().st_size > 0, name
     assert (tmp_path / "a.mtl").read_text().count("map_Kd tex.png") == 1
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image.write_exr(tmp_path / "stored.exr")  # float Q: stored as it is by default
+    image.write_exr(tmp_path / "zipped.exr", compression="zip")
+    stored, zipped = (tmp_path / "stored.exr").stat().st_size, (tmp_path / "zipped.exr").stat().st_size
+    assert stored > 128 * 128 * 4 > zipped
+    with pytest.raises(ValueError, match="compression"):
+        image.write_exr(tmp_path / "bad.exr", compression="piz")
 
 
 def test_trimesh_round_trip():

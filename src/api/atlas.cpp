@@ -53,7 +53,21 @@ cpc_exr_options default_exr_options() {
     o.half = 0;
     o.low_percentile = 1.0;
     o.high_percentile = 99.0;
+    o.compression = CPC_EXR_COMPRESSION_AUTO;
     return o;
+}
+
+// AUTO: ZIP where it pays (half floats, the colour map's quantised RGB), else the scanlines as they are.
+cpc::ExrCompression exr_compression(const cpc_exr_options& o, bool rgb) {
+    switch (o.compression) {
+        case CPC_EXR_COMPRESSION_AUTO: return o.half || rgb ? cpc::ExrCompression::kZip : cpc::ExrCompression::kNone;
+        case CPC_EXR_COMPRESSION_NONE: return cpc::ExrCompression::kNone;
+        case CPC_EXR_COMPRESSION_ZIP: return cpc::ExrCompression::kZip;
+        default:
+            cpc::fail(CPC_ERROR_INVALID_PARAMETER,
+                      "options.compression must be CPC_EXR_COMPRESSION_AUTO, _NONE or _ZIP, not " +
+                          std::to_string(o.compression));
+    }
 }
 
 cpc_png_options default_png_options() {
@@ -452,6 +466,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
     if (o.channels == 0 || (o.channels & ~all) != 0)
         cpc::fail(CPC_ERROR_INVALID_PARAMETER, "options.channels must be a non-empty set of CPC_EXR_Q, _LNQ, _RGB");
     require_percentiles(o.low_percentile, o.high_percentile);
+    const cpc::ExrCompression compression = exr_compression(o, (o.channels & CPC_EXR_RGB) != 0);
     const cpc::bake::BakedImage& b = image->image;
     const size_t n = b.log_q.size();
     std::vector<float> r, g, bl;
@@ -473,7 +488,7 @@ cpc_result cpc_image_write_exr(cpc_image image, const char* path, const cpc_exr_
         channels.push_back({"G", g.data()});
         channels.push_back({"B", bl.data()});
     }
-    cpc::write_exr(path, b.width, b.height, channels, o.half != 0);
+    cpc::write_exr(path, b.width, b.height, channels, o.half != 0, 0, compression);
     CPC_END(nullptr)
 }
 
@@ -523,6 +538,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
     const cpc_exr_options o =
         options ? cpc::api::read_struct(options, default_exr_options(), "options") : default_exr_options();
     cpc::api::require_flag(o.half, "options.half");
+    const cpc::ExrCompression compression = exr_compression(o, false);
     for (cpc_image im : images)
         if (im->image.width != red->image.width || im->image.height != red->image.height || im->mesh != red->mesh)
             cpc::fail(CPC_ERROR_INVALID_PARAMETER, "the three images must be baked on one atlas");
@@ -530,7 +546,7 @@ cpc_result cpc_image_write_exr_rgb(cpc_image red, cpc_image green, cpc_image blu
                    {{"R", images[0]->image.log_q.data(), true},
                     {"G", images[1]->image.log_q.data(), true},
                     {"B", images[2]->image.log_q.data(), true}},
-                   o.half != 0);
+                   o.half != 0, 0, compression);
     CPC_END(nullptr)
 }
 

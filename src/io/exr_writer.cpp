@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
-#include <mutex>
 #include <set>
 
 #include <Imath/half.h>
@@ -22,8 +21,8 @@
 namespace cpc {
 namespace {
 
-// OpenEXR's ZIP compresses blocks of 16 scanlines.
-constexpr int kLinesPerChunk = 16;
+// OpenEXR's ZIP compresses blocks of 16 scanlines; an uncompressed file has one a chunk.
+int lines_per_chunk(ExrCompression compression) { return compression == ExrCompression::kZip ? 16 : 1; }
 
 void check_arguments(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels) {
     const std::string where = "EXR '" + path + "': ";
@@ -93,43 +92,38 @@ void compress_chunk(libdeflate_compressor* deflater, const std::vector<unsigned 
 }
 
 struct Deflater {
-    libdeflate_compressor* c = libdeflate_alloc_compressor(1);
+    explicit Deflater(bool wanted) : c(wanted ? libdeflate_alloc_compressor(1) : nullptr) {}
+    Deflater(const Deflater&) = delete;
+    Deflater& operator=(const Deflater&) = delete;
+    libdeflate_compressor* c;
     ~Deflater() {
         if (c) libdeflate_free_compressor(c);
     }
 };
 
 // Every chunk compressed on all cores (each chunk's bytes depend on its lines alone) and handed
-// to write(k, bytes) in chunk order, under a lock, as soon as the chunks before it are: one pass
-// with one compressor per thread, the writes between compressions rather than after batches of
-// them, and no more than about a chunk per thread waiting in memory.
+// to write(k, bytes) in chunk order, with one compressor per thread.
 template <class Write>
 void compress_in_order(const std::vector<const ExrChannel*>& sorted, int width, int height, bool half_float,
-                       int threads, Write&& write) {
-    const std::size_t chunks = std::size_t((height + kLinesPerChunk - 1) / kLinesPerChunk);
-    std::vector<std::vector<unsigned char>> waiting(chunks);
-    std::vector<char> done(chunks, 0);
-    std::size_t next = 0;
-    std::mutex order;
-    run_chunks(chunks, threads, ProgressFn(), [&]() {
-        auto deflater = std::make_shared<Deflater>();
-        if (!deflater->c) fail(CPC_ERROR_OUT_OF_MEMORY, "out of memory for the EXR's compressor");
-        auto packed = std::make_shared<std::vector<unsigned char>>();
-        auto scratch = std::make_shared<std::vector<unsigned char>>();
-        return [&, deflater, packed, scratch](std::size_t k) {
-            const int first = int(k) * kLinesPerChunk;
-            pack_lines(sorted, width, first, std::min(kLinesPerChunk, height - first), half_float, *packed);
-            std::vector<unsigned char> out;
-            compress_chunk(deflater->c, *packed, *scratch, out);
-            const std::lock_guard<std::mutex> lock(order);
-            waiting[k] = std::move(out);
-            done[k] = 1;
-            for (; next < chunks && done[next]; ++next) {
-                write(next, waiting[next]);
-                std::vector<unsigned char>().swap(waiting[next]);
-            }
+                       ExrCompression compression, int threads, Write&& write) {
+    const int lines = lines_per_chunk(compression);
+    const std::size_t chunks = std::size_t((height + lines - 1) / lines);
+    using Bytes = std::vector<unsigned char>;
+    run_in_order<Bytes>(chunks, threads, [&]() {
+        auto deflater = std::make_shared<Deflater>(compression == ExrCompression::kZip);
+        if (compression == ExrCompression::kZip && !deflater->c)
+            fail(CPC_ERROR_OUT_OF_MEMORY, "out of memory for the EXR's compressor");
+        auto packed = std::make_shared<Bytes>();
+        auto scratch = std::make_shared<Bytes>();
+        return [&, lines, deflater, packed, scratch](std::size_t k) {
+            const int first = int(k) * lines;
+            Bytes out;
+            pack_lines(sorted, width, first, std::min(lines, height - first), half_float,
+                       compression == ExrCompression::kZip ? *packed : out);
+            if (compression == ExrCompression::kZip) compress_chunk(deflater->c, *packed, *scratch, out);
+            return out;
         };
-    });
+    }, write);
 }
 
 // The OpenEXR stream over the temporary file's descriptor; its errors are kept for the message.
@@ -163,7 +157,7 @@ void keep_error(exr_const_context_t context, exr_result_t code, const char* mess
 }
 
 bool write_image(std::FILE* file, const std::string& path, int width, int height,
-                 const std::vector<ExrChannel>& channels, bool half_float, int threads) {
+                 const std::vector<ExrChannel>& channels, bool half_float, ExrCompression compression, int threads) {
     std::vector<const ExrChannel*> sorted;
     for (const ExrChannel& c : channels) sorted.push_back(&c);
     std::sort(sorted.begin(), sorted.end(), [](const ExrChannel* a, const ExrChannel* b) { return a->name < b->name; });
@@ -184,17 +178,19 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
     check(exr_start_write(&context, "EXR atlas", EXR_WRITE_FILE_DIRECTLY, &init));
     int part = 0;
     check(exr_add_part(context, nullptr, EXR_STORAGE_SCANLINE, &part));
-    check(exr_initialize_required_attr_simple(context, part, width, height, EXR_COMPRESSION_ZIP));
+    check(exr_initialize_required_attr_simple(
+        context, part, width, height, compression == ExrCompression::kZip ? EXR_COMPRESSION_ZIP : EXR_COMPRESSION_NONE));
     for (const ExrChannel& c : channels)
         check(exr_add_channel(context, part, c.name.c_str(), half_float ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
                               EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1));
     check(exr_write_header(context));
     // The first failed write stops the writing; it is reported once the compressors have ended.
     exr_result_t written = EXR_ERR_SUCCESS;
-    compress_in_order(sorted, width, height, half_float, resolve_threads(threads),
+    const int lines = lines_per_chunk(compression);
+    compress_in_order(sorted, width, height, half_float, compression, resolve_threads(threads),
                       [&](std::size_t k, const std::vector<unsigned char>& bytes) {
                           if (written == EXR_ERR_SUCCESS)
-                              written = exr_write_scanline_chunk(context, part, int(k) * kLinesPerChunk, bytes.data(),
+                              written = exr_write_scanline_chunk(context, part, int(k) * lines, bytes.data(),
                                                                  bytes.size());
                       });
     check(written);
@@ -206,10 +202,10 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
 }  // namespace
 
 void write_exr(const std::string& path, int width, int height, const std::vector<ExrChannel>& channels,
-               bool half_float, int threads) {
+               bool half_float, int threads, ExrCompression compression) {
     check_arguments(path, width, height, channels);
     write_file_atomically(path, [&](std::FILE* file) {
-        return write_image(file, path, width, height, channels, half_float, threads);
+        return write_image(file, path, width, height, channels, half_float, compression, threads);
     });
 }
 

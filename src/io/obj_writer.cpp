@@ -4,15 +4,19 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <future>
 #include <unordered_map>
 #include <utility>
 
 #include "io/atomic_file.hpp"
+#include "io/corner_pairs.hpp"
 #include "mesh/differential.hpp"
 #include "util/error.hpp"
+#include "util/parallel.hpp"
 
 namespace cpc {
 namespace {
@@ -46,19 +50,27 @@ struct PairHash {
     }
 };
 
-UvTable number_uvs(const std::vector<double>& corner_uvs) {
+// The hash sees each (vertex, uv) pair once, not each corner: pairs taken in order of their first
+// corner meet each uv first where its corners do.
+UvTable number_uvs(const MeshData& mesh, const std::vector<double>& corner_uvs) {
     UvTable table;
+    if (corner_uvs.empty()) return table;
+    const CornerPairs pairs = pair_corners(mesh, corner_uvs);
+    std::vector<uint32_t> pair_led(corner_uvs.size() / 2, UINT32_MAX);  // the pair each corner leads
+    for (std::size_t p = 0; p < pairs.first.size(); ++p) pair_led[pairs.first[p]] = uint32_t(p);
+    std::vector<uint32_t> number(pairs.first.size());
     std::unordered_map<std::pair<double, double>, uint32_t, PairHash> seen;
-    const std::size_t corners = corner_uvs.size() / 2;
-    seen.reserve(corners);
-    table.corner_index.resize(corners);
-    for (std::size_t c = 0; c < corners; ++c) {
+    seen.reserve(pairs.first.size());
+    for (std::size_t c = 0; c < pair_led.size(); ++c) {
+        if (pair_led[c] == UINT32_MAX) continue;
         // + 0.0 turns -0 into 0, so they share one vt as they compare equal.
         const std::pair<double, double> uv{corner_uvs[2 * c] + 0.0, corner_uvs[2 * c + 1] + 0.0};
         const auto [it, fresh] = seen.emplace(uv, uint32_t(table.uvs.size()));
         if (fresh) table.uvs.push_back(uv);
-        table.corner_index[c] = it->second;
+        number[pair_led[c]] = it->second;
     }
+    table.corner_index.resize(pair_led.size());
+    for (std::size_t c = 0; c < pair_led.size(); ++c) table.corner_index[c] = number[pairs.of_corner[c]];
     return table;
 }
 
@@ -68,59 +80,88 @@ void write_mtl(const std::string& mtl_path, const std::string& texture_name) {
     write_file_atomically(mtl_path, [&](std::FILE* file) { return write_text(file, text); });
 }
 
-// Streams the OBJ in pieces so a large mesh never sits in memory twice.
-bool write_obj_body(std::FILE* file, const MeshData& mesh, const UvTable& uvs, const CornerNormals& normals,
-                    const std::string& mtl_name) {
-    std::string buf = "# libcpc compound Poisson cascade texture\n";
-    if (!mtl_name.empty()) buf += "mtllib " + mtl_name + "\n";
-    constexpr std::size_t chunk = 1 << 20;
-    auto flush_if_full = [&]() {
-        if (buf.size() < chunk) return true;
-        const bool ok = write_text(file, buf);
-        buf.clear();
-        return ok;
-    };
-    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-        buf += "v";
-        for (int k = 0; k < 3; ++k) buf += ' ', append_number(buf, mesh.positions[3 * v + k]);
-        buf += '\n';
-        if (!flush_if_full()) return false;
-    }
-    for (const auto& [u, v] : uvs.uvs) {
-        buf += "vt ";
-        append_number(buf, u);
-        buf += ' ';
-        append_number(buf, v);
-        buf += '\n';
-        if (!flush_if_full()) return false;
-    }
-    for (const auto& n : normals.normals) {
-        buf += "vn";
-        for (int k = 0; k < 3; ++k) buf += ' ', append_number(buf, n[k]);
-        buf += '\n';
-        if (!flush_if_full()) return false;
-    }
-    if (!mtl_name.empty()) buf += "usemtl cpc\n";
-    buf += "s 1\n";  // smooth shading: the normals carry the creases
-    const bool textured = !uvs.corner_index.empty();
+// The OBJ's lines in blocks of each kind (v, vt, vn, f), formatted apart and written in order.
+struct Block {
+    enum Kind { kPoints, kUvs, kNormals, kFaces } kind;
+    std::size_t begin, end;
+};
+
+struct ObjText {
+    const MeshData& mesh;
+    const UvTable& uvs;
+    const CornerNormals& normals;
+    bool material;
+};
+
+std::vector<Block> blocks_of(const ObjText& t) {
+    constexpr std::size_t kLines = 1 << 15;
+    const std::size_t counts[] = {t.mesh.vertex_count(), t.uvs.uvs.size(), t.normals.normals.size(),
+                                  t.mesh.triangles.size() / 3};
+    std::vector<Block> blocks;
+    for (int kind = Block::kPoints; kind <= Block::kFaces; ++kind)  // faces' block 0 leads with the material
+        for (std::size_t b = 0; b < counts[kind] || (kind == Block::kFaces && b == 0); b += kLines)
+            blocks.push_back({Block::Kind(kind), b, std::min(counts[kind], b + kLines)});
+    return blocks;
+}
+
+void append_triple(std::string& buf, const char* tag, const double* xyz) {
+    buf += tag;
+    for (int k = 0; k < 3; ++k) buf += ' ', append_number(buf, xyz[k]);
+    buf += '\n';
+}
+
+void append_faces(std::string& buf, const ObjText& t, std::size_t begin, std::size_t end) {
+    const bool textured = !t.uvs.corner_index.empty();
     auto append_index = [&](unsigned long index) {
         char text[24];
         buf.append(text, std::to_chars(text, text + sizeof text, index).ptr);
     };
-    for (std::size_t c = 0; c < mesh.triangles.size(); c += 3) {
+    for (std::size_t c = 3 * begin; c < 3 * end; c += 3) {
         buf += 'f';
         for (std::size_t k = c; k < c + 3; ++k) {  // " v/t/n" or " v//n", 1-based
             buf += ' ';
-            append_index(mesh.triangles[k] + 1ul);
+            append_index(t.mesh.triangles[k] + 1ul);
             buf += '/';
-            if (textured) append_index(uvs.corner_index[k] + 1ul);
+            if (textured) append_index(t.uvs.corner_index[k] + 1ul);
             buf += '/';
-            append_index(normals.corner[k] + 1ul);
+            append_index(t.normals.corner[k] + 1ul);
         }
         buf += '\n';
-        if (!flush_if_full()) return false;
     }
-    return write_text(file, buf);
+}
+
+std::string format_block(const ObjText& t, const Block& b) {
+    std::string buf;
+    buf.reserve((b.end - b.begin) * 48);
+    for (std::size_t i = b.begin; i < b.end && b.kind == Block::kPoints; ++i)
+        append_triple(buf, "v", &t.mesh.positions[3 * i]);
+    for (std::size_t i = b.begin; i < b.end && b.kind == Block::kUvs; ++i) {
+        buf += "vt ";
+        append_number(buf, t.uvs.uvs[i].first);
+        buf += ' ';
+        append_number(buf, t.uvs.uvs[i].second);
+        buf += '\n';
+    }
+    for (std::size_t i = b.begin; i < b.end && b.kind == Block::kNormals; ++i)
+        append_triple(buf, "vn", t.normals.normals[i].data());
+    if (b.kind == Block::kFaces) {
+        if (b.begin == 0) buf += t.material ? "usemtl cpc\ns 1\n" : "s 1\n";  // smooth: the normals carry the creases
+        append_faces(buf, t, b.begin, b.end);
+    }
+    return buf;
+}
+
+// The blocks formatted on all cores and streamed out in order: a large mesh's text never sits in
+// memory whole.
+bool write_obj_body(std::FILE* file, const ObjText& t, const std::string& mtl_name) {
+    std::string head = "# libcpc compound Poisson cascade texture\n";
+    if (!mtl_name.empty()) head += "mtllib " + mtl_name + "\n";
+    bool ok = write_text(file, head);
+    const std::vector<Block> blocks = blocks_of(t);
+    run_in_order<std::string>(
+        blocks.size(), resolve_threads(0), [&]() { return [&](std::size_t k) { return format_block(t, blocks[k]); }; },
+        [&](std::size_t, const std::string& text) { ok = ok && write_text(file, text); });
+    return ok;
 }
 
 }  // namespace
@@ -145,9 +186,13 @@ void write_obj(const std::string& obj_path, const MeshData& mesh, const std::vec
         write_mtl(mtl_path.string(), texture_name);
         mtl_name = mtl_path.filename().string();
     }
-    const UvTable uvs = number_uvs(corner_uvs);
-    const CornerNormals normals = crease_normals(mesh);
-    write_file_atomically(obj_path, [&](std::FILE* file) { return write_obj_body(file, mesh, uvs, normals, mtl_name); });
+    // The normals beside the uvs' numbers: each is a third of the OBJ's time on a large scan.
+    std::future<CornerNormals> normals_made =
+        std::async(std::launch::async | std::launch::deferred, [&mesh] { return crease_normals(mesh); });
+    const UvTable uvs = number_uvs(mesh, corner_uvs);
+    const CornerNormals normals = normals_made.get();
+    const ObjText text{mesh, uvs, normals, !mtl_name.empty()};
+    write_file_atomically(obj_path, [&](std::FILE* file) { return write_obj_body(file, text, mtl_name); });
 }
 
 }  // namespace cpc

@@ -4,9 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <numeric>
+#include <utility>
 
 #include "io/atomic_file.hpp"
+#include "io/corner_pairs.hpp"
 #include "util/error.hpp"
 
 namespace cpc {
@@ -22,45 +23,16 @@ unsigned char* put(unsigned char* p, T value) {
 }  // namespace
 
 SplitVertices split_at_seams(const MeshData& mesh, const std::vector<double>& uv) {
-    const std::size_t corners = mesh.triangles.size();
-    const auto& tri = mesh.triangles;
-    auto same_pair = [&](uint32_t a, uint32_t b) {
-        return tri[a] == tri[b] && uv[2 * a] == uv[2 * b] && uv[2 * a + 1] == uv[2 * b + 1];
-    };
-    // Equal pairs side by side, each run led by its first corner.
-    std::vector<uint32_t> by_pair(corners);
-    std::iota(by_pair.begin(), by_pair.end(), 0u);
-    std::sort(by_pair.begin(), by_pair.end(), [&](uint32_t a, uint32_t b) {
-        if (tri[a] != tri[b]) return tri[a] < tri[b];
-        if (uv[2 * a] != uv[2 * b]) return uv[2 * a] < uv[2 * b];
-        if (uv[2 * a + 1] != uv[2 * b + 1]) return uv[2 * a + 1] < uv[2 * b + 1];
-        return a < b;
-    });
-    std::vector<uint32_t> leaders;  // first corner of each pair
-    std::vector<uint32_t> pair_of(corners);
-    for (std::size_t i = 0; i < corners; ++i) {
-        if (i == 0 || !same_pair(by_pair[i - 1], by_pair[i])) leaders.push_back(by_pair[i]);
-        pair_of[by_pair[i]] = uint32_t(leaders.size() - 1);
-    }
-    std::vector<uint32_t> order(leaders.size());
-    std::iota(order.begin(), order.end(), 0u);
-    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-        const uint32_t ca = leaders[a], cb = leaders[b];
-        return tri[ca] != tri[cb] ? tri[ca] < tri[cb] : ca < cb;
-    });
-    std::vector<uint32_t> rank(leaders.size());
+    CornerPairs pairs = pair_corners(mesh, uv);
     SplitVertices split;
-    split.origin.reserve(leaders.size());
-    split.st.reserve(2 * leaders.size());
-    for (std::size_t i = 0; i < order.size(); ++i) {
-        const uint32_t c = leaders[order[i]];
-        rank[order[i]] = uint32_t(i);
-        split.origin.push_back(tri[c]);
+    split.origin.reserve(pairs.first.size());
+    split.st.reserve(2 * pairs.first.size());
+    for (uint32_t c : pairs.first) {
+        split.origin.push_back(mesh.triangles[c]);
         split.st.push_back(float(uv[2 * c]));
         split.st.push_back(float(uv[2 * c + 1]));
     }
-    split.triangles.resize(corners);
-    for (std::size_t c = 0; c < corners; ++c) split.triangles[c] = rank[pair_of[c]];
+    split.triangles = std::move(pairs.of_corner);
     return split;
 }
 

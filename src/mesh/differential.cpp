@@ -96,36 +96,49 @@ bool normalise(Vec& v) {
     return true;
 }
 
-// Joins the corners at both ends of every smooth manifold edge.
+// Joins the corners at both ends of every smooth manifold edge.  An edge's halves meet in the
+// bucket of its lower vertex (a counting sort, in corner order), sorted there by the higher one:
+// small sorts in place of one of every half-edge.
 void join_smooth_edges(const MeshData& m, const std::vector<Vec>& unit, double min_cos, UnionFind& fans) {
     struct Half {
-        uint64_t key;
-        uint32_t corner, next;  // the edge runs from corner to next
+        uint32_t other, corner, next;  // the edge runs from corner to next; other: its higher vertex
         bool forward;
     };
-    const std::size_t faces = m.triangles.size() / 3;
-    std::vector<Half> half;
-    half.reserve(3 * faces);
-    for (uint32_t t = 0; t < faces; ++t)
-        for (uint32_t k = 0; k < 3; ++k) {
-            const uint32_t a = m.triangles[3 * t + k], b = m.triangles[3 * t + (k + 1) % 3];
-            if (a == b) continue;
-            half.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), 3 * t + k, 3 * t + (k + 1) % 3, a < b});
+    const std::size_t corners = m.triangles.size() / 3 * 3;
+    auto next_of = [](uint32_t c) { return c % 3 == 2 ? c - 2 : c + 1; };
+    std::vector<uint32_t> start(m.vertex_count() + 1, 0);
+    for (uint32_t c = 0; c < corners; ++c) {
+        const uint32_t a = m.triangles[c], b = m.triangles[next_of(c)];
+        if (a != b) ++start[std::min(a, b) + 1];
+    }
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) start[v + 1] += start[v];
+    std::vector<Half> half(start.back());
+    {
+        std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+        for (uint32_t c = 0; c < corners; ++c) {
+            const uint32_t a = m.triangles[c], b = m.triangles[next_of(c)];
+            if (a != b) half[fill[std::min(a, b)]++] = {std::max(a, b), c, next_of(c), a < b};
         }
-    std::sort(half.begin(), half.end(),
-              [](const Half& x, const Half& y) { return x.key != y.key ? x.key < y.key : x.corner < y.corner; });
-    for (std::size_t i = 0; i < half.size();) {
-        std::size_t j = i;
-        while (j < half.size() && half[j].key == half[i].key) ++j;
-        if (j - i == 2 && half[i].forward != half[i + 1].forward) {
-            const Half &p = half[i], &q = half[i + 1];
-            const Vec &n = unit[p.corner / 3], &o = unit[q.corner / 3];
-            if (n[0] * o[0] + n[1] * o[1] + n[2] * o[2] >= min_cos) {
-                fans.unite(p.corner, q.next);  // opposite directions: p's start is q's end
-                fans.unite(p.next, q.corner);
+    }
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+        Half* const begin = half.data() + start[v];
+        Half* const end = half.data() + start[v + 1];
+        std::sort(begin, end, [](const Half& x, const Half& y) {
+            return x.other != y.other ? x.other < y.other : x.corner < y.corner;
+        });
+        for (Half* i = begin; i != end;) {
+            Half* j = i;
+            while (j != end && j->other == i->other) ++j;
+            if (j - i == 2 && i[0].forward != i[1].forward) {
+                const Half &p = i[0], &q = i[1];
+                const Vec &n = unit[p.corner / 3], &o = unit[q.corner / 3];
+                if (n[0] * o[0] + n[1] * o[1] + n[2] * o[2] >= min_cos) {
+                    fans.unite(p.corner, q.next);  // opposite directions: p's start is q's end
+                    fans.unite(p.next, q.corner);
+                }
             }
+            i = j;
         }
-        i = j;
     }
 }
 

@@ -12,6 +12,7 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "util/error.hpp"
@@ -86,6 +87,30 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
     for (std::thread& t : pool) t.join();
     if (failure) std::rethrow_exception(failure);
     if (stop || (progress && progress(1.0))) fail(CPC_ERROR_CANCELLED, "cancelled by the progress callback");
+}
+
+// run_chunks whose chunks each make a Result, handed to consume(k, result) in order of k, under a
+// lock, as soon as the chunks before it have been: the output streams out between the chunks'
+// work, not after it, and no more than about a result a thread waits in memory.
+// make_worker() returns a thread's worker, Result(k).
+template <class Result, class MakeWorker, class Consume>
+void run_in_order(std::size_t chunks, int threads, MakeWorker&& make_worker, Consume&& consume) {
+    std::vector<Result> waiting(chunks);
+    std::vector<char> done(chunks, 0);
+    std::size_t next = 0;
+    std::mutex order;
+    run_chunks(chunks, threads, ProgressFn(), [&]() {
+        return [&, worker = make_worker()](std::size_t k) mutable {
+            Result result = worker(k);
+            const std::lock_guard<std::mutex> lock(order);
+            waiting[k] = std::move(result);
+            done[k] = 1;
+            for (; next < chunks && done[next]; ++next) {
+                consume(next, waiting[next]);
+                Result().swap(waiting[next]);
+            }
+        };
+    });
 }
 
 // A fixed team of threads, the calling one among them, for many short rounds of

@@ -517,12 +517,17 @@ class Image(_Quantities):
         check(lib.cpc_image_get_colors(self._h, o, ffi.cast("uint8_t*", ffi.from_buffer(out)), out.size))
         return out
 
-    def write_exr(self, path, channels=("q",), half=False, colormap=None):
-        """EXR with channels among "q" (Y), "lnq" and "rgb"."""
+    def write_exr(self, path, channels=("q",), half=False, colormap=None, compression="auto"):
+        """EXR with channels among "q" (Y), "lnq" and "rgb"; compression "auto" (zip for half
+        floats or rgb, else none), "none" or "zip"."""
         bits = {"q": 1, "lnq": 2, "rgb": 4}
+        kinds = {"auto": 0, "none": 1, "zip": 2}
+        if compression not in kinds:
+            raise ValueError(f"compression must be one of auto, none, zip, not {compression!r}")
         o = sized("cpc_exr_options", lib.cpc_exr_options_init)
         o.channels = sum(bits[c] for c in channels)
         o.half = int(half)
+        o.compression = kinds[compression]
         keep = ffi.new("char[]", colormap.encode()) if colormap else ffi.NULL
         o.colormap = keep
         check(lib.cpc_image_write_exr(self._h, _path(path), o))
