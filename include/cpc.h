@@ -31,10 +31,12 @@
  *  - Handles are opaque.  Every *_create has a *_destroy taking a pointer to
  *    the handle; it releases the object and sets the handle to NULL.
  *    Destroying a NULL handle is a no-op returning CPC_SUCCESS.
- *  - Structs that may grow open with `size_t size`.  Fill every one, input
- *    or output, with its *_init function first (which sets size = sizeof the
- *    struct you compiled with); the library reads only the fields your size
- *    covers and uses defaults for the rest, and writes no further.
+ *  - Structs that may grow open with `size_t size`, and grow at their end only.
+ *    Fill every one, input or output, with its *_init function first (which
+ *    sets size = sizeof the struct as the library declares it); the library
+ *    reads only the fields your size covers and uses defaults for the rest,
+ *    and writes no further.  An _init writes the whole struct: before 1.0, a
+ *    program built with an older header is rebuilt against a newer library.
  *  - Pointers passed in are borrowed for the duration of the call unless a
  *    function says otherwise; arrays are copied.
  *  - The library never prints.  The message of the last failure is kept per
@@ -790,9 +792,9 @@ typedef enum cpc_exr_channels {
 } cpc_exr_channels;
 
 typedef enum cpc_exr_compression {
-    /* ZIP where it pays, none where it does not: 32-bit Q and ln Q, whose low mantissa bytes are
-     * noise on a texture, shrink by about a sixth under ZIP for more time than the rest of the
-     * write; half floats and RGB shrink by about half. */
+    /* ZIP where it pays, none where it does not, per file: ZIP for half floats or with RGB
+     * (the bunny's 2048 x 2048 half Q: 51% smaller; Q, ln Q and RGB: 43%), else none (its
+     * float Q, whose low mantissa bytes are noise: 17% smaller, for 0.1 CPU s more). */
     CPC_EXR_COMPRESSION_AUTO = 0,
     CPC_EXR_COMPRESSION_NONE = 1, /* scanlines stored as they are */
     CPC_EXR_COMPRESSION_ZIP = 2   /* OpenEXR's ZIP: lossless, blocks of 16 scanlines */

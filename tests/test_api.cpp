@@ -94,7 +94,8 @@ TEST_CASE("public struct sizes are pinned (LP64)", "[api][abi]") {
     CHECK(sizeof(cpc_atlas_info) == 112);
     CHECK(sizeof(cpc_bake_options) == 32);
     CHECK(sizeof(cpc_image_info) == 64);
-    CHECK(sizeof(cpc_exr_options) == 40);
+    CHECK(sizeof(cpc_exr_options) == 48);
+    CHECK(offsetof(cpc_exr_options, compression) == 40);  // appended
     CHECK(sizeof(cpc_preview_options) == 72);
     CHECK(sizeof(cpc_map_desc) == 64);
     CHECK(sizeof(cpc_block_desc) == 24);

@@ -4,6 +4,8 @@
 // the OBJ, PLY and preview outputs.
 #include <catch2/catch.hpp>
 
+#include <cstddef>
+
 #include <cpc.h>
 
 #include <ImfChannelList.h>
@@ -323,7 +325,24 @@ TEST_CASE("the EXR atlas reads back through OpenEXR with its channels, size and 
             eo.compression = bad;
             CHECK(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
             CHECK_THAT(cpc_last_error(), Catch::Contains("compression"));
+            CHECK(cpc_image_write_exr_rgb(b.image, b.image, b.image, path.c_str(), &eo) == CPC_ERROR_INVALID_PARAMETER);
         }
+        // A caller built before the field: its size stops short of it, so AUTO holds whatever lies there.
+        eo.channels = CPC_EXR_Q, eo.half = 0, eo.compression = 99;
+        eo.size = offsetof(cpc_exr_options, compression);
+        REQUIRE(cpc_image_write_exr(b.image, path.c_str(), &eo) == CPC_SUCCESS);
+        CHECK(Imf::InputFile(path.c_str()).header().compression() == Imf::NO_COMPRESSION);
+        // Three images as R G B (their Q): AUTO zips half floats only.
+        cpc_exr_options_init(&eo);
+        for (int32_t half : {0, 1})
+            for (int32_t compression : {CPC_EXR_COMPRESSION_AUTO, CPC_EXR_COMPRESSION_NONE, CPC_EXR_COMPRESSION_ZIP}) {
+                INFO("rgb, half " << half << ", compression " << compression);
+                eo.half = half, eo.compression = compression;
+                REQUIRE(cpc_image_write_exr_rgb(b.image, b.image, b.image, path.c_str(), &eo) == CPC_SUCCESS);
+                const bool zip = compression == CPC_EXR_COMPRESSION_ZIP || (compression == CPC_EXR_COMPRESSION_AUTO && half);
+                CHECK(Imf::InputFile(path.c_str()).header().compression() ==
+                      (zip ? Imf::ZIP_COMPRESSION : Imf::NO_COMPRESSION));
+            }
     }
     SECTION("bad options and unwritable paths are refused, leaving nothing") {
         eo.channels = 0;

@@ -265,31 +265,55 @@ TEST_CASE("EXR without compression stores its scanlines as they are, one a chunk
     }
 }
 
-TEST_CASE("results made on many threads are handed on in order, each once", "[parallel]") {
+TEST_CASE("results made on many threads are handed on in order, each once, and a refusal stops them",
+          "[parallel]") {
     for (int threads : {1, 2, 5}) {
         for (std::size_t chunks : {std::size_t(0), std::size_t(1), std::size_t(7), std::size_t(300)}) {
             INFO(threads << " threads, " << chunks << " chunks");
-            std::vector<std::size_t> seen;
+            std::vector<std::pair<std::size_t, std::vector<std::size_t>>> seen;
             std::atomic<int> workers{0};
+            std::atomic<std::size_t> made{0}, most_ahead{0};
+            std::atomic<std::size_t> consumed{0};
             cpc::run_in_order<std::vector<std::size_t>>(
                 chunks, threads,
                 [&]() {
                     ++workers;
-                    return [](std::size_t k) {
+                    return [&](std::size_t k) {
+                        ++made;
+                        // How far ahead of the chunks consumed a chunk starts.
+                        std::size_t ahead = k - std::min(k, consumed.load()), seen_most = most_ahead.load();
+                        while (ahead > seen_most && !most_ahead.compare_exchange_weak(seen_most, ahead)) {
+                        }
                         // Uneven work, so later chunks often finish first.
                         if (k % 3 == 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
                         return std::vector<std::size_t>(k % 4 + 1, k);
                     };
                 },
                 [&](std::size_t k, const std::vector<std::size_t>& result) {
-                    REQUIRE(result == std::vector<std::size_t>(k % 4 + 1, k));
-                    seen.push_back(k);
+                    seen.push_back({k, result});
+                    ++consumed;
+                    return true;
                 });
-            std::vector<std::size_t> expected(chunks);
-            for (std::size_t k = 0; k < chunks; ++k) expected[k] = k;
-            CHECK(seen == expected);
+            REQUIRE(seen.size() == chunks);
+            for (std::size_t k = 0; k < chunks; ++k) {
+                CHECK(seen[k].first == k);
+                CHECK(seen[k].second == std::vector<std::size_t>(k % 4 + 1, k));
+            }
+            CHECK(made.load() == chunks);
             CHECK(workers.load() == threads);
+            CHECK(most_ahead.load() < 2 * std::size_t(threads));
         }
+        // consume's false after chunk 3: nothing after it is consumed, and few more are made.
+        std::vector<std::size_t> seen;
+        std::atomic<std::size_t> made{0};
+        cpc::run_in_order<std::size_t>(
+            1000, threads, [&]() { return [&](std::size_t k) { return ++made, k; }; },
+            [&](std::size_t k, std::size_t) {
+                seen.push_back(k);
+                return k < 3;
+            });
+        CHECK(seen == std::vector<std::size_t>{0, 1, 2, 3});
+        CHECK(made.load() <= 4 + 3 * std::size_t(threads));
     }
 }
 
@@ -327,6 +351,31 @@ TEST_CASE("corners pair by vertex and uv in the documented order, at a cone's ap
         CHECK(got.first == want.first);
         CHECK(got.of_corner == want.of_corner);
         CHECK(got.first.size() > mesh.vertex_count());
+    }
+    SECTION("apexes of 32 and 33 triangles (either side of the switch to sorting), a vertex in no triangle, "
+            "degenerate triangles") {
+        for (uint32_t n : {32u, 33u}) {
+            INFO(n << " triangles at the apex");
+            std::vector<double> positions{0, 0, 1};
+            std::vector<uint32_t> triangles;
+            for (uint32_t k = 0; k < n; ++k) {
+                const double a = 2 * M_PI * k / n;
+                positions.insert(positions.end(), {std::cos(a), std::sin(a), 0.0});
+                triangles.insert(triangles.end(), {0, 1 + k, 1 + (k + 1) % n});
+            }
+            positions.insert(positions.end(), {5.0, 5.0, 5.0});  // in no triangle
+            triangles.insert(triangles.end(), {1, 1, 2, 3, 0, 3});  // a vertex twice in each
+            const cpc::MeshData mesh = cpc::build_mesh_data(positions, triangles, {});
+            std::vector<double> uvs(2 * triangles.size());
+            for (std::size_t c = 0; c < triangles.size(); ++c) {
+                const std::size_t t = c / 3;
+                uvs[2 * c] = triangles[c] == 0 ? double((t / 2 * 5) % 7) : double(t % 4) * 0.25;
+                uvs[2 * c + 1] = double(triangles[c] % 3) * 0.5 + (c % 2 ? -0.0 : 0.0);
+            }
+            const cpc::CornerPairs got = cpc::pair_corners(mesh, uvs), want = pairs_by_definition(mesh, uvs);
+            CHECK(got.first == want.first);
+            CHECK(got.of_corner == want.of_corner);
+        }
     }
     SECTION("an apex in 90 triangles (more than a vertex's usual few), its uvs in runs and repeats") {
         std::vector<double> positions{0, 0, 1};

@@ -8,12 +8,15 @@ a shared machine's load falls on each alike; the load average is printed before 
 
 Usage: tools/bake-phases.py [--bake build/cpc-bake [--bake OTHER/cpc-bake ...]] [--runs 5]
                             [--threads 0] [MESH ...]   (default: ../shared/meshes/bunny.obj)
-A mesh given as icosphere:N is the built-in icosphere of N subdivisions.
+A mesh given as icosphere:N is the built-in icosphere of N subdivisions.  A --bake may carry
+flags of its own after the program, to compare settings of one build:
+--bake build/cpc-bake --bake 'build/cpc-bake --exr-compression zip'.
 """
 import argparse
 import json
 import os
 import resource
+import shlex
 import statistics
 import subprocess
 import tempfile
@@ -24,7 +27,7 @@ PHASES = ["context", "load", "synthesis", "atlas", "bake", "write", "total"]
 def run_once(bake, mesh, threads, work):
     mesh_args = (["--builtin", "icosphere", "--subdivisions", mesh.split(":", 1)[1]]
                  if mesh.startswith("icosphere:") else [mesh])
-    cmd = [bake, *mesh_args, "-o", os.path.join(work, "x.ply"), "--atlas", os.path.join(work, "x.exr"),
+    cmd = [*shlex.split(bake), *mesh_args, "-o", os.path.join(work, "x.ply"), "--atlas", os.path.join(work, "x.exr"),
            "--threads", str(threads), "--json", "-q"]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
@@ -44,7 +47,8 @@ def main():
     args = parser.parse_args()
     args.bake = args.bake or ["build/cpc-bake"]
     print("load average before: %.2f %.2f %.2f" % os.getloadavg())
-    print("%-28s %-24s " % ("mesh", "cpc-bake") + " ".join("%9s" % p for p in PHASES + ["cpu"]))
+    width = max(24, *(len(b) for b in args.bake))
+    print("%-28s %-*s " % ("mesh", width, "cpc-bake") + " ".join("%9s" % p for p in PHASES + ["cpu"]))
     for mesh in args.meshes:
         rows = {b: [] for b in args.bake}
         with tempfile.TemporaryDirectory() as work:
@@ -53,7 +57,7 @@ def main():
                     rows[b].append(run_once(b, mesh, args.threads, work))
         for b in args.bake:
             medians = [statistics.median(r[p] for r in rows[b]) for p in PHASES + ["cpu"]]
-            print("%-28s %-24s " % (os.path.basename(mesh), b[-24:]) + " ".join("%9.3f" % m for m in medians))
+            print("%-28s %-*s " % (os.path.basename(mesh), width, b) + " ".join("%9.3f" % m for m in medians))
     print("load average after: %.2f %.2f %.2f" % os.getloadavg())
 
 

@@ -102,7 +102,8 @@ struct Deflater {
 };
 
 // Every chunk compressed on all cores (each chunk's bytes depend on its lines alone) and handed
-// to write(k, bytes) in chunk order, with one compressor per thread.
+// to write(k, bytes) in chunk order, with one compressor per thread; a write that fails (false)
+// stops the rest.
 template <class Write>
 void compress_in_order(const std::vector<const ExrChannel*>& sorted, int width, int height, bool half_float,
                        ExrCompression compression, int threads, Write&& write) {
@@ -187,12 +188,17 @@ bool write_image(std::FILE* file, const std::string& path, int width, int height
     // The first failed write stops the writing; it is reported once the compressors have ended.
     exr_result_t written = EXR_ERR_SUCCESS;
     const int lines = lines_per_chunk(compression);
-    compress_in_order(sorted, width, height, half_float, compression, resolve_threads(threads),
-                      [&](std::size_t k, const std::vector<unsigned char>& bytes) {
-                          if (written == EXR_ERR_SUCCESS)
+    try {
+        compress_in_order(sorted, width, height, half_float, compression, resolve_threads(threads),
+                          [&](std::size_t k, const std::vector<unsigned char>& bytes) {
                               written = exr_write_scanline_chunk(context, part, int(k) * lines, bytes.data(),
                                                                  bytes.size());
-                      });
+                              return written == EXR_ERR_SUCCESS;
+                          });
+    } catch (...) {  // out of memory: the context's own memory goes too
+        exr_finish(&context);
+        throw;
+    }
     check(written);
     check(exr_finish(&context));  // writes the chunk offsets
     if (!stream.error.empty()) fail(CPC_ERROR_FILE_WRITE, "cannot write EXR '" + path + "': " + stream.error);

@@ -151,16 +151,17 @@ std::string format_block(const ObjText& t, const Block& b) {
     return buf;
 }
 
-// The blocks formatted on all cores and streamed out in order: a large mesh's text never sits in
-// memory whole.
+// The blocks formatted on all cores and streamed out in order, a few per thread held at once; the
+// first failed write stops them.
 bool write_obj_body(std::FILE* file, const ObjText& t, const std::string& mtl_name) {
     std::string head = "# libcpc compound Poisson cascade texture\n";
     if (!mtl_name.empty()) head += "mtllib " + mtl_name + "\n";
-    bool ok = write_text(file, head);
+    if (!write_text(file, head)) return false;
     const std::vector<Block> blocks = blocks_of(t);
+    bool ok = true;
     run_in_order<std::string>(
         blocks.size(), resolve_threads(0), [&]() { return [&](std::size_t k) { return format_block(t, blocks[k]); }; },
-        [&](std::size_t, const std::string& text) { ok = ok && write_text(file, text); });
+        [&](std::size_t, const std::string& text) { return ok = write_text(file, text); });
     return ok;
 }
 

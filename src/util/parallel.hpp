@@ -11,6 +11,7 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -74,7 +75,14 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
     // however few chunks the calling thread gets to report between them.
     report();
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(run, false);
+    for (int t = 1; t < threads; ++t) {
+        try {
+            pool.emplace_back(run, false);
+        } catch (const std::system_error&) {  // no thread to be had: the ones started share the work
+            break;
+        }
+    }
+    threads = int(pool.size()) + 1;
     run(true);
     // Reporting every 5 ms while the others finish, woken as the last one does (a sleep of 5 ms
     // at a time kept a short call's caller waiting up to 5 ms past its end).
@@ -91,23 +99,45 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
 
 // run_chunks whose chunks each make a Result, handed to consume(k, result) in order of k, under a
 // lock, as soon as the chunks before it have been: the output streams out between the chunks'
-// work, not after it, and no more than about a result a thread waits in memory.
-// make_worker() returns a thread's worker, Result(k).
+// work, not after it.  A chunk starts only within 2 * threads of the next one to consume, so
+// however the threads are scheduled, no more than that many results wait in memory.
+// make_worker() returns a thread's worker, Result(k).  consume returns false to stop: no more
+// chunks are made or consumed (as after an exception in either, which is rethrown).
 template <class Result, class MakeWorker, class Consume>
 void run_in_order(std::size_t chunks, int threads, MakeWorker&& make_worker, Consume&& consume) {
+    const std::size_t window = 2 * std::size_t(std::max(threads, 1));
     std::vector<Result> waiting(chunks);
     std::vector<char> done(chunks, 0);
     std::size_t next = 0;
+    bool stopped = false;
     std::mutex order;
+    std::condition_variable advanced;
+    const auto stop = [&]() {
+        const std::lock_guard<std::mutex> lock(order);
+        stopped = true;
+        advanced.notify_all();
+    };
     run_chunks(chunks, threads, ProgressFn(), [&]() {
         return [&, worker = make_worker()](std::size_t k) mutable {
-            Result result = worker(k);
-            const std::lock_guard<std::mutex> lock(order);
-            waiting[k] = std::move(result);
-            done[k] = 1;
-            for (; next < chunks && done[next]; ++next) {
-                consume(next, waiting[next]);
-                Result().swap(waiting[next]);
+            {
+                std::unique_lock<std::mutex> lock(order);
+                advanced.wait(lock, [&] { return stopped || k < next + window; });
+                if (stopped) return;
+            }
+            try {
+                Result result = worker(k);
+                std::unique_lock<std::mutex> lock(order);
+                waiting[k] = std::move(result);
+                done[k] = 1;
+                while (!stopped && next < chunks && done[next]) {
+                    const std::size_t ready = next++;
+                    if (!consume(ready, static_cast<const Result&>(waiting[ready]))) stopped = true;
+                    waiting[ready] = Result();  // its memory freed
+                }
+                advanced.notify_all();
+            } catch (...) {
+                stop();
+                throw;
             }
         };
     });
