@@ -15,7 +15,8 @@
  * handles obtuse triangles, and stay within the beam's limits (the saddle and
  * boundary vertices it passed, which it must keep to one side of, saddles up
  * to a slack: cpc_fan_slack) and inside the saddles of u's fan it sweeps past
- * (cpc_fmm_fan_kept); past a limit the path bends around that vertex.
+ * (cpc_fmm_fan_kept); past a limit the path bends around that vertex, its last leg
+ * checked along the triangles it crosses (cpc_fmm_leg).
  * Otherwise x is reached along the edge (u, x), u becoming its source.
  */
 #ifndef CPC_METRIC_CL
@@ -430,7 +431,8 @@ typedef struct cpc_fmm_fan {
     CPC_GLOBAL const uint* corner_pairs;
     CPC_GLOBAL const float* corner_angles;
     CPC_GLOBAL const float* fans;
-    uint u;
+    CPC_GLOBAL const uint* stamps;
+    uint stamp, u;
 } cpc_fmm_fan;
 
 /* A line from (la, lb) to x, laid out around u (the frame's origin) from its source's side up to the
@@ -535,6 +537,307 @@ CPC_FMM_STEP int cpc_fmm_bend_in_fan(const CPC_PRIVATE cpc_fmm_fan* fan, const d
     return mode;
 }
 
+/* The third corner of the triangle across edge (p, r) from corner o, found in p's fan;
+ * CPC_FMM_NONE where the edge has no other triangle (a boundary). */
+#define CPC_FMM_NONE 0xffffffffu
+
+CPC_FN uint cpc_fmm_across(const CPC_PRIVATE cpc_fmm_fan* fan, const uint p, const uint r, const uint o) {
+    for (uint c = fan->corner_offsets[p]; c < fan->corner_offsets[p + 1]; ++c) {
+        const uint a = fan->corner_pairs[2 * (ulong)c], b = fan->corner_pairs[2 * (ulong)c + 1];
+        if ((a == r) & (b != o)) return b;
+        if ((b == r) & (a != o)) return a;
+    }
+    return CPC_FMM_NONE;
+}
+
+/* Lays out corner v of the triangle across edge (p, r), p at (pa, pb) and r at (ra, rb), on the far
+ * side of the edge from (oa, ob): at v_at; 0 where the edge is degenerate. */
+CPC_FN int cpc_fmm_unfold(CPC_GLOBAL const double* positions, const uint p, const uint r, const uint v,
+                          const double pa, const double pb, const double ra, const double rb, const double oa,
+                          const double ob, CPC_PRIVATE double* v_at) {
+    CPC_GLOBAL const double* pp = positions + 3 * (ulong)p;
+    CPC_GLOBAL const double* pr = positions + 3 * (ulong)r;
+    CPC_GLOBAL const double* pv = positions + 3 * (ulong)v;
+    const double gx = pv[0] - pp[0], gy = pv[1] - pp[1], gz = pv[2] - pp[2];
+    const double hx = pv[0] - pr[0], hy = pv[1] - pr[1], hz = pv[2] - pr[2];
+    const double lp2 = cpc_dot3s(gx, gy, gz, gx, gy, gz), lr2 = cpc_dot3s(hx, hy, hz, hx, hy, hz);
+    const double ea = ra - pa, eb = rb - pb, ll = ea * ea + eb * eb;
+    if (!(ll > 0.0)) return 0;
+    const double l = cpc_sqrt(ll), ua = ea / l, ub = eb / l;
+    const double along = (lp2 - lr2 + ll) / (2.0 * l), h2 = lp2 - along * along;
+    const double h = cpc_sqrt(h2 > 0.0 ? h2 : 0.0);
+    const double so = (oa - pa) * -ub + (ob - pb) * ua; /* o's side of the edge */
+    const double hn = so > 0.0 ? -h : h;
+    v_at[0] = pa + along * ua - hn * ub;
+    v_at[1] = pb + along * ub + hn * ua;
+    return 1;
+}
+
+/* cross(a - s, b - s) */
+CPC_FN double cpc_cross_from(const double sa, const double sb, const double aa, const double ab, const double ba,
+                             const double bb) {
+    return (aa - sa) * (bb - sb) - (ab - sb) * (ba - sa);
+}
+
+/* A pivot (cpc_fmm_relax): the limit's angle lambda at the source (counter-clockwise on the surface)
+ * and its vertex's distance rho from it, the unit direction (da, db) from the source to u and the
+ * source at (sa, -sb) in the frame; the leg starts at `at`. */
+typedef struct cpc_fmm_pivot {
+    double lambda, rho, da, db, sa, sb;
+    double at[2];
+    uint vertex;
+    int own; /* the leg starts at the vertex itself, which is at its front distance */
+} cpc_fmm_pivot;
+
+/* How many triangles a pivot's leg is followed through (cpc_fmm_leg); a longer one is not taken. */
+#define CPC_FMM_LEG_DEPTH 64
+/* A leg's saddle may be passed on its far side by up to the angle (at the pivot) that makes the
+ * whole path short by CPC_FMM_SHORTFALL (cpc_fan_slack's bound, with the saddle's distance from
+ * the pivot for the source's), at most CPC_FMM_LEG_SLACK_MAX. */
+#define CPC_FMM_LEG_SLACK_MAX 0.3
+/* The vertex a leg's strip ends at is the pivot's where the source's lines put it within this
+ * fraction of its distance from the source (else another vertex, or another unfolding). */
+#define CPC_FMM_LEG_MATCH 0.005
+
+/* Which corner of the triangle (ids, at: 3 corners) where a leg ends is the pivot's vertex: the
+ * bending one nearest to where the source's lines put it, at the limit's angle less its slack.
+ * Where that is near, the leg starts where the pivot did relative to it (the limit's widened
+ * angle); else at the vertex itself.  0 where no corner bends. */
+CPC_FN int cpc_fmm_leg_end(const CPC_PRIVATE cpc_fmm_fan* fan, const double turn, const CPC_PRIVATE uint* ids,
+                           const CPC_PRIVATE double* at, const double pa, const double pb,
+                           CPC_PRIVATE cpc_fmm_pivot* piv) {
+    double best = INFINITY, shift[2] = {0.0, 0.0};
+    int found = -1;
+    for (int i = 0; i < 3; ++i) {
+        const float fq = fan->fans[ids[i]];
+        if (!cpc_fan_bends(fq)) continue;
+        const double sl = cpc_fan_slack(fq);
+        const double lt = piv->lambda > 0.0 ? piv->lambda - sl : piv->lambda + sl;
+        double sn, cs;
+        cpc_sincos(turn * lt, &sn, &cs);
+        const double na = piv->sa + piv->rho * (cs * piv->da - sn * piv->db);
+        const double nb = -piv->sb + piv->rho * (sn * piv->da + cs * piv->db);
+        const double ma = at[2 * i] - na, mb = at[2 * i + 1] - nb, d2 = ma * ma + mb * mb;
+        if (d2 < best) {
+            best = d2;
+            found = i;
+            shift[0] = pa - na;
+            shift[1] = pb - nb;
+        }
+    }
+    if (found < 0) return 0;
+    piv->vertex = ids[found];
+    piv->own = !(best <= CPC_FMM_LEG_MATCH * CPC_FMM_LEG_MATCH * piv->rho * piv->rho);
+    piv->at[0] = at[2 * found] + (piv->own ? 0.0 : shift[0]);
+    piv->at[1] = at[2 * found + 1] + (piv->own ? 0.0 : shift[1]);
+    return 1;
+}
+
+/* Whether the leg from piv->at to x keeps the saddle q at (qa, qb), on its counter-clockwise side in
+ * the frame where ccw, to that side (cpc_fmm_leg), the whole path `whole` long; narrows lim with q's
+ * own slack, or to the leg itself where only the leg's slack keeps it. */
+CPC_FN int cpc_fmm_leg_keeps(const CPC_PRIVATE cpc_fmm_pivot* piv, const double xa, const double xb, const double qa,
+                             const double qb, const float fq, const int ccw, const double turn, const double whole,
+                             CPC_PRIVATE double* lim) {
+    const double slack = cpc_fan_slack(fq);
+    if (slack < 0.0) return 1;
+    const double pa = piv->at[0], pb = piv->at[1], da = xa - pa, db = xb - pb;
+    const double dq = cpc_sqrt((qa - pa) * (qa - pa) + (qb - pb) * (qb - pb));
+    double leg_slack = slack;
+    if (fq > 0.0f) {
+        const double s = CPC_FMM_SHORTFALL * whole / (((double)fq - 2.0 * CPC_PI) * dq);
+        const double capped = s < CPC_FMM_LEG_SLACK_MAX ? s : CPC_FMM_LEG_SLACK_MAX;
+        leg_slack = capped > slack ? capped : slack;
+    }
+    double scratch[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
+    if (!cpc_fmm_keep_side(pa, pb, da, db, qa, qb, leg_slack, ccw, turn, scratch)) return 0;
+    if (!cpc_fmm_keep_side(pa, pb, da, db, qa, qb, slack, ccw, turn, lim)) {
+        const int side = ((turn > 0.0) == (ccw != 0)) ? 0 : 2;
+        lim[side] = 0.0;
+        lim[side + 1] = dq;
+    }
+    return 1;
+}
+
+/* A pivot's leg, the line from the vertex p a path bends around to x, is laid out in u's unfolding
+ * of the source's lines (from (pa, pb) in the frame of triangle (u, w, x), w at w_at), which passed
+ * saddles the leg's own strip of triangles does not: there it can be shorter than any path (the
+ * main source of short distances).  This follows the triangles the leg crosses from x back over
+ * the window (u, w), unfolding each into the frame, to the one where it ends, whose corner p is
+ * (cpc_fmm_leg_end); the line from there to x is a path through the strip where it keeps each
+ * saddle corner to its side (cpc_fmm_leg_keeps, narrowing lim).  0 where it does not, or the strip
+ * meets a boundary or runs past CPC_FMM_LEG_DEPTH triangles; piv->at and vertex say where it
+ * starts.  sigma: the distance the leg starts at. */
+CPC_FN int cpc_fmm_leg(const CPC_PRIVATE cpc_fmm_fan* fan, const uint w, const uint x, const double el,
+                       const double xa, const double xb, const double pa, const double pb, const double turn,
+                       const double sigma, CPC_PRIVATE cpc_fmm_pivot* piv, CPC_PRIVATE double* lim) {
+    CPC_GLOBAL const float* fans = fan->fans;
+    uint ids[CPC_FMM_LEG_DEPTH + 2];
+    double at[2 * (CPC_FMM_LEG_DEPTH + 2)];
+    int ccw[CPC_FMM_LEG_DEPTH + 2];
+    /* the edge crossed: its corners on the leg's counter-clockwise (k) and clockwise (j) sides in the
+     * frame, from p towards x, and the triangle's corner o behind it */
+    int k = 0, j = 1, n = 2, ended = 0;
+    uint o = x;
+    double oa = xa, ob = xb;
+    ids[0] = fan->u;
+    at[0] = at[1] = 0.0;
+    ccw[0] = 1;
+    ids[1] = w;
+    at[2] = el;
+    at[3] = 0.0;
+    ccw[1] = 0;
+    for (; (n < CPC_FMM_LEG_DEPTH + 2) & !ended; ++n) {
+        if ((fans[ids[k]] == 0.0f) | (fans[ids[j]] == 0.0f)) return 0;
+        const uint v = cpc_fmm_across(fan, ids[k], ids[j], o);
+        if (v == CPC_FMM_NONE) return 0;
+        CPC_PRIVATE double* v_at = at + 2 * n;
+        if (!cpc_fmm_unfold(fan->positions, ids[k], ids[j], v, at[2 * k], at[2 * k + 1], at[2 * j], at[2 * j + 1],
+                            oa, ob, v_at))
+            return 0;
+        ids[n] = v;
+        ccw[n] = cpc_cross_from(pa, pb, xa, xb, v_at[0], v_at[1]) > 0.0;
+        /* the edge out is (v, j) where v is on k's side, else (k, v); the leg ends in this triangle
+         * where its end is on the same side of that edge as the corner left behind */
+        const int stay = ccw[n] ? k : j, out = ccw[n] ? j : k;
+        const double c_end = cpc_cross_from(at[2 * out], at[2 * out + 1], v_at[0], v_at[1], pa, pb);
+        const double c_stay =
+            cpc_cross_from(at[2 * out], at[2 * out + 1], v_at[0], v_at[1], at[2 * stay], at[2 * stay + 1]);
+        ended = (c_end > 0.0) == (c_stay > 0.0);
+        if (ended) {
+            const uint corner_ids[3] = {ids[k], ids[j], v};
+            const double corner_at[6] = {at[2 * k], at[2 * k + 1], at[2 * j], at[2 * j + 1], v_at[0], v_at[1]};
+            if (!cpc_fmm_leg_end(fan, turn, corner_ids, corner_at, pa, pb, piv)) return 0;
+        }
+        o = ids[stay];
+        oa = at[2 * stay];
+        ob = at[2 * stay + 1];
+        k = ccw[n] ? n : k;
+        j = ccw[n] ? j : n;
+    }
+    if (!ended) return 0;
+    const double ga = xa - piv->at[0], gb = xb - piv->at[1];
+    const double whole = sigma + cpc_sqrt(ga * ga + gb * gb);
+    for (int i = 0; i < n; ++i)
+        if ((ids[i] != piv->vertex) &&
+            !cpc_fmm_leg_keeps(piv, xa, xb, at[2 * i], at[2 * i + 1], fans[ids[i]], ccw[i], turn, whole, lim))
+            return 0;
+    return 1;
+}
+
+/* A pivot's candidate (from (pa, pb) at distance sigma_new, cpc_fmm_relax) checked where x would take
+ * it, so that the strip is walked rarely: along its leg's strip (cpc_fmm_leg), from where that
+ * starts (at the vertex's front distance where the leg starts at the vertex itself, or where that
+ * is farther than the pivot's: another vertex than the limit's can end the strip), else along the
+ * edge (u, x).  Returns the mode; the candidate and its source as cpc_fmm_bend_in_fan has them. */
+CPC_FN int cpc_fmm_pivot_leg(const CPC_PRIVATE cpc_fmm_fan* fan, CPC_GLOBAL const float* dist, const uint w,
+                             const uint x, const double el, const double xa, const double xb, const double pa,
+                             const double pb, const double turn, const double len, const double du,
+                             const double along, CPC_PRIVATE cpc_fmm_pivot* piv, CPC_PRIVATE double* cand,
+                             CPC_PRIVATE double* r_new, CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross,
+                             CPC_PRIVATE double* dot, CPC_PRIVATE double* lim) {
+    for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
+    if (cpc_fmm_leg(fan, w, x, el, xa, xb, pa, pb, turn, *sigma_new, piv, lim) &&
+        fan->stamps[piv->vertex] == fan->stamp) {
+        const double dp = (double)dist[piv->vertex], qa = piv->at[0], qb = piv->at[1];
+        *sigma_new = (piv->own | (dp > *sigma_new)) ? dp : *sigma_new;
+        *r_new = cpc_sqrt((qa - xa) * (qa - xa) + (qb - xb) * (qb - xb));
+        *cand = *sigma_new + *r_new;
+        *cross = xb * qa - xa * qb; /* x -> u with x -> the leg's start */
+        *dot = xa * (xa - qa) + xb * (xb - qb);
+        return CPC_FMM_PIVOT;
+    }
+    for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
+    *cand = along;
+    *r_new = len;
+    *sigma_new = du;
+    *cross = *dot = 0.0;
+    return CPC_FMM_EDGE;
+}
+
+/* x takes distance nd (below keep) and window (phi, r, sigma, lim), x's distance so far being bound:
+ * as its first window where nd is below bound (the first becoming the second where its source is
+ * another), else as its second where the source is another. */
+CPC_FMM_STEP void cpc_fmm_take(const float radius, CPC_GLOBAL float* dist, CPC_GLOBAL int* flags,
+                               CPC_GLOBAL double* src, CPC_GLOBAL float* limits, CPC_GLOBAL uint* near,
+                               CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q, CPC_GLOBAL uint* ball,
+                               CPC_PRIVATE uint* size, const CPC_PRIVATE cpc_fmm_second* second, const uint x,
+                               const float bound, const float nd, const double phi, const double r_new,
+                               const double sigma_new, const CPC_PRIVATE double* lim) {
+    const int reached = bound < radius;
+    const double turn_from = phi - src[3 * (ulong)x], start_from = sigma_new - src[3 * (ulong)x + 2];
+    const int other = !reached | !((turn_from < 0.0 ? -turn_from : turn_from) <= CPC_FMM_SAME_SOURCE) |
+                      !((start_from < 0.0 ? -start_from : start_from) <= 1e-6 * (double)nd);
+    if (!(nd < bound)) { /* x's second window, where the source is another */
+        if (!other) return;
+        second->dist[x] = nd;
+        cpc_fmm_store(second->src, second->limits, x, phi, r_new, sigma_new, lim);
+        flags[x] |= CPC_FMM_SECOND;
+        cpc_fmm_push(flags, near, far, q, x, nd);
+        return;
+    }
+    if (!reached) {
+        ball[(*size)++] = x; /* reached for the first time */
+    } else if (other) { /* the first window becomes the second */
+        second->dist[x] = bound;
+        for (int k = 0; k < 3; ++k) second->src[3 * (ulong)x + k] = src[3 * (ulong)x + k];
+        for (int k = 0; k < 4; ++k) second->limits[4 * (ulong)x + k] = limits[4 * (ulong)x + k];
+        flags[x] |= CPC_FMM_SECOND;
+    }
+    dist[x] = nd;
+    cpc_fmm_store(src, limits, x, phi, r_new, sigma_new, lim);
+    cpc_fmm_push(flags, near, far, q, x, nd);
+}
+
+/* Lays out the limiting vertex p of a line past u's limit on the counter-clockwise side (past_ccw)
+ * or the clockwise one: at distance rho from the source (sa, -sb) and the angle lambda from u on
+ * its side (counter-clockwise on the surface is turn in the frame), widened by the vertex's slack.
+ * Fills piv (but its vertex) and returns rho. */
+CPC_FMM_STEP double cpc_fmm_pivot_place(const CPC_PRIVATE cpc_fmm_from* from, const int past_ccw, const double turn,
+                                        const double sa, const double sb, CPC_PRIVATE cpc_fmm_pivot* piv) {
+    const double lambda = past_ccw ? from->limit[0] : -from->limit[2];
+    const double rho = past_ccw ? from->limit[1] : from->limit[3];
+    double sn, cs;
+    cpc_sincos(turn * lambda, &sn, &cs);
+    const double inv_r = from->r > 0.0 ? 1.0 / from->r : 0.0;
+    const double da = -sa * inv_r, db = sb * inv_r; /* the unit direction from the source to u */
+    piv->lambda = lambda;
+    piv->rho = rho;
+    piv->da = da;
+    piv->db = db;
+    piv->sa = sa;
+    piv->sb = sb;
+    piv->at[0] = sa + rho * (cs * da - sn * db);
+    piv->at[1] = -sb + rho * (sn * da + cs * db);
+    return rho;
+}
+
+/* The limits of a line through the window (win: cpc_fmm_window's) offset off_u from u (clockwise
+ * in the frame, seen from the source): u's, turned by it, narrowed by u and w, which stay on their
+ * sides up to their slacks (u unless the source). */
+CPC_FMM_STEP void cpc_fmm_window_limits(const CPC_PRIVATE cpc_fmm_from* from, const double off_u, const double turn,
+                                        const double w_slack, const CPC_PRIVATE double* win, CPC_PRIVATE double* lim) {
+    const double offset = -turn * off_u, sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
+    lim[0] = from->limit[0] - offset;
+    lim[1] = from->limit[1];
+    lim[2] = from->limit[2] + offset;
+    lim[3] = from->limit[3];
+    const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
+    if ((from->slack >= 0.0) & (from->r > 0.0) & (off_u + from->slack < lim[u_side])) {
+        lim[u_side] = off_u + from->slack;
+        lim[u_side + 1] = from->r;
+    }
+    if (w_slack >= 0.0) {
+        const double qa = xa - sa, qb = xb + sb, pa = el - sa;
+        const double c = qa * sb - qb * pa;
+        const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
+        if (off_w + w_slack < lim[w_side]) {
+            lim[w_side] = off_w + w_slack;
+            lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
+        }
+    }
+}
+
 /*
  * Offers x a distance through the window (u, w) of triangle (u, w, x),
  * laid out as the frame f has it; gamma the source's angle from the edge (u, w), where `facing` says it lies
@@ -552,7 +855,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
                                 CPC_GLOBAL uint* near, CPC_GLOBAL uint* far, CPC_PRIVATE cpc_fmm_queue* q,
                                 CPC_GLOBAL uint* ball, CPC_PRIVATE uint* size,
                                 const CPC_PRIVATE cpc_fmm_from* from, const uint x, const CPC_PRIVATE cpc_fmm_frame* f,
-                                const double gamma, const int facing, const float w_fan,
+                                const double gamma, const int facing, const uint w, const float w_fan,
                                 const float x_to_u, const double turn, const float fan_x,
                                 const CPC_PRIVATE cpc_fmm_fan* fan, const double angle_w,
                                 const CPC_PRIVATE cpc_fmm_second* second) {
@@ -575,6 +878,7 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     const double sa = win[3], sb = win[4], xa = win[5], xb = win[6], el = win[7];
     double lim[4] = {CPC_FMM_OPEN, 0.0, CPC_FMM_OPEN, 0.0};
     double cand = along, r_new = len, sigma_new = from->du, cross = 0.0, dot = 0.0;
+    cpc_fmm_pivot piv;
     double la = sa, lb = -sb; /* where the line to x starts: the source, or the vertex it bends around */
     if (mode == CPC_FMM_WINDOW) {
         const double w_slack = cpc_fan_slack(w_fan); /* here, where few candidates get: it divides */
@@ -583,15 +887,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
         const double offset = -turn * off_u; /* x from u, counter-clockwise on the surface */
         const int past_ccw = !(offset < from->limit[0]), past_cw = !(offset > -from->limit[2]);
         if (past_ccw | past_cw) {
-            /* the limiting vertex p, at distance rho from the source and the angle lambda from u on its side
-             * (counter-clockwise on the surface is turn in the frame) */
-            const double lambda = past_ccw ? from->limit[0] : -from->limit[2];
-            const double rho = past_ccw ? from->limit[1] : from->limit[3];
-            double sn, cs;
-            cpc_sincos(turn * lambda, &sn, &cs);
-            const double inv_r = from->r > 0.0 ? 1.0 / from->r : 0.0;
-            const double da = -sa * inv_r, db = sb * inv_r; /* the unit direction from the source to u */
-            const double pa = sa + rho * (cs * da - sn * db), pb = -sb + rho * (sn * da + cs * db);
+            const double rho = cpc_fmm_pivot_place(from, past_ccw, turn, sa, sb, &piv);
+            const double pa = piv.at[0], pb = piv.at[1];
             const double gap = cpc_sqrt((pa - xa) * (pa - xa) + (pb - xb) * (pb - xb));
             const double around = from->sigma + rho + gap;
             /* the bent path's last leg, from p to x, is a line of a fresh beam from p that passes the
@@ -619,60 +916,30 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
             sigma_new = from->sigma;
             cross = win[1] < 0.0 ? 0.0 : win[1];
             dot = win[2];
-            lim[0] = from->limit[0] - offset;
-            lim[1] = from->limit[1];
-            lim[2] = from->limit[2] + offset;
-            lim[3] = from->limit[3];
-            const int u_side = turn > 0.0 ? 0 : 2, w_side = 2 - u_side;
-            /* u stays on its side (up to its slack), unless the source */
-            if ((from->slack >= 0.0) & (from->r > 0.0) & (off_u + from->slack < lim[u_side])) {
-                lim[u_side] = off_u + from->slack;
-                lim[u_side + 1] = from->r;
-            }
-            if (w_slack >= 0.0) {
-                const double qa = xa - sa, qb = xb + sb, pa = el - sa;
-                const double c = qa * sb - qb * pa;
-                const double off_w = cpc_angle_upper(c < 0.0 ? -c : c, qa * pa + qb * sb);
-                if (off_w + w_slack < lim[w_side]) {
-                    lim[w_side] = off_w + w_slack;
-                    lim[w_side + 1] = cpc_sqrt(pa * pa + sb * sb);
-                }
-            }
+            cpc_fmm_window_limits(from, off_u, turn, w_slack, win, lim);
         }
     }
-    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, mode == CPC_FMM_PIVOT ? -1.0 : gamma, la, lb, xa, xb, len, from->du,
-                               along, mode, &cand, &r_new, &sigma_new, &cross, &dot, lim);
-    const float rounded = (float)cand;
+    const int pivot = mode == CPC_FMM_PIVOT;
+    const double pivot_sigma = sigma_new;
+    mode = cpc_fmm_bend_in_fan(fan, angle_w, turn, pivot ? -1.0 : gamma, la, lb, xa, xb, len, from->du, along, mode,
+                               &cand, &r_new, &sigma_new, &cross, &dot, lim);
+    float rounded = (float)cand;
     /* raised to the chord after rounding, as good as before it: rounding is monotonic */
-    const float nd = rounded < cx ? cx : rounded;
+    float nd = rounded < cx ? cx : rounded;
     if (!(nd < keep)) return;
+    if (pivot & (mode == CPC_FMM_PIVOT) & (sigma_new == pivot_sigma)) {
+        mode = cpc_fmm_pivot_leg(fan, dist, w, x, el, xa, xb, la, lb, turn, len, from->du, along, &piv, &cand, &r_new,
+                                 &sigma_new, &cross, &dot, lim);
+        rounded = (float)cand;
+        nd = rounded < cx ? cx : rounded;
+        if (!(nd < keep)) return;
+    }
     /* the new source's direction at x: turned from x -> u by the angle of (cross, dot), to w's side of the
      * edge (x, u) where cross > 0; along the edge: u itself */
     const double beta = mode == CPC_FMM_EDGE ? 0.0 : cpc_angle_upper(cross < 0.0 ? -cross : cross, dot);
     const double phi = cpc_fan_wrap((double)x_to_u + (cross < 0.0 ? -turn : turn) * beta, fan_x);
-    const int reached = bound < radius;
-    const double turn_from = phi - src[3 * (ulong)x], start_from = sigma_new - src[3 * (ulong)x + 2];
-    const int other = !reached | !((turn_from < 0.0 ? -turn_from : turn_from) <= CPC_FMM_SAME_SOURCE) |
-                      !((start_from < 0.0 ? -start_from : start_from) <= 1e-6 * (double)nd);
-    if (!(nd < bound)) { /* x's second window, where the source is another */
-        if (!other) return;
-        second->dist[x] = nd;
-        cpc_fmm_store(second->src, second->limits, x, phi, r_new, sigma_new, lim);
-        flags[x] |= CPC_FMM_SECOND;
-        cpc_fmm_push(flags, near, far, q, x, nd);
-        return;
-    }
-    if (!reached) {
-        ball[(*size)++] = x; /* reached for the first time */
-    } else if (other) { /* the first window becomes the second */
-        second->dist[x] = bound;
-        for (int k = 0; k < 3; ++k) second->src[3 * (ulong)x + k] = src[3 * (ulong)x + k];
-        for (int k = 0; k < 4; ++k) second->limits[4 * (ulong)x + k] = limits[4 * (ulong)x + k];
-        flags[x] |= CPC_FMM_SECOND;
-    }
-    dist[x] = nd;
-    cpc_fmm_store(src, limits, x, phi, r_new, sigma_new, lim);
-    cpc_fmm_push(flags, near, far, q, x, nd);
+    cpc_fmm_take(radius, dist, flags, src, limits, near, far, q, ball, size, second, x, bound, nd, phi, r_new, sigma_new,
+                 lim);
 }
 
 /* The direction (fan angle) at seed v of the centre ps, where the centre lies in
@@ -726,6 +993,8 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
     ring.corner_pairs = corner_pairs;
     ring.corner_angles = corner_angles;
     ring.fans = fans;
+    ring.stamps = stamps;
+    ring.stamp = stamp;
     ring.u = u;
     const double ux = positions[3 * (ulong)u], uy = positions[3 * (ulong)u + 1], uz = positions[3 * (ulong)u + 2];
     for (uint c = corner_offsets[u]; c < corner_offsets[u + 1]; ++c) {
@@ -754,10 +1023,10 @@ CPC_FN void cpc_fmm_relax_around(CPC_GLOBAL const double* positions, CPC_GLOBAL 
         const int facing_b = (fan != 0.0f) & (from_b >= 0.0) & (from_b < CPC_PI);
         if (reach_b)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, b, &over_a, from_a,
-                          facing_a, fans[a], angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
+                          facing_a, a, fans[a], angle[2], 1.0, fans[b], &ring, (double)angle[0], second);
         if (reach_a)
             cpc_fmm_relax(radius, dist, chord, flags, src, limits, near, far, q, ball, size, &from, a, &over_b, from_b,
-                          facing_b, fans[b], angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
+                          facing_b, b, fans[b], angle[3], -1.0, fans[a], &ring, (double)angle[1], second);
     }
 }
 

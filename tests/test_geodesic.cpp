@@ -334,7 +334,8 @@ Errors errors_against(const cpc::MeshData& m, cpc::MetricKind metric, const Exac
     return e;
 }
 
-// Every metric against exact distances on one mesh: fmm within the bounds of the default metric,
+// Every metric against exact distances on one mesh: fmm within the bounds of the default metric and
+// never more than 0.25% short (its paths are surface paths but for the saddles' slacks, 0.03% each),
 // nothing below the straight line, fmm never above the graph, the graph above exact.
 void check_against_exact(const std::string& name, const std::string& mesh_path, const std::string& exact_path) {
     const ExactFile exact = read_exact(exact_path);
@@ -362,6 +363,7 @@ void check_against_exact(const std::string& name, const std::string& mesh_path, 
     CHECK(e.mean() <= 0.003);
     CHECK(e.percentile(99) <= 0.02);
     CHECK(e.percentile(100) <= 0.05);
+    CHECK(e.lo >= -0.0025);
     CHECK(e.below_chord == 0);
     CHECK(e.above_graph == 0);
 }
