@@ -730,22 +730,31 @@ CPC_FN int cpc_fmm_leg(const CPC_PRIVATE cpc_fmm_fan* fan, const uint w, const u
  * starts (at the vertex's front distance where the leg starts at the vertex itself, or where that
  * is farther than the pivot's: another vertex than the limit's can end the strip), else along the
  * edge (u, x).  Returns the mode; the candidate and its source as cpc_fmm_bend_in_fan has them. */
-CPC_FN int cpc_fmm_pivot_leg(const CPC_PRIVATE cpc_fmm_fan* fan, CPC_GLOBAL const float* dist, const uint w,
-                             const uint x, const double el, const double xa, const double xb, const double pa,
-                             const double pb, const double turn, const double len, const double du,
-                             const double along, CPC_PRIVATE cpc_fmm_pivot* piv, CPC_PRIVATE double* cand,
-                             CPC_PRIVATE double* r_new, CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross,
-                             CPC_PRIVATE double* dot, CPC_PRIVATE double* lim) {
+CPC_FN int cpc_fmm_pivot_leg(const CPC_PRIVATE cpc_fmm_fan* fan, CPC_GLOBAL const float* dist,
+                             CPC_GLOBAL const float* chord, const float radius, const uint w, const uint x,
+                             const double el, const double xa, const double xb, const double pa, const double pb,
+                             const double turn, const double len, const double du, const double along,
+                             CPC_PRIVATE cpc_fmm_pivot* piv, CPC_PRIVATE double* cand, CPC_PRIVATE double* r_new,
+                             CPC_PRIVATE double* sigma_new, CPC_PRIVATE double* cross, CPC_PRIVATE double* dot,
+                             CPC_PRIVATE double* lim) {
     for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
     if (cpc_fmm_leg(fan, w, x, el, xa, xb, pa, pb, turn, *sigma_new, piv, lim) &&
         fan->stamps[piv->vertex] == fan->stamp) {
-        const double dp = (double)dist[piv->vertex], qa = piv->at[0], qb = piv->at[1];
-        *sigma_new = (piv->own | (dp > *sigma_new)) ? dp : *sigma_new;
-        *r_new = cpc_sqrt((qa - xa) * (qa - xa) + (qb - xb) * (qb - xb));
-        *cand = *sigma_new + *r_new;
-        *cross = xb * qa - xa * qb; /* x -> u with x -> the leg's start */
-        *dot = xa * (xa - qa) + xb * (xb - qb);
-        return CPC_FMM_PIVOT;
+        /* the start's front distance, where it has one: not the mark of a vertex out of reach (0,
+         * below its chord) nor of one not reached yet (the radius) */
+        const float dpf = dist[piv->vertex];
+        const double dp = (double)dpf, qa = piv->at[0], qb = piv->at[1];
+        const double sigma = (piv->own | (dp > *sigma_new)) ? dp : *sigma_new;
+        const double r = cpc_sqrt((qa - xa) * (qa - xa) + (qb - xb) * (qb - xb));
+        /* only a path shorter than the edge's: the edge's stays x's offer otherwise */
+        if ((dpf >= chord[piv->vertex]) & (dpf < radius) & (sigma + r < along)) {
+            *sigma_new = sigma;
+            *r_new = r;
+            *cand = sigma + r;
+            *cross = xb * qa - xa * qb; /* x -> u with x -> the leg's start */
+            *dot = xa * (xa - qa) + xb * (xb - qb);
+            return CPC_FMM_PIVOT;
+        }
     }
     for (int k = 0; k < 4; ++k) lim[k] = k % 2 ? 0.0 : CPC_FMM_OPEN;
     *cand = along;
@@ -928,8 +937,8 @@ CPC_FMM_STEP void cpc_fmm_relax(const float radius, CPC_GLOBAL float* dist, CPC_
     float nd = rounded < cx ? cx : rounded;
     if (!(nd < keep)) return;
     if (pivot & (mode == CPC_FMM_PIVOT) & (sigma_new == pivot_sigma)) {
-        mode = cpc_fmm_pivot_leg(fan, dist, w, x, el, xa, xb, la, lb, turn, len, from->du, along, &piv, &cand, &r_new,
-                                 &sigma_new, &cross, &dot, lim);
+        mode = cpc_fmm_pivot_leg(fan, dist, chord, radius, w, x, el, xa, xb, la, lb, turn, len, from->du, along, &piv,
+                                 &cand, &r_new, &sigma_new, &cross, &dot, lim);
         rounded = (float)cand;
         nd = rounded < cx ? cx : rounded;
         if (!(nd < keep)) return;
