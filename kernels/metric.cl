@@ -674,7 +674,7 @@ CPC_FN int cpc_fmm_leg(const CPC_PRIVATE cpc_fmm_fan* fan, const uint w, const u
     CPC_GLOBAL const float* fans = fan->fans;
     uint ids[CPC_FMM_LEG_DEPTH + 2];
     double at[2 * (CPC_FMM_LEG_DEPTH + 2)];
-    int ccw[CPC_FMM_LEG_DEPTH + 2];
+    char ccw[CPC_FMM_LEG_DEPTH + 2]; /* 0 or 1: a byte, not an int, of private memory each */
     /* the edge crossed: its corners on the leg's counter-clockwise (k) and clockwise (j) sides in the
      * frame, from p towards x, and the triangle's corner o behind it */
     int k = 0, j = 1, n = 2, ended = 0;
@@ -696,7 +696,7 @@ CPC_FN int cpc_fmm_leg(const CPC_PRIVATE cpc_fmm_fan* fan, const uint w, const u
                             oa, ob, v_at))
             return 0;
         ids[n] = v;
-        ccw[n] = cpc_cross_from(pa, pb, xa, xb, v_at[0], v_at[1]) > 0.0;
+        ccw[n] = (char)(cpc_cross_from(pa, pb, xa, xb, v_at[0], v_at[1]) > 0.0);
         /* the edge out is (v, j) where v is on k's side, else (k, v); the leg ends in this triangle
          * where its end is on the same side of that edge as the corner left behind */
         const int stay = ccw[n] ? k : j, out = ccw[n] ? j : k;

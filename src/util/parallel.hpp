@@ -86,12 +86,14 @@ void run_chunks(std::size_t chunks, int threads, const ProgressFn& progress, Mak
     run(true);
     // Reporting every 5 ms while the others finish, woken as the last one does (a sleep of 5 ms
     // at a time kept a short call's caller waiting up to 5 ms past its end).
-    for (std::unique_lock<std::mutex> lock(finish_mutex); finished < threads;) {
+    std::unique_lock<std::mutex> lock(finish_mutex);
+    while (finished < threads) {
         finish_signal.wait_for(lock, std::chrono::milliseconds(5));
         lock.unlock();
         report();
         lock.lock();
     }
+    lock.unlock();
     for (std::thread& t : pool) t.join();
     if (failure) std::rethrow_exception(failure);
     if (stop || (progress && progress(1.0))) fail(CPC_ERROR_CANCELLED, "cancelled by the progress callback");
