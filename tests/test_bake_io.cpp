@@ -142,6 +142,32 @@ std::vector<cpc::ExrChannel> views_of(const std::map<std::string, std::vector<fl
     return views;
 }
 
+// The channels written on 1, 2 and 5 threads as dir/tN{h,f}.exr: the same bytes each time
+// (checked); those bytes returned.
+std::string same_bytes_on_any_threads(const std::string& dir, int width, int height,
+                                      const std::map<std::string, std::vector<float>>& channels, bool half,
+                                      cpc::ExrCompression compression) {
+    std::string first;
+    for (int threads : {1, 2, 5}) {
+        const std::string path = dir + "/t" + std::to_string(threads) + (half ? "h" : "f") + ".exr";
+        cpc::write_exr(path, width, height, views_of(channels), half, threads, compression);
+        const std::string bytes = read_text(path);
+        if (first.empty()) first = bytes;
+        CHECK(bytes == first);
+    }
+    return first;
+}
+
+// dir/t1{h,f}.exr read back: its compression as expected, every value as given (rounded to half).
+void check_read_back(const std::string& dir, const std::map<std::string, std::vector<float>>& channels, bool half,
+                     Imf::Compression compression) {
+    const ExrImage image = read_exr(dir + "/t1" + (half ? "h" : "f") + ".exr");
+    CHECK(image.compression == compression);
+    for (const auto& [name, expected] : channels)
+        for (std::size_t i = 0; i < expected.size(); ++i)
+            REQUIRE(image.values.at(name)[i] == (half ? float(Imath::half(expected[i])) : expected[i]));
+}
+
 }  // namespace
 
 TEST_CASE("EXR atlases read back with their channels, size and compression", "[exr]") {
@@ -219,21 +245,11 @@ TEST_CASE("EXR ZIP chunks shrink smooth data, read back exactly and are the same
     }
     for (bool half : {false, true}) {
         INFO((half ? "half" : "float"));
-        std::string first;
-        for (int threads : {1, 2, 5}) {
-            const std::string path = dir + "/t" + std::to_string(threads) + (half ? "h" : "f") + ".exr";
-            cpc::write_exr(path, width, height, views_of(channels), half, threads);
-            const std::string bytes = read_text(path);
-            if (first.empty()) first = bytes;
-            CHECK(bytes == first);
-        }
+        const std::string first =
+            same_bytes_on_any_threads(dir, width, height, channels, half, cpc::ExrCompression::kZip);
         const std::size_t raw = std::size_t(width) * height * 2 * (half ? 2 : 4);
         CHECK(first.size() < raw * 3 / 4);
-        const ExrImage image = read_exr(dir + "/t1" + (half ? "h" : "f") + ".exr");
-        CHECK(image.compression == Imf::ZIP_COMPRESSION);
-        for (const auto& [name, expected] : channels)
-            for (std::size_t i = 0; i < expected.size(); ++i)
-                REQUIRE(image.values.at(name)[i] == (half ? float(Imath::half(expected[i])) : expected[i]));
+        check_read_back(dir, channels, half, Imf::ZIP_COMPRESSION);
     }
 }
 
@@ -244,24 +260,14 @@ TEST_CASE("EXR without compression stores its scanlines as they are, one a chunk
     const auto channels = test_channels(width, height);
     for (bool half : {false, true}) {
         INFO((half ? "half" : "float"));
-        std::string first;
-        for (int threads : {1, 2, 5}) {
-            const std::string path = dir + "/t" + std::to_string(threads) + (half ? "h" : "f") + ".exr";
-            cpc::write_exr(path, width, height, views_of(channels), half, threads, cpc::ExrCompression::kNone);
-            const std::string bytes = read_text(path);
-            if (first.empty()) first = bytes;
-            CHECK(bytes == first);
-        }
+        const std::string first =
+            same_bytes_on_any_threads(dir, width, height, channels, half, cpc::ExrCompression::kNone);
         // Every scanline's pixels in full, each behind its offset (8 bytes) and its chunk's
         // y and size (4 + 4), after the header.
         const std::size_t raw = std::size_t(width) * height * channels.size() * (half ? 2 : 4);
         CHECK(first.size() > raw + 16 * std::size_t(height));
         CHECK(first.size() < raw + 16 * std::size_t(height) + 1024);
-        const ExrImage image = read_exr(dir + "/t1" + (half ? "h" : "f") + ".exr");
-        CHECK(image.compression == Imf::NO_COMPRESSION);
-        for (const auto& [name, expected] : channels)
-            for (std::size_t i = 0; i < expected.size(); ++i)
-                REQUIRE(image.values.at(name)[i] == (half ? float(Imath::half(expected[i])) : expected[i]));
+        check_read_back(dir, channels, half, Imf::NO_COMPRESSION);
     }
 }
 

@@ -265,8 +265,8 @@ void add_image_flags(CLI::App& app, Options& o) {
         ->capture_default_str()->group(atlas_group);
     app.add_flag("--half", o.half, "16-bit half floats in the EXR instead of 32-bit")->group(atlas_group);
     app.add_option("--exr-compression", o.exr_compression,
-                   "EXR compression: auto (zip for --half or rgb, where it halves the file; none for 32-bit q "
-                   "and lnq, which zip shrinks by a sixth for more time than the rest of the write), none, zip")
+                   "EXR compression: auto (zip for --half or rgb, which it shrinks by about half; none for "
+                   "32-bit q and lnq alone, whose low bytes do not compress), none, zip")
         ->check(CLI::IsMember(kExrCompressions))->capture_default_str()->group(atlas_group);
     app.add_option("--preview", o.preview_path, "Write a PNG render of the textured mesh (needs no --atlas)")
         ->group(atlas_group);

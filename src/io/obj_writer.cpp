@@ -133,20 +133,26 @@ void append_faces(std::string& buf, const ObjText& t, std::size_t begin, std::si
 std::string format_block(const ObjText& t, const Block& b) {
     std::string buf;
     buf.reserve((b.end - b.begin) * 48);
-    for (std::size_t i = b.begin; i < b.end && b.kind == Block::kPoints; ++i)
-        append_triple(buf, "v", &t.mesh.positions[3 * i]);
-    for (std::size_t i = b.begin; i < b.end && b.kind == Block::kUvs; ++i) {
-        buf += "vt ";
-        append_number(buf, t.uvs.uvs[i].first);
-        buf += ' ';
-        append_number(buf, t.uvs.uvs[i].second);
-        buf += '\n';
-    }
-    for (std::size_t i = b.begin; i < b.end && b.kind == Block::kNormals; ++i)
-        append_triple(buf, "vn", t.normals.normals[i].data());
-    if (b.kind == Block::kFaces) {
-        if (b.begin == 0) buf += t.material ? "usemtl cpc\ns 1\n" : "s 1\n";  // smooth: the normals carry the creases
-        append_faces(buf, t, b.begin, b.end);
+    switch (b.kind) {
+        case Block::kPoints:
+            for (std::size_t i = b.begin; i < b.end; ++i) append_triple(buf, "v", &t.mesh.positions[3 * i]);
+            break;
+        case Block::kUvs:
+            for (std::size_t i = b.begin; i < b.end; ++i) {
+                buf += "vt ";
+                append_number(buf, t.uvs.uvs[i].first);
+                buf += ' ';
+                append_number(buf, t.uvs.uvs[i].second);
+                buf += '\n';
+            }
+            break;
+        case Block::kNormals:
+            for (std::size_t i = b.begin; i < b.end; ++i) append_triple(buf, "vn", t.normals.normals[i].data());
+            break;
+        case Block::kFaces:
+            if (b.begin == 0) buf += t.material ? "usemtl cpc\ns 1\n" : "s 1\n";  // smooth: the normals carry the creases
+            append_faces(buf, t, b.begin, b.end);
+            break;
     }
     return buf;
 }
